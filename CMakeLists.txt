@@ -1,0 +1,116 @@
+# oddsweep: parameter sweeps of odd active matter (see README.md).
+#
+# Targets
+#   oddsweep_engine   the engine (engine/): study schema, plans, integrators, scheduler,
+#                     HDF5 store, searches, CLI. No physics: it cannot include studies/.
+#   oddsweep_studies  the models (studies/): sees only engine/model.hpp, registry.hpp and
+#                     error.hpp (plus Eigen); never YAML, HDF5, NLopt or threads.
+#   oddsweep          the command line: engine + studies.
+#   test_*            one GoogleTest executable per file in tests/engine and tests/studies.
+cmake_minimum_required(VERSION 3.25)
+project(oddsweep VERSION 0.1.0 LANGUAGES C CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(ODDSWEEP_WERROR "Treat warnings as errors (on in CI)" OFF)
+if(DEFINED ENV{CI})
+  set(ODDSWEEP_WERROR ON)
+endif()
+set(ODDSWEEP_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(ODDSWEEP_WERROR)
+  list(APPEND ODDSWEEP_WARNINGS -Werror)
+endif()
+
+# ---- dependencies (all from Debian packages; scripts/setup installs them) -----------------
+find_package(PkgConfig REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SUNDIALS 6.4 REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(yaml-cpp REQUIRED)
+find_package(GTest REQUIRED)
+find_package(CLI11 REQUIRED)
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)  # the C API, serial build
+pkg_check_modules(MUPARSER REQUIRED IMPORTED_TARGET muparser)
+
+# ---- the boundary: the engine knows no physics --------------------------------------------
+file(GLOB ENGINE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/engine/*.cpp)
+file(GLOB ENGINE_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/engine/*.hpp)
+foreach(f IN LISTS ENGINE_SOURCES ENGINE_HEADERS)
+  file(STRINGS ${f} bad REGEX "#include *[<\"](\\.\\./)*studies/")
+  if(bad)
+    message(FATAL_ERROR "${f} includes a header from studies/: the engine must know no physics")
+  endif()
+endforeach()
+
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE ODDSWEEP_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET)
+if(NOT ODDSWEEP_GIT_COMMIT)
+  set(ODDSWEEP_GIT_COMMIT "unknown")
+endif()
+
+add_library(oddsweep_engine STATIC ${ENGINE_SOURCES})
+target_include_directories(oddsweep_engine PUBLIC ${PROJECT_SOURCE_DIR}/engine)
+target_compile_options(oddsweep_engine PRIVATE ${ODDSWEEP_WARNINGS})
+target_compile_definitions(oddsweep_engine PRIVATE
+  ODDSWEEP_VERSION="${PROJECT_VERSION}" ODDSWEEP_GIT_COMMIT="${ODDSWEEP_GIT_COMMIT}")
+target_link_libraries(oddsweep_engine
+  PUBLIC Eigen3::Eigen
+  PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared
+          SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
+          SUNDIALS::sunmatrixsparse_shared SUNDIALS::sunlinsolklu_shared
+          SUNDIALS::sunnonlinsolfixedpoint_shared
+          NLopt::nlopt yaml-cpp PkgConfig::HDF5 PkgConfig::MUPARSER CLI11::CLI11
+          OpenMP::OpenMP_CXX)
+
+# ---- the models: see only the model interface ---------------------------------------------
+file(GLOB STUDY_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/studies/*.cpp)
+file(GLOB STUDY_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/studies/*.hpp)
+foreach(f IN LISTS STUDY_SOURCES STUDY_HEADERS)
+  file(STRINGS ${f} bad REGEX "#include *[<\"](yaml-cpp|hdf5|H5|nlopt|omp|mpi|CLI|muParser)")
+  file(STRINGS ${f} engine_includes REGEX "#include *\"[a-z_]+\\.hpp\"")
+  foreach(inc IN LISTS engine_includes)
+    string(REGEX REPLACE ".*\"([a-z_]+\\.hpp)\".*" "\\1" header "${inc}")
+    if(EXISTS ${PROJECT_SOURCE_DIR}/engine/${header} AND
+       NOT header MATCHES "^(model|registry|error)\\.hpp$")
+      set(bad "${bad} engine/${header}")
+    endif()
+  endforeach()
+  if(bad)
+    message(FATAL_ERROR "${f}: a model may include only engine/model.hpp, registry.hpp and "
+                        "error.hpp, never YAML, HDF5, NLopt, threads or MPI (found: ${bad})")
+  endif()
+endforeach()
+add_library(oddsweep_studies STATIC ${STUDY_SOURCES})
+target_include_directories(oddsweep_studies PUBLIC ${PROJECT_SOURCE_DIR}/studies
+                           ${PROJECT_SOURCE_DIR}/engine)
+target_compile_options(oddsweep_studies PRIVATE ${ODDSWEEP_WARNINGS})
+target_link_libraries(oddsweep_studies PUBLIC Eigen3::Eigen)
+
+add_executable(oddsweep app/main.cpp)
+target_compile_options(oddsweep PRIVATE ${ODDSWEEP_WARNINGS})
+target_link_libraries(oddsweep PRIVATE oddsweep_engine oddsweep_studies)
+
+# ---- tests ---------------------------------------------------------------------------------
+enable_testing()
+include(GoogleTest)
+file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/engine/test_*.cpp
+     ${PROJECT_SOURCE_DIR}/tests/studies/test_*.cpp)
+foreach(src IN LISTS TEST_SOURCES)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_compile_options(${name} PRIVATE ${ODDSWEEP_WARNINGS})
+  target_compile_definitions(${name} PRIVATE
+    ODDSWEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ODDSWEEP_BINARY="$<TARGET_FILE:oddsweep>")
+  target_link_libraries(${name} PRIVATE oddsweep_engine oddsweep_studies GTest::gtest_main
+                        OpenMP::OpenMP_CXX PkgConfig::HDF5)
+  add_dependencies(${name} oddsweep)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()

@@ -1,0 +1,265 @@
+// `oddsweep` subcommands. Every error is reported once, on stderr, as
+//     oddsweep: <what went wrong> (<what to do>)
+// and mapped to the exit codes of cli.hpp.
+#include "cli.hpp"
+
+#include "error.hpp"
+#include "integrate.hpp"
+#include "plan.hpp"
+#include "schedule.hpp"
+#include "search.hpp"
+#include "store.hpp"
+#include "study.hpp"
+
+#include <CLI/CLI.hpp>
+#include <omp.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+namespace oddsweep {
+
+namespace {
+
+std::string utc_now() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+std::string host_name() {
+  char buf[256] = {0};
+  if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
+  return buf;
+}
+
+std::string format_value(double v) {
+  std::ostringstream os;
+  os << std::setprecision(10) << v;
+  return os.str();
+}
+
+/// The plan as `--dry-run` prints it: job count, axes, the first jobs' parameter values.
+void print_plan(const Study& study, const ModelInfo& model, const Plan& plan,
+                const std::string& output) {
+  std::cout << "study " << study.name << " (model " << model.name << "), " << plan.job_count()
+            << " jobs, " << (study.combine == Combine::zip ? "zip" : "product") << " of "
+            << plan.axes().size() << " axes\n";
+  for (const auto& axis : plan.axes()) {
+    std::cout << "  axis " << axis.name << ": " << axis.values.size() << " values from "
+              << format_value(axis.values.front()) << " to " << format_value(axis.values.back())
+              << "\n";
+  }
+  const auto& s = study.integrator;
+  std::cout << "  integrator " << method_name(s.method) << " (" << linear_solver_name(s.linear_solver)
+            << "), rtol " << s.rtol << ", atol " << s.atol << ", t_end " << s.t_end
+            << " s, sample_dt " << s.sample_dt << " s\n";
+  if (study.threshold) {
+    std::cout << "  threshold on " << study.threshold->parameter << " in ["
+              << study.threshold->lower << ", " << study.threshold->upper << "]\n";
+  }
+  std::cout << "  output " << output << "\n";
+  ParameterResolver resolver(study, model);
+  const std::uint64_t shown = std::min<std::uint64_t>(plan.job_count(), 5);
+  for (std::uint64_t job = 0; job < shown; ++job) {
+    std::cout << "  job " << job << ":";
+    try {
+      const auto values = resolver.resolve(plan.axis_values(job));
+      for (std::size_t p = 0; p < values.size(); ++p) {
+        std::cout << " " << model.parameters[p].name << "=" << format_value(values[p]);
+      }
+    } catch (const Error& e) {
+      std::cout << " invalid: " << e.what();
+    }
+    std::cout << "\n";
+  }
+  if (plan.job_count() > shown) std::cout << "  ...\n";
+}
+
+void print_models(const ModelRegistry& registry) {
+  for (const auto& name : registry.names()) {
+    const ModelInfo& m = registry.find(name);
+    std::cout << m.name << ": " << m.summary << "\n  parameters:\n";
+    for (const auto& p : m.parameters) {
+      std::cout << "    " << std::left << std::setw(14) << p.name << " = " << std::setw(12)
+                << format_value(p.default_value) << " [" << p.unit << "]";
+      if (std::isfinite(p.lower) || std::isfinite(p.upper)) {
+        std::cout << " in [" << format_value(p.lower) << ", " << format_value(p.upper) << "]";
+      }
+      std::cout << "  " << p.doc << "\n";
+    }
+    std::cout << "  observables:\n";
+    for (const auto& q : m.observables) {
+      std::cout << "    " << std::left << std::setw(22) << q.name << " [" << q.unit << "]  "
+                << q.doc << "\n";
+    }
+    if (!m.series.empty()) {
+      std::cout << "  series:\n";
+      for (const auto& q : m.series) {
+        std::cout << "    " << std::left << std::setw(22) << q.name << " [" << q.unit << "] x"
+                  << q.width << "  " << q.doc << "\n";
+      }
+    }
+    std::cout << "  default integrator: " << method_name(m.integrator.method) << ", rtol "
+              << m.integrator.rtol << ", t_end " << m.integrator.t_end << " s\n\n";
+  }
+}
+
+struct RunOptions {
+  std::string study_path;
+  std::string output;
+  int threads = 0;
+  bool dry_run = false;
+  bool progress = false;
+  bool quiet = false;
+};
+
+int run_study(const RunOptions& o, const ModelRegistry& registry, const std::string& command) {
+  const Study study = parse_study(o.study_path, registry);
+  const ModelInfo& model = registry.find(study.model);
+  const Plan plan(study, model);
+  const std::string output = o.output.empty() ? study.output : o.output;
+  if (o.dry_run) {
+    print_plan(study, model, plan, output);
+    return exit_ok;
+  }
+  const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
+  const bool progress = !o.quiet && (o.progress || isatty(STDERR_FILENO));
+
+  const auto parent = std::filesystem::path(output).parent_path();
+  if (!parent.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(parent, ec);
+    if (ec) throw StoreError("cannot create the directory " + parent.string() + ": " + ec.message());
+  }
+  RunProvenance provenance;
+  provenance.host = host_name();
+  if (const char* user = std::getenv("USER")) provenance.user = user;
+  provenance.started = utc_now();
+  provenance.threads = threads;
+  provenance.command_line = command;
+
+  ResultWriter writer(output, study, model, plan);
+  SweepOptions sweep_options;
+  sweep_options.threads = threads;
+  sweep_options.progress = progress;
+  const SweepSummary summary = run_sweep(study, model, plan, writer, sweep_options);
+  if (!o.quiet) {
+    std::fprintf(stderr,
+                 "oddsweep: %llu jobs in %.3f s on %d threads: %llu ok, %llu failed; "
+                 "solver: %ld steps, %ld rhs, %ld Jacobians, %ld error-test failures; "
+                 "writing %.3f s\n",
+                 static_cast<unsigned long long>(summary.jobs), summary.seconds, threads,
+                 static_cast<unsigned long long>(summary.ok),
+                 static_cast<unsigned long long>(summary.failed), summary.totals.steps,
+                 summary.totals.rhs_evaluations, summary.totals.jacobian_evaluations,
+                 summary.totals.error_test_failures, summary.write_seconds);
+  }
+  if (study.threshold) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const ThresholdResult threshold = locate_threshold(study, model, plan, threads);
+    writer.write_threshold(threshold);
+    if (!o.quiet) {
+      const double secs =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      for (const auto& p : threshold.points) {
+        if (p.found) {
+          std::fprintf(stderr, "oddsweep: threshold %s = %.12g (%s, %d evaluations%s)\n",
+                       threshold.spec.parameter.c_str(), p.value, threshold.algorithm.c_str(),
+                       p.evaluations, p.hopf ? ", Hopf" : "");
+        } else {
+          std::fprintf(stderr, "oddsweep: threshold not found: %s\n", p.message.c_str());
+        }
+      }
+      std::fprintf(stderr, "oddsweep: threshold search %.3f s\n", secs);
+    }
+  }
+  provenance.finished = utc_now();
+  writer.write_provenance(provenance);
+  writer.commit();
+  if (!o.quiet) std::fprintf(stderr, "oddsweep: wrote %s\n", output.c_str());
+  return summary.failed == 0 ? exit_ok : exit_jobs_failed;
+}
+
+}  // namespace
+
+int run_cli(int argc, char** argv, const ModelRegistry& registry) {
+  CLI::App app{"oddsweep: parameter sweeps of odd active matter"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string(ODDSWEEP_VERSION) + " (" ODDSWEEP_GIT_COMMIT ")");
+
+  RunOptions run;
+  auto* run_cmd = app.add_subcommand("run", "run a study and write its HDF5 results");
+  run_cmd->add_option("study", run.study_path, "study file (YAML)")->required();
+  run_cmd->add_option("-o,--output", run.output, "results file (default: the study's output)");
+  run_cmd->add_option("--threads", run.threads, "threads (default: OMP_NUM_THREADS or all cores)")
+      ->check(CLI::PositiveNumber);
+  run_cmd->add_flag("--dry-run", run.dry_run, "print the expanded plan and write nothing");
+  run_cmd->add_flag("--progress", run.progress, "show progress even when stderr is not a terminal");
+  run_cmd->add_flag("--quiet", run.quiet, "print nothing but errors");
+
+  std::string validate_path;
+  auto* validate_cmd = app.add_subcommand("validate", "check a study file and report problems");
+  validate_cmd->add_option("study", validate_path, "study file (YAML)")->required();
+
+  auto* models_cmd = app.add_subcommand("models", "list the models with their parameters");
+
+  std::string info_path;
+  auto* info_cmd = app.add_subcommand("info", "summarise a results file");
+  info_cmd->add_option("results", info_path, "results file (HDF5)")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? exit_ok : exit_invalid;
+  }
+
+  std::string command;
+  for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
+
+  try {
+    if (*run_cmd) return run_study(run, registry, command);
+    if (*validate_cmd) {
+      const Study study = parse_study(validate_path, registry);
+      const Plan plan(study, registry.find(study.model));
+      std::cout << validate_path << ": ok: study " << study.name << ", model " << study.model
+                << ", " << plan.job_count() << " jobs\n";
+      return exit_ok;
+    }
+    if (*models_cmd) {
+      print_models(registry);
+      return exit_ok;
+    }
+    if (*info_cmd) {
+      std::cout << summarize_results(info_path);
+      return exit_ok;
+    }
+  } catch (const StudyError& e) {
+    std::cerr << "oddsweep: " << e.what() << "\n(fix the study file; nothing was written)\n";
+    return exit_invalid;
+  } catch (const ModelError& e) {
+    std::cerr << "oddsweep: " << e.what() << "\n(see `oddsweep models`)\n";
+    return exit_invalid;
+  } catch (const StoreError& e) {
+    std::cerr << "oddsweep: " << e.what() << "\n";
+    return exit_io;
+  } catch (const std::exception& e) {
+    std::cerr << "oddsweep: internal error: " << e.what() << "\n";
+    return exit_internal;
+  }
+  return exit_invalid;
+}
+
+}  // namespace oddsweep

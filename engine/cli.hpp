@@ -1,0 +1,23 @@
+// The `oddsweep` command line (CLI11). Subcommands: run, validate, models, info.
+//
+// Exit codes (documented in README.md):
+//   0  every job ok            1  some jobs failed (file written, status per job)
+//   2  invalid study or usage  3  I/O failure (results file cannot be written or read)
+//   4  internal error
+#pragma once
+
+#include "registry.hpp"
+
+namespace oddsweep {
+
+enum ExitCode : int {
+  exit_ok = 0,
+  exit_jobs_failed = 1,
+  exit_invalid = 2,
+  exit_io = 3,
+  exit_internal = 4,
+};
+
+int run_cli(int argc, char** argv, const ModelRegistry& registry);
+
+}  // namespace oddsweep

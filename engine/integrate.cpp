@@ -1,0 +1,507 @@
+// Integrators over SUNDIALS 6.4: CVODE (BDF + Newton with a dense or KLU-sparse direct
+// solver, or Adams + fixed point) and ARKODE ERKStep (Dormand-Prince 5(4)).
+//
+// One Integrator belongs to one thread. Its SUNDIALS objects are built for the first model it
+// runs and reinitialised (CVodeReInit / ERKStepReInit) for every later run with the same state
+// size and solver kind, so a sweep allocates once per thread, not once per job.
+//
+// The run loop visits the union of the sample grid {k sample_dt} and, when recording, the
+// record grid {k record_dt}; times are computed as k * dt (never accumulated) so the grids are
+// exactly the same for every job and thread. CVODE/ARKODE interpolate to each output time
+// from their own steps (CV_NORMAL with a stop time at t_end), so sampling does not shorten the
+// steps.
+//
+// Known traps of these versions handled here: the stop time survives CVodeReInit in 6.4.1 and
+// must be set again after every ReInit; the default of 500 steps per call is far too few for
+// long transients, so the per-call limit is the study's whole budget and the total is checked
+// after every call.
+#include "integrate.hpp"
+
+#include "error.hpp"
+
+#include <arkode/arkode_erkstep.h>
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunlinsol/sunlinsol_klu.h>
+#include <sunmatrix/sunmatrix_dense.h>
+#include <sunmatrix/sunmatrix_sparse.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <optional>
+
+namespace oddsweep {
+
+const char* status_name(JobStatus status) {
+  switch (status) {
+    case JobStatus::not_run: return "not_run";
+    case JobStatus::ok: return "ok";
+    case JobStatus::solver_failure: return "solver_failure";
+    case JobStatus::too_many_steps: return "too_many_steps";
+    case JobStatus::non_finite: return "non_finite";
+    case JobStatus::invalid_parameters: return "invalid_parameters";
+    case JobStatus::model_failure: return "model_failure";
+  }
+  return "unknown";
+}
+
+std::vector<std::pair<std::int32_t, std::string>> status_table() {
+  std::vector<std::pair<std::int32_t, std::string>> table;
+  for (auto s : {JobStatus::not_run, JobStatus::ok, JobStatus::solver_failure,
+                 JobStatus::too_many_steps, JobStatus::non_finite, JobStatus::invalid_parameters,
+                 JobStatus::model_failure}) {
+    table.emplace_back(static_cast<std::int32_t>(s), status_name(s));
+  }
+  return table;
+}
+
+const char* method_name(Method method) {
+  switch (method) {
+    case Method::cvode_bdf: return "cvode_bdf";
+    case Method::cvode_adams: return "cvode_adams";
+    case Method::arkode_erk: return "arkode_erk";
+  }
+  return "unknown";
+}
+
+const char* linear_solver_name(LinearSolver solver) {
+  switch (solver) {
+    case LinearSolver::automatic: return "automatic";
+    case LinearSolver::dense: return "dense";
+    case LinearSolver::sparse: return "sparse";
+  }
+  return "unknown";
+}
+
+namespace {
+
+/// Below this size the dense LU beats KLU's bookkeeping (measured on the ring models).
+constexpr std::size_t kSparseFromSize = 64;
+
+// ---- RAII owners of SUNDIALS handles -------------------------------------------------------
+struct ContextDeleter {
+  void operator()(SUNContext ctx) const { SUNContext_Free(&ctx); }
+};
+struct VectorDeleter {
+  void operator()(N_Vector v) const { N_VDestroy(v); }
+};
+struct MatrixDeleter {
+  void operator()(SUNMatrix m) const { SUNMatDestroy(m); }
+};
+struct LinearSolverDeleter {
+  void operator()(SUNLinearSolver s) const { SUNLinSolFree(s); }
+};
+struct NonlinearSolverDeleter {
+  void operator()(SUNNonlinearSolver s) const { SUNNonlinSolFree(s); }
+};
+struct CvodeDeleter {
+  void operator()(void* mem) const { CVodeFree(&mem); }
+};
+struct ErkDeleter {
+  void operator()(void* mem) const { ERKStepFree(&mem); }
+};
+using Context = std::unique_ptr<std::remove_pointer_t<SUNContext>, ContextDeleter>;
+using Vector = std::unique_ptr<std::remove_pointer_t<N_Vector>, VectorDeleter>;
+using Matrix = std::unique_ptr<std::remove_pointer_t<SUNMatrix>, MatrixDeleter>;
+using LinSolver = std::unique_ptr<std::remove_pointer_t<SUNLinearSolver>, LinearSolverDeleter>;
+using NonlinSolver =
+    std::unique_ptr<std::remove_pointer_t<SUNNonlinearSolver>, NonlinearSolverDeleter>;
+using CvodeMemory = std::unique_ptr<void, CvodeDeleter>;
+using ErkMemory = std::unique_ptr<void, ErkDeleter>;
+
+enum class JacobianKind { none, dense_analytic, dense_from_sparse, sparse };
+
+bool all_finite(std::span<const double> v) {
+  return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+}
+
+}  // namespace
+
+struct Integrator::Impl {
+  IntegratorSettings settings;
+  Context context;
+
+  // The solver set-up the current memory was built for.
+  std::size_t size = 0;
+  std::size_t roots = 0;
+  JacobianKind jacobian = JacobianKind::none;
+  std::size_t nonzeros = 0;
+  Vector state;
+  Matrix matrix;
+  LinSolver linear_solver;
+  NonlinSolver nonlinear_solver;
+  CvodeMemory cvode;
+  ErkMemory erk;
+
+  // The run in progress (read by the C callbacks through user data).
+  const Model* model = nullptr;
+  std::optional<SparsityPattern> pattern;
+  std::vector<double> sparse_values;
+  std::string callback_error;  ///< exception text from the model inside a callback
+  std::string solver_message;  ///< last message of SUNDIALS' error handler
+
+  explicit Impl(const IntegratorSettings& s) : settings(s) {
+    SUNContext ctx = nullptr;
+    if (SUNContext_Create(nullptr, &ctx) != 0) throw IntegrationError("SUNContext_Create failed");
+    context.reset(ctx);
+  }
+
+  // ---- callbacks ---------------------------------------------------------------------------
+  static int rhs(double t, N_Vector y, N_Vector ydot, void* user) {
+    auto* self = static_cast<Impl*>(user);
+    try {
+      const std::size_t n = self->size;
+      self->model->rhs(t, {N_VGetArrayPointer(y), n}, {N_VGetArrayPointer(ydot), n});
+      return 0;
+    } catch (const std::exception& e) {
+      self->callback_error = e.what();
+      return -1;
+    }
+  }
+
+  static int roots_fn(double t, N_Vector y, double* g, void* user) {
+    auto* self = static_cast<Impl*>(user);
+    try {
+      self->model->events(t, {N_VGetArrayPointer(y), self->size}, {g, self->roots});
+      return 0;
+    } catch (const std::exception& e) {
+      self->callback_error = e.what();
+      return -1;
+    }
+  }
+
+  static int jacobian_fn(double t, N_Vector y, N_Vector, SUNMatrix jac, void* user, N_Vector,
+                         N_Vector, N_Vector) {
+    auto* self = static_cast<Impl*>(user);
+    try {
+      const std::size_t n = self->size;
+      std::span<const double> ys{N_VGetArrayPointer(y), n};
+      const auto ni = static_cast<Eigen::Index>(n);
+      switch (self->jacobian) {
+        case JacobianKind::dense_analytic: {
+          Eigen::Map<Eigen::MatrixXd> J(SM_DATA_D(jac), ni, ni);
+          self->model->dense_jacobian(t, ys, J);
+          break;
+        }
+        case JacobianKind::dense_from_sparse: {
+          self->model->sparse_jacobian(t, ys, self->sparse_values);
+          Eigen::Map<Eigen::MatrixXd> J(SM_DATA_D(jac), ni, ni);
+          J.setZero();
+          const auto& p = *self->pattern;
+          for (std::size_t c = 0; c < n; ++c) {
+            for (auto k = p.col_start[c]; k < p.col_start[c + 1]; ++k) {
+              J(p.row_index[static_cast<std::size_t>(k)], static_cast<Eigen::Index>(c)) =
+                  self->sparse_values[static_cast<std::size_t>(k)];
+            }
+          }
+          break;
+        }
+        case JacobianKind::sparse: {
+          const auto& p = *self->pattern;
+          std::copy(p.col_start.begin(), p.col_start.end(), SM_INDEXPTRS_S(jac));
+          std::copy(p.row_index.begin(), p.row_index.end(), SM_INDEXVALS_S(jac));
+          self->model->sparse_jacobian(t, ys, {SM_DATA_S(jac), p.nonzeros()});
+          break;
+        }
+        case JacobianKind::none: return -1;
+      }
+      return 0;
+    } catch (const std::exception& e) {
+      self->callback_error = e.what();
+      return -1;
+    }
+  }
+
+  static void error_handler(int, const char* module, const char* function, char* msg,
+                            void* user) {
+    static_cast<Impl*>(user)->solver_message =
+        std::string(module) + "::" + function + ": " + msg;
+  }
+
+  // ---- set-up ------------------------------------------------------------------------------
+  JacobianKind choose_jacobian(const Model& m, std::size_t n) {
+    pattern = m.sparsity();
+    if (settings.method != Method::cvode_bdf) return JacobianKind::none;
+    const bool want_sparse =
+        settings.linear_solver == LinearSolver::sparse ||
+        (settings.linear_solver == LinearSolver::automatic && n >= kSparseFromSize);
+    if (pattern && want_sparse) return JacobianKind::sparse;
+    if (settings.linear_solver == LinearSolver::sparse) {
+      throw IntegrationError("linear_solver: sparse requested but the model has no sparse "
+                             "Jacobian (use dense or automatic)");
+    }
+    if (m.has_dense_jacobian()) return JacobianKind::dense_analytic;
+    if (pattern) return JacobianKind::dense_from_sparse;
+    return JacobianKind::none;
+  }
+
+  void check(int flag, const char* what) const {
+    if (flag < 0) {
+      throw IntegrationError(std::string(what) + " failed (flag " + std::to_string(flag) +
+                             (solver_message.empty() ? "" : ": " + solver_message) + ")");
+    }
+  }
+
+  /// Builds or reinitialises the solver for `m`, with y(0) already in `state`.
+  void prepare(const Model& m, std::size_t n, std::size_t nroots, std::span<const int> dirs) {
+    const JacobianKind kind = choose_jacobian(m, n);
+    const std::size_t nnz = pattern ? pattern->nonzeros() : 0;
+    if (pattern) sparse_values.resize(nnz);
+    const bool reuse = (cvode || erk) && n == size && kind == jacobian &&
+                       (kind != JacobianKind::sparse || nnz == nonzeros);
+    jacobian = kind;
+    nonzeros = nnz;
+    if (settings.method == Method::arkode_erk) {
+      if (reuse) {
+        check(ERKStepReInit(erk.get(), rhs, 0.0, state.get()), "ERKStepReInit");
+      } else {
+        build_erk();
+      }
+      check(ERKStepSetStopTime(erk.get(), settings.t_end), "ERKStepSetStopTime");
+      check(ERKStepRootInit(erk.get(), static_cast<int>(nroots), nroots ? roots_fn : nullptr),
+            "ERKStepRootInit");
+      if (nroots) {
+        check(ERKStepSetRootDirection(erk.get(), const_cast<int*>(dirs.data())),
+              "ERKStepSetRootDirection");
+      }
+    } else {
+      if (reuse) {
+        check(CVodeReInit(cvode.get(), 0.0, state.get()), "CVodeReInit");
+      } else {
+        build_cvode(n);
+      }
+      check(CVodeSetStopTime(cvode.get(), settings.t_end), "CVodeSetStopTime");
+      check(CVodeRootInit(cvode.get(), static_cast<int>(nroots), nroots ? roots_fn : nullptr),
+            "CVodeRootInit");
+      if (nroots) {
+        check(CVodeSetRootDirection(cvode.get(), const_cast<int*>(dirs.data())),
+              "CVodeSetRootDirection");
+      }
+    }
+    roots = nroots;
+  }
+
+  void build_erk() {
+    erk.reset(ERKStepCreate(rhs, 0.0, state.get(), context.get()));
+    if (!erk) throw IntegrationError("ERKStepCreate failed");
+    check(ERKStepSetErrHandlerFn(erk.get(), error_handler, this), "ERKStepSetErrHandlerFn");
+    check(ERKStepSetUserData(erk.get(), this), "ERKStepSetUserData");
+    check(ERKStepSStolerances(erk.get(), settings.rtol, settings.atol), "ERKStepSStolerances");
+    check(ERKStepSetMaxNumSteps(erk.get(), settings.max_steps), "ERKStepSetMaxNumSteps");
+    check(ERKStepSetTableNum(erk.get(), ARKODE_DORMAND_PRINCE_7_4_5), "ERKStepSetTableNum");
+  }
+
+  void build_cvode(std::size_t n) {
+    cvode.reset();
+    linear_solver.reset();
+    nonlinear_solver.reset();
+    matrix.reset();
+    const int lmm = settings.method == Method::cvode_adams ? CV_ADAMS : CV_BDF;
+    cvode.reset(CVodeCreate(lmm, context.get()));
+    if (!cvode) throw IntegrationError("CVodeCreate failed");
+    void* mem = cvode.get();
+    check(CVodeSetErrHandlerFn(mem, error_handler, this), "CVodeSetErrHandlerFn");
+    check(CVodeInit(mem, rhs, 0.0, state.get()), "CVodeInit");
+    check(CVodeSetUserData(mem, this), "CVodeSetUserData");
+    check(CVodeSStolerances(mem, settings.rtol, settings.atol), "CVodeSStolerances");
+    check(CVodeSetMaxNumSteps(mem, settings.max_steps), "CVodeSetMaxNumSteps");
+    const auto sn = static_cast<sunindextype>(n);
+    if (settings.method == Method::cvode_adams) {
+      nonlinear_solver.reset(SUNNonlinSol_FixedPoint(state.get(), 0, context.get()));
+      if (!nonlinear_solver) throw IntegrationError("SUNNonlinSol_FixedPoint failed");
+      check(CVodeSetNonlinearSolver(mem, nonlinear_solver.get()), "CVodeSetNonlinearSolver");
+      return;
+    }
+    if (jacobian == JacobianKind::sparse) {
+      matrix.reset(SUNSparseMatrix(sn, sn, static_cast<sunindextype>(nonzeros), CSC_MAT,
+                                   context.get()));
+      if (!matrix) throw IntegrationError("SUNSparseMatrix failed");
+      linear_solver.reset(SUNLinSol_KLU(state.get(), matrix.get(), context.get()));
+    } else {
+      matrix.reset(SUNDenseMatrix(sn, sn, context.get()));
+      if (!matrix) throw IntegrationError("SUNDenseMatrix failed");
+      linear_solver.reset(SUNLinSol_Dense(state.get(), matrix.get(), context.get()));
+    }
+    if (!linear_solver) throw IntegrationError("linear solver creation failed");
+    check(CVodeSetLinearSolver(mem, linear_solver.get(), matrix.get()), "CVodeSetLinearSolver");
+    if (jacobian != JacobianKind::none) check(CVodeSetJacFn(mem, jacobian_fn), "CVodeSetJacFn");
+  }
+
+  // ---- one run -----------------------------------------------------------------------------
+  /// Advances to tout; returns the SUNDIALS flag and the time reached.
+  int advance(double tout, double& t) {
+    if (erk) return ERKStepEvolve(erk.get(), tout, state.get(), &t, ARK_NORMAL);
+    return CVode(cvode.get(), tout, state.get(), &t, CV_NORMAL);
+  }
+
+  long steps_taken() const {
+    long steps = 0;
+    if (erk) ERKStepGetNumSteps(erk.get(), &steps);
+    else CVodeGetNumSteps(cvode.get(), &steps);
+    return steps;
+  }
+
+  void roots_found(std::vector<int>& found) const {
+    if (erk) ERKStepGetRootInfo(erk.get(), found.data());
+    else CVodeGetRootInfo(cvode.get(), found.data());
+  }
+
+  SolverStats statistics() const {
+    SolverStats s;
+    if (erk) {
+      long explicit_evals = 0;
+      long implicit_evals = 0;
+      ERKStepGetNumSteps(erk.get(), &s.steps);
+      ERKStepGetNumRhsEvals(erk.get(), &explicit_evals);
+      ERKStepGetNumErrTestFails(erk.get(), &s.error_test_failures);
+      ERKStepGetNumGEvals(erk.get(), &s.root_evaluations);
+      s.rhs_evaluations = explicit_evals + implicit_evals;
+      return s;
+    }
+    void* mem = cvode.get();
+    CVodeGetNumSteps(mem, &s.steps);
+    CVodeGetNumRhsEvals(mem, &s.rhs_evaluations);
+    CVodeGetNumErrTestFails(mem, &s.error_test_failures);
+    CVodeGetNumNonlinSolvConvFails(mem, &s.nonlinear_failures);
+    CVodeGetNumGEvals(mem, &s.root_evaluations);
+    if (linear_solver) {
+      CVodeGetNumJacEvals(mem, &s.jacobian_evaluations);
+      CVodeGetNumLinSolvSetups(mem, &s.linear_setups);
+    }
+    return s;
+  }
+};
+
+Integrator::Integrator(const IntegratorSettings& settings)
+    : impl_(std::make_unique<Impl>(settings)) {}
+Integrator::~Integrator() = default;
+const IntegratorSettings& Integrator::settings() const { return impl_->settings; }
+
+RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record_series) {
+  Impl& d = *impl_;
+  const IntegratorSettings& s = d.settings;
+  RunResult result;
+  result.observables.assign(info.observables.size(), std::numeric_limits<double>::quiet_NaN());
+  d.model = &model;
+  d.callback_error.clear();
+  d.solver_message.clear();
+
+  auto fail = [&](JobStatus status, std::string message, double t) {
+    result.status = status;
+    result.message = std::move(message);
+    result.t_final = t;
+    std::fill(result.observables.begin(), result.observables.end(),
+              std::numeric_limits<double>::quiet_NaN());
+    return result;
+  };
+
+  std::size_t n = 0;
+  std::unique_ptr<Observer> observer;
+  std::vector<int> directions;
+  std::size_t series_width = 0;
+  for (const auto& q : info.series) series_width += q.width;
+  try {
+    n = model.state_size();
+    if (!d.state || static_cast<std::size_t>(N_VGetLength(d.state.get())) != n) {
+      d.state.reset(N_VNew_Serial(static_cast<sunindextype>(n), d.context.get()));
+      if (!d.state) return fail(JobStatus::solver_failure, "N_VNew_Serial failed", 0.0);
+      d.cvode.reset();
+      d.erk.reset();
+    }
+    d.size = n;
+    std::span<double> y{N_VGetArrayPointer(d.state.get()), n};
+    model.initial_state(y);
+    if (!all_finite(y)) return fail(JobStatus::non_finite, "initial state is not finite", 0.0);
+    for (const auto& e : info.events) directions.push_back(e.direction);
+    d.prepare(model, n, info.events.size(), directions);
+    observer = model.observer();
+  } catch (const IntegrationError& e) {
+    return fail(JobStatus::solver_failure, e.what(), 0.0);
+  } catch (const std::exception& e) {
+    return fail(JobStatus::model_failure, e.what(), 0.0);
+  }
+
+  std::span<const double> y{N_VGetArrayPointer(d.state.get()), n};
+  std::vector<double> series_row(series_width);
+  std::vector<int> found(info.events.size());
+  long sample_k = 0;
+  long record_k = 0;
+  const bool recording = record_series && series_width > 0;
+  double t = 0.0;
+  bool window_open = true;
+
+  try {
+    // Visits time t: hands the state to the observer and recorder if t is on their grids.
+    auto visit = [&](double time, bool on_sample, bool on_record) {
+      if (on_sample) window_open = observer->sample(time, y);
+      if (on_record) {
+        model.series(time, y, series_row);
+        result.series.insert(result.series.end(), series_row.begin(), series_row.end());
+        result.series_times.push_back(time);
+      }
+    };
+    visit(0.0, true, recording);
+    ++sample_k;
+    ++record_k;
+    while (window_open && t < s.t_end) {
+      const double next_sample = std::min(static_cast<double>(sample_k) * s.sample_dt, s.t_end);
+      const double next_record = recording
+                                     ? std::min(static_cast<double>(record_k) * s.record_dt, s.t_end)
+                                     : kInfinity;
+      const double tout = std::min(next_sample, next_record);
+      const int flag = d.advance(tout, t);
+      if (flag < 0) {
+        if (!d.callback_error.empty()) {
+          return fail(JobStatus::model_failure, d.callback_error, t);
+        }
+        const bool budget = flag == CV_TOO_MUCH_WORK;
+        return fail(budget ? JobStatus::too_many_steps : JobStatus::solver_failure,
+                    (budget ? "max_steps (" + std::to_string(s.max_steps) + ") reached at t = " +
+                                  std::to_string(t) + " s; raise integrator.max_steps"
+                            : "integration failed at t = " + std::to_string(t) + " s: " +
+                                  d.solver_message),
+                    t);
+      }
+      if (!all_finite(y)) {
+        return fail(JobStatus::non_finite,
+                    "state became non-finite at t = " + std::to_string(t) + " s", t);
+      }
+      if (d.steps_taken() > s.max_steps) {
+        return fail(JobStatus::too_many_steps,
+                    "max_steps (" + std::to_string(s.max_steps) + ") reached at t = " +
+                        std::to_string(t) + " s; raise integrator.max_steps",
+                    t);
+      }
+      if (flag == CV_ROOT_RETURN) {  // ARK_ROOT_RETURN has the same value
+        d.roots_found(found);
+        bool terminal = false;
+        for (std::size_t k = 0; k < found.size(); ++k) {
+          if (found[k] == 0) continue;
+          observer->event(k, t, y);
+          terminal = terminal || info.events[k].terminal;
+        }
+        if (terminal) break;
+        continue;  // the same output time is still ahead
+      }
+      const bool on_sample = t == next_sample;
+      const bool on_record = recording && t == next_record;
+      visit(t, on_sample, on_record);
+      if (on_sample) ++sample_k;
+      if (on_record) ++record_k;
+    }
+    result.t_final = t;
+    result.stats = d.statistics();
+    observer->finish(result.observables);
+  } catch (const std::exception& e) {
+    return fail(JobStatus::model_failure, e.what(), t);
+  }
+  result.status = JobStatus::ok;
+  return result;
+}
+
+}  // namespace oddsweep

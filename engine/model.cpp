@@ -1,0 +1,39 @@
+#include "model.hpp"
+
+#include "error.hpp"
+
+namespace oddsweep {
+
+ParameterValues::ParameterValues(const std::vector<ParameterSpec>& specs,
+                                 std::vector<double> values)
+    : specs_(&specs), values_(std::move(values)) {
+  if (values_.size() != specs_->size()) {
+    throw ModelError("parameter values: got " + std::to_string(values_.size()) +
+                     " values for a table of " + std::to_string(specs_->size()));
+  }
+}
+
+double ParameterValues::operator()(std::string_view name) const {
+  for (std::size_t i = 0; i < specs_->size(); ++i) {
+    if ((*specs_)[i].name == name) return values_[i];
+  }
+  throw ModelError("no parameter named '" + std::string(name) + "' in the model's table");
+}
+
+void Model::dense_jacobian(double, std::span<const double>, Eigen::Ref<Eigen::MatrixXd>) const {
+  throw ModelError("this model has no dense Jacobian");
+}
+
+void Model::sparse_jacobian(double, std::span<const double>, std::span<double>) const {
+  throw ModelError("this model has no sparse Jacobian");
+}
+
+void Model::events(double, std::span<const double>, std::span<double> g) const {
+  if (!g.empty()) throw ModelError("this model declares events but does not compute them");
+}
+
+void Model::series(double, std::span<const double>, std::span<double> values) const {
+  if (!values.empty()) throw ModelError("this model declares series but does not compute them");
+}
+
+}  // namespace oddsweep

@@ -1,0 +1,171 @@
+// The seam between the engine and the physics: what a model declares and what it computes.
+//
+// A model is a plain C++ class in studies/. It holds its parameters and its equations, and
+// nothing else: it never sees YAML, HDF5, NLopt, threads or the command line. The engine
+// (integrators, scheduler, store, searches) drives it only through this interface:
+//
+//     y' = rhs(t, y),  y(0) = initial_state,                 t in [0, t_end]
+//     J  = d rhs / d y  (optional; dense or sparse with a fixed pattern)
+//     g_k(t, y) = 0     (optional events; terminal ones end the run)
+//
+// Observables are computed online by an Observer the model hands out for each run: it sees
+// the state at every sample time and at every event and reduces it to scalars, so no
+// trajectory is stored unless a study asks for recorded series.
+#pragma once
+
+#include <Eigen/Dense>
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace oddsweep {
+
+inline constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+/// One entry of a model's parameter table: the single source of `oddsweep models`, the
+/// documentation, the validation of studies and the attributes of a results file.
+struct ParameterSpec {
+  std::string name;            ///< identifier used in study files, e.g. "kappa_a"
+  double default_value = 0.0;  ///< value used when a study does not set it
+  std::string unit;            ///< SI unit, "1" for dimensionless, e.g. "N m/rad"
+  double lower = -kInfinity;   ///< inclusive lower bound
+  double upper = kInfinity;    ///< inclusive upper bound
+  std::string doc;             ///< one-line meaning
+  bool integer = false;        ///< value must be an integer (counts, sizes, indices)
+};
+
+/// A scalar observable (one value per job) or a recorded time series (`width` columns per
+/// sample).
+struct QuantitySpec {
+  std::string name;
+  std::string unit;
+  std::string doc;
+  std::size_t width = 1;  ///< columns per sample; only meaningful for series
+};
+
+/// A root function g(t, y) = 0 the integrator locates to its own tolerance.
+struct EventSpec {
+  std::string name;
+  int direction = 0;      ///< +1: only g rising through 0, -1: only falling, 0: both
+  bool terminal = false;  ///< the run ends at this event
+  std::string doc;
+};
+
+enum class Method {
+  cvode_bdf,    ///< CVODE, variable-order BDF with Newton iteration (stiff)
+  cvode_adams,  ///< CVODE, Adams-Moulton with fixed-point iteration (non-stiff, smooth)
+  arkode_erk,   ///< ARKODE explicit Runge-Kutta (default table: order 4 ARK; small non-stiff)
+};
+
+enum class LinearSolver {
+  automatic,  ///< sparse (KLU) when the model has a sparse Jacobian and n >= 64, else dense
+  dense,
+  sparse,
+};
+
+/// How a run is integrated and sampled. Each model declares defaults; a study may override
+/// any field.
+struct IntegratorSettings {
+  Method method = Method::cvode_bdf;
+  LinearSolver linear_solver = LinearSolver::automatic;
+  double rtol = 1e-8;          ///< relative tolerance
+  double atol = 1e-10;         ///< absolute tolerance (same for every component)
+  double t_end = 10.0;         ///< end of the run, s (terminal events may end it earlier)
+  long max_steps = 1000000;    ///< total internal steps allowed for one run
+  double sample_dt = 0.01;     ///< observers see the state at t = k sample_dt, s
+  double record_dt = 0.01;     ///< recorded series are written at t = k record_dt, s
+};
+
+/// Compressed-sparse-column pattern of a Jacobian (the layout of SUNDIALS' CSC matrices):
+/// the non-zeros of column c are rows row_index[col_start[c] .. col_start[c+1]).
+struct SparsityPattern {
+  std::size_t size = 0;                 ///< n: the matrix is n x n
+  std::vector<std::int64_t> col_start;  ///< n + 1 entries
+  std::vector<std::int64_t> row_index;  ///< nnz entries, sorted within each column
+  std::size_t nonzeros() const { return row_index.size(); }
+};
+
+/// The Jacobian at a rest state, for linear stability. The engine computes its eigenvalues.
+struct Linearisation {
+  Eigen::MatrixXd jacobian;  ///< d rhs / d y at the rest state (n x n)
+  /// Columns span exact zero modes to exclude (rigid-body translations, rotations): an
+  /// eigenvalue whose eigenvector lies in their span is not a deformation mode.
+  Eigen::MatrixXd zero_modes;
+  /// Rows are linear functionals of the state that define the modes of interest (e.g. the
+  /// hinge angles of a lattice). A mode counts only when its normalised projection on them
+  /// exceeds `min_projection`. Empty: every mode counts.
+  Eigen::MatrixXd observed;
+  double min_projection = 0.0;
+};
+
+/// Online reduction of one run to the model's scalar observables.
+class Observer {
+ public:
+  virtual ~Observer() = default;
+  /// The state at sample time t (t = 0, sample_dt, 2 sample_dt, ..., and t_end).
+  /// Return false to end the run early: the observation window is over.
+  virtual bool sample(double t, std::span<const double> y) = 0;
+  /// An event located by the integrator (index into the model's event table).
+  virtual void event(std::size_t /*which*/, double /*t*/, std::span<const double> /*y*/) {}
+  /// Writes the observables in the order of the model's observable table; NaN where a value
+  /// is undefined for this run.
+  virtual void finish(std::span<double> values) = 0;
+};
+
+/// The values a model is built from, in the order of its parameter table.
+class ParameterValues {
+ public:
+  ParameterValues(const std::vector<ParameterSpec>& specs, std::vector<double> values);
+  /// The value of a named parameter; throws ModelError for a name not in the table.
+  double operator()(std::string_view name) const;
+  std::span<const double> values() const { return values_; }
+  const std::vector<ParameterSpec>& specs() const { return *specs_; }
+
+ private:
+  const std::vector<ParameterSpec>* specs_;
+  std::vector<double> values_;
+};
+
+/// One configured instance of a model: parameters fixed, equations ready. Cheap to build;
+/// the engine makes one per job. All methods are const and thread-compatible.
+class Model {
+ public:
+  virtual ~Model() = default;
+
+  virtual std::size_t state_size() const = 0;
+  virtual void initial_state(std::span<double> y) const = 0;
+  virtual void rhs(double t, std::span<const double> y, std::span<double> dydt) const = 0;
+
+  /// Dense Jacobian, column-major n x n, when has_dense_jacobian(). Otherwise the integrator
+  /// uses difference quotients.
+  virtual bool has_dense_jacobian() const { return false; }
+  virtual void dense_jacobian(double t, std::span<const double> y,
+                              Eigen::Ref<Eigen::MatrixXd> jac) const;
+
+  /// Sparse Jacobian: the pattern is fixed for the model instance; values in pattern order.
+  virtual std::optional<SparsityPattern> sparsity() const { return std::nullopt; }
+  virtual void sparse_jacobian(double t, std::span<const double> y,
+                               std::span<double> values) const;
+
+  /// Event functions g_k, in the order of the model's event table.
+  virtual void events(double t, std::span<const double> y, std::span<double> g) const;
+
+  /// Recorded series at time t, all series of the model's series table concatenated.
+  virtual void series(double t, std::span<const double> y, std::span<double> values) const;
+
+  /// A fresh observer for one run.
+  virtual std::unique_ptr<Observer> observer() const = 0;
+
+  /// Linearisation at the rest state, for the growth-rate criterion; nullopt if the model
+  /// has no rest state.
+  virtual std::optional<Linearisation> linearisation() const { return std::nullopt; }
+};
+
+}  // namespace oddsweep

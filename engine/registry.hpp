@@ -1,0 +1,48 @@
+// The string registry of models: name -> description, tables and factory. The executable
+// fills it once at start-up (studies/register.cpp); the engine only looks names up.
+#pragma once
+
+#include "model.hpp"
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace oddsweep {
+
+/// Everything the engine knows about a model before building one.
+struct ModelInfo {
+  std::string name;     ///< registered name, used as `model:` in study files
+  std::string summary;  ///< one line for `oddsweep models`
+  std::vector<ParameterSpec> parameters;
+  std::vector<QuantitySpec> observables;  ///< scalar observables, one value per job
+  std::vector<QuantitySpec> series;       ///< recordable time series
+  std::vector<EventSpec> events;
+  IntegratorSettings integrator;          ///< the model's default integrator settings
+  std::function<std::unique_ptr<Model>(const ParameterValues&)> create;
+
+  /// Index of a parameter in the table, or -1.
+  int parameter_index(const std::string& name) const;
+  /// Index of an observable in the table, or -1.
+  int observable_index(const std::string& name) const;
+  /// Parameter values from the defaults, for tests and tools.
+  std::vector<double> default_values() const;
+};
+
+class ModelRegistry {
+ public:
+  /// Adds a model; throws ModelError on a duplicate name or an inconsistent table
+  /// (duplicate parameter names, default out of bounds, missing factory).
+  void add(ModelInfo info);
+  /// Throws ModelError listing the registered names when `name` is unknown.
+  const ModelInfo& find(const std::string& name) const;
+  bool contains(const std::string& name) const { return models_.count(name) > 0; }
+  std::vector<std::string> names() const;
+
+ private:
+  std::map<std::string, ModelInfo> models_;
+};
+
+}  // namespace oddsweep

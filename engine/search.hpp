@@ -1,0 +1,67 @@
+// Outer loops over the model: linear stability (Eigen) and threshold location (NLopt).
+//
+// Threshold: the parameter p* in [lower, upper] where a criterion g(p) crosses zero.
+//   growth_rate: g(p) = largest real part of the eigenvalues of the model's Jacobian at its
+//                rest state, excluding the zero modes (and unobserved modes) it declares;
+//   observable:  g(p) = (simulated observable) - level, biased near a bifurcation by slow
+//                transients (the result says so).
+// A coarse parallel scan brackets the first sign change, then NLopt refines it in a well-posed
+// form: COBYLA on "minimise p subject to g(p) >= 0" (for a crossing from - to +), started from
+// the upper end of the bracket. When other axes are swept, a threshold is located at every
+// point of the remaining axes (a threshold curve), in parallel.
+#pragma once
+
+#include "integrate.hpp"
+#include "model.hpp"
+#include "plan.hpp"
+#include "registry.hpp"
+#include "study.hpp"
+
+#include <string>
+#include <vector>
+
+namespace oddsweep {
+
+/// The leading deformation mode of a linearisation.
+struct LeadingMode {
+  double growth_rate = 0;    ///< Re(lambda), 1/s
+  double frequency = 0;      ///< |Im(lambda)|, rad/s (0 for a real eigenvalue)
+  bool complex_pair = false; ///< a conjugate pair (a crossing of it is a Hopf bifurcation)
+  int excluded = 0;          ///< eigenvalues excluded as zero or unobserved modes
+};
+
+/// Eigen-decomposes the Jacobian and returns its leading mode after the exclusions.
+/// Throws SearchError when every mode is excluded.
+LeadingMode leading_mode(const Linearisation& linearisation);
+
+/// Threshold at one point of the remaining axes.
+struct ThresholdPoint {
+  std::vector<double> axis_values;  ///< values of the axes other than the searched parameter
+  bool found = false;
+  std::string message;              ///< why not found, or notes (e.g. roundoff_limited)
+  double value = 0;                 ///< p*
+  double criterion = 0;             ///< g(p*)
+  double bracket_lower = 0, bracket_upper = 0;  ///< final bracket around p*
+  int evaluations = 0;              ///< criterion evaluations in the refinement
+  std::string nlopt_result;         ///< NLopt's result code name
+  bool roundoff_limited = false;
+  // growth_rate criterion only
+  bool hopf = false;                ///< the crossing mode is a complex pair
+  double frequency = 0;             ///< rad/s at p*
+  double period = 0;                ///< 2 pi / frequency, s
+  double crossing_speed = 0;        ///< d Re(lambda) / dp at p*
+};
+
+struct ThresholdResult {
+  ThresholdSpec spec;
+  std::string algorithm;                 ///< e.g. "NLOPT_LN_COBYLA"
+  std::vector<Axis> curve_axes;          ///< the axes the curve runs over (may be empty)
+  std::vector<ThresholdPoint> points;    ///< row-major over curve_axes
+  std::string note;                      ///< caveats (observable criterion bias)
+};
+
+/// Locates the study's threshold (study.threshold must be set). Uses `threads` OpenMP threads.
+ThresholdResult locate_threshold(const Study& study, const ModelInfo& model, const Plan& plan,
+                                 int threads);
+
+}  // namespace oddsweep

@@ -1,0 +1,87 @@
+// A study file, parsed and validated into typed values. Schema: configs/README.md.
+//
+// parse_study() is strict: any problem (unknown key, wrong type, empty or reversed range,
+// unknown parameter, a swept parameter also fixed, a derived expression that does not parse
+// or names an unknown symbol, a non-finite number) raises StudyError with the message
+//     FILE:LINE:COLUMN: key.path: what is wrong (what to do)
+// before any job runs; nothing is written for an invalid study.
+#pragma once
+
+#include "model.hpp"
+#include "registry.hpp"
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace oddsweep {
+
+/// One sweep axis: a parameter and the values it takes, in file order.
+struct Axis {
+  std::string name;
+  std::vector<double> values;
+};
+
+/// A parameter computed from others by a muparser expression, e.g.
+/// kappa_a = "xi * Gamma * sqrt(kappa / I)". Symbols: every model parameter, every axis, every
+/// earlier derived parameter, and pseudo-parameters introduced by axes or `constants`.
+struct DerivedParameter {
+  std::string name;
+  std::string expression;
+};
+
+enum class Combine { product, zip };
+
+/// Which jobs record time series, and which series.
+struct RecordSpec {
+  std::vector<std::uint64_t> jobs;   ///< job indices whose series are stored
+  std::vector<std::string> series;   ///< names from the model's series table (empty: all)
+};
+
+enum class ThresholdCriterion { growth_rate, observable };
+
+/// `threshold:` block: where the criterion crosses zero along one parameter.
+struct ThresholdSpec {
+  std::string parameter;              ///< searched parameter (model parameter or axis name)
+  double lower = 0, upper = 0;        ///< bracket
+  ThresholdCriterion criterion = ThresholdCriterion::growth_rate;
+  std::string observable;             ///< for the observable criterion
+  double level = 0;                   ///< for the observable criterion: crossing level
+  double xtol = 1e-10;                ///< absolute tolerance on the parameter
+  int scan_points = 21;               ///< coarse parallel scan before refinement
+  int max_evaluations = 200;
+};
+
+/// A study as the engine runs it. Every name in it has been checked against the model.
+struct Study {
+  std::string path;         ///< file it came from (for messages)
+  std::string text;         ///< the file verbatim (stored in results)
+  std::string sha256;       ///< of `text`, hex
+  std::string name;         ///< `study:`
+  std::string model;        ///< `model:` (registered name)
+  std::string description;
+  /// Pseudo-parameters: named values usable in derived expressions and as axes but not
+  /// passed to the model (e.g. the drive ratio xi), from `constants:`.
+  std::vector<std::pair<std::string, double>> constants;
+  std::vector<std::pair<std::string, double>> parameters;  ///< fixed values, file order
+  std::vector<Axis> axes;                                   ///< file order
+  Combine combine = Combine::product;
+  std::vector<DerivedParameter> derived;                    ///< evaluation order
+  IntegratorSettings integrator;       ///< model defaults overridden by the study
+  std::vector<std::string> observables;  ///< stored observables (default: all of the model)
+  std::optional<RecordSpec> record;
+  std::optional<ThresholdSpec> threshold;
+  std::string output;                  ///< default results path, relative to the cwd
+};
+
+/// Reads and validates a study file against the registry. Throws StudyError.
+Study parse_study(const std::string& path, const ModelRegistry& registry);
+/// Same, from text (path used in messages only).
+Study parse_study_text(const std::string& text, const std::string& path,
+                       const ModelRegistry& registry);
+
+/// Lower-case hex SHA-256 of a byte string (FIPS 180-4).
+std::string sha256_hex(const std::string& bytes);
+
+}  // namespace oddsweep
