@@ -111,6 +111,5 @@ foreach(src IN LISTS TEST_SOURCES)
     ODDSWEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ODDSWEEP_BINARY="$<TARGET_FILE:oddsweep>")
   target_link_libraries(${name} PRIVATE oddsweep_engine oddsweep_studies GTest::gtest_main
                         OpenMP::OpenMP_CXX PkgConfig::HDF5)
-  add_dependencies(${name} oddsweep)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()

@@ -407,6 +407,11 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
   for (const auto& q : info.series) series_width += q.width;
   try {
     n = model.state_size();
+    if (n == 0) {  // a closed-form model (theory curves): evaluated, not integrated
+      model.observer()->finish(result.observables);
+      result.status = JobStatus::ok;
+      return result;
+    }
     if (!d.state || static_cast<std::size_t>(N_VGetLength(d.state.get())) != n) {
       d.state.reset(N_VNew_Serial(static_cast<sunindextype>(n), d.context.get()));
       if (!d.state) return fail(JobStatus::solver_failure, "N_VNew_Serial failed", 0.0);

@@ -139,6 +139,8 @@ class Model {
  public:
   virtual ~Model() = default;
 
+  /// Size of y. A model of size 0 has no dynamics (a closed-form theory curve): the engine
+  /// skips integration and calls its observer's finish() directly.
   virtual std::size_t state_size() const = 0;
   virtual void initial_state(std::span<double> y) const = 0;
   virtual void rhs(double t, std::span<const double> y, std::span<double> dydt) const = 0;

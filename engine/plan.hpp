@@ -17,6 +17,11 @@
 
 namespace oddsweep {
 
+/// Why `value` is not allowed for the parameter `spec`: "is not finite", "is outside the bounds
+/// [lo, hi]" or "is not an integer"; empty when it is allowed. The one check shared by study
+/// validation (fixed and swept values) and ParameterResolver::resolve (every job).
+std::string parameter_value_problem(const ParameterSpec& spec, double value);
+
 class Plan {
  public:
   Plan(const Study& study, const ModelInfo& model);

@@ -1,0 +1,381 @@
+// Integrator tests against exact solutions.
+//
+// Problem 1, harmonic oscillator: x'' = -w^2 x, x(0) = 1, x'(0) = 0, exact x = cos(w t).
+//   Event g = x with direction -1 (falling): roots at t_k = (pi/2 + 2 pi k)/w.
+// Problem 2, a ring of n unit masses joined by unit springs (x_i'' = x_{i-1} - 2 x_i + x_{i+1}),
+//   tridiagonal-periodic sparse Jacobian; its energy is conserved exactly by the flow.
+// Problem 3, blow-up: y' = y^2, y(0) = 1, exact y = 1/(1 - t) (infinite at t = 1).
+#include "error.hpp"
+#include "integrate.hpp"
+#include "registry.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace oddsweep {
+namespace {
+
+// ---- problem 1 -------------------------------------------------------------------------------
+class OscillatorObserver : public Observer {
+ public:
+  explicit OscillatorObserver(double w) : w_(w) {}
+  bool sample(double t, std::span<const double> y) override {
+    times_.push_back(t);
+    max_error_ = std::max(max_error_, std::abs(y[0] - std::cos(w_ * t)));
+    return true;
+  }
+  void event(std::size_t, double t, std::span<const double>) override { events_.push_back(t); }
+  void finish(std::span<double> values) override {
+    values[0] = max_error_;
+    values[1] = static_cast<double>(times_.size());
+    values[2] = events_.empty() ? std::nan("") : events_.front();
+    values[3] = static_cast<double>(events_.size());
+    values[4] = times_.empty() ? std::nan("") : times_.back();
+  }
+
+ private:
+  double w_;
+  double max_error_ = 0;
+  std::vector<double> times_;
+  std::vector<double> events_;
+};
+
+class Oscillator : public Model {
+ public:
+  explicit Oscillator(double w) : w_(w) {}
+  std::size_t state_size() const override { return 2; }
+  void initial_state(std::span<double> y) const override { y[0] = 1, y[1] = 0; }
+  void rhs(double, std::span<const double> y, std::span<double> f) const override {
+    f[0] = y[1];
+    f[1] = -w_ * w_ * y[0];
+  }
+  bool has_dense_jacobian() const override { return true; }
+  void dense_jacobian(double, std::span<const double>,
+                      Eigen::Ref<Eigen::MatrixXd> j) const override {
+    j << 0, 1, -w_ * w_, 0;
+  }
+  void events(double, std::span<const double> y, std::span<double> g) const override {
+    g[0] = y[0];
+  }
+  void series(double, std::span<const double> y, std::span<double> v) const override {
+    v[0] = y[0];
+    v[1] = y[1];
+  }
+  std::unique_ptr<Observer> observer() const override {
+    return std::make_unique<OscillatorObserver>(w_);
+  }
+
+ private:
+  double w_;
+};
+
+ModelInfo oscillator_info(bool terminal) {
+  ModelInfo info;
+  info.name = "oscillator";
+  info.parameters = {{"w", 2.0, "rad/s", 0, kInfinity, "angular frequency"}};
+  info.observables = {{"max_error", "1", "max |x - cos(w t)| over samples"},
+                      {"samples", "1", "number of samples seen"},
+                      {"first_event", "s", "time of the first event"},
+                      {"events", "1", "number of events"},
+                      {"last_sample", "s", "time of the last sample"}};
+  info.series = {{"state", "1", "x and x'", 2}};
+  info.events = {{"x_falls_through_zero", -1, terminal, ""}};
+  info.create = [](const ParameterValues& p) { return std::make_unique<Oscillator>(p("w")); };
+  return info;
+}
+
+IntegratorSettings settings(Method method, double t_end = 10.0) {
+  IntegratorSettings s;
+  s.method = method;
+  s.rtol = 1e-10;
+  s.atol = 1e-12;
+  s.t_end = t_end;
+  s.sample_dt = 0.1;
+  s.record_dt = 0.25;
+  return s;
+}
+
+class EveryMethod : public ::testing::TestWithParam<Method> {};
+
+TEST_P(EveryMethod, OscillatorMatchesCosineOnTheSampleGrid) {
+  const ModelInfo info = oscillator_info(false);
+  Oscillator model(2.0);
+  Integrator integrator(settings(GetParam()));
+  const RunResult r = integrator.run(model, info, false);
+  ASSERT_EQ(r.status, JobStatus::ok) << r.message;
+  EXPECT_LT(r.observables[0], 1e-7);
+  EXPECT_EQ(r.observables[1], 101);    // t = 0, 0.1, ..., 10
+  EXPECT_EQ(r.observables[4], 10.0);   // the last sample is t_end exactly
+  // falling zeros of cos(2 t) at t = pi/4 + k pi < 10: k = 0, 1, 2
+  EXPECT_EQ(r.observables[3], 3);
+  EXPECT_NEAR(r.observables[2], std::numbers::pi / 4, 1e-8);
+  EXPECT_GT(r.stats.steps, 0);
+  EXPECT_GT(r.stats.rhs_evaluations, r.stats.steps);
+}
+
+TEST_P(EveryMethod, TerminalEventEndsTheRunAtTheRootNotTheOutputGrid) {
+  const ModelInfo info = oscillator_info(true);
+  Oscillator model(2.0);
+  Integrator integrator(settings(GetParam()));
+  const RunResult r = integrator.run(model, info, false);
+  ASSERT_EQ(r.status, JobStatus::ok) << r.message;
+  EXPECT_EQ(r.observables[3], 1);
+  EXPECT_NEAR(r.t_final, std::numbers::pi / 4, 1e-8);
+  EXPECT_EQ(r.observables[1], 8);  // samples t = 0 .. 0.7 before the root at 0.785
+}
+
+TEST_P(EveryMethod, ReusedMemoryGivesBitIdenticalRuns) {
+  const ModelInfo info = oscillator_info(false);
+  Integrator integrator(settings(GetParam()));
+  Oscillator a(2.0), b(3.0);
+  const RunResult first = integrator.run(a, info, true);
+  const RunResult other = integrator.run(b, info, true);
+  const RunResult again = integrator.run(a, info, true);
+  Integrator fresh(settings(GetParam()));
+  const RunResult alone = fresh.run(a, info, true);
+  ASSERT_EQ(first.status, JobStatus::ok);
+  EXPECT_NE(first.series, other.series);
+  EXPECT_EQ(first.series, again.series);
+  EXPECT_EQ(first.series, alone.series);
+  EXPECT_EQ(first.stats.steps, again.stats.steps);
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, EveryMethod,
+                         ::testing::Values(Method::cvode_bdf, Method::cvode_adams,
+                                           Method::arkode_erk),
+                         [](const auto& p) { return std::string(method_name(p.param)); });
+
+TEST(Integrator, RecordsSeriesOnItsOwnGrid) {
+  const ModelInfo info = oscillator_info(false);
+  Oscillator model(2.0);
+  Integrator integrator(settings(Method::cvode_bdf, 1.0));
+  const RunResult r = integrator.run(model, info, true);
+  ASSERT_EQ(r.status, JobStatus::ok);
+  ASSERT_EQ(r.series_times, (std::vector<double>{0, 0.25, 0.5, 0.75, 1.0}));
+  ASSERT_EQ(r.series.size(), 10u);
+  for (std::size_t k = 0; k < 5; ++k) {
+    EXPECT_NEAR(r.series[2 * k], std::cos(2 * r.series_times[k]), 1e-8);
+    EXPECT_NEAR(r.series[2 * k + 1], -2 * std::sin(2 * r.series_times[k]), 1e-8);
+  }
+}
+
+TEST(Integrator, StepBudgetBecomesTooManySteps) {
+  const ModelInfo info = oscillator_info(false);
+  Oscillator model(2.0);
+  IntegratorSettings s = settings(Method::cvode_bdf, 100.0);
+  s.max_steps = 50;
+  Integrator integrator(s);
+  const RunResult r = integrator.run(model, info, false);
+  EXPECT_EQ(r.status, JobStatus::too_many_steps);
+  EXPECT_NE(r.message.find("max_steps (50)"), std::string::npos) << r.message;
+  EXPECT_TRUE(std::isnan(r.observables[0]));
+  EXPECT_LT(r.t_final, 100.0);
+}
+
+// ---- problem 3 -------------------------------------------------------------------------------
+class BlowUp : public Model {
+ public:
+  std::size_t state_size() const override { return 1; }
+  void initial_state(std::span<double> y) const override { y[0] = 1; }
+  void rhs(double, std::span<const double> y, std::span<double> f) const override {
+    f[0] = y[0] * y[0];
+  }
+  std::unique_ptr<Observer> observer() const override { return nullptr; }
+};
+
+TEST(Integrator, BlowUpIsAFailedJobNotACrash) {
+  ModelInfo info;
+  info.name = "blow_up";
+  BlowUp model;
+  IntegratorSettings s = settings(Method::cvode_bdf, 2.0);
+  s.max_steps = 100000;
+  Integrator integrator(s);
+  struct Null : Observer {
+    bool sample(double, std::span<const double>) override { return true; }
+    void finish(std::span<double>) override {}
+  };
+  class WithObserver : public BlowUp {
+    std::unique_ptr<Observer> observer() const override { return std::make_unique<Null>(); }
+  } m;
+  const RunResult r = integrator.run(m, info, false);
+  EXPECT_NE(r.status, JobStatus::ok);
+  EXPECT_FALSE(r.message.empty());
+  // it cannot pass the singularity at t = 1
+  EXPECT_LE(r.t_final, 1.0 + 1e-6);
+  EXPECT_GT(r.t_final, 0.9);
+}
+
+class Throws : public Oscillator {
+ public:
+  Throws() : Oscillator(1.0) {}
+  void rhs(double t, std::span<const double> y, std::span<double> f) const override {
+    if (t > 0.5) throw std::runtime_error("contact table overflow");
+    Oscillator::rhs(t, y, f);
+  }
+};
+
+TEST(Integrator, ModelExceptionIsRecordedAsModelFailure) {
+  const ModelInfo info = oscillator_info(false);
+  Throws model;
+  Integrator integrator(settings(Method::cvode_bdf));
+  const RunResult r = integrator.run(model, info, false);
+  EXPECT_EQ(r.status, JobStatus::model_failure);
+  EXPECT_EQ(r.message, "contact table overflow");
+  // the same integrator still works for the next job
+  Oscillator ok(2.0);
+  EXPECT_EQ(integrator.run(ok, info, false).status, JobStatus::ok);
+}
+
+// ---- problem 2 -------------------------------------------------------------------------------
+class SpringRing : public Model {
+ public:
+  explicit SpringRing(std::size_t n) : n_(n) {}
+  std::size_t state_size() const override { return 2 * n_; }
+  void initial_state(std::span<double> y) const override {
+    for (std::size_t i = 0; i < n_; ++i) {
+      y[i] = std::sin(2 * std::numbers::pi * static_cast<double>(i) / static_cast<double>(n_));
+      y[n_ + i] = 0;
+    }
+  }
+  void rhs(double, std::span<const double> y, std::span<double> f) const override {
+    for (std::size_t i = 0; i < n_; ++i) {
+      f[i] = y[n_ + i];
+      f[n_ + i] = y[prev(i)] - 2 * y[i] + y[next(i)];
+    }
+  }
+  std::optional<SparsityPattern> sparsity() const override {
+    // column c < n (a position): rows n + prev(c), n + c, n + next(c) sorted;
+    // column n + c (a velocity): row c.
+    SparsityPattern p;
+    p.size = 2 * n_;
+    p.col_start.push_back(0);
+    for (std::size_t c = 0; c < n_; ++c) {
+      std::vector<std::int64_t> rows = {static_cast<std::int64_t>(n_ + prev(c)),
+                                        static_cast<std::int64_t>(n_ + c),
+                                        static_cast<std::int64_t>(n_ + next(c))};
+      std::sort(rows.begin(), rows.end());
+      p.row_index.insert(p.row_index.end(), rows.begin(), rows.end());
+      p.col_start.push_back(static_cast<std::int64_t>(p.row_index.size()));
+    }
+    for (std::size_t c = 0; c < n_; ++c) {
+      p.row_index.push_back(static_cast<std::int64_t>(c));
+      p.col_start.push_back(static_cast<std::int64_t>(p.row_index.size()));
+    }
+    return p;
+  }
+  void sparse_jacobian(double, std::span<const double>, std::span<double> v) const override {
+    const auto p = *sparsity();
+    for (std::size_t c = 0; c < n_; ++c) {
+      for (auto k = p.col_start[c]; k < p.col_start[c + 1]; ++k) {
+        const auto row = static_cast<std::size_t>(p.row_index[static_cast<std::size_t>(k)]);
+        v[static_cast<std::size_t>(k)] = row == n_ + c ? -2.0 : 1.0;
+      }
+    }
+    for (std::size_t c = n_; c < 2 * n_; ++c) v[static_cast<std::size_t>(p.col_start[c])] = 1.0;
+  }
+  std::unique_ptr<Observer> observer() const override {
+    struct Energy : Observer {
+      explicit Energy(std::size_t size) : n(size) {}
+      std::size_t n;
+      double e0 = -1, drift = 0, last_x0 = 0;
+      bool sample(double, std::span<const double> y) override {
+        double e = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+          const std::size_t j = (i + 1) % n;
+          e += 0.5 * y[n + i] * y[n + i] + 0.5 * (y[j] - y[i]) * (y[j] - y[i]);
+        }
+        if (e0 < 0) e0 = e;
+        drift = std::max(drift, std::abs(e - e0) / e0);
+        last_x0 = y[1];
+        return true;
+      }
+      void finish(std::span<double> values) override {
+        values[0] = drift;
+        values[1] = last_x0;
+      }
+    };
+    return std::make_unique<Energy>(n_);
+  }
+
+ private:
+  std::size_t prev(std::size_t i) const { return (i + n_ - 1) % n_; }
+  std::size_t next(std::size_t i) const { return (i + 1) % n_; }
+  std::size_t n_;
+};
+
+TEST(Integrator, SparseKluAndDenseAgreeOnALargeRing) {
+  ModelInfo info;
+  info.name = "spring_ring";
+  info.observables = {{"energy_drift", "1", ""}, {"x1", "1", ""}};
+  SpringRing model(100);
+  IntegratorSettings s = settings(Method::cvode_bdf, 5.0);
+  s.rtol = 1e-9;
+  s.atol = 1e-12;
+  s.linear_solver = LinearSolver::sparse;
+  Integrator sparse(s);
+  const RunResult rs = sparse.run(model, info, false);
+  s.linear_solver = LinearSolver::dense;
+  Integrator dense(s);
+  const RunResult rd = dense.run(model, info, false);
+  ASSERT_EQ(rs.status, JobStatus::ok) << rs.message;
+  ASSERT_EQ(rd.status, JobStatus::ok) << rd.message;
+  EXPECT_GT(rs.stats.jacobian_evaluations, 0);
+  // the exact solution is a standing wave of the lowest mode: x_i = sin(2 pi i/n) cos(w1 t),
+  // w1 = 2 sin(pi/n)
+  const double w1 = 2 * std::sin(std::numbers::pi / 100);
+  EXPECT_NEAR(rs.observables[1], std::sin(2 * std::numbers::pi / 100) * std::cos(w1 * 5), 1e-7);
+  EXPECT_NEAR(rs.observables[1], rd.observables[1], 1e-8);
+  EXPECT_LT(rs.observables[0], 1e-6);
+}
+
+TEST(Integrator, SparseRequestWithoutPatternIsASolverFailure) {
+  const ModelInfo info = oscillator_info(false);
+  Oscillator model(2.0);
+  IntegratorSettings s = settings(Method::cvode_bdf);
+  s.linear_solver = LinearSolver::sparse;
+  Integrator integrator(s);
+  const RunResult r = integrator.run(model, info, false);
+  EXPECT_EQ(r.status, JobStatus::solver_failure);
+  EXPECT_NE(r.message.find("no sparse Jacobian"), std::string::npos) << r.message;
+}
+
+}  // namespace
+}  // namespace oddsweep
+
+namespace oddsweep {
+namespace {
+
+// A model of size 0 is a closed-form curve: evaluated once, never integrated.
+class ClosedForm : public Model {
+ public:
+  std::size_t state_size() const override { return 0; }
+  void initial_state(std::span<double>) const override {}
+  void rhs(double, std::span<const double>, std::span<double>) const override {
+    throw std::logic_error("a closed-form model is never integrated");
+  }
+  std::unique_ptr<Observer> observer() const override {
+    struct Value : Observer {
+      bool sample(double, std::span<const double>) override { return false; }
+      void finish(std::span<double> v) override { v[0] = std::sqrt(2.0); }
+    };
+    return std::make_unique<Value>();
+  }
+};
+
+TEST(Integrator, ClosedFormModelIsEvaluatedWithoutIntegration) {
+  ModelInfo info;
+  info.name = "closed_form";
+  info.observables = {{"root_two", "1", ""}};
+  ClosedForm model;
+  Integrator integrator(settings(Method::cvode_bdf));
+  const RunResult r = integrator.run(model, info, false);
+  ASSERT_EQ(r.status, JobStatus::ok) << r.message;
+  EXPECT_EQ(r.observables[0], std::sqrt(2.0));
+  EXPECT_EQ(r.stats.steps, 0);
+}
+
+}  // namespace
+}  // namespace oddsweep
