@@ -5,6 +5,7 @@
 
 #include "error.hpp"
 #include "integrate.hpp"
+#include "journal.hpp"
 #include "plan.hpp"
 #include "schedule.hpp"
 #include "search.hpp"
@@ -14,6 +15,8 @@
 #include <CLI/CLI.hpp>
 #include <omp.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include <chrono>
 #include <cmath>
@@ -120,21 +123,109 @@ struct RunOptions {
   std::string study_path;
   std::string output;
   int threads = 0;
+  std::string shard;  ///< "i/n", 0-based i
   bool dry_run = false;
+  bool resume = false;
   bool progress = false;
   bool quiet = false;
+  double grace_seconds = 5.0;
+};
+
+/// Which share of the jobs this process runs: job i belongs to shard i mod count.
+struct Shard {
+  std::uint32_t index = 0;
+  std::uint32_t count = 1;
+  bool selects(std::uint64_t job) const { return job % count == index; }
+  std::uint64_t size(std::uint64_t jobs) const {
+    return jobs / count + (index < jobs % count ? 1 : 0);
+  }
+};
+
+/// --shard i/n, else a Slurm array task's own share, else everything.
+Shard choose_shard(const std::string& option) {
+  Shard shard;
+  auto parse = [](const std::string& text, const std::string& what) {
+    try {
+      std::size_t used = 0;
+      const long v = std::stol(text, &used);
+      if (used != text.size() || v < 0) throw std::invalid_argument(text);
+      return static_cast<std::uint32_t>(v);
+    } catch (const std::exception&) {
+      throw StudyError(what + ": '" + text + "' is not a non-negative integer");
+    }
+  };
+  if (!option.empty()) {
+    const auto slash = option.find('/');
+    if (slash == std::string::npos) throw StudyError("--shard: write it as i/n, e.g. 0/4");
+    shard.index = parse(option.substr(0, slash), "--shard");
+    shard.count = parse(option.substr(slash + 1), "--shard");
+  } else if (const char* id = std::getenv("SLURM_ARRAY_TASK_ID")) {
+    const char* count = std::getenv("SLURM_ARRAY_TASK_COUNT");
+    const char* min = std::getenv("SLURM_ARRAY_TASK_MIN");
+    if (!count) throw StudyError("SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not");
+    shard.index = parse(id, "SLURM_ARRAY_TASK_ID") - (min ? parse(min, "SLURM_ARRAY_TASK_MIN") : 0);
+    shard.count = parse(count, "SLURM_ARRAY_TASK_COUNT");
+  }
+  if (shard.count == 0 || shard.index >= shard.count) {
+    throw StudyError("shard " + std::to_string(shard.index) + "/" + std::to_string(shard.count) +
+                     ": need 0 <= i < n");
+  }
+  return shard;
+}
+
+int default_threads() {
+  if (const char* cpus = std::getenv("SLURM_CPUS_PER_TASK")) {
+    const int n = std::atoi(cpus);
+    if (n > 0) return n;
+  }
+  return omp_get_max_threads();
+}
+
+double grace_seconds_for_signals = 5.0;
+extern "C" void on_stop_signal(int) {
+  request_stop(std::chrono::milliseconds(static_cast<long>(grace_seconds_for_signals * 1000)));
+}
+
+/// Installs SIGTERM/SIGINT handlers for the lifetime of a run.
+class StopSignals {
+ public:
+  explicit StopSignals(double grace) {
+    grace_seconds_for_signals = grace;
+    clear_stop_request();
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGTERM, &sa, &old_term_);
+    sigaction(SIGINT, &sa, &old_int_);
+  }
+  ~StopSignals() {
+    sigaction(SIGTERM, &old_term_, nullptr);
+    sigaction(SIGINT, &old_int_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  struct sigaction old_term_ {};
+  struct sigaction old_int_ {};
 };
 
 int run_study(const RunOptions& o, const ModelRegistry& registry, const std::string& command) {
   const Study study = parse_study(o.study_path, registry);
   const ModelInfo& model = registry.find(study.model);
   const Plan plan(study, model);
+  const Shard shard = choose_shard(o.shard);
   const std::string output = o.output.empty() ? study.output : o.output;
   if (o.dry_run) {
     print_plan(study, model, plan, output);
+    if (shard.count > 1) {
+      std::cout << "  shard " << shard.index << "/" << shard.count << ": "
+                << shard.size(plan.job_count()) << " jobs (job i runs in shard i mod "
+                << shard.count << ")\n";
+    }
     return exit_ok;
   }
-  const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
+  const int threads = o.threads > 0 ? o.threads : default_threads();
   const bool progress = !o.quiet && (o.progress || isatty(STDERR_FILENO));
 
   const auto parent = std::filesystem::path(output).parent_path();
@@ -150,23 +241,92 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const std::str
   provenance.threads = threads;
   provenance.command_line = command;
 
-  ResultWriter writer(output, study, model, plan);
-  SweepOptions sweep_options;
-  sweep_options.threads = threads;
-  sweep_options.progress = progress;
-  const SweepSummary summary = run_sweep(study, model, plan, writer, sweep_options);
+  const OutputLock lock(output);
+  const std::string journal_path = output + ".journal";
+  JournalHeader header;
+  header.study_sha256 = study.sha256;
+  header.job_count = plan.job_count();
+  header.observable_count = static_cast<std::uint32_t>(study.observables.size());
+  header.shard_index = shard.index;
+  header.shard_count = shard.count;
+  header.started = static_cast<std::int64_t>(std::time(nullptr));
+
+  // Jobs already in the journal of an interrupted run are not run again.
+  std::vector<bool> done(plan.job_count(), false);
+  std::uint64_t already = 0;
+  if (o.resume) {
+    if (!std::filesystem::exists(journal_path)) {
+      throw StoreError("nothing to resume: no journal " + journal_path +
+                       (std::filesystem::exists(output) ? " (the run finished: " + output +
+                                                              " is complete)"
+                                                        : " (start the run without --resume)"));
+    }
+    read_journal(journal_path, [&](JobResult&& r) {
+      if (!done[r.index]) ++already;
+      done[r.index] = true;
+    });
+  }
+  std::uint64_t to_run = 0;
+  for (std::uint64_t i = 0; i < plan.job_count(); ++i) to_run += shard.selects(i) && !done[i];
+
+  SweepSummary summary;
+  {
+    JournalWriter journal(journal_path, header, o.resume);
+    const StopSignals signals(o.grace_seconds);
+    SweepOptions sweep_options;
+    sweep_options.threads = threads;
+    sweep_options.progress = progress;
+    sweep_options.selected = [&](std::uint64_t i) { return shard.selects(i) && !done[i]; };
+    sweep_options.selected_count = to_run;
+    summary = run_sweep(
+        study, model, plan,
+        [&](std::span<const JobResult> results) {
+          for (const auto& r : results) journal.append(r);
+        },
+        sweep_options);
+    journal.sync();
+  }
   if (!o.quiet) {
     std::fprintf(stderr,
-                 "oddsweep: %llu jobs in %.3f s on %d threads: %llu ok, %llu failed; "
-                 "solver: %ld steps, %ld rhs, %ld Jacobians, %ld error-test failures; "
-                 "writing %.3f s\n",
+                 "oddsweep: %llu jobs in %.3f s on %d threads (%llu resumed from the journal): "
+                 "%llu ok, %llu failed; solver: %ld steps, %ld rhs, %ld Jacobians, "
+                 "%ld error-test failures; journal %.3f s\n",
                  static_cast<unsigned long long>(summary.jobs), summary.seconds, threads,
+                 static_cast<unsigned long long>(already),
                  static_cast<unsigned long long>(summary.ok),
                  static_cast<unsigned long long>(summary.failed), summary.totals.steps,
                  summary.totals.rhs_evaluations, summary.totals.jacobian_evaluations,
-                 summary.totals.error_test_failures, summary.write_seconds);
+                 summary.totals.error_test_failures, summary.sink_seconds);
   }
-  if (study.threshold) {
+  if (summary.interrupted) {
+    std::fprintf(stderr,
+                 "oddsweep: interrupted; %llu of %llu jobs are safe in %s; continue with "
+                 "`oddsweep run %s --resume`\n",
+                 static_cast<unsigned long long>(already + summary.jobs),
+                 static_cast<unsigned long long>(already + to_run), journal_path.c_str(),
+                 o.study_path.c_str());
+    return exit_resumable;
+  }
+
+  // The results file is built from the journal, then renamed into place.
+  ResultWriter writer(output, study, model, plan);
+  std::uint64_t failed = 0;
+  {
+    std::vector<JobStatus> status(plan.job_count(), JobStatus::not_run);
+    std::vector<JobResult> batch;
+    const auto flush = [&] {
+      writer.write(batch);
+      batch.clear();
+    };
+    read_journal(journal_path, [&](JobResult&& r) {
+      status[r.index] = r.status;
+      batch.push_back(std::move(r));
+      if (batch.size() >= 4096) flush();
+    });
+    flush();
+    for (auto s : status) failed += s != JobStatus::ok && s != JobStatus::not_run;
+  }
+  if (study.threshold && shard.index == 0) {
     const auto t0 = std::chrono::steady_clock::now();
     const ThresholdResult threshold = locate_threshold(study, model, plan, threads);
     writer.write_threshold(threshold);
@@ -188,8 +348,9 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const std::str
   provenance.finished = utc_now();
   writer.write_provenance(provenance);
   writer.commit();
+  std::filesystem::remove(journal_path);
   if (!o.quiet) std::fprintf(stderr, "oddsweep: wrote %s\n", output.c_str());
-  return summary.failed == 0 ? exit_ok : exit_jobs_failed;
+  return failed == 0 ? exit_ok : exit_jobs_failed;
 }
 
 }  // namespace
@@ -206,6 +367,13 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   run_cmd->add_option("--threads", run.threads, "threads (default: OMP_NUM_THREADS or all cores)")
       ->check(CLI::PositiveNumber);
   run_cmd->add_flag("--dry-run", run.dry_run, "print the expanded plan and write nothing");
+  run_cmd->add_flag("--resume", run.resume, "continue an interrupted run from its journal");
+  run_cmd->add_option("--shard", run.shard,
+                      "run only share i of n (0-based; job j belongs to shard j mod n); "
+                      "default inside a Slurm array: the task's share");
+  run_cmd->add_option("--grace", run.grace_seconds,
+                      "seconds running jobs may take to finish after SIGTERM/SIGINT (default 5)")
+      ->check(CLI::NonNegativeNumber);
   run_cmd->add_flag("--progress", run.progress, "show progress even when stderr is not a terminal");
   run_cmd->add_flag("--quiet", run.quiet, "print nothing but errors");
 

@@ -3,7 +3,7 @@
 // Exit codes (documented in README.md):
 //   0  every job ok            1  some jobs failed (file written, status per job)
 //   2  invalid study or usage  3  I/O failure (results file cannot be written or read)
-//   4  internal error
+//   4  internal error         5  interrupted (SIGTERM/SIGINT): resume with --resume
 #pragma once
 
 #include "registry.hpp"
@@ -16,6 +16,7 @@ enum ExitCode : int {
   exit_invalid = 2,
   exit_io = 3,
   exit_internal = 4,
+  exit_resumable = 5,
 };
 
 int run_cli(int argc, char** argv, const ModelRegistry& registry);

@@ -46,6 +46,7 @@ const char* status_name(JobStatus status) {
     case JobStatus::non_finite: return "non_finite";
     case JobStatus::invalid_parameters: return "invalid_parameters";
     case JobStatus::model_failure: return "model_failure";
+    case JobStatus::interrupted: return "interrupted";
   }
   return "unknown";
 }
@@ -54,7 +55,7 @@ std::vector<std::pair<std::int32_t, std::string>> status_table() {
   std::vector<std::pair<std::int32_t, std::string>> table;
   for (auto s : {JobStatus::not_run, JobStatus::ok, JobStatus::solver_failure,
                  JobStatus::too_many_steps, JobStatus::non_finite, JobStatus::invalid_parameters,
-                 JobStatus::model_failure}) {
+                 JobStatus::model_failure, JobStatus::interrupted}) {
     table.emplace_back(static_cast<std::int32_t>(s), status_name(s));
   }
   return table;
@@ -144,6 +145,7 @@ struct Integrator::Impl {
   std::vector<double> sparse_values;
   std::string callback_error;  ///< exception text from the model inside a callback
   std::string solver_message;  ///< last message of SUNDIALS' error handler
+  Integrator::AbandonCheck abandon = nullptr;
 
   explicit Impl(const IntegratorSettings& s) : settings(s) {
     SUNContext ctx = nullptr;
@@ -381,6 +383,7 @@ Integrator::Integrator(const IntegratorSettings& settings)
     : impl_(std::make_unique<Impl>(settings)) {}
 Integrator::~Integrator() = default;
 const IntegratorSettings& Integrator::settings() const { return impl_->settings; }
+void Integrator::set_abandon_check(AbandonCheck check) { impl_->abandon = check; }
 
 RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record_series) {
   Impl& d = *impl_;
@@ -481,6 +484,10 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
                     "max_steps (" + std::to_string(s.max_steps) + ") reached at t = " +
                         std::to_string(t) + " s; raise integrator.max_steps",
                     t);
+      }
+      if (d.abandon && d.abandon()) {
+        return fail(JobStatus::interrupted, "abandoned at t = " + std::to_string(t) +
+                    " s on a stop request", t);
       }
       if (flag == CV_ROOT_RETURN) {  // ARK_ROOT_RETURN has the same value
         d.roots_found(found);

@@ -26,6 +26,7 @@ enum class JobStatus : std::int32_t {
   non_finite = 3,          ///< the state or an observable became NaN/Inf
   invalid_parameters = 4,  ///< resolved parameters outside the model's bounds
   model_failure = 5,       ///< the model threw while being built or evaluated
+  interrupted = 6,         ///< abandoned on a stop request (never stored: rerun on resume)
 };
 const char* status_name(JobStatus status);
 /// "not_run ok solver_failure ..." in code order, and the codes, for file attributes.
@@ -64,6 +65,10 @@ class Integrator {
   RunResult run(const Model& model, const ModelInfo& info, bool record_series);
 
   const IntegratorSettings& settings() const;
+
+  /// Polled between output times; when it returns true the run ends with status interrupted.
+  using AbandonCheck = bool (*)();
+  void set_abandon_check(AbandonCheck check);
 
  private:
   struct Impl;

@@ -3,10 +3,10 @@
 #include "error.hpp"
 
 #include <omp.h>
+#include <time.h>
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -16,6 +16,23 @@
 namespace oddsweep {
 
 namespace {
+
+// Stop state, written by request_stop (possibly in a signal handler): lock-free atomics only.
+std::atomic<bool> g_stop{false};
+std::atomic<std::int64_t> g_abandon_at_ns{std::numeric_limits<std::int64_t>::max()};
+static_assert(std::atomic<bool>::is_always_lock_free);
+static_assert(std::atomic<std::int64_t>::is_always_lock_free);
+
+std::int64_t monotonic_ns() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);  // async-signal-safe, unlike std::chrono in theory
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+bool abandon_running() {
+  return g_stop.load(std::memory_order_relaxed) &&
+         monotonic_ns() >= g_abandon_at_ns.load(std::memory_order_relaxed);
+}
 
 bool is_recorded(const Study& study, std::uint64_t index) {
   if (!study.record) return false;
@@ -62,6 +79,22 @@ class ProgressLine {
 
 }  // namespace
 
+void request_stop(std::chrono::milliseconds grace) noexcept {
+  if (!g_stop.load()) {
+    g_abandon_at_ns.store(monotonic_ns() + static_cast<std::int64_t>(grace.count()) * 1'000'000);
+    g_stop.store(true);
+  } else {
+    g_abandon_at_ns.store(monotonic_ns());  // a second request: abandon now
+  }
+}
+
+bool stop_requested() noexcept { return g_stop.load(); }
+
+void clear_stop_request() noexcept {
+  g_stop.store(false);
+  g_abandon_at_ns.store(std::numeric_limits<std::int64_t>::max());
+}
+
 std::vector<int> stored_observable_indices(const Study& study, const ModelInfo& model) {
   std::vector<int> idx;
   for (const auto& name : study.observables) idx.push_back(model.observable_index(name));
@@ -106,21 +139,24 @@ JobResult run_job(std::uint64_t index, const Study& study, const ModelInfo& mode
 }
 
 SweepSummary run_sweep(const Study& study, const ModelInfo& model, const Plan& plan,
-                       ResultWriter& writer, const SweepOptions& options) {
+                       const ResultSink& sink, const SweepOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const int threads = std::max(1, options.threads);
   const std::uint64_t total = plan.job_count();
   const std::uint64_t block =
       options.block_size ? options.block_size
                          : std::max<std::uint64_t>(1024, 256 * static_cast<std::uint64_t>(threads));
+  const std::uint64_t to_run = options.selected ? options.selected_count : total;
   SweepSummary summary;
-  summary.jobs = total;
-  ProgressLine progress(options.progress, total);
-  std::vector<JobResult> results;
-  std::vector<SolverStats> thread_stats(static_cast<std::size_t>(threads));
+  ProgressLine progress(options.progress, to_run);
   const std::vector<int> stored = stored_observable_indices(study, model);
+  std::vector<JobResult> results;
+  std::vector<std::uint64_t> block_jobs;
+  std::vector<SolverStats> thread_stats(static_cast<std::size_t>(threads));
   std::atomic<std::uint64_t> done{0};
   std::string error;  // set once, read after a barrier: ends the sweep on every thread
+  bool sink_failed = false;
+  bool keep_going = true;
 
 #pragma omp parallel num_threads(threads)
   {
@@ -128,44 +164,67 @@ SweepSummary run_sweep(const Study& study, const ModelInfo& model, const Plan& p
     std::unique_ptr<ParameterResolver> resolver;
     try {
       integrator = std::make_unique<Integrator>(study.integrator);
+      integrator->set_abandon_check(abandon_running);
       resolver = std::make_unique<ParameterResolver>(study, model);
     } catch (const std::exception& e) {
 #pragma omp critical(oddsweep_sweep_error)
       error = std::string("cannot set up the integrator: ") + e.what();
     }
 #pragma omp barrier
-    SolverStats& mine = thread_stats[static_cast<std::size_t>(omp_get_thread_num())];
-    for (std::uint64_t first = 0; first < total && error.empty(); first += block) {
-      const std::uint64_t count = std::min(block, total - first);
 #pragma omp single
-      results.assign(count, JobResult{});
-      // implicit barrier after single
+    keep_going = error.empty();
+    SolverStats& mine = thread_stats[static_cast<std::size_t>(omp_get_thread_num())];
+    // The loop decision is taken by one thread and published through a barrier: each
+    // thread testing stop_requested() itself could leave the others waiting forever.
+    for (std::uint64_t first = 0; first < total && keep_going; first += block) {
+#pragma omp single
+      {
+        block_jobs.clear();
+        for (std::uint64_t i = first; i < std::min(total, first + block); ++i) {
+          if (!options.selected || options.selected(i)) block_jobs.push_back(i);
+        }
+        results.assign(block_jobs.size(), JobResult{});
+      }  // implicit barrier
+      const auto count = static_cast<std::int64_t>(block_jobs.size());
 #pragma omp for schedule(dynamic, 1)
-      for (std::uint64_t k = 0; k < count; ++k) {
-        const std::uint64_t index = first + k;
-        results[k] = run_job(index, study, model, plan, stored, *resolver, *integrator,
-                             is_recorded(study, index), &mine);
+      for (std::int64_t k = 0; k < count; ++k) {
+        JobResult& r = results[static_cast<std::size_t>(k)];
+        r.index = block_jobs[static_cast<std::size_t>(k)];
+        if (stop_requested()) {
+          r.status = JobStatus::interrupted;
+          continue;
+        }
+        r = run_job(r.index, study, model, plan, stored, *resolver, *integrator,
+                    is_recorded(study, r.index), &mine);
         ++done;
         if (omp_get_thread_num() == 0) progress.update(done);
-      }
-      // implicit barrier after for
+      }  // implicit barrier
 #pragma omp master
       {
-        const auto w0 = std::chrono::steady_clock::now();
+        // interrupted jobs are not results: a resumed run recomputes them
+        std::erase_if(results, [](const JobResult& r) { return r.status == JobStatus::interrupted; });
+        const auto s0 = std::chrono::steady_clock::now();
         try {
-          writer.write(results);
+          if (!results.empty()) sink(results);
         } catch (const std::exception& e) {
           error = e.what();
+          sink_failed = true;
         }
-        summary.write_seconds +=
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+        summary.sink_seconds +=
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
         for (const auto& r : results) (r.status == JobStatus::ok ? summary.ok : summary.failed)++;
-        progress.update(first + count, first + count == total);
+        summary.jobs += results.size();
+        keep_going = error.empty() && !stop_requested();
       }
 #pragma omp barrier
     }
   }
-  if (!error.empty()) throw StoreError(error);
+  progress.update(done, true);
+  if (!error.empty()) {
+    if (sink_failed) throw StoreError(error);
+    throw IntegrationError(error);
+  }
+  summary.interrupted = stop_requested() && summary.jobs < to_run;
   for (const auto& s : thread_stats) add(summary.totals, s);
   summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -1,13 +1,17 @@
-// The scheduler: runs every job of a plan on OpenMP threads and hands the results to the
-// single writer.
+// The scheduler: runs the jobs of a plan on OpenMP threads and hands the results to one sink.
 //
 // Each thread owns an Integrator (SUNDIALS memory reused across its jobs) and a
 // ParameterResolver; jobs are taken dynamically (costs differ by orders of magnitude near a
 // bifurcation). Jobs are processed in blocks of `block_size` indices: the threads compute a
-// block, then the calling thread writes it, so memory is bounded by the block and not by the
-// number of jobs, and HDF5 is only ever called from one thread. A job's result depends only on
-// its parameters, never on the thread that ran it: results are bit-identical for any thread
-// count.
+// block, then the calling thread passes it to the sink (journal, HDF5), so memory is bounded
+// by the block and not by the number of jobs, and I/O only ever happens on one thread. A
+// job's result depends only on its parameters, never on the thread that ran it: results are
+// bit-identical for any thread count.
+//
+// Stopping (SIGTERM at a wall-time limit, SIGINT): request_stop() makes the threads start no
+// new job; running jobs may finish within the grace time, after which they are abandoned
+// (status interrupted, never stored) so the process exits promptly and a resumed run redoes
+// exactly them.
 #pragma once
 
 #include "integrate.hpp"
@@ -16,37 +20,55 @@
 #include "store.hpp"
 #include "study.hpp"
 
+#include <chrono>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
+#include <vector>
 
 namespace oddsweep {
 
 struct SweepOptions {
   int threads = 1;
   bool progress = false;          ///< print done/total, rate and ETA to stderr
-  std::uint64_t block_size = 0;   ///< jobs per write block (0: 256 per thread, at least 1024)
+  std::uint64_t block_size = 0;   ///< jobs per sink call (0: 256 per thread, at least 1024)
+  /// Jobs to run; empty: every job. Jobs it rejects produce no result (done or other shards).
+  std::function<bool(std::uint64_t)> selected;
+  std::uint64_t selected_count = 0;  ///< how many jobs `selected` accepts (for progress)
 };
 
 struct SweepSummary {
-  std::uint64_t jobs = 0;
+  std::uint64_t jobs = 0;    ///< jobs run
   std::uint64_t ok = 0;
   std::uint64_t failed = 0;
+  bool interrupted = false;  ///< a stop request ended the sweep early
   double seconds = 0;        ///< wall time of the sweep
-  double write_seconds = 0;  ///< of which spent writing results
+  double sink_seconds = 0;   ///< of which spent in the sink (I/O)
   SolverStats totals;        ///< summed over jobs
 };
 
+/// Receives each block of finished jobs (any order of indices), on the calling thread.
+using ResultSink = std::function<void(std::span<const JobResult>)>;
+
+/// Maps the study's observables to the model's table, once per sweep.
+std::vector<int> stored_observable_indices(const Study& study, const ModelInfo& model);
+
 /// Computes one job: resolves its parameters, builds the model, integrates it, and selects
-/// the study's observables. Never throws: failures become the job's status and message.
-/// `stored` maps the study's observables to the model's table (stored_observable_indices).
+/// the study's observables (`stored`). Never throws: failures become its status and message.
 JobResult run_job(std::uint64_t index, const Study& study, const ModelInfo& model,
                   const Plan& plan, std::span<const int> stored, ParameterResolver& resolver,
                   Integrator& integrator, bool record_series, SolverStats* stats = nullptr);
-std::vector<int> stored_observable_indices(const Study& study, const ModelInfo& model);
 
-/// Runs every job of the plan, writing through `writer`.
+/// Runs the selected jobs of the plan, passing their results to `sink`.
 SweepSummary run_sweep(const Study& study, const ModelInfo& model, const Plan& plan,
-                       ResultWriter& writer, const SweepOptions& options);
+                       const ResultSink& sink, const SweepOptions& options);
+
+/// Asks running sweeps to stop: no new jobs; running ones are abandoned after `grace`.
+/// Async-signal-safe (call it from a signal handler).
+void request_stop(std::chrono::milliseconds grace) noexcept;
+bool stop_requested() noexcept;
+/// Forgets a stop request (tests, and a process that runs several sweeps).
+void clear_stop_request() noexcept;
 
 }  // namespace oddsweep
