@@ -37,7 +37,17 @@ find_package(yaml-cpp REQUIRED)
 find_package(GTest REQUIRED)
 find_package(CLI11 REQUIRED)
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)  # the C API, serial build
+# Dimension scales (H5DS) live in the high-level library, which hdf5-serial.pc does not list.
+find_library(HDF5_HL_LIBRARY NAMES hdf5_hl HINTS ${HDF5_LIBRARY_DIRS} NO_DEFAULT_PATH REQUIRED)
 pkg_check_modules(MUPARSER REQUIRED IMPORTED_TARGET muparser)
+option(ODDSWEEP_MPI "Share sweeps among MPI ranks (needs Open MPI)" ON)
+if(ODDSWEEP_MPI)
+  find_package(MPI COMPONENTS CXX)
+  if(NOT MPI_CXX_FOUND)
+    message(STATUS "MPI not found: oddsweep runs in one process per shard")
+    set(ODDSWEEP_MPI OFF)
+  endif()
+endif()
 
 # ---- the boundary: the engine knows no physics --------------------------------------------
 file(GLOB ENGINE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/engine/*.cpp)
@@ -61,13 +71,18 @@ target_include_directories(oddsweep_engine PUBLIC ${PROJECT_SOURCE_DIR}/engine)
 target_compile_options(oddsweep_engine PRIVATE ${ODDSWEEP_WARNINGS})
 target_compile_definitions(oddsweep_engine PRIVATE
   ODDSWEEP_VERSION="${PROJECT_VERSION}" ODDSWEEP_GIT_COMMIT="${ODDSWEEP_GIT_COMMIT}")
+if(ODDSWEEP_MPI)
+  target_compile_definitions(oddsweep_engine PRIVATE ODDSWEEP_WITH_MPI)
+  target_link_libraries(oddsweep_engine PRIVATE MPI::MPI_CXX)
+endif()
 target_link_libraries(oddsweep_engine
   PUBLIC Eigen3::Eigen
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
           SUNDIALS::sunmatrixsparse_shared SUNDIALS::sunlinsolklu_shared
           SUNDIALS::sunnonlinsolfixedpoint_shared
-          NLopt::nlopt yaml-cpp PkgConfig::HDF5 PkgConfig::MUPARSER CLI11::CLI11
+          NLopt::nlopt yaml-cpp ${HDF5_HL_LIBRARY} PkgConfig::HDF5 PkgConfig::MUPARSER
+          CLI11::CLI11
           OpenMP::OpenMP_CXX)
 
 # ---- the models: see only the model interface ---------------------------------------------

@@ -3,6 +3,7 @@
 // and mapped to the exit codes of cli.hpp.
 #include "cli.hpp"
 
+#include "distribute.hpp"
 #include "error.hpp"
 #include "integrate.hpp"
 #include "journal.hpp"
@@ -210,7 +211,8 @@ class StopSignals {
   struct sigaction old_int_ {};
 };
 
-int run_study(const RunOptions& o, const ModelRegistry& registry, const std::string& command) {
+int run_study(const RunOptions& o, const ModelRegistry& registry, const std::string& command,
+              const MpiSession& mpi) {
   const Study study = parse_study(o.study_path, registry);
   const ModelInfo& model = registry.find(study.model);
   const Plan plan(study, model);
@@ -226,6 +228,12 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const std::str
     return exit_ok;
   }
   const int threads = o.threads > 0 ? o.threads : default_threads();
+  if (mpi.rank() > 0) {  // a worker: compute what rank 0 hands out, write nothing
+    SweepOptions worker;
+    worker.threads = threads;
+    run_distributed_sweep(study, model, plan, {}, worker, mpi);
+    return exit_ok;
+  }
   const bool progress = !o.quiet && (o.progress || isatty(STDERR_FILENO));
 
   const auto parent = std::filesystem::path(output).parent_path();
@@ -278,21 +286,22 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const std::str
     sweep_options.progress = progress;
     sweep_options.selected = [&](std::uint64_t i) { return shard.selects(i) && !done[i]; };
     sweep_options.selected_count = to_run;
-    summary = run_sweep(
+    summary = run_distributed_sweep(
         study, model, plan,
         [&](std::span<const JobResult> results) {
           for (const auto& r : results) journal.append(r);
         },
-        sweep_options);
+        sweep_options, mpi);
     journal.sync();
   }
   if (!o.quiet) {
     std::fprintf(stderr,
-                 "oddsweep: %llu jobs in %.3f s on %d threads (%llu resumed from the journal): "
+                 "oddsweep: %llu jobs in %.3f s on %d threads x %d ranks (%llu resumed from the "
+                 "journal): "
                  "%llu ok, %llu failed; solver: %ld steps, %ld rhs, %ld Jacobians, "
                  "%ld error-test failures; journal %.3f s\n",
                  static_cast<unsigned long long>(summary.jobs), summary.seconds, threads,
-                 static_cast<unsigned long long>(already),
+                 mpi.size(), static_cast<unsigned long long>(already),
                  static_cast<unsigned long long>(summary.ok),
                  static_cast<unsigned long long>(summary.failed), summary.totals.steps,
                  summary.totals.rhs_evaluations, summary.totals.jacobian_evaluations,
@@ -398,7 +407,16 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
 
   try {
-    if (*run_cmd) return run_study(run, registry, command);
+    if (*run_cmd) {
+      const MpiSession mpi;
+      if (mpi.size() == 1) return run_study(run, registry, command, mpi);
+      try {
+        return run_study(run, registry, command, mpi);
+      } catch (const std::exception& e) {
+        std::cerr << "oddsweep: rank " << mpi.rank() << ": " << e.what() << "\n";
+        mpi.abort_all(exit_internal);
+      }
+    }
     if (*validate_cmd) {
       const Study study = parse_study(validate_path, registry);
       const Plan plan(study, registry.find(study.model));

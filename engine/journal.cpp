@@ -124,6 +124,35 @@ std::string describe_mismatch(const JournalHeader& found, const JournalHeader& w
 
 }  // namespace
 
+void encode_result(const JobResult& r, std::vector<char>& out) {
+  put(out, r.index);
+  put(out, static_cast<std::int32_t>(r.status));
+  put(out, static_cast<std::int64_t>(r.solver_steps));
+  put(out, static_cast<std::uint32_t>(r.message.size()));
+  out.insert(out.end(), r.message.begin(), r.message.end());
+  put_doubles(out, r.observables);
+  put_doubles(out, r.series);
+  put_doubles(out, r.series_times);
+}
+
+std::size_t decode_result(const char* data, std::size_t size, JobResult& job) {
+  Cursor r{data, data + size};
+  job.index = r.get<std::uint64_t>();
+  job.status = static_cast<JobStatus>(r.get<std::int32_t>());
+  job.solver_steps = r.get<std::int64_t>();
+  const auto message_length = r.get<std::uint32_t>();
+  if (r.ok && static_cast<std::size_t>(r.end - r.p) >= message_length) {
+    job.message.assign(r.p, message_length);
+    r.p += message_length;
+  } else {
+    r.ok = false;
+  }
+  job.observables = r.doubles();
+  job.series = r.doubles();
+  job.series_times = r.doubles();
+  return r.ok ? static_cast<std::size_t>(r.p - data) : 0;
+}
+
 JournalHeader read_journal(const std::string& path,
                            const std::function<void(JobResult&&)>& on_record,
                            std::uint64_t* valid_bytes) {
@@ -155,22 +184,11 @@ JournalHeader read_journal(const std::string& path,
     in.read(payload.data(), static_cast<std::streamsize>(frame[0]));
     if (in.gcount() != static_cast<std::streamsize>(frame[0])) break;
     if (crc32(payload.data(), payload.size()) != frame[1]) break;
-    Cursor r{payload.data(), payload.data() + payload.size()};
     JobResult job;
-    job.index = r.get<std::uint64_t>();
-    job.status = static_cast<JobStatus>(r.get<std::int32_t>());
-    job.solver_steps = r.get<std::int64_t>();
-    const auto message_length = r.get<std::uint32_t>();
-    if (r.ok && static_cast<std::size_t>(r.end - r.p) >= message_length) {
-      job.message.assign(r.p, message_length);
-      r.p += message_length;
-    } else {
-      r.ok = false;
+    if (decode_result(payload.data(), payload.size(), job) != payload.size() ||
+        job.index >= h.job_count) {
+      break;
     }
-    job.observables = r.doubles();
-    job.series = r.doubles();
-    job.series_times = r.doubles();
-    if (!r.ok || job.index >= h.job_count) break;
     good += sizeof frame + frame[0];
     on_record(std::move(job));
   }
@@ -220,14 +238,7 @@ JournalWriter::~JournalWriter() {
 
 void JournalWriter::append(const JobResult& r) {
   std::vector<char> payload;
-  put(payload, r.index);
-  put(payload, static_cast<std::int32_t>(r.status));
-  put(payload, static_cast<std::int64_t>(r.solver_steps));
-  put(payload, static_cast<std::uint32_t>(r.message.size()));
-  payload.insert(payload.end(), r.message.begin(), r.message.end());
-  put_doubles(payload, r.observables);
-  put_doubles(payload, r.series);
-  put_doubles(payload, r.series_times);
+  encode_result(r, payload);
   put(buffer_, static_cast<std::uint32_t>(payload.size()));
   put(buffer_, crc32(payload.data(), payload.size()));
   buffer_.insert(buffer_.end(), payload.begin(), payload.end());

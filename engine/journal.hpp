@@ -27,6 +27,11 @@
 
 namespace oddsweep {
 
+/// The binary form of a result row (the journal's payload, also an MPI message's).
+void encode_result(const JobResult& result, std::vector<char>& out);
+/// Decodes one row from the front of `data`; returns the bytes used, 0 if it is incomplete.
+std::size_t decode_result(const char* data, std::size_t size, JobResult& result);
+
 /// What a journal belongs to; a journal of another study (or shard) is refused on resume.
 struct JournalHeader {
   std::string study_sha256;

@@ -138,94 +138,99 @@ JobResult run_job(std::uint64_t index, const Study& study, const ModelInfo& mode
   return job;
 }
 
+std::uint64_t default_block_size(int threads) {
+  return std::max<std::uint64_t>(1024, 256 * static_cast<std::uint64_t>(std::max(1, threads)));
+}
+
+std::vector<std::uint64_t> JobBlocks::next() {
+  std::vector<std::uint64_t> jobs;
+  while (cursor_ < total_ && jobs.size() < block_) {
+    if (!selected_ || selected_(cursor_)) jobs.push_back(cursor_);
+    ++cursor_;
+  }
+  return jobs;
+}
+
+struct JobRunner::Impl {
+  const Study& study;
+  const ModelInfo& model;
+  const Plan& plan;
+  std::vector<int> stored;
+  std::vector<std::unique_ptr<Integrator>> integrators;  // one per thread
+  std::vector<std::unique_ptr<ParameterResolver>> resolvers;
+  std::vector<SolverStats> stats;
+  ProgressLine progress;
+  std::atomic<std::uint64_t> done{0};
+
+  Impl(const Study& s, const ModelInfo& m, const Plan& p, int threads, bool show,
+       std::uint64_t total)
+      : study(s), model(m), plan(p), stored(stored_observable_indices(s, m)),
+        stats(static_cast<std::size_t>(threads)), progress(show, total) {
+    for (int t = 0; t < threads; ++t) {
+      integrators.push_back(std::make_unique<Integrator>(study.integrator));
+      integrators.back()->set_abandon_check(abandon_running);
+      resolvers.push_back(std::make_unique<ParameterResolver>(study, model));
+    }
+  }
+};
+
+JobRunner::JobRunner(const Study& study, const ModelInfo& model, const Plan& plan, int threads,
+                     bool progress, std::uint64_t progress_total)
+    : impl_(std::make_unique<Impl>(study, model, plan, std::max(1, threads), progress,
+                                   progress_total)) {}
+JobRunner::~JobRunner() = default;
+int JobRunner::threads() const { return static_cast<int>(impl_->integrators.size()); }
+void JobRunner::finish_progress() { impl_->progress.update(impl_->done, true); }
+
+SolverStats JobRunner::totals() const {
+  SolverStats total;
+  for (const auto& s : impl_->stats) add(total, s);
+  return total;
+}
+
+std::vector<JobResult> JobRunner::run(std::span<const std::uint64_t> jobs) {
+  Impl& d = *impl_;
+  std::vector<JobResult> results(jobs.size());
+  const auto count = static_cast<std::int64_t>(jobs.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads())
+  for (std::int64_t k = 0; k < count; ++k) {
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    JobResult& r = results[static_cast<std::size_t>(k)];
+    r.index = jobs[static_cast<std::size_t>(k)];
+    if (stop_requested()) {
+      r.status = JobStatus::interrupted;
+      continue;
+    }
+    r = run_job(r.index, d.study, d.model, d.plan, d.stored, *d.resolvers[t], *d.integrators[t],
+                is_recorded(d.study, r.index), &d.stats[t]);
+    ++d.done;
+    if (t == 0) d.progress.update(d.done);
+  }
+  std::erase_if(results, [](const JobResult& r) { return r.status == JobStatus::interrupted; });
+  return results;
+}
+
 SweepSummary run_sweep(const Study& study, const ModelInfo& model, const Plan& plan,
                        const ResultSink& sink, const SweepOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  const int threads = std::max(1, options.threads);
-  const std::uint64_t total = plan.job_count();
-  const std::uint64_t block =
-      options.block_size ? options.block_size
-                         : std::max<std::uint64_t>(1024, 256 * static_cast<std::uint64_t>(threads));
-  const std::uint64_t to_run = options.selected ? options.selected_count : total;
+  const std::uint64_t to_run = options.selected ? options.selected_count : plan.job_count();
+  JobRunner runner(study, model, plan, options.threads, options.progress, to_run);
+  JobBlocks blocks(plan.job_count(),
+                   options.block_size ? options.block_size : default_block_size(options.threads),
+                   options.selected);
   SweepSummary summary;
-  ProgressLine progress(options.progress, to_run);
-  const std::vector<int> stored = stored_observable_indices(study, model);
-  std::vector<JobResult> results;
-  std::vector<std::uint64_t> block_jobs;
-  std::vector<SolverStats> thread_stats(static_cast<std::size_t>(threads));
-  std::atomic<std::uint64_t> done{0};
-  std::string error;  // set once, read after a barrier: ends the sweep on every thread
-  bool sink_failed = false;
-  bool keep_going = true;
-
-#pragma omp parallel num_threads(threads)
-  {
-    std::unique_ptr<Integrator> integrator;
-    std::unique_ptr<ParameterResolver> resolver;
-    try {
-      integrator = std::make_unique<Integrator>(study.integrator);
-      integrator->set_abandon_check(abandon_running);
-      resolver = std::make_unique<ParameterResolver>(study, model);
-    } catch (const std::exception& e) {
-#pragma omp critical(oddsweep_sweep_error)
-      error = std::string("cannot set up the integrator: ") + e.what();
-    }
-#pragma omp barrier
-#pragma omp single
-    keep_going = error.empty();
-    SolverStats& mine = thread_stats[static_cast<std::size_t>(omp_get_thread_num())];
-    // The loop decision is taken by one thread and published through a barrier: each
-    // thread testing stop_requested() itself could leave the others waiting forever.
-    for (std::uint64_t first = 0; first < total && keep_going; first += block) {
-#pragma omp single
-      {
-        block_jobs.clear();
-        for (std::uint64_t i = first; i < std::min(total, first + block); ++i) {
-          if (!options.selected || options.selected(i)) block_jobs.push_back(i);
-        }
-        results.assign(block_jobs.size(), JobResult{});
-      }  // implicit barrier
-      const auto count = static_cast<std::int64_t>(block_jobs.size());
-#pragma omp for schedule(dynamic, 1)
-      for (std::int64_t k = 0; k < count; ++k) {
-        JobResult& r = results[static_cast<std::size_t>(k)];
-        r.index = block_jobs[static_cast<std::size_t>(k)];
-        if (stop_requested()) {
-          r.status = JobStatus::interrupted;
-          continue;
-        }
-        r = run_job(r.index, study, model, plan, stored, *resolver, *integrator,
-                    is_recorded(study, r.index), &mine);
-        ++done;
-        if (omp_get_thread_num() == 0) progress.update(done);
-      }  // implicit barrier
-#pragma omp master
-      {
-        // interrupted jobs are not results: a resumed run recomputes them
-        std::erase_if(results, [](const JobResult& r) { return r.status == JobStatus::interrupted; });
-        const auto s0 = std::chrono::steady_clock::now();
-        try {
-          if (!results.empty()) sink(results);
-        } catch (const std::exception& e) {
-          error = e.what();
-          sink_failed = true;
-        }
-        summary.sink_seconds +=
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
-        for (const auto& r : results) (r.status == JobStatus::ok ? summary.ok : summary.failed)++;
-        summary.jobs += results.size();
-        keep_going = error.empty() && !stop_requested();
-      }
-#pragma omp barrier
-    }
+  for (auto jobs = blocks.next(); !jobs.empty() && !stop_requested(); jobs = blocks.next()) {
+    const std::vector<JobResult> results = runner.run(jobs);
+    const auto s0 = std::chrono::steady_clock::now();
+    if (!results.empty()) sink(results);
+    summary.sink_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
+    for (const auto& r : results) (r.status == JobStatus::ok ? summary.ok : summary.failed)++;
+    summary.jobs += results.size();
   }
-  progress.update(done, true);
-  if (!error.empty()) {
-    if (sink_failed) throw StoreError(error);
-    throw IntegrationError(error);
-  }
+  runner.finish_progress();
   summary.interrupted = stop_requested() && summary.jobs < to_run;
-  for (const auto& s : thread_stats) add(summary.totals, s);
+  summary.totals = runner.totals();
   summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;

@@ -51,18 +51,57 @@ struct SweepSummary {
 /// Receives each block of finished jobs (any order of indices), on the calling thread.
 using ResultSink = std::function<void(std::span<const JobResult>)>;
 
-/// Maps the study's observables to the model's table, once per sweep.
-std::vector<int> stored_observable_indices(const Study& study, const ModelInfo& model);
-
 /// Computes one job: resolves its parameters, builds the model, integrates it, and selects
-/// the study's observables (`stored`). Never throws: failures become its status and message.
+/// the study's observables (`stored`, from stored_observable_indices). Never throws:
+/// failures become its status and message.
 JobResult run_job(std::uint64_t index, const Study& study, const ModelInfo& model,
                   const Plan& plan, std::span<const int> stored, ParameterResolver& resolver,
                   Integrator& integrator, bool record_series, SolverStats* stats = nullptr);
+std::vector<int> stored_observable_indices(const Study& study, const ModelInfo& model);
 
-/// Runs the selected jobs of the plan, passing their results to `sink`.
+/// The threads of one process and their per-thread solver state, kept across blocks.
+class JobRunner {
+ public:
+  JobRunner(const Study& study, const ModelInfo& model, const Plan& plan, int threads,
+            bool progress, std::uint64_t progress_total);
+  ~JobRunner();
+  JobRunner(const JobRunner&) = delete;
+  JobRunner& operator=(const JobRunner&) = delete;
+
+  /// Runs the given jobs (dynamic schedule). Jobs abandoned or not started on a stop request
+  /// are left out of the result: a resumed run recomputes them.
+  std::vector<JobResult> run(std::span<const std::uint64_t> jobs);
+  SolverStats totals() const;
+  int threads() const;
+  /// Finishes the progress line.
+  void finish_progress();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Runs the selected jobs of the plan in this process, passing their results to `sink`.
 SweepSummary run_sweep(const Study& study, const ModelInfo& model, const Plan& plan,
                        const ResultSink& sink, const SweepOptions& options);
+
+/// Blocks of selected job indices in index order, `block` at a time.
+class JobBlocks {
+ public:
+  JobBlocks(std::uint64_t total, std::uint64_t block, std::function<bool(std::uint64_t)> selected)
+      : total_(total), block_(block), selected_(std::move(selected)) {}
+  /// The next block; empty when every job has been handed out.
+  std::vector<std::uint64_t> next();
+
+ private:
+  std::uint64_t total_;
+  std::uint64_t block_;
+  std::function<bool(std::uint64_t)> selected_;
+  std::uint64_t cursor_ = 0;
+};
+
+/// The default block size for `threads` threads.
+std::uint64_t default_block_size(int threads);
 
 /// Asks running sweeps to stop: no new jobs; running ones are abandoned after `grace`.
 /// Async-signal-safe (call it from a signal handler).
