@@ -9,6 +9,7 @@
 #include "journal.hpp"
 #include "plan.hpp"
 #include "schedule.hpp"
+#include "slurm.hpp"
 #include "search.hpp"
 #include "store.hpp"
 #include "study.hpp"
@@ -310,10 +311,10 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const std::str
   if (summary.interrupted) {
     std::fprintf(stderr,
                  "oddsweep: interrupted; %llu of %llu jobs are safe in %s; continue with "
-                 "`oddsweep run %s --resume`\n",
+                 "`oddsweep run %s -o %s --resume`\n",
                  static_cast<unsigned long long>(already + summary.jobs),
                  static_cast<unsigned long long>(already + to_run), journal_path.c_str(),
-                 o.study_path.c_str());
+                 o.study_path.c_str(), output.c_str());
     return exit_resumable;
   }
 
@@ -362,6 +363,53 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const std::str
   return failed == 0 ? exit_ok : exit_jobs_failed;
 }
 
+/// `oddsweep status OUT`: a running or interrupted run from its journal and lock; a finished
+/// one from its results file.
+int print_status(const std::string& output) {
+  const std::string journal_path = output + ".journal";
+  if (!std::filesystem::exists(journal_path)) {
+    if (std::filesystem::exists(output)) {
+      std::cout << output << ": finished\n" << summarize_results(output);
+      return exit_ok;
+    }
+    throw StoreError("no run at " + output + " (neither " + journal_path + " nor the results file)");
+  }
+  std::uint64_t records = 0;
+  std::uint64_t failed = 0;
+  std::vector<bool> seen;
+  const JournalHeader h = read_journal(journal_path, [&](JobResult&& r) {
+    if (seen.empty()) seen.assign(r.index + 1, false);
+    if (r.index >= seen.size()) seen.resize(r.index + 1, false);
+    if (!seen[r.index]) ++records;
+    seen[r.index] = true;
+    failed += r.status != JobStatus::ok;
+  });
+  const Shard shard{h.shard_index, h.shard_count};
+  const std::uint64_t total = shard.size(h.job_count);
+  const std::string holder = lock_holder(output);
+  const auto modified = std::filesystem::last_write_time(journal_path);
+  const auto modified_unix = std::chrono::duration_cast<std::chrono::seconds>(
+      (modified - std::filesystem::file_time_type::clock::now()) +
+      std::chrono::system_clock::now().time_since_epoch()).count();
+  const double elapsed = static_cast<double>(modified_unix - h.started);
+  const double rate = elapsed > 0 ? static_cast<double>(records) / elapsed : 0.0;
+  std::cout << output << ": " << (holder.empty() ? "interrupted (resume with --resume)"
+                                                 : "running, " + holder)
+            << "\n  jobs: " << records << " done (" << failed << " failed), "
+            << (total - std::min(total, records)) << " left of " << total;
+  if (h.shard_count > 1) std::cout << " in shard " << h.shard_index << "/" << h.shard_count;
+  std::cout << "\n";
+  if (rate > 0) {
+    std::cout << "  rate: " << format_value(rate) << " jobs/s";
+    if (!holder.empty()) {
+      std::cout << ", ETA " << format_value(static_cast<double>(total - std::min(total, records)) / rate)
+                << " s";
+    }
+    std::cout << "\n";
+  }
+  return exit_ok;
+}
+
 }  // namespace
 
 int run_cli(int argc, char** argv, const ModelRegistry& registry) {
@@ -396,6 +444,25 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   auto* info_cmd = app.add_subcommand("info", "summarise a results file");
   info_cmd->add_option("results", info_path, "results file (HDF5)")->required();
 
+  std::string status_path;
+  auto* status_cmd = app.add_subcommand("status", "report a running, interrupted or finished run");
+  status_cmd->add_option("output", status_path, "the run's results file (OUT.h5)")->required();
+
+  SlurmOptions slurm;
+  std::string slurm_study;
+  std::string slurm_output;
+  std::string slurm_directory = "slurm";
+  auto* slurm_cmd = app.add_subcommand("slurm", "write sbatch scripts for a job array and its merge");
+  slurm_cmd->add_option("study", slurm_study, "study file (YAML)")->required();
+  slurm_cmd->add_option("--tasks", slurm.tasks, "array tasks = shards")->required();
+  slurm_cmd->add_option("--cpus-per-task", slurm.cpus_per_task, "threads per task")->required();
+  slurm_cmd->add_option("--time", slurm.time, "wall-time limit per task (e.g. 02:00:00)")->required();
+  slurm_cmd->add_option("--throttle", slurm.throttle, "at most this many tasks at once (%M)");
+  slurm_cmd->add_option("--partition", slurm.partition, "Slurm partition");
+  slurm_cmd->add_option("--account", slurm.account, "Slurm account");
+  slurm_cmd->add_option("-o,--output", slurm_output, "merged results file (default: the study's output)");
+  slurm_cmd->add_option("--dir", slurm_directory, "folder for scripts, logs/ and shards/ (default: slurm)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -426,6 +493,21 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
     }
     if (*models_cmd) {
       print_models(registry);
+      return exit_ok;
+    }
+    if (*status_cmd) return print_status(status_path);
+    if (*slurm_cmd) {
+      const Study study = parse_study(slurm_study, registry);
+      namespace fs = std::filesystem;
+      slurm.study_path = fs::absolute(slurm_study).string();
+      slurm.study_name = study.name;
+      slurm.oddsweep = fs::canonical("/proc/self/exe").string();
+      slurm.output = fs::absolute(slurm_output.empty() ? study.output : slurm_output).string();
+      slurm.directory = fs::absolute(slurm_directory).string();
+      const SlurmScripts scripts = write_slurm_scripts(slurm);
+      std::cout << "wrote " << scripts.array_script << "\n      " << scripts.merge_script
+                << "\n      " << scripts.submit_script << "\nsubmit with: "
+                << scripts.submit_script << "\n";
       return exit_ok;
     }
     if (*info_cmd) {

@@ -112,7 +112,9 @@ void work(const Study& study, const ModelInfo& model, const Plan& plan,
           "MPI_Recv");
     if (jobs.empty()) break;
     rows.clear();
-    for (const auto& r : runner.run(jobs)) encode_result(r, rows);
+    runner.run(jobs, [&](std::span<const JobResult> done) {
+      for (const auto& r : done) encode_result(r, rows);
+    });
   }
   const SolverStats s = runner.totals();
   long mine[7] = {s.steps, s.rhs_evaluations, s.jacobian_evaluations, s.linear_setups,

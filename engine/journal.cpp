@@ -257,13 +257,35 @@ void JournalWriter::sync() {
   last_sync_ = std::chrono::steady_clock::now();
 }
 
+namespace {
+std::string read_holder(int fd) {
+  std::string holder(256, '\0');
+  const ssize_t n = ::pread(fd, holder.data(), holder.size(), 0);
+  holder.resize(n > 0 ? static_cast<std::size_t>(n) : 0);
+  return holder;
+}
+}  // namespace
+
+std::string lock_holder(const std::string& output_path) {
+  const std::string path = output_path + ".lock";
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return {};
+  std::string holder;
+  if (::flock(fd, LOCK_SH | LOCK_NB) != 0) {
+    holder = read_holder(fd);
+    if (holder.empty()) holder = "holder unknown";
+  } else {
+    ::flock(fd, LOCK_UN);
+  }
+  ::close(fd);
+  return holder;
+}
+
 OutputLock::OutputLock(const std::string& output_path) : path_(output_path + ".lock") {
   fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) throw StoreError("cannot create the lock " + path_ + ": " + std::strerror(errno));
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-    std::string holder(256, '\0');
-    const ssize_t n = ::pread(fd_, holder.data(), holder.size(), 0);
-    holder.resize(n > 0 ? static_cast<std::size_t>(n) : 0);
+    const std::string holder = read_holder(fd_);
     ::close(fd_);
     fd_ = -1;
     throw StoreError("another oddsweep process is writing " + output_path + " (" +

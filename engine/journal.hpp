@@ -78,6 +78,9 @@ class JournalWriter {
 
 /// An exclusive lock on an output path (OUT.h5.lock, flock). Refuses with a StoreError
 /// naming the holder (pid and host) when another process holds it.
+/// The holder of an output's lock ("pid N on HOST") while a run holds it, or empty.
+std::string lock_holder(const std::string& output_path);
+
 class OutputLock {
  public:
   explicit OutputLock(const std::string& output_path);

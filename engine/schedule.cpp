@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 namespace oddsweep {
@@ -188,26 +189,67 @@ SolverStats JobRunner::totals() const {
   return total;
 }
 
-std::vector<JobResult> JobRunner::run(std::span<const std::uint64_t> jobs) {
+JobRunner::Outcome JobRunner::run(std::span<const std::uint64_t> jobs, const ResultSink& sink) {
   Impl& d = *impl_;
-  std::vector<JobResult> results(jobs.size());
-  const auto count = static_cast<std::int64_t>(jobs.size());
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads())
-  for (std::int64_t k = 0; k < count; ++k) {
-    const auto t = static_cast<std::size_t>(omp_get_thread_num());
-    JobResult& r = results[static_cast<std::size_t>(k)];
-    r.index = jobs[static_cast<std::size_t>(k)];
-    if (stop_requested()) {
-      r.status = JobStatus::interrupted;
-      continue;
+  Outcome outcome;
+  std::mutex finished_mutex;
+  std::vector<JobResult> finished;  // rows waiting for the sink, which only thread 0 calls
+  std::vector<JobResult> draining;
+  std::string sink_error;
+  std::atomic<bool> failed{false};
+  auto last_drain = std::chrono::steady_clock::now();
+  // Thread 0 hands rows to the sink every half second (or 256 rows), so a journal is durable
+  // while the block is still running; `force` drains whatever is left.
+  auto drain = [&](bool force) {
+    const auto now = std::chrono::steady_clock::now();
+    {
+      const std::lock_guard lock(finished_mutex);
+      if (finished.empty() || (!force && finished.size() < 256 &&
+                               now - last_drain < std::chrono::milliseconds(500))) {
+        return;
+      }
+      draining.swap(finished);
     }
-    r = run_job(r.index, d.study, d.model, d.plan, d.stored, *d.resolvers[t], *d.integrators[t],
-                is_recorded(d.study, r.index), &d.stats[t]);
-    ++d.done;
-    if (t == 0) d.progress.update(d.done);
-  }
-  std::erase_if(results, [](const JobResult& r) { return r.status == JobStatus::interrupted; });
-  return results;
+    last_drain = now;
+    const auto s0 = std::chrono::steady_clock::now();
+    try {
+      sink(draining);
+    } catch (const std::exception& e) {
+      sink_error = e.what();
+      failed = true;
+    }
+    outcome.sink_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
+    for (const auto& r : draining) (r.status == JobStatus::ok ? outcome.ok : outcome.failed)++;
+    outcome.jobs += draining.size();
+    draining.clear();
+  };
+
+  const auto count = static_cast<std::int64_t>(jobs.size());
+#pragma omp parallel num_threads(threads())
+  {
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+#pragma omp for schedule(dynamic, 1) nowait
+    for (std::int64_t k = 0; k < count; ++k) {
+      // a stop request or a failing sink: start no new job (a resumed run does them)
+      if (stop_requested() || failed) continue;
+      const std::uint64_t index = jobs[static_cast<std::size_t>(k)];
+      JobResult r = run_job(index, d.study, d.model, d.plan, d.stored, *d.resolvers[t],
+                            *d.integrators[t], is_recorded(d.study, index), &d.stats[t]);
+      if (r.status != JobStatus::interrupted) {  // abandoned jobs are not results
+        const std::lock_guard lock(finished_mutex);
+        finished.push_back(std::move(r));
+      }
+      ++d.done;
+      if (t == 0) {
+        d.progress.update(d.done);
+        drain(false);
+      }
+    }
+  }  // the implicit barrier: every thread is done
+  drain(true);
+  if (!sink_error.empty()) throw StoreError(sink_error);
+  return outcome;
 }
 
 SweepSummary run_sweep(const Study& study, const ModelInfo& model, const Plan& plan,
@@ -220,13 +262,11 @@ SweepSummary run_sweep(const Study& study, const ModelInfo& model, const Plan& p
                    options.selected);
   SweepSummary summary;
   for (auto jobs = blocks.next(); !jobs.empty() && !stop_requested(); jobs = blocks.next()) {
-    const std::vector<JobResult> results = runner.run(jobs);
-    const auto s0 = std::chrono::steady_clock::now();
-    if (!results.empty()) sink(results);
-    summary.sink_seconds +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
-    for (const auto& r : results) (r.status == JobStatus::ok ? summary.ok : summary.failed)++;
-    summary.jobs += results.size();
+    const JobRunner::Outcome o = runner.run(jobs, sink);
+    summary.jobs += o.jobs;
+    summary.ok += o.ok;
+    summary.failed += o.failed;
+    summary.sink_seconds += o.sink_seconds;
   }
   runner.finish_progress();
   summary.interrupted = stop_requested() && summary.jobs < to_run;

@@ -2,9 +2,9 @@
 //
 // Each thread owns an Integrator (SUNDIALS memory reused across its jobs) and a
 // ParameterResolver; jobs are taken dynamically (costs differ by orders of magnitude near a
-// bifurcation). Jobs are processed in blocks of `block_size` indices: the threads compute a
-// block, then the calling thread passes it to the sink (journal, HDF5), so memory is bounded
-// by the block and not by the number of jobs, and I/O only ever happens on one thread. A
+// bifurcation). Finished rows stream to one sink (the journal) called only on the calling
+// thread, so I/O only ever happens on one thread; job indices are handed out in blocks, so
+// memory is bounded by the block and not by the number of jobs. A
 // job's result depends only on its parameters, never on the thread that ran it: results are
 // bit-identical for any thread count.
 //
@@ -68,9 +68,15 @@ class JobRunner {
   JobRunner(const JobRunner&) = delete;
   JobRunner& operator=(const JobRunner&) = delete;
 
-  /// Runs the given jobs (dynamic schedule). Jobs abandoned or not started on a stop request
-  /// are left out of the result: a resumed run recomputes them.
-  std::vector<JobResult> run(std::span<const std::uint64_t> jobs);
+  struct Outcome {
+    std::uint64_t jobs = 0, ok = 0, failed = 0;
+    double sink_seconds = 0;
+  };
+  /// Runs the given jobs (dynamic schedule), streaming finished rows to `sink` on the calling
+  /// thread at least every half second. Jobs abandoned or not started on a stop request are
+  /// not rows: a resumed run recomputes them. Throws StoreError when the sink fails (no new
+  /// job starts after that).
+  Outcome run(std::span<const std::uint64_t> jobs, const ResultSink& sink);
   SolverStats totals() const;
   int threads() const;
   /// Finishes the progress line.

@@ -2,23 +2,38 @@
 //
 //   /                     attrs: study, model, description, study_sha256, study_text,
 //                                engine_version, git_commit, hdf5_version, sundials_version,
-//                                combine; one attribute per fixed model parameter (its value,
-//                                with units in <name>_units)
-//   /<axis>               coordinate dataset per swept axis, an HDF5 dimension scale named
-//                         exactly as the axis (zip sweeps: dimension "job", axes as
-//                         coordinates along it)
-//   /<observable>         float64, shaped by the sweep, NaN fill; attrs units, long_name;
-//                         dimension scales attached
-//   /status               int32 per job, attrs flag_values, flag_meanings; /message: string
-//                         per job ("" when ok)
-//   /solver_steps         int64 per job (SUNDIALS steps), for cost maps
+//                                combine, axes, observables (space-separated names),
+//                                job_count; the integrator settings used (method,
+//                                linear_solver, rtol, atol, t_end, max_steps, sample_dt,
+//                                record_dt); one attribute per model parameter that is
+//                                neither swept nor derived (its fixed or default value, units
+//                                in <name>_units); derived:<name> = expression;
+//                                constant:<name> = value
+//   /<axis>               product sweeps: float64 coordinate per axis, an HDF5 dimension
+//                         scale named exactly as the axis (attrs units, long_name)
+//   /job                  zip sweeps and studies without axes: int64 0..N-1, the one
+//                         dimension scale; each axis is then a 1-D float64 dataset along it,
+//                         named in the CF attribute `coordinates` of every per-job dataset
+//   /<observable>         float64 per study observable (study order), shaped by
+//                         Plan::shape(), NaN fill; attrs units, long_name, _FillValue
+//   /status               int32 per job, fill -1 (not_run); CF attrs flag_values,
+//                         flag_meanings (status_table()); no _FillValue: not_run is a flag
+//   /message              variable-length UTF-8 string per job ("" when ok)
+//   /solver_steps         int64 per job (SUNDIALS steps, 0 when not run), for cost maps
 //   /threshold            group when requested (see write_threshold)
-//   /series/job_<index>/  recorded series of selected jobs: time + one dataset per series
-//   /provenance           things that change every run: host, start/end time, threads, user
+//   /series               attrs jobs, series; /series/job_<index>/: `time` (s, a dimension
+//                         scale) and one dataset per recorded series, (samples) or
+//                         (samples, width) with a scale <series>_column for the columns
+//   /provenance           attrs host, user, started, finished, threads, command_line
 //
-// so that `h5diff --exclude-path /provenance a.h5 b.h5` compares two runs. The file is
-// written to OUT.h5.partial and renamed into place by commit(): a reader never sees half a
-// file; an uncommitted writer removes its partial file.
+// Every per-job dataset has the dimension scales attached, is chunked along the job order
+// (up to 65536 jobs a chunk), shuffled and deflated: unwritten jobs cost no space. Things that
+// change every run live only in /provenance, and no object records a modification time, so
+// `h5diff --exclude-path /provenance a.h5 b.h5` finds two runs of a study identical. The file
+// is written to OUT.h5.partial and renamed into place by commit() after an fsync: a reader
+// never sees half a file; an uncommitted writer removes its partial file.
+//
+// HDF5 is not thread-safe in this build: one thread makes every call of a writer.
 #pragma once
 
 #include "integrate.hpp"
@@ -67,9 +82,21 @@ class ResultWriter {
   ResultWriter(const ResultWriter&) = delete;
   ResultWriter& operator=(const ResultWriter&) = delete;
 
-  /// Writes a batch of results (any indices, any order). Call from one thread only.
+  /// Writes a batch of results (any indices, any order; a job written again is replaced):
+  /// one hyperslab write per dataset per run of consecutive indices, so memory is bounded by
+  /// the batch. A journal of JobResults replayed through write() rebuilds the same file.
+  /// Throws StoreError for an index outside the plan, a wrong observable count, an index
+  /// twice in one batch, or a series for a job not in record.jobs.
   void write(std::span<const JobResult> results);
+  /// The /threshold group: attrs parameter, criterion (observable, level), algorithm, note,
+  /// bracket, xtol, scan_points, max_evaluations; datasets value, criterion, found (int8),
+  /// bracket_lower, bracket_upper, evaluations, hopf (int8), frequency, period,
+  /// crossing_speed, nlopt_result, message, roundoff_limited (int8) over the curve axes
+  /// (dimension scales in the group named as the axes), or over `point` (length 1) without
+  /// curve axes. value and criterion are NaN where not found; frequency, period and
+  /// crossing_speed NaN for the observable criterion. Throws StoreError when written twice.
   void write_threshold(const ThresholdResult& threshold);
+  /// The /provenance group (replaced when written again).
   void write_provenance(const RunProvenance& provenance);
   /// Closes, fsyncs and renames the partial file to `path`.
   void commit();

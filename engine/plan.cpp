@@ -1,0 +1,216 @@
+// Sweep expansion and parameter resolution.
+//
+// Plan: a bijection between job indices and points of the sweep. For a product sweep over
+// axes 0..K-1 of lengths n_0..n_{K-1} (file order), job j sits at
+//
+//     j = ((i_0 n_1 + i_1) n_2 + i_2) ... n_{K-1} + i_{K-1}        (row-major, last fastest)
+//
+// so every per-job dataset is a C-ordered array of shape (n_0, ..., n_{K-1}). A zip sweep
+// walks all axes together: job j takes value j of every axis. No axes: one job.
+//
+// ParameterResolver: a job's model parameters, in the order of the model's table, are built in
+// a fixed sequence of layers, each overriding the one before:
+//
+//     model defaults -> `parameters` (fixed) -> axis values -> override -> derived, in order
+//
+// Every symbol (model parameters first, then constants and pseudo axes) has a slot in one
+// array; the muparser expressions of the derived parameters are bound to those slots once, in
+// the constructor, and compiled to bytecode there, so resolve() does no string work: it copies
+// the initial array, writes the axis values, evaluates the bytecode and checks the result.
+//
+// muparser built with g++ defines its constant _pi as 3.141592653589 (12 digits, "for speed");
+// every parser here redefines it as the double nearest pi, so that "_pi" in a study means pi.
+#include "plan.hpp"
+
+#include "error.hpp"
+
+#include <muParser.h>
+
+#include <charconv>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <set>
+
+namespace oddsweep {
+
+namespace {
+
+std::string format_number(double value) {
+  char buffer[32];
+  const auto end = std::to_chars(buffer, buffer + sizeof buffer, value).ptr;
+  return std::string(buffer, end);
+}
+
+}  // namespace
+
+std::string parameter_value_problem(const ParameterSpec& spec, double value) {
+  if (!std::isfinite(value)) return "is not finite";
+  if (value < spec.lower || value > spec.upper) {
+    return "is outside the bounds [" + format_number(spec.lower) + ", " +
+           format_number(spec.upper) + "]";
+  }
+  if (spec.integer && value != std::trunc(value)) return "is not an integer";
+  return {};
+}
+
+// ---- Plan ---------------------------------------------------------------------------------
+
+// The model is not needed to expand a study that parse_study validated against it.
+Plan::Plan(const Study& study, const ModelInfo& /*model*/)
+    : axes_(study.axes), combine_(study.combine), job_count_(1) {
+  if (axes_.empty()) return;
+  if (combine_ == Combine::zip) {
+    job_count_ = axes_.front().values.size();
+    return;
+  }
+  for (const Axis& axis : axes_) job_count_ *= axis.values.size();
+}
+
+std::vector<std::size_t> Plan::shape() const {
+  if (axes_.empty() || combine_ == Combine::zip) return {static_cast<std::size_t>(job_count_)};
+  std::vector<std::size_t> lengths;
+  for (const Axis& axis : axes_) lengths.push_back(axis.values.size());
+  return lengths;
+}
+
+std::vector<std::size_t> Plan::axis_indices(std::uint64_t job) const {
+  if (job >= job_count_) {
+    throw Error("plan: job " + std::to_string(job) + " does not exist (the plan has " +
+                std::to_string(job_count_) + " jobs)");
+  }
+  std::vector<std::size_t> indices(axes_.size(), static_cast<std::size_t>(job));
+  if (combine_ == Combine::zip) return indices;
+  for (std::size_t k = axes_.size(); k-- > 0;) {
+    const std::uint64_t length = axes_[k].values.size();
+    indices[k] = static_cast<std::size_t>(job % length);
+    job /= length;
+  }
+  return indices;
+}
+
+std::vector<double> Plan::axis_values(std::uint64_t job) const {
+  const std::vector<std::size_t> indices = axis_indices(job);
+  std::vector<double> values(axes_.size());
+  for (std::size_t k = 0; k < axes_.size(); ++k) values[k] = axes_[k].values[indices[k]];
+  return values;
+}
+
+// ---- ParameterResolver --------------------------------------------------------------------
+
+struct ParameterResolver::Impl {
+  struct Formula {
+    std::size_t slot;
+    std::string expression;
+    std::unique_ptr<mu::Parser> parser;  // bound to `symbols`, compiled
+  };
+
+  const ModelInfo* model;
+  std::vector<double> initial;  ///< every symbol before a job: defaults, fixed values, constants
+  std::vector<double> symbols;  ///< working values; its address is bound into the parsers
+  std::vector<std::size_t> axis_slots;
+  std::vector<Formula> formulas;
+  std::vector<const Formula*> formula_of;  ///< per model parameter: its formula, or null
+  /// Symbols an override may set: axes, constants, non-derived model parameters.
+  std::vector<std::pair<std::string, std::size_t>> overridable;
+  std::string last_override;  ///< cache: searches override one name many times
+  std::size_t last_override_slot = 0;
+
+  std::size_t override_slot(const std::string& name) {
+    if (name == last_override) return last_override_slot;
+    for (const auto& [symbol, slot] : overridable) {
+      if (symbol == name) {
+        last_override = name;
+        last_override_slot = slot;
+        return slot;
+      }
+    }
+    throw ModelError("cannot override '" + name + "': it is not an axis, a constant or a "
+                     "non-derived parameter of model '" + model->name + "'");
+  }
+};
+
+ParameterResolver::ParameterResolver(const Study& study, const ModelInfo& model)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& r = *impl_;
+  r.model = &model;
+  std::map<std::string, std::size_t> slot_of;
+  for (std::size_t i = 0; i < model.parameters.size(); ++i) {
+    slot_of.emplace(model.parameters[i].name, i);
+    r.initial.push_back(model.parameters[i].default_value);
+  }
+  const auto add_pseudo = [&](const std::string& name, double value) {
+    if (slot_of.emplace(name, r.initial.size()).second) r.initial.push_back(value);
+  };
+  for (const auto& [name, value] : study.constants) add_pseudo(name, value);
+  for (const Axis& axis : study.axes) add_pseudo(axis.name, 0.0);
+  for (const auto& [name, value] : study.parameters) r.initial[slot_of.at(name)] = value;
+  for (const Axis& axis : study.axes) r.axis_slots.push_back(slot_of.at(axis.name));
+  r.symbols = r.initial;
+
+  std::set<std::string> derived;
+  for (const DerivedParameter& d : study.derived) derived.insert(d.name);
+  for (const auto& [name, slot] : slot_of) {
+    if (derived.count(name) == 0) r.overridable.emplace_back(name, slot);
+  }
+
+  r.formulas.reserve(study.derived.size());
+  for (const DerivedParameter& d : study.derived) {
+    auto parser = std::make_unique<mu::Parser>();
+    try {
+      parser->DefineConst("_pi", std::numbers::pi);
+      parser->SetExpr(d.expression);
+      std::vector<std::string> used;  // copied: DefineVar resets the parser's used-variable map
+      for (const auto& [name, address] : parser->GetUsedVar()) used.push_back(name);
+      for (const std::string& name : used) {
+        const auto slot = slot_of.find(name);
+        if (slot == slot_of.end()) {
+          throw ModelError("derived parameter " + d.name + " = \"" + d.expression +
+                           "\": unknown symbol '" + name + "'");
+        }
+        parser->DefineVar(name, &r.symbols[slot->second]);
+      }
+      parser->Eval();  // compiles to bytecode now, so no job ever parses a string
+    } catch (const mu::Parser::exception_type& error) {
+      throw ModelError("derived parameter " + d.name + " = \"" + d.expression +
+                       "\": " + error.GetMsg());
+    }
+    r.formulas.push_back({slot_of.at(d.name), d.expression, std::move(parser)});
+  }
+  r.formula_of.assign(model.parameters.size(), nullptr);
+  for (const Impl::Formula& f : r.formulas) r.formula_of[f.slot] = &f;
+}
+
+ParameterResolver::~ParameterResolver() = default;
+
+std::vector<double> ParameterResolver::resolve(std::span<const double> axis_values,
+                                               const std::string& override_name,
+                                               double override_value) {
+  Impl& r = *impl_;
+  if (axis_values.size() != r.axis_slots.size()) {
+    throw ModelError("resolve: got " + std::to_string(axis_values.size()) +
+                     " axis values for a plan of " + std::to_string(r.axis_slots.size()) +
+                     " axes");
+  }
+  std::copy(r.initial.begin(), r.initial.end(), r.symbols.begin());
+  for (std::size_t k = 0; k < axis_values.size(); ++k) r.symbols[r.axis_slots[k]] = axis_values[k];
+  if (!override_name.empty()) r.symbols[r.override_slot(override_name)] = override_value;
+  for (Impl::Formula& f : r.formulas) r.symbols[f.slot] = f.parser->Eval();
+
+  const std::size_t count = r.model->parameters.size();
+  std::vector<double> values(r.symbols.begin(), r.symbols.begin() + static_cast<long>(count));
+  for (std::size_t i = 0; i < count; ++i) {
+    const ParameterSpec& spec = r.model->parameters[i];
+    const std::string problem = parameter_value_problem(spec, values[i]);
+    if (problem.empty()) continue;
+    std::string message = "parameter " + spec.name + " = " + format_number(values[i]) + " " +
+                          problem;
+    if (r.formula_of[i] != nullptr) {
+      message += " (derived: " + spec.name + " = " + r.formula_of[i]->expression + ")";
+    }
+    throw ModelError(message);
+  }
+  return values;
+}
+
+}  // namespace oddsweep

@@ -1,0 +1,439 @@
+// Linear stability and threshold location (search.hpp).
+//
+// Leading mode. The Jacobian J at the rest state is eigen-decomposed (Eigen's real Schur based
+// EigenSolver, which returns real eigenvalues with an exactly zero imaginary part, so "complex
+// pair" is an exact test). An eigenvector v (unit norm) is
+//   - a zero mode when its distance to span(zero_modes), |v - P_Z v|, is below
+//     kZeroModeTolerance: rigid motions give a defective eigenvalue 0 (a Jordan block per
+//     rigid degree of freedom), whose computed eigenvectors are accurate only to about
+//     sqrt(machine epsilon), hence a tolerance far above rounding but far below any
+//     deformation mode;
+//   - unobserved when |P_O v| <= min_projection, P_O the orthogonal projector onto the span of
+//     the rows of `observed` (so the projection is a fraction in [0, 1]).
+// Of the rest, the eigenvalue with the largest real part leads.
+//
+// Threshold p* of g(p) on [lower, upper]:
+//   1. scan: g at scan_points evenly spaced points (in parallel when a single threshold is
+//      sought); the first consecutive pair whose signs differ brackets p* (g = 0 counts as
+//      non-negative).
+//   2. refine: with S = {p : g(p) >= 0}, p* is the end of S next to the crossing. For a rising
+//      crossing (g < 0 then g >= 0), COBYLA minimises p subject to g(p) >= 0 on the bracket,
+//      started from its feasible upper end; for a falling one it maximises p, started from the
+//      lower end. The objective is linear and the constraint is g itself, so the problem is
+//      well posed where |g| (non-smooth at p*) is not. rhoend = xtol.
+//   3. report: every criterion evaluation of the refinement shrinks the bracket (the nearest
+//      evaluated points on either side whose g have the two signs); growth_rate thresholds get
+//      the crossing mode (complex pair = Hopf), its frequency and period, and the crossing speed
+//      dRe(lambda)/dp by a central difference of step kSpeedStep (upper - lower).
+// Each threshold is a pure function of its point of the remaining axes: every thread owns its
+// ParameterResolver and Integrator, points are stored by index, and COBYLA is deterministic,
+// so results do not depend on the number of threads.
+//
+// NLopt 2.7.1: an nlopt::opt is never copied (a copy shares the original's internals); one is
+// built for every refinement. A C++ exception cannot cross NLopt's C code: the constraint
+// callback keeps it and asks NLopt to stop, and it is rethrown after optimize().
+#include "search.hpp"
+
+#include "error.hpp"
+
+#include <nlopt.hpp>
+#include <omp.h>
+
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <memory>
+#include <numbers>
+#include <optional>
+#include <sstream>
+
+namespace oddsweep {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+/// Distance of a unit eigenvector from span(zero_modes) below which it is a zero mode.
+constexpr double kZeroModeTolerance = 1e-6;
+/// Central-difference step of the crossing speed, as a fraction of the bracket.
+constexpr double kSpeedStep = 1e-4;
+constexpr const char* kAlgorithm = "NLOPT_LN_COBYLA";
+
+std::string number(double value) {
+  std::ostringstream out;
+  out.precision(17);
+  out << value;
+  return out.str();
+}
+
+/// Orthonormal basis (columns) of the span of the columns of `a`.
+Eigen::MatrixXd orthonormal_basis(const Eigen::MatrixXd& a) {
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
+  const Eigen::Index rank = qr.rank();
+  return Eigen::MatrixXd(qr.householderQ()).leftCols(rank);
+}
+
+/// One evaluation of the criterion.
+struct CriterionValue {
+  double g = kNaN;
+  LeadingMode mode;  ///< growth_rate only
+};
+
+/// The criterion at one point of the remaining axes, for one thread.
+class Criterion {
+ public:
+  Criterion(const Study& study, const ModelInfo& model)
+      : model_(model), spec_(*study.threshold), resolver_(study, model) {
+    if (spec_.criterion == ThresholdCriterion::observable) {
+      observable_ = model.observable_index(spec_.observable);
+      if (observable_ < 0) {
+        throw SearchError("threshold.observable: model '" + model.name +
+                          "' has no observable '" + spec_.observable + "'");
+      }
+      integrator_ = std::make_unique<Integrator>(study.integrator);
+    }
+  }
+
+  CriterionValue operator()(std::span<const double> axis_values, double p) {
+    const ParameterValues values(model_.parameters,
+                                 resolver_.resolve(axis_values, spec_.parameter, p));
+    const std::unique_ptr<Model> instance = model_.create(values);
+    CriterionValue value;
+    if (spec_.criterion == ThresholdCriterion::growth_rate) {
+      const std::optional<Linearisation> lin = instance->linearisation();
+      if (!lin) {
+        throw SearchError("threshold: model '" + model_.name + "' has no rest state to "
+                          "linearise (use criterion: observable)");
+      }
+      value.mode = leading_mode(*lin);
+      value.g = value.mode.growth_rate;
+    } else {
+      const RunResult run = integrator_->run(*instance, model_, false);
+      if (run.status != JobStatus::ok) {
+        throw IntegrationError("threshold: the run at " + spec_.parameter + " = " + number(p) +
+                               " failed (" + status_name(run.status) + "): " + run.message);
+      }
+      value.g = run.observables[static_cast<std::size_t>(observable_)] - spec_.level;
+    }
+    if (!std::isfinite(value.g)) {
+      throw SearchError("threshold: the criterion is not finite at " + spec_.parameter + " = " +
+                        number(p));
+    }
+    return value;
+  }
+
+ private:
+  const ModelInfo& model_;
+  const ThresholdSpec& spec_;
+  ParameterResolver resolver_;
+  std::unique_ptr<Integrator> integrator_;
+  int observable_ = -1;
+};
+
+using Criteria = std::vector<std::unique_ptr<Criterion>>;
+
+/// Runs body(k, thread) for k in [0, n): on `threads` OpenMP threads when `parallel`, else on
+/// the calling thread (whose criterion index is `caller`). Exceptions of the parallel bodies
+/// are rethrown afterwards, the one of the lowest k first, so failures are deterministic too.
+template <class Body>
+void for_each(int n, bool parallel, int threads, int caller, Body&& body) {
+  if (!parallel) {
+    for (int k = 0; k < n; ++k) body(k, caller);
+    return;
+  }
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(n));
+#pragma omp parallel for schedule(dynamic) num_threads(threads)
+  for (int k = 0; k < n; ++k) {
+    try {
+      body(k, omp_get_thread_num());
+    } catch (...) {
+      errors[static_cast<std::size_t>(k)] = std::current_exception();
+    }
+  }
+  for (const auto& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+}
+
+bool non_negative(double g) { return g >= 0; }
+
+/// What the constraint callback sees: the criterion, the bracket it shrinks, its evaluations.
+struct Refinement {
+  Criterion* criterion = nullptr;
+  std::span<const double> axis_values;
+  double lower = 0, upper = 0;          ///< current bracket
+  bool lower_non_negative = false;      ///< sign class of g at `lower`
+  std::vector<std::pair<double, CriterionValue>> evaluated;  ///< the scan's bracket first
+  int evaluations = 0;                                        ///< new ones
+  std::exception_ptr error;
+
+  CriterionValue evaluate(double p) {
+    for (const auto& [q, value] : evaluated) {
+      if (q == p) return value;
+    }
+    evaluated.emplace_back(p, (*criterion)(axis_values, p));
+    ++evaluations;
+    const double g = evaluated.back().second.g;
+    if (p > lower && p < upper) {
+      if (non_negative(g) == lower_non_negative) lower = p;
+      else upper = p;
+    }
+    return evaluated.back().second;
+  }
+};
+
+double objective(unsigned, const double* x, double* gradient, void*) {
+  if (gradient) gradient[0] = 1.0;
+  return x[0];
+}
+
+/// NLopt inequality constraints read c(x) <= 0: here c(p) = -g(p).
+double constraint(unsigned, const double* x, double*, void* data) {
+  auto* refinement = static_cast<Refinement*>(data);
+  try {
+    return -refinement->evaluate(x[0]).g;
+  } catch (...) {
+    refinement->error = std::current_exception();
+    throw nlopt::forced_stop();
+  }
+}
+
+/// Locates p* at one point of the remaining axes; `parallel` spreads the scan over threads.
+void locate_point(ThresholdPoint& point, std::span<const double> axis_values,
+                  const ThresholdSpec& spec, Criteria& criteria, bool parallel, int threads,
+                  int thread) {
+  // 1. scan
+  const int n = spec.scan_points;
+  std::vector<double> grid(static_cast<std::size_t>(n));
+  std::vector<CriterionValue> g(grid.size());
+  for (int k = 0; k < n; ++k) {
+    grid[static_cast<std::size_t>(k)] =
+        k == n - 1 ? spec.upper : spec.lower + k * (spec.upper - spec.lower) / (n - 1);
+  }
+  for_each(n, parallel, threads, thread, [&](int k, int t) {
+    const auto i = static_cast<std::size_t>(k);
+    g[i] = (*criteria[static_cast<std::size_t>(t)])(axis_values, grid[i]);
+  });
+  std::size_t cross = 0;
+  while (cross + 1 < grid.size() && non_negative(g[cross].g) == non_negative(g[cross + 1].g)) {
+    ++cross;
+  }
+  if (cross + 1 == grid.size()) {
+    point.message = "no sign change of the criterion on [" + number(spec.lower) + ", " +
+                    number(spec.upper) + "] at " + std::to_string(n) + " scan points (from " +
+                    number(g.front().g) + " to " + number(g.back().g) + "); widen the bracket";
+    return;
+  }
+
+  // 2. refine
+  Refinement refinement;
+  refinement.criterion = criteria[static_cast<std::size_t>(thread)].get();
+  refinement.axis_values = axis_values;
+  refinement.lower = grid[cross];
+  refinement.upper = grid[cross + 1];
+  refinement.lower_non_negative = non_negative(g[cross].g);
+  refinement.evaluated = {{grid[cross], g[cross]}, {grid[cross + 1], g[cross + 1]}};
+  const bool rising = !refinement.lower_non_negative;
+
+  nlopt::opt optimizer(nlopt::LN_COBYLA, 1);
+  optimizer.set_lower_bounds(std::vector<double>{refinement.lower});
+  optimizer.set_upper_bounds(std::vector<double>{refinement.upper});
+  if (rising) optimizer.set_min_objective(objective, nullptr);
+  else optimizer.set_max_objective(objective, nullptr);
+  optimizer.add_inequality_constraint(constraint, &refinement, 0.0);
+  optimizer.set_xtol_abs(spec.xtol);
+  optimizer.set_maxeval(spec.max_evaluations);
+  optimizer.set_initial_step(0.5 * (refinement.upper - refinement.lower));
+  std::vector<double> x{rising ? refinement.upper : refinement.lower};
+  double optimum = 0;
+  nlopt::result result = nlopt::FAILURE;
+  try {
+    result = optimizer.optimize(x, optimum);
+  } catch (const nlopt::roundoff_limited&) {
+    result = nlopt::ROUNDOFF_LIMITED;  // x holds the last iterate: usually still good
+    point.roundoff_limited = true;
+  } catch (const nlopt::forced_stop&) {
+    if (refinement.error) std::rethrow_exception(refinement.error);
+    throw SearchError("threshold: NLopt stopped the refinement without a reason");
+  } catch (const std::exception& e) {
+    throw SearchError(std::string("threshold: NLopt COBYLA failed: ") + e.what());
+  }
+
+  // 3. report
+  point.found = true;
+  point.value = x[0];
+  point.nlopt_result = std::string("NLOPT_") +
+                       nlopt_result_to_string(static_cast<nlopt_result>(result));
+  point.evaluations = refinement.evaluations;
+  const CriterionValue at = refinement.evaluate(point.value);
+  point.criterion = at.g;
+  point.bracket_lower = refinement.lower;
+  point.bracket_upper = refinement.upper;
+  if (point.roundoff_limited) {
+    point.message = "NLopt stopped at its roundoff limit; the answer is kept";
+  } else if (result == nlopt::MAXEVAL_REACHED) {
+    point.message = "max_evaluations reached before xtol: the answer is only as good as the "
+                    "final bracket";
+  }
+  if (spec.criterion == ThresholdCriterion::growth_rate) {
+    const double h = kSpeedStep * (spec.upper - spec.lower);
+    Criterion& criterion = *refinement.criterion;
+    point.hopf = at.mode.complex_pair;
+    point.frequency = at.mode.frequency;
+    point.period = point.hopf ? 2 * std::numbers::pi / at.mode.frequency : kNaN;
+    point.crossing_speed =
+        (criterion(axis_values, point.value + h).g - criterion(axis_values, point.value - h).g) /
+        (2 * h);
+  } else {
+    point.frequency = kNaN;
+    point.period = kNaN;
+    point.crossing_speed = kNaN;
+  }
+}
+
+std::string criterion_note(const Study& study) {
+  const ThresholdSpec& spec = *study.threshold;
+  if (spec.criterion == ThresholdCriterion::growth_rate) {
+    return "growth_rate: g = largest Re(lambda) of the Jacobian at the rest state, declared "
+           "zero modes and unobserved modes excluded";
+  }
+  return "observable: g = " + spec.observable + " - " + number(spec.level) +
+         " from simulations of t_end = " + number(study.integrator.t_end) +
+         " s. Biased: near a bifurcation the growth rate vanishes (critical slowing down), so "
+         "a run of finite length has not yet grown or decayed to the level there and the "
+         "crossing is shifted from the linear threshold by about ln(level / initial amplitude "
+         "of the critical mode) / (t_end dRe(lambda)/dp); compare with the growth_rate "
+         "criterion or lengthen t_end";
+}
+
+}  // namespace
+
+LeadingMode leading_mode(const Linearisation& linearisation) {
+  const Eigen::MatrixXd& jacobian = linearisation.jacobian;
+  const Eigen::Index n = jacobian.rows();
+  if (n == 0 || jacobian.cols() != n) {
+    throw SearchError("linearisation: the Jacobian is " + std::to_string(n) + " x " +
+                      std::to_string(jacobian.cols()) + ", not a non-empty square matrix");
+  }
+  if (!jacobian.allFinite()) throw SearchError("linearisation: the Jacobian is not finite");
+  const Eigen::MatrixXd& zero = linearisation.zero_modes;
+  const Eigen::MatrixXd& observed = linearisation.observed;
+  if (zero.cols() > 0 && zero.rows() != n) {
+    throw SearchError("linearisation: zero_modes has " + std::to_string(zero.rows()) +
+                      " rows for a state of " + std::to_string(n));
+  }
+  if (observed.rows() > 0 && observed.cols() != n) {
+    throw SearchError("linearisation: observed has " + std::to_string(observed.cols()) +
+                      " columns for a state of " + std::to_string(n));
+  }
+
+  Eigen::EigenSolver<Eigen::MatrixXd> solver(jacobian, true);
+  if (solver.info() != Eigen::Success) {
+    throw SearchError("linearisation: the eigenvalue iteration did not converge");
+  }
+  const Eigen::MatrixXcd zero_basis =
+      zero.cols() > 0 ? orthonormal_basis(zero).cast<std::complex<double>>() : Eigen::MatrixXcd();
+  const Eigen::MatrixXcd observed_basis =
+      observed.rows() > 0 ? orthonormal_basis(observed.transpose()).cast<std::complex<double>>()
+                          : Eigen::MatrixXcd();
+
+  LeadingMode lead;
+  std::optional<std::complex<double>> best;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const std::complex<double> lambda = solver.eigenvalues()(k);
+    const Eigen::VectorXcd v = solver.eigenvectors().col(k).normalized();
+    const bool is_zero_mode =
+        zero_basis.cols() > 0 &&
+        (v - zero_basis * (zero_basis.adjoint() * v)).norm() < kZeroModeTolerance;
+    const bool unobserved = observed_basis.cols() > 0 &&
+                            (observed_basis.adjoint() * v).norm() <= linearisation.min_projection;
+    if (is_zero_mode || unobserved) {
+      ++lead.excluded;
+      continue;
+    }
+    if (!best || lambda.real() > best->real()) best = lambda;
+  }
+  if (!best) {
+    throw SearchError("linearisation: all " + std::to_string(n) +
+                      " modes are excluded as zero or unobserved modes");
+  }
+  lead.growth_rate = best->real();
+  lead.frequency = std::abs(best->imag());
+  lead.complex_pair = best->imag() != 0.0;
+  return lead;
+}
+
+ThresholdResult locate_threshold(const Study& study, const ModelInfo& model, const Plan& plan,
+                                 int threads) {
+  if (!study.threshold) {
+    throw SearchError("study '" + study.name + "' (" + study.path + ") has no threshold block");
+  }
+  const ThresholdSpec& spec = *study.threshold;
+  if (!(spec.lower < spec.upper) || !std::isfinite(spec.lower) || !std::isfinite(spec.upper) ||
+      !(spec.xtol > 0) || spec.scan_points < 2 || spec.max_evaluations < 1) {
+    throw SearchError("threshold: needs a finite bracket lower < upper, xtol > 0, "
+                      "scan_points >= 2 and max_evaluations >= 1");
+  }
+  if (threads < 1) threads = omp_get_max_threads();
+
+  ThresholdResult result;
+  result.spec = spec;
+  result.algorithm = kAlgorithm;
+  result.note = criterion_note(study);
+
+  // The curve runs over the axes other than the searched parameter, row-major (product) or
+  // along the common index (zip). The searched axis keeps a placeholder: it is overridden.
+  const std::vector<Axis>& axes = plan.axes();
+  std::vector<std::size_t> curve;  // indices into axes
+  for (std::size_t a = 0; a < axes.size(); ++a) {
+    if (axes[a].name == spec.parameter) continue;
+    curve.push_back(a);
+    result.curve_axes.push_back(axes[a]);
+  }
+  std::size_t count = 1;
+  if (!curve.empty()) {
+    if (plan.combine() == Combine::zip) {
+      count = axes[curve.front()].values.size();
+    } else {
+      for (std::size_t a : curve) count *= axes[a].values.size();
+    }
+  }
+  std::vector<std::vector<double>> axis_values(count);
+  result.points.resize(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    auto& values = axis_values[i];
+    for (const Axis& axis : axes) values.push_back(axis.values.front());
+    std::size_t rest = i;
+    for (auto c = curve.rbegin(); c != curve.rend(); ++c) {
+      const std::size_t length = axes[*c].values.size();
+      const std::size_t at = plan.combine() == Combine::zip ? i : rest % length;
+      rest /= length;
+      values[*c] = axes[*c].values[at];
+      result.points[i].axis_values.insert(result.points[i].axis_values.begin(),
+                                          axes[*c].values[at]);
+    }
+  }
+
+  Criteria criteria;
+  for (int t = 0; t < threads; ++t) criteria.push_back(std::make_unique<Criterion>(study, model));
+
+  const bool one_point = count == 1;
+  for_each(static_cast<int>(count), !one_point, threads, 0, [&](int k, int thread) {
+    const auto i = static_cast<std::size_t>(k);
+    ThresholdPoint& point = result.points[i];
+    try {
+      locate_point(point, axis_values[i], spec, criteria, one_point, threads, thread);
+    } catch (const Error& e) {
+      point.found = false;
+      point.message = e.what();
+    }
+  });
+
+  for (const ThresholdPoint& point : result.points) {
+    if (point.found) return result;
+  }
+  throw SearchError("threshold on " + spec.parameter + ": not found" +
+                    (count > 1 ? " at any of the " + std::to_string(count) + " curve points" : "") +
+                    ": " + result.points.front().message);
+}
+
+}  // namespace oddsweep

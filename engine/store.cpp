@@ -1,0 +1,1262 @@
+// The HDF5 results file (layout in store.hpp), written with the HDF5 C API.
+//
+// A sweep of N jobs fills per-job datasets whose shape is Plan::shape(): the axis lengths
+// (n_1, ..., n_k) of a product sweep, or {N} along a dimension `job` for zip sweeps and
+// studies without axes. Job j sits at the row-major position of its axis indices,
+//
+//     j = ((i_1 n_2 + i_2) n_3 + i_3) ... n_k + i_k,
+//
+// so a run of consecutive job indices [a, b) is a contiguous range of that row-major order.
+// Such a range is not one rectangle in k dimensions, but it is a union of at most 2k - 1
+// rectangles (a partial leading row, whole rows, a partial trailing row, recursively), and
+// HDF5 visits the elements of a union of hyperslabs in row-major order. A batch therefore
+// costs one H5Dwrite per dataset per run of consecutive indices, with a memory buffer the
+// size of the run: memory never grows with the number of jobs.
+//
+// Storage: every per-job dataset is chunked along the job order (a chunk holds up to
+// kChunkElements consecutive jobs: the trailing axes whole, the leading ones cut), shuffled
+// and deflated, with a fill value (NaN, status not_run = -1), so a 10^6-job file of untouched
+// or smooth data takes little space and an interrupted sweep reads as "not run".
+//
+// xarray (engine="h5netcdf") names a dimension after the basename of the dimension-scale
+// dataset attached to it (attribute DIMENSION_LIST), so each axis of a product sweep is a
+// dataset named exactly as the axis, made a scale with H5DSset_scale and attached to every
+// per-job dataset; for zip sweeps the scale is `job` (0..N-1) and the axes are 1-D datasets
+// along it, listed in each per-job dataset's CF attribute `coordinates` so that xarray makes
+// them coordinates. A dataset with an axis but no scale would come out as phony_dim_*.
+//
+// Atomicity: everything goes to PATH.partial; commit() closes every object, closes the file,
+// fsyncs it, renames it to PATH and fsyncs the directory, so PATH is either absent, the
+// previous file, or complete. ResultWriter::write() takes whole JobResults and nothing else
+// touches the per-job datasets: a journal of JobResults replayed through write() is all that
+// crash-safe resume needs.
+//
+// Determinism: object modification times are not recorded (H5Pset_obj_track_times), every
+// value comes from the study or the results, and what changes between runs lives in
+// /provenance, so `h5diff --exclude-path /provenance a.h5 b.h5` finds two runs of a study
+// identical.
+#include "store.hpp"
+
+#include "error.hpp"
+
+#include <fcntl.h>
+#include <hdf5.h>
+#include <hdf5_hl.h>
+#include <sundials/sundials_config.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <sstream>
+#include <utility>
+
+namespace oddsweep {
+
+namespace {
+
+/// Consecutive jobs per chunk of a per-job dataset (512 KiB of doubles).
+constexpr hsize_t kChunkElements = 65536;
+/// Deflate level: 4 compresses NaN fill and smooth maps nearly as well as 9, several times
+/// faster.
+constexpr unsigned kDeflateLevel = 4;
+
+// ---- errors ------------------------------------------------------------------------------
+
+/// Silences HDF5's automatic error printing while alive: every failure is reported once, as
+/// a StoreError, instead of a stack dump on stderr. Restores the previous handler.
+class QuietHdf5 {
+ public:
+  QuietHdf5() {
+    H5Eget_auto2(H5E_DEFAULT, &function_, &data_);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
+  ~QuietHdf5() { H5Eset_auto2(H5E_DEFAULT, function_, data_); }
+  QuietHdf5(const QuietHdf5&) = delete;
+  QuietHdf5& operator=(const QuietHdf5&) = delete;
+
+ private:
+  H5E_auto2_t function_ = nullptr;
+  void* data_ = nullptr;
+};
+
+/// The innermost message of HDF5's error stack (the one that says what really failed, e.g.
+/// "unable to open file: ... errno = 2, error message = 'No such file or directory'"), and
+/// clears the stack.
+std::string hdf5_error_detail() {
+  std::string detail;
+  H5Ewalk2(
+      H5E_DEFAULT, H5E_WALK_DOWNWARD,
+      [](unsigned, const H5E_error2_t* error, void* out) -> herr_t {
+        if (error->desc && *error->desc) *static_cast<std::string*>(out) = error->desc;
+        return 0;
+      },
+      &detail);
+  H5Eclear2(H5E_DEFAULT);
+  return detail;
+}
+
+/// Turns failed HDF5 calls on one file into StoreErrors that name the file, what was being
+/// done, HDF5's own reason and what the user can do about it.
+class Hdf5Calls {
+ public:
+  Hdf5Calls(std::string file, std::string remedy)
+      : file_(std::move(file)), remedy_(std::move(remedy)) {}
+
+  hid_t id(hid_t id, const std::string& what) const {
+    if (id < 0) fail(what);
+    return id;
+  }
+  void ok(herr_t status, const std::string& what) const {
+    if (status < 0) fail(what);
+  }
+  [[noreturn]] void fail(const std::string& what) const {
+    const std::string detail = hdf5_error_detail();
+    throw StoreError(prefix() + "cannot " + what + (detail.empty() ? "" : ": " + detail) +
+                     " (" + remedy_ + ")");
+  }
+  /// A failed POSIX call (errno set).
+  [[noreturn]] void fail_errno(const std::string& what) const {
+    const std::string reason = std::strerror(errno);
+    throw StoreError(prefix() + "cannot " + what + ": " + reason + " (" + remedy_ + ")");
+  }
+  /// Input that cannot be stored: nothing failed inside HDF5.
+  [[noreturn]] void reject(const std::string& what, const std::string& remedy) const {
+    throw StoreError(prefix() + what + " (" + remedy + ")");
+  }
+  const std::string& file() const { return file_; }
+
+ private:
+  std::string prefix() const { return "results file '" + file_ + "': "; }
+  std::string file_;
+  std::string remedy_;
+};
+
+// ---- RAII handles ------------------------------------------------------------------------
+
+/// Owns one HDF5 identifier and closes it with `Close`.
+template <herr_t (*Close)(hid_t)>
+class Handle {
+ public:
+  Handle() = default;
+  explicit Handle(hid_t id) : id_(id) {}
+  Handle(Handle&& other) noexcept : id_(std::exchange(other.id_, H5I_INVALID_HID)) {}
+  Handle& operator=(Handle&& other) noexcept {
+    if (this != &other) {
+      close();
+      id_ = std::exchange(other.id_, H5I_INVALID_HID);
+    }
+    return *this;
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  ~Handle() { close(); }
+
+  hid_t get() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+  /// Closes now; the result of the close (negative on failure) for callers that must know.
+  herr_t close() {
+    const herr_t status = id_ >= 0 ? Close(id_) : 0;
+    id_ = H5I_INVALID_HID;
+    return status;
+  }
+
+ private:
+  hid_t id_ = H5I_INVALID_HID;
+};
+
+using File = Handle<H5Fclose>;
+using Group = Handle<H5Gclose>;
+using Dataset = Handle<H5Dclose>;
+using Dataspace = Handle<H5Sclose>;
+using Datatype = Handle<H5Tclose>;
+using Attribute = Handle<H5Aclose>;
+using PropertyList = Handle<H5Pclose>;
+
+/// Variable-length UTF-8 strings: read back as `str` by h5py and as strings by netCDF.
+Datatype utf8_string_type(const Hdf5Calls& h5) {
+  Datatype type{h5.id(H5Tcopy(H5T_C_S1), "copy the string type")};
+  h5.ok(H5Tset_size(type.get(), H5T_VARIABLE), "make a variable-length string type");
+  h5.ok(H5Tset_cset(type.get(), H5T_CSET_UTF8), "set the UTF-8 character set");
+  return type;
+}
+
+Dataspace simple_space(const Hdf5Calls& h5, std::span<const hsize_t> dims) {
+  return Dataspace{h5.id(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
+                         "create a dataspace")};
+}
+
+hsize_t element_count(std::span<const hsize_t> dims) {
+  return std::accumulate(dims.begin(), dims.end(), hsize_t{1}, std::multiplies<>());
+}
+
+// ---- attributes --------------------------------------------------------------------------
+
+void write_attribute(const Hdf5Calls& h5, hid_t object, const std::string& name,
+                     hid_t file_type, hid_t memory_type, hid_t space, const void* data) {
+  const std::string what = "write attribute '" + name + "'";
+  Attribute attribute{
+      h5.id(H5Acreate2(object, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT), what)};
+  h5.ok(H5Awrite(attribute.get(), memory_type, data), what);
+}
+
+void attribute_text(const Hdf5Calls& h5, hid_t object, const std::string& name,
+                    const std::string& value) {
+  const Datatype type = utf8_string_type(h5);
+  const Dataspace scalar{h5.id(H5Screate(H5S_SCALAR), "create a scalar dataspace")};
+  const char* text = value.c_str();
+  write_attribute(h5, object, name, type.get(), type.get(), scalar.get(), &text);
+}
+
+void attribute_double(const Hdf5Calls& h5, hid_t object, const std::string& name,
+                      double value) {
+  const Dataspace scalar{h5.id(H5Screate(H5S_SCALAR), "create a scalar dataspace")};
+  write_attribute(h5, object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, scalar.get(), &value);
+}
+
+void attribute_int64(const Hdf5Calls& h5, hid_t object, const std::string& name,
+                     std::int64_t value) {
+  const Dataspace scalar{h5.id(H5Screate(H5S_SCALAR), "create a scalar dataspace")};
+  write_attribute(h5, object, name, H5T_STD_I64LE, H5T_NATIVE_INT64, scalar.get(), &value);
+}
+
+void attribute_doubles(const Hdf5Calls& h5, hid_t object, const std::string& name,
+                       std::span<const double> values) {
+  const std::array<hsize_t, 1> dims{values.size()};
+  const Dataspace space = simple_space(h5, dims);
+  write_attribute(h5, object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, space.get(),
+                  values.data());
+}
+
+void attribute_int32s(const Hdf5Calls& h5, hid_t object, const std::string& name,
+                      std::span<const std::int32_t> values) {
+  const std::array<hsize_t, 1> dims{values.size()};
+  const Dataspace space = simple_space(h5, dims);
+  write_attribute(h5, object, name, H5T_STD_I32LE, H5T_NATIVE_INT32, space.get(),
+                  values.data());
+}
+
+void attribute_int64s(const Hdf5Calls& h5, hid_t object, const std::string& name,
+                      std::span<const std::int64_t> values) {
+  const std::array<hsize_t, 1> dims{values.size()};
+  const Dataspace space = simple_space(h5, dims);
+  write_attribute(h5, object, name, H5T_STD_I64LE, H5T_NATIVE_INT64, space.get(),
+                  values.data());
+}
+
+/// `units` and `long_name`, the CF attributes xarray and plotting tools show.
+void describe(const Hdf5Calls& h5, hid_t object, const std::string& units,
+              const std::string& long_name) {
+  attribute_text(h5, object, "units", units);
+  attribute_text(h5, object, "long_name", long_name);
+}
+
+std::string join(const std::vector<std::string>& words) {
+  std::string out;
+  for (const auto& w : words) out += (out.empty() ? "" : " ") + w;
+  return out;
+}
+
+// ---- datasets ----------------------------------------------------------------------------
+
+/// Chunk shape holding up to kChunkElements consecutive elements in row-major order: the
+/// trailing dimensions whole while they fit, then a cut of the next one, then 1.
+std::vector<hsize_t> job_order_chunk(std::span<const hsize_t> dims) {
+  std::vector<hsize_t> chunk(dims.size(), 1);
+  hsize_t inner = 1;
+  for (std::size_t d = dims.size(); d-- > 0;) {
+    if (inner * dims[d] <= kChunkElements) {
+      chunk[d] = dims[d];
+      inner *= dims[d];
+    } else {
+      chunk[d] = std::max<hsize_t>(1, kChunkElements / inner);
+      break;
+    }
+  }
+  return chunk;
+}
+
+struct Fill {
+  hid_t type;         ///< memory type of `value`
+  const void* value;  ///< nullptr: HDF5's default (0, or a null string)
+};
+
+/// A dataset, chunked along the job order, shuffled and deflated when `compress` (and not
+/// empty: a chunk cannot be larger than a fixed dimension), contiguous otherwise.
+Dataset create_dataset(const Hdf5Calls& h5, hid_t parent, const std::string& name,
+                       hid_t file_type, std::span<const hsize_t> dims, bool compress,
+                       Fill fill = {H5I_INVALID_HID, nullptr}) {
+  const std::string what = "create dataset '" + name + "'";
+  const Dataspace space = simple_space(h5, dims);
+  PropertyList create{h5.id(H5Pcreate(H5P_DATASET_CREATE), what)};
+  h5.ok(H5Pset_obj_track_times(create.get(), false), what);
+  PropertyList access{h5.id(H5Pcreate(H5P_DATASET_ACCESS), what)};
+  if (compress && element_count(dims) > 0) {
+    const std::vector<hsize_t> chunk = job_order_chunk(dims);
+    h5.ok(H5Pset_chunk(create.get(), static_cast<int>(chunk.size()), chunk.data()), what);
+    h5.ok(H5Pset_shuffle(create.get()), what);
+    h5.ok(H5Pset_deflate(create.get(), kDeflateLevel), what);
+    // Room for two chunks (a batch may straddle a chunk boundary), so that filling a chunk
+    // over many batches does not decompress and recompress it each time. Variable-length
+    // elements take 16 bytes on disk.
+    const std::size_t element_bytes = std::max<std::size_t>(H5Tget_size(file_type), 16);
+    const std::size_t bytes = 2 * element_count(chunk) * element_bytes;
+    h5.ok(H5Pset_chunk_cache(access.get(), 521, std::max<std::size_t>(bytes, 1 << 20), 1.0),
+          what);
+  }
+  if (fill.value) h5.ok(H5Pset_fill_value(create.get(), fill.type, fill.value), what);
+  return Dataset{h5.id(H5Dcreate2(parent, name.c_str(), file_type, space.get(), H5P_DEFAULT,
+                                  create.get(), access.get()),
+                       what)};
+}
+
+/// Writes a whole dataset from memory.
+void write_all(const Hdf5Calls& h5, const Dataset& dataset, hid_t memory_type,
+               const void* data, const std::string& name) {
+  h5.ok(H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
+        "write dataset '" + name + "'");
+}
+
+Group create_group(const Hdf5Calls& h5, hid_t parent, const std::string& name) {
+  const std::string what = "create group '" + name + "'";
+  PropertyList create{h5.id(H5Pcreate(H5P_GROUP_CREATE), what)};
+  h5.ok(H5Pset_obj_track_times(create.get(), false), what);
+  return Group{h5.id(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, create.get(), H5P_DEFAULT),
+                     what)};
+}
+
+/// A 1-D float64 coordinate, made a dimension scale named `name`.
+Dataset create_scale(const Hdf5Calls& h5, hid_t parent, const std::string& name,
+                     std::span<const double> values, bool compress) {
+  const std::array<hsize_t, 1> dims{values.size()};
+  Dataset scale = create_dataset(h5, parent, name, H5T_IEEE_F64LE, dims, compress);
+  write_all(h5, scale, H5T_NATIVE_DOUBLE, values.data(), name);
+  h5.ok(H5DSset_scale(scale.get(), name.c_str()), "make '" + name + "' a dimension scale");
+  return scale;
+}
+
+/// A dimension scale of indices 0..count-1 (the `job` dimension, series columns), written in
+/// chunk-sized blocks so that a 10^6-job sweep needs no 10^6-element buffer.
+Dataset create_index_scale(const Hdf5Calls& h5, hid_t parent, const std::string& name,
+                           hsize_t count);
+
+void attach(const Hdf5Calls& h5, const Dataset& dataset, const Dataset& scale, unsigned axis,
+            const std::string& dataset_name) {
+  h5.ok(H5DSattach_scale(dataset.get(), scale.get(), axis),
+        "attach dimension " + std::to_string(axis) + " of '" + dataset_name + "' to its scale");
+}
+
+// ---- row-major ranges as hyperslabs -------------------------------------------------------
+
+struct Box {
+  std::vector<hsize_t> start, count;
+};
+
+/// Appends to `boxes` rectangles that tile the row-major range [lo, hi) of the sub-array
+/// dims[d..], d = prefix.size(), at fixed leading indices `prefix`: a partial first row, the
+/// whole rows, a partial last row, the partial rows tiled recursively one dimension down.
+void tile_range(std::span<const hsize_t> dims, std::vector<hsize_t>& prefix, hsize_t lo,
+                hsize_t hi, std::vector<Box>& boxes) {
+  const std::size_t d = prefix.size();
+  const hsize_t row_size = element_count(dims.subspan(d + 1));
+  hsize_t row_lo = lo / row_size;
+  const hsize_t row_hi = hi / row_size;
+  const auto partial_row = [&](hsize_t row, hsize_t a, hsize_t b) {
+    prefix.push_back(row);
+    tile_range(dims, prefix, a, b, boxes);
+    prefix.pop_back();
+  };
+  if (row_lo == row_hi) {  // inside one row (so row_size > 1 and d is not the last dimension)
+    partial_row(row_lo, lo % row_size, hi % row_size);
+    return;
+  }
+  if (lo % row_size != 0) partial_row(row_lo++, lo % row_size, row_size);
+  if (row_hi > row_lo) {
+    Box box{prefix, std::vector<hsize_t>(d, 1)};
+    box.start.push_back(row_lo);
+    box.count.push_back(row_hi - row_lo);
+    for (std::size_t k = d + 1; k < dims.size(); ++k) {
+      box.start.push_back(0);
+      box.count.push_back(dims[k]);
+    }
+    boxes.push_back(std::move(box));
+  }
+  if (hi % row_size != 0) partial_row(row_hi, 0, hi % row_size);
+}
+
+/// A dataspace of shape `dims` with the row-major elements [first, first + count) selected.
+Dataspace select_row_major_range(const Hdf5Calls& h5, std::span<const hsize_t> dims,
+                                 hsize_t first, hsize_t count) {
+  Dataspace space = simple_space(h5, dims);
+  std::vector<Box> boxes;
+  std::vector<hsize_t> prefix;
+  tile_range(dims, prefix, first, first + count, boxes);
+  for (std::size_t b = 0; b < boxes.size(); ++b) {
+    h5.ok(H5Sselect_hyperslab(space.get(), b == 0 ? H5S_SELECT_SET : H5S_SELECT_OR,
+                              boxes[b].start.data(), nullptr, boxes[b].count.data(), nullptr),
+          "select jobs " + std::to_string(first) + ".." + std::to_string(first + count - 1));
+  }
+  return space;
+}
+
+Dataset create_index_scale(const Hdf5Calls& h5, hid_t parent, const std::string& name,
+                           hsize_t count) {
+  const std::array<hsize_t, 1> dims{count};
+  Dataset scale = create_dataset(h5, parent, name, H5T_STD_I64LE, dims, true);
+  std::vector<std::int64_t> block;
+  for (hsize_t first = 0; first < count; first += kChunkElements) {
+    const hsize_t n = std::min(kChunkElements, count - first);
+    block.resize(n);
+    std::iota(block.begin(), block.end(), static_cast<std::int64_t>(first));
+    const Dataspace file_space = select_row_major_range(h5, dims, first, n);
+    const std::array<hsize_t, 1> memory_dims{n};
+    const Dataspace memory_space = simple_space(h5, memory_dims);
+    h5.ok(H5Dwrite(scale.get(), H5T_NATIVE_INT64, memory_space.get(), file_space.get(),
+                   H5P_DEFAULT, block.data()),
+          "write dataset '" + name + "'");
+  }
+  h5.ok(H5DSset_scale(scale.get(), name.c_str()), "make '" + name + "' a dimension scale");
+  return scale;
+}
+
+// ---- the study's description -------------------------------------------------------------
+
+const ParameterSpec* find_parameter(const ModelInfo& model, const std::string& name) {
+  const int index = model.parameter_index(name);
+  return index < 0 ? nullptr : &model.parameters[static_cast<std::size_t>(index)];
+}
+
+/// Units and meaning of a study symbol: a model parameter's, or a pseudo-parameter's (axes
+/// and constants not passed to the model are dimensionless ratios such as xi).
+std::pair<std::string, std::string> symbol_description(const ModelInfo& model,
+                                                       const std::string& name) {
+  if (const ParameterSpec* spec = find_parameter(model, name)) return {spec->unit, spec->doc};
+  return {"1", "pseudo-parameter " + name + " (used in derived expressions, not by the model)"};
+}
+
+std::string axis_names(const std::vector<Axis>& axes) {
+  std::vector<std::string> names;
+  for (const auto& axis : axes) names.push_back(axis.name);
+  return join(names);
+}
+
+void write_study_attributes(const Hdf5Calls& h5, hid_t root, const Study& study,
+                            const ModelInfo& model, const Plan& plan) {
+  attribute_text(h5, root, "study", study.name);
+  attribute_text(h5, root, "model", study.model);
+  attribute_text(h5, root, "description", study.description);
+  attribute_text(h5, root, "study_sha256", study.sha256);
+  attribute_text(h5, root, "study_text", study.text);
+  attribute_text(h5, root, "engine_version", ODDSWEEP_VERSION);
+  attribute_text(h5, root, "git_commit", ODDSWEEP_GIT_COMMIT);
+  attribute_text(h5, root, "hdf5_version", hdf5_version());
+  attribute_text(h5, root, "sundials_version", SUNDIALS_VERSION);
+  attribute_text(h5, root, "combine", plan.combine() == Combine::zip ? "zip" : "product");
+  attribute_text(h5, root, "axes", axis_names(plan.axes()));
+  attribute_text(h5, root, "observables", join(study.observables));
+  attribute_int64(h5, root, "job_count", static_cast<std::int64_t>(plan.job_count()));
+
+  const IntegratorSettings& s = study.integrator;
+  attribute_text(h5, root, "method", method_name(s.method));
+  attribute_text(h5, root, "linear_solver", linear_solver_name(s.linear_solver));
+  attribute_double(h5, root, "rtol", s.rtol);
+  attribute_double(h5, root, "atol", s.atol);
+  attribute_double(h5, root, "t_end", s.t_end);
+  attribute_int64(h5, root, "max_steps", s.max_steps);
+  attribute_double(h5, root, "sample_dt", s.sample_dt);
+  attribute_double(h5, root, "record_dt", s.record_dt);
+
+  // Every model parameter that takes one value for the whole study: the study's fixed value
+  // or the model's default. Swept and derived ones vary by job and are described by the
+  // axes and the `derived:` expressions.
+  const auto is_named = [](const auto& list, const std::string& name) {
+    return std::any_of(list.begin(), list.end(), [&](const auto& e) { return e.name == name; });
+  };
+  for (const auto& spec : model.parameters) {
+    if (is_named(plan.axes(), spec.name) || is_named(study.derived, spec.name)) continue;
+    double value = spec.default_value;
+    for (const auto& [name, fixed] : study.parameters) {
+      if (name == spec.name) value = fixed;
+    }
+    attribute_double(h5, root, spec.name, value);
+    attribute_text(h5, root, spec.name + "_units", spec.unit);
+  }
+  for (const auto& [name, value] : study.constants) {
+    attribute_double(h5, root, "constant:" + name, value);
+  }
+  for (const auto& derived : study.derived) {
+    attribute_text(h5, root, "derived:" + derived.name, derived.expression);
+  }
+}
+
+/// A recorded series of the model: where its columns sit in RunResult::series.
+struct SeriesColumns {
+  QuantitySpec spec;
+  std::size_t offset = 0;  ///< first column in a row of the concatenated series
+};
+
+}  // namespace
+
+// ---- the writer --------------------------------------------------------------------------
+
+struct ResultWriter::Impl {
+  Impl(const std::string& path, const Study& study, const ModelInfo& model, const Plan& plan);
+  ~Impl();
+
+  void write(std::span<const JobResult> results);
+  /// Writes results[order[b..e)], whose indices are consecutive, as one hyperslab per dataset.
+  void write_run(std::span<const JobResult> results, std::span<const std::size_t> run);
+  void write_series(const JobResult& result);
+  void write_threshold(const ThresholdResult& threshold);
+  void write_provenance(const RunProvenance& provenance);
+  void commit();
+  /// Closes every object and the file; the close status of the file.
+  herr_t close_all();
+  void check_open(const char* what) const;
+
+  std::string path;
+  std::string partial;
+  Hdf5Calls h5;
+  std::string model_name;
+  std::vector<hsize_t> shape;  ///< of every per-job dataset
+  std::uint64_t job_count = 0;
+  std::size_t observable_count = 0;
+  std::vector<SeriesColumns> recorded_series;
+  std::size_t series_row_width = 0;           ///< all series of the model, concatenated
+  std::vector<std::uint64_t> recorded_jobs;   ///< sorted
+  std::vector<std::pair<std::string, std::string>> parameter_units;  ///< for /threshold
+  std::map<std::string, std::string> observable_units;
+
+  // Declared after everything they refer to, destroyed before the file.
+  File file;
+  Datatype string_type;
+  std::vector<Dataset> observables;  ///< study order
+  Dataset status, message, solver_steps;
+  Group series_group;
+  bool committed = false;
+};
+
+ResultWriter::Impl::Impl(const std::string& out, const Study& study, const ModelInfo& model,
+                         const Plan& plan)
+    : path(out),
+      partial(out + ".partial"),
+      h5(partial, "check that the directory exists and is writable and that the disk has room"),
+      model_name(model.name),
+      job_count(plan.job_count()),
+      observable_count(study.observables.size()) {
+  for (std::size_t n : plan.shape()) shape.push_back(n);
+  if (element_count(shape) != job_count) {
+    h5.reject("the plan's shape does not hold its " + std::to_string(job_count) + " jobs",
+              "this is a bug in the plan");
+  }
+  PropertyList access{h5.id(H5Pcreate(H5P_FILE_ACCESS), "create a file access list")};
+  // Closing the file fails while an object is still open instead of silently keeping it
+  // open: commit() must never rename a file HDF5 has not finished.
+  h5.ok(H5Pset_fclose_degree(access.get(), H5F_CLOSE_SEMI), "set the file close degree");
+  file = File{h5.id(H5Fcreate(partial.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.get()),
+                    "create the file")};
+  string_type = utf8_string_type(h5);
+  const hid_t root = file.get();
+  write_study_attributes(h5, root, study, model, plan);
+
+  // Coordinates: the dimension scales every per-job dataset is attached to.
+  std::vector<Dataset> scales;
+  std::string coordinates;  // zip sweeps: the axes along `job`
+  if (plan.combine() == Combine::product && !plan.axes().empty()) {
+    for (const auto& axis : plan.axes()) {
+      scales.push_back(create_scale(h5, root, axis.name, axis.values, false));
+      const auto [units, long_name] = symbol_description(model, axis.name);
+      describe(h5, scales.back().get(), units, long_name);
+    }
+  } else {
+    scales.push_back(create_index_scale(h5, root, "job", job_count));
+    describe(h5, scales.back().get(), "1", "job index");
+    for (const auto& axis : plan.axes()) {
+      const std::array<hsize_t, 1> dims{axis.values.size()};
+      Dataset values = create_dataset(h5, root, axis.name, H5T_IEEE_F64LE, dims, true);
+      write_all(h5, values, H5T_NATIVE_DOUBLE, axis.values.data(), axis.name);
+      const auto [units, long_name] = symbol_description(model, axis.name);
+      describe(h5, values.get(), units, long_name);
+      attach(h5, values, scales.front(), 0, axis.name);
+    }
+    coordinates = axis_names(plan.axes());
+  }
+  const auto create_per_job = [&](const std::string& name, hid_t type, Fill fill,
+                                  const std::string& units, const std::string& long_name) {
+    Dataset dataset = create_dataset(h5, root, name, type, shape, true, fill);
+    describe(h5, dataset.get(), units, long_name);
+    if (!coordinates.empty()) attribute_text(h5, dataset.get(), "coordinates", coordinates);
+    for (std::size_t d = 0; d < scales.size(); ++d) {
+      attach(h5, dataset, scales[d], static_cast<unsigned>(d), name);
+    }
+    return dataset;
+  };
+
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const auto& name : study.observables) {
+    const int index = model.observable_index(name);
+    if (index < 0) {
+      h5.reject("model '" + model.name + "' has no observable '" + name + "'",
+                "see `oddsweep models`");
+    }
+    const QuantitySpec& spec = model.observables[static_cast<std::size_t>(index)];
+    observables.push_back(
+        create_per_job(name, H5T_IEEE_F64LE, {H5T_NATIVE_DOUBLE, &nan}, spec.unit, spec.doc));
+    // netCDF readers learn the fill value from this attribute (xarray masks it).
+    attribute_double(h5, observables.back().get(), "_FillValue", nan);
+    observable_units[name] = spec.unit;
+  }
+
+  // Status codes are flags, not measurements: no _FillValue attribute, so that xarray keeps
+  // them as integers (not_run is a flag value of its own).
+  const std::int32_t not_run = static_cast<std::int32_t>(JobStatus::not_run);
+  status = create_per_job("status", H5T_STD_I32LE, {H5T_NATIVE_INT32, &not_run}, "1",
+                          "job status");
+  std::vector<std::int32_t> flag_values;
+  std::vector<std::string> flag_meanings;
+  for (const auto& [code, name] : status_table()) {
+    flag_values.push_back(code);
+    flag_meanings.push_back(name);
+  }
+  attribute_int32s(h5, status.get(), "flag_values", flag_values);
+  attribute_text(h5, status.get(), "flag_meanings", join(flag_meanings));
+  message = create_per_job("message", string_type.get(), {}, "1",
+                           "why the job failed (empty when ok)");
+  const std::int64_t no_steps = 0;
+  solver_steps = create_per_job("solver_steps", H5T_STD_I64LE, {H5T_NATIVE_INT64, &no_steps},
+                                "1", "internal integrator steps of the job");
+
+  for (const auto& spec : model.parameters) parameter_units.emplace_back(spec.name, spec.unit);
+
+  if (study.record && !study.record->jobs.empty()) {
+    for (const auto& spec : model.series) {
+      const bool selected =
+          study.record->series.empty() ||
+          std::find(study.record->series.begin(), study.record->series.end(), spec.name) !=
+              study.record->series.end();
+      if (selected) recorded_series.push_back({spec, series_row_width});
+      series_row_width += spec.width;
+    }
+    if (recorded_series.size() !=
+        (study.record->series.empty() ? model.series.size() : study.record->series.size())) {
+      h5.reject("record.series names a series model '" + model.name + "' does not have",
+                "see `oddsweep models`");
+    }
+    recorded_jobs = study.record->jobs;
+    std::sort(recorded_jobs.begin(), recorded_jobs.end());
+    if (recorded_jobs.back() >= job_count) {
+      h5.reject("record.jobs names job " + std::to_string(recorded_jobs.back()) +
+                    " of a sweep of " + std::to_string(job_count) + " jobs",
+                "record jobs 0.." + std::to_string(job_count - 1));
+    }
+    series_group = create_group(h5, root, "series");
+    std::vector<std::int64_t> jobs(recorded_jobs.begin(), recorded_jobs.end());
+    attribute_int64s(h5, series_group.get(), "jobs", jobs);
+    std::vector<std::string> names;
+    for (const auto& s : recorded_series) names.push_back(s.spec.name);
+    attribute_text(h5, series_group.get(), "series", join(names));
+  }
+}
+
+herr_t ResultWriter::Impl::close_all() {
+  series_group.close();
+  observables.clear();
+  status.close();
+  message.close();
+  solver_steps.close();
+  string_type.close();
+  return file.close();
+}
+
+ResultWriter::Impl::~Impl() {
+  if (committed) return;
+  QuietHdf5 quiet;
+  close_all();
+  std::remove(partial.c_str());
+}
+
+void ResultWriter::Impl::check_open(const char* what) const {
+  if (committed) {
+    h5.reject(std::string("cannot ") + what + " after commit()", "this is a bug in the caller");
+  }
+}
+
+void ResultWriter::Impl::write(std::span<const JobResult> results) {
+  check_open("write results");
+  for (const auto& r : results) {
+    if (r.index >= job_count) {
+      h5.reject("job index " + std::to_string(r.index) + " is outside the sweep of " +
+                    std::to_string(job_count) + " jobs",
+                "this is a bug in the scheduler");
+    }
+    if (r.observables.size() != observable_count) {
+      h5.reject("job " + std::to_string(r.index) + " has " +
+                    std::to_string(r.observables.size()) + " observables, the study stores " +
+                    std::to_string(observable_count),
+                "this is a bug in the scheduler");
+    }
+  }
+  std::vector<std::size_t> order(results.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return results[a].index < results[b].index; });
+  for (std::size_t b = 0; b < order.size();) {
+    std::size_t e = b + 1;
+    while (e < order.size() && results[order[e]].index == results[order[e - 1]].index + 1) ++e;
+    if (e < order.size() && results[order[e]].index == results[order[e - 1]].index) {
+      h5.reject("job " + std::to_string(results[order[e]].index) + " appears twice in a batch",
+                "this is a bug in the scheduler");
+    }
+    write_run(results, std::span<const std::size_t>(order).subspan(b, e - b));
+    b = e;
+  }
+  for (const auto& r : results) {
+    if (std::binary_search(recorded_jobs.begin(), recorded_jobs.end(), r.index)) {
+      write_series(r);
+    } else if (!r.series.empty() || !r.series_times.empty()) {
+      h5.reject("job " + std::to_string(r.index) + " carries a series but is not in record.jobs",
+                "this is a bug in the scheduler");
+    }
+  }
+}
+
+void ResultWriter::Impl::write_run(std::span<const JobResult> results,
+                                   std::span<const std::size_t> run) {
+  const hsize_t first = results[run.front()].index;
+  const hsize_t count = run.size();
+  const std::string jobs = "jobs " + std::to_string(first) + ".." +
+                           std::to_string(first + count - 1);
+  const Dataspace file_space = select_row_major_range(h5, shape, first, count);
+  const std::array<hsize_t, 1> memory_dims{count};
+  const Dataspace memory_space = simple_space(h5, memory_dims);
+  const auto put = [&](const Dataset& dataset, hid_t type, const void* data, const char* name) {
+    h5.ok(H5Dwrite(dataset.get(), type, memory_space.get(), file_space.get(), H5P_DEFAULT, data),
+          std::string("write ") + name + " of " + jobs);
+  };
+
+  std::vector<double> values(count);
+  for (std::size_t k = 0; k < observable_count; ++k) {
+    for (std::size_t i = 0; i < count; ++i) values[i] = results[run[i]].observables[k];
+    put(observables[k], H5T_NATIVE_DOUBLE, values.data(), "an observable");
+  }
+  std::vector<std::int32_t> codes(count);
+  std::vector<std::int64_t> steps(count);
+  // Empty messages are written as null strings: no global-heap object per ok job.
+  std::vector<const char*> texts(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    const JobResult& r = results[run[i]];
+    codes[i] = static_cast<std::int32_t>(r.status);
+    steps[i] = r.solver_steps;
+    texts[i] = r.message.empty() ? nullptr : r.message.c_str();
+  }
+  put(status, H5T_NATIVE_INT32, codes.data(), "status");
+  put(solver_steps, H5T_NATIVE_INT64, steps.data(), "solver_steps");
+  put(message, string_type.get(), texts.data(), "message");
+}
+
+void ResultWriter::Impl::write_series(const JobResult& r) {
+  const std::string name = "job_" + std::to_string(r.index);
+  const hsize_t samples = r.series_times.size();
+  if (r.series.size() != samples * series_row_width) {
+    h5.reject("job " + std::to_string(r.index) + " has " + std::to_string(r.series.size()) +
+                  " series values for " + std::to_string(samples) + " samples of " +
+                  std::to_string(series_row_width) + " columns",
+              "this is a bug in the integrator");
+  }
+  if (H5Lexists(series_group.get(), name.c_str(), H5P_DEFAULT) > 0) {  // a job written again
+    h5.ok(H5Ldelete(series_group.get(), name.c_str(), H5P_DEFAULT), "replace series/" + name);
+  }
+  const Group group = create_group(h5, series_group.get(), name);
+  const Dataset time =
+      create_scale(h5, group.get(), "time", r.series_times, /*compress=*/true);
+  describe(h5, time.get(), "s", "time");
+
+  // The concatenated series as a samples x row_width array; each dataset takes its columns.
+  const std::array<hsize_t, 2> row_dims{samples, series_row_width};
+  for (const auto& columns : recorded_series) {
+    const QuantitySpec& spec = columns.spec;
+    std::vector<hsize_t> dims{samples};
+    if (spec.width > 1) dims.push_back(spec.width);
+    const Dataset dataset = create_dataset(h5, group.get(), spec.name, H5T_IEEE_F64LE, dims, true);
+    describe(h5, dataset.get(), spec.unit, spec.doc);
+    attach(h5, dataset, time, 0, spec.name);
+    if (spec.width > 1) {
+      const std::string column_name = spec.name + "_column";
+      const Dataset column = create_index_scale(h5, group.get(), column_name, spec.width);
+      describe(h5, column.get(), "1", "column of " + spec.name);
+      attach(h5, dataset, column, 1, spec.name);
+    }
+    if (samples == 0) continue;
+    const Dataspace memory_space = simple_space(h5, row_dims);
+    const std::array<hsize_t, 2> start{0, columns.offset};
+    const std::array<hsize_t, 2> count{samples, spec.width};
+    h5.ok(H5Sselect_hyperslab(memory_space.get(), H5S_SELECT_SET, start.data(), nullptr,
+                              count.data(), nullptr),
+          "select the columns of series '" + spec.name + "'");
+    h5.ok(H5Dwrite(dataset.get(), H5T_NATIVE_DOUBLE, memory_space.get(), H5S_ALL, H5P_DEFAULT,
+                   r.series.data()),
+          "write series/" + name + "/" + spec.name);
+  }
+}
+
+void ResultWriter::Impl::write_threshold(const ThresholdResult& threshold) {
+  check_open("write the threshold");
+  if (H5Lexists(file.get(), "threshold", H5P_DEFAULT) > 0) {
+    h5.reject("the threshold is written twice", "this is a bug in the caller");
+  }
+  const ThresholdSpec& spec = threshold.spec;
+  std::vector<hsize_t> dims;
+  for (const auto& axis : threshold.curve_axes) dims.push_back(axis.values.size());
+  if (dims.empty()) dims.push_back(1);
+  const hsize_t points = element_count(dims);
+  if (threshold.points.size() != points) {
+    h5.reject("the threshold has " + std::to_string(threshold.points.size()) +
+                  " points for curve axes of " + std::to_string(points),
+              "this is a bug in the threshold search");
+  }
+  const Group group = create_group(h5, file.get(), "threshold");
+  const hid_t g = group.get();
+  const bool growth_rate = spec.criterion == ThresholdCriterion::growth_rate;
+  attribute_text(h5, g, "parameter", spec.parameter);
+  attribute_text(h5, g, "criterion", growth_rate ? "growth_rate" : "observable");
+  if (!growth_rate) {
+    attribute_text(h5, g, "observable", spec.observable);
+    attribute_double(h5, g, "level", spec.level);
+  }
+  attribute_text(h5, g, "algorithm", threshold.algorithm);
+  attribute_text(h5, g, "note", threshold.note);
+  const std::array<double, 2> bracket{spec.lower, spec.upper};
+  attribute_doubles(h5, g, "bracket", bracket);
+  attribute_double(h5, g, "xtol", spec.xtol);
+  attribute_int64(h5, g, "scan_points", spec.scan_points);
+  attribute_int64(h5, g, "max_evaluations", spec.max_evaluations);
+
+  std::vector<Dataset> scales;
+  if (threshold.curve_axes.empty()) {
+    scales.push_back(create_index_scale(h5, g, "point", 1));
+    describe(h5, scales.back().get(), "1", "the single threshold point");
+  } else {
+    for (const auto& axis : threshold.curve_axes) {
+      scales.push_back(create_scale(h5, g, axis.name, axis.values, false));
+      std::string units = "1", long_name = axis.name;
+      for (const auto& [name, unit] : parameter_units) {
+        if (name == axis.name) units = unit;
+      }
+      describe(h5, scales.back().get(), units, long_name);
+    }
+  }
+
+  std::string parameter_unit = "1";
+  for (const auto& [name, unit] : parameter_units) {
+    if (name == spec.parameter) parameter_unit = unit;
+  }
+  const std::string criterion_unit =
+      growth_rate ? "1/s"
+                  : (observable_units.count(spec.observable) ? observable_units.at(spec.observable)
+                                                              : "1");
+  const auto create = [&](const std::string& name, hid_t type, const std::string& units,
+                          const std::string& long_name) {
+    Dataset dataset = create_dataset(h5, g, name, type, dims, true);
+    describe(h5, dataset.get(), units, long_name);
+    for (std::size_t d = 0; d < scales.size(); ++d) {
+      attach(h5, dataset, scales[d], static_cast<unsigned>(d), name);
+    }
+    return dataset;
+  };
+  // Undefined values are NaN, as in the per-job datasets: p* and g(p*) of a point whose
+  // crossing was not found, and the mode's frequency when the criterion is not the growth
+  // rate.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto doubles = [&](const std::string& name, const std::string& units,
+                           const std::string& long_name, auto value_of) {
+    std::vector<double> values;
+    for (const auto& p : threshold.points) values.push_back(value_of(p));
+    write_all(h5, create(name, H5T_IEEE_F64LE, units, long_name), H5T_NATIVE_DOUBLE,
+              values.data(), name);
+  };
+  const auto flags = [&](const std::string& name, const std::string& long_name, auto value_of) {
+    std::vector<std::int8_t> values;
+    for (const auto& p : threshold.points) values.push_back(value_of(p) ? 1 : 0);
+    write_all(h5, create(name, H5T_STD_I8LE, "1", long_name), H5T_NATIVE_INT8, values.data(),
+              name);
+  };
+  const auto texts = [&](const std::string& name, const std::string& long_name, auto value_of) {
+    std::vector<const char*> values;
+    for (const auto& p : threshold.points) values.push_back(value_of(p).c_str());
+    write_all(h5, create(name, string_type.get(), "1", long_name), string_type.get(),
+              values.data(), name);
+  };
+  using Point = ThresholdPoint;
+  doubles("value", parameter_unit, "threshold " + spec.parameter + "*",
+          [&](const Point& p) { return p.found ? p.value : nan; });
+  doubles("criterion", criterion_unit, "criterion at the threshold (0 at an exact crossing)",
+          [&](const Point& p) { return p.found ? p.criterion : nan; });
+  flags("found", "a crossing was located", [](const Point& p) { return p.found; });
+  doubles("bracket_lower", parameter_unit, "lower end of the final bracket",
+          [](const Point& p) { return p.bracket_lower; });
+  doubles("bracket_upper", parameter_unit, "upper end of the final bracket",
+          [](const Point& p) { return p.bracket_upper; });
+  {
+    std::vector<std::int32_t> evaluations;
+    for (const auto& p : threshold.points) evaluations.push_back(p.evaluations);
+    write_all(h5, create("evaluations", H5T_STD_I32LE, "1", "criterion evaluations"),
+              H5T_NATIVE_INT32, evaluations.data(), "evaluations");
+  }
+  flags("hopf", "the crossing mode is a complex pair (Hopf bifurcation)",
+        [](const Point& p) { return p.hopf; });
+  const auto mode_value = [&](double v) { return growth_rate ? v : nan; };
+  doubles("frequency", "rad/s", "angular frequency of the crossing mode",
+          [&](const Point& p) { return mode_value(p.frequency); });
+  doubles("period", "s", "period of the crossing mode",
+          [&](const Point& p) { return mode_value(p.period); });
+  doubles("crossing_speed",
+          parameter_unit == "1" ? "1/s" : "(1/s)/(" + parameter_unit + ")",
+          "d Re(lambda)/d" + spec.parameter + " at the threshold",
+          [&](const Point& p) { return mode_value(p.crossing_speed); });
+  texts("nlopt_result", "NLopt result code", [](const Point& p) -> const std::string& {
+    return p.nlopt_result;
+  });
+  texts("message", "why not found, or notes", [](const Point& p) -> const std::string& {
+    return p.message;
+  });
+  flags("roundoff_limited", "refinement stopped at the round-off level of the criterion",
+        [](const Point& p) { return p.roundoff_limited; });
+}
+
+void ResultWriter::Impl::write_provenance(const RunProvenance& provenance) {
+  check_open("write the provenance");
+  Group group;
+  if (H5Lexists(file.get(), "provenance", H5P_DEFAULT) > 0) {
+    group = Group{h5.id(H5Gopen2(file.get(), "provenance", H5P_DEFAULT), "open /provenance")};
+  } else {
+    group = create_group(h5, file.get(), "provenance");
+  }
+  const hid_t g = group.get();
+  for (const char* name : {"host", "user", "started", "finished", "threads", "command_line"}) {
+    if (H5Aexists(g, name) > 0) h5.ok(H5Adelete(g, name), std::string("replace ") + name);
+  }
+  attribute_text(h5, g, "host", provenance.host);
+  attribute_text(h5, g, "user", provenance.user);
+  attribute_text(h5, g, "started", provenance.started);
+  attribute_text(h5, g, "finished", provenance.finished);
+  attribute_int64(h5, g, "threads", provenance.threads);
+  attribute_text(h5, g, "command_line", provenance.command_line);
+}
+
+namespace {
+
+/// Flushes a file or directory to the disk.
+void fsync_path(const Hdf5Calls& h5, const std::string& path, int flags,
+                const std::string& what) {
+  const int fd = ::open(path.c_str(), flags);
+  if (fd < 0) h5.fail_errno("open " + what + " to sync it");
+  const int synced = ::fsync(fd);
+  ::close(fd);
+  if (synced != 0) h5.fail_errno("sync " + what);
+}
+
+}  // namespace
+
+void ResultWriter::Impl::commit() {
+  check_open("commit");
+  h5.ok(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), "flush the file");
+  h5.ok(close_all(), "close the file");
+  fsync_path(h5, partial, O_RDONLY, "the file");
+  if (std::rename(partial.c_str(), path.c_str()) != 0) h5.fail_errno("rename it to " + path);
+  committed = true;
+  std::string directory = std::filesystem::path(path).parent_path().string();
+  if (directory.empty()) directory = ".";
+  fsync_path(h5, directory, O_RDONLY | O_DIRECTORY, "the directory " + directory);
+}
+
+ResultWriter::ResultWriter(const std::string& path, const Study& study, const ModelInfo& model,
+                           const Plan& plan) {
+  QuietHdf5 quiet;
+  impl_ = std::make_unique<Impl>(path, study, model, plan);
+}
+
+ResultWriter::~ResultWriter() = default;
+
+void ResultWriter::write(std::span<const JobResult> results) {
+  QuietHdf5 quiet;
+  impl_->write(results);
+}
+
+void ResultWriter::write_threshold(const ThresholdResult& threshold) {
+  QuietHdf5 quiet;
+  impl_->write_threshold(threshold);
+}
+
+void ResultWriter::write_provenance(const RunProvenance& provenance) {
+  QuietHdf5 quiet;
+  impl_->write_provenance(provenance);
+}
+
+void ResultWriter::commit() {
+  QuietHdf5 quiet;
+  impl_->commit();
+}
+
+// ---- reading -----------------------------------------------------------------------------
+
+namespace {
+
+bool has_attribute(hid_t object, const std::string& name) {
+  return H5Aexists(object, name.c_str()) > 0;
+}
+
+std::string read_text_attribute(const Hdf5Calls& h5, hid_t object, const std::string& name) {
+  const std::string what = "read attribute '" + name + "'";
+  const Attribute attribute{h5.id(H5Aopen(object, name.c_str(), H5P_DEFAULT), what)};
+  const Datatype type{h5.id(H5Aget_type(attribute.get()), what)};
+  if (H5Tget_class(type.get()) != H5T_STRING) h5.reject("attribute '" + name + "' is not text",
+                                                        "is this an oddsweep results file?");
+  if (H5Tis_variable_str(type.get()) > 0) {
+    char* text = nullptr;
+    h5.ok(H5Aread(attribute.get(), type.get(), &text), what);
+    std::string out = text ? text : "";
+    H5free_memory(text);
+    return out;
+  }
+  std::string out(H5Tget_size(type.get()), '\0');
+  h5.ok(H5Aread(attribute.get(), type.get(), out.data()), what);
+  return out.substr(0, out.find('\0'));
+}
+
+double read_double_attribute(const Hdf5Calls& h5, hid_t object, const std::string& name) {
+  const std::string what = "read attribute '" + name + "'";
+  const Attribute attribute{h5.id(H5Aopen(object, name.c_str(), H5P_DEFAULT), what)};
+  double value = 0;
+  h5.ok(H5Aread(attribute.get(), H5T_NATIVE_DOUBLE, &value), what);
+  return value;
+}
+
+std::vector<std::string> split_words(const std::string& text) {
+  std::vector<std::string> words;
+  std::istringstream in(text);
+  for (std::string w; in >> w;) words.push_back(w);
+  return words;
+}
+
+/// Calls visit(block) for consecutive row-major blocks of a dataset of any shape, converted
+/// to T, so that summaries of 10^6-job files read at most one chunk's worth at a time.
+template <typename T, typename Visit>
+void for_each_block(const Hdf5Calls& h5, hid_t parent, const std::string& name, hid_t type,
+                    Visit visit) {
+  const std::string what = "read dataset '" + name + "'";
+  const Dataset dataset{h5.id(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), what)};
+  const Dataspace space{h5.id(H5Dget_space(dataset.get()), what)};
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 0) h5.fail(what);
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  h5.ok(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), what);
+  const hsize_t total = element_count(dims);
+  std::vector<T> block;
+  for (hsize_t first = 0; first < total; first += kChunkElements) {
+    const hsize_t n = std::min(kChunkElements, total - first);
+    block.resize(n);
+    const Dataspace file_space = select_row_major_range(h5, dims, first, n);
+    const std::array<hsize_t, 1> memory_dims{n};
+    const Dataspace memory_space = simple_space(h5, memory_dims);
+    h5.ok(H5Dread(dataset.get(), type, memory_space.get(), file_space.get(), H5P_DEFAULT,
+                  block.data()),
+          what);
+    visit(std::span<const T>(block));
+  }
+}
+
+struct Range {
+  std::uint64_t count = 0;
+  std::uint64_t finite = 0;
+  double min = std::numeric_limits<double>::infinity();
+  double max = -std::numeric_limits<double>::infinity();
+};
+
+Range value_range(const Hdf5Calls& h5, hid_t parent, const std::string& name) {
+  Range range;
+  for_each_block<double>(h5, parent, name, H5T_NATIVE_DOUBLE, [&](std::span<const double> b) {
+    range.count += b.size();
+    for (double v : b) {
+      if (!std::isfinite(v)) continue;
+      ++range.finite;
+      range.min = std::min(range.min, v);
+      range.max = std::max(range.max, v);
+    }
+  });
+  return range;
+}
+
+std::string format_number(double v) {
+  if (v == 0) v = 0;  // -0 (a sign flip of zero) reads as a different number
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.6g", v);
+  return buffer;
+}
+
+std::string dataset_units(const Hdf5Calls& h5, hid_t parent, const std::string& name) {
+  const Dataset dataset{
+      h5.id(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), "open dataset '" + name + "'")};
+  return has_attribute(dataset.get(), "units") ? read_text_attribute(h5, dataset.get(), "units")
+                                               : "";
+}
+
+void summarize_threshold(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
+  const Group group{h5.id(H5Gopen2(file, "threshold", H5P_DEFAULT), "open /threshold")};
+  const hid_t g = group.get();
+  const std::string parameter = read_text_attribute(h5, g, "parameter");
+  const std::string units = dataset_units(h5, g, "value");
+  const Range value = value_range(h5, g, "value");
+  out << "threshold:   " << parameter << " by " << read_text_attribute(h5, g, "criterion")
+      << " (" << read_text_attribute(h5, g, "algorithm") << "): ";
+  if (value.count == 1) {
+    if (value.finite == 1) {
+      out << parameter << "* = " << format_number(value.min) << " " << units << "\n";
+    } else {
+      std::string message;
+      for_each_block<char*>(h5, g, "message", utf8_string_type(h5).get(),
+                            [&](std::span<char* const> b) {
+                              message = b[0] ? b[0] : "";
+                              for (char* s : b) H5free_memory(s);
+                            });
+      out << "not found: " << message << "\n";
+    }
+  } else {
+    out << value.finite << " of " << value.count << " points found";
+    if (value.finite > 0) {
+      out << ", " << parameter << "* in [" << format_number(value.min) << ", "
+          << format_number(value.max) << "] " << units;
+    }
+    out << "\n";
+  }
+  std::uint64_t hopf_points = 0;
+  for_each_block<std::int8_t>(h5, g, "hopf", H5T_NATIVE_INT8, [&](std::span<const std::int8_t> b) {
+    hopf_points += static_cast<std::uint64_t>(std::count(b.begin(), b.end(), 1));
+  });
+  const Range frequency = value_range(h5, g, "frequency");
+  if (hopf_points > 0 && frequency.finite > 0) {
+    const std::string low = format_number(frequency.min), high = format_number(frequency.max);
+    out << "             Hopf bifurcation at " << hopf_points << " point(s), frequency " << low
+        << (high == low ? "" : ".." + high) << " rad/s\n";
+  }
+  const std::string note = read_text_attribute(h5, g, "note");
+  if (!note.empty()) out << "             note: " << note << "\n";
+}
+
+}  // namespace
+
+std::string summarize_results(const std::string& path) {
+  QuietHdf5 quiet;
+  const Hdf5Calls h5(path, "is the file complete, and written by `oddsweep run`?");
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) {
+    h5.reject("no such file", "check the path; `oddsweep run STUDY -o FILE` writes one");
+  }
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    h5.reject("not a regular file", "give the .h5 file written by `oddsweep run`");
+  }
+  if (H5Fis_hdf5(path.c_str()) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    h5.reject("not an HDF5 file", "give the .h5 file written by `oddsweep run`");
+  }
+  const File file{h5.id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open the file")};
+  const hid_t root = file.get();
+  for (const char* required : {"study_sha256", "engine_version", "observables", "axes"}) {
+    if (!has_attribute(root, required)) {
+      h5.reject(std::string("an HDF5 file but not an oddsweep results file (no root attribute '") +
+                    required + "')",
+                "give the .h5 file written by `oddsweep run`");
+    }
+  }
+  const auto text = [&](const std::string& name) { return read_text_attribute(h5, root, name); };
+
+  std::ostringstream out;
+  out << "results:     " << path << "\n"
+      << "study:       " << text("study") << " (sha256 " << text("study_sha256") << ")\n"
+      << "model:       " << text("model") << "\n";
+  if (const std::string d = text("description"); !d.empty()) out << "description: " << d << "\n";
+  out << "engine:      oddsweep " << text("engine_version") << " (" << text("git_commit")
+      << "), HDF5 " << text("hdf5_version") << ", SUNDIALS " << text("sundials_version") << "\n"
+      << "integrator:  " << text("method") << " (" << text("linear_solver") << "), rtol "
+      << format_number(read_double_attribute(h5, root, "rtol")) << ", atol "
+      << format_number(read_double_attribute(h5, root, "atol")) << ", t_end "
+      << format_number(read_double_attribute(h5, root, "t_end")) << " s\n";
+
+  const std::vector<std::string> axes = split_words(text("axes"));
+  std::uint64_t jobs = 0;
+  std::map<std::int32_t, std::uint64_t> status_counts;
+  for_each_block<std::int32_t>(h5, root, "status", H5T_NATIVE_INT32,
+                               [&](std::span<const std::int32_t> b) {
+                                 jobs += b.size();
+                                 for (std::int32_t code : b) ++status_counts[code];
+                               });
+  out << "jobs:        " << jobs << " (" << text("combine") << " of " << axes.size()
+      << " axes)\n";
+  if (!axes.empty()) out << "axes:\n";
+  for (const auto& axis : axes) {
+    const Range range = value_range(h5, root, axis);
+    out << "  " << axis << ": " << range.count << " values in [" << format_number(range.min)
+        << ", " << format_number(range.max) << "] " << dataset_units(h5, root, axis) << "\n";
+  }
+  out << "observables:\n";
+  for (const auto& name : split_words(text("observables"))) {
+    const Range range = value_range(h5, root, name);
+    out << "  " << name << " [" << dataset_units(h5, root, name) << "]: " << range.finite
+        << " finite";
+    if (range.finite > 0) {
+      out << ", in [" << format_number(range.min) << ", " << format_number(range.max) << "]";
+    }
+    out << "\n";
+  }
+  out << "status:";
+  for (const auto& [code, name] : status_table()) {
+    if (status_counts.count(code)) out << " " << name << " " << status_counts[code] << ",";
+    status_counts.erase(code);
+  }
+  for (const auto& [code, n] : status_counts) out << " code " << code << " " << n << ",";
+  out.seekp(-1, std::ios_base::cur);
+  out << "\n";
+
+  if (H5Lexists(root, "threshold", H5P_DEFAULT) > 0) summarize_threshold(h5, root, out);
+  if (H5Lexists(root, "series", H5P_DEFAULT) > 0) {
+    const Group series{h5.id(H5Gopen2(root, "series", H5P_DEFAULT), "open /series")};
+    const Attribute jobs_attribute{
+        h5.id(H5Aopen(series.get(), "jobs", H5P_DEFAULT), "read attribute 'jobs'")};
+    const Dataspace jobs_space{
+        h5.id(H5Aget_space(jobs_attribute.get()), "read attribute 'jobs'")};
+    out << "series:      " << read_text_attribute(h5, series.get(), "series") << " of "
+        << H5Sget_simple_extent_npoints(jobs_space.get()) << " recorded job(s)\n";
+  }
+  if (H5Lexists(root, "provenance", H5P_DEFAULT) > 0) {
+    const Group group{h5.id(H5Gopen2(root, "provenance", H5P_DEFAULT), "open /provenance")};
+    const hid_t g = group.get();
+    const auto p = [&](const char* name) {
+      return has_attribute(g, name) ? read_text_attribute(h5, g, name) : std::string("?");
+    };
+    std::int64_t threads = 0;
+    if (has_attribute(g, "threads")) {
+      const Attribute a{h5.id(H5Aopen(g, "threads", H5P_DEFAULT), "read attribute 'threads'")};
+      h5.ok(H5Aread(a.get(), H5T_NATIVE_INT64, &threads), "read attribute 'threads'");
+    }
+    const std::string user = p("user");
+    out << "provenance:  " << (user.empty() ? "" : user + "@") << p("host") << ", "
+        << p("started") << " to "
+        << p("finished") << ", " << threads << " threads\n"
+        << "command:     " << p("command_line") << "\n";
+  }
+  return out.str();
+}
+
+std::string hdf5_version() {
+  unsigned major = 0, minor = 0, release = 0;
+  H5get_libversion(&major, &minor, &release);
+  return std::to_string(major) + "." + std::to_string(minor) + "." + std::to_string(release);
+}
+
+}  // namespace oddsweep

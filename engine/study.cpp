@@ -1,0 +1,975 @@
+// Study files: a YAML document becomes a validated, typed Study. The schema, with an example
+// of every feature, is configs/README.md; this file is its one implementation.
+//
+// The contract is strictness with a precise address. Reading stops at the first problem with
+//
+//     FILE:LINE:COLUMN: key.path: what is wrong (hint)
+//
+// LINE and COLUMN are 1-based (yaml-cpp's Mark plus one) and point at the node at fault: the
+// key for an unknown, duplicate or misplaced name; the value for a bad value; the key again
+// when the value is empty (yaml-cpp marks an empty value at the next token); the enclosing map
+// for a missing key. Keys are checked in the order of the schema, not the order of the file,
+// so one file always reports the same first problem.
+//
+// A study speaks of four kinds of names:
+//   model parameters  from the model's table: left at their defaults, fixed under
+//                     `parameters`, swept, or derived; never two of these;
+//   constants         `constants:` pseudo-parameters, never passed to the model (e.g. the drive
+//                     ratio xi);
+//   pseudo axes       swept names that are not model parameters, pseudo-parameters too;
+//   derived           model parameters computed from all of the above by muparser expressions,
+//                     in file order, each seeing only the derived parameters before it.
+// A pseudo-parameter that no derived expression uses would change nothing a model sees; it is
+// an error, which is also how a misspelt parameter name under `sweep` is caught.
+//
+// Sweep values. For [a, b, n] = linspace, x_i = i (b - a)/(n - 1) + a with x_{n-1} = b set
+// exactly, as numpy.linspace; logspace gives 10^x_i for the same x_i, as numpy.logspace; for
+// [a, b, step] = range, x_i = a + i ((a + step) - a) for i < ceil((b - a)/step), as
+// numpy.arange (the stop is excluded). Generated axes ascend; a reversed one is an error, so a
+// typo never silently yields an empty or mirrored sweep.
+#include "study.hpp"
+
+#include "error.hpp"
+#include "integrate.hpp"
+#include "plan.hpp"
+
+#include <muParser.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string_view>
+
+namespace oddsweep {
+
+namespace {
+
+/// One axis longer than this is a typo (a range step of 1e-9), not a study.
+constexpr std::size_t kMaxAxisValues = 10'000'000;
+/// Job indices stay exact as doubles (numpy, h5py) below 2^53.
+constexpr std::uint64_t kMaxJobs = std::uint64_t{1} << 53;
+
+const std::vector<std::string> kTopKeys = {
+    "study",   "model",      "description", "constants", "parameters", "sweep",  "combine",
+    "derived", "integrator", "observables", "record",    "threshold",  "output"};
+const std::vector<std::string> kIntegratorKeys = {"method",    "linear_solver", "rtol",
+                                                  "atol",      "t_end",         "max_steps",
+                                                  "sample_dt", "record_dt"};
+const std::vector<std::string> kSpacingKeys = {"linspace", "logspace", "range"};
+const std::vector<std::string> kCombineNames = {"product", "zip"};
+const std::vector<std::string> kRecordKeys = {"jobs", "series"};
+const std::vector<std::string> kThresholdKeys = {"parameter", "bracket",     "criterion",
+                                                 "observable", "level",      "xtol",
+                                                 "scan_points", "max_evaluations"};
+const std::vector<std::string> kCriterionNames = {"growth_rate", "observable"};
+/// Names the results file gives its own datasets and dimensions (store.hpp): a constant or a
+/// pseudo axis, which becomes a dataset of that file, may not take them.
+const std::vector<std::string> kReservedNames = {"job",    "status",    "message",   "solver_steps",
+                                                 "series", "threshold", "provenance"};
+
+std::string format_number(double value) {
+  char buffer[32];
+  const auto end = std::to_chars(buffer, buffer + sizeof buffer, value).ptr;
+  return std::string(buffer, end);
+}
+
+std::string join(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& name : names) out += (out.empty() ? "" : ", ") + name;
+  return out;
+}
+
+template <class Table>
+std::vector<std::string> names_of(const Table& table) {
+  std::vector<std::string> names;
+  for (const auto& entry : table) names.push_back(entry.name);
+  return names;
+}
+
+bool contains(const std::vector<std::string>& names, const std::string& name) {
+  return std::find(names.begin(), names.end(), name) != names.end();
+}
+
+bool is_identifier_char(char c) {
+  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+}
+
+bool is_identifier(const std::string& name) {
+  if (name.empty() || !((name[0] >= 'a' && name[0] <= 'z') || (name[0] >= 'A' && name[0] <= 'Z'))) {
+    return false;
+  }
+  return std::all_of(name.begin(), name.end(), is_identifier_char);
+}
+
+/// What a node is, for "expected X, got Y".
+std::string describe(const YAML::Node& node) {
+  switch (node.Type()) {
+    case YAML::NodeType::Map: return "a map";
+    case YAML::NodeType::Sequence: return "a list";
+    case YAML::NodeType::Scalar:
+      return node.Tag() == "!" ? "the quoted string \"" + node.Scalar() + "\""
+                               : "'" + node.Scalar() + "'";
+    default: return "no value";
+  }
+}
+
+/// A node of the study file and its address: key path and the mark messages point at.
+class Located {
+ public:
+  Located(YAML::Node node, std::string path, const YAML::Mark& key_mark, const std::string& file)
+      : node_(std::move(node)),
+        path_(std::move(path)),
+        mark_(node_.IsNull() ? key_mark : node_.Mark()),
+        file_(&file) {}
+
+  const YAML::Node& node() const { return node_; }
+  const std::string& path() const { return path_; }
+  const std::string& file() const { return *file_; }
+  int line() const { return mark_.line + 1; }
+
+  [[noreturn]] void fail(const std::string& what) const { fail_at(path_, what); }
+  /// For a key missing from this map: the map's mark, the key's path.
+  [[noreturn]] void fail_key(const std::string& key, const std::string& what) const {
+    fail_at(path_.empty() ? key : path_ + "." + key, what);
+  }
+
+  Located element(std::size_t index) const {
+    return Located(node_[index], path_ + "[" + std::to_string(index) + "]", node_[index].Mark(),
+                   *file_);
+  }
+  Located child(const YAML::Node& node, const std::string& key, const YAML::Mark& key_mark) const {
+    return Located(node, path_.empty() ? key : path_ + "." + key, key_mark, *file_);
+  }
+
+ private:
+  [[noreturn]] void fail_at(const std::string& path, const std::string& what) const {
+    // yaml-cpp has no mark for some empty documents: point at the start of the file.
+    std::string message = *file_ + ":" + std::to_string(std::max(mark_.line, 0) + 1) + ":" +
+                          std::to_string(std::max(mark_.column, 0) + 1) + ": ";
+    if (!path.empty()) message += path + ": ";
+    throw StudyError(message + what);
+  }
+
+  YAML::Node node_;
+  std::string path_;
+  YAML::Mark mark_;
+  const std::string* file_;
+};
+
+struct Entry {
+  std::string name;
+  Located key;
+  Located value;
+};
+
+/// A YAML map whose keys are plain names, each given once; with `allowed`, only those.
+class Map {
+ public:
+  Map(const Located& at, const std::vector<std::string>* allowed) : at_(at) {
+    if (!at.node().IsMap()) at.fail("expected a map, got " + describe(at.node()));
+    for (auto it = at.node().begin(); it != at.node().end(); ++it) {
+      if (!it->first.IsScalar()) {
+        Located(it->first, at.path(), it->first.Mark(), at.file())
+            .fail("a key must be a plain name, got " + describe(it->first));
+      }
+      const std::string name = it->first.Scalar();
+      const Located named_key = at.child(it->first, name, it->first.Mark());
+      if (allowed != nullptr && !contains(*allowed, name)) {
+        named_key.fail("unknown key (allowed: " + join(*allowed) + ")");
+      }
+      if (const Entry* first = find(name)) {
+        named_key.fail("duplicate key (first given at line " + std::to_string(first->key.line()) +
+                       ")");
+      }
+      entries_.push_back({name, named_key, at.child(it->second, name, it->first.Mark())});
+    }
+  }
+
+  const std::vector<Entry>& entries() const { return entries_; }
+  const Entry* find(const std::string& name) const {
+    for (const auto& entry : entries_) {
+      if (entry.name == name) return &entry;
+    }
+    return nullptr;
+  }
+  const Entry& require(const std::string& name, const std::string& meaning) const {
+    const Entry* entry = find(name);
+    if (entry == nullptr) at_.fail_key(name, "required key is missing (" + meaning + ")");
+    return *entry;
+  }
+  const Located& where() const { return at_; }
+
+ private:
+  Located at_;
+  std::vector<Entry> entries_;
+};
+
+// ---- scalars ------------------------------------------------------------------------------
+
+double number(const Located& at) {
+  // YAML's spellings of infinity and NaN; from_chars' own ("inf", "nan") are caught below.
+  static const std::set<std::string> kYamlNonFinite = {
+      ".inf", ".Inf", ".INF", "+.inf", "+.Inf", "+.INF", "-.inf", "-.Inf", "-.INF",
+      ".nan", ".NaN", ".NAN"};
+  const YAML::Node& node = at.node();
+  if (!node.IsScalar()) at.fail("expected a number, got " + describe(node));
+  if (node.Tag() == "!") {
+    at.fail("expected a number, got " + describe(node) + " (write numbers without quotes)");
+  }
+  if (node.Tag() != "?" && node.Tag() != "tag:yaml.org,2002:float" &&
+      node.Tag() != "tag:yaml.org,2002:int") {
+    at.fail("expected a number, got a value tagged " + node.Tag());
+  }
+  const std::string& written = node.Scalar();
+  std::string_view digits = written;
+  if (digits.size() > 1 && digits[0] == '+' && digits[1] != '-') digits.remove_prefix(1);
+  double value = 0;
+  const auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+  if (kYamlNonFinite.count(written) > 0 || (error == std::errc() && !std::isfinite(value))) {
+    at.fail(written + " is not finite (every number in a study must be finite)");
+  }
+  if (error == std::errc::result_out_of_range) {
+    at.fail(written + " is outside the range of a double");
+  }
+  if (error != std::errc() || end != digits.data() + digits.size()) {
+    at.fail("expected a number, got " + describe(node));
+  }
+  return value;
+}
+
+double positive(const Located& at) {
+  const double value = number(at);
+  if (!(value > 0)) at.fail("must be positive, got " + format_number(value));
+  return value;
+}
+
+long integer(const Located& at) {
+  const double value = number(at);
+  if (value != std::trunc(value) || std::fabs(value) > 9.0e15) {
+    at.fail("expected an integer, got " + format_number(value));
+  }
+  return static_cast<long>(value);
+}
+
+std::string text(const Located& at) {
+  if (!at.node().IsScalar()) at.fail("expected a string, got " + describe(at.node()));
+  return at.node().Scalar();
+}
+
+std::size_t choice(const Located& at, const std::vector<std::string>& names) {
+  const std::string value = text(at);
+  const auto it = std::find(names.begin(), names.end(), value);
+  if (it == names.end()) at.fail("unknown value '" + value + "' (allowed: " + join(names) + ")");
+  return static_cast<std::size_t>(it - names.begin());
+}
+
+std::vector<Located> items(const Located& at) {
+  if (!at.node().IsSequence()) at.fail("expected a list, got " + describe(at.node()));
+  std::vector<Located> out;
+  for (std::size_t i = 0; i < at.node().size(); ++i) out.push_back(at.element(i));
+  return out;
+}
+
+/// Exactly `count` numbers, written [a, b, ...].
+std::vector<double> numbers(const Located& at, std::size_t count, const std::string& form) {
+  const std::vector<Located> elements = items(at);
+  if (elements.size() != count) {
+    at.fail("expected " + form + ", got " + std::to_string(elements.size()) + " values");
+  }
+  std::vector<double> out;
+  for (const auto& element : elements) out.push_back(number(element));
+  return out;
+}
+
+/// A name from `table` (the observables or the series of a model).
+std::string member_of(const Located& at, const std::vector<QuantitySpec>& table,
+                      const std::string& table_name, const std::string& model) {
+  const std::string name = text(at);
+  const std::vector<std::string> known = names_of(table);
+  if (!contains(known, name)) {
+    at.fail("'" + name + "' is not one of the " + table_name + " of model '" + model + "' (" +
+            table_name + ": " + join(known) + ")");
+  }
+  return name;
+}
+
+/// A non-empty list of distinct names from `table`.
+std::vector<std::string> members_of(const Located& at, const std::vector<QuantitySpec>& table,
+                                    const std::string& table_name, const std::string& model) {
+  const std::vector<Located> elements = items(at);
+  if (elements.empty()) at.fail("empty list (leave the key out to take all " + table_name + ")");
+  std::vector<std::string> names;
+  for (const auto& element : elements) {
+    const std::string name = member_of(element, table, table_name, model);
+    if (contains(names, name)) element.fail("'" + name + "' is listed twice");
+    names.push_back(name);
+  }
+  return names;
+}
+
+// ---- sweep values -------------------------------------------------------------------------
+
+std::size_t checked_count(const Located& at, long n) {
+  if (n < 1) at.fail("n = " + std::to_string(n) + " gives no values; n must be at least 1");
+  if (static_cast<std::size_t>(n) > kMaxAxisValues) {
+    at.fail("n = " + std::to_string(n) + " exceeds the limit of " +
+            std::to_string(kMaxAxisValues) + " values per axis");
+  }
+  return static_cast<std::size_t>(n);
+}
+
+/// numpy.linspace(a, b, n), ascending: x_i = i (b - a)/(n - 1) + a, x_{n-1} = b.
+std::vector<double> linspace(const Located& at, const std::string& kind) {
+  const std::vector<double> abn = numbers(at, 3, "[a, b, n]");
+  const double a = abn[0], b = abn[1];
+  const std::size_t n = checked_count(at.element(2), integer(at.element(2)));
+  if (n == 1 && a != b) {
+    at.fail("n = 1 gives only a = " + format_number(a) + ": set b = a or write the value as a list");
+  }
+  if (n > 1 && a == b) {
+    at.fail("a = b = " + format_number(a) + " gives " + std::to_string(n) +
+            " equal values: write one value as a list");
+  }
+  if (a > b) {
+    at.fail("reversed " + kind + ": a = " + format_number(a) + " > b = " + format_number(b) +
+            "; swap a and b (generated sweeps ascend; a list may take any order)");
+  }
+  std::vector<double> values(n, a);
+  if (n == 1) return values;
+  const double step = (b - a) / static_cast<double>(n - 1);
+  for (std::size_t i = 0; i < n; ++i) values[i] = static_cast<double>(i) * step + a;
+  values.back() = b;
+  return values;
+}
+
+/// numpy.logspace(a, b, n): 10^x for the x of linspace(a, b, n).
+std::vector<double> logspace(const Located& at) {
+  std::vector<double> values = linspace(at, "logspace");
+  for (double& x : values) x = std::pow(10.0, x);
+  if (!std::isnormal(values.front()) || !std::isfinite(values.back())) {
+    at.fail("10^a to 10^b leaves the range of a double (normal doubles span about 1e-307 to "
+            "1e308)");
+  }
+  return values;
+}
+
+/// numpy.arange(a, b, step): a + i ((a + step) - a) for i < ceil((b - a)/step).
+std::vector<double> arange(const Located& at) {
+  const std::vector<double> abs = numbers(at, 3, "[a, b, step]");
+  const double a = abs[0], b = abs[1], step = abs[2];
+  if (!(step > 0)) at.element(2).fail("step must be positive, got " + format_number(step));
+  if (b < a) {
+    at.fail("reversed range: a = " + format_number(a) + " > b = " + format_number(b) +
+            "; swap a and b (generated sweeps ascend; a list may take any order)");
+  }
+  const double count = std::ceil((b - a) / step);
+  if (count < 1) {
+    at.fail("empty range: the stop b = " + format_number(b) +
+            " is excluded, as in numpy.arange; use linspace to include it");
+  }
+  if (count > static_cast<double>(kMaxAxisValues)) {
+    at.fail("gives " + format_number(count) + " values, more than the limit of " +
+            std::to_string(kMaxAxisValues) + " per axis");
+  }
+  const double delta = (a + step) - a;
+  std::vector<double> values(static_cast<std::size_t>(count));
+  for (std::size_t i = 0; i < values.size(); ++i) values[i] = a + static_cast<double>(i) * delta;
+  return values;
+}
+
+/// An axis given as a list of numbers, each once.
+std::vector<double> listed_values(const Located& at) {
+  const std::vector<Located> elements = items(at);
+  if (elements.empty()) at.fail("empty list: an axis needs at least one value");
+  if (elements.size() > kMaxAxisValues) {
+    at.fail("more than the limit of " + std::to_string(kMaxAxisValues) + " values per axis");
+  }
+  std::vector<double> values;
+  std::map<double, std::size_t> seen;
+  for (std::size_t i = 0; i < elements.size(); ++i) {
+    const double value = number(elements[i]);
+    const auto [it, fresh] = seen.emplace(value, i);
+    if (!fresh) {
+      elements[i].fail(format_number(value) + " is listed twice (first as value " +
+                       std::to_string(it->second + 1) + "): an axis takes each value once");
+    }
+    values.push_back(value);
+  }
+  return values;
+}
+
+/// Location of a parsed name in an expression, 0-based (the first standalone occurrence).
+std::size_t find_symbol(const std::string& expression, const std::string& name) {
+  for (std::size_t at = expression.find(name); at != std::string::npos;
+       at = expression.find(name, at + 1)) {
+    const bool starts = at == 0 || !is_identifier_char(expression[at - 1]);
+    const std::size_t after = at + name.size();
+    if (starts && (after == expression.size() || !is_identifier_char(expression[after]))) return at;
+  }
+  return 0;
+}
+
+// ---- the reader ---------------------------------------------------------------------------
+
+constexpr Method kMethods[] = {Method::cvode_bdf, Method::cvode_adams, Method::arkode_erk};
+constexpr LinearSolver kLinearSolvers[] = {LinearSolver::automatic, LinearSolver::dense,
+                                           LinearSolver::sparse};
+
+template <class Enum, std::size_t N>
+std::vector<std::string> enum_names(const Enum (&values)[N], const char* (*name)(Enum)) {
+  std::vector<std::string> names;
+  for (const Enum value : values) names.emplace_back(name(value));
+  return names;
+}
+
+class StudyReader {
+ public:
+  StudyReader(const std::string& file, const ModelRegistry& registry)
+      : file_(file), registry_(registry) {}
+
+  Study read(const std::string& contents);
+
+ private:
+  void read_header(const Map& top);
+  void read_constants(const Map& top);
+  void read_parameters(const Map& top);
+  void read_sweep(const Map& top);
+  void read_combine(const Map& top);
+  void read_derived(const Map& top);
+  void require_pseudo_parameters_used() const;
+  void read_integrator(const Map& top);
+  void read_record(const Map& top);
+  void read_threshold(const Map& top);
+
+  std::vector<double> axis_values(const Located& spec) const;
+  void check_new_symbol(const Located& key, const std::string& name) const;
+  void check_parameter_values(const Located& spec, const ParameterSpec& parameter,
+                              const std::vector<double>& values) const;
+  /// "fixed under parameters (line 4)", "swept (line 9)", ...: where a name was declared.
+  std::string declared_as(const std::string& name) const;
+  /// The symbols an expression uses with their 0-based positions, in order of appearance.
+  std::vector<std::pair<std::string, std::size_t>> used_symbols(const Located& at,
+                                                                const std::string& expression);
+  std::string model_phrase() const { return "model '" + model_->name + "'"; }
+
+  const std::string& file_;
+  const ModelRegistry& registry_;
+  const ModelInfo* model_ = nullptr;
+  Study study_;
+  mu::Parser expression_parser_;
+  // The key that declared each name, for "also ... (line L)" and the unused-name check.
+  std::map<std::string, Located> fixed_, constants_, axes_, derived_;
+  std::vector<std::string> pseudo_axes_;
+  std::set<std::string> used_by_derived_;
+  std::uint64_t job_count_ = 1;
+};
+
+Study StudyReader::read(const std::string& contents) {
+  study_.path = file_;
+  study_.text = contents;
+  study_.sha256 = sha256_hex(contents);
+
+  std::vector<YAML::Node> documents;
+  try {
+    documents = YAML::LoadAll(contents);
+  } catch (const YAML::Exception& error) {
+    Located(YAML::Node(), "", error.mark, file_).fail("invalid YAML: " + error.msg);
+  }
+  if (documents.empty() || documents.front().IsNull()) {
+    Located(YAML::Node(), "", YAML::Mark(), file_)
+        .fail("the file holds no study (expected a map with the keys " + join(kTopKeys) + ")");
+  }
+  if (documents.size() > 1) {
+    Located(documents[1], "", documents[1].Mark(), file_)
+        .fail("a second YAML document starts here; a study file holds one");
+  }
+  const Located root(documents.front(), "", documents.front().Mark(), file_);
+  if (!root.node().IsMap()) {
+    root.fail("expected a map with the keys " + join(kTopKeys) + ", got " +
+              describe(root.node()));
+  }
+  const Map top(root, &kTopKeys);
+
+  read_header(top);
+  read_constants(top);
+  read_parameters(top);
+  read_sweep(top);
+  read_combine(top);
+  read_derived(top);
+  require_pseudo_parameters_used();
+  read_integrator(top);
+  if (const Entry* observables = top.find("observables")) {
+    study_.observables =
+        members_of(observables->value, model_->observables, "observables", model_->name);
+  } else {
+    study_.observables = names_of(model_->observables);
+  }
+  read_record(top);
+  read_threshold(top);
+  if (const Entry* output = top.find("output")) {
+    study_.output = text(output->value);
+    if (study_.output.empty()) output->value.fail("empty path");
+  } else {
+    study_.output = "results/" + study_.name + ".h5";
+  }
+  return study_;
+}
+
+void StudyReader::read_header(const Map& top) {
+  const Entry& name = top.require("study", "the name of the study");
+  study_.name = text(name.value);
+  const bool valid_name =
+      !study_.name.empty() && study_.name[0] != '.' && study_.name[0] != '-' &&
+      std::all_of(study_.name.begin(), study_.name.end(),
+                  [](char c) { return is_identifier_char(c) || c == '-' || c == '.'; });
+  if (!valid_name) {
+    name.value.fail("'" + study_.name + "' is not a valid study name: use letters, digits, '_', "
+                    "'-' and '.', starting with a letter or digit (it names the results file)");
+  }
+  const Entry& model = top.require("model", "the registered name of the model");
+  study_.model = text(model.value);
+  if (!registry_.contains(study_.model)) {
+    model.value.fail("unknown model '" + study_.model + "' (registered models: " +
+                     join(registry_.names()) + ")");
+  }
+  model_ = &registry_.find(study_.model);
+  if (const Entry* description = top.find("description")) {
+    study_.description = text(description->value);
+  }
+}
+
+void StudyReader::check_new_symbol(const Located& key, const std::string& name) const {
+  if (!is_identifier(name)) {
+    key.fail("'" + name + "' is not a valid name: use letters, digits and '_', starting with a "
+             "letter");
+  }
+  if (model_->observable_index(name) >= 0) {
+    key.fail("is an observable of " + model_phrase() +
+             ": the results file would hold two datasets of that name");
+  }
+  if (contains(names_of(model_->series), name)) {
+    key.fail("is a series of " + model_phrase() +
+             ": the results file would hold two datasets of that name");
+  }
+  if (contains(kReservedNames, name)) {
+    key.fail("is reserved for the results file's own datasets (reserved: " +
+             join(kReservedNames) + ")");
+  }
+  if (expression_parser_.GetFunDef().count(name) > 0) {
+    key.fail("is a built-in function of the expression language");
+  }
+}
+
+void StudyReader::read_constants(const Map& top) {
+  const Entry* entry = top.find("constants");
+  if (entry == nullptr) return;
+  const Map constants(entry->value, nullptr);
+  for (const Entry& constant : constants.entries()) {
+    if (model_->parameter_index(constant.name) >= 0) {
+      constant.key.fail("is a parameter of " + model_phrase() +
+                        ": a constant may not shadow it (fix model parameters under "
+                        "parameters)");
+    }
+    check_new_symbol(constant.key, constant.name);
+    study_.constants.emplace_back(constant.name, number(constant.value));
+    constants_.emplace(constant.name, constant.key);
+  }
+}
+
+void StudyReader::read_parameters(const Map& top) {
+  const Entry* entry = top.find("parameters");
+  if (entry == nullptr) return;
+  const Map parameters(entry->value, nullptr);
+  for (const Entry& parameter : parameters.entries()) {
+    const int index = model_->parameter_index(parameter.name);
+    if (index < 0) {
+      parameter.key.fail("not a parameter of " + model_phrase() + " (parameters: " +
+                         join(names_of(model_->parameters)) + ")");
+    }
+    const double value = number(parameter.value);
+    const std::string problem = parameter_value_problem(model_->parameters[index], value);
+    if (!problem.empty()) parameter.value.fail(format_number(value) + " " + problem);
+    study_.parameters.emplace_back(parameter.name, value);
+    fixed_.emplace(parameter.name, parameter.key);
+  }
+}
+
+std::string StudyReader::declared_as(const std::string& name) const {
+  const std::pair<const std::map<std::string, Located>*, const char*> kinds[] = {
+      {&fixed_, "fixed under parameters"},
+      {&constants_, "a constant"},
+      {&axes_, "swept"},
+      {&derived_, "derived"}};
+  for (const auto& [table, phrase] : kinds) {
+    const auto it = table->find(name);
+    if (it != table->end()) {
+      return std::string(phrase) + " (line " + std::to_string(it->second.line()) + ")";
+    }
+  }
+  return "declared";
+}
+
+std::vector<double> StudyReader::axis_values(const Located& spec) const {
+  if (spec.node().IsSequence()) return listed_values(spec);
+  if (!spec.node().IsMap()) {
+    spec.fail("expected a list of values or a map with one of " + join(kSpacingKeys) +
+              ", got " + describe(spec.node()));
+  }
+  const Map spacing(spec, &kSpacingKeys);
+  if (spacing.entries().empty()) {
+    spec.fail("empty map: give a list of values or one of " + join(kSpacingKeys));
+  }
+  if (spacing.entries().size() > 1) {
+    spacing.entries()[1].key.fail("give one of " + join(kSpacingKeys) + ", not several");
+  }
+  const Entry& rule = spacing.entries().front();
+  if (rule.name == "linspace") return linspace(rule.value, "linspace");
+  if (rule.name == "logspace") return logspace(rule.value);
+  return arange(rule.value);
+}
+
+void StudyReader::check_parameter_values(const Located& spec, const ParameterSpec& parameter,
+                                         const std::vector<double>& values) const {
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const std::string problem = parameter_value_problem(parameter, values[i]);
+    if (problem.empty()) continue;
+    if (spec.node().IsSequence()) spec.element(i).fail(format_number(values[i]) + " " + problem);
+    spec.fail("generates " + format_number(values[i]) + " (value " + std::to_string(i + 1) +
+              " of " + std::to_string(values.size()) + "), which " + problem);
+  }
+}
+
+void StudyReader::read_sweep(const Map& top) {
+  const Entry* entry = top.find("sweep");
+  if (entry == nullptr) return;
+  const Map sweep(entry->value, nullptr);
+  for (const Entry& axis : sweep.entries()) {
+    const int index = model_->parameter_index(axis.name);
+    if (fixed_.count(axis.name) > 0) {
+      axis.key.fail("is also " + declared_as(axis.name) +
+                    ": a parameter is either fixed or swept");
+    }
+    if (constants_.count(axis.name) > 0) {
+      axis.key.fail("is also " + declared_as(axis.name) +
+                    ", whose value the sweep would override: remove one of the two");
+    }
+    if (index < 0) {
+      check_new_symbol(axis.key, axis.name);
+      pseudo_axes_.push_back(axis.name);
+    }
+    std::vector<double> values = axis_values(axis.value);
+    if (index >= 0) check_parameter_values(axis.value, model_->parameters[index], values);
+    study_.axes.push_back({axis.name, std::move(values)});
+    axes_.emplace(axis.name, axis.key);
+  }
+}
+
+void StudyReader::read_combine(const Map& top) {
+  if (const Entry* combine = top.find("combine")) {
+    study_.combine = choice(combine->value, kCombineNames) == 0 ? Combine::product : Combine::zip;
+    if (study_.combine == Combine::zip) {
+      std::string lengths;
+      bool equal = true;
+      for (const Axis& axis : study_.axes) {
+        equal = equal && axis.values.size() == study_.axes.front().values.size();
+        lengths += (lengths.empty() ? "" : ", ") + axis.name + ": " +
+                   std::to_string(axis.values.size());
+      }
+      if (!equal) {
+        combine->value.fail("zip walks the axes together and needs equal lengths, got " +
+                            lengths);
+      }
+    }
+  }
+  if (study_.axes.empty()) return;
+  if (study_.combine == Combine::zip) {
+    job_count_ = study_.axes.front().values.size();
+    return;
+  }
+  for (const Axis& axis : study_.axes) {
+    if (job_count_ > kMaxJobs / axis.values.size()) {
+      top.find("sweep")->value.fail("the product of the axis lengths exceeds the limit of 2^53 "
+                                    "jobs");
+    }
+    job_count_ *= axis.values.size();
+  }
+}
+
+std::vector<std::pair<std::string, std::size_t>> StudyReader::used_symbols(
+    const Located& at, const std::string& expression) {
+  std::vector<std::pair<std::string, std::size_t>> used;
+  try {
+    expression_parser_.SetExpr(expression);
+    for (const auto& [name, address] : expression_parser_.GetUsedVar()) {
+      used.emplace_back(name, find_symbol(expression, name));
+    }
+  } catch (const mu::Parser::exception_type& error) {
+    // muparser counts from 0 and ends its messages with " at position N": say it our way.
+    std::string reason = error.GetMsg();
+    const std::size_t tail = reason.rfind(" at position ");
+    if (tail != std::string::npos) reason.erase(tail);
+    const int position = error.GetPos();
+    const std::string where = position >= 0 && static_cast<std::size_t>(position) < expression.size()
+                                  ? "at character " + std::to_string(position + 1)
+                                  : "at its end";
+    at.fail("\"" + expression + "\" does not parse " + where + ": " + reason);
+  }
+  std::sort(used.begin(), used.end(),
+            [](const auto& a, const auto& b) { return a.second < b.second; });
+  return used;
+}
+
+void StudyReader::read_derived(const Map& top) {
+  const Entry* entry = top.find("derived");
+  if (entry == nullptr) return;
+  const Map derived(entry->value, nullptr);
+  const std::vector<Entry>& entries = derived.entries();
+  for (std::size_t d = 0; d < entries.size(); ++d) {
+    const Entry& formula = entries[d];
+    if (model_->parameter_index(formula.name) < 0) {
+      formula.key.fail("not a parameter of " + model_phrase() +
+                       ": only model parameters are derived (parameters: " +
+                       join(names_of(model_->parameters)) + ")");
+    }
+    if (fixed_.count(formula.name) > 0 || axes_.count(formula.name) > 0) {
+      formula.key.fail("is also " + declared_as(formula.name) +
+                       ": a parameter is fixed, swept or derived, only one of these");
+    }
+    const std::string expression = text(formula.value);
+    if (expression.find_first_not_of(" \t") == std::string::npos) {
+      formula.value.fail("empty expression");
+    }
+    const auto later = [&](const std::string& name) -> const Entry* {
+      for (std::size_t k = d + 1; k < entries.size(); ++k) {
+        if (entries[k].name == name) return &entries[k];
+      }
+      return nullptr;
+    };
+    for (const auto& [symbol, position] : used_symbols(formula.value, expression)) {
+      const std::string where =
+          " at character " + std::to_string(position + 1) + " of \"" + expression + "\"";
+      if (symbol == formula.name) {
+        formula.value.fail("refers to itself" + where +
+                           " (a derived parameter is computed from other symbols)");
+      }
+      if (const Entry* defined_later = later(symbol)) {
+        formula.value.fail("uses " + symbol + where + ", which is derived later (line " +
+                           std::to_string(defined_later->key.line()) +
+                           "): derived parameters are evaluated in file order");
+      }
+      if (model_->parameter_index(symbol) < 0 && constants_.count(symbol) == 0 &&
+          !contains(pseudo_axes_, symbol)) {
+        std::vector<std::string> symbols;
+        for (const auto& parameter : model_->parameters) {
+          if (parameter.name != formula.name && later(parameter.name) == nullptr) {
+            symbols.push_back(parameter.name);
+          }
+        }
+        for (const auto& [name, value] : study_.constants) symbols.push_back(name);
+        symbols.insert(symbols.end(), pseudo_axes_.begin(), pseudo_axes_.end());
+        formula.value.fail("unknown symbol '" + symbol + "'" + where + " (symbols: " +
+                           join(symbols) + ")");
+      }
+      used_by_derived_.insert(symbol);
+    }
+    study_.derived.push_back({formula.name, expression});
+    derived_.emplace(formula.name, formula.key);
+  }
+}
+
+void StudyReader::require_pseudo_parameters_used() const {
+  for (const auto& [name, value] : study_.constants) {
+    if (used_by_derived_.count(name) == 0) {
+      constants_.at(name).fail("is not used by any derived expression: a constant is not "
+                               "passed to the model, so it would change nothing");
+    }
+  }
+  for (const std::string& name : pseudo_axes_) {
+    if (used_by_derived_.count(name) == 0) {
+      axes_.at(name).fail("is neither a parameter of " + model_phrase() +
+                          " nor used by a derived expression (parameters: " +
+                          join(names_of(model_->parameters)) + ")");
+    }
+  }
+}
+
+void StudyReader::read_integrator(const Map& top) {
+  IntegratorSettings& settings = study_.integrator;
+  settings = model_->integrator;
+  const Entry* entry = top.find("integrator");
+  if (entry == nullptr) return;
+  const Map integrator(entry->value, &kIntegratorKeys);
+  if (const Entry* method = integrator.find("method")) {
+    settings.method = kMethods[choice(method->value, enum_names(kMethods, method_name))];
+  }
+  if (const Entry* solver = integrator.find("linear_solver")) {
+    settings.linear_solver =
+        kLinearSolvers[choice(solver->value, enum_names(kLinearSolvers, linear_solver_name))];
+  }
+  const std::pair<const char*, double*> positives[] = {{"rtol", &settings.rtol},
+                                                       {"atol", &settings.atol},
+                                                       {"t_end", &settings.t_end},
+                                                       {"sample_dt", &settings.sample_dt},
+                                                       {"record_dt", &settings.record_dt}};
+  for (const auto& [key, field] : positives) {
+    if (const Entry* given = integrator.find(key)) *field = positive(given->value);
+  }
+  if (const Entry* max_steps = integrator.find("max_steps")) {
+    settings.max_steps = integer(max_steps->value);
+    if (settings.max_steps < 1) {
+      max_steps->value.fail("must be positive, got " + std::to_string(settings.max_steps));
+    }
+  }
+  if (settings.sample_dt > settings.t_end) {
+    if (const Entry* sample_dt = integrator.find("sample_dt")) {
+      sample_dt->value.fail(format_number(settings.sample_dt) + " exceeds t_end = " +
+                            format_number(settings.t_end));
+    }
+    if (const Entry* t_end = integrator.find("t_end")) {
+      t_end->value.fail(format_number(settings.t_end) + " is shorter than the model's sample_dt "
+                        "= " + format_number(settings.sample_dt) + " (set a smaller sample_dt)");
+    }
+  }
+}
+
+void StudyReader::read_record(const Map& top) {
+  const Entry* entry = top.find("record");
+  if (entry == nullptr) return;
+  if (model_->series.empty()) entry->key.fail(model_phrase() + " has no recordable series");
+  const Map record(entry->value, &kRecordKeys);
+  RecordSpec spec;
+  const Entry& jobs = record.require("jobs", "the indices of the jobs whose series are stored");
+  const std::vector<Located> elements = items(jobs.value);
+  if (elements.empty()) jobs.value.fail("empty list: name at least one job");
+  for (const Located& element : elements) {
+    const long job = integer(element);
+    if (job < 0) element.fail("job indices start at 0, got " + std::to_string(job));
+    const auto index = static_cast<std::uint64_t>(job);
+    if (index >= job_count_) {
+      element.fail("job " + std::to_string(job) + " does not exist (jobs are numbered 0 to " +
+                   std::to_string(job_count_ - 1) + ")");
+    }
+    if (std::find(spec.jobs.begin(), spec.jobs.end(), index) != spec.jobs.end()) {
+      element.fail("job " + std::to_string(job) + " is listed twice");
+    }
+    spec.jobs.push_back(index);
+  }
+  if (const Entry* series = record.find("series")) {
+    spec.series = members_of(series->value, model_->series, "series", model_->name);
+  }
+  study_.record = std::move(spec);
+}
+
+void StudyReader::read_threshold(const Map& top) {
+  const Entry* entry = top.find("threshold");
+  if (entry == nullptr) return;
+  const Map threshold(entry->value, &kThresholdKeys);
+  ThresholdSpec spec;
+
+  const Entry& parameter = threshold.require(
+      "parameter", "the symbol searched: an axis, a constant or a model parameter");
+  spec.parameter = text(parameter.value);
+  const int index = model_->parameter_index(spec.parameter);
+  if (derived_.count(spec.parameter) > 0) {
+    parameter.value.fail("'" + spec.parameter + "' is " + declared_as(spec.parameter) +
+                         ": search a symbol it is derived from");
+  }
+  if (index < 0 && constants_.count(spec.parameter) == 0 && axes_.count(spec.parameter) == 0) {
+    std::vector<std::string> searchable;
+    for (const auto& p : model_->parameters) {
+      if (derived_.count(p.name) == 0 && !p.integer) searchable.push_back(p.name);
+    }
+    for (const auto& [name, value] : study_.constants) searchable.push_back(name);
+    searchable.insert(searchable.end(), pseudo_axes_.begin(), pseudo_axes_.end());
+    parameter.value.fail("unknown symbol '" + spec.parameter + "' (searchable: " +
+                         join(searchable) + ")");
+  }
+  if (index >= 0 && model_->parameters[index].integer) {
+    parameter.value.fail("'" + spec.parameter + "' is an integer parameter: a threshold "
+                         "search needs a continuous one");
+  }
+
+  const Entry& bracket = threshold.require("bracket", "[lower, upper] of the search");
+  const std::vector<double> ends = numbers(bracket.value, 2, "[lower, upper]");
+  spec.lower = ends[0];
+  spec.upper = ends[1];
+  if (!(spec.lower < spec.upper)) {
+    bracket.value.fail("needs lower < upper, got [" + format_number(spec.lower) + ", " +
+                       format_number(spec.upper) + "]");
+  }
+  if (index >= 0) check_parameter_values(bracket.value, model_->parameters[index], ends);
+
+  if (const Entry* criterion = threshold.find("criterion")) {
+    spec.criterion = choice(criterion->value, kCriterionNames) == 0
+                         ? ThresholdCriterion::growth_rate
+                         : ThresholdCriterion::observable;
+  }
+  if (spec.criterion == ThresholdCriterion::observable) {
+    const Entry& observable = threshold.require(
+        "observable", "for criterion: observable, the observable that crosses level");
+    spec.observable =
+        member_of(observable.value, model_->observables, "observables", model_->name);
+    spec.level = number(threshold.require("level", "for criterion: observable, the crossing "
+                                                   "level")
+                            .value);
+  } else {
+    for (const char* key : {"observable", "level"}) {
+      if (const Entry* given = threshold.find(key)) {
+        given->key.fail("only for criterion: observable (growth_rate crosses zero)");
+      }
+    }
+  }
+  if (const Entry* xtol = threshold.find("xtol")) spec.xtol = positive(xtol->value);
+  struct Count {
+    const char* key;
+    int* field;
+    long minimum;
+  };
+  const Count counts[] = {{"scan_points", &spec.scan_points, 2},  // both ends of the bracket
+                          {"max_evaluations", &spec.max_evaluations, 1}};
+  for (const auto& [key, field, minimum] : counts) {
+    const Entry* given = threshold.find(key);
+    if (given == nullptr) continue;
+    const long value = integer(given->value);
+    if (value < minimum || value > 1'000'000) {
+      given->value.fail("must be from " + std::to_string(minimum) + " to 1000000, got " +
+                        std::to_string(value));
+    }
+    *field = static_cast<int>(value);
+  }
+  study_.threshold = spec;
+}
+
+}  // namespace
+
+Study parse_study_text(const std::string& text, const std::string& path,
+                       const ModelRegistry& registry) {
+  return StudyReader(path, registry).read(text);
+}
+
+Study parse_study(const std::string& path, const ModelRegistry& registry) {
+  std::error_code ignored;
+  if (std::filesystem::is_directory(path, ignored)) {
+    throw StudyError(path + ": cannot open the study file (it is a directory)");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw StudyError(path + ": cannot open the study file (" + std::strerror(errno) + ")");
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) {
+    throw StudyError(path + ": cannot read the study file (" + std::strerror(errno) + ")");
+  }
+  return parse_study_text(text.str(), path, registry);
+}
+
+}  // namespace oddsweep
