@@ -37,16 +37,20 @@ std::uint32_t crc32(const char* data, std::size_t n) {
   return c ^ 0xFFFFFFFFu;
 }
 
+void put_bytes(std::vector<char>& out, const void* data, std::size_t n) {
+  const std::size_t at = out.size();
+  out.resize(at + n);
+  if (n) std::memcpy(out.data() + at, data, n);
+}
+
 template <class T>
 void put(std::vector<char>& out, const T& v) {
-  const auto* p = reinterpret_cast<const char*>(&v);
-  out.insert(out.end(), p, p + sizeof(T));
+  put_bytes(out, &v, sizeof(T));
 }
 
 void put_doubles(std::vector<char>& out, const std::vector<double>& v) {
   put(out, static_cast<std::uint32_t>(v.size()));
-  const auto* p = reinterpret_cast<const char*>(v.data());
-  out.insert(out.end(), p, p + v.size() * sizeof(double));
+  put_bytes(out, v.data(), v.size() * sizeof(double));
 }
 
 /// Reads fields from a payload; `ok` turns false on overrun.
@@ -80,9 +84,10 @@ struct Cursor {
 };
 
 std::vector<char> encode_header(const JournalHeader& h) {
-  std::vector<char> out(kMagic, kMagic + sizeof kMagic);
   if (h.study_sha256.size() != 64) throw StoreError("journal: study SHA-256 must be 64 hex digits");
-  out.insert(out.end(), h.study_sha256.begin(), h.study_sha256.end());
+  std::vector<char> out;
+  put_bytes(out, kMagic, sizeof kMagic);
+  put_bytes(out, h.study_sha256.data(), h.study_sha256.size());
   put(out, h.job_count);
   put(out, h.observable_count);
   put(out, h.shard_index);
@@ -129,7 +134,7 @@ void encode_result(const JobResult& r, std::vector<char>& out) {
   put(out, static_cast<std::int32_t>(r.status));
   put(out, static_cast<std::int64_t>(r.solver_steps));
   put(out, static_cast<std::uint32_t>(r.message.size()));
-  out.insert(out.end(), r.message.begin(), r.message.end());
+  put_bytes(out, r.message.data(), r.message.size());
   put_doubles(out, r.observables);
   put_doubles(out, r.series);
   put_doubles(out, r.series_times);
@@ -239,9 +244,13 @@ JournalWriter::~JournalWriter() {
 void JournalWriter::append(const JobResult& r) {
   std::vector<char> payload;
   encode_result(r, payload);
+  buffer_.clear();
   put(buffer_, static_cast<std::uint32_t>(payload.size()));
   put(buffer_, crc32(payload.data(), payload.size()));
-  buffer_.insert(buffer_.end(), payload.begin(), payload.end());
+  put_bytes(buffer_, payload.data(), payload.size());
+  // Written at once, so a killed process loses nothing the kernel has; fsync'ed (durable
+  // against a node crash) every sync_every records or sync_interval.
+  write_all(fd_, buffer_.data(), buffer_.size(), path_);
   ++pending_;
   if (pending_ >= sync_every_ || std::chrono::steady_clock::now() - last_sync_ >= sync_interval_) {
     sync();
@@ -250,8 +259,6 @@ void JournalWriter::append(const JobResult& r) {
 
 void JournalWriter::sync() {
   if (fd_ < 0) return;
-  if (!buffer_.empty()) write_all(fd_, buffer_.data(), buffer_.size(), path_);
-  buffer_.clear();
   pending_ = 0;
   if (::fsync(fd_) != 0) throw StoreError("cannot fsync the journal " + path_);
   last_sync_ = std::chrono::steady_clock::now();

@@ -10,8 +10,9 @@
 // little-endian, as the machines we run on are. A record is complete only when its CRC
 // matches: a run killed mid-write leaves a truncated or torn last record, which the reader
 // drops (and the appender truncates away) so a resumed run recomputes exactly the jobs that
-// were in flight. Appends are buffered and made durable (write + fsync) every `sync_every`
-// records or `sync_seconds`, whichever comes first, and on close.
+// were in flight. Each append is written at once (a killed process loses nothing) and made
+// durable (fsync) every `sync_every` records or `sync_interval`, whichever comes first, and on
+// close.
 //
 // The HDF5 file is built from the journal at the end of a run (see store.hpp) and the journal
 // is removed once the results file has been renamed into place.
@@ -62,14 +63,14 @@ class JournalWriter {
   JournalWriter& operator=(const JournalWriter&) = delete;
 
   void append(const JobResult& result);
-  /// Writes out and fsyncs every buffered record.
+  /// fsyncs every record appended so far.
   void sync();
   const std::string& path() const { return path_; }
 
  private:
   std::string path_;
   int fd_ = -1;
-  std::vector<char> buffer_;
+  std::vector<char> buffer_;  ///< the record being written (reused)
   std::uint32_t pending_ = 0;
   std::uint32_t sync_every_;
   std::chrono::milliseconds sync_interval_;

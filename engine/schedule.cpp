@@ -192,62 +192,38 @@ SolverStats JobRunner::totals() const {
 JobRunner::Outcome JobRunner::run(std::span<const std::uint64_t> jobs, const ResultSink& sink) {
   Impl& d = *impl_;
   Outcome outcome;
-  std::mutex finished_mutex;
-  std::vector<JobResult> finished;  // rows waiting for the sink, which only thread 0 calls
-  std::vector<JobResult> draining;
+  std::mutex sink_mutex;  // rows reach the sink one at a time, in the order they finish
   std::string sink_error;
   std::atomic<bool> failed{false};
-  auto last_drain = std::chrono::steady_clock::now();
-  // Thread 0 hands rows to the sink every half second (or 256 rows), so a journal is durable
-  // while the block is still running; `force` drains whatever is left.
-  auto drain = [&](bool force) {
-    const auto now = std::chrono::steady_clock::now();
-    {
-      const std::lock_guard lock(finished_mutex);
-      if (finished.empty() || (!force && finished.size() < 256 &&
-                               now - last_drain < std::chrono::milliseconds(500))) {
-        return;
-      }
-      draining.swap(finished);
-    }
-    last_drain = now;
-    const auto s0 = std::chrono::steady_clock::now();
-    try {
-      sink(draining);
-    } catch (const std::exception& e) {
-      sink_error = e.what();
-      failed = true;
-    }
-    outcome.sink_seconds +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
-    for (const auto& r : draining) (r.status == JobStatus::ok ? outcome.ok : outcome.failed)++;
-    outcome.jobs += draining.size();
-    draining.clear();
-  };
-
   const auto count = static_cast<std::int64_t>(jobs.size());
-#pragma omp parallel num_threads(threads())
-  {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads())
+  for (std::int64_t k = 0; k < count; ++k) {
+    // a stop request or a failing sink: start no new job (a resumed run does them)
+    if (stop_requested() || failed) continue;
     const auto t = static_cast<std::size_t>(omp_get_thread_num());
-#pragma omp for schedule(dynamic, 1) nowait
-    for (std::int64_t k = 0; k < count; ++k) {
-      // a stop request or a failing sink: start no new job (a resumed run does them)
-      if (stop_requested() || failed) continue;
-      const std::uint64_t index = jobs[static_cast<std::size_t>(k)];
-      JobResult r = run_job(index, d.study, d.model, d.plan, d.stored, *d.resolvers[t],
-                            *d.integrators[t], is_recorded(d.study, index), &d.stats[t]);
-      if (r.status != JobStatus::interrupted) {  // abandoned jobs are not results
-        const std::lock_guard lock(finished_mutex);
-        finished.push_back(std::move(r));
+    const std::uint64_t index = jobs[static_cast<std::size_t>(k)];
+    const JobResult r = run_job(index, d.study, d.model, d.plan, d.stored, *d.resolvers[t],
+                                *d.integrators[t], is_recorded(d.study, index), &d.stats[t]);
+    if (r.status == JobStatus::interrupted) continue;  // abandoned: not a result
+    {
+      // Handing each row over as soon as it is finished keeps the journal exact: a kill
+      // loses only the jobs in flight.
+      const std::lock_guard lock(sink_mutex);
+      const auto s0 = std::chrono::steady_clock::now();
+      try {
+        if (!failed) sink(std::span<const JobResult>(&r, 1));
+      } catch (const std::exception& e) {
+        sink_error = e.what();
+        failed = true;
       }
-      ++d.done;
-      if (t == 0) {
-        d.progress.update(d.done);
-        drain(false);
-      }
+      outcome.sink_seconds +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
+      (r.status == JobStatus::ok ? outcome.ok : outcome.failed)++;
+      ++outcome.jobs;
     }
-  }  // the implicit barrier: every thread is done
-  drain(true);
+    ++d.done;
+    if (t == 0) d.progress.update(d.done);
+  }
   if (!sink_error.empty()) throw StoreError(sink_error);
   return outcome;
 }

@@ -2,9 +2,10 @@
 //
 // Each thread owns an Integrator (SUNDIALS memory reused across its jobs) and a
 // ParameterResolver; jobs are taken dynamically (costs differ by orders of magnitude near a
-// bifurcation). Finished rows stream to one sink (the journal) called only on the calling
-// thread, so I/O only ever happens on one thread; job indices are handed out in blocks, so
-// memory is bounded by the block and not by the number of jobs. A
+// bifurcation). Each finished row goes to the sink (the journal, or an MPI buffer) at once,
+// one row at a time under a mutex; HDF5 is written later, from the journal, on one thread.
+// Job indices are handed out in blocks, so memory is bounded by the block and not by the
+// number of jobs. A
 // job's result depends only on its parameters, never on the thread that ran it: results are
 // bit-identical for any thread count.
 //
@@ -72,10 +73,10 @@ class JobRunner {
     std::uint64_t jobs = 0, ok = 0, failed = 0;
     double sink_seconds = 0;
   };
-  /// Runs the given jobs (dynamic schedule), streaming finished rows to `sink` on the calling
-  /// thread at least every half second. Jobs abandoned or not started on a stop request are
-  /// not rows: a resumed run recomputes them. Throws StoreError when the sink fails (no new
-  /// job starts after that).
+  /// Runs the given jobs (dynamic schedule), handing each finished row to `sink` as soon as it
+  /// is finished (calls are serialised by a mutex; the sink does no HDF5). Jobs abandoned or
+  /// not started on a stop request are not rows: a resumed run recomputes them. Throws
+  /// StoreError when the sink fails (no new job starts after that).
   Outcome run(std::span<const std::uint64_t> jobs, const ResultSink& sink);
   SolverStats totals() const;
   int threads() const;

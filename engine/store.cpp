@@ -56,6 +56,8 @@
 #include <map>
 #include <numeric>
 #include <sstream>
+#include <tuple>
+#include <type_traits>
 #include <utility>
 
 namespace oddsweep {
@@ -64,8 +66,7 @@ namespace {
 
 /// Consecutive jobs per chunk of a per-job dataset (512 KiB of doubles).
 constexpr hsize_t kChunkElements = 65536;
-/// Deflate level: 4 compresses NaN fill and smooth maps nearly as well as 9, several times
-/// faster.
+/// Deflate level (zlib's 1..9): a middle setting, as writing must keep up with the sweep.
 constexpr unsigned kDeflateLevel = 4;
 
 // ---- errors ------------------------------------------------------------------------------
@@ -110,9 +111,9 @@ class Hdf5Calls {
   Hdf5Calls(std::string file, std::string remedy)
       : file_(std::move(file)), remedy_(std::move(remedy)) {}
 
-  hid_t id(hid_t id, const std::string& what) const {
-    if (id < 0) fail(what);
-    return id;
+  hid_t id(hid_t handle, const std::string& what) const {
+    if (handle < 0) fail(what);
+    return handle;
   }
   void ok(herr_t status, const std::string& what) const {
     if (status < 0) fail(what);
@@ -131,7 +132,6 @@ class Hdf5Calls {
   [[noreturn]] void reject(const std::string& what, const std::string& remedy) const {
     throw StoreError(prefix() + what + " (" + remedy + ")");
   }
-  const std::string& file() const { return file_; }
 
  private:
   std::string prefix() const { return "results file '" + file_ + "': "; }
@@ -160,7 +160,6 @@ class Handle {
   ~Handle() { close(); }
 
   hid_t get() const { return id_; }
-  bool valid() const { return id_ >= 0; }
   /// Closes now; the result of the close (negative on failure) for callers that must know.
   herr_t close() {
     const herr_t status = id_ >= 0 ? Close(id_) : 0;
@@ -215,40 +214,36 @@ void attribute_text(const Hdf5Calls& h5, hid_t object, const std::string& name,
   write_attribute(h5, object, name, type.get(), type.get(), scalar.get(), &text);
 }
 
-void attribute_double(const Hdf5Calls& h5, hid_t object, const std::string& name,
-                      double value) {
+/// The file type (little-endian, so files compare equal across machines) and the memory
+/// type of T.
+template <typename T>
+std::pair<hid_t, hid_t> hdf5_types() {
+  if constexpr (std::is_same_v<T, double>) {
+    return {H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE};
+  } else if constexpr (std::is_same_v<T, std::int64_t>) {
+    return {H5T_STD_I64LE, H5T_NATIVE_INT64};
+  } else if constexpr (std::is_same_v<T, std::int32_t>) {
+    return {H5T_STD_I32LE, H5T_NATIVE_INT32};
+  } else {
+    static_assert(std::is_same_v<T, std::int8_t>);
+    return {H5T_STD_I8LE, H5T_NATIVE_INT8};
+  }
+}
+
+template <typename T>
+void attribute_number(const Hdf5Calls& h5, hid_t object, const std::string& name, T value) {
   const Dataspace scalar{h5.id(H5Screate(H5S_SCALAR), "create a scalar dataspace")};
-  write_attribute(h5, object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, scalar.get(), &value);
+  const auto [file_type, memory_type] = hdf5_types<T>();
+  write_attribute(h5, object, name, file_type, memory_type, scalar.get(), &value);
 }
 
-void attribute_int64(const Hdf5Calls& h5, hid_t object, const std::string& name,
-                     std::int64_t value) {
-  const Dataspace scalar{h5.id(H5Screate(H5S_SCALAR), "create a scalar dataspace")};
-  write_attribute(h5, object, name, H5T_STD_I64LE, H5T_NATIVE_INT64, scalar.get(), &value);
-}
-
-void attribute_doubles(const Hdf5Calls& h5, hid_t object, const std::string& name,
-                       std::span<const double> values) {
+template <typename T>
+void attribute_array(const Hdf5Calls& h5, hid_t object, const std::string& name,
+                     std::span<const T> values) {
   const std::array<hsize_t, 1> dims{values.size()};
   const Dataspace space = simple_space(h5, dims);
-  write_attribute(h5, object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, space.get(),
-                  values.data());
-}
-
-void attribute_int32s(const Hdf5Calls& h5, hid_t object, const std::string& name,
-                      std::span<const std::int32_t> values) {
-  const std::array<hsize_t, 1> dims{values.size()};
-  const Dataspace space = simple_space(h5, dims);
-  write_attribute(h5, object, name, H5T_STD_I32LE, H5T_NATIVE_INT32, space.get(),
-                  values.data());
-}
-
-void attribute_int64s(const Hdf5Calls& h5, hid_t object, const std::string& name,
-                      std::span<const std::int64_t> values) {
-  const std::array<hsize_t, 1> dims{values.size()};
-  const Dataspace space = simple_space(h5, dims);
-  write_attribute(h5, object, name, H5T_STD_I64LE, H5T_NATIVE_INT64, space.get(),
-                  values.data());
+  const auto [file_type, memory_type] = hdf5_types<T>();
+  write_attribute(h5, object, name, file_type, memory_type, space.get(), values.data());
 }
 
 /// `units` and `long_name`, the CF attributes xarray and plotting tools show.
@@ -428,16 +423,22 @@ Dataset create_index_scale(const Hdf5Calls& h5, hid_t parent, const std::string&
 
 // ---- the study's description -------------------------------------------------------------
 
-const ParameterSpec* find_parameter(const ModelInfo& model, const std::string& name) {
-  const int index = model.parameter_index(name);
-  return index < 0 ? nullptr : &model.parameters[static_cast<std::size_t>(index)];
+/// Units and meaning (CF units, long_name) of the model's parameters and observables.
+using Descriptions = std::map<std::string, std::pair<std::string, std::string>>;
+
+Descriptions model_descriptions(const ModelInfo& model) {
+  Descriptions descriptions;
+  for (const auto& p : model.parameters) descriptions[p.name] = {p.unit, p.doc};
+  for (const auto& q : model.observables) descriptions[q.name] = {q.unit, q.doc};
+  return descriptions;
 }
 
 /// Units and meaning of a study symbol: a model parameter's, or a pseudo-parameter's (axes
 /// and constants not passed to the model are dimensionless ratios such as xi).
-std::pair<std::string, std::string> symbol_description(const ModelInfo& model,
+std::pair<std::string, std::string> symbol_description(const Descriptions& descriptions,
                                                        const std::string& name) {
-  if (const ParameterSpec* spec = find_parameter(model, name)) return {spec->unit, spec->doc};
+  const auto found = descriptions.find(name);
+  if (found != descriptions.end()) return found->second;
   return {"1", "pseudo-parameter " + name + " (used in derived expressions, not by the model)"};
 }
 
@@ -461,17 +462,17 @@ void write_study_attributes(const Hdf5Calls& h5, hid_t root, const Study& study,
   attribute_text(h5, root, "combine", plan.combine() == Combine::zip ? "zip" : "product");
   attribute_text(h5, root, "axes", axis_names(plan.axes()));
   attribute_text(h5, root, "observables", join(study.observables));
-  attribute_int64(h5, root, "job_count", static_cast<std::int64_t>(plan.job_count()));
+  attribute_number(h5, root, "job_count", static_cast<std::int64_t>(plan.job_count()));
 
   const IntegratorSettings& s = study.integrator;
   attribute_text(h5, root, "method", method_name(s.method));
   attribute_text(h5, root, "linear_solver", linear_solver_name(s.linear_solver));
-  attribute_double(h5, root, "rtol", s.rtol);
-  attribute_double(h5, root, "atol", s.atol);
-  attribute_double(h5, root, "t_end", s.t_end);
-  attribute_int64(h5, root, "max_steps", s.max_steps);
-  attribute_double(h5, root, "sample_dt", s.sample_dt);
-  attribute_double(h5, root, "record_dt", s.record_dt);
+  attribute_number(h5, root, "rtol", s.rtol);
+  attribute_number(h5, root, "atol", s.atol);
+  attribute_number(h5, root, "t_end", s.t_end);
+  attribute_number<std::int64_t>(h5, root, "max_steps", s.max_steps);
+  attribute_number(h5, root, "sample_dt", s.sample_dt);
+  attribute_number(h5, root, "record_dt", s.record_dt);
 
   // Every model parameter that takes one value for the whole study: the study's fixed value
   // or the model's default. Swept and derived ones vary by job and are described by the
@@ -485,11 +486,11 @@ void write_study_attributes(const Hdf5Calls& h5, hid_t root, const Study& study,
     for (const auto& [name, fixed] : study.parameters) {
       if (name == spec.name) value = fixed;
     }
-    attribute_double(h5, root, spec.name, value);
+    attribute_number(h5, root, spec.name, value);
     attribute_text(h5, root, spec.name + "_units", spec.unit);
   }
   for (const auto& [name, value] : study.constants) {
-    attribute_double(h5, root, "constant:" + name, value);
+    attribute_number(h5, root, "constant:" + name, value);
   }
   for (const auto& derived : study.derived) {
     attribute_text(h5, root, "derived:" + derived.name, derived.expression);
@@ -524,15 +525,13 @@ struct ResultWriter::Impl {
   std::string path;
   std::string partial;
   Hdf5Calls h5;
-  std::string model_name;
+  Descriptions descriptions;
   std::vector<hsize_t> shape;  ///< of every per-job dataset
   std::uint64_t job_count = 0;
   std::size_t observable_count = 0;
   std::vector<SeriesColumns> recorded_series;
   std::size_t series_row_width = 0;           ///< all series of the model, concatenated
   std::vector<std::uint64_t> recorded_jobs;   ///< sorted
-  std::vector<std::pair<std::string, std::string>> parameter_units;  ///< for /threshold
-  std::map<std::string, std::string> observable_units;
 
   // Declared after everything they refer to, destroyed before the file.
   File file;
@@ -548,7 +547,7 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
     : path(out),
       partial(out + ".partial"),
       h5(partial, "check that the directory exists and is writable and that the disk has room"),
-      model_name(model.name),
+      descriptions(model_descriptions(model)),
       job_count(plan.job_count()),
       observable_count(study.observables.size()) {
   for (std::size_t n : plan.shape()) shape.push_back(n);
@@ -572,7 +571,7 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   if (plan.combine() == Combine::product && !plan.axes().empty()) {
     for (const auto& axis : plan.axes()) {
       scales.push_back(create_scale(h5, root, axis.name, axis.values, false));
-      const auto [units, long_name] = symbol_description(model, axis.name);
+      const auto [units, long_name] = symbol_description(descriptions, axis.name);
       describe(h5, scales.back().get(), units, long_name);
     }
   } else {
@@ -582,7 +581,7 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
       const std::array<hsize_t, 1> dims{axis.values.size()};
       Dataset values = create_dataset(h5, root, axis.name, H5T_IEEE_F64LE, dims, true);
       write_all(h5, values, H5T_NATIVE_DOUBLE, axis.values.data(), axis.name);
-      const auto [units, long_name] = symbol_description(model, axis.name);
+      const auto [units, long_name] = symbol_description(descriptions, axis.name);
       describe(h5, values.get(), units, long_name);
       attach(h5, values, scales.front(), 0, axis.name);
     }
@@ -610,8 +609,7 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
     observables.push_back(
         create_per_job(name, H5T_IEEE_F64LE, {H5T_NATIVE_DOUBLE, &nan}, spec.unit, spec.doc));
     // netCDF readers learn the fill value from this attribute (xarray masks it).
-    attribute_double(h5, observables.back().get(), "_FillValue", nan);
-    observable_units[name] = spec.unit;
+    attribute_number(h5, observables.back().get(), "_FillValue", nan);
   }
 
   // Status codes are flags, not measurements: no _FillValue attribute, so that xarray keeps
@@ -625,15 +623,13 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
     flag_values.push_back(code);
     flag_meanings.push_back(name);
   }
-  attribute_int32s(h5, status.get(), "flag_values", flag_values);
+  attribute_array<std::int32_t>(h5, status.get(), "flag_values", flag_values);
   attribute_text(h5, status.get(), "flag_meanings", join(flag_meanings));
   message = create_per_job("message", string_type.get(), {}, "1",
                            "why the job failed (empty when ok)");
   const std::int64_t no_steps = 0;
   solver_steps = create_per_job("solver_steps", H5T_STD_I64LE, {H5T_NATIVE_INT64, &no_steps},
                                 "1", "internal integrator steps of the job");
-
-  for (const auto& spec : model.parameters) parameter_units.emplace_back(spec.name, spec.unit);
 
   if (study.record && !study.record->jobs.empty()) {
     for (const auto& spec : model.series) {
@@ -658,7 +654,7 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
     }
     series_group = create_group(h5, root, "series");
     std::vector<std::int64_t> jobs(recorded_jobs.begin(), recorded_jobs.end());
-    attribute_int64s(h5, series_group.get(), "jobs", jobs);
+    attribute_array<std::int64_t>(h5, series_group.get(), "jobs", jobs);
     std::vector<std::string> names;
     for (const auto& s : recorded_series) names.push_back(s.spec.name);
     attribute_text(h5, series_group.get(), "series", join(names));
@@ -828,15 +824,15 @@ void ResultWriter::Impl::write_threshold(const ThresholdResult& threshold) {
   attribute_text(h5, g, "criterion", growth_rate ? "growth_rate" : "observable");
   if (!growth_rate) {
     attribute_text(h5, g, "observable", spec.observable);
-    attribute_double(h5, g, "level", spec.level);
+    attribute_number(h5, g, "level", spec.level);
   }
   attribute_text(h5, g, "algorithm", threshold.algorithm);
   attribute_text(h5, g, "note", threshold.note);
   const std::array<double, 2> bracket{spec.lower, spec.upper};
-  attribute_doubles(h5, g, "bracket", bracket);
-  attribute_double(h5, g, "xtol", spec.xtol);
-  attribute_int64(h5, g, "scan_points", spec.scan_points);
-  attribute_int64(h5, g, "max_evaluations", spec.max_evaluations);
+  attribute_array<double>(h5, g, "bracket", bracket);
+  attribute_number(h5, g, "xtol", spec.xtol);
+  attribute_number<std::int64_t>(h5, g, "scan_points", spec.scan_points);
+  attribute_number<std::int64_t>(h5, g, "max_evaluations", spec.max_evaluations);
 
   std::vector<Dataset> scales;
   if (threshold.curve_axes.empty()) {
@@ -845,89 +841,68 @@ void ResultWriter::Impl::write_threshold(const ThresholdResult& threshold) {
   } else {
     for (const auto& axis : threshold.curve_axes) {
       scales.push_back(create_scale(h5, g, axis.name, axis.values, false));
-      std::string units = "1", long_name = axis.name;
-      for (const auto& [name, unit] : parameter_units) {
-        if (name == axis.name) units = unit;
-      }
+      const auto [units, long_name] = symbol_description(descriptions, axis.name);
       describe(h5, scales.back().get(), units, long_name);
     }
   }
 
-  std::string parameter_unit = "1";
-  for (const auto& [name, unit] : parameter_units) {
-    if (name == spec.parameter) parameter_unit = unit;
-  }
+  const std::string parameter_unit = symbol_description(descriptions, spec.parameter).first;
   const std::string criterion_unit =
-      growth_rate ? "1/s"
-                  : (observable_units.count(spec.observable) ? observable_units.at(spec.observable)
-                                                              : "1");
-  const auto create = [&](const std::string& name, hid_t type, const std::string& units,
-                          const std::string& long_name) {
-    Dataset dataset = create_dataset(h5, g, name, type, dims, true);
+      growth_rate ? "1/s" : symbol_description(descriptions, spec.observable).first;
+  // One dataset over the curve of value_of(point): float64, int8 for flags, int32 for
+  // counts, strings for text.
+  const auto column = [&](const std::string& name, const std::string& units,
+                          const std::string& long_name, auto value_of) {
+    using T = std::decay_t<decltype(value_of(threshold.points.front()))>;
+    std::vector<T> values;
+    for (const auto& p : threshold.points) values.push_back(value_of(p));
+    hid_t file_type = string_type.get(), memory_type = string_type.get();
+    std::vector<const char*> texts;
+    const void* data = values.data();
+    if constexpr (std::is_same_v<T, std::string>) {
+      for (const auto& v : values) texts.push_back(v.c_str());
+      data = texts.data();
+    } else {
+      std::tie(file_type, memory_type) = hdf5_types<T>();
+    }
+    Dataset dataset = create_dataset(h5, g, name, file_type, dims, true);
     describe(h5, dataset.get(), units, long_name);
     for (std::size_t d = 0; d < scales.size(); ++d) {
       attach(h5, dataset, scales[d], static_cast<unsigned>(d), name);
     }
-    return dataset;
+    write_all(h5, dataset, memory_type, data, name);
   };
   // Undefined values are NaN, as in the per-job datasets: p* and g(p*) of a point whose
   // crossing was not found, and the mode's frequency when the criterion is not the growth
   // rate.
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const auto doubles = [&](const std::string& name, const std::string& units,
-                           const std::string& long_name, auto value_of) {
-    std::vector<double> values;
-    for (const auto& p : threshold.points) values.push_back(value_of(p));
-    write_all(h5, create(name, H5T_IEEE_F64LE, units, long_name), H5T_NATIVE_DOUBLE,
-              values.data(), name);
-  };
-  const auto flags = [&](const std::string& name, const std::string& long_name, auto value_of) {
-    std::vector<std::int8_t> values;
-    for (const auto& p : threshold.points) values.push_back(value_of(p) ? 1 : 0);
-    write_all(h5, create(name, H5T_STD_I8LE, "1", long_name), H5T_NATIVE_INT8, values.data(),
-              name);
-  };
-  const auto texts = [&](const std::string& name, const std::string& long_name, auto value_of) {
-    std::vector<const char*> values;
-    for (const auto& p : threshold.points) values.push_back(value_of(p).c_str());
-    write_all(h5, create(name, string_type.get(), "1", long_name), string_type.get(),
-              values.data(), name);
-  };
-  using Point = ThresholdPoint;
-  doubles("value", parameter_unit, "threshold " + spec.parameter + "*",
-          [&](const Point& p) { return p.found ? p.value : nan; });
-  doubles("criterion", criterion_unit, "criterion at the threshold (0 at an exact crossing)",
-          [&](const Point& p) { return p.found ? p.criterion : nan; });
-  flags("found", "a crossing was located", [](const Point& p) { return p.found; });
-  doubles("bracket_lower", parameter_unit, "lower end of the final bracket",
-          [](const Point& p) { return p.bracket_lower; });
-  doubles("bracket_upper", parameter_unit, "upper end of the final bracket",
-          [](const Point& p) { return p.bracket_upper; });
-  {
-    std::vector<std::int32_t> evaluations;
-    for (const auto& p : threshold.points) evaluations.push_back(p.evaluations);
-    write_all(h5, create("evaluations", H5T_STD_I32LE, "1", "criterion evaluations"),
-              H5T_NATIVE_INT32, evaluations.data(), "evaluations");
-  }
-  flags("hopf", "the crossing mode is a complex pair (Hopf bifurcation)",
-        [](const Point& p) { return p.hopf; });
   const auto mode_value = [&](double v) { return growth_rate ? v : nan; };
-  doubles("frequency", "rad/s", "angular frequency of the crossing mode",
-          [&](const Point& p) { return mode_value(p.frequency); });
-  doubles("period", "s", "period of the crossing mode",
-          [&](const Point& p) { return mode_value(p.period); });
-  doubles("crossing_speed",
-          parameter_unit == "1" ? "1/s" : "(1/s)/(" + parameter_unit + ")",
-          "d Re(lambda)/d" + spec.parameter + " at the threshold",
-          [&](const Point& p) { return mode_value(p.crossing_speed); });
-  texts("nlopt_result", "NLopt result code", [](const Point& p) -> const std::string& {
-    return p.nlopt_result;
-  });
-  texts("message", "why not found, or notes", [](const Point& p) -> const std::string& {
-    return p.message;
-  });
-  flags("roundoff_limited", "refinement stopped at the round-off level of the criterion",
-        [](const Point& p) { return p.roundoff_limited; });
+  const auto flag = [](bool b) { return static_cast<std::int8_t>(b ? 1 : 0); };
+  using Point = ThresholdPoint;
+  column("value", parameter_unit, "threshold " + spec.parameter + "*",
+         [&](const Point& p) { return p.found ? p.value : nan; });
+  column("criterion", criterion_unit, "criterion at the threshold (0 at an exact crossing)",
+         [&](const Point& p) { return p.found ? p.criterion : nan; });
+  column("found", "1", "a crossing was located", [&](const Point& p) { return flag(p.found); });
+  column("bracket_lower", parameter_unit, "lower end of the final bracket",
+         [](const Point& p) { return p.bracket_lower; });
+  column("bracket_upper", parameter_unit, "upper end of the final bracket",
+         [](const Point& p) { return p.bracket_upper; });
+  column("evaluations", "1", "criterion evaluations",
+         [](const Point& p) { return static_cast<std::int32_t>(p.evaluations); });
+  column("hopf", "1", "the crossing mode is a complex pair (Hopf bifurcation)",
+         [&](const Point& p) { return flag(p.hopf); });
+  column("frequency", "rad/s", "angular frequency of the crossing mode",
+         [&](const Point& p) { return mode_value(p.frequency); });
+  column("period", "s", "period of the crossing mode",
+         [&](const Point& p) { return mode_value(p.period); });
+  column("crossing_speed", parameter_unit == "1" ? "1/s" : "(1/s)/(" + parameter_unit + ")",
+         "d Re(lambda)/d" + spec.parameter + " at the threshold",
+         [&](const Point& p) { return mode_value(p.crossing_speed); });
+  column("nlopt_result", "1", "NLopt result code", [](const Point& p) { return p.nlopt_result; });
+  column("message", "1", "why not found, or notes", [](const Point& p) { return p.message; });
+  column("roundoff_limited", "1", "refinement stopped at the round-off level of the criterion",
+         [&](const Point& p) { return flag(p.roundoff_limited); });
 }
 
 void ResultWriter::Impl::write_provenance(const RunProvenance& provenance) {
@@ -946,7 +921,7 @@ void ResultWriter::Impl::write_provenance(const RunProvenance& provenance) {
   attribute_text(h5, g, "user", provenance.user);
   attribute_text(h5, g, "started", provenance.started);
   attribute_text(h5, g, "finished", provenance.finished);
-  attribute_int64(h5, g, "threads", provenance.threads);
+  attribute_number<std::int64_t>(h5, g, "threads", provenance.threads);
   attribute_text(h5, g, "command_line", provenance.command_line);
 }
 

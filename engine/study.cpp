@@ -205,7 +205,6 @@ class Map {
     if (entry == nullptr) at_.fail_key(name, "required key is missing (" + meaning + ")");
     return *entry;
   }
-  const Located& where() const { return at_; }
 
  private:
   Located at_;
@@ -332,7 +331,8 @@ std::vector<double> linspace(const Located& at, const std::string& kind) {
   const double a = abn[0], b = abn[1];
   const std::size_t n = checked_count(at.element(2), integer(at.element(2)));
   if (n == 1 && a != b) {
-    at.fail("n = 1 gives only a = " + format_number(a) + ": set b = a or write the value as a list");
+    at.fail("n = 1 gives only a = " + format_number(a) +
+            ": set b = a or write the value as a list");
   }
   if (n > 1 && a == b) {
     at.fail("a = b = " + format_number(a) + " gives " + std::to_string(n) +
@@ -717,9 +717,9 @@ std::vector<std::pair<std::string, std::size_t>> StudyReader::used_symbols(
     const std::size_t tail = reason.rfind(" at position ");
     if (tail != std::string::npos) reason.erase(tail);
     const int position = error.GetPos();
-    const std::string where = position >= 0 && static_cast<std::size_t>(position) < expression.size()
-                                  ? "at character " + std::to_string(position + 1)
-                                  : "at its end";
+    const bool inside = position >= 0 && static_cast<std::size_t>(position) < expression.size();
+    const std::string where =
+        inside ? "at character " + std::to_string(position + 1) : std::string("at its end");
     at.fail("\"" + expression + "\" does not parse " + where + ": " + reason);
   }
   std::sort(used.begin(), used.end(),
@@ -849,6 +849,7 @@ void StudyReader::read_record(const Map& top) {
   const Entry& jobs = record.require("jobs", "the indices of the jobs whose series are stored");
   const std::vector<Located> elements = items(jobs.value);
   if (elements.empty()) jobs.value.fail("empty list: name at least one job");
+  std::set<std::uint64_t> listed;
   for (const Located& element : elements) {
     const long job = integer(element);
     if (job < 0) element.fail("job indices start at 0, got " + std::to_string(job));
@@ -857,7 +858,7 @@ void StudyReader::read_record(const Map& top) {
       element.fail("job " + std::to_string(job) + " does not exist (jobs are numbered 0 to " +
                    std::to_string(job_count_ - 1) + ")");
     }
-    if (std::find(spec.jobs.begin(), spec.jobs.end(), index) != spec.jobs.end()) {
+    if (!listed.insert(index).second) {
       element.fail("job " + std::to_string(job) + " is listed twice");
     }
     spec.jobs.push_back(index);
