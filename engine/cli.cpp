@@ -133,6 +133,20 @@ struct RunOptions {
   double grace_seconds = 5.0;
 };
 
+/// Fault injection for the crash-safety tests (tests/engine/test_resume.cpp): with
+/// ODDSWEEP_FAULT=<point>[:<n>] the process kills itself with SIGKILL at that point, exactly
+/// as a node failure or `kill -9` would. Points: after_records:<n> (n rows journaled),
+/// while_writing (half the rows in the partial HDF5 file), before_rename, after_rename.
+void fault_point(const char* point, std::uint64_t count = 0) {
+  static const char* fault = std::getenv("ODDSWEEP_FAULT");
+  if (!fault) return;
+  const std::string want(fault);
+  const auto colon = want.find(':');
+  if (want.substr(0, colon) != point) return;
+  if (colon != std::string::npos && std::stoull(want.substr(colon + 1)) != count) return;
+  std::raise(SIGKILL);
+}
+
 /// Which share of the jobs this process runs: job i belongs to shard i mod count.
 struct Shard {
   std::uint32_t index = 0;
@@ -281,6 +295,8 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const std::str
   SweepSummary summary;
   {
     JournalWriter journal(journal_path, header, o.resume);
+    std::uint64_t journaled = 0;
+    fault_point("after_records", journaled);
     const StopSignals signals(o.grace_seconds);
     SweepOptions sweep_options;
     sweep_options.threads = threads;
@@ -290,7 +306,10 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const std::str
     summary = run_distributed_sweep(
         study, model, plan,
         [&](std::span<const JobResult> results) {
-          for (const auto& r : results) journal.append(r);
+          for (const auto& r : results) {
+            journal.append(r);
+            fault_point("after_records", ++journaled);
+          }
         },
         sweep_options, mpi);
     journal.sync();
@@ -328,9 +347,14 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const std::str
       writer.write(batch);
       batch.clear();
     };
+    std::uint64_t rows = 0;
     read_journal(journal_path, [&](JobResult&& r) {
       status[r.index] = r.status;
       batch.push_back(std::move(r));
+      if (++rows == plan.job_count() / 2) {
+        flush();
+        fault_point("while_writing");
+      }
       if (batch.size() >= 4096) flush();
     });
     flush();
@@ -357,7 +381,9 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const std::str
   }
   provenance.finished = utc_now();
   writer.write_provenance(provenance);
+  fault_point("before_rename");
   writer.commit();
+  fault_point("after_rename");
   std::filesystem::remove(journal_path);
   if (!o.quiet) std::fprintf(stderr, "oddsweep: wrote %s\n", output.c_str());
   return failed == 0 ? exit_ok : exit_jobs_failed;

@@ -1,0 +1,151 @@
+// Crash safety of `oddsweep run`, end to end through the real executable: a run killed with
+// SIGKILL at five points (before the first row, early, mid-sweep, while the HDF5 file is
+// being written, just before and just after its rename) and resumed gives a results file
+// identical to an uninterrupted run (`h5diff --exclude-path /provenance`), recomputing only
+// the jobs that were not in the journal; SIGTERM ends a run within 10 s with the documented
+// resumable exit code; a changed study is refused on resume; a second writer is refused.
+#include "journal.hpp"
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+
+namespace oddsweep {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kBinary = ODDSWEEP_BINARY;
+const std::string kStudy = std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_small.yaml";
+constexpr std::uint64_t kJobs = 48;
+
+/// Exit code of a shell command, or 128 + signal when it was killed.
+int shell(const std::string& command) {
+  const int status = std::system(command.c_str());
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return WEXITSTATUS(status);
+}
+
+std::uint64_t journal_rows(const std::string& journal) {
+  std::uint64_t rows = 0;
+  read_journal(journal, [&](JobResult&&) { ++rows; });
+  return rows;
+}
+
+class Resume : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / "oddsweep_resume";
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    reference_ = (dir_ / "reference.h5").string();
+    ASSERT_EQ(shell(kBinary + " run " + kStudy + " -o " + reference_ + " --threads 2 --quiet"), 0);
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  static bool identical(const std::string& a, const std::string& b) {
+    return shell("h5diff --exclude-path /provenance " + a + " " + b + " >/dev/null 2>&1") == 0;
+  }
+
+  /// Kills a run at `fault`, checks the state left behind, resumes, compares.
+  void crash_and_resume(const std::string& fault, std::uint64_t expected_rows) {
+    const std::string out = (dir_ / (fault.substr(0, fault.find(':')) + ".h5")).string();
+    fs::remove(out);
+    const std::string run = kBinary + " run " + kStudy + " -o " + out + " --threads 1 --quiet";
+    ASSERT_EQ(shell("ODDSWEEP_FAULT=" + fault + " " + run), 128 + SIGKILL);
+    ASSERT_TRUE(fs::exists(out + ".journal"));
+    // every row written before the kill is in the journal, and nothing else is lost
+    EXPECT_EQ(journal_rows(out + ".journal"), expected_rows);
+    const bool renamed = fault == "after_rename";
+    EXPECT_EQ(fs::exists(out), renamed);  // never a half-written file under the final name
+    ASSERT_EQ(shell(run + " --resume"), 0);
+    EXPECT_FALSE(fs::exists(out + ".journal"));
+    EXPECT_FALSE(fs::exists(out + ".partial"));
+    EXPECT_TRUE(identical(out, reference_)) << fault;
+  }
+
+  static fs::path dir_;
+  static std::string reference_;
+};
+fs::path Resume::dir_;
+std::string Resume::reference_;
+
+// With one thread no job is in flight when a row is journaled: a resumed run recomputes
+// exactly the kJobs - n jobs that were not journaled.
+TEST_F(Resume, KilledBeforeTheFirstRow) { crash_and_resume("after_records:0", 0); }
+TEST_F(Resume, KilledAfterThreeRows) { crash_and_resume("after_records:3", 3); }
+TEST_F(Resume, KilledMidSweep) { crash_and_resume("after_records:30", 30); }
+TEST_F(Resume, KilledWhileWritingTheResultsFile) { crash_and_resume("while_writing", kJobs); }
+TEST_F(Resume, KilledJustBeforeTheRename) { crash_and_resume("before_rename", kJobs); }
+TEST_F(Resume, KilledJustAfterTheRename) { crash_and_resume("after_rename", kJobs); }
+
+TEST_F(Resume, SigtermGivesTheResumableExitCodeWithinTenSeconds) {
+  const std::string out = (dir_ / "sigterm.h5").string();
+  // a slow variant of the study (long t_end) so that SIGTERM lands mid-sweep
+  const std::string slow = (dir_ / "slow.yaml").string();
+  {
+    std::ifstream in(kStudy);
+    std::string text((std::istreambuf_iterator<char>(in)), {});
+    text.replace(text.find("t_end: 20.0"), 11, "t_end: 4000.0");
+    std::ofstream(slow) << text;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const int code = shell("(" + kBinary + " run " + slow + " -o " + out +
+                         " --threads 2 --quiet --grace 1 & pid=$!; sleep 1.5; kill -TERM $pid; "
+                         "wait $pid)");
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(code, 5);
+  EXPECT_LT(seconds, 1.5 + 10.0);
+  ASSERT_TRUE(fs::exists(out + ".journal"));
+  EXPECT_FALSE(fs::exists(out));
+  const std::uint64_t rows = journal_rows(out + ".journal");
+  EXPECT_LT(rows, kJobs);
+  // the status command sees the interrupted run
+  EXPECT_EQ(shell(kBinary + " status " + out + " | grep -q 'interrupted'"), 0);
+  // resuming with a changed study is refused, saying why, and loses nothing
+  const std::string changed = (dir_ / "changed.yaml").string();
+  {
+    std::ifstream in(slow);
+    std::string text((std::istreambuf_iterator<char>(in)), {});
+    std::ofstream(changed) << text << "# an edit\n";
+  }
+  EXPECT_EQ(shell(kBinary + " run " + changed + " -o " + out +
+                  " --resume 2>&1 | grep -q 'the study file changed since the interrupted run'"),
+            0);
+  EXPECT_EQ(journal_rows(out + ".journal"), rows);
+}
+
+TEST_F(Resume, ASecondWriterOfTheSameOutputIsRefused) {
+  const std::string out = (dir_ / "locked.h5").string();
+  const OutputLock held(out);
+  const std::string log = (dir_ / "locked.log").string();
+  EXPECT_EQ(shell(kBinary + " run " + kStudy + " -o " + out + " --quiet 2>" + log), 3);
+  std::ifstream in(log);
+  const std::string message((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_NE(message.find("another oddsweep process is writing " + out + " (pid "),
+            std::string::npos)
+      << message;
+  EXPECT_FALSE(fs::exists(out + ".journal"));
+}
+
+TEST_F(Resume, FreshRunOverAnInterruptedOneIsRefusedWithTheWayOut) {
+  const std::string out = (dir_ / "fresh.h5").string();
+  const std::string run = kBinary + " run " + kStudy + " -o " + out + " --threads 1 --quiet";
+  ASSERT_EQ(shell("ODDSWEEP_FAULT=after_records:5 " + run), 128 + SIGKILL);
+  const std::string log = (dir_ / "fresh.log").string();
+  EXPECT_EQ(shell(run + " 2>" + log), 3);
+  std::ifstream in(log);
+  const std::string message((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_NE(message.find("continue it with --resume"), std::string::npos) << message;
+  EXPECT_EQ(journal_rows(out + ".journal"), 5u);
+}
+
+}  // namespace
+}  // namespace oddsweep
