@@ -1,0 +1,5 @@
+# An axis needs values.
+study: empty_list
+model: toy
+sweep:
+  kappa: []

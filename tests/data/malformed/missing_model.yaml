@@ -1,0 +1,4 @@
+# `model` is required.
+study: no_model
+parameters:
+  kappa: 2

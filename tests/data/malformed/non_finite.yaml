@@ -1,0 +1,5 @@
+# Every number must be finite.
+study: non_finite
+model: toy
+parameters:
+  kappa: .inf

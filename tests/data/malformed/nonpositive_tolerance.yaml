@@ -1,0 +1,5 @@
+# Tolerances are positive.
+study: tolerance
+model: toy
+integrator:
+  rtol: 0

@@ -1,0 +1,3 @@
+# A study is a map, not a list.
+- study: list
+- model: toy

@@ -1,0 +1,5 @@
+# A word where a number is expected.
+study: string_for_number
+model: toy
+integrator:
+  rtol: small

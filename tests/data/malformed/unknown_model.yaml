@@ -1,0 +1,3 @@
+# The model must be registered.
+study: wrong_model
+model: toyy

@@ -1,0 +1,4 @@
+# Stored observables must be the model's.
+study: unknown_observable
+model: toy
+observables: [amplitude, period]

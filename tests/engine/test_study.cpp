@@ -1,0 +1,384 @@
+// Study files: every malformed study is rejected with its exact message, and a valid one
+// becomes exactly the Study it describes (defaults applied, file order kept, text and hash
+// kept). Models come from study_test_models.hpp, never from studies/.
+#include "error.hpp"
+#include "study.hpp"
+#include "study_test_models.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace oddsweep {
+namespace {
+
+const std::string kMalformedDir = ODDSWEEP_SOURCE_DIR "/tests/data/malformed/";
+const std::string kGoodDir = ODDSWEEP_SOURCE_DIR "/tests/data/good/";
+
+/// The message parse_study raises for a file, or "" when it parses.
+std::string error_of(const std::string& path, const ModelRegistry& registry) {
+  try {
+    parse_study(path, registry);
+  } catch (const StudyError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+std::string error_of_text(const std::string& text, const ModelRegistry& registry) {
+  try {
+    parse_study_text(text, "inline.yaml", registry);
+  } catch (const StudyError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+struct Malformed {
+  const char* file;
+  const char* message;  ///< after "DIR/file"
+};
+
+// One row per file in tests/data/malformed/: ":LINE:COLUMN: key.path: what is wrong".
+const Malformed kMalformed[] = {
+    {"constant_shadows_parameter.yaml",
+     ":5:3: constants.kappa: is a parameter of model 'toy': a constant may not shadow it (fix "
+     "model parameters under parameters)"},
+    {"constant_swept.yaml",
+     ":7:3: sweep.xi: is also a constant (line 5), whose value the sweep would override: remove "
+     "one of the two"},
+    {"derived_and_swept.yaml",
+     ":8:3: derived.kappa_a: is also swept (line 6): a parameter is fixed, swept or derived, "
+     "only one of these"},
+    {"derived_not_parameter.yaml",
+     ":8:3: derived.omega: not a parameter of model 'toy': only model parameters are derived "
+     "(parameters: kappa, Gamma, I, kappa_a, N)"},
+    {"derived_parse_error.yaml",
+     ":7:12: derived.kappa_a: \"xi * Gamma * sqrt(kappa / I\" does not parse at its end: "
+     "Missing parenthesis"},
+    {"derived_unknown_symbol.yaml",
+     ":7:12: derived.kappa_a: unknown symbol 'Gama' at character 6 of \"xi * Gama * sqrt(kappa "
+     "/ I)\" (symbols: kappa, Gamma, I, N, xi)"},
+    {"derived_uses_later.yaml",
+     ":7:12: derived.kappa_a: uses Gamma at character 6 of \"xi * Gamma\", which is derived "
+     "later (line 8): derived parameters are evaluated in file order"},
+    {"duplicate_key.yaml", ":7:3: parameters.kappa: duplicate key (first given at line 5)"},
+    {"duplicate_list_value.yaml",
+     ":5:22: sweep.kappa[3]: 1 is listed twice (first as value 2): an axis takes each value "
+     "once"},
+    {"empty_list.yaml", ":5:10: sweep.kappa: empty list: an axis needs at least one value"},
+    {"empty_value.yaml", ":5:3: integrator.rtol: expected a number, got no value"},
+    {"generated_not_integer.yaml",
+     ":5:6: sweep.N: generates 2.5 (value 2 of 3), which is not an integer"},
+    {"linspace_fractional_count.yaml",
+     ":5:28: sweep.kappa.linspace[2]: expected an integer, got 2.5"},
+    {"linspace_no_values.yaml",
+     ":6:22: sweep.kappa.linspace[2]: n = 0 gives no values; n must be at least 1"},
+    {"linspace_reversed.yaml",
+     ":5:21: sweep.kappa.linspace: reversed linspace: a = 2 > b = 1; swap a and b (generated "
+     "sweeps ascend; a list may take any order)"},
+    {"logspace_overflow.yaml",
+     ":5:21: sweep.kappa.logspace: 10^a to 10^b leaves the range of a double (normal doubles "
+     "span about 1e-307 to 1e308)"},
+    {"map_for_list.yaml", ":6:15: sweep.kappa.linspace: expected a list, got a map"},
+    {"missing_model.yaml",
+     ":2:1: model: required key is missing (the registered name of the model)"},
+    {"misspelt_axis.yaml",
+     ":5:3: sweep.Gama: is neither a parameter of model 'toy' nor used by a derived expression "
+     "(parameters: kappa, Gamma, I, kappa_a, N)"},
+    {"non_finite.yaml",
+     ":5:10: parameters.kappa: .inf is not finite (every number in a study must be finite)"},
+    {"nonpositive_tolerance.yaml", ":5:9: integrator.rtol: must be positive, got 0"},
+    {"not_a_map.yaml",
+     ":2:1: expected a map with the keys study, model, description, constants, parameters, "
+     "sweep, combine, derived, integrator, observables, record, threshold, output, got a list"},
+    {"parameter_not_integer.yaml", ":5:6: parameters.N: 2.5 is not an integer"},
+    {"parameter_out_of_bounds.yaml",
+     ":5:12: parameters.kappa_a: 1.5 is outside the bounds [-1, 1]"},
+    {"quoted_number.yaml",
+     ":5:9: integrator.atol: expected a number, got the quoted string \"1e-12\" (write numbers "
+     "without quotes)"},
+    {"range_empty.yaml",
+     ":5:18: sweep.Gamma.range: empty range: the stop b = 0.5 is excluded, as in numpy.arange; "
+     "use linspace to include it"},
+    {"range_negative_step.yaml",
+     ":5:29: sweep.Gamma.range[2]: step must be positive, got -0.1"},
+    {"range_reversed.yaml",
+     ":5:18: sweep.Gamma.range: reversed range: a = 1 > b = 0.1; swap a and b (generated "
+     "sweeps ascend; a list may take any order)"},
+    {"record_job_out_of_range.yaml",
+     ":8:16: record.jobs[2]: job 6 does not exist (jobs are numbered 0 to 5)"},
+    {"record_without_series.yaml", ":4:1: record: model 'bare' has no recordable series"},
+    {"sample_dt_exceeds_t_end.yaml", ":6:14: integrator.sample_dt: 2 exceeds t_end = 1"},
+    {"string_for_number.yaml", ":5:9: integrator.rtol: expected a number, got 'small'"},
+    {"swept_and_fixed.yaml",
+     ":8:3: sweep.Gamma: is also fixed under parameters (line 5): a parameter is either fixed "
+     "or swept"},
+    {"threshold_bracket_out_of_bounds.yaml",
+     ":6:19: threshold.bracket[1]: 2 is outside the bounds [-1, 1]"},
+    {"threshold_bracket_reversed.yaml",
+     ":6:12: threshold.bracket: needs lower < upper, got [2, 0.5]"},
+    {"threshold_derived_parameter.yaml",
+     ":9:14: threshold.parameter: 'kappa_a' is derived (line 7): search a symbol it is derived "
+     "from"},
+    {"threshold_growth_rate_observable.yaml",
+     ":7:3: threshold.observable: only for criterion: observable (growth_rate crosses zero)"},
+    {"threshold_missing_level.yaml",
+     ":5:3: threshold.level: required key is missing (for criterion: observable, the crossing "
+     "level)"},
+    {"two_documents.yaml", ":5:1: a second YAML document starts here; a study file holds one"},
+    {"two_spacings.yaml",
+     ":5:32: sweep.kappa.range: give one of linspace, logspace, range, not several"},
+    {"unknown_combine.yaml", ":6:10: combine: unknown value 'outer' (allowed: product, zip)"},
+    {"unknown_integrator_key.yaml",
+     ":6:3: integrator.t_final: unknown key (allowed: method, linear_solver, rtol, atol, t_end, "
+     "max_steps, sample_dt, record_dt)"},
+    {"unknown_method.yaml",
+     ":5:11: integrator.method: unknown value 'rk45' (allowed: cvode_bdf, cvode_adams, "
+     "arkode_erk)"},
+    {"unknown_model.yaml", ":3:8: model: unknown model 'toyy' (registered models: bare, toy)"},
+    {"unknown_observable.yaml",
+     ":4:26: observables[1]: 'period' is not one of the observables of model 'toy' "
+     "(observables: amplitude, frequency)"},
+    {"unknown_parameter.yaml",
+     ":6:3: parameters.kapa: not a parameter of model 'toy' (parameters: kappa, Gamma, I, "
+     "kappa_a, N)"},
+    {"unknown_top_key.yaml",
+     ":4:1: integrater: unknown key (allowed: study, model, description, constants, "
+     "parameters, sweep, combine, derived, integrator, observables, record, threshold, "
+     "output)"},
+    {"unused_constant.yaml",
+     ":6:3: constants.zeta: is not used by any derived expression: a constant is not passed to "
+     "the model, so it would change nothing"},
+    {"yaml_syntax.yaml", ":6:8: invalid YAML: end of sequence flow not found"},
+    {"zip_lengths.yaml",
+     ":7:10: combine: zip walks the axes together and needs equal lengths, got kappa: 5, "
+     "Gamma: 3"},
+};
+
+TEST(MalformedStudy, EachFileGivesItsExactMessage) {
+  const ModelRegistry registry = test_models::registry();
+  for (const Malformed& bad : kMalformed) {
+    const std::string path = kMalformedDir + bad.file;
+    EXPECT_EQ(error_of(path, registry), path + bad.message) << bad.file;
+  }
+}
+
+TEST(MalformedStudy, EveryFileOfTheDirectoryIsChecked) {
+  std::set<std::string> listed;
+  for (const Malformed& bad : kMalformed) listed.insert(bad.file);
+  std::set<std::string> present;
+  for (const auto& entry : std::filesystem::directory_iterator(kMalformedDir)) {
+    present.insert(entry.path().filename().string());
+  }
+  EXPECT_EQ(present, listed);
+}
+
+TEST(MalformedStudy, InlineTextsGiveTheirExactMessages) {
+  const ModelRegistry registry = test_models::registry();
+  const std::string head = "study: s\nmodel: toy\n";
+  const std::pair<std::string, std::string> cases[] = {
+      {"", "inline.yaml:1:1: the file holds no study (expected a map with the keys study, model, "
+           "description, constants, parameters, sweep, combine, derived, integrator, "
+           "observables, record, threshold, output)"},
+      {"model: toy\n", "inline.yaml:1:1: study: required key is missing (the name of the study)"},
+      {"study: 'my study'\nmodel: toy\n",
+       "inline.yaml:1:8: study: 'my study' is not a valid study name: use letters, digits, '_', "
+       "'-' and '.', starting with a letter or digit (it names the results file)"},
+      {head + "parameters: {kappa: 0x10}\n",
+       "inline.yaml:3:21: parameters.kappa: expected a number, got '0x10'"},
+      {head + "parameters: {kappa: 1e999}\n",
+       "inline.yaml:3:21: parameters.kappa: 1e999 is outside the range of a double"},
+      {head + "parameters: {kappa: nan}\n",
+       "inline.yaml:3:21: parameters.kappa: nan is not finite (every number in a study must be "
+       "finite)"},
+      {head + "parameters: {kappa: !!str 2}\n",
+       "inline.yaml:3:21: parameters.kappa: expected a number, got a value tagged "
+       "tag:yaml.org,2002:str"},
+      {head + "sweep:\n  - 1\n", "inline.yaml:4:3: sweep: expected a map, got a list"},
+      {head + "sweep:\n  kappa: 3\n",
+       "inline.yaml:4:10: sweep.kappa: expected a list of values or a map with one of linspace, "
+       "logspace, range, got '3'"},
+      {head + "sweep:\n  kappa: {linspace: [1, 2, 1]}\n",
+       "inline.yaml:4:21: sweep.kappa.linspace: n = 1 gives only a = 1: set b = a or write the "
+       "value as a list"},
+      {head + "sweep:\n  kappa: {linspace: [1, 1, 3]}\n",
+       "inline.yaml:4:21: sweep.kappa.linspace: a = b = 1 gives 3 equal values: write one value "
+       "as a list"},
+      {head + "sweep:\n  kappa: {range: [0, 1, 1e-9]}\n",
+       "inline.yaml:4:18: sweep.kappa.range: gives 1e+09 values, more than the limit of "
+       "10000000 per axis"},
+      {head + "sweep:\n  sin: [1]\nderived:\n  kappa: sin\n",
+       "inline.yaml:4:3: sweep.sin: is a built-in function of the expression language"},
+      {head + "sweep:\n  status: [1]\n",
+       "inline.yaml:4:3: sweep.status: is reserved for the results file's own datasets "
+       "(reserved: job, status, message, solver_steps, series, threshold, provenance)"},
+      {head + "sweep:\n  amplitude: [1]\n",
+       "inline.yaml:4:3: sweep.amplitude: is an observable of model 'toy': the results file "
+       "would hold two datasets of that name"},
+      {head + "sweep:\n  xi: [1]\nderived:\n  kappa_a: xi +* 2\n",
+       "inline.yaml:6:12: derived.kappa_a: \"xi +* 2\" does not parse at character 5: "
+       "Unexpected operator \"*\" found"},
+      {head + "sweep:\n  xi: [1]\nderived:\n  kappa_a: kappa_a * xi\n",
+       "inline.yaml:6:12: derived.kappa_a: refers to itself at character 1 of \"kappa_a * xi\" "
+       "(a derived parameter is computed from other symbols)"},
+      {head + "integrator:\n  t_end: 0.01\n",
+       "inline.yaml:4:10: integrator.t_end: 0.01 is shorter than the model's sample_dt = 0.05 "
+       "(set a smaller sample_dt)"},
+      {head + "integrator:\n  max_steps: 0\n",
+       "inline.yaml:4:14: integrator.max_steps: must be positive, got 0"},
+      {head + "observables: []\n",
+       "inline.yaml:3:14: observables: empty list (leave the key out to take all observables)"},
+      {head + "record:\n  series: [angles]\n",
+       "inline.yaml:4:3: record.jobs: required key is missing (the indices of the jobs whose "
+       "series are stored)"},
+      {head + "record:\n  jobs: [-1]\n",
+       "inline.yaml:4:10: record.jobs[0]: job indices start at 0, got -1"},
+      {head + "threshold:\n  parameter: N\n  bracket: [1, 2]\n",
+       "inline.yaml:4:14: threshold.parameter: 'N' is an integer parameter: a threshold search "
+       "needs a continuous one"},
+      {head + "threshold:\n  parameter: foo\n  bracket: [1, 2]\n",
+       "inline.yaml:4:14: threshold.parameter: unknown symbol 'foo' (searchable: kappa, Gamma, "
+       "I, kappa_a)"},
+      {head + "threshold:\n  parameter: kappa\n  bracket: [1, 2]\n  scan_points: 1\n",
+       "inline.yaml:6:16: threshold.scan_points: must be from 2 to 1000000, got 1"},
+      {head + "output: ''\n", "inline.yaml:3:9: output: empty path"},
+  };
+  for (const auto& [text, message] : cases) EXPECT_EQ(error_of_text(text, registry), message);
+}
+
+TEST(MalformedStudy, FileThatCannotBeOpened) {
+  const ModelRegistry registry = test_models::registry();
+  EXPECT_EQ(error_of("/nonexistent/study.yaml", registry),
+            "/nonexistent/study.yaml: cannot open the study file (No such file or directory)");
+  EXPECT_EQ(error_of(kGoodDir, registry),
+            kGoodDir + ": cannot open the study file (it is a directory)");
+}
+
+TEST(GoodStudy, MinimalStudyTakesTheModelsDefaults) {
+  const ModelRegistry registry = test_models::registry();
+  const std::string text = "study: minimal\nmodel: toy\n";
+  const Study study = parse_study_text(text, "minimal.yaml", registry);
+  const ModelInfo& toy = registry.find("toy");
+  EXPECT_EQ(study.path, "minimal.yaml");
+  EXPECT_EQ(study.text, text);
+  EXPECT_EQ(study.sha256, sha256_hex(text));
+  EXPECT_EQ(study.name, "minimal");
+  EXPECT_EQ(study.model, "toy");
+  EXPECT_EQ(study.description, "");
+  EXPECT_TRUE(study.constants.empty());
+  EXPECT_TRUE(study.parameters.empty());
+  EXPECT_TRUE(study.axes.empty());
+  EXPECT_EQ(study.combine, Combine::product);
+  EXPECT_TRUE(study.derived.empty());
+  EXPECT_EQ(study.integrator.method, toy.integrator.method);
+  EXPECT_EQ(study.integrator.linear_solver, toy.integrator.linear_solver);
+  EXPECT_EQ(study.integrator.rtol, 1e-7);
+  EXPECT_EQ(study.integrator.atol, 1e-9);
+  EXPECT_EQ(study.integrator.t_end, 20.0);
+  EXPECT_EQ(study.integrator.max_steps, 5000);
+  EXPECT_EQ(study.integrator.sample_dt, 0.05);
+  EXPECT_EQ(study.integrator.record_dt, 0.1);
+  EXPECT_EQ(study.observables, (std::vector<std::string>{"amplitude", "frequency"}));
+  EXPECT_FALSE(study.record.has_value());
+  EXPECT_FALSE(study.threshold.has_value());
+  EXPECT_EQ(study.output, "results/minimal.h5");
+}
+
+TEST(GoodStudy, EveryFeatureIsReadInFileOrder) {
+  const ModelRegistry registry = test_models::registry();
+  const std::string path = kGoodDir + "toy_every_feature.yaml";
+  const Study study = parse_study(path, registry);
+  EXPECT_EQ(study.path, path);
+  EXPECT_EQ(study.text.substr(0, 30), "# Every feature of the study s");
+  EXPECT_EQ(study.sha256, sha256_hex(study.text));
+  EXPECT_EQ(study.name, "toy_every_feature");
+  EXPECT_EQ(study.description,
+            "A sweep of the drive ratio xi and the damping Gamma,\nwith the odd stiffness "
+            "derived from them.\n");
+  EXPECT_EQ(study.constants, (std::vector<std::pair<std::string, double>>{{"scale", 0.5}}));
+  EXPECT_EQ(study.parameters,
+            (std::vector<std::pair<std::string, double>>{{"kappa", 1.5}, {"N", 8.0}}));
+  ASSERT_EQ(study.axes.size(), 2u);
+  EXPECT_EQ(study.axes[0].name, "xi");
+  EXPECT_EQ(study.axes[0].values, (std::vector<double>{0.0, 0.5, 1.0, 1.5, 2.0}));
+  EXPECT_EQ(study.axes[1].name, "Gamma");
+  EXPECT_EQ(study.axes[1].values, (std::vector<double>{0.3, 0.1, 0.2}));  // lists keep order
+  EXPECT_EQ(study.combine, Combine::product);
+  ASSERT_EQ(study.derived.size(), 1u);
+  EXPECT_EQ(study.derived[0].name, "kappa_a");
+  EXPECT_EQ(study.derived[0].expression, "scale * xi * Gamma * sqrt(kappa / I)");
+  EXPECT_EQ(study.integrator.method, Method::cvode_adams);
+  EXPECT_EQ(study.integrator.linear_solver, LinearSolver::dense);
+  EXPECT_EQ(study.integrator.rtol, 1e-6);
+  EXPECT_EQ(study.integrator.atol, 1e-9);  // not overridden: the model's
+  EXPECT_EQ(study.integrator.t_end, 50.0);
+  EXPECT_EQ(study.integrator.max_steps, 20000);
+  EXPECT_EQ(study.integrator.sample_dt, 0.05);
+  EXPECT_EQ(study.observables, (std::vector<std::string>{"frequency", "amplitude"}));
+  ASSERT_TRUE(study.record.has_value());
+  EXPECT_EQ(study.record->jobs, (std::vector<std::uint64_t>{14, 0}));  // 5 x 3 jobs: 0..14
+  EXPECT_EQ(study.record->series, (std::vector<std::string>{"angles"}));
+  ASSERT_TRUE(study.threshold.has_value());
+  EXPECT_EQ(study.threshold->parameter, "xi");
+  EXPECT_EQ(study.threshold->lower, 0.0);
+  EXPECT_EQ(study.threshold->upper, 2.0);
+  EXPECT_EQ(study.threshold->criterion, ThresholdCriterion::observable);
+  EXPECT_EQ(study.threshold->observable, "amplitude");
+  EXPECT_EQ(study.threshold->level, 0.1);
+  EXPECT_EQ(study.threshold->xtol, 1e-8);
+  EXPECT_EQ(study.threshold->scan_points, 11);
+  EXPECT_EQ(study.threshold->max_evaluations, 50);
+  EXPECT_EQ(study.output, "results/custom.h5");
+}
+
+TEST(GoodStudy, ThresholdDefaultsAndZip) {
+  const ModelRegistry registry = test_models::registry();
+  const Study study = parse_study_text(
+      "study: zipped\nmodel: toy\nsweep:\n  kappa: [3, 1, 2]\n  I: {range: [1, 4, 1]}\n"
+      "combine: zip\nthreshold:\n  parameter: kappa_a\n  bracket: [-0.5, 0.5]\n",
+      "zipped.yaml", registry);
+  EXPECT_EQ(study.combine, Combine::zip);
+  EXPECT_EQ(study.axes[1].values, (std::vector<double>{1.0, 2.0, 3.0}));
+  ASSERT_TRUE(study.threshold.has_value());
+  EXPECT_EQ(study.threshold->criterion, ThresholdCriterion::growth_rate);
+  EXPECT_EQ(study.threshold->observable, "");
+  EXPECT_EQ(study.threshold->xtol, 1e-10);
+  EXPECT_EQ(study.threshold->scan_points, 21);
+  EXPECT_EQ(study.threshold->max_evaluations, 200);
+}
+
+TEST(GoodStudy, NumbersInEveryYamlSpelling) {
+  const ModelRegistry registry = test_models::registry();
+  const Study study = parse_study_text(
+      "study: numbers\nmodel: toy\nsweep:\n  kappa: [+2, 3., 1e-3, !!float 7, 0.5E+1]\n",
+      "numbers.yaml", registry);
+  EXPECT_EQ(study.axes[0].values, (std::vector<double>{2.0, 3.0, 1e-3, 7.0, 5.0}));
+}
+
+TEST(Sha256, StandardVectors) {
+  // FIPS 180-4 examples (NIST CSRC) and padding boundaries (55, 56, 64, 119, 120 bytes, where
+  // the length field does or does not fit into the last block), checked with Python hashlib.
+  const std::pair<std::string, const char*> vectors[] = {
+      {"", "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855"},
+      {"abc", "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"},
+      {"abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq",
+       "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1"},
+      {std::string(55, 'a'), "9f4390f8d30c2dd92ec9f095b65e2b9ae9b0a925a5258e241c9f1e910f734318"},
+      {std::string(56, 'a'), "b35439a4ac6f0948b6d6f9e3c6af0f5f590ce20f1bde7090ef7970686ec6738a"},
+      {std::string(64, 'a'), "ffe054fe7ae0cb6dc65c3af9b61d5209f439851db43d0ba5997337df154668eb"},
+      {std::string(119, 'a'), "31eba51c313a5c08226adf18d4a359cfdfd8d2e816b13f4af952f7ea6584dcfb"},
+      {std::string(120, 'a'), "2f3d335432c70b580af0e8e1b3674a7c020d683aa5f73aaaedfdc55af904c21c"},
+      {std::string(1000000, 'a'),
+       "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0"},
+  };
+  for (const auto& [message, digest] : vectors) {
+    EXPECT_EQ(sha256_hex(message), digest) << message.size() << " bytes";
+  }
+}
+
+}  // namespace
+}  // namespace oddsweep
