@@ -135,7 +135,7 @@ using Criteria = std::vector<std::unique_ptr<Criterion>>;
 /// the calling thread (whose criterion index is `caller`). Exceptions of the parallel bodies
 /// are rethrown afterwards, the one of the lowest k first, so failures are deterministic too.
 template <class Body>
-void for_each(int n, bool parallel, int threads, int caller, Body&& body) {
+void for_each_index(int n, bool parallel, int threads, int caller, Body&& body) {
   if (!parallel) {
     for (int k = 0; k < n; ++k) body(k, caller);
     return;
@@ -209,7 +209,7 @@ void locate_point(ThresholdPoint& point, std::span<const double> axis_values,
     grid[static_cast<std::size_t>(k)] =
         k == n - 1 ? spec.upper : spec.lower + k * (spec.upper - spec.lower) / (n - 1);
   }
-  for_each(n, parallel, threads, thread, [&](int k, int t) {
+  for_each_index(n, parallel, threads, thread, [&](int k, int t) {
     const auto i = static_cast<std::size_t>(k);
     g[i] = (*criteria[static_cast<std::size_t>(t)])(axis_values, grid[i]);
   });
@@ -280,9 +280,15 @@ void locate_point(ThresholdPoint& point, std::span<const double> axis_values,
     point.hopf = at.mode.complex_pair;
     point.frequency = at.mode.frequency;
     point.period = point.hopf ? 2 * std::numbers::pi / at.mode.frequency : kNaN;
-    point.crossing_speed =
-        (criterion(axis_values, point.value + h).g - criterion(axis_values, point.value - h).g) /
-        (2 * h);
+    try {
+      point.crossing_speed = (criterion(axis_values, point.value + h).g -
+                              criterion(axis_values, point.value - h).g) /
+                             (2 * h);
+    } catch (const Error& e) {  // p* +- h may leave the parameter's bounds: keep p*
+      point.crossing_speed = kNaN;
+      point.message += (point.message.empty() ? "" : "; ") +
+                       std::string("no crossing speed: ") + e.what();
+    }
   } else {
     point.frequency = kNaN;
     point.period = kNaN;
@@ -380,21 +386,25 @@ ThresholdResult locate_threshold(const Study& study, const ModelInfo& model, con
   result.algorithm = kAlgorithm;
   result.note = criterion_note(study);
 
-  // The curve runs over the axes other than the searched parameter, row-major (product) or
-  // along the common index (zip). The searched axis keeps a placeholder: it is overridden.
+  // The curve runs over the axes other than the searched parameter: row-major over them for
+  // a product sweep; along the common index for a zip sweep, whose one curve axis is then
+  // "job" (0, 1, ...), the dimension of the zip in the results file: point i belongs to job i.
+  // The searched axis keeps a placeholder value: it is overridden.
   const std::vector<Axis>& axes = plan.axes();
   std::vector<std::size_t> curve;  // indices into axes
   for (std::size_t a = 0; a < axes.size(); ++a) {
-    if (axes[a].name == spec.parameter) continue;
-    curve.push_back(a);
-    result.curve_axes.push_back(axes[a]);
+    if (axes[a].name != spec.parameter) curve.push_back(a);
   }
   std::size_t count = 1;
-  if (!curve.empty()) {
-    if (plan.combine() == Combine::zip) {
-      count = axes[curve.front()].values.size();
-    } else {
-      for (std::size_t a : curve) count *= axes[a].values.size();
+  if (!curve.empty() && plan.combine() == Combine::zip) {
+    count = axes[curve.front()].values.size();
+    Axis job{"job", {}};
+    for (std::size_t i = 0; i < count; ++i) job.values.push_back(static_cast<double>(i));
+    result.curve_axes.push_back(std::move(job));
+  } else {
+    for (std::size_t a : curve) {
+      count *= axes[a].values.size();
+      result.curve_axes.push_back(axes[a]);
     }
   }
   std::vector<std::vector<double>> axis_values(count);
@@ -417,7 +427,7 @@ ThresholdResult locate_threshold(const Study& study, const ModelInfo& model, con
   for (int t = 0; t < threads; ++t) criteria.push_back(std::make_unique<Criterion>(study, model));
 
   const bool one_point = count == 1;
-  for_each(static_cast<int>(count), !one_point, threads, 0, [&](int k, int thread) {
+  for_each_index(static_cast<int>(count), !one_point, threads, 0, [&](int k, int thread) {
     const auto i = static_cast<std::size_t>(k);
     ThresholdPoint& point = result.points[i];
     try {
