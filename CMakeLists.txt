@@ -128,3 +128,22 @@ foreach(src IN LISTS TEST_SOURCES)
                         OpenMP::OpenMP_CXX PkgConfig::HDF5)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
+
+# ---- benchmarks (scripts/bench; bench/README.md says what each one measures) --------------
+option(ODDSWEEP_BENCH "Build the benchmark executables of bench/" ON)
+if(ODDSWEEP_BENCH)
+  find_package(Boost 1.74 REQUIRED)  # header-only Boost.Odeint
+  add_library(oddsweep_bench STATIC bench/sweep_jobs.cpp)
+  target_include_directories(oddsweep_bench PUBLIC ${PROJECT_SOURCE_DIR}/bench)
+  target_compile_options(oddsweep_bench PRIVATE ${ODDSWEEP_WARNINGS})
+  target_link_libraries(oddsweep_bench PUBLIC oddsweep_engine oddsweep_studies CLI11::CLI11
+                        OpenMP::OpenMP_CXX)
+  add_executable(bench_bare_sundials bench/bare_sundials.cpp)
+  target_link_libraries(bench_bare_sundials PRIVATE oddsweep_bench SUNDIALS::arkode_shared
+                        SUNDIALS::nvecserial_shared)
+  add_executable(bench_odeint bench/odeint.cpp)
+  target_link_libraries(bench_odeint PRIVATE oddsweep_bench Boost::headers)
+  foreach(target IN ITEMS bench_bare_sundials bench_odeint)
+    target_compile_options(${target} PRIVATE ${ODDSWEEP_WARNINGS})
+  endforeach()
+endif()

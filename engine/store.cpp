@@ -259,95 +259,6 @@ std::string join(const std::vector<std::string>& words) {
   return out;
 }
 
-// ---- datasets ----------------------------------------------------------------------------
-
-/// Chunk shape holding up to kChunkElements consecutive elements in row-major order: the
-/// trailing dimensions whole while they fit, then a cut of the next one, then 1.
-std::vector<hsize_t> job_order_chunk(std::span<const hsize_t> dims) {
-  std::vector<hsize_t> chunk(dims.size(), 1);
-  hsize_t inner = 1;
-  for (std::size_t d = dims.size(); d-- > 0;) {
-    if (inner * dims[d] <= kChunkElements) {
-      chunk[d] = dims[d];
-      inner *= dims[d];
-    } else {
-      chunk[d] = std::max<hsize_t>(1, kChunkElements / inner);
-      break;
-    }
-  }
-  return chunk;
-}
-
-struct Fill {
-  hid_t type;         ///< memory type of `value`
-  const void* value;  ///< nullptr: HDF5's default (0, or a null string)
-};
-
-/// A dataset, chunked along the job order, shuffled and deflated when `compress` (and not
-/// empty: a chunk cannot be larger than a fixed dimension), contiguous otherwise.
-Dataset create_dataset(const Hdf5Calls& h5, hid_t parent, const std::string& name,
-                       hid_t file_type, std::span<const hsize_t> dims, bool compress,
-                       Fill fill = {H5I_INVALID_HID, nullptr}) {
-  const std::string what = "create dataset '" + name + "'";
-  const Dataspace space = simple_space(h5, dims);
-  PropertyList create{h5.id(H5Pcreate(H5P_DATASET_CREATE), what)};
-  h5.ok(H5Pset_obj_track_times(create.get(), false), what);
-  PropertyList access{h5.id(H5Pcreate(H5P_DATASET_ACCESS), what)};
-  if (compress && element_count(dims) > 0) {
-    const std::vector<hsize_t> chunk = job_order_chunk(dims);
-    h5.ok(H5Pset_chunk(create.get(), static_cast<int>(chunk.size()), chunk.data()), what);
-    h5.ok(H5Pset_shuffle(create.get()), what);
-    h5.ok(H5Pset_deflate(create.get(), kDeflateLevel), what);
-    // Room for two chunks (a batch may straddle a chunk boundary), so that filling a chunk
-    // over many batches does not decompress and recompress it each time. Variable-length
-    // elements take 16 bytes on disk.
-    const std::size_t element_bytes = std::max<std::size_t>(H5Tget_size(file_type), 16);
-    const std::size_t bytes = 2 * element_count(chunk) * element_bytes;
-    h5.ok(H5Pset_chunk_cache(access.get(), 521, std::max<std::size_t>(bytes, 1 << 20), 1.0),
-          what);
-  }
-  if (fill.value) h5.ok(H5Pset_fill_value(create.get(), fill.type, fill.value), what);
-  return Dataset{h5.id(H5Dcreate2(parent, name.c_str(), file_type, space.get(), H5P_DEFAULT,
-                                  create.get(), access.get()),
-                       what)};
-}
-
-/// Writes a whole dataset from memory.
-void write_all(const Hdf5Calls& h5, const Dataset& dataset, hid_t memory_type,
-               const void* data, const std::string& name) {
-  h5.ok(H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
-        "write dataset '" + name + "'");
-}
-
-Group create_group(const Hdf5Calls& h5, hid_t parent, const std::string& name) {
-  const std::string what = "create group '" + name + "'";
-  PropertyList create{h5.id(H5Pcreate(H5P_GROUP_CREATE), what)};
-  h5.ok(H5Pset_obj_track_times(create.get(), false), what);
-  return Group{h5.id(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, create.get(), H5P_DEFAULT),
-                     what)};
-}
-
-/// A 1-D float64 coordinate, made a dimension scale named `name`.
-Dataset create_scale(const Hdf5Calls& h5, hid_t parent, const std::string& name,
-                     std::span<const double> values, bool compress) {
-  const std::array<hsize_t, 1> dims{values.size()};
-  Dataset scale = create_dataset(h5, parent, name, H5T_IEEE_F64LE, dims, compress);
-  write_all(h5, scale, H5T_NATIVE_DOUBLE, values.data(), name);
-  h5.ok(H5DSset_scale(scale.get(), name.c_str()), "make '" + name + "' a dimension scale");
-  return scale;
-}
-
-/// A dimension scale of indices 0..count-1 (the `job` dimension, series columns), written in
-/// chunk-sized blocks so that a 10^6-job sweep needs no 10^6-element buffer.
-Dataset create_index_scale(const Hdf5Calls& h5, hid_t parent, const std::string& name,
-                           hsize_t count);
-
-void attach(const Hdf5Calls& h5, const Dataset& dataset, const Dataset& scale, unsigned axis,
-            const std::string& dataset_name) {
-  h5.ok(H5DSattach_scale(dataset.get(), scale.get(), axis),
-        "attach dimension " + std::to_string(axis) + " of '" + dataset_name + "' to its scale");
-}
-
 // ---- row-major ranges as hyperslabs -------------------------------------------------------
 
 struct Box {
@@ -401,6 +312,93 @@ Dataspace select_row_major_range(const Hdf5Calls& h5, std::span<const hsize_t> d
   return space;
 }
 
+// ---- datasets ----------------------------------------------------------------------------
+
+/// Chunk shape holding up to kChunkElements consecutive elements in row-major order: the
+/// trailing dimensions whole while they fit, then a cut of the next one, then 1.
+std::vector<hsize_t> job_order_chunk(std::span<const hsize_t> dims) {
+  std::vector<hsize_t> chunk(dims.size(), 1);
+  hsize_t inner = 1;
+  for (std::size_t d = dims.size(); d-- > 0;) {
+    if (inner * dims[d] <= kChunkElements) {
+      chunk[d] = dims[d];
+      inner *= dims[d];
+    } else {
+      chunk[d] = std::max<hsize_t>(1, kChunkElements / inner);
+      break;
+    }
+  }
+  return chunk;
+}
+
+struct Fill {
+  hid_t type;         ///< memory type of `value`
+  const void* value;  ///< nullptr: HDF5's default (0, or a null string)
+};
+
+/// A dataset, chunked along the job order, shuffled and deflated when `compress` (and not
+/// empty: a chunk cannot be larger than a fixed dimension), contiguous otherwise.
+Dataset create_dataset(const Hdf5Calls& h5, hid_t parent, const std::string& name,
+                       hid_t file_type, std::span<const hsize_t> dims, bool compress,
+                       Fill fill = {H5I_INVALID_HID, nullptr}) {
+  const std::string what = "create dataset '" + name + "'";
+  const Dataspace space = simple_space(h5, dims);
+  PropertyList create{h5.id(H5Pcreate(H5P_DATASET_CREATE), what)};
+  h5.ok(H5Pset_obj_track_times(create.get(), false), what);
+  PropertyList access{h5.id(H5Pcreate(H5P_DATASET_ACCESS), what)};
+  if (compress && element_count(dims) > 0) {
+    const std::vector<hsize_t> chunk = job_order_chunk(dims);
+    h5.ok(H5Pset_chunk(create.get(), static_cast<int>(chunk.size()), chunk.data()), what);
+    h5.ok(H5Pset_shuffle(create.get()), what);
+    h5.ok(H5Pset_deflate(create.get(), kDeflateLevel), what);
+    // Room for two chunks (a batch may straddle a chunk boundary), so that filling a chunk
+    // over many batches does not decompress and recompress it each time. A variable-length
+    // element takes 16 bytes in a chunk (length and global-heap address).
+    const std::size_t element_bytes =
+        H5Tis_variable_str(file_type) > 0 ? 16 : H5Tget_size(file_type);
+    const std::size_t bytes = 2 * element_count(chunk) * element_bytes;
+    h5.ok(H5Pset_chunk_cache(access.get(), 521, std::max<std::size_t>(bytes, 1 << 20), 1.0),
+          what);
+  }
+  if (fill.value) h5.ok(H5Pset_fill_value(create.get(), fill.type, fill.value), what);
+  return Dataset{h5.id(H5Dcreate2(parent, name.c_str(), file_type, space.get(), H5P_DEFAULT,
+                                  create.get(), access.get()),
+                       what)};
+}
+
+/// Writes a whole dataset from memory.
+void write_all(const Hdf5Calls& h5, const Dataset& dataset, hid_t memory_type,
+               const void* data, const std::string& name) {
+  h5.ok(H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
+        "write dataset '" + name + "'");
+}
+
+Group create_group(const Hdf5Calls& h5, hid_t parent, const std::string& name) {
+  const std::string what = "create group '" + name + "'";
+  PropertyList create{h5.id(H5Pcreate(H5P_GROUP_CREATE), what)};
+  h5.ok(H5Pset_obj_track_times(create.get(), false), what);
+  return Group{h5.id(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, create.get(), H5P_DEFAULT),
+                     what)};
+}
+
+/// A 1-D float64 coordinate, made a dimension scale named `name`.
+Dataset create_scale(const Hdf5Calls& h5, hid_t parent, const std::string& name,
+                     std::span<const double> values, bool compress) {
+  const std::array<hsize_t, 1> dims{values.size()};
+  Dataset scale = create_dataset(h5, parent, name, H5T_IEEE_F64LE, dims, compress);
+  write_all(h5, scale, H5T_NATIVE_DOUBLE, values.data(), name);
+  h5.ok(H5DSset_scale(scale.get(), name.c_str()), "make '" + name + "' a dimension scale");
+  return scale;
+}
+
+void attach(const Hdf5Calls& h5, const Dataset& dataset, const Dataset& scale, unsigned axis,
+            const std::string& dataset_name) {
+  h5.ok(H5DSattach_scale(dataset.get(), scale.get(), axis),
+        "attach dimension " + std::to_string(axis) + " of '" + dataset_name + "' to its scale");
+}
+
+/// A dimension scale of indices 0..count-1 (the `job` dimension, series columns), written in
+/// chunk-sized blocks so that a 10^6-job sweep needs no 10^6-element buffer.
 Dataset create_index_scale(const Hdf5Calls& h5, hid_t parent, const std::string& name,
                            hsize_t count) {
   const std::array<hsize_t, 1> dims{count};
@@ -503,16 +501,39 @@ struct SeriesColumns {
   std::size_t offset = 0;  ///< first column in a row of the concatenated series
 };
 
+/// The path a writer writes to until commit(). Removes the file when the writer goes away
+/// uncommitted, also when its constructor fails half-way: declared before the HDF5 handles,
+/// it is destroyed after they have closed the file.
+class PartialFile {
+ public:
+  explicit PartialFile(std::string path) : path_(std::move(path)) {}
+  ~PartialFile() {
+    if (!renamed_) std::remove(path_.c_str());
+  }
+  PartialFile(const PartialFile&) = delete;
+  PartialFile& operator=(const PartialFile&) = delete;
+
+  const std::string& path() const { return path_; }
+  /// The file is now at its final path: nothing is left to remove.
+  void renamed() { renamed_ = true; }
+
+ private:
+  std::string path_;
+  bool renamed_ = false;
+};
+
 }  // namespace
 
 // ---- the writer --------------------------------------------------------------------------
 
 struct ResultWriter::Impl {
   Impl(const std::string& path, const Study& study, const ModelInfo& model, const Plan& plan);
-  ~Impl();
 
   void write(std::span<const JobResult> results);
-  /// Writes results[order[b..e)], whose indices are consecutive, as one hyperslab per dataset.
+  /// Throws StoreError when a result does not fit the plan or the record spec.
+  void check(const JobResult& result) const;
+  bool recorded(std::uint64_t job) const;
+  /// Writes results[run[0..n)], whose indices are consecutive, as one hyperslab per dataset.
   void write_run(std::span<const JobResult> results, std::span<const std::size_t> run);
   void write_series(const JobResult& result);
   void write_threshold(const ThresholdResult& threshold);
@@ -523,7 +544,7 @@ struct ResultWriter::Impl {
   void check_open(const char* what) const;
 
   std::string path;
-  std::string partial;
+  PartialFile partial;
   Hdf5Calls h5;
   Descriptions descriptions;
   std::vector<hsize_t> shape;  ///< of every per-job dataset
@@ -533,7 +554,7 @@ struct ResultWriter::Impl {
   std::size_t series_row_width = 0;           ///< all series of the model, concatenated
   std::vector<std::uint64_t> recorded_jobs;   ///< sorted
 
-  // Declared after everything they refer to, destroyed before the file.
+  // Declared after `partial` and the file: destroyed (closed) before them.
   File file;
   Datatype string_type;
   std::vector<Dataset> observables;  ///< study order
@@ -546,7 +567,8 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
                          const Plan& plan)
     : path(out),
       partial(out + ".partial"),
-      h5(partial, "check that the directory exists and is writable and that the disk has room"),
+      h5(partial.path(),
+         "check that the directory exists and is writable and that the disk has room"),
       descriptions(model_descriptions(model)),
       job_count(plan.job_count()),
       observable_count(study.observables.size()) {
@@ -559,7 +581,7 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   // Closing the file fails while an object is still open instead of silently keeping it
   // open: commit() must never rename a file HDF5 has not finished.
   h5.ok(H5Pset_fclose_degree(access.get(), H5F_CLOSE_SEMI), "set the file close degree");
-  file = File{h5.id(H5Fcreate(partial.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.get()),
+  file = File{h5.id(H5Fcreate(partial.path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.get()),
                     "create the file")};
   string_type = utf8_string_type(h5);
   const hid_t root = file.get();
@@ -671,55 +693,61 @@ herr_t ResultWriter::Impl::close_all() {
   return file.close();
 }
 
-ResultWriter::Impl::~Impl() {
-  if (committed) return;
-  QuietHdf5 quiet;
-  close_all();
-  std::remove(partial.c_str());
-}
-
 void ResultWriter::Impl::check_open(const char* what) const {
   if (committed) {
     h5.reject(std::string("cannot ") + what + " after commit()", "this is a bug in the caller");
   }
 }
 
+bool ResultWriter::Impl::recorded(std::uint64_t job) const {
+  return std::binary_search(recorded_jobs.begin(), recorded_jobs.end(), job);
+}
+
+void ResultWriter::Impl::check(const JobResult& r) const {
+  const std::string job = "job " + std::to_string(r.index);
+  if (r.index >= job_count) {
+    h5.reject(job + " is outside the sweep of " + std::to_string(job_count) + " jobs",
+              "this is a bug in the scheduler");
+  }
+  if (r.observables.size() != observable_count) {
+    h5.reject(job + " has " + std::to_string(r.observables.size()) +
+                  " observables, the study stores " + std::to_string(observable_count),
+              "this is a bug in the scheduler");
+  }
+  const bool has_series = !r.series.empty() || !r.series_times.empty();
+  if (has_series && !recorded(r.index)) {
+    h5.reject(job + " carries a series but is not in record.jobs",
+              "this is a bug in the scheduler");
+  }
+  if (recorded(r.index) && r.series.size() != r.series_times.size() * series_row_width) {
+    h5.reject(job + " has " + std::to_string(r.series.size()) + " series values for " +
+                  std::to_string(r.series_times.size()) + " samples of " +
+                  std::to_string(series_row_width) + " columns",
+              "this is a bug in the integrator");
+  }
+}
+
 void ResultWriter::Impl::write(std::span<const JobResult> results) {
   check_open("write results");
-  for (const auto& r : results) {
-    if (r.index >= job_count) {
-      h5.reject("job index " + std::to_string(r.index) + " is outside the sweep of " +
-                    std::to_string(job_count) + " jobs",
-                "this is a bug in the scheduler");
-    }
-    if (r.observables.size() != observable_count) {
-      h5.reject("job " + std::to_string(r.index) + " has " +
-                    std::to_string(r.observables.size()) + " observables, the study stores " +
-                    std::to_string(observable_count),
-                "this is a bug in the scheduler");
-    }
-  }
+  for (const auto& r : results) check(r);  // before writing anything: a bad batch writes none
   std::vector<std::size_t> order(results.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::sort(order.begin(), order.end(),
             [&](std::size_t a, std::size_t b) { return results[a].index < results[b].index; });
+  for (std::size_t k = 1; k < order.size(); ++k) {
+    if (results[order[k]].index == results[order[k - 1]].index) {
+      h5.reject("job " + std::to_string(results[order[k]].index) + " appears twice in a batch",
+                "this is a bug in the scheduler");
+    }
+  }
   for (std::size_t b = 0; b < order.size();) {
     std::size_t e = b + 1;
     while (e < order.size() && results[order[e]].index == results[order[e - 1]].index + 1) ++e;
-    if (e < order.size() && results[order[e]].index == results[order[e - 1]].index) {
-      h5.reject("job " + std::to_string(results[order[e]].index) + " appears twice in a batch",
-                "this is a bug in the scheduler");
-    }
     write_run(results, std::span<const std::size_t>(order).subspan(b, e - b));
     b = e;
   }
   for (const auto& r : results) {
-    if (std::binary_search(recorded_jobs.begin(), recorded_jobs.end(), r.index)) {
-      write_series(r);
-    } else if (!r.series.empty() || !r.series_times.empty()) {
-      h5.reject("job " + std::to_string(r.index) + " carries a series but is not in record.jobs",
-                "this is a bug in the scheduler");
-    }
+    if (recorded(r.index)) write_series(r);
   }
 }
 
@@ -744,7 +772,8 @@ void ResultWriter::Impl::write_run(std::span<const JobResult> results,
   }
   std::vector<std::int32_t> codes(count);
   std::vector<std::int64_t> steps(count);
-  // Empty messages are written as null strings: no global-heap object per ok job.
+  // Empty messages are written as null strings: HDF5 1.10 stores "" as a global-heap object
+  // (18 bytes a job, measured), a null string as nothing.
   std::vector<const char*> texts(count);
   for (std::size_t i = 0; i < count; ++i) {
     const JobResult& r = results[run[i]];
@@ -760,12 +789,6 @@ void ResultWriter::Impl::write_run(std::span<const JobResult> results,
 void ResultWriter::Impl::write_series(const JobResult& r) {
   const std::string name = "job_" + std::to_string(r.index);
   const hsize_t samples = r.series_times.size();
-  if (r.series.size() != samples * series_row_width) {
-    h5.reject("job " + std::to_string(r.index) + " has " + std::to_string(r.series.size()) +
-                  " series values for " + std::to_string(samples) + " samples of " +
-                  std::to_string(series_row_width) + " columns",
-              "this is a bug in the integrator");
-  }
   if (H5Lexists(series_group.get(), name.c_str(), H5P_DEFAULT) > 0) {  // a job written again
     h5.ok(H5Ldelete(series_group.get(), name.c_str(), H5P_DEFAULT), "replace series/" + name);
   }
@@ -943,8 +966,11 @@ void ResultWriter::Impl::commit() {
   check_open("commit");
   h5.ok(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), "flush the file");
   h5.ok(close_all(), "close the file");
-  fsync_path(h5, partial, O_RDONLY, "the file");
-  if (std::rename(partial.c_str(), path.c_str()) != 0) h5.fail_errno("rename it to " + path);
+  fsync_path(h5, partial.path(), O_RDONLY, "the file");
+  if (std::rename(partial.path().c_str(), path.c_str()) != 0) {
+    h5.fail_errno("rename it to " + path);
+  }
+  partial.renamed();
   committed = true;
   std::string directory = std::filesystem::path(path).parent_path().string();
   if (directory.empty()) directory = ".";
@@ -957,7 +983,10 @@ ResultWriter::ResultWriter(const std::string& path, const Study& study, const Mo
   impl_ = std::make_unique<Impl>(path, study, model, plan);
 }
 
-ResultWriter::~ResultWriter() = default;
+ResultWriter::~ResultWriter() {
+  QuietHdf5 quiet;  // an uncommitted writer closes its objects and removes its partial file
+  impl_.reset();
+}
 
 void ResultWriter::write(std::span<const JobResult> results) {
   QuietHdf5 quiet;
@@ -991,8 +1020,9 @@ std::string read_text_attribute(const Hdf5Calls& h5, hid_t object, const std::st
   const std::string what = "read attribute '" + name + "'";
   const Attribute attribute{h5.id(H5Aopen(object, name.c_str(), H5P_DEFAULT), what)};
   const Datatype type{h5.id(H5Aget_type(attribute.get()), what)};
-  if (H5Tget_class(type.get()) != H5T_STRING) h5.reject("attribute '" + name + "' is not text",
-                                                        "is this an oddsweep results file?");
+  if (H5Tget_class(type.get()) != H5T_STRING) {
+    h5.reject("attribute '" + name + "' is not text", "is this an oddsweep results file?");
+  }
   if (H5Tis_variable_str(type.get()) > 0) {
     char* text = nullptr;
     h5.ok(H5Aread(attribute.get(), type.get(), &text), what);
@@ -1005,11 +1035,12 @@ std::string read_text_attribute(const Hdf5Calls& h5, hid_t object, const std::st
   return out.substr(0, out.find('\0'));
 }
 
-double read_double_attribute(const Hdf5Calls& h5, hid_t object, const std::string& name) {
+template <typename T>
+T read_number_attribute(const Hdf5Calls& h5, hid_t object, const std::string& name) {
   const std::string what = "read attribute '" + name + "'";
   const Attribute attribute{h5.id(H5Aopen(object, name.c_str(), H5P_DEFAULT), what)};
-  double value = 0;
-  h5.ok(H5Aread(attribute.get(), H5T_NATIVE_DOUBLE, &value), what);
+  T value = 0;
+  h5.ok(H5Aread(attribute.get(), hdf5_types<T>().second, &value), what);
   return value;
 }
 
@@ -1159,9 +1190,9 @@ std::string summarize_results(const std::string& path) {
   out << "engine:      oddsweep " << text("engine_version") << " (" << text("git_commit")
       << "), HDF5 " << text("hdf5_version") << ", SUNDIALS " << text("sundials_version") << "\n"
       << "integrator:  " << text("method") << " (" << text("linear_solver") << "), rtol "
-      << format_number(read_double_attribute(h5, root, "rtol")) << ", atol "
-      << format_number(read_double_attribute(h5, root, "atol")) << ", t_end "
-      << format_number(read_double_attribute(h5, root, "t_end")) << " s\n";
+      << format_number(read_number_attribute<double>(h5, root, "rtol")) << ", atol "
+      << format_number(read_number_attribute<double>(h5, root, "atol")) << ", t_end "
+      << format_number(read_number_attribute<double>(h5, root, "t_end")) << " s\n";
 
   const std::vector<std::string> axes = split_words(text("axes"));
   std::uint64_t jobs = 0;
@@ -1189,13 +1220,18 @@ std::string summarize_results(const std::string& path) {
     }
     out << "\n";
   }
-  out << "status:";
+  std::vector<std::string> counts;  // in code order; codes the table does not know last
   for (const auto& [code, name] : status_table()) {
-    if (status_counts.count(code)) out << " " << name << " " << status_counts[code] << ",";
-    status_counts.erase(code);
+    const auto found = status_counts.find(code);
+    if (found == status_counts.end()) continue;
+    counts.push_back(name + " " + std::to_string(found->second));
+    status_counts.erase(found);
   }
-  for (const auto& [code, n] : status_counts) out << " code " << code << " " << n << ",";
-  out.seekp(-1, std::ios_base::cur);
+  for (const auto& [code, n] : status_counts) {
+    counts.push_back("code " + std::to_string(code) + " " + std::to_string(n));
+  }
+  out << "status:";
+  for (std::size_t k = 0; k < counts.size(); ++k) out << (k ? ", " : " ") << counts[k];
   out << "\n";
 
   if (H5Lexists(root, "threshold", H5P_DEFAULT) > 0) summarize_threshold(h5, root, out);
@@ -1214,11 +1250,8 @@ std::string summarize_results(const std::string& path) {
     const auto p = [&](const char* name) {
       return has_attribute(g, name) ? read_text_attribute(h5, g, name) : std::string("?");
     };
-    std::int64_t threads = 0;
-    if (has_attribute(g, "threads")) {
-      const Attribute a{h5.id(H5Aopen(g, "threads", H5P_DEFAULT), "read attribute 'threads'")};
-      h5.ok(H5Aread(a.get(), H5T_NATIVE_INT64, &threads), "read attribute 'threads'");
-    }
+    const std::int64_t threads =
+        has_attribute(g, "threads") ? read_number_attribute<std::int64_t>(h5, g, "threads") : 0;
     const std::string user = p("user");
     out << "provenance:  " << (user.empty() ? "" : user + "@") << p("host") << ", "
         << p("started") << " to "

@@ -1,0 +1,1 @@
+"""oddsweep post-processing: load results files (oddsweep_results) and draw the paper's figures."""

@@ -1,0 +1,128 @@
+"""Load oddsweep results files (HDF5, layout in engine/store.hpp) into xarray.
+
+A results file is plain HDF5 that also reads as netCDF-4: every swept axis of a product
+sweep is a coordinate (an HDF5 dimension scale named as the axis), every stored observable
+a float64 variable over those axes (NaN where a job was not run or failed), ``status`` the
+CF flag of each job. Zip sweeps (and studies without axes) have one dimension ``job``, with
+the axes as coordinates along it. Three lines of h5py are enough::
+
+    import h5py
+    with h5py.File("results/block.h5", "r") as f:
+        amplitude, kappa_a, gamma = f["amplitude"][...], f["kappa_a"][...], f["Gamma"][...]
+
+(``amplitude[i, j]`` belongs to ``kappa_a[i]`` and ``Gamma[j]``, in the sweep's axis order).
+With xarray::
+
+    from postprocess.oddsweep_results import open_results
+    ds = open_results("results/block.h5")
+    ds.amplitude.sel(Gamma=0.004).plot()          # against kappa_a, labelled with units
+    ds.status_name.to_series().value_counts()      # ok / too_many_steps / ...
+
+Only numpy, h5py and xarray (with the h5netcdf engine) are used: the Debian packages that
+/usr/bin/python3 sees.
+"""
+
+from __future__ import annotations
+
+import os
+
+import h5py
+import numpy as np
+import xarray as xr
+
+__all__ = ["open_results", "read_threshold", "read_series", "study_text", "decode_status"]
+
+_ENGINE = "h5netcdf"
+# Root attributes every oddsweep results file has; a file without them is something else.
+_SIGNATURE = ("study_sha256", "engine_version", "observables")
+
+
+def _check_results_file(path: str | os.PathLike) -> str:
+    """The path as a string, after making sure it is an oddsweep results file."""
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"{path}: no such results file (`oddsweep run STUDY -o FILE` "
+                                f"writes one)")
+    if not h5py.is_hdf5(path):
+        raise ValueError(f"{path}: not an HDF5 file")
+    with h5py.File(path, "r") as f:
+        missing = [name for name in _SIGNATURE if name not in f.attrs]
+    if missing:
+        raise ValueError(f"{path}: an HDF5 file but not an oddsweep results file "
+                         f"(no root attribute {missing[0]!r})")
+    return path
+
+
+def decode_status(status: xr.DataArray) -> xr.DataArray:
+    """The name of each job's status ("ok", "not_run", ...) from the CF flag attributes.
+
+    Names are shared Python strings (object dtype), 8 bytes per job.
+    """
+    codes = np.asarray(status.attrs["flag_values"], dtype=np.int64)
+    names = np.array(status.attrs["flag_meanings"].split() + ["unknown"], dtype=object)
+    order = np.argsort(codes)
+    values = np.asarray(status.values, dtype=np.int64)
+    position = np.searchsorted(codes[order], values).clip(0, len(codes) - 1)
+    index = np.where(codes[order][position] == values, order[position], len(codes))
+    return xr.DataArray(names[index], dims=status.dims, coords=status.coords,
+                        name="status_name", attrs={"long_name": "job status name"})
+
+
+def open_results(path: str | os.PathLike) -> xr.Dataset:
+    """The per-job datasets of a results file as an xarray Dataset.
+
+    Dimensions are the sweep's axes (product) or ``job`` (zip, no axes); coordinates carry
+    ``units`` and ``long_name``; the root attributes (study, model, fixed parameters with
+    ``<name>_units``, ``derived:<name>`` expressions, ``constant:<name>`` values, integrator
+    settings, versions) are ``ds.attrs``. ``status`` stays the integer flag and
+    ``status_name`` holds its decoded name. Data is read lazily; use the Dataset as a context
+    manager (or call ``.close()``) to release the file.
+    """
+    path = _check_results_file(path)
+    ds = xr.open_dataset(path, engine=_ENGINE)
+    decoded = ds.assign(status_name=decode_status(ds["status"]))
+    decoded.set_close(ds.close)  # assign() drops the closer of the file
+    return decoded
+
+
+def read_threshold(path: str | os.PathLike) -> xr.Dataset:
+    """The ``/threshold`` group: p* and the crossing mode over the curve axes, loaded.
+
+    Dimensions are the axes other than the searched parameter, or ``point`` (length 1) when
+    there are none. Attributes: parameter, criterion, algorithm, note, bracket, xtol, ...
+    ``found``, ``hopf`` and ``roundoff_limited`` come back as booleans; ``value`` and
+    ``criterion`` are NaN where no crossing was found (``message`` says why).
+    """
+    path = _check_results_file(path)
+    with h5py.File(path, "r") as f:
+        if "threshold" not in f:
+            raise KeyError(f"{path}: no threshold in this file (the study has no "
+                           f"`threshold:` block)")
+    with xr.open_dataset(path, engine=_ENGINE, group="threshold") as ds:
+        ds = ds.load()
+    for flag in ("found", "hopf", "roundoff_limited"):
+        ds[flag] = ds[flag].astype(bool)
+    return ds
+
+
+def read_series(path: str | os.PathLike, job: int) -> xr.Dataset:
+    """The recorded series of one job, over ``time`` (s), loaded.
+
+    A series of width w > 1 has a second dimension ``<name>_column`` (0..w-1).
+    """
+    path = _check_results_file(path)
+    with h5py.File(path, "r") as f:
+        recorded = list(f["series"].attrs["jobs"]) if "series" in f else []
+    if job not in recorded:
+        raise KeyError(f"{path}: job {job} was not recorded (recorded jobs: "
+                       f"{', '.join(map(str, recorded)) or 'none'}; see `record:` in the study)")
+    with xr.open_dataset(path, engine=_ENGINE, group=f"series/job_{job}") as ds:
+        return ds.load()
+
+
+def study_text(path: str | os.PathLike) -> str:
+    """The study file the results came from, verbatim (its SHA-256 is ``study_sha256``)."""
+    path = _check_results_file(path)
+    with h5py.File(path, "r") as f:
+        text = f.attrs["study_text"]
+    return text.decode("utf-8") if isinstance(text, bytes) else str(text)

@@ -1,0 +1,46 @@
+"""Fixtures for the post-processing tests: a real results file written by `oddsweep run`.
+
+The binary is $ODDSWEEP_BINARY, or build/oddsweep of this checkout. Without it the tests
+fail (they do not skip): build it first with `cmake --build build --target oddsweep`.
+"""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO))  # `import postprocess.oddsweep_results` from any directory
+
+
+def run_oddsweep(study: Path, out: Path, threads: int) -> Path:
+    """Runs `oddsweep run STUDY -o OUT` and returns OUT; fails the test if it fails."""
+    binary = Path(os.environ.get("ODDSWEEP_BINARY", REPO / "build" / "oddsweep"))
+    if not os.access(binary, os.X_OK):
+        pytest.fail(f"no oddsweep executable at {binary}: build it with `cmake --build build "
+                    f"--target oddsweep` or set ODDSWEEP_BINARY", pytrace=False)
+    run = subprocess.run([str(binary), "run", str(study), "-o", str(out),
+                          "--threads", str(threads), "--quiet"],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, f"oddsweep run failed ({run.returncode}):\n{run.stderr}"
+    return out
+
+
+@pytest.fixture(scope="session")
+def oddsweep_run():
+    """run_oddsweep, for tests that run a study themselves."""
+    return run_oddsweep
+
+
+@pytest.fixture(scope="session")
+def small_study() -> Path:
+    """A 3 x 2 odd-block sweep with recorded series and a threshold."""
+    return REPO / "tests" / "data" / "results_small.yaml"
+
+
+@pytest.fixture(scope="session")
+def small_results(small_study, tmp_path_factory) -> Path:
+    """The results file `oddsweep run` writes for small_study, on two threads."""
+    return run_oddsweep(small_study, tmp_path_factory.mktemp("results") / "small.h5", threads=2)

@@ -1,0 +1,180 @@
+"""The Python loader on a real results file: dims, coordinates, units, status, threshold and
+series of tests/data/results_small.yaml, checked against the study and the odd block's
+closed forms (MODELS.md 1): Re s_+ of I s^2 + Gamma s + kappa - i kappa_a = 0, the Hopf
+threshold kappa_a,c = Gamma sqrt(kappa / I) at omega_0 = sqrt(kappa / I), and the limit-cycle
+radius tau_max / (Gamma omega_0).
+"""
+
+import hashlib
+import subprocess
+
+import h5py
+import numpy as np
+import pytest
+import xarray as xr
+
+from postprocess.oddsweep_results import (decode_status, open_results, read_series,
+                                          read_threshold, study_text)
+
+KAPPA_A = [0.0, 0.01, 0.03]
+GAMMA = np.linspace(0.002, 0.004, 2)
+OBSERVABLES = ["amplitude", "frequency", "regime", "linear_growth_rate", "linear_frequency"]
+
+
+@pytest.fixture(scope="module")
+def ds(small_results):
+    with open_results(small_results) as dataset:
+        yield dataset.load()
+
+
+def test_dimensions_are_the_sweep_axes_with_their_values_and_units(ds):
+    for name in OBSERVABLES + ["status", "status_name", "message", "solver_steps"]:
+        assert ds[name].dims == ("kappa_a", "Gamma"), name
+    assert dict(ds.sizes) == {"kappa_a": 3, "Gamma": 2}
+    assert set(ds.coords) == {"kappa_a", "Gamma"}
+    np.testing.assert_array_equal(ds["kappa_a"].values, KAPPA_A)
+    np.testing.assert_array_equal(ds["Gamma"].values, GAMMA)
+    assert ds["kappa_a"].attrs["units"] == "N m/rad"
+    assert ds["Gamma"].attrs["units"] == "N m s/rad"
+
+
+def test_observables_carry_the_units_of_the_model_table(ds):
+    assert set(ds.data_vars) == set(OBSERVABLES) | {"status", "status_name", "message",
+                                                    "solver_steps"}
+    units = {name: ds[name].attrs["units"] for name in OBSERVABLES}
+    assert units == {"amplitude": "rad", "frequency": "rad/s", "regime": "1",
+                     "linear_growth_rate": "1/s", "linear_frequency": "rad/s"}
+    assert ds["amplitude"].dtype == np.float64
+    assert ds.attrs["observables"].split() == OBSERVABLES
+
+
+def test_every_job_ran_ok(ds):
+    assert ds["status"].dtype == np.int32
+    assert (ds["status"] == 0).all()
+    assert (ds["status_name"] == "ok").all()
+    assert (ds["message"] == "").all()
+    assert (ds["solver_steps"] > 0).all()
+    meanings = ds["status"].attrs["flag_meanings"].split()
+    assert meanings[:2] == ["not_run", "ok"]
+    assert list(ds["status"].attrs["flag_values"][:2]) == [-1, 0]
+
+
+def test_root_attributes_hold_the_fixed_parameters_and_settings(ds):
+    assert ds.attrs["study"] == "results_small"
+    assert ds.attrs["model"] == "odd_block"
+    assert ds.attrs["combine"] == "product"
+    assert ds.attrs["tau_max"] == 12e-3 and ds.attrs["tau_max_units"] == "N m"
+    assert ds.attrs["kappa"] == 48e-3 and ds.attrs["kappa_units"] == "N m/rad"  # default
+    assert "kappa_a" not in ds.attrs and "Gamma" not in ds.attrs  # swept
+    assert ds.attrs["t_end"] == 60.0
+    assert ds.attrs["method"] == "arkode_erk"  # the model's default method
+    assert ds.attrs["job_count"] == 6
+
+
+def test_each_value_sits_at_its_coordinates(ds):
+    kappa, inertia = ds.attrs["kappa"], ds.attrs["I"]
+    for kappa_a in KAPPA_A:
+        for gamma in GAMMA:
+            roots = np.roots([inertia, gamma, kappa - 1j * kappa_a])
+            leading = roots[np.argmax(roots.real)]
+            point = ds.sel(kappa_a=kappa_a, Gamma=gamma)
+            np.testing.assert_allclose(float(point["linear_growth_rate"]), leading.real,
+                                       rtol=1e-10)
+            np.testing.assert_allclose(float(point["linear_frequency"]), abs(leading.imag),
+                                       rtol=1e-10, atol=1e-12)
+
+
+def test_rest_below_and_limit_cycle_above_the_hopf_threshold(ds):
+    kappa, inertia, tau_max = ds.attrs["kappa"], ds.attrs["I"], ds.attrs["tau_max"]
+    omega0 = np.sqrt(kappa / inertia)
+    rest = ds.sel(kappa_a=0.0)  # xi = 0
+    assert (rest["regime"] == 0).all()
+    assert rest["frequency"].isnull().all()  # NaN at rest
+    cycle = ds.sel(kappa_a=0.03, Gamma=0.002)  # xi = 2.3
+    assert float(cycle["regime"]) == 1
+    np.testing.assert_allclose(float(cycle["amplitude"]), tau_max / (0.002 * omega0), rtol=1e-4)
+    np.testing.assert_allclose(float(cycle["frequency"]), omega0, rtol=1e-4)
+
+
+def test_closing_the_dataset_closes_the_file(small_results):
+    def open_files():
+        return len(h5py.h5f.get_obj_ids(types=h5py.h5f.OBJ_FILE))
+
+    before = open_files()
+    with open_results(small_results) as dataset:
+        assert open_files() == before + 1
+        assert float(dataset["status"].sum()) == 0
+    assert open_files() == before
+
+
+def test_three_lines_of_h5py_read_the_same_numbers(small_results, ds):
+    with h5py.File(small_results, "r") as f:
+        amplitude, kappa_a, gamma = f["amplitude"][...], f["kappa_a"][...], f["Gamma"][...]
+    np.testing.assert_array_equal(kappa_a, KAPPA_A)
+    np.testing.assert_array_equal(gamma, GAMMA)
+    np.testing.assert_array_equal(amplitude, ds["amplitude"].values)
+
+
+def test_threshold_is_the_hopf_point_at_each_gamma(small_results, ds):
+    t = read_threshold(small_results)
+    assert t.attrs["parameter"] == "kappa_a"
+    assert t.attrs["criterion"] == "growth_rate"
+    np.testing.assert_array_equal(t.attrs["bracket"], [0.0, 0.1])
+    assert t["value"].dims == ("Gamma",)
+    np.testing.assert_array_equal(t["Gamma"].values, GAMMA)
+    assert t["value"].attrs["units"] == "N m/rad"
+    assert t["found"].dtype == bool and t["found"].all()
+    assert t["hopf"].all()
+    omega0 = np.sqrt(ds.attrs["kappa"] / ds.attrs["I"])
+    np.testing.assert_allclose(t["value"].values, GAMMA * omega0, rtol=1e-9)
+    np.testing.assert_allclose(t["frequency"].values, omega0, rtol=1e-9)
+    np.testing.assert_allclose(t["period"].values, 2 * np.pi / omega0, rtol=1e-9)
+
+
+def test_recorded_series_start_at_the_initial_state(small_results):
+    s = read_series(small_results, 0)  # kappa_a = 0, Gamma = 0.002: decays to rest
+    assert s["z"].dims == ("time", "z_column")
+    assert s["z"].attrs["units"] == "rad" and s["time"].attrs["units"] == "s"
+    assert s["time"].values[0] == 0.0
+    np.testing.assert_allclose(np.diff(s["time"].values), 0.02, rtol=1e-9)
+    np.testing.assert_array_equal(s["z"].values[0], [0.05, 0.0])  # z0 = 0.05, z0_angle = 0
+    assert np.hypot(*s["z"].values[-1]) < 1e-10  # e^(-Gamma t_end / 2I) ~ 1e-23
+    with pytest.raises(KeyError, match="recorded jobs: 0, 5"):
+        read_series(small_results, 1)
+
+
+def test_study_text_is_the_study_file_verbatim(small_results, small_study, ds):
+    text = study_text(small_results)
+    assert text == small_study.read_text(encoding="utf-8")
+    assert hashlib.sha256(text.encode("utf-8")).hexdigest() == ds.attrs["study_sha256"]
+
+
+def test_a_rerun_on_one_thread_is_the_same_file_but_for_provenance(oddsweep_run, small_study,
+                                                                  small_results, tmp_path):
+    again = oddsweep_run(small_study, tmp_path / "again.h5", threads=1)
+    same = subprocess.run(["h5diff", "--exclude-path", "/provenance", str(small_results),
+                           str(again)], capture_output=True, text=True)
+    assert same.returncode == 0, same.stdout
+    differs = subprocess.run(["h5diff", str(small_results), str(again)], capture_output=True)
+    assert differs.returncode == 1, "the provenance (command line, times) differs"
+
+
+def test_decode_status_names_every_flag():
+    status = xr.DataArray(np.array([[-1, 0], [2, 99]], dtype=np.int32), dims=("a", "b"),
+                          attrs={"flag_values": np.array([-1, 0, 1, 2], dtype=np.int32),
+                                 "flag_meanings": "not_run ok solver_failure too_many_steps"})
+    names = decode_status(status)
+    assert names.dims == ("a", "b")
+    assert names.values.tolist() == [["not_run", "ok"], ["too_many_steps", "unknown"]]
+
+
+def test_other_files_are_refused_with_a_reason(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no such results file"):
+        open_results(tmp_path / "absent.h5")
+    (tmp_path / "text.h5").write_text("not hdf5")
+    with pytest.raises(ValueError, match="not an HDF5 file"):
+        open_results(tmp_path / "text.h5")
+    with h5py.File(tmp_path / "other.h5", "w") as f:
+        f["x"] = [1.0]
+    with pytest.raises(ValueError, match="not an oddsweep results file"):
+        read_threshold(tmp_path / "other.h5")
