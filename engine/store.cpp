@@ -937,7 +937,8 @@ void ResultWriter::Impl::write_provenance(const RunProvenance& provenance) {
     group = create_group(h5, file.get(), "provenance");
   }
   const hid_t g = group.get();
-  for (const char* name : {"host", "user", "started", "finished", "threads", "command_line"}) {
+  for (const char* name :
+       {"host", "user", "started", "finished", "threads", "ranks", "command_line", "history"}) {
     if (H5Aexists(g, name) > 0) h5.ok(H5Adelete(g, name), std::string("replace ") + name);
   }
   attribute_text(h5, g, "host", provenance.host);
@@ -945,7 +946,9 @@ void ResultWriter::Impl::write_provenance(const RunProvenance& provenance) {
   attribute_text(h5, g, "started", provenance.started);
   attribute_text(h5, g, "finished", provenance.finished);
   attribute_number<std::int64_t>(h5, g, "threads", provenance.threads);
+  attribute_number<std::int64_t>(h5, g, "ranks", provenance.ranks);
   attribute_text(h5, g, "command_line", provenance.command_line);
+  attribute_text(h5, g, "history", provenance.history);
 }
 
 namespace {
@@ -1006,6 +1009,13 @@ void ResultWriter::write_provenance(const RunProvenance& provenance) {
 void ResultWriter::commit() {
   QuietHdf5 quiet;
   impl_->commit();
+}
+
+void ResultWriter::write_shard(std::uint32_t index, std::uint32_t count) {
+  QuietHdf5 quiet;
+  impl_->check_open("mark a shard");
+  attribute_number<std::int64_t>(impl_->h5, impl_->file.get(), "shard_index", index);
+  attribute_number<std::int64_t>(impl_->h5, impl_->file.get(), "shard_count", count);
 }
 
 // ---- reading -----------------------------------------------------------------------------
@@ -1265,6 +1275,149 @@ std::string hdf5_version() {
   unsigned major = 0, minor = 0, release = 0;
   H5get_libversion(&major, &minor, &release);
   return std::to_string(major) + "." + std::to_string(minor) + "." + std::to_string(release);
+}
+
+// ---- reading rows back (merge, retry) -----------------------------------------------------
+
+namespace {
+
+/// An open results file whose root is checked to be oddsweep's.
+struct OpenedResults {
+  Hdf5Calls h5;
+  File file;
+  OpenedResults(const std::string& path)
+      : h5(path, "is the file complete, and written by `oddsweep run`?") {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec)) {
+      h5.reject("no such file", "check the path; `oddsweep run STUDY -o FILE` writes one");
+    }
+    if (H5Fis_hdf5(path.c_str()) <= 0) {
+      H5Eclear2(H5E_DEFAULT);
+      h5.reject("not an HDF5 file", "give the .h5 file written by `oddsweep run`");
+    }
+    file = File{h5.id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open the file")};
+    for (const char* required : {"study_sha256", "study_text", "job_count"}) {
+      if (!has_attribute(file.get(), required)) {
+        h5.reject(std::string("not an oddsweep results file (no root attribute '") + required +
+                      "')",
+                  "give the .h5 file written by `oddsweep run`");
+      }
+    }
+  }
+};
+
+/// Reads jobs [first, first + n) of a per-job dataset into `out` (converted to `type`).
+void read_jobs(const Hdf5Calls& h5, hid_t root, const std::string& name, hid_t type,
+               hsize_t first, hsize_t n, void* out) {
+  const std::string what = "read dataset '" + name + "'";
+  const Dataset dataset{h5.id(H5Dopen2(root, name.c_str(), H5P_DEFAULT), what)};
+  const Dataspace space{h5.id(H5Dget_space(dataset.get()), what)};
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 0) h5.fail(what);
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  h5.ok(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), what);
+  const Dataspace file_space = select_row_major_range(h5, dims, first, n);
+  const std::array<hsize_t, 1> memory_dims{n};
+  const Dataspace memory_space = simple_space(h5, memory_dims);
+  h5.ok(H5Dread(dataset.get(), type, memory_space.get(), file_space.get(), H5P_DEFAULT, out),
+        what);
+}
+
+/// A recorded job's series, in the model's concatenated row layout.
+void read_series(const Hdf5Calls& h5, hid_t root, const ModelInfo& model, JobResult& row) {
+  const std::string group_name = "series/job_" + std::to_string(row.index);
+  if (H5Lexists(root, "series", H5P_DEFAULT) <= 0 ||
+      H5Lexists(root, group_name.c_str(), H5P_DEFAULT) <= 0) {
+    return;
+  }
+  const Group group{h5.id(H5Gopen2(root, group_name.c_str(), H5P_DEFAULT), "open " + group_name)};
+  const auto read_all = [&](const std::string& name, std::vector<double>& values) {
+    const Dataset dataset{h5.id(H5Dopen2(group.get(), name.c_str(), H5P_DEFAULT), "open " + name)};
+    const Dataspace space{h5.id(H5Dget_space(dataset.get()), "read " + name)};
+    values.resize(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space.get())));
+    h5.ok(H5Dread(dataset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+          "read " + group_name + "/" + name);
+  };
+  read_all("time", row.series_times);
+  std::size_t width = 0;
+  for (const auto& spec : model.series) width += spec.width;
+  const std::size_t samples = row.series_times.size();
+  row.series.assign(samples * width, std::numeric_limits<double>::quiet_NaN());
+  std::vector<double> values;
+  std::size_t offset = 0;
+  for (const auto& spec : model.series) {
+    if (H5Lexists(group.get(), spec.name.c_str(), H5P_DEFAULT) > 0) {
+      read_all(spec.name, values);  // samples x width, row-major
+      for (std::size_t k = 0; k < samples; ++k) {
+        for (std::size_t c = 0; c < spec.width; ++c) {
+          row.series[k * width + offset + c] = values[k * spec.width + c];
+        }
+      }
+    }
+    offset += spec.width;
+  }
+}
+
+}  // namespace
+
+ResultsHeader read_results_header(const std::string& path) {
+  QuietHdf5 quiet;
+  const OpenedResults results(path);
+  const hid_t root = results.file.get();
+  ResultsHeader header;
+  header.study = read_text_attribute(results.h5, root, "study");
+  header.study_sha256 = read_text_attribute(results.h5, root, "study_sha256");
+  header.study_text = read_text_attribute(results.h5, root, "study_text");
+  header.job_count =
+      static_cast<std::uint64_t>(read_number_attribute<std::int64_t>(results.h5, root, "job_count"));
+  if (has_attribute(root, "shard_index")) {
+    header.shard_index = static_cast<std::uint32_t>(
+        read_number_attribute<std::int64_t>(results.h5, root, "shard_index"));
+    header.shard_count = static_cast<std::uint32_t>(
+        read_number_attribute<std::int64_t>(results.h5, root, "shard_count"));
+  }
+  return header;
+}
+
+void read_results(const std::string& path, const Study& study, const ModelInfo& model,
+                  const std::function<void(JobResult&&)>& on_row) {
+  QuietHdf5 quiet;
+  const OpenedResults results(path);
+  const Hdf5Calls& h5 = results.h5;
+  const hid_t root = results.file.get();
+  const auto job_count =
+      static_cast<hsize_t>(read_number_attribute<std::int64_t>(h5, root, "job_count"));
+  const Datatype string_type = utf8_string_type(h5);
+  std::vector<std::int32_t> status;
+  std::vector<std::int64_t> steps;
+  std::vector<char*> messages;
+  std::vector<std::vector<double>> observables(study.observables.size());
+  for (hsize_t first = 0; first < job_count; first += kChunkElements) {
+    const hsize_t n = std::min(kChunkElements, job_count - first);
+    status.resize(n);
+    steps.resize(n);
+    messages.assign(n, nullptr);
+    read_jobs(h5, root, "status", H5T_NATIVE_INT32, first, n, status.data());
+    read_jobs(h5, root, "solver_steps", H5T_NATIVE_INT64, first, n, steps.data());
+    read_jobs(h5, root, "message", string_type.get(), first, n, messages.data());
+    for (std::size_t k = 0; k < observables.size(); ++k) {
+      observables[k].resize(n);
+      read_jobs(h5, root, study.observables[k], H5T_NATIVE_DOUBLE, first, n,
+                observables[k].data());
+    }
+    for (hsize_t i = 0; i < n; ++i) {
+      if (status[i] == static_cast<std::int32_t>(JobStatus::not_run)) continue;
+      JobResult row;
+      row.index = first + i;
+      row.status = static_cast<JobStatus>(status[i]);
+      row.solver_steps = steps[i];
+      if (messages[i]) row.message = messages[i];
+      for (const auto& values : observables) row.observables.push_back(values[i]);
+      read_series(h5, root, model, row);
+      on_row(std::move(row));
+    }
+    for (char* m : messages) H5free_memory(m);
+  }
 }
 
 }  // namespace oddsweep

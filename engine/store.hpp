@@ -43,6 +43,7 @@
 #include "study.hpp"
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -69,7 +70,11 @@ struct RunProvenance {
   std::string started;   ///< ISO 8601 UTC
   std::string finished;  ///< ISO 8601 UTC
   int threads = 1;
+  int ranks = 1;          ///< MPI ranks
   std::string command_line;
+  /// How the rows came to be, when not by one plain run: resumed runs, retried jobs and the
+  /// integrator settings they used, merged shards.
+  std::string history;
 };
 
 class ResultWriter {
@@ -98,6 +103,9 @@ class ResultWriter {
   void write_threshold(const ThresholdResult& threshold);
   /// The /provenance group (replaced when written again).
   void write_provenance(const RunProvenance& provenance);
+  /// Marks the file as shard `index` of `count` (root attributes shard_index, shard_count):
+  /// `oddsweep merge` checks them. Complete files have no such attributes.
+  void write_shard(std::uint32_t index, std::uint32_t count);
   /// Closes, fsyncs and renames the partial file to `path`.
   void commit();
 
@@ -105,6 +113,26 @@ class ResultWriter {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// What identifies a results file or a shard of one.
+struct ResultsHeader {
+  std::string study;
+  std::string study_sha256;
+  std::string study_text;
+  std::uint64_t job_count = 0;
+  std::uint32_t shard_index = 0;  ///< 0 of 1 for a complete (unsharded) file
+  std::uint32_t shard_count = 1;
+};
+/// Throws StoreError for a missing, non-HDF5 or non-oddsweep file.
+ResultsHeader read_results_header(const std::string& path);
+
+/// Calls `on_row` for every job of the file that was run (status not not_run), in index
+/// order, as the JobResult that produced it: the unit `oddsweep merge` and `--retry-failed`
+/// move around. Recorded series come back in the model's concatenated layout; columns of
+/// series the study did not record are NaN (the writer drops them again). Reads one chunk of
+/// jobs at a time. `study` must be the file's own study (check the SHA-256 first).
+void read_results(const std::string& path, const Study& study, const ModelInfo& model,
+                  const std::function<void(JobResult&&)>& on_row);
 
 /// Human-readable summary of a results file for `oddsweep info`: study, model, axes,
 /// observables, status counts, threshold. Throws StoreError.

@@ -1,0 +1,54 @@
+// What `oddsweep run`, `merge` and `status` do, behind the command line: the orchestration of
+// study -> plan -> (journal <- scheduler) -> results file, with locks, signals, resume,
+// retries, shards and MPI ranks. cli.cpp only parses arguments and maps errors to exit codes.
+#pragma once
+
+#include "distribute.hpp"
+#include "registry.hpp"
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace oddsweep {
+
+struct RunOptions {
+  std::string study_path;
+  std::string output;            ///< default: the study's `output`
+  int threads = 0;               ///< 0: SLURM_CPUS_PER_TASK, OMP_NUM_THREADS or all cores
+  std::string shard;             ///< "i/n", 0-based i; default: a Slurm array task's share
+  bool dry_run = false;
+  bool resume = false;           ///< continue from the journal of an interrupted run
+  bool retry_failed = false;     ///< rerun only the failed jobs of a finished run
+  bool progress = false;
+  bool quiet = false;
+  double grace_seconds = 5.0;    ///< after SIGTERM/SIGINT, before running jobs are abandoned
+  std::string command_line;      ///< recorded in the provenance
+  // Integrator settings that replace the study's for --retry-failed (recorded in provenance).
+  std::optional<double> rtol, atol;
+  std::optional<long> max_steps;
+};
+
+/// Runs a study; returns the exit code of cli.hpp (0, 1 some jobs failed, 5 interrupted).
+/// Throws oddsweep errors for the CLI to report.
+int run_study(const RunOptions& options, const ModelRegistry& registry, const MpiSession& mpi);
+
+/// Builds one results file from the shard files of a sharded run: identical to a
+/// single-process run (h5diff --exclude-path /provenance). Refuses shards of different studies
+/// or shard counts and reports missing or duplicated shards and jobs by index.
+int merge_shards(const std::vector<std::string>& shards, const std::string& output,
+                 const ModelRegistry& registry, int threads, bool quiet,
+                 const std::string& command_line);
+
+/// `oddsweep status OUT`: a running or interrupted run from its journal and lock, a finished
+/// one from its results file.
+int print_status(const std::string& output);
+
+/// The expanded plan as `--dry-run` prints it.
+void print_plan(const Study& study, const ModelInfo& model, const Plan& plan,
+                const std::string& output);
+
+/// Numbers in messages: up to 10 significant digits, no trailing zeros.
+std::string format_value(double v);
+
+}  // namespace oddsweep

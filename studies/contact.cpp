@@ -1,0 +1,258 @@
+// Vertex-obstacle contacts (equations in contact.hpp).
+//
+// Derivatives. With J the rotation by +90 degrees (J a = z x a) and P = I - n n^T:
+//   wall:           ds/dr = n^T, dn = 0
+//   rounded point of radius R at body point p (disc: p = 0; polygon corner: R = 0),
+//   C = X + R(phi) p, d = r - C, L = |d|:
+//                   ds/dz = n^T [I, -I, -J (C - X)],   dn/dz = (P / L) [I, -I, -J (C - X)]
+//   polygon edge (body normal n_k, offset h_k = n_k . p_k), n = R(phi) n_k,
+//   s = n.(r - X) - h_k - r_v:
+//                   ds/dz = [n^T, -n^T, (J n).(r - X)],  dn/dz = [0, 0, J n]
+// The response differentiates F = F_n n - F_t t through delta, delta', t = J n and
+// v_t = t.v_rel by the chain rule; every factor is a fixed-size Eigen product.
+#include "contact.hpp"
+
+#include "error.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace oddsweep::studies {
+
+namespace {
+
+using Vec2 = Eigen::Vector2d;
+using Mat2 = Eigen::Matrix2d;
+using Row5 = Eigen::Matrix<double, 1, kContactCoordinates>;
+using Row10 = Eigen::Matrix<double, 1, 2 * kContactCoordinates>;
+using Mat2x10 = Eigen::Matrix<double, 2, 2 * kContactCoordinates>;
+
+Mat2 quarter_turn() {
+  Mat2 j;
+  j << 0.0, -1.0, 1.0, 0.0;
+  return j;
+}
+
+Mat2 rotation(double phi) {
+  Mat2 r;
+  r << std::cos(phi), -std::sin(phi), std::sin(phi), std::cos(phi);
+  return r;
+}
+
+/// Disc of radius `rounding` centred at the body point `offset` (body frame).
+ContactGeometry rounded_point(const Vec2& r, double vertex_radius, const Vec2& X, double phi,
+                              const Vec2& offset, double rounding) {
+  const Vec2 lever = rotation(phi) * offset;  // C - X
+  const Vec2 d = r - X - lever;
+  const double length = d.norm();
+  ContactGeometry g;
+  g.gap = length - rounding - vertex_radius;
+  g.normal = d / length;
+  Eigen::Matrix<double, 2, kContactCoordinates> dd;  // d d / d z
+  dd << Mat2::Identity(), -Mat2::Identity(), -(quarter_turn() * lever);
+  g.dgap = g.normal.transpose() * dd;
+  g.dnormal = (Mat2::Identity() - g.normal * g.normal.transpose()) / length * dd;
+  return g;
+}
+
+ContactGeometry polygon_edge(const Vec2& r, double vertex_radius, const Vec2& X, double phi,
+                             const Vec2& body_normal, double offset) {
+  ContactGeometry g;
+  g.normal = rotation(phi) * body_normal;
+  const Vec2 turned = quarter_turn() * g.normal;
+  g.gap = g.normal.dot(r - X) - offset - vertex_radius;
+  g.dgap << g.normal.transpose(), -g.normal.transpose(), turned.dot(r - X);
+  g.dnormal.setZero();
+  g.dnormal.col(4) = turned;
+  return g;
+}
+
+Vec2 corner(const Body& body, std::size_t k) {
+  const std::size_t n = body.corners.size() / 2;
+  return {body.corners[2 * (k % n)], body.corners[2 * (k % n) + 1]};
+}
+
+Vec2 outward_normal(const Vec2& from, const Vec2& to) {
+  const Vec2 e = to - from;
+  return Vec2(e.y(), -e.x()) / e.norm();
+}
+
+/// The smoothed onset f(delta) of the contact force and its first two derivatives.
+struct Ramp {
+  double f = 0.0, df = 0.0, ddf = 0.0;
+  Ramp(double delta, double eps) {
+    if (delta >= eps) {
+      f = delta - 0.5 * eps;
+      df = 1.0;
+    } else if (delta > 0.0) {
+      f = 0.5 * delta * delta / eps;
+      df = delta / eps;
+      ddf = 1.0 / eps;
+    }
+  }
+};
+
+}  // namespace
+
+void validate(const Environment& env) {
+  for (std::size_t w = 0; w < env.walls.size(); ++w) {
+    const Wall& wall = env.walls[w];
+    if (!(std::hypot(wall.nx, wall.ny) > 0.0) || !std::isfinite(wall.x) ||
+        !std::isfinite(wall.y)) {
+      throw ModelError("environment: wall " + std::to_string(w) +
+                       " needs a finite point and a non-zero normal");
+    }
+  }
+  for (std::size_t b = 0; b < env.bodies.size(); ++b) {
+    const Body& body = env.bodies[b];
+    const std::string name = "environment: body " + std::to_string(b);
+    if (!(body.mass > 0.0) || !(body.inertia > 0.0)) {
+      throw ModelError(name + " needs a positive mass and moment of inertia");
+    }
+    if (body.shape == BodyShape::disc && !(body.radius > 0.0)) {
+      throw ModelError(name + " is a disc of non-positive radius");
+    }
+    if (body.shape == BodyShape::polygon) {
+      const std::size_t n = body.corners.size() / 2;
+      if (body.corners.size() % 2 != 0 || n < 3) {
+        throw ModelError(name + " is a polygon with fewer than 3 corners (give x, y pairs)");
+      }
+      for (std::size_t k = 0; k < n; ++k) {
+        const Vec2 e1 = corner(body, k + 1) - corner(body, k);
+        const Vec2 e2 = corner(body, k + 2) - corner(body, k + 1);
+        if (!(e1.x() * e2.y() - e1.y() * e2.x() > 0.0)) {
+          throw ModelError(name + " is not a convex polygon listed counter-clockwise (corner " +
+                           std::to_string((k + 1) % n) + ")");
+        }
+      }
+    }
+  }
+  const ContactLaw& c = env.contact;
+  if (!(c.stiffness >= 0.0) || !(c.damping >= 0.0) || !(c.friction >= 0.0)) {
+    throw ModelError("environment: contact stiffness, damping and friction must be >= 0");
+  }
+  if (!(c.smoothing > 0.0)) {
+    throw ModelError("environment: contact smoothing length must be positive");
+  }
+  if (c.friction > 0.0 && !(c.slip_velocity > 0.0)) {
+    throw ModelError("environment: friction needs a positive slip velocity");
+  }
+}
+
+ContactGeometry wall_geometry(const Wall& wall, const Vec2& r, double vertex_radius) {
+  ContactGeometry g;
+  g.normal = Vec2(wall.nx, wall.ny).normalized();
+  g.gap = g.normal.dot(r - Vec2(wall.x, wall.y)) - vertex_radius;
+  g.dgap.setZero();
+  g.dgap.head<2>() = g.normal.transpose();
+  g.dnormal.setZero();
+  return g;
+}
+
+ContactGeometry body_geometry(const Body& body, const Vec2& r, double vertex_radius,
+                              const Vec2& X, double phi) {
+  if (body.shape == BodyShape::disc) {
+    return rounded_point(r, vertex_radius, X, phi, Vec2::Zero(), body.radius);
+  }
+  const std::size_t n = body.corners.size() / 2;
+  const Vec2 rho = rotation(-phi) * (r - X);  // vertex centre in the body frame
+  double deepest = -std::numeric_limits<double>::infinity();
+  std::size_t deepest_edge = 0;
+  double nearest = std::numeric_limits<double>::infinity();
+  std::size_t nearest_edge = 0;
+  double nearest_t = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vec2 p = corner(body, k), e = corner(body, k + 1) - p;
+    const double signed_distance = outward_normal(p, p + e).dot(rho - p);
+    if (signed_distance > deepest) {
+      deepest = signed_distance;
+      deepest_edge = k;
+    }
+    const double t = std::clamp((rho - p).dot(e) / e.squaredNorm(), 0.0, 1.0);
+    const double distance = (rho - p - t * e).norm();
+    if (distance < nearest) {
+      nearest = distance;
+      nearest_edge = k;
+      nearest_t = t;
+    }
+  }
+  std::size_t edge = nearest_edge;
+  if (deepest <= 0.0) {
+    edge = deepest_edge;  // centre inside: push out through the closest face
+  } else if (nearest_t <= 0.0 || nearest_t >= 1.0) {
+    const Vec2 tip = corner(body, nearest_t <= 0.0 ? edge : edge + 1);
+    return rounded_point(r, vertex_radius, X, phi, tip, 0.0);
+  }
+  const Vec2 p = corner(body, edge);
+  const Vec2 normal = outward_normal(p, corner(body, edge + 1));
+  return polygon_edge(r, vertex_radius, X, phi, normal, normal.dot(p));
+}
+
+void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
+                      const ContactMotion& m, bool with_jacobian, ContactResponse& out) {
+  const double delta = -geometry.gap;
+  out.touching = delta > 0.0;
+  if (!out.touching) {
+    out.force.setZero();
+    if (with_jacobian) out.jacobian.setZero();
+    return;
+  }
+  const Ramp ramp(delta, law.smoothing);
+  const Mat2 J = quarter_turn();
+  const Vec2 lever = m.r - m.X;
+  const Vec2 v_rel = m.v - m.V - m.spin * (J * lever);
+  const Vec2& n = geometry.normal;
+  const Vec2 t = J * n;
+  const double rate = -n.dot(v_rel);
+  const double slip = t.dot(v_rel);
+  const double normal_force = law.stiffness * ramp.f + law.damping * ramp.df * rate;
+  const double load = law.stiffness * ramp.f;
+  const double slide = law.friction > 0.0 ? std::tanh(slip / law.slip_velocity) : 0.0;
+  const double friction_force = law.friction * load * slide;
+  const Vec2 F = normal_force * n - friction_force * t;
+  const double torque = -(lever.x() * F.y() - lever.y() * F.x());
+  out.force << F, -F, torque;
+  if (!with_jacobian) return;
+
+  // Derivatives of the intermediate quantities with respect to (z, z').
+  Mat2x10 dv_rel = Mat2x10::Zero();
+  dv_rel.block<2, 2>(0, 0) = -m.spin * J;
+  dv_rel.block<2, 2>(0, 2) = m.spin * J;
+  dv_rel.block<2, 2>(0, 5) = Mat2::Identity();
+  dv_rel.block<2, 2>(0, 7) = -Mat2::Identity();
+  dv_rel.col(9) = -(J * lever);
+  Row10 d_delta = Row10::Zero();
+  d_delta.head<kContactCoordinates>() = -geometry.dgap;
+  Mat2x10 dn = Mat2x10::Zero();
+  dn.leftCols<kContactCoordinates>() = geometry.dnormal;
+  const Mat2x10 dt = J * dn;
+  const Row10 d_rate = -(v_rel.transpose() * dn + n.transpose() * dv_rel);
+  const Row10 d_slip = v_rel.transpose() * dt + t.transpose() * dv_rel;
+  const Row10 d_normal = (law.stiffness * ramp.df + law.damping * ramp.ddf * rate) * d_delta +
+                         law.damping * ramp.df * d_rate;
+  const Row10 d_load = law.stiffness * ramp.df * d_delta;
+  Row10 d_friction = Row10::Zero();
+  if (law.friction > 0.0) {
+    d_friction = law.friction * (slide * d_load +
+                                 load * (1.0 - slide * slide) / law.slip_velocity * d_slip);
+  }
+  const Mat2x10 dF = n * d_normal + normal_force * dn - t * d_friction - friction_force * dt;
+  Mat2x10 d_lever = Mat2x10::Zero();
+  d_lever.block<2, 2>(0, 0) = Mat2::Identity();
+  d_lever.block<2, 2>(0, 2) = -Mat2::Identity();
+  out.jacobian.topRows<2>() = dF;
+  out.jacobian.middleRows<2>(2) = -dF;
+  out.jacobian.row(4) = -(lever.x() * dF.row(1) - lever.y() * dF.row(0) +
+                          F.y() * d_lever.row(0) - F.x() * d_lever.row(1));
+}
+
+double contact_energy(const ContactLaw& law, double gap) {
+  const double delta = -gap, eps = law.smoothing;
+  if (delta <= 0.0) return 0.0;
+  if (delta < eps) return law.stiffness * delta * delta * delta / (6.0 * eps);
+  return law.stiffness * (0.5 * delta * delta - 0.5 * eps * delta + eps * eps / 6.0);
+}
+
+}  // namespace oddsweep::studies

@@ -1,0 +1,130 @@
+// The environment of a vertex lattice: rigid walls, rigid bodies (projectiles), gravity, and
+// the contact law between a vertex disc and either obstacle.
+//
+// Geometry of a contact. A vertex is a disc of radius r_v centred at r. Each obstacle gives a
+// signed gap s (distance between surfaces, negative when they overlap) and the unit normal n
+// pointing from the obstacle towards the vertex (n = d s / d r):
+//   wall (point p, inward normal n):      s = n.(r - p) - r_v
+//   disc body (centre X, radius R):       s = |r - X| - R - r_v,        n = (r - X)/|r - X|
+//   convex polygon body (corners P_k = X + R(phi) p_k): s = signed distance from r to the
+//       polygon minus r_v; the nearest feature is an edge (n = R(phi) n_k, the edge normal)
+//       or a corner (n = (r - P_k)/|r - P_k|). For a centre r inside the polygon the edge of
+//       largest signed distance is used. The gap is C1 in r outside the polygon.
+//
+// Contact law (penetration delta = -s, penetration rate delta' = -n.v_rel):
+//   F_n = k_c f(delta) + c_c f'(delta) delta'          normal force, along +n on the vertex
+//   f(delta) = 0 (delta <= 0), delta^2/(2 eps) (0 < delta < eps), delta - eps/2 (delta >= eps)
+// a linear spring and dashpot whose onset is smoothed over the length eps, so the force is
+// C1 in the position and continuous in the velocity at first touch (no force jump for a vertex
+// arriving at speed), and the Jacobian is defined everywhere (its dashpot part jumps where
+// f'' does). For eps much smaller than the penetration, the restitution is that of the linear
+// spring-dashpot, e = exp(-pi zeta / sqrt(1 - zeta^2)), zeta = c_c / (2 sqrt(k_c m)); like
+// it, the dashpot may pull briefly at the end of a contact.
+//   F_t = -mu k_c f(delta) tanh(v_t / v_s)              regularised Coulomb friction
+// along the tangent t = z x n, with v_t = t.v_rel the slip velocity. The friction load is the
+// elastic part k_c f(delta) >= 0 of the normal force, so the bound mu N never changes sign
+// (the dashpot part would make it negative while a contact opens). Friction always
+// dissipates: F_t v_t <= 0.
+//
+// Relative velocity and the reaction on a body. The reaction -F on a body acts along a line
+// through the vertex centre r, so the torque about the body's centre of mass X is
+// -(r - X) x F, and v_rel = v - V - Omega z x (r - X) is the velocity of r relative to the
+// body point under it. With these two choices the contact conserves the total linear and
+// angular momentum of lattice + body exactly, its elastic part is the gradient of the energy
+// k_c U(delta) (U' = f), and its power is -c_c f' delta'^2 + F_t v_t <= 0. Vertices carry no
+// spin of their own (point vertices on hinges).
+//
+// Walls are fixed in space, so wall forces are external: they change the lattice momentum.
+// Bodies do not touch walls or each other.
+#pragma once
+
+#include <Eigen/Dense>
+
+#include <vector>
+
+namespace oddsweep::studies {
+
+/// A half-plane obstacle: vertices stay on the side the normal points to.
+struct Wall {
+  double x = 0.0, y = 0.0;    ///< a point of the wall surface, m
+  double nx = 0.0, ny = 1.0;  ///< normal into the free side (normalised by the model)
+};
+
+enum class BodyShape { disc, polygon };
+
+/// A rigid projectile moving in the plane: 3 degrees of freedom (X, Y, phi).
+struct Body {
+  BodyShape shape = BodyShape::disc;
+  double radius = 0.0;          ///< disc radius, m
+  /// Polygon corners in the body frame relative to the centre of mass, counter-clockwise,
+  /// convex: x0, y0, x1, y1, ... (m).
+  std::vector<double> corners;
+  double mass = 0.0;            ///< kg
+  double inertia = 0.0;         ///< moment of inertia about the centre of mass, kg m^2
+  double x = 0.0, y = 0.0;      ///< initial centre of mass, m
+  double angle = 0.0;           ///< initial orientation phi, rad
+  double vx = 0.0, vy = 0.0;    ///< initial velocity, m/s
+  double spin = 0.0;            ///< initial angular velocity Omega, rad/s
+};
+
+/// Parameters of the vertex-obstacle contact law (file comment).
+struct ContactLaw {
+  double stiffness = 0.0;      ///< k_c, N/m
+  double damping = 0.0;        ///< c_c, N s/m
+  double smoothing = 1e-4;     ///< eps, m: length over which the contact force switches on
+  double friction = 0.0;       ///< mu, 1
+  double slip_velocity = 1e-3; ///< v_s, m/s: slip speed at which friction reaches tanh(1) mu N
+};
+
+struct Environment {
+  std::vector<Wall> walls;
+  std::vector<Body> bodies;
+  ContactLaw contact;
+  double gravity_x = 0.0, gravity_y = 0.0;  ///< uniform acceleration of gravity, m/s^2
+};
+
+/// Throws ModelError for an unusable environment (zero wall normal, non-positive body mass or
+/// inertia, a disc of non-positive radius, a polygon that is not convex and counter-clockwise,
+/// negative contact parameters, eps <= 0, friction without a positive slip velocity).
+void validate(const Environment& environment);
+
+/// Local position coordinates of a contact: z = (r_x, r_y, X, Y, phi) (vertex, then body; a
+/// wall contact uses only r). Velocities are ordered the same way.
+inline constexpr int kContactCoordinates = 5;
+
+/// Gap, normal and their derivatives with respect to z.
+struct ContactGeometry {
+  double gap = 0.0;
+  Eigen::Vector2d normal = Eigen::Vector2d::Zero();
+  Eigen::Matrix<double, 1, kContactCoordinates> dgap;
+  Eigen::Matrix<double, 2, kContactCoordinates> dnormal;
+};
+
+ContactGeometry wall_geometry(const Wall& wall, const Eigen::Vector2d& r, double vertex_radius);
+/// Body at centre X and orientation phi.
+ContactGeometry body_geometry(const Body& body, const Eigen::Vector2d& r, double vertex_radius,
+                              const Eigen::Vector2d& X, double phi);
+
+/// The velocities of a contact's coordinates (a wall has X = V = 0, Omega = 0).
+struct ContactMotion {
+  Eigen::Vector2d r, v;         ///< vertex centre and velocity
+  Eigen::Vector2d X, V;         ///< body centre of mass and velocity
+  double spin = 0.0;            ///< body angular velocity Omega
+};
+
+/// Generalised forces on z (vertex F_x, F_y; body F_X, F_Y, torque) and their derivatives:
+/// columns 0..4 with respect to z, 5..9 with respect to its velocities.
+struct ContactResponse {
+  bool touching = false;
+  Eigen::Matrix<double, kContactCoordinates, 1> force;
+  Eigen::Matrix<double, kContactCoordinates, 2 * kContactCoordinates> jacobian;
+};
+
+/// Evaluates the contact law; the Jacobian only when `with_jacobian`.
+void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
+                      const ContactMotion& motion, bool with_jacobian, ContactResponse& out);
+
+/// Elastic energy k_c U(-gap) stored in one contact, J.
+double contact_energy(const ContactLaw& law, double gap);
+
+}  // namespace oddsweep::studies
