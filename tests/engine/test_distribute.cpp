@@ -1,0 +1,160 @@
+// One study, many ways of running it, one answer: threads 1 and 2, shards 1, 2 and 4 merged,
+// MPI ranks 1 and 2, and a Slurm job array (its scripts executed with the array variables
+// Slurm would set) all give results files identical under
+// `h5diff --exclude-path /provenance`. Merging refuses a shard of another study, a missing
+// shard and a shard given twice.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kBinary = ODDSWEEP_BINARY;
+const std::string kSource = ODDSWEEP_SOURCE_DIR;
+const std::string kStudy = kSource + "/tests/data/studies/block_small.yaml";
+
+int shell(const std::string& command) {
+  const int status = std::system(command.c_str());
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return WEXITSTATUS(status);
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+class Distribute : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / "oddsweep_distribute";
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    reference_ = path("threads1.h5");
+    ASSERT_EQ(run("-o " + reference_ + " --threads 1"), 0);
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  static std::string path(const std::string& name) { return (dir_ / name).string(); }
+  static int run(const std::string& args, const std::string& study = kStudy) {
+    return shell(kBinary + " run " + study + " --quiet " + args);
+  }
+  static bool identical_to_reference(const std::string& file) {
+    return shell("h5diff --exclude-path /provenance " + file + " " + reference_ +
+                 " >/dev/null 2>&1") == 0;
+  }
+  /// Runs `count` shards and merges them into `merged`.
+  static void run_shards(int count, const std::string& merged) {
+    std::string shards;
+    for (int i = 0; i < count; ++i) {
+      const std::string shard = path("shard" + std::to_string(i) + "of" + std::to_string(count) + ".h5");
+      ASSERT_EQ(run("-o " + shard + " --threads 1 --shard " + std::to_string(i) + "/" +
+                    std::to_string(count)),
+                0);
+      shards += " " + shard;
+    }
+    ASSERT_EQ(shell(kBinary + " merge" + shards + " -o " + merged + " --quiet"), 0);
+  }
+
+  static fs::path dir_;
+  static std::string reference_;
+};
+fs::path Distribute::dir_;
+std::string Distribute::reference_;
+
+TEST_F(Distribute, TwoThreadsGiveTheOneThreadFile) {
+  ASSERT_EQ(run("-o " + path("threads2.h5") + " --threads 2"), 0);
+  EXPECT_TRUE(identical_to_reference(path("threads2.h5")));
+}
+
+TEST_F(Distribute, OneShardMergedIsTheSameFile) {
+  run_shards(1, path("merged1.h5"));
+  EXPECT_TRUE(identical_to_reference(path("merged1.h5")));
+}
+
+TEST_F(Distribute, TwoShardsMergedAreTheSameFile) {
+  run_shards(2, path("merged2.h5"));
+  EXPECT_TRUE(identical_to_reference(path("merged2.h5")));
+}
+
+TEST_F(Distribute, FourShardsMergedAreTheSameFile) {
+  run_shards(4, path("merged4.h5"));
+  EXPECT_TRUE(identical_to_reference(path("merged4.h5")));
+}
+
+TEST_F(Distribute, MpiOneAndTwoRanksGiveTheSameFile) {
+  if (shell("command -v mpirun >/dev/null") != 0) GTEST_FAIL() << "mpirun not installed (scripts/setup installs openmpi-bin)";
+  const std::string mpirun = "mpirun --oversubscribe --allow-run-as-root -n ";
+  for (int ranks : {1, 2}) {
+    const std::string out = path("mpi" + std::to_string(ranks) + ".h5");
+    ASSERT_EQ(shell(mpirun + std::to_string(ranks) + " " + kBinary + " run " + kStudy +
+                    " --quiet --threads 1 -o " + out),
+              0);
+    EXPECT_TRUE(identical_to_reference(out)) << ranks << " ranks";
+  }
+}
+
+TEST_F(Distribute, MergeRefusesAShardOfAnotherStudy) {
+  const std::string other_study = path("other.yaml");
+  std::ofstream(other_study) << slurp(kStudy) << "# another study: other text, other SHA-256\n";
+  ASSERT_EQ(run("-o " + path("a0.h5") + " --shard 0/2"), 0);
+  ASSERT_EQ(run("-o " + path("b1.h5") + " --shard 1/2", other_study), 0);
+  const std::string log = path("merge_other.log");
+  EXPECT_EQ(shell(kBinary + " merge " + path("a0.h5") + " " + path("b1.h5") + " -o " +
+                  path("never.h5") + " 2>" + log),
+            3);
+  EXPECT_NE(slurp(log).find("merge only the shards of one run of one study"), std::string::npos)
+      << slurp(log);
+  EXPECT_FALSE(fs::exists(path("never.h5")));
+}
+
+TEST_F(Distribute, MergeReportsAMissingShardAndAShardGivenTwice) {
+  ASSERT_EQ(run("-o " + path("c0.h5") + " --shard 0/3"), 0);
+  ASSERT_EQ(run("-o " + path("c2.h5") + " --shard 2/3"), 0);
+  const std::string log = path("merge_missing.log");
+  EXPECT_EQ(shell(kBinary + " merge " + path("c0.h5") + " " + path("c2.h5") + " -o " +
+                  path("never.h5") + " 2>" + log),
+            3);
+  EXPECT_NE(slurp(log).find("missing shard(s) 1 of 3"), std::string::npos) << slurp(log);
+  EXPECT_EQ(shell(kBinary + " merge " + path("c0.h5") + " " + path("c0.h5") + " -o " +
+                  path("never.h5") + " 2>" + log),
+            3);
+  EXPECT_NE(slurp(log).find("shard 0 given twice"), std::string::npos) << slurp(log);
+  EXPECT_FALSE(fs::exists(path("never.h5")));
+}
+
+// The scripts `oddsweep slurm` writes, executed as Slurm would run them: each array task with
+// its SLURM_ARRAY_* variables, then the merge job.
+TEST_F(Distribute, SlurmArrayScriptsRunAsSlurmWouldGiveTheSameFile) {
+  const std::string scripts = path("slurm");
+  const std::string merged = path("slurm_merged.h5");
+  ASSERT_EQ(shell(kBinary + " slurm " + kStudy + " --tasks 3 --cpus-per-task 1 --time 00:10:00 " +
+                  "--throttle 2 --partition short -o " + merged + " --dir " + scripts +
+                  " >/dev/null"),
+            0);
+  const std::string array = scripts + "/block_small.array.sbatch";
+  const std::string text = slurp(array);
+  EXPECT_NE(text.find("#SBATCH --array=0-2%2"), std::string::npos) << text;
+  EXPECT_NE(text.find("#SBATCH --job-name=oddsweep-block_small"), std::string::npos);
+  EXPECT_NE(text.find("#SBATCH --partition=short"), std::string::npos);
+  EXPECT_NE(text.find("#SBATCH --output=" + scripts + "/logs/"), std::string::npos);
+  EXPECT_NE(slurp(scripts + "/block_small.submit.sh").find("--dependency=afterok:"),
+            std::string::npos);
+  // Slurm numbers this array's tasks from 7 (SLURM_ARRAY_TASK_MIN), as a resubmitted range may
+  for (int task = 7; task < 10; ++task) {
+    ASSERT_EQ(shell("SLURM_ARRAY_TASK_ID=" + std::to_string(task) +
+                    " SLURM_ARRAY_TASK_MIN=7 SLURM_ARRAY_TASK_COUNT=3 SLURM_CPUS_PER_TASK=1 "
+                    "bash " + array),
+              0);
+  }
+  ASSERT_EQ(shell("bash " + scripts + "/block_small.merge.sbatch 2>/dev/null"), 0);
+  EXPECT_TRUE(identical_to_reference(merged));
+}
+
+}  // namespace
