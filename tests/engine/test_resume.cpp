@@ -3,7 +3,8 @@
 // being written, just before and just after its rename) and resumed gives a results file
 // identical to an uninterrupted run (`h5diff --exclude-path /provenance`), recomputing only
 // the jobs that were not in the journal; SIGTERM ends a run within 10 s with the documented
-// resumable exit code; a changed study is refused on resume; a second writer is refused.
+// resumable exit code; a changed study is refused on resume; a second writer is refused;
+// --retry-failed reruns exactly the failed jobs, with the settings given on the command line.
 #include "journal.hpp"
 
 #include <gtest/gtest.h>
@@ -145,6 +146,42 @@ TEST_F(Resume, FreshRunOverAnInterruptedOneIsRefusedWithTheWayOut) {
   const std::string message((std::istreambuf_iterator<char>(in)), {});
   EXPECT_NE(message.find("continue it with --resume"), std::string::npos) << message;
   EXPECT_EQ(journal_rows(out + ".journal"), 5u);
+}
+
+
+TEST_F(Resume, RetryFailedRerunsOnlyTheFailedJobsWithTheNewSettings) {
+  // a step budget too small for half of the jobs
+  const std::string study = (dir_ / "tight.yaml").string();
+  {
+    std::ifstream in(kStudy);
+    std::string text((std::istreambuf_iterator<char>(in)), {});
+    text.replace(text.find("t_end: 20.0"), 11, "t_end: 20.0\n  max_steps: 3000");
+    std::ofstream(study) << text;
+  }
+  const std::string out = (dir_ / "retry.h5").string();
+  const std::string log = (dir_ / "retry.log").string();
+  ASSERT_EQ(shell(kBinary + " run " + study + " -o " + out + " --quiet"), 1);  // some failed
+  ASSERT_EQ(shell(kBinary + " run " + study + " -o " + out +
+                  " --retry-failed --max-steps 1000000 2>" + log),
+            0);
+  std::ifstream in(log);
+  const std::string message((std::istreambuf_iterator<char>(in)), {});
+  // the ok jobs carried over; only the failed ones ran, and all of them are ok now
+  const auto at = message.find(" jobs in ");
+  ASSERT_NE(at, std::string::npos) << message;
+  const auto rerun = std::stoull(message.substr(message.rfind(' ', at - 1) + 1));
+  const auto done_at = message.find(" already done");
+  const auto carried = std::stoull(message.substr(message.rfind('(', done_at) + 1));
+  EXPECT_EQ(rerun + carried, kJobs);
+  EXPECT_GT(rerun, 0u);
+  EXPECT_GT(carried, 0u);
+  // every observable now equals the uninterrupted run with an ample budget
+  EXPECT_EQ(shell("for d in amplitude frequency regime status; do h5diff " + out + " " +
+                  reference_ + " /$d /$d >/dev/null || exit 1; done"),
+            0);
+  EXPECT_EQ(shell("h5dump -a /provenance/history " + out +
+                  " | grep -q 'retried the failed jobs, max_steps 1000000'"),
+            0);
 }
 
 }  // namespace
