@@ -5,6 +5,7 @@
 // shard and a shard given twice.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -33,7 +34,8 @@ std::string slurp(const std::string& path) {
 class Distribute : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / "oddsweep_distribute";
+    // one folder per process: ctest runs the tests of this file in parallel processes
+    dir_ = fs::temp_directory_path() / ("oddsweep_distribute_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     reference_ = path("threads1.h5");

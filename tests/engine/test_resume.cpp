@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
@@ -42,7 +43,8 @@ std::uint64_t journal_rows(const std::string& journal) {
 class Resume : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / "oddsweep_resume";
+    // one folder per process: ctest runs the tests of this file in parallel processes
+    dir_ = fs::temp_directory_path() / ("oddsweep_resume_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     reference_ = (dir_ / "reference.h5").string();

@@ -135,7 +135,14 @@ std::vector<std::vector<JobResult>> shuffled_batches(std::uint64_t total, unsign
 }
 
 RunProvenance provenance(const std::string& host) {
-  return {host, "tester", "2024-01-01T00:00:00Z", "2024-01-01T00:01:00Z", 4, "oddsweep run x"};
+  RunProvenance p;
+  p.host = host;
+  p.user = "tester";
+  p.started = "2024-01-01T00:00:00Z";
+  p.finished = "2024-01-01T00:01:00Z";
+  p.threads = 4;
+  p.command_line = "oddsweep run x";
+  return p;
 }
 
 /// Writes `study` to `path` through fill(writer, plan), commits, and returns the path.
