@@ -56,7 +56,7 @@ class JournalWriter {
   /// checks that its header matches `header` (StoreError saying what differs) and truncates a
   /// torn last record.
   JournalWriter(const std::string& path, const JournalHeader& header, bool resume,
-                std::uint32_t sync_every = 64,
+                std::uint32_t sync_every = 4096,
                 std::chrono::milliseconds sync_interval = std::chrono::seconds(2));
   ~JournalWriter();  ///< syncs what is buffered
   JournalWriter(const JournalWriter&) = delete;
