@@ -128,6 +128,11 @@ foreach(src IN LISTS TEST_SOURCES)
                         OpenMP::OpenMP_CXX PkgConfig::HDF5)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
+# A real Slurm on localhost (skipped, exit 77, unless `scripts/setup --slurm` installed it).
+add_test(NAME slurm_array
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/cluster/slurm_array.sh $<TARGET_FILE:oddsweep>
+                 ${PROJECT_SOURCE_DIR}/tests/data/studies/block_small.yaml)
+set_tests_properties(slurm_array PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE TIMEOUT 300)
 
 # ---- benchmarks (scripts/bench; bench/README.md says what each one measures) --------------
 option(ODDSWEEP_BENCH "Build the benchmark executables of bench/" ON)
