@@ -201,6 +201,9 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   } catch (const StoreError& e) {
     std::cerr << "oddsweep: " << e.what() << "\n";
     return exit_io;
+  } catch (const SearchError& e) {
+    std::cerr << "oddsweep: " << e.what() << "\n";
+    return exit_search_failed;
   } catch (const std::exception& e) {
     std::cerr << "oddsweep: internal error: " << e.what() << "\n";
     return exit_internal;

@@ -4,6 +4,8 @@
 //   0  every job ok            1  some jobs failed (file written, status per job)
 //   2  invalid study or usage  3  I/O failure (results file cannot be written or read)
 //   4  internal error         5  interrupted (SIGTERM/SIGINT): resume with --resume
+//   6  a search failed: a calibration with apply: true that did not converge or ends on a
+//      bound (no job was run), a run inside a calibration failed, or no threshold was found
 #pragma once
 
 #include "registry.hpp"
@@ -17,6 +19,7 @@ enum ExitCode : int {
   exit_io = 3,
   exit_internal = 4,
   exit_resumable = 5,
+  exit_search_failed = 6,
 };
 
 int run_cli(int argc, char** argv, const ModelRegistry& registry);

@@ -11,7 +11,7 @@
 // ParameterResolver: a job's model parameters, in the order of the model's table, are built in
 // a fixed sequence of layers, each overriding the one before:
 //
-//     model defaults -> `parameters` (fixed) -> axis values -> override -> derived, in order
+//     model defaults -> `parameters` (fixed) -> axis values -> overrides -> derived, in order
 //
 // Every symbol (model parameters first, then constants and pseudo axes) has a slot in one
 // array; the muparser expressions of the derived parameters are bound to those slots once, in
@@ -186,6 +186,13 @@ ParameterResolver::~ParameterResolver() = default;
 std::vector<double> ParameterResolver::resolve(std::span<const double> axis_values,
                                                const std::string& override_name,
                                                double override_value) {
+  const std::pair<std::string, double> single{override_name, override_value};
+  return resolve(axis_values, std::span(&single, override_name.empty() ? 0 : 1));
+}
+
+std::vector<double> ParameterResolver::resolve(
+    std::span<const double> axis_values,
+    std::span<const std::pair<std::string, double>> overrides) {
   Impl& r = *impl_;
   if (axis_values.size() != r.axis_slots.size()) {
     throw ModelError("resolve: got " + std::to_string(axis_values.size()) +
@@ -194,7 +201,7 @@ std::vector<double> ParameterResolver::resolve(std::span<const double> axis_valu
   }
   std::copy(r.initial.begin(), r.initial.end(), r.symbols.begin());
   for (std::size_t k = 0; k < axis_values.size(); ++k) r.symbols[r.axis_slots[k]] = axis_values[k];
-  if (!override_name.empty()) r.symbols[r.override_slot(override_name)] = override_value;
+  for (const auto& [name, value] : overrides) r.symbols[r.override_slot(name)] = value;
   for (Impl::Formula& f : r.formulas) r.symbols[f.slot] = f.parser->Eval();
 
   const std::size_t count = r.model->parameters.size();

@@ -13,6 +13,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace oddsweep {
@@ -61,6 +62,10 @@ class ParameterResolver {
   std::vector<double> resolve(std::span<const double> axis_values,
                               const std::string& override_name = {},
                               double override_value = 0.0);
+  /// The same with any number of overrides (name, value), applied in order (used by
+  /// calibrations: the fitted symbols and a target's conditions).
+  std::vector<double> resolve(std::span<const double> axis_values,
+                              std::span<const std::pair<std::string, double>> overrides);
 
  private:
   struct Impl;

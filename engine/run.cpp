@@ -1,5 +1,6 @@
 #include "run.hpp"
 
+#include "calibrate.hpp"
 #include "cli.hpp"
 #include "error.hpp"
 #include "integrate.hpp"
@@ -163,6 +164,16 @@ void print_plan(const Study& study, const ModelInfo& model, const Plan& plan,
     std::cout << "  threshold on " << study.threshold->parameter << " in ["
               << study.threshold->lower << ", " << study.threshold->upper << "]\n";
   }
+  if (const auto& fit = study.calibration) {
+    std::cout << "  calibrate";
+    for (const auto& p : fit->parameters) {
+      std::cout << " " << p.name << " in [" << format_value(p.lower) << ", "
+                << format_value(p.upper) << "]";
+    }
+    std::cout << " to " << fit->targets.size() << " target(s) (" << fit->algorithm
+              << (fit->apply ? "; the sweep runs at the fit" : "") << "): before the sweep, not "
+              << "in a dry run\n";
+  }
   std::cout << "  output " << output << "\n";
   ParameterResolver resolver(study, model);
   const std::uint64_t shown = std::min<std::uint64_t>(plan.job_count(), 5);
@@ -211,11 +222,12 @@ struct FileWritten {
 
 /// Builds the results file from `rows` (a later row of a job replaces an earlier one, as a
 /// retried job's does), adds the threshold when the study asks for one and this file is not
-/// a shard, the provenance, and renames it into place.
+/// a shard, the calibration likewise, the provenance, and renames it into place.
 FileWritten write_results_file(const std::string& output, const Study& study,
                                const ModelInfo& model, const Plan& plan, const RowSource& rows,
                                const Shard& shard, int threads, bool quiet,
-                               RunProvenance provenance) {
+                               RunProvenance provenance,
+                               const std::optional<CalibrationResult>& calibration) {
   ResultWriter writer(output, study, model, plan);
   if (shard.count > 1) writer.write_shard(shard.index, shard.count);
   FileWritten written;
@@ -262,6 +274,7 @@ FileWritten write_results_file(const std::string& output, const Study& study,
       std::fprintf(stderr, "oddsweep: threshold search %.3f s\n", secs);
     }
   }
+  if (calibration && shard.count == 1) writer.write_calibration(*calibration);
   provenance.finished = utc_now();
   writer.write_provenance(provenance);
   fault_point("before_rename");
@@ -269,6 +282,36 @@ FileWritten write_results_file(const std::string& output, const Study& study,
   fault_point("after_rename");
   if (!quiet) std::fprintf(stderr, "oddsweep: wrote %s\n", output.c_str());
   return written;
+}
+
+/// The study's calibration, where it is needed: always with apply: true (the sweep needs the
+/// fit; every rank and shard fits for itself, and since the fit is deterministic they agree),
+/// else only where the results file gets its /calibration group (`record`). With apply the
+/// fit becomes the study's values before any job runs (SearchError when it did not converge
+/// or ends on a bound); without, such a fit is a warning and the file says so.
+std::optional<CalibrationResult> calibrate_study(Study& study, const ModelInfo& model,
+                                                 int threads, bool record, bool quiet) {
+  if (!study.calibration || !(study.calibration->apply || record)) return std::nullopt;
+  const auto t0 = std::chrono::steady_clock::now();
+  CalibrationResult result = calibrate(study, model, threads);
+  if (!quiet) {
+    std::string fitted;
+    for (const auto& p : result.parameters) {
+      char value[32];
+      std::snprintf(value, sizeof value, "%.12g", p.value);
+      fitted += (fitted.empty() ? "" : ", ") + p.name + " = " + value;
+    }
+    std::fprintf(stderr, "oddsweep: calibration %s (%s, %s, %d evaluations, loss %.3g) in %.3f s\n",
+                 fitted.c_str(), result.algorithm.c_str(), result.nlopt_result.c_str(),
+                 result.evaluations, result.loss,
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  if (study.calibration->apply) {
+    study = apply_calibration(study, result);
+  } else if (!result.usable() && !quiet) {
+    std::fprintf(stderr, "oddsweep: warning: calibration: %s\n", result.message.c_str());
+  }
+  return result;
 }
 
 /// The study with the integrator settings given on the command line for --retry-failed.
@@ -292,9 +335,9 @@ Study with_retry_settings(Study study, const RunOptions& o, std::string& history
 }  // namespace
 
 int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSession& mpi) {
-  const Study study = parse_study(o.study_path, registry);
+  Study study = parse_study(o.study_path, registry);
   const ModelInfo& model = registry.find(study.model);
-  const Plan plan(study, model);
+  const Plan plan(study, model);  // a calibration changes parameters, never the axes
   const Shard shard = choose_shard(o.shard);
   const std::string output = o.output.empty() ? study.output : o.output;
   if ((o.rtol || o.atol || o.max_steps) && !o.retry_failed) {
@@ -315,6 +358,8 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     return exit_ok;
   }
   const int threads = o.threads > 0 ? o.threads : default_threads();
+  const std::optional<CalibrationResult> calibration = calibrate_study(
+      study, model, threads, shard.count == 1 && mpi.rank() == 0, o.quiet || mpi.rank() > 0);
   std::string history;
   const Study run = o.retry_failed ? with_retry_settings(study, o, history) : study;
   if (mpi.rank() > 0) {  // a worker: compute what rank 0 hands out, write nothing
@@ -425,7 +470,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   const FileWritten written = write_results_file(
       output, study, model, plan,
       [&](const std::function<void(JobResult&&)>& consume) { read_journal(journal_path, consume); },
-      shard, threads, o.quiet, provenance);
+      shard, threads, o.quiet, provenance, calibration);
   std::filesystem::remove(journal_path);
   return written.failed == 0 ? exit_ok : exit_jobs_failed;
 }
@@ -466,9 +511,12 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
                      std::to_string(first.shard_count) + " (run them with --shard i/" +
                      std::to_string(first.shard_count) + ")");
   }
-  const Study study = parse_study_text(first.study_text, shards.front(), registry);
+  Study study = parse_study_text(first.study_text, shards.front(), registry);
   const ModelInfo& model = registry.find(study.model);
   const Plan plan(study, model);
+  // Located again, as the threshold is: shard files hold no /calibration group.
+  const std::optional<CalibrationResult> calibration =
+      calibrate_study(study, model, threads, true, quiet);
 
   // Every job must come from exactly one shard; report the others by index.
   std::vector<std::uint8_t> seen(plan.job_count(), 0);
@@ -509,7 +557,8 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
     }
   };
   const FileWritten written = write_results_file(output, study, model, plan, check_and_write,
-                                                 Shard{}, threads, quiet, provenance);
+                                                 Shard{}, threads, quiet, provenance,
+                                                 calibration);
   return written.failed == 0 ? exit_ok : exit_jobs_failed;
 }
 

@@ -419,6 +419,30 @@ Dataset create_index_scale(const Hdf5Calls& h5, hid_t parent, const std::string&
   return scale;
 }
 
+/// A dataset of `values` (row-major over `dims`), with units and long_name, its dimension d
+/// attached to scales[d]: float64, int8 for flags, int32/int64 for counts, strings for text.
+template <typename T>
+void write_described(const Hdf5Calls& h5, hid_t parent, const std::string& name,
+                     hid_t string_type, std::span<const hsize_t> dims,
+                     std::span<const Dataset> scales, const std::string& units,
+                     const std::string& long_name, const std::vector<T>& values, bool compress) {
+  hid_t file_type = string_type, memory_type = string_type;
+  std::vector<const char*> texts;
+  const void* data = values.data();
+  if constexpr (std::is_same_v<T, std::string>) {
+    for (const auto& v : values) texts.push_back(v.c_str());
+    data = texts.data();
+  } else {
+    std::tie(file_type, memory_type) = hdf5_types<T>();
+  }
+  Dataset dataset = create_dataset(h5, parent, name, file_type, dims, compress);
+  describe(h5, dataset.get(), units, long_name);
+  for (std::size_t d = 0; d < scales.size(); ++d) {
+    attach(h5, dataset, scales[d], static_cast<unsigned>(d), name);
+  }
+  write_all(h5, dataset, memory_type, data, name);
+}
+
 // ---- the study's description -------------------------------------------------------------
 
 /// Units and meaning (CF units, long_name) of the model's parameters and observables.
@@ -537,6 +561,7 @@ struct ResultWriter::Impl {
   void write_run(std::span<const JobResult> results, std::span<const std::size_t> run);
   void write_series(const JobResult& result);
   void write_threshold(const ThresholdResult& threshold);
+  void write_calibration(const CalibrationResult& calibration);
   void write_provenance(const RunProvenance& provenance);
   void commit();
   /// Closes every object and the file; the close status of the file.
@@ -879,21 +904,7 @@ void ResultWriter::Impl::write_threshold(const ThresholdResult& threshold) {
     using T = std::decay_t<decltype(value_of(threshold.points.front()))>;
     std::vector<T> values;
     for (const auto& p : threshold.points) values.push_back(value_of(p));
-    hid_t file_type = string_type.get(), memory_type = string_type.get();
-    std::vector<const char*> texts;
-    const void* data = values.data();
-    if constexpr (std::is_same_v<T, std::string>) {
-      for (const auto& v : values) texts.push_back(v.c_str());
-      data = texts.data();
-    } else {
-      std::tie(file_type, memory_type) = hdf5_types<T>();
-    }
-    Dataset dataset = create_dataset(h5, g, name, file_type, dims, true);
-    describe(h5, dataset.get(), units, long_name);
-    for (std::size_t d = 0; d < scales.size(); ++d) {
-      attach(h5, dataset, scales[d], static_cast<unsigned>(d), name);
-    }
-    write_all(h5, dataset, memory_type, data, name);
+    write_described(h5, g, name, string_type.get(), dims, scales, units, long_name, values, true);
   };
   // Undefined values are NaN, as in the per-job datasets: p* and g(p*) of a point whose
   // crossing was not found, and the mode's frequency when the criterion is not the growth
@@ -926,6 +937,126 @@ void ResultWriter::Impl::write_threshold(const ThresholdResult& threshold) {
   column("message", "1", "why not found, or notes", [](const Point& p) { return p.message; });
   column("roundoff_limited", "1", "refinement stopped at the round-off level of the criterion",
          [&](const Point& p) { return flag(p.roundoff_limited); });
+}
+
+void ResultWriter::Impl::write_calibration(const CalibrationResult& c) {
+  check_open("write the calibration");
+  if (H5Lexists(file.get(), "calibration", H5P_DEFAULT) > 0) {
+    h5.reject("the calibration is written twice", "this is a bug in the caller");
+  }
+  const CalibrationSpec& spec = c.spec;
+  const Group group = create_group(h5, file.get(), "calibration");
+  const hid_t g = group.get();
+  const auto flag = [](bool b) { return static_cast<std::int8_t>(b ? 1 : 0); };
+  attribute_text(h5, g, "algorithm", c.algorithm);
+  attribute_text(h5, g, "loss",
+                 spec.loss == CalibrationLoss::least_squares ? "least_squares" : "absolute");
+  attribute_number(h5, g, "loss_at_fit", c.loss);
+  attribute_number<std::int64_t>(h5, g, "evaluations", c.evaluations);
+  attribute_text(h5, g, "nlopt_result", c.nlopt_result);
+  attribute_number(h5, g, "converged", flag(c.converged));
+  attribute_number(h5, g, "bound_active", flag(c.bound_active));
+  attribute_number(h5, g, "roundoff_limited", flag(c.roundoff_limited));
+  attribute_number(h5, g, "applied", flag(c.applied));
+  attribute_text(h5, g, "message", c.message);
+  attribute_number(h5, g, "xtol_rel", spec.xtol_rel);
+  attribute_number(h5, g, "ftol_abs", spec.ftol_abs);
+  attribute_number<std::int64_t>(h5, g, "max_evaluations", spec.max_evaluations);
+  attribute_text(h5, g, "data", spec.data);
+  attribute_text(h5, g, "data_sha256", spec.data_sha256);
+
+  // Values of several symbols or observables share a dataset: its units are theirs when they
+  // agree.
+  const auto common_units = [](const std::vector<std::string>& units, const std::string& where) {
+    const bool same = std::all_of(units.begin(), units.end(),
+                                  [&](const std::string& u) { return u == units.front(); });
+    return same ? units.front() : "see " + where;
+  };
+  // One 1-D subgroup: an index scale and the datasets along it.
+  const auto indexed = [&](const std::string& name, const std::string& dimension,
+                           std::size_t count, const std::string& meaning) {
+    Group subgroup = create_group(h5, g, name);
+    std::vector<Dataset> scale;
+    scale.push_back(create_index_scale(h5, subgroup.get(), dimension, count));
+    describe(h5, scale.back().get(), "1", meaning);
+    return std::pair(std::move(subgroup), std::move(scale));
+  };
+  const auto [parameters, parameter_scale] =
+      indexed("parameters", "parameter", c.parameters.size(), "index of the fitted symbol");
+  const std::array<hsize_t, 1> parameter_dims{c.parameters.size()};
+  std::vector<std::string> parameter_units;
+  for (const auto& p : c.parameters) parameter_units.push_back(p.units);
+  const std::string value_units = common_units(parameter_units, "units");
+  const auto along_parameter = [&](const std::string& name, const std::string& units,
+                                   const std::string& long_name, auto value_of) {
+    using T = std::decay_t<decltype(value_of(c.parameters.front()))>;
+    std::vector<T> values;
+    for (const auto& p : c.parameters) values.push_back(value_of(p));
+    write_described(h5, parameters.get(), name, string_type.get(), parameter_dims,
+                    parameter_scale, units, long_name, values, false);
+  };
+  using Fitted = CalibratedValue;
+  along_parameter("name", "1", "fitted symbol", [](const Fitted& p) { return p.name; });
+  along_parameter("units", "1", "units of the symbol", [](const Fitted& p) { return p.units; });
+  along_parameter("value", value_units, "fitted value", [](const Fitted& p) { return p.value; });
+  along_parameter("start", value_units, "start of the fit", [](const Fitted& p) { return p.start; });
+  along_parameter("lower", value_units, "lower bound of the fit",
+                  [](const Fitted& p) { return p.lower; });
+  along_parameter("upper", value_units, "upper bound of the fit",
+                  [](const Fitted& p) { return p.upper; });
+  along_parameter("at_bound", "1", "-1 on the lower bound, +1 on the upper, 0 inside",
+                  [&](const Fitted& p) { return static_cast<std::int8_t>(p.at_bound); });
+
+  const auto [targets, target_scale] =
+      indexed("targets", "target", c.targets.size(), "index of the target");
+  const std::array<hsize_t, 1> target_dims{c.targets.size()};
+  std::vector<std::string> observable_units;
+  for (const auto& t : c.targets) {
+    observable_units.push_back(symbol_description(descriptions, t.target.observable).first);
+  }
+  const std::string target_units = common_units(observable_units, "each observable's units");
+  const auto along_target = [&](hid_t parent, const std::string& name, const std::string& units,
+                                const std::string& long_name, auto value_of) {
+    using T = std::decay_t<decltype(value_of(std::size_t{0}))>;
+    std::vector<T> values;
+    for (std::size_t k = 0; k < c.targets.size(); ++k) values.push_back(value_of(k));
+    write_described(h5, parent, name, string_type.get(), target_dims, target_scale, units,
+                    long_name, values, false);
+  };
+  const auto& t = c.targets;
+  const hid_t tg = targets.get();
+  along_target(tg, "observable", "1", "observable matched",
+               [&](std::size_t k) { return t[k].target.observable; });
+  along_target(tg, "source", "1", "where the target is given (file:line[:column])",
+               [&](std::size_t k) { return t[k].target.source; });
+  along_target(tg, "value", target_units, "value wanted",
+               [&](std::size_t k) { return t[k].target.value; });
+  along_target(tg, "sigma", target_units, "scale of the residual",
+               [&](std::size_t k) { return t[k].target.sigma; });
+  along_target(tg, "fitted", target_units, "observable at the fit",
+               [&](std::size_t k) { return t[k].value; });
+  along_target(tg, "residual", "1", "(fitted - target) / sigma",
+               [&](std::size_t k) { return t[k].residual; });
+  const Group conditions = create_group(h5, tg, "conditions");
+  for (std::size_t s = 0; s < c.condition_names.size(); ++s) {
+    const std::string& symbol = c.condition_names[s];
+    const auto [units, long_name] = symbol_description(descriptions, symbol);
+    along_target(conditions.get(), symbol, units, "value in each target's run: " + long_name,
+                 [&](std::size_t k) { return c.conditions[k][s]; });
+  }
+
+  auto [history, history_scales] = indexed("history", "evaluation", c.history_loss.size(),
+                                           "index of the loss evaluation, in order");
+  const std::array<hsize_t, 1> evaluations{c.history_loss.size()};
+  write_described(h5, history.get(), "loss", string_type.get(), evaluations, history_scales,
+                  "1", "loss", c.history_loss, false);
+  history_scales.push_back(Dataset{h5.id(H5Dopen2(g, "parameters/parameter", H5P_DEFAULT),
+                                         "open calibration/parameters/parameter")});
+  const std::array<hsize_t, 2> trials{c.history_loss.size(), c.parameters.size()};
+  std::vector<double> values;
+  for (const auto& row : c.history_values) values.insert(values.end(), row.begin(), row.end());
+  write_described(h5, history.get(), "values", string_type.get(), trials, history_scales,
+                  value_units, "trial values of the fitted symbols", values, false);
 }
 
 void ResultWriter::Impl::write_provenance(const RunProvenance& provenance) {
@@ -999,6 +1130,11 @@ void ResultWriter::write(std::span<const JobResult> results) {
 void ResultWriter::write_threshold(const ThresholdResult& threshold) {
   QuietHdf5 quiet;
   impl_->write_threshold(threshold);
+}
+
+void ResultWriter::write_calibration(const CalibrationResult& calibration) {
+  QuietHdf5 quiet;
+  impl_->write_calibration(calibration);
 }
 
 void ResultWriter::write_provenance(const RunProvenance& provenance) {
@@ -1123,6 +1259,36 @@ std::string dataset_units(const Hdf5Calls& h5, hid_t parent, const std::string& 
                                                : "";
 }
 
+/// "calibration: Sigma = 0.3369 (NLOPT_XTOL_REACHED, 18 evaluations; applied)".
+void summarize_calibration(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
+  const Group group{h5.id(H5Gopen2(file, "calibration", H5P_DEFAULT), "open /calibration")};
+  const Group parameters{h5.id(H5Gopen2(group.get(), "parameters", H5P_DEFAULT),
+                               "open /calibration/parameters")};
+  std::vector<std::string> names;
+  for_each_block<char*>(h5, parameters.get(), "name", utf8_string_type(h5).get(),
+                        [&](std::span<char* const> b) {
+                          for (char* s : b) {
+                            names.emplace_back(s ? s : "");
+                            H5free_memory(s);
+                          }
+                        });
+  std::vector<double> values;
+  for_each_block<double>(h5, parameters.get(), "value", H5T_NATIVE_DOUBLE,
+                         [&](std::span<const double> b) {
+                           values.insert(values.end(), b.begin(), b.end());
+                         });
+  out << "calibration:";
+  for (std::size_t k = 0; k < names.size() && k < values.size(); ++k) {
+    out << (k ? ", " : " ") << names[k] << " = " << format_number(values[k]);
+  }
+  const hid_t g = group.get();
+  const std::string message = read_text_attribute(h5, g, "message");
+  out << " (" << read_text_attribute(h5, g, "nlopt_result") << ", "
+      << read_number_attribute<std::int64_t>(h5, g, "evaluations") << " evaluations; "
+      << (read_number_attribute<std::int8_t>(h5, g, "applied") ? "applied" : "not applied")
+      << ")" << (message.empty() ? "" : "\n             " + message) << "\n";
+}
+
 void summarize_threshold(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
   const Group group{h5.id(H5Gopen2(file, "threshold", H5P_DEFAULT), "open /threshold")};
   const hid_t g = group.get();
@@ -1245,6 +1411,7 @@ std::string summarize_results(const std::string& path) {
   out << "\n";
 
   if (H5Lexists(root, "threshold", H5P_DEFAULT) > 0) summarize_threshold(h5, root, out);
+  if (H5Lexists(root, "calibration", H5P_DEFAULT) > 0) summarize_calibration(h5, root, out);
   if (H5Lexists(root, "series", H5P_DEFAULT) > 0) {
     const Group series{h5.id(H5Gopen2(root, "series", H5P_DEFAULT), "open /series")};
     const Attribute jobs_attribute{

@@ -21,6 +21,7 @@
 //   /message              variable-length UTF-8 string per job ("" when ok)
 //   /solver_steps         int64 per job (SUNDIALS steps, 0 when not run), for cost maps
 //   /threshold            group when requested (see write_threshold)
+//   /calibration          group when the study calibrates (see write_calibration)
 //   /series               attrs jobs, series; /series/job_<index>/: `time` (s, a dimension
 //                         scale) and one dataset per recorded series, (samples) or
 //                         (samples, width) with a scale <series>_column for the columns
@@ -36,6 +37,7 @@
 // HDF5 is not thread-safe in this build: one thread makes every call of a writer.
 #pragma once
 
+#include "calibrate.hpp"
 #include "integrate.hpp"
 #include "plan.hpp"
 #include "registry.hpp"
@@ -101,6 +103,20 @@ class ResultWriter {
   /// curve axes. value and criterion are NaN where not found; frequency, period and
   /// crossing_speed NaN for the observable criterion. Throws StoreError when written twice.
   void write_threshold(const ThresholdResult& threshold);
+  /// The /calibration group. attrs algorithm, loss (least_squares or absolute), loss_at_fit,
+  /// evaluations, nlopt_result, converged, bound_active, roundoff_limited, applied (int8: the
+  /// sweep ran at the fitted values, which are then also the root attributes of those
+  /// parameters and constants), message, xtol_rel, ftol_abs, max_evaluations, data and
+  /// data_sha256 (the targets' data file). Subgroups, each with its index dimension scale:
+  ///   parameters/  (parameter): name, units, value (the fit), start, lower, upper, at_bound
+  ///                (int8: -1 lower, +1 upper, 0 inside)
+  ///   targets/     (target): observable, source (where the target was given), value (the
+  ///                value wanted), sigma, fitted (the observable at the fit), residual
+  ///                ((fitted - target) / sigma); conditions/<symbol> (target): the value each
+  ///                condition symbol took in each target's run
+  ///   history/     (evaluation): loss, values (evaluation x parameter): every evaluation
+  /// Throws StoreError when written twice.
+  void write_calibration(const CalibrationResult& calibration);
   /// The /provenance group (replaced when written again).
   void write_provenance(const RunProvenance& provenance);
   /// Marks the file as shard `index` of `count` (root attributes shard_index, shard_count):

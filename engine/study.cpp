@@ -29,6 +29,7 @@
 // typo never silently yields an empty or mirrored sweep.
 #include "study.hpp"
 
+#include "calibrate.hpp"
 #include "error.hpp"
 #include "integrate.hpp"
 #include "plan.hpp"
@@ -44,6 +45,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string_view>
@@ -59,7 +61,7 @@ constexpr std::uint64_t kMaxJobs = std::uint64_t{1} << 53;
 
 const std::vector<std::string> kTopKeys = {
     "study",   "model",      "description", "constants", "parameters", "sweep",  "combine",
-    "derived", "integrator", "observables", "record",    "threshold",  "output"};
+    "derived", "integrator", "observables", "record",    "threshold",  "calibrate", "output"};
 const std::vector<std::string> kIntegratorKeys = {"method",    "linear_solver", "rtol",
                                                   "atol",      "t_end",         "max_steps",
                                                   "sample_dt", "record_dt"};
@@ -70,10 +72,19 @@ const std::vector<std::string> kThresholdKeys = {"parameter", "bracket",     "cr
                                                  "observable", "level",      "xtol",
                                                  "scan_points", "max_evaluations"};
 const std::vector<std::string> kCriterionNames = {"growth_rate", "observable"};
+const std::vector<std::string> kCalibrateKeys = {"parameters", "targets",         "data",
+                                                 "loss",       "algorithm",       "xtol_rel",
+                                                 "ftol_abs",   "max_evaluations", "apply"};
+const std::vector<std::string> kCalibratedKeys = {"bounds", "start"};
+const std::vector<std::string> kTargetKeys = {"observable", "value", "sigma", "at"};
+const std::vector<std::string> kLossNames = {"least_squares", "absolute"};
+/// Columns of a calibration data file that are not symbols.
+const std::vector<std::string> kDataColumns = {"observable", "value", "sigma"};
 /// Names the results file gives its own datasets and dimensions (store.hpp): a constant or a
 /// pseudo axis, which becomes a dataset of that file, may not take them.
-const std::vector<std::string> kReservedNames = {"job",    "status",    "message",   "solver_steps",
-                                                 "series", "threshold", "provenance"};
+const std::vector<std::string> kReservedNames = {"job",       "status",      "message",
+                                                 "solver_steps", "series",   "threshold",
+                                                 "calibration", "provenance"};
 
 std::string format_number(double value) {
   char buffer[32];
@@ -134,6 +145,11 @@ class Located {
   const std::string& path() const { return path_; }
   const std::string& file() const { return *file_; }
   int line() const { return mark_.line + 1; }
+  std::string column() const { return std::to_string(std::max(mark_.column, 0) + 1); }
+  /// "FILE:LINE:COLUMN", where messages point.
+  std::string position() const {
+    return *file_ + ":" + std::to_string(std::max(mark_.line, 0) + 1) + ":" + column();
+  }
 
   [[noreturn]] void fail(const std::string& what) const { fail_at(path_, what); }
   /// For a key missing from this map: the map's mark, the key's path.
@@ -152,8 +168,7 @@ class Located {
  private:
   [[noreturn]] void fail_at(const std::string& path, const std::string& what) const {
     // yaml-cpp has no mark for some empty documents: point at the start of the file.
-    std::string message = *file_ + ":" + std::to_string(std::max(mark_.line, 0) + 1) + ":" +
-                          std::to_string(std::max(mark_.column, 0) + 1) + ": ";
+    std::string message = position() + ": ";
     if (!path.empty()) message += path + ": ";
     throw StudyError(message + what);
   }
@@ -213,11 +228,39 @@ class Map {
 
 // ---- scalars ------------------------------------------------------------------------------
 
-double number(const Located& at) {
+enum class NumberSyntax { ok, non_finite, out_of_range, not_a_number };
+
+/// Reads a plain number, as written in a study or a data file.
+NumberSyntax parse_number(const std::string& written, double& value) {
   // YAML's spellings of infinity and NaN; from_chars' own ("inf", "nan") are caught below.
   static const std::set<std::string> kYamlNonFinite = {
       ".inf", ".Inf", ".INF", "+.inf", "+.Inf", "+.INF", "-.inf", "-.Inf", "-.INF",
       ".nan", ".NaN", ".NAN"};
+  std::string_view digits = written;
+  if (digits.size() > 1 && digits[0] == '+' && digits[1] != '-') digits.remove_prefix(1);
+  const auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+  if (kYamlNonFinite.count(written) > 0 || (error == std::errc() && !std::isfinite(value))) {
+    return NumberSyntax::non_finite;
+  }
+  if (error == std::errc::result_out_of_range) return NumberSyntax::out_of_range;
+  if (error != std::errc() || end != digits.data() + digits.size()) {
+    return NumberSyntax::not_a_number;
+  }
+  return NumberSyntax::ok;
+}
+
+/// What is wrong with a number that did not parse (after "expected a number, got ...").
+std::string number_problem(NumberSyntax syntax, const std::string& written,
+                           const std::string& described) {
+  switch (syntax) {
+    case NumberSyntax::non_finite:
+      return written + " is not finite (every number in a study must be finite)";
+    case NumberSyntax::out_of_range: return written + " is outside the range of a double";
+    default: return "expected a number, got " + described;
+  }
+}
+
+double number(const Located& at) {
   const YAML::Node& node = at.node();
   if (!node.IsScalar()) at.fail("expected a number, got " + describe(node));
   if (node.Tag() == "!") {
@@ -227,20 +270,9 @@ double number(const Located& at) {
       node.Tag() != "tag:yaml.org,2002:int") {
     at.fail("expected a number, got a value tagged " + node.Tag());
   }
-  const std::string& written = node.Scalar();
-  std::string_view digits = written;
-  if (digits.size() > 1 && digits[0] == '+' && digits[1] != '-') digits.remove_prefix(1);
   double value = 0;
-  const auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
-  if (kYamlNonFinite.count(written) > 0 || (error == std::errc() && !std::isfinite(value))) {
-    at.fail(written + " is not finite (every number in a study must be finite)");
-  }
-  if (error == std::errc::result_out_of_range) {
-    at.fail(written + " is outside the range of a double");
-  }
-  if (error != std::errc() || end != digits.data() + digits.size()) {
-    at.fail("expected a number, got " + describe(node));
-  }
+  const NumberSyntax syntax = parse_number(node.Scalar(), value);
+  if (syntax != NumberSyntax::ok) at.fail(number_problem(syntax, node.Scalar(), describe(node)));
   return value;
 }
 
@@ -261,6 +293,18 @@ long integer(const Located& at) {
 std::string text(const Located& at) {
   if (!at.node().IsScalar()) at.fail("expected a string, got " + describe(at.node()));
   return at.node().Scalar();
+}
+
+/// YAML's true or false, unquoted (yes, on, y and their opposites are not booleans here).
+bool boolean(const Located& at) {
+  static const std::set<std::string> kTrue = {"true", "True", "TRUE"};
+  static const std::set<std::string> kFalse = {"false", "False", "FALSE"};
+  const YAML::Node& node = at.node();
+  const bool plain = node.IsScalar() && node.Tag() != "!";
+  if (!plain || (kTrue.count(node.Scalar()) == 0 && kFalse.count(node.Scalar()) == 0)) {
+    at.fail("expected true or false, got " + describe(node));
+  }
+  return kTrue.count(node.Scalar()) > 0;
 }
 
 std::size_t choice(const Located& at, const std::vector<std::string>& names) {
@@ -288,15 +332,21 @@ std::vector<double> numbers(const Located& at, std::size_t count, const std::str
   return out;
 }
 
-/// A name from `table` (the observables or the series of a model).
+/// Why `name` is not in `table` (the observables or the series of a model); empty if it is.
+std::string membership_problem(const std::string& name, const std::vector<QuantitySpec>& table,
+                               const std::string& table_name, const std::string& model) {
+  const std::vector<std::string> known = names_of(table);
+  if (contains(known, name)) return {};
+  return "'" + name + "' is not one of the " + table_name + " of model '" + model + "' (" +
+         table_name + ": " + join(known) + ")";
+}
+
+/// A name from `table`.
 std::string member_of(const Located& at, const std::vector<QuantitySpec>& table,
                       const std::string& table_name, const std::string& model) {
   const std::string name = text(at);
-  const std::vector<std::string> known = names_of(table);
-  if (!contains(known, name)) {
-    at.fail("'" + name + "' is not one of the " + table_name + " of model '" + model + "' (" +
-            table_name + ": " + join(known) + ")");
-  }
+  const std::string problem = membership_problem(name, table, table_name, model);
+  if (!problem.empty()) at.fail(problem);
   return name;
 }
 
@@ -448,6 +498,14 @@ class StudyReader {
   void read_integrator(const Map& top);
   void read_record(const Map& top);
   void read_threshold(const Map& top);
+  void read_calibrate(const Map& top);
+  CalibrationParameter read_calibrated(const Entry& entry) const;
+  CalibrationTarget read_target(const Located& at) const;
+  void read_target_data(const Located& at, CalibrationSpec& spec) const;
+  /// Why `name` cannot be a condition of a calibration target (empty when it can), and, for a
+  /// model parameter, why `value` is not allowed for it.
+  std::string condition_problem(const std::string& name) const;
+  std::string condition_value_problem(const std::string& name, double value) const;
 
   std::vector<double> axis_values(const Located& spec) const;
   void check_new_symbol(const Located& key, const std::string& name) const;
@@ -466,7 +524,7 @@ class StudyReader {
   Study study_;
   mu::Parser expression_parser_;
   // The key that declared each name, for "also ... (line L)" and the unused-name check.
-  std::map<std::string, Located> fixed_, constants_, axes_, derived_;
+  std::map<std::string, Located> fixed_, constants_, axes_, derived_, calibrated_;
   std::vector<std::string> pseudo_axes_;
   std::set<std::string> used_by_derived_;
   std::uint64_t job_count_ = 1;
@@ -514,6 +572,7 @@ Study StudyReader::read(const std::string& contents) {
   }
   read_record(top);
   read_threshold(top);
+  read_calibrate(top);
   if (const Entry* output = top.find("output")) {
     study_.output = text(output->value);
     if (study_.output.empty()) output->value.fail("empty path");
@@ -949,7 +1008,343 @@ void StudyReader::read_threshold(const Map& top) {
   study_.threshold = spec;
 }
 
+
+// ---- calibrate ----------------------------------------------------------------------------
+
+CalibrationParameter StudyReader::read_calibrated(const Entry& entry) const {
+  const std::string& name = entry.name;
+  const int index = model_->parameter_index(name);
+  if (derived_.count(name) > 0) {
+    entry.key.fail("is " + declared_as(name) + ": calibrate a symbol it is derived from");
+  }
+  if (axes_.count(name) > 0) {
+    entry.key.fail("is " + declared_as(name) +
+                   ": the sweep sets it in every job, so a fitted value could not be applied "
+                   "(set it per target with at)");
+  }
+  if (index < 0 && constants_.count(name) == 0) {
+    std::vector<std::string> calibratable;
+    for (const auto& p : model_->parameters) {
+      if (derived_.count(p.name) == 0 && axes_.count(p.name) == 0 && !p.integer) {
+        calibratable.push_back(p.name);
+      }
+    }
+    for (const auto& [constant, value] : study_.constants) calibratable.push_back(constant);
+    entry.key.fail("unknown symbol (calibratable: " + join(calibratable) + ")");
+  }
+  if (index >= 0 && model_->parameters[static_cast<std::size_t>(index)].integer) {
+    entry.key.fail("is an integer parameter: a calibration needs a continuous one");
+  }
+
+  // [lower, upper], or {bounds: [lower, upper], start: x}.
+  CalibrationParameter parameter;
+  parameter.name = name;
+  const bool bounds_only = entry.value.node().IsSequence();
+  std::optional<Map> settings;
+  if (!bounds_only) settings.emplace(entry.value, &kCalibratedKeys);
+  const Located& bounds =
+      bounds_only ? entry.value
+                  : settings->require("bounds", "[lower, upper] of the fitted value").value;
+  const std::vector<double> ends = numbers(bounds, 2, "[lower, upper]");
+  parameter.lower = ends[0];
+  parameter.upper = ends[1];
+  if (!(parameter.lower < parameter.upper)) {
+    bounds.fail("needs lower < upper, got [" + format_number(parameter.lower) + ", " +
+                format_number(parameter.upper) + "]");
+  }
+  if (index >= 0) {
+    check_parameter_values(bounds, model_->parameters[static_cast<std::size_t>(index)], ends);
+  }
+  const std::string range =
+      "[" + format_number(parameter.lower) + ", " + format_number(parameter.upper) + "]";
+  const Entry* start = bounds_only ? nullptr : settings->find("start");
+  if (start != nullptr) {
+    parameter.start = number(start->value);
+    if (parameter.start < parameter.lower || parameter.start > parameter.upper) {
+      start->value.fail(format_number(parameter.start) + " is outside the bounds " + range +
+                        " of the fit");
+    }
+  } else {
+    parameter.start = study_value(study_, *model_, name);
+    if (parameter.start < parameter.lower || parameter.start > parameter.upper) {
+      const std::string origin = fixed_.count(name) + constants_.count(name) > 0
+                                     ? declared_as(name)
+                                     : std::string("the model's default");
+      entry.key.fail("starts at its value in the study, " + format_number(parameter.start) +
+                     " (" + origin + "), which is outside the bounds " + range +
+                     ": give a start");
+    }
+  }
+  return parameter;
+}
+
+std::string StudyReader::condition_problem(const std::string& name) const {
+  if (const auto fitted = calibrated_.find(name); fitted != calibrated_.end()) {
+    return "is calibrated (line " + std::to_string(fitted->second.line()) +
+           "): its value comes from the fit";
+  }
+  if (derived_.count(name) > 0) {
+    return "is " + declared_as(name) + ": set a symbol it is derived from";
+  }
+  if (model_->parameter_index(name) >= 0 || constants_.count(name) > 0 ||
+      axes_.count(name) > 0) {
+    return {};
+  }
+  std::vector<std::string> symbols;
+  for (const auto& p : model_->parameters) {
+    if (derived_.count(p.name) == 0 && calibrated_.count(p.name) == 0) symbols.push_back(p.name);
+  }
+  for (const auto& [constant, value] : study_.constants) {
+    if (calibrated_.count(constant) == 0) symbols.push_back(constant);
+  }
+  symbols.insert(symbols.end(), pseudo_axes_.begin(), pseudo_axes_.end());
+  return "is not a symbol of the study (symbols: " + join(symbols) + ")";
+}
+
+std::string StudyReader::condition_value_problem(const std::string& name, double value) const {
+  const int index = model_->parameter_index(name);
+  if (index < 0) return {};
+  const std::string problem =
+      parameter_value_problem(model_->parameters[static_cast<std::size_t>(index)], value);
+  return problem.empty() ? problem : format_number(value) + " " + problem;
+}
+
+CalibrationTarget StudyReader::read_target(const Located& at) const {
+  const Map target(at, &kTargetKeys);
+  CalibrationTarget t;
+  t.source = "study line " + std::to_string(at.line()) + ", column " + at.column();
+  t.observable =
+      member_of(target.require("observable", "the observable to match").value,
+                model_->observables, "observables", model_->name);
+  t.value = number(target.require("value", "the value the observable should take").value);
+  if (const Entry* sigma = target.find("sigma")) t.sigma = positive(sigma->value);
+  if (const Entry* conditions = target.find("at")) {
+    const Map symbols(conditions->value, nullptr);
+    for (const Entry& symbol : symbols.entries()) {
+      const std::string problem = condition_problem(symbol.name);
+      if (!problem.empty()) symbol.key.fail(problem);
+      const double value = number(symbol.value);
+      const std::string bad_value = condition_value_problem(symbol.name, value);
+      if (!bad_value.empty()) symbol.value.fail(bad_value);
+      t.at.emplace_back(symbol.name, value);
+    }
+  }
+  for (const Axis& axis : study_.axes) {
+    const bool given = std::any_of(t.at.begin(), t.at.end(),
+                                   [&](const auto& c) { return c.first == axis.name; });
+    if (!given) {
+      at.fail("sets no value for the swept axis " + axis.name +
+              " (add it under at: each target is one run of the model)");
+    }
+  }
+  return t;
+}
+
+/// One field of a line of a data file, blanks trimmed, and its 1-based column.
+struct Field {
+  std::string text;
+  std::size_t column = 1;
+};
+
+std::vector<Field> split_fields(const std::string& line) {
+  std::vector<Field> fields;
+  std::size_t begin = 0;
+  for (;;) {
+    const std::size_t end = std::min(line.find(',', begin), line.size());
+    std::size_t first = line.find_first_not_of(" \t", begin);
+    if (first == std::string::npos || first > end) first = end;
+    std::size_t last = end;
+    while (last > first && (line[last - 1] == ' ' || line[last - 1] == '\t')) --last;
+    fields.push_back({line.substr(first, last - first), first + 1});
+    if (end == line.size()) return fields;
+    begin = end + 1;
+  }
+}
+
+// The data file (configs/README.md, calibrate): comma-separated, one target per row; the
+// header names the columns: observable, value, optionally sigma, and one column per condition
+// symbol. Blank lines and lines starting with # are skipped. Messages point into the file.
+void StudyReader::read_target_data(const Located& at, CalibrationSpec& spec) const {
+  spec.data = text(at);
+  if (spec.data.empty()) at.fail("empty path");
+  std::filesystem::path path(spec.data);
+  if (path.is_relative()) path = std::filesystem::path(file_).parent_path() / path;
+  const std::string file = path.lexically_normal().string();
+  std::ifstream in(file, std::ios::binary);
+  std::error_code ignored;
+  if (!in || std::filesystem::is_directory(file, ignored)) {
+    at.fail("cannot open the data file " + file + " (" +
+            (in ? std::string("it is a directory") : std::string(std::strerror(errno))) +
+            "; a relative path starts at the study file's folder)");
+  }
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  spec.data_sha256 = sha256_hex(bytes.str());
+
+  const auto fail = [&](std::size_t line, std::size_t column, const std::string& key,
+                        const std::string& what) {
+    throw StudyError(file + ":" + std::to_string(line) + ":" + std::to_string(column) +
+                     ": calibrate.data" + (key.empty() ? "" : "." + key) + ": " + what);
+  };
+  std::istringstream lines(bytes.str());
+  std::string line;
+  std::size_t number_of_line = 0;
+  std::vector<std::string> columns;
+  std::size_t rows = 0;
+  while (std::getline(lines, line)) {
+    ++number_of_line;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::size_t first = line.find_first_not_of(" \t");
+    if (first == std::string::npos || line[first] == '#') continue;
+    const std::vector<Field> fields = split_fields(line);
+    if (columns.empty()) {  // the header
+      for (const Field& field : fields) {
+        if (field.text.empty()) fail(number_of_line, field.column, "", "empty column name");
+        const auto seen = std::find(columns.begin(), columns.end(), field.text);
+        if (seen != columns.end()) {
+          fail(number_of_line, field.column, "",
+               "column '" + field.text + "' appears twice (first as column " +
+                   std::to_string(seen - columns.begin() + 1) + ")");
+        }
+        if (!contains(kDataColumns, field.text)) {
+          const std::string problem = condition_problem(field.text);
+          if (!problem.empty()) {
+            fail(number_of_line, field.column, "", "column '" + field.text + "' " + problem);
+          }
+        }
+        columns.push_back(field.text);
+      }
+      for (const char* required : {"observable", "value"}) {
+        if (!contains(columns, required)) {
+          fail(number_of_line, 1, "",
+               std::string("the header has no column '") + required + "' (columns: " +
+                   join(columns) + "; a data file has observable, value, optionally sigma, "
+                   "and one column per symbol set for the row's run)");
+        }
+      }
+      for (const Axis& axis : study_.axes) {
+        if (!contains(columns, axis.name)) {
+          fail(number_of_line, 1, "",
+               "no column for the swept axis " + axis.name + " (each row is one run of the "
+               "model: add the column)");
+        }
+      }
+      continue;
+    }
+    if (fields.size() != columns.size()) {
+      fail(number_of_line, 1, "",
+           "has " + std::to_string(fields.size()) + " fields, the header has " +
+               std::to_string(columns.size()));
+    }
+    CalibrationTarget target;
+    target.source = spec.data + ":" + std::to_string(number_of_line);
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      const Field& field = fields[c];
+      if (columns[c] == "observable") {
+        target.observable = field.text;
+        const std::string problem =
+            membership_problem(field.text, model_->observables, "observables", model_->name);
+        if (!problem.empty()) fail(number_of_line, field.column, columns[c], problem);
+        continue;
+      }
+      double value = 0;
+      const NumberSyntax syntax = parse_number(field.text, value);
+      if (syntax != NumberSyntax::ok) {
+        fail(number_of_line, field.column, columns[c],
+             number_problem(syntax, field.text, "'" + field.text + "'"));
+      }
+      if (columns[c] == "value") {
+        target.value = value;
+      } else if (columns[c] == "sigma") {
+        if (!(value > 0)) {
+          fail(number_of_line, field.column, columns[c],
+               "must be positive, got " + format_number(value));
+        }
+        target.sigma = value;
+      } else {
+        const std::string problem = condition_value_problem(columns[c], value);
+        if (!problem.empty()) fail(number_of_line, field.column, columns[c], problem);
+        target.at.emplace_back(columns[c], value);
+      }
+    }
+    spec.targets.push_back(std::move(target));
+    ++rows;
+  }
+  if (rows == 0) {
+    at.fail("the data file " + file + " holds no target rows (a header line, then one line "
+            "per target)");
+  }
+}
+
+void StudyReader::read_calibrate(const Map& top) {
+  const Entry* entry = top.find("calibrate");
+  if (entry == nullptr) return;
+  const Map calibrate(entry->value, &kCalibrateKeys);
+  CalibrationSpec spec;
+
+  const Entry& parameters =
+      calibrate.require("parameters", "the symbols fitted, each with its bounds");
+  const Map fitted(parameters.value, nullptr);
+  if (fitted.entries().empty()) parameters.value.fail("empty map: name the symbols to fit");
+  for (const Entry& parameter : fitted.entries()) {
+    spec.parameters.push_back(read_calibrated(parameter));
+    calibrated_.emplace(parameter.name, parameter.key);
+  }
+
+  const Entry* targets = calibrate.find("targets");
+  if (targets != nullptr) {
+    const std::vector<Located> listed = items(targets->value);
+    if (listed.empty()) targets->value.fail("empty list (leave the key out to use only data)");
+    for (const Located& target : listed) spec.targets.push_back(read_target(target));
+  }
+  const Entry* data = calibrate.find("data");
+  if (data != nullptr) read_target_data(data->value, spec);
+  if (targets == nullptr && data == nullptr) {
+    entry->value.fail("needs targets, a data file or both (what the fit should reproduce)");
+  }
+  if (spec.targets.size() < spec.parameters.size()) {
+    entry->value.fail(std::to_string(spec.parameters.size()) + " symbols are fitted to " +
+                      std::to_string(spec.targets.size()) +
+                      " target(s): the fit would be underdetermined (give at least one target "
+                      "per fitted symbol)");
+  }
+
+  if (const Entry* loss = calibrate.find("loss")) {
+    spec.loss = choice(loss->value, kLossNames) == 0 ? CalibrationLoss::least_squares
+                                                     : CalibrationLoss::absolute;
+  }
+  if (const Entry* algorithm = calibrate.find("algorithm")) {
+    spec.algorithm = calibration_algorithms()[choice(algorithm->value, calibration_algorithms())];
+  }
+  if (const Entry* xtol = calibrate.find("xtol_rel")) spec.xtol_rel = positive(xtol->value);
+  if (const Entry* ftol = calibrate.find("ftol_abs")) spec.ftol_abs = positive(ftol->value);
+  if (const Entry* evaluations = calibrate.find("max_evaluations")) {
+    const long value = integer(evaluations->value);
+    if (value < 1 || value > 1'000'000) {
+      evaluations->value.fail("must be from 1 to 1000000, got " + std::to_string(value));
+    }
+    spec.max_evaluations = static_cast<int>(value);
+  }
+  if (const Entry* apply = calibrate.find("apply")) spec.apply = boolean(apply->value);
+  study_.calibration = std::move(spec);
+}
+
 }  // namespace
+
+double study_value(const Study& study, const ModelInfo& model, const std::string& name) {
+  for (const auto& [constant, value] : study.constants) {
+    if (constant == name) return value;
+  }
+  for (const auto& [fixed, value] : study.parameters) {
+    if (fixed == name) return value;
+  }
+  const int index = model.parameter_index(name);
+  if (index < 0) {
+    throw ModelError("'" + name + "' is neither a constant of study '" + study.name +
+                     "' nor a parameter of model '" + model.name + "'");
+  }
+  return model.parameters[static_cast<std::size_t>(index)].default_value;
+}
 
 Study parse_study_text(const std::string& text, const std::string& path,
                        const ModelRegistry& registry) {

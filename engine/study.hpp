@@ -53,6 +53,47 @@ struct ThresholdSpec {
   int max_evaluations = 200;
 };
 
+/// A symbol fitted by a calibration: a model parameter that is neither swept, derived nor an
+/// integer, or a constant.
+struct CalibrationParameter {
+  std::string name;
+  double lower = 0, upper = 0;  ///< bounds of the fit, inclusive, lower < upper
+  double start = 0;             ///< first trial value (default: the symbol's value in the study)
+};
+
+/// One target of a calibration: `observable` should equal `value` in the run at the study's
+/// parameters with the symbols of `at` set (every swept axis among them).
+struct CalibrationTarget {
+  std::string observable;  ///< a model observable
+  double value = 0;
+  double sigma = 1;        ///< scale of the residual (observable - value) / sigma, > 0
+  std::vector<std::pair<std::string, double>> at;  ///< symbol values of this target's run
+  /// Where it was given, independent of where the study is read from (a merge reads it from
+  /// a shard file): "study line 12, column 5", or the data file as written and its line,
+  /// "targets.csv:4".
+  std::string source;
+};
+
+enum class CalibrationLoss {
+  least_squares,  ///< sum of squared residuals (default)
+  absolute,       ///< sum of absolute residuals (robust to outliers; not smooth at a zero)
+};
+
+/// `calibrate:` block: fit parameters so that the model's observables meet targets, before the
+/// sweep (engine/calibrate.hpp).
+struct CalibrationSpec {
+  std::vector<CalibrationParameter> parameters;  ///< file order
+  std::vector<CalibrationTarget> targets;        ///< inline targets, then the data file's rows
+  std::string data;          ///< the data file as written in the study ("" when none)
+  std::string data_sha256;   ///< of the data file's bytes (results provenance)
+  CalibrationLoss loss = CalibrationLoss::least_squares;
+  std::string algorithm = "LN_BOBYQA";  ///< NLopt algorithm name without NLOPT_
+  double xtol_rel = 1e-8;    ///< relative tolerance on every fitted value
+  double ftol_abs = 0;       ///< absolute tolerance on the loss (0: not used)
+  int max_evaluations = 200; ///< loss evaluations (each runs every target once)
+  bool apply = false;        ///< run the sweep at the fitted values
+};
+
 /// A study as the engine runs it. Every name in it has been checked against the model.
 struct Study {
   std::string path;         ///< file it came from (for messages)
@@ -72,6 +113,7 @@ struct Study {
   std::vector<std::string> observables;  ///< stored observables (default: all of the model)
   std::optional<RecordSpec> record;
   std::optional<ThresholdSpec> threshold;
+  std::optional<CalibrationSpec> calibration;  ///< `calibrate:`
   std::string output;                  ///< default results path, relative to the cwd
 };
 
@@ -80,6 +122,11 @@ Study parse_study(const std::string& path, const ModelRegistry& registry);
 /// Same, from text (path used in messages only).
 Study parse_study_text(const std::string& text, const std::string& path,
                        const ModelRegistry& registry);
+
+/// The value `name` (a constant or a model parameter) has in the study before any job: the
+/// constant's value, the fixed value, or the model's default. Throws ModelError for another
+/// name.
+double study_value(const Study& study, const ModelInfo& model, const std::string& name);
 
 /// Lower-case hex SHA-256 of a byte string (FIPS 180-4).
 std::string sha256_hex(const std::string& bytes);

@@ -22,7 +22,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <numbers>
 #include <string>
 #include <utility>
 
@@ -57,6 +56,17 @@ Mat6 hinge_hessian(const Vec2& u, const Vec2& w) {
   h.block<2, 2>(4, 2) = -B;
   h.block<2, 2>(4, 4) = B;
   return h;
+}
+
+/// dtheta = theta - theta0 wrapped into (-pi, pi]: the signed angle from the arm u turned by
+/// theta0 (rest_turn = (cos, sin) theta0) to the arm w. Computed so rather than as
+/// atan2(cross(u, w), u.w) - theta0, it keeps relative precision near rest: that difference
+/// of two angles near theta0 lies on a grid of ulp(theta0) (4.4e-16 rad at 2 pi/3), where a
+/// small deviation stalls and a root finder on it meets exact zeros.
+double deviation_from_rest(const Vec2& u, const Vec2& w, const Vec2& rest_turn) {
+  const Vec2 turned(rest_turn.x() * u.x() - rest_turn.y() * u.y(),
+                    rest_turn.y() * u.x() + rest_turn.x() * u.y());
+  return std::atan2(cross(turned, w), turned.dot(w));
 }
 
 /// Adds a local block, row-major, into the Jacobian entries named by `slots`.
@@ -149,6 +159,9 @@ Lattice::Lattice(Geometry geometry, const LatticeParameters& parameters,
                          {1.0 / body.mass, 1.0 / body.mass, 1.0 / body.inertia});
   }
   const std::size_t nh = geometry_.hinges.size();
+  for (const Hinge& g : geometry_.hinges) {
+    rest_turn_.emplace_back(std::cos(g.rest_angle), std::sin(g.rest_angle));
+  }
   motor_prev_.assign(nh, -1);
   motor_next_.assign(nh, -1);
   motorized_.assign(nh, 0);
@@ -219,9 +232,13 @@ void Lattice::build_pattern() {
     }
   }
 
-  // Pattern: union of the blocks and the identity block d q'/d q'.
+  // Pattern: union of the blocks, the identity block d q'/d q' and the diagonal. The diagonal
+  // is structurally zero in the rows of q (and in q' rows without damping), but CVODE forms
+  // I - gamma J in place (SUNMatScaleAddI_Sparse), which inserts each missing diagonal entry
+  // by shifting the arrays: O(n nnz) per linear setup, the dominant cost of large rings.
   std::vector<std::pair<std::int64_t, std::int64_t>> entries;  // (column, row)
   for (std::int64_t p = 0; p < P; ++p) entries.emplace_back(P + p, p);
+  for (std::int64_t k = 0; k < 2 * P; ++k) entries.emplace_back(k, k);
   for (const Block& block : blocks) {
     for (std::int64_t r : block.rows) {
       for (std::int64_t c : block.cols) {
@@ -307,9 +324,7 @@ Vec2 Lattice::velocity(int v, std::span<const double> y) const {
 double Lattice::hinge_deviation(int h, std::span<const double> y) const {
   const Hinge& g = geometry_.hinges[h];
   const Vec2 rj = position(g.j, y);
-  const Vec2 u = position(g.l, y) - rj, w = position(g.i, y) - rj;
-  return std::remainder(std::atan2(cross(u, w), u.dot(w)) - g.rest_angle,
-                        2.0 * std::numbers::pi);
+  return deviation_from_rest(position(g.l, y) - rj, position(g.i, y) - rj, rest_turn_[h]);
 }
 
 Lattice::HingeFrame Lattice::hinge_frame(int h, std::span<const double> y) const {
@@ -319,8 +334,7 @@ Lattice::HingeFrame Lattice::hinge_frame(int h, std::span<const double> y) const
   const Vec2 rj = position(g.j, y);
   f.u = position(g.l, y) - rj;
   f.w = position(g.i, y) - rj;
-  f.deviation = std::remainder(std::atan2(cross(f.u, f.w), f.u.dot(f.w)) - g.rest_angle,
-                               2.0 * std::numbers::pi);
+  f.deviation = deviation_from_rest(f.u, f.w, rest_turn_[h]);
   const Vec2 gi = Vec2(-f.w.y(), f.w.x()) / f.w.squaredNorm();
   const Vec2 gl = Vec2(f.u.y(), -f.u.x()) / f.u.squaredNorm();
   f.grad << gi, -(gi + gl), gl;

@@ -6,8 +6,9 @@
 //     F^bond_i = [k (|d| - a) + c_b (v_j - v_i).e] e = -F^bond_j.
 // Hinge (i, j, l), apex j, signed angle (geometry.hpp)
 //     theta = atan2(cross(u, w), dot(u, w)),  u = r_l - r_j,  w = r_i - r_j,
-//     dtheta = theta - theta0 wrapped into [-pi, pi] (so a straight chain, theta0 = pi, is
-//              not cut by the branch of atan2),
+//     dtheta = theta - theta0 wrapped into (-pi, pi] (so a straight chain, theta0 = pi, is
+//              not cut by the branch of atan2), evaluated as the angle from u turned by
+//              theta0 to w, which keeps relative precision near rest,
 // with the exact gradient (theta is the polar angle of w minus that of u)
 //     d theta/d r_i = z x w / |w|^2,  d theta/d r_l = -z x u / |u|^2,
 //     d theta/d r_j = -(d theta/d r_i + d theta/d r_l),
@@ -180,6 +181,7 @@ class Lattice {
   std::vector<double> inverse_mass_;  ///< per coordinate of q
   std::vector<int> motor_prev_, motor_next_;  ///< per hinge: neighbour in its ring, or -1
   std::vector<char> motorized_;    ///< per hinge
+  std::vector<Eigen::Vector2d> rest_turn_;  ///< per hinge: (cos, sin) of the rest angle
 
   SparsityPattern pattern_;
   std::vector<double> value_scale_;  ///< per pattern entry: 1 (identity block) or 1/m_row

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace oddsweep {
@@ -176,6 +177,25 @@ TEST_F(PlanTest, OverrideTakesPrecedenceBeforeDerived) {
   EXPECT_EQ(resolve_error(resolver, axes, "zeta", 0.1),
             "cannot override 'zeta': it is not an axis, a constant or a non-derived parameter "
             "of model 'toy'");
+}
+
+TEST_F(PlanTest, SeveralOverridesApplyInOrderBeforeDerived) {
+  const Study study = parse("constants:\n  scale: 0.5\nparameters:\n  Gamma: 0.2\n"
+                            "sweep:\n  xi: [0.5, 1.5]\n"
+                            "derived:\n  kappa_a: \"scale * xi * Gamma * sqrt(kappa / I)\"\n");
+  ParameterResolver resolver(study, toy());
+  const std::vector<double> axes = {0.5};
+  using Overrides = std::vector<std::pair<std::string, double>>;
+  const Overrides overrides = {{"scale", 0.25}, {"xi", 1.5}, {"kappa", 3.0}, {"Gamma", 0.4}};
+  const std::vector<double> values = resolver.resolve(axes, overrides);
+  EXPECT_EQ(values[0], 3.0);
+  EXPECT_EQ(values[1], 0.4);
+  EXPECT_EQ(values[3], 0.25 * 1.5 * 0.4 * std::sqrt(3.0 / 2.0));
+  const Overrides twice = {{"Gamma", 0.4}, {"Gamma", 0.1}};  // the later one wins
+  EXPECT_EQ(resolver.resolve(axes, twice)[1], 0.1);
+  EXPECT_EQ(resolver.resolve(axes, Overrides{}), resolver.resolve(axes));
+  EXPECT_EQ(resolver.resolve(axes)[3], 0.5 * 0.5 * 0.2 * std::sqrt(1.0 / 2.0));  // nothing left
+  EXPECT_THROW(resolver.resolve(axes, Overrides{{"kappa_a", 0.1}}), ModelError);
 }
 
 TEST_F(PlanTest, ResolvedValuesAreCheckedAgainstTheTable) {

@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <set>
 #include <string>
 #include <vector>
@@ -44,6 +46,54 @@ struct Malformed {
 
 // One row per file in tests/data/malformed/: ":LINE:COLUMN: key.path: what is wrong".
 const Malformed kMalformed[] = {
+    {"calibrate_apply_not_boolean.yaml", ":7:10: calibrate.apply: expected true or false, got 'yes'"},
+    {"calibrate_at_calibrated.yaml",
+     ":8:48: calibrate.targets[0].at.kappa: is calibrated (line 6): its value comes from the fit"},
+    {"calibrate_at_unknown.yaml",
+     ":8:48: calibrate.targets[0].at.kapa: is not a symbol of the study (symbols: Gamma, I, "
+     "kappa_a, N)"},
+    {"calibrate_bounds_outside_model.yaml",
+     ":6:21: calibrate.parameters.kappa_a[1]: 2 is outside the bounds [-1, 1]"},
+    {"calibrate_bounds_reversed.yaml",
+     ":6:21: calibrate.parameters.kappa.bounds: needs lower < upper, got [2, 1]"},
+    {"calibrate_default_start_outside.yaml",
+     ":6:5: calibrate.parameters.kappa: starts at its value in the study, 1 (the model's "
+     "default), which is outside the bounds [2, 3]: give a start"},
+    {"calibrate_derived_parameter.yaml",
+     ":10:5: calibrate.parameters.kappa_a: is derived (line 7): calibrate a symbol it is "
+     "derived from"},
+    {"calibrate_integer_parameter.yaml",
+     ":6:5: calibrate.parameters.N: is an integer parameter: a calibration needs a continuous "
+     "one"},
+    {"calibrate_missing_parameters.yaml",
+     ":5:3: calibrate.parameters: required key is missing (the symbols fitted, each with its "
+     "bounds)"},
+    {"calibrate_no_targets.yaml",
+     ":5:3: calibrate: needs targets, a data file or both (what the fit should reproduce)"},
+    {"calibrate_sigma_nonpositive.yaml",
+     ":7:50: calibrate.targets[0].sigma: must be positive, got 0"},
+    {"calibrate_start_outside.yaml",
+     ":6:36: calibrate.parameters.kappa.start: 3 is outside the bounds [1, 2] of the fit"},
+    {"calibrate_swept_parameter.yaml",
+     ":8:5: calibrate.parameters.kappa: is swept (line 5): the sweep sets it in every job, so a "
+     "fitted value could not be applied (set it per target with at)"},
+    {"calibrate_target_missing_axis.yaml",
+     ":9:7: calibrate.targets[0]: sets no value for the swept axis Gamma (add it under at: each "
+     "target is one run of the model)"},
+    {"calibrate_target_observable.yaml",
+     ":7:20: calibrate.targets[0].observable: 'period' is not one of the observables of model "
+     "'toy' (observables: amplitude, frequency)"},
+    {"calibrate_underdetermined.yaml",
+     ":5:3: calibrate: 2 symbols are fitted to 1 target(s): the fit would be underdetermined "
+     "(give at least one target per fitted symbol)"},
+    {"calibrate_unknown_algorithm.yaml",
+     ":7:14: calibrate.algorithm: unknown value 'LN_COBYLA' (allowed: LN_BOBYQA, LN_NELDERMEAD, "
+     "LN_SBPLX)"},
+    {"calibrate_unknown_key.yaml",
+     ":7:3: calibrate.tolerance: unknown key (allowed: parameters, targets, data, loss, "
+     "algorithm, xtol_rel, ftol_abs, max_evaluations, apply)"},
+    {"calibrate_unknown_parameter.yaml",
+     ":10:5: calibrate.parameters.Qq: unknown symbol (calibratable: kappa, I, kappa_a, Q)"},
     {"constant_shadows_parameter.yaml",
      ":5:3: constants.kappa: is a parameter of model 'toy': a constant may not shadow it (fix "
      "model parameters under parameters)"},
@@ -94,7 +144,8 @@ const Malformed kMalformed[] = {
     {"nonpositive_tolerance.yaml", ":5:9: integrator.rtol: must be positive, got 0"},
     {"not_a_map.yaml",
      ":2:1: expected a map with the keys study, model, description, constants, parameters, "
-     "sweep, combine, derived, integrator, observables, record, threshold, output, got a list"},
+     "sweep, combine, derived, integrator, observables, record, threshold, calibrate, output, got "
+     "a list"},
     {"parameter_not_integer.yaml", ":5:6: parameters.N: 2.5 is not an integer"},
     {"parameter_out_of_bounds.yaml",
      ":5:12: parameters.kappa_a: 1.5 is outside the bounds [-1, 1]"},
@@ -149,7 +200,7 @@ const Malformed kMalformed[] = {
     {"unknown_top_key.yaml",
      ":4:1: integrater: unknown key (allowed: study, model, description, constants, "
      "parameters, sweep, combine, derived, integrator, observables, record, threshold, "
-     "output)"},
+     "calibrate, output)"},
     {"unused_constant.yaml",
      ":6:3: constants.zeta: is not used by any derived expression: a constant is not passed to "
      "the model, so it would change nothing"},
@@ -157,6 +208,49 @@ const Malformed kMalformed[] = {
     {"zip_lengths.yaml",
      ":7:10: combine: zip walks the axes together and needs equal lengths, got kappa: 5, "
      "Gamma: 3"},
+};
+
+// Studies whose calibration data file (tests/data/calibration/) is at fault: the message
+// points into the data file, "DATA:LINE:COLUMN: calibrate.data[.column]: what is wrong", or, for
+// a file that cannot be read or holds no rows, at the study's `data:` key.
+struct MalformedData {
+  const char* file;     ///< in tests/data/malformed/
+  const char* data;     ///< in tests/data/calibration/; "" when the study's key is at fault
+  const char* message;  ///< after "DIR/data" (or "DIR/file")
+};
+
+const std::string kCalibrationDir = ODDSWEEP_SOURCE_DIR "/tests/data/calibration/";
+
+const MalformedData kMalformedData[] = {
+    {"calibrate_data_bad_number.yaml", "bad_number.csv",
+     ":4:17: calibrate.data.value: expected a number, got 'abc'"},
+    {"calibrate_data_field_count.yaml", "field_count.csv",
+     ":3:1: calibrate.data: has 2 fields, the header has 3"},
+    {"calibrate_data_missing_axis.yaml", "missing_axis.csv",
+     ":1:1: calibrate.data: no column for the swept axis Gamma (each row is one run of the "
+     "model: add the column)"},
+    {"calibrate_data_no_value_column.yaml", "no_value_column.csv",
+     ":1:1: calibrate.data: the header has no column 'value' (columns: kappa_a, observable; a "
+     "data file has observable, value, optionally sigma, and one column per symbol set for the "
+     "row's run)"},
+    {"calibrate_data_out_of_bounds.yaml", "out_of_bounds.csv",
+     ":2:1: calibrate.data.kappa_a: 2 is outside the bounds [-1, 1]"},
+    {"calibrate_data_sigma_negative.yaml", "sigma_negative.csv",
+     ":2:15: calibrate.data.sigma: must be positive, got -1"},
+    {"calibrate_data_unknown_column.yaml", "unknown_column.csv",
+     ":1:1: calibrate.data: column 'kapa' is not a symbol of the study (symbols: Gamma, I, "
+     "kappa_a, N)"},
+    {"calibrate_data_unknown_observable.yaml", "unknown_observable.csv",
+     ":2:5: calibrate.data.observable: 'period' is not one of the observables of model 'toy' "
+     "(observables: amplitude, frequency)"},
+    {"calibrate_data_missing.yaml", "",
+     ":6:9: calibrate.data: cannot open the data file " ODDSWEEP_SOURCE_DIR
+     "/tests/data/calibration/no_such_targets.csv (No such file or directory; a relative path "
+     "starts at the study file's folder)"},
+    {"calibrate_data_no_rows.yaml", "",
+     ":6:9: calibrate.data: the data file " ODDSWEEP_SOURCE_DIR
+     "/tests/data/calibration/no_rows.csv holds no target rows (a header line, then one line "
+     "per target)"},
 };
 
 TEST(MalformedStudy, EachFileGivesItsExactMessage) {
@@ -167,9 +261,19 @@ TEST(MalformedStudy, EachFileGivesItsExactMessage) {
   }
 }
 
+TEST(MalformedStudy, EachDataFileGivesItsExactMessage) {
+  const ModelRegistry registry = test_models::registry();
+  for (const MalformedData& bad : kMalformedData) {
+    const std::string path = kMalformedDir + bad.file;
+    const std::string at = *bad.data ? kCalibrationDir + bad.data : path;
+    EXPECT_EQ(error_of(path, registry), at + bad.message) << bad.file;
+  }
+}
+
 TEST(MalformedStudy, EveryFileOfTheDirectoryIsChecked) {
   std::set<std::string> listed;
   for (const Malformed& bad : kMalformed) listed.insert(bad.file);
+  for (const MalformedData& bad : kMalformedData) listed.insert(bad.file);
   std::set<std::string> present;
   for (const auto& entry : std::filesystem::directory_iterator(kMalformedDir)) {
     present.insert(entry.path().filename().string());
@@ -183,7 +287,7 @@ TEST(MalformedStudy, InlineTextsGiveTheirExactMessages) {
   const std::pair<std::string, std::string> cases[] = {
       {"", "inline.yaml:1:1: the file holds no study (expected a map with the keys study, model, "
            "description, constants, parameters, sweep, combine, derived, integrator, "
-           "observables, record, threshold, output)"},
+           "observables, record, threshold, calibrate, output)"},
       {"model: toy\n", "inline.yaml:1:1: study: required key is missing (the name of the study)"},
       {"study: 'my study'\nmodel: toy\n",
        "inline.yaml:1:8: study: 'my study' is not a valid study name: use letters, digits, '_', "
@@ -215,7 +319,8 @@ TEST(MalformedStudy, InlineTextsGiveTheirExactMessages) {
        "inline.yaml:4:3: sweep.sin: is a built-in function of the expression language"},
       {head + "sweep:\n  status: [1]\n",
        "inline.yaml:4:3: sweep.status: is reserved for the results file's own datasets "
-       "(reserved: job, status, message, solver_steps, series, threshold, provenance)"},
+       "(reserved: job, status, message, solver_steps, series, threshold, calibration, "
+       "provenance)"},
       {head + "sweep:\n  amplitude: [1]\n",
        "inline.yaml:4:3: sweep.amplitude: is an observable of model 'toy': the results file "
        "would hold two datasets of that name"},
@@ -246,6 +351,30 @@ TEST(MalformedStudy, InlineTextsGiveTheirExactMessages) {
       {head + "threshold:\n  parameter: kappa\n  bracket: [1, 2]\n  scan_points: 1\n",
        "inline.yaml:6:16: threshold.scan_points: must be from 2 to 1000000, got 1"},
       {head + "output: ''\n", "inline.yaml:3:9: output: empty path"},
+      {head + "calibrate:\n  parameters: {}\n",
+       "inline.yaml:4:15: calibrate.parameters: empty map: name the symbols to fit"},
+      {head + "calibrate:\n  parameters: {kappa: 2}\n",
+       "inline.yaml:4:23: calibrate.parameters.kappa: expected a map, got '2'"},
+      {head + "calibrate:\n  parameters: {kappa: [1, 2]}\n  targets: []\n",
+       "inline.yaml:5:12: calibrate.targets: empty list (leave the key out to use only data)"},
+      {head + "calibrate:\n  parameters: {kappa: [1, 2]}\n  data: ''\n",
+       "inline.yaml:5:9: calibrate.data: empty path"},
+      {head + "calibrate:\n  parameters: {kappa: [1, 2]}\n  targets: [{value: 1}]\n",
+       "inline.yaml:5:13: calibrate.targets[0].observable: required key is missing (the "
+       "observable to match)"},
+      {head + "calibrate:\n  parameters: {kappa: [1, 2]}\n"
+              "  targets: [{observable: amplitude, value: 1}]\n  ftol_abs: 0\n",
+       "inline.yaml:6:13: calibrate.ftol_abs: must be positive, got 0"},
+      {head + "calibrate:\n  parameters: {kappa: [1, 2]}\n"
+              "  targets: [{observable: amplitude, value: 1}]\n  max_evaluations: 0\n",
+       "inline.yaml:6:20: calibrate.max_evaluations: must be from 1 to 1000000, got 0"},
+      {head + "calibrate:\n  parameters: {kappa: [1, 2]}\n"
+              "  targets: [{observable: amplitude, value: 1}]\n  loss: huber\n",
+       "inline.yaml:6:9: calibrate.loss: unknown value 'huber' (allowed: least_squares, "
+       "absolute)"},
+      {head + "sweep:\n  Gamma: [1]\ncalibrate:\n  parameters: {kappa: [1, 2]}\n"
+              "  targets: [{observable: amplitude, value: 1, at: {Gamma: 1, kappa_a: 3}}]\n",
+       "inline.yaml:7:71: calibrate.targets[0].at.kappa_a: 3 is outside the bounds [-1, 1]"},
   };
   for (const auto& [text, message] : cases) EXPECT_EQ(error_of_text(text, registry), message);
 }
@@ -285,6 +414,7 @@ TEST(GoodStudy, MinimalStudyTakesTheModelsDefaults) {
   EXPECT_EQ(study.observables, (std::vector<std::string>{"amplitude", "frequency"}));
   EXPECT_FALSE(study.record.has_value());
   EXPECT_FALSE(study.threshold.has_value());
+  EXPECT_FALSE(study.calibration.has_value());
   EXPECT_EQ(study.output, "results/minimal.h5");
 }
 
@@ -332,7 +462,65 @@ TEST(GoodStudy, EveryFeatureIsReadInFileOrder) {
   EXPECT_EQ(study.threshold->xtol, 1e-8);
   EXPECT_EQ(study.threshold->scan_points, 11);
   EXPECT_EQ(study.threshold->max_evaluations, 50);
+  ASSERT_TRUE(study.calibration.has_value());
+  const CalibrationSpec& fit = *study.calibration;
+  ASSERT_EQ(fit.parameters.size(), 2u);
+  EXPECT_EQ(fit.parameters[0].name, "kappa");
+  EXPECT_EQ(fit.parameters[0].lower, 1.0);
+  EXPECT_EQ(fit.parameters[0].upper, 2.0);
+  EXPECT_EQ(fit.parameters[0].start, 1.5);  // its fixed value
+  EXPECT_EQ(fit.parameters[1].name, "scale");
+  EXPECT_EQ(fit.parameters[1].start, 0.5);  // the constant's value
+  ASSERT_EQ(fit.targets.size(), 3u);        // the inline target, then the data file's rows
+  using Conditions = std::vector<std::pair<std::string, double>>;
+  EXPECT_EQ(fit.targets[0].observable, "amplitude");
+  EXPECT_EQ(fit.targets[0].value, 0.2);
+  EXPECT_EQ(fit.targets[0].sigma, 0.05);
+  EXPECT_EQ(fit.targets[0].at, (Conditions{{"xi", 1.0}, {"Gamma", 0.2}}));
+  EXPECT_EQ(fit.targets[0].source, "study line 41, column 7");
+  const std::string data = ODDSWEEP_SOURCE_DIR "/tests/data/calibration/every_feature_targets.csv";
+  EXPECT_EQ(fit.targets[1].observable, "amplitude");
+  EXPECT_EQ(fit.targets[1].value, 0.25);
+  EXPECT_EQ(fit.targets[1].sigma, 0.01);
+  EXPECT_EQ(fit.targets[1].at, (Conditions{{"xi", 0.5}, {"Gamma", 0.1}}));
+  EXPECT_EQ(fit.targets[1].source,  // comments, blank lines and CRLF skipped
+            "../calibration/every_feature_targets.csv:4");
+  EXPECT_EQ(fit.targets[2].observable, "frequency");
+  EXPECT_EQ(fit.targets[2].value, 0.75);
+  EXPECT_EQ(fit.targets[2].at, (Conditions{{"xi", 1.5}, {"Gamma", 0.3}}));
+  EXPECT_EQ(fit.targets[2].source, "../calibration/every_feature_targets.csv:6");
+  EXPECT_EQ(fit.data, "../calibration/every_feature_targets.csv");
+  std::ifstream bytes(data, std::ios::binary);
+  EXPECT_EQ(fit.data_sha256,
+            sha256_hex(std::string(std::istreambuf_iterator<char>(bytes), {})));
+  EXPECT_EQ(fit.loss, CalibrationLoss::absolute);
+  EXPECT_EQ(fit.algorithm, "LN_NELDERMEAD");
+  EXPECT_EQ(fit.xtol_rel, 1e-6);
+  EXPECT_EQ(fit.ftol_abs, 1e-12);
+  EXPECT_EQ(fit.max_evaluations, 50);
+  EXPECT_TRUE(fit.apply);
   EXPECT_EQ(study.output, "results/custom.h5");
+}
+
+TEST(GoodStudy, CalibrationDefaults) {
+  const ModelRegistry registry = test_models::registry();
+  const Study study = parse_study_text(
+      "study: fit\nmodel: toy\ncalibrate:\n  parameters: {kappa: [0.5, 2]}\n"
+      "  targets: [{observable: amplitude, value: 0.1}]\n",
+      "fit.yaml", registry);
+  ASSERT_TRUE(study.calibration.has_value());
+  const CalibrationSpec& fit = *study.calibration;
+  EXPECT_EQ(fit.parameters[0].start, 1.0);  // the model's default
+  EXPECT_EQ(fit.targets[0].sigma, 1.0);
+  EXPECT_TRUE(fit.targets[0].at.empty());
+  EXPECT_EQ(fit.targets[0].source, "study line 5, column 13");
+  EXPECT_EQ(fit.data, "");
+  EXPECT_EQ(fit.loss, CalibrationLoss::least_squares);
+  EXPECT_EQ(fit.algorithm, "LN_BOBYQA");
+  EXPECT_EQ(fit.xtol_rel, 1e-8);
+  EXPECT_EQ(fit.ftol_abs, 0.0);
+  EXPECT_EQ(fit.max_evaluations, 200);
+  EXPECT_FALSE(fit.apply);
 }
 
 TEST(GoodStudy, ThresholdDefaultsAndZip) {

@@ -33,4 +33,17 @@ threshold:
   xtol: 1e-8
   scan_points: 11
   max_evaluations: 50
+calibrate:
+  parameters:
+    kappa: {bounds: [1, 2]}   # starts at its fixed value, 1.5
+    scale: [0.1, 1]           # a constant; starts at 0.5
+  targets:
+    - {observable: amplitude, value: 0.2, sigma: 0.05, at: {xi: 1, Gamma: 0.2}}
+  data: ../calibration/every_feature_targets.csv
+  loss: absolute
+  algorithm: LN_NELDERMEAD
+  xtol_rel: 1e-6
+  ftol_abs: 1e-12
+  max_evaluations: 50
+  apply: true
 output: results/custom.h5

@@ -1,0 +1,89 @@
+"""Rebound momenta of the shear-box model against kappa_a/kappa (configs/rebound_box.yaml;
+MODELS.md section 3; the lines of the paper's Fig. 3f).
+
+Usage::
+
+    /usr/bin/python3 postprocess/figures/rebound_box.py results/rebound_box.h5 -o results/
+
+writes ``<study>_ratios.png``: p_y,out/p_y,in and p_x,out/p_y,in (signed in the model's frame:
+y along the floor's outward normal, x along the floor) against kappa_a/kappa, with the passive
+rebound Sigma and zero as thin guides. When the study calibrated Sigma (a ``/calibration``
+group), the fitted value and whether the sweep ran at it are in the title.
+
+The file must sweep one axis: ``kappa_a_over_kappa`` (a pseudo-axis, as in the config), or
+``kappa_a`` itself with ``kappa`` fixed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+import h5py
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (the backend is chosen first)
+import numpy as np  # noqa: E402
+
+
+def ratio_curves(f: h5py.File) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """kappa_a/kappa and the two momentum ratios of every job, in sweep order."""
+    axes = [a for a in str(f.attrs["axes"]).split() if a]
+    if len(axes) != 1:
+        sys.exit(f"{f.filename}: expected a sweep over one axis, got {axes or 'none'}")
+    axis = axes[0]
+    if axis == "kappa_a_over_kappa":
+        x = f[axis][...]
+    elif axis == "kappa_a" and "kappa" in f.attrs:
+        x = f[axis][...] / float(f.attrs["kappa"])
+    else:
+        sys.exit(f"{f.filename}: sweep kappa_a_over_kappa, or kappa_a with kappa fixed "
+                 f"(got the axis {axis!r})")
+    return x, f["px_out_over_py_in"][...], f["py_out_over_py_in"][...]
+
+
+def sigma_of(f: h5py.File) -> float | None:
+    """The Sigma the sweep ran at: fixed (or fitted and applied) in the root attributes."""
+    return float(f.attrs["Sigma"]) if "Sigma" in f.attrs else None
+
+
+def ratios_figure(f: h5py.File, path: str) -> None:
+    x, px, py = ratio_curves(f)
+    sigma = sigma_of(f)
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    ax.axhline(0, color="k", lw=0.5)
+    if sigma is not None:
+        ax.axhline(sigma, color="k", lw=0.5, ls=":", label=f"$\\Sigma$ = {sigma:.4g}")
+    ax.plot(x, py, "-", color="tab:blue", lw=1.5, label=r"$p_{y,out}/p_{y,in}$ (box model)")
+    ax.plot(x, px, "-", color="tab:red", lw=1.5, label=r"$p_{x,out}/p_{y,in}$ (box model)")
+    ax.set_xlabel(r"$\kappa^a/\kappa$")
+    ax.set_ylabel("outgoing momentum / incoming normal momentum")
+    title = f"{f.attrs['study']}: shear-box rebound"
+    if "N" in f.attrs:
+        title += f", ring of N = {float(f.attrs['N']):g}"
+    if "calibration" in f:
+        applied = "applied" if int(f["calibration"].attrs["applied"]) else "not applied"
+        title += f"\nSigma calibrated ({applied})"
+    ax.set_title(title)
+    ax.legend(fontsize="small")
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("results", help="results file of configs/rebound_box.yaml")
+    parser.add_argument("-o", "--output", default=".", help="directory for the PNG")
+    args = parser.parse_args(argv)
+    os.makedirs(args.output, exist_ok=True)
+    with h5py.File(args.results, "r") as f:
+        path = os.path.join(args.output, f"{f.attrs['study']}_ratios.png")
+        ratios_figure(f, path)
+        print(path)
+
+
+if __name__ == "__main__":
+    main()

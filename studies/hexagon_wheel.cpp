@@ -1,0 +1,784 @@
+// The odd wheel (MODELS.md sections 1-2; paper Fig. 2a-c, Methods "Experimental protocol")
+// ===========================================================================================
+//
+// Six vertices of mass m on a closed ring of bonds of rest length a (stiffness k, damping c_b),
+// listed counter-clockwise, every vertex a motorized hinge (lattice.hpp):
+//
+//     m r_v'' = sum_bonds F^bond + sum_hinges tau_h d theta_h / d r_v,
+//     tau_h   = -kappa dtheta_h - Gamma dtheta_h' + tau_a_h,
+//     tau_a_h = clip(kappa_a (dtheta_{h-1} - dtheta_{h+1}), -tau_max, tau_max)      (eq:fb)
+//
+// with no wall, anchor or gravity: the wheel floats on the air table, so its momentum and
+// angular momentum stay zero. Hinge h = 0..5 of the ring is the paper's vertex h + 1.
+//
+// Deformation modes (Methods; MODELS.md's sqrt(6)): with d_j = dtheta_j,
+//
+//     S1 = (d1 - d3)/sqrt(2),   S2 = (d1 + d3 - 2 d5)/sqrt(6),   B = (d1 + d3 + d5)/sqrt(3),
+//
+// an orthonormal basis of the three angles the paper tracks. With rigid bars the hexagon has
+// exactly three deformation degrees of freedom (12 coordinates - 3 rigid motions - 6 bonds),
+// so (S1, S2, B) fix its shape. The shears form the q = 2 wave of the ring
+// (dtheta_j ~ cos(2 pi j/3 - w t)); B is the q = 3 wave (alternating), on which
+// dtheta_{h-1} = dtheta_{h+1}: the motors do not drive it.
+//
+// The hinge damping Gamma: what Q = 2.6 means for the hexagon. The paper measured Q on one
+// linkage (S2, Fig. S-calib C: a free arm with its vertex, I = m a^2, released and decaying),
+// i.e. it calibrated the damping of a hinge, Gamma = sqrt(m a^2 kappa)/Q = 2.83e-3 N m s/rad
+// (MODELS.md section 1). That torque -Gamma dtheta' belongs to the hinge (motor, gears,
+// rubber band) whatever it is built into, so every hinge of the hexagon carries the same
+// Gamma, and Q is not a property of the hexagon's modes: the hexagon's shear mode has its own
+// inertia and stiffness and, at the hardware values, lambda = -6.03 +- 12.98i at kappa_a = 0,
+// a quality factor |lambda|/(2 |Re lambda|) = 1.19, the breathing mode -15.07 +- 16.88i
+// (Q = 0.75). (The alternative, choosing Gamma so that the hexagon's shear mode had Q = 2.6,
+// would attribute to the hinges a damping the calibration never measured.) A damping axis of
+// a study therefore sweeps the linkage's Q through Gamma = sqrt(m a^2 kappa)/Q.
+//
+// Linear modes and the threshold. At rest the shear pair splits under kappa_a into a wave
+// running counter-clockwise around the ring (amplified for kappa_a > 0) and one running
+// clockwise (damped); the amplified one crosses Re(lambda) = 0 at kappa_a,c = 23.35e-3 N m/rad
+// (k = 1e5 N/m) with |Im lambda| = 14.31 rad/s: a Hopf bifurcation, just outside the
+// experiments' |kappa_a| <= 22e-3. That wave turns (S1, S2) clockwise (lattice.hpp): for
+// kappa_a > 0 the cycle's phase velocity is negative. For rigid bars the wave obeys
+// m_e s^2 + Gamma k_e s + kappa k_e - i kappa_a a_e = 0 (stiffness and damping act through
+// the same hinge-angle gradients), so the Hopf frequency does not depend on Gamma and
+// kappa_a,c is proportional to Gamma, as for the block. Its eigenvalue (shear_eigenvalue())
+// is picked from the eigenvectors of the lattice's Jacobian at rest: among the modes that bend
+// hinges (lattice.hpp's rule), a shear mode projects more on the span of the S1, S2
+// functionals and their rates than on the bond lengths and their rates (hexagon, k = 1e3 ..
+// 1e5 N/m: 0.72 against <= 0.024 for the two shear waves; the breathing mode projects 0 on
+// the shears; every bond mode ~1 on the bonds and <= 0.63 on the shears); the amplified wave
+// is the one of larger real part. With the default critically damped bonds it is the leading
+// deformation mode of the engine's growth_rate criterion for every kappa_a; with undamped
+// bonds a hinge-bending bond mode at -1.88 1/s leads below kappa_a ~ 0.016 N m/rad
+// (lattice.hpp).
+//
+// Bond damping: rigid bars do not ring. The paper's bars are rigid; a finite k leaves bond
+// vibrations at sqrt(k/m) ~ 700..1200 rad/s (k = 1e5 N/m), four of them hinge-free and so
+// undamped (lattice.hpp). Every kink of a saturating motor (24 per turn on the cycle) and the
+// release of the poke set them ringing, and an undamped ringing must be resolved by the
+// integrator for the rest of the run. The default bond_damping_ratio = 1 damps a bond between
+// two vertices critically, c_b = sqrt(2 k m) (200 N s/m at k = 1e5): the ringing dies within
+// a few ms, a run of the cycle takes 2.5x fewer steps, and the physics of the rigid limit
+// is kept: the dampers dissipate c_b (stretch rate)^2 with stretches ~ 1/k, so their effect
+// falls like k^(-3/2) (threshold shift +7e-8 N m/rad at k = 1e5, cycle amplitude -3e-6
+// relative at kappa_a = 30e-3; tests/studies/test_hexagon_wheel.cpp).
+//
+// Quadratures. Integrated with the motion, y = [lattice state, W_m, W_d, I_A, I_B]:
+//
+//     W_m' = sum_h tau_a_h dtheta_h'                                    (motor power)
+//     W_d' = sum_h Gamma dtheta_h'^2 + sum_b c_b ((v_j - v_i).e_b)^2    (dissipated power)
+//     I_A' = A = sqrt(S1^2 + S2^2),   I_B' = B
+//
+// The energy E = kinetic + bond + hinge elastic energy obeys E' = W_m' - W_d' exactly, so
+// E(t2) - E(t1) = [W_m - W_d](t1..t2) to the integrator's tolerance; I_A and I_B give exact
+// averages over whole cycles. The quadratures do not feed back into the motion; their rows of
+// the Jacobian are left zero (a simplified Newton matrix: with these rows zero the Newton
+// update of the quadratures is exact as soon as the lattice's is, and the lattice block, which
+// is exact, sets the convergence).
+//
+// Cycles. The event `shear_crossing`, g = S2 falling through 0, happens once per turn of
+// (S1, S2) around the origin in either sense (at S1 > 0 turning clockwise, at S1 < 0
+// counter-clockwise), at the same phase of every turn; the integrator locates it to its
+// tolerance, so per-cycle quantities are differences between crossings. Motion that has
+// died out to the rounding of the angles (~1e-16 rad: positions are stored to ulp(a)) would
+// make S2 flicker through exact zeros, which CVODE's root finder rejects as a double root, so
+// the event function is g = S2 + A_0 s(A/A_0) with s = 1 below 1, 0 above 2 (smoothstep
+// between) and A_0 = kEventFloor = 1e-12 rad: exactly S2 for any motion above 2e-12 rad, and
+// without roots below 1e-12.
+//
+// What the cycle looks like (hardware values, k = 1e5 N/m). The Hopf bifurcation is
+// supercritical: the hexagon's geometric nonlinearity bounds the cycle before any motor
+// saturates, with A^2 growing linearly from kappa_a,c (A = 0.18 rad at kappa_a,c + 1e-4,
+// 0.26 rad at + 2e-4). Some 2% above kappa_a,c the motors start to saturate (on a q = 2 wave
+// the drive of a hinge reaches sqrt(2) kappa_a A > tau_max at A > 0.36 rad) and the
+// amplitude flattens: A = 0.414 rad, period
+// 0.434 s, W_m = 0.0889 J per turn at kappa_a = 30e-3. The breathing mode is the q = 3 wave;
+// the shear wave (q = 2) and its harmonics (q = 0, +-2 mod 6) never excite it, so B = 0 on
+// the cycle, and whatever a poke gave it decays at 15 1/s.
+//
+// Initial poke (parameters poke_*): a shape with every bond at its rest length (no bond
+// vibration is started) and zero momentum, displaced by an amplitude A along PokeShape, plus
+// a shear rate (S1', S2') = poke_rate (cos alpha, sin alpha). Shapes are built exactly: the
+// apex angles theta_1, theta_3, theta_5 (from S1, S2, B) fix the central triangle of vertices
+// 2, 4, 6 (its sides are 2 a sin(theta/2)) and each "ear" vertex 1, 3, 5 sits outside it at
+// a cos(theta/2) from the middle of its side; the shape is then placed on the rest hexagon's
+// centre and orientation (least-squares rotation). Velocities are the derivative of that
+// construction along the shear direction (central differences of step 1e-6 rad: bond rates
+// vanish to ~1e-12 relative), with the rigid translation and rotation removed.
+//
+// Observables, reduced online. "The window" is the last `window` seconds of the run; "whole
+// cycles" are those between the first and the last crossing in it, and per-cycle values are
+// (value at the last crossing - value at the first) / (crossings - 1); averages over the
+// window are means over its samples (every sample_dt):
+//
+//   amplitude             average of A over the whole cycles (from I_A); with < 2 crossings
+//                         (at rest) the window average of A (rad)
+//   amplitude_variation   (max - min) of A over the window / amplitude: the cycle is not a
+//                         circle (the C6 symmetry leaves it a rounded triangle, 9% at 30e-3)
+//   phase_velocity        average dphi/dt over the whole cycles, rotation_sense 2 pi / period
+//                         (rad/s; negative: clockwise); without crossings the window average of
+//                         dphi/dt = (S1 S2' - S2 S1')/A^2; NaN at rest
+//   period                (time between the first and last crossing) / cycles (s)
+//   rotation_sense        sign of the window average of dphi/dt: +1 counter-clockwise, -1
+//                         clockwise in (S1, S2); 0 at rest
+//   breathing_mean        average of B over the whole cycles (from I_B), else over the window
+//   breathing_amplitude   (max - min)/2 of B over the window (rad)
+//   motor_work            W_m per cycle (J): the energy the motors inject in one turn
+//   dissipated_work       W_d per cycle (J)
+//   energy_change         E per cycle (J): 0 on a limit cycle; equals motor_work -
+//                         dissipated_work (energy balance) to the integrator's tolerance
+//   saturated_fraction    window average of the fraction of motors at |tau_a| = tau_max
+//   max_bond_strain       max over all samples of max_b |l_b/a - 1|
+//   regime                1 limit cycle: >= 3 crossings in the window and |energy_change| <=
+//                           kSettled motor_work (injected and dissipated energy balance: the
+//                           cycle has settled, saturated or not);
+//                         0 rest: the energy below kRestEnergy of its initial value throughout
+//                           the window;
+//                         2 transient: neither (e.g. near kappa_a,c, critical slowing down)
+//   (motor_work, dissipated_work, energy_change, period and phase_velocity are NaN at rest or
+//    without 2 crossings in the window.)
+//   linear_growth_rate    Re of the amplified shear wave's eigenvalue at rest (1/s)
+//   linear_frequency      its Im (rad/s)
+//   fitted_growth_rate    the same measured on the simulation. While no motor saturates and
+//   fitted_frequency      fit_floor <= A <= fit_ceiling the motion is linear (the ceiling keeps
+//                         the geometric nonlinearity out: it shifts the growth rate by O(A^2));
+//                         once the other waves have died out (they decay faster by >= 5 1/s at
+//                         the hardware values, away from kappa_a = 0), S1 + i S2 is one
+//                         travelling wave c exp((sigma - i w) t), so ln A is exactly linear in
+//                         t. Fitted: the least-squares slope of ln A and the average |dphi/dt|
+//                         over the last fit_span seconds of the longest such stretch, which
+//                         must last 2 fit_span (the first half lets the faster waves decay);
+//                         NaN without such a stretch (a large poke above threshold never is
+//                         linear). Near kappa_a = 0 the two shear waves decay alike, A beats,
+//                         and the fit is biased by the beat.
+//
+// Series: shear = (S1, S2), breathing = B, dtheta = the six hinge deviations.
+#include "hexagon_wheel.hpp"
+
+#include "error.hpp"
+#include "geometry.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <numbers>
+#include <string>
+
+namespace oddsweep::studies {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr int kSides = 6;
+/// Hardware calibration (MODELS.md section 1): vertex mass, arm, hinge stiffness, Q.
+constexpr double kHardwareMass = 0.2, kHardwareArm = 0.075, kHardwareStiffness = 48e-3,
+                 kHardwareQuality = 2.6;
+/// regime rules (file comment).
+constexpr double kSettled = 1e-3;
+constexpr double kRestEnergy = 1e-2;
+/// Shear amplitude below which the crossing event is switched off (file comment), rad.
+constexpr double kEventFloor = 1e-12;
+/// Step of the central differences of the poke construction, rad.
+constexpr double kPokeStep = 1e-6;
+
+enum Regime { rest = 0, limit_cycle = 1, transient = 2 };
+
+/// Positions in the observable table of hexagon_wheel_info().
+enum Observable : std::size_t {
+  amplitude,
+  amplitude_variation,
+  phase_velocity,
+  period,
+  rotation_sense,
+  breathing_mean,
+  breathing_amplitude,
+  motor_work,
+  dissipated_work,
+  energy_change,
+  saturated_fraction,
+  max_bond_strain,
+  regime_code,
+  linear_growth_rate,
+  linear_frequency,
+  fitted_growth_rate,
+  fitted_frequency,
+};
+
+using Vec2 = Eigen::Vector2d;
+using Shape = std::array<Vec2, kSides>;
+
+Vec2 mean(const Shape& points) {
+  Vec2 sum = Vec2::Zero();
+  for (const Vec2& p : points) sum += p;
+  return sum / kSides;
+}
+
+double cross(const Vec2& p, const Vec2& q) { return p.x() * q.y() - p.y() * q.x(); }
+
+/// (dtheta_1, dtheta_3, dtheta_5) of the modes (S1, S2, B): the transpose of the orthonormal
+/// map of HexagonModes.
+std::array<double, 3> odd_deviations(double s1, double s2, double b) {
+  const double r2 = std::sqrt(2.0), r3 = std::sqrt(3.0), r6 = std::sqrt(6.0);
+  return {s1 / r2 + s2 / r6 + b / r3, -s1 / r2 + s2 / r6 + b / r3, -2.0 * s2 / r6 + b / r3};
+}
+
+/// The hexagon with bonds of length a and apex angles theta at vertices 0, 2, 4 (file
+/// comment), centred and oriented on `rest` by least squares.
+Shape hexagon_shape(double a, const std::array<double, 3>& apex, const Shape& rest) {
+  for (double theta : apex) {
+    if (!(theta > 0.0 && theta < std::numbers::pi)) {
+      throw ModelError("hexagon_wheel: the poke bends an angle to " + std::to_string(theta) +
+                       " rad, outside (0, pi); reduce poke_amplitude");
+    }
+  }
+  // Sides of the central triangle (vertices 1, 3, 5): each spans the ear at 0, 2 or 4.
+  const double side51 = 2.0 * a * std::sin(apex[0] / 2.0);
+  const double side13 = 2.0 * a * std::sin(apex[1] / 2.0);
+  const double side35 = 2.0 * a * std::sin(apex[2] / 2.0);
+  const double cosine =
+      (side13 * side13 + side51 * side51 - side35 * side35) / (2.0 * side13 * side51);
+  if (!(std::abs(cosine) < 1.0)) {
+    throw ModelError("hexagon_wheel: no hexagon with these angles (the central triangle "
+                     "does not close); reduce poke_amplitude");
+  }
+  Shape shape;
+  shape[1] = Vec2(0.0, 0.0);
+  shape[3] = Vec2(side13, 0.0);
+  shape[5] = side51 * Vec2(cosine, std::sqrt(1.0 - cosine * cosine));
+  // Ear j between the triangle vertices j - 1 and j + 1, on the right of that directed side
+  // (outside a counter-clockwise polygon).
+  for (int ear = 0; ear < kSides; ear += 2) {
+    const Vec2& from = shape[(ear + kSides - 1) % kSides];
+    const Vec2& to = shape[(ear + 1) % kSides];
+    const Vec2 along = (to - from).normalized();
+    shape[ear] = 0.5 * (from + to) +
+                 a * std::cos(apex[ear / 2] / 2.0) * Vec2(along.y(), -along.x());
+  }
+  // Least-squares placement: same centroid, rotation maximising sum rest . R shape.
+  const Vec2 centre = mean(shape), rest_centre = mean(rest);
+  double c = 0.0, s = 0.0;
+  for (int v = 0; v < kSides; ++v) {
+    c += (shape[v] - centre).dot(rest[v] - rest_centre);
+    s += cross(shape[v] - centre, rest[v] - rest_centre);
+  }
+  const Eigen::Matrix2d rotation = Eigen::Rotation2Dd(std::atan2(s, c)).toRotationMatrix();
+  for (Vec2& p : shape) p = rest_centre + rotation * (p - centre);
+  return shape;
+}
+
+/// Rest positions, displaced shape and velocity of the poke, as a lattice state.
+std::vector<double> poke_state(const Lattice& lattice, PokeShape kind, double amplitude,
+                               double angle, double rate) {
+  const Geometry& g = lattice.geometry();
+  const double a = g.bonds.front().rest_length;
+  const double theta0 = g.hinges.front().rest_angle;
+  Shape rest;
+  for (int v = 0; v < kSides; ++v) rest[v] = Vec2(g.vertices[v].x, g.vertices[v].y);
+  double s1 = 0.0, s2 = 0.0, b = 0.0;
+  switch (kind) {
+    case PokeShape::shear:
+      s1 = amplitude * std::cos(angle);
+      s2 = amplitude * std::sin(angle);
+      break;
+    case PokeShape::hinge: {
+      const HexagonModes modes = hexagon_modes(std::array<double, 6>{amplitude, 0, 0, 0, 0, 0});
+      s1 = modes.shear1, s2 = modes.shear2, b = modes.breathing;
+      break;
+    }
+    case PokeShape::breathing:
+      b = amplitude;
+      break;
+  }
+  auto shape_at = [&](double step) {
+    const std::array<double, 3> d =
+        odd_deviations(s1 + step * std::cos(angle), s2 + step * std::sin(angle), b);
+    return hexagon_shape(a, {theta0 + d[0], theta0 + d[1], theta0 + d[2]}, rest);
+  };
+  const Shape position = shape_at(0.0);
+  Shape velocity;
+  if (rate != 0.0) {
+    const Shape ahead = shape_at(kPokeStep), behind = shape_at(-kPokeStep);
+    for (int v = 0; v < kSides; ++v) velocity[v] = rate * (ahead[v] - behind[v]) / (2 * kPokeStep);
+  } else {
+    velocity.fill(Vec2::Zero());
+  }
+  // Remove the rigid motion: mean velocity, then the rotation about the centroid.
+  const Vec2 centre = mean(position), drift = mean(velocity);
+  double spin = 0.0, inertia = 0.0;
+  for (int v = 0; v < kSides; ++v) {
+    spin += cross(position[v] - centre, velocity[v] - drift);
+    inertia += (position[v] - centre).squaredNorm();
+  }
+  spin /= inertia;
+  std::vector<double> y(lattice.state_size(), 0.0);
+  const std::size_t P = lattice.coordinates();
+  for (int v = 0; v < kSides; ++v) {
+    const Vec2 r = position[v] - centre;
+    const Vec2 u = velocity[v] - drift - spin * Vec2(-r.y(), r.x());
+    for (int axis = 0; axis < 2; ++axis) {
+      const auto slot = static_cast<std::size_t>(lattice.coordinate(v, axis));
+      y[slot] = position[v][axis];
+      y[P + slot] = u[axis];
+    }
+  }
+  return y;
+}
+
+std::shared_ptr<const Lattice> wheel_lattice(const ParameterValues& p) {
+  for (const char* name : {"kappa", "m", "a", "k"}) {
+    if (!(p(name) > 0)) {
+      throw ModelError(std::string("hexagon_wheel: ") + name + " must be positive (got " +
+                       std::to_string(p(name)) + ")");
+    }
+  }
+  LatticeParameters lattice;
+  lattice.bond_stiffness = p("k");
+  lattice.bond_damping = p("bond_damping_ratio") * std::sqrt(2.0 * p("k") * p("m"));
+  lattice.hinge_stiffness = p("kappa");
+  lattice.hinge_damping = p("Gamma");
+  lattice.odd_stiffness = p("kappa_a");
+  lattice.max_motor_torque = p("tau_max");
+  return std::make_shared<const Lattice>(ring(kSides, p("a"), p("m"), true), lattice);
+}
+
+/// Mean of field over samples (taken every sample_dt: a mean over time).
+template <class Samples, class Sample>
+double sample_mean(const Samples& samples, double Sample::*field) {
+  double sum = 0.0;
+  for (const Sample& s : samples) sum += s.*field;
+  return sum / static_cast<double>(samples.size());
+}
+
+/// Reduces one run of a HexagonWheel to its observables (file comment).
+class WheelObserver final : public Observer {
+ public:
+  explicit WheelObserver(const HexagonWheel& wheel) : wheel_(wheel) {}
+
+  bool sample(double t, std::span<const double> y) override {
+    std::array<double, kSides> d{}, rate{};
+    wheel_.hinge_deviations(y, d, rate);
+    const HexagonModes modes = hexagon_modes(d), rates = hexagon_modes(rate);
+    const double a = std::hypot(modes.shear1, modes.shear2);
+    const double dphi =
+        a > 0.0 ? (modes.shear1 * rates.shear2 - modes.shear2 * rates.shear1) / (a * a) : 0.0;
+    const int saturated = wheel_.saturated_motors(y);
+    const double energy = lattice_energy(y);
+    if (!started_) {
+      initial_energy_ = energy;
+      started_ = true;
+    }
+    largest_strain_ = std::max(largest_strain_, wheel_.lattice().max_bond_strain(y));
+
+    late_.push_back({t, a, dphi, modes.breathing, energy, static_cast<double>(saturated) / kSides});
+    while (late_.front().t < t - wheel_.observation_window()) late_.pop_front();
+    forget_old_crossings(t);
+
+    if (saturated == 0 && a >= wheel_.fit_floor() && a <= wheel_.fit_ceiling()) {
+      if (linear_.empty()) stretch_start_ = t;
+      linear_.push_back({t, std::log(a), std::abs(dphi)});
+      while (linear_.front().t < t - wheel_.fit_span()) linear_.pop_front();
+    } else {
+      close_linear_stretch();
+    }
+    return true;
+  }
+
+  void event(std::size_t, double t, std::span<const double> y) override {
+    Crossing c{t, lattice_energy(y), {}};
+    for (std::size_t q = 0; q < kQuadratures; ++q) {
+      c.integral[q] = y[wheel_.quadrature(static_cast<Quadrature>(q))];
+    }
+    crossings_.push_back(c);
+    forget_old_crossings(t);
+  }
+
+  void finish(std::span<double> values) override {
+    close_linear_stretch();
+    std::fill(values.begin(), values.end(), kNaN);
+    const auto extremes = [this](double Late::*field) {
+      const auto [low, high] =
+          std::minmax_element(late_.begin(), late_.end(),
+                              [field](const Late& p, const Late& q) { return p.*field < q.*field; });
+      return std::pair{(*low).*field, (*high).*field};
+    };
+    const auto average = [this](double Late::*field) { return sample_mean(late_, field); };
+    // Whole cycles between the first and the last crossing of the window.
+    const std::size_t cycles = crossings_.size() < 2 ? 0 : crossings_.size() - 1;
+    const auto per_cycle = [&](double change) { return change / static_cast<double>(cycles); };
+    const auto integral_change = [&](Quadrature q) {
+      return crossings_.back().integral[q] - crossings_.front().integral[q];
+    };
+    const double duration = cycles ? crossings_.back().t - crossings_.front().t : 0.0;
+    const double work = cycles ? per_cycle(integral_change(motor_work_integral)) : kNaN;
+    const double change =
+        cycles ? per_cycle(crossings_.back().energy - crossings_.front().energy) : kNaN;
+
+    Regime regime = transient;
+    if (cycles >= 2 && std::abs(change) <= kSettled * work) {
+      regime = limit_cycle;
+    } else if (extremes(&Late::energy).second <= kRestEnergy * initial_energy_) {
+      regime = rest;
+    }
+    const bool moving = regime != rest;
+    const double mean_dphi = average(&Late::phase_velocity);
+    const double sense = moving ? static_cast<double>((mean_dphi > 0) - (mean_dphi < 0)) : 0.0;
+    const double mean_a =
+        cycles ? integral_change(amplitude_integral) / duration : average(&Late::amplitude);
+
+    const auto [a_low, a_high] = extremes(&Late::amplitude);
+    const auto [b_low, b_high] = extremes(&Late::breathing);
+    values[amplitude] = mean_a;
+    values[amplitude_variation] = (a_high - a_low) / mean_a;
+    values[rotation_sense] = sense;
+    values[breathing_mean] =
+        cycles ? integral_change(breathing_integral) / duration : average(&Late::breathing);
+    values[breathing_amplitude] = 0.5 * (b_high - b_low);
+    values[saturated_fraction] = average(&Late::saturated);
+    if (moving) {
+      const double turns = static_cast<double>(cycles);
+      values[phase_velocity] =
+          cycles ? sense * 2.0 * std::numbers::pi * turns / duration : mean_dphi;
+      if (cycles) {
+        values[period] = duration / turns;
+        values[motor_work] = work;
+        values[dissipated_work] = per_cycle(integral_change(dissipated_integral));
+        values[energy_change] = change;
+      }
+    }
+    values[max_bond_strain] = largest_strain_;
+    values[regime_code] = regime;
+    const std::complex<double> lambda = wheel_.shear_eigenvalue();
+    values[linear_growth_rate] = lambda.real();
+    values[linear_frequency] = lambda.imag();
+    values[fitted_growth_rate] = fitted_rate_;
+    values[fitted_frequency] = fitted_frequency_;
+  }
+
+ private:
+  struct Late {
+    double t, amplitude, phase_velocity, breathing, energy, saturated;
+  };
+  struct Crossing {
+    double t, energy;
+    std::array<double, kQuadratures> integral;
+  };
+  struct Linear {
+    double t, log_amplitude, angular_speed;
+  };
+
+  double lattice_energy(std::span<const double> y) const {
+    return wheel_.lattice().energy(y.first(wheel_.lattice().state_size()));
+  }
+
+  void forget_old_crossings(double t) {
+    while (!crossings_.empty() && crossings_.front().t < t - wheel_.observation_window()) {
+      crossings_.pop_front();
+    }
+  }
+
+  /// Ends the current stretch of linear samples (already cut to its last fit span): it is
+  /// fitted if it lasted 2 fit spans and at least as long as the stretch fitted before.
+  void close_linear_stretch() {
+    if (linear_.size() >= 2) {
+      const double span = linear_.back().t - stretch_start_;
+      if (span >= 2.0 * wheel_.fit_span() && span >= fitted_stretch_) {
+        double n = 0, st = 0, su = 0, stt = 0, stu = 0;
+        for (const Linear& s : linear_) {
+          n += 1, st += s.t, su += s.log_amplitude, stt += s.t * s.t, stu += s.t * s.log_amplitude;
+        }
+        fitted_rate_ = (n * stu - st * su) / (n * stt - st * st);
+        fitted_frequency_ = sample_mean(linear_, &Linear::angular_speed);
+        fitted_stretch_ = span;
+      }
+    }
+    linear_.clear();
+  }
+
+  const HexagonWheel& wheel_;
+  bool started_ = false;
+  double initial_energy_ = 0.0;
+  double largest_strain_ = 0.0;
+  std::deque<Late> late_;
+  std::deque<Crossing> crossings_;
+  std::deque<Linear> linear_;
+  double stretch_start_ = 0.0;
+  double fitted_stretch_ = 0.0;
+  double fitted_rate_ = kNaN, fitted_frequency_ = kNaN;
+};
+
+}  // namespace
+
+HexagonModes hexagon_modes(std::span<const double> d) {
+  return {(d[0] - d[2]) / std::sqrt(2.0), (d[0] + d[2] - 2.0 * d[4]) / std::sqrt(6.0),
+          (d[0] + d[2] + d[4]) / std::sqrt(3.0)};
+}
+
+HexagonWheel::HexagonWheel(const ParameterValues& p)
+    : LatticeModel(wheel_lattice(p)),
+      window_(p("window")),
+      fit_span_(p("fit_span")),
+      fit_floor_(p("fit_floor")),
+      fit_ceiling_(p("fit_ceiling")) {
+  const double shape = p("poke_shape");
+  if (shape != 0.0 && shape != 1.0 && shape != 2.0) {  // the table's bounds, for direct callers
+    throw ModelError("hexagon_wheel: poke_shape must be 0, 1 or 2, got " + std::to_string(shape));
+  }
+  poke_ = poke_state(lattice(), static_cast<PokeShape>(static_cast<int>(shape)),
+                     p("poke_amplitude"), p("poke_angle"), p("poke_rate"));
+}
+
+void HexagonWheel::initial_state(std::span<double> y) const {
+  std::copy(poke_.begin(), poke_.end(), y.begin());
+  std::fill(y.begin() + static_cast<std::ptrdiff_t>(poke_.size()), y.end(), 0.0);
+}
+
+void HexagonWheel::rhs(double, std::span<const double> y, std::span<double> dydt) const {
+  const std::size_t n = lattice().state_size();
+  lattice().rhs(y.first(n), dydt.first(n));
+  const std::array<double, kQuadratures> rates = quadrature_rates(y);
+  std::copy(rates.begin(), rates.end(), dydt.begin() + static_cast<std::ptrdiff_t>(n));
+}
+
+void HexagonWheel::dense_jacobian(double, std::span<const double> y,
+                                  Eigen::Ref<Eigen::MatrixXd> jac) const {
+  const auto n = static_cast<Eigen::Index>(lattice().state_size());
+  jac.setZero();
+  lattice().dense_jacobian(y.first(lattice().state_size()), jac.topLeftCorner(n, n));
+}
+
+std::optional<SparsityPattern> HexagonWheel::sparsity() const {
+  SparsityPattern pattern = lattice().sparsity();
+  pattern.size += kQuadratures;  // empty columns: nothing depends on the quadratures
+  pattern.col_start.insert(pattern.col_start.end(), kQuadratures, pattern.col_start.back());
+  return pattern;
+}
+
+void HexagonWheel::sparse_jacobian(double, std::span<const double> y,
+                                   std::span<double> values) const {
+  lattice().sparse_jacobian(y.first(lattice().state_size()), values);
+}
+
+void HexagonWheel::hinge_deviations(std::span<const double> y, std::span<double> deviations,
+                                    std::span<double> rates) const {
+  for (int h = 0; h < kSides; ++h) {
+    const HingeState s = lattice().hinge(h, y);
+    deviations[h] = s.deviation;
+    rates[h] = s.rate;
+  }
+}
+
+std::array<double, kQuadratures> HexagonWheel::quadrature_rates(std::span<const double> y) const {
+  const Lattice& l = lattice();
+  const double gamma = l.parameters().hinge_damping, cb = l.parameters().bond_damping;
+  std::array<double, kQuadratures> rate{};
+  std::array<double, kSides> d{};
+  for (int h = 0; h < kSides; ++h) {
+    const HingeState s = l.hinge(h, y);
+    d[h] = s.deviation;
+    rate[motor_work_integral] += s.motor_torque * s.rate;
+    rate[dissipated_integral] += gamma * s.rate * s.rate;
+  }
+  if (cb > 0.0) {
+    for (const Bond& b : l.geometry().bonds) {
+      const Vec2 e = (l.position(b.j, y) - l.position(b.i, y)).normalized();
+      const double stretch_rate = (l.velocity(b.j, y) - l.velocity(b.i, y)).dot(e);
+      rate[dissipated_integral] += cb * stretch_rate * stretch_rate;
+    }
+  }
+  const HexagonModes modes = hexagon_modes(d);
+  rate[amplitude_integral] = std::hypot(modes.shear1, modes.shear2);
+  rate[breathing_integral] = modes.breathing;
+  return rate;
+}
+
+int HexagonWheel::saturated_motors(std::span<const double> y) const {
+  const double tau_max = lattice().parameters().max_motor_torque;
+  int count = 0;
+  for (int h = 0; h < kSides; ++h) count += std::abs(lattice().hinge(h, y).motor_torque) >= tau_max;
+  return count;
+}
+
+void HexagonWheel::events(double, std::span<const double> y, std::span<double> g) const {
+  std::array<double, kSides> d{}, rate{};
+  hinge_deviations(y, d, rate);
+  const HexagonModes modes = hexagon_modes(d);
+  // 1 for A <= kEventFloor, 0 for A >= 2 kEventFloor, smooth between (file comment).
+  const double x = std::clamp(std::hypot(modes.shear1, modes.shear2) / kEventFloor - 1.0, 0.0, 1.0);
+  g[0] = modes.shear2 + kEventFloor * (1.0 - x * x * (3.0 - 2.0 * x));
+}
+
+void HexagonWheel::series(double, std::span<const double> y, std::span<double> values) const {
+  std::array<double, kSides> d{}, rate{};
+  hinge_deviations(y, d, rate);
+  const HexagonModes modes = hexagon_modes(d);
+  values[0] = modes.shear1;
+  values[1] = modes.shear2;
+  values[2] = modes.breathing;
+  std::copy(d.begin(), d.end(), values.begin() + 3);
+}
+
+std::unique_ptr<Observer> HexagonWheel::observer() const {
+  return std::make_unique<WheelObserver>(*this);
+}
+
+std::optional<Linearisation> HexagonWheel::linearisation() const {
+  std::optional<Linearisation> bare = lattice().linearisation();
+  if (!bare) return bare;
+  const Eigen::Index n = bare->jacobian.rows(), extra = kQuadratures;
+  const Eigen::Index rigid = bare->zero_modes.cols();
+  Linearisation lin;
+  lin.jacobian = Eigen::MatrixXd::Zero(n + extra, n + extra);
+  lin.jacobian.topLeftCorner(n, n) = bare->jacobian;
+  // The quadratures are exact zero modes: nothing depends on them.
+  lin.zero_modes = Eigen::MatrixXd::Zero(n + extra, rigid + extra);
+  lin.zero_modes.topLeftCorner(n, rigid) = bare->zero_modes;
+  lin.zero_modes.bottomRightCorner(extra, extra).setIdentity();
+  lin.observed = Eigen::MatrixXd::Zero(bare->observed.rows(), n + extra);
+  lin.observed.leftCols(n) = bare->observed;
+  lin.min_projection = bare->min_projection;
+  return lin;
+}
+
+std::complex<double> HexagonWheel::shear_eigenvalue() const {
+  const Lattice& l = lattice();
+  const std::optional<Linearisation> lin = l.linearisation();
+  if (!lin) throw ModelError("hexagon_wheel: the rest state is not an equilibrium");
+  // Rows 2h and 2h + 1 of `observed` are hinge h's angle and rate gradients, each normalised;
+  // at the regular hexagon all six have the same norm, so these combinations are S1, S2 and
+  // their rates up to one common factor.
+  const Eigen::MatrixXd& o = lin->observed;
+  Eigen::MatrixXd shear(4, o.cols());
+  for (int rate = 0; rate < 2; ++rate) {
+    shear.row(2 * rate) = o.row(0 + rate) - o.row(4 + rate);
+    shear.row(2 * rate + 1) = o.row(0 + rate) + o.row(4 + rate) - 2.0 * o.row(8 + rate);
+  }
+  // The bond lengths and their rates, e_b . (u_j - u_i), linearised at rest.
+  const auto P = static_cast<Eigen::Index>(l.coordinates());
+  std::vector<double> rest(l.state_size());
+  l.rest_state(rest);
+  Eigen::MatrixXd bonds = Eigen::MatrixXd::Zero(2 * kSides, o.cols());
+  Eigen::Index row = 0;
+  for (const Bond& b : l.geometry().bonds) {
+    const Vec2 e = (l.position(b.j, rest) - l.position(b.i, rest)).normalized();
+    for (int axis = 0; axis < 2; ++axis) {
+      for (const auto& [vertex, sign] : {std::pair{b.j, 1.0}, std::pair{b.i, -1.0}}) {
+        bonds(row, l.coordinate(vertex, axis)) += sign * e[axis];
+        bonds(row + 1, P + l.coordinate(vertex, axis)) += sign * e[axis];
+      }
+    }
+    row += 2;
+  }
+  const auto basis = [](const Eigen::MatrixXd& rows) {
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(rows.transpose());
+    return Eigen::MatrixXcd(Eigen::MatrixXd(qr.householderQ()).leftCols(qr.rank()));
+  };
+  const Eigen::MatrixXcd hinge_basis = basis(o), shear_basis = basis(shear),
+                         bond_basis = basis(bonds);
+  Eigen::EigenSolver<Eigen::MatrixXd> solver(lin->jacobian, true);
+  if (solver.info() != Eigen::Success) {
+    throw ModelError("hexagon_wheel: the eigenvalue iteration did not converge");
+  }
+  std::complex<double> lead(-kInfinity, 0.0);
+  for (Eigen::Index k = 0; k < solver.eigenvalues().size(); ++k) {
+    const std::complex<double> lambda = solver.eigenvalues()(k);
+    if (lambda.imag() < 0.0) continue;  // one of each conjugate pair
+    const Eigen::VectorXcd v = solver.eigenvectors().col(k).normalized();
+    if ((hinge_basis.adjoint() * v).norm() <= lin->min_projection) continue;  // rigid, hinge-free
+    const bool shear_mode = (shear_basis.adjoint() * v).norm() > (bond_basis.adjoint() * v).norm();
+    if (shear_mode && lambda.real() > lead.real()) lead = lambda;
+  }
+  return lead;
+}
+
+ModelInfo hexagon_wheel_info() {
+  ModelInfo info;
+  info.name = "hexagon_wheel";
+  info.summary = "the odd wheel: a free hexagon of six motorized vertices; its shear modes "
+                 "S1, S2 cycle beyond a Hopf threshold in kappa_a (MODELS.md 2, Fig. 2)";
+  const double hardware_damping =
+      std::sqrt(kHardwareMass * kHardwareArm * kHardwareArm * kHardwareStiffness) /
+      kHardwareQuality;
+  info.parameters = {
+      {"kappa", kHardwareStiffness, "N m/rad", 0.0, kInfinity,
+       "hinge bending stiffness (calibrated: 48e-3)"},
+      {"kappa_a", 30e-3, "N m/rad", -kInfinity, kInfinity,
+       "odd stiffness of the motors, eq:fb (+: waves run counter-clockwise around the ring, "
+       "(S1, S2) turns clockwise)"},
+      {"tau_max", 12e-3, "N m", 0.0, kInfinity, "motor saturation torque (calibrated: 12e-3)"},
+      {"Gamma", hardware_damping, "N m s/rad", 0.0, kInfinity,
+       "hinge damping: sqrt(m a^2 kappa)/Q with the calibrating linkage's Q = 2.6"},
+      {"m", kHardwareMass, "kg", 0.0, kInfinity, "vertex mass (hardware: 0.2)"},
+      {"a", kHardwareArm, "m", 0.0, kInfinity, "bond length (hardware: 0.075)"},
+      {"k", 1e5, "N/m", 0.0, kInfinity,
+       "bond stiffness: the paper's rigid bars as a large k (k a^2/kappa = 1.2e4 at 1e5)"},
+      {"bond_damping_ratio", 1.0, "1", 0.0, kInfinity,
+       "damping of the bonds, c_b = ratio sqrt(2 k m): 1 damps a bond between two vertices "
+       "critically (rigid bars do not ring)"},
+      {"poke_shape", 0.0, "1", 0.0, 2.0,
+       "initial displacement: 0 shear (S1, S2) = A (cos, sin) of poke_angle, 1 dtheta_1 = A, "
+       "2 breathing B = A",
+       true},
+      {"poke_amplitude", 0.05, "rad", 0.0, 1.0, "amplitude A of the initial displacement"},
+      {"poke_angle", 0.0, "rad", -kInfinity, kInfinity,
+       "direction alpha of the shear displacement and of the shear rate in (S1, S2)"},
+      {"poke_rate", 0.0, "rad/s", -kInfinity, kInfinity,
+       "initial shear rate (S1', S2') = poke_rate (cos, sin) of poke_angle"},
+      {"window", 3.0, "s", 0.0, kInfinity,
+       "late-time window of the amplitude, phase velocity, breathing, work and regime"},
+      {"fit_span", 1.0, "s", 0.0, kInfinity,
+       "span of the growth-rate fit (the linear stretch must last twice as long)"},
+      {"fit_floor", 1e-5, "rad", 0.0, kInfinity,
+       "smallest shear amplitude A used by the fit (keep it >> rtol: positions are absolute)"},
+      {"fit_ceiling", 1e-2, "rad", 0.0, kInfinity,
+       "largest shear amplitude A used by the fit (the hexagon's geometry is nonlinear)"},
+  };
+  info.observables = {  // in the order of enum Observable
+      {"amplitude", "rad", "average of A = sqrt(S1^2 + S2^2) over the late whole cycles"},
+      {"amplitude_variation", "1", "(max - min)/average of A over the window"},
+      {"phase_velocity", "rad/s",
+       "average dphi/dt of (S1, S2) over the late whole cycles, signed (< 0: clockwise); NaN "
+       "at rest"},
+      {"period", "s", "mean time between S2 crossings (one per turn); NaN at rest"},
+      {"rotation_sense", "1", "+1 counter-clockwise, -1 clockwise in (S1, S2), 0 at rest"},
+      {"breathing_mean", "rad", "average of the breathing mode B over the late whole cycles"},
+      {"breathing_amplitude", "rad", "(max - min)/2 of B over the window"},
+      {"motor_work", "J", "work of the motors per cycle; NaN at rest"},
+      {"dissipated_work", "J", "energy dissipated by the dampers per cycle; NaN at rest"},
+      {"energy_change", "J",
+       "change of the energy per cycle (= motor_work - dissipated_work); NaN at rest"},
+      {"saturated_fraction", "1",
+       "late-time average fraction of the motors at their saturation torque"},
+      {"max_bond_strain", "1", "largest |l/a - 1| of a bond over the run"},
+      {"regime", "1", "0 rest, 1 limit cycle, 2 transient (not settled by t_end)"},
+      {"linear_growth_rate", "1/s", "Re lambda of the amplified shear wave at rest"},
+      {"linear_frequency", "rad/s", "Im lambda of that wave"},
+      {"fitted_growth_rate", "1/s", "growth rate of A fitted to the simulated linear motion"},
+      {"fitted_frequency", "rad/s", "|dphi/dt| averaged over the same fit"},
+  };
+  info.series = {
+      {"shear", "rad", "shear modes (S1, S2)", 2},
+      {"breathing", "rad", "breathing mode B", 1},
+      {"dtheta", "rad", "hinge deviations dtheta_1..dtheta_6", 6},
+  };
+  info.events = {
+      {"shear_crossing", -1, false, "S2 falls through 0: once per turn of (S1, S2)"},
+  };
+  info.integrator.method = Method::cvode_bdf;
+  // 28 unknowns, 288 non-zeros: KLU beats the dense LU here (15 s of the cycle at 30e-3:
+  // 0.19-0.26 s against 0.27-0.57 s), below the engine's automatic switch at 64 unknowns.
+  info.integrator.linear_solver = LinearSolver::sparse;
+  info.integrator.rtol = 1e-8;
+  info.integrator.atol = 1e-10;
+  info.integrator.t_end = 30.0;
+  info.integrator.sample_dt = 0.005;  // 1/88 of the period at threshold
+  info.integrator.record_dt = 0.01;
+  info.create = [](const ParameterValues& values) -> std::unique_ptr<Model> {
+    return std::make_unique<HexagonWheel>(values);
+  };
+  return info;
+}
+
+}  // namespace oddsweep::studies

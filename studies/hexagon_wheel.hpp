@@ -1,0 +1,90 @@
+// The odd wheel: a free hexagon of six motorized vertices (MODELS.md sections 1-2; paper
+// Fig. 2a-c and Methods "Experimental protocol"). The equations, the choice of the hinge
+// damping and the observables are documented at the top of hexagon_wheel.cpp.
+#pragma once
+
+#include "lattice.hpp"
+#include "model.hpp"
+#include "registry.hpp"
+
+#include <array>
+#include <complex>
+#include <memory>
+#include <span>
+#include <vector>
+
+namespace oddsweep::studies {
+
+/// The parameter table, observables, series, events, integrator defaults and factory of
+/// `hexagon_wheel`.
+ModelInfo hexagon_wheel_info();
+
+/// The hexagon's deformation coordinates (Methods, with MODELS.md's sqrt(6)) of the hinge
+/// deviations dtheta_1..dtheta_6 (hinges 0..5 of the ring, counter-clockwise):
+///     S1 = (d1 - d3)/sqrt(2),  S2 = (d1 + d3 - 2 d5)/sqrt(6),  B = (d1 + d3 + d5)/sqrt(3).
+struct HexagonModes {
+  double shear1 = 0.0, shear2 = 0.0, breathing = 0.0;
+};
+HexagonModes hexagon_modes(std::span<const double> deviations);
+
+/// Displacement patterns of the initial poke (parameter `poke_shape`).
+enum class PokeShape {
+  shear = 0,      ///< (S1, S2, B) = A (cos alpha, sin alpha, 0)
+  hinge = 1,      ///< dtheta_1 = A, dtheta_3 = dtheta_5 = 0: one vertex bent
+  breathing = 2,  ///< (S1, S2, B) = (0, 0, A)
+};
+
+/// The integrals carried in the state after the lattice's coordinates (hexagon_wheel.cpp).
+enum Quadrature : std::size_t {
+  motor_work_integral = 0,    ///< W_m = int sum_h tau_a_h dtheta_h' dt, J
+  dissipated_integral = 1,    ///< W_d = int (sum_h Gamma dtheta_h'^2 + bond dampers) dt, J
+  amplitude_integral = 2,     ///< int sqrt(S1^2 + S2^2) dt, rad s
+  breathing_integral = 3,     ///< int B dt, rad s
+  kQuadratures = 4,
+};
+
+/// One configured odd wheel. Public so that tests can reach its lattice, its poke and the
+/// linear modes it reports.
+class HexagonWheel final : public LatticeModel {
+ public:
+  explicit HexagonWheel(const ParameterValues& values);
+
+  /// The lattice state, then the quadratures in the order of enum Quadrature.
+  std::size_t state_size() const override { return lattice().state_size() + kQuadratures; }
+  void initial_state(std::span<double> y) const override;
+  void rhs(double t, std::span<const double> y, std::span<double> dydt) const override;
+  void dense_jacobian(double t, std::span<const double> y,
+                      Eigen::Ref<Eigen::MatrixXd> jac) const override;
+  std::optional<SparsityPattern> sparsity() const override;
+  void sparse_jacobian(double t, std::span<const double> y,
+                       std::span<double> values) const override;
+  void events(double t, std::span<const double> y, std::span<double> g) const override;
+  void series(double t, std::span<const double> y, std::span<double> values) const override;
+  std::unique_ptr<Observer> observer() const override;
+  std::optional<Linearisation> linearisation() const override;
+
+  /// Index in y of quadrature q.
+  std::size_t quadrature(Quadrature q) const { return lattice().state_size() + q; }
+  /// Time derivatives of the quadratures at y (enum Quadrature order).
+  std::array<double, kQuadratures> quadrature_rates(std::span<const double> y) const;
+  /// Hinge deviations dtheta_1..dtheta_6 and their rates (rad, rad/s) of a state.
+  void hinge_deviations(std::span<const double> y, std::span<double> deviations,
+                        std::span<double> rates) const;
+  /// How many motors run at their saturation torque |tau_a| = tau_max.
+  int saturated_motors(std::span<const double> y) const;
+  /// The eigenvalue of the amplified shear wave at rest (Im > 0), 1/s (file comment).
+  std::complex<double> shear_eigenvalue() const;
+  /// The lattice state the run starts from (the poke).
+  const std::vector<double>& poke() const { return poke_; }
+
+  double observation_window() const { return window_; }
+  double fit_span() const { return fit_span_; }
+  double fit_floor() const { return fit_floor_; }
+  double fit_ceiling() const { return fit_ceiling_; }
+
+ private:
+  double window_, fit_span_, fit_floor_, fit_ceiling_;
+  std::vector<double> poke_;  ///< the lattice part of y(0)
+};
+
+}  // namespace oddsweep::studies

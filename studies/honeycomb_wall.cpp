@@ -1,0 +1,419 @@
+// The odd wall (MODELS.md section 2 "Honeycomb wall"; paper Fig. 4, Methods, S2, Fig. S3)
+// ========================================================================================
+//
+// Geometry. The honeycomb builder of geometry.hpp with pointy-top hexagons of side a: `rows`
+// rows, `columns` hexagons in the even rows and columns - 1 in the odd ones (shifted by half a
+// hexagon), so the patch is exactly mirror symmetric about x0 = sqrt(3) a (columns - 1) / 2.
+// Every vertex carries passive hinges (kappa, Gamma); with `motors` the hexagons of the
+// mirror-invariant colour class of the 3-colouring are closed motor rings (eq:fb), which share
+// no vertex. The paper's wall (17 hexagons, 120 powered vertices, L = 1.28 m; its own counts
+// disagree, 17 x 6 = 102) is matched by the defaults rows = 5, columns = 10: 48 hexagons, 18 of
+// them powered (108 powered vertices), L = 10 sqrt(3) a = 1.30 m, 126 vertices, 173 bonds,
+// 314 hinges, height 0.6 m. The lowest vertices (the ten tips of the bottom row) are anchored.
+// Bars: Hookean bonds of stiffness k standing in for the paper's rigid bars; MODELS.md asks for
+// k a^2 / kappa of order 10^3 or more for the near-incompressible regime. k = 1e5 N/m gives
+// k a^2 / kappa = 11719: the bars stretch by at most 0.3 % under the 8.2 kg impact (2e4 N/m:
+// 1.3 %, and alpha, ell move by 2 %). The bond dashpot c_b only damps the stretching of the
+// bars, modes of about sqrt(2 k / m) = 1000 rad/s with no counterpart in the rigid-bar
+// hardware (damping ratio c_b / (2 sqrt(k m / 2)) = 0.2).
+//
+// Hexagon kinematics. With the rest corners X_k of a hexagon relative to its rest centre and
+// their displacements u_k (k = 1..6), the displacement gradient G_ij = d u_i / d x_j of the
+// affine field that fits them best (least squares over the six corners, the translation
+// being their mean u-bar) is
+//
+//     G = [sum_k (u_k - u-bar) X_k^T] [sum_k X_k X_k^T]^-1,
+//
+// exact for any affine displacement (a test), and the hexagon's linear strain is
+// u_ij = (G_ij + G_ji) / 2 (the Methods' u_ij = (d_i u_j + d_j u_i) / 2). The wall's strain is
+// the average over hexagons (equal areas, equal weights), and its shear components are the
+// Methods' "Experimental strains":
+//
+//     S1 = (u_xy + u_yx) / 2 = u_xy,     S2 = (u_yy - u_xx) / 2.
+//
+// u_y of a hexagon is the mean vertical displacement of its six corners (the colour of Fig.
+// 4b); the column average u_y(x, t) of Fig. 4c averages the hexagons whose centres share an x
+// (2 columns - 1 columns of centres, half a hexagon apart).
+//
+// Signs: standard linear strain, so a compression along y has u_yy < 0, and eq:inv gives for
+// a uniaxial stress sigma_yy (sliding rows, free sides) u_xx = -nu u_yy and
+// u_xy = -nu^o u_yy: the calibration's nu^o = -d u_xy / d u_yy (MODELS.md) is the odd ratio of
+// eq:nuo that the point-force and Rayleigh-wave theory use.
+//
+// Tables (`wall_geometry`, closed form): job (table, row) gives row `row` of one table; the
+// columns that do not belong to the table, and rows past its end, are NaN; `count` is the
+// table's length.
+//   table 0 vertices  x, y (rest, m), fixed_x, fixed_y (0/1), mass (kg), radius (m)
+//   table 1 bonds     i, j (vertices), rest (length, m)
+//   table 2 hinges    i, j, l (j the apex; theta turns counter-clockwise from the arm to l to
+//                     the arm to i), rest (angle, rad), ring, position (motor ring and the
+//                     hinge's place in its order 1..6 counted from 0; -1: passive)
+//   table 3 motors    ring, position, hinge (index into table 2), j (the powered vertex): the
+//                     motor rings of eq:fb in order, counter-clockwise from the top vertex
+//   table 4 hexagons  x, y (centre, m), colour (0..2, the 3-colouring), ring (-1: passive)
+#include "honeycomb_wall.hpp"
+
+#include "closed_form.hpp"
+#include "error.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+
+namespace oddsweep::studies {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kHardwareQuality = 2.6;
+
+}  // namespace
+
+double hardware_damping() {
+  const WallMaterial m;
+  return std::sqrt(m.vertex_mass * m.a * m.a * m.kappa) / kHardwareQuality;
+}
+
+WallMaterial hardware_wall() {
+  WallMaterial m;
+  m.Gamma = hardware_damping();
+  return m;
+}
+
+HoneycombOptions honeycomb_options(const WallShape& shape, const WallMaterial& material,
+                                   bool anchor_bottom) {
+  HoneycombOptions o;
+  o.rows = shape.rows;
+  o.columns = shape.columns;
+  o.a = material.a;
+  o.mass = material.vertex_mass;
+  o.active = shape.motors ? ActiveHexagons::symmetric_class : ActiveHexagons::none;
+  o.anchor_bottom = anchor_bottom;
+  return o;
+}
+
+LatticeParameters lattice_parameters(const WallMaterial& m) {
+  LatticeParameters p;
+  p.bond_stiffness = m.bond_stiffness;
+  p.bond_damping = m.bond_damping;
+  p.hinge_stiffness = m.kappa;
+  p.hinge_damping = m.Gamma;
+  p.odd_stiffness = m.kappa_a;
+  p.max_motor_torque = m.tau_max;
+  return p;
+}
+
+double mirror_axis(const WallShape& shape, const WallMaterial& material) {
+  return std::sqrt(3.0) * material.a * (shape.columns - 1) / 2.0;
+}
+
+double wall_width(const WallShape& shape, const WallMaterial& material) {
+  return std::sqrt(3.0) * material.a * shape.columns;
+}
+
+BoundaryRows boundary_rows(const Geometry& g) {
+  BoundaryRows rows;
+  if (g.vertices.empty()) return rows;
+  double low = g.vertices.front().y, high = low, shortest = kInfinity;
+  for (const Vertex& v : g.vertices) {
+    low = std::min(low, v.y);
+    high = std::max(high, v.y);
+  }
+  for (const Bond& b : g.bonds) shortest = std::min(shortest, b.rest_length);
+  const double tolerance = 1e-9 * (std::isfinite(shortest) ? shortest : 1.0);
+  for (std::size_t v = 0; v < g.vertices.size(); ++v) {
+    if (std::abs(g.vertices[v].y - high) <= tolerance) rows.top.push_back(static_cast<int>(v));
+    if (std::abs(g.vertices[v].y - low) <= tolerance) rows.bottom.push_back(static_cast<int>(v));
+  }
+  rows.height = high - low;
+  return rows;
+}
+
+// ---- hexagon kinematics ----------------------------------------------------------------------
+
+HexagonKinematics::HexagonKinematics(const Geometry& g, const HoneycombCells& cells)
+    : corners_(cells.vertices) {
+  for (const Vertex& v : g.vertices) rest_.insert(rest_.end(), {v.x, v.y});
+  for (std::size_t h = 0; h < corners_.size(); ++h) {
+    if (corners_[h].size() != 6) throw ModelError("hexagon kinematics: a cell needs 6 corners");
+    Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+    for (int v : corners_[h]) centre += Eigen::Vector2d(rest_[2 * v], rest_[2 * v + 1]);
+    centre /= 6.0;
+    Eigen::Matrix<double, 2, 6> offsets;
+    for (int k = 0; k < 6; ++k) {
+      const int v = corners_[h][k];
+      offsets.col(k) = Eigen::Vector2d(rest_[2 * v], rest_[2 * v + 1]) - centre;
+    }
+    offsets_.push_back(offsets);
+    inverse_moment_.push_back((offsets * offsets.transpose()).inverse());
+    centre_x_.push_back(centre.x());
+  }
+  // Columns: centres equal to within 1e-9 m (they lie on a grid of sqrt(3) a / 2).
+  std::vector<double> sorted = centre_x_;
+  std::sort(sorted.begin(), sorted.end());
+  for (double x : sorted) {
+    if (column_x_.empty() || x - column_x_.back() > 1e-9) column_x_.push_back(x);
+  }
+  column_size_.assign(column_x_.size(), 0);
+  for (double x : centre_x_) {
+    const auto it = std::lower_bound(column_x_.begin(), column_x_.end(), x - 1e-9);
+    const int c = static_cast<int>(it - column_x_.begin());
+    column_of_.push_back(c);
+    ++column_size_[c];
+  }
+}
+
+void HexagonKinematics::displacements(const Lattice& lattice, std::span<const double> y,
+                                      std::vector<double>& u) const {
+  const std::size_t nv = rest_.size() / 2;
+  u.resize(rest_.size());
+  for (std::size_t v = 0; v < nv; ++v) {
+    const Eigen::Vector2d r = lattice.position(static_cast<int>(v), y);
+    u[2 * v] = r.x() - rest_[2 * v];
+    u[2 * v + 1] = r.y() - rest_[2 * v + 1];
+  }
+}
+
+void HexagonKinematics::hexagon_u_y(std::span<const double> u, std::span<double> out) const {
+  for (std::size_t h = 0; h < corners_.size(); ++h) {
+    double sum = 0.0;
+    for (int v : corners_[h]) sum += u[2 * v + 1];
+    out[h] = sum / 6.0;
+  }
+}
+
+void HexagonKinematics::column_u_y(std::span<const double> u, std::span<double> out) const {
+  std::fill(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(column_x_.size()), 0.0);
+  for (std::size_t h = 0; h < corners_.size(); ++h) {
+    double sum = 0.0;
+    for (int v : corners_[h]) sum += u[2 * v + 1];
+    out[column_of_[h]] += sum / (6.0 * column_size_[column_of_[h]]);
+  }
+}
+
+Strain HexagonKinematics::strain(std::size_t h, std::span<const double> u) const {
+  Eigen::Matrix<double, 2, 6> d;
+  for (int k = 0; k < 6; ++k) {
+    const int v = corners_[h][k];
+    d.col(k) = Eigen::Vector2d(u[2 * v], u[2 * v + 1]);
+  }
+  d.colwise() -= d.rowwise().mean();
+  const Eigen::Matrix2d G = d * offsets_[h].transpose() * inverse_moment_[h];
+  return {G(0, 0), G(1, 1), 0.5 * (G(0, 1) + G(1, 0))};
+}
+
+Strain HexagonKinematics::mean_strain(std::span<const double> u) const {
+  Strain mean;
+  for (std::size_t h = 0; h < corners_.size(); ++h) {
+    const Strain s = strain(h, u);
+    mean.xx += s.xx;
+    mean.yy += s.yy;
+    mean.xy += s.xy;
+  }
+  const double n = static_cast<double>(corners_.size());
+  return {mean.xx / n, mean.yy / n, mean.xy / n};
+}
+
+// ---- parameter tables ------------------------------------------------------------------------
+
+namespace {
+
+std::vector<ParameterSpec> shape_specs() {
+  const WallShape s;
+  return {
+      {"rows", static_cast<double>(s.rows), "1", 1, 200, "rows of hexagons, bottom row first",
+       true},
+      {"columns", static_cast<double>(s.columns), "1", 2, 200,
+       "hexagons in the even rows (odd rows: columns - 1); width sqrt(3) a columns", true},
+      {"motors", 1, "1", 0, 1,
+       "1: odd motors on the mirror-invariant colour class of hexagons; 0: a passive wall", true},
+  };
+}
+
+WallShape shape_of(const ParameterValues& p) {
+  WallShape s;
+  s.rows = static_cast<int>(p("rows"));
+  s.columns = static_cast<int>(p("columns"));
+  s.motors = p("motors") != 0.0;
+  return s;
+}
+
+}  // namespace
+
+std::vector<ParameterSpec> wall_parameter_specs() {
+  const WallMaterial m = hardware_wall();
+  std::vector<ParameterSpec> specs = shape_specs();
+  const std::vector<ParameterSpec> material = {
+      {"a", m.a, "m", 0, kInfinity, "bond (bar) length"},
+      {"vertex_mass", m.vertex_mass, "kg", 0, kInfinity, "mass of a vertex (hardware: 0.2)"},
+      {"kappa", m.kappa, "N m/rad", 0, kInfinity,
+       "passive hinge stiffness of every hinge (calibrated: 48e-3)"},
+      {"Gamma", m.Gamma, "N m s/rad", 0, kInfinity,
+       "hinge damping: sqrt(m a^2 kappa)/Q with the hardware's Q = 2.6"},
+      {"tau_max", m.tau_max, "N m", 0, kInfinity, "motor saturation torque (calibrated: 12e-3)"},
+      {"kappa_a", m.kappa_a, "N m/rad", -kInfinity, kInfinity,
+       "odd stiffness of the powered hinges, eq:fb (experiments: -22e-3 .. 22e-3)"},
+      {"bond_stiffness", m.bond_stiffness, "N/m", 0, kInfinity,
+       "bar stiffness k standing in for rigid bars (k a^2/kappa = 11719 by default)"},
+      {"bond_damping", m.bond_damping, "N s/m", 0, kInfinity,
+       "dashpot along each bar: damps the bar-stretching modes only"},
+  };
+  specs.insert(specs.end(), material.begin(), material.end());
+  return specs;
+}
+
+WallShape wall_shape(const ParameterValues& p) { return shape_of(p); }
+
+WallMaterial wall_material(const ParameterValues& p) {
+  WallMaterial m;
+  m.a = p("a");
+  m.vertex_mass = p("vertex_mass");
+  m.kappa = p("kappa");
+  m.Gamma = p("Gamma");
+  m.tau_max = p("tau_max");
+  m.kappa_a = p("kappa_a");
+  m.bond_stiffness = p("bond_stiffness");
+  m.bond_damping = p("bond_damping");
+  for (const char* name : {"a", "vertex_mass"}) {
+    if (!(p(name) > 0.0)) {
+      throw ModelError(std::string("wall: ") + name + " must be positive (got " +
+                       std::to_string(p(name)) + ")");
+    }
+  }
+  return m;
+}
+
+ModelInfo wall_model_info(std::string name, std::string summary, std::vector<ParameterSpec> own) {
+  ModelInfo info;
+  info.name = std::move(name);
+  info.summary = std::move(summary);
+  info.parameters = wall_parameter_specs();
+  info.parameters.insert(info.parameters.end(), own.begin(), own.end());
+  return info;
+}
+
+// ---- wall_geometry: the tables ---------------------------------------------------------------
+
+namespace {
+
+enum Table { vertices = 0, bonds, hinges, motors, hexagons };
+/// Observable positions in wall_geometry_info()'s table.
+enum Column : std::size_t {
+  count, x, y, fixed_x, fixed_y, mass, radius, i, j, l, rest, ring, position, hinge, colour,
+  columns_in_table
+};
+
+std::vector<double> table_row(const WallShape& shape, const WallMaterial& material,
+                              bool anchor_bottom, int table, int row) {
+  const HoneycombOptions options = honeycomb_options(shape, material, anchor_bottom);
+  const Geometry g = honeycomb(options);
+  const HoneycombCells cells = honeycomb_cells(options);
+  // Motor ring and place in it of every hinge, and the ring of every powered hexagon.
+  std::vector<std::pair<int, int>> ring_of(g.hinges.size(), {-1, -1});
+  std::vector<std::pair<int, int>> motor_rows;  // (ring, position) in ring order
+  for (std::size_t r = 0; r < g.motor_rings.size(); ++r) {
+    for (std::size_t k = 0; k < g.motor_rings[r].hinges.size(); ++k) {
+      ring_of[g.motor_rings[r].hinges[k]] = {static_cast<int>(r), static_cast<int>(k)};
+      motor_rows.emplace_back(static_cast<int>(r), static_cast<int>(k));
+    }
+  }
+  // A ring starts at its hexagon's top corner, which tops no other hexagon.
+  std::map<int, int> ring_at_top;
+  for (std::size_t r = 0; r < g.motor_rings.size(); ++r) {
+    ring_at_top[g.hinges[g.motor_rings[r].hinges[0]].j] = static_cast<int>(r);
+  }
+  std::vector<int> hexagon_ring;
+  for (const auto& corners : cells.vertices) {
+    const auto it = ring_at_top.find(corners[0]);
+    hexagon_ring.push_back(it == ring_at_top.end() ? -1 : it->second);
+  }
+
+  std::vector<double> out(columns_in_table, kNaN);
+  const std::size_t sizes[] = {g.vertices.size(), g.bonds.size(), g.hinges.size(),
+                               motor_rows.size(), cells.vertices.size()};
+  out[count] = static_cast<double>(sizes[table]);
+  if (row < 0 || static_cast<std::size_t>(row) >= sizes[table]) return out;
+  switch (table) {
+    case vertices: {
+      const Vertex& v = g.vertices[row];
+      out[x] = v.x, out[y] = v.y, out[fixed_x] = v.fixed_x, out[fixed_y] = v.fixed_y;
+      out[mass] = v.mass, out[radius] = v.radius;
+      break;
+    }
+    case bonds:
+      out[i] = g.bonds[row].i, out[j] = g.bonds[row].j, out[rest] = g.bonds[row].rest_length;
+      break;
+    case hinges: {
+      const Hinge& h = g.hinges[row];
+      out[i] = h.i, out[j] = h.j, out[l] = h.l, out[rest] = h.rest_angle;
+      out[ring] = ring_of[row].first, out[position] = ring_of[row].second;
+      break;
+    }
+    case motors: {
+      const auto [r, k] = motor_rows[row];
+      const int h = g.motor_rings[r].hinges[k];
+      out[ring] = r, out[position] = k, out[hinge] = h, out[j] = g.hinges[h].j;
+      break;
+    }
+    case hexagons:
+      out[x] = cells.centres[2 * row], out[y] = cells.centres[2 * row + 1];
+      out[colour] = cells.colour[row], out[ring] = hexagon_ring[row];
+      break;
+    default:
+      break;
+  }
+  return out;
+}
+
+}  // namespace
+
+ModelInfo wall_geometry_info() {
+  ModelInfo info;
+  info.name = "wall_geometry";
+  info.summary = "tables of the odd wall (vertices, bonds, hinges, motors, hexagons), one row "
+                 "per job, for drawing it; closed form (MODELS.md 2)";
+  info.parameters = shape_specs();
+  info.parameters.insert(
+      info.parameters.end(),
+      {
+          {"a", 0.075, "m", 0, kInfinity, "bond (bar) length"},
+          {"anchor_bottom", 1, "1", 0, 1, "1: the lowest vertices are anchored (both coordinates)",
+           true},
+          {"table", 0, "1", 0, 4, "0 vertices, 1 bonds, 2 hinges, 3 motors, 4 hexagons", true},
+          {"row", 0, "1", 0, kInfinity, "row of the table (past its end: NaN, see count)", true},
+      });
+  info.observables = {
+      {"count", "1", "number of rows of the chosen table"},
+      {"x", "m", "vertex rest x (table 0) or hexagon centre x (table 4)"},
+      {"y", "m", "vertex rest y (table 0) or hexagon centre y (table 4)"},
+      {"fixed_x", "1", "1 if the vertex's x is anchored (table 0)"},
+      {"fixed_y", "1", "1 if the vertex's y is anchored (table 0)"},
+      {"mass", "kg", "vertex mass (table 0)"},
+      {"radius", "m", "vertex contact radius (table 0)"},
+      {"i", "1", "first vertex of a bond, previous arm end of a hinge (tables 1, 2)"},
+      {"j", "1", "second vertex of a bond, apex of a hinge or the powered vertex (tables 1-3)"},
+      {"l", "1", "next arm end of a hinge (table 2)"},
+      {"rest", "m or rad", "bond rest length (table 1, m) or hinge rest angle (table 2, rad)"},
+      {"ring", "1", "motor ring of a hinge, motor or hexagon, -1 if passive (tables 2-4)"},
+      {"position", "1", "place of the hinge in its ring's order of eq:fb, from 0 (tables 2, 3)"},
+      {"hinge", "1", "hinge index of a motor (table 3)"},
+      {"colour", "1", "colour class of the hexagon in the 3-colouring (table 4)"},
+  };
+  info.create = [](const ParameterValues& p) -> std::unique_ptr<Model> {
+    WallMaterial material;
+    material.a = p("a");
+    if (!(material.a > 0.0)) throw ModelError("wall_geometry: a must be positive");
+    const std::vector<double> row = table_row(shape_of(p), material, p("anchor_bottom") != 0.0,
+                                              static_cast<int>(p("table")),
+                                              static_cast<int>(p("row")));
+    return std::make_unique<ClosedForm>(
+        [row](std::span<double> out) { std::copy(row.begin(), row.end(), out.begin()); });
+  };
+  return info;
+}
+
+}  // namespace oddsweep::studies

@@ -1,0 +1,650 @@
+// The odd projectile against a wall (MODELS.md section 2; paper Methods "Active projectile",
+// eq:flux, Fig. 3b-e)
+// ==========================================================================================
+//
+// The lattice (lattice.hpp) of a ring of N vertices (mass m, contact radius r_v = 0.025 m)
+// joined by bonds of rest length a (stiffness k, damping c_b along the bond), with a hinge at
+// every vertex (rest angle (N - 2) pi / N, stiffness kappa, damping Gamma) and one closed ring
+// of odd motors, tau_a_j = clip(kappa_a (dtheta_{j-1} - dtheta_{j+1}), -tau_max, tau_max)
+// (eq:fb), flies at a wall, the half plane y >= 0 (normal +y), in the plane of an air table
+// (no gravity).
+//
+// Placement (convention; mirror symmetry). Vertex j sits at polar angle 2 pi j / N about the
+// centre (0, Y0), hinges numbered counter-clockwise, hinge j at vertex j. For N divisible by
+// 4 (required) vertex 3N/4 (N = 12: vertex 9) is the lowest, on the vertical through the
+// centre, and the ring is mirror symmetric about it: x -> -x maps vertex j to vertex
+// N/2 - j (mod N). The mirrored positions are set to exactly -x, so the launch is symmetric
+// bit for bit. Y0 puts the lowest vertex disc launch_gap above the wall; every vertex moves
+// with (0, -v0): no rotation, incoming momentum (0, -M v0), M = N m.
+//
+// Mirror symmetry. The mirror image of a motion at kappa_a is a motion at -kappa_a
+// (geometry.hpp, mirror()) with dtheta_j -> dtheta_{N/2 - j}: S1 -> S1, S2 -> -S2, so
+// phi -> -phi, A -> A, Psi -> -Psi, p_x -> -p_x, p_y -> p_y. At kappa_a = 0 the motion is its
+// own mirror image: S2 = 0 and Psi = 0 (a standing wave), p_x = 0.
+//
+// Wall contact (contact.hpp): a vertex disc of penetration delta = r_v - y feels
+// F_n = k_c f(delta) + c_c f'(delta) delta' along +y (f: linear spring switched on
+// quadratically over eps) and regularised Coulomb friction -mu k_c f(delta) tanh(v_x / v_s)
+// along x. Without friction a flat wall gives no sideways impulse at all (p_x,out = 0 for
+// every kappa_a): the steering of Fig. 3f is carried by the tangential traction, so mu > 0 is
+// the default. k_c, c_c are per vertex; the rebound study calibrates c_c.
+//
+// Second harmonic and flux (Methods, MODELS.md "Observables", generalised from N = 12 to N):
+//     S1 = -(2/N) sum_j cos(4 pi j/N) dtheta_j,   S2 = (2/N) sum_j sin(4 pi j/N) dtheta_j,
+//     A = sqrt(S1^2 + S2^2),   phi' = (S1 S2' - S2 S1') / A^2,   (ln A)' = (S1 S1' + S2 S2')/A^2,
+//     Psi = <phi'> exp(<(ln A)'> t_c),
+// with dtheta_j' from the vertex velocities (exact, no differencing). phi' is the angular
+// velocity of (S1, S2), zero for a standing wave; unwrapping atan2 through A = 0 would add
+// spurious jumps of pi. With the lowest vertex at j = 3N/4, the impact's compression (the
+// bottom and top flatten, the sides sharpen) is S1 > 0, the paper's sign.
+//
+// The window. Events locate the contacts to the integrator's tolerance: g = min_v (y_v - r_v)
+// falling through 0 (touch) and rising through 0 (release: no vertex touches any more). The
+// analysis window opens at a release and closes at a new touch (the window restarts at the
+// next release), at the end of the run, or at self-intersection: at every sample the ring
+// polygon is checked for two non-adjacent vertex discs overlapping (|r_i - r_j| < 2 r_v) or two
+// non-adjacent bonds crossing; from there on the point-vertex model has vertices passing
+// through each other, so the run ends (the window ends at the last sample before it).
+// The pairs to check are found on a grid of cells of side max(2 r_v, longest bond), so a check
+// costs O(N log N), not O(N^2): two discs closer than 2 r_v, or a vertex of each of two
+// crossing bonds (each crossing point lies within half a bond of an end of either bond), lie
+// in neighbouring cells.
+//
+// Averages. <.> is the time average over the window [t_r, t_w] (t_r the release event, then
+// every sample), taken exactly where the integrand is a derivative:
+//     <(ln A)'> = ln(A(t_w) / A(t_r)) / (t_w - t_r),
+//     <phi'>    = (sum over consecutive window points of the signed angle from (S1, S2) at
+//                 one to (S1, S2) at the next) / (t_w - t_r),
+// the second exact while (S1, S2) turns by less than pi between samples (sample_dt is a few
+// hundredths of the mode's period). Trapezoidal sums of phi' itself would be biased where a
+// nearly standing wave (|kappa_a| -> 0) passes close to A = 0: phi' spikes there, and the
+// spike carries half a turn. Where consecutive points are antiparallel to rounding, the motion
+// passed through a node of a standing wave (kappa_a = 0): that is no turn (phi' = 0 there,
+// MODELS.md), not the +-pi atan2 would add. S1, S2 means and rms: trapezoidal.
+//
+// Outcome (observable `outcome`; the job status stays ok, the observable says why there is
+// no rebound):
+//   0 rebound: released, not touching at the end of the window; every observable is defined;
+//   1 self-intersection while touching the wall: no release, no outgoing momentum;
+//   2 touching the wall at t_end (the ring sticks, or t_end is too short);
+//   3 the ring never reached the wall by t_end.
+// Outgoing momentum: the total momentum at the last release (constant afterwards: no wall,
+// no gravity, and bonds, hinges and motors conserve momentum). Ratios are signed in the frame
+// of the shear-box model (shear_box.cpp): p_y,in = M v0 > 0 is the incoming magnitude and a
+// rebound has p_y,out > 0.
+//
+// The lattice's own threshold. linearisation() is that of the free ring (the same lattice
+// without the wall) at rest, with its rigid motions excluded and only the second harmonic
+// observed: the rows (grad S1, 0), (grad S2, 0), (0, grad S1), (0, grad S2). The free ring is
+// invariant under rotation by 2 pi / N, so each eigenmode carries one Fourier index n of the
+// hinge angles and its projection on these rows vanishes unless n = +-2 (mod N): the
+// growth_rate criterion then follows the q = 2 modes only (the counterpart of the continuum's
+// q~ = sgn(kappa~_a) 4 pi). grad S is exact: dS/dt is linear in the velocities, so S's
+// gradient is the rate of S at a unit velocity of each coordinate.
+#include "ring_impact.hpp"
+
+#include "error.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numbers>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace oddsweep::studies {
+
+namespace {
+
+using Vec2 = Eigen::Vector2d;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kPi = std::numbers::pi;
+/// Contact radius of a hardware vertex (MODELS.md: 50 mm diameter), m.
+constexpr double kVertexRadius = 0.025;
+/// Relative size of the component of (S1, S2) across its previous direction below which a
+/// reversal is a node passage (turning_angle): rounding leaves ~1e-14 at kappa_a = 0; the
+/// slowest travelling wave of the sweep (kappa_a = 1.1e-3 N m/rad) keeps A above 0.2 of its
+/// largest value and turns (S1, S2) by at most 0.11 rad per sample, never near antiparallel.
+constexpr double kNodeTolerance = 1e-9;
+/// The paper's projectile: the heat map (series dtheta) has one column per hinge.
+constexpr int kRecordedHinges = 12;
+
+enum Outcome { rebound = 0, self_intersection = 1, sticking = 2, no_contact = 3 };
+enum Event : std::size_t { touch = 0, release = 1 };
+
+/// Positions in the observable table of ring_impact_info().
+enum Observable : std::size_t {
+  outcome,
+  contacts,
+  first_contact_time,
+  release_time,
+  contact_time,
+  self_intersected,
+  self_intersection_time,
+  window,
+  px_out,
+  py_out,
+  px_out_over_py_in,
+  py_out_over_py_in,
+  outgoing_angle,
+  spin_out,
+  S1_release,
+  S2_release,
+  A_release,
+  A_end,
+  A_max,
+  S1_mean,
+  S2_mean,
+  S1_rms,
+  S2_rms,
+  phase_rate,
+  growth_rate,
+  phase_change,
+  flux,
+  max_bond_strain,
+  max_penetration,
+};
+
+int ring_size(const ParameterValues& p) {
+  const auto n = static_cast<int>(p("N"));
+  if (n % 4 != 0) {
+    throw ModelError("ring_impact: N must be a multiple of 4 so that a vertex lands first, on "
+                     "the mirror axis (got N = " + std::to_string(n) + ")");
+  }
+  return n;
+}
+
+Geometry launch_geometry(const ParameterValues& p) {
+  const int n = ring_size(p);
+  const double a = p("a");
+  const double radius = a / (2.0 * std::sin(kPi / n));
+  Geometry g = ring(n, a, p("m"), true, 0.0, radius + kVertexRadius + p("launch_gap"), 0.0);
+  // Exact mirror symmetry about x = 0: vertex N/2 - j on the left is the image of vertex j
+  // on the right (-N/4 < j < N/4); the top and bottom vertices lie on the axis.
+  for (int j = 1 - n / 4; j < n / 4; ++j) {
+    const Vertex& source = g.vertices[(j + n) % n];
+    Vertex& image = g.vertices[n / 2 - j];
+    image.x = -source.x;
+    image.y = source.y;
+  }
+  g.vertices[n / 4].x = g.vertices[3 * n / 4].x = 0.0;
+  for (Vertex& v : g.vertices) v.radius = kVertexRadius;
+  return g;
+}
+
+LatticeParameters lattice_parameters(const ParameterValues& p) {
+  LatticeParameters lp;
+  lp.bond_stiffness = p("bond_stiffness");
+  lp.bond_damping = p("bond_damping");
+  lp.hinge_stiffness = p("kappa");
+  lp.hinge_damping = p("Gamma");
+  lp.odd_stiffness = p("kappa_a");
+  lp.max_motor_torque = p("tau_max");
+  return lp;
+}
+
+Environment wall(const ParameterValues& p) {
+  Environment env;
+  env.walls.push_back(Wall{0.0, 0.0, 0.0, 1.0});
+  env.contact.stiffness = p("wall_stiffness");
+  env.contact.damping = p("wall_damping");
+  env.contact.friction = p("wall_friction");
+  env.contact.smoothing = p("wall_smoothing");
+  env.contact.slip_velocity = p("wall_slip_velocity");
+  return env;
+}
+
+std::shared_ptr<const Lattice> impact_lattice(const ParameterValues& p) {
+  for (const char* name : {"a", "m", "v0", "launch_gap", "bond_stiffness", "wall_smoothing"}) {
+    if (!(p(name) > 0)) {
+      throw ModelError(std::string("ring_impact: ") + name + " must be positive (got " +
+                       std::to_string(p(name)) + ")");
+    }
+  }
+  return std::make_shared<const Lattice>(launch_geometry(p), lattice_parameters(p), wall(p));
+}
+
+std::vector<double> launch_state(const Lattice& lattice, double v0) {
+  std::vector<double> y(lattice.state_size());
+  lattice.rest_state(y);
+  const std::size_t P = lattice.coordinates();
+  for (int v = 0; v < static_cast<int>(lattice.geometry().vertices.size()); ++v) {
+    y[P + lattice.coordinate(v, 1)] = -v0;
+  }
+  return y;
+}
+
+double smallest_gap(const Lattice& lattice, std::span<const double> y) {
+  double gap = kInfinity;
+  const auto& vertices = lattice.geometry().vertices;
+  for (int v = 0; v < static_cast<int>(vertices.size()); ++v) {
+    gap = std::min(gap, lattice.position(v, y).y() - vertices[v].radius);
+  }
+  return gap;
+}
+
+double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+/// The integral of dphi/dt = (S1 S2' - S2 S1') / A^2 from one sample to the next: the signed
+/// angle from (S1, S2) at the first to (S1, S2) at the second (exact while (S1, S2) turns by
+/// less than pi between samples). Antiparallel to within kNodeTolerance means that the motion
+/// passed through A = 0, a node of a standing wave (kappa_a = 0, S2 = 0 up to rounding): no
+/// turn, where atan2 would add a spurious +-pi.
+double turning_angle(const RingModes& from, const RingModes& to) {
+  const Vec2 a(from.S1, from.S2), b(to.S1, to.S2);
+  const double sine = cross(a, b), cosine = a.dot(b);
+  if (cosine < 0.0 && std::abs(sine) <= kNodeTolerance * a.norm() * b.norm()) return 0.0;
+  return std::atan2(sine, cosine);
+}
+
+/// Proper crossing of the segments (p, q) and (s, t).
+bool segments_cross(const Vec2& p, const Vec2& q, const Vec2& s, const Vec2& t) {
+  const double o1 = cross(q - p, s - p), o2 = cross(q - p, t - p);
+  const double o3 = cross(t - s, p - s), o4 = cross(t - s, q - s);
+  return o1 * o2 < 0.0 && o3 * o4 < 0.0;
+}
+
+/// Self-intersection of the ring polygon (file comment): overlapping non-adjacent vertex
+/// discs or crossing non-adjacent bonds, found through a grid of cells. Keeps its buffers
+/// between calls (one detector per run).
+class SelfContact {
+ public:
+  explicit SelfContact(const Lattice& ring) : ring_(ring), n_(ring.geometry().vertices.size()) {
+    positions_.resize(n_);
+    cells_.resize(n_);
+  }
+
+  bool found(std::span<const double> y) {
+    double cell = 2.0 * kVertexRadius;
+    for (std::size_t v = 0; v < n_; ++v) positions_[v] = ring_.position(static_cast<int>(v), y);
+    for (std::size_t v = 0; v < n_; ++v) {
+      cell = std::max(cell, (positions_[(v + 1) % n_] - positions_[v]).norm());
+    }
+    for (std::size_t v = 0; v < n_; ++v) {
+      cells_[v] = {key(std::floor(positions_[v].x() / cell), std::floor(positions_[v].y() / cell)),
+                   static_cast<int>(v)};
+    }
+    std::sort(cells_.begin(), cells_.end());
+    for (std::size_t v = 0; v < n_; ++v) {
+      const double cx = std::floor(positions_[v].x() / cell);
+      const double cy = std::floor(positions_[v].y() / cell);
+      for (int dx = -1; dx <= 1; ++dx) {
+        for (int dy = -1; dy <= 1; ++dy) {
+          const std::int64_t k = key(cx + dx, cy + dy);
+          auto it = std::lower_bound(cells_.begin(), cells_.end(), std::pair{k, -1});
+          for (; it != cells_.end() && it->first == k; ++it) {
+            if (static_cast<std::size_t>(it->second) > v && pair_touches(v, it->second)) {
+              return true;
+            }
+          }
+        }
+      }
+    }
+    return false;
+  }
+
+ private:
+  /// Cells packed into one integer (coordinates far inside +-2^31 cells for any ring).
+  static std::int64_t key(double cx, double cy) {
+    return (static_cast<std::int64_t>(cx) << 32) + static_cast<std::int64_t>(cy);
+  }
+
+  /// Steps between two vertices (or bonds) along the ring.
+  std::size_t apart(std::size_t i, std::size_t j) const {
+    const std::size_t d = i > j ? i - j : j - i;
+    return std::min(d, n_ - d);
+  }
+
+  bool pair_touches(std::size_t i, std::size_t j) const {
+    if (apart(i, j) >= 2 && (positions_[i] - positions_[j]).norm() < 2.0 * kVertexRadius) {
+      return true;
+    }
+    // Bond b joins vertices b and b + 1: the bonds at i are i - 1 and i.
+    for (std::size_t bi : {(i + n_ - 1) % n_, i}) {
+      for (std::size_t bj : {(j + n_ - 1) % n_, j}) {
+        if (apart(bi, bj) >= 2 &&
+            segments_cross(positions_[bi], positions_[(bi + 1) % n_], positions_[bj],
+                           positions_[(bj + 1) % n_])) {
+          return true;
+        }
+      }
+    }
+    return false;
+  }
+
+  const Lattice& ring_;
+  std::size_t n_;
+  std::vector<Vec2> positions_;
+  std::vector<std::pair<std::int64_t, int>> cells_;
+};
+
+/// Reduces one impact to the observables of ring_impact_info() (file comment).
+class ImpactObserver final : public Observer {
+ public:
+  ImpactObserver(const Lattice& ring, double incoming_momentum, double flux_time)
+      : ring_(ring), incoming_(incoming_momentum), flux_time_(flux_time), self_contact_(ring) {
+    for (const Vertex& v : ring.geometry().vertices) mass_ += v.mass;
+  }
+
+  bool sample(double t, std::span<const double> y) override {
+    strain_ = std::max(strain_, ring_.max_bond_strain(y));
+    penetration_ = std::max(penetration_, -smallest_gap(ring_, y));
+    if (self_contact_.found(y)) {
+      intersection_time_ = t;
+      return false;
+    }
+    if (released_ && !touching_) add_to_window(t, y);
+    return true;
+  }
+
+  void event(std::size_t which, double t, std::span<const double> y) override {
+    if (which == touch) {
+      touching_ = true;
+      ++contacts_;
+      if (contacts_ == 1) first_touch_ = t;
+      return;
+    }
+    touching_ = false;
+    released_ = true;
+    release_ = t;
+    momentum_ = ring_.momentum(y);
+    spin_ = spin(y);
+    window_ = {};
+    add_to_window(t, y);
+  }
+
+  void finish(std::span<double> values) override {
+    std::fill(values.begin(), values.end(), kNaN);
+    const bool intersected = std::isfinite(intersection_time_);
+    Outcome result = rebound;
+    if (contacts_ == 0) {
+      result = no_contact;
+    } else if (touching_) {
+      result = intersected ? self_intersection : sticking;
+    }
+    values[outcome] = result;
+    values[contacts] = contacts_;
+    values[first_contact_time] = first_touch_;
+    values[self_intersected] = intersected ? 1.0 : 0.0;
+    values[self_intersection_time] = intersection_time_;
+    values[max_bond_strain] = strain_;
+    values[max_penetration] = std::max(penetration_, 0.0);
+    if (result != rebound) return;
+
+    values[release_time] = release_;
+    values[contact_time] = release_ - first_touch_;
+    values[px_out] = momentum_.x();
+    values[py_out] = momentum_.y();
+    values[px_out_over_py_in] = momentum_.x() / incoming_;
+    values[py_out_over_py_in] = momentum_.y() / incoming_;
+    values[outgoing_angle] = std::atan2(momentum_.x(), momentum_.y());
+    values[spin_out] = spin_;
+    const Window& w = window_;
+    values[S1_release] = w.first.S1;
+    values[S2_release] = w.first.S2;
+    values[A_release] = w.first.amplitude();
+    values[A_end] = w.last.amplitude();
+    values[A_max] = w.largest_amplitude;
+    const double span = w.t_last - w.t_first;
+    values[window] = span;
+    if (!(span > 0.0)) return;
+    const double mean_phase_rate = w.phase / span;
+    const double mean_growth_rate = std::log(w.last.amplitude() / w.first.amplitude()) / span;
+    values[S1_mean] = w.S1 / span;
+    values[S2_mean] = w.S2 / span;
+    values[S1_rms] = std::sqrt(w.S1_squared / span);
+    values[S2_rms] = std::sqrt(w.S2_squared / span);
+    values[phase_rate] = mean_phase_rate;
+    values[growth_rate] = mean_growth_rate;
+    values[phase_change] = w.phase;
+    values[flux] = mean_phase_rate * std::exp(mean_growth_rate * flux_time_);
+  }
+
+ private:
+  /// Running integrals over the analysis window.
+  struct Window {
+    bool open = false;
+    double t_first = 0.0, t_last = 0.0;
+    RingModes first, last;
+    double S1 = 0, S2 = 0, S1_squared = 0, S2_squared = 0;  ///< trapezoidal time integrals
+    double phase = 0;  ///< integral of dphi/dt: the sum of turning_angle() over the intervals
+    double largest_amplitude = 0.0;
+  };
+
+  void add_to_window(double t, std::span<const double> y) {
+    const RingModes s = ring_modes(ring_, y);
+    Window& w = window_;
+    if (w.open) {
+      const double half = 0.5 * (t - w.t_last);
+      w.S1 += half * (s.S1 + w.last.S1);
+      w.S2 += half * (s.S2 + w.last.S2);
+      w.S1_squared += half * (s.S1 * s.S1 + w.last.S1 * w.last.S1);
+      w.S2_squared += half * (s.S2 * s.S2 + w.last.S2 * w.last.S2);
+      w.phase += turning_angle(w.last, s);
+    } else {
+      w.open = true;
+      w.t_first = t;
+      w.first = s;
+    }
+    w.t_last = t;
+    w.last = s;
+    w.largest_amplitude = std::max(w.largest_amplitude, s.amplitude());
+  }
+
+  /// Angular velocity of the ring about its centre of mass, L_cm / I_cm, rad/s.
+  double spin(std::span<const double> y) const {
+    const int n = static_cast<int>(ring_.geometry().vertices.size());
+    Vec2 centre = Vec2::Zero(), velocity = Vec2::Zero();
+    for (int v = 0; v < n; ++v) {
+      const double m = ring_.geometry().vertices[v].mass;
+      centre += m * ring_.position(v, y);
+      velocity += m * ring_.velocity(v, y);
+    }
+    centre /= mass_;
+    velocity /= mass_;
+    double angular = 0.0, inertia = 0.0;
+    for (int v = 0; v < n; ++v) {
+      const double m = ring_.geometry().vertices[v].mass;
+      const Vec2 r = ring_.position(v, y) - centre;
+      angular += m * cross(r, ring_.velocity(v, y) - velocity);
+      inertia += m * r.squaredNorm();
+    }
+    return angular / inertia;
+  }
+
+  const Lattice& ring_;
+  const double incoming_, flux_time_;
+  double mass_ = 0.0;
+  SelfContact self_contact_;
+  bool touching_ = false, released_ = false;
+  int contacts_ = 0;
+  double first_touch_ = kNaN, release_ = kNaN, intersection_time_ = kNaN;
+  double strain_ = 0.0, penetration_ = 0.0;
+  Vec2 momentum_ = Vec2::Zero();
+  double spin_ = kNaN;
+  Window window_;
+};
+
+}  // namespace
+
+double RingModes::amplitude() const { return std::hypot(S1, S2); }
+
+RingModes ring_modes(const Lattice& ring, std::span<const double> y) {
+  const auto n = static_cast<int>(ring.geometry().hinges.size());
+  RingModes s;
+  for (int j = 0; j < n; ++j) {
+    const HingeState h = ring.hinge(j, y);
+    const double c = std::cos(4.0 * kPi * j / n), si = std::sin(4.0 * kPi * j / n);
+    s.S1 -= c * h.deviation;
+    s.S2 += si * h.deviation;
+    s.dS1 -= c * h.rate;
+    s.dS2 += si * h.rate;
+  }
+  const double scale = 2.0 / n;
+  s.S1 *= scale;
+  s.S2 *= scale;
+  s.dS1 *= scale;
+  s.dS2 *= scale;
+  return s;
+}
+
+RingImpact::RingImpact(const ParameterValues& p) : RingImpact(p, impact_lattice(p)) {}
+
+RingImpact::RingImpact(const ParameterValues& p, std::shared_ptr<const Lattice> lattice)
+    : LatticeModel(lattice, launch_state(*lattice, p("v0"))),
+      launch_speed_(p("v0")),
+      total_mass_(static_cast<double>(lattice->geometry().vertices.size()) * p("m")),
+      flux_time_(p("t_c")) {}
+
+void RingImpact::events(double, std::span<const double> y, std::span<double> g) const {
+  g[touch] = g[release] = smallest_gap(lattice(), y);
+}
+
+void RingImpact::series(double, std::span<const double> y, std::span<double> values) const {
+  const Lattice& ring = lattice();
+  const auto n = static_cast<int>(ring.geometry().hinges.size());
+  if (n != kRecordedHinges) {
+    throw ModelError("ring_impact: the series dtheta has one column per hinge of the N = " +
+                     std::to_string(kRecordedHinges) + " projectile; with N = " +
+                     std::to_string(n) + " record nothing (observables only)");
+  }
+  for (int j = 0; j < n; ++j) values[j] = ring.hinge(j, y).deviation;
+  const RingModes s = ring_modes(ring, y);
+  values[n] = s.S1;
+  values[n + 1] = s.S2;
+  const Eigen::Vector2d p = ring.momentum(y);
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();  // every vertex has the same mass
+  for (int v = 0; v < n; ++v) centre += ring.position(v, y);
+  centre /= n;
+  values[n + 2] = centre.x();
+  values[n + 3] = centre.y();
+  values[n + 4] = p.x() / total_mass_;
+  values[n + 5] = p.y() / total_mass_;
+}
+
+std::unique_ptr<Observer> RingImpact::observer() const {
+  return std::make_unique<ImpactObserver>(lattice(), incoming_momentum(), flux_time_);
+}
+
+std::optional<Linearisation> RingImpact::linearisation() const {
+  const Lattice free_ring(lattice().geometry(), lattice().parameters());
+  std::optional<Linearisation> lin = free_ring.linearisation();
+  if (!lin) return lin;
+  // grad S1, grad S2: the rates of S1, S2 at a unit velocity of each coordinate.
+  const std::size_t P = free_ring.coordinates();
+  const auto Pi = static_cast<Eigen::Index>(P);
+  std::vector<double> y(free_ring.state_size());
+  free_ring.rest_state(y);
+  lin->observed = Eigen::MatrixXd::Zero(4, 2 * Pi);
+  for (std::size_t p = 0; p < P; ++p) {
+    std::fill(y.begin() + static_cast<std::ptrdiff_t>(P), y.end(), 0.0);
+    y[P + p] = 1.0;
+    const RingModes s = ring_modes(free_ring, y);
+    const auto c = static_cast<Eigen::Index>(p);
+    lin->observed(0, c) = lin->observed(2, Pi + c) = s.dS1;
+    lin->observed(1, c) = lin->observed(3, Pi + c) = s.dS2;
+  }
+  lin->min_projection = kHingeFreeProjection;
+  return lin;
+}
+
+ModelInfo ring_impact_info() {
+  ModelInfo info;
+  info.name = "ring_impact";
+  info.summary = "odd projectile: a motorized ring of N vertices launched at a flat wall; "
+                 "rebound momenta and the flux Psi of its second harmonic (MODELS.md 2, Fig. 3)";
+  info.parameters = {
+      {"N", 12, "1", 4, kInfinity,
+       "vertices (= hinges) of the ring, a multiple of 4 (the paper's projectile: 12)", true},
+      {"a", 0.075, "m", 0, kInfinity, "bond rest length (arm)"},
+      {"m", 0.2, "kg", 0, kInfinity, "vertex mass"},
+      {"kappa", 20e-3, "N m/rad", 0, kInfinity,
+       "hinge bending stiffness (the paper's projectile fit: 20e-3)"},
+      {"Gamma", 4e-3, "N m s/rad", 0, kInfinity,
+       "hinge damping (the paper's projectile fit: 4e-3)"},
+      {"kappa_a", 0.0, "N m/rad", -kInfinity, kInfinity,
+       "odd stiffness of eq:fb (+: the amplified wave runs counter-clockwise, towards "
+       "increasing hinge index)"},
+      {"tau_max", 12e-3, "N m", 0, kInfinity, "motor saturation torque"},
+      {"v0", 0.18, "m/s", 0, kInfinity, "launch speed towards the wall (paper: 0.18, 0.26)"},
+      {"launch_gap", 1e-3, "m", 0, kInfinity,
+       "gap between the lowest vertex disc and the wall at t = 0"},
+      {"bond_stiffness", 1e5, "N/m", 0, kInfinity,
+       "k: the paper's inextensible bars approximated by stiff springs (see max_bond_strain)"},
+      {"bond_damping", 200, "N s/m", 0, kInfinity,
+       "c_b along each bond: overdamps bond stretching, which rigid bars do not have"},
+      {"wall_stiffness", 5e3, "N/m", 0, kInfinity, "k_c: normal contact stiffness per vertex"},
+      {"wall_damping", 10, "N s/m", 0, kInfinity,
+       "c_c: normal contact damping per vertex (the inelastic loss; the rebound study "
+       "calibrates it)"},
+      {"wall_friction", 0.5, "1", 0, kInfinity,
+       "mu: Coulomb friction coefficient of the wall (0: a flat wall gives no p_x at all)"},
+      {"wall_smoothing", 1e-4, "m", 0, kInfinity,
+       "eps: penetration over which the contact force switches on (C1 onset)"},
+      {"wall_slip_velocity", 5e-3, "m/s", 0, kInfinity,
+       "v_s: slip speed of the tanh-regularised friction (tanh(1) mu N at v_s)"},
+      {"t_c", 1.0, "s", 0, kInfinity, "time scale of the flux exponent (eq:flux: 1 s)"},
+  };
+  info.observables = {  // in the order of enum Observable
+      {"outcome", "1",
+       "0 rebound, 1 self-intersection while touching the wall, 2 touching the wall at t_end "
+       "(sticks), 3 never reached the wall"},
+      {"contacts", "1", "separate contact intervals with the wall (touch events)"},
+      {"first_contact_time", "s", "first touch of the wall"},
+      {"release_time", "s", "last release from the wall (start of the analysis window)"},
+      {"contact_time", "s", "last release - first touch"},
+      {"self_intersected", "1", "1 if the ring polygon self-intersected (the run ends there)"},
+      {"self_intersection_time", "s", "sample at which self-intersection was first seen"},
+      {"window", "s", "length of the analysis window, from release to its end"},
+      {"px_out", "kg m/s", "outgoing momentum along the wall (+x)"},
+      {"py_out", "kg m/s", "outgoing momentum along the wall normal (+y, rebound > 0)"},
+      {"px_out_over_py_in", "1", "p_x,out / p_y,in with p_y,in = N m v0"},
+      {"py_out_over_py_in", "1", "p_y,out / p_y,in (rebound > 0)"},
+      {"outgoing_angle", "rad", "atan2(p_x,out, p_y,out): from the wall normal, + towards +x"},
+      {"spin_out", "rad/s", "angular velocity L_cm / I_cm after release (+ counter-clockwise)"},
+      {"S1_release", "rad", "S1 at release"},
+      {"S2_release", "rad", "S2 at release"},
+      {"A_release", "rad", "A = sqrt(S1^2 + S2^2) at release"},
+      {"A_end", "rad", "A at the end of the window"},
+      {"A_max", "rad", "largest A in the window"},
+      {"S1_mean", "rad", "time average of S1 over the window"},
+      {"S2_mean", "rad", "time average of S2 over the window"},
+      {"S1_rms", "rad", "root mean square of S1 over the window"},
+      {"S2_rms", "rad", "root mean square of S2 over the window"},
+      {"phase_rate", "rad/s", "<dphi/dt>, dphi/dt = (S1 S2' - S2 S1')/A^2, over the window"},
+      {"growth_rate", "1/s", "<dA/dt / A> over the window"},
+      {"phase_change", "rad", "integral of dphi/dt over the window"},
+      {"flux", "rad/s", "Psi = <dphi/dt> exp(<dA/dt / A> t_c) (eq:flux)"},
+      {"max_bond_strain", "1", "largest |l/a - 1| over the bonds and the samples"},
+      {"max_penetration", "m", "deepest overlap of a vertex disc with the wall at the samples"},
+  };
+  info.series = {
+      {"dtheta", "rad", "hinge deviations dtheta_0..dtheta_11 (the heat map; N = 12 only)",
+       kRecordedHinges},
+      {"modes", "rad", "second harmonic (S1, S2)", 2},
+      {"centre_of_mass", "m, m/s", "centre of mass (X, Y) and its velocity (VX, VY)", 4},
+  };
+  info.events = {
+      {"touch", -1, false, "the first vertex disc touches the wall (smallest gap falls to 0)"},
+      {"release", +1, false, "the last vertex disc leaves the wall (smallest gap rises to 0)"},
+  };
+  info.integrator.method = Method::cvode_bdf;
+  // rtol 1e-9: Psi and p to ~1e-8 relative (against rtol 1e-11), the mirror pairs agree to
+  // ~5e-9; 1e-8 would leave 1e-7 at two thirds of the cost. t_end 3 s: contact lasts 1.5-1.9 s
+  // (about one period of the q = 2 mode, 2 pi / 2.8 s), leaving a window of 1.1-1.5 s, the
+  // order of the time the experiment's projectile stays in view.
+  info.integrator.rtol = 1e-9;
+  info.integrator.atol = 1e-11;
+  info.integrator.t_end = 3.0;
+  info.integrator.sample_dt = 0.005;
+  info.integrator.record_dt = 0.01;
+  info.create = [](const ParameterValues& values) -> std::unique_ptr<Model> {
+    return std::make_unique<RingImpact>(values);
+  };
+  return info;
+}
+
+}  // namespace oddsweep::studies

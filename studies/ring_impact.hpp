@@ -1,0 +1,55 @@
+// The odd projectile: a motorized ring of N vertices launched, not rotating, at a flat wall
+// (MODELS.md section 2; paper Methods "Active projectile", Fig. 3b-e). The equations, the
+// placement of the ring, the observables and the choices made where the paper is silent are
+// documented at the top of ring_impact.cpp.
+#pragma once
+
+#include "lattice.hpp"
+#include "model.hpp"
+#include "registry.hpp"
+
+#include <memory>
+#include <optional>
+#include <span>
+
+namespace oddsweep::studies {
+
+/// The parameter table, observables, series, events, integrator defaults and factory of
+/// `ring_impact`.
+ModelInfo ring_impact_info();
+
+/// The ring's second harmonic (Methods): S1 = -(2/N) sum_j cos(4 pi j / N) dtheta_j,
+/// S2 = (2/N) sum_j sin(4 pi j / N) dtheta_j, and their rates (the paper's 1/6 and j pi/3 at
+/// N = 12).
+struct RingModes {
+  double S1 = 0.0, S2 = 0.0;    ///< rad
+  double dS1 = 0.0, dS2 = 0.0;  ///< rad/s
+  double amplitude() const;      ///< A = sqrt(S1^2 + S2^2), rad
+};
+RingModes ring_modes(const Lattice& ring, std::span<const double> y);
+
+/// One configured impact. Public so that tests can reach the lattice, the launch state and the
+/// free ring's linearisation.
+class RingImpact final : public LatticeModel {
+ public:
+  explicit RingImpact(const ParameterValues& values);
+
+  /// g_0 = g_1 = the smallest gap between a vertex disc and the wall (touch: falling through 0,
+  /// release: rising through 0).
+  void events(double t, std::span<const double> y, std::span<double> g) const override;
+  void series(double t, std::span<const double> y, std::span<double> values) const override;
+  std::unique_ptr<Observer> observer() const override;
+  /// The free ring's (no wall) linearisation at rest, observing only its second harmonic:
+  /// the modes whose hinge angles have a component on S1, S2 (q = 2).
+  std::optional<Linearisation> linearisation() const override;
+
+  /// Incoming momentum magnitude M v0, kg m/s.
+  double incoming_momentum() const { return total_mass_ * launch_speed_; }
+
+ private:
+  RingImpact(const ParameterValues& values, std::shared_ptr<const Lattice> lattice);
+
+  double launch_speed_, total_mass_, flux_time_;
+};
+
+}  // namespace oddsweep::studies

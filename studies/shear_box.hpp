@@ -1,0 +1,58 @@
+// The shear-box model of the projectile's rebound (MODELS.md section 3; paper Methods "Center
+// of mass motion", eq:model1, eq:model2, eq:modelmotion). The equations, the conventions and
+// the closed-form solution are documented at the top of shear_box.cpp.
+#pragma once
+
+#include "model.hpp"
+#include "registry.hpp"
+
+#include <memory>
+#include <span>
+
+namespace oddsweep::studies {
+
+/// The parameter table, observables, series, event, integrator defaults and factory of
+/// `shear_box`.
+ModelInfo shear_box_info();
+
+/// The rebound in closed form (shear_box.cpp): what the integration must reproduce.
+struct ShearBoxRebound {
+  double contact_time = 0;       ///< T, s: first return of y to the floor
+  double px_out_over_py_in = 0;  ///< M x'(T) / p_y,in
+  double py_out_over_py_in = 0;  ///< M y'(T) / p_y,in (> 0: a rebound)
+};
+
+/// One configured shear box. Public so that tests can compare the integration with the closed
+/// form.
+class ShearBox final : public Model {
+ public:
+  explicit ShearBox(const ParameterValues& values);
+
+  std::size_t state_size() const override { return 4; }
+  void initial_state(std::span<double> y) const override;
+  void rhs(double t, std::span<const double> y, std::span<double> dydt) const override;
+  bool has_dense_jacobian() const override { return true; }
+  void dense_jacobian(double t, std::span<const double> y,
+                      Eigen::Ref<Eigen::MatrixXd> jac) const override;
+  void events(double t, std::span<const double> y, std::span<double> g) const override;
+  void series(double t, std::span<const double> y, std::span<double> values) const override;
+  std::unique_ptr<Observer> observer() const override;
+
+  /// theta = arctan(8 pi kappa_a / (N kappa)), rad, in (-pi/2, pi/2).
+  double theta() const { return theta_; }
+  /// The speed into the floor at contact, Sigma p_y,in / M, m/s.
+  double incoming_speed() const { return incoming_speed_; }
+  /// The solution of eq:modelmotion in closed form.
+  ShearBoxRebound exact_rebound() const;
+
+ private:
+  double theta_;
+  double frequency_;  ///< w, rad/s
+  double mass_;
+  double py_in_;
+  double sigma_;
+  double incoming_speed_;
+  double cos_theta_, sin_theta_;
+};
+
+}  // namespace oddsweep::studies

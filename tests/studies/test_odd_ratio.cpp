@@ -1,0 +1,176 @@
+// The odd-ratio calibration (studies/odd_ratio.hpp; paper S2): force balance at the end of
+// every quasistatic step, the fits against the exact tangent, the mirror symmetry
+// kappa_a -> -kappa_a, a passive wall has no odd response, the Poisson ratio of the
+// near-incompressible wall, the linearity of nu^o at small kappa_a / kappa with the cubic fit
+// of the paper, the stability of the paper's overdamped relaxation, and the registered model.
+#include "odd_ratio.hpp"
+
+#include "error.hpp"
+#include "registry.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+namespace os = oddsweep::studies;
+
+namespace {
+
+os::WallMaterial material(double kappa_a_over_kappa) {
+  os::WallMaterial m = os::hardware_wall();
+  m.kappa_a = kappa_a_over_kappa * m.kappa;
+  return m;
+}
+
+/// The paper's map nu^o = c1 r + c3 r^3 by least squares over (r, nu^o).
+struct CubicFit {
+  double c1 = 0, c3 = 0, rms = 0;
+};
+CubicFit odd_cubic(const std::vector<double>& r, const std::vector<double>& nu_o) {
+  Eigen::MatrixXd V(static_cast<Eigen::Index>(r.size()), 2);
+  Eigen::VectorXd b(static_cast<Eigen::Index>(r.size()));
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    const auto i = static_cast<Eigen::Index>(k);
+    V(i, 0) = r[k];
+    V(i, 1) = r[k] * r[k] * r[k];
+    b[i] = nu_o[k];
+  }
+  const Eigen::Vector2d c = V.colPivHouseholderQr().solve(b);
+  return {c[0], c[1], std::sqrt((V * c - b).squaredNorm() / static_cast<double>(r.size()))};
+}
+
+}  // namespace
+
+TEST(OddRatio, EveryQuasistaticStepEndsInForceBalance) {
+  const os::CompressionSettings settings;  // 1e-10 N
+  for (os::RowConstraint rows : {os::RowConstraint::sliding, os::RowConstraint::clamped}) {
+    const os::QuasistaticWall wall({}, material(0.8), rows);
+    const std::vector<os::BalancedState> states = wall.compression(settings);
+    ASSERT_EQ(states.size(), 2u * settings.steps + 1);
+    double largest = 0.0;
+    for (std::size_t k = 0; k < states.size(); ++k) {
+      EXPECT_LE(states[k].force_residual, settings.force_tolerance);
+      EXPECT_LE(states[k].iterations, 4);  // Newton from the tangent predictor: quadratic
+      const double expected = settings.max_strain * (static_cast<double>(k) / settings.steps - 1);
+      EXPECT_NEAR(states[k].imposed, expected, 1e-15);
+      largest = std::max(largest, states[k].force_residual);
+    }
+    std::printf("[ measured ] %s rows, kappa_a/kappa = 0.8: largest force at balance %.2e N "
+                "(tolerance %.0e N)\n",
+                rows == os::RowConstraint::sliding ? "sliding" : "clamped", largest,
+                settings.force_tolerance);
+  }
+  // An impossible tolerance is reported, not silently accepted.
+  os::CompressionSettings strict = settings;
+  strict.force_tolerance = 1e-30;
+  strict.max_iterations = 3;
+  const os::QuasistaticWall wall({}, material(0.5), os::RowConstraint::sliding);
+  std::vector<double> free = wall.rest();
+  EXPECT_THROW(wall.balance(-0.01, free, strict), oddsweep::ModelError);
+}
+
+TEST(OddRatio, FitsAgreeWithTheExactTangentAndTheMirror) {
+  const os::CompressionSettings settings;
+  const os::Calibration plus = os::calibrate({}, material(0.5), settings);
+  const os::Calibration minus = os::calibrate({}, material(-0.5), settings);
+  // The polynomial fits over |u_yy| <= 1 % against the tangent at u_yy = 0.
+  EXPECT_NEAR(plus.nu_o, plus.nu_o_linear, 1e-5 * std::abs(plus.nu_o));
+  EXPECT_NEAR(plus.nu, plus.nu_linear, 1e-5);
+  EXPECT_NEAR(plus.E, plus.E_linear, 1e-5 * plus.E);
+  EXPECT_NEAR(plus.K_o, plus.K_o_linear, 1e-4 * std::abs(plus.K_o));
+  // Mirror: odd quantities odd, even ones even, to 1e-6 relative.
+  EXPECT_NEAR(minus.nu_o, -plus.nu_o, 1e-6 * std::abs(plus.nu_o));
+  EXPECT_NEAR(minus.K_o, -plus.K_o, 1e-6 * std::abs(plus.K_o));
+  EXPECT_NEAR(minus.nu, plus.nu, 1e-6);
+  EXPECT_NEAR(minus.E, plus.E, 1e-6 * plus.E);
+  EXPECT_GT(plus.nu_o, 0.0);  // kappa_a > 0 (eq:fb): u_xy grows under compression
+  EXPECT_GT(plus.K_o, 0.0);
+  std::printf("[ measured ] kappa_a/kappa = 0.5: nu^o = %.6f (tangent %.6f), nu = %.6f, "
+              "E = %.4f N/m, K^o = %.4f N/m, u_xy fit rms %.1e, max bond strain %.1e\n",
+              plus.nu_o, plus.nu_o_linear, plus.nu, plus.E, plus.K_o, plus.fit_residual,
+              plus.max_bond_strain);
+}
+
+TEST(OddRatio, PassiveWallHasNoOddResponseAndIsNearlyIncompressible) {
+  const os::Calibration c = os::calibrate({}, material(0.0), {});
+  EXPECT_LT(std::abs(c.nu_o), 1e-12);
+  EXPECT_LT(std::abs(c.nu_o_linear), 1e-12);
+  EXPECT_LT(std::abs(c.K_o), 1e-9 * c.E);
+  // Stiff bars (k a^2 / kappa = 11719): nu close to 1 from below (MODELS.md: k a^2/kappa ~ 10
+  // is far from 1).
+  EXPECT_GT(c.nu, 0.99);
+  EXPECT_LT(c.nu, 1.0);
+  os::WallMaterial soft = material(0.0);
+  soft.bond_stiffness = 10 * soft.kappa / (soft.a * soft.a);
+  const double soft_nu = os::calibrate({}, soft, {}).nu;
+  EXPECT_LT(soft_nu, 0.9);
+  std::printf("[ measured ] Poisson ratio: %.6f (k a^2/kappa = 11719), %.4f (k a^2/kappa = 10); "
+              "E = %.3f N/m\n",
+              c.nu, soft_nu, c.E);
+}
+
+TEST(OddRatio, YoungsModulusGrowsWithTheOddRatioAsEqEPredicts) {
+  // eq:e at B -> infinity: E = 4 mu (1 + (K^o/mu)^2) = 4 mu (1 + nu^o^2), so with mu set by
+  // the passive hinges alone E(r) / E(0) = 1 + nu^o(r)^2.
+  const os::Calibration passive = os::calibrate({}, material(0.0), {});
+  const os::Calibration driven = os::calibrate({}, material(0.5), {});
+  const double predicted = 1.0 + driven.nu_o * driven.nu_o;
+  EXPECT_NEAR(driven.E / passive.E, predicted, 0.01 * predicted);
+  std::printf("[ measured ] E(0.5)/E(0) = %.4f, 1 + nu^o^2 = %.4f\n", driven.E / passive.E,
+              predicted);
+}
+
+TEST(OddRatio, OddRatioIsLinearAtSmallKappaAAndFollowsTheCubicFit) {
+  // Small r = kappa_a / kappa: nu^o / r constant to 1e-4 (the cubic term is O(r^2)).
+  const double slope_small = os::odd_ratio_of({}, material(0.01)) / 0.01;
+  const double slope_smaller = os::odd_ratio_of({}, material(0.005)) / 0.005;
+  EXPECT_NEAR(slope_small, slope_smaller, 1e-4 * slope_small);
+  // The paper's fit over r in [-1, 1].
+  std::vector<double> r, nu_o;
+  for (int k = -8; k <= 8; ++k) {
+    r.push_back(k / 8.0);
+    nu_o.push_back(os::odd_ratio_of({}, material(k / 8.0)));
+  }
+  const CubicFit fit = odd_cubic(r, nu_o);
+  EXPECT_NEAR(fit.c1, slope_small, 1e-2 * slope_small);  // the fit's linear term: the slope
+  EXPECT_LT(fit.c3, 0.0);                                 // saturating, as the paper's -0.03
+  EXPECT_LT(fit.rms, 1e-3 * nu_o.back());                 // the cubic describes the map
+  std::printf("[ measured ] nu^o = %.4f r %+.4f r^3 (paper: 0.58 r - 0.03 r^3), rms residual "
+              "%.2e; small-r slope %.4f\n",
+              fit.c1, fit.c3, fit.rms, slope_small);
+}
+
+TEST(OddRatio, OverdampedRelaxationOfThePaperConvergesOverTheCalibratedRange) {
+  for (double r : {-1.0, -0.5, 0.0, 0.5, 1.0}) {
+    const double lambda =
+        os::QuasistaticWall({}, material(r), os::RowConstraint::sliding).relaxation_eigenvalue();
+    EXPECT_LT(lambda, 0.0) << "kappa_a/kappa = " << r;
+  }
+}
+
+TEST(OddRatio, SlopeAtZeroOfExactPolynomials) {
+  const std::vector<double> x{-0.02, -0.01, 0.0, 0.005, 0.01, 0.03};
+  std::vector<double> y;
+  for (double v : x) y.push_back(0.5 - 2.0 * v + 3.0 * v * v - 7.0 * v * v * v);
+  const os::PolynomialSlope p = os::slope_at_zero(x, y, 3);
+  EXPECT_NEAR(p.slope, -2.0, 1e-12);
+  EXPECT_LT(p.residual, 1e-15);
+  EXPECT_THROW(os::slope_at_zero({0.0, 1.0}, {0.0, 1.0}, 3), oddsweep::ModelError);
+}
+
+TEST(OddRatio, RegisteredModelReportsTheCalibration) {
+  const oddsweep::ModelInfo info = os::odd_ratio_info();
+  std::vector<double> values = info.default_values();
+  values[info.parameter_index("kappa_a")] = 0.3 * 48e-3;
+  const auto model = info.create(oddsweep::ParameterValues(info.parameters, values));
+  ASSERT_EQ(model->state_size(), 0u);  // closed form: finish() solves
+  std::vector<double> out(info.observables.size());
+  model->observer()->finish(out);
+  const os::Calibration c = os::calibrate({}, material(0.3), {});
+  EXPECT_EQ(out[info.observable_index("nu_o")], c.nu_o);
+  EXPECT_EQ(out[info.observable_index("K_o")], c.K_o);
+  EXPECT_LE(out[info.observable_index("max_force_residual")], 1e-10);
+  EXPECT_LT(out[info.observable_index("relaxation_eigenvalue")], 0.0);
+}

@@ -1,0 +1,390 @@
+// The odd projectile (studies/ring_impact.cpp) against exact facts and theory:
+//   - the launch is mirror symmetric bit for bit, so kappa_a -> -kappa_a flips Psi and p_x
+//     (to 1e-6 relative) and keeps p_y, and kappa_a = 0 gives a standing wave: Psi = 0, p_x = 0;
+//   - Psi < 0 for kappa_a > 0, from the impacts and from the free ring's leading q = 2
+//     eigenvector (its (S1, S2) turns clockwise), the sign of the continuum's theory line;
+//   - after release no force acts: the momentum at t_end is the outgoing momentum;
+//   - the outcome of every job says whether it rebounded and, if not, why (self-intersection
+//     in contact, still touching at t_end, never touching);
+//   - the free ring's threshold (growth-rate criterion of its q = 2 modes) converges as the
+//     bonds stiffen, tends for large N to the continuum ring's 3/(2 sqrt 5) of the straight
+//     chain's threshold, and both configs' thresholds (lattice and continuum) come out of the
+//     engine's search;
+//   - results do not depend on the thread count.
+#include "integrate.hpp"
+#include "lattice.hpp"
+#include "plan.hpp"
+#include "register.hpp"
+#include "ring_impact.hpp"
+#include "schedule.hpp"
+#include "search.hpp"
+#include "study.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace oddsweep::studies {
+namespace {
+
+using Overrides = std::vector<std::pair<std::string, double>>;
+using std::numbers::pi;
+
+/// The paper's continuum threshold for the projectile's fitted values:
+/// 2 pi Gamma sqrt(kappa/m) / (N a).
+const double kContinuumThreshold = 2 * pi * 4e-3 * std::sqrt(20e-3 / 0.2) / (12 * 0.075);
+
+const ModelInfo& impact_info() {
+  static const ModelInfo info = ring_impact_info();
+  return info;
+}
+
+ParameterValues parameters(const Overrides& overrides) {
+  const ModelInfo& info = impact_info();
+  std::vector<double> values = info.default_values();
+  for (const auto& [name, value] : overrides) {
+    const int index = info.parameter_index(name);
+    EXPECT_GE(index, 0) << name;
+    values[static_cast<std::size_t>(index)] = value;
+  }
+  return ParameterValues(info.parameters, values);
+}
+
+/// One impact with the model's integrator defaults (t_end replaced when given).
+class Impact {
+ public:
+  explicit Impact(const Overrides& overrides, double t_end = 0.0, bool record = false)
+      : model_(parameters(overrides)) {
+    IntegratorSettings settings = impact_info().integrator;
+    if (t_end > 0.0) settings.t_end = t_end;
+    Integrator integrator(settings);
+    result_ = integrator.run(model_, impact_info(), record);
+    EXPECT_EQ(result_.status, JobStatus::ok) << result_.message;
+  }
+  double operator[](const std::string& name) const {
+    const int index = impact_info().observable_index(name);
+    EXPECT_GE(index, 0) << name;
+    return result_.observables[static_cast<std::size_t>(index)];
+  }
+  const RunResult& result() const { return result_; }
+  const RingImpact& model() const { return model_; }
+
+ private:
+  RingImpact model_;
+  RunResult result_;
+};
+
+ModelRegistry registry() {
+  ModelRegistry r;
+  register_models(r);
+  return r;
+}
+
+std::string config(const std::string& name) {
+  return std::string(ODDSWEEP_SOURCE_DIR) + "/configs/" + name;
+}
+
+/// Largest Re(lambda) of the free ring's q = 2 modes.
+double q2_growth_rate(const Overrides& overrides) {
+  return leading_mode(*RingImpact(parameters(overrides)).linearisation()).growth_rate;
+}
+
+/// kappa_a where q2_growth_rate crosses zero, by bisection in [lower, upper] to `relative`.
+double q2_threshold(Overrides overrides, double lower, double upper, double relative = 1e-9) {
+  overrides.push_back({"kappa_a", 0.0});
+  auto g = [&](double kappa_a) {
+    overrides.back().second = kappa_a;
+    return q2_growth_rate(overrides);
+  };
+  EXPECT_LT(g(lower), 0.0);
+  EXPECT_GT(g(upper), 0.0);
+  while (upper - lower > relative * upper) {
+    const double middle = 0.5 * (lower + upper);
+    (g(middle) > 0.0 ? upper : lower) = middle;
+  }
+  return 0.5 * (lower + upper);
+}
+
+// ---- the launch ------------------------------------------------------------------------------
+
+TEST(RingImpact, LaunchIsMirrorSymmetricBitForBitAboutTheLowestVertex) {
+  const RingImpact impact(parameters({{"v0", 0.26}}));
+  const Lattice& ring = impact.lattice();
+  std::vector<double> y(ring.state_size());
+  impact.initial_state(y);
+  const int n = 12;
+  // Vertex 9 (= 3N/4) is the lowest, on the axis x = 0; vertex 6 - j mirrors vertex j.
+  EXPECT_EQ(ring.position(9, y).x(), 0.0);
+  EXPECT_EQ(ring.position(3, y).x(), 0.0);
+  EXPECT_NEAR(ring.position(9, y).y() - 0.025, 1e-3, 1e-15);  // launch_gap above the wall
+  for (int j = 0; j < n; ++j) {
+    const int image = (n / 2 - j + n) % n;
+    EXPECT_EQ(ring.position(image, y).x(), -ring.position(j, y).x()) << j;
+    EXPECT_EQ(ring.position(image, y).y(), ring.position(j, y).y()) << j;
+    EXPECT_GE(ring.position(j, y).y(), ring.position(9, y).y());
+    EXPECT_EQ(ring.velocity(j, y), Eigen::Vector2d(0.0, -0.26)) << j;  // no rotation
+  }
+  EXPECT_DOUBLE_EQ(impact.incoming_momentum(), 12 * 0.2 * 0.26);
+  // At rest the ring is undeformed: S1 = S2 = 0.
+  const RingModes s = ring_modes(ring, y);
+  EXPECT_LT(s.amplitude(), 1e-14);
+}
+
+TEST(RingImpact, SecondHarmonicIsThePapersS1S2WithCompressionPositive) {
+  const RingImpact impact(parameters({}));
+  const Lattice& ring = impact.lattice();
+  std::vector<double> y(ring.state_size());
+  impact.initial_state(y);
+  // Squeeze the ring vertically by 1%: the bottom and top flatten, the sides sharpen.
+  for (int v = 0; v < 12; ++v) {
+    const int s = ring.coordinate(v, 1);
+    y[s] = 0.99 * (y[s] - 0.17) + 0.17;
+  }
+  double S1 = 0, S2 = 0;
+  for (int j = 1; j <= 12; ++j) {  // the Methods' formulas, j = 1..12
+    const double d = ring.hinge(j % 12, y).deviation;
+    S1 -= std::cos(j * pi / 3) * d / 6;
+    S2 += std::sin(j * pi / 3) * d / 6;
+  }
+  const RingModes modes = ring_modes(ring, y);
+  EXPECT_NEAR(modes.S1, S1, 1e-15);
+  EXPECT_NEAR(modes.S2, S2, 1e-15);
+  EXPECT_GT(modes.S1, 1e-3);                         // compression along y: S1 > 0
+  EXPECT_LT(std::abs(modes.S2), 1e-12 * modes.S1);   // symmetric: no S2
+}
+
+// ---- symmetry ----------------------------------------------------------------------------------
+
+TEST(RingImpact, MirrorImageFlipsFluxAndSidewaysMomentum) {
+  for (const auto& [kappa_a, v0] : {std::pair{9.9e-3, 0.26}, std::pair{16.5e-3, 0.18}}) {
+    const Impact plus({{"kappa_a", kappa_a}, {"v0", v0}});
+    const Impact minus({{"kappa_a", -kappa_a}, {"v0", v0}});
+    ASSERT_EQ(plus["outcome"], 0.0);
+    ASSERT_EQ(minus["outcome"], 0.0);
+    for (const char* odd : {"flux", "phase_rate", "px_out", "px_out_over_py_in", "spin_out",
+                            "outgoing_angle", "S2_mean"}) {
+      EXPECT_LE(std::abs(plus[odd] + minus[odd]), 1e-6 * std::abs(plus[odd])) << odd;
+    }
+    for (const char* even : {"py_out", "growth_rate", "A_end", "S1_mean", "contact_time"}) {
+      EXPECT_LE(std::abs(plus[even] - minus[even]), 1e-6 * std::abs(plus[even])) << even;
+    }
+    // The amplified wave runs counter-clockwise and turns (S1, S2) clockwise; the ring is
+    // steered towards +x. Measured: Psi = -4.845 (9.9e-3, 0.26), -6.891 (16.5e-3, 0.18).
+    EXPECT_LT(plus["flux"], -4.0);
+    EXPECT_GT(plus["px_out_over_py_in"], 0.3);
+    EXPECT_GT(plus["growth_rate"], 0.0);  // above the threshold the window's amplitude grows
+  }
+}
+
+TEST(RingImpact, PassiveImpactIsAStandingWave) {
+  for (double v0 : {0.18, 0.26}) {
+    const Impact passive({{"kappa_a", 0.0}, {"v0", v0}});
+    ASSERT_EQ(passive["outcome"], 0.0);
+    EXPECT_LT(std::abs(passive["flux"]), 1e-9);
+    EXPECT_LT(std::abs(passive["phase_rate"]), 1e-9);
+    EXPECT_LT(std::abs(passive["px_out_over_py_in"]), 1e-12);
+    EXPECT_LT(std::abs(passive["spin_out"]), 1e-10);
+    EXPECT_LT(std::abs(passive["S2_rms"]), 1e-11 * passive["S1_rms"]);
+    EXPECT_GT(passive["py_out_over_py_in"], 0.3);  // a rebound, inelastic
+    EXPECT_LT(passive["py_out_over_py_in"], 0.5);
+  }
+}
+
+// ---- the sense of the wave from linear theory ------------------------------------------------
+
+TEST(RingImpact, LeadingQ2ModeTurnsS1S2ClockwiseForPositiveKappaA) {
+  for (double kappa_a : {4e-3, 9.9e-3, -9.9e-3}) {
+    const RingImpact impact(parameters({{"kappa_a", kappa_a}}));
+    const Linearisation lin = *impact.linearisation();
+    const LeadingMode lead = leading_mode(lin);
+    Eigen::EigenSolver<Eigen::MatrixXd> solver(lin.jacobian, true);
+    Eigen::Index best = -1;
+    for (Eigen::Index k = 0; k < solver.eigenvalues().size(); ++k) {
+      const std::complex<double> lambda = solver.eigenvalues()(k);
+      if (std::abs(lambda.real() - lead.growth_rate) < 1e-9 && lambda.imag() > 0) best = k;
+    }
+    ASSERT_GE(best, 0);
+    const Eigen::VectorXcd v = solver.eigenvectors().col(best);
+    // (S1, S2)(t) = Re(c e^{lambda t}), c = (grad S1 . v, grad S2 . v): it turns with the
+    // sign of omega Im(c1 conj(c2)).
+    const std::complex<double> c1 = lin.observed.row(0).cast<std::complex<double>>() * v;
+    const std::complex<double> c2 = lin.observed.row(1).cast<std::complex<double>>() * v;
+    const double omega = solver.eigenvalues()(best).imag();
+    const double turn = omega * (c1 * std::conj(c2)).imag();
+    EXPECT_EQ(turn < 0, kappa_a > 0) << kappa_a;
+    // A q = 2 mode: (S1, S2) on a circle, the travelling wave's.
+    EXPECT_NEAR(std::abs(c1), std::abs(c2), 1e-8 * std::abs(c1));
+    EXPECT_NEAR(omega, lead.frequency, 1e-9);
+  }
+}
+
+// ---- the window and the outcome ------------------------------------------------------------
+
+TEST(RingImpact, OutgoingMomentumIsConservedAfterRelease) {
+  const Impact impact({{"kappa_a", 9.9e-3}, {"v0", 0.26}}, 0.0, true);
+  ASSERT_EQ(impact["outcome"], 0.0);
+  const RunResult& run = impact.result();
+  const std::size_t width = 12 + 2 + 4;
+  const std::size_t last = run.series_times.size() - 1;
+  EXPECT_DOUBLE_EQ(run.series_times[last], 3.0);
+  const double mass = 12 * 0.2;
+  const double vx = run.series[last * width + 16], vy = run.series[last * width + 17];
+  EXPECT_NEAR(mass * vx, impact["px_out"], 1e-9 * std::abs(impact["py_out"]));
+  EXPECT_NEAR(mass * vy, impact["py_out"], 1e-9 * std::abs(impact["py_out"]));
+  EXPECT_NEAR(impact["outgoing_angle"], std::atan2(impact["px_out"], impact["py_out"]), 1e-15);
+  EXPECT_NEAR(impact["window"], 3.0 - impact["release_time"], 1e-12);
+  EXPECT_NEAR(impact["contact_time"], impact["release_time"] - impact["first_contact_time"],
+              1e-12);
+  // First touch: the launch gap covered at v0, located by the event to the tolerance.
+  EXPECT_NEAR(impact["first_contact_time"], 1e-3 / 0.26, 1e-8);
+  // Stiff bonds: the paper's inextensible bars within 1e-3.
+  EXPECT_LT(impact["max_bond_strain"], 1e-3);
+}
+
+TEST(RingImpact, OutcomeSaysWhyThereIsNoRebound) {
+  // Still touching the wall at t_end.
+  const Impact early({{"kappa_a", 9.9e-3}}, 0.5);
+  EXPECT_EQ(early["outcome"], 2.0);
+  EXPECT_TRUE(std::isnan(early["px_out"]));
+  EXPECT_TRUE(std::isnan(early["flux"]));
+  EXPECT_GE(early["contacts"], 1.0);
+  // Never reaching the wall.
+  const Impact far({{"launch_gap", 1.0}}, 0.5);
+  EXPECT_EQ(far["outcome"], 3.0);
+  EXPECT_EQ(far["contacts"], 0.0);
+  // A hard launch folds the ring against the wall: self-intersection in contact, the run ends.
+  const Impact folded({{"v0", 0.5}}, 0.0);
+  EXPECT_EQ(folded["outcome"], 1.0);
+  EXPECT_EQ(folded["self_intersected"], 1.0);
+  EXPECT_TRUE(std::isnan(folded["py_out"]));
+  EXPECT_LT(folded.result().t_final, 1.0);
+  // Harder still: it bounces off first, then folds; the window stops at the fold.
+  const Impact bounced({{"v0", 1.0}, {"kappa_a", 9.9e-3}}, 0.0);
+  EXPECT_EQ(bounced["outcome"], 0.0);
+  EXPECT_EQ(bounced["self_intersected"], 1.0);
+  EXPECT_GT(bounced["self_intersection_time"], bounced["release_time"]);
+  EXPECT_NEAR(bounced["window"],
+              bounced["self_intersection_time"] - 0.005 - bounced["release_time"], 1e-12);
+  EXPECT_TRUE(std::isfinite(bounced["flux"]));
+}
+
+TEST(RingImpact, EveryJobAcrossTheSweepRebounds) {
+  // The sweep's extremes and its recorded runs at both launch speeds.
+  for (double v0 : {0.18, 0.26}) {
+    for (double kappa_a : {-22e-3, -9.9e-3, 0.0, 9.9e-3, 22e-3}) {
+      const Impact impact({{"kappa_a", kappa_a}, {"v0", v0}});
+      EXPECT_EQ(impact["outcome"], 0.0) << kappa_a << " " << v0;
+      EXPECT_EQ(impact["self_intersected"], 0.0);
+      EXPECT_GT(impact["window"], 1.0);
+      EXPECT_GT(impact["py_out_over_py_in"], 0.3);
+      EXPECT_LT(impact["max_bond_strain"], 1e-3);
+    }
+  }
+}
+
+// ---- thresholds ------------------------------------------------------------------------------
+
+TEST(RingImpact, FreeRingThresholdConvergesAsBondsStiffen) {
+  std::vector<double> thresholds;
+  for (double k : {1e4, 1e5, 1e6}) {
+    thresholds.push_back(q2_threshold({{"bond_stiffness", k}, {"bond_damping", 0.0}},
+                                      5e-3, 8e-3));
+  }
+  // Measured: 6.693182e-3, 6.693807e-3, 6.693869e-3 N m/rad: differences fall tenfold.
+  EXPECT_NEAR(thresholds[2], 6.69387e-3, 2e-8);
+  EXPECT_LT(std::abs(thresholds[2] - thresholds[1]),
+            0.2 * std::abs(thresholds[1] - thresholds[0]));
+  // Bond damping overdamps stretching only: it leaves the hinge threshold in place (measured
+  // shift 1.4e-9 N m/rad at the default k = 1e5 N/m, c_b = 200 N s/m).
+  EXPECT_NEAR(q2_threshold({}, 5e-3, 8e-3), thresholds[1], 1e-8);
+}
+
+TEST(RingImpact, LargeRingThresholdTendsToTheContinuumRing) {
+  // For an inextensible ring of radius R and mode n the curvature is (n^2 - 1) u_r / R^2 and
+  // the tangential motion adds 1/n^2 to the kinetic energy, so omega_ring / omega_chain =
+  // (n^2 - 1) / (n sqrt(n^2 + 1)); the odd torque being a complex stiffness proportional to
+  // kappa, kappa_a,c = Gamma omega / (2 a q) scales with omega. For n = 2: 3 / (2 sqrt 5).
+  // The lattice approaches it as 1/N^2 (measured: 0.7580, 0.6909, 0.6757, 0.6720 for
+  // N = 12, 24, 48, 96), so Richardson's extrapolation from N = 24, 48 is the N -> inf limit.
+  auto ratio = [](double n) {
+    const double chain = 2 * pi * 4e-3 * std::sqrt(20e-3 / 0.2) / (n * 0.075);
+    return q2_threshold({{"N", n}}, 0.5 * chain, 0.9 * chain, 1e-6) / chain;
+  };
+  const double r24 = ratio(24), r48 = ratio(48);
+  EXPECT_NEAR(r48, 0.6757, 1e-4);
+  EXPECT_NEAR((4 * r48 - r24) / 3, 3 / (2 * std::sqrt(5.0)), 5e-4);
+}
+
+TEST(RingImpact, StudyThresholdsLatticeBesideContinuum) {
+  const ModelRegistry models = registry();
+  const Study lattice_study = parse_study(config("flux_kappa_a.yaml"), models);
+  const Study theory_study = parse_study(config("flux_theory.yaml"), models);
+  const ModelInfo& ring = models.find(lattice_study.model);
+  const ModelInfo& chain = models.find(theory_study.model);
+  const ThresholdResult lattice =
+      locate_threshold(lattice_study, ring, Plan(lattice_study, ring), 2);
+  const ThresholdResult theory =
+      locate_threshold(theory_study, chain, Plan(theory_study, chain), 2);
+  ASSERT_EQ(lattice.points.size(), 2u);  // one per launch speed: the free ring has no v0
+  ASSERT_EQ(theory.points.size(), 1u);
+  for (const ThresholdPoint& p : lattice.points) {
+    ASSERT_TRUE(p.found) << p.message;
+    EXPECT_NEAR(p.value, 6.693808e-3, 1e-9);
+    EXPECT_TRUE(p.hopf);
+    EXPECT_NEAR(p.frequency, 2.8985, 1e-4);  // rad/s: the q = 2 mode's at threshold
+  }
+  ASSERT_TRUE(theory.points[0].found);
+  EXPECT_NEAR(theory.points[0].value, kContinuumThreshold, 1e-9);
+  EXPECT_NEAR(kContinuumThreshold, 8.8307e-3, 1e-7);
+  EXPECT_NEAR(theory.points[0].frequency, 16 * pi * pi * std::sqrt(20e-3 / (0.2 * 0.075 * 0.075)) / 144,
+              1e-9);
+  // The lattice ring goes unstable at 0.758 of the straight chain's threshold: between the
+  // continuum ring's 3/(2 sqrt 5) = 0.671 and 1 (discreteness at N = 12).
+  EXPECT_NEAR(lattice.points[0].value / theory.points[0].value, 0.7580, 1e-4);
+}
+
+// ---- determinism -------------------------------------------------------------------------------
+
+TEST(RingImpact, ResultsDoNotDependOnTheThreadCount) {
+  const ModelRegistry models = registry();
+  const std::string text =
+      "study: threads\nmodel: ring_impact\nsweep:\n  v0: [0.18, 0.26]\n"
+      "  kappa_a: [-9.9e-3, 0.0, 1.1e-3, 16.5e-3]\n";
+  const Study study = parse_study_text(text, "threads.yaml", models);
+  const ModelInfo& info = models.find(study.model);
+  const Plan plan(study, info);
+  std::map<int, std::map<std::uint64_t, std::vector<double>>> rows;
+  for (int threads : {1, 2}) {
+    SweepOptions options;
+    options.threads = threads;
+    run_sweep(study, info, plan,
+              [&](std::span<const JobResult> block) {
+                for (const JobResult& r : block) rows[threads][r.index] = r.observables;
+              },
+              options);
+  }
+  ASSERT_EQ(rows[1].size(), 8u);
+  for (const auto& [job, values] : rows[1]) {
+    const std::vector<double>& other = rows[2].at(job);
+    ASSERT_EQ(values.size(), other.size());
+    for (std::size_t k = 0; k < values.size(); ++k) {
+      if (std::isnan(values[k])) {
+        EXPECT_TRUE(std::isnan(other[k])) << job << " " << k;
+      } else {
+        EXPECT_EQ(values[k], other[k]) << job << " " << info.observables[k].name;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace oddsweep::studies
