@@ -7,6 +7,8 @@
 #   p_y,out/p_y,in even and p_x,out/p_y,in odd in kappa_a, the rebound enhanced with |kappa_a|
 #   (1.012 at kappa_a/kappa = +-1.1, theta = arctan(8 pi 1.1/12) = 1.161 rad);
 #   the box leaves the floor in every job.
+# Sign: this box (MODELS.md's R(theta)) gives p_x,out < 0 for kappa_a > 0, the lattice
+# (configs/rebound_momenta.yaml) p_x,out > 0; studies/shear_box.cpp, "Handedness", says why.
 # Figure: postprocess/figures/rebound_box.py results/rebound_box.h5 -o results/
 study: rebound_box
 model: shear_box

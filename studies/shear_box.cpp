@@ -70,6 +70,21 @@
 // non-zero by the O(theta^2) lengthening of the contact. (MODELS.md: the paper's leading-order
 // claims are not an oracle; the model is integrated.)
 //
+// Handedness (an open question, reported, not resolved here). MODELS.md fixes R(theta) and
+// theta = arctan(8 pi kappa_a / (N kappa)), and that is what this model integrates: for
+// kappa_a > 0 it gives p_x,out < 0. The lattice (ring_impact.cpp, configs/rebound_momenta.yaml)
+// gives p_x,out > 0 for kappa_a > 0, the sign of the paper's mechanism (Fig. 3f inset: the
+// counter-clockwise wave pushes down on the left and sends the centre of mass right). The
+// paper's matching of theta to kappa_a equates only Re/Im of the eigenfrequencies, which fixes
+// |theta|, not its sign; matching the sense of rotation instead gives the opposite sign: the
+// box's amplified mode zeta ~ exp(-i Omega t) turns (x, y) clockwise for theta > 0, while the
+// ring's amplified wave for kappa_a > 0 turns its elongation axis counter-clockwise (the
+// lattice's S2 = (2/N) sum sin(4 pi j/N) dtheta_j is -2 u_xy of the box's shear, so its
+// (S1, S2) turns clockwise). Equivalently, the paper's own eq:model1 and eq:model2 with
+// S1 = -2y/R, S2 = 2x/R give the force alpha (x, y) R(-theta), not R(theta) as eq:modelmotion
+// prints it. With theta -> -theta the box's p_x,out changes sign (p_y,out is even) and agrees in
+// sign with the lattice.
+//
 // Observables (at the event):
 //   px_out_over_py_in  M x'(T) / p_y,in
 //   py_out_over_py_in  M y'(T) / p_y,in, positive for a rebound

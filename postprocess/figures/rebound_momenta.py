@@ -1,0 +1,98 @@
+"""Fig. 3f: rebound momenta of the odd projectile against kappa_a/kappa, the lattice against the
+shear-box model (configs/rebound_momenta.yaml, configs/rebound_box.yaml,
+configs/rebound_box_lattice.yaml; MODELS.md sections 2-3).
+
+Usage::
+
+    /usr/bin/python3 postprocess/figures/rebound_momenta.py results/rebound_momenta.h5 \\
+        --box results/rebound_box.h5 [--box-lattice results/rebound_box_lattice.h5] -o results/
+
+writes ``rebound_momenta.png``: p_y,out/p_y,in (top) and p_x,out/p_y,in (bottom) of the ring's
+centre of mass after its last release from the wall, one marker series per launch speed, with
+the box model's lines at the paper's Sigma = 0.42 (solid) and at Sigma fitted to the lattice's
+passive rebound (dashed). The wall damping the lattice ran at (calibrated) is in the title.
+Both files are signed in the same frame: y along the wall's outward normal (a rebound has
+p_y,out > 0), x along the wall.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+import h5py
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (the backend is chosen first)
+import numpy as np  # noqa: E402
+
+from rebound_box import ratio_curves, sigma_of  # noqa: E402  (this folder is on sys.path)
+
+
+def lattice_curves(f: h5py.File) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Launch speeds, kappa_a/kappa and the two ratios [speed, kappa_a] of the lattice sweep,
+    NaN where a job did not rebound (outcome != 0)."""
+    axes = [a for a in str(f.attrs["axes"]).split() if a]
+    if axes != ["v0", "kappa_a_over_kappa"]:
+        raise SystemExit(f"{f.filename}: expected the axes v0 kappa_a_over_kappa, got {axes}")
+    rebounded = f["outcome"][...] == 0
+    px = np.where(rebounded, f["px_out_over_py_in"][...], np.nan)
+    py = np.where(rebounded, f["py_out_over_py_in"][...], np.nan)
+    return f["v0"][...], f["kappa_a_over_kappa"][...], px, py
+
+
+def rebound_figure(lattice: h5py.File, box: h5py.File, box_lattice: h5py.File | None,
+                   path: str) -> None:
+    speeds, x, px, py = lattice_curves(lattice)
+    fig, (ax_y, ax_x) = plt.subplots(2, 1, figsize=(6.0, 6.4), sharex=True)
+    markers = ["o", "s", "^", "D"]
+    for i, v0 in enumerate(speeds):
+        style = dict(ls="none", marker=markers[i % len(markers)], ms=4, mfc="none")
+        ax_y.plot(x, py[i], color="tab:blue", label=f"lattice, $v_0$ = {v0:g} m/s", **style)
+        ax_x.plot(x, px[i], color="tab:red", label=f"lattice, $v_0$ = {v0:g} m/s", **style)
+    boxes = [(box, "-")] + ([(box_lattice, "--")] if box_lattice is not None else [])
+    for f, ls in boxes:
+        bx, bpx, bpy = ratio_curves(f)
+        label = f"box, $\\Sigma$ = {sigma_of(f):.3f}"
+        if "calibration" in f:
+            label += " (fitted to the lattice)"
+        ax_y.plot(bx, bpy, ls, color="k", lw=1.2, label=label)
+        ax_x.plot(bx, bpx, ls, color="k", lw=1.2, label=label)
+    ax_x.axhline(0, color="k", lw=0.5)
+    ax_y.set_ylabel(r"$p_{y,out}/p_{y,in}$")
+    ax_x.set_ylabel(r"$p_{x,out}/p_{y,in}$")
+    ax_x.set_xlabel(r"$\kappa^a/\kappa$")
+    title = f"{lattice.attrs['study']}: ring of {float(lattice.attrs['N']):g} hitting a wall"
+    if "wall_damping" in lattice.attrs:
+        title += f"\nwall damping {float(lattice.attrs['wall_damping']):.4g} N s/m"
+        if "calibration" in lattice:
+            title += " (calibrated)"
+    ax_y.set_title(title)
+    ax_y.legend(fontsize="x-small")
+    ax_x.legend(fontsize="x-small")
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("results", help="results file of configs/rebound_momenta.yaml")
+    parser.add_argument("--box", required=True, help="results of configs/rebound_box.yaml")
+    parser.add_argument("--box-lattice", help="results of configs/rebound_box_lattice.yaml")
+    parser.add_argument("-o", "--output", default=".", help="directory for the PNG")
+    args = parser.parse_args(argv)
+    os.makedirs(args.output, exist_ok=True)
+    with h5py.File(args.results, "r") as lattice, h5py.File(args.box, "r") as box:
+        path = os.path.join(args.output, f"{lattice.attrs['study']}.png")
+        if args.box_lattice:
+            with h5py.File(args.box_lattice, "r") as box_lattice:
+                rebound_figure(lattice, box, box_lattice, path)
+        else:
+            rebound_figure(lattice, box, None, path)
+        print(path)
+
+
+if __name__ == "__main__":
+    main()

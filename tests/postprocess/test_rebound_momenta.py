@@ -1,0 +1,118 @@
+"""The rebound study of Fig. 3f end to end: configs/rebound_momenta.yaml (the ring of 12
+hitting a wall, the wall damping calibrated to the paper's passive rebound Sigma = 0.42),
+the targets it hands to configs/rebound_box_lattice.yaml (postprocess/calibration_targets.py),
+that box with Sigma fitted to the lattice, and the figure with configs/rebound_box.yaml.
+
+Known answers: the fit meets its one target (p_y,out/p_y,in = 0.42 at 0.18 m/s, kappa_a = 0)
+to the integrator's precision, inside its bounds, bit-identically on 1 and 2 threads; the
+sweep at the fitted damping reproduces that target in its own job; p_y even, p_x odd in
+kappa_a to 1e-6; p_x = 0 at kappa_a = 0; every job rebounds; the rebound is enhanced with
+|kappa_a| (the paper's claim, Fig. 3f); p_x > 0 for kappa_a > 0 (the paper's mechanism: the
+counter-clockwise wave pushes down on the left). The box fitted to the lattice has Sigma = the
+mean of the lattice's two passive rebounds and is the Sigma = 0.42 box scaled by Sigma/0.42."""
+
+import subprocess
+
+import h5py
+import numpy as np
+import pytest
+
+from conftest import REPO, run_oddsweep
+
+FIGURES = REPO / "postprocess" / "figures"
+
+
+@pytest.fixture(scope="module")
+def lattice(tmp_path_factory):
+    return run_oddsweep(REPO / "configs" / "rebound_momenta.yaml",
+                        tmp_path_factory.mktemp("rebound") / "rebound_momenta.h5", threads=2)
+
+
+@pytest.fixture(scope="module")
+def box(tmp_path_factory):
+    return run_oddsweep(REPO / "configs" / "rebound_box.yaml",
+                        tmp_path_factory.mktemp("rebound") / "rebound_box.h5", threads=2)
+
+
+@pytest.fixture(scope="module")
+def box_lattice(lattice, tmp_path_factory):
+    """configs/rebound_box_lattice.yaml with its data file written next to a copy of it."""
+    folder = tmp_path_factory.mktemp("box_lattice")
+    targets = folder / "rebound_lattice_targets.csv"
+    run = subprocess.run(["/usr/bin/python3", str(REPO / "postprocess" / "calibration_targets.py"),
+                          str(lattice), "--observable", "py_out_over_py_in",
+                          "--at", "kappa_a_over_kappa=0", "-o", str(targets)],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    text = (REPO / "configs" / "rebound_box_lattice.yaml").read_text()
+    assert "data: ../results/rebound_lattice_targets.csv" in text
+    study = folder / "rebound_box_lattice.yaml"
+    study.write_text(text.replace("../results/rebound_lattice_targets.csv", targets.name))
+    return run_oddsweep(study, folder / "rebound_box_lattice.h5", threads=2)
+
+
+def test_the_wall_damping_is_calibrated_to_the_passive_rebound(lattice, tmp_path):
+    with h5py.File(lattice, "r") as f:
+        c = f["calibration"]
+        assert c.attrs["applied"] == 1 and c.attrs["converged"] == 1
+        assert c.attrs["bound_active"] == 0 and c.attrs["message"] == ""
+        assert list(c["parameters/name"].asstr()[...]) == ["wall_damping"]
+        damping = float(c["parameters/value"][0])
+        assert 1.0 < damping < 20.0 and f.attrs["wall_damping"] == damping
+        assert abs(float(c["targets/fitted"][0]) - 0.42) < 1e-8
+        # The sweep's own job at the target's conditions reruns the fitted run.
+        x, v0 = list(f["kappa_a_over_kappa"][...]), list(f["v0"][...])
+        py = f["py_out_over_py_in"][...]
+        assert abs(py[v0.index(0.18), x.index(0.0)] - 0.42) < 1e-8
+    # Deterministic: the same fit, bit for bit, on one thread.
+    again = run_oddsweep(REPO / "configs" / "rebound_momenta.yaml", tmp_path / "one.h5", threads=1)
+    with h5py.File(again, "r") as f:
+        assert float(f["calibration/parameters/value"][0]) == damping
+        np.testing.assert_array_equal(f["py_out_over_py_in"][...], py)
+
+
+def test_the_lattice_rebound_is_symmetric_enhanced_and_steered_by_kappa_a(lattice):
+    with h5py.File(lattice, "r") as f:
+        x = f["kappa_a_over_kappa"][...]
+        px, py = f["px_out_over_py_in"][...], f["py_out_over_py_in"][...]
+        assert list(f["v0"][...]) == [0.18, 0.26] and len(x) >= 41
+        assert x[0] == -1.1 and x[-1] == 1.1
+        assert (f["status"][...] == 0).all() and (f["outcome"][...] == 0).all()
+        assert (f["max_bond_strain"][...] < 1e-3).all()
+    middle = len(x) // 2
+    assert x[middle] == 0
+    scale = np.abs(py).max()
+    np.testing.assert_allclose(py, py[:, ::-1], rtol=0, atol=1e-6 * scale)
+    np.testing.assert_allclose(px, -px[:, ::-1], rtol=0, atol=1e-6 * scale)
+    assert (np.abs(px[:, middle]) < 1e-12).all()
+    for i in range(2):  # enhancement: p_y grows with |kappa_a| near 0 and by a third at the end
+        assert (np.diff(py[i, middle:middle + 8]) > 0).all()
+        assert py[i, -1] > 1.3 * py[i, middle]
+    assert (px[:, middle + 1:] > 0).all()
+    np.testing.assert_allclose(py[:, middle], [0.42, 0.3878], rtol=0, atol=5e-4)
+
+
+def test_the_box_fitted_to_the_lattice_is_the_paper_box_rescaled(lattice, box, box_lattice):
+    with h5py.File(lattice, "r") as f:
+        x = list(f["kappa_a_over_kappa"][...])
+        passive = f["py_out_over_py_in"][:, x.index(0.0)]
+    with h5py.File(box_lattice, "r") as f:
+        sigma = float(f["calibration/parameters/value"][0])
+        assert f["calibration"].attrs["converged"] == 1 and f.attrs["Sigma"] == sigma
+        fitted_px, fitted_py = f["px_out_over_py_in"][...], f["py_out_over_py_in"][...]
+    assert abs(sigma - passive.mean()) < 1e-8
+    with h5py.File(box, "r") as f:
+        assert f.attrs["Sigma"] == 0.42
+        np.testing.assert_allclose(fitted_py, f["py_out_over_py_in"][...] * sigma / 0.42,
+                                   rtol=1e-8, atol=0)
+        np.testing.assert_allclose(fitted_px, f["px_out_over_py_in"][...] * sigma / 0.42,
+                                   rtol=1e-7, atol=1e-12)
+
+
+def test_the_figure_draws_the_lattice_and_both_boxes(lattice, box, box_lattice, tmp_path):
+    run = subprocess.run(["/usr/bin/python3", str(FIGURES / "rebound_momenta.py"), str(lattice),
+                          "--box", str(box), "--box-lattice", str(box_lattice),
+                          "-o", str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    png = tmp_path / "rebound_momenta.png"
+    assert run.stdout.strip() == str(png) and png.stat().st_size > 20_000
