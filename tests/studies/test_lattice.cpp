@@ -943,3 +943,93 @@ TEST(LatticeStability, AmplifiedWavesRunCounterClockwiseForPositiveKappaA) {
     }
   }
 }
+
+TEST(LatticeStability, TwoHingeChainSpectrumIsThatOfItsVertexInertiaNotTheBlocks) {
+  // The open chain of two hinges has the block's hinge law exactly (TwoHingeChainIsExactlyEqMicro)
+  // but not its inertia: the masses sit at the 4 vertices, so in the angles the kinetic energy
+  // is (1/2) dtheta'^T M_eff dtheta', M_eff = m U^T U with U_h the vertex displacements per unit
+  // dtheta_h with the rigid motion removed (zero momentum and angular momentum: mass-weighted
+  // projection). With rigid bars the linear motion is M_eff dtheta'' = -kappa dtheta -
+  // Gamma dtheta' + A dtheta, A = [[0, -kappa_a], [kappa_a, 0]] (eq:micro). The chain is
+  // symmetric under swapping its hinges, so M_eff = [[p, q], [q, p]]: the bending mode
+  // (d1 = d2) and the zig-zag mode (d1 = -d2) have inertias p + q and p - q, both unlike the
+  // block's I = m a^2 (MODELS.md section 1) of its single frequency sqrt(kappa / I).
+  const double theta0 = 2.0, step = 1e-6;
+  const double k = 1e7;  // N/m: finite-k shift of the hinge modes ~ kappa/(k a^2) ~ 1e-6
+  Eigen::MatrixXd u(8, 2);
+  for (int h = 0; h < 2; ++h) {
+    std::vector<double> plus{theta0, theta0}, minus = plus;
+    plus[h] += step;
+    minus[h] -= step;
+    const os::Geometry gp = os::open_chain(plus, kArm, kMass, false);
+    const os::Geometry gm = os::open_chain(minus, kArm, kMass, false);
+    for (int v = 0; v < 4; ++v) {
+      u(2 * v, h) = (gp.vertices[v].x - gm.vertices[v].x) / (2 * step);
+      u(2 * v + 1, h) = (gp.vertices[v].y - gm.vertices[v].y) / (2 * step);
+    }
+  }
+  const os::Geometry rest_chain = os::open_chain({theta0, theta0}, kArm, kMass, true);
+  Eigen::MatrixXd rigid = Eigen::MatrixXd::Zero(8, 3);  // x, y translations, rotation
+  for (int v = 0; v < 4; ++v) {
+    rigid(2 * v, 0) = rigid(2 * v + 1, 1) = 1.0;
+    rigid(2 * v, 2) = -rest_chain.vertices[v].y;
+    rigid(2 * v + 1, 2) = rest_chain.vertices[v].x;
+  }
+  // Equal masses: the mass-weighted projection is the Euclidean one.
+  u -= rigid * (rigid.transpose() * rigid).ldlt().solve(rigid.transpose() * u);
+  const Eigen::Matrix2d inertia = kMass * u.transpose() * u;
+  EXPECT_NEAR(inertia(0, 0), inertia(1, 1), 1e-9 * inertia(0, 0));
+  const double bending = inertia(0, 0) + inertia(0, 1), zigzag = inertia(0, 0) - inertia(0, 1);
+  const double block = kMass * kArm * kArm;
+
+  double largest_growth = -1e300;  // 1/s, over the hinge modes at both kappa_a
+  for (const double kappa_a : {0.0, 0.02}) {
+    const os::Lattice chain(rest_chain, hardware(k, kappa_a));
+    const oddsweep::Linearisation lin = *chain.linearisation();
+    Eigen::EigenSolver<Eigen::MatrixXd> solver(lin.jacobian, false);
+    std::vector<std::complex<double>> lattice_modes;
+    for (const std::complex<double> lambda : solver.eigenvalues()) {
+      if (std::abs(lambda) > 1e-3 && std::abs(lambda) < 1e3) lattice_modes.push_back(lambda);
+    }
+    ASSERT_EQ(lattice_modes.size(), 4u) << "two hinge modes, each a pair";
+    for (const std::complex<double> lambda : lattice_modes) {
+      largest_growth = std::max(largest_growth, lambda.real());
+    }
+
+    Eigen::Matrix2d odd;
+    odd << 0.0, -kappa_a, kappa_a, 0.0;
+    const Eigen::Matrix2d inverse = inertia.inverse();
+    Eigen::Matrix4d reduced = Eigen::Matrix4d::Zero();
+    reduced.topRightCorner<2, 2>() = Eigen::Matrix2d::Identity();
+    reduced.bottomLeftCorner<2, 2>() = inverse * (odd - kKappa * Eigen::Matrix2d::Identity());
+    reduced.bottomRightCorner<2, 2>() = -kGamma * inverse;
+    const Eigen::Vector4cd predicted = Eigen::EigenSolver<Eigen::Matrix4d>(reduced, false)
+                                           .eigenvalues();
+    for (const std::complex<double> lambda : lattice_modes) {
+      double nearest = 1e300;
+      for (Eigen::Index m = 0; m < 4; ++m) nearest = std::min(nearest, std::abs(predicted[m] - lambda));
+      EXPECT_LT(nearest, 1e-5 * std::abs(lambda)) << "kappa_a = " << kappa_a << ", " << lambda;
+    }
+    std::printf("[ measured ] chain kappa_a = %g: lattice modes", kappa_a);
+    for (const std::complex<double> lambda : lattice_modes) {
+      std::printf(" %.5g%+.5gi", lambda.real(), lambda.imag());
+    }
+    // The block (MODELS.md section 1): I s^2 + Gamma s + kappa - i kappa_a = 0 (z = e^{st}).
+    const std::complex<double> disc =
+        std::sqrt(std::complex<double>(kGamma * kGamma - 4 * block * kKappa, 4 * block * kappa_a));
+    std::printf("; block %.5g%+.5gi, %.5g%+.5gi\n", ((-kGamma + disc) / (2 * block)).real(),
+                ((-kGamma + disc) / (2 * block)).imag(), ((-kGamma - disc) / (2 * block)).real(),
+                ((-kGamma - disc) / (2 * block)).imag());
+  }
+  // The two hinge modes have inertias a factor > 5 apart (the block has one, m a^2), so the
+  // odd coupling, which mixes them, meets unequal frequencies: at kappa_a = 0.02 N m/rad the
+  // block is beyond its Hopf point (xi = 1.08) while every mode of the chain still decays.
+  EXPECT_GT(bending / zigzag, 5.0);
+  EXPECT_GT(std::abs(zigzag / block - 1.0), 0.5);
+  EXPECT_GT(0.02 / kGamma * std::sqrt(block / kKappa), 1.0);
+  EXPECT_LT(largest_growth, 0.0);
+  std::printf("[ measured ] chain inertias: bending %.5g, zig-zag %.5g kg m^2 (block m a^2 = "
+              "%.5g): omega = %.4g, %.4g rad/s against %.4g\n",
+              bending, zigzag, block, std::sqrt(kKappa / bending), std::sqrt(kKappa / zigzag),
+              std::sqrt(kKappa / block));
+}
