@@ -245,7 +245,8 @@ int main(int argc, char** argv) {
                "wall impact, job %llu: Jacobian %zu x %zu with %zu non-zeros; one run %.3f s "
                "(%ld steps, %ld rhs, %ld Jacobians, %ld linear setups)\n"
                "  unit times: rhs %.1f us, Jacobian %.1f us, KLU refactor %.1f us, solve %.1f us\n"
-               "  shares: rhs %.1f %%, Jacobian %.1f %%, linear solver (KLU, estimated) %.1f %%, "
+               "  shares: rhs %.1f %%, Jacobian %.1f %%, linear solver (KLU, estimated from "
+               "hot-cache unit times: a lower bound, see the file comment) %.1f %%, "
                "observer %.1f %%, CVODE and the rest %.1f %%\n",
                static_cast<unsigned long long>(job), pattern.size, pattern.size,
                pattern.nonzeros(), run_seconds, s.steps, s.rhs_evaluations,
