@@ -54,7 +54,9 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <iterator>
 #include <numeric>
+#include <ranges>
 #include <sstream>
 #include <tuple>
 #include <type_traits>
@@ -443,6 +445,17 @@ void write_described(const Hdf5Calls& h5, hid_t parent, const std::string& name,
   write_all(h5, dataset, memory_type, data, name);
 }
 
+/// value_of(item) of each of `items`, in order: the values of one dataset.
+template <typename Items, typename ValueOf>
+auto values_of(const Items& items, ValueOf value_of) {
+  std::vector<std::decay_t<decltype(value_of(*std::begin(items)))>> values;
+  for (const auto& item : items) values.push_back(value_of(item));
+  return values;
+}
+
+/// A flag as the int8 datasets and attributes store it: 1 true, 0 false.
+std::int8_t flag(bool b) { return static_cast<std::int8_t>(b ? 1 : 0); }
+
 // ---- the study's description -------------------------------------------------------------
 
 /// Units and meaning (CF units, long_name) of the model's parameters and observables.
@@ -567,6 +580,9 @@ struct ResultWriter::Impl {
   /// Closes every object and the file; the close status of the file.
   herr_t close_all();
   void check_open(const char* what) const;
+  /// check_open, and rejects a second write of the top-level group `name` (a bug in the
+  /// caller: /threshold and /calibration are written once).
+  void check_first_write(const std::string& name) const;
 
   std::string path;
   PartialFile partial;
@@ -724,6 +740,13 @@ void ResultWriter::Impl::check_open(const char* what) const {
   }
 }
 
+void ResultWriter::Impl::check_first_write(const std::string& name) const {
+  check_open(("write the " + name).c_str());
+  if (H5Lexists(file.get(), name.c_str(), H5P_DEFAULT) > 0) {
+    h5.reject("the " + name + " is written twice", "this is a bug in the caller");
+  }
+}
+
 bool ResultWriter::Impl::recorded(std::uint64_t job) const {
   return std::binary_search(recorded_jobs.begin(), recorded_jobs.end(), job);
 }
@@ -851,10 +874,7 @@ void ResultWriter::Impl::write_series(const JobResult& r) {
 }
 
 void ResultWriter::Impl::write_threshold(const ThresholdResult& threshold) {
-  check_open("write the threshold");
-  if (H5Lexists(file.get(), "threshold", H5P_DEFAULT) > 0) {
-    h5.reject("the threshold is written twice", "this is a bug in the caller");
-  }
+  check_first_write("threshold");
   const ThresholdSpec& spec = threshold.spec;
   std::vector<hsize_t> dims;
   for (const auto& axis : threshold.curve_axes) dims.push_back(axis.values.size());
@@ -901,17 +921,14 @@ void ResultWriter::Impl::write_threshold(const ThresholdResult& threshold) {
   // counts, strings for text.
   const auto column = [&](const std::string& name, const std::string& units,
                           const std::string& long_name, auto value_of) {
-    using T = std::decay_t<decltype(value_of(threshold.points.front()))>;
-    std::vector<T> values;
-    for (const auto& p : threshold.points) values.push_back(value_of(p));
-    write_described(h5, g, name, string_type.get(), dims, scales, units, long_name, values, true);
+    write_described(h5, g, name, string_type.get(), dims, scales, units, long_name,
+                    values_of(threshold.points, value_of), true);
   };
   // Undefined values are NaN, as in the per-job datasets: p* and g(p*) of a point whose
   // crossing was not found, and the mode's frequency when the criterion is not the growth
   // rate.
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const auto mode_value = [&](double v) { return growth_rate ? v : nan; };
-  const auto flag = [](bool b) { return static_cast<std::int8_t>(b ? 1 : 0); };
   using Point = ThresholdPoint;
   column("value", parameter_unit, "threshold " + spec.parameter + "*",
          [&](const Point& p) { return p.found ? p.value : nan; });
@@ -940,14 +957,10 @@ void ResultWriter::Impl::write_threshold(const ThresholdResult& threshold) {
 }
 
 void ResultWriter::Impl::write_calibration(const CalibrationResult& c) {
-  check_open("write the calibration");
-  if (H5Lexists(file.get(), "calibration", H5P_DEFAULT) > 0) {
-    h5.reject("the calibration is written twice", "this is a bug in the caller");
-  }
+  check_first_write("calibration");
   const CalibrationSpec& spec = c.spec;
   const Group group = create_group(h5, file.get(), "calibration");
   const hid_t g = group.get();
-  const auto flag = [](bool b) { return static_cast<std::int8_t>(b ? 1 : 0); };
   attribute_text(h5, g, "algorithm", c.algorithm);
   attribute_text(h5, g, "loss",
                  spec.loss == CalibrationLoss::least_squares ? "least_squares" : "absolute");
@@ -989,11 +1002,8 @@ void ResultWriter::Impl::write_calibration(const CalibrationResult& c) {
   const std::string value_units = common_units(parameter_units, "units");
   const auto along_parameter = [&](const std::string& name, const std::string& units,
                                    const std::string& long_name, auto value_of) {
-    using T = std::decay_t<decltype(value_of(c.parameters.front()))>;
-    std::vector<T> values;
-    for (const auto& p : c.parameters) values.push_back(value_of(p));
     write_described(h5, parameters.get(), name, string_type.get(), parameter_dims,
-                    parameter_scale, units, long_name, values, false);
+                    parameter_scale, units, long_name, values_of(c.parameters, value_of), false);
   };
   using Fitted = CalibratedValue;
   along_parameter("name", "1", "fitted symbol", [](const Fitted& p) { return p.name; });
@@ -1017,11 +1027,9 @@ void ResultWriter::Impl::write_calibration(const CalibrationResult& c) {
   const std::string target_units = common_units(observable_units, "each observable's units");
   const auto along_target = [&](hid_t parent, const std::string& name, const std::string& units,
                                 const std::string& long_name, auto value_of) {
-    using T = std::decay_t<decltype(value_of(std::size_t{0}))>;
-    std::vector<T> values;
-    for (std::size_t k = 0; k < c.targets.size(); ++k) values.push_back(value_of(k));
+    const auto target_indices = std::views::iota(std::size_t{0}, c.targets.size());
     write_described(h5, parent, name, string_type.get(), target_dims, target_scale, units,
-                    long_name, values, false);
+                    long_name, values_of(target_indices, value_of), false);
   };
   const auto& t = c.targets;
   const hid_t tg = targets.get();

@@ -1,23 +1,31 @@
 // A model without dynamics (state size 0): the engine skips integration and calls its
 // observer's finish() once, which hands over the observables `evaluate` computes there (a
-// table row, a quasistatic solve). Cheap to build: the work runs in finish(), on the job's
-// thread.
+// quasistatic solve: cheap to build, the work runs in finish(), on the job's thread) or values
+// known when the model is built (a table row, a theory curve). A model that adds to this, a
+// linearisation, derives from it.
 #pragma once
 
 #include "model.hpp"
 
+#include <algorithm>
 #include <functional>
 #include <memory>
 #include <span>
 #include <utility>
+#include <vector>
 
 namespace oddsweep::studies {
 
-class ClosedForm final : public Model {
+class ClosedForm : public Model {
  public:
   /// Writes every observable, in the order of the model's table.
   using Evaluate = std::function<void(std::span<double> observables)>;
   explicit ClosedForm(Evaluate evaluate) : evaluate_(std::move(evaluate)) {}
+  /// Hands over `values`, every observable in the order of the model's table.
+  explicit ClosedForm(std::vector<double> values)
+      : evaluate_([values = std::move(values)](std::span<double> observables) {
+          std::copy(values.begin(), values.end(), observables.begin());
+        }) {}
 
   std::size_t state_size() const override { return 0; }
   // No state: nothing to initialise or differentiate.

@@ -1,8 +1,9 @@
 // The continuum theory curves as models (MODELS.md section 3)
 // ============================================================
 //
-// Each model is closed form: state_size() == 0, so the engine evaluates its observables once
-// per job without integrating (the values are computed when the model is built). The
+// Each model is closed form (closed_form.hpp): state_size() == 0, so the engine evaluates its
+// observables once per job without integrating (the values are computed when the model is
+// built). The
 // equations, derivations and sign conventions are at the top of continuum.cpp.
 //
 // chain_dispersion   the odd chain of eq:pde with N, a, m, kappa, Gamma, kappa_a; the mode
@@ -46,6 +47,7 @@
 //                    the inelastic impact.
 #include "continuum_models.hpp"
 
+#include "closed_form.hpp"
 #include "continuum.hpp"
 #include "error.hpp"
 
@@ -69,35 +71,6 @@ namespace {
 using continuum::Chain;
 
 constexpr double kPi = std::numbers::pi;
-
-/// A theory curve: no state, its observables computed once when it is built.
-class TheoryCurve : public Model {
- public:
-  explicit TheoryCurve(std::vector<double> values) : values_(std::move(values)) {}
-
-  std::size_t state_size() const override { return 0; }
-  // No state: there is nothing to initialise or differentiate.
-  void initial_state(std::span<double>) const override {}
-  void rhs(double, std::span<const double>, std::span<double>) const override {}
-  std::unique_ptr<Observer> observer() const override {
-    return std::make_unique<Values>(values_);
-  }
-
- private:
-  class Values final : public Observer {
-   public:
-    explicit Values(std::vector<double> values) : values_(std::move(values)) {}
-    bool sample(double, std::span<const double>) override { return false; }
-    void finish(std::span<double> out) override {
-      std::copy(values_.begin(), values_.end(), out.begin());
-    }
-
-   private:
-    std::vector<double> values_;
-  };
-
-  std::vector<double> values_;
-};
 
 /// Throws ModelError unless every named parameter is > 0 (bounds are inclusive, so a lower
 /// bound of 0 cannot exclude 0 itself).
@@ -126,10 +99,10 @@ std::vector<double> chain_observables(const Chain& chain, double q_tilde, double
           Gamma_tilde,              omega_0,                  continuum::threshold_kappa_a(chain)};
 }
 
-class ChainDispersion final : public TheoryCurve {
+class ChainDispersion final : public ClosedForm {
  public:
   ChainDispersion(const Chain& chain, double q_tilde, double t_c)
-      : TheoryCurve(chain_observables(chain, q_tilde, t_c)), chain_(chain) {}
+      : ClosedForm(chain_observables(chain, q_tilde, t_c)), chain_(chain) {}
 
   std::optional<Linearisation> linearisation() const override {
     Linearisation lin;
@@ -162,7 +135,7 @@ std::unique_ptr<Model> make_odd_moduli(const ParameterValues& p) {
   const continuum::Ratios finite = continuum::ratios({p("B"), p("mu"), p("K_o")});
   const continuum::Ratios limit =
       continuum::ratios({std::numeric_limits<double>::infinity(), p("mu"), p("K_o")});
-  return std::make_unique<TheoryCurve>(
+  return std::make_unique<ClosedForm>(
       std::vector<double>{finite.E, finite.nu, finite.nu_o, limit.E, limit.nu_o});
 }
 
@@ -173,7 +146,7 @@ std::unique_ptr<Model> make_rayleigh_wave(const ParameterValues& p) {
   using continuum::Travel;
   const std::complex<double> right = continuum::rayleigh_wavenumber(nu_o, Travel::right);
   const std::complex<double> left = continuum::rayleigh_wavenumber(nu_o, Travel::left);
-  return std::make_unique<TheoryCurve>(
+  return std::make_unique<ClosedForm>(
       std::vector<double>{right.real(), right.imag(), left.real(), left.imag(), -right.imag()});
 }
 
@@ -185,7 +158,7 @@ std::unique_ptr<Model> make_point_force(const ParameterValues& p) {
   const double r = p("r"), phi = p("phi");
   const Eigen::Vector2d u = continuum::displacement(load, r, phi);
   const double tilt = continuum::contact_tilt(load, r);
-  return std::make_unique<TheoryCurve>(std::vector<double>{
+  return std::make_unique<ClosedForm>(std::vector<double>{
       u.x(), u.y(), continuum::slope(load, r, phi), tilt, -2 * std::atan(tilt)});
 }
 

@@ -157,6 +157,7 @@
 
 #include "error.hpp"
 #include "geometry.hpp"
+#include "reductions.hpp"
 
 #include <Eigen/Eigenvalues>
 
@@ -183,8 +184,6 @@ constexpr double kRestEnergy = 1e-2;
 constexpr double kEventFloor = 1e-12;
 /// Step of the central differences of the poke construction, rad.
 constexpr double kPokeStep = 1e-6;
-
-enum Regime { rest = 0, limit_cycle = 1, transient = 2 };
 
 /// Positions in the observable table of hexagon_wheel_info().
 enum Observable : std::size_t {
@@ -344,14 +343,6 @@ std::shared_ptr<const Lattice> wheel_lattice(const ParameterValues& p) {
   return std::make_shared<const Lattice>(ring(kSides, p("a"), p("m"), true), lattice);
 }
 
-/// Mean of field over samples (taken every sample_dt: a mean over time).
-template <class Samples, class Sample>
-double sample_mean(const Samples& samples, double Sample::*field) {
-  double sum = 0.0;
-  for (const Sample& s : samples) sum += s.*field;
-  return sum / static_cast<double>(samples.size());
-}
-
 /// Reduces one run of a HexagonWheel to its observables (file comment).
 class WheelObserver final : public Observer {
  public:
@@ -398,12 +389,6 @@ class WheelObserver final : public Observer {
   void finish(std::span<double> values) override {
     close_linear_stretch();
     std::fill(values.begin(), values.end(), kNaN);
-    const auto extremes = [this](double Late::*field) {
-      const auto [low, high] =
-          std::minmax_element(late_.begin(), late_.end(),
-                              [field](const Late& p, const Late& q) { return p.*field < q.*field; });
-      return std::pair{(*low).*field, (*high).*field};
-    };
     const auto average = [this](double Late::*field) { return sample_mean(late_, field); };
     // Whole cycles between the first and the last crossing of the window.
     const std::size_t cycles = crossings_.size() < 2 ? 0 : crossings_.size() - 1;
@@ -419,17 +404,17 @@ class WheelObserver final : public Observer {
     Regime regime = transient;
     if (cycles >= 2 && std::abs(change) <= kSettled * work) {
       regime = limit_cycle;
-    } else if (extremes(&Late::energy).second <= kRestEnergy * initial_energy_) {
+    } else if (extremes(late_, &Late::energy).second <= kRestEnergy * initial_energy_) {
       regime = rest;
     }
     const bool moving = regime != rest;
     const double mean_dphi = average(&Late::phase_velocity);
-    const double sense = moving ? static_cast<double>((mean_dphi > 0) - (mean_dphi < 0)) : 0.0;
+    const double sense = moving ? rotation_sign(mean_dphi) : 0.0;
     const double mean_a =
         cycles ? integral_change(amplitude_integral) / duration : average(&Late::amplitude);
 
-    const auto [a_low, a_high] = extremes(&Late::amplitude);
-    const auto [b_low, b_high] = extremes(&Late::breathing);
+    const auto [a_low, a_high] = extremes(late_, &Late::amplitude);
+    const auto [b_low, b_high] = extremes(late_, &Late::breathing);
     values[amplitude] = mean_a;
     values[amplitude_variation] = (a_high - a_low) / mean_a;
     values[rotation_sense] = sense;

@@ -407,11 +407,10 @@ ModelInfo wall_geometry_info() {
     WallMaterial material;
     material.a = p("a");
     if (!(material.a > 0.0)) throw ModelError("wall_geometry: a must be positive");
-    const std::vector<double> row = table_row(shape_of(p), material, p("anchor_bottom") != 0.0,
-                                              static_cast<int>(p("table")),
-                                              static_cast<int>(p("row")));
-    return std::make_unique<ClosedForm>(
-        [row](std::span<double> out) { std::copy(row.begin(), row.end(), out.begin()); });
+    return std::make_unique<ClosedForm>(table_row(shape_of(p), material,
+                                                  p("anchor_bottom") != 0.0,
+                                                  static_cast<int>(p("table")),
+                                                  static_cast<int>(p("row"))));
   };
   return info;
 }

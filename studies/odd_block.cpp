@@ -87,6 +87,7 @@
 #include "odd_block.hpp"
 
 #include "error.hpp"
+#include "reductions.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -115,8 +116,6 @@ constexpr double kRankCut = 1e-7;
 /// times are k sample_dt, so only the final sample at t_end breaks the spacing.
 constexpr double kSpacingTolerance = 1e-9;
 
-enum Regime { rest = 0, limit_cycle = 1, transient = 2 };
-
 /// Positions in the observable table of odd_block_info().
 enum Observable : std::size_t {
   amplitude,
@@ -129,18 +128,6 @@ enum Observable : std::size_t {
   fitted_growth_rate,
   fitted_frequency,
 };
-
-/// Trapezoidal time average of value(sample) over a time-ordered sequence of samples.
-template <class Samples, class Value>
-double time_average(const Samples& samples, Value value) {
-  if (samples.size() == 1) return value(samples.front());
-  double integral = 0.0;
-  for (std::size_t k = 1; k < samples.size(); ++k) {
-    integral += 0.5 * (samples[k].t - samples[k - 1].t) *
-                (value(samples[k]) + value(samples[k - 1]));
-  }
-  return integral / (samples.back().t - samples.front().t);
-}
 
 /// The eigenvalue of largest modulus of the least-squares one-step map of evenly spaced
 /// states, as a growth rate and an angular frequency; NaN for fewer than two sample pairs per
@@ -212,14 +199,11 @@ class OddBlockObserver final : public Observer {
 
   void finish(std::span<double> values) override {
     close_linear_stretch();
-    const double mean_r = time_average(late_, [](const Late& s) { return s.r; });
-    const auto [smallest, largest] = std::minmax_element(
-        late_.begin(), late_.end(), [](const Late& a, const Late& b) { return a.r < b.r; });
-    const double variation = (largest->r - smallest->r) / mean_r;
-    const double angular_velocity =
-        time_average(late_, [](const Late& s) { return s.angular_velocity; });
-    const double energy_amplitude =
-        time_average(late_, [](const Late& s) { return s.energy_amplitude; });
+    const double mean_r = time_average(late_, &Late::r);
+    const auto [smallest_r, largest_r] = extremes(late_, &Late::r);
+    const double variation = (largest_r - smallest_r) / mean_r;
+    const double angular_velocity = time_average(late_, &Late::angular_velocity);
+    const double energy_amplitude = time_average(late_, &Late::energy_amplitude);
     const bool all_saturated =
         std::all_of(late_.begin(), late_.end(), [](const Late& s) { return s.saturated; });
     const bool none_saturated =
@@ -232,7 +216,7 @@ class OddBlockObserver final : public Observer {
                energy_amplitude <= kDecayedFraction * initial_energy_amplitude_) {
       regime = rest;
     }
-    const double sense = regime == rest ? 0.0 : (angular_velocity > 0) - (angular_velocity < 0);
+    const double sense = regime == rest ? 0.0 : rotation_sign(angular_velocity);
     const std::complex<double> s = block_.leading_root();
 
     values[amplitude] = mean_r;

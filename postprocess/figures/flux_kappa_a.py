@@ -27,16 +27,13 @@ and prints both thresholds side by side.
 
 from __future__ import annotations
 
-import argparse
-import os
 import sys
 
 import h5py
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (the backend is chosen first)
-import numpy as np  # noqa: E402
+from figure_common import figure_parser, parse_arguments, save, write_figure
+import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 
 SPEED_MARKERS = ("o", "s", "^", "D")
 PANELS_PER_ROW = 3
@@ -122,8 +119,7 @@ def heat_map_figure(f: h5py.File, path: str) -> None:
     fig.colorbar(image, ax=panels, label=r"$\delta\theta_j$ (rad)")
     fig.suptitle(f"{f.attrs['study']}: hinge deviations (hinges counter-clockwise, j = 9 "
                  f"lands first; dotted: first touch, dashed: release)", fontsize="medium")
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save(fig, path, tight_layout=False)
 
 
 def spiral_figure(f: h5py.File, path: str) -> None:
@@ -153,8 +149,7 @@ def spiral_figure(f: h5py.File, path: str) -> None:
         ax.set_title(f"{run_title(values, kappa)}\n$\\Psi$ = {psi:+.3g} rad/s",
                      fontsize="small")
     panels[0].legend(fontsize="x-small", loc="upper left")
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save(fig, path, tight_layout=False)
 
 
 def flux_figure(lattice: h5py.File, theory: h5py.File, path: str) -> tuple[float, float]:
@@ -200,28 +195,20 @@ def flux_figure(lattice: h5py.File, theory: h5py.File, path: str) -> tuple[float
     ax.set_title(f"{lattice.attrs['study']}: flux of the odd projectile "
                  f"(red $\\kappa_a > 0$, blue $\\kappa_a < 0$)", fontsize="medium")
     ax.legend(fontsize="x-small", loc="upper right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save(fig, path)
     return lattice_threshold, continuum_threshold
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("lattice", help="results file of configs/flux_kappa_a.yaml")
-    parser.add_argument("theory", help="results file of configs/flux_theory.yaml")
-    parser.add_argument("-o", "--output", default=".", help="directory for the PNGs")
-    args = parser.parse_args(argv)
-    os.makedirs(args.output, exist_ok=True)
+    parser = figure_parser(__doc__, [("lattice", "results file of configs/flux_kappa_a.yaml"),
+                                     ("theory", "results file of configs/flux_theory.yaml")])
+    args = parse_arguments(parser, argv)
     with h5py.File(args.lattice, "r") as lattice, h5py.File(args.theory, "r") as theory:
         study = str(lattice.attrs["study"])
         for suffix, draw in (("heat_map", heat_map_figure), ("spiral", spiral_figure)):
-            path = os.path.join(args.output, f"{study}_{suffix}.png")
-            draw(lattice, path)
-            print(path)
-        path = os.path.join(args.output, f"{study}_flux.png")
-        lattice_value, continuum_value = flux_figure(lattice, theory, path)
-        print(path)
+            write_figure(draw, args.output, study, suffix, lattice)
+        lattice_value, continuum_value = write_figure(flux_figure, args.output, study, "flux",
+                                                      lattice, theory)
         kappa = fixed_parameter(lattice, "kappa")
         print(f"threshold kappa_a,c (N m/rad)   lattice (free ring, q = 2): {lattice_value:.6e}"
               f" (kappa_a/kappa = {lattice_value / kappa:.4f})   continuum (eq:bifur): "

@@ -23,18 +23,15 @@ and prints the thresholds. The file must sweep kappa_a, and at most one other ax
 
 from __future__ import annotations
 
-import argparse
-import os
 import sys
 from pathlib import Path
 
 import h5py
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (the backend is chosen first)
-import numpy as np  # noqa: E402
-from matplotlib.collections import LineCollection  # noqa: E402
+from figure_common import figure_parser, parse_arguments, save, write_figure
+import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
+from matplotlib.collections import LineCollection
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository's postprocess/
 from postprocess.oddsweep_results import open_results, read_series, read_threshold  # noqa: E402
@@ -124,8 +121,7 @@ def amplitude_figure(ds, path: str, critical: dict, out: str) -> None:
     bottom.set_ylabel("growth rate at rest (1/s)")
     bottom.set_xlabel(f"odd stiffness $\\kappa_a$ ({ds[SWEPT].attrs.get('units', '')})")
     bottom.legend(fontsize="small", loc="upper left")
-    fig.savefig(out, dpi=150)
-    plt.close(fig)
+    save(fig, out, tight_layout=False)
 
 
 def cycle_figure(ds, path: str, out: str) -> None:
@@ -164,8 +160,7 @@ def cycle_figure(ds, path: str, out: str) -> None:
     bar = fig.colorbar(lines, ax=panels[0].tolist(), shrink=0.8, ticks=[-np.pi, 0, np.pi])
     bar.ax.set_yticklabels(["$-\\pi$", "0", "$\\pi$"])
     bar.set_label("phase $\\varphi$ = atan2($S_2$, $S_1$)")
-    fig.savefig(out, dpi=150)
-    plt.close(fig)
+    save(fig, out, tight_layout=False)
 
 
 def recorded_jobs(path: str) -> list[int]:
@@ -175,11 +170,8 @@ def recorded_jobs(path: str) -> list[int]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("results", help="results file of configs/hexagon_cycle.yaml")
-    parser.add_argument("-o", "--output", default=".", help="directory for the PNGs")
-    args = parser.parse_args(argv)
-    os.makedirs(args.output, exist_ok=True)
+    parser = figure_parser(__doc__, [("results", "results file of configs/hexagon_cycle.yaml")])
+    args = parse_arguments(parser, argv)
     with open_results(args.results) as ds:
         axis, values = curves(ds)
         critical = thresholds(args.results, axis, values)
@@ -190,9 +182,7 @@ def main(argv: list[str] | None = None) -> None:
         for suffix, draw in (("cycle", lambda out: cycle_figure(ds, args.results, out)),
                              ("amplitude",
                               lambda out: amplitude_figure(ds, args.results, critical, out))):
-            out = os.path.join(args.output, f"{study}_{suffix}.png")
-            draw(out)
-            print(out)
+            write_figure(draw, args.output, study, suffix)
 
 
 if __name__ == "__main__":

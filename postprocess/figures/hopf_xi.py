@@ -21,16 +21,13 @@ the study must fix those (configs/hopf_xi.yaml does) and sweep one axis.
 
 from __future__ import annotations
 
-import argparse
-import os
 import sys
 
 import h5py
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (the backend is chosen first)
-import numpy as np  # noqa: E402
+from figure_common import figure_parser, parse_arguments, save, write_figure
+import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 
 REGIMES = {0: ("rest", "tab:blue"), 1: ("limit cycle", "tab:red"), 2: ("transient", "tab:gray")}
 SENSES = {1: ", counter-clockwise", -1: ", clockwise", 0: ""}
@@ -91,9 +88,7 @@ def bifurcation_figure(f: h5py.File, path: str) -> None:
     bottom.set_xlabel(f"drive ratio {name} = $\\kappa_a/\\Gamma\\,\\sqrt{{I/\\kappa}}$")
     bottom.set_ylabel("growth rate of z = 0 (1/s)")
     bottom.legend(fontsize="small")
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save(fig, path)
 
 
 def phase_portrait_figure(f: h5py.File, path: str) -> None:
@@ -125,24 +120,17 @@ def phase_portrait_figure(f: h5py.File, path: str) -> None:
         ax.set_ylabel(r"$\delta\theta_2$ (rad)")
         ax.set_title(f"{name} = {xi[job]:g}: {label}{sense}")
         ax.legend(fontsize="small", loc="upper right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save(fig, path)
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("results", help="results file of configs/hopf_xi.yaml")
-    parser.add_argument("-o", "--output", default=".", help="directory for the PNGs")
-    args = parser.parse_args(argv)
-    os.makedirs(args.output, exist_ok=True)
+    parser = figure_parser(__doc__, [("results", "results file of configs/hopf_xi.yaml")])
+    args = parse_arguments(parser, argv)
     with h5py.File(args.results, "r") as f:
         study = str(f.attrs["study"])
         for suffix, draw in (("bifurcation", bifurcation_figure),
                              ("phase_portrait", phase_portrait_figure)):
-            path = os.path.join(args.output, f"{study}_{suffix}.png")
-            draw(f, path)
-            print(path)
+            write_figure(draw, args.output, study, suffix, f)
 
 
 if __name__ == "__main__":

@@ -24,16 +24,13 @@ is imported by steering_nu_o.py, so both figures use the same map kappa_a/kappa 
 
 from __future__ import annotations
 
-import argparse
-import os
 import sys
 
 import h5py
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (the backend is chosen first)
-import numpy as np  # noqa: E402
+from figure_common import figure_parser, parse_arguments, save, write_figure
+import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 
 PAPER_C1, PAPER_C3 = 0.58, -0.03
 
@@ -84,9 +81,7 @@ def slopes_figure(f: h5py.File, path: str, title: str, panels, decorate=None) ->
     for ax in axes:
         ax.legend(fontsize="small")
     axes[1].set_xlabel(r"$\kappa^a/\kappa$")
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save(fig, path)
 
 
 def ratios_figure(f: h5py.File, path: str) -> None:
@@ -156,28 +151,19 @@ def wall_figure(geometry: str, path: str) -> None:
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.legend(fontsize="small", loc="upper right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save(fig, path)
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("results", help="results file of configs/odd_ratio.yaml")
-    parser.add_argument("-o", "--output", default=".", help="directory for the PNGs")
+    parser = figure_parser(__doc__, [("results", "results file of configs/odd_ratio.yaml")])
     parser.add_argument("--geometry", help="results file of configs/wall_geometry.yaml")
-    args = parser.parse_args(argv)
-    os.makedirs(args.output, exist_ok=True)
+    args = parse_arguments(parser, argv)
     with h5py.File(args.results, "r") as f:
         study = str(f.attrs["study"])
         for suffix, draw in (("ratios", ratios_figure), ("moduli", moduli_figure)):
-            path = os.path.join(args.output, f"{study}_{suffix}.png")
-            draw(f, path)
-            print(path)
+            write_figure(draw, args.output, study, suffix, f)
     if args.geometry:
-        path = os.path.join(args.output, f"{study}_wall.png")
-        wall_figure(args.geometry, path)
-        print(path)
+        write_figure(wall_figure, args.output, study, "wall", args.geometry)
 
 
 if __name__ == "__main__":

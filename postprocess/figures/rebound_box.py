@@ -16,16 +16,13 @@ The file must sweep one axis: ``kappa_a_over_kappa`` (a pseudo-axis, as in the c
 
 from __future__ import annotations
 
-import argparse
-import os
 import sys
 
 import h5py
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (the backend is chosen first)
-import numpy as np  # noqa: E402
+from figure_common import figure_parser, parse_arguments, save, write_figure
+import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 
 
 def ratio_curves(f: h5py.File) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -68,21 +65,15 @@ def ratios_figure(f: h5py.File, path: str) -> None:
         title += f"\nSigma calibrated ({applied})"
     ax.set_title(title)
     ax.legend(fontsize="small")
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save(fig, path)
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("results", help="results file of configs/rebound_box.yaml")
-    parser.add_argument("-o", "--output", default=".", help="directory for the PNG")
-    args = parser.parse_args(argv)
-    os.makedirs(args.output, exist_ok=True)
+    parser = figure_parser(__doc__, [("results", "results file of configs/rebound_box.yaml")],
+                           "directory for the PNG")
+    args = parse_arguments(parser, argv)
     with h5py.File(args.results, "r") as f:
-        path = os.path.join(args.output, f"{f.attrs['study']}_ratios.png")
-        ratios_figure(f, path)
-        print(path)
+        write_figure(ratios_figure, args.output, f.attrs["study"], "ratios", f)
 
 
 if __name__ == "__main__":

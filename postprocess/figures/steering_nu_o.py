@@ -27,18 +27,15 @@ difference is printed. Markers are coloured by the sign of kappa_a, as in the pa
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 
 import h5py
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (the backend is chosen first)
-import numpy as np  # noqa: E402
-
-from odd_ratio import calibration_fit, geometry_tables  # noqa: E402  (same directory)
+from figure_common import figure_parser, parse_arguments, png_path, save
+import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
+from odd_ratio import calibration_fit, geometry_tables  # the same folder
 
 SIGN_COLOURS = {1: "tab:red", -1: "tab:blue", 0: "0.4"}
 
@@ -104,9 +101,7 @@ def fig4b(f: h5py.File, geometry: str | None, path: str) -> None:
         ax.set_title(f"{title(f, job)}, t = {time[k]:.3f} s (deepest)")
         mappable = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(-scale, scale))
         fig.colorbar(mappable, ax=ax, label="u_y per hexagon (m)", shrink=0.8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save(fig, path)
 
 
 def fig4c(f: h5py.File, geometry: str | None, path: str) -> None:
@@ -132,9 +127,7 @@ def fig4c(f: h5py.File, geometry: str | None, path: str) -> None:
         ax.set_ylabel("t (s)")
         ax.set_title(title(f, job))
         ax.legend(fontsize="small", loc="upper right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save(fig, path)
 
 
 def fig4d(f: h5py.File, path: str) -> None:
@@ -149,9 +142,7 @@ def fig4d(f: h5py.File, path: str) -> None:
         ax.set_xlabel(r"$S_1 = u_{xy}$")
         ax.set_ylabel(r"$S_2 = (u_{yy} - u_{xx})/2$")
         ax.set_title(f"{title(f, job)}: loop area {f['shear_loop_area'][job]:+.2e}")
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save(fig, path)
 
 
 def by_sign(ax, f: h5py.File, nu_o: np.ndarray, values: np.ndarray) -> None:
@@ -180,9 +171,7 @@ def fig4e(f: h5py.File, nu_o: np.ndarray, label: str, rayleigh: str | None, path
             inset.set_xlabel(r"$\nu^o$", fontsize="small")
             inset.set_ylabel(r"$\tilde q_x$", fontsize="small")
             inset.tick_params(labelsize="x-small")
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save(fig, path)
 
 
 def fig4f(point_force: str | None, path: str) -> None:
@@ -209,9 +198,7 @@ def fig4f(point_force: str | None, path: str) -> None:
     ax.set_ylabel("y")
     ax.set_title(rf"point force on an odd half plane, $\nu^o$ = {nu_o:g} (Fig. 4f)")
     ax.legend(fontsize="small", loc="lower right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save(fig, path)
 
 
 def fig4g(f: h5py.File, nu_o: np.ndarray, label: str, path: str) -> None:
@@ -223,25 +210,20 @@ def fig4g(f: h5py.File, nu_o: np.ndarray, label: str, path: str) -> None:
     ax.set_ylabel(r"outgoing angle $\alpha$ from the vertical (deg, + towards +x)")
     ax.set_title(f"{f.attrs['study']}: steering of the projectile (Fig. 4g)")
     ax.legend(fontsize="small")
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save(fig, path)
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("results", help="results file of configs/steering_nu_o.yaml")
-    parser.add_argument("-o", "--output", default=".", help="directory for the PNGs")
+    parser = figure_parser(__doc__, [("results", "results file of configs/steering_nu_o.yaml")])
     parser.add_argument("--calibration", help="results file of configs/odd_ratio.yaml")
     parser.add_argument("--geometry", help="results file of configs/wall_geometry.yaml")
     parser.add_argument("--rayleigh", help="results file of configs/rayleigh_growth.yaml")
     parser.add_argument("--point-force", help="results file of configs/point_force_field.yaml")
-    args = parser.parse_args(argv)
-    os.makedirs(args.output, exist_ok=True)
+    args = parse_arguments(parser, argv)
     with h5py.File(args.results, "r") as f:
         study = str(f.attrs["study"])
         nu_o, label = odd_ratio_axis(f, args.calibration)
-        out = {name: os.path.join(args.output, f"{study}_{name}.png")
+        out = {name: png_path(args.output, study, name)
                for name in ("fig4b", "fig4c", "fig4d", "fig4e", "fig4f", "fig4g")}
         fig4b(f, args.geometry, out["fig4b"])
         fig4c(f, args.geometry, out["fig4c"])

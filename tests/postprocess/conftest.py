@@ -28,6 +28,12 @@ def run_oddsweep(study: Path, out: Path, threads: int) -> Path:
     return out
 
 
+def run_config(tmp_path_factory, name: str) -> Path:
+    """Runs configs/<name>.yaml on two threads into <a new temporary folder>/<name>.h5."""
+    return run_oddsweep(REPO / "configs" / f"{name}.yaml",
+                        tmp_path_factory.mktemp(name) / f"{name}.h5", threads=2)
+
+
 @pytest.fixture(scope="session")
 def oddsweep_run():
     """run_oddsweep, for tests that run a study themselves."""

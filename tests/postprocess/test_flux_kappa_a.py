@@ -12,21 +12,19 @@ import h5py
 import numpy as np
 import pytest
 
-from conftest import REPO, run_oddsweep
+from conftest import REPO, run_config
 
 CONTINUUM_THRESHOLD = 2 * math.pi * 4e-3 * math.sqrt(20e-3 / 0.2) / (12 * 0.075)
 
 
 @pytest.fixture(scope="module")
 def lattice(tmp_path_factory):
-    return run_oddsweep(REPO / "configs" / "flux_kappa_a.yaml",
-                        tmp_path_factory.mktemp("flux") / "flux_kappa_a.h5", threads=2)
+    return run_config(tmp_path_factory, "flux_kappa_a")
 
 
 @pytest.fixture(scope="module")
 def theory(tmp_path_factory):
-    return run_oddsweep(REPO / "configs" / "flux_theory.yaml",
-                        tmp_path_factory.mktemp("flux") / "flux_theory.h5", threads=2)
+    return run_config(tmp_path_factory, "flux_theory")
 
 
 def test_every_impact_rebounds_and_the_sweep_is_mirror_symmetric(lattice):

@@ -12,15 +12,14 @@ import h5py
 import numpy as np
 import pytest
 
-from conftest import REPO, run_oddsweep
+from conftest import REPO, run_config, run_oddsweep
 
 BINARY = Path(os.environ.get("ODDSWEEP_BINARY", REPO / "build" / "oddsweep"))
 
 
 @pytest.fixture(scope="module")
 def rebound(tmp_path_factory) -> Path:
-    return run_oddsweep(REPO / "configs" / "rebound_box.yaml",
-                        tmp_path_factory.mktemp("box") / "rebound_box.h5", threads=2)
+    return run_config(tmp_path_factory, "rebound_box")
 
 
 @pytest.fixture(scope="module")

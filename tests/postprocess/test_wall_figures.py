@@ -11,7 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
-from conftest import REPO, run_oddsweep
+from conftest import REPO, run_config, run_oddsweep
 
 FIGURES = REPO / "postprocess" / "figures"
 sys.path.insert(0, str(FIGURES))
@@ -50,8 +50,7 @@ def write_and_run(tmp_path_factory, name: str, text: str):
 
 @pytest.fixture(scope="module")
 def geometry(tmp_path_factory):
-    return run_oddsweep(REPO / "configs" / "wall_geometry.yaml",
-                        tmp_path_factory.mktemp("geometry") / "wall_geometry.h5", threads=2)
+    return run_config(tmp_path_factory, "wall_geometry")
 
 
 @pytest.fixture(scope="module")
@@ -66,8 +65,7 @@ def steering(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def theory(tmp_path_factory):
-    directory = tmp_path_factory.mktemp("theory")
-    return {name: run_oddsweep(REPO / "configs" / f"{name}.yaml", directory / f"{name}.h5", 2)
+    return {name: run_config(tmp_path_factory, name)
             for name in ("rayleigh_growth", "point_force_field")}
 
 

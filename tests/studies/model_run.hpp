@@ -1,14 +1,20 @@
 // Helpers of the model tests in tests/studies/: a model's default parameters with some
 // replaced, one run of a model instance with its observables by name, the registry of every
-// model, and the path of a config.
+// model, the path and text of a config, and a study's threshold search.
 #pragma once
 
 #include "integrate.hpp"
+#include "plan.hpp"
 #include "register.hpp"
 #include "registry.hpp"
+#include "search.hpp"
+#include "study.hpp"
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <memory>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -26,6 +32,24 @@ inline ParameterValues with_overrides(const ModelInfo& info, const Overrides& ov
     if (index >= 0) values[static_cast<std::size_t>(index)] = value;
   }
   return ParameterValues(info.parameters, values);
+}
+
+/// The model's integrator defaults with t_end replaced by `t_end` where it is > 0.
+inline IntegratorSettings integrator_until(const ModelInfo& info, double t_end) {
+  IntegratorSettings settings = info.integrator;
+  if (t_end > 0.0) settings.t_end = t_end;
+  return settings;
+}
+
+/// The observables of a closed-form model (state size 0) of `info` at its defaults with
+/// `overrides`, as its observer's finish() hands them over (what the engine stores).
+inline std::vector<double> closed_form_observables(const ModelInfo& info,
+                                                   const Overrides& overrides) {
+  const std::unique_ptr<Model> model = info.create(with_overrides(info, overrides));
+  EXPECT_EQ(model->state_size(), 0u) << info.name;
+  std::vector<double> observables(info.observables.size());
+  model->observer()->finish(observables);
+  return observables;
 }
 
 /// One run of a model of class M (constructible from ParameterValues), built from the
@@ -64,6 +88,21 @@ inline ModelRegistry all_models() {
 /// configs/<name> of this checkout.
 inline std::string config_path(const std::string& name) {
   return std::string(ODDSWEEP_SOURCE_DIR) + "/configs/" + name;
+}
+
+/// The whole text of the file at `path` (a config to edit before parsing it).
+inline std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+/// The threshold search of `study` (of a model of studies/) as `oddsweep run` does it.
+inline ThresholdResult threshold_of(const Study& study, int threads) {
+  const ModelRegistry models = all_models();
+  const ModelInfo& info = models.find(study.model);
+  return locate_threshold(study, info, Plan(study, info), threads);
 }
 
 }  // namespace oddsweep::studies::test_support

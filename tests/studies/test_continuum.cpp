@@ -17,6 +17,7 @@
 #include "continuum_models.hpp"
 #include "error.hpp"
 #include "integrate.hpp"
+#include "model_run.hpp"
 #include "plan.hpp"
 #include "registry.hpp"
 #include "search.hpp"
@@ -47,14 +48,8 @@ Chain paper_chain(double kappa_a) {
 
 /// Observables of a registered closed-form model at the given parameter overrides, evaluated
 /// the way the engine evaluates one job.
-std::vector<double> evaluate(const ModelInfo& info,
-                             const std::vector<std::pair<const char*, double>>& overrides) {
-  std::vector<double> values = info.default_values();
-  for (const auto& [name, value] : overrides) {
-    values[static_cast<std::size_t>(info.parameter_index(name))] = value;
-  }
-  const ParameterValues parameters(info.parameters, values);
-  const std::unique_ptr<Model> model = info.create(parameters);
+std::vector<double> evaluate(const ModelInfo& info, const test_support::Overrides& overrides) {
+  const std::unique_ptr<Model> model = info.create(test_support::with_overrides(info, overrides));
   Integrator integrator(info.integrator);
   const RunResult run = integrator.run(*model, info, false);
   EXPECT_EQ(run.status, JobStatus::ok) << run.message;

@@ -51,9 +51,7 @@ ParameterValues parameters(const Overrides& overrides) {
 }
 
 IntegratorSettings until(double t_end) {
-  IntegratorSettings settings = wheel_info().integrator;
-  settings.t_end = t_end;
-  return settings;
+  return test_support::integrator_until(wheel_info(), t_end);
 }
 
 /// One run of the wheel with the model's integrator defaults up to t_end; it must succeed.
@@ -65,10 +63,7 @@ struct Simulation : test_support::ModelRun<HexagonWheel> {
 };
 
 std::string config_text() {
-  std::ifstream in(test_support::config_path("hexagon_cycle.yaml"));
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+  return test_support::read_text(test_support::config_path("hexagon_cycle.yaml"));
 }
 
 /// The study's text with one line (found by its start) replaced.
@@ -80,10 +75,8 @@ std::string replace_line(std::string text, const std::string& start, const std::
 }
 
 ThresholdResult threshold_of(const std::string& text, int threads) {
-  const ModelRegistry models = all_models();
-  const Study study = parse_study_text(text, "hexagon_cycle.yaml", models);
-  const ModelInfo& info = models.find(study.model);
-  return locate_threshold(study, info, Plan(study, info), threads);
+  return test_support::threshold_of(parse_study_text(text, "hexagon_cycle.yaml", all_models()),
+                                    threads);
 }
 
 /// The threshold point of the hardware damping (Q = 2.6) of the study.

@@ -4,6 +4,7 @@
 #include "honeycomb_wall.hpp"
 
 #include "error.hpp"
+#include "model_run.hpp"
 #include "registry.hpp"
 
 #include <gtest/gtest.h>
@@ -44,13 +45,8 @@ Wall paper_wall() {
 /// Row `row` of table `table` of the registered wall_geometry model, as name -> value.
 std::map<std::string, double> table_row(int table, int row) {
   const oddsweep::ModelInfo info = os::wall_geometry_info();
-  std::vector<double> values = info.default_values();
-  values[info.parameter_index("table")] = table;
-  values[info.parameter_index("row")] = row;
-  const auto model = info.create(oddsweep::ParameterValues(info.parameters, values));
-  EXPECT_EQ(model->state_size(), 0u);
-  std::vector<double> out(info.observables.size());
-  model->observer()->finish(out);
+  const std::vector<double> out = os::test_support::closed_form_observables(
+      info, {{"table", static_cast<double>(table)}, {"row", static_cast<double>(row)}});
   std::map<std::string, double> named;
   for (std::size_t k = 0; k < out.size(); ++k) named[info.observables[k].name] = out[k];
   return named;

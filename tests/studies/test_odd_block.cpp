@@ -9,9 +9,9 @@
 //   - the limit cycle of eq:solnon for xi >= 1.1 whatever the initial perturbation, rest for
 //     xi <= 0.9, and the mirror symmetry kappa_a -> -kappa_a.
 #include "integrate.hpp"
+#include "model_run.hpp"
 #include "odd_block.hpp"
 #include "plan.hpp"
-#include "register.hpp"
 #include "search.hpp"
 #include "study.hpp"
 
@@ -19,9 +19,7 @@
 
 #include <cmath>
 #include <complex>
-#include <fstream>
 #include <numbers>
-#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -29,7 +27,11 @@
 namespace oddsweep::studies {
 namespace {
 
-using Overrides = std::vector<std::pair<std::string, double>>;
+using test_support::all_models;
+using test_support::config_path;
+using test_support::Overrides;
+using test_support::read_text;
+using test_support::threshold_of;
 
 const ModelInfo& block_info() {
   static const ModelInfo info = odd_block_info();
@@ -38,14 +40,7 @@ const ModelInfo& block_info() {
 
 /// The calibrated defaults with some parameters replaced.
 ParameterValues parameters(const Overrides& overrides) {
-  const ModelInfo& info = block_info();
-  std::vector<double> values = info.default_values();
-  for (const auto& [name, value] : overrides) {
-    const int index = info.parameter_index(name);
-    EXPECT_GE(index, 0) << name;
-    values[static_cast<std::size_t>(index)] = value;
-  }
-  return ParameterValues(info.parameters, values);
+  return test_support::with_overrides(block_info(), overrides);
 }
 
 double default_value(const std::string& name) {
@@ -65,47 +60,14 @@ double z_lim() {
 
 double omega_0() { return std::sqrt(default_value("kappa") / default_value("I")); }
 
-/// Runs the block with the model's integrator defaults; the observables by name.
-class Simulation {
- public:
-  explicit Simulation(const Overrides& overrides, IntegratorSettings settings = block_info().integrator)
-      : block_(parameters(overrides)) {
-    Integrator integrator(settings);
-    result_ = integrator.run(block_, block_info(), false);
-    EXPECT_EQ(result_.status, JobStatus::ok) << result_.message;
+/// Runs the block with the model's integrator defaults (or `settings`); it must succeed.
+struct Simulation : test_support::ModelRun<OddBlock> {
+  explicit Simulation(const Overrides& overrides,
+                      const IntegratorSettings& settings = block_info().integrator)
+      : ModelRun(block_info(), overrides, settings) {
+    EXPECT_EQ(result().status, JobStatus::ok) << result().message;
   }
-  double operator[](const std::string& name) const {
-    return result_.observables[static_cast<std::size_t>(block_info().observable_index(name))];
-  }
-  const RunResult& result() const { return result_; }
-
- private:
-  OddBlock block_;
-  RunResult result_;
 };
-
-ModelRegistry registry() {
-  ModelRegistry r;
-  register_models(r);
-  return r;
-}
-
-std::string config(const std::string& name) {
-  return std::string(ODDSWEEP_SOURCE_DIR) + "/configs/" + name;
-}
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-ThresholdResult threshold_of(const Study& study, int threads) {
-  const ModelRegistry models = registry();
-  const ModelInfo& info = models.find(study.model);
-  return locate_threshold(study, info, Plan(study, info), threads);
-}
 
 // ---- parameters and force law ---------------------------------------------------------------
 
@@ -117,7 +79,7 @@ TEST(OddBlock, DefaultsAreTheCalibratedHardware) {
   EXPECT_NEAR(z_lim(), 0.65, 1e-12);  // 12e-3 * 2.6 / 48e-3: Q tau_max / kappa
   EXPECT_NEAR(OddBlock(parameters({})).limit_cycle_radius(), z_lim(), 1e-15);
   EXPECT_NEAR(OddBlock(parameters({})).natural_frequency(), omega_0(), 1e-15);
-  EXPECT_TRUE(registry().contains("odd_block"));
+  EXPECT_TRUE(all_models().contains("odd_block"));
 }
 
 TEST(OddBlock, MotorTorqueIsEqMicroUntilItSaturates) {
@@ -304,8 +266,8 @@ TEST(OddBlock, MirrorKappaAFlipsTheSenseAndKeepsTheAmplitude) {
 TEST(OddBlock, TheStudyShowsTheBifurcationInXi) {
   // Every fifth job of configs/hopf_xi.yaml (xi in steps of 0.025), resolved as `oddsweep run`
   // resolves them.
-  const ModelRegistry models = registry();
-  const Study study = parse_study(config("hopf_xi.yaml"), models);
+  const ModelRegistry models = all_models();
+  const Study study = parse_study(config_path("hopf_xi.yaml"), models);
   const ModelInfo& info = models.find(study.model);
   const Plan plan(study, info);
   ASSERT_EQ(plan.job_count(), 401u);
@@ -344,7 +306,7 @@ TEST(OddBlock, TheStudyShowsTheBifurcationInXi) {
 // ---- thresholds ---------------------------------------------------------------------------------
 
 TEST(OddBlock, GrowthRateThresholdOfTheStudyIsXiOne) {
-  const Study study = parse_study(config("hopf_xi.yaml"), registry());
+  const Study study = parse_study(config_path("hopf_xi.yaml"), all_models());
   const ThresholdResult result = threshold_of(study, 2);
   ASSERT_EQ(result.points.size(), 1u);
   EXPECT_TRUE(result.curve_axes.empty());
@@ -368,11 +330,11 @@ TEST(OddBlock, GrowthRateThresholdOfTheStudyIsXiOne) {
 TEST(OddBlock, ObservableThresholdAgreesWithItsFiniteTimeBias) {
   // The same study, located by the simulated amplitude crossing the initial kick z0 = 0.05:
   // "neither grew nor decayed by t_end".
-  std::string text = read_text(config("hopf_xi.yaml"));
+  std::string text = read_text(config_path("hopf_xi.yaml"));
   const std::string growth = "criterion: growth_rate";
   text.replace(text.find(growth), growth.size(),
                "criterion: observable\n  observable: amplitude\n  level: 0.05");
-  const Study study = parse_study_text(text, "hopf_xi_observable.yaml", registry());
+  const Study study = parse_study_text(text, "hopf_xi_observable.yaml", all_models());
   const ThresholdResult result = threshold_of(study, 2);
   const ThresholdPoint& point = result.points.front();
   ASSERT_TRUE(point.found) << point.message;
@@ -399,7 +361,7 @@ TEST(OddBlock, ObservableThresholdAgreesWithItsFiniteTimeBias) {
 }
 
 TEST(OddBlock, ThresholdCurveOverQStaysAtXiOne) {
-  const Study study = parse_study(config("hopf_xi_curve.yaml"), registry());
+  const Study study = parse_study(config_path("hopf_xi_curve.yaml"), all_models());
   const ThresholdResult result = threshold_of(study, 2);
   ASSERT_EQ(result.curve_axes.size(), 1u);
   EXPECT_EQ(result.curve_axes[0].name, "Q");
@@ -421,7 +383,7 @@ TEST(OddBlock, ThresholdCurveOverQStaysAtXiOne) {
 }
 
 TEST(OddBlock, CriticalOddStiffnessInPhysicalUnits) {
-  const Study study = parse_study(config("hopf_kappa_a.yaml"), registry());
+  const Study study = parse_study(config_path("hopf_kappa_a.yaml"), all_models());
   const ThresholdResult result = threshold_of(study, 2);
   ASSERT_EQ(result.curve_axes.size(), 2u);
   ASSERT_EQ(result.points.size(), 9u);

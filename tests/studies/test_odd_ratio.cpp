@@ -6,6 +6,7 @@
 #include "odd_ratio.hpp"
 
 #include "error.hpp"
+#include "model_run.hpp"
 #include "registry.hpp"
 
 #include <gtest/gtest.h>
@@ -162,12 +163,9 @@ TEST(OddRatio, SlopeAtZeroOfExactPolynomials) {
 
 TEST(OddRatio, RegisteredModelReportsTheCalibration) {
   const oddsweep::ModelInfo info = os::odd_ratio_info();
-  std::vector<double> values = info.default_values();
-  values[info.parameter_index("kappa_a")] = 0.3 * 48e-3;
-  const auto model = info.create(oddsweep::ParameterValues(info.parameters, values));
-  ASSERT_EQ(model->state_size(), 0u);  // closed form: finish() solves
-  std::vector<double> out(info.observables.size());
-  model->observer()->finish(out);
+  // Closed form: finish() solves.
+  const std::vector<double> out =
+      os::test_support::closed_form_observables(info, {{"kappa_a", 0.3 * 48e-3}});
   const os::Calibration c = os::calibrate({}, material(0.3), {});
   EXPECT_EQ(out[info.observable_index("nu_o")], c.nu_o);
   EXPECT_EQ(out[info.observable_index("K_o")], c.K_o);

@@ -13,8 +13,8 @@
 //   - results do not depend on the thread count.
 #include "integrate.hpp"
 #include "lattice.hpp"
+#include "model_run.hpp"
 #include "plan.hpp"
-#include "register.hpp"
 #include "ring_impact.hpp"
 #include "schedule.hpp"
 #include "search.hpp"
@@ -36,8 +36,11 @@
 namespace oddsweep::studies {
 namespace {
 
-using Overrides = std::vector<std::pair<std::string, double>>;
 using std::numbers::pi;
+using test_support::all_models;
+using test_support::config_path;
+using test_support::Overrides;
+using test_support::threshold_of;
 
 /// The paper's continuum threshold for the projectile's fitted values:
 /// 2 pi Gamma sqrt(kappa/m) / (N a).
@@ -49,49 +52,18 @@ const ModelInfo& impact_info() {
 }
 
 ParameterValues parameters(const Overrides& overrides) {
-  const ModelInfo& info = impact_info();
-  std::vector<double> values = info.default_values();
-  for (const auto& [name, value] : overrides) {
-    const int index = info.parameter_index(name);
-    EXPECT_GE(index, 0) << name;
-    values[static_cast<std::size_t>(index)] = value;
-  }
-  return ParameterValues(info.parameters, values);
+  return test_support::with_overrides(impact_info(), overrides);
 }
 
-/// One impact with the model's integrator defaults (t_end replaced when given).
-class Impact {
- public:
+/// One impact with the model's integrator defaults (t_end replaced when given); it must
+/// succeed.
+struct Impact : test_support::ModelRun<RingImpact> {
   explicit Impact(const Overrides& overrides, double t_end = 0.0, bool record = false)
-      : model_(parameters(overrides)) {
-    IntegratorSettings settings = impact_info().integrator;
-    if (t_end > 0.0) settings.t_end = t_end;
-    Integrator integrator(settings);
-    result_ = integrator.run(model_, impact_info(), record);
-    EXPECT_EQ(result_.status, JobStatus::ok) << result_.message;
+      : ModelRun(impact_info(), overrides, test_support::integrator_until(impact_info(), t_end),
+                 record) {
+    EXPECT_EQ(result().status, JobStatus::ok) << result().message;
   }
-  double operator[](const std::string& name) const {
-    const int index = impact_info().observable_index(name);
-    EXPECT_GE(index, 0) << name;
-    return result_.observables[static_cast<std::size_t>(index)];
-  }
-  const RunResult& result() const { return result_; }
-  const RingImpact& model() const { return model_; }
-
- private:
-  RingImpact model_;
-  RunResult result_;
 };
-
-ModelRegistry registry() {
-  ModelRegistry r;
-  register_models(r);
-  return r;
-}
-
-std::string config(const std::string& name) {
-  return std::string(ODDSWEEP_SOURCE_DIR) + "/configs/" + name;
-}
 
 /// Largest Re(lambda) of the free ring's q = 2 modes.
 double q2_growth_rate(const Overrides& overrides) {
@@ -325,15 +297,11 @@ TEST(RingImpact, LargeRingThresholdTendsToTheContinuumRing) {
 }
 
 TEST(RingImpact, StudyThresholdsLatticeBesideContinuum) {
-  const ModelRegistry models = registry();
-  const Study lattice_study = parse_study(config("flux_kappa_a.yaml"), models);
-  const Study theory_study = parse_study(config("flux_theory.yaml"), models);
-  const ModelInfo& ring = models.find(lattice_study.model);
-  const ModelInfo& chain = models.find(theory_study.model);
+  const ModelRegistry models = all_models();
   const ThresholdResult lattice =
-      locate_threshold(lattice_study, ring, Plan(lattice_study, ring), 2);
+      threshold_of(parse_study(config_path("flux_kappa_a.yaml"), models), 2);
   const ThresholdResult theory =
-      locate_threshold(theory_study, chain, Plan(theory_study, chain), 2);
+      threshold_of(parse_study(config_path("flux_theory.yaml"), models), 2);
   ASSERT_EQ(lattice.points.size(), 2u);  // one per launch speed: the free ring has no v0
   ASSERT_EQ(theory.points.size(), 1u);
   for (const ThresholdPoint& p : lattice.points) {
@@ -355,7 +323,7 @@ TEST(RingImpact, StudyThresholdsLatticeBesideContinuum) {
 // ---- determinism -------------------------------------------------------------------------------
 
 TEST(RingImpact, ResultsDoNotDependOnTheThreadCount) {
-  const ModelRegistry models = registry();
+  const ModelRegistry models = all_models();
   const std::string text =
       "study: threads\nmodel: ring_impact\nsweep:\n  v0: [0.18, 0.26]\n"
       "  kappa_a: [-9.9e-3, 0.0, 1.1e-3, 16.5e-3]\n";

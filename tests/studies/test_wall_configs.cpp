@@ -4,8 +4,8 @@
 // and point_force_field.yaml (the continuum theory curves of Fig. 4e, 4f) and
 // wall_geometry.yaml (the tables for drawing the wall).
 #include "integrate.hpp"
+#include "model_run.hpp"
 #include "plan.hpp"
-#include "register.hpp"
 #include "study.hpp"
 
 #include <gtest/gtest.h>
@@ -19,18 +19,12 @@ namespace {
 
 using Observables = std::map<std::string, double>;
 
-oddsweep::ModelRegistry registry() {
-  oddsweep::ModelRegistry r;
-  oddsweep::studies::register_models(r);
-  return r;
-}
-
 /// A study of configs/ with its plan, resolver and integrator, running single jobs.
 class ConfigStudy {
  public:
   explicit ConfigStudy(const std::string& name)
-      : registry_(registry()),
-        study_(oddsweep::parse_study(std::string(ODDSWEEP_SOURCE_DIR) + "/configs/" + name,
+      : registry_(oddsweep::studies::test_support::all_models()),
+        study_(oddsweep::parse_study(oddsweep::studies::test_support::config_path(name),
                                      registry_)),
         info_(registry_.find(study_.model)), plan_(study_, info_), resolver_(study_, info_),
         integrator_(study_.integrator) {}

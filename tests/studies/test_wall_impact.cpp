@@ -8,6 +8,7 @@
 #include "continuum.hpp"
 #include "error.hpp"
 #include "integrate.hpp"
+#include "model_run.hpp"
 #include "odd_ratio.hpp"
 #include "registry.hpp"
 
@@ -178,15 +179,9 @@ TEST(WallImpact, SeriesWidthsAreThoseOfThePaperWall) {
 
 TEST(WallImpact, RegisteredFactoryMapsEveryParameter) {
   const oddsweep::ModelInfo info = os::wall_impact_info();
-  std::vector<double> values = info.default_values();
-  auto set = [&](const char* name, double value) { values[info.parameter_index(name)] = value; };
-  set("kappa_a", 0.01);
-  set("projectile_radius", 0.12);
-  set("offset", 0.02);
-  set("friction", 0.3);
-  set("window", 1.5);
-  set("rows", 4);
-  const auto model = info.create(oddsweep::ParameterValues(info.parameters, values));
+  const auto model = info.create(os::test_support::with_overrides(
+      info, {{"kappa_a", 0.01}, {"projectile_radius", 0.12}, {"offset", 0.02},
+             {"friction", 0.3}, {"window", 1.5}, {"rows", 4}}));
   const auto& impact = dynamic_cast<const os::WallImpact&>(*model);
   const os::WallImpactSetup& s = impact.setup();
   EXPECT_EQ(s.material.kappa_a, 0.01);
