@@ -7,7 +7,7 @@ Usage::
     /usr/bin/python3 postprocess/figures/rebound_momenta.py results/rebound_momenta.h5 \\
         --box results/rebound_box.h5 [--box-lattice results/rebound_box_lattice.h5] -o results/
 
-writes ``rebound_momenta.png``: p_y,out/p_y,in (top) and p_x,out/p_y,in (bottom) of the ring's
+writes ``rebound_momenta_ratios.png``: p_y,out/p_y,in (top) and p_x,out/p_y,in (bottom) of the ring's
 centre of mass after its last release from the wall, one marker series per launch speed, with
 the box model's lines at the paper's Sigma = 0.42 (solid) and at Sigma fitted to the lattice's
 passive rebound (dashed). The wall damping the lattice ran at (calibrated) is in the title.
@@ -17,17 +17,12 @@ p_y,out > 0), x along the wall.
 
 from __future__ import annotations
 
-import argparse
-import os
-
 import h5py
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (the backend is chosen first)
-import numpy as np  # noqa: E402
-
-from rebound_box import ratio_curves, sigma_of  # noqa: E402  (this folder is on sys.path)
+from figure_common import figure_parser, parse_arguments, save, write_figure
+import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
+from rebound_box import ratio_curves, sigma_of
 
 
 def lattice_curves(f: h5py.File) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -71,27 +66,23 @@ def rebound_figure(lattice: h5py.File, box: h5py.File, box_lattice: h5py.File | 
     ax_y.set_title(title)
     ax_y.legend(fontsize="x-small")
     ax_x.legend(fontsize="x-small")
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save(fig, path)
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("results", help="results file of configs/rebound_momenta.yaml")
+    parser = figure_parser(__doc__, [("results", "results file of configs/rebound_momenta.yaml")],
+                           "directory for the PNG")
     parser.add_argument("--box", required=True, help="results of configs/rebound_box.yaml")
     parser.add_argument("--box-lattice", help="results of configs/rebound_box_lattice.yaml")
-    parser.add_argument("-o", "--output", default=".", help="directory for the PNG")
-    args = parser.parse_args(argv)
-    os.makedirs(args.output, exist_ok=True)
+    args = parse_arguments(parser, argv)
     with h5py.File(args.results, "r") as lattice, h5py.File(args.box, "r") as box:
-        path = os.path.join(args.output, f"{lattice.attrs['study']}.png")
         if args.box_lattice:
             with h5py.File(args.box_lattice, "r") as box_lattice:
-                rebound_figure(lattice, box, box_lattice, path)
+                write_figure(rebound_figure, args.output, lattice.attrs["study"], "ratios",
+                             lattice, box, box_lattice)
         else:
-            rebound_figure(lattice, box, None, path)
-        print(path)
+            write_figure(rebound_figure, args.output, lattice.attrs["study"], "ratios",
+                         lattice, box, None)
 
 
 if __name__ == "__main__":

@@ -17,21 +17,19 @@ import h5py
 import numpy as np
 import pytest
 
-from conftest import REPO, run_oddsweep
+from conftest import REPO, run_config, run_oddsweep
 
 FIGURES = REPO / "postprocess" / "figures"
 
 
 @pytest.fixture(scope="module")
 def lattice(tmp_path_factory):
-    return run_oddsweep(REPO / "configs" / "rebound_momenta.yaml",
-                        tmp_path_factory.mktemp("rebound") / "rebound_momenta.h5", threads=2)
+    return run_config(tmp_path_factory, "rebound_momenta")
 
 
 @pytest.fixture(scope="module")
 def box(tmp_path_factory):
-    return run_oddsweep(REPO / "configs" / "rebound_box.yaml",
-                        tmp_path_factory.mktemp("rebound") / "rebound_box.h5", threads=2)
+    return run_config(tmp_path_factory, "rebound_box")
 
 
 @pytest.fixture(scope="module")
@@ -114,5 +112,5 @@ def test_the_figure_draws_the_lattice_and_both_boxes(lattice, box, box_lattice, 
                           "--box", str(box), "--box-lattice", str(box_lattice),
                           "-o", str(tmp_path)], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
-    png = tmp_path / "rebound_momenta.png"
+    png = tmp_path / "rebound_momenta_ratios.png"
     assert run.stdout.strip() == str(png) and png.stat().st_size > 20_000
