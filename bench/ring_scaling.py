@@ -4,19 +4,55 @@ Each run is one job of `oddsweep run` on one thread: the ring_impact model (stud
 ring_impact.cpp) with the paper's per-vertex values (a = 0.075 m, m = 0.2 kg, kappa =
 20e-3 N m/rad, Gamma = 4e-3 N m s/rad, kappa_a = 9.9e-3 N m/rad) launched at 0.26 m/s at the
 wall, integrated for t_end = 1 s at the model's default tolerances, with the engine's
-automatic linear solver (dense LU below 64 unknowns, KLU above: every N > 12 here is
-sparse). The time is the sweep's own (oddsweep's stderr: no start-up, study parsing or HDF5
-writing), the fastest of --repeat runs.
+automatic linear solver (dense LU below 64 unknowns, KLU with AMD ordering above: every
+N > 12 here is sparse). Times, the fastest of --repeat runs:
+  wall  the sweep's own seconds (oddsweep's stderr: no start-up, study parsing or HDF5
+        writing);
+  cpu   user + system seconds of the whole `oddsweep run` process (getrusage of the child;
+        start-up and HDF5 included, ~10 ms). On this 2-core machine shared with other people's
+        builds the wall time of a single-threaded run is inflated by whatever else runs (a
+        factor of two at a load average of 7 was seen); the CPU time is not, so the fits are
+        given for both and the CPU ones are the figures to judge.
+--perf adds one run of each N under `perf record` and gives the share of its samples in
+libklu (refactorisation and triangular solves) and in CVODE's forming of M = I - gamma J
+(SUNMatCopy, SUNMatScaleAddI, SUNMatZero); their seconds are those shares of the cpu time.
 
-The table gives the seconds per simulated second, the steps, and the microseconds per step,
-and least-squares exponents p of time ~ N^p over the sparse rings (N >= 48). The cost of a
-step is what the sparse Jacobian makes linear; the number of steps is physics: a larger ring
-lands flatter (its lowest vertices lie R (2 pi k / N)^2 / 2 above the lowest one, R ~ N), so
-more vertices touch the wall within the second, and each touch is a kink of the contact force
-that the step control has to resolve.
+Exponents p of cost ~ N^p are least-squares fits over the sparse rings (N >= 48): total time
+per simulated second = time per step x steps, so p_time = p_per_step + p_steps.
+
+What is linear and what is not. The cost of a step is what the sparse Jacobian makes linear
+(KLU's fill and flops are linear in N: a ring has no long-range coupling), and it is what the
+requirement of issue 3 is about. The number of steps per simulated second is not a property
+of the solver but of this problem, and it grows weakly (p_steps ~ 0.16):
+- Not the stiffness. The Jacobian's spectrum is bounded independently of N: its fastest
+  eigenvalues are per-vertex quantities (bond stretching 2 sqrt(k/m) ~ 1.4e3 rad/s with its
+  damping rate ~ 4 c_b/m, the wall spring and the regularised friction slope
+  mu k_c f(delta) / (m v_s) of a touching vertex), which a larger ring has more of but no
+  faster (Gershgorin: every row couples a vertex to at most its third neighbours). A larger
+  ring adds slower modes (bending of a ring of radius ~ N a), which never limit a BDF step.
+  Accordingly a free ring (launch_gap 1 m: no contact within the second) takes 6 to 8 steps
+  per simulated second at every N.
+- Not the setup. The tolerances are per component and the WRMS norm averages over the 4N
+  components, so a larger state does not tighten them (rtol |x| even loosens the positions
+  of a large ring's far vertices, which do nothing); there is no initial poke (the ring is
+  an exact regular polygon translating at v0); launch gap and speed are the same for every
+  N.
+- The contacts. Every step of the run is spent on the impact (the free flight costs nothing,
+  see above), and each vertex that reaches the wall switches its contact force on, a kink
+  (f is C1: its second derivative jumps) that the step control must resolve and that costs
+  error-test failures and a burst of small steps for the whole ring, since one step size
+  serves every vertex. A larger ring is flatter (its k-th vertex from the bottom lies
+  pi a k^2 / N above the lowest one), so more vertices reach the wall while the ring is
+  stopped: vertices entering contact in the second (seen at the 5 ms samples) 9, 20, 37, 57
+  for N = 12, 48, 192, 768, about sqrt(N). Per vertex a larger ring is less eventful
+  (0.75 to 0.07 touches per vertex), but with one global step size the steps follow the
+  events of the whole ring. The same problem per vertex, with a cost linear in N, would need
+  a multirate integrator or a ring that is not flatter when larger (which a ring of fixed a
+  is not): so the setup is kept, the issue's ring of N, and the step count is reported
+  beside the time per step.
 
     /usr/bin/python3 bench/ring_scaling.py --build-dir build [--sizes 12,48,192,768]
-        [--repeat 2] [--json]
+        [--repeat 2] [--perf] [--json]
 """
 
 from __future__ import annotations
@@ -24,8 +60,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import pathlib
 import re
+import resource
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -43,25 +82,73 @@ parameters:
 integrator:
   t_end: {t_end!r}
 """
+SUMMARY = re.compile(r"1 jobs in ([0-9.]+) s.*solver: (\d+) steps, (\d+) rhs, (\d+) Jacobians, "
+                     r"(\d+) error-test failures")
+# CVODE's forming of M = I - gamma J from the saved Jacobian at every linear setup.
+FORMING_M = ("SUNMatCopy_Sparse", "SUNMatScaleAddI_Sparse", "SUNMatZero_Sparse")
 
 
-def run_one(binary: pathlib.Path, n: int, repeat: int, tmp: pathlib.Path) -> dict:
+def children_cpu_seconds() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def oddsweep_run(binary: pathlib.Path, study: pathlib.Path, output: pathlib.Path,
+                 prefix: list[str]) -> tuple[re.Match, float]:
+    """One run; the parsed summary line and the CPU seconds of the process."""
+    output.unlink(missing_ok=True)
+    before = children_cpu_seconds()
+    done = subprocess.run(prefix + [str(binary), "run", str(study), "-o", str(output),
+                                    "--threads", "1"], capture_output=True, text=True, check=True)
+    cpu = children_cpu_seconds() - before
+    match = SUMMARY.search(done.stderr)
+    if not match:
+        sys.exit(f"unexpected output of oddsweep run:\n{done.stderr}")
+    return match, cpu
+
+
+def perf_shares(binary: pathlib.Path, study: pathlib.Path, output: pathlib.Path,
+                tmp: pathlib.Path) -> dict:
+    """Shares of one run's perf samples in libklu and in CVODE's forming of M."""
+    data = tmp / "perf.data"
+    oddsweep_run(binary, study, output, ["perf", "record", "-q", "-o", str(data), "--"])
+    report = subprocess.run(["perf", "report", "-i", str(data), "--stdio", "--no-children",
+                             "--sort", "dso,symbol", "-g", "none"], capture_output=True,
+                            text=True, check=True).stdout
+    klu = forming = 0.0
+    for line in report.splitlines():
+        fields = line.split()
+        if len(fields) < 4 or not fields[0].endswith("%"):
+            continue
+        share = float(fields[0].rstrip("%")) / 100
+        if fields[1].startswith("libklu"):
+            klu += share
+        elif fields[-1] in FORMING_M:
+            forming += share
+    return {"klu_share": klu, "forming_M_share": forming}
+
+
+def run_one(binary: pathlib.Path, n: int, repeat: int, perf: bool, tmp: pathlib.Path) -> dict:
     study = tmp / f"ring_scaling_{n}.yaml"
     study.write_text(STUDY.format(n=n, t_end=SIMULATED_SECONDS))
     output = tmp / f"ring_scaling_{n}.h5"
-    best, steps = math.inf, 0
+    wall = cpu = math.inf
     for _ in range(repeat):
-        output.unlink(missing_ok=True)
-        done = subprocess.run([str(binary), "run", str(study), "-o", str(output), "--threads",
-                               "1"], capture_output=True, text=True, check=True)
-        match = re.search(r"1 jobs in ([0-9.]+) s.*solver: (\d+) steps", done.stderr)
-        if not match:
-            sys.exit(f"unexpected output of oddsweep run:\n{done.stderr}")
-        best = min(best, float(match.group(1)))
-        steps = int(match.group(2))
-    return {"N": n, "unknowns": 4 * n, "solver": "dense" if 4 * n < 64 else "sparse (KLU)",
-            "seconds_per_simulated_second": best / SIMULATED_SECONDS, "steps": steps,
-            "microseconds_per_step": 1e6 * best / steps}
+        match, seconds = oddsweep_run(binary, study, output, [])
+        wall = min(wall, float(match.group(1)))
+        cpu = min(cpu, seconds)
+    steps = int(match.group(2))
+    row = {"N": n, "unknowns": 4 * n, "solver": "dense" if 4 * n < 64 else "sparse (KLU)",
+           "wall_seconds_per_simulated_second": wall / SIMULATED_SECONDS,
+           "cpu_seconds_per_simulated_second": cpu / SIMULATED_SECONDS, "steps": steps,
+           "rhs_evaluations": int(match.group(3)), "jacobian_evaluations": int(match.group(4)),
+           "error_test_failures": int(match.group(5)),
+           "wall_microseconds_per_step": 1e6 * wall / steps,
+           "cpu_microseconds_per_step": 1e6 * cpu / steps}
+    if perf:
+        row.update(perf_shares(binary, study, output, tmp))
+        row["klu_cpu_seconds"] = row["klu_share"] * cpu
+    return row
 
 
 def exponent(rows: list[dict], key: str) -> float:
@@ -75,33 +162,60 @@ def main():
     parser.add_argument("--build-dir", default=str(ROOT / "build"))
     parser.add_argument("--sizes", default="12,48,192,768", help="ring sizes (multiples of 4)")
     parser.add_argument("--repeat", type=int, default=2, help="runs of each; the fastest counts")
+    parser.add_argument("--perf", action="store_true",
+                        help="one more run of each under perf: the shares of KLU and of forming M")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args()
+    if args.perf and not shutil.which("perf"):
+        sys.exit("--perf: no perf on PATH")
     binary = pathlib.Path(args.build_dir) / "oddsweep"
     sizes = [int(s) for s in args.sizes.split(",")]
+    load_start = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
-        rows = [run_one(binary, n, args.repeat, pathlib.Path(tmp)) for n in sizes]
+        rows = [run_one(binary, n, args.repeat, args.perf, pathlib.Path(tmp)) for n in sizes]
+    load_end = os.getloadavg()[0]
     sparse = [r for r in rows if r["solver"].startswith("sparse")]
     fits = {}
     if len(sparse) >= 2:
-        fits = {"time_exponent": exponent(sparse, "seconds_per_simulated_second"),
-                "per_step_exponent": exponent(sparse, "microseconds_per_step"),
-                "steps_exponent": exponent(sparse, "steps")}
+        fits = {f"{clock}_{what}_exponent": exponent(sparse, key)
+                for clock in ("wall", "cpu")
+                for what, key in (("time", f"{clock}_seconds_per_simulated_second"),
+                                  ("per_step", f"{clock}_microseconds_per_step"))}
+        fits["steps_exponent"] = exponent(sparse, "steps")
+        if args.perf:
+            fits["klu_cpu_exponent"] = exponent(sparse, "klu_cpu_seconds")
     if args.json:
-        print(json.dumps({"rows": rows, "fit_over_sparse": fits}))
+        print(json.dumps({"rows": rows, "fit_over_sparse": fits,
+                          "load_average": [load_start, load_end]}))
         return
     print(f"ring_impact, kappa_a = 9.9e-3 N m/rad, v0 = 0.26 m/s, {SIMULATED_SECONDS:g} "
-          f"simulated second, 1 thread (fastest of {args.repeat})")
-    print(f"{'N':>5} {'unknowns':>8} {'solver':>13} {'s per sim s':>12} {'steps':>7} "
-          f"{'us/step':>8}")
+          f"simulated second, 1 thread (fastest of {args.repeat}); load average "
+          f"{load_start:.1f} at the start, {load_end:.1f} at the end")
+    header = (f"{'N':>5} {'unknowns':>8} {'solver':>13} {'wall s':>8} {'cpu s':>8} {'steps':>6} "
+              f"{'rhs':>6} {'Jac':>4} {'etf':>4} {'wall us/st':>10} {'cpu us/st':>9}")
+    if args.perf:
+        header += f" {'KLU %':>6} {'KLU s':>6} {'form M %':>8}"
+    print(header)
     for r in rows:
-        print(f"{r['N']:5d} {r['unknowns']:8d} {r['solver']:>13} "
-              f"{r['seconds_per_simulated_second']:12.3f} {r['steps']:7d} "
-              f"{r['microseconds_per_step']:8.1f}")
+        line = (f"{r['N']:5d} {r['unknowns']:8d} {r['solver']:>13} "
+                f"{r['wall_seconds_per_simulated_second']:8.3f} "
+                f"{r['cpu_seconds_per_simulated_second']:8.3f} {r['steps']:6d} "
+                f"{r['rhs_evaluations']:6d} {r['jacobian_evaluations']:4d} "
+                f"{r['error_test_failures']:4d} {r['wall_microseconds_per_step']:10.1f} "
+                f"{r['cpu_microseconds_per_step']:9.1f}")
+        if args.perf:
+            line += (f" {100 * r['klu_share']:6.1f} {r['klu_cpu_seconds']:6.3f} "
+                     f"{100 * r['forming_M_share']:8.1f}")
+        print(line)
     if fits:
-        print(f"least-squares exponents over N >= {sparse[0]['N']} (time ~ N^p): "
-              f"time {fits['time_exponent']:.2f} = per step {fits['per_step_exponent']:.2f} "
-              f"+ steps {fits['steps_exponent']:.2f}")
+        print(f"least-squares exponents over N >= {sparse[0]['N']} (time ~ N^p), "
+              f"time = per step + steps {fits['steps_exponent']:.2f}:")
+        for clock in ("wall", "cpu"):
+            print(f"  {clock:4s}: time {fits[f'{clock}_time_exponent']:.2f} = per step "
+                  f"{fits[f'{clock}_per_step_exponent']:.2f} + steps "
+                  f"{fits['steps_exponent']:.2f}")
+        if args.perf:
+            print(f"  KLU's cpu seconds: {fits['klu_cpu_exponent']:.2f}")
 
 
 if __name__ == "__main__":

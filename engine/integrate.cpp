@@ -84,6 +84,23 @@ namespace {
 /// Below this size the dense LU beats KLU's bookkeeping (measured on the ring models).
 constexpr std::size_t kSparseFromSize = 64;
 
+/// KLU's fill-reducing ordering: 0 = AMD on the pattern of M + M^T (KLU's own default).
+/// SUNDIALS' default is COLAMD (1), which orders for the pattern of M^T M: for M = I - gamma J
+/// of a lattice, J = [[0, I], [A, B]] with A and B coupling neighbouring vertices both ways,
+/// M^T M couples neighbours of neighbours, and COLAMD's factors come out larger. Measured on
+/// ring_impact (4N unknowns, M at the launch state; times are medians on the shared 2-core
+/// machine, the counts are exact):
+///     N    entries of L + U    refactorisation flops    refactor (us)   solve (us)
+///          COLAMD     AMD      COLAMD       AMD         COLAMD  AMD     COLAMD  AMD
+///     48     6592     4056       98263     32452           37    18        5.7   4.2
+///     192   28379    16728      437816    138292          264   107         27    16
+///     768  115355    67416     1791992    561652         1101   460        157    63
+/// Both linear in N; AMD needs 3.2 times fewer flops. Its analysis costs more (3.5 ms against
+/// 0.9 ms at N = 768, once per job: CVodeReInit re-analyses) against 2600 refactorisations
+/// and 15000 solves of a 1-second impact. The ordering changes the factors and so the
+/// results by rounding only.
+constexpr int kKluOrdering = 0;
+
 // ---- RAII owners of SUNDIALS handles -------------------------------------------------------
 struct ContextDeleter {
   void operator()(SUNContext ctx) const { SUNContext_Free(&ctx); }
@@ -324,6 +341,9 @@ struct Integrator::Impl {
                                    context.get()));
       if (!matrix) throw IntegrationError("SUNSparseMatrix failed");
       linear_solver.reset(SUNLinSol_KLU(state.get(), matrix.get(), context.get()));
+      if (!linear_solver) throw IntegrationError("SUNLinSol_KLU failed");
+      check(SUNLinSol_KLUSetOrdering(linear_solver.get(), kKluOrdering),
+            "SUNLinSol_KLUSetOrdering");
     } else {
       matrix.reset(SUNDenseMatrix(sn, sn, context.get()));
       if (!matrix) throw IntegrationError("SUNDenseMatrix failed");
