@@ -8,11 +8,13 @@ automatic linear solver (dense LU below 64 unknowns, KLU with AMD ordering above
 N > 12 here is sparse). Times, the fastest of --repeat runs:
   wall  the sweep's own seconds (oddsweep's stderr: no start-up, study parsing or HDF5
         writing);
-  cpu   user + system seconds of the whole `oddsweep run` process (getrusage of the child;
-        start-up and HDF5 included, ~10 ms). On this 2-core machine shared with other people's
-        builds the wall time of a single-threaded run is inflated by whatever else runs (a
-        factor of two at a load average of 7 was seen); the CPU time is not, so the fits are
-        given for both and the CPU ones are the figures to judge.
+  cpu   user + system seconds of the `oddsweep run` process (getrusage of the child), less
+        those of the same study run to t_end = 1 ms (one sample), before the ring reaches the wall (at
+        3.8 ms): start-up, parsing, KLU's analysis and the HDF5 file are fixed costs of
+        ~60 ms that would otherwise flatten the fit. On this 2-core machine shared with
+        other people's builds the wall time of a single-threaded run is inflated by whatever
+        else runs (a factor of two at a load average of 7 was seen); the CPU time much less,
+        so the fits are given for both.
 --perf adds one run of each N under `perf record` and gives the share of its samples in
 libklu (refactorisation and triangular solves) and in CVODE's forming of M = I - gamma J
 (SUNMatCopy, SUNMatScaleAddI, SUNMatZero); their seconds are those shares of the cpu time.
@@ -73,6 +75,8 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SIMULATED_SECONDS = 1.0
+SAMPLE_DT = 0.005  # s: the model's default
+FIXED_COST_T_END = 1e-3  # s: the ring is still in free flight (contact at 3.8 ms)
 STUDY = """study: ring_scaling_{n}
 model: ring_impact
 parameters:
@@ -81,6 +85,7 @@ parameters:
   v0: 0.26
 integrator:
   t_end: {t_end!r}
+  sample_dt: {sample_dt!r}
 """
 SUMMARY = re.compile(r"1 jobs in ([0-9.]+) s.*solver: (\d+) steps, (\d+) rhs, (\d+) Jacobians, "
                      r"(\d+) error-test failures")
@@ -123,31 +128,37 @@ def perf_shares(binary: pathlib.Path, study: pathlib.Path, output: pathlib.Path,
         share = float(fields[0].rstrip("%")) / 100
         if fields[1].startswith("libklu"):
             klu += share
-        elif fields[-1] in FORMING_M:
+        elif fields[3] in FORMING_M:  # overhead, object, [.], symbol
             forming += share
     return {"klu_share": klu, "forming_M_share": forming}
 
 
 def run_one(binary: pathlib.Path, n: int, repeat: int, perf: bool, tmp: pathlib.Path) -> dict:
     study = tmp / f"ring_scaling_{n}.yaml"
-    study.write_text(STUDY.format(n=n, t_end=SIMULATED_SECONDS))
+    study.write_text(STUDY.format(n=n, t_end=SIMULATED_SECONDS, sample_dt=SAMPLE_DT))
+    fixed_study = tmp / f"ring_scaling_{n}_fixed.yaml"
+    fixed_study.write_text(STUDY.format(n=n, t_end=FIXED_COST_T_END,
+                                        sample_dt=FIXED_COST_T_END))
     output = tmp / f"ring_scaling_{n}.h5"
-    wall = cpu = math.inf
+    wall = cpu = fixed_cpu = math.inf
     for _ in range(repeat):
         match, seconds = oddsweep_run(binary, study, output, [])
         wall = min(wall, float(match.group(1)))
         cpu = min(cpu, seconds)
+        fixed_cpu = min(fixed_cpu, oddsweep_run(binary, fixed_study, output, [])[1])
+    cpu -= fixed_cpu
     steps = int(match.group(2))
     row = {"N": n, "unknowns": 4 * n, "solver": "dense" if 4 * n < 64 else "sparse (KLU)",
            "wall_seconds_per_simulated_second": wall / SIMULATED_SECONDS,
-           "cpu_seconds_per_simulated_second": cpu / SIMULATED_SECONDS, "steps": steps,
+           "cpu_seconds_per_simulated_second": cpu / SIMULATED_SECONDS,
+           "fixed_cpu_seconds": fixed_cpu, "steps": steps,
            "rhs_evaluations": int(match.group(3)), "jacobian_evaluations": int(match.group(4)),
            "error_test_failures": int(match.group(5)),
            "wall_microseconds_per_step": 1e6 * wall / steps,
            "cpu_microseconds_per_step": 1e6 * cpu / steps}
     if perf:
         row.update(perf_shares(binary, study, output, tmp))
-        row["klu_cpu_seconds"] = row["klu_share"] * cpu
+        row["klu_cpu_seconds"] = row["klu_share"] * (cpu + fixed_cpu)  # perf saw the whole run
     return row
 
 
