@@ -15,6 +15,8 @@ N > 12 here is sparse). Times, the fastest of --repeat runs:
         other people's builds the wall time of a single-threaded run is inflated by whatever
         else runs (a factor of two at a load average of 7 was seen); the CPU time much less,
         so the fits are given for both.
+  lin sol %  share of the wall time inside the linear solver (factorisations and solves of
+        M = I - gamma J), as `oddsweep run` measures it in the run.
 --perf adds one run of each N under `perf record` and gives the share of its samples in
 libklu (refactorisation and triangular solves) and in CVODE's forming of M = I - gamma J
 (SUNMatCopy, SUNMatScaleAddI, SUNMatZero); their seconds are those shares of the cpu time.
@@ -88,7 +90,7 @@ integrator:
   sample_dt: {sample_dt!r}
 """
 SUMMARY = re.compile(r"1 jobs in ([0-9.]+) s.*solver: (\d+) steps, (\d+) rhs, (\d+) Jacobians, "
-                     r"(\d+) error-test failures")
+                     r"(\d+) error-test failures, ([0-9.]+) s in the linear solver")
 # CVODE's forming of M = I - gamma J from the saved Jacobian at every linear setup.
 FORMING_M = ("SUNMatCopy_Sparse", "SUNMatScaleAddI_Sparse", "SUNMatZero_Sparse")
 
@@ -154,6 +156,7 @@ def run_one(binary: pathlib.Path, n: int, repeat: int, perf: bool, tmp: pathlib.
            "fixed_cpu_seconds": fixed_cpu, "steps": steps,
            "rhs_evaluations": int(match.group(3)), "jacobian_evaluations": int(match.group(4)),
            "error_test_failures": int(match.group(5)),
+           "linear_solver_share": float(match.group(6)) / wall,
            "wall_microseconds_per_step": 1e6 * wall / steps,
            "cpu_microseconds_per_step": 1e6 * cpu / steps}
     if perf:
@@ -203,7 +206,8 @@ def main():
           f"simulated second, 1 thread (fastest of {args.repeat}); load average "
           f"{load_start:.1f} at the start, {load_end:.1f} at the end")
     header = (f"{'N':>5} {'unknowns':>8} {'solver':>13} {'wall s':>8} {'cpu s':>8} {'steps':>6} "
-              f"{'rhs':>6} {'Jac':>4} {'etf':>4} {'wall us/st':>10} {'cpu us/st':>9}")
+              f"{'rhs':>6} {'Jac':>4} {'etf':>4} {'wall us/st':>10} {'cpu us/st':>9} "
+              f"{'lin sol %':>9}")
     if args.perf:
         header += f" {'KLU %':>6} {'KLU s':>6} {'form M %':>8}"
     print(header)
@@ -213,7 +217,7 @@ def main():
                 f"{r['cpu_seconds_per_simulated_second']:8.3f} {r['steps']:6d} "
                 f"{r['rhs_evaluations']:6d} {r['jacobian_evaluations']:4d} "
                 f"{r['error_test_failures']:4d} {r['wall_microseconds_per_step']:10.1f} "
-                f"{r['cpu_microseconds_per_step']:9.1f}")
+                f"{r['cpu_microseconds_per_step']:9.1f} {100 * r['linear_solver_share']:9.1f}")
         if args.perf:
             line += (f" {100 * r['klu_share']:6.1f} {r['klu_cpu_seconds']:6.3f} "
                      f"{100 * r['forming_M_share']:8.1f}")

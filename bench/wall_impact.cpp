@@ -4,18 +4,12 @@
 // The job is resolved by the engine (SweepJobs: parse_study, Plan, ParameterResolver) and run
 // by the engine's own Integrator (CVODE BDF, KLU chosen automatically for the sparse
 // Jacobian), through a decorator of the registered model that times every rhs and Jacobian
-// call. The linear solver's share is then estimated from SUNDIALS' counters and unit times
-// measured on the same matrix: KLU refactorises M = I - gamma J once per linear setup and
-// solves once per Newton iteration (one rhs evaluation each), so
-//
-//     t_linear ~ linear_setups x t_refactor + rhs_evaluations x t_solve,
-//
-// with t_refactor and t_solve timed on M at the deepest point of the impact (gamma = the
-// run's mean step): a lower bound, since the unit timings run with M hot in cache and leave
-// out CVODE's forming of M (SUNMatCopy, SUNMatScaleAddI; perf puts the run's KLU calls at
-// about 37 % and the forming of M at about 8 %). The observer's samples are timed too; what
-// is left is CVODE itself (vector operations, error tests, interpolation to the sample
-// times).
+// call and every sample of the observer. The linear solver's time is the engine's own
+// measurement in the run (SolverStats::linear_solver_seconds: KLU's factorisations and solves
+// of M = I - gamma J); CVODE's forming of M (SUNMatCopy, SUNMatScaleAddI: about 8 % under
+// perf) is not in it but in "the rest", with CVODE itself (vector operations, error tests,
+// interpolation to the sample times). Unit times of one rhs and one Jacobian evaluation at
+// the deepest point of the impact are printed beside them.
 //
 //     bench_wall_impact [--study configs/steering_nu_o.yaml] [--job 20] [--repeat 200]
 //
@@ -25,7 +19,6 @@
 #include "sweep_jobs.hpp"
 
 #include <CLI/CLI.hpp>
-#include <klu.h>
 
 #include <algorithm>
 #include <chrono>
@@ -123,58 +116,6 @@ double median_seconds(int repeat, F&& f) {
   return times[static_cast<std::size_t>(repeat / 2)];
 }
 
-struct KluTimes {
-  double refactor = 0.0, solve = 0.0;
-};
-
-/// KLU on M = I - gamma J at state y (the pattern of J plus the diagonal, as CVODE's
-/// SUNMatScaleAddI builds it): analyse and factor once, then time refactor and solve.
-KluTimes time_klu(const oddsweep::Model& model, std::span<const double> y, double gamma,
-                  int repeat) {
-  const oddsweep::SparsityPattern pattern = *model.sparsity();
-  std::vector<double> jacobian(pattern.nonzeros());
-  model.sparse_jacobian(0.0, y, jacobian);
-  const auto n = static_cast<std::int64_t>(pattern.size);
-  std::vector<std::int64_t> start{0}, rows;
-  std::vector<double> values;
-  for (std::int64_t c = 0; c < n; ++c) {
-    bool diagonal = false;
-    for (auto k = pattern.col_start[c]; k < pattern.col_start[c + 1]; ++k) {
-      const std::int64_t r = pattern.row_index[static_cast<std::size_t>(k)];
-      if (!diagonal && r > c) {
-        rows.push_back(c);
-        values.push_back(1.0);
-        diagonal = true;
-      }
-      rows.push_back(r);
-      values.push_back((r == c ? 1.0 : 0.0) - gamma * jacobian[static_cast<std::size_t>(k)]);
-      diagonal = diagonal || r == c;
-    }
-    if (!diagonal) {
-      rows.push_back(c);
-      values.push_back(1.0);
-    }
-    start.push_back(static_cast<std::int64_t>(rows.size()));
-  }
-  klu_l_common common;
-  klu_l_defaults(&common);
-  klu_l_symbolic* symbolic = klu_l_analyze(n, start.data(), rows.data(), &common);
-  klu_l_numeric* numeric =
-      klu_l_factor(start.data(), rows.data(), values.data(), symbolic, &common);
-  std::vector<double> b(static_cast<std::size_t>(n), 1.0);
-  KluTimes t;
-  t.refactor = median_seconds(repeat, [&] {
-    klu_l_refactor(start.data(), rows.data(), values.data(), symbolic, numeric, &common);
-  });
-  t.solve = median_seconds(repeat, [&] {
-    std::fill(b.begin(), b.end(), 1.0);
-    klu_l_solve(symbolic, numeric, n, 1, b.data(), &common);
-  });
-  klu_l_free_numeric(&numeric, &common);
-  klu_l_free_symbolic(&symbolic, &common);
-  return t;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -218,12 +159,9 @@ int main(int argc, char** argv) {
   std::vector<double> values(pattern.nonzeros());
   const double jacobian_unit =
       median_seconds(repeat, [&] { model->sparse_jacobian(0.0, y, values); });
-  const double gamma = run.t_final / static_cast<double>(run.stats.steps);
-  const KluTimes klu = time_klu(*model, y, gamma, repeat);
 
   const oddsweep::SolverStats& s = run.stats;
-  const double linear = static_cast<double>(s.linear_setups) * klu.refactor +
-                        static_cast<double>(s.rhs_evaluations) * klu.solve;
+  const double linear = s.linear_solver_seconds;
   const double rhs_share = timed.rhs_seconds() / run_seconds;
   const double jacobian_share = timed.jacobian_seconds() / run_seconds;
   const double linear_share = linear / run_seconds;
@@ -233,25 +171,22 @@ int main(int argc, char** argv) {
       "{\"method\": \"wall_impact\", \"study\": \"%s\", \"job\": %llu, \"n\": %zu, "
       "\"nnz\": %zu, \"run_s\": %.6f, \"t_final\": %.6f, \"steps\": %ld, "
       "\"rhs_evaluations\": %ld, \"jacobian_evaluations\": %ld, \"linear_setups\": %ld, "
-      "\"rhs_us\": %.3f, \"jacobian_us\": %.3f, \"klu_refactor_us\": %.3f, "
-      "\"klu_solve_us\": %.3f, \"share_rhs\": %.4f, \"share_jacobian\": %.4f, "
+      "\"rhs_us\": %.3f, \"jacobian_us\": %.3f, \"share_rhs\": %.4f, \"share_jacobian\": %.4f, "
       "\"share_linear_solver\": %.4f, \"share_observer\": %.4f, \"share_rest\": %.4f}\n",
       options.study_path.c_str(), static_cast<unsigned long long>(job), pattern.size,
       pattern.nonzeros(), run_seconds, run.t_final, s.steps, s.rhs_evaluations,
-      s.jacobian_evaluations, s.linear_setups, 1e6 * rhs_unit, 1e6 * jacobian_unit,
-      1e6 * klu.refactor, 1e6 * klu.solve, rhs_share, jacobian_share, linear_share,
+      s.jacobian_evaluations, s.linear_setups, 1e6 * rhs_unit, 1e6 * jacobian_unit, rhs_share, jacobian_share, linear_share,
       observer_share, rest);
   std::fprintf(stderr,
                "wall impact, job %llu: Jacobian %zu x %zu with %zu non-zeros; one run %.3f s "
                "(%ld steps, %ld rhs, %ld Jacobians, %ld linear setups)\n"
-               "  unit times: rhs %.1f us, Jacobian %.1f us, KLU refactor %.1f us, solve %.1f us\n"
-               "  shares: rhs %.1f %%, Jacobian %.1f %%, linear solver (KLU, estimated from "
-               "hot-cache unit times: a lower bound, see the file comment) %.1f %%, "
-               "observer %.1f %%, CVODE and the rest %.1f %%\n",
+               "  unit times at the deepest point: rhs %.1f us, Jacobian %.1f us\n"
+               "  shares: rhs %.1f %%, Jacobian %.1f %%, linear solver (KLU, measured in the "
+               "run) %.1f %%, observer %.1f %%, CVODE and the rest %.1f %%\n",
                static_cast<unsigned long long>(job), pattern.size, pattern.size,
                pattern.nonzeros(), run_seconds, s.steps, s.rhs_evaluations,
                s.jacobian_evaluations, s.linear_setups, 1e6 * rhs_unit, 1e6 * jacobian_unit,
-               1e6 * klu.refactor, 1e6 * klu.solve, 100 * rhs_share, 100 * jacobian_share,
+               100 * rhs_share, 100 * jacobian_share,
                100 * linear_share, 100 * observer_share, 100 * rest);
   return 0;
 }

@@ -120,6 +120,7 @@ void work(const Study& study, const ModelInfo& model, const Plan& plan,
   long mine[7] = {s.steps, s.rhs_evaluations, s.jacobian_evaluations, s.linear_setups,
                   s.error_test_failures, s.nonlinear_failures, s.root_evaluations};
   MPI_Reduce(mine, nullptr, 7, MPI_LONG, MPI_SUM, 0, MPI_COMM_WORLD);
+  MPI_Reduce(&s.linear_solver_seconds, nullptr, 1, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);
 }
 
 }  // namespace
@@ -157,7 +158,12 @@ SweepSummary run_distributed_sweep(const Study& study, const ModelInfo& model, c
   long zero[7] = {0, 0, 0, 0, 0, 0, 0};
   long total[7] = {0, 0, 0, 0, 0, 0, 0};
   MPI_Reduce(zero, total, 7, MPI_LONG, MPI_SUM, 0, MPI_COMM_WORLD);
-  summary.totals = {total[0], total[1], total[2], total[3], total[4], total[5], total[6]};
+  const double no_linear_solver_time = 0.0;
+  double linear_solver_seconds = 0.0;
+  MPI_Reduce(&no_linear_solver_time, &linear_solver_seconds, 1, MPI_DOUBLE, MPI_SUM, 0,
+             MPI_COMM_WORLD);
+  summary.totals = {total[0], total[1], total[2], total[3], total[4], total[5], total[6],
+                    linear_solver_seconds};
   return summary;
 }
 

@@ -30,6 +30,7 @@
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -100,6 +101,34 @@ constexpr std::size_t kSparseFromSize = 64;
 /// and 15000 solves of a 1-second impact. The ordering changes the factors and so the
 /// results by rounding only.
 constexpr int kKluOrdering = 0;
+
+// ---- time inside the linear solver ---------------------------------------------------------
+// SolverStats::linear_solver_seconds: the wall time of the linear solver's setup (dense LU or
+// KLU factorisation of M = I - gamma J) and solve calls, measured in the run itself, because
+// estimates from unit timings miss what the run pays (cold caches: a third of the real share
+// on the odd wall). The solver's setup and solve entries of its ops table are replaced by
+// these wrappers, which call the solver's own functions; a job runs on one thread from start
+// to end, so a thread-local clock total read before and after the run belongs to that job.
+// Two clock reads per call: ~40 ns against the 4-460 us of a KLU solve or refactorisation.
+using Clock = std::chrono::steady_clock;
+thread_local double linear_solver_seconds = 0.0;
+
+template <int (*Setup)(SUNLinearSolver, SUNMatrix)>
+int timed_setup(SUNLinearSolver solver, SUNMatrix matrix) {
+  const auto start = Clock::now();
+  const int flag = Setup(solver, matrix);
+  linear_solver_seconds += std::chrono::duration<double>(Clock::now() - start).count();
+  return flag;
+}
+
+template <int (*Solve)(SUNLinearSolver, SUNMatrix, N_Vector, N_Vector, sunrealtype)>
+int timed_solve(SUNLinearSolver solver, SUNMatrix matrix, N_Vector x, N_Vector b,
+                sunrealtype tolerance) {
+  const auto start = Clock::now();
+  const int flag = Solve(solver, matrix, x, b, tolerance);
+  linear_solver_seconds += std::chrono::duration<double>(Clock::now() - start).count();
+  return flag;
+}
 
 // ---- RAII owners of SUNDIALS handles -------------------------------------------------------
 struct ContextDeleter {
@@ -344,12 +373,16 @@ struct Integrator::Impl {
       if (!linear_solver) throw IntegrationError("SUNLinSol_KLU failed");
       check(SUNLinSol_KLUSetOrdering(linear_solver.get(), kKluOrdering),
             "SUNLinSol_KLUSetOrdering");
+      linear_solver->ops->setup = timed_setup<SUNLinSolSetup_KLU>;
+      linear_solver->ops->solve = timed_solve<SUNLinSolSolve_KLU>;
     } else {
       matrix.reset(SUNDenseMatrix(sn, sn, context.get()));
       if (!matrix) throw IntegrationError("SUNDenseMatrix failed");
       linear_solver.reset(SUNLinSol_Dense(state.get(), matrix.get(), context.get()));
+      if (!linear_solver) throw IntegrationError("SUNLinSol_Dense failed");
+      linear_solver->ops->setup = timed_setup<SUNLinSolSetup_Dense>;
+      linear_solver->ops->solve = timed_solve<SUNLinSolSolve_Dense>;
     }
-    if (!linear_solver) throw IntegrationError("linear solver creation failed");
     check(CVodeSetLinearSolver(mem, linear_solver.get(), matrix.get()), "CVodeSetLinearSolver");
     if (jacobian != JacobianKind::none) check(CVodeSetJacFn(mem, jacobian_fn), "CVodeSetJacFn");
   }
@@ -413,6 +446,7 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
   d.model = &model;
   d.callback_error.clear();
   d.solver_message.clear();
+  const double linear_solver_seconds_before = linear_solver_seconds;
 
   auto fail = [&](JobStatus status, std::string message, double t) {
     result.status = status;
@@ -532,6 +566,7 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
     }
     result.t_final = t;
     result.stats = d.statistics();
+    result.stats.linear_solver_seconds = linear_solver_seconds - linear_solver_seconds_before;
     observer->finish(result.observables);
   } catch (const std::exception& e) {
     return fail(JobStatus::model_failure, e.what(), t);

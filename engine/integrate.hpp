@@ -41,6 +41,9 @@ struct SolverStats {
   long error_test_failures = 0;
   long nonlinear_failures = 0;
   long root_evaluations = 0;
+  /// Wall time inside the linear solver (factorisations and solves of M = I - gamma J,
+  /// dense LU or KLU), s. Measured, so not reproducible: printed, never stored in results.
+  double linear_solver_seconds = 0.0;
 };
 
 struct RunResult {

@@ -449,13 +449,15 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     std::fprintf(stderr,
                  "oddsweep: %llu jobs in %.3f s on %d threads x %d ranks (%llu already done): "
                  "%llu ok, %llu failed; solver: %ld steps, %ld rhs, %ld Jacobians, "
-                 "%ld error-test failures; journal %.3f s\n",
+                 "%ld error-test failures, %.3f s in the linear solver (all threads); "
+                 "journal %.3f s\n",
                  static_cast<unsigned long long>(summary.jobs), summary.seconds, threads,
                  mpi.size(), static_cast<unsigned long long>(already),
                  static_cast<unsigned long long>(summary.ok),
                  static_cast<unsigned long long>(summary.failed), summary.totals.steps,
                  summary.totals.rhs_evaluations, summary.totals.jacobian_evaluations,
-                 summary.totals.error_test_failures, summary.sink_seconds);
+                 summary.totals.error_test_failures, summary.totals.linear_solver_seconds,
+                 summary.sink_seconds);
   }
   if (summary.interrupted) {
     std::fprintf(stderr,

@@ -49,6 +49,7 @@ void add(SolverStats& total, const SolverStats& s) {
   total.error_test_failures += s.error_test_failures;
   total.nonlinear_failures += s.nonlinear_failures;
   total.root_evaluations += s.root_evaluations;
+  total.linear_solver_seconds += s.linear_solver_seconds;
 }
 
 /// done/total, rate and ETA on one self-overwriting stderr line.
