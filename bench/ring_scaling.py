@@ -4,8 +4,7 @@ Each run is one job of `oddsweep run` on one thread: the ring_impact model (stud
 ring_impact.cpp) with the paper's per-vertex values (a = 0.075 m, m = 0.2 kg, kappa =
 20e-3 N m/rad, Gamma = 4e-3 N m s/rad, kappa_a = 9.9e-3 N m/rad) launched at 0.26 m/s at the
 wall, integrated for t_end = 1 s at the model's default tolerances, with the engine's
-automatic linear solver (dense LU below 64 unknowns, KLU with AMD ordering above: every
-N > 12 here is sparse). Times, the fastest of --repeat runs:
+automatic linear solver (KLU with AMD ordering from 16 unknowns: every ring here). Times, the fastest of --repeat runs:
   wall  the sweep's own seconds (oddsweep's stderr: no start-up, study parsing or HDF5
         writing);
   cpu   user + system seconds of the `oddsweep run` process (getrusage of the child), less
@@ -21,8 +20,8 @@ N > 12 here is sparse). Times, the fastest of --repeat runs:
 libklu (refactorisation and triangular solves) and in CVODE's forming of M = I - gamma J
 (SUNMatCopy, SUNMatScaleAddI, SUNMatZero); their seconds are those shares of the cpu time.
 
-Exponents p of cost ~ N^p are least-squares fits over the sparse rings (N >= 48): total time
-per simulated second = time per step x steps, so p_time = p_per_step + p_steps.
+Exponents p of cost ~ N^p are least-squares fits over the rings of N >= 48 (at N = 12 the
+fixed costs of a step, not N, dominate): total time per simulated second = time per step x steps, so p_time = p_per_step + p_steps.
 
 What is linear and what is not. The cost of a step is what the sparse Jacobian makes linear
 (KLU's fill and flops are linear in N: a ring has no long-range coupling), and it is what the
@@ -150,7 +149,7 @@ def run_one(binary: pathlib.Path, n: int, repeat: int, perf: bool, tmp: pathlib.
         fixed_cpu = min(fixed_cpu, oddsweep_run(binary, fixed_study, output, [])[1])
     cpu -= fixed_cpu
     steps = int(match.group(2))
-    row = {"N": n, "unknowns": 4 * n, "solver": "dense" if 4 * n < 64 else "sparse (KLU)",
+    row = {"N": n, "unknowns": 4 * n, "solver": "dense" if 4 * n < 16 else "sparse (KLU)",
            "wall_seconds_per_simulated_second": wall / SIMULATED_SECONDS,
            "cpu_seconds_per_simulated_second": cpu / SIMULATED_SECONDS,
            "fixed_cpu_seconds": fixed_cpu, "steps": steps,
@@ -188,18 +187,18 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         rows = [run_one(binary, n, args.repeat, args.perf, pathlib.Path(tmp)) for n in sizes]
     load_end = os.getloadavg()[0]
-    sparse = [r for r in rows if r["solver"].startswith("sparse")]
+    fitted = [r for r in rows if r["N"] >= 48]
     fits = {}
-    if len(sparse) >= 2:
-        fits = {f"{clock}_{what}_exponent": exponent(sparse, key)
+    if len(fitted) >= 2:
+        fits = {f"{clock}_{what}_exponent": exponent(fitted, key)
                 for clock in ("wall", "cpu")
                 for what, key in (("time", f"{clock}_seconds_per_simulated_second"),
                                   ("per_step", f"{clock}_microseconds_per_step"))}
-        fits["steps_exponent"] = exponent(sparse, "steps")
+        fits["steps_exponent"] = exponent(fitted, "steps")
         if args.perf:
-            fits["klu_cpu_exponent"] = exponent(sparse, "klu_cpu_seconds")
+            fits["klu_cpu_exponent"] = exponent(fitted, "klu_cpu_seconds")
     if args.json:
-        print(json.dumps({"rows": rows, "fit_over_sparse": fits,
+        print(json.dumps({"rows": rows, "fit_over_N_ge_48": fits,
                           "load_average": [load_start, load_end]}))
         return
     print(f"ring_impact, kappa_a = 9.9e-3 N m/rad, v0 = 0.26 m/s, {SIMULATED_SECONDS:g} "
@@ -223,7 +222,7 @@ def main():
                      f"{100 * r['forming_M_share']:8.1f}")
         print(line)
     if fits:
-        print(f"least-squares exponents over N >= {sparse[0]['N']} (time ~ N^p), "
+        print(f"least-squares exponents over N >= {fitted[0]['N']} (time ~ N^p), "
               f"time = per step + steps {fits['steps_exponent']:.2f}:")
         for clock in ("wall", "cpu"):
             print(f"  {clock:4s}: time {fits[f'{clock}_time_exponent']:.2f} = per step "

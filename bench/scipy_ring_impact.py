@@ -284,7 +284,7 @@ def main():
         return
     print(f"one 12-ring impact, t_end = {T_END} s, rtol = {RTOL:g}, atol = {ATOL:g}, "
           f"analytic Jacobian on both sides (fastest of {args.repeat})")
-    for name, run in (("oddsweep (CVODE BDF, dense)", engine),
+    for name, run in (("oddsweep (CVODE BDF, KLU)", engine),
                       ("scipy solve_ivp BDF (numpy copy)", scipy)):
         print(f"  {name:34s} {run['seconds']:8.3f} s   rhs {run['rhs_evaluations']:6d}   "
               f"Jacobians {run['jacobians']:5d}   release {run['release_time']:.6f} s   "

@@ -14,7 +14,7 @@
 #   kappa_a,c = 6.6938e-3 N m/rad, 0.758 of the continuum's 2 pi Gamma sqrt(kappa/m)/(N a) =
 #   8.8307e-3 (configs/flux_theory.yaml): the curvature of the ring (3/(2 sqrt 5) = 0.671 for
 #   N -> infinity) and its discreteness at N = 12.
-# Performance: 82 impacts in about 10 s of CPU time (rtol 1e-9, dense LU on 48 unknowns);
+# Performance: 82 impacts in about 4 s of CPU time (rtol 1e-9, KLU on 48 unknowns);
 # figures: postprocess/figures/flux_kappa_a.py.
 study: flux_kappa_a
 model: ring_impact

@@ -82,8 +82,13 @@ const char* linear_solver_name(LinearSolver solver) {
 
 namespace {
 
-/// Below this size the dense LU beats KLU's bookkeeping (measured on the ring models).
-constexpr std::size_t kSparseFromSize = 64;
+/// From this size on, a model with a sparse Jacobian gets KLU. Measured (1 thread, whole
+/// sweeps, same results to rounding): the ring of 12 (48 unknowns, configs/flux_kappa_a.yaml)
+/// 10.2 s dense against 4.1 s with KLU, the linear solver's own time 6.2 s against 0.8 s; the
+/// hexagon (28 unknowns, configs/hexagon_cycle.yaml) 13.3 s against 9.6 s. SUNDIALS' dense LU
+/// is unblocked and factors all n^2 entries where the lattices have ~10 per column. Below 16
+/// unknowns (a lattice of fewer than 4 vertices) no study has been measured; dense stays.
+constexpr std::size_t kSparseFromSize = 16;
 
 /// KLU's fill-reducing ordering: 0 = AMD on the pattern of M + M^T (KLU's own default).
 /// SUNDIALS' default is COLAMD (1), which orders for the pattern of M^T M: for M = I - gamma J

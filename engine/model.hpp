@@ -65,7 +65,7 @@ enum class Method {
 };
 
 enum class LinearSolver {
-  automatic,  ///< sparse (KLU) when the model has a sparse Jacobian and n >= 64, else dense
+  automatic,  ///< sparse (KLU) when the model has a sparse Jacobian and n >= 16, else dense
   dense,
   sparse,
 };

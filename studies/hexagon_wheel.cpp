@@ -752,9 +752,6 @@ ModelInfo hexagon_wheel_info() {
       {"shear_crossing", -1, false, "S2 falls through 0: once per turn of (S1, S2)"},
   };
   info.integrator.method = Method::cvode_bdf;
-  // 28 unknowns, 288 non-zeros: KLU beats the dense LU here (15 s of the cycle at 30e-3:
-  // 0.19-0.26 s against 0.27-0.57 s), below the engine's automatic switch at 64 unknowns.
-  info.integrator.linear_solver = LinearSolver::sparse;
   info.integrator.rtol = 1e-8;
   info.integrator.atol = 1e-10;
   info.integrator.t_end = 30.0;

@@ -381,15 +381,18 @@ TEST(HexagonWheel, MotorWorkPerCycleBalancesTheDissipation) {
 }
 
 TEST(HexagonWheel, DenseAndSparseNewtonSolversAgree) {
-  // The quadratures extend the lattice's pattern by empty columns; KLU (the model's default)
-  // and the dense LU must integrate the same cycle.
+  // The quadratures extend the lattice's pattern by empty columns; KLU (what the engine's
+  // automatic choice gives the model's 28 unknowns) and the dense LU must integrate the same
+  // cycle.
   const Overrides cycle = {{"kappa_a", 0.03}, {"poke_amplitude", 0.2}};
-  const Simulation sparse(cycle, 10);
   IntegratorSettings settings = until(10);
+  settings.linear_solver = LinearSolver::sparse;
+  const test_support::ModelRun<HexagonWheel> sparse(wheel_info(), cycle, settings);
   settings.linear_solver = LinearSolver::dense;
   const test_support::ModelRun<HexagonWheel> dense(wheel_info(), cycle, settings);
+  ASSERT_EQ(sparse.result().status, JobStatus::ok) << sparse.result().message;
   ASSERT_EQ(dense.result().status, JobStatus::ok) << dense.result().message;
-  EXPECT_EQ(wheel_info().integrator.linear_solver, LinearSolver::sparse);
+  EXPECT_EQ(wheel_info().integrator.linear_solver, LinearSolver::automatic);
   for (const char* name : {"amplitude", "period", "motor_work"}) {
     EXPECT_NEAR(dense[name], sparse[name], 1e-6 * std::abs(sparse[name])) << name;
   }
