@@ -59,18 +59,20 @@ foreach(f IN LISTS ENGINE_SOURCES ENGINE_HEADERS)
   endif()
 endforeach()
 
-execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                OUTPUT_VARIABLE ODDSWEEP_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET)
-if(NOT ODDSWEEP_GIT_COMMIT)
-  set(ODDSWEEP_GIT_COMMIT "unknown")
-endif()
+# The commit the binary is built from (provenance), refreshed at every build.
+set(ODDSWEEP_GENERATED_DIR ${PROJECT_BINARY_DIR}/generated)
+add_custom_target(oddsweep_git_commit
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DOUTPUT=${ODDSWEEP_GENERATED_DIR}/git_commit.hpp
+          -P ${PROJECT_SOURCE_DIR}/cmake/git_commit.cmake
+  BYPRODUCTS ${ODDSWEEP_GENERATED_DIR}/git_commit.hpp)
 
 add_library(oddsweep_engine STATIC ${ENGINE_SOURCES})
-target_include_directories(oddsweep_engine PUBLIC ${PROJECT_SOURCE_DIR}/engine)
+add_dependencies(oddsweep_engine oddsweep_git_commit)
+target_include_directories(oddsweep_engine PUBLIC ${PROJECT_SOURCE_DIR}/engine
+                           PRIVATE ${ODDSWEEP_GENERATED_DIR})
 target_compile_options(oddsweep_engine PRIVATE ${ODDSWEEP_WARNINGS})
-target_compile_definitions(oddsweep_engine PRIVATE
-  ODDSWEEP_VERSION="${PROJECT_VERSION}" ODDSWEEP_GIT_COMMIT="${ODDSWEEP_GIT_COMMIT}")
+target_compile_definitions(oddsweep_engine PRIVATE ODDSWEEP_VERSION="${PROJECT_VERSION}")
 if(ODDSWEEP_MPI)
   target_compile_definitions(oddsweep_engine PRIVATE ODDSWEEP_WITH_MPI)
   target_link_libraries(oddsweep_engine PRIVATE MPI::MPI_CXX)

@@ -6,6 +6,7 @@
 #include "distribute.hpp"
 #include "run.hpp"
 #include "error.hpp"
+#include "git_commit.hpp"  // generated at build time (cmake/git_commit.cmake)
 #include "integrate.hpp"
 #include "journal.hpp"
 #include "plan.hpp"

@@ -38,6 +38,7 @@
 #include "store.hpp"
 
 #include "error.hpp"
+#include "git_commit.hpp"  // generated at build time (cmake/git_commit.cmake)
 
 #include <fcntl.h>
 #include <hdf5.h>

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from conftest import REPO
 from postprocess.oddsweep_results import (decode_status, open_results, read_series,
                                           read_threshold, study_text)
 
@@ -147,6 +148,19 @@ def test_study_text_is_the_study_file_verbatim(small_results, small_study, ds):
     text = study_text(small_results)
     assert text == small_study.read_text(encoding="utf-8")
     assert hashlib.sha256(text.encode("utf-8")).hexdigest() == ds.attrs["study_sha256"]
+
+
+def test_the_file_names_the_commit_the_binary_was_built_from(small_results):
+    # Refreshed at every build (cmake/git_commit.cmake); scripts/test builds just before.
+    head = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], cwd=REPO,
+                          capture_output=True, text=True)
+    if head.returncode != 0:
+        pytest.skip("not a git checkout: the binary records 'unknown'")
+    changes = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=REPO,
+                             capture_output=True, text=True, check=True).stdout
+    expected = head.stdout.strip() + ("-dirty" if changes else "")
+    with h5py.File(small_results, "r") as f:
+        assert f.attrs["git_commit"] == expected
 
 
 def test_a_rerun_on_one_thread_is_the_same_file_but_for_provenance(oddsweep_run, small_study,
