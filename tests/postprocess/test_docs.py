@@ -1,0 +1,24 @@
+"""docs/models.md is the output of `oddsweep models --markdown`: generated from the models'
+own parameter tables, so a change of a default, unit, bound or meaning in studies/ that is not
+regenerated fails here, with the command that regenerates it."""
+
+import os
+import subprocess
+from pathlib import Path
+
+from conftest import REPO
+
+BINARY = Path(os.environ.get("ODDSWEEP_BINARY", REPO / "build" / "oddsweep"))
+
+
+def test_the_model_reference_is_generated_from_the_model_tables():
+    run = subprocess.run([str(BINARY), "models", "--markdown"], capture_output=True, text=True,
+                         timeout=60)
+    assert run.returncode == 0, run.stderr
+    committed = (REPO / "docs" / "models.md").read_text(encoding="utf-8")
+    assert run.stdout == committed, (
+        "docs/models.md is out of date: regenerate it with "
+        "`build/oddsweep models --markdown > docs/models.md`")
+    for model in ("odd_block", "ring_impact", "shear_box", "wall_impact"):
+        assert f"\n## {model}\n" in committed
+    assert "| `kappa_a` |" in committed
