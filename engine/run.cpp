@@ -14,6 +14,7 @@
 #include <omp.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -23,7 +24,9 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <sstream>
+#include <unordered_set>
 
 namespace oddsweep {
 
@@ -232,20 +235,22 @@ FileWritten write_results_file(const std::string& output, const Study& study,
   if (shard.count > 1) writer.write_shard(shard.index, shard.count);
   FileWritten written;
   {
-    std::vector<JobStatus> status(plan.job_count(), JobStatus::not_run);
+    // Whether each job's latest row failed: one bit a job is all the run keeps per job.
+    std::vector<bool> failed(plan.job_count(), false);
     // A batch holds each job at most once: a job's second row starts a new batch.
-    std::vector<std::uint32_t> batch_of(plan.job_count(), 0);
-    std::uint32_t batch_number = 1;
+    constexpr std::size_t kBatchRows = 4096;
+    std::unordered_set<std::uint64_t> in_batch;
+    in_batch.reserve(kBatchRows);
     std::vector<JobResult> batch;
     const auto flush = [&] {
       writer.write(batch);
       batch.clear();
-      ++batch_number;
+      in_batch.clear();
     };
     rows([&](JobResult&& r) {
-      if (batch_of[r.index] == batch_number || batch.size() >= 4096) flush();
-      batch_of[r.index] = batch_number;
-      status[r.index] = r.status;
+      if (in_batch.contains(r.index) || batch.size() >= kBatchRows) flush();
+      in_batch.insert(r.index);
+      failed[r.index] = r.status != JobStatus::ok && r.status != JobStatus::not_run;
       batch.push_back(std::move(r));
       if (++written.rows == plan.job_count() / 2) {
         flush();
@@ -253,7 +258,7 @@ FileWritten write_results_file(const std::string& output, const Study& study,
       }
     });
     flush();
-    for (auto s : status) written.failed += s != JobStatus::ok && s != JobStatus::not_run;
+    written.failed = static_cast<std::uint64_t>(std::count(failed.begin(), failed.end(), true));
   }
   if (study.threshold && shard.count == 1) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -361,7 +366,10 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   const std::optional<CalibrationResult> calibration = calibrate_study(
       study, model, threads, shard.count == 1 && mpi.rank() == 0, o.quiet || mpi.rank() > 0);
   std::string history;
-  const Study run = o.retry_failed ? with_retry_settings(study, o, history) : study;
+  // A copy only when retrying: a study holds its axis values, 8 bytes a job of a 1-D sweep.
+  std::optional<Study> retried;
+  if (o.retry_failed) retried = with_retry_settings(study, o, history);
+  const Study& run = retried ? *retried : study;
   if (mpi.rank() > 0) {  // a worker: compute what rank 0 hands out, write nothing
     SweepOptions worker;
     worker.threads = threads;
@@ -521,7 +529,7 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
       calibrate_study(study, model, threads, true, quiet);
 
   // Every job must come from exactly one shard; report the others by index.
-  std::vector<std::uint8_t> seen(plan.job_count(), 0);
+  std::vector<bool> seen(plan.job_count(), false);
   std::vector<std::uint64_t> duplicated;
   make_parent_directory(output);
   const OutputLock lock(output);
@@ -538,10 +546,11 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
   const auto check_and_write = [&](const std::function<void(JobResult&&)>& consume) {
     for (const auto& path : shards) {
       read_results(path, study, model, [&](JobResult&& r) {
-        if (seen[r.index]++) {
+        if (seen[r.index]) {
           duplicated.push_back(r.index);
           return;
         }
+        seen[r.index] = true;
         consume(std::move(r));
       });
     }

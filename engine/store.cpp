@@ -66,8 +66,12 @@ namespace oddsweep {
 
 namespace {
 
-/// Consecutive jobs per chunk of a per-job dataset (512 KiB of doubles).
-constexpr hsize_t kChunkElements = 65536;
+/// Consecutive jobs per chunk of a per-job dataset (32 KiB of doubles, deflate's window).
+/// Small and fixed, so that the chunk caches of the writer (two chunks per dataset) and the
+/// readers' blocks take the same memory at 10^4 jobs as at 10^6: a chunk as large as a big
+/// sweep allows would make the cache grow with the job count. The chunk index grows instead,
+/// by one B-tree entry per chunk (10^6 jobs: 245 entries a dataset).
+constexpr hsize_t kChunkElements = 4096;
 /// Deflate level (zlib's 1..9): a middle setting, as writing must keep up with the sweep.
 constexpr unsigned kDeflateLevel = 4;
 
@@ -333,6 +337,14 @@ std::vector<hsize_t> job_order_chunk(std::span<const hsize_t> dims) {
   return chunk;
 }
 
+/// Bytes of one chunk of `chunk` elements of `file_type` in HDF5's chunk cache: a
+/// variable-length element takes 16 bytes there (length and global-heap address).
+std::size_t chunk_bytes(hid_t file_type, std::span<const hsize_t> chunk) {
+  const std::size_t element_bytes =
+      H5Tis_variable_str(file_type) > 0 ? 16 : H5Tget_size(file_type);
+  return element_count(chunk) * element_bytes;
+}
+
 struct Fill {
   hid_t type;         ///< memory type of `value`
   const void* value;  ///< nullptr: HDF5's default (0, or a null string)
@@ -354,13 +366,10 @@ Dataset create_dataset(const Hdf5Calls& h5, hid_t parent, const std::string& nam
     h5.ok(H5Pset_shuffle(create.get()), what);
     h5.ok(H5Pset_deflate(create.get(), kDeflateLevel), what);
     // Room for two chunks (a batch may straddle a chunk boundary), so that filling a chunk
-    // over many batches does not decompress and recompress it each time. A variable-length
-    // element takes 16 bytes in a chunk (length and global-heap address).
-    const std::size_t element_bytes =
-        H5Tis_variable_str(file_type) > 0 ? 16 : H5Tget_size(file_type);
-    const std::size_t bytes = 2 * element_count(chunk) * element_bytes;
-    h5.ok(H5Pset_chunk_cache(access.get(), 521, std::max<std::size_t>(bytes, 1 << 20), 1.0),
-          what);
+    // over many batches does not decompress and recompress it each time, and no more: HDF5
+    // keeps chunks until its cache is full, so a larger cache fills with finished chunks
+    // (the default 1 MiB per dataset would hold 32 of them).
+    h5.ok(H5Pset_chunk_cache(access.get(), 521, 2 * chunk_bytes(file_type, chunk), 1.0), what);
   }
   if (fill.value) h5.ok(H5Pset_fill_value(create.get(), fill.type, fill.value), what);
   return Dataset{h5.id(H5Dcreate2(parent, name.c_str(), file_type, space.get(), H5P_DEFAULT,
@@ -1205,29 +1214,63 @@ std::vector<std::string> split_words(const std::string& text) {
   return words;
 }
 
+/// A dataset of a results file opened for reading in blocks of kChunkElements jobs, with a
+/// chunk cache of two of its own chunks (a block may straddle a chunk boundary): each chunk
+/// is decompressed once, whatever chunk size the file was written with, and no more than two
+/// stay in memory (HDF5's default cache, 1 MiB a dataset, would fill with finished chunks).
+struct BlockReader {
+  BlockReader(const Hdf5Calls& calls, hid_t parent, const std::string& name)
+      : h5(calls), what("read dataset '" + name + "'") {
+    PropertyList access{h5.id(H5Pcreate(H5P_DATASET_ACCESS), what)};
+    {
+      const Dataset probe{h5.id(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), what)};
+      const PropertyList create{h5.id(H5Dget_create_plist(probe.get()), what)};
+      if (H5Pget_layout(create.get()) == H5D_CHUNKED) {
+        const int chunk_rank = H5Pget_chunk(create.get(), 0, nullptr);
+        if (chunk_rank < 0) h5.fail(what);
+        std::vector<hsize_t> chunk(static_cast<std::size_t>(chunk_rank));
+        h5.ok(H5Pget_chunk(create.get(), chunk_rank, chunk.data()), what);
+        const Datatype file_type{h5.id(H5Dget_type(probe.get()), what)};
+        h5.ok(H5Pset_chunk_cache(access.get(), 521, 2 * chunk_bytes(file_type.get(), chunk), 1.0),
+              what);
+      }
+    }
+    dataset = Dataset{h5.id(H5Dopen2(parent, name.c_str(), access.get()), what)};
+    const Dataspace space{h5.id(H5Dget_space(dataset.get()), what)};
+    const int rank = H5Sget_simple_extent_ndims(space.get());
+    if (rank < 0) h5.fail(what);
+    dims.resize(static_cast<std::size_t>(rank));
+    h5.ok(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), what);
+  }
+
+  hsize_t size() const { return element_count(dims); }
+  /// Reads the row-major elements [first, first + n) into `out`, converted to `type`.
+  void read(hid_t type, hsize_t first, hsize_t n, void* out) const {
+    const Dataspace file_space = select_row_major_range(h5, dims, first, n);
+    const std::array<hsize_t, 1> memory_dims{n};
+    const Dataspace memory_space = simple_space(h5, memory_dims);
+    h5.ok(H5Dread(dataset.get(), type, memory_space.get(), file_space.get(), H5P_DEFAULT, out),
+          what);
+  }
+
+  const Hdf5Calls& h5;
+  std::string what;
+  Dataset dataset;
+  std::vector<hsize_t> dims;
+};
+
 /// Calls visit(block) for consecutive row-major blocks of a dataset of any shape, converted
 /// to T, so that summaries of 10^6-job files read at most one chunk's worth at a time.
 template <typename T, typename Visit>
 void for_each_block(const Hdf5Calls& h5, hid_t parent, const std::string& name, hid_t type,
                     Visit visit) {
-  const std::string what = "read dataset '" + name + "'";
-  const Dataset dataset{h5.id(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), what)};
-  const Dataspace space{h5.id(H5Dget_space(dataset.get()), what)};
-  const int rank = H5Sget_simple_extent_ndims(space.get());
-  if (rank < 0) h5.fail(what);
-  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
-  h5.ok(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), what);
-  const hsize_t total = element_count(dims);
+  const BlockReader reader(h5, parent, name);
+  const hsize_t total = reader.size();
   std::vector<T> block;
   for (hsize_t first = 0; first < total; first += kChunkElements) {
     const hsize_t n = std::min(kChunkElements, total - first);
     block.resize(n);
-    const Dataspace file_space = select_row_major_range(h5, dims, first, n);
-    const std::array<hsize_t, 1> memory_dims{n};
-    const Dataspace memory_space = simple_space(h5, memory_dims);
-    h5.ok(H5Dread(dataset.get(), type, memory_space.get(), file_space.get(), H5P_DEFAULT,
-                  block.data()),
-          what);
+    reader.read(type, first, n, block.data());
     visit(std::span<const T>(block));
   }
 }
@@ -1481,23 +1524,6 @@ struct OpenedResults {
   }
 };
 
-/// Reads jobs [first, first + n) of a per-job dataset into `out` (converted to `type`).
-void read_jobs(const Hdf5Calls& h5, hid_t root, const std::string& name, hid_t type,
-               hsize_t first, hsize_t n, void* out) {
-  const std::string what = "read dataset '" + name + "'";
-  const Dataset dataset{h5.id(H5Dopen2(root, name.c_str(), H5P_DEFAULT), what)};
-  const Dataspace space{h5.id(H5Dget_space(dataset.get()), what)};
-  const int rank = H5Sget_simple_extent_ndims(space.get());
-  if (rank < 0) h5.fail(what);
-  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
-  h5.ok(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), what);
-  const Dataspace file_space = select_row_major_range(h5, dims, first, n);
-  const std::array<hsize_t, 1> memory_dims{n};
-  const Dataspace memory_space = simple_space(h5, memory_dims);
-  h5.ok(H5Dread(dataset.get(), type, memory_space.get(), file_space.get(), H5P_DEFAULT, out),
-        what);
-}
-
 /// A recorded job's series, in the model's concatenated row layout.
 void read_series(const Hdf5Calls& h5, hid_t root, const ModelInfo& model, JobResult& row) {
   const std::string group_name = "series/job_" + std::to_string(row.index);
@@ -1563,6 +1589,12 @@ void read_results(const std::string& path, const Study& study, const ModelInfo& 
   const auto job_count =
       static_cast<hsize_t>(read_number_attribute<std::int64_t>(h5, root, "job_count"));
   const Datatype string_type = utf8_string_type(h5);
+  const BlockReader status_reader(h5, root, "status");
+  const BlockReader steps_reader(h5, root, "solver_steps");
+  const BlockReader message_reader(h5, root, "message");
+  std::vector<BlockReader> observable_readers;
+  observable_readers.reserve(study.observables.size());
+  for (const auto& name : study.observables) observable_readers.emplace_back(h5, root, name);
   std::vector<std::int32_t> status;
   std::vector<std::int64_t> steps;
   std::vector<char*> messages;
@@ -1572,13 +1604,12 @@ void read_results(const std::string& path, const Study& study, const ModelInfo& 
     status.resize(n);
     steps.resize(n);
     messages.assign(n, nullptr);
-    read_jobs(h5, root, "status", H5T_NATIVE_INT32, first, n, status.data());
-    read_jobs(h5, root, "solver_steps", H5T_NATIVE_INT64, first, n, steps.data());
-    read_jobs(h5, root, "message", string_type.get(), first, n, messages.data());
+    status_reader.read(H5T_NATIVE_INT32, first, n, status.data());
+    steps_reader.read(H5T_NATIVE_INT64, first, n, steps.data());
+    message_reader.read(string_type.get(), first, n, messages.data());
     for (std::size_t k = 0; k < observables.size(); ++k) {
       observables[k].resize(n);
-      read_jobs(h5, root, study.observables[k], H5T_NATIVE_DOUBLE, first, n,
-                observables[k].data());
+      observable_readers[k].read(H5T_NATIVE_DOUBLE, first, n, observables[k].data());
     }
     for (hsize_t i = 0; i < n; ++i) {
       if (status[i] == static_cast<std::int32_t>(JobStatus::not_run)) continue;

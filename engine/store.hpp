@@ -28,7 +28,7 @@
 //   /provenance           attrs host, user, started, finished, threads, command_line
 //
 // Every per-job dataset has the dimension scales attached, is chunked along the job order
-// (up to 65536 jobs a chunk), shuffled and deflated: unwritten jobs cost no space. Things that
+// (up to 4096 jobs a chunk), shuffled and deflated: unwritten jobs cost no space. Things that
 // change every run live only in /provenance, and no object records a modification time, so
 // `h5diff --exclude-path /provenance a.h5 b.h5` finds two runs of a study identical. The file
 // is written to OUT.h5.partial and renamed into place by commit() after an fsync: a reader
