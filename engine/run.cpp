@@ -238,7 +238,7 @@ FileWritten write_results_file(const std::string& output, const Study& study,
     // Whether each job's latest row failed: one bit a job is all the run keeps per job.
     std::vector<bool> failed(plan.job_count(), false);
     // A batch holds each job at most once: a job's second row starts a new batch.
-    constexpr std::size_t kBatchRows = 4096;
+    constexpr std::size_t kBatchRows = 1024;
     std::unordered_set<std::uint64_t> in_batch;
     in_batch.reserve(kBatchRows);
     std::vector<JobResult> batch;
