@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -329,6 +330,35 @@ TEST(Integrator, SparseKluAndDenseAgreeOnALargeRing) {
   EXPECT_NEAR(rs.observables[1], std::sin(2 * std::numbers::pi / 100) * std::cos(w1 * 5), 1e-7);
   EXPECT_NEAR(rs.observables[1], rd.observables[1], 1e-8);
   EXPECT_LT(rs.observables[0], 1e-6);
+}
+
+TEST(Integrator, LinearSolverTimeIsMeasuredPerRunInsideTheRun) {
+  // SolverStats::linear_solver_seconds is the time inside the dense/KLU setup and solve calls
+  // of this run only: positive, below the run's own wall time (the thread-local total is read
+  // around each run, so a reused integrator does not accumulate), zero without a linear
+  // solver (explicit Runge-Kutta).
+  ModelInfo info;
+  info.name = "spring_ring";
+  info.observables = {{"energy_drift", "1", ""}, {"x1", "1", ""}};
+  SpringRing model(100);
+  for (LinearSolver solver : {LinearSolver::sparse, LinearSolver::dense}) {
+    IntegratorSettings s = settings(Method::cvode_bdf, 2.0);
+    s.linear_solver = solver;
+    Integrator integrator(s);
+    for (int repeat = 0; repeat < 2; ++repeat) {
+      const auto start = std::chrono::steady_clock::now();
+      const RunResult r = integrator.run(model, info, false);
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      ASSERT_EQ(r.status, JobStatus::ok) << r.message;
+      EXPECT_GT(r.stats.linear_solver_seconds, 0.0);
+      EXPECT_LT(r.stats.linear_solver_seconds, wall);
+    }
+  }
+  Integrator explicit_rk(settings(Method::arkode_erk, 0.1));
+  const RunResult r = explicit_rk.run(model, info, false);
+  ASSERT_EQ(r.status, JobStatus::ok) << r.message;
+  EXPECT_EQ(r.stats.linear_solver_seconds, 0.0);
 }
 
 TEST(Integrator, SparseRequestWithoutPatternIsASolverFailure) {
