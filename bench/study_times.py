@@ -27,6 +27,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+from postprocess.calibration_targets import box_lattice_study  # noqa: E402
 CALIBRATION = re.compile(r"calibration .* in ([0-9.]+) s")
 SWEEP = re.compile(r"(\d+) jobs in ([0-9.]+) s on (\d+) threads")
 
@@ -40,6 +42,8 @@ def run_study(binary: Path, study: Path, out: Path, threads: int) -> dict:
         sys.exit(f"{study}: oddsweep run failed ({run.returncode}):\n{run.stderr}")
     calibration = CALIBRATION.search(run.stderr)
     sweep = SWEEP.search(run.stderr)
+    if not sweep:
+        sys.exit(f"{study}: no 'N jobs in S s' line in the output of oddsweep run:\n{run.stderr}")
     return {"study": study.stem, "jobs": int(sweep.group(1)),
             "calibration_s": float(calibration.group(1)) if calibration else 0.0,
             "sweep_s": float(sweep.group(2)), "wall_s": wall}
@@ -50,14 +54,7 @@ def rebound_chain(binary: Path, folder: Path, threads: int) -> list[dict]:
                       folder / "rebound_momenta.h5", threads),
             run_study(binary, ROOT / "configs" / "rebound_box.yaml",
                       folder / "rebound_box.h5", threads)]
-    targets = folder / "rebound_lattice_targets.csv"
-    subprocess.run(["/usr/bin/python3", str(ROOT / "postprocess" / "calibration_targets.py"),
-                    str(folder / "rebound_momenta.h5"), "--observable", "py_out_over_py_in",
-                    "--at", "kappa_a_over_kappa=0", "-o", str(targets)],
-                   check=True, capture_output=True)
-    text = (ROOT / "configs" / "rebound_box_lattice.yaml").read_text()
-    study = folder / "rebound_box_lattice.yaml"
-    study.write_text(text.replace("../results/rebound_lattice_targets.csv", targets.name))
+    study = box_lattice_study(folder / "rebound_momenta.h5", folder)
     rows.append(run_study(binary, study, folder / "rebound_box_lattice.h5", threads))
     return rows
 

@@ -4,8 +4,8 @@
 # (Gamma = sqrt(m a^2 kappa)/Q, studies/hexagon_wheel.cpp says why Q belongs to the hinge).
 # Known answers, each asserted by tests/studies/test_hexagon_wheel.cpp:
 #   threshold (growth_rate, NLopt) kappa_a,c = 23.3512e-3 N m/rad at Q = 2.6, a Hopf crossing
-#     at 14.310 rad/s; kappa_a,c Q is the same for every Q (kappa_a,c ~ Gamma) and so is the
-#     Hopf frequency (30.357e-3 at Q = 2, 17.347e-3 at Q = 3.5);
+#     at 14.310 rad/s; kappa_a,c Q is the same for every Q (kappa_a,c ~ Gamma: 30.357e-3 at
+#     Q = 2, 17.347e-3 at Q = 3.5) and so is the Hopf frequency, 14.310 rad/s;
 #   beyond it the cycle appears continuously (A^2 grows linearly from kappa_a,c: the
 #     hexagon's geometry makes the Hopf bifurcation supercritical) and ~2% above it the motors
 #     saturate: A = 0.414 rad at kappa_a = 30e-3, whatever the poke;

@@ -34,6 +34,7 @@
 #include "error.hpp"
 #include "integrate.hpp"
 #include "plan.hpp"
+#include "schedule.hpp"
 
 #include <nlopt.hpp>
 #include <omp.h>
@@ -70,19 +71,12 @@ nlopt::algorithm algorithm_id(const std::string& name) {
   throw SearchError("calibration: unknown NLopt algorithm '" + name + "'");
 }
 
-/// The shortest text that reads back as `value`.
-std::string number(double value) {
-  char buffer[32];
-  const auto end = std::to_chars(buffer, buffer + sizeof buffer, value).ptr;
-  return std::string(buffer, end);
-}
-
 /// "Sigma = 0.42, kappa = 0.02"
 std::string assignments(const std::vector<CalibrationParameter>& parameters,
                         std::span<const double> values) {
   std::string out;
   for (std::size_t j = 0; j < parameters.size(); ++j) {
-    out += (j ? ", " : "") + parameters[j].name + " = " + number(values[j]);
+    out += (j ? ", " : "") + parameters[j].name + " = " + format_number(values[j]);
   }
   return out;
 }
@@ -104,7 +98,7 @@ class TargetRunner {
     }
     overrides_.insert(overrides_.end(), target.at.begin(), target.at.end());
     const auto where = [&] {
-      return "calibration: target " + target.observable + " = " + number(target.value) +
+      return "calibration: target " + target.observable + " = " + format_number(target.value) +
              " (" + target.source + ") at " + assignments(spec.parameters, p);
     };
     RunResult run;
@@ -122,7 +116,7 @@ class TargetRunner {
     const double value =
         run.observables[static_cast<std::size_t>(model_.observable_index(target.observable))];
     if (!std::isfinite(value)) {
-      throw SearchError(where() + ": the observable is " + number(value) +
+      throw SearchError(where() + ": the observable is " + format_number(value) +
                         " (the model leaves it undefined there; narrow the bounds)");
     }
     return value;
@@ -266,7 +260,7 @@ CalibrationResult calibrate(const Study& study, const ModelInfo& model, int thre
     throw SearchError("study '" + study.name + "' (" + study.path + ") has no calibrate block");
   }
   const CalibrationSpec& spec = *study.calibration;
-  if (threads < 1) threads = omp_get_max_threads();
+  if (threads < 1) threads = default_threads();
   threads = std::min<int>(threads, static_cast<int>(spec.targets.size()));
 
   CalibrationResult result;
@@ -338,9 +332,9 @@ CalibrationResult calibrate(const Study& study, const ModelInfo& model, int thre
                                                             : 0;
     if (fitted.at_bound != 0) {
       result.bound_active = true;
-      append(result.message, p.name + " = " + number(fitted.value) + " is on its " +
+      append(result.message, p.name + " = " + format_number(fitted.value) + " is on its " +
                                  (fitted.at_bound < 0 ? "lower" : "upper") + " bound " +
-                                 number(fitted.at_bound < 0 ? p.lower : p.upper) +
+                                 format_number(fitted.at_bound < 0 ? p.lower : p.upper) +
                                  ": the best fit may lie beyond it (widen calibrate.parameters." +
                                  p.name + ".bounds, or check the targets)");
     }

@@ -17,7 +17,6 @@
 #include "study.hpp"
 
 #include <CLI/CLI.hpp>
-#include <omp.h>
 #include <unistd.h>
 
 #include <csignal>
@@ -232,7 +231,7 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
     if (*status_cmd) return print_status(status_path);
     if (*merge_cmd) {
       return merge_shards(merge_shards_paths, merge_output, registry,
-                          merge_threads > 0 ? merge_threads : omp_get_max_threads(), merge_quiet,
+                          merge_threads > 0 ? merge_threads : default_threads(), merge_quiet,
                           command);
     }
     if (*slurm_cmd) {

@@ -45,4 +45,7 @@ class SearchError : public Error {
   using Error::Error;
 };
 
+/// The shortest text that reads back as `value` (std::to_chars): numbers in error messages.
+std::string format_number(double value);
+
 }  // namespace oddsweep

@@ -242,12 +242,16 @@ JournalWriter::~JournalWriter() {
 }
 
 void JournalWriter::append(const JobResult& r) {
-  std::vector<char> payload;
-  encode_result(r, payload);
-  buffer_.clear();
-  put(buffer_, static_cast<std::uint32_t>(payload.size()));
-  put(buffer_, crc32(payload.data(), payload.size()));
-  put_bytes(buffer_, payload.data(), payload.size());
+  // The frame (size, CRC, payload) is built in place in the reused buffer: the payload is
+  // encoded after room for the two header words, which are filled in once it is known.
+  constexpr std::size_t header = 2 * sizeof(std::uint32_t);
+  buffer_.assign(header, 0);
+  encode_result(r, buffer_);
+  const std::size_t size = buffer_.size() - header;
+  const auto size32 = static_cast<std::uint32_t>(size);
+  const std::uint32_t crc = crc32(buffer_.data() + header, size);
+  std::memcpy(buffer_.data(), &size32, sizeof size32);
+  std::memcpy(buffer_.data() + sizeof size32, &crc, sizeof crc);
   // Written at once, so a killed process loses nothing the kernel has; fsync'ed (durable
   // against a node crash) every sync_every records or sync_interval.
   write_all(fd_, buffer_.data(), buffer_.size(), path_);

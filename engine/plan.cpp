@@ -34,15 +34,11 @@
 
 namespace oddsweep {
 
-namespace {
-
 std::string format_number(double value) {
   char buffer[32];
   const auto end = std::to_chars(buffer, buffer + sizeof buffer, value).ptr;
   return std::string(buffer, end);
 }
-
-}  // namespace
 
 std::string parameter_value_problem(const ParameterSpec& spec, double value) {
   if (!std::isfinite(value)) return "is not finite";

@@ -11,7 +11,6 @@
 #include "store.hpp"
 #include "study.hpp"
 
-#include <omp.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -102,14 +101,6 @@ Shard choose_shard(const std::string& option) {
                      ": need 0 <= i < n");
   }
   return shard;
-}
-
-int default_threads() {
-  if (const char* cpus = std::getenv("SLURM_CPUS_PER_TASK")) {
-    const int n = std::atoi(cpus);
-    if (n > 0) return n;
-  }
-  return omp_get_max_threads();
 }
 
 double grace_seconds_for_signals = 5.0;

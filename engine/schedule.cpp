@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -251,6 +252,14 @@ SweepSummary run_sweep(const Study& study, const ModelInfo& model, const Plan& p
   summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;
+}
+
+int default_threads() {
+  if (const char* cpus = std::getenv("SLURM_CPUS_PER_TASK")) {
+    const int n = std::atoi(cpus);
+    if (n > 0) return n;
+  }
+  return omp_get_max_threads();
 }
 
 }  // namespace oddsweep

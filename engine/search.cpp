@@ -35,6 +35,7 @@
 #include "search.hpp"
 
 #include "error.hpp"
+#include "schedule.hpp"
 
 #include <nlopt.hpp>
 #include <omp.h>
@@ -379,7 +380,7 @@ ThresholdResult locate_threshold(const Study& study, const ModelInfo& model, con
     throw SearchError("threshold: needs a finite bracket lower < upper, xtol > 0, "
                       "scan_points >= 2 and max_evaluations >= 1");
   }
-  if (threads < 1) threads = omp_get_max_threads();
+  if (threads < 1) threads = default_threads();
 
   ThresholdResult result;
   result.spec = spec;

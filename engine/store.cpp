@@ -1297,7 +1297,8 @@ Range value_range(const Hdf5Calls& h5, hid_t parent, const std::string& name) {
   return range;
 }
 
-std::string format_number(double v) {
+/// Six significant digits, for the summaries of `oddsweep info`.
+std::string summary_number(double v) {
   if (v == 0) v = 0;  // -0 (a sign flip of zero) reads as a different number
   char buffer[32];
   std::snprintf(buffer, sizeof buffer, "%.6g", v);
@@ -1331,7 +1332,7 @@ void summarize_calibration(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
                          });
   out << "calibration:";
   for (std::size_t k = 0; k < names.size() && k < values.size(); ++k) {
-    out << (k ? ", " : " ") << names[k] << " = " << format_number(values[k]);
+    out << (k ? ", " : " ") << names[k] << " = " << summary_number(values[k]);
   }
   const hid_t g = group.get();
   const std::string message = read_text_attribute(h5, g, "message");
@@ -1351,7 +1352,7 @@ void summarize_threshold(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
       << " (" << read_text_attribute(h5, g, "algorithm") << "): ";
   if (value.count == 1) {
     if (value.finite == 1) {
-      out << parameter << "* = " << format_number(value.min) << " " << units << "\n";
+      out << parameter << "* = " << summary_number(value.min) << " " << units << "\n";
     } else {
       std::string message;
       for_each_block<char*>(h5, g, "message", utf8_string_type(h5).get(),
@@ -1364,8 +1365,8 @@ void summarize_threshold(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
   } else {
     out << value.finite << " of " << value.count << " points found";
     if (value.finite > 0) {
-      out << ", " << parameter << "* in [" << format_number(value.min) << ", "
-          << format_number(value.max) << "] " << units;
+      out << ", " << parameter << "* in [" << summary_number(value.min) << ", "
+          << summary_number(value.max) << "] " << units;
     }
     out << "\n";
   }
@@ -1375,7 +1376,7 @@ void summarize_threshold(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
   });
   const Range frequency = value_range(h5, g, "frequency");
   if (hopf_points > 0 && frequency.finite > 0) {
-    const std::string low = format_number(frequency.min), high = format_number(frequency.max);
+    const std::string low = summary_number(frequency.min), high = summary_number(frequency.max);
     out << "             Hopf bifurcation at " << hopf_points << " point(s), frequency " << low
         << (high == low ? "" : ".." + high) << " rad/s\n";
   }
@@ -1418,9 +1419,9 @@ std::string summarize_results(const std::string& path) {
   out << "engine:      oddsweep " << text("engine_version") << " (" << text("git_commit")
       << "), HDF5 " << text("hdf5_version") << ", SUNDIALS " << text("sundials_version") << "\n"
       << "integrator:  " << text("method") << " (" << text("linear_solver") << "), rtol "
-      << format_number(read_number_attribute<double>(h5, root, "rtol")) << ", atol "
-      << format_number(read_number_attribute<double>(h5, root, "atol")) << ", t_end "
-      << format_number(read_number_attribute<double>(h5, root, "t_end")) << " s\n";
+      << summary_number(read_number_attribute<double>(h5, root, "rtol")) << ", atol "
+      << summary_number(read_number_attribute<double>(h5, root, "atol")) << ", t_end "
+      << summary_number(read_number_attribute<double>(h5, root, "t_end")) << " s\n";
 
   const std::vector<std::string> axes = split_words(text("axes"));
   std::uint64_t jobs = 0;
@@ -1435,8 +1436,8 @@ std::string summarize_results(const std::string& path) {
   if (!axes.empty()) out << "axes:\n";
   for (const auto& axis : axes) {
     const Range range = value_range(h5, root, axis);
-    out << "  " << axis << ": " << range.count << " values in [" << format_number(range.min)
-        << ", " << format_number(range.max) << "] " << dataset_units(h5, root, axis) << "\n";
+    out << "  " << axis << ": " << range.count << " values in [" << summary_number(range.min)
+        << ", " << summary_number(range.max) << "] " << dataset_units(h5, root, axis) << "\n";
   }
   out << "observables:\n";
   for (const auto& name : split_words(text("observables"))) {
@@ -1444,7 +1445,7 @@ std::string summarize_results(const std::string& path) {
     out << "  " << name << " [" << dataset_units(h5, root, name) << "]: " << range.finite
         << " finite";
     if (range.finite > 0) {
-      out << ", in [" << format_number(range.min) << ", " << format_number(range.max) << "]";
+      out << ", in [" << summary_number(range.min) << ", " << summary_number(range.max) << "]";
     }
     out << "\n";
   }

@@ -86,12 +86,6 @@ const std::vector<std::string> kReservedNames = {"job",       "status",      "me
                                                  "solver_steps", "series",   "threshold",
                                                  "calibration", "provenance"};
 
-std::string format_number(double value) {
-  char buffer[32];
-  const auto end = std::to_chars(buffer, buffer + sizeof buffer, value).ptr;
-  return std::string(buffer, end);
-}
-
 std::string join(const std::vector<std::string>& names) {
   std::string out;
   for (const auto& name : names) out += (out.empty() ? "" : ", ") + name;

@@ -22,14 +22,17 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 import h5py
 import numpy as np
 
+from postprocess.oddsweep_results import axes_of
+
 
 def target_rows(f: h5py.File, observable: str, at: dict[str, float]) -> list[float]:
     """The observable of every ok job whose axes take the ``at`` values, in job order."""
-    axes = [a for a in str(f.attrs["axes"]).split() if a]
+    axes = axes_of(f)
     unknown = [name for name in at if name not in axes]
     if unknown:
         sys.exit(f"{f.filename}: --at {unknown[0]} is not a swept axis (axes: {' '.join(axes)})")
@@ -52,6 +55,42 @@ def target_rows(f: h5py.File, observable: str, at: dict[str, float]) -> list[flo
     return [float(v) for v in values[chosen]]
 
 
+def write_targets(results: str | Path, observable: str, at: dict[str, float], sigma: float,
+                  output: str | Path) -> None:
+    """Writes the data file of target rows (columns: the ``at`` symbols, observable, value,
+    sigma) for the jobs of ``results`` at ``at``."""
+    with h5py.File(results, "r") as f:
+        rows = target_rows(f, observable, at)
+        study = f.attrs["study"]
+    with open(output, "w", encoding="utf-8") as out:
+        out.write(f"# {observable} of study {study} ({results}) at "
+                  f"{', '.join(f'{k} = {v:g}' for k, v in at.items())}: one row per job\n")
+        out.write(", ".join([*at, "observable", "value", "sigma"]) + "\n")
+        for value in rows:
+            fields = [repr(v) for v in at.values()] + [observable, repr(value), repr(sigma)]
+            out.write(", ".join(fields) + "\n")
+
+
+# The study of scripts/demo that reads this script's output: its data path, relative to the
+# study file's folder (configs/), and the targets it is written from.
+BOX_LATTICE_STUDY = Path(__file__).resolve().parent.parent / "configs" / "rebound_box_lattice.yaml"
+BOX_LATTICE_DATA = "../results/rebound_lattice_targets.csv"
+
+
+def box_lattice_study(lattice_results: str | Path, folder: Path) -> Path:
+    """configs/rebound_box_lattice.yaml made runnable in ``folder``: the lattice's passive
+    rebounds (configs/rebound_momenta.yaml's results at kappa_a = 0) written as its data file
+    next to a copy of the study, whose data path then points at it."""
+    targets = folder / "rebound_lattice_targets.csv"
+    write_targets(lattice_results, "py_out_over_py_in", {"kappa_a_over_kappa": 0.0}, 1.0, targets)
+    text = BOX_LATTICE_STUDY.read_text(encoding="utf-8")
+    if f"data: {BOX_LATTICE_DATA}" not in text:
+        sys.exit(f"{BOX_LATTICE_STUDY}: expected the line 'data: {BOX_LATTICE_DATA}'")
+    study = folder / BOX_LATTICE_STUDY.name
+    study.write_text(text.replace(BOX_LATTICE_DATA, targets.name), encoding="utf-8")
+    return study
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("results", help="results file (HDF5) of the study that sets the targets")
@@ -65,17 +104,7 @@ def main(argv: list[str] | None = None) -> None:
     for item in args.at:
         name, _, value = item.partition("=")
         at[name] = float(value)
-    with h5py.File(args.results, "r") as f:
-        rows = target_rows(f, args.observable, at)
-        study = f.attrs["study"]
-    with open(args.output, "w", encoding="utf-8") as out:
-        out.write(f"# {args.observable} of study {study} ({args.results}) at "
-                  f"{', '.join(f'{k} = {v:g}' for k, v in at.items())}: one row per job\n")
-        out.write(", ".join([*at, "observable", "value", "sigma"]) + "\n")
-        for value in rows:
-            fields = [repr(v) for v in at.values()] + [args.observable, repr(value),
-                                                       repr(args.sigma)]
-            out.write(", ".join(fields) + "\n")
+    write_targets(args.results, args.observable, at, args.sigma, args.output)
     print(args.output)
 
 

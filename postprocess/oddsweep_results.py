@@ -30,7 +30,8 @@ import h5py
 import numpy as np
 import xarray as xr
 
-__all__ = ["open_results", "read_threshold", "read_series", "study_text", "decode_status"]
+__all__ = ["open_results", "read_threshold", "read_series", "study_text", "decode_status",
+           "axes_of"]
 
 _ENGINE = "h5netcdf"
 # Root attributes every oddsweep results file has; a file without them is something else.
@@ -51,6 +52,12 @@ def _check_results_file(path: str | os.PathLike) -> str:
         raise ValueError(f"{path}: an HDF5 file but not an oddsweep results file "
                          f"(no root attribute {missing[0]!r})")
     return path
+
+
+def axes_of(f: h5py.File) -> list[str]:
+    """The swept axes of an open results file, in sweep order (the root attribute ``axes``:
+    names separated by spaces; empty for a study without axes)."""
+    return str(f.attrs["axes"]).split()
 
 
 def decode_status(status: xr.DataArray) -> xr.DataArray:

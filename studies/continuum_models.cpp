@@ -50,6 +50,7 @@
 #include "closed_form.hpp"
 #include "continuum.hpp"
 #include "error.hpp"
+#include "parameter_checks.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -71,18 +72,6 @@ namespace {
 using continuum::Chain;
 
 constexpr double kPi = std::numbers::pi;
-
-/// Throws ModelError unless every named parameter is > 0 (bounds are inclusive, so a lower
-/// bound of 0 cannot exclude 0 itself).
-void require_positive(const std::string& model, const ParameterValues& p,
-                      std::initializer_list<const char*> names) {
-  for (const char* name : names) {
-    if (!(p(name) > 0)) {
-      throw ModelError(model + ": " + name + " must be positive (got " +
-                       std::to_string(p(name)) + ")");
-    }
-  }
-}
 
 // ---- chain_dispersion ----------------------------------------------------------------------
 

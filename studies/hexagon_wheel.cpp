@@ -156,6 +156,7 @@
 #include "hexagon_wheel.hpp"
 
 #include "error.hpp"
+#include "parameter_checks.hpp"
 #include "geometry.hpp"
 #include "reductions.hpp"
 
@@ -214,8 +215,6 @@ Vec2 mean(const Shape& points) {
   for (const Vec2& p : points) sum += p;
   return sum / kSides;
 }
-
-double cross(const Vec2& p, const Vec2& q) { return p.x() * q.y() - p.y() * q.x(); }
 
 /// (dtheta_1, dtheta_3, dtheta_5) of the modes (S1, S2, B): the transpose of the orthonormal
 /// map of HexagonModes.
@@ -327,12 +326,7 @@ std::vector<double> poke_state(const Lattice& lattice, PokeShape kind, double am
 }
 
 std::shared_ptr<const Lattice> wheel_lattice(const ParameterValues& p) {
-  for (const char* name : {"kappa", "m", "a", "k"}) {
-    if (!(p(name) > 0)) {
-      throw ModelError(std::string("hexagon_wheel: ") + name + " must be positive (got " +
-                       std::to_string(p(name)) + ")");
-    }
-  }
+  require_positive("hexagon_wheel", p, {"kappa", "m", "a", "k"});
   LatticeParameters lattice;
   lattice.bond_stiffness = p("k");
   lattice.bond_damping = p("bond_damping_ratio") * std::sqrt(2.0 * p("k") * p("m"));

@@ -55,6 +55,7 @@
 
 #include "closed_form.hpp"
 #include "error.hpp"
+#include "parameter_checks.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -278,12 +279,7 @@ WallMaterial wall_material(const ParameterValues& p) {
   m.kappa_a = p("kappa_a");
   m.bond_stiffness = p("bond_stiffness");
   m.bond_damping = p("bond_damping");
-  for (const char* name : {"a", "vertex_mass"}) {
-    if (!(p(name) > 0.0)) {
-      throw ModelError(std::string("wall: ") + name + " must be positive (got " +
-                       std::to_string(p(name)) + ")");
-    }
-  }
+  require_positive("wall", p, {"a", "vertex_mass"});
   return m;
 }
 

@@ -34,8 +34,6 @@ using Mat2 = Eigen::Matrix2d;
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 using Mat6 = Eigen::Matrix<double, 6, 6>;
 
-double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
-
 /// d(z x w / |w|^2) / dw.
 Mat2 polar_hessian(const Vec2& w) {
   const double s2 = w.squaredNorm() * w.squaredNorm();
@@ -594,15 +592,6 @@ double Lattice::energy(std::span<const double> y) const {
     }
   }
   return e;
-}
-
-double Lattice::motor_power(std::span<const double> y) const {
-  double power = 0.0;
-  for (std::size_t h = 0; h < geometry_.hinges.size(); ++h) {
-    const HingeState s = hinge(static_cast<int>(h), y);
-    power += s.motor_torque * s.rate;
-  }
-  return power;
 }
 
 // ---- linear stability ------------------------------------------------------------------------

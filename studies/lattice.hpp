@@ -87,6 +87,11 @@
 
 namespace oddsweep::studies {
 
+/// z component of the cross product of two plane vectors.
+inline double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
+
 struct LatticeParameters {
   double bond_stiffness = 0.0;    ///< k, N/m
   double bond_damping = 0.0;      ///< c_b, N s/m, along the bond
@@ -150,8 +155,6 @@ class Lattice {
   /// Kinetic + bond + hinge + contact elastic + gravitational energy, J (motors are not
   /// conservative and have no energy).
   double energy(std::span<const double> y) const;
-  /// Power of the motors on the lattice, sum_h tau_a_h dtheta'_h, W.
-  double motor_power(std::span<const double> y) const;
 
   /// Linearisation at the rest state (file comment); nullopt when the rest configuration is
   /// not an equilibrium (gravity, overlapping contacts).

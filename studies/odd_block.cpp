@@ -87,6 +87,7 @@
 #include "odd_block.hpp"
 
 #include "error.hpp"
+#include "parameter_checks.hpp"
 #include "reductions.hpp"
 
 #include <algorithm>
@@ -281,12 +282,7 @@ OddBlock::OddBlock(const ParameterValues& p)
       fit_periods_(p("fit_periods")),
       fit_floor_(p("fit_floor")),
       natural_frequency_(std::sqrt(kappa_ / inertia_)) {
-  for (const char* name : {"kappa", "tau_max", "I"}) {
-    if (!(p(name) > 0)) {
-      throw ModelError(std::string("odd_block: ") + name + " must be positive (got " +
-                       std::to_string(p(name)) + ")");
-    }
-  }
+  require_positive("odd_block", p, {"kappa", "tau_max", "I"});
 }
 
 bool OddBlock::saturated(std::complex<double> z) const {

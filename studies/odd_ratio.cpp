@@ -79,7 +79,7 @@ double largest_magnitude(const Eigen::VectorXd& v) {
 
 QuasistaticWall::QuasistaticWall(const WallShape& shape, const WallMaterial& material,
                                  RowConstraint rows)
-    : shape_(shape), material_(material), constraint_(rows),
+    : constraint_(rows),
       lattice_(std::make_shared<const Lattice>(
           honeycomb(honeycomb_options(shape, material, false)), lattice_parameters(material))),
       kinematics_(lattice_->geometry(),

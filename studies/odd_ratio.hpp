@@ -84,8 +84,6 @@ class QuasistaticWall {
                         const Eigen::VectorXd& rhs) const;
   BalancedState measure(double imposed, const std::vector<double>& state) const;
 
-  WallShape shape_;
-  WallMaterial material_;
   RowConstraint constraint_;
   std::shared_ptr<const Lattice> lattice_;  ///< every coordinate free
   HexagonKinematics kinematics_;

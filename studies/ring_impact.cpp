@@ -84,6 +84,7 @@
 #include "ring_impact.hpp"
 
 #include "error.hpp"
+#include "parameter_checks.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -198,12 +199,8 @@ Environment wall(const ParameterValues& p) {
 }
 
 std::shared_ptr<const Lattice> impact_lattice(const ParameterValues& p) {
-  for (const char* name : {"a", "m", "v0", "launch_gap", "bond_stiffness", "wall_smoothing"}) {
-    if (!(p(name) > 0)) {
-      throw ModelError(std::string("ring_impact: ") + name + " must be positive (got " +
-                       std::to_string(p(name)) + ")");
-    }
-  }
+  require_positive("ring_impact", p,
+                   {"a", "m", "v0", "launch_gap", "bond_stiffness", "wall_smoothing"});
   return std::make_shared<const Lattice>(launch_geometry(p), lattice_parameters(p), wall(p));
 }
 
@@ -225,8 +222,6 @@ double smallest_gap(const Lattice& lattice, std::span<const double> y) {
   }
   return gap;
 }
-
-double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 
 /// The integral of dphi/dt = (S1 S2' - S2 S1') / A^2 from one sample to the next: the signed
 /// angle from (S1, S2) at the first to (S1, S2) at the second (exact while (S1, S2) turns by

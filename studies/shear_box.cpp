@@ -99,6 +99,7 @@
 #include "shear_box.hpp"
 
 #include "error.hpp"
+#include "parameter_checks.hpp"
 
 #include <cmath>
 #include <numbers>
@@ -173,12 +174,7 @@ ShearBox::ShearBox(const ParameterValues& p)
       cos_theta_(std::cos(theta_)),
       sin_theta_(std::sin(theta_)) {
   // A zero Sigma or p_y,in leaves the box at rest on the floor: it would never leave it.
-  for (const char* name : {"kappa", "Sigma", "w", "M", "p_y_in"}) {
-    if (!(p(name) > 0)) {
-      throw ModelError(std::string("shear_box: ") + name + " must be positive (got " +
-                       std::to_string(p(name)) + ")");
-    }
-  }
+  require_positive("shear_box", p, {"kappa", "Sigma", "w", "M", "p_y_in"});
 }
 
 void ShearBox::initial_state(std::span<double> y) const {

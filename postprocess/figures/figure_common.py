@@ -11,12 +11,17 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
+from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend is chosen first)
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository's postprocess/
+from postprocess.oddsweep_results import axes_of  # noqa: E402,F401  (re-exported)
 
 DPI = 150
 

@@ -32,7 +32,7 @@ import sys
 import h5py
 import numpy as np
 
-from figure_common import figure_parser, parse_arguments, save, write_figure
+from figure_common import axes_of, figure_parser, parse_arguments, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 
 SPEED_MARKERS = ("o", "s", "^", "D")
@@ -56,10 +56,6 @@ def fixed_parameter(f: h5py.File, name: str) -> float:
     if name not in f.attrs:
         sys.exit(f"{f.filename}: '{name}' is not fixed in this study; the figures need it")
     return float(f.attrs[name])
-
-
-def axes_of(f: h5py.File) -> list[str]:
-    return [a for a in str(f.attrs["axes"]).replace(",", " ").split() if a]
 
 
 def thresholds(f: h5py.File) -> np.ndarray:

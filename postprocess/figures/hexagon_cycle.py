@@ -24,7 +24,6 @@ and prints the thresholds. The file must sweep kappa_a, and at most one other ax
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import h5py
 import numpy as np
@@ -33,8 +32,8 @@ from figure_common import figure_parser, parse_arguments, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 from matplotlib.collections import LineCollection
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository's postprocess/
-from postprocess.oddsweep_results import open_results, read_series, read_threshold  # noqa: E402
+# (figure_common put the repository on sys.path)
+from postprocess.oddsweep_results import open_results, read_series, read_threshold
 
 REGIMES = {0: ("rest", "tab:blue", "o"), 1: ("limit cycle", "tab:red", "o"),
            2: ("transient", "tab:gray", "x")}
@@ -78,7 +77,7 @@ def thresholds(path: str, axis, values) -> dict:
     return {v: float(located.sel({axis: v})) for v in values}
 
 
-def amplitude_figure(ds, path: str, critical: dict, out: str) -> None:
+def amplitude_figure(ds, critical: dict, out: str) -> None:
     axis, values = curves(ds)
     fig, (top, middle, bottom) = plt.subplots(
         3, 1, figsize=(6.8, 8.4), sharex=True, layout="constrained",
@@ -181,7 +180,7 @@ def main(argv: list[str] | None = None) -> None:
         study = str(ds.attrs["study"])
         for suffix, draw in (("cycle", lambda out: cycle_figure(ds, args.results, out)),
                              ("amplitude",
-                              lambda out: amplitude_figure(ds, args.results, critical, out))):
+                              lambda out: amplitude_figure(ds, critical, out))):
             write_figure(draw, args.output, study, suffix)
 
 

@@ -26,7 +26,7 @@ import sys
 import h5py
 import numpy as np
 
-from figure_common import figure_parser, parse_arguments, save, write_figure
+from figure_common import axes_of, figure_parser, parse_arguments, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 
 REGIMES = {0: ("rest", "tab:blue"), 1: ("limit cycle", "tab:red"), 2: ("transient", "tab:gray")}
@@ -48,7 +48,7 @@ def limit_cycle_radius(f: h5py.File) -> float:
 
 
 def the_axis(f: h5py.File) -> tuple[str, np.ndarray]:
-    axes = [a for a in str(f.attrs["axes"]).replace(",", " ").split() if a]
+    axes = axes_of(f)
     if len(axes) != 1:
         sys.exit(f"{f.filename}: expected a sweep over one axis (xi), got {axes or 'none'}")
     return axes[0], f[axes[0]][...]

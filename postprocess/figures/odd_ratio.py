@@ -29,7 +29,7 @@ import sys
 import h5py
 import numpy as np
 
-from figure_common import figure_parser, parse_arguments, save, write_figure
+from figure_common import axes_of, figure_parser, parse_arguments, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 
 PAPER_C1, PAPER_C3 = 0.58, -0.03
@@ -47,7 +47,7 @@ def odd_cubic(ratio: np.ndarray, nu_o: np.ndarray) -> tuple[float, float, float]
 
 def kappa_ratio(f: h5py.File) -> np.ndarray:
     """kappa_a / kappa of each job: the swept axis kappa_ratio, or kappa_a over a fixed kappa."""
-    axes = [a for a in str(f.attrs["axes"]).replace(",", " ").split() if a]
+    axes = axes_of(f)
     if len(axes) != 1:
         sys.exit(f"{f.filename}: expected a sweep over one axis, got {axes or 'none'}")
     if axes[0] == "kappa_ratio":

@@ -21,13 +21,13 @@ import sys
 import h5py
 import numpy as np
 
-from figure_common import figure_parser, parse_arguments, save, write_figure
+from figure_common import axes_of, figure_parser, parse_arguments, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 
 
 def ratio_curves(f: h5py.File) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """kappa_a/kappa and the two momentum ratios of every job, in sweep order."""
-    axes = [a for a in str(f.attrs["axes"]).split() if a]
+    axes = axes_of(f)
     if len(axes) != 1:
         sys.exit(f"{f.filename}: expected a sweep over one axis, got {axes or 'none'}")
     axis = axes[0]

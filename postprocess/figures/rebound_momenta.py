@@ -20,7 +20,7 @@ from __future__ import annotations
 import h5py
 import numpy as np
 
-from figure_common import figure_parser, parse_arguments, save, write_figure
+from figure_common import axes_of, figure_parser, parse_arguments, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 from rebound_box import ratio_curves, sigma_of
 
@@ -28,7 +28,7 @@ from rebound_box import ratio_curves, sigma_of
 def lattice_curves(f: h5py.File) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Launch speeds, kappa_a/kappa and the two ratios [speed, kappa_a] of the lattice sweep,
     NaN where a job did not rebound (outcome != 0)."""
-    axes = [a for a in str(f.attrs["axes"]).split() if a]
+    axes = axes_of(f)
     if axes != ["v0", "kappa_a_over_kappa"]:
         raise SystemExit(f"{f.filename}: expected the axes v0 kappa_a_over_kappa, got {axes}")
     rebounded = f["outcome"][...] == 0

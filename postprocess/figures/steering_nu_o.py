@@ -33,7 +33,7 @@ import sys
 import h5py
 import numpy as np
 
-from figure_common import figure_parser, parse_arguments, png_path, save
+from figure_common import axes_of, figure_parser, parse_arguments, png_path, save
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 from odd_ratio import calibration_fit, geometry_tables  # the same folder
 
@@ -41,7 +41,7 @@ SIGN_COLOURS = {1: "tab:red", -1: "tab:blue", 0: "0.4"}
 
 
 def sweep_values(f: h5py.File) -> np.ndarray:
-    axes = [a for a in str(f.attrs["axes"]).replace(",", " ").split() if a]
+    axes = axes_of(f)
     if axes != ["kappa_a"]:
         sys.exit(f"{f.filename}: expected a sweep over kappa_a alone, got {axes or 'none'}")
     return f["kappa_a"][...]

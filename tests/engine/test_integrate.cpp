@@ -345,7 +345,8 @@ TEST(Integrator, LinearSolverTimeIsMeasuredPerRunInsideTheRun) {
     IntegratorSettings s = settings(Method::cvode_bdf, 2.0);
     s.linear_solver = solver;
     Integrator integrator(s);
-    for (int repeat = 0; repeat < 2; ++repeat) {
+    std::vector<double> seconds;
+    for (int repeat = 0; repeat < 3; ++repeat) {
       const auto start = std::chrono::steady_clock::now();
       const RunResult r = integrator.run(model, info, false);
       const double wall =
@@ -353,7 +354,11 @@ TEST(Integrator, LinearSolverTimeIsMeasuredPerRunInsideTheRun) {
       ASSERT_EQ(r.status, JobStatus::ok) << r.message;
       EXPECT_GT(r.stats.linear_solver_seconds, 0.0);
       EXPECT_LT(r.stats.linear_solver_seconds, wall);
+      seconds.push_back(r.stats.linear_solver_seconds);
     }
+    // The same work three times: an accumulating total would make the third run's share three
+    // times the first's; timing noise on a shared machine stays well inside a factor 2.5.
+    EXPECT_LT(seconds[2], 2.5 * seconds[0]);
   }
   Integrator explicit_rk(settings(Method::arkode_erk, 0.1));
   const RunResult r = explicit_rk.run(model, info, false);

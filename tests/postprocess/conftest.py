@@ -15,12 +15,20 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))  # `import postprocess.oddsweep_results` from any directory
 
 
+BINARY = Path(os.environ.get("ODDSWEEP_BINARY", REPO / "build" / "oddsweep"))
+
+
+def oddsweep_binary() -> Path:
+    """The oddsweep executable under test; fails the test with how to build it if missing."""
+    if not os.access(BINARY, os.X_OK):
+        pytest.fail(f"no oddsweep executable at {BINARY}: build it with `cmake --build build "
+                    f"--target oddsweep` or set ODDSWEEP_BINARY", pytrace=False)
+    return BINARY
+
+
 def run_oddsweep(study: Path, out: Path, threads: int) -> Path:
     """Runs `oddsweep run STUDY -o OUT` and returns OUT; fails the test if it fails."""
-    binary = Path(os.environ.get("ODDSWEEP_BINARY", REPO / "build" / "oddsweep"))
-    if not os.access(binary, os.X_OK):
-        pytest.fail(f"no oddsweep executable at {binary}: build it with `cmake --build build "
-                    f"--target oddsweep` or set ODDSWEEP_BINARY", pytrace=False)
+    binary = oddsweep_binary()
     run = subprocess.run([str(binary), "run", str(study), "-o", str(out),
                           "--threads", str(threads), "--quiet"],
                          capture_output=True, text=True, timeout=300)

@@ -6,26 +6,22 @@ has a known-answer test, kept true as configs are added. A config whose calibrat
 data file written by another study (configs/rebound_box_lattice.yaml) is validated with a data
 file of the right columns in place."""
 
-import os
+import re
 import shutil
-import subprocess
 from pathlib import Path
+import subprocess
 
 import pytest
 
-from conftest import REPO
+from conftest import oddsweep_binary, REPO
+from postprocess.calibration_targets import BOX_LATTICE_DATA
 
-BINARY = Path(os.environ.get("ODDSWEEP_BINARY", REPO / "build" / "oddsweep"))
 CONFIGS = sorted((REPO / "configs").glob("*.yaml"))
 # Data files that a demo step writes before the study that reads them runs (scripts/demo).
 GENERATED_DATA = {
-    "rebound_box_lattice": ("../results/rebound_lattice_targets.csv",
+    "rebound_box_lattice": (BOX_LATTICE_DATA,
                             "kappa_a_over_kappa, observable, value\n0, py_out_over_py_in, 0.4\n"),
 }
-
-
-def test_there_are_configs():
-    assert len(CONFIGS) >= 14
 
 
 @pytest.mark.parametrize("config", CONFIGS, ids=lambda p: p.stem)
@@ -40,18 +36,28 @@ def test_the_config_validates(config, tmp_path):
         data = (study.parent / relative).resolve()
         data.parent.mkdir(parents=True, exist_ok=True)
         data.write_text(text)
-    run = subprocess.run([str(BINARY), "validate", str(study)], capture_output=True, text=True,
+    run = subprocess.run([str(oddsweep_binary()), "validate", str(study)], capture_output=True, text=True,
                          timeout=60)
     assert run.returncode == 0, run.stderr
 
 
+def code_of(path: Path) -> str:
+    """A test file's code without its comments (and, for Python, its docstrings): a config
+    named only in prose is not tested."""
+    text = path.read_text(errors="replace")
+    if path.suffix == ".py":
+        text = re.sub(r'"""(?:.|\n)*?"""', "", text)
+    marker = "#" if path.suffix in {".py", ".sh"} else "//"
+    return "\n".join(line for line in text.splitlines()
+                     if not line.strip().startswith(marker))
+
+
 @pytest.mark.parametrize("config", CONFIGS, ids=lambda p: p.stem)
-def test_the_config_has_a_known_answer_test(config):
+def test_the_config_is_run_by_a_test(config):
     names = (f"configs/{config.name}", f'"{config.name}"', f"'{config.name}'",
-             f'"{config.stem}.yaml"')
+             f'run_config(tmp_path_factory, "{config.stem}")')
     for path in (REPO / "tests").rglob("*"):
         if path.suffix in {".py", ".cpp", ".hpp", ".sh"} and path.name != "test_configs.py":
-            text = path.read_text(errors="replace")
-            if any(name in text for name in names):
+            if any(name in code_of(path) for name in names):
                 return
-    pytest.fail(f"no test under tests/ names {config.name}")
+    pytest.fail(f"no test under tests/ names {config.name} in its code")

@@ -2,17 +2,14 @@
 own parameter tables, so a change of a default, unit, bound or meaning in studies/ that is not
 regenerated fails here, with the command that regenerates it."""
 
-import os
 import subprocess
-from pathlib import Path
 
-from conftest import REPO
+from conftest import oddsweep_binary, REPO
 
-BINARY = Path(os.environ.get("ODDSWEEP_BINARY", REPO / "build" / "oddsweep"))
 
 
 def test_the_model_reference_is_generated_from_the_model_tables():
-    run = subprocess.run([str(BINARY), "models", "--markdown"], capture_output=True, text=True,
+    run = subprocess.run([str(oddsweep_binary()), "models", "--markdown"], capture_output=True, text=True,
                          timeout=60)
     assert run.returncode == 0, run.stderr
     committed = (REPO / "docs" / "models.md").read_text(encoding="utf-8")

@@ -12,9 +12,8 @@ import h5py
 import numpy as np
 import pytest
 
-from conftest import REPO, run_config, run_oddsweep
+from conftest import oddsweep_binary, REPO, run_config, run_oddsweep
 
-BINARY = Path(os.environ.get("ODDSWEEP_BINARY", REPO / "build" / "oddsweep"))
 
 
 @pytest.fixture(scope="module")
@@ -90,7 +89,7 @@ def write_study(folder: Path, bounds: str, apply: str) -> Path:
 def test_a_fit_on_its_bound_stops_an_applied_run_before_any_job(tmp_path):
     study = write_study(tmp_path, "[0.05, 0.3]", "true")  # the fit needs Sigma = 0.337
     out = tmp_path / "out.h5"
-    run = subprocess.run([str(BINARY), "run", str(study), "-o", str(out)],
+    run = subprocess.run([str(oddsweep_binary()), "run", str(study), "-o", str(out)],
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 6, run.stderr
     assert ("oddsweep: calibration of study 'box_calibrate' not applied (apply: true): Sigma = "
@@ -103,7 +102,7 @@ def test_a_fit_on_its_bound_stops_an_applied_run_before_any_job(tmp_path):
 def test_a_fit_on_its_bound_is_a_warning_when_not_applied(tmp_path):
     study = write_study(tmp_path, "[0.05, 0.3]", "false")
     out = tmp_path / "out.h5"
-    run = subprocess.run([str(BINARY), "run", str(study), "-o", str(out)],
+    run = subprocess.run([str(oddsweep_binary()), "run", str(study), "-o", str(out)],
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert "oddsweep: warning: calibration: Sigma = 0.3 is on its upper bound 0.3" in run.stderr

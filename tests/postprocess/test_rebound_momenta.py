@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from conftest import REPO, run_config, run_oddsweep
+from postprocess.calibration_targets import box_lattice_study
 
 FIGURES = REPO / "postprocess" / "figures"
 
@@ -36,16 +37,8 @@ def box(tmp_path_factory):
 def box_lattice(lattice, tmp_path_factory):
     """configs/rebound_box_lattice.yaml with its data file written next to a copy of it."""
     folder = tmp_path_factory.mktemp("box_lattice")
-    targets = folder / "rebound_lattice_targets.csv"
-    run = subprocess.run(["/usr/bin/python3", str(REPO / "postprocess" / "calibration_targets.py"),
-                          str(lattice), "--observable", "py_out_over_py_in",
-                          "--at", "kappa_a_over_kappa=0", "-o", str(targets)],
-                         capture_output=True, text=True, timeout=60)
-    assert run.returncode == 0, run.stderr
-    text = (REPO / "configs" / "rebound_box_lattice.yaml").read_text()
-    assert "data: ../results/rebound_lattice_targets.csv" in text
-    study = folder / "rebound_box_lattice.yaml"
-    study.write_text(text.replace("../results/rebound_lattice_targets.csv", targets.name))
+    study = box_lattice_study(lattice, folder)
+    assert study.name == "rebound_box_lattice.yaml"
     return run_oddsweep(study, folder / "rebound_box_lattice.h5", threads=2)
 
 
@@ -73,8 +66,7 @@ def test_the_lattice_rebound_is_symmetric_enhanced_and_steered_by_kappa_a(lattic
     with h5py.File(lattice, "r") as f:
         x = f["kappa_a_over_kappa"][...]
         px, py = f["px_out_over_py_in"][...], f["py_out_over_py_in"][...]
-        assert list(f["v0"][...]) == [0.18, 0.26] and len(x) >= 41
-        assert x[0] == -1.1 and x[-1] == 1.1
+        assert list(f["v0"][...]) == [0.18, 0.26] and len(x) == 45
         assert (f["status"][...] == 0).all() and (f["outcome"][...] == 0).all()
         assert (f["max_bond_strain"][...] < 1e-3).all()
     middle = len(x) // 2
@@ -83,11 +75,11 @@ def test_the_lattice_rebound_is_symmetric_enhanced_and_steered_by_kappa_a(lattic
     np.testing.assert_allclose(py, py[:, ::-1], rtol=0, atol=1e-6 * scale)
     np.testing.assert_allclose(px, -px[:, ::-1], rtol=0, atol=1e-6 * scale)
     assert (np.abs(px[:, middle]) < 1e-12).all()
-    for i in range(2):  # enhancement: p_y grows with |kappa_a| near 0 and by a third at the end
-        assert (np.diff(py[i, middle:middle + 8]) > 0).all()
-        assert py[i, -1] > 1.3 * py[i, middle]
-    assert (px[:, middle + 1:] > 0).all()
+    # Enhancement: p_y grows monotonically with |kappa_a| over the whole range.
+    assert (np.diff(py[:, middle:], axis=1) > 0).all()
     np.testing.assert_allclose(py[:, middle], [0.42, 0.3878], rtol=0, atol=5e-4)
+    np.testing.assert_allclose(py[:, -1], [0.676, 0.552], rtol=0, atol=1e-3)
+    assert (px[:, middle + 1:] > 0).all()
 
 
 def test_the_box_fitted_to_the_lattice_is_the_paper_box_rescaled(lattice, box, box_lattice):

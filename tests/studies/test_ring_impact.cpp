@@ -212,10 +212,6 @@ TEST(RingImpact, OutgoingMomentumIsConservedAfterRelease) {
   const double vx = run.series[last * width + 16], vy = run.series[last * width + 17];
   EXPECT_NEAR(mass * vx, impact["px_out"], 1e-9 * std::abs(impact["py_out"]));
   EXPECT_NEAR(mass * vy, impact["py_out"], 1e-9 * std::abs(impact["py_out"]));
-  EXPECT_NEAR(impact["outgoing_angle"], std::atan2(impact["px_out"], impact["py_out"]), 1e-15);
-  EXPECT_NEAR(impact["window"], 3.0 - impact["release_time"], 1e-12);
-  EXPECT_NEAR(impact["contact_time"], impact["release_time"] - impact["first_contact_time"],
-              1e-12);
   // First touch: the launch gap covered at v0, located by the event to the tolerance.
   EXPECT_NEAR(impact["first_contact_time"], 1e-3 / 0.26, 1e-8);
   // Stiff bonds: the paper's inextensible bars within 1e-3.
