@@ -1,20 +1,20 @@
-// The continuum theory of the paper (Methods; MODELS.md section 3)
+// The continuum theory of the paper (Methods; docs/physics/continuum.md)
 // ==================================================================
 //
-// 1. The odd chain (eq:pde .. eq:bifur, eq:flux)
+// 1. The odd chain (Eqs. (M5)-(M14), (M17))
 // ----------------------------------------------
 // A straight chain of hinged cells of length a, transverse deflection h(x, t), obeys to order
-// a^3 (eq:pde)
+// a^3 (Eq. (M5))
 //
 //     m h_tt + a^2 kappa h_xxxx + 2 a^3 kappa_a h_xxxxx + a^2 Gamma h_xxxxt = 0,
 //
-// with x increasing along the hinge index j of the motor law eq:fb,
-// tau_j = kappa_a (dtheta_{j-1} - dtheta_{j+1}) (MODELS.md convention). Derivation of that
-// orientation: with dtheta_j = s (h_{j+1} - 2 h_j + h_{j-1}) / a (s = +-1, the sign
+// with x increasing along the hinge index j of the motor law Eq. (M1),
+// tau_j = kappa_a (dtheta_{j-1} - dtheta_{j+1}) (docs/physics/lattice.md#motors). Derivation of
+// that orientation: with dtheta_j = s (h_{j+1} - 2 h_j + h_{j-1}) / a (s = +-1, the sign
 // convention of the angle), F_k = sum_j tau_j d theta_j / d h_k = (s/a) (tau_{k-1} - 2 tau_k +
 // tau_{k+1}), so m h_k'' = (kappa_a/a^2) D(h_{k-1} - h_{k+1}) - (kappa/a^2) D h_k + ..., D the
 // second difference (s^2 = 1: independent of the angle convention). With h_{k-1} - h_{k+1}
-// -> -2 a h_x and D -> a^2 d_x^2 this is eq:pde. In eq:pde_dim's variables lambda = x / L,
+// -> -2 a h_x and D -> a^2 d_x^2 this is Eq. (M5). In Eq. (M6)'s variables lambda = x / L,
 // tau = omega_0 t, L = N a,
 //
 //     kappa~_a = kappa_a / (N kappa),  Gamma~ = Gamma / (N^2 a sqrt(kappa m)),
@@ -24,9 +24,9 @@
 //
 //     omega~^2 + i Gamma~ q~^4 omega~ - q~^4 - 2 i kappa~_a q~^5 = 0,          (*)
 //
-// whose roots are eq:dispersion (principal square root: Re omega~_+ >= 0). At
+// whose roots are Eq. (M12) (principal square root: Re omega~_+ >= 0). At
 // q~ = sgn(kappa~_a) 4 pi the radicand has Im = 2 |kappa~_a| (4 pi)^5 >= 0, so Im omega~_+ >=
-// Im omega~_-: omega~_+ is the mode eq:bifur follows. Symmetries: (*) is invariant under
+// Im omega~_-: omega~_+ is the mode Eq. (M14) follows. Symmetries: (*) is invariant under
 // (kappa~_a, q~) -> (-kappa~_a, -q~), so omega~_+- at sgn(kappa~_a) 4 pi are even in kappa_a
 // and the phase velocity Re omega~ / q~ is odd; at fixed q~, omega~_+-(-kappa~_a) =
 // -conj(omega~_-+(kappa~_a)): Re odd, Im even, branches exchanged.
@@ -54,9 +54,10 @@
 // growth rates. So the spectrum is even in q~ (hence in kappa_a), every growth rate appears
 // twice, and the largest Re(lambda) is max Im omega, in 1/s.
 //
-// Flux (eq:flux) and its sign. On the ring of N = 12 hinges listed counter-clockwise (MODELS.md
-// 2), j increases counter-clockwise, and lambda = j / N, so q~ = 4 pi is the ring's second
-// harmonic e^{i j pi / 3}. A travelling wave dtheta_j = A cos(j pi/3 - chi(t)) has (MODELS.md's
+// Flux (Eq. (M17)) and its sign. On the ring of N = 12 hinges listed counter-clockwise
+// (docs/physics/lattice.md#hinges), j increases counter-clockwise, and lambda = j / N, so
+// q~ = 4 pi is the ring's second harmonic e^{i j pi / 3}. A travelling wave
+// dtheta_j = A cos(j pi/3 - chi(t)) has (Eqs. (M15)-(M16):
 // S1 = -(1/6) sum cos(j pi/3) dtheta_j, S2 = (1/6) sum sin(j pi/3) dtheta_j; sum cos^2 = 6,
 // sum sin cos = 0) S1 = -A cos chi, S2 = A sin chi, so phi = atan2(S2, S1) = pi - chi:
 //
@@ -67,18 +68,19 @@
 // Re(omega~) t (up to a constant), so d phi / dt = -s omega_0 Re omega~ and
 // d A / dt / A = omega_0 Im omega~. The theory line is that of the dominant mode (the larger
 // Im omega~ at q~ = +-4 pi, which is omega~_+ at s = sgn(kappa~_a)): the limit of the window
-// averages of eq:flux once the decaying partner of the initial standing wave has died out:
+// averages of Eq. (M17) once the decaying partner of the initial standing wave has died out:
 //
 //     phase_rate = -sgn(kappa~_a) omega_0 Re omega~_+(sgn(kappa~_a) 4 pi),
 //     growth_rate = omega_0 Im omega~_+(sgn(kappa~_a) 4 pi),
 //     Psi = phase_rate exp(growth_rate t_c).
 //
-// For kappa_a > 0 the amplified wave travels counter-clockwise (the paper's Fig. 2c), so with
-// MODELS.md's S1 (its minus sign included) Psi < 0 for kappa_a > 0 and Psi is odd in kappa_a.
+// For kappa_a > 0 the amplified wave travels counter-clockwise (the paper's Fig. 3c), so with
+// the paper's S1 (its minus sign included) Psi < 0 for kappa_a > 0 and Psi is odd in kappa_a.
 // At kappa_a = 0 both travelling waves are equally damped and the standing wave has
-// d phi / dt = 0 (MODELS.md): phase_rate = 0 there, the line jumps across kappa_a = 0.
+// d phi / dt = 0 (docs/physics/ring-and-flux.md#flux): phase_rate = 0 there, the line jumps
+// across kappa_a = 0.
 //
-// 2. Odd moduli (eq:el .. eq:nuo, eq:inv)
+// 2. Odd moduli (Eqs. (M26)-(M33), (M35))
 // ---------------------------------------
 // sigma_ij = C_ijkl u_kl with C = B d_ij d_kl + mu (d_il d_jk + d_ik d_jl - d_ij d_kl) +
 // K^o E_ijkl, i.e. (p, s1, s2) = 2 [[B, 0, 0], [0, mu, K^o], [0, -K^o, mu]] (d, u1, u2) with
@@ -89,16 +91,16 @@
 //     u_ij = (1 / (2E)) { (1 - nu) d_ij d_mn + (1 + nu)(d_im d_jn + d_in d_jm - d_ij d_mn)
 //                         - 2 nu^o E_ijmn } sigma_mn,
 //
-// gives eq:e, eq:nu, eq:nuo (E = 2 B (1 - nu), (1 + nu)/E = mu / (2 (mu^2 + K^o^2)),
-// 2 nu^o / E = K^o / (2 (mu^2 + K^o^2))). Note the factor 1/(2E): the paper's eq:inv prints
-// 1/E, which is twice the inverse of eq:el with E of eq:e (check the trace: it would give
-// E = 4 B (1 - nu), not eq:e's 2 B (1 - nu); at K^o = 0 eq:e is the standard 2D Young's
-// modulus 4 B mu / (B + mu)). We keep eq:e and use the true inverse. The forward map is
+// gives Eqs. (M31)-(M33) (E = 2 B (1 - nu), (1 + nu)/E = mu / (2 (mu^2 + K^o^2)),
+// 2 nu^o / E = K^o / (2 (mu^2 + K^o^2))). Note the factor 1/(2E): the paper's Eq. (M35) prints
+// 1/E, which is twice the inverse of Eq. (M26) with E of Eq. (M31) (check the trace: it would give
+// E = 4 B (1 - nu), not Eq. (M31)'s 2 B (1 - nu); at K^o = 0 Eq. (M31) is the standard 2D Young's
+// modulus 4 B mu / (B + mu)). We keep Eq. (M31) and use the true inverse. The forward map is
 // evaluated in the form E = 4 (mu^2 + K^o^2) / (mu + (mu^2 + K^o^2)/B) etc., exact also at
 // B = +infinity (the incompressible limits). The inverse map: B = E / (2 (1 - nu)),
 // K^o / mu = 2 nu^o / (1 + nu), mu = E / (2 (1 + nu)(1 + (K^o/mu)^2)).
 //
-// 3. Point force on an odd half plane (eq:uy)
+// 3. Point force on an odd half plane (Eq. (5))
 // -------------------------------------------
 // A force F pushes along -y at the origin on the boundary of y < 0. Polar coordinates about
 // it: phi from the direction of the force (-y) towards +x, x = r sin phi, y = -r cos phi,
@@ -118,11 +120,11 @@
 //     u_x = (F / (pi E)) [ (1 + nu)/2 sin 2 phi + (nu - 1) phi - 2 nu^o sin^2 phi ],
 //
 // at nu = 1: u_y = (F / (pi E)) [2 log r + 1 - cos 2 phi + nu^o (sin 2 phi + 2 phi)]. Two
-// differences from eq:uy as printed, both typos: (i) the odd term is nu^o (sin 2 phi + 2 phi),
+// differences from Eq. (5) as printed, both typos: (i) the odd term is nu^o (sin 2 phi + 2 phi),
 // not nu^o (sin 2 phi + 2) (the Methods' own u_r, u_phi give 2 phi; a constant 2 nu^o would be
 // a rigid shift); (ii) the prefactor is F / (pi E), not 2 F / (pi E): the paper's strains
-// (u_rr = -4 F cos phi / (pi E r), ...) come from its eq:inv, twice the true compliance; with
-// E of eq:e the Flamant log term is the standard (2 F / (pi E)) log r. (The Methods' u_r
+// (u_rr = -4 F cos phi / (pi E r), ...) come from its Eq. (M35), twice the true compliance; with
+// E of Eq. (M31) the Flamant log term is the standard (2 F / (pi E)) log r. (The Methods' u_r
 // also drops the phi of its (nu - 1)/2 phi sin phi term; it vanishes at nu = 1.)
 // Gauges: log r is log(r / 1 m), a rigid translation; the local rotation of this field,
 // (curl u)/2 = c (sin phi + nu^o cos phi) / r, vanishes at infinity, which fixes the rigid
@@ -144,7 +146,7 @@
 // the inelastic impact); the projectile itself is turned the other way, counter-clockwise for
 // tilt > 0, as it settles on the tilted surface.
 //
-// 4. Rayleigh waves of the incompressible odd half plane (eq:Rwave .. eq:sec2)
+// 4. Rayleigh waves of the incompressible odd half plane (Eqs. (M43)-(M63))
 // ----------------------------------------------------------------------------
 // rho u_tt = div sigma in y < 0, sigma_yi(0) = 0, u -> 0 as y -> -infinity. nu = 1 (B -> inf),
 // the paper's incompressible limit (its honeycomb wall): the sigma^o, the secular cubics and
@@ -172,9 +174,9 @@
 // the two signs of beta_s, with beta_p = s k~, is (checked symbolically)
 //     -64 (1 + nu^o^2)^2 [K^3 - (6 + 4 i s nu^o) K^2 + 4 (1 + i s nu^o)(2 + i s nu^o) K
 //                         - 4 (1 + i s nu^o)^2],   K = k~^2,
-// which is eq:sec2 for s = +1 (right travel, Re k~ > 0) and eq:sec1 for s = -1 (left travel).
+// which is Eq. (M63) for s = +1 (right travel, Re k~ > 0) and Eq. (M62) for s = -1 (left travel).
 // (The paper's last sentence assigns them the other way round; its own g^{--}, g^{-+}, the
-// branches with r_1 = -i that decay for Re k~ > 0, are the ones equivalent to eq:sec2.)
+// branches with r_1 = -i that decay for Re k~ > 0, are the ones equivalent to Eq. (M63).)
 // Squaring admits roots at which the decaying shear wave fails the boundary condition (only
 // the growing one would satisfy it); so the kept root is the root K of the cubic whose
 // k~ = s sqrt(K) has det S = 0 with the decaying pair: relative residual below kKeepResidual

@@ -1,6 +1,6 @@
 // The continuum theory of the paper's Methods as plain functions: the odd chain's dispersion
-// (eq:pde .. eq:bifur, eq:flux), odd elastic moduli (eq:el .. eq:nuo, eq:inv), the response of
-// an odd half plane to a point force (eq:uy) and its Rayleigh waves (eq:Rwave .. eq:sec2).
+// (Eqs. (M5)-(M14), (M17)), odd elastic moduli (Eqs. (M26)-(M33), (M35)), the response of
+// an odd half plane to a point force (Eq. (5)) and its Rayleigh waves (Eqs. (M43)-(M63)).
 // The equations, their derivations and the conventions chosen where the paper is silent or
 // inconsistent are written out at the top of continuum.cpp. SI units; 2D elasticity, so
 // moduli and stresses are forces per length (N/m) and a point force is a force (N).
@@ -13,7 +13,7 @@
 
 namespace oddsweep::studies::continuum {
 
-// ---- the odd chain (eq:pde, eq:pde_dim, eq:dispersion, eq:bifur, eq:flux) -----------------
+// ---- the odd chain (Eqs. (M5), (M6), (M12), (M14), (M17)) ---------------------------------
 
 /// A chain of N hinged cells of length a, total length L = N a.
 struct Chain {
@@ -22,7 +22,7 @@ struct Chain {
   double m = 0.2;           ///< vertex mass, kg
   double kappa = 20e-3;     ///< hinge bending stiffness, N m/rad
   double Gamma = 4e-3;      ///< hinge damping, N m s/rad
-  double kappa_a = 0.0;     ///< odd stiffness of eq:fb, N m/rad
+  double kappa_a = 0.0;     ///< odd stiffness of Eq. (M1), N m/rad
 };
 
 /// kappa~_a = kappa_a / (N kappa).
@@ -32,7 +32,7 @@ double damping_tilde(const Chain& chain);
 /// omega_0 = sqrt(kappa / (m a^2)) / N^2, rad/s: omega = omega_0 omega~.
 double frequency_scale(const Chain& chain);
 
-/// The two branches of eq:dispersion, dimensionless, for h ~ exp(i (q~ lambda - omega~ tau)):
+/// The two branches of Eq. (M12), dimensionless, for h ~ exp(i (q~ lambda - omega~ tau)):
 /// omega~_+- = -i Gamma~ q~^4 / 2 +- sqrt(-(Gamma~/2)^2 q~^8 + q~^4 + 2 i kappa~_a q~^5),
 /// principal square root (real part >= 0).
 struct Branches {
@@ -41,7 +41,7 @@ struct Branches {
 Branches dispersion(double q_tilde, double kappa_a_tilde, double Gamma_tilde);
 
 /// q~ = sgn(kappa~_a) 4 pi, the ring's second harmonic taken along the direction the odd
-/// term amplifies (eq:bifur); +4 pi for kappa~_a = 0.
+/// term amplifies (Eq. (M14)); +4 pi for kappa~_a = 0.
 double bifurcation_wavenumber(double kappa_a_tilde);
 
 /// |kappa~_a| at which Im omega~_+ at q~ = sgn(kappa~_a) 4 pi vanishes: 2 pi Gamma~.
@@ -54,17 +54,17 @@ double threshold_kappa_a(const Chain& chain);
 /// conjugates (see continuum.cpp).
 Eigen::Matrix4d mode_jacobian(const Chain& chain, double q_tilde);
 
-/// The flux theory line (eq:flux) of the dominant linear mode of the ring's second harmonic.
+/// The flux theory line (Eq. (M17)) of the dominant linear mode of the ring's second harmonic.
 struct FluxLine {
-  double phase_rate = 0;   ///< d phi / dt of phi = atan2(S2, S1) (MODELS.md 2), rad/s
+  double phase_rate = 0;   ///< rad/s: d phi/dt of (S1, S2) (docs/physics/ring-and-flux.md)
   double growth_rate = 0;  ///< d A / dt / A, 1/s
   double flux = 0;         ///< Psi = phase_rate exp(growth_rate t_c), rad/s
 };
 FluxLine flux_line(const Chain& chain, double t_c);
 
-// ---- odd elastic moduli (eq:el, eq:e, eq:nu, eq:nuo, eq:inv) -------------------------------
+// ---- odd elastic moduli (Eqs. (M26), (M31)-(M33), (M35)) ----------------------------------
 
-/// Coefficients of eq:el, N/m. B = +infinity is the incompressible solid.
+/// Coefficients of Eq. (M26), N/m. B = +infinity is the incompressible solid.
 struct Moduli {
   double B = 0.0;    ///< bulk modulus
   double mu = 0.0;   ///< shear modulus
@@ -78,14 +78,14 @@ struct Ratios {
   double nu_o = 0.0;
 };
 
-/// eq:e, eq:nu, eq:nuo; B = +infinity gives the limits E = 4 mu (1 + (K^o/mu)^2), nu = 1,
+/// Eqs. (M31)-(M33); B = +infinity gives the limits E = 4 mu (1 + (K^o/mu)^2), nu = 1,
 /// nu^o = K^o / mu.
 Ratios ratios(const Moduli& moduli);
 /// The inverse map: B = E / (2 (1 - nu)) (+infinity at nu = 1), mu = E / (2 (1 + nu) (1 +
 /// rho^2)), K^o = rho mu with rho = 2 nu^o / (1 + nu). Needs E > 0, -1 < nu <= 1.
 Moduli moduli(const Ratios& ratios);
 
-// ---- point force on the boundary of an odd half plane (eq:uy) ------------------------------
+// ---- point force on the boundary of an odd half plane (Eq. (5)) ------------------------------
 
 /// A force F (N) pushing into the half plane y < 0 at the origin, along -y.
 struct PointForce {
@@ -105,9 +105,9 @@ double slope(const PointForce& load, double r, double phi);
 /// (u_y(w, pi/2) - u_y(w, -pi/2)) / (2 w) = nu^o F / (E w).
 double contact_tilt(const PointForce& load, double w);
 
-// ---- Rayleigh waves of the incompressible odd half plane (eq:Rwave .. eq:sec2, nu = 1) -----
+// ---- Rayleigh waves of the incompressible odd half plane (Eqs. (M43)-(M63), nu = 1) -----
 
-/// Which of the paper's two secular cubics: sigma = -1 for eq:sec1, +1 for eq:sec2, i.e.
+/// Which of the paper's two secular cubics: sigma = -1 for Eq. (M62), +1 for Eq. (M63), i.e.
 /// K^3 - (6 + 4 i sigma nu^o) K^2 + 4 (1 + i sigma nu^o)(2 + i sigma nu^o) K
 ///     - 4 (1 + i sigma nu^o)^2 = 0,   K = k~_x^2.
 enum class Secular { sec1 = -1, sec2 = +1 };
@@ -131,8 +131,8 @@ DecayExponents decay_exponents(std::complex<double> k_tilde, double nu_o);
 double boundary_residual(std::complex<double> k_tilde, double nu_o);
 
 /// The Rayleigh wavenumber k~_x travelling in the given direction: the root of the secular
-/// cubic whose decaying partial waves satisfy the boundary condition (eq:sec2 for right,
-/// eq:sec1 for left travel). Throws ModelError if no root passes.
+/// cubic whose decaying partial waves satisfy the boundary condition (Eq. (M63) for right,
+/// Eq. (M62) for left travel). Throws ModelError if no root passes.
 std::complex<double> rayleigh_wavenumber(double nu_o, Travel travel);
 
 /// q~_x = -Im k~_x: the surface amplitude grows as exp(q~_x x~). The same for both directions.

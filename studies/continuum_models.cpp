@@ -1,4 +1,4 @@
-// The continuum theory curves as models (MODELS.md section 3)
+// The continuum theory curves as models (docs/physics/continuum.md)
 // ============================================================
 //
 // Each model is closed form (closed_form.hpp): state_size() == 0, so the engine evaluates its
@@ -6,33 +6,33 @@
 // built). The
 // equations, derivations and sign conventions are at the top of continuum.cpp.
 //
-// chain_dispersion   the odd chain of eq:pde with N, a, m, kappa, Gamma, kappa_a; the mode
+// chain_dispersion   the odd chain of Eq. (M5) with N, a, m, kappa, Gamma, kappa_a; the mode
 //                    q_tilde (default 4 pi) and the flux time scale t_c.
 //   omega_plus_re, omega_plus_im, omega_minus_re, omega_minus_im
-//                    omega_+- = omega_0 omega~_+-(q_tilde) of eq:dispersion (rad/s; the
+//                    omega_+- = omega_0 omega~_+-(q_tilde) of Eq. (M12) (rad/s; the
 //                    imaginary parts are growth rates, 1/s; principal square root)
 //   omega_tilde_plus_re, ... omega_tilde_minus_im   the same, dimensionless
-//   growth_rate      omega_0 Im omega~_+ at q~ = sgn(kappa~_a) 4 pi (eq:bifur), 1/s: the
+//   growth_rate      omega_0 Im omega~_+ at q~ = sgn(kappa~_a) 4 pi (Eq. (M14)), 1/s: the
 //                    largest growth rate of the second harmonic; > 0 amplified
 //   phase_rate       d phi/dt of the dominant second-harmonic mode, phi = atan2(S2, S1) of
-//                    MODELS.md: -sgn(kappa~_a) omega_0 Re omega~_+ (0 at kappa_a = 0), rad/s
-//   flux             Psi = phase_rate exp(growth_rate t_c) (eq:flux), rad/s: the theory line
+//                    the ring: -sgn(kappa~_a) omega_0 Re omega~_+ (0 at kappa_a = 0), rad/s
+//   flux             Psi = phase_rate exp(growth_rate t_c) (Eq. (M17)), rad/s: the theory line
 //                    of the paper's flux figure; odd in kappa_a, < 0 for kappa_a > 0
 //   kappa_a_tilde, Gamma_tilde, omega_0   the dimensionless groups and the frequency scale
 //   kappa_a_threshold  2 pi Gamma sqrt(kappa/m) / (N a), N m/rad: growth_rate = 0 at
-//                    kappa_a = +-kappa_a_threshold (the dashed lines of eq:bifur)
+//                    kappa_a = +-kappa_a_threshold (the dashed lines of Eq. (M14))
 //   linearisation()  the real 4 x 4 form of the mode q~ = sgn(kappa~_a) 4 pi: its largest
 //                    Re(lambda) is growth_rate, so a growth_rate threshold search over kappa_a
 //                    finds +-kappa_a_threshold, a Hopf pair at 16 pi^2 omega_0.
 //
-// odd_moduli         B, mu, K_o (N/m, 2D moduli) -> E (N/m), nu, nu_o (eq:e, eq:nu, eq:nuo)
+// odd_moduli         B, mu, K_o (N/m, 2D moduli) -> E (N/m), nu, nu_o (Eqs. (M31)-(M33))
 //                    and E_incompressible = 4 mu (1 + (K_o/mu)^2), nu_o_incompressible =
 //                    K_o / mu, their B -> infinity limits (nu -> 1).
 //
 // rayleigh_wave      nu_o in [-1, 1], nu = 1 (the paper's incompressible limit, in which
-//                    eq:sec1 / eq:sec2 hold):
-//   k_right_re, k_right_im   k~_x of the right-travelling wave (eq:sec2)
-//   k_left_re, k_left_im     k~_x of the left-travelling wave (eq:sec1), = -conj(k~_right)
+//                    Eqs. (M62), (M63) hold):
+//   k_right_re, k_right_im   k~_x of the right-travelling wave (Eq. (M63))
+//   k_left_re, k_left_im     k~_x of the left-travelling wave (Eq. (M62)), = -conj(k~_right)
 //   q_x                      q~_x = -Im k~_x (the same for both): |u| ~ exp(q~_x x~),
 //                            x~ = x sqrt(rho omega^2 / E)
 //
@@ -171,8 +171,8 @@ ModelInfo closed_form_info(std::string name, std::string summary,
 ModelInfo chain_dispersion_info() {
   return closed_form_info(
       "chain_dispersion",
-      "odd chain dispersion eq:dispersion, growth of the second harmonic (eq:bifur), "
-      "flux theory line (eq:flux); closed form (MODELS.md 3)",
+      "odd chain dispersion Eq. (M12), growth of the second harmonic (Eq. (M14)), "
+      "flux theory line (Eq. (M17)); closed form (docs/physics/continuum.md#odd-chain)",
       {
           {"N", 12, "1", 1, kInfinity, "number of unit cells, N = L/a (the ring projectile: 12)",
            true},
@@ -183,11 +183,12 @@ ModelInfo chain_dispersion_info() {
           {"Gamma", 4e-3, "N m s/rad", 0, kInfinity,
            "hinge damping (the paper's projectile fit: 4e-3)"},
           {"kappa_a", 9.9e-3, "N m/rad", -kInfinity, kInfinity,
-           "odd stiffness of eq:fb (+: the amplified wave travels towards increasing hinge index, "
+           "odd stiffness of Eq. (M1) (+: the amplified wave travels towards increasing hinge "
+           "index, "
            "counter-clockwise on a ring)"},
           {"q_tilde", 4 * kPi, "1", -kInfinity, kInfinity,
            "dimensionless wavenumber q L of the omega_* observables (4 pi: second harmonic)"},
-          {"t_c", 1.0, "s", 0, kInfinity, "time scale of the flux exponent (eq:flux: 1 s)"},
+          {"t_c", 1.0, "s", 0, kInfinity, "time scale of the flux exponent (Eq. (M17): 1 s)"},
       },
       {
           {"omega_plus_re", "rad/s", "Re omega_+ at q_tilde"},
@@ -198,10 +199,10 @@ ModelInfo chain_dispersion_info() {
           {"omega_tilde_plus_im", "1", "Im omega~_+"},
           {"omega_tilde_minus_re", "1", "Re omega~_-"},
           {"omega_tilde_minus_im", "1", "Im omega~_-"},
-          {"growth_rate", "1/s", "max Im omega at q~ = sgn(kappa~_a) 4 pi (eq:bifur)"},
+          {"growth_rate", "1/s", "max Im omega at q~ = sgn(kappa~_a) 4 pi (Eq. (M14))"},
           {"phase_rate", "rad/s",
            "d phi/dt, phi = atan2(S2, S1), of the dominant second-harmonic mode"},
-          {"flux", "rad/s", "Psi = phase_rate exp(growth_rate t_c) (eq:flux theory line)"},
+          {"flux", "rad/s", "Psi = phase_rate exp(growth_rate t_c) (Eq. (M17) theory line)"},
           {"kappa_a_tilde", "1", "kappa_a / (N kappa)"},
           {"Gamma_tilde", "1", "Gamma / (N^2 a sqrt(kappa m))"},
           {"omega_0", "rad/s", "sqrt(kappa / (m a^2)) / N^2"},
@@ -214,17 +215,17 @@ ModelInfo chain_dispersion_info() {
 ModelInfo odd_moduli_info() {
   return closed_form_info(
       "odd_moduli",
-      "odd elastic moduli B, mu, K^o -> E, nu, nu^o (eq:e..eq:nuo) and the "
-      "incompressible limits; closed form (MODELS.md 3)",
+      "odd elastic moduli B, mu, K^o -> E, nu, nu^o (Eqs. (M31)-(M33)) and the "
+      "incompressible limits; closed form (docs/physics/continuum.md#odd-moduli)",
       {
           {"B", 1000, "N/m", 0, kInfinity, "2D bulk modulus (sigma_kk / 2 = B u_kk)"},
           {"mu", 10, "N/m", 0, kInfinity, "2D shear modulus"},
-          {"K_o", 5, "N/m", -kInfinity, kInfinity, "odd modulus K^o of eq:el"},
+          {"K_o", 5, "N/m", -kInfinity, kInfinity, "odd modulus K^o of Eq. (M26)"},
       },
       {
-          {"E", "N/m", "Young's modulus, eq:e"},
-          {"nu", "1", "Poisson ratio, eq:nu"},
-          {"nu_o", "1", "odd ratio, eq:nuo"},
+          {"E", "N/m", "Young's modulus, Eq. (M31)"},
+          {"nu", "1", "Poisson ratio, Eq. (M32)"},
+          {"nu_o", "1", "odd ratio, Eq. (M33)"},
           {"E_incompressible", "N/m", "B -> infinity limit of E: 4 mu (1 + (K_o/mu)^2)"},
           {"nu_o_incompressible", "1", "B -> infinity limit of nu_o: K_o / mu (nu -> 1)"},
       },
@@ -234,16 +235,16 @@ ModelInfo odd_moduli_info() {
 ModelInfo rayleigh_wave_info() {
   return closed_form_info(
       "rayleigh_wave",
-      "Rayleigh waves of the incompressible odd half plane: k~_x of eq:sec1/eq:sec2 "
-      "and the growth q~_x = -Im k~_x; closed form (MODELS.md 3)",
+      "Rayleigh waves of the incompressible odd half plane: k~_x of Eqs. (M62), (M63) "
+      "and the growth q~_x = -Im k~_x; closed form (docs/physics/continuum.md#rayleigh-waves)",
       {
           {"nu_o", 0.2, "1", -1, 1,
-           "odd ratio (nu = 1 fixed: the paper's incompressible limit, where eq:sec1/2 hold)"},
+           "odd ratio (nu = 1 fixed: the paper's incompressible limit, where Eq. (M62)/2 hold)"},
       },
       {
-          {"k_right_re", "1", "Re k~_x of the right-travelling wave (eq:sec2)"},
+          {"k_right_re", "1", "Re k~_x of the right-travelling wave (Eq. (M63))"},
           {"k_right_im", "1", "Im k~_x of the right-travelling wave"},
-          {"k_left_re", "1", "Re k~_x of the left-travelling wave (eq:sec1)"},
+          {"k_left_re", "1", "Re k~_x of the left-travelling wave (Eq. (M62))"},
           {"k_left_im", "1", "Im k~_x of the left-travelling wave"},
           {"q_x", "1", "q~_x = -Im k~_x = q_x sqrt(E/(rho omega^2)): |u| ~ exp(q_x x)"},
       },
@@ -254,7 +255,8 @@ ModelInfo point_force_info() {
   return closed_form_info(
       "point_force",
       "static response of an odd half plane to a point force on its boundary "
-      "(eq:uy): displacement, slope, contact tilt; closed form (MODELS.md 3)",
+      "(Eq. (5)): displacement, slope, contact tilt; closed form "
+      "(docs/physics/continuum.md#point-force)",
       {
           {"E", 10, "N/m", 0, kInfinity, "2D Young's modulus (illustrative; u scales as F/E)"},
           {"nu", 1, "1", -1, 1, "Poisson ratio (1: incompressible, the paper's case)"},
@@ -267,7 +269,7 @@ ModelInfo point_force_info() {
       },
       {
           {"u_x", "m", "horizontal displacement at (r, phi)"},
-          {"u_y", "m", "vertical displacement at (r, phi), eq:uy (log r as log(r / 1 m))"},
+          {"u_y", "m", "vertical displacement at (r, phi), Eq. (5) (log r as log(r / 1 m))"},
           {"slope", "1", "d u_y / d x at (r, phi)"},
           {"contact_tilt", "1", "(u_y(r, pi/2) - u_y(r, -pi/2)) / (2 r) = nu_o F / (E r)"},
           {"alpha_specular", "rad",

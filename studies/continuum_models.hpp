@@ -7,14 +7,14 @@
 
 namespace oddsweep::studies {
 
-/// `chain_dispersion`: eq:dispersion, eq:bifur and the flux line of eq:flux; its
+/// `chain_dispersion`: Eqs. (M12), (M14) and the flux line of Eq. (M17); its
 /// linearisation is the 4 x 4 real form of the mode q~ = sgn(kappa~_a) 4 pi.
 ModelInfo chain_dispersion_info();
-/// `odd_moduli`: B, mu, K^o -> E, nu, nu^o (eq:e .. eq:nuo) and their B -> infinity limits.
+/// `odd_moduli`: B, mu, K^o -> E, nu, nu^o (Eqs. (M31)-(M33)) and their B -> infinity limits.
 ModelInfo odd_moduli_info();
-/// `rayleigh_wave`: the surface-wave roots k~_x of eq:sec1 / eq:sec2 at nu = 1, and q~_x.
+/// `rayleigh_wave`: the surface-wave roots k~_x of Eqs. (M62), (M63) at nu = 1, and q~_x.
 ModelInfo rayleigh_wave_info();
-/// `point_force`: the displacement, slope and contact tilt of eq:uy.
+/// `point_force`: the displacement, slope and contact tilt of Eq. (5).
 ModelInfo point_force_info();
 
 }  // namespace oddsweep::studies

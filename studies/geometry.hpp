@@ -6,13 +6,13 @@
 //   bonds     (i, j) with rest length a (m);
 //   hinges    (i, j, l) with apex j and rest angle theta0, where the signed angle is
 //                 theta = atan2(cross(r_l - r_j, r_i - r_j), dot(r_l - r_j, r_i - r_j)),
-//             the angle turning counter-clockwise from the arm to l to the arm to i (MODELS.md
-//             section 2). Along a ring listed counter-clockwise, i is the previous and l the
-//             next vertex, so interior angles of convex rings are positive;
+//             the angle turning counter-clockwise from the arm to l to the arm to i
+//             (docs/physics/lattice.md#hinges). Along a ring listed counter-clockwise, i is
+//             the previous and l the next vertex, so interior angles of convex rings are positive;
 //   motor rings ordered lists of hinges whose odd motors couple neighbours,
 //                 tau_a_j = clip(kappa_a (dtheta_{j-1} - dtheta_{j+1}), -tau_max, tau_max)
-//             (eq:fb). A closed ring wraps around; in an open one the missing neighbour of an
-//             end hinge contributes nothing, so an open ring of two hinges is exactly eq:micro:
+//             (Eq. (M1)). A closed ring wraps around; in an open one the missing neighbour of an
+//             end hinge contributes nothing, so an open ring of two hinges is exactly Eq. (1):
 //             tau_1 = -kappa_a dtheta_2, tau_2 = +kappa_a dtheta_1.
 //
 // The builders below give the paper's geometries: an open chain, a ring of N (hexagon: odd
@@ -129,7 +129,7 @@ HoneycombCells honeycomb_cells(const HoneycombOptions& options);
 /// order (so that rings listed counter-clockwise stay counter-clockwise). Vertex, bond and
 /// hinge indices are unchanged. With these conventions the mirror image of a motion of
 /// (geometry, kappa_a) is a motion of (mirror(geometry), -kappa_a): reversing the ring order
-/// swaps j-1 and j+1 in eq:fb.
+/// swaps j-1 and j+1 in Eq. (M1) (docs/physics/lattice.md#mirror).
 Geometry mirror(const Geometry& geometry, double x0);
 
 }  // namespace oddsweep::studies

@@ -1,4 +1,5 @@
-// The odd wheel (MODELS.md sections 1-2; paper Fig. 2a-c, Methods "Experimental protocol")
+// The odd wheel (docs/physics/lattice.md#odd-wheel; paper Fig. 2a-c, Methods "Experimental
+// protocol")
 // ===========================================================================================
 //
 // Six vertices of mass m on a closed ring of bonds of rest length a (stiffness k, damping c_b),
@@ -6,12 +7,12 @@
 //
 //     m r_v'' = sum_bonds F^bond + sum_hinges tau_h d theta_h / d r_v,
 //     tau_h   = -kappa dtheta_h - Gamma dtheta_h' + tau_a_h,
-//     tau_a_h = clip(kappa_a (dtheta_{h-1} - dtheta_{h+1}), -tau_max, tau_max)      (eq:fb)
+//     tau_a_h = clip(kappa_a (dtheta_{h-1} - dtheta_{h+1}), -tau_max, tau_max)    (Eq. (M1))
 //
 // with no wall, anchor or gravity: the wheel floats on the air table, so its momentum and
 // angular momentum stay zero. Hinge h = 0..5 of the ring is the paper's vertex h + 1.
 //
-// Deformation modes (Methods; MODELS.md's sqrt(6)): with d_j = dtheta_j,
+// Deformation modes (Eqs. (M2)-(M4) with sqrt(6) in S2: docs/physics/lattice.md#hexagon-modes):
 //
 //     S1 = (d1 - d3)/sqrt(2),   S2 = (d1 + d3 - 2 d5)/sqrt(6),   B = (d1 + d3 + d5)/sqrt(3),
 //
@@ -22,25 +23,23 @@
 // dtheta_{h-1} = dtheta_{h+1}: the motors do not drive it.
 //
 // The hinge damping Gamma: what Q = 2.6 means for the hexagon. The paper measured Q on one
-// linkage (S2, Fig. S-calib C: a free arm with its vertex, I = m a^2, released and decaying),
-// i.e. it calibrated the damping of a hinge, Gamma = sqrt(m a^2 kappa)/Q = 2.83e-3 N m s/rad
-// (MODELS.md section 1). That torque -Gamma dtheta' belongs to the hinge (motor, gears,
-// rubber band) whatever it is built into, so every hinge of the hexagon carries the same
-// Gamma, and Q is not a property of the hexagon's modes: the hexagon's shear mode has its own
-// inertia and stiffness and, at the hardware values, lambda = -6.03 +- 12.98i at kappa_a = 0,
-// a quality factor |lambda|/(2 |Re lambda|) = 1.19, the breathing mode -15.07 +- 16.88i
-// (Q = 0.75). (The alternative, choosing Gamma so that the hexagon's shear mode had Q = 2.6,
-// would attribute to the hinges a damping the calibration never measured.) A damping axis of
-// a study therefore sweeps the linkage's Q through Gamma = sqrt(m a^2 kappa)/Q.
+// linkage (Supplementary S2, Fig. S2C: a free arm with its vertex, I = m a^2, released and
+// decaying), i.e. it calibrated the damping of a hinge, Gamma = sqrt(m a^2 kappa)/Q
+// (docs/physics/lattice.md#wheel-damping). That torque -Gamma dtheta' belongs to the hinge
+// (motor, gears, rubber band) whatever it is built into, so every hinge of the hexagon carries
+// the same Gamma, and Q is not a property of the hexagon's modes: they have their own inertia
+// and stiffness, and their own quality factors (the numbers are on that page). (The
+// alternative, choosing Gamma so that the hexagon's shear mode had Q = 2.6, would attribute to
+// the hinges a damping the calibration never measured.) A damping axis of a study therefore
+// sweeps the linkage's Q through Gamma = sqrt(m a^2 kappa)/Q.
 //
-// Linear modes and the threshold. At rest the shear pair splits under kappa_a into a wave
-// running counter-clockwise around the ring (amplified for kappa_a > 0) and one running
-// clockwise (damped); the amplified one crosses Re(lambda) = 0 at kappa_a,c = 23.35e-3 N m/rad
-// (k = 1e5 N/m) with |Im lambda| = 14.31 rad/s: a Hopf bifurcation, just outside the
-// experiments' |kappa_a| <= 22e-3. That wave turns (S1, S2) clockwise (lattice.hpp): for
+// Linear modes and the threshold. At rest the shear pair splits under kappa_a into a wave running
+// counter-clockwise around the ring (amplified for kappa_a > 0) and one running clockwise (damped);
+// the amplified one crosses Re(lambda) = 0 at kappa_a,c, a Hopf bifurcation (its value:
+// docs/physics/lattice.md#wheel-threshold). That wave turns (S1, S2) clockwise (lattice.hpp): for
 // kappa_a > 0 the cycle's phase velocity is negative. For rigid bars the wave obeys
-// m_e s^2 + Gamma k_e s + kappa k_e - i kappa_a a_e = 0 (stiffness and damping act through
-// the same hinge-angle gradients), so the Hopf frequency does not depend on Gamma and
+// m_e s^2 + Gamma k_e s + kappa k_e - i kappa_a a_e = 0 (stiffness and damping act through the
+// same hinge-angle gradients), so the Hopf frequency does not depend on Gamma and
 // kappa_a,c is proportional to Gamma, as for the block. Its eigenvalue (shear_eigenvalue())
 // is picked from the eigenvectors of the lattice's Jacobian at rest: among the modes that bend
 // hinges (lattice.hpp's rule), a shear mode projects more on the span of the S1, S2
@@ -58,10 +57,9 @@
 // release of the poke set them ringing, and an undamped ringing must be resolved by the
 // integrator for the rest of the run. The default bond_damping_ratio = 1 damps a bond between
 // two vertices critically, c_b = sqrt(2 k m) (200 N s/m at k = 1e5): the ringing dies within
-// a few ms, a run of the cycle takes 2.5x fewer steps, and the physics of the rigid limit
-// is kept: the dampers dissipate c_b (stretch rate)^2 with stretches ~ 1/k, so their effect
-// falls like k^(-3/2) (threshold shift +7e-8 N m/rad at k = 1e5, cycle amplitude -3e-6
-// relative at kappa_a = 30e-3; tests/studies/test_hexagon_wheel.cpp).
+// a few ms instead of being resolved by the integrator for the whole run, and the physics of
+// the rigid limit is kept: the dampers dissipate c_b (stretch rate)^2 with stretches ~ 1/k,
+// so their effect falls like k^(-3/2) (tests/studies/test_hexagon_wheel.cpp).
 //
 // Quadratures. Integrated with the motion, y = [lattice state, W_m, W_d, I_A, I_B]:
 //
@@ -86,15 +84,13 @@
 // between) and A_0 = kEventFloor = 1e-12 rad: exactly S2 for any motion above 2e-12 rad, and
 // without roots below 1e-12.
 //
-// What the cycle looks like (hardware values, k = 1e5 N/m). The Hopf bifurcation is
-// supercritical: the hexagon's geometric nonlinearity bounds the cycle before any motor
-// saturates, with A^2 growing linearly from kappa_a,c (A = 0.18 rad at kappa_a,c + 1e-4,
-// 0.26 rad at + 2e-4). Some 2% above kappa_a,c the motors start to saturate (on a q = 2 wave
-// the drive of a hinge reaches sqrt(2) kappa_a A > tau_max at A > 0.36 rad) and the
-// amplitude flattens: A = 0.414 rad, period
-// 0.434 s, W_m = 0.0889 J per turn at kappa_a = 30e-3. The breathing mode is the q = 3 wave;
+// What the cycle looks like (docs/physics/lattice.md#wheel-cycle has the numbers). The Hopf
+// bifurcation is supercritical: the hexagon's geometric nonlinearity bounds the cycle before
+// any motor saturates, with A^2 growing linearly from kappa_a,c. Some 2% above kappa_a,c the
+// motors start to saturate (on a q = 2 wave the drive of a hinge reaches sqrt(2) kappa_a A >
+// tau_max at A > 0.36 rad) and the amplitude flattens. The breathing mode is the q = 3 wave;
 // the shear wave (q = 2) and its harmonics (q = 0, +-2 mod 6) never excite it, so B = 0 on
-// the cycle, and whatever a poke gave it decays at 15 1/s.
+// the cycle, and whatever a poke gave it decays.
 //
 // Initial poke (parameters poke_*): a shape with every bond at its rest length (no bond
 // vibration is started) and zero momentum, displaced by an amplitude A along PokeShape, plus
@@ -114,7 +110,7 @@
 //   amplitude             average of A over the whole cycles (from I_A); with < 2 crossings
 //                         (at rest) the window average of A (rad)
 //   amplitude_variation   (max - min) of A over the window / amplitude: the cycle is not a
-//                         circle (the C6 symmetry leaves it a rounded triangle, 9% at 30e-3)
+//                         circle (the C6 symmetry leaves it a rounded triangle)
 //   phase_velocity        average dphi/dt over the whole cycles, rotation_sense 2 pi / period
 //                         (rad/s; negative: clockwise); without crossings the window average of
 //                         dphi/dt = (S1 S2' - S2 S1')/A^2; NaN at rest
@@ -175,7 +171,7 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kSides = 6;
-/// Hardware calibration (MODELS.md section 1): vertex mass, arm, hinge stiffness, Q.
+/// Hardware calibration (docs/physics/README.md#hardware-values): vertex mass, arm, kappa, Q.
 constexpr double kHardwareMass = 0.2, kHardwareArm = 0.075, kHardwareStiffness = 48e-3,
                  kHardwareQuality = 2.6;
 /// regime rules (file comment).
@@ -676,7 +672,8 @@ ModelInfo hexagon_wheel_info() {
   ModelInfo info;
   info.name = "hexagon_wheel";
   info.summary = "the odd wheel: a free hexagon of six motorized vertices; its shear modes "
-                 "S1, S2 cycle beyond a Hopf threshold in kappa_a (MODELS.md 2, Fig. 2)";
+                 "S1, S2 cycle beyond a Hopf threshold in kappa_a (Fig. 2; "
+                 "docs/physics/lattice.md#odd-wheel)";
   const double hardware_damping =
       std::sqrt(kHardwareMass * kHardwareArm * kHardwareArm * kHardwareStiffness) /
       kHardwareQuality;
@@ -684,7 +681,7 @@ ModelInfo hexagon_wheel_info() {
       {"kappa", kHardwareStiffness, "N m/rad", 0.0, kInfinity,
        "hinge bending stiffness (calibrated: 48e-3)"},
       {"kappa_a", 30e-3, "N m/rad", -kInfinity, kInfinity,
-       "odd stiffness of the motors, eq:fb (+: waves run counter-clockwise around the ring, "
+       "odd stiffness of the motors, Eq. (M1) (+: waves run counter-clockwise around the ring, "
        "(S1, S2) turns clockwise)"},
       {"tau_max", 12e-3, "N m", 0.0, kInfinity, "motor saturation torque (calibrated: 12e-3)"},
       {"Gamma", hardware_damping, "N m s/rad", 0.0, kInfinity,

@@ -1,4 +1,4 @@
-// The odd wheel: a free hexagon of six motorized vertices (MODELS.md sections 1-2; paper
+// The odd wheel: a free hexagon of six motorized vertices (docs/physics/lattice.md#odd-wheel; paper
 // Fig. 2a-c and Methods "Experimental protocol"). The equations, the choice of the hinge
 // damping and the observables are documented at the top of hexagon_wheel.cpp.
 #pragma once
@@ -19,7 +19,8 @@ namespace oddsweep::studies {
 /// `hexagon_wheel`.
 ModelInfo hexagon_wheel_info();
 
-/// The hexagon's deformation coordinates (Methods, with MODELS.md's sqrt(6)) of the hinge
+/// The hexagon's deformation coordinates (Eqs. (M2)-(M4), S2 with sqrt(6):
+/// docs/physics/lattice.md#hexagon-modes) of the hinge
 /// deviations dtheta_1..dtheta_6 (hinges 0..5 of the ring, counter-clockwise):
 ///     S1 = (d1 - d3)/sqrt(2),  S2 = (d1 + d3 - 2 d5)/sqrt(6),  B = (d1 + d3 + d5)/sqrt(3).
 struct HexagonModes {

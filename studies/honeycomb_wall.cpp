@@ -1,21 +1,21 @@
-// The odd wall (MODELS.md section 2 "Honeycomb wall"; paper Fig. 4, Methods, S2, Fig. S3)
+// The odd wall (docs/physics/odd-wall.md; paper Fig. 4, Methods, Supplementary S2, Fig. S3)
 // ========================================================================================
 //
 // Geometry. The honeycomb builder of geometry.hpp with pointy-top hexagons of side a: `rows`
 // rows, `columns` hexagons in the even rows and columns - 1 in the odd ones (shifted by half a
 // hexagon), so the patch is exactly mirror symmetric about x0 = sqrt(3) a (columns - 1) / 2.
 // Every vertex carries passive hinges (kappa, Gamma); with `motors` the hexagons of the
-// mirror-invariant colour class of the 3-colouring are closed motor rings (eq:fb), which share
+// mirror-invariant colour class of the 3-colouring are closed motor rings (Eq. (M1)), which share
 // no vertex. The paper's wall (17 hexagons, 120 powered vertices, L = 1.28 m; its own counts
 // disagree, 17 x 6 = 102) is matched by the defaults rows = 5, columns = 10: 48 hexagons, 18 of
 // them powered (108 powered vertices), L = 10 sqrt(3) a = 1.30 m, 126 vertices, 173 bonds,
 // 314 hinges, height 0.6 m. The lowest vertices (the ten tips of the bottom row) are anchored.
-// Bars: Hookean bonds of stiffness k standing in for the paper's rigid bars; MODELS.md asks for
-// k a^2 / kappa of order 10^3 or more for the near-incompressible regime. k = 1e5 N/m gives
-// k a^2 / kappa = 11719: the bars stretch by at most 0.3 % under the 8.2 kg impact (2e4 N/m:
-// 1.3 %, and alpha, ell move by 2 %). The bond dashpot c_b only damps the stretching of the
-// bars, modes of about sqrt(2 k / m) = 1000 rad/s with no counterpart in the rigid-bar
-// hardware (damping ratio c_b / (2 sqrt(k m / 2)) = 0.2).
+// Bars: Hookean bonds of stiffness k standing in for the paper's rigid bars; its
+// near-incompressible regime needs k a^2 / kappa of order 10^3 or more
+// (docs/physics/odd-wall.md#bars). k = 1e5 N/m gives k a^2 / kappa = 11719: the bars stretch by at
+// most 0.3 % under the 8.2 kg impact (2e4 N/m: 1.3 %, and alpha, ell move by 2 %). The bond dashpot
+// c_b only damps the stretching of the bars, modes of about sqrt(2 k / m) = 1000 rad/s with no
+// counterpart in the rigid-bar hardware (damping ratio c_b / (2 sqrt(k m / 2)) = 0.2).
 //
 // Hexagon kinematics. With the rest corners X_k of a hexagon relative to its rest centre and
 // their displacements u_k (k = 1..6), the displacement gradient G_ij = d u_i / d x_j of the
@@ -35,10 +35,10 @@
 // 4b); the column average u_y(x, t) of Fig. 4c averages the hexagons whose centres share an x
 // (2 columns - 1 columns of centres, half a hexagon apart).
 //
-// Signs: standard linear strain, so a compression along y has u_yy < 0, and eq:inv gives for
+// Signs: standard linear strain, so a compression along y has u_yy < 0, and Eq. (M35) gives for
 // a uniaxial stress sigma_yy (sliding rows, free sides) u_xx = -nu u_yy and
-// u_xy = -nu^o u_yy: the calibration's nu^o = -d u_xy / d u_yy (MODELS.md) is the odd ratio of
-// eq:nuo that the point-force and Rayleigh-wave theory use.
+// u_xy = -nu^o u_yy: the calibration's nu^o = -d u_xy / d u_yy (Fig. S3) is the odd ratio of
+// Eq. (M33) that the point-force and Rayleigh-wave theory use.
 //
 // Tables (`wall_geometry`, closed form): job (table, row) gives row `row` of one table; the
 // columns that do not belong to the table, and rows past its end, are NaN; `count` is the
@@ -49,7 +49,7 @@
 //                     the arm to i), rest (angle, rad), ring, position (motor ring and the
 //                     hinge's place in its order 1..6 counted from 0; -1: passive)
 //   table 3 motors    ring, position, hinge (index into table 2), j (the powered vertex): the
-//                     motor rings of eq:fb in order, counter-clockwise from the top vertex
+//                     motor rings of Eq. (M1) in order, counter-clockwise from the top vertex
 //   table 4 hexagons  x, y (centre, m), colour (0..2, the 3-colouring), ring (-1: passive)
 #include "honeycomb_wall.hpp"
 
@@ -257,7 +257,7 @@ std::vector<ParameterSpec> wall_parameter_specs() {
        "hinge damping: sqrt(m a^2 kappa)/Q with the hardware's Q = 2.6"},
       {"tau_max", m.tau_max, "N m", 0, kInfinity, "motor saturation torque (calibrated: 12e-3)"},
       {"kappa_a", m.kappa_a, "N m/rad", -kInfinity, kInfinity,
-       "odd stiffness of the powered hinges, eq:fb (experiments: -22e-3 .. 22e-3)"},
+       "odd stiffness of the powered hinges, Eq. (M1) (experiments: -22e-3 .. 22e-3)"},
       {"bond_stiffness", m.bond_stiffness, "N/m", 0, kInfinity,
        "bar stiffness k standing in for rigid bars (k a^2/kappa = 11719 by default)"},
       {"bond_damping", m.bond_damping, "N s/m", 0, kInfinity,
@@ -371,7 +371,7 @@ ModelInfo wall_geometry_info() {
   ModelInfo info;
   info.name = "wall_geometry";
   info.summary = "tables of the odd wall (vertices, bonds, hinges, motors, hexagons), one row "
-                 "per job, for drawing it; closed form (MODELS.md 2)";
+                 "per job, for drawing it; closed form (docs/physics/odd-wall.md#honeycomb-wall)";
   info.parameters = shape_specs();
   info.parameters.insert(
       info.parameters.end(),
@@ -395,7 +395,7 @@ ModelInfo wall_geometry_info() {
       {"l", "1", "next arm end of a hinge (table 2)"},
       {"rest", "m or rad", "bond rest length (table 1, m) or hinge rest angle (table 2, rad)"},
       {"ring", "1", "motor ring of a hinge, motor or hexagon, -1 if passive (tables 2-4)"},
-      {"position", "1", "place of the hinge in its ring's order of eq:fb, from 0 (tables 2, 3)"},
+      {"position", "1", "place of the hinge in its ring's order of Eq. (M1), from 0 (tables 2, 3)"},
       {"hinge", "1", "hinge index of a motor (table 3)"},
       {"colour", "1", "colour class of the hexagon in the 3-colouring (table 4)"},
   };

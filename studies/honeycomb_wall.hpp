@@ -1,4 +1,4 @@
-// The odd wall of Fig. 4 (MODELS.md section 2 "Honeycomb wall"; paper Methods "Impact of an
+// The odd wall of Fig. 4 (docs/physics/odd-wall.md#honeycomb-wall; paper Methods "Impact of an
 // odd wall", S2 "Calibration of odd ratio"): a hinged honeycomb of bars with passive hinges at
 // every vertex and odd motors on a vertex-disjoint, mirror-invariant class of hexagons, and the
 // hexagon-averaged kinematics (u_y per hexagon, strains) every wall study measures. The
@@ -26,14 +26,14 @@ struct WallShape {
   bool motors = true;  ///< odd motors on the mirror-invariant colour class (false: passive)
 };
 
-/// The wall's bars, hinges and motors (hardware values of MODELS.md section 1 by default).
+/// The wall's bars, hinges and motors (docs/physics/README.md#hardware-values by default).
 struct WallMaterial {
   double a = 0.075;              ///< bond length, m
   double vertex_mass = 0.2;      ///< kg
   double kappa = 48e-3;          ///< passive hinge stiffness, N m/rad (every hinge)
   double Gamma = 0.0;            ///< hinge damping, N m s/rad (hardware: hardware_damping())
   double tau_max = 12e-3;        ///< motor saturation torque, N m
-  double kappa_a = 0.0;          ///< odd stiffness of the powered hinges, N m/rad (eq:fb)
+  double kappa_a = 0.0;          ///< odd stiffness of the powered hinges, N m/rad (Eq. (M1))
   double bond_stiffness = 1e5;   ///< k, N/m: k a^2 / kappa = 11719, near-inextensible bars
   double bond_damping = 40.0;    ///< c_b, N s/m: damps the bar-stretching modes (zeta ~ 0.2)
 };

@@ -1,4 +1,4 @@
-// The general 2D vertex lattice (MODELS.md section 2; paper S1 eq:EOM, eq:tau, eq:fb).
+// The general 2D vertex lattice (docs/physics/lattice.md; paper Eqs. (S2)-(S3), (M1)).
 //
 // Point vertices of mass m_v at r_v move under
 //     m_v r_v'' = sum_bonds F^bond + sum_hinges F^hinge + F^contact + m_v g.
@@ -17,20 +17,20 @@
 // applied as the vertex forces F^hinge_p = tau d theta/d r_p, p in {i, j, l}. The gradient
 // sums to zero and, theta being invariant under rotations, has zero moment about any point:
 // every bond and hinge force conserves the total linear and angular momentum exactly.
-// Odd motors (eq:fb) on a ring of hinges 1..n:
+// Odd motors (Eq. (M1), docs/physics/lattice.md#motors) on a ring of hinges 1..n:
 //     tau_a_j = clip(kappa_a (dtheta_{j-1} - dtheta_{j+1}), -tau_max, tau_max);
 // in an open ring the missing neighbour of an end hinge counts as dtheta = 0 (two hinges:
-// eq:micro). Their work on the lattice over a closed path of the angles is
+// Eq. (1)). Their work on the lattice over a closed path of the angles is
 //     W_motor = oint sum_j tau_a_j d theta_j,
 // for two hinges kappa_a oint (dtheta_1 d dtheta_2 - dtheta_2 d dtheta_1) = 2 kappa_a x
 // (area enclosed counter-clockwise in the (dtheta_1, dtheta_2) plane): positive for
 // kappa_a > 0 on a counter-clockwise cycle. The paper's W = int kappa_a (dtheta_2 dtheta_1'
 // - dtheta_1 dtheta_2') dt is -W_motor: it carries the sign of the paper's text (f = -i kappa_a
-// z), while we follow eq:micro (f = +i kappa_a z, MODELS.md).
+// z), while we follow Eq. (1) (f = +i kappa_a z, docs/physics/lattice.md#motor-work).
 // Sense of the amplified motion. On a wave dtheta_j = cos(q j - w t) along a ring the motor
 // power is 2 kappa_a w sin(q) sum_j sin^2(q j - w t), so for kappa_a > 0 the waves running
 // towards increasing hinge index grow: counter-clockwise around a ring listed counter-
-// clockwise (the paper's Fig. 2c), and counter-clockwise in the (dtheta_1, dtheta_2) plane of
+// clockwise (the paper's Fig. 3c), and counter-clockwise in the (dtheta_1, dtheta_2) plane of
 // two hinges (the odd block). With the Methods' S1 = (d1 - d3)/sqrt(2), S2 = (d1 + d3 -
 // 2 d5)/sqrt(6) and hexagon hinges numbered counter-clockwise, that wave (q = 2 pi / 3) turns
 // (S1, S2) clockwise. Tests pin all three senses.
@@ -97,7 +97,7 @@ struct LatticeParameters {
   double bond_damping = 0.0;      ///< c_b, N s/m, along the bond
   double hinge_stiffness = 0.0;   ///< kappa, N m/rad
   double hinge_damping = 0.0;     ///< Gamma, N m s/rad
-  double odd_stiffness = 0.0;     ///< kappa_a, N m/rad (eq:fb)
+  double odd_stiffness = 0.0;     ///< kappa_a, N m/rad (Eq. (M1))
   double max_motor_torque = std::numeric_limits<double>::infinity();  ///< tau_max, N m
 };
 

@@ -1,8 +1,8 @@
-// The odd block (MODELS.md section 1; paper eq:micro, eq2, eq:solnon)
+// The odd block (docs/physics/odd-block.md; paper Eqs. (1)-(3), Fig. 1)
 // ====================================================================
 //
 // Two hinge angles dtheta1, dtheta2 measured from rest, combined into z = dtheta1 + i dtheta2,
-// obey (eq2)
+// obey (Eq. (2))
 //
 //     I z'' = -kappa z + f(z) - Gamma z'
 //
@@ -11,7 +11,7 @@
 //     f(z) = i kappa_a z                        if |kappa_a z| < tau_max
 //          = i tau_max sgn(kappa_a) z / |z|     otherwise.
 //
-// Convention (MODELS.md): f = +i kappa_a z, the hinge law of eq:micro (tau_1 = -kappa_a
+// Convention (docs/physics/odd-block.md#motor-sign): f = +i kappa_a z, Eq. (1) (tau_1 = -kappa_a
 // dtheta2, tau_2 = +kappa_a dtheta1), not the -i of the paper's text. So for kappa_a > 0 the
 // motion turns counter-clockwise in the (dtheta1, dtheta2) plane. f is continuous where the
 // motor saturates, its derivative is not; adaptive explicit Runge-Kutta steps resolve the
@@ -32,8 +32,8 @@
 //
 // crossing as a complex pair at omega_0 = sqrt(kappa / I).
 //
-// Limit cycle (eq:solnon). On a circle z = R e^{i omega t} with the motor saturated, the real
-// part of eq2 gives omega = sqrt(kappa / I) and the imaginary part tau_max = Gamma omega R:
+// Limit cycle (Eq. (3)). On a circle z = R e^{i omega t} with the motor saturated, the real
+// part of Eq. (2) gives omega = sqrt(kappa / I) and the imaginary part tau_max = Gamma omega R:
 //
 //     R = z_lim = tau_max / Gamma * sqrt(I / kappa),
 //
@@ -370,7 +370,8 @@ ModelInfo odd_block_info() {
   ModelInfo info;
   info.name = "odd_block";
   info.summary = "two hinges with a saturating odd motor torque: Hopf bifurcation at |xi| = 1 "
-                 "to a limit cycle of radius tau_max/Gamma*sqrt(I/kappa) (MODELS.md 1)";
+                 "to a limit cycle of radius tau_max/Gamma*sqrt(I/kappa) "
+                 "(docs/physics/odd-block.md)";
   const double hardware_damping =
       std::sqrt(kHardwareInertia * kHardwareStiffness) / kHardwareQuality;
   info.parameters = {
@@ -382,7 +383,7 @@ ModelInfo odd_block_info() {
       {"Gamma", hardware_damping, "N m s/rad", 0.0, kInfinity,
        "angular damping: sqrt(I kappa)/Q with the hardware's quality factor Q = 2.6"},
       {"kappa_a", 20e-3, "N m/rad", -kInfinity, kInfinity,
-       "odd stiffness of the motor feedback (+: counter-clockwise, eq:micro); "
+       "odd stiffness of the motor feedback (+: counter-clockwise, Eq. (1)); "
        "xi = kappa_a/Gamma*sqrt(I/kappa)"},
       {"z0", 0.05, "rad", 0.0, kInfinity, "initial displacement |z(0)|"},
       {"z0_angle", 0.0, "rad", -kInfinity, kInfinity,

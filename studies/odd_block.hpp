@@ -1,5 +1,5 @@
 // The odd block: two hinge angles driven by an odd (non-reciprocal), saturating motor torque
-// (MODELS.md section 1; paper eq:micro, eq2, eq:solnon). The equations and the observables
+// (docs/physics/odd-block.md; paper Eqs. (1)-(3)). The equations and the observables
 // are documented at the top of odd_block.cpp.
 #pragma once
 
@@ -41,7 +41,7 @@ class OddBlock final : public Model {
   std::complex<double> leading_root() const;
   /// The other root of the same quadratic.
   std::complex<double> trailing_root() const;
-  /// Radius of the saturated limit cycle, tau_max / Gamma * sqrt(I / kappa) (eq:solnon).
+  /// Radius of the saturated limit cycle, tau_max / Gamma * sqrt(I / kappa) (Eq. (3)).
   double limit_cycle_radius() const;
   /// Natural angular frequency sqrt(kappa / I), rad/s.
   double natural_frequency() const { return natural_frequency_; }

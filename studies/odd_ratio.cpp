@@ -1,4 +1,4 @@
-// Calibration of the odd ratio (paper S2, Fig. S2; MODELS.md section 3)
+// Calibration of the odd ratio (paper S2, Fig. S3; docs/physics/odd-wall.md#odd-ratio)
 // =====================================================================
 //
 // The wall of honeycomb_wall.hpp (no anchors) is held between its highest and its lowest row
@@ -40,7 +40,7 @@
 //     nu^o = -d u_xy / d u_yy,   nu = -d u_xx / d u_yy,   E = d sigma_yy / d u_yy   (sliding)
 //     K^o = d sigma_xy / d u_yy                                                  (clamped)
 //
-// With standard strains eq:inv gives exactly these for a uniform odd solid under uniaxial
+// With standard strains Eq. (M35) gives exactly these for a uniform odd solid under uniaxial
 // stress (u_xx = -nu u_yy, u_xy = -nu^o u_yy, sigma_yy = E u_yy) and, for a uniform clamped
 // compression, sigma_xy = K^o u_yy; the finite wall is not uniform near its free sides and its
 // rows, which is why K^o from the clamped rows differs from nu^o mu of the sliding test.
@@ -403,7 +403,7 @@ ModelInfo odd_ratio_info() {
       "odd_ratio",
       "S2 calibration of the odd wall: quasistatic uniaxial compression by Newton force "
       "balance, nu^o, nu, E (sliding rows) and K^o (clamped rows) against kappa_a; closed form "
-      "(MODELS.md 3)",
+      "(docs/physics/odd-wall.md#odd-ratio)",
       {
           {"max_strain", defaults.max_strain, "1", 0, 0.5,
            "largest |imposed strain| dy_top/H of the compression (and of the tension)"},

@@ -1,7 +1,8 @@
-// Calibration of the odd ratio (paper S2 "Calibration of odd ratio", Fig. S2; MODELS.md
-// section 3): quasistatic uniaxial compression of the odd wall by force balance on the lattice,
-// giving nu^o, the Poisson ratio nu, the Young's modulus E and the odd modulus K^o as functions
-// of kappa_a / kappa. The method is documented at the top of odd_ratio.cpp.
+// Calibration of the odd ratio (paper S2 "Calibration of odd ratio", Fig. S3;
+// docs/physics/odd-wall.md#odd-ratio): quasistatic uniaxial compression of the odd wall by force
+// balance on the lattice, giving nu^o, the Poisson ratio nu, the Young's modulus E and the odd
+// modulus K^o as functions of kappa_a / kappa. The method is documented at the top of
+// odd_ratio.cpp.
 #pragma once
 
 #include "honeycomb_wall.hpp"

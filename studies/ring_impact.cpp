@@ -1,12 +1,12 @@
-// The odd projectile against a wall (MODELS.md section 2; paper Methods "Active projectile",
-// eq:flux, Fig. 3b-e)
+// The odd projectile against a wall (docs/physics/ring-and-flux.md; paper Methods "Active
+// projectile", Eq. (M17), Fig. 3b-e)
 // ==========================================================================================
 //
 // The lattice (lattice.hpp) of a ring of N vertices (mass m, contact radius r_v = 0.025 m)
 // joined by bonds of rest length a (stiffness k, damping c_b along the bond), with a hinge at
 // every vertex (rest angle (N - 2) pi / N, stiffness kappa, damping Gamma) and one closed ring
 // of odd motors, tau_a_j = clip(kappa_a (dtheta_{j-1} - dtheta_{j+1}), -tau_max, tau_max)
-// (eq:fb), flies at a wall, the half plane y >= 0 (normal +y), in the plane of an air table
+// (Eq. (M1)), flies at a wall, the half plane y >= 0 (normal +y), in the plane of an air table
 // (no gravity).
 //
 // Placement (convention; mirror symmetry). Vertex j sits at polar angle 2 pi j / N about the
@@ -29,7 +29,8 @@
 // every kappa_a): the steering of Fig. 3f is carried by the tangential traction, so mu > 0 is
 // the default. k_c, c_c are per vertex; the rebound study calibrates c_c.
 //
-// Second harmonic and flux (Methods, MODELS.md "Observables", generalised from N = 12 to N):
+// Second harmonic and flux (Eqs. (M15)-(M17) generalised from N = 12 to N; docs/physics/
+// ring-and-flux.md#second-harmonic, #flux):
 //     S1 = -(2/N) sum_j cos(4 pi j/N) dtheta_j,   S2 = (2/N) sum_j sin(4 pi j/N) dtheta_j,
 //     A = sqrt(S1^2 + S2^2),   phi' = (S1 S2' - S2 S1') / A^2,   (ln A)' = (S1 S1' + S2 S2')/A^2,
 //     Psi = <phi'> exp(<(ln A)'> t_c),
@@ -60,7 +61,8 @@
 // nearly standing wave (|kappa_a| -> 0) passes close to A = 0: phi' spikes there, and the
 // spike carries half a turn. Where consecutive points are antiparallel to rounding, the motion
 // passed through a node of a standing wave (kappa_a = 0): that is no turn (phi' = 0 there,
-// MODELS.md), not the +-pi atan2 would add. S1, S2 means and rms: trapezoidal.
+// docs/physics/ring-and-flux.md#flux), not the +-pi atan2 would add. S1, S2 means and rms:
+// trapezoidal.
 //
 // Outcome (observable `outcome`; the job status stays ok, the observable says why there is
 // no rebound):
@@ -103,7 +105,7 @@ using Vec2 = Eigen::Vector2d;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kPi = std::numbers::pi;
-/// Contact radius of a hardware vertex (MODELS.md: 50 mm diameter), m.
+/// Contact radius of a hardware vertex (Methods: 50 mm diameter), m.
 constexpr double kVertexRadius = 0.025;
 /// Relative size of the component of (S1, S2) across its previous direction below which a
 /// reversal is a node passage (turning_angle): rounding leaves ~1e-14 at kappa_a = 0; the
@@ -550,7 +552,8 @@ ModelInfo ring_impact_info() {
   ModelInfo info;
   info.name = "ring_impact";
   info.summary = "odd projectile: a motorized ring of N vertices launched at a flat wall; "
-                 "rebound momenta and the flux Psi of its second harmonic (MODELS.md 2, Fig. 3)";
+                 "rebound momenta and the flux Psi of its second harmonic (Fig. 3; "
+                 "docs/physics/ring-and-flux.md)";
   info.parameters = {
       {"N", 12, "1", 4, kInfinity,
        "vertices (= hinges) of the ring, a multiple of 4 (the paper's projectile: 12)", true},
@@ -561,7 +564,7 @@ ModelInfo ring_impact_info() {
       {"Gamma", 4e-3, "N m s/rad", 0, kInfinity,
        "hinge damping (the paper's projectile fit: 4e-3)"},
       {"kappa_a", 0.0, "N m/rad", -kInfinity, kInfinity,
-       "odd stiffness of eq:fb (+: the amplified wave runs counter-clockwise, towards "
+       "odd stiffness of Eq. (M1) (+: the amplified wave runs counter-clockwise, towards "
        "increasing hinge index)"},
       {"tau_max", 12e-3, "N m", 0, kInfinity, "motor saturation torque"},
       {"v0", 0.18, "m/s", 0, kInfinity, "launch speed towards the wall (paper: 0.18, 0.26)"},
@@ -581,7 +584,7 @@ ModelInfo ring_impact_info() {
        "eps: penetration over which the contact force switches on (C1 onset)"},
       {"wall_slip_velocity", 5e-3, "m/s", 0, kInfinity,
        "v_s: slip speed of the tanh-regularised friction (tanh(1) mu N at v_s)"},
-      {"t_c", 1.0, "s", 0, kInfinity, "time scale of the flux exponent (eq:flux: 1 s)"},
+      {"t_c", 1.0, "s", 0, kInfinity, "time scale of the flux exponent (Eq. (M17): 1 s)"},
   };
   info.observables = {  // in the order of enum Observable
       {"outcome", "1",
@@ -612,7 +615,7 @@ ModelInfo ring_impact_info() {
       {"phase_rate", "rad/s", "<dphi/dt>, dphi/dt = (S1 S2' - S2 S1')/A^2, over the window"},
       {"growth_rate", "1/s", "<dA/dt / A> over the window"},
       {"phase_change", "rad", "integral of dphi/dt over the window"},
-      {"flux", "rad/s", "Psi = <dphi/dt> exp(<dA/dt / A> t_c) (eq:flux)"},
+      {"flux", "rad/s", "Psi = <dphi/dt> exp(<dA/dt / A> t_c) (Eq. (M17))"},
       {"max_bond_strain", "1", "largest |l/a - 1| over the bonds and the samples"},
       {"max_penetration", "m", "deepest overlap of a vertex disc with the wall at the samples"},
   };

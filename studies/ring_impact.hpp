@@ -1,5 +1,5 @@
 // The odd projectile: a motorized ring of N vertices launched, not rotating, at a flat wall
-// (MODELS.md section 2; paper Methods "Active projectile", Fig. 3b-e). The equations, the
+// (docs/physics/ring-and-flux.md; paper Methods "Active projectile", Fig. 3b-e). The equations, the
 // placement of the ring, the observables and the choices made where the paper is silent are
 // documented at the top of ring_impact.cpp.
 #pragma once

@@ -1,10 +1,10 @@
-// The shear-box model of the rebound (MODELS.md section 3; paper Methods "Center of mass
-// motion", eq:model1, eq:model2, eq:modelmotion; Fig. 3f)
+// The shear-box model of the rebound (docs/physics/shear-box.md; paper Methods "Center of mass
+// motion", Eqs. (M18)-(M25); Fig. 3f)
 // =====================================================================================
 //
 // The projectile is a box whose only deformations are the two shears S1, S2; the odd coupling
 // kappa_a turns the stress-strain relation by an angle theta. Its centre of mass (x, y), in
-// contact with the floor, obeys (MODELS.md convention: the force is restoring)
+// contact with the floor, obeys (convention: the force is restoring; docs/physics/shear-box.md)
 //
 //     (x'', y'') = -w^2 R(theta) (x, y),   R(theta) = [[cos theta, -sin theta],
 //                                                      [sin theta,  cos theta]],
@@ -13,7 +13,7 @@
 // theta from equating Re/Im of the box's eigenfrequencies, w^2 (1 + i tan theta), with those
 // of the ring's continuum model, 1 + i 8 pi kappa_a / (N kappa) (Methods).
 //
-// Frame (convention, where the paper and MODELS.md are silent): x runs along the floor, y along
+// Frame (a convention: docs/physics/shear-box.md#frame): x runs along the floor, y along
 // the floor's normal pointing out of it into the free half space, (x, y) right-handed; for a
 // lattice wall of inward normal n that is y = n, x = (n_y, -n_x). y < 0 while the box is
 // pressed into the floor. At contact, t = 0, the centre of mass is at (0, 0) moving into the
@@ -21,8 +21,9 @@
 //
 //     (x, y)(0) = (0, 0),   (x', y')(0) = (0, -v0),   v0 = Sigma p_y,in / M,
 //
-// with p_y,in > 0 the magnitude of the incoming normal momentum. Convention (MODELS.md): Sigma
-// multiplies the incoming speed so that p_y,out/p_y,in = Sigma at kappa_a = 0. (The paper
+// with p_y,in > 0 the magnitude of the incoming normal momentum. Convention
+// (docs/physics/shear-box.md#sigma): Sigma multiplies the incoming speed so that
+// p_y,out/p_y,in = Sigma at kappa_a = 0. (The paper
 // writes y'(0) = p_y,in/(M Sigma); at theta = 0 the box is a harmonic oscillator whose half
 // period reverses the velocity exactly, so that would give p_y,out/p_y,in = 1/Sigma = 2.4 for
 // the paper's Sigma = 0.42, the opposite of "the inelastic loss upon impact".) The contact
@@ -67,10 +68,10 @@
 // p_x,out/p_y,in = Sigma theta + O(theta^2) does not hold for this model: at first order in
 // theta the shear force w^2 theta y drives x at resonance for exactly half a period, over
 // which the impulse it gives averages out (int_0^pi sin s cos s ds = 0); x' is first left
-// non-zero by the O(theta^2) lengthening of the contact. (MODELS.md: the paper's leading-order
-// claims are not an oracle; the model is integrated.)
+// non-zero by the O(theta^2) lengthening of the contact. (So the paper's leading-order claims
+// are not an oracle; the model is integrated: docs/physics/shear-box.md#small-theta.)
 //
-// Handedness (an open question, reported, not resolved here). MODELS.md fixes R(theta) and
+// Handedness (an open question, reported, not resolved here). The model takes R(theta) and
 // theta = arctan(8 pi kappa_a / (N kappa)), and that is what this model integrates: for
 // kappa_a > 0 it gives p_x,out < 0. The lattice (ring_impact.cpp, configs/rebound_momenta.yaml)
 // gives p_x,out > 0 for kappa_a > 0, the sign of the paper's mechanism (Fig. 3f inset: the
@@ -80,8 +81,8 @@
 // box's amplified mode zeta ~ exp(-i Omega t) turns (x, y) clockwise for theta > 0, while the
 // ring's amplified wave for kappa_a > 0 turns its elongation axis counter-clockwise (the
 // lattice's S2 = (2/N) sum sin(4 pi j/N) dtheta_j is -2 u_xy of the box's shear, so its
-// (S1, S2) turns clockwise). Equivalently, the paper's own eq:model1 and eq:model2 with
-// S1 = -2y/R, S2 = 2x/R give the force alpha (x, y) R(-theta), not R(theta) as eq:modelmotion
+// (S1, S2) turns clockwise). Equivalently, the paper's own Eqs. (M18) and (M19) with
+// S1 = -2y/R, S2 = 2x/R give the force alpha (x, y) R(-theta), not R(theta) as Eq. (M20)
 // prints it. With theta -> -theta the box's p_x,out changes sign (p_y,out is even) and agrees in
 // sign with the lattice.
 //
@@ -236,20 +237,21 @@ ModelInfo shear_box_info() {
   ModelInfo info;
   info.name = "shear_box";
   info.summary = "centre of mass of a box that only shears, in contact with a floor: rebound "
-                 "momenta against theta = arctan(8 pi kappa_a/(N kappa)) (MODELS.md 3, Fig. 3f)";
+                 "momenta against theta = arctan(8 pi kappa_a/(N kappa)) (Fig. 3f; "
+                 "docs/physics/shear-box.md)";
   constexpr double kVertexMass = 0.2;  // kg, Methods: the ring's fit parameters
   constexpr double kRingSize = 12;
   constexpr double kSlowLaunch = 0.18;  // m/s, the slower of the two launch speeds
   info.parameters = {
       {"kappa_a", 0.0, "N m/rad", -kInfinity, kInfinity,
-       "odd stiffness of the ring's motors (eq:fb); sets theta"},
+       "odd stiffness of the ring's motors (Eq. (M1)); sets theta"},
       {"kappa", 20e-3, "N m/rad", 0.0, kInfinity,
        "hinge stiffness of the ring (Methods' ring fit: 20e-3)"},
       {"N", kRingSize, "1", 3.0, kInfinity, "number of vertices of the ring", true},
       {"Sigma", 0.42, "1", 0.0, kInfinity,
        "incoming speed factor: p_y,out/p_y,in at kappa_a = 0 (Methods: 0.42)"},
       {"w", 4.0, "rad/s", 0.0, kInfinity,
-       "contact frequency sqrt(2 alpha_1 alpha_2/(L M)) of eq:modelmotion; sets only the "
+       "contact frequency sqrt(2 alpha_1 alpha_2/(L M)) of Eq. (M20); sets only the "
        "contact time, not the momentum ratios"},
       {"M", kRingSize * kVertexMass, "kg", 0.0, kInfinity,
        "mass of the box (12 vertices of 0.2 kg); does not change the ratios"},

@@ -1,5 +1,5 @@
-// The shear-box model of the projectile's rebound (MODELS.md section 3; paper Methods "Center
-// of mass motion", eq:model1, eq:model2, eq:modelmotion). The equations, the conventions and
+// The shear-box model of the projectile's rebound (docs/physics/shear-box.md; paper Methods
+// "Center of mass motion", Eqs. (M18)-(M25)). The equations, the conventions and
 // the closed-form solution are documented at the top of shear_box.cpp.
 #pragma once
 
@@ -42,7 +42,7 @@ class ShearBox final : public Model {
   double theta() const { return theta_; }
   /// The speed into the floor at contact, Sigma p_y,in / M, m/s.
   double incoming_speed() const { return incoming_speed_; }
-  /// The solution of eq:modelmotion in closed form.
+  /// The solution of the box's equation of motion (Eq. (M20)) in closed form.
   ShearBoxRebound exact_rebound() const;
 
  private:

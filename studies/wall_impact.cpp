@@ -1,5 +1,5 @@
 // A passive projectile against the odd wall (paper Fig. 4, Methods "Impact of an odd wall",
-// "Experimental strains and vibrations"; MODELS.md section 2)
+// "Experimental strains and vibrations"; docs/physics/odd-wall.md#impact)
 // =========================================================================================
 //
 // Set-up. The wall of honeycomb_wall.hpp with its lowest vertices anchored (the aluminium
@@ -27,12 +27,12 @@
 //   spin         its angular velocity at the end, rad/s, counter-clockwise positive
 //   restitution  |V_out| / speed
 //   px_out_over_py_in  M V_x,out / (M speed): the transverse momentum transfer
-//   ell          the centre of vibration (eq:ell),
+//   ell          the centre of vibration (Eq. (M64)),
 //                    ell = sum_h x_h Var_t[u_y,h] / sum_h Var_t[u_y,h],
 //                u_y,h the mean vertical displacement of hexagon h, x_h its centre's x
 //                measured from the mirror axis x0, Var_t the variance over the samples of the
 //                window (equal weights: samples are evenly spaced). The spatial average of
-//                eq:ell runs over hexagons, which have equal areas.
+//                Eq. (M64) runs over hexagons, which have equal areas.
 //   shear_loop_area  (1/2) sum_k (S1_k S2_k+1 - S2_k S1_k+1) over the window's samples: the
 //                signed area swept by the mean shear strains (S1, S2) (honeycomb_wall.cpp)
 //                about the rest state (0, 0), where the path starts; > 0 counter-clockwise in
@@ -280,7 +280,8 @@ ModelInfo wall_impact_info() {
   ModelInfo info = wall_model_info(
       "wall_impact",
       "a passive 8.2 kg disc against the odd wall (Fig. 4): outgoing angle alpha, spin, centre "
-      "of vibration ell (eq:ell), S1-S2 loop; series of Fig. 4b-d (MODELS.md 2)",
+      "of vibration ell (Eq. (M64)), S1-S2 loop; series of Fig. 4b-d "
+      "(docs/physics/odd-wall.md#impact)",
       {
           {"projectile_mass", s.projectile.mass, "kg", 0, kInfinity,
            "mass of the disc (Methods: 8.2)"},
@@ -309,7 +310,7 @@ ModelInfo wall_impact_info() {
       {"spin", "rad/s", "final angular velocity of the disc, counter-clockwise +"},
       {"restitution", "1", "|V_out| / launch speed"},
       {"px_out_over_py_in", "1", "transverse momentum transfer M V_x,out / (M speed)"},
-      {"ell", "m", "centre of vibration (eq:ell) from the mirror axis, over the window"},
+      {"ell", "m", "centre of vibration (Eq. (M64)) from the mirror axis, over the window"},
       {"shear_loop_area", "1",
        "(1/2) int (S1 dS2 - S2 dS1) over the window about rest, > 0 counter-clockwise"},
       {"contact_time", "s", "first to last sample with the disc touching the wall"},

@@ -1,7 +1,7 @@
 // A passive projectile against the odd wall (paper Fig. 4, Methods "Impact of an odd wall",
-// "Experimental strains and vibrations"; MODELS.md section 2): the outgoing angle alpha, the
-// projectile's spin, the centre of vibration ell (eq:ell), the mean shear strains S1, S2, and
-// the series of Fig. 4b-d. The set-up and the observables are documented at the top of
+// "Experimental strains and vibrations"; docs/physics/odd-wall.md#impact): the outgoing angle
+// alpha, the projectile's spin, the centre of vibration ell (Eq. (M64)), the mean shear strains S1,
+// S2, and the series of Fig. 4b-d. The set-up and the observables are documented at the top of
 // wall_impact.cpp.
 #pragma once
 
