@@ -1,6 +1,6 @@
-# The odd projectile's flux against kappa_a (MODELS.md section 2; paper Methods "Active
-# projectile", eq:flux, Fig. 3b-e): a ring of N = 12 with the paper's fitted values, launched,
-# not rotating, at a flat wall at the two experimental speeds. Known answers, asserted by
+# The odd projectile's flux against kappa_a (docs/physics/ring-and-flux.md; paper Methods "Active
+# projectile", Eq. (M17), Fig. 3b-e): a ring of N = 12 with the paper's fitted values, launched, not
+# rotating, at a flat wall at the two experimental speeds. Known answers, asserted by
 # tests/studies/test_ring_impact.cpp and, on this whole sweep, tests/postprocess/
 # test_flux_kappa_a.py:
 #   Psi and p_x are odd, p_y even in kappa_a to 1e-6 (the ring and the launch are mirror

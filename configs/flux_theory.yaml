@@ -1,5 +1,5 @@
-# The continuum companion of configs/flux_kappa_a.yaml (MODELS.md section 3; paper Methods
-# eq:dispersion, eq:bifur, eq:flux; Fig. 3e): the odd chain's second harmonic over the same
+# The continuum companion of configs/flux_kappa_a.yaml (docs/physics/continuum.md#flux-line;
+# paper Methods Eqs. (M12), (M14), (M17); Fig. 3e): the odd chain's second harmonic over the same
 # kappa_a, at the projectile's fitted values. Known answers, each asserted by
 # tests/studies/test_ring_impact.cpp:
 #   growth_rate = omega_0 Im omega~_+ at q~ = sgn(kappa~_a) 4 pi vanishes at

@@ -1,8 +1,8 @@
-# The odd wheel's limit cycle (MODELS.md section 2; paper Fig. 2a-c): a free hexagon of six
-# motorized vertices at the calibrated hardware values, swept through its Hopf threshold in
+# The odd wheel's limit cycle (docs/physics/lattice.md#odd-wheel; paper Fig. 2a-c): a free hexagon
+# of six motorized vertices at the calibrated hardware values, swept through its Hopf threshold in
 # kappa_a and along a damping axis, the quality factor Q of the calibrating linkage
-# (Gamma = sqrt(m a^2 kappa)/Q, studies/hexagon_wheel.cpp says why Q belongs to the hinge).
-# Known answers, each asserted by tests/studies/test_hexagon_wheel.cpp:
+# (Gamma = sqrt(m a^2 kappa)/Q, studies/hexagon_wheel.cpp says why Q belongs to the hinge). Known
+# answers, each asserted by tests/studies/test_hexagon_wheel.cpp:
 #   threshold (growth_rate, NLopt) kappa_a,c = 23.3512e-3 N m/rad at Q = 2.6, a Hopf crossing
 #     at 14.310 rad/s; kappa_a,c Q is the same for every Q (kappa_a,c ~ Gamma: 30.357e-3 at
 #     Q = 2, 17.347e-3 at Q = 3.5) and so is the Hopf frequency, 14.310 rad/s;
@@ -28,7 +28,7 @@ parameters:
   poke_amplitude: 0.2     # rad, of the order of the cycle: it settles within a few seconds
   poke_angle: 0.5         # rad, direction in (S1, S2)
 sweep:
-  Q: [2.0, 2.6, 3.5]                    # 2.6: the hardware (Methods S2, Fig. S-calib C)
+  Q: [2.0, 2.6, 3.5]                    # 2.6: the hardware (Supplementary S2, Fig. S2C)
   kappa_a: {linspace: [0, 0.04, 41]}    # N m/rad, step 1e-3; the experiments reach 22e-3
 derived:
   Gamma: "sqrt(m * a^2 * kappa) / Q"    # N m s/rad, hinge damping of the calibrated linkage

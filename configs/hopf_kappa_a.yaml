@@ -1,5 +1,5 @@
 # Threshold of the odd block in physical units: the critical odd stiffness kappa_a,c over a
-# grid of damping Gamma and moment of inertia I. Linear theory (MODELS.md section 1):
+# grid of damping Gamma and moment of inertia I. Linear theory (docs/physics/odd-block.md):
 # kappa_a,c = Gamma*sqrt(kappa/I), asserted point by point by tests/studies/test_odd_block.cpp.
 study: hopf_kappa_a
 model: odd_block

@@ -1,5 +1,6 @@
-# The odd block's Hopf bifurcation in the drive ratio xi (MODELS.md section 1; paper Fig. 1i-j,
-# eq2, eq:solnon). Known answers, each asserted by tests/studies/test_odd_block.cpp:
+# The odd block's Hopf bifurcation in the drive ratio xi (docs/physics/odd-block.md;
+# paper Fig. 1i-j, Eqs. (2), (3)). Known answers, each asserted by
+# tests/studies/test_odd_block.cpp:
 #   threshold xi_c = 1 (a complex pair crosses at omega_0 = sqrt(kappa/I) = 6.532 rad/s);
 #   |xi| >= 1.1: a limit cycle of radius z_lim = tau_max/Gamma*sqrt(I/kappa) = 0.65 rad at
 #                omega_0, counter-clockwise for kappa_a > 0;

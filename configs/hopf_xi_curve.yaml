@@ -1,6 +1,6 @@
-# Threshold curve of the odd block in the drive ratio xi against the quality factor Q of the
-# hinges (Gamma = sqrt(I kappa)/Q): linear theory puts the Hopf bifurcation at xi_c = 1 for
-# every Q (MODELS.md section 1), which tests/studies/test_odd_block.cpp asserts.
+# Threshold curve of the odd block in the drive ratio xi against the quality factor Q of the hinges
+# (Gamma = sqrt(I kappa)/Q): linear theory puts the Hopf bifurcation at xi_c = 1 for every Q
+# (docs/physics/odd-block.md#hopf-bifurcation), which tests/studies/test_odd_block.cpp asserts.
 study: hopf_xi_curve
 model: odd_block
 description: >-

@@ -1,4 +1,4 @@
-# Calibration of the odd ratio (paper S2, Fig. S2; MODELS.md section 3): quasistatic uniaxial
+# Calibration of the odd ratio (paper S2, Fig. S3; docs/physics/odd-wall.md#odd-ratio): uniaxial
 # compression of the odd wall (5 x 10 hexagons, 18 powered) by Newton force balance, against
 # the drive kappa_a / kappa. Known answers, each asserted by tests/studies/test_odd_ratio.cpp:
 #   nu^o odd in kappa_a / kappa, 0 for the passive wall; linear at small kappa_a / kappa with
@@ -8,7 +8,7 @@
 #   K^o odd (12.77 N/m at r = 0.5), E even (108 N/m at r = 0);
 #   every quasistatic step ends with |force| <= 1e-10 N on every free coordinate, and the
 #     paper's overdamped relaxation converges (relaxation_eigenvalue < 0) over the range.
-# postprocess/figures/odd_ratio.py draws Fig. S2 B-D and fits the cubic that
+# postprocess/figures/odd_ratio.py draws Fig. S3 B-D and fits the cubic that
 # postprocess/figures/steering_nu_o.py uses to put the impacts on the nu^o axis.
 study: odd_ratio
 model: odd_ratio

@@ -1,7 +1,7 @@
-# Rebound momenta of the odd projectile (MODELS.md sections 2-3; paper Methods "Center of mass
-# motion", Fig. 3f): the ring of 12 of configs/flux_kappa_a.yaml hits the flat wall at both
-# launch speeds over the experiments' kappa_a/kappa, and its outgoing centre-of-mass momentum is
-# compared with the shear-box model (configs/rebound_box.yaml, Sigma = 0.42, and
+# Rebound momenta of the odd projectile (docs/physics/ring-and-flux.md#rebound; paper Methods
+# "Center of mass motion", Fig. 3f): the ring of 12 of configs/flux_kappa_a.yaml hits the flat wall
+# at both launch speeds over the experiments' kappa_a/kappa, and its outgoing centre-of-mass
+# momentum is compared with the shear-box model (configs/rebound_box.yaml, Sigma = 0.42, and
 # configs/rebound_box_lattice.yaml, Sigma fitted to this study's own kappa_a = 0 rebound).
 #
 # Calibration (the `calibrate` block): the wall contact's damping c_c is fitted so that the

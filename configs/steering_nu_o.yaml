@@ -1,11 +1,11 @@
-# A passive projectile against the odd wall (paper Fig. 4, Extended Data Fig. 2; MODELS.md
-# section 2): an 8.2 kg disc (radius 0.15 m) at 0.5 m/s straight down on the wall's centre,
-# contact with friction (mu = 0.5), over the experiments' kappa_a range. Known answers, each
-# asserted by tests/studies/test_wall_impact.cpp:
+# A passive projectile against the odd wall (paper Fig. 4, Extended Data Fig. 3;
+# docs/physics/odd-wall.md#impact): an 8.2 kg disc (radius 0.15 m) at 0.5 m/s straight down on the
+# wall's centre, contact with friction (mu = 0.5), over the experiments' kappa_a range. Known
+# answers, each asserted by tests/studies/test_wall_impact.cpp:
 #   alpha, spin, ell, the S1-S2 loop area odd in kappa_a (jobs j and 20 - j mirror images to
 #     1e-6 relative), all 0 at kappa_a = 0 (job 10) to 1e-9;
 #   kappa_a = +22e-3 (job 20, nu^o = +0.283): alpha = -0.0406 rad (steered towards -x, the sign
-#     of the point-force slope of eq:uy), ell = -0.0567 m (the left edge vibrates more, as in
+#     of the point-force slope of Eq. (5)), ell = -0.0567 m (the left edge vibrates more, as in
 #     the paper's Fig. 4c, and as Rayleigh waves grow: q~_x(0.283) < 0), spin +0.173 rad/s;
 #   restitution 0.62, contact 1.23 s, bars stretched by at most 0.3 %.
 # Recorded for Fig. 4b-d: kappa_a = -22e-3, 0, +22e-3. postprocess/figures/steering_nu_o.py

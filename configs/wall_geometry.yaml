@@ -1,4 +1,4 @@
-# The odd wall's tables for drawing it (studies/honeycomb_wall.cpp; MODELS.md section 2): one
+# The odd wall's tables for drawing it (docs/physics/odd-wall.md#honeycomb-wall): one
 # row per job, table 0 vertices, 1 bonds, 2 hinges, 3 motors, 4 hexagons; rows past a
 # table's end are NaN (`count` is its length). Known answers
 # (tests/studies/test_honeycomb_wall.cpp): 126 vertices (10 anchored), 173 bonds, 314 hinges,
