@@ -25,7 +25,7 @@ fixed costs of a step, not N, dominate): total time per simulated second = time 
 
 What is linear and what is not. The cost of a step is what the sparse Jacobian makes linear
 (KLU's fill and flops are linear in N: a ring has no long-range coupling), and it is what the
-requirement of issue 3 is about. The number of steps per simulated second is not a property
+requirement on the lattice studies is about. The number of steps per simulated second is not a property
 of the solver but of this problem, and it grows weakly (p_steps ~ 0.16):
 - Not the stiffness. The Jacobian's spectrum is bounded independently of N: its fastest
   eigenvalues are per-vertex quantities (bond stretching 2 sqrt(k/m) ~ 1.4e3 rad/s with its
@@ -51,7 +51,7 @@ of the solver but of this problem, and it grows weakly (p_steps ~ 0.16):
   (0.75 to 0.07 touches per vertex), but with one global step size the steps follow the
   events of the whole ring. The same problem per vertex, with a cost linear in N, would need
   a multirate integrator or a ring that is not flatter when larger (which a ring of fixed a
-  is not): so the setup is kept, the issue's ring of N, and the step count is reported
+  is not): so the setup is kept, the ring of N, and the step count is reported
   beside the time per step.
 
     /usr/bin/python3 bench/ring_scaling.py --build-dir build [--sizes 12,48,192,768]

@@ -1,6 +1,6 @@
 """The odd block's sweep with scipy.integrate.solve_ivp, for scripts/bench.
 
-The right-hand side below is this benchmark's own copy of the odd block (MODELS.md section 1;
+The right-hand side below is this benchmark's own copy of the odd block (docs/physics/odd-block.md;
 the model itself is studies/odd_block.cpp), written for speed in Python:
 
     I z'' = -kappa z + f(z) - Gamma z',   z = dtheta1 + i dtheta2,

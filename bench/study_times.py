@@ -1,12 +1,11 @@
 """Wall time of the paper's studies as `oddsweep run` reports them, split into calibration and
-sweep, against the targets of the issues that asked for them:
+sweep, against their time targets:
 
-    study                 target                          issue
-    flux_kappa_a          whole study < 120 s, 2 cores    3 section 6
-    rebound (3 studies)   whole study < 180 s, 2 cores    4 section 5: calibration, lattice
-                                                          sweep, box sweeps
-    odd_ratio             calibration sweep < 120 s       5 section 6
-    steering_nu_o         impact sweep (>= 21) < 300 s    5 section 6
+    study                 target
+    flux_kappa_a          whole study < 120 s, 2 cores
+    rebound (3 studies)   whole study < 180 s, 2 cores (calibration, lattice sweep, box sweeps)
+    odd_ratio             calibration sweep < 120 s
+    steering_nu_o         impact sweep (>= 21) < 300 s
 
 The rebound study is the chain of scripts/demo: configs/rebound_momenta.yaml (the wall damping
 calibrated, then the lattice sweep), configs/rebound_box.yaml, the lattice's passive rebounds

@@ -1,5 +1,5 @@
 // Where the time of one odd-wall impact goes (configs/steering_nu_o.yaml, job 20 by default:
-// kappa_a = +22e-3 N m/rad; MODELS.md section 2, paper Fig. 4).
+// kappa_a = +22e-3 N m/rad; docs/physics/odd-wall.md#impact, paper Fig. 4).
 //
 // The job is resolved by the engine (SweepJobs: parse_study, Plan, ParameterResolver) and run
 // by the engine's own Integrator (CVODE BDF, KLU chosen automatically for the sparse

@@ -136,8 +136,8 @@ struct Fit {
   std::vector<std::unique_ptr<TargetRunner>> runners;  ///< one per thread
   int threads = 1;
   /// Opening a parallel region for every evaluation costs more than sub-millisecond runs
-  /// (measured: a three-target shear-box fit took 0.017 s on one thread and 0.15 s on two of
-  /// a loaded 2-core machine), so targets share the threads only when a run takes longer.
+  /// (bench/README.md#measurements-behind-engine-constants), so targets share the threads only
+  /// when a run takes longer.
   double parallel_run_seconds = 1e-3;
   bool parallel = false;  ///< decided by the first evaluation, which runs on one thread
   std::exception_ptr error;

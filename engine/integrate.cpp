@@ -82,29 +82,20 @@ const char* linear_solver_name(LinearSolver solver) {
 
 namespace {
 
-/// From this size on, a model with a sparse Jacobian gets KLU. Measured (1 thread, whole
-/// sweeps, same results to rounding): the ring of 12 (48 unknowns, configs/flux_kappa_a.yaml)
-/// 10.2 s dense against 4.1 s with KLU, the linear solver's own time 6.2 s against 0.8 s; the
-/// hexagon (28 unknowns, configs/hexagon_cycle.yaml) 13.3 s against 9.6 s. SUNDIALS' dense LU
-/// is unblocked and factors all n^2 entries where the lattices have ~10 per column. Below 16
-/// unknowns (a lattice of fewer than 4 vertices) no study has been measured; dense stays.
+/// From this size on, a model with a sparse Jacobian gets KLU: SUNDIALS' dense LU is unblocked
+/// and factors all n^2 entries where the lattices have ~10 per column (the ring of 12 and the
+/// hexagon run faster with KLU; below 16 unknowns no study has been measured, so dense stays;
+/// the timings: bench/README.md#measurements-behind-engine-constants).
 constexpr std::size_t kSparseFromSize = 16;
 
 /// KLU's fill-reducing ordering: 0 = AMD on the pattern of M + M^T (KLU's own default).
 /// SUNDIALS' default is COLAMD (1), which orders for the pattern of M^T M: for M = I - gamma J
 /// of a lattice, J = [[0, I], [A, B]] with A and B coupling neighbouring vertices both ways,
-/// M^T M couples neighbours of neighbours, and COLAMD's factors come out larger. Measured on
-/// ring_impact (4N unknowns, M at the launch state; times are medians on the shared 2-core
-/// machine, the counts are exact):
-///     N    entries of L + U    refactorisation flops    refactor (us)   solve (us)
-///          COLAMD     AMD      COLAMD       AMD         COLAMD  AMD     COLAMD  AMD
-///     48     6592     4056       98263     32452           37    18        5.7   4.2
-///     192   28379    16728      437816    138292          264   107         27    16
-///     768  115355    67416     1791992    561652         1101   460        157    63
-/// Both linear in N; AMD needs 3.2 times fewer flops. Its analysis costs more (3.5 ms against
-/// 0.9 ms at N = 768, once per job: CVodeReInit re-analyses) against 2600 refactorisations
-/// and 15000 solves of a 1-second impact. The ordering changes the factors and so the
-/// results by rounding only.
+/// M^T M couples neighbours of neighbours, and COLAMD's factors come out larger: on the
+/// lattices AMD's factors are smaller and need about 3 times fewer flops, which outweighs its
+/// costlier analysis (once per job; the table is in
+/// bench/README.md#measurements-behind-engine-constants). The ordering changes the factors and
+/// so the results by rounding only.
 constexpr int kKluOrdering = 0;
 
 // ---- time inside the linear solver ---------------------------------------------------------
@@ -114,7 +105,7 @@ constexpr int kKluOrdering = 0;
 // on the odd wall). The solver's setup and solve entries of its ops table are replaced by
 // these wrappers, which call the solver's own functions; a job runs on one thread from start
 // to end, so a thread-local clock total read before and after the run belongs to that job.
-// Two clock reads per call: ~40 ns against the 4-460 us of a KLU solve or refactorisation.
+// Two clock reads per call, far cheaper than a KLU solve or refactorisation (bench/README.md).
 using Clock = std::chrono::steady_clock;
 thread_local double linear_solver_seconds = 0.0;
 
@@ -478,8 +469,8 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
       d.state.reset(N_VNew_Serial(static_cast<sunindextype>(n), d.context.get()));
       if (!d.state) return fail(JobStatus::solver_failure, "N_VNew_Serial failed", 0.0);
       // Fused vector operations: one pass for the linear combinations of a Runge-Kutta stage
-      // instead of chained N_VLinearSum calls (13% fewer instructions per ERK step on the odd
-      // block, measured with callgrind; results bit-identical).
+      // instead of chained N_VLinearSum calls (fewer instructions per ERK step, results
+      // bit-identical: bench/README.md#measurements-behind-engine-constants).
       N_VEnableFusedOps_Serial(d.state.get(), SUNTRUE);
       d.cvode.reset();
       d.erk.reset();

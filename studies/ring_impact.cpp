@@ -29,8 +29,8 @@
 // every kappa_a): the steering of Fig. 3f is carried by the tangential traction, so mu > 0 is
 // the default. k_c, c_c are per vertex; the rebound study calibrates c_c.
 //
-// Second harmonic and flux (Eqs. (M15)-(M17) generalised from N = 12 to N; docs/physics/
-// ring-and-flux.md#second-harmonic, #flux):
+// Second harmonic and flux (Eqs. (M15)-(M17) generalised from N = 12 to N;
+// docs/physics/ring-and-flux.md#second-harmonic and #flux):
 //     S1 = -(2/N) sum_j cos(4 pi j/N) dtheta_j,   S2 = (2/N) sum_j sin(4 pi j/N) dtheta_j,
 //     A = sqrt(S1^2 + S2^2),   phi' = (S1 S2' - S2 S1') / A^2,   (ln A)' = (S1 S1' + S2 S2')/A^2,
 //     Psi = <phi'> exp(<(ln A)'> t_c),

@@ -1,5 +1,5 @@
 """Figures of the odd projectile's impact (configs/flux_kappa_a.yaml and its continuum companion
-configs/flux_theory.yaml; MODELS.md sections 2-3; paper Fig. 3c-e).
+configs/flux_theory.yaml; docs/physics/ring-and-flux.md, continuum.md; paper Fig. 3c-e).
 
 Usage::
 
@@ -17,9 +17,9 @@ writes, named after the lattice study,
     release grey; the release point is marked.
 ``<study>_flux.png``
     Psi = <dphi/dt> exp(<dA/dt / A> t_c) against kappa_a/kappa for both launch speeds (Fig.
-    3e), with the continuum theory line (chain_dispersion's flux, eq:flux) and two pairs of
+    3e), with the continuum theory line (chain_dispersion's flux, Eq. (M17)) and two pairs of
     dashed threshold lines: the continuum's (Im omega = 0 at q~ = sgn(kappa~_a) 4 pi,
-    eq:bifur) and the lattice's own (the free ring's q = 2 mode, growth-rate criterion).
+    Eq. (M14)) and the lattice's own (the free ring's q = 2 mode, growth-rate criterion).
     Jobs that did not rebound (outcome != 0) are drawn as crosses at Psi = 0.
 
 and prints both thresholds side by side.
@@ -178,8 +178,8 @@ def flux_figure(lattice: h5py.File, theory: h5py.File, path: str) -> tuple[float
     for sign in (1, -1):
         side = np.sign(theory_kappa_a) == sign
         ax.plot(theory_kappa_a[side] / kappa, theory_flux[side], "k-", lw=1,
-                label="continuum theory (eq:flux)" if sign == 1 else None)
-    for value, style, label in ((continuum_threshold, "--", "continuum threshold (eq:bifur)"),
+                label="continuum theory (Eq. (M17))" if sign == 1 else None)
+    for value, style, label in ((continuum_threshold, "--", "continuum threshold (Eq. (M14))"),
                                 (lattice_threshold, ":", "lattice threshold (free ring, q = 2)")):
         for sign in (1, -1):
             ax.axvline(sign * value / kappa, color="0.4", ls=style, lw=1,
@@ -207,7 +207,7 @@ def main(argv: list[str] | None = None) -> None:
                                                       lattice, theory)
         kappa = fixed_parameter(lattice, "kappa")
         print(f"threshold kappa_a,c (N m/rad)   lattice (free ring, q = 2): {lattice_value:.6e}"
-              f" (kappa_a/kappa = {lattice_value / kappa:.4f})   continuum (eq:bifur): "
+              f" (kappa_a/kappa = {lattice_value / kappa:.4f})   continuum (Eq. (M14)): "
               f"{continuum_value:.6e} ({continuum_value / kappa:.4f})   "
               f"lattice/continuum = {lattice_value / continuum_value:.4f}")
 

@@ -1,5 +1,5 @@
-"""Figures of the odd wheel's limit cycle (configs/hexagon_cycle.yaml; MODELS.md section 2;
-paper Fig. 2c).
+"""Figures of the odd wheel's limit cycle (configs/hexagon_cycle.yaml;
+docs/physics/lattice.md#odd-wheel; paper Fig. 2c).
 
 Usage::
 
@@ -10,7 +10,8 @@ writes, named after the study,
 ``<study>_cycle.png``
     the shear modes (S1, S2) of every recorded run from the poke on, the line coloured by the
     phase angle phi = atan2(S2, S1) as in Fig. 2c (a cyclic colour map), the start marked and
-    the sense of rotation in the title: clockwise for kappa_a > 0 (MODELS.md, lattice.hpp).
+    the sense of rotation in the title: clockwise for kappa_a > 0
+    (docs/physics/lattice.md#wave-sense).
 ``<study>_amplitude.png``
     top: the cycle amplitude A = sqrt(S1^2 + S2^2) against kappa_a, one curve per value of the
     other swept axis (the damping axis, e.g. the linkage's Q), markers by regime (rest, limit

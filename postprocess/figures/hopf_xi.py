@@ -1,4 +1,4 @@
-"""Figures of the odd block's Hopf bifurcation (configs/hopf_xi.yaml; MODELS.md section 1).
+"""Figures of the odd block's Hopf bifurcation (configs/hopf_xi.yaml; docs/physics/odd-block.md).
 
 Usage::
 
@@ -8,7 +8,7 @@ writes, named after the study,
 
 ``<study>_bifurcation.png``
     top: late-time amplitude |z| against the drive ratio xi, coloured by regime (rest, limit
-    cycle, transient), with the theory of eq:solnon: 0 for |xi| < 1, and
+    cycle, transient), with the theory of Eq. (3): 0 for |xi| < 1, and
     z_lim = tau_max/Gamma*sqrt(I/kappa) for |xi| > 1; the located threshold xi* is marked.
     bottom: the growth rate of z = 0, Re s_+ of I s^2 + Gamma s + kappa - i kappa_a = 0 (line)
     against the rate fitted to the simulated linear motion (points).
@@ -42,7 +42,7 @@ def fixed_parameter(f: h5py.File, name: str) -> float:
 
 
 def limit_cycle_radius(f: h5py.File) -> float:
-    """z_lim = tau_max / Gamma * sqrt(I / kappa) (eq:solnon)."""
+    """z_lim = tau_max / Gamma * sqrt(I / kappa) (Eq. (3))."""
     kappa, inertia = fixed_parameter(f, "kappa"), fixed_parameter(f, "I")
     return fixed_parameter(f, "tau_max") / fixed_parameter(f, "Gamma") * np.sqrt(inertia / kappa)
 

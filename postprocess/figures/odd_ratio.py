@@ -1,4 +1,4 @@
-"""Figures of the odd-ratio calibration (configs/odd_ratio.yaml; paper S2, Fig. S2).
+"""Figures of the odd-ratio calibration (configs/odd_ratio.yaml; paper S2, Fig. S3).
 
 Usage::
 
@@ -7,13 +7,13 @@ Usage::
 
 writes, named after the study,
 
-``<study>_ratios.png`` (Fig. S2 C)
+``<study>_ratios.png`` (Fig. S3 C)
     top: the odd ratio nu^o = -du_xy/du_yy against kappa_a/kappa, with the cubic fit
     nu^o = c1 r + c3 r^3 of these points (the calibration the impact study uses) and the
     paper's 0.58 r - 0.03 r^3 dashed; bottom: the Poisson ratio nu = -du_xx/du_yy.
-``<study>_moduli.png`` (Fig. S2 D)
+``<study>_moduli.png`` (Fig. S3 D)
     top: the odd modulus K^o = d sigma_xy/d u_yy (clamped rows); bottom: Young's modulus E.
-``<study>_wall.png`` (Fig. S2 A, with ``--geometry``)
+``<study>_wall.png`` (Fig. S3 A, with ``--geometry``)
     the undeformed wall from the tables of configs/wall_geometry.yaml: bars, powered
     hexagons shaded, anchored vertices marked.
 

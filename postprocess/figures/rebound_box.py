@@ -1,5 +1,5 @@
 """Rebound momenta of the shear-box model against kappa_a/kappa (configs/rebound_box.yaml;
-MODELS.md section 3; the lines of the paper's Fig. 3f).
+docs/physics/shear-box.md; the lines of the paper's Fig. 3f).
 
 Usage::
 

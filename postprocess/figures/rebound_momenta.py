@@ -1,6 +1,6 @@
 """Fig. 3f: rebound momenta of the odd projectile against kappa_a/kappa, the lattice against the
 shear-box model (configs/rebound_momenta.yaml, configs/rebound_box.yaml,
-configs/rebound_box_lattice.yaml; MODELS.md sections 2-3).
+configs/rebound_box_lattice.yaml; docs/physics/ring-and-flux.md#rebound, shear-box.md).
 
 Usage::
 

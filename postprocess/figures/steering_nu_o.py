@@ -14,7 +14,7 @@ writes, named after the study,
 ``<study>_fig4d.png``  the mean shear strains (S1, S2) over time (Fig. 4d)
 ``<study>_fig4e.png``  the centre of vibration ell against nu^o, inset q~_x(nu^o) of the
                        Rayleigh wave (Fig. 4e), with ``--rayleigh``
-``<study>_fig4f.png``  u_y of the point-force solution eq:uy and the surface slope at the
+``<study>_fig4f.png``  u_y of the point-force solution Eq. (5) and the surface slope at the
                        contact (Fig. 4f), with ``--point-force``
 ``<study>_fig4g.png``  the outgoing angle alpha against nu^o (Fig. 4g)
 
@@ -185,7 +185,7 @@ def fig4f(point_force: str | None, path: str) -> None:
     R, PHI = np.meshgrid(r, phi, indexing="ij")
     x, y = R * np.sin(PHI), -R * np.cos(PHI)
     fig, ax = plt.subplots(figsize=(6.4, 3.8))
-    shifted = u_y - np.nanmax(u_y)  # eq:uy holds up to a rigid translation
+    shifted = u_y - np.nanmax(u_y)  # Eq. (5) holds up to a rigid translation
     image = ax.pcolormesh(x, y, shifted, cmap="RdBu_r", shading="gouraud")
     fig.colorbar(image, ax=ax, label=r"$u_y$ up to a shift ($F/E$ = 1 m)")
     k = int(np.argmin(np.abs(r - 0.25 * r.max())))

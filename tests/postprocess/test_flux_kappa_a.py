@@ -74,5 +74,5 @@ def test_the_figures_and_the_threshold_table(lattice, theory, tmp_path):
         png = tmp_path / f"flux_kappa_a_{suffix}.png"
         assert line == str(png) and png.stat().st_size > 10_000
     assert "lattice (free ring, q = 2): 6.693808e-03" in lines[3]
-    assert "continuum (eq:bifur): 8.830745e-03" in lines[3]
+    assert "continuum (Eq. (M14)): 8.830745e-03" in lines[3]
     assert "lattice/continuum = 0.7580" in lines[3]

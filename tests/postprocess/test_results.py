@@ -1,7 +1,7 @@
 """The Python loader on a real results file: dims, coordinates, units, status, threshold and
 series of tests/data/results_small.yaml, checked against the study and the odd block's
-closed forms (MODELS.md 1): Re s_+ of I s^2 + Gamma s + kappa - i kappa_a = 0, the Hopf
-threshold kappa_a,c = Gamma sqrt(kappa / I) at omega_0 = sqrt(kappa / I), and the limit-cycle
+closed forms (docs/physics/odd-block.md): Re s_+ of I s^2 + Gamma s + kappa - i kappa_a = 0, the
+Hopf threshold kappa_a,c = Gamma sqrt(kappa / I) at omega_0 = sqrt(kappa / I), and the limit-cycle
 radius tau_max / (Gamma omega_0).
 """
 

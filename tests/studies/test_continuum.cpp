@@ -1,14 +1,15 @@
 // Tests of the continuum theory (studies/continuum.*, studies/continuum_models.cpp) against
 // facts derived independently of the code under test:
 //   chain     the roots of the quadratic (*) through Vieta's relations; the 4 x 4 mode matrix
-//             built from eq:pde's dimensional coefficients against omega_0 omega~; the threshold
+//             built from Eq. (M5)'s dimensional coefficients against omega_0 omega~; the threshold
 //             located by the engine (locate_threshold, growth_rate criterion) against the closed
 //             form 2 pi Gamma sqrt(kappa/m) / (N a); kappa_a -> -kappa_a; the sign of the flux
-//             from S1, S2 of MODELS.md evaluated on a travelling wave of the 12 hinges;
-//   moduli    round trips; E, nu, nu^o measured as a uniaxial test of the stiffness tensor eq:el
-//             built index by index; the B -> infinity limits;
-//   point     eq:uy at nu = 1; the log r law; the strains of the displacement (finite
-//   force     differences) against the compliance of eq:el applied to the Flamant stress; the
+//             from the ring's S1, S2 (Eqs. (M15)-(M16)) evaluated on a travelling wave of the
+//             12 hinges;
+//   moduli    round trips; E, nu, nu^o measured as a uniaxial test of the stiffness tensor
+//             Eq. (M26) built index by index; the B -> infinity limits;
+//   point     Eq. (5) at nu = 1; the log r law; the strains of the displacement (finite
+//   force     differences) against the compliance of Eq. (M26) applied to the Flamant stress; the
 //             slope by finite differences; the contact tilt;
 //   Rayleigh  the classical incompressible root at nu^o = 0 (x^3 - 8 x^2 + 24 x - 16 = 0); the
 //             paper's own boundary functions g^{--}, g^{+-}; the uniqueness of the kept root;
@@ -82,7 +83,7 @@ TEST(ChainDispersion, BranchesAreTheRootsOfTheQuadratic) {
 }
 
 TEST(ChainDispersion, ModeMatrixEigenvaluesAreMinusIOmegaAndTheirConjugates) {
-  // The 4 x 4 matrix uses eq:pde's dimensional coefficients; eq:dispersion uses the
+  // The 4 x 4 matrix uses Eq. (M5)'s dimensional coefficients; Eq. (M12) uses the
   // dimensionless groups: they agree only if kappa~_a, Gamma~ and omega_0 are right.
   for (const double kappa_a : {9.9e-3, -9.9e-3, 3e-3, 0.0}) {
     const Chain chain = paper_chain(kappa_a);
@@ -183,10 +184,11 @@ TEST(ChainDispersion, MirrorSymmetryKappaA) {
 }
 
 TEST(ChainDispersion, FluxSignFromTheHingeAnglesOfATravellingWave) {
-  // kappa_a > 0 amplifies the wave travelling towards increasing hinge index j (eq:pde with x
+  // kappa_a > 0 amplifies the wave travelling towards increasing hinge index j (Eq. (M5) with x
   // along j). Sample dtheta_j = e^{g t} cos(j pi/3 - W t) with the dominant mode's W, g and
-  // reduce it as MODELS.md does: S1 = -(1/6) sum cos(j pi/3) dtheta_j, S2 = (1/6) sum
-  // sin(j pi/3) dtheta_j, dphi/dt = (S1 S2' - S2 S1') / A^2, dA/dt / A.
+  // reduce it as the lattice does (docs/physics/ring-and-flux.md#flux): S1 = -(1/6) sum
+  // cos(j pi/3) dtheta_j, S2 = (1/6) sum sin(j pi/3) dtheta_j, dphi/dt = (S1 S2' - S2 S1') / A^2,
+  // dA/dt / A.
   const Chain chain = paper_chain(9.9e-3);
   const Branches w = dispersion(4 * kPi, odd_stiffness_tilde(chain), damping_tilde(chain));
   const std::complex<double> dominant = w.plus.imag() > w.minus.imag() ? w.plus : w.minus;
@@ -234,7 +236,7 @@ TEST(OddModuli, RoundTrips) {
   EXPECT_EQ(moduli({7, 1.0, 0.58}).B, std::numeric_limits<double>::infinity());
 }
 
-/// eq:el built index by index, C_ijkl = B d_ij d_kl + mu (d_il d_jk + d_ik d_jl - d_ij d_kl)
+/// Eq. (M26) built index by index, C_ijkl = B d_ij d_kl + mu (d_il d_jk + d_ik d_jl - d_ij d_kl)
 /// + K^o E_ijkl, as the 3 x 3 map (u_xx, u_yy, u_xy) -> (s_xx, s_yy, s_xy).
 Eigen::Matrix3d stiffness(const Moduli& m) {
   const auto d = [](int i, int j) { return i == j ? 1.0 : 0.0; };
@@ -258,8 +260,8 @@ Eigen::Matrix3d stiffness(const Moduli& m) {
 }
 
 TEST(OddModuli, RatiosAreTheUniaxialResponseOfEqEl) {
-  // Under uniaxial stress sigma_xx: E = sigma_xx / u_xx, nu = -u_yy / u_xx, and (eq:inv with
-  // its factor 1/(2E)) nu^o = u_xy / u_xx; under sigma_yy, nu^o = -u_xy / u_yy (MODELS.md 3).
+  // Under uniaxial stress sigma_xx: E = sigma_xx / u_xx, nu = -u_yy / u_xx, and (Eq. (M35) with
+  // its factor 1/(2E)) nu^o = u_xy / u_xx; under sigma_yy, nu^o = -u_xy / u_yy (Fig. S3).
   for (const Moduli m : {Moduli{1000, 10, 5}, Moduli{3, 2, -1.5}, Moduli{50, 0.3, 2}}) {
     const Eigen::Matrix3d compliance = stiffness(m).inverse();
     const Eigen::Vector3d along_x = compliance * Eigen::Vector3d(1, 0, 0);
@@ -293,7 +295,7 @@ TEST(OddModuli, IncompressibleLimits) {
 // ---- point force ---------------------------------------------------------------------------
 
 TEST(PointForce, EqUyAtNuOne) {
-  // eq:uy with its typos corrected (continuum.cpp): (F/(pi E)) [2 log r + 1 - cos 2 phi +
+  // Eq. (5) with its typos corrected (continuum.cpp): (F/(pi E)) [2 log r + 1 - cos 2 phi +
   // nu^o (sin 2 phi + 2 phi)].
   const PointForce load{12.0, 1.0, 0.2, 3.0};
   for (const auto& [r, phi] : {std::pair{0.1, 0.0}, std::pair{0.37, 0.9}, std::pair{2.0, -1.2}}) {
@@ -337,8 +339,8 @@ TEST(PointForce, StrainsAreTheComplianceOfTheFlamantStress) {
       const Eigen::Vector3d stress(s_rr * n.x() * n.x(), s_rr * n.y() * n.y(),
                                    s_rr * n.x() * n.y());
       const double tol = 1e-7 * std::abs(s_rr) / load.E;
-      if (std::isinf(m.B)) {  // incompressible: no dilation, deviatoric law of eq:el
-        // On trace-free strains eq:el without its B term gives the deviatoric stress.
+      if (std::isinf(m.B)) {  // incompressible: no dilation, deviatoric law of Eq. (M26)
+        // On trace-free strains Eq. (M26) without its B term gives the deviatoric stress.
         const Eigen::Vector3d deviatoric =
             stress - 0.5 * (stress(0) + stress(1)) * Eigen::Vector3d(1, 1, 0);
         EXPECT_NEAR(strain(0) + strain(1), 0.0, tol);
@@ -423,7 +425,7 @@ TEST(RayleighWave, ExactlyOneRootOfEachCubicIsASurfaceWave) {
             EXPECT_GT(beta.shear.real(), 0.0);
           }
         }
-        // eq:sec2 carries the right-travelling wave, eq:sec1 the left one (except at
+        // Eq. (M63) carries the right-travelling wave, Eq. (M62) the left one (except at
         // nu^o = 0, where the two cubics coincide).
         const bool carries = (which == Secular::sec2) == (travel == Travel::right);
         EXPECT_EQ(passing, carries || step == 0 ? 1 : 0) << "nu_o " << n;

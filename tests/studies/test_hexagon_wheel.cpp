@@ -1,5 +1,5 @@
 // The odd wheel against exact facts and its own linear theory (studies/hexagon_wheel.cpp,
-// configs/hexagon_cycle.yaml; MODELS.md section 2, paper Fig. 2a-c):
+// configs/hexagon_cycle.yaml; docs/physics/lattice.md#odd-wheel, paper Fig. 2a-c):
 //   - the pokes: exact shapes with bonds at rest length and no momentum;
 //   - linear theory: the amplified shear wave is the leading mode of the engine's growth_rate
 //     criterion through the threshold; the study's NLopt threshold kappa_a,c brackets the sign

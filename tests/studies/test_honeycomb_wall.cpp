@@ -213,5 +213,5 @@ TEST(WallParameters, TableDefaultsAreTheHardware) {
   EXPECT_EQ(m.kappa, 48e-3);
   EXPECT_EQ(m.tau_max, 12e-3);
   EXPECT_NEAR(m.Gamma, 2.8263343186e-3, 1e-13);  // sqrt(m a^2 kappa) / Q, Q = 2.6
-  EXPECT_GE(m.bond_stiffness * m.a * m.a / m.kappa, 1e3);  // MODELS.md: near-incompressible
+  EXPECT_GE(m.bond_stiffness * m.a * m.a / m.kappa, 1e3);  // docs/physics/odd-wall.md#bars
 }

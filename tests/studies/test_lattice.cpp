@@ -1,11 +1,11 @@
-// The vertex lattice against exact facts: momentum and energy conservation, eq:micro, motor
+// The vertex lattice against exact facts: momentum and energy conservation, Eq. (1), motor
 // work around a cycle, the analytic Jacobian against central differences (with contacts),
 // the mirror symmetry kappa_a -> -kappa_a, linear stability (zero modes, excluded hinge-free
 // modes, thresholds converging in k, eigenvalue vs simulated growth rate, the sense of the
 // amplified wave), the contact law (restitution, friction), anchors and the bond strain.
 //
-// Hardware values (MODELS.md section 1): m = 0.2 kg, a = 0.075 m, kappa = 48e-3 N m/rad,
-// Q = 2.6 with I = m a^2, Gamma = sqrt(I kappa) / Q, tau_max = 12e-3 N m.
+// Hardware values (docs/physics/README.md#hardware-values): m = 0.2 kg, a = 0.075 m,
+// kappa = 48e-3 N m/rad, Q = 2.6 with I = m a^2, Gamma = sqrt(I kappa) / Q, tau_max = 12e-3 N m.
 #include "contact.hpp"
 #include "error.hpp"
 #include "geometry.hpp"
@@ -296,7 +296,7 @@ TEST(Lattice, ProjectileContactsConserveTotalMomentum) {
               drift[1]);
 }
 
-// ---- eq:micro and the motors' work -----------------------------------------------------------
+// ---- Eq. (1) and the motors' work -----------------------------------------------------------
 
 TEST(Lattice, TwoHingeChainIsExactlyEqMicro) {
   const double theta0 = 2.0, kappa_a = 0.017;
@@ -386,7 +386,7 @@ TEST(Lattice, MotorWorkAroundAClosedCycleIsTwiceKappaATimesTheArea) {
   }
   const double expected = 2 * pi * kappa_a * amplitude * amplitude;  // 2 kappa_a pi A^2
   EXPECT_NEAR(work, expected, 1e-6 * expected);
-  EXPECT_NEAR(paper_w, -expected, 1e-6 * expected);  // W_motor = -W_paper under eq:micro
+  EXPECT_NEAR(paper_w, -expected, 1e-6 * expected);  // W_motor = -W_paper under Eq. (1)
   std::printf("[ measured ] motor work on a ccw cycle: %.9g J (2 pi kappa_a A^2 = %.9g J)\n",
               work, expected);
 }
@@ -950,10 +950,10 @@ TEST(LatticeStability, TwoHingeChainSpectrumIsThatOfItsVertexInertiaNotTheBlocks
   // is (1/2) dtheta'^T M_eff dtheta', M_eff = m U^T U with U_h the vertex displacements per unit
   // dtheta_h with the rigid motion removed (zero momentum and angular momentum: mass-weighted
   // projection). With rigid bars the linear motion is M_eff dtheta'' = -kappa dtheta -
-  // Gamma dtheta' + A dtheta, A = [[0, -kappa_a], [kappa_a, 0]] (eq:micro). The chain is
+  // Gamma dtheta' + A dtheta, A = [[0, -kappa_a], [kappa_a, 0]] (Eq. (1)). The chain is
   // symmetric under swapping its hinges, so M_eff = [[p, q], [q, p]]: the bending mode
   // (d1 = d2) and the zig-zag mode (d1 = -d2) have inertias p + q and p - q, both unlike the
-  // block's I = m a^2 (MODELS.md section 1) of its single frequency sqrt(kappa / I).
+  // block's I = m a^2 (docs/physics/odd-block.md) of its single frequency sqrt(kappa / I).
   const double theta0 = 2.0, step = 1e-6;
   const double k = 1e7;  // N/m: finite-k shift of the hinge modes ~ kappa/(k a^2) ~ 1e-6
   Eigen::MatrixXd u(8, 2);
@@ -1014,7 +1014,8 @@ TEST(LatticeStability, TwoHingeChainSpectrumIsThatOfItsVertexInertiaNotTheBlocks
     for (const std::complex<double> lambda : lattice_modes) {
       std::printf(" %.5g%+.5gi", lambda.real(), lambda.imag());
     }
-    // The block (MODELS.md section 1): I s^2 + Gamma s + kappa - i kappa_a = 0 (z = e^{st}).
+    // The block (docs/physics/odd-block.md#linear-modes): I s^2 + Gamma s + kappa - i kappa_a = 0
+    // (z = e^{st}).
     const std::complex<double> disc =
         std::sqrt(std::complex<double>(kGamma * kGamma - 4 * block * kKappa, 4 * block * kappa_a));
     std::printf("; block %.5g%+.5gi, %.5g%+.5gi\n", ((-kGamma + disc) / (2 * block)).real(),

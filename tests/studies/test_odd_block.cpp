@@ -1,12 +1,12 @@
-// The odd block against its theory (MODELS.md section 1; studies/odd_block.cpp):
-//   - the force law of eq:micro and its saturation, the analytic Jacobian (finite differences);
+// The odd block against its theory (docs/physics/odd-block.md; studies/odd_block.cpp):
+//   - the force law of Eq. (1) and its saturation, the analytic Jacobian (finite differences);
 //   - linear theory: the closed-form leading root of I s^2 + Gamma s + kappa - i kappa_a equals
 //     the engine's leading mode of the linearisation, and the simulated linear motion decays
 //     or grows at that rate;
 //   - the threshold xi_c = 1 (growth-rate criterion through the real config), the observable
 //     criterion within 1e-2 with its finite-time bias predicted, threshold curves over Q and in
 //     physical units (kappa_a,c = Gamma sqrt(kappa/I));
-//   - the limit cycle of eq:solnon for xi >= 1.1 whatever the initial perturbation, rest for
+//   - the limit cycle of Eq. (3) for xi >= 1.1 whatever the initial perturbation, rest for
 //     xi <= 0.9, and the mirror symmetry kappa_a -> -kappa_a.
 #include "integrate.hpp"
 #include "model_run.hpp"
@@ -85,7 +85,7 @@ TEST(OddBlock, DefaultsAreTheCalibratedHardware) {
 TEST(OddBlock, MotorTorqueIsEqMicroUntilItSaturates) {
   const double kappa_a = 0.02;
   const OddBlock block(parameters({{"kappa_a", kappa_a}}));
-  // eq:micro: tau_1 = -kappa_a dtheta2, tau_2 = +kappa_a dtheta1.
+  // Eq. (1): tau_1 = -kappa_a dtheta2, tau_2 = +kappa_a dtheta1.
   const std::complex<double> z{0.1, -0.2};
   const std::complex<double> f = block.motor_torque(z);
   EXPECT_DOUBLE_EQ(f.real(), -kappa_a * z.imag());

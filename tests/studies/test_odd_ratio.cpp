@@ -86,7 +86,7 @@ TEST(OddRatio, FitsAgreeWithTheExactTangentAndTheMirror) {
   EXPECT_NEAR(minus.K_o, -plus.K_o, 1e-6 * std::abs(plus.K_o));
   EXPECT_NEAR(minus.nu, plus.nu, 1e-6);
   EXPECT_NEAR(minus.E, plus.E, 1e-6 * plus.E);
-  EXPECT_GT(plus.nu_o, 0.0);  // kappa_a > 0 (eq:fb): u_xy grows under compression
+  EXPECT_GT(plus.nu_o, 0.0);  // kappa_a > 0 (Eq. (M1)): u_xy grows under compression
   EXPECT_GT(plus.K_o, 0.0);
   std::printf("[ measured ] kappa_a/kappa = 0.5: nu^o = %.6f (tangent %.6f), nu = %.6f, "
               "E = %.4f N/m, K^o = %.4f N/m, u_xy fit rms %.1e, max bond strain %.1e\n",
@@ -99,8 +99,8 @@ TEST(OddRatio, PassiveWallHasNoOddResponseAndIsNearlyIncompressible) {
   EXPECT_LT(std::abs(c.nu_o), 1e-12);
   EXPECT_LT(std::abs(c.nu_o_linear), 1e-12);
   EXPECT_LT(std::abs(c.K_o), 1e-9 * c.E);
-  // Stiff bars (k a^2 / kappa = 11719): nu close to 1 from below (MODELS.md: k a^2/kappa ~ 10
-  // is far from 1).
+  // Stiff bars (k a^2 / kappa = 11719): nu close to 1 from below (docs/physics/odd-wall.md#bars:
+  // k a^2/kappa ~ 10 is far from 1).
   EXPECT_GT(c.nu, 0.99);
   EXPECT_LT(c.nu, 1.0);
   os::WallMaterial soft = material(0.0);
@@ -113,7 +113,7 @@ TEST(OddRatio, PassiveWallHasNoOddResponseAndIsNearlyIncompressible) {
 }
 
 TEST(OddRatio, YoungsModulusGrowsWithTheOddRatioAsEqEPredicts) {
-  // eq:e at B -> infinity: E = 4 mu (1 + (K^o/mu)^2) = 4 mu (1 + nu^o^2), so with mu set by
+  // Eq. (M31) at B -> infinity: E = 4 mu (1 + (K^o/mu)^2) = 4 mu (1 + nu^o^2), so with mu set by
   // the passive hinges alone E(r) / E(0) = 1 + nu^o(r)^2.
   const os::Calibration passive = os::calibrate({}, material(0.0), {});
   const os::Calibration driven = os::calibrate({}, material(0.5), {});

@@ -1,6 +1,6 @@
-// The shear-box model of the rebound against its theory (MODELS.md section 3;
+// The shear-box model of the rebound against its theory (docs/physics/shear-box.md;
 // studies/shear_box.cpp):
-//   - the force law of eq:modelmotion and its analytic Jacobian (finite differences);
+//   - the force law of Eq. (M20) and its analytic Jacobian (finite differences);
 //   - the integration with its terminal event against the closed form (contact time and both
 //     momentum ratios), with every integrator: the root of g = y at the contact itself, t = 0,
 //     is never reported;

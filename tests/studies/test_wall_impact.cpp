@@ -118,7 +118,7 @@ TEST(WallImpact, ContinuumSignsAgreeWithTheLattice) {
   const Observables& p = runs().plus;
   const double nu_o = p.at("nu_o");
   ASSERT_GT(nu_o, 0.0);
-  // Point force (eq:uy): the surface under the contact tilts by nu^o F / (E w), which turns a
+  // Point force (Eq. (5)): the surface under the contact tilts by nu^o F / (E w), which turns a
   // specular bounce by -2 atan(tilt): sgn(alpha) = -sgn(nu^o).
   const continuum::PointForce load{1.0, 1.0, nu_o, 1e-3};  // sizes illustrative: signs only
   const double alpha_specular = -2.0 * std::atan(continuum::contact_tilt(load, 0.1));
