@@ -2,7 +2,8 @@
 // every quasistatic step, the fits against the exact tangent, the mirror symmetry
 // kappa_a -> -kappa_a, a passive wall has no odd response, the Poisson ratio of the
 // near-incompressible wall, the linearity of nu^o at small kappa_a / kappa with the cubic fit
-// of the paper, the stability of the paper's overdamped relaxation, and the registered model.
+// of the paper, the paper's published fit against this wall's and the size dependence that
+// explains the gap, the stability of the paper's overdamped relaxation, and the registered model.
 #include "odd_ratio.hpp"
 
 #include "error.hpp"
@@ -11,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -141,6 +143,48 @@ TEST(OddRatio, OddRatioIsLinearAtSmallKappaAAndFollowsTheCubicFit) {
   std::printf("[ measured ] nu^o = %.4f r %+.4f r^3 (paper: 0.58 r - 0.03 r^3), rms residual "
               "%.2e; small-r slope %.4f\n",
               fit.c1, fit.c3, fit.rms, slope_small);
+}
+
+TEST(OddRatio, ThePapersFitDiffersByLessThanTheSpreadOfFiniteWalls) {
+  // The paper's calibration (Fig. S3C, a published value): nu^o = 0.58 r - 0.03 r^3. This wall's
+  // cubic (the fit of OddRatioIsLinearAtSmallKappaAAndFollowsTheCubicFit) lies above it: the gap
+  // the project explains (docs/physics/odd-wall.md#paper-fit) by the odd ratio of a finite wall
+  // depending on its size, strongly on its column count modulo 3 (the period of the active
+  // colour class), by more than the gap; the paper's wall (17 active hexagons) is not this one.
+  constexpr double kPaperSlope = 0.58, kPaperCubic = -0.03;
+  std::vector<double> r, nu_o;
+  for (int k = -8; k <= 8; ++k) {
+    r.push_back(k / 8.0);
+    nu_o.push_back(os::odd_ratio_of({}, material(k / 8.0)));
+  }
+  const CubicFit fit = odd_cubic(r, nu_o);
+  // Regression pins of this project's wall: the slope 7 % above the paper's, the cubic term
+  // about half of it, and nu^o above the paper's curve over the whole calibrated range.
+  EXPECT_NEAR(fit.c1 / kPaperSlope - 1, 0.0706, 5e-3);
+  EXPECT_NEAR(fit.c3, -0.0157, 2e-3);
+  EXPECT_GT(fit.c3, kPaperCubic);
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    const double paper = kPaperSlope * r[k] + kPaperCubic * r[k] * r[k] * r[k];
+    if (r[k] > 0) {
+      EXPECT_GT(nu_o[k], paper) << "r = " << r[k];
+    }
+    EXPECT_LE(std::abs(nu_o[k] - paper), 0.06 * std::abs(r[k]) + 1e-12) << "r = " << r[k];
+  }
+  // The explanation: walls of the same rows and material, one column narrower and wider, give
+  // small-r slopes on both sides of the paper's, spread by more than twice the gap.
+  std::vector<double> slopes;
+  for (int columns : {9, 10, 11}) {
+    os::WallShape shape;
+    shape.columns = columns;
+    slopes.push_back(os::odd_ratio_of(shape, material(0.01)) / 0.01);
+  }
+  const auto [lowest, highest] = std::minmax_element(slopes.begin(), slopes.end());
+  EXPECT_LT(*lowest, kPaperSlope);
+  EXPECT_GT(*highest, kPaperSlope);
+  EXPECT_GT(*highest - *lowest, 2 * std::abs(fit.c1 - kPaperSlope));
+  std::printf("[ measured ] nu^o = %.4f r %+.4f r^3 against the paper's 0.58 r - 0.03 r^3 "
+              "(slope %+.1f %%); small-r slope with 9, 10, 11 columns: %.4f, %.4f, %.4f\n",
+              fit.c1, fit.c3, 100 * (fit.c1 / kPaperSlope - 1), slopes[0], slopes[1], slopes[2]);
 }
 
 TEST(OddRatio, OverdampedRelaxationOfThePaperConvergesOverTheCalibratedRange) {
