@@ -9,7 +9,7 @@ Usage::
 writes, named after the study,
 
 ``<study>_fig4b.png``  u_y of each hexagon at the deepest point of the impact, for the recorded
-                       runs with kappa_a != 0 (Fig. 4b; kappa_a < 0: Extended Data Fig. 2b)
+                       runs with kappa_a != 0 (Fig. 4b; kappa_a < 0: Extended Data Fig. 3b)
 ``<study>_fig4c.png``  the column average u_y(x, t) of the same runs (Fig. 4c)
 ``<study>_fig4d.png``  the mean shear strains (S1, S2) over time (Fig. 4d)
 ``<study>_fig4e.png``  the centre of vibration ell against nu^o, inset q~_x(nu^o) of the

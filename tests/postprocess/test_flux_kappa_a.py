@@ -73,6 +73,8 @@ def test_the_figures_and_the_threshold_table(lattice, theory, tmp_path):
     for suffix, line in zip(("heat_map", "spiral", "flux"), lines):
         png = tmp_path / f"flux_kappa_a_{suffix}.png"
         assert line == str(png) and png.stat().st_size > 10_000
+    # The lattice's threshold and the ratio are regression pins; the continuum's is the closed
+    # form 2 pi Gamma sqrt(kappa/m) / (N a) (docs/physics/continuum.md#threshold).
     assert "lattice (free ring, q = 2): 6.693808e-03" in lines[3]
     assert "continuum (Eq. (M14)): 8.830745e-03" in lines[3]
     assert "lattice/continuum = 0.7580" in lines[3]

@@ -97,6 +97,7 @@ def test_the_calibration_of_the_small_sweep(calibration, geometry, tmp_path):
         nu_o = f["nu_o"][...]
         assert (f["status"][...] == 0).all()
     np.testing.assert_allclose(nu_o, -nu_o[::-1], rtol=1e-6, atol=1e-12)
+    # Regression bounds around this wall's cubic, 0.621 r - 0.016 r^3 (configs/odd_ratio.yaml).
     assert 0.6 < c1 < 0.64 and -0.03 < c3 < 0 and rms < 1e-3
     run = subprocess.run(["/usr/bin/python3", str(FIGURES / "odd_ratio.py"), str(calibration),
                           "-o", str(tmp_path), "--geometry", str(geometry)],

@@ -375,7 +375,8 @@ TEST(PointForce, SlopeAndContactTilt) {
 // ---- Rayleigh waves ------------------------------------------------------------------------
 
 TEST(RayleighWave, ClassicalIncompressibleRootAtZeroOddRatio) {
-  // x = (c_R/c_T)^2 solves x^3 - 8 x^2 + 24 x - 16 = 0 in (0, 1): Newton from 0.9.
+  // x = (c_R/c_T)^2 solves x^3 - 8 x^2 + 24 x - 16 = 0 in (0, 1), the classical incompressible
+  // Rayleigh equation (a textbook value, 0.912622...): Newton from 0.9.
   double x = 0.9;
   for (int k = 0; k < 50; ++k) x -= (((x - 8) * x + 24) * x - 16) / ((3 * x - 16) * x + 24);
   EXPECT_NEAR(x, 0.912622, 1e-6);

@@ -96,7 +96,7 @@ TEST(HexagonWheel, DefaultsAreTheCalibratedHardware) {
   EXPECT_EQ(p.hinge_stiffness, kKappa);
   EXPECT_EQ(p.max_motor_torque, 12e-3);
   EXPECT_DOUBLE_EQ(p.hinge_damping, hardware_damping());
-  EXPECT_NEAR(p.hinge_damping, 2.826334e-3, 1e-9);
+  EXPECT_NEAR(p.hinge_damping, 2.826334e-3, 1e-9);  // sqrt(m a^2 kappa) / Q, Q = 2.6 (Fig. S2C)
   EXPECT_EQ(p.bond_stiffness, 1e5);
   EXPECT_DOUBLE_EQ(p.bond_damping, std::sqrt(2 * 1e5 * kMass));  // critical, ratio 1
   EXPECT_EQ(wheel.lattice().geometry().vertices.size(), 6u);
@@ -164,14 +164,15 @@ TEST(HexagonWheel, AmplifiedShearWaveIsTheLeadingMode) {
     EXPECT_EQ(lead.excluded, 10 + static_cast<int>(kQuadratures));  // lattice.hpp: 6 + 4
   }
   // At kappa_a = 0 the two shear waves are degenerate, with the hexagon's own quality factor
-  // 1.19 (not the linkage's 2.6).
+  // 1.19 (not the linkage's 2.6). Regression pins of this project's eigenvalues.
   const HexagonWheel passive(parameters({{"kappa_a", 0.0}}));
   const std::complex<double> shear = passive.shear_eigenvalue();
   EXPECT_NEAR(shear.real(), -6.029, 1e-3);
   EXPECT_NEAR(shear.imag(), 12.979, 1e-3);
   EXPECT_NEAR(std::abs(shear) / (2 * std::abs(shear.real())), 1.19, 5e-3);
-  // With undamped bonds a hinge-bending bond mode at -1.88 1/s leads far below the threshold
-  // (lattice.hpp); the shear wave's eigenvalue is the same, and it leads from 0.016 N m/rad.
+  // With undamped bonds a hinge-bending bond mode at -1.88 1/s (a regression pin) leads far
+  // below the threshold (lattice.hpp); the shear wave's eigenvalue is the same, and it leads
+  // from 0.016 N m/rad.
   for (const double kappa_a : {0.0, 0.01, 0.015}) {
     const HexagonWheel ringing(parameters({{"kappa_a", kappa_a}, {"bond_damping_ratio", 0.0}}));
     EXPECT_NEAR(leading_mode(*ringing.linearisation()).growth_rate, -1.88, 0.05) << kappa_a;
@@ -214,7 +215,9 @@ TEST(HexagonWheel, StudyThresholdIsWhereTheLeadingModeCrosses) {
                 point.evaluations);
   }
   const ThresholdPoint hardware = hardware_threshold(result);
-  EXPECT_NEAR(hardware.value, 0.0233512, 2e-7);  // the lattice helper's 0.0233511, k = 1e5
+  // Regression pins (configs/hexagon_cycle.yaml's header): the same threshold as the lattice's
+  // own bisection in tests/studies/test_lattice.cpp, 0.0233511 at k = 1e5.
+  EXPECT_NEAR(hardware.value, 0.0233512, 2e-7);
   EXPECT_NEAR(hardware.frequency, 14.310, 1e-3);
   // Rigid bars: the shear wave obeys m_e s^2 + Gamma k_e s + kappa k_e - i kappa_a a_e = 0
   // (hinge stiffness and damping act through the same angle gradients), so the Hopf
@@ -258,7 +261,7 @@ TEST(HexagonWheel, ThresholdConvergesAsBondsStiffen) {
   EXPECT_GT(shift4, 0.0);
   EXPECT_NEAR(shift3 / shift4, std::pow(10.0, 1.5), 0.1 * std::pow(10.0, 1.5));
   EXPECT_NEAR(damped[2], bare[2], 2e-7);
-  EXPECT_NEAR(bare[2], 0.0233511, 1e-7);  // lattice test: 0.0233511 at k = 1e5
+  EXPECT_NEAR(bare[2], 0.0233511, 1e-7);  // regression pin, as in tests/studies/test_lattice.cpp
 }
 
 TEST(HexagonWheel, FittedGrowthRateMatchesTheEigenvalue) {
@@ -322,7 +325,7 @@ TEST(HexagonWheel, CycleAmplitudeDoesNotDependOnThePoke) {
     EXPECT_EQ(run["regime"], 1);
     EXPECT_EQ(run["rotation_sense"], -1) << "clockwise in (S1, S2) for kappa_a > 0";
     EXPECT_NEAR(run["phase_velocity"], -2 * std::numbers::pi / run["period"], 1e-12);
-    EXPECT_NEAR(run["period"], 0.43444, 1e-5);
+    EXPECT_NEAR(run["period"], 0.43444, 1e-5);  // regression pin (configs/hexagon_cycle.yaml)
     // The breathing mode is the q = 3 wave; the shear cycle (q = 2) and its harmonics
     // (q = 0, +-2 mod 6) never excite it, and what the poke gave it has decayed.
     EXPECT_LT(std::abs(run["breathing_mean"]), 1e-10);
@@ -332,7 +335,7 @@ TEST(HexagonWheel, CycleAmplitudeDoesNotDependOnThePoke) {
   std::printf("[ measured ] cycle amplitude at kappa_a = 0.03: %.9g, %.9g, %.9g rad\n",
               amplitudes[0], amplitudes[1], amplitudes[2]);
   for (const double a : amplitudes) EXPECT_NEAR(a, amplitudes[0], 1e-5 * amplitudes[0]);
-  EXPECT_NEAR(amplitudes[0], 0.41441, 1e-4);
+  EXPECT_NEAR(amplitudes[0], 0.41441, 1e-4);  // regression pin (configs/hexagon_cycle.yaml)
 }
 
 TEST(HexagonWheel, MirrorKappaAFlipsTheSenseAndKeepsTheCycle) {
@@ -373,7 +376,7 @@ TEST(HexagonWheel, MotorWorkPerCycleBalancesTheDissipation) {
     // ... and on the settled cycle the energy returns: injected = dissipated.
     EXPECT_LT(std::abs(change), 1e-7 * work) << kappa_a;
     if (kappa_a == 0.03) {
-      EXPECT_NEAR(work, 0.088872, 1e-6);  // configs/hexagon_cycle.yaml
+      EXPECT_NEAR(work, 0.088872, 1e-6);  // regression pin (configs/hexagon_cycle.yaml)
     }
     std::printf("[ measured ] kappa_a = %g: W_m = %.9g J, W_d = %.9g J, dE = %.3g J per cycle\n",
                 kappa_a, work, dissipated, change);

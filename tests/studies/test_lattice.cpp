@@ -865,10 +865,10 @@ TEST(LatticeStability, HexagonThresholdConvergesAsBondsStiffen) {
   const double d1 = kc[1] - kc[0], d2 = kc[2] - kc[1];
   EXPECT_GT(d1, 0);
   EXPECT_NEAR(d2 / d1, 0.1, 0.01);
-  EXPECT_NEAR(kc[2], 0.0233511, 1e-6);
+  EXPECT_NEAR(kc[2], 0.0233511, 1e-6);  // regression pin (docs/physics/lattice.md#wheel-threshold)
   const oddsweep::LeadingMode at = oddsweep::leading_mode(*hexagon(1e5, kc[2]).linearisation());
   EXPECT_TRUE(at.complex_pair) << "a Hopf bifurcation";
-  EXPECT_NEAR(at.frequency, 14.31, 0.01);
+  EXPECT_NEAR(at.frequency, 14.31, 0.01);  // regression pin
 }
 
 TEST(LatticeStability, GrowthRateMatchesASimulatedRun) {

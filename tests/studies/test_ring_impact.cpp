@@ -267,7 +267,8 @@ TEST(RingImpact, FreeRingThresholdConvergesAsBondsStiffen) {
     thresholds.push_back(q2_threshold({{"bond_stiffness", k}, {"bond_damping", 0.0}},
                                       5e-3, 8e-3));
   }
-  // Measured: 6.693182e-3, 6.693807e-3, 6.693869e-3 N m/rad: differences fall tenfold.
+  // Measured: 6.693182e-3, 6.693807e-3, 6.693869e-3 N m/rad: differences fall tenfold. The
+  // value is a regression pin, the tenfold fall the bond compliance's 1/k.
   EXPECT_NEAR(thresholds[2], 6.69387e-3, 2e-8);
   EXPECT_LT(std::abs(thresholds[2] - thresholds[1]),
             0.2 * std::abs(thresholds[1] - thresholds[0]));
@@ -288,7 +289,7 @@ TEST(RingImpact, LargeRingThresholdTendsToTheContinuumRing) {
     return q2_threshold({{"N", n}}, 0.5 * chain, 0.9 * chain, 1e-6) / chain;
   };
   const double r24 = ratio(24), r48 = ratio(48);
-  EXPECT_NEAR(r48, 0.6757, 1e-4);
+  EXPECT_NEAR(r48, 0.6757, 1e-4);  // regression pin; the limit below is the closed form
   EXPECT_NEAR((4 * r48 - r24) / 3, 3 / (2 * std::sqrt(5.0)), 5e-4);
 }
 
@@ -302,18 +303,18 @@ TEST(RingImpact, StudyThresholdsLatticeBesideContinuum) {
   ASSERT_EQ(theory.points.size(), 1u);
   for (const ThresholdPoint& p : lattice.points) {
     ASSERT_TRUE(p.found) << p.message;
-    EXPECT_NEAR(p.value, 6.693808e-3, 1e-9);
+    EXPECT_NEAR(p.value, 6.693808e-3, 1e-9);  // regression pin (configs/flux_kappa_a.yaml)
     EXPECT_TRUE(p.hopf);
-    EXPECT_NEAR(p.frequency, 2.8985, 1e-4);  // rad/s: the q = 2 mode's at threshold
+    EXPECT_NEAR(p.frequency, 2.8985, 1e-4);  // rad/s, the q = 2 mode's: a regression pin
   }
   ASSERT_TRUE(theory.points[0].found);
   EXPECT_NEAR(theory.points[0].value, kContinuumThreshold, 1e-9);
-  EXPECT_NEAR(kContinuumThreshold, 8.8307e-3, 1e-7);
+  EXPECT_NEAR(kContinuumThreshold, 8.8307e-3, 1e-7);  // closed form 2 pi Gamma sqrt(kappa/m)/(N a)
   EXPECT_NEAR(theory.points[0].frequency, 16 * pi * pi * std::sqrt(20e-3 / (0.2 * 0.075 * 0.075)) / 144,
               1e-9);
   // The lattice ring goes unstable at 0.758 of the straight chain's threshold: between the
   // continuum ring's 3/(2 sqrt 5) = 0.671 and 1 (discreteness at N = 12).
-  EXPECT_NEAR(lattice.points[0].value / theory.points[0].value, 0.7580, 1e-4);
+  EXPECT_NEAR(lattice.points[0].value / theory.points[0].value, 0.7580, 1e-4);  // regression pin
 }
 
 // ---- determinism -------------------------------------------------------------------------------

@@ -264,6 +264,8 @@ TEST(ShearBox, TheReboundStudyHasItsKnownAnswers) {
     EXPECT_GT(py[j], py[j + 1]) << "kappa_a " << ka[j];
     EXPECT_GT(px[j], 0.0) << "kappa_a " << ka[j];
   }
+  // The closed form's values at kappa_a/kappa = 1.1, |theta| = 1.161 rad (the header of
+  // configs/rebound_box.yaml; the loop above checks every job against the closed form).
   EXPECT_NEAR(py.back(), 1.012447, 1e-6);
   EXPECT_NEAR(px.back(), -0.581212, 1e-6);
 }

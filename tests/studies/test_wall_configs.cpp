@@ -75,6 +75,7 @@ TEST(OddRatioStudy, CalibratesTheCubicOfItsHeader) {
     EXPECT_NEAR(nu_o[k], -nu_o[r.size() - 1 - k], 1e-6 * std::abs(nu_o[k]) + 1e-12);
   }
   EXPECT_LT(std::abs(passive.at("nu_o")), 1e-12);
+  // Regression pins of the header's answers (the symmetry and force balance above are exact).
   EXPECT_NEAR(passive.at("nu"), 0.998, 5e-4);
   EXPECT_NEAR(passive.at("E"), 108.0, 0.5);
   Eigen::MatrixXd V(static_cast<Eigen::Index>(r.size()), 2);
@@ -86,6 +87,7 @@ TEST(OddRatioStudy, CalibratesTheCubicOfItsHeader) {
     b[i] = nu_o[k];
   }
   const Eigen::Vector2d c = V.colPivHouseholderQr().solve(b);
+  // Regression pins; the paper's 0.58 r - 0.03 r^3 and the gap: tests/studies/test_odd_ratio.cpp.
   EXPECT_NEAR(c[0], 0.621, 2e-3);
   EXPECT_NEAR(c[1], -0.016, 2e-3);
   std::printf("[ measured ] configs/odd_ratio.yaml, every fifth job: nu^o = %.4f r %+.4f r^3, "
@@ -104,6 +106,8 @@ TEST(SteeringStudy, TheExtremeJobsAreMirrorImagesWithTheHeadersAnswers) {
   for (const char* odd : {"alpha", "ell", "spin", "shear_loop_area"}) {
     EXPECT_NEAR(minus.at(odd), -plus.at(odd), 1e-6 * std::abs(plus.at(odd))) << odd;
   }
+  // Regression pins of the header's answers; their signs are the continuum's
+  // (docs/physics/continuum.md#steering), the mirror pairs above exact symmetry.
   EXPECT_NEAR(plus.at("nu_o"), 0.283, 1e-3);
   EXPECT_NEAR(plus.at("alpha"), -0.0406, 5e-4);
   EXPECT_NEAR(plus.at("ell"), -0.0567, 5e-4);

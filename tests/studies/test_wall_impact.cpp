@@ -136,7 +136,7 @@ TEST(WallImpact, ContinuumSignsAgreeWithTheLattice) {
 TEST(WallImpact, ReportsTheCalibratedOddRatio) {
   // The impact's nu^o is the calibration's exact tangent at this kappa_a; the cubic fit of the
   // odd_ratio study over kappa_a/kappa in [-1, 1] (configs/odd_ratio.yaml: 0.6210 r - 0.0160 r^3)
-  // must give it to the fit's residual (rms 1.7e-4).
+  // must give it to the fit's residual (rms 1.7e-4). The cubic is a regression pin.
   const double r = kExperimentalKappaA / 48e-3;
   EXPECT_NEAR(runs().plus.at("nu_o"), 0.6210 * r - 0.0160 * r * r * r, 5e-4);
   // Odd in kappa_a to the quasistatic solves' force balance (measured 1.3e-12).
