@@ -190,6 +190,34 @@ ContactGeometry body_geometry(const Body& body, const Vec2& r, double vertex_rad
   return polygon_edge(r, vertex_radius, X, phi, normal, normal.dot(p));
 }
 
+ContactGeometry profile_geometry(const std::vector<Vec2>& points, const Vec2& r,
+                                 double vertex_radius) {
+  if (points.size() < 2) throw ModelError("profile: a polyline needs at least 2 points");
+  double nearest = std::numeric_limits<double>::infinity();
+  std::size_t segment = 0;
+  double nearest_t = 0.0;
+  for (std::size_t k = 0; k + 1 < points.size(); ++k) {
+    const Vec2 e = points[k + 1] - points[k];
+    const double t = std::clamp((r - points[k]).dot(e) / e.squaredNorm(), 0.0, 1.0);
+    const double distance = (r - points[k] - t * e).squaredNorm();
+    if (distance < nearest) {
+      nearest = distance;
+      segment = k;
+      nearest_t = t;
+    }
+  }
+  if (nearest_t <= 0.0 || nearest_t >= 1.0) {
+    const Vec2& tip = points[nearest_t <= 0.0 ? segment : segment + 1];
+    ContactGeometry g = rounded_point(r, vertex_radius, Vec2::Zero(), 0.0, tip, 0.0);
+    g.dgap.tail<3>().setZero();
+    g.dnormal.rightCols<3>().setZero();
+    return g;
+  }
+  const Vec2 e = (points[segment + 1] - points[segment]).normalized();
+  return wall_geometry({points[segment].x(), points[segment].y(), -e.y(), e.x()}, r,
+                       vertex_radius);
+}
+
 void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
                       const ContactMotion& m, bool with_jacobian, ContactResponse& out) {
   const double delta = -geometry.gap;
@@ -246,6 +274,10 @@ void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
   out.jacobian.middleRows<2>(2) = -dF;
   out.jacobian.row(4) = -(lever.x() * dF.row(1) - lever.y() * dF.row(0) +
                           F.y() * d_lever.row(0) - F.x() * d_lever.row(1));
+}
+
+double contact_load(const ContactLaw& law, double gap) {
+  return law.stiffness * Ramp(-gap, law.smoothing).f;
 }
 
 double contact_energy(const ContactLaw& law, double gap) {

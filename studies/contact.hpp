@@ -105,6 +105,17 @@ ContactGeometry wall_geometry(const Wall& wall, const Eigen::Vector2d& r, double
 ContactGeometry body_geometry(const Body& body, const Eigen::Vector2d& r, double vertex_radius,
                               const Eigen::Vector2d& X, double phi);
 
+/// A fixed profile given as a polyline p_0, p_1, ..., p_{n-1} (x, y pairs, n >= 2 distinct
+/// points): the obstacle lies on the right of its direction, so a profile listed left to right
+/// holds vertices above it. The nearest feature of the polyline to the vertex centre r sets
+/// the geometry: a segment's interior acts as a wall (n its left normal, s = n.(r - p_k) -
+/// r_v), a point as a rounded point of radius 0 (n = (r - p)/|r - p|), so the gap is C1
+/// across a convex corner. At a concave corner the nearest segment switches on the bisector,
+/// where the normal turns by the corner's angle: small for a finely sampled smooth profile.
+/// Body columns of the derivatives are zero (the profile does not move).
+ContactGeometry profile_geometry(const std::vector<Eigen::Vector2d>& points,
+                                 const Eigen::Vector2d& r, double vertex_radius);
+
 /// The velocities of a contact's coordinates (a wall has X = V = 0, Omega = 0).
 struct ContactMotion {
   Eigen::Vector2d r, v;         ///< vertex centre and velocity
@@ -123,6 +134,9 @@ struct ContactResponse {
 /// Evaluates the contact law; the Jacobian only when `with_jacobian`.
 void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
                       const ContactMotion& motion, bool with_jacobian, ContactResponse& out);
+
+/// Elastic part k_c f(-gap) of the normal force of one contact (the friction load), N.
+double contact_load(const ContactLaw& law, double gap);
 
 /// Elastic energy k_c U(-gap) stored in one contact, J.
 double contact_energy(const ContactLaw& law, double gap);

@@ -554,6 +554,23 @@ double Lattice::angular_momentum(std::span<const double> y) const {
   return l;
 }
 
+Lattice::Power Lattice::power(std::span<const double> y) const {
+  Power power;
+  for (std::size_t h = 0; h < geometry_.hinges.size(); ++h) {
+    const HingeState s = hinge(static_cast<int>(h), y);
+    power.motors += s.motor_torque * s.rate;
+    power.dampers += parameters_.hinge_damping * s.rate * s.rate;
+  }
+  if (parameters_.bond_damping > 0.0) {
+    for (const Bond& b : geometry_.bonds) {
+      const Vec2 e = (position(b.j, y) - position(b.i, y)).normalized();
+      const double stretch_rate = (velocity(b.j, y) - velocity(b.i, y)).dot(e);
+      power.dampers += parameters_.bond_damping * stretch_rate * stretch_rate;
+    }
+  }
+  return power;
+}
+
 double Lattice::energy(std::span<const double> y) const {
   const Vec2 gravity(environment_.gravity_x, environment_.gravity_y);
   const std::size_t P = coordinates();

@@ -1,5 +1,6 @@
 #include "register.hpp"
 
+#include "climbing_wheel.hpp"
 #include "continuum_models.hpp"
 #include "hexagon_wheel.hpp"
 #include "honeycomb_wall.hpp"
@@ -24,6 +25,7 @@ void register_models(ModelRegistry& registry) {
   registry.add(wall_impact_info());
   registry.add(shear_box_info());
   registry.add(ring_impact_info());
+  registry.add(climbing_wheel_info());
 }
 
 }  // namespace oddsweep::studies

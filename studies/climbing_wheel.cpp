@@ -1,0 +1,550 @@
+// The climbing odd wheel (paper Fig. 2d-e, Extended Data "Locomotion over complex terrain",
+// Methods "Experimental setup"; docs/physics/climbing-wheel.md)
+// ===========================================================================================
+//
+// The odd wheel of hexagon_wheel (six vertices of mass m on a closed ring of bonds of length
+// a, every vertex a motorized hinge, docs/physics/lattice.md) on the air table tilted by
+// 6 degrees: gravity's projection on the table, g_eff = 9.81 sin 6 deg ~ 1 m/s^2, points along
+// -y and presses the wheel on an aluminium profile, itself rotated by the profile angle alpha
+// about the table normal (default 5 degrees: the profile rises to the right). In the table's
+// plane,
+//
+//     m r_v'' = sum_bonds F^bond + sum_hinges tau_h d theta_h / d r_v + F^profile_v - m g_eff y^
+//
+// with the hinge law and the odd motors of hexagon_wheel (eq:fb). The profile is a polyline
+// (contact.hpp, profile_geometry): the incline through the origin along u = (cos alpha,
+// sin alpha) from -profile_behind to +profile_ahead, optionally with bumps of height H every
+// wavelength lambda beyond s0 = terrain_start, offset along the incline's normal n_u:
+//
+//     p(s) = s u + h(s) n_u,   h(s) = H sin^2(pi (s - s0) / lambda)  (s > s0),  0 otherwise,
+//
+// sampled 48 times per wavelength (a bump's smallest radius of curvature lambda^2/(2 pi^2 H),
+// 0.23 m at the defaults of the terrain study, is far above the vertex radius, so the nearest
+// feature changes smoothly). Each vertex is a disc of radius r_v = 0.025 m touching the
+// profile through the wall contact law of contact.hpp: a smoothed linear spring and dashpot
+// along the profile normal, and regularised Coulomb friction F_t = -mu k_c f(delta)
+// tanh(v_t / v_s) along it.
+//
+// The friction coefficient. The profile carries strips of vinylpolysiloxane (Elite Double 32,
+// a Shore A 32 silicone) "to provide additional friction" (Methods); the vertices are hard.
+// The paper gives no value. Soft silicone elastomers on hard smooth surfaces have mu ~ 1
+// (0.5 to above 1.5, rising as the rubber softens); the default is mu = 1, and the
+// study sweeps it (configs/climbing_wheel.yaml) so that the result's dependence on this
+// unmeasured number is shown rather than hidden. Any mu > tan alpha holds a passive wheel,
+// and the wheel climbs only through friction: without it the profile can push only along its
+// normal, so the centre of mass accelerates down the incline at exactly g_eff sin alpha
+// whatever the motors do (a test). The slip velocity v_s = 1 mm/s is small against the
+// vertices' speeds on the cycle (~0.1 m/s), so friction is Coulomb's except in a creep
+// regime: a passive wheel on the incline slides down at the steady speed
+// v_s atanh(tan alpha / mu) (mu tanh(v/v_s) M g_eff cos alpha = M g_eff sin alpha),
+// 8.8e-5 m/s at the defaults: the regularisation's only trace, and a known answer.
+//
+// Start. The regular hexagon at rest with its bottom bond (vertices 0, 1) on the incline at
+// s = 0, both bottom vertices touching the profile (gap 0). It then settles by the contact's
+// compression (M g_eff / (2 k_c) ~ 0.1 mm) and the hinge load; that load is not mirror
+// symmetric on an incline, and even on a level profile it moves the shears S1, S2
+// (hexagon_wheel.hpp) off zero, so no poke is needed: above the Hopf threshold the amplified
+// shear wave grows out of the settling.
+//
+// Quadratures. y = [lattice state, W_m, W_d, W_c, W_f]:
+//     W_m' = sum_h tau_a_h dtheta_h'                     (motor power)
+//     W_d' = sum_h Gamma dtheta_h'^2 + sum_b c_b stretch'^2   (hinge and bond dampers)
+//     W_c' = sum_v c_c f'(delta) delta'^2                (contact dashpots)
+//     W_f' = sum_v mu k_c f(delta) tanh(v_t/v_s) v_t >= 0 (friction)
+// and the energy E = kinetic + M g_eff y_cm + bond + hinge + contact elastic obeys
+// E' = W_m' - W_d' - W_c' - W_f' exactly (the contact's power splits this way because the
+// rate of the gap is n.v for every feature of the polyline). As in hexagon_wheel, the
+// quadratures' rows of the Jacobian are left zero (a simplified Newton matrix that is exact on
+// the lattice block).
+//
+// Jacobian. The lattice's analytic sparse Jacobian (lattice.hpp) plus, per vertex, the 2 x 4
+// block dF^profile / d(r_v, v_v) of the contact law (contact.hpp). Those entries are already
+// in the lattice's pattern (every vertex of the ring is a hinge apex, whose block couples its
+// own position and velocity), so the pattern is the lattice's with empty quadrature columns;
+// the constructor checks it.
+//
+// Observables, over "the window", the last `window` seconds of the run (first to last sample
+// in it; quantities per time are differences between them over their time span):
+//   speed            progress of the centre of mass along u per second (m/s; > 0 uphill for
+//                    alpha > 0: to the right)
+//   height_rate      y_cm per second: the climb against g_eff in the table plane (m/s)
+//   altitude_rate    the true altitude per second, height_rate g_eff / g0 (g0 = 9.80665:
+//                    the table plane rises by sin 6 deg = g_eff / g0 per metre of y), m/s
+//   roll_rate        the hexagon's orientation per second (rad/s; < 0: turning clockwise,
+//                    as a wheel rolling to the right)
+//   amplitude        window average of A = sqrt(S1^2 + S2^2) (rad)
+//   phase_velocity   <S1 S2' - S2 S1'> / <S1^2 + S2^2> over the window (rad/s): the ratio of
+//                    averages, well conditioned where A passes near zero
+//   rotation_sense   sign of phase_velocity (+1: (S1, S2) turns counter-clockwise), 0 when
+//                    |phase_velocity| < 0.1 rad/s (a cycle turns at ~14 rad/s: the wheel is
+//                    not cycling)
+//   motor_work, damper_work, contact_work, friction_work (J): W_m and the dissipations over
+//                    the window
+//   potential_gain   M g_eff (y_cm(end) - y_cm(start)) (J)
+//   kinetic_change, elastic_change   changes of those energies over the window (J)
+//   energy_residual  motor_work - damper_work - contact_work - friction_work - potential_gain
+//                    - kinetic_change - elastic_change: 0 to the integrator's tolerance
+//   contacts         window average of the number of vertices touching the profile
+//   max_bond_strain  max over all samples of max_b |l_b/a - 1|
+#include "climbing_wheel.hpp"
+
+#include "error.hpp"
+#include "geometry.hpp"
+#include "hexagon_wheel.hpp"
+#include "parameter_checks.hpp"
+#include "reductions.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <numbers>
+#include <string>
+
+namespace oddsweep::studies {
+
+namespace {
+
+using Vec2 = Eigen::Vector2d;
+
+constexpr int kSides = 6;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kDegree = std::numbers::pi / 180.0;
+/// Standard gravity, m/s^2: g_eff / g0 is the sine of the table's tilt.
+constexpr double kStandardGravity = 9.80665;
+/// Polyline points per bump of the terrain (file comment).
+constexpr int kPointsPerBump = 48;
+/// |phase_velocity| below which the wheel is not cycling (file comment), rad/s.
+constexpr double kStillPhaseRate = 0.1;
+
+/// Parameters shared with the free wheel, taken from its table (one definition of the
+/// hardware values and of the hinge damping).
+constexpr const char* kWheelParameters[] = {"kappa", "kappa_a", "tau_max", "Gamma",
+                                            "m",     "a",       "k",       "bond_damping_ratio"};
+
+enum Observable : std::size_t {
+  speed,
+  height_rate,
+  altitude_rate,
+  roll_rate,
+  amplitude,
+  phase_velocity,
+  rotation_sense,
+  motor_work,
+  damper_work,
+  contact_work,
+  friction_work,
+  potential_gain,
+  kinetic_change,
+  elastic_change,
+  energy_residual,
+  contacts,
+  max_bond_strain,
+};
+
+std::shared_ptr<const Lattice> climbing_lattice(const ParameterValues& p) {
+  require_positive("climbing_wheel", p, {"kappa", "m", "a", "k"});
+  LatticeParameters lattice;
+  lattice.bond_stiffness = p("k");
+  lattice.bond_damping = p("bond_damping_ratio") * std::sqrt(2.0 * p("k") * p("m"));
+  lattice.hinge_stiffness = p("kappa");
+  lattice.hinge_damping = p("Gamma");
+  lattice.odd_stiffness = p("kappa_a");
+  lattice.max_motor_torque = p("tau_max");
+  // The bottom bond (vertices 0, 1) parallel to the incline, its vertices touching it at s = 0.
+  const double alpha = p("profile_angle") * kDegree;
+  const Vec2 normal(-std::sin(alpha), std::cos(alpha));
+  Geometry hexagon = ring(kSides, p("a"), p("m"), true);
+  const double apothem = 0.5 * std::sqrt(3.0) * p("a");
+  const Vec2 centre = (hexagon.vertices.front().radius + apothem) * normal;
+  hexagon = ring(kSides, p("a"), p("m"), true, centre.x(), centre.y(),
+                 ring_default_phase(kSides) + alpha);
+  Environment environment;
+  environment.gravity_y = -p("g_eff");
+  return std::make_shared<const Lattice>(std::move(hexagon), lattice, std::move(environment));
+}
+
+/// Reduces one run to the observables (file comment).
+class ClimbObserver final : public Observer {
+ public:
+  explicit ClimbObserver(const ClimbingWheel& wheel) : wheel_(wheel) {}
+
+  bool sample(double t, std::span<const double> y) override {
+    const Vec2 centre = wheel_.centre_of_mass(y);
+    const std::array<double, 4> s = wheel_.shears(y);
+    const double angle = wheel_.orientation(y);
+    if (!late_.empty()) {
+      turned_ += std::remainder(angle - last_angle_, 2.0 * std::numbers::pi);
+    }
+    last_angle_ = angle;
+    Late late{t, centre.dot(wheel_.uphill()), centre.y(), turned_, std::hypot(s[0], s[1]),
+              s[0] * s[3] - s[1] * s[2], s[0] * s[0] + s[1] * s[1], 0.0, wheel_.energy(y), {}};
+    for (int v = 0; v < kSides; ++v) late.touching += wheel_.contact(v, y, false).touching;
+    for (std::size_t q = 0; q < kClimbQuadratures; ++q) {
+      late.work[q] = y[wheel_.quadrature(static_cast<ClimbQuadrature>(q))];
+    }
+    largest_strain_ = std::max(largest_strain_, wheel_.lattice().max_bond_strain(y));
+    late_.push_back(late);
+    while (late_.front().t < t - wheel_.observation_window()) late_.pop_front();
+    return true;
+  }
+
+  void finish(std::span<double> values) override {
+    std::fill(values.begin(), values.end(), kNaN);
+    values[max_bond_strain] = largest_strain_;
+    if (late_.size() < 2) return;
+    const Late &first = late_.front(), &last = late_.back();
+    const double span = last.t - first.t;
+    values[speed] = (last.progress - first.progress) / span;
+    values[height_rate] = (last.height - first.height) / span;
+    values[altitude_rate] = values[height_rate] * wheel_.effective_gravity() / kStandardGravity;
+    values[roll_rate] = (last.turned - first.turned) / span;
+    values[amplitude] = sample_mean(late_, &Late::amplitude);
+    const double rate = sample_mean(late_, &Late::cross) / sample_mean(late_, &Late::squared);
+    values[phase_velocity] = rate;
+    values[rotation_sense] = std::abs(rate) < kStillPhaseRate ? 0.0 : rotation_sign(rate);
+    const auto work = [&](ClimbQuadrature q) { return last.work[q] - first.work[q]; };
+    values[motor_work] = work(climb_motor_work);
+    values[damper_work] = work(climb_damper_work);
+    values[contact_work] = work(climb_contact_work);
+    values[friction_work] = work(climb_friction_work);
+    values[potential_gain] = last.energy.potential - first.energy.potential;
+    values[kinetic_change] = last.energy.kinetic - first.energy.kinetic;
+    values[elastic_change] = last.energy.elastic - first.energy.elastic;
+    values[energy_residual] = values[motor_work] - values[damper_work] - values[contact_work] -
+                              values[friction_work] - values[potential_gain] -
+                              values[kinetic_change] - values[elastic_change];
+    values[contacts] = sample_mean(late_, &Late::touching);
+  }
+
+ private:
+  struct Late {
+    double t, progress, height, turned, amplitude, cross, squared, touching;
+    ClimbEnergy energy;
+    std::array<double, kClimbQuadratures> work;
+  };
+
+  const ClimbingWheel& wheel_;
+  std::deque<Late> late_;
+  double turned_ = 0.0, last_angle_ = 0.0;
+  double largest_strain_ = 0.0;
+};
+
+}  // namespace
+
+std::vector<Vec2> climbing_profile(const ParameterValues& p) {
+  const double alpha = p("profile_angle") * kDegree;
+  const Vec2 along(std::cos(alpha), std::sin(alpha)), normal(-along.y(), along.x());
+  const double behind = p("profile_behind"), ahead = p("profile_ahead");
+  const double height = p("terrain_height"), wavelength = p("terrain_wavelength");
+  const double start = p("terrain_start");
+  if (!(behind > 0.0) || !(ahead > 0.0)) {
+    throw ModelError("climbing_wheel: profile_behind and profile_ahead must be positive");
+  }
+  std::vector<Vec2> points{-behind * along};
+  if (height > 0.0 && start < ahead) {
+    require_positive("climbing_wheel", p, {"terrain_wavelength"});
+    if (start > -behind) points.push_back(start * along);
+    const double step = wavelength / kPointsPerBump;
+    for (long k = 1; start + static_cast<double>(k) * step < ahead; ++k) {
+      const double s = start + static_cast<double>(k) * step;
+      const double bump = std::sin(std::numbers::pi * (s - start) / wavelength);
+      points.push_back(s * along + height * bump * bump * normal);
+    }
+  }
+  points.push_back(ahead * along);
+  return points;
+}
+
+ClimbingWheel::ClimbingWheel(const ParameterValues& p)
+    : LatticeModel(climbing_lattice(p)),
+      profile_(climbing_profile(p)),
+      uphill_(std::cos(p("profile_angle") * kDegree), std::sin(p("profile_angle") * kDegree)),
+      g_eff_(p("g_eff")),
+      window_(p("window")) {
+  law_.stiffness = p("contact_stiffness");
+  law_.damping = p("contact_damping");
+  law_.smoothing = p("contact_smoothing");
+  law_.friction = p("friction");
+  law_.slip_velocity = p("slip_velocity");
+  require_positive("climbing_wheel", p, {"contact_smoothing", "slip_velocity"});
+  const Lattice& l = lattice();
+  start_.resize(l.state_size());
+  l.rest_state(start_);
+  const Vec2 centre = centre_of_mass(start_);
+  for (int v = 0; v < kSides; ++v) {
+    const Vec2 r = l.position(v, start_) - centre;
+    start_angle_.push_back(std::atan2(r.y(), r.x()));
+  }
+  // Pattern positions of each vertex's contact block (file comment: all in the lattice's).
+  const SparsityPattern& pattern = l.sparsity();
+  const auto P = static_cast<int>(l.coordinates());
+  for (int v = 0; v < kSides; ++v) {
+    for (int row = 0; row < 2; ++row) {
+      for (int col = 0; col < 4; ++col) {
+        const std::int64_t r = P + l.coordinate(v, row);
+        const std::int64_t c = (col < 2 ? 0 : P) + l.coordinate(v, col % 2);
+        const auto begin = pattern.row_index.begin() + pattern.col_start[c];
+        const auto end = pattern.row_index.begin() + pattern.col_start[c + 1];
+        const auto at = std::lower_bound(begin, end, r);
+        if (at == end || *at != r) {
+          throw ModelError("climbing_wheel: a contact entry is missing from the lattice's "
+                           "Jacobian pattern");
+        }
+        contact_slots_.push_back(at - pattern.row_index.begin());
+      }
+    }
+  }
+}
+
+void ClimbingWheel::initial_state(std::span<double> y) const {
+  std::copy(start_.begin(), start_.end(), y.begin());
+  std::fill(y.begin() + static_cast<std::ptrdiff_t>(start_.size()), y.end(), 0.0);
+}
+
+ProfileContact ClimbingWheel::contact(int vertex, std::span<const double> y,
+                                      bool with_jacobian) const {
+  const Lattice& l = lattice();
+  ContactMotion motion;
+  motion.r = l.position(vertex, y);
+  motion.v = l.velocity(vertex, y);
+  motion.X = motion.V = Vec2::Zero();
+  const ContactGeometry g =
+      profile_geometry(profile_, motion.r, l.geometry().vertices[vertex].radius);
+  ContactResponse response;
+  contact_response(law_, g, motion, with_jacobian, response);
+  ProfileContact c;
+  c.touching = response.touching;
+  if (!c.touching) return c;
+  c.force = response.force.head<2>();
+  const Vec2 tangent(-g.normal.y(), g.normal.x());
+  const double closing = -g.normal.dot(motion.v);  // delta'
+  c.normal_loss = (c.force.dot(g.normal) - contact_load(law_, g.gap)) * closing;
+  c.friction_loss = -c.force.dot(tangent) * tangent.dot(motion.v);
+  c.energy = contact_energy(law_, g.gap);
+  if (with_jacobian) {
+    c.jacobian.leftCols<2>() = response.jacobian.block<2, 2>(0, 0);
+    c.jacobian.rightCols<2>() = response.jacobian.block<2, 2>(0, kContactCoordinates);
+  }
+  return c;
+}
+
+void ClimbingWheel::rhs(double, std::span<const double> y, std::span<double> dydt) const {
+  const Lattice& l = lattice();
+  const std::size_t n = l.state_size(), P = l.coordinates();
+  l.rhs(y.first(n), dydt.first(n));
+  std::array<double, kClimbQuadratures> rate{};
+  for (int v = 0; v < kSides; ++v) {
+    const ProfileContact c = contact(v, y, false);
+    if (!c.touching) continue;
+    const double inverse_mass = 1.0 / l.geometry().vertices[v].mass;
+    for (int axis = 0; axis < 2; ++axis) {
+      dydt[P + static_cast<std::size_t>(l.coordinate(v, axis))] += inverse_mass * c.force[axis];
+    }
+    rate[climb_contact_work] += c.normal_loss;
+    rate[climb_friction_work] += c.friction_loss;
+  }
+  const Lattice::Power power = l.power(y.first(n));
+  rate[climb_motor_work] = power.motors;
+  rate[climb_damper_work] = power.dampers;
+  std::copy(rate.begin(), rate.end(), dydt.begin() + static_cast<std::ptrdiff_t>(n));
+}
+
+std::array<double, kClimbQuadratures> ClimbingWheel::quadrature_rates(
+    std::span<const double> y) const {
+  std::vector<double> dydt(state_size());
+  rhs(0.0, y, dydt);
+  std::array<double, kClimbQuadratures> rate{};
+  std::copy(dydt.end() - kClimbQuadratures, dydt.end(), rate.begin());
+  return rate;
+}
+
+void ClimbingWheel::dense_jacobian(double, std::span<const double> y,
+                                   Eigen::Ref<Eigen::MatrixXd> jac) const {
+  const Lattice& l = lattice();
+  const auto n = static_cast<Eigen::Index>(l.state_size());
+  const auto P = static_cast<Eigen::Index>(l.coordinates());
+  jac.setZero();
+  l.dense_jacobian(y.first(l.state_size()), jac.topLeftCorner(n, n));
+  for (int v = 0; v < kSides; ++v) {
+    const ProfileContact c = contact(v, y, true);
+    if (!c.touching) continue;
+    const double inverse_mass = 1.0 / l.geometry().vertices[v].mass;
+    for (int row = 0; row < 2; ++row) {
+      for (int col = 0; col < 4; ++col) {
+        jac(P + l.coordinate(v, row), (col < 2 ? 0 : P) + l.coordinate(v, col % 2)) +=
+            inverse_mass * c.jacobian(row, col);
+      }
+    }
+  }
+}
+
+std::optional<SparsityPattern> ClimbingWheel::sparsity() const {
+  SparsityPattern pattern = lattice().sparsity();
+  pattern.size += kClimbQuadratures;  // empty columns: nothing depends on the quadratures
+  pattern.col_start.insert(pattern.col_start.end(), kClimbQuadratures, pattern.col_start.back());
+  return pattern;
+}
+
+void ClimbingWheel::sparse_jacobian(double, std::span<const double> y,
+                                    std::span<double> values) const {
+  const Lattice& l = lattice();
+  l.sparse_jacobian(y.first(l.state_size()), values);
+  for (int v = 0; v < kSides; ++v) {
+    const ProfileContact c = contact(v, y, true);
+    if (!c.touching) continue;
+    const double inverse_mass = 1.0 / l.geometry().vertices[v].mass;
+    for (int entry = 0; entry < 8; ++entry) {
+      values[static_cast<std::size_t>(contact_slots_[8 * v + entry])] +=
+          inverse_mass * c.jacobian(entry / 4, entry % 4);
+    }
+  }
+}
+
+ClimbEnergy ClimbingWheel::energy(std::span<const double> y) const {
+  const Lattice& l = lattice();
+  ClimbEnergy e;
+  double mass = 0.0;
+  for (int v = 0; v < kSides; ++v) {
+    const double m = l.geometry().vertices[v].mass;
+    mass += m;
+    e.kinetic += 0.5 * m * l.velocity(v, y).squaredNorm();
+    e.elastic += contact(v, y, false).energy;
+  }
+  e.potential = mass * g_eff_ * centre_of_mass(y).y();
+  // The lattice's energy holds kinetic, bond, hinge and gravitational terms.
+  e.elastic += l.energy(y.first(l.state_size())) - e.kinetic - e.potential;
+  return e;
+}
+
+Vec2 ClimbingWheel::centre_of_mass(std::span<const double> y) const {
+  const Lattice& l = lattice();
+  Vec2 sum = Vec2::Zero();
+  double mass = 0.0;
+  for (int v = 0; v < kSides; ++v) {
+    const double m = l.geometry().vertices[v].mass;
+    sum += m * l.position(v, y);
+    mass += m;
+  }
+  return sum / mass;
+}
+
+std::array<double, 4> ClimbingWheel::shears(std::span<const double> y) const {
+  std::array<double, kSides> d{}, rate{};
+  for (int h = 0; h < kSides; ++h) {
+    const HingeState s = lattice().hinge(h, y);
+    d[h] = s.deviation;
+    rate[h] = s.rate;
+  }
+  const HexagonModes modes = hexagon_modes(d), rates = hexagon_modes(rate);
+  return {modes.shear1, modes.shear2, rates.shear1, rates.shear2};
+}
+
+double ClimbingWheel::orientation(std::span<const double> y) const {
+  const Vec2 centre = centre_of_mass(y);
+  Vec2 sum = Vec2::Zero();
+  for (int v = 0; v < kSides; ++v) {
+    const Vec2 r = lattice().position(v, y) - centre;
+    const double turn = std::atan2(r.y(), r.x()) - start_angle_[v];
+    sum += Vec2(std::cos(turn), std::sin(turn));
+  }
+  return std::atan2(sum.y(), sum.x());
+}
+
+void ClimbingWheel::series(double, std::span<const double> y, std::span<double> values) const {
+  const Vec2 centre = centre_of_mass(y);
+  const std::array<double, 4> s = shears(y);
+  values[0] = centre.x();
+  values[1] = centre.y();
+  values[2] = s[0];
+  values[3] = s[1];
+  values[4] = std::atan2(s[1], s[0]);
+  values[5] = orientation(y);
+}
+
+std::unique_ptr<Observer> ClimbingWheel::observer() const {
+  return std::make_unique<ClimbObserver>(*this);
+}
+
+ModelInfo climbing_wheel_info() {
+  ModelInfo info;
+  info.name = "climbing_wheel";
+  info.summary = "the odd wheel pressed by gravity (g_eff) on an inclined or bumpy profile with "
+                 "friction: its S1-S2 cycle makes it climb (Fig. 2d-e, Extended Data terrain)";
+  const ModelInfo wheel = hexagon_wheel_info();
+  for (const char* name : kWheelParameters) {
+    info.parameters.push_back(wheel.parameters[static_cast<std::size_t>(
+        wheel.parameter_index(name))]);
+  }
+  const std::vector<ParameterSpec> own = {
+      {"g_eff", 1.0, "m/s^2", 0.0, kInfinity,
+       "gravity in the table plane, along -y (table tilted 6 deg: 9.81 sin 6 deg ~ 1)"},
+      {"profile_angle", 5.0, "deg", -45.0, 45.0,
+       "angle alpha of the profile to the x axis (> 0: it rises to the right)"},
+      {"profile_behind", 0.5, "m", 0.0, kInfinity,
+       "length of the profile behind the wheel's start, along the incline"},
+      {"profile_ahead", 2.0, "m", 0.0, kInfinity,
+       "length of the profile ahead of the wheel's start, along the incline"},
+      {"terrain_height", 0.0, "m", 0.0, 0.2,
+       "height H of the terrain's sin^2 bumps, normal to the incline (0: a straight profile)"},
+      {"terrain_wavelength", 0.3, "m", 0.0, kInfinity, "distance lambda between bumps"},
+      {"terrain_start", 0.25, "m", -kInfinity, kInfinity,
+       "where the bumps begin along the incline (the wheel starts at 0)"},
+      {"friction", 1.0, "1", 0.0, kInfinity,
+       "mu of the profile's silicone strips on the vertices: not measured; ~1 for a soft "
+       "silicone on a hard surface (docs/physics/climbing-wheel.md)"},
+      {"slip_velocity", 1e-3, "m/s", 0.0, kInfinity,
+       "v_s of the tanh-regularised friction: a passive wheel creeps down at v_s atanh(tan "
+       "alpha / mu)"},
+      {"contact_stiffness", 5e3, "N/m", 0.0, kInfinity,
+       "k_c: normal contact stiffness per vertex (compression M g_eff / (2 k_c) ~ 0.1 mm)"},
+      {"contact_damping", 10.0, "N s/m", 0.0, kInfinity,
+       "c_c: normal contact damping per vertex (damping ratio 0.16 on one vertex)"},
+      {"contact_smoothing", 1e-4, "m", 0.0, kInfinity,
+       "eps: penetration over which the contact force switches on (C1 onset)"},
+      {"window", 5.0, "s", 0.0, kInfinity,
+       "late-time window of the speed, rates, cycle and energy terms"},
+  };
+  info.parameters.insert(info.parameters.end(), own.begin(), own.end());
+  info.observables = {  // in the order of enum Observable
+      {"speed", "m/s", "progress of the centre of mass along the incline per second (> 0: "
+                       "uphill for profile_angle > 0)"},
+      {"height_rate", "m/s", "rise of the centre of mass against g_eff per second (table plane)"},
+      {"altitude_rate", "m/s", "true altitude gained per second: height_rate g_eff / 9.80665"},
+      {"roll_rate", "rad/s", "turning of the hexagon per second (< 0: clockwise)"},
+      {"amplitude", "rad", "window average of A = sqrt(S1^2 + S2^2)"},
+      {"phase_velocity", "rad/s",
+       "<S1 S2' - S2 S1'> / <S1^2 + S2^2> over the window (< 0: (S1, S2) turns clockwise)"},
+      {"rotation_sense", "1", "+1 counter-clockwise, -1 clockwise, 0 not cycling (< 0.1 rad/s)"},
+      {"motor_work", "J", "work of the motors over the window"},
+      {"damper_work", "J", "energy dissipated by the hinge and bond dampers over the window"},
+      {"contact_work", "J", "energy dissipated by the contact dashpots over the window"},
+      {"friction_work", "J", "energy dissipated by friction over the window"},
+      {"potential_gain", "J", "M g_eff times the rise of the centre of mass over the window"},
+      {"kinetic_change", "J", "change of the kinetic energy over the window"},
+      {"elastic_change", "J", "change of the bond, hinge and contact energy over the window"},
+      {"energy_residual", "J",
+       "motor work - dissipations - potential gain - kinetic and elastic changes (0)"},
+      {"contacts", "1", "window average of the number of vertices touching the profile"},
+      {"max_bond_strain", "1", "largest |l/a - 1| of a bond over the run"},
+  };
+  info.series = {
+      {"centre", "m", "centre of mass (x, y)", 2},
+      {"shear", "rad", "shear modes (S1, S2)", 2},
+      {"phase", "rad", "phase of the cycle atan2(S2, S1)", 1},
+      {"orientation", "rad", "orientation of the hexagon relative to its start, in (-pi, pi]",
+       1},
+  };
+  info.integrator.method = Method::cvode_bdf;
+  info.integrator.rtol = 1e-7;
+  info.integrator.atol = 1e-10;
+  info.integrator.t_end = 10.0;
+  info.integrator.sample_dt = 0.005;
+  info.integrator.record_dt = 0.01;
+  info.create = [](const ParameterValues& values) -> std::unique_ptr<Model> {
+    return std::make_unique<ClimbingWheel>(values);
+  };
+  return info;
+}
+
+}  // namespace oddsweep::studies

@@ -1,0 +1,109 @@
+// The climbing odd wheel: the hexagon of six motorized vertices (hexagon_wheel) on the tilted
+// air table, pressed by gravity against a profile with friction (paper Fig. 2d-e, Extended
+// Data "Locomotion over complex terrain", Methods "Experimental setup"). The equations, the
+// friction coefficient and the observables are documented at the top of climbing_wheel.cpp and
+// in docs/physics/climbing-wheel.md.
+#pragma once
+
+#include "contact.hpp"
+#include "lattice.hpp"
+#include "model.hpp"
+#include "registry.hpp"
+
+#include <Eigen/Dense>
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+namespace oddsweep::studies {
+
+/// The parameter table, observables, series, integrator defaults and factory of
+/// `climbing_wheel`.
+ModelInfo climbing_wheel_info();
+
+/// The polyline of the profile the parameters describe (climbing_wheel.cpp): an incline of
+/// profile_angle through the origin from -profile_behind to +profile_ahead along it, with
+/// sin^2 bumps of terrain_height every terrain_wavelength beyond terrain_start. Listed left to
+/// right (the wheel is above it).
+std::vector<Eigen::Vector2d> climbing_profile(const ParameterValues& values);
+
+/// The integrals carried in the state after the lattice's coordinates.
+enum ClimbQuadrature : std::size_t {
+  climb_motor_work = 0,  ///< W_m = int sum_h tau_a_h dtheta_h' dt, J
+  climb_damper_work = 1,   ///< int (sum_h Gamma dtheta_h'^2 + sum_b c_b stretch'^2) dt, J
+  climb_contact_work = 2,  ///< int sum_v c_c f'(delta) delta'^2 dt (normal dashpots), J
+  climb_friction_work = 3,  ///< int sum_v mu k_c f(delta) tanh(v_t/v_s) v_t dt (>= 0), J
+  kClimbQuadratures = 4,
+};
+
+/// One vertex's contact with the profile at one instant.
+struct ProfileContact {
+  bool touching = false;
+  Eigen::Vector2d force = Eigen::Vector2d::Zero();  ///< on the vertex, N
+  double normal_loss = 0.0;    ///< power dissipated by the normal dashpot, W
+  double friction_loss = 0.0;  ///< power dissipated by friction, W (>= 0)
+  double energy = 0.0;         ///< elastic energy of the contact, J
+  /// dF / d(x, y, vx, vy) of the vertex (with_jacobian only).
+  Eigen::Matrix<double, 2, 4> jacobian = Eigen::Matrix<double, 2, 4>::Zero();
+};
+
+/// The energy of a state split into the terms of the balance (J).
+struct ClimbEnergy {
+  double kinetic = 0.0;
+  double potential = 0.0;  ///< M g_eff y_cm
+  double elastic = 0.0;    ///< bonds, hinges and profile contacts
+  double total() const { return kinetic + potential + elastic; }
+};
+
+/// One configured climbing wheel. Public so that tests can reach its lattice and profile.
+class ClimbingWheel final : public LatticeModel {
+ public:
+  explicit ClimbingWheel(const ParameterValues& values);
+
+  std::size_t state_size() const override {
+    return lattice().state_size() + kClimbQuadratures;
+  }
+  void initial_state(std::span<double> y) const override;
+  void rhs(double t, std::span<const double> y, std::span<double> dydt) const override;
+  void dense_jacobian(double t, std::span<const double> y,
+                      Eigen::Ref<Eigen::MatrixXd> jac) const override;
+  std::optional<SparsityPattern> sparsity() const override;
+  void sparse_jacobian(double t, std::span<const double> y,
+                       std::span<double> values) const override;
+  void series(double t, std::span<const double> y, std::span<double> values) const override;
+  std::unique_ptr<Observer> observer() const override;
+  /// Gravity presses the wheel on the profile: no force-free rest state to linearise.
+  std::optional<Linearisation> linearisation() const override { return std::nullopt; }
+
+  const std::vector<Eigen::Vector2d>& profile() const { return profile_; }
+  /// Unit vector along the incline (cos, sin of profile_angle): the direction of progress.
+  const Eigen::Vector2d& uphill() const { return uphill_; }
+  double effective_gravity() const { return g_eff_; }
+  double observation_window() const { return window_; }
+
+  std::size_t quadrature(ClimbQuadrature q) const { return lattice().state_size() + q; }
+  ProfileContact contact(int vertex, std::span<const double> y, bool with_jacobian) const;
+  /// Time derivatives of the quadratures at y (enum ClimbQuadrature order).
+  std::array<double, kClimbQuadratures> quadrature_rates(std::span<const double> y) const;
+  ClimbEnergy energy(std::span<const double> y) const;
+  Eigen::Vector2d centre_of_mass(std::span<const double> y) const;
+  /// (S1, S2) of the hexagon (hexagon_wheel.hpp) and their rates.
+  std::array<double, 4> shears(std::span<const double> y) const;
+  /// Orientation of the hexagon about its centre of mass relative to its start, in (-pi, pi]
+  /// (circular mean of the vertices' polar angles minus their initial ones), rad.
+  double orientation(std::span<const double> y) const;
+
+ private:
+  std::vector<Eigen::Vector2d> profile_;
+  ContactLaw law_;
+  Eigen::Vector2d uphill_;
+  double g_eff_, window_;
+  std::vector<double> start_;              ///< the lattice part of y(0)
+  std::vector<double> start_angle_;        ///< per vertex: polar angle about the centre at t = 0
+  std::vector<std::int64_t> contact_slots_;  ///< per vertex: 2 x 4 pattern positions, row-major
+};
+
+}  // namespace oddsweep::studies

@@ -1,0 +1,354 @@
+// The climbing odd wheel against exact facts (studies/climbing_wheel.cpp,
+// docs/physics/climbing-wheel.md, configs/climbing_wheel.yaml, configs/climbing_terrain.yaml):
+//   - the profile's contact geometry and the model's analytic Jacobian against central
+//     differences, sparse = dense, the pattern exact;
+//   - a passive wheel, and one driven below the free wheel's Hopf threshold, creeps down at
+//     the regularised friction's closed form v_s atanh(tan alpha / mu);
+//   - without friction the centre of mass slides down at exactly g_eff sin alpha, whatever
+//     the motors do (the profile pushes only along its normal);
+//   - mirror symmetry: (kappa_a, alpha) -> (-kappa_a, -alpha) gives the mirrored path;
+//   - the energy balance over a climb: motor work = dissipation + potential gained + kinetic
+//     and elastic change;
+//   - the two configs' known answers: direction against cycle sense, the climb at 5 deg, the
+//     climbing threshold's bracket, the terrain crossed.
+#include "climbing_wheel.hpp"
+#include "hexagon_wheel.hpp"
+#include "integrate.hpp"
+#include "model_run.hpp"
+#include "plan.hpp"
+#include "search.hpp"
+#include "study.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace oddsweep::studies {
+namespace {
+
+using test_support::Overrides;
+using Vec2 = Eigen::Vector2d;
+
+constexpr double kDegree = std::numbers::pi / 180.0;
+/// The configs' hinge damping: Gamma = sqrt(m a^2 kappa) / Q at Q = 3.5 (hardware m, a, kappa).
+const double kLowDamping = std::sqrt(0.2 * 0.075 * 0.075 * 48e-3) / 3.5;
+
+const ModelInfo& climb_info() {
+  static const ModelInfo info = climbing_wheel_info();
+  return info;
+}
+
+/// One run of the climbing wheel with the model's integrator defaults (t_end, rtol replaced
+/// where > 0); it must succeed.
+struct Climb : test_support::ModelRun<ClimbingWheel> {
+  Climb(const Overrides& overrides, double t_end, double rtol = 0.0, bool record = false)
+      : ModelRun(climb_info(), overrides, settings(t_end, rtol), record) {
+    EXPECT_EQ(result().status, JobStatus::ok) << result().message;
+  }
+  static IntegratorSettings settings(double t_end, double rtol) {
+    IntegratorSettings s = test_support::integrator_until(climb_info(), t_end);
+    if (rtol > 0.0) s.rtol = rtol;
+    return s;
+  }
+  /// Recorded column `column` of the series (centre x 0, y 1, S1 2, S2 3, phase 4,
+  /// orientation 5) at sample k.
+  double recorded(std::size_t k, std::size_t column) const {
+    return result().series[6 * k + column];
+  }
+};
+
+double creep_speed(double alpha_degrees, double mu) {
+  return -1e-3 * std::atanh(std::tan(alpha_degrees * kDegree) / mu);  // v_s = 1e-3 m/s
+}
+
+// ---- geometry and Jacobian --------------------------------------------------------------------
+
+TEST(ClimbingWheel, ProfileGeometryIsTheNearestFeatureWithExactDerivatives) {
+  // A concave corner at (1, 0) between a level segment and one rising at 30 deg, and a
+  // convex one at (2, tan 30 deg) where the profile turns down.
+  const std::vector<Vec2> profile = {{0, 0}, {1, 0}, {2, std::tan(std::numbers::pi / 6)}, {3, 0.5}};
+  const double rv = 0.025;
+  const ContactGeometry level = profile_geometry(profile, Vec2(0.5, 0.02), rv);
+  EXPECT_NEAR(level.gap, 0.02 - rv, 1e-15);
+  EXPECT_EQ(level.normal, Vec2(0, 1));
+  // Above the convex corner, along the bisector of the two normals (outside both segments'
+  // slabs): the distance to the corner, along the bisector.
+  const Vec2 crest = profile[2];
+  const Vec2 bisector = (Vec2(-0.5, std::sqrt(0.75)) +
+                         Vec2(crest.y() - 0.5, 1.0).normalized()).normalized();
+  const Vec2 r = crest + 0.03 * bisector;
+  const ContactGeometry tip = profile_geometry(profile, r, rv);
+  EXPECT_NEAR(tip.gap, 0.03 - rv, 1e-15);
+  EXPECT_NEAR((tip.normal - bisector).norm(), 0.0, 1e-14);
+  for (const Vec2& at : {Vec2(0.5, 0.02), r, Vec2(1.5, 0.3), Vec2(2.4, 0.6)}) {
+    const ContactGeometry g = profile_geometry(profile, at, rv);
+    for (int axis = 0; axis < 2; ++axis) {
+      Vec2 step = Vec2::Zero();
+      step[axis] = 1e-7;
+      const ContactGeometry plus = profile_geometry(profile, at + step, rv);
+      const ContactGeometry minus = profile_geometry(profile, at - step, rv);
+      EXPECT_NEAR(g.dgap(axis), (plus.gap - minus.gap) / 2e-7, 1e-7);
+      EXPECT_NEAR((g.dnormal.col(axis) - (plus.normal - minus.normal) / 2e-7).norm(), 0, 1e-6);
+    }
+    EXPECT_EQ(g.dgap.tail<3>().norm(), 0.0);
+  }
+}
+
+/// Largest error of the analytic Jacobian against central differences at y, relative to
+/// max(|FD entry|, 1e-3 x its column's largest entry); entries outside the pattern must be
+/// exactly zero in the differences, and dense must equal sparse.
+double jacobian_error(const ClimbingWheel& wheel, const std::vector<double>& y) {
+  const std::size_t n = wheel.state_size();
+  const std::size_t P = wheel.lattice().coordinates();
+  const SparsityPattern pattern = *wheel.sparsity();
+  std::vector<double> values(pattern.nonzeros());
+  wheel.sparse_jacobian(0.0, y, values);
+  Eigen::MatrixXd sparse = Eigen::MatrixXd::Zero(n, n);
+  Eigen::MatrixXi in_pattern = Eigen::MatrixXi::Zero(n, n);
+  for (std::size_t c = 0; c < n; ++c) {
+    for (auto k = pattern.col_start[c]; k < pattern.col_start[c + 1]; ++k) {
+      sparse(pattern.row_index[k], c) = values[k];
+      in_pattern(pattern.row_index[k], c) = 1;
+    }
+  }
+  Eigen::MatrixXd dense(n, n);
+  wheel.dense_jacobian(0.0, y, dense);
+  EXPECT_EQ((dense - sparse).cwiseAbs().maxCoeff(), 0.0);
+  double worst = 0.0;
+  std::vector<double> yp = y, ym = y, fp(n), fm(n);
+  // Only the lattice block: the quadratures' rows are left zero (a simplified Newton matrix).
+  for (std::size_t c = 0; c < 2 * P; ++c) {
+    const double h = c < P ? 1e-7 : 1e-5;  // m, m/s, as the lattice's test
+    yp[c] = y[c] + h;
+    ym[c] = y[c] - h;
+    wheel.rhs(0.0, yp, fp);
+    wheel.rhs(0.0, ym, fm);
+    yp[c] = ym[c] = y[c];
+    Eigen::VectorXd fd(2 * P);
+    for (std::size_t r = 0; r < 2 * P; ++r) fd[r] = (fp[r] - fm[r]) / (2 * h);
+    const double column = fd.cwiseAbs().maxCoeff();
+    for (std::size_t r = 0; r < 2 * P; ++r) {
+      if (!in_pattern(r, c)) {
+        EXPECT_EQ(fd[r], 0.0) << "entry (" << r << ", " << c << ") missing from the pattern";
+        continue;
+      }
+      const double scale = std::max(std::abs(fd[r]), 1e-3 * column);
+      if (scale > 0) worst = std::max(worst, std::abs(sparse(r, c) - fd[r]) / scale);
+    }
+  }
+  return worst;
+}
+
+TEST(ClimbingWheel, AnalyticJacobianMatchesCentralDifferencesInContact) {
+  const ClimbingWheel wheel(test_support::with_overrides(climb_info(), {{"kappa_a", 0.03}}));
+  const Lattice& l = wheel.lattice();
+  const std::size_t P = l.coordinates();
+  std::vector<double> y(wheel.state_size());
+  wheel.initial_state(y);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> jitter(-1.0, 1.0);
+  for (std::size_t i = 0; i < P; ++i) {
+    y[i] += 2e-3 * jitter(rng);
+    y[P + i] = 0.05 * jitter(rng);
+  }
+  // Vertex 0 pressed beyond the smoothing length (linear spring), vertex 1 within it.
+  const Vec2 n(-std::sin(5 * kDegree), std::cos(5 * kDegree));
+  const double depth[2] = {3e-4, 5e-5};
+  for (int v = 0; v < 2; ++v) {
+    const double gap = profile_geometry(wheel.profile(), l.position(v, y), 0.025).gap;
+    for (int axis = 0; axis < 2; ++axis) {
+      y[static_cast<std::size_t>(l.coordinate(v, axis))] -= (gap + depth[v]) * n[axis];
+    }
+  }
+  ASSERT_TRUE(wheel.contact(0, y, false).touching);
+  ASSERT_TRUE(wheel.contact(1, y, false).touching);
+  const double worst = jacobian_error(wheel, y);
+  std::printf("[ measured ] Jacobian vs central differences (two vertices in contact): %.3g\n",
+              worst);
+  EXPECT_LT(worst, 1e-5);
+}
+
+// ---- known answers ----------------------------------------------------------------------------
+
+TEST(ClimbingWheel, PassiveWheelCreepsDownAtTheRegularisedFrictionSpeed) {
+  // Steady sliding of the rigidly held wheel: mu tanh(v / v_s) M g cos alpha = M g sin alpha.
+  for (const double mu : {1.0, 0.5}) {
+    const Climb run({{"kappa_a", 0.0}, {"friction", mu}, {"window", 10.0}}, 30.0);
+    EXPECT_NEAR(run["speed"], creep_speed(5.0, mu), 2e-3 * std::abs(creep_speed(5.0, mu)));
+    // Along the incline, up to the contacts' last settling normal to it.
+    EXPECT_NEAR(run["height_rate"], run["speed"] * std::sin(5 * kDegree),
+                1e-3 * std::abs(run["height_rate"]));
+    EXPECT_EQ(run["rotation_sense"], 0.0);
+    EXPECT_EQ(run["motor_work"], 0.0);
+    std::printf("[ measured ] passive creep, mu = %g: %.6g m/s (closed form %.6g)\n", mu,
+                run["speed"], creep_speed(5.0, mu));
+  }
+}
+
+TEST(ClimbingWheel, BelowTheHopfThresholdTheWheelDoesNotClimb) {
+  // 0.8 x the free wheel's threshold (its amplified shear wave decays there): the loaded wheel
+  // does not cycle either, and creeps down like the passive one.
+  const double kappa_a = 0.8 * 17.35e-3;
+  const Overrides drive = {{"kappa_a", kappa_a}, {"Gamma", kLowDamping}};
+  const HexagonWheel free(test_support::with_overrides(hexagon_wheel_info(), drive));
+  ASSERT_LT(free.shear_eigenvalue().real(), 0.0);
+  Overrides climb = drive;
+  climb.push_back({"window", 20.0});
+  // The least damped mode decays slowly this close to the threshold: a long run.
+  const Climb run(climb, 60.0);
+  EXPECT_NEAR(run["speed"], creep_speed(5.0, 1.0), 2e-3 * std::abs(creep_speed(5.0, 1.0)));
+  EXPECT_EQ(run["rotation_sense"], 0.0);
+}
+
+TEST(ClimbingWheel, WithoutFrictionTheWheelSlidesDownAtGSinAlpha) {
+  // The profile's force is normal to it, bonds, hinges and motors are internal: the centre
+  // of mass accelerates down the incline at exactly g_eff sin alpha from rest, so its mean
+  // speed over [0, T] is -g_eff sin alpha T / 2, whatever kappa_a.
+  const double T = 3.0;
+  for (const double kappa_a : {0.0, 0.06, -0.06}) {
+    const Climb run({{"friction", 0.0}, {"kappa_a", kappa_a}, {"Gamma", kLowDamping},
+                     {"window", T}},
+                    T);
+    const double expected = -0.5 * std::sin(5 * kDegree) * T;
+    EXPECT_NEAR(run["speed"], expected, 1e-5 * std::abs(expected)) << kappa_a;
+    EXPECT_LT(std::abs(run["friction_work"]), 1e-15);  // rounding of force . t
+  }
+}
+
+TEST(ClimbingWheel, MirrorImageOfTheMotionIsTheMotionOfTheMirroredWheel) {
+  // Reflection x -> -x maps the profile at alpha onto the one at -alpha and reverses the
+  // sense of the motors' waves: (kappa_a, alpha) -> (-kappa_a, -alpha), the same start
+  // (the hexagon is mirror symmetric), the mirrored path.
+  const Overrides base = {{"Gamma", kLowDamping}, {"profile_behind", 2.0},
+                          {"profile_ahead", 2.0}};
+  Overrides right = base, left = base;
+  right.insert(right.end(), {{"kappa_a", 0.06}, {"profile_angle", 5.0}});
+  left.insert(left.end(), {{"kappa_a", -0.06}, {"profile_angle", -5.0}});
+  const Climb a(right, 3.0, 1e-10, true), b(left, 3.0, 1e-10, true);
+  ASSERT_EQ(a.result().series_times.size(), b.result().series_times.size());
+  double worst = 0.0;
+  for (std::size_t k = 0; k < a.result().series_times.size(); ++k) {
+    worst = std::max({worst, std::abs(a.recorded(k, 0) + b.recorded(k, 0)),
+                      std::abs(a.recorded(k, 1) - b.recorded(k, 1))});
+  }
+  std::printf("[ measured ] mirror: largest |x + x'|, |y - y'| over 3 s: %.3g m\n", worst);
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_NEAR(a["speed"], -b["speed"], 1e-4 * std::abs(a["speed"]));
+  EXPECT_EQ(a["rotation_sense"], -b["rotation_sense"]);
+}
+
+TEST(ClimbingWheel, EnergyBalanceOverAClimb) {
+  const double T = 6.0;
+  const Climb run({{"kappa_a", 0.06}, {"Gamma", kLowDamping}, {"window", T}}, T);
+  const double dissipated = run["damper_work"] + run["contact_work"] + run["friction_work"];
+  std::printf("[ measured ] climb over %g s: W_m %.6g J = dissipated %.6g + potential %.6g + "
+              "kinetic %.3g + elastic %.3g, residual %.3g J\n",
+              T, run["motor_work"], dissipated, run["potential_gain"], run["kinetic_change"],
+              run["elastic_change"], run["energy_residual"]);
+  EXPECT_GT(run["potential_gain"], 0.0);  // it climbs
+  EXPECT_GT(run["damper_work"], 0.0);
+  EXPECT_GT(run["contact_work"], 0.0);
+  EXPECT_GT(run["friction_work"], 0.0);
+  EXPECT_LT(std::abs(run["energy_residual"]), 1e-6 * run["motor_work"]);
+}
+
+// ---- the configs ------------------------------------------------------------------------------
+
+/// Job `job` of a config, with the study's resolved parameters and integrator.
+RunResult config_job(const Study& study, std::uint64_t job, bool record = false) {
+  const Plan plan(study, climb_info());
+  ParameterResolver resolver(study, climb_info());
+  const ClimbingWheel wheel(
+      ParameterValues(climb_info().parameters, resolver.resolve(plan.axis_values(job))));
+  Integrator integrator(study.integrator);
+  RunResult result = integrator.run(wheel, climb_info(), record);
+  EXPECT_EQ(result.status, JobStatus::ok) << result.message;
+  return result;
+}
+
+double observable(const RunResult& result, const std::string& name) {
+  return result.observables[static_cast<std::size_t>(climb_info().observable_index(name))];
+}
+
+TEST(ClimbingWheel, ConfigDirectionOfTravelFollowsTheCycleSense) {
+  const ModelRegistry models = test_support::all_models();
+  const Study study = parse_study(test_support::config_path("climbing_wheel.yaml"), models);
+  const Plan plan(study, climb_info());
+  ASSERT_EQ(plan.job_count(), 28u);  // profile_angle (4) x kappa_a (7)
+  const auto job = [](int angle, int kappa) { return static_cast<std::uint64_t>(7 * angle + kappa); };
+  // Level profile, kappa_a = +-0.06: mirror images, travelling right for kappa_a > 0, where
+  // (S1, S2) and the hexagon both turn clockwise.
+  const RunResult right = config_job(study, job(0, 6)), left = config_job(study, job(0, 0));
+  EXPECT_GT(observable(right, "speed"), 0.05);
+  EXPECT_NEAR(observable(left, "speed"), -observable(right, "speed"),
+              1e-4 * observable(right, "speed"));
+  EXPECT_EQ(observable(right, "rotation_sense"), -1.0);
+  EXPECT_EQ(observable(left, "rotation_sense"), 1.0);
+  EXPECT_LT(observable(right, "roll_rate"), 0.0);
+  // 5 deg: kappa_a = 0.06 climbs, 0 creeps down, -0.06 rolls down.
+  const RunResult climbs = config_job(study, job(2, 6)), rests = config_job(study, job(2, 3));
+  const RunResult falls = config_job(study, job(2, 0));
+  EXPECT_GT(observable(climbs, "speed"), 0.005);
+  EXPECT_GT(observable(climbs, "altitude_rate"), 0.0);
+  // Creeping down: not yet at the steady creep speed after 10 s (the sag still relaxes).
+  EXPECT_LT(observable(rests, "speed"), 0.0);
+  EXPECT_GT(observable(rests, "speed"), -1e-3);
+  EXPECT_LT(observable(falls, "speed"), -0.1);
+  std::printf("[ measured ] config: speed 0 deg %.4g / %.4g m/s, 5 deg %.4g m/s (climbs), "
+              "%.4g (passive), %.4g (kappa_a < 0)\n",
+              observable(right, "speed"), observable(left, "speed"), observable(climbs, "speed"),
+              observable(rests, "speed"), observable(falls, "speed"));
+  // Regression pins (this model's output at the config's settings, rtol 1e-7).
+  EXPECT_NEAR(observable(right, "speed"), 0.12821, 1e-3);
+  EXPECT_NEAR(observable(climbs, "speed"), 0.050166, 1e-3);
+}
+
+TEST(ClimbingWheel, ConfigClimbingThresholdAtFiveDegrees) {
+  std::string text = test_support::read_text(test_support::config_path("climbing_wheel.yaml"));
+  const std::string axis = "  profile_angle: [0, 2.5, 5, 7.5]";
+  const std::size_t at = text.find(axis);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, axis.size(), "  profile_angle: [5]");
+  const std::string jobs = "  jobs: [14, 20]";
+  ASSERT_NE(text.find(jobs), std::string::npos);
+  text.replace(text.find(jobs), jobs.size(), "  jobs: [6]");
+  const ModelRegistry models = test_support::all_models();
+  const Study study = parse_study_text(text, "climbing_wheel.yaml", models);
+  const ThresholdResult result = test_support::threshold_of(study, 2);
+  ASSERT_EQ(result.points.size(), 1u);
+  const ThresholdPoint& point = result.points[0];
+  ASSERT_TRUE(point.found) << point.message;
+  std::printf("[ measured ] climbing threshold at 5 deg: kappa_a = %.4g in [%.4g, %.4g]\n",
+              point.value, point.bracket_lower, point.bracket_upper);
+  // The sweep's values bracket it: 0.04 creeps (speed < 1 mm/s), 0.05 climbs at > 5 mm/s.
+  EXPECT_GE(point.value, 0.04);
+  EXPECT_LE(point.value, 0.05);
+  // and it lies above the free wheel's Hopf threshold at this damping (17.35e-3).
+  EXPECT_GT(point.bracket_lower, 17.35e-3);
+}
+
+TEST(ClimbingWheel, ConfigTerrainIsCrossedUphill) {
+  const ModelRegistry models = test_support::all_models();
+  const Study study = parse_study(test_support::config_path("climbing_terrain.yaml"), models);
+  const RunResult result = config_job(study, 0, true);
+  const std::size_t samples = result.series_times.size();
+  ASSERT_GT(samples, 1u);
+  const Vec2 end(result.series[6 * (samples - 1)], result.series[6 * (samples - 1) + 1]);
+  const Vec2 uphill(std::cos(2.5 * kDegree), std::sin(2.5 * kDegree));
+  // Crests at terrain_start + lambda (k + 1/2) = 0.4, 0.7, 1.0 m along the incline.
+  EXPECT_GT(end.dot(uphill), 1.0);
+  EXPECT_EQ(observable(result, "rotation_sense"), -1.0);
+  EXPECT_LT(observable(result, "roll_rate"), 0.0);
+  EXPECT_LT(std::abs(observable(result, "energy_residual")),
+            1e-6 * observable(result, "motor_work"));
+  std::printf("[ measured ] terrain: %.4g m along the incline in %g s\n", end.dot(uphill),
+              result.series_times.back());
+}
+
+}  // namespace
+}  // namespace oddsweep::studies
