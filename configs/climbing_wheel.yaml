@@ -24,7 +24,7 @@ description: >-
   speed along the profile, altitude rate, cycle sense and energy terms against kappa_a and the
   profile angle; the kappa_a above which it climbs (speed > 5 mm/s) at each angle.
 parameters:
-  profile_behind: 2.0     # m: room for the downhill runs (10 s at <= 0.2 m/s)
+  profile_behind: 4.0     # m: room for the downhill runs (10 s at <= 0.3 m/s)
   profile_ahead: 2.0      # m
 constants:
   Q: 3.5                  # quality factor of the hinge damping (header)
