@@ -9,14 +9,16 @@
 # with the linkage's Q = 2.6 (threshold 23.35e-3) the model wheel climbs 3 deg but not 5 deg
 # at any kappa_a (the saturated motors cap the drive; docs/physics/climbing-wheel.md).
 # Known answers, each asserted by tests/studies/test_climbing_wheel.cpp:
-#   kappa_a = 0 (and any kappa_a below the loaded wheel's cycle): the wheel creeps down at
-#     v_s atanh(tan alpha / mu) = -8.77e-5 m/s at 5 deg (the regularised friction), 0 at 0 deg;
+#   kappa_a = 0 (and any kappa_a below the loaded wheel's cycle): the wheel creeps down, in
+#     steady sliding at v_s atanh(tan alpha / mu) = -8.77e-5 m/s at 5 deg (the regularised
+#     friction; reached after ~30 s, the 10 s runs here are still settling), 0 at 0 deg;
 #   the mirror image: (kappa_a, alpha) -> (-kappa_a, -alpha) reverses the speed;
 #   the wheel travels to the right (speed > 0 at 0 deg) for kappa_a > 0, where (S1, S2)
 #     turns clockwise (rotation_sense -1) and the hexagon rolls clockwise (roll_rate < 0):
 #     the direction of travel is fixed by the sense of the cycle;
-#   at 5 deg it climbs for kappa_a >= 0.05 (threshold 0.04 .. 0.05 N m/rad), and the energy
-#     balance closes: motor work = dissipation + potential gained + kinetic and elastic change.
+#   at 5 deg it climbs for kappa_a >= 0.05 (48 mm/s at 0.06; threshold 0.046 in 0.04 .. 0.05
+#     N m/rad), and the energy balance closes: motor work = dissipation + potential gained +
+#     kinetic and elastic change.
 study: climbing_wheel
 model: climbing_wheel
 description: >-
@@ -46,5 +48,5 @@ threshold:
   level: 0.005            # m/s: "climbs" = progresses uphill by more than 5 mm/s
   xtol: 1.0e-3
   scan_points: 5
-  max_evaluations: 10
+  max_evaluations: 12
 output: results/climbing_wheel.h5

@@ -63,8 +63,10 @@
 // own position and velocity), so the pattern is the lattice's with empty quadrature columns;
 // the constructor checks it.
 //
-// Observables, over "the window", the last `window` seconds of the run (first to last sample
-// in it; quantities per time are differences between them over their time span):
+// Observables, over "the window", the last `window` seconds of the run (its samples, every
+// sample_dt; rates are least-squares slopes over them (reductions.hpp: the wheel bounces, so
+// the difference of two end samples would carry a bounce's height), energy terms are
+// differences between the first and the last sample):
 //   speed            progress of the centre of mass along u per second (m/s; > 0 uphill for
 //                    alpha > 0: to the right)
 //   height_rate      y_cm per second: the climb against g_eff in the table plane (m/s)
@@ -194,11 +196,10 @@ class ClimbObserver final : public Observer {
     values[max_bond_strain] = largest_strain_;
     if (late_.size() < 2) return;
     const Late &first = late_.front(), &last = late_.back();
-    const double span = last.t - first.t;
-    values[speed] = (last.progress - first.progress) / span;
-    values[height_rate] = (last.height - first.height) / span;
+    values[speed] = slope(late_, &Late::progress);
+    values[height_rate] = slope(late_, &Late::height);
     values[altitude_rate] = values[height_rate] * wheel_.effective_gravity() / kStandardGravity;
-    values[roll_rate] = (last.turned - first.turned) / span;
+    values[roll_rate] = slope(late_, &Late::turned);
     values[amplitude] = sample_mean(late_, &Late::amplitude);
     const double rate = sample_mean(late_, &Late::cross) / sample_mean(late_, &Late::squared);
     values[phase_velocity] = rate;

@@ -1,5 +1,6 @@
 // Reductions of a late-time window of samples to observables, shared by the observers of the
-// odd block (odd_block.cpp) and the odd wheel (hexagon_wheel.cpp).
+// odd block (odd_block.cpp), the odd wheel (hexagon_wheel.cpp) and the climbing wheel
+// (climbing_wheel.cpp).
 //
 // A window is a time-ordered sequence of samples s_0 .. s_{n-1} (a struct with the sample
 // time `t` and one double per sampled quantity); a quantity is named by a pointer to its
@@ -11,6 +12,10 @@
 //   sample_mean    (1/n) sum_k f_k: the time average for samples taken every sample_dt, where
 //                  the window's ends carry the same weight as any other sample
 //   extremes       (min_k f_k, max_k f_k)
+//   slope          the least-squares slope of f_k against t_k: a rate that the window's
+//                  fluctuations (a bouncing wheel's height) bias less than the difference of
+//                  its end samples, and the exact rate of a quantity linear in t (and, on
+//                  samples symmetric about the window's middle, the mean rate of a quadratic)
 //
 // and the regime codes and the rotation sense that both models report.
 #pragma once
@@ -53,6 +58,22 @@ std::pair<double, double> extremes(const Samples& samples, double Sample::*field
       samples.begin(), samples.end(),
       [field](const Sample& p, const Sample& q) { return p.*field < q.*field; });
   return {(*low).*field, (*high).*field};
+}
+
+/// Least-squares slope of `field` against the sample time over a window of >= 2 samples.
+template <class Samples, class Sample>
+double slope(const Samples& samples, double Sample::*field) {
+  const double n = static_cast<double>(samples.size());
+  double mean_t = 0.0, mean_f = 0.0;
+  for (const Sample& s : samples) mean_t += s.t, mean_f += s.*field;
+  mean_t /= n;
+  mean_f /= n;
+  double covariance = 0.0, variance = 0.0;
+  for (const Sample& s : samples) {
+    covariance += (s.t - mean_t) * (s.*field - mean_f);
+    variance += (s.t - mean_t) * (s.t - mean_t);
+  }
+  return covariance / variance;
 }
 
 /// The rotation sense of an angular velocity: +1 counter-clockwise, -1 clockwise, 0 if zero.

@@ -304,8 +304,8 @@ TEST(ClimbingWheel, ConfigDirectionOfTravelFollowsTheCycleSense) {
               observable(right, "speed"), observable(left, "speed"), observable(climbs, "speed"),
               observable(rests, "speed"), observable(falls, "speed"));
   // Regression pins (this model's output at the config's settings, rtol 1e-7).
-  EXPECT_NEAR(observable(right, "speed"), 0.12821, 1e-3);
-  EXPECT_NEAR(observable(climbs, "speed"), 0.050166, 1e-3);
+  EXPECT_NEAR(observable(right, "speed"), 0.12995, 1e-4);
+  EXPECT_NEAR(observable(climbs, "speed"), 0.04843, 1e-4);
 }
 
 TEST(ClimbingWheel, ConfigClimbingThresholdAtFiveDegrees) {
