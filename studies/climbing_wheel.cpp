@@ -145,14 +145,7 @@ enum Observable : std::size_t {
 };
 
 std::shared_ptr<const Lattice> climbing_lattice(const ParameterValues& p) {
-  require_positive("climbing_wheel", p, {"kappa", "m", "a", "k"});
-  LatticeParameters lattice;
-  lattice.bond_stiffness = p("k");
-  lattice.bond_damping = p("bond_damping_ratio") * std::sqrt(2.0 * p("k") * p("m"));
-  lattice.hinge_stiffness = p("kappa");
-  lattice.hinge_damping = p("Gamma");
-  lattice.odd_stiffness = p("kappa_a");
-  lattice.max_motor_torque = p("tau_max");
+  const LatticeParameters lattice = wheel_lattice_parameters("climbing_wheel", p);
   // The bottom bond (vertices 0, 1) parallel to the incline, its vertices touching it at s = 0.
   const double alpha = p("profile_angle") * kDegree;
   const Vec2 normal(-std::sin(alpha), std::cos(alpha));
@@ -349,15 +342,6 @@ void ClimbingWheel::rhs(double, std::span<const double> y, std::span<double> dyd
   rate[climb_motor_work] = power.motors;
   rate[climb_damper_work] = power.dampers;
   std::copy(rate.begin(), rate.end(), dydt.begin() + static_cast<std::ptrdiff_t>(n));
-}
-
-std::array<double, kClimbQuadratures> ClimbingWheel::quadrature_rates(
-    std::span<const double> y) const {
-  std::vector<double> dydt(state_size());
-  rhs(0.0, y, dydt);
-  std::array<double, kClimbQuadratures> rate{};
-  std::copy(dydt.end() - kClimbQuadratures, dydt.end(), rate.begin());
-  return rate;
 }
 
 void ClimbingWheel::dense_jacobian(double, std::span<const double> y,

@@ -86,8 +86,6 @@ class ClimbingWheel final : public LatticeModel {
 
   std::size_t quadrature(ClimbQuadrature q) const { return lattice().state_size() + q; }
   ProfileContact contact(int vertex, std::span<const double> y, bool with_jacobian) const;
-  /// Time derivatives of the quadratures at y (enum ClimbQuadrature order).
-  std::array<double, kClimbQuadratures> quadrature_rates(std::span<const double> y) const;
   ClimbEnergy energy(std::span<const double> y) const;
   Eigen::Vector2d centre_of_mass(std::span<const double> y) const;
   /// (S1, S2) of the hexagon (hexagon_wheel.hpp) and their rates.

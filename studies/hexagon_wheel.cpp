@@ -326,15 +326,8 @@ std::vector<double> poke_state(const Lattice& lattice, PokeShape kind, double am
 }
 
 std::shared_ptr<const Lattice> wheel_lattice(const ParameterValues& p) {
-  require_positive("hexagon_wheel", p, {"kappa", "m", "a", "k"});
-  LatticeParameters lattice;
-  lattice.bond_stiffness = p("k");
-  lattice.bond_damping = p("bond_damping_ratio") * std::sqrt(2.0 * p("k") * p("m"));
-  lattice.hinge_stiffness = p("kappa");
-  lattice.hinge_damping = p("Gamma");
-  lattice.odd_stiffness = p("kappa_a");
-  lattice.max_motor_torque = p("tau_max");
-  return std::make_shared<const Lattice>(ring(kSides, p("a"), p("m"), true), lattice);
+  return std::make_shared<const Lattice>(ring(kSides, p("a"), p("m"), true),
+                                         wheel_lattice_parameters("hexagon_wheel", p));
 }
 
 /// Reduces one run of a HexagonWheel to its observables (file comment).
@@ -493,6 +486,18 @@ class WheelObserver final : public Observer {
 HexagonModes hexagon_modes(std::span<const double> d) {
   return {(d[0] - d[2]) / std::sqrt(2.0), (d[0] + d[2] - 2.0 * d[4]) / std::sqrt(6.0),
           (d[0] + d[2] + d[4]) / std::sqrt(3.0)};
+}
+
+LatticeParameters wheel_lattice_parameters(const std::string& model, const ParameterValues& p) {
+  require_positive(model, p, {"kappa", "m", "a", "k"});
+  LatticeParameters lattice;
+  lattice.bond_stiffness = p("k");
+  lattice.bond_damping = p("bond_damping_ratio") * std::sqrt(2.0 * p("k") * p("m"));
+  lattice.hinge_stiffness = p("kappa");
+  lattice.hinge_damping = p("Gamma");
+  lattice.odd_stiffness = p("kappa_a");
+  lattice.max_motor_torque = p("tau_max");
+  return lattice;
 }
 
 HexagonWheel::HexagonWheel(const ParameterValues& p)

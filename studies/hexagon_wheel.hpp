@@ -11,6 +11,7 @@
 #include <complex>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace oddsweep::studies {
@@ -26,6 +27,12 @@ struct HexagonModes {
   double shear1 = 0.0, shear2 = 0.0, breathing = 0.0;
 };
 HexagonModes hexagon_modes(std::span<const double> deviations);
+
+/// The lattice parameters (bonds, hinges, motors) of the wheel's table entries k,
+/// bond_damping_ratio, kappa, Gamma, kappa_a, tau_max: c_b = bond_damping_ratio sqrt(2 k m).
+/// Shared by every model built on the wheel; `model` names it in the ModelError for a
+/// non-positive kappa, m, a or k.
+LatticeParameters wheel_lattice_parameters(const std::string& model, const ParameterValues& values);
 
 /// Displacement patterns of the initial poke (parameter `poke_shape`).
 enum class PokeShape {

@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -77,6 +79,53 @@ class ModelRun {
   M model_;
   RunResult result_;
 };
+
+/// Largest error of a model's analytic sparse Jacobian against central differences at y, over
+/// the rows and columns 0 .. checked - 1 (steps 1e-7 for the first `positions` columns, in m,
+/// 1e-5 for the others, in m/s: roundoff and truncation both < 1e-7), per entry relative to
+/// max(|FD entry|, 1e-3 x its column's largest entry). Entries outside the pattern must be
+/// exactly zero in the differences (the pattern is exact), and the dense Jacobian must equal
+/// the sparse one.
+inline double jacobian_error(const Model& model, const std::vector<double>& y,
+                             std::size_t positions, std::size_t checked) {
+  const std::size_t n = model.state_size();
+  const SparsityPattern pattern = *model.sparsity();
+  std::vector<double> values(pattern.nonzeros());
+  model.sparse_jacobian(0.0, y, values);
+  Eigen::MatrixXd sparse = Eigen::MatrixXd::Zero(n, n);
+  Eigen::MatrixXi in_pattern = Eigen::MatrixXi::Zero(n, n);
+  for (std::size_t c = 0; c < n; ++c) {
+    for (auto k = pattern.col_start[c]; k < pattern.col_start[c + 1]; ++k) {
+      sparse(pattern.row_index[k], c) = values[k];
+      in_pattern(pattern.row_index[k], c) = 1;
+    }
+  }
+  Eigen::MatrixXd dense(n, n);
+  model.dense_jacobian(0.0, y, dense);
+  EXPECT_EQ((dense - sparse).cwiseAbs().maxCoeff(), 0.0);
+  double worst = 0;
+  std::vector<double> yp = y, ym = y, fp(n), fm(n);
+  for (std::size_t c = 0; c < checked; ++c) {
+    const double h = c < positions ? 1e-7 : 1e-5;
+    yp[c] = y[c] + h;
+    ym[c] = y[c] - h;
+    model.rhs(0.0, yp, fp);
+    model.rhs(0.0, ym, fm);
+    yp[c] = ym[c] = y[c];
+    Eigen::VectorXd fd(checked);
+    for (std::size_t r = 0; r < checked; ++r) fd[r] = (fp[r] - fm[r]) / (2 * h);
+    const double column = fd.cwiseAbs().maxCoeff();
+    for (std::size_t r = 0; r < checked; ++r) {
+      if (!in_pattern(r, c)) {
+        EXPECT_EQ(fd[r], 0.0) << "entry (" << r << ", " << c << ") missing from the pattern";
+        continue;
+      }
+      const double scale = std::max(std::abs(fd[r]), 1e-3 * column);
+      if (scale > 0) worst = std::max(worst, std::abs(sparse(r, c) - fd[r]) / scale);
+    }
+  }
+  return worst;
+}
 
 /// Every model of studies/, as the executable registers them.
 inline ModelRegistry all_models() {

@@ -99,51 +99,6 @@ TEST(ClimbingWheel, ProfileGeometryIsTheNearestFeatureWithExactDerivatives) {
   }
 }
 
-/// Largest error of the analytic Jacobian against central differences at y, relative to
-/// max(|FD entry|, 1e-3 x its column's largest entry); entries outside the pattern must be
-/// exactly zero in the differences, and dense must equal sparse.
-double jacobian_error(const ClimbingWheel& wheel, const std::vector<double>& y) {
-  const std::size_t n = wheel.state_size();
-  const std::size_t P = wheel.lattice().coordinates();
-  const SparsityPattern pattern = *wheel.sparsity();
-  std::vector<double> values(pattern.nonzeros());
-  wheel.sparse_jacobian(0.0, y, values);
-  Eigen::MatrixXd sparse = Eigen::MatrixXd::Zero(n, n);
-  Eigen::MatrixXi in_pattern = Eigen::MatrixXi::Zero(n, n);
-  for (std::size_t c = 0; c < n; ++c) {
-    for (auto k = pattern.col_start[c]; k < pattern.col_start[c + 1]; ++k) {
-      sparse(pattern.row_index[k], c) = values[k];
-      in_pattern(pattern.row_index[k], c) = 1;
-    }
-  }
-  Eigen::MatrixXd dense(n, n);
-  wheel.dense_jacobian(0.0, y, dense);
-  EXPECT_EQ((dense - sparse).cwiseAbs().maxCoeff(), 0.0);
-  double worst = 0.0;
-  std::vector<double> yp = y, ym = y, fp(n), fm(n);
-  // Only the lattice block: the quadratures' rows are left zero (a simplified Newton matrix).
-  for (std::size_t c = 0; c < 2 * P; ++c) {
-    const double h = c < P ? 1e-7 : 1e-5;  // m, m/s, as the lattice's test
-    yp[c] = y[c] + h;
-    ym[c] = y[c] - h;
-    wheel.rhs(0.0, yp, fp);
-    wheel.rhs(0.0, ym, fm);
-    yp[c] = ym[c] = y[c];
-    Eigen::VectorXd fd(2 * P);
-    for (std::size_t r = 0; r < 2 * P; ++r) fd[r] = (fp[r] - fm[r]) / (2 * h);
-    const double column = fd.cwiseAbs().maxCoeff();
-    for (std::size_t r = 0; r < 2 * P; ++r) {
-      if (!in_pattern(r, c)) {
-        EXPECT_EQ(fd[r], 0.0) << "entry (" << r << ", " << c << ") missing from the pattern";
-        continue;
-      }
-      const double scale = std::max(std::abs(fd[r]), 1e-3 * column);
-      if (scale > 0) worst = std::max(worst, std::abs(sparse(r, c) - fd[r]) / scale);
-    }
-  }
-  return worst;
-}
-
 TEST(ClimbingWheel, AnalyticJacobianMatchesCentralDifferencesInContact) {
   const ClimbingWheel wheel(test_support::with_overrides(climb_info(), {{"kappa_a", 0.03}}));
   const Lattice& l = wheel.lattice();
@@ -167,7 +122,8 @@ TEST(ClimbingWheel, AnalyticJacobianMatchesCentralDifferencesInContact) {
   }
   ASSERT_TRUE(wheel.contact(0, y, false).touching);
   ASSERT_TRUE(wheel.contact(1, y, false).touching);
-  const double worst = jacobian_error(wheel, y);
+  // Only the lattice block: the quadratures' rows are left zero (a simplified Newton matrix).
+  const double worst = test_support::jacobian_error(wheel, y, P, 2 * P);
   std::printf("[ measured ] Jacobian vs central differences (two vertices in contact): %.3g\n",
               worst);
   EXPECT_LT(worst, 1e-5);

@@ -11,6 +11,7 @@
 #include "geometry.hpp"
 #include "integrate.hpp"
 #include "lattice.hpp"
+#include "model_run.hpp"
 #include "registry.hpp"
 #include "search.hpp"
 
@@ -395,47 +396,13 @@ TEST(Lattice, MotorWorkAroundAClosedCycleIsTwiceKappaATimesTheArea) {
 
 namespace {
 
-/// Largest error of the analytic Jacobian against central differences, per entry relative to
-/// max(|FD entry|, 1e-3 x its column's largest entry). Entries outside the pattern must be
-/// exactly zero in the differences (the pattern is exact). Also checks dense == sparse.
+/// Largest error of the lattice's analytic Jacobian against central differences
+/// (test_support::jacobian_error: pattern exact, dense == sparse).
 double jacobian_error(const os::Lattice& lattice, const std::vector<double>& y) {
-  const std::size_t n = lattice.state_size(), P = lattice.coordinates();
-  const oddsweep::SparsityPattern& pattern = lattice.sparsity();
-  std::vector<double> values(pattern.nonzeros());
-  lattice.sparse_jacobian(y, values);
-  Eigen::MatrixXd sparse = Eigen::MatrixXd::Zero(n, n);
-  Eigen::MatrixXi in_pattern = Eigen::MatrixXi::Zero(n, n);
-  for (std::size_t c = 0; c < n; ++c) {
-    for (auto k = pattern.col_start[c]; k < pattern.col_start[c + 1]; ++k) {
-      sparse(pattern.row_index[k], c) = values[k];
-      in_pattern(pattern.row_index[k], c) = 1;
-    }
-  }
-  Eigen::MatrixXd dense(n, n);
-  lattice.dense_jacobian(y, dense);
-  EXPECT_EQ((dense - sparse).cwiseAbs().maxCoeff(), 0.0);
-  double worst = 0;
-  std::vector<double> yp = y, ym = y, fp(n), fm(n);
-  for (std::size_t c = 0; c < n; ++c) {
-    const double h = c < P ? 1e-7 : 1e-5;  // m, m/s: roundoff and truncation both < 1e-7
-    yp[c] = y[c] + h;
-    ym[c] = y[c] - h;
-    lattice.rhs(yp, fp);
-    lattice.rhs(ym, fm);
-    yp[c] = ym[c] = y[c];
-    Eigen::VectorXd fd(n);
-    for (std::size_t r = 0; r < n; ++r) fd[r] = (fp[r] - fm[r]) / (2 * h);
-    const double column = fd.cwiseAbs().maxCoeff();
-    for (std::size_t r = 0; r < n; ++r) {
-      if (!in_pattern(r, c)) {
-        EXPECT_EQ(fd[r], 0.0) << "entry (" << r << ", " << c << ") missing from the pattern";
-        continue;
-      }
-      const double scale = std::max(std::abs(fd[r]), 1e-3 * column);
-      if (scale > 0) worst = std::max(worst, std::abs(sparse(r, c) - fd[r]) / scale);
-    }
-  }
-  return worst;
+  // A non-owning handle: the model only forwards to the lattice.
+  const os::LatticeModel model(
+      std::shared_ptr<const os::Lattice>(&lattice, [](const os::Lattice*) {}));
+  return os::test_support::jacobian_error(model, y, lattice.coordinates(), lattice.state_size());
 }
 
 }  // namespace
