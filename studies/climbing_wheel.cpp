@@ -12,9 +12,10 @@
 //     m r_v'' = sum_bonds F^bond + sum_hinges tau_h d theta_h / d r_v + F^profile_v - m g_eff y^
 //
 // with the hinge law and the odd motors of hexagon_wheel (docs/physics/lattice.md). The
-// profile is a polyline (contact.hpp, profile_geometry): the incline through the origin along u = (cos alpha,
-// sin alpha) from -profile_behind to +profile_ahead, optionally with bumps of height H every
-// wavelength lambda beyond s0 = terrain_start, offset along the incline's normal n_u:
+// profile is a polyline (contact.hpp, profile_geometry): the incline through the origin
+// along u = (cos alpha, sin alpha) from -profile_behind to +profile_ahead, optionally with
+// bumps of height H every wavelength lambda beyond s0 = terrain_start, offset along the
+// incline's normal n_u:
 //
 //     p(s) = s u + h(s) n_u,   h(s) = H sin^2(pi (s - s0) / lambda)  (s > s0),  0 otherwise,
 //
