@@ -236,7 +236,9 @@ TEST(ClimbingWheel, ConfigDirectionOfTravelFollowsTheCycleSense) {
   const Study study = parse_study(test_support::config_path("climbing_wheel.yaml"), models);
   const Plan plan(study, climb_info());
   ASSERT_EQ(plan.job_count(), 28u);  // profile_angle (4) x kappa_a (7)
-  const auto job = [](int angle, int kappa) { return static_cast<std::uint64_t>(7 * angle + kappa); };
+  const auto job = [](int angle, int kappa) {
+    return static_cast<std::uint64_t>(7 * angle + kappa);
+  };
   // Level profile, kappa_a = +-0.06: mirror images, travelling right for kappa_a > 0, where
   // (S1, S2) and the hexagon both turn clockwise.
   const RunResult right = config_job(study, job(0, 6)), left = config_job(study, job(0, 0));
