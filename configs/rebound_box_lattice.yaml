@@ -14,7 +14,7 @@
 study: rebound_box_lattice
 model: shear_box
 description: >-
-  Shear-box rebound (eq:modelmotion) of the ring of 12 with Sigma fitted to the lattice's
+  Shear-box rebound (the Methods' centre-of-mass model) of the ring of 12 with Sigma fitted to the lattice's
   passive rebound: p_x,out/p_y,in and p_y,out/p_y,in against kappa_a/kappa.
 parameters:
   kappa: 20.0e-3                       # N m/rad, the ring's hinge stiffness (Methods)

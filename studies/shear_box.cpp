@@ -1,19 +1,20 @@
-// The shear-box model of the rebound (MODELS.md section 3; paper Methods "Center of mass
-// motion", eq:model1, eq:model2, eq:modelmotion; Fig. 3f)
+// The shear-box model of the rebound (docs/physics/shear-box.md; paper Methods "Center of mass
+// motion"; Fig. 3f)
 // =====================================================================================
 //
 // The projectile is a box whose only deformations are the two shears S1, S2; the odd coupling
 // kappa_a turns the stress-strain relation by an angle theta. Its centre of mass (x, y), in
-// contact with the floor, obeys (MODELS.md convention: the force is restoring)
+// contact with the floor, obeys (the force is restoring)
 //
 //     (x'', y'') = -w^2 R(theta) (x, y),   R(theta) = [[cos theta, -sin theta],
 //                                                      [sin theta,  cos theta]],
-//     theta = arctan(8 pi kappa_a / (N kappa)),
+//     theta = -arctan(8 pi kappa_a / (N kappa)),
 //
-// theta from equating Re/Im of the box's eigenfrequencies, w^2 (1 + i tan theta), with those
-// of the ring's continuum model, 1 + i 8 pi kappa_a / (N kappa) (Methods).
+// |theta| from equating Re/Im of the box's eigenfrequencies, w^2 (1 + i tan theta), with those
+// of the ring's continuum model, 1 + i 8 pi kappa_a / (N kappa) (Methods); its sign from the
+// sense of rotation of the amplified mode (below, "Handedness").
 //
-// Frame (convention, where the paper and MODELS.md are silent): x runs along the floor, y along
+// Frame (convention, where the paper is silent): x runs along the floor, y along
 // the floor's normal pointing out of it into the free half space, (x, y) right-handed; for a
 // lattice wall of inward normal n that is y = n, x = (n_y, -n_x). y < 0 while the box is
 // pressed into the floor. At contact, t = 0, the centre of mass is at (0, 0) moving into the
@@ -21,7 +22,7 @@
 //
 //     (x, y)(0) = (0, 0),   (x', y')(0) = (0, -v0),   v0 = Sigma p_y,in / M,
 //
-// with p_y,in > 0 the magnitude of the incoming normal momentum. Convention (MODELS.md): Sigma
+// with p_y,in > 0 the magnitude of the incoming normal momentum. Convention: Sigma
 // multiplies the incoming speed so that p_y,out/p_y,in = Sigma at kappa_a = 0. (The paper
 // writes y'(0) = p_y,in/(M Sigma); at theta = 0 the box is a harmonic oscillator whose half
 // period reverses the velocity exactly, so that would give p_y,out/p_y,in = 1/Sigma = 2.4 for
@@ -61,29 +62,33 @@
 // Small theta: phi* = pi - pi theta^2/4 + O(theta^4), so
 //
 //     p_y,out / p_y,in = Sigma (1 + pi^2 theta^2 / 8) + O(theta^4),
-//     p_x,out / p_y,in = -Sigma pi^2 theta^3 / 8 + O(theta^5).
+//     p_x,out / p_y,in = -Sigma pi^2 theta^3 / 8 + O(theta^5)
+//                      = +Sigma pi^2 theta_0^3 / 8 + O(theta_0^5),   theta_0 = -theta,
+//
+// theta_0 = arctan(8 pi kappa_a / (N kappa)) having the sign of kappa_a.
 //
 // The first agrees with the paper's leading order Sigma + O(theta^2). The paper's
 // p_x,out/p_y,in = Sigma theta + O(theta^2) does not hold for this model: at first order in
 // theta the shear force w^2 theta y drives x at resonance for exactly half a period, over
 // which the impulse it gives averages out (int_0^pi sin s cos s ds = 0); x' is first left
-// non-zero by the O(theta^2) lengthening of the contact. (MODELS.md: the paper's leading-order
-// claims are not an oracle; the model is integrated.)
+// non-zero by the O(theta^2) lengthening of the contact. The floor is frictionless: the odd
+// stiffness is the box's only tangential force. The lattice's p_x,out (ring_impact.cpp) is
+// linear in kappa_a instead, because there the sideways impulse is the wall's Coulomb
+// friction acting on the ring's travelling wave, first order in the wave's phase velocity.
+// (The paper's leading-order claims are not an oracle; the model is integrated.)
 //
-// Handedness (an open question, reported, not resolved here). MODELS.md fixes R(theta) and
-// theta = arctan(8 pi kappa_a / (N kappa)), and that is what this model integrates: for
-// kappa_a > 0 it gives p_x,out < 0. The lattice (ring_impact.cpp, configs/rebound_momenta.yaml)
-// gives p_x,out > 0 for kappa_a > 0, the sign of the paper's mechanism (Fig. 3f inset: the
-// counter-clockwise wave pushes down on the left and sends the centre of mass right). The
-// paper's matching of theta to kappa_a equates only Re/Im of the eigenfrequencies, which fixes
-// |theta|, not its sign; matching the sense of rotation instead gives the opposite sign: the
-// box's amplified mode zeta ~ exp(-i Omega t) turns (x, y) clockwise for theta > 0, while the
-// ring's amplified wave for kappa_a > 0 turns its elongation axis counter-clockwise (the
-// lattice's S2 = (2/N) sum sin(4 pi j/N) dtheta_j is -2 u_xy of the box's shear, so its
-// (S1, S2) turns clockwise). Equivalently, the paper's own eq:model1 and eq:model2 with
-// S1 = -2y/R, S2 = 2x/R give the force alpha (x, y) R(-theta), not R(theta) as eq:modelmotion
-// prints it. With theta -> -theta the box's p_x,out changes sign (p_y,out is even) and agrees in
-// sign with the lattice.
+// Handedness. The matching of Re/Im of the eigenfrequencies fixes |theta| only; the sign comes
+// from matching the sense of rotation of the amplified modes. The box's amplified mode
+// zeta ~ exp(-i Omega t) turns (x, y) clockwise for theta > 0; the ring's amplified wave for
+// kappa_a > 0 turns its elongation axis counter-clockwise (the lattice's
+// S2 = (2/N) sum sin(4 pi j/N) dtheta_j is -2 u_xy of the box's shear, so the box's (x, y)
+// with S1 = -2y/R, S2 = 2x/R turns as the ring's (S1, S2) does only for theta < 0).
+// Equivalently, the Methods' shear stress-strain relations with S1 = -2y/R, S2 = 2x/R give
+// the force alpha (x, y) R(theta_0) with theta_0 = arctan(8 pi kappa_a / (N kappa)), i.e.
+// R(theta) acting on (x, y) from the left with theta = -theta_0. With this sign the box's
+// p_x,out has the lattice's sign (configs/rebound_momenta.yaml: p_x,out > 0 for kappa_a > 0,
+// the counter-clockwise wave pushes down on the left and sends the centre of mass right,
+// Fig. 3f inset); p_y,out, even in theta, is unchanged.
 //
 // Observables (at the event):
 //   px_out_over_py_in  M x'(T) / p_y,in
@@ -91,7 +96,7 @@
 //   contact_time       T, s
 //   outgoing_angle     atan2(p_x,out, p_y,out): angle of the outgoing momentum from the floor's
 //                      normal, positive towards +x, rad
-//   theta              arctan(8 pi kappa_a / (N kappa)), rad
+//   theta              -arctan(8 pi kappa_a / (N kappa)), rad (negative for kappa_a > 0)
 // A run that ends before the box leaves the floor (t_end shorter than the contact) fails with
 // status model_failure and a message saying so: there is no outgoing momentum to report.
 //
@@ -165,7 +170,8 @@ class ShearBoxObserver final : public Observer {
 }  // namespace
 
 ShearBox::ShearBox(const ParameterValues& p)
-    : theta_(std::atan(8 * std::numbers::pi * p("kappa_a") / (p("N") * p("kappa")))),
+    // + 0.0: the passive box has theta = +0, not the -0 of the negation.
+    : theta_(-std::atan(8 * std::numbers::pi * p("kappa_a") / (p("N") * p("kappa"))) + 0.0),
       frequency_(p("w")),
       mass_(p("M")),
       py_in_(p("p_y_in")),
@@ -236,7 +242,7 @@ ModelInfo shear_box_info() {
   ModelInfo info;
   info.name = "shear_box";
   info.summary = "centre of mass of a box that only shears, in contact with a floor: rebound "
-                 "momenta against theta = arctan(8 pi kappa_a/(N kappa)) (MODELS.md 3, Fig. 3f)";
+                 "momenta against theta = -arctan(8 pi kappa_a/(N kappa)) (Fig. 3f)";
   constexpr double kVertexMass = 0.2;  // kg, Methods: the ring's fit parameters
   constexpr double kRingSize = 12;
   constexpr double kSlowLaunch = 0.18;  // m/s, the slower of the two launch speeds
@@ -264,7 +270,7 @@ ModelInfo shear_box_info() {
       {"contact_time", "s", "time T from contact until the box leaves the floor"},
       {"outgoing_angle", "rad",
        "angle of the outgoing momentum from the floor's normal, positive towards +x"},
-      {"theta", "rad", "odd shear angle arctan(8 pi kappa_a/(N kappa))"},
+      {"theta", "rad", "odd shear angle -arctan(8 pi kappa_a/(N kappa)), the ring's handedness"},
   };
   info.series = {
       {"position", "m", "centre of mass (x, y); y < 0 while pressed into the floor", 2},

@@ -1,5 +1,5 @@
-// The shear-box model of the projectile's rebound (MODELS.md section 3; paper Methods "Center
-// of mass motion", eq:model1, eq:model2, eq:modelmotion). The equations, the conventions and
+// The shear-box model of the projectile's rebound (docs/physics/shear-box.md; paper Methods
+// "Center of mass motion"). The equations, the conventions and
 // the closed-form solution are documented at the top of shear_box.cpp.
 #pragma once
 
@@ -38,7 +38,7 @@ class ShearBox final : public Model {
   void series(double t, std::span<const double> y, std::span<double> values) const override;
   std::unique_ptr<Observer> observer() const override;
 
-  /// theta = arctan(8 pi kappa_a / (N kappa)), rad, in (-pi/2, pi/2).
+  /// theta = -arctan(8 pi kappa_a / (N kappa)), rad, in (-pi/2, pi/2): the ring's handedness.
   double theta() const { return theta_; }
   /// The speed into the floor at contact, Sigma p_y,in / M, m/s.
   double incoming_speed() const { return incoming_speed_; }

@@ -1,5 +1,5 @@
 """Rebound momenta of the shear-box model against kappa_a/kappa (configs/rebound_box.yaml;
-MODELS.md section 3; the lines of the paper's Fig. 3f).
+docs/physics/shear-box.md; the lines of the paper's Fig. 3f).
 
 Usage::
 
@@ -8,7 +8,8 @@ Usage::
 writes ``<study>_ratios.png``: p_y,out/p_y,in and p_x,out/p_y,in (signed in the model's frame:
 y along the floor's outward normal, x along the floor) against kappa_a/kappa, with the passive
 rebound Sigma and zero as thin guides. When the study calibrated Sigma (a ``/calibration``
-group), the fitted value and whether the sweep ran at it are in the title.
+group), the fitted value and whether the sweep ran at it are in the title. The caption under
+the axes (``HANDEDNESS_CAPTION``) states the box's handedness and why its p_x is cubic.
 
 The file must sweep one axis: ``kappa_a_over_kappa`` (a pseudo-axis, as in the config), or
 ``kappa_a`` itself with ``kappa`` fixed.
@@ -23,6 +24,20 @@ import numpy as np
 
 from figure_common import axes_of, figure_parser, parse_arguments, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
+
+
+HANDEDNESS_CAPTION = (
+    r"Box: $\theta = -\arctan(8\pi\kappa^a/N\kappa)$, the ring's handedness: $p_x$ has the sign "
+    r"of $\kappa^a$. Near $\kappa^a = 0$ the box's $p_x/p_{y,in} = \Sigma\pi^2|\theta|^3/8$ is "
+    "cubic:\nits floor is frictionless and the first-order push of its odd stiffness averages "
+    "out over the contact;\nthe lattice's $p_x$ is linear, carried by the wall's friction on "
+    "the travelling wave.")
+
+
+def caption(fig, text: str) -> None:
+    """Writes `text` under the axes of `fig`, leaving room for it."""
+    fig.subplots_adjust(bottom=0.1 + 0.035 * (text.count("\n") + 1))
+    fig.text(0.5, 0.01, text, ha="center", va="bottom", fontsize="x-small")
 
 
 def ratio_curves(f: h5py.File) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -49,7 +64,7 @@ def sigma_of(f: h5py.File) -> float | None:
 def ratios_figure(f: h5py.File, path: str) -> None:
     x, px, py = ratio_curves(f)
     sigma = sigma_of(f)
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, ax = plt.subplots(figsize=(6.4, 5.0))
     ax.axhline(0, color="k", lw=0.5)
     if sigma is not None:
         ax.axhline(sigma, color="k", lw=0.5, ls=":", label=f"$\\Sigma$ = {sigma:.4g}")
@@ -65,6 +80,7 @@ def ratios_figure(f: h5py.File, path: str) -> None:
         title += f"\nSigma calibrated ({applied})"
     ax.set_title(title)
     ax.legend(fontsize="small")
+    caption(fig, HANDEDNESS_CAPTION)
     save(fig, path)
 
 

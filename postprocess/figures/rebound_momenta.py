@@ -1,6 +1,6 @@
 """Fig. 3f: rebound momenta of the odd projectile against kappa_a/kappa, the lattice against the
 shear-box model (configs/rebound_momenta.yaml, configs/rebound_box.yaml,
-configs/rebound_box_lattice.yaml; MODELS.md sections 2-3).
+configs/rebound_box_lattice.yaml; docs/physics/ring-and-flux.md, docs/physics/shear-box.md).
 
 Usage::
 
@@ -12,7 +12,9 @@ centre of mass after its last release from the wall, one marker series per launc
 the box model's lines at the paper's Sigma = 0.42 (solid) and at Sigma fitted to the lattice's
 passive rebound (dashed). The wall damping the lattice ran at (calibrated) is in the title.
 Both files are signed in the same frame: y along the wall's outward normal (a rebound has
-p_y,out > 0), x along the wall.
+p_y,out > 0), x along the wall, and the box carries the ring's handedness (theta =
+-arctan(8 pi kappa_a/(N kappa))), so every p_x curve has the sign of kappa_a. The caption says
+why the box's p_x is cubic near kappa_a = 0 where the lattice's is linear.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import numpy as np
 
 from figure_common import axes_of, figure_parser, parse_arguments, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
-from rebound_box import ratio_curves, sigma_of
+from rebound_box import HANDEDNESS_CAPTION, caption, ratio_curves, sigma_of
 
 
 def lattice_curves(f: h5py.File) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -40,7 +42,7 @@ def lattice_curves(f: h5py.File) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
 def rebound_figure(lattice: h5py.File, box: h5py.File, box_lattice: h5py.File | None,
                    path: str) -> None:
     speeds, x, px, py = lattice_curves(lattice)
-    fig, (ax_y, ax_x) = plt.subplots(2, 1, figsize=(6.0, 6.4), sharex=True)
+    fig, (ax_y, ax_x) = plt.subplots(2, 1, figsize=(6.4, 7.0), sharex=True)
     markers = ["o", "s", "^", "D"]
     for i, v0 in enumerate(speeds):
         style = dict(ls="none", marker=markers[i % len(markers)], ms=4, mfc="none")
@@ -66,6 +68,7 @@ def rebound_figure(lattice: h5py.File, box: h5py.File, box_lattice: h5py.File | 
     ax_y.set_title(title)
     ax_y.legend(fontsize="x-small")
     ax_x.legend(fontsize="x-small")
+    caption(fig, HANDEDNESS_CAPTION)
     save(fig, path)
 
 

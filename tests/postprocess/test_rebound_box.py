@@ -39,6 +39,8 @@ def test_the_passive_box_rebounds_with_sigma_and_the_ratios_are_symmetric(reboun
     np.testing.assert_allclose(py, py[::-1], rtol=0, atol=1e-10)
     np.testing.assert_allclose(px, -px[::-1], rtol=0, atol=1e-10)
     assert (np.diff(py[middle:]) > 0).all()  # the rebound grows with |kappa_a|
+    # The ring's handedness (studies/shear_box.cpp): p_x has the sign of kappa_a.
+    assert (px[middle + 1:] > 0).all() and (px[:middle] < 0).all()
 
 
 def test_the_figure_draws_both_ratios(rebound, tmp_path):

@@ -8,7 +8,8 @@ to the integrator's precision, inside its bounds, bit-identically on 1 and 2 thr
 sweep at the fitted damping reproduces that target in its own job; p_y even, p_x odd in
 kappa_a to 1e-6; p_x = 0 at kappa_a = 0; every job rebounds; the rebound is enhanced with
 |kappa_a| (the paper's claim, Fig. 3f); p_x > 0 for kappa_a > 0 (the paper's mechanism: the
-counter-clockwise wave pushes down on the left). The box fitted to the lattice has Sigma = the
+counter-clockwise wave pushes down on the left), in the lattice and in the box (one handedness,
+studies/shear_box.cpp). The box fitted to the lattice has Sigma = the
 mean of the lattice's two passive rebounds and is the Sigma = 0.42 box scaled by Sigma/0.42."""
 
 import subprocess
@@ -93,6 +94,12 @@ def test_the_box_fitted_to_the_lattice_is_the_paper_box_rescaled(lattice, box, b
     assert abs(sigma - passive.mean()) < 1e-8
     with h5py.File(box, "r") as f:
         assert f.attrs["Sigma"] == 0.42
+        # One handedness: the box's p_x has the lattice's sign at every kappa_a != 0.
+        with h5py.File(lattice, "r") as g:
+            lattice_px = g["px_out_over_py_in"][...]
+        box_px = f["px_out_over_py_in"][...]
+        nonzero = np.array(x) != 0
+        assert (np.sign(box_px[nonzero]) == np.sign(lattice_px[:, nonzero])).all()
         np.testing.assert_allclose(fitted_py, f["py_out_over_py_in"][...] * sigma / 0.42,
                                    rtol=1e-8, atol=0)
         np.testing.assert_allclose(fitted_px, f["px_out_over_py_in"][...] * sigma / 0.42,

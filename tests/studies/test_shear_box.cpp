@@ -1,4 +1,4 @@
-// The shear-box model of the rebound against its theory (MODELS.md section 3;
+// The shear-box model of the rebound against its theory (docs/physics/shear-box.md;
 // studies/shear_box.cpp):
 //   - the force law of eq:modelmotion and its analytic Jacobian (finite differences);
 //   - the integration with its terminal event against the closed form (contact time and both
@@ -7,6 +7,8 @@
 //   - the ratios depend on theta and Sigma only (w, M, p_y,in change nothing to 1e-10);
 //     p_y,out/p_y,in = Sigma and p_x,out = 0 at kappa_a = 0; p_y even and p_x odd in kappa_a;
 //   - the small-theta expansion (and the paper's leading order, which holds for p_y only);
+//   - the handedness: theta = -arctan(8 pi kappa_a/(N kappa)), so p_x,out has the sign of
+//     kappa_a, as the lattice's (configs/rebound_momenta.yaml);
 //   - a run too short for the contact fails with a message;
 //   - configs/rebound_box.yaml: its known answers, job by job;
 //   - calibration through the engine: Sigma and kappa_a fitted to a rebound, known from the
@@ -51,9 +53,9 @@ struct Contact : ModelRun<ShearBox> {
   const ShearBox& box() const { return model(); }
 };
 
-/// kappa_a for a given theta at the default kappa and N.
+/// kappa_a for a given theta = -arctan(8 pi kappa_a / (N kappa)) at the default kappa and N.
 double kappa_a_of(double theta) {
-  return std::tan(theta) * 12 * 20e-3 / (8 * kPi);
+  return -std::tan(theta) * 12 * 20e-3 / (8 * kPi);
 }
 
 const std::vector<double> kOddStiffnesses = {-1.0, -0.022, -0.01, -1e-3, 0.0,
@@ -69,8 +71,8 @@ TEST(ShearBox, DefaultsAreTheRingOfTheMethods) {
   EXPECT_EQ(box.theta(), 0.0);
   EXPECT_DOUBLE_EQ(box.incoming_speed(), 0.42 * 0.18);  // Sigma p_y,in / M, M = 12 x 0.2 kg
   const ShearBox odd(parameters({{"kappa_a", 22e-3}}));
-  EXPECT_DOUBLE_EQ(odd.theta(), std::atan(8 * kPi * 1.1 / 12));
-  EXPECT_NEAR(odd.theta(), 1.161278, 1e-6);
+  EXPECT_DOUBLE_EQ(odd.theta(), -std::atan(8 * kPi * 1.1 / 12));
+  EXPECT_NEAR(odd.theta(), -1.161278, 1e-6);
 }
 
 TEST(ShearBox, ForceIsMinusWSquaredTimesTheRotatedPosition) {
@@ -206,6 +208,23 @@ TEST(ShearBox, SmallThetaExpansionAndThePapersLeadingOrder) {
   }
 }
 
+TEST(ShearBox, TheBoxTurnsWithTheRingsHandedness) {
+  // theta = -arctan(8 pi kappa_a/(N kappa)): for kappa_a > 0 the box's p_x,out is positive, the
+  // sign of the lattice's (configs/rebound_momenta.yaml), and to leading order
+  // +Sigma pi^2 theta_0^3/8 with theta_0 = arctan(8 pi kappa_a/(N kappa)) (shear_box.cpp).
+  const double sigma = 0.42;
+  for (double kappa_a : {1e-4, 1e-3, 2e-3}) {
+    const Contact contact({{"kappa_a", kappa_a}});
+    const double theta_0 = std::atan(8 * kPi * kappa_a / (12 * 20e-3));
+    EXPECT_EQ(contact["theta"], -theta_0) << kappa_a;
+    EXPECT_GT(contact["px_out_over_py_in"], 0.0) << kappa_a;
+    EXPECT_GT(contact["outgoing_angle"], 0.0) << kappa_a;  // leaves towards +x
+    EXPECT_NEAR(contact["px_out_over_py_in"], sigma * kPi * kPi * std::pow(theta_0, 3) / 8,
+                sigma * 0.85 * std::pow(theta_0, 5) + 1e-10)
+        << kappa_a;
+  }
+}
+
 TEST(ShearBox, ARunEndingOnTheFloorSaysWhy) {
   IntegratorSettings settings = box_info().integrator;
   settings.t_end = 0.5;  // the contact lasts pi/4 = 0.785 s at w = 4
@@ -255,25 +274,26 @@ TEST(ShearBox, TheReboundStudyHasItsKnownAnswers) {
   ASSERT_EQ(ka[middle], 0.0);
   EXPECT_NEAR(py[middle], 0.42, 1e-9);
   EXPECT_EQ(px[middle], 0.0);
-  // The rebound grows with |kappa_a| on both sides; p_x has the sign of -kappa_a.
+  // The rebound grows with |kappa_a| on both sides; p_x has the sign of kappa_a, the lattice's.
   for (std::size_t j = middle + 1; j < ka.size(); ++j) {
     EXPECT_GT(py[j], py[j - 1]) << "kappa_a " << ka[j];
-    EXPECT_LT(px[j], 0.0) << "kappa_a " << ka[j];
+    EXPECT_GT(px[j], 0.0) << "kappa_a " << ka[j];
   }
   for (std::size_t j = middle; j-- > 0;) {
     EXPECT_GT(py[j], py[j + 1]) << "kappa_a " << ka[j];
-    EXPECT_GT(px[j], 0.0) << "kappa_a " << ka[j];
+    EXPECT_LT(px[j], 0.0) << "kappa_a " << ka[j];
   }
+  // Closed form at theta = -arctan(8 pi 1.1/12) (regression pin of exact_rebound's bisection).
   EXPECT_NEAR(py.back(), 1.012447, 1e-6);
-  EXPECT_NEAR(px.back(), -0.581212, 1e-6);
+  EXPECT_NEAR(px.back(), 0.581212, 1e-6);
 }
 
 // ---- calibration through the engine ---------------------------------------------------------
 
-/// theta where p_x,out/p_y,out = ratio (monotonic in theta on (0, pi/2)), by bisection on the
-/// closed form.
+/// theta where p_x,out/p_y,out = ratio (decreasing in theta on (-pi/2, pi/2)), by bisection on
+/// the closed form.
 double theta_for_ratio(double ratio) {
-  double lo = 0, hi = 1.5;
+  double lo = -1.5, hi = 1.5;
   const auto ratio_at = [](double theta) {
     const ShearBoxRebound r = ShearBox(parameters({{"kappa_a", kappa_a_of(theta)}})).exact_rebound();
     return r.px_out_over_py_in / r.py_out_over_py_in;
@@ -286,24 +306,25 @@ double theta_for_ratio(double ratio) {
 }
 
 TEST(ShearBox, CalibrationFindsSigmaAndTheOddStiffnessOfARebound) {
-  // p_y,out/p_y,in = 0.7 and p_x,out/p_y,in = -0.2: their ratio fixes theta, then Sigma.
+  // p_y,out/p_y,in = 0.7 and p_x,out/p_y,in = 0.2: their ratio fixes theta, then Sigma; p_x > 0
+  // needs kappa_a > 0 (the ring's handedness), inside the bounds.
   const ModelRegistry models = test_support::all_models();
   const Study study = parse_study_text(
       "study: box_fit\nmodel: shear_box\n"
       "calibrate:\n  parameters:\n    Sigma: {bounds: [0.1, 1], start: 0.42}\n"
       "    kappa_a: {bounds: [0, 0.05], start: 0.005}\n"
       "  targets:\n    - {observable: py_out_over_py_in, value: 0.7}\n"
-      "    - {observable: px_out_over_py_in, value: -0.2}\n  xtol_rel: 1e-10\n",
+      "    - {observable: px_out_over_py_in, value: 0.2}\n  xtol_rel: 1e-10\n",
       "box_fit.yaml", models);
   const CalibrationResult result = calibrate(study, models.find("shear_box"), 2);
   ASSERT_TRUE(result.usable()) << result.message;
-  const double theta = theta_for_ratio(-0.2 / 0.7);
+  const double theta = theta_for_ratio(0.2 / 0.7);
   const ShearBoxRebound unit =
       ShearBox(parameters({{"kappa_a", kappa_a_of(theta)}, {"Sigma", 1.0}})).exact_rebound();
   EXPECT_NEAR(result.parameters[0].value, 0.7 / unit.py_out_over_py_in, 1e-8);
   EXPECT_NEAR(result.parameters[1].value, kappa_a_of(theta), 1e-10);
   EXPECT_NEAR(result.targets[0].value, 0.7, 1e-9);
-  EXPECT_NEAR(result.targets[1].value, -0.2, 1e-9);
+  EXPECT_NEAR(result.targets[1].value, 0.2, 1e-9);
 }
 
 }  // namespace
