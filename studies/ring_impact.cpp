@@ -15,7 +15,10 @@
 // centre, and the ring is mirror symmetric about it: x -> -x maps vertex j to vertex
 // N/2 - j (mod N). The mirrored positions are set to exactly -x, so the launch is symmetric
 // bit for bit. Y0 puts the lowest vertex disc launch_gap above the wall; every vertex moves
-// with (0, -v0): no rotation, incoming momentum (0, -M v0), M = N m.
+// with (0, -v0): no rotation, incoming momentum (0, -M v0), M = N m. A launch_tilt beta != 0
+// turns the ring by beta (counter-clockwise) about its centre before Y0 is chosen: the launch
+// is then no longer mirror symmetric, a controlled asymmetry of the size of the experiment's
+// (a projectile is never launched exactly upright).
 //
 // Mirror symmetry. The mirror image of a motion at kappa_a is a motion at -kappa_a
 // (geometry.hpp, mirror()) with dtheta_j -> dtheta_{N/2 - j}: S1 -> S1, S2 -> -S2, so
@@ -29,14 +32,31 @@
 // every kappa_a): the steering of Fig. 3f is carried by the tangential traction, so mu > 0 is
 // the default. k_c, c_c are per vertex; the rebound study calibrates c_c.
 //
-// Second harmonic and flux (Methods, MODELS.md "Observables", generalised from N = 12 to N):
+// Second harmonic and flux (Methods, docs/physics/ring-and-flux.md, generalised from N = 12
+// to N):
 //     S1 = -(2/N) sum_j cos(4 pi j/N) dtheta_j,   S2 = (2/N) sum_j sin(4 pi j/N) dtheta_j,
 //     A = sqrt(S1^2 + S2^2),   phi' = (S1 S2' - S2 S1') / A^2,   (ln A)' = (S1 S1' + S2 S2')/A^2,
-//     Psi = <phi'> exp(<(ln A)'> t_c),
+//     Omega = <S1 S2' - S2 S1'> / <S1^2 + S2^2>,   Psi = Omega exp(<(ln A)'> t_c),
 // with dtheta_j' from the vertex velocities (exact, no differencing). phi' is the angular
-// velocity of (S1, S2), zero for a standing wave; unwrapping atan2 through A = 0 would add
-// spurious jumps of pi. With the lowest vertex at j = 3N/4, the impact's compression (the
-// bottom and top flatten, the sides sharpen) is S1 > 0, the paper's sign.
+// velocity of (S1, S2), zero for a standing wave. With the lowest vertex at j = 3N/4, the
+// impact's compression (the bottom and top flatten, the sides sharpen) is S1 > 0, the paper's
+// sign.
+//
+// Why a ratio of averages. The paper's phase velocity is the average of phi' itself. A
+// standing wave passes through A = 0 twice a period, where phi' is 0/0: any asymmetry, however
+// small (rounding at kappa_a = 0, a tilted launch, the experiment's noise), turns the passage
+// into a half turn of +-pi in a few samples, so <phi'> of a nearly standing wave is O(1) rad/s
+// and its sign is the sign of the asymmetry. (Measured at kappa_a = 0: 0.73 rad/s at rtol 1e-7
+// from rounding alone; with a launch tilted by 1e-3 rad, see docs/physics/ring-and-flux.md.)
+// Omega weights phi' by A^2, Omega = <A^2 phi'> / <A^2>: the passages through A = 0 carry no
+// weight, and an asymmetry eps changes Omega by O(eps) (S1 S2' - S2 S1' is bilinear in the
+// two components) instead of by O(1). For one travelling wave of constant amplitude the two
+// estimators agree exactly; for a growing or decaying wave Omega leans towards the times of
+// large A (the difference is what the sweep measures, a few 1e-3 at |kappa_a| = 9.9e-3). The
+// complex amplitude of the q = 2 mode gives the same quantity: with Z = S1 + i S2,
+// S1 S2' - S2 S1' = Im(conj(Z) Z'). The growth factor exp(<(ln A)'> t_c) of the paper's flux
+// is kept as it is: it takes A at the two ends of the window only, and no phase. The
+// unweighted integral of phi' is kept as the observable phase_change, for comparison.
 //
 // The window. Events locate the contacts to the integrator's tolerance: g = min_v (y_v - r_v)
 // falling through 0 (touch) and rising through 0 (release: no vertex touches any more). The
@@ -51,16 +71,15 @@
 // in neighbouring cells.
 //
 // Averages. <.> is the time average over the window [t_r, t_w] (t_r the release event, then
-// every sample), taken exactly where the integrand is a derivative:
-//     <(ln A)'> = ln(A(t_w) / A(t_r)) / (t_w - t_r),
-//     <phi'>    = (sum over consecutive window points of the signed angle from (S1, S2) at
-//                 one to (S1, S2) at the next) / (t_w - t_r),
-// the second exact while (S1, S2) turns by less than pi between samples (sample_dt is a few
-// hundredths of the mode's period). Trapezoidal sums of phi' itself would be biased where a
-// nearly standing wave (|kappa_a| -> 0) passes close to A = 0: phi' spikes there, and the
-// spike carries half a turn. Where consecutive points are antiparallel to rounding, the motion
-// passed through a node of a standing wave (kappa_a = 0): that is no turn (phi' = 0 there,
-// MODELS.md), not the +-pi atan2 would add. S1, S2 means and rms: trapezoidal.
+// every sample). <(ln A)'> is taken exactly, its integrand being a derivative:
+//     <(ln A)'> = ln(A(t_w) / A(t_r)) / (t_w - t_r);
+// the numerator and denominator of Omega, the S1, S2 means and rms are trapezoidal sums
+// (smooth integrands sampled at a few hundredths of the mode's period: relative error
+// ~(w dt)^2/12 ~ 2e-5, the same in numerator and denominator). phase_change, the integral of
+// phi', is the sum over consecutive window points of the signed angle from (S1, S2) at one
+// to (S1, S2) at the next, exact while (S1, S2) turns by less than pi between samples; where
+// consecutive points are antiparallel to rounding, the motion passed through a node of a
+// standing wave (kappa_a = 0): that is no turn, not the +-pi atan2 would add.
 //
 // Outcome (observable `outcome`; the job status stays ok, the observable says why there is
 // no rebound):
@@ -173,6 +192,21 @@ Geometry launch_geometry(const ParameterValues& p) {
   }
   g.vertices[n / 4].x = g.vertices[3 * n / 4].x = 0.0;
   for (Vertex& v : g.vertices) v.radius = kVertexRadius;
+  const double tilt = p("launch_tilt");
+  if (tilt != 0.0) {
+    // A rigid turn about the centre (rest lengths and angles unchanged), then the lowest disc
+    // back at launch_gap above the wall.
+    const double cy = radius + kVertexRadius + p("launch_gap");
+    const double c = std::cos(tilt), s = std::sin(tilt);
+    double lowest = kInfinity;
+    for (Vertex& v : g.vertices) {
+      const double x = v.x, y = v.y - cy;
+      v.x = c * x - s * y;
+      v.y = cy + s * x + c * y;
+      lowest = std::min(lowest, v.y);
+    }
+    for (Vertex& v : g.vertices) v.y += kVertexRadius + p("launch_gap") - lowest;
+  }
   return g;
 }
 
@@ -386,7 +420,9 @@ class ImpactObserver final : public Observer {
     const double span = w.t_last - w.t_first;
     values[window] = span;
     if (!(span > 0.0)) return;
-    const double mean_phase_rate = w.phase / span;
+    // Omega = <S1 S2' - S2 S1'> / <S1^2 + S2^2> (file comment); the spans cancel.
+    const double squares = w.S1_squared + w.S2_squared;
+    const double mean_phase_rate = squares > 0.0 ? w.circulation / squares : 0.0;
     const double mean_growth_rate = std::log(w.last.amplitude() / w.first.amplitude()) / span;
     values[S1_mean] = w.S1 / span;
     values[S2_mean] = w.S2 / span;
@@ -405,6 +441,7 @@ class ImpactObserver final : public Observer {
     double t_first = 0.0, t_last = 0.0;
     RingModes first, last;
     double S1 = 0, S2 = 0, S1_squared = 0, S2_squared = 0;  ///< trapezoidal time integrals
+    double circulation = 0;  ///< trapezoidal time integral of S1 S2' - S2 S1'
     double phase = 0;  ///< integral of dphi/dt: the sum of turning_angle() over the intervals
     double largest_amplitude = 0.0;
   };
@@ -418,6 +455,7 @@ class ImpactObserver final : public Observer {
       w.S2 += half * (s.S2 + w.last.S2);
       w.S1_squared += half * (s.S1 * s.S1 + w.last.S1 * w.last.S1);
       w.S2_squared += half * (s.S2 * s.S2 + w.last.S2 * w.last.S2);
+      w.circulation += half * (circulation(s) + circulation(w.last));
       w.phase += turning_angle(w.last, s);
     } else {
       w.open = true;
@@ -428,6 +466,9 @@ class ImpactObserver final : public Observer {
     w.last = s;
     w.largest_amplitude = std::max(w.largest_amplitude, s.amplitude());
   }
+
+  /// S1 S2' - S2 S1' = A^2 dphi/dt, rad^2/s.
+  static double circulation(const RingModes& s) { return s.S1 * s.dS2 - s.S2 * s.dS1; }
 
   /// Angular velocity of the ring about its centre of mass, L_cm / I_cm, rad/s.
   double spin(std::span<const double> y) const {
@@ -567,6 +608,9 @@ ModelInfo ring_impact_info() {
       {"v0", 0.18, "m/s", 0, kInfinity, "launch speed towards the wall (paper: 0.18, 0.26)"},
       {"launch_gap", 1e-3, "m", 0, kInfinity,
        "gap between the lowest vertex disc and the wall at t = 0"},
+      {"launch_tilt", 0.0, "rad", -kPi / 4, kPi / 4,
+       "rotation of the launched ring about its centre (+: counter-clockwise); 0 is the "
+       "mirror-symmetric launch"},
       {"bond_stiffness", 1e5, "N/m", 0, kInfinity,
        "k: the paper's inextensible bars approximated by stiff springs (see max_bond_strain)"},
       {"bond_damping", 200, "N s/m", 0, kInfinity,
@@ -609,10 +653,12 @@ ModelInfo ring_impact_info() {
       {"S2_mean", "rad", "time average of S2 over the window"},
       {"S1_rms", "rad", "root mean square of S1 over the window"},
       {"S2_rms", "rad", "root mean square of S2 over the window"},
-      {"phase_rate", "rad/s", "<dphi/dt>, dphi/dt = (S1 S2' - S2 S1')/A^2, over the window"},
+      {"phase_rate", "rad/s",
+       "Omega = <S1 S2' - S2 S1'>/<S1^2 + S2^2> over the window: dphi/dt weighted by A^2"},
       {"growth_rate", "1/s", "<dA/dt / A> over the window"},
-      {"phase_change", "rad", "integral of dphi/dt over the window"},
-      {"flux", "rad/s", "Psi = <dphi/dt> exp(<dA/dt / A> t_c) (eq:flux)"},
+      {"phase_change", "rad",
+       "integral of dphi/dt over the window (unweighted; ill-conditioned near A = 0)"},
+      {"flux", "rad/s", "Psi = Omega exp(<dA/dt / A> t_c) (the paper's flux, Methods)"},
       {"max_bond_strain", "1", "largest |l/a - 1| over the bonds and the samples"},
       {"max_penetration", "m", "deepest overlap of a vertex disc with the wall at the samples"},
   };

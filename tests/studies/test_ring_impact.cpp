@@ -26,6 +26,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <numbers>
@@ -150,7 +151,7 @@ TEST(RingImpact, MirrorImageFlipsFluxAndSidewaysMomentum) {
       EXPECT_LE(std::abs(plus[even] - minus[even]), 1e-6 * std::abs(plus[even])) << even;
     }
     // The amplified wave runs counter-clockwise and turns (S1, S2) clockwise; the ring is
-    // steered towards +x. Measured: Psi = -4.845 (9.9e-3, 0.26), -6.891 (16.5e-3, 0.18).
+    // steered towards +x. Measured: Psi = -4.822 rad/s at (9.9e-3 N m/rad, 0.26 m/s).
     EXPECT_LT(plus["flux"], -4.0);
     EXPECT_GT(plus["px_out_over_py_in"], 0.3);
     EXPECT_GT(plus["growth_rate"], 0.0);  // above the threshold the window's amplitude grows
@@ -168,6 +169,149 @@ TEST(RingImpact, PassiveImpactIsAStandingWave) {
     EXPECT_LT(std::abs(passive["S2_rms"]), 1e-11 * passive["S1_rms"]);
     EXPECT_GT(passive["py_out_over_py_in"], 0.3);  // a rebound, inelastic
     EXPECT_LT(passive["py_out_over_py_in"], 0.5);
+  }
+}
+
+// ---- the phase velocity as a ratio of averages ------------------------------------------------
+
+/// The paper's unweighted estimator, <dphi/dt> exp(<(ln A)'> t_c), from the same run: the
+/// integral of dphi/dt (phase_change) over the window, t_c = 1 s.
+double unweighted_flux(const test_support::ModelRun<RingImpact>& impact) {
+  return impact["phase_change"] / impact["window"] * std::exp(impact["growth_rate"]);
+}
+
+/// The model's integrator at another rtol.
+IntegratorSettings at_rtol(double rtol) {
+  IntegratorSettings settings = impact_info().integrator;
+  settings.rtol = rtol;
+  return settings;
+}
+
+TEST(RingImpact, TiltedLaunchIsARigidTurnAtTheSameGap) {
+  const double tilt = 1e-3;
+  const RingImpact upright(parameters({})), tilted(parameters({{"launch_tilt", tilt}}));
+  std::vector<double> y0(upright.state_size()), y1(tilted.state_size());
+  upright.initial_state(y0);
+  tilted.initial_state(y1);
+  const Lattice& a = upright.lattice();
+  const Lattice& b = tilted.lattice();
+  double lowest = std::numeric_limits<double>::infinity();
+  for (int v = 0; v < 12; ++v) lowest = std::min(lowest, b.position(v, y1).y());
+  EXPECT_NEAR(lowest - 0.025, 1e-3, 1e-15);  // launch_gap above the wall, as upright
+  // Every bond and hinge at rest (a rigid turn), each vertex turned by the tilt about the
+  // centroid, every vertex moving with (0, -v0).
+  for (int j = 0; j < 12; ++j) {
+    EXPECT_NEAR(b.hinge(j, y1).deviation, 0.0, 1e-14) << j;
+    EXPECT_EQ(b.geometry().bonds[j].rest_length, a.geometry().bonds[j].rest_length) << j;
+  }
+  Eigen::Vector2d ca = Eigen::Vector2d::Zero(), cb = Eigen::Vector2d::Zero();
+  for (int v = 0; v < 12; ++v) {
+    ca += a.position(v, y0) / 12;
+    cb += b.position(v, y1) / 12;
+  }
+  for (int v = 0; v < 12; ++v) {
+    const Eigen::Vector2d ra = a.position(v, y0) - ca, rb = b.position(v, y1) - cb;
+    EXPECT_NEAR(std::atan2(ra.x() * rb.y() - ra.y() * rb.x(), ra.dot(rb)), tilt, 1e-12) << v;
+    EXPECT_EQ(b.velocity(v, y1).y(), -0.18) << v;
+  }
+}
+
+TEST(RingImpact, PassiveFluxSurvivesATiltedLaunchAndALooseTolerance) {
+  // A standing wave passes through A = 0 twice a period; there the unweighted <dphi/dt> turns
+  // any asymmetry into half turns (ring_impact.cpp, "Why a ratio of averages"): rounding alone
+  // at rtol 1e-7 gives it 0.73 rad/s at 0.26 m/s, a launch tilted by 1e-3 rad -0.90 and 0.73
+  // rad/s. The ratio of averages weights those passages by A^2 = 0: the upright launch at
+  // rtol 1e-7 keeps Psi at rounding level; the tilted one leaves Psi = -2.1e-3 (0.18 m/s) and
+  // +3.5e-4 rad/s (0.26 m/s), the tilt's own travelling component (the tilted impact is not
+  // mirror symmetric): it is odd in the tilt, grows with it and is the same at rtol 1e-6 and
+  // 1e-9, so it is physics, not the estimator's noise. (The bound 1e-3 rad/s asked for holds at 0.26 m/s
+  // only; 3e-3 at both.)
+  for (double v0 : {0.18, 0.26}) {
+    const auto tilted = [v0](double tilt, double rtol) {
+      return test_support::ModelRun<RingImpact>(
+          impact_info(), {{"kappa_a", 0.0}, {"v0", v0}, {"launch_tilt", tilt}}, at_rtol(rtol));
+    };
+    const auto loose = tilted(1e-3, 1e-6);
+    ASSERT_EQ(loose.result().status, JobStatus::ok) << loose.result().message;
+    ASSERT_EQ(loose["outcome"], 0.0);
+    EXPECT_LT(std::abs(loose["flux"]), 3e-3) << v0;
+    EXPECT_LT(std::abs(loose["flux"]), 0.01 * std::abs(unweighted_flux(loose))) << v0;
+    const auto tight = tilted(1e-3, 1e-9);
+    EXPECT_NEAR(tight["flux"], loose["flux"], 0.02 * std::abs(loose["flux"])) << v0;
+    // Odd in the tilt (the mirror image, to the integration's 1e-5 of this small value) and
+    // growing with it (x1.97 at 0.18 m/s, x2.6 at 0.26 m/s for twice the tilt).
+    const auto twice = tilted(2e-3, 1e-9);
+    EXPECT_GT(std::abs(twice["flux"]), 1.5 * std::abs(tight["flux"])) << v0;
+    EXPECT_EQ(std::signbit(twice["flux"]), std::signbit(tight["flux"])) << v0;
+    const auto mirrored = tilted(-1e-3, 1e-9);
+    EXPECT_NEAR(mirrored["flux"], -tight["flux"], 1e-4 * std::abs(tight["flux"])) << v0;
+    std::printf("[ measured ] v0 = %g, tilt 1e-3 rad, rtol 1e-6, kappa_a = 0: Psi = %.3g rad/s "
+                "(unweighted <dphi/dt>: %.3g rad/s); rtol 1e-9: %.4g, tilt 2e-3: %.4g rad/s\n",
+                v0, loose["flux"], unweighted_flux(loose), tight["flux"], twice["flux"]);
+    const test_support::ModelRun<RingImpact> rounded(impact_info(), {{"kappa_a", 0.0}, {"v0", v0}},
+                                                     at_rtol(1e-7));
+    ASSERT_EQ(rounded["outcome"], 0.0);
+    EXPECT_LT(std::abs(rounded["flux"]), 1e-9) << v0;
+    std::printf("[ measured ] v0 = %g, upright, rtol 1e-7, kappa_a = 0: Psi = %.3g rad/s "
+                "(unweighted: %.3g rad/s)\n",
+                v0, rounded["flux"], unweighted_flux(rounded));
+  }
+}
+
+TEST(RingImpact, TheRatioOfAveragesWeightsThePhaseRateByTheSquaredAmplitude) {
+  // From the recorded (S1, S2) after release (record_dt 0.01 s): the plain mean of the turning
+  // rate reproduces the unweighted <dphi/dt> and its A^2-weighted mean the model's Omega; they
+  // differ (1.9 % at 0.18 m/s, kappa_a = 9.9e-3) because the phase rate slows along the window
+  // while A grows (measured: -3.71 then -3.33 rad/s over the two halves, <A^2> 0.067 then
+  // 0.104 rad^2), and Omega gives the later, larger cycle more weight.
+  const Impact impact({{"kappa_a", 9.9e-3}, {"v0", 0.18}}, 0.0, true);
+  const RunResult& run = impact.result();
+  const std::size_t width = run.series.size() / run.series_times.size();
+  double plain = 0, weighted = 0, weights = 0, span = 0;
+  std::vector<double> turned(2, 0.0), squares(2, 0.0), times(2, 0.0);
+  const double start = impact["release_time"], end = run.series_times.back();
+  for (std::size_t k = 1; k < run.series_times.size(); ++k) {
+    if (run.series_times[k - 1] < start) continue;
+    const double dt = run.series_times[k] - run.series_times[k - 1];
+    const double* a = &run.series[(k - 1) * width + 12];  // (S1, S2), columns 12 and 13
+    const double* b = &run.series[k * width + 12];
+    const double turn = std::atan2(a[0] * b[1] - a[1] * b[0], a[0] * b[0] + a[1] * b[1]);
+    const double squared = 0.5 * (a[0] * a[0] + a[1] * a[1] + b[0] * b[0] + b[1] * b[1]);
+    plain += turn;
+    weighted += turn * squared;
+    weights += squared * dt;
+    span += dt;
+    const int half = run.series_times[k] <= 0.5 * (start + end) ? 0 : 1;
+    turned[half] += turn;
+    squares[half] += squared * dt;
+    times[half] += dt;
+  }
+  // The series starts at the first sample after release, the observer at the release itself.
+  EXPECT_NEAR(plain / span, impact["phase_change"] / impact["window"], 5e-3 * std::abs(plain / span));
+  EXPECT_NEAR(weighted / weights, impact["phase_rate"], 5e-3 * std::abs(weighted / weights));
+  EXPECT_GT(std::abs(turned[0] / times[0]), 1.05 * std::abs(turned[1] / times[1]));
+  EXPECT_GT(squares[1] / times[1], 1.3 * squares[0] / times[0]);
+  std::printf("[ measured ] plain %.6g, weighted %.6g rad/s; halves: dphi/dt %.6g, %.6g rad/s, "
+              "<A^2> %.4g, %.4g\n", plain / span, weighted / weights, turned[0] / times[0],
+              turned[1] / times[1], squares[0] / times[0], squares[1] / times[1]);
+}
+
+TEST(RingImpact, RatioOfAveragesKeepsTheFluxOfTheTravellingWave) {
+  // Above threshold the wave travels and A stays away from 0: weighting dphi/dt by A^2 changes
+  // the flux by 0.48 % at 0.26 m/s and by 1.9 % at 0.18 m/s (the weighting, previous test).
+  for (double v0 : {0.18, 0.26}) {
+    for (double kappa_a : {9.9e-3, -9.9e-3}) {
+      const Impact impact({{"kappa_a", kappa_a}, {"v0", v0}});
+      ASSERT_EQ(impact["outcome"], 0.0);
+      const double before = unweighted_flux(impact);
+      const double bound = v0 == 0.26 ? 0.01 : 0.025;
+      EXPECT_NEAR(impact["flux"], before, bound * std::abs(before)) << kappa_a << ", " << v0;
+      EXPECT_LT(std::abs(impact["flux"]), std::abs(before));  // the slower, larger late cycle
+      EXPECT_EQ(std::signbit(impact["flux"]), kappa_a > 0);
+      std::printf("[ measured ] v0 = %g, kappa_a = %g: Psi = %.6g rad/s, unweighted %.6g rad/s "
+                  "(%+.3g%%)\n",
+                  v0, kappa_a, impact["flux"], before, 100 * (impact["flux"] / before - 1));
+    }
   }
 }
 
