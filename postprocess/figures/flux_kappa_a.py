@@ -16,10 +16,11 @@ writes, named after the lattice study,
     the second harmonic (S1, S2) of each recorded run (Fig. 3d), coloured by time, before the
     release grey; the release point is marked.
 ``<study>_flux.png``
-    Psi = Omega exp(<dA/dt / A> t_c), Omega = <S1 S2' - S2 S1'>/<A^2>, against kappa_a/kappa for both launch speeds (Fig.
-    3e), with the continuum theory line (chain_dispersion's flux, eq:flux) and two pairs of
-    dashed threshold lines: the continuum's (Im omega = 0 at q~ = sgn(kappa~_a) 4 pi,
-    eq:bifur) and the lattice's own (the free ring's q = 2 mode, growth-rate criterion).
+    Psi = Omega exp(<dA/dt / A> t_c), Omega = <S1 S2' - S2 S1'>/<A^2>, against kappa_a/kappa
+    for both launch speeds (Fig. 3e), with the continuum theory line (chain_dispersion's flux,
+    eq:flux) and two pairs of dashed threshold lines: the continuum's (Im omega = 0 at
+    q~ = sgn(kappa~_a) 4 pi, eq:bifur) and the lattice's own (the free ring's q = 2 mode,
+    growth-rate criterion).
     Jobs that did not rebound (outcome != 0) are drawn as crosses at Psi = 0.
 
 and prints both thresholds side by side.
