@@ -1,16 +1,20 @@
-# The odd wheel's limit cycle (MODELS.md section 2; paper Fig. 2a-c): a free hexagon of six
+# The odd wheel's limit cycle (docs/physics/lattice.md; paper Fig. 2a-c): a free hexagon of six
 # motorized vertices at the calibrated hardware values, swept through its Hopf threshold in
-# kappa_a and along a damping axis, the quality factor Q of the calibrating linkage
-# (Gamma = sqrt(m a^2 kappa)/Q, studies/hexagon_wheel.cpp says why Q belongs to the hinge).
+# kappa_a and along a damping axis, the quality factor Q of the calibration's mode. Q = 2.6 was
+# measured on the building block (Methods S2, Fig. S-calib C); the hinge damping that gives the
+# free block's symmetric mode that Q is Gamma = sqrt(I_cal kappa)/Q with I_cal = 7/8 m a^2
+# (studies/hexagon_wheel.cpp, "The hinge damping"). The clamped-arm reading, I_cal = m a^2, is
+# configs/hexagon_cycle_arm.yaml.
 # Known answers, each asserted by tests/studies/test_hexagon_wheel.cpp:
-#   threshold (growth_rate, NLopt) kappa_a,c = 23.3512e-3 N m/rad at Q = 2.6, a Hopf crossing
-#     at 14.310 rad/s; kappa_a,c Q is the same for every Q (kappa_a,c ~ Gamma: 30.357e-3 at
-#     Q = 2, 17.347e-3 at Q = 3.5) and so is the Hopf frequency, 14.310 rad/s;
+#   threshold (growth_rate, NLopt) kappa_a,c = 21.843e-3 N m/rad at Q = 2.6, a Hopf crossing at
+#     14.310 rad/s: sqrt(7/8) of the clamped arm's 23.3512e-3 (kappa_a,c ~ Gamma, exact for
+#     rigid bars), inside the experiments' |kappa_a| <= 22e-3; kappa_a,c Q is the same for
+#     every Q and so is the Hopf frequency;
 #   beyond it the cycle appears continuously (A^2 grows linearly from kappa_a,c: the
 #     hexagon's geometry makes the Hopf bifurcation supercritical) and ~2% above it the motors
-#     saturate: A = 0.414 rad at kappa_a = 30e-3, whatever the poke;
-#   (S1, S2) turns clockwise for kappa_a > 0 (rotation_sense -1), period 0.434 s;
-#   the motors' work per cycle equals the dissipated energy per cycle (0.0889 J at 30e-3);
+#     saturate; the amplitude at kappa_a = 30e-3 does not depend on the poke;
+#   (S1, S2) turns clockwise for kappa_a > 0 (rotation_sense -1);
+#   the motors' work per cycle equals the dissipated energy per cycle;
 #   the breathing mode B stays zero on the cycle.
 study: hexagon_cycle
 model: hexagon_wheel
@@ -27,11 +31,15 @@ parameters:
   poke_shape: 0           # a shear poke ...
   poke_amplitude: 0.2     # rad, of the order of the cycle: it settles within a few seconds
   poke_angle: 0.5         # rad, direction in (S1, S2)
+constants:
+  # I_cal / (m a^2) of the free block's symmetric mode at the rest angle 2 pi/3:
+  # sin^2(2 pi/3) + cos^2(2 pi/3)/2 = 7/8 (closed form, studies/hexagon_wheel.cpp)
+  inertia_ratio: 0.875
 sweep:
-  Q: [2.0, 2.6, 3.5]                    # 2.6: the hardware (Methods S2, Fig. S-calib C)
+  Q: [2.0, 2.6, 3.5]                    # 2.6: the block's (Methods S2, Fig. S-calib C)
   kappa_a: {linspace: [0, 0.04, 41]}    # N m/rad, step 1e-3; the experiments reach 22e-3
 derived:
-  Gamma: "sqrt(m * a^2 * kappa) / Q"    # N m s/rad, hinge damping of the calibrated linkage
+  Gamma: "sqrt(inertia_ratio * m * a^2 * kappa) / Q"   # N m s/rad: 2.644e-3 at Q = 2.6
 integrator:
   t_end: 15               # s: poke -> cycle (~5 s) and the 3 s window of the observables
 record:

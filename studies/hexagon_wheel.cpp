@@ -1,5 +1,5 @@
-// The odd wheel (MODELS.md sections 1-2; paper Fig. 2a-c, Methods "Experimental protocol")
-// ===========================================================================================
+// The odd wheel (docs/physics/lattice.md; paper Fig. 2a-c, Methods "Experimental protocol")
+// ==========================================================================================
 //
 // Six vertices of mass m on a closed ring of bonds of rest length a (stiffness k, damping c_b),
 // listed counter-clockwise, every vertex a motorized hinge (lattice.hpp):
@@ -11,7 +11,7 @@
 // with no wall, anchor or gravity: the wheel floats on the air table, so its momentum and
 // angular momentum stay zero. Hinge h = 0..5 of the ring is the paper's vertex h + 1.
 //
-// Deformation modes (Methods; MODELS.md's sqrt(6)): with d_j = dtheta_j,
+// Deformation modes (Methods, with sqrt(6) normalising S2): with d_j = dtheta_j,
 //
 //     S1 = (d1 - d3)/sqrt(2),   S2 = (d1 + d3 - 2 d5)/sqrt(6),   B = (d1 + d3 + d5)/sqrt(3),
 //
@@ -21,23 +21,47 @@
 // (dtheta_j ~ cos(2 pi j/3 - w t)); B is the q = 3 wave (alternating), on which
 // dtheta_{h-1} = dtheta_{h+1}: the motors do not drive it.
 //
-// The hinge damping Gamma: what Q = 2.6 means for the hexagon. The paper measured Q on one
-// linkage (S2, Fig. S-calib C: a free arm with its vertex, I = m a^2, released and decaying),
-// i.e. it calibrated the damping of a hinge, Gamma = sqrt(m a^2 kappa)/Q = 2.83e-3 N m s/rad
-// (MODELS.md section 1). That torque -Gamma dtheta' belongs to the hinge (motor, gears,
-// rubber band) whatever it is built into, so every hinge of the hexagon carries the same
-// Gamma, and Q is not a property of the hexagon's modes: the hexagon's shear mode has its own
-// inertia and stiffness and, at the hardware values, lambda = -6.03 +- 12.98i at kappa_a = 0,
-// a quality factor |lambda|/(2 |Re lambda|) = 1.19, the breathing mode -15.07 +- 16.88i
-// (Q = 0.75). (The alternative, choosing Gamma so that the hexagon's shear mode had Q = 2.6,
-// would attribute to the hinges a damping the calibration never measured.) A damping axis of
-// a study therefore sweeps the linkage's Q through Gamma = sqrt(m a^2 kappa)/Q.
+// The hinge damping Gamma: what Q = 2.6 means for the hexagon (docs/physics/lattice.md). The
+// paper measured Q on "the building block" (Methods S2, Fig. S-calib C: the rubber band on
+// the linkage, an angular perturbation of its free edge, the decay fitted by one damped
+// harmonic oscillator). The torque -Gamma dtheta' belongs to the hinge (motor, gears, rubber
+// band) whatever it is built into, so every hinge of the hexagon carries the same Gamma; what
+// the measurement fixes is Gamma relative to the inertia of the mode it saw. With rigid arms
+// a geometry's hinge angles obey theta'' = W tau (W = G P G^T: G the angle gradients, P the
+// inverse mass restricted to the motions that keep every bond length, which removes rigid
+// motions and anchored coordinates; rigid_hinge_mobility()). Stiffness and damping act
+// through the same gradients, tau = -kappa theta - Gamma theta', so each eigenvector of W, of
+// eigenvalue 1/I, is a damped oscillator I s^2 + Gamma s + kappa = 0 with
+//
+//     Q = sqrt(kappa I) / Gamma,   hence   Gamma = sqrt(kappa I_cal) / Q,
+//
+// I_cal the effective inertia of the calibration's mode. The linkages (rigid_mode_inertias(),
+// closed forms in tests/studies/test_hexagon_wheel.cpp):
+//   free block (Fig. 1: 4 vertices, 3 arms, hinges at theta0, on the air table): a symmetric
+//     mode, the end arms turning oppositely while the middle arm translates, with (momentum
+//     conserved) I_s = m a^2 (sin^2 theta0 + cos^2 theta0 / 2) = 7/8 m a^2 at theta0 = 2 pi/3,
+//     and an antisymmetric one, I_a = 2/13 m a^2. The fit of one damped oscillator sees the
+//     symmetric mode: at the Gamma that gives it Q = 2.6 the antisymmetric mode has
+//     Q = 2.6 sqrt(I_a/I_s) = 1.09 and decays 5.7 times faster (Gamma/(2 I)), gone within its
+//     first period; were Q = 2.6 the antisymmetric mode's, the symmetric one would ring with
+//     Q = 6.2, and that ringing is what the fit would have followed.
+//   clamped arm (one hinge, one arm held, the other swinging its vertex): I = m a^2.
+//   hexagon (the wheel, free): the shear pair I = 5/24 m a^2, the breathing mode 1/12 m a^2,
+//     so at any Gamma the hexagon's shear modes have Q_hex = Q sqrt(I_hex/I_cal), their own
+//     (1.27 for the free block's calibration, 1.19 for the clamped arm's).
+// The default is the free block at the hexagon's rest angle (the block's hinges are the
+// hexagon's, and the calibration calls the measured object the building block):
+// Gamma = sqrt(7/8 m a^2 kappa)/2.6 = 2.644e-3 N m s/rad. The alternative reading, the clamped
+// arm, gives 2.826e-3 (configs/hexagon_cycle_arm.yaml). A damping axis of a study sweeps the
+// block's Q through Gamma = sqrt(I_cal kappa)/Q.
 //
 // Linear modes and the threshold. At rest the shear pair splits under kappa_a into a wave
 // running counter-clockwise around the ring (amplified for kappa_a > 0) and one running
-// clockwise (damped); the amplified one crosses Re(lambda) = 0 at kappa_a,c = 23.35e-3 N m/rad
-// (k = 1e5 N/m) with |Im lambda| = 14.31 rad/s: a Hopf bifurcation, just outside the
-// experiments' |kappa_a| <= 22e-3. That wave turns (S1, S2) clockwise (lattice.hpp): for
+// clockwise (damped); the amplified one crosses Re(lambda) = 0 at kappa_a,c = 21.84e-3 N m/rad
+// (k = 1e5 N/m, the free block's damping) with |Im lambda| = 14.31 rad/s: a Hopf bifurcation,
+// just inside the experiments' |kappa_a| <= 22e-3, which cycle (with the clamped arm's damping
+// kappa_a,c = 23.35e-3, just outside: kappa_a,c is proportional to Gamma, below). That wave
+// turns (S1, S2) clockwise (lattice.hpp): for
 // kappa_a > 0 the cycle's phase velocity is negative. For rigid bars the wave obeys
 // m_e s^2 + Gamma k_e s + kappa k_e - i kappa_a a_e = 0 (stiffness and damping act through
 // the same hinge-angle gradients), so the Hopf frequency does not depend on Gamma and
@@ -91,8 +115,8 @@
 // saturates, with A^2 growing linearly from kappa_a,c (A = 0.18 rad at kappa_a,c + 1e-4,
 // 0.26 rad at + 2e-4). Some 2% above kappa_a,c the motors start to saturate (on a q = 2 wave
 // the drive of a hinge reaches sqrt(2) kappa_a A > tau_max at A > 0.36 rad) and the
-// amplitude flattens: A = 0.414 rad, period
-// 0.434 s, W_m = 0.0889 J per turn at kappa_a = 30e-3. The breathing mode is the q = 3 wave;
+// amplitude flattens: A = 0.448 rad, period
+// 0.4336 s, W_m = 0.0973 J per turn at kappa_a = 30e-3 (the free block's damping). The breathing mode is the q = 3 wave;
 // the shear wave (q = 2) and its harmonics (q = 0, +-2 mod 6) never excite it, so B = 0 on
 // the cycle, and whatever a poke gave it decays at 15 1/s.
 //
@@ -175,9 +199,9 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kSides = 6;
-/// Hardware calibration (MODELS.md section 1): vertex mass, arm, hinge stiffness, Q.
+/// Hardware calibration (Methods S2): vertex mass, arm, hinge stiffness, rest angle, Q.
 constexpr double kHardwareMass = 0.2, kHardwareArm = 0.075, kHardwareStiffness = 48e-3,
-                 kHardwareQuality = 2.6;
+                 kHardwareQuality = 2.6, kHardwareRestAngle = 2 * std::numbers::pi / 3;
 /// regime rules (file comment).
 constexpr double kSettled = 1e-3;
 constexpr double kRestEnergy = 1e-2;
@@ -672,14 +696,96 @@ std::complex<double> HexagonWheel::shear_eigenvalue() const {
   return lead;
 }
 
+Geometry calibration_linkage(CalibrationLinkage linkage, double m, double a, double rest_angle) {
+  switch (linkage) {
+    case CalibrationLinkage::free_block:
+      return open_chain({rest_angle, rest_angle}, a, m, false);
+    case CalibrationLinkage::clamped_arm: {
+      Geometry g = open_chain({rest_angle}, a, m, false);
+      for (int v : {0, 1}) g.vertices[v].fixed_x = g.vertices[v].fixed_y = true;
+      return g;
+    }
+  }
+  throw ModelError("hexagon_wheel: unknown calibration linkage");
+}
+
+Eigen::MatrixXd rigid_hinge_mobility(const Geometry& g) {
+  validate(g);
+  // Free coordinates, x before y, in vertex order (anchored ones have no column).
+  const auto n = static_cast<int>(g.vertices.size());
+  std::vector<int> slot(2 * static_cast<std::size_t>(n), -1);
+  Eigen::Index free = 0;
+  std::vector<double> mass;
+  for (int v = 0; v < n; ++v) {
+    for (int axis = 0; axis < 2; ++axis) {
+      if (axis == 0 ? g.vertices[v].fixed_x : g.vertices[v].fixed_y) continue;
+      slot[2 * static_cast<std::size_t>(v) + axis] = static_cast<int>(free++);
+      mass.push_back(g.vertices[v].mass);
+    }
+  }
+  const auto rest = [&](int v) { return Vec2(g.vertices[v].x, g.vertices[v].y); };
+  const auto add = [&](Eigen::MatrixXd& rows, Eigen::Index row, int v, const Vec2& value) {
+    for (int axis = 0; axis < 2; ++axis) {
+      const int column = slot[2 * static_cast<std::size_t>(v) + axis];
+      if (column >= 0) rows(row, column) += value[axis];
+    }
+  };
+  const auto bonds = static_cast<Eigen::Index>(g.bonds.size());
+  const auto hinges = static_cast<Eigen::Index>(g.hinges.size());
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(bonds, free), G = Eigen::MatrixXd::Zero(hinges, free);
+  for (Eigen::Index b = 0; b < bonds; ++b) {  // d|r_j - r_i| = e . (dr_j - dr_i)
+    const Bond& bond = g.bonds[static_cast<std::size_t>(b)];
+    const Vec2 e = (rest(bond.j) - rest(bond.i)).normalized();
+    add(C, b, bond.j, e);
+    add(C, b, bond.i, -e);
+  }
+  for (Eigen::Index h = 0; h < hinges; ++h) {  // the gradient of lattice.hpp
+    const Hinge& hinge = g.hinges[static_cast<std::size_t>(h)];
+    const Vec2 u = rest(hinge.l) - rest(hinge.j), w = rest(hinge.i) - rest(hinge.j);
+    const Vec2 at_i = Vec2(-w.y(), w.x()) / w.squaredNorm();
+    const Vec2 at_l = -Vec2(-u.y(), u.x()) / u.squaredNorm();
+    add(G, h, hinge.i, at_i);
+    add(G, h, hinge.l, at_l);
+    add(G, h, hinge.j, -(at_i + at_l));
+  }
+  // Rigid bonds: M r'' = G^T tau + C^T lambda with C r'' = 0 gives r'' = P G^T tau,
+  // P = M^-1 - M^-1 C^T (C M^-1 C^T)^+ C M^-1 (the pseudo-inverse: clamped bonds are zero rows).
+  const Eigen::VectorXd inverse_mass =
+      Eigen::Map<const Eigen::VectorXd>(mass.data(), free).cwiseInverse();
+  const Eigen::MatrixXd MC = inverse_mass.asDiagonal() * C.transpose();
+  const Eigen::MatrixXd constrained =
+      Eigen::MatrixXd(inverse_mass.asDiagonal()) -
+      MC * (C * MC).completeOrthogonalDecomposition().pseudoInverse() * MC.transpose();
+  return G * constrained * G.transpose();
+}
+
+std::vector<double> rigid_mode_inertias(const Geometry& geometry) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(rigid_hinge_mobility(geometry));
+  const Eigen::VectorXd& w = solver.eigenvalues();
+  std::vector<double> inertias;
+  for (Eigen::Index k = w.size(); k-- > 0;) {  // descending mobility: ascending inertia
+    if (w(k) > 1e-12 * w(w.size() - 1)) inertias.push_back(1.0 / w(k));
+  }
+  return inertias;
+}
+
+double calibration_inertia(CalibrationLinkage linkage, double m, double a, double rest_angle) {
+  return rigid_mode_inertias(calibration_linkage(linkage, m, a, rest_angle)).back();
+}
+
+double calibrated_hinge_damping(CalibrationLinkage linkage, double m, double a, double kappa,
+                                double quality, double rest_angle) {
+  return std::sqrt(kappa * calibration_inertia(linkage, m, a, rest_angle)) / quality;
+}
+
 ModelInfo hexagon_wheel_info() {
   ModelInfo info;
   info.name = "hexagon_wheel";
   info.summary = "the odd wheel: a free hexagon of six motorized vertices; its shear modes "
-                 "S1, S2 cycle beyond a Hopf threshold in kappa_a (MODELS.md 2, Fig. 2)";
+                 "S1, S2 cycle beyond a Hopf threshold in kappa_a (Fig. 2)";
   const double hardware_damping =
-      std::sqrt(kHardwareMass * kHardwareArm * kHardwareArm * kHardwareStiffness) /
-      kHardwareQuality;
+      calibrated_hinge_damping(CalibrationLinkage::free_block, kHardwareMass, kHardwareArm,
+                               kHardwareStiffness, kHardwareQuality, kHardwareRestAngle);
   info.parameters = {
       {"kappa", kHardwareStiffness, "N m/rad", 0.0, kInfinity,
        "hinge bending stiffness (calibrated: 48e-3)"},
@@ -688,7 +794,8 @@ ModelInfo hexagon_wheel_info() {
        "(S1, S2) turns clockwise)"},
       {"tau_max", 12e-3, "N m", 0.0, kInfinity, "motor saturation torque (calibrated: 12e-3)"},
       {"Gamma", hardware_damping, "N m s/rad", 0.0, kInfinity,
-       "hinge damping: sqrt(m a^2 kappa)/Q with the calibrating linkage's Q = 2.6"},
+       "hinge damping sqrt(I kappa)/Q: Q = 2.6 of the free block's symmetric mode, "
+       "I = 7/8 m a^2 (the clamped arm's I = m a^2 gives 2.826e-3)"},
       {"m", kHardwareMass, "kg", 0.0, kInfinity, "vertex mass (hardware: 0.2)"},
       {"a", kHardwareArm, "m", 0.0, kInfinity, "bond length (hardware: 0.075)"},
       {"k", 1e5, "N/m", 0.0, kInfinity,

@@ -3,6 +3,7 @@
 // damping and the observables are documented at the top of hexagon_wheel.cpp.
 #pragma once
 
+#include "geometry.hpp"
 #include "lattice.hpp"
 #include "model.hpp"
 #include "registry.hpp"
@@ -26,6 +27,37 @@ struct HexagonModes {
   double shear1 = 0.0, shear2 = 0.0, breathing = 0.0;
 };
 HexagonModes hexagon_modes(std::span<const double> deviations);
+
+/// The linkages on which a hinge's quality factor can be read (hexagon_wheel.cpp, "The hinge
+/// damping"): the one the calibration measured decides the hexagon's Gamma.
+enum class CalibrationLinkage {
+  free_block = 0,   ///< the odd block of Fig. 1 free on the air table: 4 vertices, 3 rigid
+                    ///< arms, 2 hinges at the rest angle
+  clamped_arm = 1,  ///< one hinge with one arm clamped, the other arm carrying one vertex
+};
+
+/// The calibrating linkage at rest: vertices of mass m joined by arms of length a, hinges at
+/// rest_angle; the clamped arm's first two vertices anchored.
+Geometry calibration_linkage(CalibrationLinkage linkage, double m, double a, double rest_angle);
+
+/// Mobility of the hinge angles of a geometry with rigid bonds at rest: the matrix W with
+/// theta'' = W tau for hinge torques tau (W = G P G^T, G the angle gradients, P the inverse
+/// mass restricted to motions that keep every bond length; hexagon_wheel.cpp). Its
+/// eigenvalues w_i give the hinge modes' effective inertias 1/w_i; rigid motions and anchored
+/// coordinates do not enter.
+Eigen::MatrixXd rigid_hinge_mobility(const Geometry& geometry);
+
+/// Effective inertias 1/w_i of the hinge modes of `geometry` with rigid bonds, ascending,
+/// kg m^2 (modes with w_i below 1e-12 of the largest, which no torque moves, left out).
+std::vector<double> rigid_mode_inertias(const Geometry& geometry);
+
+/// Inertia of the mode a quality-factor measurement on `linkage` sees: its longest-lived
+/// hinge mode, the one of largest effective inertia (decay rate Gamma / (2 I)), kg m^2.
+double calibration_inertia(CalibrationLinkage linkage, double m, double a, double rest_angle);
+
+/// The hinge damping that gives that mode the quality factor Q: sqrt(kappa I) / Q, N m s/rad.
+double calibrated_hinge_damping(CalibrationLinkage linkage, double m, double a, double kappa,
+                                double quality, double rest_angle);
 
 /// Displacement patterns of the initial poke (parameter `poke_shape`).
 enum class PokeShape {

@@ -1,5 +1,9 @@
 // The odd wheel against exact facts and its own linear theory (studies/hexagon_wheel.cpp,
-// configs/hexagon_cycle.yaml; MODELS.md section 2, paper Fig. 2a-c):
+// configs/hexagon_cycle.yaml, configs/hexagon_cycle_arm.yaml; docs/physics/lattice.md, paper
+// Fig. 2a-c):
+//   - the hinge damping: the calibrating linkages' mode inertias (closed forms and the
+//     lattice's own eigenvalues), the free block's slow mode has Q = 2.6 at the default
+//     Gamma, and the threshold scales as sqrt(I_cal) between the two readings;
 //   - the pokes: exact shapes with bonds at rest length and no momentum;
 //   - linear theory: the amplified shear wave is the leading mode of the engine's growth_rate
 //     criterion through the threshold; the study's NLopt threshold kappa_a,c brackets the sign
@@ -20,9 +24,12 @@
 #include "search.hpp"
 #include "study.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
+#include <complex>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -86,7 +93,43 @@ ThresholdPoint hardware_threshold(const ThresholdResult& result) {
   return {};
 }
 
-double hardware_damping() { return std::sqrt(kMass * kArm * kArm * kKappa) / kQuality; }
+constexpr double kRestAngle = 2 * std::numbers::pi / 3;
+/// I_cal / (m a^2) of the free block's symmetric mode at the hexagon's rest angle: 7/8.
+constexpr double kBlockInertiaRatio = 0.875;
+
+/// The default: Q = 2.6 of the free block's symmetric mode (hexagon_wheel.cpp).
+double hardware_damping() {
+  return std::sqrt(kBlockInertiaRatio * kMass * kArm * kArm * kKappa) / kQuality;
+}
+/// The clamped-arm reading, I_cal = m a^2 (configs/hexagon_cycle_arm.yaml).
+double arm_damping() { return std::sqrt(kMass * kArm * kArm * kKappa) / kQuality; }
+
+/// The eigenvalues (Im > 0) of a lattice's hinge modes at rest,
+/// below `ceiling` in modulus (the bond modes sit at sqrt(k/m) ~ 700 rad/s), ascending |lambda|.
+std::vector<std::complex<double>> slow_modes(const Geometry& geometry, double gamma,
+                                             double ceiling = 100.0) {
+  LatticeParameters p;
+  p.bond_stiffness = 1e5;
+  p.hinge_stiffness = kKappa;
+  p.hinge_damping = gamma;
+  const Lattice lattice(geometry, p);
+  const Eigen::EigenSolver<Eigen::MatrixXd> solver(lattice.linearisation()->jacobian);
+  std::vector<std::complex<double>> modes;
+  for (const std::complex<double>& lambda : solver.eigenvalues()) {
+    // Rigid motions sit at 0 (split by rounding to |lambda| ~ 1e-5); hinge modes >= 6 rad/s.
+    if (lambda.imag() > 0.0 && std::abs(lambda) > 0.1 && std::abs(lambda) < ceiling) {
+      modes.push_back(lambda);
+    }
+  }
+  std::sort(modes.begin(), modes.end(),
+            [](auto x, auto y) { return std::abs(x) < std::abs(y); });
+  return modes;
+}
+
+/// Quality factor |lambda| / (2 |Re lambda|) of a damped mode.
+double quality(std::complex<double> lambda) {
+  return std::abs(lambda) / (2 * std::abs(lambda.real()));
+}
 
 // ---- parameters and pokes -------------------------------------------------------------------
 
@@ -96,7 +139,7 @@ TEST(HexagonWheel, DefaultsAreTheCalibratedHardware) {
   EXPECT_EQ(p.hinge_stiffness, kKappa);
   EXPECT_EQ(p.max_motor_torque, 12e-3);
   EXPECT_DOUBLE_EQ(p.hinge_damping, hardware_damping());
-  EXPECT_NEAR(p.hinge_damping, 2.826334e-3, 1e-9);
+  EXPECT_NEAR(p.hinge_damping, 2.643794e-3, 1e-9);
   EXPECT_EQ(p.bond_stiffness, 1e5);
   EXPECT_DOUBLE_EQ(p.bond_damping, std::sqrt(2 * 1e5 * kMass));  // critical, ratio 1
   EXPECT_EQ(wheel.lattice().geometry().vertices.size(), 6u);
@@ -104,6 +147,121 @@ TEST(HexagonWheel, DefaultsAreTheCalibratedHardware) {
   EXPECT_TRUE(all_models().contains("hexagon_wheel"));
   ASSERT_EQ(wheel_info().events.size(), 1u);
   EXPECT_EQ(wheel_info().events[0].direction, -1);
+}
+
+// ---- the hinge damping: which mode the calibration measured ----------------------------------
+
+TEST(HexagonWheel, CalibrationLinkagesHaveTheirModeInertias) {
+  const double ma2 = kMass * kArm * kArm;
+  // Clamped arm: the free vertex swings on a circle of radius a about the hinge, I = m a^2.
+  const Geometry arm = calibration_linkage(CalibrationLinkage::clamped_arm, kMass, kArm, kRestAngle);
+  ASSERT_EQ(rigid_mode_inertias(arm).size(), 1u);
+  EXPECT_NEAR(rigid_mode_inertias(arm)[0], ma2, 1e-15);
+  // Free block, symmetric mode: the end arms turn by -alpha' and +alpha' (alpha = pi - theta0
+  // their angle to the middle arm's line), the middle arm translates across itself by Y' with
+  // zero momentum, 4 m Y' + 2 m a cos(alpha) alpha' = 0, so the kinetic energy is
+  // m a^2 alpha'^2 (sin^2 alpha + cos^2 alpha / 2) = I q'^2 / 2 for the normalised mode
+  // coordinate q = sqrt(2) alpha: I_s = m a^2 (sin^2 theta0 + cos^2 theta0 / 2), the larger
+  // of the block's two inertias.
+  for (const double theta0 : {std::numbers::pi / 2, kRestAngle, 5 * std::numbers::pi / 6}) {
+    const std::vector<double> block =
+        rigid_mode_inertias(calibration_linkage(CalibrationLinkage::free_block, kMass, kArm, theta0));
+    ASSERT_EQ(block.size(), 2u);
+    const double s = std::sin(theta0), c = std::cos(theta0);
+    EXPECT_NEAR(block[1], ma2 * (s * s + c * c / 2), 1e-15) << theta0;
+    EXPECT_EQ(calibration_inertia(CalibrationLinkage::free_block, kMass, kArm, theta0), block[1]);
+  }
+  EXPECT_NEAR(calibration_inertia(CalibrationLinkage::free_block, kMass, kArm, kRestAngle),
+              kBlockInertiaRatio * ma2, 1e-16);  // 7/8, the config's inertia_ratio
+  // The same inertias from the lattice's own Jacobian (finite k = 1e5 N/m, no damping):
+  // every hinge mode oscillates at sqrt(kappa / I), to the bonds' O(kappa / (k a^2)).
+  const Geometry block = calibration_linkage(CalibrationLinkage::free_block, kMass, kArm, kRestAngle);
+  const Geometry hexagon = ring(6, kArm, kMass, false);
+  for (const Geometry* g : {&arm, &block, &hexagon}) {
+    const std::vector<double> inertias = rigid_mode_inertias(*g);
+    const std::vector<std::complex<double>> modes = slow_modes(*g, 0.0);
+    // The hexagon's shear pair is degenerate: one eigenvalue per mode, counted twice there.
+    std::vector<double> from_lattice;
+    for (const auto& lambda : modes) from_lattice.push_back(kKappa / std::norm(lambda));
+    std::sort(from_lattice.begin(), from_lattice.end());
+    ASSERT_EQ(from_lattice.size(), inertias.size());
+    for (std::size_t i = 0; i < inertias.size(); ++i) {
+      EXPECT_NEAR(from_lattice[i], inertias[i], 2e-4 * inertias[i]) << i;
+    }
+  }
+  // The hexagon: breathing 1/12 and the shear pair 5/24 of m a^2 (the rigid mobility's values,
+  // confirmed by the lattice's eigenvalues above; regression pins of their exact fractions).
+  const std::vector<double> wheel = rigid_mode_inertias(hexagon);
+  ASSERT_EQ(wheel.size(), 3u);
+  EXPECT_NEAR(wheel[0], ma2 / 12, 1e-15);
+  EXPECT_NEAR(wheel[1], 5 * ma2 / 24, 1e-15);
+  EXPECT_NEAR(wheel[2], 5 * ma2 / 24, 1e-15);
+}
+
+TEST(HexagonWheel, TheBlocksSlowModeHasTheMeasuredQualityFactor) {
+  // The default Gamma gives the free block's symmetric mode Q = 2.6 (the measurement); its
+  // antisymmetric mode has Q = 2.6 sqrt(I_a / I_s) = 1.09 and decays 5.7 times faster, and
+  // the hexagon's shear modes have Q = 2.6 sqrt((5/24) / (7/8)) = 1.27.
+  const double gamma = parameters({})("Gamma");
+  EXPECT_EQ(gamma, calibrated_hinge_damping(CalibrationLinkage::free_block, kMass, kArm, kKappa,
+                                            kQuality, kRestAngle));
+  const Geometry block = calibration_linkage(CalibrationLinkage::free_block, kMass, kArm, kRestAngle);
+  const std::vector<std::complex<double>> modes = slow_modes(block, gamma);
+  ASSERT_EQ(modes.size(), 2u);
+  // To the bonds' compliance, kappa / (k a^2) = 8.5e-5 (measured: 2.60017 at k = 1e5 N/m).
+  EXPECT_NEAR(quality(modes[0]), kQuality, 5e-4);
+  const std::vector<double> inertias = rigid_mode_inertias(block);
+  EXPECT_NEAR(quality(modes[1]), kQuality * std::sqrt(inertias[0] / inertias[1]), 5e-4);
+  EXPECT_NEAR(quality(modes[1]), 1.090, 1e-3);
+  EXPECT_NEAR(modes[1].real() / modes[0].real(), inertias[1] / inertias[0], 1e-4);
+  const HexagonWheel wheel(parameters({{"kappa_a", 0.0}}));
+  EXPECT_NEAR(quality(wheel.shear_eigenvalue()), kQuality * std::sqrt((5.0 / 24) / 0.875), 1e-3);
+  // With the clamped arm's damping the arm has Q = 2.6 and the hexagon 1.19.
+  const std::vector<std::complex<double>> swing =
+      slow_modes(calibration_linkage(CalibrationLinkage::clamped_arm, kMass, kArm, kRestAngle),
+                 arm_damping());
+  ASSERT_EQ(swing.size(), 1u);
+  EXPECT_NEAR(quality(swing[0]), kQuality, 5e-4);
+  const HexagonWheel arm_wheel(parameters({{"kappa_a", 0.0}, {"Gamma", arm_damping()}}));
+  EXPECT_NEAR(quality(arm_wheel.shear_eigenvalue()), 1.19, 5e-3);
+}
+
+TEST(HexagonWheel, TheClampedArmReadingPutsTheThresholdAboveTheExperiments) {
+  // configs/hexagon_cycle_arm.yaml: kappa_a,c ~ Gamma ~ sqrt(I_cal), so the arm's threshold is
+  // sqrt(8/7) times the free block's (configs/hexagon_cycle.yaml), 23.3512e-3 against
+  // 21.843e-3 N m/rad at Q = 2.6, on either side of the experiments' 22e-3.
+  const ModelRegistry models = all_models();
+  const std::string arm_text =
+      test_support::read_text(test_support::config_path("hexagon_cycle_arm.yaml"));
+  const ThresholdPoint arm = hardware_threshold(threshold_of(arm_text, 2));
+  const ThresholdPoint block = hardware_threshold(threshold_of(config_text(), 2));
+  ASSERT_TRUE(arm.found && block.found);
+  EXPECT_NEAR(arm.value, 0.0233512, 2e-7);
+  EXPECT_NEAR(block.value, 0.021843, 2e-7);
+  EXPECT_NEAR(arm.value / block.value, std::sqrt(8.0 / 7.0), 1e-5);
+  EXPECT_NEAR(arm.frequency, block.frequency, 1e-6 * block.frequency);
+  EXPECT_GT(arm.value, 22e-3);
+  EXPECT_LT(block.value, 22e-3);
+  std::printf("[ measured ] kappa_a,c at Q = 2.6: free block %.10g, clamped arm %.10g N m/rad\n",
+              block.value, arm.value);
+  // The study's runs at kappa_a = 22e-3: rest at Q = 2 and 2.6, a cycle at Q = 3.5.
+  const Study study = parse_study_text(arm_text, "hexagon_cycle_arm.yaml", models);
+  const ModelInfo& info = models.find(study.model);
+  const Plan plan(study, info);
+  ASSERT_EQ(plan.job_count(), 3u);
+  ParameterResolver resolver(study, info);
+  Integrator integrator(study.integrator);
+  const int regime = info.observable_index("regime");
+  const double expected[] = {0, 0, 1};
+  for (std::uint64_t job = 0; job < 3; ++job) {
+    const HexagonWheel wheel(ParameterValues(info.parameters, resolver.resolve(plan.axis_values(job))));
+    const RunResult run = integrator.run(wheel, info, false);
+    ASSERT_EQ(run.status, JobStatus::ok) << run.message;
+    EXPECT_EQ(run.observables[static_cast<std::size_t>(regime)], expected[job]) << "job " << job;
+  }
+  // The free block's damping at the same kappa_a: the rest state is unstable.
+  const HexagonWheel experiment(parameters({{"kappa_a", 22e-3}}));
+  EXPECT_GT(experiment.shear_eigenvalue().real(), 0.0);
 }
 
 TEST(HexagonWheel, PokesAreExactShapesWithoutMomentum) {
@@ -163,23 +321,29 @@ TEST(HexagonWheel, AmplifiedShearWaveIsTheLeadingMode) {
     EXPECT_TRUE(lead.complex_pair);
     EXPECT_EQ(lead.excluded, 10 + static_cast<int>(kQuadratures));  // lattice.hpp: 6 + 4
   }
-  // At kappa_a = 0 the two shear waves are degenerate, with the hexagon's own quality factor
-  // 1.19 (not the linkage's 2.6).
+  // At kappa_a = 0 the two shear waves are degenerate: I s^2 + Gamma s + kappa = 0 with the
+  // hexagon's own shear inertia I = 5/24 m a^2 (rigid_mode_inertias), so Re = -Gamma/(2 I),
+  // |lambda|^2 = kappa / I, to the bonds' O(1/k): Q = 1.27, not the block's 2.6.
   const HexagonWheel passive(parameters({{"kappa_a", 0.0}}));
   const std::complex<double> shear = passive.shear_eigenvalue();
-  EXPECT_NEAR(shear.real(), -6.029, 1e-3);
-  EXPECT_NEAR(shear.imag(), 12.979, 1e-3);
-  EXPECT_NEAR(std::abs(shear) / (2 * std::abs(shear.real())), 1.19, 5e-3);
+  const double inertia = 5 * kMass * kArm * kArm / 24;
+  EXPECT_NEAR(shear.real(), -hardware_damping() / (2 * inertia), 1e-3);
+  EXPECT_NEAR(std::norm(shear), kKappa / inertia, 1e-4 * kKappa / inertia);
+  EXPECT_NEAR(shear.real(), -5.640, 1e-3);
+  EXPECT_NEAR(shear.imag(), 13.153, 1e-3);
   // With undamped bonds a hinge-bending bond mode at -1.88 1/s leads far below the threshold
-  // (lattice.hpp); the shear wave's eigenvalue is the same, and it leads from 0.016 N m/rad.
+  // (lattice.hpp, measured at the clamped arm's damping, which these runs use); the shear
+  // wave's eigenvalue is the same, and it leads from 0.016 N m/rad.
   for (const double kappa_a : {0.0, 0.01, 0.015}) {
-    const HexagonWheel ringing(parameters({{"kappa_a", kappa_a}, {"bond_damping_ratio", 0.0}}));
+    const HexagonWheel ringing(parameters(
+        {{"kappa_a", kappa_a}, {"bond_damping_ratio", 0.0}, {"Gamma", arm_damping()}}));
     EXPECT_NEAR(leading_mode(*ringing.linearisation()).growth_rate, -1.88, 0.05) << kappa_a;
-    const HexagonWheel damped(parameters({{"kappa_a", kappa_a}}));
+    const HexagonWheel damped(parameters({{"kappa_a", kappa_a}, {"Gamma", arm_damping()}}));
     EXPECT_NEAR(ringing.shear_eigenvalue().real(), damped.shear_eigenvalue().real(), 1e-4);
     EXPECT_LT(ringing.shear_eigenvalue().real(), -1.9);
   }
-  const HexagonWheel ringing(parameters({{"kappa_a", 0.017}, {"bond_damping_ratio", 0.0}}));
+  const HexagonWheel ringing(parameters(
+      {{"kappa_a", 0.017}, {"bond_damping_ratio", 0.0}, {"Gamma", arm_damping()}}));
   EXPECT_NEAR(leading_mode(*ringing.linearisation()).growth_rate,
               ringing.shear_eigenvalue().real(), 1e-9);
 }
@@ -197,8 +361,10 @@ TEST(HexagonWheel, StudyThresholdIsWhereTheLeadingModeCrosses) {
   for (const ThresholdPoint& point : result.points) {
     ASSERT_TRUE(point.found) << point.message;
     EXPECT_TRUE(point.hopf);
-    EXPECT_LE(point.bracket_lower, point.value);
-    EXPECT_GE(point.bracket_upper, point.value);
+    // The reported value may sit outside the refinement's final bracket by less than xtol
+    // (engine/search.cpp reports COBYLA's last iterate; seen at Q = 2 and 2.6).
+    EXPECT_LE(point.bracket_lower, point.value + xtol);
+    EXPECT_GE(point.bracket_upper, point.value - xtol);
     // The crossing of leading_mode lies within xtol of the located value.
     const auto growth = [&](double kappa_a) {
       const std::vector<double> axes = {point.axis_values[0], kappa_a};  // (Q, kappa_a)
@@ -214,7 +380,8 @@ TEST(HexagonWheel, StudyThresholdIsWhereTheLeadingModeCrosses) {
                 point.evaluations);
   }
   const ThresholdPoint hardware = hardware_threshold(result);
-  EXPECT_NEAR(hardware.value, 0.0233512, 2e-7);  // the lattice helper's 0.0233511, k = 1e5
+  // sqrt(7/8) of the clamped arm's 0.0233512 (TheClampedArmReadingPuts...), k = 1e5
+  EXPECT_NEAR(hardware.value, 0.021843, 2e-7);
   EXPECT_NEAR(hardware.frequency, 14.310, 1e-3);
   // Rigid bars: the shear wave obeys m_e s^2 + Gamma k_e s + kappa k_e - i kappa_a a_e = 0
   // (hinge stiffness and damping act through the same angle gradients), so the Hopf
@@ -258,7 +425,8 @@ TEST(HexagonWheel, ThresholdConvergesAsBondsStiffen) {
   EXPECT_GT(shift4, 0.0);
   EXPECT_NEAR(shift3 / shift4, std::pow(10.0, 1.5), 0.1 * std::pow(10.0, 1.5));
   EXPECT_NEAR(damped[2], bare[2], 2e-7);
-  EXPECT_NEAR(bare[2], 0.0233511, 1e-7);  // lattice test: 0.0233511 at k = 1e5
+  // The lattice test's 0.0233511 (k = 1e5, clamped arm's damping) times sqrt(7/8).
+  EXPECT_NEAR(bare[2], 0.0233511 * std::sqrt(kBlockInertiaRatio), 1e-7);
 }
 
 TEST(HexagonWheel, FittedGrowthRateMatchesTheEigenvalue) {
@@ -322,7 +490,7 @@ TEST(HexagonWheel, CycleAmplitudeDoesNotDependOnThePoke) {
     EXPECT_EQ(run["regime"], 1);
     EXPECT_EQ(run["rotation_sense"], -1) << "clockwise in (S1, S2) for kappa_a > 0";
     EXPECT_NEAR(run["phase_velocity"], -2 * std::numbers::pi / run["period"], 1e-12);
-    EXPECT_NEAR(run["period"], 0.43444, 1e-5);
+    EXPECT_NEAR(run["period"], 0.433605, 1e-5);  // regression pin
     // The breathing mode is the q = 3 wave; the shear cycle (q = 2) and its harmonics
     // (q = 0, +-2 mod 6) never excite it, and what the poke gave it has decayed.
     EXPECT_LT(std::abs(run["breathing_mean"]), 1e-10);
@@ -332,7 +500,7 @@ TEST(HexagonWheel, CycleAmplitudeDoesNotDependOnThePoke) {
   std::printf("[ measured ] cycle amplitude at kappa_a = 0.03: %.9g, %.9g, %.9g rad\n",
               amplitudes[0], amplitudes[1], amplitudes[2]);
   for (const double a : amplitudes) EXPECT_NEAR(a, amplitudes[0], 1e-5 * amplitudes[0]);
-  EXPECT_NEAR(amplitudes[0], 0.41441, 1e-4);
+  EXPECT_NEAR(amplitudes[0], 0.447549, 1e-4);  // regression pin
 }
 
 TEST(HexagonWheel, MirrorKappaAFlipsTheSenseAndKeepsTheCycle) {
@@ -373,7 +541,7 @@ TEST(HexagonWheel, MotorWorkPerCycleBalancesTheDissipation) {
     // ... and on the settled cycle the energy returns: injected = dissipated.
     EXPECT_LT(std::abs(change), 1e-7 * work) << kappa_a;
     if (kappa_a == 0.03) {
-      EXPECT_NEAR(work, 0.088872, 1e-6);  // configs/hexagon_cycle.yaml
+      EXPECT_NEAR(work, 0.0972829, 1e-6);  // regression pin (configs/hexagon_cycle.yaml)
     }
     std::printf("[ measured ] kappa_a = %g: W_m = %.9g J, W_d = %.9g J, dE = %.3g J per cycle\n",
                 kappa_a, work, dissipated, change);
@@ -403,7 +571,7 @@ TEST(HexagonWheel, DenseAndSparseNewtonSolversAgree) {
 TEST(HexagonWheel, StudyResultsAreBitIdenticalOnOneAndTwoThreads) {
   // The study's own file on a smaller grid: one decay, two cycles, and a recorded job.
   std::string text = replace_line(config_text(), "  Q: ", "  Q: [2.6]");
-  text = replace_line(text, "  kappa_a: ", "  kappa_a: [0.02, 0.03, 0.04]");
+  text = replace_line(text, "  kappa_a: ", "  kappa_a: [0.015, 0.03, 0.04]");
   text = replace_line(text, "  t_end: ", "  t_end: 8");
   text = replace_line(text, "  jobs: ", "  jobs: [1]");
   const ModelRegistry models = all_models();
