@@ -9,7 +9,9 @@
 #     the paper's Fig. 4c, and as Rayleigh waves grow: q~_x(0.283) < 0), spin +0.173 rad/s;
 #   restitution 0.62, contact 1.23 s, bars stretched by at most 0.3 %.
 # Recorded for Fig. 4b-d: kappa_a = -22e-3, 0, +22e-3. postprocess/figures/steering_nu_o.py
-# draws Fig. 4b-g, with nu^o from the calibration (results/odd_ratio.h5).
+# draws Fig. 4b-g, with nu^o from the calibration of this same 5 x 10 wall (results/
+# odd_ratio.h5; the script refuses a calibration of another wall: nu^o depends on the wall's
+# size, configs/odd_ratio_sizes.yaml, whose bulk slope is 0.5765 against this wall's 0.6208).
 study: steering_nu_o
 model: wall_impact
 description: >-

@@ -57,8 +57,10 @@
 #include <Eigen/SparseLU>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <string>
 #include <utility>
 
@@ -381,18 +383,201 @@ Calibration calibrate(const WallShape& shape, const WallMaterial& material,
   c.E = slope_at_zero(u_yy, s_yy, d).slope;
   c.K_o = slope_at_zero(clamped_u_yy, clamped_s_xy, d).slope;
 
-  const BalancedState t = sliding.tangent(), tc = clamped.tangent();
-  c.nu_o_linear = -t.strain.xy / t.strain.yy;
-  c.nu_linear = -t.strain.xx / t.strain.yy;
-  c.E_linear = t.sigma_yy / t.strain.yy;
-  c.K_o_linear = tc.sigma_xy / tc.strain.yy;
+  const WallTangents t = tangents(sliding, clamped);
+  c.nu_o_linear = t.nu_o;
+  c.nu_linear = t.nu;
+  c.E_linear = t.E;
+  c.K_o_linear = t.K_o;
   c.relaxation_eigenvalue = sliding.relaxation_eigenvalue();
   return c;
+}
+
+WallTangents tangents(const QuasistaticWall& sliding, const QuasistaticWall& clamped) {
+  const BalancedState t = sliding.tangent(), tc = clamped.tangent();
+  return {-t.strain.xy / t.strain.yy, -t.strain.xx / t.strain.yy, t.sigma_yy / t.strain.yy,
+          tc.sigma_xy / tc.strain.yy};
 }
 
 double odd_ratio_of(const WallShape& shape, const WallMaterial& material) {
   const BalancedState t = QuasistaticWall(shape, material, RowConstraint::sliding).tangent();
   return -t.strain.xy / t.strain.yy;
+}
+
+// ---- the bulk ----------------------------------------------------------------------------------
+
+namespace {
+
+/// One interaction of the periodic cell: the cell vertices it acts on, with the unwrapped
+/// rest positions of their instances.
+struct CellBond {
+  int i, j;
+  Eigen::Vector2d xi, xj;
+};
+struct CellHinge {
+  std::array<int, 3> v;               ///< previous, apex, next (counter-clockwise in its hexagon)
+  std::array<Eigen::Vector2d, 3> x;   ///< their instances' rest positions
+  int ring = -1, position = 0;        ///< motor ring (the active hexagon: 0) and place 0..5
+};
+
+/// The honeycomb of pointy-top hexagons of side a as a cell of three hexagons, one of each
+/// colour (file comment): hexagon centres i e1 + j e2 with e1 = (sqrt 3 a, 0),
+/// e2 = (sqrt 3 a / 2, 3 a / 2), colour (i - j) mod 3; the cell's periods T1 = e1 + e2 and
+/// T2 = 2 e2 - e1 keep the colouring.
+struct PeriodicCell {
+  Eigen::Matrix2d periods;  ///< columns T1, T2
+  std::vector<Eigen::Vector2d> vertices;  ///< rest positions of the cell's six vertices
+  std::vector<CellBond> bonds;
+  std::vector<CellHinge> hinges;
+  double area = 0;
+};
+
+PeriodicCell periodic_cell(double a) {
+  PeriodicCell cell;
+  const Eigen::Vector2d e1(std::sqrt(3.0) * a, 0.0), e2(std::sqrt(3.0) * a / 2, 1.5 * a);
+  cell.periods.col(0) = e1 + e2;
+  cell.periods.col(1) = 2 * e2 - e1;
+  cell.area = std::abs(cell.periods.determinant());
+  const Eigen::Matrix2d to_cell = cell.periods.inverse();
+  // The index of the cell vertex that the point x is an image of (adding it when new).
+  const auto vertex_of = [&](const Eigen::Vector2d& x) {
+    for (std::size_t v = 0; v < cell.vertices.size(); ++v) {
+      const Eigen::Vector2d shift = to_cell * (x - cell.vertices[v]);
+      if ((shift - shift.array().round().matrix()).norm() < 1e-9) return static_cast<int>(v);
+    }
+    cell.vertices.push_back(x);
+    return static_cast<int>(cell.vertices.size() - 1);
+  };
+  // The three hexagons (0, 0), (1, 0), (2, 0), colours 0, 1, 2; corners counter-clockwise
+  // from the top, as the wall's motor rings (geometry.hpp).
+  for (int h = 0; h < 3; ++h) {
+    const Eigen::Vector2d centre = h * e1;
+    std::array<Eigen::Vector2d, 6> x;
+    std::array<int, 6> v;
+    for (int k = 0; k < 6; ++k) {
+      const double angle = std::numbers::pi / 2 + k * std::numbers::pi / 3;
+      x[k] = centre + a * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+      v[k] = vertex_of(x[k]);
+    }
+    for (int k = 0; k < 6; ++k) {
+      const int prev = (k + 5) % 6, next = (k + 1) % 6;
+      cell.hinges.push_back({{v[prev], v[k], v[next]}, {x[prev], x[k], x[next]},
+                             h == 0 ? 0 : -1, k});
+      // Each edge belongs to two hexagons: keep it once, by its midpoint modulo the periods.
+      const Eigen::Vector2d middle = 0.5 * (x[k] + x[next]);
+      const bool seen = std::any_of(cell.bonds.begin(), cell.bonds.end(), [&](const CellBond& b) {
+        const Eigen::Vector2d shift = to_cell * (middle - 0.5 * (b.xi + b.xj));
+        return (shift - shift.array().round().matrix()).norm() < 1e-9;
+      });
+      if (!seen) cell.bonds.push_back({v[k], v[next], x[k], x[next]});
+    }
+  }
+  return cell;
+}
+
+}  // namespace
+
+BulkResponse bulk_response(const WallMaterial& material) {
+  const PeriodicCell cell = periodic_cell(material.a);
+  const auto nv = static_cast<Eigen::Index>(cell.vertices.size());
+  // Unknowns z = (u_0, ..., u_5, G), the periodic displacements and the 4 entries of the
+  // macroscopic displacement gradient G (column-major): an instance at rest position x moves
+  // by u_v + G x. Forces and virial stress are linear in z: F = B_F z, sigma = B_S z.
+  const Eigen::Index nz = 2 * nv + 4;
+  const auto displacement_row = [&](int v, const Eigen::Vector2d& x) {
+    Eigen::MatrixXd D = Eigen::MatrixXd::Zero(2, nz);  // d = D z
+    D.block(0, 2 * v, 2, 2).setIdentity();
+    for (int c = 0; c < 2; ++c) D.block(0, 2 * nv + 2 * c, 2, 2) = x[c] * Eigen::Matrix2d::Identity();
+    return D;
+  };
+  Eigen::MatrixXd force = Eigen::MatrixXd::Zero(2 * nv, nz);  // on each cell vertex
+  Eigen::MatrixXd stress = Eigen::MatrixXd::Zero(4, nz);      // sigma, column-major
+  const auto apply = [&](int v, const Eigen::Vector2d& x, const Eigen::MatrixXd& f) {
+    force.middleRows(2 * v, 2) += f;  // f: the force on this instance, 2 x nz
+    for (int c = 0; c < 2; ++c) {     // sigma_rc -= f_r x_c / area
+      stress.middleRows(2 * c, 2) -= x[c] * f / cell.area;
+    }
+  };
+  for (const CellBond& b : cell.bonds) {  // tension k e.(d_j - d_i), on i along +e
+    const Eigen::Vector2d e = (b.xj - b.xi).normalized();
+    const Eigen::RowVectorXd tension =
+        material.bond_stiffness * e.transpose() * (displacement_row(b.j, b.xj) - displacement_row(b.i, b.xi));
+    apply(b.i, b.xi, e * tension);
+    apply(b.j, b.xj, -e * tension);
+  }
+  // Linearised angle of each hinge, dtheta = sum_p g_p . d_p (the gradient of lattice.hpp).
+  std::vector<Eigen::RowVectorXd> angle;
+  std::vector<std::array<Eigen::Vector2d, 3>> gradient;
+  for (const CellHinge& h : cell.hinges) {
+    const Eigen::Vector2d u = h.x[2] - h.x[1], w = h.x[0] - h.x[1];
+    const Eigen::Vector2d gi = Eigen::Vector2d(-w.y(), w.x()) / w.squaredNorm();
+    const Eigen::Vector2d gl = -Eigen::Vector2d(-u.y(), u.x()) / u.squaredNorm();
+    gradient.push_back({gi, -(gi + gl), gl});
+    Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(nz);
+    for (int p = 0; p < 3; ++p) row += gradient.back()[p].transpose() * displacement_row(h.v[p], h.x[p]);
+    angle.push_back(row);
+  }
+  // The active hexagon's six hinges, in ring order.
+  std::array<std::size_t, 6> ring{};
+  for (std::size_t k = 0; k < cell.hinges.size(); ++k) {
+    if (cell.hinges[k].ring == 0) ring[cell.hinges[k].position] = k;
+  }
+  for (std::size_t k = 0; k < cell.hinges.size(); ++k) {
+    const CellHinge& h = cell.hinges[k];
+    Eigen::RowVectorXd torque = -material.kappa * angle[k];
+    if (h.ring == 0) {  // eq:fb, linear: kappa_a (dtheta_{j-1} - dtheta_{j+1})
+      torque += material.kappa_a * (angle[ring[(h.position + 5) % 6]] - angle[ring[(h.position + 1) % 6]]);
+    }
+    for (int p = 0; p < 3; ++p) apply(h.v[p], h.x[p], gradient[k][p] * torque);
+  }
+  // For each unit strain, the u that balances every force, the mean translation held at 0
+  // (it is a left and right null vector of the force block: a bordered solve).
+  const Eigen::MatrixXd K = force.leftCols(2 * nv), KG = force.rightCols(4);
+  Eigen::MatrixXd bordered = Eigen::MatrixXd::Zero(2 * nv + 2, 2 * nv + 2);
+  bordered.topLeftCorner(2 * nv, 2 * nv) = K;
+  for (Eigen::Index v = 0; v < nv; ++v) {
+    for (int c = 0; c < 2; ++c) bordered(2 * v + c, 2 * nv + c) = bordered(2 * nv + c, 2 * v + c) = 1;
+  }
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(bordered);
+  BulkResponse r;
+  const std::array<Eigen::Matrix2d, 3> units = {
+      (Eigen::Matrix2d() << 1, 0, 0, 0).finished(), (Eigen::Matrix2d() << 0, 0, 0, 1).finished(),
+      (Eigen::Matrix2d() << 0, 1, 1, 0).finished()};  // u_xx, u_yy, u_xy = (G_xy + G_yx)/2 = 1
+  for (int s = 0; s < 3; ++s) {
+    const Eigen::Vector4d g = Eigen::Map<const Eigen::Vector4d>(units[s].data());
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(2 * nv + 2);
+    rhs.head(2 * nv) = -KG * g;
+    Eigen::VectorXd z(nz);
+    z.head(2 * nv) = lu.solve(rhs).head(2 * nv);
+    z.tail(4) = g;
+    r.force_residual = std::max(r.force_residual, largest_magnitude(force * z));
+    const Eigen::Vector4d sigma = stress * z;  // (xx, yx, xy, yy)
+    r.C.col(s) << sigma[0], sigma[3], 0.5 * (sigma[1] + sigma[2]);
+  }
+  // Uniaxial stress along y: sigma_xx = sigma_xy = 0 at u_yy = 1.
+  Eigen::Matrix2d free_block;
+  free_block << r.C(0, 0), r.C(0, 2), r.C(2, 0), r.C(2, 2);
+  const Eigen::Vector2d lateral = free_block.fullPivLu().solve(-Eigen::Vector2d(r.C(0, 1), r.C(2, 1)));
+  r.nu = -lateral[0];
+  r.nu_o = -lateral[1];
+  r.E = r.C(1, 0) * lateral[0] + r.C(1, 1) + r.C(1, 2) * lateral[1];
+  r.K_o = r.C(2, 1);
+  // Isotropic form: B = (C_xx,xx + C_xx,yy + C_yy,xx + C_yy,yy) / 4 from a dilation; mu and
+  // K^o from the shears (u_xx - u_yy = 1 and 2 u_xy = 1).
+  const auto response = [&](double xx, double yy, double xy) { return Eigen::Vector3d(r.C * Eigen::Vector3d(xx, yy, xy)); };
+  const Eigen::Vector3d dilation = response(0.5, 0.5, 0), shear1 = response(0.5, -0.5, 0),
+                        shear2 = response(0, 0, 0.5);
+  r.bulk_modulus = 0.5 * (dilation[0] + dilation[1]);
+  r.shear_modulus = 0.5 * (shear1[0] - shear1[1]);
+  r.odd_shear_modulus = 0.5 * (shear2[0] - shear2[1]);
+  Eigen::Matrix3d M;  // rows ((sxx + syy)/2, (sxx - syy)/2, sxy), columns (e0, e1, e2)
+  M << r.bulk_modulus, 0, 0, 0, r.shear_modulus, r.odd_shear_modulus, 0, -r.odd_shear_modulus,
+      r.shear_modulus;
+  Eigen::Matrix3d to_e, from_s;  // e = to_e u, sigma = from_s s
+  to_e << 1, 1, 0, 1, -1, 0, 0, 0, 2;
+  from_s << 1, 1, 0, 1, -1, 0, 0, 0, 1;
+  const Eigen::Matrix3d isotropic = from_s * M * to_e;
+  r.anisotropy = (r.C - isotropic).cwiseAbs().maxCoeff() / r.C.cwiseAbs().maxCoeff();
+  return r;
 }
 
 // ---- the registered model --------------------------------------------------------------------
@@ -415,6 +600,11 @@ ModelInfo odd_ratio_info() {
            "force balance: largest |force| on a free coordinate at the end of each step"},
           {"max_iterations", static_cast<double>(defaults.max_iterations), "1", 1, 1000,
            "Newton iterations allowed per step", true},
+          {"tangent_only", 0, "1", 0, 1,
+           "1: only the exact tangents at rest (the *_linear observables, one linear solve per "
+           "row constraint; the rest NaN): large walls, whose dense relaxation spectrum costs "
+           "O(n^3)",
+           true},
       });
   info.observables = {
       {"nu_o", "1", "odd ratio -d u_xy/d u_yy at u_yy = 0 (polynomial fit, sliding rows)"},
@@ -444,6 +634,16 @@ ModelInfo odd_ratio_info() {
     if (!(material.kappa > 0.0)) throw ModelError("odd_ratio: kappa must be positive");
     if (!(s.max_strain > 0.0)) throw ModelError("odd_ratio: max_strain must be positive");
     const WallShape shape = wall_shape(p);
+    if (p("tangent_only") != 0.0) {
+      return std::make_unique<ClosedForm>([shape, material](std::span<double> out) {
+        const WallTangents t =
+            tangents(QuasistaticWall(shape, material, RowConstraint::sliding),
+                     QuasistaticWall(shape, material, RowConstraint::clamped));
+        std::fill(out.begin(), out.end(), std::numeric_limits<double>::quiet_NaN());
+        const double values[] = {t.nu_o, t.nu, t.E, t.K_o};  // nu_o_linear .. K_o_linear
+        std::copy(std::begin(values), std::end(values), out.begin() + 4);
+      });
+    }
     // The calibration runs in finish(), on the job's thread.
     return std::make_unique<ClosedForm>([shape, material, s](std::span<double> out) {
       const Calibration c = calibrate(shape, material, s);
@@ -456,6 +656,51 @@ ModelInfo odd_ratio_info() {
                                static_cast<double>(c.max_iterations),
                                c.max_bond_strain,
                                c.relaxation_eigenvalue};
+      std::copy(std::begin(values), std::end(values), out.begin());
+    });
+  };
+  return info;
+}
+
+ModelInfo odd_ratio_bulk_info() {
+  const WallMaterial m = hardware_wall();
+  ModelInfo info;
+  info.name = "odd_ratio_bulk";
+  info.summary = "bulk limit of the odd wall's calibration: the honeycomb with the wall's active "
+                 "pattern as a periodic cell under imposed macroscopic strain; nu^o, nu, E, K^o "
+                 "and the isotropic moduli (linear response at rest)";
+  info.parameters = {
+      {"a", m.a, "m", 0, kInfinity, "bond (bar) length"},
+      {"kappa", m.kappa, "N m/rad", 0, kInfinity, "passive hinge stiffness of every hinge"},
+      {"kappa_a", 0.0, "N m/rad", -kInfinity, kInfinity,
+       "odd stiffness of the powered hinges (one hexagon of three, eq:fb)"},
+      {"bond_stiffness", m.bond_stiffness, "N/m", 0, kInfinity, "k of the bars"},
+  };
+  info.observables = {
+      {"nu_o", "1", "odd ratio -u_xy/u_yy under uniaxial stress along y (the sliding wall's)"},
+      {"nu", "1", "Poisson ratio -u_xx/u_yy under uniaxial stress along y"},
+      {"E", "N/m", "Young's modulus sigma_yy/u_yy under uniaxial stress along y"},
+      {"K_o", "N/m", "sigma_xy/u_yy at u_xx = u_xy = 0 (the clamped wall's K^o)"},
+      {"bulk_modulus", "N/m", "B: (sigma_xx + sigma_yy)/2 = B (u_xx + u_yy)"},
+      {"shear_modulus", "N/m", "mu of the shear block [[mu, K^o], [-K^o, mu]]"},
+      {"odd_shear_modulus", "N/m", "K^o of the shear block (= K_o for an isotropic response)"},
+      {"anisotropy", "1", "largest deviation of C from the isotropic form, relative"},
+      {"force_residual", "N", "largest force left on a cell vertex per unit strain"},
+  };
+  info.create = [](const ParameterValues& p) -> std::unique_ptr<Model> {
+    WallMaterial material;
+    material.a = p("a");
+    material.kappa = p("kappa");
+    material.kappa_a = p("kappa_a");
+    material.bond_stiffness = p("bond_stiffness");
+    if (!(material.a > 0.0 && material.kappa > 0.0 && material.bond_stiffness > 0.0)) {
+      throw ModelError("odd_ratio_bulk: a, kappa and bond_stiffness must be positive");
+    }
+    return std::make_unique<ClosedForm>([material](std::span<double> out) {
+      const BulkResponse r = bulk_response(material);
+      const double values[] = {r.nu_o,         r.nu,           r.E,
+                               r.K_o,          r.bulk_modulus, r.shear_modulus,
+                               r.odd_shear_modulus, r.anisotropy, r.force_residual};
       std::copy(std::begin(values), std::end(values), out.begin());
     });
   };

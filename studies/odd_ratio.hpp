@@ -109,6 +109,13 @@ struct Calibration {
 Calibration calibrate(const WallShape& shape, const WallMaterial& material,
                       const CompressionSettings& settings);
 
+/// The exact tangents at rest of a sliding and a clamped wall: nu^o, nu, E (sliding) and K^o
+/// (clamped), the calibration's *_linear values.
+struct WallTangents {
+  double nu_o = 0, nu = 0, E = 0, K_o = 0;
+};
+WallTangents tangents(const QuasistaticWall& sliding, const QuasistaticWall& clamped);
+
 /// nu^o of a wall from the exact tangent of the sliding compression at rest: the calibration's
 /// nu_o_linear, one linear solve.
 double odd_ratio_of(const WallShape& shape, const WallMaterial& material);
@@ -122,7 +129,34 @@ struct PolynomialSlope {
 PolynomialSlope slope_at_zero(const std::vector<double>& x, const std::vector<double>& y,
                               int degree);
 
+/// The bulk limit of the calibration (odd_ratio.cpp, "The bulk"): the honeycomb with the
+/// wall's active pattern (one colour class of the 3-colouring powered) as a periodic cell of
+/// three hexagons under an imposed macroscopic strain, linear response at rest.
+struct BulkResponse {
+  /// (sigma_xx, sigma_yy, sigma_xy) = C (u_xx, u_yy, u_xy), N/m (tensor strains, virial
+  /// stress per area of the cell).
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  /// Uniaxial stress along y (sigma_xx = sigma_xy = 0), per unit u_yy: the sliding wall's
+  /// nu^o = -u_xy, nu = -u_xx, E = sigma_yy.
+  double nu_o = 0, nu = 0, E = 0;
+  /// sigma_xy per unit u_yy at u_xx = u_xy = 0 (the clamped wall's K^o), N/m.
+  double K_o = 0;
+  /// Isotropic moduli of C (2D): (sigma_xx + sigma_yy)/2 = B (u_xx + u_yy), and
+  /// ((sigma_xx - sigma_yy)/2, sigma_xy) = [[mu, K^o], [-K^o, mu]] (u_xx - u_yy, 2 u_xy), N/m
+  /// (read off C; bulk_response() reports how far C is from that form).
+  double bulk_modulus = 0, shear_modulus = 0, odd_shear_modulus = 0;
+  /// Largest entry of C minus its isotropic form, relative to the largest entry of C: the
+  /// cell's three-fold symmetry makes it vanish to rounding.
+  double anisotropy = 0;
+  /// Largest |force| on a cell vertex left by the linear solve, per unit strain, N.
+  double force_residual = 0;
+};
+BulkResponse bulk_response(const WallMaterial& material);
+
 /// `odd_ratio`: the S2 calibration at one kappa_a (closed form: the solve runs in finish()).
 ModelInfo odd_ratio_info();
+
+/// `odd_ratio_bulk`: bulk_response() at one kappa_a (closed form).
+ModelInfo odd_ratio_bulk_info();
 
 }  // namespace oddsweep::studies

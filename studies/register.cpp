@@ -21,6 +21,7 @@ void register_models(ModelRegistry& registry) {
   registry.add(hexagon_wheel_info());
   registry.add(wall_geometry_info());
   registry.add(odd_ratio_info());
+  registry.add(odd_ratio_bulk_info());
   registry.add(wall_impact_info());
   registry.add(shear_box_info());
   registry.add(ring_impact_info());

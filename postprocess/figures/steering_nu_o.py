@@ -18,9 +18,12 @@ writes, named after the study,
                        contact (Fig. 4f), with ``--point-force``
 ``<study>_fig4g.png``  the outgoing angle alpha against nu^o (Fig. 4g)
 
-The nu^o axis is the calibration of configs/odd_ratio.yaml: the cubic nu^o = c1 r + c3 r^3,
-r = kappa_a/kappa, fitted to ``--calibration`` by odd_ratio.calibration_fit (the paper's
-procedure). Without it the figures use the wall_impact model's own nu_o observable (the
+The nu^o axis is the calibration of the wall this study simulates (configs/odd_ratio.yaml:
+the same 5 x 10 wall): the cubic nu^o = c1 r + c3 r^3, r = kappa_a/kappa, fitted to
+``--calibration`` by odd_ratio.calibration_fit (the paper's procedure). The calibration file
+must describe the same wall (rows, columns, bar length, stiffnesses), or the script stops:
+nu^o depends on the wall's size (configs/odd_ratio_sizes.yaml; the bulk's slope is 0.5765,
+the 5 x 10 wall's 0.6208), and the axis label names the wall. Without it the figures use the wall_impact model's own nu_o observable (the
 calibration's exact tangent at each kappa_a); with it both are compared and the largest
 difference is printed. Markers are coloured by the sign of kappa_a, as in the paper.
 """
@@ -53,12 +56,20 @@ def odd_ratio_axis(f: h5py.File, calibration: str | None) -> tuple[np.ndarray, s
     direct = f["nu_o"][...]
     if not calibration:
         return direct, r"$\nu^o$ (exact tangent of the S2 calibration)"
+    with h5py.File(calibration, "r") as g:
+        for name in ("rows", "columns", "a", "kappa", "bond_stiffness"):
+            if name in f.attrs and float(g.attrs[name]) != float(f.attrs[name]):
+                sys.exit(f"{calibration}: calibrates a wall with {name} = {g.attrs[name]}, but "
+                         f"{f.filename} simulates {name} = {f.attrs[name]}: calibrate the "
+                         "wall the study simulates")
+    wall = f"{int(f.attrs['rows'])} x {int(f.attrs['columns'])} wall"
     c1, c3, rms = calibration_fit(calibration)
     r = kappa_a / float(f.attrs["kappa"])
     fitted = c1 * r + c3 * r**3
     print(f"nu^o = {c1:.4f} r {c3:+.4f} r^3 from {calibration} (rms {rms:.1e}); largest "
           f"difference from the per-job tangent: {np.nanmax(np.abs(fitted - direct)):.1e}")
-    return fitted, rf"$\nu^o = {c1:.3f}\,r {c3:+.3f}\,r^3$, $r = \kappa^a/\kappa$ (S2 fit)"
+    return fitted, (rf"$\nu^o = {c1:.3f}\,r {c3:+.3f}\,r^3$, $r = \kappa^a/\kappa$ "
+                    rf"(S2 fit of this {wall})")
 
 
 def recorded_jobs(f: h5py.File) -> list[int]:

@@ -4,6 +4,7 @@ cubic calibration map of postprocess/figures/odd_ratio.py (exact on an exact cub
 the same map the steering figure uses), and both figure scripts on small sweeps of the
 odd_ratio and wall_impact models with the theory studies of configs/."""
 
+import shutil
 import subprocess
 import sys
 
@@ -123,3 +124,18 @@ def test_the_steering_figures(steering, calibration, geometry, theory, tmp_path)
     # The cubic of the small calibration against the impacts' own tangent nu^o.
     difference = float(run.stdout.split("per-job tangent: ")[1].split()[0])
     assert difference < 2e-3
+
+
+def test_the_steering_figures_refuse_the_calibration_of_another_wall(steering, calibration,
+                                                                      tmp_path):
+    # nu^o depends on the wall's size (configs/odd_ratio_sizes.yaml): the steering study must
+    # use the calibration of the wall it simulates.
+    other = tmp_path / "other_wall.h5"
+    shutil.copy(calibration, other)
+    with h5py.File(other, "r+") as f:
+        f.attrs["columns"] = float(f.attrs["columns"]) + 1
+    run = subprocess.run(["/usr/bin/python3", str(FIGURES / "steering_nu_o.py"), str(steering),
+                          "-o", str(tmp_path), "--calibration", str(other)],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 1
+    assert "calibrate the wall the study simulates" in run.stderr

@@ -2,17 +2,24 @@
 // every quasistatic step, the fits against the exact tangent, the mirror symmetry
 // kappa_a -> -kappa_a, a passive wall has no odd response, the Poisson ratio of the
 // near-incompressible wall, the linearity of nu^o at small kappa_a / kappa with the cubic fit
-// of the paper, the stability of the paper's overdamped relaxation, and the registered model.
+// of the paper, the stability of the paper's overdamped relaxation, and the registered model;
+// the bulk limit (a periodic cell: closed-form bulk modulus, isotropy, odd symmetry) and the
+// approach of self-similar walls to it (configs/odd_ratio_sizes.yaml,
+// configs/odd_ratio_bulk.yaml).
 #include "odd_ratio.hpp"
 
 #include "error.hpp"
 #include "model_run.hpp"
+#include "plan.hpp"
 #include "registry.hpp"
+#include "study.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <string>
 #include <vector>
 
 namespace os = oddsweep::studies;
@@ -171,4 +178,147 @@ TEST(OddRatio, RegisteredModelReportsTheCalibration) {
   EXPECT_EQ(out[info.observable_index("K_o")], c.K_o);
   EXPECT_LE(out[info.observable_index("max_force_residual")], 1e-10);
   EXPECT_LT(out[info.observable_index("relaxation_eigenvalue")], 0.0);
+}
+
+// ---- the bulk limit --------------------------------------------------------------------------
+
+namespace {
+
+/// The self-similar walls of configs/odd_ratio_sizes.yaml: (6 n - 1) x (12 n - 2) hexagons.
+os::WallShape self_similar(int n) {
+  os::WallShape s;
+  s.rows = 6 * n - 1;
+  s.columns = 12 * n - 2;
+  return s;
+}
+
+os::WallTangents wall_tangents(const os::WallShape& shape, const os::WallMaterial& m) {
+  return os::tangents(os::QuasistaticWall(shape, m, os::RowConstraint::sliding),
+                      os::QuasistaticWall(shape, m, os::RowConstraint::clamped));
+}
+
+}  // namespace
+
+TEST(OddRatioBulk, ADilationBendsNoHingeSoTheBulkModulusIsTheBondsAlone) {
+  // Under u_xx = u_yy = e every bond stretches by a e and no angle changes: the energy per
+  // area 3 (k/2)(a e)^2 / (3 sqrt 3 a^2 / 2) = 2 B e^2 gives B = k / (2 sqrt 3), whatever
+  // kappa_a (the motors see no angle change).
+  for (const double r : {0.0, 0.5, -1.0}) {
+    const os::BulkResponse b = os::bulk_response(material(r));
+    EXPECT_NEAR(b.bulk_modulus, 1e5 / (2 * std::sqrt(3.0)), 1e-9 * b.bulk_modulus) << r;
+    EXPECT_LT(b.force_residual, 1e-9);
+  }
+}
+
+TEST(OddRatioBulk, TheCellIsIsotropicAndItsOddResponseIsOddInKappaA) {
+  // Three-fold symmetry makes a 2D elastic tensor isotropic: C has the form of B, mu, K^o
+  // to rounding, and the clamped K_o is the shear block's K^o exactly. kappa_a -> -kappa_a is
+  // the mirror image: nu^o, K^o odd; nu, E, B, mu even. The passive bulk has no odd response.
+  const os::BulkResponse passive = os::bulk_response(material(0.0));
+  EXPECT_LT(std::abs(passive.nu_o), 1e-12);
+  EXPECT_LT(std::abs(passive.K_o), 1e-9);
+  for (const double r : {0.2, 0.7, 1.0}) {
+    const os::BulkResponse plus = os::bulk_response(material(r));
+    const os::BulkResponse minus = os::bulk_response(material(-r));
+    EXPECT_LT(plus.anisotropy, 1e-13) << r;
+    EXPECT_NEAR(plus.K_o, plus.odd_shear_modulus, 1e-10 * std::abs(plus.K_o)) << r;
+    EXPECT_NEAR(minus.nu_o, -plus.nu_o, 1e-12) << r;
+    EXPECT_NEAR(minus.K_o, -plus.K_o, 1e-10) << r;
+    EXPECT_NEAR(minus.nu, plus.nu, 1e-12) << r;
+    EXPECT_NEAR(minus.E, plus.E, 1e-9) << r;
+    EXPECT_GT(plus.nu_o, 0.0) << r;  // the walls' sign
+  }
+  // Uniaxial stress in an isotropic odd solid: sigma_xx = sigma_xy = 0 at u_yy = 1 solved
+  // from B, mu, K^o (s0 = B e0, (s1, s2) = [[mu, K], [-K, mu]] (e1, e2)).
+  const os::BulkResponse b = os::bulk_response(material(0.6));
+  Eigen::Matrix2d lateral;  // unknowns u_xx, u_xy; rows sigma_xx = s0 + s1, sigma_xy = s2
+  lateral << b.bulk_modulus + b.shear_modulus, 2 * b.odd_shear_modulus,
+      -b.odd_shear_modulus, 2 * b.shear_modulus;
+  const Eigen::Vector2d u = lateral.fullPivLu().solve(
+      Eigen::Vector2d(-(b.bulk_modulus - b.shear_modulus), -b.odd_shear_modulus));
+  EXPECT_NEAR(b.nu, -u[0], 1e-12);
+  EXPECT_NEAR(b.nu_o, -u[1], 1e-12);
+}
+
+TEST(OddRatioBulk, SlidingWallsOfGrowingSizeApproachTheBulk) {
+  // The sliding test is uniaxial stress for a uniform solid whatever the wall's size, so the
+  // self-similar walls' nu^o, nu and E approach the bulk's monotonically (boundary layers of
+  // a few hexagons). Measured slopes nu^o / r at r = 0.01: 0.6222, 0.5930, 0.5864, 0.5835,
+  // bulk 0.5765 (the paper: 0.58).
+  const os::WallMaterial m = material(0.01);
+  const os::BulkResponse bulk = os::bulk_response(m);
+  EXPECT_NEAR(bulk.nu_o / 0.01, 0.57647, 1e-5);  // regression pin of the bulk
+  EXPECT_NEAR(bulk.nu_o / 0.01, 0.58, 0.007 * 0.58);  // the paper's slope: 0.61 % below
+  double previous_gap = std::numeric_limits<double>::infinity();
+  std::vector<double> slopes;
+  for (int n = 1; n <= 3; ++n) {
+    const os::WallTangents t = wall_tangents(self_similar(n), m);
+    const double gap = t.nu_o - bulk.nu_o;
+    EXPECT_GT(gap, 0.0) << n;
+    EXPECT_LT(gap, previous_gap) << n;
+    previous_gap = gap;
+    EXPECT_GT(t.nu, bulk.nu) << n;
+    EXPECT_LT(t.E, bulk.E) << n;
+    slopes.push_back(t.nu_o / 0.01);
+  }
+  EXPECT_NEAR(slopes[0], 0.62222, 1e-4);  // the steering wall, 5 x 10 (configs/odd_ratio.yaml)
+  EXPECT_NEAR(slopes[2], 0.58640, 1e-4);
+  EXPECT_LT(slopes[2] - bulk.nu_o / 0.01, 0.02 * bulk.nu_o / 0.01);
+  std::printf("[ measured ] nu^o / r at r = 0.01: walls %.5f %.5f %.5f, bulk %.5f\n", slopes[0],
+              slopes[1], slopes[2], bulk.nu_o / 0.01);
+}
+
+/// The resolved parameters of every job of configs/<name> (the registry outlives them).
+std::vector<oddsweep::ParameterValues> config_jobs(const std::string& name) {
+  static const oddsweep::ModelRegistry models = os::test_support::all_models();
+  const oddsweep::Study study = oddsweep::parse_study(os::test_support::config_path(name), models);
+  const oddsweep::ModelInfo& info = models.find(study.model);
+  const oddsweep::Plan plan(study, info);
+  oddsweep::ParameterResolver resolver(study, info);
+  std::vector<oddsweep::ParameterValues> jobs;
+  for (std::uint64_t job = 0; job < plan.job_count(); ++job) {
+    jobs.emplace_back(info.parameters, resolver.resolve(plan.axis_values(job)));
+  }
+  return jobs;
+}
+
+TEST(OddRatioBulk, TheStudiesHaveTheirKnownAnswers) {
+  // configs/odd_ratio_bulk.yaml: the cubic fit of nu^o over its 41 values of r and the
+  // passive job; configs/odd_ratio_sizes.yaml: its walls are the self-similar sequence and its
+  // jobs run the tangents alone.
+  const std::vector<oddsweep::ParameterValues> bulk_jobs = config_jobs("odd_ratio_bulk.yaml");
+  ASSERT_EQ(bulk_jobs.size(), 41u);
+  std::vector<double> r, nu_o;
+  for (const oddsweep::ParameterValues& p : bulk_jobs) {
+    os::WallMaterial m = os::hardware_wall();
+    m.kappa_a = p("kappa_a");
+    r.push_back(p("kappa_a") / p("kappa"));
+    nu_o.push_back(os::bulk_response(m).nu_o);
+  }
+  const CubicFit fit = odd_cubic(r, nu_o);
+  EXPECT_NEAR(fit.c1, 0.57647, 1e-4);
+  EXPECT_NEAR(fit.c3, -0.0003, 2e-4);
+  const os::BulkResponse passive = os::bulk_response(material(0.0));
+  EXPECT_NEAR(passive.nu, 0.99796, 1e-5);
+  EXPECT_NEAR(passive.E, 118.06, 0.01);
+  EXPECT_NEAR(passive.shear_modulus, 29.545, 1e-3);
+  EXPECT_NEAR(os::bulk_response(material(1.0)).K_o, 17.049, 1e-3);
+
+  const std::vector<oddsweep::ParameterValues> size_jobs = config_jobs("odd_ratio_sizes.yaml");
+  ASSERT_EQ(size_jobs.size(), 44u);
+  for (std::size_t job : {6u, 17u, 28u, 39u}) {  // kappa_ratio = 0.2 of each size
+    const oddsweep::ParameterValues& p = size_jobs[job];
+    const int n = static_cast<int>(job / 11) + 1;
+    EXPECT_EQ(p("rows"), self_similar(n).rows);
+    EXPECT_EQ(p("columns"), self_similar(n).columns);
+    EXPECT_NEAR(p("kappa_a") / p("kappa"), 0.2, 1e-15);
+    EXPECT_EQ(p("tangent_only"), 1.0);
+  }
+  const oddsweep::ModelInfo info = os::odd_ratio_info();
+  const std::vector<double> out = os::test_support::closed_form_observables(
+      info, {{"kappa_a", 0.2 * 48e-3}, {"tangent_only", 1}});
+  const os::WallTangents t = wall_tangents({}, material(0.2));
+  EXPECT_EQ(out[info.observable_index("nu_o_linear")], t.nu_o);
+  EXPECT_EQ(out[info.observable_index("K_o_linear")], t.K_o);
+  EXPECT_TRUE(std::isnan(out[info.observable_index("nu_o")]));  // no compression was run
 }
