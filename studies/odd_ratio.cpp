@@ -1,5 +1,5 @@
-// Calibration of the odd ratio (paper S2, Fig. S2; MODELS.md section 3)
-// =====================================================================
+// Calibration of the odd ratio (paper S2, Fig. S2; docs/physics/odd-wall.md)
+// ==========================================================================
 //
 // The wall of honeycomb_wall.hpp (no anchors) is held between its highest and its lowest row
 // of vertices. The bottom row stays at rest; the top row is moved along y by imposed x H,
@@ -47,7 +47,32 @@
 // The *_linear observables are the same slopes from the exact tangent at rest: J dq = -J_d dd
 // for the unit imposed displacement dd of the top row, one linear solve (strains and stresses
 // are linear functionals of the displacements). The fits and the tangent agree to the
-// curvature of the response over the strain range (a test).
+// curvature of the response over the strain range (a test). tangent_only runs the tangents
+// alone: the dense relaxation spectrum costs O(n^3), too much for the large walls of
+// configs/odd_ratio_sizes.yaml.
+//
+// The bulk (bulk_response(), model odd_ratio_bulk; docs/physics/odd-wall.md). A material
+// constant does not depend on the sample, and the wall's nu^o does (0.62 for 5 x 10 hexagons,
+// 0.58 for 23 x 46), so the calibration's limit is taken on the infinite honeycomb with the
+// wall's active pattern: one colour class of the 3-colouring powered, rings counter-clockwise
+// from the top vertex. It is periodic on a cell of three hexagons, one of each colour (centres
+// i e1 + j e2, colour (i - j) mod 3, periods T1 = e1 + e2, T2 = 2 e2 - e1): 6 vertices, 9
+// bars, 18 hinges, one motor at every vertex. An instance of cell vertex v at rest position x
+// moves by u_v + G x, u periodic and G the imposed macroscopic displacement gradient. At rest
+// bars are unstretched and torques vanish, so the forces are linear in (u, G) to first order:
+// bar tension k e.(d_j - d_i), hinge torque -kappa dtheta + kappa_a (dtheta_{j-1} -
+// dtheta_{j+1}) with dtheta = sum_p g_p . d_p (lattice.hpp's gradient), forces tau g_p. For
+// each unit strain u balances every force (the mean translation, a left and right null
+// vector, held at 0 by a bordered solve), and the stress is the virial per cell area,
+//     sigma = -(1/A) sum_interactions sum_p F_p (x) x_p,
+// symmetric because every interaction's forces sum to zero with zero moment. The hexagon-
+// averaged strain the walls measure equals the imposed one: each vertex is the centroid of its
+// three hexagon centres, so the periodic part of u drops out of the hexagons' fits. From C,
+// (sigma_xx, sigma_yy, sigma_xy) = C (u_xx, u_yy, u_xy): uniaxial stress along y (the sliding
+// wall's conditions, exact for a uniform solid) gives nu^o, nu, E; u_xx = u_xy = 0 (an
+// infinitely wide clamped wall) gives K_o; and the isotropic moduli B, mu, K^o are read off
+// and the rest of C checked against them (three-fold symmetry makes a 2D elastic tensor
+// isotropic).
 #include "odd_ratio.hpp"
 
 #include "closed_form.hpp"

@@ -13,7 +13,7 @@ writes, named after the study,
     the sense of rotation in the title: clockwise for kappa_a > 0 (MODELS.md, lattice.hpp).
 ``<study>_amplitude.png``
     top: the cycle amplitude A = sqrt(S1^2 + S2^2) against kappa_a, one curve per value of the
-    other swept axis (the damping axis, e.g. the linkage's Q), markers by regime (rest, limit
+    other swept axis (the damping axis, e.g. the block's Q), markers by regime (rest, limit
     cycle, transient), the located threshold kappa_a,c of each curve as a dashed line;
     middle: the motors' work per cycle; bottom: the growth rate of the amplified shear wave at
     rest (line) and the rate fitted to the simulated linear motion (points).
