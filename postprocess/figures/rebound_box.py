@@ -35,8 +35,10 @@ HANDEDNESS_CAPTION = (
 
 
 def caption(fig, text: str) -> None:
-    """Writes `text` under the axes of `fig`, leaving room for it."""
-    fig.subplots_adjust(bottom=0.1 + 0.035 * (text.count("\n") + 1))
+    """Lays `fig` out above a band for `text` and writes it there (then save the figure with
+    tight_layout=False, which would undo the band)."""
+    band = 0.03 * (text.count("\n") + 1) + 0.01
+    fig.tight_layout(rect=(0, band, 1, 1))
     fig.text(0.5, 0.01, text, ha="center", va="bottom", fontsize="x-small")
 
 
@@ -81,7 +83,7 @@ def ratios_figure(f: h5py.File, path: str) -> None:
     ax.set_title(title)
     ax.legend(fontsize="small")
     caption(fig, HANDEDNESS_CAPTION)
-    save(fig, path)
+    save(fig, path, tight_layout=False)
 
 
 def main(argv: list[str] | None = None) -> None:

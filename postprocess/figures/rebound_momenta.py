@@ -69,7 +69,7 @@ def rebound_figure(lattice: h5py.File, box: h5py.File, box_lattice: h5py.File | 
     ax_y.legend(fontsize="x-small")
     ax_x.legend(fontsize="x-small")
     caption(fig, HANDEDNESS_CAPTION)
-    save(fig, path)
+    save(fig, path, tight_layout=False)
 
 
 def main(argv: list[str] | None = None) -> None:
