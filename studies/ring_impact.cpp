@@ -46,13 +46,15 @@
 // standing wave passes through A = 0 twice a period, where phi' is 0/0: any asymmetry, however
 // small (rounding at kappa_a = 0, a tilted launch, the experiment's noise), turns the passage
 // into a half turn of +-pi in a few samples, so <phi'> of a nearly standing wave is O(1) rad/s
-// and its sign is the sign of the asymmetry. (Measured at kappa_a = 0: 0.73 rad/s at rtol 1e-7
-// from rounding alone; with a launch tilted by 1e-3 rad, see docs/physics/ring-and-flux.md.)
+// and its sign is the sign of the asymmetry. (Measured at kappa_a = 0, 0.26 m/s: 0.73 rad/s at
+// rtol 1e-7 from rounding alone, and with a launch tilted by 1e-3 rad; Omega gives 1.7e-11 and
+// 3.5e-4 rad/s there, the latter the tilt's own travelling component; docs/physics/
+// ring-and-flux.md.)
 // Omega weights phi' by A^2, Omega = <A^2 phi'> / <A^2>: the passages through A = 0 carry no
 // weight, and an asymmetry eps changes Omega by O(eps) (S1 S2' - S2 S1' is bilinear in the
 // two components) instead of by O(1). For one travelling wave of constant amplitude the two
-// estimators agree exactly; for a growing or decaying wave Omega leans towards the times of
-// large A (the difference is what the sweep measures, a few 1e-3 at |kappa_a| = 9.9e-3). The
+// estimators agree exactly; when the phase rate drifts while A grows, Omega leans towards the
+// times of large A (|kappa_a| = 9.9e-3: 1.9 % below <phi'> at 0.18 m/s, 0.5 % at 0.26). The
 // complex amplitude of the q = 2 mode gives the same quantity: with Z = S1 + i S2,
 // S1 S2' - S2 S1' = Im(conj(Z) Z'). The growth factor exp(<(ln A)'> t_c) of the paper's flux
 // is kept as it is: it takes A at the two ends of the window only, and no phase. The
