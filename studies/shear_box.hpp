@@ -38,7 +38,7 @@ class ShearBox final : public Model {
   void series(double t, std::span<const double> y, std::span<double> values) const override;
   std::unique_ptr<Observer> observer() const override;
 
-  /// theta = arctan(8 pi kappa_a / (N kappa)), rad, in (-pi/2, pi/2).
+  /// theta = -arctan(8 pi kappa_a / (N kappa)), rad, in (-pi/2, pi/2): the ring's handedness.
   double theta() const { return theta_; }
   /// The speed into the floor at contact, Sigma p_y,in / M, m/s.
   double incoming_speed() const { return incoming_speed_; }

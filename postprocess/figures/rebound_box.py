@@ -8,7 +8,8 @@ Usage::
 writes ``<study>_ratios.png``: p_y,out/p_y,in and p_x,out/p_y,in (signed in the model's frame:
 y along the floor's outward normal, x along the floor) against kappa_a/kappa, with the passive
 rebound Sigma and zero as thin guides. When the study calibrated Sigma (a ``/calibration``
-group), the fitted value and whether the sweep ran at it are in the title.
+group), the fitted value and whether the sweep ran at it are in the title. The caption under
+the axes (``HANDEDNESS_CAPTION``) states the box's handedness and why its p_x is cubic.
 
 The file must sweep one axis: ``kappa_a_over_kappa`` (a pseudo-axis, as in the config), or
 ``kappa_a`` itself with ``kappa`` fixed.
@@ -23,6 +24,22 @@ import numpy as np
 
 from figure_common import axes_of, figure_parser, parse_arguments, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
+
+
+HANDEDNESS_CAPTION = (
+    r"Box: $\theta = -\arctan(8\pi\kappa^a/N\kappa)$, the ring's handedness: $p_x$ has the sign "
+    r"of $\kappa^a$. Near $\kappa^a = 0$ the box's $p_x/p_{y,in} = \Sigma\pi^2|\theta|^3/8$ is "
+    "cubic:\nits floor is frictionless and the first-order push of its odd stiffness averages "
+    "out over the contact;\nthe lattice's $p_x$ is linear, carried by the wall's friction on "
+    "the travelling wave.")
+
+
+def caption(fig, text: str) -> None:
+    """Lays `fig` out above a band for `text` and writes it there (then save the figure with
+    tight_layout=False, which would undo the band)."""
+    band = 0.03 * (text.count("\n") + 1) + 0.01
+    fig.tight_layout(rect=(0, band, 1, 1))
+    fig.text(0.5, 0.01, text, ha="center", va="bottom", fontsize="x-small")
 
 
 def ratio_curves(f: h5py.File) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -49,7 +66,7 @@ def sigma_of(f: h5py.File) -> float | None:
 def ratios_figure(f: h5py.File, path: str) -> None:
     x, px, py = ratio_curves(f)
     sigma = sigma_of(f)
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, ax = plt.subplots(figsize=(6.4, 5.0))
     ax.axhline(0, color="k", lw=0.5)
     if sigma is not None:
         ax.axhline(sigma, color="k", lw=0.5, ls=":", label=f"$\\Sigma$ = {sigma:.4g}")
@@ -65,7 +82,8 @@ def ratios_figure(f: h5py.File, path: str) -> None:
         title += f"\nSigma calibrated ({applied})"
     ax.set_title(title)
     ax.legend(fontsize="small")
-    save(fig, path)
+    caption(fig, HANDEDNESS_CAPTION)
+    save(fig, path, tight_layout=False)
 
 
 def main(argv: list[str] | None = None) -> None:
