@@ -1,5 +1,5 @@
-# The odd ratio's bulk limit, part 2 (docs/physics/odd-wall.md; paper S2, Fig. S2): the
-# honeycomb with the wall's active pattern (one hexagon in three powered, the 3-colouring) as a
+# The odd ratio's bulk limit, part 2 (docs/physics/odd-wall.md#bulk-limit; paper S2, Fig. S3):
+# the honeycomb with the wall's active pattern (one hexagon in three powered, the 3-colouring) as a
 # periodic cell of three hexagons under imposed macroscopic strain (studies/odd_ratio.cpp,
 # "The bulk"), against kappa_a / kappa: nu^o, nu, E under uniaxial stress along y (the sliding
 # wall's test in the bulk), K^o, and the isotropic moduli B, mu, K^o. Known answers, asserted

@@ -1,5 +1,5 @@
-# The odd ratio's bulk limit, part 1 (docs/physics/odd-wall.md; paper S2, Fig. S2): the
-# calibration of configs/odd_ratio.yaml on self-similar walls of growing size with the same
+# The odd ratio's bulk limit, part 1 (docs/physics/odd-wall.md#bulk-limit; paper S2, Fig. S3):
+# the calibration of configs/odd_ratio.yaml on self-similar walls of growing size with the same
 # active pattern, rows x columns = (6 n - 1) x (12 n - 2) for n = 1..4: 5 x 10 (the steering
 # wall), 11 x 22, 17 x 34, 23 x 46 hexagons. The row count stays odd and the column count
 # stays 1 mod 3, so every wall has the same top row and the same mirror-invariant colour

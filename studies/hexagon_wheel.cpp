@@ -114,9 +114,9 @@
 // bifurcation is supercritical: the hexagon's geometric nonlinearity bounds the cycle before
 // any motor saturates, with A^2 growing linearly from kappa_a,c. Some 2% above kappa_a,c the
 // motors start to saturate (on a q = 2 wave the drive of a hinge reaches sqrt(2) kappa_a A >
-// tau_max at A > 0.36 rad) and the amplitude flattens. The breathing mode is the q = 3 wave;
-// the shear wave (q = 2) and its harmonics (q = 0, +-2 mod 6) never excite it, so B = 0 on
-// the cycle, and whatever a poke gave it decays.
+// tau_max, at A > 0.38 rad near the threshold) and the amplitude flattens. The breathing mode
+// is the q = 3 wave; the shear wave (q = 2) and its harmonics (q = 0, +-2 mod 6) never excite
+// it, so B = 0 on the cycle, and whatever a poke gave it decays.
 //
 // Initial poke (parameters poke_*): a shape with every bond at its rest length (no bond
 // vibration is started) and zero momentum, displaced by an amplitude A along PokeShape, plus

@@ -51,8 +51,8 @@
 // alone: the dense relaxation spectrum costs O(n^3), too much for the large walls of
 // configs/odd_ratio_sizes.yaml.
 //
-// The bulk (bulk_response(), model odd_ratio_bulk; docs/physics/odd-wall.md). A material
-// constant does not depend on the sample, and the wall's nu^o does (0.62 for 5 x 10 hexagons,
+// The bulk (bulk_response(), model odd_ratio_bulk; docs/physics/odd-wall.md#bulk-limit). A
+// material constant does not depend on the sample, and the wall's nu^o does (0.62 for 5 x 10 hexagons,
 // 0.58 for 23 x 46), so the calibration's limit is taken on the infinite honeycomb with the
 // wall's active pattern: one colour class of the 3-colouring powered, rings counter-clockwise
 // from the top vertex. It is periodic on a cell of three hexagons, one of each colour (centres
@@ -549,7 +549,9 @@ BulkResponse bulk_response(const WallMaterial& material) {
   for (std::size_t k = 0; k < cell.hinges.size(); ++k) {
     const CellHinge& h = cell.hinges[k];
     Eigen::RowVectorXd torque = -material.kappa * angle[k];
-    if (h.ring == 0) {  // eq:fb, linear: kappa_a (dtheta_{j-1} - dtheta_{j+1})
+    // The motors, Eq. (M1) (docs/physics/lattice.md#motors), linear:
+    // kappa_a (dtheta_{j-1} - dtheta_{j+1}).
+    if (h.ring == 0) {
       torque += material.kappa_a * (angle[ring[(h.position + 5) % 6]] - angle[ring[(h.position + 1) % 6]]);
     }
     for (int p = 0; p < 3; ++p) apply(h.v[p], h.x[p], gradient[k][p] * torque);
@@ -698,7 +700,7 @@ ModelInfo odd_ratio_bulk_info() {
       {"a", m.a, "m", 0, kInfinity, "bond (bar) length"},
       {"kappa", m.kappa, "N m/rad", 0, kInfinity, "passive hinge stiffness of every hinge"},
       {"kappa_a", 0.0, "N m/rad", -kInfinity, kInfinity,
-       "odd stiffness of the powered hinges (one hexagon of three, eq:fb)"},
+       "odd stiffness of the powered hinges (one hexagon of three, Eq. (M1))"},
       {"bond_stiffness", m.bond_stiffness, "N/m", 0, kInfinity, "k of the bars"},
   };
   info.observables = {

@@ -1,5 +1,6 @@
 """The odd ratio's bulk limit: self-similar walls against the periodic bulk
-(configs/odd_ratio_sizes.yaml, configs/odd_ratio_bulk.yaml; paper S2, Fig. S2).
+(configs/odd_ratio_sizes.yaml, configs/odd_ratio_bulk.yaml; paper S2, Fig. S3;
+docs/physics/odd-wall.md#bulk-limit).
 
 Usage::
 
@@ -97,7 +98,7 @@ def convergence_figure(sizes: h5py.File, bulk: h5py.File, path: str) -> None:
             ax.axhline(c["bulk"]["K_o_free"], color="k", lw=0.5, ls="--",
                        label="bulk, no lateral stress")
         if paper is not None:
-            ax.axhline(paper, color="tab:red", ls="--", lw=1, label="paper (Fig. S2)")
+            ax.axhline(paper, color="tab:red", ls="--", lw=1, label="paper (Fig. S3C)")
         ax.set_xlabel("1 / columns")
         ax.set_ylabel(label)
         ax.set_xlim(left=-0.005)
