@@ -52,13 +52,14 @@
 // configs/odd_ratio_sizes.yaml.
 //
 // The bulk (bulk_response(), model odd_ratio_bulk; docs/physics/odd-wall.md#bulk-limit). A
-// material constant does not depend on the sample, and the wall's nu^o does (0.62 for 5 x 10 hexagons,
-// 0.58 for 23 x 46), so the calibration's limit is taken on the infinite honeycomb with the
-// wall's active pattern: one colour class of the 3-colouring powered, rings counter-clockwise
-// from the top vertex. It is periodic on a cell of three hexagons, one of each colour (centres
-// i e1 + j e2, colour (i - j) mod 3, periods T1 = e1 + e2, T2 = 2 e2 - e1): 6 vertices, 9
-// bars, 18 hinges, one motor at every vertex. An instance of cell vertex v at rest position x
-// moves by u_v + G x, u periodic and G the imposed macroscopic displacement gradient. At rest
+// material constant does not depend on the sample, and the wall's nu^o does (0.62 for 5 x 10
+// hexagons, 0.58 for 23 x 46), so the calibration's limit is taken on the infinite honeycomb
+// with the wall's active pattern: one colour class of the 3-colouring powered, rings
+// counter-clockwise from the top vertex. It is periodic on a cell of three hexagons, one of
+// each colour (centres i e1 + j e2, colour (i - j) mod 3, periods T1 = e1 + e2,
+// T2 = 2 e2 - e1): 6 vertices, 9 bars, 18 hinges, one motor at every vertex. An instance of
+// cell vertex v at rest position x moves by u_v + G x, u periodic and G the imposed
+// macroscopic displacement gradient. At rest
 // bars are unstretched and torques vanish, so the forces are linear in (u, G) to first order:
 // bar tension k e.(d_j - d_i), hinge torque -kappa dtheta + kappa_a (dtheta_{j-1} -
 // dtheta_{j+1}) with dtheta = sum_p g_p . d_p (lattice.hpp's gradient), forces tau g_p. For
