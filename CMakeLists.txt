@@ -36,6 +36,7 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(yaml-cpp REQUIRED)
 find_package(GTest REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(Boost 1.74 REQUIRED)  # header-only: Odeint (small non-stiff models), Math
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)  # the C API, serial build
 # Dimension scales (H5DS) live in the high-level library, which hdf5-serial.pc does not list.
 find_library(HDF5_HL_LIBRARY NAMES hdf5_hl HINTS ${HDF5_LIBRARY_DIRS} NO_DEFAULT_PATH REQUIRED)
@@ -84,7 +85,7 @@ target_link_libraries(oddsweep_engine
           SUNDIALS::sunmatrixsparse_shared SUNDIALS::sunlinsolklu_shared
           SUNDIALS::sunnonlinsolfixedpoint_shared
           NLopt::nlopt yaml-cpp ${HDF5_HL_LIBRARY} PkgConfig::HDF5 PkgConfig::MUPARSER
-          CLI11::CLI11
+          CLI11::CLI11 Boost::headers
           OpenMP::OpenMP_CXX)
 
 # ---- the models: see only the model interface ---------------------------------------------
@@ -140,7 +141,6 @@ set_tests_properties(slurm_array PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE 
 # ---- benchmarks (scripts/bench; bench/README.md says what each one measures) --------------
 option(ODDSWEEP_BENCH "Build the benchmark executables of bench/" ON)
 if(ODDSWEEP_BENCH)
-  find_package(Boost 1.74 REQUIRED)  # header-only Boost.Odeint
   add_library(oddsweep_bench STATIC bench/sweep_jobs.cpp)
   target_include_directories(oddsweep_bench PUBLIC ${PROJECT_SOURCE_DIR}/bench)
   target_compile_options(oddsweep_bench PRIVATE ${ODDSWEEP_WARNINGS})

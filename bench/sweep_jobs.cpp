@@ -166,7 +166,9 @@ int run_timed(const std::string& method, const SweepJobs& jobs, const BenchOptio
 }  // namespace
 
 void require_method(const IntegratorSettings& settings, Method method) {
-  if (settings.method != method) {
+  // `auto` on a small non-stiff model is an explicit Dormand-Prince 5(4) too (odeint_dopri5);
+  // run_bench.py compares such a study with this benchmark's method run by the engine.
+  if (settings.method != method && settings.method != Method::automatic) {
     throw IntegrationError(std::string("this benchmark reproduces the engine's ") +
                            method_name(method) + " path; the study integrates with " +
                            method_name(settings.method));

@@ -94,8 +94,8 @@ struct BenchProgram {
   std::function<std::unique_ptr<JobSolver>(const SweepJobs&)> make_solver;
 };
 
-/// Throws IntegrationError unless the study integrates with `method`: each benchmark
-/// reproduces one path of the engine.
+/// Throws IntegrationError unless the study integrates with `method` or `auto`: each
+/// benchmark reproduces one path of the engine.
 void require_method(const IntegratorSettings& settings, Method method);
 
 /// The whole main() of a benchmark executable: parses the command line, then describes the

@@ -1,5 +1,13 @@
 // Integrators over SUNDIALS 6.4: CVODE (BDF + Newton with a dense or KLU-sparse direct
-// solver, or Adams + fixed point) and ARKODE ERKStep (Dormand-Prince 5(4)).
+// solver, or Adams + fixed point) and ARKODE ERKStep (Dormand-Prince 5(4)); and Boost.Odeint's
+// Dormand-Prince 5(4) on a fixed-size state for small non-stiff models (odeint_stepper.hpp).
+//
+// Which method `auto` takes (resolve_method): BDF for a stiff model (ModelInfo::stiff: stiff
+// bonds and contacts, where an explicit method's step is set by the fastest mode); for a
+// non-stiff one, odeint up to kOdeintFixedSizeMax unknowns, where SUNDIALS' generic vector
+// operations cost several times the right-hand side (odd block, 4 unknowns: 12,960
+// instructions per ERKStep step, 842 of them the model's; odeint on a std::array: see
+// bench/README.md), and ARKODE beyond, where they are a small part of the step.
 //
 // One Integrator belongs to one thread. Its SUNDIALS objects are built for the first model it
 // runs and reinitialised (CVodeReInit / ERKStepReInit) for every later run with the same state
@@ -18,6 +26,7 @@
 #include "integrate.hpp"
 
 #include "error.hpp"
+#include "odeint_stepper.hpp"
 
 #include <arkode/arkode_erkstep.h>
 #include <cvode/cvode.h>
@@ -67,6 +76,8 @@ const char* method_name(Method method) {
     case Method::cvode_bdf: return "cvode_bdf";
     case Method::cvode_adams: return "cvode_adams";
     case Method::arkode_erk: return "arkode_erk";
+    case Method::odeint_dopri5: return "odeint_dopri5";
+    case Method::automatic: return "auto";
   }
   return "unknown";
 }
@@ -168,6 +179,13 @@ using ErkMemory = std::unique_ptr<void, ErkDeleter>;
 
 enum class JacobianKind { none, dense_analytic, dense_from_sparse, sparse };
 
+/// The method a run of a model of `size` unknowns takes (see the top of this file).
+Method resolve_method(Method method, std::size_t size, bool stiff) {
+  if (method != Method::automatic) return method;
+  if (stiff) return Method::cvode_bdf;
+  return size <= detail::kOdeintFixedSizeMax ? Method::odeint_dopri5 : Method::arkode_erk;
+}
+
 bool all_finite(std::span<const double> v) {
   return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
 }
@@ -179,6 +197,7 @@ struct Integrator::Impl {
   Context context;
 
   // The solver set-up the current memory was built for.
+  Method method = Method::cvode_bdf;  ///< resolved: never automatic
   std::size_t size = 0;
   std::size_t roots = 0;
   JacobianKind jacobian = JacobianKind::none;
@@ -189,6 +208,7 @@ struct Integrator::Impl {
   NonlinSolver nonlinear_solver;
   CvodeMemory cvode;
   ErkMemory erk;
+  std::unique_ptr<detail::OdeintStepper> odeint;
 
   // The run in progress (read by the C callbacks through user data).
   const Model* model = nullptr;
@@ -279,7 +299,7 @@ struct Integrator::Impl {
   // ---- set-up ------------------------------------------------------------------------------
   JacobianKind choose_jacobian(const Model& m, std::size_t n) {
     pattern = m.sparsity();
-    if (settings.method != Method::cvode_bdf) return JacobianKind::none;
+    if (method != Method::cvode_bdf) return JacobianKind::none;
     const bool want_sparse =
         settings.linear_solver == LinearSolver::sparse ||
         (settings.linear_solver == LinearSolver::automatic && n >= kSparseFromSize);
@@ -301,7 +321,14 @@ struct Integrator::Impl {
   }
 
   /// Builds or reinitialises the solver for `m`, with y(0) already in `state`.
-  void prepare(const Model& m, std::size_t n, std::size_t nroots, std::span<const int> dirs) {
+  void prepare(const Model& m, std::size_t n, std::size_t nroots, std::span<const int> dirs,
+               Method run_method) {
+    if (run_method != method) {
+      cvode.reset();
+      erk.reset();
+      odeint.reset();
+      method = run_method;
+    }
     const JacobianKind kind = choose_jacobian(m, n);
     const std::size_t nnz = pattern ? pattern->nonzeros() : 0;
     if (pattern) sparse_values.resize(nnz);
@@ -309,7 +336,10 @@ struct Integrator::Impl {
                        (kind != JacobianKind::sparse || nnz == nonzeros);
     jacobian = kind;
     nonzeros = nnz;
-    if (settings.method == Method::arkode_erk) {
+    if (method == Method::odeint_dopri5) {
+      if (!odeint || odeint->size() != n) odeint = detail::make_odeint_dopri5(n, settings);
+      odeint->start(m, {N_VGetArrayPointer(state.get()), n}, nroots, dirs);
+    } else if (method == Method::arkode_erk) {
       if (reuse) {
         check(ERKStepReInit(erk.get(), rhs, 0.0, state.get()), "ERKStepReInit");
       } else {
@@ -354,7 +384,7 @@ struct Integrator::Impl {
     linear_solver.reset();
     nonlinear_solver.reset();
     matrix.reset();
-    const int lmm = settings.method == Method::cvode_adams ? CV_ADAMS : CV_BDF;
+    const int lmm = method == Method::cvode_adams ? CV_ADAMS : CV_BDF;
     cvode.reset(CVodeCreate(lmm, context.get()));
     if (!cvode) throw IntegrationError("CVodeCreate failed");
     void* mem = cvode.get();
@@ -364,7 +394,7 @@ struct Integrator::Impl {
     check(CVodeSStolerances(mem, settings.rtol, settings.atol), "CVodeSStolerances");
     check(CVodeSetMaxNumSteps(mem, settings.max_steps), "CVodeSetMaxNumSteps");
     const auto sn = static_cast<sunindextype>(n);
-    if (settings.method == Method::cvode_adams) {
+    if (method == Method::cvode_adams) {
       nonlinear_solver.reset(SUNNonlinSol_FixedPoint(state.get(), 0, context.get()));
       if (!nonlinear_solver) throw IntegrationError("SUNNonlinSol_FixedPoint failed");
       check(CVodeSetNonlinearSolver(mem, nonlinear_solver.get()), "CVodeSetNonlinearSolver");
@@ -395,24 +425,46 @@ struct Integrator::Impl {
   // ---- one run -----------------------------------------------------------------------------
   /// Advances to tout; returns the SUNDIALS flag and the time reached.
   int advance(double tout, double& t) {
+    if (odeint) {
+      try {
+        switch (odeint->advance(tout, {N_VGetArrayPointer(state.get()), size}, t)) {
+          case detail::OdeintStepper::Reached::output: return CV_SUCCESS;
+          case detail::OdeintStepper::Reached::event: return CV_ROOT_RETURN;
+          case detail::OdeintStepper::Reached::step_budget: return CV_TOO_MUCH_WORK;
+        }
+      } catch (const IntegrationError& e) {
+        solver_message = e.what();
+      } catch (const std::exception& e) {
+        callback_error = e.what();
+      }
+      return CV_ERR_FAILURE;
+    }
     if (erk) return ERKStepEvolve(erk.get(), tout, state.get(), &t, ARK_NORMAL);
     return CVode(cvode.get(), tout, state.get(), &t, CV_NORMAL);
   }
 
   long steps_taken() const {
     long steps = 0;
-    if (erk) ERKStepGetNumSteps(erk.get(), &steps);
+    if (odeint) steps = odeint->steps();
+    else if (erk) ERKStepGetNumSteps(erk.get(), &steps);
     else CVodeGetNumSteps(cvode.get(), &steps);
     return steps;
   }
 
   void roots_found(std::vector<int>& found) const {
-    if (erk) ERKStepGetRootInfo(erk.get(), found.data());
+    if (odeint) odeint->events_found(found);
+    else if (erk) ERKStepGetRootInfo(erk.get(), found.data());
     else CVodeGetRootInfo(cvode.get(), found.data());
   }
 
   SolverStats statistics() const {
     SolverStats s;
+    if (odeint) {
+      s.steps = odeint->steps();
+      s.rhs_evaluations = odeint->rhs_evaluations();
+      s.root_evaluations = odeint->event_evaluations();
+      return s;
+    }
     if (erk) {
       long explicit_evals = 0;
       long implicit_evals = 0;
@@ -483,13 +535,14 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
       N_VEnableFusedOps_Serial(d.state.get(), SUNTRUE);
       d.cvode.reset();
       d.erk.reset();
+      d.odeint.reset();
     }
     d.size = n;
     std::span<double> y{N_VGetArrayPointer(d.state.get()), n};
     model.initial_state(y);
     if (!all_finite(y)) return fail(JobStatus::non_finite, "initial state is not finite", 0.0);
     for (const auto& e : info.events) directions.push_back(e.direction);
-    d.prepare(model, n, info.events.size(), directions);
+    d.prepare(model, n, info.events.size(), directions, resolve_method(s.method, n, info.stiff));
     observer = model.observer();
   } catch (const IntegrationError& e) {
     return fail(JobStatus::solver_failure, e.what(), 0.0);

@@ -59,9 +59,13 @@ struct EventSpec {
 };
 
 enum class Method {
-  cvode_bdf,    ///< CVODE, variable-order BDF with Newton iteration (stiff)
-  cvode_adams,  ///< CVODE, Adams-Moulton with fixed-point iteration (non-stiff, smooth)
-  arkode_erk,   ///< ARKODE explicit Runge-Kutta (default table: order 4 ARK; small non-stiff)
+  cvode_bdf,      ///< CVODE, variable-order BDF with Newton iteration (stiff)
+  cvode_adams,    ///< CVODE, Adams-Moulton with fixed-point iteration (non-stiff, smooth)
+  arkode_erk,     ///< ARKODE ERKStep, Dormand-Prince 5(4) (non-stiff)
+  odeint_dopri5,  ///< Boost.Odeint Dormand-Prince 5(4), fixed-size state (small non-stiff)
+  /// Chosen per run from the model's stiffness (ModelInfo::stiff) and state size: stiff:
+  /// cvode_bdf; non-stiff up to 8 unknowns: odeint_dopri5; larger: arkode_erk.
+  automatic,
 };
 
 enum class LinearSolver {

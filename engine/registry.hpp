@@ -21,6 +21,8 @@ struct ModelInfo {
   std::vector<QuantitySpec> series;       ///< recordable time series
   std::vector<EventSpec> events;
   IntegratorSettings integrator;          ///< the model's default integrator settings
+  /// Whether the equations are stiff (stiff bonds, contacts): method `auto` then takes BDF.
+  bool stiff = false;
   std::function<std::unique_ptr<Model>(const ParameterValues&)> create;
 
   /// Index of a parameter in the table, or -1.

@@ -463,7 +463,8 @@ std::size_t find_symbol(const std::string& expression, const std::string& name) 
 
 // ---- the reader ---------------------------------------------------------------------------
 
-constexpr Method kMethods[] = {Method::cvode_bdf, Method::cvode_adams, Method::arkode_erk};
+constexpr Method kMethods[] = {Method::automatic, Method::cvode_bdf, Method::cvode_adams,
+                               Method::arkode_erk, Method::odeint_dopri5};
 constexpr LinearSolver kLinearSolvers[] = {LinearSolver::automatic, LinearSolver::dense,
                                            LinearSolver::sparse};
 

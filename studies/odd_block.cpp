@@ -415,7 +415,7 @@ ModelInfo odd_block_info() {
       {"z", "rad", "hinge angles (dtheta1, dtheta2)", 2},
       {"dz_dt", "rad/s", "hinge angular velocities (dtheta1', dtheta2')", 2},
   };
-  info.integrator.method = Method::arkode_erk;
+  info.integrator.method = Method::automatic;  // non-stiff, 4 unknowns: odeint_dopri5
   info.integrator.rtol = 1e-9;
   info.integrator.atol = 1e-12;
   // From z0 = 0.05 at xi = 1.1 (Re s_+ = 0.12/s) the motor saturates after ~30 s and the

@@ -626,6 +626,7 @@ ModelInfo ring_impact_info() {
       {"touch", -1, false, "the first vertex disc touches the wall (smallest gap falls to 0)"},
       {"release", +1, false, "the last vertex disc leaves the wall (smallest gap rises to 0)"},
   };
+  info.stiff = true;  // stiff bars and contacts
   info.integrator.method = Method::cvode_bdf;
   // rtol 1e-9: Psi and p to ~1e-8 relative (against rtol 1e-11), the mirror pairs agree to
   // ~5e-9; 1e-8 would leave 1e-7 at two thirds of the cost. t_end 3 s: contact lasts 1.5-1.9 s

@@ -276,7 +276,7 @@ ModelInfo shear_box_info() {
   // Smooth, small and non-stiff: explicit Runge-Kutta. At rtol = 1e-12 the ratios and the
   // contact time match the closed form to ~1e-12 in ~300 steps per contact (Adams needs
   // atol = 1e-18 and BDF rtol = 1e-13 to come within 1e-11).
-  info.integrator.method = Method::arkode_erk;
+  info.integrator.method = Method::automatic;  // non-stiff, 4 unknowns: odeint_dopri5
   info.integrator.rtol = 1e-12;
   info.integrator.atol = 1e-14;
   // The contact lasts at most sqrt(2) pi / w = 1.1 s at the default w = 4 rad/s; the terminal

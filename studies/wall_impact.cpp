@@ -329,6 +329,7 @@ ModelInfo wall_impact_info() {
       {"shear", "1", "mean shear strains (S1, S2) = (u_xy, (u_yy - u_xx)/2) (Fig. 4d)", 2},
       {"projectile", "m, rad, m/s, rad/s", "disc (X, Y, phi, V_x, V_y, Omega)", 6},
   };
+  info.stiff = true;  // stiff bars and contacts
   info.integrator.method = Method::cvode_bdf;
   // rtol 1e-9: alpha, spin, ell of kappa_a and -kappa_a mirror each other to < 1e-7 relative
   // down to |kappa_a| = 2.2e-3, where alpha is 3.6e-3 rad (rtol 1e-8: 7.5e-7 there).

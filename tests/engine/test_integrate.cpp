@@ -146,7 +146,7 @@ TEST_P(EveryMethod, ReusedMemoryGivesBitIdenticalRuns) {
 
 INSTANTIATE_TEST_SUITE_P(Methods, EveryMethod,
                          ::testing::Values(Method::cvode_bdf, Method::cvode_adams,
-                                           Method::arkode_erk),
+                                           Method::arkode_erk, Method::odeint_dopri5),
                          [](const auto& p) { return std::string(method_name(p.param)); });
 
 TEST(Integrator, RecordsSeriesOnItsOwnGrid) {
@@ -364,6 +364,63 @@ TEST(Integrator, LinearSolverTimeIsMeasuredPerRunInsideTheRun) {
   const RunResult r = explicit_rk.run(model, info, false);
   ASSERT_EQ(r.status, JobStatus::ok) << r.message;
   EXPECT_EQ(r.stats.linear_solver_seconds, 0.0);
+}
+
+TEST(Integrator, OdeintOnAVectorStateBeyondTheFixedSizes) {
+  // 24 unknowns: beyond the std::array sizes, Boost.Odeint's dopri5 runs on a std::vector.
+  // The exact solution is the standing wave of the lowest mode (see the test above).
+  ModelInfo info;
+  info.name = "spring_ring";
+  info.observables = {{"energy_drift", "1", ""}, {"x1", "1", ""}};
+  SpringRing model(12);
+  Integrator integrator(settings(Method::odeint_dopri5, 5.0));
+  const RunResult r = integrator.run(model, info, false);
+  ASSERT_EQ(r.status, JobStatus::ok) << r.message;
+  const double w1 = 2 * std::sin(std::numbers::pi / 12);
+  EXPECT_NEAR(r.observables[1], std::sin(2 * std::numbers::pi / 12) * std::cos(w1 * 5), 1e-8);
+  EXPECT_LT(r.observables[0], 1e-8);
+}
+
+TEST(Integrator, AutoTakesBdfWhenStiffOdeintWhenSmallAndArkodeWhenLarge) {
+  // `auto` runs bit for bit as the method it resolves to.
+  auto same_run = [](const Model& model, const ModelInfo& info, Method expected) {
+    Integrator automatic(settings(Method::automatic, 2.0));
+    Integrator named(settings(expected, 2.0));
+    const RunResult a = automatic.run(model, info, true);
+    const RunResult b = named.run(model, info, true);
+    ASSERT_EQ(a.status, JobStatus::ok) << a.message;
+    EXPECT_EQ(a.series, b.series) << method_name(expected);
+    EXPECT_EQ(a.observables, b.observables) << method_name(expected);
+    EXPECT_EQ(a.stats.steps, b.stats.steps) << method_name(expected);
+  };
+  ModelInfo info = oscillator_info(false);
+  Oscillator oscillator(2.0);
+  same_run(oscillator, info, Method::odeint_dopri5);
+  info.stiff = true;
+  same_run(oscillator, info, Method::cvode_bdf);
+  ModelInfo ring;
+  ring.name = "spring_ring";
+  ring.observables = {{"energy_drift", "1", ""}, {"x1", "1", ""}};
+  same_run(SpringRing(5), ring, Method::arkode_erk);  // 10 unknowns
+  same_run(SpringRing(4), ring, Method::odeint_dopri5);  // 8 unknowns
+}
+
+TEST(Integrator, OdeintStepBudgetAndModelExceptions) {
+  const ModelInfo info = oscillator_info(false);
+  Oscillator model(2.0);
+  IntegratorSettings s = settings(Method::odeint_dopri5, 100.0);
+  s.max_steps = 50;
+  Integrator budget(s);
+  const RunResult r = budget.run(model, info, false);
+  EXPECT_EQ(r.status, JobStatus::too_many_steps);
+  EXPECT_NE(r.message.find("max_steps (50)"), std::string::npos) << r.message;
+  EXPECT_LT(r.t_final, 100.0);
+  Throws throws;
+  Integrator integrator(settings(Method::odeint_dopri5));
+  const RunResult failed = integrator.run(throws, info, false);
+  EXPECT_EQ(failed.status, JobStatus::model_failure);
+  EXPECT_EQ(failed.message, "contact table overflow");
+  EXPECT_EQ(integrator.run(model, info, false).status, JobStatus::ok);
 }
 
 TEST(Integrator, SparseRequestWithoutPatternIsASolverFailure) {

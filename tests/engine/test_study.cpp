@@ -188,8 +188,8 @@ const Malformed kMalformed[] = {
      ":6:3: integrator.t_final: unknown key (allowed: method, linear_solver, rtol, atol, t_end, "
      "max_steps, sample_dt, record_dt)"},
     {"unknown_method.yaml",
-     ":5:11: integrator.method: unknown value 'rk45' (allowed: cvode_bdf, cvode_adams, "
-     "arkode_erk)"},
+     ":5:11: integrator.method: unknown value 'rk45' (allowed: auto, cvode_bdf, cvode_adams, "
+     "arkode_erk, odeint_dopri5)"},
     {"unknown_model.yaml", ":3:8: model: unknown model 'toyy' (registered models: bare, toy)"},
     {"unknown_observable.yaml",
      ":4:26: observables[1]: 'period' is not one of the observables of model 'toy' "

@@ -68,7 +68,7 @@ def test_root_attributes_hold_the_fixed_parameters_and_settings(ds):
     assert ds.attrs["kappa"] == 48e-3 and ds.attrs["kappa_units"] == "N m/rad"  # default
     assert "kappa_a" not in ds.attrs and "Gamma" not in ds.attrs  # swept
     assert ds.attrs["t_end"] == 60.0
-    assert ds.attrs["method"] == "arkode_erk"  # the model's default method
+    assert ds.attrs["method"] == "auto"  # the model's default method (odeint_dopri5 here)
     assert ds.attrs["job_count"] == 6
 
 

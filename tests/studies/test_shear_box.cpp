@@ -121,8 +121,9 @@ TEST(ShearBox, IntegrationMatchesTheClosedForm) {
     EXPECT_NEAR(contact["py_out_over_py_in"], exact.py_out_over_py_in, 1e-11) << kappa_a;
     EXPECT_NEAR(contact["contact_time"], exact.contact_time, 1e-11 * exact.contact_time)
         << kappa_a;
-    EXPECT_EQ(contact["outgoing_angle"],
-              std::atan2(contact["px_out_over_py_in"], contact["py_out_over_py_in"]));
+    // the same angle up to the rounding of the two divisions by p_y,in
+    EXPECT_DOUBLE_EQ(contact["outgoing_angle"],
+                     std::atan2(contact["px_out_over_py_in"], contact["py_out_over_py_in"]));
     EXPECT_EQ(contact["theta"], contact.box().theta());
     EXPECT_GT(contact["py_out_over_py_in"], 0.0) << "a rebound, away from the floor";
     EXPECT_LT(contact["contact_time"], std::sqrt(2.0) * kPi / 4.0);  // the bound at w = 4
@@ -131,9 +132,10 @@ TEST(ShearBox, IntegrationMatchesTheClosedForm) {
 }
 
 TEST(ShearBox, EveryIntegratorIgnoresTheRootAtTheContact) {
-  // y(0) = 0 exactly: SUNDIALS switches g off at t0 and on again a small step later, and the
-  // event only fires for y rising. With each method the contact lasts its closed-form time.
-  for (Method method : {Method::cvode_bdf, Method::cvode_adams, Method::arkode_erk}) {
+  // y(0) = 0 exactly: SUNDIALS switches g off at t0 and on again a small step later (odeint's
+  // stepper finds only a sign change from g < 0), and the event only fires for y rising. With each method the contact lasts its closed-form time.
+  for (Method method : {Method::cvode_bdf, Method::cvode_adams, Method::arkode_erk,
+                        Method::odeint_dopri5}) {
     IntegratorSettings settings = box_info().integrator;
     settings.method = method;
     settings.rtol = 1e-10;
