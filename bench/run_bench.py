@@ -2,9 +2,11 @@
 
 The same sweep (a study of the odd block, by default configs/hopf_xi.yaml: 401 jobs, xi in
 [0, 2]) is run by
-  * `oddsweep run` itself on 1 and 2 threads: the sweep's seconds as the command prints them,
-    and the whole command's wall time split into sweep, journal, threshold search, start-up
-    and the results file;
+  * `oddsweep run` itself on 1 and 2 threads, with the study's method (`auto`: Boost.Odeint's
+    dopri5 on a fixed-size state) and with `method: arkode_erk` (ARKODE's Dormand-Prince, the
+    engine's method for the odd block before): the sweep's seconds as the command prints
+    them, and the whole command's wall time split into sweep, journal, threshold search,
+    start-up and the results file;
   * bench_bare_sundials: the same ARKODE calls written by hand, without the engine (and once
     with SUNDIALS' fused vector operations, which the engine does not enable);
   * bench_odeint: Boost.Odeint's Dormand-Prince with dense output (and once at a tolerance
@@ -42,7 +44,8 @@ ACCURACY_FRACTIONS = (0.45, 0.5, 0.55, 0.6, 0.8, 1.0)
 CALLGRIND_FRACTION = 0.75
 REFERENCE_RTOL, REFERENCE_ATOL = 1e-13, 1e-16
 MEMORY_T_END = 0.1  # s: short jobs, so that 10 N of them take seconds
-TARGETS = {"overhead": 0.10, "scipy": 5.0, "efficiency": 0.90, "writing": 0.05}
+TARGETS = {"overhead": 0.10, "scipy": 5.0, "efficiency": 0.90, "writing": 0.05, "odeint": 1.0,
+           "ir_per_step": 1500}
 
 # Runs a command and writes the peak RSS (KiB) of that command alone to a file. A process
 # forked from this driver would inherit its resident size (numpy, h5py) in ru_maxrss; forked
@@ -115,11 +118,13 @@ class Bench:
         return "[" + ", ".join(repr(self.described["jobs"][j]["axis_values"][0])
                                for j in jobs) + "]"
 
-    def variant(self, name, sweep, t_end=None, record=None):
-        """The study with `sweep` as its sweep, no threshold search and no output, its whole
-        integrator block written out (t_end optionally changed), and optionally the series
-        of its first `record` jobs recorded."""
-        dropped = {"sweep", "combine", "record", "threshold", "output", "integrator"}
+    def variant(self, name, sweep=None, t_end=None, record=None, method=None, keep=False):
+        """The study with `sweep` as its sweep (None: its own), no threshold search and no
+        output (keep: both kept), its whole integrator block written out (t_end and method
+        optionally changed), and optionally the series of its first `record` jobs recorded."""
+        dropped = {"record", "threshold", "output", "integrator"} - ({"threshold"} if keep else set())
+        if sweep is not None:
+            dropped |= {"sweep", "combine"}
         lines, skipping = [], False
         for line in self.study.read_text().splitlines():
             key = re.match(r"([A-Za-z_][\w-]*)\s*:", line)
@@ -131,7 +136,10 @@ class Bench:
                           ["sample_dt"])
         if t_end is not None:
             integrator["t_end"] = t_end
-        lines.append(f"sweep:\n  {self.described['axes'][0]}: {sweep}")
+        if method is not None:
+            integrator["method"] = method
+        if sweep is not None:
+            lines.append(f"sweep:\n  {self.described['axes'][0]}: {sweep}")
         lines.append("integrator: {" + ", ".join(f"{k}: {v!r}" for k, v in integrator.items()) +
                      "}")
         if record:
@@ -242,11 +250,16 @@ def main():
 
     # ---- speed: the whole sweep, 1 and 2 threads, fastest of `repeat` ------------------------
     runs = {}
+    # the engine with ARKODE's Dormand-Prince: the baseline of Boost.Odeint's backend, and the
+    # engine path that bench_bare_sundials reproduces (the overhead target)
+    erk_study = b.variant("arkode_erk", method="arkode_erk", keep=True)
     for threads in (1, 2):
         for k in range(repeat):
             print(f"  sweeps on {threads} thread(s), run {k + 1} of {repeat} ...", flush=True)
             for key, measure in (
                     ("oddsweep", lambda: b.oddsweep_run(b.study, threads, f"sweep_{threads}")),
+                    ("oddsweep_erk", lambda: b.oddsweep_run(erk_study, threads,
+                                                            f"erk_{threads}")),
                     ("bare", lambda: b.cxx(b.bare, threads, final=acc)),
                     ("odeint", lambda: b.cxx(b.odeint, threads, final=acc))):
                 runs.setdefault((key, threads), []).append(measure())
@@ -261,11 +274,15 @@ def main():
     tight = (REFERENCE_RTOL, REFERENCE_ATOL)
     reference = b.cxx(b.bare, 1, jobs=acc, final=acc, tolerances=tight)["final_states"]
     cross_check = b.cxx(b.odeint, 1, jobs=acc, final=acc, tolerances=tight)["final_states"]
-    accuracy_run = b.oddsweep_run(b.variant("accuracy", b.axis_list(acc), record=len(acc)), 1,
-                                  "accuracy")
-    with h5py.File(accuracy_run["output"]) as f:
-        oddsweep_finals = {str(job): list(f[f"series/job_{k}/z"][-1]) +
-                           list(f[f"series/job_{k}/dz_dt"][-1]) for k, job in enumerate(acc)}
+    def recorded_finals(method):
+        run = b.oddsweep_run(b.variant(f"accuracy_{method}", b.axis_list(acc), record=len(acc),
+                                       method=method), 1, f"accuracy_{method}")
+        with h5py.File(run["output"]) as f:
+            return {str(job): list(f[f"series/job_{k}/z"][-1]) +
+                    list(f[f"series/job_{k}/dz_dt"][-1]) for k, job in enumerate(acc)}
+
+    oddsweep_finals = recorded_finals(integ["method"])
+    erk_finals = recorded_finals("arkode_erk")
 
     def errors(finals):
         return [energy_error(finals[str(j)], reference[str(j)], b.parameters[j]) for j in acc]
@@ -306,6 +323,11 @@ def main():
                                                b.tmp / "one_job.h5", "--threads", "1"])
     steps = int(re.search(r"solver: (\d+) steps", run.stderr).group(1))
     cg["oddsweep"] = (total, inclusive_ir(incl, "oddsweep::run_job("), steps, incl)
+    one_job_erk = b.variant("one_job_erk", b.axis_list([b.callgrind_job]), method="arkode_erk")
+    run, total, incl = b.callgrind("oddsweep_erk", [b.oddsweep, "run", one_job_erk, "-o",
+                                                   b.tmp / "one_job_erk.h5", "--threads", "1"])
+    steps = int(re.search(r"solver: (\d+) steps", run.stderr).group(1))
+    cg["oddsweep_erk"] = (total, inclusive_ir(incl, "oddsweep::run_job("), steps, incl)
     for key, cmd in (("bare", [b.bare]), ("fused", [b.bare, "--fused-vector-ops"]),
                      ("odeint", [b.odeint])):
         run, total, incl = b.callgrind(key, cmd + [b.study, "--jobs", b.callgrind_job])
@@ -339,7 +361,8 @@ def main():
                 "ir_loop": loop / steps if loop else None,
                 "ir_total": total / steps if total else None, "errors": errors(final_states)}
 
-    table = [row("oddsweep run (sweep part)", "oddsweep", oddsweep_finals),
+    table = [row(f"oddsweep run, {integ['method']} (sweep part)", "oddsweep", oddsweep_finals),
+             row("oddsweep run, arkode_erk", "oddsweep_erk", erk_finals),
              row("bare SUNDIALS loop", "bare", speed[("bare", 1)]["final_states"]),
              row("  same, fused N_Vector ops", "fused", speed[("fused", 1)]["final_states"]),
              row("Boost.Odeint dopri5", "odeint", speed[("odeint", 1)]["final_states"]),
@@ -383,9 +406,19 @@ def main():
 
     # ---- checks against the targets -------------------------------------------------------
     bare1 = speed[("bare", 1)]
-    overhead = odd1["seconds"] / bare1["seconds"] - 1
+    erk1 = speed[("oddsweep_erk", 1)]
+    overhead = erk1["seconds"] / bare1["seconds"] - 1
     wall = odd1["run"].wall
-    ir_overhead = cg["oddsweep"][1] / cg["bare"][1] - 1
+    ir_overhead = cg["oddsweep_erk"][1] / cg["bare"][1] - 1
+    odeint1 = speed[("odeint", 1)]
+    vs_odeint = {threads: (speed[("oddsweep", threads)]["jobs"] /
+                           speed[("oddsweep", threads)]["seconds"]) /
+                 (speed[("odeint", threads)]["jobs"] / speed[("odeint", threads)]["seconds"])
+                 for threads in (1, 2)}
+    ir_step = cg["oddsweep"][1] / cg["oddsweep"][2]
+    ir_step_erk = cg["oddsweep_erk"][1] / cg["oddsweep_erk"][2]
+    ir_step_odeint = cg["odeint"][1] / cg["odeint"][2]
+    rhs_step = inclusive_ir(cg["oddsweep"][3], "OddBlock::rhs(") / cg["oddsweep"][2]
     scipy_rows = [r for r in table if r["label"].startswith("scipy")]
     scipy_best = max(scipy_rows, key=lambda r: r["sims1"])
     vs_scipy = odd1["jobs"] / odd1["seconds"] / scipy_best["sims1"]
@@ -406,9 +439,25 @@ def main():
             print(f"      {line}")
 
     print("\nTargets")
-    target("engine overhead, 1 thread", f"{100 * overhead:+.1f}%",
+    target(f"oddsweep ({integ['method']}) vs Boost.Odeint, 1 thread", f"{vs_odeint[1]:.2f}x",
+           f">= {TARGETS['odeint']:.1f}x", vs_odeint[1] >= TARGETS["odeint"],
+           f"simulations per second: oddsweep's sweep {odd1['jobs'] / odd1['seconds']:.1f}, "
+           f"bench_odeint {odeint1['jobs'] / odeint1['seconds']:.1f}; 2 threads: "
+           f"{vs_odeint[2]:.2f}x",
+           f"its error {max(errors(oddsweep_finals)):.1e} against odeint's "
+           f"{max(errors(odeint1['final_states'])):.1e} (same tolerances, same method)",
+           f"before, with arkode_erk: {erk1['jobs'] / erk1['seconds']:.1f} sims/s, "
+           f"{(odd1['jobs'] / odd1['seconds']) / (erk1['jobs'] / erk1['seconds']):.2f}x slower "
+           f"than now")
+    target(f"instructions per step ({integ['method']})", f"{ir_step:.0f}",
+           f"<= {TARGETS['ir_per_step']}", ir_step <= TARGETS["ir_per_step"],
+           f"in oddsweep::run_job, job {b.callgrind_job}; arkode_erk {ir_step_erk:.0f} "
+           f"({ir_step_erk / ir_step:.1f}x), bench_odeint's loop {ir_step_odeint:.0f}",
+           f"the right-hand side itself {rhs_step:.0f} per step: the step costs "
+           f"{ir_step / rhs_step:.2f}x it (stretch: <= 2x)")
+    target("engine overhead (arkode_erk), 1 thread", f"{100 * overhead:+.1f}%",
            f"<= {100 * TARGETS['overhead']:.0f}%", overhead <= TARGETS["overhead"],
-           f"oddsweep's sweep {odd1['seconds']:.3f} s / bare SUNDIALS loop "
+           f"oddsweep's sweep {erk1['seconds']:.3f} s / bare SUNDIALS loop "
            f"{bare1['seconds']:.3f} s (wall)",
            f"instructions in one job (callgrind): {100 * ir_overhead:+.2f}%",
            f"the whole command (start-up, journal, threshold, HDF5): {wall:.3f} s wall, "
@@ -443,12 +492,21 @@ def main():
           "".join(f"{e:10.1e}" for e in errors(cross_check)))
     for r in table:
         print(f"  {r['label'].strip():<40}" + "".join(f"{e:10.1e}" for e in r["errors"]))
-    identical = all(oddsweep_finals[str(j)] == bare1["final_states"][str(j)] for j in acc)
-    print(f"  oddsweep's y(t_end) (its recorded series) and the bare loop's are "
+    identical = all(erk_finals[str(j)] == bare1["final_states"][str(j)] for j in acc)
+    print(f"  oddsweep's y(t_end) with arkode_erk (its recorded series) and the bare loop's are "
+          f"{'bit-identical' if identical else 'NOT bit-identical'}")
+    identical = all(oddsweep_finals[str(j)] == odeint1["final_states"][str(j)] for j in acc)
+    print(f"  oddsweep's y(t_end) with {integ['method']} and bench_odeint's are "
           f"{'bit-identical' if identical else 'NOT bit-identical'}")
 
     print(f"\nWhere the instructions go, job {b.callgrind_job} (callgrind, inclusive Ir per step)")
     for key, names in (("oddsweep", ("oddsweep::run_job(", "oddsweep::Integrator::run(",
+                                     "Dopri5<std::array<double, 4ul> >::advance(",
+                                     "OddBlock::rhs(", "OddBlockObserver::sample(",
+                                     "ParameterResolver::resolve(",
+                                     "ResultWriter::ResultWriter(", "JournalWriter::append(",
+                                     "parse_study(", "_dl_start")),
+                       ("oddsweep_erk", ("oddsweep::run_job(", "oddsweep::Integrator::run(",
                                      "ERKStepEvolve", "N_VLinearCombination",
                                      "Integrator::Impl::rhs(", "OddBlock::rhs(",
                                      "OddBlockObserver::sample(", "ParameterResolver::resolve(",
