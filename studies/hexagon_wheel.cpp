@@ -516,8 +516,9 @@ void HexagonWheel::initial_state(std::span<double> y) const {
 
 void HexagonWheel::rhs(double, std::span<const double> y, std::span<double> dydt) const {
   const std::size_t n = lattice().state_size();
-  lattice().rhs(y.first(n), dydt.first(n));
-  const std::array<double, kQuadratures> rates = quadrature_rates(y);
+  std::array<HingeState, kSides> hinges{};
+  lattice().rhs(y.first(n), dydt.first(n), hinges);  // the quadratures reuse the hinge states
+  const std::array<double, kQuadratures> rates = quadrature_rates(y, hinges);
   std::copy(rates.begin(), rates.end(), dydt.begin() + static_cast<std::ptrdiff_t>(n));
 }
 
@@ -542,20 +543,28 @@ void HexagonWheel::sparse_jacobian(double, std::span<const double> y,
 
 void HexagonWheel::hinge_deviations(std::span<const double> y, std::span<double> deviations,
                                     std::span<double> rates) const {
+  std::array<HingeState, kSides> hinges{};
+  lattice().hinge_states(y, hinges);
   for (int h = 0; h < kSides; ++h) {
-    const HingeState s = lattice().hinge(h, y);
-    deviations[h] = s.deviation;
-    rates[h] = s.rate;
+    deviations[h] = hinges[h].deviation;
+    rates[h] = hinges[h].rate;
   }
 }
 
 std::array<double, kQuadratures> HexagonWheel::quadrature_rates(std::span<const double> y) const {
+  std::array<HingeState, kSides> hinges{};
+  lattice().hinge_states(y, hinges);
+  return quadrature_rates(y, hinges);
+}
+
+std::array<double, kQuadratures> HexagonWheel::quadrature_rates(
+    std::span<const double> y, std::span<const HingeState> hinges) const {
   const Lattice& l = lattice();
   const double gamma = l.parameters().hinge_damping, cb = l.parameters().bond_damping;
   std::array<double, kQuadratures> rate{};
   std::array<double, kSides> d{};
   for (int h = 0; h < kSides; ++h) {
-    const HingeState s = l.hinge(h, y);
+    const HingeState& s = hinges[h];
     d[h] = s.deviation;
     rate[motor_work_integral] += s.motor_torque * s.rate;
     rate[dissipated_integral] += gamma * s.rate * s.rate;
@@ -575,8 +584,10 @@ std::array<double, kQuadratures> HexagonWheel::quadrature_rates(std::span<const 
 
 int HexagonWheel::saturated_motors(std::span<const double> y) const {
   const double tau_max = lattice().parameters().max_motor_torque;
+  std::array<HingeState, kSides> hinges{};
+  lattice().hinge_states(y, hinges);
   int count = 0;
-  for (int h = 0; h < kSides; ++h) count += std::abs(lattice().hinge(h, y).motor_torque) >= tau_max;
+  for (const HingeState& s : hinges) count += std::abs(s.motor_torque) >= tau_max;
   return count;
 }
 

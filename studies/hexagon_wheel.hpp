@@ -67,6 +67,9 @@ class HexagonWheel final : public LatticeModel {
   std::size_t quadrature(Quadrature q) const { return lattice().state_size() + q; }
   /// Time derivatives of the quadratures at y (enum Quadrature order).
   std::array<double, kQuadratures> quadrature_rates(std::span<const double> y) const;
+  /// The same from the hinges' states at y.
+  std::array<double, kQuadratures> quadrature_rates(
+      std::span<const double> y, std::span<const HingeState> hinges) const;
   /// Hinge deviations dtheta_1..dtheta_6 and their rates (rad, rad/s) of a state.
   void hinge_deviations(std::span<const double> y, std::span<double> deviations,
                         std::span<double> rates) const;

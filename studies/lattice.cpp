@@ -346,9 +346,46 @@ double Lattice::motor_torque(int h, std::span<const double> y, bool& linear_bran
   if (!motorized_[h]) return 0.0;
   const double prev = motor_prev_[h] >= 0 ? hinge_deviation(motor_prev_[h], y) : 0.0;
   const double next = motor_next_[h] >= 0 ? hinge_deviation(motor_next_[h], y) : 0.0;
+  return clipped_drive(prev, next, linear_branch);
+}
+
+double Lattice::motor_torque(int h, std::span<const HingeFrame> frames,
+                             bool& linear_branch) const {
+  linear_branch = false;
+  if (!motorized_[h]) return 0.0;
+  const double prev = motor_prev_[h] >= 0 ? frames[motor_prev_[h]].deviation : 0.0;
+  const double next = motor_next_[h] >= 0 ? frames[motor_next_[h]].deviation : 0.0;
+  return clipped_drive(prev, next, linear_branch);
+}
+
+double Lattice::clipped_drive(double prev, double next, bool& linear_branch) const {
   const double drive = parameters_.odd_stiffness * (prev - next);
   linear_branch = std::abs(drive) <= parameters_.max_motor_torque;
   return linear_branch ? drive : std::copysign(parameters_.max_motor_torque, drive);
+}
+
+std::span<const Lattice::HingeFrame> Lattice::hinge_frames(std::span<const double> y) const {
+  // Each hinge's angle (one atan2) and gradient once per evaluation: a motor reads its
+  // neighbours' angles, and the Jacobian their gradients, from here instead of computing
+  // them again (three atan2 per motorised hinge). The buffer belongs to the calling thread
+  // and only grows, so after the first call an evaluation allocates nothing.
+  thread_local std::vector<HingeFrame> frames;
+  frames.resize(geometry_.hinges.size());
+  for (std::size_t h = 0; h < frames.size(); ++h) frames[h] = hinge_frame(static_cast<int>(h), y);
+  return frames;
+}
+
+void Lattice::hinge_states(std::span<const double> y, std::span<HingeState> hinges) const {
+  const std::span<const HingeFrame> frames = hinge_frames(y);
+  for (std::size_t h = 0; h < frames.size(); ++h) {
+    bool linear = false;
+    HingeState& s = hinges[h];
+    s.deviation = frames[h].deviation;
+    s.rate = frames[h].rate;
+    s.motor_torque = motor_torque(static_cast<int>(h), frames, linear);
+    s.torque = -parameters_.hinge_stiffness * s.deviation - parameters_.hinge_damping * s.rate +
+               s.motor_torque;
+  }
 }
 
 HingeState Lattice::hinge(int h, std::span<const double> y) const {
@@ -366,7 +403,8 @@ HingeState Lattice::hinge(int h, std::span<const double> y) const {
 // ---- forces and Jacobian ---------------------------------------------------------------------
 
 template <class Sink>
-void Lattice::assemble(std::span<const double> y, std::span<double> forces, Sink* jacobian) const {
+void Lattice::assemble(std::span<const double> y, std::span<double> forces, Sink* jacobian,
+                       std::span<HingeState> hinges) const {
   const bool with_forces = !forces.empty(), with_jacobian = jacobian != nullptr;
   const std::size_t P = coordinates();
   auto add_force = [&](int vertex, const Vec2& f) {
@@ -412,12 +450,14 @@ void Lattice::assemble(std::span<const double> y, std::span<double> forces, Sink
   }
 
   const double kappa = parameters_.hinge_stiffness, gamma = parameters_.hinge_damping;
+  const std::span<const HingeFrame> frames = hinge_frames(y);
   for (std::size_t h = 0; h < geometry_.hinges.size(); ++h) {
     const int hi = static_cast<int>(h);
-    const HingeFrame f = hinge_frame(hi, y);
+    const HingeFrame& f = frames[h];
     bool linear = false;
-    const double tau_a = motor_torque(hi, y, linear);
+    const double tau_a = motor_torque(hi, frames, linear);
     const double tau = -kappa * f.deviation - gamma * f.rate + tau_a;
+    if (!hinges.empty()) hinges[h] = {f.deviation, f.rate, tau_a, tau};
     if (with_forces) {
       for (int p = 0; p < 3; ++p) add_force(f.vertex[p], tau * f.grad.segment<2>(2 * p));
     }
@@ -435,7 +475,7 @@ void Lattice::assemble(std::span<const double> y, std::span<double> forces, Sink
                                           std::pair{motor_next_[h], -1.0}}) {
       if (neighbour >= 0) {
         const Mat6 coupling =
-            sign * kappa_a * f.grad * hinge_frame(neighbour, y).grad.transpose();
+            sign * kappa_a * f.grad * frames[neighbour].grad.transpose();
         scatter(coupling, slots, *jacobian);
       }
       slots += 36;
@@ -488,11 +528,12 @@ void Lattice::assemble(std::span<const double> y, std::span<double> forces, Sink
   }
 }
 
-void Lattice::rhs(std::span<const double> y, std::span<double> dydt) const {
+void Lattice::rhs(std::span<const double> y, std::span<double> dydt,
+                  std::span<HingeState> hinges) const {
   const std::size_t P = coordinates();
   std::copy(y.begin() + P, y.begin() + 2 * P, dydt.begin());
   const std::span<double> accelerations = dydt.subspan(P, P);
-  assemble<SparseSink>(y, accelerations, nullptr);
+  assemble<SparseSink>(y, accelerations, nullptr, hinges);
   for (std::size_t p = 0; p < P; ++p) accelerations[p] *= inverse_mass_[p];
 }
 

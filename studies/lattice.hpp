@@ -138,7 +138,10 @@ class Lattice {
   Eigen::Vector2d velocity(int vertex, std::span<const double> y) const;
 
   // ---- equations ---------------------------------------------------------------------------
-  void rhs(std::span<const double> y, std::span<double> dydt) const;
+  /// y' at y; when `hinges` is not empty (one entry per hinge) also every hinge's state, as
+  /// the forces computed it.
+  void rhs(std::span<const double> y, std::span<double> dydt,
+           std::span<HingeState> hinges = {}) const;
   const SparsityPattern& sparsity() const { return pattern_; }
   /// Values in pattern order.
   void sparse_jacobian(std::span<const double> y, std::span<double> values) const;
@@ -146,6 +149,9 @@ class Lattice {
 
   // ---- observables -------------------------------------------------------------------------
   HingeState hinge(int h, std::span<const double> y) const;
+  /// Every hinge's state (one entry per hinge), each angle computed once: cheaper than
+  /// hinge() for each, which recomputes the motor's neighbour angles.
+  void hinge_states(std::span<const double> y, std::span<HingeState> hinges) const;
   /// Largest |l / a - 1| over the bonds.
   double max_bond_strain(std::span<const double> y) const;
   /// Total linear momentum of vertices and bodies, kg m/s.
@@ -168,10 +174,17 @@ class Lattice {
   HingeFrame hinge_frame(int h, std::span<const double> y) const;
   double hinge_deviation(int h, std::span<const double> y) const;
   double motor_torque(int h, std::span<const double> y, bool& linear_branch) const;
+  /// The same from the frames of every hinge at one state.
+  double motor_torque(int h, std::span<const HingeFrame> frames, bool& linear_branch) const;
+  double clipped_drive(double prev, double next, bool& linear_branch) const;
+  /// Every hinge's frame at y, in a buffer of the calling thread reused by the next call.
+  std::span<const HingeFrame> hinge_frames(std::span<const double> y) const;
   /// Generalised forces Q (size P; skipped when `forces` is empty) and, when `jacobian` is
-  /// not null, dQ/d(q, q') handed entry by entry (pattern slot, value) to it.
+  /// not null, dQ/d(q, q') handed entry by entry (pattern slot, value) to it; the hinges'
+  /// states into `hinges` when it is not empty.
   template <class Sink>
-  void assemble(std::span<const double> y, std::span<double> forces, Sink* jacobian) const;
+  void assemble(std::span<const double> y, std::span<double> forces, Sink* jacobian,
+                std::span<HingeState> hinges = {}) const;
   void build_pattern();
 
   Geometry geometry_;
