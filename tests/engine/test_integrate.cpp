@@ -163,10 +163,10 @@ TEST(Integrator, RecordsSeriesOnItsOwnGrid) {
   }
 }
 
-TEST(Integrator, StepBudgetBecomesTooManySteps) {
+TEST_P(EveryMethod, StepBudgetBecomesTooManySteps) {
   const ModelInfo info = oscillator_info(false);
   Oscillator model(2.0);
-  IntegratorSettings s = settings(Method::cvode_bdf, 100.0);
+  IntegratorSettings s = settings(GetParam(), 100.0);
   s.max_steps = 50;
   Integrator integrator(s);
   const RunResult r = integrator.run(model, info, false);
@@ -218,10 +218,10 @@ class Throws : public Oscillator {
   }
 };
 
-TEST(Integrator, ModelExceptionIsRecordedAsModelFailure) {
+TEST_P(EveryMethod, ModelExceptionIsRecordedAsModelFailure) {
   const ModelInfo info = oscillator_info(false);
   Throws model;
-  Integrator integrator(settings(Method::cvode_bdf));
+  Integrator integrator(settings(GetParam()));
   const RunResult r = integrator.run(model, info, false);
   EXPECT_EQ(r.status, JobStatus::model_failure);
   EXPECT_EQ(r.message, "contact table overflow");
@@ -403,24 +403,6 @@ TEST(Integrator, AutoTakesBdfWhenStiffOdeintWhenSmallAndArkodeWhenLarge) {
   ring.observables = {{"energy_drift", "1", ""}, {"x1", "1", ""}};
   same_run(SpringRing(5), ring, Method::arkode_erk);  // 10 unknowns
   same_run(SpringRing(4), ring, Method::odeint_dopri5);  // 8 unknowns
-}
-
-TEST(Integrator, OdeintStepBudgetAndModelExceptions) {
-  const ModelInfo info = oscillator_info(false);
-  Oscillator model(2.0);
-  IntegratorSettings s = settings(Method::odeint_dopri5, 100.0);
-  s.max_steps = 50;
-  Integrator budget(s);
-  const RunResult r = budget.run(model, info, false);
-  EXPECT_EQ(r.status, JobStatus::too_many_steps);
-  EXPECT_NE(r.message.find("max_steps (50)"), std::string::npos) << r.message;
-  EXPECT_LT(r.t_final, 100.0);
-  Throws throws;
-  Integrator integrator(settings(Method::odeint_dopri5));
-  const RunResult failed = integrator.run(throws, info, false);
-  EXPECT_EQ(failed.status, JobStatus::model_failure);
-  EXPECT_EQ(failed.message, "contact table overflow");
-  EXPECT_EQ(integrator.run(model, info, false).status, JobStatus::ok);
 }
 
 TEST(Integrator, SparseRequestWithoutPatternIsASolverFailure) {

@@ -152,12 +152,13 @@ TEST_F(Resume, FreshRunOverAnInterruptedOneIsRefusedWithTheWayOut) {
 
 
 TEST_F(Resume, RetryFailedRerunsOnlyTheFailedJobsWithTheNewSettings) {
-  // a step budget too small for half of the jobs
+  // a step budget too small for half of the jobs (odeint_dopri5, the odd block's method:
+  // 1118 to 2842 steps, 27 of the 48 jobs above 2500)
   const std::string study = (dir_ / "tight.yaml").string();
   {
     std::ifstream in(kStudy);
     std::string text((std::istreambuf_iterator<char>(in)), {});
-    text.replace(text.find("t_end: 20.0"), 11, "t_end: 20.0\n  max_steps: 3000");
+    text.replace(text.find("t_end: 20.0"), 11, "t_end: 20.0\n  max_steps: 2500");
     std::ofstream(study) << text;
   }
   const std::string out = (dir_ / "retry.h5").string();
