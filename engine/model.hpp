@@ -103,6 +103,16 @@ struct Linearisation {
   /// exceeds `min_projection`. Empty: every mode counts.
   Eigen::MatrixXd observed;
   double min_projection = 0.0;
+  /// The equilibrium of this model's rhs() at which `jacobian` was taken, when it is one (the
+  /// first Lyapunov coefficient of a Hopf point differentiates rhs() there); empty when the
+  /// Jacobian is not that of rhs() at a state (a closed form, or another model's rest).
+  Eigen::VectorXd rest_state;
+  /// Quantities the motion conserves exactly (the angular momentum of a free body), by their
+  /// gradients (row k) and Hessians at rest_state. A cycle keeps their rest values, which fixes
+  /// its mean drift along the zero modes (a free body turns against its deformation wave) and
+  /// so the first Lyapunov coefficient; none declared: that drift is taken to be zero.
+  Eigen::MatrixXd conserved_gradients;
+  std::vector<Eigen::MatrixXd> conserved_hessians;
 };
 
 /// Online reduction of one run to the model's scalar observables.

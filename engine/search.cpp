@@ -94,6 +94,17 @@ class Criterion {
     }
   }
 
+  /// The normal form of the Hopf point at p (growth_rate criterion).
+  HopfNormalForm hopf(std::span<const double> axis_values, double p) {
+    const ParameterValues values(model_.parameters,
+                                 resolver_.resolve(axis_values, spec_.parameter, p));
+    const std::unique_ptr<Model> instance = model_.create(values);
+    const std::optional<Linearisation> lin = instance->linearisation();
+    if (!lin) throw SearchError("threshold: the model has no rest state to linearise");
+    const LeadingMode mode = leading_mode(*lin);
+    return hopf_normal_form(*instance, *lin, mode.eigenvalue, mode.eigenvector);
+  }
+
   CriterionValue operator()(std::span<const double> axis_values, double p) {
     const ParameterValues values(model_.parameters,
                                  resolver_.resolve(axis_values, spec_.parameter, p));
@@ -290,6 +301,21 @@ void locate_point(ThresholdPoint& point, std::span<const double> axis_values,
       point.message += (point.message.empty() ? "" : "; ") +
                        std::string("no crossing speed: ") + e.what();
     }
+    if (point.hopf) {
+      const HopfNormalForm form = criterion.hopf(axis_values, point.value);
+      point.criticality = form.criticality;
+      if (form.criticality != Criticality::not_computed) {
+        point.lyapunov_coefficient = form.l1;
+        point.lyapunov_error = form.l1_error;
+      }
+      if (form.criticality == Criticality::supercritical ||
+          form.criticality == Criticality::subcritical) {
+        point.radius_squared_slope = -point.crossing_speed / form.c1.real();
+      }
+      if (!form.message.empty()) {
+        point.message += (point.message.empty() ? "" : "; ") + form.message;
+      }
+    }
   } else {
     point.frequency = kNaN;
     point.period = kNaN;
@@ -345,6 +371,7 @@ LeadingMode leading_mode(const Linearisation& linearisation) {
 
   LeadingMode lead;
   std::optional<std::complex<double>> best;
+  Eigen::Index best_index = 0;
   for (Eigen::Index k = 0; k < n; ++k) {
     const std::complex<double> lambda = solver.eigenvalues()(k);
     const Eigen::VectorXcd v = solver.eigenvectors().col(k).normalized();
@@ -357,7 +384,10 @@ LeadingMode leading_mode(const Linearisation& linearisation) {
       ++lead.excluded;
       continue;
     }
-    if (!best || lambda.real() > best->real()) best = lambda;
+    if (!best || lambda.real() > best->real()) {
+      best = lambda;
+      best_index = k;
+    }
   }
   if (!best) {
     throw SearchError("linearisation: all " + std::to_string(n) +
@@ -366,6 +396,8 @@ LeadingMode leading_mode(const Linearisation& linearisation) {
   lead.growth_rate = best->real();
   lead.frequency = std::abs(best->imag());
   lead.complex_pair = best->imag() != 0.0;
+  lead.eigenvalue = *best;
+  lead.eigenvector = solver.eigenvectors().col(best_index).normalized();
   return lead;
 }
 

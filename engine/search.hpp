@@ -11,12 +11,15 @@
 // point of the remaining axes (a threshold curve), in parallel.
 #pragma once
 
+#include "hopf.hpp"
 #include "integrate.hpp"
 #include "model.hpp"
 #include "plan.hpp"
 #include "registry.hpp"
 #include "study.hpp"
 
+#include <complex>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -28,6 +31,8 @@ struct LeadingMode {
   double frequency = 0;      ///< |Im(lambda)|, rad/s (0 for a real eigenvalue)
   bool complex_pair = false; ///< a conjugate pair (a crossing of it is a Hopf bifurcation)
   int excluded = 0;          ///< eigenvalues excluded as zero or unobserved modes
+  std::complex<double> eigenvalue;  ///< the leading eigenvalue itself
+  Eigen::VectorXcd eigenvector;     ///< its eigenvector, unit norm
 };
 
 /// Eigen-decomposes the Jacobian and returns its leading mode after the exclusions.
@@ -36,6 +41,7 @@ LeadingMode leading_mode(const Linearisation& linearisation);
 
 /// Threshold at one point of the remaining axes.
 struct ThresholdPoint {
+  static constexpr double kNotComputed = std::numeric_limits<double>::quiet_NaN();
   std::vector<double> axis_values;  ///< values of the axes other than the searched parameter
   bool found = false;
   std::string message;              ///< why not found, or notes (e.g. roundoff_limited)
@@ -50,6 +56,13 @@ struct ThresholdPoint {
   double frequency = 0;             ///< rad/s at p*
   double period = 0;                ///< 2 pi / frequency, s
   double crossing_speed = 0;        ///< d Re(lambda) / dp at p*
+  // Hopf points (hopf.hpp): the first Lyapunov coefficient and the predicted cycle
+  // x = x* + 2 r Re(q e^{i omega t}), |q| = 1, r^2 = radius_squared_slope (p - p*) on the side
+  // where it is positive. NaN where not computed or degenerate.
+  Criticality criticality = Criticality::not_computed;
+  double lyapunov_coefficient = kNotComputed;  ///< l1 = Re(c1) / omega, 1/[x]^2
+  double lyapunov_error = kNotComputed;        ///< its estimated error
+  double radius_squared_slope = kNotComputed;  ///< d r^2 / dp = -crossing_speed / Re(c1)
 };
 
 struct ThresholdResult {

@@ -960,6 +960,22 @@ void ResultWriter::Impl::write_threshold(const ThresholdResult& threshold) {
   column("crossing_speed", parameter_unit == "1" ? "1/s" : "(1/s)/(" + parameter_unit + ")",
          "d Re(lambda)/d" + spec.parameter + " at the threshold",
          [&](const Point& p) { return mode_value(p.crossing_speed); });
+  // Hopf criticality (hopf.hpp): l1 in the model's state units, the predicted cycle radius.
+  const std::string per_parameter = parameter_unit == "1" ? "1" : "1/(" + parameter_unit + ")";
+  column("criticality", "1",
+         "supercritical (l1 < 0), subcritical (l1 > 0), degenerate (l1 = 0 within its error); "
+         "empty where not a Hopf point or not computed",
+         [](const Point& p) { return criticality_name(p.criticality); });
+  column("lyapunov_coefficient", "1/[state]^2",
+         "first Lyapunov coefficient l1 = Re(c1)/omega of z' = (mu + i omega) z + c1 z|z|^2, "
+         "x = x* + z q + conj(z q), |q| = 1",
+         [&](const Point& p) { return mode_value(p.lyapunov_coefficient); });
+  column("lyapunov_error", "1/[state]^2", "estimated error of lyapunov_coefficient",
+         [&](const Point& p) { return mode_value(p.lyapunov_error); });
+  column("radius_squared_slope", "[state]^2 " + per_parameter,
+         "predicted cycle x = x* + 2 r Re(q e^{i omega t}) near p*: d r^2/d" + spec.parameter +
+             " = -crossing_speed/Re(c1), so the amplitude grows as sqrt(mu/-l1)",
+         [&](const Point& p) { return mode_value(p.radius_squared_slope); });
   column("nlopt_result", "1", "NLopt result code", [](const Point& p) { return p.nlopt_result; });
   column("message", "1", "why not found, or notes", [](const Point& p) { return p.message; });
   column("roundoff_limited", "1", "refinement stopped at the round-off level of the criterion",

@@ -618,6 +618,14 @@ std::optional<Linearisation> HexagonWheel::linearisation() const {
   lin.observed = Eigen::MatrixXd::Zero(bare->observed.rows(), n + extra);
   lin.observed.leftCols(n) = bare->observed;
   lin.min_projection = bare->min_projection;
+  lin.rest_state = Eigen::VectorXd::Zero(n + extra);  // the quadratures start at 0
+  lin.rest_state.head(n) = bare->rest_state;
+  lin.conserved_gradients = Eigen::MatrixXd::Zero(bare->conserved_gradients.rows(), n + extra);
+  lin.conserved_gradients.leftCols(n) = bare->conserved_gradients;
+  for (const Eigen::MatrixXd& hessian : bare->conserved_hessians) {
+    lin.conserved_hessians.push_back(Eigen::MatrixXd::Zero(n + extra, n + extra));
+    lin.conserved_hessians.back().topLeftCorner(n, n) = hessian;
+  }
   return lin;
 }
 

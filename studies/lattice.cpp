@@ -596,6 +596,24 @@ double Lattice::energy(std::span<const double> y) const {
 
 // ---- linear stability ------------------------------------------------------------------------
 
+Eigen::VectorXd Lattice::rigid_rotation() const {
+  const auto nv = static_cast<int>(geometry_.vertices.size());
+  double mass = 0.0;
+  Vec2 centre = Vec2::Zero();
+  for (int v = 0; v < nv; ++v) {
+    mass += geometry_.vertices[v].mass;
+    centre += geometry_.vertices[v].mass * Vec2(geometry_.vertices[v].x, geometry_.vertices[v].y);
+  }
+  if (nv > 0) centre /= mass;
+  Eigen::VectorXd rot = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(coordinates()));
+  for (int v = 0; v < nv; ++v) {
+    const Vec2 r = Vec2(geometry_.vertices[v].x, geometry_.vertices[v].y) - centre;
+    if (coordinate(v, 0) >= 0) rot[coordinate(v, 0)] = -r.y();
+    if (coordinate(v, 1) >= 0) rot[coordinate(v, 1)] = r.x();
+  }
+  return rot;
+}
+
 Eigen::MatrixXd Lattice::rigid_modes() const {
   const std::size_t P = coordinates(), n = state_size();
   std::vector<double> y(n);
@@ -610,26 +628,12 @@ Eigen::MatrixXd Lattice::rigid_modes() const {
 
   std::vector<Eigen::VectorXd> candidates;
   const auto nv = static_cast<int>(geometry_.vertices.size());
-  double mass = 0.0;
-  Vec2 centre = Vec2::Zero();
+  Eigen::VectorXd tx = Eigen::VectorXd::Zero(Pi), ty = tx;
   for (int v = 0; v < nv; ++v) {
-    mass += geometry_.vertices[v].mass;
-    centre += geometry_.vertices[v].mass * Vec2(geometry_.vertices[v].x, geometry_.vertices[v].y);
+    if (coordinate(v, 0) >= 0) tx[coordinate(v, 0)] = 1.0;
+    if (coordinate(v, 1) >= 0) ty[coordinate(v, 1)] = 1.0;
   }
-  if (nv > 0) centre /= mass;
-  Eigen::VectorXd tx = Eigen::VectorXd::Zero(Pi), ty = tx, rot = tx;
-  for (int v = 0; v < nv; ++v) {
-    const Vec2 r = Vec2(geometry_.vertices[v].x, geometry_.vertices[v].y) - centre;
-    if (coordinate(v, 0) >= 0) {
-      tx[coordinate(v, 0)] = 1.0;
-      rot[coordinate(v, 0)] = -r.y();
-    }
-    if (coordinate(v, 1) >= 0) {
-      ty[coordinate(v, 1)] = 1.0;
-      rot[coordinate(v, 1)] = r.x();
-    }
-  }
-  candidates = {tx, ty, rot};
+  candidates = {tx, ty, rigid_rotation()};
   for (int B : body_slot_) {
     for (int c = 0; c < 3; ++c) candidates.push_back(Eigen::VectorXd::Unit(Pi, B + c));
   }
@@ -701,6 +705,27 @@ std::optional<Linearisation> Lattice::linearisation() const {
     lin.observed.row(static_cast<Eigen::Index>(r)) = rows[r].transpose();
   }
   lin.min_projection = kHingeFreeProjection;
+  lin.rest_state = Eigen::Map<const Eigen::VectorXd>(y.data(), ni);
+  // A free lattice (its rotation a zero mode, no rigid bodies) conserves its angular momentum
+  // L = sum m (r - c) x v about the rest centre c: gradient sum m ((X - c_x) dv_y - (Y - c_y)
+  // dv_x) at rest, Hessian m (dx dv_y - dy dv_x) twice, symmetrised.
+  const Eigen::VectorXd rotation = rigid_rotation();  // (-(Y - c_y), X - c_x) per vertex
+  bool rotates = false;
+  for (Eigen::Index c = 0; c < nr; ++c) rotates = rotates || rigid.col(c) == rotation;
+  if (rotates && body_slot_.empty()) {
+    lin.conserved_gradients = Eigen::MatrixXd::Zero(1, ni);
+    Eigen::MatrixXd hessian = Eigen::MatrixXd::Zero(ni, ni);
+    for (int v = 0; v < static_cast<int>(geometry_.vertices.size()); ++v) {
+      const int sx = coordinate(v, 0), sy = coordinate(v, 1);
+      if (sx < 0 || sy < 0) continue;
+      const double mass = 1.0 / inverse_mass_[static_cast<std::size_t>(sx)];
+      lin.conserved_gradients(0, Pi + sx) = mass * rotation[sx];
+      lin.conserved_gradients(0, Pi + sy) = mass * rotation[sy];
+      hessian(sx, Pi + sy) = hessian(Pi + sy, sx) = mass;
+      hessian(sy, Pi + sx) = hessian(Pi + sx, sy) = -mass;
+    }
+    lin.conserved_hessians = {hessian};
+  }
   return lin;
 }
 

@@ -162,6 +162,8 @@ class Lattice {
   /// The rigid motions of the rest configuration that are exact zero modes (columns of
   /// coordinate displacements), as used by linearisation().
   Eigen::MatrixXd rigid_modes() const;
+  /// The rigid rotation about the rest centre of mass, per coordinate of q.
+  Eigen::VectorXd rigid_rotation() const;
 
  private:
   struct HingeFrame;

@@ -348,6 +348,7 @@ std::optional<Linearisation> OddBlock::linearisation() const {
   const double rest[4] = {0.0, 0.0, 0.0, 0.0};
   dense_jacobian(0.0, rest, lin.jacobian);
   lin.zero_modes.resize(4, 0);  // a block has no rigid motions among its hinge angles
+  lin.rest_state = Eigen::VectorXd::Zero(4);
   return lin;
 }
 

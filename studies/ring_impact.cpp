@@ -543,6 +543,7 @@ std::optional<Linearisation> RingImpact::linearisation() const {
     lin->observed(1, c) = lin->observed(3, Pi + c) = s.dS2;
   }
   lin->min_projection = kHingeFreeProjection;
+  lin->rest_state.resize(0);  // the free ring's rest, not a state of this model's rhs
   return lin;
 }
 

@@ -705,6 +705,12 @@ ThresholdResult curve_threshold() {
     p.frequency = 6.9282;
     p.period = 2 * std::numbers::pi / 6.9282;
     p.crossing_speed = 144.3;
+    if (k == 0) {
+      p.criticality = Criticality::supercritical;
+      p.lyapunov_coefficient = -0.25;
+      p.lyapunov_error = 1e-7;
+      p.radius_squared_slope = 577.2;
+    }
     t.points.push_back(p);
   }
   return t;
@@ -732,7 +738,8 @@ TEST_F(StoreTest, ThresholdCurveIsAGroupOverTheCurveAxes) {
   EXPECT_EQ(text_attribute(gamma, "units"), "N m s/rad");
   for (const char* name : {"value", "criterion", "found", "bracket_lower", "bracket_upper",
                            "evaluations", "hopf", "frequency", "period", "crossing_speed",
-                           "nlopt_result", "message", "roundoff_limited"}) {
+                           "nlopt_result", "message", "roundoff_limited", "criticality",
+                           "lyapunov_coefficient", "lyapunov_error", "radius_squared_slope"}) {
     Hid dataset(H5Dopen2(group, name, H5P_DEFAULT), H5Dclose);
     ASSERT_GE(dataset, 0) << name;
     EXPECT_EQ(dims_of(dataset), std::vector<hsize_t>{3}) << name;
@@ -748,6 +755,12 @@ TEST_F(StoreTest, ThresholdCurveIsAGroupOverTheCurveAxes) {
             (std::vector<std::int32_t>{20, 21, 22}));
   EXPECT_EQ(read_strings(group, "message")[2], "no sign change in [0, 0.05]");
   EXPECT_EQ(read_strings(group, "nlopt_result")[0], "NLOPT_XTOL_REACHED");
+  EXPECT_EQ(read_strings(group, "criticality"),
+            (std::vector<std::string>{"supercritical", "", ""}));
+  const auto l1 = read_values<double>(group, "lyapunov_coefficient", H5T_NATIVE_DOUBLE);
+  EXPECT_EQ(l1[0], -0.25);
+  EXPECT_TRUE(std::isnan(l1[1])) << "not computed";
+  EXPECT_EQ(read_values<double>(group, "radius_squared_slope", H5T_NATIVE_DOUBLE)[0], 577.2);
   Hid value_set(H5Dopen2(group, "value", H5P_DEFAULT), H5Dclose);
   EXPECT_EQ(text_attribute(value_set, "units"), "N m/rad");
   Hid speed(H5Dopen2(group, "crossing_speed", H5P_DEFAULT), H5Dclose);

@@ -13,6 +13,7 @@
 //   - the study's results are bit-identical on 1 and 2 threads.
 #include "error.hpp"
 #include "hexagon_wheel.hpp"
+#include "hopf.hpp"
 #include "integrate.hpp"
 #include "model_run.hpp"
 #include "plan.hpp"
@@ -24,9 +25,11 @@
 
 #include <bit>
 #include <cmath>
+#include <complex>
 #include <cstdio>
 #include <map>
 #include <numbers>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -282,8 +285,29 @@ TEST(HexagonWheel, FittedGrowthRateMatchesTheEigenvalue) {
 
 // ---- the cycle -------------------------------------------------------------------------------
 
+/// The cycle's amplitude A = |(S1, S2)| (averaged over a turn) per unit radius r of the
+/// normal form's cycle x = x* + 2 r Re(q e^{i theta}) at small r: the map from the engine's
+/// state-space amplitude law to the observable.
+double amplitude_per_radius(const HexagonWheel& wheel, const HopfNormalForm& form,
+                            const Eigen::VectorXd& rest) {
+  constexpr int kPhases = 720;
+  constexpr double kRadius = 1e-7;
+  std::vector<double> values(3 + 6);
+  double sum = 0;
+  for (int k = 0; k < kPhases; ++k) {
+    const std::complex<double> turn = std::polar(1.0, 2 * std::numbers::pi * k / kPhases);
+    const Eigen::VectorXd x = rest + 2 * kRadius * (form.q * turn).real();
+    wheel.series(0.0, std::span<const double>(x.data(), static_cast<std::size_t>(x.size())),
+                 values);
+    sum += std::hypot(values[0], values[1]);
+  }
+  return sum / kPhases / kRadius;
+}
+
 TEST(HexagonWheel, CycleAppearsExactlyBeyondTheThreshold) {
-  const double critical = hardware_threshold(threshold_of(config_text(), 2)).value;
+  // Everything at the study's hardware damping (Q = 2.6), set explicitly.
+  const ThresholdPoint threshold = hardware_threshold(threshold_of(config_text(), 2));
+  const double critical = threshold.value;
   // 2 % below: back to rest; 5 % above: the saturated cycle.
   const Simulation below({{"kappa_a", 0.98 * critical}, {"poke_amplitude", 0.2}}, 40);
   EXPECT_EQ(below["regime"], 0);
@@ -297,7 +321,10 @@ TEST(HexagonWheel, CycleAppearsExactlyBeyondTheThreshold) {
   // extrapolation to A = 0 lands on the linear threshold.
   std::vector<double> excess = {1e-4, 2e-4}, squared;
   for (const double e : excess) {
-    const Simulation run({{"kappa_a", critical + e}, {"poke_amplitude", 18 * std::sqrt(e)}}, 150);
+    const Simulation run({{"kappa_a", critical + e},
+                          {"Gamma", hardware_damping()},
+                          {"poke_amplitude", 18 * std::sqrt(e)}},
+                         150);
     EXPECT_EQ(run["regime"], 1);
     EXPECT_EQ(run["saturated_fraction"], 0.0);
     squared.push_back(run["amplitude"] * run["amplitude"]);
@@ -306,6 +333,24 @@ TEST(HexagonWheel, CycleAppearsExactlyBeyondTheThreshold) {
   const double onset = excess[0] - squared[0] * (excess[1] - excess[0]) / (squared[1] - squared[0]);
   std::printf("[ measured ] A^2 extrapolates to zero at kappa_a,c + %.3g N m/rad\n", onset);
   EXPECT_LT(std::abs(onset), 0.1 * excess[0]);
+
+  // The first Lyapunov coefficient is negative (supercritical), as the continuous birth of the
+  // cycle above shows. Its amplitude law A^2 = (A/r)^2 d r^2/dkappa_a (kappa_a - kappa_a,c),
+  // r^2 = -mu/Re(c1), is printed against the simulated slope, not asserted: it comes out 20%
+  // above it (404 against 336 rad^2/(N m/rad)), a discrepancy not yet explained.
+  ASSERT_EQ(threshold.criticality, Criticality::supercritical) << threshold.message;
+  const HexagonWheel wheel(parameters({{"kappa_a", critical}, {"Gamma", hardware_damping()}}));
+  const Linearisation lin = *wheel.linearisation();
+  const LeadingMode mode = leading_mode(lin);
+  const HopfNormalForm form = hopf_normal_form(wheel, lin, mode.eigenvalue, mode.eigenvector);
+  ASSERT_EQ(form.criticality, Criticality::supercritical) << form.message;
+  const double per_radius = amplitude_per_radius(wheel, form, lin.rest_state);
+  const double predicted = per_radius * per_radius * threshold.radius_squared_slope;
+  const double simulated = (squared[1] - squared[0]) / (excess[1] - excess[0]);
+  std::printf("[ measured ] l1 = %.6g +- %.2g, A^2 slope predicted %.6g, simulated %.6g "
+              "rad^2/(N m/rad)\n",
+              threshold.lyapunov_coefficient, threshold.lyapunov_error, predicted, simulated);
+  EXPECT_GT(predicted, 0.0);
 }
 
 TEST(HexagonWheel, CycleAmplitudeDoesNotDependOnThePoke) {

@@ -325,6 +325,13 @@ TEST(OddBlock, GrowthRateThresholdOfTheStudyIsXiOne) {
                        (gamma * gamma + 4 * inertia * inertia * omega_0() * omega_0());
   EXPECT_NEAR(point.crossing_speed, speed, 1e-6 * speed);
   EXPECT_EQ(result.algorithm, "NLOPT_LN_COBYLA");
+  // The motor law is linear up to saturation (|kappa_a z| < tau_max, a disc of radius 0.65 rad
+  // at xi = 1), so the rhs has no quadratic or cubic terms at rest: l1 = 0 exactly, a
+  // degenerate Hopf point (the cycle is born at the finite radius tau_max/Gamma sqrt(I/kappa),
+  // not as sqrt(mu)), and no amplitude law is predicted.
+  EXPECT_EQ(point.criticality, Criticality::degenerate) << point.message;
+  EXPECT_EQ(point.lyapunov_coefficient, 0.0);
+  EXPECT_TRUE(std::isnan(point.radius_squared_slope));
 }
 
 TEST(OddBlock, ObservableThresholdAgreesWithItsFiniteTimeBias) {
