@@ -521,6 +521,7 @@ ModelInfo climbing_wheel_info() {
       {"orientation", "rad", "orientation of the hexagon relative to its start, in (-pi, pi]",
        1},
   };
+  info.stiff = true;  // stiff bars and contacts
   info.integrator.method = Method::cvode_bdf;
   info.integrator.rtol = 1e-7;
   info.integrator.atol = 1e-10;
