@@ -1,41 +1,33 @@
 #include "journal.hpp"
 
+#include "checksum.hpp"
 #include "error.hpp"
+#include "safe_file.hpp"
 
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstring>
-#include <fstream>
+#include <filesystem>
+#include <unordered_map>
 
 namespace oddsweep {
 
 namespace {
 
-constexpr char kMagic[8] = {'O', 'D', 'D', 'J', 'R', 'N', 'L', '1'};
-constexpr std::uint32_t kMaxRecord = 1u << 30;  // a longer "length" is a torn record
-
-// CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320), table-driven.
-std::uint32_t crc32(const char* data, std::size_t n) {
-  static const auto table = [] {
-    std::array<std::uint32_t, 256> t{};
-    for (std::uint32_t i = 0; i < 256; ++i) {
-      std::uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
-    }
-    return t;
-  }();
-  std::uint32_t c = 0xFFFFFFFFu;
-  for (std::size_t i = 0; i < n; ++i) {
-    c = table[(c ^ static_cast<unsigned char>(data[i])) & 0xFFu] ^ (c >> 8);
-  }
-  return c ^ 0xFFFFFFFFu;
-}
+constexpr char kMagic[8] = {'O', 'D', 'D', 'J', 'R', 'N', 'L', '2'};
+constexpr char kOldMagic[8] = {'O', 'D', 'D', 'J', 'R', 'N', 'L', '1'};
+/// The first word of every frame: "ORow" in the file.
+constexpr char kFrameMagic[4] = {'O', 'R', 'o', 'w'};
+constexpr std::size_t kFrameHeader = 3 * sizeof(std::uint32_t);
+constexpr std::uint32_t kMaxRecord = 1u << 30;  // a longer "length" is damage
+/// A job count no study can have (study.cpp: 2^53 at most): a header claiming more is damage.
+constexpr std::uint64_t kMaxJobCount = std::uint64_t{1} << 53;
 
 void put_bytes(std::vector<char>& out, const void* data, std::size_t n) {
   const std::size_t at = out.size();
@@ -93,10 +85,11 @@ std::vector<char> encode_header(const JournalHeader& h) {
   put(out, h.shard_index);
   put(out, h.shard_count);
   put(out, h.started);
+  put(out, crc32(out.data(), out.size()));
   return out;
 }
 
-constexpr std::size_t kHeaderSize = sizeof kMagic + 64 + 8 + 4 + 4 + 4 + 8;
+constexpr std::size_t kHeaderSize = sizeof kMagic + 64 + 8 + 4 + 4 + 4 + 8 + 4;
 
 void write_all(int fd, const char* data, std::size_t n, const std::string& path) {
   while (n > 0) {
@@ -109,6 +102,18 @@ void write_all(int fd, const char* data, std::size_t n, const std::string& path)
     data += w;
     n -= static_cast<std::size_t>(w);
   }
+}
+
+/// Appends the frame of `r` (magic, length, CRC, payload) to `out`.
+void encode_frame(const JobResult& r, std::vector<char>& out) {
+  const std::size_t at = out.size();
+  put_bytes(out, kFrameMagic, sizeof kFrameMagic);
+  out.resize(at + kFrameHeader);
+  encode_result(r, out);
+  const auto size = static_cast<std::uint32_t>(out.size() - at - kFrameHeader);
+  std::memcpy(out.data() + at + 4, &size, sizeof size);
+  const std::uint32_t crc = crc32(out.data() + at + kFrameHeader, size, crc32(&size, sizeof size));
+  std::memcpy(out.data() + at + 8, &crc, sizeof crc);
 }
 
 std::string describe_mismatch(const JournalHeader& found, const JournalHeader& want) {
@@ -127,7 +132,76 @@ std::string describe_mismatch(const JournalHeader& found, const JournalHeader& w
          std::to_string(found.observable_count) + " observables in the journal)";
 }
 
+/// A journal opened for reading at any offset.
+class JournalFile {
+ public:
+  explicit JournalFile(const std::string& path) : path_(path) {
+    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
+    if (fd_ < 0) throw StoreError("cannot open the journal " + path + ": " + std::strerror(errno));
+    struct stat info {};
+    if (::fstat(fd_, &info) != 0 || !S_ISREG(info.st_mode)) {
+      ::close(fd_);
+      throw StoreError("cannot read the journal " + path + ": it is not a regular file");
+    }
+    size_ = static_cast<std::uint64_t>(info.st_size);
+  }
+  ~JournalFile() { ::close(fd_); }
+  JournalFile(const JournalFile&) = delete;
+  JournalFile& operator=(const JournalFile&) = delete;
+
+  std::uint64_t size() const { return size_; }
+  /// Reads n bytes at `offset`; false when the file ends first.
+  bool read(std::uint64_t offset, void* out, std::size_t n) const {
+    auto* p = static_cast<char*>(out);
+    while (n > 0) {
+      const ssize_t got = ::pread(fd_, p, n, static_cast<off_t>(offset));
+      if (got < 0 && errno == EINTR) continue;
+      if (got < 0) {
+        throw StoreError("cannot read the journal " + path_ + ": " + std::strerror(errno));
+      }
+      if (got == 0) return false;
+      p += got;
+      offset += static_cast<std::uint64_t>(got);
+      n -= static_cast<std::size_t>(got);
+    }
+    return true;
+  }
+  /// The offset of the first frame magic at or after `from`, or size().
+  std::uint64_t find_frame(std::uint64_t from) const {
+    std::vector<char> block(1 << 16);
+    while (from < size_) {
+      const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(block.size(), size_ - from));
+      if (!read(from, block.data(), n)) return size_;
+      const auto end = block.begin() + static_cast<std::ptrdiff_t>(n);
+      const auto hit = std::search(block.begin(), end, std::begin(kFrameMagic), std::end(kFrameMagic));
+      if (hit != end) return from + static_cast<std::uint64_t>(hit - block.begin());
+      if (n < sizeof kFrameMagic) return size_;
+      from += n - (sizeof kFrameMagic - 1);  // a magic may straddle two blocks
+    }
+    return size_;
+  }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+  std::uint64_t size_ = 0;
+};
+
 }  // namespace
+
+std::string JournalDamage::describe(const std::string& path) const {
+  if (stretches == 0) return "";
+  const std::string kept = "; kept " + std::to_string(records) + " intact record(s)";
+  if (only_torn_tail()) {
+    return "journal " + path + ": dropped a torn last record (" + std::to_string(dropped_bytes) +
+           " bytes at byte offset " + std::to_string(first_offset) + ", a run killed while "
+           "writing it)" + kept;
+  }
+  return "journal " + path + ": dropped " + std::to_string(dropped_bytes) + " damaged bytes in " +
+         std::to_string(stretches) + " stretch(es), the first at byte offset " +
+         std::to_string(first_offset) + kept +
+         " (the jobs whose records were lost run again)";
+}
 
 void encode_result(const JobResult& r, std::vector<char>& out) {
   put(out, r.index);
@@ -160,15 +234,19 @@ std::size_t decode_result(const char* data, std::size_t size, JobResult& job) {
 
 JournalHeader read_journal(const std::string& path,
                            const std::function<void(JobResult&&)>& on_record,
-                           std::uint64_t* valid_bytes) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw StoreError("cannot open the journal " + path);
+                           JournalDamage* damage) {
+  const JournalFile file(path);
   std::vector<char> head(kHeaderSize);
-  in.read(head.data(), static_cast<std::streamsize>(head.size()));
-  if (in.gcount() != static_cast<std::streamsize>(kHeaderSize) ||
+  if (!file.read(0, head.data(), head.size()) ||
       std::memcmp(head.data(), kMagic, sizeof kMagic) != 0) {
+    if (std::memcmp(head.data(), kOldMagic, sizeof kOldMagic) == 0) {
+      throw StoreError(path + " is a journal of an older oddsweep (format 1): finish the run "
+                       "with that version, or remove the journal to start afresh");
+    }
     throw StoreError(path + " is not an oddsweep journal");
   }
+  std::uint32_t stored_crc = 0;
+  std::memcpy(&stored_crc, head.data() + kHeaderSize - 4, 4);
   JournalHeader h;
   h.study_sha256.assign(head.data() + sizeof kMagic, 64);
   Cursor c{head.data() + sizeof kMagic + 64, head.data() + head.size()};
@@ -177,53 +255,154 @@ JournalHeader read_journal(const std::string& path,
   h.shard_index = c.get<std::uint32_t>();
   h.shard_count = c.get<std::uint32_t>();
   h.started = c.get<std::int64_t>();
-
-  std::uint64_t good = kHeaderSize;
-  std::vector<char> payload;
-  for (;;) {
-    std::uint32_t frame[2];
-    in.read(reinterpret_cast<char*>(frame), sizeof frame);
-    if (in.gcount() != static_cast<std::streamsize>(sizeof frame)) break;
-    if (frame[0] > kMaxRecord) break;
-    payload.resize(frame[0]);
-    in.read(payload.data(), static_cast<std::streamsize>(frame[0]));
-    if (in.gcount() != static_cast<std::streamsize>(frame[0])) break;
-    if (crc32(payload.data(), payload.size()) != frame[1]) break;
-    JobResult job;
-    if (decode_result(payload.data(), payload.size(), job) != payload.size() ||
-        job.index >= h.job_count) {
-      break;
-    }
-    good += sizeof frame + frame[0];
-    on_record(std::move(job));
+  if (crc32(head.data(), kHeaderSize - 4) != stored_crc || h.job_count > kMaxJobCount ||
+      h.shard_count == 0 || h.shard_index >= h.shard_count) {
+    throw StoreError("the header of the journal " + path + " is damaged (its checksum or "
+                     "counts are wrong), so it cannot say which study it belongs to: remove "
+                     "it and run the study afresh");
   }
-  if (valid_bytes) *valid_bytes = good;
+
+  JournalDamage found;
+  found.file_size = file.size();
+  std::uint64_t pos = kHeaderSize;
+  found.valid_end = pos;
+  std::uint64_t stretch_start = 0;
+  bool in_stretch = false;
+  const auto end_stretch = [&](std::uint64_t at) {
+    if (!in_stretch) return;
+    found.dropped_bytes += at - stretch_start;
+    in_stretch = false;
+  };
+  std::vector<char> payload;
+  while (pos < file.size()) {
+    char frame[kFrameHeader];
+    bool intact = false;
+    std::uint32_t size = 0;
+    if (file.read(pos, frame, sizeof frame) &&
+        std::memcmp(frame, kFrameMagic, sizeof kFrameMagic) == 0) {
+      std::uint32_t crc = 0;
+      std::memcpy(&size, frame + 4, 4);
+      std::memcpy(&crc, frame + 8, 4);
+      if (size <= kMaxRecord && size <= file.size() - pos - kFrameHeader) {
+        payload.resize(size);
+        JobResult job;
+        intact = file.read(pos + kFrameHeader, payload.data(), size) &&
+                 crc32(payload.data(), size, crc32(&size, sizeof size)) == crc &&
+                 decode_result(payload.data(), size, job) == size && job.index < h.job_count &&
+                 job.observables.size() == h.observable_count;
+        if (intact) {
+          end_stretch(pos);
+          pos += kFrameHeader + size;
+          found.valid_end = pos;
+          ++found.records;
+          on_record(std::move(job));
+          continue;
+        }
+      }
+    }
+    if (!in_stretch) {
+      if (found.stretches == 0) found.first_offset = pos;
+      ++found.stretches;
+      stretch_start = pos;
+      in_stretch = true;
+    }
+    pos = file.find_frame(pos + 1);
+  }
+  end_stretch(file.size());
+  if (damage) *damage = found;
   return h;
 }
+
+JournalSummary summarize_journal(const std::string& path) {
+  JournalSummary summary;
+  std::unordered_map<std::uint64_t, bool> failed;  // the job's last record failed
+  summary.header = read_journal(
+      path, [&](JobResult&& r) { failed[r.index] = r.status != JobStatus::ok; }, &summary.damage);
+  summary.jobs = failed.size();
+  for (const auto& [job, bad] : failed) summary.failed += bad;
+  return summary;
+}
+
+namespace {
+
+void fsync_directory_of(const std::string& path) {
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  const std::string directory = parent.empty() ? std::string(".") : parent.string();
+  const int fd = ::open(directory.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+
+/// Writes a copy of the journal at `path` with only its intact records and renames it over
+/// the journal: a damaged stretch in the middle is not kept (nor reported again).
+void rewrite_without_damage(const std::string& path) {
+  const std::string copy = path + ".repair";
+  struct stat info {};
+  if (::lstat(copy.c_str(), &info) == 0 && S_ISREG(info.st_mode)) {
+    ::unlink(copy.c_str());  // left by a repair that was killed
+  }
+  const int fd = open_for_writing(copy, true);
+  if (fd < 0) {
+    throw StoreError("cannot create " + copy + " to repair the journal: " + open_failure(errno));
+  }
+  try {
+    // Zeros where the header goes until every record is in: a copy killed half-way is never
+    // mistaken for a journal.
+    std::vector<char> frames(kHeaderSize, 0);
+    const JournalHeader header = read_journal(path, [&](JobResult&& r) {
+      encode_frame(r, frames);
+      if (frames.size() >= (1u << 20)) {
+        write_all(fd, frames.data(), frames.size(), copy);
+        frames.clear();
+      }
+    });
+    const std::vector<char> head = encode_header(header);
+    write_all(fd, frames.data(), frames.size(), copy);
+    if (::pwrite(fd, head.data(), head.size(), 0) != static_cast<ssize_t>(head.size())) {
+      throw StoreError("cannot write " + copy + ": " + std::strerror(errno));
+    }
+    if (::fsync(fd) != 0 || ::rename(copy.c_str(), path.c_str()) != 0) {
+      throw StoreError("cannot replace the journal " + path + " by its repair: " +
+                       std::strerror(errno));
+    }
+  } catch (...) {
+    ::close(fd);
+    ::unlink(copy.c_str());
+    throw;
+  }
+  ::close(fd);
+  fsync_directory_of(path);
+}
+
+}  // namespace
 
 JournalWriter::JournalWriter(const std::string& path, const JournalHeader& header, bool resume,
                              std::uint32_t sync_every, std::chrono::milliseconds sync_interval)
     : path_(path), sync_every_(sync_every ? sync_every : 1), sync_interval_(sync_interval),
       last_sync_(std::chrono::steady_clock::now()) {
   if (resume) {
-    std::uint64_t good = 0;
-    const JournalHeader found = read_journal(path, [](JobResult&&) {}, &good);
+    JournalDamage damage;
+    const JournalHeader found = read_journal(path, [](JobResult&&) {}, &damage);
     if (found.study_sha256 != header.study_sha256 || found.job_count != header.job_count ||
         found.observable_count != header.observable_count ||
         found.shard_index != header.shard_index || found.shard_count != header.shard_count) {
       throw StoreError("cannot resume from " + path + ": " + describe_mismatch(found, header));
     }
-    fd_ = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
-    if (fd_ < 0 || ::ftruncate(fd_, static_cast<off_t>(good)) != 0 ||
+    repair_ = damage.describe(path);
+    if (damage.stretches > 0 && !damage.only_torn_tail()) rewrite_without_damage(path);
+    fd_ = open_for_writing(path, false);
+    if (fd_ < 0) throw StoreError("cannot reopen the journal " + path + ": " + open_failure(errno));
+    if ((damage.only_torn_tail() && ::ftruncate(fd_, static_cast<off_t>(damage.valid_end)) != 0) ||
         ::lseek(fd_, 0, SEEK_END) < 0) {
       throw StoreError("cannot reopen the journal " + path + ": " + std::strerror(errno));
     }
     return;
   }
-  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  fd_ = open_for_writing(path, true);
   if (fd_ < 0) {
     throw StoreError(
-        "cannot create the journal " + path + ": " + std::strerror(errno) +
+        "cannot create the journal " + path + ": " + open_failure(errno) +
         (errno == EEXIST ? " (an interrupted run left it: continue it with --resume, or "
                            "remove it to start afresh)"
                          : ""));
@@ -242,16 +421,8 @@ JournalWriter::~JournalWriter() {
 }
 
 void JournalWriter::append(const JobResult& r) {
-  // The frame (size, CRC, payload) is built in place in the reused buffer: the payload is
-  // encoded after room for the two header words, which are filled in once it is known.
-  constexpr std::size_t header = 2 * sizeof(std::uint32_t);
-  buffer_.assign(header, 0);
-  encode_result(r, buffer_);
-  const std::size_t size = buffer_.size() - header;
-  const auto size32 = static_cast<std::uint32_t>(size);
-  const std::uint32_t crc = crc32(buffer_.data() + header, size);
-  std::memcpy(buffer_.data(), &size32, sizeof size32);
-  std::memcpy(buffer_.data() + sizeof size32, &crc, sizeof crc);
+  buffer_.clear();  // reused: no allocation per record once it has grown
+  encode_frame(r, buffer_);
   // Written at once, so a killed process loses nothing the kernel has; fsync'ed (durable
   // against a node crash) every sync_every records or sync_interval.
   write_all(fd_, buffer_.data(), buffer_.size(), path_);
@@ -279,7 +450,7 @@ std::string read_holder(int fd) {
 
 std::string lock_holder(const std::string& output_path) {
   const std::string path = output_path + ".lock";
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK);
   if (fd < 0) return {};
   std::string holder;
   if (::flock(fd, LOCK_SH | LOCK_NB) != 0) {
@@ -293,8 +464,8 @@ std::string lock_holder(const std::string& output_path) {
 }
 
 OutputLock::OutputLock(const std::string& output_path) : path_(output_path + ".lock") {
-  fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd_ < 0) throw StoreError("cannot create the lock " + path_ + ": " + std::strerror(errno));
+  fd_ = open_for_writing(path_, false);
+  if (fd_ < 0) throw StoreError("cannot create the lock " + path_ + ": " + open_failure(errno));
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
     const std::string holder = read_holder(fd_);
     ::close(fd_);

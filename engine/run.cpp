@@ -419,6 +419,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     });
   } else {
     journal.emplace(journal_path, header, o.resume);
+    if (!journal->repair().empty()) std::fprintf(stderr, "oddsweep: %s\n", journal->repair().c_str());
   }
   std::uint64_t to_run = 0;
   for (std::uint64_t i = 0; i < plan.job_count(); ++i) to_run += shard.selects(i) && !done[i];
@@ -566,27 +567,23 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
 
 int print_status(const std::string& output) {
   const std::string journal_path = output + ".journal";
-  if (!std::filesystem::exists(journal_path)) {
-    if (std::filesystem::exists(output)) {
-      std::cout << output << ": finished\n" << summarize_results(output);
+  std::error_code ec;  // a symbolic-link loop or an unreadable folder is "not there"
+  if (!std::filesystem::exists(journal_path, ec)) {
+    if (std::filesystem::exists(output, ec)) {
+      const std::string summary = summarize_results(output);  // throws before a word is out
+      std::cout << output << ": finished\n" << summary;
       return exit_ok;
     }
     throw StoreError("no run at " + output + " (neither " + journal_path + " nor the results file)");
   }
-  std::uint64_t records = 0;
-  std::uint64_t failed = 0;
-  std::vector<bool> seen;
-  const JournalHeader h = read_journal(journal_path, [&](JobResult&& r) {
-    if (seen.empty()) seen.assign(r.index + 1, false);
-    if (r.index >= seen.size()) seen.resize(r.index + 1, false);
-    if (!seen[r.index]) ++records;
-    seen[r.index] = true;
-    failed += r.status != JobStatus::ok;
-  });
+  const JournalSummary journaled = summarize_journal(journal_path);
+  const JournalHeader& h = journaled.header;
+  const std::uint64_t records = journaled.jobs;
+  const std::uint64_t failed = journaled.failed;
   const Shard shard{h.shard_index, h.shard_count};
   const std::uint64_t total = shard.size(h.job_count);
   const std::string holder = lock_holder(output);
-  const auto modified = std::filesystem::last_write_time(journal_path);
+  const auto modified = std::filesystem::last_write_time(journal_path, ec);
   const auto modified_unix = std::chrono::duration_cast<std::chrono::seconds>(
       (modified - std::filesystem::file_time_type::clock::now()) +
       std::chrono::system_clock::now().time_since_epoch()).count();
@@ -598,6 +595,7 @@ int print_status(const std::string& output) {
             << (total - std::min(total, records)) << " left of " << total;
   if (h.shard_count > 1) std::cout << " in shard " << h.shard_index << "/" << h.shard_count;
   std::cout << "\n";
+  if (journaled.damage.stretches > 0) std::cout << "  " << journaled.damage.describe(journal_path) << "\n";
   if (rate > 0) {
     std::cout << "  rate: " << format_value(rate) << " jobs/s";
     if (!holder.empty()) {

@@ -33,8 +33,10 @@
 #include "error.hpp"
 #include "integrate.hpp"
 #include "plan.hpp"
+#include "safe_file.hpp"
 
 #include <muParser.h>
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -56,6 +58,10 @@ namespace {
 
 /// One axis longer than this is a typo (a range step of 1e-9), not a study.
 constexpr std::size_t kMaxAxisValues = 10'000'000;
+/// Longest error message: values echoed in one are excerpts, and this bounds the rest.
+constexpr std::size_t kMaxMessage = 4096;
+/// Longest excerpt of a value echoed in a message (safe_file.hpp's default).
+constexpr std::size_t kMaxExcerpt = 64;
 /// Job indices stay exact as doubles (numpy, h5py) below 2^53.
 constexpr std::uint64_t kMaxJobs = std::uint64_t{1} << 53;
 
@@ -120,10 +126,64 @@ std::string describe(const YAML::Node& node) {
     case YAML::NodeType::Map: return "a map";
     case YAML::NodeType::Sequence: return "a list";
     case YAML::NodeType::Scalar:
-      return node.Tag() == "!" ? "the quoted string \"" + node.Scalar() + "\""
-                               : "'" + node.Scalar() + "'";
+      return node.Tag() == "!" ? "the quoted string \"" + excerpt(node.Scalar()) + "\""
+                               : "'" + excerpt(node.Scalar()) + "'";
     default: return "no value";
   }
+}
+
+/// Where the top node of each YAML document of a text is (the mark of its first event).
+class DocumentStarts : public YAML::EventHandler {
+ public:
+  YAML::Mark top;
+  void OnDocumentStart(const YAML::Mark&) override { seen_ = false; }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t) override { node(mark); }
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { node(mark); }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                const std::string&) override {
+    node(mark);
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {
+    node(mark);
+  }
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {
+    node(mark);
+  }
+  void OnMapEnd() override {}
+
+ private:
+  void node(const YAML::Mark& mark) {
+    if (!seen_) top = mark;
+    seen_ = true;
+  }
+  bool seen_ = false;
+};
+
+/// Where a second YAML document of `contents` starts, if it has one. yaml-cpp 0.7.0 never
+/// consumes a stray ',' outside a flow collection (`,` alone, or after a block list): every
+/// further document it reports is that same token again, so its LoadAll loops for ever,
+/// allocating. A document whose top node is where the previous one's was is that token: it
+/// is thrown as a YAML::ParserException at its mark.
+std::optional<YAML::Mark> second_document(const std::string& contents) {
+  std::istringstream in(contents);
+  YAML::Parser parser(in);
+  DocumentStarts starts;
+  if (!parser.HandleNextDocument(starts)) return std::nullopt;
+  const YAML::Mark first = starts.top;
+  if (!parser.HandleNextDocument(starts)) return std::nullopt;
+  const YAML::Mark second = starts.top;
+  const auto stray = [&] {
+    return YAML::ParserException(
+        second, "unexpected '" + excerpt(contents.substr(static_cast<std::size_t>(second.pos), 1)) +
+                    "' outside a flow collection");
+  };
+  if (second.pos == first.pos) throw stray();
+  if (parser.HandleNextDocument(starts) && starts.top.pos == second.pos) throw stray();
+  return second;
 }
 
 /// A node of the study file and its address: key path and the mark messages point at.
@@ -156,7 +216,8 @@ class Located {
                    *file_);
   }
   Located child(const YAML::Node& node, const std::string& key, const YAML::Mark& key_mark) const {
-    return Located(node, path_.empty() ? key : path_ + "." + key, key_mark, *file_);
+    const std::string name = excerpt(key);
+    return Located(node, path_.empty() ? name : path_ + "." + name, key_mark, *file_);
   }
 
  private:
@@ -164,7 +225,7 @@ class Located {
     // yaml-cpp has no mark for some empty documents: point at the start of the file.
     std::string message = position() + ": ";
     if (!path.empty()) message += path + ": ";
-    throw StudyError(message + what);
+    throw StudyError(excerpt(message + what, kMaxMessage));
   }
 
   YAML::Node node_;
@@ -248,8 +309,8 @@ std::string number_problem(NumberSyntax syntax, const std::string& written,
                            const std::string& described) {
   switch (syntax) {
     case NumberSyntax::non_finite:
-      return written + " is not finite (every number in a study must be finite)";
-    case NumberSyntax::out_of_range: return written + " is outside the range of a double";
+      return excerpt(written) + " is not finite (every number in a study must be finite)";
+    case NumberSyntax::out_of_range: return excerpt(written) + " is outside the range of a double";
     default: return "expected a number, got " + described;
   }
 }
@@ -304,7 +365,9 @@ bool boolean(const Located& at) {
 std::size_t choice(const Located& at, const std::vector<std::string>& names) {
   const std::string value = text(at);
   const auto it = std::find(names.begin(), names.end(), value);
-  if (it == names.end()) at.fail("unknown value '" + value + "' (allowed: " + join(names) + ")");
+  if (it == names.end()) {
+    at.fail("unknown value '" + excerpt(value) + "' (allowed: " + join(names) + ")");
+  }
   return static_cast<std::size_t>(it - names.begin());
 }
 
@@ -331,7 +394,7 @@ std::string membership_problem(const std::string& name, const std::vector<Quanti
                                const std::string& table_name, const std::string& model) {
   const std::vector<std::string> known = names_of(table);
   if (contains(known, name)) return {};
-  return "'" + name + "' is not one of the " + table_name + " of model '" + model + "' (" +
+  return "'" + excerpt(name) + "' is not one of the " + table_name + " of model '" + model + "' (" +
          table_name + ": " + join(known) + ")";
 }
 
@@ -529,21 +592,23 @@ Study StudyReader::read(const std::string& contents) {
   study_.text = contents;
   study_.sha256 = sha256_hex(contents);
 
-  std::vector<YAML::Node> documents;
+  YAML::Node document;
+  std::optional<YAML::Mark> second;
   try {
-    documents = YAML::LoadAll(contents);
+    second = second_document(contents);
+    document = YAML::Load(contents);
   } catch (const YAML::Exception& error) {
     Located(YAML::Node(), "", error.mark, file_).fail("invalid YAML: " + error.msg);
   }
-  if (documents.empty() || documents.front().IsNull()) {
+  if (second) {
+    Located(YAML::Node(), "", *second, file_)
+        .fail("a second YAML document starts here; a study file holds one");
+  }
+  if (document.IsNull()) {
     Located(YAML::Node(), "", YAML::Mark(), file_)
         .fail("the file holds no study (expected a map with the keys " + join(kTopKeys) + ")");
   }
-  if (documents.size() > 1) {
-    Located(documents[1], "", documents[1].Mark(), file_)
-        .fail("a second YAML document starts here; a study file holds one");
-  }
-  const Located root(documents.front(), "", documents.front().Mark(), file_);
+  const Located root(document, "", document.Mark(), file_);
   if (!root.node().IsMap()) {
     root.fail("expected a map with the keys " + join(kTopKeys) + ", got " +
               describe(root.node()));
@@ -584,13 +649,13 @@ void StudyReader::read_header(const Map& top) {
       std::all_of(study_.name.begin(), study_.name.end(),
                   [](char c) { return is_identifier_char(c) || c == '-' || c == '.'; });
   if (!valid_name) {
-    name.value.fail("'" + study_.name + "' is not a valid study name: use letters, digits, '_', "
+    name.value.fail("'" + excerpt(study_.name) + "' is not a valid study name: use letters, digits, '_', "
                     "'-' and '.', starting with a letter or digit (it names the results file)");
   }
   const Entry& model = top.require("model", "the registered name of the model");
   study_.model = text(model.value);
   if (!registry_.contains(study_.model)) {
-    model.value.fail("unknown model '" + study_.model + "' (registered models: " +
+    model.value.fail("unknown model '" + excerpt(study_.model) + "' (registered models: " +
                      join(registry_.names()) + ")");
   }
   model_ = &registry_.find(study_.model);
@@ -828,7 +893,7 @@ void StudyReader::read_derived(const Map& top) {
         }
         for (const auto& [name, value] : study_.constants) symbols.push_back(name);
         symbols.insert(symbols.end(), pseudo_axes_.begin(), pseudo_axes_.end());
-        formula.value.fail("unknown symbol '" + symbol + "'" + where + " (symbols: " +
+        formula.value.fail("unknown symbol '" + excerpt(symbol) + "'" + where + " (symbols: " +
                            join(symbols) + ")");
       }
       used_by_derived_.insert(symbol);
@@ -943,7 +1008,7 @@ void StudyReader::read_threshold(const Map& top) {
     }
     for (const auto& [name, value] : study_.constants) searchable.push_back(name);
     searchable.insert(searchable.end(), pseudo_axes_.begin(), pseudo_axes_.end());
-    parameter.value.fail("unknown symbol '" + spec.parameter + "' (searchable: " +
+    parameter.value.fail("unknown symbol '" + excerpt(spec.parameter) + "' (searchable: " +
                          join(searchable) + ")");
   }
   if (index >= 0 && model_->parameters[index].integer) {
@@ -1164,23 +1229,22 @@ void StudyReader::read_target_data(const Located& at, CalibrationSpec& spec) con
   std::filesystem::path path(spec.data);
   if (path.is_relative()) path = std::filesystem::path(file_).parent_path() / path;
   const std::string file = path.lexically_normal().string();
-  std::ifstream in(file, std::ios::binary);
-  std::error_code ignored;
-  if (!in || std::filesystem::is_directory(file, ignored)) {
-    at.fail("cannot open the data file " + file + " (" +
-            (in ? std::string("it is a directory") : std::string(std::strerror(errno))) +
+  std::string contents;
+  const std::string unreadable = read_regular_file(file, kMaxInputFileBytes, contents);
+  if (!unreadable.empty()) {
+    at.fail("cannot open the data file " + file + " (" + unreadable +
             "; a relative path starts at the study file's folder)");
   }
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  spec.data_sha256 = sha256_hex(bytes.str());
+  spec.data_sha256 = sha256_hex(contents);
 
   const auto fail = [&](std::size_t line, std::size_t column, const std::string& key,
                         const std::string& what) {
-    throw StudyError(file + ":" + std::to_string(line) + ":" + std::to_string(column) +
-                     ": calibrate.data" + (key.empty() ? "" : "." + key) + ": " + what);
+    throw StudyError(excerpt(file + ":" + std::to_string(line) + ":" + std::to_string(column) +
+                                 ": calibrate.data" + (key.empty() ? "" : "." + key) + ": " +
+                                 what,
+                             kMaxMessage));
   };
-  std::istringstream lines(bytes.str());
+  std::istringstream lines(contents);
   std::string line;
   std::size_t number_of_line = 0;
   std::vector<std::string> columns;
@@ -1197,13 +1261,13 @@ void StudyReader::read_target_data(const Located& at, CalibrationSpec& spec) con
         const auto seen = std::find(columns.begin(), columns.end(), field.text);
         if (seen != columns.end()) {
           fail(number_of_line, field.column, "",
-               "column '" + field.text + "' appears twice (first as column " +
+               "column '" + excerpt(field.text) + "' appears twice (first as column " +
                    std::to_string(seen - columns.begin() + 1) + ")");
         }
         if (!contains(kDataColumns, field.text)) {
           const std::string problem = condition_problem(field.text);
           if (!problem.empty()) {
-            fail(number_of_line, field.column, "", "column '" + field.text + "' " + problem);
+            fail(number_of_line, field.column, "", "column '" + excerpt(field.text) + "' " + problem);
           }
         }
         columns.push_back(field.text);
@@ -1212,7 +1276,7 @@ void StudyReader::read_target_data(const Located& at, CalibrationSpec& spec) con
         if (!contains(columns, required)) {
           fail(number_of_line, 1, "",
                std::string("the header has no column '") + required + "' (columns: " +
-                   join(columns) + "; a data file has observable, value, optionally sigma, "
+                   excerpt(join(columns), 2 * kMaxExcerpt) + "; a data file has observable, value, optionally sigma, "
                    "and one column per symbol set for the row's run)");
         }
       }
@@ -1245,7 +1309,7 @@ void StudyReader::read_target_data(const Located& at, CalibrationSpec& spec) con
       const NumberSyntax syntax = parse_number(field.text, value);
       if (syntax != NumberSyntax::ok) {
         fail(number_of_line, field.column, columns[c],
-             number_problem(syntax, field.text, "'" + field.text + "'"));
+             number_problem(syntax, field.text, "'" + excerpt(field.text) + "'"));
       }
       if (columns[c] == "value") {
         target.value = value;
@@ -1346,20 +1410,10 @@ Study parse_study_text(const std::string& text, const std::string& path,
 }
 
 Study parse_study(const std::string& path, const ModelRegistry& registry) {
-  std::error_code ignored;
-  if (std::filesystem::is_directory(path, ignored)) {
-    throw StudyError(path + ": cannot open the study file (it is a directory)");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw StudyError(path + ": cannot open the study file (" + std::strerror(errno) + ")");
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) {
-    throw StudyError(path + ": cannot read the study file (" + std::strerror(errno) + ")");
-  }
-  return parse_study_text(text.str(), path, registry);
+  std::string text;
+  const std::string problem = read_regular_file(path, kMaxInputFileBytes, text);
+  if (!problem.empty()) throw StudyError(path + ": cannot open the study file (" + problem + ")");
+  return parse_study_text(text, path, registry);
 }
 
 }  // namespace oddsweep

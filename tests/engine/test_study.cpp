@@ -2,10 +2,13 @@
 // becomes exactly the Study it describes (defaults applied, file order kept, text and hash
 // kept). Models come from study_test_models.hpp, never from studies/.
 #include "error.hpp"
+#include "safe_file.hpp"
 #include "study.hpp"
 #include "study_test_models.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -377,6 +380,93 @@ TEST(MalformedStudy, InlineTextsGiveTheirExactMessages) {
        "inline.yaml:7:71: calibrate.targets[0].at.kappa_a: 3 is outside the bounds [-1, 1]"},
   };
   for (const auto& [text, message] : cases) EXPECT_EQ(error_of_text(text, registry), message);
+}
+
+// yaml-cpp 0.7.0's LoadAll never returns on a stray ',' outside a flow collection (it loops
+// allocating until bad_alloc): each of these must be an error at the comma, at once.
+TEST(MalformedStudy, StrayCommaIsAnErrorAtTheComma) {
+  const ModelRegistry registry = test_models::registry();
+  const std::string stray = ": invalid YAML: unexpected ',' outside a flow collection";
+  EXPECT_EQ(error_of_text(",", registry), "inline.yaml:1:1" + stray);
+  EXPECT_EQ(error_of_text("- a\n,", registry), "inline.yaml:2:1" + stray);
+  EXPECT_EQ(error_of_text("# one\n# two\n,\n", registry), "inline.yaml:3:1" + stray);
+  EXPECT_EQ(error_of_text("study: s\nmodel: toy\n---\n,\n", registry), "inline.yaml:4:1" + stray);
+  EXPECT_EQ(error_of_text("study: s\nmodel: toy\n,\n", registry),
+            "inline.yaml:3:1: invalid YAML: end of map not found");
+}
+
+// Values echoed in a message are excerpts: at most 64 characters, control characters as '?'
+// (a 1 MB name gave a 1 MB message). yaml-cpp itself refuses keys over 1024 characters.
+TEST(MalformedStudy, EchoedValuesAreShortAndSanitized) {
+  const ModelRegistry registry = test_models::registry();
+  const std::string huge(1'000'000, 'x');
+  const std::string name_error = error_of_text("study: '" + huge + " y'\nmodel: toy\n", registry);
+  EXPECT_EQ(name_error, "inline.yaml:1:8: study: '" + std::string(64, 'x') +
+                            "...' is not a valid study name: use letters, digits, '_', '-' and "
+                            "'.', starting with a letter or digit (it names the results file)");
+  const std::string key_error =
+      error_of_text("study: s\nmodel: toy\n" + huge.substr(0, 1000) + ": 1\n", registry);
+  EXPECT_TRUE(key_error.starts_with("inline.yaml:3:1: " + std::string(64, 'x') +
+                                    "...: unknown key (allowed: study"))
+      << key_error;
+  EXPECT_EQ(error_of_text("study: s\nmodel: \"a\\x1b[2Jb\"\n", registry).substr(0, 40),
+            "inline.yaml:2:8: model: unknown model 'a");
+  EXPECT_EQ(error_of_text("study: s\nmodel: \"a\\x1b[2Jb\"\n", registry).find('\x1b'),
+            std::string::npos);
+}
+
+/// A folder of its own for the files of one test.
+std::filesystem::path test_folder() {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("oddsweep_study_" + std::to_string(::getpid()) + "_" +
+                    ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// A study file or data file that is not a regular file (a device, a FIFO, a kernel
+// pseudo-file) or is too large is refused before a byte is parsed: /dev/zero would never end.
+TEST(MalformedStudy, OnlyRegularFilesOfBoundedSizeAreRead) {
+  const ModelRegistry registry = test_models::registry();
+  const auto dir = test_folder();
+  const std::string fifo = (dir / "fifo.yaml").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::string big = (dir / "big.yaml").string();
+  std::ofstream(big) << "study: s\n";
+  std::filesystem::resize_file(big, kMaxInputFileBytes + 1);  // sparse: no disk used
+  const std::pair<std::string, std::string> cases[] = {
+      {"/dev/zero", "it is not a regular file"},
+      {fifo, "it is not a regular file"},
+      {"/proc/self/environ", "it is not a regular file (a kernel pseudo-file)"},
+      {big, "it is larger than the limit of 64 MiB"},
+  };
+  for (const auto& [path, why] : cases) {
+    EXPECT_EQ(error_of(path, registry), path + ": cannot open the study file (" + why + ")");
+    const std::string study = (dir / "data.yaml").string();
+    std::ofstream(study) << "study: s\nmodel: toy\ncalibrate:\n  parameters: {kappa: [0.5, 2]}\n"
+                            "  data: " << path << "\n";
+    EXPECT_EQ(error_of(study, registry),
+              study + ":5:9: calibrate.data: cannot open the data file " + path + " (" + why +
+                  "; a relative path starts at the study file's folder)");
+  }
+  std::filesystem::remove_all(dir);
+}
+
+// A data file that is not a table (here a password-file line, one field) is quoted as an
+// excerpt only: 64 characters at most from any one field, 128 of the header.
+TEST(MalformedStudy, DataFileErrorsQuoteOnlyAnExcerpt) {
+  const ModelRegistry registry = test_models::registry();
+  const auto dir = test_folder();
+  const std::string secret = "root:$y$j9T$abcdefghijklmnopqrstuvwxyz0123456789ABCDEFGHIJKLMN:19000:0:99999:7:::";
+  std::ofstream(dir / "shadow") << secret << "\n" << "daemon:*:19000:0:99999:7:::\n";
+  const std::string study = (dir / "s.yaml").string();
+  std::ofstream(study) << "study: s\nmodel: toy\ncalibrate:\n  parameters: {kappa: [0.5, 2]}\n"
+                          "  data: shadow\n";
+  const std::string message = error_of(study, registry);
+  EXPECT_EQ(message.find(secret), std::string::npos) << message;
+  EXPECT_NE(message.find("'" + secret.substr(0, 64) + "...'"), std::string::npos) << message;
+  std::filesystem::remove_all(dir);
 }
 
 TEST(MalformedStudy, FileThatCannotBeOpened) {
