@@ -7,6 +7,7 @@
 #                     error.hpp (plus Eigen); never YAML, HDF5, NLopt or threads.
 #   oddsweep          the command line: engine + studies.
 #   test_*            one GoogleTest executable per file in tests/engine and tests/studies.
+#   fuzz_*            libFuzzer harnesses (-DODDSWEEP_FUZZ=ON with clang; scripts/fuzz).
 cmake_minimum_required(VERSION 3.25)
 project(oddsweep VERSION 0.1.0 LANGUAGES C CXX)
 
@@ -136,6 +137,12 @@ add_test(NAME slurm_array
          COMMAND ${PROJECT_SOURCE_DIR}/tests/cluster/slurm_array.sh $<TARGET_FILE:oddsweep>
                  ${PROJECT_SOURCE_DIR}/tests/data/studies/block_small.yaml)
 set_tests_properties(slurm_array PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE TIMEOUT 300)
+
+# ---- fuzzing (scripts/fuzz: clang, libFuzzer, ASan and UBSan; fuzz/README.md) -----------
+option(ODDSWEEP_FUZZ "Build the libFuzzer harnesses of fuzz/ (needs clang)" OFF)
+if(ODDSWEEP_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 # ---- benchmarks (scripts/bench; bench/README.md says what each one measures) --------------
 option(ODDSWEEP_BENCH "Build the benchmark executables of bench/" ON)

@@ -411,6 +411,8 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
                        previous.study_sha256.substr(0, 12) + "..., now " +
                        study.sha256.substr(0, 12) + "...): retry with the study that wrote it");
     }
+    // Each retry adds its line to the file's history; none replaces an earlier one.
+    if (!previous.history.empty()) history = previous.history + "; " + history;
     journal.emplace(journal_path, header, false);
     read_results(output, study, model, [&](JobResult&& r) {
       if (r.status != JobStatus::ok) return;
@@ -469,10 +471,18 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     return exit_resumable;
   }
   provenance.history = history;
-  const FileWritten written = write_results_file(
-      output, study, model, plan,
-      [&](const std::function<void(JobResult&&)>& consume) { read_journal(journal_path, consume); },
-      shard, threads, o.quiet, provenance, calibration);
+  FileWritten written;
+  try {
+    written = write_results_file(
+        output, study, model, plan,
+        [&](const std::function<void(JobResult&&)>& consume) { read_journal(journal_path, consume); },
+        shard, threads, o.quiet, provenance, calibration);
+  } catch (const StoreError& e) {  // a full disk: the jobs are safe, say where and what next
+    throw StoreError(std::string(e.what()) + "\noddsweep: the journal " + journal_path +
+                     " is intact and holds every finished job: make room, then build the "
+                     "results file with `oddsweep run " + o.study_path + " -o " + output +
+                     " --resume`");
+  }
   std::filesystem::remove(journal_path);
   return written.failed == 0 ? exit_ok : exit_jobs_failed;
 }

@@ -37,11 +37,13 @@
 // identical.
 #include "store.hpp"
 
+#include "checksum.hpp"
 #include "error.hpp"
 #include "git_commit.hpp"  // generated at build time (cmake/git_commit.cmake)
 
 #include <fcntl.h>
 #include <hdf5.h>
+#include <sys/stat.h>
 #include <hdf5_hl.h>
 #include <sundials/sundials_config.h>
 #include <unistd.h>
@@ -55,6 +57,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <set>
 #include <iterator>
 #include <numeric>
 #include <ranges>
@@ -77,6 +80,16 @@ constexpr hsize_t kChunkElements = 4096;
 constexpr unsigned kDeflateLevel = 4;
 
 // ---- errors ------------------------------------------------------------------------------
+
+/// HDF5 closes every file still open when the process exits (H5_term_library, atexit). A
+/// file whose flush failed (a full disk) stays open after H5Fclose fails, and that exit-time
+/// close crashed (SIGSEGV) after oddsweep had reported the error. Every file oddsweep opens
+/// is closed by its own handle, so the exit-time cleanup is switched off before HDF5 starts
+/// (H5dont_atexit only works before the library's first call: hence a static initializer).
+const bool kNoHdf5ExitCleanup = [] {
+  H5dont_atexit();
+  return true;
+}();
 
 /// Silences HDF5's automatic error printing while alive: every failure is reported once, as
 /// a StoreError, instead of a stack dump on stderr. Restores the previous handler.
@@ -548,6 +561,59 @@ struct SeriesColumns {
   std::size_t offset = 0;  ///< first column in a row of the concatenated series
 };
 
+/// The series a study records, in model order, and the width of the model's concatenated
+/// row: what the writer stores and the reader and the row checksum take back.
+struct RecordedSeries {
+  std::vector<SeriesColumns> columns;
+  std::size_t row_width = 0;
+  std::size_t selected = 0;  ///< how many series the study names (all: the model's count)
+};
+
+RecordedSeries recorded_series_of(const Study& study, const ModelInfo& model) {
+  RecordedSeries out;
+  if (!study.record || study.record->jobs.empty()) return out;
+  const auto& names = study.record->series;
+  for (const auto& spec : model.series) {
+    if (names.empty() || std::find(names.begin(), names.end(), spec.name) != names.end()) {
+      out.columns.push_back({spec, out.row_width});
+    }
+    out.row_width += spec.width;
+  }
+  out.selected = names.empty() ? model.series.size() : names.size();
+  return out;
+}
+
+/// CRC-32 of a job's row as the file stores it: index, status, solver steps, message (to
+/// its first NUL, as HDF5 keeps it), observables, sample times and the recorded columns of
+/// the series. Written by every file (/row_checksum) and checked by every reader of rows, so
+/// a damaged shard or results file is refused instead of merged.
+std::uint32_t row_checksum(const JobResult& r, const RecordedSeries& recorded) {
+  std::uint32_t crc = 0;
+  const auto add = [&](const void* data, std::size_t n) { crc = crc32(data, n, crc); };
+  const auto status = static_cast<std::int32_t>(r.status);
+  const auto steps = static_cast<std::int64_t>(r.solver_steps);
+  add(&r.index, sizeof r.index);
+  add(&status, sizeof status);
+  add(&steps, sizeof steps);
+  const std::uint64_t message_length = std::strlen(r.message.c_str());
+  add(&message_length, sizeof message_length);
+  add(r.message.data(), message_length);
+  const std::uint64_t counts[2] = {r.observables.size(), r.series_times.size()};
+  add(counts, sizeof counts);
+  add(r.observables.data(), r.observables.size() * sizeof(double));
+  add(r.series_times.data(), r.series_times.size() * sizeof(double));
+  if (recorded.row_width == 0 || r.series.size() != r.series_times.size() * recorded.row_width) {
+    return crc;
+  }
+  for (const auto& columns : recorded.columns) {
+    for (std::size_t k = 0; k < r.series_times.size(); ++k) {
+      add(r.series.data() + k * recorded.row_width + columns.offset,
+          columns.spec.width * sizeof(double));
+    }
+  }
+  return crc;
+}
+
 /// The path a writer writes to until commit(). Removes the file when the writer goes away
 /// uncommitted, also when its constructor fails half-way: declared before the HDF5 handles,
 /// it is destroyed after they have closed the file.
@@ -555,7 +621,22 @@ class PartialFile {
  public:
   explicit PartialFile(std::string path) : path_(std::move(path)) {}
   ~PartialFile() {
-    if (!renamed_) std::remove(path_.c_str());
+    if (created_ && !renamed_) std::remove(path_.c_str());
+  }
+  /// Makes room for the file: refuses a symbolic link (or anything but a regular file) at
+  /// the path, removes a regular file a killed run left. HDF5 then creates it exclusively
+  /// (O_EXCL), which never follows a link put there in between.
+  void prepare(const Hdf5Calls& h5) {
+    struct stat info {};
+    if (::lstat(path_.c_str(), &info) == 0) {
+      if (!S_ISREG(info.st_mode)) {
+        h5.reject(S_ISLNK(info.st_mode) ? "is a symbolic link, which oddsweep never writes through"
+                                        : "is not a regular file",
+                  "remove it, or choose another output with -o");
+      }
+      if (::unlink(path_.c_str()) != 0) h5.fail_errno("remove the partial file of a killed run");
+    }
+    created_ = true;
   }
   PartialFile(const PartialFile&) = delete;
   PartialFile& operator=(const PartialFile&) = delete;
@@ -566,6 +647,7 @@ class PartialFile {
 
  private:
   std::string path_;
+  bool created_ = false;
   bool renamed_ = false;
 };
 
@@ -604,12 +686,13 @@ struct ResultWriter::Impl {
   std::vector<SeriesColumns> recorded_series;
   std::size_t series_row_width = 0;           ///< all series of the model, concatenated
   std::vector<std::uint64_t> recorded_jobs;   ///< sorted
+  RecordedSeries series_layout;
 
   // Declared after `partial` and the file: destroyed (closed) before them.
   File file;
   Datatype string_type;
   std::vector<Dataset> observables;  ///< study order
-  Dataset status, message, solver_steps;
+  Dataset status, message, solver_steps, row_checksums;
   Group series_group;
   bool committed = false;
 };
@@ -632,7 +715,8 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   // Closing the file fails while an object is still open instead of silently keeping it
   // open: commit() must never rename a file HDF5 has not finished.
   h5.ok(H5Pset_fclose_degree(access.get(), H5F_CLOSE_SEMI), "set the file close degree");
-  file = File{h5.id(H5Fcreate(partial.path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.get()),
+  partial.prepare(h5);
+  file = File{h5.id(H5Fcreate(partial.path().c_str(), H5F_ACC_EXCL, H5P_DEFAULT, access.get()),
                     "create the file")};
   string_type = utf8_string_type(h5);
   const hid_t root = file.get();
@@ -704,17 +788,15 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   solver_steps = create_per_job("solver_steps", H5T_STD_I64LE, {H5T_NATIVE_INT64, &no_steps},
                                 "1", "internal integrator steps of the job");
 
+  const std::uint32_t no_checksum = 0;
+  row_checksums = create_per_job("row_checksum", H5T_STD_U32LE, {H5T_NATIVE_UINT32, &no_checksum},
+                                 "1", "CRC-32 of the job's row (checked by merge and retry)");
+
+  series_layout = recorded_series_of(study, model);
+  recorded_series = series_layout.columns;
+  series_row_width = series_layout.row_width;
   if (study.record && !study.record->jobs.empty()) {
-    for (const auto& spec : model.series) {
-      const bool selected =
-          study.record->series.empty() ||
-          std::find(study.record->series.begin(), study.record->series.end(), spec.name) !=
-              study.record->series.end();
-      if (selected) recorded_series.push_back({spec, series_row_width});
-      series_row_width += spec.width;
-    }
-    if (recorded_series.size() !=
-        (study.record->series.empty() ? model.series.size() : study.record->series.size())) {
+    if (recorded_series.size() != series_layout.selected) {
       h5.reject("record.series names a series model '" + model.name + "' does not have",
                 "see `oddsweep models`");
     }
@@ -740,6 +822,7 @@ herr_t ResultWriter::Impl::close_all() {
   status.close();
   message.close();
   solver_steps.close();
+  row_checksums.close();
   string_type.close();
   return file.close();
 }
@@ -830,6 +913,7 @@ void ResultWriter::Impl::write_run(std::span<const JobResult> results,
   }
   std::vector<std::int32_t> codes(count);
   std::vector<std::int64_t> steps(count);
+  std::vector<std::uint32_t> checksums(count);
   // Empty messages are written as null strings: HDF5 1.10 stores "" as a global-heap object
   // (18 bytes a job, measured), a null string as nothing.
   std::vector<const char*> texts(count);
@@ -837,10 +921,12 @@ void ResultWriter::Impl::write_run(std::span<const JobResult> results,
     const JobResult& r = results[run[i]];
     codes[i] = static_cast<std::int32_t>(r.status);
     steps[i] = r.solver_steps;
+    checksums[i] = row_checksum(r, series_layout);
     texts[i] = r.message.empty() ? nullptr : r.message.c_str();
   }
   put(status, H5T_NATIVE_INT32, codes.data(), "status");
   put(solver_steps, H5T_NATIVE_INT64, steps.data(), "solver_steps");
+  put(row_checksums, H5T_NATIVE_UINT32, checksums.data(), "row_checksum");
   put(message, string_type.get(), texts.data(), "message");
 }
 
@@ -1526,7 +1612,9 @@ struct OpenedResults {
   }
 };
 
-/// A recorded job's series, in the model's concatenated row layout.
+/// A recorded job's series, in the model's concatenated row layout; every dataset's shape
+/// is checked against the series it holds before a value is read (a `time` longer than its
+/// series read past the end of a buffer).
 void read_series(const Hdf5Calls& h5, hid_t root, const ModelInfo& model, JobResult& row) {
   const std::string group_name = "series/job_" + std::to_string(row.index);
   if (H5Lexists(root, "series", H5P_DEFAULT) <= 0 ||
@@ -1534,14 +1622,26 @@ void read_series(const Hdf5Calls& h5, hid_t root, const ModelInfo& model, JobRes
     return;
   }
   const Group group{h5.id(H5Gopen2(root, group_name.c_str(), H5P_DEFAULT), "open " + group_name)};
-  const auto read_all = [&](const std::string& name, std::vector<double>& values) {
+  // Reads a dataset of exactly `want` dimensions (0: any length, the sample count).
+  const auto read_all = [&](const std::string& name, std::vector<hsize_t> want,
+                            std::vector<double>& values) {
     const Dataset dataset{h5.id(H5Dopen2(group.get(), name.c_str(), H5P_DEFAULT), "open " + name)};
     const Dataspace space{h5.id(H5Dget_space(dataset.get()), "read " + name)};
-    values.resize(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space.get())));
+    const int rank = H5Sget_simple_extent_ndims(space.get());
+    std::vector<hsize_t> dims(rank > 0 ? static_cast<std::size_t>(rank) : 0);
+    if (rank < 0 || H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr) < 0 ||
+        dims.size() != want.size() ||
+        !std::equal(dims.begin(), dims.end(), want.begin(),
+                    [](hsize_t got, hsize_t w) { return w == 0 || got == w; })) {
+      h5.reject(group_name + "/" + name + " does not have the shape of its series",
+                "the file is damaged: run the study (or the shard) again");
+    }
+    values.resize(static_cast<std::size_t>(element_count(dims)));
+    if (values.empty()) return;
     h5.ok(H5Dread(dataset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
           "read " + group_name + "/" + name);
   };
-  read_all("time", row.series_times);
+  read_all("time", {0}, row.series_times);
   std::size_t width = 0;
   for (const auto& spec : model.series) width += spec.width;
   const std::size_t samples = row.series_times.size();
@@ -1550,7 +1650,9 @@ void read_series(const Hdf5Calls& h5, hid_t root, const ModelInfo& model, JobRes
   std::size_t offset = 0;
   for (const auto& spec : model.series) {
     if (H5Lexists(group.get(), spec.name.c_str(), H5P_DEFAULT) > 0) {
-      read_all(spec.name, values);  // samples x width, row-major
+      std::vector<hsize_t> shape{samples};
+      if (spec.width > 1) shape.push_back(spec.width);
+      read_all(spec.name, shape, values);  // samples x width, row-major
       for (std::size_t k = 0; k < samples; ++k) {
         for (std::size_t c = 0; c < spec.width; ++c) {
           row.series[k * width + offset + c] = values[k * spec.width + c];
@@ -1559,6 +1661,10 @@ void read_series(const Hdf5Calls& h5, hid_t root, const ModelInfo& model, JobRes
     }
     offset += spec.width;
   }
+}
+
+[[noreturn]] void damaged(const Hdf5Calls& h5, const std::string& what) {
+  h5.reject(what, "the file is damaged: run the study (or the shard) again");
 }
 
 }  // namespace
@@ -1571,13 +1677,27 @@ ResultsHeader read_results_header(const std::string& path) {
   header.study = read_text_attribute(results.h5, root, "study");
   header.study_sha256 = read_text_attribute(results.h5, root, "study_sha256");
   header.study_text = read_text_attribute(results.h5, root, "study_text");
-  header.job_count =
-      static_cast<std::uint64_t>(read_number_attribute<std::int64_t>(results.h5, root, "job_count"));
-  if (has_attribute(root, "shard_index")) {
-    header.shard_index = static_cast<std::uint32_t>(
-        read_number_attribute<std::int64_t>(results.h5, root, "shard_index"));
-    header.shard_count = static_cast<std::uint32_t>(
-        read_number_attribute<std::int64_t>(results.h5, root, "shard_count"));
+  const auto job_count = read_number_attribute<std::int64_t>(results.h5, root, "job_count");
+  if (job_count < 0) damaged(results.h5, "job_count is " + std::to_string(job_count));
+  header.job_count = static_cast<std::uint64_t>(job_count);
+  if (has_attribute(root, "shard_index") || has_attribute(root, "shard_count")) {
+    const auto index = read_number_attribute<std::int64_t>(results.h5, root, "shard_index");
+    const auto count = read_number_attribute<std::int64_t>(results.h5, root, "shard_count");
+    // A shard i of n has 0 <= i < n (`run --shard` refuses anything else).
+    if (count < 1 || count > std::numeric_limits<std::int32_t>::max() || index < 0 ||
+        index >= count) {
+      damaged(results.h5, "shard_index " + std::to_string(index) + " of shard_count " +
+                              std::to_string(count) + " is not a shard (0 <= index < count)");
+    }
+    header.shard_index = static_cast<std::uint32_t>(index);
+    header.shard_count = static_cast<std::uint32_t>(count);
+  }
+  if (H5Lexists(root, "provenance", H5P_DEFAULT) > 0) {
+    const Group provenance{
+        results.h5.id(H5Gopen2(root, "provenance", H5P_DEFAULT), "open /provenance")};
+    if (has_attribute(provenance.get(), "history")) {
+      header.history = read_text_attribute(results.h5, provenance.get(), "history");
+    }
   }
   return header;
 }
@@ -1588,15 +1708,45 @@ void read_results(const std::string& path, const Study& study, const ModelInfo& 
   const OpenedResults results(path);
   const Hdf5Calls& h5 = results.h5;
   const hid_t root = results.file.get();
-  const auto job_count =
-      static_cast<hsize_t>(read_number_attribute<std::int64_t>(h5, root, "job_count"));
+  // Nothing the file says is trusted: its job count is the study's, every per-job dataset
+  // holds that many values, every status is a known code and every row its checksum.
+  const auto job_count = static_cast<hsize_t>(Plan(study, model).job_count());
+  if (read_number_attribute<std::int64_t>(h5, root, "job_count") !=
+      static_cast<std::int64_t>(job_count)) {
+    damaged(h5, "job_count differs from the " + std::to_string(job_count) + " jobs of its study");
+  }
   const Datatype string_type = utf8_string_type(h5);
+  std::vector<std::string> per_job = {"status", "solver_steps", "message", "row_checksum"};
+  for (const auto& name : study.observables) per_job.push_back(name);
+  for (const auto& name : per_job) {
+    if (H5Lexists(root, name.c_str(), H5P_DEFAULT) <= 0) {
+      damaged(h5, "it has no dataset '" + name + "' (or was written by an older oddsweep)");
+    }
+  }
   const BlockReader status_reader(h5, root, "status");
   const BlockReader steps_reader(h5, root, "solver_steps");
   const BlockReader message_reader(h5, root, "message");
+  const BlockReader checksum_reader(h5, root, "row_checksum");
   std::vector<BlockReader> observable_readers;
   observable_readers.reserve(study.observables.size());
   for (const auto& name : study.observables) observable_readers.emplace_back(h5, root, name);
+  const auto check_size = [&](const BlockReader& reader, const std::string& name) {
+    if (reader.size() != job_count) {
+      damaged(h5, "dataset '" + name + "' holds " + std::to_string(reader.size()) +
+                      " values for " + std::to_string(job_count) + " jobs");
+    }
+  };
+  check_size(status_reader, "status");
+  check_size(steps_reader, "solver_steps");
+  check_size(message_reader, "message");
+  check_size(checksum_reader, "row_checksum");
+  for (std::size_t k = 0; k < observable_readers.size(); ++k) {
+    check_size(observable_readers[k], study.observables[k]);
+  }
+  std::set<std::int32_t> known_codes;
+  for (const auto& [code, name] : status_table()) known_codes.insert(code);
+  const RecordedSeries recorded = recorded_series_of(study, model);
+  std::vector<std::uint32_t> checksums;
   std::vector<std::int32_t> status;
   std::vector<std::int64_t> steps;
   std::vector<char*> messages;
@@ -1605,7 +1755,9 @@ void read_results(const std::string& path, const Study& study, const ModelInfo& 
     const hsize_t n = std::min(kChunkElements, job_count - first);
     status.resize(n);
     steps.resize(n);
+    checksums.resize(n);
     messages.assign(n, nullptr);
+    checksum_reader.read(H5T_NATIVE_UINT32, first, n, checksums.data());
     status_reader.read(H5T_NATIVE_INT32, first, n, status.data());
     steps_reader.read(H5T_NATIVE_INT64, first, n, steps.data());
     message_reader.read(string_type.get(), first, n, messages.data());
@@ -1613,8 +1765,20 @@ void read_results(const std::string& path, const Study& study, const ModelInfo& 
       observables[k].resize(n);
       observable_readers[k].read(H5T_NATIVE_DOUBLE, first, n, observables[k].data());
     }
+    // The block's strings are HDF5's to free, also when a row is refused.
+    struct FreeStrings {
+      std::vector<char*>& texts;
+      ~FreeStrings() {
+        for (char* m : texts) H5free_memory(m);
+      }
+    } free_strings{messages};
     for (hsize_t i = 0; i < n; ++i) {
       if (status[i] == static_cast<std::int32_t>(JobStatus::not_run)) continue;
+      const std::string job = "job " + std::to_string(first + i);
+      if (known_codes.count(status[i]) == 0) {
+        damaged(h5, job + " has the status code " + std::to_string(status[i]) +
+                        ", which no oddsweep writes");
+      }
       JobResult row;
       row.index = first + i;
       row.status = static_cast<JobStatus>(status[i]);
@@ -1622,9 +1786,11 @@ void read_results(const std::string& path, const Study& study, const ModelInfo& 
       if (messages[i]) row.message = messages[i];
       for (const auto& values : observables) row.observables.push_back(values[i]);
       read_series(h5, root, model, row);
+      if (row_checksum(row, recorded) != checksums[i]) {
+        damaged(h5, job + "'s row does not match its checksum (row_checksum)");
+      }
       on_row(std::move(row));
     }
-    for (char* m : messages) H5free_memory(m);
   }
 }
 

@@ -20,6 +20,9 @@
 //                         flag_meanings (status_table()); no _FillValue: not_run is a flag
 //   /message              variable-length UTF-8 string per job ("" when ok)
 //   /solver_steps         int64 per job (SUNDIALS steps, 0 when not run), for cost maps
+//   /row_checksum         uint32 per job: CRC-32 of the job's row as stored (index, status,
+//                         steps, message, observables, recorded series; 0 when not run),
+//                         checked by every reader of rows (merge, --retry-failed)
 //   /threshold            group when requested (see write_threshold)
 //   /calibration          group when the study calibrates (see write_calibration)
 //   /series               attrs jobs, series; /series/job_<index>/: `time` (s, a dimension
@@ -138,15 +141,20 @@ struct ResultsHeader {
   std::uint64_t job_count = 0;
   std::uint32_t shard_index = 0;  ///< 0 of 1 for a complete (unsharded) file
   std::uint32_t shard_count = 1;
+  std::string history;            ///< /provenance/history ("" when absent)
 };
-/// Throws StoreError for a missing, non-HDF5 or non-oddsweep file.
+/// Throws StoreError for a missing, non-HDF5 or non-oddsweep file, and for a shard index and
+/// count that are not 0 <= index < count.
 ResultsHeader read_results_header(const std::string& path);
 
 /// Calls `on_row` for every job of the file that was run (status not not_run), in index
 /// order, as the JobResult that produced it: the unit `oddsweep merge` and `--retry-failed`
 /// move around. Recorded series come back in the model's concatenated layout; columns of
 /// series the study did not record are NaN (the writer drops them again). Reads one chunk of
-/// jobs at a time. `study` must be the file's own study (check the SHA-256 first).
+/// jobs at a time. `study` must be the file's own study (check the SHA-256 first). Trusts
+/// nothing the file says: throws StoreError ("the file is damaged") for a job count that is
+/// not the study's, a per-job dataset of another size, a status code no oddsweep writes, a
+/// series dataset not shaped as its series, or a row that does not match its row_checksum.
 void read_results(const std::string& path, const Study& study, const ModelInfo& model,
                   const std::function<void(JobResult&&)>& on_row);
 

@@ -89,8 +89,8 @@ const std::vector<std::string> kDataColumns = {"observable", "value", "sigma"};
 /// Names the results file gives its own datasets and dimensions (store.hpp): a constant or a
 /// pseudo axis, which becomes a dataset of that file, may not take them.
 const std::vector<std::string> kReservedNames = {"job",       "status",      "message",
-                                                 "solver_steps", "series",   "threshold",
-                                                 "calibration", "provenance"};
+                                                 "solver_steps", "row_checksum", "series",
+                                                 "threshold", "calibration", "provenance"};
 
 std::string join(const std::vector<std::string>& names) {
   std::string out;

@@ -1,0 +1,357 @@
+// What `merge`, `--retry-failed`, `status` and `run` do with files that are damaged, crafted
+// or cannot be written, end to end through the real executable: nothing the file says is
+// trusted (shard numbers, series lengths, status codes, every row's checksum), a merge that
+// succeeds holds exactly the values of one uninterrupted run (compared value by value, not
+// by h5diff's exit code, which is 0 for "not comparable"), a full disk leaves the journal
+// whole and exits with the I/O code, and no symbolic link is written through.
+#include "journal.hpp"
+
+#include <gtest/gtest.h>
+#include <hdf5.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace oddsweep {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kBinary = ODDSWEEP_BINARY;
+const std::string kStudy = std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_small.yaml";
+constexpr int kIoError = 3;  // cli.hpp: exit_io
+
+int shell(const std::string& command) {
+  const int status = std::system(command.c_str());
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return WEXITSTATUS(status);
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+/// The raw bytes of a dataset (its values, as stored), or "" when it cannot be read.
+std::string dataset_bytes(const std::string& file, const std::string& name) {
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) return "";
+  std::string bytes;
+  const hid_t d = H5Dopen2(f, name.c_str(), H5P_DEFAULT);
+  if (d >= 0) {
+    const hid_t type = H5Dget_type(d);
+    const hid_t space = H5Dget_space(d);
+    if (H5Tis_variable_str(type) > 0) {  // strings: their text, one per line
+      std::vector<char*> texts(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
+      H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, texts.data());
+      for (char* t : texts) bytes += std::string(t ? t : "") + "\n";
+      H5Dvlen_reclaim(type, space, H5P_DEFAULT, texts.data());
+    } else {
+      bytes.resize(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)) *
+                   H5Tget_size(type));
+      H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data());
+    }
+    H5Sclose(space);
+    H5Tclose(type);
+    H5Dclose(d);
+  }
+  H5Fclose(f);
+  return bytes;
+}
+
+/// Every per-job value and recorded series of block_small, as stored.
+const std::vector<std::string> kCompared = {
+    "status",    "message",        "solver_steps",      "amplitude",    "frequency",
+    "regime",    "rotation_sense", "linear_growth_rate", "row_checksum", "series/job_5/time",
+    "series/job_5/z", "series/job_5/dz_dt", "series/job_40/time", "series/job_40/z"};
+
+/// Replaces an int64 root attribute.
+void set_attribute(const std::string& file, const char* name, std::int64_t value) {
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  H5Adelete(f, name);
+  const hid_t space = H5Screate(H5S_SCALAR);
+  const hid_t a = H5Acreate2(f, name, H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(a, H5T_NATIVE_INT64, &value);
+  H5Aclose(a);
+  H5Sclose(space);
+  H5Fclose(f);
+}
+
+/// Overwrites element `index` of a 1-D per-job dataset.
+template <typename T>
+void set_element(const std::string& file, const char* dataset, hsize_t index, T value,
+                 hid_t memory_type) {
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  const hid_t d = H5Dopen2(f, dataset, H5P_DEFAULT);
+  const hid_t space = H5Dget_space(d);
+  const hsize_t one = 1;
+  H5Sselect_hyperslab(space, H5S_SELECT_SET, &index, nullptr, &one, nullptr);
+  const hid_t memory = H5Screate_simple(1, &one, nullptr);
+  H5Dwrite(d, memory_type, memory, space, H5P_DEFAULT, &value);
+  H5Sclose(memory);
+  H5Sclose(space);
+  H5Dclose(d);
+  H5Fclose(f);
+}
+
+/// Replaces series/job_N/time by a longer one than its series.
+void lengthen_time(const std::string& file, const std::string& group) {
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  const std::string path = group + "/time";
+  H5Ldelete(f, path.c_str(), H5P_DEFAULT);
+  const std::vector<double> times(100000, 1.0);
+  const hsize_t n = times.size();
+  const hid_t space = H5Screate_simple(1, &n, nullptr);
+  const hid_t d = H5Dcreate2(f, path.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT,
+                             H5P_DEFAULT);
+  H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, times.data());
+  H5Dclose(d);
+  H5Sclose(space);
+  H5Fclose(f);
+}
+
+class Damage : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("oddsweep_damage_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    reference_ = path("reference.h5");
+    ASSERT_EQ(run("-o " + reference_), 0);
+    for (int k = 0; k < 2; ++k) {
+      ASSERT_EQ(run("-o " + path("shard" + std::to_string(k) + ".h5") + " --shard " +
+                    std::to_string(k) + "/2"),
+                0);
+    }
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  static std::string path(const std::string& name) { return (dir_ / name).string(); }
+  static int run(const std::string& args, const std::string& study = kStudy) {
+    return shell(kBinary + " run " + study + " " + args + " --threads 2 --quiet");
+  }
+  /// A copy of a shard to damage.
+  static std::string copy_of(const std::string& name, const std::string& as) {
+    fs::copy_file(path(name), path(as), fs::copy_options::overwrite_existing);
+    return path(as);
+  }
+  /// Exit code of merging `first` and shard 1 into a fresh output; the messages in `log`.
+  static int merge(const std::string& first, const std::string& second, std::string* log) {
+    const std::string out = path("merged.h5");
+    fs::remove(out);
+    const int code = shell(kBinary + " merge " + first + " " + second + " -o " + out +
+                           " --quiet 2>" + path("merge.log"));
+    *log = read_text(path("merge.log"));
+    return code;
+  }
+  static bool same_values(const std::string& a, const std::string& b) {
+    for (const auto& name : kCompared) {
+      const std::string x = dataset_bytes(a, name);
+      if (x.empty() || x != dataset_bytes(b, name)) return false;
+    }
+    return true;
+  }
+
+  static fs::path dir_;
+  static std::string reference_;
+};
+fs::path Damage::dir_;
+std::string Damage::reference_;
+
+TEST_F(Damage, IntactShardsMergeToTheValuesOfOneRun) {
+  std::string log;
+  ASSERT_EQ(merge(path("shard0.h5"), path("shard1.h5"), &log), 0) << log;
+  EXPECT_TRUE(same_values(path("merged.h5"), reference_));
+}
+
+// shard_index -1 crashed merge (SIGSEGV), 99 read out of bounds and was called "missing".
+TEST_F(Damage, ShardNumbersOutsideTheirCountAreRefused) {
+  for (const std::int64_t index : {-1, 99, 2}) {
+    const std::string bad = copy_of("shard0.h5", "bad_index.h5");
+    set_attribute(bad, "shard_index", index);
+    std::string log;
+    EXPECT_EQ(merge(bad, path("shard1.h5"), &log), kIoError) << log;
+    EXPECT_NE(log.find("shard_index " + std::to_string(index) +
+                       " of shard_count 2 is not a shard (0 <= index < count)"),
+              std::string::npos)
+        << log;
+  }
+  const std::string bad = copy_of("shard0.h5", "bad_count.h5");
+  set_attribute(bad, "shard_count", -3);
+  std::string log;
+  EXPECT_EQ(merge(bad, path("shard1.h5"), &log), kIoError) << log;
+}
+
+// A series/job_N/time longer than its series read past the end of a buffer (a crash) in
+// merge and in --retry-failed.
+TEST_F(Damage, SeriesNotShapedAsTheirSeriesAreRefused) {
+  const std::string bad = copy_of("shard1.h5", "long_time.h5");  // job 5 is in shard 1 of 2
+  lengthen_time(bad, "series/job_5");
+  std::string log;
+  EXPECT_EQ(merge(path("shard0.h5"), bad, &log), kIoError) << log;
+  EXPECT_NE(log.find("series/job_5/z does not have the shape of its series"), std::string::npos)
+      << log;
+  const std::string whole = copy_of("reference.h5", "long_time_full.h5");
+  lengthen_time(whole, "series/job_40");
+  EXPECT_EQ(run("-o " + whole + " --retry-failed 2>" + path("retry.log")), kIoError);
+  EXPECT_NE(read_text(path("retry.log")).find("series/job_40/z does not have the shape"),
+            std::string::npos);
+}
+
+// A status of -7 was copied into the merged file.
+TEST_F(Damage, UnknownStatusCodesAreRefused) {
+  const std::string bad = copy_of("shard0.h5", "status.h5");
+  set_element<std::int32_t>(bad, "status", 2, -7, H5T_NATIVE_INT32);
+  std::string log;
+  EXPECT_EQ(merge(bad, path("shard1.h5"), &log), kIoError) << log;
+  EXPECT_NE(log.find("job 2 has the status code -7, which no oddsweep writes"), std::string::npos)
+      << log;
+}
+
+// One changed value in a shard (a flipped bit in a chunk that still decompresses) is caught
+// by the row's checksum.
+TEST_F(Damage, AChangedValueFailsItsRowChecksum) {
+  const std::string bad = copy_of("shard0.h5", "value.h5");
+  set_element<double>(bad, "amplitude", 4, 0.125, H5T_NATIVE_DOUBLE);
+  std::string log;
+  EXPECT_EQ(merge(bad, path("shard1.h5"), &log), kIoError) << log;
+  EXPECT_NE(log.find("job 4's row does not match its checksum"), std::string::npos) << log;
+}
+
+// 32 flipped bits anywhere in a shard: merge either refuses (exit 3) or gives exactly the
+// values of the uninterrupted run; never a crash, an internal error or silently missing data.
+// A bit of /provenance or of unused space changes nothing and merges fine.
+TEST_F(Damage, RandomBitFlipsAreRefusedOrHarmless) {
+  const auto size = fs::file_size(path("shard1.h5"));
+  std::mt19937_64 random(20261216);  // fixed: the same 40 damaged files every run
+  int refused = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const std::string bad = copy_of("shard1.h5", "flipped.h5");
+    {
+      std::fstream f(bad, std::ios::in | std::ios::out | std::ios::binary);
+      for (int bit = 0; bit < 32; ++bit) {
+        const auto at = static_cast<std::streamoff>(random() % size);
+        f.seekg(at);
+        const char c = static_cast<char>(f.get());
+        f.seekp(at);
+        f.put(static_cast<char>(c ^ (1 << (random() % 8))));
+      }
+    }
+    std::string log;
+    const int code = merge(path("shard0.h5"), bad, &log);
+    if (code == 0) {
+      EXPECT_TRUE(same_values(path("merged.h5"), reference_)) << "trial " << trial;
+    } else {
+      EXPECT_EQ(code, kIoError) << "trial " << trial << ": " << log;
+      ++refused;
+    }
+  }
+  EXPECT_GT(refused, 0);
+}
+
+// Each --retry-failed adds its line to /provenance/history; the first retry's line survived
+// no second retry.
+TEST_F(Damage, RetryHistoryIsAppendedNeverReplaced) {
+  const std::string study = path("tight.yaml");
+  {
+    std::string text = read_text(kStudy);
+    text.replace(text.find("t_end: 20.0"), 11, "t_end: 20.0\n  max_steps: 1500");
+    std::ofstream(study) << text;
+  }
+  const std::string out = path("retried.h5");
+  ASSERT_EQ(run("-o " + out, study), 1);  // some failed
+  ASSERT_EQ(run("-o " + out + " --retry-failed --max-steps 3000", study), 1);
+  ASSERT_EQ(run("-o " + out + " --retry-failed --max-steps 1000000", study), 0);
+  EXPECT_EQ(shell("h5dump -a /provenance/history " + out + " >" + path("history.txt")), 0);
+  const std::string history = read_text(path("history.txt"));
+  EXPECT_NE(history.find("retried the failed jobs, max_steps 3000; retried the failed jobs, "
+                         "max_steps 1000000"),
+            std::string::npos)
+      << history;
+}
+
+// A disk that fills while the HDF5 file is built: SIGSEGV in HDF5's exit-time cleanup before.
+// Now exit 3, the journal whole (every job), the way on said, and --resume finishes the file.
+// The file-size limit (bash's ulimit -f, in KiB: RLIMIT_FSIZE, SIGXFSZ ignored) stands in
+// for the full disk: 120 KiB
+// holds the journal (84 KiB) but not the results file (141 KiB).
+TEST_F(Damage, FullDiskLeavesTheJournalWholeAndExitsWithTheIoCode) {
+  const std::string out = path("full_disk.h5");
+  const std::string log = path("full_disk.log");
+  EXPECT_EQ(shell("bash -c \"trap '' XFSZ; ulimit -f 120; " + kBinary + " run " + kStudy +
+                  " -o " + out + " --threads 2 --quiet\" 2>" + log),
+            kIoError);
+  const std::string message = read_text(log);
+  EXPECT_NE(message.find("File too large"), std::string::npos) << message;
+  EXPECT_NE(message.find("the journal " + out + ".journal is intact and holds every finished "
+                         "job"),
+            std::string::npos)
+      << message;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out + ".partial"));
+  std::uint64_t rows = 0;
+  read_journal(out + ".journal", [&](JobResult&&) { ++rows; });
+  EXPECT_EQ(rows, 48u);
+  ASSERT_EQ(run("-o " + out + " --resume"), 0);
+  EXPECT_TRUE(same_values(out, reference_));
+}
+
+// A symbolic link at OUT.h5.partial or OUT.h5.lock made oddsweep overwrite the link's target.
+TEST_F(Damage, SymbolicLinksAtThePartialFileOrTheLockAreRefused) {
+  const std::string precious = path("precious.txt");
+  for (const std::string suffix : {".partial", ".lock"}) {
+    std::ofstream(precious) << "keep me";
+    const std::string out = path("linked" + suffix + ".h5");
+    fs::create_symlink(precious, out + suffix);
+    EXPECT_EQ(run("-o " + out + " 2>" + path("link.log")), kIoError) << suffix;
+    EXPECT_NE(read_text(path("link.log")).find("symbolic link"), std::string::npos)
+        << read_text(path("link.log"));
+    EXPECT_EQ(read_text(precious), "keep me") << suffix;
+    EXPECT_TRUE(fs::is_symlink(out + suffix));
+    fs::remove(out + suffix);
+    fs::remove(out + ".journal");
+  }
+}
+
+// status: a symbolic-link loop was an internal error (exit 4), a non-HDF5 file printed
+// "X: finished" before failing, a journal claiming 2^61 jobs allocated for them.
+TEST_F(Damage, StatusOfLoopsAndForeignFilesIsAnIoError) {
+  const std::string loop = path("loop.h5");
+  fs::create_symlink(path("loop2.h5"), loop);
+  fs::create_symlink(loop, path("loop2.h5"));
+  EXPECT_EQ(shell(kBinary + " status " + loop + " >/dev/null 2>&1"), kIoError);
+  const std::string foreign = path("foreign.h5");
+  std::ofstream(foreign) << "not hdf5\n";
+  EXPECT_EQ(shell(kBinary + " status " + foreign + " >" + path("status.out") + " 2>/dev/null"),
+            kIoError);
+  EXPECT_EQ(read_text(path("status.out")), "");
+  {
+    JournalHeader h;
+    h.study_sha256 = std::string(64, 'a');
+    h.job_count = std::uint64_t{1} << 52;  // a count a study may have
+    h.observable_count = 1;
+    JournalWriter w(path("huge.h5.journal"), h, false);
+    JobResult r;
+    r.index = (std::uint64_t{1} << 52) - 1;
+    r.status = JobStatus::ok;
+    r.observables = {1.0};
+    w.append(r);
+  }
+  EXPECT_EQ(shell(kBinary + " status " + path("huge.h5") + " >" + path("status.out")), 0);
+  EXPECT_NE(read_text(path("status.out")).find("jobs: 1 done (0 failed), 4503599627370495 left"),
+            std::string::npos)
+      << read_text(path("status.out"));
+}
+
+}  // namespace
+}  // namespace oddsweep
