@@ -1090,8 +1090,11 @@ void ResultWriter::Impl::write_calibration(const CalibrationResult& c) {
     describe(h5, scale.back().get(), "1", meaning);
     return std::pair(std::move(subgroup), std::move(scale));
   };
-  const auto [parameters, parameter_scale] =
+  // Named members, not structured bindings: clang 14 (the fuzzing build) cannot capture those.
+  const auto parameter_group =
       indexed("parameters", "parameter", c.parameters.size(), "index of the fitted symbol");
+  const Group& parameters = parameter_group.first;
+  const std::vector<Dataset>& parameter_scale = parameter_group.second;
   const std::array<hsize_t, 1> parameter_dims{c.parameters.size()};
   std::vector<std::string> parameter_units;
   for (const auto& p : c.parameters) parameter_units.push_back(p.units);
@@ -1113,8 +1116,9 @@ void ResultWriter::Impl::write_calibration(const CalibrationResult& c) {
   along_parameter("at_bound", "1", "-1 on the lower bound, +1 on the upper, 0 inside",
                   [&](const Fitted& p) { return static_cast<std::int8_t>(p.at_bound); });
 
-  const auto [targets, target_scale] =
-      indexed("targets", "target", c.targets.size(), "index of the target");
+  const auto target_group = indexed("targets", "target", c.targets.size(), "index of the target");
+  const Group& targets = target_group.first;
+  const std::vector<Dataset>& target_scale = target_group.second;
   const std::array<hsize_t, 1> target_dims{c.targets.size()};
   std::vector<std::string> observable_units;
   for (const auto& t : c.targets) {
@@ -1123,7 +1127,8 @@ void ResultWriter::Impl::write_calibration(const CalibrationResult& c) {
   const std::string target_units = common_units(observable_units, "each observable's units");
   const auto along_target = [&](hid_t parent, const std::string& name, const std::string& units,
                                 const std::string& long_name, auto value_of) {
-    const auto target_indices = std::views::iota(std::size_t{0}, c.targets.size());
+    std::vector<std::size_t> target_indices(c.targets.size());  // not views::iota: clang 14
+    std::iota(target_indices.begin(), target_indices.end(), std::size_t{0});
     write_described(h5, parent, name, string_type.get(), target_dims, target_scale, units,
                     long_name, values_of(target_indices, value_of), false);
   };

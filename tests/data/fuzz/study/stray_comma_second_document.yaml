@@ -1,0 +1,4 @@
+study: s
+model: odd_block
+---
+,
