@@ -5,6 +5,7 @@
 // by h5diff's exit code, which is 0 for "not comparable"), a full disk leaves the journal
 // whole and exits with the I/O code, and no symbolic link is written through.
 #include "journal.hpp"
+#include "shell.hpp"
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
@@ -28,16 +29,8 @@ const std::string kBinary = ODDSWEEP_BINARY;
 const std::string kStudy = std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_small.yaml";
 constexpr int kIoError = 3;  // cli.hpp: exit_io
 
-int shell(const std::string& command) {
-  const int status = std::system(command.c_str());
-  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-  return WEXITSTATUS(status);
-}
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+using test_support::read_text;
+using test_support::shell;
 
 /// The raw bytes of a dataset (its values, as stored), or "" when it cannot be read.
 std::string dataset_bytes(const std::string& file, const std::string& name) {
