@@ -669,7 +669,9 @@ TEST_F(StoreTest, MillionJobFileIsSmallAndMemoryStaysBounded) {
   const auto size = fs::file_size(dir / "full.h5");
   std::cerr << "10^6-job file: " << size << " bytes; peak memory grew by " << growth
             << " KiB while writing\n";
-  EXPECT_LT(size, 1'000'000u);
+  // Under 1 MB of results, plus the row checksums: 4 bytes a job (uint32 CRCs), random by
+  // nature, so deflate cannot shrink them (measured: 2.6 MB in all at 10^6 jobs).
+  EXPECT_LT(size, 1'000'000u + 4u * 1'000'000u);
   EXPECT_LT(growth, 24 * 1024);
   // Chunks of 65 x 1000 jobs, batches of 4096: every run crosses rows and chunks.
   Hid file(H5Fopen((dir / "full.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);

@@ -29,7 +29,7 @@ def ds(small_results):
 
 
 def test_dimensions_are_the_sweep_axes_with_their_values_and_units(ds):
-    for name in OBSERVABLES + ["status", "status_name", "message", "solver_steps"]:
+    for name in OBSERVABLES + ["status", "status_name", "message", "solver_steps", "row_checksum"]:
         assert ds[name].dims == ("kappa_a", "Gamma"), name
     assert dict(ds.sizes) == {"kappa_a": 3, "Gamma": 2}
     assert set(ds.coords) == {"kappa_a", "Gamma"}
@@ -41,7 +41,7 @@ def test_dimensions_are_the_sweep_axes_with_their_values_and_units(ds):
 
 def test_observables_carry_the_units_of_the_model_table(ds):
     assert set(ds.data_vars) == set(OBSERVABLES) | {"status", "status_name", "message",
-                                                    "solver_steps"}
+                                                    "solver_steps", "row_checksum"}
     units = {name: ds[name].attrs["units"] for name in OBSERVABLES}
     assert units == {"amplitude": "rad", "frequency": "rad/s", "regime": "1",
                      "linear_growth_rate": "1/s", "linear_frequency": "rad/s"}
