@@ -69,7 +69,7 @@ struct Cursor {
       return v;
     }
     v.resize(n);
-    std::memcpy(v.data(), p, std::size_t{n} * sizeof(double));
+    if (n) std::memcpy(v.data(), p, std::size_t{n} * sizeof(double));  // data() may be null
     p += std::size_t{n} * sizeof(double);
     return v;
   }
