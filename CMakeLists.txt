@@ -18,10 +18,9 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
+# On in CI, which builds in a folder of its own (scripts/build): an option read from the
+# environment would flip the flags, and so rebuild everything, at every switch.
 option(ODDSWEEP_WERROR "Treat warnings as errors (on in CI)" OFF)
-if(DEFINED ENV{CI})
-  set(ODDSWEEP_WERROR ON)
-endif()
 set(ODDSWEEP_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(ODDSWEEP_WERROR)
   list(APPEND ODDSWEEP_WARNINGS -Werror)

@@ -2,7 +2,23 @@
 
 #include "error.hpp"
 
+#include <cmath>
+
 namespace oddsweep {
+
+std::string bounds_text(const ParameterSpec& spec) {
+  const auto end = [](double v) { return std::isfinite(v) ? format_number(v) : v < 0 ? "-inf" : "inf"; };
+  const bool lower_open = spec.lower_open || !std::isfinite(spec.lower);
+  const bool upper_open = spec.upper_open || !std::isfinite(spec.upper);
+  return (lower_open ? "(" : "[") + end(spec.lower) + ", " + end(spec.upper) +
+         (upper_open ? ")" : "]");
+}
+
+bool within_bounds(const ParameterSpec& spec, double value) {
+  const bool above = spec.lower_open ? value > spec.lower : value >= spec.lower;
+  const bool below = spec.upper_open ? value < spec.upper : value <= spec.upper;
+  return above && below;
+}
 
 ParameterValues::ParameterValues(const std::vector<ParameterSpec>& specs,
                                  std::vector<double> values)

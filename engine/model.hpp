@@ -35,11 +35,20 @@ struct ParameterSpec {
   std::string name;            ///< identifier used in study files, e.g. "kappa_a"
   double default_value = 0.0;  ///< value used when a study does not set it
   std::string unit;            ///< SI unit, "1" for dimensionless, e.g. "N m/rad"
-  double lower = -kInfinity;   ///< inclusive lower bound
-  double upper = kInfinity;    ///< inclusive upper bound
+  double lower = -kInfinity;   ///< lower bound, inclusive unless lower_open
+  double upper = kInfinity;    ///< upper bound, inclusive unless upper_open
   std::string doc;             ///< one-line meaning
   bool integer = false;        ///< value must be an integer (counts, sizes, indices)
+  bool lower_open = false;     ///< the lower bound itself is excluded (e.g. a positive mass)
+  bool upper_open = false;     ///< the upper bound itself is excluded
 };
+
+/// The bounds as an interval, each end as it is: "(0, inf)", "[1, 64]", "[0, 1)". An
+/// infinite end is always open.
+std::string bounds_text(const ParameterSpec& spec);
+/// Whether `value` lies within the bounds, honouring open ends (finiteness and integers are
+/// checked elsewhere).
+bool within_bounds(const ParameterSpec& spec, double value);
 
 /// A scalar observable (one value per job) or a recorded time series (`width` columns per
 /// sample).

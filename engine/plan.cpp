@@ -42,10 +42,7 @@ std::string format_number(double value) {
 
 std::string parameter_value_problem(const ParameterSpec& spec, double value) {
   if (!std::isfinite(value)) return "is not finite";
-  if (value < spec.lower || value > spec.upper) {
-    return "is outside the bounds [" + format_number(spec.lower) + ", " +
-           format_number(spec.upper) + "]";
-  }
+  if (!within_bounds(spec, value)) return "is outside the bounds " + bounds_text(spec);
   if (spec.integer && value != std::trunc(value)) return "is not an integer";
   return {};
 }

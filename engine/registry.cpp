@@ -34,8 +34,9 @@ void ModelRegistry::add(ModelInfo info) {
   std::set<std::string> seen;
   for (const auto& p : info.parameters) {
     if (!seen.insert(p.name).second) throw ModelError(where + "parameter '" + p.name + "' twice");
-    if (!(p.default_value >= p.lower && p.default_value <= p.upper)) {
-      throw ModelError(where + "default of '" + p.name + "' is outside its bounds");
+    if (!within_bounds(p, p.default_value)) {
+      throw ModelError(where + "default of '" + p.name + "' is outside its bounds " +
+                       bounds_text(p));
     }
     if (p.unit.empty()) throw ModelError(where + "parameter '" + p.name + "' has no unit");
   }

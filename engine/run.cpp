@@ -3,6 +3,7 @@
 #include "calibrate.hpp"
 #include "cli.hpp"
 #include "error.hpp"
+#include "identity.hpp"
 #include "integrate.hpp"
 #include "journal.hpp"
 #include "plan.hpp"
@@ -22,9 +23,12 @@
 #include <ctime>
 #include <filesystem>
 #include <iomanip>
+#include <fstream>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <sstream>
+#include <unordered_map>
 #include <unordered_set>
 
 namespace oddsweep {
@@ -212,7 +216,41 @@ using RowSource = std::function<void(const std::function<void(JobResult&&)>&)>;
 struct FileWritten {
   std::uint64_t rows = 0;
   std::uint64_t failed = 0;  ///< jobs whose final row is not ok
+  std::string search_failure;  ///< why the study's threshold was not found ("" when it was)
 };
+
+/// The failed jobs' messages, each with its count and first job, as the run's last words on
+/// stderr: the file holds them per job.
+void print_failures(const std::unordered_map<std::uint64_t, std::string>& failed) {
+  struct Seen {
+    std::uint64_t count = 0;
+    std::uint64_t first = 0;
+  };
+  std::map<std::string, Seen> by_message;
+  for (const auto& [job, message] : failed) {
+    Seen& seen = by_message[message];
+    seen.first = seen.count == 0 ? job : std::min(seen.first, job);
+    ++seen.count;
+  }
+  std::vector<std::pair<std::string, Seen>> ordered(by_message.begin(), by_message.end());
+  std::sort(ordered.begin(), ordered.end(),
+            [](const auto& a, const auto& b) { return a.second.first < b.second.first; });
+  constexpr std::size_t kShown = 10;
+  constexpr std::size_t kMessageLength = 300;
+  std::fprintf(stderr, "oddsweep: %zu failed job(s), %zu distinct message(s):\n", failed.size(),
+               ordered.size());
+  for (std::size_t k = 0; k < ordered.size() && k < kShown; ++k) {
+    std::string message = ordered[k].first;
+    if (message.size() > kMessageLength) message = message.substr(0, kMessageLength) + "...";
+    std::fprintf(stderr, "  %llu x (first: job %llu): %s\n",
+                 static_cast<unsigned long long>(ordered[k].second.count),
+                 static_cast<unsigned long long>(ordered[k].second.first), message.c_str());
+  }
+  if (ordered.size() > kShown) {
+    std::fprintf(stderr, "  ... and %zu more (the file's /message has every job's)\n",
+                 ordered.size() - kShown);
+  }
+}
 
 /// Builds the results file from `rows` (a later row of a job replaces an earlier one, as a
 /// retried job's does), adds the threshold when the study asks for one and this file is not
@@ -221,13 +259,16 @@ FileWritten write_results_file(const std::string& output, const Study& study,
                                const ModelInfo& model, const Plan& plan, const RowSource& rows,
                                const Shard& shard, int threads, bool quiet,
                                RunProvenance provenance,
-                               const std::optional<CalibrationResult>& calibration) {
+                               const std::optional<CalibrationResult>& calibration,
+                               const std::string& calibration_source = {}) {
   ResultWriter writer(output, study, model, plan);
   if (shard.count > 1) writer.write_shard(shard.index, shard.count);
   FileWritten written;
   {
-    // Whether each job's latest row failed: one bit a job is all the run keeps per job.
+    // Whether each job's latest row failed: one bit a job is all the run keeps per job, and
+    // the message of each failed one.
     std::vector<bool> failed(plan.job_count(), false);
+    std::unordered_map<std::uint64_t, std::string> failure_messages;
     // A batch holds each job at most once: a job's second row starts a new batch.
     constexpr std::size_t kBatchRows = 1024;
     std::unordered_set<std::uint64_t> in_batch;
@@ -242,6 +283,11 @@ FileWritten write_results_file(const std::string& output, const Study& study,
       if (in_batch.contains(r.index) || batch.size() >= kBatchRows) flush();
       in_batch.insert(r.index);
       failed[r.index] = r.status != JobStatus::ok && r.status != JobStatus::not_run;
+      if (failed[r.index]) {
+        failure_messages[r.index] = r.message;
+      } else {
+        failure_messages.erase(r.index);
+      }
       batch.push_back(std::move(r));
       if (++written.rows == plan.job_count() / 2) {
         flush();
@@ -250,10 +296,13 @@ FileWritten write_results_file(const std::string& output, const Study& study,
     });
     flush();
     written.failed = static_cast<std::uint64_t>(std::count(failed.begin(), failed.end(), true));
+    if (!quiet && !failure_messages.empty()) print_failures(failure_messages);
   }
   if (study.threshold && shard.count == 1) {
     const auto t0 = std::chrono::steady_clock::now();
-    const ThresholdResult threshold = locate_threshold(study, model, plan, threads);
+    // A threshold not found is stored too (found = 0 and why): the jobs are never lost to it.
+    const ThresholdResult threshold = search_threshold(study, model, plan, threads);
+    written.search_failure = threshold_failure(threshold);
     writer.write_threshold(threshold);
     if (!quiet) {
       const double secs =
@@ -270,7 +319,9 @@ FileWritten write_results_file(const std::string& output, const Study& study,
       std::fprintf(stderr, "oddsweep: threshold search %.3f s\n", secs);
     }
   }
-  if (calibration && shard.count == 1) writer.write_calibration(*calibration);
+  if (calibration) writer.write_calibration(*calibration);
+  if (!calibration_source.empty()) writer.copy_calibration(calibration_source);
+  provenance.study_text_sha256 = study.text_sha256;
   provenance.finished = utc_now();
   writer.write_provenance(provenance);
   fault_point("before_rename");
@@ -282,7 +333,8 @@ FileWritten write_results_file(const std::string& output, const Study& study,
 
 /// The study's calibration, where it is needed: always with apply: true (the sweep needs the
 /// fit; every rank and shard fits for itself, and since the fit is deterministic they agree),
-/// else only where the results file gets its /calibration group (`record`). With apply the
+/// else only where a file gets its /calibration group (`record`: shards too, so that `merge`
+/// copies it instead of fitting again). With apply the
 /// fit becomes the study's values before any job runs (SearchError when it did not converge
 /// or ends on a bound); without, such a fit is a warning and the file says so.
 std::optional<CalibrationResult> calibrate_study(Study& study, const ModelInfo& model,
@@ -328,6 +380,139 @@ Study with_retry_settings(Study study, const RunOptions& o, std::string& history
   return study;
 }
 
+/// Where a run writes: --output, else the study's own output. An --output that ends in '/'
+/// or names an existing directory gets <study>.h5 inside it.
+std::string choose_output(const std::string& option, const Study& study) {
+  std::string output = option.empty() ? study.output : option;
+  std::error_code ec;
+  if (!option.empty() && (option.back() == '/' || std::filesystem::is_directory(option, ec))) {
+    output = (std::filesystem::path(option) / (study.name + ".h5")).string();
+  }
+  if (const std::string problem = output_path_problem(output); !problem.empty()) {
+    throw StudyError("--output " + output + ": " + problem);
+  }
+  return output;
+}
+
+bool same_file(const std::filesystem::path& a, const std::filesystem::path& b) {
+  std::error_code ec;
+  return std::filesystem::equivalent(a, b, ec) && !ec;
+}
+
+/// What differs between the study that wrote `header` and `study`, for refusals.
+std::string change_from(const ResultsHeader& header, const Study& study,
+                        const ModelRegistry& registry) {
+  try {
+    const std::string change =
+        describe_study_change(parse_study_text(header.study_text, "(stored study)", registry), study);
+    if (!change.empty()) return change;
+  } catch (const Error&) {
+    // a stored study this build cannot read: say only that it differs
+  }
+  return "its study identity is " + header.study_sha256.substr(0, 12) + "..., now " +
+         study.sha256.substr(0, 12) + "...";
+}
+
+/// Whether the output holds a finished results file of this study and shard.
+enum class Existing { nothing, same_run, replaced };
+
+/// Refuses, before any work, an output that must not be replaced: the study file itself or a
+/// file the study reads (never), something that is not a regular file, a file that is not an
+/// oddsweep results file, or the results of another study or shard (those two only with
+/// --overwrite, and a non-results file only when the command line names it).
+Existing check_output(const std::string& output, const Study& study, std::uint32_t shard_index,
+                      std::uint32_t shard_count, const std::string& study_path,
+                      bool output_named, bool overwrite, const ModelRegistry& registry) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status status = fs::symlink_status(output, ec);
+  if (!fs::exists(status)) return Existing::nothing;
+  const std::string refused = "refusing to write " + output + ": ";
+  if (same_file(output, study_path)) {
+    throw StudyError(refused + "it is the study file itself (give another --output)");
+  }
+  if (study.calibration && !study.calibration->data.empty() &&
+      same_file(output, fs::path(study_path).parent_path() / study.calibration->data)) {
+    throw StudyError(refused + "it is the calibration's data file (give another --output)");
+  }
+  if (fs::is_symlink(status)) {
+    throw StudyError(refused + "it is a symbolic link; the run would replace the link (remove "
+                     "it, or give the path it points to)");
+  }
+  if (!fs::is_regular_file(status)) {
+    throw StudyError(refused + "it exists and is not a regular file (give another --output)");
+  }
+  ResultsHeader header;
+  try {
+    header = read_results_header(output);
+  } catch (const StoreError&) {
+    if (overwrite && output_named) return Existing::replaced;
+    throw StudyError(refused + "it exists and is not an oddsweep results file; nothing was run (" +
+                     (output_named ? "give --overwrite to replace it, or another --output"
+                                   : "the study's own output never replaces such a file: give "
+                                     "another --output, or move the file") +
+                     ")");
+  }
+  const bool same_study = header.study_sha256 == study.sha256;
+  if (same_study && header.shard_index == shard_index && header.shard_count == shard_count) {
+    return Existing::same_run;
+  }
+  if (overwrite) return Existing::replaced;
+  const std::string what =
+      !same_study ? "it holds the results of " +
+                        (header.study == study.name ? "another version of study '" + study.name +
+                                                          "' (" + change_from(header, study, registry) + ")"
+                                                    : "study '" + header.study + "'")
+                  : "it holds shard " + std::to_string(header.shard_index) + "/" +
+                        std::to_string(header.shard_count) + " of this study, not " +
+                        std::to_string(shard_index) + "/" + std::to_string(shard_count);
+  throw StudyError(refused + what + "; nothing was run (give --overwrite to replace it, or "
+                   "another --output)");
+}
+
+/// The study text the journal's run started from, next to the journal: a resume with a
+/// changed study then says what changed.
+std::string journal_study_path(const std::string& journal_path) { return journal_path + ".study"; }
+
+void write_journal_study(const std::string& journal_path, const Study& study) {
+  const std::string path = journal_study_path(journal_path);
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << study.text;
+  out.close();
+  if (!out) throw StoreError("cannot write " + path + " (is the output's folder writable?)");
+}
+
+void remove_journal(const std::string& journal_path) {
+  std::filesystem::remove(journal_path);
+  std::error_code ignored;
+  std::filesystem::remove(journal_study_path(journal_path), ignored);
+}
+
+/// Refuses to resume from a journal of another study, naming what changed.
+void check_resumed_study(const std::string& journal_path, const JournalHeader& found,
+                         const Study& study, const ModelRegistry& registry) {
+  if (found.study_sha256 == study.sha256) return;
+  std::string change;
+  std::ifstream in(journal_study_path(journal_path), std::ios::binary);
+  if (in) {
+    std::ostringstream text;
+    text << in.rdbuf();
+    try {
+      change = describe_study_change(
+          parse_study_text(text.str(), journal_study_path(journal_path), registry), study);
+    } catch (const Error&) {
+      // a study text this build cannot read: say only that it differs
+    }
+  }
+  throw StudyError("cannot resume from " + journal_path + ": the study changed in what its jobs " +
+                   "compute since the interrupted run (" +
+                   (change.empty() ? "identity " + found.study_sha256.substr(0, 12) + "..., now " +
+                                         study.sha256.substr(0, 12) + "..."
+                                   : change) +
+                   "); comments, description, key order and output do not count. Restore the "
+                   "study, or start again: delete " + journal_path);
+}
+
 }  // namespace
 
 int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSession& mpi) {
@@ -335,7 +520,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   const ModelInfo& model = registry.find(study.model);
   const Plan plan(study, model);  // a calibration changes parameters, never the axes
   const Shard shard = choose_shard(o.shard);
-  const std::string output = o.output.empty() ? study.output : o.output;
+  const std::string output = choose_output(o.output, study);
   if ((o.rtol || o.atol || o.max_steps) && !o.retry_failed) {
     throw StudyError("--rtol, --atol and --max-steps change the settings of retried jobs only: "
                      "use them with --retry-failed (or edit the study's integrator block)");
@@ -343,6 +528,10 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   if (o.resume && o.retry_failed) {
     throw StudyError("--resume and --retry-failed: finish the interrupted run with --resume "
                      "first, then retry its failed jobs");
+  }
+  if (o.overwrite && (o.resume || o.retry_failed)) {
+    throw StudyError("--overwrite starts a new run: it cannot be combined with --resume or "
+                     "--retry-failed");
   }
   if (o.dry_run) {
     print_plan(study, model, plan, output);
@@ -354,25 +543,43 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     return exit_ok;
   }
   const int threads = o.threads > 0 ? o.threads : default_threads();
-  const std::optional<CalibrationResult> calibration = calibrate_study(
-      study, model, threads, shard.count == 1 && mpi.rank() == 0, o.quiet || mpi.rank() > 0);
-  std::string history;
-  // A copy only when retrying: a study holds its axis values, 8 bytes a job of a 1-D sweep.
-  std::optional<Study> retried;
-  if (o.retry_failed) retried = with_retry_settings(study, o, history);
-  const Study& run = retried ? *retried : study;
   if (mpi.rank() > 0) {  // a worker: compute what rank 0 hands out, write nothing
+    calibrate_study(study, model, threads, false, true);
+    std::string ignored;
+    const Study run = o.retry_failed ? with_retry_settings(study, o, ignored) : study;
     SweepOptions worker;
     worker.threads = threads;
     run_distributed_sweep(run, model, plan, {}, worker, mpi);
     return exit_ok;
   }
   const bool progress = !o.quiet && (o.progress || isatty(STDERR_FILENO));
+  const std::string journal_path = output + ".journal";
+
+  // Everything that could refuse the run is checked before the calibration and the first job:
+  // the output, its folder, the lock, the journal.
+  const bool journal_exists = std::filesystem::exists(journal_path);
+  const Existing existing =
+      o.retry_failed ? Existing::same_run
+                     : check_output(output, study, shard.index, shard.count, o.study_path,
+                                    !o.output.empty(), o.overwrite, registry);
+  if (o.resume && !journal_exists) {
+    if (existing == Existing::same_run) {
+      if (!o.quiet) {
+        std::fprintf(stderr, "oddsweep: %s is complete: nothing to resume\n", output.c_str());
+      }
+      return exit_ok;
+    }
+    throw StoreError("nothing to resume: no journal " + journal_path +
+                     " (start the run without --resume)");
+  }
+  if (journal_exists && !o.resume) {
+    throw StoreError(output + " has an interrupted run (" + journal_path + "): continue it with " +
+                     "--resume" + (o.retry_failed ? " before retrying failed jobs" : "") +
+                     ", or delete the journal to start again");
+  }
   make_parent_directory(output);
   RunProvenance provenance = start_provenance(threads, mpi.size(), o.command_line);
-
-  const OutputLock lock(output);
-  const std::string journal_path = output + ".journal";
+  const OutputLock lock(output);  // also proves the folder writable
   JournalHeader header;
   header.study_sha256 = study.sha256;
   header.job_count = plan.job_count();
@@ -389,37 +596,41 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     if (!done[index]) ++already;
     done[index] = true;
   };
-  if (o.resume) {
-    if (!std::filesystem::exists(journal_path)) {
-      throw StoreError("nothing to resume: no journal " + journal_path +
-                       (std::filesystem::exists(output) ? " (the run finished: " + output +
-                                                              " is complete)"
-                                                        : " (start the run without --resume)"));
-    }
-    read_journal(journal_path, [&](JobResult&& r) { mark_done(r.index); });
-    history = "resumed from the journal of an interrupted run";
-  }
+  std::string history;
   std::optional<JournalWriter> journal;
-  if (o.retry_failed) {
-    if (std::filesystem::exists(journal_path)) {
-      throw StoreError(output + " has an interrupted run (" + journal_path +
-                       "): finish it with --resume before retrying failed jobs");
-    }
+  if (o.resume) {
+    const JournalHeader found =
+        read_journal(journal_path, [&](JobResult&& r) { mark_done(r.index); });
+    check_resumed_study(journal_path, found, study, registry);
+    history = "resumed from the journal of an interrupted run";
+    journal.emplace(journal_path, header, true);
+    write_journal_study(journal_path, study);
+  } else if (o.retry_failed) {
     const ResultsHeader previous = read_results_header(output);
     if (previous.study_sha256 != study.sha256) {
-      throw StoreError(output + " was written by another version of the study (SHA-256 " +
-                       previous.study_sha256.substr(0, 12) + "..., now " +
-                       study.sha256.substr(0, 12) + "...): retry with the study that wrote it");
+      throw StudyError(output + " was written by another version of the study (" +
+                       change_from(previous, study, registry) +
+                       "): retry with the study that wrote it");
     }
     journal.emplace(journal_path, header, false);
+    write_journal_study(journal_path, study);
     read_results(output, study, model, [&](JobResult&& r) {
       if (r.status != JobStatus::ok) return;
       journal->append(r);  // the ok rows carry over; the failed ones are run again
       mark_done(r.index);
     });
   } else {
-    journal.emplace(journal_path, header, o.resume);
+    journal.emplace(journal_path, header, false);
+    write_journal_study(journal_path, study);
   }
+
+  const std::optional<CalibrationResult> calibration =
+      calibrate_study(study, model, threads, true, o.quiet);
+  // A copy only when retrying: a study holds its axis values, 8 bytes a job of a 1-D sweep.
+  std::optional<Study> retried;
+  if (o.retry_failed) retried = with_retry_settings(study, o, history);
+  const Study& run = retried ? *retried : study;
+
   std::uint64_t to_run = 0;
   for (std::uint64_t i = 0; i < plan.job_count(); ++i) to_run += shard.selects(i) && !done[i];
 
@@ -472,9 +683,68 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
       output, study, model, plan,
       [&](const std::function<void(JobResult&&)>& consume) { read_journal(journal_path, consume); },
       shard, threads, o.quiet, provenance, calibration);
-  std::filesystem::remove(journal_path);
+  remove_journal(journal_path);
+  if (!written.search_failure.empty()) {
+    std::fprintf(stderr,
+                 "oddsweep: %s\noddsweep: every job is in %s (/threshold says found = 0 and "
+                 "why); change the study's threshold block and redo only the search with "
+                 "`oddsweep search %s --study %s`\n",
+                 written.search_failure.c_str(), output.c_str(), output.c_str(),
+                 o.study_path.c_str());
+    return exit_search_failed;
+  }
   return written.failed == 0 ? exit_ok : exit_jobs_failed;
 }
+
+namespace {
+
+/// The calibration of files built from other files (shards, a results file searched again):
+/// every file carries the same fit in /calibration (checked), which is copied, not refitted.
+/// With apply: true the fit becomes the study's values, as it did for the jobs. Returns the
+/// file to copy /calibration from ("" when the study has no calibration).
+std::string stored_calibration(const std::vector<std::string>& files, Study& study,
+                               const char* what) {
+  if (!study.calibration) return {};
+  std::optional<StoredCalibration> first;
+  for (const auto& path : files) {
+    const std::optional<StoredCalibration> stored = read_stored_calibration(path);
+    if (!stored) {
+      throw StoreError(std::string(what) + ": " + path + " has no /calibration group although " +
+                       "its study calibrates (written by an older oddsweep? run it again)");
+    }
+    if (!first) {
+      first = stored;
+    } else if (stored->names != first->names || stored->values != first->values ||
+               stored->loss != first->loss) {
+      throw StoreError(std::string(what) + ": the calibrations of " + files.front() + " and " +
+                       path + " differ: they are not of one run; nothing was written");
+    }
+  }
+  if (study.calibration->apply) {
+    CalibrationResult fit;
+    fit.converged = first->usable;
+    for (std::size_t k = 0; k < first->names.size(); ++k) {
+      CalibratedValue value;
+      value.name = first->names[k];
+      value.value = first->values[k];
+      fit.parameters.push_back(value);
+    }
+    fit.message = "the stored fit is not usable";
+    study = apply_calibration(study, fit);
+  }
+  return files.front();
+}
+
+/// "0, 1, 2, ... (N jobs)": at most ten indices of a list.
+std::string index_list(const std::vector<std::uint64_t>& jobs) {
+  std::string text;
+  for (std::size_t k = 0; k < std::min<std::size_t>(jobs.size(), 10); ++k) {
+    text += (k ? ", " : "") + std::to_string(jobs[k]);
+  }
+  return text + (jobs.size() > 10 ? ", ... (" + std::to_string(jobs.size()) + " jobs)" : "");
+}
+
+}  // namespace
 
 int merge_shards(const std::vector<std::string>& shards, const std::string& output,
                  const ModelRegistry& registry, int threads, bool quiet,
@@ -487,7 +757,7 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
   for (std::size_t k = 0; k < shards.size(); ++k) {
     const ResultsHeader& h = headers[k];
     if (h.study_sha256 != first.study_sha256) {
-      throw StoreError("merge: " + shards[k] + " belongs to study '" + h.study + "' (SHA-256 " +
+      throw StoreError("merge: " + shards[k] + " belongs to study '" + h.study + "' (identity " +
                        h.study_sha256.substr(0, 12) + "...), " + shards.front() + " to '" +
                        first.study + "' (" + first.study_sha256.substr(0, 12) +
                        "...): merge only the shards of one run of one study");
@@ -515,9 +785,7 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
   Study study = parse_study_text(first.study_text, shards.front(), registry);
   const ModelInfo& model = registry.find(study.model);
   const Plan plan(study, model);
-  // Located again, as the threshold is: shard files hold no /calibration group.
-  const std::optional<CalibrationResult> calibration =
-      calibrate_study(study, model, threads, true, quiet);
+  const std::string calibration_source = stored_calibration(shards, study, "merge");
 
   // Every job must come from exactly one shard; report the others by index.
   std::vector<bool> seen(plan.job_count(), false);
@@ -526,13 +794,6 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
   const OutputLock lock(output);
   RunProvenance provenance = start_provenance(threads, 1, command_line);
   provenance.history = "merged from " + std::to_string(shards.size()) + " shards";
-  const auto index_list = [](const std::vector<std::uint64_t>& jobs) {
-    std::string text;
-    for (std::size_t k = 0; k < std::min<std::size_t>(jobs.size(), 10); ++k) {
-      text += (k ? ", " : "") + std::to_string(jobs[k]);
-    }
-    return text + (jobs.size() > 10 ? ", ... (" + std::to_string(jobs.size()) + " jobs)" : "");
-  };
   // The study's own threshold is located after the rows are in, exactly as in one process.
   const auto check_and_write = [&](const std::function<void(JobResult&&)>& consume) {
     for (const auto& path : shards) {
@@ -560,8 +821,58 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
   };
   const FileWritten written = write_results_file(output, study, model, plan, check_and_write,
                                                  Shard{}, threads, quiet, provenance,
-                                                 calibration);
+                                                 std::nullopt, calibration_source);
+  if (!written.search_failure.empty()) {
+    std::fprintf(stderr, "oddsweep: %s\n", written.search_failure.c_str());
+    return exit_search_failed;
+  }
   return written.failed == 0 ? exit_ok : exit_jobs_failed;
+}
+
+int search_results(const std::string& results, const std::string& study_path,
+                   const std::string& output_option, const ModelRegistry& registry, int threads,
+                   bool quiet, const std::string& command_line) {
+  const ResultsHeader header = read_results_header(results);
+  if (header.shard_count > 1) {
+    throw StudyError("search: " + results + " is shard " + std::to_string(header.shard_index) +
+                     "/" + std::to_string(header.shard_count) + ": merge the shards first");
+  }
+  Study study = study_path.empty() ? parse_study_text(header.study_text, results, registry)
+                                   : parse_study(study_path, registry);
+  if (study.sha256 != header.study_sha256) {
+    throw StudyError("search: " + results + " was written by a study that differs in what its " +
+                     "jobs compute (" + change_from(header, study, registry) +
+                     "): only the threshold block may change; run the changed study instead");
+  }
+  if (!study.threshold) {
+    throw StudyError("search: study '" + study.name + "' has no threshold block to search");
+  }
+  const ModelInfo& model = registry.find(study.model);
+  const Plan plan(study, model);
+  const std::string output = output_option.empty() ? results : choose_output(output_option, study);
+  if (!same_file(output, results)) {
+    check_output(output, study, 0, 1, study_path.empty() ? results : study_path, true, false,
+                 registry);
+  }
+  const std::string calibration_source = stored_calibration({results}, study, "search");
+  make_parent_directory(output);
+  const OutputLock lock(output);
+  if (std::filesystem::exists(output + ".journal")) {
+    throw StudyError(output + " has an interrupted run (" + output + ".journal): finish it first");
+  }
+  RunProvenance provenance = start_provenance(threads, 1, command_line);
+  provenance.history = "threshold searched again over the jobs of " + results;
+  const FileWritten written = write_results_file(
+      output, study, model, plan,
+      [&](const std::function<void(JobResult&&)>& consume) {
+        read_results(results, study, model, consume);
+      },
+      Shard{}, threads, quiet, provenance, std::nullopt, calibration_source);
+  if (!written.search_failure.empty()) {
+    std::fprintf(stderr, "oddsweep: %s\n", written.search_failure.c_str());
+    return exit_search_failed;
+  }
+  return exit_ok;
 }
 
 int print_status(const std::string& output) {

@@ -14,7 +14,8 @@ namespace oddsweep {
 
 struct RunOptions {
   std::string study_path;
-  std::string output;            ///< default: the study's `output`
+  std::string output;            ///< default: the study's `output`; a folder gets <study>.h5
+  bool overwrite = false;        ///< replace an existing file that is not this run's results
   int threads = 0;               ///< 0: SLURM_CPUS_PER_TASK, OMP_NUM_THREADS or all cores
   std::string shard;             ///< "i/n", 0-based i; default: a Slurm array task's share
   bool dry_run = false;
@@ -39,6 +40,16 @@ int run_study(const RunOptions& options, const ModelRegistry& registry, const Mp
 int merge_shards(const std::vector<std::string>& shards, const std::string& output,
                  const ModelRegistry& registry, int threads, bool quiet,
                  const std::string& command_line);
+
+/// `oddsweep search RESULTS [--study S] [-o OUT]`: locates the threshold again over the jobs of
+/// a finished results file, with the threshold block of S (default: the file's own study),
+/// without running a job. S must agree with the file's study in everything but its threshold
+/// (and what else leaves the jobs unchanged: engine/identity.hpp). Writes OUT (default: the
+/// file itself, replaced atomically). Returns 0, or 6 when the threshold is not found (the file
+/// is written with found = 0).
+int search_results(const std::string& results, const std::string& study_path,
+                   const std::string& output, const ModelRegistry& registry, int threads,
+                   bool quiet, const std::string& command_line);
 
 /// `oddsweep status OUT`: a running or interrupted run from its journal and lock, a finished
 /// one from its results file.

@@ -369,7 +369,7 @@ LeadingMode leading_mode(const Linearisation& linearisation) {
   return lead;
 }
 
-ThresholdResult locate_threshold(const Study& study, const ModelInfo& model, const Plan& plan,
+ThresholdResult search_threshold(const Study& study, const ModelInfo& model, const Plan& plan,
                                  int threads) {
   if (!study.threshold) {
     throw SearchError("study '" + study.name + "' (" + study.path + ") has no threshold block");
@@ -425,7 +425,12 @@ ThresholdResult locate_threshold(const Study& study, const ModelInfo& model, con
   }
 
   Criteria criteria;
-  for (int t = 0; t < threads; ++t) criteria.push_back(std::make_unique<Criterion>(study, model));
+  try {
+    for (int t = 0; t < threads; ++t) criteria.push_back(std::make_unique<Criterion>(study, model));
+  } catch (const Error& e) {  // the criterion cannot be evaluated at all: no point is found
+    for (ThresholdPoint& point : result.points) point.message = e.what();
+    return result;
+  }
 
   const bool one_point = count == 1;
   for_each_index(static_cast<int>(count), !one_point, threads, 0, [&](int k, int thread) {
@@ -439,12 +444,25 @@ ThresholdResult locate_threshold(const Study& study, const ModelInfo& model, con
     }
   });
 
+  return result;
+}
+
+std::string threshold_failure(const ThresholdResult& result) {
   for (const ThresholdPoint& point : result.points) {
-    if (point.found) return result;
+    if (point.found) return {};
   }
-  throw SearchError("threshold on " + spec.parameter + ": not found" +
-                    (count > 1 ? " at any of the " + std::to_string(count) + " curve points" : "") +
-                    ": " + result.points.front().message);
+  const std::size_t count = result.points.size();
+  return "threshold on " + result.spec.parameter + ": not found" +
+         (count > 1 ? " at any of the " + std::to_string(count) + " curve points" : "") + ": " +
+         (count > 0 ? result.points.front().message : std::string("no point to search"));
+}
+
+ThresholdResult locate_threshold(const Study& study, const ModelInfo& model, const Plan& plan,
+                                 int threads) {
+  ThresholdResult result = search_threshold(study, model, plan, threads);
+  const std::string failure = threshold_failure(result);
+  if (!failure.empty()) throw SearchError(failure);
+  return result;
 }
 
 }  // namespace oddsweep

@@ -60,7 +60,15 @@ struct ThresholdResult {
   std::string note;                      ///< caveats (observable criterion bias)
 };
 
-/// Locates the study's threshold (study.threshold must be set). Uses `threads` OpenMP threads.
+/// Locates the study's threshold at every curve point (study.threshold must be set), with
+/// `threads` OpenMP threads. A point where it is not found says why in its message; nothing
+/// is thrown for that, so the caller can still store the result.
+ThresholdResult search_threshold(const Study& study, const ModelInfo& model, const Plan& plan,
+                                 int threads);
+/// Why no point of `result` found the threshold ("threshold on xi: not found: ..."), or empty
+/// when some point found it.
+std::string threshold_failure(const ThresholdResult& result);
+/// search_threshold, throwing SearchError with threshold_failure() when no point found it.
 ThresholdResult locate_threshold(const Study& study, const ModelInfo& model, const Plan& plan,
                                  int threads);
 

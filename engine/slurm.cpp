@@ -4,8 +4,10 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 namespace oddsweep {
@@ -15,10 +17,93 @@ namespace {
 namespace fs = std::filesystem;
 
 /// Single-quotes a word for bash.
-std::string quoted(const std::string& word) {
+std::string shell_quoted(const std::string& word) {
   std::string out = "'";
   for (char c : word) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return out + "'";
+}
+
+/// At most 60 characters of a value, control characters shown as '?', for messages.
+std::string shown(const std::string& value) {
+  std::string out;
+  for (const char c : value.substr(0, 60)) {
+    out += static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? '?' : c;
+  }
+  return "'" + out + (value.size() > 60 ? "...'" : "'");
+}
+
+void require_no_control(const std::string& option, const std::string& value) {
+  for (const char c : value) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+      throw StudyError(option + " " + shown(value) + ": holds a control character (a newline "
+                       "would start a new line of the script)");
+    }
+  }
+}
+
+void require_format(const std::string& option, const std::string& value, const std::regex& format,
+                    const std::string& expected) {
+  require_no_control(option, value);
+  if (!std::regex_match(value, format)) {
+    throw StudyError(option + " " + shown(value) + ": not " + expected);
+  }
+}
+
+/// A path that goes into an #SBATCH line, where Slurm splits at whitespace.
+void require_sbatch_path(const std::string& option, const std::string& path) {
+  require_no_control(option, path);
+  if (path.find_first_of(" \t%") != std::string::npos) {
+    throw StudyError(option + " " + shown(path) + ": Slurm's #SBATCH lines cannot take a path "
+                     "with spaces or '%' (choose another folder)");
+  }
+}
+
+void validate(const SlurmOptions& o) {
+  if (o.tasks < 1) throw StudyError("--tasks must be at least 1");
+  if (o.cpus_per_task < 1) throw StudyError("--cpus-per-task must be at least 1");
+  if (o.time.empty()) throw StudyError("--time is required (Slurm syntax, e.g. 02:00:00)");
+  // sbatch --time: "minutes", "minutes:seconds", "hours:minutes:seconds", "days-hours",
+  // "days-hours:minutes" and "days-hours:minutes:seconds", or INFINITE/UNLIMITED.
+  static const std::regex time(
+      R"((INFINITE|UNLIMITED|[0-9]+(:[0-9]{1,2}){0,2}|[0-9]+-[0-9]{1,2}(:[0-9]{1,2}){0,2}))");
+  const std::string time_form = "a Slurm time: MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM or D-HH:MM:SS";
+  require_format("--time", o.time, time, time_form);
+  if (!o.merge_time.empty()) require_format("--merge-time", o.merge_time, time, time_form);
+  static const std::regex name(R"([A-Za-z0-9_.+-]+)");
+  static const std::regex names(R"([A-Za-z0-9_.+-]+(,[A-Za-z0-9_.+-]+)*)");
+  if (!o.partition.empty()) {
+    require_format("--partition", o.partition, names,
+                   "partition names (letters, digits, '_', '.', '+', '-'; comma-separated)");
+  }
+  if (!o.account.empty()) {
+    require_format("--account", o.account, name, "an account name (letters, digits, '_.+-')");
+  }
+  if (!o.qos.empty()) require_format("--qos", o.qos, name, "a QOS name (letters, digits, '_.+-')");
+  // sbatch --mem: "<size>[units]", units K, M, G or T (default megabytes).
+  if (!o.mem.empty()) {
+    require_format("--mem", o.mem, std::regex(R"([0-9]+[KMGT]?)"),
+                   "a memory size: a whole number with an optional unit K, M, G or T (e.g. 4G)");
+  }
+  // sbatch --constraint: features joined by & | , with [ ] ( ) and *count.
+  if (!o.constraint.empty()) {
+    require_format("--constraint", o.constraint, std::regex(R"([A-Za-z0-9_.:&|,\[\]()*!-]+)"),
+                   "a feature expression (letters, digits, '_.:-' joined by '&', '|', ',', "
+                   "with '[ ]', '( )' and '*count')");
+  }
+  for (const auto& line : o.sbatch_lines) {
+    require_no_control("--sbatch-line", line);
+    if (line.rfind("-", 0) != 0) {
+      throw StudyError("--sbatch-line " + shown(line) + ": an sbatch option, starting with '-' "
+                       "(e.g. --exclusive); it is written as '#SBATCH <line>'");
+    }
+  }
+  for (const auto& line : o.setup) require_no_control("--setup", line);
+  require_sbatch_path("--dir", o.directory);
+  for (const auto& [option, value] :
+       {std::pair<const char*, const std::string*>{"study", &o.study_path},
+        {"--output", &o.output}, {"the oddsweep executable", &o.oddsweep}}) {
+    require_no_control(option, *value);
+  }
 }
 
 void write_script(const std::string& path, const std::string& text) {
@@ -30,26 +115,38 @@ void write_script(const std::string& path, const std::string& text) {
                   fs::perm_options::add);
 }
 
-std::string common_header(const SlurmOptions& o, const std::string& job_name) {
+std::string common_header(const SlurmOptions& o, const std::string& job_name,
+                          const std::string& time) {
   std::ostringstream s;
   s << "#!/bin/bash\n"
     << "#SBATCH --job-name=" << job_name << "\n"
-    << "#SBATCH --time=" << o.time << "\n";
+    << "#SBATCH --time=" << time << "\n";
   if (!o.partition.empty()) s << "#SBATCH --partition=" << o.partition << "\n";
   if (!o.account.empty()) s << "#SBATCH --account=" << o.account << "\n";
+  if (!o.qos.empty()) s << "#SBATCH --qos=" << o.qos << "\n";
+  if (!o.mem.empty()) s << "#SBATCH --mem=" << o.mem << "\n";
+  if (!o.constraint.empty()) s << "#SBATCH --constraint=" << o.constraint << "\n";
+  for (const auto& line : o.sbatch_lines) s << "#SBATCH " << line << "\n";
+  s << "#SBATCH --cpus-per-task=" << o.cpus_per_task << "\n"
+    << "#SBATCH --ntasks=1\n";
   return s.str();
+}
+
+/// The --setup lines, after `set -euo pipefail`.
+std::string setup_lines(const SlurmOptions& o) {
+  std::string text;
+  for (const auto& line : o.setup) text += line + "\n";
+  return text;
 }
 
 }  // namespace
 
 SlurmScripts write_slurm_scripts(const SlurmOptions& o) {
-  if (o.tasks < 1) throw StudyError("--tasks must be at least 1");
-  if (o.cpus_per_task < 1) throw StudyError("--cpus-per-task must be at least 1");
-  if (o.time.empty()) throw StudyError("--time is required (Slurm syntax, e.g. 02:00:00)");
+  validate(o);
   const fs::path dir(o.directory);
   std::error_code ec;
   fs::create_directories(dir / "logs", ec);
-  fs::create_directories(dir / "shards", ec);
+  if (!ec) fs::create_directories(dir / "shards", ec);
   if (ec) throw StoreError("cannot create " + (dir / "logs").string() + ": " + ec.message());
 
   const std::string name = "oddsweep-" + o.study_name;
@@ -59,48 +156,64 @@ SlurmScripts write_slurm_scripts(const SlurmOptions& o) {
   scripts.array_script = (dir / (o.study_name + ".array.sbatch")).string();
   scripts.merge_script = (dir / (o.study_name + ".merge.sbatch")).string();
   scripts.submit_script = (dir / (o.study_name + ".submit.sh")).string();
+  const std::string tasks = std::to_string(o.tasks);
 
   std::ostringstream array;
-  array << common_header(o, name)
+  array << common_header(o, name, o.time)
         << "#SBATCH --array=0-" << (o.tasks - 1)
         << (o.throttle > 0 ? "%" + std::to_string(o.throttle) : std::string()) << "\n"
-        << "#SBATCH --cpus-per-task=" << o.cpus_per_task << "\n"
-        << "#SBATCH --ntasks=1\n"
         << "#SBATCH --output=" << logs << "/%x-%A_%a.log\n"
         << "#SBATCH --signal=B:TERM@60\n"
-        << "# One shard of the study per array task. oddsweep reads its share from\n"
-        << "# SLURM_ARRAY_TASK_ID/COUNT/MIN and its threads from SLURM_CPUS_PER_TASK. At the\n"
-        << "# wall-time limit Slurm sends SIGTERM: the finished jobs are safe in the shard's\n"
-        << "# journal, and a requeued or resubmitted task resumes from it.\n"
+        << "# Shard i of " << tasks << " per array task i, whichever tasks an sbatch --array=...\n"
+        << "# runs. At the wall-time limit Slurm sends SIGTERM: the finished jobs are safe in\n"
+        << "# the shard's journal, and the task resubmitted resumes from it; a finished shard\n"
+        << "# is left as it is (--resume on it does nothing).\n"
         << "set -euo pipefail\n"
+        << setup_lines(o)
         << "export OMP_NUM_THREADS=\"${SLURM_CPUS_PER_TASK:-1}\"\n"
-        << "shard=$(( SLURM_ARRAY_TASK_ID - ${SLURM_ARRAY_TASK_MIN:-0} ))\n"
-        << "out=" << quoted(shard_prefix) << "\"${shard}.h5\"\n"
+        << "shard=${SLURM_ARRAY_TASK_ID:?this script runs as a task of a job array}\n"
+        << "out=" << shell_quoted(shard_prefix) << "\"${shard}.h5\"\n"
         << "resume=()\n"
-        << "[[ -e \"$out.journal\" ]] && resume=(--resume)\n"
-        << "exec " << quoted(o.oddsweep) << " run " << quoted(o.study_path)
-        << " -o \"$out\" --quiet \"${resume[@]}\"\n";
+        << "if [[ -e \"$out\" || -e \"$out.journal\" ]]; then resume=(--resume); fi\n"
+        << "exec " << shell_quoted(o.oddsweep) << " run " << shell_quoted(o.study_path) << " --shard \"${shard}/"
+        << tasks << "\" -o \"$out\" --quiet \"${resume[@]}\"\n";
   write_script(scripts.array_script, array.str());
 
   std::ostringstream merge;
-  merge << common_header(o, name + "-merge") << "#SBATCH --cpus-per-task=1\n"
-        << "#SBATCH --ntasks=1\n"
+  merge << common_header(o, name + "-merge", o.merge_time.empty() ? o.time : o.merge_time)
         << "#SBATCH --output=" << logs << "/%x-%j.log\n"
-        << "# Builds the one results file from the shards once every array task succeeded.\n"
+        << "# Builds the one results file from the shards once every array task has ended; when\n"
+        << "# a shard is missing it prints the lines that resubmit those tasks and this merge.\n"
         << "set -euo pipefail\n"
-        << "exec " << quoted(o.oddsweep) << " merge";
-  for (int i = 0; i < o.tasks; ++i) merge << " " << quoted(shard_prefix + std::to_string(i) + ".h5");
-  merge << " -o " << quoted(o.output) << "\n";
+        << setup_lines(o) << "shards=(";
+  for (int i = 0; i < o.tasks; ++i) {
+    merge << (i ? " " : "") << shell_quoted(shard_prefix + std::to_string(i) + ".h5");
+  }
+  merge << ")\n"
+        << "missing=()\n"
+        << "for i in \"${!shards[@]}\"; do [[ -f \"${shards[$i]}\" ]] || missing+=(\"$i\"); done\n"
+        << "if ((${#missing[@]})); then\n"
+        << "  list=$(IFS=,; echo \"${missing[*]}\")\n"
+        << "  echo \"oddsweep merge: shard(s) $list of " << tasks << " did not finish; resubmit "
+        << "them and this merge with:\" >&2\n"
+        << "  printf '  array_id=$(sbatch --parsable --array=%s %s)\\n' \"$list\" "
+        << shell_quoted(shell_quoted(scripts.array_script)) << " >&2\n"
+        << "  printf '  sbatch --dependency=afterany:${array_id%%%%;*} %s\\n' "
+        << shell_quoted(shell_quoted(scripts.merge_script)) << " >&2\n"
+        << "  exit 1\n"
+        << "fi\n"
+        << "exec " << shell_quoted(o.oddsweep) << " merge \"${shards[@]}\" -o " << shell_quoted(o.output)
+        << " --threads \"${SLURM_CPUS_PER_TASK:-1}\"\n";
   write_script(scripts.merge_script, merge.str());
 
   std::ostringstream submit;
   submit << "#!/bin/bash\n"
-         << "# Submits the shard array and the merge job that waits for it.\n"
+         << "# Submits the shard array and the merge job that runs once every task has ended.\n"
          << "set -euo pipefail\n"
-         << "array_id=$(sbatch --parsable " << quoted(scripts.array_script) << ")\n"
+         << "array_id=$(sbatch --parsable " << shell_quoted(scripts.array_script) << ")\n"
          << "array_id=${array_id%%;*}\n"
-         << "merge_id=$(sbatch --parsable --dependency=afterok:\"$array_id\" "
-         << quoted(scripts.merge_script) << ")\n"
+         << "merge_id=$(sbatch --parsable --dependency=afterany:\"$array_id\" "
+         << shell_quoted(scripts.merge_script) << ")\n"
          << "echo \"submitted array $array_id and merge ${merge_id%%;*}\"\n";
   write_script(scripts.submit_script, submit.str());
   return scripts;

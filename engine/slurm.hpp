@@ -1,10 +1,21 @@
 // `oddsweep slurm`: ready-to-submit Slurm scripts for a study, as a job array of shards plus a
 // merge job that depends on it. The engine does not distribute work itself: Slurm runs the
-// array tasks, each task runs `oddsweep run --shard` for its own share (taken from
-// SLURM_ARRAY_TASK_ID/COUNT/MIN), and `oddsweep merge` builds the single results file.
+// array tasks, task i runs `oddsweep run --shard i/N` (N fixed when the scripts are written,
+// so resubmitting any subset of tasks, `sbatch --array=2,3 ...`, recomputes exactly those
+// shards), with --resume whenever the shard's file or journal exists (a finished shard is then
+// a no-op, an interrupted one continues), and `oddsweep merge` builds the single results
+// file once every task has ended (afterany), or prints the line that resubmits the missing
+// shards.
+//
+// Every value written into a script is checked first (StudyError naming the option): no
+// control characters anywhere, Slurm's documented formats for --time, --mem, names for
+// --partition, --account, --qos, --constraint; paths in #SBATCH lines without whitespace;
+// everything that reaches the shell single-quoted, except --setup, which is a shell command by
+// intent.
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace oddsweep {
 
@@ -18,8 +29,14 @@ struct SlurmOptions {
   int cpus_per_task = 1;
   int throttle = 0;         ///< at most this many tasks at once (%M); 0: no limit
   std::string time;         ///< wall-time limit per task, Slurm syntax (e.g. 01:00:00)
-  std::string partition;    ///< optional
+  std::string merge_time;   ///< wall-time limit of the merge job (empty: `time`)
+  std::string partition;    ///< optional, comma-separated names
   std::string account;      ///< optional
+  std::string mem;          ///< optional, sbatch --mem: <size>[K|M|G|T]
+  std::string qos;          ///< optional
+  std::string constraint;   ///< optional, sbatch --constraint feature expression
+  std::vector<std::string> sbatch_lines;  ///< further "#SBATCH <line>" options, both scripts
+  std::vector<std::string> setup;         ///< shell lines run before oddsweep, both scripts
 };
 
 struct SlurmScripts {

@@ -1087,7 +1087,8 @@ void ResultWriter::Impl::write_provenance(const RunProvenance& provenance) {
   }
   const hid_t g = group.get();
   for (const char* name :
-       {"host", "user", "started", "finished", "threads", "ranks", "command_line", "history"}) {
+       {"host", "user", "started", "finished", "threads", "ranks", "command_line", "history",
+        "study_text_sha256"}) {
     if (H5Aexists(g, name) > 0) h5.ok(H5Adelete(g, name), std::string("replace ") + name);
   }
   attribute_text(h5, g, "host", provenance.host);
@@ -1098,6 +1099,7 @@ void ResultWriter::Impl::write_provenance(const RunProvenance& provenance) {
   attribute_number<std::int64_t>(h5, g, "ranks", provenance.ranks);
   attribute_text(h5, g, "command_line", provenance.command_line);
   attribute_text(h5, g, "history", provenance.history);
+  attribute_text(h5, g, "study_text_sha256", provenance.study_text_sha256);
 }
 
 namespace {
@@ -1626,6 +1628,58 @@ void read_results(const std::string& path, const Study& study, const ModelInfo& 
     }
     for (char* m : messages) H5free_memory(m);
   }
+}
+
+}  // namespace oddsweep
+
+namespace oddsweep {
+
+void ResultWriter::copy_calibration(const std::string& source) {
+  impl_->check_first_write("calibration");
+  QuietHdf5 quiet;
+  const OpenedResults from(source);
+  if (H5Lexists(from.file.get(), "calibration", H5P_DEFAULT) <= 0) {
+    from.h5.reject("has no /calibration group", "give the file of a run of a calibrated study");
+  }
+  // The group's dimension scales are referenced from inside it: expanding the references
+  // copies them once and points the copies at the copies.
+  const PropertyList options{impl_->h5.id(H5Pcreate(H5P_OBJECT_COPY), "copy options")};
+  impl_->h5.ok(H5Pset_copy_object(options.get(), H5O_COPY_EXPAND_REFERENCE_FLAG), "copy options");
+  impl_->h5.ok(H5Ocopy(from.file.get(), "calibration", impl_->file.get(), "calibration",
+                       options.get(), H5P_DEFAULT),
+               "copy /calibration from " + source);
+}
+
+std::optional<StoredCalibration> read_stored_calibration(const std::string& path) {
+  QuietHdf5 quiet;
+  const OpenedResults results(path);
+  const Hdf5Calls& h5 = results.h5;
+  if (H5Lexists(results.file.get(), "calibration", H5P_DEFAULT) <= 0) return std::nullopt;
+  const Group group{h5.id(H5Gopen2(results.file.get(), "calibration", H5P_DEFAULT),
+                          "open /calibration")};
+  const Group parameters{h5.id(H5Gopen2(group.get(), "parameters", H5P_DEFAULT),
+                               "open /calibration/parameters")};
+  StoredCalibration stored;
+  for_each_block<char*>(h5, parameters.get(), "name", utf8_string_type(h5).get(),
+                        [&](std::span<char* const> b) {
+                          for (char* text : b) {
+                            stored.names.emplace_back(text ? text : "");
+                            H5free_memory(text);
+                          }
+                        });
+  for_each_block<double>(h5, parameters.get(), "value", H5T_NATIVE_DOUBLE,
+                         [&](std::span<const double> b) {
+                           stored.values.insert(stored.values.end(), b.begin(), b.end());
+                         });
+  if (stored.names.size() != stored.values.size()) {
+    h5.reject("/calibration/parameters holds " + std::to_string(stored.names.size()) +
+                  " names and " + std::to_string(stored.values.size()) + " values",
+              "the file is damaged");
+  }
+  stored.loss = read_number_attribute<double>(h5, group.get(), "loss_at_fit");
+  stored.usable = read_number_attribute<std::int8_t>(h5, group.get(), "converged") != 0 &&
+                  read_number_attribute<std::int8_t>(h5, group.get(), "bound_active") == 0;
+  return stored;
 }
 
 }  // namespace oddsweep

@@ -25,7 +25,9 @@
 //   /series               attrs jobs, series; /series/job_<index>/: `time` (s, a dimension
 //                         scale) and one dataset per recorded series, (samples) or
 //                         (samples, width) with a scale <series>_column for the columns
-//   /provenance           attrs host, user, started, finished, threads, command_line
+//   /provenance           attrs host, user, started, finished, threads, command_line,
+//                         study_text_sha256 (of the study file's text; study_sha256 at the
+//                         root is the study's identity, engine/identity.hpp)
 //
 // Every per-job dataset has the dimension scales attached, is chunked along the job order
 // (up to 4096 jobs a chunk), shuffled and deflated: unwritten jobs cost no space. Things that
@@ -47,6 +49,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -74,6 +77,7 @@ struct RunProvenance {
   int threads = 1;
   int ranks = 1;          ///< MPI ranks
   std::string command_line;
+  std::string study_text_sha256;  ///< SHA-256 of the study file's text as read
   /// How the rows came to be, when not by one plain run: resumed runs, retried jobs and the
   /// integrator settings they used, merged shards.
   std::string history;
@@ -117,6 +121,9 @@ class ResultWriter {
   ///   history/     (evaluation): loss, values (evaluation x parameter): every evaluation
   /// Throws StoreError when written twice.
   void write_calibration(const CalibrationResult& calibration);
+  /// Copies the /calibration group of the results file (or shard) `source` as it is: the fit
+  /// of a run whose rows this file is built from. Throws StoreError when written twice.
+  void copy_calibration(const std::string& source);
   /// The /provenance group (replaced when written again).
   void write_provenance(const RunProvenance& provenance);
   /// Marks the file as shard `index` of `count` (root attributes shard_index, shard_count):
@@ -149,6 +156,17 @@ ResultsHeader read_results_header(const std::string& path);
 /// jobs at a time. `study` must be the file's own study (check the SHA-256 first).
 void read_results(const std::string& path, const Study& study, const ModelInfo& model,
                   const std::function<void(JobResult&&)>& on_row);
+
+/// The fit stored in a file's /calibration group: what `merge` and `search` compare between
+/// files before copying the group.
+struct StoredCalibration {
+  std::vector<std::string> names;  ///< the fitted symbols, in the group's order
+  std::vector<double> values;      ///< the fit
+  double loss = 0;                 ///< the loss at the fit
+  bool usable = false;             ///< converged and on no bound
+};
+/// nullopt when the file has no /calibration group. Throws StoreError.
+std::optional<StoredCalibration> read_stored_calibration(const std::string& path);
 
 /// Human-readable summary of a results file for `oddsweep info`: study, model, axes,
 /// observables, status counts, threshold. Throws StoreError.

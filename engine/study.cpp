@@ -31,6 +31,7 @@
 
 #include "calibrate.hpp"
 #include "error.hpp"
+#include "identity.hpp"
 #include "integrate.hpp"
 #include "plan.hpp"
 
@@ -474,6 +475,10 @@ std::vector<std::string> enum_names(const Enum (&values)[N], const char* (*name)
   return names;
 }
 
+/// The longest study name: "<name>.shard-<i>.h5.journal" and the Slurm scripts' names stay
+/// within the 255 bytes a file name may have.
+constexpr std::size_t kMaxStudyName = 200;
+
 class StudyReader {
  public:
   StudyReader(const std::string& file, const ModelRegistry& registry)
@@ -493,6 +498,10 @@ class StudyReader {
   void read_record(const Map& top);
   void read_threshold(const Map& top);
   void read_calibrate(const Map& top);
+  void read_output(const Map& top);
+  /// Builds the model at the fixed values and at the extremes of every axis, after the
+  /// derived expressions, so that what a job would reject is refused before any job.
+  void check_model_accepts(const Map& top) const;
   CalibrationParameter read_calibrated(const Entry& entry) const;
   CalibrationTarget read_target(const Located& at) const;
   void read_target_data(const Located& at, CalibrationSpec& spec) const;
@@ -527,7 +536,7 @@ class StudyReader {
 Study StudyReader::read(const std::string& contents) {
   study_.path = file_;
   study_.text = contents;
-  study_.sha256 = sha256_hex(contents);
+  study_.text_sha256 = sha256_hex(contents);
 
   std::vector<YAML::Node> documents;
   try {
@@ -567,18 +576,122 @@ Study StudyReader::read(const std::string& contents) {
   read_record(top);
   read_threshold(top);
   read_calibrate(top);
-  if (const Entry* output = top.find("output")) {
-    study_.output = text(output->value);
-    if (study_.output.empty()) output->value.fail("empty path");
-  } else {
-    study_.output = "results/" + study_.name + ".h5";
-  }
+  read_output(top);
+  check_model_accepts(top);
+  study_.sha256 = study_identity(study_);
   return study_;
+}
+
+void StudyReader::read_output(const Map& top) {
+  const Entry* output = top.find("output");
+  if (output == nullptr) {
+    study_.output = "results/" + study_.name + ".h5";
+    return;
+  }
+  study_.output = text(output->value);
+  const std::filesystem::path path(study_.output);
+  if (study_.output.empty()) output->value.fail("empty path");
+  // A study file may come from someone else: its own output stays under the working
+  // directory (the command line's --output may name any path).
+  if (path.is_absolute()) {
+    output->value.fail("'" + study_.output + "' is absolute: a study's output is relative to the "
+                       "working directory (give another path with --output)");
+  }
+  for (const auto& part : path) {
+    if (part == "..") {
+      output->value.fail("'" + study_.output + "' leaves the working directory: a study's output "
+                         "stays under it (give another path with --output)");
+    }
+  }
+  const std::string problem = output_path_problem(study_.output);
+  if (!problem.empty()) output->value.fail(problem);
+}
+
+void StudyReader::check_model_accepts(const Map& top) const {
+  // The points checked: every corner of the box of the axes' extremes (a product sweep holds
+  // them all as jobs), or each axis's extremes with the others at their first value when
+  // there are too many corners; for a zip sweep the jobs where an axis takes its extremes.
+  constexpr std::size_t kMaxCornerAxes = 6;
+  const std::vector<Axis>& axes = study_.axes;
+  std::vector<std::vector<double>> points;
+  std::vector<double> first;
+  for (const Axis& axis : axes) first.push_back(axis.values.front());
+  points.push_back(first);
+  const auto extremes = [](const Axis& axis) {
+    const auto [lo, hi] = std::minmax_element(axis.values.begin(), axis.values.end());
+    return std::make_pair(static_cast<std::size_t>(lo - axis.values.begin()),
+                          static_cast<std::size_t>(hi - axis.values.begin()));
+  };
+  if (study_.combine == Combine::zip) {
+    for (const Axis& axis : axes) {
+      const auto [lo, hi] = extremes(axis);
+      for (const std::size_t job : {lo, hi}) {
+        std::vector<double> point;
+        for (const Axis& other : axes) point.push_back(other.values[job]);
+        points.push_back(std::move(point));
+      }
+    }
+  } else if (axes.size() <= kMaxCornerAxes) {
+    for (std::size_t corner = 0; corner < (std::size_t{1} << axes.size()); ++corner) {
+      std::vector<double> point;
+      for (std::size_t a = 0; a < axes.size(); ++a) {
+        const auto [lo, hi] = extremes(axes[a]);
+        point.push_back(axes[a].values[(corner >> a) & 1 ? hi : lo]);
+      }
+      points.push_back(std::move(point));
+    }
+  } else {
+    for (std::size_t a = 0; a < axes.size(); ++a) {
+      const auto [lo, hi] = extremes(axes[a]);
+      for (const std::size_t at : {lo, hi}) {
+        std::vector<double> point = first;
+        point[a] = axes[a].values[at];
+        points.push_back(std::move(point));
+      }
+    }
+  }
+  ParameterResolver resolver(study_, *model_);
+  for (const auto& point : points) {
+    std::string problem;
+    try {
+      const std::vector<double> values = resolver.resolve(point);
+      model_->create(ParameterValues(model_->parameters, values));
+    } catch (const Error& e) {
+      problem = e.what();
+    }
+    if (problem.empty()) continue;
+    std::string where;
+    for (std::size_t a = 0; a < axes.size(); ++a) {
+      where += (a ? ", " : " at ") + axes[a].name + " = " + format_number(point[a]);
+    }
+    const std::string what = model_phrase() + " rejects the job" + where + ": " + problem;
+    // Point at the first declared name the message mentions, else at the model.
+    const auto mentions = [&](const std::string& name) {
+      for (std::size_t at = problem.find(name); at != std::string::npos;
+           at = problem.find(name, at + 1)) {
+        const bool starts = at == 0 || !is_identifier_char(problem[at - 1]);
+        const std::size_t end = at + name.size();
+        if (starts && (end == problem.size() || !is_identifier_char(problem[end]))) return true;
+      }
+      return false;
+    };
+    for (const auto* table : {&derived_, &axes_, &fixed_, &constants_}) {
+      for (const auto& [name, key] : *table) {
+        if (mentions(name)) key.fail(what);
+      }
+    }
+    top.require("model", "the registered name of the model").key.fail(what);
+  }
 }
 
 void StudyReader::read_header(const Map& top) {
   const Entry& name = top.require("study", "the name of the study");
   study_.name = text(name.value);
+  if (study_.name.size() > kMaxStudyName) {
+    name.value.fail("the study name has " + std::to_string(study_.name.size()) +
+                    " characters, at most " + std::to_string(kMaxStudyName) +
+                    " fit the file names made from it (results, journal, Slurm shards)");
+  }
   const bool valid_name =
       !study_.name.empty() && study_.name[0] != '.' && study_.name[0] != '-' &&
       std::all_of(study_.name.begin(), study_.name.end(),
@@ -1338,6 +1451,31 @@ double study_value(const Study& study, const ModelInfo& model, const std::string
                      "' nor a parameter of model '" + model.name + "'");
   }
   return model.parameters[static_cast<std::size_t>(index)].default_value;
+}
+
+std::string output_path_problem(const std::string& path) {
+  // The longest name made from the output: OUT.h5.journal (and .partial, .lock, .study).
+  constexpr std::size_t kSuffix = 16;
+  constexpr std::size_t kNameMax = 255;
+  constexpr std::size_t kPathMax = 4000;
+  if (path.size() > kPathMax) {
+    return "the path has " + std::to_string(path.size()) + " characters, more than the file "
+           "system takes (" + std::to_string(kPathMax) + ")";
+  }
+  for (const auto& part : std::filesystem::path(path)) {
+    if (part.string().size() + kSuffix > kNameMax) {
+      return "the name '" + part.string().substr(0, 40) + "...' has " +
+             std::to_string(part.string().size()) + " characters: with the journal's suffix it "
+             "exceeds the " + std::to_string(kNameMax) + " a file name may have (at most " +
+             std::to_string(kNameMax - kSuffix) + ")";
+    }
+  }
+  for (const char c : path) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+      return "the path holds a control character";
+    }
+  }
+  return {};
 }
 
 Study parse_study_text(const std::string& text, const std::string& path,

@@ -98,7 +98,8 @@ struct CalibrationSpec {
 struct Study {
   std::string path;         ///< file it came from (for messages)
   std::string text;         ///< the file verbatim (stored in results)
-  std::string sha256;       ///< of `text`, hex
+  std::string sha256;       ///< the study's identity (engine/identity.hpp), hex
+  std::string text_sha256;  ///< of `text`, hex (provenance)
   std::string name;         ///< `study:`
   std::string model;        ///< `model:` (registered name)
   std::string description;
@@ -114,7 +115,8 @@ struct Study {
   std::optional<RecordSpec> record;
   std::optional<ThresholdSpec> threshold;
   std::optional<CalibrationSpec> calibration;  ///< `calibrate:`
-  std::string output;                  ///< default results path, relative to the cwd
+  std::string output;                  ///< default results path, relative to the cwd, never
+                                       ///< absolute nor leaving it
 };
 
 /// Reads and validates a study file against the registry. Throws StudyError.
@@ -127,6 +129,10 @@ Study parse_study_text(const std::string& text, const std::string& path,
 /// constant's value, the fixed value, or the model's default. Throws ModelError for another
 /// name.
 double study_value(const Study& study, const ModelInfo& model, const std::string& name);
+
+/// Why `path` cannot name a results file (a name the file system refuses once the journal's
+/// suffix is added, a control character), or empty.
+std::string output_path_problem(const std::string& path);
 
 /// Lower-case hex SHA-256 of a byte string (FIPS 180-4).
 std::string sha256_hex(const std::string& bytes);

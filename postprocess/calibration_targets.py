@@ -27,7 +27,11 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from postprocess.oddsweep_results import axes_of
+try:  # installed (`pip install -e .` in a virtual environment), or already on sys.path
+    from postprocess.oddsweep_results import axes_of
+except ModuleNotFoundError:  # run as a file from a checkout: the package's parent folder
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from postprocess.oddsweep_results import axes_of
 
 
 def target_rows(f: h5py.File, observable: str, at: dict[str, float]) -> list[float]:

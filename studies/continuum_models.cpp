@@ -106,7 +106,7 @@ class ChainDispersion final : public ClosedForm {
 };
 
 std::unique_ptr<Model> make_chain_dispersion(const ParameterValues& p) {
-  require_positive("chain_dispersion", p, {"a", "m", "kappa"});
+  require_positive("chain_dispersion", p);
   Chain chain;
   chain.N = p("N");
   chain.a = p("a");
@@ -120,7 +120,7 @@ std::unique_ptr<Model> make_chain_dispersion(const ParameterValues& p) {
 // ---- odd_moduli ----------------------------------------------------------------------------
 
 std::unique_ptr<Model> make_odd_moduli(const ParameterValues& p) {
-  require_positive("odd_moduli", p, {"B", "mu"});
+  require_positive("odd_moduli", p);
   const continuum::Ratios finite = continuum::ratios({p("B"), p("mu"), p("K_o")});
   const continuum::Ratios limit =
       continuum::ratios({std::numeric_limits<double>::infinity(), p("mu"), p("K_o")});
@@ -142,7 +142,7 @@ std::unique_ptr<Model> make_rayleigh_wave(const ParameterValues& p) {
 // ---- point_force ---------------------------------------------------------------------------
 
 std::unique_ptr<Model> make_point_force(const ParameterValues& p) {
-  require_positive("point_force", p, {"E", "r"});
+  require_positive("point_force", p);
   const continuum::PointForce load{p("E"), p("nu"), p("nu_o"), p("F")};
   const double r = p("r"), phi = p("phi");
   const Eigen::Vector2d u = continuum::displacement(load, r, phi);
@@ -156,13 +156,15 @@ std::unique_ptr<Model> make_point_force(const ParameterValues& p) {
 ModelInfo closed_form_info(std::string name, std::string summary,
                            std::vector<ParameterSpec> parameters,
                            std::vector<QuantitySpec> observables,
-                           std::unique_ptr<Model> (*create)(const ParameterValues&)) {
+                           std::unique_ptr<Model> (*create)(const ParameterValues&),
+                           std::initializer_list<const char*> positive = {}) {
   ModelInfo info;
   info.name = std::move(name);
   info.summary = std::move(summary);
   info.parameters = std::move(parameters);
   info.observables = std::move(observables);
   info.create = create;
+  open_lower_bounds(info, positive);
   return info;
 }
 
@@ -208,7 +210,7 @@ ModelInfo chain_dispersion_info() {
           {"kappa_a_threshold", "N m/rad",
            "|kappa_a| where growth_rate = 0: 2 pi Gamma sqrt(kappa/m) / (N a)"},
       },
-      make_chain_dispersion);
+      make_chain_dispersion, {"a", "m", "kappa"});
 }
 
 ModelInfo odd_moduli_info() {
@@ -228,7 +230,7 @@ ModelInfo odd_moduli_info() {
           {"E_incompressible", "N/m", "B -> infinity limit of E: 4 mu (1 + (K_o/mu)^2)"},
           {"nu_o_incompressible", "1", "B -> infinity limit of nu_o: K_o / mu (nu -> 1)"},
       },
-      make_odd_moduli);
+      make_odd_moduli, {"B", "mu"});
 }
 
 ModelInfo rayleigh_wave_info() {
@@ -274,7 +276,7 @@ ModelInfo point_force_info() {
            "-2 atan(contact_tilt): specular bounce angle from the vertical, + towards +x "
            "(its sign is the steering prediction)"},
       },
-      make_point_force);
+      make_point_force, {"E", "r"});
 }
 
 }  // namespace oddsweep::studies

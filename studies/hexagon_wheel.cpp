@@ -326,7 +326,7 @@ std::vector<double> poke_state(const Lattice& lattice, PokeShape kind, double am
 }
 
 std::shared_ptr<const Lattice> wheel_lattice(const ParameterValues& p) {
-  require_positive("hexagon_wheel", p, {"kappa", "m", "a", "k"});
+  require_positive("hexagon_wheel", p);
   LatticeParameters lattice;
   lattice.bond_stiffness = p("k");
   lattice.bond_damping = p("bond_damping_ratio") * std::sqrt(2.0 * p("k") * p("m"));
@@ -714,6 +714,7 @@ ModelInfo hexagon_wheel_info() {
       {"fit_ceiling", 1e-2, "rad", 0.0, kInfinity,
        "largest shear amplitude A used by the fit (the hexagon's geometry is nonlinear)"},
   };
+  open_lower_bounds(info, {"kappa", "m", "a", "k"});
   info.observables = {  // in the order of enum Observable
       {"amplitude", "rad", "average of A = sqrt(S1^2 + S2^2) over the late whole cycles"},
       {"amplitude_variation", "1", "(max - min)/average of A over the window"},

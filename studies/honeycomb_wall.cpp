@@ -279,7 +279,7 @@ WallMaterial wall_material(const ParameterValues& p) {
   m.kappa_a = p("kappa_a");
   m.bond_stiffness = p("bond_stiffness");
   m.bond_damping = p("bond_damping");
-  require_positive("wall", p, {"a", "vertex_mass"});
+  require_positive("wall", p);
   return m;
 }
 
@@ -289,6 +289,7 @@ ModelInfo wall_model_info(std::string name, std::string summary, std::vector<Par
   info.summary = std::move(summary);
   info.parameters = wall_parameter_specs();
   info.parameters.insert(info.parameters.end(), own.begin(), own.end());
+  open_lower_bounds(info, {"a", "vertex_mass"});
   return info;
 }
 

@@ -282,7 +282,7 @@ OddBlock::OddBlock(const ParameterValues& p)
       fit_periods_(p("fit_periods")),
       fit_floor_(p("fit_floor")),
       natural_frequency_(std::sqrt(kappa_ / inertia_)) {
-  require_positive("odd_block", p, {"kappa", "tau_max", "I"});
+  require_positive("odd_block", p);
 }
 
 bool OddBlock::saturated(std::complex<double> z) const {
@@ -399,6 +399,7 @@ ModelInfo odd_block_info() {
        "smallest energy amplitude sqrt(|z|^2 + |z'|^2 I/kappa) used by the fit (keep it "
        ">> atol)"},
   };
+  open_lower_bounds(info, {"kappa", "tau_max", "I"});
   info.observables = {  // in the order of enum Observable
       {"amplitude", "rad", "late-time average of |z| over the last window_periods"},
       {"amplitude_variation", "1", "(max - min)/average of |z| over the late window"},

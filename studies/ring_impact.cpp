@@ -199,8 +199,7 @@ Environment wall(const ParameterValues& p) {
 }
 
 std::shared_ptr<const Lattice> impact_lattice(const ParameterValues& p) {
-  require_positive("ring_impact", p,
-                   {"a", "m", "v0", "launch_gap", "bond_stiffness", "wall_smoothing"});
+  require_positive("ring_impact", p);
   return std::make_shared<const Lattice>(launch_geometry(p), lattice_parameters(p), wall(p));
 }
 
@@ -583,6 +582,7 @@ ModelInfo ring_impact_info() {
        "v_s: slip speed of the tanh-regularised friction (tanh(1) mu N at v_s)"},
       {"t_c", 1.0, "s", 0, kInfinity, "time scale of the flux exponent (eq:flux: 1 s)"},
   };
+  open_lower_bounds(info, {"a", "m", "v0", "launch_gap", "bond_stiffness", "wall_smoothing"});
   info.observables = {  // in the order of enum Observable
       {"outcome", "1",
        "0 rebound, 1 self-intersection while touching the wall, 2 touching the wall at t_end "

@@ -174,7 +174,7 @@ ShearBox::ShearBox(const ParameterValues& p)
       cos_theta_(std::cos(theta_)),
       sin_theta_(std::sin(theta_)) {
   // A zero Sigma or p_y,in leaves the box at rest on the floor: it would never leave it.
-  require_positive("shear_box", p, {"kappa", "Sigma", "w", "M", "p_y_in"});
+  require_positive("shear_box", p);
 }
 
 void ShearBox::initial_state(std::span<double> y) const {
@@ -256,6 +256,7 @@ ModelInfo shear_box_info() {
       {"p_y_in", kRingSize * kVertexMass * kSlowLaunch, "kg m/s", 0.0, kInfinity,
        "magnitude of the incoming normal momentum (M x 0.18 m/s); does not change the ratios"},
   };
+  open_lower_bounds(info, {"kappa", "Sigma", "w", "M", "p_y_in"});
   info.observables = {  // in the order of enum Observable
       {"px_out_over_py_in", "1",
        "outgoing tangential momentum over incoming normal momentum, M x'(T)/p_y,in"},

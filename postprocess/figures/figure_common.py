@@ -3,7 +3,8 @@ files, then ``-o/--output``), the names of the PNGs (``<output>/<study>_<suffix>
 a figure is written (150 dpi, then closed).
 
 The scripts are run as files (``/usr/bin/python3 postprocess/figures/x.py ...``), so their
-folder is on sys.path and ``import figure_common`` finds this module. A script imports it
+folder is on sys.path and ``import figure_common`` finds this module, from any working
+directory; it finds the ``postprocess`` package installed or, failing that, in the checkout. A script imports it
 before ``matplotlib.pyplot``: importing it chooses the backend.
 """
 
@@ -20,8 +21,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend is chosen first)
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository's postprocess/
-from postprocess.oddsweep_results import axes_of  # noqa: E402,F401  (re-exported)
+try:  # installed (`pip install -e .` in a virtual environment), or already on sys.path
+    from postprocess.oddsweep_results import axes_of  # noqa: E402,F401  (re-exported)
+except ModuleNotFoundError:  # run from a checkout: the package is two folders up
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+    from postprocess.oddsweep_results import axes_of  # noqa: E402,F401  (re-exported)
 
 DPI = 150
 

@@ -112,15 +112,17 @@ TEST_F(Resume, SigtermGivesTheResumableExitCodeWithinTenSeconds) {
   EXPECT_LT(rows, kJobs);
   // the status command sees the interrupted run
   EXPECT_EQ(shell(kBinary + " status " + out + " | grep -q 'interrupted'"), 0);
-  // resuming with a changed study is refused, saying why, and loses nothing
+  // resuming with a study whose jobs changed is refused, naming the change, and loses nothing
   const std::string changed = (dir_ / "changed.yaml").string();
   {
     std::ifstream in(slow);
     std::string text((std::istreambuf_iterator<char>(in)), {});
-    std::ofstream(changed) << text << "# an edit\n";
+    text.replace(text.find("t_end:"), 6, "max_steps: 123456\n  t_end:");
+    std::ofstream(changed) << text;
   }
   EXPECT_EQ(shell(kBinary + " run " + changed + " -o " + out +
-                  " --resume 2>&1 | grep -q 'the study file changed since the interrupted run'"),
+                  " --resume 2>&1 | grep -q 'the study changed in what its jobs compute since "
+                  "the interrupted run (integrator: .*max_steps 123456'"),
             0);
   EXPECT_EQ(journal_rows(out + ".journal"), rows);
 }

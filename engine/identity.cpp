@@ -1,0 +1,147 @@
+#include "identity.hpp"
+
+#include "error.hpp"
+#include "integrate.hpp"
+
+#include <algorithm>
+#include <map>
+
+namespace oddsweep {
+
+namespace {
+
+/// Axes up to this length are listed value by value, so a change names the value.
+constexpr std::size_t kListedValues = 100000;
+
+std::string numbers_text(const std::vector<double>& values) {
+  std::string text;
+  for (std::size_t i = 0; i < values.size(); ++i) text += (i ? " " : "") + format_number(values[i]);
+  return text;
+}
+
+void add_sorted(std::vector<std::pair<std::string, std::string>>& out, const std::string& prefix,
+                std::vector<std::pair<std::string, double>> values) {
+  std::sort(values.begin(), values.end());
+  for (const auto& [name, value] : values) out.emplace_back(prefix + name, format_number(value));
+}
+
+/// At most `limit` characters of a section's text, for messages.
+std::string excerpt(const std::string& text, std::size_t limit = 120) {
+  return text.size() <= limit ? text : text.substr(0, limit) + "...";
+}
+
+std::vector<double> split_numbers(const std::string& text) {
+  std::vector<double> values;
+  std::size_t at = 0;
+  while (at < text.size()) {
+    const std::size_t end = std::min(text.find(' ', at), text.size());
+    values.push_back(std::stod(text.substr(at, end - at)));
+    at = end + 1;
+  }
+  return values;
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, std::string>> canonical_sections(const Study& study) {
+  std::vector<std::pair<std::string, std::string>> out;
+  out.emplace_back("model", study.model);
+  add_sorted(out, "constants.", study.constants);
+  add_sorted(out, "parameters.", study.parameters);
+  for (std::size_t a = 0; a < study.axes.size(); ++a) {
+    const Axis& axis = study.axes[a];
+    // A long axis enters by the hash of its values, not by a text of tens of megabytes.
+    const std::string values = numbers_text(axis.values);
+    out.emplace_back("sweep." + axis.name,
+                     "axis " + std::to_string(a) + ", " + std::to_string(axis.values.size()) +
+                         " values: " +
+                         (axis.values.size() <= kListedValues ? values
+                                                              : "sha256 " + sha256_hex(values)));
+  }
+  out.emplace_back("combine", study.combine == Combine::zip ? "zip" : "product");
+  for (std::size_t d = 0; d < study.derived.size(); ++d) {
+    out.emplace_back("derived." + study.derived[d].name,
+                     "position " + std::to_string(d) + ": " + study.derived[d].expression);
+  }
+  const IntegratorSettings& s = study.integrator;
+  out.emplace_back("integrator",
+                   std::string("method ") + method_name(s.method) + ", linear_solver " +
+                       linear_solver_name(s.linear_solver) + ", rtol " + format_number(s.rtol) +
+                       ", atol " + format_number(s.atol) + ", t_end " + format_number(s.t_end) +
+                       ", max_steps " + std::to_string(s.max_steps) + ", sample_dt " +
+                       format_number(s.sample_dt) + ", record_dt " + format_number(s.record_dt));
+  std::string observables;
+  for (const auto& name : study.observables) observables += (observables.empty() ? "" : " ") + name;
+  out.emplace_back("observables", observables);
+  if (study.record) {
+    std::string record = "jobs";
+    for (const auto job : study.record->jobs) record += " " + std::to_string(job);
+    record += "; series";
+    for (const auto& name : study.record->series) record += " " + name;
+    out.emplace_back("record", record);
+  }
+  if (study.calibration && study.calibration->apply) {
+    const CalibrationSpec& c = *study.calibration;
+    std::string text = "algorithm " + c.algorithm + ", loss " +
+                       (c.loss == CalibrationLoss::absolute ? "absolute" : "least_squares") +
+                       ", xtol_rel " + format_number(c.xtol_rel) + ", ftol_abs " +
+                       format_number(c.ftol_abs) + ", max_evaluations " +
+                       std::to_string(c.max_evaluations) + ", data sha256 " + c.data_sha256;
+    for (const auto& p : c.parameters) {
+      text += "; fit " + p.name + " in [" + format_number(p.lower) + ", " +
+              format_number(p.upper) + "] from " + format_number(p.start);
+    }
+    for (const auto& t : c.targets) {
+      text += "; target " + t.observable + " = " + format_number(t.value) + " +- " +
+              format_number(t.sigma) + " at";
+      for (const auto& [name, value] : t.at) text += " " + name + "=" + format_number(value);
+    }
+    out.emplace_back("calibrate", text);
+  }
+  return out;
+}
+
+std::string study_identity(const Study& study) {
+  std::string canonical;
+  for (const auto& [name, text] : canonical_sections(study)) canonical += name + "\n" + text + "\n";
+  return sha256_hex(canonical);
+}
+
+std::string describe_study_change(const Study& was, const Study& now) {
+  const auto before = canonical_sections(was);
+  const auto after = canonical_sections(now);
+  const std::map<std::string, std::string> old_sections(before.begin(), before.end());
+  const std::map<std::string, std::string> new_sections(after.begin(), after.end());
+  std::vector<std::string> changes;
+  for (const auto& [name, text] : after) {
+    const auto it = old_sections.find(name);
+    if (it == old_sections.end()) {
+      changes.push_back(name + " was added (" + excerpt(text) + ")");
+    } else if (it->second != text) {
+      std::string change = name + ": " + excerpt(text) + ", was " + excerpt(it->second);
+      if (name.rfind("sweep.", 0) == 0 && text.find("sha256") == std::string::npos &&
+          it->second.find("sha256") == std::string::npos) {
+        const auto a = split_numbers(text.substr(text.find(": ") + 2));
+        const auto b = split_numbers(it->second.substr(it->second.find(": ") + 2));
+        std::size_t k = 0;
+        while (k < a.size() && k < b.size() && a[k] == b[k]) ++k;
+        if (a.size() != b.size()) {
+          change = name + ": " + std::to_string(a.size()) + " values, was " +
+                   std::to_string(b.size());
+        } else if (k < a.size()) {
+          change = name + ": value " + std::to_string(k + 1) + " is " + format_number(a[k]) +
+                   ", was " + format_number(b[k]);
+        }
+      }
+      changes.push_back(change);
+    }
+  }
+  for (const auto& [name, text] : before) {
+    if (new_sections.count(name) == 0) changes.push_back(name + " was removed");
+  }
+  std::string joined;
+  for (const auto& change : changes) joined += (joined.empty() ? "" : "; ") + change;
+  return joined;
+}
+
+}  // namespace oddsweep

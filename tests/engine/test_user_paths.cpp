@@ -1,0 +1,346 @@
+// A new user's paths through the real executable, one test per defect they met:
+//   - `-o` replaced whatever was there (another study's results, the study file itself);
+//   - `-o DIR/` ran every job, then failed and left a journal behind;
+//   - a resubmitted Slurm array task took its share from the array's environment;
+//   - a threshold that finds no crossing wrote no file and trapped the jobs in the journal;
+//   - a comment edited in an interrupted study made it impossible to resume, and --resume on
+//     a finished run failed;
+//   - validate accepted `I: 0`, which every job then rejected, and stderr only counted the
+//     failures; --threads 0 printed a 300-digit number;
+//   - a study's own `output:` could point anywhere, and a name too long for the file system
+//     passed validate.
+// Each asserts the documented behaviour (README.md) and the exact exit code.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kBinary = ODDSWEEP_BINARY;
+const std::string kStudy = std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_small.yaml";
+
+struct Ran {
+  int code = -1;
+  std::string output;  ///< stdout and stderr together
+};
+
+Ran run(const std::string& command) {
+  Ran ran;
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  char buffer[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) ran.output.append(buffer, n);
+  const int status = pclose(pipe);
+  ran.code = WIFSIGNALED(status) ? 128 + WTERMSIG(status) : WEXITSTATUS(status);
+  return ran;
+}
+
+std::string read(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+void write(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
+
+/// block_small's text with `from` replaced by `to`.
+std::string edited(const std::string& from, const std::string& to) {
+  std::string text = read(kStudy);
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return text.replace(at, from.size(), to);
+}
+
+class UserPaths : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("oddsweep_paths_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  Ran oddsweep(const std::string& arguments) const { return run(kBinary + " " + arguments); }
+  bool identical(const std::string& a, const std::string& b) const {
+    return run("h5diff --exclude-path /provenance " + a + " " + b).code == 0;
+  }
+  fs::path dir_;
+};
+
+TEST_F(UserPaths, OutputNeverReplacesTheStudyFileNorAnotherStudysResultsNorOtherFiles) {
+  const std::string study = path("s.yaml");
+  write(study, read(kStudy));
+  Ran r = oddsweep("run " + study + " -o " + study + " --quiet");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("it is the study file itself"), std::string::npos) << r.output;
+  EXPECT_EQ(read(study), read(kStudy));
+  r = oddsweep("run " + study + " -o " + study + " --overwrite --quiet");  // not even then
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_EQ(read(study), read(kStudy));
+
+  const std::string notes = path("notes.txt");
+  write(notes, "my notes\n");
+  r = oddsweep("run " + study + " -o " + notes + " --quiet");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("is not an oddsweep results file"), std::string::npos) << r.output;
+  EXPECT_EQ(read(notes), "my notes\n");
+  EXPECT_FALSE(fs::exists(notes + ".journal"));
+
+  // another study's results: refused, then replaced with --overwrite
+  const std::string other = path("other.yaml");
+  write(other, edited("study: block_small", "study: other"));
+  const std::string out = path("out.h5");
+  ASSERT_EQ(oddsweep("run " + other + " -o " + out + " --quiet").code, 0);
+  const std::string before = read(out);
+  r = oddsweep("run " + study + " -o " + out + " --quiet");
+  EXPECT_EQ(r.code, 0) << "the same jobs (the name is not part of the identity): " << r.output;
+  write(other, edited("linspace: [0.2, 1.6, 48]", "linspace: [0.2, 1.6, 24]"));
+  ASSERT_EQ(oddsweep("run " + other + " -o " + path("other.h5") + " --quiet").code, 0);
+  r = oddsweep("run " + study + " -o " + path("other.h5") + " --quiet");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("sweep.xi: 48 values, was 24"), std::string::npos) << r.output;
+  EXPECT_EQ(oddsweep("run " + study + " -o " + path("other.h5") + " --overwrite --quiet").code, 0);
+  EXPECT_TRUE(identical(path("other.h5"), out));
+}
+
+TEST_F(UserPaths, AFolderAsOutputGetsTheStudysNameAndAFailedWriteKeepsTheEarlierFile) {
+  fs::create_directories(path("existing"));
+  Ran r = oddsweep("run " + kStudy + " -o " + path("existing") + " --quiet");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(path("existing/block_small.h5")));
+  r = oddsweep("run " + kStudy + " -o " + path("new_dir") + "/ --quiet");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::is_regular_file(path("new_dir/block_small.h5")));
+  EXPECT_TRUE(identical(path("new_dir/block_small.h5"), path("existing/block_small.h5")));
+  for (const auto& entry : fs::directory_iterator(path("new_dir"))) {
+    EXPECT_EQ(entry.path().filename(), "block_small.h5") << "left behind: " << entry.path();
+  }
+  // a run killed while it writes the final file leaves the earlier file as it was
+  const std::string before = read(path("new_dir/block_small.h5"));
+  r = run("ODDSWEEP_FAULT=while_writing " + kBinary + " run " + kStudy + " -o " +
+          path("new_dir") + "/ --quiet");
+  EXPECT_EQ(r.code, 128 + SIGKILL);
+  EXPECT_EQ(read(path("new_dir/block_small.h5")), before);
+}
+
+TEST_F(UserPaths, ARefusedRunPaysForNothing) {
+  // an unwritable output folder is refused before the first job: no journal, no rows
+  fs::create_directories(path("ro"));
+  fs::permissions(path("ro"), fs::perms::owner_read | fs::perms::owner_exec);
+  if (::access(path("ro").c_str(), W_OK) == 0) GTEST_SKIP() << "root writes anywhere";
+  const Ran r = oddsweep("run " + kStudy + " -o " + path("ro/out.h5") + " --quiet");
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_EQ(r.output.find("jobs in"), std::string::npos) << r.output;
+}
+
+TEST_F(UserPaths, SlurmScriptsNameTheShardAndResumeAndMergeAfterAny) {
+  const Ran r = oddsweep("slurm " + kStudy + " --tasks 3 --cpus-per-task 2 --time 1-00:30 --mem 2G "
+                         "--qos normal --constraint 'skylake&ib' --sbatch-line=--exclusive "
+                         "--setup 'module load hdf5' --dir " + path("slurm") + " -o " +
+                         path("merged.h5"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string array = read(path("slurm/block_small.array.sbatch"));
+  const std::string merge = read(path("slurm/block_small.merge.sbatch"));
+  const std::string submit = read(path("slurm/block_small.submit.sh"));
+  EXPECT_NE(array.find("--shard \"${shard}/3\""), std::string::npos) << array;
+  for (const char* line : {"#SBATCH --mem=2G\n", "#SBATCH --qos=normal\n",
+                           "#SBATCH --constraint=skylake&ib\n", "#SBATCH --exclusive\n",
+                           "#SBATCH --time=1-00:30\n", "\nmodule load hdf5\n"}) {
+    EXPECT_NE(array.find(line), std::string::npos) << line;
+    EXPECT_NE(merge.find(line), std::string::npos) << line;
+  }
+  EXPECT_NE(merge.find("#SBATCH --cpus-per-task=2"), std::string::npos);
+  EXPECT_NE(merge.find("--threads \"${SLURM_CPUS_PER_TASK:-1}\""), std::string::npos);
+  EXPECT_NE(submit.find("--dependency=afterany:"), std::string::npos);
+
+  // A task resubmitted alone (`sbatch --array=2`): Slurm gives it the array environment of
+  // its own submission (COUNT 1, MIN 2), yet it computes shard 2 of 3.
+  const std::string task = "SLURM_ARRAY_TASK_ID=2 SLURM_ARRAY_TASK_COUNT=1 SLURM_ARRAY_TASK_MIN=2 "
+                           "PATH=/usr/bin:/bin bash " + path("slurm/block_small.array.sbatch");
+  Ran t = run("sed -i 's/^module load hdf5$/true/' " + path("slurm/*.sbatch") + " && " + task);
+  ASSERT_EQ(t.code, 0) << t.output;
+  const std::string shard = path("slurm/shards/block_small.shard-2.h5");
+  ASSERT_TRUE(fs::exists(shard));
+  EXPECT_NE(run("h5dump -a /shard_index " + shard).output.find("(0): 2"), std::string::npos);
+  const auto written = fs::last_write_time(shard);
+  t = run(task);  // run again: a finished shard is left as it is
+  EXPECT_EQ(t.code, 0) << t.output;
+  EXPECT_EQ(fs::last_write_time(shard), written);
+  // the merge with shards 0 and 1 missing prints the line that resubmits them
+  t = run("PATH=/usr/bin:/bin bash " + path("slurm/block_small.merge.sbatch"));
+  EXPECT_EQ(t.code, 1) << t.output;
+  EXPECT_NE(t.output.find("sbatch --parsable --array=0,1 '" + path("slurm/block_small.array.sbatch")),
+            std::string::npos)
+      << t.output;
+  EXPECT_FALSE(fs::exists(path("merged.h5")));
+}
+
+TEST_F(UserPaths, SlurmValuesThatWouldInjectIntoTheScriptAreRefused) {
+  for (const std::string& bad :
+       {std::string("--partition $'debug\\ntouch ") + path("pwned") + "'", std::string("--time '1:00; id'"),
+        std::string("--time 25:00:00:00"), std::string("--mem 4GB"), std::string("--account 'a b'"),
+        std::string("--qos '$(id)'"), std::string("--constraint 'a;b'"),
+        std::string("--sbatch-line $'--exclusive\\ntouch x'"), std::string("--setup $'a\\nb'"),
+        std::string("--dir '") + path("with space") + "'"}) {
+    const Ran r = run("bash -c \"" + kBinary + " slurm " + kStudy +
+                      " --tasks 2 --cpus-per-task 1 --time 10 --dir " + path("s") + " " + bad +
+                      "\" 2>&1 | head -c 2000; exit ${PIPESTATUS[0]}");
+    EXPECT_NE(r.output.find("oddsweep: --"), std::string::npos) << bad << ": " << r.output;
+    EXPECT_FALSE(fs::exists(path("s/block_small.array.sbatch"))) << bad;
+  }
+  EXPECT_FALSE(fs::exists(path("pwned")));
+}
+
+TEST_F(UserPaths, AThresholdNotFoundStillWritesEveryJobAndSearchRedoesOnlyTheSearch) {
+  const std::string narrow = path("narrow.yaml");
+  write(narrow, read(kStudy) + "threshold: {parameter: xi, bracket: [0.2, 0.5]}\n");
+  const std::string out = path("out.h5");
+  Ran r = oddsweep("run " + narrow + " -o " + out);
+  EXPECT_EQ(r.code, 6) << r.output;
+  ASSERT_TRUE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out + ".journal"));
+  EXPECT_NE(r.output.find("oddsweep search " + out + " --study " + narrow), std::string::npos);
+  EXPECT_NE(run("h5dump -d /threshold/found " + out).output.find("(0): 0"), std::string::npos);
+  r = oddsweep("status " + out);
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.output.find(out + ": finished"), std::string::npos) << r.output;
+
+  // The bracket widened: the Hopf threshold xi = 1 (closed form) is found, no job is run.
+  const std::string wide = path("wide.yaml");
+  write(wide, read(kStudy) + "threshold: {parameter: xi, bracket: [0.5, 1.5], xtol: 1.0e-9}\n");
+  const std::string jobs_before = path("before.h5");
+  fs::copy_file(out, jobs_before);
+  r = oddsweep("search " + out + " --study " + wide);
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.output.find("jobs in"), std::string::npos) << "no sweep: " << r.output;
+  EXPECT_NE(run("h5dump -d /threshold/found " + out).output.find("(0): 1"), std::string::npos);
+  const Ran value = run("h5dump -d /threshold/value -m %.12f " + out);
+  EXPECT_NE(value.output.find("(0): 1.0000000"), std::string::npos) << value.output;
+  EXPECT_EQ(run("h5diff --exclude-path /provenance --exclude-path /threshold " + out + " " +
+                jobs_before).code,
+            0);
+  // a study that changes a job is refused, naming the change
+  write(wide, edited("t_end: 20.0", "t_end: 21.0") + "threshold: {parameter: xi, bracket: [0.5, 1.5]}\n");
+  r = oddsweep("search " + out + " --study " + wide);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("integrator: "), std::string::npos) << r.output;
+}
+
+TEST_F(UserPaths, ResumeIsKeyedToMeaningAndIsANoOpOnAFinishedRun) {
+  const std::string reference = path("reference.h5");
+  ASSERT_EQ(oddsweep("run " + kStudy + " -o " + reference + " --quiet").code, 0);
+  const std::string out = path("out.h5");
+  ASSERT_EQ(run("ODDSWEEP_FAULT=after_records:10 " + kBinary + " run " + kStudy + " -o " + out +
+                " --threads 1 --quiet").code,
+            128 + SIGKILL);
+  // re-commented, described anew, keys reordered, output moved: the same jobs
+  const std::string study = path("recommented.yaml");
+  std::string text = edited("description: fault-injection and distribution tests",
+                            "description: a new description  # and a comment");
+  text.replace(text.find("output: results/block_small.h5"), 30, "output: elsewhere/x.h5");
+  text = "# a new first line\nmodel: odd_block\n" + text.replace(text.find("model: odd_block\n"), 17, "");
+  write(study, text);
+  Ran r = oddsweep("run " + study + " -o " + out + " --resume --quiet");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(identical(out, reference));
+  EXPECT_FALSE(fs::exists(out + ".journal"));
+  // --resume on the finished run: nothing to do, exit 0, the file untouched
+  const auto written = fs::last_write_time(out);
+  r = oddsweep("run " + study + " -o " + out + " --resume");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("nothing to resume"), std::string::npos) << r.output;
+  EXPECT_EQ(fs::last_write_time(out), written);
+  // the raw text's hash is kept in the provenance
+  EXPECT_NE(run("h5dump -a /provenance/study_text_sha256 " + out).output.find("\"" ), std::string::npos);
+
+  // one axis value changed: refused, naming it
+  ASSERT_EQ(run("ODDSWEEP_FAULT=after_records:10 " + kBinary + " run " + kStudy + " -o " +
+                path("again.h5") + " --threads 1 --quiet").code,
+            128 + SIGKILL);
+  write(study, edited("xi: {linspace: [0.2, 1.6, 48]}", "xi: [0.2, 0.25, 0.3]"));
+  r = oddsweep("run " + study + " -o " + path("again.h5") + " --resume --quiet");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("sweep.xi: 3 values, was 48"), std::string::npos) << r.output;
+  write(study, read(kStudy) + "\n");
+  std::string one = read(kStudy);
+  one.replace(one.find("xi: {linspace: [0.2, 1.6, 48]}"), 30, "xi: {linspace: [0.2, 1.7, 48]}");
+  write(study, one);
+  r = oddsweep("run " + study + " -o " + path("again.h5") + " --resume --quiet");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("sweep.xi: value 2 is"), std::string::npos) << r.output;
+}
+
+TEST_F(UserPaths, ValidateRunsTheModelsOwnChecksAndRunListsEachFailure) {
+  const std::string zero = path("zero.yaml");
+  write(zero, "study: z\nmodel: odd_block\nparameters:\n  I: 0\n");
+  Ran r = oddsweep("validate " + zero);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("zero.yaml:4:6: parameters.I: 0 is outside the bounds (0, inf)"),
+            std::string::npos)
+      << r.output;
+  // a check only the model makes (a ring's vertex count is a multiple of 4), at an axis end
+  const std::string ring = path("ring.yaml");
+  write(ring, "study: r\nmodel: ring_impact\nsweep:\n  N: [8, 12, 14]\n");
+  r = oddsweep("validate " + ring);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("ring.yaml:4:3: sweep.N: model 'ring_impact' rejects the job at N = 14: "
+                          "ring_impact: N must be a multiple of 4"),
+            std::string::npos)
+      << r.output;
+  // a derived parameter leaving its bounds at an axis end
+  const std::string derived = path("derived.yaml");
+  write(derived, "study: d\nmodel: odd_block\nsweep:\n  Q: [1.0, -2.0]\nderived:\n"
+                 "  Gamma: \"sqrt(I * kappa) / Q\"\n");
+  r = oddsweep("validate " + derived);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("derived.yaml:6:3: derived.Gamma: model 'odd_block' rejects the job at "
+                          "Q = -2"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(oddsweep("models").output.find("I              = 0.001125     [kg m^2] in (0, inf)"),
+            std::string::npos);
+
+  // failures listed by message, with count and first job
+  const std::string tight = path("tight.yaml");
+  write(tight, edited("t_end: 20.0", "t_end: 20.0\n  max_steps: 3000"));
+  r = oddsweep("run " + tight + " -o " + path("tight.h5"));
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("failed job(s), 1 distinct message(s):\n"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(" x (first: job "), std::string::npos) << r.output;
+
+  r = oddsweep("run " + kStudy + " --threads 0");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("must be a number > 0, got '0'"), std::string::npos) << r.output;
+  EXPECT_LT(r.output.size(), 400u) << r.output;
+}
+
+TEST_F(UserPaths, AStudysOwnOutputStaysUnderTheWorkingDirectoryAndNamesFit) {
+  for (const std::string& output : {"/dev/null", "../elsewhere/notes.txt", "a/../../b.h5"}) {
+    write(path("o.yaml"), edited("output: results/block_small.h5", "output: " + output));
+    const Ran r = oddsweep("validate " + path("o.yaml"));
+    EXPECT_EQ(r.code, 2) << output;
+    EXPECT_NE(r.output.find("o.yaml:14:9: output: "), std::string::npos) << r.output;
+  }
+  write(path("long.yaml"), edited("study: block_small", "study: " + std::string(300, 'x')));
+  Ran r = oddsweep("validate " + path("long.yaml"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("long.yaml:3:8: study: the study name has 300 characters, at most 200"),
+            std::string::npos)
+      << r.output;
+  write(path("name.yaml"), edited("output: results/block_small.h5",
+                                  "output: results/" + std::string(250, 'y') + ".h5"));
+  r = oddsweep("validate " + path("name.yaml"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("characters: with the journal's suffix"), std::string::npos) << r.output;
+}
+
+}  // namespace
