@@ -1648,6 +1648,73 @@ void ResultWriter::copy_calibration(const std::string& source) {
   impl_->h5.ok(H5Ocopy(from.file.get(), "calibration", impl_->file.get(), "calibration",
                        options.get(), H5P_DEFAULT),
                "copy /calibration from " + source);
+  // HDF5 copies the references inside the dimension-scale attributes as they are (it does
+  // not rewrite references held in variable-length attributes), so they point nowhere in
+  // this file: drop them and attach the copied scales as the source attaches its own.
+  const Hdf5Calls& h5 = impl_->h5;
+  const Group source_group{h5.id(H5Gopen2(from.file.get(), "calibration", H5P_DEFAULT),
+                                 "open the source's /calibration")};
+  const Group copy_group{h5.id(H5Gopen2(impl_->file.get(), "calibration", H5P_DEFAULT),
+                               "open /calibration")};
+  std::vector<std::string> links;
+  const auto collect = [](hid_t, const char* name, const H5L_info_t*, void* out) -> herr_t {
+    static_cast<std::vector<std::string>*>(out)->emplace_back(name);
+    return 0;
+  };
+  h5.ok(H5Lvisit(source_group.get(), H5_INDEX_NAME, H5_ITER_INC, collect, &links),
+        "list /calibration");
+  std::vector<std::string> datasets;
+  for (const auto& link : links) {
+    if (H5Oexists_by_name(source_group.get(), link.c_str(), H5P_DEFAULT) <= 0) continue;
+    const hid_t object = H5Oopen(source_group.get(), link.c_str(), H5P_DEFAULT);
+    const bool dataset = object >= 0 && H5Iget_type(object) == H5I_DATASET;
+    if (object >= 0) H5Oclose(object);
+    if (dataset) datasets.push_back(link);
+  }
+  for (const auto& name : datasets) {
+    const Dataset copy{h5.id(H5Dopen2(copy_group.get(), name.c_str(), H5P_DEFAULT), "open " + name)};
+    for (const char* attribute : {"DIMENSION_LIST", "REFERENCE_LIST"}) {
+      if (H5Aexists(copy.get(), attribute) > 0) {
+        h5.ok(H5Adelete(copy.get(), attribute), "drop the copied " + std::string(attribute));
+      }
+    }
+  }
+  // Each source scale's REFERENCE_LIST names its datasets in the order they were attached:
+  // the copies are attached in that order, so the two files agree attribute for attribute.
+  struct Reference {
+    hobj_ref_t dataset;
+    int dim;
+  };
+  const Datatype reference_type{h5.id(H5Tcreate(H5T_COMPOUND, sizeof(Reference)), "a type")};
+  h5.ok(H5Tinsert(reference_type.get(), "dataset", HOFFSET(Reference, dataset), H5T_STD_REF_OBJ),
+        "a type");
+  h5.ok(H5Tinsert(reference_type.get(), "dimension", HOFFSET(Reference, dim), H5T_NATIVE_INT),
+        "a type");
+  for (const auto& name : datasets) {
+    const Dataset scale{h5.id(H5Dopen2(source_group.get(), name.c_str(), H5P_DEFAULT),
+                              "open the source's " + name)};
+    if (H5DSis_scale(scale.get()) <= 0 || H5Aexists(scale.get(), "REFERENCE_LIST") <= 0) continue;
+    const Attribute list{h5.id(H5Aopen(scale.get(), "REFERENCE_LIST", H5P_DEFAULT),
+                               "open the references of " + name)};
+    const Dataspace space{h5.id(H5Aget_space(list.get()), "read the references of " + name)};
+    std::vector<Reference> references(
+        static_cast<std::size_t>(H5Sget_simple_extent_npoints(space.get())));
+    h5.ok(H5Aread(list.get(), reference_type.get(), references.data()),
+          "read the references of " + name);
+    const Dataset copied_scale{h5.id(H5Dopen2(copy_group.get(), name.c_str(), H5P_DEFAULT),
+                                     "open " + name)};
+    for (Reference& r : references) {
+      const Dataset original{h5.id(H5Rdereference2(scale.get(), H5P_DEFAULT, H5R_OBJECT,
+                                                   &r.dataset),
+                                   "follow a reference of " + name)};
+      char path[1024];
+      if (H5Iget_name(original.get(), path, sizeof path) <= 0) h5.fail("name a dataset of " + name);
+      const Dataset copy{h5.id(H5Dopen2(impl_->file.get(), path, H5P_DEFAULT),
+                               std::string("open ") + path)};
+      h5.ok(H5DSattach_scale(copy.get(), copied_scale.get(), static_cast<unsigned>(r.dim)),
+            "attach " + name + " to " + path);
+    }
+  }
 }
 
 std::optional<StoredCalibration> read_stored_calibration(const std::string& path) {

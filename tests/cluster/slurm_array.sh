@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # A real Slurm on localhost: starts munged, slurmctld and slurmd with a minimal configuration
-# written here (no cgroup plugins), submits the job array of 2 shards and its merge job that
-# `oddsweep slurm` writes, waits, compares the merged file with a single-process run
-# (h5diff --exclude-path /provenance) and stops the daemons.
+# written here (no cgroup plugins), submits the job array of 3 shards that `oddsweep slurm`
+# writes with task 1 cancelled, checks that the merge (afterany) prints the line that
+# resubmits it, resubmits task 1 alone (`sbatch --array=1`) and the merge, compares the merged
+# file with a single-process run (h5diff --exclude-path /provenance, and every dataset's
+# values) and stops the daemons.
 #   slurm_array.sh OODSWEEP_BINARY STUDY
 # Exit 77 (skipped) when Slurm is not installed: `scripts/setup --slurm` installs it.
 set -euo pipefail
@@ -69,14 +71,47 @@ for _ in $(seq 1 30); do
 done
 sinfo -h -o %t | grep -q idle || { echo "the node did not come up"; cat "$work"/log/*.log; exit 1; }
 
-"$binary" slurm "$study" --tasks 2 --cpus-per-task 1 --time 00:05:00 --dir "$work/job" \
+wait_idle() {
+  for _ in $(seq 1 180); do
+    [[ -z $(squeue -h 2>/dev/null) ]] && return 0
+    sleep 1
+  done
+  echo "jobs still queued after 180 s:"; squeue; cat "$work"/log/*.log; exit 1
+}
+
+"$binary" slurm "$study" --tasks 3 --cpus-per-task 1 --time 00:05:00 --dir "$work/job" \
   -o "$work/job/merged.h5" >/dev/null
-"$work/job/"*.submit.sh
-for _ in $(seq 1 120); do
-  [[ -z $(squeue -h 2>/dev/null) ]] && break
-  sleep 1
-done
+array=$work/job/$(basename "$study" .yaml).array.sbatch
+merge=$work/job/$(basename "$study" .yaml).merge.sbatch
+[[ -f $array ]] || array=$(ls "$work"/job/*.array.sbatch)
+[[ -f $merge ]] || merge=$(ls "$work"/job/*.merge.sbatch)
+
+# The array of 3, held; task 1 cancelled before it starts, the rest released; the merge
+# (afterany) then runs, finds shard 1 missing and prints the line that resubmits it.
+array_id=$(sbatch --parsable --hold "$array")
+array_id=${array_id%%;*}
+scancel "${array_id}_1"
+scontrol release "$array_id"
+merge_id=$(sbatch --parsable --dependency=afterany:"$array_id" "$merge")
+wait_idle
+[[ ! -f $work/job/merged.h5 ]] || { echo "merged although shard 1 was cancelled"; exit 1; }
+grep -q "sbatch --parsable --array=1 '$array'" "$work"/job/logs/*-merge-"${merge_id%%;*}".log || {
+  echo "the merge did not print the resubmit line:"; cat "$work"/job/logs/*; exit 1; }
+finished=$(stat -c %Y "$work"/job/shards/*shard-0.h5)
+
+# Task 1 resubmitted alone, the usual way, then the merge again.
+sleep 1
+array_id=$(sbatch --parsable --array=1 "$array")
+sbatch --parsable --dependency=afterany:"${array_id%%;*}" "$merge" >/dev/null
+wait_idle
 [[ -f $work/job/merged.h5 ]] || { echo "no merged file"; cat "$work"/job/logs/* "$work"/log/*.log; exit 1; }
+[[ $(stat -c %Y "$work"/job/shards/*shard-0.h5) == "$finished" ]] || {
+  echo "the resubmitted task rewrote shard 0"; exit 1; }
 "$binary" run "$study" -o "$work/single.h5" --quiet
 h5diff --exclude-path /provenance "$work/job/merged.h5" "$work/single.h5"
-echo "slurm array of 2 shards + merge: identical to a single-process run"
+# h5diff's exit status alone can miss unreadable objects: compare the values as well.
+for d in $(h5ls "$work/single.h5" | awk '$2 == "Dataset" {print $1}'); do
+  cmp <(h5dump -d "/$d" "$work/job/merged.h5" | tail -n +3) \
+      <(h5dump -d "/$d" "$work/single.h5" | tail -n +3) || { echo "/$d differs"; exit 1; }
+done
+echo "slurm array of 3, task 1 cancelled and resubmitted alone, merge: identical to a single-process run"

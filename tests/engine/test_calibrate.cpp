@@ -388,7 +388,7 @@ TEST_F(CalibrateTest, ARunThatFailsStopsTheFitWithItsReason) {
                     "calibrate:\n  parameters: {f: [0, 3]}\n"
                     "  targets: [{observable: quarter_period, value: 0.25}]\n"),
             "calibration: target quarter_period = 0.25 (study line 9, column 13) at f = 1: "
-            "parameter omega = -1 is outside the bounds [0, inf] (derived: omega = f - 2)");
+            "parameter omega = -1 is outside the bounds [0, inf) (derived: omega = f - 2)");
 }
 
 }  // namespace

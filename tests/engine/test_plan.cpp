@@ -209,7 +209,7 @@ TEST_F(PlanTest, ResolvedValuesAreCheckedAgainstTheTable) {
   EXPECT_EQ(resolve_error(resolver, {0.75}),
             "parameter N = 1.5 is not an integer (derived: N = 2 * xi)");
   EXPECT_EQ(resolve_error(resolver, {0.5}, "Gamma", -1.0),
-            "parameter Gamma = -1 is outside the bounds [0, inf]");
+            "parameter Gamma = -1 is outside the bounds [0, inf)");
   EXPECT_EQ(resolve_error(resolver, {0.5, 1.0}), "resolve: got 2 axis values for a plan of 1 axes");
 }
 

@@ -394,7 +394,7 @@ TEST(GoodStudy, MinimalStudyTakesTheModelsDefaults) {
   const ModelInfo& toy = registry.find("toy");
   EXPECT_EQ(study.path, "minimal.yaml");
   EXPECT_EQ(study.text, text);
-  EXPECT_EQ(study.sha256, sha256_hex(text));
+  EXPECT_EQ(study.text_sha256, sha256_hex(text));
   EXPECT_EQ(study.name, "minimal");
   EXPECT_EQ(study.model, "toy");
   EXPECT_EQ(study.description, "");
@@ -424,7 +424,7 @@ TEST(GoodStudy, EveryFeatureIsReadInFileOrder) {
   const Study study = parse_study(path, registry);
   EXPECT_EQ(study.path, path);
   EXPECT_EQ(study.text.substr(0, 30), "# Every feature of the study s");
-  EXPECT_EQ(study.sha256, sha256_hex(study.text));
+  EXPECT_EQ(study.text_sha256, sha256_hex(study.text));
   EXPECT_EQ(study.name, "toy_every_feature");
   EXPECT_EQ(study.description,
             "A sweep of the drive ratio xi and the damping Gamma,\nwith the odd stiffness "

@@ -73,6 +73,12 @@ class UserPaths : public ::testing::Test {
   bool identical(const std::string& a, const std::string& b) const {
     return run("h5diff --exclude-path /provenance " + a + " " + b).code == 0;
   }
+  /// Every dataset and series of the jobs equal (the root keeps the text of the study that
+  /// wrote it, which may be another spelling of the same study).
+  bool same_jobs(const std::string& a, const std::string& b) const {
+    return run("for d in $(h5ls " + b + " | awk '$2 == \"Dataset\" {print $1}') series; do "
+               "h5diff " + a + " " + b + " /$d || exit 1; done").code == 0;
+  }
   fs::path dir_;
 };
 
@@ -103,11 +109,13 @@ TEST_F(UserPaths, OutputNeverReplacesTheStudyFileNorAnotherStudysResultsNorOther
   const std::string before = read(out);
   r = oddsweep("run " + study + " -o " + out + " --quiet");
   EXPECT_EQ(r.code, 0) << "the same jobs (the name is not part of the identity): " << r.output;
-  write(other, edited("linspace: [0.2, 1.6, 48]", "linspace: [0.2, 1.6, 24]"));
+  write(other, edited("linspace: [0.2, 1.6, 48]", "linspace: [0.2, 1.7, 48]"));
   ASSERT_EQ(oddsweep("run " + other + " -o " + path("other.h5") + " --quiet").code, 0);
   r = oddsweep("run " + study + " -o " + path("other.h5") + " --quiet");
   EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_NE(r.output.find("sweep.xi: 48 values, was 24"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("sweep.xi: value 2 is 0.2297872340425532, was 0.23191489361702128"),
+            std::string::npos)
+      << r.output;
   EXPECT_EQ(oddsweep("run " + study + " -o " + path("other.h5") + " --overwrite --quiet").code, 0);
   EXPECT_TRUE(identical(path("other.h5"), out));
 }
@@ -191,9 +199,10 @@ TEST_F(UserPaths, SlurmValuesThatWouldInjectIntoTheScriptAreRefused) {
         std::string("--qos '$(id)'"), std::string("--constraint 'a;b'"),
         std::string("--sbatch-line $'--exclusive\\ntouch x'"), std::string("--setup $'a\\nb'"),
         std::string("--dir '") + path("with space") + "'"}) {
-    const Ran r = run("bash -c \"" + kBinary + " slurm " + kStudy +
-                      " --tasks 2 --cpus-per-task 1 --time 10 --dir " + path("s") + " " + bad +
-                      "\" 2>&1 | head -c 2000; exit ${PIPESTATUS[0]}");
+    const std::string time = bad.rfind("--time", 0) == 0 ? "" : " --time 10";
+    const std::string dir = bad.rfind("--dir", 0) == 0 ? "" : " --dir " + path("s");
+    const Ran r = run("bash -c \"" + kBinary + " slurm " + kStudy + " --tasks 2 --cpus-per-task 1" +
+                      time + dir + " " + bad + "\" 2>&1 | head -c 2000");
     EXPECT_NE(r.output.find("oddsweep: --"), std::string::npos) << bad << ": " << r.output;
     EXPECT_FALSE(fs::exists(path("s/block_small.array.sbatch"))) << bad;
   }
@@ -225,9 +234,7 @@ TEST_F(UserPaths, AThresholdNotFoundStillWritesEveryJobAndSearchRedoesOnlyTheSea
   EXPECT_NE(run("h5dump -d /threshold/found " + out).output.find("(0): 1"), std::string::npos);
   const Ran value = run("h5dump -d /threshold/value -m %.12f " + out);
   EXPECT_NE(value.output.find("(0): 1.0000000"), std::string::npos) << value.output;
-  EXPECT_EQ(run("h5diff --exclude-path /provenance --exclude-path /threshold " + out + " " +
-                jobs_before).code,
-            0);
+  EXPECT_TRUE(same_jobs(out, jobs_before));
   // a study that changes a job is refused, naming the change
   write(wide, edited("t_end: 20.0", "t_end: 21.0") + "threshold: {parameter: xi, bracket: [0.5, 1.5]}\n");
   r = oddsweep("search " + out + " --study " + wide);
@@ -251,7 +258,7 @@ TEST_F(UserPaths, ResumeIsKeyedToMeaningAndIsANoOpOnAFinishedRun) {
   write(study, text);
   Ran r = oddsweep("run " + study + " -o " + out + " --resume --quiet");
   EXPECT_EQ(r.code, 0) << r.output;
-  EXPECT_TRUE(identical(out, reference));
+  EXPECT_TRUE(same_jobs(out, reference));
   EXPECT_FALSE(fs::exists(out + ".journal"));
   // --resume on the finished run: nothing to do, exit 0, the file untouched
   const auto written = fs::last_write_time(out);
@@ -266,11 +273,10 @@ TEST_F(UserPaths, ResumeIsKeyedToMeaningAndIsANoOpOnAFinishedRun) {
   ASSERT_EQ(run("ODDSWEEP_FAULT=after_records:10 " + kBinary + " run " + kStudy + " -o " +
                 path("again.h5") + " --threads 1 --quiet").code,
             128 + SIGKILL);
-  write(study, edited("xi: {linspace: [0.2, 1.6, 48]}", "xi: [0.2, 0.25, 0.3]"));
+  write(study, edited("xi: {linspace: [0.2, 1.6, 48]}", "xi: {linspace: [0.2, 1.6, 41]}"));
   r = oddsweep("run " + study + " -o " + path("again.h5") + " --resume --quiet");
   EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_NE(r.output.find("sweep.xi: 3 values, was 48"), std::string::npos) << r.output;
-  write(study, read(kStudy) + "\n");
+  EXPECT_NE(r.output.find("sweep.xi: 41 values, was 48"), std::string::npos) << r.output;
   std::string one = read(kStudy);
   one.replace(one.find("xi: {linspace: [0.2, 1.6, 48]}"), 30, "xi: {linspace: [0.2, 1.7, 48]}");
   write(study, one);
@@ -280,42 +286,35 @@ TEST_F(UserPaths, ResumeIsKeyedToMeaningAndIsANoOpOnAFinishedRun) {
 }
 
 TEST_F(UserPaths, ValidateRunsTheModelsOwnChecksAndRunListsEachFailure) {
-  const std::string zero = path("zero.yaml");
-  write(zero, "study: z\nmodel: odd_block\nparameters:\n  I: 0\n");
-  Ran r = oddsweep("validate " + zero);
-  EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.output.find("zero.yaml:4:6: parameters.I: 0 is outside the bounds (0, inf)"),
-            std::string::npos)
-      << r.output;
+  const auto refused = [&](const std::string& name, const std::string& text,
+                           const std::string& message) {
+    write(path(name), text);
+    const Ran r = oddsweep("validate " + path(name));
+    EXPECT_EQ(r.code, 2) << name;
+    EXPECT_NE(r.output.find(name + ":" + message), std::string::npos) << r.output;
+  };
+  refused("zero.yaml", "study: z\nmodel: odd_block\nparameters:\n  I: 0\n",
+          "4:6: parameters.I: 0 is outside the bounds (0, inf)");
   // a check only the model makes (a ring's vertex count is a multiple of 4), at an axis end
-  const std::string ring = path("ring.yaml");
-  write(ring, "study: r\nmodel: ring_impact\nsweep:\n  N: [8, 12, 14]\n");
-  r = oddsweep("validate " + ring);
-  EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.output.find("ring.yaml:4:3: sweep.N: model 'ring_impact' rejects the job at N = 14: "
-                          "ring_impact: N must be a multiple of 4"),
-            std::string::npos)
-      << r.output;
+  refused("ring.yaml", "study: r\nmodel: ring_impact\nsweep:\n  N: [8, 12, 14]\n",
+          "4:3: sweep.N: model 'ring_impact' rejects the job at N = 14: ring_impact: N must be a "
+          "multiple of 4");
   // a derived parameter leaving its bounds at an axis end
-  const std::string derived = path("derived.yaml");
-  write(derived, "study: d\nmodel: odd_block\nsweep:\n  Q: [1.0, -2.0]\nderived:\n"
-                 "  Gamma: \"sqrt(I * kappa) / Q\"\n");
-  r = oddsweep("validate " + derived);
-  EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.output.find("derived.yaml:6:3: derived.Gamma: model 'odd_block' rejects the job at "
-                          "Q = -2"),
-            std::string::npos)
-      << r.output;
+  refused("derived.yaml",
+          "study: d\nmodel: odd_block\nsweep:\n  Q: [1.0, -2.0]\nderived:\n"
+          "  Gamma: \"sqrt(I * kappa) / Q\"\n",
+          "6:3: derived.Gamma: model 'odd_block' rejects the job at Q = -2");
   EXPECT_NE(oddsweep("models").output.find("I              = 0.001125     [kg m^2] in (0, inf)"),
             std::string::npos);
 
   // failures listed by message, with count and first job
   const std::string tight = path("tight.yaml");
   write(tight, edited("t_end: 20.0", "t_end: 20.0\n  max_steps: 3000"));
-  r = oddsweep("run " + tight + " -o " + path("tight.h5"));
+  Ran r = oddsweep("run " + tight + " -o " + path("tight.h5"));
   EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_NE(r.output.find("failed job(s), 1 distinct message(s):\n"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("failed job(s), 1 kind(s) of failure:\n"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find(" x (first: job "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("): max_steps (3000) reached at t = "), std::string::npos) << r.output;
 
   r = oddsweep("run " + kStudy + " --threads 0");
   EXPECT_EQ(r.code, 2);
@@ -324,7 +323,7 @@ TEST_F(UserPaths, ValidateRunsTheModelsOwnChecksAndRunListsEachFailure) {
 }
 
 TEST_F(UserPaths, AStudysOwnOutputStaysUnderTheWorkingDirectoryAndNamesFit) {
-  for (const std::string& output : {"/dev/null", "../elsewhere/notes.txt", "a/../../b.h5"}) {
+  for (const std::string output : {"/dev/null", "../elsewhere/notes.txt", "a/../../b.h5"}) {
     write(path("o.yaml"), edited("output: results/block_small.h5", "output: " + output));
     const Ran r = oddsweep("validate " + path("o.yaml"));
     EXPECT_EQ(r.code, 2) << output;
@@ -341,6 +340,41 @@ TEST_F(UserPaths, AStudysOwnOutputStaysUnderTheWorkingDirectoryAndNamesFit) {
   r = oddsweep("validate " + path("name.yaml"));
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("characters: with the journal's suffix"), std::string::npos) << r.output;
+}
+
+}  // namespace
+
+namespace {
+
+TEST_F(UserPaths, MergeCopiesTheShardsCalibrationAndRefusesShardsThatDisagree) {
+  const std::string study = std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/box_calibrate.yaml";
+  ASSERT_EQ(oddsweep("run " + study + " -o " + path("single.h5") + " --quiet").code, 0);
+  for (int i = 0; i < 2; ++i) {
+    ASSERT_EQ(oddsweep("run " + study + " --shard " + std::to_string(i) + "/2 -o " +
+                       path("shard" + std::to_string(i) + ".h5") + " --quiet").code,
+              0);
+  }
+  const Ran merged = oddsweep("merge " + path("shard0.h5") + " " + path("shard1.h5") + " -o " +
+                              path("merged.h5"));
+  EXPECT_EQ(merged.code, 0) << merged.output;
+  EXPECT_EQ(merged.output.find("calibration"), std::string::npos) << "no fit: " << merged.output;
+  EXPECT_TRUE(identical(path("merged.h5"), path("single.h5")));
+
+  // apply: false leaves the calibration out of the identity: shards fitted from another start
+  // merge as one study, but their fits differ in the last bits, and the merge says so.
+  std::string text = read(study);
+  text.replace(text.find("apply: true"), 11, "apply: false");
+  write(path("a.yaml"), text);
+  text.replace(text.find("start: 0.42"), 11, "start: 0.30");
+  write(path("b.yaml"), text);
+  ASSERT_EQ(oddsweep("run " + path("a.yaml") + " --shard 0/2 -o " + path("a0.h5") + " --quiet").code, 0);
+  ASSERT_EQ(oddsweep("run " + path("b.yaml") + " --shard 1/2 -o " + path("b1.h5") + " --quiet").code, 0);
+  const Ran refused = oddsweep("merge " + path("a0.h5") + " " + path("b1.h5") + " -o " +
+                               path("ab.h5") + " --quiet");
+  EXPECT_EQ(refused.code, 3) << refused.output;
+  EXPECT_NE(refused.output.find("differ: they are not of one run"), std::string::npos)
+      << refused.output;
+  EXPECT_FALSE(fs::exists(path("ab.h5")));
 }
 
 }  // namespace
