@@ -646,8 +646,17 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     write_journal_study(journal_path, study);
   }
 
-  const std::optional<CalibrationResult> calibration =
-      calibrate_study(study, model, threads, true, o.quiet);
+  std::optional<CalibrationResult> calibration;
+  try {
+    calibration = calibrate_study(study, model, threads, true, o.quiet);
+  } catch (...) {
+    // No job ran: a new journal goes again (an interrupted run's stays, with its rows).
+    if (!o.resume) {
+      journal.reset();
+      remove_journal(journal_path);
+    }
+    throw;
+  }
   // A copy only when retrying: a study holds its axis values, 8 bytes a job of a 1-D sweep.
   std::optional<Study> retried;
   if (o.retry_failed) retried = with_retry_settings(study, o, history);
