@@ -15,7 +15,10 @@ constexpr std::size_t kListedValues = 100000;
 
 std::string numbers_text(const std::vector<double>& values) {
   std::string text;
-  for (std::size_t i = 0; i < values.size(); ++i) text += (i ? " " : "") + format_number(values[i]);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (i) text += ' ';
+    text += format_number(values[i]);
+  }
   return text;
 }
 
@@ -71,11 +74,17 @@ std::vector<std::pair<std::string, std::string>> canonical_sections(const Study&
                        ", max_steps " + std::to_string(s.max_steps) + ", sample_dt " +
                        format_number(s.sample_dt) + ", record_dt " + format_number(s.record_dt));
   std::string observables;
-  for (const auto& name : study.observables) observables += (observables.empty() ? "" : " ") + name;
+  for (const auto& name : study.observables) {
+    if (!observables.empty()) observables += ' ';
+    observables += name;
+  }
   out.emplace_back("observables", observables);
   if (study.record) {
     std::string record = "jobs";
-    for (const auto job : study.record->jobs) record += " " + std::to_string(job);
+    for (const auto job : study.record->jobs) {
+      record += ' ';
+      record += std::to_string(job);
+    }
     record += "; series";
     for (const auto& name : study.record->series) record += " " + name;
     out.emplace_back("record", record);
@@ -140,7 +149,10 @@ std::string describe_study_change(const Study& was, const Study& now) {
     if (new_sections.count(name) == 0) changes.push_back(name + " was removed");
   }
   std::string joined;
-  for (const auto& change : changes) joined += (joined.empty() ? "" : "; ") + change;
+  for (const auto& change : changes) {
+    if (!joined.empty()) joined += "; ";
+    joined += change;
+  }
   return joined;
 }
 
