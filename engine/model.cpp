@@ -10,8 +10,12 @@ std::string bounds_text(const ParameterSpec& spec) {
   const auto end = [](double v) { return std::isfinite(v) ? format_number(v) : v < 0 ? "-inf" : "inf"; };
   const bool lower_open = spec.lower_open || !std::isfinite(spec.lower);
   const bool upper_open = spec.upper_open || !std::isfinite(spec.upper);
-  return (lower_open ? "(" : "[") + end(spec.lower) + ", " + end(spec.upper) +
-         (upper_open ? ")" : "]");
+  std::string text(1, lower_open ? '(' : '[');
+  text += end(spec.lower);
+  text += ", ";
+  text += end(spec.upper);
+  text += upper_open ? ')' : ']';
+  return text;
 }
 
 bool within_bounds(const ParameterSpec& spec, double value) {
