@@ -199,7 +199,9 @@ TEST_F(PlanTest, SeveralOverridesApplyInOrderBeforeDerived) {
 }
 
 TEST_F(PlanTest, ResolvedValuesAreCheckedAgainstTheTable) {
-  const Study study = parse("sweep:\n  xi: [0.5, 3]\n"
+  // The resolver meets values outside the sweep too (a threshold search's trial values); the
+  // sweep's own extremes are checked when the study is read.
+  const Study study = parse("sweep:\n  xi: [0.5, 1]\n"
                             "derived:\n  kappa_a: \"xi / 2\"\n  N: \"2 * xi\"\n");
   ParameterResolver resolver(study, toy());
   EXPECT_EQ(resolver.resolve(std::vector<double>{0.5}),
@@ -214,7 +216,7 @@ TEST_F(PlanTest, ResolvedValuesAreCheckedAgainstTheTable) {
 }
 
 TEST_F(PlanTest, NonFiniteDerivedValue) {
-  const Study study = parse("sweep:\n  xi: [0, 1]\nderived:\n  kappa_a: \"xi / (xi - 1)\"\n");
+  const Study study = parse("sweep:\n  xi: [0, 0.5]\nderived:\n  kappa_a: \"xi / (xi - 1)\"\n");
   ParameterResolver resolver(study, toy());
   EXPECT_EQ(resolver.resolve(std::vector<double>{0.0})[3], 0.0);
   EXPECT_EQ(resolve_error(resolver, {1.0}),
@@ -228,6 +230,11 @@ TEST(ParameterValueProblem, NamesWhatIsWrong) {
   EXPECT_EQ(parameter_value_problem(count, 65.0), "is outside the bounds [1, 64]");
   EXPECT_EQ(parameter_value_problem(count, 2.5), "is not an integer");
   EXPECT_EQ(parameter_value_problem(count, kInfinity), "is not finite");
+  ParameterSpec mass{"m", 1, "kg", 0, kInfinity, "mass"};
+  EXPECT_EQ(parameter_value_problem(mass, 0.0), "");
+  mass.lower_open = true;  // a positive mass: 0 itself is excluded, and the bounds say so
+  EXPECT_EQ(parameter_value_problem(mass, 0.0), "is outside the bounds (0, inf)");
+  EXPECT_EQ(parameter_value_problem(mass, 1e-300), "");
 }
 
 }  // namespace
