@@ -104,7 +104,10 @@ TEST_F(Distribute, MpiOneAndTwoRanksGiveTheSameFile) {
 
 TEST_F(Distribute, MergeRefusesAShardOfAnotherStudy) {
   const std::string other_study = path("other.yaml");
-  std::ofstream(other_study) << slurp(kStudy) << "# another study: other text, other SHA-256\n";
+  // another study: other jobs (a comment alone would be the same study, engine/identity.hpp)
+  std::string text = slurp(kStudy);
+  text.replace(text.find("t_end: 20.0"), 11, "t_end: 21.0");
+  std::ofstream(other_study) << text;
   ASSERT_EQ(run("-o " + path("a0.h5") + " --shard 0/2"), 0);
   ASSERT_EQ(run("-o " + path("b1.h5") + " --shard 1/2", other_study), 0);
   const std::string log = path("merge_other.log");
@@ -146,13 +149,14 @@ TEST_F(Distribute, SlurmArrayScriptsRunAsSlurmWouldGiveTheSameFile) {
   EXPECT_NE(text.find("#SBATCH --job-name=oddsweep-block_small"), std::string::npos);
   EXPECT_NE(text.find("#SBATCH --partition=short"), std::string::npos);
   EXPECT_NE(text.find("#SBATCH --output=" + scripts + "/logs/"), std::string::npos);
-  EXPECT_NE(slurp(scripts + "/block_small.submit.sh").find("--dependency=afterok:"),
+  EXPECT_NE(slurp(scripts + "/block_small.submit.sh").find("--dependency=afterany:"),
             std::string::npos);
-  // Slurm numbers this array's tasks from 7 (SLURM_ARRAY_TASK_MIN), as a resubmitted range may
-  for (int task = 7; task < 10; ++task) {
+  // Each task as resubmitted alone (`sbatch --array=i`): its array environment says one task
+  // starting at i, yet it runs shard i of 3, the count fixed in the script.
+  for (int task = 0; task < 3; ++task) {
     ASSERT_EQ(shell("SLURM_ARRAY_TASK_ID=" + std::to_string(task) +
-                    " SLURM_ARRAY_TASK_MIN=7 SLURM_ARRAY_TASK_COUNT=3 SLURM_CPUS_PER_TASK=1 "
-                    "bash " + array),
+                    " SLURM_ARRAY_TASK_MIN=" + std::to_string(task) +
+                    " SLURM_ARRAY_TASK_COUNT=1 SLURM_CPUS_PER_TASK=1 bash " + array),
               0);
   }
   ASSERT_EQ(shell("bash " + scripts + "/block_small.merge.sbatch 2>/dev/null"), 0);
