@@ -383,9 +383,10 @@ TEST_F(CalibrateTest, ARunThatFailsStopsTheFitWithItsReason) {
                     "  targets: [{observable: quarter_period, value: 0.25}]\n"),
             "calibration: target quarter_period = 0.25 (study line 8, column 13) at omega = 1: "
             "the observable is nan (the model leaves it undefined there; narrow the bounds)");
-  // A trial value the model refuses names the parameter (here through a derived one).
-  EXPECT_EQ(failure("constants:\n  f: 1\nderived:\n  omega: \"f - 2\"\n"
-                    "calibrate:\n  parameters: {f: [0, 3]}\n"
+  // A trial value the model refuses names the parameter (here through a derived one); the
+  // study's own value f = 3 is valid, the start f = 1 is not.
+  EXPECT_EQ(failure("constants:\n  f: 3\nderived:\n  omega: \"f - 2\"\n"
+                    "calibrate:\n  parameters: {f: {bounds: [0, 3], start: 1}}\n"
                     "  targets: [{observable: quarter_period, value: 0.25}]\n"),
             "calibration: target quarter_period = 0.25 (study line 9, column 13) at f = 1: "
             "parameter omega = -1 is outside the bounds [0, inf) (derived: omega = f - 2)");
