@@ -238,7 +238,10 @@ std::vector<Vec2> climbing_profile(const ParameterValues& p) {
   }
   std::vector<Vec2> points{-behind * along};
   if (height > 0.0 && start < ahead) {
-    require_positive("climbing_wheel", p, {"terrain_wavelength"});
+    if (!(wavelength > 0.0)) {
+      throw ModelError("climbing_wheel: terrain_wavelength must be positive when "
+                       "terrain_height > 0");
+    }
     if (start > -behind) points.push_back(start * along);
     const double step = wavelength / kPointsPerBump;
     for (long k = 1; start + static_cast<double>(k) * step < ahead; ++k) {
@@ -262,7 +265,7 @@ ClimbingWheel::ClimbingWheel(const ParameterValues& p)
   law_.smoothing = p("contact_smoothing");
   law_.friction = p("friction");
   law_.slip_velocity = p("slip_velocity");
-  require_positive("climbing_wheel", p, {"contact_smoothing", "slip_velocity"});
+  require_positive("climbing_wheel", p);
   const Lattice& l = lattice();
   start_.resize(l.state_size());
   l.rest_state(start_);
@@ -492,6 +495,7 @@ ModelInfo climbing_wheel_info() {
        "late-time window of the speed, rates, cycle and energy terms"},
   };
   info.parameters.insert(info.parameters.end(), own.begin(), own.end());
+  open_lower_bounds(info, {"slip_velocity", "contact_smoothing"});
   info.observables = {  // in the order of enum Observable
       {"speed", "m/s", "progress of the centre of mass along the incline per second (> 0: "
                        "uphill for profile_angle > 0)"},
