@@ -619,6 +619,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     done[index] = true;
   };
   std::string history;
+  std::string earlier_history;  // the file's own, when retrying
   std::optional<JournalWriter> journal;
   if (o.resume) {
     const JournalHeader found =
@@ -635,8 +636,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
                        change_from(previous, study, registry) +
                        "): retry with the study that wrote it");
     }
-    // Each retry adds its line to the file's history; none replaces an earlier one.
-    if (!previous.history.empty()) history = previous.history + "; " + history;
+    earlier_history = previous.history;
     journal.emplace(journal_path, header, false);
     write_journal_study(journal_path, study);
     read_results(output, study, model, [&](JobResult&& r) {
@@ -662,7 +662,11 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   }
   // A copy only when retrying: a study holds its axis values, 8 bytes a job of a 1-D sweep.
   std::optional<Study> retried;
-  if (o.retry_failed) retried = with_retry_settings(study, o, history);
+  if (o.retry_failed) {
+    retried = with_retry_settings(study, o, history);
+    // Each retry adds its line to the file's history; none replaces an earlier one.
+    if (!earlier_history.empty()) history = earlier_history + "; " + history;
+  }
   const Study& run = retried ? *retried : study;
 
   std::uint64_t to_run = 0;

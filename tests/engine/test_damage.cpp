@@ -263,11 +263,11 @@ TEST_F(Damage, RetryHistoryIsAppendedNeverReplaced) {
   }
   const std::string out = path("retried.h5");
   ASSERT_EQ(run("-o " + out, study), 1);  // some failed
-  ASSERT_EQ(run("-o " + out + " --retry-failed --max-steps 3000", study), 1);
+  ASSERT_EQ(run("-o " + out + " --retry-failed --max-steps 2500", study), 1);
   ASSERT_EQ(run("-o " + out + " --retry-failed --max-steps 1000000", study), 0);
   EXPECT_EQ(shell("h5dump -a /provenance/history " + out + " >" + path("history.txt")), 0);
   const std::string history = read_text(path("history.txt"));
-  EXPECT_NE(history.find("retried the failed jobs, max_steps 3000; retried the failed jobs, "
+  EXPECT_NE(history.find("retried the failed jobs, max_steps 2500; retried the failed jobs, "
                          "max_steps 1000000"),
             std::string::npos)
       << history;

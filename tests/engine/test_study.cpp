@@ -400,7 +400,11 @@ TEST(MalformedStudy, StrayCommaIsAnErrorAtTheComma) {
 TEST(MalformedStudy, EchoedValuesAreShortAndSanitized) {
   const ModelRegistry registry = test_models::registry();
   const std::string huge(1'000'000, 'x');
-  const std::string name_error = error_of_text("study: '" + huge + " y'\nmodel: toy\n", registry);
+  EXPECT_EQ(error_of_text("study: '" + huge + " y'\nmodel: toy\n", registry),
+            "inline.yaml:1:8: study: the study name has 1000002 characters, at most 200 fit the "
+            "file names made from it (results, journal, Slurm shards)");
+  const std::string name_error =
+      error_of_text("study: '" + huge.substr(0, 150) + " y'\nmodel: toy\n", registry);
   EXPECT_EQ(name_error, "inline.yaml:1:8: study: '" + std::string(64, 'x') +
                             "...' is not a valid study name: use letters, digits, '_', '-' and "
                             "'.', starting with a letter or digit (it names the results file)");

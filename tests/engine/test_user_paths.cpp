@@ -309,12 +309,12 @@ TEST_F(UserPaths, ValidateRunsTheModelsOwnChecksAndRunListsEachFailure) {
 
   // failures listed by message, with count and first job
   const std::string tight = path("tight.yaml");
-  write(tight, edited("t_end: 20.0", "t_end: 20.0\n  max_steps: 3000"));
+  write(tight, edited("t_end: 20.0", "t_end: 20.0\n  max_steps: 2500"));
   Ran r = oddsweep("run " + tight + " -o " + path("tight.h5"));
   EXPECT_EQ(r.code, 1) << r.output;
   EXPECT_NE(r.output.find("failed job(s), 1 kind(s) of failure:\n"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find(" x (first: job "), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("): max_steps (3000) reached at t = "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("): max_steps (2500) reached at t = "), std::string::npos) << r.output;
 
   r = oddsweep("run " + kStudy + " --threads 0");
   EXPECT_EQ(r.code, 2);
