@@ -330,7 +330,8 @@ ProfileContact ClimbingWheel::contact(int vertex, std::span<const double> y,
 void ClimbingWheel::rhs(double, std::span<const double> y, std::span<double> dydt) const {
   const Lattice& l = lattice();
   const std::size_t n = l.state_size(), P = l.coordinates();
-  l.rhs(y.first(n), dydt.first(n));
+  std::array<HingeState, kSides> hinges{};
+  l.rhs(y.first(n), dydt.first(n), hinges);  // the motor and damper powers reuse the states
   std::array<double, kClimbQuadratures> rate{};
   for (int v = 0; v < kSides; ++v) {
     const ProfileContact c = contact(v, y, false);
@@ -342,7 +343,7 @@ void ClimbingWheel::rhs(double, std::span<const double> y, std::span<double> dyd
     rate[climb_contact_work] += c.normal_loss;
     rate[climb_friction_work] += c.friction_loss;
   }
-  const Lattice::Power power = l.power(y.first(n));
+  const Lattice::Power power = l.power(y.first(n), hinges);
   rate[climb_motor_work] = power.motors;
   rate[climb_damper_work] = power.dampers;
   std::copy(rate.begin(), rate.end(), dydt.begin() + static_cast<std::ptrdiff_t>(n));

@@ -595,10 +595,16 @@ double Lattice::angular_momentum(std::span<const double> y) const {
   return l;
 }
 
-Lattice::Power Lattice::power(std::span<const double> y) const {
+Lattice::Power Lattice::power(std::span<const double> y,
+                              std::span<const HingeState> hinges) const {
+  std::vector<HingeState> computed;
+  if (hinges.empty()) {
+    computed.resize(geometry_.hinges.size());
+    hinge_states(y, computed);
+    hinges = computed;
+  }
   Power power;
-  for (std::size_t h = 0; h < geometry_.hinges.size(); ++h) {
-    const HingeState s = hinge(static_cast<int>(h), y);
+  for (const HingeState& s : hinges) {
     power.motors += s.motor_torque * s.rate;
     power.dampers += parameters_.hinge_damping * s.rate * s.rate;
   }

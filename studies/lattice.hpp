@@ -160,10 +160,12 @@ class Lattice {
   double angular_momentum(std::span<const double> y) const;
   /// Power of the motors, sum_h tau_a_h dtheta_h', and of the dampers, sum_h Gamma
   /// dtheta_h'^2 + sum_b c_b ((v_j - v_i).e_b)^2 (hinges and bonds; contacts not included), W.
+  /// `hinges`, when not empty, are the hinge states rhs() returned at y: they are not
+  /// computed again.
   struct Power {
     double motors = 0.0, dampers = 0.0;
   };
-  Power power(std::span<const double> y) const;
+  Power power(std::span<const double> y, std::span<const HingeState> hinges = {}) const;
   /// Kinetic + bond + hinge + contact elastic + gravitational energy, J (motors are not
   /// conservative and have no energy).
   double energy(std::span<const double> y) const;
