@@ -1,10 +1,13 @@
 # oddsweep: parameter sweeps of odd active matter (see README.md).
 #
 # Targets
+#   oddsweep_model_api  what a model sees (engine/api/): the model interface, the registry and
+#                     the error hierarchy. Its folder is the only engine include path of
+#                     the models, so the boundary holds by include path.
 #   oddsweep_engine   the engine (engine/): study schema, plans, integrators, scheduler,
 #                     HDF5 store, searches, CLI. No physics: it cannot include studies/.
-#   oddsweep_studies  the models (studies/): sees only engine/model.hpp, registry.hpp and
-#                     error.hpp (plus Eigen); never YAML, HDF5, NLopt or threads.
+#   oddsweep_studies  the models (studies/): link oddsweep_model_api (plus Eigen) only;
+#                     never YAML, HDF5, NLopt or threads.
 #   oddsweep          the command line: engine + studies.
 #   test_*            one GoogleTest executable per file in tests/engine and tests/studies.
 #   fuzz_*            libFuzzer harnesses (-DODDSWEEP_FUZZ=ON with clang; scripts/fuzz).
@@ -51,8 +54,8 @@ if(ODDSWEEP_MPI)
 endif()
 
 # ---- the boundary: the engine knows no physics --------------------------------------------
-file(GLOB ENGINE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/engine/*.cpp)
-file(GLOB ENGINE_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/engine/*.hpp)
+file(GLOB_RECURSE ENGINE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/engine/*.cpp)
+file(GLOB_RECURSE ENGINE_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/engine/*.hpp)
 foreach(f IN LISTS ENGINE_SOURCES ENGINE_HEADERS)
   file(STRINGS ${f} bad REGEX "#include *[<\"](\\.\\./)*studies/")
   if(bad)
@@ -68,6 +71,14 @@ add_custom_target(oddsweep_git_commit
           -P ${PROJECT_SOURCE_DIR}/cmake/git_commit.cmake
   BYPRODUCTS ${ODDSWEEP_GENERATED_DIR}/git_commit.hpp)
 
+# ---- the model API: all that a model may see of the engine --------------------------------
+file(GLOB MODEL_API_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/engine/api/*.cpp)
+add_library(oddsweep_model_api STATIC ${MODEL_API_SOURCES})
+target_include_directories(oddsweep_model_api PUBLIC ${PROJECT_SOURCE_DIR}/engine/api)
+target_compile_options(oddsweep_model_api PRIVATE ${ODDSWEEP_WARNINGS})
+target_link_libraries(oddsweep_model_api PUBLIC Eigen3::Eigen)
+
+list(FILTER ENGINE_SOURCES EXCLUDE REGEX "/engine/api/")
 add_library(oddsweep_engine STATIC ${ENGINE_SOURCES})
 add_dependencies(oddsweep_engine oddsweep_git_commit)
 target_include_directories(oddsweep_engine PUBLIC ${PROJECT_SOURCE_DIR}/engine
@@ -79,7 +90,7 @@ if(ODDSWEEP_MPI)
   target_link_libraries(oddsweep_engine PRIVATE MPI::MPI_CXX)
 endif()
 target_link_libraries(oddsweep_engine
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen oddsweep_model_api
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
           SUNDIALS::sunmatrixsparse_shared SUNDIALS::sunlinsolklu_shared
@@ -88,30 +99,24 @@ target_link_libraries(oddsweep_engine
           CLI11::CLI11 Boost::headers
           OpenMP::OpenMP_CXX)
 
-# ---- the models: see only the model interface ---------------------------------------------
+# ---- the models: see only the model API ---------------------------------------------------
+# The include path holds the boundary: studies/ and engine/api/ are all a model can name.
+# The check below gives the message a newcomer needs when they try anyway (and catches
+# third-party headers, which no include path keeps out).
 file(GLOB STUDY_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/studies/*.cpp)
 file(GLOB STUDY_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/studies/*.hpp)
 foreach(f IN LISTS STUDY_SOURCES STUDY_HEADERS)
-  file(STRINGS ${f} bad REGEX "#include *[<\"](yaml-cpp|hdf5|H5|nlopt|omp|mpi|CLI|muParser)")
-  file(STRINGS ${f} engine_includes REGEX "#include *\"[a-z_]+\\.hpp\"")
-  foreach(inc IN LISTS engine_includes)
-    string(REGEX REPLACE ".*\"([a-z_]+\\.hpp)\".*" "\\1" header "${inc}")
-    if(EXISTS ${PROJECT_SOURCE_DIR}/engine/${header} AND
-       NOT header MATCHES "^(model|registry|error)\\.hpp$")
-      set(bad "${bad} engine/${header}")
-    endif()
-  endforeach()
+  file(STRINGS ${f} bad REGEX "#include *[<\"](yaml-cpp|hdf5|H5|nlopt|omp|mpi|CLI|muParser|(\\.\\./)*engine/)")
   if(bad)
-    message(FATAL_ERROR "${f}: a model may include only engine/model.hpp, registry.hpp and "
-                        "error.hpp, never YAML, HDF5, NLopt, threads or MPI (found: ${bad})")
+    message(FATAL_ERROR "${f}: a model may include only the model API (engine/api: "
+                        "model.hpp, registry.hpp, error.hpp), never YAML, HDF5, NLopt, "
+                        "threads or MPI (found: ${bad})")
   endif()
 endforeach()
 add_library(oddsweep_studies STATIC ${STUDY_SOURCES})
-target_include_directories(oddsweep_studies PUBLIC ${PROJECT_SOURCE_DIR}/studies
-                           ${PROJECT_SOURCE_DIR}/engine)
+target_include_directories(oddsweep_studies PUBLIC ${PROJECT_SOURCE_DIR}/studies)
 target_compile_options(oddsweep_studies PRIVATE ${ODDSWEEP_WARNINGS})
-# The models use the engine's error hierarchy and registry, so they link after it.
-target_link_libraries(oddsweep_studies PUBLIC Eigen3::Eigen oddsweep_engine)
+target_link_libraries(oddsweep_studies PUBLIC Eigen3::Eigen oddsweep_model_api)
 
 add_executable(oddsweep app/main.cpp)
 target_compile_options(oddsweep PRIVATE ${ODDSWEEP_WARNINGS})
