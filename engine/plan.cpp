@@ -26,19 +26,12 @@
 
 #include <muParser.h>
 
-#include <charconv>
 #include <cmath>
 #include <map>
 #include <numbers>
 #include <set>
 
 namespace oddsweep {
-
-std::string format_number(double value) {
-  char buffer[32];
-  const auto end = std::to_chars(buffer, buffer + sizeof buffer, value).ptr;
-  return std::string(buffer, end);
-}
 
 std::string parameter_value_problem(const ParameterSpec& spec, double value) {
   if (!std::isfinite(value)) return "is not finite";
