@@ -7,6 +7,7 @@
 #include "integrate.hpp"
 #include "journal.hpp"
 #include "plan.hpp"
+#include "safe_file.hpp"
 #include "schedule.hpp"
 #include "search.hpp"
 #include "store.hpp"
@@ -24,7 +25,6 @@
 #include <ctime>
 #include <filesystem>
 #include <iomanip>
-#include <fstream>
 #include <iostream>
 #include <map>
 #include <optional>
@@ -498,10 +498,8 @@ std::string journal_study_path(const std::string& journal_path) { return journal
 
 void write_journal_study(const std::string& journal_path, const Study& study) {
   const std::string path = journal_study_path(journal_path);
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out << study.text;
-  out.close();
-  if (!out) throw StoreError("cannot write " + path + " (is the output's folder writable?)");
+  const std::string why = replace_file_contents(path, study.text);
+  if (!why.empty()) throw StoreError("cannot write " + path + " (" + why + ")");
 }
 
 void remove_journal(const std::string& journal_path) {
@@ -515,13 +513,11 @@ void check_resumed_study(const std::string& journal_path, const JournalHeader& f
                          const Study& study, const ModelRegistry& registry) {
   if (found.study_sha256 == study.sha256) return;
   std::string change;
-  std::ifstream in(journal_study_path(journal_path), std::ios::binary);
-  if (in) {
-    std::ostringstream text;
-    text << in.rdbuf();
+  std::string text;
+  if (read_regular_file(journal_study_path(journal_path), kMaxInputFileBytes, text).empty()) {
     try {
       change = describe_study_change(
-          parse_study_text(text.str(), journal_study_path(journal_path), registry), study);
+          parse_study_text(text, journal_study_path(journal_path), registry), study);
     } catch (const Error&) {
       // a study text this build cannot read: say only that it differs
     }

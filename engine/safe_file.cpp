@@ -89,6 +89,19 @@ int open_for_writing(const std::string& path, bool exclusive, mode_t mode) {
   return fd;
 }
 
+std::string replace_file_contents(const std::string& path, std::string_view contents) {
+  const int fd = open_for_writing(path, false);
+  if (fd < 0) return open_failure(errno);
+  int error = ::ftruncate(fd, 0) == 0 ? 0 : errno;
+  for (std::size_t done = 0; error == 0 && done < contents.size();) {
+    const ssize_t n = ::write(fd, contents.data() + done, contents.size() - done);
+    if (n < 0 && errno != EINTR) error = errno;
+    if (n > 0) done += static_cast<std::size_t>(n);
+  }
+  if (::close(fd) != 0 && error == 0) error = errno;
+  return error == 0 ? "" : open_failure(error);
+}
+
 std::string open_failure(int error) {
   if (error == ELOOP) {
     return "it is a symbolic link, which oddsweep never writes through (remove it)";

@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <string>
 #include <string_view>
+#include <string_view>
 
 namespace oddsweep {
 
@@ -28,6 +29,11 @@ std::string read_regular_file(const std::string& path, std::size_t max_bytes,
 /// must not exist (O_CREAT | O_EXCL); otherwise it is created if missing. Returns the file
 /// descriptor, or -1 with errno set (ELOOP for a symbolic link, also a dangling one).
 int open_for_writing(const std::string& path, bool exclusive, mode_t mode = 0644);
+
+/// Replaces the contents of `path` by `contents` through open_for_writing (never through a
+/// symbolic link, never into a file that is not regular). Returns "" on success, else why
+/// not, in the words of open_failure.
+std::string replace_file_contents(const std::string& path, std::string_view contents);
 
 /// The reason for a failed open_for_writing (errno), in words.
 std::string open_failure(int error);

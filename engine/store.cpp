@@ -1324,6 +1324,81 @@ std::vector<std::string> split_words(const std::string& text) {
   return words;
 }
 
+/// Refuses a dataset whose storage is not what create_dataset writes, before anything reads
+/// it: HDF5 1.10.8 trusts a chunk's stored size, so a chunk stored shorter than its elements
+/// with no filter to expand it (a damaged file the results fuzzer found) is read past the end
+/// of HDF5's own buffer. Written datasets are contiguous (unfiltered, every byte of every
+/// fixed-size element stored, or nothing yet) or chunked with shuffle and deflate applied to
+/// every chunk.
+void require_written_storage(const Hdf5Calls& h5, hid_t dataset, const std::string& name) {
+  const std::string what = "check the storage of dataset '" + name + "'";
+  const auto damaged = [&](const std::string& why) {
+    h5.reject("dataset '" + name + "' " + why,
+              "the file is damaged or not written by oddsweep: run the study (or the shard) "
+              "again");
+  };
+  const PropertyList create{h5.id(H5Dget_create_plist(dataset), what)};
+  const int filters = H5Pget_nfilters(create.get());
+  if (filters < 0) h5.fail(what);
+  switch (H5Pget_layout(create.get())) {
+    case H5D_CONTIGUOUS: {
+      if (filters != 0) damaged("is contiguous but filtered");
+      const Datatype type{h5.id(H5Dget_type(dataset), what)};
+      if (H5Tis_variable_str(type.get()) > 0) return;  // its elements are heap references
+      const Dataspace space{h5.id(H5Dget_space(dataset), what)};
+      const hssize_t elements = H5Sget_simple_extent_npoints(space.get());
+      if (elements < 0) h5.fail(what);
+      const hsize_t stored = H5Dget_storage_size(dataset);
+      const hsize_t expected = static_cast<hsize_t>(elements) * H5Tget_size(type.get());
+      if (stored != 0 && stored != expected) {
+        damaged("stores " + std::to_string(stored) + " bytes for " + std::to_string(expected));
+      }
+      return;
+    }
+    case H5D_CHUNKED: {
+      const auto filter = [&](unsigned index) {
+        unsigned flags = 0;
+        std::size_t values = 0;
+        unsigned config = 0;
+        return H5Pget_filter2(create.get(), index, &flags, &values, nullptr, 0, nullptr, &config);
+      };
+      if (filters != 2 || filter(0) != H5Z_FILTER_SHUFFLE || filter(1) != H5Z_FILTER_DEFLATE) {
+        damaged("is chunked without the shuffle and deflate filters it is written with");
+      }
+      // Deflate is optional in HDF5: a chunk it would not shrink is stored uncompressed,
+      // with the filter's bit set, and then holds exactly its elements (shuffling keeps
+      // the size).
+      std::vector<hsize_t> chunk(static_cast<std::size_t>(H5Pget_chunk(create.get(), 0, nullptr)));
+      if (chunk.empty() || H5Pget_chunk(create.get(), static_cast<int>(chunk.size()),
+                                        chunk.data()) < 0) {
+        h5.fail(what);
+      }
+      const Datatype type{h5.id(H5Dget_type(dataset), what)};
+      const hsize_t raw_bytes = chunk_bytes(type.get(), chunk);
+      const Dataspace space{h5.id(H5Dget_space(dataset), what)};
+      std::vector<hsize_t> offset(chunk.size());
+      hsize_t chunks = 0;
+      h5.ok(H5Dget_num_chunks(dataset, space.get(), &chunks), what);
+      for (hsize_t i = 0; i < chunks; ++i) {
+        unsigned skipped_filters = 0;
+        haddr_t address = 0;
+        hsize_t bytes = 0;
+        h5.ok(H5Dget_chunk_info(dataset, space.get(), i, offset.data(), &skipped_filters,
+                                &address, &bytes),
+              what);
+        const bool deflated = (skipped_filters & 0x2u) == 0;
+        if (skipped_filters > 0x3u || bytes == 0 || (!deflated && bytes != raw_bytes)) {
+          damaged("has chunk " + std::to_string(i) + " stored in " + std::to_string(bytes) +
+                  " bytes, which its filters cannot expand to its " + std::to_string(raw_bytes));
+        }
+      }
+      return;
+    }
+    default:
+      damaged("has a storage layout oddsweep does not write");
+  }
+}
+
 /// A dataset of a results file opened for reading in blocks of kChunkElements jobs, with a
 /// chunk cache of two of its own chunks (a block may straddle a chunk boundary): each chunk
 /// is decompressed once, whatever chunk size the file was written with, and no more than two
@@ -1346,6 +1421,7 @@ struct BlockReader {
       }
     }
     dataset = Dataset{h5.id(H5Dopen2(parent, name.c_str(), access.get()), what)};
+    require_written_storage(h5, dataset.get(), name);
     const Dataspace space{h5.id(H5Dget_space(dataset.get()), what)};
     const int rank = H5Sget_simple_extent_ndims(space.get());
     if (rank < 0) h5.fail(what);
@@ -1649,6 +1725,7 @@ void read_series(const Hdf5Calls& h5, hid_t root, const ModelInfo& model, JobRes
   const auto read_all = [&](const std::string& name, std::vector<hsize_t> want,
                             std::vector<double>& values) {
     const Dataset dataset{h5.id(H5Dopen2(group.get(), name.c_str(), H5P_DEFAULT), "open " + name)};
+    require_written_storage(h5, dataset.get(), group_name + "/" + name);
     const Dataspace space{h5.id(H5Dget_space(dataset.get()), "read " + name)};
     const int rank = H5Sget_simple_extent_ndims(space.get());
     std::vector<hsize_t> dims(rank > 0 ? static_cast<std::size_t>(rank) : 0);

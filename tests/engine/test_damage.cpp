@@ -113,6 +113,33 @@ void lengthen_time(const std::string& file, const std::string& group) {
   H5Fclose(f);
 }
 
+/// Replaces `name` (48 doubles, one per job) by a chunked dataset of one chunk written raw
+/// (H5Dwrite_chunk), `bytes` long, with `filters` in its pipeline and `skipped` as the chunk's
+/// filter mask: the storage HDF5 1.10.8 reads past its own buffer when it trusts it.
+void rewrite_as_raw_chunk(const std::string& file, const std::string& name, bool filters,
+                          unsigned skipped, std::size_t bytes) {
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  H5Ldelete(f, name.c_str(), H5P_DEFAULT);
+  const hsize_t n = 48;
+  const hid_t space = H5Screate_simple(1, &n, nullptr);
+  const hid_t create = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(create, 1, &n);
+  if (filters) {
+    H5Pset_shuffle(create);
+    H5Pset_deflate(create, 4);
+  }
+  const hid_t d = H5Dcreate2(f, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, create,
+                             H5P_DEFAULT);
+  const std::vector<char> chunk(bytes, 0);
+  const hsize_t origin = 0;
+  EXPECT_GE(H5Dwrite_chunk(d, H5P_DEFAULT, skipped, &origin, bytes, chunk.data()), 0);
+  H5Dclose(d);
+  H5Pclose(create);
+  H5Sclose(space);
+  H5Fclose(f);
+}
+
 class Damage : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -211,6 +238,27 @@ TEST_F(Damage, UnknownStatusCodesAreRefused) {
       << log;
 }
 
+// A chunk stored shorter than its elements with no filter to expand it made HDF5's H5Dread
+// read past its own buffer (AddressSanitizer, found by the results fuzzer); such storage, and
+// a chunk stored uncompressed (deflate skipped) in fewer bytes than its elements, is refused
+// before anything is read.
+TEST_F(Damage, ChunksStoredOtherwiseThanWrittenAreRefusedBeforeReading) {
+  const std::string unfiltered = copy_of("shard0.h5", "unfiltered.h5");
+  rewrite_as_raw_chunk(unfiltered, "amplitude", false, 0, 40 * sizeof(double));
+  std::string log;
+  EXPECT_EQ(merge(unfiltered, path("shard1.h5"), &log), kIoError) << log;
+  EXPECT_NE(log.find("dataset 'amplitude' is chunked without the shuffle and deflate filters"),
+            std::string::npos)
+      << log;
+  const std::string skipped = copy_of("shard0.h5", "skipped.h5");
+  rewrite_as_raw_chunk(skipped, "amplitude", true, 0x3, 40 * sizeof(double));
+  EXPECT_EQ(merge(skipped, path("shard1.h5"), &log), kIoError) << log;
+  EXPECT_NE(log.find("dataset 'amplitude' has chunk 0 stored in 320 bytes, which its filters "
+                     "cannot expand to its 384"),
+            std::string::npos)
+      << log;
+}
+
 // One changed value in a shard (a flipped bit in a chunk that still decompresses) is caught
 // by the row's checksum.
 TEST_F(Damage, AChangedValueFailsItsRowChecksum) {
@@ -300,9 +348,11 @@ TEST_F(Damage, FullDiskLeavesTheJournalWholeAndExitsWithTheIoCode) {
 }
 
 // A symbolic link at OUT.h5.partial or OUT.h5.lock made oddsweep overwrite the link's target.
+// The journal's study text (.journal.study, which a resume reads to say what changed) was
+// written through a link too: found by tests/attack (its outputs attack).
 TEST_F(Damage, SymbolicLinksAtThePartialFileOrTheLockAreRefused) {
   const std::string precious = path("precious.txt");
-  for (const std::string suffix : {".partial", ".lock"}) {
+  for (const std::string suffix : {".partial", ".lock", ".journal.study"}) {
     std::ofstream(precious) << "keep me";
     const std::string out = path("linked" + suffix + ".h5");
     fs::create_symlink(precious, out + suffix);
