@@ -26,6 +26,22 @@
 // gives G_k h11 = conj(q)^T H_k q, met by the minimum-norm combination of zero modes (a free
 // body's mean rotation against its deformation wave, which feeds back through inertia).
 //
+// The drift. What is left along E0 of the mean velocity, D |z|^2 with D = (the E0 part of
+// B(q, conj q)) - A (the zero-mode part of h11), moves the cycle along a symmetry direction
+// (a free wheel turns steadily on its cycle). Along a direction on which the rhs depends
+// (B(zeta, .) != 0: a rotation) the deformation wave is then carried with the turning body,
+// and the eigenvector fixed in the state's coordinates falls behind it; in the frame that
+// turns with the body, y = R(phi)^-1 x, the motion is y' = F(y) - phi' L y (L the symmetry's
+// generator, phi' = D |z|^2 on average), which adds -<p, L_D q> to c1. The engine does not know
+// L, but equivariance, F(R x) = R F(x), gives B(L x0, .) = L A - A L, hence
+// (i omega - A) L_D q = B(D, q): L_D q = s + gamma q with (i omega - A) s = B(D, q),
+// p^H s = 0 (a bordered system), and gamma undetermined by the rhs. A symmetry that acts on
+// the state by isometries (rotations of positions and velocities, shifts of angles) keeps
+// |q|, so Re(q^H L_D q) = 0 fixes Re(gamma) = -Re(q^H s): Re(c1) gains Re(q^H s). Im(gamma),
+// the phase the turning adds to the wave, is not fixed by the rhs: Im(c1) leaves it out (the
+// criticality and the amplitude law need Re(c1) only). Directions the rhs does not depend on
+// (quadratures, translations) give B(zeta, .) = 0 and no term.
+//
 // Finite differences, along unit directions u (B(x, y) and C by homogeneity and polarisation):
 //     B(u, u)    = [F(x0 + h u) + F(x0 - h u) - 2 F(x0)] / h^2,
 //     C(u, u, u) = [F(x0 + 2h u) - 2 F(x0 + h u) + 2 F(x0 - h u) - F(x0 - 2h u)] / (2 h^3),
@@ -258,15 +274,43 @@ HopfNormalForm hopf_normal_form(const Model& model, const Linearisation& lin,
     return h11;
   };
 
+  // The drift's term (file comment): (i omega - A) s = B(D, q) with p^H s = 0, by the bordered
+  // system [i omega - A, q; p^H, 0], regular where i omega - A is not.
+  Eigen::MatrixXcd bordered = Eigen::MatrixXcd::Zero(n + 1, n + 1);
+  bordered.topLeftCorner(n, n) = std::complex<double>(0, omega) * Eigen::MatrixXcd::Identity(n, n) -
+                                 A.cast<std::complex<double>>();
+  bordered.topRightCorner(n, 1) = q;
+  bordered.bottomLeftCorner(1, n) = p.adjoint();
+  const Eigen::PartialPivLU<Eigen::MatrixXcd> resonant(bordered);
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> zero_coordinates(
+      m > 0 ? Z : Eigen::MatrixXd::Zero(n, 1));
+
   const auto c1_at = [&](double h, int& evaluations) {
     Differences d(model, lin.rest_state, h);
-    const CVector qqbar = off_zero_modes(d.bilinear(q, CVector(q.conjugate())));
     // B(q, conj q) is real: its imaginary part is rounding.
-    const CVector h11 =
-        conserving(mean.solve(Eigen::MatrixXd(qqbar.real()))).cast<std::complex<double>>();
+    const Vector forcing = d.bilinear(q, CVector(q.conjugate())).real();
+    const Vector rest = off_zero_modes(forcing.cast<std::complex<double>>()).real();
+    const Vector particular = mean.solve(rest);
+    const Vector h11 = conserving(particular);
     const CVector h20 = harmonic.solve(d.bilinear(q, q));
-    const std::complex<double> c1 = 0.5 * p.dot(d.cubic(a, b)) - p.dot(d.bilinear(q, h11)) +
-                                    0.5 * p.dot(d.bilinear(CVector(q.conjugate()), h20));
+    std::complex<double> c1 = 0.5 * p.dot(d.cubic(a, b)) -
+                              p.dot(d.bilinear(q, CVector(h11.cast<std::complex<double>>()))) +
+                              0.5 * p.dot(d.bilinear(CVector(q.conjugate()), h20));
+    if (m > 0) {
+      // D = (the mean velocity along E0 of the cycle) / |z|^2, in zero-mode coordinates.
+      const Vector mean_drift =
+          zero_coordinates.solve(Vector(forcing - rest - A * (h11 - particular)));
+      CVector turned = CVector::Zero(n);
+      for (Eigen::Index k = 0; k < m; ++k) {
+        if (mean_drift(k) != 0.0) {
+          turned += mean_drift(k) * d.bilinear(CVector(Z.col(k).cast<std::complex<double>>()), q);
+        }
+      }
+      Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(n + 1);
+      rhs.head(n) = turned;
+      const CVector s = resonant.solve(rhs).head(n);
+      c1 += q.dot(s).real();
+    }
     evaluations += d.evaluations();
     return c1;
   };

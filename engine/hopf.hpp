@@ -37,7 +37,9 @@ struct HopfNormalForm {
   std::complex<double> eigenvalue; ///< the critical eigenvalue mu + i omega, omega > 0
   Eigen::VectorXcd q;              ///< A q = lambda q, q^H q = 1, Re q orthogonal to Im q
   Eigen::VectorXcd p;              ///< A^T p = conj(lambda) p, p^H q = 1
-  std::complex<double> c1;         ///< the cubic coefficient of the normal form, 1/(s [x]^2)
+  /// The cubic coefficient of the normal form, 1/(s [x]^2). With a drift along a symmetry
+  /// (hopf.cpp, "The drift") its imaginary part leaves out the phase the drift adds.
+  std::complex<double> c1;
   double l1 = 0;                   ///< Re(c1) / omega (Kuznetsov's normalisation), 1/[x]^2
   double l1_error = 0;             ///< estimated error of l1 (finite differences)
   double step = 0;                 ///< the difference step along the unit directions used
@@ -46,7 +48,9 @@ struct HopfNormalForm {
 
 /// The normal form of `model` at the Hopf point of its linearisation `lin` (lin.rest_state
 /// must be set; lin.zero_modes must span the generalised eigenspace of the eigenvalue 0, as
-/// for rigid motions and quadratures that nothing depends on). `lambda` is the critical
+/// for rigid motions and quadratures that nothing depends on; a zero mode the rhs depends on,
+/// as a rotation, must be the orbit of a symmetry acting on the state by isometries, whose
+/// steady drift on the cycle enters c1: hopf.cpp, "The drift"). `lambda` is the critical
 /// eigenvalue (either of the pair) and `eigenvector` one of its eigenvectors, as leading_mode
 /// reports them. The second and third derivatives of rhs() are taken by central differences
 /// along the critical directions, the step chosen where successive halvings agree best.

@@ -503,9 +503,10 @@ TEST(HexagonWheel, CycleAppearsExactlyBeyondTheThreshold) {
   EXPECT_LT(std::abs(onset), 0.1 * excess[0]);
 
   // The first Lyapunov coefficient is negative (supercritical), as the continuous birth of the
-  // cycle above shows. Its amplitude law A^2 = (A/r)^2 d r^2/dkappa_a (kappa_a - kappa_a,c),
-  // r^2 = -mu/Re(c1), is printed against the simulated slope, not asserted: it comes out 20%
-  // above it (404 against 336 rad^2/(N m/rad)), a discrepancy not yet explained.
+  // cycle above shows, and its amplitude law A^2 = (A/r)^2 d r^2/dkappa_a (kappa_a - kappa_a,c),
+  // r^2 = -mu/Re(c1), predicts the slope of the simulated A^2: to 5 % (the chord between the
+  // two runs carries their O(A^4) term, measured 2.2 % above the slope at A = 0;
+  // CubicCoefficientMatchesTheDecayAtThreshold checks Re(c1) itself to 1 %).
   ASSERT_EQ(threshold.criticality, Criticality::supercritical) << threshold.message;
   const HexagonWheel wheel(parameters({{"kappa_a", critical}, {"Gamma", hardware_damping()}}));
   const Linearisation lin = *wheel.linearisation();
@@ -519,6 +520,150 @@ TEST(HexagonWheel, CycleAppearsExactlyBeyondTheThreshold) {
               "rad^2/(N m/rad)\n",
               threshold.lyapunov_coefficient, threshold.lyapunov_error, predicted, simulated);
   EXPECT_GT(predicted, 0.0);
+  EXPECT_NEAR(predicted, simulated, 0.05 * simulated);
+}
+
+TEST(HexagonWheel, CubicCoefficientMatchesTheDecayAtThreshold) {
+  // At kappa_a = kappa_a,c (mu = 0) the normal form is r' = Re(c1) r^3, so the simulated
+  // amplitude obeys d ln A / dt = -g A^2 with g = -Re(c1) / (A/r)^2 as A -> 0: the cubic
+  // coefficient measured on the full nonlinear wheel, without the crossing speed or the
+  // threshold's location (mu ~ 1e-8 1/s there, 1e-5 of g A^2 at the smallest A below). Each
+  // A is the mean over ten periods of the linear wave; the window A^2 < 0.01 rad^2 keeps the
+  // O(A^2) correction of g below 0.3 % (measured: g falls from 0.687 at A^2 = 0.021 to
+  // 0.664 below 0.01).
+  const ThresholdPoint threshold = hardware_threshold(threshold_of(config_text(), 2));
+  const Overrides at_threshold = {{"kappa_a", threshold.value}, {"Gamma", hardware_damping()}};
+  const HexagonWheel wheel(parameters(at_threshold));
+  const Linearisation lin = *wheel.linearisation();
+  const LeadingMode mode = leading_mode(lin);
+  const HopfNormalForm form = hopf_normal_form(wheel, lin, mode.eigenvalue, mode.eigenvector);
+  ASSERT_EQ(form.criticality, Criticality::supercritical) << form.message;
+  const double per_radius = amplitude_per_radius(wheel, form, lin.rest_state);
+  const double predicted = -form.c1.real() / (per_radius * per_radius);
+
+  Overrides poked = at_threshold;
+  poked.emplace_back("poke_amplitude", 0.3);
+  const test_support::ModelRun<HexagonWheel> run(wheel_info(), poked, until(300), true);
+  ASSERT_EQ(run.result().status, JobStatus::ok) << run.result().message;
+  const std::vector<double>& series = run.result().series;
+  const std::vector<double>& times = run.result().series_times;
+  ASSERT_GT(times.size(), 2u);
+  const std::size_t width = series.size() / times.size();
+  const auto block = static_cast<std::size_t>(
+      std::lround(10 * 2 * std::numbers::pi / form.eigenvalue.imag() / (times[1] - times[0])));
+  std::vector<double> t, amplitude;
+  for (std::size_t k = 0; k + block <= times.size(); k += block) {
+    double sum = 0, time = 0;
+    for (std::size_t j = k; j < k + block; ++j) {
+      sum += std::hypot(series[j * width], series[j * width + 1]);
+      time += times[j];
+    }
+    t.push_back(time / static_cast<double>(block));
+    amplitude.push_back(sum / static_cast<double>(block));
+  }
+  int checked = 0;
+  for (std::size_t k = 1; k + 1 < t.size(); ++k) {
+    if (amplitude[k] * amplitude[k] > 0.01) continue;
+    const double rate = (std::log(amplitude[k + 1]) - std::log(amplitude[k - 1])) / (t[k + 1] - t[k - 1]);
+    const double g = -rate / (amplitude[k] * amplitude[k]);
+    EXPECT_NEAR(g, predicted, 0.01 * predicted) << "t = " << t[k] << " s, A = " << amplitude[k];
+    ++checked;
+  }
+  EXPECT_GT(checked, 20);
+  std::printf("[ measured ] at kappa_a,c: g = -dlnA/dt / A^2 -> %.6g (A = %.4f rad), normal form "
+              "%.6g 1/(rad^2 s); Re(c1) = %.6g, A/r = %.6g\n",
+              -(std::log(amplitude[amplitude.size() - 1]) - std::log(amplitude[amplitude.size() - 3])) /
+                  (t[t.size() - 1] - t[t.size() - 3]) / std::pow(amplitude[amplitude.size() - 2], 2),
+              amplitude[amplitude.size() - 2], predicted, form.c1.real(), per_radius);
+}
+
+/// The wheel seen from the frame that turns with it: y = R(phi)^-1 x with phi' chosen to keep
+/// the linearised orientation rot . (positions) / |rot|^2 fixed (rot: the rigid rotation about
+/// the rest centre), so y' = F(y) - phi' L y, L the rotation's generator on positions about
+/// the centre and on velocities; phi' = rot . F(y) / rot . L y. An exact reformulation of the
+/// motion in which the wheel does not turn, so that no drift along the rotation enters its
+/// normal form.
+class CoRotatingWheel final : public Model {
+ public:
+  explicit CoRotatingWheel(const HexagonWheel& wheel)
+      : wheel_(wheel), rotation_(wheel.lattice().rigid_rotation()) {
+    const Lattice& lattice = wheel.lattice();
+    std::vector<double> rest(lattice.state_size());
+    lattice.rest_state(rest);
+    const int vertices = static_cast<int>(lattice.geometry().vertices.size());
+    for (int v = 0; v < vertices; ++v) {
+      for (int axis = 0; axis < 2; ++axis) centre_[axis] += rest[lattice.coordinate(v, axis)] / vertices;
+    }
+  }
+  std::size_t state_size() const override { return wheel_.state_size(); }
+  void initial_state(std::span<double> y) const override { wheel_.initial_state(y); }
+  void rhs(double t, std::span<const double> y, std::span<double> dydt) const override {
+    wheel_.rhs(t, y, dydt);
+    const Eigen::VectorXd turn = generator(y);
+    const auto P = rotation_.size();
+    double drive = 0, along = 0;
+    for (Eigen::Index i = 0; i < P; ++i) {
+      drive += rotation_[i] * dydt[static_cast<std::size_t>(i)];
+      along += rotation_[i] * turn[i];
+    }
+    for (Eigen::Index i = 0; i < turn.size(); ++i) dydt[static_cast<std::size_t>(i)] -= drive / along * turn[i];
+  }
+  std::unique_ptr<Observer> observer() const override { return wheel_.observer(); }
+  /// The co-rotating frame's Jacobian at rest: A - rot (rot^T A_positions) / |rot|^2, from the
+  /// wheel's (L y is the rigid rotation there and phi' vanishes).
+  Eigen::MatrixXd jacobian(const Eigen::MatrixXd& A) const {
+    Eigen::VectorXd rot = Eigen::VectorXd::Zero(A.rows());
+    rot.head(rotation_.size()) = rotation_;
+    const Eigen::RowVectorXd drive = rotation_.transpose() * A.topRows(rotation_.size()) /
+                                     rotation_.squaredNorm();
+    return A - rot * drive;
+  }
+
+ private:
+  Eigen::VectorXd generator(std::span<const double> y) const {
+    const Lattice& lattice = wheel_.lattice();
+    const auto P = static_cast<int>(lattice.coordinates());
+    Eigen::VectorXd turn = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(y.size()));
+    for (int v = 0; v < static_cast<int>(lattice.geometry().vertices.size()); ++v) {
+      const int sx = lattice.coordinate(v, 0), sy = lattice.coordinate(v, 1);
+      turn[sx] = -(y[static_cast<std::size_t>(sy)] - centre_[1]);
+      turn[sy] = y[static_cast<std::size_t>(sx)] - centre_[0];
+      turn[P + sx] = -y[static_cast<std::size_t>(P + sy)];
+      turn[P + sy] = y[static_cast<std::size_t>(P + sx)];
+    }
+    return turn;
+  }
+
+  const HexagonWheel& wheel_;
+  Eigen::VectorXd rotation_;
+  double centre_[2] = {0, 0};
+};
+
+TEST(HexagonWheel, TheCycleDriftTermEqualsTheCoRotatingFrame) {
+  // On its cycle the free wheel turns steadily (its angular momentum stays zero, its
+  // orientation does not); the engine adds that drift's term to c1 from the rhs alone
+  // (engine/hopf.cpp, "The drift"). In the frame turning with the wheel nothing drifts along
+  // the rotation and the term is absent, so both must give the same Re(c1) (the criticality
+  // and the amplitude law are frame-independent), to the differences' error (measured 1.6e-5
+  // relative; without the drift term the inertial frame gives 18 % less).
+  const ThresholdPoint threshold = hardware_threshold(threshold_of(config_text(), 2));
+  const HexagonWheel wheel(parameters({{"kappa_a", threshold.value}, {"Gamma", hardware_damping()}}));
+  const Linearisation lin = *wheel.linearisation();
+  const LeadingMode mode = leading_mode(lin);
+  const HopfNormalForm inertial = hopf_normal_form(wheel, lin, mode.eigenvalue, mode.eigenvector);
+  const CoRotatingWheel turning(wheel);
+  Linearisation turning_lin = lin;
+  turning_lin.jacobian = turning.jacobian(lin.jacobian);
+  const LeadingMode turning_mode = leading_mode(turning_lin);
+  const HopfNormalForm co_rotating =
+      hopf_normal_form(turning, turning_lin, turning_mode.eigenvalue, turning_mode.eigenvector);
+  ASSERT_EQ(inertial.criticality, Criticality::supercritical) << inertial.message;
+  ASSERT_EQ(co_rotating.criticality, Criticality::supercritical) << co_rotating.message;
+  EXPECT_NEAR(turning_mode.eigenvalue.imag(), mode.eigenvalue.imag(), 1e-9 * mode.eigenvalue.imag());
+  EXPECT_NEAR(co_rotating.c1.real(), inertial.c1.real(), 1e-4 * std::abs(inertial.c1.real()));
+  EXPECT_NEAR(co_rotating.l1, threshold.lyapunov_coefficient, 1e-4 * std::abs(co_rotating.l1));
+  std::printf("[ measured ] Re(c1): inertial frame %.8g, co-rotating frame %.8g; l1 = %.6g\n",
+              inertial.c1.real(), co_rotating.c1.real(), co_rotating.l1);
 }
 
 TEST(HexagonWheel, CycleAmplitudeDoesNotDependOnThePoke) {
