@@ -11,6 +11,7 @@
 #include "journal.hpp"
 #include "plan.hpp"
 #include "schedule.hpp"
+#include "snapshot.hpp"
 #include "slurm.hpp"
 #include "search.hpp"
 #include "store.hpp"
@@ -211,6 +212,16 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   auto* status_cmd = app.add_subcommand("status", "report a running, interrupted or finished run");
   status_cmd->add_option("output", status_path, "the run's results file (OUT.h5)")->required();
 
+  std::string snapshot_of, snapshot_output;
+  bool snapshot_overwrite = false, snapshot_quiet = false;
+  auto* snapshot_cmd = app.add_subcommand(
+      "snapshot", "write the finished jobs of a running or interrupted run as a results file");
+  snapshot_cmd->add_option("output", snapshot_of, "the run's results file (OUT.h5)")->required();
+  snapshot_cmd->add_option("-o,--output", snapshot_output, "the snapshot file to write")
+      ->required();
+  snapshot_cmd->add_flag("--overwrite", snapshot_overwrite, "replace an existing snapshot file");
+  snapshot_cmd->add_flag("--quiet", snapshot_quiet, "print nothing but errors");
+
   SlurmOptions slurm;
   std::string slurm_study;
   std::string slurm_output;
@@ -279,6 +290,10 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
       return exit_ok;
     }
     if (*status_cmd) return print_status(status_path);
+    if (*snapshot_cmd) {
+      return snapshot_results(snapshot_of, snapshot_output, snapshot_overwrite, registry,
+                              snapshot_quiet, command);
+    }
     if (*search_cmd) {
       return search_results(search_path, search_study, search_output, registry,
                             search_threads > 0 ? search_threads : default_threads(), search_quiet,

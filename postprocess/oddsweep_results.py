@@ -25,13 +25,16 @@ Only numpy, h5py and xarray (with the h5netcdf engine) are used: the Debian pack
 from __future__ import annotations
 
 import os
+import shutil
+import subprocess
+import tempfile
 
 import h5py
 import numpy as np
 import xarray as xr
 
-__all__ = ["open_results", "read_threshold", "read_series", "study_text", "decode_status",
-           "axes_of"]
+__all__ = ["open_results", "open_partial", "read_threshold", "read_series", "study_text",
+           "decode_status", "axes_of"]
 
 _ENGINE = "h5netcdf"
 # Root attributes every oddsweep results file has; a file without them is something else.
@@ -133,3 +136,48 @@ def study_text(path: str | os.PathLike) -> str:
     with h5py.File(path, "r") as f:
         text = f.attrs["study_text"]
     return text.decode("utf-8") if isinstance(text, bytes) else str(text)
+
+
+def _oddsweep_binary(binary: str | os.PathLike | None) -> str:
+    """The oddsweep executable: `binary`, else $ODDSWEEP_BINARY, else `oddsweep` on the PATH."""
+    found = binary or os.environ.get("ODDSWEEP_BINARY") or shutil.which("oddsweep")
+    if not found:
+        raise FileNotFoundError("no oddsweep executable: pass binary=, set ODDSWEEP_BINARY or "
+                                "put oddsweep on the PATH")
+    return os.fspath(found)
+
+
+def open_partial(output: str | os.PathLike,
+                 binary: str | os.PathLike | None = None) -> xr.Dataset:
+    """The finished jobs of a running or interrupted run as the Dataset ``open_results`` gives
+    for its final file, loaded: NaN (status ``not_run``) where a job has no result yet.
+
+    ``output`` is the run's results file (``oddsweep run STUDY -o OUTPUT``). While its journal
+    ``OUTPUT.journal`` exists, ``oddsweep snapshot OUTPUT -o <temporary file>`` builds a results
+    file from the journal as it stands, read-only: it takes no lock and writes nothing beside
+    the run, which goes on undisturbed; every value it holds is the one the final file will
+    hold. Once the run has finished (no journal), the final file itself is read. A snapshot
+    has no ``/threshold`` or ``/calibration`` (``read_threshold`` needs the final file), and a
+    study whose calibration is applied cannot be read before it ends.
+    """
+    output = os.fspath(output)
+    executable = _oddsweep_binary(binary)
+
+    def finished() -> xr.Dataset:
+        with open_results(output) as ds:
+            return ds.load()
+
+    if not os.path.exists(output + ".journal") and os.path.exists(output):
+        return finished()
+    with tempfile.TemporaryDirectory(prefix="oddsweep-snapshot-") as folder:
+        snapshot = os.path.join(folder, "snapshot.h5")
+        made = subprocess.run([executable, "snapshot", output, "-o", snapshot, "--quiet"],
+                              capture_output=True, text=True)
+        if made.returncode != 0:
+            # The run may have finished between the look for its journal and the snapshot.
+            if not os.path.exists(output + ".journal") and os.path.exists(output):
+                return finished()
+            raise RuntimeError(f"oddsweep snapshot {output} failed ({made.returncode}): "
+                               f"{made.stderr.strip()}")
+        with open_results(snapshot) as ds:
+            return ds.load()

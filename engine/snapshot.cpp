@@ -1,0 +1,127 @@
+// Results while a sweep runs (snapshot.hpp).
+#include "snapshot.hpp"
+
+#include "error.hpp"
+#include "journal.hpp"
+#include "plan.hpp"
+#include "safe_file.hpp"
+#include "store.hpp"
+#include "study.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <map>
+#include <vector>
+
+namespace oddsweep {
+
+namespace {
+
+/// ISO 8601 UTC of a Unix time, as the provenance writes times.
+std::string iso_utc(std::time_t time) {
+  std::tm tm{};
+  gmtime_r(&time, &tm);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return text;
+}
+
+/// Whether two paths name the same file or place (neither needs to exist).
+bool same_place(const std::string& a, const std::string& b) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(a, ec) && fs::exists(b, ec) && fs::equivalent(a, b, ec)) return true;
+  return fs::weakly_canonical(fs::absolute(a), ec) == fs::weakly_canonical(fs::absolute(b), ec);
+}
+
+}  // namespace
+
+int snapshot_results(const std::string& output, const std::string& snapshot, bool overwrite,
+                     const ModelRegistry& registry, bool quiet, const std::string& command_line) {
+  const std::string journal_path = output + ".journal";
+  const std::string study_path = journal_path + ".study";
+  std::error_code ec;
+  if (!std::filesystem::exists(journal_path, ec)) {
+    if (std::filesystem::exists(output, ec)) {
+      throw StoreError(output + " is finished (no journal " + journal_path +
+                       "): read the results file itself");
+    }
+    throw StoreError("no run at " + output + " (neither " + journal_path + " nor the results file)");
+  }
+  for (const std::string& taken : {output, journal_path, study_path, output + ".partial",
+                                   output + ".lock"}) {
+    if (same_place(snapshot, taken)) {
+      throw StoreError("the snapshot " + snapshot + " would replace " + taken +
+                       " of the run: write it elsewhere");
+    }
+  }
+  if (!overwrite && std::filesystem::exists(snapshot, ec)) {
+    throw StoreError(snapshot + " exists: choose another snapshot file, or pass --overwrite");
+  }
+  std::string text;
+  const std::string unreadable = read_regular_file(study_path, kMaxInputFileBytes, text);
+  if (!unreadable.empty()) {
+    throw StoreError("cannot open " + study_path + " (" + unreadable +
+                     "), the study text of the run's journal: a run writes it as it starts");
+  }
+  const Study study = parse_study_text(text, study_path, registry);
+  if (study.calibration && study.calibration->apply) {
+    throw StudyError(study_path + ": the study's calibration is applied, and the fitted values "
+                     "its jobs ran at are not in the journal: wait for the results file");
+  }
+  const ModelInfo& model = registry.find(study.model);
+  const Plan plan(study, model);
+
+  // The latest record of each job, as the final file takes them.
+  std::map<std::uint64_t, JobResult> latest;
+  JournalDamage damage;
+  const JournalHeader header = read_journal(
+      journal_path, [&](JobResult&& r) { latest.insert_or_assign(r.index, std::move(r)); },
+      &damage);
+  if (header.study_sha256 != study.sha256 || header.job_count != plan.job_count() ||
+      header.observable_count != study.observables.size()) {
+    throw StudyError("the journal " + journal_path + " does not belong to the study text " +
+                     study_path + " beside it (another study's identity, job count or "
+                     "observables)");
+  }
+
+  ResultWriter writer(snapshot, study, model, plan);
+  if (header.shard_count > 1) writer.write_shard(header.shard_index, header.shard_count);
+  constexpr std::size_t kBatchRows = 1024;
+  std::vector<JobResult> batch;
+  batch.reserve(std::min(kBatchRows, latest.size()));
+  for (auto& [index, row] : latest) {
+    batch.push_back(std::move(row));
+    if (batch.size() == kBatchRows) {
+      writer.write(batch);
+      batch.clear();
+    }
+  }
+  writer.write(batch);
+
+  // This journal's share of the jobs: job i belongs to shard i mod count.
+  const std::uint64_t share = plan.job_count() / header.shard_count +
+                              (header.shard_index < plan.job_count() % header.shard_count ? 1 : 0);
+  RunProvenance provenance;
+  provenance.started = iso_utc(static_cast<std::time_t>(header.started));
+  provenance.finished = iso_utc(std::time(nullptr));
+  provenance.command_line = command_line;
+  provenance.study_text_sha256 = study.text_sha256;
+  provenance.history = "snapshot of the journal " + journal_path + ": " +
+                       std::to_string(latest.size()) + " of " +
+                       std::to_string(share) + " jobs";
+  if (damage.stretches > 0 && !damage.only_torn_tail()) {
+    provenance.history += "; " + damage.describe(journal_path);
+  }
+  writer.write_provenance(provenance);
+  writer.commit();
+  if (!quiet) {
+    std::fprintf(stderr, "oddsweep: wrote %s (%zu of %llu jobs)\n", snapshot.c_str(),
+                 latest.size(), static_cast<unsigned long long>(share));
+  }
+  return 0;
+}
+
+}  // namespace oddsweep
