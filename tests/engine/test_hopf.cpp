@@ -15,7 +15,8 @@
 // quadrature (s' = x^2 + y^2, nothing depends on s) and a free coordinate (u' = v, v' = 0),
 // declared as zero modes, which must not change l1; and with the linear rotation saturated
 // (|f| capped, as a motor law), which is exactly linear near rest: l1 = 0, a degenerate Hopf
-// point.
+// point. And a shape whose cycle turns the body it lives on (a drift along a rotation): its
+// l1 is that of the shape alone, whatever the drift (TurnedShape).
 #include "error.hpp"
 #include "hopf.hpp"
 #include "plan.hpp"
@@ -23,11 +24,13 @@
 #include "search.hpp"
 #include "study.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -107,7 +110,7 @@ class NormalForm final : public Model {
   double saturation_;
 };
 
-HopfNormalForm form_of(const NormalForm& model) {
+HopfNormalForm form_of(const Model& model) {
   const Linearisation lin = *model.linearisation();
   const LeadingMode mode = leading_mode(lin);
   return hopf_normal_form(model, lin, mode.eigenvalue, mode.eigenvector);
@@ -176,6 +179,106 @@ TEST(Hopf, NoRestStateNoCoefficient) {
   const HopfNormalForm form = hopf_normal_form(model, lin, mode.eigenvalue, mode.eigenvector);
   EXPECT_EQ(form.criticality, Criticality::not_computed);
   EXPECT_NE(form.message.find("no rest state"), std::string::npos);
+}
+
+// ---- a cycle that drifts along a symmetry -------------------------------------------------------
+
+/// A shape y = (b, c) in R^4 with its own dynamics y' = F(y) (a Hopf pair and a damped pair,
+/// mixed by M, with quadratic and cubic terms), seen from a frame that it turns: the state is
+/// x = (a, R(phi) b, R(phi) c), phi = arg(a), |a| relaxing to 1, and the body turns at
+/// phi' = kappa |y|^2, so
+///
+///     a' = (1 - |a|) a/|a| + phi' J a,   (b, c)' = R(phi) F(R(phi)^-1 (b, c)) + phi' J (b, c),
+///
+/// equivariant under rotating a, b and c together (isometries). Its rest states form the
+/// circle |a| = 1, y = 0 (one zero mode: J a); the shape's motion does not depend on kappa,
+/// so neither does the criticality: the l1 of the turning state equals the l1 of the shape
+/// alone, whose rest state has no zero modes, for every kappa. Without the drift's term it
+/// would move with kappa (measured: by -0.28 % at kappa = 1.5, +0.74 % at -4, -3.7 % at 20).
+class TurnedShape final : public Model {
+ public:
+  TurnedShape(double kappa, bool turned) : kappa_(kappa), turned_(turned) {
+    M_ << 0.0, -2.0, 0.6, 0.3,
+          1.5, 0.0, -0.4, 0.5,
+          0.2, 0.7, -1.0, -3.0,
+          -0.5, 0.1, 2.5, -0.8;
+    // The first pair is exactly critical: shift the block's growth rate to zero.
+    const Eigen::EigenSolver<Eigen::Matrix4d> eigen(M_);
+    double growth = -1e300;
+    for (int k = 0; k < 4; ++k) growth = std::max(growth, eigen.eigenvalues()(k).real());
+    M_ -= growth * Eigen::Matrix4d::Identity();
+  }
+  std::size_t state_size() const override { return turned_ ? 6 : 4; }
+  void initial_state(std::span<double> y) const override { std::fill(y.begin(), y.end(), 0.0); }
+  void rhs(double, std::span<const double> s, std::span<double> dydt) const override {
+    if (!turned_) {
+      const Eigen::Vector4d f = shape(Eigen::Vector4d(s[0], s[1], s[2], s[3]));
+      for (int k = 0; k < 4; ++k) dydt[static_cast<std::size_t>(k)] = f[k];
+      return;
+    }
+    const double radius = std::hypot(s[0], s[1]);
+    const double cosine = s[0] / radius, sine = s[1] / radius;
+    const auto turn = [&](double x, double y, double sign) {  // R(sign phi) (x, y)
+      return Eigen::Vector2d(cosine * x - sign * sine * y, sign * sine * x + cosine * y);
+    };
+    const Eigen::Vector2d b = turn(s[2], s[3], -1), c = turn(s[4], s[5], -1);
+    const Eigen::Vector4d f = shape(Eigen::Vector4d(b[0], b[1], c[0], c[1]));
+    const double rate = kappa_ * (b.squaredNorm() + c.squaredNorm());
+    const Eigen::Vector2d fb = turn(f[0], f[1], 1), fc = turn(f[2], f[3], 1);
+    dydt[0] = (1 - radius) * cosine - rate * s[1];
+    dydt[1] = (1 - radius) * sine + rate * s[0];
+    dydt[2] = fb[0] - rate * s[3];
+    dydt[3] = fb[1] + rate * s[2];
+    dydt[4] = fc[0] - rate * s[5];
+    dydt[5] = fc[1] + rate * s[4];
+  }
+  std::unique_ptr<Observer> observer() const override { return std::make_unique<None>(); }
+  std::optional<Linearisation> linearisation() const override {
+    Linearisation lin;
+    if (!turned_) {
+      lin.jacobian = M_;
+      lin.rest_state = Eigen::VectorXd::Zero(4);
+      return lin;
+    }
+    lin.jacobian = Eigen::MatrixXd::Zero(6, 6);
+    lin.jacobian(0, 0) = -1.0;  // |a| relaxes; arg(a) is the zero mode
+    lin.jacobian.bottomRightCorner(4, 4) = M_;
+    lin.zero_modes = Eigen::MatrixXd::Zero(6, 1);
+    lin.zero_modes(1, 0) = 1.0;  // J a at a = (1, 0)
+    lin.rest_state = Eigen::VectorXd::Zero(6);
+    lin.rest_state(0) = 1.0;
+    return lin;
+  }
+
+ private:
+  struct None final : Observer {
+    bool sample(double, std::span<const double>) override { return false; }
+    void finish(std::span<double>) override {}
+  };
+  Eigen::Vector4d shape(const Eigen::Vector4d& y) const {
+    Eigen::Vector4d f = M_ * y;
+    f[0] += 0.4 * y[0] * y[1] - 0.3 * y[2] * y[2] - 0.9 * y[0] * y.squaredNorm();
+    f[1] += -0.2 * y[0] * y[0] + 0.5 * y[1] * y[3] + 0.3 * y[1] * y[1] * y[2];
+    f[2] += 0.6 * y[0] * y[3] - 0.4 * y[2] * y.squaredNorm();
+    f[3] += 0.1 * y[1] * y[1] - 0.7 * y[3] * y[0] * y[0];
+    return f;
+  }
+  Eigen::Matrix4d M_;
+  double kappa_;
+  bool turned_;
+};
+
+TEST(Hopf, DriftAlongASymmetryKeepsTheShapesL1) {
+  const HopfNormalForm shape = form_of(TurnedShape(0.0, false));
+  ASSERT_NE(shape.criticality, Criticality::not_computed) << shape.message;
+  ASSERT_NE(shape.criticality, Criticality::degenerate) << shape.message;
+  for (const double kappa : {0.0, 1.5, -4.0, 20.0}) {
+    const HopfNormalForm turned = form_of(TurnedShape(kappa, true));
+    EXPECT_EQ(turned.criticality, shape.criticality) << turned.message;
+    EXPECT_NEAR(turned.l1, shape.l1, 1e-6 * std::abs(shape.l1)) << "kappa = " << kappa;
+    std::printf("[ measured ] kappa = %g: l1 %.10g turned, %.10g shape alone\n", kappa, turned.l1,
+                shape.l1);
+  }
 }
 
 // ---- through the threshold search ------------------------------------------------------------
