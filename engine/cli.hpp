@@ -1,26 +1,11 @@
-// The `oddsweep` command line (CLI11). Subcommands: run, validate, models, info.
-//
-// Exit codes (documented in README.md):
-//   0  every job ok            1  some jobs failed (file written, status per job)
-//   2  invalid study or usage  3  I/O failure (results file cannot be written or read)
-//   4  internal error         5  interrupted (SIGTERM/SIGINT): resume with --resume
-//   6  a search failed: a calibration with apply: true that did not converge or ends on a
-//      bound (no job was run), a run inside a calibration failed, or no threshold was found
+// The `oddsweep` command line (CLI11). Subcommands: run, validate, models, info. It returns
+// the exit codes of exit_codes.hpp.
 #pragma once
 
+#include "exit_codes.hpp"
 #include "registry.hpp"
 
 namespace oddsweep {
-
-enum ExitCode : int {
-  exit_ok = 0,
-  exit_jobs_failed = 1,
-  exit_invalid = 2,
-  exit_io = 3,
-  exit_internal = 4,
-  exit_resumable = 5,
-  exit_search_failed = 6,
-};
 
 int run_cli(int argc, char** argv, const ModelRegistry& registry);
 

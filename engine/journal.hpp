@@ -24,7 +24,7 @@
 // is removed once the results file has been renamed into place.
 #pragma once
 
-#include "store.hpp"
+#include "job_result.hpp"
 
 #include <chrono>
 #include <cstdint>

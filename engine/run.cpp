@@ -1,8 +1,8 @@
 #include "run.hpp"
 
 #include "calibrate.hpp"
-#include "cli.hpp"
 #include "error.hpp"
+#include "exit_codes.hpp"
 #include "identity.hpp"
 #include "integrate.hpp"
 #include "journal.hpp"

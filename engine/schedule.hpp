@@ -16,9 +16,9 @@
 #pragma once
 
 #include "integrate.hpp"
+#include "job_result.hpp"
 #include "plan.hpp"
 #include "registry.hpp"
-#include "store.hpp"
 #include "study.hpp"
 
 #include <chrono>

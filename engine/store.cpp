@@ -37,8 +37,13 @@
 // identical.
 #include "store.hpp"
 
+#include "calibrate.hpp"
 #include "checksum.hpp"
 #include "error.hpp"
+#include "integrate.hpp"
+#include "plan.hpp"
+#include "search.hpp"
+#include "study.hpp"
 #include "git_commit.hpp"  // generated at build time (cmake/git_commit.cmake)
 
 #include <fcntl.h>

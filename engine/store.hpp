@@ -42,12 +42,8 @@
 // HDF5 is not thread-safe in this build: one thread makes every call of a writer.
 #pragma once
 
-#include "calibrate.hpp"
-#include "integrate.hpp"
-#include "plan.hpp"
+#include "job_result.hpp"
 #include "registry.hpp"
-#include "search.hpp"
-#include "study.hpp"
 
 #include <cstdint>
 #include <functional>
@@ -59,17 +55,10 @@
 
 namespace oddsweep {
 
-/// One finished job: the unit the store (and later journals, MPI messages, shard merges)
-/// moves around.
-struct JobResult {
-  std::uint64_t index = 0;
-  JobStatus status = JobStatus::not_run;
-  std::string message;
-  std::vector<double> observables;   ///< the study's stored observables, in study order
-  long solver_steps = 0;
-  std::vector<double> series;        ///< only for recorded jobs (RunResult::series)
-  std::vector<double> series_times;
-};
+struct Study;
+class Plan;
+struct ThresholdResult;
+struct CalibrationResult;
 
 /// Things that change every run, kept apart from the results.
 struct RunProvenance {
