@@ -32,12 +32,11 @@
 #include "calibrate.hpp"
 
 #include "error.hpp"
-#include "integrate.hpp"
-#include "plan.hpp"
+#include "evaluate.hpp"
+#include "parallel.hpp"
 #include "schedule.hpp"
 
 #include <nlopt.hpp>
-#include <omp.h>
 
 #include <algorithm>
 #include <charconv>
@@ -85,7 +84,7 @@ std::string assignments(const std::vector<CalibrationParameter>& parameters,
 class TargetRunner {
  public:
   TargetRunner(const Study& study, const ModelInfo& model)
-      : model_(model), resolver_(study, model), integrator_(study.integrator) {
+      : model_(model), evaluator_(study, model) {
     for (const Axis& axis : study.axes) placeholders_.push_back(axis.values.front());
   }
 
@@ -103,9 +102,7 @@ class TargetRunner {
     };
     RunResult run;
     try {
-      const ParameterValues values(model_.parameters, resolver_.resolve(placeholders_, overrides_));
-      const std::unique_ptr<Model> instance = model_.create(values);
-      run = integrator_.run(*instance, model_, false);
+      run = evaluator_.run(placeholders_, overrides_, false);
     } catch (const Error& e) {
       throw SearchError(where() + ": " + e.what());
     }
@@ -124,10 +121,9 @@ class TargetRunner {
 
  private:
   const ModelInfo& model_;
-  ParameterResolver resolver_;
-  Integrator integrator_;
+  Evaluator evaluator_;
   std::vector<double> placeholders_;
-  std::vector<std::pair<std::string, double>> overrides_;
+  std::vector<Override> overrides_;
 };
 
 /// What the NLopt objective sees.
@@ -152,21 +148,11 @@ struct Fit {
     const auto& targets = spec->targets;
     const int n = static_cast<int>(targets.size());
     std::vector<double> observed(targets.size());
-    std::vector<std::exception_ptr> failures(targets.size());
     const auto start = std::chrono::steady_clock::now();
-#pragma omp parallel for schedule(dynamic) num_threads(threads) if (parallel)
-    for (int i = 0; i < n; ++i) {
-      const auto k = static_cast<std::size_t>(i);
-      try {
-        observed[k] = (*runners[static_cast<std::size_t>(omp_get_thread_num())])(
-            *spec, targets[k], p);
-      } catch (...) {
-        failures[k] = std::current_exception();
-      }
-    }
-    for (const auto& failure : failures) {  // the lowest target first: deterministic
-      if (failure) std::rethrow_exception(failure);
-    }
+    parallel_for_index(n, parallel, threads, 0, [&](int i, int thread) {
+      observed[static_cast<std::size_t>(i)] =
+          (*runners[static_cast<std::size_t>(thread)])(*spec, targets[static_cast<std::size_t>(i)], p);
+    });
     if (result->evaluations == 0) {
       const std::chrono::duration<double> took = std::chrono::steady_clock::now() - start;
       parallel = threads > 1 && took.count() > parallel_run_seconds * n;

@@ -1,6 +1,7 @@
 #include "schedule.hpp"
 
 #include "error.hpp"
+#include "evaluate.hpp"
 
 #include <omp.h>
 #include <time.h>
@@ -40,17 +41,6 @@ bool is_recorded(const Study& study, std::uint64_t index) {
   if (!study.record) return false;
   const auto& jobs = study.record->jobs;
   return std::find(jobs.begin(), jobs.end(), index) != jobs.end();
-}
-
-void add(SolverStats& total, const SolverStats& s) {
-  total.steps += s.steps;
-  total.rhs_evaluations += s.rhs_evaluations;
-  total.jacobian_evaluations += s.jacobian_evaluations;
-  total.linear_setups += s.linear_setups;
-  total.error_test_failures += s.error_test_failures;
-  total.nonlinear_failures += s.nonlinear_failures;
-  total.root_evaluations += s.root_evaluations;
-  total.linear_solver_seconds += s.linear_solver_seconds;
 }
 
 /// done/total, rate and ETA on one self-overwriting stderr line.
@@ -98,49 +88,6 @@ void clear_stop_request() noexcept {
   g_abandon_at_ns.store(std::numeric_limits<std::int64_t>::max());
 }
 
-std::vector<int> stored_observable_indices(const Study& study, const ModelInfo& model) {
-  std::vector<int> idx;
-  for (const auto& name : study.observables) idx.push_back(model.observable_index(name));
-  return idx;
-}
-
-JobResult run_job(std::uint64_t index, const Study& study, const ModelInfo& model,
-                  const Plan& plan, std::span<const int> stored, ParameterResolver& resolver,
-                  Integrator& integrator, bool record_series, SolverStats* stats) {
-  JobResult job;
-  job.index = index;
-  job.observables.assign(study.observables.size(), std::numeric_limits<double>::quiet_NaN());
-  std::vector<double> values;
-  try {
-    values = resolver.resolve(plan.axis_values(index));
-  } catch (const std::exception& e) {
-    job.status = JobStatus::invalid_parameters;
-    job.message = e.what();
-    return job;
-  }
-  std::unique_ptr<Model> instance;
-  try {
-    instance = model.create(ParameterValues(model.parameters, std::move(values)));
-  } catch (const std::exception& e) {
-    job.status = JobStatus::model_failure;
-    job.message = e.what();
-    return job;
-  }
-  RunResult run = integrator.run(*instance, model, record_series);
-  job.status = run.status;
-  job.message = std::move(run.message);
-  job.solver_steps = run.stats.steps;
-  if (stats) add(*stats, run.stats);
-  if (job.status == JobStatus::ok) {
-    for (std::size_t k = 0; k < stored.size(); ++k) {
-      job.observables[k] = run.observables[static_cast<std::size_t>(stored[k])];
-    }
-  }
-  job.series = std::move(run.series);
-  job.series_times = std::move(run.series_times);
-  return job;
-}
-
 std::uint64_t default_block_size(int threads) {
   return std::max<std::uint64_t>(1024, 256 * static_cast<std::uint64_t>(std::max(1, threads)));
 }
@@ -159,8 +106,7 @@ struct JobRunner::Impl {
   const ModelInfo& model;
   const Plan& plan;
   std::vector<int> stored;
-  std::vector<std::unique_ptr<Integrator>> integrators;  // one per thread
-  std::vector<std::unique_ptr<ParameterResolver>> resolvers;
+  std::vector<std::unique_ptr<Evaluator>> evaluators;  // one per thread
   std::vector<SolverStats> stats;
   ProgressLine progress;
   std::atomic<std::uint64_t> done{0};
@@ -170,9 +116,8 @@ struct JobRunner::Impl {
       : study(s), model(m), plan(p), stored(stored_observable_indices(s, m)),
         stats(static_cast<std::size_t>(threads)), progress(show, total) {
     for (int t = 0; t < threads; ++t) {
-      integrators.push_back(std::make_unique<Integrator>(study.integrator));
-      integrators.back()->set_abandon_check(abandon_running);
-      resolvers.push_back(std::make_unique<ParameterResolver>(study, model));
+      evaluators.push_back(std::make_unique<Evaluator>(study, model));
+      evaluators.back()->integrator().set_abandon_check(abandon_running);
     }
   }
 };
@@ -182,12 +127,12 @@ JobRunner::JobRunner(const Study& study, const ModelInfo& model, const Plan& pla
     : impl_(std::make_unique<Impl>(study, model, plan, std::max(1, threads), progress,
                                    progress_total)) {}
 JobRunner::~JobRunner() = default;
-int JobRunner::threads() const { return static_cast<int>(impl_->integrators.size()); }
+int JobRunner::threads() const { return static_cast<int>(impl_->evaluators.size()); }
 void JobRunner::finish_progress() { impl_->progress.update(impl_->done, true); }
 
 SolverStats JobRunner::totals() const {
   SolverStats total;
-  for (const auto& s : impl_->stats) add(total, s);
+  for (const auto& s : impl_->stats) add_solver_stats(total, s);
   return total;
 }
 
@@ -204,8 +149,8 @@ JobRunner::Outcome JobRunner::run(std::span<const std::uint64_t> jobs, const Res
     if (stop_requested() || failed) continue;
     const auto t = static_cast<std::size_t>(omp_get_thread_num());
     const std::uint64_t index = jobs[static_cast<std::size_t>(k)];
-    const JobResult r = run_job(index, d.study, d.model, d.plan, d.stored, *d.resolvers[t],
-                                *d.integrators[t], is_recorded(d.study, index), &d.stats[t]);
+    const JobResult r =
+        d.evaluators[t]->job(index, d.plan, d.stored, is_recorded(d.study, index), &d.stats[t]);
     if (r.status == JobStatus::interrupted) continue;  // abandoned: not a result
     {
       // Handing each row over as soon as it is finished keeps the journal exact: a kill

@@ -1,7 +1,7 @@
 // The scheduler: runs the jobs of a plan on OpenMP threads and hands the results to one sink.
 //
-// Each thread owns an Integrator (SUNDIALS memory reused across its jobs) and a
-// ParameterResolver; jobs are taken dynamically (costs differ by orders of magnitude near a
+// Each thread owns an Evaluator (evaluate.hpp: its Integrator, SUNDIALS memory reused across
+// its jobs, and its ParameterResolver); jobs are taken dynamically (costs differ by orders of magnitude near a
 // bifurcation). Each finished row goes to the sink (the journal, or an MPI buffer) at once,
 // one row at a time under a mutex; HDF5 is written later, from the journal, on one thread.
 // Job indices are handed out in blocks, so memory is bounded by the block and not by the
@@ -15,7 +15,6 @@
 // exactly them.
 #pragma once
 
-#include "integrate.hpp"
 #include "job_result.hpp"
 #include "plan.hpp"
 #include "registry.hpp"
@@ -51,14 +50,6 @@ struct SweepSummary {
 
 /// Receives each block of finished jobs (any order of indices), on the calling thread.
 using ResultSink = std::function<void(std::span<const JobResult>)>;
-
-/// Computes one job: resolves its parameters, builds the model, integrates it, and selects
-/// the study's observables (`stored`, from stored_observable_indices). Never throws:
-/// failures become its status and message.
-JobResult run_job(std::uint64_t index, const Study& study, const ModelInfo& model,
-                  const Plan& plan, std::span<const int> stored, ParameterResolver& resolver,
-                  Integrator& integrator, bool record_series, SolverStats* stats = nullptr);
-std::vector<int> stored_observable_indices(const Study& study, const ModelInfo& model);
 
 /// The threads of one process and their per-thread solver state, kept across blocks.
 class JobRunner {

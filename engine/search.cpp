@@ -35,10 +35,11 @@
 #include "search.hpp"
 
 #include "error.hpp"
+#include "evaluate.hpp"
+#include "parallel.hpp"
 #include "schedule.hpp"
 
 #include <nlopt.hpp>
-#include <omp.h>
 
 #include <cmath>
 #include <exception>
@@ -83,22 +84,20 @@ struct CriterionValue {
 class Criterion {
  public:
   Criterion(const Study& study, const ModelInfo& model)
-      : model_(model), spec_(*study.threshold), resolver_(study, model) {
+      : model_(model), spec_(*study.threshold), evaluator_(study, model) {
     if (spec_.criterion == ThresholdCriterion::observable) {
       observable_ = model.observable_index(spec_.observable);
       if (observable_ < 0) {
         throw SearchError("threshold.observable: model '" + model.name +
                           "' has no observable '" + spec_.observable + "'");
       }
-      integrator_ = std::make_unique<Integrator>(study.integrator);
     }
   }
 
   /// The normal form of the Hopf point at p (growth_rate criterion).
   HopfNormalForm hopf(std::span<const double> axis_values, double p) {
-    const ParameterValues values(model_.parameters,
-                                 resolver_.resolve(axis_values, spec_.parameter, p));
-    const std::unique_ptr<Model> instance = model_.create(values);
+    const Override searched{spec_.parameter, p};
+    const std::unique_ptr<Model> instance = evaluator_.build(axis_values, {&searched, 1});
     const std::optional<Linearisation> lin = instance->linearisation();
     if (!lin) throw SearchError("threshold: the model has no rest state to linearise");
     const LeadingMode mode = leading_mode(*lin);
@@ -106,9 +105,8 @@ class Criterion {
   }
 
   CriterionValue operator()(std::span<const double> axis_values, double p) {
-    const ParameterValues values(model_.parameters,
-                                 resolver_.resolve(axis_values, spec_.parameter, p));
-    const std::unique_ptr<Model> instance = model_.create(values);
+    const Override searched{spec_.parameter, p};
+    const std::unique_ptr<Model> instance = evaluator_.build(axis_values, {&searched, 1});
     CriterionValue value;
     if (spec_.criterion == ThresholdCriterion::growth_rate) {
       const std::optional<Linearisation> lin = instance->linearisation();
@@ -119,7 +117,7 @@ class Criterion {
       value.mode = leading_mode(*lin);
       value.g = value.mode.growth_rate;
     } else {
-      const RunResult run = integrator_->run(*instance, model_, false);
+      const RunResult run = evaluator_.integrator().run(*instance, model_, false);
       if (run.status != JobStatus::ok) {
         throw IntegrationError("threshold: the run at " + spec_.parameter + " = " + number(p) +
                                " failed (" + status_name(run.status) + "): " + run.message);
@@ -136,35 +134,11 @@ class Criterion {
  private:
   const ModelInfo& model_;
   const ThresholdSpec& spec_;
-  ParameterResolver resolver_;
-  std::unique_ptr<Integrator> integrator_;
+  Evaluator evaluator_;
   int observable_ = -1;
 };
 
 using Criteria = std::vector<std::unique_ptr<Criterion>>;
-
-/// Runs body(k, thread) for k in [0, n): on `threads` OpenMP threads when `parallel`, else on
-/// the calling thread (whose criterion index is `caller`). Exceptions of the parallel bodies
-/// are rethrown afterwards, the one of the lowest k first, so failures are deterministic too.
-template <class Body>
-void for_each_index(int n, bool parallel, int threads, int caller, Body&& body) {
-  if (!parallel) {
-    for (int k = 0; k < n; ++k) body(k, caller);
-    return;
-  }
-  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(n));
-#pragma omp parallel for schedule(dynamic) num_threads(threads)
-  for (int k = 0; k < n; ++k) {
-    try {
-      body(k, omp_get_thread_num());
-    } catch (...) {
-      errors[static_cast<std::size_t>(k)] = std::current_exception();
-    }
-  }
-  for (const auto& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
-}
 
 bool non_negative(double g) { return g >= 0; }
 
@@ -221,7 +195,7 @@ void locate_point(ThresholdPoint& point, std::span<const double> axis_values,
     grid[static_cast<std::size_t>(k)] =
         k == n - 1 ? spec.upper : spec.lower + k * (spec.upper - spec.lower) / (n - 1);
   }
-  for_each_index(n, parallel, threads, thread, [&](int k, int t) {
+  parallel_for_index(n, parallel, threads, thread, [&](int k, int t) {
     const auto i = static_cast<std::size_t>(k);
     g[i] = (*criteria[static_cast<std::size_t>(t)])(axis_values, grid[i]);
   });
@@ -465,7 +439,7 @@ ThresholdResult search_threshold(const Study& study, const ModelInfo& model, con
   }
 
   const bool one_point = count == 1;
-  for_each_index(static_cast<int>(count), !one_point, threads, 0, [&](int k, int thread) {
+  parallel_for_index(static_cast<int>(count), !one_point, threads, 0, [&](int k, int thread) {
     const auto i = static_cast<std::size_t>(k);
     ThresholdPoint& point = result.points[i];
     try {
