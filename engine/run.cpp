@@ -214,10 +214,10 @@ void make_parent_directory(const std::string& output) {
 /// Feeds rows (JobResults) to a consumer, e.g. from a journal or from shard files.
 using RowSource = std::function<void(const std::function<void(JobResult&&)>&)>;
 
-struct FileWritten {
+/// What the write stage put into a results file.
+struct RowsWritten {
   std::uint64_t rows = 0;
   std::uint64_t failed = 0;  ///< jobs whose final row is not ok
-  std::string search_failure;  ///< why the study's threshold was not found ("" when it was)
 };
 
 /// The failed jobs' messages, each kind with its count and first job, as the run's last words
@@ -274,75 +274,76 @@ void print_failures(const std::unordered_map<std::uint64_t, std::string>& failed
   }
 }
 
-/// Builds the results file from `rows` (a later row of a job replaces an earlier one, as a
-/// retried job's does), adds the threshold when the study asks for one and this file is not
-/// a shard, the calibration likewise, the provenance, and renames it into place.
-FileWritten write_results_file(const std::string& output, const Study& study,
-                               const ModelInfo& model, const Plan& plan, const RowSource& rows,
-                               const Shard& shard, int threads, bool quiet,
-                               RunProvenance provenance,
-                               const std::optional<CalibrationResult>& calibration,
-                               const std::string& calibration_source = {}) {
-  ResultWriter writer(output, study, model, plan);
-  if (shard.count > 1) writer.write_shard(shard.index, shard.count);
-  FileWritten written;
-  {
-    // Whether each job's latest row failed: one bit a job is all the run keeps per job, and
-    // the message of each failed one.
-    std::vector<bool> failed(plan.job_count(), false);
-    std::unordered_map<std::uint64_t, std::string> failure_messages;
-    // A batch holds each job at most once: a job's second row starts a new batch.
-    constexpr std::size_t kBatchRows = 1024;
-    std::unordered_set<std::uint64_t> in_batch;
-    in_batch.reserve(kBatchRows);
-    std::vector<JobResult> batch;
-    const auto flush = [&] {
-      writer.write(batch);
-      batch.clear();
-      in_batch.clear();
-    };
-    rows([&](JobResult&& r) {
-      if (in_batch.contains(r.index) || batch.size() >= kBatchRows) flush();
-      in_batch.insert(r.index);
-      failed[r.index] = r.status != JobStatus::ok && r.status != JobStatus::not_run;
-      if (failed[r.index]) {
-        failure_messages[r.index] = r.message;
-      } else {
-        failure_messages.erase(r.index);
-      }
-      batch.push_back(std::move(r));
-      if (++written.rows == plan.job_count() / 2) {
-        flush();
-        fault_point("while_writing");
-      }
-    });
-    flush();
-    written.failed = static_cast<std::uint64_t>(std::count(failed.begin(), failed.end(), true));
-    if (!quiet && !failure_messages.empty()) print_failures(failure_messages);
-  }
-  if (study.threshold && shard.count == 1) {
-    const auto t0 = std::chrono::steady_clock::now();
-    // A threshold not found is stored too (found = 0 and why): the jobs are never lost to it.
-    const ThresholdResult threshold = search_threshold(study, model, plan, threads);
-    written.search_failure = threshold_failure(threshold);
-    writer.write_threshold(threshold);
-    if (!quiet) {
-      const double secs =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      for (const auto& p : threshold.points) {
-        if (p.found) {
-          std::fprintf(stderr, "oddsweep: threshold %s = %.12g (%s, %d evaluations%s)\n",
-                       threshold.spec.parameter.c_str(), p.value, threshold.algorithm.c_str(),
-                       p.evaluations, p.hopf ? ", Hopf" : "");
-        } else {
-          std::fprintf(stderr, "oddsweep: threshold not found: %s\n", p.message.c_str());
-        }
-      }
-      std::fprintf(stderr, "oddsweep: threshold search %.3f s\n", secs);
+/// Stage "write": the rows into the results file being built (a later row of a job replaces an
+/// earlier one, as a retried job's does); the file stays partial until commit_results.
+RowsWritten write_rows(ResultWriter& writer, const Plan& plan, const RowSource& rows, bool quiet) {
+  RowsWritten written;
+  // Whether each job's latest row failed: one bit a job is all the run keeps per job, and
+  // the message of each failed one.
+  std::vector<bool> failed(plan.job_count(), false);
+  std::unordered_map<std::uint64_t, std::string> failure_messages;
+  // A batch holds each job at most once: a job's second row starts a new batch.
+  constexpr std::size_t kBatchRows = 1024;
+  std::unordered_set<std::uint64_t> in_batch;
+  in_batch.reserve(kBatchRows);
+  std::vector<JobResult> batch;
+  const auto flush = [&] {
+    writer.write(batch);
+    batch.clear();
+    in_batch.clear();
+  };
+  rows([&](JobResult&& r) {
+    if (in_batch.contains(r.index) || batch.size() >= kBatchRows) flush();
+    in_batch.insert(r.index);
+    failed[r.index] = r.status != JobStatus::ok && r.status != JobStatus::not_run;
+    if (failed[r.index]) {
+      failure_messages[r.index] = r.message;
+    } else {
+      failure_messages.erase(r.index);
     }
+    batch.push_back(std::move(r));
+    if (++written.rows == plan.job_count() / 2) {
+      flush();
+      fault_point("while_writing");
+    }
+  });
+  flush();
+  written.failed = static_cast<std::uint64_t>(std::count(failed.begin(), failed.end(), true));
+  if (!quiet && !failure_messages.empty()) print_failures(failure_messages);
+  return written;
+}
+
+/// Stage "search": the study's threshold, located over the same models as the jobs (it reads
+/// no row), as the /threshold group of the file being built. A threshold not found is stored
+/// too (found = 0 and why): the jobs are never lost to it. A shard has no threshold: the
+/// merge of the shards searches, once. Returns why it was not found ("" when it was, or
+/// when there is nothing to search).
+std::string search_stage(ResultWriter& writer, const Study& study, const ModelInfo& model,
+                         const Plan& plan, const Shard& shard, int threads, bool quiet) {
+  if (!study.threshold || shard.count > 1) return {};
+  const auto t0 = std::chrono::steady_clock::now();
+  const ThresholdResult threshold = search_threshold(study, model, plan, threads);
+  writer.write_threshold(threshold);
+  if (!quiet) {
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    for (const auto& p : threshold.points) {
+      if (p.found) {
+        std::fprintf(stderr, "oddsweep: threshold %s = %.12g (%s, %d evaluations%s)\n",
+                     threshold.spec.parameter.c_str(), p.value, threshold.algorithm.c_str(),
+                     p.evaluations, p.hopf ? ", Hopf" : "");
+      } else {
+        std::fprintf(stderr, "oddsweep: threshold not found: %s\n", p.message.c_str());
+      }
+    }
+    std::fprintf(stderr, "oddsweep: threshold search %.3f s\n", secs);
   }
-  if (calibration) writer.write_calibration(*calibration);
-  if (!calibration_source.empty()) writer.copy_calibration(calibration_source);
+  return threshold_failure(threshold);
+}
+
+/// The last step of a results file: its provenance, then the fsync and the rename into place.
+void commit_results(ResultWriter& writer, const std::string& output, const Study& study,
+                    RunProvenance provenance, bool quiet) {
   provenance.study_text_sha256 = study.text_sha256;
   provenance.finished = utc_now();
   writer.write_provenance(provenance);
@@ -350,16 +351,15 @@ FileWritten write_results_file(const std::string& output, const Study& study,
   writer.commit();
   fault_point("after_rename");
   if (!quiet) std::fprintf(stderr, "oddsweep: wrote %s\n", output.c_str());
-  return written;
 }
 
-/// The study's calibration, where it is needed: always with apply: true (the sweep needs the
+/// Stage "calibrate": the study's calibration, where it is needed: always with apply: true (the sweep needs the
 /// fit; every rank and shard fits for itself, and since the fit is deterministic they agree),
 /// else only where a file gets its /calibration group (`record`: shards too, so that `merge`
 /// copies it instead of fitting again). With apply the
 /// fit becomes the study's values before any job runs (SearchError when it did not converge
 /// or ends on a bound); without, such a fit is a warning and the file says so.
-std::optional<CalibrationResult> calibrate_study(Study& study, const ModelInfo& model,
+std::optional<CalibrationResult> calibration_stage(Study& study, const ModelInfo& model,
                                                  int threads, bool record, bool quiet) {
   if (!study.calibration || !(study.calibration->apply || record)) return std::nullopt;
   const auto t0 = std::chrono::steady_clock::now();
@@ -537,6 +537,11 @@ void check_resumed_study(const std::string& journal_path, const JournalHeader& f
 
 }  // namespace
 
+// A run goes through its stages in order: plan (first, as the journal's header needs the job
+// count; a calibration changes parameters, never the axes) -> calibrate (calibration_stage)
+// -> sweep (run_distributed_sweep into the journal) -> write (write_rows, from the journal)
+// -> search (search_stage) -> commit_results. Everything that can refuse the run is checked
+// before the calibration.
 int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSession& mpi) {
   Study study = parse_study(o.study_path, registry);
   const ModelInfo& model = registry.find(study.model);
@@ -566,7 +571,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   }
   const int threads = o.threads > 0 ? o.threads : default_threads();
   if (mpi.rank() > 0) {  // a worker: compute what rank 0 hands out, write nothing
-    calibrate_study(study, model, threads, false, true);
+    calibration_stage(study, model, threads, false, true);
     std::string ignored;
     const Study run = o.retry_failed ? with_retry_settings(study, o, ignored) : study;
     SweepOptions worker;
@@ -651,7 +656,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
 
   std::optional<CalibrationResult> calibration;
   try {
-    calibration = calibrate_study(study, model, threads, true, o.quiet);
+    calibration = calibration_stage(study, model, threads, true, o.quiet);
   } catch (...) {
     // No job ran: a new journal goes again (an interrupted run's stays, with its rows).
     if (!o.resume) {
@@ -717,12 +722,18 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     return exit_resumable;
   }
   provenance.history = history;
-  FileWritten written;
+  RowsWritten written;
+  std::string search_failure;
   try {
-    written = write_results_file(
-        output, study, model, plan,
+    ResultWriter writer(output, study, model, plan);
+    if (shard.count > 1) writer.write_shard(shard.index, shard.count);
+    written = write_rows(
+        writer, plan,
         [&](const std::function<void(JobResult&&)>& consume) { read_journal(journal_path, consume); },
-        shard, threads, o.quiet, provenance, calibration);
+        o.quiet);
+    search_failure = search_stage(writer, study, model, plan, shard, threads, o.quiet);
+    if (calibration) writer.write_calibration(*calibration);
+    commit_results(writer, output, study, provenance, o.quiet);
   } catch (const StoreError& e) {  // a full disk: the jobs are safe, say where and what next
     throw StoreError(std::string(e.what()) + "\noddsweep: the journal " + journal_path +
                      " is intact and holds every finished job: make room, then build the "
@@ -730,12 +741,12 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
                      " --resume`");
   }
   remove_journal(journal_path);
-  if (!written.search_failure.empty()) {
+  if (!search_failure.empty()) {
     std::fprintf(stderr,
                  "oddsweep: %s\noddsweep: every job is in %s (/threshold says found = 0 and "
                  "why); change the study's threshold block and redo only the search with "
                  "`oddsweep search %s --study %s`\n",
-                 written.search_failure.c_str(), output.c_str(), output.c_str(),
+                 search_failure.c_str(), output.c_str(), output.c_str(),
                  o.study_path.c_str());
     return exit_search_failed;
   }
@@ -779,6 +790,21 @@ std::string stored_calibration(const std::vector<std::string>& files, Study& stu
     study = apply_calibration(study, fit);
   }
   return files.front();
+}
+
+/// A complete results file built from the rows of other files (shards, a results file searched
+/// again): write, search, the calibration copied from `calibration_source` (never refitted),
+/// commit. Returns why the threshold was not found in `search_failure`.
+RowsWritten rebuild_results_file(const std::string& output, const Study& study,
+                                 const ModelInfo& model, const Plan& plan, const RowSource& rows,
+                                 const std::string& calibration_source, int threads, bool quiet,
+                                 const RunProvenance& provenance, std::string& search_failure) {
+  ResultWriter writer(output, study, model, plan);
+  const RowsWritten written = write_rows(writer, plan, rows, quiet);
+  search_failure = search_stage(writer, study, model, plan, Shard{}, threads, quiet);
+  if (!calibration_source.empty()) writer.copy_calibration(calibration_source);
+  commit_results(writer, output, study, provenance, quiet);
+  return written;
 }
 
 /// "0, 1, 2, ... (N jobs)": at most ten indices of a list.
@@ -865,11 +891,12 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
                        " are in no shard; nothing was written");
     }
   };
-  const FileWritten written = write_results_file(output, study, model, plan, check_and_write,
-                                                 Shard{}, threads, quiet, provenance,
-                                                 std::nullopt, calibration_source);
-  if (!written.search_failure.empty()) {
-    std::fprintf(stderr, "oddsweep: %s\n", written.search_failure.c_str());
+  std::string search_failure;
+  const RowsWritten written =
+      rebuild_results_file(output, study, model, plan, check_and_write, calibration_source,
+                           threads, quiet, provenance, search_failure);
+  if (!search_failure.empty()) {
+    std::fprintf(stderr, "oddsweep: %s\n", search_failure.c_str());
     return exit_search_failed;
   }
   return written.failed == 0 ? exit_ok : exit_jobs_failed;
@@ -908,14 +935,15 @@ int search_results(const std::string& results, const std::string& study_path,
   }
   RunProvenance provenance = start_provenance(threads, 1, command_line);
   provenance.history = "threshold searched again over the jobs of " + results;
-  const FileWritten written = write_results_file(
+  std::string search_failure;
+  rebuild_results_file(
       output, study, model, plan,
       [&](const std::function<void(JobResult&&)>& consume) {
         read_results(results, study, model, consume);
       },
-      Shard{}, threads, quiet, provenance, std::nullopt, calibration_source);
-  if (!written.search_failure.empty()) {
-    std::fprintf(stderr, "oddsweep: %s\n", written.search_failure.c_str());
+      calibration_source, threads, quiet, provenance, search_failure);
+  if (!search_failure.empty()) {
+    std::fprintf(stderr, "oddsweep: %s\n", search_failure.c_str());
     return exit_search_failed;
   }
   return exit_ok;
