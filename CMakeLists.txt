@@ -1,14 +1,24 @@
 # oddsweep: parameter sweeps of odd active matter (see README.md).
 #
-# Targets
+# Targets (ARCHITECTURE.md draws them): each engine layer is a folder of engine/ and a library
+# whose include path is its own folder and those of the layers it links, so a layer can name
+# only what lies below it.
 #   oddsweep_model_api  what a model sees (engine/api/): the model interface, the registry and
 #                     the error hierarchy. Its folder is the only engine include path of
 #                     the models, so the boundary holds by include path.
-#   oddsweep_engine   the engine (engine/): study schema, plans, integrators, scheduler,
-#                     HDF5 store, searches, CLI. No physics: it cannot include studies/.
+#   oddsweep_core      engine/core/: what every layer passes on (JobResult, exit codes) and the
+#                     byte-level helpers (CRC-32, safe file reading)
+#   oddsweep_study     engine/study/: the study schema and its YAML reader, identity, plan
+#   oddsweep_integrate engine/integrate/: the integrators and the evaluation of one job
+#   oddsweep_search    engine/search/: threshold search, Hopf analysis, calibration, the
+#                     deterministic parallel map
+#   oddsweep_store     engine/store/: the HDF5 results file
+#   oddsweep_run       engine/run/: scheduler, MPI, journal, the run's stages, Slurm
+#   oddsweep_engine   all of the engine (an interface library: what tests, benches and fuzz
+#                     harnesses link). No physics: it cannot include studies/.
 #   oddsweep_studies  the models (studies/): link oddsweep_model_api (plus Eigen) only;
 #                     never YAML, HDF5, NLopt or threads.
-#   oddsweep          the command line: engine + studies.
+#   oddsweep          the command line (app/: CLI and main): engine + studies.
 #   test_*            one GoogleTest executable per file in tests/engine and tests/studies.
 #   fuzz_*            libFuzzer harnesses (-DODDSWEEP_FUZZ=ON with clang; scripts/fuzz).
 cmake_minimum_required(VERSION 3.25)
@@ -78,26 +88,52 @@ target_include_directories(oddsweep_model_api PUBLIC ${PROJECT_SOURCE_DIR}/engin
 target_compile_options(oddsweep_model_api PRIVATE ${ODDSWEEP_WARNINGS})
 target_link_libraries(oddsweep_model_api PUBLIC Eigen3::Eigen)
 
-list(FILTER ENGINE_SOURCES EXCLUDE REGEX "/engine/api/")
-add_library(oddsweep_engine STATIC ${ENGINE_SOURCES})
-add_dependencies(oddsweep_engine oddsweep_git_commit)
-target_include_directories(oddsweep_engine PUBLIC ${PROJECT_SOURCE_DIR}/engine
-                           PRIVATE ${ODDSWEEP_GENERATED_DIR})
-target_compile_options(oddsweep_engine PRIVATE ${ODDSWEEP_WARNINGS})
-target_compile_definitions(oddsweep_engine PRIVATE ODDSWEEP_VERSION="${PROJECT_VERSION}")
-if(ODDSWEEP_MPI)
-  target_compile_definitions(oddsweep_engine PRIVATE ODDSWEEP_WITH_MPI)
-  target_link_libraries(oddsweep_engine PRIVATE MPI::MPI_CXX)
-endif()
-target_link_libraries(oddsweep_engine
-  PUBLIC Eigen3::Eigen oddsweep_model_api
+# ---- the engine's layers, lowest first --------------------------------------------------
+# oddsweep_engine_layer(NAME FOLDER): the library of engine/FOLDER, its include path that folder.
+function(oddsweep_engine_layer name folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/engine/${folder}/*.cpp)
+  add_library(${name} STATIC ${sources})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR}/engine/${folder})
+  target_compile_options(${name} PRIVATE ${ODDSWEEP_WARNINGS})
+endfunction()
+
+oddsweep_engine_layer(oddsweep_core core)
+
+oddsweep_engine_layer(oddsweep_study study)
+target_link_libraries(oddsweep_study PUBLIC oddsweep_core oddsweep_model_api
+                      PRIVATE yaml-cpp PkgConfig::MUPARSER)
+
+oddsweep_engine_layer(oddsweep_integrate integrate)
+target_link_libraries(oddsweep_integrate PUBLIC oddsweep_study
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
           SUNDIALS::sunmatrixsparse_shared SUNDIALS::sunlinsolklu_shared
-          SUNDIALS::sunnonlinsolfixedpoint_shared
-          NLopt::nlopt yaml-cpp ${HDF5_HL_LIBRARY} PkgConfig::HDF5 PkgConfig::MUPARSER
-          CLI11::CLI11 Boost::headers
-          OpenMP::OpenMP_CXX)
+          SUNDIALS::sunnonlinsolfixedpoint_shared Boost::headers)
+
+oddsweep_engine_layer(oddsweep_search search)
+target_link_libraries(oddsweep_search PUBLIC oddsweep_integrate
+                      PRIVATE NLopt::nlopt OpenMP::OpenMP_CXX)
+
+# The store names the search's results (the /threshold and /calibration groups) only in its
+# sources: its header declares them, so what links the store does not see the search.
+oddsweep_engine_layer(oddsweep_store store)
+add_dependencies(oddsweep_store oddsweep_git_commit)
+target_include_directories(oddsweep_store PRIVATE ${ODDSWEEP_GENERATED_DIR})
+target_compile_definitions(oddsweep_store PRIVATE ODDSWEEP_VERSION="${PROJECT_VERSION}")
+target_link_libraries(oddsweep_store PUBLIC oddsweep_study
+  PRIVATE oddsweep_search ${HDF5_HL_LIBRARY} PkgConfig::HDF5 SUNDIALS::cvode_shared)
+
+oddsweep_engine_layer(oddsweep_run run)
+if(ODDSWEEP_MPI)
+  target_compile_definitions(oddsweep_run PRIVATE ODDSWEEP_WITH_MPI)
+  target_link_libraries(oddsweep_run PRIVATE MPI::MPI_CXX)
+endif()
+target_link_libraries(oddsweep_run PUBLIC oddsweep_store oddsweep_search
+                      PRIVATE OpenMP::OpenMP_CXX)
+
+add_library(oddsweep_engine INTERFACE)
+target_link_libraries(oddsweep_engine INTERFACE oddsweep_run oddsweep_store oddsweep_search
+                      oddsweep_integrate oddsweep_study oddsweep_core)
 
 # ---- the models: see only the model API ---------------------------------------------------
 # The include path holds the boundary: studies/ and engine/api/ are all a model can name.
@@ -118,9 +154,12 @@ target_include_directories(oddsweep_studies PUBLIC ${PROJECT_SOURCE_DIR}/studies
 target_compile_options(oddsweep_studies PRIVATE ${ODDSWEEP_WARNINGS})
 target_link_libraries(oddsweep_studies PUBLIC Eigen3::Eigen oddsweep_model_api)
 
-add_executable(oddsweep app/main.cpp)
+add_executable(oddsweep app/main.cpp app/cli.cpp)
+add_dependencies(oddsweep oddsweep_git_commit)
+target_include_directories(oddsweep PRIVATE ${PROJECT_SOURCE_DIR}/app ${ODDSWEEP_GENERATED_DIR})
 target_compile_options(oddsweep PRIVATE ${ODDSWEEP_WARNINGS})
-target_link_libraries(oddsweep PRIVATE oddsweep_engine oddsweep_studies)
+target_compile_definitions(oddsweep PRIVATE ODDSWEEP_VERSION="${PROJECT_VERSION}")
+target_link_libraries(oddsweep PRIVATE oddsweep_engine oddsweep_studies CLI11::CLI11)
 
 # ---- tests ---------------------------------------------------------------------------------
 enable_testing()

@@ -16,7 +16,7 @@
 //
 // `--fused-vector-ops` turns on SUNDIALS' fused N_Vector operations (one call and one loop for
 // a linear combination of many vectors, instead of a chain of pairwise N_VLinearSum calls),
-// which the engine leaves off: it measures what enabling them in engine/integrate.cpp would
+// which the engine leaves off: it measures what enabling them in engine/integrate/integrate.cpp would
 // save. At a tight tolerance (rtol 1e-13) this loop is also scripts/bench's reference.
 //
 //   bench_bare_sundials STUDY [--threads N] [--jobs i,j] [--final i,j] [--rtol R] [--atol A]

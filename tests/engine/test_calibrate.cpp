@@ -1,4 +1,4 @@
-// Calibration (engine/calibrate.cpp) on problems with known answers, with the model of this
+// Calibration (engine/search/calibrate.cpp) on problems with known answers, with the model of this
 // file (a local registry; no physics of studies/):
 //
 //   oscillator  x'' = -omega^2 x, x(0) = A, x'(0) = 0, ended by a terminal event where x first

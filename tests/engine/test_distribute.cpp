@@ -104,7 +104,7 @@ TEST_F(Distribute, MpiOneAndTwoRanksGiveTheSameFile) {
 
 TEST_F(Distribute, MergeRefusesAShardOfAnotherStudy) {
   const std::string other_study = path("other.yaml");
-  // another study: other jobs (a comment alone would be the same study, engine/identity.hpp)
+  // another study: other jobs (a comment alone would be the same study, engine/study/identity.hpp)
   std::string text = slurp(kStudy);
   text.replace(text.find("t_end: 20.0"), 11, "t_end: 21.0");
   std::ofstream(other_study) << text;

@@ -1,4 +1,4 @@
-// Linear stability and threshold location (engine/search.cpp) on problems with known answers.
+// Linear stability and threshold location (engine/search/search.cpp) on problems with known answers.
 //
 // leading_mode: matrices with known spectra (diagonal, rotation blocks, similarity transforms),
 // zero modes given by a defective eigenvalue 0 (a free coordinate: x' = v, v' = 0), modes

@@ -11,6 +11,10 @@ namespace oddsweep {
 /// costs differ) when `parallel`, else in order on the calling thread, as thread `caller`.
 /// A body that throws does not stop the others; afterwards the exception of the lowest k is
 /// rethrown.
+/// Threads when none are asked for: SLURM_CPUS_PER_TASK inside a Slurm task, else OpenMP's
+/// default (OMP_NUM_THREADS or all cores).
+int default_threads();
+
 void parallel_for_index(int n, bool parallel, int threads, int caller,
                         const std::function<void(int k, int thread)>& body);
 

@@ -34,7 +34,6 @@
 #include "error.hpp"
 #include "evaluate.hpp"
 #include "parallel.hpp"
-#include "schedule.hpp"
 
 #include <nlopt.hpp>
 
@@ -50,24 +49,12 @@ namespace oddsweep {
 
 namespace {
 
-struct Algorithm {
-  const char* name;
-  nlopt::algorithm id;
-};
-/// Local, derivative-free, and honouring bounds: what a fit of a smooth (or piecewise smooth,
-/// for the absolute loss) loss of a few parameters needs. Not COBYLA: its linear models crawl
-/// along the curved valleys of a least-squares loss (on the two-parameter oscillator fit of
-/// tests/engine/test_calibrate.cpp it had not reached xtol_rel = 1e-9 after 2000 evaluations,
-/// where BOBYQA needs 109, Nelder-Mead 146 and Subplex 333).
-constexpr Algorithm kAlgorithms[] = {{"LN_BOBYQA", nlopt::LN_BOBYQA},
-                                     {"LN_NELDERMEAD", nlopt::LN_NELDERMEAD},
-                                     {"LN_SBPLX", nlopt::LN_SBPLX}};
-
 nlopt::algorithm algorithm_id(const std::string& name) {
-  for (const Algorithm& a : kAlgorithms) {
-    if (name == a.name) return a.id;
+  const nlopt_algorithm id = nlopt_algorithm_from_string(name.c_str());
+  if (static_cast<int>(id) < 0) {
+    throw SearchError("calibration: unknown NLopt algorithm '" + name + "'");
   }
-  throw SearchError("calibration: unknown NLopt algorithm '" + name + "'");
+  return static_cast<nlopt::algorithm>(id);
 }
 
 /// "Sigma = 0.42, kappa = 0.02"
@@ -230,15 +217,6 @@ void record_conditions(const Study& study, const ModelInfo& model, CalibrationRe
 }
 
 }  // namespace
-
-const std::vector<std::string>& calibration_algorithms() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> out;
-    for (const Algorithm& a : kAlgorithms) out.emplace_back(a.name);
-    return out;
-  }();
-  return names;
-}
 
 CalibrationResult calibrate(const Study& study, const ModelInfo& model, int threads,
                             double parallel_run_seconds) {

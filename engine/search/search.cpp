@@ -37,7 +37,6 @@
 #include "error.hpp"
 #include "evaluate.hpp"
 #include "parallel.hpp"
-#include "schedule.hpp"
 
 #include <nlopt.hpp>
 

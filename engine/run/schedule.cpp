@@ -199,12 +199,4 @@ SweepSummary run_sweep(const Study& study, const ModelInfo& model, const Plan& p
   return summary;
 }
 
-int default_threads() {
-  if (const char* cpus = std::getenv("SLURM_CPUS_PER_TASK")) {
-    const int n = std::atoi(cpus);
-    if (n > 0) return n;
-  }
-  return omp_get_max_threads();
-}
-
 }  // namespace oddsweep

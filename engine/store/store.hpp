@@ -30,7 +30,7 @@
 //                         (samples, width) with a scale <series>_column for the columns
 //   /provenance           attrs host, user, started, finished, threads, command_line,
 //                         study_text_sha256 (of the study file's text; study_sha256 at the
-//                         root is the study's identity, engine/identity.hpp)
+//                         root is the study's identity, engine/study/identity.hpp)
 //
 // Every per-job dataset has the dimension scales attached, is chunked along the job order
 // (up to 4096 jobs a chunk), shuffled and deflated: unwritten jobs cost no space. Things that

@@ -7,6 +7,7 @@
 // state) become a JobStatus with a message; they never escape as exceptions from run().
 #pragma once
 
+#include "integrator_names.hpp"
 #include "job_result.hpp"
 #include "model.hpp"
 #include "registry.hpp"
@@ -39,9 +40,5 @@ class Integrator {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
-
-/// Method / linear solver names as written in study files ("cvode_bdf", "dense", ...).
-const char* method_name(Method method);
-const char* linear_solver_name(LinearSolver solver);
 
 }  // namespace oddsweep

@@ -16,6 +16,7 @@
 #pragma once
 
 #include "job_result.hpp"
+#include "parallel.hpp"
 #include "plan.hpp"
 #include "registry.hpp"
 #include "study.hpp"
@@ -100,10 +101,6 @@ class JobBlocks {
 
 /// The default block size for `threads` threads.
 std::uint64_t default_block_size(int threads);
-
-/// Threads when none are asked for: SLURM_CPUS_PER_TASK inside a Slurm task, else OpenMP's
-/// default (OMP_NUM_THREADS or all cores).
-int default_threads();
 
 /// Asks running sweeps to stop: no new jobs; running ones are abandoned after `grace`.
 /// Async-signal-safe (call it from a signal handler).

@@ -26,7 +26,7 @@ constexpr char kOldMagic[8] = {'O', 'D', 'D', 'J', 'R', 'N', 'L', '1'};
 constexpr char kFrameMagic[4] = {'O', 'R', 'o', 'w'};
 constexpr std::size_t kFrameHeader = 3 * sizeof(std::uint32_t);
 constexpr std::uint32_t kMaxRecord = 1u << 30;  // a longer "length" is damage
-/// A job count no study can have (study.cpp: 2^53 at most): a header claiming more is damage.
+/// A job count no study can have (the study reader: 2^53 at most): a header claiming more is damage.
 constexpr std::uint64_t kMaxJobCount = std::uint64_t{1} << 53;
 
 void put_bytes(std::vector<char>& out, const void* data, std::size_t n) {

@@ -80,7 +80,7 @@ enum class CalibrationLoss {
 };
 
 /// `calibrate:` block: fit parameters so that the model's observables meet targets, before the
-/// sweep (engine/calibrate.hpp).
+/// sweep (engine/search/calibrate.hpp).
 struct CalibrationSpec {
   std::vector<CalibrationParameter> parameters;  ///< file order
   std::vector<CalibrationTarget> targets;        ///< inline targets, then the data file's rows
@@ -98,7 +98,7 @@ struct CalibrationSpec {
 struct Study {
   std::string path;         ///< file it came from (for messages)
   std::string text;         ///< the file verbatim (stored in results)
-  std::string sha256;       ///< the study's identity (engine/identity.hpp), hex
+  std::string sha256;       ///< the study's identity (engine/study/identity.hpp), hex
   std::string text_sha256;  ///< of `text`, hex (provenance)
   std::string name;         ///< `study:`
   std::string model;        ///< `model:` (registered name)
@@ -118,6 +118,10 @@ struct Study {
   std::string output;                  ///< default results path, relative to the cwd, never
                                        ///< absolute nor leaving it
 };
+
+/// NLopt algorithm names a calibration may ask for, without the NLOPT_ prefix (the schema of
+/// `calibrate.algorithm`; calibration_block.cpp says why these).
+const std::vector<std::string>& calibration_algorithms();
 
 /// Reads and validates a study file against the registry. Throws StudyError.
 Study parse_study(const std::string& path, const ModelRegistry& registry);

@@ -1,7 +1,7 @@
 #include "identity.hpp"
 
 #include "error.hpp"
-#include "integrate.hpp"
+#include "integrator_names.hpp"
 
 #include <algorithm>
 #include <map>

@@ -47,26 +47,6 @@
 
 namespace oddsweep {
 
-const char* method_name(Method method) {
-  switch (method) {
-    case Method::cvode_bdf: return "cvode_bdf";
-    case Method::cvode_adams: return "cvode_adams";
-    case Method::arkode_erk: return "arkode_erk";
-    case Method::odeint_dopri5: return "odeint_dopri5";
-    case Method::automatic: return "auto";
-  }
-  return "unknown";
-}
-
-const char* linear_solver_name(LinearSolver solver) {
-  switch (solver) {
-    case LinearSolver::automatic: return "automatic";
-    case LinearSolver::dense: return "dense";
-    case LinearSolver::sparse: return "sparse";
-  }
-  return "unknown";
-}
-
 namespace {
 
 /// From this size on, a model with a sparse Jacobian gets KLU: SUNDIALS' dense LU is unblocked

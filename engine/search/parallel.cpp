@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <cstddef>
+#include <cstdlib>
 #include <exception>
 #include <vector>
 
@@ -26,6 +27,14 @@ void parallel_for_index(int n, bool parallel, int threads, int caller,
   for (const auto& e : errors) {
     if (e) std::rethrow_exception(e);
   }
+}
+
+int default_threads() {
+  if (const char* cpus = std::getenv("SLURM_CPUS_PER_TASK")) {
+    const int n = std::atoi(cpus);
+    if (n > 0) return n;
+  }
+  return omp_get_max_threads();
 }
 
 }  // namespace oddsweep

@@ -25,9 +25,6 @@
 
 namespace oddsweep {
 
-/// NLopt algorithm names a study may ask for, without the NLOPT_ prefix.
-const std::vector<std::string>& calibration_algorithms();
-
 /// One fitted symbol.
 struct CalibratedValue {
   std::string name;

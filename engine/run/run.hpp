@@ -44,7 +44,7 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
 /// `oddsweep search RESULTS [--study S] [-o OUT]`: locates the threshold again over the jobs of
 /// a finished results file, with the threshold block of S (default: the file's own study),
 /// without running a job. S must agree with the file's study in everything but its threshold
-/// (and what else leaves the jobs unchanged: engine/identity.hpp). Writes OUT (default: the
+/// (and what else leaves the jobs unchanged: engine/study/identity.hpp). Writes OUT (default: the
 /// file itself, replaced atomically). Returns 0, or 6 when the threshold is not found (the file
 /// is written with found = 0).
 int search_results(const std::string& results, const std::string& study_path,

@@ -1,0 +1,303 @@
+// Per-job datasets in HDF5: row-major job ranges as unions of hyperslabs, chunked and
+// deflated datasets with fill values, dimension scales, and the block reader that reads
+// them back a chunk of jobs at a time (the layout and why: writer.cpp).
+#pragma once
+
+#include "hdf5_file.hpp"
+
+#include <fcntl.h>
+#include <hdf5.h>
+#include <sys/stat.h>
+#include <hdf5_hl.h>
+#include <sundials/sundials_config.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <set>
+#include <iterator>
+#include <numeric>
+#include <ranges>
+#include <sstream>
+#include <tuple>
+#include <type_traits>
+#include <utility>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace oddsweep::h5io {
+
+// ---- row-major ranges as hyperslabs -------------------------------------------------------
+
+struct Box {
+  std::vector<hsize_t> start, count;
+};
+
+/// Appends to `boxes` rectangles that tile the row-major range [lo, hi) of the sub-array
+/// dims[d..], d = prefix.size(), at fixed leading indices `prefix`: a partial first row, the
+/// whole rows, a partial last row, the partial rows tiled recursively one dimension down.
+inline void tile_range(std::span<const hsize_t> dims, std::vector<hsize_t>& prefix, hsize_t lo,
+                hsize_t hi, std::vector<Box>& boxes) {
+  const std::size_t d = prefix.size();
+  const hsize_t row_size = element_count(dims.subspan(d + 1));
+  hsize_t row_lo = lo / row_size;
+  const hsize_t row_hi = hi / row_size;
+  const auto partial_row = [&](hsize_t row, hsize_t a, hsize_t b) {
+    prefix.push_back(row);
+    tile_range(dims, prefix, a, b, boxes);
+    prefix.pop_back();
+  };
+  if (row_lo == row_hi) {  // inside one row (so row_size > 1 and d is not the last dimension)
+    partial_row(row_lo, lo % row_size, hi % row_size);
+    return;
+  }
+  if (lo % row_size != 0) partial_row(row_lo++, lo % row_size, row_size);
+  if (row_hi > row_lo) {
+    Box box{prefix, std::vector<hsize_t>(d, 1)};
+    box.start.push_back(row_lo);
+    box.count.push_back(row_hi - row_lo);
+    for (std::size_t k = d + 1; k < dims.size(); ++k) {
+      box.start.push_back(0);
+      box.count.push_back(dims[k]);
+    }
+    boxes.push_back(std::move(box));
+  }
+  if (hi % row_size != 0) partial_row(row_hi, 0, hi % row_size);
+}
+
+/// A dataspace of shape `dims` with the row-major elements [first, first + count) selected.
+inline Dataspace select_row_major_range(const Hdf5Calls& h5, std::span<const hsize_t> dims,
+                                 hsize_t first, hsize_t count) {
+  Dataspace space = simple_space(h5, dims);
+  std::vector<Box> boxes;
+  std::vector<hsize_t> prefix;
+  tile_range(dims, prefix, first, first + count, boxes);
+  for (std::size_t b = 0; b < boxes.size(); ++b) {
+    h5.ok(H5Sselect_hyperslab(space.get(), b == 0 ? H5S_SELECT_SET : H5S_SELECT_OR,
+                              boxes[b].start.data(), nullptr, boxes[b].count.data(), nullptr),
+          "select jobs " + std::to_string(first) + ".." + std::to_string(first + count - 1));
+  }
+  return space;
+}
+
+// ---- datasets ----------------------------------------------------------------------------
+
+/// Chunk shape holding up to kChunkElements consecutive elements in row-major order: the
+/// trailing dimensions whole while they fit, then a cut of the next one, then 1.
+inline std::vector<hsize_t> job_order_chunk(std::span<const hsize_t> dims) {
+  std::vector<hsize_t> chunk(dims.size(), 1);
+  hsize_t inner = 1;
+  for (std::size_t d = dims.size(); d-- > 0;) {
+    if (inner * dims[d] <= kChunkElements) {
+      chunk[d] = dims[d];
+      inner *= dims[d];
+    } else {
+      chunk[d] = std::max<hsize_t>(1, kChunkElements / inner);
+      break;
+    }
+  }
+  return chunk;
+}
+
+/// Bytes of one chunk of `chunk` elements of `file_type` in HDF5's chunk cache: a
+/// variable-length element takes 16 bytes there (length and global-heap address).
+inline std::size_t chunk_bytes(hid_t file_type, std::span<const hsize_t> chunk) {
+  const std::size_t element_bytes =
+      H5Tis_variable_str(file_type) > 0 ? 16 : H5Tget_size(file_type);
+  return element_count(chunk) * element_bytes;
+}
+
+struct Fill {
+  hid_t type;         ///< memory type of `value`
+  const void* value;  ///< nullptr: HDF5's default (0, or a null string)
+};
+
+/// A dataset, chunked along the job order, shuffled and deflated when `compress` (and not
+/// empty: a chunk cannot be larger than a fixed dimension), contiguous otherwise.
+inline Dataset create_dataset(const Hdf5Calls& h5, hid_t parent, const std::string& name,
+                       hid_t file_type, std::span<const hsize_t> dims, bool compress,
+                       Fill fill = {H5I_INVALID_HID, nullptr}) {
+  const std::string what = "create dataset '" + name + "'";
+  const Dataspace space = simple_space(h5, dims);
+  PropertyList create{h5.id(H5Pcreate(H5P_DATASET_CREATE), what)};
+  h5.ok(H5Pset_obj_track_times(create.get(), false), what);
+  PropertyList access{h5.id(H5Pcreate(H5P_DATASET_ACCESS), what)};
+  if (compress && element_count(dims) > 0) {
+    const std::vector<hsize_t> chunk = job_order_chunk(dims);
+    h5.ok(H5Pset_chunk(create.get(), static_cast<int>(chunk.size()), chunk.data()), what);
+    h5.ok(H5Pset_shuffle(create.get()), what);
+    h5.ok(H5Pset_deflate(create.get(), kDeflateLevel), what);
+    // Room for two chunks (a batch may straddle a chunk boundary), so that filling a chunk
+    // over many batches does not decompress and recompress it each time, and no more: HDF5
+    // keeps chunks until its cache is full, so a larger cache fills with finished chunks
+    // (the default 1 MiB per dataset would hold 32 of them).
+    h5.ok(H5Pset_chunk_cache(access.get(), 521, 2 * chunk_bytes(file_type, chunk), 1.0), what);
+  }
+  if (fill.value) h5.ok(H5Pset_fill_value(create.get(), fill.type, fill.value), what);
+  return Dataset{h5.id(H5Dcreate2(parent, name.c_str(), file_type, space.get(), H5P_DEFAULT,
+                                  create.get(), access.get()),
+                       what)};
+}
+
+/// Writes a whole dataset from memory.
+inline void write_all(const Hdf5Calls& h5, const Dataset& dataset, hid_t memory_type,
+               const void* data, const std::string& name) {
+  h5.ok(H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
+        "write dataset '" + name + "'");
+}
+
+inline Group create_group(const Hdf5Calls& h5, hid_t parent, const std::string& name) {
+  const std::string what = "create group '" + name + "'";
+  PropertyList create{h5.id(H5Pcreate(H5P_GROUP_CREATE), what)};
+  h5.ok(H5Pset_obj_track_times(create.get(), false), what);
+  return Group{h5.id(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, create.get(), H5P_DEFAULT),
+                     what)};
+}
+
+/// A 1-D float64 coordinate, made a dimension scale named `name`.
+inline Dataset create_scale(const Hdf5Calls& h5, hid_t parent, const std::string& name,
+                     std::span<const double> values, bool compress) {
+  const std::array<hsize_t, 1> dims{values.size()};
+  Dataset scale = create_dataset(h5, parent, name, H5T_IEEE_F64LE, dims, compress);
+  write_all(h5, scale, H5T_NATIVE_DOUBLE, values.data(), name);
+  h5.ok(H5DSset_scale(scale.get(), name.c_str()), "make '" + name + "' a dimension scale");
+  return scale;
+}
+
+inline void attach(const Hdf5Calls& h5, const Dataset& dataset, const Dataset& scale, unsigned axis,
+            const std::string& dataset_name) {
+  h5.ok(H5DSattach_scale(dataset.get(), scale.get(), axis),
+        "attach dimension " + std::to_string(axis) + " of '" + dataset_name + "' to its scale");
+}
+
+/// A dimension scale of indices 0..count-1 (the `job` dimension, series columns), written in
+/// chunk-sized blocks so that a 10^6-job sweep needs no 10^6-element buffer.
+inline Dataset create_index_scale(const Hdf5Calls& h5, hid_t parent, const std::string& name,
+                           hsize_t count) {
+  const std::array<hsize_t, 1> dims{count};
+  Dataset scale = create_dataset(h5, parent, name, H5T_STD_I64LE, dims, true);
+  std::vector<std::int64_t> block;
+  for (hsize_t first = 0; first < count; first += kChunkElements) {
+    const hsize_t n = std::min(kChunkElements, count - first);
+    block.resize(n);
+    std::iota(block.begin(), block.end(), static_cast<std::int64_t>(first));
+    const Dataspace file_space = select_row_major_range(h5, dims, first, n);
+    const std::array<hsize_t, 1> memory_dims{n};
+    const Dataspace memory_space = simple_space(h5, memory_dims);
+    h5.ok(H5Dwrite(scale.get(), H5T_NATIVE_INT64, memory_space.get(), file_space.get(),
+                   H5P_DEFAULT, block.data()),
+          "write dataset '" + name + "'");
+  }
+  h5.ok(H5DSset_scale(scale.get(), name.c_str()), "make '" + name + "' a dimension scale");
+  return scale;
+}
+
+/// A dataset of `values` (row-major over `dims`), with units and long_name, its dimension d
+/// attached to scales[d]: float64, int8 for flags, int32/int64 for counts, strings for text.
+template <typename T>
+void write_described(const Hdf5Calls& h5, hid_t parent, const std::string& name,
+                     hid_t string_type, std::span<const hsize_t> dims,
+                     std::span<const Dataset> scales, const std::string& units,
+                     const std::string& long_name, const std::vector<T>& values, bool compress) {
+  hid_t file_type = string_type, memory_type = string_type;
+  std::vector<const char*> texts;
+  const void* data = values.data();
+  if constexpr (std::is_same_v<T, std::string>) {
+    for (const auto& v : values) texts.push_back(v.c_str());
+    data = texts.data();
+  } else {
+    std::tie(file_type, memory_type) = hdf5_types<T>();
+  }
+  Dataset dataset = create_dataset(h5, parent, name, file_type, dims, compress);
+  describe(h5, dataset.get(), units, long_name);
+  for (std::size_t d = 0; d < scales.size(); ++d) {
+    attach(h5, dataset, scales[d], static_cast<unsigned>(d), name);
+  }
+  write_all(h5, dataset, memory_type, data, name);
+}
+
+/// value_of(item) of each of `items`, in order: the values of one dataset.
+template <typename Items, typename ValueOf>
+auto values_of(const Items& items, ValueOf value_of) {
+  std::vector<std::decay_t<decltype(value_of(*std::begin(items)))>> values;
+  for (const auto& item : items) values.push_back(value_of(item));
+  return values;
+}
+
+/// A flag as the int8 datasets and attributes store it: 1 true, 0 false.
+inline std::int8_t flag(bool b) { return static_cast<std::int8_t>(b ? 1 : 0); }
+
+/// A dataset of a results file opened for reading in blocks of kChunkElements jobs, with a
+/// chunk cache of two of its own chunks (a block may straddle a chunk boundary): each chunk
+/// is decompressed once, whatever chunk size the file was written with, and no more than two
+/// stay in memory (HDF5's default cache, 1 MiB a dataset, would fill with finished chunks).
+struct BlockReader {
+  BlockReader(const Hdf5Calls& calls, hid_t parent, const std::string& name)
+      : h5(calls), what("read dataset '" + name + "'") {
+    PropertyList access{h5.id(H5Pcreate(H5P_DATASET_ACCESS), what)};
+    {
+      const Dataset probe{h5.id(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), what)};
+      const PropertyList create{h5.id(H5Dget_create_plist(probe.get()), what)};
+      if (H5Pget_layout(create.get()) == H5D_CHUNKED) {
+        const int chunk_rank = H5Pget_chunk(create.get(), 0, nullptr);
+        if (chunk_rank < 0) h5.fail(what);
+        std::vector<hsize_t> chunk(static_cast<std::size_t>(chunk_rank));
+        h5.ok(H5Pget_chunk(create.get(), chunk_rank, chunk.data()), what);
+        const Datatype file_type{h5.id(H5Dget_type(probe.get()), what)};
+        h5.ok(H5Pset_chunk_cache(access.get(), 521, 2 * chunk_bytes(file_type.get(), chunk), 1.0),
+              what);
+      }
+    }
+    dataset = Dataset{h5.id(H5Dopen2(parent, name.c_str(), access.get()), what)};
+    const Dataspace space{h5.id(H5Dget_space(dataset.get()), what)};
+    const int rank = H5Sget_simple_extent_ndims(space.get());
+    if (rank < 0) h5.fail(what);
+    dims.resize(static_cast<std::size_t>(rank));
+    h5.ok(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), what);
+  }
+
+  hsize_t size() const { return element_count(dims); }
+  /// Reads the row-major elements [first, first + n) into `out`, converted to `type`.
+  void read(hid_t type, hsize_t first, hsize_t n, void* out) const {
+    const Dataspace file_space = select_row_major_range(h5, dims, first, n);
+    const std::array<hsize_t, 1> memory_dims{n};
+    const Dataspace memory_space = simple_space(h5, memory_dims);
+    h5.ok(H5Dread(dataset.get(), type, memory_space.get(), file_space.get(), H5P_DEFAULT, out),
+          what);
+  }
+
+  const Hdf5Calls& h5;
+  std::string what;
+  Dataset dataset;
+  std::vector<hsize_t> dims;
+};
+
+/// Calls visit(block) for consecutive row-major blocks of a dataset of any shape, converted
+/// to T, so that summaries of 10^6-job files read at most one chunk's worth at a time.
+template <typename T, typename Visit>
+void for_each_block(const Hdf5Calls& h5, hid_t parent, const std::string& name, hid_t type,
+                    Visit visit) {
+  const BlockReader reader(h5, parent, name);
+  const hsize_t total = reader.size();
+  std::vector<T> block;
+  for (hsize_t first = 0; first < total; first += kChunkElements) {
+    const hsize_t n = std::min(kChunkElements, total - first);
+    block.resize(n);
+    reader.read(type, first, n, block.data());
+    visit(std::span<const T>(block));
+  }
+}
+
+}  // namespace oddsweep::h5io

@@ -1,0 +1,164 @@
+// The layout of names in a results file that the writer, the readers and the groups share:
+// the study's root attributes, the recorded series and their columns, the row checksum,
+// and an opened file checked to be oddsweep's.
+#pragma once
+
+#include "checksum.hpp"
+#include "store.hpp"
+#include "hdf5_datasets.hpp"
+#include "job_result.hpp"
+#include "plan.hpp"
+#include "registry.hpp"
+#include "study.hpp"
+
+#include <fcntl.h>
+#include <hdf5.h>
+#include <sys/stat.h>
+#include <hdf5_hl.h>
+#include <sundials/sundials_config.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <set>
+#include <iterator>
+#include <numeric>
+#include <ranges>
+#include <sstream>
+#include <tuple>
+#include <type_traits>
+#include <utility>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace oddsweep::h5io {
+
+// ---- the study's description -------------------------------------------------------------
+
+/// Units and meaning (CF units, long_name) of the model's parameters and observables.
+using Descriptions = std::map<std::string, std::pair<std::string, std::string>>;
+
+inline Descriptions model_descriptions(const ModelInfo& model) {
+  Descriptions descriptions;
+  for (const auto& p : model.parameters) descriptions[p.name] = {p.unit, p.doc};
+  for (const auto& q : model.observables) descriptions[q.name] = {q.unit, q.doc};
+  return descriptions;
+}
+
+/// Units and meaning of a study symbol: a model parameter's, or a pseudo-parameter's (axes
+/// and constants not passed to the model are dimensionless ratios such as xi).
+inline std::pair<std::string, std::string> symbol_description(const Descriptions& descriptions,
+                                                       const std::string& name) {
+  const auto found = descriptions.find(name);
+  if (found != descriptions.end()) return found->second;
+  return {"1", "pseudo-parameter " + name + " (used in derived expressions, not by the model)"};
+}
+
+inline std::string axis_names(const std::vector<Axis>& axes) {
+  std::vector<std::string> names;
+  for (const auto& axis : axes) names.push_back(axis.name);
+  return join(names);
+}
+
+
+/// A recorded series of the model: where its columns sit in RunResult::series.
+struct SeriesColumns {
+  QuantitySpec spec;
+  std::size_t offset = 0;  ///< first column in a row of the concatenated series
+};
+
+/// The series a study records, in model order, and the width of the model's concatenated
+/// row: what the writer stores and the reader and the row checksum take back.
+struct RecordedSeries {
+  std::vector<SeriesColumns> columns;
+  std::size_t row_width = 0;
+  std::size_t selected = 0;  ///< how many series the study names (all: the model's count)
+};
+
+inline RecordedSeries recorded_series_of(const Study& study, const ModelInfo& model) {
+  RecordedSeries out;
+  if (!study.record || study.record->jobs.empty()) return out;
+  const auto& names = study.record->series;
+  for (const auto& spec : model.series) {
+    if (names.empty() || std::find(names.begin(), names.end(), spec.name) != names.end()) {
+      out.columns.push_back({spec, out.row_width});
+    }
+    out.row_width += spec.width;
+  }
+  out.selected = names.empty() ? model.series.size() : names.size();
+  return out;
+}
+
+/// CRC-32 of a job's row as the file stores it: index, status, solver steps, message (to
+/// its first NUL, as HDF5 keeps it), observables, sample times and the recorded columns of
+/// the series. Written by every file (/row_checksum) and checked by every reader of rows, so
+/// a damaged shard or results file is refused instead of merged.
+inline std::uint32_t row_checksum(const JobResult& r, const RecordedSeries& recorded) {
+  std::uint32_t crc = 0;
+  const auto add = [&](const void* data, std::size_t n) { crc = crc32(data, n, crc); };
+  const auto status = static_cast<std::int32_t>(r.status);
+  const auto steps = static_cast<std::int64_t>(r.solver_steps);
+  add(&r.index, sizeof r.index);
+  add(&status, sizeof status);
+  add(&steps, sizeof steps);
+  const std::uint64_t message_length = std::strlen(r.message.c_str());
+  add(&message_length, sizeof message_length);
+  add(r.message.data(), message_length);
+  const std::uint64_t counts[2] = {r.observables.size(), r.series_times.size()};
+  add(counts, sizeof counts);
+  add(r.observables.data(), r.observables.size() * sizeof(double));
+  add(r.series_times.data(), r.series_times.size() * sizeof(double));
+  if (recorded.row_width == 0 || r.series.size() != r.series_times.size() * recorded.row_width) {
+    return crc;
+  }
+  for (const auto& columns : recorded.columns) {
+    for (std::size_t k = 0; k < r.series_times.size(); ++k) {
+      add(r.series.data() + k * recorded.row_width + columns.offset,
+          columns.spec.width * sizeof(double));
+    }
+  }
+  return crc;
+}
+
+/// An open results file whose root is checked to be oddsweep's.
+struct OpenedResults {
+  Hdf5Calls h5;
+  File file;
+  OpenedResults(const std::string& path)
+      : h5(path, "is the file complete, and written by `oddsweep run`?") {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec)) {
+      h5.reject("no such file", "check the path; `oddsweep run STUDY -o FILE` writes one");
+    }
+    if (H5Fis_hdf5(path.c_str()) <= 0) {
+      H5Eclear2(H5E_DEFAULT);
+      h5.reject("not an HDF5 file", "give the .h5 file written by `oddsweep run`");
+    }
+    file = File{h5.id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open the file")};
+    for (const char* required : {"study_sha256", "study_text", "job_count"}) {
+      if (!has_attribute(file.get(), required)) {
+        h5.reject(std::string("not an oddsweep results file (no root attribute '") + required +
+                      "')",
+                  "give the .h5 file written by `oddsweep run`");
+      }
+    }
+  }
+};
+
+[[noreturn]] inline void damaged(const Hdf5Calls& h5, const std::string& what) {
+  h5.reject(what, "the file is damaged: run the study (or the shard) again");
+}
+
+}  // namespace oddsweep::h5io

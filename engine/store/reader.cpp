@@ -1,0 +1,222 @@
+// Reading a results file back: its header, and its rows as the JobResults that produced them
+// (merge, --retry-failed), trusting nothing the file says.
+#include "layout.hpp"
+#include "store.hpp"
+
+#include <fcntl.h>
+#include <hdf5.h>
+#include <sys/stat.h>
+#include <hdf5_hl.h>
+#include <sundials/sundials_config.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <set>
+#include <iterator>
+#include <numeric>
+#include <ranges>
+#include <sstream>
+#include <tuple>
+#include <type_traits>
+#include <utility>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace oddsweep {
+
+using namespace h5io;
+
+namespace {
+
+/// A recorded job's series, in the model's concatenated row layout; every dataset's shape
+/// is checked against the series it holds before a value is read (a `time` longer than its
+/// series read past the end of a buffer).
+void read_series(const Hdf5Calls& h5, hid_t root, const ModelInfo& model, JobResult& row) {
+  const std::string group_name = "series/job_" + std::to_string(row.index);
+  if (H5Lexists(root, "series", H5P_DEFAULT) <= 0 ||
+      H5Lexists(root, group_name.c_str(), H5P_DEFAULT) <= 0) {
+    return;
+  }
+  const Group group{h5.id(H5Gopen2(root, group_name.c_str(), H5P_DEFAULT), "open " + group_name)};
+  // Reads a dataset of exactly `want` dimensions (0: any length, the sample count).
+  const auto read_all = [&](const std::string& name, std::vector<hsize_t> want,
+                            std::vector<double>& values) {
+    const Dataset dataset{h5.id(H5Dopen2(group.get(), name.c_str(), H5P_DEFAULT), "open " + name)};
+    const Dataspace space{h5.id(H5Dget_space(dataset.get()), "read " + name)};
+    const int rank = H5Sget_simple_extent_ndims(space.get());
+    std::vector<hsize_t> dims(rank > 0 ? static_cast<std::size_t>(rank) : 0);
+    if (rank < 0 || H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr) < 0 ||
+        dims.size() != want.size() ||
+        !std::equal(dims.begin(), dims.end(), want.begin(),
+                    [](hsize_t got, hsize_t w) { return w == 0 || got == w; })) {
+      h5.reject(group_name + "/" + name + " does not have the shape of its series",
+                "the file is damaged: run the study (or the shard) again");
+    }
+    values.resize(static_cast<std::size_t>(element_count(dims)));
+    if (values.empty()) return;
+    h5.ok(H5Dread(dataset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+          "read " + group_name + "/" + name);
+  };
+  read_all("time", {0}, row.series_times);
+  std::size_t width = 0;
+  for (const auto& spec : model.series) width += spec.width;
+  const std::size_t samples = row.series_times.size();
+  row.series.assign(samples * width, std::numeric_limits<double>::quiet_NaN());
+  std::vector<double> values;
+  std::size_t offset = 0;
+  for (const auto& spec : model.series) {
+    if (H5Lexists(group.get(), spec.name.c_str(), H5P_DEFAULT) > 0) {
+      std::vector<hsize_t> shape{samples};
+      if (spec.width > 1) shape.push_back(spec.width);
+      read_all(spec.name, shape, values);  // samples x width, row-major
+      for (std::size_t k = 0; k < samples; ++k) {
+        for (std::size_t c = 0; c < spec.width; ++c) {
+          row.series[k * width + offset + c] = values[k * spec.width + c];
+        }
+      }
+    }
+    offset += spec.width;
+  }
+}
+
+}  // namespace
+
+ResultsHeader read_results_header(const std::string& path) {
+  QuietHdf5 quiet;
+  const OpenedResults results(path);
+  const hid_t root = results.file.get();
+  ResultsHeader header;
+  header.study = read_text_attribute(results.h5, root, "study");
+  header.study_sha256 = read_text_attribute(results.h5, root, "study_sha256");
+  header.study_text = read_text_attribute(results.h5, root, "study_text");
+  const auto job_count = read_number_attribute<std::int64_t>(results.h5, root, "job_count");
+  if (job_count < 0) damaged(results.h5, "job_count is " + std::to_string(job_count));
+  header.job_count = static_cast<std::uint64_t>(job_count);
+  if (has_attribute(root, "shard_index") || has_attribute(root, "shard_count")) {
+    const auto index = read_number_attribute<std::int64_t>(results.h5, root, "shard_index");
+    const auto count = read_number_attribute<std::int64_t>(results.h5, root, "shard_count");
+    // A shard i of n has 0 <= i < n (`run --shard` refuses anything else).
+    if (count < 1 || count > std::numeric_limits<std::int32_t>::max() || index < 0 ||
+        index >= count) {
+      damaged(results.h5, "shard_index " + std::to_string(index) + " of shard_count " +
+                              std::to_string(count) + " is not a shard (0 <= index < count)");
+    }
+    header.shard_index = static_cast<std::uint32_t>(index);
+    header.shard_count = static_cast<std::uint32_t>(count);
+  }
+  if (H5Lexists(root, "provenance", H5P_DEFAULT) > 0) {
+    const Group provenance{
+        results.h5.id(H5Gopen2(root, "provenance", H5P_DEFAULT), "open /provenance")};
+    if (has_attribute(provenance.get(), "history")) {
+      header.history = read_text_attribute(results.h5, provenance.get(), "history");
+    }
+  }
+  return header;
+}
+
+void read_results(const std::string& path, const Study& study, const ModelInfo& model,
+                  const std::function<void(JobResult&&)>& on_row) {
+  QuietHdf5 quiet;
+  const OpenedResults results(path);
+  const Hdf5Calls& h5 = results.h5;
+  const hid_t root = results.file.get();
+  // Nothing the file says is trusted: its job count is the study's, every per-job dataset
+  // holds that many values, every status is a known code and every row its checksum.
+  const auto job_count = static_cast<hsize_t>(Plan(study, model).job_count());
+  if (read_number_attribute<std::int64_t>(h5, root, "job_count") !=
+      static_cast<std::int64_t>(job_count)) {
+    damaged(h5, "job_count differs from the " + std::to_string(job_count) + " jobs of its study");
+  }
+  const Datatype string_type = utf8_string_type(h5);
+  std::vector<std::string> per_job = {"status", "solver_steps", "message", "row_checksum"};
+  for (const auto& name : study.observables) per_job.push_back(name);
+  for (const auto& name : per_job) {
+    if (H5Lexists(root, name.c_str(), H5P_DEFAULT) <= 0) {
+      damaged(h5, "it has no dataset '" + name + "' (or was written by an older oddsweep)");
+    }
+  }
+  const BlockReader status_reader(h5, root, "status");
+  const BlockReader steps_reader(h5, root, "solver_steps");
+  const BlockReader message_reader(h5, root, "message");
+  const BlockReader checksum_reader(h5, root, "row_checksum");
+  std::vector<BlockReader> observable_readers;
+  observable_readers.reserve(study.observables.size());
+  for (const auto& name : study.observables) observable_readers.emplace_back(h5, root, name);
+  const auto check_size = [&](const BlockReader& reader, const std::string& name) {
+    if (reader.size() != job_count) {
+      damaged(h5, "dataset '" + name + "' holds " + std::to_string(reader.size()) +
+                      " values for " + std::to_string(job_count) + " jobs");
+    }
+  };
+  check_size(status_reader, "status");
+  check_size(steps_reader, "solver_steps");
+  check_size(message_reader, "message");
+  check_size(checksum_reader, "row_checksum");
+  for (std::size_t k = 0; k < observable_readers.size(); ++k) {
+    check_size(observable_readers[k], study.observables[k]);
+  }
+  std::set<std::int32_t> known_codes;
+  for (const auto& [code, name] : status_table()) known_codes.insert(code);
+  const RecordedSeries recorded = recorded_series_of(study, model);
+  std::vector<std::uint32_t> checksums;
+  std::vector<std::int32_t> status;
+  std::vector<std::int64_t> steps;
+  std::vector<char*> messages;
+  std::vector<std::vector<double>> observables(study.observables.size());
+  for (hsize_t first = 0; first < job_count; first += kChunkElements) {
+    const hsize_t n = std::min(kChunkElements, job_count - first);
+    status.resize(n);
+    steps.resize(n);
+    checksums.resize(n);
+    messages.assign(n, nullptr);
+    checksum_reader.read(H5T_NATIVE_UINT32, first, n, checksums.data());
+    status_reader.read(H5T_NATIVE_INT32, first, n, status.data());
+    steps_reader.read(H5T_NATIVE_INT64, first, n, steps.data());
+    message_reader.read(string_type.get(), first, n, messages.data());
+    for (std::size_t k = 0; k < observables.size(); ++k) {
+      observables[k].resize(n);
+      observable_readers[k].read(H5T_NATIVE_DOUBLE, first, n, observables[k].data());
+    }
+    // The block's strings are HDF5's to free, also when a row is refused.
+    struct FreeStrings {
+      std::vector<char*>& texts;
+      ~FreeStrings() {
+        for (char* m : texts) H5free_memory(m);
+      }
+    } free_strings{messages};
+    for (hsize_t i = 0; i < n; ++i) {
+      if (status[i] == static_cast<std::int32_t>(JobStatus::not_run)) continue;
+      const std::string job = "job " + std::to_string(first + i);
+      if (known_codes.count(status[i]) == 0) {
+        damaged(h5, job + " has the status code " + std::to_string(status[i]) +
+                        ", which no oddsweep writes");
+      }
+      JobResult row;
+      row.index = first + i;
+      row.status = static_cast<JobStatus>(status[i]);
+      row.solver_steps = steps[i];
+      if (messages[i]) row.message = messages[i];
+      for (const auto& values : observables) row.observables.push_back(values[i]);
+      read_series(h5, root, model, row);
+      if (row_checksum(row, recorded) != checksums[i]) {
+        damaged(h5, job + "'s row does not match its checksum (row_checksum)");
+      }
+      on_row(std::move(row));
+    }
+  }
+}
+
+}  // namespace oddsweep

@@ -1,0 +1,258 @@
+// `oddsweep info`: the human-readable summary of a results file.
+#include "layout.hpp"
+#include "store.hpp"
+
+#include <fcntl.h>
+#include <hdf5.h>
+#include <sys/stat.h>
+#include <hdf5_hl.h>
+#include <sundials/sundials_config.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <set>
+#include <iterator>
+#include <numeric>
+#include <ranges>
+#include <sstream>
+#include <tuple>
+#include <type_traits>
+#include <utility>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace oddsweep {
+
+using namespace h5io;
+
+namespace {
+
+struct Range {
+  std::uint64_t count = 0;
+  std::uint64_t finite = 0;
+  double min = std::numeric_limits<double>::infinity();
+  double max = -std::numeric_limits<double>::infinity();
+};
+
+Range value_range(const Hdf5Calls& h5, hid_t parent, const std::string& name) {
+  Range range;
+  for_each_block<double>(h5, parent, name, H5T_NATIVE_DOUBLE, [&](std::span<const double> b) {
+    range.count += b.size();
+    for (double v : b) {
+      if (!std::isfinite(v)) continue;
+      ++range.finite;
+      range.min = std::min(range.min, v);
+      range.max = std::max(range.max, v);
+    }
+  });
+  return range;
+}
+
+/// Six significant digits, for the summaries of `oddsweep info`.
+std::string summary_number(double v) {
+  if (v == 0) v = 0;  // -0 (a sign flip of zero) reads as a different number
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.6g", v);
+  return buffer;
+}
+
+std::string dataset_units(const Hdf5Calls& h5, hid_t parent, const std::string& name) {
+  const Dataset dataset{
+      h5.id(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), "open dataset '" + name + "'")};
+  return has_attribute(dataset.get(), "units") ? read_text_attribute(h5, dataset.get(), "units")
+                                               : "";
+}
+
+/// "calibration: Sigma = 0.3369 (NLOPT_XTOL_REACHED, 18 evaluations; applied)".
+void summarize_calibration(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
+  const Group group{h5.id(H5Gopen2(file, "calibration", H5P_DEFAULT), "open /calibration")};
+  const Group parameters{h5.id(H5Gopen2(group.get(), "parameters", H5P_DEFAULT),
+                               "open /calibration/parameters")};
+  std::vector<std::string> names;
+  for_each_block<char*>(h5, parameters.get(), "name", utf8_string_type(h5).get(),
+                        [&](std::span<char* const> b) {
+                          for (char* s : b) {
+                            names.emplace_back(s ? s : "");
+                            H5free_memory(s);
+                          }
+                        });
+  std::vector<double> values;
+  for_each_block<double>(h5, parameters.get(), "value", H5T_NATIVE_DOUBLE,
+                         [&](std::span<const double> b) {
+                           values.insert(values.end(), b.begin(), b.end());
+                         });
+  out << "calibration:";
+  for (std::size_t k = 0; k < names.size() && k < values.size(); ++k) {
+    out << (k ? ", " : " ") << names[k] << " = " << summary_number(values[k]);
+  }
+  const hid_t g = group.get();
+  const std::string message = read_text_attribute(h5, g, "message");
+  out << " (" << read_text_attribute(h5, g, "nlopt_result") << ", "
+      << read_number_attribute<std::int64_t>(h5, g, "evaluations") << " evaluations; "
+      << (read_number_attribute<std::int8_t>(h5, g, "applied") ? "applied" : "not applied")
+      << ")" << (message.empty() ? "" : "\n             " + message) << "\n";
+}
+
+void summarize_threshold(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
+  const Group group{h5.id(H5Gopen2(file, "threshold", H5P_DEFAULT), "open /threshold")};
+  const hid_t g = group.get();
+  const std::string parameter = read_text_attribute(h5, g, "parameter");
+  const std::string units = dataset_units(h5, g, "value");
+  const Range value = value_range(h5, g, "value");
+  out << "threshold:   " << parameter << " by " << read_text_attribute(h5, g, "criterion")
+      << " (" << read_text_attribute(h5, g, "algorithm") << "): ";
+  if (value.count == 1) {
+    if (value.finite == 1) {
+      out << parameter << "* = " << summary_number(value.min) << " " << units << "\n";
+    } else {
+      std::string message;
+      for_each_block<char*>(h5, g, "message", utf8_string_type(h5).get(),
+                            [&](std::span<char* const> b) {
+                              message = b[0] ? b[0] : "";
+                              for (char* s : b) H5free_memory(s);
+                            });
+      out << "not found: " << message << "\n";
+    }
+  } else {
+    out << value.finite << " of " << value.count << " points found";
+    if (value.finite > 0) {
+      out << ", " << parameter << "* in [" << summary_number(value.min) << ", "
+          << summary_number(value.max) << "] " << units;
+    }
+    out << "\n";
+  }
+  std::uint64_t hopf_points = 0;
+  for_each_block<std::int8_t>(h5, g, "hopf", H5T_NATIVE_INT8, [&](std::span<const std::int8_t> b) {
+    hopf_points += static_cast<std::uint64_t>(std::count(b.begin(), b.end(), 1));
+  });
+  const Range frequency = value_range(h5, g, "frequency");
+  if (hopf_points > 0 && frequency.finite > 0) {
+    const std::string low = summary_number(frequency.min), high = summary_number(frequency.max);
+    out << "             Hopf bifurcation at " << hopf_points << " point(s), frequency " << low
+        << (high == low ? "" : ".." + high) << " rad/s\n";
+  }
+  const std::string note = read_text_attribute(h5, g, "note");
+  if (!note.empty()) out << "             note: " << note << "\n";
+}
+
+}  // namespace
+
+std::string summarize_results(const std::string& path) {
+  QuietHdf5 quiet;
+  const Hdf5Calls h5(path, "is the file complete, and written by `oddsweep run`?");
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) {
+    h5.reject("no such file", "check the path; `oddsweep run STUDY -o FILE` writes one");
+  }
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    h5.reject("not a regular file", "give the .h5 file written by `oddsweep run`");
+  }
+  if (H5Fis_hdf5(path.c_str()) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    h5.reject("not an HDF5 file", "give the .h5 file written by `oddsweep run`");
+  }
+  const File file{h5.id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open the file")};
+  const hid_t root = file.get();
+  for (const char* required : {"study_sha256", "engine_version", "observables", "axes"}) {
+    if (!has_attribute(root, required)) {
+      h5.reject(std::string("an HDF5 file but not an oddsweep results file (no root attribute '") +
+                    required + "')",
+                "give the .h5 file written by `oddsweep run`");
+    }
+  }
+  const auto text = [&](const std::string& name) { return read_text_attribute(h5, root, name); };
+
+  std::ostringstream out;
+  out << "results:     " << path << "\n"
+      << "study:       " << text("study") << " (sha256 " << text("study_sha256") << ")\n"
+      << "model:       " << text("model") << "\n";
+  if (const std::string d = text("description"); !d.empty()) out << "description: " << d << "\n";
+  out << "engine:      oddsweep " << text("engine_version") << " (" << text("git_commit")
+      << "), HDF5 " << text("hdf5_version") << ", SUNDIALS " << text("sundials_version") << "\n"
+      << "integrator:  " << text("method") << " (" << text("linear_solver") << "), rtol "
+      << summary_number(read_number_attribute<double>(h5, root, "rtol")) << ", atol "
+      << summary_number(read_number_attribute<double>(h5, root, "atol")) << ", t_end "
+      << summary_number(read_number_attribute<double>(h5, root, "t_end")) << " s\n";
+
+  const std::vector<std::string> axes = split_words(text("axes"));
+  std::uint64_t jobs = 0;
+  std::map<std::int32_t, std::uint64_t> status_counts;
+  for_each_block<std::int32_t>(h5, root, "status", H5T_NATIVE_INT32,
+                               [&](std::span<const std::int32_t> b) {
+                                 jobs += b.size();
+                                 for (std::int32_t code : b) ++status_counts[code];
+                               });
+  out << "jobs:        " << jobs << " (" << text("combine") << " of " << axes.size()
+      << " axes)\n";
+  if (!axes.empty()) out << "axes:\n";
+  for (const auto& axis : axes) {
+    const Range range = value_range(h5, root, axis);
+    out << "  " << axis << ": " << range.count << " values in [" << summary_number(range.min)
+        << ", " << summary_number(range.max) << "] " << dataset_units(h5, root, axis) << "\n";
+  }
+  out << "observables:\n";
+  for (const auto& name : split_words(text("observables"))) {
+    const Range range = value_range(h5, root, name);
+    out << "  " << name << " [" << dataset_units(h5, root, name) << "]: " << range.finite
+        << " finite";
+    if (range.finite > 0) {
+      out << ", in [" << summary_number(range.min) << ", " << summary_number(range.max) << "]";
+    }
+    out << "\n";
+  }
+  std::vector<std::string> counts;  // in code order; codes the table does not know last
+  for (const auto& [code, name] : status_table()) {
+    const auto found = status_counts.find(code);
+    if (found == status_counts.end()) continue;
+    counts.push_back(name + " " + std::to_string(found->second));
+    status_counts.erase(found);
+  }
+  for (const auto& [code, n] : status_counts) {
+    counts.push_back("code " + std::to_string(code) + " " + std::to_string(n));
+  }
+  out << "status:";
+  for (std::size_t k = 0; k < counts.size(); ++k) out << (k ? ", " : " ") << counts[k];
+  out << "\n";
+
+  if (H5Lexists(root, "threshold", H5P_DEFAULT) > 0) summarize_threshold(h5, root, out);
+  if (H5Lexists(root, "calibration", H5P_DEFAULT) > 0) summarize_calibration(h5, root, out);
+  if (H5Lexists(root, "series", H5P_DEFAULT) > 0) {
+    const Group series{h5.id(H5Gopen2(root, "series", H5P_DEFAULT), "open /series")};
+    const Attribute jobs_attribute{
+        h5.id(H5Aopen(series.get(), "jobs", H5P_DEFAULT), "read attribute 'jobs'")};
+    const Dataspace jobs_space{
+        h5.id(H5Aget_space(jobs_attribute.get()), "read attribute 'jobs'")};
+    out << "series:      " << read_text_attribute(h5, series.get(), "series") << " of "
+        << H5Sget_simple_extent_npoints(jobs_space.get()) << " recorded job(s)\n";
+  }
+  if (H5Lexists(root, "provenance", H5P_DEFAULT) > 0) {
+    const Group group{h5.id(H5Gopen2(root, "provenance", H5P_DEFAULT), "open /provenance")};
+    const hid_t g = group.get();
+    const auto p = [&](const char* name) {
+      return has_attribute(g, name) ? read_text_attribute(h5, g, name) : std::string("?");
+    };
+    const std::int64_t threads =
+        has_attribute(g, "threads") ? read_number_attribute<std::int64_t>(h5, g, "threads") : 0;
+    const std::string user = p("user");
+    out << "provenance:  " << (user.empty() ? "" : user + "@") << p("host") << ", "
+        << p("started") << " to "
+        << p("finished") << ", " << threads << " threads\n"
+        << "command:     " << p("command_line") << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace oddsweep

@@ -1,0 +1,503 @@
+// The HDF5 results file (layout in store.hpp), written with the HDF5 C API.
+//
+// A sweep of N jobs fills per-job datasets whose shape is Plan::shape(): the axis lengths
+// (n_1, ..., n_k) of a product sweep, or {N} along a dimension `job` for zip sweeps and
+// studies without axes. Job j sits at the row-major position of its axis indices,
+//
+//     j = ((i_1 n_2 + i_2) n_3 + i_3) ... n_k + i_k,
+//
+// so a run of consecutive job indices [a, b) is a contiguous range of that row-major order.
+// Such a range is not one rectangle in k dimensions, but it is a union of at most 2k - 1
+// rectangles (a partial leading row, whole rows, a partial trailing row, recursively), and
+// HDF5 visits the elements of a union of hyperslabs in row-major order. A batch therefore
+// costs one H5Dwrite per dataset per run of consecutive indices, with a memory buffer the
+// size of the run: memory never grows with the number of jobs.
+//
+// Storage: every per-job dataset is chunked along the job order (a chunk holds up to
+// kChunkElements consecutive jobs: the trailing axes whole, the leading ones cut), shuffled
+// and deflated, with a fill value (NaN, status not_run = -1), so a 10^6-job file of untouched
+// or smooth data takes little space and an interrupted sweep reads as "not run".
+//
+// xarray (engine="h5netcdf") names a dimension after the basename of the dimension-scale
+// dataset attached to it (attribute DIMENSION_LIST), so each axis of a product sweep is a
+// dataset named exactly as the axis, made a scale with H5DSset_scale and attached to every
+// per-job dataset; for zip sweeps the scale is `job` (0..N-1) and the axes are 1-D datasets
+// along it, listed in each per-job dataset's CF attribute `coordinates` so that xarray makes
+// them coordinates. A dataset with an axis but no scale would come out as phony_dim_*.
+//
+// Atomicity: everything goes to PATH.partial; commit() closes every object, closes the file,
+// fsyncs it, renames it to PATH and fsyncs the directory, so PATH is either absent, the
+// previous file, or complete. ResultWriter::write() takes whole JobResults and nothing else
+// touches the per-job datasets: a journal of JobResults replayed through write() is all that
+// crash-safe resume needs.
+//
+// Determinism: object modification times are not recorded (H5Pset_obj_track_times), every
+// value comes from the study or the results, and what changes between runs lives in
+// /provenance, so `h5diff --exclude-path /provenance a.h5 b.h5` finds two runs of a study
+// identical.
+#include "writer_impl.hpp"
+
+#include "calibrate.hpp"
+#include "integrator_names.hpp"
+#include "search.hpp"
+#include "git_commit.hpp"  // generated at build time (cmake/git_commit.cmake)
+
+#include <sundials/sundials_config.h>
+
+#include <fcntl.h>
+#include <hdf5.h>
+#include <sys/stat.h>
+#include <hdf5_hl.h>
+#include <sundials/sundials_config.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <set>
+#include <iterator>
+#include <numeric>
+#include <ranges>
+#include <sstream>
+#include <tuple>
+#include <type_traits>
+#include <utility>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace oddsweep {
+
+namespace {
+
+void write_study_attributes(const Hdf5Calls& h5, hid_t root, const Study& study,
+                            const ModelInfo& model, const Plan& plan) {
+  attribute_text(h5, root, "study", study.name);
+  attribute_text(h5, root, "model", study.model);
+  attribute_text(h5, root, "description", study.description);
+  attribute_text(h5, root, "study_sha256", study.sha256);
+  attribute_text(h5, root, "study_text", study.text);
+  attribute_text(h5, root, "engine_version", ODDSWEEP_VERSION);
+  attribute_text(h5, root, "git_commit", ODDSWEEP_GIT_COMMIT);
+  attribute_text(h5, root, "hdf5_version", hdf5_version());
+  attribute_text(h5, root, "sundials_version", SUNDIALS_VERSION);
+  attribute_text(h5, root, "combine", plan.combine() == Combine::zip ? "zip" : "product");
+  attribute_text(h5, root, "axes", axis_names(plan.axes()));
+  attribute_text(h5, root, "observables", join(study.observables));
+  attribute_number(h5, root, "job_count", static_cast<std::int64_t>(plan.job_count()));
+
+  const IntegratorSettings& s = study.integrator;
+  attribute_text(h5, root, "method", method_name(s.method));
+  attribute_text(h5, root, "linear_solver", linear_solver_name(s.linear_solver));
+  attribute_number(h5, root, "rtol", s.rtol);
+  attribute_number(h5, root, "atol", s.atol);
+  attribute_number(h5, root, "t_end", s.t_end);
+  attribute_number<std::int64_t>(h5, root, "max_steps", s.max_steps);
+  attribute_number(h5, root, "sample_dt", s.sample_dt);
+  attribute_number(h5, root, "record_dt", s.record_dt);
+
+  // Every model parameter that takes one value for the whole study: the study's fixed value
+  // or the model's default. Swept and derived ones vary by job and are described by the
+  // axes and the `derived:` expressions.
+  const auto is_named = [](const auto& list, const std::string& name) {
+    return std::any_of(list.begin(), list.end(), [&](const auto& e) { return e.name == name; });
+  };
+  for (const auto& spec : model.parameters) {
+    if (is_named(plan.axes(), spec.name) || is_named(study.derived, spec.name)) continue;
+    double value = spec.default_value;
+    for (const auto& [name, fixed] : study.parameters) {
+      if (name == spec.name) value = fixed;
+    }
+    attribute_number(h5, root, spec.name, value);
+    attribute_text(h5, root, spec.name + "_units", spec.unit);
+  }
+  for (const auto& [name, value] : study.constants) {
+    attribute_number(h5, root, "constant:" + name, value);
+  }
+  for (const auto& derived : study.derived) {
+    attribute_text(h5, root, "derived:" + derived.name, derived.expression);
+  }
+}
+
+}  // namespace
+
+ResultWriter::Impl::Impl(const std::string& out, const Study& study, const ModelInfo& model,
+                         const Plan& plan)
+    : path(out),
+      partial(out + ".partial"),
+      h5(partial.path(),
+         "check that the directory exists and is writable and that the disk has room"),
+      descriptions(model_descriptions(model)),
+      job_count(plan.job_count()),
+      observable_count(study.observables.size()) {
+  for (std::size_t n : plan.shape()) shape.push_back(n);
+  if (element_count(shape) != job_count) {
+    h5.reject("the plan's shape does not hold its " + std::to_string(job_count) + " jobs",
+              "this is a bug in the plan");
+  }
+  PropertyList access{h5.id(H5Pcreate(H5P_FILE_ACCESS), "create a file access list")};
+  // Closing the file fails while an object is still open instead of silently keeping it
+  // open: commit() must never rename a file HDF5 has not finished.
+  h5.ok(H5Pset_fclose_degree(access.get(), H5F_CLOSE_SEMI), "set the file close degree");
+  partial.prepare(h5);
+  file = File{h5.id(H5Fcreate(partial.path().c_str(), H5F_ACC_EXCL, H5P_DEFAULT, access.get()),
+                    "create the file")};
+  string_type = utf8_string_type(h5);
+  const hid_t root = file.get();
+  write_study_attributes(h5, root, study, model, plan);
+
+  // Coordinates: the dimension scales every per-job dataset is attached to.
+  std::vector<Dataset> scales;
+  std::string coordinates;  // zip sweeps: the axes along `job`
+  if (plan.combine() == Combine::product && !plan.axes().empty()) {
+    for (const auto& axis : plan.axes()) {
+      scales.push_back(create_scale(h5, root, axis.name, axis.values, false));
+      const auto [units, long_name] = symbol_description(descriptions, axis.name);
+      describe(h5, scales.back().get(), units, long_name);
+    }
+  } else {
+    scales.push_back(create_index_scale(h5, root, "job", job_count));
+    describe(h5, scales.back().get(), "1", "job index");
+    for (const auto& axis : plan.axes()) {
+      const std::array<hsize_t, 1> dims{axis.values.size()};
+      Dataset values = create_dataset(h5, root, axis.name, H5T_IEEE_F64LE, dims, true);
+      write_all(h5, values, H5T_NATIVE_DOUBLE, axis.values.data(), axis.name);
+      const auto [units, long_name] = symbol_description(descriptions, axis.name);
+      describe(h5, values.get(), units, long_name);
+      attach(h5, values, scales.front(), 0, axis.name);
+    }
+    coordinates = axis_names(plan.axes());
+  }
+  const auto create_per_job = [&](const std::string& name, hid_t type, Fill fill,
+                                  const std::string& units, const std::string& long_name) {
+    Dataset dataset = create_dataset(h5, root, name, type, shape, true, fill);
+    describe(h5, dataset.get(), units, long_name);
+    if (!coordinates.empty()) attribute_text(h5, dataset.get(), "coordinates", coordinates);
+    for (std::size_t d = 0; d < scales.size(); ++d) {
+      attach(h5, dataset, scales[d], static_cast<unsigned>(d), name);
+    }
+    return dataset;
+  };
+
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const auto& name : study.observables) {
+    const int index = model.observable_index(name);
+    if (index < 0) {
+      h5.reject("model '" + model.name + "' has no observable '" + name + "'",
+                "see `oddsweep models`");
+    }
+    const QuantitySpec& spec = model.observables[static_cast<std::size_t>(index)];
+    observables.push_back(
+        create_per_job(name, H5T_IEEE_F64LE, {H5T_NATIVE_DOUBLE, &nan}, spec.unit, spec.doc));
+    // netCDF readers learn the fill value from this attribute (xarray masks it).
+    attribute_number(h5, observables.back().get(), "_FillValue", nan);
+  }
+
+  // Status codes are flags, not measurements: no _FillValue attribute, so that xarray keeps
+  // them as integers (not_run is a flag value of its own).
+  const std::int32_t not_run = static_cast<std::int32_t>(JobStatus::not_run);
+  status = create_per_job("status", H5T_STD_I32LE, {H5T_NATIVE_INT32, &not_run}, "1",
+                          "job status");
+  std::vector<std::int32_t> flag_values;
+  std::vector<std::string> flag_meanings;
+  for (const auto& [code, name] : status_table()) {
+    flag_values.push_back(code);
+    flag_meanings.push_back(name);
+  }
+  attribute_array<std::int32_t>(h5, status.get(), "flag_values", flag_values);
+  attribute_text(h5, status.get(), "flag_meanings", join(flag_meanings));
+  message = create_per_job("message", string_type.get(), {}, "1",
+                           "why the job failed (empty when ok)");
+  const std::int64_t no_steps = 0;
+  solver_steps = create_per_job("solver_steps", H5T_STD_I64LE, {H5T_NATIVE_INT64, &no_steps},
+                                "1", "internal integrator steps of the job");
+
+  const std::uint32_t no_checksum = 0;
+  row_checksums = create_per_job("row_checksum", H5T_STD_U32LE, {H5T_NATIVE_UINT32, &no_checksum},
+                                 "1", "CRC-32 of the job's row (checked by merge and retry)");
+
+  series_layout = recorded_series_of(study, model);
+  recorded_series = series_layout.columns;
+  series_row_width = series_layout.row_width;
+  if (study.record && !study.record->jobs.empty()) {
+    if (recorded_series.size() != series_layout.selected) {
+      h5.reject("record.series names a series model '" + model.name + "' does not have",
+                "see `oddsweep models`");
+    }
+    recorded_jobs = study.record->jobs;
+    std::sort(recorded_jobs.begin(), recorded_jobs.end());
+    if (recorded_jobs.back() >= job_count) {
+      h5.reject("record.jobs names job " + std::to_string(recorded_jobs.back()) +
+                    " of a sweep of " + std::to_string(job_count) + " jobs",
+                "record jobs 0.." + std::to_string(job_count - 1));
+    }
+    series_group = create_group(h5, root, "series");
+    std::vector<std::int64_t> jobs(recorded_jobs.begin(), recorded_jobs.end());
+    attribute_array<std::int64_t>(h5, series_group.get(), "jobs", jobs);
+    std::vector<std::string> names;
+    for (const auto& s : recorded_series) names.push_back(s.spec.name);
+    attribute_text(h5, series_group.get(), "series", join(names));
+  }
+}
+
+herr_t ResultWriter::Impl::close_all() {
+  series_group.close();
+  observables.clear();
+  status.close();
+  message.close();
+  solver_steps.close();
+  row_checksums.close();
+  string_type.close();
+  return file.close();
+}
+
+void ResultWriter::Impl::check_open(const char* what) const {
+  if (committed) {
+    h5.reject(std::string("cannot ") + what + " after commit()", "this is a bug in the caller");
+  }
+}
+
+void ResultWriter::Impl::check_first_write(const std::string& name) const {
+  check_open(("write the " + name).c_str());
+  if (H5Lexists(file.get(), name.c_str(), H5P_DEFAULT) > 0) {
+    h5.reject("the " + name + " is written twice", "this is a bug in the caller");
+  }
+}
+
+bool ResultWriter::Impl::recorded(std::uint64_t job) const {
+  return std::binary_search(recorded_jobs.begin(), recorded_jobs.end(), job);
+}
+
+void ResultWriter::Impl::check(const JobResult& r) const {
+  const std::string job = "job " + std::to_string(r.index);
+  if (r.index >= job_count) {
+    h5.reject(job + " is outside the sweep of " + std::to_string(job_count) + " jobs",
+              "this is a bug in the scheduler");
+  }
+  if (r.observables.size() != observable_count) {
+    h5.reject(job + " has " + std::to_string(r.observables.size()) +
+                  " observables, the study stores " + std::to_string(observable_count),
+              "this is a bug in the scheduler");
+  }
+  const bool has_series = !r.series.empty() || !r.series_times.empty();
+  if (has_series && !recorded(r.index)) {
+    h5.reject(job + " carries a series but is not in record.jobs",
+              "this is a bug in the scheduler");
+  }
+  if (recorded(r.index) && r.series.size() != r.series_times.size() * series_row_width) {
+    h5.reject(job + " has " + std::to_string(r.series.size()) + " series values for " +
+                  std::to_string(r.series_times.size()) + " samples of " +
+                  std::to_string(series_row_width) + " columns",
+              "this is a bug in the integrator");
+  }
+}
+
+void ResultWriter::Impl::write(std::span<const JobResult> results) {
+  check_open("write results");
+  for (const auto& r : results) check(r);  // before writing anything: a bad batch writes none
+  std::vector<std::size_t> order(results.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return results[a].index < results[b].index; });
+  for (std::size_t k = 1; k < order.size(); ++k) {
+    if (results[order[k]].index == results[order[k - 1]].index) {
+      h5.reject("job " + std::to_string(results[order[k]].index) + " appears twice in a batch",
+                "this is a bug in the scheduler");
+    }
+  }
+  for (std::size_t b = 0; b < order.size();) {
+    std::size_t e = b + 1;
+    while (e < order.size() && results[order[e]].index == results[order[e - 1]].index + 1) ++e;
+    write_run(results, std::span<const std::size_t>(order).subspan(b, e - b));
+    b = e;
+  }
+  for (const auto& r : results) {
+    if (recorded(r.index)) write_series(r);
+  }
+}
+
+void ResultWriter::Impl::write_run(std::span<const JobResult> results,
+                                   std::span<const std::size_t> run) {
+  const hsize_t first = results[run.front()].index;
+  const hsize_t count = run.size();
+  const std::string jobs = "jobs " + std::to_string(first) + ".." +
+                           std::to_string(first + count - 1);
+  const Dataspace file_space = select_row_major_range(h5, shape, first, count);
+  const std::array<hsize_t, 1> memory_dims{count};
+  const Dataspace memory_space = simple_space(h5, memory_dims);
+  const auto put = [&](const Dataset& dataset, hid_t type, const void* data, const char* name) {
+    h5.ok(H5Dwrite(dataset.get(), type, memory_space.get(), file_space.get(), H5P_DEFAULT, data),
+          std::string("write ") + name + " of " + jobs);
+  };
+
+  std::vector<double> values(count);
+  for (std::size_t k = 0; k < observable_count; ++k) {
+    for (std::size_t i = 0; i < count; ++i) values[i] = results[run[i]].observables[k];
+    put(observables[k], H5T_NATIVE_DOUBLE, values.data(), "an observable");
+  }
+  std::vector<std::int32_t> codes(count);
+  std::vector<std::int64_t> steps(count);
+  std::vector<std::uint32_t> checksums(count);
+  // Empty messages are written as null strings: HDF5 1.10 stores "" as a global-heap object
+  // (18 bytes a job, measured), a null string as nothing.
+  std::vector<const char*> texts(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    const JobResult& r = results[run[i]];
+    codes[i] = static_cast<std::int32_t>(r.status);
+    steps[i] = r.solver_steps;
+    checksums[i] = row_checksum(r, series_layout);
+    texts[i] = r.message.empty() ? nullptr : r.message.c_str();
+  }
+  put(status, H5T_NATIVE_INT32, codes.data(), "status");
+  put(solver_steps, H5T_NATIVE_INT64, steps.data(), "solver_steps");
+  put(row_checksums, H5T_NATIVE_UINT32, checksums.data(), "row_checksum");
+  put(message, string_type.get(), texts.data(), "message");
+}
+
+void ResultWriter::Impl::write_series(const JobResult& r) {
+  const std::string name = "job_" + std::to_string(r.index);
+  const hsize_t samples = r.series_times.size();
+  if (H5Lexists(series_group.get(), name.c_str(), H5P_DEFAULT) > 0) {  // a job written again
+    h5.ok(H5Ldelete(series_group.get(), name.c_str(), H5P_DEFAULT), "replace series/" + name);
+  }
+  const Group group = create_group(h5, series_group.get(), name);
+  const Dataset time =
+      create_scale(h5, group.get(), "time", r.series_times, /*compress=*/true);
+  describe(h5, time.get(), "s", "time");
+
+  // The concatenated series as a samples x row_width array; each dataset takes its columns.
+  const std::array<hsize_t, 2> row_dims{samples, series_row_width};
+  for (const auto& columns : recorded_series) {
+    const QuantitySpec& spec = columns.spec;
+    std::vector<hsize_t> dims{samples};
+    if (spec.width > 1) dims.push_back(spec.width);
+    const Dataset dataset = create_dataset(h5, group.get(), spec.name, H5T_IEEE_F64LE, dims, true);
+    describe(h5, dataset.get(), spec.unit, spec.doc);
+    attach(h5, dataset, time, 0, spec.name);
+    if (spec.width > 1) {
+      const std::string column_name = spec.name + "_column";
+      const Dataset column = create_index_scale(h5, group.get(), column_name, spec.width);
+      describe(h5, column.get(), "1", "column of " + spec.name);
+      attach(h5, dataset, column, 1, spec.name);
+    }
+    if (samples == 0) continue;
+    const Dataspace memory_space = simple_space(h5, row_dims);
+    const std::array<hsize_t, 2> start{0, columns.offset};
+    const std::array<hsize_t, 2> count{samples, spec.width};
+    h5.ok(H5Sselect_hyperslab(memory_space.get(), H5S_SELECT_SET, start.data(), nullptr,
+                              count.data(), nullptr),
+          "select the columns of series '" + spec.name + "'");
+    h5.ok(H5Dwrite(dataset.get(), H5T_NATIVE_DOUBLE, memory_space.get(), H5S_ALL, H5P_DEFAULT,
+                   r.series.data()),
+          "write series/" + name + "/" + spec.name);
+  }
+}
+
+void ResultWriter::Impl::write_provenance(const RunProvenance& provenance) {
+  check_open("write the provenance");
+  Group group;
+  if (H5Lexists(file.get(), "provenance", H5P_DEFAULT) > 0) {
+    group = Group{h5.id(H5Gopen2(file.get(), "provenance", H5P_DEFAULT), "open /provenance")};
+  } else {
+    group = create_group(h5, file.get(), "provenance");
+  }
+  const hid_t g = group.get();
+  for (const char* name :
+       {"host", "user", "started", "finished", "threads", "ranks", "command_line", "history",
+        "study_text_sha256"}) {
+    if (H5Aexists(g, name) > 0) h5.ok(H5Adelete(g, name), std::string("replace ") + name);
+  }
+  attribute_text(h5, g, "host", provenance.host);
+  attribute_text(h5, g, "user", provenance.user);
+  attribute_text(h5, g, "started", provenance.started);
+  attribute_text(h5, g, "finished", provenance.finished);
+  attribute_number<std::int64_t>(h5, g, "threads", provenance.threads);
+  attribute_number<std::int64_t>(h5, g, "ranks", provenance.ranks);
+  attribute_text(h5, g, "command_line", provenance.command_line);
+  attribute_text(h5, g, "history", provenance.history);
+  attribute_text(h5, g, "study_text_sha256", provenance.study_text_sha256);
+}
+
+namespace {
+
+/// Flushes a file or directory to the disk.
+void fsync_path(const Hdf5Calls& h5, const std::string& path, int flags,
+                const std::string& what) {
+  const int fd = ::open(path.c_str(), flags);
+  if (fd < 0) h5.fail_errno("open " + what + " to sync it");
+  const int synced = ::fsync(fd);
+  ::close(fd);
+  if (synced != 0) h5.fail_errno("sync " + what);
+}
+
+}  // namespace
+
+void ResultWriter::Impl::commit() {
+  check_open("commit");
+  h5.ok(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), "flush the file");
+  h5.ok(close_all(), "close the file");
+  fsync_path(h5, partial.path(), O_RDONLY, "the file");
+  if (std::rename(partial.path().c_str(), path.c_str()) != 0) {
+    h5.fail_errno("rename it to " + path);
+  }
+  partial.renamed();
+  committed = true;
+  std::string directory = std::filesystem::path(path).parent_path().string();
+  if (directory.empty()) directory = ".";
+  fsync_path(h5, directory, O_RDONLY | O_DIRECTORY, "the directory " + directory);
+}
+
+ResultWriter::ResultWriter(const std::string& path, const Study& study, const ModelInfo& model,
+                           const Plan& plan) {
+  QuietHdf5 quiet;
+  impl_ = std::make_unique<Impl>(path, study, model, plan);
+}
+
+ResultWriter::~ResultWriter() {
+  QuietHdf5 quiet;  // an uncommitted writer closes its objects and removes its partial file
+  impl_.reset();
+}
+
+void ResultWriter::write(std::span<const JobResult> results) {
+  QuietHdf5 quiet;
+  impl_->write(results);
+}
+
+void ResultWriter::write_threshold(const ThresholdResult& threshold) {
+  QuietHdf5 quiet;
+  impl_->write_threshold(threshold);
+}
+
+void ResultWriter::write_calibration(const CalibrationResult& calibration) {
+  QuietHdf5 quiet;
+  impl_->write_calibration(calibration);
+}
+
+void ResultWriter::write_provenance(const RunProvenance& provenance) {
+  QuietHdf5 quiet;
+  impl_->write_provenance(provenance);
+}
+
+void ResultWriter::commit() {
+  QuietHdf5 quiet;
+  impl_->commit();
+}
+
+void ResultWriter::write_shard(std::uint32_t index, std::uint32_t count) {
+  QuietHdf5 quiet;
+  impl_->check_open("mark a shard");
+  attribute_number<std::int64_t>(impl_->h5, impl_->file.get(), "shard_index", index);
+  attribute_number<std::int64_t>(impl_->h5, impl_->file.get(), "shard_count", count);
+}
+
+}  // namespace oddsweep

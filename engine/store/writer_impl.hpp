@@ -1,0 +1,127 @@
+// The writer's state, shared by the files that write a results file's parts (writer.cpp:
+// rows, series, provenance, commit; threshold_group.cpp; calibration_group.cpp).
+#pragma once
+
+#include "layout.hpp"
+#include "store.hpp"
+
+#include <fcntl.h>
+#include <hdf5.h>
+#include <sys/stat.h>
+#include <hdf5_hl.h>
+#include <sundials/sundials_config.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <set>
+#include <iterator>
+#include <numeric>
+#include <ranges>
+#include <sstream>
+#include <tuple>
+#include <type_traits>
+#include <utility>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace oddsweep {
+
+namespace h5io {
+
+/// The path a writer writes to until commit(). Removes the file when the writer goes away
+/// uncommitted, also when its constructor fails half-way: declared before the HDF5 handles,
+/// it is destroyed after they have closed the file.
+class PartialFile {
+ public:
+  explicit PartialFile(std::string path) : path_(std::move(path)) {}
+  ~PartialFile() {
+    if (created_ && !renamed_) std::remove(path_.c_str());
+  }
+  /// Makes room for the file: refuses a symbolic link (or anything but a regular file) at
+  /// the path, removes a regular file a killed run left. HDF5 then creates it exclusively
+  /// (O_EXCL), which never follows a link put there in between.
+  void prepare(const Hdf5Calls& h5) {
+    struct stat info {};
+    if (::lstat(path_.c_str(), &info) == 0) {
+      if (!S_ISREG(info.st_mode)) {
+        h5.reject(S_ISLNK(info.st_mode) ? "is a symbolic link, which oddsweep never writes through"
+                                        : "is not a regular file",
+                  "remove it, or choose another output with -o");
+      }
+      if (::unlink(path_.c_str()) != 0) h5.fail_errno("remove the partial file of a killed run");
+    }
+    created_ = true;
+  }
+  PartialFile(const PartialFile&) = delete;
+  PartialFile& operator=(const PartialFile&) = delete;
+
+  const std::string& path() const { return path_; }
+  /// The file is now at its final path: nothing is left to remove.
+  void renamed() { renamed_ = true; }
+
+ private:
+  std::string path_;
+  bool created_ = false;
+  bool renamed_ = false;
+};
+
+}  // namespace h5io
+
+using namespace h5io;
+
+struct ResultWriter::Impl {
+  Impl(const std::string& path, const Study& study, const ModelInfo& model, const Plan& plan);
+
+  void write(std::span<const JobResult> results);
+  /// Throws StoreError when a result does not fit the plan or the record spec.
+  void check(const JobResult& result) const;
+  bool recorded(std::uint64_t job) const;
+  /// Writes results[run[0..n)], whose indices are consecutive, as one hyperslab per dataset.
+  void write_run(std::span<const JobResult> results, std::span<const std::size_t> run);
+  void write_series(const JobResult& result);
+  void write_threshold(const ThresholdResult& threshold);
+  void write_calibration(const CalibrationResult& calibration);
+  void write_provenance(const RunProvenance& provenance);
+  void commit();
+  /// Closes every object and the file; the close status of the file.
+  herr_t close_all();
+  void check_open(const char* what) const;
+  /// check_open, and rejects a second write of the top-level group `name` (a bug in the
+  /// caller: /threshold and /calibration are written once).
+  void check_first_write(const std::string& name) const;
+
+  std::string path;
+  PartialFile partial;
+  Hdf5Calls h5;
+  Descriptions descriptions;
+  std::vector<hsize_t> shape;  ///< of every per-job dataset
+  std::uint64_t job_count = 0;
+  std::size_t observable_count = 0;
+  std::vector<SeriesColumns> recorded_series;
+  std::size_t series_row_width = 0;           ///< all series of the model, concatenated
+  std::vector<std::uint64_t> recorded_jobs;   ///< sorted
+  RecordedSeries series_layout;
+
+  // Declared after `partial` and the file: destroyed (closed) before them.
+  File file;
+  Datatype string_type;
+  std::vector<Dataset> observables;  ///< study order
+  Dataset status, message, solver_steps, row_checksums;
+  Group series_group;
+  bool committed = false;
+};
+
+}  // namespace oddsweep
