@@ -32,12 +32,10 @@
 #include "calibrate.hpp"
 
 #include "error.hpp"
-#include "integrate.hpp"
-#include "plan.hpp"
-#include "schedule.hpp"
+#include "evaluate.hpp"
+#include "parallel.hpp"
 
 #include <nlopt.hpp>
-#include <omp.h>
 
 #include <algorithm>
 #include <charconv>
@@ -51,24 +49,12 @@ namespace oddsweep {
 
 namespace {
 
-struct Algorithm {
-  const char* name;
-  nlopt::algorithm id;
-};
-/// Local, derivative-free, and honouring bounds: what a fit of a smooth (or piecewise smooth,
-/// for the absolute loss) loss of a few parameters needs. Not COBYLA: its linear models crawl
-/// along the curved valleys of a least-squares loss (on the two-parameter oscillator fit of
-/// tests/engine/test_calibrate.cpp it had not reached xtol_rel = 1e-9 after 2000 evaluations,
-/// where BOBYQA needs 109, Nelder-Mead 146 and Subplex 333).
-constexpr Algorithm kAlgorithms[] = {{"LN_BOBYQA", nlopt::LN_BOBYQA},
-                                     {"LN_NELDERMEAD", nlopt::LN_NELDERMEAD},
-                                     {"LN_SBPLX", nlopt::LN_SBPLX}};
-
 nlopt::algorithm algorithm_id(const std::string& name) {
-  for (const Algorithm& a : kAlgorithms) {
-    if (name == a.name) return a.id;
+  const nlopt_algorithm id = nlopt_algorithm_from_string(name.c_str());
+  if (static_cast<int>(id) < 0) {
+    throw SearchError("calibration: unknown NLopt algorithm '" + name + "'");
   }
-  throw SearchError("calibration: unknown NLopt algorithm '" + name + "'");
+  return static_cast<nlopt::algorithm>(id);
 }
 
 /// "Sigma = 0.42, kappa = 0.02"
@@ -85,7 +71,7 @@ std::string assignments(const std::vector<CalibrationParameter>& parameters,
 class TargetRunner {
  public:
   TargetRunner(const Study& study, const ModelInfo& model)
-      : model_(model), resolver_(study, model), integrator_(study.integrator) {
+      : model_(model), evaluator_(study, model) {
     for (const Axis& axis : study.axes) placeholders_.push_back(axis.values.front());
   }
 
@@ -103,9 +89,7 @@ class TargetRunner {
     };
     RunResult run;
     try {
-      const ParameterValues values(model_.parameters, resolver_.resolve(placeholders_, overrides_));
-      const std::unique_ptr<Model> instance = model_.create(values);
-      run = integrator_.run(*instance, model_, false);
+      run = evaluator_.run(placeholders_, overrides_, false);
     } catch (const Error& e) {
       throw SearchError(where() + ": " + e.what());
     }
@@ -124,10 +108,9 @@ class TargetRunner {
 
  private:
   const ModelInfo& model_;
-  ParameterResolver resolver_;
-  Integrator integrator_;
+  Evaluator evaluator_;
   std::vector<double> placeholders_;
-  std::vector<std::pair<std::string, double>> overrides_;
+  std::vector<Override> overrides_;
 };
 
 /// What the NLopt objective sees.
@@ -152,21 +135,11 @@ struct Fit {
     const auto& targets = spec->targets;
     const int n = static_cast<int>(targets.size());
     std::vector<double> observed(targets.size());
-    std::vector<std::exception_ptr> failures(targets.size());
     const auto start = std::chrono::steady_clock::now();
-#pragma omp parallel for schedule(dynamic) num_threads(threads) if (parallel)
-    for (int i = 0; i < n; ++i) {
-      const auto k = static_cast<std::size_t>(i);
-      try {
-        observed[k] = (*runners[static_cast<std::size_t>(omp_get_thread_num())])(
-            *spec, targets[k], p);
-      } catch (...) {
-        failures[k] = std::current_exception();
-      }
-    }
-    for (const auto& failure : failures) {  // the lowest target first: deterministic
-      if (failure) std::rethrow_exception(failure);
-    }
+    parallel_for_index(n, parallel, threads, 0, [&](int i, int thread) {
+      observed[static_cast<std::size_t>(i)] =
+          (*runners[static_cast<std::size_t>(thread)])(*spec, targets[static_cast<std::size_t>(i)], p);
+    });
     if (result->evaluations == 0) {
       const std::chrono::duration<double> took = std::chrono::steady_clock::now() - start;
       parallel = threads > 1 && took.count() > parallel_run_seconds * n;
@@ -244,15 +217,6 @@ void record_conditions(const Study& study, const ModelInfo& model, CalibrationRe
 }
 
 }  // namespace
-
-const std::vector<std::string>& calibration_algorithms() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> out;
-    for (const Algorithm& a : kAlgorithms) out.emplace_back(a.name);
-    return out;
-  }();
-  return names;
-}
 
 CalibrationResult calibrate(const Study& study, const ModelInfo& model, int threads,
                             double parallel_run_seconds) {

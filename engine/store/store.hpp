@@ -30,7 +30,7 @@
 //                         (samples, width) with a scale <series>_column for the columns
 //   /provenance           attrs host, user, started, finished, threads, command_line,
 //                         study_text_sha256 (of the study file's text; study_sha256 at the
-//                         root is the study's identity, engine/identity.hpp)
+//                         root is the study's identity, engine/study/identity.hpp)
 //
 // Every per-job dataset has the dimension scales attached, is chunked along the job order
 // (up to 4096 jobs a chunk), shuffled and deflated: unwritten jobs cost no space. Things that
@@ -42,12 +42,8 @@
 // HDF5 is not thread-safe in this build: one thread makes every call of a writer.
 #pragma once
 
-#include "calibrate.hpp"
-#include "integrate.hpp"
-#include "plan.hpp"
+#include "job_result.hpp"
 #include "registry.hpp"
-#include "search.hpp"
-#include "study.hpp"
 
 #include <cstdint>
 #include <functional>
@@ -59,17 +55,10 @@
 
 namespace oddsweep {
 
-/// One finished job: the unit the store (and later journals, MPI messages, shard merges)
-/// moves around.
-struct JobResult {
-  std::uint64_t index = 0;
-  JobStatus status = JobStatus::not_run;
-  std::string message;
-  std::vector<double> observables;   ///< the study's stored observables, in study order
-  long solver_steps = 0;
-  std::vector<double> series;        ///< only for recorded jobs (RunResult::series)
-  std::vector<double> series_times;
-};
+struct Study;
+class Plan;
+struct ThresholdResult;
+struct CalibrationResult;
 
 /// Things that change every run, kept apart from the results.
 struct RunProvenance {

@@ -1,14 +1,10 @@
-// The `oddsweep` command line (CLI11). Subcommands: run, validate, models, info.
-//
-// Exit codes (documented in README.md):
+// The exit codes of `oddsweep` (documented in README.md):
 //   0  every job ok            1  some jobs failed (file written, status per job)
 //   2  invalid study or usage  3  I/O failure (results file cannot be written or read)
 //   4  internal error         5  interrupted (SIGTERM/SIGINT): resume with --resume
 //   6  a search failed: a calibration with apply: true that did not converge or ends on a
 //      bound (no job was run), a run inside a calibration failed, or no threshold was found
 #pragma once
-
-#include "registry.hpp"
 
 namespace oddsweep {
 
@@ -21,7 +17,5 @@ enum ExitCode : int {
   exit_resumable = 5,
   exit_search_failed = 6,
 };
-
-int run_cli(int argc, char** argv, const ModelRegistry& registry);
 
 }  // namespace oddsweep

@@ -1,18 +1,11 @@
-// Integrators: RAII owners of SUNDIALS state (context, vectors, CVODE/ARKODE memory, matrix,
-// linear solver), configured once per thread and reinitialised for each job.
-//
-// One run integrates y' = f(t, y) from 0 to t_end (or a terminal event), stopping at every
-// sample time t_k = k sample_dt to hand the state to the model's Observer, and at every record
-// time for recorded series. Failures (a SUNDIALS error flag, the step budget, a non-finite
-// state) become a JobStatus with a message; they never escape as exceptions from run().
+// What a job yields, as every layer passes it on: the status codes stored in results files,
+// the integrator's result of one run (RunResult) and the stored row of one job (JobResult),
+// which journals, MPI messages, shard merges and the results file move around.
 #pragma once
 
-#include "model.hpp"
-#include "registry.hpp"
-
 #include <cstdint>
-#include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace oddsweep {
@@ -56,30 +49,16 @@ struct RunResult {
   std::vector<double> series_times;  ///< time of each recorded sample
 };
 
-class Integrator {
- public:
-  explicit Integrator(const IntegratorSettings& settings);
-  ~Integrator();
-  Integrator(const Integrator&) = delete;
-  Integrator& operator=(const Integrator&) = delete;
-
-  /// Integrates one model instance. Reuses SUNDIALS memory when the state size and solver
-  /// kind match the previous run (ReInit), and rebuilds it otherwise.
-  RunResult run(const Model& model, const ModelInfo& info, bool record_series);
-
-  const IntegratorSettings& settings() const;
-
-  /// Polled between output times; when it returns true the run ends with status interrupted.
-  using AbandonCheck = bool (*)();
-  void set_abandon_check(AbandonCheck check);
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
+/// One finished job: the row the journal, MPI messages, shard merges and the results file
+/// move around.
+struct JobResult {
+  std::uint64_t index = 0;
+  JobStatus status = JobStatus::not_run;
+  std::string message;
+  std::vector<double> observables;   ///< the study's stored observables, in study order
+  long solver_steps = 0;
+  std::vector<double> series;        ///< only for recorded jobs (RunResult::series)
+  std::vector<double> series_times;
 };
-
-/// Method / linear solver names as written in study files ("cvode_bdf", "dense", ...).
-const char* method_name(Method method);
-const char* linear_solver_name(LinearSolver solver);
 
 }  // namespace oddsweep

@@ -1,0 +1,21 @@
+// The deterministic parallel map of the outer loops (threshold scans and curves, calibration
+// targets): each index's result lands in its own slot, and which failure is reported does
+// not depend on the threads.
+#pragma once
+
+#include <functional>
+
+namespace oddsweep {
+
+/// Runs body(k, thread) for k in [0, n): on `threads` OpenMP threads (dynamic schedule, as
+/// costs differ) when `parallel`, else in order on the calling thread, as thread `caller`.
+/// A body that throws does not stop the others; afterwards the exception of the lowest k is
+/// rethrown.
+/// Threads when none are asked for: SLURM_CPUS_PER_TASK inside a Slurm task, else OpenMP's
+/// default (OMP_NUM_THREADS or all cores).
+int default_threads();
+
+void parallel_for_index(int n, bool parallel, int threads, int caller,
+                        const std::function<void(int k, int thread)>& body);
+
+}  // namespace oddsweep
