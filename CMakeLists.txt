@@ -109,7 +109,7 @@ foreach(f IN LISTS STUDY_SOURCES STUDY_HEADERS)
   file(STRINGS ${f} bad REGEX "#include *[<\"](yaml-cpp|hdf5|H5|nlopt|omp|mpi|CLI|muParser|(\\.\\./)*engine/)")
   if(bad)
     message(FATAL_ERROR "${f}: a model may include only the model API (engine/api: "
-                        "model.hpp, registry.hpp, error.hpp), never YAML, HDF5, NLopt, "
+                        "model.hpp, registry.hpp, error.hpp, declare.hpp), never YAML, HDF5, NLopt, "
                         "threads or MPI (found: ${bad})")
   endif()
 endforeach()

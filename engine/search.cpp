@@ -52,7 +52,6 @@ namespace oddsweep {
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// Distance of a unit eigenvector from span(zero_modes) below which it is a zero mode.
 constexpr double kZeroModeTolerance = 1e-6;
 /// Central-difference step of the crossing speed, as a fraction of the bracket.

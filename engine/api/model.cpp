@@ -40,6 +40,21 @@ double ParameterValues::operator()(std::string_view name) const {
   throw ModelError("no parameter named '" + std::string(name) + "' in the model's table");
 }
 
+void require_within_bounds(const ParameterValues& values) {
+  const auto& specs = values.specs();
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    const double v = values.values()[i];
+    if (!within_bounds(specs[i], v)) {
+      throw ModelError("parameter '" + specs[i].name + "' = " + format_number(v) +
+                       " is outside its bounds " + bounds_text(specs[i]));
+    }
+    if (specs[i].integer && v != std::round(v)) {
+      throw ModelError("parameter '" + specs[i].name + "' = " + format_number(v) +
+                       " must be an integer");
+    }
+  }
+}
+
 void Model::dense_jacobian(double, std::span<const double>, Eigen::Ref<Eigen::MatrixXd>) const {
   throw ModelError("this model has no dense Jacobian");
 }

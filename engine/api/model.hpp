@@ -28,6 +28,8 @@
 namespace oddsweep {
 
 inline constexpr double kInfinity = std::numeric_limits<double>::infinity();
+/// The value of an observable that is undefined for a run (the model's doc says when).
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// One entry of a model's parameter table: the single source of `oddsweep models`, the
 /// documentation, the validation of studies and the attributes of a results file.
@@ -156,6 +158,12 @@ class ParameterValues {
   std::vector<double> values_;
 };
 
+/// Throws ModelError naming the first value outside its parameter's bounds, or not an integer
+/// where the table declares one. The engine refuses such a study with its file:line:col before
+/// any work; this refuses the same values for a model built directly (tests, tools): every
+/// registered factory and every ParameterTable::read make this check.
+void require_within_bounds(const ParameterValues& values);
+
 /// One configured instance of a model: parameters fixed, equations ready. Cheap to build;
 /// the engine makes one per job. All methods are const and thread-compatible.
 class Model {
@@ -178,6 +186,11 @@ class Model {
   virtual std::optional<SparsityPattern> sparsity() const { return std::nullopt; }
   virtual void sparse_jacobian(double t, std::span<const double> y,
                                std::span<double> values) const;
+
+  /// How many of the last unknowns are quadratures: integrals of the motion (work, time
+  /// averages) that nothing depends on. Their rows of the Jacobian may be left zero: the
+  /// Newton matrix is then exact on the motion, whose update fixes theirs.
+  virtual std::size_t quadratures() const { return 0; }
 
   /// Event functions g_k, in the order of the model's event table.
   virtual void events(double t, std::span<const double> y, std::span<double> g) const;

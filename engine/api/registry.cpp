@@ -48,6 +48,11 @@ void ModelRegistry::add(ModelInfo info) {
       }
     }
   }
+  // Every factory refuses values outside the table's bounds, however the model reads them.
+  info.create = [create = std::move(info.create)](const ParameterValues& values) {
+    require_within_bounds(values);
+    return create(values);
+  };
   models_.emplace(info.name, std::move(info));
 }
 
