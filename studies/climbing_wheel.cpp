@@ -94,7 +94,6 @@
 #include "error.hpp"
 #include "geometry.hpp"
 #include "hexagon_wheel.hpp"
-#include "parameter_checks.hpp"
 #include "reductions.hpp"
 
 #include <algorithm>
@@ -111,7 +110,6 @@ namespace {
 using Vec2 = Eigen::Vector2d;
 
 constexpr int kSides = 6;
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kDegree = std::numbers::pi / 180.0;
 /// Standard gravity, m/s^2: g_eff / g0 is the sine of the table's tilt.
 constexpr double kStandardGravity = 9.80665;
@@ -120,43 +118,101 @@ constexpr int kPointsPerBump = 48;
 /// |phase_velocity| below which the wheel is not cycling (file comment), rad/s.
 constexpr double kStillPhaseRate = 0.1;
 
-/// Parameters shared with the free wheel, taken from its table (one definition of the
-/// hardware values and of the hinge damping).
-constexpr const char* kWheelParameters[] = {"kappa", "kappa_a", "tau_max", "Gamma",
-                                            "m",     "a",       "k",       "bond_damping_ratio"};
-
-enum Observable : std::size_t {
-  speed,
-  height_rate,
-  altitude_rate,
-  roll_rate,
-  amplitude,
-  phase_velocity,
-  rotation_sense,
-  motor_work,
-  damper_work,
-  contact_work,
-  friction_work,
-  potential_gain,
-  kinetic_change,
-  elastic_change,
-  energy_residual,
-  contacts,
-  max_bond_strain,
+/// The observables of one run (file comment); NaN until set.
+struct Observables {
+  double speed = kNaN, height_rate = kNaN, altitude_rate = kNaN, roll_rate = kNaN,
+         amplitude = kNaN, phase_velocity = kNaN, rotation_sense = kNaN, motor_work = kNaN,
+         damper_work = kNaN, contact_work = kNaN, friction_work = kNaN, potential_gain = kNaN,
+         kinetic_change = kNaN, elastic_change = kNaN, energy_residual = kNaN, contacts = kNaN,
+         max_bond_strain = kNaN;
 };
 
-std::shared_ptr<const Lattice> climbing_lattice(const ParameterValues& p) {
-  const LatticeParameters lattice = wheel_lattice_parameters("climbing_wheel", p);
+const ParameterTable<ClimbingWheelParameters>& parameter_table() {
+  using P = ClimbingWheelParameters;
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .include(wheel_material_table(), &P::material)
+          .add(&P::g_eff, "g_eff", 1.0, "m/s^2", non_negative,
+               "gravity in the table plane, along -y (table tilted 6 deg: 9.81 sin 6 deg ~ 1)")
+          .add(&P::profile_angle, "profile_angle", 5.0, "deg", within(-45.0, 45.0),
+               "angle alpha of the profile to the x axis (> 0: it rises to the right)")
+          .add(&P::profile_behind, "profile_behind", 0.5, "m", non_negative,
+               "length of the profile behind the wheel's start, along the incline")
+          .add(&P::profile_ahead, "profile_ahead", 2.0, "m", non_negative,
+               "length of the profile ahead of the wheel's start, along the incline")
+          .add(&P::terrain_height, "terrain_height", 0.0, "m", within(0.0, 0.2),
+               "height H of the terrain's sin^2 bumps, normal to the incline (0: a straight "
+               "profile)")
+          .add(&P::terrain_wavelength, "terrain_wavelength", 0.3, "m", non_negative,
+               "distance lambda between bumps")
+          .add(&P::terrain_start, "terrain_start", 0.25, "m", any_value,
+               "where the bumps begin along the incline (the wheel starts at 0)")
+          .add(&P::friction, "friction", 1.0, "1", non_negative,
+               "mu of the profile's silicone strips on the vertices: not measured; ~1 for a soft "
+               "silicone on a hard surface (docs/physics/climbing-wheel.md)")
+          .add(&P::slip_velocity, "slip_velocity", 1e-3, "m/s", positive,
+               "v_s of the tanh-regularised friction: a passive wheel creeps down at v_s atanh(tan "
+               "alpha / mu)")
+          .add(&P::contact_stiffness, "contact_stiffness", 5e3, "N/m", non_negative,
+               "k_c: normal contact stiffness per vertex (compression M g_eff / (2 k_c) ~ 0.1 mm)")
+          .add(&P::contact_damping, "contact_damping", 10.0, "N s/m", non_negative,
+               "c_c: normal contact damping per vertex (damping ratio 0.16 on one vertex)")
+          .add(&P::contact_smoothing, "contact_smoothing", 1e-4, "m", positive,
+               "eps: penetration over which the contact force switches on (C1 onset)")
+          .add(&P::window, "window", 5.0, "s", non_negative,
+               "late-time window of the speed, rates, cycle and energy terms");
+  return table;
+}
+
+const QuantityTable<Observables>& observable_table() {
+  using O = Observables;
+  static const QuantityTable<O> table =
+      QuantityTable<O>()
+          .add(&O::speed, "speed", "m/s",
+               "progress of the centre of mass along the incline per second (> 0: uphill for "
+               "profile_angle > 0)")
+          .add(&O::height_rate, "height_rate", "m/s",
+               "rise of the centre of mass against g_eff per second (table plane)")
+          .add(&O::altitude_rate, "altitude_rate", "m/s",
+               "true altitude gained per second: height_rate g_eff / 9.80665")
+          .add(&O::roll_rate, "roll_rate", "rad/s", "turning of the hexagon per second (< 0: clockwise)")
+          .add(&O::amplitude, "amplitude", "rad", "window average of A = sqrt(S1^2 + S2^2)")
+          .add(&O::phase_velocity, "phase_velocity", "rad/s",
+               "<S1 S2' - S2 S1'> / <S1^2 + S2^2> over the window (< 0: (S1, S2) turns "
+               "clockwise)")
+          .add(&O::rotation_sense, "rotation_sense", "1",
+               "+1 counter-clockwise, -1 clockwise, 0 not cycling (< 0.1 rad/s)")
+          .add(&O::motor_work, "motor_work", "J", "work of the motors over the window")
+          .add(&O::damper_work, "damper_work", "J",
+               "energy dissipated by the hinge and bond dampers over the window")
+          .add(&O::contact_work, "contact_work", "J",
+               "energy dissipated by the contact dashpots over the window")
+          .add(&O::friction_work, "friction_work", "J", "energy dissipated by friction over the window")
+          .add(&O::potential_gain, "potential_gain", "J",
+               "M g_eff times the rise of the centre of mass over the window")
+          .add(&O::kinetic_change, "kinetic_change", "J", "change of the kinetic energy over the window")
+          .add(&O::elastic_change, "elastic_change", "J",
+               "change of the bond, hinge and contact energy over the window")
+          .add(&O::energy_residual, "energy_residual", "J",
+               "motor work - dissipations - potential gain - kinetic and elastic changes (0)")
+          .add(&O::contacts, "contacts", "1",
+               "window average of the number of vertices touching the profile")
+          .add(&O::max_bond_strain, "max_bond_strain", "1", "largest |l/a - 1| of a bond over the run");
+  return table;
+}
+
+std::shared_ptr<const Lattice> climbing_lattice(const ClimbingWheelParameters& p) {
+  const LatticeParameters lattice = wheel_lattice_parameters(p.material);
   // The bottom bond (vertices 0, 1) parallel to the incline, its vertices touching it at s = 0.
-  const double alpha = p("profile_angle") * kDegree;
+  const double alpha = p.profile_angle * kDegree;
   const Vec2 normal(-std::sin(alpha), std::cos(alpha));
-  Geometry hexagon = ring(kSides, p("a"), p("m"), true);
-  const double apothem = 0.5 * std::sqrt(3.0) * p("a");
+  Geometry hexagon = ring(kSides, p.material.a, p.material.m, true);
+  const double apothem = 0.5 * std::sqrt(3.0) * p.material.a;
   const Vec2 centre = (hexagon.vertices.front().radius + apothem) * normal;
-  hexagon = ring(kSides, p("a"), p("m"), true, centre.x(), centre.y(),
+  hexagon = ring(kSides, p.material.a, p.material.m, true, centre.x(), centre.y(),
                  ring_default_phase(kSides) + alpha);
   Environment environment;
-  environment.gravity_y = -p("g_eff");
+  environment.gravity_y = -p.g_eff;
   return std::make_shared<const Lattice>(std::move(hexagon), lattice, std::move(environment));
 }
 
@@ -186,30 +242,31 @@ class ClimbObserver final : public Observer {
   }
 
   void finish(std::span<double> values) override {
-    std::fill(values.begin(), values.end(), kNaN);
-    values[max_bond_strain] = largest_strain_;
-    if (late_.size() < 2) return;
+    Observables out;
+    out.max_bond_strain = largest_strain_;
+    if (late_.size() < 2) return observable_table().write(out, values);
     const Late &first = late_.front(), &last = late_.back();
-    values[speed] = slope(late_, &Late::progress);
-    values[height_rate] = slope(late_, &Late::height);
-    values[altitude_rate] = values[height_rate] * wheel_.effective_gravity() / kStandardGravity;
-    values[roll_rate] = slope(late_, &Late::turned);
-    values[amplitude] = sample_mean(late_, &Late::amplitude);
+    out.speed = slope(late_, &Late::progress);
+    out.height_rate = slope(late_, &Late::height);
+    out.altitude_rate = out.height_rate * wheel_.effective_gravity() / kStandardGravity;
+    out.roll_rate = slope(late_, &Late::turned);
+    out.amplitude = sample_mean(late_, &Late::amplitude);
     const double rate = sample_mean(late_, &Late::cross) / sample_mean(late_, &Late::squared);
-    values[phase_velocity] = rate;
-    values[rotation_sense] = std::abs(rate) < kStillPhaseRate ? 0.0 : rotation_sign(rate);
+    out.phase_velocity = rate;
+    out.rotation_sense = std::abs(rate) < kStillPhaseRate ? 0.0 : rotation_sign(rate);
     const auto work = [&](ClimbQuadrature q) { return last.work[q] - first.work[q]; };
-    values[motor_work] = work(climb_motor_work);
-    values[damper_work] = work(climb_damper_work);
-    values[contact_work] = work(climb_contact_work);
-    values[friction_work] = work(climb_friction_work);
-    values[potential_gain] = last.energy.potential - first.energy.potential;
-    values[kinetic_change] = last.energy.kinetic - first.energy.kinetic;
-    values[elastic_change] = last.energy.elastic - first.energy.elastic;
-    values[energy_residual] = values[motor_work] - values[damper_work] - values[contact_work] -
-                              values[friction_work] - values[potential_gain] -
-                              values[kinetic_change] - values[elastic_change];
-    values[contacts] = sample_mean(late_, &Late::touching);
+    out.motor_work = work(climb_motor_work);
+    out.damper_work = work(climb_damper_work);
+    out.contact_work = work(climb_contact_work);
+    out.friction_work = work(climb_friction_work);
+    out.potential_gain = last.energy.potential - first.energy.potential;
+    out.kinetic_change = last.energy.kinetic - first.energy.kinetic;
+    out.elastic_change = last.energy.elastic - first.energy.elastic;
+    out.energy_residual = out.motor_work - out.damper_work - out.contact_work -
+                              out.friction_work - out.potential_gain -
+                              out.kinetic_change - out.elastic_change;
+    out.contacts = sample_mean(late_, &Late::touching);
+    observable_table().write(out, values);
   }
 
  private:
@@ -227,12 +284,12 @@ class ClimbObserver final : public Observer {
 
 }  // namespace
 
-std::vector<Vec2> climbing_profile(const ParameterValues& p) {
-  const double alpha = p("profile_angle") * kDegree;
+std::vector<Vec2> climbing_profile(const ClimbingWheelParameters& p) {
+  const double alpha = p.profile_angle * kDegree;
   const Vec2 along(std::cos(alpha), std::sin(alpha)), normal(-along.y(), along.x());
-  const double behind = p("profile_behind"), ahead = p("profile_ahead");
-  const double height = p("terrain_height"), wavelength = p("terrain_wavelength");
-  const double start = p("terrain_start");
+  const double behind = p.profile_behind, ahead = p.profile_ahead;
+  const double height = p.terrain_height, wavelength = p.terrain_wavelength;
+  const double start = p.terrain_start;
   if (!(behind > 0.0) || !(ahead > 0.0)) {
     throw ModelError("climbing_wheel: profile_behind and profile_ahead must be positive");
   }
@@ -254,18 +311,20 @@ std::vector<Vec2> climbing_profile(const ParameterValues& p) {
   return points;
 }
 
-ClimbingWheel::ClimbingWheel(const ParameterValues& p)
+ClimbingWheel::ClimbingWheel(const ParameterValues& values)
+    : ClimbingWheel(parameter_table().read(values)) {}
+
+ClimbingWheel::ClimbingWheel(const ClimbingWheelParameters& p)
     : LatticeModel(climbing_lattice(p)),
       profile_(climbing_profile(p)),
-      uphill_(std::cos(p("profile_angle") * kDegree), std::sin(p("profile_angle") * kDegree)),
-      g_eff_(p("g_eff")),
-      window_(p("window")) {
-  law_.stiffness = p("contact_stiffness");
-  law_.damping = p("contact_damping");
-  law_.smoothing = p("contact_smoothing");
-  law_.friction = p("friction");
-  law_.slip_velocity = p("slip_velocity");
-  require_positive("climbing_wheel", p);
+      uphill_(std::cos(p.profile_angle * kDegree), std::sin(p.profile_angle * kDegree)),
+      g_eff_(p.g_eff),
+      window_(p.window) {
+  law_.stiffness = p.contact_stiffness;
+  law_.damping = p.contact_damping;
+  law_.smoothing = p.contact_smoothing;
+  law_.friction = p.friction;
+  law_.slip_velocity = p.slip_velocity;
   const Lattice& l = lattice();
   start_.resize(l.state_size());
   l.rest_state(start_);
@@ -461,64 +520,8 @@ ModelInfo climbing_wheel_info() {
   info.name = "climbing_wheel";
   info.summary = "the odd wheel pressed by gravity (g_eff) on an inclined or bumpy profile with "
                  "friction: its S1-S2 cycle makes it climb (Fig. 2d-e, Extended Data terrain)";
-  const ModelInfo wheel = hexagon_wheel_info();
-  for (const char* name : kWheelParameters) {
-    info.parameters.push_back(wheel.parameters[static_cast<std::size_t>(
-        wheel.parameter_index(name))]);
-  }
-  const std::vector<ParameterSpec> own = {
-      {"g_eff", 1.0, "m/s^2", 0.0, kInfinity,
-       "gravity in the table plane, along -y (table tilted 6 deg: 9.81 sin 6 deg ~ 1)"},
-      {"profile_angle", 5.0, "deg", -45.0, 45.0,
-       "angle alpha of the profile to the x axis (> 0: it rises to the right)"},
-      {"profile_behind", 0.5, "m", 0.0, kInfinity,
-       "length of the profile behind the wheel's start, along the incline"},
-      {"profile_ahead", 2.0, "m", 0.0, kInfinity,
-       "length of the profile ahead of the wheel's start, along the incline"},
-      {"terrain_height", 0.0, "m", 0.0, 0.2,
-       "height H of the terrain's sin^2 bumps, normal to the incline (0: a straight profile)"},
-      {"terrain_wavelength", 0.3, "m", 0.0, kInfinity, "distance lambda between bumps"},
-      {"terrain_start", 0.25, "m", -kInfinity, kInfinity,
-       "where the bumps begin along the incline (the wheel starts at 0)"},
-      {"friction", 1.0, "1", 0.0, kInfinity,
-       "mu of the profile's silicone strips on the vertices: not measured; ~1 for a soft "
-       "silicone on a hard surface (docs/physics/climbing-wheel.md)"},
-      {"slip_velocity", 1e-3, "m/s", 0.0, kInfinity,
-       "v_s of the tanh-regularised friction: a passive wheel creeps down at v_s atanh(tan "
-       "alpha / mu)"},
-      {"contact_stiffness", 5e3, "N/m", 0.0, kInfinity,
-       "k_c: normal contact stiffness per vertex (compression M g_eff / (2 k_c) ~ 0.1 mm)"},
-      {"contact_damping", 10.0, "N s/m", 0.0, kInfinity,
-       "c_c: normal contact damping per vertex (damping ratio 0.16 on one vertex)"},
-      {"contact_smoothing", 1e-4, "m", 0.0, kInfinity,
-       "eps: penetration over which the contact force switches on (C1 onset)"},
-      {"window", 5.0, "s", 0.0, kInfinity,
-       "late-time window of the speed, rates, cycle and energy terms"},
-  };
-  info.parameters.insert(info.parameters.end(), own.begin(), own.end());
-  open_lower_bounds(info, {"slip_velocity", "contact_smoothing"});
-  info.observables = {  // in the order of enum Observable
-      {"speed", "m/s", "progress of the centre of mass along the incline per second (> 0: "
-                       "uphill for profile_angle > 0)"},
-      {"height_rate", "m/s", "rise of the centre of mass against g_eff per second (table plane)"},
-      {"altitude_rate", "m/s", "true altitude gained per second: height_rate g_eff / 9.80665"},
-      {"roll_rate", "rad/s", "turning of the hexagon per second (< 0: clockwise)"},
-      {"amplitude", "rad", "window average of A = sqrt(S1^2 + S2^2)"},
-      {"phase_velocity", "rad/s",
-       "<S1 S2' - S2 S1'> / <S1^2 + S2^2> over the window (< 0: (S1, S2) turns clockwise)"},
-      {"rotation_sense", "1", "+1 counter-clockwise, -1 clockwise, 0 not cycling (< 0.1 rad/s)"},
-      {"motor_work", "J", "work of the motors over the window"},
-      {"damper_work", "J", "energy dissipated by the hinge and bond dampers over the window"},
-      {"contact_work", "J", "energy dissipated by the contact dashpots over the window"},
-      {"friction_work", "J", "energy dissipated by friction over the window"},
-      {"potential_gain", "J", "M g_eff times the rise of the centre of mass over the window"},
-      {"kinetic_change", "J", "change of the kinetic energy over the window"},
-      {"elastic_change", "J", "change of the bond, hinge and contact energy over the window"},
-      {"energy_residual", "J",
-       "motor work - dissipations - potential gain - kinetic and elastic changes (0)"},
-      {"contacts", "1", "window average of the number of vertices touching the profile"},
-      {"max_bond_strain", "1", "largest |l/a - 1| of a bond over the run"},
-  };
+  info.parameters = parameter_table().specs();
+  info.observables = observable_table().specs();
   info.series = {
       {"centre", "m", "centre of mass (x, y)", 2},
       {"shear", "rad", "shear modes (S1, S2)", 2},

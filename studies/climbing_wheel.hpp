@@ -6,6 +6,7 @@
 #pragma once
 
 #include "contact.hpp"
+#include "hexagon_wheel.hpp"
 #include "lattice.hpp"
 #include "model.hpp"
 #include "registry.hpp"
@@ -24,11 +25,23 @@ namespace oddsweep::studies {
 /// `climbing_wheel`.
 ModelInfo climbing_wheel_info();
 
+/// The parameters of the climbing wheel: the free wheel's material, then its environment
+/// (declared once in climbing_wheel.cpp's table).
+struct ClimbingWheelParameters {
+  WheelMaterial material;
+  double g_eff;  ///< gravity in the table plane, m/s^2
+  double profile_angle, profile_behind, profile_ahead;  ///< deg, m, m
+  double terrain_height, terrain_wavelength, terrain_start;  ///< m
+  double friction, slip_velocity;  ///< mu, m/s
+  double contact_stiffness, contact_damping, contact_smoothing;  ///< N/m, N s/m, m
+  double window;  ///< s
+};
+
 /// The polyline of the profile the parameters describe (climbing_wheel.cpp): an incline of
 /// profile_angle through the origin from -profile_behind to +profile_ahead along it, with
 /// sin^2 bumps of terrain_height every terrain_wavelength beyond terrain_start. Listed left to
 /// right (the wheel is above it).
-std::vector<Eigen::Vector2d> climbing_profile(const ParameterValues& values);
+std::vector<Eigen::Vector2d> climbing_profile(const ClimbingWheelParameters& parameters);
 
 /// The integrals carried in the state after the lattice's coordinates.
 enum ClimbQuadrature : std::size_t {
@@ -62,6 +75,7 @@ struct ClimbEnergy {
 class ClimbingWheel final : public LatticeModel {
  public:
   explicit ClimbingWheel(const ParameterValues& values);
+  explicit ClimbingWheel(const ClimbingWheelParameters& parameters);
 
   std::size_t state_size() const override {
     return lattice().state_size() + kClimbQuadratures;
@@ -71,6 +85,7 @@ class ClimbingWheel final : public LatticeModel {
   void dense_jacobian(double t, std::span<const double> y,
                       Eigen::Ref<Eigen::MatrixXd> jac) const override;
   std::optional<SparsityPattern> sparsity() const override;
+  std::size_t quadratures() const override { return kClimbQuadratures; }
   void sparse_jacobian(double t, std::span<const double> y,
                        std::span<double> values) const override;
   void series(double t, std::span<const double> y, std::span<double> values) const override;

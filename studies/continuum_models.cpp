@@ -49,13 +49,13 @@
 
 #include "closed_form.hpp"
 #include "continuum.hpp"
+#include "declare.hpp"
 #include "error.hpp"
-#include "parameter_checks.hpp"
+#include "hardware.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <complex>
-#include <initializer_list>
 #include <limits>
 #include <memory>
 #include <numbers>
@@ -73,26 +73,122 @@ using continuum::Chain;
 
 constexpr double kPi = std::numbers::pi;
 
+/// The ModelInfo of a closed-form model: its tables, no series, no events, the default
+/// integrator settings (never used: nothing is integrated).
+template <class P, class O>
+ModelInfo closed_form_info(std::string name, std::string summary,
+                           const ParameterTable<P>& parameters, const QuantityTable<O>& observables,
+                           std::unique_ptr<Model> (*create)(const P&)) {
+  ModelInfo info;
+  info.name = std::move(name);
+  info.summary = std::move(summary);
+  info.parameters = parameters.specs();
+  info.observables = observables.specs();
+  info.create = [&parameters, create](const ParameterValues& values) {
+    return create(parameters.read(values));
+  };
+  return info;
+}
+
+/// A closed form whose observables, collected in O, are known when it is built.
+template <class O>
+std::vector<double> row(const QuantityTable<O>& table, const O& values) {
+  std::vector<double> out(table.specs().size());
+  table.write(values, out);
+  return out;
+}
+
 // ---- chain_dispersion ----------------------------------------------------------------------
 
-std::vector<double> chain_observables(const Chain& chain, double q_tilde, double t_c) {
+struct ChainParameters {
+  int N;
+  double a, m, kappa, Gamma, kappa_a, q_tilde, t_c;
+};
+
+struct ChainObservables {
+  double omega_plus_re, omega_plus_im, omega_minus_re, omega_minus_im, omega_tilde_plus_re,
+      omega_tilde_plus_im, omega_tilde_minus_re, omega_tilde_minus_im, growth_rate, phase_rate,
+      flux, kappa_a_tilde, Gamma_tilde, omega_0, kappa_a_threshold;
+};
+
+const ParameterTable<ChainParameters>& chain_parameters() {
+  using P = ChainParameters;
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .add(&P::N, "N", 12, "1", at_least(1), "number of unit cells, N = L/a (the ring projectile: 12)")
+          .add(&P::a, "a", hardware::kArm, "m", positive, "cell (arm) length")
+          .add(&P::m, "m", hardware::kVertexMass, "kg", positive, "vertex mass")
+          .add(&P::kappa, "kappa", projectile_fit::kHingeStiffness, "N m/rad", positive,
+               "hinge bending stiffness (the paper's projectile fit: 20e-3)")
+          .add(&P::Gamma, "Gamma", projectile_fit::kHingeDamping, "N m s/rad", non_negative,
+               "hinge damping (the paper's projectile fit: 4e-3)")
+          .add(&P::kappa_a, "kappa_a", 9.9e-3, "N m/rad", any_value,
+               "odd stiffness of Eq. (M1) (+: the amplified wave travels towards increasing "
+               "hinge index, counter-clockwise on a ring)")
+          .add(&P::q_tilde, "q_tilde", 4 * kPi, "1", any_value,
+               "dimensionless wavenumber q L of the omega_* observables (4 pi: second harmonic)")
+          .add(&P::t_c, "t_c", 1.0, "s", non_negative,
+               "time scale of the flux exponent (Eq. (M17): 1 s)");
+  return table;
+}
+
+const QuantityTable<ChainObservables>& chain_observables() {
+  using O = ChainObservables;
+  static const QuantityTable<O> table =
+      QuantityTable<O>()
+          .add(&O::omega_plus_re, "omega_plus_re", "rad/s", "Re omega_+ at q_tilde")
+          .add(&O::omega_plus_im, "omega_plus_im", "1/s",
+               "Im omega_+ at q_tilde (growth rate of that branch)")
+          .add(&O::omega_minus_re, "omega_minus_re", "rad/s", "Re omega_- at q_tilde")
+          .add(&O::omega_minus_im, "omega_minus_im", "1/s", "Im omega_- at q_tilde")
+          .add(&O::omega_tilde_plus_re, "omega_tilde_plus_re", "1",
+               "Re omega~_+ = Re omega_+ / omega_0")
+          .add(&O::omega_tilde_plus_im, "omega_tilde_plus_im", "1", "Im omega~_+")
+          .add(&O::omega_tilde_minus_re, "omega_tilde_minus_re", "1", "Re omega~_-")
+          .add(&O::omega_tilde_minus_im, "omega_tilde_minus_im", "1", "Im omega~_-")
+          .add(&O::growth_rate, "growth_rate", "1/s",
+               "max Im omega at q~ = sgn(kappa~_a) 4 pi (Eq. (M14))")
+          .add(&O::phase_rate, "phase_rate", "rad/s",
+               "d phi/dt, phi = atan2(S2, S1), of the dominant second-harmonic mode")
+          .add(&O::flux, "flux", "rad/s",
+               "Psi = phase_rate exp(growth_rate t_c) (Eq. (M17) theory line)")
+          .add(&O::kappa_a_tilde, "kappa_a_tilde", "1", "kappa_a / (N kappa)")
+          .add(&O::Gamma_tilde, "Gamma_tilde", "1", "Gamma / (N^2 a sqrt(kappa m))")
+          .add(&O::omega_0, "omega_0", "rad/s", "sqrt(kappa / (m a^2)) / N^2")
+          .add(&O::kappa_a_threshold, "kappa_a_threshold", "N m/rad",
+               "|kappa_a| where growth_rate = 0: 2 pi Gamma sqrt(kappa/m) / (N a)");
+  return table;
+}
+
+ChainObservables chain_values(const Chain& chain, double q_tilde, double t_c) {
   const double kappa_a_tilde = continuum::odd_stiffness_tilde(chain);
   const double Gamma_tilde = continuum::damping_tilde(chain);
   const double omega_0 = continuum::frequency_scale(chain);
   const continuum::Branches w = continuum::dispersion(q_tilde, kappa_a_tilde, Gamma_tilde);
   const continuum::FluxLine line = continuum::flux_line(chain, t_c);
-  return {omega_0 * w.plus.real(),  omega_0 * w.plus.imag(),  omega_0 * w.minus.real(),
-          omega_0 * w.minus.imag(), w.plus.real(),            w.plus.imag(),
-          w.minus.real(),           w.minus.imag(),           line.growth_rate,
-          line.phase_rate,          line.flux,                kappa_a_tilde,
-          Gamma_tilde,              omega_0,                  continuum::threshold_kappa_a(chain)};
+  ChainObservables o;
+  o.omega_plus_re = omega_0 * w.plus.real();
+  o.omega_plus_im = omega_0 * w.plus.imag();
+  o.omega_minus_re = omega_0 * w.minus.real();
+  o.omega_minus_im = omega_0 * w.minus.imag();
+  o.omega_tilde_plus_re = w.plus.real();
+  o.omega_tilde_plus_im = w.plus.imag();
+  o.omega_tilde_minus_re = w.minus.real();
+  o.omega_tilde_minus_im = w.minus.imag();
+  o.growth_rate = line.growth_rate;
+  o.phase_rate = line.phase_rate;
+  o.flux = line.flux;
+  o.kappa_a_tilde = kappa_a_tilde;
+  o.Gamma_tilde = Gamma_tilde;
+  o.omega_0 = omega_0;
+  o.kappa_a_threshold = continuum::threshold_kappa_a(chain);
+  return o;
 }
 
 class ChainDispersion final : public ClosedForm {
  public:
   ChainDispersion(const Chain& chain, double q_tilde, double t_c)
-      : ClosedForm(chain_observables(chain, q_tilde, t_c)), chain_(chain) {}
-
+      : ClosedForm(row(chain_observables(), chain_values(chain, q_tilde, t_c))), chain_(chain) {}
   std::optional<Linearisation> linearisation() const override {
     Linearisation lin;
     lin.jacobian = continuum::mode_jacobian(
@@ -105,67 +201,153 @@ class ChainDispersion final : public ClosedForm {
   Chain chain_;
 };
 
-std::unique_ptr<Model> make_chain_dispersion(const ParameterValues& p) {
-  require_positive("chain_dispersion", p);
-  Chain chain;
-  chain.N = p("N");
-  chain.a = p("a");
-  chain.m = p("m");
-  chain.kappa = p("kappa");
-  chain.Gamma = p("Gamma");
-  chain.kappa_a = p("kappa_a");
-  return std::make_unique<ChainDispersion>(chain, p("q_tilde"), p("t_c"));
+std::unique_ptr<Model> make_chain_dispersion(const ChainParameters& p) {
+  const Chain chain{static_cast<double>(p.N), p.a, p.m, p.kappa, p.Gamma, p.kappa_a};
+  return std::make_unique<ChainDispersion>(chain, p.q_tilde, p.t_c);
 }
 
 // ---- odd_moduli ----------------------------------------------------------------------------
 
-std::unique_ptr<Model> make_odd_moduli(const ParameterValues& p) {
-  require_positive("odd_moduli", p);
-  const continuum::Ratios finite = continuum::ratios({p("B"), p("mu"), p("K_o")});
+struct ModuliObservables {
+  double E, nu, nu_o, E_incompressible, nu_o_incompressible;
+};
+
+const ParameterTable<continuum::Moduli>& moduli_parameters() {
+  using P = continuum::Moduli;
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .add(&P::B, "B", 1000, "N/m", positive, "2D bulk modulus (sigma_kk / 2 = B u_kk)")
+          .add(&P::mu, "mu", 10, "N/m", positive, "2D shear modulus")
+          .add(&P::K_o, "K_o", 5, "N/m", any_value, "odd modulus K^o of Eq. (M26)");
+  return table;
+}
+
+const QuantityTable<ModuliObservables>& moduli_observables() {
+  using O = ModuliObservables;
+  static const QuantityTable<O> table =
+      QuantityTable<O>()
+          .add(&O::E, "E", "N/m", "Young's modulus, Eq. (M31)")
+          .add(&O::nu, "nu", "1", "Poisson ratio, Eq. (M32)")
+          .add(&O::nu_o, "nu_o", "1", "odd ratio, Eq. (M33)")
+          .add(&O::E_incompressible, "E_incompressible", "N/m",
+               "B -> infinity limit of E: 4 mu (1 + (K_o/mu)^2)")
+          .add(&O::nu_o_incompressible, "nu_o_incompressible", "1",
+               "B -> infinity limit of nu_o: K_o / mu (nu -> 1)");
+  return table;
+}
+
+std::unique_ptr<Model> make_odd_moduli(const continuum::Moduli& p) {
+  const continuum::Ratios finite = continuum::ratios(p);
   const continuum::Ratios limit =
-      continuum::ratios({std::numeric_limits<double>::infinity(), p("mu"), p("K_o")});
-  return std::make_unique<ClosedForm>(
-      std::vector<double>{finite.E, finite.nu, finite.nu_o, limit.E, limit.nu_o});
+      continuum::ratios({std::numeric_limits<double>::infinity(), p.mu, p.K_o});
+  return std::make_unique<ClosedForm>(row(moduli_observables(), {.E = finite.E,
+                                                                 .nu = finite.nu,
+                                                                 .nu_o = finite.nu_o,
+                                                                 .E_incompressible = limit.E,
+                                                                 .nu_o_incompressible = limit.nu_o}));
 }
 
 // ---- rayleigh_wave -------------------------------------------------------------------------
 
-std::unique_ptr<Model> make_rayleigh_wave(const ParameterValues& p) {
-  const double nu_o = p("nu_o");
+struct RayleighParameters {
+  double nu_o;
+};
+
+struct RayleighObservables {
+  double k_right_re, k_right_im, k_left_re, k_left_im, q_x;
+};
+
+const ParameterTable<RayleighParameters>& rayleigh_parameters() {
+  using P = RayleighParameters;
+  static const ParameterTable<P> table = ParameterTable<P>().add(
+      &P::nu_o, "nu_o", 0.2, "1", within(-1, 1),
+      "odd ratio (nu = 1 fixed: the paper's incompressible limit, where Eq. (M62)/2 hold)");
+  return table;
+}
+
+const QuantityTable<RayleighObservables>& rayleigh_observables() {
+  using O = RayleighObservables;
+  static const QuantityTable<O> table =
+      QuantityTable<O>()
+          .add(&O::k_right_re, "k_right_re", "1", "Re k~_x of the right-travelling wave (Eq. (M63))")
+          .add(&O::k_right_im, "k_right_im", "1", "Im k~_x of the right-travelling wave")
+          .add(&O::k_left_re, "k_left_re", "1", "Re k~_x of the left-travelling wave (Eq. (M62))")
+          .add(&O::k_left_im, "k_left_im", "1", "Im k~_x of the left-travelling wave")
+          .add(&O::q_x, "q_x", "1",
+               "q~_x = -Im k~_x = q_x sqrt(E/(rho omega^2)): |u| ~ exp(q_x x)");
+  return table;
+}
+
+std::unique_ptr<Model> make_rayleigh_wave(const RayleighParameters& p) {
   using continuum::Travel;
-  const std::complex<double> right = continuum::rayleigh_wavenumber(nu_o, Travel::right);
-  const std::complex<double> left = continuum::rayleigh_wavenumber(nu_o, Travel::left);
+  const std::complex<double> right = continuum::rayleigh_wavenumber(p.nu_o, Travel::right);
+  const std::complex<double> left = continuum::rayleigh_wavenumber(p.nu_o, Travel::left);
   return std::make_unique<ClosedForm>(
-      std::vector<double>{right.real(), right.imag(), left.real(), left.imag(), -right.imag()});
+      row(rayleigh_observables(), {.k_right_re = right.real(),
+                                   .k_right_im = right.imag(),
+                                   .k_left_re = left.real(),
+                                   .k_left_im = left.imag(),
+                                   .q_x = -right.imag()}));
 }
 
 // ---- point_force ---------------------------------------------------------------------------
 
-std::unique_ptr<Model> make_point_force(const ParameterValues& p) {
-  require_positive("point_force", p);
-  const continuum::PointForce load{p("E"), p("nu"), p("nu_o"), p("F")};
-  const double r = p("r"), phi = p("phi");
-  const Eigen::Vector2d u = continuum::displacement(load, r, phi);
-  const double tilt = continuum::contact_tilt(load, r);
-  return std::make_unique<ClosedForm>(std::vector<double>{
-      u.x(), u.y(), continuum::slope(load, r, phi), tilt, -2 * std::atan(tilt)});
+struct PointForceParameters {
+  continuum::PointForce load;
+  double r, phi;
+};
+
+struct PointForceObservables {
+  double u_x, u_y, slope, contact_tilt, alpha_specular;
+};
+
+const ParameterTable<continuum::PointForce>& load_parameters() {
+  using P = continuum::PointForce;
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .add(&P::E, "E", 10, "N/m", positive, "2D Young's modulus (illustrative; u scales as F/E)")
+          .add(&P::nu, "nu", 1, "1", within(-1, 1), "Poisson ratio (1: incompressible, the paper's case)")
+          .add(&P::nu_o, "nu_o", 0.2, "1", any_value, "odd ratio (the paper's Fig. 3f: 0.2)")
+          .add(&P::F, "F", 1, "N", any_value, "force, > 0 pushing into the half plane y < 0");
+  return table;
 }
 
-/// The table of a closed-form model: no series, no events, the default integrator settings
-/// (never used: nothing is integrated).
-ModelInfo closed_form_info(std::string name, std::string summary,
-                           std::vector<ParameterSpec> parameters,
-                           std::vector<QuantitySpec> observables,
-                           std::unique_ptr<Model> (*create)(const ParameterValues&),
-                           std::initializer_list<const char*> positive = {}) {
-  ModelInfo info;
-  info.name = std::move(name);
-  info.summary = std::move(summary);
-  info.parameters = std::move(parameters);
-  info.observables = std::move(observables);
-  info.create = create;
-  open_lower_bounds(info, positive);
-  return info;
+const ParameterTable<PointForceParameters>& point_force_parameters() {
+  using P = PointForceParameters;
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .include(load_parameters(), &P::load)
+          .add(&P::r, "r", 0.1, "m", positive,
+               "distance from the point of contact (and the contact half-width of contact_tilt)")
+          .add(&P::phi, "phi", 0, "rad", within(-kPi / 2, kPi / 2),
+               "angle from the force direction -y towards +x: x = r sin phi, y = -r cos phi");
+  return table;
+}
+
+const QuantityTable<PointForceObservables>& point_force_observables() {
+  using O = PointForceObservables;
+  static const QuantityTable<O> table =
+      QuantityTable<O>()
+          .add(&O::u_x, "u_x", "m", "horizontal displacement at (r, phi)")
+          .add(&O::u_y, "u_y", "m", "vertical displacement at (r, phi), Eq. (5) (log r as log(r / 1 m))")
+          .add(&O::slope, "slope", "1", "d u_y / d x at (r, phi)")
+          .add(&O::contact_tilt, "contact_tilt", "1",
+               "(u_y(r, pi/2) - u_y(r, -pi/2)) / (2 r) = nu_o F / (E r)")
+          .add(&O::alpha_specular, "alpha_specular", "rad",
+               "-2 atan(contact_tilt): specular bounce angle from the vertical, + towards +x "
+               "(its sign is the steering prediction)");
+  return table;
+}
+
+std::unique_ptr<Model> make_point_force(const PointForceParameters& p) {
+  const Eigen::Vector2d u = continuum::displacement(p.load, p.r, p.phi);
+  const double tilt = continuum::contact_tilt(p.load, p.r);
+  return std::make_unique<ClosedForm>(
+      row(point_force_observables(), {.u_x = u.x(),
+                                      .u_y = u.y(),
+                                      .slope = continuum::slope(p.load, p.r, p.phi),
+                                      .contact_tilt = tilt,
+                                      .alpha_specular = -2 * std::atan(tilt)}));
 }
 
 }  // namespace
@@ -175,43 +357,7 @@ ModelInfo chain_dispersion_info() {
       "chain_dispersion",
       "odd chain dispersion Eq. (M12), growth of the second harmonic (Eq. (M14)), "
       "flux theory line (Eq. (M17)); closed form (docs/physics/continuum.md#odd-chain)",
-      {
-          {"N", 12, "1", 1, kInfinity, "number of unit cells, N = L/a (the ring projectile: 12)",
-           true},
-          {"a", 0.075, "m", 0, kInfinity, "cell (arm) length"},
-          {"m", 0.2, "kg", 0, kInfinity, "vertex mass"},
-          {"kappa", 20e-3, "N m/rad", 0, kInfinity,
-           "hinge bending stiffness (the paper's projectile fit: 20e-3)"},
-          {"Gamma", 4e-3, "N m s/rad", 0, kInfinity,
-           "hinge damping (the paper's projectile fit: 4e-3)"},
-          {"kappa_a", 9.9e-3, "N m/rad", -kInfinity, kInfinity,
-           "odd stiffness of Eq. (M1) (+: the amplified wave travels towards increasing hinge "
-           "index, "
-           "counter-clockwise on a ring)"},
-          {"q_tilde", 4 * kPi, "1", -kInfinity, kInfinity,
-           "dimensionless wavenumber q L of the omega_* observables (4 pi: second harmonic)"},
-          {"t_c", 1.0, "s", 0, kInfinity, "time scale of the flux exponent (Eq. (M17): 1 s)"},
-      },
-      {
-          {"omega_plus_re", "rad/s", "Re omega_+ at q_tilde"},
-          {"omega_plus_im", "1/s", "Im omega_+ at q_tilde (growth rate of that branch)"},
-          {"omega_minus_re", "rad/s", "Re omega_- at q_tilde"},
-          {"omega_minus_im", "1/s", "Im omega_- at q_tilde"},
-          {"omega_tilde_plus_re", "1", "Re omega~_+ = Re omega_+ / omega_0"},
-          {"omega_tilde_plus_im", "1", "Im omega~_+"},
-          {"omega_tilde_minus_re", "1", "Re omega~_-"},
-          {"omega_tilde_minus_im", "1", "Im omega~_-"},
-          {"growth_rate", "1/s", "max Im omega at q~ = sgn(kappa~_a) 4 pi (Eq. (M14))"},
-          {"phase_rate", "rad/s",
-           "d phi/dt, phi = atan2(S2, S1), of the dominant second-harmonic mode"},
-          {"flux", "rad/s", "Psi = phase_rate exp(growth_rate t_c) (Eq. (M17) theory line)"},
-          {"kappa_a_tilde", "1", "kappa_a / (N kappa)"},
-          {"Gamma_tilde", "1", "Gamma / (N^2 a sqrt(kappa m))"},
-          {"omega_0", "rad/s", "sqrt(kappa / (m a^2)) / N^2"},
-          {"kappa_a_threshold", "N m/rad",
-           "|kappa_a| where growth_rate = 0: 2 pi Gamma sqrt(kappa/m) / (N a)"},
-      },
-      make_chain_dispersion, {"a", "m", "kappa"});
+      chain_parameters(), chain_observables(), make_chain_dispersion);
 }
 
 ModelInfo odd_moduli_info() {
@@ -219,19 +365,7 @@ ModelInfo odd_moduli_info() {
       "odd_moduli",
       "odd elastic moduli B, mu, K^o -> E, nu, nu^o (Eqs. (M31)-(M33)) and the "
       "incompressible limits; closed form (docs/physics/continuum.md#odd-moduli)",
-      {
-          {"B", 1000, "N/m", 0, kInfinity, "2D bulk modulus (sigma_kk / 2 = B u_kk)"},
-          {"mu", 10, "N/m", 0, kInfinity, "2D shear modulus"},
-          {"K_o", 5, "N/m", -kInfinity, kInfinity, "odd modulus K^o of Eq. (M26)"},
-      },
-      {
-          {"E", "N/m", "Young's modulus, Eq. (M31)"},
-          {"nu", "1", "Poisson ratio, Eq. (M32)"},
-          {"nu_o", "1", "odd ratio, Eq. (M33)"},
-          {"E_incompressible", "N/m", "B -> infinity limit of E: 4 mu (1 + (K_o/mu)^2)"},
-          {"nu_o_incompressible", "1", "B -> infinity limit of nu_o: K_o / mu (nu -> 1)"},
-      },
-      make_odd_moduli, {"B", "mu"});
+      moduli_parameters(), moduli_observables(), make_odd_moduli);
 }
 
 ModelInfo rayleigh_wave_info() {
@@ -239,18 +373,7 @@ ModelInfo rayleigh_wave_info() {
       "rayleigh_wave",
       "Rayleigh waves of the incompressible odd half plane: k~_x of Eqs. (M62), (M63) "
       "and the growth q~_x = -Im k~_x; closed form (docs/physics/continuum.md#rayleigh-waves)",
-      {
-          {"nu_o", 0.2, "1", -1, 1,
-           "odd ratio (nu = 1 fixed: the paper's incompressible limit, where Eq. (M62)/2 hold)"},
-      },
-      {
-          {"k_right_re", "1", "Re k~_x of the right-travelling wave (Eq. (M63))"},
-          {"k_right_im", "1", "Im k~_x of the right-travelling wave"},
-          {"k_left_re", "1", "Re k~_x of the left-travelling wave (Eq. (M62))"},
-          {"k_left_im", "1", "Im k~_x of the left-travelling wave"},
-          {"q_x", "1", "q~_x = -Im k~_x = q_x sqrt(E/(rho omega^2)): |u| ~ exp(q_x x)"},
-      },
-      make_rayleigh_wave);
+      rayleigh_parameters(), rayleigh_observables(), make_rayleigh_wave);
 }
 
 ModelInfo point_force_info() {
@@ -259,26 +382,7 @@ ModelInfo point_force_info() {
       "static response of an odd half plane to a point force on its boundary "
       "(Eq. (5)): displacement, slope, contact tilt; closed form "
       "(docs/physics/continuum.md#point-force)",
-      {
-          {"E", 10, "N/m", 0, kInfinity, "2D Young's modulus (illustrative; u scales as F/E)"},
-          {"nu", 1, "1", -1, 1, "Poisson ratio (1: incompressible, the paper's case)"},
-          {"nu_o", 0.2, "1", -kInfinity, kInfinity, "odd ratio (the paper's Fig. 3f: 0.2)"},
-          {"F", 1, "N", -kInfinity, kInfinity, "force, > 0 pushing into the half plane y < 0"},
-          {"r", 0.1, "m", 0, kInfinity,
-           "distance from the point of contact (and the contact half-width of contact_tilt)"},
-          {"phi", 0, "rad", -kPi / 2, kPi / 2,
-           "angle from the force direction -y towards +x: x = r sin phi, y = -r cos phi"},
-      },
-      {
-          {"u_x", "m", "horizontal displacement at (r, phi)"},
-          {"u_y", "m", "vertical displacement at (r, phi), Eq. (5) (log r as log(r / 1 m))"},
-          {"slope", "1", "d u_y / d x at (r, phi)"},
-          {"contact_tilt", "1", "(u_y(r, pi/2) - u_y(r, -pi/2)) / (2 r) = nu_o F / (E r)"},
-          {"alpha_specular", "rad",
-           "-2 atan(contact_tilt): specular bounce angle from the vertical, + towards +x "
-           "(its sign is the steering prediction)"},
-      },
-      make_point_force, {"E", "r"});
+      point_force_parameters(), point_force_observables(), make_point_force);
 }
 
 }  // namespace oddsweep::studies

@@ -178,8 +178,8 @@
 #include "hexagon_wheel.hpp"
 
 #include "error.hpp"
-#include "parameter_checks.hpp"
 #include "geometry.hpp"
+#include "hardware.hpp"
 #include "reductions.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -195,12 +195,7 @@ namespace oddsweep::studies {
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kSides = 6;
-/// Hardware calibration (docs/physics/README.md#hardware-values): vertex mass, arm, kappa, Q,
-/// and the rest angle of the block whose mode the Q was measured on.
-constexpr double kHardwareMass = 0.2, kHardwareArm = 0.075, kHardwareStiffness = 48e-3,
-                 kHardwareQuality = 2.6, kHardwareRestAngle = 2 * std::numbers::pi / 3;
 /// regime rules (file comment).
 constexpr double kSettled = 1e-3;
 constexpr double kRestEnergy = 1e-2;
@@ -209,26 +204,78 @@ constexpr double kEventFloor = 1e-12;
 /// Step of the central differences of the poke construction, rad.
 constexpr double kPokeStep = 1e-6;
 
-/// Positions in the observable table of hexagon_wheel_info().
-enum Observable : std::size_t {
-  amplitude,
-  amplitude_variation,
-  phase_velocity,
-  period,
-  rotation_sense,
-  breathing_mean,
-  breathing_amplitude,
-  motor_work,
-  dissipated_work,
-  energy_change,
-  saturated_fraction,
-  max_bond_strain,
-  regime_code,
-  linear_growth_rate,
-  linear_frequency,
-  fitted_growth_rate,
-  fitted_frequency,
+/// The observables of one run (file comment); NaN until set.
+struct Observables {
+  double amplitude = kNaN, amplitude_variation = kNaN, phase_velocity = kNaN, period = kNaN,
+         rotation_sense = kNaN, breathing_mean = kNaN, breathing_amplitude = kNaN,
+         motor_work = kNaN, dissipated_work = kNaN, energy_change = kNaN,
+         saturated_fraction = kNaN, max_bond_strain = kNaN, regime = kNaN,
+         linear_growth_rate = kNaN, linear_frequency = kNaN, fitted_growth_rate = kNaN,
+         fitted_frequency = kNaN;
 };
+
+const QuantityTable<Observables>& observable_table() {
+  using O = Observables;
+  static const QuantityTable<O> table =
+      QuantityTable<O>()
+          .add(&O::amplitude, "amplitude", "rad",
+               "average of A = sqrt(S1^2 + S2^2) over the late whole cycles")
+          .add(&O::amplitude_variation, "amplitude_variation", "1",
+               "(max - min)/average of A over the window")
+          .add(&O::phase_velocity, "phase_velocity", "rad/s",
+               "average dphi/dt of (S1, S2) over the late whole cycles, signed (< 0: "
+               "clockwise); NaN at rest")
+          .add(&O::period, "period", "s", "mean time between S2 crossings (one per turn); NaN at rest")
+          .add(&O::rotation_sense, "rotation_sense", "1",
+               "+1 counter-clockwise, -1 clockwise in (S1, S2), 0 at rest")
+          .add(&O::breathing_mean, "breathing_mean", "rad",
+               "average of the breathing mode B over the late whole cycles")
+          .add(&O::breathing_amplitude, "breathing_amplitude", "rad",
+               "(max - min)/2 of B over the window")
+          .add(&O::motor_work, "motor_work", "J", "work of the motors per cycle; NaN at rest")
+          .add(&O::dissipated_work, "dissipated_work", "J",
+               "energy dissipated by the dampers per cycle; NaN at rest")
+          .add(&O::energy_change, "energy_change", "J",
+               "change of the energy per cycle (= motor_work - dissipated_work); NaN at rest")
+          .add(&O::saturated_fraction, "saturated_fraction", "1",
+               "late-time average fraction of the motors at their saturation torque")
+          .add(&O::max_bond_strain, "max_bond_strain", "1", "largest |l/a - 1| of a bond over the run")
+          .add(&O::regime, "regime", "1", "0 rest, 1 limit cycle, 2 transient (not settled by t_end)")
+          .add(&O::linear_growth_rate, "linear_growth_rate", "1/s",
+               "Re lambda of the amplified shear wave at rest")
+          .add(&O::linear_frequency, "linear_frequency", "rad/s", "Im lambda of that wave")
+          .add(&O::fitted_growth_rate, "fitted_growth_rate", "1/s",
+               "growth rate of A fitted to the simulated linear motion")
+          .add(&O::fitted_frequency, "fitted_frequency", "rad/s",
+               "|dphi/dt| averaged over the same fit");
+  return table;
+}
+
+const ParameterTable<HexagonWheelParameters>& parameter_table() {
+  using P = HexagonWheelParameters;
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .include(wheel_material_table(), &P::material)
+          .add(&P::poke_shape, "poke_shape", 0.0, "1", within(0.0, 2.0),
+               "initial displacement: 0 shear (S1, S2) = A (cos, sin) of poke_angle, 1 "
+               "dtheta_1 = A, 2 breathing B = A")
+          .add(&P::poke_amplitude, "poke_amplitude", 0.05, "rad", within(0.0, 1.0),
+               "amplitude A of the initial displacement")
+          .add(&P::poke_angle, "poke_angle", 0.0, "rad", any_value,
+               "direction alpha of the shear displacement and of the shear rate in (S1, S2)")
+          .add(&P::poke_rate, "poke_rate", 0.0, "rad/s", any_value,
+               "initial shear rate (S1', S2') = poke_rate (cos, sin) of poke_angle")
+          .add(&P::window, "window", 3.0, "s", non_negative,
+               "late-time window of the amplitude, phase velocity, breathing, work and regime")
+          .add(&P::fit_span, "fit_span", 1.0, "s", non_negative,
+               "span of the growth-rate fit (the linear stretch must last twice as long)")
+          .add(&P::fit_floor, "fit_floor", 1e-5, "rad", non_negative,
+               "smallest shear amplitude A used by the fit (keep it >> rtol: positions are "
+               "absolute)")
+          .add(&P::fit_ceiling, "fit_ceiling", 1e-2, "rad", non_negative,
+               "largest shear amplitude A used by the fit (the hexagon's geometry is nonlinear)");
+  return table;
+}
 
 using Vec2 = Eigen::Vector2d;
 using Shape = std::array<Vec2, kSides>;
@@ -348,9 +395,9 @@ std::vector<double> poke_state(const Lattice& lattice, PokeShape kind, double am
   return y;
 }
 
-std::shared_ptr<const Lattice> wheel_lattice(const ParameterValues& p) {
-  return std::make_shared<const Lattice>(ring(kSides, p("a"), p("m"), true),
-                                         wheel_lattice_parameters("hexagon_wheel", p));
+std::shared_ptr<const Lattice> wheel_lattice(const WheelMaterial& material) {
+  return std::make_shared<const Lattice>(ring(kSides, material.a, material.m, true),
+                                         wheel_lattice_parameters(material));
 }
 
 /// Reduces one run of a HexagonWheel to its observables (file comment).
@@ -398,7 +445,7 @@ class WheelObserver final : public Observer {
 
   void finish(std::span<double> values) override {
     close_linear_stretch();
-    std::fill(values.begin(), values.end(), kNaN);
+    Observables out;
     const auto average = [this](double Late::*field) { return sample_mean(late_, field); };
     // Whole cycles between the first and the last crossing of the window.
     const std::size_t cycles = crossings_.size() < 2 ? 0 : crossings_.size() - 1;
@@ -425,31 +472,32 @@ class WheelObserver final : public Observer {
 
     const auto [a_low, a_high] = extremes(late_, &Late::amplitude);
     const auto [b_low, b_high] = extremes(late_, &Late::breathing);
-    values[amplitude] = mean_a;
-    values[amplitude_variation] = (a_high - a_low) / mean_a;
-    values[rotation_sense] = sense;
-    values[breathing_mean] =
+    out.amplitude = mean_a;
+    out.amplitude_variation = (a_high - a_low) / mean_a;
+    out.rotation_sense = sense;
+    out.breathing_mean =
         cycles ? integral_change(breathing_integral) / duration : average(&Late::breathing);
-    values[breathing_amplitude] = 0.5 * (b_high - b_low);
-    values[saturated_fraction] = average(&Late::saturated);
+    out.breathing_amplitude = 0.5 * (b_high - b_low);
+    out.saturated_fraction = average(&Late::saturated);
     if (moving) {
       const double turns = static_cast<double>(cycles);
-      values[phase_velocity] =
+      out.phase_velocity =
           cycles ? sense * 2.0 * std::numbers::pi * turns / duration : mean_dphi;
       if (cycles) {
-        values[period] = duration / turns;
-        values[motor_work] = work;
-        values[dissipated_work] = per_cycle(integral_change(dissipated_integral));
-        values[energy_change] = change;
+        out.period = duration / turns;
+        out.motor_work = work;
+        out.dissipated_work = per_cycle(integral_change(dissipated_integral));
+        out.energy_change = change;
       }
     }
-    values[max_bond_strain] = largest_strain_;
-    values[regime_code] = regime;
+    out.max_bond_strain = largest_strain_;
+    out.regime = regime;
     const std::complex<double> lambda = wheel_.shear_eigenvalue();
-    values[linear_growth_rate] = lambda.real();
-    values[linear_frequency] = lambda.imag();
-    values[fitted_growth_rate] = fitted_rate_;
-    values[fitted_frequency] = fitted_frequency_;
+    out.linear_growth_rate = lambda.real();
+    out.linear_frequency = lambda.imag();
+    out.fitted_growth_rate = fitted_rate_;
+    out.fitted_frequency = fitted_frequency_;
+    observable_table().write(out, values);
   }
 
  private:
@@ -511,30 +559,56 @@ HexagonModes hexagon_modes(std::span<const double> d) {
           (d[0] + d[2] + d[4]) / std::sqrt(3.0)};
 }
 
-LatticeParameters wheel_lattice_parameters(const std::string& model, const ParameterValues& p) {
-  require_positive(model, p);
+const ParameterTable<WheelMaterial>& wheel_material_table() {
+  using P = WheelMaterial;
+  using namespace hardware;
+  // Gamma from the free block's symmetric mode, on which the hardware's Q was measured.
+  static const double damping = calibrated_hinge_damping(
+      CalibrationLinkage::free_block, kVertexMass, kArm, kHingeStiffness, kQuality, kRestAngle);
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .add(&P::kappa, "kappa", kHingeStiffness, "N m/rad", positive,
+               "hinge bending stiffness (calibrated: 48e-3)")
+          .add(&P::kappa_a, "kappa_a", 30e-3, "N m/rad", any_value,
+               "odd stiffness of the motors, Eq. (M1) (+: waves run counter-clockwise around "
+               "the ring, (S1, S2) turns clockwise)")
+          .add(&P::tau_max, "tau_max", kMotorSaturation, "N m", non_negative,
+               "motor saturation torque (calibrated: 12e-3)")
+          .add(&P::Gamma, "Gamma", damping, "N m s/rad", non_negative,
+               "hinge damping sqrt(I kappa)/Q: Q = 2.6 of the free block's symmetric mode, "
+               "I = 7/8 m a^2 (the clamped arm's I = m a^2 gives 2.826e-3)")
+          .add(&P::m, "m", kVertexMass, "kg", positive, "vertex mass (hardware: 0.2)")
+          .add(&P::a, "a", kArm, "m", positive, "bond length (hardware: 0.075)")
+          .add(&P::k, "k", 1e5, "N/m", positive,
+               "bond stiffness: the paper's rigid bars as a large k (k a^2/kappa = 1.2e4 at 1e5)")
+          .add(&P::bond_damping_ratio, "bond_damping_ratio", 1.0, "1", non_negative,
+               "damping of the bonds, c_b = ratio sqrt(2 k m): 1 damps a bond between two "
+               "vertices critically (rigid bars do not ring)");
+  return table;
+}
+
+LatticeParameters wheel_lattice_parameters(const WheelMaterial& w) {
   LatticeParameters lattice;
-  lattice.bond_stiffness = p("k");
-  lattice.bond_damping = p("bond_damping_ratio") * std::sqrt(2.0 * p("k") * p("m"));
-  lattice.hinge_stiffness = p("kappa");
-  lattice.hinge_damping = p("Gamma");
-  lattice.odd_stiffness = p("kappa_a");
-  lattice.max_motor_torque = p("tau_max");
+  lattice.bond_stiffness = w.k;
+  lattice.bond_damping = w.bond_damping_ratio * std::sqrt(2.0 * w.k * w.m);
+  lattice.hinge_stiffness = w.kappa;
+  lattice.hinge_damping = w.Gamma;
+  lattice.odd_stiffness = w.kappa_a;
+  lattice.max_motor_torque = w.tau_max;
   return lattice;
 }
 
-HexagonWheel::HexagonWheel(const ParameterValues& p)
-    : LatticeModel(wheel_lattice(p)),
-      window_(p("window")),
-      fit_span_(p("fit_span")),
-      fit_floor_(p("fit_floor")),
-      fit_ceiling_(p("fit_ceiling")) {
-  const double shape = p("poke_shape");
-  if (shape != 0.0 && shape != 1.0 && shape != 2.0) {  // the table's bounds, for direct callers
-    throw ModelError("hexagon_wheel: poke_shape must be 0, 1 or 2, got " + std::to_string(shape));
-  }
-  poke_ = poke_state(lattice(), static_cast<PokeShape>(static_cast<int>(shape)),
-                     p("poke_amplitude"), p("poke_angle"), p("poke_rate"));
+HexagonWheel::HexagonWheel(const ParameterValues& values)
+    : HexagonWheel(parameter_table().read(values)) {}
+
+HexagonWheel::HexagonWheel(const HexagonWheelParameters& p)
+    : LatticeModel(wheel_lattice(p.material)),
+      window_(p.window),
+      fit_span_(p.fit_span),
+      fit_floor_(p.fit_floor),
+      fit_ceiling_(p.fit_ceiling) {
+  poke_ = poke_state(lattice(), static_cast<PokeShape>(p.poke_shape), p.poke_amplitude,
+                     p.poke_angle, p.poke_rate);
 }
 
 void HexagonWheel::initial_state(std::span<double> y) const {
@@ -807,68 +881,8 @@ ModelInfo hexagon_wheel_info() {
   info.summary = "the odd wheel: a free hexagon of six motorized vertices; its shear modes "
                  "S1, S2 cycle beyond a Hopf threshold in kappa_a (Fig. 2; "
                  "docs/physics/lattice.md#odd-wheel)";
-  const double hardware_damping =
-      calibrated_hinge_damping(CalibrationLinkage::free_block, kHardwareMass, kHardwareArm,
-                               kHardwareStiffness, kHardwareQuality, kHardwareRestAngle);
-  info.parameters = {
-      {"kappa", kHardwareStiffness, "N m/rad", 0.0, kInfinity,
-       "hinge bending stiffness (calibrated: 48e-3)"},
-      {"kappa_a", 30e-3, "N m/rad", -kInfinity, kInfinity,
-       "odd stiffness of the motors, Eq. (M1) (+: waves run counter-clockwise around the ring, "
-       "(S1, S2) turns clockwise)"},
-      {"tau_max", 12e-3, "N m", 0.0, kInfinity, "motor saturation torque (calibrated: 12e-3)"},
-      {"Gamma", hardware_damping, "N m s/rad", 0.0, kInfinity,
-       "hinge damping sqrt(I kappa)/Q: Q = 2.6 of the free block's symmetric mode, "
-       "I = 7/8 m a^2 (the clamped arm's I = m a^2 gives 2.826e-3)"},
-      {"m", kHardwareMass, "kg", 0.0, kInfinity, "vertex mass (hardware: 0.2)"},
-      {"a", kHardwareArm, "m", 0.0, kInfinity, "bond length (hardware: 0.075)"},
-      {"k", 1e5, "N/m", 0.0, kInfinity,
-       "bond stiffness: the paper's rigid bars as a large k (k a^2/kappa = 1.2e4 at 1e5)"},
-      {"bond_damping_ratio", 1.0, "1", 0.0, kInfinity,
-       "damping of the bonds, c_b = ratio sqrt(2 k m): 1 damps a bond between two vertices "
-       "critically (rigid bars do not ring)"},
-      {"poke_shape", 0.0, "1", 0.0, 2.0,
-       "initial displacement: 0 shear (S1, S2) = A (cos, sin) of poke_angle, 1 dtheta_1 = A, "
-       "2 breathing B = A",
-       true},
-      {"poke_amplitude", 0.05, "rad", 0.0, 1.0, "amplitude A of the initial displacement"},
-      {"poke_angle", 0.0, "rad", -kInfinity, kInfinity,
-       "direction alpha of the shear displacement and of the shear rate in (S1, S2)"},
-      {"poke_rate", 0.0, "rad/s", -kInfinity, kInfinity,
-       "initial shear rate (S1', S2') = poke_rate (cos, sin) of poke_angle"},
-      {"window", 3.0, "s", 0.0, kInfinity,
-       "late-time window of the amplitude, phase velocity, breathing, work and regime"},
-      {"fit_span", 1.0, "s", 0.0, kInfinity,
-       "span of the growth-rate fit (the linear stretch must last twice as long)"},
-      {"fit_floor", 1e-5, "rad", 0.0, kInfinity,
-       "smallest shear amplitude A used by the fit (keep it >> rtol: positions are absolute)"},
-      {"fit_ceiling", 1e-2, "rad", 0.0, kInfinity,
-       "largest shear amplitude A used by the fit (the hexagon's geometry is nonlinear)"},
-  };
-  open_lower_bounds(info, {"kappa", "m", "a", "k"});
-  info.observables = {  // in the order of enum Observable
-      {"amplitude", "rad", "average of A = sqrt(S1^2 + S2^2) over the late whole cycles"},
-      {"amplitude_variation", "1", "(max - min)/average of A over the window"},
-      {"phase_velocity", "rad/s",
-       "average dphi/dt of (S1, S2) over the late whole cycles, signed (< 0: clockwise); NaN "
-       "at rest"},
-      {"period", "s", "mean time between S2 crossings (one per turn); NaN at rest"},
-      {"rotation_sense", "1", "+1 counter-clockwise, -1 clockwise in (S1, S2), 0 at rest"},
-      {"breathing_mean", "rad", "average of the breathing mode B over the late whole cycles"},
-      {"breathing_amplitude", "rad", "(max - min)/2 of B over the window"},
-      {"motor_work", "J", "work of the motors per cycle; NaN at rest"},
-      {"dissipated_work", "J", "energy dissipated by the dampers per cycle; NaN at rest"},
-      {"energy_change", "J",
-       "change of the energy per cycle (= motor_work - dissipated_work); NaN at rest"},
-      {"saturated_fraction", "1",
-       "late-time average fraction of the motors at their saturation torque"},
-      {"max_bond_strain", "1", "largest |l/a - 1| of a bond over the run"},
-      {"regime", "1", "0 rest, 1 limit cycle, 2 transient (not settled by t_end)"},
-      {"linear_growth_rate", "1/s", "Re lambda of the amplified shear wave at rest"},
-      {"linear_frequency", "rad/s", "Im lambda of that wave"},
-      {"fitted_growth_rate", "1/s", "growth rate of A fitted to the simulated linear motion"},
-      {"fitted_frequency", "rad/s", "|dphi/dt| averaged over the same fit"},
-  };
+  info.parameters = parameter_table().specs();
+  info.observables = observable_table().specs();
   info.series = {
       {"shear", "rad", "shear modes (S1, S2)", 2},
       {"breathing", "rad", "breathing mode B", 1},

@@ -3,6 +3,7 @@
 // damping and the observables are documented at the top of hexagon_wheel.cpp.
 #pragma once
 
+#include "declare.hpp"
 #include "geometry.hpp"
 #include "lattice.hpp"
 #include "model.hpp"
@@ -30,11 +31,31 @@ struct HexagonModes {
 };
 HexagonModes hexagon_modes(std::span<const double> deviations);
 
-/// The lattice parameters (bonds, hinges, motors) of the wheel's table entries k,
-/// bond_damping_ratio, kappa, Gamma, kappa_a, tau_max: c_b = bond_damping_ratio sqrt(2 k m).
-/// Shared by every model built on the wheel; `model` names it in the ModelError for a
-/// non-positive kappa, m, a or k.
-LatticeParameters wheel_lattice_parameters(const std::string& model, const ParameterValues& values);
+/// The wheel's bars, hinges and motors: the table entries shared by every model built on the
+/// wheel (the free wheel, the climbing wheel), declared once in wheel_material_table().
+struct WheelMaterial {
+  double kappa;               ///< hinge bending stiffness, N m/rad
+  double kappa_a;             ///< odd stiffness of the motors, N m/rad
+  double tau_max;             ///< motor saturation torque, N m
+  double Gamma;               ///< hinge damping, N m s/rad
+  double m;                   ///< vertex mass, kg
+  double a;                   ///< bond length, m
+  double k;                   ///< bond stiffness, N/m
+  double bond_damping_ratio;  ///< c_b / sqrt(2 k m)
+};
+const ParameterTable<WheelMaterial>& wheel_material_table();
+/// The lattice parameters (bonds, hinges, motors) of a wheel: c_b = bond_damping_ratio
+/// sqrt(2 k m).
+LatticeParameters wheel_lattice_parameters(const WheelMaterial& material);
+
+/// The parameters of the free wheel: its material, then its poke and its observation.
+struct HexagonWheelParameters {
+  WheelMaterial material;
+  int poke_shape;  ///< PokeShape
+  double poke_amplitude, poke_angle, poke_rate;
+  double window, fit_span, fit_floor, fit_ceiling;
+};
+
 /// The linkages on which a hinge's quality factor can be read (hexagon_wheel.cpp, "The hinge
 /// damping"): the one the calibration measured decides the hexagon's Gamma.
 enum class CalibrationLinkage {
@@ -87,6 +108,7 @@ enum Quadrature : std::size_t {
 class HexagonWheel final : public LatticeModel {
  public:
   explicit HexagonWheel(const ParameterValues& values);
+  explicit HexagonWheel(const HexagonWheelParameters& parameters);
 
   /// The lattice state, then the quadratures in the order of enum Quadrature.
   std::size_t state_size() const override { return lattice().state_size() + kQuadratures; }
@@ -95,6 +117,7 @@ class HexagonWheel final : public LatticeModel {
   void dense_jacobian(double t, std::span<const double> y,
                       Eigen::Ref<Eigen::MatrixXd> jac) const override;
   std::optional<SparsityPattern> sparsity() const override;
+  std::size_t quadratures() const override { return kQuadratures; }
   void sparse_jacobian(double t, std::span<const double> y,
                        std::span<double> values) const override;
   void events(double t, std::span<const double> y, std::span<double> g) const override;

@@ -55,7 +55,6 @@
 
 #include "closed_form.hpp"
 #include "error.hpp"
-#include "parameter_checks.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -67,16 +66,9 @@
 
 namespace oddsweep::studies {
 
-namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kHardwareQuality = 2.6;
-
-}  // namespace
-
 double hardware_damping() {
   const WallMaterial m;
-  return std::sqrt(m.vertex_mass * m.a * m.a * m.kappa) / kHardwareQuality;
+  return std::sqrt(m.vertex_mass * m.a * m.a * m.kappa) / hardware::kQuality;
 }
 
 WallMaterial hardware_wall() {
@@ -221,76 +213,48 @@ Strain HexagonKinematics::mean_strain(std::span<const double> u) const {
 
 // ---- parameter tables ------------------------------------------------------------------------
 
-namespace {
-
-std::vector<ParameterSpec> shape_specs() {
+const ParameterTable<WallShape>& wall_shape_table() {
+  using P = WallShape;
   const WallShape s;
-  return {
-      {"rows", static_cast<double>(s.rows), "1", 1, 200, "rows of hexagons, bottom row first",
-       true},
-      {"columns", static_cast<double>(s.columns), "1", 2, 200,
-       "hexagons in the even rows (odd rows: columns - 1); width sqrt(3) a columns", true},
-      {"motors", 1, "1", 0, 1,
-       "1: odd motors on the mirror-invariant colour class of hexagons; 0: a passive wall", true},
-  };
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .add(&P::rows, "rows", s.rows, "1", within(1, 200), "rows of hexagons, bottom row first")
+          .add(&P::columns, "columns", s.columns, "1", within(2, 200),
+               "hexagons in the even rows (odd rows: columns - 1); width sqrt(3) a columns")
+          .add(&P::motors, "motors", s.motors,
+               "1: odd motors on the mirror-invariant colour class of hexagons; 0: a passive "
+               "wall");
+  return table;
 }
 
-WallShape shape_of(const ParameterValues& p) {
-  WallShape s;
-  s.rows = static_cast<int>(p("rows"));
-  s.columns = static_cast<int>(p("columns"));
-  s.motors = p("motors") != 0.0;
-  return s;
-}
-
-}  // namespace
-
-std::vector<ParameterSpec> wall_parameter_specs() {
+const ParameterTable<WallMaterial>& wall_material_table() {
+  using P = WallMaterial;
   const WallMaterial m = hardware_wall();
-  std::vector<ParameterSpec> specs = shape_specs();
-  const std::vector<ParameterSpec> material = {
-      {"a", m.a, "m", 0, kInfinity, "bond (bar) length"},
-      {"vertex_mass", m.vertex_mass, "kg", 0, kInfinity, "mass of a vertex (hardware: 0.2)"},
-      {"kappa", m.kappa, "N m/rad", 0, kInfinity,
-       "passive hinge stiffness of every hinge (calibrated: 48e-3)"},
-      {"Gamma", m.Gamma, "N m s/rad", 0, kInfinity,
-       "hinge damping: sqrt(m a^2 kappa)/Q with the hardware's Q = 2.6"},
-      {"tau_max", m.tau_max, "N m", 0, kInfinity, "motor saturation torque (calibrated: 12e-3)"},
-      {"kappa_a", m.kappa_a, "N m/rad", -kInfinity, kInfinity,
-       "odd stiffness of the powered hinges, Eq. (M1) (experiments: -22e-3 .. 22e-3)"},
-      {"bond_stiffness", m.bond_stiffness, "N/m", 0, kInfinity,
-       "bar stiffness k standing in for rigid bars (k a^2/kappa = 11719 by default)"},
-      {"bond_damping", m.bond_damping, "N s/m", 0, kInfinity,
-       "dashpot along each bar: damps the bar-stretching modes only"},
-  };
-  specs.insert(specs.end(), material.begin(), material.end());
-  return specs;
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .add(&P::a, "a", m.a, "m", positive, "bond (bar) length")
+          .add(&P::vertex_mass, "vertex_mass", m.vertex_mass, "kg", positive,
+               "mass of a vertex (hardware: 0.2)")
+          .add(&P::kappa, "kappa", m.kappa, "N m/rad", non_negative,
+               "passive hinge stiffness of every hinge (calibrated: 48e-3)")
+          .add(&P::Gamma, "Gamma", m.Gamma, "N m s/rad", non_negative,
+               "hinge damping: sqrt(m a^2 kappa)/Q with the hardware's Q = 2.6")
+          .add(&P::tau_max, "tau_max", m.tau_max, "N m", non_negative,
+               "motor saturation torque (calibrated: 12e-3)")
+          .add(&P::kappa_a, "kappa_a", m.kappa_a, "N m/rad", any_value,
+               "odd stiffness of the powered hinges, Eq. (M1) (experiments: -22e-3 .. 22e-3)")
+          .add(&P::bond_stiffness, "bond_stiffness", m.bond_stiffness, "N/m", non_negative,
+               "bar stiffness k standing in for rigid bars (k a^2/kappa = 11719 by default)")
+          .add(&P::bond_damping, "bond_damping", m.bond_damping, "N s/m", non_negative,
+               "dashpot along each bar: damps the bar-stretching modes only");
+  return table;
 }
 
-WallShape wall_shape(const ParameterValues& p) { return shape_of(p); }
-
-WallMaterial wall_material(const ParameterValues& p) {
-  WallMaterial m;
-  m.a = p("a");
-  m.vertex_mass = p("vertex_mass");
-  m.kappa = p("kappa");
-  m.Gamma = p("Gamma");
-  m.tau_max = p("tau_max");
-  m.kappa_a = p("kappa_a");
-  m.bond_stiffness = p("bond_stiffness");
-  m.bond_damping = p("bond_damping");
-  require_positive("wall", p);
-  return m;
-}
-
-ModelInfo wall_model_info(std::string name, std::string summary, std::vector<ParameterSpec> own) {
-  ModelInfo info;
-  info.name = std::move(name);
-  info.summary = std::move(summary);
-  info.parameters = wall_parameter_specs();
-  info.parameters.insert(info.parameters.end(), own.begin(), own.end());
-  open_lower_bounds(info, {"a", "vertex_mass"});
-  return info;
+const ParameterTable<WallParameters>& wall_table() {
+  static const ParameterTable<WallParameters> table = ParameterTable<WallParameters>()
+                                                .include(wall_shape_table(), &WallParameters::shape)
+                                                .include(wall_material_table(), &WallParameters::material);
+  return table;
 }
 
 // ---- wall_geometry: the tables ---------------------------------------------------------------
@@ -298,13 +262,64 @@ ModelInfo wall_model_info(std::string name, std::string summary, std::vector<Par
 namespace {
 
 enum Table { vertices = 0, bonds, hinges, motors, hexagons };
-/// Observable positions in wall_geometry_info()'s table.
-enum Column : std::size_t {
-  count, x, y, fixed_x, fixed_y, mass, radius, i, j, l, rest, ring, position, hinge, colour,
-  columns_in_table
+
+/// One row of one of the wall's tables; NaN where the table has no such column.
+struct TableRow {
+  double count = kNaN, x = kNaN, y = kNaN, fixed_x = kNaN, fixed_y = kNaN, mass = kNaN,
+         radius = kNaN, i = kNaN, j = kNaN, l = kNaN, rest = kNaN, ring = kNaN,
+         position = kNaN, hinge = kNaN, colour = kNaN;
 };
 
-std::vector<double> table_row(const WallShape& shape, const WallMaterial& material,
+struct GeometryParameters {
+  WallShape shape;
+  double a;
+  bool anchor_bottom;
+  int table, row;
+};
+
+const ParameterTable<GeometryParameters>& geometry_parameters() {
+  using P = GeometryParameters;
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .include(wall_shape_table(), &P::shape)
+          .add(&P::a, "a", hardware::kArm, "m", non_negative, "bond (bar) length")
+          .add(&P::anchor_bottom, "anchor_bottom", true,
+               "1: the lowest vertices are anchored (both coordinates)")
+          .add(&P::table, "table", 0, "1", within(0, 4),
+               "0 vertices, 1 bonds, 2 hinges, 3 motors, 4 hexagons")
+          .add(&P::row, "row", 0, "1", non_negative,
+               "row of the table (past its end: NaN, see count)");
+  return table;
+}
+
+const QuantityTable<TableRow>& geometry_observables() {
+  using O = TableRow;
+  static const QuantityTable<O> table =
+      QuantityTable<O>()
+          .add(&O::count, "count", "1", "number of rows of the chosen table")
+          .add(&O::x, "x", "m", "vertex rest x (table 0) or hexagon centre x (table 4)")
+          .add(&O::y, "y", "m", "vertex rest y (table 0) or hexagon centre y (table 4)")
+          .add(&O::fixed_x, "fixed_x", "1", "1 if the vertex's x is anchored (table 0)")
+          .add(&O::fixed_y, "fixed_y", "1", "1 if the vertex's y is anchored (table 0)")
+          .add(&O::mass, "mass", "kg", "vertex mass (table 0)")
+          .add(&O::radius, "radius", "m", "vertex contact radius (table 0)")
+          .add(&O::i, "i", "1", "first vertex of a bond, previous arm end of a hinge (tables 1, 2)")
+          .add(&O::j, "j", "1",
+               "second vertex of a bond, apex of a hinge or the powered vertex (tables 1-3)")
+          .add(&O::l, "l", "1", "next arm end of a hinge (table 2)")
+          .add(&O::rest, "rest", "m or rad",
+               "bond rest length (table 1, m) or hinge rest angle (table 2, rad)")
+          .add(&O::ring, "ring", "1",
+               "motor ring of a hinge, motor or hexagon, -1 if passive (tables 2-4)")
+          .add(&O::position, "position", "1",
+               "place of the hinge in its ring's order of Eq. (M1), from 0 (tables 2, 3)")
+          .add(&O::hinge, "hinge", "1", "hinge index of a motor (table 3)")
+          .add(&O::colour, "colour", "1",
+               "colour class of the hexagon in the 3-colouring (table 4)");
+  return table;
+}
+
+TableRow table_row(const WallShape& shape, const WallMaterial& material,
                               bool anchor_bottom, int table, int row) {
   const HoneycombOptions options = honeycomb_options(shape, material, anchor_bottom);
   const Geometry g = honeycomb(options);
@@ -329,36 +344,36 @@ std::vector<double> table_row(const WallShape& shape, const WallMaterial& materi
     hexagon_ring.push_back(it == ring_at_top.end() ? -1 : it->second);
   }
 
-  std::vector<double> out(columns_in_table, kNaN);
+  TableRow out;
   const std::size_t sizes[] = {g.vertices.size(), g.bonds.size(), g.hinges.size(),
                                motor_rows.size(), cells.vertices.size()};
-  out[count] = static_cast<double>(sizes[table]);
+  out.count = static_cast<double>(sizes[table]);
   if (row < 0 || static_cast<std::size_t>(row) >= sizes[table]) return out;
   switch (table) {
     case vertices: {
       const Vertex& v = g.vertices[row];
-      out[x] = v.x, out[y] = v.y, out[fixed_x] = v.fixed_x, out[fixed_y] = v.fixed_y;
-      out[mass] = v.mass, out[radius] = v.radius;
+      out.x = v.x, out.y = v.y, out.fixed_x = v.fixed_x, out.fixed_y = v.fixed_y;
+      out.mass = v.mass, out.radius = v.radius;
       break;
     }
     case bonds:
-      out[i] = g.bonds[row].i, out[j] = g.bonds[row].j, out[rest] = g.bonds[row].rest_length;
+      out.i = g.bonds[row].i, out.j = g.bonds[row].j, out.rest = g.bonds[row].rest_length;
       break;
     case hinges: {
       const Hinge& h = g.hinges[row];
-      out[i] = h.i, out[j] = h.j, out[l] = h.l, out[rest] = h.rest_angle;
-      out[ring] = ring_of[row].first, out[position] = ring_of[row].second;
+      out.i = h.i, out.j = h.j, out.l = h.l, out.rest = h.rest_angle;
+      out.ring = ring_of[row].first, out.position = ring_of[row].second;
       break;
     }
     case motors: {
       const auto [r, k] = motor_rows[row];
       const int h = g.motor_rings[r].hinges[k];
-      out[ring] = r, out[position] = k, out[hinge] = h, out[j] = g.hinges[h].j;
+      out.ring = r, out.position = k, out.hinge = h, out.j = g.hinges[h].j;
       break;
     }
     case hexagons:
-      out[x] = cells.centres[2 * row], out[y] = cells.centres[2 * row + 1];
-      out[colour] = cells.colour[row], out[ring] = hexagon_ring[row];
+      out.x = cells.centres[2 * row], out.y = cells.centres[2 * row + 1];
+      out.colour = cells.colour[row], out.ring = hexagon_ring[row];
       break;
     default:
       break;
@@ -373,41 +388,17 @@ ModelInfo wall_geometry_info() {
   info.name = "wall_geometry";
   info.summary = "tables of the odd wall (vertices, bonds, hinges, motors, hexagons), one row "
                  "per job, for drawing it; closed form (docs/physics/odd-wall.md#honeycomb-wall)";
-  info.parameters = shape_specs();
-  info.parameters.insert(
-      info.parameters.end(),
-      {
-          {"a", 0.075, "m", 0, kInfinity, "bond (bar) length"},
-          {"anchor_bottom", 1, "1", 0, 1, "1: the lowest vertices are anchored (both coordinates)",
-           true},
-          {"table", 0, "1", 0, 4, "0 vertices, 1 bonds, 2 hinges, 3 motors, 4 hexagons", true},
-          {"row", 0, "1", 0, kInfinity, "row of the table (past its end: NaN, see count)", true},
-      });
-  info.observables = {
-      {"count", "1", "number of rows of the chosen table"},
-      {"x", "m", "vertex rest x (table 0) or hexagon centre x (table 4)"},
-      {"y", "m", "vertex rest y (table 0) or hexagon centre y (table 4)"},
-      {"fixed_x", "1", "1 if the vertex's x is anchored (table 0)"},
-      {"fixed_y", "1", "1 if the vertex's y is anchored (table 0)"},
-      {"mass", "kg", "vertex mass (table 0)"},
-      {"radius", "m", "vertex contact radius (table 0)"},
-      {"i", "1", "first vertex of a bond, previous arm end of a hinge (tables 1, 2)"},
-      {"j", "1", "second vertex of a bond, apex of a hinge or the powered vertex (tables 1-3)"},
-      {"l", "1", "next arm end of a hinge (table 2)"},
-      {"rest", "m or rad", "bond rest length (table 1, m) or hinge rest angle (table 2, rad)"},
-      {"ring", "1", "motor ring of a hinge, motor or hexagon, -1 if passive (tables 2-4)"},
-      {"position", "1", "place of the hinge in its ring's order of Eq. (M1), from 0 (tables 2, 3)"},
-      {"hinge", "1", "hinge index of a motor (table 3)"},
-      {"colour", "1", "colour class of the hexagon in the 3-colouring (table 4)"},
-  };
-  info.create = [](const ParameterValues& p) -> std::unique_ptr<Model> {
+  info.parameters = geometry_parameters().specs();
+  info.observables = geometry_observables().specs();
+  info.create = [](const ParameterValues& values) -> std::unique_ptr<Model> {
+    const GeometryParameters p = geometry_parameters().read(values);
     WallMaterial material;
-    material.a = p("a");
+    material.a = p.a;
     if (!(material.a > 0.0)) throw ModelError("wall_geometry: a must be positive");
-    return std::make_unique<ClosedForm>(table_row(shape_of(p), material,
-                                                  p("anchor_bottom") != 0.0,
-                                                  static_cast<int>(p("table")),
-                                                  static_cast<int>(p("row"))));
+    std::vector<double> row(geometry_observables().specs().size());
+    geometry_observables().write(table_row(p.shape, material, p.anchor_bottom, p.table, p.row),
+                                 row);
+    return std::make_unique<ClosedForm>(std::move(row));
   };
   return info;
 }

@@ -6,7 +6,9 @@
 // of honeycomb_wall.cpp.
 #pragma once
 
+#include "declare.hpp"
 #include "geometry.hpp"
+#include "hardware.hpp"
 #include "lattice.hpp"
 #include "model.hpp"
 #include "registry.hpp"
@@ -28,11 +30,11 @@ struct WallShape {
 
 /// The wall's bars, hinges and motors (docs/physics/README.md#hardware-values by default).
 struct WallMaterial {
-  double a = 0.075;              ///< bond length, m
-  double vertex_mass = 0.2;      ///< kg
-  double kappa = 48e-3;          ///< passive hinge stiffness, N m/rad (every hinge)
+  double a = hardware::kArm;                    ///< bond length, m
+  double vertex_mass = hardware::kVertexMass;   ///< kg
+  double kappa = hardware::kHingeStiffness;     ///< passive hinge stiffness, N m/rad (every hinge)
   double Gamma = 0.0;            ///< hinge damping, N m s/rad (hardware: hardware_damping())
-  double tau_max = 12e-3;        ///< motor saturation torque, N m
+  double tau_max = hardware::kMotorSaturation;  ///< motor saturation torque, N m
   double kappa_a = 0.0;          ///< odd stiffness of the powered hinges, N m/rad (Eq. (M1))
   double bond_stiffness = 1e5;   ///< k, N/m: k a^2 / kappa = 11719, near-inextensible bars
   double bond_damping = 40.0;    ///< c_b, N s/m: damps the bar-stretching modes (zeta ~ 0.2)
@@ -104,14 +106,17 @@ class HexagonKinematics {
   std::vector<double> rest_;  ///< 2 per vertex
 };
 
-/// The integer parameters rows, columns, motors and the material of a wall as a parameter
-/// table (hardware defaults), shared by every wall model; models append their own.
-std::vector<ParameterSpec> wall_parameter_specs();
-WallShape wall_shape(const ParameterValues& values);
-WallMaterial wall_material(const ParameterValues& values);
-/// The start of a wall model's table: its name and summary, the wall's parameters followed
-/// by the model's own.
-ModelInfo wall_model_info(std::string name, std::string summary, std::vector<ParameterSpec> own);
+/// A wall: its shape and its material.
+struct WallParameters {
+  WallShape shape;
+  WallMaterial material = hardware_wall();
+};
+
+/// The wall's parameters, shared by every wall model (hardware defaults): the shape (rows,
+/// columns, motors), the material, and both in that order.
+const ParameterTable<WallShape>& wall_shape_table();
+const ParameterTable<WallMaterial>& wall_material_table();
+const ParameterTable<WallParameters>& wall_table();
 
 /// `wall_geometry`: the wall's vertex, bond, hinge, motor and hexagon tables, one row per job
 /// (closed form), so that `oddsweep run configs/wall_geometry.yaml` writes them out for

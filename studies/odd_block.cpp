@@ -86,8 +86,9 @@
 // Series: z = (dtheta1, dtheta2) and dz_dt = (dtheta1', dtheta2'), for phase portraits.
 #include "odd_block.hpp"
 
+#include "declare.hpp"
 #include "error.hpp"
-#include "parameter_checks.hpp"
+#include "hardware.hpp"
 #include "reductions.hpp"
 
 #include <algorithm>
@@ -102,11 +103,6 @@ namespace oddsweep::studies {
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-/// Hardware calibration (Methods, S2): vertex mass 0.2 kg on an arm of 0.075 m, Q = 2.6.
-constexpr double kHardwareInertia = 0.2 * 0.075 * 0.075;
-constexpr double kHardwareStiffness = 48e-3;
-constexpr double kHardwareQuality = 2.6;
 /// regime rules (see the top of this file).
 constexpr double kSteadyVariation = 1e-3;
 constexpr double kDecayedFraction = 0.1;
@@ -117,18 +113,70 @@ constexpr double kRankCut = 1e-7;
 /// times are k sample_dt, so only the final sample at t_end breaks the spacing.
 constexpr double kSpacingTolerance = 1e-9;
 
-/// Positions in the observable table of odd_block_info().
-enum Observable : std::size_t {
-  amplitude,
-  amplitude_variation,
-  frequency,
-  rotation_sense,
-  regime_code,
-  linear_growth_rate,
-  linear_frequency,
-  fitted_growth_rate,
-  fitted_frequency,
+/// The observables of one run (their meaning: the top of this file).
+struct Observables {
+  double amplitude = kNaN, amplitude_variation = kNaN, frequency = kNaN, rotation_sense = kNaN,
+         regime = kNaN, linear_growth_rate = kNaN, linear_frequency = kNaN,
+         fitted_growth_rate = kNaN, fitted_frequency = kNaN;
 };
+
+const ParameterTable<OddBlockParameters>& parameter_table() {
+  using P = OddBlockParameters;
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .add(&P::kappa, "kappa", hardware::kHingeStiffness, "N m/rad", positive,
+               "hinge bending stiffness (calibrated: 48e-3)")
+          .add(&P::tau_max, "tau_max", hardware::kMotorSaturation, "N m", positive,
+               "motor saturation torque (calibrated: 12e-3)")
+          .add(&P::inertia, "I", hardware::kHingeInertia, "kg m^2", positive,
+               "moment of inertia of a hinge: m a^2 of the hardware, 0.2 kg x (0.075 m)^2")
+          .add(&P::gamma, "Gamma",
+               std::sqrt(hardware::kHingeInertia * hardware::kHingeStiffness) / hardware::kQuality,
+               "N m s/rad", non_negative,
+               "angular damping: sqrt(I kappa)/Q with the hardware's quality factor Q = 2.6")
+          .add(&P::kappa_a, "kappa_a", 20e-3, "N m/rad", any_value,
+               "odd stiffness of the motor feedback (+: counter-clockwise, Eq. (1)); "
+               "xi = kappa_a/Gamma*sqrt(I/kappa)")
+          .add(&P::z0, "z0", 0.05, "rad", non_negative, "initial displacement |z(0)|")
+          .add(&P::z0_angle, "z0_angle", 0.0, "rad", any_value,
+               "direction of z(0) in the (dtheta1, dtheta2) plane")
+          .add(&P::v0, "v0", 0.0, "rad/s", non_negative, "initial angular speed |z'(0)|")
+          .add(&P::v0_angle, "v0_angle", 0.0, "rad", any_value,
+               "direction of z'(0) in the (dtheta1', dtheta2') plane")
+          .add(&P::window_periods, "window_periods", 5.0, "1", at_least(1.0),
+               "late-time window of amplitude, frequency, sense, regime, in natural periods "
+               "2 pi sqrt(I/kappa)")
+          .add(&P::fit_periods, "fit_periods", 10.0, "1", at_least(1.0),
+               "span of the fitted-growth-rate window of linear motion, in natural periods")
+          .add(&P::fit_floor, "fit_floor", 1e-6, "rad", non_negative,
+               "smallest energy amplitude sqrt(|z|^2 + |z'|^2 I/kappa) used by the fit (keep it "
+               ">> atol)");
+  return table;
+}
+
+const QuantityTable<Observables>& observable_table() {
+  using O = Observables;
+  static const QuantityTable<O> table =
+      QuantityTable<O>()
+          .add(&O::amplitude, "amplitude", "rad",
+               "late-time average of |z| over the last window_periods")
+          .add(&O::amplitude_variation, "amplitude_variation", "1",
+               "(max - min)/average of |z| over the late window")
+          .add(&O::frequency, "frequency", "rad/s",
+               "late-time average angular velocity of z, magnitude; NaN at rest")
+          .add(&O::rotation_sense, "rotation_sense", "1",
+               "+1 counter-clockwise, -1 clockwise, 0 at rest")
+          .add(&O::regime, "regime", "1",
+               "0 rest, 1 limit cycle, 2 transient (not settled by t_end)")
+          .add(&O::linear_growth_rate, "linear_growth_rate", "1/s",
+               "Re of the leading root of I s^2 + Gamma s + kappa - i kappa_a")
+          .add(&O::linear_frequency, "linear_frequency", "rad/s", "|Im| of that root")
+          .add(&O::fitted_growth_rate, "fitted_growth_rate", "1/s",
+               "growth rate fitted to the simulated linear motion (one-step map least squares)")
+          .add(&O::fitted_frequency, "fitted_frequency", "rad/s",
+               "angular frequency of the same fitted mode");
+  return table;
+}
 
 /// The eigenvalue of largest modulus of the least-squares one-step map of evenly spaced
 /// states, as a growth rate and an angular frequency; NaN for fewer than two sample pairs per
@@ -220,15 +268,17 @@ class OddBlockObserver final : public Observer {
     const double sense = regime == rest ? 0.0 : rotation_sign(angular_velocity);
     const std::complex<double> s = block_.leading_root();
 
-    values[amplitude] = mean_r;
-    values[amplitude_variation] = variation;
-    values[frequency] = regime == rest ? kNaN : std::abs(angular_velocity);
-    values[rotation_sense] = sense;
-    values[regime_code] = regime;
-    values[linear_growth_rate] = s.real();
-    values[linear_frequency] = std::abs(s.imag());
-    values[fitted_growth_rate] = fitted_.growth_rate;
-    values[fitted_frequency] = fitted_.frequency;
+    Observables out;
+    out.amplitude = mean_r;
+    out.amplitude_variation = variation;
+    out.frequency = regime == rest ? kNaN : std::abs(angular_velocity);
+    out.rotation_sense = sense;
+    out.regime = regime;
+    out.linear_growth_rate = s.real();
+    out.linear_frequency = std::abs(s.imag());
+    out.fitted_growth_rate = fitted_.growth_rate;
+    out.fitted_frequency = fitted_.frequency;
+    observable_table().write(out, values);
   }
 
  private:
@@ -268,46 +318,34 @@ class OddBlockObserver final : public Observer {
 
 }  // namespace
 
-OddBlock::OddBlock(const ParameterValues& p)
-    : kappa_(p("kappa")),
-      tau_max_(p("tau_max")),
-      inertia_(p("I")),
-      gamma_(p("Gamma")),
-      kappa_a_(p("kappa_a")),
-      z0_(p("z0")),
-      z0_angle_(p("z0_angle")),
-      v0_(p("v0")),
-      v0_angle_(p("v0_angle")),
-      window_periods_(p("window_periods")),
-      fit_periods_(p("fit_periods")),
-      fit_floor_(p("fit_floor")),
-      natural_frequency_(std::sqrt(kappa_ / inertia_)) {
-  require_positive("odd_block", p);
-}
+OddBlock::OddBlock(const ParameterValues& values) : OddBlock(parameter_table().read(values)) {}
+
+OddBlock::OddBlock(const OddBlockParameters& parameters)
+    : p_(parameters), natural_frequency_(std::sqrt(p_.kappa / p_.inertia)) {}
 
 bool OddBlock::saturated(std::complex<double> z) const {
-  return std::abs(kappa_a_) * std::abs(z) >= tau_max_;
+  return std::abs(p_.kappa_a) * std::abs(z) >= p_.tau_max;
 }
 
 std::complex<double> OddBlock::motor_torque(std::complex<double> z) const {
   constexpr std::complex<double> i{0.0, 1.0};
-  if (!saturated(z)) return i * kappa_a_ * z;
-  return i * std::copysign(tau_max_, kappa_a_) * z / std::abs(z);
+  if (!saturated(z)) return i * p_.kappa_a * z;
+  return i * std::copysign(p_.tau_max, p_.kappa_a) * z / std::abs(z);
 }
 
 void OddBlock::initial_state(std::span<double> y) const {
-  y[0] = z0_ * std::cos(z0_angle_);
-  y[1] = z0_ * std::sin(z0_angle_);
-  y[2] = v0_ * std::cos(v0_angle_);
-  y[3] = v0_ * std::sin(v0_angle_);
+  y[0] = p_.z0 * std::cos(p_.z0_angle);
+  y[1] = p_.z0 * std::sin(p_.z0_angle);
+  y[2] = p_.v0 * std::cos(p_.v0_angle);
+  y[3] = p_.v0 * std::sin(p_.v0_angle);
 }
 
 void OddBlock::rhs(double, std::span<const double> y, std::span<double> dydt) const {
   const std::complex<double> f = motor_torque({y[0], y[1]});
   dydt[0] = y[2];
   dydt[1] = y[3];
-  dydt[2] = (-kappa_ * y[0] + f.real() - gamma_ * y[2]) / inertia_;
-  dydt[3] = (-kappa_ * y[1] + f.imag() - gamma_ * y[3]) / inertia_;
+  dydt[2] = (-p_.kappa * y[0] + f.real() - p_.gamma * y[2]) / p_.inertia;
+  dydt[3] = (-p_.kappa * y[1] + f.imag() - p_.gamma * y[3]) / p_.inertia;
 }
 
 // d f / d(dtheta1, dtheta2), writing z = x + i y. Linear: f = (-kappa_a y, kappa_a x).
@@ -318,9 +356,9 @@ void OddBlock::dense_jacobian(double, std::span<const double> y,
   const double dtheta1 = y[0], dtheta2 = y[1];
   Eigen::Matrix2d df;  // row i: d f_i / d(dtheta1, dtheta2)
   if (!saturated({dtheta1, dtheta2})) {
-    df << 0.0, -kappa_a_, kappa_a_, 0.0;
+    df << 0.0, -p_.kappa_a, p_.kappa_a, 0.0;
   } else {
-    const double c = std::copysign(tau_max_, kappa_a_);
+    const double c = std::copysign(p_.tau_max, p_.kappa_a);
     const double r3 = std::pow(std::hypot(dtheta1, dtheta2), 3);
     df << c * dtheta1 * dtheta2 / r3, -c * dtheta1 * dtheta1 / r3, c * dtheta2 * dtheta2 / r3,
         -c * dtheta1 * dtheta2 / r3;
@@ -328,8 +366,8 @@ void OddBlock::dense_jacobian(double, std::span<const double> y,
   jac.setZero();
   jac(0, 2) = 1.0;
   jac(1, 3) = 1.0;
-  jac.block<2, 2>(2, 0) = (df - kappa_ * Eigen::Matrix2d::Identity()) / inertia_;
-  jac.block<2, 2>(2, 2) = -gamma_ / inertia_ * Eigen::Matrix2d::Identity();
+  jac.block<2, 2>(2, 0) = (df - p_.kappa * Eigen::Matrix2d::Identity()) / p_.inertia;
+  jac.block<2, 2>(2, 2) = -p_.gamma / p_.inertia * Eigen::Matrix2d::Identity();
 }
 
 void OddBlock::series(double, std::span<const double> y, std::span<double> values) const {
@@ -338,8 +376,8 @@ void OddBlock::series(double, std::span<const double> y, std::span<double> value
 
 std::unique_ptr<Observer> OddBlock::observer() const {
   const double period = 2 * std::numbers::pi / natural_frequency_;
-  return std::make_unique<OddBlockObserver>(*this, period, window_periods_ * period,
-                                            fit_periods_ * period, fit_floor_);
+  return std::make_unique<OddBlockObserver>(*this, period, p_.window_periods * period,
+                                            p_.fit_periods * period, p_.fit_floor);
 }
 
 std::optional<Linearisation> OddBlock::linearisation() const {
@@ -353,19 +391,19 @@ std::optional<Linearisation> OddBlock::linearisation() const {
 }
 
 std::complex<double> OddBlock::discriminant_root() const {
-  return std::sqrt(std::complex<double>(gamma_ * gamma_ - 4 * inertia_ * kappa_,
-                                        4 * inertia_ * kappa_a_));
+  return std::sqrt(std::complex<double>(p_.gamma * p_.gamma - 4 * p_.inertia * p_.kappa,
+                                        4 * p_.inertia * p_.kappa_a));
 }
 
 std::complex<double> OddBlock::leading_root() const {
-  return (-gamma_ + discriminant_root()) / (2 * inertia_);
+  return (-p_.gamma + discriminant_root()) / (2 * p_.inertia);
 }
 
 std::complex<double> OddBlock::trailing_root() const {
-  return (-gamma_ - discriminant_root()) / (2 * inertia_);
+  return (-p_.gamma - discriminant_root()) / (2 * p_.inertia);
 }
 
-double OddBlock::limit_cycle_radius() const { return tau_max_ / (gamma_ * natural_frequency_); }
+double OddBlock::limit_cycle_radius() const { return p_.tau_max / (p_.gamma * natural_frequency_); }
 
 ModelInfo odd_block_info() {
   ModelInfo info;
@@ -373,47 +411,8 @@ ModelInfo odd_block_info() {
   info.summary = "two hinges with a saturating odd motor torque: Hopf bifurcation at |xi| = 1 "
                  "to a limit cycle of radius tau_max/Gamma*sqrt(I/kappa) "
                  "(docs/physics/odd-block.md)";
-  const double hardware_damping =
-      std::sqrt(kHardwareInertia * kHardwareStiffness) / kHardwareQuality;
-  info.parameters = {
-      {"kappa", kHardwareStiffness, "N m/rad", 0.0, kInfinity,
-       "hinge bending stiffness (calibrated: 48e-3)"},
-      {"tau_max", 12e-3, "N m", 0.0, kInfinity, "motor saturation torque (calibrated: 12e-3)"},
-      {"I", kHardwareInertia, "kg m^2", 0.0, kInfinity,
-       "moment of inertia of a hinge: m a^2 of the hardware, 0.2 kg x (0.075 m)^2"},
-      {"Gamma", hardware_damping, "N m s/rad", 0.0, kInfinity,
-       "angular damping: sqrt(I kappa)/Q with the hardware's quality factor Q = 2.6"},
-      {"kappa_a", 20e-3, "N m/rad", -kInfinity, kInfinity,
-       "odd stiffness of the motor feedback (+: counter-clockwise, Eq. (1)); "
-       "xi = kappa_a/Gamma*sqrt(I/kappa)"},
-      {"z0", 0.05, "rad", 0.0, kInfinity, "initial displacement |z(0)|"},
-      {"z0_angle", 0.0, "rad", -kInfinity, kInfinity,
-       "direction of z(0) in the (dtheta1, dtheta2) plane"},
-      {"v0", 0.0, "rad/s", 0.0, kInfinity, "initial angular speed |z'(0)|"},
-      {"v0_angle", 0.0, "rad", -kInfinity, kInfinity,
-       "direction of z'(0) in the (dtheta1', dtheta2') plane"},
-      {"window_periods", 5.0, "1", 1.0, kInfinity,
-       "late-time window of amplitude, frequency, sense, regime, in natural periods "
-       "2 pi sqrt(I/kappa)"},
-      {"fit_periods", 10.0, "1", 1.0, kInfinity,
-       "span of the fitted-growth-rate window of linear motion, in natural periods"},
-      {"fit_floor", 1e-6, "rad", 0.0, kInfinity,
-       "smallest energy amplitude sqrt(|z|^2 + |z'|^2 I/kappa) used by the fit (keep it "
-       ">> atol)"},
-  };
-  open_lower_bounds(info, {"kappa", "tau_max", "I"});
-  info.observables = {  // in the order of enum Observable
-      {"amplitude", "rad", "late-time average of |z| over the last window_periods"},
-      {"amplitude_variation", "1", "(max - min)/average of |z| over the late window"},
-      {"frequency", "rad/s", "late-time average angular velocity of z, magnitude; NaN at rest"},
-      {"rotation_sense", "1", "+1 counter-clockwise, -1 clockwise, 0 at rest"},
-      {"regime", "1", "0 rest, 1 limit cycle, 2 transient (not settled by t_end)"},
-      {"linear_growth_rate", "1/s", "Re of the leading root of I s^2 + Gamma s + kappa - i kappa_a"},
-      {"linear_frequency", "rad/s", "|Im| of that root"},
-      {"fitted_growth_rate", "1/s",
-       "growth rate fitted to the simulated linear motion (one-step map least squares)"},
-      {"fitted_frequency", "rad/s", "angular frequency of the same fitted mode"},
-  };
+  info.parameters = parameter_table().specs();
+  info.observables = observable_table().specs();
   info.series = {
       {"z", "rad", "hinge angles (dtheta1, dtheta2)", 2},
       {"dz_dt", "rad/s", "hinge angular velocities (dtheta1', dtheta2')", 2},

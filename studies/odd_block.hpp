@@ -12,6 +12,20 @@
 
 namespace oddsweep::studies {
 
+/// The parameters of an odd block, each declared once in odd_block.cpp's table.
+struct OddBlockParameters {
+  double kappa;           ///< hinge bending stiffness, N m/rad
+  double tau_max;         ///< motor saturation torque, N m
+  double inertia;         ///< moment of inertia of a hinge, kg m^2
+  double gamma;           ///< angular damping, N m s/rad
+  double kappa_a;         ///< odd stiffness of the motor feedback, N m/rad
+  double z0, z0_angle;    ///< initial displacement |z(0)|, rad, and its direction, rad
+  double v0, v0_angle;    ///< initial angular speed |z'(0)|, rad/s, and its direction, rad
+  double window_periods;  ///< late-time window, natural periods
+  double fit_periods;     ///< span of the fitted-growth-rate window, natural periods
+  double fit_floor;       ///< smallest energy amplitude the fit uses, rad
+};
+
 /// The parameter table, observables, series, integrator defaults and factory of `odd_block`.
 ModelInfo odd_block_info();
 
@@ -20,6 +34,7 @@ ModelInfo odd_block_info();
 class OddBlock final : public Model {
  public:
   explicit OddBlock(const ParameterValues& values);
+  explicit OddBlock(const OddBlockParameters& parameters);
 
   std::size_t state_size() const override { return 4; }
   void initial_state(std::span<double> y) const override;
@@ -50,9 +65,7 @@ class OddBlock final : public Model {
   /// Principal sqrt(Gamma^2 - 4 I (kappa - i kappa_a)), real part >= 0.
   std::complex<double> discriminant_root() const;
 
-  double kappa_, tau_max_, inertia_, gamma_, kappa_a_;
-  double z0_, z0_angle_, v0_, v0_angle_;
-  double window_periods_, fit_periods_, fit_floor_;
+  OddBlockParameters p_;
   double natural_frequency_;
 };
 

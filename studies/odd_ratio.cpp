@@ -610,126 +610,204 @@ BulkResponse bulk_response(const WallMaterial& material) {
 
 // ---- the registered model --------------------------------------------------------------------
 
+namespace {
+
+struct OddRatioParameters {
+  WallParameters wall;
+  CompressionSettings settings;
+  bool tangent_only;
+};
+
+/// The observables of the calibration; NaN where a run leaves one undefined.
+struct OddRatioObservables {
+  double nu_o = kNaN, nu = kNaN, E = kNaN, K_o = kNaN, nu_o_linear = kNaN, nu_linear = kNaN,
+         E_linear = kNaN, K_o_linear = kNaN, fit_residual = kNaN, max_force_residual = kNaN,
+         max_newton_iterations = kNaN, max_bond_strain = kNaN, relaxation_eigenvalue = kNaN;
+};
+
+const ParameterTable<CompressionSettings>& compression_parameters() {
+  using P = CompressionSettings;
+  const CompressionSettings d;
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .add(&P::max_strain, "max_strain", d.max_strain, "1", within(0, 0.5),
+               "largest |imposed strain| dy_top/H of the compression (and of the tension)")
+          .add(&P::steps, "steps", d.steps, "1", within(1, 1000),
+               "quasistatic steps on each side of u_yy = 0")
+          .add(&P::fit_degree, "fit_degree", d.fit_degree, "1", within(1, 10),
+               "degree of the polynomial fits whose slope at u_yy = 0 is reported")
+          .add(&P::force_tolerance, "force_tolerance", d.force_tolerance, "N", non_negative,
+               "force balance: largest |force| on a free coordinate at the end of each step")
+          .add(&P::max_iterations, "max_iterations", d.max_iterations, "1", within(1, 1000),
+               "Newton iterations allowed per step");
+  return table;
+}
+
+const ParameterTable<OddRatioParameters>& odd_ratio_parameters() {
+  using P = OddRatioParameters;
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .include(wall_table(), &P::wall)
+          .include(compression_parameters(), &P::settings)
+          .add(&P::tangent_only, "tangent_only", false,
+               "1: only the exact tangents at rest (the *_linear observables, one linear solve "
+               "per row constraint; the rest NaN): large walls, whose dense relaxation spectrum "
+               "costs O(n^3)");
+  return table;
+}
+
+const QuantityTable<OddRatioObservables>& odd_ratio_observables() {
+  using O = OddRatioObservables;
+  static const QuantityTable<O> table =
+      QuantityTable<O>()
+          .add(&O::nu_o, "nu_o", "1",
+               "odd ratio -d u_xy/d u_yy at u_yy = 0 (polynomial fit, sliding rows)")
+          .add(&O::nu, "nu", "1",
+               "Poisson ratio -d u_xx/d u_yy at u_yy = 0 (polynomial fit, sliding rows)")
+          .add(&O::E, "E", "N/m",
+               "Young's modulus d sigma_yy/d u_yy at u_yy = 0 (fit, sliding rows)")
+          .add(&O::K_o, "K_o", "N/m",
+               "odd modulus d sigma_xy/d u_yy at u_yy = 0 (fit, clamped rows)")
+          .add(&O::nu_o_linear, "nu_o_linear", "1", "nu_o from the exact tangent at rest")
+          .add(&O::nu_linear, "nu_linear", "1", "nu from the exact tangent at rest")
+          .add(&O::E_linear, "E_linear", "N/m", "E from the exact tangent at rest")
+          .add(&O::K_o_linear, "K_o_linear", "N/m",
+               "K_o from the exact tangent at rest (clamped rows)")
+          .add(&O::fit_residual, "fit_residual", "1",
+               "rms residual of the polynomial fit of u_xy against u_yy")
+          .add(&O::max_force_residual, "max_force_residual", "N",
+               "largest |force| on a free coordinate over every step")
+          .add(&O::max_newton_iterations, "max_newton_iterations", "1",
+               "most Newton iterations one step took")
+          .add(&O::max_bond_strain, "max_bond_strain", "1", "largest |l/a - 1| over every step")
+          .add(&O::relaxation_eigenvalue, "relaxation_eigenvalue", "N/m",
+               "largest Re eigenvalue of dQ/dq at rest (sliding, translation excluded): < 0, "
+               "the overdamped relaxation converges");
+  return table;
+}
+
+struct BulkObservables {
+  double nu_o, nu, E, K_o, bulk_modulus, shear_modulus, odd_shear_modulus, anisotropy,
+      force_residual;
+};
+
+const ParameterTable<WallMaterial>& bulk_parameters() {
+  using P = WallMaterial;
+  const WallMaterial m = hardware_wall();
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .add(&P::a, "a", m.a, "m", non_negative, "bond (bar) length")
+          .add(&P::kappa, "kappa", m.kappa, "N m/rad", non_negative,
+               "passive hinge stiffness of every hinge")
+          .add(&P::kappa_a, "kappa_a", 0.0, "N m/rad", any_value,
+               "odd stiffness of the powered hinges (one hexagon of three, Eq. (M1))")
+          .add(&P::bond_stiffness, "bond_stiffness", m.bond_stiffness, "N/m", non_negative,
+               "k of the bars");
+  return table;
+}
+
+const QuantityTable<BulkObservables>& bulk_observables() {
+  using O = BulkObservables;
+  static const QuantityTable<O> table =
+      QuantityTable<O>()
+          .add(&O::nu_o, "nu_o", "1",
+               "odd ratio -u_xy/u_yy under uniaxial stress along y (the sliding wall's)")
+          .add(&O::nu, "nu", "1", "Poisson ratio -u_xx/u_yy under uniaxial stress along y")
+          .add(&O::E, "E", "N/m", "Young's modulus sigma_yy/u_yy under uniaxial stress along y")
+          .add(&O::K_o, "K_o", "N/m", "sigma_xy/u_yy at u_xx = u_xy = 0 (the clamped wall's K^o)")
+          .add(&O::bulk_modulus, "bulk_modulus", "N/m",
+               "B: (sigma_xx + sigma_yy)/2 = B (u_xx + u_yy)")
+          .add(&O::shear_modulus, "shear_modulus", "N/m",
+               "mu of the shear block [[mu, K^o], [-K^o, mu]]")
+          .add(&O::odd_shear_modulus, "odd_shear_modulus", "N/m",
+               "K^o of the shear block (= K_o for an isotropic response)")
+          .add(&O::anisotropy, "anisotropy", "1",
+               "largest deviation of C from the isotropic form, relative")
+          .add(&O::force_residual, "force_residual", "N",
+               "largest force left on a cell vertex per unit strain");
+  return table;
+}
+
+}  // namespace
+
 ModelInfo odd_ratio_info() {
-  const CompressionSettings defaults;
-  ModelInfo info = wall_model_info(
-      "odd_ratio",
+  ModelInfo info;
+  info.name = "odd_ratio";
+  info.summary =
       "S2 calibration of the odd wall: quasistatic uniaxial compression by Newton force "
       "balance, nu^o, nu, E (sliding rows) and K^o (clamped rows) against kappa_a; closed form "
-      "(docs/physics/odd-wall.md#odd-ratio)",
-      {
-          {"max_strain", defaults.max_strain, "1", 0, 0.5,
-           "largest |imposed strain| dy_top/H of the compression (and of the tension)"},
-          {"steps", static_cast<double>(defaults.steps), "1", 1, 1000,
-           "quasistatic steps on each side of u_yy = 0", true},
-          {"fit_degree", static_cast<double>(defaults.fit_degree), "1", 1, 10,
-           "degree of the polynomial fits whose slope at u_yy = 0 is reported", true},
-          {"force_tolerance", defaults.force_tolerance, "N", 0, kInfinity,
-           "force balance: largest |force| on a free coordinate at the end of each step"},
-          {"max_iterations", static_cast<double>(defaults.max_iterations), "1", 1, 1000,
-           "Newton iterations allowed per step", true},
-          {"tangent_only", 0, "1", 0, 1,
-           "1: only the exact tangents at rest (the *_linear observables, one linear solve per "
-           "row constraint; the rest NaN): large walls, whose dense relaxation spectrum costs "
-           "O(n^3)",
-           true},
-      });
-  info.observables = {
-      {"nu_o", "1", "odd ratio -d u_xy/d u_yy at u_yy = 0 (polynomial fit, sliding rows)"},
-      {"nu", "1", "Poisson ratio -d u_xx/d u_yy at u_yy = 0 (polynomial fit, sliding rows)"},
-      {"E", "N/m", "Young's modulus d sigma_yy/d u_yy at u_yy = 0 (fit, sliding rows)"},
-      {"K_o", "N/m", "odd modulus d sigma_xy/d u_yy at u_yy = 0 (fit, clamped rows)"},
-      {"nu_o_linear", "1", "nu_o from the exact tangent at rest"},
-      {"nu_linear", "1", "nu from the exact tangent at rest"},
-      {"E_linear", "N/m", "E from the exact tangent at rest"},
-      {"K_o_linear", "N/m", "K_o from the exact tangent at rest (clamped rows)"},
-      {"fit_residual", "1", "rms residual of the polynomial fit of u_xy against u_yy"},
-      {"max_force_residual", "N", "largest |force| on a free coordinate over every step"},
-      {"max_newton_iterations", "1", "most Newton iterations one step took"},
-      {"max_bond_strain", "1", "largest |l/a - 1| over every step"},
-      {"relaxation_eigenvalue", "N/m",
-       "largest Re eigenvalue of dQ/dq at rest (sliding, translation excluded): < 0, the "
-       "overdamped relaxation converges"},
-  };
-  info.create = [](const ParameterValues& p) -> std::unique_ptr<Model> {
-    CompressionSettings s;
-    s.max_strain = p("max_strain");
-    s.steps = static_cast<int>(p("steps"));
-    s.fit_degree = static_cast<int>(p("fit_degree"));
-    s.force_tolerance = p("force_tolerance");
-    s.max_iterations = static_cast<int>(p("max_iterations"));
-    const WallMaterial material = wall_material(p);
+      "(docs/physics/odd-wall.md#odd-ratio)";
+  info.parameters = odd_ratio_parameters().specs();
+  info.observables = odd_ratio_observables().specs();
+  info.create = [](const ParameterValues& values) -> std::unique_ptr<Model> {
+    const OddRatioParameters p = odd_ratio_parameters().read(values);
+    const CompressionSettings s = p.settings;
+    const WallMaterial material = p.wall.material;
     if (!(material.kappa > 0.0)) throw ModelError("odd_ratio: kappa must be positive");
     if (!(s.max_strain > 0.0)) throw ModelError("odd_ratio: max_strain must be positive");
-    const WallShape shape = wall_shape(p);
-    if (p("tangent_only") != 0.0) {
+    const WallShape shape = p.wall.shape;
+    if (p.tangent_only) {
       return std::make_unique<ClosedForm>([shape, material](std::span<double> out) {
         const WallTangents t =
             tangents(QuasistaticWall(shape, material, RowConstraint::sliding),
                      QuasistaticWall(shape, material, RowConstraint::clamped));
-        std::fill(out.begin(), out.end(), std::numeric_limits<double>::quiet_NaN());
-        const double values[] = {t.nu_o, t.nu, t.E, t.K_o};  // nu_o_linear .. K_o_linear
-        std::copy(std::begin(values), std::end(values), out.begin() + 4);
+        OddRatioObservables o;
+        o.nu_o_linear = t.nu_o;
+        o.nu_linear = t.nu;
+        o.E_linear = t.E;
+        o.K_o_linear = t.K_o;
+        odd_ratio_observables().write(o, out);
       });
     }
     // The calibration runs in finish(), on the job's thread.
     return std::make_unique<ClosedForm>([shape, material, s](std::span<double> out) {
       const Calibration c = calibrate(shape, material, s);
-      // In the order of the observable table above.
-      const double values[] = {c.nu_o,         c.nu,
-                               c.E,            c.K_o,
-                               c.nu_o_linear,  c.nu_linear,
-                               c.E_linear,     c.K_o_linear,
-                               c.fit_residual, c.max_force_residual,
-                               static_cast<double>(c.max_iterations),
-                               c.max_bond_strain,
-                               c.relaxation_eigenvalue};
-      std::copy(std::begin(values), std::end(values), out.begin());
+      odd_ratio_observables().write({.nu_o = c.nu_o,
+                                     .nu = c.nu,
+                                     .E = c.E,
+                                     .K_o = c.K_o,
+                                     .nu_o_linear = c.nu_o_linear,
+                                     .nu_linear = c.nu_linear,
+                                     .E_linear = c.E_linear,
+                                     .K_o_linear = c.K_o_linear,
+                                     .fit_residual = c.fit_residual,
+                                     .max_force_residual = c.max_force_residual,
+                                     .max_newton_iterations = static_cast<double>(c.max_iterations),
+                                     .max_bond_strain = c.max_bond_strain,
+                                     .relaxation_eigenvalue = c.relaxation_eigenvalue},
+                                    out);
     });
   };
   return info;
 }
 
 ModelInfo odd_ratio_bulk_info() {
-  const WallMaterial m = hardware_wall();
   ModelInfo info;
   info.name = "odd_ratio_bulk";
   info.summary = "bulk limit of the odd wall's calibration: the honeycomb with the wall's active "
                  "pattern as a periodic cell under imposed macroscopic strain; nu^o, nu, E, K^o "
                  "and the isotropic moduli (linear response at rest)";
-  info.parameters = {
-      {"a", m.a, "m", 0, kInfinity, "bond (bar) length"},
-      {"kappa", m.kappa, "N m/rad", 0, kInfinity, "passive hinge stiffness of every hinge"},
-      {"kappa_a", 0.0, "N m/rad", -kInfinity, kInfinity,
-       "odd stiffness of the powered hinges (one hexagon of three, Eq. (M1))"},
-      {"bond_stiffness", m.bond_stiffness, "N/m", 0, kInfinity, "k of the bars"},
-  };
-  info.observables = {
-      {"nu_o", "1", "odd ratio -u_xy/u_yy under uniaxial stress along y (the sliding wall's)"},
-      {"nu", "1", "Poisson ratio -u_xx/u_yy under uniaxial stress along y"},
-      {"E", "N/m", "Young's modulus sigma_yy/u_yy under uniaxial stress along y"},
-      {"K_o", "N/m", "sigma_xy/u_yy at u_xx = u_xy = 0 (the clamped wall's K^o)"},
-      {"bulk_modulus", "N/m", "B: (sigma_xx + sigma_yy)/2 = B (u_xx + u_yy)"},
-      {"shear_modulus", "N/m", "mu of the shear block [[mu, K^o], [-K^o, mu]]"},
-      {"odd_shear_modulus", "N/m", "K^o of the shear block (= K_o for an isotropic response)"},
-      {"anisotropy", "1", "largest deviation of C from the isotropic form, relative"},
-      {"force_residual", "N", "largest force left on a cell vertex per unit strain"},
-  };
-  info.create = [](const ParameterValues& p) -> std::unique_ptr<Model> {
-    WallMaterial material;
-    material.a = p("a");
-    material.kappa = p("kappa");
-    material.kappa_a = p("kappa_a");
-    material.bond_stiffness = p("bond_stiffness");
+  info.parameters = bulk_parameters().specs();
+  info.observables = bulk_observables().specs();
+  info.create = [](const ParameterValues& values) -> std::unique_ptr<Model> {
+    // The rest of the material keeps WallMaterial's defaults: the bulk response at rest
+    // depends on a, kappa, kappa_a and k only.
+    const WallMaterial material = bulk_parameters().read(values);
     if (!(material.a > 0.0 && material.kappa > 0.0 && material.bond_stiffness > 0.0)) {
       throw ModelError("odd_ratio_bulk: a, kappa and bond_stiffness must be positive");
     }
     return std::make_unique<ClosedForm>([material](std::span<double> out) {
       const BulkResponse r = bulk_response(material);
-      const double values[] = {r.nu_o,         r.nu,           r.E,
-                               r.K_o,          r.bulk_modulus, r.shear_modulus,
-                               r.odd_shear_modulus, r.anisotropy, r.force_residual};
-      std::copy(std::begin(values), std::end(values), out.begin());
+      bulk_observables().write({.nu_o = r.nu_o,
+                                .nu = r.nu,
+                                .E = r.E,
+                                .K_o = r.K_o,
+                                .bulk_modulus = r.bulk_modulus,
+                                .shear_modulus = r.shear_modulus,
+                                .odd_shear_modulus = r.odd_shear_modulus,
+                                .anisotropy = r.anisotropy,
+                                .force_residual = r.force_residual},
+                               out);
     });
   };
   return info;

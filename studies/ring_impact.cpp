@@ -104,8 +104,9 @@
 // gradient is the rate of S at a unit velocity of each coordinate.
 #include "ring_impact.hpp"
 
+#include "declare.hpp"
 #include "error.hpp"
-#include "parameter_checks.hpp"
+#include "hardware.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -122,10 +123,8 @@ namespace {
 
 using Vec2 = Eigen::Vector2d;
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kPi = std::numbers::pi;
-/// Contact radius of a hardware vertex (Methods: 50 mm diameter), m.
-constexpr double kVertexRadius = 0.025;
+using hardware::kVertexRadius;
 /// Relative size of the component of (S1, S2) across its previous direction below which a
 /// reversal is a node passage (turning_angle): rounding leaves ~1e-14 at kappa_a = 0; the
 /// slowest travelling wave of the sweep (kappa_a = 1.1e-3 N m/rad) keeps A above 0.2 of its
@@ -137,41 +136,123 @@ constexpr int kRecordedHinges = 12;
 enum Outcome { rebound = 0, self_intersection = 1, sticking = 2, no_contact = 3 };
 enum Event : std::size_t { touch = 0, release = 1 };
 
-/// Positions in the observable table of ring_impact_info().
-enum Observable : std::size_t {
-  outcome,
-  contacts,
-  first_contact_time,
-  release_time,
-  contact_time,
-  self_intersected,
-  self_intersection_time,
-  window,
-  px_out,
-  py_out,
-  px_out_over_py_in,
-  py_out_over_py_in,
-  outgoing_angle,
-  spin_out,
-  S1_release,
-  S2_release,
-  A_release,
-  A_end,
-  A_max,
-  S1_mean,
-  S2_mean,
-  S1_rms,
-  S2_rms,
-  phase_rate,
-  growth_rate,
-  phase_change,
-  flux,
-  max_bond_strain,
-  max_penetration,
+/// The observables of one impact (file comment); NaN until set.
+struct Observables {
+  double outcome = kNaN, contacts = kNaN, first_contact_time = kNaN, release_time = kNaN, contact_time = kNaN, self_intersected = kNaN, self_intersection_time = kNaN, window = kNaN, px_out = kNaN, py_out = kNaN, px_out_over_py_in = kNaN, py_out_over_py_in = kNaN, outgoing_angle = kNaN, spin_out = kNaN, S1_release = kNaN, S2_release = kNaN, A_release = kNaN, A_end = kNaN, A_max = kNaN, S1_mean = kNaN, S2_mean = kNaN, S1_rms = kNaN, S2_rms = kNaN, phase_rate = kNaN, growth_rate = kNaN, phase_change = kNaN, flux = kNaN, max_bond_strain = kNaN, max_penetration = kNaN;
 };
 
-int ring_size(const ParameterValues& p) {
-  const auto n = static_cast<int>(p("N"));
+const ParameterTable<RingImpactParameters>& parameter_table() {
+  using P = RingImpactParameters;
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .add(&P::N, "N", 12, "1", at_least(4),
+               "vertices (= hinges) of the ring, a multiple of 4 (the paper's projectile: 12)")
+          .add(&P::a, "a", hardware::kArm, "m", positive, "bond rest length (arm)")
+          .add(&P::m, "m", hardware::kVertexMass, "kg", positive, "vertex mass")
+          .add(&P::kappa, "kappa", projectile_fit::kHingeStiffness, "N m/rad", non_negative,
+               "hinge bending stiffness (the paper's projectile fit: 20e-3)")
+          .add(&P::Gamma, "Gamma", projectile_fit::kHingeDamping, "N m s/rad", non_negative,
+               "hinge damping (the paper's projectile fit: 4e-3)")
+          .add(&P::kappa_a, "kappa_a", 0.0, "N m/rad", any_value,
+               "odd stiffness of Eq. (M1) (+: the amplified wave runs counter-clockwise, towards "
+               "increasing hinge index)")
+          .add(&P::tau_max, "tau_max", hardware::kMotorSaturation, "N m", non_negative,
+               "motor saturation torque")
+          .add(&P::v0, "v0", 0.18, "m/s", positive,
+               "launch speed towards the wall (paper: 0.18, 0.26)")
+          .add(&P::launch_gap, "launch_gap", 1e-3, "m", positive,
+               "gap between the lowest vertex disc and the wall at t = 0")
+          .add(&P::launch_tilt, "launch_tilt", 0.0, "rad", within(-kPi / 4, kPi / 4),
+               "rotation of the launched ring about its centre (+: counter-clockwise); 0 is the "
+               "mirror-symmetric launch")
+          .add(&P::bond_stiffness, "bond_stiffness", 1e5, "N/m", positive,
+               "k: the paper's inextensible bars approximated by stiff springs (see "
+               "max_bond_strain)")
+          .add(&P::bond_damping, "bond_damping", 200, "N s/m", non_negative,
+               "c_b along each bond: overdamps bond stretching, which rigid bars do not have")
+          .add(&P::wall_stiffness, "wall_stiffness", 5e3, "N/m", non_negative,
+               "k_c: normal contact stiffness per vertex")
+          .add(&P::wall_damping, "wall_damping", 10, "N s/m", non_negative,
+               "c_c: normal contact damping per vertex (the inelastic loss; the rebound study "
+               "calibrates it)")
+          .add(&P::wall_friction, "wall_friction", 0.5, "1", non_negative,
+               "mu: Coulomb friction coefficient of the wall (0: a flat wall gives no p_x at all)")
+          .add(&P::wall_smoothing, "wall_smoothing", 1e-4, "m", positive,
+               "eps: penetration over which the contact force switches on (C1 onset)")
+          .add(&P::wall_slip_velocity, "wall_slip_velocity", 5e-3, "m/s", non_negative,
+               "v_s: slip speed of the tanh-regularised friction (tanh(1) mu N at v_s)")
+          .add(&P::t_c, "t_c", 1.0, "s", non_negative,
+               "time scale of the flux exponent (Eq. (M17): 1 s)");
+  return table;
+}
+
+const QuantityTable<Observables>& observable_table() {
+  using O = Observables;
+  static const QuantityTable<O> table =
+      QuantityTable<O>()
+          .add(&O::outcome, "outcome", "1",
+               "0 rebound, 1 self-intersection while touching the wall, 2 touching the wall at t_end " "(sticks), 3 never reached the wall")
+          .add(&O::contacts, "contacts", "1",
+               "separate contact intervals with the wall (touch events)")
+          .add(&O::first_contact_time, "first_contact_time", "s",
+               "first touch of the wall")
+          .add(&O::release_time, "release_time", "s",
+               "last release from the wall (start of the analysis window)")
+          .add(&O::contact_time, "contact_time", "s",
+               "last release - first touch")
+          .add(&O::self_intersected, "self_intersected", "1",
+               "1 if the ring polygon self-intersected (the run ends there)")
+          .add(&O::self_intersection_time, "self_intersection_time", "s",
+               "sample at which self-intersection was first seen")
+          .add(&O::window, "window", "s",
+               "length of the analysis window, from release to its end")
+          .add(&O::px_out, "px_out", "kg m/s",
+               "outgoing momentum along the wall (+x)")
+          .add(&O::py_out, "py_out", "kg m/s",
+               "outgoing momentum along the wall normal (+y, rebound > 0)")
+          .add(&O::px_out_over_py_in, "px_out_over_py_in", "1",
+               "p_x,out / p_y,in with p_y,in = N m v0")
+          .add(&O::py_out_over_py_in, "py_out_over_py_in", "1",
+               "p_y,out / p_y,in (rebound > 0)")
+          .add(&O::outgoing_angle, "outgoing_angle", "rad",
+               "atan2(p_x,out, p_y,out): from the wall normal, + towards +x")
+          .add(&O::spin_out, "spin_out", "rad/s",
+               "angular velocity L_cm / I_cm after release (+ counter-clockwise)")
+          .add(&O::S1_release, "S1_release", "rad",
+               "S1 at release")
+          .add(&O::S2_release, "S2_release", "rad",
+               "S2 at release")
+          .add(&O::A_release, "A_release", "rad",
+               "A = sqrt(S1^2 + S2^2) at release")
+          .add(&O::A_end, "A_end", "rad",
+               "A at the end of the window")
+          .add(&O::A_max, "A_max", "rad",
+               "largest A in the window")
+          .add(&O::S1_mean, "S1_mean", "rad",
+               "time average of S1 over the window")
+          .add(&O::S2_mean, "S2_mean", "rad",
+               "time average of S2 over the window")
+          .add(&O::S1_rms, "S1_rms", "rad",
+               "root mean square of S1 over the window")
+          .add(&O::S2_rms, "S2_rms", "rad",
+               "root mean square of S2 over the window")
+          .add(&O::phase_rate, "phase_rate", "rad/s",
+               "Omega = <S1 S2' - S2 S1'>/<S1^2 + S2^2> over the window: dphi/dt weighted by A^2")
+          .add(&O::growth_rate, "growth_rate", "1/s",
+               "<dA/dt / A> over the window")
+          .add(&O::phase_change, "phase_change", "rad",
+               "integral of dphi/dt over the window (unweighted; ill-conditioned near A = 0)")
+          .add(&O::flux, "flux", "rad/s",
+               "Psi = Omega exp(<dA/dt / A> t_c) (the paper's flux, Eq. (M17))")
+          .add(&O::max_bond_strain, "max_bond_strain", "1",
+               "largest |l/a - 1| over the bonds and the samples")
+          .add(&O::max_penetration, "max_penetration", "m",
+               "deepest overlap of a vertex disc with the wall at the samples");
+  return table;
+}
+
+int ring_size(const RingImpactParameters& p) {
+  const auto n = p.N;
   if (n % 4 != 0) {
     throw ModelError("ring_impact: N must be a multiple of 4 so that a vertex lands first, on "
                      "the mirror axis (got N = " + std::to_string(n) + ")");
@@ -179,11 +260,11 @@ int ring_size(const ParameterValues& p) {
   return n;
 }
 
-Geometry launch_geometry(const ParameterValues& p) {
+Geometry launch_geometry(const RingImpactParameters& p) {
   const int n = ring_size(p);
-  const double a = p("a");
+  const double a = p.a;
   const double radius = a / (2.0 * std::sin(kPi / n));
-  Geometry g = ring(n, a, p("m"), true, 0.0, radius + kVertexRadius + p("launch_gap"), 0.0);
+  Geometry g = ring(n, a, p.m, true, 0.0, radius + kVertexRadius + p.launch_gap, 0.0);
   // Exact mirror symmetry about x = 0: vertex N/2 - j on the left is the image of vertex j
   // on the right (-N/4 < j < N/4); the top and bottom vertices lie on the axis.
   for (int j = 1 - n / 4; j < n / 4; ++j) {
@@ -194,11 +275,11 @@ Geometry launch_geometry(const ParameterValues& p) {
   }
   g.vertices[n / 4].x = g.vertices[3 * n / 4].x = 0.0;
   for (Vertex& v : g.vertices) v.radius = kVertexRadius;
-  const double tilt = p("launch_tilt");
+  const double tilt = p.launch_tilt;
   if (tilt != 0.0) {
     // A rigid turn about the centre (rest lengths and angles unchanged), then the lowest disc
     // back at launch_gap above the wall.
-    const double cy = radius + kVertexRadius + p("launch_gap");
+    const double cy = radius + kVertexRadius + p.launch_gap;
     const double c = std::cos(tilt), s = std::sin(tilt);
     double lowest = kInfinity;
     for (Vertex& v : g.vertices) {
@@ -207,35 +288,34 @@ Geometry launch_geometry(const ParameterValues& p) {
       v.y = cy + s * x + c * y;
       lowest = std::min(lowest, v.y);
     }
-    for (Vertex& v : g.vertices) v.y += kVertexRadius + p("launch_gap") - lowest;
+    for (Vertex& v : g.vertices) v.y += kVertexRadius + p.launch_gap - lowest;
   }
   return g;
 }
 
-LatticeParameters lattice_parameters(const ParameterValues& p) {
+LatticeParameters lattice_parameters(const RingImpactParameters& p) {
   LatticeParameters lp;
-  lp.bond_stiffness = p("bond_stiffness");
-  lp.bond_damping = p("bond_damping");
-  lp.hinge_stiffness = p("kappa");
-  lp.hinge_damping = p("Gamma");
-  lp.odd_stiffness = p("kappa_a");
-  lp.max_motor_torque = p("tau_max");
+  lp.bond_stiffness = p.bond_stiffness;
+  lp.bond_damping = p.bond_damping;
+  lp.hinge_stiffness = p.kappa;
+  lp.hinge_damping = p.Gamma;
+  lp.odd_stiffness = p.kappa_a;
+  lp.max_motor_torque = p.tau_max;
   return lp;
 }
 
-Environment wall(const ParameterValues& p) {
+Environment wall(const RingImpactParameters& p) {
   Environment env;
   env.walls.push_back(Wall{0.0, 0.0, 0.0, 1.0});
-  env.contact.stiffness = p("wall_stiffness");
-  env.contact.damping = p("wall_damping");
-  env.contact.friction = p("wall_friction");
-  env.contact.smoothing = p("wall_smoothing");
-  env.contact.slip_velocity = p("wall_slip_velocity");
+  env.contact.stiffness = p.wall_stiffness;
+  env.contact.damping = p.wall_damping;
+  env.contact.friction = p.wall_friction;
+  env.contact.smoothing = p.wall_smoothing;
+  env.contact.slip_velocity = p.wall_slip_velocity;
   return env;
 }
 
-std::shared_ptr<const Lattice> impact_lattice(const ParameterValues& p) {
-  require_positive("ring_impact", p);
+std::shared_ptr<const Lattice> impact_lattice(const RingImpactParameters& p) {
   return std::make_shared<const Lattice>(launch_geometry(p), lattice_parameters(p), wall(p));
 }
 
@@ -387,7 +467,14 @@ class ImpactObserver final : public Observer {
   }
 
   void finish(std::span<double> values) override {
-    std::fill(values.begin(), values.end(), kNaN);
+    Observables out;
+    reduce(out);
+    observable_table().write(out, values);
+  }
+
+ private:
+  /// The observables of the run so far; those a run without a rebound lacks stay NaN.
+  void reduce(Observables& out) const {
     const bool intersected = std::isfinite(intersection_time_);
     Outcome result = rebound;
     if (contacts_ == 0) {
@@ -395,44 +482,44 @@ class ImpactObserver final : public Observer {
     } else if (touching_) {
       result = intersected ? self_intersection : sticking;
     }
-    values[outcome] = result;
-    values[contacts] = contacts_;
-    values[first_contact_time] = first_touch_;
-    values[self_intersected] = intersected ? 1.0 : 0.0;
-    values[self_intersection_time] = intersection_time_;
-    values[max_bond_strain] = strain_;
-    values[max_penetration] = std::max(penetration_, 0.0);
+    out.outcome = result;
+    out.contacts = contacts_;
+    out.first_contact_time = first_touch_;
+    out.self_intersected = intersected ? 1.0 : 0.0;
+    out.self_intersection_time = intersection_time_;
+    out.max_bond_strain = strain_;
+    out.max_penetration = std::max(penetration_, 0.0);
     if (result != rebound) return;
 
-    values[release_time] = release_;
-    values[contact_time] = release_ - first_touch_;
-    values[px_out] = momentum_.x();
-    values[py_out] = momentum_.y();
-    values[px_out_over_py_in] = momentum_.x() / incoming_;
-    values[py_out_over_py_in] = momentum_.y() / incoming_;
-    values[outgoing_angle] = std::atan2(momentum_.x(), momentum_.y());
-    values[spin_out] = spin_;
+    out.release_time = release_;
+    out.contact_time = release_ - first_touch_;
+    out.px_out = momentum_.x();
+    out.py_out = momentum_.y();
+    out.px_out_over_py_in = momentum_.x() / incoming_;
+    out.py_out_over_py_in = momentum_.y() / incoming_;
+    out.outgoing_angle = std::atan2(momentum_.x(), momentum_.y());
+    out.spin_out = spin_;
     const Window& w = window_;
-    values[S1_release] = w.first.S1;
-    values[S2_release] = w.first.S2;
-    values[A_release] = w.first.amplitude();
-    values[A_end] = w.last.amplitude();
-    values[A_max] = w.largest_amplitude;
+    out.S1_release = w.first.S1;
+    out.S2_release = w.first.S2;
+    out.A_release = w.first.amplitude();
+    out.A_end = w.last.amplitude();
+    out.A_max = w.largest_amplitude;
     const double span = w.t_last - w.t_first;
-    values[window] = span;
+    out.window = span;
     if (!(span > 0.0)) return;
     // Omega = <S1 S2' - S2 S1'> / <S1^2 + S2^2> (file comment); the spans cancel.
     const double squares = w.S1_squared + w.S2_squared;
     const double mean_phase_rate = squares > 0.0 ? w.circulation / squares : 0.0;
     const double mean_growth_rate = std::log(w.last.amplitude() / w.first.amplitude()) / span;
-    values[S1_mean] = w.S1 / span;
-    values[S2_mean] = w.S2 / span;
-    values[S1_rms] = std::sqrt(w.S1_squared / span);
-    values[S2_rms] = std::sqrt(w.S2_squared / span);
-    values[phase_rate] = mean_phase_rate;
-    values[growth_rate] = mean_growth_rate;
-    values[phase_change] = w.phase;
-    values[flux] = mean_phase_rate * std::exp(mean_growth_rate * flux_time_);
+    out.S1_mean = w.S1 / span;
+    out.S2_mean = w.S2 / span;
+    out.S1_rms = std::sqrt(w.S1_squared / span);
+    out.S2_rms = std::sqrt(w.S2_squared / span);
+    out.phase_rate = mean_phase_rate;
+    out.growth_rate = mean_growth_rate;
+    out.phase_change = w.phase;
+    out.flux = mean_phase_rate * std::exp(mean_growth_rate * flux_time_);
   }
 
  private:
@@ -528,13 +615,16 @@ RingModes ring_modes(const Lattice& ring, std::span<const double> y) {
   return s;
 }
 
-RingImpact::RingImpact(const ParameterValues& p) : RingImpact(p, impact_lattice(p)) {}
+RingImpact::RingImpact(const ParameterValues& values)
+    : RingImpact(parameter_table().read(values)) {}
 
-RingImpact::RingImpact(const ParameterValues& p, std::shared_ptr<const Lattice> lattice)
-    : LatticeModel(lattice, launch_state(*lattice, p("v0"))),
-      launch_speed_(p("v0")),
-      total_mass_(static_cast<double>(lattice->geometry().vertices.size()) * p("m")),
-      flux_time_(p("t_c")) {}
+RingImpact::RingImpact(const RingImpactParameters& p) : RingImpact(p, impact_lattice(p)) {}
+
+RingImpact::RingImpact(const RingImpactParameters& p, std::shared_ptr<const Lattice> lattice)
+    : LatticeModel(lattice, launch_state(*lattice, p.v0)),
+      launch_speed_(p.v0),
+      total_mass_(static_cast<double>(lattice->geometry().vertices.size()) * p.m),
+      flux_time_(p.t_c) {}
 
 void RingImpact::events(double, std::span<const double> y, std::span<double> g) const {
   g[touch] = g[release] = smallest_gap(lattice(), y);
@@ -595,77 +685,8 @@ ModelInfo ring_impact_info() {
   info.summary = "odd projectile: a motorized ring of N vertices launched at a flat wall; "
                  "rebound momenta and the flux Psi of its second harmonic (Fig. 3; "
                  "docs/physics/ring-and-flux.md)";
-  info.parameters = {
-      {"N", 12, "1", 4, kInfinity,
-       "vertices (= hinges) of the ring, a multiple of 4 (the paper's projectile: 12)", true},
-      {"a", 0.075, "m", 0, kInfinity, "bond rest length (arm)"},
-      {"m", 0.2, "kg", 0, kInfinity, "vertex mass"},
-      {"kappa", 20e-3, "N m/rad", 0, kInfinity,
-       "hinge bending stiffness (the paper's projectile fit: 20e-3)"},
-      {"Gamma", 4e-3, "N m s/rad", 0, kInfinity,
-       "hinge damping (the paper's projectile fit: 4e-3)"},
-      {"kappa_a", 0.0, "N m/rad", -kInfinity, kInfinity,
-       "odd stiffness of Eq. (M1) (+: the amplified wave runs counter-clockwise, towards "
-       "increasing hinge index)"},
-      {"tau_max", 12e-3, "N m", 0, kInfinity, "motor saturation torque"},
-      {"v0", 0.18, "m/s", 0, kInfinity, "launch speed towards the wall (paper: 0.18, 0.26)"},
-      {"launch_gap", 1e-3, "m", 0, kInfinity,
-       "gap between the lowest vertex disc and the wall at t = 0"},
-      {"launch_tilt", 0.0, "rad", -kPi / 4, kPi / 4,
-       "rotation of the launched ring about its centre (+: counter-clockwise); 0 is the "
-       "mirror-symmetric launch"},
-      {"bond_stiffness", 1e5, "N/m", 0, kInfinity,
-       "k: the paper's inextensible bars approximated by stiff springs (see max_bond_strain)"},
-      {"bond_damping", 200, "N s/m", 0, kInfinity,
-       "c_b along each bond: overdamps bond stretching, which rigid bars do not have"},
-      {"wall_stiffness", 5e3, "N/m", 0, kInfinity, "k_c: normal contact stiffness per vertex"},
-      {"wall_damping", 10, "N s/m", 0, kInfinity,
-       "c_c: normal contact damping per vertex (the inelastic loss; the rebound study "
-       "calibrates it)"},
-      {"wall_friction", 0.5, "1", 0, kInfinity,
-       "mu: Coulomb friction coefficient of the wall (0: a flat wall gives no p_x at all)"},
-      {"wall_smoothing", 1e-4, "m", 0, kInfinity,
-       "eps: penetration over which the contact force switches on (C1 onset)"},
-      {"wall_slip_velocity", 5e-3, "m/s", 0, kInfinity,
-       "v_s: slip speed of the tanh-regularised friction (tanh(1) mu N at v_s)"},
-      {"t_c", 1.0, "s", 0, kInfinity, "time scale of the flux exponent (Eq. (M17): 1 s)"},
-  };
-  open_lower_bounds(info, {"a", "m", "v0", "launch_gap", "bond_stiffness", "wall_smoothing"});
-  info.observables = {  // in the order of enum Observable
-      {"outcome", "1",
-       "0 rebound, 1 self-intersection while touching the wall, 2 touching the wall at t_end "
-       "(sticks), 3 never reached the wall"},
-      {"contacts", "1", "separate contact intervals with the wall (touch events)"},
-      {"first_contact_time", "s", "first touch of the wall"},
-      {"release_time", "s", "last release from the wall (start of the analysis window)"},
-      {"contact_time", "s", "last release - first touch"},
-      {"self_intersected", "1", "1 if the ring polygon self-intersected (the run ends there)"},
-      {"self_intersection_time", "s", "sample at which self-intersection was first seen"},
-      {"window", "s", "length of the analysis window, from release to its end"},
-      {"px_out", "kg m/s", "outgoing momentum along the wall (+x)"},
-      {"py_out", "kg m/s", "outgoing momentum along the wall normal (+y, rebound > 0)"},
-      {"px_out_over_py_in", "1", "p_x,out / p_y,in with p_y,in = N m v0"},
-      {"py_out_over_py_in", "1", "p_y,out / p_y,in (rebound > 0)"},
-      {"outgoing_angle", "rad", "atan2(p_x,out, p_y,out): from the wall normal, + towards +x"},
-      {"spin_out", "rad/s", "angular velocity L_cm / I_cm after release (+ counter-clockwise)"},
-      {"S1_release", "rad", "S1 at release"},
-      {"S2_release", "rad", "S2 at release"},
-      {"A_release", "rad", "A = sqrt(S1^2 + S2^2) at release"},
-      {"A_end", "rad", "A at the end of the window"},
-      {"A_max", "rad", "largest A in the window"},
-      {"S1_mean", "rad", "time average of S1 over the window"},
-      {"S2_mean", "rad", "time average of S2 over the window"},
-      {"S1_rms", "rad", "root mean square of S1 over the window"},
-      {"S2_rms", "rad", "root mean square of S2 over the window"},
-      {"phase_rate", "rad/s",
-       "Omega = <S1 S2' - S2 S1'>/<S1^2 + S2^2> over the window: dphi/dt weighted by A^2"},
-      {"growth_rate", "1/s", "<dA/dt / A> over the window"},
-      {"phase_change", "rad",
-       "integral of dphi/dt over the window (unweighted; ill-conditioned near A = 0)"},
-      {"flux", "rad/s", "Psi = Omega exp(<dA/dt / A> t_c) (the paper's flux, Eq. (M17))"},
-      {"max_bond_strain", "1", "largest |l/a - 1| over the bonds and the samples"},
-      {"max_penetration", "m", "deepest overlap of a vertex disc with the wall at the samples"},
-  };
+  info.parameters = parameter_table().specs();
+  info.observables = observable_table().specs();
   info.series = {
       {"dtheta", "rad", "hinge deviations dtheta_0..dtheta_11 (the heat map; N = 12 only)",
        kRecordedHinges},

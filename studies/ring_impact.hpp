@@ -18,6 +18,18 @@ namespace oddsweep::studies {
 /// `ring_impact`.
 ModelInfo ring_impact_info();
 
+/// The parameters of the odd projectile, each declared once in ring_impact.cpp's table.
+struct RingImpactParameters {
+  int N;                         ///< vertices (= hinges), a multiple of 4
+  double a, m;                   ///< bond rest length, m; vertex mass, kg
+  double kappa, Gamma, kappa_a;  ///< hinge stiffness, damping, odd stiffness
+  double tau_max;                ///< motor saturation torque, N m
+  double v0, launch_gap, launch_tilt;  ///< m/s, m, rad
+  double bond_stiffness, bond_damping;  ///< N/m, N s/m
+  double wall_stiffness, wall_damping, wall_friction, wall_smoothing, wall_slip_velocity;
+  double t_c;  ///< time scale of the flux exponent, s
+};
+
 /// The ring's second harmonic (Methods): S1 = -(2/N) sum_j cos(4 pi j / N) dtheta_j,
 /// S2 = (2/N) sum_j sin(4 pi j / N) dtheta_j, and their rates (the paper's 1/6 and j pi/3 at
 /// N = 12).
@@ -33,6 +45,7 @@ RingModes ring_modes(const Lattice& ring, std::span<const double> y);
 class RingImpact final : public LatticeModel {
  public:
   explicit RingImpact(const ParameterValues& values);
+  explicit RingImpact(const RingImpactParameters& parameters);
 
   /// g_0 = g_1 = the smallest gap between a vertex disc and the wall (touch: falling through 0,
   /// release: rising through 0).
@@ -47,7 +60,7 @@ class RingImpact final : public LatticeModel {
   double incoming_momentum() const { return total_mass_ * launch_speed_; }
 
  private:
-  RingImpact(const ParameterValues& values, std::shared_ptr<const Lattice> lattice);
+  RingImpact(const RingImpactParameters& parameters, std::shared_ptr<const Lattice> lattice);
 
   double launch_speed_, total_mass_, flux_time_;
 };

@@ -106,8 +106,9 @@
 // Series: position (x, y) and velocity (x', y') of the centre of mass, for trajectory plots.
 #include "shear_box.hpp"
 
+#include "declare.hpp"
 #include "error.hpp"
-#include "parameter_checks.hpp"
+#include "hardware.hpp"
 
 #include <cmath>
 #include <numbers>
@@ -117,14 +118,54 @@ namespace oddsweep::studies {
 
 namespace {
 
-/// Positions in the observable table of shear_box_info().
-enum Observable : std::size_t {
-  px_out_over_py_in,
-  py_out_over_py_in,
-  contact_time,
-  outgoing_angle,
-  theta_value,
+/// The observables of one contact (their meaning: the top of this file).
+struct Observables {
+  double px_out_over_py_in = kNaN, py_out_over_py_in = kNaN, contact_time = kNaN,
+         outgoing_angle = kNaN, theta = kNaN;
 };
+
+const ParameterTable<ShearBoxParameters>& parameter_table() {
+  using P = ShearBoxParameters;
+  constexpr double kRingSize = 12;
+  constexpr double kSlowLaunch = 0.18;  // m/s, the slower of the two launch speeds
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .add(&P::kappa_a, "kappa_a", 0.0, "N m/rad", any_value,
+               "odd stiffness of the ring's motors (Eq. (M1)); sets theta")
+          .add(&P::kappa, "kappa", projectile_fit::kHingeStiffness, "N m/rad", positive,
+               "hinge stiffness of the ring (Methods' ring fit: 20e-3)")
+          .add(&P::N, "N", kRingSize, "1", at_least(3.0), "number of vertices of the ring")
+          .add(&P::Sigma, "Sigma", 0.42, "1", positive,
+               "incoming speed factor: p_y,out/p_y,in at kappa_a = 0 (Methods: 0.42)")
+          .add(&P::w, "w", 4.0, "rad/s", positive,
+               "contact frequency sqrt(2 alpha_1 alpha_2/(L M)) of Eq. (M20); sets only the "
+               "contact time, not the momentum ratios")
+          .add(&P::M, "M", kRingSize * hardware::kVertexMass, "kg", positive,
+               "mass of the box (12 vertices of 0.2 kg); does not change the ratios")
+          .add(&P::p_y_in, "p_y_in", kRingSize * hardware::kVertexMass * kSlowLaunch, "kg m/s",
+               positive,
+               "magnitude of the incoming normal momentum (M x 0.18 m/s); does not change the "
+               "ratios");
+  return table;
+}
+
+const QuantityTable<Observables>& observable_table() {
+  using O = Observables;
+  static const QuantityTable<O> table =
+      QuantityTable<O>()
+          .add(&O::px_out_over_py_in, "px_out_over_py_in", "1",
+               "outgoing tangential momentum over incoming normal momentum, M x'(T)/p_y,in")
+          .add(&O::py_out_over_py_in, "py_out_over_py_in", "1",
+               "outgoing normal momentum over incoming normal momentum, M y'(T)/p_y,in (> 0: "
+               "rebound)")
+          .add(&O::contact_time, "contact_time", "s",
+               "time T from contact until the box leaves the floor")
+          .add(&O::outgoing_angle, "outgoing_angle", "rad",
+               "angle of the outgoing momentum from the floor's normal, positive towards +x")
+          .add(&O::theta, "theta", "rad",
+               "odd shear angle -arctan(8 pi kappa_a/(N kappa)), the ring's handedness");
+  return table;
+}
 
 /// The one event: y rising through 0.
 constexpr std::size_t kLeavesFloor = 0;
@@ -156,11 +197,13 @@ class ShearBoxObserver final : public Observer {
                        "pi / w = " + std::to_string(std::sqrt(2.0) * std::numbers::pi / frequency_) +
                        " s): raise integrator.t_end");
     }
-    values[px_out_over_py_in] = px_ / py_in_;
-    values[py_out_over_py_in] = py_ / py_in_;
-    values[contact_time] = contact_time_;
-    values[outgoing_angle] = std::atan2(px_, py_);
-    values[theta_value] = box_.theta();
+    Observables out;
+    out.px_out_over_py_in = px_ / py_in_;
+    out.py_out_over_py_in = py_ / py_in_;
+    out.contact_time = contact_time_;
+    out.outgoing_angle = std::atan2(px_, py_);
+    out.theta = box_.theta();
+    observable_table().write(out, values);
   }
 
  private:
@@ -172,19 +215,20 @@ class ShearBoxObserver final : public Observer {
 
 }  // namespace
 
-ShearBox::ShearBox(const ParameterValues& p)
+ShearBox::ShearBox(const ParameterValues& values) : ShearBox(parameter_table().read(values)) {}
+
+// Sigma and p_y,in are positive (a zero one leaves the box at rest on the floor: it would
+// never leave it).
+ShearBox::ShearBox(const ShearBoxParameters& p)
     // + 0.0: the passive box has theta = +0, not the -0 of the negation.
-    : theta_(-std::atan(8 * std::numbers::pi * p("kappa_a") / (p("N") * p("kappa"))) + 0.0),
-      frequency_(p("w")),
-      mass_(p("M")),
-      py_in_(p("p_y_in")),
-      sigma_(p("Sigma")),
-      incoming_speed_(p("Sigma") * p("p_y_in") / p("M")),
+    : theta_(-std::atan(8 * std::numbers::pi * p.kappa_a / (p.N * p.kappa)) + 0.0),
+      frequency_(p.w),
+      mass_(p.M),
+      py_in_(p.p_y_in),
+      sigma_(p.Sigma),
+      incoming_speed_(p.Sigma * p.p_y_in / p.M),
       cos_theta_(std::cos(theta_)),
-      sin_theta_(std::sin(theta_)) {
-  // A zero Sigma or p_y,in leaves the box at rest on the floor: it would never leave it.
-  require_positive("shear_box", p);
-}
+      sin_theta_(std::sin(theta_)) {}
 
 void ShearBox::initial_state(std::span<double> y) const {
   y[0] = 0.0;
@@ -247,36 +291,8 @@ ModelInfo shear_box_info() {
   info.summary = "centre of mass of a box that only shears, in contact with a floor: rebound "
                  "momenta against theta = -arctan(8 pi kappa_a/(N kappa)) (Fig. 3f; "
                  "docs/physics/shear-box.md)";
-  constexpr double kVertexMass = 0.2;  // kg, Methods: the ring's fit parameters
-  constexpr double kRingSize = 12;
-  constexpr double kSlowLaunch = 0.18;  // m/s, the slower of the two launch speeds
-  info.parameters = {
-      {"kappa_a", 0.0, "N m/rad", -kInfinity, kInfinity,
-       "odd stiffness of the ring's motors (Eq. (M1)); sets theta"},
-      {"kappa", 20e-3, "N m/rad", 0.0, kInfinity,
-       "hinge stiffness of the ring (Methods' ring fit: 20e-3)"},
-      {"N", kRingSize, "1", 3.0, kInfinity, "number of vertices of the ring", true},
-      {"Sigma", 0.42, "1", 0.0, kInfinity,
-       "incoming speed factor: p_y,out/p_y,in at kappa_a = 0 (Methods: 0.42)"},
-      {"w", 4.0, "rad/s", 0.0, kInfinity,
-       "contact frequency sqrt(2 alpha_1 alpha_2/(L M)) of Eq. (M20); sets only the "
-       "contact time, not the momentum ratios"},
-      {"M", kRingSize * kVertexMass, "kg", 0.0, kInfinity,
-       "mass of the box (12 vertices of 0.2 kg); does not change the ratios"},
-      {"p_y_in", kRingSize * kVertexMass * kSlowLaunch, "kg m/s", 0.0, kInfinity,
-       "magnitude of the incoming normal momentum (M x 0.18 m/s); does not change the ratios"},
-  };
-  open_lower_bounds(info, {"kappa", "Sigma", "w", "M", "p_y_in"});
-  info.observables = {  // in the order of enum Observable
-      {"px_out_over_py_in", "1",
-       "outgoing tangential momentum over incoming normal momentum, M x'(T)/p_y,in"},
-      {"py_out_over_py_in", "1",
-       "outgoing normal momentum over incoming normal momentum, M y'(T)/p_y,in (> 0: rebound)"},
-      {"contact_time", "s", "time T from contact until the box leaves the floor"},
-      {"outgoing_angle", "rad",
-       "angle of the outgoing momentum from the floor's normal, positive towards +x"},
-      {"theta", "rad", "odd shear angle -arctan(8 pi kappa_a/(N kappa)), the ring's handedness"},
-  };
+  info.parameters = parameter_table().specs();
+  info.observables = observable_table().specs();
   info.series = {
       {"position", "m", "centre of mass (x, y); y < 0 while pressed into the floor", 2},
       {"velocity", "m/s", "centre-of-mass velocity (x', y')", 2},

@@ -15,6 +15,17 @@ namespace oddsweep::studies {
 /// `shear_box`.
 ModelInfo shear_box_info();
 
+/// The parameters of a shear box, each declared once in shear_box.cpp's table.
+struct ShearBoxParameters {
+  double kappa_a;  ///< odd stiffness of the ring's motors, N m/rad
+  double kappa;    ///< hinge stiffness of the ring, N m/rad
+  int N;           ///< vertices of the ring
+  double Sigma;    ///< incoming speed factor
+  double w;        ///< contact frequency, rad/s
+  double M;        ///< mass of the box, kg
+  double p_y_in;   ///< incoming normal momentum, kg m/s
+};
+
 /// The rebound in closed form (shear_box.cpp): what the integration must reproduce.
 struct ShearBoxRebound {
   double contact_time = 0;       ///< T, s: first return of y to the floor
@@ -27,6 +38,7 @@ struct ShearBoxRebound {
 class ShearBox final : public Model {
  public:
   explicit ShearBox(const ParameterValues& values);
+  explicit ShearBox(const ShearBoxParameters& parameters);
 
   std::size_t state_size() const override { return 4; }
   void initial_state(std::span<double> y) const override;

@@ -52,6 +52,7 @@
 //   projectile   (X, Y, phi, V_x, V_y, Omega) of the disc
 #include "wall_impact.hpp"
 
+#include "declare.hpp"
 #include "error.hpp"
 #include "odd_ratio.hpp"
 
@@ -66,7 +67,6 @@ namespace oddsweep::studies {
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// The shape whose series widths the registered table states.
 const WallShape kRegisteredShape{};
@@ -109,11 +109,88 @@ std::shared_ptr<const Lattice> impact_lattice(const WallImpactSetup& s) {
                                          std::move(env));
 }
 
-/// Positions in wall_impact_info()'s observable table.
-enum Observable : std::size_t {
-  alpha, spin, restitution, px_out_over_py_in, ell, shear_loop_area, contact_time,
-  max_indentation, deepest_time, max_bond_strain, max_saturated_fraction, nu_o
+/// The observables of one impact (file comment); NaN until set.
+struct Observables {
+  double alpha = kNaN, spin = kNaN, restitution = kNaN, px_out_over_py_in = kNaN, ell = kNaN,
+         shear_loop_area = kNaN, contact_time = kNaN, max_indentation = kNaN,
+         deepest_time = kNaN, max_bond_strain = kNaN, max_saturated_fraction = kNaN,
+         nu_o = kNaN;
 };
+
+const ParameterTable<Projectile>& projectile_table() {
+  using P = Projectile;
+  const Projectile d;
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .add(&P::mass, "projectile_mass", d.mass, "kg", non_negative, "mass of the disc (Methods: 8.2)")
+          .add(&P::radius, "projectile_radius", d.radius, "m", non_negative,
+               "radius of the disc (inertia M R^2/2)")
+          .add(&P::speed, "projectile_speed", d.speed, "m/s", non_negative,
+               "launch speed, straight down (Methods: 0.5)")
+          .add(&P::offset, "offset", d.offset, "m", any_value,
+               "x of the launch line from the wall's mirror axis (0: the centre)")
+          .add(&P::start_gap, "start_gap", d.start_gap, "m", non_negative,
+               "smallest gap between the disc and a vertex at t = 0");
+  return table;
+}
+
+const ParameterTable<ContactLaw>& contact_table() {
+  using P = ContactLaw;
+  const ContactLaw d = WallImpactSetup{}.contact;
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .add(&P::stiffness, "contact_stiffness", d.stiffness, "N/m", non_negative,
+               "k_c of the vertex-disc and vertex-floor contacts")
+          .add(&P::damping, "contact_damping", d.damping, "N s/m", non_negative, "c_c of the contacts")
+          .add(&P::smoothing, "contact_smoothing", d.smoothing, "m", non_negative,
+               "eps: length over which a contact force switches on")
+          .add(&P::friction, "friction", d.friction, "1", non_negative,
+               "Coulomb friction coefficient mu (turns the disc)")
+          .add(&P::slip_velocity, "slip_velocity", d.slip_velocity, "m/s", non_negative,
+               "v_s of the regularised friction tanh(v_t/v_s)");
+  return table;
+}
+
+const ParameterTable<WallImpactSetup>& parameter_table() {
+  using P = WallImpactSetup;
+  static const ParameterTable<P> table =
+      ParameterTable<P>()
+          .include(wall_shape_table(), &P::shape)
+          .include(wall_material_table(), &P::material)
+          .include(projectile_table(), &P::projectile)
+          .include(contact_table(), &P::contact)
+          .add(&P::window, "window", WallImpactSetup{}.window, "s", non_negative,
+               "observation window of ell and the S1-S2 loop, from the first contact");
+  return table;
+}
+
+const QuantityTable<Observables>& observable_table() {
+  using O = Observables;
+  static const QuantityTable<O> table =
+      QuantityTable<O>()
+          .add(&O::alpha, "alpha", "rad",
+               "outgoing angle from the vertical, + towards +x; NaN if not released")
+          .add(&O::spin, "spin", "rad/s", "final angular velocity of the disc, counter-clockwise +")
+          .add(&O::restitution, "restitution", "1", "|V_out| / launch speed")
+          .add(&O::px_out_over_py_in, "px_out_over_py_in", "1",
+               "transverse momentum transfer M V_x,out / (M speed)")
+          .add(&O::ell, "ell", "m",
+               "centre of vibration (Eq. (M64)) from the mirror axis, over the window")
+          .add(&O::shear_loop_area, "shear_loop_area", "1",
+               "(1/2) int (S1 dS2 - S2 dS1) over the window about rest, > 0 counter-clockwise")
+          .add(&O::contact_time, "contact_time", "s",
+               "first to last sample with the disc touching the wall")
+          .add(&O::max_indentation, "max_indentation", "m",
+               "depth of the disc's centre below its position at first touch")
+          .add(&O::deepest_time, "deepest_time", "s",
+               "time of the deepest point (the snapshot of Fig. 4b)")
+          .add(&O::max_bond_strain, "max_bond_strain", "1", "largest |l/a - 1| over the samples")
+          .add(&O::max_saturated_fraction, "max_saturated_fraction", "1",
+               "largest fraction of powered hinges at tau_max at once")
+          .add(&O::nu_o, "nu_o", "1",
+               "odd ratio of this wall at this kappa_a (S2 calibration, exact tangent)");
+  return table;
+}
 
 /// The disc's coordinates in a lattice state.
 struct DiscState {
@@ -194,14 +271,14 @@ class ImpactObserver final : public Observer {
     return !(touched_ && t > window_end && !contact);
   }
 
-  void finish(std::span<double> out) override {
-    std::fill(out.begin(), out.end(), kNaN);
+  void finish(std::span<double> values) override {
+    Observables out;
     const Projectile& p = model_.setup().projectile;
     const double speed = std::hypot(final_.VX, final_.VY);
-    if (touched_ && !in_contact_ && final_.VY > 0.0) out[alpha] = std::atan2(final_.VX, final_.VY);
-    out[spin] = final_.spin;
-    out[restitution] = speed / p.speed;
-    out[px_out_over_py_in] = final_.VX / p.speed;
+    if (touched_ && !in_contact_ && final_.VY > 0.0) out.alpha = std::atan2(final_.VX, final_.VY);
+    out.spin = final_.spin;
+    out.restitution = speed / p.speed;
+    out.px_out_over_py_in = final_.VX / p.speed;
     if (touched_) {
       double weighted = 0.0, total = 0.0;
       for (std::size_t h = 0; h < mean_.size(); ++h) {
@@ -209,15 +286,16 @@ class ImpactObserver final : public Observer {
         weighted += (kinematics_.centre_x()[h] - model_.axis()) * variance;
         total += variance;
       }
-      if (total > 0.0) out[ell] = weighted / total;
-      out[shear_loop_area] = loop_area_;
-      out[contact_time] = t_last_ - t_first_;
-      out[max_indentation] = touch_y_ - lowest_y_;
-      out[deepest_time] = deepest_t_;
+      if (total > 0.0) out.ell = weighted / total;
+      out.shear_loop_area = loop_area_;
+      out.contact_time = t_last_ - t_first_;
+      out.max_indentation = touch_y_ - lowest_y_;
+      out.deepest_time = deepest_t_;
     }
-    out[max_bond_strain] = largest_bond_strain_;
-    out[max_saturated_fraction] = motor_hinges_.empty() ? 0.0 : largest_saturated_;
-    out[nu_o] = odd_ratio_of(model_.setup().shape, model_.setup().material);
+    out.max_bond_strain = largest_bond_strain_;
+    out.max_saturated_fraction = motor_hinges_.empty() ? 0.0 : largest_saturated_;
+    out.nu_o = odd_ratio_of(model_.setup().shape, model_.setup().material);
+    observable_table().write(out, values);
   }
 
  private:
@@ -277,49 +355,14 @@ std::unique_ptr<Observer> WallImpact::observer() const {
 
 ModelInfo wall_impact_info() {
   const WallImpactSetup s;
-  ModelInfo info = wall_model_info(
-      "wall_impact",
+  ModelInfo info;
+  info.name = "wall_impact";
+  info.summary =
       "a passive 8.2 kg disc against the odd wall (Fig. 4): outgoing angle alpha, spin, centre "
       "of vibration ell (Eq. (M64)), S1-S2 loop; series of Fig. 4b-d "
-      "(docs/physics/odd-wall.md#impact)",
-      {
-          {"projectile_mass", s.projectile.mass, "kg", 0, kInfinity,
-           "mass of the disc (Methods: 8.2)"},
-          {"projectile_radius", s.projectile.radius, "m", 0, kInfinity,
-           "radius of the disc (inertia M R^2/2)"},
-          {"projectile_speed", s.projectile.speed, "m/s", 0, kInfinity,
-           "launch speed, straight down (Methods: 0.5)"},
-          {"offset", s.projectile.offset, "m", -kInfinity, kInfinity,
-           "x of the launch line from the wall's mirror axis (0: the centre)"},
-          {"start_gap", s.projectile.start_gap, "m", 0, kInfinity,
-           "smallest gap between the disc and a vertex at t = 0"},
-          {"contact_stiffness", s.contact.stiffness, "N/m", 0, kInfinity,
-           "k_c of the vertex-disc and vertex-floor contacts"},
-          {"contact_damping", s.contact.damping, "N s/m", 0, kInfinity, "c_c of the contacts"},
-          {"contact_smoothing", s.contact.smoothing, "m", 0, kInfinity,
-           "eps: length over which a contact force switches on"},
-          {"friction", s.contact.friction, "1", 0, kInfinity,
-           "Coulomb friction coefficient mu (turns the disc)"},
-          {"slip_velocity", s.contact.slip_velocity, "m/s", 0, kInfinity,
-           "v_s of the regularised friction tanh(v_t/v_s)"},
-          {"window", s.window, "s", 0, kInfinity,
-           "observation window of ell and the S1-S2 loop, from the first contact"},
-      });
-  info.observables = {  // in the order of enum Observable
-      {"alpha", "rad", "outgoing angle from the vertical, + towards +x; NaN if not released"},
-      {"spin", "rad/s", "final angular velocity of the disc, counter-clockwise +"},
-      {"restitution", "1", "|V_out| / launch speed"},
-      {"px_out_over_py_in", "1", "transverse momentum transfer M V_x,out / (M speed)"},
-      {"ell", "m", "centre of vibration (Eq. (M64)) from the mirror axis, over the window"},
-      {"shear_loop_area", "1",
-       "(1/2) int (S1 dS2 - S2 dS1) over the window about rest, > 0 counter-clockwise"},
-      {"contact_time", "s", "first to last sample with the disc touching the wall"},
-      {"max_indentation", "m", "depth of the disc's centre below its position at first touch"},
-      {"deepest_time", "s", "time of the deepest point (the snapshot of Fig. 4b)"},
-      {"max_bond_strain", "1", "largest |l/a - 1| over the samples"},
-      {"max_saturated_fraction", "1", "largest fraction of powered hinges at tau_max at once"},
-      {"nu_o", "1", "odd ratio of this wall at this kappa_a (S2 calibration, exact tangent)"},
-  };
+      "(docs/physics/odd-wall.md#impact)";
+  info.parameters = parameter_table().specs();
+  info.observables = observable_table().specs();
   const HoneycombOptions registered = honeycomb_options(kRegisteredShape, s.material, true);
   const HexagonKinematics kinematics(honeycomb(registered), honeycomb_cells(registered));
   info.series = {
@@ -340,16 +383,8 @@ ModelInfo wall_impact_info() {
   info.integrator.t_end = 4.0;
   info.integrator.sample_dt = 2e-3;
   info.integrator.record_dt = 5e-3;
-  info.create = [](const ParameterValues& p) -> std::unique_ptr<Model> {
-    WallImpactSetup setup;
-    setup.shape = wall_shape(p);
-    setup.material = wall_material(p);
-    setup.projectile = {p("projectile_mass"), p("projectile_radius"), p("projectile_speed"),
-                        p("offset"), p("start_gap")};
-    setup.contact = {p("contact_stiffness"), p("contact_damping"), p("contact_smoothing"),
-                     p("friction"), p("slip_velocity")};
-    setup.window = p("window");
-    return std::make_unique<WallImpact>(setup);
+  info.create = [](const ParameterValues& values) -> std::unique_ptr<Model> {
+    return std::make_unique<WallImpact>(parameter_table().read(values));
   };
   return info;
 }

@@ -201,15 +201,12 @@ TEST(WallGeometry, TablesReproduceTheBuilder) {
 }
 
 TEST(WallParameters, TableDefaultsAreTheHardware) {
-  std::vector<oddsweep::ParameterSpec> specs = os::wall_parameter_specs();
-  std::vector<double> values;
-  for (const auto& s : specs) values.push_back(s.default_value);
-  const oddsweep::ParameterValues p(specs, values);
-  const os::WallShape shape = os::wall_shape(p);
+  const os::WallParameters wall = os::wall_table().defaults();
+  const os::WallShape shape = wall.shape;
   EXPECT_EQ(shape.rows, 5);
   EXPECT_EQ(shape.columns, 10);
   EXPECT_TRUE(shape.motors);
-  const os::WallMaterial m = os::wall_material(p);
+  const os::WallMaterial m = wall.material;
   EXPECT_EQ(m.kappa, 48e-3);
   EXPECT_EQ(m.tau_max, 12e-3);
   EXPECT_NEAR(m.Gamma, 2.8263343186e-3, 1e-13);  // sqrt(m a^2 kappa) / Q, Q = 2.6
