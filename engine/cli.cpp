@@ -152,6 +152,11 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
       ->check(positive);
   run_cmd->add_flag("--dry-run", run.dry_run, "print the expanded plan and write nothing");
   run_cmd->add_flag("--resume", run.resume, "continue an interrupted run from its journal");
+  run_cmd->add_option("--reuse", run.reuse,
+                      "take over the rows of an earlier results file for every job that repeats "
+                      "one of its jobs (same model, integrator, observables and parameter "
+                      "values), computing only the others; may be the output itself")
+      ->check(CLI::ExistingFile);
   run_cmd->add_flag("--retry-failed", run.retry_failed,
                     "rerun only the jobs of the finished results file whose status is a failure");
   run_cmd->add_option("--rtol", run.rtol, "with --retry-failed: relative tolerance of the retries")

@@ -7,6 +7,7 @@
 #include "integrate.hpp"
 #include "journal.hpp"
 #include "plan.hpp"
+#include "reuse.hpp"
 #include "schedule.hpp"
 #include "search.hpp"
 #include "store.hpp"
@@ -556,6 +557,10 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     throw StudyError("--resume and --retry-failed: finish the interrupted run with --resume "
                      "first, then retry its failed jobs");
   }
+  if (!o.reuse.empty() && (o.resume || o.retry_failed)) {
+    throw StudyError("--reuse starts a new run from an earlier file's rows: it cannot be "
+                     "combined with --resume or --retry-failed");
+  }
   if (o.overwrite && (o.resume || o.retry_failed)) {
     throw StudyError("--overwrite starts a new run: it cannot be combined with --resume or "
                      "--retry-failed");
@@ -585,10 +590,18 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   // Everything that could refuse the run is checked before the calibration and the first job:
   // the output, its folder, the lock, the journal.
   const bool journal_exists = std::filesystem::exists(journal_path);
+  // The file an extension replaces is its own earlier results: --reuse OUT extends OUT.
+  std::optional<Study> reused_study;
+  if (!o.reuse.empty()) {
+    reused_study = parse_study_text(read_results_header(o.reuse).study_text, o.reuse, registry);
+    require_shareable_jobs(o.reuse, *reused_study, study);
+  }
+  const bool extends_output = !o.reuse.empty() && std::filesystem::exists(output) &&
+                              same_file(output, o.reuse);
   const Existing existing =
       o.retry_failed ? Existing::same_run
                      : check_output(output, study, shard.index, shard.count, o.study_path,
-                                    !o.output.empty(), o.overwrite, registry);
+                                    !o.output.empty(), o.overwrite || extends_output, registry);
   if (o.resume && !journal_exists) {
     if (existing == Existing::same_run) {
       if (!o.quiet) {
@@ -664,6 +677,24 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
       remove_journal(journal_path);
     }
     throw;
+  }
+  std::uint64_t reused = 0;
+  if (reused_study) {
+    ReusableRows rows(o.reuse, *reused_study, study, model);
+    for (std::uint64_t i = 0; i < plan.job_count(); ++i) {
+      if (!shard.selects(i) || done[i]) continue;
+      if (auto row = rows.take(i)) {
+        journal->append(*row);
+        mark_done(i);
+        ++reused;
+      }
+    }
+    history = "reused " + std::to_string(reused) + " rows of " + o.reuse;
+    if (!o.quiet) {
+      std::fprintf(stderr, "oddsweep: reused %llu of the %llu rows of %s\n",
+                   static_cast<unsigned long long>(reused),
+                   static_cast<unsigned long long>(rows.size()), o.reuse.c_str());
+    }
   }
   // A copy only when retrying: a study holds its axis values, 8 bytes a job of a 1-D sweep.
   std::optional<Study> retried;

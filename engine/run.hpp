@@ -21,6 +21,7 @@ struct RunOptions {
   bool dry_run = false;
   bool resume = false;           ///< continue from the journal of an interrupted run
   bool retry_failed = false;     ///< rerun only the failed jobs of a finished run
+  std::string reuse;             ///< an earlier results file whose repeated jobs are taken over
   bool progress = false;
   bool quiet = false;
   double grace_seconds = 5.0;    ///< after SIGTERM/SIGINT, before running jobs are abandoned

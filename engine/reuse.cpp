@@ -1,0 +1,106 @@
+#include "reuse.hpp"
+
+#include "error.hpp"
+#include "identity.hpp"
+#include "store.hpp"
+#include "study.hpp"
+
+#include <algorithm>
+#include <cstring>
+
+namespace oddsweep {
+
+namespace {
+
+/// The canonical sections that every job of a study shares and that fix its result besides
+/// its parameter values (identity.hpp lists the sections).
+std::string shared_sections(const Study& study) {
+  std::string out;
+  for (const auto& [name, text] : canonical_sections(study)) {
+    if (name == "model" || name == "integrator" || name == "observables") {
+      out += name + "\n" + text + "\n";
+    }
+  }
+  return out;
+}
+
+/// A calibration with apply: true gives the jobs values fitted at run time, which the earlier
+/// file's jobs need not share.
+void require_no_applied_calibration(const Study& study, const std::string& which) {
+  if (study.calibration && study.calibration->apply) {
+    throw StudyError("--reuse: " + which + " applies a calibration (calibrate.apply: true), "
+                     "whose fit is redone by every run: run it without --reuse");
+  }
+}
+
+}  // namespace
+
+bool records_series(const Study& study, std::uint64_t index) {
+  if (!study.record) return false;
+  const auto& jobs = study.record->jobs;
+  return std::find(jobs.begin(), jobs.end(), index) != jobs.end();
+}
+
+JobKeys::JobKeys(const Study& study, const ModelInfo& model)
+    : study_(study), plan_(study, model), resolver_(study, model),
+      shared_(shared_sections(study)) {}
+
+std::string JobKeys::key(std::uint64_t index) {
+  std::vector<double> values;
+  try {
+    values = resolver_.resolve(plan_.axis_values(index));
+  } catch (const ModelError&) {
+    return {};
+  }
+  std::string bits(values.size() * sizeof(double), '\0');
+  std::memcpy(bits.data(), values.data(), bits.size());
+  return bits;
+}
+
+void require_shareable_jobs(const std::string& file, const Study& earlier, const Study& study) {
+  if (earlier.model != study.model) {
+    throw StudyError("--reuse " + file + ": its jobs ran the model '" + earlier.model +
+                     "', this study's is '" + study.model + "'");
+  }
+  require_no_applied_calibration(study, "the study");
+  require_no_applied_calibration(earlier, "the study of " + file);
+  if (shared_sections(earlier) != shared_sections(study)) {
+    throw StudyError("--reuse " + file + ": its jobs ran with other integrator settings or "
+                     "other observables (" + describe_study_change(earlier, study) +
+                     "), so none of them is a job of this study");
+  }
+}
+
+ReusableRows::ReusableRows(const std::string& file, const Study& earlier, const Study& study,
+                           const ModelInfo& model)
+    : study_(study), keys_(study, model) {
+  require_shareable_jobs(file, earlier, study);
+  JobKeys earlier_keys(earlier, model);
+  const bool same_series = earlier.record.has_value() == study.record.has_value() &&
+                           (!study.record || earlier.record->series == study.record->series);
+  read_results(file, earlier, model, [&](JobResult&& row) {
+    if (row.status == JobStatus::not_run) return;
+    std::string key = earlier_keys.key(row.index);
+    if (key.empty()) return;
+    const bool recorded = same_series && records_series(earlier, row.index);
+    rows_.insert_or_assign(std::move(key), Entry{std::move(row), recorded});
+  });
+}
+
+std::optional<JobResult> ReusableRows::take(std::uint64_t index) {
+  const std::string key = keys_.key(index);
+  if (key.empty()) return std::nullopt;
+  const auto found = rows_.find(key);
+  if (found == rows_.end()) return std::nullopt;
+  const bool wanted = records_series(study_, index);
+  if (wanted && !found->second.recorded) return std::nullopt;
+  JobResult row = found->second.row;
+  row.index = index;
+  if (!wanted) {
+    row.series.clear();
+    row.series_times.clear();
+  }
+  return row;
+}
+
+}  // namespace oddsweep

@@ -1,0 +1,72 @@
+// Studies that grow without recomputing: a job is known by what fixes its result, not by its
+// index. That is the model, the integrator settings, the stored observables and every
+// parameter value the job runs at (after the derived expressions), compared bit for bit. A
+// run given an earlier results file (`oddsweep run study.yaml --reuse OLD.h5`) takes over
+// every row of OLD.h5 whose job it repeats, at whatever index the job has now, and computes
+// only the others; the file it writes equals that of a run that computed every job.
+#pragma once
+
+#include "job_result.hpp"
+#include "model.hpp"
+#include "plan.hpp"
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <unordered_map>
+
+namespace oddsweep {
+
+struct Study;
+
+/// The key of each job of one study: equal keys mean the same run, so the same row.
+class JobKeys {
+ public:
+  JobKeys(const Study& study, const ModelInfo& model);
+  /// The settings every job of the study shares (model, integrator, observables), in the
+  /// study's canonical form: two studies can share rows only when these agree.
+  const std::string& shared() const { return shared_; }
+  /// The key of job `index`: its parameter values' bits. Empty for a job whose parameters the
+  /// resolver refuses (it is computed again: it costs nothing).
+  std::string key(std::uint64_t index);
+
+ private:
+  const Study& study_;
+  Plan plan_;
+  ParameterResolver resolver_;
+  std::string shared_;
+};
+
+/// Whether job `index` of `study` records its time series.
+bool records_series(const Study& study, std::uint64_t index);
+
+/// Throws StudyError, naming the difference, when `earlier` (the study of the results file
+/// `file`) and `study` cannot share rows: another model, other integrator settings or
+/// observables, or a calibration that is applied.
+void require_shareable_jobs(const std::string& file, const Study& earlier, const Study& study);
+
+/// The rows of an earlier results file, by job key.
+class ReusableRows {
+ public:
+  /// Reads every row of `file`, which `earlier` wrote (a study of `model`), after
+  /// require_shareable_jobs.
+  ReusableRows(const std::string& file, const Study& earlier, const Study& study,
+               const ModelInfo& model);
+  /// The earlier file's row of the job that job `index` of `study` repeats, as job `index`,
+  /// with its series when `study` records them (nullopt when the earlier job recorded none,
+  /// or when no earlier job is the same run).
+  std::optional<JobResult> take(std::uint64_t index);
+  /// Rows read from the earlier file.
+  std::uint64_t size() const { return rows_.size(); }
+
+ private:
+  struct Entry {
+    JobResult row;
+    bool recorded = false;  ///< the earlier study recorded this job's series
+  };
+  const Study& study_;
+  JobKeys keys_;
+  std::unordered_map<std::string, Entry> rows_;
+};
+
+}  // namespace oddsweep
