@@ -1,5 +1,6 @@
 // Studies that grow without recomputing (engine/reuse.hpp), end to end through the real
-// executable: the odd block's hopf_xi study extended from 201 to 401 points of xi computes
+// executable: the odd block's hopf_xi study extended from 201 points of xi
+// (configs/hopf_xi_coarse.yaml) to its 401 computes
 // exactly the 200 new jobs, and its file holds the values of a run that computed all 401,
 // compared value by value (h5diff exits 0 also for "not comparable"). The exact expectation
 // follows from determinism: a job is a pure function of what its key holds.
@@ -24,7 +25,7 @@ using test_support::read_text;
 using test_support::shell;
 
 const std::string kBinary = ODDSWEEP_BINARY;
-const fs::path kConfig = fs::path(ODDSWEEP_SOURCE_DIR) / "configs/hopf_xi.yaml";
+const fs::path kConfigs = fs::path(ODDSWEEP_SOURCE_DIR) / "configs";
 
 /// Every dataset outside /provenance, by path, as comparable bytes (variable-length strings
 /// read as their text).
@@ -72,14 +73,8 @@ class Reuse : public ::testing::Test {
     dir_ = fs::temp_directory_path() / ("oddsweep_reuse_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    const std::string config = read_text(kConfig.string());
-    write(path("h401.yaml"), config);
-    // The same study on every other point of xi, recording the same two jobs (xi = 0.8, 1.2).
-    std::string half = std::regex_replace(config, std::regex(R"(linspace: \[0, 2, 401\])"),
-                                          "linspace: [0, 2, 201]");
-    half = std::regex_replace(half, std::regex(R"(jobs: \[160, 240\])"), "jobs: [80, 120]");
-    ASSERT_NE(half, config);
-    write(path("h201.yaml"), half);
+    fs::copy_file(kConfigs / "hopf_xi.yaml", path("h401.yaml"));
+    fs::copy_file(kConfigs / "hopf_xi_coarse.yaml", path("h201.yaml"));
     ASSERT_EQ(run("h201.yaml", "-o " + path("old.h5")), 0);
     ASSERT_EQ(run("h401.yaml", "-o " + path("fresh.h5")), 0);
     fresh_ = dataset_values(path("fresh.h5"));
