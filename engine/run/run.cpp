@@ -8,6 +8,7 @@
 #include "journal.hpp"
 #include "plan.hpp"
 #include "schedule.hpp"
+#include "stages.hpp"
 #include "search.hpp"
 #include "store.hpp"
 #include "study.hpp"
@@ -35,46 +36,6 @@
 namespace oddsweep {
 
 namespace {
-
-std::string utc_now() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
-std::string host_name() {
-  char buf[256] = {0};
-  if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
-  return buf;
-}
-
-
-/// Fault injection for the crash-safety tests (tests/engine/test_resume.cpp): with
-/// ODDSWEEP_FAULT=<point>[:<n>] the process kills itself with SIGKILL at that point, exactly
-/// as a node failure or `kill -9` would. Points: after_records:<n> (n rows journaled),
-/// while_writing (half the rows in the partial HDF5 file), before_rename, after_rename.
-void fault_point(const char* point, std::uint64_t count = 0) {
-  static const char* fault = std::getenv("ODDSWEEP_FAULT");
-  if (!fault) return;
-  const std::string want(fault);
-  const auto colon = want.find(':');
-  if (want.substr(0, colon) != point) return;
-  if (colon != std::string::npos && std::stoull(want.substr(colon + 1)) != count) return;
-  std::raise(SIGKILL);
-}
-
-/// Which share of the jobs this process runs: job i belongs to shard i mod count.
-struct Shard {
-  std::uint32_t index = 0;
-  std::uint32_t count = 1;
-  bool selects(std::uint64_t job) const { return job % count == index; }
-  std::uint64_t size(std::uint64_t jobs) const {
-    return jobs / count + (index < jobs % count ? 1 : 0);
-  }
-};
 
 /// --shard i/n, else a Slurm array task's own share, else everything.
 Shard choose_shard(const std::string& option) {
@@ -192,196 +153,12 @@ void print_plan(const Study& study, const ModelInfo& model, const Plan& plan,
 }
 namespace {
 
-RunProvenance start_provenance(int threads, int ranks, const std::string& command) {
-  RunProvenance provenance;
-  provenance.host = host_name();
-  if (const char* user = std::getenv("USER")) provenance.user = user;
-  provenance.started = utc_now();
-  provenance.threads = threads;
-  provenance.ranks = ranks;
-  provenance.command_line = command;
-  return provenance;
-}
-
 void make_parent_directory(const std::string& output) {
   const auto parent = std::filesystem::path(output).parent_path();
   if (parent.empty()) return;
   std::error_code ec;
   std::filesystem::create_directories(parent, ec);
   if (ec) throw StoreError("cannot create the directory " + parent.string() + ": " + ec.message());
-}
-
-/// Feeds rows (JobResults) to a consumer, e.g. from a journal or from shard files.
-using RowSource = std::function<void(const std::function<void(JobResult&&)>&)>;
-
-/// What the write stage put into a results file.
-struct RowsWritten {
-  std::uint64_t rows = 0;
-  std::uint64_t failed = 0;  ///< jobs whose final row is not ok
-};
-
-/// The failed jobs' messages, each kind with its count and first job, as the run's last words
-/// on stderr (the file holds every job's): messages that differ only in their numbers (the time
-/// a solver stopped at) are one kind, shown by its first job's message.
-void print_failures(const std::unordered_map<std::uint64_t, std::string>& failed) {
-  struct Seen {
-    std::uint64_t count = 0;
-    std::uint64_t first = 0;
-    std::string message;  ///< the first job's
-  };
-  const auto kind = [](const std::string& message) {
-    std::string key;
-    for (std::size_t i = 0; i < message.size(); ++i) {
-      const bool digit = std::isdigit(static_cast<unsigned char>(message[i])) != 0;
-      if (!digit) {
-        key += message[i];
-      } else if (key.empty() || key.back() != '#') {
-        key += '#';
-      }
-      while (digit && i + 1 < message.size() &&
-             (std::isdigit(static_cast<unsigned char>(message[i + 1])) || message[i + 1] == '.')) {
-        ++i;
-      }
-    }
-    return key;
-  };
-  std::map<std::string, Seen> by_message;
-  for (const auto& [job, message] : failed) {
-    Seen& seen = by_message[kind(message)];
-    if (seen.count == 0 || job < seen.first) {
-      seen.first = job;
-      seen.message = message;
-    }
-    ++seen.count;
-  }
-  std::vector<std::pair<std::string, Seen>> ordered(by_message.begin(), by_message.end());
-  std::sort(ordered.begin(), ordered.end(),
-            [](const auto& a, const auto& b) { return a.second.first < b.second.first; });
-  constexpr std::size_t kShown = 10;
-  constexpr std::size_t kMessageLength = 300;
-  std::fprintf(stderr, "oddsweep: %zu failed job(s), %zu kind(s) of failure:\n", failed.size(),
-               ordered.size());
-  for (std::size_t k = 0; k < ordered.size() && k < kShown; ++k) {
-    std::string message = ordered[k].second.message;
-    if (message.size() > kMessageLength) message = message.substr(0, kMessageLength) + "...";
-    std::fprintf(stderr, "  %llu x (first: job %llu): %s\n",
-                 static_cast<unsigned long long>(ordered[k].second.count),
-                 static_cast<unsigned long long>(ordered[k].second.first), message.c_str());
-  }
-  if (ordered.size() > kShown) {
-    std::fprintf(stderr, "  ... and %zu more (the file's /message has every job's)\n",
-                 ordered.size() - kShown);
-  }
-}
-
-/// Stage "write": the rows into the results file being built (a later row of a job replaces an
-/// earlier one, as a retried job's does); the file stays partial until commit_results.
-RowsWritten write_rows(ResultWriter& writer, const Plan& plan, const RowSource& rows, bool quiet) {
-  RowsWritten written;
-  // Whether each job's latest row failed: one bit a job is all the run keeps per job, and
-  // the message of each failed one.
-  std::vector<bool> failed(plan.job_count(), false);
-  std::unordered_map<std::uint64_t, std::string> failure_messages;
-  // A batch holds each job at most once: a job's second row starts a new batch.
-  constexpr std::size_t kBatchRows = 1024;
-  std::unordered_set<std::uint64_t> in_batch;
-  in_batch.reserve(kBatchRows);
-  std::vector<JobResult> batch;
-  const auto flush = [&] {
-    writer.write(batch);
-    batch.clear();
-    in_batch.clear();
-  };
-  rows([&](JobResult&& r) {
-    if (in_batch.contains(r.index) || batch.size() >= kBatchRows) flush();
-    in_batch.insert(r.index);
-    failed[r.index] = r.status != JobStatus::ok && r.status != JobStatus::not_run;
-    if (failed[r.index]) {
-      failure_messages[r.index] = r.message;
-    } else {
-      failure_messages.erase(r.index);
-    }
-    batch.push_back(std::move(r));
-    if (++written.rows == plan.job_count() / 2) {
-      flush();
-      fault_point("while_writing");
-    }
-  });
-  flush();
-  written.failed = static_cast<std::uint64_t>(std::count(failed.begin(), failed.end(), true));
-  if (!quiet && !failure_messages.empty()) print_failures(failure_messages);
-  return written;
-}
-
-/// Stage "search": the study's threshold, located over the same models as the jobs (it reads
-/// no row), as the /threshold group of the file being built. A threshold not found is stored
-/// too (found = 0 and why): the jobs are never lost to it. A shard has no threshold: the
-/// merge of the shards searches, once. Returns why it was not found ("" when it was, or
-/// when there is nothing to search).
-std::string search_stage(ResultWriter& writer, const Study& study, const ModelInfo& model,
-                         const Plan& plan, const Shard& shard, int threads, bool quiet) {
-  if (!study.threshold || shard.count > 1) return {};
-  const auto t0 = std::chrono::steady_clock::now();
-  const ThresholdResult threshold = search_threshold(study, model, plan, threads);
-  writer.write_threshold(threshold);
-  if (!quiet) {
-    const double secs =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    for (const auto& p : threshold.points) {
-      if (p.found) {
-        std::fprintf(stderr, "oddsweep: threshold %s = %.12g (%s, %d evaluations%s)\n",
-                     threshold.spec.parameter.c_str(), p.value, threshold.algorithm.c_str(),
-                     p.evaluations, p.hopf ? ", Hopf" : "");
-      } else {
-        std::fprintf(stderr, "oddsweep: threshold not found: %s\n", p.message.c_str());
-      }
-    }
-    std::fprintf(stderr, "oddsweep: threshold search %.3f s\n", secs);
-  }
-  return threshold_failure(threshold);
-}
-
-/// The last step of a results file: its provenance, then the fsync and the rename into place.
-void commit_results(ResultWriter& writer, const std::string& output, const Study& study,
-                    RunProvenance provenance, bool quiet) {
-  provenance.study_text_sha256 = study.text_sha256;
-  provenance.finished = utc_now();
-  writer.write_provenance(provenance);
-  fault_point("before_rename");
-  writer.commit();
-  fault_point("after_rename");
-  if (!quiet) std::fprintf(stderr, "oddsweep: wrote %s\n", output.c_str());
-}
-
-/// Stage "calibrate": the study's calibration, where it is needed: always with apply: true (the sweep needs the
-/// fit; every rank and shard fits for itself, and since the fit is deterministic they agree),
-/// else only where a file gets its /calibration group (`record`: shards too, so that `merge`
-/// copies it instead of fitting again). With apply the
-/// fit becomes the study's values before any job runs (SearchError when it did not converge
-/// or ends on a bound); without, such a fit is a warning and the file says so.
-std::optional<CalibrationResult> calibration_stage(Study& study, const ModelInfo& model,
-                                                 int threads, bool record, bool quiet) {
-  if (!study.calibration || !(study.calibration->apply || record)) return std::nullopt;
-  const auto t0 = std::chrono::steady_clock::now();
-  CalibrationResult result = calibrate(study, model, threads);
-  if (!quiet) {
-    std::string fitted;
-    for (const auto& p : result.parameters) {
-      char value[32];
-      std::snprintf(value, sizeof value, "%.12g", p.value);
-      fitted += (fitted.empty() ? "" : ", ") + p.name + " = " + value;
-    }
-    std::fprintf(stderr, "oddsweep: calibration %s (%s, %s, %d evaluations, loss %.3g) in %.3f s\n",
-                 fitted.c_str(), result.algorithm.c_str(), result.nlopt_result.c_str(),
-                 result.evaluations, result.loss,
-                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
-  if (study.calibration->apply) {
-    study = apply_calibration(study, result);
-  } else if (!result.usable() && !quiet) {
-    std::fprintf(stderr, "oddsweep: warning: calibration: %s\n", result.message.c_str());
-  }
-  return result;
 }
 
 /// The study with the integrator settings given on the command line for --retry-failed.
@@ -945,48 +722,6 @@ int search_results(const std::string& results, const std::string& study_path,
   if (!search_failure.empty()) {
     std::fprintf(stderr, "oddsweep: %s\n", search_failure.c_str());
     return exit_search_failed;
-  }
-  return exit_ok;
-}
-
-int print_status(const std::string& output) {
-  const std::string journal_path = output + ".journal";
-  std::error_code ec;  // a symbolic-link loop or an unreadable folder is "not there"
-  if (!std::filesystem::exists(journal_path, ec)) {
-    if (std::filesystem::exists(output, ec)) {
-      const std::string summary = summarize_results(output);  // throws before a word is out
-      std::cout << output << ": finished\n" << summary;
-      return exit_ok;
-    }
-    throw StoreError("no run at " + output + " (neither " + journal_path + " nor the results file)");
-  }
-  const JournalSummary journaled = summarize_journal(journal_path);
-  const JournalHeader& h = journaled.header;
-  const std::uint64_t records = journaled.jobs;
-  const std::uint64_t failed = journaled.failed;
-  const Shard shard{h.shard_index, h.shard_count};
-  const std::uint64_t total = shard.size(h.job_count);
-  const std::string holder = lock_holder(output);
-  const auto modified = std::filesystem::last_write_time(journal_path, ec);
-  const auto modified_unix = std::chrono::duration_cast<std::chrono::seconds>(
-      (modified - std::filesystem::file_time_type::clock::now()) +
-      std::chrono::system_clock::now().time_since_epoch()).count();
-  const double elapsed = static_cast<double>(modified_unix - h.started);
-  const double rate = elapsed > 0 ? static_cast<double>(records) / elapsed : 0.0;
-  std::cout << output << ": " << (holder.empty() ? "interrupted (resume with --resume)"
-                                                 : "running, " + holder)
-            << "\n  jobs: " << records << " done (" << failed << " failed), "
-            << (total - std::min(total, records)) << " left of " << total;
-  if (h.shard_count > 1) std::cout << " in shard " << h.shard_index << "/" << h.shard_count;
-  std::cout << "\n";
-  if (journaled.damage.stretches > 0) std::cout << "  " << journaled.damage.describe(journal_path) << "\n";
-  if (rate > 0) {
-    std::cout << "  rate: " << format_value(rate) << " jobs/s";
-    if (!holder.empty()) {
-      std::cout << ", ETA " << format_value(static_cast<double>(total - std::min(total, records)) / rate)
-                << " s";
-    }
-    std::cout << "\n";
   }
   return exit_ok;
 }

@@ -1,0 +1,243 @@
+// The stages a results file goes through (run.hpp: calibrate -> sweep -> write -> search ->
+// commit), and what they share with the orchestration: provenance, fault injection.
+#include "stages.hpp"
+
+#include "calibrate.hpp"
+#include "error.hpp"
+#include "plan.hpp"
+#include "search.hpp"
+#include "study.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <iomanip>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <unordered_map>
+#include <unordered_set>
+
+namespace oddsweep {
+
+namespace {
+
+std::string utc_now() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+std::string host_name() {
+  char buf[256] = {0};
+  if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
+  return buf;
+}
+
+
+/// The failed jobs' messages, each kind with its count and first job, as the run's last words
+/// on stderr (the file holds every job's): messages that differ only in their numbers (the time
+/// a solver stopped at) are one kind, shown by its first job's message.
+void print_failures(const std::unordered_map<std::uint64_t, std::string>& failed) {
+  struct Seen {
+    std::uint64_t count = 0;
+    std::uint64_t first = 0;
+    std::string message;  ///< the first job's
+  };
+  const auto kind = [](const std::string& message) {
+    std::string key;
+    for (std::size_t i = 0; i < message.size(); ++i) {
+      const bool digit = std::isdigit(static_cast<unsigned char>(message[i])) != 0;
+      if (!digit) {
+        key += message[i];
+      } else if (key.empty() || key.back() != '#') {
+        key += '#';
+      }
+      while (digit && i + 1 < message.size() &&
+             (std::isdigit(static_cast<unsigned char>(message[i + 1])) || message[i + 1] == '.')) {
+        ++i;
+      }
+    }
+    return key;
+  };
+  std::map<std::string, Seen> by_message;
+  for (const auto& [job, message] : failed) {
+    Seen& seen = by_message[kind(message)];
+    if (seen.count == 0 || job < seen.first) {
+      seen.first = job;
+      seen.message = message;
+    }
+    ++seen.count;
+  }
+  std::vector<std::pair<std::string, Seen>> ordered(by_message.begin(), by_message.end());
+  std::sort(ordered.begin(), ordered.end(),
+            [](const auto& a, const auto& b) { return a.second.first < b.second.first; });
+  constexpr std::size_t kShown = 10;
+  constexpr std::size_t kMessageLength = 300;
+  std::fprintf(stderr, "oddsweep: %zu failed job(s), %zu kind(s) of failure:\n", failed.size(),
+               ordered.size());
+  for (std::size_t k = 0; k < ordered.size() && k < kShown; ++k) {
+    std::string message = ordered[k].second.message;
+    if (message.size() > kMessageLength) message = message.substr(0, kMessageLength) + "...";
+    std::fprintf(stderr, "  %llu x (first: job %llu): %s\n",
+                 static_cast<unsigned long long>(ordered[k].second.count),
+                 static_cast<unsigned long long>(ordered[k].second.first), message.c_str());
+  }
+  if (ordered.size() > kShown) {
+    std::fprintf(stderr, "  ... and %zu more (the file's /message has every job's)\n",
+                 ordered.size() - kShown);
+  }
+}
+
+}  // namespace
+
+/// Fault injection for the crash-safety tests (tests/engine/test_resume.cpp): with
+/// ODDSWEEP_FAULT=<point>[:<n>] the process kills itself with SIGKILL at that point, exactly
+/// as a node failure or `kill -9` would. Points: after_records:<n> (n rows journaled),
+/// while_writing (half the rows in the partial HDF5 file), before_rename, after_rename.
+void fault_point(const char* point, std::uint64_t count) {
+  static const char* fault = std::getenv("ODDSWEEP_FAULT");
+  if (!fault) return;
+  const std::string want(fault);
+  const auto colon = want.find(':');
+  if (want.substr(0, colon) != point) return;
+  if (colon != std::string::npos && std::stoull(want.substr(colon + 1)) != count) return;
+  std::raise(SIGKILL);
+}
+
+
+RunProvenance start_provenance(int threads, int ranks, const std::string& command) {
+  RunProvenance provenance;
+  provenance.host = host_name();
+  if (const char* user = std::getenv("USER")) provenance.user = user;
+  provenance.started = utc_now();
+  provenance.threads = threads;
+  provenance.ranks = ranks;
+  provenance.command_line = command;
+  return provenance;
+}
+
+/// Stage "write": the rows into the results file being built (a later row of a job replaces an
+/// earlier one, as a retried job's does); the file stays partial until commit_results.
+RowsWritten write_rows(ResultWriter& writer, const Plan& plan, const RowSource& rows, bool quiet) {
+  RowsWritten written;
+  // Whether each job's latest row failed: one bit a job is all the run keeps per job, and
+  // the message of each failed one.
+  std::vector<bool> failed(plan.job_count(), false);
+  std::unordered_map<std::uint64_t, std::string> failure_messages;
+  // A batch holds each job at most once: a job's second row starts a new batch.
+  constexpr std::size_t kBatchRows = 1024;
+  std::unordered_set<std::uint64_t> in_batch;
+  in_batch.reserve(kBatchRows);
+  std::vector<JobResult> batch;
+  const auto flush = [&] {
+    writer.write(batch);
+    batch.clear();
+    in_batch.clear();
+  };
+  rows([&](JobResult&& r) {
+    if (in_batch.contains(r.index) || batch.size() >= kBatchRows) flush();
+    in_batch.insert(r.index);
+    failed[r.index] = r.status != JobStatus::ok && r.status != JobStatus::not_run;
+    if (failed[r.index]) {
+      failure_messages[r.index] = r.message;
+    } else {
+      failure_messages.erase(r.index);
+    }
+    batch.push_back(std::move(r));
+    if (++written.rows == plan.job_count() / 2) {
+      flush();
+      fault_point("while_writing");
+    }
+  });
+  flush();
+  written.failed = static_cast<std::uint64_t>(std::count(failed.begin(), failed.end(), true));
+  if (!quiet && !failure_messages.empty()) print_failures(failure_messages);
+  return written;
+}
+
+/// Stage "search": the study's threshold, located over the same models as the jobs (it reads
+/// no row), as the /threshold group of the file being built. A threshold not found is stored
+/// too (found = 0 and why): the jobs are never lost to it. A shard has no threshold: the
+/// merge of the shards searches, once. Returns why it was not found ("" when it was, or
+/// when there is nothing to search).
+std::string search_stage(ResultWriter& writer, const Study& study, const ModelInfo& model,
+                         const Plan& plan, const Shard& shard, int threads, bool quiet) {
+  if (!study.threshold || shard.count > 1) return {};
+  const auto t0 = std::chrono::steady_clock::now();
+  const ThresholdResult threshold = search_threshold(study, model, plan, threads);
+  writer.write_threshold(threshold);
+  if (!quiet) {
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    for (const auto& p : threshold.points) {
+      if (p.found) {
+        std::fprintf(stderr, "oddsweep: threshold %s = %.12g (%s, %d evaluations%s)\n",
+                     threshold.spec.parameter.c_str(), p.value, threshold.algorithm.c_str(),
+                     p.evaluations, p.hopf ? ", Hopf" : "");
+      } else {
+        std::fprintf(stderr, "oddsweep: threshold not found: %s\n", p.message.c_str());
+      }
+    }
+    std::fprintf(stderr, "oddsweep: threshold search %.3f s\n", secs);
+  }
+  return threshold_failure(threshold);
+}
+
+/// The last step of a results file: its provenance, then the fsync and the rename into place.
+void commit_results(ResultWriter& writer, const std::string& output, const Study& study,
+                    RunProvenance provenance, bool quiet) {
+  provenance.study_text_sha256 = study.text_sha256;
+  provenance.finished = utc_now();
+  writer.write_provenance(provenance);
+  fault_point("before_rename");
+  writer.commit();
+  fault_point("after_rename");
+  if (!quiet) std::fprintf(stderr, "oddsweep: wrote %s\n", output.c_str());
+}
+
+/// Stage "calibrate": the study's calibration, where it is needed: always with apply: true
+/// (the sweep needs the fit; every rank and shard fits for itself, and since the fit is
+/// deterministic they agree), else only where a file gets its /calibration group (`record`:
+/// shards too, so that `merge` copies it instead of fitting again). With apply the fit becomes
+/// the study's values before any job runs (SearchError when it did not converge or ends on a
+/// bound); without, such a fit is a warning and the file says so.
+std::optional<CalibrationResult> calibration_stage(Study& study, const ModelInfo& model,
+                                                 int threads, bool record, bool quiet) {
+  if (!study.calibration || !(study.calibration->apply || record)) return std::nullopt;
+  const auto t0 = std::chrono::steady_clock::now();
+  CalibrationResult result = calibrate(study, model, threads);
+  if (!quiet) {
+    std::string fitted;
+    for (const auto& p : result.parameters) {
+      char value[32];
+      std::snprintf(value, sizeof value, "%.12g", p.value);
+      fitted += (fitted.empty() ? "" : ", ") + p.name + " = " + value;
+    }
+    std::fprintf(stderr, "oddsweep: calibration %s (%s, %s, %d evaluations, loss %.3g) in %.3f s\n",
+                 fitted.c_str(), result.algorithm.c_str(), result.nlopt_result.c_str(),
+                 result.evaluations, result.loss,
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  if (study.calibration->apply) {
+    study = apply_calibration(study, result);
+  } else if (!result.usable() && !quiet) {
+    std::fprintf(stderr, "oddsweep: warning: calibration: %s\n", result.message.c_str());
+  }
+  return result;
+}
+
+}  // namespace oddsweep

@@ -1,0 +1,73 @@
+// The stages of a run (calibrate -> sweep -> write -> search -> commit; run.cpp drives them) and
+// the pieces the orchestration shares with them: the shard a process runs, provenance, the
+// fault points of the crash-safety tests.
+#pragma once
+
+#include "calibrate.hpp"
+#include "job_result.hpp"
+#include "store.hpp"
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+
+namespace oddsweep {
+
+class Plan;
+struct Study;
+
+/// Fault injection for the crash-safety tests (tests/engine/test_resume.cpp): with
+/// ODDSWEEP_FAULT=<point>[:<n>] the process kills itself with SIGKILL at that point, exactly
+/// as a node failure or `kill -9` would. Points: after_records:<n> (n rows journaled),
+/// while_writing (half the rows in the partial HDF5 file), before_rename, after_rename.
+void fault_point(const char* point, std::uint64_t count = 0);
+
+/// Which share of the jobs this process runs: job i belongs to shard i mod count.
+struct Shard {
+  std::uint32_t index = 0;
+  std::uint32_t count = 1;
+  bool selects(std::uint64_t job) const { return job % count == index; }
+  std::uint64_t size(std::uint64_t jobs) const {
+    return jobs / count + (index < jobs % count ? 1 : 0);
+  }
+};
+
+/// Things that change every run, as a run, merge or search starts.
+RunProvenance start_provenance(int threads, int ranks, const std::string& command);
+
+/// Feeds rows (JobResults) to a consumer, e.g. from a journal or from shard files.
+using RowSource = std::function<void(const std::function<void(JobResult&&)>&)>;
+
+/// What the write stage put into a results file.
+struct RowsWritten {
+  std::uint64_t rows = 0;
+  std::uint64_t failed = 0;  ///< jobs whose final row is not ok
+};
+
+/// Stage "write": the rows into the results file being built (a later row of a job replaces an
+/// earlier one, as a retried job's does); the file stays partial until commit_results.
+RowsWritten write_rows(ResultWriter& writer, const Plan& plan, const RowSource& rows, bool quiet);
+
+/// Stage "search": the study's threshold, located over the same models as the jobs (it reads
+/// no row), as the /threshold group of the file being built. A threshold not found is stored
+/// too (found = 0 and why): the jobs are never lost to it. A shard has no threshold: the
+/// merge of the shards searches, once. Returns why it was not found ("" when it was, or
+/// when there is nothing to search).
+std::string search_stage(ResultWriter& writer, const Study& study, const ModelInfo& model,
+                         const Plan& plan, const Shard& shard, int threads, bool quiet);
+
+/// The last step of a results file: its provenance, then the fsync and the rename into place.
+void commit_results(ResultWriter& writer, const std::string& output, const Study& study,
+                    RunProvenance provenance, bool quiet);
+
+/// Stage "calibrate": the study's calibration, where it is needed: always with apply: true
+/// (the sweep needs the fit; every rank and shard fits for itself, and since the fit is
+/// deterministic they agree), else only where a file gets its /calibration group (`record`:
+/// shards too, so that `merge` copies it instead of fitting again). With apply the fit becomes
+/// the study's values before any job runs (SearchError when it did not converge or ends on a
+/// bound); without, such a fit is a warning and the file says so.
+std::optional<CalibrationResult> calibration_stage(Study& study, const ModelInfo& model,
+                                                 int threads, bool record, bool quiet);
+
+}  // namespace oddsweep

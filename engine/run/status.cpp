@@ -1,0 +1,59 @@
+// `oddsweep status OUT`: a run in progress or interrupted, from its journal and lock.
+#include "run.hpp"
+
+#include "error.hpp"
+#include "exit_codes.hpp"
+#include "journal.hpp"
+#include "stages.hpp"
+#include "store.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+
+namespace oddsweep {
+
+int print_status(const std::string& output) {
+  const std::string journal_path = output + ".journal";
+  std::error_code ec;  // a symbolic-link loop or an unreadable folder is "not there"
+  if (!std::filesystem::exists(journal_path, ec)) {
+    if (std::filesystem::exists(output, ec)) {
+      const std::string summary = summarize_results(output);  // throws before a word is out
+      std::cout << output << ": finished\n" << summary;
+      return exit_ok;
+    }
+    throw StoreError("no run at " + output + " (neither " + journal_path + " nor the results file)");
+  }
+  const JournalSummary journaled = summarize_journal(journal_path);
+  const JournalHeader& h = journaled.header;
+  const std::uint64_t records = journaled.jobs;
+  const std::uint64_t failed = journaled.failed;
+  const Shard shard{h.shard_index, h.shard_count};
+  const std::uint64_t total = shard.size(h.job_count);
+  const std::string holder = lock_holder(output);
+  const auto modified = std::filesystem::last_write_time(journal_path, ec);
+  const auto modified_unix = std::chrono::duration_cast<std::chrono::seconds>(
+      (modified - std::filesystem::file_time_type::clock::now()) +
+      std::chrono::system_clock::now().time_since_epoch()).count();
+  const double elapsed = static_cast<double>(modified_unix - h.started);
+  const double rate = elapsed > 0 ? static_cast<double>(records) / elapsed : 0.0;
+  std::cout << output << ": " << (holder.empty() ? "interrupted (resume with --resume)"
+                                                 : "running, " + holder)
+            << "\n  jobs: " << records << " done (" << failed << " failed), "
+            << (total - std::min(total, records)) << " left of " << total;
+  if (h.shard_count > 1) std::cout << " in shard " << h.shard_index << "/" << h.shard_count;
+  std::cout << "\n";
+  if (journaled.damage.stretches > 0) std::cout << "  " << journaled.damage.describe(journal_path) << "\n";
+  if (rate > 0) {
+    std::cout << "  rate: " << format_value(rate) << " jobs/s";
+    if (!holder.empty()) {
+      std::cout << ", ETA " << format_value(static_cast<double>(total - std::min(total, records)) / rate)
+                << " s";
+    }
+    std::cout << "\n";
+  }
+  return exit_ok;
+}
+
+}  // namespace oddsweep
