@@ -219,7 +219,7 @@ std::optional<CalibrationResult> calibration_stage(Study& study, const ModelInfo
                                                  int threads, bool record, bool quiet) {
   if (!study.calibration || !(study.calibration->apply || record)) return std::nullopt;
   const auto t0 = std::chrono::steady_clock::now();
-  CalibrationResult result = calibrate(study, model, threads);
+  CalibrationResult result = fit_calibration(study, model, threads);
   if (!quiet) {
     std::string fitted;
     for (const auto& p : result.parameters) {

@@ -218,8 +218,8 @@ void record_conditions(const Study& study, const ModelInfo& model, CalibrationRe
 
 }  // namespace
 
-CalibrationResult calibrate(const Study& study, const ModelInfo& model, int threads,
-                            double parallel_run_seconds) {
+CalibrationResult fit_calibration(const Study& study, const ModelInfo& model, int threads,
+                                  double parallel_run_seconds) {
   if (!study.calibration) {
     throw SearchError("study '" + study.name + "' (" + study.path + ") has no calibrate block");
   }

@@ -72,8 +72,8 @@ struct CalibrationResult {
 /// and the result does not depend on either. Throws SearchError when a run inside the fit
 /// fails (its status and message, the trial values and the target are named) or NLopt fails;
 /// a fit that does not converge or ends on a bound is returned with `message` saying so.
-CalibrationResult calibrate(const Study& study, const ModelInfo& model, int threads,
-                            double parallel_run_seconds = 1e-3);
+CalibrationResult fit_calibration(const Study& study, const ModelInfo& model, int threads,
+                                  double parallel_run_seconds = 1e-3);
 
 /// The study the sweep runs with the fit applied: each fitted model parameter becomes (or
 /// replaces) a fixed value under `parameters`, each fitted constant takes its value; marks

@@ -96,7 +96,7 @@ class CalibrateTest : public ::testing::Test {
   }
   const ModelInfo& oscillator() const { return registry_.find("oscillator"); }
   CalibrationResult fit(const Study& study, int threads = 1) const {
-    return calibrate(study, oscillator(), threads);
+    return fit_calibration(study, oscillator(), threads);
   }
 
   /// Writes `text` to a file of this test's own folder and returns its path.
@@ -314,7 +314,7 @@ TEST_F(CalibrateTest, TheFitIsBitIdenticalOnRerunsAndThreadCounts) {
   const CalibrationResult reference = fit(study, 1);
   for (int threads : {1, 2, 3, 4}) {
     // Every run shared among the threads, however short (parallel_run_seconds = 0).
-    const CalibrationResult again = calibrate(study, oscillator(), threads, 0.0);
+    const CalibrationResult again = fit_calibration(study, oscillator(), threads, 0.0);
     EXPECT_EQ(again.evaluations, reference.evaluations) << threads;
     EXPECT_EQ(again.history_values, reference.history_values) << threads;
     EXPECT_EQ(again.history_loss, reference.history_loss) << threads;

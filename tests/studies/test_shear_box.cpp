@@ -318,7 +318,7 @@ TEST(ShearBox, CalibrationFindsSigmaAndTheOddStiffnessOfARebound) {
       "  targets:\n    - {observable: py_out_over_py_in, value: 0.7}\n"
       "    - {observable: px_out_over_py_in, value: 0.2}\n  xtol_rel: 1e-10\n",
       "box_fit.yaml", models);
-  const CalibrationResult result = calibrate(study, models.find("shear_box"), 2);
+  const CalibrationResult result = fit_calibration(study, models.find("shear_box"), 2);
   ASSERT_TRUE(result.usable()) << result.message;
   const double theta = theta_for_ratio(0.2 / 0.7);
   const ShearBoxRebound unit =
