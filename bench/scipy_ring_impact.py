@@ -44,10 +44,10 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 # Every parameter fixed in the study below, so both sides use the same values.
 PARAMETERS = {
-    "N": 12, "a": 0.075, "m": 0.2, "kappa": 20e-3, "Gamma": 4e-3, "kappa_a": 9.9e-3,
+    "N": 12, "a": 0.075, "vertex_mass": 0.2, "kappa": 20e-3, "Gamma": 4e-3, "kappa_a": 9.9e-3,
     "tau_max": 12e-3, "v0": 0.26, "launch_gap": 1e-3, "bond_stiffness": 1e5,
-    "bond_damping": 200.0, "wall_stiffness": 5e3, "wall_damping": 10.0, "wall_friction": 0.5,
-    "wall_smoothing": 1e-4, "wall_slip_velocity": 5e-3,
+    "bond_damping": 200.0, "contact_stiffness": 5e3, "contact_damping": 10.0, "friction": 0.5,
+    "contact_smoothing": 1e-4, "slip_velocity": 5e-3,
 }
 VERTEX_RADIUS = 0.025
 RTOL, ATOL, T_END, SAMPLE_DT = 1e-9, 1e-11, 3.0, 0.005
@@ -114,7 +114,7 @@ class Ring:
 
     def _wall(self, y):
         """Penetration, ramp f, f', f'' and the friction factor per vertex."""
-        eps = self.p["wall_smoothing"]
+        eps = self.p["contact_smoothing"]
         delta = -self.gaps(y)
         deep = delta >= eps
         inside = (delta > 0) & ~deep
@@ -144,10 +144,10 @@ class Ring:
         force[self.next] += hinge_force[:, 4:6]
         f, df, _ = self._wall(y)
         rate_in = -v[:, 1]
-        load = p["wall_stiffness"] * f
-        force[:, 1] += load + p["wall_damping"] * df * rate_in
-        force[:, 0] -= p["wall_friction"] * load * np.tanh(v[:, 0] / p["wall_slip_velocity"])
-        return np.concatenate([y[P:], force.ravel() / p["m"]])
+        load = p["contact_stiffness"] * f
+        force[:, 1] += load + p["contact_damping"] * df * rate_in
+        force[:, 0] -= p["friction"] * load * np.tanh(v[:, 0] / p["slip_velocity"])
+        return np.concatenate([y[P:], force.ravel() / p["vertex_mass"]])
 
     def jacobian(self, _t, y):
         p, P, n = self.p, self.P, self.n
@@ -202,18 +202,18 @@ class Ring:
         # Wall.
         f, df, ddf = self._wall(y)
         rate_in = -v[:, 1]
-        slide = np.tanh(v[:, 0] / p["wall_slip_velocity"])
-        kc, cc, mu = p["wall_stiffness"], p["wall_damping"], p["wall_friction"]
+        slide = np.tanh(v[:, 0] / p["slip_velocity"])
+        kc, cc, mu = p["contact_stiffness"], p["contact_damping"], p["friction"]
         ys = 2 * np.arange(n) + 1
         xs = ys - 1
         dfdq[ys, ys] += -(kc * df + cc * ddf * rate_in)
         dfdv[ys, ys] += -cc * df
         dfdq[xs, ys] += mu * kc * df * slide
-        dfdv[xs, xs] += -mu * kc * f * (1 - slide * slide) / p["wall_slip_velocity"]
+        dfdv[xs, xs] += -mu * kc * f * (1 - slide * slide) / p["slip_velocity"]
         jac = np.zeros((2 * P, 2 * P))
         jac[:P, P:] = np.eye(P)
-        jac[P:, :P] = dfdq / p["m"]
-        jac[P:, P:] = dfdv / p["m"]
+        jac[P:, :P] = dfdq / p["vertex_mass"]
+        jac[P:, P:] = dfdv / p["vertex_mass"]
         return jac
 
 
@@ -234,7 +234,7 @@ def run_scipy(repeat):
         sys.exit(f"solve_ivp failed: {solution.message}")
     release_times = solution.t_events[1]
     y_release = solution.y_events[1][-1]
-    momentum = PARAMETERS["m"] * y_release[ring.P:].reshape(-1, 2).sum(axis=0)
+    momentum = PARAMETERS["vertex_mass"] * y_release[ring.P:].reshape(-1, 2).sum(axis=0)
     return {"seconds": best, "steps": None, "rhs_evaluations": int(solution.nfev),
             "jacobians": int(solution.njev), "lu": int(solution.nlu),
             "release_time": float(release_times[-1]), "px_out": float(momentum[0]),

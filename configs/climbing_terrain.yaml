@@ -22,7 +22,7 @@ parameters:
 constants:
   Q: 3.5                  # as configs/climbing_wheel.yaml
 derived:
-  Gamma: "sqrt(m * a^2 * kappa) / Q"
+  Gamma: "sqrt(vertex_mass * a^2 * kappa) / Q"
 integrator:
   t_end: 15
 record:

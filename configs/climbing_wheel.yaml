@@ -34,7 +34,7 @@ sweep:
   profile_angle: [0, 2.5, 5, 7.5]                      # deg
   kappa_a: [-0.06, -0.05, -0.04, 0, 0.04, 0.05, 0.06]  # N m/rad
 derived:
-  Gamma: "sqrt(m * a^2 * kappa) / Q"                   # N m s/rad
+  Gamma: "sqrt(vertex_mass * a^2 * kappa) / Q"                   # N m s/rad
 integrator:
   t_end: 10               # s: the cycle grows and the wheel settles (~3 s), 5 s window
 record:

@@ -26,7 +26,7 @@ description: >-
 parameters:
   N: 12
   a: 0.075              # m
-  m: 0.2                # kg
+  vertex_mass: 0.2      # kg
   kappa: 20.0e-3        # N m/rad
   Gamma: 4.0e-3         # N m s/rad
   tau_max: 12.0e-3      # N m

@@ -25,9 +25,9 @@ description: >-
 parameters:
   kappa: 48.0e-3          # N m/rad, rubber-band hinge stiffness
   tau_max: 12.0e-3        # N m, motor saturation torque
-  m: 0.2                  # kg, vertex mass
+  vertex_mass: 0.2            # kg, vertex mass
   a: 0.075                # m, bond length
-  k: 1.0e5                # N/m: rigid bars, k a^2/kappa = 1.2e4
+  bond_stiffness: 1.0e5         # N/m: rigid bars, k a^2/kappa = 1.2e4
   poke_shape: 0           # a shear poke ...
   poke_amplitude: 0.2     # rad, of the order of the cycle: it settles within a few seconds
   poke_angle: 0.5         # rad, direction in (S1, S2)
@@ -39,7 +39,7 @@ sweep:
   Q: [2.0, 2.6, 3.5]                    # 2.6: the hardware (Supplementary S2, Fig. S2C)
   kappa_a: {linspace: [0, 0.04, 41]}    # N m/rad, step 1e-3; the experiments reach 22e-3
 derived:
-  Gamma: "sqrt(inertia_ratio * m * a^2 * kappa) / Q"   # N m s/rad: 2.644e-3 at Q = 2.6
+  Gamma: "sqrt(inertia_ratio * vertex_mass * a^2 * kappa) / Q"   # N m s/rad: 2.644e-3 at Q = 2.6
 integrator:
   t_end: 15               # s: poke -> cycle (~5 s) and the 3 s window of the observables
 record:

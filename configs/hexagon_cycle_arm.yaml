@@ -18,9 +18,9 @@ description: >-
 parameters:
   kappa: 48.0e-3          # N m/rad, rubber-band hinge stiffness
   tau_max: 12.0e-3        # N m, motor saturation torque
-  m: 0.2                  # kg, vertex mass
+  vertex_mass: 0.2            # kg, vertex mass
   a: 0.075                # m, bond length
-  k: 1.0e5                # N/m: rigid bars
+  bond_stiffness: 1.0e5         # N/m: rigid bars
   poke_shape: 0           # a shear poke ...
   poke_amplitude: 0.2     # rad, of the order of the cycle
   poke_angle: 0.5         # rad, direction in (S1, S2)
@@ -30,7 +30,7 @@ constants:
 sweep:
   Q: [2.0, 2.6, 3.5]
 derived:
-  Gamma: "sqrt(inertia_ratio * m * a^2 * kappa) / Q"   # N m s/rad: 2.826e-3 at Q = 2.6
+  Gamma: "sqrt(inertia_ratio * vertex_mass * a^2 * kappa) / Q"   # N m s/rad: 2.826e-3 at Q = 2.6
 integrator:
   t_end: 30               # s: the slow decay just below threshold, then the 3 s window
 threshold:

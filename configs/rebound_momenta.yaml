@@ -33,11 +33,11 @@ description: >-
 parameters:
   N: 12
   a: 0.075              # m
-  m: 0.2                # kg
+  vertex_mass: 0.2      # kg
   kappa: 20.0e-3        # N m/rad
   Gamma: 4.0e-3         # N m s/rad
   tau_max: 12.0e-3      # N m
-  wall_damping: 10.0    # N s/m, the start of the fit (replaced by the fitted value)
+  contact_damping: 10.0    # N s/m, the start of the fit (replaced by the fitted value)
 sweep:
   v0: [0.18, 0.26]                                   # m/s, the two launch speeds
   kappa_a_over_kappa: {linspace: [-1.1, 1.1, 45]}    # step 0.05: kappa_a in [-22e-3, 22e-3]
@@ -47,7 +47,7 @@ observables: [outcome, contacts, contact_time, px_out_over_py_in, py_out_over_py
               outgoing_angle, spin_out, flux, max_bond_strain, max_penetration]
 calibrate:
   parameters:
-    wall_damping: {bounds: [1.0, 20.0], start: 10.0}    # N s/m
+    contact_damping: {bounds: [1.0, 20.0], start: 10.0}    # N s/m
   targets:
     - {observable: py_out_over_py_in, value: 0.42, at: {v0: 0.18, kappa_a_over_kappa: 0}}
   xtol_rel: 1.0e-7

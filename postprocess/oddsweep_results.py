@@ -1,4 +1,4 @@
-"""Load oddsweep results files (HDF5, layout in engine/store.hpp) into xarray.
+"""Load oddsweep results files (HDF5, layout in engine/store/store.hpp) into xarray.
 
 A results file is plain HDF5 that also reads as netCDF-4: every swept axis of a product
 sweep is a coordinate (an HDF5 dimension scale named as the axis), every stored observable

@@ -117,7 +117,7 @@ const ParameterTable<ChainParameters>& chain_parameters() {
       ParameterTable<P>()
           .add(&P::N, "N", 12, "1", at_least(1), "number of unit cells, N = L/a (the ring projectile: 12)")
           .add(&P::a, "a", hardware::kArm, "m", positive, "cell (arm) length")
-          .add(&P::m, "m", hardware::kVertexMass, "kg", positive, "vertex mass")
+          .add(&P::m, "vertex_mass", hardware::kVertexMass, "kg", positive, "vertex mass")
           .add(&P::kappa, "kappa", projectile_fit::kHingeStiffness, "N m/rad", positive,
                "hinge bending stiffness (the paper's projectile fit: 20e-3)")
           .add(&P::Gamma, "Gamma", projectile_fit::kHingeDamping, "N m s/rad", non_negative,

@@ -577,9 +577,9 @@ const ParameterTable<WheelMaterial>& wheel_material_table() {
           .add(&P::Gamma, "Gamma", damping, "N m s/rad", non_negative,
                "hinge damping sqrt(I kappa)/Q: Q = 2.6 of the free block's symmetric mode, "
                "I = 7/8 m a^2 (the clamped arm's I = m a^2 gives 2.826e-3)")
-          .add(&P::m, "m", kVertexMass, "kg", positive, "vertex mass (hardware: 0.2)")
+          .add(&P::m, "vertex_mass", kVertexMass, "kg", positive, "vertex mass (hardware: 0.2)")
           .add(&P::a, "a", kArm, "m", positive, "bond length (hardware: 0.075)")
-          .add(&P::k, "k", 1e5, "N/m", positive,
+          .add(&P::k, "bond_stiffness", 1e5, "N/m", positive,
                "bond stiffness: the paper's rigid bars as a large k (k a^2/kappa = 1.2e4 at 1e5)")
           .add(&P::bond_damping_ratio, "bond_damping_ratio", 1.0, "1", non_negative,
                "damping of the bonds, c_b = ratio sqrt(2 k m): 1 damps a bond between two "

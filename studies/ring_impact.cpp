@@ -148,7 +148,7 @@ const ParameterTable<RingImpactParameters>& parameter_table() {
           .add(&P::N, "N", 12, "1", at_least(4),
                "vertices (= hinges) of the ring, a multiple of 4 (the paper's projectile: 12)")
           .add(&P::a, "a", hardware::kArm, "m", positive, "bond rest length (arm)")
-          .add(&P::m, "m", hardware::kVertexMass, "kg", positive, "vertex mass")
+          .add(&P::m, "vertex_mass", hardware::kVertexMass, "kg", positive, "vertex mass")
           .add(&P::kappa, "kappa", projectile_fit::kHingeStiffness, "N m/rad", non_negative,
                "hinge bending stiffness (the paper's projectile fit: 20e-3)")
           .add(&P::Gamma, "Gamma", projectile_fit::kHingeDamping, "N m s/rad", non_negative,
@@ -170,16 +170,16 @@ const ParameterTable<RingImpactParameters>& parameter_table() {
                "max_bond_strain)")
           .add(&P::bond_damping, "bond_damping", 200, "N s/m", non_negative,
                "c_b along each bond: overdamps bond stretching, which rigid bars do not have")
-          .add(&P::wall_stiffness, "wall_stiffness", 5e3, "N/m", non_negative,
+          .add(&P::contact_stiffness, "contact_stiffness", 5e3, "N/m", non_negative,
                "k_c: normal contact stiffness per vertex")
-          .add(&P::wall_damping, "wall_damping", 10, "N s/m", non_negative,
+          .add(&P::contact_damping, "contact_damping", 10, "N s/m", non_negative,
                "c_c: normal contact damping per vertex (the inelastic loss; the rebound study "
                "calibrates it)")
-          .add(&P::wall_friction, "wall_friction", 0.5, "1", non_negative,
+          .add(&P::friction, "friction", 0.5, "1", non_negative,
                "mu: Coulomb friction coefficient of the wall (0: a flat wall gives no p_x at all)")
-          .add(&P::wall_smoothing, "wall_smoothing", 1e-4, "m", positive,
+          .add(&P::contact_smoothing, "contact_smoothing", 1e-4, "m", positive,
                "eps: penetration over which the contact force switches on (C1 onset)")
-          .add(&P::wall_slip_velocity, "wall_slip_velocity", 5e-3, "m/s", non_negative,
+          .add(&P::slip_velocity, "slip_velocity", 5e-3, "m/s", non_negative,
                "v_s: slip speed of the tanh-regularised friction (tanh(1) mu N at v_s)")
           .add(&P::t_c, "t_c", 1.0, "s", non_negative,
                "time scale of the flux exponent (Eq. (M17): 1 s)");
@@ -307,11 +307,11 @@ LatticeParameters lattice_parameters(const RingImpactParameters& p) {
 Environment wall(const RingImpactParameters& p) {
   Environment env;
   env.walls.push_back(Wall{0.0, 0.0, 0.0, 1.0});
-  env.contact.stiffness = p.wall_stiffness;
-  env.contact.damping = p.wall_damping;
-  env.contact.friction = p.wall_friction;
-  env.contact.smoothing = p.wall_smoothing;
-  env.contact.slip_velocity = p.wall_slip_velocity;
+  env.contact.stiffness = p.contact_stiffness;
+  env.contact.damping = p.contact_damping;
+  env.contact.friction = p.friction;
+  env.contact.smoothing = p.contact_smoothing;
+  env.contact.slip_velocity = p.slip_velocity;
   return env;
 }
 

@@ -26,7 +26,7 @@ struct RingImpactParameters {
   double tau_max;                ///< motor saturation torque, N m
   double v0, launch_gap, launch_tilt;  ///< m/s, m, rad
   double bond_stiffness, bond_damping;  ///< N/m, N s/m
-  double wall_stiffness, wall_damping, wall_friction, wall_smoothing, wall_slip_velocity;
+  double contact_stiffness, contact_damping, friction, contact_smoothing, slip_velocity;
   double t_c;  ///< time scale of the flux exponent, s
 };
 

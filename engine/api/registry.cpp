@@ -19,6 +19,13 @@ int index_of(const auto& table, const std::string& name) {
 int ModelInfo::parameter_index(const std::string& n) const { return index_of(parameters, n); }
 int ModelInfo::observable_index(const std::string& n) const { return index_of(observables, n); }
 
+std::string ModelInfo::current_parameter_name(const std::string& former_name) const {
+  for (const auto& [former, current] : renamed_parameters) {
+    if (former == former_name) return current;
+  }
+  return {};
+}
+
 std::vector<double> ModelInfo::default_values() const {
   std::vector<double> v;
   v.reserve(parameters.size());

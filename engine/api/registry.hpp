@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace oddsweep {
@@ -24,9 +25,14 @@ struct ModelInfo {
   /// Whether the equations are stiff (stiff bonds, contacts): method `auto` then takes BDF.
   bool stiff = false;
   std::function<std::unique_ptr<Model>(const ParameterValues&)> create;
+  /// Former parameter names and the current ones (one quantity has one name in every model):
+  /// a study that still writes a former name is refused with the current one.
+  std::vector<std::pair<std::string, std::string>> renamed_parameters;
 
   /// Index of a parameter in the table, or -1.
   int parameter_index(const std::string& name) const;
+  /// The current name of a parameter formerly called `name`, or "" when it had no other name.
+  std::string current_parameter_name(const std::string& name) const;
   /// Index of an observable in the table, or -1.
   int observable_index(const std::string& name) const;
   /// Parameter values from the defaults, for tests and tools.

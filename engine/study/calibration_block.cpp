@@ -55,6 +55,7 @@ CalibrationParameter StudyReader::read_calibrated(const Entry& entry) const {
                    "(set it per target with at)");
   }
   if (index < 0 && constants_.count(name) == 0) {
+    refuse_former_name(entry.key, name);
     std::vector<std::string> calibratable;
     for (const auto& p : model_->parameters) {
       if (derived_.count(p.name) == 0 && axes_.count(p.name) == 0 && !p.integer) {

@@ -235,7 +235,16 @@ void StudyReader::read_header(const Map& top) {
   }
 }
 
+void StudyReader::refuse_former_name(const Located& key, const std::string& name) const {
+  const std::string current = model_->current_parameter_name(name);
+  if (!current.empty()) {
+    key.fail("is now called '" + current + "' in " + model_phrase() +
+             " (one quantity has one name in every model): rename it");
+  }
+}
+
 void StudyReader::check_new_symbol(const Located& key, const std::string& name) const {
+  refuse_former_name(key, name);
   if (!is_identifier(name)) {
     key.fail("'" + name + "' is not a valid name: use letters, digits and '_', starting with a "
              "letter");
@@ -280,6 +289,7 @@ void StudyReader::read_parameters(const Map& top) {
   for (const Entry& parameter : parameters.entries()) {
     const int index = model_->parameter_index(parameter.name);
     if (index < 0) {
+      refuse_former_name(parameter.key, parameter.name);
       parameter.key.fail("not a parameter of " + model_phrase() + " (parameters: " +
                          join(names_of(model_->parameters)) + ")");
     }
@@ -424,6 +434,7 @@ void StudyReader::read_derived(const Map& top) {
   for (std::size_t d = 0; d < entries.size(); ++d) {
     const Entry& formula = entries[d];
     if (model_->parameter_index(formula.name) < 0) {
+      refuse_former_name(formula.key, formula.name);
       formula.key.fail("not a parameter of " + model_phrase() +
                        ": only model parameters are derived (parameters: " +
                        join(names_of(model_->parameters)) + ")");

@@ -115,6 +115,8 @@ class StudyReader {
 
   std::vector<double> axis_values(const Located& spec) const;
   void check_new_symbol(const Located& key, const std::string& name) const;
+  /// Refuses a former name of a model parameter, naming the current one.
+  void refuse_former_name(const Located& key, const std::string& name) const;
   void check_parameter_values(const Located& spec, const ParameterSpec& parameter,
                               const std::vector<double>& values) const;
   /// "fixed under parameters (line 4)", "swept (line 9)", ...: where a name was declared.

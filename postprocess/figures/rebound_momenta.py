@@ -61,8 +61,8 @@ def rebound_figure(lattice: h5py.File, box: h5py.File, box_lattice: h5py.File | 
     ax_x.set_ylabel(r"$p_{x,out}/p_{y,in}$")
     ax_x.set_xlabel(r"$\kappa^a/\kappa$")
     title = f"{lattice.attrs['study']}: ring of {float(lattice.attrs['N']):g} hitting a wall"
-    if "wall_damping" in lattice.attrs:
-        title += f"\nwall damping {float(lattice.attrs['wall_damping']):.4g} N s/m"
+    if "contact_damping" in lattice.attrs:
+        title += f"\nwall damping {float(lattice.attrs['contact_damping']):.4g} N s/m"
         if "calibration" in lattice:
             title += " (calibrated)"
     ax_y.set_title(title)

@@ -335,7 +335,7 @@ class Attacker:
                 continue
             done_before = self.finished_jobs(folder)
             data = bytearray(journal.read_bytes())
-            first_frame = data.find(b"ORow")  # a frame's magic (engine/journal.cpp): the header ends
+            first_frame = data.find(b"ORow")  # a frame's magic (engine/run/journal.cpp): the header ends
             damaged, what, hit_records = self.damage(data, first_frame if first_frame > 0 else len(data))
             journal.write_bytes(bytes(damaged))
             kept = folder / "damaged.journal"

@@ -1,4 +1,4 @@
-// The first Lyapunov coefficient (engine/hopf.cpp) on planar Hopf normal forms with known
+// The first Lyapunov coefficient (engine/search/hopf.cpp) on planar Hopf normal forms with known
 // answers (a test-only model; no physics of studies/):
 //
 //     x' = mu x - w y + f(x, y),   y' = w x + mu y + g(x, y),

@@ -1,4 +1,4 @@
-// Studies that grow without recomputing (engine/reuse.hpp), end to end through the real
+// Studies that grow without recomputing (engine/run/reuse.hpp), end to end through the real
 // executable: the odd block's hopf_xi study extended from 201 points of xi
 // (configs/hopf_xi_coarse.yaml) to its 401 computes
 // exactly the 200 new jobs, and its file holds the values of a run that computed all 401,

@@ -61,3 +61,28 @@ def test_the_config_is_run_by_a_test(config):
             if any(name in code_of(path) for name in names):
                 return
     pytest.fail(f"no test under tests/ names {config.name} in its code")
+
+
+# Each former name of a quantity that now has one name in every model (studies/register.cpp),
+# in a model that has the quantity, wherever a study names a parameter.
+FORMER_NAMES = [
+    ("hexagon_wheel", "parameters", "k", "bond_stiffness"),
+    ("climbing_wheel", "parameters", "m", "vertex_mass"),
+    ("chain_dispersion", "parameters", "m", "vertex_mass"),
+    ("ring_impact", "sweep", "wall_damping", "contact_damping"),
+    ("ring_impact", "derived", "wall_friction", "friction"),
+    ("ring_impact", "parameters", "wall_slip_velocity", "slip_velocity"),
+]
+
+
+@pytest.mark.parametrize("model,block,former,current", FORMER_NAMES)
+def test_a_former_parameter_name_is_refused_naming_the_current_one(model, block, former, current,
+                                                                   tmp_path):
+    value = {"parameters": "0.5", "sweep": "[0.5, 1.0]", "derived": '"0.5"'}[block]
+    study = tmp_path / "renamed.yaml"
+    study.write_text(f"study: renamed\nmodel: {model}\n{block}:\n  {former}: {value}\n")
+    result = subprocess.run([str(oddsweep_binary()), "validate", str(study)],
+                            capture_output=True, text=True)
+    assert result.returncode == 2, result.stderr
+    assert (f"{study}:4:3: {block}.{former}: is now called '{current}' in model '{model}' "
+            "(one quantity has one name in every model): rename it") in result.stderr

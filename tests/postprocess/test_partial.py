@@ -1,4 +1,4 @@
-"""Results while a sweep runs: `oddsweep snapshot` and `open_partial` (engine/snapshot.hpp).
+"""Results while a sweep runs: `oddsweep snapshot` and `open_partial` (engine/run/snapshot.hpp).
 
 A slow small study runs in the background while the test reads it again and again. What is
 asserted is exact: every value a read returns equals the final file's, bit for bit (a

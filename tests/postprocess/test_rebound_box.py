@@ -1,6 +1,6 @@
 """The shear-box studies end to end through `oddsweep run` and h5py: configs/rebound_box.yaml
 and its figure, and a calibration (tests/data/studies/box_calibrate.yaml) whose fitted Sigma
-the sweep then uses, with the /calibration group of engine/store.hpp. The known answer of the
+the sweep then uses, with the /calibration group of engine/store/store.hpp. The known answer of the
 calibration: p_y,out/p_y,in is proportional to Sigma, so the fit is Sigma = 0.6 * 0.42 /
 (p_y,out/p_y,in of rebound_box at the same kappa_a/kappa)."""
 

@@ -48,9 +48,9 @@ def test_the_wall_damping_is_calibrated_to_the_passive_rebound(lattice, tmp_path
         c = f["calibration"]
         assert c.attrs["applied"] == 1 and c.attrs["converged"] == 1
         assert c.attrs["bound_active"] == 0 and c.attrs["message"] == ""
-        assert list(c["parameters/name"].asstr()[...]) == ["wall_damping"]
+        assert list(c["parameters/name"].asstr()[...]) == ["contact_damping"]
         damping = float(c["parameters/value"][0])
-        assert 1.0 < damping < 20.0 and f.attrs["wall_damping"] == damping
+        assert 1.0 < damping < 20.0 and f.attrs["contact_damping"] == damping
         assert abs(float(c["targets/fitted"][0]) - 0.42) < 1e-8
         # The sweep's own job at the target's conditions reruns the fitted run.
         x, v0 = list(f["kappa_a_over_kappa"][...]), list(f["v0"][...])

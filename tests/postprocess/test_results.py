@@ -147,7 +147,7 @@ def test_recorded_series_start_at_the_initial_state(small_results):
 def test_study_text_is_the_study_file_verbatim(small_results, small_study, ds):
     text = study_text(small_results)
     assert text == small_study.read_text(encoding="utf-8")
-    # the root's study_sha256 is the study's identity (engine/identity.hpp); the raw text's
+    # the root's study_sha256 is the study's identity (engine/study/identity.hpp); the raw text's
     # hash is kept with the provenance
     with h5py.File(small_results, "r") as f:
         raw = f["provenance"].attrs["study_text_sha256"]

@@ -365,7 +365,7 @@ TEST(HexagonWheel, StudyThresholdIsWhereTheLeadingModeCrosses) {
     ASSERT_TRUE(point.found) << point.message;
     EXPECT_TRUE(point.hopf);
     // The reported value may sit outside the refinement's final bracket by less than xtol
-    // (engine/search.cpp reports COBYLA's last iterate; seen at Q = 2 and 2.6).
+    // (engine/search/search.cpp reports COBYLA's last iterate; seen at Q = 2 and 2.6).
     EXPECT_LE(point.bracket_lower, point.value + xtol);
     EXPECT_GE(point.bracket_upper, point.value - xtol);
     // The crossing of leading_mode lies within xtol of the located value.
@@ -408,7 +408,8 @@ TEST(HexagonWheel, ThresholdConvergesAsBondsStiffen) {
   std::map<double, std::vector<double>> thresholds;  // damping ratio -> per k
   for (const double ratio : {0.0, 1.0}) {
     for (const char* k : {"1.0e3", "1.0e4", "1.0e5"}) {
-      std::string text = replace_line(config_text(), "  k: ", std::string("  k: ") + k);
+      std::string text =
+          replace_line(config_text(), "  bond_stiffness: ", std::string("  bond_stiffness: ") + k);
       text = replace_line(text, "  poke_shape: ",
                           "  bond_damping_ratio: " + std::to_string(ratio) + "\n  poke_shape: 0");
       thresholds[ratio].push_back(hardware_threshold(threshold_of(text, 2)).value);
@@ -642,7 +643,7 @@ class CoRotatingWheel final : public Model {
 TEST(HexagonWheel, TheCycleDriftTermEqualsTheCoRotatingFrame) {
   // On its cycle the free wheel turns steadily (its angular momentum stays zero, its
   // orientation does not); the engine adds that drift's term to c1 from the rhs alone
-  // (engine/hopf.cpp, "The drift"). In the frame turning with the wheel nothing drifts along
+  // (engine/search/hopf.cpp, "The drift"). In the frame turning with the wheel nothing drifts along
   // the rotation and the term is absent, so both must give the same Re(c1) (the criticality
   // and the amplitude law are frame-independent), to the differences' error (measured 1.6e-5
   // relative; without the drift term the inertial frame gives 18 % less).
