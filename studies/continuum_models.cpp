@@ -1,7 +1,7 @@
 // The continuum theory curves as models (docs/physics/continuum.md)
 // ============================================================
 //
-// Each model is closed form (closed_form.hpp): state_size() == 0, so the engine evaluates its
+// Each model is closed form (stateless_model.hpp): state_size() == 0, so the engine evaluates its
 // observables once per job without integrating (the values are computed when the model is
 // built). The
 // equations, derivations and sign conventions are at the top of continuum.cpp.
@@ -47,7 +47,7 @@
 //                    the inelastic impact.
 #include "continuum_models.hpp"
 
-#include "closed_form.hpp"
+#include "stateless_model.hpp"
 #include "continuum.hpp"
 #include "declare.hpp"
 #include "error.hpp"
@@ -185,10 +185,10 @@ ChainObservables chain_values(const Chain& chain, double q_tilde, double t_c) {
   return o;
 }
 
-class ChainDispersion final : public ClosedForm {
+class ChainDispersion final : public StatelessModel {
  public:
   ChainDispersion(const Chain& chain, double q_tilde, double t_c)
-      : ClosedForm(row(chain_observables(), chain_values(chain, q_tilde, t_c))), chain_(chain) {}
+      : StatelessModel(row(chain_observables(), chain_values(chain, q_tilde, t_c))), chain_(chain) {}
   std::optional<Linearisation> linearisation() const override {
     Linearisation lin;
     lin.jacobian = continuum::mode_jacobian(
@@ -240,7 +240,7 @@ std::unique_ptr<Model> make_odd_moduli(const continuum::Moduli& p) {
   const continuum::Ratios finite = continuum::ratios(p);
   const continuum::Ratios limit =
       continuum::ratios({std::numeric_limits<double>::infinity(), p.mu, p.K_o});
-  return std::make_unique<ClosedForm>(row(moduli_observables(), {.E = finite.E,
+  return std::make_unique<StatelessModel>(row(moduli_observables(), {.E = finite.E,
                                                                  .nu = finite.nu,
                                                                  .nu_o = finite.nu_o,
                                                                  .E_incompressible = limit.E,
@@ -282,7 +282,7 @@ std::unique_ptr<Model> make_rayleigh_wave(const RayleighParameters& p) {
   using continuum::Travel;
   const std::complex<double> right = continuum::rayleigh_wavenumber(p.nu_o, Travel::right);
   const std::complex<double> left = continuum::rayleigh_wavenumber(p.nu_o, Travel::left);
-  return std::make_unique<ClosedForm>(
+  return std::make_unique<StatelessModel>(
       row(rayleigh_observables(), {.k_right_re = right.real(),
                                    .k_right_im = right.imag(),
                                    .k_left_re = left.real(),
@@ -342,7 +342,7 @@ const QuantityTable<PointForceObservables>& point_force_observables() {
 std::unique_ptr<Model> make_point_force(const PointForceParameters& p) {
   const Eigen::Vector2d u = continuum::displacement(p.load, p.r, p.phi);
   const double tilt = continuum::contact_tilt(p.load, p.r);
-  return std::make_unique<ClosedForm>(
+  return std::make_unique<StatelessModel>(
       row(point_force_observables(), {.u_x = u.x(),
                                       .u_y = u.y(),
                                       .slope = continuum::slope(p.load, p.r, p.phi),

@@ -53,7 +53,7 @@
 //   table 4 hexagons  x, y (centre, m), colour (0..2, the 3-colouring), ring (-1: passive)
 #include "honeycomb_wall.hpp"
 
-#include "closed_form.hpp"
+#include "stateless_model.hpp"
 #include "error.hpp"
 
 #include <algorithm>
@@ -398,7 +398,7 @@ ModelInfo wall_geometry_info() {
     std::vector<double> row(geometry_observables().specs().size());
     geometry_observables().write(table_row(p.shape, material, p.anchor_bottom, p.table, p.row),
                                  row);
-    return std::make_unique<ClosedForm>(std::move(row));
+    return std::make_unique<StatelessModel>(std::move(row));
   };
   return info;
 }

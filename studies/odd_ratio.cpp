@@ -76,7 +76,7 @@
 // isotropic).
 #include "odd_ratio.hpp"
 
-#include "closed_form.hpp"
+#include "stateless_model.hpp"
 #include "error.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -747,7 +747,7 @@ ModelInfo odd_ratio_info() {
     if (!(s.max_strain > 0.0)) throw ModelError("odd_ratio: max_strain must be positive");
     const WallShape shape = p.wall.shape;
     if (p.tangent_only) {
-      return std::make_unique<ClosedForm>([shape, material](std::span<double> out) {
+      return std::make_unique<StatelessModel>([shape, material](std::span<double> out) {
         const WallTangents t =
             tangents(QuasistaticWall(shape, material, RowConstraint::sliding),
                      QuasistaticWall(shape, material, RowConstraint::clamped));
@@ -760,7 +760,7 @@ ModelInfo odd_ratio_info() {
       });
     }
     // The calibration runs in finish(), on the job's thread.
-    return std::make_unique<ClosedForm>([shape, material, s](std::span<double> out) {
+    return std::make_unique<StatelessModel>([shape, material, s](std::span<double> out) {
       const Calibration c = calibrate(shape, material, s);
       odd_ratio_observables().write({.nu_o = c.nu_o,
                                      .nu = c.nu,
@@ -796,7 +796,7 @@ ModelInfo odd_ratio_bulk_info() {
     if (!(material.a > 0.0 && material.kappa > 0.0 && material.bond_stiffness > 0.0)) {
       throw ModelError("odd_ratio_bulk: a, kappa and bond_stiffness must be positive");
     }
-    return std::make_unique<ClosedForm>([material](std::span<double> out) {
+    return std::make_unique<StatelessModel>([material](std::span<double> out) {
       const BulkResponse r = bulk_response(material);
       bulk_observables().write({.nu_o = r.nu_o,
                                 .nu = r.nu,

@@ -87,8 +87,8 @@ class CheckedModel final : public Model {
 
  private:
   struct CheckedObserver final : Observer {
-    CheckedObserver(std::unique_ptr<Observer> inner, const ModelInfo& info)
-        : inner(std::move(inner)), info(info) {}
+    CheckedObserver(std::unique_ptr<Observer> wrapped, const ModelInfo& model)
+        : inner(std::move(wrapped)), info(model) {}
     bool sample(double t, std::span<const double> y) override { return inner->sample(t, y); }
     void event(std::size_t which, double t, std::span<const double> y) override {
       EXPECT_LT(which, info.events.size()) << info.name;

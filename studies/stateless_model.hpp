@@ -16,13 +16,13 @@
 
 namespace oddsweep::studies {
 
-class ClosedForm : public Model {
+class StatelessModel : public Model {
  public:
   /// Writes every observable, in the order of the model's table.
   using Evaluate = std::function<void(std::span<double> observables)>;
-  explicit ClosedForm(Evaluate evaluate) : evaluate_(std::move(evaluate)) {}
+  explicit StatelessModel(Evaluate evaluate) : evaluate_(std::move(evaluate)) {}
   /// Hands over `values`, every observable in the order of the model's table.
-  explicit ClosedForm(std::vector<double> values)
+  explicit StatelessModel(std::vector<double> values)
       : evaluate_([values = std::move(values)](std::span<double> observables) {
           std::copy(values.begin(), values.end(), observables.begin());
         }) {}
