@@ -579,7 +579,7 @@ const ParameterTable<WheelMaterial>& wheel_material_table() {
                "I = 7/8 m a^2 (the clamped arm's I = m a^2 gives 2.826e-3)")
           .add(&P::m, "vertex_mass", kVertexMass, "kg", positive, "vertex mass (hardware: 0.2)")
           .add(&P::a, "a", kArm, "m", positive, "bond length (hardware: 0.075)")
-          .add(&P::k, "bond_stiffness", 1e5, "N/m", positive,
+          .add(&P::bond_stiffness, "bond_stiffness", 1e5, "N/m", positive,
                "bond stiffness: the paper's rigid bars as a large k (k a^2/kappa = 1.2e4 at 1e5)")
           .add(&P::bond_damping_ratio, "bond_damping_ratio", 1.0, "1", non_negative,
                "damping of the bonds, c_b = ratio sqrt(2 k m): 1 damps a bond between two "
@@ -588,14 +588,7 @@ const ParameterTable<WheelMaterial>& wheel_material_table() {
 }
 
 LatticeParameters wheel_lattice_parameters(const WheelMaterial& w) {
-  LatticeParameters lattice;
-  lattice.bond_stiffness = w.k;
-  lattice.bond_damping = w.bond_damping_ratio * std::sqrt(2.0 * w.k * w.m);
-  lattice.hinge_stiffness = w.kappa;
-  lattice.hinge_damping = w.Gamma;
-  lattice.odd_stiffness = w.kappa_a;
-  lattice.max_motor_torque = w.tau_max;
-  return lattice;
+  return lattice_parameters(w, w.bond_damping_ratio * std::sqrt(2.0 * w.bond_stiffness * w.m));
 }
 
 HexagonWheel::HexagonWheel(const ParameterValues& values)

@@ -40,7 +40,7 @@ struct WheelMaterial {
   double Gamma;               ///< hinge damping, N m s/rad
   double m;                   ///< vertex mass, kg
   double a;                   ///< bond length, m
-  double k;                   ///< bond stiffness, N/m
+  double bond_stiffness;      ///< k, N/m
   double bond_damping_ratio;  ///< c_b / sqrt(2 k m)
 };
 const ParameterTable<WheelMaterial>& wheel_material_table();

@@ -89,17 +89,6 @@ HoneycombOptions honeycomb_options(const WallShape& shape, const WallMaterial& m
   return o;
 }
 
-LatticeParameters lattice_parameters(const WallMaterial& m) {
-  LatticeParameters p;
-  p.bond_stiffness = m.bond_stiffness;
-  p.bond_damping = m.bond_damping;
-  p.hinge_stiffness = m.kappa;
-  p.hinge_damping = m.Gamma;
-  p.odd_stiffness = m.kappa_a;
-  p.max_motor_torque = m.tau_max;
-  return p;
-}
-
 double mirror_axis(const WallShape& shape, const WallMaterial& material) {
   return std::sqrt(3.0) * material.a * (shape.columns - 1) / 2.0;
 }

@@ -50,7 +50,6 @@ WallMaterial hardware_wall();
 /// bottom row, both coordinates), as the wall clamped to the aluminium profile.
 HoneycombOptions honeycomb_options(const WallShape& shape, const WallMaterial& material,
                                    bool anchor_bottom);
-LatticeParameters lattice_parameters(const WallMaterial& material);
 
 /// x of the wall's mirror axis, sqrt(3) a (columns - 1) / 2, m.
 double mirror_axis(const WallShape& shape, const WallMaterial& material);

@@ -101,6 +101,22 @@ struct LatticeParameters {
   double max_motor_torque = std::numeric_limits<double>::infinity();  ///< tau_max, N m
 };
 
+/// The lattice parameters of a material whose parameter struct names its hinges, motors and
+/// bonds as every model's table does (kappa, Gamma, kappa_a, tau_max, bond_stiffness), with
+/// the bond damping c_b given (a model may derive it, e.g. from a damping ratio): the one
+/// builder of lattice material for the ring, the wheels and the walls.
+template <typename Material>
+LatticeParameters lattice_parameters(const Material& material, double bond_damping) {
+  LatticeParameters lattice;
+  lattice.bond_stiffness = material.bond_stiffness;
+  lattice.bond_damping = bond_damping;
+  lattice.hinge_stiffness = material.kappa;
+  lattice.hinge_damping = material.Gamma;
+  lattice.odd_stiffness = material.kappa_a;
+  lattice.max_motor_torque = material.tau_max;
+  return lattice;
+}
+
 /// Projection on the hinge angles and rates below which a mode moves no hinge (file comment):
 /// far above rounding (1e-10), far below any mode that bends a hinge (0.6).
 inline constexpr double kHingeFreeProjection = 1e-6;

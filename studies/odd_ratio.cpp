@@ -109,7 +109,8 @@ QuasistaticWall::QuasistaticWall(const WallShape& shape, const WallMaterial& mat
                                  RowConstraint rows)
     : constraint_(rows),
       lattice_(std::make_shared<const Lattice>(
-          honeycomb(honeycomb_options(shape, material, false)), lattice_parameters(material))),
+          honeycomb(honeycomb_options(shape, material, false)),
+          lattice_parameters(material, material.bond_damping))),
       kinematics_(lattice_->geometry(),
                   honeycomb_cells(honeycomb_options(shape, material, false))),
       rows_(boundary_rows(lattice_->geometry())), width_(wall_width(shape, material)) {

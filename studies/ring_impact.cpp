@@ -293,16 +293,6 @@ Geometry launch_geometry(const RingImpactParameters& p) {
   return g;
 }
 
-LatticeParameters lattice_parameters(const RingImpactParameters& p) {
-  LatticeParameters lp;
-  lp.bond_stiffness = p.bond_stiffness;
-  lp.bond_damping = p.bond_damping;
-  lp.hinge_stiffness = p.kappa;
-  lp.hinge_damping = p.Gamma;
-  lp.odd_stiffness = p.kappa_a;
-  lp.max_motor_torque = p.tau_max;
-  return lp;
-}
 
 Environment wall(const RingImpactParameters& p) {
   Environment env;
@@ -316,7 +306,8 @@ Environment wall(const RingImpactParameters& p) {
 }
 
 std::shared_ptr<const Lattice> impact_lattice(const RingImpactParameters& p) {
-  return std::make_shared<const Lattice>(launch_geometry(p), lattice_parameters(p), wall(p));
+  return std::make_shared<const Lattice>(launch_geometry(p), lattice_parameters(p, p.bond_damping),
+                                        wall(p));
 }
 
 std::vector<double> launch_state(const Lattice& lattice, double v0) {

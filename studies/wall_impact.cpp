@@ -105,7 +105,8 @@ std::shared_ptr<const Lattice> impact_lattice(const WallImpactSetup& s) {
   disc.y = launch_height(g, s.projectile, disc.x);
   disc.vy = -s.projectile.speed;
   env.bodies.push_back(disc);
-  return std::make_shared<const Lattice>(std::move(g), lattice_parameters(s.material),
+  return std::make_shared<const Lattice>(std::move(g),
+                                         lattice_parameters(s.material, s.material.bond_damping),
                                          std::move(env));
 }
 

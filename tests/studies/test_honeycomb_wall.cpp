@@ -78,7 +78,7 @@ TEST(HoneycombWall, PaperSizedWallCounts) {
   EXPECT_NEAR(rows.height, 16 * 0.075 / 2, 1e-12);
   for (int v : rows.bottom) EXPECT_TRUE(w.geometry.vertices[v].anchored());
   EXPECT_NEAR(os::hardware_damping(), std::sqrt(0.2 * 0.075 * 0.075 * 48e-3) / 2.6, 1e-18);
-  const os::Lattice lattice(w.geometry, os::lattice_parameters(material));
+  const os::Lattice lattice(w.geometry, os::lattice_parameters(material, material.bond_damping));
   EXPECT_EQ(lattice.state_size(), 464u);  // 116 free vertices x 2 coordinates x 2
   std::printf("[ measured ] paper wall: %zu states, Jacobian non-zeros %zu\n",
               lattice.state_size(), lattice.sparsity().nonzeros());
