@@ -1,5 +1,7 @@
 #include "hdf5_file.hpp"
 
+#include "exit_codes.hpp"
+
 #include <fcntl.h>
 #include <hdf5.h>
 #include <sys/stat.h>
@@ -8,6 +10,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <ctime>
+#include <mutex>
+#include <thread>
 #include <array>
 #include <cerrno>
 #include <cmath>
@@ -61,6 +69,65 @@ std::string hdf5_error_detail() {
       &detail);
   H5Eclear2(H5E_DEFAULT);
   return detail;
+}
+
+namespace {
+
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+struct Watchdog {
+  std::mutex mutex;
+  std::string file;               ///< the latest watched file, for the message
+  int watches = 0;                ///< StallWatch objects alive
+  std::atomic<double> progress{0};  ///< process CPU time at the last HDF5 call that returned
+};
+
+Watchdog& watchdog() {
+  static Watchdog dog;
+  static std::once_flag started;
+  std::call_once(started, [] {
+    std::thread([] {
+      for (;;) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(500));
+        std::string file;
+        {
+          const std::lock_guard lock(dog.mutex);
+          if (dog.watches == 0) continue;
+          file = dog.file;
+        }
+        if (process_cpu_seconds() - dog.progress.load() < StallWatch::kStallCpuSeconds) continue;
+        std::fprintf(stderr,
+                     "oddsweep: results file '%s': HDF5 spent %.0f s of CPU time in one call "
+                     "without returning, as it does on some damaged files (the file is damaged "
+                     "or not written by oddsweep: run the study, or the shard, again)\n",
+                     file.c_str(), StallWatch::kStallCpuSeconds);
+        std::_Exit(exit_io);
+      }
+    }).detach();
+  });
+  return dog;
+}
+
+}  // namespace
+
+void note_hdf5_progress() { watchdog().progress.store(process_cpu_seconds()); }
+
+StallWatch::StallWatch(const std::string& file) {
+  Watchdog& dog = watchdog();
+  const std::lock_guard lock(dog.mutex);
+  dog.file = file;
+  ++dog.watches;
+  dog.progress.store(process_cpu_seconds());
+}
+
+StallWatch::~StallWatch() {
+  Watchdog& dog = watchdog();
+  const std::lock_guard lock(dog.mutex);
+  --dog.watches;
 }
 
 }  // namespace h5io

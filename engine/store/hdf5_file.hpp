@@ -75,6 +75,24 @@ class QuietHdf5 {
 std::string hdf5_error_detail();
 
 
+/// HDF5 1.10.8 can loop for ever inside one library call on a damaged file (a global heap
+/// the results fuzzer found: tests/data/damaged/global_heap_loop.h5). While a
+/// StallWatch lives, a watchdog thread ends the process with the I/O exit code and a message
+/// naming the file when the process spent kStallCpuSeconds of CPU time without an HDF5 call
+/// returning through Hdf5Calls. CPU time, not wall time, so that a loaded, stopped or
+/// suspended machine never trips it; no sound read spends seconds in one call.
+class StallWatch {
+ public:
+  explicit StallWatch(const std::string& file);
+  ~StallWatch();
+  StallWatch(const StallWatch&) = delete;
+  StallWatch& operator=(const StallWatch&) = delete;
+  static constexpr double kStallCpuSeconds = 10.0;
+};
+
+/// An HDF5 call returned: the watched read goes on.
+void note_hdf5_progress();
+
 /// Turns failed HDF5 calls on one file into StoreErrors that name the file, what was being
 /// done, HDF5's own reason and what the user can do about it.
 class Hdf5Calls {
@@ -83,10 +101,12 @@ class Hdf5Calls {
       : file_(std::move(file)), remedy_(std::move(remedy)) {}
 
   hid_t id(hid_t handle, const std::string& what) const {
+    note_hdf5_progress();
     if (handle < 0) fail(what);
     return handle;
   }
   void ok(herr_t status, const std::string& what) const {
+    note_hdf5_progress();
     if (status < 0) fail(what);
   }
   [[noreturn]] void fail(const std::string& what) const {

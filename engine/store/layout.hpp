@@ -134,10 +134,11 @@ inline std::uint32_t row_checksum(const JobResult& r, const RecordedSeries& reco
 
 /// An open results file whose root is checked to be oddsweep's.
 struct OpenedResults {
+  StallWatch watch;
   Hdf5Calls h5;
   File file;
   OpenedResults(const std::string& path)
-      : h5(path, "is the file complete, and written by `oddsweep run`?") {
+      : watch(path), h5(path, "is the file complete, and written by `oddsweep run`?") {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(path, ec)) {
       h5.reject("no such file", "check the path; `oddsweep run STUDY -o FILE` writes one");

@@ -12,6 +12,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -257,6 +258,23 @@ TEST_F(Damage, ChunksStoredOtherwiseThanWrittenAreRefusedBeforeReading) {
                      "cannot expand to its 384"),
             std::string::npos)
       << log;
+}
+
+// A shard whose global heap makes HDF5 1.10.8 loop for ever inside H5Aread (found by the
+// results fuzzer): `info`, `status` and `merge` end with the I/O code and say why, after
+// StallWatch's 10 s of CPU time, instead of hanging.
+TEST_F(Damage, AFileOnWhichHdf5LoopsEndsTheReadWithTheIoCode) {
+  const std::string looping =
+      std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/damaged/global_heap_loop.h5";
+  for (const std::string& command : {"info " + looping,
+                                    "merge " + looping + " -o " + path("loop_merged.h5")}) {
+    const auto start = std::chrono::steady_clock::now();
+    EXPECT_EQ(shell(kBinary + " " + command + " 2>" + path("loop.log")), kIoError) << command;
+    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(60)) << command;
+    EXPECT_NE(read_text(path("loop.log")).find("HDF5 spent 10 s of CPU time in one call"),
+              std::string::npos)
+        << read_text(path("loop.log"));
+  }
 }
 
 // One changed value in a shard (a flipped bit in a chunk that still decompresses) is caught
