@@ -35,12 +35,6 @@ void require_no_applied_calibration(const Study& study, const std::string& which
 
 }  // namespace
 
-bool records_series(const Study& study, std::uint64_t index) {
-  if (!study.record) return false;
-  const auto& jobs = study.record->jobs;
-  return std::find(jobs.begin(), jobs.end(), index) != jobs.end();
-}
-
 JobKeys::JobKeys(const Study& study, const ModelInfo& model)
     : study_(study), plan_(study, model), resolver_(study, model),
       shared_(shared_sections(study)) {}

@@ -37,9 +37,6 @@ class JobKeys {
   std::string shared_;
 };
 
-/// Whether job `index` of `study` records its time series.
-bool records_series(const Study& study, std::uint64_t index);
-
 /// Throws StudyError, naming the difference, when `earlier` (the study of the results file
 /// `file`) and `study` cannot share rows: another model, other integrator settings or
 /// observables, or a calibration that is applied.

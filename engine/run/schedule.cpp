@@ -37,11 +37,6 @@ bool abandon_running() {
          monotonic_ns() >= g_abandon_at_ns.load(std::memory_order_relaxed);
 }
 
-bool is_recorded(const Study& study, std::uint64_t index) {
-  if (!study.record) return false;
-  const auto& jobs = study.record->jobs;
-  return std::find(jobs.begin(), jobs.end(), index) != jobs.end();
-}
 
 /// done/total, rate and ETA on one self-overwriting stderr line.
 class ProgressLine {
@@ -150,7 +145,7 @@ JobRunner::Outcome JobRunner::run(std::span<const std::uint64_t> jobs, const Res
     const auto t = static_cast<std::size_t>(omp_get_thread_num());
     const std::uint64_t index = jobs[static_cast<std::size_t>(k)];
     const JobResult r =
-        d.evaluators[t]->job(index, d.plan, d.stored, is_recorded(d.study, index), &d.stats[t]);
+        d.evaluators[t]->job(index, d.plan, d.stored, records_series(d.study, index), &d.stats[t]);
     if (r.status == JobStatus::interrupted) continue;  // abandoned: not a result
     {
       // Handing each row over as soon as it is finished keeps the journal exact: a kill

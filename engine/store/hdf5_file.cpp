@@ -114,7 +114,13 @@ Watchdog& watchdog() {
 
 }  // namespace
 
-void note_hdf5_progress() { watchdog().progress.store(process_cpu_seconds()); }
+/// StallWatch objects alive: writers' calls (none watched) skip the clock and the watchdog.
+static std::atomic<int> g_watches{0};
+
+void note_hdf5_progress() {
+  if (g_watches.load(std::memory_order_relaxed) == 0) return;
+  watchdog().progress.store(process_cpu_seconds());
+}
 
 StallWatch::StallWatch(const std::string& file) {
   Watchdog& dog = watchdog();
@@ -122,12 +128,14 @@ StallWatch::StallWatch(const std::string& file) {
   dog.file = file;
   ++dog.watches;
   dog.progress.store(process_cpu_seconds());
+  ++g_watches;
 }
 
 StallWatch::~StallWatch() {
   Watchdog& dog = watchdog();
   const std::lock_guard lock(dog.mutex);
   --dog.watches;
+  --g_watches;
 }
 
 }  // namespace h5io

@@ -10,6 +10,7 @@
 #include "model.hpp"
 #include "registry.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -118,6 +119,13 @@ struct Study {
   std::string output;                  ///< default results path, relative to the cwd, never
                                        ///< absolute nor leaving it
 };
+
+/// Whether job `index` of `study` records its time series (`record.jobs`).
+inline bool records_series(const Study& study, std::uint64_t index) {
+  if (!study.record) return false;
+  const auto& jobs = study.record->jobs;
+  return std::find(jobs.begin(), jobs.end(), index) != jobs.end();
+}
 
 /// NLopt algorithm names a calibration may ask for, without the NLOPT_ prefix (the schema of
 /// `calibrate.algorithm`; calibration_block.cpp says why these).
