@@ -87,6 +87,7 @@
 #include "odd_block.hpp"
 
 #include "declare.hpp"
+#include "eigen_decomposition.hpp"
 #include "error.hpp"
 #include "hardware.hpp"
 #include "reductions.hpp"
@@ -202,7 +203,7 @@ FittedMode fit_one_step_map(const std::vector<Eigen::Vector4d>& states, double d
   const Eigen::MatrixXd u = svd.matrixU().leftCols(rank);
   const Eigen::MatrixXd reduced = u.transpose() * after * svd.matrixV().leftCols(rank) *
                                   sigma.head(rank).cwiseInverse().asDiagonal();
-  const Eigen::VectorXcd mu = Eigen::EigenSolver<Eigen::MatrixXd>(reduced, false).eigenvalues();
+  const Eigen::VectorXcd mu = eigen_decomposition(reduced, false).values;
   Eigen::Index lead = 0;
   for (Eigen::Index k = 1; k < mu.size(); ++k) {
     if (std::abs(mu(k)) > std::abs(mu(lead))) lead = k;

@@ -76,10 +76,10 @@
 // isotropic).
 #include "odd_ratio.hpp"
 
-#include "stateless_model.hpp"
+#include "eigen_decomposition.hpp"
 #include "error.hpp"
+#include "stateless_model.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/SparseLU>
 
 #include <algorithm>
@@ -352,7 +352,7 @@ double QuasistaticWall::relaxation_eigenvalue() const {
     const double shift = -2.0 * J.cwiseAbs().rowwise().sum().maxCoeff();
     J += shift * c * c.transpose();
   }
-  const Eigen::VectorXcd lambda = Eigen::EigenSolver<Eigen::MatrixXd>(J, false).eigenvalues();
+  const Eigen::VectorXcd lambda = eigen_decomposition(J, false).values;
   return lambda.real().maxCoeff();
 }
 

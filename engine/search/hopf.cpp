@@ -57,6 +57,7 @@
 // a sign.
 #include "hopf.hpp"
 
+#include "eigen_decomposition.hpp"
 #include "error.hpp"
 
 #include <algorithm>
@@ -194,19 +195,19 @@ HopfNormalForm hopf_normal_form(const Model& model, const Linearisation& lin,
   out.q = q;
 
   // p: the eigenvector of A^T at conj(lambda), scaled to p^H q = 1.
-  Eigen::EigenSolver<Eigen::MatrixXd> left(A.transpose(), true);
-  Eigen::EigenSolver<Eigen::MatrixXd> right(A, true);
-  if (left.info() != Eigen::Success || right.info() != Eigen::Success) {
+  const EigenDecomposition left = eigen_decomposition(A.transpose(), true);
+  const EigenDecomposition right = eigen_decomposition(A, true);
+  if (!left.converged || !right.converged) {
     throw SearchError("hopf: the eigenvalue iteration did not converge");
   }
   Eigen::Index nearest = 0;
   for (Eigen::Index k = 1; k < n; ++k) {
-    if (std::abs(left.eigenvalues()(k) - std::conj(lambda)) <
-        std::abs(left.eigenvalues()(nearest) - std::conj(lambda))) {
+    if (std::abs(left.values(k) - std::conj(lambda)) <
+        std::abs(left.values(nearest) - std::conj(lambda))) {
       nearest = k;
     }
   }
-  CVector p = left.eigenvectors().col(nearest);
+  CVector p = left.vectors.col(nearest);
   p /= std::conj(p.dot(q));
   out.p = p;
 
@@ -222,11 +223,11 @@ HopfNormalForm hopf_normal_form(const Model& model, const Linearisation& lin,
     std::vector<Eigen::Index> order(static_cast<std::size_t>(n));
     std::iota(order.begin(), order.end(), 0);
     std::sort(order.begin(), order.end(), [&](Eigen::Index i, Eigen::Index j) {
-      return std::abs(right.eigenvalues()(i)) < std::abs(right.eigenvalues()(j));
+      return std::abs(right.values(i)) < std::abs(right.values(j));
     });
-    const double largest_zero = std::abs(right.eigenvalues()(order[static_cast<std::size_t>(m - 1)]));
+    const double largest_zero = std::abs(right.values(order[static_cast<std::size_t>(m - 1)]));
     const double smallest_other =
-        m < n ? std::abs(right.eigenvalues()(order[static_cast<std::size_t>(m)])) : 0.0;
+        m < n ? std::abs(right.values(order[static_cast<std::size_t>(m)])) : 0.0;
     if (!(largest_zero <= kZeroSeparation * smallest_other)) {
       out.message = "no first Lyapunov coefficient: the " + std::to_string(m) +
                     " declared zero modes do not match the " + std::to_string(m) +
@@ -237,7 +238,7 @@ HopfNormalForm hopf_normal_form(const Model& model, const Linearisation& lin,
     Eigen::MatrixXcd basis(n, n);
     basis.leftCols(m) = Z.cast<std::complex<double>>();
     for (Eigen::Index k = m; k < n; ++k) {
-      basis.col(k) = right.eigenvectors().col(order[static_cast<std::size_t>(k)]);
+      basis.col(k) = right.vectors.col(order[static_cast<std::size_t>(k)]);
     }
     split.compute(basis);
   }

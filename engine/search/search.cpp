@@ -34,6 +34,7 @@
 // callback keeps it and asks NLopt to stop, and it is rethrown after optimize().
 #include "search.hpp"
 
+#include "eigen_decomposition.hpp"
 #include "error.hpp"
 #include "evaluate.hpp"
 #include "parallel.hpp"
@@ -331,8 +332,8 @@ LeadingMode leading_mode(const Linearisation& linearisation) {
                       " columns for a state of " + std::to_string(n));
   }
 
-  Eigen::EigenSolver<Eigen::MatrixXd> solver(jacobian, true);
-  if (solver.info() != Eigen::Success) {
+  const EigenDecomposition modes = eigen_decomposition(jacobian, true);
+  if (!modes.converged) {
     throw SearchError("linearisation: the eigenvalue iteration did not converge");
   }
   const Eigen::MatrixXcd zero_basis =
@@ -345,8 +346,8 @@ LeadingMode leading_mode(const Linearisation& linearisation) {
   std::optional<std::complex<double>> best;
   Eigen::Index best_index = 0;
   for (Eigen::Index k = 0; k < n; ++k) {
-    const std::complex<double> lambda = solver.eigenvalues()(k);
-    const Eigen::VectorXcd v = solver.eigenvectors().col(k).normalized();
+    const std::complex<double> lambda = modes.values(k);
+    const Eigen::VectorXcd v = modes.vectors.col(k).normalized();
     const bool is_zero_mode =
         zero_basis.cols() > 0 &&
         (v - zero_basis * (zero_basis.adjoint() * v)).norm() < kZeroModeTolerance;
@@ -369,7 +370,7 @@ LeadingMode leading_mode(const Linearisation& linearisation) {
   lead.frequency = std::abs(best->imag());
   lead.complex_pair = best->imag() != 0.0;
   lead.eigenvalue = *best;
-  lead.eigenvector = solver.eigenvectors().col(best_index).normalized();
+  lead.eigenvector = modes.vectors.col(best_index).normalized();
   return lead;
 }
 
