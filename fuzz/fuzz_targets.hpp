@@ -87,6 +87,10 @@ inline void results_input(std::string_view bytes) {
     read_results(file.path(), study, models().find(study.model), [](JobResult&&) {});
   } catch (const Error&) {
   }
+  if (open_hdf5_objects() != 0) {
+    std::fputs("fuzz_results: an HDF5 handle outlived the read\n", stderr);
+    std::abort();
+  }
 }
 
 }  // namespace oddsweep::fuzz

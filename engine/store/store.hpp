@@ -172,4 +172,10 @@ std::string summarize_results(const std::string& path);
 /// Version strings of the linked libraries, e.g. "1.10.8".
 std::string hdf5_version();
 
+/// HDF5 objects (files, groups, datasets, types, attributes) this process holds open: 0
+/// whenever no reader or writer is alive, whatever a read failed on. The fuzz harnesses and
+/// their regression test check it after every input, since a leaked handle is never a leak
+/// LeakSanitizer sees (HDF5 frees its identifiers at exit).
+long open_hdf5_objects();
+
 }  // namespace oddsweep
