@@ -7,6 +7,7 @@
 #include <sys/stat.h>
 #include <hdf5_hl.h>
 #include <sundials/sundials_config.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -82,7 +83,7 @@ double process_cpu_seconds() {
 struct Watchdog {
   std::mutex mutex;
   std::string file;               ///< the latest watched file, for the message
-  int watches = 0;                ///< StallWatch objects alive
+  int watches = 0;                ///< ReadWatch objects alive
   std::atomic<double> progress{0};  ///< process CPU time at the last HDF5 call that returned
 };
 
@@ -99,12 +100,12 @@ Watchdog& watchdog() {
           if (dog.watches == 0) continue;
           file = dog.file;
         }
-        if (process_cpu_seconds() - dog.progress.load() < StallWatch::kStallCpuSeconds) continue;
+        if (process_cpu_seconds() - dog.progress.load() < ReadWatch::kStallCpuSeconds) continue;
         std::fprintf(stderr,
                      "oddsweep: results file '%s': HDF5 spent %.0f s of CPU time in one call "
                      "without returning, as it does on some damaged files (the file is damaged "
                      "or not written by oddsweep: run the study, or the shard, again)\n",
-                     file.c_str(), StallWatch::kStallCpuSeconds);
+                     file.c_str(), ReadWatch::kStallCpuSeconds);
         std::_Exit(exit_io);
       }
     }).detach();
@@ -112,9 +113,66 @@ Watchdog& watchdog() {
   return dog;
 }
 
+// ---- faults inside a watched read ------------------------------------------------------
+// The handler may only make async-signal-safe calls: its message is composed beforehand.
+
+#if defined(__SANITIZE_ADDRESS__)
+#define ODDSWEEP_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define ODDSWEEP_ASAN 1
+#endif
+#endif
+
+char g_fault_message[1024];
+std::size_t g_fault_message_size = 0;
+struct sigaction g_previous_segv {}, g_previous_bus {};
+
+extern "C" void on_fault_in_read(int) {
+  [[maybe_unused]] const ssize_t written = ::write(STDERR_FILENO, g_fault_message, g_fault_message_size);
+  std::_Exit(exit_io);
+}
+
+/// The handler runs on a stack of its own: a fault from a stack overflow has none left.
+void use_fault_stack() {
+  static thread_local std::vector<char> stack(std::max<std::size_t>(SIGSTKSZ, 64 * 1024));
+  stack_t current{};
+  if (sigaltstack(nullptr, &current) == 0 && !(current.ss_flags & SS_DISABLE)) return;
+  stack_t own{};
+  own.ss_sp = stack.data();
+  own.ss_size = stack.size();
+  sigaltstack(&own, nullptr);
+}
+
+void catch_faults([[maybe_unused]] const std::string& file) {
+#ifndef ODDSWEEP_ASAN
+  const int n = std::snprintf(
+      g_fault_message, sizeof g_fault_message,
+      "oddsweep: results file '%.700s': the read faulted inside HDF5, as HDF5 1.10.8 does on "
+      "some damaged files (the file is damaged or not written by oddsweep: run the study, or "
+      "the shard, again)\n",
+      file.c_str());
+  g_fault_message_size = n < 0 ? 0 : std::min(static_cast<std::size_t>(n), sizeof g_fault_message - 1);
+  use_fault_stack();
+  struct sigaction fault {};
+  fault.sa_handler = on_fault_in_read;
+  fault.sa_flags = SA_ONSTACK;
+  sigemptyset(&fault.sa_mask);
+  sigaction(SIGSEGV, &fault, &g_previous_segv);
+  sigaction(SIGBUS, &fault, &g_previous_bus);
+#endif
+}
+
+void release_faults() {
+#ifndef ODDSWEEP_ASAN
+  sigaction(SIGSEGV, &g_previous_segv, nullptr);
+  sigaction(SIGBUS, &g_previous_bus, nullptr);
+#endif
+}
+
 }  // namespace
 
-/// StallWatch objects alive: writers' calls (none watched) skip the clock and the watchdog.
+/// ReadWatch objects alive: writers' calls (none watched) skip the clock and the watchdog.
 static std::atomic<int> g_watches{0};
 
 void note_hdf5_progress() {
@@ -122,19 +180,19 @@ void note_hdf5_progress() {
   watchdog().progress.store(process_cpu_seconds());
 }
 
-StallWatch::StallWatch(const std::string& file) {
+ReadWatch::ReadWatch(const std::string& file) {
   Watchdog& dog = watchdog();
   const std::lock_guard lock(dog.mutex);
   dog.file = file;
-  ++dog.watches;
+  if (dog.watches++ == 0) catch_faults(file);
   dog.progress.store(process_cpu_seconds());
   ++g_watches;
 }
 
-StallWatch::~StallWatch() {
+ReadWatch::~ReadWatch() {
   Watchdog& dog = watchdog();
   const std::lock_guard lock(dog.mutex);
-  --dog.watches;
+  if (--dog.watches == 0) release_faults();
   --g_watches;
 }
 

@@ -75,18 +75,25 @@ class QuietHdf5 {
 std::string hdf5_error_detail();
 
 
-/// HDF5 1.10.8 can loop for ever inside one library call on a damaged file (a global heap
-/// the results fuzzer found: tests/data/damaged/global_heap_loop.h5). While a
-/// StallWatch lives, a watchdog thread ends the process with the I/O exit code and a message
-/// naming the file when the process spent kStallCpuSeconds of CPU time without an HDF5 call
-/// returning through Hdf5Calls. CPU time, not wall time, so that a loaded, stopped or
-/// suspended machine never trips it; no sound read spends seconds in one call.
-class StallWatch {
+/// A read of a file that may be damaged. HDF5 1.10.8 is not safe on every damaged file; the
+/// results fuzzer found it
+/// - looping for ever inside one library call (a global heap:
+///   tests/data/damaged/global_heap_loop.h5). While a ReadWatch lives, a watchdog thread
+///   ends the process with the I/O exit code and a message naming the file when the process
+///   spent kStallCpuSeconds of CPU time without an HDF5 call returning through Hdf5Calls. CPU
+///   time, not wall time, so that a loaded, stopped or suspended machine never trips it; no
+///   sound read spends seconds in one call;
+/// - copying hundreds of MB past a global heap object (H5HG_read trusts a damaged size:
+///   tests/data/damaged/global_heap_overrun.h5), which faults. While a ReadWatch lives, a
+///   SIGSEGV or SIGBUS ends the process the same way (handled on a stack of its own) instead
+///   of a crash. Not under AddressSanitizer, whose report (scripts/fuzz) says more.
+/// Neither can be caught and turned into an exception: HDF5's state is then unknown.
+class ReadWatch {
  public:
-  explicit StallWatch(const std::string& file);
-  ~StallWatch();
-  StallWatch(const StallWatch&) = delete;
-  StallWatch& operator=(const StallWatch&) = delete;
+  explicit ReadWatch(const std::string& file);
+  ~ReadWatch();
+  ReadWatch(const ReadWatch&) = delete;
+  ReadWatch& operator=(const ReadWatch&) = delete;
   static constexpr double kStallCpuSeconds = 10.0;
 };
 

@@ -134,7 +134,7 @@ inline std::uint32_t row_checksum(const JobResult& r, const RecordedSeries& reco
 
 /// An open results file whose root is checked to be oddsweep's.
 struct OpenedResults {
-  StallWatch watch;
+  ReadWatch watch;
   Hdf5Calls h5;
   File file;
   OpenedResults(const std::string& path)

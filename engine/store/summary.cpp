@@ -152,7 +152,7 @@ void summarize_threshold(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
 
 std::string summarize_results(const std::string& path) {
   QuietHdf5 quiet;
-  const StallWatch watch(path);
+  const ReadWatch watch(path);
   const Hdf5Calls h5(path, "is the file complete, and written by `oddsweep run`?");
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) {

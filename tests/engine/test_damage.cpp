@@ -262,7 +262,7 @@ TEST_F(Damage, ChunksStoredOtherwiseThanWrittenAreRefusedBeforeReading) {
 
 // A shard whose global heap makes HDF5 1.10.8 loop for ever inside H5Aread (found by the
 // results fuzzer): `info`, `status` and `merge` end with the I/O code and say why, after
-// StallWatch's 10 s of CPU time, instead of hanging.
+// ReadWatch's 10 s of CPU time, instead of hanging.
 TEST_F(Damage, AFileOnWhichHdf5LoopsEndsTheReadWithTheIoCode) {
   const std::string looping =
       std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/damaged/global_heap_loop.h5";
@@ -275,6 +275,20 @@ TEST_F(Damage, AFileOnWhichHdf5LoopsEndsTheReadWithTheIoCode) {
               std::string::npos)
         << read_text(path("loop.log"));
   }
+}
+
+// A shard whose global heap makes HDF5 1.10.8 copy hundreds of MB past the heap object inside
+// H5Aread (found by the results fuzzer; AddressSanitizer reports memcpy-param-overlap): the
+// fault ends `merge` with the I/O code and a message instead of a crash (exit 139 before).
+TEST_F(Damage, AFaultInsideHdf5EndsTheReadWithTheIoCode) {
+  const std::string overrun =
+      std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/damaged/global_heap_overrun.h5";
+  EXPECT_EQ(shell(kBinary + " merge " + overrun + " -o " + path("overrun_merged.h5") + " 2>" +
+                  path("overrun.log")),
+            kIoError);
+  EXPECT_NE(read_text(path("overrun.log")).find("the read faulted inside HDF5"), std::string::npos)
+      << read_text(path("overrun.log"));
+  EXPECT_FALSE(fs::exists(path("overrun_merged.h5")));
 }
 
 // One changed value in a shard (a flipped bit in a chunk that still decompresses) is caught
