@@ -33,8 +33,8 @@ import h5py
 import numpy as np
 import xarray as xr
 
-__all__ = ["open_results", "open_partial", "read_threshold", "read_series", "study_text",
-           "decode_status", "axes_of"]
+__all__ = ["open_results", "open_refined", "open_partial", "read_threshold", "read_series",
+           "study_text", "decode_status", "axes_of"]
 
 _ENGINE = "h5netcdf"
 # Root attributes every oddsweep results file has; a file without them is something else.
@@ -93,6 +93,33 @@ def open_results(path: str | os.PathLike) -> xr.Dataset:
     decoded = ds.assign(status_name=decode_status(ds["status"]))
     decoded.set_close(ds.close)  # assign() drops the closer of the file
     return decoded
+
+
+def open_refined(path: str | os.PathLike) -> tuple[xr.Dataset, xr.Dataset]:
+    """The regular grid and the refined jobs of a study with a ``refine:`` block.
+
+    Returns ``(grid, refined)``: ``grid`` is :func:`open_results`; ``refined`` the ``/refined``
+    group, one row per refined job along ``refined_job``, with the job's axis values, ``job``
+    (its index in the run, after the grid's), ``level`` (1 for the first bisection), every
+    observable, ``status`` and ``status_name``. Its attributes say how it was refined
+    (observable, criterion, depth, max_jobs, levels, stop_reason) and ``ran`` = 0 when the
+    refinement has not run (a shard, a merge of shards: ``oddsweep run STUDY --reuse
+    MERGED.h5`` runs it). Both tables together are every job that ran; for example the points
+    of one class across both::
+
+        grid, refined = open_refined("results/hopf_xi_refine.h5")
+        rows = grid.to_dataframe().reset_index()[refined_axes + ["regime"]]
+    """
+    path = _check_results_file(path)
+    with h5py.File(path, "r") as f:
+        if "refined" not in f:
+            raise KeyError(f"{path}: no refined jobs in this file (the study has no "
+                           f"`refine:` block)")
+    grid = open_results(path)
+    ds = xr.open_dataset(path, engine=_ENGINE, group="refined")
+    refined = ds.assign(status_name=decode_status(ds["status"]))
+    refined.set_close(ds.close)
+    return grid, refined
 
 
 def read_threshold(path: str | os.PathLike) -> xr.Dataset:

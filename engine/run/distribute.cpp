@@ -3,6 +3,7 @@
 #include "error.hpp"
 #include "journal.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 
@@ -22,6 +23,11 @@ SweepSummary run_distributed_sweep(const Study& study, const ModelInfo& model, c
                                    const ResultSink& sink, const SweepOptions& options,
                                    const MpiSession&) {
   return run_sweep(study, model, plan, sink, options);
+}
+
+std::vector<std::vector<double>> share_points(std::vector<std::vector<double>> points,
+                                              std::size_t, const MpiSession&) {
+  return points;
 }
 
 #else
@@ -144,6 +150,29 @@ MpiSession::~MpiSession() {
 void MpiSession::abort_all(int exit_code) const {
   if (initialised_) MPI_Abort(MPI_COMM_WORLD, exit_code);
   std::exit(exit_code);
+}
+
+std::vector<std::vector<double>> share_points(std::vector<std::vector<double>> points,
+                                              std::size_t axes, const MpiSession& mpi) {
+  if (mpi.size() == 1) return points;
+  std::vector<double> flat;
+  std::uint64_t count = points.size();
+  check(MPI_Bcast(&count, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD), "MPI_Bcast");
+  if (mpi.rank() == 0) {
+    for (const auto& point : points) flat.insert(flat.end(), point.begin(), point.end());
+  } else {
+    flat.resize(count * axes);
+  }
+  if (count > 0) {
+    check(MPI_Bcast(flat.data(), static_cast<int>(flat.size()), MPI_DOUBLE, 0, MPI_COMM_WORLD),
+          "MPI_Bcast");
+  }
+  if (mpi.rank() == 0) return points;
+  points.assign(count, std::vector<double>(axes));
+  for (std::uint64_t k = 0; k < count; ++k) {
+    std::copy_n(flat.begin() + static_cast<std::ptrdiff_t>(k * axes), axes, points[k].begin());
+  }
+  return points;
 }
 
 SweepSummary run_distributed_sweep(const Study& study, const ModelInfo& model, const Plan& plan,

@@ -13,6 +13,9 @@
 
 #include "schedule.hpp"
 
+#include <cstddef>
+#include <vector>
+
 namespace oddsweep {
 
 /// RAII for MPI_Init_thread/MPI_Finalize. Without MPI (or not under a launcher): one rank.
@@ -32,6 +35,13 @@ class MpiSession {
   int rank_ = 0;
   int size_ = 1;
 };
+
+/// Rank 0 hands every rank the points of a refinement level (engine/study/refine.hpp), which
+/// only it can compute (it alone has the rows): on rank 0 `points` is sent and returned, on the
+/// other ranks it is ignored and rank 0's is returned. Every rank calls it once a level, and
+/// once more with none at the end. With one rank it returns `points`.
+std::vector<std::vector<double>> share_points(std::vector<std::vector<double>> points,
+                                              std::size_t axes, const MpiSession& mpi);
 
 /// Rank 0: coordinates the workers and feeds `sink`; other ranks: compute what rank 0 hands
 /// out (their `sink` and `options.selected` are unused). With one rank this is run_sweep.

@@ -2,12 +2,14 @@
 
 #include "calibrate.hpp"
 #include "error.hpp"
+#include "evaluate.hpp"
 #include "exit_codes.hpp"
 #include "identity.hpp"
 #include "integrate.hpp"
 #include "journal.hpp"
 #include "plan.hpp"
 #include "safe_file.hpp"
+#include "refine.hpp"
 #include "reuse.hpp"
 #include "schedule.hpp"
 #include "stages.hpp"
@@ -28,6 +30,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -319,7 +322,7 @@ void check_resumed_study(const std::string& journal_path, const JournalHeader& f
 int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSession& mpi) {
   Study study = parse_study(o.study_path, registry);
   const ModelInfo& model = registry.find(study.model);
-  const Plan plan(study, model);  // a calibration changes parameters, never the axes
+  Plan plan(study, model);  // a calibration changes parameters, never the axes
   const Shard shard = choose_shard(o.shard);
   const std::string output = choose_output(o.output, study);
   if ((o.rtol || o.atol || o.max_steps) && !o.retry_failed) {
@@ -355,6 +358,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     SweepOptions worker;
     worker.threads = threads;
     run_distributed_sweep(run, model, plan, {}, worker, mpi);
+    if (study.refine && shard.count == 1) refine_worker(plan, run, model, worker, mpi);
     return exit_ok;
   }
   const bool progress = !o.quiet && (o.progress || isatty(STDERR_FILENO));
@@ -395,7 +399,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   const OutputLock lock(output);  // also proves the folder writable
   JournalHeader header;
   header.study_sha256 = study.sha256;
-  header.job_count = plan.job_count();
+  header.job_count = plan.job_capacity();  // a refinement's jobs follow the grid's
   header.observable_count = static_cast<std::uint32_t>(study.observables.size());
   header.shard_index = shard.index;
   header.shard_count = shard.count;
@@ -403,18 +407,34 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
 
   // Jobs whose rows are already safe (in the journal of an interrupted run, or ok in the
   // results file being retried) are not run again.
-  std::vector<bool> done(plan.job_count(), false);
+  std::vector<bool> done(plan.job_capacity(), false);
   std::uint64_t already = 0;
-  const auto mark_done = [&](std::uint64_t index) {
-    if (!done[index]) ++already;
-    done[index] = true;
+  // A refinement's levels follow from the values of its observable at the finished jobs:
+  // those of every row that reaches the journal, this run's or an earlier one's.
+  const int refined_observable =
+      study.refine ? static_cast<int>(std::find(study.observables.begin(), study.observables.end(),
+                                                study.refine->observable) -
+                                      study.observables.begin())
+                   : -1;
+  std::vector<double> refine_values(
+      refined_observable >= 0 ? plan.job_capacity() : 0, std::numeric_limits<double>::quiet_NaN());
+  const auto note_value = [&](const JobResult& r) {
+    if (refined_observable < 0) return;
+    refine_values[r.index] = r.status == JobStatus::ok
+                                 ? r.observables[static_cast<std::size_t>(refined_observable)]
+                                 : std::numeric_limits<double>::quiet_NaN();
+  };
+  const auto mark_done = [&](const JobResult& r) {
+    if (!done[r.index]) ++already;
+    done[r.index] = true;
+    note_value(r);
   };
   std::string history;
   std::string earlier_history;  // the file's own, when retrying
   std::optional<JournalWriter> journal;
   if (o.resume) {
     const JournalHeader found =
-        read_journal(journal_path, [&](JobResult&& r) { mark_done(r.index); });
+        read_journal(journal_path, [&](JobResult&& r) { mark_done(r); });
     check_resumed_study(journal_path, found, study, registry);
     history = "resumed from the journal of an interrupted run";
     journal.emplace(journal_path, header, true);
@@ -433,7 +453,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     read_results(output, study, model, [&](JobResult&& r) {
       if (r.status != JobStatus::ok) return;
       journal->append(r);  // the ok rows carry over; the failed ones are run again
-      mark_done(r.index);
+      mark_done(r);
     });
   } else {
     journal.emplace(journal_path, header, false);
@@ -458,7 +478,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
       if (!shard.selects(i) || done[i]) continue;
       if (auto row = rows.take(i)) {
         journal->append(*row);
-        mark_done(i);
+        mark_done(*row);
         ++reused;
       }
     }
@@ -481,6 +501,15 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   std::uint64_t to_run = 0;
   for (std::uint64_t i = 0; i < plan.job_count(); ++i) to_run += shard.selects(i) && !done[i];
 
+  // A shard sees only its own rows, from which no level can be made: it runs the grid.
+  const bool refines = study.refine && shard.count == 1;
+  if (study.refine && !refines && !o.quiet) {
+    std::fprintf(stderr, "oddsweep: refine: a shard runs the grid only; after `oddsweep merge`, "
+                 "`oddsweep run %s --reuse MERGED.h5` runs the refinement (the grid's rows "
+                 "are taken over)\n", o.study_path.c_str());
+  }
+  std::optional<Refinement> refinement;
+  if (refines) refinement.emplace(*study.refine, plan.axes());
   SweepSummary summary;
   {
     std::uint64_t journaled = 0;
@@ -491,15 +520,35 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     sweep_options.progress = progress;
     sweep_options.selected = [&](std::uint64_t i) { return shard.selects(i) && !done[i]; };
     sweep_options.selected_count = to_run;
-    summary = run_distributed_sweep(
-        run, model, plan,
-        [&](std::span<const JobResult> results) {
-          for (const auto& r : results) {
-            journal->append(r);
-            fault_point("after_records", ++journaled);
-          }
-        },
-        sweep_options, mpi);
+    const ResultSink sink = [&](std::span<const JobResult> results) {
+      for (const auto& r : results) {
+        journal->append(r);
+        note_value(r);
+        fault_point("after_records", ++journaled);
+      }
+    };
+    summary = run_distributed_sweep(run, model, plan, sink, sweep_options, mpi);
+    if (refinement && summary.interrupted) {
+      share_points({}, plan.axes().size(), mpi);  // the workers wait for a level
+    } else if (refinement) {
+      // The sink marks nothing done: a level's jobs are new, or done in the journal already.
+      const SweepSummary refined = refine_stage(
+          *refinement, plan, run, model,
+          [&](std::uint64_t job) { return refine_values[job]; }, done, sink, sweep_options,
+          mpi, o.quiet);
+      std::uint64_t refined_to_run = 0;
+      for (std::uint64_t i = plan.grid_job_count(); i < plan.job_count(); ++i) {
+        refined_to_run += !done[i];
+      }
+      summary.jobs += refined.jobs;
+      summary.ok += refined.ok;
+      summary.failed += refined.failed;
+      summary.sink_seconds += refined.sink_seconds;
+      summary.seconds += refined.seconds;
+      add_solver_stats(summary.totals, refined.totals);
+      summary.interrupted = refined.interrupted;
+      to_run += refined_to_run;
+    }
     journal.reset();  // syncs and closes
   }
   if (!o.quiet) {
@@ -535,6 +584,9 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
         writer, plan,
         [&](const std::function<void(JobResult&&)>& consume) { read_journal(journal_path, consume); },
         o.quiet);
+    write_refined_table(writer, study, plan, refinement ? &*refinement : nullptr, written.refined,
+                        "not run: a shard runs the grid only (`oddsweep run STUDY --reuse "
+                        "MERGED.h5` runs the refinement after the merge)");
     search_failure = search_stage(writer, study, model, plan, shard, threads, o.quiet);
     if (calibration) writer.write_calibration(*calibration);
     commit_results(writer, output, study, provenance, o.quiet);
@@ -598,13 +650,27 @@ std::string stored_calibration(const std::vector<std::string>& files, Study& stu
 
 /// A complete results file built from the rows of other files (shards, a results file searched
 /// again): write, search, the calibration copied from `calibration_source` (never refitted),
-/// commit. Returns why the threshold was not found in `search_failure`.
+/// commit. The /refined group is copied from `refined_source`; without one (a merge of shards,
+/// which ran the grid only) a refining study's says it did not run. Returns why the threshold
+/// was not found in `search_failure`.
 RowsWritten rebuild_results_file(const std::string& output, const Study& study,
                                  const ModelInfo& model, const Plan& plan, const RowSource& rows,
-                                 const std::string& calibration_source, int threads, bool quiet,
+                                 const std::string& calibration_source,
+                                 const std::string& refined_source, int threads, bool quiet,
                                  const RunProvenance& provenance, std::string& search_failure) {
   ResultWriter writer(output, study, model, plan);
   const RowsWritten written = write_rows(writer, plan, rows, quiet);
+  if (!refined_source.empty()) {
+    writer.copy_refined(refined_source);
+  } else if (study.refine) {
+    write_refined_table(writer, study, plan, nullptr, {},
+                        "not run: merged from shards, which run the grid only (`oddsweep run "
+                        "STUDY --reuse THIS.h5` runs the refinement)");
+    if (!quiet) {
+      std::fprintf(stderr, "oddsweep: refine: the shards ran the grid only; `oddsweep run "
+                   "STUDY --reuse %s` runs the refinement\n", output.c_str());
+    }
+  }
   search_failure = search_stage(writer, study, model, plan, Shard{}, threads, quiet);
   if (!calibration_source.empty()) writer.copy_calibration(calibration_source);
   commit_results(writer, output, study, provenance, quiet);
@@ -697,7 +763,7 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
   };
   std::string search_failure;
   const RowsWritten written =
-      rebuild_results_file(output, study, model, plan, check_and_write, calibration_source,
+      rebuild_results_file(output, study, model, plan, check_and_write, calibration_source, {},
                            threads, quiet, provenance, search_failure);
   if (!search_failure.empty()) {
     std::fprintf(stderr, "oddsweep: %s\n", search_failure.c_str());
@@ -745,7 +811,7 @@ int search_results(const std::string& results, const std::string& study_path,
       [&](const std::function<void(JobResult&&)>& consume) {
         read_results(results, study, model, consume);
       },
-      calibration_source, threads, quiet, provenance, search_failure);
+      calibration_source, results, threads, quiet, provenance, search_failure);
   if (!search_failure.empty()) {
     std::fprintf(stderr, "oddsweep: %s\n", search_failure.c_str());
     return exit_search_failed;

@@ -80,7 +80,7 @@ int snapshot_results(const std::string& output, const std::string& snapshot, boo
   const JournalHeader header = read_journal(
       journal_path, [&](JobResult&& r) { latest.insert_or_assign(r.index, std::move(r)); },
       &damage);
-  if (header.study_sha256 != study.sha256 || header.job_count != plan.job_count() ||
+  if (header.study_sha256 != study.sha256 || header.job_count != plan.job_capacity() ||
       header.observable_count != study.observables.size()) {
     throw StudyError("the journal " + journal_path + " does not belong to the study text " +
                      study_path + " beside it (another study's identity, job count or "
@@ -92,7 +92,14 @@ int snapshot_results(const std::string& output, const std::string& snapshot, boo
   constexpr std::size_t kBatchRows = 1024;
   std::vector<JobResult> batch;
   batch.reserve(std::min(kBatchRows, latest.size()));
+  std::uint64_t refined = 0;
   for (auto& [index, row] : latest) {
+    // A refinement's jobs are not in a snapshot: which points they are follows from the
+    // whole run, which the finished file holds.
+    if (index >= plan.grid_job_count()) {
+      ++refined;
+      continue;
+    }
     batch.push_back(std::move(row));
     if (batch.size() == kBatchRows) {
       writer.write(batch);
@@ -110,16 +117,19 @@ int snapshot_results(const std::string& output, const std::string& snapshot, boo
   provenance.command_line = command_line;
   provenance.study_text_sha256 = study.text_sha256;
   provenance.history = "snapshot of the journal " + journal_path + ": " +
-                       std::to_string(latest.size()) + " of " +
+                       std::to_string(latest.size() - refined) + " of " +
                        std::to_string(share) + " jobs";
   if (damage.stretches > 0 && !damage.only_torn_tail()) {
     provenance.history += "; " + damage.describe(journal_path);
+  }
+  if (refined > 0) {
+    provenance.history += "; " + std::to_string(refined) + " refined jobs left out";
   }
   writer.write_provenance(provenance);
   writer.commit();
   if (!quiet) {
     std::fprintf(stderr, "oddsweep: wrote %s (%zu of %llu jobs)\n", snapshot.c_str(),
-                 latest.size(), static_cast<unsigned long long>(share));
+                 latest.size() - refined, static_cast<unsigned long long>(share));
   }
   return 0;
 }

@@ -4,6 +4,7 @@
 
 #include "calibrate.hpp"
 #include "error.hpp"
+#include "evaluate.hpp"
 #include "plan.hpp"
 #include "search.hpp"
 #include "study.hpp"
@@ -149,14 +150,19 @@ RowsWritten write_rows(ResultWriter& writer, const Plan& plan, const RowSource& 
     in_batch.clear();
   };
   rows([&](JobResult&& r) {
-    if (in_batch.contains(r.index) || batch.size() >= kBatchRows) flush();
-    in_batch.insert(r.index);
     failed[r.index] = r.status != JobStatus::ok && r.status != JobStatus::not_run;
     if (failed[r.index]) {
       failure_messages[r.index] = r.message;
     } else {
       failure_messages.erase(r.index);
     }
+    if (r.index >= plan.grid_job_count()) {
+      written.refined.insert_or_assign(r.index, std::move(r));
+      ++written.rows;
+      return;
+    }
+    if (in_batch.contains(r.index) || batch.size() >= kBatchRows) flush();
+    in_batch.insert(r.index);
     batch.push_back(std::move(r));
     if (++written.rows == plan.job_count() / 2) {
       flush();
@@ -167,6 +173,88 @@ RowsWritten write_rows(ResultWriter& writer, const Plan& plan, const RowSource& 
   written.failed = static_cast<std::uint64_t>(std::count(failed.begin(), failed.end(), true));
   if (!quiet && !failure_messages.empty()) print_failures(failure_messages);
   return written;
+}
+
+SweepSummary refine_stage(Refinement& refinement, Plan& plan, const Study& study,
+                          const ModelInfo& model, const std::function<double(std::uint64_t)>& value,
+                          const std::vector<bool>& done, const ResultSink& sink,
+                          const SweepOptions& options, const MpiSession& mpi, bool quiet) {
+  SweepSummary total;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (;;) {
+    const std::uint64_t first = plan.job_count();
+    const auto points = share_points(refinement.next_level(value), plan.axes().size(), mpi);
+    if (points.empty()) break;
+    plan.append_points(points);
+    SweepOptions level = options;
+    level.selected = [&](std::uint64_t i) { return i >= first && !done[i]; };
+    level.selected_count = 0;
+    for (std::uint64_t i = first; i < plan.job_count(); ++i) level.selected_count += !done[i];
+    const SweepSummary s = run_distributed_sweep(study, model, plan, sink, level, mpi);
+    total.jobs += s.jobs;
+    total.ok += s.ok;
+    total.failed += s.failed;
+    total.sink_seconds += s.sink_seconds;
+    add_solver_stats(total.totals, s.totals);
+    if (!quiet) {
+      std::fprintf(stderr, "oddsweep: refinement level %d: %zu points, %llu run (%llu ok)\n",
+                   refinement.levels(), points.size(), static_cast<unsigned long long>(s.jobs),
+                   static_cast<unsigned long long>(s.ok));
+    }
+    if (s.interrupted) {
+      total.interrupted = true;
+      share_points({}, plan.axes().size(), mpi);  // the workers wait for the next level
+      break;
+    }
+  }
+  total.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!quiet && !total.interrupted) {
+    std::fprintf(stderr,
+                 "oddsweep: refinement: %d level(s), %llu refined jobs beside the grid's %llu "
+                 "(%s) in %.3f s\n",
+                 refinement.levels(), static_cast<unsigned long long>(refinement.refined_jobs()),
+                 static_cast<unsigned long long>(refinement.grid_jobs()),
+                 refinement.stop_reason().c_str(), total.seconds);
+  }
+  return total;
+}
+
+void refine_worker(Plan& plan, const Study& study, const ModelInfo& model,
+                   const SweepOptions& options, const MpiSession& mpi) {
+  for (;;) {
+    const auto points = share_points({}, plan.axes().size(), mpi);
+    if (points.empty()) return;
+    plan.append_points(points);
+    run_distributed_sweep(study, model, plan, {}, options, mpi);
+  }
+}
+
+void write_refined_table(ResultWriter& writer, const Study& study, const Plan& plan,
+                         const Refinement* refinement,
+                         const std::map<std::uint64_t, JobResult>& rows, const std::string& why) {
+  if (!study.refine) return;
+  RefinedTable table;
+  for (const auto& axis : plan.axes()) table.axes.push_back(axis.name);
+  table.ran = refinement != nullptr;
+  if (!refinement) {
+    table.stop_reason = why;
+    writer.write_refined(table, study);
+    return;
+  }
+  table.level_count = refinement->levels();
+  table.budget_reached = refinement->budget_reached();
+  table.stop_reason = refinement->stop_reason();
+  for (std::uint64_t job = plan.grid_job_count(); job < plan.job_count(); ++job) {
+    table.points.push_back(plan.axis_values(job));
+    table.levels.push_back(refinement->level_of(job));
+    const auto found = rows.find(job);
+    if (found == rows.end()) {
+      throw Error("refined job " + std::to_string(job) + " has no row (a bug: every level is "
+                  "run before the file is written)");
+    }
+    table.rows.push_back(found->second);
+  }
+  writer.write_refined(table, study);
 }
 
 /// Stage "search": the study's threshold, located over the same models as the jobs (it reads

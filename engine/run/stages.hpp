@@ -4,13 +4,17 @@
 #pragma once
 
 #include "calibrate.hpp"
+#include "distribute.hpp"
 #include "job_result.hpp"
+#include "refine.hpp"
 #include "store.hpp"
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace oddsweep {
 
@@ -43,11 +47,36 @@ using RowSource = std::function<void(const std::function<void(JobResult&&)>&)>;
 struct RowsWritten {
   std::uint64_t rows = 0;
   std::uint64_t failed = 0;  ///< jobs whose final row is not ok
+  /// The latest rows of refined jobs (after the grid's), for the /refined group.
+  std::map<std::uint64_t, JobResult> refined;
 };
 
 /// Stage "write": the rows into the results file being built (a later row of a job replaces an
-/// earlier one, as a retried job's does); the file stays partial until commit_results.
+/// earlier one, as a retried job's does); the file stays partial until commit_results. Rows
+/// of refined jobs are kept for write_refined_table.
 RowsWritten write_rows(ResultWriter& writer, const Plan& plan, const RowSource& rows, bool quiet);
+
+/// Stage "refine": the levels of the study's refine block (engine/study/refine.hpp) after the
+/// grid, on rank 0. Each level's points are appended to `plan`, handed to the other ranks
+/// (share_points) and run as one sweep of the jobs not `done` (those of a resumed run are
+/// in the journal already); `value(job)` is the refined observable of a finished job (NaN
+/// when it failed), `sink` takes the rows (the journal) and must keep `value` and `done`
+/// current. Stops at the refinement's end or an interrupted level. Returns the sweeps' sum.
+SweepSummary refine_stage(Refinement& refinement, Plan& plan, const Study& study,
+                          const ModelInfo& model, const std::function<double(std::uint64_t)>& value,
+                          const std::vector<bool>& done, const ResultSink& sink,
+                          const SweepOptions& options, const MpiSession& mpi, bool quiet);
+
+/// The other ranks' side of refine_stage: compute the jobs of each level rank 0 shares.
+void refine_worker(Plan& plan, const Study& study, const ModelInfo& model,
+                   const SweepOptions& options, const MpiSession& mpi);
+
+/// The /refined group of the file being built from the refinement's jobs and their rows;
+/// `refinement` null: the refinement did not run (a shard, a merge of shards; `why` says
+/// what runs it).
+void write_refined_table(ResultWriter& writer, const Study& study, const Plan& plan,
+                         const Refinement* refinement,
+                         const std::map<std::uint64_t, JobResult>& rows, const std::string& why);
 
 /// Stage "search": the study's threshold, located over the same models as the jobs (it reads
 /// no row), as the /threshold group of the file being built. A threshold not found is stored

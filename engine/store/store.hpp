@@ -28,6 +28,8 @@
 //   /series               attrs jobs, series; /series/job_<index>/: `time` (s, a dimension
 //                         scale) and one dataset per recorded series, (samples) or
 //                         (samples, width) with a scale <series>_column for the columns
+//   /refined              group of a study with a `refine:` block (write_refined): the refined
+//                         jobs as one unstructured table along `refined_job`
 //   /provenance           attrs host, user, started, finished, threads, command_line,
 //                         study_text_sha256 (of the study file's text; study_sha256 at the
 //                         root is the study's identity, engine/study/identity.hpp)
@@ -75,6 +77,18 @@ struct RunProvenance {
   std::string history;
 };
 
+/// The refined jobs of a study's `refine:` block (engine/study/refine.hpp), for /refined.
+struct RefinedTable {
+  std::vector<std::string> axes;             ///< the sweep's axes, file order
+  std::vector<std::vector<double>> points;   ///< per refined job: its axis values
+  std::vector<std::int32_t> levels;          ///< per refined job: its level, 1, 2, ...
+  std::vector<JobResult> rows;               ///< per refined job, in job order
+  std::int32_t level_count = 0;              ///< levels run
+  bool ran = true;          ///< false: refinement did not run (a shard, a merge of shards)
+  bool budget_reached = false;
+  std::string stop_reason;  ///< why it ended, or why it did not run
+};
+
 class ResultWriter {
  public:
   /// Creates `path`.partial with the full layout (every observable NaN, status not_run).
@@ -116,6 +130,19 @@ class ResultWriter {
   /// Copies the /calibration group of the results file (or shard) `source` as it is: the fit
   /// of a run whose rows this file is built from. Throws StoreError when written twice.
   void copy_calibration(const std::string& source);
+  /// The /refined group: attrs observable, criterion, tolerance (jump), axes, depth,
+  /// max_jobs, grid_jobs, levels, ran (int8: 0 in a shard or a merge of shards, which run
+  /// the grid only), budget_reached (int8), stop_reason; along the dimension scale
+  /// `refined_job` (0..N-1): job (int64, the job's index in the run, after the grid's), one
+  /// float64 dataset per axis (the job's coordinates, attrs units, long_name, named in the CF
+  /// attribute `coordinates` of the others), level (int32), one float64 per study
+  /// observable (NaN fill, _FillValue), status, message, solver_steps and row_checksum as
+  /// the grid's. Readable as xarray.open_dataset(path, group="refined", engine="h5netcdf").
+  /// Throws StoreError when written twice.
+  void write_refined(const RefinedTable& table, const Study& study);
+  /// Copies the /refined group of `source` as it is (a file whose rows this one is built
+  /// from, searched again); nothing when it has none.
+  void copy_refined(const std::string& source);
   /// The /provenance group (replaced when written again).
   void write_provenance(const RunProvenance& provenance);
   /// Marks the file as shard `index` of `count` (root attributes shard_index, shard_count):

@@ -106,6 +106,41 @@ void summarize_calibration(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
       << ")" << (message.empty() ? "" : "\n             " + message) << "\n";
 }
 
+/// "refined:     412 jobs in 4 level(s) on regime (class), 395 ok: depth 4 reached; the uniform
+/// grid of the final cell size has 5055 jobs (12.3x the 412 + 8 run)".
+void summarize_refined(const Hdf5Calls& h5, hid_t file, std::uint64_t grid_jobs,
+                       std::ostream& out) {
+  const Group group{h5.id(H5Gopen2(file, "refined", H5P_DEFAULT), "open /refined")};
+  const hid_t g = group.get();
+  std::uint64_t jobs = 0, ok = 0;
+  for_each_block<std::int32_t>(h5, g, "status", H5T_NATIVE_INT32,
+                               [&](std::span<const std::int32_t> b) {
+                                 jobs += b.size();
+                                 for (std::int32_t code : b) ok += code == 0;
+                               });
+  const auto levels = read_number_attribute<std::int64_t>(h5, g, "levels");
+  out << "refined:     " << jobs << " jobs in " << levels << " level(s) on "
+      << read_text_attribute(h5, g, "observable") << " ("
+      << read_text_attribute(h5, g, "criterion") << "), " << ok << " ok: "
+      << read_text_attribute(h5, g, "stop_reason");
+  if (read_number_attribute<std::int8_t>(h5, g, "ran") != 0) {
+    // The cells of the last level are 2^levels times finer along each refined axis.
+    const std::vector<std::string> refined = split_words(read_text_attribute(h5, g, "axes"));
+    double uniform = 1;
+    for (const auto& axis : split_words(read_text_attribute(h5, file, "axes"))) {
+      const auto n = static_cast<double>(BlockReader(h5, file, axis).size());
+      uniform *= std::find(refined.begin(), refined.end(), axis) != refined.end()
+                     ? (n - 1) * std::ldexp(1.0, static_cast<int>(levels)) + 1
+                     : n;
+    }
+    const double run = static_cast<double>(jobs + grid_jobs);
+    out << "; the uniform grid of the final cell size has " << summary_number(uniform)
+        << " jobs (" << summary_number(uniform / run) << "x the " << jobs << " + " << grid_jobs
+        << " run)";
+  }
+  out << "\n";
+}
+
 void summarize_threshold(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
   const Group group{h5.id(H5Gopen2(file, "threshold", H5P_DEFAULT), "open /threshold")};
   const hid_t g = group.get();
@@ -228,6 +263,7 @@ std::string summarize_results(const std::string& path) {
   for (std::size_t k = 0; k < counts.size(); ++k) out << (k ? ", " : " ") << counts[k];
   out << "\n";
 
+  if (H5Lexists(root, "refined", H5P_DEFAULT) > 0) summarize_refined(h5, root, jobs, out);
   if (H5Lexists(root, "threshold", H5P_DEFAULT) > 0) summarize_threshold(h5, root, out);
   if (H5Lexists(root, "calibration", H5P_DEFAULT) > 0) summarize_calibration(h5, root, out);
   if (H5Lexists(root, "series", H5P_DEFAULT) > 0) {

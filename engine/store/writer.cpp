@@ -94,7 +94,7 @@ void write_study_attributes(const Hdf5Calls& h5, hid_t root, const Study& study,
   attribute_text(h5, root, "combine", plan.combine() == Combine::zip ? "zip" : "product");
   attribute_text(h5, root, "axes", axis_names(plan.axes()));
   attribute_text(h5, root, "observables", join(study.observables));
-  attribute_number(h5, root, "job_count", static_cast<std::int64_t>(plan.job_count()));
+  attribute_number(h5, root, "job_count", static_cast<std::int64_t>(plan.grid_job_count()));
 
   const IntegratorSettings& s = study.integrator;
   attribute_text(h5, root, "method", method_name(s.method));
@@ -138,7 +138,7 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
       h5(partial.path(),
          "check that the directory exists and is writable and that the disk has room"),
       descriptions(model_descriptions(model)),
-      job_count(plan.job_count()),
+      job_count(plan.grid_job_count()),
       observable_count(study.observables.size()) {
   for (std::size_t n : plan.shape()) shape.push_back(n);
   if (element_count(shape) != job_count) {
@@ -426,6 +426,85 @@ void ResultWriter::Impl::write_provenance(const RunProvenance& provenance) {
   attribute_text(h5, g, "command_line", provenance.command_line);
   attribute_text(h5, g, "history", provenance.history);
   attribute_text(h5, g, "study_text_sha256", provenance.study_text_sha256);
+}
+
+void ResultWriter::Impl::copy_group(const OpenedResults& from, const std::string& source,
+                                    const std::string& group) {
+  // The group's dimension scales are referenced from inside it: expanding the references
+  // copies them once and points the copies at the copies.
+  const PropertyList options{h5.id(H5Pcreate(H5P_OBJECT_COPY), "copy options")};
+  h5.ok(H5Pset_copy_object(options.get(), H5O_COPY_EXPAND_REFERENCE_FLAG), "copy options");
+  h5.ok(H5Ocopy(from.file.get(), group.c_str(), file.get(), group.c_str(), options.get(),
+                H5P_DEFAULT),
+        "copy /" + group + " from " + source);
+  // HDF5 copies the references inside the dimension-scale attributes as they are (it does
+  // not rewrite references held in variable-length attributes), so they point nowhere in
+  // this file: drop them and attach the copied scales as the source attaches its own.
+  const Group source_group{h5.id(H5Gopen2(from.file.get(), group.c_str(), H5P_DEFAULT),
+                                 "open the source's /" + group)};
+  const Group copy_group{h5.id(H5Gopen2(file.get(), group.c_str(), H5P_DEFAULT),
+                               "open /" + group)};
+  std::vector<std::string> links;
+  const auto collect = [](hid_t, const char* link, const H5L_info_t*, void* out) -> herr_t {
+    static_cast<std::vector<std::string>*>(out)->emplace_back(link);
+    return 0;
+  };
+  h5.ok(H5Lvisit(source_group.get(), H5_INDEX_NAME, H5_ITER_INC, collect, &links),
+        "list /" + group);
+  std::vector<std::string> datasets;
+  for (const auto& link : links) {
+    if (H5Oexists_by_name(source_group.get(), link.c_str(), H5P_DEFAULT) <= 0) continue;
+    const hid_t object = H5Oopen(source_group.get(), link.c_str(), H5P_DEFAULT);
+    const bool dataset = object >= 0 && H5Iget_type(object) == H5I_DATASET;
+    if (object >= 0) H5Oclose(object);
+    if (dataset) datasets.push_back(link);
+  }
+  for (const auto& name : datasets) {
+    const Dataset copy{h5.id(H5Dopen2(copy_group.get(), name.c_str(), H5P_DEFAULT), "open " + name)};
+    for (const char* attribute : {"DIMENSION_LIST", "REFERENCE_LIST"}) {
+      if (H5Aexists(copy.get(), attribute) > 0) {
+        h5.ok(H5Adelete(copy.get(), attribute), "drop the copied " + std::string(attribute));
+      }
+    }
+  }
+  // Each source scale's REFERENCE_LIST names its datasets in the order they were attached:
+  // the copies are attached in that order, so the two files agree attribute for attribute.
+  struct Reference {
+    hobj_ref_t dataset;
+    int dim;
+  };
+  const Datatype reference_type{h5.id(H5Tcreate(H5T_COMPOUND, sizeof(Reference)), "a type")};
+  h5.ok(H5Tinsert(reference_type.get(), "dataset", HOFFSET(Reference, dataset), H5T_STD_REF_OBJ),
+        "a type");
+  h5.ok(H5Tinsert(reference_type.get(), "dimension", HOFFSET(Reference, dim), H5T_NATIVE_INT),
+        "a type");
+  for (const auto& name : datasets) {
+    const Dataset scale{h5.id(H5Dopen2(source_group.get(), name.c_str(), H5P_DEFAULT),
+                              "open the source's " + name)};
+    if (H5DSis_scale(scale.get()) <= 0 || H5Aexists(scale.get(), "REFERENCE_LIST") <= 0) continue;
+    const Attribute list{h5.id(H5Aopen(scale.get(), "REFERENCE_LIST", H5P_DEFAULT),
+                               "open the references of " + name)};
+    const Dataspace space{h5.id(H5Aget_space(list.get()), "read the references of " + name)};
+    std::vector<Reference> references(
+        static_cast<std::size_t>(H5Sget_simple_extent_npoints(space.get())));
+    h5.ok(H5Aread(list.get(), reference_type.get(), references.data()),
+          "read the references of " + name);
+    const Dataset copied_scale{h5.id(H5Dopen2(copy_group.get(), name.c_str(), H5P_DEFAULT),
+                                     "open " + name)};
+    for (Reference& r : references) {
+      const Dataset original{h5.id(H5Rdereference2(scale.get(), H5P_DEFAULT, H5R_OBJECT,
+                                                   &r.dataset),
+                                   "follow a reference of " + name)};
+      char dataset_path[1024];
+      if (H5Iget_name(original.get(), dataset_path, sizeof dataset_path) <= 0) {
+        h5.fail("name a dataset of " + name);
+      }
+      const Dataset copy{h5.id(H5Dopen2(file.get(), dataset_path, H5P_DEFAULT),
+                               std::string("open ") + dataset_path)};
+      h5.ok(H5DSattach_scale(copy.get(), copied_scale.get(), static_cast<unsigned>(r.dim)),
+            "attach " + name + " to " + dataset_path);
+    }
+  }
 }
 
 namespace {

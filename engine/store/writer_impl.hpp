@@ -95,6 +95,9 @@ struct ResultWriter::Impl {
   void write_threshold(const ThresholdResult& threshold);
   void write_calibration(const CalibrationResult& calibration);
   void write_provenance(const RunProvenance& provenance);
+  /// Copies the group `group` of `from` (the file `source`) as it is, its dimension scales
+  /// attached to its copied datasets as in the source.
+  void copy_group(const OpenedResults& from, const std::string& source, const std::string& group);
   void commit();
   /// Closes every object and the file; the close status of the file.
   herr_t close_all();

@@ -89,6 +89,16 @@ std::vector<std::pair<std::string, std::string>> canonical_sections(const Study&
     for (const auto& name : study.record->series) record += " " + name;
     out.emplace_back("record", record);
   }
+  if (study.refine) {
+    const RefineSpec& r = *study.refine;
+    std::string text = "observable " + r.observable + ", criterion " +
+                       refine_criterion_name(r.criterion);
+    if (r.criterion == RefineCriterion::jump) text += ", tolerance " + format_number(r.tolerance);
+    text += ", axes";
+    for (const auto& axis : r.axes) text += " " + axis;
+    text += ", depth " + std::to_string(r.depth) + ", max_jobs " + std::to_string(r.max_jobs);
+    out.emplace_back("refine", text);
+  }
   if (study.calibration && study.calibration->apply) {
     const CalibrationSpec& c = *study.calibration;
     std::string text = "algorithm " + c.algorithm + ", loss " +

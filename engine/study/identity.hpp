@@ -7,8 +7,9 @@
 //   model; constants.<name> and parameters.<name> (sorted by name: key order is not
 //   meaning); sweep.<axis> (its position, since the axis order fixes the datasets' shape, and
 //   every value); combine; derived.<name> (its position and expression: they are evaluated in
-//   order); integrator; observables; record; calibrate (only with apply: true, where the fit
-//   becomes the jobs' values; its data file enters by its SHA-256).
+//   order); integrator; observables; record; refine (which jobs follow the grid); calibrate
+//   (only with apply: true, where the fit becomes the jobs' values; its data file enters by
+//   its SHA-256).
 // Left out: comments, `description`, `study` (the name), `output`, `threshold` (a search
 // over the finished jobs, redone by `oddsweep search`) and a calibration with apply: false
 // (refitted by every run, it changes no job).

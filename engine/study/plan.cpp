@@ -44,7 +44,8 @@ std::string parameter_value_problem(const ParameterSpec& spec, double value) {
 
 // The model is not needed to expand a study that parse_study validated against it.
 Plan::Plan(const Study& study, const ModelInfo& /*model*/)
-    : axes_(study.axes), combine_(study.combine), job_count_(1) {
+    : axes_(study.axes), combine_(study.combine), job_count_(1),
+      refined_capacity_(study.refine ? study.refine->max_jobs : 0) {
   if (axes_.empty()) return;
   if (combine_ == Combine::zip) {
     job_count_ = axes_.front().values.size();
@@ -75,7 +76,23 @@ std::vector<std::size_t> Plan::axis_indices(std::uint64_t job) const {
   return indices;
 }
 
+void Plan::append_points(std::span<const std::vector<double>> points) {
+  if (refined_count_ + points.size() > refined_capacity_) {
+    throw Error("plan: " + std::to_string(refined_count_ + points.size()) +
+                " refined points, more than refine.max_jobs (a bug in the caller)");
+  }
+  for (const auto& point : points) {
+    if (point.size() != axes_.size()) throw Error("plan: a refined point of the wrong size");
+    refined_.insert(refined_.end(), point.begin(), point.end());
+  }
+  refined_count_ += points.size();
+}
+
 std::vector<double> Plan::axis_values(std::uint64_t job) const {
+  if (job >= job_count_ && job < job_count()) {
+    const auto first = refined_.begin() + static_cast<std::ptrdiff_t>((job - job_count_) * axes_.size());
+    return {first, first + static_cast<std::ptrdiff_t>(axes_.size())};
+  }
   const std::vector<std::size_t> indices = axis_indices(job);
   std::vector<double> values(axes_.size());
   for (std::size_t k = 0; k < axes_.size(); ++k) values[k] = axes_[k].values[indices[k]];

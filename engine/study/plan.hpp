@@ -2,7 +2,9 @@
 //
 // Product sweeps are row-major over the axes in file order (the last axis varies fastest);
 // zip sweeps walk all axes together (all axes have the same length). A job's index fixes its
-// place in every output dataset, whatever thread, rank or shard computes it.
+// place in every output dataset, whatever thread, rank or shard computes it. The points of a
+// refinement (refine.hpp) follow the grid's jobs as they are made: job grid_job_count() + k is
+// the k-th refined point.
 #pragma once
 
 #include "model.hpp"
@@ -27,21 +29,32 @@ class Plan {
  public:
   Plan(const Study& study, const ModelInfo& model);
 
-  std::uint64_t job_count() const { return job_count_; }
+  /// The grid's jobs and the refined points appended so far.
+  std::uint64_t job_count() const { return grid_job_count() + refined_count_; }
+  /// The jobs of the grid: the sweep's product (or zip) of axis values.
+  std::uint64_t grid_job_count() const { return job_count_; }
+  /// The job indices a run of the study may use: the grid's and refine.max_jobs more (the
+  /// journal's index range).
+  std::uint64_t job_capacity() const { return job_count_ + refined_capacity_; }
+  /// Appends refined points (axis values in the axes' order) as the next jobs.
+  void append_points(std::span<const std::vector<double>> points);
   const std::vector<Axis>& axes() const { return axes_; }
   Combine combine() const { return combine_; }
   /// Shape of every per-job dataset: the axis lengths (product) or {job_count} (zip); {1}
   /// for a study without axes.
   std::vector<std::size_t> shape() const;
-  /// Position of a job along each axis.
+  /// Position of a grid job along each axis.
   std::vector<std::size_t> axis_indices(std::uint64_t job) const;
-  /// Value of each axis for a job.
+  /// Value of each axis for a job (of the grid or refined).
   std::vector<double> axis_values(std::uint64_t job) const;
 
  private:
   std::vector<Axis> axes_;
   Combine combine_;
   std::uint64_t job_count_;
+  std::uint64_t refined_capacity_ = 0;
+  std::uint64_t refined_count_ = 0;
+  std::vector<double> refined_;  ///< the refined points, axes().size() values each
 };
 
 /// Turns a point of the sweep into the model's parameter values (table order): model

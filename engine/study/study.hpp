@@ -54,6 +54,28 @@ struct ThresholdSpec {
   int max_evaluations = 200;
 };
 
+enum class RefineCriterion {
+  class_change,  ///< the corners' values are not all equal (a class observable: regime, ...)
+  sign,          ///< the corners' values differ in sign (a zero crossing: a growth rate)
+  jump,          ///< the corners' values span more than `tolerance`
+};
+
+/// The criterion as a study writes it: class, sign, jump.
+inline const char* refine_criterion_name(RefineCriterion c) {
+  return c == RefineCriterion::jump ? "jump" : c == RefineCriterion::sign ? "sign" : "class";
+}
+
+/// `refine:` block: after the grid of a product sweep, levels of bisection of the cells
+/// whose corners differ in `observable` (engine/study/refine.hpp says how).
+struct RefineSpec {
+  std::string observable;                ///< a stored observable of the study
+  RefineCriterion criterion = RefineCriterion::class_change;
+  double tolerance = 0;                  ///< for jump: in the observable's units, > 0
+  std::vector<std::string> axes;         ///< the refined axes (default: every axis), file order
+  int depth = 1;                         ///< levels of bisection, 1 to 30
+  std::uint64_t max_jobs = 10000;        ///< refined jobs in all (the grid's not counted)
+};
+
 /// A symbol fitted by a calibration: a model parameter that is neither swept, derived nor an
 /// integer, or a constant.
 struct CalibrationParameter {
@@ -116,6 +138,7 @@ struct Study {
   std::optional<RecordSpec> record;
   std::optional<ThresholdSpec> threshold;
   std::optional<CalibrationSpec> calibration;  ///< `calibrate:`
+  std::optional<RefineSpec> refine;            ///< `refine:`
   std::string output;                  ///< default results path, relative to the cwd, never
                                        ///< absolute nor leaving it
 };

@@ -99,6 +99,7 @@ Study StudyReader::read(const std::string& contents) {
   read_record(top);
   read_threshold(top);
   read_calibrate(top);
+  read_refine(top);
   read_output(top);
   check_model_accepts(top);
   study_.sha256 = study_identity(study_);
@@ -649,6 +650,106 @@ void StudyReader::read_threshold(const Map& top) {
   study_.threshold = spec;
 }
 
+void StudyReader::read_refine(const Map& top) {
+  const Entry* entry = top.find("refine");
+  if (entry == nullptr) return;
+  const Map refine(entry->value, &kRefineKeys);
+  if (study_.combine != Combine::product || study_.axes.empty()) {
+    entry->key.fail(study_.axes.empty() ? "refines the cells of a sweep: give `sweep` axes"
+                                        : "refines the cells of a product sweep, not a zip");
+  }
+  RefineSpec spec;
+  const Entry& observable = refine.require(
+      "observable", "the stored observable whose change across a cell splits it");
+  spec.observable = text(observable.value);
+  std::string problem =
+      membership_problem(spec.observable, model_->observables, "observables", model_->name);
+  if (problem.empty() && !contains(study_.observables, spec.observable)) {
+    problem = "'" + spec.observable + "' is not among the study's stored observables (" +
+              join(study_.observables) + ")";
+  }
+  if (!problem.empty()) observable.value.fail(problem);
+  if (const Entry* criterion = refine.find("criterion")) {
+    const RefineCriterion criteria[] = {RefineCriterion::class_change, RefineCriterion::sign,
+                                        RefineCriterion::jump};
+    std::vector<std::string> names;
+    for (const RefineCriterion c : criteria) names.emplace_back(refine_criterion_name(c));
+    spec.criterion = criteria[choice(criterion->value, names)];
+  }
+  if (spec.criterion == RefineCriterion::jump) {
+    spec.tolerance = positive(
+        refine.require("tolerance", "for criterion: jump, the change across a cell that splits "
+                                    "it, in the observable's units")
+            .value);
+  } else if (const Entry* tolerance = refine.find("tolerance")) {
+    tolerance->key.fail("only for criterion: jump (class and sign split a cell at any change "
+                        "of class or sign)");
+  }
+  std::vector<std::string> axis_names;
+  for (const auto& axis : study_.axes) axis_names.push_back(axis.name);
+  if (const Entry* axes = refine.find("axes")) {
+    const std::vector<Located> elements = items(axes->value);
+    if (elements.empty()) axes->value.fail("empty list (leave the key out to refine every axis)");
+    for (const auto& element : elements) {
+      const std::string name = text(element);
+      if (!contains(axis_names, name)) {
+        element.fail("'" + excerpt(name) + "' is not an axis of the sweep (axes: " +
+                     join(axis_names) + ")");
+      }
+      if (contains(spec.axes, name)) element.fail("'" + name + "' is listed twice");
+      spec.axes.push_back(name);
+    }
+    // File order of the sweep, whatever the order of the list: the cells do not depend on it.
+    std::vector<std::string> ordered;
+    for (const auto& axis : study_.axes) {
+      if (contains(spec.axes, axis.name)) ordered.push_back(axis.name);
+    }
+    spec.axes = ordered;
+  } else {
+    spec.axes = axis_names;
+  }
+  for (const auto& axis : study_.axes) {
+    if (!contains(spec.axes, axis.name)) continue;
+    // A cell lies between neighbouring values; a midpoint must never be a value of the grid.
+    const auto& v = axis.values;
+    const auto monotonic = [&](auto before) {
+      return v.size() >= 2 &&
+             std::adjacent_find(v.begin(), v.end(), [&](double a, double b) {
+               return !before(a, b);
+             }) == v.end();
+    };
+    const bool ascending = monotonic(std::less<double>());
+    const bool descending = monotonic(std::greater<double>());
+    if (!ascending && !descending) {
+      axes_.at(axis.name).fail("a refined axis needs at least two values, strictly ascending or "
+                               "descending (refine.axes names the axes to refine)");
+    }
+    const int index = model_->parameter_index(axis.name);
+    if (index >= 0 && model_->parameters[static_cast<std::size_t>(index)].integer) {
+      axes_.at(axis.name).fail("'" + axis.name + "' is an integer parameter: its cells cannot "
+                               "be bisected (leave it out of refine.axes)");
+    }
+  }
+  {
+    const Entry& depth = refine.require("depth", "the levels of bisection, from 1 to 30");
+    const long value = integer(depth.value);
+    if (value < 1 || value > 30) {
+      depth.value.fail("must be from 1 to 30 levels, got " + std::to_string(value));
+    }
+    spec.depth = static_cast<int>(value);
+  }
+  if (const Entry* max_jobs = refine.find("max_jobs")) {
+    const long value = integer(max_jobs->value);
+    // The refined points and their values are held in memory (about 100 bytes a point).
+    constexpr long kMaxRefinedJobs = 10'000'000;
+    if (value < 1 || value > kMaxRefinedJobs) {
+      max_jobs->value.fail("must be from 1 to " + std::to_string(kMaxRefinedJobs) +
+                           " refined jobs, got " + std::to_string(value));
+    }
+    spec.max_jobs = static_cast<std::uint64_t>(value);
+  }
+  study_.refine = std::move(spec);
+}
 
 }  // namespace study_reading
 

@@ -28,7 +28,8 @@ namespace oddsweep::study_reading {
 
 inline const std::vector<std::string> kTopKeys = {
     "study",   "model",      "description", "constants", "parameters", "sweep",  "combine",
-    "derived", "integrator", "observables", "record",    "threshold",  "calibrate", "output"};
+    "derived", "integrator", "observables", "record",    "threshold",  "calibrate", "refine",
+    "output"};
 inline const std::vector<std::string> kIntegratorKeys = {"method",    "linear_solver", "rtol",
                                                   "atol",      "t_end",         "max_steps",
                                                   "sample_dt", "record_dt"};
@@ -39,6 +40,8 @@ inline const std::vector<std::string> kThresholdKeys = {"parameter", "bracket", 
                                                  "observable", "level",      "xtol",
                                                  "scan_points", "max_evaluations"};
 inline const std::vector<std::string> kCriterionNames = {"growth_rate", "observable"};
+inline const std::vector<std::string> kRefineKeys = {"observable", "criterion", "tolerance",
+                                                     "axes",       "depth",     "max_jobs"};
 inline const std::vector<std::string> kCalibrateKeys = {"parameters", "targets",         "data",
                                                  "loss",       "algorithm",       "xtol_rel",
                                                  "ftol_abs",   "max_evaluations", "apply"};
@@ -101,6 +104,7 @@ class StudyReader {
   void read_record(const Map& top);
   void read_threshold(const Map& top);
   void read_calibrate(const Map& top);
+  void read_refine(const Map& top);
   void read_output(const Map& top);
   /// Builds the model at the fixed values and at the extremes of every axis, after the
   /// derived expressions, so that what a job would reject is refused before any job.

@@ -1,0 +1,125 @@
+// Refinement end to end through the executable (tests/data/studies/block_refine.yaml): the
+// refined levels are jobs like the grid's, so one and two threads and two MPI ranks give the
+// same file; a run killed in the middle of a level resumes from its journal, recomputing
+// only the jobs that were not journaled, into the file of an uninterrupted run; shards run the
+// grid only (the merged file says the refinement has not run) and `--reuse` of the merge
+// runs exactly the refined jobs into that same file.
+#include "journal.hpp"
+#include "shell.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <regex>
+#include <string>
+
+namespace oddsweep {
+namespace {
+
+namespace fs = std::filesystem;
+using test_support::read_text;
+using test_support::shell;
+
+const std::string kBinary = ODDSWEEP_BINARY;
+const std::string kStudy =
+    std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_refine.yaml";
+constexpr std::uint64_t kGridJobs = 10;
+
+class RefineRun : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("oddsweep_refine_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    ASSERT_EQ(run("reference.h5", "--threads 2"), 0);
+    refined_ = refined_jobs(path("reference.h5"));
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  static std::string path(const std::string& name) { return (dir_ / name).string(); }
+  /// `oddsweep run` of the study into `out` with `options`; stderr to out.log.
+  static int run(const std::string& out, const std::string& options,
+                 const std::string& environment = "") {
+    return shell(environment + " " + kBinary + " run " + kStudy + " -o " + path(out) + " " +
+                 options + " 2>" + path(out) + ".log");
+  }
+  static bool identical(const std::string& a, const std::string& b) {
+    return shell("h5diff --exclude-path /provenance " + a + " " + b + " >/dev/null 2>&1") == 0;
+  }
+  /// The refined job count `oddsweep info` reports.
+  static std::uint64_t refined_jobs(const std::string& file) {
+    const std::string info = path("info.txt");
+    if (shell(kBinary + " info " + file + " >" + info) != 0) return 0;
+    std::smatch m;
+    const std::string text = read_text(info);
+    if (!std::regex_search(text, m, std::regex("refined: +([0-9]+) jobs"))) return 0;
+    return std::stoull(m[1]);
+  }
+
+  static fs::path dir_;
+  static std::uint64_t refined_;
+};
+fs::path RefineRun::dir_;
+std::uint64_t RefineRun::refined_ = 0;
+
+TEST_F(RefineRun, OneThreadGivesTheFileOfTwo) {
+  EXPECT_GT(refined_, 10u);
+  ASSERT_EQ(run("one.h5", "--threads 1 --quiet"), 0);
+  EXPECT_TRUE(identical(path("one.h5"), path("reference.h5")));
+}
+
+TEST_F(RefineRun, KilledInALevelResumesRecomputingOnlyWhatWasNotJournaled) {
+  // Killed at the 15th row: after the grid's 10, within the first level.
+  const std::uint64_t journaled = kGridJobs + 5;
+  ASSERT_EQ(run("killed.h5", "--threads 1 --quiet",
+                "ODDSWEEP_FAULT=after_records:" + std::to_string(journaled)),
+            128 + SIGKILL);
+  std::uint64_t rows = 0;
+  read_journal(path("killed.h5") + ".journal", [&](JobResult&&) { ++rows; });
+  EXPECT_EQ(rows, journaled);
+  ASSERT_EQ(run("killed.h5", "--threads 1 --resume"), 0);
+  const std::string log = read_text(path("killed.h5") + ".log");
+  // One "jobs in" line: what this run computed, and what it found in the journal.
+  const std::string expected = std::to_string(kGridJobs + refined_ - journaled) + " jobs in ";
+  EXPECT_NE(log.find(expected), std::string::npos) << log;
+  EXPECT_NE(log.find("(" + std::to_string(journaled) + " already done)"), std::string::npos) << log;
+  EXPECT_TRUE(identical(path("killed.h5"), path("reference.h5")));
+}
+
+TEST_F(RefineRun, ShardsRunTheGridAndReuseOfTheMergeRunsTheRefinement) {
+  for (const char* shard : {"0/2", "1/2"}) {
+    const std::string name = std::string("shard") + shard[0] + ".h5";
+    ASSERT_EQ(run(name, std::string("--threads 1 --shard ") + shard), 0);
+    EXPECT_NE(read_text(path(name) + ".log").find("a shard runs the grid only"),
+              std::string::npos);
+  }
+  ASSERT_EQ(shell(kBinary + " merge " + path("shard0.h5") + " " + path("shard1.h5") + " -o " +
+                  path("merged.h5") + " 2>" + path("merged.log")),
+            0);
+  EXPECT_NE(read_text(path("merged.log")).find("--reuse"), std::string::npos);
+  const std::string info = path("merged.txt");
+  ASSERT_EQ(shell(kBinary + " info " + path("merged.h5") + " >" + info), 0);
+  EXPECT_NE(read_text(info).find("refined:     0 jobs in 0 level(s) on fitted_growth_rate (sign), "
+                                 "0 ok: not run: merged from shards"),
+            std::string::npos)
+      << read_text(info);
+  ASSERT_EQ(run("extended.h5", "--threads 1 --reuse " + path("merged.h5")), 0);
+  const std::string log = read_text(path("extended.h5") + ".log");
+  EXPECT_NE(log.find("reused 10 of the 10 rows"), std::string::npos) << log;
+  EXPECT_NE(log.find(" " + std::to_string(refined_) + " jobs in "), std::string::npos) << log;
+  EXPECT_TRUE(identical(path("extended.h5"), path("reference.h5")));
+}
+
+TEST_F(RefineRun, TwoMpiRanksGiveTheSameFile) {
+  if (shell("command -v mpirun >/dev/null") != 0) GTEST_FAIL() << "mpirun not installed (scripts/setup installs openmpi-bin)";
+  ASSERT_EQ(shell("mpirun --oversubscribe --allow-run-as-root -n 2 " + kBinary + " run " +
+                  kStudy + " --quiet --threads 1 -o " + path("mpi.h5")),
+            0);
+  EXPECT_TRUE(identical(path("mpi.h5"), path("reference.h5")));
+}
+
+}  // namespace
+}  // namespace oddsweep
