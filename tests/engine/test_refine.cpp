@@ -38,12 +38,12 @@ RefineSpec class_spec(std::vector<std::string> axes, int depth, std::uint64_t ma
 
 /// Every job's coordinates (the grid row-major, then the refined points level by level) and
 /// the refinement that made them from `field`.
-struct Run {
+struct Refined {
   std::vector<std::vector<double>> points;
   std::vector<std::size_t> level_sizes;
   Refinement refinement;
 
-  Run(const RefineSpec& spec, const std::vector<Axis>& axes,
+  Refined(const RefineSpec& spec, const std::vector<Axis>& axes,
       const std::function<double(const std::vector<double>&)>& field)
       : refinement(spec, axes) {
     std::vector<std::size_t> at(axes.size(), 0);
@@ -67,7 +67,7 @@ struct Run {
 
 /// Among the points whose coordinate `across` is `fixed`: the largest coordinate `along` of
 /// class 0 and the smallest of class 1 (a boundary crossing the line lies between them).
-std::pair<double, double> bracket(const Run& run, std::size_t along, std::size_t across,
+std::pair<double, double> bracket(const Refined& run, std::size_t along, std::size_t across,
                                   double fixed,
                                   const std::function<double(const std::vector<double>&)>& field) {
   double below = -std::numeric_limits<double>::infinity();
@@ -86,7 +86,7 @@ std::pair<double, double> bracket(const Run& run, std::size_t along, std::size_t
 TEST(Refine, OneDimensionalStepIsBracketedByHalvingOneCellALevel) {
   const std::vector<Axis> axes{{"x", {0, 1, 2, 3, 4}}};
   const auto step = [](const std::vector<double>& p) { return p[0] > 1.3 ? 1.0 : 0.0; };
-  const Run run(class_spec({"x"}, 6), axes, step);
+  const Refined run(class_spec({"x"}, 6), axes, step);
   // One cell changes at each level: its midpoint is the level's one point, at exact halves.
   EXPECT_EQ(run.level_sizes, (std::vector<std::size_t>(6, 1)));
   const std::vector<double> expected{1.5, 1.25, 1.375, 1.3125, 1.28125, 1.296875};
@@ -106,7 +106,7 @@ TEST(Refine, TwoDimensionalLineIsBracketedWithinTheFinalCellOnEveryGridColumn) {
     return p[1] > 0.37 + 0.2 * p[0] ? 1.0 : 0.0;
   };
   const int depth = 5;
-  const Run run(class_spec({"x", "y"}, depth), axes, field);
+  const Refined run(class_spec({"x", "y"}, depth), axes, field);
   const double final_cell = 0.25 / (1 << depth);
   for (double x : axes[0].values) {
     const auto [below, above] = bracket(run, 1, 0, x, field);
@@ -134,10 +134,10 @@ TEST(Refine, ThreeDimensionalPlaneSplitsOnlyTheCellsItCrosses) {
   const auto field = [](const std::vector<double>& p) {
     return p[0] + p[1] + p[2] > 1.3 ? 1.0 : 0.0;
   };
-  const Run run(class_spec({"x", "y", "z"}, 3), axes, field);
+  const Refined run(class_spec({"x", "y", "z"}, 4), axes, field);
   const std::set<std::vector<double>> unique(run.points.begin(), run.points.end());
   EXPECT_EQ(unique.size(), run.points.size());
-  ASSERT_EQ(run.level_sizes.size(), 3u);
+  ASSERT_EQ(run.level_sizes.size(), 4u);
   // Level 1: the plane crosses 7 of the 8 cells, all but the far one (x + y + z >= 1.5
   // there). Their bisections, deduplicated, are the 5^3 - 3^3 points of the whole grid's but
   // the 7 that only the far cell has: its centre, 3 outer face centres, 3 outer edge midpoints.
@@ -149,10 +149,11 @@ TEST(Refine, ThreeDimensionalPlaneSplitsOnlyTheCellsItCrosses) {
     if (field(p) == 0) below = std::max(below, p[0]);
     else above = std::min(above, p[0]);
   }
-  EXPECT_LE(above - below, 0.5 / 8);
+  EXPECT_LE(above - below, 0.5 / 16);
   EXPECT_LT(below, 1.3 / 3);
   EXPECT_GE(above, 1.3 / 3);
-  EXPECT_LT(run.points.size(), 17u * 17u * 17u / 4);
+  // A surface in a volume: the saving grows with depth (33^3 points at the final cell).
+  EXPECT_LT(4 * run.points.size(), 33u * 33u * 33u) << run.points.size() << " jobs";
 }
 
 TEST(Refine, TheSameValuesGiveTheSamePointsBitForBit) {
@@ -160,8 +161,8 @@ TEST(Refine, TheSameValuesGiveTheSamePointsBitForBit) {
   const auto field = [](const std::vector<double>& p) {
     return std::floor(3 * std::sin(4 * p[0] + p[1]));
   };
-  const Run a(class_spec({"x", "y"}, 4), axes, field);
-  const Run b(class_spec({"x", "y"}, 4), axes, field);
+  const Refined a(class_spec({"x", "y"}, 4), axes, field);
+  const Refined b(class_spec({"x", "y"}, 4), axes, field);
   EXPECT_EQ(a.points, b.points);
   EXPECT_EQ(a.level_sizes, b.level_sizes);
   // Midpoints of non-uniform cells are (a + b)/2 of the cell's own bounds.
@@ -172,8 +173,8 @@ TEST(Refine, TheSameValuesGiveTheSamePointsBitForBit) {
 TEST(Refine, AnAxisNotRefinedKeepsItsGridValues) {
   const std::vector<Axis> axes{{"Q", {1, 2, 4}}, {"x", linspace(0, 1, 5)}};
   // The step moves with Q: refinement runs along x on each Q separately.
-  const auto field = [](const std::vector<double>& p) { return p[1] > 0.1 * p[0] + 0.05 ? 1.0 : 0.0; };
-  const Run run(class_spec({"x"}, 4), axes, field);
+  const auto field = [](const std::vector<double>& p) { return p[1] > 0.1 * p[0] + 0.07 ? 1.0 : 0.0; };
+  const Refined run(class_spec({"x"}, 4), axes, field);
   for (std::size_t j = run.grid(); j < run.points.size(); ++j) {
     EXPECT_TRUE(run.points[j][0] == 1 || run.points[j][0] == 2 || run.points[j][0] == 4);
   }
@@ -181,8 +182,8 @@ TEST(Refine, AnAxisNotRefinedKeepsItsGridValues) {
   for (double q : axes[0].values) {
     const auto [below, above] = bracket(run, 1, 0, q, field);
     EXPECT_LE(above - below, 0.25 / 16);
-    EXPECT_LT(below, 0.1 * q + 0.05);
-    EXPECT_GE(above, 0.1 * q + 0.05);
+    EXPECT_LT(below, 0.1 * q + 0.07);
+    EXPECT_GE(above, 0.1 * q + 0.07);
   }
 }
 
@@ -212,7 +213,7 @@ TEST(Refine, JumpSplitsOnALargeChangeOrAFailureBesideAValue) {
   spec.criterion = RefineCriterion::jump;
   spec.depth = 10;
   const auto ramp = [](const std::vector<double>& p) { return 4 * std::clamp(p[0] - 1, 0.0, 1.0); };
-  const Run run(spec, {{"x", {0, 1, 2, 3}}}, ramp);
+  const Refined run(spec, {{"x", {0, 1, 2, 3}}}, ramp);
   EXPECT_EQ(run.level_sizes, (std::vector<std::size_t>{1, 2, 4}));
   EXPECT_EQ(run.refinement.stop_reason(), "no cell of level 3 changes");
 }
@@ -220,10 +221,10 @@ TEST(Refine, JumpSplitsOnALargeChangeOrAFailureBesideAValue) {
 TEST(Refine, TheBudgetStopsBeforeALevelThatWouldExceedIt) {
   const std::vector<Axis> axes{{"x", linspace(0, 1, 5)}, {"y", linspace(0, 1, 5)}};
   const auto field = [](const std::vector<double>& p) { return p[1] > 0.37 + 0.2 * p[0] ? 1.0 : 0.0; };
-  const Run full(class_spec({"x", "y"}, 3), axes, field);
+  const Refined full(class_spec({"x", "y"}, 3), axes, field);
   ASSERT_EQ(full.level_sizes.size(), 3u);
   const std::uint64_t two_levels = full.level_sizes[0] + full.level_sizes[1];
-  const Run capped(class_spec({"x", "y"}, 3, two_levels + full.level_sizes[2] - 1), axes, field);
+  const Refined capped(class_spec({"x", "y"}, 3, two_levels + full.level_sizes[2] - 1), axes, field);
   EXPECT_EQ(capped.level_sizes, (std::vector<std::size_t>{full.level_sizes[0], full.level_sizes[1]}));
   EXPECT_TRUE(capped.refinement.budget_reached());
   EXPECT_EQ(capped.refinement.refined_jobs(), two_levels);
@@ -233,7 +234,7 @@ TEST(Refine, TheBudgetStopsBeforeALevelThatWouldExceedIt) {
 }
 
 TEST(Refine, NoChangeOnTheGridRefinesNothing) {
-  const Run run(class_spec({"x"}, 3), {{"x", {0, 1, 2}}}, [](const std::vector<double>&) { return 1.0; });
+  const Refined run(class_spec({"x"}, 3), {{"x", {0, 1, 2}}}, [](const std::vector<double>&) { return 1.0; });
   EXPECT_TRUE(run.level_sizes.empty());
   EXPECT_EQ(run.refinement.stop_reason(), "no cell of the grid changes");
 }
@@ -281,11 +282,11 @@ TEST_F(RefineBlock, ReadsEveryKeyAndAppendsPointsAfterTheGrid) {
 TEST_F(RefineBlock, RefusesWhatCannotBeRefinedWithItsPlace) {
   const std::string sweep = "sweep:\n  kappa: [1, 2, 3]\n  Gamma: [0.1, 0.2, 0.3]\n";
   EXPECT_EQ(error(sweep + "refine: {observable: amplitude, depth: 2, spacing: 3}\n"),
-            "r.yaml:6:44: refine.spacing: unknown key (allowed: observable, criterion, "
+            "r.yaml:6:43: refine.spacing: unknown key (allowed: observable, criterion, "
             "tolerance, axes, depth, max_jobs)");
-  EXPECT_NE(error(sweep + "refine: {observable: amplitude}\n").find("refine: required key is "
-                                                                   "missing (the levels"),
-            std::string::npos);
+  EXPECT_EQ(error(sweep + "refine: {observable: amplitude}\n"),
+            "r.yaml:6:9: refine.depth: required key is missing (the levels of bisection, from 1 "
+            "to 30)");
   EXPECT_NE(error(sweep + "refine: {observable: nope, depth: 2}\n").find("is not one of the "
                                                                         "observables"),
             std::string::npos);

@@ -3,7 +3,7 @@
 // same file; a run killed in the middle of a level resumes from its journal, recomputing
 // only the jobs that were not journaled, into the file of an uninterrupted run; shards run the
 // grid only (the merged file says the refinement has not run) and `--reuse` of the merge
-// runs exactly the refined jobs into that same file.
+// runs exactly the refined jobs into that same file; `oddsweep search` keeps the table.
 #include "journal.hpp"
 #include "shell.hpp"
 
@@ -72,8 +72,8 @@ TEST_F(RefineRun, OneThreadGivesTheFileOfTwo) {
 }
 
 TEST_F(RefineRun, KilledInALevelResumesRecomputingOnlyWhatWasNotJournaled) {
-  // Killed at the 15th row: after the grid's 10, within the first level.
-  const std::uint64_t journaled = kGridJobs + 5;
+  // Killed at the 13th row: after the grid's 10, in the middle of the first level's 5.
+  const std::uint64_t journaled = kGridJobs + 3;
   ASSERT_EQ(run("killed.h5", "--threads 1 --quiet",
                 "ODDSWEEP_FAULT=after_records:" + std::to_string(journaled)),
             128 + SIGKILL);
@@ -85,7 +85,9 @@ TEST_F(RefineRun, KilledInALevelResumesRecomputingOnlyWhatWasNotJournaled) {
   // One "jobs in" line: what this run computed, and what it found in the journal.
   const std::string expected = std::to_string(kGridJobs + refined_ - journaled) + " jobs in ";
   EXPECT_NE(log.find(expected), std::string::npos) << log;
-  EXPECT_NE(log.find("(" + std::to_string(journaled) + " already done)"), std::string::npos) << log;
+  std::string already = "(";
+  already += std::to_string(journaled) + " already done)";
+  EXPECT_NE(log.find(already), std::string::npos) << log;
   EXPECT_TRUE(identical(path("killed.h5"), path("reference.h5")));
 }
 
@@ -109,8 +111,20 @@ TEST_F(RefineRun, ShardsRunTheGridAndReuseOfTheMergeRunsTheRefinement) {
   ASSERT_EQ(run("extended.h5", "--threads 1 --reuse " + path("merged.h5")), 0);
   const std::string log = read_text(path("extended.h5") + ".log");
   EXPECT_NE(log.find("reused 10 of the 10 rows"), std::string::npos) << log;
-  EXPECT_NE(log.find(" " + std::to_string(refined_) + " jobs in "), std::string::npos) << log;
+  std::string computed = " ";
+  computed += std::to_string(refined_) + " jobs in ";
+  EXPECT_NE(log.find(computed), std::string::npos) << log;
   EXPECT_TRUE(identical(path("extended.h5"), path("reference.h5")));
+}
+
+TEST_F(RefineRun, ASearchAgainKeepsTheRefinedTable) {
+  ASSERT_EQ(shell(kBinary + " search " + path("reference.h5") + " -o " + path("searched.h5") +
+                  " --quiet"),
+            0);
+  EXPECT_EQ(shell("h5diff " + path("reference.h5") + " " + path("searched.h5") +
+                  " /refined /refined >/dev/null 2>&1"),
+            0);
+  EXPECT_EQ(refined_jobs(path("searched.h5")), refined_);
 }
 
 TEST_F(RefineRun, TwoMpiRanksGiveTheSameFile) {

@@ -17,4 +17,7 @@ refine:
   observable: fitted_growth_rate
   criterion: sign
   depth: 3
+threshold:                      # linear theory: xi_c = 1 at every Q
+  parameter: xi
+  bracket: [0.25, 2.0]
 output: results/block_refine.h5
