@@ -104,11 +104,12 @@ def open_refined(path: str | os.PathLike) -> tuple[xr.Dataset, xr.Dataset]:
     observable, ``status`` and ``status_name``. Its attributes say how it was refined
     (observable, criterion, depth, max_jobs, levels, stop_reason) and ``ran`` = 0 when the
     refinement has not run (a shard, a merge of shards: ``oddsweep run STUDY --reuse
-    MERGED.h5`` runs it). Both tables together are every job that ran; for example the points
-    of one class across both::
+    MERGED.h5`` runs it). Both tables together are every job that ran; for example the jobs
+    at Q = 0.8 of both::
 
         grid, refined = open_refined("results/hopf_xi_refine.h5")
-        rows = grid.to_dataframe().reset_index()[refined_axes + ["regime"]]
+        on_grid = grid.fitted_growth_rate.sel(Q=0.8)                          # over xi
+        finer = refined.where(refined.Q == 0.8, drop=True).fitted_growth_rate  # over refined_job
     """
     path = _check_results_file(path)
     with h5py.File(path, "r") as f:
