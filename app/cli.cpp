@@ -317,6 +317,7 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
       slurm.oddsweep = fs::canonical("/proc/self/exe").string();
       slurm.output = fs::absolute(slurm_output.empty() ? study.output : slurm_output).string();
       slurm.directory = fs::absolute(slurm_directory).string();
+      slurm.refine = study.refine.has_value();
       const SlurmScripts scripts = write_slurm_scripts(slurm);
       std::cout << "wrote " << scripts.array_script << "\n      " << scripts.merge_script
                 << "\n      " << scripts.submit_script << "\nsubmit with: "

@@ -128,6 +128,14 @@ void print_plan(const Study& study, const ModelInfo& model, const Plan& plan,
     std::cout << "  threshold on " << study.threshold->parameter << " in ["
               << study.threshold->lower << ", " << study.threshold->upper << "]\n";
   }
+  if (const auto& r = study.refine) {
+    std::cout << "  refine on " << r->observable << " (" << refine_criterion_name(r->criterion)
+              << (r->criterion == RefineCriterion::jump ? " > " + format_value(r->tolerance) : "")
+              << ") along";
+    for (const auto& axis : r->axes) std::cout << " " << axis;
+    std::cout << ": up to " << r->depth << " levels and " << r->max_jobs
+              << " refined jobs after the grid's, not in a dry run\n";
+  }
   if (const auto& fit = study.calibration) {
     std::cout << "  calibrate";
     for (const auto& p : fit->parameters) {

@@ -202,8 +202,27 @@ SlurmScripts write_slurm_scripts(const SlurmOptions& o) {
         << shell_quoted(shell_quoted(scripts.merge_script)) << " >&2\n"
         << "  exit 1\n"
         << "fi\n"
-        << "exec " << shell_quoted(o.oddsweep) << " merge \"${shards[@]}\" -o " << shell_quoted(o.output)
-        << " --threads \"${SLURM_CPUS_PER_TASK:-1}\"\n";
+        << "threads=\"${SLURM_CPUS_PER_TASK:-1}\"\n";
+  if (!o.refine) {
+    merge << "exec " << shell_quoted(o.oddsweep) << " merge \"${shards[@]}\" -o "
+          << shell_quoted(o.output) << " --threads \"$threads\"\n";
+  } else {
+    // A shard cannot refine (it sees only its rows): the merged grid's rows are taken over by
+    // one run that computes the refined jobs; resubmitted, it resumes from its journal.
+    const std::string grid = (dir / "shards" / (o.study_name + ".grid.h5")).string();
+    merge << "# The study refines: the shards ran its grid; one run over the merged grid runs\n"
+          << "# the refinement's levels, taking every grid row over.\n"
+          << "grid=" << shell_quoted(grid) << "\n"
+          << "out=" << shell_quoted(o.output) << "\n"
+          << "if [[ ! -f \"$grid\" ]]; then\n"
+          << "  " << shell_quoted(o.oddsweep) << " merge \"${shards[@]}\" -o \"$grid\" --threads "
+          << "\"$threads\" --quiet\n"
+          << "fi\n"
+          << "from=(--reuse \"$grid\")\n"
+          << "if [[ -e \"$out.journal\" ]]; then from=(--resume); fi\n"
+          << "exec " << shell_quoted(o.oddsweep) << " run " << shell_quoted(o.study_path)
+          << " \"${from[@]}\" -o \"$out\" --threads \"$threads\" --quiet\n";
+  }
   write_script(scripts.merge_script, merge.str());
 
   std::ostringstream submit;

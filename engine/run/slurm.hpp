@@ -37,6 +37,10 @@ struct SlurmOptions {
   std::string constraint;   ///< optional, sbatch --constraint feature expression
   std::vector<std::string> sbatch_lines;  ///< further "#SBATCH <line>" options, both scripts
   std::vector<std::string> setup;         ///< shell lines run before oddsweep, both scripts
+  /// The study refines (a `refine:` block): shards run the grid only, so the merge job merges
+  /// them into <directory>/shards/<study>.grid.h5 and then runs the refinement over it
+  /// (`oddsweep run STUDY --reuse GRID`, resumed when resubmitted).
+  bool refine = false;
 };
 
 struct SlurmScripts {

@@ -3,7 +3,8 @@
 // same file; a run killed in the middle of a level resumes from its journal, recomputing
 // only the jobs that were not journaled, into the file of an uninterrupted run; shards run the
 // grid only (the merged file says the refinement has not run) and `--reuse` of the merge
-// runs exactly the refined jobs into that same file; `oddsweep search` keeps the table.
+// runs exactly the refined jobs into that same file, as the Slurm merge job does; `oddsweep
+// search` keeps the table.
 #include "journal.hpp"
 #include "shell.hpp"
 
@@ -115,6 +116,21 @@ TEST_F(RefineRun, ShardsRunTheGridAndReuseOfTheMergeRunsTheRefinement) {
   computed += std::to_string(refined_) + " jobs in ";
   EXPECT_NE(log.find(computed), std::string::npos) << log;
   EXPECT_TRUE(identical(path("extended.h5"), path("reference.h5")));
+}
+
+TEST_F(RefineRun, TheSlurmMergeJobRunsTheRefinementOverTheMergedGrid) {
+  const std::string scripts = path("slurm");
+  ASSERT_EQ(shell(kBinary + " slurm " + kStudy + " --tasks 2 --cpus-per-task 1 --time 00:10:00 -o " +
+                  path("slurm.h5") + " --dir " + scripts + " >/dev/null"),
+            0);
+  for (int task = 0; task < 2; ++task) {
+    ASSERT_EQ(shell("SLURM_ARRAY_TASK_ID=" + std::to_string(task) +
+                    " SLURM_ARRAY_TASK_COUNT=2 SLURM_CPUS_PER_TASK=1 bash " + scripts +
+                    "/block_refine.array.sbatch 2>/dev/null"),
+              0);
+  }
+  ASSERT_EQ(shell("SLURM_CPUS_PER_TASK=2 bash " + scripts + "/block_refine.merge.sbatch 2>/dev/null"), 0);
+  EXPECT_TRUE(identical(path("slurm.h5"), path("reference.h5")));
 }
 
 TEST_F(RefineRun, ASearchAgainKeepsTheRefinedTable) {
