@@ -294,7 +294,7 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
       else print_models(registry);
       return exit_ok;
     }
-    if (*status_cmd) return print_status(status_path);
+    if (*status_cmd) return print_status(status_path, registry);
     if (*snapshot_cmd) {
       return snapshot_results(snapshot_of, snapshot_output, snapshot_overwrite, registry,
                               snapshot_quiet, command);

@@ -281,10 +281,6 @@ Existing check_output(const std::string& output, const Study& study, std::uint32
                    "another --output)");
 }
 
-/// The study text the journal's run started from, next to the journal: a resume with a
-/// changed study then says what changed.
-std::string journal_study_path(const std::string& journal_path) { return journal_path + ".study"; }
-
 void write_journal_study(const std::string& journal_path, const Study& study) {
   const std::string path = journal_study_path(journal_path);
   const std::string why = replace_file_contents(path, study.text);
@@ -407,7 +403,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   const OutputLock lock(output);  // also proves the folder writable
   JournalHeader header;
   header.study_sha256 = study.sha256;
-  header.job_count = plan.job_capacity();  // a refinement's jobs follow the grid's
+  header.job_count = journal_job_count(plan, shard);  // a refinement's jobs follow the grid's
   header.observable_count = static_cast<std::uint32_t>(study.observables.size());
   header.shard_index = shard.index;
   header.shard_count = shard.count;
@@ -415,7 +411,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
 
   // Jobs whose rows are already safe (in the journal of an interrupted run, or ok in the
   // results file being retried) are not run again.
-  std::vector<bool> done(plan.job_capacity(), false);
+  std::vector<bool> done(header.job_count, false);
   std::uint64_t already = 0;
   // A refinement's levels follow from the values of its observable at the finished jobs:
   // those of every row that reaches the journal, this run's or an earlier one's.
@@ -424,8 +420,8 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
                                                 study.refine->observable) -
                                       study.observables.begin())
                    : -1;
-  std::vector<double> refine_values(
-      refined_observable >= 0 ? plan.job_capacity() : 0, std::numeric_limits<double>::quiet_NaN());
+  std::vector<double> refine_values(refined_observable >= 0 ? header.job_count : 0,
+                                    std::numeric_limits<double>::quiet_NaN());
   const auto note_value = [&](const JobResult& r) {
     if (refined_observable < 0) return;
     refine_values[r.index] = r.status == JobStatus::ok

@@ -53,8 +53,9 @@ int search_results(const std::string& results, const std::string& study_path,
                    bool quiet, const std::string& command_line);
 
 /// `oddsweep status OUT`: a running or interrupted run from its journal and lock, a finished
-/// one from its results file.
-int print_status(const std::string& output);
+/// one from its results file. The registry reads the study beside the journal (a refining
+/// run's journal spans its refined jobs' indices too).
+int print_status(const std::string& output, const ModelRegistry& registry);
 
 /// The expanded plan as `--dry-run` prints it.
 void print_plan(const Study& study, const ModelInfo& model, const Plan& plan,

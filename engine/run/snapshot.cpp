@@ -5,6 +5,7 @@
 #include "journal.hpp"
 #include "plan.hpp"
 #include "safe_file.hpp"
+#include "stages.hpp"
 #include "store.hpp"
 #include "study.hpp"
 
@@ -80,7 +81,7 @@ int snapshot_results(const std::string& output, const std::string& snapshot, boo
   const JournalHeader header = read_journal(
       journal_path, [&](JobResult&& r) { latest.insert_or_assign(r.index, std::move(r)); },
       &damage);
-  if (header.study_sha256 != study.sha256 || header.job_count != plan.job_capacity() ||
+  if (header.study_sha256 != study.sha256 || header.job_count != journal_job_count(plan, {header.shard_index, header.shard_count}) ||
       header.observable_count != study.observables.size()) {
     throw StudyError("the journal " + journal_path + " does not belong to the study text " +
                      study_path + " beside it (another study's identity, job count or "

@@ -120,6 +120,12 @@ void fault_point(const char* point, std::uint64_t count) {
 }
 
 
+std::string journal_study_path(const std::string& journal_path) { return journal_path + ".study"; }
+
+std::uint64_t journal_job_count(const Plan& plan, const Shard& shard) {
+  return shard.count > 1 ? plan.grid_job_count() : plan.job_capacity();
+}
+
 RunProvenance start_provenance(int threads, int ranks, const std::string& command) {
   RunProvenance provenance;
   provenance.host = host_name();

@@ -37,6 +37,14 @@ struct Shard {
   }
 };
 
+/// The study text the journal's run started from, next to the journal: a resume with a
+/// changed study then says what changed, and `status` what the jobs are.
+std::string journal_study_path(const std::string& journal_path);
+
+/// The index range of a run's journal (its header's job count): the grid's jobs and, where
+/// the run refines (not in a shard, which runs the grid only), refine.max_jobs more.
+std::uint64_t journal_job_count(const Plan& plan, const Shard& shard);
+
 /// Things that change every run, as a run, merge or search starts.
 RunProvenance start_provenance(int threads, int ranks, const std::string& command);
 

@@ -4,8 +4,11 @@
 #include "error.hpp"
 #include "exit_codes.hpp"
 #include "journal.hpp"
+#include "plan.hpp"
+#include "safe_file.hpp"
 #include "stages.hpp"
 #include "store.hpp"
+#include "study.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -14,7 +17,7 @@
 
 namespace oddsweep {
 
-int print_status(const std::string& output) {
+int print_status(const std::string& output, const ModelRegistry& registry) {
   const std::string journal_path = output + ".journal";
   std::error_code ec;  // a symbolic-link loop or an unreadable folder is "not there"
   if (!std::filesystem::exists(journal_path, ec)) {
@@ -30,7 +33,20 @@ int print_status(const std::string& output) {
   const std::uint64_t records = journaled.jobs;
   const std::uint64_t failed = journaled.failed;
   const Shard shard{h.shard_index, h.shard_count};
-  const std::uint64_t total = shard.size(h.job_count);
+  // A refining run's journal spans the grid's jobs and the indices its refinement may use:
+  // the study beside it says how many are the grid's (a study it cannot read: all of them).
+  std::uint64_t grid = h.job_count;
+  std::string study_text;
+  if (read_regular_file(journal_study_path(journal_path), kMaxInputFileBytes, study_text).empty()) {
+    try {
+      const Study study = parse_study_text(study_text, journal_study_path(journal_path), registry);
+      if (study.refine) grid = Plan(study, registry.find(study.model)).grid_job_count();
+    } catch (const Error&) {
+      // another version's study: count as the journal does
+    }
+  }
+  const bool refines = grid != h.job_count;
+  const std::uint64_t total = shard.size(grid);
   const std::string holder = lock_holder(output);
   const auto modified = std::filesystem::last_write_time(journal_path, ec);
   const auto modified_unix = std::chrono::duration_cast<std::chrono::seconds>(
@@ -40,14 +56,19 @@ int print_status(const std::string& output) {
   const double rate = elapsed > 0 ? static_cast<double>(records) / elapsed : 0.0;
   std::cout << output << ": " << (holder.empty() ? "interrupted (resume with --resume)"
                                                  : "running, " + holder)
-            << "\n  jobs: " << records << " done (" << failed << " failed), "
-            << (total - std::min(total, records)) << " left of " << total;
+            << "\n  jobs: " << records << " done (" << failed << " failed), ";
+  if (refines) {
+    std::cout << "of the grid's " << total << " and up to " << h.job_count - grid
+              << " refined ones";
+  } else {
+    std::cout << (total - std::min(total, records)) << " left of " << total;
+  }
   if (h.shard_count > 1) std::cout << " in shard " << h.shard_index << "/" << h.shard_count;
   std::cout << "\n";
   if (journaled.damage.stretches > 0) std::cout << "  " << journaled.damage.describe(journal_path) << "\n";
   if (rate > 0) {
     std::cout << "  rate: " << format_value(rate) << " jobs/s";
-    if (!holder.empty()) {
+    if (!holder.empty() && !refines) {
       std::cout << ", ETA " << format_value(static_cast<double>(total - std::min(total, records)) / rate)
                 << " s";
     }

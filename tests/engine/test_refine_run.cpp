@@ -81,6 +81,11 @@ TEST_F(RefineRun, KilledInALevelResumesRecomputingOnlyWhatWasNotJournaled) {
   std::uint64_t rows = 0;
   read_journal(path("killed.h5") + ".journal", [&](JobResult&&) { ++rows; });
   EXPECT_EQ(rows, journaled);
+  ASSERT_EQ(shell(kBinary + " status " + path("killed.h5") + " >" + path("status.txt")), 0);
+  EXPECT_NE(read_text(path("status.txt")).find("jobs: 13 done (0 failed), of the grid's 10 and up "
+                                               "to 10000 refined ones"),
+            std::string::npos)
+      << read_text(path("status.txt"));
   ASSERT_EQ(run("killed.h5", "--threads 1 --resume"), 0);
   const std::string log = read_text(path("killed.h5") + ".log");
   // One "jobs in" line: what this run computed, and what it found in the journal.
