@@ -39,10 +39,12 @@ JobKeys::JobKeys(const Study& study, const ModelInfo& model)
     : study_(study), plan_(study, model), resolver_(study, model),
       shared_(shared_sections(study)) {}
 
-std::string JobKeys::key(std::uint64_t index) {
+std::string JobKeys::key(std::uint64_t index) { return key_at(plan_.axis_values(index)); }
+
+std::string JobKeys::key_at(std::span<const double> axis_values) {
   std::vector<double> values;
   try {
-    values = resolver_.resolve(plan_.axis_values(index));
+    values = resolver_.resolve(axis_values);
   } catch (const ModelError&) {
     return {};
   }
@@ -79,10 +81,26 @@ ReusableRows::ReusableRows(const std::string& file, const Study& earlier, const 
     const bool recorded = same_series && records_series(earlier, row.index);
     rows_.insert_or_assign(std::move(key), Entry{std::move(row), recorded});
   });
+  // A refined job records no series; its key comes from its point (a grid row of the same
+  // run, with its series, is kept).
+  read_refined_results(file, earlier, model, [&](JobResult&& row, std::vector<double>&& point) {
+    if (row.status == JobStatus::not_run) return;
+    std::string key = earlier_keys.key_at(point);
+    if (key.empty()) return;
+    rows_.try_emplace(std::move(key), Entry{std::move(row), false});
+  });
 }
 
 std::optional<JobResult> ReusableRows::take(std::uint64_t index) {
-  const std::string key = keys_.key(index);
+  return take_key(index, keys_.key(index));
+}
+
+std::optional<JobResult> ReusableRows::take_at(std::uint64_t index,
+                                               std::span<const double> axis_values) {
+  return take_key(index, keys_.key_at(axis_values));
+}
+
+std::optional<JobResult> ReusableRows::take_key(std::uint64_t index, const std::string& key) {
   if (key.empty()) return std::nullopt;
   const auto found = rows_.find(key);
   if (found == rows_.end()) return std::nullopt;

@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <unordered_map>
 
@@ -26,9 +27,11 @@ class JobKeys {
   /// The settings every job of the study shares (model, integrator, observables), in the
   /// study's canonical form: two studies can share rows only when these agree.
   const std::string& shared() const { return shared_; }
-  /// The key of job `index`: its parameter values' bits. Empty for a job whose parameters the
-  /// resolver refuses (it is computed again: it costs nothing).
+  /// The key of job `index` of the grid: its parameter values' bits. Empty for a job whose
+  /// parameters the resolver refuses (it is computed again: it costs nothing).
   std::string key(std::uint64_t index);
+  /// The key of the job at `axis_values` (a refined job's).
+  std::string key_at(std::span<const double> axis_values);
 
  private:
   const Study& study_;
@@ -46,13 +49,16 @@ void require_shareable_jobs(const std::string& file, const Study& earlier, const
 class ReusableRows {
  public:
   /// Reads every row of `file`, which `earlier` wrote (a study of `model`), after
-  /// require_shareable_jobs.
+  /// require_shareable_jobs: the grid's and the refined ones.
   ReusableRows(const std::string& file, const Study& earlier, const Study& study,
                const ModelInfo& model);
   /// The earlier file's row of the job that job `index` of `study` repeats, as job `index`,
   /// with its series when `study` records them (nullopt when the earlier job recorded none,
   /// or when no earlier job is the same run).
   std::optional<JobResult> take(std::uint64_t index);
+  /// The same for the job `index` at `axis_values` (a refined job: its point is not the
+  /// grid's).
+  std::optional<JobResult> take_at(std::uint64_t index, std::span<const double> axis_values);
   /// Rows read from the earlier file.
   std::uint64_t size() const { return rows_.size(); }
 
@@ -62,6 +68,7 @@ class ReusableRows {
     bool recorded = false;  ///< the earlier study recorded this job's series
   };
   const Study& study_;
+  std::optional<JobResult> take_key(std::uint64_t index, const std::string& key);
   JobKeys keys_;
   std::unordered_map<std::string, Entry> rows_;
 };

@@ -476,11 +476,12 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     throw;
   }
   std::uint64_t reused = 0;
+  std::optional<ReusableRows> reusable;  // kept for the refined jobs, which follow
   if (reused_study) {
-    ReusableRows rows(o.reuse, *reused_study, study, model);
+    reusable.emplace(o.reuse, *reused_study, study, model);
     for (std::uint64_t i = 0; i < plan.job_count(); ++i) {
       if (!shard.selects(i) || done[i]) continue;
-      if (auto row = rows.take(i)) {
+      if (auto row = reusable->take(i)) {
         journal->append(*row);
         mark_done(*row);
         ++reused;
@@ -490,7 +491,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     if (!o.quiet) {
       std::fprintf(stderr, "oddsweep: reused %llu of the %llu rows of %s\n",
                    static_cast<unsigned long long>(reused),
-                   static_cast<unsigned long long>(rows.size()), o.reuse.c_str());
+                   static_cast<unsigned long long>(reusable->size()), o.reuse.c_str());
     }
   }
   // A copy only when retrying: a study holds its axis values, 8 bytes a job of a 1-D sweep.
@@ -536,10 +537,29 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
       share_points({}, plan.axes().size(), mpi);  // the workers wait for a level
     } else if (refinement) {
       // The sink marks nothing done: a level's jobs are new, or done in the journal already.
+      // A level's jobs that the --reuse file holds (a shallower refinement's) are taken over.
+      std::uint64_t reused_refined = 0;
+      const auto take_over = [&](std::uint64_t first, std::uint64_t end) {
+        for (std::uint64_t i = first; reusable && i < end; ++i) {
+          if (done[i]) continue;
+          if (auto row = reusable->take_at(i, plan.axis_values(i))) {
+            journal->append(*row);
+            mark_done(*row);
+            ++reused_refined;
+          }
+        }
+      };
       const SweepSummary refined = refine_stage(
           *refinement, plan, run, model,
-          [&](std::uint64_t job) { return refine_values[job]; }, done, sink, sweep_options,
-          mpi, o.quiet);
+          [&](std::uint64_t job) { return refine_values[job]; }, done, take_over, sink,
+          sweep_options, mpi, o.quiet);
+      if (reusable) {
+        history += " and " + std::to_string(reused_refined) + " of its refined jobs' rows";
+        if (!o.quiet) {
+          std::fprintf(stderr, "oddsweep: reused %llu refined jobs' rows of %s\n",
+                       static_cast<unsigned long long>(reused_refined), o.reuse.c_str());
+        }
+      }
       std::uint64_t refined_to_run = 0;
       for (std::uint64_t i = plan.grid_job_count(); i < plan.job_count(); ++i) {
         refined_to_run += !done[i];

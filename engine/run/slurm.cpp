@@ -201,11 +201,11 @@ SlurmScripts write_slurm_scripts(const SlurmOptions& o) {
         << "  printf '  sbatch --dependency=afterany:${array_id%%%%;*} %s\\n' "
         << shell_quoted(shell_quoted(scripts.merge_script)) << " >&2\n"
         << "  exit 1\n"
-        << "fi\n"
-        << "threads=\"${SLURM_CPUS_PER_TASK:-1}\"\n";
+        << "fi\n";
+  const std::string threads = "--threads \"${SLURM_CPUS_PER_TASK:-1}\"";
   if (!o.refine) {
     merge << "exec " << shell_quoted(o.oddsweep) << " merge \"${shards[@]}\" -o "
-          << shell_quoted(o.output) << " --threads \"$threads\"\n";
+          << shell_quoted(o.output) << " " << threads << "\n";
   } else {
     // A shard cannot refine (it sees only its rows): the merged grid's rows are taken over by
     // one run that computes the refined jobs; resubmitted, it resumes from its journal.
@@ -215,13 +215,13 @@ SlurmScripts write_slurm_scripts(const SlurmOptions& o) {
           << "grid=" << shell_quoted(grid) << "\n"
           << "out=" << shell_quoted(o.output) << "\n"
           << "if [[ ! -f \"$grid\" ]]; then\n"
-          << "  " << shell_quoted(o.oddsweep) << " merge \"${shards[@]}\" -o \"$grid\" --threads "
-          << "\"$threads\" --quiet\n"
+          << "  " << shell_quoted(o.oddsweep) << " merge \"${shards[@]}\" -o \"$grid\" "
+          << threads << " --quiet\n"
           << "fi\n"
           << "from=(--reuse \"$grid\")\n"
           << "if [[ -e \"$out.journal\" ]]; then from=(--resume); fi\n"
           << "exec " << shell_quoted(o.oddsweep) << " run " << shell_quoted(o.study_path)
-          << " \"${from[@]}\" -o \"$out\" --threads \"$threads\" --quiet\n";
+          << " \"${from[@]}\" -o \"$out\" " << threads << " --quiet\n";
   }
   write_script(scripts.merge_script, merge.str());
 

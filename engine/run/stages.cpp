@@ -183,8 +183,10 @@ RowsWritten write_rows(ResultWriter& writer, const Plan& plan, const RowSource& 
 
 SweepSummary refine_stage(Refinement& refinement, Plan& plan, const Study& study,
                           const ModelInfo& model, const std::function<double(std::uint64_t)>& value,
-                          const std::vector<bool>& done, const ResultSink& sink,
-                          const SweepOptions& options, const MpiSession& mpi, bool quiet) {
+                          const std::vector<bool>& done,
+                          const std::function<void(std::uint64_t, std::uint64_t)>& take_over,
+                          const ResultSink& sink, const SweepOptions& options,
+                          const MpiSession& mpi, bool quiet) {
   SweepSummary total;
   const auto t0 = std::chrono::steady_clock::now();
   for (;;) {
@@ -192,6 +194,7 @@ SweepSummary refine_stage(Refinement& refinement, Plan& plan, const Study& study
     const auto points = share_points(refinement.next_level(value), plan.axes().size(), mpi);
     if (points.empty()) break;
     plan.append_points(points);
+    if (take_over) take_over(first, plan.job_count());
     SweepOptions level = options;
     level.selected = [&](std::uint64_t i) { return i >= first && !done[i]; };
     level.selected_count = 0;

@@ -66,14 +66,18 @@ RowsWritten write_rows(ResultWriter& writer, const Plan& plan, const RowSource& 
 
 /// Stage "refine": the levels of the study's refine block (engine/study/refine.hpp) after the
 /// grid, on rank 0. Each level's points are appended to `plan`, handed to the other ranks
-/// (share_points) and run as one sweep of the jobs not `done` (those of a resumed run are
-/// in the journal already); `value(job)` is the refined observable of a finished job (NaN
-/// when it failed), `sink` takes the rows (the journal) and must keep `value` and `done`
-/// current. Stops at the refinement's end or an interrupted level. Returns the sweeps' sum.
+/// (share_points), offered to `take_over(first, end)` (jobs first..end-1: it marks `done`
+/// those whose rows it has, from a --reuse file) and run as one sweep of the jobs not `done`
+/// (those of a resumed run are in the journal already); `value(job)` is the refined
+/// observable of a finished job (NaN when it failed), `sink` takes the rows (the journal)
+/// and must keep `value` current. Stops at the refinement's end or an interrupted level.
+/// Returns the sweeps' sum.
 SweepSummary refine_stage(Refinement& refinement, Plan& plan, const Study& study,
                           const ModelInfo& model, const std::function<double(std::uint64_t)>& value,
-                          const std::vector<bool>& done, const ResultSink& sink,
-                          const SweepOptions& options, const MpiSession& mpi, bool quiet);
+                          const std::vector<bool>& done,
+                          const std::function<void(std::uint64_t, std::uint64_t)>& take_over,
+                          const ResultSink& sink, const SweepOptions& options,
+                          const MpiSession& mpi, bool quiet);
 
 /// The other ranks' side of refine_stage: compute the jobs of each level rank 0 shares.
 void refine_worker(Plan& plan, const Study& study, const ModelInfo& model,

@@ -128,38 +128,35 @@ ResultsHeader read_results_header(const std::string& path) {
   return header;
 }
 
-void read_results(const std::string& path, const Study& study, const ModelInfo& model,
-                  const std::function<void(JobResult&&)>& on_row) {
-  QuietHdf5 quiet;
-  const OpenedResults results(path);
-  const Hdf5Calls& h5 = results.h5;
-  const hid_t root = results.file.get();
-  // Nothing the file says is trusted: its job count is the study's, every per-job dataset
-  // holds that many values, every status is a known code and every row its checksum.
-  const auto job_count = static_cast<hsize_t>(Plan(study, model).job_count());
-  if (read_number_attribute<std::int64_t>(h5, root, "job_count") !=
-      static_cast<std::int64_t>(job_count)) {
-    damaged(h5, "job_count differs from the " + std::to_string(job_count) + " jobs of its study");
-  }
+namespace {
+
+/// The rows of the `count` jobs whose per-job datasets are under `parent` (the root, or
+/// /refined): job `index(k)` is row k; `series_root` reads each row's recorded series (the
+/// root), or none (H5I_INVALID_HID). Trusts nothing: every dataset holds `count` values,
+/// every status is a known code and every row its checksum.
+void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, const Study& study,
+               const ModelInfo& model, hid_t series_root,
+               const std::function<std::uint64_t(hsize_t)>& index,
+               const std::function<void(JobResult&&, hsize_t)>& on_row) {
   const Datatype string_type = utf8_string_type(h5);
   std::vector<std::string> per_job = {"status", "solver_steps", "message", "row_checksum"};
   for (const auto& name : study.observables) per_job.push_back(name);
   for (const auto& name : per_job) {
-    if (H5Lexists(root, name.c_str(), H5P_DEFAULT) <= 0) {
+    if (H5Lexists(parent, name.c_str(), H5P_DEFAULT) <= 0) {
       damaged(h5, "it has no dataset '" + name + "' (or was written by an older oddsweep)");
     }
   }
-  const BlockReader status_reader(h5, root, "status");
-  const BlockReader steps_reader(h5, root, "solver_steps");
-  const BlockReader message_reader(h5, root, "message");
-  const BlockReader checksum_reader(h5, root, "row_checksum");
+  const BlockReader status_reader(h5, parent, "status");
+  const BlockReader steps_reader(h5, parent, "solver_steps");
+  const BlockReader message_reader(h5, parent, "message");
+  const BlockReader checksum_reader(h5, parent, "row_checksum");
   std::vector<BlockReader> observable_readers;
   observable_readers.reserve(study.observables.size());
-  for (const auto& name : study.observables) observable_readers.emplace_back(h5, root, name);
+  for (const auto& name : study.observables) observable_readers.emplace_back(h5, parent, name);
   const auto check_size = [&](const BlockReader& reader, const std::string& name) {
-    if (reader.size() != job_count) {
+    if (reader.size() != count) {
       damaged(h5, "dataset '" + name + "' holds " + std::to_string(reader.size()) +
-                      " values for " + std::to_string(job_count) + " jobs");
+                      " values for " + std::to_string(count) + " jobs");
     }
   };
   check_size(status_reader, "status");
@@ -177,8 +174,8 @@ void read_results(const std::string& path, const Study& study, const ModelInfo& 
   std::vector<std::int64_t> steps;
   std::vector<char*> messages;
   std::vector<std::vector<double>> observables(study.observables.size());
-  for (hsize_t first = 0; first < job_count; first += kChunkElements) {
-    const hsize_t n = std::min(kChunkElements, job_count - first);
+  for (hsize_t first = 0; first < count; first += kChunkElements) {
+    const hsize_t n = std::min(kChunkElements, count - first);
     status.resize(n);
     steps.resize(n);
     checksums.resize(n);
@@ -200,24 +197,88 @@ void read_results(const std::string& path, const Study& study, const ModelInfo& 
     } free_strings{messages};
     for (hsize_t i = 0; i < n; ++i) {
       if (status[i] == static_cast<std::int32_t>(JobStatus::not_run)) continue;
-      const std::string job = "job " + std::to_string(first + i);
+      JobResult row;
+      row.index = index(first + i);
+      const std::string job = "job " + std::to_string(row.index);
       if (known_codes.count(status[i]) == 0) {
         damaged(h5, job + " has the status code " + std::to_string(status[i]) +
                         ", which no oddsweep writes");
       }
-      JobResult row;
-      row.index = first + i;
       row.status = static_cast<JobStatus>(status[i]);
       row.solver_steps = steps[i];
       if (messages[i]) row.message = messages[i];
       for (const auto& values : observables) row.observables.push_back(values[i]);
-      read_series(h5, root, model, row);
+      if (series_root != H5I_INVALID_HID) read_series(h5, series_root, model, row);
       if (row_checksum(row, recorded) != checksums[i]) {
         damaged(h5, job + "'s row does not match its checksum (row_checksum)");
       }
-      on_row(std::move(row));
+      on_row(std::move(row), first + i);
     }
   }
+}
+
+}  // namespace
+
+void read_results(const std::string& path, const Study& study, const ModelInfo& model,
+                  const std::function<void(JobResult&&)>& on_row) {
+  QuietHdf5 quiet;
+  const OpenedResults results(path);
+  const Hdf5Calls& h5 = results.h5;
+  const hid_t root = results.file.get();
+  // Nothing the file says is trusted: its job count is the study's grid's.
+  const auto job_count = static_cast<hsize_t>(Plan(study, model).grid_job_count());
+  if (read_number_attribute<std::int64_t>(h5, root, "job_count") !=
+      static_cast<std::int64_t>(job_count)) {
+    damaged(h5, "job_count differs from the " + std::to_string(job_count) + " jobs of its study");
+  }
+  read_rows(
+      h5, root, job_count, study, model, root, [](hsize_t k) { return std::uint64_t{k}; },
+      [&](JobResult&& row, hsize_t) { on_row(std::move(row)); });
+}
+
+void read_refined_results(
+    const std::string& path, const Study& study, const ModelInfo& model,
+    const std::function<void(JobResult&&, std::vector<double>&&)>& on_row) {
+  QuietHdf5 quiet;
+  const OpenedResults results(path);
+  const Hdf5Calls& h5 = results.h5;
+  if (H5Lexists(results.file.get(), "refined", H5P_DEFAULT) <= 0) return;
+  const Group group{h5.id(H5Gopen2(results.file.get(), "refined", H5P_DEFAULT), "open /refined")};
+  const std::uint64_t grid = Plan(study, model).grid_job_count();
+  // The jobs' indices and coordinates first (a refined table is small: at most max_jobs).
+  std::vector<std::int64_t> jobs;
+  for_each_block<std::int64_t>(h5, group.get(), "job", H5T_NATIVE_INT64,
+                               [&](std::span<const std::int64_t> b) {
+                                 jobs.insert(jobs.end(), b.begin(), b.end());
+                               });
+  for (const std::int64_t job : jobs) {
+    if (job < 0 || static_cast<std::uint64_t>(job) < grid) {
+      damaged(h5, "/refined holds job " + std::to_string(job) + ", not one after the grid's " +
+                      std::to_string(grid));
+    }
+  }
+  std::vector<std::vector<double>> coordinates;
+  for (const Axis& axis : study.axes) {
+    coordinates.emplace_back();
+    for_each_block<double>(h5, group.get(), axis.name, H5T_NATIVE_DOUBLE,
+                           [&](std::span<const double> b) {
+                             coordinates.back().insert(coordinates.back().end(), b.begin(),
+                                                       b.end());
+                           });
+    if (coordinates.back().size() != jobs.size()) {
+      damaged(h5, "/refined/" + axis.name + " holds " +
+                      std::to_string(coordinates.back().size()) + " values for " +
+                      std::to_string(jobs.size()) + " jobs");
+    }
+  }
+  read_rows(
+      h5, group.get(), jobs.size(), study, model, H5I_INVALID_HID,
+      [&](hsize_t k) { return static_cast<std::uint64_t>(jobs[k]); },
+      [&](JobResult&& row, hsize_t k) {
+        std::vector<double> point;
+        for (const auto& axis : coordinates) point.push_back(axis[k]);
+        on_row(std::move(row), std::move(point));
+      });
 }
 
 }  // namespace oddsweep

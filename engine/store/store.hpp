@@ -181,6 +181,11 @@ ResultsHeader read_results_header(const std::string& path);
 void read_results(const std::string& path, const Study& study, const ModelInfo& model,
                   const std::function<void(JobResult&&)>& on_row);
 
+/// The same for the rows of the file's /refined group (nothing when it has none), each with
+/// its job's axis values, checked alike (indices after the grid's, one point per row).
+void read_refined_results(const std::string& path, const Study& study, const ModelInfo& model,
+                          const std::function<void(JobResult&&, std::vector<double>&&)>& on_row);
+
 /// The fit stored in a file's /calibration group: what `merge` and `search` compare between
 /// files before copying the group.
 struct StoredCalibration {

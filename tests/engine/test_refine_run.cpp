@@ -3,8 +3,9 @@
 // same file; a run killed in the middle of a level resumes from its journal, recomputing
 // only the jobs that were not journaled, into the file of an uninterrupted run; shards run the
 // grid only (the merged file says the refinement has not run) and `--reuse` of the merge
-// runs exactly the refined jobs into that same file, as the Slurm merge job does; `oddsweep
-// search` keeps the table.
+// runs exactly the refined jobs into that same file, as the Slurm merge job does; a deeper
+// refinement run with --reuse of a shallower one's file computes only the new levels;
+// `oddsweep search` keeps the table.
 #include "journal.hpp"
 #include "shell.hpp"
 
@@ -14,6 +15,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <regex>
 #include <string>
 
@@ -136,6 +138,26 @@ TEST_F(RefineRun, TheSlurmMergeJobRunsTheRefinementOverTheMergedGrid) {
   }
   ASSERT_EQ(shell("SLURM_CPUS_PER_TASK=2 bash " + scripts + "/block_refine.merge.sbatch 2>/dev/null"), 0);
   EXPECT_TRUE(identical(path("slurm.h5"), path("reference.h5")));
+}
+
+TEST_F(RefineRun, ADeeperRefinementReusesTheShallowerOnesRows) {
+  // The study two levels deep, then three with --reuse: only the third level's jobs run.
+  std::string text = read_text(kStudy);
+  text.replace(text.find("depth: 3"), 8, "depth: 2");
+  const std::string shallow = path("shallow.yaml");
+  std::ofstream(shallow) << text;
+  ASSERT_EQ(shell(kBinary + " run " + shallow + " -o " + path("shallow.h5") + " --quiet"), 0);
+  const std::uint64_t two_levels = refined_jobs(path("shallow.h5"));
+  ASSERT_GT(two_levels, 0u);
+  ASSERT_EQ(run("deeper.h5", "--threads 1 --reuse " + path("shallow.h5")), 0);
+  const std::string log = read_text(path("deeper.h5") + ".log");
+  std::string reused = "reused ";
+  reused += std::to_string(two_levels) + " refined jobs' rows";
+  EXPECT_NE(log.find(reused), std::string::npos) << log;
+  std::string computed = " ";
+  computed += std::to_string(refined_ - two_levels) + " jobs in ";
+  EXPECT_NE(log.find(computed), std::string::npos) << log;
+  EXPECT_TRUE(identical(path("deeper.h5"), path("reference.h5")));
 }
 
 TEST_F(RefineRun, ASearchAgainKeepsTheRefinedTable) {

@@ -147,8 +147,8 @@ const Malformed kMalformed[] = {
     {"nonpositive_tolerance.yaml", ":5:9: integrator.rtol: must be positive, got 0"},
     {"not_a_map.yaml",
      ":2:1: expected a map with the keys study, model, description, constants, parameters, "
-     "sweep, combine, derived, integrator, observables, record, threshold, calibrate, output, got "
-     "a list"},
+     "sweep, combine, derived, integrator, observables, record, threshold, calibrate, refine, "
+     "output, got a list"},
     {"parameter_not_integer.yaml", ":5:6: parameters.N: 2.5 is not an integer"},
     {"parameter_out_of_bounds.yaml",
      ":5:12: parameters.kappa_a: 1.5 is outside the bounds [-1, 1]"},
@@ -203,7 +203,9 @@ const Malformed kMalformed[] = {
     {"unknown_top_key.yaml",
      ":4:1: integrater: unknown key (allowed: study, model, description, constants, "
      "parameters, sweep, combine, derived, integrator, observables, record, threshold, "
-     "calibrate, output)"},
+     "calibrate, refine, output)"},
+    {"refine_unknown_axis.yaml",
+     ":9:10: refine.axes[0]: 'I' is not an axis of the sweep (axes: kappa, Gamma)"},
     {"unused_constant.yaml",
      ":6:3: constants.zeta: is not used by any derived expression: a constant is not passed to "
      "the model, so it would change nothing"},
@@ -290,7 +292,7 @@ TEST(MalformedStudy, InlineTextsGiveTheirExactMessages) {
   const std::pair<std::string, std::string> cases[] = {
       {"", "inline.yaml:1:1: the file holds no study (expected a map with the keys study, model, "
            "description, constants, parameters, sweep, combine, derived, integrator, "
-           "observables, record, threshold, calibrate, output)"},
+           "observables, record, threshold, calibrate, refine, output)"},
       {"model: toy\n", "inline.yaml:1:1: study: required key is missing (the name of the study)"},
       {"study: 'my study'\nmodel: toy\n",
        "inline.yaml:1:8: study: 'my study' is not a valid study name: use letters, digits, '_', "

@@ -63,7 +63,7 @@ Plane refine_and_check(const std::string& config) {
   const std::vector<bool> done(plan.job_capacity(), false);
   const MpiSession mpi;
   refine_stage(refinement, plan, study, model, [&](std::uint64_t job) { return values[job]; },
-               done, sink, options, mpi, true);
+               done, {}, sink, options, mpi, true);
   EXPECT_EQ(refinement.levels(), study.refine->depth) << refinement.stop_reason();
 
   // Per line of constant Q: the largest value of the searched axis that decays, the
