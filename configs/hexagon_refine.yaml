@@ -4,7 +4,8 @@
 # shear mode changes sign bisected 6 levels deep. The located threshold (/threshold, the
 # linearisation's) is kappa_a,c = 21.843e-3 N m/rad at Q = 2.6 with kappa_a,c Q the same for
 # every Q; the refined boundary brackets that curve within 1/64 of the coarse kappa_a step at
-# every Q line, with ~25x fewer jobs than the uniform grid of that resolution.
+# every Q line, with 29x fewer jobs than the uniform grid of that resolution (1141 against
+# 33153).
 # tests/studies/test_refine_planes.cpp asserts both.
 study: hexagon_refine
 model: hexagon_wheel
