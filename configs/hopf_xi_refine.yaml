@@ -1,9 +1,9 @@
 # The odd block's Hopf threshold located by adaptive refinement of a coarse (Q, xi) grid: the
 # cells where the simulated growth rate changes sign are bisected, 6 levels deep, so the
 # boundary ends up bracketed within 1/64 of the coarse xi step at every Q, with 59x fewer jobs
-# than the uniform grid of that resolution (1125 against 66049). Linear theory puts it at xi_c = 1 for every Q
-# (docs/physics/odd-block.md#hopf-bifurcation); the located threshold curve (/threshold) says
-# the same. tests/studies/test_refine_planes.cpp asserts the bracket and the job count.
+# than the uniform grid of that resolution (1125 against 66049). Linear theory puts it at
+# xi_c = 1 for every Q (docs/physics/odd-block.md#hopf-bifurcation); the located threshold
+# curve (/threshold) says the same. tests/studies/test_refine_planes.cpp asserts the bracket and the job count.
 study: hopf_xi_refine
 model: odd_block
 description: >-
