@@ -1,9 +1,10 @@
 # The odd block's Hopf threshold located by adaptive refinement of a coarse (Q, xi) grid: the
 # cells where the simulated growth rate changes sign are bisected, 6 levels deep, so the
-# boundary ends up bracketed within 1/64 of the coarse xi step at every Q, with 59x fewer jobs
-# than the uniform grid of that resolution (1125 against 66049). Linear theory puts it at
+# boundary ends up bracketed within 1/64 of the coarse xi step at every Q, with 64x fewer jobs
+# than the uniform grid of that resolution (1039 against 66049). Linear theory puts it at
 # xi_c = 1 for every Q (docs/physics/odd-block.md#hopf-bifurcation); the located threshold
-# curve (/threshold) says the same. tests/studies/test_refine_planes.cpp asserts the bracket and the job count.
+# curve (/threshold) says the same. tests/studies/test_refine_planes.cpp asserts the bracket
+# and the job count.
 study: hopf_xi_refine
 model: odd_block
 description: >-
@@ -15,7 +16,8 @@ parameters:
   I: 1.125e-3                    # kg m^2
 sweep:
   Q: [0.8, 1.6, 3.2, 6.4, 12.8]  # quality factor of the hinges
-  xi: {linspace: [0.5, 1.6, 5]}  # drive ratio; 1 is not a grid value
+  xi: {linspace: [0.55, 1.5, 5]} # drive ratio; 1 is not a grid value, and 1.5 grows slowly
+                                 # enough for the fit everywhere (NaN would split cells too)
 derived:
   Gamma: "sqrt(I * kappa) / Q"
   kappa_a: "xi * Gamma * sqrt(kappa / I)"
