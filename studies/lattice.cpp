@@ -230,13 +230,10 @@ void Lattice::build_pattern() {
     }
   }
 
-  // Pattern: union of the blocks, the identity block d q'/d q' and the diagonal. The diagonal
-  // is structurally zero in the rows of q (and in q' rows without damping), but CVODE forms
-  // I - gamma J in place (SUNMatScaleAddI_Sparse), which inserts each missing diagonal entry
-  // by shifting the arrays: O(n nnz) per linear setup, the dominant cost of large rings.
+  // Pattern: union of the blocks and the identity block d q'/d q' (the integrator adds the
+  // diagonal its Newton matrix needs).
   std::vector<std::pair<std::int64_t, std::int64_t>> entries;  // (column, row)
   for (std::int64_t p = 0; p < P; ++p) entries.emplace_back(P + p, p);
-  for (std::int64_t k = 0; k < 2 * P; ++k) entries.emplace_back(k, k);
   for (const Block& block : blocks) {
     for (std::int64_t r : block.rows) {
       for (std::int64_t c : block.cols) {

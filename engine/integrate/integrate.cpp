@@ -126,6 +126,42 @@ using ErkMemory = std::unique_ptr<void, ErkDeleter>;
 
 enum class JacobianKind { none, dense_analytic, dense_from_sparse, sparse };
 
+/// The pattern KLU factors: the model's with every diagonal entry added. CVODE forms
+/// M = I - gamma J in place (SUNMatScaleAddI_Sparse), and where J's pattern lacks a diagonal
+/// entry SUNDIALS 6.4 inserts it by shifting the arrays, or, when the matrix has no room,
+/// allocates a new one: at every linear setup, O(nnz) and more than KLU's refactorisation of
+/// the hexagon (28 unknowns, whose 4 quadrature columns are empty: 7% of the study's time).
+/// `slot[k]` is where the model's entry k lies in `pattern`; empty when the model's pattern
+/// has its diagonal already (then both are the same).
+struct SolverPattern {
+  SparsityPattern pattern;
+  std::vector<std::int64_t> slot;
+};
+
+SolverPattern with_diagonal(const SparsityPattern& model) {
+  SolverPattern s;
+  SparsityPattern& p = s.pattern;
+  p.size = model.size;
+  p.col_start.assign(model.size + 1, 0);
+  bool complete = true;
+  for (std::size_t c = 0; c < model.size; ++c) {
+    const auto begin = model.row_index.begin() + model.col_start[c];
+    const auto end = model.row_index.begin() + model.col_start[c + 1];
+    const auto diagonal = std::lower_bound(begin, end, static_cast<std::int64_t>(c));
+    const bool present = diagonal != end && *diagonal == static_cast<std::int64_t>(c);
+    complete = complete && present;
+    for (auto it = begin; it != end; ++it) {
+      if (it == diagonal && !present) p.row_index.push_back(static_cast<std::int64_t>(c));
+      s.slot.push_back(static_cast<std::int64_t>(p.row_index.size()));
+      p.row_index.push_back(*it);
+    }
+    if (diagonal == end && !present) p.row_index.push_back(static_cast<std::int64_t>(c));
+    p.col_start[c + 1] = static_cast<std::int64_t>(p.row_index.size());
+  }
+  if (complete) s.slot.clear();
+  return s;
+}
+
 /// The method a run of a model of `size` unknowns takes (see the top of this file).
 Method resolve_method(Method method, std::size_t size, bool stiff) {
   if (method != Method::automatic) return method;
@@ -160,6 +196,7 @@ struct Integrator::Impl {
   // The run in progress (read by the C callbacks through user data).
   const Model* model = nullptr;
   std::optional<SparsityPattern> pattern;
+  SolverPattern solver_pattern;  ///< JacobianKind::sparse only
   std::vector<double> sparse_values;
   std::string callback_error;  ///< exception text from the model inside a callback
   std::string solver_message;  ///< last message of SUNDIALS' error handler
@@ -222,10 +259,21 @@ struct Integrator::Impl {
           break;
         }
         case JacobianKind::sparse: {
-          const auto& p = *self->pattern;
+          // SUNMatZero_Sparse, which CVODE calls before this, zeroes the pattern too.
+          const SolverPattern& s = self->solver_pattern;
+          const SparsityPattern& p = s.pattern;
           std::copy(p.col_start.begin(), p.col_start.end(), SM_INDEXPTRS_S(jac));
           std::copy(p.row_index.begin(), p.row_index.end(), SM_INDEXVALS_S(jac));
-          self->model->sparse_jacobian(t, ys, {SM_DATA_S(jac), p.nonzeros()});
+          double* data = SM_DATA_S(jac);
+          if (s.slot.empty()) {
+            self->model->sparse_jacobian(t, ys, {data, p.nonzeros()});
+          } else {
+            self->model->sparse_jacobian(t, ys, self->sparse_values);
+            std::fill(data, data + p.nonzeros(), 0.0);
+            for (std::size_t k = 0; k < s.slot.size(); ++k) {
+              data[s.slot[k]] = self->sparse_values[k];
+            }
+          }
           break;
         }
         case JacobianKind::none: return -1;
@@ -277,8 +325,9 @@ struct Integrator::Impl {
       method = run_method;
     }
     const JacobianKind kind = choose_jacobian(m, n);
-    const std::size_t nnz = pattern ? pattern->nonzeros() : 0;
-    if (pattern) sparse_values.resize(nnz);
+    if (pattern) sparse_values.resize(pattern->nonzeros());
+    if (kind == JacobianKind::sparse) solver_pattern = with_diagonal(*pattern);
+    const std::size_t nnz = kind == JacobianKind::sparse ? solver_pattern.pattern.nonzeros() : 0;
     const bool reuse = (cvode || erk) && n == size && kind == jacobian &&
                        (kind != JacobianKind::sparse || nnz == nonzeros);
     jacobian = kind;
