@@ -132,10 +132,11 @@ enum class JacobianKind { none, dense_analytic, dense_from_sparse, sparse };
 /// allocates a new one: at every linear setup, O(nnz) and more than KLU's refactorisation of
 /// the hexagon (28 unknowns, whose 4 quadrature columns are empty: 7% of the study's time).
 /// `slot[k]` is where the model's entry k lies in `pattern`; empty when the model's pattern
-/// has its diagonal already (then both are the same).
+/// has its diagonal already (then both are the same). `diagonal[c]`: the entry (c, c).
 struct SolverPattern {
   SparsityPattern pattern;
   std::vector<std::int64_t> slot;
+  std::vector<std::int64_t> diagonal;
 };
 
 SolverPattern with_diagonal(const SparsityPattern& model) {
@@ -159,6 +160,12 @@ SolverPattern with_diagonal(const SparsityPattern& model) {
     p.col_start[c + 1] = static_cast<std::int64_t>(p.row_index.size());
   }
   if (complete) s.slot.clear();
+  for (std::size_t c = 0; c < p.size; ++c) {
+    const auto begin = p.row_index.begin() + p.col_start[c];
+    const auto end = p.row_index.begin() + p.col_start[c + 1];
+    s.diagonal.push_back(std::lower_bound(begin, end, static_cast<std::int64_t>(c)) -
+                         p.row_index.begin());
+  }
   return s;
 }
 
@@ -197,7 +204,8 @@ struct Integrator::Impl {
   const Model* model = nullptr;
   std::optional<SparsityPattern> pattern;
   SolverPattern solver_pattern;  ///< JacobianKind::sparse only
-  std::vector<double> sparse_values;
+  std::vector<double> sparse_values;  ///< the model's Jacobian, in its pattern
+  long jacobian_evaluations = 0;      ///< of the run, by linear_system (sparse)
   std::string callback_error;  ///< exception text from the model inside a callback
   std::string solver_message;  ///< last message of SUNDIALS' error handler
   Integrator::AbandonCheck abandon = nullptr;
@@ -258,26 +266,42 @@ struct Integrator::Impl {
           }
           break;
         }
-        case JacobianKind::sparse: {
-          // SUNMatZero_Sparse, which CVODE calls before this, zeroes the pattern too.
-          const SolverPattern& s = self->solver_pattern;
-          const SparsityPattern& p = s.pattern;
-          std::copy(p.col_start.begin(), p.col_start.end(), SM_INDEXPTRS_S(jac));
-          std::copy(p.row_index.begin(), p.row_index.end(), SM_INDEXVALS_S(jac));
-          double* data = SM_DATA_S(jac);
-          if (s.slot.empty()) {
-            self->model->sparse_jacobian(t, ys, {data, p.nonzeros()});
-          } else {
-            self->model->sparse_jacobian(t, ys, self->sparse_values);
-            std::fill(data, data + p.nonzeros(), 0.0);
-            for (std::size_t k = 0; k < s.slot.size(); ++k) {
-              data[s.slot[k]] = self->sparse_values[k];
-            }
-          }
-          break;
-        }
+        case JacobianKind::sparse:  // linear_system
         case JacobianKind::none: return -1;
       }
+      return 0;
+    } catch (const std::exception& e) {
+      self->callback_error = e.what();
+      return -1;
+    }
+  }
+
+  /// KLU's Newton matrix M = I - gamma J, written into the matrix's fixed pattern (set by
+  /// prepare()), J evaluated when CVODE does not let the last one be reused (jok false). It
+  /// replaces CVODE's own linear system function, which zeroes the whole matrix (values,
+  /// row indices and column starts), has the Jacobian written, copies it into a saved
+  /// matrix (or back from it), then scales and adds I: five passes over the entries where
+  /// this makes one (the hexagon: 7% of the study's time; the same values to the bit).
+  static int linear_system(double t, N_Vector y, N_Vector, SUNMatrix matrix, sunbooleantype jok,
+                           sunbooleantype* jcur, double gamma, void* user, N_Vector, N_Vector,
+                           N_Vector) {
+    auto* self = static_cast<Impl*>(user);
+    try {
+      if (!jok) {
+        self->model->sparse_jacobian(t, {N_VGetArrayPointer(y), self->size}, self->sparse_values);
+        ++self->jacobian_evaluations;
+      }
+      *jcur = jok ? SUNFALSE : SUNTRUE;
+      const SolverPattern& s = self->solver_pattern;
+      const std::vector<double>& J = self->sparse_values;
+      double* m = SM_DATA_S(matrix);
+      if (s.slot.empty()) {
+        for (std::size_t k = 0; k < J.size(); ++k) m[k] = -gamma * J[k];
+      } else {
+        std::fill(m, m + s.pattern.nonzeros(), 0.0);
+        for (std::size_t k = 0; k < J.size(); ++k) m[s.slot[k]] = -gamma * J[k];
+      }
+      for (const std::int64_t d : s.diagonal) m[d] += 1.0;
       return 0;
     } catch (const std::exception& e) {
       self->callback_error = e.what();
@@ -354,6 +378,12 @@ struct Integrator::Impl {
       } else {
         build_cvode(n);
       }
+      if (jacobian == JacobianKind::sparse) {  // the pattern linear_system writes into
+        const SparsityPattern& p = solver_pattern.pattern;
+        std::copy(p.col_start.begin(), p.col_start.end(), SM_INDEXPTRS_S(matrix.get()));
+        std::copy(p.row_index.begin(), p.row_index.end(), SM_INDEXVALS_S(matrix.get()));
+      }
+      jacobian_evaluations = 0;
       check(CVodeSetStopTime(cvode.get(), settings.t_end), "CVodeSetStopTime");
       check(CVodeRootInit(cvode.get(), static_cast<int>(nroots), nroots ? roots_fn : nullptr),
             "CVodeRootInit");
@@ -415,7 +445,11 @@ struct Integrator::Impl {
       linear_solver->ops->solve = timed_solve<SUNLinSolSolve_Dense>;
     }
     check(CVodeSetLinearSolver(mem, linear_solver.get(), matrix.get()), "CVodeSetLinearSolver");
-    if (jacobian != JacobianKind::none) check(CVodeSetJacFn(mem, jacobian_fn), "CVodeSetJacFn");
+    if (jacobian == JacobianKind::sparse) {
+      check(CVodeSetLinSysFn(mem, linear_system), "CVodeSetLinSysFn");
+    } else if (jacobian != JacobianKind::none) {
+      check(CVodeSetJacFn(mem, jacobian_fn), "CVodeSetJacFn");
+    }
   }
 
   // ---- one run -----------------------------------------------------------------------------
@@ -478,7 +512,11 @@ struct Integrator::Impl {
     CVodeGetNumNonlinSolvConvFails(mem, &s.nonlinear_failures);
     CVodeGetNumGEvals(mem, &s.root_evaluations);
     if (linear_solver) {
-      CVodeGetNumJacEvals(mem, &s.jacobian_evaluations);
+      if (jacobian == JacobianKind::sparse) {
+        s.jacobian_evaluations = jacobian_evaluations;  // CVODE counts only its own
+      } else {
+        CVodeGetNumJacEvals(mem, &s.jacobian_evaluations);
+      }
       CVodeGetNumLinSolvSetups(mem, &s.linear_setups);
     }
     return s;
