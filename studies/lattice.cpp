@@ -231,27 +231,37 @@ void Lattice::build_pattern() {
   }
 
   // Pattern: union of the blocks and the identity block d q'/d q' (the integrator adds the
-  // diagonal its Newton matrix needs).
-  std::vector<std::pair<std::int64_t, std::int64_t>> entries;  // (column, row)
-  for (std::int64_t p = 0; p < P; ++p) entries.emplace_back(P + p, p);
-  for (const Block& block : blocks) {
-    for (std::int64_t r : block.rows) {
-      for (std::int64_t c : block.cols) {
-        if (r >= 0 && c >= 0) entries.emplace_back(c, r);
+  // diagonal its Newton matrix needs), gathered column by column: a count, a fill, then each
+  // column sorted on its own. One sort of all the blocks' (column, row) pairs, ~10^6 on the
+  // largest wall of configs/odd_ratio_sizes.yaml, took half of that study's time.
+  const auto n = static_cast<std::size_t>(2 * P);
+  auto for_each_entry = [&](auto&& visit) {
+    for (std::int64_t p = 0; p < P; ++p) visit(p, P + p);
+    for (const Block& block : blocks) {
+      for (std::int64_t r : block.rows) {
+        for (std::int64_t c : block.cols) {
+          if (r >= 0 && c >= 0) visit(r, c);
+        }
       }
     }
-  }
-  std::sort(entries.begin(), entries.end());
-  entries.erase(std::unique(entries.begin(), entries.end()), entries.end());
-  const auto n = static_cast<std::size_t>(2 * P);
+  };
+  std::vector<std::int64_t> start(n + 1, 0);
+  for_each_entry([&](std::int64_t, std::int64_t c) { ++start[static_cast<std::size_t>(c) + 1]; });
+  for (std::size_t c = 0; c < n; ++c) start[c + 1] += start[c];
+  std::vector<std::int64_t> rows(static_cast<std::size_t>(start[n]));
+  std::vector<std::int64_t> next(start.begin(), start.end() - 1);
+  for_each_entry([&](std::int64_t r, std::int64_t c) {
+    rows[static_cast<std::size_t>(next[static_cast<std::size_t>(c)]++)] = r;
+  });
   pattern_.size = n;
   pattern_.col_start.assign(n + 1, 0);
   pattern_.row_index.clear();
-  for (const auto& [c, r] : entries) {
-    ++pattern_.col_start[static_cast<std::size_t>(c) + 1];
-    pattern_.row_index.push_back(r);
+  for (std::size_t c = 0; c < n; ++c) {
+    const auto begin = rows.begin() + start[c], end = rows.begin() + start[c + 1];
+    std::sort(begin, end);
+    pattern_.row_index.insert(pattern_.row_index.end(), begin, std::unique(begin, end));
+    pattern_.col_start[c + 1] = static_cast<std::int64_t>(pattern_.row_index.size());
   }
-  for (std::size_t c = 0; c < n; ++c) pattern_.col_start[c + 1] += pattern_.col_start[c];
 
   auto slot_of = [&](std::int64_t r, std::int64_t c) -> std::int64_t {
     if (r < 0 || c < 0) return -1;
