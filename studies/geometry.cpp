@@ -90,18 +90,21 @@ void validate(const Geometry& g) {
   std::set<std::pair<int, int>> bonds;
   for (std::size_t b = 0; b < g.bonds.size(); ++b) {
     const Bond& bond = g.bonds[b];
-    const std::string name = "bond " + std::to_string(b) + " (" + std::to_string(bond.i) +
-                             ", " + std::to_string(bond.j) + ")";
+    // built only for a message: every bond of a large wall passes
+    const auto name = [&] {
+      return "bond " + std::to_string(b) + " (" + std::to_string(bond.i) + ", " +
+             std::to_string(bond.j) + ")";
+    };
     if (!vertex_ok(bond.i) || !vertex_ok(bond.j)) {
-      throw ModelError("geometry: " + name + " names a vertex outside 0.." +
+      throw ModelError("geometry: " + name() + " names a vertex outside 0.." +
                        std::to_string(n - 1));
     }
-    if (bond.i == bond.j) throw ModelError("geometry: " + name + " joins a vertex to itself");
+    if (bond.i == bond.j) throw ModelError("geometry: " + name() + " joins a vertex to itself");
     if (!(bond.rest_length > 0.0)) {
-      throw ModelError("geometry: " + name + " has a non-positive rest length");
+      throw ModelError("geometry: " + name() + " has a non-positive rest length");
     }
     if (!bonds.insert(bond_key(bond.i, bond.j)).second) {
-      throw ModelError("geometry: " + name + " repeats an earlier bond");
+      throw ModelError("geometry: " + name() + " repeats an earlier bond");
     }
   }
   for (std::size_t h = 0; h < g.hinges.size(); ++h) {

@@ -256,6 +256,7 @@ void Lattice::build_pattern() {
   pattern_.size = n;
   pattern_.col_start.assign(n + 1, 0);
   pattern_.row_index.clear();
+  pattern_.row_index.reserve(rows.size());
   for (std::size_t c = 0; c < n; ++c) {
     const auto begin = rows.begin() + start[c], end = rows.begin() + start[c + 1];
     std::sort(begin, end);
@@ -269,6 +270,13 @@ void Lattice::build_pattern() {
     const auto end = pattern_.row_index.begin() + pattern_.col_start[c + 1];
     return std::lower_bound(begin, end, r) - pattern_.row_index.begin();
   };
+  for (std::vector<std::int64_t>* table : {&bond_slots_, &hinge_slots_, &wall_slots_, &body_slots_}) {
+    std::size_t entries = 0;
+    for (const Block& block : blocks) {
+      if (block.table == table) entries += block.rows.size() * block.cols.size();
+    }
+    table->reserve(entries);
+  }
   for (const Block& block : blocks) {
     if (block.table == &hinge_slots_ && block.cols.size() == 12) {
       hinge_offset_.push_back(hinge_slots_.size());
