@@ -479,11 +479,12 @@ Vec2 ClimbingWheel::centre_of_mass(std::span<const double> y) const {
 }
 
 std::array<double, 4> ClimbingWheel::shears(std::span<const double> y) const {
+  std::array<HingeState, kSides> hinges{};
+  lattice().hinge_states(y, hinges);
   std::array<double, kSides> d{}, rate{};
   for (int h = 0; h < kSides; ++h) {
-    const HingeState s = lattice().hinge(h, y);
-    d[h] = s.deviation;
-    rate[h] = s.rate;
+    d[h] = hinges[h].deviation;
+    rate[h] = hinges[h].rate;
   }
   const HexagonModes modes = hexagon_modes(d), rates = hexagon_modes(rate);
   return {modes.shear1, modes.shear2, rates.shear1, rates.shear2};

@@ -406,14 +406,20 @@ class WheelObserver final : public Observer {
   explicit WheelObserver(const HexagonWheel& wheel) : wheel_(wheel) {}
 
   bool sample(double t, std::span<const double> y) override {
+    // Every hinge's angle once: the modes, the motors and the energy read them from here.
+    std::array<HingeState, kSides> hinges{};
+    wheel_.lattice().hinge_states(y, hinges);
     std::array<double, kSides> d{}, rate{};
-    wheel_.hinge_deviations(y, d, rate);
+    for (int h = 0; h < kSides; ++h) {
+      d[h] = hinges[h].deviation;
+      rate[h] = hinges[h].rate;
+    }
     const HexagonModes modes = hexagon_modes(d), rates = hexagon_modes(rate);
     const double a = std::hypot(modes.shear1, modes.shear2);
     const double dphi =
         a > 0.0 ? (modes.shear1 * rates.shear2 - modes.shear2 * rates.shear1) / (a * a) : 0.0;
-    const int saturated = wheel_.saturated_motors(y);
-    const double energy = lattice_energy(y);
+    const int saturated = wheel_.saturated_motors(hinges);
+    const double energy = lattice_energy(y, hinges);
     if (!started_) {
       initial_energy_ = energy;
       started_ = true;
@@ -512,8 +518,9 @@ class WheelObserver final : public Observer {
     double t, log_amplitude, angular_speed;
   };
 
-  double lattice_energy(std::span<const double> y) const {
-    return wheel_.lattice().energy(y.first(wheel_.lattice().state_size()));
+  double lattice_energy(std::span<const double> y,
+                        std::span<const HingeState> hinges = {}) const {
+    return wheel_.lattice().energy(y.first(wheel_.lattice().state_size()), hinges);
   }
 
   void forget_old_crossings(double t) {
@@ -677,10 +684,8 @@ std::array<double, kQuadratures> HexagonWheel::quadrature_rates(
   return rate;
 }
 
-int HexagonWheel::saturated_motors(std::span<const double> y) const {
+int HexagonWheel::saturated_motors(std::span<const HingeState> hinges) const {
   const double tau_max = lattice().parameters().max_motor_torque;
-  std::array<HingeState, kSides> hinges{};
-  lattice().hinge_states(y, hinges);
   int count = 0;
   for (const HingeState& s : hinges) count += std::abs(s.motor_torque) >= tau_max;
   return count;

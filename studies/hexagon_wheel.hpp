@@ -135,8 +135,9 @@ class HexagonWheel final : public LatticeModel {
   /// Hinge deviations dtheta_1..dtheta_6 and their rates (rad, rad/s) of a state.
   void hinge_deviations(std::span<const double> y, std::span<double> deviations,
                         std::span<double> rates) const;
-  /// How many motors run at their saturation torque |tau_a| = tau_max.
-  int saturated_motors(std::span<const double> y) const;
+  /// How many motors run at their saturation torque |tau_a| = tau_max, from the hinges'
+  /// states at a state.
+  int saturated_motors(std::span<const HingeState> hinges) const;
   /// The eigenvalue of the amplified shear wave at rest (Im > 0), 1/s (file comment).
   std::complex<double> shear_eigenvalue() const;
   /// The lattice state the run starts from (the poke).

@@ -633,7 +633,7 @@ Lattice::Power Lattice::power(std::span<const double> y,
   return power;
 }
 
-double Lattice::energy(std::span<const double> y) const {
+double Lattice::energy(std::span<const double> y, std::span<const HingeState> hinges) const {
   const Vec2 gravity(environment_.gravity_x, environment_.gravity_y);
   const std::size_t P = coordinates();
   double e = 0.0;
@@ -647,7 +647,7 @@ double Lattice::energy(std::span<const double> y) const {
     e += 0.5 * parameters_.bond_stiffness * stretch * stretch;
   }
   for (std::size_t h = 0; h < geometry_.hinges.size(); ++h) {
-    const double d = hinge_deviation(static_cast<int>(h), y);
+    const double d = hinges.empty() ? hinge_deviation(static_cast<int>(h), y) : hinges[h].deviation;
     e += 0.5 * parameters_.hinge_stiffness * d * d;
   }
   const auto nv = static_cast<int>(geometry_.vertices.size());

@@ -183,8 +183,9 @@ class Lattice {
   };
   Power power(std::span<const double> y, std::span<const HingeState> hinges = {}) const;
   /// Kinetic + bond + hinge + contact elastic + gravitational energy, J (motors are not
-  /// conservative and have no energy).
-  double energy(std::span<const double> y) const;
+  /// conservative and have no energy). `hinges`, when not empty, are the hinge states at y
+  /// (hinge_states()): their angles are not computed again.
+  double energy(std::span<const double> y, std::span<const HingeState> hinges = {}) const;
 
   /// Linearisation at the rest state (file comment); nullopt when the rest configuration is
   /// not an equilibrium (gravity, overlapping contacts).

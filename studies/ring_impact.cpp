@@ -589,9 +589,12 @@ double RingModes::amplitude() const { return std::hypot(S1, S2); }
 
 RingModes ring_modes(const Lattice& ring, std::span<const double> y) {
   const auto n = static_cast<int>(ring.geometry().hinges.size());
+  // each angle once (hinge() would compute each motor's neighbours' again)
+  std::vector<HingeState> hinges(static_cast<std::size_t>(n));
+  ring.hinge_states(y, hinges);
   RingModes s;
   for (int j = 0; j < n; ++j) {
-    const HingeState h = ring.hinge(j, y);
+    const HingeState& h = hinges[static_cast<std::size_t>(j)];
     const double c = std::cos(4.0 * kPi * j / n), si = std::sin(4.0 * kPi * j / n);
     s.S1 -= c * h.deviation;
     s.S2 += si * h.deviation;
@@ -629,7 +632,9 @@ void RingImpact::series(double, std::span<const double> y, std::span<double> val
                      std::to_string(kRecordedHinges) + " projectile; with N = " +
                      std::to_string(n) + " record nothing (observables only)");
   }
-  for (int j = 0; j < n; ++j) values[j] = ring.hinge(j, y).deviation;
+  std::vector<HingeState> hinges(static_cast<std::size_t>(n));
+  ring.hinge_states(y, hinges);
+  for (int j = 0; j < n; ++j) values[j] = hinges[static_cast<std::size_t>(j)].deviation;
   const RingModes s = ring_modes(ring, y);
   values[n] = s.S1;
   values[n + 1] = s.S2;
