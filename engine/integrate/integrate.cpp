@@ -42,7 +42,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <cstdlib>
 #include <limits>
 #include <optional>
 
@@ -446,13 +445,6 @@ struct Integrator::Impl {
       linear_solver->ops->solve = timed_solve<SUNLinSolSolve_Dense>;
     }
     check(CVodeSetLinearSolver(mem, linear_solver.get(), matrix.get()), "CVodeSetLinearSolver");
-    if (const char* e = std::getenv("OS_MSBP")) CVodeSetLSetupFrequency(mem, std::atol(e));
-    if (const char* e = std::getenv("OS_MSBJ")) CVodeSetJacEvalFrequency(mem, std::atol(e));
-    if (const char* e = std::getenv("OS_DGMAX")) CVodeSetDeltaGammaMaxLSetup(mem, std::atof(e));
-    if (const char* e = std::getenv("OS_DGBAD")) CVodeSetDeltaGammaMaxBadJac(mem, std::atof(e));
-    if (const char* e = std::getenv("OS_MAXORD")) CVodeSetMaxOrd(mem, std::atoi(e));
-    if (const char* e = std::getenv("OS_NLCOEF")) CVodeSetNonlinConvCoef(mem, std::atof(e));
-    if (const char* e = std::getenv("OS_MAXCOR")) CVodeSetMaxNonlinIters(mem, std::atoi(e));
     if (jacobian == JacobianKind::sparse) {
       check(CVodeSetLinSysFn(mem, linear_system), "CVodeSetLinSysFn");
     } else if (jacobian != JacobianKind::none) {
