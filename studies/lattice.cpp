@@ -320,18 +320,6 @@ void Lattice::rest_state(std::span<double> y) const {
   }
 }
 
-Vec2 Lattice::position(int v, std::span<const double> y) const {
-  const Vertex& rest = geometry_.vertices[v];
-  const int sx = coordinate(v, 0), sy = coordinate(v, 1);
-  return {sx >= 0 ? y[sx] : rest.x, sy >= 0 ? y[sy] : rest.y};
-}
-
-Vec2 Lattice::velocity(int v, std::span<const double> y) const {
-  const std::size_t P = coordinates();
-  const int sx = coordinate(v, 0), sy = coordinate(v, 1);
-  return {sx >= 0 ? y[P + sx] : 0.0, sy >= 0 ? y[P + sy] : 0.0};
-}
-
 // ---- hinges ----------------------------------------------------------------------------------
 
 double Lattice::hinge_deviation(int h, std::span<const double> y) const {

@@ -150,8 +150,20 @@ class Lattice {
   /// Rest state: geometry positions, zero vertex velocities, bodies at their initial
   /// position, angle, velocity and spin.
   void rest_state(std::span<double> y) const;
-  Eigen::Vector2d position(int vertex, std::span<const double> y) const;
-  Eigen::Vector2d velocity(int vertex, std::span<const double> y) const;
+  /// (Inline: the forces, the Jacobian and every observer call them per vertex per
+  /// evaluation.)
+  Eigen::Vector2d position(int vertex, std::span<const double> y) const {
+    const int sx = coordinate(vertex, 0), sy = coordinate(vertex, 1);
+    const Vertex& rest = geometry_.vertices[static_cast<std::size_t>(vertex)];
+    return {sx >= 0 ? y[static_cast<std::size_t>(sx)] : rest.x,
+            sy >= 0 ? y[static_cast<std::size_t>(sy)] : rest.y};
+  }
+  Eigen::Vector2d velocity(int vertex, std::span<const double> y) const {
+    const std::size_t P = coordinates();
+    const int sx = coordinate(vertex, 0), sy = coordinate(vertex, 1);
+    return {sx >= 0 ? y[P + static_cast<std::size_t>(sx)] : 0.0,
+            sy >= 0 ? y[P + static_cast<std::size_t>(sy)] : 0.0};
+  }
 
   // ---- equations ---------------------------------------------------------------------------
   /// y' at y; when `hinges` is not empty (one entry per hinge) also every hinge's state, as
