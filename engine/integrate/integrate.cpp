@@ -9,6 +9,9 @@
 // instructions per ERKStep step, 842 of them the model's; odeint on a std::array: see
 // bench/README.md), and ARKODE beyond, where they are a small part of the step.
 //
+// With KLU the integrator forms CVODE's Newton matrix M = I - gamma J itself, in a pattern
+// fixed per job (the model's with its diagonal; with_diagonal, linear_system).
+//
 // One Integrator belongs to one thread. Its SUNDIALS objects are built for the first model it
 // runs and reinitialised (CVodeReInit / ERKStepReInit) for every later run with the same state
 // size and solver kind, so a sweep allocates once per thread, not once per job.
