@@ -2,7 +2,20 @@
 #include "cli.hpp"
 #include "register.hpp"
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 int main(int argc, char** argv) {
+#if defined(__GLIBC__)
+  // Freed blocks of up to 32 MiB stay in the heap for the next job instead of going back to the
+  // system. glibc serves large blocks by mmap and unmaps them on free (its threshold adapts
+  // only upwards from 128 KiB, to the largest block freed so far), so the sparse LU of every
+  // quasistatic wall solve faulted its buffers in afresh: configs/odd_ratio.yaml had 88,000
+  // page faults and a third of its CPU time in them (bench/README.md#the-lattice-studies).
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 64 << 20);
+#endif
   oddsweep::ModelRegistry registry;
   oddsweep::studies::register_models(registry);
   return oddsweep::run_cli(argc, argv, registry);

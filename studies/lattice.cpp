@@ -255,14 +255,14 @@ void Lattice::build_pattern() {
   });
   pattern_.size = n;
   pattern_.col_start.assign(n + 1, 0);
-  pattern_.row_index.clear();
-  pattern_.row_index.reserve(rows.size());
+  auto kept = rows.begin();  // each column's distinct rows, moved to the front in place
   for (std::size_t c = 0; c < n; ++c) {
     const auto begin = rows.begin() + start[c], end = rows.begin() + start[c + 1];
     std::sort(begin, end);
-    pattern_.row_index.insert(pattern_.row_index.end(), begin, std::unique(begin, end));
-    pattern_.col_start[c + 1] = static_cast<std::int64_t>(pattern_.row_index.size());
+    kept = std::copy(begin, std::unique(begin, end), kept);
+    pattern_.col_start[c + 1] = kept - rows.begin();
   }
+  pattern_.row_index.assign(rows.begin(), kept);
 
   auto slot_of = [&](std::int64_t r, std::int64_t c) -> std::int64_t {
     if (r < 0 || c < 0) return -1;
