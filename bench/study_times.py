@@ -49,7 +49,7 @@ ISSUE_12_TARGETS = {"hexagon_cycle": 4.0, "steering_nu_o": 5.0, "flux_kappa_a": 
                     "rebound_momenta": 2.0, "climbing_wheel": None}
 # The integrator settings of those configs before issue 12 (their models' defaults then): the
 # baseline copies keep them. Measured per config (bench/convergence.py and the settings' table
-# in bench/README.md#lattice-integrator-settings).
+# in bench/README.md#the-lattice-studies).
 BASELINE_INTEGRATOR = {
     "hexagon_cycle": {"method": "cvode_bdf", "rtol": 1e-8, "atol": 1e-10},
     "steering_nu_o": {"method": "cvode_bdf", "rtol": 1e-9, "atol": 1e-11},
