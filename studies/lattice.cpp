@@ -230,31 +230,39 @@ void Lattice::build_pattern() {
     }
   }
 
-  // Pattern: union of the blocks, the identity block d q'/d q' and the diagonal. The diagonal
-  // is structurally zero in the rows of q (and in q' rows without damping), but CVODE forms
-  // I - gamma J in place (SUNMatScaleAddI_Sparse), which inserts each missing diagonal entry
-  // by shifting the arrays: O(n nnz) per linear setup, the dominant cost of large rings.
-  std::vector<std::pair<std::int64_t, std::int64_t>> entries;  // (column, row)
-  for (std::int64_t p = 0; p < P; ++p) entries.emplace_back(P + p, p);
-  for (std::int64_t k = 0; k < 2 * P; ++k) entries.emplace_back(k, k);
-  for (const Block& block : blocks) {
-    for (std::int64_t r : block.rows) {
-      for (std::int64_t c : block.cols) {
-        if (r >= 0 && c >= 0) entries.emplace_back(c, r);
+  // Pattern: union of the blocks and the identity block d q'/d q' (the integrator adds the
+  // diagonal its Newton matrix needs), gathered column by column: a count, a fill, then each
+  // column sorted on its own. One sort of all the blocks' (column, row) pairs, ~10^6 on the
+  // largest wall of configs/odd_ratio_sizes.yaml, took half of that study's time.
+  const auto n = static_cast<std::size_t>(2 * P);
+  auto for_each_entry = [&](auto&& visit) {
+    for (std::int64_t p = 0; p < P; ++p) visit(p, P + p);
+    for (const Block& block : blocks) {
+      for (std::int64_t r : block.rows) {
+        for (std::int64_t c : block.cols) {
+          if (r >= 0 && c >= 0) visit(r, c);
+        }
       }
     }
-  }
-  std::sort(entries.begin(), entries.end());
-  entries.erase(std::unique(entries.begin(), entries.end()), entries.end());
-  const auto n = static_cast<std::size_t>(2 * P);
+  };
+  std::vector<std::int64_t> start(n + 1, 0);
+  for_each_entry([&](std::int64_t, std::int64_t c) { ++start[static_cast<std::size_t>(c) + 1]; });
+  for (std::size_t c = 0; c < n; ++c) start[c + 1] += start[c];
+  std::vector<std::int64_t> rows(static_cast<std::size_t>(start[n]));
+  std::vector<std::int64_t> next(start.begin(), start.end() - 1);
+  for_each_entry([&](std::int64_t r, std::int64_t c) {
+    rows[static_cast<std::size_t>(next[static_cast<std::size_t>(c)]++)] = r;
+  });
   pattern_.size = n;
   pattern_.col_start.assign(n + 1, 0);
-  pattern_.row_index.clear();
-  for (const auto& [c, r] : entries) {
-    ++pattern_.col_start[static_cast<std::size_t>(c) + 1];
-    pattern_.row_index.push_back(r);
+  auto kept = rows.begin();  // each column's distinct rows, moved to the front in place
+  for (std::size_t c = 0; c < n; ++c) {
+    const auto begin = rows.begin() + start[c], end = rows.begin() + start[c + 1];
+    std::sort(begin, end);
+    kept = std::copy(begin, std::unique(begin, end), kept);
+    pattern_.col_start[c + 1] = kept - rows.begin();
   }
-  for (std::size_t c = 0; c < n; ++c) pattern_.col_start[c + 1] += pattern_.col_start[c];
+  pattern_.row_index.assign(rows.begin(), kept);
 
   auto slot_of = [&](std::int64_t r, std::int64_t c) -> std::int64_t {
     if (r < 0 || c < 0) return -1;
@@ -262,6 +270,13 @@ void Lattice::build_pattern() {
     const auto end = pattern_.row_index.begin() + pattern_.col_start[c + 1];
     return std::lower_bound(begin, end, r) - pattern_.row_index.begin();
   };
+  for (std::vector<std::int64_t>* table : {&bond_slots_, &hinge_slots_, &wall_slots_, &body_slots_}) {
+    std::size_t entries = 0;
+    for (const Block& block : blocks) {
+      if (block.table == table) entries += block.rows.size() * block.cols.size();
+    }
+    table->reserve(entries);
+  }
   for (const Block& block : blocks) {
     if (block.table == &hinge_slots_ && block.cols.size() == 12) {
       hinge_offset_.push_back(hinge_slots_.size());
@@ -303,18 +318,6 @@ void Lattice::rest_state(std::span<double> y) const {
     y[P + B + 1] = body.vy;
     y[P + B + 2] = body.spin;
   }
-}
-
-Vec2 Lattice::position(int v, std::span<const double> y) const {
-  const Vertex& rest = geometry_.vertices[v];
-  const int sx = coordinate(v, 0), sy = coordinate(v, 1);
-  return {sx >= 0 ? y[sx] : rest.x, sy >= 0 ? y[sy] : rest.y};
-}
-
-Vec2 Lattice::velocity(int v, std::span<const double> y) const {
-  const std::size_t P = coordinates();
-  const int sx = coordinate(v, 0), sy = coordinate(v, 1);
-  return {sx >= 0 ? y[P + sx] : 0.0, sy >= 0 ? y[P + sy] : 0.0};
 }
 
 // ---- hinges ----------------------------------------------------------------------------------
@@ -618,7 +621,7 @@ Lattice::Power Lattice::power(std::span<const double> y,
   return power;
 }
 
-double Lattice::energy(std::span<const double> y) const {
+double Lattice::energy(std::span<const double> y, std::span<const HingeState> hinges) const {
   const Vec2 gravity(environment_.gravity_x, environment_.gravity_y);
   const std::size_t P = coordinates();
   double e = 0.0;
@@ -632,7 +635,7 @@ double Lattice::energy(std::span<const double> y) const {
     e += 0.5 * parameters_.bond_stiffness * stretch * stretch;
   }
   for (std::size_t h = 0; h < geometry_.hinges.size(); ++h) {
-    const double d = hinge_deviation(static_cast<int>(h), y);
+    const double d = hinges.empty() ? hinge_deviation(static_cast<int>(h), y) : hinges[h].deviation;
     e += 0.5 * parameters_.hinge_stiffness * d * d;
   }
   const auto nv = static_cast<int>(geometry_.vertices.size());

@@ -9,6 +9,9 @@
 // instructions per ERKStep step, 842 of them the model's; odeint on a std::array: see
 // bench/README.md), and ARKODE beyond, where they are a small part of the step.
 //
+// With KLU the integrator forms CVODE's Newton matrix M = I - gamma J itself, in a pattern
+// fixed per job (the model's with its diagonal; with_diagonal, linear_system).
+//
 // One Integrator belongs to one thread. Its SUNDIALS objects are built for the first model it
 // runs and reinitialised (CVodeReInit / ERKStepReInit) for every later run with the same state
 // size and solver kind, so a sweep allocates once per thread, not once per job.
@@ -126,6 +129,49 @@ using ErkMemory = std::unique_ptr<void, ErkDeleter>;
 
 enum class JacobianKind { none, dense_analytic, dense_from_sparse, sparse };
 
+/// The pattern KLU factors: the model's with every diagonal entry added. CVODE forms
+/// M = I - gamma J in place (SUNMatScaleAddI_Sparse), and where J's pattern lacks a diagonal
+/// entry SUNDIALS 6.4 inserts it by shifting the arrays, or, when the matrix has no room,
+/// allocates a new one: at every linear setup, O(nnz) and more than KLU's refactorisation of
+/// the hexagon (28 unknowns, whose 4 quadrature columns are empty: 7% of the study's time).
+/// `slot[k]` is where the model's entry k lies in `pattern`; empty when the model's pattern
+/// has its diagonal already (then both are the same). `diagonal[c]`: the entry (c, c).
+struct SolverPattern {
+  SparsityPattern pattern;
+  std::vector<std::int64_t> slot;
+  std::vector<std::int64_t> diagonal;
+};
+
+SolverPattern with_diagonal(const SparsityPattern& model) {
+  SolverPattern s;
+  SparsityPattern& p = s.pattern;
+  p.size = model.size;
+  p.col_start.assign(model.size + 1, 0);
+  bool complete = true;
+  for (std::size_t c = 0; c < model.size; ++c) {
+    const auto begin = model.row_index.begin() + model.col_start[c];
+    const auto end = model.row_index.begin() + model.col_start[c + 1];
+    const auto diagonal = std::lower_bound(begin, end, static_cast<std::int64_t>(c));
+    const bool present = diagonal != end && *diagonal == static_cast<std::int64_t>(c);
+    complete = complete && present;
+    for (auto it = begin; it != end; ++it) {
+      if (it == diagonal && !present) p.row_index.push_back(static_cast<std::int64_t>(c));
+      s.slot.push_back(static_cast<std::int64_t>(p.row_index.size()));
+      p.row_index.push_back(*it);
+    }
+    if (diagonal == end && !present) p.row_index.push_back(static_cast<std::int64_t>(c));
+    p.col_start[c + 1] = static_cast<std::int64_t>(p.row_index.size());
+  }
+  if (complete) s.slot.clear();
+  for (std::size_t c = 0; c < p.size; ++c) {
+    const auto begin = p.row_index.begin() + p.col_start[c];
+    const auto end = p.row_index.begin() + p.col_start[c + 1];
+    s.diagonal.push_back(std::lower_bound(begin, end, static_cast<std::int64_t>(c)) -
+                         p.row_index.begin());
+  }
+  return s;
+}
+
 /// The method a run of a model of `size` unknowns takes (see the top of this file).
 Method resolve_method(Method method, std::size_t size, bool stiff) {
   if (method != Method::automatic) return method;
@@ -160,7 +206,9 @@ struct Integrator::Impl {
   // The run in progress (read by the C callbacks through user data).
   const Model* model = nullptr;
   std::optional<SparsityPattern> pattern;
-  std::vector<double> sparse_values;
+  SolverPattern solver_pattern;  ///< JacobianKind::sparse only
+  std::vector<double> sparse_values;  ///< the model's Jacobian, in its pattern
+  long jacobian_evaluations = 0;      ///< of the run, by linear_system (sparse)
   std::string callback_error;  ///< exception text from the model inside a callback
   std::string solver_message;  ///< last message of SUNDIALS' error handler
   Integrator::AbandonCheck abandon = nullptr;
@@ -221,15 +269,42 @@ struct Integrator::Impl {
           }
           break;
         }
-        case JacobianKind::sparse: {
-          const auto& p = *self->pattern;
-          std::copy(p.col_start.begin(), p.col_start.end(), SM_INDEXPTRS_S(jac));
-          std::copy(p.row_index.begin(), p.row_index.end(), SM_INDEXVALS_S(jac));
-          self->model->sparse_jacobian(t, ys, {SM_DATA_S(jac), p.nonzeros()});
-          break;
-        }
+        case JacobianKind::sparse:  // linear_system
         case JacobianKind::none: return -1;
       }
+      return 0;
+    } catch (const std::exception& e) {
+      self->callback_error = e.what();
+      return -1;
+    }
+  }
+
+  /// KLU's Newton matrix M = I - gamma J, written into the matrix's fixed pattern (set by
+  /// prepare()), J evaluated when CVODE does not let the last one be reused (jok false). It
+  /// replaces CVODE's own linear system function, which zeroes the whole matrix (values,
+  /// row indices and column starts), has the Jacobian written, copies it into a saved
+  /// matrix (or back from it), then scales and adds I: five passes over the entries where
+  /// this makes one (the hexagon: 7% of the study's time; the same values to the bit).
+  static int linear_system(double t, N_Vector y, N_Vector, SUNMatrix matrix, sunbooleantype jok,
+                           sunbooleantype* jcur, double gamma, void* user, N_Vector, N_Vector,
+                           N_Vector) {
+    auto* self = static_cast<Impl*>(user);
+    try {
+      if (!jok) {
+        self->model->sparse_jacobian(t, {N_VGetArrayPointer(y), self->size}, self->sparse_values);
+        ++self->jacobian_evaluations;
+      }
+      *jcur = jok ? SUNFALSE : SUNTRUE;
+      const SolverPattern& s = self->solver_pattern;
+      const std::vector<double>& J = self->sparse_values;
+      double* m = SM_DATA_S(matrix);
+      if (s.slot.empty()) {
+        for (std::size_t k = 0; k < J.size(); ++k) m[k] = -gamma * J[k];
+      } else {
+        std::fill(m, m + s.pattern.nonzeros(), 0.0);
+        for (std::size_t k = 0; k < J.size(); ++k) m[s.slot[k]] = -gamma * J[k];
+      }
+      for (const std::int64_t d : s.diagonal) m[d] += 1.0;
       return 0;
     } catch (const std::exception& e) {
       self->callback_error = e.what();
@@ -277,8 +352,9 @@ struct Integrator::Impl {
       method = run_method;
     }
     const JacobianKind kind = choose_jacobian(m, n);
-    const std::size_t nnz = pattern ? pattern->nonzeros() : 0;
-    if (pattern) sparse_values.resize(nnz);
+    if (pattern) sparse_values.resize(pattern->nonzeros());
+    if (kind == JacobianKind::sparse) solver_pattern = with_diagonal(*pattern);
+    const std::size_t nnz = kind == JacobianKind::sparse ? solver_pattern.pattern.nonzeros() : 0;
     const bool reuse = (cvode || erk) && n == size && kind == jacobian &&
                        (kind != JacobianKind::sparse || nnz == nonzeros);
     jacobian = kind;
@@ -305,6 +381,12 @@ struct Integrator::Impl {
       } else {
         build_cvode(n);
       }
+      if (jacobian == JacobianKind::sparse) {  // the pattern linear_system writes into
+        const SparsityPattern& p = solver_pattern.pattern;
+        std::copy(p.col_start.begin(), p.col_start.end(), SM_INDEXPTRS_S(matrix.get()));
+        std::copy(p.row_index.begin(), p.row_index.end(), SM_INDEXVALS_S(matrix.get()));
+      }
+      jacobian_evaluations = 0;
       check(CVodeSetStopTime(cvode.get(), settings.t_end), "CVodeSetStopTime");
       check(CVodeRootInit(cvode.get(), static_cast<int>(nroots), nroots ? roots_fn : nullptr),
             "CVodeRootInit");
@@ -366,7 +448,11 @@ struct Integrator::Impl {
       linear_solver->ops->solve = timed_solve<SUNLinSolSolve_Dense>;
     }
     check(CVodeSetLinearSolver(mem, linear_solver.get(), matrix.get()), "CVodeSetLinearSolver");
-    if (jacobian != JacobianKind::none) check(CVodeSetJacFn(mem, jacobian_fn), "CVodeSetJacFn");
+    if (jacobian == JacobianKind::sparse) {
+      check(CVodeSetLinSysFn(mem, linear_system), "CVodeSetLinSysFn");
+    } else if (jacobian != JacobianKind::none) {
+      check(CVodeSetJacFn(mem, jacobian_fn), "CVodeSetJacFn");
+    }
   }
 
   // ---- one run -----------------------------------------------------------------------------
@@ -429,7 +515,11 @@ struct Integrator::Impl {
     CVodeGetNumNonlinSolvConvFails(mem, &s.nonlinear_failures);
     CVodeGetNumGEvals(mem, &s.root_evaluations);
     if (linear_solver) {
-      CVodeGetNumJacEvals(mem, &s.jacobian_evaluations);
+      if (jacobian == JacobianKind::sparse) {
+        s.jacobian_evaluations = jacobian_evaluations;  // CVODE counts only its own
+      } else {
+        CVodeGetNumJacEvals(mem, &s.jacobian_evaluations);
+      }
       CVodeGetNumLinSolvSetups(mem, &s.linear_setups);
     }
     return s;
