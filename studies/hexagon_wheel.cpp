@@ -177,6 +177,7 @@
 // Series: shear = (S1, S2), breathing = B, dtheta = the six hinge deviations.
 #include "hexagon_wheel.hpp"
 
+#include "eigen_decomposition.hpp"
 #include "error.hpp"
 #include "geometry.hpp"
 #include "hardware.hpp"
@@ -775,15 +776,15 @@ std::complex<double> HexagonWheel::shear_eigenvalue() const {
   };
   const Eigen::MatrixXcd hinge_basis = basis(o), shear_basis = basis(shear),
                          bond_basis = basis(bonds);
-  Eigen::EigenSolver<Eigen::MatrixXd> solver(lin->jacobian, true);
-  if (solver.info() != Eigen::Success) {
+  const EigenDecomposition modes = eigen_decomposition(lin->jacobian, true);
+  if (!modes.converged) {
     throw ModelError("hexagon_wheel: the eigenvalue iteration did not converge");
   }
   std::complex<double> lead(-kInfinity, 0.0);
-  for (Eigen::Index k = 0; k < solver.eigenvalues().size(); ++k) {
-    const std::complex<double> lambda = solver.eigenvalues()(k);
+  for (Eigen::Index k = 0; k < modes.values.size(); ++k) {
+    const std::complex<double> lambda = modes.values(k);
     if (lambda.imag() < 0.0) continue;  // one of each conjugate pair
-    const Eigen::VectorXcd v = solver.eigenvectors().col(k).normalized();
+    const Eigen::VectorXcd v = modes.vectors.col(k).normalized();
     if ((hinge_basis.adjoint() * v).norm() <= lin->min_projection) continue;  // rigid, hinge-free
     const bool shear_mode = (shear_basis.adjoint() * v).norm() > (bond_basis.adjoint() * v).norm();
     if (shear_mode && lambda.real() > lead.real()) lead = lambda;
