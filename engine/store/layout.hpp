@@ -66,6 +66,19 @@ inline std::pair<std::string, std::string> symbol_description(const Descriptions
   return {"1", "pseudo-parameter " + name + " (used in derived expressions, not by the model)"};
 }
 
+/// A status dataset's CF flags, flag_values and flag_meanings (status_table()), which xarray
+/// and ncdump show as names: the grid's /status and /refined/status.
+inline void describe_status_flags(const Hdf5Calls& h5, hid_t status) {
+  std::vector<std::int32_t> flag_values;
+  std::vector<std::string> flag_meanings;
+  for (const auto& [code, name] : status_table()) {
+    flag_values.push_back(code);
+    flag_meanings.push_back(name);
+  }
+  attribute_array<std::int32_t>(h5, status, "flag_values", flag_values);
+  attribute_text(h5, status, "flag_meanings", join(flag_meanings));
+}
+
 inline std::string axis_names(const std::vector<Axis>& axes) {
   std::vector<std::string> names;
   for (const auto& axis : axes) names.push_back(axis.name);

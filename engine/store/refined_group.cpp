@@ -91,14 +91,7 @@ void ResultWriter::write_refined(const RefinedTable& table, const Study& study) 
   }
   const Dataset status =
       put("status", H5T_STD_I32LE, H5T_NATIVE_INT32, codes.data(), "1", "job status", false);
-  std::vector<std::int32_t> flag_values;
-  std::vector<std::string> flag_meanings;
-  for (const auto& [code, name] : status_table()) {
-    flag_values.push_back(code);
-    flag_meanings.push_back(name);
-  }
-  attribute_array<std::int32_t>(h5, status.get(), "flag_values", flag_values);
-  attribute_text(h5, status.get(), "flag_meanings", join(flag_meanings));
+  describe_status_flags(h5, status.get());
   put("message", d.string_type.get(), d.string_type.get(), texts.data(), "1",
       "why the job failed (empty when ok)", false);
   put("solver_steps", H5T_STD_I64LE, H5T_NATIVE_INT64, steps.data(), "1",

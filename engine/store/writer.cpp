@@ -208,14 +208,7 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   const std::int32_t not_run = static_cast<std::int32_t>(JobStatus::not_run);
   status = create_per_job("status", H5T_STD_I32LE, {H5T_NATIVE_INT32, &not_run}, "1",
                           "job status");
-  std::vector<std::int32_t> flag_values;
-  std::vector<std::string> flag_meanings;
-  for (const auto& [code, name] : status_table()) {
-    flag_values.push_back(code);
-    flag_meanings.push_back(name);
-  }
-  attribute_array<std::int32_t>(h5, status.get(), "flag_values", flag_values);
-  attribute_text(h5, status.get(), "flag_meanings", join(flag_meanings));
+  describe_status_flags(h5, status.get());
   message = create_per_job("message", string_type.get(), {}, "1",
                            "why the job failed (empty when ok)");
   const std::int64_t no_steps = 0;
