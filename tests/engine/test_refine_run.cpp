@@ -7,6 +7,7 @@
 // refinement run with --reuse of a shallower one's file computes only the new levels;
 // `oddsweep search` keeps the table.
 #include "journal.hpp"
+#include "dataset_values.hpp"
 #include "shell.hpp"
 
 #include <gtest/gtest.h>
@@ -23,6 +24,7 @@ namespace oddsweep {
 namespace {
 
 namespace fs = std::filesystem;
+using test_support::dataset_values;
 using test_support::read_text;
 using test_support::shell;
 
@@ -50,7 +52,8 @@ class RefineRun : public ::testing::Test {
                  options + " 2>" + path(out) + ".log");
   }
   static bool identical(const std::string& a, const std::string& b) {
-    return shell("h5diff --exclude-path /provenance " + a + " " + b + " >/dev/null 2>&1") == 0;
+    const auto values = dataset_values(a);
+    return !values.empty() && values == dataset_values(b);
   }
   /// The refined job count `oddsweep info` reports.
   static std::uint64_t refined_jobs(const std::string& file) {

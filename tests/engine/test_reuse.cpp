@@ -4,10 +4,10 @@
 // exactly the 200 new jobs, and its file holds the values of a run that computed all 401,
 // compared value by value (h5diff exits 0 also for "not comparable"). The exact expectation
 // follows from determinism: a job is a pure function of what its key holds.
+#include "dataset_values.hpp"
 #include "shell.hpp"
 
 #include <gtest/gtest.h>
-#include <hdf5.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -15,57 +15,17 @@
 #include <map>
 #include <regex>
 #include <string>
-#include <vector>
 
 namespace oddsweep {
 namespace {
 
 namespace fs = std::filesystem;
+using test_support::dataset_values;
 using test_support::read_text;
 using test_support::shell;
 
 const std::string kBinary = ODDSWEEP_BINARY;
 const fs::path kConfigs = fs::path(ODDSWEEP_SOURCE_DIR) / "configs";
-
-/// Every dataset outside /provenance, by path, as comparable bytes (variable-length strings
-/// read as their text).
-std::map<std::string, std::string> dataset_values(const std::string& file) {
-  std::map<std::string, std::string> out;
-  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) return out;
-  H5Ovisit(f, H5_INDEX_NAME, H5_ITER_NATIVE,
-           [](hid_t root, const char* name, const H5O_info_t* info, void* data) -> herr_t {
-             const std::string path = name;
-             if (info->type != H5O_TYPE_DATASET || path.rfind("provenance", 0) == 0) return 0;
-             auto& values = *static_cast<std::map<std::string, std::string>*>(data);
-             const hid_t d = H5Dopen2(root, name, H5P_DEFAULT);
-             const hid_t type = H5Dget_type(d);
-             const hid_t space = H5Dget_space(d);
-             const auto n = static_cast<std::size_t>(H5Sget_simple_extent_npoints(space));
-             std::string bytes;
-             if (H5Tis_variable_str(type) > 0) {
-               std::vector<char*> text(n);
-               const hid_t memory = H5Tcopy(H5T_C_S1);
-               H5Tset_size(memory, H5T_VARIABLE);
-               H5Tset_cset(memory, H5Tget_cset(type));
-               EXPECT_GE(H5Dread(d, memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data()), 0) << path;
-               for (char* t : text) bytes += std::string(t ? t : "") + '\0';
-               H5Dvlen_reclaim(memory, space, H5P_DEFAULT, text.data());
-               H5Tclose(memory);
-             } else {
-               bytes.resize(n * H5Tget_size(type));
-               EXPECT_GE(H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data()), 0) << path;
-             }
-             values[path] = bytes;
-             H5Sclose(space);
-             H5Tclose(type);
-             H5Dclose(d);
-             return 0;
-           },
-           &out);
-  H5Fclose(f);
-  return out;
-}
 
 class Reuse : public ::testing::Test {
  protected:
