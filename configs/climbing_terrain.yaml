@@ -18,13 +18,13 @@ parameters:
   terrain_height: 0.01    # m: 2 cm stop it at the first bump (measured)
   terrain_wavelength: 0.3 # m
   terrain_start: 0.25     # m
-  window: 15              # s: the energy terms over the whole run
+  window: 18              # s: the energy terms over the whole run
 constants:
   Q: 3.5                  # as configs/climbing_wheel.yaml
 derived:
   Gamma: "sqrt(vertex_mass * a^2 * kappa) / Q"
 integrator:
-  t_end: 15
+  t_end: 18              # s: past the third crest (1.26 m; 0.95 m at 15 s)
 record:
   jobs: [0]
   series: [centre, shear, phase, orientation]

@@ -7,7 +7,7 @@
 #   kappa_a = +22e-3 (job 20, nu^o = +0.283): alpha = -0.0406 rad (steered towards -x, the sign
 #     of the point-force slope of Eq. (5)), ell = -0.0567 m (the left edge vibrates more, as in
 #     the paper's Fig. 4c, and as Rayleigh waves grow: q~_x(0.283) < 0), spin +0.173 rad/s;
-#   restitution 0.62, contact 1.23 s, bars stretched by at most 0.3 %.
+#   restitution 0.62, contact 1.24 s, bars stretched by at most 0.3 %.
 # Recorded for Fig. 4b-d: kappa_a = -22e-3, 0, +22e-3. postprocess/figures/steering_nu_o.py
 # draws Fig. 4b-g, with nu^o from the calibration of this same 5 x 10 wall (results/
 # odd_ratio.h5; the script refuses a calibration of another wall: nu^o depends on the wall's

@@ -79,7 +79,9 @@ Vec2 outward_normal(const Vec2& from, const Vec2& to) {
   return Vec2(e.y(), -e.x()) / e.norm();
 }
 
-/// The smoothed onset f(delta) of the contact force and its first two derivatives.
+/// The smoothed onset f(delta) of the contact force and its first two derivatives: f' is the
+/// smoothstep S(u) = 10 u^3 - 15 u^4 + 6 u^5 of u = delta / eps, whose first two derivatives
+/// vanish at u = 0 and u = 1 (contact.hpp).
 struct Ramp {
   double f = 0.0, df = 0.0, ddf = 0.0;
   Ramp(double delta, double eps) {
@@ -87,9 +89,10 @@ struct Ramp {
       f = delta - 0.5 * eps;
       df = 1.0;
     } else if (delta > 0.0) {
-      f = 0.5 * delta * delta / eps;
-      df = delta / eps;
-      ddf = 1.0 / eps;
+      const double u = delta / eps, u2 = u * u, w = 1.0 - u;
+      f = eps * u2 * u2 * (2.5 + u * (u - 3.0));
+      df = u2 * u * (10.0 + u * (6.0 * u - 15.0));
+      ddf = 30.0 * u2 * w * w / eps;
     }
   }
 };
@@ -283,8 +286,11 @@ double contact_load(const ContactLaw& law, double gap) {
 double contact_energy(const ContactLaw& law, double gap) {
   const double delta = -gap, eps = law.smoothing;
   if (delta <= 0.0) return 0.0;
-  if (delta < eps) return law.stiffness * delta * delta * delta / (6.0 * eps);
-  return law.stiffness * (0.5 * delta * delta - 0.5 * eps * delta + eps * eps / 6.0);
+  if (delta < eps) {  // eps^2 (u^5 / 2 - u^6 / 2 + u^7 / 7): eps^2 / 7 at u = 1
+    const double u = delta / eps, u5 = u * u * u * u * u;
+    return law.stiffness * eps * eps * u5 * (0.5 + u * (u / 7.0 - 0.5));
+  }
+  return law.stiffness * (0.5 * delta * delta - 0.5 * eps * delta + eps * eps / 7.0);
 }
 
 }  // namespace oddsweep::studies

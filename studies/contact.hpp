@@ -13,11 +13,17 @@
 //
 // Contact law (penetration delta = -s, penetration rate delta' = -n.v_rel):
 //   F_n = k_c f(delta) + c_c f'(delta) delta'          normal force, along +n on the vertex
-//   f(delta) = 0 (delta <= 0), delta^2/(2 eps) (0 < delta < eps), delta - eps/2 (delta >= eps)
-// a linear spring and dashpot whose onset is smoothed over the length eps, so the force is
-// C1 in the position and continuous in the velocity at first touch (no force jump for a vertex
-// arriving at speed), and the Jacobian is defined everywhere (its dashpot part jumps where
-// f'' does). For eps much smaller than the penetration, the restitution is that of the linear
+//   f(delta) = 0 (delta <= 0), eps F(delta/eps) (0 < delta < eps), delta - eps/2 (delta >= eps)
+//   F(u) = 5/2 u^4 - 3 u^5 + u^6,   so f'(delta) = S(delta/eps),
+//   S(u) = 10 u^3 - 15 u^4 + 6 u^5  (the smoothstep whose first 2 derivatives vanish at
+//                                     u = 0 and u = 1)
+// a linear spring and dashpot whose onset is smoothed over the length eps: the elastic force
+// is C3 in the position, the dashpot's C2, so there is no force jump for a vertex arriving at
+// speed and the Jacobian is continuous too. The smoothness is for the integrator: with the
+// former quadratic onset (f C1, f'' jumping at 0 and eps) BDF failed its error test at every
+// touch; this onset takes 7-25% fewer steps and is nearer the hard limit eps -> 0
+// (bench/README.md#contact-onset). For eps much smaller than the penetration, the
+// restitution is that of the linear
 // spring-dashpot, e = exp(-pi zeta / sqrt(1 - zeta^2)), zeta = c_c / (2 sqrt(k_c m)); like
 // it, the dashpot may pull briefly at the end of a contact.
 //   F_t = -mu k_c f(delta) tanh(v_t / v_s)              regularised Coulomb friction

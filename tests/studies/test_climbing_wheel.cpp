@@ -261,9 +261,13 @@ TEST(ClimbingWheel, ConfigDirectionOfTravelFollowsTheCycleSense) {
               "%.4g (passive), %.4g (kappa_a < 0)\n",
               observable(right, "speed"), observable(left, "speed"), observable(climbs, "speed"),
               observable(rests, "speed"), observable(falls, "speed"));
-  // Regression pins (this model's output at the config's settings, rtol 1e-7).
-  EXPECT_NEAR(observable(right, "speed"), 0.12995, 1e-4);
-  EXPECT_NEAR(observable(climbs, "speed"), 0.04843, 1e-4);
+  // Regression pins (this model's output at the config's settings, rtol 1e-7; the same to
+  // 1e-5 at rtol 1e-9). They are not the hard-contact limit: the wheel's static compression
+  // (~0.1 mm) is the contact's onset length eps, the climbing speed depends on the onset's
+  // shape (0.04843 with the former quadratic one) and does not settle as eps -> 0
+  // (bench/README.md#contact-onset).
+  EXPECT_NEAR(observable(right, "speed"), 0.12957, 1e-4);
+  EXPECT_NEAR(observable(climbs, "speed"), 0.03695, 1e-4);
 }
 
 TEST(ClimbingWheel, ConfigClimbingThresholdAtFiveDegrees) {

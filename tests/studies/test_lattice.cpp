@@ -654,6 +654,34 @@ Vector2d final_velocity(std::shared_ptr<const os::Lattice> lattice, std::vector<
 
 }  // namespace
 
+TEST(Contact, OnsetIsASmoothstepWithTheEnergyAsItsPotential) {
+  // f(delta) = eps (5/2 u^4 - 3 u^5 + u^6) over the onset, delta - eps/2 beyond: f, f' and f''
+  // are continuous at first touch (u = 0) and at the end of the onset (u = 1), where f'' = 0
+  // on both sides; the stored energy U has U' = f (contact.hpp). The gap is -delta.
+  os::ContactLaw law;
+  law.stiffness = 1.0;
+  law.smoothing = 1e-4;
+  const double eps = law.smoothing;
+  const auto f = [&](double delta) { return os::contact_load(law, -delta); };
+  const auto U = [&](double delta) { return os::contact_energy(law, -delta); };
+  EXPECT_EQ(f(0.0), 0.0);
+  EXPECT_NEAR(f(0.5 * eps), eps * (2.5 / 16 - 3.0 / 32 + 1.0 / 64), 1e-20);
+  EXPECT_NEAR(f(eps), 0.5 * eps, 1e-20);
+  EXPECT_NEAR(f(3 * eps), 2.5 * eps, 1e-19);
+  EXPECT_NEAR(U(eps), eps * eps / 7, 1e-24);
+  const double h = 1e-3 * eps;
+  for (const double delta : {0.0, eps}) {
+    const double left = f(delta - h), right = f(delta + h), mid = f(delta);
+    const double slope_left = (mid - left) / h, slope_right = (right - mid) / h;
+    const double curvature = (right - 2 * mid + left) / (h * h);
+    EXPECT_NEAR(slope_left, slope_right, 1e-5) << "f' jumps at delta = " << delta;
+    EXPECT_NEAR(curvature, 0.0, 1e-2 / eps) << "f'' jumps at delta = " << delta;
+  }
+  for (const double delta : {0.1 * eps, 0.5 * eps, 0.9 * eps, 2 * eps}) {
+    EXPECT_NEAR((U(delta + h) - U(delta - h)) / (2 * h), f(delta), 1e-6 * eps) << delta;
+  }
+}
+
 TEST(Contact, RestitutionIsThatOfTheLinearSpringDashpot) {
   // e = exp(-pi zeta / sqrt(1 - zeta^2)), zeta = c / (2 sqrt(k m)); eps << penetration
   // (v sqrt(m/k) = 1.8 mm here), so the smoothing changes e by O(eps / penetration).

@@ -164,9 +164,11 @@ TEST(RingImpact, PassiveImpactIsAStandingWave) {
     ASSERT_EQ(passive["outcome"], 0.0);
     EXPECT_LT(std::abs(passive["flux"]), 1e-9);
     EXPECT_LT(std::abs(passive["phase_rate"]), 1e-9);
-    EXPECT_LT(std::abs(passive["px_out_over_py_in"]), 1e-12);
+    // Zero up to rounding: the floating-point sums are not mirror-symmetric, and the stiff
+    // contact amplifies their asymmetry to a few 1e-12 (measured 3.6e-12, and S2_rms 1.0e-11 S1_rms).
+    EXPECT_LT(std::abs(passive["px_out_over_py_in"]), 1e-11);
     EXPECT_LT(std::abs(passive["spin_out"]), 1e-10);
-    EXPECT_LT(std::abs(passive["S2_rms"]), 1e-11 * passive["S1_rms"]);
+    EXPECT_LT(std::abs(passive["S2_rms"]), 1e-10 * passive["S1_rms"]);
     EXPECT_GT(passive["py_out_over_py_in"], 0.3);  // a rebound, inelastic
     EXPECT_LT(passive["py_out_over_py_in"], 0.5);
   }
@@ -219,10 +221,10 @@ TEST(RingImpact, TiltedLaunchIsARigidTurnAtTheSameGap) {
 TEST(RingImpact, PassiveFluxSurvivesATiltedLaunchAndALooseTolerance) {
   // A standing wave passes through A = 0 twice a period; there the unweighted <dphi/dt> turns
   // any asymmetry into half turns (ring_impact.cpp, "Why a ratio of averages"): rounding alone
-  // at rtol 1e-7 gives it 0.73 rad/s at 0.26 m/s, a launch tilted by 1e-3 rad -0.90 and 0.73
-  // rad/s. The ratio of averages weights those passages by A^2 = 0: the upright launch at
-  // rtol 1e-7 keeps Psi at rounding level; the tilted one leaves Psi = -2.1e-3 (0.18 m/s) and
-  // +3.5e-4 rad/s (0.26 m/s), the tilt's own travelling component (the tilted impact is not
+  // at rtol 1e-7 gave it 0.73 rad/s at 0.26 m/s (with the former quadratic contact onset), a
+  // launch tilted by 1e-3 rad gives -0.95 and 0.76 rad/s. The ratio of averages weights those
+  // passages by A^2 = 0: the upright launch at rtol 1e-7 keeps Psi at rounding level; the
+  // tilted one leaves Psi = -2.2e-3 (0.18 m/s) and +3.3e-4 rad/s (0.26 m/s), the tilt's own travelling component (the tilted impact is not
   // mirror symmetric): it is odd in the tilt, grows with it and is the same at rtol 1e-6 and
   // 1e-9, so it is physics, not the estimator's noise. (The bound 1e-3 rad/s asked for holds at 0.26 m/s
   // only; 3e-3 at both.)
