@@ -51,9 +51,9 @@ ASSERTED = {
         "alpha": 1e-7, "ell": 1e-7, "spin": 1e-7, "shear_loop_area": 1e-7},
 }
 # {observable: absolute budget on the kappa_a = 0 jobs}: a tenth of |flux| < 1e-9 and
-# |px| < 1e-12 (test_flux_kappa_a.py, test_rebound_momenta.py), |spin_out| < 1e-10
+# |px| < 1e-11 (test_flux_kappa_a.py, test_rebound_momenta.py), |spin_out| < 1e-10
 # (test_ring_impact.cpp)
-ZERO = {"flux": 1e-10, "px_out_over_py_in": 1e-13, "spin_out": 1e-11}
+ZERO = {"flux": 1e-10, "px_out_over_py_in": 1e-12, "spin_out": 1e-11}
 INTEGRATOR = re.compile(r"integrator \S+ \(\S+\), rtol ([^,\s]+), atol ([^,\s]+)")
 SUMMARY = re.compile(r"solver: (\d+) steps")
 

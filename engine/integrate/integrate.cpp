@@ -96,6 +96,45 @@ int timed_solve(SUNLinearSolver solver, SUNMatrix matrix, N_Vector x, N_Vector b
   return flag;
 }
 
+// ---- CVODE's weighted RMS norm ----------------------------------------------------------------
+// CVODE takes the norm of a correction or an error estimate several times a step (Newton's
+// convergence test, the error test, the order selection). SUNDIALS' serial norm sums the
+// squares in one chain of dependent additions, so it runs at the latency of an addition per
+// component: 11 % of an odd-wall job (470 unknowns). Four partial sums, added pairwise at the
+// end, run about four times as fast (bench/README.md#the-norm). They round differently from
+// the one chain, so results move at the level of the tolerance's rounding, and they are the
+// same for every thread count: the order of the sums is fixed by the vector's length alone.
+// ARKODE's ERK keeps SUNDIALS' own norm, so the bare SUNDIALS benchmark loop stays
+// bit-identical to the engine's arkode_erk runs.
+sunrealtype weighted_square_sum(N_Vector x, N_Vector w) {
+  const sunindextype n = NV_LENGTH_S(x);
+  const double* a = NV_DATA_S(x);
+  const double* b = NV_DATA_S(w);
+  double sum[4] = {0.0, 0.0, 0.0, 0.0};
+  sunindextype i = 0;
+  for (; i + 4 <= n; i += 4) {
+    for (int k = 0; k < 4; ++k) {
+      const double p = a[i + k] * b[i + k];
+      sum[k] += p * p;
+    }
+  }
+  for (; i < n; ++i) {
+    const double p = a[i] * b[i];
+    sum[0] += p * p;
+  }
+  return (sum[0] + sum[1]) + (sum[2] + sum[3]);
+}
+
+sunrealtype weighted_rms_norm(N_Vector x, N_Vector w) {
+  return std::sqrt(weighted_square_sum(x, w) / static_cast<double>(NV_LENGTH_S(x)));
+}
+
+/// The norm CVODE's vectors use: set on the state before CVODE clones its vectors from it.
+void use_norm(N_Vector state, bool four_sums) {
+  state->ops->nvwrmsnorm = four_sums ? weighted_rms_norm : N_VWrmsNorm_Serial;
+  state->ops->nvwsqrsumlocal = four_sums ? weighted_square_sum : N_VWSqrSumLocal_Serial;
+}
+
 // ---- RAII owners of SUNDIALS handles -------------------------------------------------------
 struct ContextDeleter {
   void operator()(SUNContext ctx) const { SUNContext_Free(&ctx); }
@@ -399,6 +438,7 @@ struct Integrator::Impl {
   }
 
   void build_erk() {
+    use_norm(state.get(), false);
     erk.reset(ERKStepCreate(rhs, 0.0, state.get(), context.get()));
     if (!erk) throw IntegrationError("ERKStepCreate failed");
     check(ERKStepSetErrHandlerFn(erk.get(), error_handler, this), "ERKStepSetErrHandlerFn");
@@ -418,6 +458,7 @@ struct Integrator::Impl {
     if (!cvode) throw IntegrationError("CVodeCreate failed");
     void* mem = cvode.get();
     check(CVodeSetErrHandlerFn(mem, error_handler, this), "CVodeSetErrHandlerFn");
+    use_norm(state.get(), true);
     check(CVodeInit(mem, rhs, 0.0, state.get()), "CVodeInit");
     check(CVodeSetUserData(mem, this), "CVodeSetUserData");
     check(CVodeSStolerances(mem, settings.rtol, settings.atol), "CVodeSStolerances");

@@ -39,7 +39,9 @@ def test_every_impact_rebounds_and_the_sweep_is_mirror_symmetric(lattice):
         flux, px, py = f["flux"][...], f["px_out_over_py_in"][...], f["py_out_over_py_in"][...]
     middle = 20
     assert kappa_a[middle] == 0
-    assert np.abs(flux[:, middle]).max() < 1e-9 and np.abs(px[:, middle]).max() < 1e-12
+    # zero up to rounding: the floating-point sums are not mirror-symmetric and the contact
+    # amplifies their asymmetry (p_x measured 2e-14 to 4e-12 as the rounding changes)
+    assert np.abs(flux[:, middle]).max() < 1e-9 and np.abs(px[:, middle]).max() < 1e-11
     scale = np.abs(flux).max()
     np.testing.assert_allclose(flux, -flux[:, ::-1], rtol=1e-6, atol=1e-6 * scale)
     np.testing.assert_allclose(px, -px[:, ::-1], rtol=1e-6, atol=1e-6 * np.abs(px).max())

@@ -75,7 +75,7 @@ def test_the_lattice_rebound_is_symmetric_enhanced_and_steered_by_kappa_a(lattic
     scale = np.abs(py).max()
     np.testing.assert_allclose(py, py[:, ::-1], rtol=0, atol=1e-6 * scale)
     np.testing.assert_allclose(px, -px[:, ::-1], rtol=0, atol=1e-6 * scale)
-    assert (np.abs(px[:, middle]) < 1e-12).all()
+    assert (np.abs(px[:, middle]) < 1e-11).all()  # zero up to rounding (test_flux_kappa_a.py)
     # Enhancement: p_y grows monotonically with |kappa_a| over the whole range.
     assert (np.diff(py[:, middle:], axis=1) > 0).all()
     np.testing.assert_allclose(py[:, middle], [0.42, 0.3878], rtol=0, atol=5e-4)
