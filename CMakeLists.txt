@@ -47,7 +47,8 @@ find_package(SUNDIALS 6.4 REQUIRED)
 find_package(NLopt REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(yaml-cpp REQUIRED)
-find_package(GTest REQUIRED)
+# GoogleTest only for the tests: scripts/demo's machine may not have it (scripts/setup --test).
+find_package(GTest)
 find_package(CLI11 REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # header-only: Odeint (small non-stiff models), Math
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)  # the C API, serial build
@@ -162,25 +163,29 @@ target_compile_definitions(oddsweep PRIVATE ODDSWEEP_VERSION="${PROJECT_VERSION}
 target_link_libraries(oddsweep PRIVATE oddsweep_engine oddsweep_studies CLI11::CLI11)
 
 # ---- tests ---------------------------------------------------------------------------------
-enable_testing()
-include(GoogleTest)
-file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/engine/test_*.cpp
-     ${PROJECT_SOURCE_DIR}/tests/studies/test_*.cpp)
-foreach(src IN LISTS TEST_SOURCES)
-  get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
-  target_compile_options(${name} PRIVATE ${ODDSWEEP_WARNINGS})
-  target_compile_definitions(${name} PRIVATE
-    ODDSWEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ODDSWEEP_BINARY="$<TARGET_FILE:oddsweep>")
-  target_link_libraries(${name} PRIVATE oddsweep_engine oddsweep_studies GTest::gtest_main
-                        OpenMP::OpenMP_CXX PkgConfig::HDF5)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
-endforeach()
-# A real Slurm on localhost (skipped, exit 77, unless `scripts/setup --slurm` installed it).
-add_test(NAME slurm_array
-         COMMAND ${PROJECT_SOURCE_DIR}/tests/cluster/slurm_array.sh $<TARGET_FILE:oddsweep>
-                 ${PROJECT_SOURCE_DIR}/tests/data/studies/block_small.yaml)
-set_tests_properties(slurm_array PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE TIMEOUT 300)
+if(GTest_FOUND)
+  enable_testing()
+  include(GoogleTest)
+  file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/engine/test_*.cpp
+       ${PROJECT_SOURCE_DIR}/tests/studies/test_*.cpp)
+  foreach(src IN LISTS TEST_SOURCES)
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_compile_options(${name} PRIVATE ${ODDSWEEP_WARNINGS})
+    target_compile_definitions(${name} PRIVATE
+      ODDSWEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ODDSWEEP_BINARY="$<TARGET_FILE:oddsweep>")
+    target_link_libraries(${name} PRIVATE oddsweep_engine oddsweep_studies GTest::gtest_main
+                          OpenMP::OpenMP_CXX PkgConfig::HDF5)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endforeach()
+  # A real Slurm on localhost (skipped, exit 77, unless `scripts/setup --slurm` installed it).
+  add_test(NAME slurm_array
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/cluster/slurm_array.sh $<TARGET_FILE:oddsweep>
+                   ${PROJECT_SOURCE_DIR}/tests/data/studies/block_small.yaml)
+  set_tests_properties(slurm_array PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE TIMEOUT 300)
+else()
+  message(STATUS "GoogleTest not found: the tests are not built (scripts/setup --test installs it)")
+endif()
 
 # ---- fuzzing (scripts/fuzz: clang, libFuzzer, ASan and UBSan; fuzz/README.md) -----------
 option(ODDSWEEP_FUZZ "Build the libFuzzer harnesses of fuzz/ (needs clang)" OFF)

@@ -41,10 +41,12 @@ of the solver but of this problem, and it grows weakly (p_steps ~ 0.16):
   an exact regular polygon translating at v0); launch gap and speed are the same for every
   N.
 - The contacts. Every step of the run is spent on the impact (the free flight costs nothing,
-  see above), and each vertex that reaches the wall switches its contact force on, a kink
-  (f is C1: its second derivative jumps) that the step control must resolve and that costs
-  error-test failures and a burst of small steps for the whole ring, since one step size
-  serves every vertex. A larger ring is flatter (its k-th vertex from the bottom lies
+  see above), and each vertex that reaches the wall switches its contact force on over the
+  onset length eps (0.1 mm, about 0.4 ms at the wall): a transient that the step control must
+  resolve, with a burst of small steps for the whole ring, since one step size serves every
+  vertex. (With the former quadratic onset, whose f'' jumped, every touch also cost
+  error-test failures: 990 at N = 768 against 384 with the smoothstep, the steps 11,071
+  against 8,870, the exponent of the steps 0.16 either way: bench/README.md#contact-onset.) A larger ring is flatter (its k-th vertex from the bottom lies
   pi a k^2 / N above the lowest one), so more vertices reach the wall while the ring is
   stopped: vertices entering contact in the second (seen at the 5 ms samples) 9, 20, 37, 57
   for N = 12, 48, 192, 768, about sqrt(N). Per vertex a larger ring is less eventful
