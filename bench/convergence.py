@@ -65,15 +65,19 @@ def integrator_of(binary, study):
     return float(m.group(1)), float(m.group(2))
 
 
-def run_variant(binary, config, folder, shard, rtol, atol, threads):
+def run_variant(binary, config, folder, shard, rtol, atol, threads, method=None):
+    """One share of the config's jobs at (rtol, atol) and, if given, another method."""
     study = yaml.safe_load(config.read_text())
     study.pop("output", None)
     study.pop("record", None)
     study.setdefault("integrator", {}).update(rtol=rtol, atol=atol)
+    if method:
+        study["integrator"]["method"] = method
     axes = set(study["sweep"])
-    path = folder / f"{config.stem}_{rtol:.0e}.yaml"
+    name = f"{config.stem}_{rtol:.0e}{'_' + method if method else ''}"
+    path = folder / f"{name}.yaml"
     path.write_text(yaml.safe_dump(study, sort_keys=False))
-    out = folder / f"{config.stem}_{rtol:.0e}.h5"
+    out = folder / f"{name}.h5"
     time_file = folder / "time"
     run = subprocess.run(["/usr/bin/time", "-f", "%U %S", "-o", str(time_file), str(binary),
                           "run", str(path), "-o", str(out), "--threads", str(threads),

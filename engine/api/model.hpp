@@ -73,6 +73,11 @@ enum class Method {
   cvode_bdf,      ///< CVODE, variable-order BDF with Newton iteration (stiff)
   cvode_adams,    ///< CVODE, Adams-Moulton with fixed-point iteration (non-stiff, smooth)
   arkode_erk,     ///< ARKODE ERKStep, Dormand-Prince 5(4) (non-stiff)
+  /// ARKODE ARKStep, the diagonally implicit ARK4(3)6L[2]SA (order 4, 5 implicit stages) with
+  /// Newton iteration and the same linear solvers as cvode_bdf (stiff and damped; slower than
+  /// BDF on the lattices: bench/README.md, "ARKODE's implicit Runge-Kutta methods against
+  /// BDF"; on an undamped oscillation its error is hundreds of times rtol)
+  arkode_dirk,
   odeint_dopri5,  ///< Boost.Odeint Dormand-Prince 5(4), fixed-size state (small non-stiff)
   /// Chosen per run from the model's stiffness (ModelInfo::stiff) and state size: stiff:
   /// cvode_bdf; non-stiff up to 8 unknowns: odeint_dopri5; larger: arkode_erk.

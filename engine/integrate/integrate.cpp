@@ -1,6 +1,8 @@
 // Integrators over SUNDIALS 6.4: CVODE (BDF + Newton with a dense or KLU-sparse direct
-// solver, or Adams + fixed point) and ARKODE ERKStep (Dormand-Prince 5(4)); and Boost.Odeint's
-// Dormand-Prince 5(4) on a fixed-size state for small non-stiff models (odeint_stepper.hpp).
+// solver, or Adams + fixed point), ARKODE ERKStep (Dormand-Prince 5(4)) and ARKStep with a
+// diagonally implicit table (arkode_dirk: ARK4(3)6L[2]SA, Newton with the same linear solvers
+// as BDF); and Boost.Odeint's Dormand-Prince 5(4) on a fixed-size state for small non-stiff
+// models (odeint_stepper.hpp).
 //
 // Which method `auto` takes (resolve_method): BDF for a stiff model (ModelInfo::stiff: stiff
 // bonds and contacts, where an explicit method's step is set by the fastest mode); for a
@@ -9,11 +11,11 @@
 // instructions per ERKStep step, 842 of them the model's; odeint on a std::array: see
 // bench/README.md), and ARKODE beyond, where they are a small part of the step.
 //
-// With KLU the integrator forms CVODE's Newton matrix M = I - gamma J itself, in a pattern
+// With KLU the integrator forms the Newton matrix M = I - gamma J itself (CVODE's and ARKStep's), in a pattern
 // fixed per job (the model's with its diagonal; with_diagonal, linear_system).
 //
 // One Integrator belongs to one thread. Its SUNDIALS objects are built for the first model it
-// runs and reinitialised (CVodeReInit / ERKStepReInit) for every later run with the same state
+// runs and reinitialised (CVodeReInit / ERKStepReInit / ARKStepReInit) for every later run with the same state
 // size and solver kind, so a sweep allocates once per thread, not once per job.
 //
 // The run loop visits the union of the sample grid {k sample_dt} and, when recording, the
@@ -31,6 +33,7 @@
 #include "error.hpp"
 #include "odeint_stepper.hpp"
 
+#include <arkode/arkode_arkstep.h>
 #include <arkode/arkode_erkstep.h>
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
@@ -165,6 +168,10 @@ using NonlinSolver =
     std::unique_ptr<std::remove_pointer_t<SUNNonlinearSolver>, NonlinearSolverDeleter>;
 using CvodeMemory = std::unique_ptr<void, CvodeDeleter>;
 using ErkMemory = std::unique_ptr<void, ErkDeleter>;
+struct ArkDeleter {
+  void operator()(void* mem) const { ARKStepFree(&mem); }
+};
+using ArkMemory = std::unique_ptr<void, ArkDeleter>;
 
 enum class JacobianKind { none, dense_analytic, dense_from_sparse, sparse };
 
@@ -240,6 +247,7 @@ struct Integrator::Impl {
   NonlinSolver nonlinear_solver;
   CvodeMemory cvode;
   ErkMemory erk;
+  ArkMemory dirk;  ///< arkode_dirk: ARKStep with an implicit table only
   std::unique_ptr<detail::OdeintStepper> odeint;
 
   // The run in progress (read by the C callbacks through user data).
@@ -360,7 +368,7 @@ struct Integrator::Impl {
   // ---- set-up ------------------------------------------------------------------------------
   JacobianKind choose_jacobian(const Model& m, std::size_t n) {
     pattern = m.sparsity();
-    if (method != Method::cvode_bdf) return JacobianKind::none;
+    if (method != Method::cvode_bdf && method != Method::arkode_dirk) return JacobianKind::none;
     const bool want_sparse =
         settings.linear_solver == LinearSolver::sparse ||
         (settings.linear_solver == LinearSolver::automatic && n >= kSparseFromSize);
@@ -387,6 +395,7 @@ struct Integrator::Impl {
     if (run_method != method) {
       cvode.reset();
       erk.reset();
+      dirk.reset();
       odeint.reset();
       method = run_method;
     }
@@ -394,7 +403,7 @@ struct Integrator::Impl {
     if (pattern) sparse_values.resize(pattern->nonzeros());
     if (kind == JacobianKind::sparse) solver_pattern = with_diagonal(*pattern);
     const std::size_t nnz = kind == JacobianKind::sparse ? solver_pattern.pattern.nonzeros() : 0;
-    const bool reuse = (cvode || erk) && n == size && kind == jacobian &&
+    const bool reuse = (cvode || erk || dirk) && n == size && kind == jacobian &&
                        (kind != JacobianKind::sparse || nnz == nonzeros);
     jacobian = kind;
     nonzeros = nnz;
@@ -414,18 +423,27 @@ struct Integrator::Impl {
         check(ERKStepSetRootDirection(erk.get(), const_cast<int*>(dirs.data())),
               "ERKStepSetRootDirection");
       }
+    } else if (method == Method::arkode_dirk) {
+      if (reuse) {
+        check(ARKStepReInit(dirk.get(), nullptr, rhs, 0.0, state.get()), "ARKStepReInit");
+      } else {
+        build_dirk(n);
+      }
+      write_pattern();
+      check(ARKStepSetStopTime(dirk.get(), settings.t_end), "ARKStepSetStopTime");
+      check(ARKStepRootInit(dirk.get(), static_cast<int>(nroots), nroots ? roots_fn : nullptr),
+            "ARKStepRootInit");
+      if (nroots) {
+        check(ARKStepSetRootDirection(dirk.get(), const_cast<int*>(dirs.data())),
+              "ARKStepSetRootDirection");
+      }
     } else {
       if (reuse) {
         check(CVodeReInit(cvode.get(), 0.0, state.get()), "CVodeReInit");
       } else {
         build_cvode(n);
       }
-      if (jacobian == JacobianKind::sparse) {  // the pattern linear_system writes into
-        const SparsityPattern& p = solver_pattern.pattern;
-        std::copy(p.col_start.begin(), p.col_start.end(), SM_INDEXPTRS_S(matrix.get()));
-        std::copy(p.row_index.begin(), p.row_index.end(), SM_INDEXVALS_S(matrix.get()));
-      }
-      jacobian_evaluations = 0;
+      write_pattern();
       check(CVodeSetStopTime(cvode.get(), settings.t_end), "CVodeSetStopTime");
       check(CVodeRootInit(cvode.get(), static_cast<int>(nroots), nroots ? roots_fn : nullptr),
             "CVodeRootInit");
@@ -435,6 +453,71 @@ struct Integrator::Impl {
       }
     }
     roots = nroots;
+  }
+
+  /// KLU's matrix gets the pattern linear_system writes into; the run's Jacobian count starts.
+  void write_pattern() {
+    jacobian_evaluations = 0;
+    if (jacobian != JacobianKind::sparse) return;
+    const SparsityPattern& p = solver_pattern.pattern;
+    std::copy(p.col_start.begin(), p.col_start.end(), SM_INDEXPTRS_S(matrix.get()));
+    std::copy(p.row_index.begin(), p.row_index.end(), SM_INDEXVALS_S(matrix.get()));
+  }
+
+  /// The Newton matrix and its direct solver, shared by cvode_bdf and arkode_dirk: KLU on the
+  /// model's pattern with its diagonal, else SUNDIALS' dense LU.
+  void build_linear_solver(std::size_t n) {
+    const auto sn = static_cast<sunindextype>(n);
+    if (jacobian == JacobianKind::sparse) {
+      matrix.reset(SUNSparseMatrix(sn, sn, static_cast<sunindextype>(nonzeros), CSC_MAT,
+                                   context.get()));
+      if (!matrix) throw IntegrationError("SUNSparseMatrix failed");
+      linear_solver.reset(SUNLinSol_KLU(state.get(), matrix.get(), context.get()));
+      if (!linear_solver) throw IntegrationError("SUNLinSol_KLU failed");
+      check(SUNLinSol_KLUSetOrdering(linear_solver.get(), kKluOrdering),
+            "SUNLinSol_KLUSetOrdering");
+      linear_solver->ops->setup = timed_setup<SUNLinSolSetup_KLU>;
+      linear_solver->ops->solve = timed_solve<SUNLinSolSolve_KLU>;
+    } else {
+      matrix.reset(SUNDenseMatrix(sn, sn, context.get()));
+      if (!matrix) throw IntegrationError("SUNDenseMatrix failed");
+      linear_solver.reset(SUNLinSol_Dense(state.get(), matrix.get(), context.get()));
+      if (!linear_solver) throw IntegrationError("SUNLinSol_Dense failed");
+      linear_solver->ops->setup = timed_setup<SUNLinSolSetup_Dense>;
+      linear_solver->ops->solve = timed_solve<SUNLinSolSolve_Dense>;
+    }
+  }
+
+  /// ARKStep's linear system function has the mass matrix as an extra argument (the identity
+  /// here): the same Newton matrix M = I - gamma J as CVODE's.
+  static int dirk_linear_system(double t, N_Vector y, N_Vector fy, SUNMatrix matrix, SUNMatrix,
+                                sunbooleantype jok, sunbooleantype* jcur, double gamma,
+                                void* user, N_Vector tmp1, N_Vector tmp2, N_Vector tmp3) {
+    return linear_system(t, y, fy, matrix, jok, jcur, gamma, user, tmp1, tmp2, tmp3);
+  }
+
+  void build_dirk(std::size_t n) {
+    dirk.reset();
+    linear_solver.reset();
+    matrix.reset();
+    use_norm(state.get(), true);
+    dirk.reset(ARKStepCreate(nullptr, rhs, 0.0, state.get(), context.get()));
+    if (!dirk) throw IntegrationError("ARKStepCreate failed");
+    void* mem = dirk.get();
+    check(ARKStepSetErrHandlerFn(mem, error_handler, this), "ARKStepSetErrHandlerFn");
+    check(ARKStepSetUserData(mem, this), "ARKStepSetUserData");
+    check(ARKStepSStolerances(mem, settings.rtol, settings.atol), "ARKStepSStolerances");
+    check(ARKStepSetMaxNumSteps(mem, settings.max_steps), "ARKStepSetMaxNumSteps");
+    check(ARKStepSetTableNum(mem, ARKODE_ARK436L2SA_DIRK_6_3_4, ARKODE_ERK_NONE),
+          "ARKStepSetTableNum");
+    build_linear_solver(n);
+    check(ARKStepSetLinearSolver(mem, linear_solver.get(), matrix.get()),
+          "ARKStepSetLinearSolver");
+    if (jacobian == JacobianKind::sparse) {
+      check(ARKStepSetLinSysFn(mem, dirk_linear_system), "ARKStepSetLinSysFn");
+    } else if (jacobian != JacobianKind::none) {
+      check(ARKStepSetJacFn(mem, jacobian_fn), "ARKStepSetJacFn");
+    }
   }
 
   void build_erk() {
@@ -463,31 +546,13 @@ struct Integrator::Impl {
     check(CVodeSetUserData(mem, this), "CVodeSetUserData");
     check(CVodeSStolerances(mem, settings.rtol, settings.atol), "CVodeSStolerances");
     check(CVodeSetMaxNumSteps(mem, settings.max_steps), "CVodeSetMaxNumSteps");
-    const auto sn = static_cast<sunindextype>(n);
     if (method == Method::cvode_adams) {
       nonlinear_solver.reset(SUNNonlinSol_FixedPoint(state.get(), 0, context.get()));
       if (!nonlinear_solver) throw IntegrationError("SUNNonlinSol_FixedPoint failed");
       check(CVodeSetNonlinearSolver(mem, nonlinear_solver.get()), "CVodeSetNonlinearSolver");
       return;
     }
-    if (jacobian == JacobianKind::sparse) {
-      matrix.reset(SUNSparseMatrix(sn, sn, static_cast<sunindextype>(nonzeros), CSC_MAT,
-                                   context.get()));
-      if (!matrix) throw IntegrationError("SUNSparseMatrix failed");
-      linear_solver.reset(SUNLinSol_KLU(state.get(), matrix.get(), context.get()));
-      if (!linear_solver) throw IntegrationError("SUNLinSol_KLU failed");
-      check(SUNLinSol_KLUSetOrdering(linear_solver.get(), kKluOrdering),
-            "SUNLinSol_KLUSetOrdering");
-      linear_solver->ops->setup = timed_setup<SUNLinSolSetup_KLU>;
-      linear_solver->ops->solve = timed_solve<SUNLinSolSolve_KLU>;
-    } else {
-      matrix.reset(SUNDenseMatrix(sn, sn, context.get()));
-      if (!matrix) throw IntegrationError("SUNDenseMatrix failed");
-      linear_solver.reset(SUNLinSol_Dense(state.get(), matrix.get(), context.get()));
-      if (!linear_solver) throw IntegrationError("SUNLinSol_Dense failed");
-      linear_solver->ops->setup = timed_setup<SUNLinSolSetup_Dense>;
-      linear_solver->ops->solve = timed_solve<SUNLinSolSolve_Dense>;
-    }
+    build_linear_solver(n);
     check(CVodeSetLinearSolver(mem, linear_solver.get(), matrix.get()), "CVodeSetLinearSolver");
     if (jacobian == JacobianKind::sparse) {
       check(CVodeSetLinSysFn(mem, linear_system), "CVodeSetLinSysFn");
@@ -514,6 +579,7 @@ struct Integrator::Impl {
       return CV_ERR_FAILURE;
     }
     if (erk) return ERKStepEvolve(erk.get(), tout, state.get(), &t, ARK_NORMAL);
+    if (dirk) return ARKStepEvolve(dirk.get(), tout, state.get(), &t, ARK_NORMAL);
     return CVode(cvode.get(), tout, state.get(), &t, CV_NORMAL);
   }
 
@@ -521,6 +587,7 @@ struct Integrator::Impl {
     long steps = 0;
     if (odeint) steps = odeint->steps();
     else if (erk) ERKStepGetNumSteps(erk.get(), &steps);
+    else if (dirk) ARKStepGetNumSteps(dirk.get(), &steps);
     else CVodeGetNumSteps(cvode.get(), &steps);
     return steps;
   }
@@ -528,6 +595,7 @@ struct Integrator::Impl {
   void roots_found(std::vector<int>& found) const {
     if (odeint) odeint->events_found(found);
     else if (erk) ERKStepGetRootInfo(erk.get(), found.data());
+    else if (dirk) ARKStepGetRootInfo(dirk.get(), found.data());
     else CVodeGetRootInfo(cvode.get(), found.data());
   }
 
@@ -547,6 +615,22 @@ struct Integrator::Impl {
       ERKStepGetNumErrTestFails(erk.get(), &s.error_test_failures);
       ERKStepGetNumGEvals(erk.get(), &s.root_evaluations);
       s.rhs_evaluations = explicit_evals + implicit_evals;
+      return s;
+    }
+    if (dirk) {
+      void* mem = dirk.get();
+      long explicit_evals = 0;
+      ARKStepGetNumSteps(mem, &s.steps);
+      ARKStepGetNumRhsEvals(mem, &explicit_evals, &s.rhs_evaluations);
+      ARKStepGetNumErrTestFails(mem, &s.error_test_failures);
+      ARKStepGetNumNonlinSolvConvFails(mem, &s.nonlinear_failures);
+      ARKStepGetNumGEvals(mem, &s.root_evaluations);
+      ARKStepGetNumLinSolvSetups(mem, &s.linear_setups);
+      if (jacobian == JacobianKind::sparse) {
+        s.jacobian_evaluations = jacobian_evaluations;  // ARKODE counts only its own
+      } else {
+        ARKStepGetNumJacEvals(mem, &s.jacobian_evaluations);
+      }
       return s;
     }
     void* mem = cvode.get();

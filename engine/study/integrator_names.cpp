@@ -7,6 +7,7 @@ const char* method_name(Method method) {
     case Method::cvode_bdf: return "cvode_bdf";
     case Method::cvode_adams: return "cvode_adams";
     case Method::arkode_erk: return "arkode_erk";
+    case Method::arkode_dirk: return "arkode_dirk";
     case Method::odeint_dopri5: return "odeint_dopri5";
     case Method::automatic: return "auto";
   }

@@ -70,7 +70,7 @@ inline std::size_t find_symbol(const std::string& expression, const std::string&
 // ---- the reader ---------------------------------------------------------------------------
 
 constexpr Method kMethods[] = {Method::automatic, Method::cvode_bdf, Method::cvode_adams,
-                               Method::arkode_erk, Method::odeint_dopri5};
+                               Method::arkode_erk, Method::arkode_dirk, Method::odeint_dopri5};
 constexpr LinearSolver kLinearSolvers[] = {LinearSolver::automatic, LinearSolver::dense,
                                            LinearSolver::sparse};
 

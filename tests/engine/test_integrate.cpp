@@ -107,7 +107,10 @@ TEST_P(EveryMethod, OscillatorMatchesCosineOnTheSampleGrid) {
   Integrator integrator(settings(GetParam()));
   const RunResult r = integrator.run(model, info, false);
   ASSERT_EQ(r.status, JobStatus::ok) << r.message;
-  EXPECT_LT(r.observables[0], 1e-7);
+  // The L-stable DIRK damps and lags an undamped oscillation beyond what its embedded
+  // estimate sees: its global error is a few hundred times rtol (measured 3.1e-5 at 1e-10;
+  // 7.8e-3 at 1e-6), the others' below 1e-7.
+  EXPECT_LT(r.observables[0], GetParam() == Method::arkode_dirk ? 1e-4 : 1e-7);
   EXPECT_EQ(r.observables[1], 101);    // t = 0, 0.1, ..., 10
   EXPECT_EQ(r.observables[4], 10.0);   // the last sample is t_end exactly
   // falling zeros of cos(2 t) at t = pi/4 + k pi < 10: k = 0, 1, 2
@@ -146,7 +149,8 @@ TEST_P(EveryMethod, ReusedMemoryGivesBitIdenticalRuns) {
 
 INSTANTIATE_TEST_SUITE_P(Methods, EveryMethod,
                          ::testing::Values(Method::cvode_bdf, Method::cvode_adams,
-                                           Method::arkode_erk, Method::odeint_dopri5),
+                                           Method::arkode_erk, Method::arkode_dirk,
+                                           Method::odeint_dopri5),
                          [](const auto& p) { return std::string(method_name(p.param)); });
 
 TEST(Integrator, RecordsSeriesOnItsOwnGrid) {

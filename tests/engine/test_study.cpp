@@ -192,7 +192,7 @@ const Malformed kMalformed[] = {
      "max_steps, sample_dt, record_dt)"},
     {"unknown_method.yaml",
      ":5:11: integrator.method: unknown value 'rk45' (allowed: auto, cvode_bdf, cvode_adams, "
-     "arkode_erk, odeint_dopri5)"},
+     "arkode_erk, arkode_dirk, odeint_dopri5)"},
     {"unknown_model.yaml", ":3:8: model: unknown model 'toyy' (registered models: bare, toy)"},
     {"unknown_observable.yaml",
      ":4:26: observables[1]: 'period' is not one of the observables of model 'toy' "

@@ -189,6 +189,25 @@ IntegratorSettings at_rtol(double rtol) {
   return settings;
 }
 
+TEST(RingImpact, ImplicitRungeKuttaAgreesWithBdfThroughTheSameSparseNewtonMatrix) {
+  // arkode_dirk runs the KLU path (the model's sparse Jacobian, M = I - gamma J formed by the
+  // integrator) under ARKStep: the same impact as BDF within both methods' errors at rtol 1e-9
+  // (measured: 2e-7 relative on the flux), and its own counts of Jacobians and setups.
+  IntegratorSettings dirk = at_rtol(1e-9);
+  dirk.method = Method::arkode_dirk;
+  const test_support::ModelRun<RingImpact> bdf(impact_info(), {{"kappa_a", 9.9e-3}, {"v0", 0.26}},
+                                               at_rtol(1e-9));
+  const test_support::ModelRun<RingImpact> rk(impact_info(), {{"kappa_a", 9.9e-3}, {"v0", 0.26}},
+                                              dirk);
+  ASSERT_EQ(rk.result().status, JobStatus::ok) << rk.result().message;
+  for (const char* name : {"flux", "px_out_over_py_in", "py_out_over_py_in", "contact_time"}) {
+    EXPECT_NEAR(rk[name], bdf[name], 1e-5 * std::abs(bdf[name])) << name;
+  }
+  EXPECT_GT(rk.result().stats.jacobian_evaluations, 0);
+  EXPECT_GT(rk.result().stats.linear_setups, 0);
+  EXPECT_GT(rk.result().stats.linear_solver_seconds, 0.0);
+}
+
 TEST(RingImpact, TiltedLaunchIsARigidTurnAtTheSameGap) {
   const double tilt = 1e-3;
   const RingImpact upright(parameters({})), tilted(parameters({{"launch_tilt", tilt}}));
