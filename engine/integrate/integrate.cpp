@@ -132,7 +132,8 @@ sunrealtype weighted_rms_norm(N_Vector x, N_Vector w) {
   return std::sqrt(weighted_square_sum(x, w) / static_cast<double>(NV_LENGTH_S(x)));
 }
 
-/// The norm CVODE's vectors use: set on the state before CVODE clones its vectors from it.
+/// The norm the implicit methods' vectors use (CVODE's, ARKStep's DIRK): set on the state
+/// before the solver clones its vectors from it.
 void use_norm(N_Vector state, bool four_sums) {
   state->ops->nvwrmsnorm = four_sums ? weighted_rms_norm : N_VWrmsNorm_Serial;
   state->ops->nvwsqrsumlocal = four_sums ? weighted_square_sum : N_VWSqrSumLocal_Serial;
