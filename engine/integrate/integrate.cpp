@@ -417,13 +417,8 @@ struct Integrator::Impl {
       } else {
         build_erk();
       }
-      check(ERKStepSetStopTime(erk.get(), settings.t_end), "ERKStepSetStopTime");
-      check(ERKStepRootInit(erk.get(), static_cast<int>(nroots), nroots ? roots_fn : nullptr),
-            "ERKStepRootInit");
-      if (nroots) {
-        check(ERKStepSetRootDirection(erk.get(), const_cast<int*>(dirs.data())),
-              "ERKStepSetRootDirection");
-      }
+      arm<ERKStepSetStopTime, ERKStepRootInit, ERKStepSetRootDirection>(erk.get(), nroots, dirs,
+                                                                         "ERKStep");
     } else if (method == Method::arkode_dirk) {
       if (reuse) {
         check(ARKStepReInit(dirk.get(), nullptr, rhs, 0.0, state.get()), "ARKStepReInit");
@@ -431,13 +426,8 @@ struct Integrator::Impl {
         build_dirk(n);
       }
       write_pattern();
-      check(ARKStepSetStopTime(dirk.get(), settings.t_end), "ARKStepSetStopTime");
-      check(ARKStepRootInit(dirk.get(), static_cast<int>(nroots), nroots ? roots_fn : nullptr),
-            "ARKStepRootInit");
-      if (nroots) {
-        check(ARKStepSetRootDirection(dirk.get(), const_cast<int*>(dirs.data())),
-              "ARKStepSetRootDirection");
-      }
+      arm<ARKStepSetStopTime, ARKStepRootInit, ARKStepSetRootDirection>(dirk.get(), nroots,
+                                                                         dirs, "ARKStep");
     } else {
       if (reuse) {
         check(CVodeReInit(cvode.get(), 0.0, state.get()), "CVodeReInit");
@@ -445,15 +435,23 @@ struct Integrator::Impl {
         build_cvode(n);
       }
       write_pattern();
-      check(CVodeSetStopTime(cvode.get(), settings.t_end), "CVodeSetStopTime");
-      check(CVodeRootInit(cvode.get(), static_cast<int>(nroots), nroots ? roots_fn : nullptr),
-            "CVodeRootInit");
-      if (nroots) {
-        check(CVodeSetRootDirection(cvode.get(), const_cast<int*>(dirs.data())),
-              "CVodeSetRootDirection");
-      }
+      arm<CVodeSetStopTime, CVodeRootInit, CVodeSetRootDirection>(cvode.get(), nroots, dirs,
+                                                                   "CVode");
     }
     roots = nroots;
+  }
+
+  /// The stop time and the event functions, set after every (re)initialisation (ReInit
+  /// forgets the stop time): the three SUNDIALS solvers have the same three calls.
+  template <auto SetStopTime, auto RootInit, auto SetRootDirection>
+  void arm(void* mem, std::size_t nroots, std::span<const int> dirs, const std::string& solver) {
+    check(SetStopTime(mem, settings.t_end), (solver + "SetStopTime").c_str());
+    check(RootInit(mem, static_cast<int>(nroots), nroots ? roots_fn : nullptr),
+          (solver + "RootInit").c_str());
+    if (nroots) {
+      check(SetRootDirection(mem, const_cast<int*>(dirs.data())),
+            (solver + "SetRootDirection").c_str());
+    }
   }
 
   /// KLU's matrix gets the pattern linear_system writes into; the run's Jacobian count starts.
