@@ -121,13 +121,25 @@ def deviations(run, reference):
     return rows, zero
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def command_line(doc):
+    """The options of this script and of bench/integrators.py, and the oddsweep binary."""
+    parser = argparse.ArgumentParser(description=doc.split("\n\n")[0])
     parser.add_argument("--build-dir", default=str(ROOT / "build"))
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--configs", default=",".join(CONFIGS))
     args = parser.parse_args()
-    binary = Path(args.build_dir).resolve() / "oddsweep"
+    return args, Path(args.build_dir).resolve() / "oddsweep"
+
+
+def worst_asserted(name, rows):
+    """The asserted observable of config `name` furthest over its budget, and that ratio."""
+    ratios = {n: rows[n][1] / b for n, b in ASSERTED[name].items() if n in rows}
+    worst = max(ratios, key=ratios.get)
+    return worst, ratios[worst]
+
+
+def main():
+    args, binary = command_line(__doc__)
     print(f"convergence in rtol (bench/convergence.py): CPU seconds of the whole command "
           f"(user + system), {args.threads} threads; deviation from the reference at "
           f"{REFERENCE_SCALE:g} x the config's rtol, relative to the observable's largest value; "
@@ -153,15 +165,14 @@ def main():
                                   args.threads)
                 rows, zero = deviations(run, reference)
                 budgets = ASSERTED[name]
-                ratios = {n: rows[n][1] / b for n, b in budgets.items() if n in rows}
-                worst = max(ratios, key=ratios.get)
+                worst, worst_ratio = worst_asserted(name, rows)
                 zero_ratios = {n: v / ZERO[n] for n, v in zero.items()}
                 worst_zero = max(zero_ratios, key=zero_ratios.get) if zero_ratios else None
-                ok = ratios[worst] <= 1 and (worst_zero is None or zero_ratios[worst_zero] <= 1)
+                ok = worst_ratio <= 1 and (worst_zero is None or zero_ratios[worst_zero] <= 1)
                 verdicts.append((rtol0 * scale, ok))
                 zero_text = f"{worst_zero} {zero_ratios[worst_zero]:.2g}" if worst_zero else "-"
                 print(f"  {rtol0 * scale:8.0e}{run['cpu']:8.1f}{run['steps']:9d}"
-                      f"{worst:>26}{ratios[worst]:9.2g} {zero_text:>23}  "
+                      f"{worst:>26}{worst_ratio:9.2g} {zero_text:>23}  "
                       f"{'within' if ok else 'OUT'}")
                 detail = ", ".join(f"{n}{'*' if n in budgets else ''} {r[1]:.0e}"
                                    for n, r in sorted(rows.items()))

@@ -13,7 +13,6 @@ not built: bench/README.md, "ARKODE's implicit Runge-Kutta methods against BDF".
                                           [--configs steering_nu_o,flux_kappa_a,...]
 """
 
-import argparse
 import sys
 import tempfile
 from pathlib import Path
@@ -25,12 +24,7 @@ METHODS = ("cvode_bdf", "arkode_dirk")
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--build-dir", default=str(convergence.ROOT / "build"))
-    parser.add_argument("--threads", type=int, default=2)
-    parser.add_argument("--configs", default=",".join(convergence.CONFIGS))
-    args = parser.parse_args()
-    binary = Path(args.build_dir).resolve() / "oddsweep"
+    args, binary = convergence.command_line(__doc__)
     print(f"stiff integrators on the lattice studies (bench/integrators.py): CPU seconds of the "
           f"command (user + system), {args.threads} threads, the config's rtol; worst asserted "
           f"observable's deviation from a BDF reference at {convergence.REFERENCE_SCALE:g} x "
@@ -53,12 +47,10 @@ def main():
                 run = convergence.run_variant(binary, config, folder, shard, rtol, atol,
                                               args.threads, method)
                 rows, _ = convergence.deviations(run, reference)
-                budgets = convergence.ASSERTED[name]
-                ratios = {n: rows[n][1] / b for n, b in budgets.items() if n in rows}
-                worst = max(ratios, key=ratios.get)
+                worst, ratio = convergence.worst_asserted(name, rows)
                 bdf_cpu = bdf_cpu or run["cpu"]
                 print(f"  {method:<14}{run['cpu']:8.2f}{run['steps']:10d}"
-                      f"{worst:>22} {ratios[worst]:7.2g}{run['cpu'] / bdf_cpu:11.1f}")
+                      f"{worst:>22} {ratio:7.2g}{run['cpu'] / bdf_cpu:11.1f}")
 
 
 if __name__ == "__main__":
