@@ -11,12 +11,14 @@
 // instructions per ERKStep step, 842 of them the model's; odeint on a std::array: see
 // bench/README.md), and ARKODE beyond, where they are a small part of the step.
 //
-// With KLU the integrator forms the Newton matrix M = I - gamma J itself (CVODE's and ARKStep's), in a pattern
-// fixed per job (the model's with its diagonal; with_diagonal, linear_system).
+// With KLU the integrator forms the Newton matrix M = I - gamma J itself (CVODE's and
+// ARKStep's), in a pattern fixed per job (the model's with its diagonal; with_diagonal,
+// linear_system).
 //
 // One Integrator belongs to one thread. Its SUNDIALS objects are built for the first model it
-// runs and reinitialised (CVodeReInit / ERKStepReInit / ARKStepReInit) for every later run with the same state
-// size and solver kind, so a sweep allocates once per thread, not once per job.
+// runs and reinitialised (CVodeReInit / ERKStepReInit / ARKStepReInit) for every later run
+// with the same state size and solver kind, so a sweep allocates once per thread, not once
+// per job.
 //
 // The run loop visits the union of the sample grid {k sample_dt} and, when recording, the
 // record grid {k record_dt}; times are computed as k * dt (never accumulated) so the grids are
@@ -99,7 +101,7 @@ int timed_solve(SUNLinearSolver solver, SUNMatrix matrix, N_Vector x, N_Vector b
   return flag;
 }
 
-// ---- CVODE's weighted RMS norm ----------------------------------------------------------------
+// ---- the implicit methods' weighted RMS norm ---------------------------------------------
 // CVODE takes the norm of a correction or an error estimate several times a step (Newton's
 // convergence test, the error test, the order selection). SUNDIALS' serial norm sums the
 // squares in one chain of dependent additions, so it runs at the latency of an addition per
