@@ -24,7 +24,7 @@ constants:
 derived:
   Gamma: "sqrt(vertex_mass * a^2 * kappa) / Q"
 integrator:
-  t_end: 18              # s: past the third crest (1.26 m; 0.95 m at 15 s)
+  t_end: 18              # s: past the third crest (1.11 m; 0.90 m at 15 s)
 record:
   jobs: [0]
   series: [centre, shear, phase, orientation]

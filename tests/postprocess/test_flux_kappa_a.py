@@ -40,7 +40,7 @@ def test_every_impact_rebounds_and_the_sweep_is_mirror_symmetric(lattice):
     middle = 20
     assert kappa_a[middle] == 0
     # zero up to rounding: the floating-point sums are not mirror-symmetric and the contact
-    # amplifies their asymmetry (p_x measured 2e-14 to 4e-12 as the rounding changes)
+    # amplifies their asymmetry (p_x measured 2e-14 to 9e-12 over the onsets and norms tried)
     assert np.abs(flux[:, middle]).max() < 1e-9 and np.abs(px[:, middle]).max() < 1e-11
     scale = np.abs(flux).max()
     np.testing.assert_allclose(flux, -flux[:, ::-1], rtol=1e-6, atol=1e-6 * scale)

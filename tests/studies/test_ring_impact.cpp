@@ -165,7 +165,8 @@ TEST(RingImpact, PassiveImpactIsAStandingWave) {
     EXPECT_LT(std::abs(passive["flux"]), 1e-9);
     EXPECT_LT(std::abs(passive["phase_rate"]), 1e-9);
     // Zero up to rounding: the floating-point sums are not mirror-symmetric, and the stiff
-    // contact amplifies their asymmetry to a few 1e-12 (measured 3.6e-12, and S2_rms 1.0e-11 S1_rms).
+    // contact amplifies their asymmetry to a few 1e-12 (measured 1.1e-12 and S2_rms 4.2e-12 S1_rms
+    // at 0.18 m/s; 3.6e-12 and 1.0e-11 S1_rms with a smoother onset tried, bench/README.md).
     EXPECT_LT(std::abs(passive["px_out_over_py_in"]), 1e-11);
     EXPECT_LT(std::abs(passive["spin_out"]), 1e-10);
     EXPECT_LT(std::abs(passive["S2_rms"]), 1e-10 * passive["S1_rms"]);
@@ -192,7 +193,8 @@ IntegratorSettings at_rtol(double rtol) {
 TEST(RingImpact, ImplicitRungeKuttaAgreesWithBdfThroughTheSameSparseNewtonMatrix) {
   // arkode_dirk runs the KLU path (the model's sparse Jacobian, M = I - gamma J formed by the
   // integrator) under ARKStep: the same impact as BDF within both methods' errors at rtol 1e-9
-  // (measured: 2e-7 relative on the flux), and its own counts of Jacobians and setups.
+  // (measured: 8e-9 relative on the flux, 5e-10 on the momenta), and its own counts of
+  // Jacobians and setups.
   IntegratorSettings dirk = at_rtol(1e-9);
   dirk.method = Method::arkode_dirk;
   const test_support::ModelRun<RingImpact> bdf(impact_info(), {{"kappa_a", 9.9e-3}, {"v0", 0.26}},
@@ -201,7 +203,7 @@ TEST(RingImpact, ImplicitRungeKuttaAgreesWithBdfThroughTheSameSparseNewtonMatrix
                                               dirk);
   ASSERT_EQ(rk.result().status, JobStatus::ok) << rk.result().message;
   for (const char* name : {"flux", "px_out_over_py_in", "py_out_over_py_in", "contact_time"}) {
-    EXPECT_NEAR(rk[name], bdf[name], 1e-5 * std::abs(bdf[name])) << name;
+    EXPECT_NEAR(rk[name], bdf[name], 1e-7 * std::abs(bdf[name])) << name;
   }
   EXPECT_GT(rk.result().stats.jacobian_evaluations, 0);
   EXPECT_GT(rk.result().stats.linear_setups, 0);
