@@ -49,6 +49,17 @@ struct RunResult {
   std::vector<double> series_times;  ///< time of each recorded sample
 };
 
+/// The integrator settings a row was computed with that a retry may change
+/// (`run --retry-failed --rtol/--atol/--max-steps`): the study's own, or a retry's. A row
+/// carries them, so that neither `--reuse` nor a merge takes a retried row for one of the
+/// study's settings.
+struct RowSettings {
+  double rtol = 0.0;
+  double atol = 0.0;
+  std::int64_t max_steps = 0;
+  bool operator==(const RowSettings&) const = default;
+};
+
 /// One finished job: the row the journal, MPI messages, shard merges and the results file
 /// move around.
 struct JobResult {
@@ -57,6 +68,7 @@ struct JobResult {
   std::string message;
   std::vector<double> observables;   ///< the study's stored observables, in study order
   long solver_steps = 0;
+  RowSettings settings;              ///< what the job ran with (also when it failed)
   std::vector<double> series;        ///< only for recorded jobs (RunResult::series)
   std::vector<double> series_times;
 };

@@ -30,6 +30,7 @@ JobResult Evaluator::job(std::uint64_t index, const Plan& plan, std::span<const 
                          bool record_series, SolverStats* stats) {
   JobResult job;
   job.index = index;
+  job.settings = row_settings(settings_);
   job.observables.assign(stored.size(), std::numeric_limits<double>::quiet_NaN());
   std::vector<double> values;
   try {
@@ -66,6 +67,10 @@ std::vector<int> stored_observable_indices(const Study& study, const ModelInfo& 
   std::vector<int> idx;
   for (const auto& name : study.observables) idx.push_back(model.observable_index(name));
   return idx;
+}
+
+RowSettings row_settings(const IntegratorSettings& settings) {
+  return {settings.rtol, settings.atol, static_cast<std::int64_t>(settings.max_steps)};
 }
 
 void add_solver_stats(SolverStats& total, const SolverStats& s) {

@@ -63,6 +63,9 @@ class Evaluator {
 /// The indices in the model's observable table of the study's stored observables.
 std::vector<int> stored_observable_indices(const Study& study, const ModelInfo& model);
 
+/// The part of `settings` a row records (RowSettings: what a retry may change).
+RowSettings row_settings(const IntegratorSettings& settings);
+
 /// Adds the counters of one run to a total.
 void add_solver_stats(SolverStats& total, const SolverStats& run);
 

@@ -20,8 +20,9 @@ namespace oddsweep {
 
 namespace {
 
-constexpr char kMagic[8] = {'O', 'D', 'D', 'J', 'R', 'N', 'L', '2'};
-constexpr char kOldMagic[8] = {'O', 'D', 'D', 'J', 'R', 'N', 'L', '1'};
+constexpr char kMagic[8] = {'O', 'D', 'D', 'J', 'R', 'N', 'L', '3'};
+/// The magic of the formats before (1: no frames, 2: rows without their settings).
+constexpr char kOldMagicPrefix[7] = {'O', 'D', 'D', 'J', 'R', 'N', 'L'};
 /// The first word of every frame: "ORow" in the file.
 constexpr char kFrameMagic[4] = {'O', 'R', 'o', 'w'};
 constexpr std::size_t kFrameHeader = 3 * sizeof(std::uint32_t);
@@ -85,11 +86,19 @@ std::vector<char> encode_header(const JournalHeader& h) {
   put(out, h.shard_index);
   put(out, h.shard_count);
   put(out, h.started);
+  const RetryOverrides& retry = h.retry;
+  const std::uint8_t given = static_cast<std::uint8_t>(
+      (retry.retry ? 1 : 0) | (retry.rtol ? 2 : 0) | (retry.atol ? 4 : 0) |
+      (retry.max_steps ? 8 : 0));
+  put(out, given);
+  put(out, retry.rtol.value_or(0.0));
+  put(out, retry.atol.value_or(0.0));
+  put(out, static_cast<std::int64_t>(retry.max_steps.value_or(0)));
   put(out, crc32(out.data(), out.size()));
   return out;
 }
 
-constexpr std::size_t kHeaderSize = sizeof kMagic + 64 + 8 + 4 + 4 + 4 + 8 + 4;
+constexpr std::size_t kHeaderSize = sizeof kMagic + 64 + 8 + 4 + 4 + 4 + 8 + (1 + 8 + 8 + 8) + 4;
 
 void write_all(int fd, const char* data, std::size_t n, const std::string& path) {
   while (n > 0) {
@@ -127,6 +136,10 @@ std::string describe_mismatch(const JournalHeader& found, const JournalHeader& w
     return "the journal belongs to shard " + std::to_string(found.shard_index) + "/" +
            std::to_string(found.shard_count) + ", not " + std::to_string(want.shard_index) +
            "/" + std::to_string(want.shard_count);
+  }
+  if (!(found.retry == want.retry)) {
+    return "the journal is of a --retry-failed run with other settings; resume it as it was "
+           "begun";
   }
   return "the job or observable count differs (" + std::to_string(found.job_count) + " jobs, " +
          std::to_string(found.observable_count) + " observables in the journal)";
@@ -212,6 +225,9 @@ void encode_result(const JobResult& r, std::vector<char>& out) {
   put_doubles(out, r.observables);
   put_doubles(out, r.series);
   put_doubles(out, r.series_times);
+  put(out, r.settings.rtol);
+  put(out, r.settings.atol);
+  put(out, r.settings.max_steps);
 }
 
 std::size_t decode_result(const char* data, std::size_t size, JobResult& job) {
@@ -229,19 +245,25 @@ std::size_t decode_result(const char* data, std::size_t size, JobResult& job) {
   job.observables = r.doubles();
   job.series = r.doubles();
   job.series_times = r.doubles();
+  job.settings.rtol = r.get<double>();
+  job.settings.atol = r.get<double>();
+  job.settings.max_steps = r.get<std::int64_t>();
   return r.ok ? static_cast<std::size_t>(r.p - data) : 0;
 }
 
-JournalHeader read_journal(const std::string& path,
-                           const std::function<void(JobResult&&)>& on_record,
-                           JournalDamage* damage) {
-  const JournalFile file(path);
+namespace {
+
+/// The header at the start of `file` (the journal `path`), checked: its magic (an older
+/// format named), its CRC and its counts.
+JournalHeader read_header(const JournalFile& file, const std::string& path) {
   std::vector<char> head(kHeaderSize);
   if (!file.read(0, head.data(), head.size()) ||
       std::memcmp(head.data(), kMagic, sizeof kMagic) != 0) {
-    if (std::memcmp(head.data(), kOldMagic, sizeof kOldMagic) == 0) {
-      throw StoreError(path + " is a journal of an older oddsweep (format 1): finish the run "
-                       "with that version, or remove the journal to start afresh");
+    if (std::memcmp(head.data(), kOldMagicPrefix, sizeof kOldMagicPrefix) == 0 &&
+        (head[7] == '1' || head[7] == '2')) {
+      throw StoreError(path + " is a journal of an older oddsweep (format " +
+                       std::string(1, head[7]) + "): finish the run with that version, or "
+                       "remove the journal to start afresh");
     }
     throw StoreError(path + " is not an oddsweep journal");
   }
@@ -255,13 +277,34 @@ JournalHeader read_journal(const std::string& path,
   h.shard_index = c.get<std::uint32_t>();
   h.shard_count = c.get<std::uint32_t>();
   h.started = c.get<std::int64_t>();
+  const auto given = c.get<std::uint8_t>();
+  const auto rtol = c.get<double>();
+  const auto atol = c.get<double>();
+  const auto max_steps = c.get<std::int64_t>();
+  h.retry.retry = (given & 1) != 0;
+  if (given & 2) h.retry.rtol = rtol;
+  if (given & 4) h.retry.atol = atol;
+  if (given & 8) h.retry.max_steps = static_cast<long>(max_steps);
   if (crc32(head.data(), kHeaderSize - 4) != stored_crc || h.job_count > kMaxJobCount ||
       h.shard_count == 0 || h.shard_index >= h.shard_count) {
     throw StoreError("the header of the journal " + path + " is damaged (its checksum or "
                      "counts are wrong), so it cannot say which study it belongs to: remove "
                      "it and run the study afresh");
   }
+  return h;
+}
 
+}  // namespace
+
+JournalHeader read_journal_header(const std::string& path) {
+  return read_header(JournalFile(path), path);
+}
+
+JournalHeader read_journal(const std::string& path,
+                           const std::function<void(JobResult&&)>& on_record,
+                           JournalDamage* damage) {
+  const JournalFile file(path);
+  const JournalHeader h = read_header(file, path);
   JournalDamage found;
   found.file_size = file.size();
   std::uint64_t pos = kHeaderSize;
@@ -386,7 +429,8 @@ JournalWriter::JournalWriter(const std::string& path, const JournalHeader& heade
     const JournalHeader found = read_journal(path, [](JobResult&&) {}, &damage);
     if (found.study_sha256 != header.study_sha256 || found.job_count != header.job_count ||
         found.observable_count != header.observable_count ||
-        found.shard_index != header.shard_index || found.shard_count != header.shard_count) {
+        found.shard_index != header.shard_index || found.shard_count != header.shard_count ||
+        !(found.retry == header.retry)) {
       throw StoreError("cannot resume from " + path + ": " + describe_mismatch(found, header));
     }
     repair_ = damage.describe(path);

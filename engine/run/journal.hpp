@@ -1,12 +1,13 @@
 // The append-only journal: the source of truth while a run is in progress.
 //
 // OUT.h5.journal holds a header (format version, the study's SHA-256, job count, observable
-// count, shard, creation time, and a CRC-32 of all of these) and then one frame per finished
-// job:
+// count, shard, creation time, the settings of a --retry-failed run, and a CRC-32 of all of
+// these) and then one frame per finished job:
 //
 //     u32 frame magic "ORow" | u32 payload length | u32 CRC-32 of length and payload | payload
 //     payload = u64 index, i32 status, i64 solver steps, u32 message length, message bytes,
-//               u32 n observables, f64 x n, u32 n series values, f64 x n, u32 n times, f64 x n
+//               u32 n observables, f64 x n, u32 n series values, f64 x n, u32 n times, f64 x n,
+//               f64 rtol, f64 atol, i64 max_steps (the settings the job ran with)
 //
 // little-endian, as the machines we run on are. A frame is a record only when its magic, its
 // CRC, its decoding, its job index (below the job count) and its observable count all agree:
@@ -29,6 +30,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +41,16 @@ void encode_result(const JobResult& result, std::vector<char>& out);
 /// Decodes one row from the front of `data`; returns the bytes used, 0 if it is incomplete.
 std::size_t decode_result(const char* data, std::size_t size, JobResult& result);
 
+/// What a `run --retry-failed` gave on its command line: a journal records it, so that its
+/// --resume recomputes the remaining jobs with the same settings.
+struct RetryOverrides {
+  bool retry = false;  ///< the run retries the failed jobs of its output
+  std::optional<double> rtol;
+  std::optional<double> atol;
+  std::optional<long> max_steps;
+  bool operator==(const RetryOverrides&) const = default;
+};
+
 /// What a journal belongs to; a journal of another study (or shard) is refused on resume.
 struct JournalHeader {
   std::string study_sha256;
@@ -47,6 +59,7 @@ struct JournalHeader {
   std::uint32_t shard_index = 0;  ///< this run's shard (0 of 1 for an unsharded run)
   std::uint32_t shard_count = 1;
   std::int64_t started = 0;       ///< Unix time the journal was created (for `status` rates)
+  RetryOverrides retry;           ///< a --retry-failed run's settings (retry false: none)
 };
 
 /// What a reader skipped of a journal: stretches of bytes that frame no record.
@@ -71,6 +84,9 @@ struct JournalDamage {
 JournalHeader read_journal(const std::string& path,
                            const std::function<void(JobResult&&)>& on_record,
                            JournalDamage* damage = nullptr);
+
+/// The header of a journal alone (what read_journal returns), without its records.
+JournalHeader read_journal_header(const std::string& path);
 
 /// What `oddsweep status` tells of a journal.
 struct JournalSummary {

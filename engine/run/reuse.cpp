@@ -1,6 +1,7 @@
 #include "reuse.hpp"
 
 #include "error.hpp"
+#include "evaluate.hpp"
 #include "identity.hpp"
 #include "store.hpp"
 #include "study.hpp"
@@ -74,8 +75,15 @@ ReusableRows::ReusableRows(const std::string& file, const Study& earlier, const 
   JobKeys earlier_keys(earlier, model);
   const bool same_series = earlier.record.has_value() == study.record.has_value() &&
                            (!study.record || earlier.record->series == study.record->series);
+  // A row that a --retry-failed recomputed with other tolerances or another step budget is
+  // not a job of the study's settings: it is computed again.
+  const RowSettings own = row_settings(study.integrator);
   read_results(file, earlier, model, [&](JobResult&& row) {
     if (row.status == JobStatus::not_run) return;
+    if (row.settings != own) {
+      ++other_settings_;
+      return;
+    }
     std::string key = earlier_keys.key(row.index);
     if (key.empty()) return;
     const bool recorded = same_series && records_series(earlier, row.index);
@@ -85,6 +93,10 @@ ReusableRows::ReusableRows(const std::string& file, const Study& earlier, const 
   // run, with its series, is kept).
   read_refined_results(file, earlier, model, [&](JobResult&& row, std::vector<double>&& point) {
     if (row.status == JobStatus::not_run) return;
+    if (row.settings != own) {
+      ++other_settings_;
+      return;
+    }
     std::string key = earlier_keys.key_at(point);
     if (key.empty()) return;
     rows_.try_emplace(std::move(key), Entry{std::move(row), false});

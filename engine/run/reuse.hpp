@@ -1,6 +1,7 @@
 // Studies that grow without recomputing: a job is known by what fixes its result, not by its
 // index. That is the model, the integrator settings, the stored observables and every
-// parameter value the job runs at (after the derived expressions), compared bit for bit. A
+// parameter value the job runs at (after the derived expressions), compared bit for bit, and
+// the settings each row records it ran with (a retried row's are not the study's). A
 // run given an earlier results file (`oddsweep run study.yaml --reuse OLD.h5`) takes over
 // every row of OLD.h5 whose job it repeats, at whatever index the job has now, and computes
 // only the others; the file it writes equals that of a run that computed every job.
@@ -59,8 +60,11 @@ class ReusableRows {
   /// The same for the job `index` at `axis_values` (a refined job: its point is not the
   /// grid's).
   std::optional<JobResult> take_at(std::uint64_t index, std::span<const double> axis_values);
-  /// Rows read from the earlier file.
+  /// Rows read from the earlier file that can be taken over.
   std::uint64_t size() const { return rows_.size(); }
+  /// Rows of the earlier file left out because they ran with other settings than the
+  /// study's (recomputed by a --retry-failed with --rtol, --atol or --max-steps).
+  std::uint64_t other_settings() const { return other_settings_; }
 
  private:
   struct Entry {
@@ -71,6 +75,7 @@ class ReusableRows {
   std::optional<JobResult> take_key(std::uint64_t index, const std::string& key);
   JobKeys keys_;
   std::unordered_map<std::string, Entry> rows_;
+  std::uint64_t other_settings_ = 0;
 };
 
 }  // namespace oddsweep

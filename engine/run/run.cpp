@@ -173,20 +173,46 @@ void make_parent_directory(const std::string& output) {
   if (ec) throw StoreError("cannot create the directory " + parent.string() + ": " + ec.message());
 }
 
-/// The study with the integrator settings given on the command line for --retry-failed.
-Study with_retry_settings(Study study, const RunOptions& o, std::string& history) {
+/// What --retry-failed gave on the command line, as its journal records it.
+RetryOverrides retry_overrides(const RunOptions& o) {
+  RetryOverrides retry;
+  retry.retry = o.retry_failed;
+  retry.rtol = o.rtol;
+  retry.atol = o.atol;
+  retry.max_steps = o.max_steps;
+  return retry;
+}
+
+/// The study with the integrator settings of a --retry-failed (from its command line, or
+/// from the journal of one that was interrupted); `history` says which.
+Study with_retry_settings(Study study, const RetryOverrides& retry, std::string& history) {
   history = "retried the failed jobs";
-  if (o.rtol) {
-    study.integrator.rtol = *o.rtol;
-    history += ", rtol " + format_value(*o.rtol);
+  if (retry.rtol) {
+    study.integrator.rtol = *retry.rtol;
+    history += ", rtol " + format_value(*retry.rtol);
   }
-  if (o.atol) {
-    study.integrator.atol = *o.atol;
-    history += ", atol " + format_value(*o.atol);
+  if (retry.atol) {
+    study.integrator.atol = *retry.atol;
+    history += ", atol " + format_value(*retry.atol);
   }
-  if (o.max_steps) {
-    study.integrator.max_steps = *o.max_steps;
-    history += ", max_steps " + std::to_string(*o.max_steps);
+  if (retry.max_steps) {
+    study.integrator.max_steps = *retry.max_steps;
+    history += ", max_steps " + std::to_string(*retry.max_steps);
+  }
+  return study;
+}
+
+/// The study that wrote a results file, from its stored text, which must be the study its
+/// identity (study_sha256) names: rows are checked against that text's points, so a file
+/// whose study_text was edited is refused, not trusted.
+Study study_of_results(const ResultsHeader& header, const std::string& path,
+                       const ModelRegistry& registry) {
+  Study study = parse_study_text(header.study_text, path, registry);
+  if (study.sha256 != header.study_sha256) {
+    throw StoreError(path + ": its study_text is not the study its study_sha256 names (" +
+                     study.sha256.substr(0, 12) + "... against " +
+                     header.study_sha256.substr(0, 12) + "...): the file was edited or is "
+                     "damaged; run the study again");
   }
   return study;
 }
@@ -357,8 +383,11 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   const int threads = o.threads > 0 ? o.threads : default_threads();
   if (mpi.rank() > 0) {  // a worker: compute what rank 0 hands out, write nothing
     calibration_stage(study, model, threads, false, true);
+    // A resumed retry runs with the settings its journal records (rank 0 checks the journal).
+    const RetryOverrides retry =
+        o.resume ? read_journal_header(output + ".journal").retry : retry_overrides(o);
     std::string ignored;
-    const Study run = o.retry_failed ? with_retry_settings(study, o, ignored) : study;
+    const Study run = retry.retry ? with_retry_settings(study, retry, ignored) : study;
     SweepOptions worker;
     worker.threads = threads;
     run_distributed_sweep(run, model, plan, {}, worker, mpi);
@@ -374,7 +403,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   // The file an extension replaces is its own earlier results: --reuse OUT extends OUT.
   std::optional<Study> reused_study;
   if (!o.reuse.empty()) {
-    reused_study = parse_study_text(read_results_header(o.reuse).study_text, o.reuse, registry);
+    reused_study = study_of_results(read_results_header(o.reuse), o.reuse, registry);
     require_shareable_jobs(o.reuse, *reused_study, study);
   }
   const bool extends_output = !o.reuse.empty() && std::filesystem::exists(output) &&
@@ -408,6 +437,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   header.shard_index = shard.index;
   header.shard_count = shard.count;
   header.started = static_cast<std::int64_t>(std::time(nullptr));
+  header.retry = retry_overrides(o);
 
   // Jobs whose rows are already safe (in the journal of an interrupted run, or ok in the
   // results file being retried) are not run again.
@@ -441,6 +471,16 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
         read_journal(journal_path, [&](JobResult&& r) { mark_done(r); });
     check_resumed_study(journal_path, found, study, registry);
     history = "resumed from the journal of an interrupted run";
+    // An interrupted retry goes on with its own settings; the file it retries still holds
+    // the history of the rows it came from.
+    header.retry = found.retry;
+    if (header.retry.retry) {
+      try {
+        earlier_history = read_results_header(output).history;
+      } catch (const StoreError&) {
+        earlier_history.clear();  // gone or damaged since: the rows keep their settings
+      }
+    }
     journal.emplace(journal_path, header, true);
     if (!journal->repair().empty()) std::fprintf(stderr, "oddsweep: %s\n", journal->repair().c_str());
     write_journal_study(journal_path, study);
@@ -492,12 +532,21 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
       std::fprintf(stderr, "oddsweep: reused %llu of the %llu rows of %s\n",
                    static_cast<unsigned long long>(reused),
                    static_cast<unsigned long long>(reusable->size()), o.reuse.c_str());
+      if (reusable->other_settings() > 0) {
+        std::fprintf(stderr, "oddsweep: %llu rows of %s ran with a retry's settings, not the "
+                     "study's: they are computed again\n",
+                     static_cast<unsigned long long>(reusable->other_settings()),
+                     o.reuse.c_str());
+      }
     }
   }
   // A copy only when retrying: a study holds its axis values, 8 bytes a job of a 1-D sweep.
   std::optional<Study> retried;
-  if (o.retry_failed) {
-    retried = with_retry_settings(study, o, history);
+  if (header.retry.retry) {
+    std::string retry_history;
+    retried = with_retry_settings(study, header.retry, retry_history);
+    if (o.resume) retry_history += " (" + history + ")";
+    history = retry_history;
     // Each retry adds its line to the file's history; none replaces an earlier one.
     if (!earlier_history.empty()) history = earlier_history + "; " + history;
   }
@@ -748,7 +797,7 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
                      std::to_string(first.shard_count) + " (run them with --shard i/" +
                      std::to_string(first.shard_count) + ")");
   }
-  Study study = parse_study_text(first.study_text, shards.front(), registry);
+  Study study = study_of_results(first, shards.front(), registry);
   const ModelInfo& model = registry.find(study.model);
   const Plan plan(study, model);
   const std::string calibration_source = stored_calibration(shards, study, "merge");
@@ -760,6 +809,10 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
   const OutputLock lock(output);
   RunProvenance provenance = start_provenance(threads, 1, command_line);
   provenance.history = "merged from " + std::to_string(shards.size()) + " shards";
+  for (const ResultsHeader& h : headers) {  // how each shard's rows came to be is kept
+    if (h.history.empty()) continue;
+    provenance.history += "; shard " + std::to_string(h.shard_index) + ": " + h.history;
+  }
   // The study's own threshold is located after the rows are in, exactly as in one process.
   const auto check_and_write = [&](const std::function<void(JobResult&&)>& consume) {
     for (const auto& path : shards) {
@@ -804,7 +857,7 @@ int search_results(const std::string& results, const std::string& study_path,
     throw StudyError("search: " + results + " is shard " + std::to_string(header.shard_index) +
                      "/" + std::to_string(header.shard_count) + ": merge the shards first");
   }
-  Study study = study_path.empty() ? parse_study_text(header.study_text, results, registry)
+  Study study = study_path.empty() ? study_of_results(header, results, registry)
                                    : parse_study(study_path, registry);
   if (study.sha256 != header.study_sha256) {
     throw StudyError("search: " + results + " was written by a study that differs in what its " +

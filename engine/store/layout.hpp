@@ -114,18 +114,27 @@ inline RecordedSeries recorded_series_of(const Study& study, const ModelInfo& mo
   return out;
 }
 
-/// CRC-32 of a job's row as the file stores it: index, status, solver steps, message (to
-/// its first NUL, as HDF5 keeps it), observables, sample times and the recorded columns of
-/// the series. Written by every file (/row_checksum) and checked by every reader of rows, so
-/// a damaged shard or results file is refused instead of merged.
-inline std::uint32_t row_checksum(const JobResult& r, const RecordedSeries& recorded) {
+/// CRC-32 of a job's row as the file stores it: index, the job's point (its axis values:
+/// the grid's from the study text, a refined job's from /refined), status, solver steps, the
+/// settings it ran with, message (to its first NUL, as HDF5 keeps it), observables, sample
+/// times and the recorded columns of the series. Written by every file (/row_checksum) and
+/// checked by every reader of rows, so a damaged or edited shard or results file is refused
+/// instead of merged or reused: a row moved to another point no longer matches.
+inline std::uint32_t row_checksum(const JobResult& r, std::span<const double> point,
+                                  const RecordedSeries& recorded) {
   std::uint32_t crc = 0;
   const auto add = [&](const void* data, std::size_t n) { crc = crc32(data, n, crc); };
   const auto status = static_cast<std::int32_t>(r.status);
   const auto steps = static_cast<std::int64_t>(r.solver_steps);
+  const std::uint64_t dimensions = point.size();
   add(&r.index, sizeof r.index);
+  add(&dimensions, sizeof dimensions);
+  add(point.data(), point.size() * sizeof(double));
   add(&status, sizeof status);
   add(&steps, sizeof steps);
+  add(&r.settings.rtol, sizeof r.settings.rtol);
+  add(&r.settings.atol, sizeof r.settings.atol);
+  add(&r.settings.max_steps, sizeof r.settings.max_steps);
   const std::uint64_t message_length = std::strlen(r.message.c_str());
   add(&message_length, sizeof message_length);
   add(r.message.data(), message_length);

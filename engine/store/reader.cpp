@@ -131,15 +131,17 @@ ResultsHeader read_results_header(const std::string& path) {
 namespace {
 
 /// The rows of the `count` jobs whose per-job datasets are under `parent` (the root, or
-/// /refined): job `index(k)` is row k; `series_root` reads each row's recorded series (the
-/// root), or none (H5I_INVALID_HID). Trusts nothing: every dataset holds `count` values,
-/// every status is a known code and every row its checksum.
+/// /refined): job `index(k)` at `point(k)` is row k; `series_root` reads each row's recorded
+/// series (the root), or none (H5I_INVALID_HID). Trusts nothing: every dataset holds `count`
+/// values, every status is a known code and every row its checksum, which covers its point.
 void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, const Study& study,
                const ModelInfo& model, hid_t series_root,
                const std::function<std::uint64_t(hsize_t)>& index,
+               const std::function<std::vector<double>(hsize_t)>& point,
                const std::function<void(JobResult&&, hsize_t)>& on_row) {
   const Datatype string_type = utf8_string_type(h5);
-  std::vector<std::string> per_job = {"status", "solver_steps", "message", "row_checksum"};
+  std::vector<std::string> per_job = {"status", "solver_steps", "message", "row_checksum",
+                                      "rtol",   "atol",         "max_steps"};
   for (const auto& name : study.observables) per_job.push_back(name);
   for (const auto& name : per_job) {
     if (H5Lexists(parent, name.c_str(), H5P_DEFAULT) <= 0) {
@@ -150,6 +152,9 @@ void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, const Study& st
   const BlockReader steps_reader(h5, parent, "solver_steps");
   const BlockReader message_reader(h5, parent, "message");
   const BlockReader checksum_reader(h5, parent, "row_checksum");
+  const BlockReader rtol_reader(h5, parent, "rtol");
+  const BlockReader atol_reader(h5, parent, "atol");
+  const BlockReader max_steps_reader(h5, parent, "max_steps");
   std::vector<BlockReader> observable_readers;
   observable_readers.reserve(study.observables.size());
   for (const auto& name : study.observables) observable_readers.emplace_back(h5, parent, name);
@@ -163,6 +168,9 @@ void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, const Study& st
   check_size(steps_reader, "solver_steps");
   check_size(message_reader, "message");
   check_size(checksum_reader, "row_checksum");
+  check_size(rtol_reader, "rtol");
+  check_size(atol_reader, "atol");
+  check_size(max_steps_reader, "max_steps");
   for (std::size_t k = 0; k < observable_readers.size(); ++k) {
     check_size(observable_readers[k], study.observables[k]);
   }
@@ -172,6 +180,9 @@ void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, const Study& st
   std::vector<std::uint32_t> checksums;
   std::vector<std::int32_t> status;
   std::vector<std::int64_t> steps;
+  std::vector<double> rtols;
+  std::vector<double> atols;
+  std::vector<std::int64_t> budgets;
   std::vector<char*> messages;
   std::vector<std::vector<double>> observables(study.observables.size());
   for (hsize_t first = 0; first < count; first += kChunkElements) {
@@ -179,10 +190,16 @@ void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, const Study& st
     status.resize(n);
     steps.resize(n);
     checksums.resize(n);
+    rtols.resize(n);
+    atols.resize(n);
+    budgets.resize(n);
     messages.assign(n, nullptr);
     checksum_reader.read(H5T_NATIVE_UINT32, first, n, checksums.data());
     status_reader.read(H5T_NATIVE_INT32, first, n, status.data());
     steps_reader.read(H5T_NATIVE_INT64, first, n, steps.data());
+    rtol_reader.read(H5T_NATIVE_DOUBLE, first, n, rtols.data());
+    atol_reader.read(H5T_NATIVE_DOUBLE, first, n, atols.data());
+    max_steps_reader.read(H5T_NATIVE_INT64, first, n, budgets.data());
     message_reader.read(string_type.get(), first, n, messages.data());
     for (std::size_t k = 0; k < observables.size(); ++k) {
       observables[k].resize(n);
@@ -206,11 +223,13 @@ void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, const Study& st
       }
       row.status = static_cast<JobStatus>(status[i]);
       row.solver_steps = steps[i];
+      row.settings = RowSettings{rtols[i], atols[i], budgets[i]};
       if (messages[i]) row.message = messages[i];
       for (const auto& values : observables) row.observables.push_back(values[i]);
       if (series_root != H5I_INVALID_HID) read_series(h5, series_root, model, row);
-      if (row_checksum(row, recorded) != checksums[i]) {
-        damaged(h5, job + "'s row does not match its checksum (row_checksum)");
+      if (row_checksum(row, point(first + i), recorded) != checksums[i]) {
+        damaged(h5, job + "'s row does not match its checksum (row_checksum, which covers its "
+                          "values, its settings and its point)");
       }
       on_row(std::move(row), first + i);
     }
@@ -226,13 +245,15 @@ void read_results(const std::string& path, const Study& study, const ModelInfo& 
   const Hdf5Calls& h5 = results.h5;
   const hid_t root = results.file.get();
   // Nothing the file says is trusted: its job count is the study's grid's.
-  const auto job_count = static_cast<hsize_t>(Plan(study, model).grid_job_count());
+  const Plan plan(study, model);
+  const auto job_count = static_cast<hsize_t>(plan.grid_job_count());
   if (read_number_attribute<std::int64_t>(h5, root, "job_count") !=
       static_cast<std::int64_t>(job_count)) {
     damaged(h5, "job_count differs from the " + std::to_string(job_count) + " jobs of its study");
   }
   read_rows(
       h5, root, job_count, study, model, root, [](hsize_t k) { return std::uint64_t{k}; },
+      [&](hsize_t k) { return plan.axis_values(k); },
       [&](JobResult&& row, hsize_t) { on_row(std::move(row)); });
 }
 
@@ -271,14 +292,15 @@ void read_refined_results(
                       std::to_string(jobs.size()) + " jobs");
     }
   }
+  const auto refined_point = [&](hsize_t k) {
+    std::vector<double> point;
+    for (const auto& axis : coordinates) point.push_back(axis[k]);
+    return point;
+  };
   read_rows(
       h5, group.get(), jobs.size(), study, model, H5I_INVALID_HID,
       [&](hsize_t k) { return static_cast<std::uint64_t>(jobs[k]); },
-      [&](JobResult&& row, hsize_t k) {
-        std::vector<double> point;
-        for (const auto& axis : coordinates) point.push_back(axis[k]);
-        on_row(std::move(row), std::move(point));
-      });
+      refined_point, [&](JobResult&& row, hsize_t k) { on_row(std::move(row), refined_point(k)); });
 }
 
 }  // namespace oddsweep

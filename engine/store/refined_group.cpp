@@ -82,11 +82,18 @@ void ResultWriter::write_refined(const RefinedTable& table, const Study& study) 
   std::vector<std::int32_t> codes;
   std::vector<std::int64_t> steps;
   std::vector<std::uint32_t> checksums;
+  std::vector<double> rtols;
+  std::vector<double> atols;
+  std::vector<std::int64_t> budgets;
   std::vector<const char*> texts;  // null for "": as the grid's /message
-  for (const auto& r : table.rows) {
+  for (std::size_t k = 0; k < n; ++k) {
+    const JobResult& r = table.rows[k];
     codes.push_back(static_cast<std::int32_t>(r.status));
     steps.push_back(r.solver_steps);
-    checksums.push_back(row_checksum(r, d.series_layout));
+    rtols.push_back(r.settings.rtol);
+    atols.push_back(r.settings.atol);
+    budgets.push_back(r.settings.max_steps);
+    checksums.push_back(row_checksum(r, table.points[k], d.series_layout));
     texts.push_back(r.message.empty() ? nullptr : r.message.c_str());
   }
   const Dataset status =
@@ -96,8 +103,14 @@ void ResultWriter::write_refined(const RefinedTable& table, const Study& study) 
       "why the job failed (empty when ok)", false);
   put("solver_steps", H5T_STD_I64LE, H5T_NATIVE_INT64, steps.data(), "1",
       "internal integrator steps of the job", false);
+  put("rtol", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, rtols.data(), "1",
+      "relative tolerance the job ran with", false);
+  put("atol", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, atols.data(), "1",
+      "absolute tolerance the job ran with", false);
+  put("max_steps", H5T_STD_I64LE, H5T_NATIVE_INT64, budgets.data(), "1",
+      "step budget the job ran with", false);
   put("row_checksum", H5T_STD_U32LE, H5T_NATIVE_UINT32, checksums.data(), "1",
-      "CRC-32 of the job's row", false);
+      "CRC-32 of the job's row, its point included", false);
 }
 
 void ResultWriter::copy_refined(const std::string& source) {

@@ -20,9 +20,12 @@
 //                         flag_meanings (status_table()); no _FillValue: not_run is a flag
 //   /message              variable-length UTF-8 string per job ("" when ok)
 //   /solver_steps         int64 per job (SUNDIALS steps, 0 when not run), for cost maps
-//   /row_checksum         uint32 per job: CRC-32 of the job's row as stored (index, status,
-//                         steps, message, observables, recorded series; 0 when not run),
-//                         checked by every reader of rows (merge, --retry-failed)
+//   /rtol, /atol          float64 per job, /max_steps int64 per job: the settings the job
+//                         ran with (the root's, or a --retry-failed's; 0 when not run)
+//   /row_checksum         uint32 per job: CRC-32 of the job's row as stored (index, point,
+//                         status, steps, settings, message, observables, recorded series; 0
+//                         when not run), checked by every reader of rows (merge, --reuse,
+//                         --retry-failed)
 //   /threshold            group when requested (see write_threshold)
 //   /calibration          group when the study calibrates (see write_calibration)
 //   /series               attrs jobs, series; /series/job_<index>/: `time` (s, a dimension
@@ -136,8 +139,8 @@ class ResultWriter {
   /// `refined_job` (0..N-1): job (int64, the job's index in the run, after the grid's), one
   /// float64 dataset per axis (the job's coordinates, attrs units, long_name, named in the CF
   /// attribute `coordinates` of the others), level (int32), one float64 per study
-  /// observable (NaN fill, _FillValue), status, message, solver_steps and row_checksum as
-  /// the grid's. Readable as xarray.open_dataset(path, group="refined", engine="h5netcdf").
+  /// observable (NaN fill, _FillValue), status, message, solver_steps, rtol, atol,
+  /// max_steps and row_checksum as the grid's. Readable as xarray.open_dataset(path, group="refined", engine="h5netcdf").
   /// Throws StoreError when written twice.
   void write_refined(const RefinedTable& table, const Study& study);
   /// Copies the /refined group of `source` as it is (a file whose rows this one is built

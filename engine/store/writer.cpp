@@ -134,6 +134,7 @@ void write_study_attributes(const Hdf5Calls& h5, hid_t root, const Study& study,
 ResultWriter::Impl::Impl(const std::string& out, const Study& study, const ModelInfo& model,
                          const Plan& plan)
     : path(out),
+      job_points(plan),
       partial(out + ".partial"),
       h5(partial.path(),
          "check that the directory exists and is writable and that the disk has room"),
@@ -215,6 +216,16 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   solver_steps = create_per_job("solver_steps", H5T_STD_I64LE, {H5T_NATIVE_INT64, &no_steps},
                                 "1", "internal integrator steps of the job");
 
+  // The settings a job ran with: the study's (root attributes rtol, atol, max_steps), or
+  // those of a `--retry-failed` that recomputed it (RowSettings).
+  const double no_tolerance = 0.0;
+  rtol = create_per_job("rtol", H5T_IEEE_F64LE, {H5T_NATIVE_DOUBLE, &no_tolerance}, "1",
+                        "relative tolerance the job ran with (0 when not run)");
+  atol = create_per_job("atol", H5T_IEEE_F64LE, {H5T_NATIVE_DOUBLE, &no_tolerance}, "1",
+                        "absolute tolerance the job ran with (0 when not run)");
+  max_steps = create_per_job("max_steps", H5T_STD_I64LE, {H5T_NATIVE_INT64, &no_steps}, "1",
+                             "step budget the job ran with (0 when not run)");
+
   const std::uint32_t no_checksum = 0;
   row_checksums = create_per_job("row_checksum", H5T_STD_U32LE, {H5T_NATIVE_UINT32, &no_checksum},
                                  "1", "CRC-32 of the job's row (checked by merge and retry)");
@@ -250,6 +261,9 @@ herr_t ResultWriter::Impl::close_all() {
   message.close();
   solver_steps.close();
   row_checksums.close();
+  rtol.close();
+  atol.close();
+  max_steps.close();
   string_type.close();
   return file.close();
 }
@@ -341,6 +355,9 @@ void ResultWriter::Impl::write_run(std::span<const JobResult> results,
   std::vector<std::int32_t> codes(count);
   std::vector<std::int64_t> steps(count);
   std::vector<std::uint32_t> checksums(count);
+  std::vector<double> rtols(count);
+  std::vector<double> atols(count);
+  std::vector<std::int64_t> budgets(count);
   // Empty messages are written as null strings: HDF5 1.10 stores "" as a global-heap object
   // (18 bytes a job, measured), a null string as nothing.
   std::vector<const char*> texts(count);
@@ -348,12 +365,18 @@ void ResultWriter::Impl::write_run(std::span<const JobResult> results,
     const JobResult& r = results[run[i]];
     codes[i] = static_cast<std::int32_t>(r.status);
     steps[i] = r.solver_steps;
-    checksums[i] = row_checksum(r, series_layout);
+    rtols[i] = r.settings.rtol;
+    atols[i] = r.settings.atol;
+    budgets[i] = r.settings.max_steps;
+    checksums[i] = row_checksum(r, job_points.axis_values(r.index), series_layout);
     texts[i] = r.message.empty() ? nullptr : r.message.c_str();
   }
   put(status, H5T_NATIVE_INT32, codes.data(), "status");
   put(solver_steps, H5T_NATIVE_INT64, steps.data(), "solver_steps");
   put(row_checksums, H5T_NATIVE_UINT32, checksums.data(), "row_checksum");
+  put(rtol, H5T_NATIVE_DOUBLE, rtols.data(), "rtol");
+  put(atol, H5T_NATIVE_DOUBLE, atols.data(), "atol");
+  put(max_steps, H5T_NATIVE_INT64, budgets.data(), "max_steps");
   put(message, string_type.get(), texts.data(), "message");
 }
 

@@ -107,6 +107,7 @@ struct ResultWriter::Impl {
   void check_first_write(const std::string& name) const;
 
   std::string path;
+  const Plan& job_points;  ///< the plan, whose points each row's checksum covers
   PartialFile partial;
   Hdf5Calls h5;
   Descriptions descriptions;
@@ -123,6 +124,7 @@ struct ResultWriter::Impl {
   Datatype string_type;
   std::vector<Dataset> observables;  ///< study order
   Dataset status, message, solver_steps, row_checksums;
+  Dataset rtol, atol, max_steps;  ///< the settings each row ran with (RowSettings)
   Group series_group;
   bool committed = false;
 };

@@ -52,9 +52,9 @@ inline const std::vector<std::string> kLossNames = {"least_squares", "absolute"}
 inline const std::vector<std::string> kDataColumns = {"observable", "value", "sigma"};
 /// Names the results file gives its own datasets and dimensions (store.hpp): a constant or a
 /// pseudo axis, which becomes a dataset of that file, may not take them.
-inline const std::vector<std::string> kReservedNames = {"job",       "status",      "message",
-                                                 "solver_steps", "row_checksum", "series",
-                                                 "threshold", "calibration", "provenance"};
+inline const std::vector<std::string> kReservedNames = {
+    "job",  "status",    "message",   "solver_steps", "row_checksum", "rtol",
+    "atol", "max_steps", "series",    "threshold",    "calibration",  "provenance"};
 
 /// Location of a parsed name in an expression, 0-based (the first standalone occurrence).
 inline std::size_t find_symbol(const std::string& expression, const std::string& name) {

@@ -12,6 +12,8 @@ The attacks (each draws its inputs from one seeded random generator, so a findin
   journals   damaged journals (flipped bytes, zeroed pages, cuts, garbage) through `--resume`
   shards     damaged shards through `merge`, `info` and `status`
   slurm      control characters and shell syntax in every `slurm` option
+  reuse      `--reuse` of files edited where no check looked (study_text, study_sha256,
+             refined points, rows' settings) or recomputed by --retry-failed with other settings
 
     tests/attack/attack.py [--trials N] [--seed S] [--only KIND ...] [--binary PATH]
 
@@ -441,8 +443,94 @@ class Attacker:
             if list(Path("/tmp").glob("PWNED*")) or (folder / "PWNED").exists():
                 self.find("slurm", f"{option} {payload!r} wrote outside --dir", args, [])
 
+    # ---- reuse of edited or retried files -----------------------------------------------
+    def reuse_files(self) -> Path:
+        """block_small with a step budget too small for 27 of its 48 jobs: a fresh run, the
+        same file after a --retry-failed with a larger budget, and block_refine's file."""
+        folder = self.work / "reuse"
+        if folder.exists():
+            return folder
+        folder.mkdir()
+        text = BLOCK_SMALL.read_text().replace("t_end: 20.0", "t_end: 20.0\n  max_steps: 2500")
+        (folder / "tight.yaml").write_text(text)
+        shutil.copy(BLOCK_SMALL.parent / "block_refine.yaml", folder / "refine.yaml")
+        steps = [(["run", "tight.yaml", "-o", "fresh.h5"], 1),
+                 (["run", "tight.yaml", "-o", "retried.h5"], 1),
+                 (["run", "tight.yaml", "-o", "retried.h5", "--retry-failed", "--max-steps",
+                   "1000000"], 0),
+                 (["run", "refine.yaml", "-o", "refined.h5"], 0)]
+        for args, expected in steps:
+            result = self.run(args + ["--quiet", "--threads", "2"], folder, timeout=120)
+            if result.code != expected:
+                raise RuntimeError(f"making the reuse files failed ({args}): " + result.stderr)
+        return folder
 
-ATTACKS = {"studies": 20, "outputs": 2, "kills": 1, "journals": 1, "shards": 4, "slurm": 4}
+    def edit_for_reuse(self, folder: Path, trial: int) -> tuple[Path, str, str, Path]:
+        """A copy of one of the reuse files with one edit its checks must see; returns it, what
+        was edited, the study that reuses it, and the file a fresh run of that study gives."""
+        kind = self.random.randrange(5)
+        source = {0: "retried.h5", 1: "fresh.h5", 2: "fresh.h5", 3: "refined.h5", 4: "fresh.h5"}[kind]
+        edited = folder / f"edited_{trial}.h5"
+        shutil.copy(folder / source, edited)
+        study, fresh = "tight.yaml", folder / "fresh.h5"
+        with h5py.File(edited, "r+") as f:
+            if kind == 0:
+                what = "rows recomputed by --retry-failed --max-steps 1000000"
+            elif kind in (1, 2):
+                text = f.attrs["study_text"]
+                text = text.decode() if isinstance(text, bytes) else text
+                start = self.random.choice(["0.1", "0.3", "0.4", "0.5"])
+                moved = text.replace("linspace: [0.2,", f"linspace: [{start},")
+                f.attrs["study_text"] = moved
+                what = f"study_text's linspace moved to start at {start}"
+                if kind == 2:  # and study_sha256 made to match the edited text
+                    (folder / f"moved_{trial}.yaml").write_text(moved)
+                    result = self.run(["run", f"moved_{trial}.yaml", "-o", f"moved_{trial}.h5",
+                                       "--quiet", "--threads", "2"], folder, timeout=120)
+                    with h5py.File(folder / f"moved_{trial}.h5", "r") as moved_file:
+                        f.attrs["study_sha256"] = moved_file.attrs["study_sha256"]
+                    study = f"moved_{trial}.yaml"
+                    fresh = folder / f"moved_{trial}.h5"
+                    what += " and study_sha256 made to match it"
+                    if result.code != 1:
+                        raise RuntimeError("the moved study's run failed: " + result.stderr)
+            elif kind == 3:
+                xi = f["refined/xi"][()]
+                i, j = self.random.sample(range(len(xi)), 2)
+                xi[i], xi[j] = xi[j], xi[i]
+                f["refined/xi"][...] = xi
+                study, fresh = "refine.yaml", folder / "refined.h5"
+                what = f"/refined/xi {i} and {j} swapped"
+            else:
+                name = self.random.choice(["rtol", "atol", "max_steps"])
+                values = f[name][()]
+                k = self.random.randrange(len(values))
+                values[k] = values[k] * 10
+                f[name][...] = values
+                what = f"/{name} of job {k} changed"
+        return edited, what, study, fresh
+
+    def attack_reuse(self, trials: int) -> None:
+        folder = self.reuse_files()
+        for trial in range(trials):
+            edited, what, study, fresh = self.edit_for_reuse(folder, trial)
+            out = folder / f"reused_{trial}.h5"
+            args = ["run", study, "--reuse", edited.name, "-o", out.name, "--quiet", "--threads", "2"]
+            self.count("reuse")
+            result = self.run(args, folder, timeout=120)
+            if self.check("reuse", args + [f"({what})"], result, [edited]):
+                continue
+            if result.code in (0, 1):
+                difference = self.same_results(out, fresh)
+                if difference:
+                    self.find("reuse", f"{what}: --reuse exited {result.code} but {difference} "
+                              "from a fresh run", args, [edited])
+            elif not out.exists() and Path(f"{out}.journal").exists():
+                self.find("reuse", f"{what}: refused, but left {out.name}.journal", args, [edited])
+
+
+ATTACKS = {"studies": 20, "outputs": 2, "kills": 1, "journals": 1, "shards": 4, "slurm": 4,
+           "reuse": 3}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -12,7 +12,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -62,9 +64,57 @@ std::string dataset_bytes(const std::string& file, const std::string& name) {
 
 /// Every per-job value and recorded series of block_small, as stored.
 const std::vector<std::string> kCompared = {
-    "status",    "message",        "solver_steps",      "amplitude",    "frequency",
-    "regime",    "rotation_sense", "linear_growth_rate", "row_checksum", "series/job_5/time",
-    "series/job_5/z", "series/job_5/dz_dt", "series/job_40/time", "series/job_40/z"};
+    "status",         "message",        "solver_steps",       "amplitude",
+    "frequency",      "regime",         "rotation_sense",     "linear_growth_rate",
+    "row_checksum",   "rtol",           "atol",               "max_steps",
+    "series/job_5/time", "series/job_5/z", "series/job_5/dz_dt", "series/job_40/time",
+    "series/job_40/z"};
+
+/// A 1-D int64 per-job dataset's values.
+std::vector<std::int64_t> int64_values(const std::string& file, const std::string& name) {
+  const std::string bytes = dataset_bytes(file, name);
+  std::vector<std::int64_t> values(bytes.size() / sizeof(std::int64_t));
+  std::memcpy(values.data(), bytes.data(), values.size() * sizeof(std::int64_t));
+  return values;
+}
+
+/// A text attribute of `object` ("." the root; "" when absent).
+std::string text_attribute(const std::string& file, const char* object, const char* name) {
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) return "";
+  std::string text;
+  const hid_t a = H5Aopen_by_name(f, object, name, H5P_DEFAULT, H5P_DEFAULT);
+  if (a >= 0) {
+    const hid_t type = H5Aget_type(a);
+    char* value = nullptr;
+    if (H5Tis_variable_str(type) > 0 && H5Aread(a, type, &value) >= 0 && value) {
+      text = value;
+      H5free_memory(value);
+    }
+    H5Tclose(type);
+    H5Aclose(a);
+  }
+  H5Fclose(f);
+  return text;
+}
+
+/// Replaces a text root attribute (written as the writer does: variable-length UTF-8).
+void set_text_attribute(const std::string& file, const char* name, const std::string& value) {
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  H5Adelete(f, name);
+  const hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, H5T_VARIABLE);
+  H5Tset_cset(type, H5T_CSET_UTF8);
+  const hid_t space = H5Screate(H5S_SCALAR);
+  const hid_t a = H5Acreate2(f, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+  const char* text = value.c_str();
+  EXPECT_GE(H5Awrite(a, type, &text), 0);
+  H5Aclose(a);
+  H5Sclose(space);
+  H5Tclose(type);
+  H5Fclose(f);
+}
 
 /// Replaces an int64 root attribute.
 void set_attribute(const std::string& file, const char* name, std::int64_t value) {
@@ -173,6 +223,23 @@ class Damage : public ::testing::Test {
     const int code = shell(kBinary + " merge " + first + " " + second + " -o " + out +
                            " --quiet 2>" + path("merge.log"));
     *log = read_text(path("merge.log"));
+    return code;
+  }
+  /// block_small with a step budget too small for some of its jobs (odeint_dopri5: 1118 to
+  /// 2842 steps; 27 of the 48 jobs need more than 2500).
+  static std::string tight_study(long max_steps) {
+    const std::string study = path("tight_" + std::to_string(max_steps) + ".yaml");
+    std::string text = read_text(kStudy);
+    text.replace(text.find("t_end: 20.0"), 11,
+                 "t_end: 20.0\n  max_steps: " + std::to_string(max_steps));
+    std::ofstream(study) << text;
+    return study;
+  }
+  /// The exit code of `oddsweep run study args`, its messages in `log`.
+  static int run_logged(const std::string& study, const std::string& args, std::string* log) {
+    const int code = shell(kBinary + " run " + study + " " + args + " --threads 2 2>" +
+                           path("run.log"));
+    *log = read_text(path("run.log"));
     return code;
   }
   static bool same_values(const std::string& a, const std::string& b) {
@@ -335,12 +402,7 @@ TEST_F(Damage, RandomBitFlipsAreRefusedOrHarmless) {
 // Each --retry-failed adds its line to /provenance/history; the first retry's line survived
 // no second retry.
 TEST_F(Damage, RetryHistoryIsAppendedNeverReplaced) {
-  const std::string study = path("tight.yaml");
-  {
-    std::string text = read_text(kStudy);
-    text.replace(text.find("t_end: 20.0"), 11, "t_end: 20.0\n  max_steps: 1500");
-    std::ofstream(study) << text;
-  }
+  const std::string study = tight_study(1500);
   const std::string out = path("retried.h5");
   ASSERT_EQ(run("-o " + out, study), 1);  // some failed
   ASSERT_EQ(run("-o " + out + " --retry-failed --max-steps 2500", study), 1);
@@ -426,6 +488,137 @@ TEST_F(Damage, StatusOfLoopsAndForeignFilesIsAnIoError) {
   EXPECT_NE(read_text(path("status.out")).find("jobs: 1 done (0 failed), 4503599627370495 left"),
             std::string::npos)
       << read_text(path("status.out"));
+}
+
+// A row carries the settings it was computed with: a --retry-failed with a larger step
+// budget stores it in /max_steps of exactly the rows it recomputed, and a later --reuse of
+// that file takes none of them for a row of the study's own budget (before, it took all
+// 27, rc 0 instead of the fresh run's 1, and 27 rows differed from a fresh run).
+TEST_F(Damage, RetriedRowsRecordTheirSettingsAndAreNotReusedAsTheStudys) {
+  const std::string study = tight_study(2500);
+  const std::string fresh = path("tight_fresh.h5");
+  ASSERT_EQ(run("-o " + fresh, study), 1);  // some failed
+  const std::string retried = path("tight_retried.h5");
+  fs::copy_file(fresh, retried, fs::copy_options::overwrite_existing);
+  ASSERT_EQ(run("-o " + retried + " --retry-failed --max-steps 1000000", study), 0);
+  const std::string before = dataset_bytes(fresh, "status");
+  ASSERT_EQ(before.size(), 48 * sizeof(std::int32_t));
+  const std::vector<std::int64_t> budgets = int64_values(retried, "max_steps");
+  ASSERT_EQ(budgets.size(), 48u);
+  std::size_t recomputed = 0;
+  for (std::size_t job = 0; job < 48; ++job) {
+    std::int32_t status = 0;
+    std::memcpy(&status, before.data() + job * sizeof status, sizeof status);
+    EXPECT_EQ(budgets[job], status == 0 ? 2500 : 1000000) << "job " << job;
+    recomputed += status != 0;
+  }
+  EXPECT_EQ(recomputed, 27u);
+  EXPECT_EQ(int64_values(fresh, "max_steps"), std::vector<std::int64_t>(48, 2500));
+
+  std::string log;
+  const std::string reused = path("tight_reused.h5");
+  EXPECT_EQ(run_logged(study, "--reuse " + retried + " -o " + reused, &log), 1) << log;
+  EXPECT_NE(log.find("reused 21 of the 21 rows of"), std::string::npos) << log;
+  EXPECT_NE(log.find("27 rows of " + retried + " ran with a retry's settings"), std::string::npos)
+      << log;
+  EXPECT_TRUE(same_values(reused, fresh));
+}
+
+// A merge keeps how each shard's rows came to be: the rows' settings, and the shard's
+// history in the merged file's (before, "merged from 2 shards" alone).
+TEST_F(Damage, AMergeKeepsTheRetryOfAShard) {
+  const std::string study = tight_study(2500);
+  for (int k = 0; k < 2; ++k) {
+    ASSERT_EQ(run("-o " + path("tight_s" + std::to_string(k) + ".h5") + " --shard " +
+                      std::to_string(k) + "/2",
+                  study),
+              1);
+  }
+  ASSERT_EQ(run("-o " + path("tight_s0.h5") + " --shard 0/2 --retry-failed --max-steps 1000000",
+                study),
+            0);
+  const std::string merged = path("tight_merged.h5");
+  fs::remove(merged);
+  ASSERT_EQ(shell(kBinary + " merge " + path("tight_s0.h5") + " " + path("tight_s1.h5") +
+                  " -o " + merged + " --quiet"),
+            1);  // shard 1's failed jobs are still failed
+  const std::string history = text_attribute(merged, "provenance", "history");
+  EXPECT_NE(history.find("merged from 2 shards; shard 0: retried the failed jobs, max_steps "
+                         "1000000"),
+            std::string::npos)
+      << history;
+  const std::vector<std::int64_t> budgets = int64_values(merged, "max_steps");
+  ASSERT_EQ(budgets.size(), 48u);
+  for (std::size_t job = 1; job < 48; job += 2) EXPECT_EQ(budgets[job], 2500) << job;
+  EXPECT_NE(std::count(budgets.begin(), budgets.end(), 1000000), 0);
+}
+
+// An interrupted --retry-failed --max-steps N resumes with N (its journal records it): before,
+// the advised --resume reran the remaining jobs at the study's own budget (rc 1, all failed
+// again) and the history lost the retry.
+TEST_F(Damage, AnInterruptedRetryResumesWithItsOwnSettings) {
+  const std::string study = tight_study(2500);
+  const std::string out = path("tight_interrupted.h5");
+  ASSERT_EQ(run("-o " + out, study), 1);
+  EXPECT_EQ(shell("ODDSWEEP_FAULT=after_records:3 " + kBinary + " run " + study + " -o " + out +
+                  " --retry-failed --max-steps 1000000 --threads 1 --quiet"),
+            128 + SIGKILL);
+  ASSERT_TRUE(fs::exists(out + ".journal"));
+  std::string log;
+  EXPECT_EQ(run_logged(study, "-o " + out + " --resume", &log), 0) << log;
+  EXPECT_EQ(dataset_bytes(out, "status"), std::string(48 * sizeof(std::int32_t), '\0'));
+  const std::string history = text_attribute(out, "provenance", "history");
+  EXPECT_NE(history.find("retried the failed jobs, max_steps 1000000 (resumed from the journal "
+                         "of an interrupted run)"),
+            std::string::npos)
+      << history;
+  const std::vector<std::int64_t> budgets = int64_values(out, "max_steps");
+  EXPECT_EQ(std::count(budgets.begin(), budgets.end(), 1000000), 27);
+}
+
+// --reuse trusts no metadata that its checks do not cover: a study_text edited (the linspace
+// moved, same length) no longer matches study_sha256; edited together with a study_sha256
+// that matches it, the rows' checksums, which cover their points, no longer match; nor do
+// they when two refined points are swapped. Before, each was reused at the wrong points, rc 0.
+TEST_F(Damage, ReuseRefusesAFileWhoseStudyTextOrRefinedPointsWereEdited) {
+  const std::string text = text_attribute(reference_, ".", "study_text");
+  ASSERT_NE(text.find("linspace: [0.2, 1.6, 48]"), std::string::npos);
+  std::string moved = text;
+  moved.replace(moved.find("linspace: [0.2, 1.6, 48]"), 24, "linspace: [0.3, 1.6, 48]");
+  const std::string edited = copy_of("reference.h5", "edited_text.h5");
+  set_text_attribute(edited, "study_text", moved);
+  std::string log;
+  const std::string out = path("from_edited.h5");
+  EXPECT_EQ(run_logged(kStudy, "--reuse " + edited + " -o " + out, &log), kIoError) << log;
+  EXPECT_NE(log.find("its study_text is not the study its study_sha256 names"), std::string::npos)
+      << log;
+  EXPECT_FALSE(fs::exists(out));
+
+  const std::string moved_study = path("moved.yaml");
+  std::ofstream(moved_study) << moved;
+  ASSERT_EQ(run("-o " + path("moved.h5"), moved_study), 0);
+  set_text_attribute(edited, "study_sha256", text_attribute(path("moved.h5"), ".", "study_sha256"));
+  const std::string moved_out = path("from_moved.h5");
+  EXPECT_EQ(run_logged(moved_study, "--reuse " + edited + " -o " + moved_out, &log), kIoError)
+      << log;
+  EXPECT_NE(log.find("does not match its checksum"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(moved_out));
+
+  const std::string refine = std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_refine.yaml";
+  const std::string refined = path("refined.h5");
+  ASSERT_EQ(run("-o " + refined, refine), 0);
+  const std::string bytes = dataset_bytes(refined, "refined/xi");
+  ASSERT_GE(bytes.size(), 2 * sizeof(double));
+  double xi[2];
+  std::memcpy(xi, bytes.data(), sizeof xi);
+  ASSERT_NE(xi[0], xi[1]);
+  set_element(refined, "refined/xi", 0, xi[1], H5T_NATIVE_DOUBLE);
+  set_element(refined, "refined/xi", 1, xi[0], H5T_NATIVE_DOUBLE);
+  const std::string refined_out = path("from_swapped.h5");
+  EXPECT_EQ(run_logged(refine, "--reuse " + refined + " -o " + refined_out, &log), kIoError)
+      << log;
+  EXPECT_NE(log.find("does not match its checksum"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(refined_out));
 }
 
 }  // namespace

@@ -324,8 +324,8 @@ TEST(MalformedStudy, InlineTextsGiveTheirExactMessages) {
        "inline.yaml:4:3: sweep.sin: is a built-in function of the expression language"},
       {head + "sweep:\n  status: [1]\n",
        "inline.yaml:4:3: sweep.status: is reserved for the results file's own datasets "
-       "(reserved: job, status, message, solver_steps, row_checksum, series, threshold, "
-       "calibration, provenance)"},
+       "(reserved: job, status, message, solver_steps, row_checksum, rtol, atol, max_steps, "
+       "series, threshold, calibration, provenance)"},
       {head + "sweep:\n  amplitude: [1]\n",
        "inline.yaml:4:3: sweep.amplitude: is an observable of model 'toy': the results file "
        "would hold two datasets of that name"},

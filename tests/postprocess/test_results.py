@@ -29,7 +29,8 @@ def ds(small_results):
 
 
 def test_dimensions_are_the_sweep_axes_with_their_values_and_units(ds):
-    for name in OBSERVABLES + ["status", "status_name", "message", "solver_steps", "row_checksum"]:
+    for name in OBSERVABLES + ["status", "status_name", "message", "solver_steps", "row_checksum",
+                               "rtol", "atol", "max_steps"]:
         assert ds[name].dims == ("kappa_a", "Gamma"), name
     assert dict(ds.sizes) == {"kappa_a": 3, "Gamma": 2}
     assert set(ds.coords) == {"kappa_a", "Gamma"}
@@ -41,7 +42,8 @@ def test_dimensions_are_the_sweep_axes_with_their_values_and_units(ds):
 
 def test_observables_carry_the_units_of_the_model_table(ds):
     assert set(ds.data_vars) == set(OBSERVABLES) | {"status", "status_name", "message",
-                                                    "solver_steps", "row_checksum"}
+                                                    "solver_steps", "row_checksum", "rtol",
+                                                    "atol", "max_steps"}
     units = {name: ds[name].attrs["units"] for name in OBSERVABLES}
     assert units == {"amplitude": "rad", "frequency": "rad/s", "regime": "1",
                      "linear_growth_rate": "1/s", "linear_frequency": "rad/s"}
@@ -55,6 +57,10 @@ def test_every_job_ran_ok(ds):
     assert (ds["status_name"] == "ok").all()
     assert (ds["message"] == "").all()
     assert (ds["solver_steps"] > 0).all()
+    # each row records the settings it ran with: here the study's own, as the root says
+    assert (ds["rtol"] == ds.attrs["rtol"]).all()
+    assert (ds["atol"] == ds.attrs["atol"]).all()
+    assert (ds["max_steps"] == ds.attrs["max_steps"]).all()
     meanings = ds["status"].attrs["flag_meanings"].split()
     assert meanings[:2] == ["not_run", "ok"]
     assert list(ds["status"].attrs["flag_values"][:2]) == [-1, 0]
