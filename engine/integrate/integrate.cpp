@@ -408,6 +408,7 @@ struct Integrator::Impl {
     const std::size_t nnz = kind == JacobianKind::sparse ? solver_pattern.pattern.nonzeros() : 0;
     const bool reuse = (cvode || erk || dirk) && n == size && kind == jacobian &&
                        (kind != JacobianKind::sparse || nnz == nonzeros);
+    size = n;
     jacobian = kind;
     nonzeros = nnz;
     if (method == Method::odeint_dopri5) {
@@ -614,7 +615,9 @@ struct Integrator::Impl {
       ERKStepGetNumSteps(erk.get(), &s.steps);
       ERKStepGetNumRhsEvals(erk.get(), &explicit_evals);
       ERKStepGetNumErrTestFails(erk.get(), &s.error_test_failures);
-      ERKStepGetNumGEvals(erk.get(), &s.root_evaluations);
+      // ARKODE's count of event evaluations is uninitialised memory after ERKStepRootInit /
+      // ARKStepRootInit with no event functions: asked only when there are events.
+      if (roots) ERKStepGetNumGEvals(erk.get(), &s.root_evaluations);
       s.rhs_evaluations = explicit_evals + implicit_evals;
       return s;
     }
@@ -625,7 +628,7 @@ struct Integrator::Impl {
       ARKStepGetNumRhsEvals(mem, &explicit_evals, &s.rhs_evaluations);
       ARKStepGetNumErrTestFails(mem, &s.error_test_failures);
       ARKStepGetNumNonlinSolvConvFails(mem, &s.nonlinear_failures);
-      ARKStepGetNumGEvals(mem, &s.root_evaluations);
+      if (roots) ARKStepGetNumGEvals(mem, &s.root_evaluations);  // as ERKStep's
       ARKStepGetNumLinSolvSetups(mem, &s.linear_setups);
       if (jacobian == JacobianKind::sparse) {
         s.jacobian_evaluations = jacobian_evaluations;  // ARKODE counts only its own
@@ -698,9 +701,9 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
       N_VEnableFusedOps_Serial(d.state.get(), SUNTRUE);
       d.cvode.reset();
       d.erk.reset();
+      d.dirk.reset();
       d.odeint.reset();
     }
-    d.size = n;
     std::span<double> y{N_VGetArrayPointer(d.state.get()), n};
     model.initial_state(y);
     if (!all_finite(y)) return fail(JobStatus::non_finite, "initial state is not finite", 0.0);

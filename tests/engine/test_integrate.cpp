@@ -13,8 +13,11 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <numbers>
 #include <stdexcept>
+#include <string>
+#include <tuple>
 
 namespace oddsweep {
 namespace {
@@ -311,10 +314,15 @@ class SpringRing : public Model {
   std::size_t n_;
 };
 
-TEST(Integrator, SparseKluAndDenseAgreeOnALargeRing) {
+ModelInfo spring_ring_info() {
   ModelInfo info;
   info.name = "spring_ring";
   info.observables = {{"energy_drift", "1", ""}, {"x1", "1", ""}};
+  return info;
+}
+
+TEST(Integrator, SparseKluAndDenseAgreeOnALargeRing) {
+  const ModelInfo info = spring_ring_info();
   SpringRing model(100);
   IntegratorSettings s = settings(Method::cvode_bdf, 5.0);
   s.rtol = 1e-9;
@@ -341,9 +349,7 @@ TEST(Integrator, LinearSolverTimeIsMeasuredPerRunInsideTheRun) {
   // of this run only: positive, below the run's own wall time (the thread-local total is read
   // around each run, so a reused integrator does not accumulate), zero without a linear
   // solver (explicit Runge-Kutta).
-  ModelInfo info;
-  info.name = "spring_ring";
-  info.observables = {{"energy_drift", "1", ""}, {"x1", "1", ""}};
+  const ModelInfo info = spring_ring_info();
   SpringRing model(100);
   for (LinearSolver solver : {LinearSolver::sparse, LinearSolver::dense}) {
     IntegratorSettings s = settings(Method::cvode_bdf, 2.0);
@@ -373,9 +379,7 @@ TEST(Integrator, LinearSolverTimeIsMeasuredPerRunInsideTheRun) {
 TEST(Integrator, OdeintOnAVectorStateBeyondTheFixedSizes) {
   // 24 unknowns: beyond the std::array sizes, Boost.Odeint's dopri5 runs on a std::vector.
   // The exact solution is the standing wave of the lowest mode (see the test above).
-  ModelInfo info;
-  info.name = "spring_ring";
-  info.observables = {{"energy_drift", "1", ""}, {"x1", "1", ""}};
+  const ModelInfo info = spring_ring_info();
   SpringRing model(12);
   Integrator integrator(settings(Method::odeint_dopri5, 5.0));
   const RunResult r = integrator.run(model, info, false);
@@ -402,9 +406,7 @@ TEST(Integrator, AutoTakesBdfWhenStiffOdeintWhenSmallAndArkodeWhenLarge) {
   same_run(oscillator, info, Method::odeint_dopri5);
   info.stiff = true;
   same_run(oscillator, info, Method::cvode_bdf);
-  ModelInfo ring;
-  ring.name = "spring_ring";
-  ring.observables = {{"energy_drift", "1", ""}, {"x1", "1", ""}};
+  const ModelInfo ring = spring_ring_info();
   same_run(SpringRing(5), ring, Method::arkode_erk);  // 10 unknowns
   same_run(SpringRing(4), ring, Method::odeint_dopri5);  // 8 unknowns
 }
@@ -419,6 +421,90 @@ TEST(Integrator, SparseRequestWithoutPatternIsASolverFailure) {
   EXPECT_EQ(r.status, JobStatus::solver_failure);
   EXPECT_NE(r.message.find("no sparse Jacobian"), std::string::npos) << r.message;
 }
+
+// ---- one Integrator across state sizes ---------------------------------------------------------
+/// Two runs equal bit for bit in everything a job stores (the measured linear solver time aside).
+void expect_identical(const RunResult& reused, const RunResult& fresh, const std::string& job) {
+  EXPECT_EQ(reused.status, fresh.status) << job;
+  EXPECT_EQ(reused.message, fresh.message) << job;
+  EXPECT_EQ(std::memcmp(&reused.t_final, &fresh.t_final, sizeof(double)), 0) << job;
+  ASSERT_EQ(reused.observables.size(), fresh.observables.size()) << job;
+  EXPECT_EQ(std::memcmp(reused.observables.data(), fresh.observables.data(),
+                        reused.observables.size() * sizeof(double)),
+            0)
+      << job;
+  EXPECT_EQ(reused.series, fresh.series) << job;
+  EXPECT_EQ(reused.series_times, fresh.series_times) << job;
+  const SolverStats& a = reused.stats;
+  const SolverStats& b = fresh.stats;
+  EXPECT_EQ(a.steps, b.steps) << job;
+  EXPECT_EQ(a.rhs_evaluations, b.rhs_evaluations) << job;
+  EXPECT_EQ(a.jacobian_evaluations, b.jacobian_evaluations) << job;
+  EXPECT_EQ(a.linear_setups, b.linear_setups) << job;
+  EXPECT_EQ(a.error_test_failures, b.error_test_failures) << job;
+  EXPECT_EQ(a.nonlinear_failures, b.nonlinear_failures) << job;
+  EXPECT_EQ(a.root_evaluations, b.root_evaluations) << job;
+}
+
+class EveryMethodAndLinearSolver
+    : public ::testing::TestWithParam<std::tuple<Method, LinearSolver>> {};
+
+TEST_P(EveryMethodAndLinearSolver, ReuseAcrossStateSizesEqualsAFreshIntegrator) {
+  // One Integrator runs jobs whose state size changes (small to large, large to small, the
+  // same size twice, and back), as a sweep over a lattice size does on one thread: every run
+  // equals a fresh Integrator's run of the same job. Rings of 3 and 9 masses: 6 and 18
+  // unknowns, so odeint goes from its fixed-size to its vector state, `auto` from odeint to
+  // ERKStep, and the automatic linear solver from dense to KLU; the oscillator (2 unknowns,
+  // an event, a dense Jacobian) joins where no sparse Jacobian is required.
+  const auto [method, linear_solver] = GetParam();
+  IntegratorSettings s = settings(method, 2.0);
+  s.rtol = 1e-8;
+  s.linear_solver = linear_solver;
+  const ModelInfo ring_info = spring_ring_info();
+  const ModelInfo oscillator = oscillator_info(false);
+  const SpringRing small(3), large(9);
+  const Oscillator smallest(2.0);
+  struct Job {
+    const Model* model;
+    const ModelInfo* info;
+    std::string name;
+  };
+  std::vector<Job> jobs = {{&small, &ring_info, "ring 3"}, {&large, &ring_info, "ring 9"},
+                           {&small, &ring_info, "ring 3"}, {&small, &ring_info, "ring 3"},
+                           {&large, &ring_info, "ring 9"}, {&large, &ring_info, "ring 9"},
+                           {&small, &ring_info, "ring 3"}};
+  if (linear_solver != LinearSolver::sparse) {
+    jobs.insert(jobs.begin() + 2, {&smallest, &oscillator, "oscillator"});
+    jobs.push_back({&smallest, &oscillator, "oscillator"});
+    jobs.push_back({&large, &ring_info, "ring 9"});
+  }
+  Integrator reused(s);
+  for (std::size_t k = 0; k < jobs.size(); ++k) {
+    const Job& job = jobs[k];
+    const RunResult r = reused.run(*job.model, *job.info, true);
+    ASSERT_EQ(r.status, JobStatus::ok) << job.name << ": " << r.message;
+    Integrator fresh(s);
+    expect_identical(r, fresh.run(*job.model, *job.info, true),
+                     "job " + std::to_string(k) + ", " + job.name);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    MethodsAndSolvers, EveryMethodAndLinearSolver,
+    ::testing::Values(std::tuple{Method::cvode_bdf, LinearSolver::dense},
+                      std::tuple{Method::cvode_bdf, LinearSolver::sparse},
+                      std::tuple{Method::cvode_bdf, LinearSolver::automatic},
+                      std::tuple{Method::arkode_dirk, LinearSolver::dense},
+                      std::tuple{Method::arkode_dirk, LinearSolver::sparse},
+                      std::tuple{Method::arkode_dirk, LinearSolver::automatic},
+                      std::tuple{Method::cvode_adams, LinearSolver::automatic},
+                      std::tuple{Method::arkode_erk, LinearSolver::automatic},
+                      std::tuple{Method::odeint_dopri5, LinearSolver::automatic},
+                      std::tuple{Method::automatic, LinearSolver::automatic}),
+    [](const auto& p) {
+      return std::string(method_name(std::get<0>(p.param))) + "_" +
+             std::string(linear_solver_name(std::get<1>(p.param)));
+    });
 
 }  // namespace
 }  // namespace oddsweep
