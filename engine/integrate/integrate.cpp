@@ -232,46 +232,76 @@ bool all_finite(std::span<const double> v) {
   return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
 }
 
-}  // namespace
-
-struct Integrator::Impl {
-  IntegratorSettings settings;
-  Context context;
-
-  // The solver set-up the current memory was built for.
-  Method method = Method::cvode_bdf;  ///< resolved: never automatic
+// ---- what every backend shares -------------------------------------------------------------
+/// What a solver's memory was built for: a run of the same shape reinitialises it (ReInit),
+/// any other rebuilds it. Size 0: nothing built (every run has at least one unknown).
+struct Shape {
   std::size_t size = 0;
-  std::size_t roots = 0;
   JacobianKind jacobian = JacobianKind::none;
-  std::size_t nonzeros = 0;
-  Vector state;
-  Matrix matrix;
-  LinSolver linear_solver;
-  NonlinSolver nonlinear_solver;
-  CvodeMemory cvode;
-  ErkMemory erk;
-  ArkMemory dirk;  ///< arkode_dirk: ARKStep with an implicit table only
-  std::unique_ptr<detail::OdeintStepper> odeint;
+  std::size_t nonzeros = 0;  ///< of KLU's pattern (JacobianKind::sparse only)
+  bool operator==(const Shape&) const = default;
+};
 
-  // The run in progress (read by the C callbacks through user data).
-  const Model* model = nullptr;
-  std::optional<SparsityPattern> pattern;
-  SolverPattern solver_pattern;  ///< JacobianKind::sparse only
-  std::vector<double> sparse_values;  ///< the model's Jacobian, in its pattern
-  long jacobian_evaluations = 0;      ///< of the run, by linear_system (sparse)
-  std::string callback_error;  ///< exception text from the model inside a callback
-  std::string solver_message;  ///< last message of SUNDIALS' error handler
-  Integrator::AbandonCheck abandon = nullptr;
+struct NewtonSystem;
 
-  explicit Impl(const IntegratorSettings& s) : settings(s) {
+/// The pieces every backend shares, and what the solvers' C callbacks read through their user
+/// data: the SUNDIALS context, the state vector (y(0) when a run starts, the state at the time
+/// reached after every advance), the run's model, size and event count, and the error texts
+/// of the model and of SUNDIALS.
+struct Workspace {
+  explicit Workspace(const IntegratorSettings& s) : settings(s) {
     SUNContext ctx = nullptr;
     if (SUNContext_Create(nullptr, &ctx) != 0) throw IntegrationError("SUNContext_Create failed");
     context.reset(ctx);
   }
 
-  // ---- callbacks ---------------------------------------------------------------------------
+  IntegratorSettings settings;
+  Context context;
+  Vector state;
+  const Model* model = nullptr;
+  std::size_t size = 0;   ///< the run's number of unknowns
+  std::size_t roots = 0;  ///< the run's number of event functions
+  /// The Newton system of the implicit backend alive, which owns it (there is one backend at
+  /// a time); read by the Jacobian callbacks.
+  NewtonSystem* newton = nullptr;
+  std::string callback_error;  ///< exception text from the model inside a callback
+  std::string solver_message;  ///< last message of SUNDIALS' error handler
+
+  /// A state vector of n unknowns; the one there is kept while n stays.
+  void size_state(std::size_t n) {
+    if (state && static_cast<std::size_t>(N_VGetLength(state.get())) == n) return;
+    state.reset(N_VNew_Serial(static_cast<sunindextype>(n), context.get()));
+    if (!state) throw IntegrationError("N_VNew_Serial failed");
+    // Fused vector operations: one pass for the linear combinations of a Runge-Kutta stage
+    // instead of chained N_VLinearSum calls (fewer instructions per ERK step, results
+    // bit-identical: bench/README.md#measurements-behind-engine-constants).
+    N_VEnableFusedOps_Serial(state.get(), SUNTRUE);
+  }
+
+  std::span<double> y() const { return {N_VGetArrayPointer(state.get()), size}; }
+
+  void check(int flag, const char* what) const {
+    if (flag < 0) {
+      throw IntegrationError(std::string(what) + " failed (flag " + std::to_string(flag) +
+                             (solver_message.empty() ? "" : ": " + solver_message) + ")");
+    }
+  }
+
+  /// The stop time and the event functions, set after every (re)initialisation (ReInit
+  /// forgets the stop time): the three SUNDIALS solvers have the same three calls.
+  template <auto SetStopTime, auto RootInit, auto SetRootDirection>
+  void arm(void* mem, std::span<const int> directions, const std::string& solver) const {
+    check(SetStopTime(mem, settings.t_end), (solver + "SetStopTime").c_str());
+    check(RootInit(mem, static_cast<int>(roots), roots ? roots_fn : nullptr),
+          (solver + "RootInit").c_str());
+    if (roots) {
+      check(SetRootDirection(mem, const_cast<int*>(directions.data())),
+            (solver + "SetRootDirection").c_str());
+    }
+  }
+
   static int rhs(double t, N_Vector y, N_Vector ydot, void* user) {
-    auto* self = static_cast<Impl*>(user);
+    auto* self = static_cast<Workspace*>(user);
     try {
       const std::size_t n = self->size;
       self->model->rhs(t, {N_VGetArrayPointer(y), n}, {N_VGetArrayPointer(ydot), n});
@@ -283,7 +313,7 @@ struct Integrator::Impl {
   }
 
   static int roots_fn(double t, N_Vector y, double* g, void* user) {
-    auto* self = static_cast<Impl*>(user);
+    auto* self = static_cast<Workspace*>(user);
     try {
       self->model->events(t, {N_VGetArrayPointer(y), self->size}, {g, self->roots});
       return 0;
@@ -293,167 +323,79 @@ struct Integrator::Impl {
     }
   }
 
-  static int jacobian_fn(double t, N_Vector y, N_Vector, SUNMatrix jac, void* user, N_Vector,
-                         N_Vector, N_Vector) {
-    auto* self = static_cast<Impl*>(user);
-    try {
-      const std::size_t n = self->size;
-      std::span<const double> ys{N_VGetArrayPointer(y), n};
-      const auto ni = static_cast<Eigen::Index>(n);
-      switch (self->jacobian) {
-        case JacobianKind::dense_analytic: {
-          Eigen::Map<Eigen::MatrixXd> J(SM_DATA_D(jac), ni, ni);
-          self->model->dense_jacobian(t, ys, J);
-          break;
-        }
-        case JacobianKind::dense_from_sparse: {
-          self->model->sparse_jacobian(t, ys, self->sparse_values);
-          Eigen::Map<Eigen::MatrixXd> J(SM_DATA_D(jac), ni, ni);
-          J.setZero();
-          const auto& p = *self->pattern;
-          for (std::size_t c = 0; c < n; ++c) {
-            for (auto k = p.col_start[c]; k < p.col_start[c + 1]; ++k) {
-              J(p.row_index[static_cast<std::size_t>(k)], static_cast<Eigen::Index>(c)) =
-                  self->sparse_values[static_cast<std::size_t>(k)];
-            }
-          }
-          break;
-        }
-        case JacobianKind::sparse:  // linear_system
-        case JacobianKind::none: return -1;
-      }
-      return 0;
-    } catch (const std::exception& e) {
-      self->callback_error = e.what();
-      return -1;
-    }
-  }
-
-  /// KLU's Newton matrix M = I - gamma J, written into the matrix's fixed pattern (set by
-  /// prepare()), J evaluated when CVODE does not let the last one be reused (jok false). It
-  /// replaces CVODE's own linear system function, which zeroes the whole matrix (values,
-  /// row indices and column starts), has the Jacobian written, copies it into a saved
-  /// matrix (or back from it), then scales and adds I: five passes over the entries where
-  /// this makes one (the hexagon: 7% of the study's time; the same values to the bit).
-  static int linear_system(double t, N_Vector y, N_Vector, SUNMatrix matrix, sunbooleantype jok,
-                           sunbooleantype* jcur, double gamma, void* user, N_Vector, N_Vector,
-                           N_Vector) {
-    auto* self = static_cast<Impl*>(user);
-    try {
-      if (!jok) {
-        self->model->sparse_jacobian(t, {N_VGetArrayPointer(y), self->size}, self->sparse_values);
-        ++self->jacobian_evaluations;
-      }
-      *jcur = jok ? SUNFALSE : SUNTRUE;
-      const SolverPattern& s = self->solver_pattern;
-      const std::vector<double>& J = self->sparse_values;
-      double* m = SM_DATA_S(matrix);
-      if (s.slot.empty()) {
-        for (std::size_t k = 0; k < J.size(); ++k) m[k] = -gamma * J[k];
-      } else {
-        std::fill(m, m + s.pattern.nonzeros(), 0.0);
-        for (std::size_t k = 0; k < J.size(); ++k) m[s.slot[k]] = -gamma * J[k];
-      }
-      for (const std::int64_t d : s.diagonal) m[d] += 1.0;
-      return 0;
-    } catch (const std::exception& e) {
-      self->callback_error = e.what();
-      return -1;
-    }
-  }
-
   static void error_handler(int, const char* module, const char* function, char* msg,
                             void* user) {
-    static_cast<Impl*>(user)->solver_message =
+    static_cast<Workspace*>(user)->solver_message =
         std::string(module) + "::" + function + ": " + msg;
   }
+};
 
-  // ---- set-up ------------------------------------------------------------------------------
-  JacobianKind choose_jacobian(const Model& m, std::size_t n) {
+/// The Newton matrix M = I - gamma J of the implicit backends (cvode_bdf, arkode_dirk) and its
+/// direct solver: KLU on the model's pattern with its diagonal, else SUNDIALS' dense LU, J
+/// from the model (dense, or its sparse entries scattered) or else SUNDIALS' difference
+/// quotients.
+struct NewtonSystem {
+  JacobianKind jacobian = JacobianKind::none;
+  std::optional<SparsityPattern> pattern;  ///< the model's
+  SolverPattern solver_pattern;            ///< JacobianKind::sparse only
+  std::vector<double> sparse_values;       ///< the model's Jacobian, in its pattern
+  long jacobian_evaluations = 0;           ///< of the run, by linear_system (sparse)
+  Matrix matrix;
+  LinSolver linear_solver;
+
+  /// The Jacobian a run of `m` (n unknowns) takes, and the shape of the solver it needs.
+  Shape choose(const Model& m, std::size_t n, const IntegratorSettings& settings) {
     pattern = m.sparsity();
-    if (method != Method::cvode_bdf && method != Method::arkode_dirk) return JacobianKind::none;
     const bool want_sparse =
         settings.linear_solver == LinearSolver::sparse ||
         (settings.linear_solver == LinearSolver::automatic && n >= kSparseFromSize);
-    if (pattern && want_sparse) return JacobianKind::sparse;
-    if (settings.linear_solver == LinearSolver::sparse) {
+    JacobianKind kind = JacobianKind::none;
+    if (pattern && want_sparse) {
+      kind = JacobianKind::sparse;
+    } else if (settings.linear_solver == LinearSolver::sparse) {
       throw IntegrationError("linear_solver: sparse requested but the model has no sparse "
                              "Jacobian (use dense or automatic)");
+    } else if (m.has_dense_jacobian()) {
+      kind = JacobianKind::dense_analytic;
+    } else if (pattern) {
+      kind = JacobianKind::dense_from_sparse;
     }
-    if (m.has_dense_jacobian()) return JacobianKind::dense_analytic;
-    if (pattern) return JacobianKind::dense_from_sparse;
-    return JacobianKind::none;
-  }
-
-  void check(int flag, const char* what) const {
-    if (flag < 0) {
-      throw IntegrationError(std::string(what) + " failed (flag " + std::to_string(flag) +
-                             (solver_message.empty() ? "" : ": " + solver_message) + ")");
-    }
-  }
-
-  /// Builds or reinitialises the solver for `m`, with y(0) already in `state`.
-  void prepare(const Model& m, std::size_t n, std::size_t nroots, std::span<const int> dirs,
-               Method run_method) {
-    if (run_method != method) {
-      cvode.reset();
-      erk.reset();
-      dirk.reset();
-      odeint.reset();
-      method = run_method;
-    }
-    const JacobianKind kind = choose_jacobian(m, n);
     if (pattern) sparse_values.resize(pattern->nonzeros());
     if (kind == JacobianKind::sparse) solver_pattern = with_diagonal(*pattern);
-    const std::size_t nnz = kind == JacobianKind::sparse ? solver_pattern.pattern.nonzeros() : 0;
-    const bool reuse = (cvode || erk || dirk) && n == size && kind == jacobian &&
-                       (kind != JacobianKind::sparse || nnz == nonzeros);
-    size = n;
     jacobian = kind;
-    nonzeros = nnz;
-    if (method == Method::odeint_dopri5) {
-      if (!odeint || odeint->size() != n) odeint = detail::make_odeint_dopri5(n, settings);
-      odeint->start(m, {N_VGetArrayPointer(state.get()), n}, nroots, dirs);
-    } else if (method == Method::arkode_erk) {
-      if (reuse) {
-        check(ERKStepReInit(erk.get(), rhs, 0.0, state.get()), "ERKStepReInit");
-      } else {
-        build_erk();
-      }
-      arm<ERKStepSetStopTime, ERKStepRootInit, ERKStepSetRootDirection>(erk.get(), nroots, dirs,
-                                                                         "ERKStep");
-    } else if (method == Method::arkode_dirk) {
-      if (reuse) {
-        check(ARKStepReInit(dirk.get(), nullptr, rhs, 0.0, state.get()), "ARKStepReInit");
-      } else {
-        build_dirk(n);
-      }
-      write_pattern();
-      arm<ARKStepSetStopTime, ARKStepRootInit, ARKStepSetRootDirection>(dirk.get(), nroots,
-                                                                         dirs, "ARKStep");
-    } else {
-      if (reuse) {
-        check(CVodeReInit(cvode.get(), 0.0, state.get()), "CVodeReInit");
-      } else {
-        build_cvode(n);
-      }
-      write_pattern();
-      arm<CVodeSetStopTime, CVodeRootInit, CVodeSetRootDirection>(cvode.get(), nroots, dirs,
-                                                                   "CVode");
-    }
-    roots = nroots;
+    return {n, kind, kind == JacobianKind::sparse ? solver_pattern.pattern.nonzeros() : 0};
   }
 
-  /// The stop time and the event functions, set after every (re)initialisation (ReInit
-  /// forgets the stop time): the three SUNDIALS solvers have the same three calls.
-  template <auto SetStopTime, auto RootInit, auto SetRootDirection>
-  void arm(void* mem, std::size_t nroots, std::span<const int> dirs, const std::string& solver) {
-    check(SetStopTime(mem, settings.t_end), (solver + "SetStopTime").c_str());
-    check(RootInit(mem, static_cast<int>(nroots), nroots ? roots_fn : nullptr),
-          (solver + "RootInit").c_str());
-    if (nroots) {
-      check(SetRootDirection(mem, const_cast<int*>(dirs.data())),
-            (solver + "SetRootDirection").c_str());
+  /// Builds the matrix and its solver for `shape` and gives them, with the Jacobian, to the
+  /// solver memory `mem` (CVODE's or ARKStep's calls, whose names begin with `solver`).
+  template <auto SetLinearSolver, auto SetLinSysFn, auto SetJacFn, auto LinearSystemFn>
+  void attach(const Workspace& w, void* mem, const Shape& shape, const std::string& solver) {
+    const auto sn = static_cast<sunindextype>(shape.size);
+    SUNContext ctx = w.context.get();
+    if (jacobian == JacobianKind::sparse) {
+      matrix.reset(SUNSparseMatrix(sn, sn, static_cast<sunindextype>(shape.nonzeros), CSC_MAT,
+                                   ctx));
+      if (!matrix) throw IntegrationError("SUNSparseMatrix failed");
+      linear_solver.reset(SUNLinSol_KLU(w.state.get(), matrix.get(), ctx));
+      if (!linear_solver) throw IntegrationError("SUNLinSol_KLU failed");
+      w.check(SUNLinSol_KLUSetOrdering(linear_solver.get(), kKluOrdering),
+              "SUNLinSol_KLUSetOrdering");
+      linear_solver->ops->setup = timed_setup<SUNLinSolSetup_KLU>;
+      linear_solver->ops->solve = timed_solve<SUNLinSolSolve_KLU>;
+    } else {
+      matrix.reset(SUNDenseMatrix(sn, sn, ctx));
+      if (!matrix) throw IntegrationError("SUNDenseMatrix failed");
+      linear_solver.reset(SUNLinSol_Dense(w.state.get(), matrix.get(), ctx));
+      if (!linear_solver) throw IntegrationError("SUNLinSol_Dense failed");
+      linear_solver->ops->setup = timed_setup<SUNLinSolSetup_Dense>;
+      linear_solver->ops->solve = timed_solve<SUNLinSolSolve_Dense>;
+    }
+    w.check(SetLinearSolver(mem, linear_solver.get(), matrix.get()),
+            (solver + "SetLinearSolver").c_str());
+    if (jacobian == JacobianKind::sparse) {
+      w.check(SetLinSysFn(mem, LinearSystemFn), (solver + "SetLinSysFn").c_str());
+    } else if (jacobian != JacobianKind::none) {
+      w.check(SetJacFn(mem, jacobian_fn), (solver + "SetJacFn").c_str());
     }
   }
 
@@ -466,27 +408,77 @@ struct Integrator::Impl {
     std::copy(p.row_index.begin(), p.row_index.end(), SM_INDEXVALS_S(matrix.get()));
   }
 
-  /// The Newton matrix and its direct solver, shared by cvode_bdf and arkode_dirk: KLU on the
-  /// model's pattern with its diagonal, else SUNDIALS' dense LU.
-  void build_linear_solver(std::size_t n) {
-    const auto sn = static_cast<sunindextype>(n);
-    if (jacobian == JacobianKind::sparse) {
-      matrix.reset(SUNSparseMatrix(sn, sn, static_cast<sunindextype>(nonzeros), CSC_MAT,
-                                   context.get()));
-      if (!matrix) throw IntegrationError("SUNSparseMatrix failed");
-      linear_solver.reset(SUNLinSol_KLU(state.get(), matrix.get(), context.get()));
-      if (!linear_solver) throw IntegrationError("SUNLinSol_KLU failed");
-      check(SUNLinSol_KLUSetOrdering(linear_solver.get(), kKluOrdering),
-            "SUNLinSol_KLUSetOrdering");
-      linear_solver->ops->setup = timed_setup<SUNLinSolSetup_KLU>;
-      linear_solver->ops->solve = timed_solve<SUNLinSolSolve_KLU>;
-    } else {
-      matrix.reset(SUNDenseMatrix(sn, sn, context.get()));
-      if (!matrix) throw IntegrationError("SUNDenseMatrix failed");
-      linear_solver.reset(SUNLinSol_Dense(state.get(), matrix.get(), context.get()));
-      if (!linear_solver) throw IntegrationError("SUNLinSol_Dense failed");
-      linear_solver->ops->setup = timed_setup<SUNLinSolSetup_Dense>;
-      linear_solver->ops->solve = timed_solve<SUNLinSolSolve_Dense>;
+  /// The run's Jacobian evaluations: linear_system's own count with KLU (the solver counts
+  /// only the Jacobians it asked for itself), else the solver's.
+  long jacobians(long counted_by_solver) const {
+    return jacobian == JacobianKind::sparse ? jacobian_evaluations : counted_by_solver;
+  }
+
+  static int jacobian_fn(double t, N_Vector y, N_Vector, SUNMatrix jac, void* user, N_Vector,
+                         N_Vector, N_Vector) {
+    auto* w = static_cast<Workspace*>(user);
+    try {
+      const NewtonSystem& self = *w->newton;
+      const std::size_t n = w->size;
+      std::span<const double> ys{N_VGetArrayPointer(y), n};
+      const auto ni = static_cast<Eigen::Index>(n);
+      Eigen::Map<Eigen::MatrixXd> J(SM_DATA_D(jac), ni, ni);
+      switch (self.jacobian) {
+        case JacobianKind::dense_analytic: w->model->dense_jacobian(t, ys, J); break;
+        case JacobianKind::dense_from_sparse: {
+          std::vector<double>& values = w->newton->sparse_values;
+          w->model->sparse_jacobian(t, ys, values);
+          J.setZero();
+          const auto& p = *self.pattern;
+          for (std::size_t c = 0; c < n; ++c) {
+            for (auto k = p.col_start[c]; k < p.col_start[c + 1]; ++k) {
+              J(p.row_index[static_cast<std::size_t>(k)], static_cast<Eigen::Index>(c)) =
+                  values[static_cast<std::size_t>(k)];
+            }
+          }
+          break;
+        }
+        case JacobianKind::sparse:  // linear_system
+        case JacobianKind::none: return -1;
+      }
+      return 0;
+    } catch (const std::exception& e) {
+      w->callback_error = e.what();
+      return -1;
+    }
+  }
+
+  /// KLU's Newton matrix M = I - gamma J, written into the matrix's fixed pattern (set by
+  /// write_pattern()), J evaluated when CVODE does not let the last one be reused (jok
+  /// false). It replaces CVODE's own linear system function, which zeroes the whole matrix
+  /// (values, row indices and column starts), has the Jacobian written, copies it into a
+  /// saved matrix (or back from it), then scales and adds I: five passes over the entries
+  /// where this makes one (the hexagon: 7% of the study's time; the same values to the bit).
+  static int linear_system(double t, N_Vector y, N_Vector, SUNMatrix matrix, sunbooleantype jok,
+                           sunbooleantype* jcur, double gamma, void* user, N_Vector, N_Vector,
+                           N_Vector) {
+    auto* w = static_cast<Workspace*>(user);
+    try {
+      NewtonSystem& self = *w->newton;
+      if (!jok) {
+        w->model->sparse_jacobian(t, {N_VGetArrayPointer(y), w->size}, self.sparse_values);
+        ++self.jacobian_evaluations;
+      }
+      *jcur = jok ? SUNFALSE : SUNTRUE;
+      const SolverPattern& s = self.solver_pattern;
+      const std::vector<double>& J = self.sparse_values;
+      double* m = SM_DATA_S(matrix);
+      if (s.slot.empty()) {
+        for (std::size_t k = 0; k < J.size(); ++k) m[k] = -gamma * J[k];
+      } else {
+        std::fill(m, m + s.pattern.nonzeros(), 0.0);
+        for (std::size_t k = 0; k < J.size(); ++k) m[s.slot[k]] = -gamma * J[k];
+      }
+      for (const std::int64_t d : s.diagonal) m[d] += 1.0;
+      return 0;
+    } catch (const std::exception& e) {
+      w->callback_error = e.what();
+      return -1;
     }
   }
 
@@ -497,178 +489,385 @@ struct Integrator::Impl {
                                 void* user, N_Vector tmp1, N_Vector tmp2, N_Vector tmp3) {
     return linear_system(t, y, fy, matrix, jok, jcur, gamma, user, tmp1, tmp2, tmp3);
   }
+};
 
-  void build_dirk(std::size_t n) {
-    dirk.reset();
-    linear_solver.reset();
-    matrix.reset();
-    use_norm(state.get(), true);
-    dirk.reset(ARKStepCreate(nullptr, rhs, 0.0, state.get(), context.get()));
-    if (!dirk) throw IntegrationError("ARKStepCreate failed");
-    void* mem = dirk.get();
-    check(ARKStepSetErrHandlerFn(mem, error_handler, this), "ARKStepSetErrHandlerFn");
-    check(ARKStepSetUserData(mem, this), "ARKStepSetUserData");
-    check(ARKStepSStolerances(mem, settings.rtol, settings.atol), "ARKStepSStolerances");
-    check(ARKStepSetMaxNumSteps(mem, settings.max_steps), "ARKStepSetMaxNumSteps");
-    check(ARKStepSetTableNum(mem, ARKODE_ARK436L2SA_DIRK_6_3_4, ARKODE_ERK_NONE),
-          "ARKStepSetTableNum");
-    build_linear_solver(n);
-    check(ARKStepSetLinearSolver(mem, linear_solver.get(), matrix.get()),
-          "ARKStepSetLinearSolver");
-    if (jacobian == JacobianKind::sparse) {
-      check(ARKStepSetLinSysFn(mem, dirk_linear_system), "ARKStepSetLinSysFn");
-    } else if (jacobian != JacobianKind::none) {
-      check(ARKStepSetJacFn(mem, jacobian_fn), "ARKStepSetJacFn");
+// ---- the backends --------------------------------------------------------------------------
+/// How an advance ended.
+enum class Reached {
+  output,       ///< tout
+  event,        ///< an event function's root before tout
+  step_budget,  ///< the per-call step limit (the study's max_steps)
+  failure,      ///< a solver or model failure: the text is in the workspace
+};
+
+/// A SUNDIALS return flag as a Reached (ARKODE's flags have CVODE's values).
+Reached reached(int flag) {
+  static_assert(ARK_SUCCESS == CV_SUCCESS && ARK_TSTOP_RETURN == CV_TSTOP_RETURN &&
+                ARK_ROOT_RETURN == CV_ROOT_RETURN && ARK_TOO_MUCH_WORK == CV_TOO_MUCH_WORK);
+  if (flag == CV_ROOT_RETURN) return Reached::event;
+  if (flag == CV_TOO_MUCH_WORK) return Reached::step_budget;
+  return flag < 0 ? Reached::failure : Reached::output;
+}
+
+/// One integration method: its solver memory, built for a run and reinitialised for the next
+/// one of the same shape, and the same operations for each. The Integrator chooses one per
+/// job by the run's method and keeps it while the method stays.
+class Backend {
+ public:
+  virtual ~Backend() = default;
+  /// Starts a run of the workspace's model (its size, event count and y(0) set there), with
+  /// the event functions' directions: reinitialises the solver when the run's shape is the
+  /// one it was built for, rebuilds it otherwise; stops at t_end.
+  virtual void start(std::span<const int> directions) = 0;
+  /// Advances to tout or to the first event before it: the workspace's state holds the state
+  /// at the time reached, t that time.
+  virtual Reached advance(double tout, double& t) = 0;
+  virtual long steps() const = 0;
+  /// After Reached::event: +1 / -1 for each event function that rose / fell through zero.
+  virtual void roots_found(std::span<int> found) const = 0;
+  virtual SolverStats statistics() const = 0;
+};
+
+/// CVODE: BDF with Newton's method on the Newton system, or Adams with fixed-point iteration.
+class Cvode final : public Backend {
+ public:
+  Cvode(Workspace& w, bool adams) : w_(w), adams_(adams) {
+    if (!adams_) w_.newton = &newton_.emplace();
+  }
+  ~Cvode() override { w_.newton = nullptr; }
+  Cvode(const Cvode&) = delete;
+  Cvode& operator=(const Cvode&) = delete;
+
+  void start(std::span<const int> directions) override {
+    const Shape shape = newton_ ? newton_->choose(*w_.model, w_.size, w_.settings)
+                                : Shape{w_.size, JacobianKind::none, 0};
+    if (shape == built_) {
+      w_.check(CVodeReInit(mem_.get(), 0.0, w_.state.get()), "CVodeReInit");
+    } else {
+      build(shape);
     }
+    if (newton_) newton_->write_pattern();
+    w_.arm<CVodeSetStopTime, CVodeRootInit, CVodeSetRootDirection>(mem_.get(), directions,
+                                                                    "CVode");
   }
 
-  void build_erk() {
-    use_norm(state.get(), false);
-    erk.reset(ERKStepCreate(rhs, 0.0, state.get(), context.get()));
-    if (!erk) throw IntegrationError("ERKStepCreate failed");
-    check(ERKStepSetErrHandlerFn(erk.get(), error_handler, this), "ERKStepSetErrHandlerFn");
-    check(ERKStepSetUserData(erk.get(), this), "ERKStepSetUserData");
-    check(ERKStepSStolerances(erk.get(), settings.rtol, settings.atol), "ERKStepSStolerances");
-    check(ERKStepSetMaxNumSteps(erk.get(), settings.max_steps), "ERKStepSetMaxNumSteps");
-    check(ERKStepSetTableNum(erk.get(), ARKODE_DORMAND_PRINCE_7_4_5), "ERKStepSetTableNum");
+  Reached advance(double tout, double& t) override {
+    return reached(CVode(mem_.get(), tout, w_.state.get(), &t, CV_NORMAL));
   }
 
-  void build_cvode(std::size_t n) {
-    cvode.reset();
-    linear_solver.reset();
-    nonlinear_solver.reset();
-    matrix.reset();
-    const int lmm = method == Method::cvode_adams ? CV_ADAMS : CV_BDF;
-    cvode.reset(CVodeCreate(lmm, context.get()));
-    if (!cvode) throw IntegrationError("CVodeCreate failed");
-    void* mem = cvode.get();
-    check(CVodeSetErrHandlerFn(mem, error_handler, this), "CVodeSetErrHandlerFn");
-    use_norm(state.get(), true);
-    check(CVodeInit(mem, rhs, 0.0, state.get()), "CVodeInit");
-    check(CVodeSetUserData(mem, this), "CVodeSetUserData");
-    check(CVodeSStolerances(mem, settings.rtol, settings.atol), "CVodeSStolerances");
-    check(CVodeSetMaxNumSteps(mem, settings.max_steps), "CVodeSetMaxNumSteps");
-    if (method == Method::cvode_adams) {
-      nonlinear_solver.reset(SUNNonlinSol_FixedPoint(state.get(), 0, context.get()));
-      if (!nonlinear_solver) throw IntegrationError("SUNNonlinSol_FixedPoint failed");
-      check(CVodeSetNonlinearSolver(mem, nonlinear_solver.get()), "CVodeSetNonlinearSolver");
-      return;
-    }
-    build_linear_solver(n);
-    check(CVodeSetLinearSolver(mem, linear_solver.get(), matrix.get()), "CVodeSetLinearSolver");
-    if (jacobian == JacobianKind::sparse) {
-      check(CVodeSetLinSysFn(mem, linear_system), "CVodeSetLinSysFn");
-    } else if (jacobian != JacobianKind::none) {
-      check(CVodeSetJacFn(mem, jacobian_fn), "CVodeSetJacFn");
-    }
-  }
-
-  // ---- one run -----------------------------------------------------------------------------
-  /// Advances to tout; returns the SUNDIALS flag and the time reached.
-  int advance(double tout, double& t) {
-    if (odeint) {
-      try {
-        switch (odeint->advance(tout, {N_VGetArrayPointer(state.get()), size}, t)) {
-          case detail::OdeintStepper::Reached::output: return CV_SUCCESS;
-          case detail::OdeintStepper::Reached::event: return CV_ROOT_RETURN;
-          case detail::OdeintStepper::Reached::step_budget: return CV_TOO_MUCH_WORK;
-        }
-      } catch (const IntegrationError& e) {
-        solver_message = e.what();
-      } catch (const std::exception& e) {
-        callback_error = e.what();
-      }
-      return CV_ERR_FAILURE;
-    }
-    if (erk) return ERKStepEvolve(erk.get(), tout, state.get(), &t, ARK_NORMAL);
-    if (dirk) return ARKStepEvolve(dirk.get(), tout, state.get(), &t, ARK_NORMAL);
-    return CVode(cvode.get(), tout, state.get(), &t, CV_NORMAL);
-  }
-
-  long steps_taken() const {
+  long steps() const override {
     long steps = 0;
-    if (odeint) steps = odeint->steps();
-    else if (erk) ERKStepGetNumSteps(erk.get(), &steps);
-    else if (dirk) ARKStepGetNumSteps(dirk.get(), &steps);
-    else CVodeGetNumSteps(cvode.get(), &steps);
+    CVodeGetNumSteps(mem_.get(), &steps);
     return steps;
   }
 
-  void roots_found(std::vector<int>& found) const {
-    if (odeint) odeint->events_found(found);
-    else if (erk) ERKStepGetRootInfo(erk.get(), found.data());
-    else if (dirk) ARKStepGetRootInfo(dirk.get(), found.data());
-    else CVodeGetRootInfo(cvode.get(), found.data());
+  void roots_found(std::span<int> found) const override {
+    CVodeGetRootInfo(mem_.get(), found.data());
   }
 
-  SolverStats statistics() const {
+  SolverStats statistics() const override {
     SolverStats s;
-    if (odeint) {
-      s.steps = odeint->steps();
-      s.rhs_evaluations = odeint->rhs_evaluations();
-      s.root_evaluations = odeint->event_evaluations();
-      return s;
-    }
-    if (erk) {
-      long explicit_evals = 0;
-      long implicit_evals = 0;
-      ERKStepGetNumSteps(erk.get(), &s.steps);
-      ERKStepGetNumRhsEvals(erk.get(), &explicit_evals);
-      ERKStepGetNumErrTestFails(erk.get(), &s.error_test_failures);
-      // ARKODE's count of event evaluations is uninitialised memory after ERKStepRootInit /
-      // ARKStepRootInit with no event functions: asked only when there are events.
-      if (roots) ERKStepGetNumGEvals(erk.get(), &s.root_evaluations);
-      s.rhs_evaluations = explicit_evals + implicit_evals;
-      return s;
-    }
-    if (dirk) {
-      void* mem = dirk.get();
-      long explicit_evals = 0;
-      ARKStepGetNumSteps(mem, &s.steps);
-      ARKStepGetNumRhsEvals(mem, &explicit_evals, &s.rhs_evaluations);
-      ARKStepGetNumErrTestFails(mem, &s.error_test_failures);
-      ARKStepGetNumNonlinSolvConvFails(mem, &s.nonlinear_failures);
-      if (roots) ARKStepGetNumGEvals(mem, &s.root_evaluations);  // as ERKStep's
-      ARKStepGetNumLinSolvSetups(mem, &s.linear_setups);
-      if (jacobian == JacobianKind::sparse) {
-        s.jacobian_evaluations = jacobian_evaluations;  // ARKODE counts only its own
-      } else {
-        ARKStepGetNumJacEvals(mem, &s.jacobian_evaluations);
-      }
-      return s;
-    }
-    void* mem = cvode.get();
+    void* mem = mem_.get();
     CVodeGetNumSteps(mem, &s.steps);
     CVodeGetNumRhsEvals(mem, &s.rhs_evaluations);
     CVodeGetNumErrTestFails(mem, &s.error_test_failures);
     CVodeGetNumNonlinSolvConvFails(mem, &s.nonlinear_failures);
-    CVodeGetNumGEvals(mem, &s.root_evaluations);
-    if (linear_solver) {
-      if (jacobian == JacobianKind::sparse) {
-        s.jacobian_evaluations = jacobian_evaluations;  // CVODE counts only its own
-      } else {
-        CVodeGetNumJacEvals(mem, &s.jacobian_evaluations);
-      }
+    if (w_.roots) CVodeGetNumGEvals(mem, &s.root_evaluations);
+    if (newton_) {
+      long counted = 0;
+      CVodeGetNumJacEvals(mem, &counted);
+      s.jacobian_evaluations = newton_->jacobians(counted);
       CVodeGetNumLinSolvSetups(mem, &s.linear_setups);
     }
     return s;
+  }
+
+ private:
+  void build(const Shape& shape) {
+    built_ = {};
+    mem_.reset();
+    fixed_point_.reset();
+    mem_.reset(CVodeCreate(adams_ ? CV_ADAMS : CV_BDF, w_.context.get()));
+    if (!mem_) throw IntegrationError("CVodeCreate failed");
+    void* mem = mem_.get();
+    w_.check(CVodeSetErrHandlerFn(mem, Workspace::error_handler, &w_), "CVodeSetErrHandlerFn");
+    use_norm(w_.state.get(), true);
+    w_.check(CVodeInit(mem, Workspace::rhs, 0.0, w_.state.get()), "CVodeInit");
+    w_.check(CVodeSetUserData(mem, &w_), "CVodeSetUserData");
+    w_.check(CVodeSStolerances(mem, w_.settings.rtol, w_.settings.atol), "CVodeSStolerances");
+    w_.check(CVodeSetMaxNumSteps(mem, w_.settings.max_steps), "CVodeSetMaxNumSteps");
+    if (newton_) {
+      newton_->attach<CVodeSetLinearSolver, CVodeSetLinSysFn, CVodeSetJacFn,
+                      NewtonSystem::linear_system>(w_, mem, shape, "CVode");
+    } else {
+      fixed_point_.reset(SUNNonlinSol_FixedPoint(w_.state.get(), 0, w_.context.get()));
+      if (!fixed_point_) throw IntegrationError("SUNNonlinSol_FixedPoint failed");
+      w_.check(CVodeSetNonlinearSolver(mem, fixed_point_.get()), "CVodeSetNonlinearSolver");
+    }
+    built_ = shape;
+  }
+
+  Workspace& w_;
+  bool adams_;
+  Shape built_;
+  // Destroyed in reverse order: the CVODE memory before the solvers it was given.
+  std::optional<NewtonSystem> newton_;  ///< BDF only
+  NonlinSolver fixed_point_;            ///< Adams only
+  CvodeMemory mem_;
+};
+
+/// ARKODE's ERKStep with the Dormand-Prince 5(4) table.
+class Erk final : public Backend {
+ public:
+  explicit Erk(Workspace& w) : w_(w) {}
+
+  void start(std::span<const int> directions) override {
+    const Shape shape{w_.size, JacobianKind::none, 0};
+    if (shape == built_) {
+      w_.check(ERKStepReInit(mem_.get(), Workspace::rhs, 0.0, w_.state.get()), "ERKStepReInit");
+    } else {
+      build(shape);
+    }
+    w_.arm<ERKStepSetStopTime, ERKStepRootInit, ERKStepSetRootDirection>(mem_.get(), directions,
+                                                                          "ERKStep");
+  }
+
+  Reached advance(double tout, double& t) override {
+    return reached(ERKStepEvolve(mem_.get(), tout, w_.state.get(), &t, ARK_NORMAL));
+  }
+
+  long steps() const override {
+    long steps = 0;
+    ERKStepGetNumSteps(mem_.get(), &steps);
+    return steps;
+  }
+
+  void roots_found(std::span<int> found) const override {
+    ERKStepGetRootInfo(mem_.get(), found.data());
+  }
+
+  SolverStats statistics() const override {
+    SolverStats s;
+    void* mem = mem_.get();
+    ERKStepGetNumSteps(mem, &s.steps);
+    ERKStepGetNumRhsEvals(mem, &s.rhs_evaluations);
+    ERKStepGetNumErrTestFails(mem, &s.error_test_failures);
+    // ARKODE's count of event evaluations is uninitialised memory after a RootInit with no
+    // event functions: asked only when there are events.
+    if (w_.roots) ERKStepGetNumGEvals(mem, &s.root_evaluations);
+    return s;
+  }
+
+ private:
+  void build(const Shape& shape) {
+    built_ = {};
+    mem_.reset();
+    use_norm(w_.state.get(), false);
+    mem_.reset(ERKStepCreate(Workspace::rhs, 0.0, w_.state.get(), w_.context.get()));
+    if (!mem_) throw IntegrationError("ERKStepCreate failed");
+    void* mem = mem_.get();
+    w_.check(ERKStepSetErrHandlerFn(mem, Workspace::error_handler, &w_),
+             "ERKStepSetErrHandlerFn");
+    w_.check(ERKStepSetUserData(mem, &w_), "ERKStepSetUserData");
+    w_.check(ERKStepSStolerances(mem, w_.settings.rtol, w_.settings.atol),
+             "ERKStepSStolerances");
+    w_.check(ERKStepSetMaxNumSteps(mem, w_.settings.max_steps), "ERKStepSetMaxNumSteps");
+    w_.check(ERKStepSetTableNum(mem, ARKODE_DORMAND_PRINCE_7_4_5), "ERKStepSetTableNum");
+    built_ = shape;
+  }
+
+  Workspace& w_;
+  Shape built_;
+  ErkMemory mem_;
+};
+
+/// ARKODE's ARKStep with the diagonally implicit table ARK4(3)6L[2]SA only, Newton's method on
+/// the Newton system.
+class Dirk final : public Backend {
+ public:
+  explicit Dirk(Workspace& w) : w_(w) { w_.newton = &newton_; }
+  ~Dirk() override { w_.newton = nullptr; }
+  Dirk(const Dirk&) = delete;
+  Dirk& operator=(const Dirk&) = delete;
+
+  void start(std::span<const int> directions) override {
+    const Shape shape = newton_.choose(*w_.model, w_.size, w_.settings);
+    if (shape == built_) {
+      w_.check(ARKStepReInit(mem_.get(), nullptr, Workspace::rhs, 0.0, w_.state.get()),
+               "ARKStepReInit");
+    } else {
+      build(shape);
+    }
+    newton_.write_pattern();
+    w_.arm<ARKStepSetStopTime, ARKStepRootInit, ARKStepSetRootDirection>(mem_.get(), directions,
+                                                                          "ARKStep");
+  }
+
+  Reached advance(double tout, double& t) override {
+    return reached(ARKStepEvolve(mem_.get(), tout, w_.state.get(), &t, ARK_NORMAL));
+  }
+
+  long steps() const override {
+    long steps = 0;
+    ARKStepGetNumSteps(mem_.get(), &steps);
+    return steps;
+  }
+
+  void roots_found(std::span<int> found) const override {
+    ARKStepGetRootInfo(mem_.get(), found.data());
+  }
+
+  SolverStats statistics() const override {
+    SolverStats s;
+    void* mem = mem_.get();
+    long explicit_evals = 0;
+    long counted = 0;
+    ARKStepGetNumSteps(mem, &s.steps);
+    ARKStepGetNumRhsEvals(mem, &explicit_evals, &s.rhs_evaluations);
+    ARKStepGetNumErrTestFails(mem, &s.error_test_failures);
+    ARKStepGetNumNonlinSolvConvFails(mem, &s.nonlinear_failures);
+    if (w_.roots) ARKStepGetNumGEvals(mem, &s.root_evaluations);  // as ERKStep's
+    ARKStepGetNumLinSolvSetups(mem, &s.linear_setups);
+    ARKStepGetNumJacEvals(mem, &counted);
+    s.jacobian_evaluations = newton_.jacobians(counted);
+    return s;
+  }
+
+ private:
+  void build(const Shape& shape) {
+    built_ = {};
+    mem_.reset();
+    use_norm(w_.state.get(), true);
+    mem_.reset(ARKStepCreate(nullptr, Workspace::rhs, 0.0, w_.state.get(), w_.context.get()));
+    if (!mem_) throw IntegrationError("ARKStepCreate failed");
+    void* mem = mem_.get();
+    w_.check(ARKStepSetErrHandlerFn(mem, Workspace::error_handler, &w_),
+             "ARKStepSetErrHandlerFn");
+    w_.check(ARKStepSetUserData(mem, &w_), "ARKStepSetUserData");
+    w_.check(ARKStepSStolerances(mem, w_.settings.rtol, w_.settings.atol),
+             "ARKStepSStolerances");
+    w_.check(ARKStepSetMaxNumSteps(mem, w_.settings.max_steps), "ARKStepSetMaxNumSteps");
+    w_.check(ARKStepSetTableNum(mem, ARKODE_ARK436L2SA_DIRK_6_3_4, ARKODE_ERK_NONE),
+             "ARKStepSetTableNum");
+    newton_.attach<ARKStepSetLinearSolver, ARKStepSetLinSysFn, ARKStepSetJacFn,
+                   NewtonSystem::dirk_linear_system>(w_, mem, shape, "ARKStep");
+    built_ = shape;
+  }
+
+  Workspace& w_;
+  Shape built_;
+  // Destroyed in reverse order: the ARKStep memory before the solvers it was given.
+  NewtonSystem newton_;
+  ArkMemory mem_;
+};
+
+/// Boost.Odeint's Dormand-Prince 5(4) (odeint_stepper.hpp), on a fixed-size state up to
+/// kOdeintFixedSizeMax unknowns.
+class Odeint final : public Backend {
+ public:
+  explicit Odeint(Workspace& w) : w_(w) {}
+
+  void start(std::span<const int> directions) override {
+    if (!stepper_ || stepper_->size() != w_.size) {
+      stepper_ = detail::make_odeint_dopri5(w_.size, w_.settings);
+    }
+    stepper_->start(*w_.model, w_.y(), w_.roots, directions);
+  }
+
+  Reached advance(double tout, double& t) override {
+    try {
+      switch (stepper_->advance(tout, w_.y(), t)) {
+        case detail::OdeintStepper::Reached::output: return Reached::output;
+        case detail::OdeintStepper::Reached::event: return Reached::event;
+        case detail::OdeintStepper::Reached::step_budget: return Reached::step_budget;
+      }
+    } catch (const IntegrationError& e) {
+      w_.solver_message = e.what();
+    } catch (const std::exception& e) {
+      w_.callback_error = e.what();
+    }
+    return Reached::failure;
+  }
+
+  long steps() const override { return stepper_->steps(); }
+  void roots_found(std::span<int> found) const override { stepper_->events_found(found); }
+
+  SolverStats statistics() const override {
+    SolverStats s;
+    s.steps = stepper_->steps();
+    s.rhs_evaluations = stepper_->rhs_evaluations();
+    s.root_evaluations = stepper_->event_evaluations();
+    return s;
+  }
+
+ private:
+  Workspace& w_;
+  std::unique_ptr<detail::OdeintStepper> stepper_;
+};
+
+std::unique_ptr<Backend> make_backend(Method method, Workspace& w) {
+  switch (method) {
+    case Method::cvode_bdf: return std::make_unique<Cvode>(w, false);
+    case Method::cvode_adams: return std::make_unique<Cvode>(w, true);
+    case Method::arkode_erk: return std::make_unique<Erk>(w);
+    case Method::arkode_dirk: return std::make_unique<Dirk>(w);
+    case Method::odeint_dopri5: return std::make_unique<Odeint>(w);
+    case Method::automatic: break;
+  }
+  throw IntegrationError("no backend for method auto: it is resolved before (resolve_method)");
+}
+
+}  // namespace
+
+struct Integrator::Impl {
+  explicit Impl(const IntegratorSettings& s) : work(s) {}
+
+  Workspace work;
+  Method method = Method::automatic;  ///< the backend's; automatic: none chosen yet
+  std::unique_ptr<Backend> backend;   ///< declared after the workspace: destroyed before it
+  Integrator::AbandonCheck abandon = nullptr;
+
+  /// The backend of a run's method: the one there while the method stays, else a new one
+  /// (the old one destroyed first: it owns the workspace's Newton system pointer).
+  Backend& backend_for(Method run_method) {
+    if (!backend || run_method != method) {
+      backend.reset();
+      backend = make_backend(run_method, work);
+      method = run_method;
+    }
+    return *backend;
+  }
+
+  /// Sets a run of `model` (n > 0 unknowns) up: the state vector holds y(0) and the backend
+  /// of the run's method is started. False when y(0) is not finite.
+  bool start(const Model& model, const ModelInfo& info, std::size_t n) {
+    work.size_state(n);
+    work.size = n;
+    work.roots = info.events.size();
+    model.initial_state(work.y());
+    if (!all_finite(work.y())) return false;
+    std::vector<int> directions;
+    for (const auto& e : info.events) directions.push_back(e.direction);
+    backend_for(resolve_method(work.settings.method, n, info.stiff)).start(directions);
+    return true;
   }
 };
 
 Integrator::Integrator(const IntegratorSettings& settings)
     : impl_(std::make_unique<Impl>(settings)) {}
 Integrator::~Integrator() = default;
-const IntegratorSettings& Integrator::settings() const { return impl_->settings; }
+const IntegratorSettings& Integrator::settings() const { return impl_->work.settings; }
 void Integrator::set_abandon_check(AbandonCheck check) { impl_->abandon = check; }
 
 RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record_series) {
   Impl& d = *impl_;
-  const IntegratorSettings& s = d.settings;
+  Workspace& w = d.work;
+  const IntegratorSettings& s = w.settings;
   RunResult result;
   result.observables.assign(info.observables.size(), std::numeric_limits<double>::quiet_NaN());
-  d.model = &model;
-  d.callback_error.clear();
-  d.solver_message.clear();
+  w.model = &model;
+  w.callback_error.clear();
+  w.solver_message.clear();
   const double linear_solver_seconds_before = linear_solver_seconds;
 
   auto fail = [&](JobStatus status, std::string message, double t) {
@@ -680,35 +879,17 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
     return result;
   };
 
-  std::size_t n = 0;
   std::unique_ptr<Observer> observer;
-  std::vector<int> directions;
-  std::size_t series_width = 0;
-  for (const auto& q : info.series) series_width += q.width;
   try {
-    n = model.state_size();
+    const std::size_t n = model.state_size();
     if (n == 0) {  // a closed-form model (theory curves): evaluated, not integrated
       model.observer()->finish(result.observables);
       result.status = JobStatus::ok;
       return result;
     }
-    if (!d.state || static_cast<std::size_t>(N_VGetLength(d.state.get())) != n) {
-      d.state.reset(N_VNew_Serial(static_cast<sunindextype>(n), d.context.get()));
-      if (!d.state) return fail(JobStatus::solver_failure, "N_VNew_Serial failed", 0.0);
-      // Fused vector operations: one pass for the linear combinations of a Runge-Kutta stage
-      // instead of chained N_VLinearSum calls (fewer instructions per ERK step, results
-      // bit-identical: bench/README.md#measurements-behind-engine-constants).
-      N_VEnableFusedOps_Serial(d.state.get(), SUNTRUE);
-      d.cvode.reset();
-      d.erk.reset();
-      d.dirk.reset();
-      d.odeint.reset();
+    if (!d.start(model, info, n)) {
+      return fail(JobStatus::non_finite, "initial state is not finite", 0.0);
     }
-    std::span<double> y{N_VGetArrayPointer(d.state.get()), n};
-    model.initial_state(y);
-    if (!all_finite(y)) return fail(JobStatus::non_finite, "initial state is not finite", 0.0);
-    for (const auto& e : info.events) directions.push_back(e.direction);
-    d.prepare(model, n, info.events.size(), directions, resolve_method(s.method, n, info.stiff));
     observer = model.observer();
   } catch (const IntegrationError& e) {
     return fail(JobStatus::solver_failure, e.what(), 0.0);
@@ -716,7 +897,10 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
     return fail(JobStatus::model_failure, e.what(), 0.0);
   }
 
-  std::span<const double> y{N_VGetArrayPointer(d.state.get()), n};
+  Backend& backend = *d.backend;
+  const std::span<const double> y = w.y();
+  std::size_t series_width = 0;
+  for (const auto& q : info.series) series_width += q.width;
   std::vector<double> series_row(series_width);
   std::vector<int> found(info.events.size());
   long sample_k = 0;
@@ -724,6 +908,8 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
   const bool recording = record_series && series_width > 0;
   double t = 0.0;
   bool window_open = true;
+  const std::string budget_message = "max_steps (" + std::to_string(s.max_steps) +
+                                     ") reached at t = ";
 
   try {
     // Visits time t: hands the state to the observer and recorder if t is on their grids.
@@ -744,35 +930,30 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
                                      ? std::min(static_cast<double>(record_k) * s.record_dt, s.t_end)
                                      : kInfinity;
       const double tout = std::min(next_sample, next_record);
-      const int flag = d.advance(tout, t);
-      if (flag < 0) {
-        if (!d.callback_error.empty()) {
-          return fail(JobStatus::model_failure, d.callback_error, t);
-        }
-        const bool budget = flag == CV_TOO_MUCH_WORK;
+      const Reached reached = backend.advance(tout, t);
+      if (reached == Reached::failure || reached == Reached::step_budget) {
+        if (!w.callback_error.empty()) return fail(JobStatus::model_failure, w.callback_error, t);
+        const bool budget = reached == Reached::step_budget;
         return fail(budget ? JobStatus::too_many_steps : JobStatus::solver_failure,
-                    (budget ? "max_steps (" + std::to_string(s.max_steps) + ") reached at t = " +
-                                  std::to_string(t) + " s; raise integrator.max_steps"
+                    (budget ? budget_message + std::to_string(t) + " s; raise integrator.max_steps"
                             : "integration failed at t = " + std::to_string(t) + " s: " +
-                                  d.solver_message),
+                                  w.solver_message),
                     t);
       }
       if (!all_finite(y)) {
         return fail(JobStatus::non_finite,
                     "state became non-finite at t = " + std::to_string(t) + " s", t);
       }
-      if (d.steps_taken() > s.max_steps) {
+      if (backend.steps() > s.max_steps) {
         return fail(JobStatus::too_many_steps,
-                    "max_steps (" + std::to_string(s.max_steps) + ") reached at t = " +
-                        std::to_string(t) + " s; raise integrator.max_steps",
-                    t);
+                    budget_message + std::to_string(t) + " s; raise integrator.max_steps", t);
       }
       if (d.abandon && d.abandon()) {
         return fail(JobStatus::interrupted, "abandoned at t = " + std::to_string(t) +
                     " s on a stop request", t);
       }
-      if (flag == CV_ROOT_RETURN) {  // ARK_ROOT_RETURN has the same value
-        d.roots_found(found);
+      if (reached == Reached::event) {
+        backend.roots_found(found);
         bool terminal = false;
         for (std::size_t k = 0; k < found.size(); ++k) {
           if (found[k] == 0) continue;
@@ -789,7 +970,7 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
       if (on_record) ++record_k;
     }
     result.t_final = t;
-    result.stats = d.statistics();
+    result.stats = backend.statistics();
     result.stats.linear_solver_seconds = linear_solver_seconds - linear_solver_seconds_before;
     observer->finish(result.observables);
   } catch (const std::exception& e) {
