@@ -926,9 +926,8 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
     ++record_k;
     while (window_open && t < s.t_end) {
       const double next_sample = std::min(static_cast<double>(sample_k) * s.sample_dt, s.t_end);
-      const double next_record = recording
-                                     ? std::min(static_cast<double>(record_k) * s.record_dt, s.t_end)
-                                     : kInfinity;
+      const double next_record =
+          recording ? std::min(static_cast<double>(record_k) * s.record_dt, s.t_end) : kInfinity;
       const double tout = std::min(next_sample, next_record);
       const Reached reached = backend.advance(tout, t);
       if (reached == Reached::failure || reached == Reached::step_budget) {

@@ -12,6 +12,8 @@ The attacks (each draws its inputs from one seeded random generator, so a findin
   journals   damaged journals (flipped bytes, zeroed pages, cuts, garbage) through `--resume`
   shards     damaged shards through `merge`, `info` and `status`
   slurm      control characters and shell syntax in every `slurm` option
+  integrator_reuse  sweeps that change the state size between jobs, with every integrator method
+             and linear solver, on one thread and two (a crash, exit 4, or values that differ)
 
     tests/attack/attack.py [--trials N] [--seed S] [--only KIND ...] [--binary PATH]
 
@@ -442,7 +444,45 @@ class Attacker:
                 self.find("slurm", f"{option} {payload!r} wrote outside --dir", args, [])
 
 
-ATTACKS = {"studies": 20, "outputs": 2, "kills": 1, "journals": 1, "shards": 4, "slurm": 4}
+    # ---- one integrator across state sizes ----------------------------------------------
+    def attack_integrator_reuse(self, trials: int) -> None:
+        """ring_impact sweeps whose state size (4 N unknowns) changes from job to job in a random
+        order, with every method and linear solver: each thread's integrator reinitialises or
+        rebuilds its solver between sizes. One thread and two must give the same values."""
+        methods = ["auto", "cvode_bdf", "cvode_adams", "arkode_erk", "arkode_dirk",
+                   "odeint_dopri5"]
+        for _ in range(trials):
+            folder = self.fresh_dir("integrator_reuse")
+            sizes = self.random.sample([4, 8, 12, 16, 20], self.random.randint(2, 4))
+            method = self.random.choice(methods)
+            solver = self.random.choice(["automatic", "dense", "sparse"])
+            study = folder / "reuse.yaml"
+            study.write_text(
+                "study: integrator_reuse\nmodel: ring_impact\ndescription: sizes in turn\n"
+                f"sweep:\n  kappa_a: [0.0, 10.0e-3]\n  N: {sizes}\n"
+                f"integrator:\n  t_end: 0.05\n  method: {method}\n  linear_solver: {solver}\n"
+                "output: out.h5\n")
+            outputs = []
+            for threads in ("1", "2"):
+                args = ["run", "reuse.yaml", "-o", f"out{threads}.h5", "--threads", threads,
+                        "--quiet"]
+                self.count("integrator_reuse")
+                result = self.run(args, folder)
+                if self.check("integrator_reuse", args, result, [study]):
+                    break
+                if result.code not in (0, 1):  # 1: some jobs failed, the file is written
+                    self.find("integrator_reuse",
+                              f"exit {result.code}: " + result.stderr.strip()[:300], args, [study])
+                    break
+                outputs.append(folder / f"out{threads}.h5")
+            if len(outputs) == 2:
+                difference = self.same_results(*outputs)
+                if difference:
+                    self.find("integrator_reuse", f"1 thread and 2 differ: {difference}",
+                              ["run", "reuse.yaml", "--threads", "1 / 2"], [study])
+
+ATTACKS = {"studies": 20, "outputs": 2, "kills": 1, "journals": 1, "shards": 4, "slurm": 4,
+           "integrator_reuse": 1}
 
 
 def main(argv: list[str] | None = None) -> int:
