@@ -15,10 +15,16 @@
 // ARKStep's), in a pattern fixed per job (the model's with its diagonal; with_diagonal,
 // linear_system).
 //
-// One Integrator belongs to one thread. Its SUNDIALS objects are built for the first model it
-// runs and reinitialised (CVodeReInit / ERKStepReInit / ARKStepReInit) for every later run
-// with the same state size and solver kind, so a sweep allocates once per thread, not once
-// per job.
+// Each method is one backend object with the same operations (class Backend: start a run,
+// advance, steps, roots found, statistics): Cvode (BDF, Adams), Erk, Dirk and Odeint. They
+// share one Workspace (context, state vector, callbacks, error texts) and the implicit ones a
+// NewtonSystem each (the Newton matrix and its dense or KLU solver).
+//
+// One Integrator belongs to one thread and holds the backend of its last run's method, replaced
+// when the method changes. A backend builds its solver memory for a run and reinitialises it
+// (CVodeReInit / ERKStepReInit / ARKStepReInit) for every later run of the same shape (state
+// size, Jacobian kind, KLU pattern size), so a sweep allocates once per thread and shape, not
+// once per job; any other shape rebuilds it.
 //
 // The run loop visits the union of the sample grid {k sample_dt} and, when recording, the
 // record grid {k record_dt}; times are computed as k * dt (never accumulated) so the grids are
@@ -509,6 +515,12 @@ Reached reached(int flag) {
   return flag < 0 ? Reached::failure : Reached::output;
 }
 
+/// How and why a run ends early.
+struct Stop {
+  JobStatus status;
+  std::string message;
+};
+
 /// One integration method: its solver memory, built for a run and reinitialised for the next
 /// one of the same shape, and the same operations for each. The Integrator chooses one per
 /// job by the run's method and keeps it while the method stays.
@@ -851,6 +863,31 @@ struct Integrator::Impl {
     backend_for(resolve_method(work.settings.method, n, info.stiff)).start(directions);
     return true;
   }
+
+  /// Why the run ends after an advance to t, if it does: a model or solver failure, the step
+  /// budget, a non-finite state or a stop request (in this order).
+  std::optional<Stop> stop(Reached reached, double t) const {
+    auto at = [t] { return "t = " + std::to_string(t) + " s"; };
+    auto budget = [&] {
+      const std::string limit = std::to_string(work.settings.max_steps);
+      return Stop{JobStatus::too_many_steps,
+                  "max_steps (" + limit + ") reached at " + at() + "; raise integrator.max_steps"};
+    };
+    if (reached == Reached::failure || reached == Reached::step_budget) {
+      if (!work.callback_error.empty()) return Stop{JobStatus::model_failure, work.callback_error};
+      if (reached == Reached::step_budget) return budget();
+      return Stop{JobStatus::solver_failure,
+                  "integration failed at " + at() + ": " + work.solver_message};
+    }
+    if (!all_finite(work.y())) {
+      return Stop{JobStatus::non_finite, "state became non-finite at " + at()};
+    }
+    if (backend->steps() > work.settings.max_steps) return budget();
+    if (abandon && abandon()) {
+      return Stop{JobStatus::interrupted, "abandoned at " + at() + " on a stop request"};
+    }
+    return std::nullopt;
+  }
 };
 
 Integrator::Integrator(const IntegratorSettings& settings)
@@ -908,9 +945,6 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
   const bool recording = record_series && series_width > 0;
   double t = 0.0;
   bool window_open = true;
-  const std::string budget_message = "max_steps (" + std::to_string(s.max_steps) +
-                                     ") reached at t = ";
-
   try {
     // Visits time t: hands the state to the observer and recorder if t is on their grids.
     auto visit = [&](double time, bool on_sample, bool on_record) {
@@ -930,26 +964,8 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
           recording ? std::min(static_cast<double>(record_k) * s.record_dt, s.t_end) : kInfinity;
       const double tout = std::min(next_sample, next_record);
       const Reached reached = backend.advance(tout, t);
-      if (reached == Reached::failure || reached == Reached::step_budget) {
-        if (!w.callback_error.empty()) return fail(JobStatus::model_failure, w.callback_error, t);
-        const bool budget = reached == Reached::step_budget;
-        return fail(budget ? JobStatus::too_many_steps : JobStatus::solver_failure,
-                    (budget ? budget_message + std::to_string(t) + " s; raise integrator.max_steps"
-                            : "integration failed at t = " + std::to_string(t) + " s: " +
-                                  w.solver_message),
-                    t);
-      }
-      if (!all_finite(y)) {
-        return fail(JobStatus::non_finite,
-                    "state became non-finite at t = " + std::to_string(t) + " s", t);
-      }
-      if (backend.steps() > s.max_steps) {
-        return fail(JobStatus::too_many_steps,
-                    budget_message + std::to_string(t) + " s; raise integrator.max_steps", t);
-      }
-      if (d.abandon && d.abandon()) {
-        return fail(JobStatus::interrupted, "abandoned at t = " + std::to_string(t) +
-                    " s on a stop request", t);
+      if (std::optional<Stop> stop = d.stop(reached, t)) {
+        return fail(stop->status, std::move(stop->message), t);
       }
       if (reached == Reached::event) {
         backend.roots_found(found);
