@@ -2,11 +2,19 @@
 #include "cli.hpp"
 #include "register.hpp"
 
+#include <csignal>
+
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
 
 int main(int argc, char** argv) {
+  // A closed pipe on stdout or stderr (`oddsweep run ... | head -1`) must not end a run: the
+  // writes fail (EPIPE) and the progress lines vanish, the jobs and the file do not. A
+  // file-size limit (`ulimit -f`, RLIMIT_FSIZE) must not kill it either: the write fails with
+  // EFBIG, which every write path reports as for a full disk (exit 3, the journal kept).
+  std::signal(SIGPIPE, SIG_IGN);
+  std::signal(SIGXFSZ, SIG_IGN);
 #if defined(__GLIBC__)
   // Freed blocks of up to 32 MiB stay in the heap for the next job instead of going back to the
   // system. glibc serves large blocks by mmap and unmaps them on free (its threshold adapts

@@ -45,6 +45,13 @@ class SearchError : public Error {
   using Error::Error;
 };
 
+/// A stop request (SIGTERM, SIGINT; engine/core/stop.hpp) ended the work before it was done:
+/// nothing half-done is kept, what was finished is (a run's journal).
+class Interrupted : public Error {
+ public:
+  using Error::Error;
+};
+
 /// The shortest text that reads back as `value` (std::to_chars): numbers in error messages.
 std::string format_number(double value);
 

@@ -1,5 +1,7 @@
 #include "evaluate.hpp"
 
+#include "error.hpp"
+#include "stop.hpp"
 #include "study.hpp"
 
 #include <exception>
@@ -11,12 +13,18 @@ Evaluator::Evaluator(const Study& study, const ModelInfo& model)
     : model_(model), settings_(study.integrator), resolver_(study, model) {}
 
 Integrator& Evaluator::integrator() {
-  if (!integrator_) integrator_.emplace(settings_);
+  if (!integrator_) {
+    integrator_.emplace(settings_);
+    integrator_->set_abandon_check(abandon_due);  // a stop request's grace is over
+  }
   return *integrator_;
 }
 
 std::unique_ptr<Model> Evaluator::build(std::span<const double> axis_values,
                                         std::span<const Override> overrides) {
+  // The searches' and the calibration's evaluations, like the sweep's jobs, do not start on
+  // a stop request.
+  if (stop_requested()) throw Interrupted("stopped before this evaluation (SIGTERM/SIGINT)");
   return model_.create(ParameterValues(model_.parameters, resolver_.resolve(axis_values, overrides)));
 }
 

@@ -35,7 +35,8 @@ class Evaluator {
   Evaluator& operator=(const Evaluator&) = delete;
 
   /// The model instance at a point. Throws the resolver's or the model's error (values
-  /// outside the bounds, a model that refuses them): callers that report these themselves.
+  /// outside the bounds, a model that refuses them): callers that report these themselves;
+  /// Interrupted once a stop is requested (engine/core/stop.hpp).
   std::unique_ptr<Model> build(std::span<const double> axis_values,
                                std::span<const Override> overrides = {});
   /// The model built at a point and run to its end (record_series: with its series). Throws
@@ -49,7 +50,8 @@ class Evaluator {
   JobResult job(std::uint64_t index, const Plan& plan, std::span<const int> stored,
                 bool record_series, SolverStats* stats = nullptr);
 
-  /// The integrator, made on first use (the scheduler sets its abandon check).
+  /// The integrator, made on first use; its runs are abandoned once a stop request's grace is
+  /// over (status interrupted).
   Integrator& integrator();
   const ModelInfo& model() const { return model_; }
 

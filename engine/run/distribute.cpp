@@ -34,8 +34,13 @@ std::vector<std::vector<double>> share_points(std::vector<std::vector<double>> p
 
 namespace {
 
-constexpr int kTagRequest = 1;  // worker -> 0: the rows of its last block (maybe none)
-constexpr int kTagWork = 2;     // 0 -> worker: job indices (none: stop)
+// A stop request on any rank (a signal that reached only some of them) stops every rank: a
+// worker that has one says so with its rows, rank 0 then hands out no more work and answers
+// each worker's next request with kTagStop, and every rank ends as interrupted.
+constexpr int kTagRequest = 1;   // worker -> 0: the rows of its last block (maybe none)
+constexpr int kTagWork = 2;      // 0 -> worker: job indices (none: every job is handed out)
+constexpr int kTagStopping = 3;  // worker -> 0: as kTagRequest, and this rank has a stop request
+constexpr int kTagStop = 4;      // 0 -> worker: a stop request, no more work
 
 bool under_mpi_launcher() {
   for (const char* var : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE"}) {
@@ -63,13 +68,14 @@ SweepSummary coordinate(const Plan& plan, const ResultSink& sink, const SweepOpt
   int active = workers;
   while (active > 0) {
     MPI_Status status;
-    check(MPI_Probe(MPI_ANY_SOURCE, kTagRequest, MPI_COMM_WORLD, &status), "MPI_Probe");
+    check(MPI_Probe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &status), "MPI_Probe");
     int bytes = 0;
     MPI_Get_count(&status, MPI_BYTE, &bytes);
     buffer.resize(static_cast<std::size_t>(bytes));
-    check(MPI_Recv(buffer.data(), bytes, MPI_BYTE, status.MPI_SOURCE, kTagRequest,
+    check(MPI_Recv(buffer.data(), bytes, MPI_BYTE, status.MPI_SOURCE, status.MPI_TAG,
                    MPI_COMM_WORLD, MPI_STATUS_IGNORE),
           "MPI_Recv");
+    if (status.MPI_TAG == kTagStopping) request_stop(std::chrono::milliseconds(0));
     rows.clear();
     for (std::size_t used = 0; used < buffer.size();) {
       JobResult r;
@@ -86,10 +92,10 @@ SweepSummary coordinate(const Plan& plan, const ResultSink& sink, const SweepOpt
       for (const auto& r : rows) (r.status == JobStatus::ok ? summary.ok : summary.failed)++;
       summary.jobs += rows.size();
     }
-    const std::vector<std::uint64_t> jobs =
-        stop_requested() ? std::vector<std::uint64_t>{} : blocks.next();
+    const bool stop = stop_requested();
+    const std::vector<std::uint64_t> jobs = stop ? std::vector<std::uint64_t>{} : blocks.next();
     check(MPI_Send(jobs.data(), static_cast<int>(jobs.size()), MPI_UINT64_T, status.MPI_SOURCE,
-                   kTagWork, MPI_COMM_WORLD),
+                   stop ? kTagStop : kTagWork, MPI_COMM_WORLD),
           "MPI_Send");
     if (jobs.empty()) --active;
   }
@@ -105,17 +111,18 @@ void work(const Study& study, const ModelInfo& model, const Plan& plan,
   std::vector<char> rows;
   std::vector<std::uint64_t> jobs;
   for (;;) {
-    check(MPI_Send(rows.data(), static_cast<int>(rows.size()), MPI_BYTE, 0, kTagRequest,
-                   MPI_COMM_WORLD),
+    check(MPI_Send(rows.data(), static_cast<int>(rows.size()), MPI_BYTE, 0,
+                   stop_requested() ? kTagStopping : kTagRequest, MPI_COMM_WORLD),
           "MPI_Send");
     MPI_Status status;
-    check(MPI_Probe(0, kTagWork, MPI_COMM_WORLD, &status), "MPI_Probe");
+    check(MPI_Probe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &status), "MPI_Probe");
     int count = 0;
     MPI_Get_count(&status, MPI_UINT64_T, &count);
     jobs.resize(static_cast<std::size_t>(count));
-    check(MPI_Recv(jobs.data(), count, MPI_UINT64_T, 0, kTagWork, MPI_COMM_WORLD,
+    check(MPI_Recv(jobs.data(), count, MPI_UINT64_T, 0, status.MPI_TAG, MPI_COMM_WORLD,
                    MPI_STATUS_IGNORE),
           "MPI_Recv");
+    if (status.MPI_TAG == kTagStop) request_stop(std::chrono::milliseconds(0));
     if (jobs.empty()) break;
     rows.clear();
     runner.run(jobs, [&](std::span<const JobResult> done) {

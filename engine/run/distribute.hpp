@@ -6,6 +6,11 @@
 // run (journal, then HDF5). Ranks 1..R-1 compute with their own OpenMP threads. A row depends
 // only on its job, so the results file is identical to a single-process run.
 //
+// Stopping: a stop request on any rank (mpirun sends SIGTERM to every rank on SIGTERM or
+// SIGINT) stops them all: rank 0 hands out no more work, journals the rows the workers still
+// send (their running jobs get the grace time), tells each worker to stop, and every rank
+// ends as interrupted (exit 5).
+//
 // Built when Open MPI is found (CMake option ODDSWEEP_MPI, on by default); MPI is initialised
 // only when the process was started by an MPI launcher, so a plain `oddsweep run` never pays
 // for it.

@@ -96,8 +96,10 @@ void write_all(int fd, const char* data, std::size_t n, const std::string& path)
     const ssize_t w = ::write(fd, data, n);
     if (w < 0) {
       if (errno == EINTR) continue;
-      throw StoreError("cannot write the journal " + path + ": " + std::strerror(errno) +
-                       " (check free disk space)");
+      // EFBIG: the process's file-size limit (RLIMIT_FSIZE), SIGXFSZ being ignored (main.cpp)
+      throw StoreError("cannot write " + path + ": " + std::strerror(errno) +
+                       (errno == EFBIG ? " (the file-size limit, `ulimit -f`, is reached)"
+                                       : " (check free disk space)"));
     }
     data += w;
     n -= static_cast<std::size_t>(w);
@@ -425,7 +427,13 @@ void JournalWriter::append(const JobResult& r) {
   encode_frame(r, buffer_);
   // Written at once, so a killed process loses nothing the kernel has; fsync'ed (durable
   // against a node crash) every sync_every records or sync_interval.
-  write_all(fd_, buffer_.data(), buffer_.size(), path_);
+  try {
+    write_all(fd_, buffer_.data(), buffer_.size(), path_);
+  } catch (const StoreError& e) {
+    // At most this row's frame is torn, which a resume cuts off: every earlier row is safe.
+    throw StoreError(std::string(e.what()) + "; the journal is intact and holds every job "
+                     "finished before this one: make room, then continue the run with --resume");
+  }
   ++pending_;
   if (pending_ >= sync_every_ || std::chrono::steady_clock::now() - last_sync_ >= sync_interval_) {
     sync();
@@ -477,7 +485,14 @@ OutputLock::OutputLock(const std::string& output_path) : path_(output_path + ".l
   char host[256] = {0};
   gethostname(host, sizeof host - 1);
   const std::string me = "pid " + std::to_string(::getpid()) + " on " + host;
-  if (::ftruncate(fd_, 0) == 0) write_all(fd_, me.data(), me.size(), path_);
+  try {
+    if (::ftruncate(fd_, 0) == 0) write_all(fd_, me.data(), me.size(), path_);
+  } catch (const StoreError&) {
+    ::unlink(path_.c_str());  // no lock left behind by a run that never started
+    ::close(fd_);
+    fd_ = -1;
+    throw;
+  }
 }
 
 OutputLock::~OutputLock() {

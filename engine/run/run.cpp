@@ -13,6 +13,7 @@
 #include "reuse.hpp"
 #include "schedule.hpp"
 #include "stages.hpp"
+#include "stop.hpp"
 #include "search.hpp"
 #include "store.hpp"
 #include "study.hpp"
@@ -78,7 +79,9 @@ extern "C" void on_stop_signal(int) {
   request_stop(std::chrono::milliseconds(static_cast<long>(grace_seconds_for_signals * 1000)));
 }
 
-/// Installs SIGTERM/SIGINT handlers for the lifetime of a run.
+/// Turns SIGTERM and SIGINT into a stop request (engine/core/stop.hpp) while a command writes:
+/// from before its lock is taken until its last stage ends, so that every stage ends as
+/// interrupted (exit 5, its lock and partial file removed) instead of being killed.
 class StopSignals {
  public:
   explicit StopSignals(double grace) {
@@ -356,14 +359,21 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   }
   const int threads = o.threads > 0 ? o.threads : default_threads();
   if (mpi.rank() > 0) {  // a worker: compute what rank 0 hands out, write nothing
-    calibration_stage(study, model, threads, false, true);
+    const StopSignals signals(o.grace_seconds);
+    try {
+      calibration_stage(study, model, threads, false, true);
+    } catch (const Error&) {
+      // A stop request ended the fit: rank 0 hands out no job, every rank still meets it
+      if (!stop_requested()) throw;
+    }
     std::string ignored;
     const Study run = o.retry_failed ? with_retry_settings(study, o, ignored) : study;
     SweepOptions worker;
     worker.threads = threads;
     run_distributed_sweep(run, model, plan, {}, worker, mpi);
     if (study.refine && shard.count == 1) refine_worker(plan, run, model, worker, mpi);
-    return exit_ok;
+    // a stop on any rank is one on every rank (distribute.hpp): all exit as interrupted
+    return stop_requested() ? exit_resumable : exit_ok;
   }
   const bool progress = !o.quiet && (o.progress || isatty(STDERR_FILENO));
   const std::string journal_path = output + ".journal";
@@ -400,6 +410,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   }
   make_parent_directory(output);
   RunProvenance provenance = start_provenance(threads, mpi.size(), o.command_line);
+  const StopSignals signals(o.grace_seconds);
   const OutputLock lock(output);  // also proves the folder writable
   JournalHeader header;
   header.study_sha256 = study.sha256;
@@ -468,12 +479,16 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   try {
     calibration = calibration_stage(study, model, threads, true, o.quiet);
   } catch (...) {
-    // No job ran: a new journal goes again (an interrupted run's stays, with its rows).
-    if (!o.resume) {
-      journal.reset();
-      remove_journal(journal_path);
+    // A stop request that ended the fit is the sweep's to report: it starts no job (every
+    // rank meets it there) and the run ends as interrupted, its journal kept for --resume.
+    if (!stop_requested()) {
+      // No job ran: a new journal goes again (an interrupted run's stays, with its rows).
+      if (!o.resume) {
+        journal.reset();
+        remove_journal(journal_path);
+      }
+      throw;
     }
-    throw;
   }
   std::uint64_t reused = 0;
   std::optional<ReusableRows> reusable;  // kept for the refined jobs, which follow
@@ -519,7 +534,6 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   {
     std::uint64_t journaled = 0;
     fault_point("after_records", journaled);
-    const StopSignals signals(o.grace_seconds);
     SweepOptions sweep_options;
     sweep_options.threads = threads;
     sweep_options.progress = progress;
@@ -589,7 +603,8 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
                  summary.totals.error_test_failures, summary.totals.linear_solver_seconds,
                  summary.sink_seconds);
   }
-  if (summary.interrupted) {
+  // The last words of a run a stop request ended: what is safe, and how to go on.
+  const auto interrupted = [&] {
     std::fprintf(stderr,
                  "oddsweep: interrupted; %llu of %llu jobs are safe in %s; continue with "
                  "`oddsweep run %s -o %s --resume`\n",
@@ -597,7 +612,8 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
                  static_cast<unsigned long long>(already + to_run), journal_path.c_str(),
                  o.study_path.c_str(), output.c_str());
     return exit_resumable;
-  }
+  };
+  if (summary.interrupted) return interrupted();
   provenance.history = history;
   RowsWritten written;
   std::string search_failure;
@@ -615,10 +631,16 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     if (calibration) writer.write_calibration(*calibration);
     commit_results(writer, output, study, provenance, o.quiet);
   } catch (const StoreError& e) {  // a full disk: the jobs are safe, say where and what next
+    if (stop_requested()) return interrupted();
     throw StoreError(std::string(e.what()) + "\noddsweep: the journal " + journal_path +
                      " is intact and holds every finished job: make room, then build the "
                      "results file with `oddsweep run " + o.study_path + " -o " + output +
                      " --resume`");
+  } catch (const Error&) {
+    // Interrupted, or a search whose evaluations a stop request ended: the partial file is
+    // gone with the writer, the journal holds every job, --resume builds the file again.
+    if (stop_requested()) return interrupted();
+    throw;
   }
   remove_journal(journal_path);
   if (!search_failure.empty()) {
@@ -701,6 +723,16 @@ RowsWritten rebuild_results_file(const std::string& output, const Study& study,
   return written;
 }
 
+/// A rebuild (merge, search) that a stop request ended: its output is as it was, the partial
+/// file gone with the writer; nothing is kept, so the way on is the same command again.
+int rebuild_interrupted(const std::string& output, const std::string& command_line) {
+  std::fprintf(stderr,
+               "oddsweep: interrupted; %s was not written (an earlier file of that name is as "
+               "it was): run `%s` again\n",
+               output.c_str(), command_line.c_str());
+  return exit_resumable;
+}
+
 /// "0, 1, 2, ... (N jobs)": at most ten indices of a list.
 std::string index_list(const std::vector<std::uint64_t>& jobs) {
   std::string text;
@@ -757,6 +789,7 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
   std::vector<bool> seen(plan.job_count(), false);
   std::vector<std::uint64_t> duplicated;
   make_parent_directory(output);
+  const StopSignals signals(RunOptions{}.grace_seconds);
   const OutputLock lock(output);
   RunProvenance provenance = start_provenance(threads, 1, command_line);
   provenance.history = "merged from " + std::to_string(shards.size()) + " shards";
@@ -786,9 +819,15 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
     }
   };
   std::string search_failure;
-  const RowsWritten written =
-      rebuild_results_file(output, study, model, plan, check_and_write, calibration_source, {},
-                           threads, quiet, provenance, search_failure);
+  RowsWritten written;
+  try {
+    written = rebuild_results_file(output, study, model, plan, check_and_write,
+                                   calibration_source, {}, threads, quiet, provenance,
+                                   search_failure);
+  } catch (const Error&) {
+    if (stop_requested()) return rebuild_interrupted(output, command_line);
+    throw;
+  }
   if (!search_failure.empty()) {
     std::fprintf(stderr, "oddsweep: %s\n", search_failure.c_str());
     return exit_search_failed;
@@ -823,6 +862,7 @@ int search_results(const std::string& results, const std::string& study_path,
   }
   const std::string calibration_source = stored_calibration({results}, study, "search");
   make_parent_directory(output);
+  const StopSignals signals(RunOptions{}.grace_seconds);
   const OutputLock lock(output);
   if (std::filesystem::exists(output + ".journal")) {
     throw StudyError(output + " has an interrupted run (" + output + ".journal): finish it first");
@@ -830,12 +870,17 @@ int search_results(const std::string& results, const std::string& study_path,
   RunProvenance provenance = start_provenance(threads, 1, command_line);
   provenance.history = "threshold searched again over the jobs of " + results;
   std::string search_failure;
-  rebuild_results_file(
-      output, study, model, plan,
-      [&](const std::function<void(JobResult&&)>& consume) {
-        read_results(results, study, model, consume);
-      },
-      calibration_source, results, threads, quiet, provenance, search_failure);
+  try {
+    rebuild_results_file(
+        output, study, model, plan,
+        [&](const std::function<void(JobResult&&)>& consume) {
+          read_results(results, study, model, consume);
+        },
+        calibration_source, results, threads, quiet, provenance, search_failure);
+  } catch (const Error&) {
+    if (stop_requested()) return rebuild_interrupted(output, command_line);
+    throw;
+  }
   if (!search_failure.empty()) {
     std::fprintf(stderr, "oddsweep: %s\n", search_failure.c_str());
     return exit_search_failed;

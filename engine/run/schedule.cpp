@@ -4,14 +4,12 @@
 #include "evaluate.hpp"
 
 #include <omp.h>
-#include <time.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <limits>
 #include <memory>
 #include <mutex>
 #include <vector>
@@ -19,24 +17,6 @@
 namespace oddsweep {
 
 namespace {
-
-// Stop state, written by request_stop (possibly in a signal handler): lock-free atomics only.
-std::atomic<bool> g_stop{false};
-std::atomic<std::int64_t> g_abandon_at_ns{std::numeric_limits<std::int64_t>::max()};
-static_assert(std::atomic<bool>::is_always_lock_free);
-static_assert(std::atomic<std::int64_t>::is_always_lock_free);
-
-std::int64_t monotonic_ns() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);  // async-signal-safe, unlike std::chrono in theory
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
-bool abandon_running() {
-  return g_stop.load(std::memory_order_relaxed) &&
-         monotonic_ns() >= g_abandon_at_ns.load(std::memory_order_relaxed);
-}
-
 
 /// done/total, rate and ETA on one self-overwriting stderr line.
 class ProgressLine {
@@ -67,22 +47,6 @@ class ProgressLine {
 
 }  // namespace
 
-void request_stop(std::chrono::milliseconds grace) noexcept {
-  if (!g_stop.load()) {
-    g_abandon_at_ns.store(monotonic_ns() + static_cast<std::int64_t>(grace.count()) * 1'000'000);
-    g_stop.store(true);
-  } else {
-    g_abandon_at_ns.store(monotonic_ns());  // a second request: abandon now
-  }
-}
-
-bool stop_requested() noexcept { return g_stop.load(); }
-
-void clear_stop_request() noexcept {
-  g_stop.store(false);
-  g_abandon_at_ns.store(std::numeric_limits<std::int64_t>::max());
-}
-
 std::uint64_t default_block_size(int threads) {
   return std::max<std::uint64_t>(1024, 256 * static_cast<std::uint64_t>(std::max(1, threads)));
 }
@@ -112,7 +76,6 @@ struct JobRunner::Impl {
         stats(static_cast<std::size_t>(threads)), progress(show, total) {
     for (int t = 0; t < threads; ++t) {
       evaluators.push_back(std::make_unique<Evaluator>(study, model));
-      evaluators.back()->integrator().set_abandon_check(abandon_running);
     }
   }
 };

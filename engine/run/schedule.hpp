@@ -9,16 +9,17 @@
 // job's result depends only on its parameters, never on the thread that ran it: results are
 // bit-identical for any thread count.
 //
-// Stopping (SIGTERM at a wall-time limit, SIGINT): request_stop() makes the threads start no
-// new job; running jobs may finish within the grace time, after which they are abandoned
-// (status interrupted, never stored) so the process exits promptly and a resumed run redoes
-// exactly them.
+// Stopping (SIGTERM at a wall-time limit, SIGINT; engine/core/stop.hpp): a stop request makes
+// the threads start no new job; running jobs may finish within the grace time, after which
+// they are abandoned (status interrupted, never stored) so the process exits promptly and a
+// resumed run redoes exactly them.
 #pragma once
 
 #include "job_result.hpp"
 #include "parallel.hpp"
 #include "plan.hpp"
 #include "registry.hpp"
+#include "stop.hpp"
 #include "study.hpp"
 
 #include <chrono>
@@ -101,12 +102,5 @@ class JobBlocks {
 
 /// The default block size for `threads` threads.
 std::uint64_t default_block_size(int threads);
-
-/// Asks running sweeps to stop: no new jobs; running ones are abandoned after `grace`.
-/// Async-signal-safe (call it from a signal handler).
-void request_stop(std::chrono::milliseconds grace) noexcept;
-bool stop_requested() noexcept;
-/// Forgets a stop request (tests, and a process that runs several sweeps).
-void clear_stop_request() noexcept;
 
 }  // namespace oddsweep

@@ -7,6 +7,7 @@
 #include "evaluate.hpp"
 #include "plan.hpp"
 #include "search.hpp"
+#include "stop.hpp"
 #include "study.hpp"
 
 #include <unistd.h>
@@ -105,10 +106,6 @@ void print_failures(const std::unordered_map<std::uint64_t, std::string>& failed
 
 }  // namespace
 
-/// Fault injection for the crash-safety tests (tests/engine/test_resume.cpp): with
-/// ODDSWEEP_FAULT=<point>[:<n>] the process kills itself with SIGKILL at that point, exactly
-/// as a node failure or `kill -9` would. Points: after_records:<n> (n rows journaled),
-/// while_writing (half the rows in the partial HDF5 file), before_rename, after_rename.
 void fault_point(const char* point, std::uint64_t count) {
   static const char* fault = std::getenv("ODDSWEEP_FAULT");
   if (!fault) return;
@@ -116,7 +113,9 @@ void fault_point(const char* point, std::uint64_t count) {
   const auto colon = want.find(':');
   if (want.substr(0, colon) != point) return;
   if (colon != std::string::npos && std::stoull(want.substr(colon + 1)) != count) return;
-  std::raise(SIGKILL);
+  const char* signal = std::getenv("ODDSWEEP_FAULT_SIGNAL");
+  const std::string name = signal ? signal : "KILL";
+  std::raise(name == "TERM" ? SIGTERM : name == "INT" ? SIGINT : SIGKILL);
 }
 
 
@@ -156,6 +155,7 @@ RowsWritten write_rows(ResultWriter& writer, const Plan& plan, const RowSource& 
     in_batch.clear();
   };
   rows([&](JobResult&& r) {
+    if (stop_requested()) throw Interrupted("stopped while the results file was written");
     failed[r.index] = r.status != JobStatus::ok && r.status != JobStatus::not_run;
     if (failed[r.index]) {
       failure_messages[r.index] = r.message;
@@ -275,7 +275,10 @@ std::string search_stage(ResultWriter& writer, const Study& study, const ModelIn
                          const Plan& plan, const Shard& shard, int threads, bool quiet) {
   if (!study.threshold || shard.count > 1) return {};
   const auto t0 = std::chrono::steady_clock::now();
+  fault_point("while_searching");
   const ThresholdResult threshold = search_threshold(study, model, plan, threads);
+  // points a stop request left unsearched are not "not found": the search runs again on resume
+  if (stop_requested()) throw Interrupted("stopped during the threshold search");
   writer.write_threshold(threshold);
   if (!quiet) {
     const double secs =
@@ -301,6 +304,8 @@ void commit_results(ResultWriter& writer, const std::string& output, const Study
   provenance.finished = utc_now();
   writer.write_provenance(provenance);
   fault_point("before_rename");
+  // The last moment a stop request is honoured: once renamed, the file is the run's result.
+  if (stop_requested()) throw Interrupted("stopped before the results file was renamed into place");
   writer.commit();
   fault_point("after_rename");
   if (!quiet) std::fprintf(stderr, "oddsweep: wrote %s\n", output.c_str());
@@ -316,6 +321,7 @@ std::optional<CalibrationResult> calibration_stage(Study& study, const ModelInfo
                                                  int threads, bool record, bool quiet) {
   if (!study.calibration || !(study.calibration->apply || record)) return std::nullopt;
   const auto t0 = std::chrono::steady_clock::now();
+  fault_point("while_calibrating");
   CalibrationResult result = fit_calibration(study, model, threads);
   if (!quiet) {
     std::string fitted;

@@ -21,10 +21,13 @@ namespace oddsweep {
 class Plan;
 struct Study;
 
-/// Fault injection for the crash-safety tests (tests/engine/test_resume.cpp): with
-/// ODDSWEEP_FAULT=<point>[:<n>] the process kills itself with SIGKILL at that point, exactly
-/// as a node failure or `kill -9` would. Points: after_records:<n> (n rows journaled),
-/// while_writing (half the rows in the partial HDF5 file), before_rename, after_rename.
+/// Fault injection for the crash-safety and signal tests (tests/engine/test_resume.cpp,
+/// test_signals.cpp): with ODDSWEEP_FAULT=<point>[:<n>] the process kills itself with SIGKILL
+/// at that point, exactly as a node failure or `kill -9` would; with ODDSWEEP_FAULT_SIGNAL=TERM
+/// (or INT) it sends itself that signal instead, a stop request arriving in that stage.
+/// Points: while_calibrating (the fit starts), after_records:<n> (n rows journaled),
+/// while_writing (half the rows in the partial HDF5 file), while_searching (the threshold
+/// search starts), before_rename, after_rename.
 void fault_point(const char* point, std::uint64_t count = 0);
 
 /// Which share of the jobs this process runs: job i belongs to shard i mod count.
