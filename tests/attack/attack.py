@@ -12,6 +12,7 @@ The attacks (each draws its inputs from one seeded random generator, so a findin
   journals   damaged journals (flipped bytes, zeroed pages, cuts, garbage) through `--resume`
   shards     damaged shards through `merge`, `info` and `status`
   slurm      control characters and shell syntax in every `slurm` option
+  signals    SIGTERM/SIGINT in every stage, closed pipes, `ulimit -f`, signals under mpirun
 
     tests/attack/attack.py [--trials N] [--seed S] [--only KIND ...] [--binary PATH]
 
@@ -24,6 +25,7 @@ import argparse
 import os
 import random
 import re
+import resource
 import shutil
 import signal
 import subprocess
@@ -442,7 +444,164 @@ class Attacker:
                 self.find("slurm", f"{option} {payload!r} wrote outside --dir", args, [])
 
 
-ATTACKS = {"studies": 20, "outputs": 2, "kills": 1, "journals": 1, "shards": 4, "slurm": 4}
+    # ---- signals and limits in every stage ----------------------------------------------
+    def signal_reference(self, study: Path) -> Path:
+        """The uninterrupted run's file of one of tests/data/studies."""
+        folder = self.work / "signal_references"
+        out = folder / f"{study.stem}.h5"
+        if not out.exists():
+            folder.mkdir(exist_ok=True)
+            result = self.run(["run", str(study), "-o", str(out), "--threads", "2", "--quiet"],
+                              folder, timeout=120)
+            if result.code != 0:
+                raise RuntimeError(f"the reference run of {study.name} failed: " + result.stderr)
+        return out
+
+    def signalled(self, command: list[str], folder: Path, after: Path, deliver,
+                  stdout=subprocess.DEVNULL, preexec=None, env=None) -> Result:
+        """Runs `command`, waits until `after` holds more than a header (the run has taken
+        its lock: the stop guard is in place), sleeps a random moment, calls
+        deliver(process) unless it already ended, and waits for the end."""
+        start = time.monotonic()
+        process = subprocess.Popen(command, cwd=folder, stdin=subprocess.DEVNULL, stdout=stdout,
+                                   stderr=subprocess.PIPE if stdout == subprocess.DEVNULL
+                                   else stdout, start_new_session=True, preexec_fn=preexec,
+                                   env=env)
+        if deliver is not None:
+            deadline = time.monotonic() + HANG_SECONDS
+            while process.poll() is None and time.monotonic() < deadline and not (
+                    after.exists() and after.stat().st_size > (0 if after.suffix == ".lock"
+                                                               else 4096)):
+                time.sleep(0.005)
+            time.sleep(self.random.uniform(0.0, 0.3))
+            if process.poll() is None:
+                deliver(process)
+        try:
+            _, err = process.communicate(timeout=60)
+            code: int | None = process.returncode
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
+            _, err = process.communicate()
+            code = None
+        text = err.decode("utf-8", "replace") if err else ""
+        return Result(code, time.monotonic() - start, text)
+
+    @staticmethod
+    def children(parent: int) -> dict[int, int]:
+        """The pids of `parent`'s children by MPI rank (OMPI_COMM_WORLD_RANK)."""
+        ranks: dict[int, int] = {}
+        for entry in Path("/proc").iterdir():
+            if not entry.name.isdigit():
+                continue
+            try:
+                stat = (entry / "stat").read_text()
+                if int(stat[stat.rindex(")") + 2:].split()[1]) != parent:
+                    continue
+                environ = (entry / "environ").read_bytes().split(b"\0")
+            except (OSError, ValueError):
+                continue
+            for item in environ:
+                if item.startswith(b"OMPI_COMM_WORLD_RANK="):
+                    ranks[int(item.split(b"=")[1])] = int(entry.name)
+        return ranks
+
+    def attack_signals(self, trials: int) -> None:
+        """SIGTERM and SIGINT in every stage (a fault point's or a random moment), closed pipes
+        on stdout and stderr (SIGPIPE), a file-size limit (SIGXFSZ, `ulimit -f`), and, when
+        mpirun exists, signals to mpirun or to its ranks: the run ends as finished (0) or
+        interrupted (5; Open MPI's signalled mpirun: 1), or at the limit as a full disk (3),
+        never by the signal, with no lock or partial file left, and --resume gives the file
+        of an uninterrupted run."""
+        studies = ROOT / "tests/data/studies"
+        stages = [("box_calibrate", "while_calibrating"), ("block_small", "after_records"),
+                  ("block_refine", "after_records"), ("block_small", "while_writing"),
+                  ("block_refine", "while_searching"), ("block_refine", "before_rename")]
+        mpirun = shutil.which("mpirun")
+        kinds = ["stage", "moment", "pipe", "limit", "mpi" if mpirun else "moment"]
+        for trial in range(trials):
+            kind = kinds[trial % len(kinds)]
+            folder = self.fresh_dir("signals")
+            out = folder / "out.h5"
+            name, point = self.random.choice(stages)
+            study = studies / f"{name}.yaml"
+            if kind == "mpi":
+                study = self.slow_study(folder)
+            args = ["run", str(study), "-o", str(out), "--threads", "2", "--grace", "0.5"]
+            command = [str(self.binary), *args]
+            env, stdout, preexec, deliver = None, subprocess.DEVNULL, None, None
+            sig = self.random.choice([signal.SIGTERM, signal.SIGINT])
+            expected = {0, 5}
+            if kind == "stage":
+                env = dict(os.environ, ODDSWEEP_FAULT=point, ODDSWEEP_FAULT_SIGNAL=sig.name[3:])
+                if point == "after_records":
+                    env["ODDSWEEP_FAULT"] += f":{self.random.randrange(0, 40)}"
+                what = f"{sig.name} at {env['ODDSWEEP_FAULT']}"
+            elif kind == "moment":
+                deliver = lambda p, s=sig: p.send_signal(s)  # noqa: E731
+                what = f"{sig.name} at a random moment"
+            elif kind == "pipe":
+                read, stdout = os.pipe()
+                os.close(read)  # the reader is gone before the first line
+                args.append("--progress")
+                command.append("--progress")
+                expected = {0}
+                what = "stdout and stderr into a closed pipe"
+            elif kind == "limit":
+                limit = self.random.randint(1024, 200 * 1024)
+                preexec = lambda n=limit: resource.setrlimit(  # noqa: E731
+                    resource.RLIMIT_FSIZE, (n, n))
+                expected = {0, 3}
+                what = f"a file-size limit of {limit} bytes"
+            else:
+                command = [mpirun, "--oversubscribe", "--allow-run-as-root", "-n", "2",
+                           *command[:-4], "--threads", "1", "--grace", "0.5"]
+                target = self.random.choice(["mpirun", "ranks", "rank 1"])
+                expected = {0, 1} if target == "mpirun" else {0, 5}
+
+                def deliver(p, target=target, s=sig):
+                    if target == "mpirun":
+                        p.send_signal(s)
+                        return
+                    for rank, pid in self.children(p.pid).items():
+                        if target == "ranks" or rank == 1:
+                            os.kill(pid, s)
+                what = f"{sig.name} to {target} under mpirun -n 2"
+            self.count("signals")
+            after = out.with_name("out.h5.journal" if kind == "mpi" else "out.h5.lock")
+            result = self.signalled(command, folder, after, deliver, stdout, preexec, env)
+            if stdout != subprocess.DEVNULL:
+                os.close(stdout)
+            inputs = [study] if study.parent == folder else []
+            if self.check("signals", args, result, inputs):
+                continue
+            journal = out.with_name("out.h5.journal")
+            problems = []
+            if result.code not in expected:
+                problems.append(f"exit {result.code}, expected one of {sorted(expected)}")
+            for left in ("out.h5.lock", "out.h5.partial"):
+                if (folder / left).exists():
+                    problems.append(f"{left} left behind")
+            if journal.exists() and result.code in (1, 5) and "interrupted; " not in result.stderr:
+                problems.append("no word of the interruption")
+            if result.code == 3 and "is intact and holds every" not in result.stderr:
+                problems.append("no word of the journal at the limit")
+            if journal.exists():
+                resumed = self.run(["run", str(study), "-o", str(out), "--threads", "2",
+                                    "--quiet", "--resume"], folder, timeout=120)
+                if resumed.code != 0:
+                    problems.append(f"--resume failed (exit {resumed.code}): "
+                                    + resumed.stderr.strip()[:300])
+            if not problems:
+                reference = self.reference() if kind == "mpi" else self.signal_reference(study)
+                difference = self.same_results(out, reference)
+                if difference:
+                    problems.append(difference)
+            if problems:
+                self.find("signals", f"{what}: " + "; ".join(problems) + " ("
+                          + result.stderr.strip()[-300:] + ")", args, inputs)
+
+ATTACKS = {"studies": 20, "outputs": 2, "kills": 1, "journals": 1, "shards": 4, "slurm": 4,
+           "signals": 5}
 
 
 def main(argv: list[str] | None = None) -> int:
