@@ -363,7 +363,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     try {
       calibration_stage(study, model, threads, false, true);
     } catch (const Error&) {
-      // A stop request ended the fit: rank 0 hands out no job, every rank still meets it
+      // A stop request ended the fit: the ranks still meet in the sweep, where none runs a job
       if (!stop_requested()) throw;
     }
     std::string ignored;
