@@ -195,7 +195,10 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   auto* merge_cmd = app.add_subcommand("merge", "build one results file from the shards of a run");
   merge_cmd->add_option("shards", merge_shards_paths, "shard files (from `run --shard i/n`)")
       ->required();
+  bool merge_overwrite = false;
   merge_cmd->add_option("-o,--output", merge_output, "merged results file")->required();
+  merge_cmd->add_flag("--overwrite", merge_overwrite,
+                      "replace an existing output that is not a results file of this study");
   merge_cmd->add_option("--threads", merge_threads, "threads for the threshold search")
       ->check(positive);
   merge_cmd->add_flag("--quiet", merge_quiet, "print nothing but errors");
@@ -209,7 +212,10 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   search_cmd->add_option("--study", search_study,
                          "the study with a changed threshold block (default: the file's own); "
                          "everything else must be as in the file's study");
+  bool search_overwrite = false;
   search_cmd->add_option("-o,--output", search_output, "write here (default: replace RESULTS)");
+  search_cmd->add_flag("--overwrite", search_overwrite,
+                       "replace an existing output that is not a results file of this study");
   search_cmd->add_option("--threads", search_threads, "threads for the search")->check(positive);
   search_cmd->add_flag("--quiet", search_quiet, "print nothing but errors");
 
@@ -300,12 +306,12 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
                               snapshot_quiet, command);
     }
     if (*search_cmd) {
-      return search_results(search_path, search_study, search_output, registry,
+      return search_results(search_path, search_study, search_output, search_overwrite, registry,
                             search_threads > 0 ? search_threads : default_threads(), search_quiet,
                             command);
     }
     if (*merge_cmd) {
-      return merge_shards(merge_shards_paths, merge_output, registry,
+      return merge_shards(merge_shards_paths, merge_output, merge_overwrite, registry,
                           merge_threads > 0 ? merge_threads : default_threads(), merge_quiet,
                           command);
     }
@@ -334,6 +340,9 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   } catch (const ModelError& e) {
     std::cerr << "oddsweep: " << e.what() << "\n(see `oddsweep models`)\n";
     return exit_invalid;
+  } catch (const StateError& e) {
+    std::cerr << "oddsweep: " << e.what() << "\n(nothing was run or written)\n";
+    return exit_state;
   } catch (const StoreError& e) {
     std::cerr << "oddsweep: " << e.what() << "\n";
     return exit_io;

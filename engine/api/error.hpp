@@ -32,6 +32,14 @@ class StoreError : public Error {
   using Error::Error;
 };
 
+/// The files a command works on are not in a state it can proceed from: a live run writes
+/// the output, an interrupted run's journal waits there for --resume, or shards are missing.
+/// Raised before any work: nothing was run or written.
+class StateError : public Error {
+ public:
+  using Error::Error;
+};
+
 /// An integration could not be set up or carried on (the scheduler turns it into a job status;
 /// outside a sweep, for example in a threshold search, it propagates).
 class IntegrationError : public Error {

@@ -4,6 +4,9 @@
 //   4  internal error         5  interrupted (SIGTERM/SIGINT): resume with --resume
 //   6  a search failed: a calibration with apply: true that did not converge or ends on a
 //      bound (no job was run), a run inside a calibration failed, or no threshold was found
+//   7  the state of the files refuses the command, nothing was run or written: a live run
+//      writes the output (named by pid and host), an interrupted run's journal is there
+//      (continue it with --resume), or a merge lacks shards
 #pragma once
 
 namespace oddsweep {
@@ -16,6 +19,7 @@ enum ExitCode : int {
   exit_internal = 4,
   exit_resumable = 5,
   exit_search_failed = 6,
+  exit_state = 7,
 };
 
 }  // namespace oddsweep

@@ -11,9 +11,11 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <string_view>
 #include <unordered_map>
 
 namespace oddsweep {
@@ -232,10 +234,9 @@ std::size_t decode_result(const char* data, std::size_t size, JobResult& job) {
   return r.ok ? static_cast<std::size_t>(r.p - data) : 0;
 }
 
-JournalHeader read_journal(const std::string& path,
-                           const std::function<void(JobResult&&)>& on_record,
-                           JournalDamage* damage) {
-  const JournalFile file(path);
+namespace {
+
+JournalHeader read_header(const JournalFile& file, const std::string& path) {
   std::vector<char> head(kHeaderSize);
   if (!file.read(0, head.data(), head.size()) ||
       std::memcmp(head.data(), kMagic, sizeof kMagic) != 0) {
@@ -261,7 +262,20 @@ JournalHeader read_journal(const std::string& path,
                      "counts are wrong), so it cannot say which study it belongs to: remove "
                      "it and run the study afresh");
   }
+  return h;
+}
 
+}  // namespace
+
+JournalHeader read_journal_header(const std::string& path) {
+  return read_header(JournalFile(path), path);
+}
+
+JournalHeader read_journal(const std::string& path,
+                           const std::function<void(JobResult&&)>& on_record,
+                           JournalDamage* damage) {
+  const JournalFile file(path);
+  const JournalHeader h = read_header(file, path);
   JournalDamage found;
   found.file_size = file.size();
   std::uint64_t pos = kHeaderSize;
@@ -448,6 +462,42 @@ std::string read_holder(int fd) {
 }
 }  // namespace
 
+namespace {
+/// Whether `text` is what OutputLock writes into its file: "pid N on HOST".
+bool holds_lock_text(const std::string& text) {
+  constexpr std::string_view pid = "pid ";
+  if (text.compare(0, pid.size(), pid) != 0) return false;
+  std::size_t at = pid.size();
+  const std::size_t digits = at;
+  while (at < text.size() && std::isdigit(static_cast<unsigned char>(text[at]))) ++at;
+  return at > digits && text.compare(at, 4, " on ") == 0 &&
+         text.find_first_of("\n\r", at) == std::string::npos;
+}
+}  // namespace
+
+std::string run_file_by_content(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK | O_NOCTTY);
+  if (fd < 0) return {};
+  std::string kind;
+  struct stat info {};
+  if (::fstat(fd, &info) == 0 && S_ISREG(info.st_mode)) {
+    char head[sizeof kMagic] = {0};
+    const ssize_t n = ::pread(fd, head, sizeof head, 0);
+    if (n == static_cast<ssize_t>(sizeof head) &&
+        (std::memcmp(head, kMagic, sizeof kMagic) == 0 ||
+         std::memcmp(head, kOldMagic, sizeof kOldMagic) == 0)) {
+      kind = "a run's journal";
+    } else if (::flock(fd, LOCK_SH | LOCK_NB) != 0) {
+      kind = "a run's output lock";  // or any file a live process holds locked
+    } else {
+      ::flock(fd, LOCK_UN);
+      if (holds_lock_text(read_holder(fd))) kind = "a run's output lock";
+    }
+  }
+  ::close(fd);
+  return kind;
+}
+
 std::string lock_holder(const std::string& output_path) {
   const std::string path = output_path + ".lock";
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK);
@@ -470,7 +520,7 @@ OutputLock::OutputLock(const std::string& output_path) : path_(output_path + ".l
     const std::string holder = read_holder(fd_);
     ::close(fd_);
     fd_ = -1;
-    throw StoreError("another oddsweep process is writing " + output_path + " (" +
+    throw StateError("another oddsweep process is writing " + output_path + " (" +
                      (holder.empty() ? std::string("holder unknown") : holder) +
                      "); wait for it to finish or choose another output with -o");
   }

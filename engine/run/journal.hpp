@@ -72,6 +72,16 @@ JournalHeader read_journal(const std::string& path,
                            const std::function<void(JobResult&&)>& on_record,
                            JournalDamage* damage = nullptr);
 
+/// The header alone (which study and shard the journal belongs to), checked as read_journal
+/// checks it; throws StoreError as read_journal.
+JournalHeader read_journal_header(const std::string& path);
+
+/// What the file at `path` is by its content when it is one of a run's own files, whatever
+/// its name: "a run's journal" (a journal's magic, of any format version) or "a run's output
+/// lock" (a lock some process holds, or one that holds "pid N on HOST"); else "". A command
+/// that writes a results file never replaces such a file (engine/run/output_check.hpp).
+std::string run_file_by_content(const std::string& path);
+
 /// What `oddsweep status` tells of a journal.
 struct JournalSummary {
   JournalHeader header;
@@ -114,11 +124,12 @@ class JournalWriter {
   std::chrono::steady_clock::time_point last_sync_;
 };
 
-/// An exclusive lock on an output path (OUT.h5.lock, flock). Refuses with a StoreError
-/// naming the holder (pid and host) when another process holds it.
-/// The holder of an output's lock ("pid N on HOST") while a run holds it, or empty.
+/// The holder of an output's lock ("pid N on HOST") while a process holds it (a process
+/// stopped by SIGSTOP holds it too), or empty.
 std::string lock_holder(const std::string& output_path);
 
+/// An exclusive lock on an output path (OUT.h5.lock, flock). Refuses with a StateError
+/// naming the holder (pid and host) when another process holds it.
 class OutputLock {
  public:
   explicit OutputLock(const std::string& output_path);

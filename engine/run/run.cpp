@@ -7,6 +7,7 @@
 #include "identity.hpp"
 #include "integrate.hpp"
 #include "journal.hpp"
+#include "output_check.hpp"
 #include "plan.hpp"
 #include "safe_file.hpp"
 #include "refine.hpp"
@@ -205,82 +206,6 @@ std::string choose_output(const std::string& option, const Study& study) {
   return output;
 }
 
-bool same_file(const std::filesystem::path& a, const std::filesystem::path& b) {
-  std::error_code ec;
-  return std::filesystem::equivalent(a, b, ec) && !ec;
-}
-
-/// What differs between the study that wrote `header` and `study`, for refusals.
-std::string change_from(const ResultsHeader& header, const Study& study,
-                        const ModelRegistry& registry) {
-  try {
-    const std::string change =
-        describe_study_change(parse_study_text(header.study_text, "(stored study)", registry), study);
-    if (!change.empty()) return change;
-  } catch (const Error&) {
-    // a stored study this build cannot read: say only that it differs
-  }
-  return "its study identity is " + header.study_sha256.substr(0, 12) + "..., now " +
-         study.sha256.substr(0, 12) + "...";
-}
-
-/// Whether the output holds a finished results file of this study and shard.
-enum class Existing { nothing, same_run, replaced };
-
-/// Refuses, before any work, an output that must not be replaced: the study file itself or a
-/// file the study reads (never), something that is not a regular file, a file that is not an
-/// oddsweep results file, or the results of another study or shard (those two only with
-/// --overwrite, and a non-results file only when the command line names it).
-Existing check_output(const std::string& output, const Study& study, std::uint32_t shard_index,
-                      std::uint32_t shard_count, const std::string& study_path,
-                      bool output_named, bool overwrite, const ModelRegistry& registry) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const fs::file_status status = fs::symlink_status(output, ec);
-  if (!fs::exists(status)) return Existing::nothing;
-  const std::string refused = "refusing to write " + output + ": ";
-  if (same_file(output, study_path)) {
-    throw StudyError(refused + "it is the study file itself (give another --output)");
-  }
-  if (study.calibration && !study.calibration->data.empty() &&
-      same_file(output, fs::path(study_path).parent_path() / study.calibration->data)) {
-    throw StudyError(refused + "it is the calibration's data file (give another --output)");
-  }
-  if (fs::is_symlink(status)) {
-    throw StudyError(refused + "it is a symbolic link; the run would replace the link (remove "
-                     "it, or give the path it points to)");
-  }
-  if (!fs::is_regular_file(status)) {
-    throw StudyError(refused + "it exists and is not a regular file (give another --output)");
-  }
-  ResultsHeader header;
-  try {
-    header = read_results_header(output);
-  } catch (const StoreError&) {
-    if (overwrite && output_named) return Existing::replaced;
-    throw StudyError(refused + "it exists and is not an oddsweep results file; nothing was run (" +
-                     (output_named ? "give --overwrite to replace it, or another --output"
-                                   : "the study's own output never replaces such a file: give "
-                                     "another --output, or move the file") +
-                     ")");
-  }
-  const bool same_study = header.study_sha256 == study.sha256;
-  if (same_study && header.shard_index == shard_index && header.shard_count == shard_count) {
-    return Existing::same_run;
-  }
-  if (overwrite) return Existing::replaced;
-  const std::string what =
-      !same_study ? "it holds the results of " +
-                        (header.study == study.name ? "another version of study '" + study.name +
-                                                          "' (" + change_from(header, study, registry) + ")"
-                                                    : "study '" + header.study + "'")
-                  : "it holds shard " + std::to_string(header.shard_index) + "/" +
-                        std::to_string(header.shard_count) + " of this study, not " +
-                        std::to_string(shard_index) + "/" + std::to_string(shard_count);
-  throw StudyError(refused + what + "; nothing was run (give --overwrite to replace it, or "
-                   "another --output)");
-}
-
 void write_journal_study(const std::string& journal_path, const Study& study) {
   const std::string path = journal_study_path(journal_path);
   const std::string why = replace_file_contents(path, study.text);
@@ -292,6 +217,31 @@ void remove_journal(const std::string& journal_path) {
   std::error_code ignored;
   std::filesystem::remove(journal_study_path(journal_path), ignored);
 }
+
+/// Removes the journal a run created (and the study copy beside it) when the run fails before
+/// its sweep starts: a refused or failed start leaves no journal that `status` would call an
+/// interrupted run and that would refuse the next run.
+class NewJournalCleanup {
+ public:
+  NewJournalCleanup(std::optional<JournalWriter>& journal, std::string path, bool armed)
+      : journal_(journal), path_(std::move(path)), armed_(armed) {}
+  ~NewJournalCleanup() {
+    if (!armed_) return;
+    journal_.reset();
+    std::error_code ignored;
+    std::filesystem::remove(path_, ignored);
+    std::filesystem::remove(journal_study_path(path_), ignored);
+  }
+  NewJournalCleanup(const NewJournalCleanup&) = delete;
+  NewJournalCleanup& operator=(const NewJournalCleanup&) = delete;
+  /// The sweep starts: from here the journal holds the run's rows.
+  void keep() { armed_ = false; }
+
+ private:
+  std::optional<JournalWriter>& journal_;
+  std::string path_;
+  bool armed_;
+};
 
 /// Refuses to resume from a journal of another study, naming what changed.
 void check_resumed_study(const std::string& journal_path, const JournalHeader& found,
@@ -368,35 +318,55 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   const bool progress = !o.quiet && (o.progress || isatty(STDERR_FILENO));
   const std::string journal_path = output + ".journal";
 
-  // Everything that could refuse the run is checked before the calibration and the first job:
-  // the output, its folder, the lock, the journal.
-  const bool journal_exists = std::filesystem::exists(journal_path);
+  // Everything that could refuse the run is checked before any file is made (the folder,
+  // the lock, the journal) and before the calibration and the first job: the output, a live or
+  // interrupted run at it, the journal resumed, the --reuse file (read whole: every row's
+  // checksum), the results retried.
+  std::error_code no_journal;
+  const bool resumes =
+      o.resume && std::filesystem::exists(std::filesystem::symlink_status(journal_path, no_journal));
   // The file an extension replaces is its own earlier results: --reuse OUT extends OUT.
+  const bool extends_output = !o.reuse.empty() && same_file(output, o.reuse);
+  OutputRequest request;
+  request.command = "run";
+  request.output = output;
+  request.study = &study;
+  request.shard = shard;
+  request.inputs.emplace_back(o.study_path, "the study file itself");
+  if (study.calibration && !study.calibration->data.empty()) {
+    request.inputs.emplace_back(
+        (std::filesystem::path(o.study_path).parent_path() / study.calibration->data).string(),
+        "the calibration's data file");
+  }
+  request.named = !o.output.empty();
+  request.overwrite = o.overwrite || extends_output;
+  request.writing = resumes          ? Writing::resumed_run
+                    : o.retry_failed ? Writing::retried_run
+                                     : Writing::new_file;
+  if (resumes) check_resumed_study(journal_path, read_journal_header(journal_path), study, registry);
+  const Existing existing = check_output(request, registry);
+  if (o.resume && !resumes && existing == Existing::same_run) {
+    if (!o.quiet) {
+      std::fprintf(stderr, "oddsweep: %s is complete: nothing to resume\n", output.c_str());
+    }
+    return exit_ok;
+  }
+  // --resume with no journal starts the run: a script may pass it always.
   std::optional<Study> reused_study;
+  std::optional<ReusableRows> reusable;  // kept for the refined jobs, which follow
   if (!o.reuse.empty()) {
     reused_study = parse_study_text(read_results_header(o.reuse).study_text, o.reuse, registry);
-    require_shareable_jobs(o.reuse, *reused_study, study);
+    reusable.emplace(o.reuse, *reused_study, study, model);
   }
-  const bool extends_output = !o.reuse.empty() && std::filesystem::exists(output) &&
-                              same_file(output, o.reuse);
-  const Existing existing =
-      o.retry_failed ? Existing::same_run
-                     : check_output(output, study, shard.index, shard.count, o.study_path,
-                                    !o.output.empty(), o.overwrite || extends_output, registry);
-  if (o.resume && !journal_exists) {
-    if (existing == Existing::same_run) {
-      if (!o.quiet) {
-        std::fprintf(stderr, "oddsweep: %s is complete: nothing to resume\n", output.c_str());
-      }
-      return exit_ok;
+  std::string earlier_history;  // the file's own, when retrying
+  if (o.retry_failed) {
+    const ResultsHeader previous = read_results_header(output);
+    if (previous.study_sha256 != study.sha256) {
+      throw StudyError(output + " was written by another version of the study (" +
+                       change_from(previous, study, registry) +
+                       "): retry with the study that wrote it");
     }
-    throw StoreError("nothing to resume: no journal " + journal_path +
-                     " (start the run without --resume)");
-  }
-  if (journal_exists && !o.resume) {
-    throw StoreError(output + " has an interrupted run (" + journal_path + "): continue it with " +
-                     "--resume" + (o.retry_failed ? " before retrying failed jobs" : "") +
-                     ", or delete the journal to start again");
+    earlier_history = previous.history;
   }
   make_parent_directory(output);
   RunProvenance provenance = start_provenance(threads, mpi.size(), o.command_line);
@@ -434,24 +404,17 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     note_value(r);
   };
   std::string history;
-  std::string earlier_history;  // the file's own, when retrying
   std::optional<JournalWriter> journal;
-  if (o.resume) {
-    const JournalHeader found =
-        read_journal(journal_path, [&](JobResult&& r) { mark_done(r); });
-    check_resumed_study(journal_path, found, study, registry);
+  // A journal this run creates goes again when the run fails before its sweep (no job ran);
+  // an interrupted run's stays, with its rows.
+  NewJournalCleanup cleanup(journal, journal_path, !resumes);
+  if (resumes) {
+    read_journal(journal_path, [&](JobResult&& r) { mark_done(r); });
     history = "resumed from the journal of an interrupted run";
     journal.emplace(journal_path, header, true);
     if (!journal->repair().empty()) std::fprintf(stderr, "oddsweep: %s\n", journal->repair().c_str());
     write_journal_study(journal_path, study);
   } else if (o.retry_failed) {
-    const ResultsHeader previous = read_results_header(output);
-    if (previous.study_sha256 != study.sha256) {
-      throw StudyError(output + " was written by another version of the study (" +
-                       change_from(previous, study, registry) +
-                       "): retry with the study that wrote it");
-    }
-    earlier_history = previous.history;
     journal.emplace(journal_path, header, false);
     write_journal_study(journal_path, study);
     read_results(output, study, model, [&](JobResult&& r) {
@@ -464,21 +427,10 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     write_journal_study(journal_path, study);
   }
 
-  std::optional<CalibrationResult> calibration;
-  try {
-    calibration = calibration_stage(study, model, threads, true, o.quiet);
-  } catch (...) {
-    // No job ran: a new journal goes again (an interrupted run's stays, with its rows).
-    if (!o.resume) {
-      journal.reset();
-      remove_journal(journal_path);
-    }
-    throw;
-  }
+  const std::optional<CalibrationResult> calibration =
+      calibration_stage(study, model, threads, true, o.quiet);
   std::uint64_t reused = 0;
-  std::optional<ReusableRows> reusable;  // kept for the refined jobs, which follow
-  if (reused_study) {
-    reusable.emplace(o.reuse, *reused_study, study, model);
+  if (reusable) {
     for (std::uint64_t i = 0; i < plan.job_count(); ++i) {
       if (!shard.selects(i) || done[i]) continue;
       if (auto row = reusable->take(i)) {
@@ -516,6 +468,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   std::optional<Refinement> refinement;
   if (refines) refinement.emplace(*study.refine, plan.axes());
   SweepSummary summary;
+  cleanup.keep();
   {
     std::uint64_t journaled = 0;
     fault_point("after_records", journaled);
@@ -713,7 +666,7 @@ std::string index_list(const std::vector<std::uint64_t>& jobs) {
 }  // namespace
 
 int merge_shards(const std::vector<std::string>& shards, const std::string& output,
-                 const ModelRegistry& registry, int threads, bool quiet,
+                 bool overwrite, const ModelRegistry& registry, int threads, bool quiet,
                  const std::string& command_line) {
   if (shards.empty()) throw StudyError("merge: give the shard files to merge");
   std::vector<ResultsHeader> headers;
@@ -744,12 +697,19 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
     if (holder[i].empty()) missing += (missing.empty() ? "" : ", ") + std::to_string(i);
   }
   if (!missing.empty()) {
-    throw StoreError("merge: missing shard(s) " + missing + " of " +
+    throw StateError("merge: missing shard(s) " + missing + " of " +
                      std::to_string(first.shard_count) + " (run them with --shard i/" +
                      std::to_string(first.shard_count) + ")");
   }
   Study study = parse_study_text(first.study_text, shards.front(), registry);
   const ModelInfo& model = registry.find(study.model);
+  OutputRequest request;
+  request.command = "merge";
+  request.output = output;
+  request.study = &study;
+  for (const auto& path : shards) request.inputs.emplace_back(path, "one of the shards merged");
+  request.overwrite = overwrite;
+  check_output(request, registry);
   const Plan plan(study, model);
   const std::string calibration_source = stored_calibration(shards, study, "merge");
 
@@ -797,8 +757,9 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
 }
 
 int search_results(const std::string& results, const std::string& study_path,
-                   const std::string& output_option, const ModelRegistry& registry, int threads,
-                   bool quiet, const std::string& command_line) {
+                   const std::string& output_option, bool overwrite,
+                   const ModelRegistry& registry, int threads, bool quiet,
+                   const std::string& command_line) {
   const ResultsHeader header = read_results_header(results);
   if (header.shard_count > 1) {
     throw StudyError("search: " + results + " is shard " + std::to_string(header.shard_index) +
@@ -817,16 +778,18 @@ int search_results(const std::string& results, const std::string& study_path,
   const ModelInfo& model = registry.find(study.model);
   const Plan plan(study, model);
   const std::string output = output_option.empty() ? results : choose_output(output_option, study);
-  if (!same_file(output, results)) {
-    check_output(output, study, 0, 1, study_path.empty() ? results : study_path, true, false,
-                 registry);
-  }
+  OutputRequest request;
+  request.command = "search";
+  request.output = output;
+  request.study = &study;
+  // In place (the default) the search replaces the results it reads, which are this study's.
+  if (!same_file(output, results)) request.inputs.emplace_back(results, "the results searched");
+  if (!study_path.empty()) request.inputs.emplace_back(study_path, "the study file itself");
+  request.overwrite = overwrite;
+  check_output(request, registry);
   const std::string calibration_source = stored_calibration({results}, study, "search");
   make_parent_directory(output);
   const OutputLock lock(output);
-  if (std::filesystem::exists(output + ".journal")) {
-    throw StudyError(output + " has an interrupted run (" + output + ".journal): finish it first");
-  }
   RunProvenance provenance = start_provenance(threads, 1, command_line);
   provenance.history = "threshold searched again over the jobs of " + results;
   std::string search_failure;

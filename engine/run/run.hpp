@@ -37,20 +37,23 @@ int run_study(const RunOptions& options, const ModelRegistry& registry, const Mp
 
 /// Builds one results file from the shard files of a sharded run: identical to a
 /// single-process run (h5diff --exclude-path /provenance). Refuses shards of different studies
-/// or shard counts and reports missing or duplicated shards and jobs by index.
+/// or shard counts and reports missing or duplicated shards and jobs by index. Its output is
+/// checked as every command's (output_check.hpp): another study's results or any other file
+/// only with `overwrite`, a run's own files and the shards never.
 int merge_shards(const std::vector<std::string>& shards, const std::string& output,
-                 const ModelRegistry& registry, int threads, bool quiet,
+                 bool overwrite, const ModelRegistry& registry, int threads, bool quiet,
                  const std::string& command_line);
 
 /// `oddsweep search RESULTS [--study S] [-o OUT]`: locates the threshold again over the jobs of
 /// a finished results file, with the threshold block of S (default: the file's own study),
 /// without running a job. S must agree with the file's study in everything but its threshold
 /// (and what else leaves the jobs unchanged: engine/study/identity.hpp). Writes OUT (default: the
-/// file itself, replaced atomically). Returns 0, or 6 when the threshold is not found (the file
+/// file itself, replaced atomically; another OUT is checked as every command's output:
+/// output_check.hpp). Returns 0, or 6 when the threshold is not found (the file
 /// is written with found = 0).
 int search_results(const std::string& results, const std::string& study_path,
-                   const std::string& output, const ModelRegistry& registry, int threads,
-                   bool quiet, const std::string& command_line);
+                   const std::string& output, bool overwrite, const ModelRegistry& registry,
+                   int threads, bool quiet, const std::string& command_line);
 
 /// `oddsweep status OUT`: a running or interrupted run from its journal and lock, a finished
 /// one from its results file. The registry reads the study beside the journal (a refining

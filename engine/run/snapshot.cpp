@@ -3,6 +3,7 @@
 
 #include "error.hpp"
 #include "journal.hpp"
+#include "output_check.hpp"
 #include "plan.hpp"
 #include "safe_file.hpp"
 #include "stages.hpp"
@@ -29,14 +30,6 @@ std::string iso_utc(std::time_t time) {
   return text;
 }
 
-/// Whether two paths name the same file or place (neither needs to exist).
-bool same_place(const std::string& a, const std::string& b) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (fs::exists(a, ec) && fs::exists(b, ec) && fs::equivalent(a, b, ec)) return true;
-  return fs::weakly_canonical(fs::absolute(a), ec) == fs::weakly_canonical(fs::absolute(b), ec);
-}
-
 }  // namespace
 
 int snapshot_results(const std::string& output, const std::string& snapshot, bool overwrite,
@@ -51,16 +44,6 @@ int snapshot_results(const std::string& output, const std::string& snapshot, boo
     }
     throw StoreError("no run at " + output + " (neither " + journal_path + " nor the results file)");
   }
-  for (const std::string& taken : {output, journal_path, study_path, output + ".partial",
-                                   output + ".lock"}) {
-    if (same_place(snapshot, taken)) {
-      throw StoreError("the snapshot " + snapshot + " would replace " + taken +
-                       " of the run: write it elsewhere");
-    }
-  }
-  if (!overwrite && std::filesystem::exists(snapshot, ec)) {
-    throw StoreError(snapshot + " exists: choose another snapshot file, or pass --overwrite");
-  }
   std::string text;
   const std::string unreadable = read_regular_file(study_path, kMaxInputFileBytes, text);
   if (!unreadable.empty()) {
@@ -74,6 +57,18 @@ int snapshot_results(const std::string& output, const std::string& snapshot, boo
   }
   const ModelInfo& model = registry.find(study.model);
   const Plan plan(study, model);
+  const JournalHeader begun = read_journal_header(journal_path);
+  OutputRequest request;
+  request.command = "snapshot";
+  request.output = snapshot;
+  request.study = &study;
+  request.shard = {begun.shard_index, begun.shard_count};
+  request.inputs = {{journal_path, "the run's journal"}, {study_path, "the run's study copy"}};
+  request.overwrite = overwrite;
+  // Unlike a run's own results, an earlier snapshot is replaced only with --overwrite.
+  if (check_output(request, registry) != Existing::nothing && !overwrite) {
+    throw StudyError(snapshot + " exists: choose another snapshot file, or pass --overwrite");
+  }
 
   // The latest record of each job, as the final file takes them.
   std::map<std::uint64_t, JobResult> latest;

@@ -125,7 +125,7 @@ TEST_F(Distribute, MergeReportsAMissingShardAndAShardGivenTwice) {
   const std::string log = path("merge_missing.log");
   EXPECT_EQ(shell(kBinary + " merge " + path("c0.h5") + " " + path("c2.h5") + " -o " +
                   path("never.h5") + " 2>" + log),
-            3);
+            7);
   EXPECT_NE(slurp(log).find("missing shard(s) 1 of 3"), std::string::npos) << slurp(log);
   EXPECT_EQ(shell(kBinary + " merge " + path("c0.h5") + " " + path("c0.h5") + " -o " +
                   path("never.h5") + " 2>" + log),

@@ -5,13 +5,16 @@
 // the jobs that were not in the journal; SIGTERM ends a run within 10 s with the documented
 // resumable exit code; a changed study is refused on resume; a second writer is refused;
 // --retry-failed reruns exactly the failed jobs, with the settings given on the command line.
+#include "dataset_values.hpp"
 #include "journal.hpp"
+#include "shell.hpp"
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -131,10 +134,11 @@ TEST_F(Resume, ASecondWriterOfTheSameOutputIsRefused) {
   const std::string out = (dir_ / "locked.h5").string();
   const OutputLock held(out);
   const std::string log = (dir_ / "locked.log").string();
-  EXPECT_EQ(shell(kBinary + " run " + kStudy + " -o " + out + " --quiet 2>" + log), 3);
+  EXPECT_EQ(shell(kBinary + " run " + kStudy + " -o " + out + " --quiet 2>" + log), 7);
   std::ifstream in(log);
   const std::string message((std::istreambuf_iterator<char>(in)), {});
-  EXPECT_NE(message.find("another oddsweep process is writing " + out + " (pid "),
+  EXPECT_NE(message.find(out + " is being written by a live run (pid " +
+                         std::to_string(::getpid())),
             std::string::npos)
       << message;
   EXPECT_FALSE(fs::exists(out + ".journal"));
@@ -145,7 +149,7 @@ TEST_F(Resume, FreshRunOverAnInterruptedOneIsRefusedWithTheWayOut) {
   const std::string run = kBinary + " run " + kStudy + " -o " + out + " --threads 1 --quiet";
   ASSERT_EQ(shell("ODDSWEEP_FAULT=after_records:5 " + run), 128 + SIGKILL);
   const std::string log = (dir_ / "fresh.log").string();
-  EXPECT_EQ(shell(run + " 2>" + log), 3);
+  EXPECT_EQ(shell(run + " 2>" + log), 7);
   std::ifstream in(log);
   const std::string message((std::istreambuf_iterator<char>(in)), {});
   EXPECT_NE(message.find("continue it with --resume"), std::string::npos) << message;
@@ -187,6 +191,79 @@ TEST_F(Resume, RetryFailedRerunsOnlyTheFailedJobsWithTheNewSettings) {
   EXPECT_EQ(shell("h5dump -a /provenance/history " + out +
                   " | grep -q 'retried the failed jobs, max_steps 1000000'"),
             0);
+}
+
+
+// `run g.yaml --reuse o.h5 -o o.h5` (an extension in place) interrupted: the advised --resume
+// continues it from its journal, which holds the rows taken over, although o.h5 still holds
+// the earlier study's results, and replaces o.h5 with the extended study's file.
+TEST_F(Resume, AnInterruptedExtensionInPlaceResumesToTheExtendedStudysFile) {
+  const fs::path configs = fs::path(ODDSWEEP_SOURCE_DIR) / "configs";
+  const std::string coarse = (configs / "hopf_xi_coarse.yaml").string();  // 201 points
+  const std::string fine = (configs / "hopf_xi.yaml").string();            // 401, those among them
+  const std::string fresh = (dir_ / "hopf_fresh.h5").string();
+  ASSERT_EQ(shell(kBinary + " run " + fine + " -o " + fresh + " --threads 2 --quiet"), 0);
+  const auto expected = test_support::dataset_values(fresh);
+  ASSERT_GT(expected.size(), 20u);
+  const std::string out = (dir_ / "grown.h5").string();
+  const std::string log = (dir_ / "grown.log").string();
+  ASSERT_EQ(shell(kBinary + " run " + coarse + " -o " + out + " --threads 2 --quiet"), 0);
+  const std::string extend = kBinary + " run " + fine + " --reuse " + out + " -o " + out +
+                             " --threads 1";
+  ASSERT_EQ(shell("ODDSWEEP_FAULT=after_records:20 " + extend + " --quiet"), 128 + SIGKILL);
+  EXPECT_EQ(journal_rows(out + ".journal"), 201u + 20u);  // the rows taken over are in it
+  // the extension again: an interrupted run is there; continue it with --resume
+  EXPECT_EQ(shell(extend + " 2>" + log), 7);
+  EXPECT_NE(test_support::read_text(log).find("continue it with --resume"), std::string::npos)
+      << test_support::read_text(log);
+  EXPECT_EQ(journal_rows(out + ".journal"), 201u + 20u);
+  const std::string resume = kBinary + " run " + fine + " -o " + out + " --threads 1 --resume";
+  // killed again while the final file is written: o.h5 still holds the earlier results
+  ASSERT_EQ(shell("ODDSWEEP_FAULT=while_writing " + resume + " --quiet"), 128 + SIGKILL);
+  ASSERT_EQ(shell(resume + " 2>" + log), 0) << test_support::read_text(log);
+  EXPECT_NE(test_support::read_text(log).find("(401 already done)"), std::string::npos)
+      << test_support::read_text(log);
+  EXPECT_FALSE(fs::exists(out + ".journal"));
+  EXPECT_EQ(test_support::dataset_values(out), expected);
+}
+
+// A run stopped by SIGSTOP still holds its lock: a second run on its output names it and
+// says it is live, never "interrupted ... delete the journal", and changes nothing.
+TEST_F(Resume, ASecondRunOnAStoppedLiveRunNamesItsProcess) {
+  const std::string out = (dir_ / "stopped.h5").string();
+  const std::string slow = (dir_ / "stopped.yaml").string();
+  {
+    std::string text = test_support::read_text(kStudy);
+    text.replace(text.find("t_end: 20.0"), 11, "t_end: 4000.0");
+    std::ofstream(slow) << text;
+  }
+  const std::string pid_file = (dir_ / "stopped.pid").string();
+  ASSERT_EQ(shell("(" + kBinary + " run " + slow + " -o " + out + " --threads 1 --quiet "
+                  "--grace 0 >/dev/null 2>&1 & echo $! > " + pid_file + ")"),
+            0);
+  const pid_t pid = std::stoi(test_support::read_text(pid_file));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (lock_holder(out).empty() && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_EQ(::kill(pid, SIGSTOP), 0);
+  const std::string journal_before = test_support::read_text(out + ".journal");
+  const std::string log = (dir_ / "stopped.log").string();
+  EXPECT_EQ(shell(kBinary + " run " + slow + " -o " + out + " --quiet 2>" + log), 7);
+  const std::string message = test_support::read_text(log);
+  EXPECT_NE(message.find("is being written by a live run (pid " + std::to_string(pid) + " on "),
+            std::string::npos)
+      << message;
+  EXPECT_EQ(message.find("delete the journal"), std::string::npos) << message;
+  EXPECT_EQ(shell(kBinary + " run " + slow + " -o " + out + " --resume --quiet 2>" + log), 7);
+  EXPECT_EQ(test_support::read_text(out + ".journal"), journal_before);
+  ::kill(pid, SIGCONT);
+  ::kill(pid, SIGTERM);
+  const auto ended = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!lock_holder(out).empty() && std::chrono::steady_clock::now() < ended) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_TRUE(lock_holder(out).empty());
 }
 
 }  // namespace

@@ -8,17 +8,28 @@
 //   - validate accepted `I: 0`, which every job then rejected, and stderr only counted the
 //     failures; --threads 0 printed a 300-digit number;
 //   - a study's own `output:` could point anywhere, and a name too long for the file system
-//     passed validate.
+//     passed validate;
+//   - merge, snapshot and search replaced whatever their -o named (a live run's journal, its
+//     lock, the study file); --resume of a first run failed, and the refusals of an
+//     interrupted run or a missing shard exited 3, the I/O failure's code;
+//   - a --reuse of a damaged file left an empty journal that refused the next run.
 // Each asserts the documented behaviour (README.md) and the exact exit code.
+#include "dataset_values.hpp"
+#include "journal.hpp"
+
 #include <gtest/gtest.h>
+#include <hdf5.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -375,6 +386,149 @@ TEST_F(UserPaths, MergeCopiesTheShardsCalibrationAndRefusesShardsThatDisagree) {
   EXPECT_NE(refused.output.find("differ: they are not of one run"), std::string::npos)
       << refused.output;
   EXPECT_FALSE(fs::exists(path("ab.h5")));
+}
+
+}  // namespace
+
+namespace {
+
+using oddsweep::test_support::dataset_values;
+
+/// Every writing command, aimed at `target`: each is refused with `code`, and `target`'s bytes
+/// stay as they were (an absent target stays absent).
+struct Writers {
+  const UserPaths& test;
+  std::string study, shard0, shard1, results, running;
+  void refuse_all(const std::string& target, int code, const std::string& why,
+                  bool with_overwrite = true) const {
+    const bool existed = fs::exists(target);
+    const std::string before = existed ? read(target) : std::string();
+    std::vector<std::string> commands = {
+        "merge " + shard0 + " " + shard1 + " -o " + target, "snapshot " + running + " -o " + target,
+        "search " + results + " -o " + target, "run " + study + " -o " + target};
+    for (const std::string& command : commands) {
+      for (const char* overwrite : {"", " --overwrite"}) {
+        if (*overwrite && !with_overwrite) continue;
+        const Ran r = run(kBinary + " " + command + overwrite + " --quiet");
+        EXPECT_EQ(r.code, code) << command << overwrite << ": " << r.output;
+        EXPECT_NE(r.output.find(why), std::string::npos) << command << overwrite << ": " << r.output;
+        EXPECT_EQ(fs::exists(target), existed) << command << overwrite;
+        if (existed) EXPECT_EQ(read(target), before) << command << overwrite;
+      }
+    }
+  }
+};
+
+TEST_F(UserPaths, NoWriterReplacesARunsOwnFilesTheStudyOrAnUnnamedFile) {
+  const std::string study = path("s.yaml");
+  write(study, read(kStudy));
+  ASSERT_EQ(oddsweep("run " + study + " -o " + path("reference.h5") + " --quiet").code, 0);
+  for (const char* i : {"0", "1"}) {
+    ASSERT_EQ(oddsweep("run " + study + " --shard " + i + "/2 -o " + path("s" + std::string(i) +
+                       ".h5") + " --quiet").code, 0);
+  }
+  // A run killed after 10 rows, whose lock this process then holds: to every other process
+  // it is a live run (as one stopped by SIGSTOP is).
+  const std::string out = path("out.h5");
+  ASSERT_EQ(run("ODDSWEEP_FAULT=after_records:10 " + kBinary + " run " + study + " -o " + out +
+                " --threads 1 --quiet").code,
+            128 + SIGKILL);
+  std::optional<oddsweep::OutputLock> live(std::in_place, out);
+  fs::copy_file(out + ".journal", path("unrelated.bin"));   // a journal by its content only
+  fs::copy_file(out + ".lock", path("held.txt"));           // "pid N on HOST"
+  write(path("notes.txt"), "my notes\n");
+  fs::copy_file(kStudy, path("copy.yaml"));
+  const Writers writers{*this, study, path("s0.h5"), path("s1.h5"), path("reference.h5"), out};
+  for (const char* own : {".journal", ".lock", ".journal.study", ".partial"}) {
+    writers.refuse_all(out + own, 2, "the name is that of a run's");
+  }
+  writers.refuse_all(path("unrelated.bin"), 2, "it is a run's journal by its content");
+  writers.refuse_all(path("held.txt"), 2, "it is a run's output lock by its content");
+  writers.refuse_all(path("copy.yaml"), 2, "it holds the text of the study file");
+  writers.refuse_all(path("notes.txt"), 2, "is not an oddsweep results file", false);
+  // The live run's output itself: refused, naming the process that holds the lock.
+  writers.refuse_all(out, 7, "is being written by a live run (pid " + std::to_string(::getpid()));
+  // The study given, even with --overwrite (run, and search with --study).
+  Ran r = oddsweep("run " + study + " -o " + study + " --overwrite --quiet");
+  EXPECT_EQ(r.code, 2) << r.output;
+  r = oddsweep("search " + path("reference.h5") + " --study " + study + " -o " + study +
+               " --overwrite --quiet");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("it is the study file itself"), std::string::npos) << r.output;
+  EXPECT_EQ(read(study), read(kStudy));
+  // Once no process holds the lock the run is interrupted: a writer is refused as such, and
+  // the run resumes to the values of the uninterrupted one.
+  live.reset();
+  r = oddsweep("merge " + path("s0.h5") + " " + path("s1.h5") + " -o " + out + " --overwrite");
+  EXPECT_EQ(r.code, 7) << r.output;
+  EXPECT_NE(r.output.find("has an interrupted run"), std::string::npos) << r.output;
+  r = oddsweep("run " + study + " -o " + out + " --resume --quiet");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto reference = dataset_values(path("reference.h5"));
+  ASSERT_FALSE(reference.empty());
+  EXPECT_EQ(dataset_values(out), reference);
+  // A merge's and a search's own results of the study are theirs to replace.
+  EXPECT_EQ(oddsweep("merge " + path("s0.h5") + " " + path("s1.h5") + " -o " + out).code, 0);
+  EXPECT_EQ(dataset_values(out), reference);
+  EXPECT_EQ(oddsweep("search " + path("reference.h5") + " -o " + out + " --quiet").code, 0);
+  EXPECT_EQ(dataset_values(out), reference);
+}
+
+TEST_F(UserPaths, ResumeOnAFirstRunRunsItAndTheStateRefusalsHaveTheirOwnExitCode) {
+  const std::string out = path("first.h5");
+  Ran r = oddsweep("run " + kStudy + " -o " + out + " --resume --quiet");
+  EXPECT_EQ(r.code, 0) << r.output;
+  ASSERT_TRUE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out + ".journal"));
+  ASSERT_EQ(oddsweep("run " + kStudy + " -o " + path("plain.h5") + " --quiet").code, 0);
+  const auto plain = dataset_values(path("plain.h5"));
+  ASSERT_FALSE(plain.empty());
+  EXPECT_EQ(dataset_values(out), plain);
+  // an interrupted run at the output: 7, not the I/O failure's 3
+  ASSERT_EQ(run("ODDSWEEP_FAULT=after_records:4 " + kBinary + " run " + kStudy + " -o " + out +
+                " --threads 1 --quiet").code,
+            128 + SIGKILL);
+  r = oddsweep("run " + kStudy + " -o " + out + " --quiet");
+  EXPECT_EQ(r.code, 7) << r.output;
+  EXPECT_NE(r.output.find("has an interrupted run (" + out + ".journal, no process holds its "
+                          "lock): continue it with --resume"),
+            std::string::npos)
+      << r.output;
+  // a merge with a shard missing: 7
+  ASSERT_EQ(oddsweep("run " + kStudy + " --shard 0/3 -o " + path("c0.h5") + " --quiet").code, 0);
+  r = oddsweep("merge " + path("c0.h5") + " -o " + path("never.h5"));
+  EXPECT_EQ(r.code, 7) << r.output;
+  EXPECT_NE(r.output.find("missing shard(s) 1, 2 of 3"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("never.h5")));
+}
+
+TEST_F(UserPaths, AReuseOfADamagedFileIsRefusedBeforeAnyFileIsMade) {
+  const std::string earlier = path("earlier.h5");
+  ASSERT_EQ(oddsweep("run " + kStudy + " -o " + earlier + " --quiet").code, 0);
+  // one stored value changed: its row's checksum no longer matches, the header still reads
+  {
+    const hid_t file = H5Fopen(earlier.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(file, 0);
+    const hid_t set = H5Dopen2(file, "/amplitude", H5P_DEFAULT);
+    ASSERT_GE(set, 0);
+    std::vector<double> values(48);
+    ASSERT_GE(H5Dread(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0);
+    values[30] += 1.0;
+    ASSERT_GE(H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0);
+    H5Dclose(set);
+    H5Fclose(file);
+  }
+  const std::string out = path("out.h5");
+  Ran r = oddsweep("run " + kStudy + " --reuse " + earlier + " -o " + out + " --quiet");
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("checksum"), std::string::npos) << r.output;
+  for (const char* made : {"", ".journal", ".journal.study", ".lock", ".partial"}) {
+    EXPECT_FALSE(fs::exists(out + made)) << made;
+  }
+  r = oddsweep("status " + out);
+  EXPECT_NE(r.output.find("no run at " + out), std::string::npos) << r.output;
+  r = oddsweep("run " + kStudy + " -o " + out + " --quiet");
+  EXPECT_EQ(r.code, 0) << r.output;
 }
 
 }  // namespace
