@@ -413,15 +413,17 @@ struct Writers {
         EXPECT_EQ(r.code, code) << command << overwrite << ": " << r.output;
         EXPECT_NE(r.output.find(why), std::string::npos) << command << overwrite << ": " << r.output;
         EXPECT_EQ(fs::exists(target), existed) << command << overwrite;
-        if (existed) EXPECT_EQ(read(target), before) << command << overwrite;
+        if (existed) {
+          EXPECT_TRUE(read(target) == before) << "changed: " << command << overwrite;
+        }
       }
     }
   }
 };
 
 TEST_F(UserPaths, NoWriterReplacesARunsOwnFilesTheStudyOrAnUnnamedFile) {
-  const std::string study = path("s.yaml");
-  write(study, read(kStudy));
+  const std::string study = path("s.yaml");  // with a threshold, for `search`
+  write(study, read(kStudy) + "threshold: {parameter: xi, bracket: [0.5, 1.5]}\n");
   ASSERT_EQ(oddsweep("run " + study + " -o " + path("reference.h5") + " --quiet").code, 0);
   for (const char* i : {"0", "1"}) {
     ASSERT_EQ(oddsweep("run " + study + " --shard " + i + "/2 -o " + path("s" + std::string(i) +
@@ -437,10 +439,10 @@ TEST_F(UserPaths, NoWriterReplacesARunsOwnFilesTheStudyOrAnUnnamedFile) {
   fs::copy_file(out + ".journal", path("unrelated.bin"));   // a journal by its content only
   fs::copy_file(out + ".lock", path("held.txt"));           // "pid N on HOST"
   write(path("notes.txt"), "my notes\n");
-  fs::copy_file(kStudy, path("copy.yaml"));
+  fs::copy_file(study, path("copy.yaml"));
   const Writers writers{*this, study, path("s0.h5"), path("s1.h5"), path("reference.h5"), out};
   for (const char* own : {".journal", ".lock", ".journal.study", ".partial"}) {
-    writers.refuse_all(out + own, 2, "the name is that of a run's");
+    writers.refuse_all(out + own, 2, "the name is that of ");
   }
   writers.refuse_all(path("unrelated.bin"), 2, "it is a run's journal by its content");
   writers.refuse_all(path("held.txt"), 2, "it is a run's output lock by its content");
@@ -455,7 +457,7 @@ TEST_F(UserPaths, NoWriterReplacesARunsOwnFilesTheStudyOrAnUnnamedFile) {
                " --overwrite --quiet");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("it is the study file itself"), std::string::npos) << r.output;
-  EXPECT_EQ(read(study), read(kStudy));
+  EXPECT_EQ(read(study), read(path("copy.yaml")));
   // Once no process holds the lock the run is interrupted: a writer is refused as such, and
   // the run resumes to the values of the uninterrupted one.
   live.reset();

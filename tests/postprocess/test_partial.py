@@ -113,8 +113,8 @@ def test_an_interrupted_run_reads_as_far_as_it_got(slow_study, tmp_path):
                           capture_output=True, text=True)
     assert made.returncode == 0, made.stderr
     assert "jobs)" in made.stderr
-    # Refused: the file exists, or would be the run's own.
-    for target, why in [(snapshot, "exists"), (out, "would replace")]:
+    # Refused: the file exists, or is the output of the interrupted run.
+    for target, why in [(snapshot, "exists"), (out, "has an interrupted run")]:
         refused = subprocess.run([str(oddsweep_binary()), "snapshot", str(out), "-o", str(target)],
                                  capture_output=True, text=True)
         assert refused.returncode != 0 and why in refused.stderr, refused.stderr
