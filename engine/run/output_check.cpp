@@ -8,9 +8,8 @@
 #include "store.hpp"
 #include "study.hpp"
 
+#include <exception>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 
 namespace oddsweep {
 
@@ -43,12 +42,19 @@ std::string run_file_by_name(const std::string& output) {
   return kind ? kind : "";
 }
 
-/// Whether the file at `path` holds exactly `text`.
-bool holds_text(const std::string& path, const std::string& text) {
-  std::error_code ec;
-  if (fs::file_size(path, ec) != text.size() || ec) return false;
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {}) == text;
+/// Whether the file at `path` is a study file: it holds `study`'s text, or any text this
+/// build reads as a valid study (a live run's study file, say, whose run only its journal
+/// names).
+bool is_study_file(const std::string& path, const Study& study, const ModelRegistry& registry) {
+  std::string text;
+  if (!read_regular_file(path, kMaxInputFileBytes, text).empty()) return false;
+  if (text == study.text) return true;
+  try {
+    parse_study_text(text, path, registry);
+    return true;
+  } catch (const std::exception&) {
+    return false;  // not a study, or one this build refuses: like any other file
+  }
 }
 
 /// The refusal of a live or interrupted run at the output, or nothing.
@@ -119,8 +125,8 @@ Existing check_output(const OutputRequest& r, const ModelRegistry& registry) {
   if (const std::string kind = run_file_by_content(r.output); !kind.empty()) {
     throw StudyError(refused + "it is " + kind + " by its content" + never);
   }
-  if (holds_text(r.output, study.text)) {
-    throw StudyError(refused + "it holds the text of the study file" + never);
+  if (is_study_file(r.output, study, registry)) {
+    throw StudyError(refused + "it is a study file" + never);
   }
   if (r.writing == Writing::retried_run) return Existing::same_run;
   ResultsHeader header;

@@ -4,8 +4,9 @@
 //   never, even with --overwrite: a file named as a run's own files are (OUT.journal,
 //     OUT.journal.study, OUT.journal.repair, OUT.lock, OUT.partial), a file that is one by
 //     its content (a journal's magic, an output lock), a file the command reads (the study
-//     file, the calibration's data, a shard, the results searched), a copy of the study's
-//     text, a symbolic link, anything but a regular file;
+//     file, the calibration's data, a shard, the results searched), a study file (the
+//     study's text, or any text that reads as a valid study: a live run's study file is known
+//     only to its journal), a symbolic link, anything but a regular file;
 //   never while a run is at the output: a live one (a process holds OUT.lock: named by pid
 //     and host) or an interrupted one (OUT.journal is there), unless the command resumes it;
 //   this study's own results of the same shard: replaced (a run again, a merge again);

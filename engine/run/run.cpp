@@ -218,19 +218,23 @@ void remove_journal(const std::string& journal_path) {
   std::filesystem::remove(journal_study_path(journal_path), ignored);
 }
 
-/// Removes the journal a run created (and the study copy beside it) when the run fails before
-/// its sweep starts: a refused or failed start leaves no journal that `status` would call an
-/// interrupted run and that would refuse the next run.
+/// Removes the journal a run created (and the study copy beside it, never a link put there)
+/// when the run fails before its sweep starts: a refused or failed start leaves no journal
+/// that `status` would call an interrupted run and that would refuse the next run.
 class NewJournalCleanup {
  public:
   NewJournalCleanup(std::optional<JournalWriter>& journal, std::string path, bool armed)
       : journal_(journal), path_(std::move(path)), armed_(armed) {}
   ~NewJournalCleanup() {
     if (!armed_) return;
+    if (!journal_) return;  // not made by this run
     journal_.reset();
     std::error_code ignored;
     std::filesystem::remove(path_, ignored);
-    std::filesystem::remove(journal_study_path(path_), ignored);
+    const std::string copy = journal_study_path(path_);
+    if (std::filesystem::is_regular_file(std::filesystem::symlink_status(copy, ignored))) {
+      std::filesystem::remove(copy, ignored);
+    }
   }
   NewJournalCleanup(const NewJournalCleanup&) = delete;
   NewJournalCleanup& operator=(const NewJournalCleanup&) = delete;

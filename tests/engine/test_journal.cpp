@@ -296,7 +296,7 @@ TEST_F(Journal, SecondWriterOfOneOutputIsRefusedNamingTheHolder) {
   try {
     OutputLock second(out);
     FAIL() << "two locks on one output";
-  } catch (const StoreError& e) {
+  } catch (const StateError& e) {
     EXPECT_NE(std::string(e.what()).find("pid " + std::to_string(::getpid())), std::string::npos)
         << e.what();
   }

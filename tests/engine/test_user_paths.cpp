@@ -446,7 +446,9 @@ TEST_F(UserPaths, NoWriterReplacesARunsOwnFilesTheStudyOrAnUnnamedFile) {
   }
   writers.refuse_all(path("unrelated.bin"), 2, "it is a run's journal by its content");
   writers.refuse_all(path("held.txt"), 2, "it is a run's output lock by its content");
-  writers.refuse_all(path("copy.yaml"), 2, "it holds the text of the study file");
+  writers.refuse_all(path("copy.yaml"), 2, "it is a study file");
+  write(path("other.yaml"), edited("study: block_small", "study: other"));  // any study
+  writers.refuse_all(path("other.yaml"), 2, "it is a study file");
   writers.refuse_all(path("notes.txt"), 2, "is not an oddsweep results file", false);
   // The live run's output itself: refused, naming the process that holds the lock.
   writers.refuse_all(out, 7, "is being written by a live run (pid " + std::to_string(::getpid()));
