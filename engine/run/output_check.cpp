@@ -91,8 +91,8 @@ bool same_file(const std::string& a, const std::string& b) {
 std::string change_from(const ResultsHeader& header, const Study& study,
                         const ModelRegistry& registry) {
   try {
-    const std::string change =
-        describe_study_change(parse_study_text(header.study_text, "(stored study)", registry), study);
+    const std::string change = describe_study_change(
+        parse_study_text(header.study_text, "(stored study)", registry), study);
     if (!change.empty()) return change;
   } catch (const Error&) {
     // a stored study this build cannot read: say only that it differs

@@ -327,8 +327,8 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   // interrupted run at it, the journal resumed, the --reuse file (read whole: every row's
   // checksum), the results retried.
   std::error_code no_journal;
-  const bool resumes =
-      o.resume && std::filesystem::exists(std::filesystem::symlink_status(journal_path, no_journal));
+  const bool resumes = o.resume && std::filesystem::exists(
+                                       std::filesystem::symlink_status(journal_path, no_journal));
   // The file an extension replaces is its own earlier results: --reuse OUT extends OUT.
   const bool extends_output = !o.reuse.empty() && same_file(output, o.reuse);
   OutputRequest request;
@@ -347,7 +347,9 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   request.writing = resumes          ? Writing::resumed_run
                     : o.retry_failed ? Writing::retried_run
                                      : Writing::new_file;
-  if (resumes) check_resumed_study(journal_path, read_journal_header(journal_path), study, registry);
+  if (resumes) {
+    check_resumed_study(journal_path, read_journal_header(journal_path), study, registry);
+  }
   const Existing existing = check_output(request, registry);
   if (o.resume && !resumes && existing == Existing::same_run) {
     if (!o.quiet) {

@@ -12,6 +12,12 @@ The attacks (each draws its inputs from one seeded random generator, so a findin
   journals   damaged journals (flipped bytes, zeroed pages, cuts, garbage) through `--resume`
   shards     damaged shards through `merge`, `info` and `status`
   slurm      control characters and shell syntax in every `slurm` option
+  writers    the -o of merge, snapshot, search and run (with and without --overwrite) aimed at
+             a live (stopped) or interrupted run's journal, lock, partial, study copy and study
+             file, an unrelated journal, a text file: each refused and unchanged, and the run
+             then finishes or resumes to the uninterrupted values
+  damaged_reuse  `run --reuse` of a results file with a changed value or flipped bits: refused
+             without leaving a journal or lock, or run to the true values
 
     tests/attack/attack.py [--trials N] [--seed S] [--only KIND ...] [--binary PATH]
 
@@ -441,8 +447,131 @@ class Attacker:
             if list(Path("/tmp").glob("PWNED*")) or (folder / "PWNED").exists():
                 self.find("slurm", f"{option} {payload!r} wrote outside --dir", args, [])
 
+    # ---- every writer's -o aimed at a live or interrupted run's files --------------------
+    def writers_fixture(self) -> Path:
+        """A study with a threshold (for `search`), its results, its two shards, and a slower
+        variant with the slower variant's uninterrupted results, made once."""
+        folder = self.work / "writers"
+        if not (folder / "slow_reference.h5").exists():
+            folder.mkdir(parents=True, exist_ok=True)
+            text = BLOCK_SMALL.read_text() + "threshold: {parameter: xi, bracket: [0.5, 1.5]}\n"
+            (folder / "s.yaml").write_text(text)
+            (folder / "slow.yaml").write_text(text.replace("t_end: 20.0", "t_end: 600.0"))
+            for args in (["run", "s.yaml", "-o", "results.h5"],
+                         ["run", "s.yaml", "-o", "s0.h5", "--shard", "0/2"],
+                         ["run", "s.yaml", "-o", "s1.h5", "--shard", "1/2"],
+                         ["run", "slow.yaml", "-o", "slow_reference.h5"]):
+                result = self.run(args + ["--quiet", "--threads", "2"], folder, timeout=120)
+                if result.code != 0:
+                    raise RuntimeError("making the writers' inputs failed: " + result.stderr)
+        return folder
 
-ATTACKS = {"studies": 20, "outputs": 2, "kills": 1, "journals": 1, "shards": 4, "slurm": 4}
+    def attack_writers(self, trials: int) -> None:
+        fixture = self.writers_fixture()
+        for _ in range(trials):
+            folder = self.fresh_dir("writers")
+            for name in ("s.yaml", "slow.yaml", "results.h5", "s0.h5", "s1.h5"):
+                shutil.copy(fixture / name, folder / name)
+            journal = folder / "out.h5.journal"
+            run = ["run", "slow.yaml", "-o", "out.h5", "--threads", "1", "--quiet"]
+            live = self.random.random() < 0.5
+            process = None
+            if live:  # a run stopped by SIGSTOP once it has journaled rows: live, standing still
+                process = subprocess.Popen([str(self.binary), *run], cwd=folder,
+                                           stderr=subprocess.DEVNULL, start_new_session=True)
+                deadline = time.monotonic() + HANG_SECONDS
+                while time.monotonic() < deadline and (not journal.exists()
+                                                       or journal.stat().st_size < 2000):
+                    time.sleep(0.01)
+                process.send_signal(signal.SIGSTOP)
+            else:
+                rows = self.random.randint(0, 40)
+                fault = dict(os.environ, ODDSWEEP_FAULT=f"after_records:{rows}")
+                subprocess.run([str(self.binary), *run], cwd=folder, stderr=subprocess.DEVNULL,
+                               timeout=60, env=fault)
+            state = "live" if live else "interrupted"
+            if journal.exists():
+                shutil.copy(journal, folder / "unrelated.bin")  # a journal by its content only
+            (folder / "notes.txt").write_text("the user's notes\n")
+            targets = ["out.h5.journal", "out.h5.lock", "out.h5.partial", "out.h5.journal.study",
+                       "slow.yaml", "s.yaml", "unrelated.bin", "notes.txt", "out.h5"]
+            commands = {"merge": ["merge", "s0.h5", "s1.h5"], "snapshot": ["snapshot", "out.h5"],
+                        "search": ["search", "results.h5"], "run": ["run", "s.yaml"]}
+            for _ in range(10):
+                target = self.random.choice(targets)
+                command = self.random.choice(sorted(commands))
+                overwrite = target != "notes.txt" and self.random.random() < 0.5
+                args = commands[command] + ["-o", target, "--quiet"] + ["--overwrite"] * overwrite
+                path = folder / target
+                before = path.read_bytes() if path.exists() else None
+                self.count("writers")
+                result = self.run(args, folder, timeout=60)
+                if self.check("writers", args, result, []):
+                    continue
+                after = path.read_bytes() if path.exists() else None
+                if result.code == 0 or after != before:
+                    self.find("writers", f"{command} -o {target} of the {state} run: exit "
+                              f"{result.code}, {'changed' if after != before else 'unchanged'}",
+                              args, [])
+            if process is not None:
+                process.send_signal(signal.SIGCONT)
+                code = process.wait(timeout=120)
+                what = f"the live run, after the writers, exited {code}"
+            else:
+                result = self.run(["run", "slow.yaml", "-o", "out.h5", "--threads", "2", "--resume",
+                                   "--quiet"], folder, timeout=120)
+                code = result.code
+                what = (f"the interrupted run's --resume, after the writers, exited {code}: "
+                        + result.stderr[:200])
+            if code != 0:
+                self.find("writers", what, ["run", "slow.yaml", "-o", "out.h5"], [])
+                continue
+            difference = self.same_results(folder / "out.h5", fixture / "slow_reference.h5")
+            if difference:
+                self.find("writers", f"the {state} run's file after the writers: {difference}",
+                          ["run", "slow.yaml", "-o", "out.h5"], [folder / "out.h5"])
+
+    # ---- --reuse of a damaged file ------------------------------------------------------
+    def attack_damaged_reuse(self, trials: int) -> None:
+        fixture = self.writers_fixture()
+        original = (fixture / "results.h5").read_bytes()
+        for _ in range(trials):
+            folder = self.fresh_dir("damaged_reuse")
+            shutil.copy(fixture / "s.yaml", folder / "s.yaml")
+            damaged = folder / "earlier.h5"
+            damaged.write_bytes(original)
+            if self.random.random() < 0.5:  # a stored value changed: its row's checksum fails
+                with h5py.File(damaged, "r+") as f:
+                    name = self.random.choice(["amplitude", "frequency", "solver_steps", "status"])
+                    values = f[name][...]
+                    at = self.random.randrange(values.size)
+                    values.flat[at] = values.flat[at] + 1
+                    f[name][...] = values
+                what = f"{name}[{at}] changed"
+            else:
+                data = bytearray(original)
+                for _ in range(self.random.choice([1, 8, 64])):
+                    data[self.random.randrange(len(data))] ^= 1 << self.random.randrange(8)
+                damaged.write_bytes(bytes(data))
+                what = "flipped bits"
+            args = ["run", "s.yaml", "--reuse", "earlier.h5", "-o", "out.h5", "--quiet",
+                    "--threads", "2"]
+            self.count("damaged_reuse")
+            result = self.run(args, folder, timeout=60)
+            if self.check("damaged_reuse", args + [f"({what})"], result, [damaged]):
+                continue
+            left = [p.name for p in folder.glob("out.h5.*")]
+            if result.code != 0 and left:
+                self.find("damaged_reuse", f"{what}: refused (exit {result.code}) but left {left}",
+                          args, [damaged])
+            elif result.code == 0:
+                difference = self.same_results(folder / "out.h5", fixture / "results.h5")
+                if difference:  # a damage that reads as intact must still give the true values
+                    self.find("damaged_reuse", f"{what}: exit 0 but {difference}", args, [damaged])
+
+
+ATTACKS = {"studies": 20, "outputs": 2, "kills": 1, "journals": 1, "shards": 4, "slurm": 4,
+           "writers": 2, "damaged_reuse": 3}
 
 
 def main(argv: list[str] | None = None) -> int:

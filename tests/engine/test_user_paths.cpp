@@ -411,7 +411,8 @@ struct Writers {
         if (*overwrite && !with_overwrite) continue;
         const Ran r = run(kBinary + " " + command + overwrite + " --quiet");
         EXPECT_EQ(r.code, code) << command << overwrite << ": " << r.output;
-        EXPECT_NE(r.output.find(why), std::string::npos) << command << overwrite << ": " << r.output;
+        EXPECT_NE(r.output.find(why), std::string::npos)
+            << command << overwrite << ": " << r.output;
         EXPECT_EQ(fs::exists(target), existed) << command << overwrite;
         if (existed) {
           EXPECT_TRUE(read(target) == before) << "changed: " << command << overwrite;
