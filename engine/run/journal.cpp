@@ -488,7 +488,7 @@ std::string run_file_by_content(const std::string& path) {
          std::memcmp(head, kOldMagic, sizeof kOldMagic) == 0)) {
       kind = "a run's journal";
     } else if (::flock(fd, LOCK_SH | LOCK_NB) != 0) {
-      kind = "a run's output lock";  // or any file a live process holds locked
+      kind = "a file a live process holds locked (as a run holds its output lock)";
     } else {
       ::flock(fd, LOCK_UN);
       if (holds_lock_text(read_holder(fd))) kind = "a run's output lock";

@@ -77,8 +77,8 @@ JournalHeader read_journal(const std::string& path,
 JournalHeader read_journal_header(const std::string& path);
 
 /// What the file at `path` is by its content when it is one of a run's own files, whatever
-/// its name: "a run's journal" (a journal's magic, of any format version) or "a run's output
-/// lock" (a lock some process holds, or one that holds "pid N on HOST"); else "". A command
+/// its name: "a run's journal" (a journal's magic, of any format version), a lock some process
+/// holds, or "a run's output lock" (one that holds "pid N on HOST"); else "". A command
 /// that writes a results file never replaces such a file (engine/run/output_check.hpp).
 std::string run_file_by_content(const std::string& path);
 

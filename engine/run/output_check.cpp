@@ -123,16 +123,16 @@ Existing check_output(const OutputRequest& r, const ModelRegistry& registry) {
     throw StudyError(refused + "it exists and is not a regular file (give another output)");
   }
   if (const std::string kind = run_file_by_content(r.output); !kind.empty()) {
-    throw StudyError(refused + "it is " + kind + " by its content" + never);
-  }
-  if (is_study_file(r.output, study, registry)) {
-    throw StudyError(refused + "it is a study file" + never);
+    throw StudyError(refused + "by its content it is " + kind + never);
   }
   if (r.writing == Writing::retried_run) return Existing::same_run;
   ResultsHeader header;
   try {
     header = read_results_header(r.output);
   } catch (const StoreError&) {
+    if (is_study_file(r.output, study, registry)) {
+      throw StudyError(refused + "it is a study file" + never);
+    }
     if (r.writing == Writing::resumed_run || (r.overwrite && r.named)) return Existing::replaced;
     throw StudyError(refused + "it exists and is not an oddsweep results file; nothing was run (" +
                      (r.named ? "give --overwrite to replace it, or another output"

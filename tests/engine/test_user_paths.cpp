@@ -18,7 +18,9 @@
 #include "journal.hpp"
 
 #include <gtest/gtest.h>
+#include <fcntl.h>
 #include <hdf5.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -445,8 +447,13 @@ TEST_F(UserPaths, NoWriterReplacesARunsOwnFilesTheStudyOrAnUnnamedFile) {
   for (const char* own : {".journal", ".lock", ".journal.study", ".partial"}) {
     writers.refuse_all(out + own, 2, "the name is that of ");
   }
-  writers.refuse_all(path("unrelated.bin"), 2, "it is a run's journal by its content");
-  writers.refuse_all(path("held.txt"), 2, "it is a run's output lock by its content");
+  writers.refuse_all(path("unrelated.bin"), 2, "by its content it is a run's journal");
+  writers.refuse_all(path("held.txt"), 2, "by its content it is a run's output lock");
+  write(path("busy.dat"), "written by a live process\n");
+  const int busy = ::open(path("busy.dat").c_str(), O_RDONLY);
+  ASSERT_EQ(::flock(busy, LOCK_EX), 0);
+  writers.refuse_all(path("busy.dat"), 2, "it is a file a live process holds locked");
+  ::close(busy);
   writers.refuse_all(path("copy.yaml"), 2, "it is a study file");
   write(path("other.yaml"), edited("study: block_small", "study: other"));  // any study
   writers.refuse_all(path("other.yaml"), 2, "it is a study file");
