@@ -3,7 +3,8 @@
 //   2  invalid study or usage  3  I/O failure (results file cannot be written or read)
 //   4  internal error         5  interrupted (SIGTERM/SIGINT): resume with --resume
 //   6  a search failed: a calibration with apply: true that did not converge or ends on a
-//      bound (no job was run), a run inside a calibration failed, or no threshold was found
+//      bound (no job was run), a run inside a calibration failed, or the threshold was not
+//      found at some point of its curve (file written, as for 1)
 #pragma once
 
 namespace oddsweep {

@@ -269,8 +269,9 @@ void write_refined_table(ResultWriter& writer, const Study& study, const Plan& p
 /// Stage "search": the study's threshold, located over the same models as the jobs (it reads
 /// no row), as the /threshold group of the file being built. A threshold not found is stored
 /// too (found = 0 and why): the jobs are never lost to it. A shard has no threshold: the
-/// merge of the shards searches, once. Returns why it was not found ("" when it was, or
-/// when there is nothing to search).
+/// merge of the shards searches, once. Returns where and why it was not found ("" when every
+/// point found it, or when there is nothing to search): the caller exits with
+/// exit_search_failed then, as a failed job exits with exit_jobs_failed.
 std::string search_stage(ResultWriter& writer, const Study& study, const ModelInfo& model,
                          const Plan& plan, const Shard& shard, int threads, bool quiet) {
   if (!study.threshold || shard.count > 1) return {};
@@ -286,7 +287,8 @@ std::string search_stage(ResultWriter& writer, const Study& study, const ModelIn
                      threshold.spec.parameter.c_str(), p.value, threshold.algorithm.c_str(),
                      p.evaluations, p.hopf ? ", Hopf" : "");
       } else {
-        std::fprintf(stderr, "oddsweep: threshold not found: %s\n", p.message.c_str());
+        std::fprintf(stderr, "oddsweep: threshold not found at %s: %s\n",
+                     point_name(threshold, p).c_str(), p.message.c_str());
       }
     }
     std::fprintf(stderr, "oddsweep: threshold search %.3f s\n", secs);

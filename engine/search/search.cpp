@@ -20,11 +20,21 @@
 //      crossing (g < 0 then g >= 0), COBYLA minimises p subject to g(p) >= 0 on the bracket,
 //      started from its feasible upper end; for a falling one it maximises p, started from the
 //      lower end. The objective is linear and the constraint is g itself, so the problem is
-//      well posed where |g| (non-smooth at p*) is not. rhoend = xtol.
-//   3. report: every criterion evaluation of the refinement shrinks the bracket (the nearest
-//      evaluated points on either side whose g have the two signs); growth_rate thresholds get
-//      the crossing mode (complex pair = Hopf), its frequency and period, and the crossing speed
-//      dRe(lambda)/dp by a central difference of step kSpeedStep (upper - lower).
+//      well posed where |g| (non-smooth at p*) is not. rhoend = xtol. Every criterion
+//      evaluation shrinks the bracket (the nearest evaluated points on either side whose g
+//      have the two signs). COBYLA's own iterate is never the answer: stopped at its
+//      evaluation limit it may be a point with g < 0 outside the bracket (an infeasible
+//      iterate on a criterion that is flat on one side). COBYLA is the fast path, not a
+//      guarantee, so bisection of the bracket follows until it is at most xtol wide, as in
+//      Brent's safeguard: each step halves it. COBYLA gets max_evaluations less the R steps
+//      bisection of the scan's bracket needs (bisection_steps), so the total stays within
+//      max_evaluations and the bracket always reaches xtol when max_evaluations >= R; below
+//      that the point is not found (found = 0, the bracket kept, why in its message).
+//   3. report: p* = the bracket's end in S (rising: its upper end, falling: its lower), a
+//      point evaluated with g >= 0, within xtol of the crossing of a continuous g. Growth_rate
+//      thresholds get the crossing mode (complex pair = Hopf), its frequency and period, and
+//      the crossing speed dRe(lambda)/dp by a central difference of step kSpeedStep
+//      (upper - lower).
 // Each threshold is a pure function of its point of the remaining axes: every thread owns its
 // ParameterResolver and Integrator, points are stored by index, and COBYLA is deterministic,
 // so results do not depend on the number of threads.
@@ -41,6 +51,7 @@
 
 #include <nlopt.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -141,14 +152,16 @@ using Criteria = std::vector<std::unique_ptr<Criterion>>;
 
 bool non_negative(double g) { return g >= 0; }
 
-/// What the constraint callback sees: the criterion, the bracket it shrinks, its evaluations.
+/// What the constraint callback and the bisection see: the criterion, the bracket every
+/// evaluation shrinks, the evaluations made.
 struct Refinement {
   Criterion* criterion = nullptr;
   std::span<const double> axis_values;
-  double lower = 0, upper = 0;          ///< current bracket
+  double& lower;                        ///< current bracket
+  double& upper;
   bool lower_non_negative = false;      ///< sign class of g at `lower`
   std::vector<std::pair<double, CriterionValue>> evaluated;  ///< the scan's bracket first
-  int evaluations = 0;                                        ///< new ones
+  int& evaluations;                                           ///< new ones
   std::exception_ptr error;
 
   CriterionValue evaluate(double p) {
@@ -182,6 +195,43 @@ double constraint(unsigned, const double* x, double*, void* data) {
   }
 }
 
+/// Bisection steps that bring a bracket of `width` to at most `xtol`: each halves it, up to
+/// the rounding of the midpoint, hence one step more than exact halving needs.
+int bisection_steps(double width, double xtol) {
+  int steps = 0;
+  for (double w = width; w > xtol; w /= 2) ++steps;
+  return steps > 0 ? steps + 1 : 0;
+}
+
+/// COBYLA on the refinement's bracket, at most `max_evaluations` calls of the constraint
+/// (repeated points included). Its iterate is not the answer: the evaluations it makes shrink
+/// the bracket, and the bracket is. Returns NLopt's result code name.
+std::string cobyla(Refinement& refinement, double xtol, int max_evaluations, bool rising) {
+  nlopt::opt optimizer(nlopt::LN_COBYLA, 1);
+  optimizer.set_lower_bounds(std::vector<double>{refinement.lower});
+  optimizer.set_upper_bounds(std::vector<double>{refinement.upper});
+  if (rising) optimizer.set_min_objective(objective, nullptr);
+  else optimizer.set_max_objective(objective, nullptr);
+  optimizer.add_inequality_constraint(constraint, &refinement, 0.0);
+  optimizer.set_xtol_abs(xtol);
+  optimizer.set_maxeval(max_evaluations);
+  optimizer.set_initial_step(0.5 * (refinement.upper - refinement.lower));
+  std::vector<double> x{rising ? refinement.upper : refinement.lower};
+  double optimum = 0;
+  nlopt::result result = nlopt::FAILURE;
+  try {
+    result = optimizer.optimize(x, optimum);
+  } catch (const nlopt::roundoff_limited&) {
+    result = nlopt::ROUNDOFF_LIMITED;
+  } catch (const nlopt::forced_stop&) {
+    if (refinement.error) std::rethrow_exception(refinement.error);
+    throw SearchError("threshold: NLopt stopped the refinement without a reason");
+  } catch (const std::exception& e) {
+    throw SearchError(std::string("threshold: NLopt COBYLA failed: ") + e.what());
+  }
+  return std::string("NLOPT_") + nlopt_result_to_string(static_cast<nlopt_result>(result));
+}
+
 /// Locates p* at one point of the remaining axes; `parallel` spreads the scan over threads.
 void locate_point(ThresholdPoint& point, std::span<const double> axis_values,
                   const ThresholdSpec& spec, Criteria& criteria, bool parallel, int threads,
@@ -209,55 +259,56 @@ void locate_point(ThresholdPoint& point, std::span<const double> axis_values,
     return;
   }
 
-  // 2. refine
-  Refinement refinement;
-  refinement.criterion = criteria[static_cast<std::size_t>(thread)].get();
-  refinement.axis_values = axis_values;
-  refinement.lower = grid[cross];
-  refinement.upper = grid[cross + 1];
-  refinement.lower_non_negative = non_negative(g[cross].g);
-  refinement.evaluated = {{grid[cross], g[cross]}, {grid[cross + 1], g[cross + 1]}};
+  // 2. refine: COBYLA, then bisection of whatever bracket it leaves
+  point.bracket_lower = grid[cross];
+  point.bracket_upper = grid[cross + 1];
+  Refinement refinement{criteria[static_cast<std::size_t>(thread)].get(), axis_values,
+                        point.bracket_lower, point.bracket_upper, non_negative(g[cross].g),
+                        {{grid[cross], g[cross]}, {grid[cross + 1], g[cross + 1]}},
+                        point.evaluations, {}};
   const bool rising = !refinement.lower_non_negative;
-
-  nlopt::opt optimizer(nlopt::LN_COBYLA, 1);
-  optimizer.set_lower_bounds(std::vector<double>{refinement.lower});
-  optimizer.set_upper_bounds(std::vector<double>{refinement.upper});
-  if (rising) optimizer.set_min_objective(objective, nullptr);
-  else optimizer.set_max_objective(objective, nullptr);
-  optimizer.add_inequality_constraint(constraint, &refinement, 0.0);
-  optimizer.set_xtol_abs(spec.xtol);
-  optimizer.set_maxeval(spec.max_evaluations);
-  optimizer.set_initial_step(0.5 * (refinement.upper - refinement.lower));
-  std::vector<double> x{rising ? refinement.upper : refinement.lower};
-  double optimum = 0;
-  nlopt::result result = nlopt::FAILURE;
-  try {
-    result = optimizer.optimize(x, optimum);
-  } catch (const nlopt::roundoff_limited&) {
-    result = nlopt::ROUNDOFF_LIMITED;  // x holds the last iterate: usually still good
-    point.roundoff_limited = true;
-  } catch (const nlopt::forced_stop&) {
-    if (refinement.error) std::rethrow_exception(refinement.error);
-    throw SearchError("threshold: NLopt stopped the refinement without a reason");
-  } catch (const std::exception& e) {
-    throw SearchError(std::string("threshold: NLopt COBYLA failed: ") + e.what());
+  const int reserve = bisection_steps(refinement.upper - refinement.lower, spec.xtol);
+  if (spec.max_evaluations > reserve) {
+    point.nlopt_result = cobyla(refinement, spec.xtol, spec.max_evaluations - reserve, rising);
+  }
+  const bool after_cobyla = !point.nlopt_result.empty();
+  const double cobyla_lower = refinement.lower, cobyla_upper = refinement.upper;
+  const int cobyla_evaluations = point.evaluations;
+  bool converged = refinement.upper - refinement.lower <= spec.xtol;
+  while (!converged && point.evaluations < spec.max_evaluations) {
+    const double middle = refinement.lower + 0.5 * (refinement.upper - refinement.lower);
+    if (!(middle > refinement.lower && middle < refinement.upper)) {
+      point.roundoff_limited = true;  // adjacent doubles: nothing lies between them
+      break;
+    }
+    refinement.evaluate(middle);
+    converged = refinement.upper - refinement.lower <= spec.xtol;
+  }
+  if (!converged && !point.roundoff_limited) {
+    point.message = "max_evaluations = " + std::to_string(spec.max_evaluations) +
+                    " reached with the bracket [" + number(refinement.lower) + ", " +
+                    number(refinement.upper) + "] wider than xtol = " + number(spec.xtol) +
+                    " (bisection of the scan's bracket alone needs " + std::to_string(reserve) +
+                    "): raise max_evaluations or xtol";
+    return;
   }
 
-  // 3. report
+  // 3. report: p* is the end of the bracket in S, a point evaluated with g >= 0
   point.found = true;
-  point.value = x[0];
-  point.nlopt_result = std::string("NLOPT_") +
-                       nlopt_result_to_string(static_cast<nlopt_result>(result));
-  point.evaluations = refinement.evaluations;
+  point.value = rising ? refinement.upper : refinement.lower;
   const CriterionValue at = refinement.evaluate(point.value);
   point.criterion = at.g;
-  point.bracket_lower = refinement.lower;
-  point.bracket_upper = refinement.upper;
   if (point.roundoff_limited) {
-    point.message = "NLopt stopped at its roundoff limit; the answer is kept";
-  } else if (result == nlopt::MAXEVAL_REACHED) {
-    point.message = "max_evaluations reached before xtol: the answer is only as good as the "
-                    "final bracket";
+    point.message = "the bracket reached adjacent doubles before xtol; the answer is kept";
+  } else if (after_cobyla && point.evaluations > cobyla_evaluations) {
+    point.message = "COBYLA stopped (" + point.nlopt_result + ") with the bracket [" +
+                    number(cobyla_lower) + ", " + number(cobyla_upper) + "]; bisection " +
+                    "brought it to xtol in " +
+                    std::to_string(point.evaluations - cobyla_evaluations) + " evaluations";
+  } else if (!after_cobyla && point.evaluations > 0) {
+    point.message = "bisection only: max_evaluations = " +
+                    std::to_string(spec.max_evaluations) + " leaves COBYLA nothing beyond the " +
+                    std::to_string(reserve) + " evaluations bisection may need";
   }
   if (spec.criterion == ThresholdCriterion::growth_rate) {
     const double h = kSpeedStep * (spec.upper - spec.lower);
@@ -289,10 +340,6 @@ void locate_point(ThresholdPoint& point, std::span<const double> axis_values,
         point.message += (point.message.empty() ? "" : "; ") + form.message;
       }
     }
-  } else {
-    point.frequency = kNaN;
-    point.period = kNaN;
-    point.crossing_speed = kNaN;
   }
 }
 
@@ -399,7 +446,9 @@ ThresholdResult search_threshold(const Study& study, const ModelInfo& model, con
   const std::vector<Axis>& axes = plan.axes();
   std::vector<std::size_t> curve;  // indices into axes
   for (std::size_t a = 0; a < axes.size(); ++a) {
-    if (axes[a].name != spec.parameter) curve.push_back(a);
+    if (axes[a].name == spec.parameter) continue;
+    curve.push_back(a);
+    result.point_axes.push_back(axes[a].name);
   }
   std::size_t count = 1;
   if (!curve.empty() && plan.combine() == Combine::zip) {
@@ -452,21 +501,51 @@ ThresholdResult search_threshold(const Study& study, const ModelInfo& model, con
   return result;
 }
 
-std::string threshold_failure(const ThresholdResult& result) {
-  for (const ThresholdPoint& point : result.points) {
-    if (point.found) return {};
+std::string point_name(const ThresholdResult& result, const ThresholdPoint& point) {
+  if (point.axis_values.empty()) return "the threshold point";
+  std::string name;
+  for (std::size_t a = 0; a < point.axis_values.size(); ++a) {
+    name += (a > 0 ? ", " : "") +
+            (a < result.point_axes.size() ? result.point_axes[a] : "axis " + std::to_string(a)) +
+            " = " + number(point.axis_values[a]);
   }
+  return name;
+}
+
+std::string threshold_failure(const ThresholdResult& result) {
+  // Enough to see a pattern; every point's reason is in /threshold/message.
+  constexpr std::size_t kNamedFailures = 10;
   const std::size_t count = result.points.size();
-  return "threshold on " + result.spec.parameter + ": not found" +
-         (count > 1 ? " at any of the " + std::to_string(count) + " curve points" : "") + ": " +
-         (count > 0 ? result.points.front().message : std::string("no point to search"));
+  std::size_t missed = 0;
+  std::string named;
+  for (const ThresholdPoint& point : result.points) {
+    if (point.found) continue;
+    if (++missed <= kNamedFailures) {
+      named += (count > 1 ? "\n  " + point_name(result, point) + ": " : "") + point.message;
+    }
+  }
+  if (count == 0) return "threshold on " + result.spec.parameter + ": no point to search";
+  if (missed == 0) return {};
+  std::string failure = "threshold on " + result.spec.parameter + ": not found";
+  if (count > 1) {
+    failure += " at " + std::to_string(missed) + " of the " + std::to_string(count) +
+               " curve points";
+  }
+  failure += ": " + named;
+  if (missed > kNamedFailures) {
+    failure += "\n  ... and " + std::to_string(missed - kNamedFailures) +
+               " more (/threshold/message says why at each)";
+  }
+  return failure;
 }
 
 ThresholdResult locate_threshold(const Study& study, const ModelInfo& model, const Plan& plan,
                                  int threads) {
   ThresholdResult result = search_threshold(study, model, plan, threads);
-  const std::string failure = threshold_failure(result);
-  if (!failure.empty()) throw SearchError(failure);
+  if (std::none_of(result.points.begin(), result.points.end(),
+                   [](const ThresholdPoint& p) { return p.found; })) {
+    throw SearchError(threshold_failure(result));
+  }
   return result;
 }
 

@@ -7,8 +7,9 @@
 //                transients (the result says so).
 // A coarse parallel scan brackets the first sign change, then NLopt refines it in a well-posed
 // form: COBYLA on "minimise p subject to g(p) >= 0" (for a crossing from - to +), started from
-// the upper end of the bracket. When other axes are swept, a threshold is located at every
-// point of the remaining axes (a threshold curve), in parallel.
+// the upper end of the bracket, safeguarded by bisection of the bracket so that it always
+// converges within max_evaluations (search.cpp). When other axes are swept, a threshold is
+// located at every point of the remaining axes (a threshold curve), in parallel.
 #pragma once
 
 #include "hopf.hpp"
@@ -43,19 +44,23 @@ LeadingMode leading_mode(const Linearisation& linearisation);
 struct ThresholdPoint {
   static constexpr double kNotComputed = std::numeric_limits<double>::quiet_NaN();
   std::vector<double> axis_values;  ///< values of the axes other than the searched parameter
-  bool found = false;
+  // A value that does not exist at this point (no crossing, no bracket, not the growth rate)
+  // is NaN, never a number that could be read as a result.
+  bool found = false;               ///< p* located: bracket_lower <= value <= bracket_upper,
+                                    ///< the bracket at most xtol wide (or at round-off)
   std::string message;              ///< why not found, or notes (e.g. roundoff_limited)
-  double value = 0;                 ///< p*
-  double criterion = 0;             ///< g(p*)
-  double bracket_lower = 0, bracket_upper = 0;  ///< final bracket around p*
-  int evaluations = 0;              ///< criterion evaluations in the refinement
-  std::string nlopt_result;         ///< NLopt's result code name
+  double value = kNotComputed;      ///< p*
+  double criterion = kNotComputed;  ///< g(p*)
+  /// The final bracket: g has one sign class at each end (NaN where the scan found none).
+  double bracket_lower = kNotComputed, bracket_upper = kNotComputed;
+  int evaluations = 0;              ///< criterion evaluations made by the refinement
+  std::string nlopt_result;         ///< NLopt's result code name ("" where COBYLA did not run)
   bool roundoff_limited = false;
   // growth_rate criterion only
   bool hopf = false;                ///< the crossing mode is a complex pair
-  double frequency = 0;             ///< rad/s at p*
-  double period = 0;                ///< 2 pi / frequency, s
-  double crossing_speed = 0;        ///< d Re(lambda) / dp at p*
+  double frequency = kNotComputed;  ///< rad/s at p*
+  double period = kNotComputed;     ///< 2 pi / frequency, s
+  double crossing_speed = kNotComputed;  ///< d Re(lambda) / dp at p*
   // Hopf points (hopf.hpp): the first Lyapunov coefficient and the predicted cycle
   // x = x* + 2 r Re(q e^{i omega t}), |q| = 1, r^2 = radius_squared_slope (p - p*) on the side
   // where it is positive. NaN where not computed or degenerate.
@@ -69,6 +74,7 @@ struct ThresholdResult {
   ThresholdSpec spec;
   std::string algorithm;                 ///< e.g. "NLOPT_LN_COBYLA"
   std::vector<Axis> curve_axes;          ///< the axes the curve runs over (may be empty)
+  std::vector<std::string> point_axes;   ///< the names of every point's axis_values
   std::vector<ThresholdPoint> points;    ///< row-major over curve_axes
   std::string note;                      ///< caveats (observable criterion bias)
 };
@@ -78,8 +84,12 @@ struct ThresholdResult {
 /// is thrown for that, so the caller can still store the result.
 ThresholdResult search_threshold(const Study& study, const ModelInfo& model, const Plan& plan,
                                  int threads);
-/// Why no point of `result` found the threshold ("threshold on xi: not found: ..."), or empty
-/// when some point found it.
+/// "Q = 2.6, profile_angle = 5" for a point of `result` ("the threshold point" without
+/// curve axes).
+std::string point_name(const ThresholdResult& result, const ThresholdPoint& point);
+/// Where and why `result` did not find the threshold ("threshold on xi: not found at 2 of 6
+/// curve points: Q = 20: no sign change ..."; at most kNamedFailures points named), or empty
+/// when every point found it.
 std::string threshold_failure(const ThresholdResult& result);
 /// search_threshold, throwing SearchError with threshold_failure() when no point found it.
 ThresholdResult locate_threshold(const Study& study, const ModelInfo& model, const Plan& plan,

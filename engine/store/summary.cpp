@@ -141,39 +141,93 @@ void summarize_refined(const Hdf5Calls& h5, hid_t file, std::uint64_t grid_jobs,
   out << "\n";
 }
 
+/// A dataset of flags (int8) whole: one byte a threshold point.
+std::vector<std::int8_t> read_flags(const Hdf5Calls& h5, hid_t parent, const std::string& name) {
+  std::vector<std::int8_t> flags;
+  for_each_block<std::int8_t>(h5, parent, name, H5T_NATIVE_INT8,
+                              [&](std::span<const std::int8_t> b) {
+                                flags.insert(flags.end(), b.begin(), b.end());
+                              });
+  return flags;
+}
+
+/// The range of a dataset over the points where `where` is 1.
+Range range_where(const Hdf5Calls& h5, hid_t parent, const std::string& name,
+                  const std::vector<std::int8_t>& where) {
+  Range range;
+  for_each_block<double>(h5, parent, name, H5T_NATIVE_DOUBLE, [&](std::span<const double> b) {
+    for (double v : b) {
+      const bool counted = range.count < where.size() && where[range.count] == 1;
+      ++range.count;
+      if (!counted || !std::isfinite(v)) continue;
+      ++range.finite;
+      range.min = std::min(range.min, v);
+      range.max = std::max(range.max, v);
+    }
+  });
+  return range;
+}
+
+/// The message of the first point whose flag `found` is not 1, and its index.
+std::pair<std::uint64_t, std::string> first_not_found(const Hdf5Calls& h5, hid_t parent,
+                                                      const std::vector<std::int8_t>& found) {
+  std::uint64_t index = 0;
+  std::optional<std::pair<std::uint64_t, std::string>> first;
+  for_each_block<char*>(h5, parent, "message", utf8_string_type(h5).get(),
+                        [&](std::span<char* const> b) {
+                          for (char* s : b) {
+                            if (!first && (index >= found.size() || found[index] != 1)) {
+                              first.emplace(index, s ? s : "");
+                            }
+                            ++index;
+                            H5free_memory(s);
+                          }
+                        });
+  return first.value_or(std::pair<std::uint64_t, std::string>{0, ""});
+}
+
+/// The /threshold group: p* over the points found only (a point not found stores NaN, and
+/// older files 0, in what it has not), how many were not found and the first one's reason.
 void summarize_threshold(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
   const Group group{h5.id(H5Gopen2(file, "threshold", H5P_DEFAULT), "open /threshold")};
   const hid_t g = group.get();
   const std::string parameter = read_text_attribute(h5, g, "parameter");
   const std::string units = dataset_units(h5, g, "value");
-  const Range value = value_range(h5, g, "value");
+  const std::vector<std::int8_t> found = read_flags(h5, g, "found");
+  const std::vector<std::int8_t> hopf = read_flags(h5, g, "hopf");
+  const Range value = range_where(h5, g, "value", found);
+  const auto points = static_cast<std::uint64_t>(found.size());
+  const auto found_count = static_cast<std::uint64_t>(std::count(found.begin(), found.end(), 1));
+  const std::uint64_t missed = points - found_count;
   out << "threshold:   " << parameter << " by " << read_text_attribute(h5, g, "criterion")
       << " (" << read_text_attribute(h5, g, "algorithm") << "): ";
-  if (value.count == 1) {
-    if (value.finite == 1) {
+  if (points == 1) {
+    if (found_count == 1) {
       out << parameter << "* = " << summary_number(value.min) << " " << units << "\n";
     } else {
-      std::string message;
-      for_each_block<char*>(h5, g, "message", utf8_string_type(h5).get(),
-                            [&](std::span<char* const> b) {
-                              message = b[0] ? b[0] : "";
-                              for (char* s : b) H5free_memory(s);
-                            });
-      out << "not found: " << message << "\n";
+      out << "not found: " << first_not_found(h5, g, found).second << "\n";
     }
   } else {
-    out << value.finite << " of " << value.count << " points found";
+    out << found_count << " of " << points << " points found";
+    if (missed > 0) out << " (" << missed << " not found)";
     if (value.finite > 0) {
       out << ", " << parameter << "* in [" << summary_number(value.min) << ", "
           << summary_number(value.max) << "] " << units;
     }
     out << "\n";
+    if (missed > 0) {
+      const auto [index, message] = first_not_found(h5, g, found);
+      out << "             first not found: point " << index << " (row-major over the curve "
+          << "axes): " << message << "\n";
+    }
   }
-  std::uint64_t hopf_points = 0;
-  for_each_block<std::int8_t>(h5, g, "hopf", H5T_NATIVE_INT8, [&](std::span<const std::int8_t> b) {
-    hopf_points += static_cast<std::uint64_t>(std::count(b.begin(), b.end(), 1));
-  });
-  const Range frequency = value_range(h5, g, "frequency");
+  std::vector<std::int8_t> hopf_found(hopf.size(), 0);
+  for (std::size_t i = 0; i < hopf.size() && i < found.size(); ++i) {
+    hopf_found[i] = hopf[i] == 1 && found[i] == 1 ? 1 : 0;
+  }
+  const auto hopf_points =
+      static_cast<std::uint64_t>(std::count(hopf_found.begin(), hopf_found.end(), 1));
+  const Range frequency = range_where(h5, g, "frequency", hopf_found);
   if (hopf_points > 0 && frequency.finite > 0) {
     const std::string low = summary_number(frequency.min), high = summary_number(frequency.max);
     out << "             Hopf bifurcation at " << hopf_points << " point(s), frequency " << low

@@ -88,32 +88,36 @@ void ResultWriter::Impl::write_threshold(const ThresholdResult& threshold) {
     write_described(h5, g, name, string_type.get(), dims, scales, units, long_name,
                     values_of(threshold.points, value_of), true);
   };
-  // Undefined values are NaN, as in the per-job datasets: p* and g(p*) of a point whose
-  // crossing was not found, and the mode's frequency when the criterion is not the growth
-  // rate.
+  // Undefined values are NaN, as in the per-job datasets: p*, g(p*) and the crossing mode of
+  // a point whose crossing was not found, the mode when the criterion is not the growth
+  // rate, the bracket where the scan found no sign change. `evaluations` is a count, true
+  // at every point (0 where there was no bracket to refine).
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const auto mode_value = [&](double v) { return growth_rate ? v : nan; };
   using Point = ThresholdPoint;
+  const auto mode_value = [&](const Point& p, double v) {
+    return growth_rate && p.found ? v : nan;
+  };
   column("value", parameter_unit, "threshold " + spec.parameter + "*",
          [&](const Point& p) { return p.found ? p.value : nan; });
   column("criterion", criterion_unit, "criterion at the threshold (0 at an exact crossing)",
          [&](const Point& p) { return p.found ? p.criterion : nan; });
-  column("found", "1", "a crossing was located", [&](const Point& p) { return flag(p.found); });
+  column("found", "1", "a crossing was located: value in [bracket_lower, bracket_upper]",
+         [&](const Point& p) { return flag(p.found); });
   column("bracket_lower", parameter_unit, "lower end of the final bracket",
          [](const Point& p) { return p.bracket_lower; });
   column("bracket_upper", parameter_unit, "upper end of the final bracket",
          [](const Point& p) { return p.bracket_upper; });
-  column("evaluations", "1", "criterion evaluations",
+  column("evaluations", "1", "criterion evaluations of the refinement (after the scan's)",
          [](const Point& p) { return static_cast<std::int32_t>(p.evaluations); });
   column("hopf", "1", "the crossing mode is a complex pair (Hopf bifurcation)",
          [&](const Point& p) { return flag(p.hopf); });
   column("frequency", "rad/s", "angular frequency of the crossing mode",
-         [&](const Point& p) { return mode_value(p.frequency); });
+         [&](const Point& p) { return mode_value(p, p.frequency); });
   column("period", "s", "period of the crossing mode",
-         [&](const Point& p) { return mode_value(p.period); });
+         [&](const Point& p) { return mode_value(p, p.period); });
   column("crossing_speed", parameter_unit == "1" ? "1/s" : "(1/s)/(" + parameter_unit + ")",
          "d Re(lambda)/d" + spec.parameter + " at the threshold",
-         [&](const Point& p) { return mode_value(p.crossing_speed); });
+         [&](const Point& p) { return mode_value(p, p.crossing_speed); });
   // Hopf criticality (hopf.hpp): l1 in the model's state units, the predicted cycle radius.
   const std::string per_parameter = parameter_unit == "1" ? "1" : "1/(" + parameter_unit + ")";
   column("criticality", "1",
@@ -123,13 +127,13 @@ void ResultWriter::Impl::write_threshold(const ThresholdResult& threshold) {
   column("lyapunov_coefficient", "1/[state]^2",
          "first Lyapunov coefficient l1 = Re(c1)/omega of z' = (mu + i omega) z + c1 z|z|^2, "
          "x = x* + z q + conj(z q), |q| = 1",
-         [&](const Point& p) { return mode_value(p.lyapunov_coefficient); });
+         [&](const Point& p) { return mode_value(p, p.lyapunov_coefficient); });
   column("lyapunov_error", "1/[state]^2", "estimated error of lyapunov_coefficient",
-         [&](const Point& p) { return mode_value(p.lyapunov_error); });
+         [&](const Point& p) { return mode_value(p, p.lyapunov_error); });
   column("radius_squared_slope", "[state]^2 " + per_parameter,
          "predicted cycle x = x* + 2 r Re(q e^{i omega t}) near p*: d r^2/d" + spec.parameter +
              " = -crossing_speed/Re(c1), so the amplitude grows as sqrt(mu/-l1)",
-         [&](const Point& p) { return mode_value(p.radius_squared_slope); });
+         [&](const Point& p) { return mode_value(p, p.radius_squared_slope); });
   column("nlopt_result", "1", "NLopt result code", [](const Point& p) { return p.nlopt_result; });
   column("message", "1", "why not found, or notes", [](const Point& p) { return p.message; });
   column("roundoff_limited", "1", "refinement stopped at the round-off level of the criterion",

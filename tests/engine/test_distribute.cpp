@@ -1,8 +1,10 @@
 // One study, many ways of running it, one answer: threads 1 and 2, shards 1, 2 and 4 merged,
 // MPI ranks 1 and 2, and a Slurm job array (its scripts executed with the array variables
-// Slurm would set) all give results files identical under
-// `h5diff --exclude-path /provenance`. Merging refuses a shard of another study, a missing
+// Slurm would set) all give results files with the same values in every dataset outside
+// /provenance (dataset_values.hpp). Merging refuses a shard of another study, a missing
 // shard and a shard given twice.
+#include "dataset_values.hpp"
+
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -47,9 +49,8 @@ class Distribute : public ::testing::Test {
   static int run(const std::string& args, const std::string& study = kStudy) {
     return shell(kBinary + " run " + study + " --quiet " + args);
   }
-  static bool identical_to_reference(const std::string& file) {
-    return shell("h5diff --exclude-path /provenance " + file + " " + reference_ +
-                 " >/dev/null 2>&1") == 0;
+  static ::testing::AssertionResult identical_to_reference(const std::string& file) {
+    return test_support::same_dataset_values(file, reference_);
   }
   /// Runs `count` shards and merges them into `merged`.
   static void run_shards(int count, const std::string& merged) {

@@ -1,10 +1,11 @@
 // Crash safety of `oddsweep run`, end to end through the real executable: a run killed with
 // SIGKILL at five points (before the first row, early, mid-sweep, while the HDF5 file is
 // being written, just before and just after its rename) and resumed gives a results file
-// identical to an uninterrupted run (`h5diff --exclude-path /provenance`), recomputing only
+// identical to an uninterrupted run (every dataset's values but /provenance), recomputing only
 // the jobs that were not in the journal; SIGTERM ends a run within 10 s with the documented
 // resumable exit code; a changed study is refused on resume; a second writer is refused;
 // --retry-failed reruns exactly the failed jobs, with the settings given on the command line.
+#include "dataset_values.hpp"
 #include "journal.hpp"
 
 #include <gtest/gtest.h>
@@ -52,8 +53,8 @@ class Resume : public ::testing::Test {
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
 
-  static bool identical(const std::string& a, const std::string& b) {
-    return shell("h5diff --exclude-path /provenance " + a + " " + b + " >/dev/null 2>&1") == 0;
+  static ::testing::AssertionResult identical(const std::string& a, const std::string& b) {
+    return test_support::same_dataset_values(a, b);
   }
 
   /// Kills a run at `fault`, checks the state left behind, resumes, compares.

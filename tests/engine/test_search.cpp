@@ -211,6 +211,35 @@ ModelRegistry test_models() {
   closed.create = [](const ParameterValues& p) { return std::make_unique<ClosedForm>(p("p")); };
   registry.add(closed);
 
+  // A criterion flat on one side of a jump, as a simulated speed that is ~0 until the motion
+  // starts: COBYLA's linear model of it is poor, and it may stop at its evaluation limit on a
+  // point with g < 0.
+  struct Step final : Model {
+    double value;
+    explicit Step(double v) : value(v) {}
+    std::size_t state_size() const override { return 0; }
+    void initial_state(std::span<double>) const override {}
+    void rhs(double, std::span<const double>, std::span<double>) const override {}
+    std::unique_ptr<Observer> observer() const override {
+      struct Constant final : Observer {
+        double value;
+        explicit Constant(double v) : value(v) {}
+        bool sample(double, std::span<const double>) override { return false; }
+        void finish(std::span<double> values) override { values[0] = value; }
+      };
+      return std::make_unique<Constant>(value);
+    }
+  };
+  ModelInfo step = base_info("step", {{"p", 0.0, "1", -10, 10, "parameter"},
+                                      {"c", 0.0397, "1", -10, 10, "where the value jumps"},
+                                      {"below", 2e-4, "1", -10, 10, "value for p < c"},
+                                      {"above", 0.079, "1", -10, 10, "value for p >= c"}});
+  step.observables = {{"value", "1", "below, or above from p = c on"}};
+  step.create = [](const ParameterValues& p) {
+    return std::make_unique<Step>(p("p") >= p("c") ? p("above") : p("below"));
+  };
+  registry.add(step);
+
   ModelInfo growth = base_info("growth", {{"p", 0.0, "1/s", -10, 10, "growth rate"}});
   growth.observables = {{"final", "1", "y(t_end)"}};
   growth.create = [](const ParameterValues& p) {
@@ -226,6 +255,14 @@ ThresholdResult locate(const std::string& yaml, int threads) {
   const Study study = parse_study_text(yaml, "test.yaml", registry);
   const ModelInfo& info = registry.find(study.model);
   return locate_threshold(study, info, Plan(study, info), threads);
+}
+
+/// search_threshold: the result whether or not any point was found.
+ThresholdResult search(const std::string& yaml, int threads) {
+  const ModelRegistry registry = test_models();
+  const Study study = parse_study_text(yaml, "test.yaml", registry);
+  const ModelInfo& info = registry.find(study.model);
+  return search_threshold(study, info, Plan(study, info), threads);
 }
 
 // ---- thresholds ----------------------------------------------------------------------------
@@ -401,19 +438,67 @@ threshold: {parameter: mu, bracket: [-1, 1], criterion: growth_rate}
                SearchError);
 }
 
-TEST(Threshold, EvaluationBudgetIsReported) {
-  const ThresholdResult result = locate(R"(study: t
+TEST(Threshold, AFoundThresholdLiesInItsFinalBracket) {
+  // The climbing wheel's speed at 0 deg (configs/climbing_wheel.yaml): ~0 up to the jump at
+  // c = 0.0397, 79 mm/s from there, against the level 5 mm/s. COBYLA stopped at its
+  // evaluation limit leaves its iterate where g < 0, below the final bracket (with all 12
+  // evaluations: 0.0320, bracket [0.035, 0.04]). The answer is the bracket's: bisection
+  // brings it to xtol, and p* is its upper end, the evaluated point next to c with g >= 0.
+  const ThresholdResult result = search(R"(study: t
+model: step
+threshold: {parameter: p, bracket: [0.03, 0.07], criterion: observable, observable: value,
+            level: 0.005, xtol: 1.0e-3, scan_points: 5, max_evaluations: 12}
+)",
+                                        1);
+  const ThresholdPoint& p = result.points[0];
+  ASSERT_TRUE(p.found) << p.message;
+  EXPECT_GE(p.value, p.bracket_lower);
+  EXPECT_LE(p.value, p.bracket_upper);
+  EXPECT_EQ(p.value, p.bracket_upper);  // rising: the end where g >= 0
+  EXPECT_LE(p.bracket_upper - p.bracket_lower, 1e-3);
+  EXPECT_LT(p.bracket_lower, 0.0397);
+  EXPECT_GE(p.bracket_upper, 0.0397);
+  EXPECT_EQ(p.criterion, 0.079 - 0.005);
+  EXPECT_LE(p.evaluations, 12);
+}
+
+TEST(Threshold, FoundOnlyWhereTheBracketReachedXtol) {
+  // Bisection of a scan bracket of 0.15 to xtol 1e-10 needs 32 evaluations: 3 cannot, and
+  // the point is not found, its bracket (still containing sqrt 2) kept.
+  const ThresholdResult result = search(R"(study: t
 model: real_cross
 threshold: {parameter: p, bracket: [0, 3], criterion: growth_rate, max_evaluations: 3}
 )",
                                         1);
   const ThresholdPoint& p = result.points[0];
-  ASSERT_TRUE(p.found);
-  EXPECT_EQ(p.nlopt_result, "NLOPT_MAXEVAL_REACHED");
-  EXPECT_LE(p.evaluations, 3);
-  EXPECT_NE(p.message.find("max_evaluations"), std::string::npos);
+  ASSERT_FALSE(p.found);
+  EXPECT_EQ(p.nlopt_result, "");  // the budget is bisection's: COBYLA did not run
+  EXPECT_EQ(p.evaluations, 3);
+  EXPECT_NE(p.message.find("max_evaluations = 3"), std::string::npos) << p.message;
+  EXPECT_NE(p.message.find("needs 32"), std::string::npos) << p.message;
+  EXPECT_TRUE(std::isnan(p.value));
+  EXPECT_TRUE(std::isnan(p.frequency));
   EXPECT_LE(p.bracket_lower, std::numbers::sqrt2);
   EXPECT_GE(p.bracket_upper, std::numbers::sqrt2);
+  EXPECT_NEAR(p.bracket_upper - p.bracket_lower, 0.15 / 8, 1e-15);  // three halvings
+}
+
+TEST(Threshold, EvaluationBudgetIsSharedWithBisection) {
+  // 40 evaluations: COBYLA gets 40 - 32 = 8, bisection finishes the bracket within the rest.
+  const ThresholdResult result = search(R"(study: t
+model: real_cross
+threshold: {parameter: p, bracket: [0, 3], criterion: growth_rate, max_evaluations: 40}
+)",
+                                        1);
+  const ThresholdPoint& p = result.points[0];
+  ASSERT_TRUE(p.found) << p.message;
+  EXPECT_EQ(p.nlopt_result.rfind("NLOPT_", 0), 0u) << p.nlopt_result;
+  EXPECT_LE(p.evaluations, 40);
+  EXPECT_LE(p.bracket_upper - p.bracket_lower, 1e-10);
+  EXPECT_EQ(p.value, p.bracket_upper);
+  EXPECT_LE(p.bracket_lower, std::numbers::sqrt2);
+  EXPECT_GE(p.bracket_upper, std::numbers::sqrt2);
+  EXPECT_GE(p.criterion, 0.0);
 }
 
 TEST(Threshold, InvalidParametersInTheBracketAreReported) {

@@ -1,8 +1,9 @@
 // The results store: the HDF5 layout read back with the C API, xarray's view of it, the
-// atomic commit, determinism under h5diff, and the summary of `oddsweep info`.
+// atomic commit, determinism (every dataset by value), and the summary of `oddsweep info`.
 //
 // The probe model below exists only to give the store a parameter table with units, a few
 // observables and two recordable series; the store never builds a model.
+#include "dataset_values.hpp"
 #include "error.hpp"
 #include "integrate.hpp"
 #include "plan.hpp"
@@ -263,13 +264,6 @@ std::string scale_name(hid_t parent, const std::string& dataset_name, unsigned a
       },
       &name);
   return name;
-}
-
-int h5diff(const fs::path& a, const fs::path& b) {
-  const std::string command = "h5diff --exclude-path /provenance '" + a.string() + "' '" +
-                              b.string() + "' > /dev/null 2>&1";
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 class StoreTest : public ::testing::Test {
@@ -601,14 +595,14 @@ TEST_F(StoreTest, FailuresAreStoreErrorsNamingTheFile) {
 
 // ---- determinism -------------------------------------------------------------------------
 
-TEST_F(StoreTest, TwoRunsAreIdenticalUnderH5diffExceptProvenance) {
+TEST_F(StoreTest, TwoRunsHaveTheSameValuesExceptProvenance) {
   const fs::path dir = scratch_dir("determinism");
-  // Different batch orders and different hosts: the same file for h5diff.
+  // Different batch orders and different hosts: the same values in every dataset.
   write_product(dir / "a.h5", model, 11, "host-a");
   write_product(dir / "b.h5", model, 12, "host-b");
-  EXPECT_EQ(h5diff(dir / "a.h5", dir / "b.h5"), 0);
+  EXPECT_TRUE(test_support::same_dataset_values(dir / "a.h5", dir / "b.h5"));
 
-  // h5diff does see a difference in one value (so the check above can fail).
+  // A difference in one value is seen (so the check above can fail).
   write_results(dir / "c.h5", probe_study(Combine::product, product_axes()), model,
                 [](ResultWriter& writer, const Plan& plan) {
                   for (const auto& b : shuffled_batches(plan.job_count(), 11)) writer.write(b);
@@ -617,7 +611,7 @@ TEST_F(StoreTest, TwoRunsAreIdenticalUnderH5diffExceptProvenance) {
                   std::vector<JobResult> batch{changed};
                   writer.write(batch);  // a job written again: the last write wins
                 });
-  EXPECT_EQ(h5diff(dir / "a.h5", dir / "c.h5"), 1);
+  EXPECT_FALSE(test_support::same_dataset_values(dir / "a.h5", dir / "c.h5"));
 }
 
 /// The process's peak resident memory so far.

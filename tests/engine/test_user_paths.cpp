@@ -10,6 +10,8 @@
 //   - a study's own `output:` could point anywhere, and a name too long for the file system
 //     passed validate.
 // Each asserts the documented behaviour (README.md) and the exact exit code.
+#include "dataset_values.hpp"
+
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -70,8 +72,8 @@ class UserPaths : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
   Ran oddsweep(const std::string& arguments) const { return run(kBinary + " " + arguments); }
-  bool identical(const std::string& a, const std::string& b) const {
-    return run("h5diff --exclude-path /provenance " + a + " " + b).code == 0;
+  ::testing::AssertionResult identical(const std::string& a, const std::string& b) const {
+    return test_support::same_dataset_values(a, b);
   }
   /// Every dataset and series of the jobs equal (the root keeps the text of the study that
   /// wrote it, which may be another spelling of the same study).
