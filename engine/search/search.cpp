@@ -52,6 +52,8 @@
 #include <nlopt.hpp>
 
 #include <algorithm>
+#include <array>
+#include <charconv>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -505,9 +507,13 @@ std::string point_name(const ThresholdResult& result, const ThresholdPoint& poin
   if (point.axis_values.empty()) return "the threshold point";
   std::string name;
   for (std::size_t a = 0; a < point.axis_values.size(); ++a) {
+    // the shortest text that reads back as the value: the study's own spelling
+    std::array<char, 32> text{};
+    const auto written = std::to_chars(text.data(), text.data() + text.size(),
+                                       point.axis_values[a]);
     name += (a > 0 ? ", " : "") +
             (a < result.point_axes.size() ? result.point_axes[a] : "axis " + std::to_string(a)) +
-            " = " + number(point.axis_values[a]);
+            " = " + std::string(text.data(), written.ptr);
   }
   return name;
 }

@@ -35,7 +35,7 @@ inline std::map<std::string, std::string> dataset_values(const std::string& file
              std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
              H5Sget_simple_extent_dims(space, dims.data(), nullptr);
              std::string bytes = "size " + std::to_string(H5Tget_size(type)) + ", dims";
-             for (hsize_t extent : dims) bytes += " " + std::to_string(extent);
+             for (hsize_t extent : dims) bytes.append(1, ' ').append(std::to_string(extent));
              bytes += '\0';
              if (H5Tis_variable_str(type) > 0) {
                std::vector<char*> text(n);

@@ -50,7 +50,7 @@ class Distribute : public ::testing::Test {
     return shell(kBinary + " run " + study + " --quiet " + args);
   }
   static ::testing::AssertionResult identical_to_reference(const std::string& file) {
-    return test_support::same_dataset_values(file, reference_);
+    return oddsweep::test_support::same_dataset_values(file, reference_);
   }
   /// Runs `count` shards and merges them into `merged`.
   static void run_shards(int count, const std::string& merged) {

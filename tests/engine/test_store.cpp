@@ -689,15 +689,19 @@ ThresholdResult curve_threshold() {
   for (int k = 0; k < 3; ++k) {
     ThresholdPoint p;
     p.axis_values = {t.curve_axes[0].values[static_cast<std::size_t>(k)]};
-    p.found = k != 2;
+    if (k == 2) {  // as the search leaves a point whose scan found no sign change
+      p.message = "no sign change in [0, 0.05]";
+      t.points.push_back(p);
+      continue;
+    }
+    p.found = true;
     p.value = 0.01 * (k + 1);
     p.criterion = 1e-13;
     p.bracket_lower = p.value - 1e-12;
     p.bracket_upper = p.value + 1e-12;
     p.evaluations = 20 + k;
-    p.nlopt_result = p.found ? "NLOPT_XTOL_REACHED" : "";
-    p.message = p.found ? "" : "no sign change in [0, 0.05]";
-    p.hopf = p.found;
+    p.nlopt_result = "NLOPT_XTOL_REACHED";
+    p.hopf = true;
     p.frequency = 6.9282;
     p.period = 2 * std::numbers::pi / 6.9282;
     p.crossing_speed = 144.3;
@@ -748,7 +752,14 @@ TEST_F(StoreTest, ThresholdCurveIsAGroupOverTheCurveAxes) {
   EXPECT_EQ(read_values<std::int8_t>(group, "found", H5T_NATIVE_INT8),
             (std::vector<std::int8_t>{1, 1, 0}));
   EXPECT_EQ(read_values<std::int32_t>(group, "evaluations", H5T_NATIVE_INT32),
-            (std::vector<std::int32_t>{20, 21, 22}));
+            (std::vector<std::int32_t>{20, 21, 0}));  // a true count: no bracket, no refinement
+  // What the point without a crossing does not have is NaN, never 0.
+  for (const char* name : {"criterion", "bracket_lower", "bracket_upper", "frequency", "period",
+                           "crossing_speed", "lyapunov_coefficient", "radius_squared_slope"}) {
+    EXPECT_TRUE(std::isnan(read_values<double>(group, name, H5T_NATIVE_DOUBLE)[2])) << name;
+  }
+  EXPECT_EQ(read_values<double>(group, "bracket_lower", H5T_NATIVE_DOUBLE)[1], 0.02 - 1e-12);
+  EXPECT_EQ(read_values<double>(group, "frequency", H5T_NATIVE_DOUBLE)[1], 6.9282);
   EXPECT_EQ(read_strings(group, "message")[2], "no sign change in [0, 0.05]");
   EXPECT_EQ(read_strings(group, "nlopt_result")[0], "NLOPT_XTOL_REACHED");
   EXPECT_EQ(read_strings(group, "criticality"),
@@ -862,8 +873,11 @@ TEST_F(StoreTest, SummaryOfAThresholdCurveAndOfAMissedCrossing) {
     writer.write_threshold(curve_threshold());
   });
   const std::string curve = summarize_results((dir / "curve.h5").string());
+  // Ranges over the found points only, and what was not found, counted and explained.
   EXPECT_NE(curve.find("threshold:   kappa_a by growth_rate (NLOPT_LN_COBYLA): 2 of 3 points "
-                       "found, kappa_a* in [0.01, 0.02] N m/rad\n"),
+                       "found (1 not found), kappa_a* in [0.01, 0.02] N m/rad\n"
+                       "             first not found: point 2 (row-major over the curve axes): "
+                       "no sign change in [0, 0.05]\n"),
             std::string::npos)
       << curve;
   EXPECT_NE(curve.find("Hopf bifurcation at 2 point(s), frequency 6.9282 rad/s\n"),

@@ -73,7 +73,7 @@ class UserPaths : public ::testing::Test {
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
   Ran oddsweep(const std::string& arguments) const { return run(kBinary + " " + arguments); }
   ::testing::AssertionResult identical(const std::string& a, const std::string& b) const {
-    return test_support::same_dataset_values(a, b);
+    return oddsweep::test_support::same_dataset_values(a, b);
   }
   /// Every dataset and series of the jobs equal (the root keeps the text of the study that
   /// wrote it, which may be another spelling of the same study).
@@ -242,6 +242,43 @@ TEST_F(UserPaths, AThresholdNotFoundStillWritesEveryJobAndSearchRedoesOnlyTheSea
   r = oddsweep("search " + out + " --study " + wide);
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("integrator: "), std::string::npos) << r.output;
+}
+
+TEST_F(UserPaths, PointsOfAThresholdCurveNotFoundAreNamedStoredAsNaNAndExit6) {
+  // The odd block's Hopf point kappa_a* = Gamma sqrt(kappa / I) = 6.532 Gamma lies in the
+  // bracket [0.01, 0.02] for Gamma = 0.002 (0.013064), not for 0.004 (0.026128).
+  const std::string study = path("curve.yaml");
+  write(study, "study: curve\nmodel: odd_block\nsweep:\n  Gamma: [0.002, 0.004]\n"
+               "integrator: {t_end: 1.0}\n"
+               "threshold: {parameter: kappa_a, bracket: [0.01, 0.02], xtol: 1.0e-9}\n");
+  const std::string out = path("curve.h5");
+  for (const std::string quiet : {"", " --quiet"}) {
+    fs::remove(out);
+    const Ran r = oddsweep("run " + study + " -o " + out + quiet);
+    EXPECT_EQ(r.code, 6) << r.output;  // as a failed job exits 1: the file is written
+    EXPECT_NE(r.output.find("threshold on kappa_a: not found at 1 of the 2 curve points: \n"
+                            "  Gamma = 0.004: no sign change of the criterion on [0.01, 0.02]"),
+              std::string::npos)
+        << r.output;
+    EXPECT_EQ(r.output.find("Gamma = 0.002:"), std::string::npos) << r.output;
+    ASSERT_TRUE(fs::exists(out)) << r.output;
+  }
+  const std::string summary = oddsweep("info " + out).output;
+  EXPECT_NE(summary.find("1 of 2 points found (1 not found), kappa_a* in [0.0130639, "
+                         "0.0130639] N m/rad\n"),
+            std::string::npos)
+      << summary;
+  EXPECT_NE(summary.find("Hopf bifurcation at 1 point(s), frequency 6.53197 rad/s\n"),
+            std::string::npos)
+      << summary;
+  // Gamma = 0.004 has no p*, bracket or mode: NaN; its evaluations a true count, 0.
+  for (const char* name : {"value", "criterion", "bracket_lower", "bracket_upper", "frequency",
+                           "period", "crossing_speed"}) {
+    const Ran dump = run("h5dump -d /threshold/" + std::string(name) + " " + out);
+    EXPECT_NE(dump.output.find(", nan\n"), std::string::npos) << name << ": " << dump.output;
+  }
+  EXPECT_NE(run("h5dump -d /threshold/evaluations " + out).output.find(", 0\n"),
+            std::string::npos);
 }
 
 TEST_F(UserPaths, ResumeIsKeyedToMeaningAndIsANoOpOnAFinishedRun) {
