@@ -16,8 +16,8 @@
 #   the wheel travels to the right (speed > 0 at 0 deg) for kappa_a > 0, where (S1, S2)
 #     turns clockwise (rotation_sense -1) and the hexagon rolls clockwise (roll_rate < 0):
 #     the direction of travel is fixed by the sense of the cycle;
-#   at 5 deg it climbs for kappa_a >= 0.05 (48 mm/s at 0.06; threshold 0.046 in 0.04 .. 0.05
-#     N m/rad), and the energy balance closes: motor work = dissipation + potential gained +
+#   at 5 deg it climbs for kappa_a >= 0.05 (48 mm/s at 0.06; threshold 0.0485, final bracket
+#     [0.048, 0.0485] N m/rad), and the energy balance closes: motor work = dissipation + potential gained +
 #     kinetic and elastic change.
 study: climbing_wheel
 model: climbing_wheel

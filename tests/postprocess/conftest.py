@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import h5py
+import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
@@ -58,3 +60,39 @@ def small_study() -> Path:
 def small_results(small_study, tmp_path_factory) -> Path:
     """The results file `oddsweep run` writes for small_study, on two threads."""
     return run_oddsweep(small_study, tmp_path_factory.mktemp("results") / "small.h5", threads=2)
+
+
+def dataset_values(path: Path) -> dict:
+    """Every dataset of a results file outside /provenance, by path: its dtype, shape and
+    values (numbers as their bytes, so NaN equals NaN and -0 differs from 0; strings as
+    text). How two files are judged equal: h5diff exits 0 also on objects it finds "not
+    comparable". A file that cannot be opened fails the test (two missing files are not
+    equal)."""
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        pytest.fail(f"dataset_values: cannot open {path}: {e}", pytrace=False)
+    values = {}
+
+    def visit(name, obj):
+        if isinstance(obj, h5py.Dataset) and not name.startswith("provenance"):
+            data = obj[()]
+            if isinstance(data, np.ndarray) and data.dtype.kind != "O":
+                values[name] = (data.dtype.str, data.shape, data.tobytes())
+            else:
+                values[name] = (str(obj.dtype), obj.shape, repr(np.asarray(data).tolist()))
+
+    with f:
+        f.visititems(visit)
+    return values
+
+
+def assert_same_values(a: Path, b: Path) -> None:
+    """Two results files equal in every dataset outside /provenance, value by value; the
+    message names the first dataset that differs or that only one file has."""
+    in_a, in_b = dataset_values(a), dataset_values(b)
+    assert in_a, f"{a} has no dataset"
+    only = sorted(set(in_a) ^ set(in_b))
+    assert not only, f"/{only[0]} is in one of {a}, {b} only"
+    differ = [name for name in sorted(in_a) if in_a[name] != in_b[name]]
+    assert not differ, f"/{differ[0]} differs between {a} and {b}"

@@ -5,7 +5,7 @@ asserted is exact: every value a read returns equals the final file's, bit for b
 snapshot is built from the same journal records the final file is built from); a job without
 a record yet is NaN with status not_run; the number of finished jobs never falls; the run
 itself, read while it runs, ends normally (exit code 0) and its file is the same as a run
-nobody read (h5diff, provenance excluded).
+nobody read (every dataset's values, provenance excluded).
 """
 
 import os
@@ -16,7 +16,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import oddsweep_binary
+from conftest import assert_same_values, oddsweep_binary
 from postprocess.oddsweep_results import open_partial, open_results, read_series
 
 # 48 odd-block jobs of t_end = 3000 s on one thread: a few seconds, many reads.
@@ -90,9 +90,7 @@ def test_reads_while_a_sweep_runs_equal_the_final_file(slow_study, tmp_path):
     again = start_run(slow_study, alone)
     _, stderr = again.communicate(timeout=300)
     assert again.returncode == 0, stderr
-    diff = subprocess.run(["h5diff", "--exclude-path", "/provenance", str(out), str(alone)],
-                          capture_output=True, text=True)
-    assert diff.returncode == 0, diff.stdout + diff.stderr
+    assert_same_values(out, alone)
     # After the end open_partial reads the final file.
     assert_agrees_with_final(open_partial(out, binary=oddsweep_binary()), final)
 

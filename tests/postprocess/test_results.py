@@ -6,6 +6,7 @@ radius tau_max / (Gamma omega_0).
 """
 
 import hashlib
+import shutil
 import subprocess
 
 import h5py
@@ -13,7 +14,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from conftest import REPO
+from conftest import REPO, assert_same_values
 from postprocess.oddsweep_results import (decode_status, open_results, read_series,
                                           read_threshold, study_text)
 
@@ -171,11 +172,23 @@ def test_the_file_names_the_commit_the_binary_was_built_from(small_results):
 def test_a_rerun_on_one_thread_is_the_same_file_but_for_provenance(oddsweep_run, small_study,
                                                                   small_results, tmp_path):
     again = oddsweep_run(small_study, tmp_path / "again.h5", threads=1)
-    same = subprocess.run(["h5diff", "--exclude-path", "/provenance", str(small_results),
-                           str(again)], capture_output=True, text=True)
-    assert same.returncode == 0, same.stdout
+    assert_same_values(small_results, again)
     differs = subprocess.run(["h5diff", str(small_results), str(again)], capture_output=True)
     assert differs.returncode == 1, "the provenance (command line, times) differs"
+
+
+def test_same_values_sees_one_changed_value_and_a_missing_file(small_results, tmp_path):
+    changed = tmp_path / "changed.h5"
+    shutil.copyfile(small_results, changed)
+    assert_same_values(small_results, changed)
+    with h5py.File(changed, "r+") as f:
+        amplitude = f["amplitude"]
+        first = amplitude[(0,) * amplitude.ndim]
+        amplitude[(0,) * amplitude.ndim] = np.nextafter(first, np.inf)  # one ulp
+    with pytest.raises(AssertionError, match="/amplitude differs"):
+        assert_same_values(small_results, changed)
+    with pytest.raises(pytest.fail.Exception, match="cannot open"):
+        assert_same_values(tmp_path / "missing.h5", tmp_path / "missing.h5")
 
 
 def test_decode_status_names_every_flag():
