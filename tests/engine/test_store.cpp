@@ -12,6 +12,7 @@
 #include "store.hpp"
 #include "study.hpp"
 
+#include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 #include <hdf5.h>
 #include <hdf5_hl.h>
@@ -612,6 +613,9 @@ TEST_F(StoreTest, TwoRunsHaveTheSameValuesExceptProvenance) {
                   writer.write(batch);  // a job written again: the last write wins
                 });
   EXPECT_FALSE(test_support::same_dataset_values(dir / "a.h5", dir / "c.h5"));
+  // A file that cannot be opened fails the test (two of them would otherwise be equal).
+  EXPECT_NONFATAL_FAILURE(test_support::dataset_values((dir / "none.h5").string()),
+                          "cannot open");
 }
 
 /// The process's peak resident memory so far.
