@@ -12,6 +12,8 @@ The attacks (each draws its inputs from one seeded random generator, so a findin
   journals   damaged journals (flipped bytes, zeroed pages, cuts, garbage) through `--resume`
   shards     damaged shards through `merge`, `info` and `status`
   slurm      control characters and shell syntax in every `slurm` option
+  thresholds random brackets, scans, xtol and budgets of a threshold block, run for real:
+             a found point in its bracket at xtol, a point not found NaN, named, exit 6
 
     tests/attack/attack.py [--trials N] [--seed S] [--only KIND ...] [--binary PATH]
 
@@ -442,7 +444,90 @@ class Attacker:
                 self.find("slurm", f"{option} {payload!r} wrote outside --dir", args, [])
 
 
-ATTACKS = {"studies": 20, "outputs": 2, "kills": 1, "journals": 1, "shards": 4, "slurm": 4}
+    # ---- thresholds ---------------------------------------------------------------------
+    def attack_thresholds(self, trials: int) -> None:
+        """Threshold blocks with a random bracket, scan, xtol and evaluation budget on the odd
+        block's growth rate (its Hopf points kappa_a* = +-Gamma sqrt(kappa / I) known in closed
+        form), run for real. A point found lies in its final bracket, at most xtol wide, and
+        the bracket holds a crossing; a point not found stores NaN for what it lacks, is named
+        on stderr, and the run exits 6."""
+        root_kappa_over_i = (0.048 / 0.001125) ** 0.5  # the odd block's defaults
+        folder = self.fresh_dir("thresholds")
+        for _ in range(trials):
+            gammas = sorted(self.random.sample([0.001, 0.002, 0.0028, 0.004, 0.006],
+                                               self.random.randint(1, 3)))
+            crossings = [s * g * root_kappa_over_i for g in gammas for s in (-1, 1)]
+            centre = self.random.choice(crossings + [0.0, 0.05])
+            lower = centre - self.random.uniform(0.0, 0.03)
+            upper = max(centre + self.random.uniform(0.0, 0.03), lower + 1e-6)
+            xtol = 10.0 ** self.random.uniform(-14, -2)
+            scan = self.random.randint(2, 30)
+            budget = self.random.randint(1, 60)
+            sweep = f"sweep:\n  Gamma: {gammas}\n" if len(gammas) > 1 else ""
+            fixed = "" if sweep else f"parameters: {{Gamma: {gammas[0]}}}\n"
+            study = folder / f"threshold_{self._counter}.yaml"
+            self._counter += 1
+            study.write_text(
+                f"study: thresholds\nmodel: odd_block\n{fixed}{sweep}integrator: {{t_end: 0.5}}\n"
+                f"threshold: {{parameter: kappa_a, bracket: [{lower!r}, {upper!r}], "
+                f"xtol: {xtol!r}, scan_points: {scan}, max_evaluations: {budget}}}\n")
+            out = folder / "out.h5"
+            out.unlink(missing_ok=True)
+            args = ["run", study.name, "-o", out.name, "--quiet"]
+            self.count("thresholds")
+            result = self.run(args, folder)
+            if self.check("thresholds", args, result, [study]):
+                continue
+            if result.code not in (0, 6) or not out.exists():
+                self.find("thresholds", f"exit {result.code}: {result.stderr.strip()[-300:]}",
+                          args, [study])
+                continue
+            problems = self.threshold_problems(out, gammas, crossings, xtol, result)
+            if problems:
+                self.find("thresholds", "; ".join(problems[:3]), args, [study])
+
+    @staticmethod
+    def threshold_problems(out: Path, gammas: list[float], crossings: list[float], xtol: float,
+                           result: Result) -> list[str]:
+        with h5py.File(out, "r") as f:
+            t = f["threshold"]
+            column = {name: t[name][...].ravel() for name in
+                      ("value", "criterion", "bracket_lower", "bracket_upper", "frequency",
+                       "period", "crossing_speed", "found", "evaluations")}
+            messages = [m.decode() if isinstance(m, bytes) else m for m in t["message"][...].ravel()]
+            budget = int(t.attrs["max_evaluations"])
+        problems = []
+        missed = 0
+        for i, found in enumerate(column["found"]):
+            value, low, high = (column[k][i] for k in ("value", "bracket_lower", "bracket_upper"))
+            where = f"Gamma = {gammas[i]!r}" if len(gammas) > 1 else "the threshold point"
+            if column["evaluations"][i] > budget:
+                problems.append(f"{where}: {column['evaluations'][i]} evaluations > {budget}")
+            if found:
+                if not low <= value <= high:
+                    problems.append(f"{where}: found {value!r} outside its bracket [{low!r}, {high!r}]")
+                if high - low > xtol and "adjacent doubles" not in messages[i]:
+                    problems.append(f"{where}: found with a bracket {high - low!r} wide > xtol {xtol!r}")
+                # the bracket holds a crossing (up to the eigenvalues' rounding)
+                near = min(abs(c - value) for c in crossings)
+                if near > (high - low) + 1e-12:
+                    problems.append(f"{where}: {value!r} is {near!r} from every crossing")
+                continue
+            missed += 1
+            for name in ("value", "criterion", "frequency", "period", "crossing_speed"):
+                if not np.isnan(column[name][i]):
+                    problems.append(f"{where}: not found but {name} = {column[name][i]!r}, not NaN")
+            if "no sign change" in messages[i] and not (np.isnan(low) and np.isnan(high)):
+                problems.append(f"{where}: no bracket but bracket_lower/upper = {low!r}, {high!r}")
+            if len(gammas) > 1 and missed <= 10 and f"{where}: " not in result.stderr:
+                problems.append(f"{where}: not found, and stderr does not name it")
+        if (missed > 0) != (result.code == 6):
+            problems.append(f"exit {result.code} with {missed} point(s) not found")
+        return problems
+
+
+ATTACKS = {"studies": 20, "outputs": 2, "kills": 1, "journals": 1, "shards": 4, "slurm": 4,
+           "thresholds": 5}
 
 
 def main(argv: list[str] | None = None) -> int:
