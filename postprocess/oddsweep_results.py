@@ -128,8 +128,11 @@ def read_threshold(path: str | os.PathLike) -> xr.Dataset:
 
     Dimensions are the axes other than the searched parameter, or ``point`` (length 1) when
     there are none. Attributes: parameter, criterion, algorithm, note, bracket, xtol, ...
-    ``found``, ``hopf`` and ``roundoff_limited`` come back as booleans; ``value`` and
-    ``criterion`` are NaN where no crossing was found (``message`` says why).
+    ``found``, ``hopf`` and ``roundoff_limited`` come back as booleans. Where no crossing was
+    found (``message`` says why) what does not exist is NaN: ``value``, ``criterion``, the
+    crossing mode (``frequency``, ``period``, ``crossing_speed``, the Hopf values), and the
+    bracket where the scan found no sign change; ``evaluations`` is the true count there too.
+    A found ``value`` lies in [``bracket_lower``, ``bracket_upper``], at most ``xtol`` wide.
     """
     path = _check_results_file(path)
     with h5py.File(path, "r") as f:

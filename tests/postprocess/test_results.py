@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from conftest import REPO, assert_same_values
+from conftest import REPO, assert_same_values, oddsweep_binary
 from postprocess.oddsweep_results import (decode_status, open_results, read_series,
                                           read_threshold, study_text)
 
@@ -189,6 +189,30 @@ def test_same_values_sees_one_changed_value_and_a_missing_file(small_results, tm
         assert_same_values(small_results, changed)
     with pytest.raises(pytest.fail.Exception, match="cannot open"):
         assert_same_values(tmp_path / "missing.h5", tmp_path / "missing.h5")
+
+
+def test_read_threshold_of_a_curve_with_a_point_not_found(tmp_path):
+    # The odd block's Hopf point kappa_a* = Gamma sqrt(kappa / I) = 6.532 Gamma is in the
+    # bracket for Gamma = 0.002 only; the run writes every point and exits 6.
+    study = tmp_path / "curve.yaml"
+    study.write_text("study: curve\nmodel: odd_block\nsweep:\n  Gamma: [0.002, 0.004]\n"
+                     "integrator: {t_end: 1.0}\n"
+                     "threshold: {parameter: kappa_a, bracket: [0.01, 0.02], xtol: 1.0e-9}\n")
+    out = tmp_path / "curve.h5"
+    run = subprocess.run([str(oddsweep_binary()), "run", str(study), "-o", str(out), "--quiet"],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 6, run.stderr
+    assert "Gamma = 0.004: no sign change" in run.stderr
+    threshold = read_threshold(out)
+    assert threshold.found.values.tolist() == [True, False]
+    found, missed = threshold.isel(Gamma=0), threshold.isel(Gamma=1)
+    assert float(found.bracket_lower) <= float(found.value) <= float(found.bracket_upper)
+    assert float(found.value) == pytest.approx(0.002 * np.sqrt(0.048 / 0.001125), abs=1e-9)
+    for name in ("value", "criterion", "bracket_lower", "bracket_upper", "frequency", "period",
+                 "crossing_speed"):
+        assert np.isnan(float(missed[name])), name
+    assert int(missed.evaluations) == 0
+    assert "no sign change" in str(missed.message.values)
 
 
 def test_decode_status_names_every_flag():
