@@ -17,8 +17,8 @@
 #     turns clockwise (rotation_sense -1) and the hexagon rolls clockwise (roll_rate < 0):
 #     the direction of travel is fixed by the sense of the cycle;
 #   at 5 deg it climbs for kappa_a >= 0.05 (48 mm/s at 0.06; threshold 0.0485, final bracket
-#     [0.048, 0.0485] N m/rad), and the energy balance closes: motor work = dissipation + potential gained +
-#     kinetic and elastic change.
+#     [0.048, 0.0485] N m/rad), and the energy balance closes: motor work = dissipation +
+#     potential gained + kinetic and elastic change.
 study: climbing_wheel
 model: climbing_wheel
 description: >-

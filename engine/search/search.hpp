@@ -55,7 +55,7 @@ struct ThresholdPoint {
   double bracket_lower = kNotComputed, bracket_upper = kNotComputed;
   int evaluations = 0;              ///< criterion evaluations made by the refinement
   std::string nlopt_result;         ///< NLopt's result code name ("" where COBYLA did not run)
-  bool roundoff_limited = false;
+  bool roundoff_limited = false;    ///< the bracket reached adjacent doubles before xtol
   // growth_rate criterion only
   bool hopf = false;                ///< the crossing mode is a complex pair
   double frequency = kNotComputed;  ///< rad/s at p*

@@ -136,7 +136,7 @@ void ResultWriter::Impl::write_threshold(const ThresholdResult& threshold) {
          [&](const Point& p) { return mode_value(p, p.radius_squared_slope); });
   column("nlopt_result", "1", "NLopt result code", [](const Point& p) { return p.nlopt_result; });
   column("message", "1", "why not found, or notes", [](const Point& p) { return p.message; });
-  column("roundoff_limited", "1", "refinement stopped at the round-off level of the criterion",
+  column("roundoff_limited", "1", "the bracket reached adjacent doubles before xtol",
          [&](const Point& p) { return flag(p.roundoff_limited); });
 }
 

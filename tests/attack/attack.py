@@ -494,7 +494,8 @@ class Attacker:
             column = {name: t[name][...].ravel() for name in
                       ("value", "criterion", "bracket_lower", "bracket_upper", "frequency",
                        "period", "crossing_speed", "found", "evaluations")}
-            messages = [m.decode() if isinstance(m, bytes) else m for m in t["message"][...].ravel()]
+            messages = [m.decode() if isinstance(m, bytes) else m
+                        for m in t["message"][...].ravel()]
             budget = int(t.attrs["max_evaluations"])
         problems = []
         missed = 0
@@ -505,9 +506,11 @@ class Attacker:
                 problems.append(f"{where}: {column['evaluations'][i]} evaluations > {budget}")
             if found:
                 if not low <= value <= high:
-                    problems.append(f"{where}: found {value!r} outside its bracket [{low!r}, {high!r}]")
+                    problems.append(f"{where}: found {value!r} outside its bracket "
+                                    f"[{low!r}, {high!r}]")
                 if high - low > xtol and "adjacent doubles" not in messages[i]:
-                    problems.append(f"{where}: found with a bracket {high - low!r} wide > xtol {xtol!r}")
+                    problems.append(f"{where}: found with a bracket {high - low!r} wide > "
+                                    f"xtol {xtol!r}")
                 # the bracket holds a crossing (up to the eigenvalues' rounding)
                 near = min(abs(c - value) for c in crossings)
                 if near > (high - low) + 1e-12:
