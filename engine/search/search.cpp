@@ -270,7 +270,7 @@ void locate_point(ThresholdPoint& point, std::span<const double> axis_values,
                         point.evaluations, {}};
   const bool rising = !refinement.lower_non_negative;
   const int reserve = bisection_steps(refinement.upper - refinement.lower, spec.xtol);
-  if (spec.max_evaluations > reserve) {
+  if (reserve > 0 && spec.max_evaluations > reserve) {  // reserve 0: the scan's is at xtol
     point.nlopt_result = cobyla(refinement, spec.xtol, spec.max_evaluations - reserve, rising);
   }
   const bool after_cobyla = !point.nlopt_result.empty();

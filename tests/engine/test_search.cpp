@@ -483,6 +483,22 @@ threshold: {parameter: p, bracket: [0, 3], criterion: growth_rate, max_evaluatio
   EXPECT_NEAR(p.bracket_upper - p.bracket_lower, 0.15 / 8, 1e-15);  // three halvings
 }
 
+TEST(Threshold, AScanBracketAtXtolNeedsNoRefinement) {
+  // Scan points 0.1 apart, xtol 0.2: the scan's bracket [1.4, 1.5] is the answer.
+  const ThresholdResult result = search(R"(study: t
+model: real_cross
+threshold: {parameter: p, bracket: [0, 3], criterion: growth_rate, xtol: 0.2, scan_points: 31}
+)",
+                                        1);
+  const ThresholdPoint& p = result.points[0];
+  ASSERT_TRUE(p.found) << p.message;
+  EXPECT_EQ(p.value, 1.5);
+  EXPECT_EQ(p.bracket_upper, 1.5);
+  EXPECT_EQ(p.evaluations, 0);
+  EXPECT_EQ(p.nlopt_result, "");
+  EXPECT_EQ(p.criterion, 1.5 * 1.5 - 2);
+}
+
 TEST(Threshold, EvaluationBudgetIsSharedWithBisection) {
   // 40 evaluations: COBYLA gets 40 - 32 = 8, bisection finishes the bracket within the rest.
   const ThresholdResult result = search(R"(study: t
