@@ -1,8 +1,9 @@
 // The results store: the HDF5 layout read back with the C API, xarray's view of it, the
-// atomic commit, determinism under h5diff, and the summary of `oddsweep info`.
+// atomic commit, determinism (every dataset by value), and the summary of `oddsweep info`.
 //
 // The probe model below exists only to give the store a parameter table with units, a few
 // observables and two recordable series; the store never builds a model.
+#include "dataset_values.hpp"
 #include "error.hpp"
 #include "integrate.hpp"
 #include "plan.hpp"
@@ -11,6 +12,7 @@
 #include "store.hpp"
 #include "study.hpp"
 
+#include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 #include <hdf5.h>
 #include <hdf5_hl.h>
@@ -263,13 +265,6 @@ std::string scale_name(hid_t parent, const std::string& dataset_name, unsigned a
       },
       &name);
   return name;
-}
-
-int h5diff(const fs::path& a, const fs::path& b) {
-  const std::string command = "h5diff --exclude-path /provenance '" + a.string() + "' '" +
-                              b.string() + "' > /dev/null 2>&1";
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 class StoreTest : public ::testing::Test {
@@ -601,14 +596,14 @@ TEST_F(StoreTest, FailuresAreStoreErrorsNamingTheFile) {
 
 // ---- determinism -------------------------------------------------------------------------
 
-TEST_F(StoreTest, TwoRunsAreIdenticalUnderH5diffExceptProvenance) {
+TEST_F(StoreTest, TwoRunsHaveTheSameValuesExceptProvenance) {
   const fs::path dir = scratch_dir("determinism");
-  // Different batch orders and different hosts: the same file for h5diff.
+  // Different batch orders and different hosts: the same values in every dataset.
   write_product(dir / "a.h5", model, 11, "host-a");
   write_product(dir / "b.h5", model, 12, "host-b");
-  EXPECT_EQ(h5diff(dir / "a.h5", dir / "b.h5"), 0);
+  EXPECT_TRUE(test_support::same_dataset_values(dir / "a.h5", dir / "b.h5"));
 
-  // h5diff does see a difference in one value (so the check above can fail).
+  // A difference in one value is seen (so the check above can fail).
   write_results(dir / "c.h5", probe_study(Combine::product, product_axes()), model,
                 [](ResultWriter& writer, const Plan& plan) {
                   for (const auto& b : shuffled_batches(plan.job_count(), 11)) writer.write(b);
@@ -617,7 +612,10 @@ TEST_F(StoreTest, TwoRunsAreIdenticalUnderH5diffExceptProvenance) {
                   std::vector<JobResult> batch{changed};
                   writer.write(batch);  // a job written again: the last write wins
                 });
-  EXPECT_EQ(h5diff(dir / "a.h5", dir / "c.h5"), 1);
+  EXPECT_FALSE(test_support::same_dataset_values(dir / "a.h5", dir / "c.h5"));
+  // A file that cannot be opened fails the test (two of them would otherwise be equal).
+  EXPECT_NONFATAL_FAILURE(test_support::dataset_values((dir / "none.h5").string()),
+                          "cannot open");
 }
 
 /// The process's peak resident memory so far.
@@ -695,15 +693,19 @@ ThresholdResult curve_threshold() {
   for (int k = 0; k < 3; ++k) {
     ThresholdPoint p;
     p.axis_values = {t.curve_axes[0].values[static_cast<std::size_t>(k)]};
-    p.found = k != 2;
+    if (k == 2) {  // as the search leaves a point whose scan found no sign change
+      p.message = "no sign change in [0, 0.05]";
+      t.points.push_back(p);
+      continue;
+    }
+    p.found = true;
     p.value = 0.01 * (k + 1);
     p.criterion = 1e-13;
     p.bracket_lower = p.value - 1e-12;
     p.bracket_upper = p.value + 1e-12;
     p.evaluations = 20 + k;
-    p.nlopt_result = p.found ? "NLOPT_XTOL_REACHED" : "";
-    p.message = p.found ? "" : "no sign change in [0, 0.05]";
-    p.hopf = p.found;
+    p.nlopt_result = "NLOPT_XTOL_REACHED";
+    p.hopf = true;
     p.frequency = 6.9282;
     p.period = 2 * std::numbers::pi / 6.9282;
     p.crossing_speed = 144.3;
@@ -754,7 +756,14 @@ TEST_F(StoreTest, ThresholdCurveIsAGroupOverTheCurveAxes) {
   EXPECT_EQ(read_values<std::int8_t>(group, "found", H5T_NATIVE_INT8),
             (std::vector<std::int8_t>{1, 1, 0}));
   EXPECT_EQ(read_values<std::int32_t>(group, "evaluations", H5T_NATIVE_INT32),
-            (std::vector<std::int32_t>{20, 21, 22}));
+            (std::vector<std::int32_t>{20, 21, 0}));  // a true count: no bracket, no refinement
+  // What the point without a crossing does not have is NaN, never 0.
+  for (const char* name : {"criterion", "bracket_lower", "bracket_upper", "frequency", "period",
+                           "crossing_speed", "lyapunov_coefficient", "radius_squared_slope"}) {
+    EXPECT_TRUE(std::isnan(read_values<double>(group, name, H5T_NATIVE_DOUBLE)[2])) << name;
+  }
+  EXPECT_EQ(read_values<double>(group, "bracket_lower", H5T_NATIVE_DOUBLE)[1], 0.02 - 1e-12);
+  EXPECT_EQ(read_values<double>(group, "frequency", H5T_NATIVE_DOUBLE)[1], 6.9282);
   EXPECT_EQ(read_strings(group, "message")[2], "no sign change in [0, 0.05]");
   EXPECT_EQ(read_strings(group, "nlopt_result")[0], "NLOPT_XTOL_REACHED");
   EXPECT_EQ(read_strings(group, "criticality"),
@@ -868,8 +877,11 @@ TEST_F(StoreTest, SummaryOfAThresholdCurveAndOfAMissedCrossing) {
     writer.write_threshold(curve_threshold());
   });
   const std::string curve = summarize_results((dir / "curve.h5").string());
+  // Ranges over the found points only, and what was not found, counted and explained.
   EXPECT_NE(curve.find("threshold:   kappa_a by growth_rate (NLOPT_LN_COBYLA): 2 of 3 points "
-                       "found, kappa_a* in [0.01, 0.02] N m/rad\n"),
+                       "found (1 not found), kappa_a* in [0.01, 0.02] N m/rad\n"
+                       "             first not found: point 2 (row-major over the curve axes): "
+                       "no sign change in [0, 0.05]\n"),
             std::string::npos)
       << curve;
   EXPECT_NE(curve.find("Hopf bifurcation at 2 point(s), frequency 6.9282 rad/s\n"),
