@@ -127,6 +127,19 @@ struct Observables {
          max_bond_strain = kNaN;
 };
 
+/// The profile's contact law: k_c, c_c, eps, mu, v_s.
+ContactLaw profile_contact_defaults() { return {5e3, 10.0, 1e-4, 1.0, 1e-3}; }
+
+ContactNotes profile_contact_notes() {
+  ContactNotes notes;
+  notes.stiffness = "compression M g_eff / (2 k_c) ~ 0.1 mm";
+  notes.damping = "damping ratio 0.16 on one vertex";
+  notes.friction = "the profile's silicone strips on the vertices: not measured; ~1 for a soft "
+                   "silicone on a hard surface (docs/physics/climbing-wheel.md)";
+  notes.slip_velocity = "a passive wheel creeps down at v_s atanh(tan alpha / mu)";
+  return notes;
+}
+
 const ParameterTable<ClimbingWheelParameters>& parameter_table() {
   using P = ClimbingWheelParameters;
   static const ParameterTable<P> table =
@@ -147,18 +160,8 @@ const ParameterTable<ClimbingWheelParameters>& parameter_table() {
                "distance lambda between bumps")
           .add(&P::terrain_start, "terrain_start", 0.25, "m", any_value,
                "where the bumps begin along the incline (the wheel starts at 0)")
-          .add(&P::friction, "friction", 1.0, "1", non_negative,
-               "mu of the profile's silicone strips on the vertices: not measured; ~1 for a soft "
-               "silicone on a hard surface (docs/physics/climbing-wheel.md)")
-          .add(&P::slip_velocity, "slip_velocity", 1e-3, "m/s", positive,
-               "v_s of the tanh-regularised friction: a passive wheel creeps down at v_s atanh(tan "
-               "alpha / mu)")
-          .add(&P::contact_stiffness, "contact_stiffness", 5e3, "N/m", non_negative,
-               "k_c: normal contact stiffness per vertex (compression M g_eff / (2 k_c) ~ 0.1 mm)")
-          .add(&P::contact_damping, "contact_damping", 10.0, "N s/m", non_negative,
-               "c_c: normal contact damping per vertex (damping ratio 0.16 on one vertex)")
-          .add(&P::contact_smoothing, "contact_smoothing", 1e-4, "m", positive,
-               "eps: penetration over which the contact force switches on (C1 onset)")
+          .include(contact_law_table(profile_contact_defaults(), profile_contact_notes()),
+                   &P::contact)
           .add(&P::window, "window", 5.0, "s", non_negative,
                "late-time window of the speed, rates, cycle and energy terms");
   return table;
@@ -175,7 +178,8 @@ const QuantityTable<Observables>& observable_table() {
                "rise of the centre of mass against g_eff per second (table plane)")
           .add(&O::altitude_rate, "altitude_rate", "m/s",
                "true altitude gained per second: height_rate g_eff / 9.80665")
-          .add(&O::roll_rate, "roll_rate", "rad/s", "turning of the hexagon per second (< 0: clockwise)")
+          .add(&O::roll_rate, "roll_rate", "rad/s",
+               "turning of the hexagon per second (< 0: clockwise)")
           .add(&O::amplitude, "amplitude", "rad", "window average of A = sqrt(S1^2 + S2^2)")
           .add(&O::phase_velocity, "phase_velocity", "rad/s",
                "<S1 S2' - S2 S1'> / <S1^2 + S2^2> over the window (< 0: (S1, S2) turns "
@@ -187,17 +191,20 @@ const QuantityTable<Observables>& observable_table() {
                "energy dissipated by the hinge and bond dampers over the window")
           .add(&O::contact_work, "contact_work", "J",
                "energy dissipated by the contact dashpots over the window")
-          .add(&O::friction_work, "friction_work", "J", "energy dissipated by friction over the window")
+          .add(&O::friction_work, "friction_work", "J",
+               "energy dissipated by friction over the window")
           .add(&O::potential_gain, "potential_gain", "J",
                "M g_eff times the rise of the centre of mass over the window")
-          .add(&O::kinetic_change, "kinetic_change", "J", "change of the kinetic energy over the window")
+          .add(&O::kinetic_change, "kinetic_change", "J",
+               "change of the kinetic energy over the window")
           .add(&O::elastic_change, "elastic_change", "J",
                "change of the bond, hinge and contact energy over the window")
           .add(&O::energy_residual, "energy_residual", "J",
                "motor work - dissipations - potential gain - kinetic and elastic changes (0)")
           .add(&O::contacts, "contacts", "1",
                "window average of the number of vertices touching the profile")
-          .add(&O::max_bond_strain, "max_bond_strain", "1", "largest |l/a - 1| of a bond over the run");
+          .add(&O::max_bond_strain, "max_bond_strain", "1",
+               "largest |l/a - 1| of a bond over the run");
   return table;
 }
 
@@ -317,14 +324,10 @@ ClimbingWheel::ClimbingWheel(const ParameterValues& values)
 ClimbingWheel::ClimbingWheel(const ClimbingWheelParameters& p)
     : LatticeModel(climbing_lattice(p)),
       profile_(climbing_profile(p)),
+      law_(p.contact),
       uphill_(std::cos(p.profile_angle * kDegree), std::sin(p.profile_angle * kDegree)),
       g_eff_(p.g_eff),
       window_(p.window) {
-  law_.stiffness = p.contact_stiffness;
-  law_.damping = p.contact_damping;
-  law_.smoothing = p.contact_smoothing;
-  law_.friction = p.friction;
-  law_.slip_velocity = p.slip_velocity;
   const Lattice& l = lattice();
   start_.resize(l.state_size());
   l.rest_state(start_);

@@ -32,8 +32,7 @@ struct ClimbingWheelParameters {
   double g_eff;  ///< gravity in the table plane, m/s^2
   double profile_angle, profile_behind, profile_ahead;  ///< deg, m, m
   double terrain_height, terrain_wavelength, terrain_start;  ///< m
-  double friction, slip_velocity;  ///< mu, m/s
-  double contact_stiffness, contact_damping, contact_smoothing;  ///< N/m, N s/m, m
+  ContactLaw contact;  ///< the profile's contact with the vertices
   double window;  ///< s
 };
 

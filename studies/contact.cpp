@@ -97,7 +97,30 @@ struct Ramp {
   }
 };
 
+/// The law's meaning of a parameter, then the model's note on it.
+std::string with_note(std::string meaning, const std::string& note) {
+  return note.empty() ? meaning : meaning + "; " + note;
+}
+
 }  // namespace
+
+ParameterTable<ContactLaw> contact_law_table(const ContactLaw& defaults,
+                                             const ContactNotes& notes) {
+  using P = ContactLaw;
+  return ParameterTable<P>()
+      .add(&P::stiffness, "contact_stiffness", defaults.stiffness, "N/m", non_negative,
+           with_note("k_c: normal contact stiffness per vertex", notes.stiffness))
+      .add(&P::damping, "contact_damping", defaults.damping, "N s/m", non_negative,
+           with_note("c_c: normal contact damping per vertex", notes.damping))
+      .add(&P::smoothing, "contact_smoothing", defaults.smoothing, "m", positive,
+           with_note("eps: penetration over which the contact force switches on",
+                     notes.smoothing))
+      .add(&P::friction, "friction", defaults.friction, "1", non_negative,
+           with_note("mu: Coulomb friction coefficient", notes.friction))
+      .add(&P::slip_velocity, "slip_velocity", defaults.slip_velocity, "m/s", positive,
+           with_note("v_s: slip speed of the tanh-regularised friction (tanh(1) mu N at v_s)",
+                     notes.slip_velocity));
+}
 
 void validate(const Environment& env) {
   for (std::size_t w = 0; w < env.walls.size(); ++w) {

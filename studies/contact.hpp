@@ -44,8 +44,11 @@
 // Bodies do not touch walls or each other.
 #pragma once
 
+#include "declare.hpp"
+
 #include <Eigen/Dense>
 
+#include <string>
 #include <vector>
 
 namespace oddsweep::studies {
@@ -81,6 +84,20 @@ struct ContactLaw {
   double friction = 0.0;       ///< mu, 1
   double slip_velocity = 1e-3; ///< v_s, m/s: slip speed at which friction reaches tanh(1) mu N
 };
+
+/// What a model says of its contacts beyond the law's meaning of each parameter: the
+/// obstacle, the reason for its default. An empty note adds nothing.
+struct ContactNotes {
+  std::string stiffness, damping, smoothing, friction, slip_velocity;
+};
+
+/// The contact law's parameters, each bound to its ContactLaw member, at the model's
+/// `defaults`: contact_stiffness, contact_damping, contact_smoothing, friction and
+/// slip_velocity, in this order, with the units, the bounds (those validate() and tanh(v_t/v_s)
+/// need) and the law's meaning declared here once, each doc followed by the model's note.
+/// A model includes it: `.include(contact_law_table(defaults, notes), &P::contact)`.
+ParameterTable<ContactLaw> contact_law_table(const ContactLaw& defaults,
+                                             const ContactNotes& notes);
 
 struct Environment {
   std::vector<Wall> walls;

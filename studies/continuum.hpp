@@ -6,6 +6,8 @@
 // moduli and stresses are forces per length (N/m) and a point force is a force (N).
 #pragma once
 
+#include "hardware.hpp"
+
 #include <Eigen/Dense>
 
 #include <array>
@@ -15,14 +17,15 @@ namespace oddsweep::studies::continuum {
 
 // ---- the odd chain (Eqs. (M5), (M6), (M12), (M14), (M17)) ---------------------------------
 
-/// A chain of N hinged cells of length a, total length L = N a.
+/// A chain of N hinged cells of length a, total length L = N a; by default the hardware's
+/// cells with the paper's projectile fit of the hinges.
 struct Chain {
-  double N = 12.0;          ///< number of unit cells, N = L / a
-  double a = 0.075;         ///< cell (arm) length, m
-  double m = 0.2;           ///< vertex mass, kg
-  double kappa = 20e-3;     ///< hinge bending stiffness, N m/rad
-  double Gamma = 4e-3;      ///< hinge damping, N m s/rad
-  double kappa_a = 0.0;     ///< odd stiffness of Eq. (M1), N m/rad
+  double N = 12.0;                                    ///< number of unit cells, N = L / a
+  double a = hardware::kArm;                          ///< cell (arm) length, m
+  double m = hardware::kVertexMass;                   ///< vertex mass, kg
+  double kappa = projectile_fit::kHingeStiffness;     ///< hinge bending stiffness, N m/rad
+  double Gamma = projectile_fit::kHingeDamping;       ///< hinge damping, N m s/rad
+  double kappa_a = 0.0;                               ///< odd stiffness of Eq. (M1), N m/rad
 };
 
 /// kappa~_a = kappa_a / (N kappa).

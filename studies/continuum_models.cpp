@@ -115,20 +115,21 @@ const ParameterTable<ChainParameters>& chain_parameters() {
   using P = ChainParameters;
   static const ParameterTable<P> table =
       ParameterTable<P>()
-          .add(&P::N, "N", 12, "1", at_least(1), "number of unit cells, N = L/a (the ring projectile: 12)")
+          .add(&P::N, "N", 12, "1", at_least(1),
+               "number of unit cells, N = L/a (default: the ring projectile's)")
           .add(&P::a, "a", hardware::kArm, "m", positive, "cell (arm) length")
           .add(&P::m, "vertex_mass", hardware::kVertexMass, "kg", positive, "vertex mass")
           .add(&P::kappa, "kappa", projectile_fit::kHingeStiffness, "N m/rad", positive,
-               "hinge bending stiffness (the paper's projectile fit: 20e-3)")
+               "hinge bending stiffness (the paper's projectile fit)")
           .add(&P::Gamma, "Gamma", projectile_fit::kHingeDamping, "N m s/rad", non_negative,
-               "hinge damping (the paper's projectile fit: 4e-3)")
+               "hinge damping (the paper's projectile fit)")
           .add(&P::kappa_a, "kappa_a", 9.9e-3, "N m/rad", any_value,
                "odd stiffness of Eq. (M1) (+: the amplified wave travels towards increasing "
                "hinge index, counter-clockwise on a ring)")
           .add(&P::q_tilde, "q_tilde", 4 * kPi, "1", any_value,
                "dimensionless wavenumber q L of the omega_* observables (4 pi: second harmonic)")
           .add(&P::t_c, "t_c", 1.0, "s", non_negative,
-               "time scale of the flux exponent (Eq. (M17): 1 s)");
+               "time scale of the flux exponent (default: Eq. (M17)'s)");
   return table;
 }
 
@@ -188,7 +189,8 @@ ChainObservables chain_values(const Chain& chain, double q_tilde, double t_c) {
 class ChainDispersion final : public StatelessModel {
  public:
   ChainDispersion(const Chain& chain, double q_tilde, double t_c)
-      : StatelessModel(row(chain_observables(), chain_values(chain, q_tilde, t_c))), chain_(chain) {}
+      : StatelessModel(row(chain_observables(), chain_values(chain, q_tilde, t_c))),
+        chain_(chain) {}
   std::optional<Linearisation> linearisation() const override {
     Linearisation lin;
     lin.jacobian = continuum::mode_jacobian(
@@ -240,11 +242,12 @@ std::unique_ptr<Model> make_odd_moduli(const continuum::Moduli& p) {
   const continuum::Ratios finite = continuum::ratios(p);
   const continuum::Ratios limit =
       continuum::ratios({std::numeric_limits<double>::infinity(), p.mu, p.K_o});
-  return std::make_unique<StatelessModel>(row(moduli_observables(), {.E = finite.E,
-                                                                 .nu = finite.nu,
-                                                                 .nu_o = finite.nu_o,
-                                                                 .E_incompressible = limit.E,
-                                                                 .nu_o_incompressible = limit.nu_o}));
+  return std::make_unique<StatelessModel>(row(moduli_observables(),
+                                               {.E = finite.E,
+                                                .nu = finite.nu,
+                                                .nu_o = finite.nu_o,
+                                                .E_incompressible = limit.E,
+                                                .nu_o_incompressible = limit.nu_o}));
 }
 
 // ---- rayleigh_wave -------------------------------------------------------------------------
@@ -269,9 +272,11 @@ const QuantityTable<RayleighObservables>& rayleigh_observables() {
   using O = RayleighObservables;
   static const QuantityTable<O> table =
       QuantityTable<O>()
-          .add(&O::k_right_re, "k_right_re", "1", "Re k~_x of the right-travelling wave (Eq. (M63))")
+          .add(&O::k_right_re, "k_right_re", "1",
+               "Re k~_x of the right-travelling wave (Eq. (M63))")
           .add(&O::k_right_im, "k_right_im", "1", "Im k~_x of the right-travelling wave")
-          .add(&O::k_left_re, "k_left_re", "1", "Re k~_x of the left-travelling wave (Eq. (M62))")
+          .add(&O::k_left_re, "k_left_re", "1",
+               "Re k~_x of the left-travelling wave (Eq. (M62))")
           .add(&O::k_left_im, "k_left_im", "1", "Im k~_x of the left-travelling wave")
           .add(&O::q_x, "q_x", "1",
                "q~_x = -Im k~_x = q_x sqrt(E/(rho omega^2)): |u| ~ exp(q_x x)");
@@ -305,9 +310,11 @@ const ParameterTable<continuum::PointForce>& load_parameters() {
   using P = continuum::PointForce;
   static const ParameterTable<P> table =
       ParameterTable<P>()
-          .add(&P::E, "E", 10, "N/m", positive, "2D Young's modulus (illustrative; u scales as F/E)")
-          .add(&P::nu, "nu", 1, "1", within(-1, 1), "Poisson ratio (1: incompressible, the paper's case)")
-          .add(&P::nu_o, "nu_o", 0.2, "1", any_value, "odd ratio (the paper's Fig. 3f: 0.2)")
+          .add(&P::E, "E", 10, "N/m", positive,
+               "2D Young's modulus (illustrative; u scales as F/E)")
+          .add(&P::nu, "nu", 1, "1", within(-1, 1),
+               "Poisson ratio (1: incompressible, the paper's case)")
+          .add(&P::nu_o, "nu_o", 0.2, "1", any_value, "odd ratio (default: the paper's Fig. 3f)")
           .add(&P::F, "F", 1, "N", any_value, "force, > 0 pushing into the half plane y < 0");
   return table;
 }
@@ -329,7 +336,8 @@ const QuantityTable<PointForceObservables>& point_force_observables() {
   static const QuantityTable<O> table =
       QuantityTable<O>()
           .add(&O::u_x, "u_x", "m", "horizontal displacement at (r, phi)")
-          .add(&O::u_y, "u_y", "m", "vertical displacement at (r, phi), Eq. (5) (log r as log(r / 1 m))")
+          .add(&O::u_y, "u_y", "m",
+               "vertical displacement at (r, phi), Eq. (5) (log r as log(r / 1 m))")
           .add(&O::slope, "slope", "1", "d u_y / d x at (r, phi)")
           .add(&O::contact_tilt, "contact_tilt", "1",
                "(u_y(r, pi/2) - u_y(r, -pi/2)) / (2 r) = nu_o F / (E r)")

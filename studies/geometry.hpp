@@ -22,6 +22,8 @@
 // angles and of the motor order (see there): the tool for the kappa_a -> -kappa_a symmetry.
 #pragma once
 
+#include "hardware.hpp"
+
 #include <cstddef>
 #include <numbers>
 #include <vector>
@@ -31,8 +33,8 @@ namespace oddsweep::studies {
 struct Vertex {
   double x = 0.0;          ///< rest position, m
   double y = 0.0;          ///< rest position, m
-  double mass = 0.2;       ///< kg (hardware vertex: 0.2 kg)
-  double radius = 0.025;   ///< contact radius, m (vertex diameter 50 mm)
+  double mass = hardware::kVertexMass;      ///< kg
+  double radius = hardware::kVertexRadius;  ///< contact radius, m
   bool fixed_x = false;    ///< x held at its rest value (anchor)
   bool fixed_y = false;    ///< y held at its rest value (anchor)
   bool anchored() const { return fixed_x && fixed_y; }
@@ -97,8 +99,8 @@ enum class ActiveHexagons {
 struct HoneycombOptions {
   int rows = 1;            ///< rows of hexagons, bottom row first
   int columns = 1;         ///< hexagons in the even rows (0, 2, ...); odd rows have one less
-  double a = 0.075;        ///< bond length, m
-  double mass = 0.2;       ///< vertex mass, kg
+  double a = hardware::kArm;            ///< bond length, m
+  double mass = hardware::kVertexMass;  ///< vertex mass, kg
   ActiveHexagons active = ActiveHexagons::symmetric_class;
   bool anchor_bottom = false;  ///< anchor the lowest vertices (both coordinates)
 };

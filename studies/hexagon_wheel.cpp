@@ -22,7 +22,8 @@
 // (dtheta_j ~ cos(2 pi j/3 - w t)); B is the q = 3 wave (alternating), on which
 // dtheta_{h-1} = dtheta_{h+1}: the motors do not drive it.
 //
-// The hinge damping Gamma: what Q = 2.6 means for the hexagon (docs/physics/lattice.md#wheel-damping).
+// The hinge damping Gamma: what Q = 2.6 means for the hexagon
+// (docs/physics/lattice.md#wheel-damping).
 // The paper measured Q on "the building block" (Supplementary S2, Fig. S2C: the rubber band on
 // the linkage, an angular perturbation of its free edge, the decay fitted by one damped
 // harmonic oscillator). The torque -Gamma dtheta' belongs to the hinge (motor, gears, rubber
@@ -226,7 +227,8 @@ const QuantityTable<Observables>& observable_table() {
           .add(&O::phase_velocity, "phase_velocity", "rad/s",
                "average dphi/dt of (S1, S2) over the late whole cycles, signed (< 0: "
                "clockwise); NaN at rest")
-          .add(&O::period, "period", "s", "mean time between S2 crossings (one per turn); NaN at rest")
+          .add(&O::period, "period", "s",
+               "mean time between S2 crossings (one per turn); NaN at rest")
           .add(&O::rotation_sense, "rotation_sense", "1",
                "+1 counter-clockwise, -1 clockwise in (S1, S2), 0 at rest")
           .add(&O::breathing_mean, "breathing_mean", "rad",
@@ -240,8 +242,10 @@ const QuantityTable<Observables>& observable_table() {
                "change of the energy per cycle (= motor_work - dissipated_work); NaN at rest")
           .add(&O::saturated_fraction, "saturated_fraction", "1",
                "late-time average fraction of the motors at their saturation torque")
-          .add(&O::max_bond_strain, "max_bond_strain", "1", "largest |l/a - 1| of a bond over the run")
-          .add(&O::regime, "regime", "1", "0 rest, 1 limit cycle, 2 transient (not settled by t_end)")
+          .add(&O::max_bond_strain, "max_bond_strain", "1",
+               "largest |l/a - 1| of a bond over the run")
+          .add(&O::regime, "regime", "1",
+               "0 rest, 1 limit cycle, 2 transient (not settled by t_end)")
           .add(&O::linear_growth_rate, "linear_growth_rate", "1/s",
                "Re lambda of the amplified shear wave at rest")
           .add(&O::linear_frequency, "linear_frequency", "rad/s", "Im lambda of that wave")
@@ -576,19 +580,19 @@ const ParameterTable<WheelMaterial>& wheel_material_table() {
   static const ParameterTable<P> table =
       ParameterTable<P>()
           .add(&P::kappa, "kappa", kHingeStiffness, "N m/rad", positive,
-               "hinge bending stiffness (calibrated: 48e-3)")
+               "hinge bending stiffness (calibrated)")
           .add(&P::kappa_a, "kappa_a", 30e-3, "N m/rad", any_value,
                "odd stiffness of the motors, Eq. (M1) (+: waves run counter-clockwise around "
                "the ring, (S1, S2) turns clockwise)")
           .add(&P::tau_max, "tau_max", kMotorSaturation, "N m", non_negative,
-               "motor saturation torque (calibrated: 12e-3)")
+               "motor saturation torque (calibrated)")
           .add(&P::Gamma, "Gamma", damping, "N m s/rad", non_negative,
-               "hinge damping sqrt(I kappa)/Q: Q = 2.6 of the free block's symmetric mode, "
-               "I = 7/8 m a^2 (the clamped arm's I = m a^2 gives 2.826e-3)")
-          .add(&P::m, "vertex_mass", kVertexMass, "kg", positive, "vertex mass (hardware: 0.2)")
-          .add(&P::a, "a", kArm, "m", positive, "bond length (hardware: 0.075)")
+               "hinge damping sqrt(I kappa)/Q: the hardware's Q of the free block's symmetric "
+               "mode, I = 7/8 m a^2 (the clamped arm's I = m a^2 gives a larger Gamma)")
+          .add(&P::m, "vertex_mass", kVertexMass, "kg", positive, "vertex mass (hardware)")
+          .add(&P::a, "a", kArm, "m", positive, "bond length (hardware)")
           .add(&P::bond_stiffness, "bond_stiffness", 1e5, "N/m", positive,
-               "bond stiffness: the paper's rigid bars as a large k (k a^2/kappa = 1.2e4 at 1e5)")
+               "bond stiffness: the paper's rigid bars as a large k (k a^2/kappa >> 1)")
           .add(&P::bond_damping_ratio, "bond_damping_ratio", 1.0, "1", non_negative,
                "damping of the bonds, c_b = ratio sqrt(2 k m): 1 damps a bond between two "
                "vertices critically (rigid bars do not ring)");

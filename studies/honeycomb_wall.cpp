@@ -223,26 +223,27 @@ const ParameterTable<WallMaterial>& wall_material_table() {
       ParameterTable<P>()
           .add(&P::a, "a", m.a, "m", positive, "bond (bar) length")
           .add(&P::vertex_mass, "vertex_mass", m.vertex_mass, "kg", positive,
-               "mass of a vertex (hardware: 0.2)")
+               "mass of a vertex (hardware)")
           .add(&P::kappa, "kappa", m.kappa, "N m/rad", non_negative,
-               "passive hinge stiffness of every hinge (calibrated: 48e-3)")
+               "passive hinge stiffness of every hinge (calibrated)")
           .add(&P::Gamma, "Gamma", m.Gamma, "N m s/rad", non_negative,
-               "hinge damping: sqrt(m a^2 kappa)/Q with the hardware's Q = 2.6")
+               "hinge damping: sqrt(m a^2 kappa)/Q with the hardware's Q")
           .add(&P::tau_max, "tau_max", m.tau_max, "N m", non_negative,
-               "motor saturation torque (calibrated: 12e-3)")
+               "motor saturation torque (calibrated)")
           .add(&P::kappa_a, "kappa_a", m.kappa_a, "N m/rad", any_value,
                "odd stiffness of the powered hinges, Eq. (M1) (experiments: -22e-3 .. 22e-3)")
           .add(&P::bond_stiffness, "bond_stiffness", m.bond_stiffness, "N/m", non_negative,
-               "bar stiffness k standing in for rigid bars (k a^2/kappa = 11719 by default)")
+               "bar stiffness k standing in for rigid bars (k a^2/kappa >> 1)")
           .add(&P::bond_damping, "bond_damping", m.bond_damping, "N s/m", non_negative,
                "dashpot along each bar: damps the bar-stretching modes only");
   return table;
 }
 
 const ParameterTable<WallParameters>& wall_table() {
-  static const ParameterTable<WallParameters> table = ParameterTable<WallParameters>()
-                                                .include(wall_shape_table(), &WallParameters::shape)
-                                                .include(wall_material_table(), &WallParameters::material);
+  static const ParameterTable<WallParameters> table =
+      ParameterTable<WallParameters>()
+          .include(wall_shape_table(), &WallParameters::shape)
+          .include(wall_material_table(), &WallParameters::material);
   return table;
 }
 

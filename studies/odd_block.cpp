@@ -126,15 +126,15 @@ const ParameterTable<OddBlockParameters>& parameter_table() {
   static const ParameterTable<P> table =
       ParameterTable<P>()
           .add(&P::kappa, "kappa", hardware::kHingeStiffness, "N m/rad", positive,
-               "hinge bending stiffness (calibrated: 48e-3)")
+               "hinge bending stiffness (calibrated)")
           .add(&P::tau_max, "tau_max", hardware::kMotorSaturation, "N m", positive,
-               "motor saturation torque (calibrated: 12e-3)")
+               "motor saturation torque (calibrated)")
           .add(&P::inertia, "I", hardware::kHingeInertia, "kg m^2", positive,
-               "moment of inertia of a hinge: m a^2 of the hardware, 0.2 kg x (0.075 m)^2")
+               "moment of inertia of a hinge: m a^2 of the hardware")
           .add(&P::gamma, "Gamma",
                std::sqrt(hardware::kHingeInertia * hardware::kHingeStiffness) / hardware::kQuality,
                "N m s/rad", non_negative,
-               "angular damping: sqrt(I kappa)/Q with the hardware's quality factor Q = 2.6")
+               "angular damping: sqrt(I kappa)/Q with the hardware's quality factor Q")
           .add(&P::kappa_a, "kappa_a", 20e-3, "N m/rad", any_value,
                "odd stiffness of the motor feedback (+: counter-clockwise, Eq. (1)); "
                "xi = kappa_a/Gamma*sqrt(I/kappa)")
@@ -351,7 +351,8 @@ void OddBlock::rhs(double, std::span<const double> y, std::span<double> dydt) co
 
 // d f / d(dtheta1, dtheta2), writing z = x + i y. Linear: f = (-kappa_a y, kappa_a x).
 // Saturated, with c = tau_max sgn(kappa_a) and r = |z|: f = (-c y / r, c x / r), so
-//   d f1/dx = c x y / r^3,  d f1/dy = -c x^2 / r^3,  d f2/dx = c y^2 / r^3,  d f2/dy = -c x y / r^3.
+//   d f1/dx = c x y / r^3,   d f1/dy = -c x^2 / r^3,
+//   d f2/dx = c y^2 / r^3,   d f2/dy = -c x y / r^3.
 void OddBlock::dense_jacobian(double, std::span<const double> y,
                               Eigen::Ref<Eigen::MatrixXd> jac) const {
   const double dtheta1 = y[0], dtheta2 = y[1];

@@ -138,21 +138,37 @@ enum Event : std::size_t { touch = 0, release = 1 };
 
 /// The observables of one impact (file comment); NaN until set.
 struct Observables {
-  double outcome = kNaN, contacts = kNaN, first_contact_time = kNaN, release_time = kNaN, contact_time = kNaN, self_intersected = kNaN, self_intersection_time = kNaN, window = kNaN, px_out = kNaN, py_out = kNaN, px_out_over_py_in = kNaN, py_out_over_py_in = kNaN, outgoing_angle = kNaN, spin_out = kNaN, S1_release = kNaN, S2_release = kNaN, A_release = kNaN, A_end = kNaN, A_max = kNaN, S1_mean = kNaN, S2_mean = kNaN, S1_rms = kNaN, S2_rms = kNaN, phase_rate = kNaN, growth_rate = kNaN, phase_change = kNaN, flux = kNaN, max_bond_strain = kNaN, max_penetration = kNaN;
+  double outcome = kNaN, contacts = kNaN, first_contact_time = kNaN, release_time = kNaN,
+         contact_time = kNaN, self_intersected = kNaN, self_intersection_time = kNaN,
+         window = kNaN, px_out = kNaN, py_out = kNaN, px_out_over_py_in = kNaN,
+         py_out_over_py_in = kNaN, outgoing_angle = kNaN, spin_out = kNaN, S1_release = kNaN,
+         S2_release = kNaN, A_release = kNaN, A_end = kNaN, A_max = kNaN, S1_mean = kNaN,
+         S2_mean = kNaN, S1_rms = kNaN, S2_rms = kNaN, phase_rate = kNaN, growth_rate = kNaN,
+         phase_change = kNaN, flux = kNaN, max_bond_strain = kNaN, max_penetration = kNaN;
 };
+
+/// The wall's contact law: k_c, c_c, eps, mu, v_s.
+ContactLaw wall_contact_defaults() { return {5e3, 10.0, 1e-4, 0.5, 5e-3}; }
+
+ContactNotes wall_contact_notes() {
+  ContactNotes notes;
+  notes.damping = "the inelastic loss, which the rebound study calibrates";
+  notes.friction = "without it a flat wall gives no p_x at all";
+  return notes;
+}
 
 const ParameterTable<RingImpactParameters>& parameter_table() {
   using P = RingImpactParameters;
   static const ParameterTable<P> table =
       ParameterTable<P>()
           .add(&P::N, "N", 12, "1", at_least(4),
-               "vertices (= hinges) of the ring, a multiple of 4 (the paper's projectile: 12)")
+               "vertices (= hinges) of the ring, a multiple of 4 (default: the paper's projectile)")
           .add(&P::a, "a", hardware::kArm, "m", positive, "bond rest length (arm)")
           .add(&P::m, "vertex_mass", hardware::kVertexMass, "kg", positive, "vertex mass")
           .add(&P::kappa, "kappa", projectile_fit::kHingeStiffness, "N m/rad", non_negative,
-               "hinge bending stiffness (the paper's projectile fit: 20e-3)")
+               "hinge bending stiffness (the paper's projectile fit)")
           .add(&P::Gamma, "Gamma", projectile_fit::kHingeDamping, "N m s/rad", non_negative,
-               "hinge damping (the paper's projectile fit: 4e-3)")
+               "hinge damping (the paper's projectile fit)")
           .add(&P::kappa_a, "kappa_a", 0.0, "N m/rad", any_value,
                "odd stiffness of Eq. (M1) (+: the amplified wave runs counter-clockwise, towards "
                "increasing hinge index)")
@@ -170,19 +186,10 @@ const ParameterTable<RingImpactParameters>& parameter_table() {
                "max_bond_strain)")
           .add(&P::bond_damping, "bond_damping", 200, "N s/m", non_negative,
                "c_b along each bond: overdamps bond stretching, which rigid bars do not have")
-          .add(&P::contact_stiffness, "contact_stiffness", 5e3, "N/m", non_negative,
-               "k_c: normal contact stiffness per vertex")
-          .add(&P::contact_damping, "contact_damping", 10, "N s/m", non_negative,
-               "c_c: normal contact damping per vertex (the inelastic loss; the rebound study "
-               "calibrates it)")
-          .add(&P::friction, "friction", 0.5, "1", non_negative,
-               "mu: Coulomb friction coefficient of the wall (0: a flat wall gives no p_x at all)")
-          .add(&P::contact_smoothing, "contact_smoothing", 1e-4, "m", positive,
-               "eps: penetration over which the contact force switches on (C1 onset)")
-          .add(&P::slip_velocity, "slip_velocity", 5e-3, "m/s", non_negative,
-               "v_s: slip speed of the tanh-regularised friction (tanh(1) mu N at v_s)")
+          .include(contact_law_table(wall_contact_defaults(), wall_contact_notes()),
+                   &P::contact)
           .add(&P::t_c, "t_c", 1.0, "s", non_negative,
-               "time scale of the flux exponent (Eq. (M17): 1 s)");
+               "time scale of the flux exponent (default: Eq. (M17)'s)");
   return table;
 }
 
@@ -191,7 +198,8 @@ const QuantityTable<Observables>& observable_table() {
   static const QuantityTable<O> table =
       QuantityTable<O>()
           .add(&O::outcome, "outcome", "1",
-               "0 rebound, 1 self-intersection while touching the wall, 2 touching the wall at t_end " "(sticks), 3 never reached the wall")
+               "0 rebound, 1 self-intersection while touching the wall, 2 touching the wall at "
+               "t_end (sticks), 3 never reached the wall")
           .add(&O::contacts, "contacts", "1",
                "separate contact intervals with the wall (touch events)")
           .add(&O::first_contact_time, "first_contact_time", "s",
@@ -297,11 +305,7 @@ Geometry launch_geometry(const RingImpactParameters& p) {
 Environment wall(const RingImpactParameters& p) {
   Environment env;
   env.walls.push_back(Wall{0.0, 0.0, 0.0, 1.0});
-  env.contact.stiffness = p.contact_stiffness;
-  env.contact.damping = p.contact_damping;
-  env.contact.friction = p.friction;
-  env.contact.smoothing = p.contact_smoothing;
-  env.contact.slip_velocity = p.slip_velocity;
+  env.contact = p.contact;
   return env;
 }
 

@@ -4,6 +4,7 @@
 // documented at the top of ring_impact.cpp.
 #pragma once
 
+#include "contact.hpp"
 #include "lattice.hpp"
 #include "model.hpp"
 #include "registry.hpp"
@@ -26,7 +27,7 @@ struct RingImpactParameters {
   double tau_max;                ///< motor saturation torque, N m
   double v0, launch_gap, launch_tilt;  ///< m/s, m, rad
   double bond_stiffness, bond_damping;  ///< N/m, N s/m
-  double contact_stiffness, contact_damping, friction, contact_smoothing, slip_velocity;
+  ContactLaw contact;           ///< the wall's contact with the vertices
   double t_c;  ///< time scale of the flux exponent, s
 };
 

@@ -79,14 +79,14 @@
 // (The paper's leading-order claims are not an oracle; the model is integrated:
 // docs/physics/shear-box.md#small-theta.)
 //
-// Handedness (docs/physics/shear-box.md#handedness). The matching of Re/Im of the eigenfrequencies fixes |theta| only; the sign comes
-// from matching the sense of rotation of the amplified modes. The box's amplified mode
-// zeta ~ exp(-i Omega t) turns (x, y) clockwise for theta > 0; the ring's amplified wave for
-// kappa_a > 0 turns its elongation axis counter-clockwise (the lattice's
-// S2 = (2/N) sum sin(4 pi j/N) dtheta_j is -2 u_xy of the box's shear, so the box's (x, y)
-// with S1 = -2y/R, S2 = 2x/R turns as the ring's (S1, S2) does only for theta < 0).
-// Equivalently, the Methods' shear stress-strain relations, Eqs. (M18) and (M19), with
-// S1 = -2y/R, S2 = 2x/R give
+// Handedness (docs/physics/shear-box.md#handedness). The matching of Re/Im of the
+// eigenfrequencies fixes |theta| only; the sign comes from matching the sense of rotation of
+// the amplified modes. The box's amplified mode zeta ~ exp(-i Omega t) turns (x, y) clockwise
+// for theta > 0; the ring's amplified wave for kappa_a > 0 turns its elongation axis
+// counter-clockwise (the lattice's S2 = (2/N) sum sin(4 pi j/N) dtheta_j is -2 u_xy of the
+// box's shear, so the box's (x, y) with S1 = -2y/R, S2 = 2x/R turns as the ring's (S1, S2)
+// does only for theta < 0). Equivalently, the Methods' shear stress-strain relations, Eqs.
+// (M18) and (M19), with S1 = -2y/R, S2 = 2x/R give
 // the force alpha (x, y) R(theta_0) with theta_0 = arctan(8 pi kappa_a / (N kappa)), i.e.
 // R(theta) acting on (x, y) from the left with theta = -theta_0. With this sign the box's
 // p_x,out has the lattice's sign (configs/rebound_momenta.yaml: p_x,out > 0 for kappa_a > 0,
@@ -133,19 +133,19 @@ const ParameterTable<ShearBoxParameters>& parameter_table() {
           .add(&P::kappa_a, "kappa_a", 0.0, "N m/rad", any_value,
                "odd stiffness of the ring's motors (Eq. (M1)); sets theta")
           .add(&P::kappa, "kappa", projectile_fit::kHingeStiffness, "N m/rad", positive,
-               "hinge stiffness of the ring (Methods' ring fit: 20e-3)")
+               "hinge stiffness of the ring (Methods' ring fit)")
           .add(&P::N, "N", kRingSize, "1", at_least(3.0), "number of vertices of the ring")
           .add(&P::Sigma, "Sigma", 0.42, "1", positive,
-               "incoming speed factor: p_y,out/p_y,in at kappa_a = 0 (Methods: 0.42)")
+               "incoming speed factor: p_y,out/p_y,in at kappa_a = 0 (Methods)")
           .add(&P::w, "w", 4.0, "rad/s", positive,
                "contact frequency sqrt(2 alpha_1 alpha_2/(L M)) of Eq. (M20); sets only the "
                "contact time, not the momentum ratios")
           .add(&P::M, "M", kRingSize * hardware::kVertexMass, "kg", positive,
-               "mass of the box (12 vertices of 0.2 kg); does not change the ratios")
+               "mass of the box (the hardware ring's); does not change the ratios")
           .add(&P::p_y_in, "p_y_in", kRingSize * hardware::kVertexMass * kSlowLaunch, "kg m/s",
                positive,
-               "magnitude of the incoming normal momentum (M x 0.18 m/s); does not change the "
-               "ratios");
+               "magnitude of the incoming normal momentum (M times the slower launch speed of the "
+               "paper); does not change the ratios");
   return table;
 }
 
@@ -193,8 +193,9 @@ class ShearBoxObserver final : public Observer {
     if (!left_) {
       throw ModelError("shear_box: the box has not left the floor by t = " +
                        std::to_string(last_time_) + " s (theta = " +
-                       std::to_string(box_.theta()) + " rad; the contact lasts at most sqrt(2) "
-                       "pi / w = " + std::to_string(std::sqrt(2.0) * std::numbers::pi / frequency_) +
+                       std::to_string(box_.theta()) +
+                       " rad; the contact lasts at most sqrt(2) pi / w = " +
+                       std::to_string(std::sqrt(2.0) * std::numbers::pi / frequency_) +
                        " s): raise integrator.t_end");
     }
     Observables out;

@@ -123,11 +123,12 @@ const ParameterTable<Projectile>& projectile_table() {
   const Projectile d;
   static const ParameterTable<P> table =
       ParameterTable<P>()
-          .add(&P::mass, "projectile_mass", d.mass, "kg", non_negative, "mass of the disc (Methods: 8.2)")
+          .add(&P::mass, "projectile_mass", d.mass, "kg", non_negative,
+               "mass of the disc (Methods)")
           .add(&P::radius, "projectile_radius", d.radius, "m", non_negative,
                "radius of the disc (inertia M R^2/2)")
           .add(&P::speed, "projectile_speed", d.speed, "m/s", non_negative,
-               "launch speed, straight down (Methods: 0.5)")
+               "launch speed, straight down (Methods)")
           .add(&P::offset, "offset", d.offset, "m", any_value,
                "x of the launch line from the wall's mirror axis (0: the centre)")
           .add(&P::start_gap, "start_gap", d.start_gap, "m", non_negative,
@@ -135,21 +136,11 @@ const ParameterTable<Projectile>& projectile_table() {
   return table;
 }
 
-const ParameterTable<ContactLaw>& contact_table() {
-  using P = ContactLaw;
-  const ContactLaw d = WallImpactSetup{}.contact;
-  static const ParameterTable<P> table =
-      ParameterTable<P>()
-          .add(&P::stiffness, "contact_stiffness", d.stiffness, "N/m", non_negative,
-               "k_c of the vertex-disc and vertex-floor contacts")
-          .add(&P::damping, "contact_damping", d.damping, "N s/m", non_negative, "c_c of the contacts")
-          .add(&P::smoothing, "contact_smoothing", d.smoothing, "m", non_negative,
-               "eps: length over which a contact force switches on")
-          .add(&P::friction, "friction", d.friction, "1", non_negative,
-               "Coulomb friction coefficient mu (turns the disc)")
-          .add(&P::slip_velocity, "slip_velocity", d.slip_velocity, "m/s", non_negative,
-               "v_s of the regularised friction tanh(v_t/v_s)");
-  return table;
+ContactNotes disc_contact_notes() {
+  ContactNotes notes;
+  notes.stiffness = "the same for the vertex-disc and vertex-floor contacts";
+  notes.friction = "turns the disc";
+  return notes;
 }
 
 const ParameterTable<WallImpactSetup>& parameter_table() {
@@ -159,7 +150,8 @@ const ParameterTable<WallImpactSetup>& parameter_table() {
           .include(wall_shape_table(), &P::shape)
           .include(wall_material_table(), &P::material)
           .include(projectile_table(), &P::projectile)
-          .include(contact_table(), &P::contact)
+          .include(contact_law_table(WallImpactSetup{}.contact, disc_contact_notes()),
+                   &P::contact)
           .add(&P::window, "window", WallImpactSetup{}.window, "s", non_negative,
                "observation window of ell and the S1-S2 loop, from the first contact");
   return table;

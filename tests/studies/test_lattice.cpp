@@ -299,7 +299,7 @@ TEST(Lattice, ProjectileContactsConserveTotalMomentum) {
 
 // ---- Eq. (1) and the motors' work -----------------------------------------------------------
 
-TEST(Lattice, TwoHingeChainIsExactlyEqMicro) {
+TEST(Lattice, TwoHingeChainHasTheOddBlocksHingeTorquesExactly) {
   const double theta0 = 2.0, kappa_a = 0.017;
   os::LatticeParameters p = hardware(1e4, kappa_a);
   const os::Geometry g = os::open_chain({theta0, theta0}, kArm, kMass, true);
@@ -940,8 +940,9 @@ TEST(LatticeStability, AmplifiedWavesRunCounterClockwiseForPositiveKappaA) {
 }
 
 TEST(LatticeStability, TwoHingeChainSpectrumIsThatOfItsVertexInertiaNotTheBlocks) {
-  // The open chain of two hinges has the block's hinge law exactly (TwoHingeChainIsExactlyEqMicro)
-  // but not its inertia: the masses sit at the 4 vertices, so in the angles the kinetic energy
+  // The open chain of two hinges has the block's hinge law exactly
+  // (TwoHingeChainHasTheOddBlocksHingeTorquesExactly) but not its inertia: the masses sit at
+  // the 4 vertices, so in the angles the kinetic energy
   // is (1/2) dtheta'^T M_eff dtheta', M_eff = m U^T U with U_h the vertex displacements per unit
   // dtheta_h with the rigid motion removed (zero momentum and angular momentum: mass-weighted
   // projection). With rigid bars the linear motion is M_eff dtheta'' = -kappa dtheta -

@@ -8,16 +8,21 @@
 //     (the model's documented "undefined for this run");
 //   - events() and series() write exactly the widths their tables declare, no more, no less;
 //   - a parameter value outside its bounds, or a fraction where an integer is declared, is
-//     refused with ModelError when the model is built.
+//     refused with ModelError when the model is built;
+//   - a model with contacts has the contact law's parameters as contact.hpp declares them:
+//     the same names in the same order, units and bounds, only the defaults and notes its own.
 //
 // Models of state size 0 (closed forms) get the checks that apply: finish and the bounds.
+#include "contact.hpp"
 #include "error.hpp"
 #include "integrate.hpp"
 #include "model_run.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <memory>
 #include <numeric>
@@ -162,6 +167,47 @@ TEST_P(Contract, OutOfBoundsParametersAreRefused) {
           << bounds_text(spec);
     }
   }
+}
+
+TEST_P(Contract, ContactParametersAreTheContactLaws) {
+  const ModelInfo& info = info_of(GetParam());
+  const ParameterTable<studies::ContactLaw> law_table =
+      studies::contact_law_table(studies::ContactLaw{}, studies::ContactNotes{});
+  const std::vector<ParameterSpec>& law = law_table.specs();
+  const auto first = std::find_if(info.parameters.begin(), info.parameters.end(),
+                                  [&](const ParameterSpec& p) {
+                                    return std::any_of(law.begin(), law.end(), [&](const auto& c) {
+                                      return c.name == p.name;
+                                    });
+                                  });
+  if (first == info.parameters.end()) return;  // a model without contacts
+  ASSERT_GE(info.parameters.end() - first, static_cast<std::ptrdiff_t>(law.size()))
+      << info.name;
+  for (std::size_t k = 0; k < law.size(); ++k) {
+    const ParameterSpec& spec = first[static_cast<std::ptrdiff_t>(k)];
+    const std::string where = info.name + ": " + law[k].name;
+    EXPECT_EQ(spec.name, law[k].name) << where;
+    EXPECT_EQ(spec.unit, law[k].unit) << where;
+    EXPECT_EQ(spec.lower, law[k].lower) << where;
+    EXPECT_EQ(spec.upper, law[k].upper) << where;
+    EXPECT_EQ(spec.lower_open, law[k].lower_open) << where;
+    EXPECT_EQ(spec.upper_open, law[k].upper_open) << where;
+    EXPECT_EQ(spec.integer, law[k].integer) << where;
+    EXPECT_EQ(spec.doc.rfind(law[k].doc, 0), 0u) << where << ": the law's meaning first";
+  }
+}
+
+TEST(ContactLawParameters, RefuseWhatTheLawCannotUse) {
+  // validate(Environment) refuses eps <= 0, and tanh(v_t / v_s) needs v_s > 0: both bounds
+  // are open at 0, so a study is refused before any work, not each of its jobs.
+  const ParameterTable<studies::ContactLaw> table =
+      studies::contact_law_table(studies::ContactLaw{}, studies::ContactNotes{});
+  std::vector<std::string> open_at_zero;
+  for (const ParameterSpec& spec : table.specs()) {
+    EXPECT_EQ(spec.lower, 0.0) << spec.name;
+    if (spec.lower_open) open_at_zero.push_back(spec.name);
+  }
+  EXPECT_EQ(open_at_zero, (std::vector<std::string>{"contact_smoothing", "slip_velocity"}));
 }
 
 TEST_P(Contract, DefaultsAreWithinBoundsAndBuild) {

@@ -82,7 +82,7 @@ TEST(OddBlock, DefaultsAreTheCalibratedHardware) {
   EXPECT_TRUE(all_models().contains("odd_block"));
 }
 
-TEST(OddBlock, MotorTorqueIsEqMicroUntilItSaturates) {
+TEST(OddBlock, MotorTorqueIsOddStiffnessTimesTheOtherAngleUntilItSaturates) {
   const double kappa_a = 0.02;
   const OddBlock block(parameters({{"kappa_a", kappa_a}}));
   // Eq. (1): tau_1 = -kappa_a dtheta2, tau_2 = +kappa_a dtheta1.
@@ -200,7 +200,7 @@ TEST(OddBlock, GrowthAboveThresholdAtTheLinearRateUntilTheMotorSaturates) {
 
 // ---- the limit cycle ----------------------------------------------------------------------------
 
-TEST(OddBlock, LimitCycleOfEqSolnonWhateverThePerturbation) {
+TEST(OddBlock, EveryPerturbationEndsOnTheSaturatedCycleAtTheNaturalFrequency) {
   const Overrides perturbations[] = {
       {{"z0", 1e-3}},                                                  // tiny kick
       {{"z0", 0.05}, {"z0_angle", 1.0}},                               // the study's kick
