@@ -127,19 +127,6 @@ struct Observables {
          max_bond_strain = kNaN;
 };
 
-/// The profile's contact law: k_c, c_c, eps, mu, v_s.
-ContactLaw profile_contact_defaults() { return {5e3, 10.0, 1e-4, 1.0, 1e-3}; }
-
-ContactNotes profile_contact_notes() {
-  ContactNotes notes;
-  notes.stiffness = "compression M g_eff / (2 k_c) ~ 0.1 mm";
-  notes.damping = "damping ratio 0.16 on one vertex";
-  notes.friction = "the profile's silicone strips on the vertices: not measured; ~1 for a soft "
-                   "silicone on a hard surface (docs/physics/climbing-wheel.md)";
-  notes.slip_velocity = "a passive wheel creeps down at v_s atanh(tan alpha / mu)";
-  return notes;
-}
-
 const ParameterTable<ClimbingWheelParameters>& parameter_table() {
   using P = ClimbingWheelParameters;
   static const ParameterTable<P> table =
@@ -160,7 +147,16 @@ const ParameterTable<ClimbingWheelParameters>& parameter_table() {
                "distance lambda between bumps")
           .add(&P::terrain_start, "terrain_start", 0.25, "m", any_value,
                "where the bumps begin along the incline (the wheel starts at 0)")
-          .include(contact_law_table(profile_contact_defaults(), profile_contact_notes()),
+          .include(contact_law_table(
+                       {.stiffness = 5e3, .damping = 10.0, .smoothing = 1e-4, .friction = 1.0,
+                        .slip_velocity = 1e-3},
+                       {.stiffness = "compression M g_eff / (2 k_c) ~ 0.1 mm",
+                        .damping = "damping ratio 0.16 on one vertex",
+                        .friction = "the profile's silicone strips on the vertices: not "
+                                    "measured; ~1 for a soft silicone on a hard surface "
+                                    "(docs/physics/climbing-wheel.md)",
+                        .slip_velocity =
+                            "a passive wheel creeps down at v_s atanh(tan alpha / mu)"}),
                    &P::contact)
           .add(&P::window, "window", 5.0, "s", non_negative,
                "late-time window of the speed, rates, cycle and energy terms");

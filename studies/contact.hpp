@@ -86,9 +86,10 @@ struct ContactLaw {
 };
 
 /// What a model says of its contacts beyond the law's meaning of each parameter: the
-/// obstacle, the reason for its default. An empty note adds nothing.
+/// obstacle, the reason for its default. An empty note adds nothing; the initialisers let a
+/// model name only the notes it has (`{.friction = "..."}`).
 struct ContactNotes {
-  std::string stiffness, damping, smoothing, friction, slip_velocity;
+  std::string stiffness{}, damping{}, smoothing{}, friction{}, slip_velocity{};
 };
 
 /// The contact law's parameters, each bound to its ContactLaw member, at the model's

@@ -147,16 +147,6 @@ struct Observables {
          phase_change = kNaN, flux = kNaN, max_bond_strain = kNaN, max_penetration = kNaN;
 };
 
-/// The wall's contact law: k_c, c_c, eps, mu, v_s.
-ContactLaw wall_contact_defaults() { return {5e3, 10.0, 1e-4, 0.5, 5e-3}; }
-
-ContactNotes wall_contact_notes() {
-  ContactNotes notes;
-  notes.damping = "the inelastic loss, which the rebound study calibrates";
-  notes.friction = "without it a flat wall gives no p_x at all";
-  return notes;
-}
-
 const ParameterTable<RingImpactParameters>& parameter_table() {
   using P = RingImpactParameters;
   static const ParameterTable<P> table =
@@ -186,7 +176,11 @@ const ParameterTable<RingImpactParameters>& parameter_table() {
                "max_bond_strain)")
           .add(&P::bond_damping, "bond_damping", 200, "N s/m", non_negative,
                "c_b along each bond: overdamps bond stretching, which rigid bars do not have")
-          .include(contact_law_table(wall_contact_defaults(), wall_contact_notes()),
+          .include(contact_law_table(
+                       {.stiffness = 5e3, .damping = 10.0, .smoothing = 1e-4, .friction = 0.5,
+                        .slip_velocity = 5e-3},
+                       {.damping = "the inelastic loss, which the rebound study calibrates",
+                        .friction = "without it a flat wall gives no p_x at all"}),
                    &P::contact)
           .add(&P::t_c, "t_c", 1.0, "s", non_negative,
                "time scale of the flux exponent (default: Eq. (M17)'s)");

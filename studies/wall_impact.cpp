@@ -136,13 +136,6 @@ const ParameterTable<Projectile>& projectile_table() {
   return table;
 }
 
-ContactNotes disc_contact_notes() {
-  ContactNotes notes;
-  notes.stiffness = "the same for the vertex-disc and vertex-floor contacts";
-  notes.friction = "turns the disc";
-  return notes;
-}
-
 const ParameterTable<WallImpactSetup>& parameter_table() {
   using P = WallImpactSetup;
   static const ParameterTable<P> table =
@@ -150,7 +143,10 @@ const ParameterTable<WallImpactSetup>& parameter_table() {
           .include(wall_shape_table(), &P::shape)
           .include(wall_material_table(), &P::material)
           .include(projectile_table(), &P::projectile)
-          .include(contact_law_table(WallImpactSetup{}.contact, disc_contact_notes()),
+          .include(contact_law_table(
+                       WallImpactSetup{}.contact,
+                       {.stiffness = "the same for the vertex-disc and vertex-floor contacts",
+                        .friction = "turns the disc"}),
                    &P::contact)
           .add(&P::window, "window", WallImpactSetup{}.window, "s", non_negative,
                "observation window of ell and the S1-S2 loop, from the first contact");

@@ -125,8 +125,8 @@ TEST(OddBlock, AnalyticJacobianEqualsFiniteDifferences) {
         block.rhs(0.0, up, f_up);
         block.rhs(0.0, down, f_down);
         for (int r = 0; r < 4; ++r) {
-          const double fd = (f_up[static_cast<std::size_t>(r)] - f_down[static_cast<std::size_t>(r)]) /
-                            (2 * h);
+          const auto row = static_cast<std::size_t>(r);
+          const double fd = (f_up[row] - f_down[row]) / (2 * h);
           EXPECT_NEAR(jac(r, c), fd, 1e-6 * (1 + std::abs(fd)))
               << "kappa_a " << kappa_a << " state " << y[0] << "," << y[1] << " entry " << r
               << "," << c;
@@ -242,7 +242,8 @@ TEST(OddBlock, BothExplicitMethodsCopeWithTheSaturationKink) {
 TEST(OddBlock, MirrorKappaAFlipsTheSenseAndKeepsTheAmplitude) {
   for (const double xi : {0.5, 1.2, 2.0}) {
     // z -> conj(z) maps a solution for kappa_a onto one for -kappa_a exactly.
-    const Simulation forward({{"kappa_a", kappa_a_of(xi)}, {"z0_angle", 0.3}, {"v0", 0.1}, {"v0_angle", 1.0}});
+    const Simulation forward(
+        {{"kappa_a", kappa_a_of(xi)}, {"z0_angle", 0.3}, {"v0", 0.1}, {"v0_angle", 1.0}});
     const Simulation mirrored(
         {{"kappa_a", -kappa_a_of(xi)}, {"z0_angle", -0.3}, {"v0", 0.1}, {"v0_angle", -1.0}});
     EXPECT_NEAR(mirrored["amplitude"], forward["amplitude"], 1e-9 * z_lim());
@@ -256,7 +257,8 @@ TEST(OddBlock, MirrorKappaAFlipsTheSenseAndKeepsTheAmplitude) {
       EXPECT_NEAR(mirrored["frequency"], forward["frequency"], 1e-9 * omega_0());
     }
     // The same perturbation for both signs: the same cycle, opposite senses.
-    const Simulation unmirrored({{"kappa_a", -kappa_a_of(xi)}, {"z0_angle", 0.3}, {"v0", 0.1}, {"v0_angle", 1.0}});
+    const Simulation unmirrored(
+        {{"kappa_a", -kappa_a_of(xi)}, {"z0_angle", 0.3}, {"v0", 0.1}, {"v0_angle", 1.0}});
     EXPECT_NEAR(unmirrored["amplitude"], forward["amplitude"],
                 xi > 1 ? 0.005 * z_lim() : 1e-6);
     EXPECT_EQ(unmirrored["rotation_sense"], -forward["rotation_sense"]);
@@ -319,7 +321,8 @@ TEST(OddBlock, GrowthRateThresholdOfTheStudyIsXiOne) {
   EXPECT_NEAR(point.frequency, omega_0(), 1e-8 * omega_0());
   EXPECT_NEAR(point.period, 2 * std::numbers::pi / omega_0(), 1e-8);
   // dRe(s_+)/dxi at xi = 1: (2 I s + Gamma) ds = i dkappa_a at s = i omega_0, and
-  // dkappa_a/dxi = Gamma omega_0, so the speed is 2 I Gamma omega_0^2 / (Gamma^2 + 4 I^2 omega_0^2).
+  // dkappa_a/dxi = Gamma omega_0, so the speed is
+  // 2 I Gamma omega_0^2 / (Gamma^2 + 4 I^2 omega_0^2).
   const double inertia = default_value("I"), gamma = default_value("Gamma");
   const double speed = 2 * inertia * gamma * omega_0() * omega_0() /
                        (gamma * gamma + 4 * inertia * inertia * omega_0() * omega_0());
