@@ -9,6 +9,7 @@
 #include "git_commit.hpp"  // generated at build time (cmake/git_commit.cmake)
 #include "integrate.hpp"
 #include "journal.hpp"
+#include "parallel.hpp"
 #include "plan.hpp"
 #include "schedule.hpp"
 #include "snapshot.hpp"
@@ -132,6 +133,21 @@ CLI::Validator number_check(bool zero_allowed) {
       zero_allowed ? ">= 0" : "> 0");
 }
 
+/// A thread count's check: at most max_threads() (parallel.hpp says why).
+CLI::Validator thread_count_check() {
+  return CLI::Validator(
+      [](std::string& input) -> std::string {
+        char* end = nullptr;
+        const double value = std::strtod(input.c_str(), &end);
+        if (end != input.c_str() + input.size() || !(value <= max_threads())) {
+          return "at most " + std::to_string(max_threads()) + " threads (1024, or the "
+                 "machine's hardware threads where it has more), got '" + input + "'";
+        }
+        return {};
+      },
+      "<= " + std::to_string(max_threads()));
+}
+
 }  // namespace
 
 int run_cli(int argc, char** argv, const ModelRegistry& registry) {
@@ -141,6 +157,7 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
 
   const CLI::Validator positive = number_check(false);
   const CLI::Validator non_negative = number_check(true);
+  const CLI::Validator thread_count = thread_count_check();
   RunOptions run;
   auto* run_cmd = app.add_subcommand("run", "run a study and write its HDF5 results");
   run_cmd->add_option("study", run.study_path, "study file (YAML)")->required();
@@ -150,7 +167,8 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   run_cmd->add_flag("--overwrite", run.overwrite,
                     "replace an existing output that is not a results file of this study");
   run_cmd->add_option("--threads", run.threads, "threads (default: OMP_NUM_THREADS or all cores)")
-      ->check(positive);
+      ->check(positive)
+      ->check(thread_count);
   run_cmd->add_flag("--dry-run", run.dry_run, "print the expanded plan and write nothing");
   run_cmd->add_flag("--resume", run.resume, "continue an interrupted run from its journal");
   run_cmd->add_option("--reuse", run.reuse,
@@ -197,7 +215,8 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
       ->required();
   merge_cmd->add_option("-o,--output", merge_output, "merged results file")->required();
   merge_cmd->add_option("--threads", merge_threads, "threads for the threshold search")
-      ->check(positive);
+      ->check(positive)
+      ->check(thread_count);
   merge_cmd->add_flag("--quiet", merge_quiet, "print nothing but errors");
 
   std::string search_path, search_study, search_output;
@@ -210,7 +229,9 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
                          "the study with a changed threshold block (default: the file's own); "
                          "everything else must be as in the file's study");
   search_cmd->add_option("-o,--output", search_output, "write here (default: replace RESULTS)");
-  search_cmd->add_option("--threads", search_threads, "threads for the search")->check(positive);
+  search_cmd->add_option("--threads", search_threads, "threads for the search")
+      ->check(positive)
+      ->check(thread_count);
   search_cmd->add_flag("--quiet", search_quiet, "print nothing but errors");
 
   std::string status_path;
@@ -237,7 +258,8 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   slurm_cmd->add_option("--cpus-per-task", slurm.cpus_per_task,
                         "threads per task (and for the merge's threshold search)")
       ->required()
-      ->check(positive);
+      ->check(positive)
+      ->check(thread_count);
   slurm_cmd->add_option("--time", slurm.time,
                         "wall-time limit per task: MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM or "
                         "D-HH:MM:SS")->required();
@@ -274,9 +296,17 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
     if (*run_cmd) {
       run.command_line = command;
       const MpiSession mpi;
-      if (mpi.size() == 1) return run_study(run, registry, mpi);
-      try {
+      // The thread team exists before the run writes anything (start_threads says why).
+      const auto start_and_run = [&] {
+        if (!run.dry_run) {
+          if (run.threads == 0) run.threads = default_threads();
+          start_threads(run.threads);
+        }
         return run_study(run, registry, mpi);
+      };
+      if (mpi.size() == 1) return start_and_run();
+      try {
+        return start_and_run();
       } catch (const std::exception& e) {
         std::cerr << "oddsweep: rank " << mpi.rank() << ": " << e.what() << "\n";
         mpi.abort_all(exit_internal);
@@ -300,17 +330,25 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
                               snapshot_quiet, command);
     }
     if (*search_cmd) {
-      return search_results(search_path, search_study, search_output, registry,
-                            search_threads > 0 ? search_threads : default_threads(), search_quiet,
-                            command);
+      const int threads = search_threads > 0 ? search_threads : default_threads();
+      start_threads(threads);
+      return search_results(search_path, search_study, search_output, registry, threads,
+                            search_quiet, command);
     }
     if (*merge_cmd) {
-      return merge_shards(merge_shards_paths, merge_output, registry,
-                          merge_threads > 0 ? merge_threads : default_threads(), merge_quiet,
+      const int threads = merge_threads > 0 ? merge_threads : default_threads();
+      start_threads(threads);
+      return merge_shards(merge_shards_paths, merge_output, registry, threads, merge_quiet,
                           command);
     }
     if (*slurm_cmd) {
       const Study study = parse_study(slurm_study, registry);
+      const std::uint64_t jobs = Plan(study, registry.find(study.model)).grid_job_count();
+      if (static_cast<std::uint64_t>(slurm.tasks) > jobs) {
+        throw StudyError("--tasks " + std::to_string(slurm.tasks) + ": study '" + study.name +
+                         "' has " + std::to_string(jobs) + " jobs, and a task (a shard) "
+                         "runs at least one: give at most " + std::to_string(jobs) + " tasks");
+      }
       namespace fs = std::filesystem;
       slurm.study_path = fs::absolute(slurm_study).string();
       slurm.study_name = study.name;

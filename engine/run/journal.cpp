@@ -3,6 +3,7 @@
 #include "checksum.hpp"
 #include "error.hpp"
 #include "safe_file.hpp"
+#include "study.hpp"
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -26,8 +27,9 @@ constexpr char kOldMagic[8] = {'O', 'D', 'D', 'J', 'R', 'N', 'L', '1'};
 constexpr char kFrameMagic[4] = {'O', 'R', 'o', 'w'};
 constexpr std::size_t kFrameHeader = 3 * sizeof(std::uint32_t);
 constexpr std::uint32_t kMaxRecord = 1u << 30;  // a longer "length" is damage
-/// A job count no study can have (the study reader: 2^53 at most): a header claiming more is damage.
-constexpr std::uint64_t kMaxJobCount = std::uint64_t{1} << 53;
+/// A job count no study can have (the grid's and the refined jobs' limits of study.hpp): a
+/// header claiming more is damage.
+constexpr std::uint64_t kMaxJobCount = kMaxGridJobs + kMaxRefinedJobs;
 
 void put_bytes(std::vector<char>& out, const void* data, std::size_t n) {
   const std::size_t at = out.size();

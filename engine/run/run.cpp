@@ -21,6 +21,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -41,36 +42,60 @@ namespace oddsweep {
 
 namespace {
 
-/// --shard i/n, else a Slurm array task's own share, else everything.
-Shard choose_shard(const std::string& option) {
-  Shard shard;
-  auto parse = [](const std::string& text, const std::string& what) {
-    try {
-      std::size_t used = 0;
-      const long v = std::stol(text, &used);
-      if (used != text.size() || v < 0) throw std::invalid_argument(text);
-      return static_cast<std::uint32_t>(v);
-    } catch (const std::exception&) {
-      throw StudyError(what + ": '" + text + "' is not a non-negative integer");
+/// --shard i/n, else a Slurm array task's own share, else everything. A shard runs at least
+/// one of the grid's `jobs` (shards run the grid only), so n is at most that.
+Shard choose_shard(const std::string& option, std::uint64_t jobs) {
+  // The results file keeps n as a 32-bit attribute (its reader: at most 2^31 - 1).
+  static_assert(kMaxGridJobs <=
+                static_cast<std::uint64_t>(std::numeric_limits<std::int32_t>::max()));
+  // Digits only, read into 64 bits: a larger value is refused, never wrapped.
+  const auto parse = [](const std::string& text, const std::string& what) {
+    std::uint64_t v = 0;
+    const char* end = text.data() + text.size();
+    const auto [at, error] = std::from_chars(text.data(), end, v);
+    if (text.empty() || at != end || error == std::errc::invalid_argument) {
+      throw StudyError(what + ": '" + excerpt(text) + "' is not a non-negative integer");
     }
+    if (error == std::errc::result_out_of_range) {
+      throw StudyError(what + ": " + excerpt(text) + " is beyond the 64-bit integers");
+    }
+    return v;
   };
+  std::uint64_t index = 0;
+  std::uint64_t count = 1;
+  std::string source = "--shard";
   if (!option.empty()) {
     const auto slash = option.find('/');
     if (slash == std::string::npos) throw StudyError("--shard: write it as i/n, e.g. 0/4");
-    shard.index = parse(option.substr(0, slash), "--shard");
-    shard.count = parse(option.substr(slash + 1), "--shard");
+    index = parse(option.substr(0, slash), "--shard");
+    count = parse(option.substr(slash + 1), "--shard");
   } else if (const char* id = std::getenv("SLURM_ARRAY_TASK_ID")) {
-    const char* count = std::getenv("SLURM_ARRAY_TASK_COUNT");
-    const char* min = std::getenv("SLURM_ARRAY_TASK_MIN");
-    if (!count) throw StudyError("SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not");
-    shard.index = parse(id, "SLURM_ARRAY_TASK_ID") - (min ? parse(min, "SLURM_ARRAY_TASK_MIN") : 0);
-    shard.count = parse(count, "SLURM_ARRAY_TASK_COUNT");
+    const char* count_text = std::getenv("SLURM_ARRAY_TASK_COUNT");
+    const char* min_text = std::getenv("SLURM_ARRAY_TASK_MIN");
+    if (!count_text) {
+      throw StudyError("SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not");
+    }
+    const std::uint64_t task = parse(id, "SLURM_ARRAY_TASK_ID");
+    const std::uint64_t min = min_text ? parse(min_text, "SLURM_ARRAY_TASK_MIN") : 0;
+    if (task < min) {
+      throw StudyError("SLURM_ARRAY_TASK_ID " + std::to_string(task) +
+                       " is below SLURM_ARRAY_TASK_MIN " + std::to_string(min));
+    }
+    index = task - min;
+    count = parse(count_text, "SLURM_ARRAY_TASK_COUNT");
+    source = "the Slurm array task's shard (SLURM_ARRAY_TASK_ID - MIN of COUNT)";
   }
-  if (shard.count == 0 || shard.index >= shard.count) {
-    throw StudyError("shard " + std::to_string(shard.index) + "/" + std::to_string(shard.count) +
-                     ": need 0 <= i < n");
+  const std::string shard = source + " " + std::to_string(index) + "/" + std::to_string(count);
+  if (count == 0 || index >= count) throw StudyError(shard + ": need 0 <= i < n");
+  if (count > jobs) {
+    throw StudyError(shard + ": " + std::to_string(count) + " shards for the " +
+                     std::to_string(jobs) + " jobs of the study's grid; a shard runs at least "
+                     "one job, so n is at most " + std::to_string(jobs));
   }
-  return shard;
+  Shard chosen;
+  chosen.index = static_cast<std::uint32_t>(index);
+  chosen.count = static_cast<std::uint32_t>(count);
+  return chosen;
 }
 
 double grace_seconds_for_signals = 5.0;
@@ -327,7 +352,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   Study study = parse_study(o.study_path, registry);
   const ModelInfo& model = registry.find(study.model);
   Plan plan(study, model);  // a calibration changes parameters, never the axes
-  const Shard shard = choose_shard(o.shard);
+  const Shard shard = choose_shard(o.shard, plan.grid_job_count());
   const std::string output = choose_output(o.output, study);
   if ((o.rtol || o.atol || o.max_steps) && !o.retry_failed) {
     throw StudyError("--rtol, --atol and --max-steps change the settings of retried jobs only: "

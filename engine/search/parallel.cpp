@@ -1,10 +1,19 @@
 #include "parallel.hpp"
 
+#include "error.hpp"
+
 #include <omp.h>
 
+#include <algorithm>
+#include <charconv>
+#include <condition_variable>
 #include <cstddef>
 #include <cstdlib>
+#include <cstring>
 #include <exception>
+#include <mutex>
+#include <system_error>
+#include <thread>
 #include <vector>
 
 namespace oddsweep {
@@ -29,12 +38,75 @@ void parallel_for_index(int n, bool parallel, int threads, int caller,
   }
 }
 
+int max_threads() {
+  constexpr int kMaxThreads = 1024;
+  return std::max(kMaxThreads, omp_get_num_procs());
+}
+
+int checked_threads(long long count, const std::string& source) {
+  if (count > max_threads()) {
+    throw StudyError(source + " asks for " + std::to_string(count) + " threads, more than the "
+                     "limit of " + std::to_string(max_threads()) + " (1024, or the machine's "
+                     "hardware threads where it has more: beyond its cores threads only share "
+                     "them)");
+  }
+  return static_cast<int>(count);
+}
+
 int default_threads() {
   if (const char* cpus = std::getenv("SLURM_CPUS_PER_TASK")) {
-    const int n = std::atoi(cpus);
-    if (n > 0) return n;
+    // Slurm writes a positive integer; anything else leaves OpenMP's default.
+    long long n = 0;
+    const char* end = cpus + std::strlen(cpus);
+    const auto [at, error] = std::from_chars(cpus, end, n);
+    if (at == end && error == std::errc::result_out_of_range) {
+      throw StudyError("SLURM_CPUS_PER_TASK asks for " + std::string(cpus) + " threads, more "
+                       "than the limit of " + std::to_string(max_threads()));
+    }
+    if (at == end && error == std::errc() && n > 0) {
+      return checked_threads(n, "SLURM_CPUS_PER_TASK");
+    }
   }
-  return omp_get_max_threads();
+  const int n = omp_get_max_threads();
+  return checked_threads(n, std::getenv("OMP_NUM_THREADS") ? "OMP_NUM_THREADS"
+                                                           : "OpenMP's default");
+}
+
+void start_threads(int threads) {
+  if (threads <= 1) return;
+  // The threads wait for each other, so that they exist together, as the team's will.
+  std::mutex mutex;
+  std::condition_variable released;
+  bool release = false;
+  std::vector<std::thread> trial;
+  trial.reserve(static_cast<std::size_t>(threads - 1));
+  std::string refusal;
+  try {
+    for (int k = 1; k < threads; ++k) {
+      trial.emplace_back([&] {
+        std::unique_lock<std::mutex> lock(mutex);
+        released.wait(lock, [&] { return release; });
+      });
+    }
+  } catch (const std::system_error& e) {
+    refusal = e.code().message();
+  }
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    release = true;
+  }
+  released.notify_all();
+  for (std::thread& t : trial) t.join();
+  if (!refusal.empty()) {
+    throw StudyError("cannot start " + std::to_string(threads) + " threads: the system refused "
+                     "thread " + std::to_string(trial.size() + 1) + " (" + refusal + "; a limit "
+                     "on memory or processes, ulimit -v or ulimit -u?): give fewer with "
+                     "--threads");
+  }
+#pragma omp parallel num_threads(threads)
+  {
+    // Nothing to do: the team now exists, and libgomp keeps it for the later regions.
+  }
 }
 
 }  // namespace oddsweep

@@ -153,8 +153,11 @@ struct OpenedResults {
   OpenedResults(const std::string& path)
       : watch(path), h5(path, "is the file complete, and written by `oddsweep run`?") {
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec)) {
+    if (!std::filesystem::exists(path, ec)) {
       h5.reject("no such file", "check the path; `oddsweep run STUDY -o FILE` writes one");
+    }
+    if (!std::filesystem::is_regular_file(path, ec)) {
+      h5.reject("not a regular file", "give the .h5 file written by `oddsweep run`");
     }
     if (H5Fis_hdf5(path.c_str()) <= 0) {
       H5Eclear2(H5E_DEFAULT);

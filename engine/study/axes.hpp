@@ -12,20 +12,22 @@ namespace oddsweep::study_reading {
 
 // ---- sweep values -------------------------------------------------------------------------
 
-inline std::size_t checked_count(const Located& at, long n) {
-  if (n < 1) at.fail("n = " + std::to_string(n) + " gives no values; n must be at least 1");
-  if (static_cast<std::size_t>(n) > kMaxAxisValues) {
-    at.fail("n = " + std::to_string(n) + " exceeds the limit of " +
-            std::to_string(kMaxAxisValues) + " values per axis");
+/// The n of linspace and logspace.
+inline std::size_t checked_count(const Located& at) {
+  const std::optional<long> n = exact_integer(at);
+  if (number(at) < 1) at.fail("n = " + written(at) + " gives no values; n must be at least 1");
+  if (!n || static_cast<std::size_t>(*n) > kMaxAxisValues) {
+    at.fail("n = " + written(at) + " exceeds the limit of " + std::to_string(kMaxAxisValues) +
+            " values per axis");
   }
-  return static_cast<std::size_t>(n);
+  return static_cast<std::size_t>(*n);
 }
 
 /// numpy.linspace(a, b, n), ascending: x_i = i (b - a)/(n - 1) + a, x_{n-1} = b.
 inline std::vector<double> linspace(const Located& at, const std::string& kind) {
   const std::vector<double> abn = numbers(at, 3, "[a, b, n]");
   const double a = abn[0], b = abn[1];
-  const std::size_t n = checked_count(at.element(2), integer(at.element(2)));
+  const std::size_t n = checked_count(at.element(2));
   if (n == 1 && a != b) {
     at.fail("n = 1 gives only a = " + format_number(a) +
             ": set b = a or write the value as a list");

@@ -351,11 +351,7 @@ void StudyReader::read_calibrate(const Map& top) {
   if (const Entry* xtol = calibrate.find("xtol_rel")) spec.xtol_rel = positive(xtol->value);
   if (const Entry* ftol = calibrate.find("ftol_abs")) spec.ftol_abs = positive(ftol->value);
   if (const Entry* evaluations = calibrate.find("max_evaluations")) {
-    const long value = integer(evaluations->value);
-    if (value < 1 || value > 1'000'000) {
-      evaluations->value.fail("must be from 1 to 1000000, got " + std::to_string(value));
-    }
-    spec.max_evaluations = static_cast<int>(value);
+    spec.max_evaluations = static_cast<int>(integer(evaluations->value, 1, 1'000'000));
   }
   if (const Entry* apply = calibrate.find("apply")) spec.apply = boolean(apply->value);
   study_.calibration = std::move(spec);

@@ -23,6 +23,7 @@
 #include "plan.hpp"
 
 #include "error.hpp"
+#include "safe_file.hpp"
 
 #include <muParser.h>
 
@@ -168,15 +169,16 @@ ParameterResolver::ParameterResolver(const Study& study, const ModelInfo& model)
       for (const std::string& name : used) {
         const auto slot = slot_of.find(name);
         if (slot == slot_of.end()) {
-          throw ModelError("derived parameter " + d.name + " = \"" + d.expression +
+          throw ModelError("derived parameter " + d.name + " = \"" +
+                           excerpt(d.expression, kMaxQuotedExpression) +
                            "\": unknown symbol '" + name + "'");
         }
         parser->DefineVar(name, &r.symbols[slot->second]);
       }
       parser->Eval();  // compiles to bytecode now, so no job ever parses a string
     } catch (const mu::Parser::exception_type& error) {
-      throw ModelError("derived parameter " + d.name + " = \"" + d.expression +
-                       "\": " + error.GetMsg());
+      throw ModelError("derived parameter " + d.name + " = \"" +
+                       excerpt(d.expression, kMaxQuotedExpression) + "\": " + error.GetMsg());
     }
     r.formulas.push_back({slot_of.at(d.name), d.expression, std::move(parser)});
   }
@@ -216,7 +218,8 @@ std::vector<double> ParameterResolver::resolve(
     std::string message = "parameter " + spec.name + " = " + format_number(values[i]) + " " +
                           problem;
     if (r.formula_of[i] != nullptr) {
-      message += " (derived: " + spec.name + " = " + r.formula_of[i]->expression + ")";
+      message += " (derived: " + spec.name + " = " +
+                 excerpt(r.formula_of[i]->expression, kMaxQuotedExpression) + ")";
     }
     throw ModelError(message);
   }

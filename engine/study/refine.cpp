@@ -62,22 +62,22 @@ int Refinement::level_of(std::uint64_t job) const {
   return static_cast<int>(it - level_ends_.begin()) + 1;
 }
 
-bool Refinement::changes(const Cell& cell,
-                         const std::function<double(std::uint64_t)>& value) const {
+Refinement::Verdict Refinement::verdict(
+    const Cell& cell, const std::function<double(std::uint64_t)>& value) const {
   std::vector<double> values;
   values.reserve(cell.corners.size());
   for (std::uint64_t job : cell.corners) values.push_back(value(job));
-  if (!cell_changes(spec_, values)) return false;
+  if (!cell_changes(spec_, values)) return Verdict::same;
   // An interval of neighbouring doubles has no midpoint: such a cell is as fine as it gets.
   for (std::size_t k : refined_axes_) {
     const double mid = (cell.lower[k] + cell.upper[k]) / 2;
-    if (mid == cell.lower[k] || mid == cell.upper[k]) return false;
+    if (mid == cell.lower[k] || mid == cell.upper[k]) return Verdict::at_resolution;
   }
-  return true;
+  return Verdict::splits;
 }
 
 std::vector<Refinement::Cell> Refinement::changing_grid_cells(
-    const std::function<double(std::uint64_t)>& value) const {
+    const std::function<double(std::uint64_t)>& value, std::uint64_t& at_resolution) const {
   // An odometer over the cells: per axis the position of the cell's lower corner.
   std::vector<std::size_t> count(axes_.size());
   for (std::size_t k = 0; k < axes_.size(); ++k) count[k] = axes_[k].values.size();
@@ -103,7 +103,9 @@ std::vector<Refinement::Cell> Refinement::changing_grid_cells(
       }
       cell.corners[c] = job;
     }
-    if (changes(cell, value)) out.push_back(cell);
+    const Verdict v = verdict(cell, value);
+    if (v == Verdict::splits) out.push_back(cell);
+    at_resolution += v == Verdict::at_resolution;
     std::size_t k = axes_.size();
     while (k-- > 0) {
       if (++at[k] < count[k]) break;
@@ -135,17 +137,24 @@ std::vector<std::vector<double>> Refinement::next_level(
     return {};
   }
   std::vector<Cell> split;
+  std::uint64_t at_resolution = 0;  // cells that change but have no midpoint
   if (level == 0) {
-    split = changing_grid_cells(value);
+    split = changing_grid_cells(value, at_resolution);
   } else {
     for (Cell& cell : pending_) {
-      if (changes(cell, value)) split.push_back(std::move(cell));
+      const Verdict v = verdict(cell, value);
+      if (v == Verdict::splits) split.push_back(std::move(cell));
+      at_resolution += v == Verdict::at_resolution;
     }
   }
   pending_.clear();
   if (split.empty()) {
-    stop_reason_ = level == 0 ? "no cell of the grid changes"
-                              : "no cell of level " + std::to_string(level) + " changes";
+    const std::string cells = level == 0 ? "of the grid" : "of level " + std::to_string(level);
+    stop_reason_ = at_resolution == 0
+                       ? "no cell " + cells + " changes"
+                       : std::to_string(at_resolution) + " cell(s) " + cells +
+                             " change but cannot be bisected further: their ends are adjacent "
+                             "doubles, with no double between them";
     return {};
   }
 

@@ -11,11 +11,12 @@
 // in file order) and numbered after the grid: job grid_jobs, grid_jobs + 1, ... Level L + 1
 // looks only at the 2^r sub-cells of the cells split at level L.
 //
-// Refinement stops when no cell changes, after `depth` levels, or before a level that would
-// take the refined jobs beyond `max_jobs` (that level is not run, and stop_reason says so). A
-// level is a function of the values of earlier jobs only, so the same values give the same
-// levels, points and indices: a resumed run rebuilds them from the journal, and the thread
-// or rank count changes nothing.
+// Refinement stops when no cell changes (or those that change have adjacent doubles for ends,
+// so no midpoint), after `depth` levels, or before a level that would take the refined jobs
+// beyond `max_jobs` (that level is not run, and stop_reason says so). A level is a function
+// of the values of earlier jobs only, so the same values give the same levels, points and
+// indices: a resumed run rebuilds them from the journal, and the thread or rank count
+// changes nothing.
 #pragma once
 
 #include "study.hpp"
@@ -64,9 +65,13 @@ class Refinement {
     std::vector<double> lower, upper;   ///< per sweep axis (equal along an axis not refined)
     std::vector<std::uint64_t> corners; ///< 2^r jobs; bit j of the position: refined axis j at upper
   };
-  bool changes(const Cell& cell, const std::function<double(std::uint64_t)>& value) const;
-  /// The cells of the grid that change (level 0).
-  std::vector<Cell> changing_grid_cells(const std::function<double(std::uint64_t)>& value) const;
+  /// What a cell's corners call for: nothing, a split, or a split its bounds cannot take
+  /// (the ends of a refined interval are adjacent doubles).
+  enum class Verdict { same, splits, at_resolution };
+  Verdict verdict(const Cell& cell, const std::function<double(std::uint64_t)>& value) const;
+  /// The cells of the grid that split (level 0); counts those that change but cannot.
+  std::vector<Cell> changing_grid_cells(const std::function<double(std::uint64_t)>& value,
+                                        std::uint64_t& at_resolution) const;
   /// The point of `cell`'s bisection at `digits` (per refined axis: 0 lower, 1 middle, 2 upper).
   std::vector<double> lattice_point(const Cell& cell, std::span<const int> digits) const;
 

@@ -18,6 +18,26 @@
 
 namespace oddsweep {
 
+// ---- limits (configs/README.md, "Limits"): what a run can hold, refused before any work ----
+
+/// Jobs of a sweep's grid. A run holds a done flag per job and, when it refines, the refined
+/// observable's value (8 bytes a job: 8 GB at the limit); the results file at least 30 bytes a
+/// job and observable. At a millisecond a job, 10^9 jobs are 12 CPU-days.
+constexpr std::uint64_t kMaxGridJobs = 1'000'000'000;
+/// Refined jobs (refine.max_jobs): their points and values are held in memory, about 100
+/// bytes a point.
+constexpr std::uint64_t kMaxRefinedJobs = 10'000'000;
+/// Samples of one job, t_end / sample_dt + 1: the run loop stops at each and observers keep
+/// them. (The studies of configs/ take at most 6000.)
+constexpr double kMaxSamplesPerJob = 1e7;
+/// Numbers a recorded job holds, rows (t_end / record_dt + 1) times the model's series
+/// columns and the time: 800 MB, which a journal row (at most 1 GiB) can hold.
+constexpr double kMaxRecordedNumbersPerJob = 1e8;
+
+/// A derived expression is echoed in a message whole up to this length; a longer one as the
+/// stretch around the place at fault, so that the reason after it is never cut.
+constexpr std::size_t kMaxQuotedExpression = 200;
+
 /// One sweep axis: a parameter and the values it takes, in file order.
 struct Axis {
   std::string name;

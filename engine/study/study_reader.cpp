@@ -41,6 +41,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -394,13 +395,20 @@ void StudyReader::read_combine(const Map& top) {
     job_count_ = study_.axes.front().values.size();
     return;
   }
+  double jobs = 1;
+  std::string lengths;
   for (const Axis& axis : study_.axes) {
-    if (job_count_ > kMaxJobs / axis.values.size()) {
-      top.find("sweep")->value.fail("the product of the axis lengths exceeds the limit of 2^53 "
-                                    "jobs");
-    }
-    job_count_ *= axis.values.size();
+    jobs *= static_cast<double>(axis.values.size());
+    lengths += (lengths.empty() ? "" : " x ") + std::to_string(axis.values.size());
   }
+  if (jobs > static_cast<double>(kMaxGridJobs)) {
+    top.find("sweep")->value.fail(
+        "the axes give " + count_text(jobs) + " jobs (" + lengths + "), more than the limit "
+        "of " + std::to_string(kMaxGridJobs) + " per study (a run holds a flag per job, and "
+        "with refine the refined observable's value): split the study into several, or sweep "
+        "coarsely and refine");
+  }
+  for (const Axis& axis : study_.axes) job_count_ *= axis.values.size();
 }
 
 std::vector<std::pair<std::string, std::size_t>> StudyReader::used_symbols(
@@ -420,7 +428,9 @@ std::vector<std::pair<std::string, std::size_t>> StudyReader::used_symbols(
     const bool inside = position >= 0 && static_cast<std::size_t>(position) < expression.size();
     const std::string where =
         inside ? "at character " + std::to_string(position + 1) : std::string("at its end");
-    at.fail("\"" + expression + "\" does not parse " + where + ": " + reason);
+    at.fail(quoted_expression(expression, inside ? static_cast<std::size_t>(position)
+                                                 : expression.size()) +
+            " does not parse " + where + ": " + reason);
   }
   std::sort(used.begin(), used.end(),
             [](const auto& a, const auto& b) { return a.second < b.second; });
@@ -455,8 +465,8 @@ void StudyReader::read_derived(const Map& top) {
       return nullptr;
     };
     for (const auto& [symbol, position] : used_symbols(formula.value, expression)) {
-      const std::string where =
-          " at character " + std::to_string(position + 1) + " of \"" + expression + "\"";
+      const std::string where = " at character " + std::to_string(position + 1) + " of " +
+                                quoted_expression(expression, position);
       if (symbol == formula.name) {
         formula.value.fail("refers to itself" + where +
                            " (a derived parameter is computed from other symbols)");
@@ -524,10 +534,7 @@ void StudyReader::read_integrator(const Map& top) {
     if (const Entry* given = integrator.find(key)) *field = positive(given->value);
   }
   if (const Entry* max_steps = integrator.find("max_steps")) {
-    settings.max_steps = integer(max_steps->value);
-    if (settings.max_steps < 1) {
-      max_steps->value.fail("must be positive, got " + std::to_string(settings.max_steps));
-    }
+    settings.max_steps = integer(max_steps->value, 1, kMaxExactInteger, " (2^53 - 1)");
   }
   if (settings.sample_dt > settings.t_end) {
     if (const Entry* sample_dt = integrator.find("sample_dt")) {
@@ -539,6 +546,28 @@ void StudyReader::read_integrator(const Map& top) {
                         "= " + format_number(settings.sample_dt) + " (set a smaller sample_dt)");
     }
   }
+  const double samples = samples_per_job(settings.t_end, settings.sample_dt);
+  if (samples > kMaxSamplesPerJob) {
+    const Entry* at = integrator.find("sample_dt");
+    (at ? at : integrator.find("t_end"))
+        ->value.fail("t_end = " + format_number(settings.t_end) + " with sample_dt = " +
+                     format_number(settings.sample_dt) + " gives " + count_text(samples) +
+                     " samples per job, more than the limit of " +
+                     count_text(kMaxSamplesPerJob) + " (observers keep every sample): "
+                     "raise sample_dt");
+  }
+}
+
+double StudyReader::samples_per_job(double t_end, double dt) {
+  return std::ceil(t_end / dt) + 1;
+}
+
+std::string StudyReader::count_text(double count) {
+  if (!std::isfinite(count)) return "more than 1e308";
+  if (count < 1e15) return std::to_string(static_cast<std::uint64_t>(count));
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g", count);
+  return text;
 }
 
 void StudyReader::read_record(const Map& top) {
@@ -552,15 +581,15 @@ void StudyReader::read_record(const Map& top) {
   if (elements.empty()) jobs.value.fail("empty list: name at least one job");
   std::set<std::uint64_t> listed;
   for (const Located& element : elements) {
-    const long job = integer(element);
-    if (job < 0) element.fail("job indices start at 0, got " + std::to_string(job));
-    const auto index = static_cast<std::uint64_t>(job);
-    if (index >= job_count_) {
-      element.fail("job " + std::to_string(job) + " does not exist (jobs are numbered 0 to " +
+    const std::optional<long> job = exact_integer(element);
+    if (number(element) < 0) element.fail("job indices start at 0, got " + written(element));
+    if (!job || static_cast<std::uint64_t>(*job) >= job_count_) {
+      element.fail("job " + written(element) + " does not exist (jobs are numbered 0 to " +
                    std::to_string(job_count_ - 1) + ")");
     }
+    const auto index = static_cast<std::uint64_t>(*job);
     if (!listed.insert(index).second) {
-      element.fail("job " + std::to_string(job) + " is listed twice");
+      element.fail("job " + std::to_string(index) + " is listed twice");
     }
     spec.jobs.push_back(index);
   }
@@ -568,6 +597,34 @@ void StudyReader::read_record(const Map& top) {
     spec.series = members_of(series->value, model_->series, "series", model_->name);
   }
   study_.record = std::move(spec);
+  check_recorded_size(top, *entry);
+}
+
+void StudyReader::check_recorded_size(const Map& top, const Entry& record) const {
+  const IntegratorSettings& settings = study_.integrator;
+  std::size_t columns = 1;  // the time
+  for (const auto& series : model_->series) columns += series.width;
+  const double rows = samples_per_job(settings.t_end, settings.record_dt);
+  const double numbers = rows * static_cast<double>(columns);
+  if (rows <= kMaxSamplesPerJob && numbers <= kMaxRecordedNumbersPerJob) return;
+  // Point at record_dt where the study sets it, else at the record block.
+  const Entry* integrator = top.find("integrator");
+  const std::optional<Map> settings_map =
+      integrator ? std::optional<Map>(std::in_place, integrator->value, &kIntegratorKeys)
+                 : std::nullopt;
+  const Entry* record_dt = settings_map ? settings_map->find("record_dt") : nullptr;
+  const Located& at = record_dt ? record_dt->value : record.key;
+  const std::string grid = "t_end = " + format_number(settings.t_end) + " with record_dt = " +
+                           format_number(settings.record_dt) + " gives " + count_text(rows) +
+                           " recorded rows per job";
+  if (rows > kMaxSamplesPerJob) {
+    at.fail(grid + ", more than the limit of " + count_text(kMaxSamplesPerJob) +
+            ": raise record_dt");
+  }
+  at.fail(grid + " of " + std::to_string(columns) + " numbers (the series of " +
+          model_phrase() + " and the time), " + count_text(numbers) + " numbers, more "
+          "than the limit of " + count_text(kMaxRecordedNumbersPerJob) + " (800 MB) a "
+          "recorded job may hold: raise record_dt");
 }
 
 void StudyReader::read_threshold(const Map& top) {
@@ -640,12 +697,7 @@ void StudyReader::read_threshold(const Map& top) {
   for (const auto& [key, field, minimum] : counts) {
     const Entry* given = threshold.find(key);
     if (given == nullptr) continue;
-    const long value = integer(given->value);
-    if (value < minimum || value > 1'000'000) {
-      given->value.fail("must be from " + std::to_string(minimum) + " to 1000000, got " +
-                        std::to_string(value));
-    }
-    *field = static_cast<int>(value);
+    *field = static_cast<int>(integer(given->value, minimum, 1'000'000));
   }
   study_.threshold = spec;
 }
@@ -732,21 +784,11 @@ void StudyReader::read_refine(const Map& top) {
   }
   {
     const Entry& depth = refine.require("depth", "the levels of bisection, from 1 to 30");
-    const long value = integer(depth.value);
-    if (value < 1 || value > 30) {
-      depth.value.fail("must be from 1 to 30 levels, got " + std::to_string(value));
-    }
-    spec.depth = static_cast<int>(value);
+    spec.depth = static_cast<int>(integer(depth.value, 1, 30, " levels"));
   }
   if (const Entry* max_jobs = refine.find("max_jobs")) {
-    const long value = integer(max_jobs->value);
-    // The refined points and their values are held in memory (about 100 bytes a point).
-    constexpr long kMaxRefinedJobs = 10'000'000;
-    if (value < 1 || value > kMaxRefinedJobs) {
-      max_jobs->value.fail("must be from 1 to " + std::to_string(kMaxRefinedJobs) +
-                           " refined jobs, got " + std::to_string(value));
-    }
-    spec.max_jobs = static_cast<std::uint64_t>(value);
+    spec.max_jobs = static_cast<std::uint64_t>(
+        integer(max_jobs->value, 1, static_cast<long>(kMaxRefinedJobs), " refined jobs"));
   }
   study_.refine = std::move(spec);
 }

@@ -102,6 +102,13 @@ class StudyReader {
   void require_pseudo_parameters_used() const;
   void read_integrator(const Map& top);
   void read_record(const Map& top);
+  /// Refuses a recorded job's series beyond kMaxSamplesPerJob rows or
+  /// kMaxRecordedNumbersPerJob numbers, at record_dt (or the record block).
+  void check_recorded_size(const Map& top, const Entry& record) const;
+  /// The times a job visits on a grid of step `dt`: 0, dt, 2 dt, ... and t_end.
+  static double samples_per_job(double t_end, double dt);
+  /// A count for a message ("1e+12"; "more than 1e308" when it overflows a double).
+  static std::string count_text(double count);
   void read_threshold(const Map& top);
   void read_calibrate(const Map& top);
   void read_refine(const Map& top);

@@ -6,6 +6,7 @@
 #include "error.hpp"
 #include "model.hpp"
 #include "safe_file.hpp"
+#include "study.hpp"
 
 #include <muParser.h>
 #include <yaml-cpp/eventhandler.h>
@@ -33,8 +34,9 @@ constexpr std::size_t kMaxAxisValues = 10'000'000;
 constexpr std::size_t kMaxMessage = 4096;
 /// Longest excerpt of a value echoed in a message (safe_file.hpp's default).
 constexpr std::size_t kMaxExcerpt = 64;
-/// Job indices stay exact as doubles (numpy, h5py) below 2^53.
-constexpr std::uint64_t kMaxJobs = std::uint64_t{1} << 53;
+/// The largest integer a study takes: every integer up to 2^53 - 1 is exact as a double,
+/// which is how the results file's readers (numpy, h5py) see a number.
+constexpr long kMaxExactInteger = (long{1} << 53) - 1;
 
 inline std::string join(const std::vector<std::string>& names) {
   std::string out;
@@ -281,12 +283,55 @@ inline double positive(const Located& at) {
   return value;
 }
 
-inline long integer(const Located& at) {
+/// A whole number, exactly: written as digits (with an optional sign), or as a number whose
+/// value is whole (1e6). Empty when it lies beyond +-kMaxExactInteger, where the caller says
+/// which range it takes; "expected an integer" when it has a fraction.
+inline std::optional<long> exact_integer(const Located& at) {
   const double value = number(at);
-  if (value != std::trunc(value) || std::fabs(value) > 9.0e15) {
-    at.fail("expected an integer, got " + format_number(value));
+  std::string_view digits = at.node().Scalar();
+  if (digits.size() > 1 && digits[0] == '+') digits.remove_prefix(1);
+  long exact = 0;
+  const auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), exact);
+  if (end == digits.data() + digits.size() && error != std::errc::invalid_argument) {
+    const bool inside = error == std::errc() && exact >= -kMaxExactInteger &&
+                        exact <= kMaxExactInteger;
+    return inside ? std::optional<long>(exact) : std::nullopt;
   }
+  if (value != std::trunc(value)) at.fail("expected an integer, got " + format_number(value));
+  if (std::fabs(value) > static_cast<double>(kMaxExactInteger)) return std::nullopt;
   return static_cast<long>(value);
+}
+
+/// The value as the file writes it, for messages: never a rounded double.
+inline std::string written(const Located& at) { return excerpt(at.node().Scalar()); }
+
+/// An integer from `lowest` to `highest`, else "must be from LOWEST to HIGHEST<unit>, got
+/// WRITTEN".
+inline long integer(const Located& at, long lowest, long highest, const std::string& unit = "") {
+  const std::optional<long> value = exact_integer(at);
+  if (!value || *value < lowest || *value > highest) {
+    at.fail("must be from " + std::to_string(lowest) + " to " + std::to_string(highest) + unit +
+            ", got " + written(at));
+  }
+  return *value;
+}
+
+/// An expression for a message, quoted: whole up to kMaxQuotedExpression characters, else the
+/// stretch around `position` (0-based) between "...", with the expression's length.
+inline std::string quoted_expression(const std::string& expression, std::size_t position) {
+  if (expression.size() <= kMaxQuotedExpression) {
+    return "\"" + excerpt(expression, kMaxQuotedExpression) + "\"";
+  }
+  constexpr std::size_t kBefore = kMaxQuotedExpression / 2;
+  std::size_t first = position > kBefore ? std::min(position, expression.size()) - kBefore : 0;
+  // Not inside a UTF-8 sequence: start at its lead byte's successor.
+  while (first < expression.size() &&
+         (static_cast<unsigned char>(expression[first]) & 0xC0) == 0x80) {
+    ++first;
+  }
+  return "\"" + std::string(first > 0 ? "..." : "") +
+         excerpt(std::string_view(expression).substr(first), kMaxQuotedExpression) +
+         "\" (an expression of " + std::to_string(expression.size()) + " characters)";
 }
 
 inline std::string text(const Located& at) {

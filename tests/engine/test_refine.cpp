@@ -239,6 +239,26 @@ TEST(Refine, NoChangeOnTheGridRefinesNothing) {
   EXPECT_EQ(run.refinement.stop_reason(), "no cell of the grid changes");
 }
 
+// A changing cell whose ends are adjacent doubles has no midpoint: refinement stops there and
+// says so, instead of claiming that nothing changes.
+TEST(Refine, CellsBetweenAdjacentDoublesStopWithTheirReason) {
+  const double a = 1.0;
+  const double b = std::nextafter(a, 2.0);
+  const auto step = [&](const std::vector<double>& p) { return p[0] > a ? 1.0 : 0.0; };
+  const Refined grid(class_spec({"x"}, 3), {{"x", {0.0, a, b}}}, step);
+  EXPECT_TRUE(grid.level_sizes.empty());
+  EXPECT_EQ(grid.refinement.stop_reason(),
+            "1 cell(s) of the grid change but cannot be bisected further: their ends are "
+            "adjacent doubles, with no double between them");
+  // At a later level: the cell [a, a + 2 ulp] splits once, and its halves are adjacent.
+  const double c = std::nextafter(b, 2.0);
+  const Refined level(class_spec({"x"}, 3), {{"x", {a, c}}}, step);
+  EXPECT_EQ(level.level_sizes, (std::vector<std::size_t>{1}));
+  EXPECT_EQ(level.refinement.stop_reason(),
+            "1 cell(s) of level 1 change but cannot be bisected further: their ends are "
+            "adjacent doubles, with no double between them");
+}
+
 // ---- the schema ---------------------------------------------------------------------------
 
 class RefineBlock : public ::testing::Test {

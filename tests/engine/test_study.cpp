@@ -210,6 +210,44 @@ const Malformed kMalformed[] = {
      ":6:3: constants.zeta: is not used by any derived expression: a constant is not passed to "
      "the model, so it would change nothing"},
     {"yaml_syntax.yaml", ":6:8: invalid YAML: end of sequence flow not found"},
+    {"sample_dt_too_small.yaml",
+     ":6:14: integrator.sample_dt: t_end = 1 with sample_dt = 1e-300 gives 1e+300 "
+     "samples per job, more than the limit of 10000000 (observers keep every sample): raise "
+     "sample_dt"},
+    {"t_end_too_many_samples.yaml",
+     ":5:10: integrator.t_end: t_end = 1e+06 with sample_dt = 0.05 gives 20000001 "
+     "samples per job, more than the limit of 10000000 (observers keep every sample): raise "
+     "sample_dt"},
+    {"record_dt_too_small.yaml",
+     ":6:14: integrator.record_dt: t_end = 1 with record_dt = 1e-12 gives "
+     "1000000000001 recorded rows per job, more than the limit of 10000000: raise record_dt"},
+    {"max_steps_beyond_exact.yaml",
+     ":5:14: integrator.max_steps: must be from 1 to 9007199254740991 (2^53 - 1), "
+     "got 9007199254740992"},
+    {"max_steps_int64_max.yaml",
+     ":5:14: integrator.max_steps: must be from 1 to 9007199254740991 (2^53 - 1), "
+     "got 9223372036854775807"},
+    {"refine_max_jobs_int64_max.yaml",
+     ":8:13: refine.max_jobs: must be from 1 to 10000000 refined jobs, got "
+     "9223372036854775807"},
+    {"record_job_beyond_integers.yaml",
+     ":6:13: record.jobs[1]: job 99999999999999999999 does not exist (jobs are "
+     "numbered 0 to 1)"},
+    {"linspace_count_beyond_integers.yaml",
+     ":4:28: sweep.kappa.linspace[2]: n = 99999999999999999999 exceeds the "
+     "limit of 10000000 values per axis"},
+    {"too_many_jobs.yaml",
+     ":5:3: sweep: the axes give 10000000000 jobs (100000 x 100000), more than the limit "
+     "of 1000000000 per study (a run holds a flag per job, and with refine the refined "
+     "observable's value): split the study into several, or sweep coarsely and refine"},
+    {"derived_long_unknown_symbol.yaml",
+     ":5:12: derived.kappa_a: unknown symbol 'Gama' at character 6401 of "
+     "\"...a + kappa + kappa + kappa + kappa + kappa + kappa + kappa + kappa + kappa + kappa + "
+     "kappa + kappa + Gama\" (an expression of 6404 characters) (symbols: kappa, Gamma, I, N)"},
+    {"derived_long_parse_error.yaml",
+     ":5:12: derived.kappa_a: \"...appa + kappa + kappa + kappa + kappa + kappa + "
+     "kappa + kappa + kappa + kappa + kappa + kappa + kappa\" (an expression of 6398 "
+     "characters) does not parse at its end: Missing parenthesis"},
     {"zip_lengths.yaml",
      ":7:10: combine: zip walks the axes together and needs equal lengths, got kappa: 5, "
      "Gamma: 3"},
@@ -339,7 +377,8 @@ TEST(MalformedStudy, InlineTextsGiveTheirExactMessages) {
        "inline.yaml:4:10: integrator.t_end: 0.01 is shorter than the model's sample_dt = 0.05 "
        "(set a smaller sample_dt)"},
       {head + "integrator:\n  max_steps: 0\n",
-       "inline.yaml:4:14: integrator.max_steps: must be positive, got 0"},
+       "inline.yaml:4:14: integrator.max_steps: must be from 1 to 9007199254740991 (2^53 - 1), "
+       "got 0"},
       {head + "observables: []\n",
        "inline.yaml:3:14: observables: empty list (leave the key out to take all observables)"},
       {head + "record:\n  series: [angles]\n",
@@ -382,6 +421,63 @@ TEST(MalformedStudy, InlineTextsGiveTheirExactMessages) {
        "inline.yaml:7:71: calibrate.targets[0].at.kappa_a: 3 is outside the bounds [-1, 1]"},
   };
   for (const auto& [text, message] : cases) EXPECT_EQ(error_of_text(text, registry), message);
+}
+
+// What a job cannot hold is refused before any work: a recorded job's series beyond 10^8
+// numbers (rows t_end / record_dt + 1, each the model's series columns and the time), at the
+// limits exactly; integers as written, up to 2^53 - 1 and not one beyond.
+TEST(StudyLimits, EachLimitHoldsAtItsValueAndRefusesBeyond) {
+  ModelRegistry models;
+  ModelInfo wide = test_models::toy_info();
+  wide.name = "wide";
+  wide.series = {{"angles", "rad", "49 columns", 49}};  // 50 numbers a row with the time
+  models.add(wide);
+  const std::string head = "study: s\nmodel: wide\nrecord: {jobs: [0]}\n";
+  // 2 x 10^6 rows of 50: 10^8 numbers (t_end / record_dt = 1999999 steps, then t_end).
+  EXPECT_EQ(error_of_text(head + "integrator: {t_end: 1999999, sample_dt: 1, record_dt: 1}\n", models), "");
+  EXPECT_EQ(error_of_text(head + "integrator: {t_end: 2000000, sample_dt: 1, record_dt: 1}\n", models),
+            "inline.yaml:4:55: integrator.record_dt: t_end = 2e+06 with record_dt = 1 gives "
+            "2000001 recorded rows per job of 50 numbers (the series of model 'wide' and the "
+            "time), 100000050 numbers, more than the limit of 100000000 (800 MB) a recorded job "
+            "may hold: raise record_dt");
+  // Without record_dt in the file, the message points at the record block.
+  EXPECT_EQ(error_of_text(head + "integrator: {t_end: 2000000, sample_dt: 1}\n", models),
+            "inline.yaml:3:1: record: t_end = 2e+06 with record_dt = 0.1 gives 20000001 recorded "
+            "rows per job, more than the limit of 10000000: raise record_dt");
+  // Without a record block nothing is recorded, whatever record_dt says.
+  EXPECT_EQ(error_of_text("study: s\nmodel: wide\nintegrator: {t_end: 1, record_dt: 1e-12}\n",
+                          models),
+            "");
+  // Samples: 10^7 exactly (t_end / sample_dt = 9999999), then one more.
+  const ModelRegistry registry = test_models::registry();
+  const std::string toy = "study: s\nmodel: toy\n";
+  EXPECT_EQ(error_of_text(toy + "integrator: {t_end: 9999999, sample_dt: 1}\n", registry), "");
+  EXPECT_EQ(error_of_text(toy + "integrator: {t_end: 10000000, sample_dt: 1}\n", registry),
+            "inline.yaml:3:42: integrator.sample_dt: t_end = 1e+07 with sample_dt = 1 gives "
+            "10000001 samples per job, more than the limit of 10000000 (observers keep every "
+            "sample): raise sample_dt");
+  // Integers: 2^53 - 1 is taken, in any spelling of its value; 2^53 is refused as written.
+  const Study largest =
+      parse_study_text(toy + "integrator: {max_steps: 9007199254740991}\n", "s.yaml", registry);
+  EXPECT_EQ(largest.integrator.max_steps, 9007199254740991L);
+  EXPECT_EQ(parse_study_text(toy + "integrator: {max_steps: 1.5e3}\n", "s.yaml", registry)
+                .integrator.max_steps,
+            1500);
+  EXPECT_EQ(error_of_text(toy + "integrator: {max_steps: 9.007199254740992e15}\n", registry),
+            "inline.yaml:3:25: integrator.max_steps: must be from 1 to 9007199254740991 (2^53 - "
+            "1), got 9.007199254740992e15");
+  EXPECT_EQ(error_of_text(toy + "integrator: {max_steps: -9223372036854775808}\n", registry),
+            "inline.yaml:3:25: integrator.max_steps: must be from 1 to 9007199254740991 (2^53 - "
+            "1), got -9223372036854775808");
+  // The grid's jobs: 10^9 exactly, then more.
+  EXPECT_EQ(error_of_text(toy + "sweep:\n  kappa: {linspace: [1, 2, 1000]}\n"
+                                "  Gamma: {linspace: [1, 2, 1000]}\n"
+                                "  I: {linspace: [1, 2, 1001]}\n",
+                          registry),
+            "inline.yaml:4:3: sweep: the axes give 1001000000 jobs (1000 x 1000 x 1001), more "
+            "than the limit of 1000000000 per study (a run holds a flag per job, and with refine "
+            "the refined observable's value): split the study into several, or sweep coarsely "
+            "and refine");
 }
 
 // yaml-cpp 0.7.0's LoadAll never returns on a stray ',' outside a flow collection (it loops
