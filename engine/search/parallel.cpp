@@ -99,9 +99,9 @@ void start_threads(int threads) {
   for (std::thread& t : trial) t.join();
   if (!refusal.empty()) {
     throw StudyError("cannot start " + std::to_string(threads) + " threads: the system refused "
-                     "thread " + std::to_string(trial.size() + 1) + " (" + refusal + "; a limit "
-                     "on memory or processes, ulimit -v or ulimit -u?): give fewer with "
-                     "--threads");
+                     "thread " + std::to_string(trial.size() + 2) + " of " +
+                     std::to_string(threads) + " (" + refusal + "; a limit on memory or "
+                     "processes, ulimit -v or ulimit -u?): give fewer with --threads");
   }
 #pragma omp parallel num_threads(threads)
   {
