@@ -43,33 +43,46 @@ int max_threads() {
   return std::max(kMaxThreads, omp_get_num_procs());
 }
 
-int checked_threads(long long count, const std::string& source) {
-  if (count > max_threads()) {
-    throw StudyError(source + " asks for " + std::to_string(count) + " threads, more than the "
-                     "limit of " + std::to_string(max_threads()) + " (1024, or the machine's "
-                     "hardware threads where it has more: beyond its cores threads only share "
-                     "them)");
+namespace {
+
+[[noreturn]] void refuse_threads(const std::string& source, const std::string& written) {
+  throw StudyError(source + " asks for " + written + " threads, more than the limit of " +
+                   std::to_string(max_threads()) + " (1024, or the machine's hardware threads "
+                   "where it has more: beyond its cores threads only share them)");
+}
+
+/// The thread count a variable gives: its digits up to `end` (the whole value, or the first
+/// level of OMP_NUM_THREADS's list), refused above the limit; 0 when they are not a positive
+/// integer, which leaves the value unused.
+int threads_of_variable(const char* name, const char* value, const char* end) {
+  unsigned long long n = 0;
+  const auto [at, error] = std::from_chars(value, end, n);
+  if (value == end || at != end || error == std::errc::invalid_argument) return 0;
+  if (error == std::errc::result_out_of_range ||
+      n > static_cast<unsigned long long>(max_threads())) {
+    refuse_threads(name, std::string(value, end));
   }
+  return static_cast<int>(n);
+}
+
+}  // namespace
+
+int checked_threads(long long count, const std::string& source) {
+  if (count > max_threads()) refuse_threads(source, std::to_string(count));
   return static_cast<int>(count);
 }
 
 int default_threads() {
   if (const char* cpus = std::getenv("SLURM_CPUS_PER_TASK")) {
-    // Slurm writes a positive integer; anything else leaves OpenMP's default.
-    long long n = 0;
-    const char* end = cpus + std::strlen(cpus);
-    const auto [at, error] = std::from_chars(cpus, end, n);
-    if (at == end && error == std::errc::result_out_of_range) {
-      throw StudyError("SLURM_CPUS_PER_TASK asks for " + std::string(cpus) + " threads, more "
-                       "than the limit of " + std::to_string(max_threads()));
-    }
-    if (at == end && error == std::errc() && n > 0) {
-      return checked_threads(n, "SLURM_CPUS_PER_TASK");
-    }
+    const int n = threads_of_variable("SLURM_CPUS_PER_TASK", cpus, cpus + std::strlen(cpus));
+    if (n > 0) return n;
   }
-  const int n = omp_get_max_threads();
-  return checked_threads(n, std::getenv("OMP_NUM_THREADS") ? "OMP_NUM_THREADS"
-                                                           : "OpenMP's default");
+  // libgomp keeps OMP_NUM_THREADS in 64 bits and returns it as an int, so 2^32 + 2 would be
+  // 2 threads: the variable is checked as written.
+  if (const char* omp = std::getenv("OMP_NUM_THREADS")) {
+    threads_of_variable("OMP_NUM_THREADS", omp, omp + std::strcspn(omp, ","));
+  }
+  return omp_get_max_threads();
 }
 
 void start_threads(int threads) {

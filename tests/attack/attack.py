@@ -12,6 +12,10 @@ The attacks (each draws its inputs from one seeded random generator, so a findin
   journals   damaged journals (flipped bytes, zeroed pages, cuts, garbage) through `--resume`
   shards     damaged shards through `merge`, `info` and `status`
   slurm      control characters and shell syntax in every `slurm` option
+  limits     huge counts (threads, shards, axis lengths, max_steps, max_jobs near 2^53 and 2^63),
+             tiny sample_dt and record_dt, oversized derived expressions, --reuse of a device,
+             a FIFO or a folder, under a 2 GB address-space limit: refused with exit 2
+             (file:line:col for a study) or run, never a crash, an exit 4 or a file left behind
 
     tests/attack/attack.py [--trials N] [--seed S] [--only KIND ...] [--binary PATH]
 
@@ -24,6 +28,7 @@ import argparse
 import os
 import random
 import re
+import resource
 import shutil
 import signal
 import subprocess
@@ -79,11 +84,11 @@ class Attacker:
         self._counter = 0
 
     # ---- running ------------------------------------------------------------------------
-    def run(self, args: list[str], cwd: Path, timeout: float = HANG_SECONDS) -> Result:
+    def run(self, args: list[str], cwd: Path, timeout: float = HANG_SECONDS, **popen) -> Result:
         start = time.monotonic()
         process = subprocess.Popen([str(self.binary), *args], cwd=cwd, stdin=subprocess.DEVNULL,
                                    stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                   start_new_session=True)
+                                   start_new_session=True, **popen)
         try:
             _, err = process.communicate(timeout=timeout)
             code: int | None = process.returncode
@@ -441,8 +446,133 @@ class Attacker:
             if list(Path("/tmp").glob("PWNED*")) or (folder / "PWNED").exists():
                 self.find("slurm", f"{option} {payload!r} wrote outside --dir", args, [])
 
+    # ---- limits -------------------------------------------------------------------------
+    def limits_study(self, base: str) -> tuple[str, str, bool]:
+        """A study beyond a limit: (what, text, whether it must be refused)."""
+        huge = self.random.choice(["10000001", "4294967298", "9007199254740992",
+                                   "9223372036854775807", "18446744073709551616", "1e30"])
+        axis = "  xi: {linspace: [0.2, 1.6, 48]}\n"
+        kind = self.random.randrange(7)
+        if kind == 0:  # one axis too long, or two whose product is beyond the job limit
+            n = self.random.choice([huge, "10000000 "])
+            extra = "" if n == huge else "  kappa: {linspace: [0.04, 0.05, 10000000]}\n"
+            return f"linspace n = {n.strip()}", base.replace(
+                axis, f"  xi: {{linspace: [0.2, 1.6, {n.strip()}]}}\n" + extra), True
+        if kind == 1:
+            value = self.random.choice([huge, "0", "-1", "2.5", "9007199254740991"])
+            return f"max_steps {value}", base.replace(
+                "  t_end: 20.0\n", f"  t_end: 20.0\n  max_steps: {value}\n"), value != "9007199254740991"
+        if kind == 2:
+            return f"refine.max_jobs {huge}", base + (
+                f"refine: {{observable: regime, depth: 2, max_jobs: {huge}}}\n"), True
+        if kind in (3, 4):
+            key = "sample_dt" if kind == 3 else "record_dt"
+            dt = self.random.choice(["1.0e-300", "1.0e-12", "1.0e-9", "5.0e-7", "1.0e-320"])
+            return f"{key} {dt}", base.replace("  t_end: 20.0\n", f"  t_end: 20.0\n  {key}: {dt}\n"), True
+        if kind == 5:
+            value = self.random.choice([huge, "-1"])
+            return f"record.jobs [{value}]", base.replace("jobs: [5, 40]", f"jobs: [5, {value}]"), True
+        # A derived expression of 4 KB and more, which parses or fails at its end.
+        terms = " + 0 * xi" * self.random.choice([500, 2000])
+        tail = self.random.choice(["", " + Gama", " + (xi"])
+        expression = f"xi * Gamma * sqrt(kappa / I){terms}{tail}"
+        return f"a derived expression of {len(expression)} characters ending {tail!r}", base.replace(
+            '"xi * Gamma * sqrt(kappa / I)"', f'"{expression}"'), tail != ""
 
-ATTACKS = {"studies": 20, "outputs": 2, "kills": 1, "journals": 1, "shards": 4, "slurm": 4}
+    def attack_limits(self, trials: int) -> None:
+        folder = self.fresh_dir("limits")
+        base = BLOCK_SMALL.read_text()
+        (folder / "s.yaml").write_text(base)
+        fifo = folder / "fifo"
+        os.mkfifo(fifo)
+        location = re.compile(r"[^\s:]+\.yaml:\d+:\d+: ")
+        gib = 1 << 30
+
+        def limited(stack: int | None = None):
+            def apply() -> None:
+                resource.setrlimit(resource.RLIMIT_AS, (2 * gib, 2 * gib))
+                if stack:
+                    resource.setrlimit(resource.RLIMIT_STACK, (stack, stack))
+            return apply
+
+        counts = ["1025", "100000", "4294967298", "99999999999", "9223372036854775807",
+                  "18446744073709551616", "1e30", "-1", "0"]
+        for trial in range(trials):
+            out = f"out_{trial}.h5"
+            env = dict(os.environ)
+            stack = None
+            must_refuse = True
+            study_at_fault = False
+            reason = ""
+            kind = self.random.randrange(5)
+            if kind == 0:
+                count = self.random.choice(counts)
+                source = self.random.choice(["--threads", "OMP_NUM_THREADS", "SLURM_CPUS_PER_TASK"])
+                args = ["run", "s.yaml", "-o", out, "--quiet"]
+                if source == "--threads":
+                    args += ["--threads", count]
+                else:
+                    env[source] = count
+                    # Not a positive integer: OpenMP and oddsweep leave such a value unused.
+                    must_refuse = count not in ("-1", "0", "1e30")
+                what = f"{source} {count}"
+            elif kind == 1:  # a team whose stacks the address space cannot hold
+                stack = gib
+                threads = self.random.choice([3, 4, 8])
+                args = ["run", "s.yaml", "-o", out, "--quiet", "--threads", str(threads)]
+                what = f"--threads {threads} with 1 GiB stacks in 2 GiB"
+            elif kind == 2:
+                n = self.random.choice(["49", "4294967298", "4294967296", "99999999999",
+                                        "18446744073709551616", "48"])
+                i = str(self.random.randrange(min(int(n), 2**63)))
+                if self.random.random() < 0.5:
+                    args = ["run", "s.yaml", "-o", out, "--quiet", "--shard", f"{i}/{n}"]
+                else:
+                    args = ["run", "s.yaml", "-o", out, "--quiet"]
+                    env.update(SLURM_ARRAY_TASK_ID=i, SLURM_ARRAY_TASK_MIN="0",
+                               SLURM_ARRAY_TASK_COUNT=n)
+                must_refuse = n != "48"
+                what = f"shard {i}/{n}"
+            elif kind == 3:
+                target = self.random.choice(["/dev/zero", str(fifo), str(folder), "/dev/null"])
+                args = ["run", "s.yaml", "-o", out, "--quiet", "--reuse", target]
+                what = f"--reuse {target}"
+                reason = "" if target == str(folder) else "not a regular file"
+            else:
+                what, text, must_refuse = self.limits_study(base)
+                study = folder / f"limits_{trial}.yaml"
+                study.write_text(text)
+                args = ["run", study.name, "-o", out, "--quiet"]
+                study_at_fault = True
+                reason = ("unknown symbol 'Gama'" if "Gama" in what else
+                          "does not parse" if "(xi" in what else "")
+            for command in ([["validate", args[1]], ["run", args[1], "--dry-run"]]
+                            if study_at_fault else []) + [args]:
+                self.count("limits")
+                result = self.run(command, folder, timeout=30, env=env,
+                                  preexec_fn=limited(stack))
+                shown = command + [f"({what})"]
+                if self.check("limits", shown, result, [folder / command[1]]):
+                    continue
+                if must_refuse and result.code not in (2, 3):
+                    self.find("limits", f"{what}: exit {result.code}, not refused: "
+                              + result.stderr.strip()[:200], shown, [folder / command[1]])
+                if result.code == 2 and study_at_fault and not location.search(result.stderr):
+                    self.find("limits", f"{what}: refused without file:line:col: "
+                              + result.stderr.strip()[:300], shown, [folder / command[1]])
+                if result.code in (2, 3) and reason and reason not in result.stderr:
+                    self.find("limits", f"{what}: the message lost its reason ({reason!r}): "
+                              + result.stderr.strip()[-300:], shown, [folder / command[1]])
+                left = [p.name for p in folder.glob(out + ".*")]
+                if left:
+                    self.find("limits", f"{what}: exit {result.code} left {', '.join(left)}",
+                              shown, [folder / command[1]])
+                    for path in folder.glob(out + ".*"):
+                        path.unlink()
+
+
+ATTACKS = {"studies": 20, "outputs": 2, "kills": 1, "journals": 1, "shards": 4, "slurm": 4,
+           "limits": 6}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -93,9 +93,18 @@ TEST(ThreadLimit, CountsAboveTheLimitAreRefusedNamingTheirSource) {
   {
     // Beyond 64 bits: refused as such, not wrapped (atoi's overflow is undefined).
     const ScopedEnv slurm("SLURM_CPUS_PER_TASK", "99999999999999999999");
-    EXPECT_EQ(refusal([] { default_threads(); }),
-              "SLURM_CPUS_PER_TASK asks for 99999999999999999999 threads, more than the limit "
-              "of " + std::to_string(max_threads()));
+    EXPECT_EQ(refusal([] { default_threads(); }).rfind("SLURM_CPUS_PER_TASK asks for "
+                                                       "99999999999999999999 threads",
+                                                       0),
+              0u);
+  }
+  {
+    // libgomp keeps it in 64 bits and returns it as an int: 2^32 + 2 gave 2 threads.
+    const ScopedEnv omp("OMP_NUM_THREADS", "4294967298,2");
+    EXPECT_EQ(refusal([] { default_threads(); }).rfind("OMP_NUM_THREADS asks for 4294967298 "
+                                                       "threads",
+                                                       0),
+              0u);
   }
   EXPECT_EQ(refusal([] { start_threads(4); }), "");
 }
