@@ -22,6 +22,16 @@ std::string numbers_text(const std::vector<double>& values) {
   return text;
 }
 
+/// sha256_hex(numbers_text(values)), one number at a time.
+std::string numbers_sha256(const std::vector<double>& values) {
+  Sha256 hash;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (i) hash.update(" ");
+    hash.update(format_number(values[i]));
+  }
+  return hash.hex();
+}
+
 void add_sorted(std::vector<std::pair<std::string, std::string>>& out, const std::string& prefix,
                 std::vector<std::pair<std::string, double>> values) {
   std::sort(values.begin(), values.end());
@@ -53,13 +63,14 @@ std::vector<std::pair<std::string, std::string>> canonical_sections(const Study&
   add_sorted(out, "parameters.", study.parameters);
   for (std::size_t a = 0; a < study.axes.size(); ++a) {
     const Axis& axis = study.axes[a];
-    // A long axis enters by the hash of its values, not by a text of tens of megabytes.
-    const std::string values = numbers_text(axis.values);
+    // A long axis enters by the hash of its values' text, a text of tens of megabytes that
+    // is never built.
     out.emplace_back("sweep." + axis.name,
                      "axis " + std::to_string(a) + ", " + std::to_string(axis.values.size()) +
                          " values: " +
-                         (axis.values.size() <= kListedValues ? values
-                                                              : "sha256 " + sha256_hex(values)));
+                         (axis.values.size() <= kListedValues
+                              ? numbers_text(axis.values)
+                              : "sha256 " + numbers_sha256(axis.values)));
   }
   out.emplace_back("combine", study.combine == Combine::zip ? "zip" : "product");
   for (std::size_t d = 0; d < study.derived.size(); ++d) {

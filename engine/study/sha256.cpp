@@ -16,6 +16,7 @@
 // All arithmetic is modulo 2^32 (std::uint32_t wraps by definition).
 #include "study.hpp"
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cstdint>
@@ -76,23 +77,39 @@ void compress(std::array<std::uint32_t, 8>& hash, const unsigned char* block) {
 
 }  // namespace
 
-std::string sha256_hex(const std::string& bytes) {
-  std::array<std::uint32_t, 8> hash = kInitialHash;
-  const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
-  const std::size_t full_blocks = bytes.size() / 64;
-  for (std::size_t i = 0; i < full_blocks; ++i) compress(hash, data + 64 * i);
+Sha256::Sha256() : hash_(kInitialHash) {}
 
+void Sha256::update(std::string_view bytes) {
+  const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
+  std::size_t n = bytes.size();
+  length_ += n;
+  if (filled_ > 0) {
+    const std::size_t taken = std::min(n, block_.size() - filled_);
+    std::copy(data, data + taken, block_.begin() + static_cast<std::ptrdiff_t>(filled_));
+    filled_ += taken;
+    data += taken;
+    n -= taken;
+    if (filled_ < block_.size()) return;
+    compress(hash_, block_.data());
+    filled_ = 0;
+  }
+  for (; n >= 64; data += 64, n -= 64) compress(hash_, data);
+  std::copy(data, data + n, block_.begin());
+  filled_ = n;
+}
+
+std::string Sha256::hex() {
   // Padding: the tail of the message, 0x80, zeros, and the length in bits (big-endian), in one
   // block, or two when fewer than 9 bytes are left after the tail.
   std::array<unsigned char, 128> tail{};
-  const std::size_t rest = bytes.size() - 64 * full_blocks;
-  for (std::size_t i = 0; i < rest; ++i) tail[i] = data[64 * full_blocks + i];
-  tail[rest] = 0x80;
-  const std::size_t tail_size = rest + 9 <= 64 ? 64 : 128;
-  const std::uint64_t bit_length = static_cast<std::uint64_t>(bytes.size()) * 8;
+  std::copy(block_.begin(), block_.begin() + static_cast<std::ptrdiff_t>(filled_), tail.begin());
+  tail[filled_] = 0x80;
+  const std::size_t tail_size = filled_ + 9 <= 64 ? 64 : 128;
+  const std::uint64_t bit_length = length_ * 8;
   for (std::size_t i = 0; i < 8; ++i) {
     tail[tail_size - 1 - i] = static_cast<unsigned char>(bit_length >> (8 * i));
   }
+  std::array<std::uint32_t, 8> hash = hash_;
   for (std::size_t offset = 0; offset < tail_size; offset += 64) compress(hash, &tail[offset]);
 
   static constexpr char kHexDigits[] = "0123456789abcdef";
@@ -102,6 +119,12 @@ std::string sha256_hex(const std::string& bytes) {
     for (int shift = 28; shift >= 0; shift -= 4) hex += kHexDigits[(word >> shift) & 0xf];
   }
   return hex;
+}
+
+std::string sha256_hex(const std::string& bytes) {
+  Sha256 hash;
+  hash.update(bytes);
+  return hash.hex();
 }
 
 }  // namespace oddsweep

@@ -11,9 +11,11 @@
 #include "registry.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace oddsweep {
@@ -191,5 +193,20 @@ std::string output_path_problem(const std::string& path);
 
 /// Lower-case hex SHA-256 of a byte string (FIPS 180-4).
 std::string sha256_hex(const std::string& bytes);
+
+/// The same over bytes given in pieces: the hash of a text never built whole.
+class Sha256 {
+ public:
+  Sha256();
+  void update(std::string_view bytes);
+  /// The hash of everything given so far (more may follow).
+  std::string hex();
+
+ private:
+  std::array<std::uint32_t, 8> hash_;
+  std::array<unsigned char, 64> block_{};  ///< a block not yet full
+  std::size_t filled_ = 0;
+  std::uint64_t length_ = 0;
+};
 
 }  // namespace oddsweep

@@ -55,7 +55,7 @@ namespace oddsweep {
 
 namespace study_reading {
 
-Study StudyReader::read(const std::string& contents) {
+Study StudyReader::read(const std::string& contents) && {
   study_.path = file_;
   study_.text = contents;
   study_.text_sha256 = sha256_hex(contents);
@@ -104,7 +104,7 @@ Study StudyReader::read(const std::string& contents) {
   read_output(top);
   check_model_accepts(top);
   study_.sha256 = study_identity(study_);
-  return study_;
+  return std::move(study_);
 }
 
 void StudyReader::read_output(const Map& top) {

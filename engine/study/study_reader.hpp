@@ -90,7 +90,8 @@ class StudyReader {
   StudyReader(const std::string& file, const ModelRegistry& registry)
       : file_(file), registry_(registry) {}
 
-  Study read(const std::string& contents);
+  /// Reads once: the study is moved out.
+  Study read(const std::string& contents) &&;
 
  private:
   void read_header(const Map& top);

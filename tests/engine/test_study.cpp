@@ -757,7 +757,30 @@ TEST(Sha256, StandardVectors) {
   };
   for (const auto& [message, digest] : vectors) {
     EXPECT_EQ(sha256_hex(message), digest) << message.size() << " bytes";
+    // In pieces of every size from 1 to 130 bytes (within a block, across one, several), and
+    // read again after more bytes: the same digest.
+    for (std::size_t piece = 1; piece <= 130 && message.size() < 200; ++piece) {
+      Sha256 hash;
+      for (std::size_t at = 0; at < message.size(); at += piece) {
+        hash.update(std::string_view(message).substr(at, piece));
+      }
+      EXPECT_EQ(hash.hex(), digest) << message.size() << " bytes in pieces of " << piece;
+    }
   }
+  Sha256 growing;
+  growing.update("ab");
+  EXPECT_EQ(growing.hex(), sha256_hex("ab"));
+  growing.update("c");
+  EXPECT_EQ(growing.hex(), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+}
+
+// A long axis enters the identity by the hash of its values' text, hashed as it is made: the
+// identity of a 100001-value axis is the one the whole text gave (computed with it).
+TEST(Sha256, ALongAxisKeepsItsIdentity) {
+  const ModelRegistry registry = test_models::registry();
+  const Study study = parse_study_text(
+      "study: s\nmodel: toy\nsweep:\n  kappa: {linspace: [1, 2, 100001]}\n", "s.yaml", registry);
+  EXPECT_EQ(study.sha256, "551670a9406140c12456b01954dd08fe26f92d9a770e89ccf568157a545cbd25");
 }
 
 }  // namespace
