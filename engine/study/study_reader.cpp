@@ -548,13 +548,13 @@ void StudyReader::read_integrator(const Map& top) {
   }
   const double samples = samples_per_job(settings.t_end, settings.sample_dt);
   if (samples > kMaxSamplesPerJob) {
-    const Entry* at = integrator.find("sample_dt");
-    (at ? at : integrator.find("t_end"))
-        ->value.fail("t_end = " + format_number(settings.t_end) + " with sample_dt = " +
-                     format_number(settings.sample_dt) + " gives " + count_text(samples) +
-                     " samples per job, more than the limit of " +
-                     count_text(kMaxSamplesPerJob) + " (observers keep every sample): "
-                     "raise sample_dt");
+    const Entry* given = integrator.find("sample_dt");
+    if (given == nullptr) given = integrator.find("t_end");
+    (given ? given->value : entry->key)
+        .fail("t_end = " + format_number(settings.t_end) + " with sample_dt = " +
+              format_number(settings.sample_dt) + " gives " + count_text(samples) +
+              " samples per job, more than the limit of " + count_text(kMaxSamplesPerJob) +
+              " (observers keep every sample): raise sample_dt");
   }
 }
 

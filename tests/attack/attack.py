@@ -460,24 +460,27 @@ class Attacker:
                 axis, f"  xi: {{linspace: [0.2, 1.6, {n.strip()}]}}\n" + extra), True
         if kind == 1:
             value = self.random.choice([huge, "0", "-1", "2.5", "9007199254740991"])
-            return f"max_steps {value}", base.replace(
-                "  t_end: 20.0\n", f"  t_end: 20.0\n  max_steps: {value}\n"), value != "9007199254740991"
+            text = base.replace("  t_end: 20.0\n", f"  t_end: 20.0\n  max_steps: {value}\n")
+            return f"max_steps {value}", text, value != "9007199254740991"
         if kind == 2:
             return f"refine.max_jobs {huge}", base + (
                 f"refine: {{observable: regime, depth: 2, max_jobs: {huge}}}\n"), True
         if kind in (3, 4):
             key = "sample_dt" if kind == 3 else "record_dt"
             dt = self.random.choice(["1.0e-300", "1.0e-12", "1.0e-9", "5.0e-7", "1.0e-320"])
-            return f"{key} {dt}", base.replace("  t_end: 20.0\n", f"  t_end: 20.0\n  {key}: {dt}\n"), True
+            text = base.replace("  t_end: 20.0\n", f"  t_end: 20.0\n  {key}: {dt}\n")
+            return f"{key} {dt}", text, True
         if kind == 5:
             value = self.random.choice([huge, "-1"])
-            return f"record.jobs [{value}]", base.replace("jobs: [5, 40]", f"jobs: [5, {value}]"), True
+            text = base.replace("jobs: [5, 40]", f"jobs: [5, {value}]")
+            return f"record.jobs [{value}]", text, True
         # A derived expression of 4 KB and more, which parses or fails at its end.
         terms = " + 0 * xi" * self.random.choice([500, 2000])
         tail = self.random.choice(["", " + Gama", " + (xi"])
         expression = f"xi * Gamma * sqrt(kappa / I){terms}{tail}"
-        return f"a derived expression of {len(expression)} characters ending {tail!r}", base.replace(
-            '"xi * Gamma * sqrt(kappa / I)"', f'"{expression}"'), tail != ""
+        text = base.replace('"xi * Gamma * sqrt(kappa / I)"', f'"{expression}"')
+        what = f"a derived expression of {len(expression)} characters ending {tail!r}"
+        return what, text, tail != ""
 
     def attack_limits(self, trials: int) -> None:
         folder = self.fresh_dir("limits")

@@ -434,8 +434,11 @@ TEST(StudyLimits, EachLimitHoldsAtItsValueAndRefusesBeyond) {
   models.add(wide);
   const std::string head = "study: s\nmodel: wide\nrecord: {jobs: [0]}\n";
   // 2 x 10^6 rows of 50: 10^8 numbers (t_end / record_dt = 1999999 steps, then t_end).
-  EXPECT_EQ(error_of_text(head + "integrator: {t_end: 1999999, sample_dt: 1, record_dt: 1}\n", models), "");
-  EXPECT_EQ(error_of_text(head + "integrator: {t_end: 2000000, sample_dt: 1, record_dt: 1}\n", models),
+  EXPECT_EQ(
+      error_of_text(head + "integrator: {t_end: 1999999, sample_dt: 1, record_dt: 1}\n", models),
+      "");
+  EXPECT_EQ(
+      error_of_text(head + "integrator: {t_end: 2000000, sample_dt: 1, record_dt: 1}\n", models),
             "inline.yaml:4:55: integrator.record_dt: t_end = 2e+06 with record_dt = 1 gives "
             "2000001 recorded rows per job of 50 numbers (the series of model 'wide' and the "
             "time), 100000050 numbers, more than the limit of 100000000 (800 MB) a recorded job "
