@@ -6,6 +6,7 @@
 // whole and exits with the I/O code, and no symbolic link is written through.
 #include "journal.hpp"
 #include "shell.hpp"
+#include "study.hpp"
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
@@ -413,17 +414,17 @@ TEST_F(Damage, StatusOfLoopsAndForeignFilesIsAnIoError) {
   {
     JournalHeader h;
     h.study_sha256 = std::string(64, 'a');
-    h.job_count = std::uint64_t{1} << 52;  // a count a study may have
+    h.job_count = kMaxGridJobs + kMaxRefinedJobs;  // the most jobs a study may have
     h.observable_count = 1;
     JournalWriter w(path("huge.h5.journal"), h, false);
     JobResult r;
-    r.index = (std::uint64_t{1} << 52) - 1;
+    r.index = h.job_count - 1;
     r.status = JobStatus::ok;
     r.observables = {1.0};
     w.append(r);
   }
   EXPECT_EQ(shell(kBinary + " status " + path("huge.h5") + " >" + path("status.out")), 0);
-  EXPECT_NE(read_text(path("status.out")).find("jobs: 1 done (0 failed), 4503599627370495 left"),
+  EXPECT_NE(read_text(path("status.out")).find("jobs: 1 done (0 failed), 1009999999 left"),
             std::string::npos)
       << read_text(path("status.out"));
 }
