@@ -4,13 +4,14 @@ Each run is one job of `oddsweep run` on one thread: the ring_impact model (stud
 ring_impact.cpp) with the paper's per-vertex values (a = 0.075 m, m = 0.2 kg, kappa =
 20e-3 N m/rad, Gamma = 4e-3 N m s/rad, kappa_a = 9.9e-3 N m/rad) launched at 0.26 m/s at the
 wall, integrated for t_end = 1 s at the model's default tolerances, with the engine's
-automatic linear solver (KLU with AMD ordering from 16 unknowns: every ring here). Times, the fastest of --repeat runs:
+automatic linear solver (KLU with AMD ordering from 16 unknowns: every ring here). Times, the
+fastest of --repeat runs:
   wall  the sweep's own seconds (oddsweep's stderr: no start-up, study parsing or HDF5
         writing);
   cpu   user + system seconds of the `oddsweep run` process (getrusage of the child), less
-        those of the same study run to t_end = 1 ms (one sample), before the ring reaches the wall (at
-        3.8 ms): start-up, parsing, KLU's analysis and the HDF5 file are fixed costs of
-        ~60 ms that would otherwise flatten the fit. On this 2-core machine shared with
+        those of the same study run to t_end = 1 ms (one sample), before the ring reaches the
+        wall (at 3.8 ms): start-up, parsing, KLU's analysis and the HDF5 file are fixed costs
+        of ~60 ms that would otherwise flatten the fit. On this 2-core machine shared with
         other people's builds the wall time of a single-threaded run is inflated by whatever
         else runs (a factor of two at a load average of 7 was seen); the CPU time much less,
         so the fits are given for both.
@@ -21,12 +22,13 @@ libklu (refactorisation and triangular solves) and in CVODE's forming of M = I -
 (SUNMatCopy, SUNMatScaleAddI, SUNMatZero); their seconds are those shares of the cpu time.
 
 Exponents p of cost ~ N^p are least-squares fits over the rings of N >= 48 (at N = 12 the
-fixed costs of a step, not N, dominate): total time per simulated second = time per step x steps, so p_time = p_per_step + p_steps.
+fixed costs of a step, not N, dominate): total time per simulated second = time per step x
+steps, so p_time = p_per_step + p_steps.
 
 What is linear and what is not. The cost of a step is what the sparse Jacobian makes linear
 (KLU's fill and flops are linear in N: a ring has no long-range coupling), and it is what the
-requirement on the lattice studies is about. The number of steps per simulated second is not a property
-of the solver but of this problem, and it grows weakly (p_steps ~ 0.16):
+requirement on the lattice studies is about. The number of steps per simulated second is not a
+property of the solver but of this problem, and it grows weakly (p_steps ~ 0.16):
 - Not the stiffness. The Jacobian's spectrum is bounded independently of N: its fastest
   eigenvalues are per-vertex quantities (bond stretching 2 sqrt(k/m) ~ 1.4e3 rad/s with its
   damping rate ~ 4 c_b/m, the wall spring and the regularised friction slope
@@ -46,10 +48,11 @@ of the solver but of this problem, and it grows weakly (p_steps ~ 0.16):
   resolve, with a burst of small steps for the whole ring, since one step size serves every
   vertex. (With the former quadratic onset, whose f'' jumped, every touch also cost
   error-test failures: 990 at N = 768 against 384 with the smoothstep, the steps 11,071
-  against 8,870, the exponent of the steps 0.16 either way: bench/README.md#contact-onset.) A larger ring is flatter (its k-th vertex from the bottom lies
-  pi a k^2 / N above the lowest one), so more vertices reach the wall while the ring is
-  stopped: vertices entering contact in the second (seen at the 5 ms samples) 9, 20, 37, 57
-  for N = 12, 48, 192, 768, about sqrt(N). Per vertex a larger ring is less eventful
+  against 8,870, the exponent of the steps 0.16 either way: bench/README.md#contact-onset.)
+  A larger ring is flatter (its k-th vertex from the bottom lies pi a k^2 / N above the lowest
+  one), so more vertices reach the wall while the ring is stopped: vertices entering contact
+  in the second (seen at the 5 ms samples) 9, 20, 37, 57 for N = 12, 48, 192, 768, about
+  sqrt(N). Per vertex a larger ring is less eventful
   (0.75 to 0.07 touches per vertex), but with one global step size the steps follow the
   events of the whole ring. The same problem per vertex, with a cost linear in N, would need
   a multirate integrator or a ring that is not flatter when larger (which a ring of fixed a

@@ -122,7 +122,8 @@ class Bench:
         """The study with `sweep` as its sweep (None: its own), no threshold search and no
         output (keep: both kept), its whole integrator block written out (t_end and method
         optionally changed), and optionally the series of its first `record` jobs recorded."""
-        dropped = {"record", "threshold", "output", "integrator"} - ({"threshold"} if keep else set())
+        dropped = ({"record", "threshold", "output", "integrator"}
+                   - ({"threshold"} if keep else set()))
         if sweep is not None:
             dropped |= {"sweep", "combine"}
         lines, skipping = [], False
@@ -274,6 +275,7 @@ def main():
     tight = (REFERENCE_RTOL, REFERENCE_ATOL)
     reference = b.cxx(b.bare, 1, jobs=acc, final=acc, tolerances=tight)["final_states"]
     cross_check = b.cxx(b.odeint, 1, jobs=acc, final=acc, tolerances=tight)["final_states"]
+
     def recorded_finals(method):
         run = b.oddsweep_run(b.variant(f"accuracy_{method}", b.axis_list(acc), record=len(acc),
                                        method=method), 1, f"accuracy_{method}")
@@ -320,12 +322,12 @@ def main():
     one_job = b.variant("one_job", b.axis_list([b.callgrind_job]))
     cg = {}
     run, total, incl = b.callgrind("oddsweep", [b.oddsweep, "run", one_job, "-o",
-                                               b.tmp / "one_job.h5", "--threads", "1"])
+                                                b.tmp / "one_job.h5", "--threads", "1"])
     steps = int(re.search(r"solver: (\d+) steps", run.stderr).group(1))
     cg["oddsweep"] = (total, inclusive_ir(incl, "oddsweep::run_job("), steps, incl)
     one_job_erk = b.variant("one_job_erk", b.axis_list([b.callgrind_job]), method="arkode_erk")
     run, total, incl = b.callgrind("oddsweep_erk", [b.oddsweep, "run", one_job_erk, "-o",
-                                                   b.tmp / "one_job_erk.h5", "--threads", "1"])
+                                                    b.tmp / "one_job_erk.h5", "--threads", "1"])
     steps = int(re.search(r"solver: (\d+) steps", run.stderr).group(1))
     cg["oddsweep_erk"] = (total, inclusive_ir(incl, "oddsweep::run_job("), steps, incl)
     for key, cmd in (("bare", [b.bare]), ("fused", [b.bare, "--fused-vector-ops"]),
@@ -507,11 +509,12 @@ def main():
                                      "ResultWriter::ResultWriter(", "JournalWriter::append(",
                                      "parse_study(", "_dl_start")),
                        ("oddsweep_erk", ("oddsweep::run_job(", "oddsweep::Integrator::run(",
-                                     "ERKStepEvolve", "N_VLinearCombination",
-                                     "Integrator::Impl::rhs(", "OddBlock::rhs(",
-                                     "OddBlockObserver::sample(", "ParameterResolver::resolve(",
-                                     "ResultWriter::ResultWriter(", "JournalWriter::append(",
-                                     "parse_study(", "_dl_start")),
+                                         "ERKStepEvolve", "N_VLinearCombination",
+                                         "Integrator::Impl::rhs(", "OddBlock::rhs(",
+                                         "OddBlockObserver::sample(",
+                                         "ParameterResolver::resolve(",
+                                         "ResultWriter::ResultWriter(", "JournalWriter::append(",
+                                         "parse_study(", "_dl_start")),
                        ("bare", ("run_timed(", "BareErkLoop::run(", "ERKStepEvolve",
                                  "N_VLinearCombination", "BareErkLoop::rhs(", "OddBlock::rhs(",
                                  "OddBlockObserver::sample(")),

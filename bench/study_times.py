@@ -59,9 +59,9 @@ BASELINE_INTEGRATOR = {
 }
 # scripts/demo's studies, in its order (the demo's time target: 20 s on 2 threads)
 DEMO_STUDIES = ["hopf_xi", "hexagon_cycle", "flux_kappa_a", "flux_theory", "rebound_momenta",
-                "rebound_box", "rebound_box_lattice", "wall_geometry", "odd_ratio", "odd_ratio_sizes", "odd_ratio_bulk",
-                "rayleigh_growth", "point_force_field", "steering_nu_o", "climbing_wheel",
-                "climbing_terrain"]
+                "rebound_box", "rebound_box_lattice", "wall_geometry", "odd_ratio",
+                "odd_ratio_sizes", "odd_ratio_bulk", "rayleigh_growth", "point_force_field",
+                "steering_nu_o", "climbing_wheel", "climbing_terrain"]
 DEMO_TARGET_S = 20.0
 
 
@@ -165,6 +165,7 @@ def main():
               f"   target < {target:g} s: {verdict}")
     with tempfile.TemporaryDirectory(prefix="oddsweep-study-times-") as tmp:
         speed_table(binary, Path(tmp), args.threads)
+
 
 if __name__ == "__main__":
     main()

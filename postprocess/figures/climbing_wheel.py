@@ -64,8 +64,8 @@ def job_parameters(ds, path: str, job: int) -> dict:
 def profile_points(p: dict) -> np.ndarray:
     """The polyline of climbing_profile() (studies/climbing_wheel.cpp) for parameters p."""
     alpha = np.radians(p["profile_angle"])
-    along, normal = np.array([np.cos(alpha), np.sin(alpha)]), np.array([-np.sin(alpha),
-                                                                         np.cos(alpha)])
+    along = np.array([np.cos(alpha), np.sin(alpha)])
+    normal = np.array([-np.sin(alpha), np.cos(alpha)])
     s = [-p["profile_behind"]]
     heights = [0.0]
     height, wavelength, start = p["terrain_height"], p["terrain_wavelength"], p["terrain_start"]

@@ -4,8 +4,8 @@ a figure is written (150 dpi, then closed).
 
 The scripts are run as files (``/usr/bin/python3 postprocess/figures/x.py ...``), so their
 folder is on sys.path and ``import figure_common`` finds this module, from any working
-directory; it finds the ``postprocess`` package installed or, failing that, in the checkout. A script imports it
-before ``matplotlib.pyplot``: importing it chooses the backend.
+directory; it finds the ``postprocess`` package installed or, failing that, in the checkout. A
+script imports it before ``matplotlib.pyplot``: importing it chooses the backend.
 """
 
 from __future__ import annotations

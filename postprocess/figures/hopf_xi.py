@@ -111,7 +111,7 @@ def phase_portrait_figure(f: h5py.File, path: str) -> None:
         reach = np.hypot(z[:, 0], z[:, 1]).max()
         if reach > 0.5 * z_lim:
             ax.plot(z_lim * np.cos(circle), z_lim * np.sin(circle), "k--", lw=0.8,
-                    label=f"$|z| = z_{{lim}}$")
+                    label="$|z| = z_{lim}$")
             reach = max(reach, z_lim)
         ax.set_xlim(-1.15 * reach, 1.15 * reach)
         ax.set_ylim(-1.15 * reach, 1.15 * reach)

@@ -7,11 +7,11 @@ Usage::
     /usr/bin/python3 postprocess/figures/rebound_momenta.py results/rebound_momenta.h5 \\
         --box results/rebound_box.h5 [--box-lattice results/rebound_box_lattice.h5] -o results/
 
-writes ``rebound_momenta_ratios.png``: p_y,out/p_y,in (top) and p_x,out/p_y,in (bottom) of the ring's
-centre of mass after its last release from the wall, one marker series per launch speed, with
-the box model's lines at the paper's Sigma = 0.42 (solid) and at Sigma fitted to the lattice's
-passive rebound (dashed). The wall damping the lattice ran at (calibrated) is in the title.
-Both files are signed in the same frame: y along the wall's outward normal (a rebound has
+writes ``rebound_momenta_ratios.png``: p_y,out/p_y,in (top) and p_x,out/p_y,in (bottom) of the
+ring's centre of mass after its last release from the wall, one marker series per launch speed,
+with the box model's lines at the paper's Sigma = 0.42 (solid) and at Sigma fitted to the
+lattice's passive rebound (dashed). The wall damping the lattice ran at (calibrated) is in the
+title. Both files are signed in the same frame: y along the wall's outward normal (a rebound has
 p_y,out > 0), x along the wall, and the box carries the ring's handedness (theta =
 -arctan(8 pi kappa_a/(N kappa))), so every p_x curve has the sign of kappa_a. The caption says
 why the box's p_x is cubic near kappa_a = 0 where the lattice's is linear.

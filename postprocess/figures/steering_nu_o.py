@@ -23,9 +23,10 @@ the same 5 x 10 wall): the cubic nu^o = c1 r + c3 r^3, r = kappa_a/kappa, fitted
 ``--calibration`` by odd_ratio.calibration_fit (the paper's procedure). The calibration file
 must describe the same wall (rows, columns, bar length, stiffnesses), or the script stops:
 nu^o depends on the wall's size (configs/odd_ratio_sizes.yaml; the bulk's slope is 0.5765,
-the 5 x 10 wall's 0.6208), and the axis label names the wall. Without it the figures use the wall_impact model's own nu_o observable (the
-calibration's exact tangent at each kappa_a); with it both are compared and the largest
-difference is printed. Markers are coloured by the sign of kappa_a, as in the paper.
+the 5 x 10 wall's 0.6208), and the axis label names the wall. Without it the figures use the
+wall_impact model's own nu_o observable (the calibration's exact tangent at each kappa_a); with
+it both are compared and the largest difference is printed. Markers are coloured by the sign of
+kappa_a, as in the paper.
 """
 
 from __future__ import annotations

@@ -154,7 +154,8 @@ class Attacker:
                 text = text[:at] + text[at + self.random.randint(1, 40):]
             elif kind == 2 and text:  # flip a byte
                 at = min(at, len(text) - 1)
-                text = text[:at] + chr(ord(text[at]) ^ (1 << self.random.randrange(7))) + text[at + 1:]
+                text = (text[:at] + chr(ord(text[at]) ^ (1 << self.random.randrange(7)))
+                        + text[at + 1:])
             elif kind == 3:  # duplicate a line
                 lines = text.splitlines(keepends=True)
                 if lines:
@@ -183,7 +184,8 @@ class Attacker:
             shutil.copytree(ROOT / "configs", copy / "configs")
             shutil.copytree(ROOT / "tests/data", copy / "tests/data")
             (copy / "results").mkdir()
-        seeds = sorted((copy / "configs").glob("*.yaml")) + sorted((copy / "tests/data").rglob("*.yaml"))
+        seeds = (sorted((copy / "configs").glob("*.yaml"))
+                 + sorted((copy / "tests/data").rglob("*.yaml")))
         location = re.compile(r"[^\s:]+:\d+:\d+")
         for _ in range(trials):
             seed = self.random.choice(seeds)
@@ -196,10 +198,12 @@ class Attacker:
                 if self.check("studies", args, result, [mutated]):
                     continue
                 if result.code == 2 and not location.search(result.stderr):
-                    self.find("studies", "rejected without file:line:col: " + result.stderr.strip()[:300],
+                    self.find("studies",
+                              "rejected without file:line:col: " + result.stderr.strip()[:300],
                               args, [mutated])
                 if len(result.stderr) > 20000:
-                    self.find("studies", f"a {len(result.stderr)}-character message", args, [mutated])
+                    self.find("studies", f"a {len(result.stderr)}-character message", args,
+                              [mutated])
             mutated.unlink()
 
     # ---- outputs and symbolic links -----------------------------------------------------
@@ -230,9 +234,10 @@ class Attacker:
             result = self.run(args, study_dir, timeout=60)
             if self.check("outputs", args, result, [study]):
                 continue
-            if victim.is_symlink() or not victim.is_file() or victim.read_text() != "the user's notes\n":
-                self.find("outputs", f"wrote through to a file it was not named (output: {output_value}, "
-                          f"link at {link_at})", args, [study])
+            if (victim.is_symlink() or not victim.is_file()
+                    or victim.read_text() != "the user's notes\n"):
+                self.find("outputs", "wrote through to a file it was not named "
+                          f"(output: {output_value}, link at {link_at})", args, [study])
 
     # ---- kill -9 and resume -------------------------------------------------------------
     def slow_study(self, folder: Path) -> Path:
@@ -247,7 +252,8 @@ class Attacker:
         if not out.exists():
             folder.mkdir(exist_ok=True)
             self.slow_study(folder)
-            result = self.run(["run", "slow.yaml", "--threads", "2", "--quiet"], folder, timeout=600)
+            result = self.run(["run", "slow.yaml", "--threads", "2", "--quiet"], folder,
+                              timeout=600)
             if result.code != 0:
                 raise RuntimeError("the reference run failed: " + result.stderr)
         return out
@@ -256,8 +262,9 @@ class Attacker:
         """Starts the slow study and kills it with SIGKILL at a random moment; seconds run."""
         self.slow_study(folder)
         delay = self.random.uniform(0.05, 1.5)
-        process = subprocess.Popen([str(self.binary), "run", "slow.yaml", "--threads", "2", "--quiet"],
-                                   cwd=folder, stderr=subprocess.DEVNULL, start_new_session=True)
+        process = subprocess.Popen(
+            [str(self.binary), "run", "slow.yaml", "--threads", "2", "--quiet"],
+            cwd=folder, stderr=subprocess.DEVNULL, start_new_session=True)
         try:
             process.wait(timeout=delay)
         except subprocess.TimeoutExpired:
@@ -303,8 +310,8 @@ class Attacker:
             if self.check("kills", args, result, [folder / "slow.yaml"]):
                 continue
             if result.code != 0:
-                self.find("kills", f"resume after a kill at {delay:.2f} s failed (exit {result.code}): "
-                          + result.stderr.strip()[:300], args, [])
+                self.find("kills", f"resume after a kill at {delay:.2f} s failed "
+                          f"(exit {result.code}): " + result.stderr.strip()[:300], args, [])
                 continue
             difference = self.same_results(folder / "out.h5", reference)
             if difference:
@@ -353,8 +360,10 @@ class Attacker:
                 continue
             done_before = self.finished_jobs(folder)
             data = bytearray(journal.read_bytes())
-            first_frame = data.find(b"ORow")  # a frame's magic (engine/run/journal.cpp): the header ends
-            damaged, what, hit_records = self.damage(data, first_frame if first_frame > 0 else len(data))
+            # a frame's magic (engine/run/journal.cpp): the header ends
+            first_frame = data.find(b"ORow")
+            damaged, what, hit_records = self.damage(data,
+                                                     first_frame if first_frame > 0 else len(data))
             journal.write_bytes(bytes(damaged))
             kept = folder / "damaged.journal"
             kept.write_bytes(bytes(damaged))
@@ -369,15 +378,18 @@ class Attacker:
             if result.code == 0:
                 difference = self.same_results(folder / "out.h5", reference)
                 if difference:
-                    self.find("journals", f"{what}: resumed file differs: {difference}", args, [kept])
+                    self.find("journals", f"{what}: resumed file differs: {difference}", args,
+                              [kept])
                 match = re.search(r"\((\d+) already done\)", result.stderr)
                 already = int(match.group(1)) if match else -1
-                reported = "journal" in result.stderr and ("dropped" in result.stderr or "damaged" in result.stderr)
+                reported = "journal" in result.stderr and ("dropped" in result.stderr
+                                                           or "damaged" in result.stderr)
                 if hit_records and done_before >= 0 and already < done_before - 1 and not reported:
-                    self.find("journals", f"{what}: {done_before - already} of {done_before} finished jobs "
-                              "dropped without a word", args, [kept])
+                    self.find("journals", f"{what}: {done_before - already} of {done_before} "
+                              "finished jobs dropped without a word", args, [kept])
             elif result.code not in (2, 3):
-                self.find("journals", f"{what}: resume exited {result.code}: {result.stderr.strip()[:200]}",
+                self.find("journals",
+                          f"{what}: resume exited {result.code}: {result.stderr.strip()[:200]}",
                           args, [kept])
 
     # ---- damaged shards -----------------------------------------------------------------
@@ -386,7 +398,8 @@ class Attacker:
         if not folder.exists():
             folder.mkdir()
             shutil.copy(BLOCK_SMALL, folder / "s.yaml")
-            for args in (["run", "s.yaml", "-o", "whole.h5"], ["run", "s.yaml", "-o", "s0.h5", "--shard", "0/2"],
+            for args in (["run", "s.yaml", "-o", "whole.h5"],
+                         ["run", "s.yaml", "-o", "s0.h5", "--shard", "0/2"],
                          ["run", "s.yaml", "-o", "s1.h5", "--shard", "1/2"]):
                 result = self.run(args + ["--quiet", "--threads", "2"], folder, timeout=120)
                 if result.code != 0:
@@ -408,7 +421,8 @@ class Attacker:
                 what = "cut short"
             else:
                 at = self.random.randrange(len(data) - 8)
-                data[at:at + 8] = self.random.choice([b"\xff" * 8, b"\x00" * 7 + b"\x01", b"\x7f" + b"\xff" * 7])
+                data[at:at + 8] = self.random.choice([b"\xff" * 8, b"\x00" * 7 + b"\x01",
+                                                      b"\x7f" + b"\xff" * 7])
                 what = f"an extreme 8-byte number at {at}"
             damaged = folder / f"damaged_{trial}.h5"
             damaged.write_bytes(bytes(data))
@@ -419,7 +433,8 @@ class Attacker:
                 self.check("shards", args + [f"({what})"], self.run(args, folder), [damaged])
             args = ["merge", damaged.name, "s1.h5", "-o", "merged.h5", "--quiet"]
             result = self.run(args, folder, timeout=60)
-            if not self.check("shards", args + [f"({what})"], result, [damaged]) and result.code == 0:
+            if (not self.check("shards", args + [f"({what})"], result, [damaged])
+                    and result.code == 0):
                 difference = self.same_results(merged, folder / "whole.h5")
                 if difference:
                     self.find("shards", f"{what}: merge exited 0 but {difference}", args, [damaged])
@@ -429,11 +444,12 @@ class Attacker:
     def attack_slurm(self, trials: int) -> None:
         folder = self.fresh_dir("slurm")
         shutil.copy(BLOCK_SMALL, folder / "s.yaml")
-        payloads = ["p\ntouch PWNED", "p\rtouch PWNED", "p;touch PWNED", "$(touch PWNED)", "`touch PWNED`",
-                    "p' ; touch PWNED; '", 'p" ; touch PWNED; "', "p\x00x", "\u2028touch PWNED", "-x" * 3000,
-                    "--wrap=touch PWNED", "p #", "../../../../tmp/PWNED"]
-        options = ["--time", "--merge-time", "--partition", "--account", "--mem", "--qos", "--constraint",
-                   "--sbatch-line", "--dir", "-o"]
+        payloads = ["p\ntouch PWNED", "p\rtouch PWNED", "p;touch PWNED", "$(touch PWNED)",
+                    "`touch PWNED`", "p' ; touch PWNED; '", 'p" ; touch PWNED; "', "p\x00x",
+                    "\u2028touch PWNED", "-x" * 3000, "--wrap=touch PWNED", "p #",
+                    "../../../../tmp/PWNED"]
+        options = ["--time", "--merge-time", "--partition", "--account", "--mem", "--qos",
+                   "--constraint", "--sbatch-line", "--dir", "-o"]
         for _ in range(trials):
             option = self.random.choice(options)
             payload = self.random.choice(payloads)
@@ -454,8 +470,10 @@ class Attacker:
                 continue
             for script in folder.rglob("*.sh"):
                 lines = script.read_text(errors="replace").splitlines()
-                if any(line.strip() == "touch PWNED" or line.startswith("touch PWNED") for line in lines):
-                    self.find("slurm", f"{option} {payload!r} put a command into {script.name}", args, [script])
+                if any(line.strip() == "touch PWNED" or line.startswith("touch PWNED")
+                       for line in lines):
+                    self.find("slurm", f"{option} {payload!r} put a command into {script.name}",
+                              args, [script])
             if list(Path("/tmp").glob("PWNED*")) or (folder / "PWNED").exists():
                 self.find("slurm", f"{option} {payload!r} wrote outside --dir", args, [])
 
@@ -607,7 +625,8 @@ class Attacker:
         """A copy of one of the reuse files with one edit its checks must see; returns it, what
         was edited, the study that reuses it, and the file a fresh run of that study gives."""
         kind = self.random.randrange(5)
-        source = {0: "retried.h5", 1: "fresh.h5", 2: "fresh.h5", 3: "refined.h5", 4: "fresh.h5"}[kind]
+        source = {0: "retried.h5", 1: "fresh.h5", 2: "fresh.h5", 3: "refined.h5",
+                  4: "fresh.h5"}[kind]
         edited = folder / f"edited_{trial}.h5"
         shutil.copy(folder / source, edited)
         study, fresh = "tight.yaml", folder / "fresh.h5"
@@ -653,7 +672,8 @@ class Attacker:
         for trial in range(trials):
             edited, what, study, fresh = self.edit_for_reuse(folder, trial)
             out = folder / f"reused_{trial}.h5"
-            args = ["run", study, "--reuse", edited.name, "-o", out.name, "--quiet", "--threads", "2"]
+            args = ["run", study, "--reuse", edited.name, "-o", out.name, "--quiet", "--threads",
+                    "2"]
             self.count("reuse")
             result = self.run(args, folder, timeout=120)
             if self.check("reuse", args + [f"({what})"], result, [edited]):
@@ -1095,7 +1115,8 @@ def main(argv: list[str] | None = None) -> int:
               f"{len(attacker.findings) - before:3d} findings  {time.monotonic() - start:7.1f} s",
               flush=True)
     for finding in attacker.findings:
-        print(f"FINDING [{finding.attack}] {finding.what}\n  oddsweep {' '.join(map(repr, finding.command))}"
+        print(f"FINDING [{finding.attack}] {finding.what}\n"
+              f"  oddsweep {' '.join(map(repr, finding.command))}"
               + "".join(f"\n  input: {path}" for path in finding.kept))
     print(f"working folder: {work}")
     return 1 if attacker.findings else 0

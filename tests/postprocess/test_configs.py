@@ -36,8 +36,8 @@ def test_the_config_validates(config, tmp_path):
         data = (study.parent / relative).resolve()
         data.parent.mkdir(parents=True, exist_ok=True)
         data.write_text(text)
-    run = subprocess.run([str(oddsweep_binary()), "validate", str(study)], capture_output=True, text=True,
-                         timeout=60)
+    run = subprocess.run([str(oddsweep_binary()), "validate", str(study)], capture_output=True,
+                         text=True, timeout=60)
     assert run.returncode == 0, run.stderr
 
 

@@ -7,10 +7,9 @@ import subprocess
 from conftest import oddsweep_binary, REPO
 
 
-
 def test_the_model_reference_is_generated_from_the_model_tables():
-    run = subprocess.run([str(oddsweep_binary()), "models", "--markdown"], capture_output=True, text=True,
-                         timeout=60)
+    run = subprocess.run([str(oddsweep_binary()), "models", "--markdown"], capture_output=True,
+                         text=True, timeout=60)
     assert run.returncode == 0, run.stderr
     committed = (REPO / "docs" / "models.md").read_text(encoding="utf-8")
     assert run.stdout == committed, (

@@ -29,4 +29,3 @@ def test_help_from_root_with_a_clean_environment(script):
                          timeout=120)
     assert run.returncode == 0, run.stderr
     assert "usage:" in run.stdout
-

@@ -15,7 +15,6 @@ import pytest
 from conftest import oddsweep_binary, REPO, run_config, run_oddsweep
 
 
-
 @pytest.fixture(scope="module")
 def rebound(tmp_path_factory) -> Path:
     return run_config(tmp_path_factory, "rebound_box")

@@ -158,7 +158,8 @@ def test_study_text_is_the_study_file_verbatim(small_results, small_study, ds):
     # hash is kept with the provenance
     with h5py.File(small_results, "r") as f:
         raw = f["provenance"].attrs["study_text_sha256"]
-    assert hashlib.sha256(text.encode("utf-8")).hexdigest() == (raw.decode() if isinstance(raw, bytes) else raw)
+    raw = raw.decode() if isinstance(raw, bytes) else raw
+    assert hashlib.sha256(text.encode("utf-8")).hexdigest() == raw
     assert len(ds.attrs["study_sha256"]) == 64
 
 
@@ -176,7 +177,7 @@ def test_the_file_names_the_commit_the_binary_was_built_from(small_results):
 
 
 def test_a_rerun_on_one_thread_is_the_same_file_but_for_provenance(oddsweep_run, small_study,
-                                                                  small_results, tmp_path):
+                                                                   small_results, tmp_path):
     again = oddsweep_run(small_study, tmp_path / "again.h5", threads=1)
     assert_same_values(small_results, again)
     differs = subprocess.run(["h5diff", str(small_results), str(again)], capture_output=True)

@@ -128,7 +128,7 @@ def test_the_steering_figures(steering, calibration, geometry, theory, tmp_path)
 
 
 def test_the_steering_figures_refuse_the_calibration_of_another_wall(steering, calibration,
-                                                                      tmp_path):
+                                                                     tmp_path):
     # nu^o depends on the wall's size (configs/odd_ratio_sizes.yaml): the steering study must
     # use the calibration of the wall it simulates.
     other = tmp_path / "other_wall.h5"
