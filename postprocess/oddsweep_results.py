@@ -37,8 +37,11 @@ __all__ = ["open_results", "open_refined", "open_partial", "read_threshold", "re
            "study_text", "decode_status", "axes_of"]
 
 _ENGINE = "h5netcdf"
-# Root attributes every oddsweep results file has; a file without them is something else.
-_SIGNATURE = ("study_sha256", "engine_version", "observables")
+# Root attributes every oddsweep results file has; a file without them is something else. The
+# engine's openers check the same list (kRequiredRootAttributes, engine/store/layout.hpp);
+# tests/postprocess/test_results.py compares the two.
+_REQUIRED_ROOT_ATTRIBUTES = ("study_sha256", "study_text", "job_count", "engine_version", "axes",
+                             "observables")
 
 
 def _check_results_file(path: str | os.PathLike) -> str:
@@ -50,7 +53,7 @@ def _check_results_file(path: str | os.PathLike) -> str:
     if not h5py.is_hdf5(path):
         raise ValueError(f"{path}: not an HDF5 file")
     with h5py.File(path, "r") as f:
-        missing = [name for name in _SIGNATURE if name not in f.attrs]
+        missing = [name for name in _REQUIRED_ROOT_ATTRIBUTES if name not in f.attrs]
     if missing:
         raise ValueError(f"{path}: an HDF5 file but not an oddsweep results file "
                          f"(no root attribute {missing[0]!r})")

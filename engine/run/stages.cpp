@@ -50,60 +50,6 @@ std::string host_name() {
 }
 
 
-/// The failed jobs' messages, each kind with its count and first job, as the run's last words
-/// on stderr (the file holds every job's): messages that differ only in their numbers (the time
-/// a solver stopped at) are one kind, shown by its first job's message.
-void print_failures(const std::unordered_map<std::uint64_t, std::string>& failed) {
-  struct Seen {
-    std::uint64_t count = 0;
-    std::uint64_t first = 0;
-    std::string message;  ///< the first job's
-  };
-  const auto kind = [](const std::string& message) {
-    std::string key;
-    for (std::size_t i = 0; i < message.size(); ++i) {
-      const bool digit = std::isdigit(static_cast<unsigned char>(message[i])) != 0;
-      if (!digit) {
-        key += message[i];
-      } else if (key.empty() || key.back() != '#') {
-        key += '#';
-      }
-      while (digit && i + 1 < message.size() &&
-             (std::isdigit(static_cast<unsigned char>(message[i + 1])) || message[i + 1] == '.')) {
-        ++i;
-      }
-    }
-    return key;
-  };
-  std::map<std::string, Seen> by_message;
-  for (const auto& [job, message] : failed) {
-    Seen& seen = by_message[kind(message)];
-    if (seen.count == 0 || job < seen.first) {
-      seen.first = job;
-      seen.message = message;
-    }
-    ++seen.count;
-  }
-  std::vector<std::pair<std::string, Seen>> ordered(by_message.begin(), by_message.end());
-  std::sort(ordered.begin(), ordered.end(),
-            [](const auto& a, const auto& b) { return a.second.first < b.second.first; });
-  constexpr std::size_t kShown = 10;
-  constexpr std::size_t kMessageLength = 300;
-  std::fprintf(stderr, "oddsweep: %zu failed job(s), %zu kind(s) of failure:\n", failed.size(),
-               ordered.size());
-  for (std::size_t k = 0; k < ordered.size() && k < kShown; ++k) {
-    std::string message = ordered[k].second.message;
-    if (message.size() > kMessageLength) message = message.substr(0, kMessageLength) + "...";
-    std::fprintf(stderr, "  %llu x (first: job %llu): %s\n",
-                 static_cast<unsigned long long>(ordered[k].second.count),
-                 static_cast<unsigned long long>(ordered[k].second.first), message.c_str());
-  }
-  if (ordered.size() > kShown) {
-    std::fprintf(stderr, "  ... and %zu more (the file's /message has every job's)\n",
-                 ordered.size() - kShown);
-  }
-}
-
 }  // namespace
 
 void fault_point(const char* point, std::uint64_t count) {
@@ -177,7 +123,9 @@ RowsWritten write_rows(ResultWriter& writer, const Plan& plan, const RowSource& 
   });
   flush();
   written.failed = static_cast<std::uint64_t>(std::count(failed.begin(), failed.end(), true));
-  if (!quiet && !failure_messages.empty()) print_failures(failure_messages);
+  if (!quiet && !failure_messages.empty()) {
+    std::fprintf(stderr, "oddsweep: %s", failure_report(failure_messages).c_str());
+  }
   return written;
 }
 

@@ -154,6 +154,13 @@ inline std::uint32_t row_checksum(const JobResult& r, std::span<const double> po
   return crc;
 }
 
+/// The root attributes every results file and shard has (ResultWriter writes them all when
+/// it creates the file): a file without one of them is not oddsweep's. Every opener checks this
+/// one list: OpenedResults, and postprocess/oddsweep_results.py's _REQUIRED_ROOT_ATTRIBUTES,
+/// which tests/postprocess/test_results.py compares with it.
+inline constexpr std::array<const char*, 6> kRequiredRootAttributes = {
+    "study_sha256", "study_text", "job_count", "engine_version", "axes", "observables"};
+
 /// An open results file whose root is checked to be oddsweep's.
 struct OpenedResults {
   ReadWatch watch;
@@ -162,18 +169,21 @@ struct OpenedResults {
   OpenedResults(const std::string& path)
       : watch(path), h5(path, "is the file complete, and written by `oddsweep run`?") {
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec)) {
+    if (!std::filesystem::exists(path, ec)) {
       h5.reject("no such file", "check the path; `oddsweep run STUDY -o FILE` writes one");
+    }
+    if (!std::filesystem::is_regular_file(path, ec)) {
+      h5.reject("not a regular file", "give the .h5 file written by `oddsweep run`");
     }
     if (H5Fis_hdf5(path.c_str()) <= 0) {
       H5Eclear2(H5E_DEFAULT);
       h5.reject("not an HDF5 file", "give the .h5 file written by `oddsweep run`");
     }
     file = File{h5.id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open the file")};
-    for (const char* required : {"study_sha256", "study_text", "job_count"}) {
+    for (const char* required : kRequiredRootAttributes) {
       if (!has_attribute(file.get(), required)) {
-        h5.reject(std::string("not an oddsweep results file (no root attribute '") + required +
-                      "')",
+        h5.reject(std::string("an HDF5 file but not an oddsweep results file (no root "
+                              "attribute '") + required + "')",
                   "give the .h5 file written by `oddsweep run`");
       }
     }

@@ -56,6 +56,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace oddsweep {
@@ -200,8 +201,17 @@ struct StoredCalibration {
 /// nullopt when the file has no /calibration group. Throws StoreError.
 std::optional<StoredCalibration> read_stored_calibration(const std::string& path);
 
+/// The failed jobs (job index -> its message), each kind of failure with its count and first
+/// job, first jobs in order: "27 failed job(s), 1 kind(s) of failure:\n  27 x (first: job 3):
+/// MESSAGE\n". Messages that differ only in their numbers (the time a solver stopped at) are
+/// one kind, shown by its first job's message (cut at 300 characters); ten kinds at most, then
+/// how many more. "" when none failed. What `run` prints after writing the rows, and `info`
+/// for the file's failed jobs.
+std::string failure_report(const std::unordered_map<std::uint64_t, std::string>& failed);
+
 /// Human-readable summary of a results file for `oddsweep info`: study, model, axes,
-/// observables, status counts, threshold. Throws StoreError.
+/// observables, status counts, the failures by kind (failure_report of the grid's and the
+/// refined jobs), threshold. Throws StoreError.
 std::string summarize_results(const std::string& path);
 
 /// Version strings of the linked libraries, e.g. "1.10.8".

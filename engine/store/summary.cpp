@@ -25,6 +25,7 @@
 #include <sstream>
 #include <tuple>
 #include <type_traits>
+#include <unordered_map>
 #include <utility>
 #include <cstdint>
 #include <functional>
@@ -237,32 +238,58 @@ void summarize_threshold(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
   if (!note.empty()) out << "             note: " << note << "\n";
 }
 
+/// Adds the message of each failed job (status neither ok nor not_run, as `run` counts them)
+/// of a table of jobs to `failed`: the grid's at the root (row i is job i), or /refined's (its
+/// `job` dataset names each row's job). Reads one chunk at a time, keeping the failed rows only.
+void collect_failures(const Hdf5Calls& h5, hid_t parent, bool refined,
+                      std::unordered_map<std::uint64_t, std::string>& failed) {
+  std::vector<std::uint64_t> rows;
+  std::uint64_t row = 0;
+  for_each_block<std::int32_t>(h5, parent, "status", H5T_NATIVE_INT32,
+                               [&](std::span<const std::int32_t> b) {
+                                 for (std::int32_t code : b) {
+                                   const auto status = static_cast<JobStatus>(code);
+                                   if (status != JobStatus::ok && status != JobStatus::not_run) {
+                                     rows.push_back(row);
+                                   }
+                                   ++row;
+                                 }
+                               });
+  std::vector<std::uint64_t> jobs = rows;
+  if (refined) {
+    row = 0;
+    std::size_t next = 0;
+    for_each_block<std::int64_t>(h5, parent, "job", H5T_NATIVE_INT64,
+                                 [&](std::span<const std::int64_t> b) {
+                                   for (std::int64_t job : b) {
+                                     if (next < rows.size() && rows[next] == row) {
+                                       jobs[next++] = static_cast<std::uint64_t>(job);
+                                     }
+                                     ++row;
+                                   }
+                                 });
+  }
+  row = 0;
+  std::size_t next = 0;
+  for_each_block<char*>(h5, parent, "message", utf8_string_type(h5).get(),
+                        [&](std::span<char* const> b) {
+                          for (char* s : b) {
+                            if (next < rows.size() && rows[next] == row) {
+                              failed[jobs[next++]] = s ? s : "";
+                            }
+                            ++row;
+                            H5free_memory(s);
+                          }
+                        });
+}
+
 }  // namespace
 
 std::string summarize_results(const std::string& path) {
   QuietHdf5 quiet;
-  const ReadWatch watch(path);
-  const Hdf5Calls h5(path, "is the file complete, and written by `oddsweep run`?");
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) {
-    h5.reject("no such file", "check the path; `oddsweep run STUDY -o FILE` writes one");
-  }
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    h5.reject("not a regular file", "give the .h5 file written by `oddsweep run`");
-  }
-  if (H5Fis_hdf5(path.c_str()) <= 0) {
-    H5Eclear2(H5E_DEFAULT);
-    h5.reject("not an HDF5 file", "give the .h5 file written by `oddsweep run`");
-  }
-  const File file{h5.id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open the file")};
-  const hid_t root = file.get();
-  for (const char* required : {"study_sha256", "engine_version", "observables", "axes"}) {
-    if (!has_attribute(root, required)) {
-      h5.reject(std::string("an HDF5 file but not an oddsweep results file (no root attribute '") +
-                    required + "')",
-                "give the .h5 file written by `oddsweep run`");
-    }
-  }
+  const OpenedResults results(path);
+  const Hdf5Calls& h5 = results.h5;
+  const hid_t root = results.file.get();
   const auto text = [&](const std::string& name) { return read_text_attribute(h5, root, name); };
 
   std::ostringstream out;
@@ -317,7 +344,14 @@ std::string summarize_results(const std::string& path) {
   for (std::size_t k = 0; k < counts.size(); ++k) out << (k ? ", " : " ") << counts[k];
   out << "\n";
 
-  if (H5Lexists(root, "refined", H5P_DEFAULT) > 0) summarize_refined(h5, root, jobs, out);
+  std::unordered_map<std::uint64_t, std::string> failed;
+  collect_failures(h5, root, false, failed);
+  if (H5Lexists(root, "refined", H5P_DEFAULT) > 0) {
+    summarize_refined(h5, root, jobs, out);
+    const Group refined{h5.id(H5Gopen2(root, "refined", H5P_DEFAULT), "open /refined")};
+    collect_failures(h5, refined.get(), true, failed);
+  }
+  if (!failed.empty()) out << "failures:    " << failure_report(failed);
   if (H5Lexists(root, "threshold", H5P_DEFAULT) > 0) summarize_threshold(h5, root, out);
   if (H5Lexists(root, "calibration", H5P_DEFAULT) > 0) summarize_calibration(h5, root, out);
   if (H5Lexists(root, "series", H5P_DEFAULT) > 0) {

@@ -28,6 +28,7 @@
 #include <numeric>
 #include <random>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace oddsweep {
@@ -922,6 +923,29 @@ TEST_F(StoreTest, SummaryRefusesWhatIsNotAResultsFile) {
   }
   EXPECT_NE(message_of_summary(dir / "other.h5").find("not an oddsweep results file"),
             std::string::npos);
+}
+
+// The failures by kind that `run` prints and `info` shows: messages that differ only in their
+// numbers are one kind, shown by its lowest job's message (cut at 300 characters, and at a
+// NUL as the file keeps it), kinds in the order of their first jobs, ten at most.
+TEST(FailureReport, GroupsMessagesByKindInTheOrderOfTheirFirstJobs) {
+  EXPECT_EQ(failure_report({}), "");
+  std::unordered_map<std::uint64_t, std::string> failed;
+  failed[7] = "max_steps reached at t = 3.25 s";
+  failed[4] = "max_steps reached at t = 1.5 s";
+  failed[2] = std::string(301, 'x');
+  failed[9] = std::string("model threw\0 at step 12", 24);
+  for (std::uint64_t k = 0; k < 10; ++k) failed[100 + k] = "kind " + std::string(k + 1, 'a');
+  std::string expected = "14 failed job(s), 13 kind(s) of failure:\n"
+                         "  1 x (first: job 2): " + std::string(300, 'x') + "...\n"
+                         "  2 x (first: job 4): max_steps reached at t = 1.5 s\n"
+                         "  1 x (first: job 9): model threw\n";
+  for (std::uint64_t k = 0; k < 7; ++k) {
+    expected += "  1 x (first: job " + std::to_string(100 + k) + "): kind " +
+                std::string(k + 1, 'a') + "\n";
+  }
+  expected += "  ... and 3 more (the file's /message has every job's)\n";
+  EXPECT_EQ(failure_report(failed), expected);
 }
 
 }  // namespace

@@ -255,6 +255,33 @@ TEST_F(UserPaths, AThresholdNotFoundStillWritesEveryJobAndSearchRedoesOnlyTheSea
   EXPECT_NE(r.output.find("integrator: "), std::string::npos) << r.output;
 }
 
+// `info` of a file with failed jobs shows the failures by kind that `run` printed when it wrote
+// the file, read back from the file's /status and /message: block_small at max_steps 2500
+// fails the 27 of its 48 jobs that need more steps (up to 2842), all of one kind. A retry
+// that runs them all leaves no failures to show.
+TEST_F(UserPaths, InfoShowsTheFailuresByKindThatRunPrinted) {
+  const std::string study = path("tight.yaml");
+  write(study, edited("t_end: 20.0", "t_end: 20.0\n  max_steps: 2500"));
+  const std::string out = path("tight.h5");
+  const Ran ran = oddsweep("run " + study + " -o " + out + " --threads 2");
+  EXPECT_EQ(ran.code, 1) << ran.output;
+  const std::string report = "27 failed job(s), 1 kind(s) of failure:\n"
+                             "  27 x (first: job 21): max_steps (2500) reached at t = 19.549197 "
+                             "s; raise integrator.max_steps\n";
+  EXPECT_NE(ran.output.find("oddsweep: " + report), std::string::npos) << ran.output;
+  Ran info = oddsweep("info " + out);
+  EXPECT_EQ(info.code, 0) << info.output;
+  EXPECT_NE(info.output.find("\nstatus: ok 21, too_many_steps 27\nfailures:    " + report),
+            std::string::npos)
+      << info.output;
+  ASSERT_EQ(oddsweep("run " + study + " -o " + out + " --retry-failed --max-steps 1000000 "
+                     "--quiet").code,
+            0);
+  info = oddsweep("info " + out);
+  EXPECT_NE(info.output.find("\nstatus: ok 48\n"), std::string::npos) << info.output;
+  EXPECT_EQ(info.output.find("failures:"), std::string::npos) << info.output;
+}
+
 TEST_F(UserPaths, PointsOfAThresholdCurveNotFoundAreNamedStoredAsNaNAndExit6) {
   // The odd block's Hopf point kappa_a* = Gamma sqrt(kappa / I) = 6.532 Gamma lies in the
   // bracket [0.01, 0.02] for Gamma = 0.002 (0.013064), not for 0.004 (0.026128).

@@ -6,6 +6,7 @@ radius tau_max / (Gamma omega_0).
 """
 
 import hashlib
+import re
 import shutil
 import subprocess
 
@@ -15,8 +16,8 @@ import pytest
 import xarray as xr
 
 from conftest import REPO, assert_same_values, oddsweep_binary
-from postprocess.oddsweep_results import (decode_status, open_results, read_series,
-                                          read_threshold, study_text)
+from postprocess.oddsweep_results import (_REQUIRED_ROOT_ATTRIBUTES, decode_status,
+                                          open_results, read_series, read_threshold, study_text)
 
 KAPPA_A = [0.0, 0.01, 0.03]
 GAMMA = np.linspace(0.002, 0.004, 2)
@@ -228,6 +229,28 @@ def test_decode_status_names_every_flag():
     names = decode_status(status)
     assert names.dims == ("a", "b")
     assert names.values.tolist() == [["not_run", "ok"], ["too_many_steps", "unknown"]]
+
+
+def test_the_loader_requires_the_root_attributes_the_engine_requires(small_results, tmp_path):
+    # The engine's one list, as layout.hpp declares it.
+    layout = (REPO / "engine" / "store" / "layout.hpp").read_text(encoding="utf-8")
+    declared = re.search(r"kRequiredRootAttributes = \{([^}]*)\}", layout)
+    assert declared, "layout.hpp no longer declares kRequiredRootAttributes = {...}"
+    engine = tuple(re.findall(r'"([^"]*)"', declared.group(1)))
+    assert engine == _REQUIRED_ROOT_ATTRIBUTES
+    # A results file without any one of them is refused by the loader and by `oddsweep info`,
+    # both naming the attribute.
+    for name in engine:
+        edited = tmp_path / f"without_{name}.h5"
+        shutil.copy(small_results, edited)
+        with h5py.File(edited, "r+") as f:
+            del f.attrs[name]
+        refusal = f"an HDF5 file but not an oddsweep results file (no root attribute '{name}')"
+        with pytest.raises(ValueError, match=re.escape(refusal)):
+            open_results(edited)
+        info = subprocess.run([str(oddsweep_binary()), "info", str(edited)], capture_output=True,
+                              text=True, timeout=60)
+        assert info.returncode != 0 and refusal in info.stderr, info.stderr
 
 
 def test_other_files_are_refused_with_a_reason(tmp_path):
