@@ -280,6 +280,28 @@ TEST_F(UserPaths, InfoShowsTheFailuresByKindThatRunPrinted) {
   info = oddsweep("info " + out);
   EXPECT_NE(info.output.find("\nstatus: ok 48\n"), std::string::npos) << info.output;
   EXPECT_EQ(info.output.find("failures:"), std::string::npos) << info.output;
+
+  // The refined jobs' failures count too, as in the run's report: block_refine at max_steps
+  // 1500 fails 7 of its 10 grid jobs and 32 of its 63 refined ones.
+  const std::string refine_text =
+      read(std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_refine.yaml");
+  const std::string refine = path("tight_refine.yaml");
+  write(refine, std::string(refine_text).replace(refine_text.find("t_end: 12.0"), 11,
+                                                 "t_end: 12.0\n  max_steps: 1500"));
+  const std::string refined = path("tight_refine.h5");
+  const Ran refined_run = oddsweep("run " + refine + " -o " + refined + " --threads 2");
+  EXPECT_EQ(refined_run.code, 1) << refined_run.output;
+  const std::string refined_report = "39 failed job(s), 1 kind(s) of failure:\n"
+                                     "  39 x (first: job 2): max_steps (1500) reached at t = "
+                                     "11.330306 s; raise integrator.max_steps\n";
+  EXPECT_NE(refined_run.output.find("oddsweep: " + refined_report), std::string::npos)
+      << refined_run.output;
+  info = oddsweep("info " + refined);
+  EXPECT_NE(info.output.find("\nstatus: ok 3, too_many_steps 7\n"), std::string::npos)
+      << info.output;
+  EXPECT_NE(info.output.find(" 31 ok: depth 3 reached"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("\nfailures:    " + refined_report), std::string::npos)
+      << info.output;
 }
 
 TEST_F(UserPaths, PointsOfAThresholdCurveNotFoundAreNamedStoredAsNaNAndExit6) {
