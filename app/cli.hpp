@@ -1,5 +1,5 @@
-// The `oddsweep` command line (CLI11). Subcommands: run, validate, models, info. It returns
-// the exit codes of exit_codes.hpp.
+// The `oddsweep` command line (CLI11). Subcommands: run, validate, models, info, merge, search,
+// status, snapshot, slurm. It returns the exit codes of exit_codes.hpp.
 #pragma once
 
 #include "exit_codes.hpp"

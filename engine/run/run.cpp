@@ -299,19 +299,8 @@ void check_resumed_study(const std::string& journal_path, const JournalHeader& f
                    "study, or start again: delete " + journal_path);
 }
 
-}  // namespace
-
-// A run goes through its stages in order: plan (first, as the journal's header needs the job
-// count; a calibration changes parameters, never the axes) -> calibrate (calibration_stage)
-// -> sweep (run_distributed_sweep into the journal) -> write (write_rows, from the journal)
-// -> search (search_stage) -> commit_results. Everything that can refuse the run is checked
-// before the calibration.
-int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSession& mpi) {
-  Study study = parse_study(o.study_path, registry);
-  const ModelInfo& model = registry.find(study.model);
-  Plan plan(study, model);  // a calibration changes parameters, never the axes
-  const Shard shard = choose_shard(o.shard);
-  const std::string output = choose_output(o.output, study);
+/// Refuses the combinations of options a run cannot honour.
+void check_run_options(const RunOptions& o) {
   if ((o.rtol || o.atol || o.max_steps) && !o.retry_failed) {
     throw StudyError("--rtol, --atol and --max-steps change the settings of retried jobs only: "
                      "use them with --retry-failed (or edit the study's integrator block)");
@@ -328,53 +317,69 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     throw StudyError("--overwrite starts a new run: it cannot be combined with --resume or "
                      "--retry-failed");
   }
-  if (o.dry_run) {
-    print_plan(study, model, plan, output);
-    if (shard.count > 1) {
-      std::cout << "  shard " << shard.index << "/" << shard.count << ": "
-                << shard.size(plan.job_count()) << " jobs (job i runs in shard i mod "
-                << shard.count << ")\n";
-    }
-    return exit_ok;
-  }
-  const int threads = o.threads > 0 ? o.threads : default_threads();
-  if (mpi.rank() > 0) {  // a worker: compute what rank 0 hands out, write nothing
-    const StopSignals signals(o.grace_seconds);
-    try {
-      calibration_stage(study, model, threads, false, true);
-    } catch (const Error&) {
-      // A stop request ended the fit: the ranks still meet in the sweep, where none runs a job
-      if (!stop_requested()) throw;
-    }
-    // A resumed retry runs with the settings its journal records (rank 0 checks the journal).
-    // Without a readable journal --resume starts a new run, which no retry setting can reach
-    // (they need --retry-failed): a journal rank 0 is making now is such a run's.
-    RetryOverrides retry = retry_overrides(o);
-    if (o.resume) {
-      try {
-        retry = read_journal_header(output + ".journal").retry;
-      } catch (const StoreError&) {  // NOLINT(bugprone-empty-catch): the new run's settings
-      }
-    }
-    std::string ignored;
-    const Study run = retry.retry ? with_retry_settings(study, retry, ignored) : study;
-    SweepOptions worker;
-    worker.threads = threads;
-    run_distributed_sweep(run, model, plan, {}, worker, mpi);
-    if (study.refine && shard.count == 1) refine_worker(plan, run, model, worker, mpi);
-    // a stop on any rank is one on every rank (distribute.hpp): all exit as interrupted
-    return stop_requested() ? exit_resumable : exit_ok;
-  }
-  const bool progress = !o.quiet && (o.progress || isatty(STDERR_FILENO));
-  const std::string journal_path = output + ".journal";
+}
 
-  // Everything that could refuse the run is checked before any file is made (the folder,
-  // the lock, the journal) and before the calibration and the first job: the output, a live or
-  // interrupted run at it, the journal resumed, the --reuse file (read whole: every row's
-  // checksum), the results retried.
+/// --dry-run: the plan, and the share of a shard.
+int print_dry_run(const Study& study, const ModelInfo& model, const Plan& plan,
+                  const Shard& shard, const std::string& output) {
+  print_plan(study, model, plan, output);
+  if (shard.count > 1) {
+    std::cout << "  shard " << shard.index << "/" << shard.count << ": "
+              << shard.size(plan.job_count()) << " jobs (job i runs in shard i mod "
+              << shard.count << ")\n";
+  }
+  return exit_ok;
+}
+
+/// A worker rank (MPI): computes what rank 0 hands out, writes nothing.
+int run_worker(const RunOptions& o, Study& study, const ModelInfo& model, Plan& plan,
+               const Shard& shard, const std::string& journal_path, int threads,
+               const MpiSession& mpi) {
+  const StopSignals signals(o.grace_seconds);
+  try {
+    calibration_stage(study, model, threads, false, true);
+  } catch (const Error&) {
+    // A stop request ended the fit: the ranks still meet in the sweep, where none runs a job
+    if (!stop_requested()) throw;
+  }
+  // A resumed retry runs with the settings its journal records (rank 0 checks the journal).
+  // Without a readable journal --resume starts a new run, which no retry setting can reach
+  // (they need --retry-failed): a journal rank 0 is making now is such a run's.
+  RetryOverrides retry = retry_overrides(o);
+  if (o.resume) {
+    try {
+      retry = read_journal_header(journal_path).retry;
+    } catch (const StoreError&) {  // NOLINT(bugprone-empty-catch): the new run's settings
+    }
+  }
+  std::string ignored;
+  const Study run = retry.retry ? with_retry_settings(study, retry, ignored) : study;
+  SweepOptions worker;
+  worker.threads = threads;
+  run_distributed_sweep(run, model, plan, {}, worker, mpi);
+  if (study.refine && shard.count == 1) refine_worker(plan, run, model, worker, mpi);
+  // a stop on any rank is one on every rank (distribute.hpp): all exit as interrupted
+  return stop_requested() ? exit_resumable : exit_ok;
+}
+
+/// What the checks before a run found.
+struct RunStart {
+  bool resumes = false;   ///< --resume with a journal: an interrupted run goes on
+  bool complete = false;  ///< --resume of a run that is complete: nothing to do
+  std::string earlier_history;  ///< the history of the file retried
+};
+
+/// Stage "checks": everything that could refuse the run, before any file is made (the folder,
+/// the lock, the journal) and before the calibration and the first job: the output, a live or
+/// interrupted run at it, the journal resumed, the --reuse file (read whole into `reusable`:
+/// every row's checksum), the results retried.
+RunStart check_run(const RunOptions& o, const Study& study, const ModelInfo& model,
+                   const Shard& shard, const std::string& output, const std::string& journal_path,
+                   const ModelRegistry& registry, std::optional<ReusableRows>& reusable) {
+  RunStart start;
   std::error_code no_journal;
-  const bool resumes = o.resume && std::filesystem::exists(
-                                       std::filesystem::symlink_status(journal_path, no_journal));
+  start.resumes = o.resume && std::filesystem::exists(
+                                  std::filesystem::symlink_status(journal_path, no_journal));
   // The file an extension replaces is its own earlier results: --reuse OUT extends OUT.
   const bool extends_output = !o.reuse.empty() && same_file(output, o.reuse);
   OutputRequest request;
@@ -390,27 +395,20 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   }
   request.named = !o.output.empty();
   request.overwrite = o.overwrite || extends_output;
-  request.writing = resumes          ? Writing::resumed_run
+  request.writing = start.resumes    ? Writing::resumed_run
                     : o.retry_failed ? Writing::retried_run
                                      : Writing::new_file;
-  if (resumes) {
+  if (start.resumes) {
     check_resumed_study(journal_path, read_journal_header(journal_path), study, registry);
   }
   const Existing existing = check_output(request, registry);
-  if (o.resume && !resumes && existing == Existing::same_run) {
-    if (!o.quiet) {
-      std::fprintf(stderr, "oddsweep: %s is complete: nothing to resume\n", output.c_str());
-    }
-    return exit_ok;
-  }
+  start.complete = o.resume && !start.resumes && existing == Existing::same_run;
+  if (start.complete) return start;
   // --resume with no journal starts the run: a script may pass it always.
-  std::optional<Study> reused_study;
-  std::optional<ReusableRows> reusable;  // kept for the refined jobs, which follow
   if (!o.reuse.empty()) {
-    reused_study = study_of_results(read_results_header(o.reuse), o.reuse, registry);
-    reusable.emplace(o.reuse, *reused_study, study, model);
+    const Study reused_study = study_of_results(read_results_header(o.reuse), o.reuse, registry);
+    reusable.emplace(o.reuse, reused_study, study, model);
   }
-  std::string earlier_history;  // the file's own, when retrying
   if (o.retry_failed) {
     const ResultsHeader previous = read_results_header(output);
     if (previous.study_sha256 != study.sha256) {
@@ -418,12 +416,14 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
                        change_from(previous, study, registry) +
                        "): retry with the study that wrote it");
     }
-    earlier_history = previous.history;
+    start.earlier_history = previous.history;
   }
-  make_parent_directory(output);
-  RunProvenance provenance = start_provenance(threads, mpi.size(), o.command_line);
-  const StopSignals signals(o.grace_seconds);
-  const OutputLock lock(output);  // also proves the folder writable
+  return start;
+}
+
+/// The header of the journal a run writes (a resumed run's must match it).
+JournalHeader run_journal_header(const RunOptions& o, const Study& study, const Plan& plan,
+                                 const Shard& shard) {
   JournalHeader header;
   header.study_sha256 = study.sha256;
   header.job_count = journal_job_count(plan, shard);  // a refinement's jobs follow the grid's
@@ -432,40 +432,22 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   header.shard_count = shard.count;
   header.started = static_cast<std::int64_t>(std::time(nullptr));
   header.retry = retry_overrides(o);
+  return header;
+}
 
-  // Jobs whose rows are already safe (in the journal of an interrupted run, or ok in the
-  // results file being retried) are not run again.
-  std::vector<bool> done(header.job_count, false);
-  std::uint64_t already = 0;
-  // A refinement's levels follow from the values of its observable at the finished jobs:
-  // those of every row that reaches the journal, this run's or an earlier one's.
-  const int refined_observable =
-      study.refine ? static_cast<int>(std::find(study.observables.begin(), study.observables.end(),
-                                                study.refine->observable) -
-                                      study.observables.begin())
-                   : -1;
-  std::vector<double> refine_values(refined_observable >= 0 ? header.job_count : 0,
-                                    std::numeric_limits<double>::quiet_NaN());
-  const auto note_value = [&](const JobResult& r) {
-    if (refined_observable < 0) return;
-    refine_values[r.index] = r.status == JobStatus::ok
-                                 ? r.observables[static_cast<std::size_t>(refined_observable)]
-                                 : std::numeric_limits<double>::quiet_NaN();
-  };
-  const auto mark_done = [&](const JobResult& r) {
-    if (!done[r.index]) ++already;
-    done[r.index] = true;
-    note_value(r);
-  };
-  std::string history;
-  std::optional<JournalWriter> journal;
-  // A journal this run creates goes again when the run fails before its sweep (no job ran);
-  // an interrupted run's stays, with its rows.
-  NewJournalCleanup cleanup(journal, journal_path, !resumes);
+/// Stage "journal": the run's journal in `journal`, with the jobs whose rows are already safe
+/// marked done in `jobs` (they are not run again): a new run's (empty); an interrupted run's
+/// (--resume: its rows, and its retry settings into `header`); or a retry's (the ok rows of
+/// the file retried carry over, the failed ones are run again). Returns the run's history so
+/// far; `earlier_history` is the history of the file whose rows a retry keeps.
+std::string open_journal(std::optional<JournalWriter>& journal, JournalHeader& header,
+                         JournaledJobs& jobs, const RunOptions& o, bool resumes,
+                         const std::string& journal_path, const std::string& output,
+                         const Study& study, const ModelInfo& model,
+                         std::string& earlier_history) {
   if (resumes) {
     const JournalHeader found =
-        read_journal(journal_path, [&](JobResult&& r) { mark_done(r); });
-    history = "resumed from the journal of an interrupted run";
+        read_journal(journal_path, [&](JobResult&& r) { jobs.mark_done(r); });
     // An interrupted retry goes on with its own settings; the file it retries still holds
     // the history of the rows it came from.
     header.retry = found.retry;
@@ -479,161 +461,100 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     journal.emplace(journal_path, header, true);
     if (!journal->repair().empty()) std::fprintf(stderr, "oddsweep: %s\n", journal->repair().c_str());
     write_journal_study(journal_path, study);
-  } else if (o.retry_failed) {
-    journal.emplace(journal_path, header, false);
-    write_journal_study(journal_path, study);
+    return "resumed from the journal of an interrupted run";
+  }
+  journal.emplace(journal_path, header, false);
+  write_journal_study(journal_path, study);
+  if (o.retry_failed) {
     read_results(output, study, model, [&](JobResult&& r) {
       if (r.status != JobStatus::ok) return;
       journal->append(r);  // the ok rows carry over; the failed ones are run again
-      mark_done(r);
+      jobs.mark_done(r);
     });
-  } else {
-    journal.emplace(journal_path, header, false);
-    write_journal_study(journal_path, study);
   }
+  return {};
+}
 
-  std::optional<CalibrationResult> calibration;
+/// Stage "calibrate" of rank 0. A stop request that ended the fit is the sweep's to report:
+/// it starts no job (every rank meets it there) and the run ends as interrupted, its journal
+/// kept for --resume. Any other failure: no job ran, and the caller's NewJournalCleanup
+/// removes a journal this run made.
+std::optional<CalibrationResult> calibrate_run(Study& study, const ModelInfo& model, int threads,
+                                               bool quiet) {
   try {
-    calibration = calibration_stage(study, model, threads, true, o.quiet);
+    return calibration_stage(study, model, threads, true, quiet);
   } catch (...) {
-    // A stop request that ended the fit is the sweep's to report: it starts no job (every
-    // rank meets it there) and the run ends as interrupted, its journal kept for --resume.
-    // Any other failure: no job ran, and `cleanup` removes a journal this run made.
     if (!stop_requested()) throw;
   }
-  std::uint64_t reused = 0;
-  if (reusable) {
-    for (std::uint64_t i = 0; i < plan.job_count(); ++i) {
-      if (!shard.selects(i) || done[i]) continue;
-      if (auto row = reusable->take(i)) {
-        journal->append(*row);
-        mark_done(*row);
-        ++reused;
-      }
-    }
-    history = "reused " + std::to_string(reused) + " rows of " + o.reuse;
+  return std::nullopt;
+}
+
+/// A retry's study (a copy only when retrying: a study holds its axis values, 8 bytes a job of
+/// a 1-D sweep) with the integrator settings of `retry`, and its line of the history: each
+/// retry adds its line to the file's history; none replaces an earlier one.
+std::optional<Study> retried_study(const Study& study, const RetryOverrides& retry, bool resumed,
+                                   const std::string& earlier_history, std::string& history) {
+  if (!retry.retry) return std::nullopt;
+  std::string retry_history;
+  std::optional<Study> retried = with_retry_settings(study, retry, retry_history);
+  if (resumed) retry_history += " (" + history + ")";
+  history = retry_history;
+  if (!earlier_history.empty()) history = earlier_history + "; " + history;
+  return retried;
+}
+
+/// The refinement a run makes after its grid. A shard sees only its own rows, from which no
+/// level can be made: it runs the grid, and says what runs the refinement.
+std::optional<Refinement> planned_refinement(const Study& study, const Plan& plan,
+                                             const Shard& shard, const RunOptions& o) {
+  if (!study.refine) return std::nullopt;
+  if (shard.count > 1) {
     if (!o.quiet) {
-      std::fprintf(stderr, "oddsweep: reused %llu of the %llu rows of %s\n",
-                   static_cast<unsigned long long>(reused),
-                   static_cast<unsigned long long>(reusable->size()), o.reuse.c_str());
-      if (reusable->other_settings() > 0) {
-        std::fprintf(stderr, "oddsweep: %llu rows of %s ran with a retry's settings, not the "
-                     "study's: they are computed again\n",
-                     static_cast<unsigned long long>(reusable->other_settings()),
-                     o.reuse.c_str());
-      }
+      std::fprintf(stderr, "oddsweep: refine: a shard runs the grid only; after `oddsweep merge`, "
+                   "`oddsweep run %s --reuse MERGED.h5` runs the refinement (the grid's rows "
+                   "are taken over)\n", o.study_path.c_str());
     }
+    return std::nullopt;
   }
-  // A copy only when retrying: a study holds its axis values, 8 bytes a job of a 1-D sweep.
-  std::optional<Study> retried;
-  if (header.retry.retry) {
-    std::string retry_history;
-    retried = with_retry_settings(study, header.retry, retry_history);
-    if (o.resume) retry_history += " (" + history + ")";
-    history = retry_history;
-    // Each retry adds its line to the file's history; none replaces an earlier one.
-    if (!earlier_history.empty()) history = earlier_history + "; " + history;
-  }
-  const Study& run = retried ? *retried : study;
+  return Refinement(*study.refine, plan.axes());
+}
 
-  std::uint64_t to_run = 0;
-  for (std::uint64_t i = 0; i < plan.job_count(); ++i) to_run += shard.selects(i) && !done[i];
+void print_sweep_summary(const SweepSummary& summary, int threads, int ranks,
+                         std::uint64_t already) {
+  std::fprintf(stderr,
+               "oddsweep: %llu jobs in %.3f s on %d threads x %d ranks (%llu already done): "
+               "%llu ok, %llu failed; solver: %ld steps, %ld rhs, %ld Jacobians, "
+               "%ld error-test failures, %.3f s in the linear solver (all threads); "
+               "journal %.3f s\n",
+               static_cast<unsigned long long>(summary.jobs), summary.seconds, threads, ranks,
+               static_cast<unsigned long long>(already),
+               static_cast<unsigned long long>(summary.ok),
+               static_cast<unsigned long long>(summary.failed), summary.totals.steps,
+               summary.totals.rhs_evaluations, summary.totals.jacobian_evaluations,
+               summary.totals.error_test_failures, summary.totals.linear_solver_seconds,
+               summary.sink_seconds);
+}
 
-  // A shard sees only its own rows, from which no level can be made: it runs the grid.
-  const bool refines = study.refine && shard.count == 1;
-  if (study.refine && !refines && !o.quiet) {
-    std::fprintf(stderr, "oddsweep: refine: a shard runs the grid only; after `oddsweep merge`, "
-                 "`oddsweep run %s --reuse MERGED.h5` runs the refinement (the grid's rows "
-                 "are taken over)\n", o.study_path.c_str());
-  }
-  std::optional<Refinement> refinement;
-  if (refines) refinement.emplace(*study.refine, plan.axes());
-  SweepSummary summary;
-  cleanup.keep();
-  {
-    std::uint64_t journaled = 0;
-    fault_point("after_records", journaled);
-    SweepOptions sweep_options;
-    sweep_options.threads = threads;
-    sweep_options.progress = progress;
-    sweep_options.selected = [&](std::uint64_t i) { return shard.selects(i) && !done[i]; };
-    sweep_options.selected_count = to_run;
-    const ResultSink sink = [&](std::span<const JobResult> results) {
-      for (const auto& r : results) {
-        journal->append(r);
-        note_value(r);
-        fault_point("after_records", ++journaled);
-      }
-    };
-    summary = run_distributed_sweep(run, model, plan, sink, sweep_options, mpi);
-    if (refinement && summary.interrupted) {
-      share_points({}, plan.axes().size(), mpi);  // the workers wait for a level
-    } else if (refinement) {
-      // The sink marks nothing done: a level's jobs are new, or done in the journal already.
-      // A level's jobs that the --reuse file holds (a shallower refinement's) are taken over.
-      std::uint64_t reused_refined = 0;
-      const auto take_over = [&](std::uint64_t first, std::uint64_t end) {
-        for (std::uint64_t i = first; reusable && i < end; ++i) {
-          if (done[i]) continue;
-          if (auto row = reusable->take_at(i, plan.axis_values(i))) {
-            journal->append(*row);
-            mark_done(*row);
-            ++reused_refined;
-          }
-        }
-      };
-      const SweepSummary refined = refine_stage(
-          *refinement, plan, run, model,
-          [&](std::uint64_t job) { return refine_values[job]; }, done, take_over, sink,
-          sweep_options, mpi, o.quiet);
-      if (reusable) {
-        history += " and " + std::to_string(reused_refined) + " of its refined jobs' rows";
-        if (!o.quiet) {
-          std::fprintf(stderr, "oddsweep: reused %llu refined jobs' rows of %s\n",
-                       static_cast<unsigned long long>(reused_refined), o.reuse.c_str());
-        }
-      }
-      std::uint64_t refined_to_run = 0;
-      for (std::uint64_t i = plan.grid_job_count(); i < plan.job_count(); ++i) {
-        refined_to_run += !done[i];
-      }
-      summary.jobs += refined.jobs;
-      summary.ok += refined.ok;
-      summary.failed += refined.failed;
-      summary.sink_seconds += refined.sink_seconds;
-      summary.seconds += refined.seconds;
-      add_solver_stats(summary.totals, refined.totals);
-      summary.interrupted = refined.interrupted;
-      to_run += refined_to_run;
-    }
-    journal.reset();  // syncs and closes
-  }
-  if (!o.quiet) {
-    std::fprintf(stderr,
-                 "oddsweep: %llu jobs in %.3f s on %d threads x %d ranks (%llu already done): "
-                 "%llu ok, %llu failed; solver: %ld steps, %ld rhs, %ld Jacobians, "
-                 "%ld error-test failures, %.3f s in the linear solver (all threads); "
-                 "journal %.3f s\n",
-                 static_cast<unsigned long long>(summary.jobs), summary.seconds, threads,
-                 mpi.size(), static_cast<unsigned long long>(already),
-                 static_cast<unsigned long long>(summary.ok),
-                 static_cast<unsigned long long>(summary.failed), summary.totals.steps,
-                 summary.totals.rhs_evaluations, summary.totals.jacobian_evaluations,
-                 summary.totals.error_test_failures, summary.totals.linear_solver_seconds,
-                 summary.sink_seconds);
-  }
-  // The last words of a run a stop request ended: what is safe, and how to go on.
-  const auto interrupted = [&] {
-    std::fprintf(stderr,
-                 "oddsweep: interrupted; %llu of %llu jobs are safe in %s; continue with "
-                 "`oddsweep run %s -o %s --resume`\n",
-                 static_cast<unsigned long long>(already + summary.jobs),
-                 static_cast<unsigned long long>(already + to_run), journal_path.c_str(),
-                 o.study_path.c_str(), output.c_str());
-    return exit_resumable;
-  };
-  if (summary.interrupted) return interrupted();
-  provenance.history = history;
+/// The last words of a run a stop request ended: what is safe, and how to go on.
+int run_interrupted(const RunOptions& o, const std::string& output,
+                    const std::string& journal_path, std::uint64_t safe, std::uint64_t jobs) {
+  std::fprintf(stderr,
+               "oddsweep: interrupted; %llu of %llu jobs are safe in %s; continue with "
+               "`oddsweep run %s -o %s --resume`\n",
+               static_cast<unsigned long long>(safe), static_cast<unsigned long long>(jobs),
+               journal_path.c_str(), o.study_path.c_str(), output.c_str());
+  return exit_resumable;
+}
+
+/// Stages "write", "search" and "commit" of a run: the results file from the journal, which
+/// goes once the file is in place. A stop request or a full disk keeps the journal, which
+/// holds every job, for --resume (`interrupted` says so). Returns the run's exit code.
+int write_run_results(const RunOptions& o, const std::string& output,
+                      const std::string& journal_path, const Study& study,
+                      const ModelInfo& model, const Plan& plan, const Shard& shard,
+                      const Refinement* refinement,
+                      const std::optional<CalibrationResult>& calibration, int threads,
+                      const RunProvenance& provenance, const std::function<int()>& interrupted) {
   RowsWritten written;
   std::string search_failure;
   try {
@@ -643,7 +564,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
         writer, plan,
         [&](const std::function<void(JobResult&&)>& consume) { read_journal(journal_path, consume); },
         o.quiet);
-    write_refined_table(writer, study, plan, refinement ? &*refinement : nullptr, written.refined,
+    write_refined_table(writer, study, plan, refinement, written.refined,
                         "not run: a shard runs the grid only (`oddsweep run STUDY --reuse "
                         "MERGED.h5` runs the refinement after the merge)");
     search_failure = search_stage(writer, study, model, plan, shard, threads, o.quiet);
@@ -672,6 +593,86 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     return exit_search_failed;
   }
   return written.failed == 0 ? exit_ok : exit_jobs_failed;
+}
+
+}  // namespace
+
+// A run goes through its stages in order: plan (first, as the journal's header needs the job
+// count; a calibration changes parameters, never the axes) -> checks (everything that can
+// refuse the run, before any file is made) -> lock and journal (new, resumed or retried) ->
+// calibrate -> take over (--reuse) -> sweep -> refine -> write (from the journal) -> search
+// -> commit. The MPI worker ranks run only the calibration and the sweeps.
+int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSession& mpi) {
+  Study study = parse_study(o.study_path, registry);
+  const ModelInfo& model = registry.find(study.model);
+  Plan plan(study, model);  // a calibration changes parameters, never the axes
+  const Shard shard = choose_shard(o.shard);
+  const std::string output = choose_output(o.output, study);
+  const std::string journal_path = output + ".journal";
+  check_run_options(o);
+  if (o.dry_run) return print_dry_run(study, model, plan, shard, output);
+  const int threads = o.threads > 0 ? o.threads : default_threads();
+  if (mpi.rank() > 0) return run_worker(o, study, model, plan, shard, journal_path, threads, mpi);
+
+  std::optional<ReusableRows> reusable;  // kept for the refined jobs, which follow
+  RunStart start = check_run(o, study, model, shard, output, journal_path, registry, reusable);
+  if (start.complete) {
+    if (!o.quiet) {
+      std::fprintf(stderr, "oddsweep: %s is complete: nothing to resume\n", output.c_str());
+    }
+    return exit_ok;
+  }
+  make_parent_directory(output);
+  RunProvenance provenance = start_provenance(threads, mpi.size(), o.command_line);
+  const StopSignals signals(o.grace_seconds);
+  const OutputLock lock(output);  // also proves the folder writable
+  JournalHeader header = run_journal_header(o, study, plan, shard);
+  JournaledJobs jobs(study, header.job_count);
+  std::optional<JournalWriter> journal;
+  // A journal this run creates goes again when the run fails before its sweep (no job ran);
+  // an interrupted run's stays, with its rows.
+  NewJournalCleanup cleanup(journal, journal_path, !start.resumes);
+  std::string history = open_journal(journal, header, jobs, o, start.resumes, journal_path,
+                                     output, study, model, start.earlier_history);
+
+  const std::optional<CalibrationResult> calibration =
+      calibrate_run(study, model, threads, o.quiet);
+  if (reusable) {
+    const std::uint64_t reused =
+        take_over_stage(*reusable, o.reuse, plan, shard, *journal, jobs, o.quiet);
+    history = "reused " + std::to_string(reused) + " rows of " + o.reuse;
+  }
+  const std::optional<Study> retried =
+      retried_study(study, header.retry, o.resume, start.earlier_history, history);
+  const Study& run = retried ? *retried : study;
+  std::optional<Refinement> refinement = planned_refinement(study, plan, shard, o);
+  cleanup.keep();
+  SweepOptions sweep_options;
+  sweep_options.threads = threads;
+  sweep_options.progress = !o.quiet && (o.progress || isatty(STDERR_FILENO));
+  const SweptJobs swept =
+      sweep_stage(run, model, plan, shard, refinement ? &*refinement : nullptr, *journal, jobs,
+                  reusable ? &*reusable : nullptr, sweep_options, mpi, o.quiet);
+  if (swept.reused_refined) {
+    history += " and " + std::to_string(*swept.reused_refined) + " of its refined jobs' rows";
+    if (!o.quiet) {
+      std::fprintf(stderr, "oddsweep: reused %llu refined jobs' rows of %s\n",
+                   static_cast<unsigned long long>(*swept.reused_refined), o.reuse.c_str());
+    }
+  }
+  journal.reset();  // syncs and closes
+
+  const SweepSummary& summary = swept.summary;
+  if (!o.quiet) print_sweep_summary(summary, threads, mpi.size(), jobs.already());
+  const auto interrupted = [&] {
+    return run_interrupted(o, output, journal_path, jobs.already() + summary.jobs,
+                           jobs.already() + swept.to_run);
+  };
+  if (summary.interrupted) return interrupted();
+  provenance.history = history;
+  return write_run_results(o, output, journal_path, study, model, plan, shard,
+                           refinement ? &*refinement : nullptr, calibration, threads,
+                           provenance, interrupted);
 }
 
 namespace {

@@ -94,9 +94,20 @@ SolverStats JobRunner::totals() const {
   return total;
 }
 
-JobRunner::Outcome JobRunner::run(std::span<const std::uint64_t> jobs, const ResultSink& sink) {
+SweepSummary& SweepSummary::operator+=(const SweepSummary& next) {
+  jobs += next.jobs;
+  ok += next.ok;
+  failed += next.failed;
+  interrupted = interrupted || next.interrupted;
+  seconds += next.seconds;
+  sink_seconds += next.sink_seconds;
+  add_solver_stats(totals, next.totals);
+  return *this;
+}
+
+SweepSummary JobRunner::run(std::span<const std::uint64_t> jobs, const ResultSink& sink) {
   Impl& d = *impl_;
-  Outcome outcome;
+  SweepSummary outcome;
   std::mutex sink_mutex;  // rows reach the sink one at a time, in the order they finish
   std::string sink_error;
   std::atomic<bool> failed{false};
@@ -143,11 +154,7 @@ SweepSummary run_sweep(const Study& study, const ModelInfo& model, const Plan& p
                    options.selected);
   SweepSummary summary;
   for (auto jobs = blocks.next(); !jobs.empty() && !stop_requested(); jobs = blocks.next()) {
-    const JobRunner::Outcome o = runner.run(jobs, sink);
-    summary.jobs += o.jobs;
-    summary.ok += o.ok;
-    summary.failed += o.failed;
-    summary.sink_seconds += o.sink_seconds;
+    summary += runner.run(jobs, sink);
   }
   runner.finish_progress();
   summary.interrupted = stop_requested() && summary.jobs < to_run;

@@ -48,6 +48,10 @@ struct SweepSummary {
   double seconds = 0;        ///< wall time of the sweep
   double sink_seconds = 0;   ///< of which spent in the sink (I/O)
   SolverStats totals;        ///< summed over jobs
+
+  /// Adds the sweep after this one (a block of it, a refinement's level): counts, times and
+  /// statistics sum; the whole is interrupted when either part is.
+  SweepSummary& operator+=(const SweepSummary& next);
 };
 
 /// Receives each block of finished jobs (any order of indices), on the calling thread.
@@ -62,15 +66,12 @@ class JobRunner {
   JobRunner(const JobRunner&) = delete;
   JobRunner& operator=(const JobRunner&) = delete;
 
-  struct Outcome {
-    std::uint64_t jobs = 0, ok = 0, failed = 0;
-    double sink_seconds = 0;
-  };
   /// Runs the given jobs (dynamic schedule), handing each finished row to `sink` as soon as it
   /// is finished (calls are serialised by a mutex; the sink does no HDF5). Jobs abandoned or
   /// not started on a stop request are not rows: a resumed run recomputes them. Throws
-  /// StoreError when the sink fails (no new job starts after that).
-  Outcome run(std::span<const std::uint64_t> jobs, const ResultSink& sink);
+  /// StoreError when the sink fails (no new job starts after that). Returns the block's jobs,
+  /// ok and failed, and its time in the sink; the sweep adds the rest.
+  SweepSummary run(std::span<const std::uint64_t> jobs, const ResultSink& sink);
   SolverStats totals() const;
   int threads() const;
   /// Finishes the progress line.

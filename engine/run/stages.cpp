@@ -5,7 +5,9 @@
 #include "calibrate.hpp"
 #include "error.hpp"
 #include "evaluate.hpp"
+#include "journal.hpp"
 #include "plan.hpp"
+#include "reuse.hpp"
 #include "search.hpp"
 #include "stop.hpp"
 #include "study.hpp"
@@ -24,6 +26,7 @@
 #include <iomanip>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -200,22 +203,18 @@ SweepSummary refine_stage(Refinement& refinement, Plan& plan, const Study& study
     level.selected_count = 0;
     for (std::uint64_t i = first; i < plan.job_count(); ++i) level.selected_count += !done[i];
     const SweepSummary s = run_distributed_sweep(study, model, plan, sink, level, mpi);
-    total.jobs += s.jobs;
-    total.ok += s.ok;
-    total.failed += s.failed;
-    total.sink_seconds += s.sink_seconds;
-    add_solver_stats(total.totals, s.totals);
+    total += s;
     if (!quiet) {
       std::fprintf(stderr, "oddsweep: refinement level %d: %zu points, %llu run (%llu ok)\n",
                    refinement.levels(), points.size(), static_cast<unsigned long long>(s.jobs),
                    static_cast<unsigned long long>(s.ok));
     }
     if (s.interrupted) {
-      total.interrupted = true;
       share_points({}, plan.axes().size(), mpi);  // the workers wait for the next level
       break;
     }
   }
+  // the levels' wall time, with the sharing of their points
   total.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!quiet && !total.interrupted) {
     std::fprintf(stderr,
@@ -236,6 +235,103 @@ void refine_worker(Plan& plan, const Study& study, const ModelInfo& model,
     plan.append_points(points);
     run_distributed_sweep(study, model, plan, {}, options, mpi);
   }
+}
+
+JournaledJobs::JournaledJobs(const Study& study, std::uint64_t job_count)
+    : done_(job_count, false),
+      refined_observable_(
+          study.refine ? static_cast<int>(std::find(study.observables.begin(),
+                                                    study.observables.end(),
+                                                    study.refine->observable) -
+                                          study.observables.begin())
+                       : -1),
+      values_(refined_observable_ >= 0 ? job_count : 0,
+              std::numeric_limits<double>::quiet_NaN()) {}
+
+void JournaledJobs::mark_done(const JobResult& r) {
+  if (!done_[r.index]) ++already_;
+  done_[r.index] = true;
+  note_value(r);
+}
+
+void JournaledJobs::note_value(const JobResult& r) {
+  if (refined_observable_ < 0) return;
+  values_[r.index] = r.status == JobStatus::ok
+                         ? r.observables[static_cast<std::size_t>(refined_observable_)]
+                         : std::numeric_limits<double>::quiet_NaN();
+}
+
+std::uint64_t take_over_stage(ReusableRows& reusable, const std::string& file, const Plan& plan,
+                              const Shard& shard, JournalWriter& journal, JournaledJobs& jobs,
+                              bool quiet) {
+  std::uint64_t reused = 0;
+  for (std::uint64_t i = 0; i < plan.job_count(); ++i) {
+    if (!shard.selects(i) || jobs.done()[i]) continue;
+    if (auto row = reusable.take(i)) {
+      journal.append(*row);
+      jobs.mark_done(*row);
+      ++reused;
+    }
+  }
+  if (!quiet) {
+    std::fprintf(stderr, "oddsweep: reused %llu of the %llu rows of %s\n",
+                 static_cast<unsigned long long>(reused),
+                 static_cast<unsigned long long>(reusable.size()), file.c_str());
+    if (reusable.other_settings() > 0) {
+      std::fprintf(stderr, "oddsweep: %llu rows of %s ran with a retry's settings, not the "
+                   "study's: they are computed again\n",
+                   static_cast<unsigned long long>(reusable.other_settings()), file.c_str());
+    }
+  }
+  return reused;
+}
+
+SweptJobs sweep_stage(const Study& study, const ModelInfo& model, Plan& plan, const Shard& shard,
+                      Refinement* refinement, JournalWriter& journal, JournaledJobs& jobs,
+                      ReusableRows* reusable, SweepOptions options, const MpiSession& mpi,
+                      bool quiet) {
+  SweptJobs swept;
+  for (std::uint64_t i = 0; i < plan.job_count(); ++i) {
+    swept.to_run += shard.selects(i) && !jobs.done()[i];
+  }
+  std::uint64_t journaled = 0;
+  fault_point("after_records", journaled);
+  options.selected = [&](std::uint64_t i) { return shard.selects(i) && !jobs.done()[i]; };
+  options.selected_count = swept.to_run;
+  const ResultSink sink = [&](std::span<const JobResult> results) {
+    for (const auto& r : results) {
+      journal.append(r);
+      jobs.note_value(r);
+      fault_point("after_records", ++journaled);
+    }
+  };
+  swept.summary = run_distributed_sweep(study, model, plan, sink, options, mpi);
+  if (!refinement) return swept;
+  if (swept.summary.interrupted) {
+    share_points({}, plan.axes().size(), mpi);  // the workers wait for a level
+    return swept;
+  }
+  // The sink marks nothing done: a level's jobs are new, or done in the journal already.
+  // A level's jobs that the --reuse file holds (a shallower refinement's) are taken over.
+  std::uint64_t reused_refined = 0;
+  const auto take_over = [&](std::uint64_t first, std::uint64_t end) {
+    for (std::uint64_t i = first; reusable && i < end; ++i) {
+      if (jobs.done()[i]) continue;
+      if (auto row = reusable->take_at(i, plan.axis_values(i))) {
+        journal.append(*row);
+        jobs.mark_done(*row);
+        ++reused_refined;
+      }
+    }
+  };
+  swept.summary += refine_stage(
+      *refinement, plan, study, model, [&](std::uint64_t job) { return jobs.value(job); },
+      jobs.done(), take_over, sink, options, mpi, quiet);
+  if (reusable) swept.reused_refined = reused_refined;
+  for (std::uint64_t i = plan.grid_job_count(); i < plan.job_count(); ++i) {
+    swept.to_run += !jobs.done()[i];
+  }
+  return swept;
 }
 
 void write_refined_table(ResultWriter& writer, const Study& study, const Plan& plan,

@@ -1,6 +1,6 @@
-// The stages of a run (calibrate -> sweep -> write -> search -> commit; run.cpp drives them) and
-// the pieces the orchestration shares with them: the shard a process runs, provenance, the
-// fault points of the crash-safety tests.
+// The stages of a run (calibrate -> take over -> sweep -> refine -> write -> search -> commit;
+// run.cpp drives them) and the pieces the orchestration shares with them: the shard a process
+// runs, the jobs its journal holds, provenance, the fault points of the crash-safety tests.
 #pragma once
 
 #include "calibrate.hpp"
@@ -18,7 +18,9 @@
 
 namespace oddsweep {
 
+class JournalWriter;
 class Plan;
+class ReusableRows;
 struct Study;
 
 /// Fault injection for the crash-safety and signal tests (tests/engine/test_resume.cpp,
@@ -85,6 +87,56 @@ SweepSummary refine_stage(Refinement& refinement, Plan& plan, const Study& study
 /// The other ranks' side of refine_stage: compute the jobs of each level rank 0 shares.
 void refine_worker(Plan& plan, const Study& study, const ModelInfo& model,
                    const SweepOptions& options, const MpiSession& mpi);
+
+/// The jobs of a run whose rows are safe in its journal (an interrupted run's, the ok rows of
+/// a file retried, rows taken over from a --reuse file), which are not run again, and the
+/// refined observable's value at every job whose row reached the journal: a refinement's
+/// levels follow from them, this run's rows and an earlier one's alike.
+class JournaledJobs {
+ public:
+  /// No job done yet, of a journal of `job_count` jobs (its header's).
+  JournaledJobs(const Study& study, std::uint64_t job_count);
+  /// A row that is safe before the job runs: its job is done.
+  void mark_done(const JobResult& r);
+  /// A row that reached the journal: its refined observable (NaN when it failed).
+  void note_value(const JobResult& r);
+  const std::vector<bool>& done() const { return done_; }
+  /// Jobs marked done, i.e. not run by this run's sweeps.
+  std::uint64_t already() const { return already_; }
+  /// The refined observable at `job` (NaN when it failed or has no row yet).
+  double value(std::uint64_t job) const { return values_[job]; }
+
+ private:
+  std::vector<bool> done_;
+  std::uint64_t already_ = 0;
+  int refined_observable_;  ///< position in the study's observables; -1: the study refines not
+  std::vector<double> values_;
+};
+
+/// Stage "take over" (--reuse): the rows of the earlier file (`reusable`, read from `file`)
+/// for the grid's jobs of `shard` not done, into the journal and marked done. Says how many
+/// of its rows were taken over (and how many ran with a retry's settings). Returns how many.
+std::uint64_t take_over_stage(ReusableRows& reusable, const std::string& file, const Plan& plan,
+                              const Shard& shard, JournalWriter& journal, JournaledJobs& jobs,
+                              bool quiet);
+
+/// What the sweep stage ran.
+struct SweptJobs {
+  SweepSummary summary;     ///< the grid's sweep and the refinement's levels
+  std::uint64_t to_run = 0; ///< jobs that were to run: the grid's not done, the levels' not done
+  /// Refined jobs' rows taken over from the --reuse file; nullopt without one, or when the
+  /// refinement did not run (interrupted in the grid).
+  std::optional<std::uint64_t> reused_refined;
+};
+
+/// Stage "sweep", then "refine" where `refinement` is given (not in a shard): the jobs of
+/// `shard` not done in `jobs`, each finished row into `journal` (fault point after_records:<n>)
+/// and its value into `jobs`; then the refinement's levels (refine_stage), each level's rows
+/// that `reusable` holds taken over first. `options` gives the threads and the progress line.
+SweptJobs sweep_stage(const Study& study, const ModelInfo& model, Plan& plan, const Shard& shard,
+                      Refinement* refinement, JournalWriter& journal, JournaledJobs& jobs,
+                      ReusableRows* reusable, SweepOptions options, const MpiSession& mpi,
+                      bool quiet);
 
 /// The /refined group of the file being built from the refinement's jobs and their rows;
 /// `refinement` null: the refinement did not run (a shard, a merge of shards; `why` says
