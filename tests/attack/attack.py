@@ -25,6 +25,10 @@ The attacks (each draws its inputs from one seeded random generator, so a findin
   signals    SIGTERM/SIGINT in every stage, closed pipes, `ulimit -f`, signals under mpirun
   thresholds random brackets, scans, xtol and budgets of a threshold block, run for real:
              a found point in its bracket at xtol, a point not found NaN, named, exit 6
+  limits     huge counts (threads, shards, axis lengths, max_steps, max_jobs near 2^53 and 2^63),
+             tiny sample_dt and record_dt, oversized derived expressions, --reuse of a device,
+             a FIFO or a folder, under a 2 GB address-space limit: refused with exit 2
+             (file:line:col for a study) or run, never a crash, an exit 4 or a file left behind
 
     tests/attack/attack.py [--trials N] [--seed S] [--only KIND ...] [--binary PATH]
 
@@ -93,11 +97,11 @@ class Attacker:
         self._counter = 0
 
     # ---- running ------------------------------------------------------------------------
-    def run(self, args: list[str], cwd: Path, timeout: float = HANG_SECONDS) -> Result:
+    def run(self, args: list[str], cwd: Path, timeout: float = HANG_SECONDS, **popen) -> Result:
         start = time.monotonic()
         process = subprocess.Popen([str(self.binary), *args], cwd=cwd, stdin=subprocess.DEVNULL,
                                    stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                   start_new_session=True)
+                                   start_new_session=True, **popen)
         try:
             _, err = process.communicate(timeout=timeout)
             code: int | None = process.returncode
@@ -150,7 +154,8 @@ class Attacker:
                 text = text[:at] + text[at + self.random.randint(1, 40):]
             elif kind == 2 and text:  # flip a byte
                 at = min(at, len(text) - 1)
-                text = text[:at] + chr(ord(text[at]) ^ (1 << self.random.randrange(7))) + text[at + 1:]
+                text = (text[:at] + chr(ord(text[at]) ^ (1 << self.random.randrange(7)))
+                        + text[at + 1:])
             elif kind == 3:  # duplicate a line
                 lines = text.splitlines(keepends=True)
                 if lines:
@@ -179,7 +184,8 @@ class Attacker:
             shutil.copytree(ROOT / "configs", copy / "configs")
             shutil.copytree(ROOT / "tests/data", copy / "tests/data")
             (copy / "results").mkdir()
-        seeds = sorted((copy / "configs").glob("*.yaml")) + sorted((copy / "tests/data").rglob("*.yaml"))
+        seeds = (sorted((copy / "configs").glob("*.yaml"))
+                 + sorted((copy / "tests/data").rglob("*.yaml")))
         location = re.compile(r"[^\s:]+:\d+:\d+")
         for _ in range(trials):
             seed = self.random.choice(seeds)
@@ -192,10 +198,12 @@ class Attacker:
                 if self.check("studies", args, result, [mutated]):
                     continue
                 if result.code == 2 and not location.search(result.stderr):
-                    self.find("studies", "rejected without file:line:col: " + result.stderr.strip()[:300],
+                    self.find("studies",
+                              "rejected without file:line:col: " + result.stderr.strip()[:300],
                               args, [mutated])
                 if len(result.stderr) > 20000:
-                    self.find("studies", f"a {len(result.stderr)}-character message", args, [mutated])
+                    self.find("studies", f"a {len(result.stderr)}-character message", args,
+                              [mutated])
             mutated.unlink()
 
     # ---- outputs and symbolic links -----------------------------------------------------
@@ -226,9 +234,10 @@ class Attacker:
             result = self.run(args, study_dir, timeout=60)
             if self.check("outputs", args, result, [study]):
                 continue
-            if victim.is_symlink() or not victim.is_file() or victim.read_text() != "the user's notes\n":
-                self.find("outputs", f"wrote through to a file it was not named (output: {output_value}, "
-                          f"link at {link_at})", args, [study])
+            if (victim.is_symlink() or not victim.is_file()
+                    or victim.read_text() != "the user's notes\n"):
+                self.find("outputs", "wrote through to a file it was not named "
+                          f"(output: {output_value}, link at {link_at})", args, [study])
 
     # ---- kill -9 and resume -------------------------------------------------------------
     def slow_study(self, folder: Path) -> Path:
@@ -243,7 +252,8 @@ class Attacker:
         if not out.exists():
             folder.mkdir(exist_ok=True)
             self.slow_study(folder)
-            result = self.run(["run", "slow.yaml", "--threads", "2", "--quiet"], folder, timeout=600)
+            result = self.run(["run", "slow.yaml", "--threads", "2", "--quiet"], folder,
+                              timeout=600)
             if result.code != 0:
                 raise RuntimeError("the reference run failed: " + result.stderr)
         return out
@@ -252,8 +262,9 @@ class Attacker:
         """Starts the slow study and kills it with SIGKILL at a random moment; seconds run."""
         self.slow_study(folder)
         delay = self.random.uniform(0.05, 1.5)
-        process = subprocess.Popen([str(self.binary), "run", "slow.yaml", "--threads", "2", "--quiet"],
-                                   cwd=folder, stderr=subprocess.DEVNULL, start_new_session=True)
+        process = subprocess.Popen(
+            [str(self.binary), "run", "slow.yaml", "--threads", "2", "--quiet"],
+            cwd=folder, stderr=subprocess.DEVNULL, start_new_session=True)
         try:
             process.wait(timeout=delay)
         except subprocess.TimeoutExpired:
@@ -299,8 +310,8 @@ class Attacker:
             if self.check("kills", args, result, [folder / "slow.yaml"]):
                 continue
             if result.code != 0:
-                self.find("kills", f"resume after a kill at {delay:.2f} s failed (exit {result.code}): "
-                          + result.stderr.strip()[:300], args, [])
+                self.find("kills", f"resume after a kill at {delay:.2f} s failed "
+                          f"(exit {result.code}): " + result.stderr.strip()[:300], args, [])
                 continue
             difference = self.same_results(folder / "out.h5", reference)
             if difference:
@@ -349,8 +360,10 @@ class Attacker:
                 continue
             done_before = self.finished_jobs(folder)
             data = bytearray(journal.read_bytes())
-            first_frame = data.find(b"ORow")  # a frame's magic (engine/run/journal.cpp): the header ends
-            damaged, what, hit_records = self.damage(data, first_frame if first_frame > 0 else len(data))
+            # a frame's magic (engine/run/journal.cpp): the header ends
+            first_frame = data.find(b"ORow")
+            damaged, what, hit_records = self.damage(data,
+                                                     first_frame if first_frame > 0 else len(data))
             journal.write_bytes(bytes(damaged))
             kept = folder / "damaged.journal"
             kept.write_bytes(bytes(damaged))
@@ -365,15 +378,18 @@ class Attacker:
             if result.code == 0:
                 difference = self.same_results(folder / "out.h5", reference)
                 if difference:
-                    self.find("journals", f"{what}: resumed file differs: {difference}", args, [kept])
+                    self.find("journals", f"{what}: resumed file differs: {difference}", args,
+                              [kept])
                 match = re.search(r"\((\d+) already done\)", result.stderr)
                 already = int(match.group(1)) if match else -1
-                reported = "journal" in result.stderr and ("dropped" in result.stderr or "damaged" in result.stderr)
+                reported = "journal" in result.stderr and ("dropped" in result.stderr
+                                                           or "damaged" in result.stderr)
                 if hit_records and done_before >= 0 and already < done_before - 1 and not reported:
-                    self.find("journals", f"{what}: {done_before - already} of {done_before} finished jobs "
-                              "dropped without a word", args, [kept])
+                    self.find("journals", f"{what}: {done_before - already} of {done_before} "
+                              "finished jobs dropped without a word", args, [kept])
             elif result.code not in (2, 3):
-                self.find("journals", f"{what}: resume exited {result.code}: {result.stderr.strip()[:200]}",
+                self.find("journals",
+                          f"{what}: resume exited {result.code}: {result.stderr.strip()[:200]}",
                           args, [kept])
 
     # ---- damaged shards -----------------------------------------------------------------
@@ -382,7 +398,8 @@ class Attacker:
         if not folder.exists():
             folder.mkdir()
             shutil.copy(BLOCK_SMALL, folder / "s.yaml")
-            for args in (["run", "s.yaml", "-o", "whole.h5"], ["run", "s.yaml", "-o", "s0.h5", "--shard", "0/2"],
+            for args in (["run", "s.yaml", "-o", "whole.h5"],
+                         ["run", "s.yaml", "-o", "s0.h5", "--shard", "0/2"],
                          ["run", "s.yaml", "-o", "s1.h5", "--shard", "1/2"]):
                 result = self.run(args + ["--quiet", "--threads", "2"], folder, timeout=120)
                 if result.code != 0:
@@ -404,7 +421,8 @@ class Attacker:
                 what = "cut short"
             else:
                 at = self.random.randrange(len(data) - 8)
-                data[at:at + 8] = self.random.choice([b"\xff" * 8, b"\x00" * 7 + b"\x01", b"\x7f" + b"\xff" * 7])
+                data[at:at + 8] = self.random.choice([b"\xff" * 8, b"\x00" * 7 + b"\x01",
+                                                      b"\x7f" + b"\xff" * 7])
                 what = f"an extreme 8-byte number at {at}"
             damaged = folder / f"damaged_{trial}.h5"
             damaged.write_bytes(bytes(data))
@@ -415,7 +433,8 @@ class Attacker:
                 self.check("shards", args + [f"({what})"], self.run(args, folder), [damaged])
             args = ["merge", damaged.name, "s1.h5", "-o", "merged.h5", "--quiet"]
             result = self.run(args, folder, timeout=60)
-            if not self.check("shards", args + [f"({what})"], result, [damaged]) and result.code == 0:
+            if (not self.check("shards", args + [f"({what})"], result, [damaged])
+                    and result.code == 0):
                 difference = self.same_results(merged, folder / "whole.h5")
                 if difference:
                     self.find("shards", f"{what}: merge exited 0 but {difference}", args, [damaged])
@@ -425,11 +444,12 @@ class Attacker:
     def attack_slurm(self, trials: int) -> None:
         folder = self.fresh_dir("slurm")
         shutil.copy(BLOCK_SMALL, folder / "s.yaml")
-        payloads = ["p\ntouch PWNED", "p\rtouch PWNED", "p;touch PWNED", "$(touch PWNED)", "`touch PWNED`",
-                    "p' ; touch PWNED; '", 'p" ; touch PWNED; "', "p\x00x", "\u2028touch PWNED", "-x" * 3000,
-                    "--wrap=touch PWNED", "p #", "../../../../tmp/PWNED"]
-        options = ["--time", "--merge-time", "--partition", "--account", "--mem", "--qos", "--constraint",
-                   "--sbatch-line", "--dir", "-o"]
+        payloads = ["p\ntouch PWNED", "p\rtouch PWNED", "p;touch PWNED", "$(touch PWNED)",
+                    "`touch PWNED`", "p' ; touch PWNED; '", 'p" ; touch PWNED; "', "p\x00x",
+                    "\u2028touch PWNED", "-x" * 3000, "--wrap=touch PWNED", "p #",
+                    "../../../../tmp/PWNED"]
+        options = ["--time", "--merge-time", "--partition", "--account", "--mem", "--qos",
+                   "--constraint", "--sbatch-line", "--dir", "-o"]
         for _ in range(trials):
             option = self.random.choice(options)
             payload = self.random.choice(payloads)
@@ -450,8 +470,10 @@ class Attacker:
                 continue
             for script in folder.rglob("*.sh"):
                 lines = script.read_text(errors="replace").splitlines()
-                if any(line.strip() == "touch PWNED" or line.startswith("touch PWNED") for line in lines):
-                    self.find("slurm", f"{option} {payload!r} put a command into {script.name}", args, [script])
+                if any(line.strip() == "touch PWNED" or line.startswith("touch PWNED")
+                       for line in lines):
+                    self.find("slurm", f"{option} {payload!r} put a command into {script.name}",
+                              args, [script])
             if list(Path("/tmp").glob("PWNED*")) or (folder / "PWNED").exists():
                 self.find("slurm", f"{option} {payload!r} wrote outside --dir", args, [])
 
@@ -603,7 +625,8 @@ class Attacker:
         """A copy of one of the reuse files with one edit its checks must see; returns it, what
         was edited, the study that reuses it, and the file a fresh run of that study gives."""
         kind = self.random.randrange(5)
-        source = {0: "retried.h5", 1: "fresh.h5", 2: "fresh.h5", 3: "refined.h5", 4: "fresh.h5"}[kind]
+        source = {0: "retried.h5", 1: "fresh.h5", 2: "fresh.h5", 3: "refined.h5",
+                  4: "fresh.h5"}[kind]
         edited = folder / f"edited_{trial}.h5"
         shutil.copy(folder / source, edited)
         study, fresh = "tight.yaml", folder / "fresh.h5"
@@ -649,7 +672,8 @@ class Attacker:
         for trial in range(trials):
             edited, what, study, fresh = self.edit_for_reuse(folder, trial)
             out = folder / f"reused_{trial}.h5"
-            args = ["run", study, "--reuse", edited.name, "-o", out.name, "--quiet", "--threads", "2"]
+            args = ["run", study, "--reuse", edited.name, "-o", out.name, "--quiet", "--threads",
+                    "2"]
             self.count("reuse")
             result = self.run(args, folder, timeout=120)
             if self.check("reuse", args + [f"({what})"], result, [edited]):
@@ -939,10 +963,137 @@ class Attacker:
             problems.append(f"exit {result.code} with {missed} point(s) not found")
         return problems
 
+    # ---- limits -------------------------------------------------------------------------
+    def limits_study(self, base: str) -> tuple[str, str, bool]:
+        """A study beyond a limit: (what, text, whether it must be refused)."""
+        huge = self.random.choice(["10000001", "4294967298", "9007199254740992",
+                                   "9223372036854775807", "18446744073709551616", "1e30"])
+        axis = "  xi: {linspace: [0.2, 1.6, 48]}\n"
+        kind = self.random.randrange(7)
+        if kind == 0:  # one axis too long, or two whose product is beyond the job limit
+            n = self.random.choice([huge, "10000000 "])
+            extra = "" if n == huge else "  kappa: {linspace: [0.04, 0.05, 10000000]}\n"
+            return f"linspace n = {n.strip()}", base.replace(
+                axis, f"  xi: {{linspace: [0.2, 1.6, {n.strip()}]}}\n" + extra), True
+        if kind == 1:
+            value = self.random.choice([huge, "0", "-1", "2.5", "9007199254740991"])
+            text = base.replace("  t_end: 20.0\n", f"  t_end: 20.0\n  max_steps: {value}\n")
+            return f"max_steps {value}", text, value != "9007199254740991"
+        if kind == 2:
+            return f"refine.max_jobs {huge}", base + (
+                f"refine: {{observable: regime, depth: 2, max_jobs: {huge}}}\n"), True
+        if kind in (3, 4):
+            key = "sample_dt" if kind == 3 else "record_dt"
+            dt = self.random.choice(["1.0e-300", "1.0e-12", "1.0e-9", "5.0e-7", "1.0e-320"])
+            text = base.replace("  t_end: 20.0\n", f"  t_end: 20.0\n  {key}: {dt}\n")
+            return f"{key} {dt}", text, True
+        if kind == 5:
+            value = self.random.choice([huge, "-1"])
+            text = base.replace("jobs: [5, 40]", f"jobs: [5, {value}]")
+            return f"record.jobs [{value}]", text, True
+        # A derived expression of 4 KB and more, which parses or fails at its end.
+        terms = " + 0 * xi" * self.random.choice([500, 2000])
+        tail = self.random.choice(["", " + Gama", " + (xi"])
+        expression = f"xi * Gamma * sqrt(kappa / I){terms}{tail}"
+        text = base.replace('"xi * Gamma * sqrt(kappa / I)"', f'"{expression}"')
+        what = f"a derived expression of {len(expression)} characters ending {tail!r}"
+        return what, text, tail != ""
+
+    def attack_limits(self, trials: int) -> None:
+        folder = self.fresh_dir("limits")
+        base = BLOCK_SMALL.read_text()
+        (folder / "s.yaml").write_text(base)
+        fifo = folder / "fifo"
+        os.mkfifo(fifo)
+        location = re.compile(r"[^\s:]+\.yaml:\d+:\d+: ")
+        gib = 1 << 30
+
+        def limited(stack: int | None = None):
+            def apply() -> None:
+                resource.setrlimit(resource.RLIMIT_AS, (2 * gib, 2 * gib))
+                if stack:
+                    resource.setrlimit(resource.RLIMIT_STACK, (stack, stack))
+            return apply
+
+        counts = ["1025", "100000", "4294967298", "99999999999", "9223372036854775807",
+                  "18446744073709551616", "1e30", "-1", "0"]
+        for trial in range(trials):
+            out = f"out_{trial}.h5"
+            env = dict(os.environ)
+            stack = None
+            must_refuse = True
+            study_at_fault = False
+            reason = ""
+            kind = self.random.randrange(5)
+            if kind == 0:
+                count = self.random.choice(counts)
+                source = self.random.choice(["--threads", "OMP_NUM_THREADS", "SLURM_CPUS_PER_TASK"])
+                args = ["run", "s.yaml", "-o", out, "--quiet"]
+                if source == "--threads":
+                    args += ["--threads", count]
+                else:
+                    env[source] = count
+                    # Not a positive integer: OpenMP and oddsweep leave such a value unused.
+                    must_refuse = count not in ("-1", "0", "1e30")
+                what = f"{source} {count}"
+            elif kind == 1:  # a team whose stacks the address space cannot hold
+                stack = gib
+                threads = self.random.choice([3, 4, 8])
+                args = ["run", "s.yaml", "-o", out, "--quiet", "--threads", str(threads)]
+                what = f"--threads {threads} with 1 GiB stacks in 2 GiB"
+            elif kind == 2:
+                n = self.random.choice(["49", "4294967298", "4294967296", "99999999999",
+                                        "18446744073709551616", "48"])
+                i = str(self.random.randrange(min(int(n), 2**63)))
+                if self.random.random() < 0.5:
+                    args = ["run", "s.yaml", "-o", out, "--quiet", "--shard", f"{i}/{n}"]
+                else:
+                    args = ["run", "s.yaml", "-o", out, "--quiet"]
+                    env.update(SLURM_ARRAY_TASK_ID=i, SLURM_ARRAY_TASK_MIN="0",
+                               SLURM_ARRAY_TASK_COUNT=n)
+                must_refuse = n != "48"
+                what = f"shard {i}/{n}"
+            elif kind == 3:
+                target = self.random.choice(["/dev/zero", str(fifo), str(folder), "/dev/null"])
+                args = ["run", "s.yaml", "-o", out, "--quiet", "--reuse", target]
+                what = f"--reuse {target}"
+                reason = "" if target == str(folder) else "not a regular file"
+            else:
+                what, text, must_refuse = self.limits_study(base)
+                study = folder / f"limits_{trial}.yaml"
+                study.write_text(text)
+                args = ["run", study.name, "-o", out, "--quiet"]
+                study_at_fault = True
+                reason = ("unknown symbol 'Gama'" if "Gama" in what else
+                          "does not parse" if "(xi" in what else "")
+            for command in ([["validate", args[1]], ["run", args[1], "--dry-run"]]
+                            if study_at_fault else []) + [args]:
+                self.count("limits")
+                result = self.run(command, folder, timeout=30, env=env,
+                                  preexec_fn=limited(stack))
+                shown = command + [f"({what})"]
+                if self.check("limits", shown, result, [folder / command[1]]):
+                    continue
+                if must_refuse and result.code not in (2, 3):
+                    self.find("limits", f"{what}: exit {result.code}, not refused: "
+                              + result.stderr.strip()[:200], shown, [folder / command[1]])
+                if result.code == 2 and study_at_fault and not location.search(result.stderr):
+                    self.find("limits", f"{what}: refused without file:line:col: "
+                              + result.stderr.strip()[:300], shown, [folder / command[1]])
+                if result.code in (2, 3) and reason and reason not in result.stderr:
+                    self.find("limits", f"{what}: the message lost its reason ({reason!r}): "
+                              + result.stderr.strip()[-300:], shown, [folder / command[1]])
+                left = [p.name for p in folder.glob(out + ".*")]
+                if left:
+                    self.find("limits", f"{what}: exit {result.code} left {', '.join(left)}",
+                              shown, [folder / command[1]])
+                    for path in folder.glob(out + ".*"):
+                        path.unlink()
+
 
 ATTACKS = {"studies": 20, "outputs": 2, "kills": 1, "journals": 1, "shards": 4, "slurm": 4,
            "reuse": 3, "integrator_reuse": 1, "signals": 5, "writers": 2, "damaged_reuse": 3,
-           "thresholds": 5}
+           "thresholds": 5, "limits": 6}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -964,7 +1115,8 @@ def main(argv: list[str] | None = None) -> int:
               f"{len(attacker.findings) - before:3d} findings  {time.monotonic() - start:7.1f} s",
               flush=True)
     for finding in attacker.findings:
-        print(f"FINDING [{finding.attack}] {finding.what}\n  oddsweep {' '.join(map(repr, finding.command))}"
+        print(f"FINDING [{finding.attack}] {finding.what}\n"
+              f"  oddsweep {' '.join(map(repr, finding.command))}"
               + "".join(f"\n  input: {path}" for path in finding.kept))
     print(f"working folder: {work}")
     return 1 if attacker.findings else 0
