@@ -195,9 +195,7 @@ void rewrite_as_raw_chunk(const std::string& file, const std::string& name, bool
 class Damage : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / ("oddsweep_damage_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = test_support::fresh_test_folder("damage");
     reference_ = path("reference.h5");
     ASSERT_EQ(run("-o " + reference_), 0);
     for (int k = 0; k < 2; ++k) {

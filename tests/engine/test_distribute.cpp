@@ -4,6 +4,7 @@
 // /provenance (dataset_values.hpp). Merging refuses a shard of another study, a missing
 // shard and a shard given twice.
 #include "dataset_values.hpp"
+#include "shell.hpp"
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -17,29 +18,17 @@
 namespace {
 
 namespace fs = std::filesystem;
+using oddsweep::test_support::read_text;
+using oddsweep::test_support::shell;
 
 const std::string kBinary = ODDSWEEP_BINARY;
 const std::string kSource = ODDSWEEP_SOURCE_DIR;
 const std::string kStudy = kSource + "/tests/data/studies/block_small.yaml";
 
-int shell(const std::string& command) {
-  const int status = std::system(command.c_str());
-  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-  return WEXITSTATUS(status);
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
-
 class Distribute : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    // one folder per process: ctest runs the tests of this file in parallel processes
-    dir_ = fs::temp_directory_path() / ("oddsweep_distribute_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = oddsweep::test_support::fresh_test_folder("distribute");
     reference_ = path("threads1.h5");
     ASSERT_EQ(run("-o " + reference_ + " --threads 1"), 0);
   }
@@ -106,7 +95,7 @@ TEST_F(Distribute, MpiOneAndTwoRanksGiveTheSameFile) {
 TEST_F(Distribute, MergeRefusesAShardOfAnotherStudy) {
   const std::string other_study = path("other.yaml");
   // another study: other jobs (a comment alone would be the same study, engine/study/identity.hpp)
-  std::string text = slurp(kStudy);
+  std::string text = read_text(kStudy);
   text.replace(text.find("t_end: 20.0"), 11, "t_end: 21.0");
   std::ofstream(other_study) << text;
   ASSERT_EQ(run("-o " + path("a0.h5") + " --shard 0/2"), 0);
@@ -115,8 +104,8 @@ TEST_F(Distribute, MergeRefusesAShardOfAnotherStudy) {
   EXPECT_EQ(shell(kBinary + " merge " + path("a0.h5") + " " + path("b1.h5") + " -o " +
                   path("never.h5") + " 2>" + log),
             3);
-  EXPECT_NE(slurp(log).find("merge only the shards of one run of one study"), std::string::npos)
-      << slurp(log);
+  EXPECT_NE(read_text(log).find("merge only the shards of one run of one study"), std::string::npos)
+      << read_text(log);
   EXPECT_FALSE(fs::exists(path("never.h5")));
 }
 
@@ -127,11 +116,11 @@ TEST_F(Distribute, MergeReportsAMissingShardAndAShardGivenTwice) {
   EXPECT_EQ(shell(kBinary + " merge " + path("c0.h5") + " " + path("c2.h5") + " -o " +
                   path("never.h5") + " 2>" + log),
             7);
-  EXPECT_NE(slurp(log).find("missing shard(s) 1 of 3"), std::string::npos) << slurp(log);
+  EXPECT_NE(read_text(log).find("missing shard(s) 1 of 3"), std::string::npos) << read_text(log);
   EXPECT_EQ(shell(kBinary + " merge " + path("c0.h5") + " " + path("c0.h5") + " -o " +
                   path("never.h5") + " 2>" + log),
             3);
-  EXPECT_NE(slurp(log).find("shard 0 given twice"), std::string::npos) << slurp(log);
+  EXPECT_NE(read_text(log).find("shard 0 given twice"), std::string::npos) << read_text(log);
   EXPECT_FALSE(fs::exists(path("never.h5")));
 }
 
@@ -145,12 +134,12 @@ TEST_F(Distribute, SlurmArrayScriptsRunAsSlurmWouldGiveTheSameFile) {
                   " >/dev/null"),
             0);
   const std::string array = scripts + "/block_small.array.sbatch";
-  const std::string text = slurp(array);
+  const std::string text = read_text(array);
   EXPECT_NE(text.find("#SBATCH --array=0-2%2"), std::string::npos) << text;
   EXPECT_NE(text.find("#SBATCH --job-name=oddsweep-block_small"), std::string::npos);
   EXPECT_NE(text.find("#SBATCH --partition=short"), std::string::npos);
   EXPECT_NE(text.find("#SBATCH --output=" + scripts + "/logs/"), std::string::npos);
-  EXPECT_NE(slurp(scripts + "/block_small.submit.sh").find("--dependency=afterany:"),
+  EXPECT_NE(read_text(scripts + "/block_small.submit.sh").find("--dependency=afterany:"),
             std::string::npos);
   // Each task as resubmitted alone (`sbatch --array=i`): its array environment says one task
   // starting at i, yet it runs shard i of 3, the count fixed in the script.

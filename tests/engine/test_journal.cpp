@@ -2,6 +2,7 @@
 // resumption with a changed study, and two processes writing one output.
 #include "error.hpp"
 #include "journal.hpp"
+#include "shell.hpp"
 
 #include <gtest/gtest.h>
 
@@ -71,12 +72,7 @@ void append_bytes(const std::string& path, const std::string& bytes) {
 class Journal : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("oddsweep_journal_" + std::string(::testing::UnitTest::GetInstance()
-                                                  ->current_test_info()
-                                                  ->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = test_support::fresh_test_folder("journal", test_support::FolderOf::test);
     path_ = (dir_ / "out.h5.journal").string();
   }
   void TearDown() override { fs::remove_all(dir_); }

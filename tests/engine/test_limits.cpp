@@ -6,6 +6,7 @@
 // a regular one. The thread checks of parallel.hpp are tested directly too.
 #include "error.hpp"
 #include "parallel.hpp"
+#include "shell.hpp"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -27,21 +28,8 @@ const std::string kBinary = ODDSWEEP_BINARY;
 const std::string kStudy =
     std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_small.yaml";  // 48 jobs
 
-struct Ran {
-  int code = -1;
-  std::string output;  ///< stdout and stderr together
-};
-
-Ran run(const std::string& command) {
-  Ran ran;
-  FILE* pipe = popen(("(" + command + ") 2>&1").c_str(), "r");
-  char buffer[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) ran.output.append(buffer, n);
-  const int status = pclose(pipe);
-  ran.code = WIFSIGNALED(status) ? 128 + WTERMSIG(status) : WEXITSTATUS(status);
-  return ran;
-}
+using Ran = test_support::ShellOutput;
+Ran run(const std::string& command) { return test_support::shell_output(command); }
 
 /// What the thread checks throw, or "" when they return.
 template <class Call>
@@ -112,11 +100,7 @@ TEST(ThreadLimit, CountsAboveTheLimitAreRefusedNamingTheirSource) {
 class Limits : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("oddsweep_limits_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = test_support::fresh_test_folder("limits", test_support::FolderOf::test);
     out_ = (dir_ / "out.h5").string();
   }
   void TearDown() override { fs::remove_all(dir_); }

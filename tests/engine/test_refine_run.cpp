@@ -36,9 +36,7 @@ constexpr std::uint64_t kGridJobs = 10;
 class RefineRun : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / ("oddsweep_refine_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = test_support::fresh_test_folder("refine");
     ASSERT_EQ(run("reference.h5", "--threads 2"), 0);
     refined_ = refined_jobs(path("reference.h5"));
   }

@@ -25,17 +25,11 @@ namespace oddsweep {
 namespace {
 
 namespace fs = std::filesystem;
+using test_support::shell;
 
 const std::string kBinary = ODDSWEEP_BINARY;
 const std::string kStudy = std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_small.yaml";
 constexpr std::uint64_t kJobs = 48;
-
-/// Exit code of a shell command, or 128 + signal when it was killed.
-int shell(const std::string& command) {
-  const int status = std::system(command.c_str());
-  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-  return WEXITSTATUS(status);
-}
 
 std::uint64_t journal_rows(const std::string& journal) {
   std::uint64_t rows = 0;
@@ -46,10 +40,7 @@ std::uint64_t journal_rows(const std::string& journal) {
 class Resume : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    // one folder per process: ctest runs the tests of this file in parallel processes
-    dir_ = fs::temp_directory_path() / ("oddsweep_resume_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = test_support::fresh_test_folder("resume");
     reference_ = (dir_ / "reference.h5").string();
     ASSERT_EQ(shell(kBinary + " run " + kStudy + " -o " + reference_ + " --threads 2 --quiet"), 0);
   }

@@ -30,9 +30,7 @@ const fs::path kConfigs = fs::path(ODDSWEEP_SOURCE_DIR) / "configs";
 class Reuse : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / ("oddsweep_reuse_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = test_support::fresh_test_folder("reuse");
     fs::copy_file(kConfigs / "hopf_xi.yaml", path("h401.yaml"));
     fs::copy_file(kConfigs / "hopf_xi_coarse.yaml", path("h201.yaml"));
     ASSERT_EQ(run("h201.yaml", "-o " + path("old.h5")), 0);

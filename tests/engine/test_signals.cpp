@@ -95,10 +95,7 @@ std::uint64_t journal_rows(const std::string& journal) {
 class Signals : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    // one folder per process: ctest runs the tests of this file in parallel processes
-    dir_ = fs::temp_directory_path() / ("oddsweep_signals_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = test_support::fresh_test_folder("signals");
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
 

@@ -16,6 +16,7 @@
 // Each asserts the documented behaviour (README.md) and the exact exit code.
 #include "dataset_values.hpp"
 #include "journal.hpp"
+#include "shell.hpp"
 
 #include <gtest/gtest.h>
 #include <fcntl.h>
@@ -40,20 +41,9 @@ namespace fs = std::filesystem;
 const std::string kBinary = ODDSWEEP_BINARY;
 const std::string kStudy = std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_small.yaml";
 
-struct Ran {
-  int code = -1;
-  std::string output;  ///< stdout and stderr together
-};
-
+using Ran = oddsweep::test_support::ShellOutput;
 Ran run(const std::string& command) {
-  Ran ran;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  char buffer[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) ran.output.append(buffer, n);
-  const int status = pclose(pipe);
-  ran.code = WIFSIGNALED(status) ? 128 + WTERMSIG(status) : WEXITSTATUS(status);
-  return ran;
+  return oddsweep::test_support::shell_output(command);
 }
 
 std::string read(const fs::path& path) {
@@ -74,11 +64,8 @@ std::string edited(const std::string& from, const std::string& to) {
 class UserPaths : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("oddsweep_paths_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    using oddsweep::test_support::FolderOf;
+    dir_ = oddsweep::test_support::fresh_test_folder("paths", FolderOf::test);
   }
   void TearDown() override { fs::remove_all(dir_); }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
