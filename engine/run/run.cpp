@@ -423,10 +423,11 @@ RunStart check_run(const RunOptions& o, const Study& study, const ModelInfo& mod
   request.writing = start.resumes    ? Writing::resumed_run
                     : o.retry_failed ? Writing::retried_run
                                      : Writing::new_file;
+  // A live run at the output is refused first: its journal may not have its header yet.
+  const Existing existing = check_output(request, registry);
   if (start.resumes) {
     check_resumed_study(journal_path, read_journal_header(journal_path), study, registry);
   }
-  const Existing existing = check_output(request, registry);
   start.complete = o.resume && !start.resumes && existing == Existing::same_run;
   if (start.complete) return start;
   // --resume with no journal starts the run: a script may pass it always.
