@@ -91,10 +91,15 @@ target_link_libraries(oddsweep_model_api PUBLIC Eigen3::Eigen)
 
 # ---- the engine's layers, lowest first --------------------------------------------------
 # oddsweep_engine_layer(NAME FOLDER): the library of engine/FOLDER, its include path that folder.
+# FOLDER/detail/ holds the headers that include a library the layer links privately (yaml-cpp,
+# muparser, HDF5): it is on the layer's own include path only, so no layer above can name them.
 function(oddsweep_engine_layer name folder)
   file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/engine/${folder}/*.cpp)
   add_library(${name} STATIC ${sources})
   target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR}/engine/${folder})
+  if(EXISTS ${PROJECT_SOURCE_DIR}/engine/${folder}/detail)
+    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/engine/${folder}/detail)
+  endif()
   target_compile_options(${name} PRIVATE ${ODDSWEEP_WARNINGS})
 endfunction()
 

@@ -2,43 +2,19 @@
 
 #include "exit_codes.hpp"
 
-#include <fcntl.h>
 #include <hdf5.h>
-#include <sys/stat.h>
-#include <hdf5_hl.h>
-#include <sundials/sundials_config.h>
 #include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <cstdlib>
-#include <ctime>
-#include <mutex>
-#include <thread>
-#include <array>
-#include <cerrno>
-#include <cmath>
+#include <cstddef>
 #include <cstdio>
-#include <cstring>
-#include <filesystem>
-#include <limits>
-#include <map>
-#include <set>
-#include <iterator>
-#include <numeric>
-#include <ranges>
-#include <sstream>
-#include <tuple>
-#include <type_traits>
-#include <utility>
-#include <cstdint>
-#include <functional>
-#include <memory>
-#include <optional>
-#include <span>
+#include <cstdlib>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace oddsweep {

@@ -6,9 +6,9 @@
 #include "study.hpp"
 
 #include <hdf5.h>
-#include <hdf5_hl.h>
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <string>

@@ -2,37 +2,21 @@
 #include "layout.hpp"
 #include "store.hpp"
 
-#include <fcntl.h>
 #include <hdf5.h>
-#include <sys/stat.h>
-#include <hdf5_hl.h>
-#include <sundials/sundials_config.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <array>
-#include <cerrno>
 #include <cmath>
+#include <cstddef>
+#include <cstdint>
 #include <cstdio>
-#include <cstring>
-#include <filesystem>
 #include <limits>
 #include <map>
-#include <set>
-#include <iterator>
-#include <numeric>
-#include <ranges>
-#include <sstream>
-#include <tuple>
-#include <type_traits>
-#include <unordered_map>
-#include <utility>
-#include <cstdint>
-#include <functional>
-#include <memory>
 #include <optional>
 #include <span>
+#include <sstream>
 #include <string>
+#include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace oddsweep {

@@ -42,36 +42,21 @@
 #include "search.hpp"
 #include "git_commit.hpp"  // generated at build time (cmake/git_commit.cmake)
 
-#include <sundials/sundials_config.h>
-
 #include <fcntl.h>
 #include <hdf5.h>
-#include <sys/stat.h>
 #include <hdf5_hl.h>
 #include <sundials/sundials_config.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <array>
-#include <cerrno>
-#include <cmath>
+#include <cstddef>
+#include <cstdint>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <limits>
-#include <map>
-#include <set>
-#include <iterator>
-#include <numeric>
-#include <ranges>
-#include <sstream>
-#include <tuple>
-#include <type_traits>
-#include <utility>
-#include <cstdint>
-#include <functional>
 #include <memory>
-#include <optional>
+#include <numeric>
 #include <span>
 #include <string>
 #include <vector>

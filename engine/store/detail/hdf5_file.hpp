@@ -6,36 +6,18 @@
 
 #include "error.hpp"
 
-#include <fcntl.h>
 #include <hdf5.h>
-#include <sys/stat.h>
-#include <hdf5_hl.h>
-#include <sundials/sundials_config.h>
-#include <unistd.h>
 
-#include <algorithm>
 #include <array>
 #include <cerrno>
-#include <cmath>
-#include <cstdio>
+#include <cstdint>
 #include <cstring>
-#include <filesystem>
-#include <limits>
-#include <map>
-#include <set>
-#include <iterator>
 #include <numeric>
-#include <ranges>
+#include <span>
 #include <sstream>
-#include <tuple>
+#include <string>
 #include <type_traits>
 #include <utility>
-#include <cstdint>
-#include <functional>
-#include <memory>
-#include <optional>
-#include <span>
-#include <string>
 #include <vector>
 
 namespace oddsweep::h5io {

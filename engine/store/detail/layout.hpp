@@ -11,36 +11,18 @@
 #include "registry.hpp"
 #include "study.hpp"
 
-#include <fcntl.h>
 #include <hdf5.h>
-#include <sys/stat.h>
-#include <hdf5_hl.h>
-#include <sundials/sundials_config.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
-#include <cerrno>
-#include <cmath>
-#include <cstdio>
+#include <cstddef>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
-#include <limits>
 #include <map>
-#include <set>
-#include <iterator>
-#include <numeric>
-#include <ranges>
-#include <sstream>
-#include <tuple>
-#include <type_traits>
-#include <utility>
-#include <cstdint>
-#include <functional>
-#include <memory>
-#include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace oddsweep::h5io {
