@@ -87,12 +87,14 @@ void print_models_markdown(const ModelRegistry& registry) {
   for (const auto& name : registry.names()) std::cout << "- [`" << name << "`](#" << name << ")\n";
   for (const auto& name : registry.names()) {
     const ModelInfo& m = registry.find(name);
-    std::cout << "\n## " << m.name << "\n\n" << m.summary << "\n\n"
+    std::cout << "\n## " << m.name << "\n\n"
+              << m.summary << "\n\n"
               << "| parameter | default | unit | bounds | meaning |\n"
               << "|---|---|---|---|---|\n";
     for (const auto& p : m.parameters) {
       std::cout << "| `" << p.name << "` | " << format_value(p.default_value) << " | "
-                << cell(p.unit) << " | " << bounds_text(p) << " | " << cell(p.doc) << (p.integer ? " (an integer)" : "") << " |\n";
+                << cell(p.unit) << " | " << bounds_text(p) << " | " << cell(p.doc)
+                << (p.integer ? " (an integer)" : "") << " |\n";
     }
     std::cout << "\n| observable | unit | meaning |\n|---|---|---|\n";
     for (const auto& q : m.observables) {
@@ -140,8 +142,10 @@ CLI::Validator thread_count_check() {
         char* end = nullptr;
         const double value = std::strtod(input.c_str(), &end);
         if (end != input.c_str() + input.size() || !(value <= max_threads())) {
-          return "at most " + std::to_string(max_threads()) + " threads (1024, or the "
-                 "machine's hardware threads where it has more), got '" + input + "'";
+          return "at most " + std::to_string(max_threads()) +
+                 " threads (1024, or the "
+                 "machine's hardware threads where it has more), got '" +
+                 input + "'";
         }
         return {};
       },
@@ -171,10 +175,11 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
       ->check(thread_count);
   run_cmd->add_flag("--dry-run", run.dry_run, "print the expanded plan and write nothing");
   run_cmd->add_flag("--resume", run.resume, "continue an interrupted run from its journal");
-  run_cmd->add_option("--reuse", run.reuse,
-                      "take over the rows of an earlier results file for every job that repeats "
-                      "one of its jobs (same model, integrator, observables and parameter "
-                      "values), computing only the others; may be the output itself")
+  run_cmd
+      ->add_option("--reuse", run.reuse,
+                   "take over the rows of an earlier results file for every job that repeats "
+                   "one of its jobs (same model, integrator, observables and parameter "
+                   "values), computing only the others; may be the output itself")
       ->check(CLI::ExistingFile);
   run_cmd->add_flag("--retry-failed", run.retry_failed,
                     "rerun only the jobs of the finished results file whose status is a failure");
@@ -182,13 +187,15 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
       ->check(positive);
   run_cmd->add_option("--atol", run.atol, "with --retry-failed: absolute tolerance of the retries")
       ->check(positive);
-  run_cmd->add_option("--max-steps", run.max_steps, "with --retry-failed: step budget of the retries")
+  run_cmd
+      ->add_option("--max-steps", run.max_steps, "with --retry-failed: step budget of the retries")
       ->check(positive);
   run_cmd->add_option("--shard", run.shard,
                       "run only share i of n (0-based; job j belongs to shard j mod n); "
                       "default inside a Slurm array: the task's share");
-  run_cmd->add_option("--grace", run.grace_seconds,
-                      "seconds running jobs may take to finish after SIGTERM/SIGINT (default 5)")
+  run_cmd
+      ->add_option("--grace", run.grace_seconds,
+                   "seconds running jobs may take to finish after SIGTERM/SIGINT (default 5)")
       ->check(non_negative);
   run_cmd->add_flag("--progress", run.progress, "show progress even when stderr is not a terminal");
   run_cmd->add_flag("--quiet", run.quiet, "print nothing but errors");
@@ -258,17 +265,23 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   std::string slurm_study;
   std::string slurm_output;
   std::string slurm_directory = "slurm";
-  auto* slurm_cmd = app.add_subcommand("slurm", "write sbatch scripts for a job array and its merge");
+  auto* slurm_cmd =
+      app.add_subcommand("slurm", "write sbatch scripts for a job array and its merge");
   slurm_cmd->add_option("study", slurm_study, "study file (YAML)")->required();
-  slurm_cmd->add_option("--tasks", slurm.tasks, "array tasks = shards")->required()->check(positive);
-  slurm_cmd->add_option("--cpus-per-task", slurm.cpus_per_task,
-                        "threads per task (and for the merge's threshold search)")
+  slurm_cmd->add_option("--tasks", slurm.tasks, "array tasks = shards")
+      ->required()
+      ->check(positive);
+  slurm_cmd
+      ->add_option("--cpus-per-task", slurm.cpus_per_task,
+                   "threads per task (and for the merge's threshold search)")
       ->required()
       ->check(positive)
       ->check(thread_count);
-  slurm_cmd->add_option("--time", slurm.time,
-                        "wall-time limit per task: MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM or "
-                        "D-HH:MM:SS")->required();
+  slurm_cmd
+      ->add_option("--time", slurm.time,
+                   "wall-time limit per task: MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM or "
+                   "D-HH:MM:SS")
+      ->required();
   slurm_cmd->add_option("--merge-time", slurm.merge_time,
                         "wall-time limit of the merge job (default: --time)");
   slurm_cmd->add_option("--throttle", slurm.throttle, "at most this many tasks at once (%M)")
@@ -285,8 +298,10 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   slurm_cmd->add_option("--setup", slurm.setup,
                         "a shell command run before oddsweep in both scripts, e.g. "
                         "'module load hdf5' (repeatable; runs as written)");
-  slurm_cmd->add_option("-o,--output", slurm_output, "merged results file (default: the study's output)");
-  slurm_cmd->add_option("--dir", slurm_directory, "folder for scripts, logs/ and shards/ (default: slurm)");
+  slurm_cmd->add_option("-o,--output", slurm_output,
+                        "merged results file (default: the study's output)");
+  slurm_cmd->add_option("--dir", slurm_directory,
+                        "folder for scripts, logs/ and shards/ (default: slurm)");
 
   try {
     app.parse(argc, argv);
@@ -326,8 +341,10 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
       return exit_ok;
     }
     if (*models_cmd) {
-      if (models_markdown) print_models_markdown(registry);
-      else print_models(registry);
+      if (models_markdown)
+        print_models_markdown(registry);
+      else
+        print_models(registry);
       return exit_ok;
     }
     if (*status_cmd) return print_status(status_path, registry);
@@ -345,16 +362,17 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
       const int threads = merge_threads > 0 ? merge_threads : default_threads();
       start_threads(threads);
       return merge_shards(merge_shards_paths, merge_output, merge_overwrite, registry, threads,
-                          merge_quiet,
-                          command);
+                          merge_quiet, command);
     }
     if (*slurm_cmd) {
       const Study study = parse_study(slurm_study, registry);
       const std::uint64_t jobs = Plan(study, registry.find(study.model)).grid_job_count();
       if (static_cast<std::uint64_t>(slurm.tasks) > jobs) {
         throw StudyError("--tasks " + std::to_string(slurm.tasks) + ": study '" + study.name +
-                         "' has " + std::to_string(jobs) + " jobs, and a task (a shard) "
-                         "runs at least one: give at most " + std::to_string(jobs) + " tasks");
+                         "' has " + std::to_string(jobs) +
+                         " jobs, and a task (a shard) "
+                         "runs at least one: give at most " +
+                         std::to_string(jobs) + " tasks");
       }
       namespace fs = std::filesystem;
       slurm.study_path = fs::absolute(slurm_study).string();
@@ -365,8 +383,8 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
       slurm.refine = study.refine.has_value();
       const SlurmScripts scripts = write_slurm_scripts(slurm);
       std::cout << "wrote " << scripts.array_script << "\n      " << scripts.merge_script
-                << "\n      " << scripts.submit_script << "\nsubmit with: "
-                << scripts.submit_script << "\n";
+                << "\n      " << scripts.submit_script << "\nsubmit with: " << scripts.submit_script
+                << "\n";
       return exit_ok;
     }
     if (*info_cmd) {

@@ -16,8 +16,8 @@
 //
 // `--fused-vector-ops` turns on SUNDIALS' fused N_Vector operations (one call and one loop for
 // a linear combination of many vectors, instead of a chain of pairwise N_VLinearSum calls),
-// which the engine leaves off: it measures what enabling them in engine/integrate/integrate.cpp would
-// save. At a tight tolerance (rtol 1e-13) this loop is also scripts/bench's reference.
+// which the engine leaves off: it measures what enabling them in engine/integrate/integrate.cpp
+// would save. At a tight tolerance (rtol 1e-13) this loop is also scripts/bench's reference.
 //
 //   bench_bare_sundials STUDY [--threads N] [--jobs i,j] [--final i,j] [--rtol R] [--atol A]
 //                             [--fused-vector-ops] [--describe]
@@ -70,8 +70,7 @@ class BareErkLoop final : public oddsweep::bench::JobSolver {
       erk_.reset();
       state_.reset(N_VNew_Serial(n, context_.get()));
       if (!state_) throw IntegrationError("N_VNew_Serial failed");
-      check(N_VEnableFusedOps_Serial(state_.get(), fused_vector_ops_),
-            "N_VEnableFusedOps_Serial");
+      check(N_VEnableFusedOps_Serial(state_.get(), fused_vector_ops_), "N_VEnableFusedOps_Serial");
     }
     double* y = N_VGetArrayPointer(state_.get());
     const std::span<double> state{y, static_cast<std::size_t>(n)};
@@ -81,8 +80,7 @@ class BareErkLoop final : public oddsweep::bench::JobSolver {
     } else {
       erk_.reset(ERKStepCreate(rhs, 0.0, state_.get(), context_.get()));
       if (!erk_) throw IntegrationError("ERKStepCreate failed");
-      check(ERKStepSStolerances(erk_.get(), settings_.rtol, settings_.atol),
-            "ERKStepSStolerances");
+      check(ERKStepSStolerances(erk_.get(), settings_.rtol, settings_.atol), "ERKStepSStolerances");
       check(ERKStepSetMaxNumSteps(erk_.get(), settings_.max_steps), "ERKStepSetMaxNumSteps");
       check(ERKStepSetTableNum(erk_.get(), ARKODE_DORMAND_PRINCE_7_4_5), "ERKStepSetTableNum");
       check(ERKStepSetUserData(erk_.get(), this), "ERKStepSetUserData");

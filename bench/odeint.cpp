@@ -60,8 +60,7 @@ class OdeintLoop final : public oddsweep::bench::JobSolver {
     // ignored here (the odd block's observer never ends one early).
     outcome.steps = static_cast<long>(odeint::integrate_times(
         stepper_, ModelSystem{&model, &outcome.rhs_evaluations}, state_, sample_times.begin(),
-        sample_times.end(), first_step_,
-        [&](const State& y, double t) { observer.sample(t, y); }));
+        sample_times.end(), first_step_, [&](const State& y, double t) { observer.sample(t, y); }));
     std::copy(state_.begin(), state_.end(), final_state.begin());
     outcome.ok =
         std::all_of(state_.begin(), state_.end(), [](double x) { return std::isfinite(x); });

@@ -118,7 +118,7 @@ int run_timed(const std::string& method, const SweepJobs& jobs, const BenchOptio
                                                 std::vector<double>(jobs.create(0)->state_size()));
   const auto wall_start = std::chrono::steady_clock::now();
   const double cpu_start = cpu_seconds();
-#pragma omp parallel num_threads(static_cast<int>(solvers.size()))
+#pragma omp parallel num_threads(static_cast <int>(solvers.size()))
   {
     JobSolver& solver = *solvers[static_cast<std::size_t>(omp_get_thread_num())];
     std::vector<double> values(observables);
@@ -155,11 +155,12 @@ int run_timed(const std::string& method, const SweepJobs& jobs, const BenchOptio
     finals += (finals.empty() ? "\"" : ", \"") + std::to_string(job) +
               "\": " + json_array(final_states[i]);
   }
-  std::printf("{\"method\": \"%s\", \"threads\": %zu, \"jobs\": %lld, \"failed\": %ld, "
-              "\"seconds\": %s, \"cpu_seconds\": %s, \"steps\": %ld, \"rhs_evaluations\": %ld, "
-              "\"final_states\": {%s}}\n",
-              method.c_str(), solvers.size(), static_cast<long long>(count), failed,
-              json_number(wall).c_str(), json_number(cpu).c_str(), steps, rhs, finals.c_str());
+  std::printf(
+      "{\"method\": \"%s\", \"threads\": %zu, \"jobs\": %lld, \"failed\": %ld, "
+      "\"seconds\": %s, \"cpu_seconds\": %s, \"steps\": %ld, \"rhs_evaluations\": %ld, "
+      "\"final_states\": {%s}}\n",
+      method.c_str(), solvers.size(), static_cast<long long>(count), failed,
+      json_number(wall).c_str(), json_number(cpu).c_str(), steps, rhs, finals.c_str());
   return failed == 0 ? 0 : 1;
 }
 
@@ -180,8 +181,7 @@ int bench_main(int argc, char** argv, const BenchProgram& program) {
   BenchOptions options;
   app.add_option("study", options.study_path, "study file (YAML)")->required();
   app.add_option("--threads", options.threads, "OpenMP threads")->check(CLI::PositiveNumber);
-  app.add_option("--jobs", options.jobs, "job indices to run (default: every job)")
-      ->delimiter(',');
+  app.add_option("--jobs", options.jobs, "job indices to run (default: every job)")->delimiter(',');
   app.add_option("--final", options.final_jobs, "report y(t_end) of these jobs")->delimiter(',');
   app.add_option("--rtol", options.rtol, "relative tolerance (default: the study's)");
   app.add_option("--atol", options.atol, "absolute tolerance (default: the study's)");

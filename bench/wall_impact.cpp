@@ -142,8 +142,8 @@ int main(int argc, char** argv) {
   // A first run finds the deepest point; the timed run keeps the state there.
   oddsweep::Integrator integrator(jobs.settings());
   const oddsweep::RunResult first = integrator.run(*model, jobs.model(), false);
-  const double deepest = first.observables[static_cast<std::size_t>(
-      jobs.model().observable_index("deepest_time"))];
+  const double deepest =
+      first.observables[static_cast<std::size_t>(jobs.model().observable_index("deepest_time"))];
   const TimedModel timed(*model, deepest);
   const auto start = Clock::now();
   const oddsweep::RunResult run = integrator.run(timed, jobs.model(), false);
@@ -175,18 +175,17 @@ int main(int argc, char** argv) {
       "\"share_linear_solver\": %.4f, \"share_observer\": %.4f, \"share_rest\": %.4f}\n",
       options.study_path.c_str(), static_cast<unsigned long long>(job), pattern.size,
       pattern.nonzeros(), run_seconds, run.t_final, s.steps, s.rhs_evaluations,
-      s.jacobian_evaluations, s.linear_setups, 1e6 * rhs_unit, 1e6 * jacobian_unit, rhs_share, jacobian_share, linear_share,
-      observer_share, rest);
+      s.jacobian_evaluations, s.linear_setups, 1e6 * rhs_unit, 1e6 * jacobian_unit, rhs_share,
+      jacobian_share, linear_share, observer_share, rest);
   std::fprintf(stderr,
                "wall impact, job %llu: Jacobian %zu x %zu with %zu non-zeros; one run %.3f s "
                "(%ld steps, %ld rhs, %ld Jacobians, %ld linear setups)\n"
                "  unit times at the deepest point: rhs %.1f us, Jacobian %.1f us\n"
                "  shares: rhs %.1f %%, Jacobian %.1f %%, linear solver (KLU, measured in the "
                "run) %.1f %%, observer %.1f %%, CVODE and the rest %.1f %%\n",
-               static_cast<unsigned long long>(job), pattern.size, pattern.size,
-               pattern.nonzeros(), run_seconds, s.steps, s.rhs_evaluations,
-               s.jacobian_evaluations, s.linear_setups, 1e6 * rhs_unit, 1e6 * jacobian_unit,
-               100 * rhs_share, 100 * jacobian_share,
+               static_cast<unsigned long long>(job), pattern.size, pattern.size, pattern.nonzeros(),
+               run_seconds, s.steps, s.rhs_evaluations, s.jacobian_evaluations, s.linear_setups,
+               1e6 * rhs_unit, 1e6 * jacobian_unit, 100 * rhs_share, 100 * jacobian_share,
                100 * linear_share, 100 * observer_share, 100 * rest);
   return 0;
 }

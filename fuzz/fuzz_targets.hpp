@@ -36,8 +36,8 @@ class ScratchFile {
  public:
   ScratchFile(std::string_view bytes, const char* suffix) {
     const char* tmp = std::getenv("TMPDIR");
-    path_ = std::string(tmp ? tmp : "/tmp") + "/oddsweep_fuzz_" + std::to_string(::getpid()) +
-            suffix;
+    path_ =
+        std::string(tmp ? tmp : "/tmp") + "/oddsweep_fuzz_" + std::to_string(::getpid()) + suffix;
     std::FILE* f = std::fopen(path_.c_str(), "wb");
     if (f == nullptr) std::abort();
     if (!bytes.empty() && std::fwrite(bytes.data(), 1, bytes.size(), f) != bytes.size()) {
@@ -70,7 +70,8 @@ inline void journal_input(std::string_view bytes) {
   const ScratchFile file(bytes, ".journal");
   try {
     JournalDamage damage;
-    read_journal(file.path(), [](JobResult&&) {}, &damage);
+    read_journal(
+        file.path(), [](JobResult&&) {}, &damage);
     (void)damage.describe(file.path());
     (void)summarize_journal(file.path());
   } catch (const StoreError&) {

@@ -120,11 +120,10 @@ constexpr double kStillPhaseRate = 0.1;
 
 /// The observables of one run (file comment); NaN until set.
 struct Observables {
-  double speed = kNaN, height_rate = kNaN, altitude_rate = kNaN, roll_rate = kNaN,
-         amplitude = kNaN, phase_velocity = kNaN, rotation_sense = kNaN, motor_work = kNaN,
-         damper_work = kNaN, contact_work = kNaN, friction_work = kNaN, potential_gain = kNaN,
-         kinetic_change = kNaN, elastic_change = kNaN, energy_residual = kNaN, contacts = kNaN,
-         max_bond_strain = kNaN;
+  double speed = kNaN, height_rate = kNaN, altitude_rate = kNaN, roll_rate = kNaN, amplitude = kNaN,
+         phase_velocity = kNaN, rotation_sense = kNaN, motor_work = kNaN, damper_work = kNaN,
+         contact_work = kNaN, friction_work = kNaN, potential_gain = kNaN, kinetic_change = kNaN,
+         elastic_change = kNaN, energy_residual = kNaN, contacts = kNaN, max_bond_strain = kNaN;
 };
 
 const ParameterTable<ClimbingWheelParameters>& parameter_table() {
@@ -147,17 +146,20 @@ const ParameterTable<ClimbingWheelParameters>& parameter_table() {
                "distance lambda between bumps")
           .add(&P::terrain_start, "terrain_start", 0.25, "m", any_value,
                "where the bumps begin along the incline (the wheel starts at 0)")
-          .include(contact_law_table(
-                       {.stiffness = 5e3, .damping = 10.0, .smoothing = 1e-4, .friction = 1.0,
-                        .slip_velocity = 1e-3},
-                       {.stiffness = "compression M g_eff / (2 k_c) ~ 0.1 mm",
-                        .damping = "damping ratio 0.16 on one vertex",
-                        .friction = "the profile's silicone strips on the vertices: not "
-                                    "measured; ~1 for a soft silicone on a hard surface "
-                                    "(docs/physics/climbing-wheel.md)",
-                        .slip_velocity =
-                            "a passive wheel creeps down at v_s atanh(tan alpha / mu)"}),
-                   &P::contact)
+          .include(
+              contact_law_table(
+                  {.stiffness = 5e3,
+                   .damping = 10.0,
+                   .smoothing = 1e-4,
+                   .friction = 1.0,
+                   .slip_velocity = 1e-3},
+                  {.stiffness = "compression M g_eff / (2 k_c) ~ 0.1 mm",
+                   .damping = "damping ratio 0.16 on one vertex",
+                   .friction = "the profile's silicone strips on the vertices: not "
+                               "measured; ~1 for a soft silicone on a hard surface "
+                               "(docs/physics/climbing-wheel.md)",
+                   .slip_velocity = "a passive wheel creeps down at v_s atanh(tan alpha / mu)"}),
+              &P::contact)
           .add(&P::window, "window", 5.0, "s", non_negative,
                "late-time window of the speed, rates, cycle and energy terms");
   return table;
@@ -232,8 +234,16 @@ class ClimbObserver final : public Observer {
       turned_ += std::remainder(angle - last_angle_, 2.0 * std::numbers::pi);
     }
     last_angle_ = angle;
-    Late late{t, centre.dot(wheel_.uphill()), centre.y(), turned_, std::hypot(s[0], s[1]),
-              s[0] * s[3] - s[1] * s[2], s[0] * s[0] + s[1] * s[1], 0.0, wheel_.energy(y), {}};
+    Late late{t,
+              centre.dot(wheel_.uphill()),
+              centre.y(),
+              turned_,
+              std::hypot(s[0], s[1]),
+              s[0] * s[3] - s[1] * s[2],
+              s[0] * s[0] + s[1] * s[1],
+              0.0,
+              wheel_.energy(y),
+              {}};
     for (int v = 0; v < kSides; ++v) late.touching += wheel_.contact(v, y, false).touching;
     for (std::size_t q = 0; q < kClimbQuadratures; ++q) {
       late.work[q] = y[wheel_.quadrature(static_cast<ClimbQuadrature>(q))];
@@ -265,9 +275,8 @@ class ClimbObserver final : public Observer {
     out.potential_gain = last.energy.potential - first.energy.potential;
     out.kinetic_change = last.energy.kinetic - first.energy.kinetic;
     out.elastic_change = last.energy.elastic - first.energy.elastic;
-    out.energy_residual = out.motor_work - out.damper_work - out.contact_work -
-                              out.friction_work - out.potential_gain -
-                              out.kinetic_change - out.elastic_change;
+    out.energy_residual = out.motor_work - out.damper_work - out.contact_work - out.friction_work -
+                          out.potential_gain - out.kinetic_change - out.elastic_change;
     out.contacts = sample_mean(late_, &Late::touching);
     observable_table().write(out, values);
   }
@@ -299,8 +308,9 @@ std::vector<Vec2> climbing_profile(const ClimbingWheelParameters& p) {
   std::vector<Vec2> points{-behind * along};
   if (height > 0.0 && start < ahead) {
     if (!(wavelength > 0.0)) {
-      throw ModelError("climbing_wheel: terrain_wavelength must be positive when "
-                       "terrain_height > 0");
+      throw ModelError(
+          "climbing_wheel: terrain_wavelength must be positive when "
+          "terrain_height > 0");
     }
     if (start > -behind) points.push_back(start * along);
     const double step = wavelength / kPointsPerBump;
@@ -344,8 +354,9 @@ ClimbingWheel::ClimbingWheel(const ClimbingWheelParameters& p)
         const auto end = pattern.row_index.begin() + pattern.col_start[c + 1];
         const auto at = std::lower_bound(begin, end, r);
         if (at == end || *at != r) {
-          throw ModelError("climbing_wheel: a contact entry is missing from the lattice's "
-                           "Jacobian pattern");
+          throw ModelError(
+              "climbing_wheel: a contact entry is missing from the lattice's "
+              "Jacobian pattern");
         }
         contact_slots_.push_back(at - pattern.row_index.begin());
       }
@@ -518,16 +529,16 @@ std::unique_ptr<Observer> ClimbingWheel::observer() const {
 ModelInfo climbing_wheel_info() {
   ModelInfo info;
   info.name = "climbing_wheel";
-  info.summary = "the odd wheel pressed by gravity (g_eff) on an inclined or bumpy profile with "
-                 "friction: its S1-S2 cycle makes it climb (Fig. 2d-e, Extended Data terrain)";
+  info.summary =
+      "the odd wheel pressed by gravity (g_eff) on an inclined or bumpy profile with "
+      "friction: its S1-S2 cycle makes it climb (Fig. 2d-e, Extended Data terrain)";
   info.parameters = parameter_table().specs();
   info.observables = observable_table().specs();
   info.series = {
       {"centre", "m", "centre of mass (x, y)", 2},
       {"shear", "rad", "shear modes (S1, S2)", 2},
       {"phase", "rad", "phase of the cycle atan2(S2, S1)", 1},
-      {"orientation", "rad", "orientation of the hexagon relative to its start, in (-pi, pi]",
-       1},
+      {"orientation", "rad", "orientation of the hexagon relative to its start, in (-pi, pi]", 1},
   };
   info.stiff = true;  // stiff bars and contacts
   info.integrator.method = Method::cvode_bdf;

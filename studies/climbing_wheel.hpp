@@ -29,11 +29,11 @@ ModelInfo climbing_wheel_info();
 /// (declared once in climbing_wheel.cpp's table).
 struct ClimbingWheelParameters {
   WheelMaterial material;
-  double g_eff;  ///< gravity in the table plane, m/s^2
-  double profile_angle, profile_behind, profile_ahead;  ///< deg, m, m
+  double g_eff;                                              ///< gravity in the table plane, m/s^2
+  double profile_angle, profile_behind, profile_ahead;       ///< deg, m, m
   double terrain_height, terrain_wavelength, terrain_start;  ///< m
   ContactLaw contact;  ///< the profile's contact with the vertices
-  double window;  ///< s
+  double window;       ///< s
 };
 
 /// The polyline of the profile the parameters describe (climbing_wheel.cpp): an incline of
@@ -44,9 +44,9 @@ std::vector<Eigen::Vector2d> climbing_profile(const ClimbingWheelParameters& par
 
 /// The integrals carried in the state after the lattice's coordinates.
 enum ClimbQuadrature : std::size_t {
-  climb_motor_work = 0,  ///< W_m = int sum_h tau_a_h dtheta_h' dt, J
-  climb_damper_work = 1,   ///< int (sum_h Gamma dtheta_h'^2 + sum_b c_b stretch'^2) dt, J
-  climb_contact_work = 2,  ///< int sum_v c_c f'(delta) delta'^2 dt (normal dashpots), J
+  climb_motor_work = 0,     ///< W_m = int sum_h tau_a_h dtheta_h' dt, J
+  climb_damper_work = 1,    ///< int (sum_h Gamma dtheta_h'^2 + sum_b c_b stretch'^2) dt, J
+  climb_contact_work = 2,   ///< int sum_v c_c f'(delta) delta'^2 dt (normal dashpots), J
   climb_friction_work = 3,  ///< int sum_v mu k_c f(delta) tanh(v_t/v_s) v_t dt (>= 0), J
   kClimbQuadratures = 4,
 };
@@ -55,9 +55,9 @@ enum ClimbQuadrature : std::size_t {
 struct ProfileContact {
   bool touching = false;
   Eigen::Vector2d force = Eigen::Vector2d::Zero();  ///< on the vertex, N
-  double normal_loss = 0.0;    ///< power dissipated by the normal dashpot, W
-  double friction_loss = 0.0;  ///< power dissipated by friction, W (>= 0)
-  double energy = 0.0;         ///< elastic energy of the contact, J
+  double normal_loss = 0.0;                         ///< power dissipated by the normal dashpot, W
+  double friction_loss = 0.0;                       ///< power dissipated by friction, W (>= 0)
+  double energy = 0.0;                              ///< elastic energy of the contact, J
   /// dF / d(x, y, vx, vy) of the vertex (with_jacobian only).
   Eigen::Matrix<double, 2, 4> jacobian = Eigen::Matrix<double, 2, 4>::Zero();
 };
@@ -76,9 +76,7 @@ class ClimbingWheel final : public LatticeModel {
   explicit ClimbingWheel(const ParameterValues& values);
   explicit ClimbingWheel(const ClimbingWheelParameters& parameters);
 
-  std::size_t state_size() const override {
-    return lattice().state_size() + kClimbQuadratures;
-  }
+  std::size_t state_size() const override { return lattice().state_size() + kClimbQuadratures; }
   void initial_state(std::span<double> y) const override;
   void rhs(double t, std::span<const double> y, std::span<double> dydt) const override;
   void dense_jacobian(double t, std::span<const double> y,
@@ -113,8 +111,8 @@ class ClimbingWheel final : public LatticeModel {
   ContactLaw law_;
   Eigen::Vector2d uphill_;
   double g_eff_, window_;
-  std::vector<double> start_;              ///< the lattice part of y(0)
-  std::vector<double> start_angle_;        ///< per vertex: polar angle about the centre at t = 0
+  std::vector<double> start_;                ///< the lattice part of y(0)
+  std::vector<double> start_angle_;          ///< per vertex: polar angle about the centre at t = 0
   std::vector<std::int64_t> contact_slots_;  ///< per vertex: 2 x 4 pattern positions, row-major
 };
 

@@ -113,8 +113,7 @@ ParameterTable<ContactLaw> contact_law_table(const ContactLaw& defaults,
       .add(&P::damping, "contact_damping", defaults.damping, "N s/m", non_negative,
            with_note("c_c: normal contact damping per vertex", notes.damping))
       .add(&P::smoothing, "contact_smoothing", defaults.smoothing, "m", positive,
-           with_note("eps: penetration over which the contact force switches on",
-                     notes.smoothing))
+           with_note("eps: penetration over which the contact force switches on", notes.smoothing))
       .add(&P::friction, "friction", defaults.friction, "1", non_negative,
            with_note("mu: Coulomb friction coefficient", notes.friction))
       .add(&P::slip_velocity, "slip_velocity", defaults.slip_velocity, "m/s", positive,
@@ -125,8 +124,7 @@ ParameterTable<ContactLaw> contact_law_table(const ContactLaw& defaults,
 void validate(const Environment& env) {
   for (std::size_t w = 0; w < env.walls.size(); ++w) {
     const Wall& wall = env.walls[w];
-    if (!(std::hypot(wall.nx, wall.ny) > 0.0) || !std::isfinite(wall.x) ||
-        !std::isfinite(wall.y)) {
+    if (!(std::hypot(wall.nx, wall.ny) > 0.0) || !std::isfinite(wall.x) || !std::isfinite(wall.y)) {
       throw ModelError("environment: wall " + std::to_string(w) +
                        " needs a finite point and a non-zero normal");
     }
@@ -177,8 +175,8 @@ ContactGeometry wall_geometry(const Wall& wall, const Vec2& r, double vertex_rad
   return g;
 }
 
-ContactGeometry body_geometry(const Body& body, const Vec2& r, double vertex_radius,
-                              const Vec2& X, double phi) {
+ContactGeometry body_geometry(const Body& body, const Vec2& r, double vertex_radius, const Vec2& X,
+                              double phi) {
   if (body.shape == BodyShape::disc) {
     return rounded_point(r, vertex_radius, X, phi, Vec2::Zero(), body.radius);
   }
@@ -240,8 +238,7 @@ ContactGeometry profile_geometry(const std::vector<Vec2>& points, const Vec2& r,
     return g;
   }
   const Vec2 e = (points[segment + 1] - points[segment]).normalized();
-  return wall_geometry({points[segment].x(), points[segment].y(), -e.y(), e.x()}, r,
-                       vertex_radius);
+  return wall_geometry({points[segment].x(), points[segment].y(), -e.y(), e.x()}, r, vertex_radius);
 }
 
 void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
@@ -289,8 +286,8 @@ void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
   const Row10 d_load = law.stiffness * ramp.df * d_delta;
   Row10 d_friction = Row10::Zero();
   if (law.friction > 0.0) {
-    d_friction = law.friction * (slide * d_load +
-                                 load * (1.0 - slide * slide) / law.slip_velocity * d_slip);
+    d_friction =
+        law.friction * (slide * d_load + load * (1.0 - slide * slide) / law.slip_velocity * d_slip);
   }
   const Mat2x10 dF = n * d_normal + normal_force * dn - t * d_friction - friction_force * dt;
   Mat2x10 d_lever = Mat2x10::Zero();
@@ -298,8 +295,8 @@ void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
   d_lever.block<2, 2>(0, 2) = -Mat2::Identity();
   out.jacobian.topRows<2>() = dF;
   out.jacobian.middleRows<2>(2) = -dF;
-  out.jacobian.row(4) = -(lever.x() * dF.row(1) - lever.y() * dF.row(0) +
-                          F.y() * d_lever.row(0) - F.x() * d_lever.row(1));
+  out.jacobian.row(4) = -(lever.x() * dF.row(1) - lever.y() * dF.row(0) + F.y() * d_lever.row(0) -
+                          F.x() * d_lever.row(1));
 }
 
 double contact_load(const ContactLaw& law, double gap) {

@@ -64,25 +64,25 @@ enum class BodyShape { disc, polygon };
 /// A rigid projectile moving in the plane: 3 degrees of freedom (X, Y, phi).
 struct Body {
   BodyShape shape = BodyShape::disc;
-  double radius = 0.0;          ///< disc radius, m
+  double radius = 0.0;  ///< disc radius, m
   /// Polygon corners in the body frame relative to the centre of mass, counter-clockwise,
   /// convex: x0, y0, x1, y1, ... (m).
   std::vector<double> corners;
-  double mass = 0.0;            ///< kg
-  double inertia = 0.0;         ///< moment of inertia about the centre of mass, kg m^2
-  double x = 0.0, y = 0.0;      ///< initial centre of mass, m
-  double angle = 0.0;           ///< initial orientation phi, rad
-  double vx = 0.0, vy = 0.0;    ///< initial velocity, m/s
-  double spin = 0.0;            ///< initial angular velocity Omega, rad/s
+  double mass = 0.0;          ///< kg
+  double inertia = 0.0;       ///< moment of inertia about the centre of mass, kg m^2
+  double x = 0.0, y = 0.0;    ///< initial centre of mass, m
+  double angle = 0.0;         ///< initial orientation phi, rad
+  double vx = 0.0, vy = 0.0;  ///< initial velocity, m/s
+  double spin = 0.0;          ///< initial angular velocity Omega, rad/s
 };
 
 /// Parameters of the vertex-obstacle contact law (file comment).
 struct ContactLaw {
-  double stiffness = 0.0;      ///< k_c, N/m
-  double damping = 0.0;        ///< c_c, N s/m
-  double smoothing = 1e-4;     ///< eps, m: length over which the contact force switches on
-  double friction = 0.0;       ///< mu, 1
-  double slip_velocity = 1e-3; ///< v_s, m/s: slip speed at which friction reaches tanh(1) mu N
+  double stiffness = 0.0;       ///< k_c, N/m
+  double damping = 0.0;         ///< c_c, N s/m
+  double smoothing = 1e-4;      ///< eps, m: length over which the contact force switches on
+  double friction = 0.0;        ///< mu, 1
+  double slip_velocity = 1e-3;  ///< v_s, m/s: slip speed at which friction reaches tanh(1) mu N
 };
 
 /// What a model says of its contacts beyond the law's meaning of each parameter: the
@@ -97,8 +97,7 @@ struct ContactNotes {
 /// slip_velocity, in this order, with the units, the bounds (those validate() and tanh(v_t/v_s)
 /// need) and the law's meaning declared here once, each doc followed by the model's note.
 /// A model includes it: `.include(contact_law_table(defaults, notes), &P::contact)`.
-ParameterTable<ContactLaw> contact_law_table(const ContactLaw& defaults,
-                                             const ContactNotes& notes);
+ParameterTable<ContactLaw> contact_law_table(const ContactLaw& defaults, const ContactNotes& notes);
 
 struct Environment {
   std::vector<Wall> walls;
@@ -142,9 +141,9 @@ ContactGeometry profile_geometry(const std::vector<Eigen::Vector2d>& points,
 
 /// The velocities of a contact's coordinates (a wall has X = V = 0, Omega = 0).
 struct ContactMotion {
-  Eigen::Vector2d r, v;         ///< vertex centre and velocity
-  Eigen::Vector2d X, V;         ///< body centre of mass and velocity
-  double spin = 0.0;            ///< body angular velocity Omega
+  Eigen::Vector2d r, v;  ///< vertex centre and velocity
+  Eigen::Vector2d X, V;  ///< body centre of mass and velocity
+  double spin = 0.0;     ///< body angular velocity Omega
 };
 
 /// Generalised forces on z (vertex F_x, F_y; body F_X, F_Y, torque) and their derivatives:

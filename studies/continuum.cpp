@@ -253,10 +253,7 @@ Eigen::Matrix4d mode_jacobian(const Chain& chain, double q_tilde) {
   const double k_r = chain.kappa * a2_q4_over_m;
   const double k_i = 2 * chain.a * chain.kappa_a * q * a2_q4_over_m;
   Eigen::Matrix4d j;
-  j << 0, 0, 1, 0,
-       0, 0, 0, 1,
-       -k_r, k_i, -c, 0,
-       -k_i, -k_r, 0, -c;
+  j << 0, 0, 1, 0, 0, 0, 0, 1, -k_r, k_i, -c, 0, -k_i, -k_r, 0, -c;
   return j;
 }
 
@@ -264,8 +261,7 @@ FluxLine flux_line(const Chain& chain, double t_c) {
   const double kappa_a_tilde = odd_stiffness_tilde(chain);
   const double s = sign_or_plus(kappa_a_tilde);
   const std::complex<double> w =
-      dispersion(bifurcation_wavenumber(kappa_a_tilde), kappa_a_tilde, damping_tilde(chain))
-          .plus;
+      dispersion(bifurcation_wavenumber(kappa_a_tilde), kappa_a_tilde, damping_tilde(chain)).plus;
   const double omega_0 = frequency_scale(chain);
   FluxLine line;
   line.phase_rate = kappa_a_tilde == 0 ? 0.0 : -s * omega_0 * w.real();
@@ -279,19 +275,17 @@ FluxLine flux_line(const Chain& chain, double t_c) {
 Ratios ratios(const Moduli& m) {
   const double shear_sq = m.mu * m.mu + m.K_o * m.K_o;
   const double denominator = m.mu + shear_sq / m.B;  // (mu (mu + B) + K^o^2) / B
-  return {4 * shear_sq / denominator, (m.mu - shear_sq / m.B) / denominator,
-          m.K_o / denominator};
+  return {4 * shear_sq / denominator, (m.mu - shear_sq / m.B) / denominator, m.K_o / denominator};
 }
 
 Moduli moduli(const Ratios& r) {
   if (!(r.E > 0) || !(r.nu > -1) || !(r.nu <= 1)) {
-    throw ModelError("odd moduli: need E > 0 and -1 < nu <= 1 (got E = " +
-                     std::to_string(r.E) + ", nu = " + std::to_string(r.nu) + ")");
+    throw ModelError("odd moduli: need E > 0 and -1 < nu <= 1 (got E = " + std::to_string(r.E) +
+                     ", nu = " + std::to_string(r.nu) + ")");
   }
   const double odd_to_shear = 2 * r.nu_o / (1 + r.nu);
   const double mu = r.E / (2 * (1 + r.nu) * (1 + odd_to_shear * odd_to_shear));
-  const double B = r.nu == 1 ? std::numeric_limits<double>::infinity()
-                             : r.E / (2 * (1 - r.nu));
+  const double B = r.nu == 1 ? std::numeric_limits<double>::infinity() : r.E / (2 * (1 - r.nu));
   return {B, mu, odd_to_shear * mu};
 }
 
@@ -326,9 +320,7 @@ std::array<std::complex<double>, 3> secular_roots(double nu_o, Secular which) {
   const std::complex<double> c1 = 4.0 * z * (z + 1.0);
   const std::complex<double> c0 = -4.0 * z * z;
   Eigen::Matrix3cd companion;
-  companion << -c2, -c1, -c0,
-               1.0, 0.0, 0.0,
-               0.0, 1.0, 0.0;
+  companion << -c2, -c1, -c0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0;
   const Eigen::Vector3cd roots =
       Eigen::ComplexEigenSolver<Eigen::Matrix3cd>(companion, false).eigenvalues();
   std::array<std::complex<double>, 3> polished;
@@ -374,9 +366,10 @@ std::complex<double> rayleigh_wavenumber(double nu_o, Travel travel) {
     if (residual < best) best = residual, kept = k;
   }
   if (!(best < kKeepResidual)) {
-    throw ModelError("rayleigh wave: no root of the secular cubic satisfies the boundary "
-                     "condition with decaying partial waves at nu_o = " +
-                     std::to_string(nu_o) + " (best residual " + std::to_string(best) + ")");
+    throw ModelError(
+        "rayleigh wave: no root of the secular cubic satisfies the boundary "
+        "condition with decaying partial waves at nu_o = " +
+        std::to_string(nu_o) + " (best residual " + std::to_string(best) + ")");
   }
   return kept;
 }

@@ -20,12 +20,12 @@ namespace oddsweep::studies::continuum {
 /// A chain of N hinged cells of length a, total length L = N a; by default the hardware's
 /// cells with the paper's projectile fit of the hinges.
 struct Chain {
-  double N = 12.0;                                    ///< number of unit cells, N = L / a
-  double a = hardware::kArm;                          ///< cell (arm) length, m
-  double m = hardware::kVertexMass;                   ///< vertex mass, kg
-  double kappa = projectile_fit::kHingeStiffness;     ///< hinge bending stiffness, N m/rad
-  double Gamma = projectile_fit::kHingeDamping;       ///< hinge damping, N m s/rad
-  double kappa_a = 0.0;                               ///< odd stiffness of Eq. (M1), N m/rad
+  double N = 12.0;                                 ///< number of unit cells, N = L / a
+  double a = hardware::kArm;                       ///< cell (arm) length, m
+  double m = hardware::kVertexMass;                ///< vertex mass, kg
+  double kappa = projectile_fit::kHingeStiffness;  ///< hinge bending stiffness, N m/rad
+  double Gamma = projectile_fit::kHingeDamping;    ///< hinge damping, N m s/rad
+  double kappa_a = 0.0;                            ///< odd stiffness of Eq. (M1), N m/rad
 };
 
 /// kappa~_a = kappa_a / (N kappa).

@@ -242,12 +242,12 @@ std::unique_ptr<Model> make_odd_moduli(const continuum::Moduli& p) {
   const continuum::Ratios finite = continuum::ratios(p);
   const continuum::Ratios limit =
       continuum::ratios({std::numeric_limits<double>::infinity(), p.mu, p.K_o});
-  return std::make_unique<StatelessModel>(row(moduli_observables(),
-                                               {.E = finite.E,
-                                                .nu = finite.nu,
-                                                .nu_o = finite.nu_o,
-                                                .E_incompressible = limit.E,
-                                                .nu_o_incompressible = limit.nu_o}));
+  return std::make_unique<StatelessModel>(
+      row(moduli_observables(), {.E = finite.E,
+                                 .nu = finite.nu,
+                                 .nu_o = finite.nu_o,
+                                 .E_incompressible = limit.E,
+                                 .nu_o_incompressible = limit.nu_o}));
 }
 
 // ---- rayleigh_wave -------------------------------------------------------------------------
@@ -275,8 +275,7 @@ const QuantityTable<RayleighObservables>& rayleigh_observables() {
           .add(&O::k_right_re, "k_right_re", "1",
                "Re k~_x of the right-travelling wave (Eq. (M63))")
           .add(&O::k_right_im, "k_right_im", "1", "Im k~_x of the right-travelling wave")
-          .add(&O::k_left_re, "k_left_re", "1",
-               "Re k~_x of the left-travelling wave (Eq. (M62))")
+          .add(&O::k_left_re, "k_left_re", "1", "Re k~_x of the left-travelling wave (Eq. (M62))")
           .add(&O::k_left_im, "k_left_im", "1", "Im k~_x of the left-travelling wave")
           .add(&O::q_x, "q_x", "1",
                "q~_x = -Im k~_x = q_x sqrt(E/(rho omega^2)): |u| ~ exp(q_x x)");
@@ -287,12 +286,11 @@ std::unique_ptr<Model> make_rayleigh_wave(const RayleighParameters& p) {
   using continuum::Travel;
   const std::complex<double> right = continuum::rayleigh_wavenumber(p.nu_o, Travel::right);
   const std::complex<double> left = continuum::rayleigh_wavenumber(p.nu_o, Travel::left);
-  return std::make_unique<StatelessModel>(
-      row(rayleigh_observables(), {.k_right_re = right.real(),
-                                   .k_right_im = right.imag(),
-                                   .k_left_re = left.real(),
-                                   .k_left_im = left.imag(),
-                                   .q_x = -right.imag()}));
+  return std::make_unique<StatelessModel>(row(rayleigh_observables(), {.k_right_re = right.real(),
+                                                                       .k_right_im = right.imag(),
+                                                                       .k_left_re = left.real(),
+                                                                       .k_left_im = left.imag(),
+                                                                       .q_x = -right.imag()}));
 }
 
 // ---- point_force ---------------------------------------------------------------------------
@@ -385,12 +383,11 @@ ModelInfo rayleigh_wave_info() {
 }
 
 ModelInfo point_force_info() {
-  return closed_form_info(
-      "point_force",
-      "static response of an odd half plane to a point force on its boundary "
-      "(Eq. (5)): displacement, slope, contact tilt; closed form "
-      "(docs/physics/continuum.md#point-force)",
-      point_force_parameters(), point_force_observables(), make_point_force);
+  return closed_form_info("point_force",
+                          "static response of an odd half plane to a point force on its boundary "
+                          "(Eq. (5)): displacement, slope, contact tilt; closed form "
+                          "(docs/physics/continuum.md#point-force)",
+                          point_force_parameters(), point_force_observables(), make_point_force);
 }
 
 }  // namespace oddsweep::studies

@@ -128,7 +128,8 @@ void validate(const Geometry& g) {
     const MotorRing& ring = g.motor_rings[r];
     const std::string name = "motor ring " + std::to_string(r);
     if (ring.closed && ring.hinges.size() < 3) {
-      throw ModelError("geometry: " + name + " is closed with fewer than 3 hinges "
+      throw ModelError("geometry: " + name +
+                       " is closed with fewer than 3 hinges "
                        "(its motors would cancel); make it open");
     }
     for (int h : ring.hinges) {
@@ -173,16 +174,13 @@ Geometry open_chain(const std::vector<double>& interior_angles, double a, double
   return g;
 }
 
-double ring_default_phase(int n) {
-  return -std::numbers::pi / 2.0 - std::numbers::pi / n;
-}
+double ring_default_phase(int n) { return -std::numbers::pi / 2.0 - std::numbers::pi / n; }
 
 Geometry ring(int n, double a, double mass, bool motorized, double cx, double cy) {
   return ring(n, a, mass, motorized, cx, cy, ring_default_phase(n));
 }
 
-Geometry ring(int n, double a, double mass, bool motorized, double cx, double cy,
-              double phase) {
+Geometry ring(int n, double a, double mass, bool motorized, double cx, double cy, double phase) {
   if (n < 3) throw ModelError("ring: needs at least 3 vertices, got " + std::to_string(n));
   Geometry g;
   const double radius = a / (2.0 * std::sin(std::numbers::pi / n));
@@ -190,8 +188,8 @@ Geometry ring(int n, double a, double mass, bool motorized, double cx, double cy
   MotorRing motors{{}, true};
   for (int k = 0; k < n; ++k) {
     const double angle = phase + 2.0 * std::numbers::pi * k / n;
-    g.vertices.push_back(Vertex{cx + radius * std::cos(angle), cy + radius * std::sin(angle),
-                                mass});
+    g.vertices.push_back(
+        Vertex{cx + radius * std::cos(angle), cy + radius * std::sin(angle), mass});
     g.bonds.push_back(Bond{k, (k + 1) % n, a});
     g.hinges.push_back(Hinge{(k + n - 1) % n, k, (k + 1) % n, rest});
     motors.hinges.push_back(k);
@@ -215,9 +213,10 @@ struct HoneycombGrid {
 
   explicit HoneycombGrid(const HoneycombOptions& o) {
     if (o.rows < 1 || o.columns < 1 || (o.rows > 1 && o.columns < 2)) {
-      throw ModelError("honeycomb: needs rows >= 1 and columns >= 1 (columns >= 2 with more "
-                       "than one row), got rows = " + std::to_string(o.rows) +
-                       ", columns = " + std::to_string(o.columns));
+      throw ModelError(
+          "honeycomb: needs rows >= 1 and columns >= 1 (columns >= 2 with more "
+          "than one row), got rows = " +
+          std::to_string(o.rows) + ", columns = " + std::to_string(o.columns));
     }
     for (int r = 0; r < o.rows; ++r) {
       const int in_row = o.columns - (r % 2);

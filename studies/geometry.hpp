@@ -31,12 +31,12 @@
 namespace oddsweep::studies {
 
 struct Vertex {
-  double x = 0.0;          ///< rest position, m
-  double y = 0.0;          ///< rest position, m
+  double x = 0.0;                           ///< rest position, m
+  double y = 0.0;                           ///< rest position, m
   double mass = hardware::kVertexMass;      ///< kg
   double radius = hardware::kVertexRadius;  ///< contact radius, m
-  bool fixed_x = false;    ///< x held at its rest value (anchor)
-  bool fixed_y = false;    ///< y held at its rest value (anchor)
+  bool fixed_x = false;                     ///< x held at its rest value (anchor)
+  bool fixed_y = false;                     ///< y held at its rest value (anchor)
   bool anchored() const { return fixed_x && fixed_y; }
 };
 
@@ -46,8 +46,8 @@ struct Bond {
 };
 
 struct Hinge {
-  int i = 0, j = 0, l = 0;   ///< previous arm end, apex, next arm end
-  double rest_angle = 0.0;   ///< theta0, rad, in (0, 2 pi)
+  int i = 0, j = 0, l = 0;  ///< previous arm end, apex, next arm end
+  double rest_angle = 0.0;  ///< theta0, rad, in (0, 2 pi)
 };
 
 struct MotorRing {
@@ -85,8 +85,7 @@ Geometry open_chain(const std::vector<double>& interior_angles, double a, double
 /// the odd wheel rolls on). Hinge k = (k-1, k, k+1) with rest angle (N-2) pi / N;
 /// `motorized` makes hinges 0..N-1 one closed motor ring.
 Geometry ring(int n, double a, double mass, bool motorized, double cx = 0.0, double cy = 0.0);
-Geometry ring(int n, double a, double mass, bool motorized, double cx, double cy,
-              double phase);
+Geometry ring(int n, double a, double mass, bool motorized, double cx, double cy, double phase);
 /// The default phase of ring(): -pi/2 - pi/N.
 double ring_default_phase(int n);
 
@@ -97,9 +96,9 @@ enum class ActiveHexagons {
 };
 
 struct HoneycombOptions {
-  int rows = 1;            ///< rows of hexagons, bottom row first
-  int columns = 1;         ///< hexagons in the even rows (0, 2, ...); odd rows have one less
-  double a = hardware::kArm;            ///< bond length, m
+  int rows = 1;               ///< rows of hexagons, bottom row first
+  int columns = 1;            ///< hexagons in the even rows (0, 2, ...); odd rows have one less
+  double a = hardware::kArm;  ///< bond length, m
   double mass = hardware::kVertexMass;  ///< vertex mass, kg
   ActiveHexagons active = ActiveHexagons::symmetric_class;
   bool anchor_bottom = false;  ///< anchor the lowest vertices (both coordinates)
@@ -119,7 +118,7 @@ Geometry honeycomb(const HoneycombOptions& options);
 /// Centres of the honeycomb's hexagons (x, y pairs), in the builder's order (bottom row first,
 /// left to right), and the vertex indices of each, counter-clockwise from the top vertex.
 struct HoneycombCells {
-  std::vector<double> centres;            ///< 2 per hexagon, m
+  std::vector<double> centres;             ///< 2 per hexagon, m
   std::vector<std::vector<int>> vertices;  ///< 6 per hexagon
   std::vector<int> colour;                 ///< 0, 1, 2: the 3-colouring
 };

@@ -210,10 +210,9 @@ constexpr double kPokeStep = 1e-6;
 struct Observables {
   double amplitude = kNaN, amplitude_variation = kNaN, phase_velocity = kNaN, period = kNaN,
          rotation_sense = kNaN, breathing_mean = kNaN, breathing_amplitude = kNaN,
-         motor_work = kNaN, dissipated_work = kNaN, energy_change = kNaN,
-         saturated_fraction = kNaN, max_bond_strain = kNaN, regime = kNaN,
-         linear_growth_rate = kNaN, linear_frequency = kNaN, fitted_growth_rate = kNaN,
-         fitted_frequency = kNaN;
+         motor_work = kNaN, dissipated_work = kNaN, energy_change = kNaN, saturated_fraction = kNaN,
+         max_bond_strain = kNaN, regime = kNaN, linear_growth_rate = kNaN, linear_frequency = kNaN,
+         fitted_growth_rate = kNaN, fitted_frequency = kNaN;
 };
 
 const QuantityTable<Observables>& observable_table() {
@@ -314,8 +313,9 @@ Shape hexagon_shape(double a, const std::array<double, 3>& apex, const Shape& re
   const double cosine =
       (side13 * side13 + side51 * side51 - side35 * side35) / (2.0 * side13 * side51);
   if (!(std::abs(cosine) < 1.0)) {
-    throw ModelError("hexagon_wheel: no hexagon with these angles (the central triangle "
-                     "does not close); reduce poke_amplitude");
+    throw ModelError(
+        "hexagon_wheel: no hexagon with these angles (the central triangle "
+        "does not close); reduce poke_amplitude");
   }
   Shape shape;
   shape[1] = Vec2(0.0, 0.0);
@@ -327,8 +327,8 @@ Shape hexagon_shape(double a, const std::array<double, 3>& apex, const Shape& re
     const Vec2& from = shape[(ear + kSides - 1) % kSides];
     const Vec2& to = shape[(ear + 1) % kSides];
     const Vec2 along = (to - from).normalized();
-    shape[ear] = 0.5 * (from + to) +
-                 a * std::cos(apex[ear / 2] / 2.0) * Vec2(along.y(), -along.x());
+    shape[ear] =
+        0.5 * (from + to) + a * std::cos(apex[ear / 2] / 2.0) * Vec2(along.y(), -along.x());
   }
   // Least-squares placement: same centroid, rotation maximising sum rest . R shape.
   const Vec2 centre = mean(shape), rest_centre = mean(rest);
@@ -492,8 +492,7 @@ class WheelObserver final : public Observer {
     out.saturated_fraction = average(&Late::saturated);
     if (moving) {
       const double turns = static_cast<double>(cycles);
-      out.phase_velocity =
-          cycles ? sense * 2.0 * std::numbers::pi * turns / duration : mean_dphi;
+      out.phase_velocity = cycles ? sense * 2.0 * std::numbers::pi * turns / duration : mean_dphi;
       if (cycles) {
         out.period = duration / turns;
         out.motor_work = work;
@@ -523,8 +522,7 @@ class WheelObserver final : public Observer {
     double t, log_amplitude, angular_speed;
   };
 
-  double lattice_energy(std::span<const double> y,
-                        std::span<const HingeState> hinges = {}) const {
+  double lattice_energy(std::span<const double> y, std::span<const HingeState> hinges = {}) const {
     return wheel_.lattice().energy(y.first(wheel_.lattice().state_size()), hinges);
   }
 
@@ -881,9 +879,10 @@ double calibrated_hinge_damping(CalibrationLinkage linkage, double m, double a, 
 ModelInfo hexagon_wheel_info() {
   ModelInfo info;
   info.name = "hexagon_wheel";
-  info.summary = "the odd wheel: a free hexagon of six motorized vertices; its shear modes "
-                 "S1, S2 cycle beyond a Hopf threshold in kappa_a (Fig. 2; "
-                 "docs/physics/lattice.md#odd-wheel)";
+  info.summary =
+      "the odd wheel: a free hexagon of six motorized vertices; its shear modes "
+      "S1, S2 cycle beyond a Hopf threshold in kappa_a (Fig. 2; "
+      "docs/physics/lattice.md#odd-wheel)";
   info.parameters = parameter_table().specs();
   info.observables = observable_table().specs();
   info.series = {

@@ -96,10 +96,10 @@ enum class PokeShape {
 
 /// The integrals carried in the state after the lattice's coordinates (hexagon_wheel.cpp).
 enum Quadrature : std::size_t {
-  motor_work_integral = 0,    ///< W_m = int sum_h tau_a_h dtheta_h' dt, J
-  dissipated_integral = 1,    ///< W_d = int (sum_h Gamma dtheta_h'^2 + bond dampers) dt, J
-  amplitude_integral = 2,     ///< int sqrt(S1^2 + S2^2) dt, rad s
-  breathing_integral = 3,     ///< int B dt, rad s
+  motor_work_integral = 0,  ///< W_m = int sum_h tau_a_h dtheta_h' dt, J
+  dissipated_integral = 1,  ///< W_d = int (sum_h Gamma dtheta_h'^2 + bond dampers) dt, J
+  amplitude_integral = 2,   ///< int sqrt(S1^2 + S2^2) dt, rad s
+  breathing_integral = 3,   ///< int B dt, rad s
   kQuadratures = 4,
 };
 
@@ -130,8 +130,8 @@ class HexagonWheel final : public LatticeModel {
   /// Time derivatives of the quadratures at y (enum Quadrature order).
   std::array<double, kQuadratures> quadrature_rates(std::span<const double> y) const;
   /// The same from the hinges' states at y.
-  std::array<double, kQuadratures> quadrature_rates(
-      std::span<const double> y, std::span<const HingeState> hinges) const;
+  std::array<double, kQuadratures> quadrature_rates(std::span<const double> y,
+                                                    std::span<const HingeState> hinges) const;
   /// Hinge deviations dtheta_1..dtheta_6 and their rates (rad, rad/s) of a state.
   void hinge_deviations(std::span<const double> y, std::span<double> deviations,
                         std::span<double> rates) const;

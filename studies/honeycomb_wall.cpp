@@ -256,8 +256,8 @@ enum Table { vertices = 0, bonds, hinges, motors, hexagons };
 /// One row of one of the wall's tables; NaN where the table has no such column.
 struct TableRow {
   double count = kNaN, x = kNaN, y = kNaN, fixed_x = kNaN, fixed_y = kNaN, mass = kNaN,
-         radius = kNaN, i = kNaN, j = kNaN, l = kNaN, rest = kNaN, ring = kNaN,
-         position = kNaN, hinge = kNaN, colour = kNaN;
+         radius = kNaN, i = kNaN, j = kNaN, l = kNaN, rest = kNaN, ring = kNaN, position = kNaN,
+         hinge = kNaN, colour = kNaN;
 };
 
 struct GeometryParameters {
@@ -309,8 +309,8 @@ const QuantityTable<TableRow>& geometry_observables() {
   return table;
 }
 
-TableRow table_row(const WallShape& shape, const WallMaterial& material,
-                              bool anchor_bottom, int table, int row) {
+TableRow table_row(const WallShape& shape, const WallMaterial& material, bool anchor_bottom,
+                   int table, int row) {
   const HoneycombOptions options = honeycomb_options(shape, material, anchor_bottom);
   const Geometry g = honeycomb(options);
   const HoneycombCells cells = honeycomb_cells(options);
@@ -376,8 +376,9 @@ TableRow table_row(const WallShape& shape, const WallMaterial& material,
 ModelInfo wall_geometry_info() {
   ModelInfo info;
   info.name = "wall_geometry";
-  info.summary = "tables of the odd wall (vertices, bonds, hinges, motors, hexagons), one row "
-                 "per job, for drawing it; closed form (docs/physics/odd-wall.md#honeycomb-wall)";
+  info.summary =
+      "tables of the odd wall (vertices, bonds, hinges, motors, hexagons), one row "
+      "per job, for drawing it; closed form (docs/physics/odd-wall.md#honeycomb-wall)";
   info.parameters = geometry_parameters().specs();
   info.observables = geometry_observables().specs();
   info.create = [](const ParameterValues& values) -> std::unique_ptr<Model> {

@@ -30,14 +30,14 @@ struct WallShape {
 
 /// The wall's bars, hinges and motors (docs/physics/README.md#hardware-values by default).
 struct WallMaterial {
-  double a = hardware::kArm;                    ///< bond length, m
-  double vertex_mass = hardware::kVertexMass;   ///< kg
-  double kappa = hardware::kHingeStiffness;     ///< passive hinge stiffness (every hinge), N m/rad
-  double Gamma = 0.0;            ///< hinge damping, N m s/rad (hardware: hardware_damping())
+  double a = hardware::kArm;                   ///< bond length, m
+  double vertex_mass = hardware::kVertexMass;  ///< kg
+  double kappa = hardware::kHingeStiffness;    ///< passive hinge stiffness (every hinge), N m/rad
+  double Gamma = 0.0;  ///< hinge damping, N m s/rad (hardware: hardware_damping())
   double tau_max = hardware::kMotorSaturation;  ///< motor saturation torque, N m
-  double kappa_a = 0.0;          ///< odd stiffness of the powered hinges, N m/rad (Eq. (M1))
-  double bond_stiffness = 1e5;   ///< k, N/m: k a^2 / kappa >> 1, near-inextensible bars
-  double bond_damping = 40.0;    ///< c_b, N s/m: damps the bar-stretching modes (zeta ~ 0.2)
+  double kappa_a = 0.0;         ///< odd stiffness of the powered hinges, N m/rad (Eq. (M1))
+  double bond_stiffness = 1e5;  ///< k, N/m: k a^2 / kappa >> 1, near-inextensible bars
+  double bond_damping = 40.0;   ///< c_b, N s/m: damps the bar-stretching modes (zeta ~ 0.2)
 };
 
 /// Gamma = sqrt(m a^2 kappa) / Q with the hardware's m, a, kappa and Q (hardware.hpp).

@@ -111,17 +111,17 @@ class MaxBondStrainObserver final : public Observer {
 
 struct Lattice::HingeFrame {
   std::array<int, 3> vertex{};
-  Vec2 u, w;        ///< arms to l and to i
-  Vec6 grad;        ///< d theta / d (r_i, r_j, r_l)
-  Vec6 velocity;    ///< (v_i, v_j, v_l)
+  Vec2 u, w;      ///< arms to l and to i
+  Vec6 grad;      ///< d theta / d (r_i, r_j, r_l)
+  Vec6 velocity;  ///< (v_i, v_j, v_l)
   double deviation = 0.0, rate = 0.0;
 };
 
 // ---- construction ----------------------------------------------------------------------------
 
-Lattice::Lattice(Geometry geometry, const LatticeParameters& parameters,
-                 Environment environment)
-    : geometry_(std::move(geometry)), parameters_(parameters),
+Lattice::Lattice(Geometry geometry, const LatticeParameters& parameters, Environment environment)
+    : geometry_(std::move(geometry)),
+      parameters_(parameters),
       environment_(std::move(environment)) {
   validate(geometry_);
   validate(environment_);
@@ -190,8 +190,8 @@ void Lattice::build_pattern() {
   for (const Bond& b : geometry_.bonds) {
     blocks.push_back({&bond_slots_,
                       {vel(b.i, 0), vel(b.i, 1), vel(b.j, 0), vel(b.j, 1)},
-                      {pos(b.i, 0), pos(b.i, 1), pos(b.j, 0), pos(b.j, 1), vel(b.i, 0),
-                       vel(b.i, 1), vel(b.j, 0), vel(b.j, 1)}});
+                      {pos(b.i, 0), pos(b.i, 1), pos(b.j, 0), pos(b.j, 1), vel(b.i, 0), vel(b.i, 1),
+                       vel(b.j, 0), vel(b.j, 1)}});
   }
   auto hinge_positions = [&](int h) {
     const Hinge& g = geometry_.hinges[h];
@@ -207,17 +207,16 @@ void Lattice::build_pattern() {
     blocks.push_back({&hinge_slots_, rows, cols});
     if (!motorized_[h]) continue;
     for (int neighbour : {motor_prev_[h], motor_next_[h]}) {  // a missing one: all -1
-      blocks.push_back({&hinge_slots_, rows,
-                        neighbour >= 0 ? hinge_positions(neighbour)
-                                       : std::vector<std::int64_t>(6, -1)});
+      blocks.push_back(
+          {&hinge_slots_, rows,
+           neighbour >= 0 ? hinge_positions(neighbour) : std::vector<std::int64_t>(6, -1)});
     }
   }
   const auto nv = static_cast<int>(geometry_.vertices.size());
   for (std::size_t w = 0; w < environment_.walls.size(); ++w) {
     for (int v = 0; v < nv; ++v) {
-      blocks.push_back({&wall_slots_,
-                        {vel(v, 0), vel(v, 1)},
-                        {pos(v, 0), pos(v, 1), vel(v, 0), vel(v, 1)}});
+      blocks.push_back(
+          {&wall_slots_, {vel(v, 0), vel(v, 1)}, {pos(v, 0), pos(v, 1), vel(v, 0), vel(v, 1)}});
     }
   }
   for (std::size_t b = 0; b < environment_.bodies.size(); ++b) {
@@ -225,8 +224,8 @@ void Lattice::build_pattern() {
     for (int v = 0; v < nv; ++v) {
       blocks.push_back({&body_slots_,
                         {vel(v, 0), vel(v, 1), P + B, P + B + 1, P + B + 2},
-                        {pos(v, 0), pos(v, 1), B, B + 1, B + 2, vel(v, 0), vel(v, 1),
-                         P + B, P + B + 1, P + B + 2}});
+                        {pos(v, 0), pos(v, 1), B, B + 1, B + 2, vel(v, 0), vel(v, 1), P + B,
+                         P + B + 1, P + B + 2}});
     }
   }
 
@@ -270,7 +269,8 @@ void Lattice::build_pattern() {
     const auto end = pattern_.row_index.begin() + pattern_.col_start[c + 1];
     return std::lower_bound(begin, end, r) - pattern_.row_index.begin();
   };
-  for (std::vector<std::int64_t>* table : {&bond_slots_, &hinge_slots_, &wall_slots_, &body_slots_}) {
+  for (std::vector<std::int64_t>* table :
+       {&bond_slots_, &hinge_slots_, &wall_slots_, &body_slots_}) {
     std::size_t entries = 0;
     for (const Block& block : blocks) {
       if (block.table == table) entries += block.rows.size() * block.cols.size();
@@ -352,8 +352,7 @@ double Lattice::motor_torque(int h, std::span<const double> y, bool& linear_bran
   return clipped_drive(prev, next, linear_branch);
 }
 
-double Lattice::motor_torque(int h, std::span<const HingeFrame> frames,
-                             bool& linear_branch) const {
+double Lattice::motor_torque(int h, std::span<const HingeFrame> frames, bool& linear_branch) const {
   linear_branch = false;
   if (!motorized_[h]) return 0.0;
   const double prev = motor_prev_[h] >= 0 ? frames[motor_prev_[h]].deviation : 0.0;
@@ -443,8 +442,7 @@ void Lattice::assemble(std::span<const double> y, std::span<double> forces, Sink
       const Mat2 ee = e * e.transpose();
       const Mat2 across = Mat2::Identity() - ee;
       const Mat2 stiff = k * (ee + (1.0 - bond.rest_length / length) * across) +
-                         cb * (e * dv.transpose() + dv.dot(e) * Mat2::Identity()) * across /
-                             length;
+                         cb * (e * dv.transpose() + dv.dot(e) * Mat2::Identity()) * across / length;
       const Mat2 damp = cb * ee;
       Eigen::Matrix<double, 4, 8> block;
       block << -stiff, stiff, -damp, damp, stiff, -stiff, damp, -damp;
@@ -474,11 +472,10 @@ void Lattice::assemble(std::span<const double> y, std::span<double> forces, Sink
     if (!motorized_[h] || !linear) continue;
     const double kappa_a = parameters_.odd_stiffness;
     slots += 72;
-    for (const auto& [neighbour, sign] : {std::pair{motor_prev_[h], 1.0},
-                                          std::pair{motor_next_[h], -1.0}}) {
+    for (const auto& [neighbour, sign] :
+         {std::pair{motor_prev_[h], 1.0}, std::pair{motor_next_[h], -1.0}}) {
       if (neighbour >= 0) {
-        const Mat6 coupling =
-            sign * kappa_a * f.grad * frames[neighbour].grad.transpose();
+        const Mat6 coupling = sign * kappa_a * f.grad * frames[neighbour].grad.transpose();
         scatter(coupling, slots, *jacobian);
       }
       slots += 36;
@@ -598,8 +595,7 @@ double Lattice::angular_momentum(std::span<const double> y) const {
   return l;
 }
 
-Lattice::Power Lattice::power(std::span<const double> y,
-                              std::span<const HingeState> hinges) const {
+Lattice::Power Lattice::power(std::span<const double> y, std::span<const HingeState> hinges) const {
   std::vector<HingeState> computed;
   if (hinges.empty()) {
     computed.resize(geometry_.hinges.size());
@@ -652,10 +648,9 @@ double Lattice::energy(std::span<const double> y, std::span<const HingeState> hi
     e += 0.5 * body.mass * Vec2(y[P + B], y[P + B + 1]).squaredNorm() +
          0.5 * body.inertia * y[P + B + 2] * y[P + B + 2] - body.mass * gravity.dot(X);
     for (int v = 0; v < nv; ++v) {
-      e += contact_energy(environment_.contact,
-                          body_geometry(body, position(v, y), geometry_.vertices[v].radius, X,
-                                        y[B + 2])
-                              .gap);
+      e += contact_energy(
+          environment_.contact,
+          body_geometry(body, position(v, y), geometry_.vertices[v].radius, X, y[B + 2]).gap);
     }
   }
   return e;
@@ -708,8 +703,8 @@ Eigen::MatrixXd Lattice::rigid_modes() const {
   for (const Eigen::VectorXd& xi : candidates) {
     const double size = xi.cwiseAbs().maxCoeff();
     if (!(size > 0.0)) continue;
-    const double residual = std::max((stiffness * xi).cwiseAbs().maxCoeff(),
-                                     (damping * xi).cwiseAbs().maxCoeff());
+    const double residual =
+        std::max((stiffness * xi).cwiseAbs().maxCoeff(), (damping * xi).cwiseAbs().maxCoeff());
     if (residual <= 1e-8 * scale * size) kept.push_back(xi);
   }
   Eigen::MatrixXd modes(Pi, static_cast<Eigen::Index>(kept.size()));
@@ -802,9 +797,8 @@ LatticeModel::LatticeModel(std::shared_ptr<const Lattice> lattice,
                            std::vector<double> initial_state)
     : lattice_(std::move(lattice)), initial_state_(std::move(initial_state)) {
   if (!initial_state_.empty() && initial_state_.size() != lattice_->state_size()) {
-    throw ModelError("lattice model: initial state has " +
-                     std::to_string(initial_state_.size()) + " entries, the layout needs " +
-                     std::to_string(lattice_->state_size()));
+    throw ModelError("lattice model: initial state has " + std::to_string(initial_state_.size()) +
+                     " entries, the layout needs " + std::to_string(lattice_->state_size()));
   }
 }
 

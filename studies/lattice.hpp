@@ -93,11 +93,11 @@ inline double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
 }
 
 struct LatticeParameters {
-  double bond_stiffness = 0.0;    ///< k, N/m
-  double bond_damping = 0.0;      ///< c_b, N s/m, along the bond
-  double hinge_stiffness = 0.0;   ///< kappa, N m/rad
-  double hinge_damping = 0.0;     ///< Gamma, N m s/rad
-  double odd_stiffness = 0.0;     ///< kappa_a, N m/rad (Eq. (M1))
+  double bond_stiffness = 0.0;   ///< k, N/m
+  double bond_damping = 0.0;     ///< c_b, N s/m, along the bond
+  double hinge_stiffness = 0.0;  ///< kappa, N m/rad
+  double hinge_damping = 0.0;    ///< Gamma, N m s/rad
+  double odd_stiffness = 0.0;    ///< kappa_a, N m/rad (Eq. (M1))
   double max_motor_torque = std::numeric_limits<double>::infinity();  ///< tau_max, N m
 };
 
@@ -230,24 +230,24 @@ class Lattice {
   LatticeParameters parameters_;
   Environment environment_;
 
-  std::vector<int> slot_;          ///< 2 per vertex: index in q or -1
-  std::vector<int> body_slot_;     ///< per body: index of X in q
-  std::vector<double> body_reach_;  ///< per body: largest distance of its surface from X, m
+  std::vector<int> slot_;             ///< 2 per vertex: index in q or -1
+  std::vector<int> body_slot_;        ///< per body: index of X in q
+  std::vector<double> body_reach_;    ///< per body: largest distance of its surface from X, m
   std::vector<double> inverse_mass_;  ///< per coordinate of q
   std::vector<int> motor_prev_, motor_next_;  ///< per hinge: neighbour in its ring, or -1
-  std::vector<char> motorized_;    ///< per hinge
-  std::vector<Eigen::Vector2d> rest_turn_;  ///< per hinge: (cos, sin) of the rest angle
+  std::vector<char> motorized_;               ///< per hinge
+  std::vector<Eigen::Vector2d> rest_turn_;    ///< per hinge: (cos, sin) of the rest angle
 
   SparsityPattern pattern_;
-  std::vector<double> value_scale_;  ///< per pattern entry: 1 (identity block) or 1/m_row
-  std::vector<std::int64_t> slot_column_;  ///< per pattern entry: its column
+  std::vector<double> value_scale_;          ///< per pattern entry: 1 (identity block) or 1/m_row
+  std::vector<std::int64_t> slot_column_;    ///< per pattern entry: its column
   std::vector<std::int64_t> identity_slot_;  ///< per coordinate: entry (p, P + p)
   // Pattern positions of each term's local block, row-major (-1: fixed coordinate).
-  std::vector<std::int64_t> bond_slots_;    ///< 4 x 8 per bond
-  std::vector<std::int64_t> hinge_slots_;   ///< 6 x 12 per hinge, then 6 x 6 per neighbour
-  std::vector<std::size_t> hinge_offset_;   ///< start of each hinge's slots
-  std::vector<std::int64_t> wall_slots_;    ///< 2 x 4 per (wall, vertex)
-  std::vector<std::int64_t> body_slots_;    ///< 5 x 10 per (body, vertex)
+  std::vector<std::int64_t> bond_slots_;   ///< 4 x 8 per bond
+  std::vector<std::int64_t> hinge_slots_;  ///< 6 x 12 per hinge, then 6 x 6 per neighbour
+  std::vector<std::size_t> hinge_offset_;  ///< start of each hinge's slots
+  std::vector<std::int64_t> wall_slots_;   ///< 2 x 4 per (wall, vertex)
+  std::vector<std::int64_t> body_slots_;   ///< 5 x 10 per (body, vertex)
 };
 
 /// A lattice as an engine Model: y(0) from the rest state or given, rhs and Jacobians from
@@ -273,9 +273,7 @@ class LatticeModel : public Model {
   void sparse_jacobian(double t, std::span<const double> y,
                        std::span<double> values) const override;
   std::unique_ptr<Observer> observer() const override;
-  std::optional<Linearisation> linearisation() const override {
-    return lattice_->linearisation();
-  }
+  std::optional<Linearisation> linearisation() const override { return lattice_->linearisation(); }
 
  private:
   std::shared_ptr<const Lattice> lattice_;

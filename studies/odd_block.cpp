@@ -216,7 +216,10 @@ class OddBlockObserver final : public Observer {
  public:
   OddBlockObserver(const OddBlock& block, double period, double window, double fit_span,
                    double fit_floor)
-      : block_(block), period_(period), window_(window), fit_span_(fit_span),
+      : block_(block),
+        period_(period),
+        window_(window),
+        fit_span_(fit_span),
         fit_floor_(fit_floor) {}
 
   bool sample(double t, std::span<const double> y) override {
@@ -262,8 +265,7 @@ class OddBlockObserver final : public Observer {
     Regime regime = transient;
     if (all_saturated && variation < kSteadyVariation) {
       regime = limit_cycle;
-    } else if (none_saturated &&
-               energy_amplitude <= kDecayedFraction * initial_energy_amplitude_) {
+    } else if (none_saturated && energy_amplitude <= kDecayedFraction * initial_energy_amplitude_) {
       regime = rest;
     }
     const double sense = regime == rest ? 0.0 : rotation_sign(angular_velocity);
@@ -410,9 +412,10 @@ double OddBlock::limit_cycle_radius() const { return p_.tau_max / (p_.gamma * na
 ModelInfo odd_block_info() {
   ModelInfo info;
   info.name = "odd_block";
-  info.summary = "two hinges with a saturating odd motor torque: Hopf bifurcation at |xi| = 1 "
-                 "to a limit cycle of radius tau_max/Gamma*sqrt(I/kappa) "
-                 "(docs/physics/odd-block.md)";
+  info.summary =
+      "two hinges with a saturating odd motor torque: Hopf bifurcation at |xi| = 1 "
+      "to a limit cycle of radius tau_max/Gamma*sqrt(I/kappa) "
+      "(docs/physics/odd-block.md)";
   info.parameters = parameter_table().specs();
   info.observables = observable_table().specs();
   info.series = {

@@ -108,12 +108,12 @@ double largest_magnitude(const Eigen::VectorXd& v) {
 QuasistaticWall::QuasistaticWall(const WallShape& shape, const WallMaterial& material,
                                  RowConstraint rows)
     : constraint_(rows),
-      lattice_(std::make_shared<const Lattice>(
-          honeycomb(honeycomb_options(shape, material, false)),
-          lattice_parameters(material, material.bond_damping))),
-      kinematics_(lattice_->geometry(),
-                  honeycomb_cells(honeycomb_options(shape, material, false))),
-      rows_(boundary_rows(lattice_->geometry())), width_(wall_width(shape, material)) {
+      lattice_(
+          std::make_shared<const Lattice>(honeycomb(honeycomb_options(shape, material, false)),
+                                          lattice_parameters(material, material.bond_damping))),
+      kinematics_(lattice_->geometry(), honeycomb_cells(honeycomb_options(shape, material, false))),
+      rows_(boundary_rows(lattice_->geometry())),
+      width_(wall_width(shape, material)) {
   const Geometry& g = lattice_->geometry();
   const std::size_t P = lattice_->coordinates();
   std::vector<char> driven(P, 0);
@@ -254,8 +254,8 @@ BalancedState QuasistaticWall::balance(double imposed, std::vector<double>& free
   int iterations = 0;
   while (largest_magnitude(r) > settings.force_tolerance) {
     if (iterations == settings.max_iterations) {
-      throw ModelError("odd_ratio: no force balance at imposed strain " +
-                       std::to_string(imposed) + " after " + std::to_string(iterations) +
+      throw ModelError("odd_ratio: no force balance at imposed strain " + std::to_string(imposed) +
+                       " after " + std::to_string(iterations) +
                        " Newton iterations (largest force " + std::to_string(largest_magnitude(r)) +
                        " N, tolerance " + std::to_string(settings.force_tolerance) + " N)");
     }
@@ -308,9 +308,9 @@ BalancedState QuasistaticWall::tangent() const {
   const Eigen::VectorXd dq = SparseMatrix(t.K.bottomLeftCorner(nd, nf)) * t.free +
                              SparseMatrix(t.K.bottomRightCorner(nd, nd)) * t.driven;
   for (int v : rows_.top) {
-    s.sigma_xy -= (constraint_ == RowConstraint::clamped
-                       ? dq[driven_of_[lattice_->coordinate(v, 0)]]
-                       : 0.0) / width_;
+    s.sigma_xy -=
+        (constraint_ == RowConstraint::clamped ? dq[driven_of_[lattice_->coordinate(v, 0)]] : 0.0) /
+        width_;
     s.sigma_yy -= dq[driven_of_[lattice_->coordinate(v, 1)]] / width_;
   }
   return s;
@@ -441,9 +441,9 @@ struct CellBond {
   Eigen::Vector2d xi, xj;
 };
 struct CellHinge {
-  std::array<int, 3> v;               ///< previous, apex, next (counter-clockwise in its hexagon)
-  std::array<Eigen::Vector2d, 3> x;   ///< their instances' rest positions
-  int ring = -1, position = 0;        ///< motor ring (the active hexagon: 0) and place 0..5
+  std::array<int, 3> v;              ///< previous, apex, next (counter-clockwise in its hexagon)
+  std::array<Eigen::Vector2d, 3> x;  ///< their instances' rest positions
+  int ring = -1, position = 0;       ///< motor ring (the active hexagon: 0) and place 0..5
 };
 
 /// The honeycomb of pointy-top hexagons of side a as a cell of three hexagons, one of each
@@ -451,7 +451,7 @@ struct CellHinge {
 /// e2 = (sqrt 3 a / 2, 3 a / 2), colour (i - j) mod 3; the cell's periods T1 = e1 + e2 and
 /// T2 = 2 e2 - e1 keep the colouring.
 struct PeriodicCell {
-  Eigen::Matrix2d periods;  ///< columns T1, T2
+  Eigen::Matrix2d periods;                ///< columns T1, T2
   std::vector<Eigen::Vector2d> vertices;  ///< rest positions of the cell's six vertices
   std::vector<CellBond> bonds;
   std::vector<CellHinge> hinges;
@@ -487,8 +487,8 @@ PeriodicCell periodic_cell(double a) {
     }
     for (int k = 0; k < 6; ++k) {
       const int prev = (k + 5) % 6, next = (k + 1) % 6;
-      cell.hinges.push_back({{v[prev], v[k], v[next]}, {x[prev], x[k], x[next]},
-                             h == 0 ? 0 : -1, k});
+      cell.hinges.push_back(
+          {{v[prev], v[k], v[next]}, {x[prev], x[k], x[next]}, h == 0 ? 0 : -1, k});
       // Each edge belongs to two hexagons: keep it once, by its midpoint modulo the periods.
       const Eigen::Vector2d middle = 0.5 * (x[k] + x[next]);
       const bool seen = std::any_of(cell.bonds.begin(), cell.bonds.end(), [&](const CellBond& b) {
@@ -513,7 +513,8 @@ BulkResponse bulk_response(const WallMaterial& material) {
   const auto displacement_row = [&](int v, const Eigen::Vector2d& x) {
     Eigen::MatrixXd D = Eigen::MatrixXd::Zero(2, nz);  // d = D z
     D.block(0, 2 * v, 2, 2).setIdentity();
-    for (int c = 0; c < 2; ++c) D.block(0, 2 * nv + 2 * c, 2, 2) = x[c] * Eigen::Matrix2d::Identity();
+    for (int c = 0; c < 2; ++c)
+      D.block(0, 2 * nv + 2 * c, 2, 2) = x[c] * Eigen::Matrix2d::Identity();
     return D;
   };
   Eigen::MatrixXd force = Eigen::MatrixXd::Zero(2 * nv, nz);  // on each cell vertex
@@ -526,8 +527,8 @@ BulkResponse bulk_response(const WallMaterial& material) {
   };
   for (const CellBond& b : cell.bonds) {  // tension k e.(d_j - d_i), on i along +e
     const Eigen::Vector2d e = (b.xj - b.xi).normalized();
-    const Eigen::RowVectorXd tension =
-        material.bond_stiffness * e.transpose() * (displacement_row(b.j, b.xj) - displacement_row(b.i, b.xi));
+    const Eigen::RowVectorXd tension = material.bond_stiffness * e.transpose() *
+                                       (displacement_row(b.j, b.xj) - displacement_row(b.i, b.xi));
     apply(b.i, b.xi, e * tension);
     apply(b.j, b.xj, -e * tension);
   }
@@ -540,7 +541,8 @@ BulkResponse bulk_response(const WallMaterial& material) {
     const Eigen::Vector2d gl = -Eigen::Vector2d(-u.y(), u.x()) / u.squaredNorm();
     gradient.push_back({gi, -(gi + gl), gl});
     Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(nz);
-    for (int p = 0; p < 3; ++p) row += gradient.back()[p].transpose() * displacement_row(h.v[p], h.x[p]);
+    for (int p = 0; p < 3; ++p)
+      row += gradient.back()[p].transpose() * displacement_row(h.v[p], h.x[p]);
     angle.push_back(row);
   }
   // The active hexagon's six hinges, in ring order.
@@ -554,7 +556,8 @@ BulkResponse bulk_response(const WallMaterial& material) {
     // The motors, Eq. (M1) (docs/physics/lattice.md#motors), linear:
     // kappa_a (dtheta_{j-1} - dtheta_{j+1}).
     if (h.ring == 0) {
-      torque += material.kappa_a * (angle[ring[(h.position + 5) % 6]] - angle[ring[(h.position + 1) % 6]]);
+      torque += material.kappa_a *
+                (angle[ring[(h.position + 5) % 6]] - angle[ring[(h.position + 1) % 6]]);
     }
     for (int p = 0; p < 3; ++p) apply(h.v[p], h.x[p], gradient[k][p] * torque);
   }
@@ -564,7 +567,8 @@ BulkResponse bulk_response(const WallMaterial& material) {
   Eigen::MatrixXd bordered = Eigen::MatrixXd::Zero(2 * nv + 2, 2 * nv + 2);
   bordered.topLeftCorner(2 * nv, 2 * nv) = K;
   for (Eigen::Index v = 0; v < nv; ++v) {
-    for (int c = 0; c < 2; ++c) bordered(2 * v + c, 2 * nv + c) = bordered(2 * nv + c, 2 * v + c) = 1;
+    for (int c = 0; c < 2; ++c)
+      bordered(2 * v + c, 2 * nv + c) = bordered(2 * nv + c, 2 * v + c) = 1;
   }
   const Eigen::FullPivLU<Eigen::MatrixXd> lu(bordered);
   BulkResponse r;
@@ -585,14 +589,17 @@ BulkResponse bulk_response(const WallMaterial& material) {
   // Uniaxial stress along y: sigma_xx = sigma_xy = 0 at u_yy = 1.
   Eigen::Matrix2d free_block;
   free_block << r.C(0, 0), r.C(0, 2), r.C(2, 0), r.C(2, 2);
-  const Eigen::Vector2d lateral = free_block.fullPivLu().solve(-Eigen::Vector2d(r.C(0, 1), r.C(2, 1)));
+  const Eigen::Vector2d lateral =
+      free_block.fullPivLu().solve(-Eigen::Vector2d(r.C(0, 1), r.C(2, 1)));
   r.nu = -lateral[0];
   r.nu_o = -lateral[1];
   r.E = r.C(1, 0) * lateral[0] + r.C(1, 1) + r.C(1, 2) * lateral[1];
   r.K_o = r.C(2, 1);
   // Isotropic form: B = (C_xx,xx + C_xx,yy + C_yy,xx + C_yy,yy) / 4 from a dilation; mu and
   // K^o from the shears (u_xx - u_yy = 1 and 2 u_xy = 1).
-  const auto response = [&](double xx, double yy, double xy) { return Eigen::Vector3d(r.C * Eigen::Vector3d(xx, yy, xy)); };
+  const auto response = [&](double xx, double yy, double xy) {
+    return Eigen::Vector3d(r.C * Eigen::Vector3d(xx, yy, xy));
+  };
   const Eigen::Vector3d dilation = response(0.5, 0.5, 0), shear1 = response(0.5, -0.5, 0),
                         shear2 = response(0, 0, 0.5);
   r.bulk_modulus = 0.5 * (dilation[0] + dilation[1]);
@@ -749,9 +756,8 @@ ModelInfo odd_ratio_info() {
     const WallShape shape = p.wall.shape;
     if (p.tangent_only) {
       return std::make_unique<StatelessModel>([shape, material](std::span<double> out) {
-        const WallTangents t =
-            tangents(QuasistaticWall(shape, material, RowConstraint::sliding),
-                     QuasistaticWall(shape, material, RowConstraint::clamped));
+        const WallTangents t = tangents(QuasistaticWall(shape, material, RowConstraint::sliding),
+                                        QuasistaticWall(shape, material, RowConstraint::clamped));
         OddRatioObservables o;
         o.nu_o_linear = t.nu_o;
         o.nu_linear = t.nu;
@@ -785,9 +791,10 @@ ModelInfo odd_ratio_info() {
 ModelInfo odd_ratio_bulk_info() {
   ModelInfo info;
   info.name = "odd_ratio_bulk";
-  info.summary = "bulk limit of the odd wall's calibration: the honeycomb with the wall's active "
-                 "pattern as a periodic cell under imposed macroscopic strain; nu^o, nu, E, K^o "
-                 "and the isotropic moduli (linear response at rest)";
+  info.summary =
+      "bulk limit of the odd wall's calibration: the honeycomb with the wall's active "
+      "pattern as a periodic cell under imposed macroscopic strain; nu^o, nu, E, K^o "
+      "and the isotropic moduli (linear response at rest)";
   info.parameters = bulk_parameters().specs();
   info.observables = bulk_observables().specs();
   info.create = [](const ParameterValues& values) -> std::unique_ptr<Model> {

@@ -23,11 +23,11 @@ enum class RowConstraint {
 };
 
 struct CompressionSettings {
-  double max_strain = 0.01;         ///< largest |imposed strain| = |dy_top| / H, 1
-  int steps = 5;                    ///< quasistatic steps on each side of 0 (compression, tension)
-  int fit_degree = 3;               ///< degree of the polynomial fits
-  double force_tolerance = 1e-10;   ///< N: largest |force| on a free coordinate at balance
-  int max_iterations = 30;          ///< Newton iterations allowed per step
+  double max_strain = 0.01;        ///< largest |imposed strain| = |dy_top| / H, 1
+  int steps = 5;                   ///< quasistatic steps on each side of 0 (compression, tension)
+  int fit_degree = 3;              ///< degree of the polynomial fits
+  double force_tolerance = 1e-10;  ///< N: largest |force| on a free coordinate at balance
+  int max_iterations = 30;         ///< Newton iterations allowed per step
 };
 
 /// One force-balanced configuration of the wall.
@@ -90,16 +90,16 @@ class QuasistaticWall {
   HexagonKinematics kinematics_;
   BoundaryRows rows_;
   double width_;
-  std::vector<int> free_of_;     ///< per lattice coordinate: index among the free ones or -1
-  std::vector<int> driven_of_;   ///< per lattice coordinate: index among the driven ones or -1
+  std::vector<int> free_of_;        ///< per lattice coordinate: index among the free ones or -1
+  std::vector<int> driven_of_;      ///< per lattice coordinate: index among the driven ones or -1
   std::vector<int> free_, driven_;  ///< lattice coordinates
-  std::vector<double> mass_;     ///< per lattice coordinate
-  std::vector<char> is_x_;       ///< per lattice coordinate: an x coordinate
+  std::vector<double> mass_;        ///< per lattice coordinate
+  std::vector<char> is_x_;          ///< per lattice coordinate: an x coordinate
 };
 
 /// Everything `odd_ratio` reports for one kappa_a (observables of odd_ratio_info()).
 struct Calibration {
-  double nu_o = 0, nu = 0, E = 0, K_o = 0;                  ///< polynomial-fit slopes at 0
+  double nu_o = 0, nu = 0, E = 0, K_o = 0;  ///< polynomial-fit slopes at 0
   double nu_o_linear = 0, nu_linear = 0, E_linear = 0, K_o_linear = 0;  ///< exact tangents
   double fit_residual = 0;        ///< rms residual of the u_xy fit, 1
   double max_force_residual = 0;  ///< N, over every quasistatic step

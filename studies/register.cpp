@@ -43,11 +43,11 @@ ModelInfo with_former_names(ModelInfo info) {
 
 // One line per model; each model's unit defines its `*_info()`.
 void register_models(ModelRegistry& registry) {
-  for (ModelInfo info : {odd_block_info(), chain_dispersion_info(), odd_moduli_info(),
-                         rayleigh_wave_info(), point_force_info(), hexagon_wheel_info(),
-                         wall_geometry_info(), odd_ratio_info(), odd_ratio_bulk_info(),
-                         wall_impact_info(), shear_box_info(), ring_impact_info(),
-                         climbing_wheel_info()}) {
+  for (ModelInfo info :
+       {odd_block_info(), chain_dispersion_info(), odd_moduli_info(), rayleigh_wave_info(),
+        point_force_info(), hexagon_wheel_info(), wall_geometry_info(), odd_ratio_info(),
+        odd_ratio_bulk_info(), wall_impact_info(), shear_box_info(), ring_impact_info(),
+        climbing_wheel_info()}) {
     registry.add(with_former_names(std::move(info)));
   }
 }

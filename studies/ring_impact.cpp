@@ -139,12 +139,12 @@ enum Event : std::size_t { touch = 0, release = 1 };
 /// The observables of one impact (file comment); NaN until set.
 struct Observables {
   double outcome = kNaN, contacts = kNaN, first_contact_time = kNaN, release_time = kNaN,
-         contact_time = kNaN, self_intersected = kNaN, self_intersection_time = kNaN,
-         window = kNaN, px_out = kNaN, py_out = kNaN, px_out_over_py_in = kNaN,
-         py_out_over_py_in = kNaN, outgoing_angle = kNaN, spin_out = kNaN, S1_release = kNaN,
-         S2_release = kNaN, A_release = kNaN, A_end = kNaN, A_max = kNaN, S1_mean = kNaN,
-         S2_mean = kNaN, S1_rms = kNaN, S2_rms = kNaN, phase_rate = kNaN, growth_rate = kNaN,
-         phase_change = kNaN, flux = kNaN, max_bond_strain = kNaN, max_penetration = kNaN;
+         contact_time = kNaN, self_intersected = kNaN, self_intersection_time = kNaN, window = kNaN,
+         px_out = kNaN, py_out = kNaN, px_out_over_py_in = kNaN, py_out_over_py_in = kNaN,
+         outgoing_angle = kNaN, spin_out = kNaN, S1_release = kNaN, S2_release = kNaN,
+         A_release = kNaN, A_end = kNaN, A_max = kNaN, S1_mean = kNaN, S2_mean = kNaN,
+         S1_rms = kNaN, S2_rms = kNaN, phase_rate = kNaN, growth_rate = kNaN, phase_change = kNaN,
+         flux = kNaN, max_bond_strain = kNaN, max_penetration = kNaN;
 };
 
 const ParameterTable<RingImpactParameters>& parameter_table() {
@@ -177,7 +177,10 @@ const ParameterTable<RingImpactParameters>& parameter_table() {
           .add(&P::bond_damping, "bond_damping", 200, "N s/m", non_negative,
                "c_b along each bond: overdamps bond stretching, which rigid bars do not have")
           .include(contact_law_table(
-                       {.stiffness = 5e3, .damping = 10.0, .smoothing = 1e-4, .friction = 0.5,
+                       {.stiffness = 5e3,
+                        .damping = 10.0,
+                        .smoothing = 1e-4,
+                        .friction = 0.5,
                         .slip_velocity = 5e-3},
                        {.damping = "the inelastic loss, which the rebound study calibrates",
                         .friction = "without it a flat wall gives no p_x at all"}),
@@ -196,52 +199,37 @@ const QuantityTable<Observables>& observable_table() {
                "t_end (sticks), 3 never reached the wall")
           .add(&O::contacts, "contacts", "1",
                "separate contact intervals with the wall (touch events)")
-          .add(&O::first_contact_time, "first_contact_time", "s",
-               "first touch of the wall")
+          .add(&O::first_contact_time, "first_contact_time", "s", "first touch of the wall")
           .add(&O::release_time, "release_time", "s",
                "last release from the wall (start of the analysis window)")
-          .add(&O::contact_time, "contact_time", "s",
-               "last release - first touch")
+          .add(&O::contact_time, "contact_time", "s", "last release - first touch")
           .add(&O::self_intersected, "self_intersected", "1",
                "1 if the ring polygon self-intersected (the run ends there)")
           .add(&O::self_intersection_time, "self_intersection_time", "s",
                "sample at which self-intersection was first seen")
-          .add(&O::window, "window", "s",
-               "length of the analysis window, from release to its end")
-          .add(&O::px_out, "px_out", "kg m/s",
-               "outgoing momentum along the wall (+x)")
+          .add(&O::window, "window", "s", "length of the analysis window, from release to its end")
+          .add(&O::px_out, "px_out", "kg m/s", "outgoing momentum along the wall (+x)")
           .add(&O::py_out, "py_out", "kg m/s",
                "outgoing momentum along the wall normal (+y, rebound > 0)")
           .add(&O::px_out_over_py_in, "px_out_over_py_in", "1",
                "p_x,out / p_y,in with p_y,in = N m v0")
-          .add(&O::py_out_over_py_in, "py_out_over_py_in", "1",
-               "p_y,out / p_y,in (rebound > 0)")
+          .add(&O::py_out_over_py_in, "py_out_over_py_in", "1", "p_y,out / p_y,in (rebound > 0)")
           .add(&O::outgoing_angle, "outgoing_angle", "rad",
                "atan2(p_x,out, p_y,out): from the wall normal, + towards +x")
           .add(&O::spin_out, "spin_out", "rad/s",
                "angular velocity L_cm / I_cm after release (+ counter-clockwise)")
-          .add(&O::S1_release, "S1_release", "rad",
-               "S1 at release")
-          .add(&O::S2_release, "S2_release", "rad",
-               "S2 at release")
-          .add(&O::A_release, "A_release", "rad",
-               "A = sqrt(S1^2 + S2^2) at release")
-          .add(&O::A_end, "A_end", "rad",
-               "A at the end of the window")
-          .add(&O::A_max, "A_max", "rad",
-               "largest A in the window")
-          .add(&O::S1_mean, "S1_mean", "rad",
-               "time average of S1 over the window")
-          .add(&O::S2_mean, "S2_mean", "rad",
-               "time average of S2 over the window")
-          .add(&O::S1_rms, "S1_rms", "rad",
-               "root mean square of S1 over the window")
-          .add(&O::S2_rms, "S2_rms", "rad",
-               "root mean square of S2 over the window")
+          .add(&O::S1_release, "S1_release", "rad", "S1 at release")
+          .add(&O::S2_release, "S2_release", "rad", "S2 at release")
+          .add(&O::A_release, "A_release", "rad", "A = sqrt(S1^2 + S2^2) at release")
+          .add(&O::A_end, "A_end", "rad", "A at the end of the window")
+          .add(&O::A_max, "A_max", "rad", "largest A in the window")
+          .add(&O::S1_mean, "S1_mean", "rad", "time average of S1 over the window")
+          .add(&O::S2_mean, "S2_mean", "rad", "time average of S2 over the window")
+          .add(&O::S1_rms, "S1_rms", "rad", "root mean square of S1 over the window")
+          .add(&O::S2_rms, "S2_rms", "rad", "root mean square of S2 over the window")
           .add(&O::phase_rate, "phase_rate", "rad/s",
                "Omega = <S1 S2' - S2 S1'>/<S1^2 + S2^2> over the window: dphi/dt weighted by A^2")
-          .add(&O::growth_rate, "growth_rate", "1/s",
-               "<dA/dt / A> over the window")
+          .add(&O::growth_rate, "growth_rate", "1/s", "<dA/dt / A> over the window")
           .add(&O::phase_change, "phase_change", "rad",
                "integral of dphi/dt over the window (unweighted; ill-conditioned near A = 0)")
           .add(&O::flux, "flux", "rad/s",
@@ -256,8 +244,10 @@ const QuantityTable<Observables>& observable_table() {
 int ring_size(const RingImpactParameters& p) {
   const auto n = p.N;
   if (n % 4 != 0) {
-    throw ModelError("ring_impact: N must be a multiple of 4 so that a vertex lands first, on "
-                     "the mirror axis (got N = " + std::to_string(n) + ")");
+    throw ModelError(
+        "ring_impact: N must be a multiple of 4 so that a vertex lands first, on "
+        "the mirror axis (got N = " +
+        std::to_string(n) + ")");
   }
   return n;
 }
@@ -295,7 +285,6 @@ Geometry launch_geometry(const RingImpactParameters& p) {
   return g;
 }
 
-
 Environment wall(const RingImpactParameters& p) {
   Environment env;
   env.walls.push_back(Wall{0.0, 0.0, 0.0, 1.0});
@@ -305,7 +294,7 @@ Environment wall(const RingImpactParameters& p) {
 
 std::shared_ptr<const Lattice> impact_lattice(const RingImpactParameters& p) {
   return std::make_shared<const Lattice>(launch_geometry(p), lattice_parameters(p, p.bond_damping),
-                                        wall(p));
+                                         wall(p));
 }
 
 std::vector<double> launch_state(const Lattice& lattice, double v0) {
@@ -404,9 +393,8 @@ class SelfContact {
     // Bond b joins vertices b and b + 1: the bonds at i are i - 1 and i.
     for (std::size_t bi : {(i + n_ - 1) % n_, i}) {
       for (std::size_t bj : {(j + n_ - 1) % n_, j}) {
-        if (apart(bi, bj) >= 2 &&
-            segments_cross(positions_[bi], positions_[(bi + 1) % n_], positions_[bj],
-                           positions_[(bj + 1) % n_])) {
+        if (apart(bi, bj) >= 2 && segments_cross(positions_[bi], positions_[(bi + 1) % n_],
+                                                 positions_[bj], positions_[(bj + 1) % n_])) {
           return true;
         }
       }
@@ -519,7 +507,7 @@ class ImpactObserver final : public Observer {
     RingModes first, last;
     double S1 = 0, S2 = 0, S1_squared = 0, S2_squared = 0;  ///< trapezoidal time integrals
     double circulation = 0;  ///< trapezoidal time integral of S1 S2' - S2 S1'
-    double phase = 0;  ///< integral of dphi/dt: the sum of turning_angle() over the intervals
+    double phase = 0;        ///< integral of dphi/dt: the sum of turning_angle() over the intervals
     double largest_amplitude = 0.0;
   };
 
@@ -676,9 +664,10 @@ std::optional<Linearisation> RingImpact::linearisation() const {
 ModelInfo ring_impact_info() {
   ModelInfo info;
   info.name = "ring_impact";
-  info.summary = "odd projectile: a motorized ring of N vertices launched at a flat wall; "
-                 "rebound momenta and the flux Psi of its second harmonic (Fig. 3; "
-                 "docs/physics/ring-and-flux.md)";
+  info.summary =
+      "odd projectile: a motorized ring of N vertices launched at a flat wall; "
+      "rebound momenta and the flux Psi of its second harmonic (Fig. 3; "
+      "docs/physics/ring-and-flux.md)";
   info.parameters = parameter_table().specs();
   info.observables = observable_table().specs();
   info.series = {

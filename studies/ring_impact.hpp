@@ -21,14 +21,14 @@ ModelInfo ring_impact_info();
 
 /// The parameters of the odd projectile, each declared once in ring_impact.cpp's table.
 struct RingImpactParameters {
-  int N;                         ///< vertices (= hinges), a multiple of 4
-  double a, m;                   ///< bond rest length, m; vertex mass, kg
-  double kappa, Gamma, kappa_a;  ///< hinge stiffness, damping, odd stiffness
-  double tau_max;                ///< motor saturation torque, N m
-  double v0, launch_gap, launch_tilt;  ///< m/s, m, rad
+  int N;                                ///< vertices (= hinges), a multiple of 4
+  double a, m;                          ///< bond rest length, m; vertex mass, kg
+  double kappa, Gamma, kappa_a;         ///< hinge stiffness, damping, odd stiffness
+  double tau_max;                       ///< motor saturation torque, N m
+  double v0, launch_gap, launch_tilt;   ///< m/s, m, rad
   double bond_stiffness, bond_damping;  ///< N/m, N s/m
-  ContactLaw contact;           ///< the wall's contact with the vertices
-  double t_c;  ///< time scale of the flux exponent, s
+  ContactLaw contact;                   ///< the wall's contact with the vertices
+  double t_c;                           ///< time scale of the flux exponent, s
 };
 
 /// The ring's second harmonic (Methods): S1 = -(2/N) sum_j cos(4 pi j / N) dtheta_j,
@@ -37,7 +37,7 @@ struct RingImpactParameters {
 struct RingModes {
   double S1 = 0.0, S2 = 0.0;    ///< rad
   double dS1 = 0.0, dS2 = 0.0;  ///< rad/s
-  double amplitude() const;      ///< A = sqrt(S1^2 + S2^2), rad
+  double amplitude() const;     ///< A = sqrt(S1^2 + S2^2), rad
 };
 RingModes ring_modes(const Lattice& ring, std::span<const double> y);
 

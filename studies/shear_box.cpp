@@ -192,8 +192,7 @@ class ShearBoxObserver final : public Observer {
   void finish(std::span<double> values) override {
     if (!left_) {
       throw ModelError("shear_box: the box has not left the floor by t = " +
-                       std::to_string(last_time_) + " s (theta = " +
-                       std::to_string(box_.theta()) +
+                       std::to_string(last_time_) + " s (theta = " + std::to_string(box_.theta()) +
                        " rad; the contact lasts at most sqrt(2) pi / w = " +
                        std::to_string(std::sqrt(2.0) * std::numbers::pi / frequency_) +
                        " s): raise integrator.t_end");
@@ -281,17 +280,17 @@ ShearBoxRebound ShearBox::exact_rebound() const {
     (height(mid) > 0 ? lo : hi) = mid;
   }
   const double phi = hi;
-  return {phi / (frequency_ * std::cos(theta_ / 2)),
-          -sigma_ * std::sin(phi) * std::sinh(r * phi),
+  return {phi / (frequency_ * std::cos(theta_ / 2)), -sigma_ * std::sin(phi) * std::sinh(r * phi),
           -sigma_ * std::cos(phi) * std::cosh(r * phi)};
 }
 
 ModelInfo shear_box_info() {
   ModelInfo info;
   info.name = "shear_box";
-  info.summary = "centre of mass of a box that only shears, in contact with a floor: rebound "
-                 "momenta against theta = -arctan(8 pi kappa_a/(N kappa)) (Fig. 3f; "
-                 "docs/physics/shear-box.md)";
+  info.summary =
+      "centre of mass of a box that only shears, in contact with a floor: rebound "
+      "momenta against theta = -arctan(8 pi kappa_a/(N kappa)) (Fig. 3f; "
+      "docs/physics/shear-box.md)";
   info.parameters = parameter_table().specs();
   info.observables = observable_table().specs();
   info.series = {

@@ -67,7 +67,6 @@ namespace oddsweep::studies {
 
 namespace {
 
-
 /// The shape whose series widths the registered table states.
 const WallShape kRegisteredShape{};
 
@@ -88,8 +87,9 @@ double launch_height(const Geometry& g, const Projectile& p, double x) {
 std::shared_ptr<const Lattice> impact_lattice(const WallImpactSetup& s) {
   if (!(s.projectile.mass > 0.0) || !(s.projectile.radius > 0.0) || !(s.projectile.speed > 0.0) ||
       !(s.projectile.start_gap >= 0.0) || !(s.window > 0.0)) {
-    throw ModelError("wall_impact: projectile mass, radius, speed and the window must be "
-                     "positive, start_gap >= 0");
+    throw ModelError(
+        "wall_impact: projectile mass, radius, speed and the window must be "
+        "positive, start_gap >= 0");
   }
   Geometry g = honeycomb(honeycomb_options(s.shape, s.material, true));
   Environment env;
@@ -105,17 +105,15 @@ std::shared_ptr<const Lattice> impact_lattice(const WallImpactSetup& s) {
   disc.y = launch_height(g, s.projectile, disc.x);
   disc.vy = -s.projectile.speed;
   env.bodies.push_back(disc);
-  return std::make_shared<const Lattice>(std::move(g),
-                                         lattice_parameters(s.material, s.material.bond_damping),
-                                         std::move(env));
+  return std::make_shared<const Lattice>(
+      std::move(g), lattice_parameters(s.material, s.material.bond_damping), std::move(env));
 }
 
 /// The observables of one impact (file comment); NaN until set.
 struct Observables {
   double alpha = kNaN, spin = kNaN, restitution = kNaN, px_out_over_py_in = kNaN, ell = kNaN,
-         shear_loop_area = kNaN, contact_time = kNaN, max_indentation = kNaN,
-         deepest_time = kNaN, max_bond_strain = kNaN, max_saturated_fraction = kNaN,
-         nu_o = kNaN;
+         shear_loop_area = kNaN, contact_time = kNaN, max_indentation = kNaN, deepest_time = kNaN,
+         max_bond_strain = kNaN, max_saturated_fraction = kNaN, nu_o = kNaN;
 };
 
 const ParameterTable<Projectile>& projectile_table() {
@@ -196,9 +194,9 @@ bool touching(const Lattice& lattice, std::span<const double> y) {
   const DiscState d = disc_state(lattice, y);
   const auto nv = static_cast<int>(lattice.geometry().vertices.size());
   for (int v = 0; v < nv; ++v) {
-    const ContactGeometry g = body_geometry(body, lattice.position(v, y),
-                                            lattice.geometry().vertices[v].radius,
-                                            Eigen::Vector2d(d.X, d.Y), d.phi);
+    const ContactGeometry g =
+        body_geometry(body, lattice.position(v, y), lattice.geometry().vertices[v].radius,
+                      Eigen::Vector2d(d.X, d.Y), d.phi);
     if (g.gap < 0.0) return true;
   }
   return false;
@@ -207,9 +205,13 @@ bool touching(const Lattice& lattice, std::span<const double> y) {
 class ImpactObserver final : public Observer {
  public:
   ImpactObserver(const WallImpact& model, std::vector<int> motor_hinges)
-      : model_(model), lattice_(model.lattice()), kinematics_(model.kinematics()),
-        motor_hinges_(std::move(motor_hinges)), mean_(kinematics_.hexagons(), 0.0),
-        squares_(kinematics_.hexagons(), 0.0), u_y_(kinematics_.hexagons()) {}
+      : model_(model),
+        lattice_(model.lattice()),
+        kinematics_(model.kinematics()),
+        motor_hinges_(std::move(motor_hinges)),
+        mean_(kinematics_.hexagons(), 0.0),
+        squares_(kinematics_.hexagons(), 0.0),
+        u_y_(kinematics_.hexagons()) {}
 
   bool sample(double t, std::span<const double> y) override {
     const DiscState d = disc_state(lattice_, y);
@@ -237,8 +239,8 @@ class ImpactObserver final : public Observer {
       for (int h : motor_hinges_) {
         saturated += std::abs(lattice_.hinge(h, y).motor_torque) >= tau_max;
       }
-      largest_saturated_ = std::max(largest_saturated_,
-                                    saturated / static_cast<double>(motor_hinges_.size()));
+      largest_saturated_ =
+          std::max(largest_saturated_, saturated / static_cast<double>(motor_hinges_.size()));
     }
 
     const double window_end = t_first_ + model_.setup().window;
@@ -305,7 +307,8 @@ class ImpactObserver final : public Observer {
 }  // namespace
 
 WallImpact::WallImpact(const WallImpactSetup& setup)
-    : LatticeModel(impact_lattice(setup)), setup_(setup),
+    : LatticeModel(impact_lattice(setup)),
+      setup_(setup),
       kinematics_(lattice().geometry(),
                   honeycomb_cells(honeycomb_options(setup.shape, setup.material, true))),
       axis_(mirror_axis(setup.shape, setup.material)) {
@@ -357,8 +360,10 @@ ModelInfo wall_impact_info() {
   info.series = {
       {"hexagon_u_y", "m", "u_y of each hexagon, bottom row first, left to right (Fig. 4b)",
        kinematics.hexagons()},
-      {"column_u_y", "m", "u_y averaged over each column of hexagon centres, left to right "
-       "(Fig. 4c)", kinematics.column_x().size()},
+      {"column_u_y", "m",
+       "u_y averaged over each column of hexagon centres, left to right "
+       "(Fig. 4c)",
+       kinematics.column_x().size()},
       {"shear", "1", "mean shear strains (S1, S2) = (u_xy, (u_yy - u_xx)/2) (Fig. 4d)", 2},
       {"projectile", "m, rad, m/s, rad/s", "disc (X, Y, phi, V_x, V_y, Omega)", 6},
   };

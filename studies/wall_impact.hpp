@@ -18,11 +18,11 @@ namespace oddsweep::studies {
 
 /// The rigid passive projectile: a disc launched straight down at the wall.
 struct Projectile {
-  double mass = 8.2;       ///< kg (Methods)
-  double radius = 0.15;    ///< m
-  double speed = 0.5;      ///< m/s, towards -y (Methods)
-  double offset = 0.0;     ///< m: x of the launch line from the wall's mirror axis
-  double start_gap = 1e-3; ///< m: smallest gap to a vertex at t = 0
+  double mass = 8.2;        ///< kg (Methods)
+  double radius = 0.15;     ///< m
+  double speed = 0.5;       ///< m/s, towards -y (Methods)
+  double offset = 0.0;      ///< m: x of the launch line from the wall's mirror axis
+  double start_gap = 1e-3;  ///< m: smallest gap to a vertex at t = 0
 };
 
 struct WallImpactSetup {

@@ -57,8 +57,8 @@ template <class P>
 class ParameterTable {
  public:
   /// A real parameter.
-  ParameterTable&& add(double P::*member, std::string name, double default_value,
-                       std::string unit, Bounds bounds, std::string doc) && {
+  ParameterTable&& add(double P::*member, std::string name, double default_value, std::string unit,
+                       Bounds bounds, std::string doc) && {
     push(member, std::move(name), default_value, std::move(unit), bounds, std::move(doc), false);
     return std::move(*this);
   }

@@ -7,7 +7,9 @@
 namespace oddsweep {
 
 std::string bounds_text(const ParameterSpec& spec) {
-  const auto end = [](double v) { return std::isfinite(v) ? format_number(v) : v < 0 ? "-inf" : "inf"; };
+  const auto end = [](double v) {
+    return std::isfinite(v) ? format_number(v) : v < 0 ? "-inf" : "inf";
+  };
   const bool lower_open = spec.lower_open || !std::isfinite(spec.lower);
   const bool upper_open = spec.upper_open || !std::isfinite(spec.upper);
   std::string text(1, lower_open ? '(' : '[');

@@ -70,9 +70,9 @@ struct EventSpec {
 };
 
 enum class Method {
-  cvode_bdf,      ///< CVODE, variable-order BDF with Newton iteration (stiff)
-  cvode_adams,    ///< CVODE, Adams-Moulton with fixed-point iteration (non-stiff, smooth)
-  arkode_erk,     ///< ARKODE ERKStep, Dormand-Prince 5(4) (non-stiff)
+  cvode_bdf,    ///< CVODE, variable-order BDF with Newton iteration (stiff)
+  cvode_adams,  ///< CVODE, Adams-Moulton with fixed-point iteration (non-stiff, smooth)
+  arkode_erk,   ///< ARKODE ERKStep, Dormand-Prince 5(4) (non-stiff)
   /// ARKODE ARKStep, the diagonally implicit ARK4(3)6L[2]SA (order 4, 5 implicit stages) with
   /// Newton iteration and the same linear solvers as cvode_bdf (stiff and damped; slower than
   /// BDF on the lattices: bench/README.md, "ARKODE's implicit Runge-Kutta methods against
@@ -95,12 +95,12 @@ enum class LinearSolver {
 struct IntegratorSettings {
   Method method = Method::cvode_bdf;
   LinearSolver linear_solver = LinearSolver::automatic;
-  double rtol = 1e-8;          ///< relative tolerance
-  double atol = 1e-10;         ///< absolute tolerance (same for every component)
-  double t_end = 10.0;         ///< end of the run, s (terminal events may end it earlier)
-  long max_steps = 1000000;    ///< total internal steps allowed for one run
-  double sample_dt = 0.01;     ///< observers see the state at t = k sample_dt, s
-  double record_dt = 0.01;     ///< recorded series are written at t = k record_dt, s
+  double rtol = 1e-8;        ///< relative tolerance
+  double atol = 1e-10;       ///< absolute tolerance (same for every component)
+  double t_end = 10.0;       ///< end of the run, s (terminal events may end it earlier)
+  long max_steps = 1000000;  ///< total internal steps allowed for one run
+  double sample_dt = 0.01;   ///< observers see the state at t = k sample_dt, s
+  double record_dt = 0.01;   ///< recorded series are written at t = k record_dt, s
 };
 
 /// Compressed-sparse-column pattern of a Jacobian (the layout of SUNDIALS' CSC matrices):
@@ -189,8 +189,7 @@ class Model {
 
   /// Sparse Jacobian: the pattern is fixed for the model instance; values in pattern order.
   virtual std::optional<SparsityPattern> sparsity() const { return std::nullopt; }
-  virtual void sparse_jacobian(double t, std::span<const double> y,
-                               std::span<double> values) const;
+  virtual void sparse_jacobian(double t, std::span<const double> y, std::span<double> values) const;
 
   /// How many of the last unknowns are quadratures: integrals of the motion (work, time
   /// averages) that nothing depends on. Their rows of the Jacobian may be left zero: the

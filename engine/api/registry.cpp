@@ -50,7 +50,8 @@ void ModelRegistry::add(ModelInfo info) {
   for (const auto* table : {&info.observables, &info.series}) {
     for (const auto& q : *table) {
       if (!seen.insert(q.name).second) {
-        throw ModelError(where + "name '" + q.name + "' used twice (parameters, observables "
+        throw ModelError(where + "name '" + q.name +
+                         "' used twice (parameters, observables "
                          "and series share one namespace in a results file)");
       }
     }

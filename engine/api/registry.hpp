@@ -21,7 +21,7 @@ struct ModelInfo {
   std::vector<QuantitySpec> observables;  ///< scalar observables, one value per job
   std::vector<QuantitySpec> series;       ///< recordable time series
   std::vector<EventSpec> events;
-  IntegratorSettings integrator;          ///< the model's default integrator settings
+  IntegratorSettings integrator;  ///< the model's default integrator settings
   /// Whether the equations are stiff (stiff bonds, contacts): method `auto` then takes BDF.
   bool stiff = false;
   std::function<std::unique_ptr<Model>(const ParameterValues&)> create;

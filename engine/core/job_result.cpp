@@ -4,14 +4,22 @@ namespace oddsweep {
 
 const char* status_name(JobStatus status) {
   switch (status) {
-    case JobStatus::not_run: return "not_run";
-    case JobStatus::ok: return "ok";
-    case JobStatus::solver_failure: return "solver_failure";
-    case JobStatus::too_many_steps: return "too_many_steps";
-    case JobStatus::non_finite: return "non_finite";
-    case JobStatus::invalid_parameters: return "invalid_parameters";
-    case JobStatus::model_failure: return "model_failure";
-    case JobStatus::interrupted: return "interrupted";
+    case JobStatus::not_run:
+      return "not_run";
+    case JobStatus::ok:
+      return "ok";
+    case JobStatus::solver_failure:
+      return "solver_failure";
+    case JobStatus::too_many_steps:
+      return "too_many_steps";
+    case JobStatus::non_finite:
+      return "non_finite";
+    case JobStatus::invalid_parameters:
+      return "invalid_parameters";
+    case JobStatus::model_failure:
+      return "model_failure";
+    case JobStatus::interrupted:
+      return "interrupted";
   }
   return "unknown";
 }

@@ -12,7 +12,7 @@ namespace oddsweep {
 
 /// Per-job outcome. Codes are stored in results files (attribute flag_meanings).
 enum class JobStatus : std::int32_t {
-  not_run = -1,            ///< fill value: the job has not been computed
+  not_run = -1,  ///< fill value: the job has not been computed
   ok = 0,
   solver_failure = 1,      ///< SUNDIALS returned an error flag
   too_many_steps = 2,      ///< max_steps exhausted before t_end
@@ -41,8 +41,8 @@ struct SolverStats {
 
 struct RunResult {
   JobStatus status = JobStatus::not_run;
-  std::string message;               ///< empty when ok
-  double t_final = 0.0;              ///< time reached (t_end, event time or failure time)
+  std::string message;   ///< empty when ok
+  double t_final = 0.0;  ///< time reached (t_end, event time or failure time)
   SolverStats stats;
   std::vector<double> observables;   ///< the model's full observable table; NaN on failure
   std::vector<double> series;        ///< samples x (sum of series widths), row-major
@@ -66,10 +66,10 @@ struct JobResult {
   std::uint64_t index = 0;
   JobStatus status = JobStatus::not_run;
   std::string message;
-  std::vector<double> observables;   ///< the study's stored observables, in study order
+  std::vector<double> observables;  ///< the study's stored observables, in study order
   long solver_steps = 0;
-  RowSettings settings;              ///< what the job ran with (also when it failed)
-  std::vector<double> series;        ///< only for recorded jobs (RunResult::series)
+  RowSettings settings;        ///< what the job ran with (also when it failed)
+  std::vector<double> series;  ///< only for recorded jobs (RunResult::series)
   std::vector<double> series_times;
 };
 

@@ -25,7 +25,8 @@ std::unique_ptr<Model> Evaluator::build(std::span<const double> axis_values,
   // The searches' and the calibration's evaluations, like the sweep's jobs, do not start on
   // a stop request.
   if (stop_requested()) throw Interrupted("stopped before this evaluation (SIGTERM/SIGINT)");
-  return model_.create(ParameterValues(model_.parameters, resolver_.resolve(axis_values, overrides)));
+  return model_.create(
+      ParameterValues(model_.parameters, resolver_.resolve(axis_values, overrides)));
 }
 
 RunResult Evaluator::run(std::span<const double> axis_values, std::span<const Override> overrides,

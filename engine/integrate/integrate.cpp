@@ -329,8 +329,7 @@ struct Workspace {
     }
   }
 
-  static void error_handler(int, const char* module, const char* function, char* msg,
-                            void* user) {
+  static void error_handler(int, const char* module, const char* function, char* msg, void* user) {
     static_cast<Workspace*>(user)->solver_message =
         std::string(module) + "::" + function + ": " + msg;
   }
@@ -359,8 +358,9 @@ struct NewtonSystem {
     if (pattern && want_sparse) {
       kind = JacobianKind::sparse;
     } else if (settings.linear_solver == LinearSolver::sparse) {
-      throw IntegrationError("linear_solver: sparse requested but the model has no sparse "
-                             "Jacobian (use dense or automatic)");
+      throw IntegrationError(
+          "linear_solver: sparse requested but the model has no sparse "
+          "Jacobian (use dense or automatic)");
     } else if (m.has_dense_jacobian()) {
       kind = JacobianKind::dense_analytic;
     } else if (pattern) {
@@ -379,8 +379,8 @@ struct NewtonSystem {
     const auto sn = static_cast<sunindextype>(shape.size);
     SUNContext ctx = w.context.get();
     if (jacobian == JacobianKind::sparse) {
-      matrix.reset(SUNSparseMatrix(sn, sn, static_cast<sunindextype>(shape.nonzeros), CSC_MAT,
-                                   ctx));
+      matrix.reset(
+          SUNSparseMatrix(sn, sn, static_cast<sunindextype>(shape.nonzeros), CSC_MAT, ctx));
       if (!matrix) throw IntegrationError("SUNSparseMatrix failed");
       linear_solver.reset(SUNLinSol_KLU(w.state.get(), matrix.get(), ctx));
       if (!linear_solver) throw IntegrationError("SUNLinSol_KLU failed");
@@ -430,7 +430,9 @@ struct NewtonSystem {
       const auto ni = static_cast<Eigen::Index>(n);
       Eigen::Map<Eigen::MatrixXd> J(SM_DATA_D(jac), ni, ni);
       switch (self.jacobian) {
-        case JacobianKind::dense_analytic: w->model->dense_jacobian(t, ys, J); break;
+        case JacobianKind::dense_analytic:
+          w->model->dense_jacobian(t, ys, J);
+          break;
         case JacobianKind::dense_from_sparse: {
           std::vector<double>& values = w->newton->sparse_values;
           w->model->sparse_jacobian(t, ys, values);
@@ -445,7 +447,8 @@ struct NewtonSystem {
           break;
         }
         case JacobianKind::sparse:  // linear_system
-        case JacobianKind::none: return -1;
+        case JacobianKind::none:
+          return -1;
       }
       return 0;
     } catch (const std::exception& e) {
@@ -491,8 +494,8 @@ struct NewtonSystem {
   /// ARKStep's linear system function has the mass matrix as an extra argument (the identity
   /// here): the same Newton matrix M = I - gamma J as CVODE's.
   static int dirk_linear_system(double t, N_Vector y, N_Vector fy, SUNMatrix matrix, SUNMatrix,
-                                sunbooleantype jok, sunbooleantype* jcur, double gamma,
-                                void* user, N_Vector tmp1, N_Vector tmp2, N_Vector tmp3) {
+                                sunbooleantype jok, sunbooleantype* jcur, double gamma, void* user,
+                                N_Vector tmp1, N_Vector tmp2, N_Vector tmp3) {
     return linear_system(t, y, fy, matrix, jok, jcur, gamma, user, tmp1, tmp2, tmp3);
   }
 };
@@ -559,8 +562,7 @@ class Cvode final : public Backend {
       build(shape);
     }
     if (newton_) newton_->write_pattern();
-    w_.arm<CVodeSetStopTime, CVodeRootInit, CVodeSetRootDirection>(mem_.get(), directions,
-                                                                    "CVode");
+    w_.arm<CVodeSetStopTime, CVodeRootInit, CVodeSetRootDirection>(mem_.get(), directions, "CVode");
   }
 
   Reached advance(double tout, double& t) override {
@@ -641,7 +643,7 @@ class Erk final : public Backend {
       build(shape);
     }
     w_.arm<ERKStepSetStopTime, ERKStepRootInit, ERKStepSetRootDirection>(mem_.get(), directions,
-                                                                          "ERKStep");
+                                                                         "ERKStep");
   }
 
   Reached advance(double tout, double& t) override {
@@ -678,11 +680,9 @@ class Erk final : public Backend {
     mem_.reset(ERKStepCreate(Workspace::rhs, 0.0, w_.state.get(), w_.context.get()));
     if (!mem_) throw IntegrationError("ERKStepCreate failed");
     void* mem = mem_.get();
-    w_.check(ERKStepSetErrHandlerFn(mem, Workspace::error_handler, &w_),
-             "ERKStepSetErrHandlerFn");
+    w_.check(ERKStepSetErrHandlerFn(mem, Workspace::error_handler, &w_), "ERKStepSetErrHandlerFn");
     w_.check(ERKStepSetUserData(mem, &w_), "ERKStepSetUserData");
-    w_.check(ERKStepSStolerances(mem, w_.settings.rtol, w_.settings.atol),
-             "ERKStepSStolerances");
+    w_.check(ERKStepSStolerances(mem, w_.settings.rtol, w_.settings.atol), "ERKStepSStolerances");
     w_.check(ERKStepSetMaxNumSteps(mem, w_.settings.max_steps), "ERKStepSetMaxNumSteps");
     w_.check(ERKStepSetTableNum(mem, ARKODE_DORMAND_PRINCE_7_4_5), "ERKStepSetTableNum");
     built_ = shape;
@@ -712,7 +712,7 @@ class Dirk final : public Backend {
     }
     newton_.write_pattern();
     w_.arm<ARKStepSetStopTime, ARKStepRootInit, ARKStepSetRootDirection>(mem_.get(), directions,
-                                                                          "ARKStep");
+                                                                         "ARKStep");
   }
 
   Reached advance(double tout, double& t) override {
@@ -753,11 +753,9 @@ class Dirk final : public Backend {
     mem_.reset(ARKStepCreate(nullptr, Workspace::rhs, 0.0, w_.state.get(), w_.context.get()));
     if (!mem_) throw IntegrationError("ARKStepCreate failed");
     void* mem = mem_.get();
-    w_.check(ARKStepSetErrHandlerFn(mem, Workspace::error_handler, &w_),
-             "ARKStepSetErrHandlerFn");
+    w_.check(ARKStepSetErrHandlerFn(mem, Workspace::error_handler, &w_), "ARKStepSetErrHandlerFn");
     w_.check(ARKStepSetUserData(mem, &w_), "ARKStepSetUserData");
-    w_.check(ARKStepSStolerances(mem, w_.settings.rtol, w_.settings.atol),
-             "ARKStepSStolerances");
+    w_.check(ARKStepSStolerances(mem, w_.settings.rtol, w_.settings.atol), "ARKStepSStolerances");
     w_.check(ARKStepSetMaxNumSteps(mem, w_.settings.max_steps), "ARKStepSetMaxNumSteps");
     w_.check(ARKStepSetTableNum(mem, ARKODE_ARK436L2SA_DIRK_6_3_4, ARKODE_ERK_NONE),
              "ARKStepSetTableNum");
@@ -789,9 +787,12 @@ class Odeint final : public Backend {
   Reached advance(double tout, double& t) override {
     try {
       switch (stepper_->advance(tout, w_.y(), t)) {
-        case detail::OdeintStepper::Reached::output: return Reached::output;
-        case detail::OdeintStepper::Reached::event: return Reached::event;
-        case detail::OdeintStepper::Reached::step_budget: return Reached::step_budget;
+        case detail::OdeintStepper::Reached::output:
+          return Reached::output;
+        case detail::OdeintStepper::Reached::event:
+          return Reached::event;
+        case detail::OdeintStepper::Reached::step_budget:
+          return Reached::step_budget;
       }
     } catch (const IntegrationError& e) {
       w_.solver_message = e.what();
@@ -819,12 +820,18 @@ class Odeint final : public Backend {
 
 std::unique_ptr<Backend> make_backend(Method method, Workspace& w) {
   switch (method) {
-    case Method::cvode_bdf: return std::make_unique<Cvode>(w, false);
-    case Method::cvode_adams: return std::make_unique<Cvode>(w, true);
-    case Method::arkode_erk: return std::make_unique<Erk>(w);
-    case Method::arkode_dirk: return std::make_unique<Dirk>(w);
-    case Method::odeint_dopri5: return std::make_unique<Odeint>(w);
-    case Method::automatic: break;
+    case Method::cvode_bdf:
+      return std::make_unique<Cvode>(w, false);
+    case Method::cvode_adams:
+      return std::make_unique<Cvode>(w, true);
+    case Method::arkode_erk:
+      return std::make_unique<Erk>(w);
+    case Method::arkode_dirk:
+      return std::make_unique<Dirk>(w);
+    case Method::odeint_dopri5:
+      return std::make_unique<Odeint>(w);
+    case Method::automatic:
+      break;
   }
   throw IntegrationError("no backend for method auto: it is resolved before (resolve_method)");
 }

@@ -25,8 +25,8 @@ SweepSummary run_distributed_sweep(const Study& study, const ModelInfo& model, c
   return run_sweep(study, model, plan, sink, options);
 }
 
-std::vector<std::vector<double>> share_points(std::vector<std::vector<double>> points,
-                                              std::size_t, const MpiSession&) {
+std::vector<std::vector<double>> share_points(std::vector<std::vector<double>> points, std::size_t,
+                                              const MpiSession&) {
   return points;
 }
 
@@ -59,8 +59,9 @@ SweepSummary coordinate(const Plan& plan, const ResultSink& sink, const SweepOpt
   const auto start = std::chrono::steady_clock::now();
   // Small blocks balance the load; a worker asks again as soon as it is done.
   JobBlocks blocks(plan.job_count(),
-                   options.block_size ? options.block_size
-                                      : 8 * static_cast<std::uint64_t>(std::max(1, options.threads)),
+                   options.block_size
+                       ? options.block_size
+                       : 8 * static_cast<std::uint64_t>(std::max(1, options.threads)),
                    options.selected);
   const std::uint64_t to_run = options.selected ? options.selected_count : plan.job_count();
   std::vector<char> buffer;
@@ -100,8 +101,7 @@ SweepSummary coordinate(const Plan& plan, const ResultSink& sink, const SweepOpt
     if (jobs.empty()) --active;
   }
   summary.interrupted = stop_requested() && summary.jobs < to_run;
-  summary.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;
 }
 
@@ -130,8 +130,9 @@ void work(const Study& study, const ModelInfo& model, const Plan& plan,
     });
   }
   const SolverStats s = runner.totals();
-  long mine[7] = {s.steps, s.rhs_evaluations, s.jacobian_evaluations, s.linear_setups,
-                  s.error_test_failures, s.nonlinear_failures, s.root_evaluations};
+  long mine[7] = {s.steps,           s.rhs_evaluations,     s.jacobian_evaluations,
+                  s.linear_setups,   s.error_test_failures, s.nonlinear_failures,
+                  s.root_evaluations};
   MPI_Reduce(mine, nullptr, 7, MPI_LONG, MPI_SUM, 0, MPI_COMM_WORLD);
   MPI_Reduce(&s.linear_solver_seconds, nullptr, 1, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);
 }
@@ -198,8 +199,8 @@ SweepSummary run_distributed_sweep(const Study& study, const ModelInfo& model, c
   double linear_solver_seconds = 0.0;
   MPI_Reduce(&no_linear_solver_time, &linear_solver_seconds, 1, MPI_DOUBLE, MPI_SUM, 0,
              MPI_COMM_WORLD);
-  summary.totals = {total[0], total[1], total[2], total[3], total[4], total[5], total[6],
-                    linear_solver_seconds};
+  summary.totals = {total[0], total[1], total[2], total[3],
+                    total[4], total[5], total[6], linear_solver_seconds};
   return summary;
 }
 

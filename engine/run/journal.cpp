@@ -91,9 +91,9 @@ std::vector<char> encode_header(const JournalHeader& h) {
   put(out, h.shard_count);
   put(out, h.started);
   const RetryOverrides& retry = h.retry;
-  const std::uint8_t given = static_cast<std::uint8_t>(
-      (retry.retry ? 1 : 0) | (retry.rtol ? 2 : 0) | (retry.atol ? 4 : 0) |
-      (retry.max_steps ? 8 : 0));
+  const std::uint8_t given =
+      static_cast<std::uint8_t>((retry.retry ? 1 : 0) | (retry.rtol ? 2 : 0) |
+                                (retry.atol ? 4 : 0) | (retry.max_steps ? 8 : 0));
   put(out, given);
   put(out, retry.rtol.value_or(0.0));
   put(out, retry.atol.value_or(0.0));
@@ -140,8 +140,8 @@ std::string describe_mismatch(const JournalHeader& found, const JournalHeader& w
   }
   if (found.shard_index != want.shard_index || found.shard_count != want.shard_count) {
     return "the journal belongs to shard " + std::to_string(found.shard_index) + "/" +
-           std::to_string(found.shard_count) + ", not " + std::to_string(want.shard_index) +
-           "/" + std::to_string(want.shard_count);
+           std::to_string(found.shard_count) + ", not " + std::to_string(want.shard_index) + "/" +
+           std::to_string(want.shard_count);
   }
   if (!(found.retry == want.retry)) {
     return "the journal is of a --retry-failed run with other settings; resume it as it was "
@@ -189,10 +189,12 @@ class JournalFile {
   std::uint64_t find_frame(std::uint64_t from) const {
     std::vector<char> block(1 << 16);
     while (from < size_) {
-      const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(block.size(), size_ - from));
+      const std::size_t n =
+          static_cast<std::size_t>(std::min<std::uint64_t>(block.size(), size_ - from));
       if (!read(from, block.data(), n)) return size_;
       const auto end = block.begin() + static_cast<std::ptrdiff_t>(n);
-      const auto hit = std::search(block.begin(), end, std::begin(kFrameMagic), std::end(kFrameMagic));
+      const auto hit =
+          std::search(block.begin(), end, std::begin(kFrameMagic), std::end(kFrameMagic));
       if (hit != end) return from + static_cast<std::uint64_t>(hit - block.begin());
       if (n < sizeof kFrameMagic) return size_;
       from += n - (sizeof kFrameMagic - 1);  // a magic may straddle two blocks
@@ -213,13 +215,14 @@ std::string JournalDamage::describe(const std::string& path) const {
   const std::string kept = "; kept " + std::to_string(records) + " intact record(s)";
   if (only_torn_tail()) {
     return "journal " + path + ": dropped a torn last record (" + std::to_string(dropped_bytes) +
-           " bytes at byte offset " + std::to_string(first_offset) + ", a run killed while "
-           "writing it)" + kept;
+           " bytes at byte offset " + std::to_string(first_offset) +
+           ", a run killed while "
+           "writing it)" +
+           kept;
   }
   return "journal " + path + ": dropped " + std::to_string(dropped_bytes) + " damaged bytes in " +
          std::to_string(stretches) + " stretch(es), the first at byte offset " +
-         std::to_string(first_offset) + kept +
-         " (the jobs whose records were lost run again)";
+         std::to_string(first_offset) + kept + " (the jobs whose records were lost run again)";
 }
 
 void encode_result(const JobResult& r, std::vector<char>& out) {
@@ -268,7 +271,8 @@ JournalHeader read_header(const JournalFile& file, const std::string& path) {
     if (std::memcmp(head.data(), kOldMagicPrefix, sizeof kOldMagicPrefix) == 0 &&
         (head[7] == '1' || head[7] == '2')) {
       throw StoreError(path + " is a journal of an older oddsweep (format " +
-                       std::string(1, head[7]) + "): finish the run with that version, or "
+                       std::string(1, head[7]) +
+                       "): finish the run with that version, or "
                        "remove the journal to start afresh");
     }
     throw StoreError(path + " is not an oddsweep journal");
@@ -293,7 +297,8 @@ JournalHeader read_header(const JournalFile& file, const std::string& path) {
   if (given & 8) h.retry.max_steps = static_cast<long>(max_steps);
   if (crc32(head.data(), kHeaderSize - 4) != stored_crc || h.job_count > kMaxJobCount ||
       h.shard_count == 0 || h.shard_index >= h.shard_count) {
-    throw StoreError("the header of the journal " + path + " is damaged (its checksum or "
+    throw StoreError("the header of the journal " + path +
+                     " is damaged (its checksum or "
                      "counts are wrong), so it cannot say which study it belongs to: remove "
                      "it and run the study afresh");
   }
@@ -412,8 +417,8 @@ void rewrite_without_damage(const std::string& path) {
       throw StoreError("cannot write " + copy + ": " + std::strerror(errno));
     }
     if (::fsync(fd) != 0 || ::rename(copy.c_str(), path.c_str()) != 0) {
-      throw StoreError("cannot replace the journal " + path + " by its repair: " +
-                       std::strerror(errno));
+      throw StoreError("cannot replace the journal " + path +
+                       " by its repair: " + std::strerror(errno));
     }
   } catch (...) {
     ::close(fd);
@@ -428,11 +433,14 @@ void rewrite_without_damage(const std::string& path) {
 
 JournalWriter::JournalWriter(const std::string& path, const JournalHeader& header, bool resume,
                              std::uint32_t sync_every, std::chrono::milliseconds sync_interval)
-    : path_(path), sync_every_(sync_every ? sync_every : 1), sync_interval_(sync_interval),
+    : path_(path),
+      sync_every_(sync_every ? sync_every : 1),
+      sync_interval_(sync_interval),
       last_sync_(std::chrono::steady_clock::now()) {
   if (resume) {
     JournalDamage damage;
-    const JournalHeader found = read_journal(path, [](JobResult&&) {}, &damage);
+    const JournalHeader found = read_journal(
+        path, [](JobResult&&) {}, &damage);
     if (found.study_sha256 != header.study_sha256 || found.job_count != header.job_count ||
         found.observable_count != header.observable_count ||
         found.shard_index != header.shard_index || found.shard_count != header.shard_count ||
@@ -451,11 +459,11 @@ JournalWriter::JournalWriter(const std::string& path, const JournalHeader& heade
   }
   fd_ = open_for_writing(path, true);
   if (fd_ < 0) {
-    throw StoreError(
-        "cannot create the journal " + path + ": " + open_failure(errno) +
-        (errno == EEXIST ? " (an interrupted run left it: continue it with --resume, or "
-                           "remove it to start afresh)"
-                         : ""));
+    throw StoreError("cannot create the journal " + path + ": " + open_failure(errno) +
+                     (errno == EEXIST
+                          ? " (an interrupted run left it: continue it with --resume, or "
+                            "remove it to start afresh)"
+                          : ""));
   }
   const auto head = encode_header(header);
   write_all(fd_, head.data(), head.size(), path_);
@@ -479,7 +487,8 @@ void JournalWriter::append(const JobResult& r) {
     write_all(fd_, buffer_.data(), buffer_.size(), path_);
   } catch (const StoreError& e) {
     // At most this row's frame is torn, which a resume cuts off: every earlier row is safe.
-    throw StoreError(std::string(e.what()) + "; the journal is intact and holds every job "
+    throw StoreError(std::string(e.what()) +
+                     "; the journal is intact and holds every job "
                      "finished before this one: make room, then continue the run with --resume");
   }
   ++pending_;

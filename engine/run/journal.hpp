@@ -58,8 +58,8 @@ struct JournalHeader {
   std::uint32_t observable_count = 0;
   std::uint32_t shard_index = 0;  ///< this run's shard (0 of 1 for an unsharded run)
   std::uint32_t shard_count = 1;
-  std::int64_t started = 0;       ///< Unix time the journal was created (for `status` rates)
-  RetryOverrides retry;           ///< a --retry-failed run's settings (retry false: none)
+  std::int64_t started = 0;  ///< Unix time the journal was created (for `status` rates)
+  RetryOverrides retry;      ///< a --retry-failed run's settings (retry false: none)
 };
 
 /// What a reader skipped of a journal: stretches of bytes that frame no record.

@@ -64,8 +64,10 @@ void refuse_run_in_progress(const OutputRequest& r) {
   const bool is_run = r.command == "run";
   if (!holder.empty()) {
     throw StateError(r.output + " is being written by a live run (" + holder + " holds " +
-                     r.output + ".lock): it is not interrupted; wait for it to finish (`oddsweep "
-                     "status " + r.output + "` follows it)" +
+                     r.output +
+                     ".lock): it is not interrupted; wait for it to finish (`oddsweep "
+                     "status " +
+                     r.output + "` follows it)" +
                      (is_run ? ", and leave its journal alone" : ", or write elsewhere"));
   }
   std::error_code ec;
@@ -116,7 +118,8 @@ Existing check_output(const OutputRequest& r, const ModelRegistry& registry) {
     if (same_file(r.output, input)) throw StudyError(refused + "it is " + what + never);
   }
   if (fs::is_symlink(status)) {
-    throw StudyError(refused + "it is a symbolic link; the " + r.command + " would replace the "
+    throw StudyError(refused + "it is a symbolic link; the " + r.command +
+                     " would replace the "
                      "link (remove it, or give the path it points to)");
   }
   if (!fs::is_regular_file(status)) {
@@ -147,15 +150,15 @@ Existing check_output(const OutputRequest& r, const ModelRegistry& registry) {
   if (r.overwrite || r.writing == Writing::resumed_run) return Existing::replaced;
   const std::string what =
       !same_study
-          ? "it holds the results of " +
-                (header.study == study.name
-                     ? "another version of study '" + study.name + "' (" +
-                           change_from(header, study, registry) + ")"
-                     : "study '" + header.study + "'")
+          ? "it holds the results of " + (header.study == study.name
+                                              ? "another version of study '" + study.name + "' (" +
+                                                    change_from(header, study, registry) + ")"
+                                              : "study '" + header.study + "'")
           : "it holds shard " + std::to_string(header.shard_index) + "/" +
                 std::to_string(header.shard_count) + " of this study, not " +
                 std::to_string(r.shard.index) + "/" + std::to_string(r.shard.count);
-  throw StudyError(refused + what + "; nothing was run (give --overwrite to replace it, or "
+  throw StudyError(refused + what +
+                   "; nothing was run (give --overwrite to replace it, or "
                    "another output)");
 }
 

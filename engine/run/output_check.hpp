@@ -40,14 +40,14 @@ enum class Writing {
 
 /// What a command is about to write.
 struct OutputRequest {
-  std::string command;             ///< "run", "merge", "search", "snapshot": for messages
-  std::string output;              ///< the file it writes
-  const Study* study = nullptr;    ///< whose results it writes
+  std::string command;           ///< "run", "merge", "search", "snapshot": for messages
+  std::string output;            ///< the file it writes
+  const Study* study = nullptr;  ///< whose results it writes
   Shard shard;
   /// The files it reads, each with what it is ("the study file itself"): never replaced.
   std::vector<std::pair<std::string, std::string>> inputs;
-  bool named = true;               ///< the command line names the output (not a study's own)
-  bool overwrite = false;          ///< --overwrite
+  bool named = true;       ///< the command line names the output (not a study's own)
+  bool overwrite = false;  ///< --overwrite
   Writing writing = Writing::new_file;
 };
 

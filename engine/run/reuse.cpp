@@ -29,7 +29,8 @@ std::string shared_sections(const Study& study) {
 /// file's jobs need not share.
 void require_no_applied_calibration(const Study& study, const std::string& which) {
   if (study.calibration && study.calibration->apply) {
-    throw StudyError("--reuse: " + which + " applies a calibration (calibrate.apply: true), "
+    throw StudyError("--reuse: " + which +
+                     " applies a calibration (calibrate.apply: true), "
                      "whose fit is redone by every run: run it without --reuse");
   }
 }
@@ -37,7 +38,9 @@ void require_no_applied_calibration(const Study& study, const std::string& which
 }  // namespace
 
 JobKeys::JobKeys(const Study& study, const ModelInfo& model)
-    : study_(study), plan_(study, model), resolver_(study, model),
+    : study_(study),
+      plan_(study, model),
+      resolver_(study, model),
       shared_(shared_sections(study)) {}
 
 std::string JobKeys::key(std::uint64_t index) { return key_at(plan_.axis_values(index)); }
@@ -62,8 +65,10 @@ void require_shareable_jobs(const std::string& file, const Study& earlier, const
   require_no_applied_calibration(study, "the study");
   require_no_applied_calibration(earlier, "the study of " + file);
   if (shared_sections(earlier) != shared_sections(study)) {
-    throw StudyError("--reuse " + file + ": its jobs ran with other integrator settings or "
-                     "other observables (" + describe_study_change(earlier, study) +
+    throw StudyError("--reuse " + file +
+                     ": its jobs ran with other integrator settings or "
+                     "other observables (" +
+                     describe_study_change(earlier, study) +
                      "), so none of them is a job of this study");
   }
 }

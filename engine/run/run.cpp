@@ -91,8 +91,10 @@ Shard choose_shard(const std::string& option, std::uint64_t jobs) {
   if (count == 0 || index >= count) throw StudyError(shard + ": need 0 <= i < n");
   if (count > jobs) {
     throw StudyError(shard + ": " + std::to_string(count) + " shards for the " +
-                     std::to_string(jobs) + " jobs of the study's grid; a shard runs at least "
-                     "one job, so n is at most " + std::to_string(jobs));
+                     std::to_string(jobs) +
+                     " jobs of the study's grid; a shard runs at least "
+                     "one job, so n is at most " +
+                     std::to_string(jobs));
   }
   Shard chosen;
   chosen.index = static_cast<std::uint32_t>(index);
@@ -150,9 +152,9 @@ void print_plan(const Study& study, const ModelInfo& model, const Plan& plan,
               << "\n";
   }
   const auto& s = study.integrator;
-  std::cout << "  integrator " << method_name(s.method) << " (" << linear_solver_name(s.linear_solver)
-            << "), rtol " << s.rtol << ", atol " << s.atol << ", t_end " << s.t_end
-            << " s, sample_dt " << s.sample_dt << " s\n";
+  std::cout << "  integrator " << method_name(s.method) << " ("
+            << linear_solver_name(s.linear_solver) << "), rtol " << s.rtol << ", atol " << s.atol
+            << ", t_end " << s.t_end << " s, sample_dt " << s.sample_dt << " s\n";
   if (study.threshold) {
     std::cout << "  threshold on " << study.threshold->parameter << " in ["
               << study.threshold->lower << ", " << study.threshold->upper << "]\n";
@@ -240,7 +242,8 @@ Study study_of_results(const ResultsHeader& header, const std::string& path,
   if (study.sha256 != header.study_sha256) {
     throw StoreError(path + ": its study_text is not the study its study_sha256 names (" +
                      study.sha256.substr(0, 12) + "... against " +
-                     header.study_sha256.substr(0, 12) + "...): the file was edited or is "
+                     header.study_sha256.substr(0, 12) +
+                     "...): the file was edited or is "
                      "damaged; run the study again");
   }
   return study;
@@ -321,37 +324,42 @@ void check_resumed_study(const std::string& journal_path, const JournalHeader& f
                                          study.sha256.substr(0, 12) + "..."
                                    : change) +
                    "); comments, description, key order and output do not count. Restore the "
-                   "study, or start again: delete " + journal_path);
+                   "study, or start again: delete " +
+                   journal_path);
 }
 
 /// Refuses the combinations of options a run cannot honour.
 void check_run_options(const RunOptions& o) {
   if ((o.rtol || o.atol || o.max_steps) && !o.retry_failed) {
-    throw StudyError("--rtol, --atol and --max-steps change the settings of retried jobs only: "
-                     "use them with --retry-failed (or edit the study's integrator block)");
+    throw StudyError(
+        "--rtol, --atol and --max-steps change the settings of retried jobs only: "
+        "use them with --retry-failed (or edit the study's integrator block)");
   }
   if (o.resume && o.retry_failed) {
-    throw StudyError("--resume and --retry-failed: finish the interrupted run with --resume "
-                     "first, then retry its failed jobs");
+    throw StudyError(
+        "--resume and --retry-failed: finish the interrupted run with --resume "
+        "first, then retry its failed jobs");
   }
   if (!o.reuse.empty() && (o.resume || o.retry_failed)) {
-    throw StudyError("--reuse starts a new run from an earlier file's rows: it cannot be "
-                     "combined with --resume or --retry-failed");
+    throw StudyError(
+        "--reuse starts a new run from an earlier file's rows: it cannot be "
+        "combined with --resume or --retry-failed");
   }
   if (o.overwrite && (o.resume || o.retry_failed)) {
-    throw StudyError("--overwrite starts a new run: it cannot be combined with --resume or "
-                     "--retry-failed");
+    throw StudyError(
+        "--overwrite starts a new run: it cannot be combined with --resume or "
+        "--retry-failed");
   }
 }
 
 /// --dry-run: the plan, and the share of a shard.
-int print_dry_run(const Study& study, const ModelInfo& model, const Plan& plan,
-                  const Shard& shard, const std::string& output) {
+int print_dry_run(const Study& study, const ModelInfo& model, const Plan& plan, const Shard& shard,
+                  const std::string& output) {
   print_plan(study, model, plan, output);
   if (shard.count > 1) {
     std::cout << "  shard " << shard.index << "/" << shard.count << ": "
-              << shard.size(plan.job_count()) << " jobs (job i runs in shard i mod "
-              << shard.count << ")\n";
+              << shard.size(plan.job_count()) << " jobs (job i runs in shard i mod " << shard.count
+              << ")\n";
   }
   return exit_ok;
 }
@@ -389,8 +397,8 @@ int run_worker(const RunOptions& o, Study& study, const ModelInfo& model, Plan& 
 
 /// What the checks before a run found.
 struct RunStart {
-  bool resumes = false;   ///< --resume with a journal: an interrupted run goes on
-  bool complete = false;  ///< --resume of a run that is complete: nothing to do
+  bool resumes = false;         ///< --resume with a journal: an interrupted run goes on
+  bool complete = false;        ///< --resume of a run that is complete: nothing to do
   std::string earlier_history;  ///< the history of the file retried
 };
 
@@ -469,8 +477,7 @@ JournalHeader run_journal_header(const RunOptions& o, const Study& study, const 
 std::string open_journal(std::optional<JournalWriter>& journal, JournalHeader& header,
                          JournaledJobs& jobs, const RunOptions& o, bool resumes,
                          const std::string& journal_path, const std::string& output,
-                         const Study& study, const ModelInfo& model,
-                         std::string& earlier_history) {
+                         const Study& study, const ModelInfo& model, std::string& earlier_history) {
   if (resumes) {
     const JournalHeader found =
         read_journal(journal_path, [&](JobResult&& r) { jobs.mark_done(r); });
@@ -485,7 +492,8 @@ std::string open_journal(std::optional<JournalWriter>& journal, JournalHeader& h
       }
     }
     journal.emplace(journal_path, header, true);
-    if (!journal->repair().empty()) std::fprintf(stderr, "oddsweep: %s\n", journal->repair().c_str());
+    if (!journal->repair().empty())
+      std::fprintf(stderr, "oddsweep: %s\n", journal->repair().c_str());
     write_journal_study(journal_path, study);
     return "resumed from the journal of an interrupted run";
   }
@@ -536,9 +544,11 @@ std::optional<Refinement> planned_refinement(const Study& study, const Plan& pla
   if (!study.refine) return std::nullopt;
   if (shard.count > 1) {
     if (!o.quiet) {
-      std::fprintf(stderr, "oddsweep: refine: a shard runs the grid only; after `oddsweep merge`, "
+      std::fprintf(stderr,
+                   "oddsweep: refine: a shard runs the grid only; after `oddsweep merge`, "
                    "`oddsweep run %s --reuse MERGED.h5` runs the refinement (the grid's rows "
-                   "are taken over)\n", o.study_path.c_str());
+                   "are taken over)\n",
+                   o.study_path.c_str());
     }
     return std::nullopt;
   }
@@ -562,8 +572,8 @@ void print_sweep_summary(const SweepSummary& summary, int threads, int ranks,
 }
 
 /// The last words of a run a stop request ended: what is safe, and how to go on.
-int run_interrupted(const RunOptions& o, const std::string& output,
-                    const std::string& journal_path, std::uint64_t safe, std::uint64_t jobs) {
+int run_interrupted(const RunOptions& o, const std::string& output, const std::string& journal_path,
+                    std::uint64_t safe, std::uint64_t jobs) {
   std::fprintf(stderr,
                "oddsweep: interrupted; %llu of %llu jobs are safe in %s; continue with "
                "`oddsweep run %s -o %s --resume`\n",
@@ -576,9 +586,8 @@ int run_interrupted(const RunOptions& o, const std::string& output,
 /// goes once the file is in place. A stop request or a full disk keeps the journal, which
 /// holds every job, for --resume (`interrupted` says so). Returns the run's exit code.
 int write_run_results(const RunOptions& o, const std::string& output,
-                      const std::string& journal_path, const Study& study,
-                      const ModelInfo& model, const Plan& plan, const Shard& shard,
-                      const Refinement* refinement,
+                      const std::string& journal_path, const Study& study, const ModelInfo& model,
+                      const Plan& plan, const Shard& shard, const Refinement* refinement,
                       const std::optional<CalibrationResult>& calibration, int threads,
                       const RunProvenance& provenance, const std::function<int()>& interrupted) {
   RowsWritten written;
@@ -588,7 +597,9 @@ int write_run_results(const RunOptions& o, const std::string& output,
     if (shard.count > 1) writer.write_shard(shard.index, shard.count);
     written = write_rows(
         writer, plan,
-        [&](const std::function<void(JobResult&&)>& consume) { read_journal(journal_path, consume); },
+        [&](const std::function<void(JobResult &&)>& consume) {
+          read_journal(journal_path, consume);
+        },
         o.quiet);
     write_refined_table(writer, study, plan, refinement, written.refined,
                         "not run: a shard runs the grid only (`oddsweep run STUDY --reuse "
@@ -600,8 +611,8 @@ int write_run_results(const RunOptions& o, const std::string& output,
     if (stop_requested()) return interrupted();
     throw StoreError(std::string(e.what()) + "\noddsweep: the journal " + journal_path +
                      " is intact and holds every finished job: make room, then build the "
-                     "results file with `oddsweep run " + o.study_path + " -o " + output +
-                     " --resume`");
+                     "results file with `oddsweep run " +
+                     o.study_path + " -o " + output + " --resume`");
   } catch (const Error&) {
     // Interrupted, or a search whose evaluations a stop request ended: the partial file is
     // gone with the writer, the journal holds every job, --resume builds the file again.
@@ -614,8 +625,7 @@ int write_run_results(const RunOptions& o, const std::string& output,
                  "oddsweep: %s\noddsweep: every job is in %s (/threshold says found = 0 and "
                  "why); change the study's threshold block and redo only the search with "
                  "`oddsweep search %s --study %s`\n",
-                 search_failure.c_str(), output.c_str(), output.c_str(),
-                 o.study_path.c_str());
+                 search_failure.c_str(), output.c_str(), output.c_str(), o.study_path.c_str());
     return exit_search_failed;
   }
   return written.failed == 0 ? exit_ok : exit_jobs_failed;
@@ -658,8 +668,8 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   // A journal this run creates goes again when the run fails before its sweep (no job ran);
   // an interrupted run's stays, with its rows.
   NewJournalCleanup cleanup(journal, journal_path, !start.resumes);
-  std::string history = open_journal(journal, header, jobs, o, start.resumes, journal_path,
-                                     output, study, model, start.earlier_history);
+  std::string history = open_journal(journal, header, jobs, o, start.resumes, journal_path, output,
+                                     study, model, start.earlier_history);
 
   const std::optional<CalibrationResult> calibration =
       calibrate_run(study, model, threads, o.quiet);
@@ -697,8 +707,8 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   if (summary.interrupted) return interrupted();
   provenance.history = history;
   return write_run_results(o, output, journal_path, study, model, plan, shard,
-                           refinement ? &*refinement : nullptr, calibration, threads,
-                           provenance, interrupted);
+                           refinement ? &*refinement : nullptr, calibration, threads, provenance,
+                           interrupted);
 }
 
 namespace {
@@ -759,8 +769,10 @@ RowsWritten rebuild_results_file(const std::string& output, const Study& study,
                         "not run: merged from shards, which run the grid only (`oddsweep run "
                         "STUDY --reuse THIS.h5` runs the refinement)");
     if (!quiet) {
-      std::fprintf(stderr, "oddsweep: refine: the shards ran the grid only; `oddsweep run "
-                   "STUDY --reuse %s` runs the refinement\n", output.c_str());
+      std::fprintf(stderr,
+                   "oddsweep: refine: the shards ran the grid only; `oddsweep run "
+                   "STUDY --reuse %s` runs the refinement\n",
+                   output.c_str());
     }
   }
   search_failure = search_stage(writer, study, model, plan, Shard{}, threads, quiet);
@@ -790,8 +802,8 @@ std::string index_list(const std::vector<std::uint64_t>& jobs) {
 
 }  // namespace
 
-int merge_shards(const std::vector<std::string>& shards, const std::string& output,
-                 bool overwrite, const ModelRegistry& registry, int threads, bool quiet,
+int merge_shards(const std::vector<std::string>& shards, const std::string& output, bool overwrite,
+                 const ModelRegistry& registry, int threads, bool quiet,
                  const std::string& command_line) {
   if (shards.empty()) throw StudyError("merge: give the shard files to merge");
   std::vector<ResultsHeader> headers;
@@ -808,8 +820,8 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
     }
     if (h.shard_count != first.shard_count) {
       throw StoreError("merge: " + shards[k] + " is shard " + std::to_string(h.shard_index) +
-                       " of " + std::to_string(h.shard_count) + ", " + shards.front() +
-                       " one of " + std::to_string(first.shard_count));
+                       " of " + std::to_string(h.shard_count) + ", " + shards.front() + " one of " +
+                       std::to_string(first.shard_count));
     }
     if (!holder[h.shard_index].empty()) {
       throw StoreError("merge: shard " + std::to_string(h.shard_index) + " given twice (" +
@@ -851,7 +863,7 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
     provenance.history += "; shard " + std::to_string(h.shard_index) + ": " + h.history;
   }
   // The study's own threshold is located after the rows are in, exactly as in one process.
-  const auto check_and_write = [&](const std::function<void(JobResult&&)>& consume) {
+  const auto check_and_write = [&](const std::function<void(JobResult &&)>& consume) {
     for (const auto& path : shards) {
       read_results(path, study, model, [&](JobResult&& r) {
         if (seen[r.index]) {
@@ -878,9 +890,8 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
   std::string search_failure;
   RowsWritten written;
   try {
-    written = rebuild_results_file(output, study, model, plan, check_and_write,
-                                   calibration_source, {}, threads, quiet, provenance,
-                                   search_failure);
+    written = rebuild_results_file(output, study, model, plan, check_and_write, calibration_source,
+                                   {}, threads, quiet, provenance, search_failure);
   } catch (const Error&) {
     if (stop_requested()) return rebuild_interrupted(output, command_line);
     throw;
@@ -893,9 +904,8 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
 }
 
 int search_results(const std::string& results, const std::string& study_path,
-                   const std::string& output_option, bool overwrite,
-                   const ModelRegistry& registry, int threads, bool quiet,
-                   const std::string& command_line) {
+                   const std::string& output_option, bool overwrite, const ModelRegistry& registry,
+                   int threads, bool quiet, const std::string& command_line) {
   const ResultsHeader header = read_results_header(results);
   if (header.shard_count > 1) {
     throw StudyError("search: " + results + " is shard " + std::to_string(header.shard_index) +
@@ -933,7 +943,7 @@ int search_results(const std::string& results, const std::string& study_path,
   try {
     rebuild_results_file(
         output, study, model, plan,
-        [&](const std::function<void(JobResult&&)>& consume) {
+        [&](const std::function<void(JobResult &&)>& consume) {
           read_results(results, study, model, consume);
         },
         calibration_source, results, threads, quiet, provenance, search_failure);

@@ -14,18 +14,18 @@ namespace oddsweep {
 
 struct RunOptions {
   std::string study_path;
-  std::string output;            ///< default: the study's `output`; a folder gets <study>.h5
-  bool overwrite = false;        ///< replace an existing file that is not this run's results
-  int threads = 0;               ///< 0: SLURM_CPUS_PER_TASK, OMP_NUM_THREADS or all cores
-  std::string shard;             ///< "i/n", 0-based i; default: a Slurm array task's share
+  std::string output;      ///< default: the study's `output`; a folder gets <study>.h5
+  bool overwrite = false;  ///< replace an existing file that is not this run's results
+  int threads = 0;         ///< 0: SLURM_CPUS_PER_TASK, OMP_NUM_THREADS or all cores
+  std::string shard;       ///< "i/n", 0-based i; default: a Slurm array task's share
   bool dry_run = false;
-  bool resume = false;           ///< continue from the journal of an interrupted run
-  bool retry_failed = false;     ///< rerun only the failed jobs of a finished run
-  std::string reuse;             ///< an earlier results file whose repeated jobs are taken over
+  bool resume = false;        ///< continue from the journal of an interrupted run
+  bool retry_failed = false;  ///< rerun only the failed jobs of a finished run
+  std::string reuse;          ///< an earlier results file whose repeated jobs are taken over
   bool progress = false;
   bool quiet = false;
-  double grace_seconds = 5.0;    ///< after SIGTERM/SIGINT, before running jobs are abandoned
-  std::string command_line;      ///< recorded in the provenance
+  double grace_seconds = 5.0;  ///< after SIGTERM/SIGINT, before running jobs are abandoned
+  std::string command_line;    ///< recorded in the provenance
   // Integrator settings that replace the study's for --retry-failed (recorded in provenance).
   std::optional<double> rtol, atol;
   std::optional<long> max_steps;
@@ -40,8 +40,8 @@ int run_study(const RunOptions& options, const ModelRegistry& registry, const Mp
 /// or shard counts and reports missing or duplicated shards and jobs by index. Its output is
 /// checked as every command's (output_check.hpp): another study's results or any other file
 /// only with `overwrite`, a run's own files and the shards never.
-int merge_shards(const std::vector<std::string>& shards, const std::string& output,
-                 bool overwrite, const ModelRegistry& registry, int threads, bool quiet,
+int merge_shards(const std::vector<std::string>& shards, const std::string& output, bool overwrite,
+                 const ModelRegistry& registry, int threads, bool quiet,
                  const std::string& command_line);
 
 /// `oddsweep search RESULTS [--study S] [-o OUT]`: locates the threshold again over the jobs of

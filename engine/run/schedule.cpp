@@ -72,8 +72,12 @@ struct JobRunner::Impl {
 
   Impl(const Study& s, const ModelInfo& m, const Plan& p, int threads, bool show,
        std::uint64_t total)
-      : study(s), model(m), plan(p), stored(stored_observable_indices(s, m)),
-        stats(static_cast<std::size_t>(threads)), progress(show, total) {
+      : study(s),
+        model(m),
+        plan(p),
+        stored(stored_observable_indices(s, m)),
+        stats(static_cast<std::size_t>(threads)),
+        progress(show, total) {
     for (int t = 0; t < threads; ++t) {
       evaluators.push_back(std::make_unique<Evaluator>(study, model));
     }
@@ -159,8 +163,7 @@ SweepSummary run_sweep(const Study& study, const ModelInfo& model, const Plan& p
   runner.finish_progress();
   summary.interrupted = stop_requested() && summary.jobs < to_run;
   summary.totals = runner.totals();
-  summary.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;
 }
 

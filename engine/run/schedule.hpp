@@ -1,9 +1,9 @@
 // The scheduler: runs the jobs of a plan on OpenMP threads and hands the results to one sink.
 //
 // Each thread owns an Evaluator (evaluate.hpp: its Integrator, SUNDIALS memory reused across
-// its jobs, and its ParameterResolver); jobs are taken dynamically (costs differ by orders of magnitude near a
-// bifurcation). Each finished row goes to the sink (the journal, or an MPI buffer) at once,
-// one row at a time under a mutex; HDF5 is written later, from the journal, on one thread.
+// its jobs, and its ParameterResolver); jobs are taken dynamically (costs differ by orders of
+// magnitude near a bifurcation). Each finished row goes to the sink (the journal, or an MPI buffer)
+// at once, one row at a time under a mutex; HDF5 is written later, from the journal, on one thread.
 // Job indices are handed out in blocks, so memory is bounded by the block and not by the
 // number of jobs. A
 // job's result depends only on its parameters, never on the thread that ran it: results are
@@ -33,15 +33,15 @@ namespace oddsweep {
 
 struct SweepOptions {
   int threads = 1;
-  bool progress = false;          ///< print done/total, rate and ETA to stderr
-  std::uint64_t block_size = 0;   ///< jobs per sink call (0: 256 per thread, at least 1024)
+  bool progress = false;         ///< print done/total, rate and ETA to stderr
+  std::uint64_t block_size = 0;  ///< jobs per sink call (0: 256 per thread, at least 1024)
   /// Jobs to run; empty: every job. Jobs it rejects produce no result (done or other shards).
   std::function<bool(std::uint64_t)> selected;
   std::uint64_t selected_count = 0;  ///< how many jobs `selected` accepts (for progress)
 };
 
 struct SweepSummary {
-  std::uint64_t jobs = 0;    ///< jobs run
+  std::uint64_t jobs = 0;  ///< jobs run
   std::uint64_t ok = 0;
   std::uint64_t failed = 0;
   bool interrupted = false;  ///< a stop request ended the sweep early

@@ -35,7 +35,8 @@ std::string shown(const std::string& value) {
 void require_no_control(const std::string& option, const std::string& value) {
   for (const char c : value) {
     if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
-      throw StudyError(option + " " + shown(value) + ": holds a control character (a newline "
+      throw StudyError(option + " " + shown(value) +
+                       ": holds a control character (a newline "
                        "would start a new line of the script)");
     }
   }
@@ -53,7 +54,8 @@ void require_format(const std::string& option, const std::string& value, const s
 void require_sbatch_path(const std::string& option, const std::string& path) {
   require_no_control(option, path);
   if (path.find_first_of(" \t%") != std::string::npos) {
-    throw StudyError(option + " " + shown(path) + ": Slurm's #SBATCH lines cannot take a path "
+    throw StudyError(option + " " + shown(path) +
+                     ": Slurm's #SBATCH lines cannot take a path "
                      "with spaces or '%' (choose another folder)");
   }
 }
@@ -93,7 +95,8 @@ void validate(const SlurmOptions& o) {
   for (const auto& line : o.sbatch_lines) {
     require_no_control("--sbatch-line", line);
     if (line.rfind("-", 0) != 0) {
-      throw StudyError("--sbatch-line " + shown(line) + ": an sbatch option, starting with '-' "
+      throw StudyError("--sbatch-line " + shown(line) +
+                       ": an sbatch option, starting with '-' "
                        "(e.g. --exclusive); it is written as '#SBATCH <line>'");
     }
   }
@@ -101,7 +104,8 @@ void validate(const SlurmOptions& o) {
   require_sbatch_path("--dir", o.directory);
   for (const auto& [option, value] :
        {std::pair<const char*, const std::string*>{"study", &o.study_path},
-        {"--output", &o.output}, {"the oddsweep executable", &o.oddsweep}}) {
+        {"--output", &o.output},
+        {"the oddsweep executable", &o.oddsweep}}) {
     require_no_control(option, *value);
   }
 }
@@ -159,8 +163,7 @@ SlurmScripts write_slurm_scripts(const SlurmOptions& o) {
   const std::string tasks = std::to_string(o.tasks);
 
   std::ostringstream array;
-  array << common_header(o, name, o.time)
-        << "#SBATCH --array=0-" << (o.tasks - 1)
+  array << common_header(o, name, o.time) << "#SBATCH --array=0-" << (o.tasks - 1)
         << (o.throttle > 0 ? "%" + std::to_string(o.throttle) : std::string()) << "\n"
         << "#SBATCH --output=" << logs << "/%x-%A_%a.log\n"
         << "#SBATCH --signal=B:TERM@60\n"
@@ -169,14 +172,13 @@ SlurmScripts write_slurm_scripts(const SlurmOptions& o) {
         << "# the shard's journal, and the task resubmitted resumes from it; a finished shard\n"
         << "# is left as it is (--resume on it does nothing).\n"
         << "set -euo pipefail\n"
-        << setup_lines(o)
-        << "export OMP_NUM_THREADS=\"${SLURM_CPUS_PER_TASK:-1}\"\n"
+        << setup_lines(o) << "export OMP_NUM_THREADS=\"${SLURM_CPUS_PER_TASK:-1}\"\n"
         << "shard=${SLURM_ARRAY_TASK_ID:?this script runs as a task of a job array}\n"
         << "out=" << shell_quoted(shard_prefix) << "\"${shard}.h5\"\n"
         << "resume=()\n"
         << "if [[ -e \"$out\" || -e \"$out.journal\" ]]; then resume=(--resume); fi\n"
-        << "exec " << shell_quoted(o.oddsweep) << " run " << shell_quoted(o.study_path) << " --shard \"${shard}/"
-        << tasks << "\" -o \"$out\" --quiet \"${resume[@]}\"\n";
+        << "exec " << shell_quoted(o.oddsweep) << " run " << shell_quoted(o.study_path)
+        << " --shard \"${shard}/" << tasks << "\" -o \"$out\" --quiet \"${resume[@]}\"\n";
   write_script(scripts.array_script, array.str());
 
   std::ostringstream merge;
@@ -215,8 +217,8 @@ SlurmScripts write_slurm_scripts(const SlurmOptions& o) {
           << "grid=" << shell_quoted(grid) << "\n"
           << "out=" << shell_quoted(o.output) << "\n"
           << "if [[ ! -f \"$grid\" ]]; then\n"
-          << "  " << shell_quoted(o.oddsweep) << " merge \"${shards[@]}\" -o \"$grid\" "
-          << threads << " --quiet\n"
+          << "  " << shell_quoted(o.oddsweep) << " merge \"${shards[@]}\" -o \"$grid\" " << threads
+          << " --quiet\n"
           << "fi\n"
           << "from=(--reuse \"$grid\")\n"
           << "if [[ -e \"$out.journal\" ]]; then from=(--resume); fi\n"

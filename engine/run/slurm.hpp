@@ -20,21 +20,21 @@
 namespace oddsweep {
 
 struct SlurmOptions {
-  std::string study_path;   ///< the study file (made absolute in the scripts)
-  std::string study_name;   ///< used in job names and file names
-  std::string oddsweep;     ///< absolute path of the oddsweep executable
-  std::string output;       ///< final results file (absolute)
-  std::string directory;    ///< where scripts, logs/ and shards/ go (absolute)
-  int tasks = 1;            ///< array size = number of shards
+  std::string study_path;  ///< the study file (made absolute in the scripts)
+  std::string study_name;  ///< used in job names and file names
+  std::string oddsweep;    ///< absolute path of the oddsweep executable
+  std::string output;      ///< final results file (absolute)
+  std::string directory;   ///< where scripts, logs/ and shards/ go (absolute)
+  int tasks = 1;           ///< array size = number of shards
   int cpus_per_task = 1;
-  int throttle = 0;         ///< at most this many tasks at once (%M); 0: no limit
-  std::string time;         ///< wall-time limit per task, Slurm syntax (e.g. 01:00:00)
-  std::string merge_time;   ///< wall-time limit of the merge job (empty: `time`)
-  std::string partition;    ///< optional, comma-separated names
-  std::string account;      ///< optional
-  std::string mem;          ///< optional, sbatch --mem: <size>[K|M|G|T]
-  std::string qos;          ///< optional
-  std::string constraint;   ///< optional, sbatch --constraint feature expression
+  int throttle = 0;        ///< at most this many tasks at once (%M); 0: no limit
+  std::string time;        ///< wall-time limit per task, Slurm syntax (e.g. 01:00:00)
+  std::string merge_time;  ///< wall-time limit of the merge job (empty: `time`)
+  std::string partition;   ///< optional, comma-separated names
+  std::string account;     ///< optional
+  std::string mem;         ///< optional, sbatch --mem: <size>[K|M|G|T]
+  std::string qos;         ///< optional
+  std::string constraint;  ///< optional, sbatch --constraint feature expression
   std::vector<std::string> sbatch_lines;  ///< further "#SBATCH <line>" options, both scripts
   std::vector<std::string> setup;         ///< shell lines run before oddsweep, both scripts
   /// The study refines (a `refine:` block): shards run the grid only, so the merge job merges

@@ -42,7 +42,8 @@ int snapshot_results(const std::string& output, const std::string& snapshot, boo
       throw StoreError(output + " is finished (no journal " + journal_path +
                        "): read the results file itself");
     }
-    throw StoreError("no run at " + output + " (neither " + journal_path + " nor the results file)");
+    throw StoreError("no run at " + output + " (neither " + journal_path +
+                     " nor the results file)");
   }
   std::string text;
   const std::string unreadable = read_regular_file(study_path, kMaxInputFileBytes, text);
@@ -52,7 +53,8 @@ int snapshot_results(const std::string& output, const std::string& snapshot, boo
   }
   const Study study = parse_study_text(text, study_path, registry);
   if (study.calibration && study.calibration->apply) {
-    throw StudyError(study_path + ": the study's calibration is applied, and the fitted values "
+    throw StudyError(study_path +
+                     ": the study's calibration is applied, and the fitted values "
                      "its jobs ran at are not in the journal: wait for the results file");
   }
   const ModelInfo& model = registry.find(study.model);
@@ -76,10 +78,12 @@ int snapshot_results(const std::string& output, const std::string& snapshot, boo
   const JournalHeader header = read_journal(
       journal_path, [&](JobResult&& r) { latest.insert_or_assign(r.index, std::move(r)); },
       &damage);
-  if (header.study_sha256 != study.sha256 || header.job_count != journal_job_count(plan, {header.shard_index, header.shard_count}) ||
+  if (header.study_sha256 != study.sha256 ||
+      header.job_count != journal_job_count(plan, {header.shard_index, header.shard_count}) ||
       header.observable_count != study.observables.size()) {
     throw StudyError("the journal " + journal_path + " does not belong to the study text " +
-                     study_path + " beside it (another study's identity, job count or "
+                     study_path +
+                     " beside it (another study's identity, job count or "
                      "observables)");
   }
 
@@ -113,8 +117,8 @@ int snapshot_results(const std::string& output, const std::string& snapshot, boo
   provenance.command_line = command_line;
   provenance.study_text_sha256 = study.text_sha256;
   provenance.history = "snapshot of the journal " + journal_path + ": " +
-                       std::to_string(latest.size() - refined) + " of " +
-                       std::to_string(share) + " jobs";
+                       std::to_string(latest.size() - refined) + " of " + std::to_string(share) +
+                       " jobs";
   if (damage.stretches > 0 && !damage.only_torn_tail()) {
     provenance.history += "; " + damage.describe(journal_path);
   }

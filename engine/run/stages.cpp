@@ -51,7 +51,6 @@ std::string host_name() {
   return buf;
 }
 
-
 }  // namespace
 
 void fault_point(const char* point, std::uint64_t count) {
@@ -65,7 +64,6 @@ void fault_point(const char* point, std::uint64_t count) {
   const std::string name = signal ? signal : "KILL";
   std::raise(name == "TERM" ? SIGTERM : name == "INT" ? SIGINT : SIGKILL);
 }
-
 
 std::string journal_study_path(const std::string& journal_path) { return journal_path + ".study"; }
 
@@ -186,14 +184,12 @@ void refine_worker(Plan& plan, const Study& study, const ModelInfo& model,
 
 JournaledJobs::JournaledJobs(const Study& study, std::uint64_t job_count)
     : done_(job_count, false),
-      refined_observable_(
-          study.refine ? static_cast<int>(std::find(study.observables.begin(),
-                                                    study.observables.end(),
-                                                    study.refine->observable) -
-                                          study.observables.begin())
-                       : -1),
-      values_(refined_observable_ >= 0 ? job_count : 0,
-              std::numeric_limits<double>::quiet_NaN()) {}
+      refined_observable_(study.refine ? static_cast<int>(std::find(study.observables.begin(),
+                                                                    study.observables.end(),
+                                                                    study.refine->observable) -
+                                                          study.observables.begin())
+                                       : -1),
+      values_(refined_observable_ >= 0 ? job_count : 0, std::numeric_limits<double>::quiet_NaN()) {}
 
 void JournaledJobs::mark_done(const JobResult& r) {
   if (!done_[r.index]) ++already_;
@@ -225,7 +221,8 @@ std::uint64_t take_over_stage(ReusableRows& reusable, const std::string& file, c
                  static_cast<unsigned long long>(reused),
                  static_cast<unsigned long long>(reusable.size()), file.c_str());
     if (reusable.other_settings() > 0) {
-      std::fprintf(stderr, "oddsweep: %llu rows of %s ran with a retry's settings, not the "
+      std::fprintf(stderr,
+                   "oddsweep: %llu rows of %s ran with a retry's settings, not the "
                    "study's: they are computed again\n",
                    static_cast<unsigned long long>(reusable.other_settings()), file.c_str());
     }
@@ -301,7 +298,8 @@ void write_refined_table(ResultWriter& writer, const Study& study, const Plan& p
     table.levels.push_back(refinement->level_of(job));
     const auto found = rows.find(job);
     if (found == rows.end()) {
-      throw Error("refined job " + std::to_string(job) + " has no row (a bug: every level is "
+      throw Error("refined job " + std::to_string(job) +
+                  " has no row (a bug: every level is "
                   "run before the file is written)");
     }
     table.rows.push_back(found->second);
@@ -363,7 +361,7 @@ void commit_results(ResultWriter& writer, const std::string& output, const Study
 /// the study's values before any job runs (SearchError when it did not converge or ends on a
 /// bound); without, such a fit is a warning and the file says so.
 std::optional<CalibrationResult> calibration_stage(Study& study, const ModelInfo& model,
-                                                 int threads, bool record, bool quiet) {
+                                                   int threads, bool record, bool quiet) {
   if (!study.calibration || !(study.calibration->apply || record)) return std::nullopt;
   const auto t0 = std::chrono::steady_clock::now();
   fault_point("while_calibrating");

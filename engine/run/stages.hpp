@@ -122,8 +122,8 @@ std::uint64_t take_over_stage(ReusableRows& reusable, const std::string& file, c
 
 /// What the sweep stage ran.
 struct SweptJobs {
-  SweepSummary summary;     ///< the grid's sweep and the refinement's levels
-  std::uint64_t to_run = 0; ///< jobs that were to run: the grid's not done, the levels' not done
+  SweepSummary summary;      ///< the grid's sweep and the refinement's levels
+  std::uint64_t to_run = 0;  ///< jobs that were to run: the grid's not done, the levels' not done
   /// Refined jobs' rows taken over from the --reuse file; nullopt without one, or when the
   /// refinement did not run (interrupted in the grid).
   std::optional<std::uint64_t> reused_refined;
@@ -164,6 +164,6 @@ void commit_results(ResultWriter& writer, const std::string& output, const Study
 /// the study's values before any job runs (SearchError when it did not converge or ends on a
 /// bound); without, such a fit is a warning and the file says so.
 std::optional<CalibrationResult> calibration_stage(Study& study, const ModelInfo& model,
-                                                 int threads, bool record, bool quiet);
+                                                   int threads, bool record, bool quiet);
 
 }  // namespace oddsweep

@@ -26,7 +26,8 @@ int print_status(const std::string& output, const ModelRegistry& registry) {
       std::cout << output << ": finished\n" << summary;
       return exit_ok;
     }
-    throw StoreError("no run at " + output + " (neither " + journal_path + " nor the results file)");
+    throw StoreError("no run at " + output + " (neither " + journal_path +
+                     " nor the results file)");
   }
   const JournalSummary journaled = summarize_journal(journal_path);
   const JournalHeader& h = journaled.header;
@@ -50,12 +51,13 @@ int print_status(const std::string& output, const ModelRegistry& registry) {
   const std::string holder = lock_holder(output);
   const auto modified = std::filesystem::last_write_time(journal_path, ec);
   const auto modified_unix = std::chrono::duration_cast<std::chrono::seconds>(
-      (modified - std::filesystem::file_time_type::clock::now()) +
-      std::chrono::system_clock::now().time_since_epoch()).count();
+                                 (modified - std::filesystem::file_time_type::clock::now()) +
+                                 std::chrono::system_clock::now().time_since_epoch())
+                                 .count();
   const double elapsed = static_cast<double>(modified_unix - h.started);
   const double rate = elapsed > 0 ? static_cast<double>(records) / elapsed : 0.0;
-  std::cout << output << ": " << (holder.empty() ? "interrupted (resume with --resume)"
-                                                 : "running, " + holder)
+  std::cout << output << ": "
+            << (holder.empty() ? "interrupted (resume with --resume)" : "running, " + holder)
             << "\n  jobs: " << records << " done (" << failed << " failed), ";
   if (refines) {
     std::cout << "of the grid's " << total << " and up to " << h.job_count - grid
@@ -65,11 +67,13 @@ int print_status(const std::string& output, const ModelRegistry& registry) {
   }
   if (h.shard_count > 1) std::cout << " in shard " << h.shard_index << "/" << h.shard_count;
   std::cout << "\n";
-  if (journaled.damage.stretches > 0) std::cout << "  " << journaled.damage.describe(journal_path) << "\n";
+  if (journaled.damage.stretches > 0)
+    std::cout << "  " << journaled.damage.describe(journal_path) << "\n";
   if (rate > 0) {
     std::cout << "  rate: " << format_value(rate) << " jobs/s";
     if (!holder.empty() && !refines) {
-      std::cout << ", ETA " << format_value(static_cast<double>(total - std::min(total, records)) / rate)
+      std::cout << ", ETA "
+                << format_value(static_cast<double>(total - std::min(total, records)) / rate)
                 << " s";
     }
     std::cout << "\n";

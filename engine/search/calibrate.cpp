@@ -9,8 +9,8 @@
 // Integrator; the residuals are stored by target index and summed in index order, so the loss,
 // and with it every NLopt iterate, is bit-identical for any number of threads (a run depends
 // only on its parameters: the scheduler's guarantee). The first evaluation runs on one thread
-// and decides whether the runs are long enough to share (parallel_run_seconds). The four algorithms offered are
-// deterministic (none draws random numbers).
+// and decides whether the runs are long enough to share (parallel_run_seconds). The four algorithms
+// offered are deterministic (none draws random numbers).
 //
 // A run that fails, or an observable that is not finite, at a trial point ends the fit with a
 // SearchError naming the target, the trial values and the run's status and message: a loss
@@ -94,8 +94,8 @@ class TargetRunner {
       throw SearchError(where() + ": " + e.what());
     }
     if (run.status != JobStatus::ok) {
-      throw SearchError(where() + ": the run failed (" + status_name(run.status) + "): " +
-                        run.message);
+      throw SearchError(where() + ": the run failed (" + status_name(run.status) +
+                        "): " + run.message);
     }
     const double value =
         run.observables[static_cast<std::size_t>(model_.observable_index(target.observable))];
@@ -137,8 +137,8 @@ struct Fit {
     std::vector<double> observed(targets.size());
     const auto start = std::chrono::steady_clock::now();
     parallel_for_index(n, parallel, threads, 0, [&](int i, int thread) {
-      observed[static_cast<std::size_t>(i)] =
-          (*runners[static_cast<std::size_t>(thread)])(*spec, targets[static_cast<std::size_t>(i)], p);
+      observed[static_cast<std::size_t>(i)] = (*runners[static_cast<std::size_t>(thread)])(
+          *spec, targets[static_cast<std::size_t>(i)], p);
     });
     if (result->evaluations == 0) {
       const std::chrono::duration<double> took = std::chrono::steady_clock::now() - start;
@@ -237,7 +237,8 @@ CalibrationResult fit_calibration(const Study& study, const ModelInfo& model, in
   fit.threads = threads;
   fit.parallel_run_seconds = parallel_run_seconds;
   fit.result = &result;
-  for (int t = 0; t < threads; ++t) fit.runners.push_back(std::make_unique<TargetRunner>(study, model));
+  for (int t = 0; t < threads; ++t)
+    fit.runners.push_back(std::make_unique<TargetRunner>(study, model));
 
   const auto n = static_cast<unsigned>(spec.parameters.size());
   std::vector<double> lower, upper, step, x;
@@ -272,7 +273,8 @@ CalibrationResult fit_calibration(const Study& study, const ModelInfo& model, in
     throw SearchError("calibration: NLopt " + spec.algorithm + " failed: " + e.what());
   }
   if (fit.best_point.empty()) {
-    throw SearchError("calibration: NLopt " + spec.algorithm + " ended without evaluating the "
+    throw SearchError("calibration: NLopt " + spec.algorithm +
+                      " ended without evaluating the "
                       "loss");
   }
 
@@ -310,8 +312,8 @@ CalibrationResult fit_calibration(const Study& study, const ModelInfo& model, in
     result.targets.push_back({target, value, (value - target.value) / target.sigma});
   }
   if (!result.converged) {
-    append(result.message, "not converged: NLopt stopped with " + result.nlopt_result +
-                               " after " + std::to_string(result.evaluations) +
+    append(result.message, "not converged: NLopt stopped with " + result.nlopt_result + " after " +
+                               std::to_string(result.evaluations) +
                                " evaluations (raise calibrate.max_evaluations or loosen "
                                "xtol_rel/ftol_abs)");
   }
@@ -323,8 +325,8 @@ CalibrationResult fit_calibration(const Study& study, const ModelInfo& model, in
 
 Study apply_calibration(const Study& study, CalibrationResult& result) {
   if (!result.usable()) {
-    throw SearchError("calibration of study '" + study.name + "' not applied (apply: true): " +
-                      result.message + "; the sweep was not run");
+    throw SearchError("calibration of study '" + study.name +
+                      "' not applied (apply: true): " + result.message + "; the sweep was not run");
   }
   Study applied = study;
   for (const CalibratedValue& fitted : result.parameters) {

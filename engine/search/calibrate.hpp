@@ -30,7 +30,7 @@ struct CalibratedValue {
   std::string name;
   std::string units;  ///< the model parameter's unit, "1" for a constant
   double lower = 0, upper = 0, start = 0;
-  double value = 0;   ///< the fit
+  double value = 0;  ///< the fit
   /// -1: the fit sits on the lower bound, +1: on the upper bound, 0: inside (see
   /// at_bound_tolerance in calibrate.cpp).
   int at_bound = 0;
@@ -45,22 +45,22 @@ struct CalibratedTarget {
 
 struct CalibrationResult {
   CalibrationSpec spec;
-  std::string algorithm;              ///< "NLOPT_LN_BOBYQA", ...
+  std::string algorithm;  ///< "NLOPT_LN_BOBYQA", ...
   std::vector<CalibratedValue> parameters;
   std::vector<CalibratedTarget> targets;
   /// The union of the targets' condition symbols, in order of first appearance, and for each
   /// target the value each of them took in its run (given, or the study's own value).
   std::vector<std::string> condition_names;
   std::vector<std::vector<double>> conditions;  ///< [target][condition]
-  double loss = 0;                    ///< L at the fit
-  int evaluations = 0;                ///< loss evaluations (each runs every target)
-  std::string nlopt_result;           ///< "NLOPT_XTOL_REACHED", ...
-  bool converged = false;   ///< NLopt stopped on a tolerance, not on max_evaluations
-  bool roundoff_limited = false;      ///< NLopt stopped at round-off; the fit is kept
-  bool bound_active = false;          ///< some parameter sits on a bound
-  bool applied = false;               ///< the sweep ran at the fitted values
-  std::string message;                ///< warnings: not converged, bound active, round-off
-  std::vector<double> history_loss;   ///< L of every evaluation, in order
+  double loss = 0;                              ///< L at the fit
+  int evaluations = 0;                          ///< loss evaluations (each runs every target)
+  std::string nlopt_result;                     ///< "NLOPT_XTOL_REACHED", ...
+  bool converged = false;            ///< NLopt stopped on a tolerance, not on max_evaluations
+  bool roundoff_limited = false;     ///< NLopt stopped at round-off; the fit is kept
+  bool bound_active = false;         ///< some parameter sits on a bound
+  bool applied = false;              ///< the sweep ran at the fitted values
+  std::string message;               ///< warnings: not converged, bound active, round-off
+  std::vector<double> history_loss;  ///< L of every evaluation, in order
   std::vector<std::vector<double>> history_values;  ///< [evaluation][parameter]
   /// True when the fit can be applied: converged and no bound active.
   bool usable() const { return converged && !bound_active; }

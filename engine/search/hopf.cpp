@@ -46,15 +46,16 @@
 //     B(u, u)    = [F(x0 + h u) + F(x0 - h u) - 2 F(x0)] / h^2,
 //     C(u, u, u) = [F(x0 + 2h u) - 2 F(x0 + h u) + 2 F(x0 - h u) - F(x0 - 2h u)] / (2 h^3),
 //     B(a, b) = [B(a+b, a+b) - B(a-b, a-b)] / 4,
-//     C(a, a, b) = [C3(a+b) - C3(a-b) - 2 C3(b)] / 6,  C(a, b, b) = [C3(a+b) + C3(a-b) - 2 C3(a)] / 6,
+//     C(a, a, b) = [C3(a+b) - C3(a-b) - 2 C3(b)] / 6,  C(a, b, b) = [C3(a+b) + C3(a-b) - 2 C3(a)] /
+//     6,
 // with q = a + i b (phase chosen so that a . b = 0). Both are exact for polynomials of degree
 // 3 up to rounding; their truncation errors are O(h^2) otherwise. c1 is computed at the steps
 // h_k = kFirstStep 2^-k and the one where two successive values agree best is kept, their
 // difference being its error estimate (floored at the rounding error of the third difference
 // along the critical plane, kRoundingFactor eps |p| omega / h^2; rounding inside the rhs, as of
-// positions far from 0, shows in the differences themselves). A rhs that is exactly linear near x0 gives c1 = 0 at
-// every small step: l1 = 0 within its error is reported as a degenerate Hopf point, never as
-// a sign.
+// positions far from 0, shows in the differences themselves). A rhs that is exactly linear near x0
+// gives c1 = 0 at every small step: l1 = 0 within its error is reported as a degenerate Hopf point,
+// never as a sign.
 #include "hopf.hpp"
 
 #include "eigen_decomposition.hpp"
@@ -158,10 +159,14 @@ class Differences {
 
 std::string criticality_name(Criticality criticality) {
   switch (criticality) {
-    case Criticality::supercritical: return "supercritical";
-    case Criticality::subcritical: return "subcritical";
-    case Criticality::degenerate: return "degenerate";
-    case Criticality::not_computed: break;
+    case Criticality::supercritical:
+      return "supercritical";
+    case Criticality::subcritical:
+      return "subcritical";
+    case Criticality::degenerate:
+      return "degenerate";
+    case Criticality::not_computed:
+      break;
   }
   return "";
 }
@@ -172,8 +177,9 @@ HopfNormalForm hopf_normal_form(const Model& model, const Linearisation& lin,
   const Eigen::MatrixXd& A = lin.jacobian;
   const Eigen::Index n = A.rows();
   if (lin.rest_state.size() == 0) {
-    out.message = "no first Lyapunov coefficient: the model's linearisation names no rest "
-                  "state of its rhs";
+    out.message =
+        "no first Lyapunov coefficient: the model's linearisation names no rest "
+        "state of its rhs";
     return out;
   }
   if (A.cols() != n || lin.rest_state.size() != n ||
@@ -215,8 +221,8 @@ HopfNormalForm hopf_normal_form(const Model& model, const Linearisation& lin,
   const Eigen::MatrixXd& Z = lin.zero_modes;
   const Eigen::Index m = Z.cols();
   if (m > 0 && Z.rows() != n) {
-    throw SearchError("hopf: zero_modes has " + std::to_string(Z.rows()) +
-                      " rows for a state of " + std::to_string(n));
+    throw SearchError("hopf: zero_modes has " + std::to_string(Z.rows()) + " rows for a state of " +
+                      std::to_string(n));
   }
   Eigen::PartialPivLU<Eigen::MatrixXcd> split;
   if (m > 0) {
@@ -248,9 +254,9 @@ HopfNormalForm hopf_normal_form(const Model& model, const Linearisation& lin,
     return r - Z.cast<std::complex<double>>() * coefficients.head(m);
   };
   const Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> mean(A);
-  const Eigen::PartialPivLU<Eigen::MatrixXcd> harmonic(
-      std::complex<double>(0, 2 * omega) * Eigen::MatrixXcd::Identity(n, n) -
-      A.cast<std::complex<double>>());
+  const Eigen::PartialPivLU<Eigen::MatrixXcd> harmonic(std::complex<double>(0, 2 * omega) *
+                                                           Eigen::MatrixXcd::Identity(n, n) -
+                                                       A.cast<std::complex<double>>());
 
   // Conserved quantities C_k = C_k(x0) on the cycle: at order |z|^2, G_k h11 = conj(q)^T H_k q
   // (h11 = -w11 of x = x0 + z q + conj(z q) + w11 |z|^2 + ...), met by adding zero modes Z g.
@@ -345,10 +351,11 @@ HopfNormalForm hopf_normal_form(const Model& model, const Linearisation& lin,
       std::max(std::abs(values[best + 1].real() - values[best].real()), rounding) / omega;
   if (std::abs(out.l1) <= kDegenerate * out.l1_error) {
     out.criticality = Criticality::degenerate;
-    out.message = "l1 = 0 to within its error: a degenerate Hopf point, whose criticality the "
-                  "cubic normal form does not decide (a rhs without quadratic and cubic terms "
-                  "at the rest state, e.g. linear up to a saturation, has l1 = 0 and its cycle "
-                  "is born at a finite amplitude)";
+    out.message =
+        "l1 = 0 to within its error: a degenerate Hopf point, whose criticality the "
+        "cubic normal form does not decide (a rhs without quadratic and cubic terms "
+        "at the rest state, e.g. linear up to a saturation, has l1 = 0 and its cycle "
+        "is born at a finite amplitude)";
   } else {
     out.criticality = out.l1 < 0 ? Criticality::supercritical : Criticality::subcritical;
   }

@@ -33,16 +33,16 @@ std::string criticality_name(Criticality criticality);
 
 struct HopfNormalForm {
   Criticality criticality = Criticality::not_computed;
-  std::string message;             ///< why not computed, or what degenerate means here
-  std::complex<double> eigenvalue; ///< the critical eigenvalue mu + i omega, omega > 0
-  Eigen::VectorXcd q;              ///< A q = lambda q, q^H q = 1, Re q orthogonal to Im q
-  Eigen::VectorXcd p;              ///< A^T p = conj(lambda) p, p^H q = 1
+  std::string message;              ///< why not computed, or what degenerate means here
+  std::complex<double> eigenvalue;  ///< the critical eigenvalue mu + i omega, omega > 0
+  Eigen::VectorXcd q;               ///< A q = lambda q, q^H q = 1, Re q orthogonal to Im q
+  Eigen::VectorXcd p;               ///< A^T p = conj(lambda) p, p^H q = 1
   /// The cubic coefficient of the normal form, 1/(s [x]^2). With a drift along a symmetry
   /// (hopf.cpp, "The drift") its imaginary part leaves out the phase the drift adds.
   std::complex<double> c1;
-  double l1 = 0;                   ///< Re(c1) / omega (Kuznetsov's normalisation), 1/[x]^2
-  double l1_error = 0;             ///< estimated error of l1 (finite differences)
-  double step = 0;                 ///< the difference step along the unit directions used
+  double l1 = 0;        ///< Re(c1) / omega (Kuznetsov's normalisation), 1/[x]^2
+  double l1_error = 0;  ///< estimated error of l1 (finite differences)
+  double step = 0;      ///< the difference step along the unit directions used
   int rhs_evaluations = 0;
 };
 

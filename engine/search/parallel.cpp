@@ -47,7 +47,8 @@ namespace {
 
 [[noreturn]] void refuse_threads(const std::string& source, const std::string& written) {
   throw StudyError(source + " asks for " + written + " threads, more than the limit of " +
-                   std::to_string(max_threads()) + " (1024, or the machine's hardware threads "
+                   std::to_string(max_threads()) +
+                   " (1024, or the machine's hardware threads "
                    "where it has more: beyond its cores threads only share them)");
 }
 
@@ -111,9 +112,12 @@ void start_threads(int threads) {
   released.notify_all();
   for (std::thread& t : trial) t.join();
   if (!refusal.empty()) {
-    throw StudyError("cannot start " + std::to_string(threads) + " threads: the system refused "
-                     "thread " + std::to_string(trial.size() + 2) + " of " +
-                     std::to_string(threads) + " (" + refusal + "; a limit on memory or "
+    throw StudyError("cannot start " + std::to_string(threads) +
+                     " threads: the system refused "
+                     "thread " +
+                     std::to_string(trial.size() + 2) + " of " + std::to_string(threads) + " (" +
+                     refusal +
+                     "; a limit on memory or "
                      "processes, ulimit -v or ulimit -u?): give fewer with --threads");
   }
 #pragma omp parallel num_threads(threads)

@@ -100,8 +100,8 @@ class Criterion {
     if (spec_.criterion == ThresholdCriterion::observable) {
       observable_ = model.observable_index(spec_.observable);
       if (observable_ < 0) {
-        throw SearchError("threshold.observable: model '" + model.name +
-                          "' has no observable '" + spec_.observable + "'");
+        throw SearchError("threshold.observable: model '" + model.name + "' has no observable '" +
+                          spec_.observable + "'");
       }
     }
   }
@@ -123,7 +123,8 @@ class Criterion {
     if (spec_.criterion == ThresholdCriterion::growth_rate) {
       const std::optional<Linearisation> lin = instance->linearisation();
       if (!lin) {
-        throw SearchError("threshold: model '" + model_.name + "' has no rest state to "
+        throw SearchError("threshold: model '" + model_.name +
+                          "' has no rest state to "
                           "linearise (use criterion: observable)");
       }
       value.mode = leading_mode(*lin);
@@ -159,11 +160,11 @@ bool non_negative(double g) { return g >= 0; }
 struct Refinement {
   Criterion* criterion = nullptr;
   std::span<const double> axis_values;
-  double& lower;                        ///< current bracket
+  double& lower;  ///< current bracket
   double& upper;
-  bool lower_non_negative = false;      ///< sign class of g at `lower`
+  bool lower_non_negative = false;                           ///< sign class of g at `lower`
   std::vector<std::pair<double, CriterionValue>> evaluated;  ///< the scan's bracket first
-  int& evaluations;                                           ///< new ones
+  int& evaluations;                                          ///< new ones
   std::exception_ptr error;
 
   CriterionValue evaluate(double p) {
@@ -174,8 +175,10 @@ struct Refinement {
     ++evaluations;
     const double g = evaluated.back().second.g;
     if (p > lower && p < upper) {
-      if (non_negative(g) == lower_non_negative) lower = p;
-      else upper = p;
+      if (non_negative(g) == lower_non_negative)
+        lower = p;
+      else
+        upper = p;
     }
     return evaluated.back().second;
   }
@@ -212,8 +215,10 @@ std::string cobyla(Refinement& refinement, double xtol, int max_evaluations, boo
   nlopt::opt optimizer(nlopt::LN_COBYLA, 1);
   optimizer.set_lower_bounds(std::vector<double>{refinement.lower});
   optimizer.set_upper_bounds(std::vector<double>{refinement.upper});
-  if (rising) optimizer.set_min_objective(objective, nullptr);
-  else optimizer.set_max_objective(objective, nullptr);
+  if (rising)
+    optimizer.set_min_objective(objective, nullptr);
+  else
+    optimizer.set_max_objective(objective, nullptr);
   optimizer.add_inequality_constraint(constraint, &refinement, 0.0);
   optimizer.set_xtol_abs(xtol);
   optimizer.set_maxeval(max_evaluations);
@@ -264,10 +269,14 @@ void locate_point(ThresholdPoint& point, std::span<const double> axis_values,
   // 2. refine: COBYLA, then bisection of whatever bracket it leaves
   point.bracket_lower = grid[cross];
   point.bracket_upper = grid[cross + 1];
-  Refinement refinement{criteria[static_cast<std::size_t>(thread)].get(), axis_values,
-                        point.bracket_lower, point.bracket_upper, non_negative(g[cross].g),
+  Refinement refinement{criteria[static_cast<std::size_t>(thread)].get(),
+                        axis_values,
+                        point.bracket_lower,
+                        point.bracket_upper,
+                        non_negative(g[cross].g),
                         {{grid[cross], g[cross]}, {grid[cross + 1], g[cross + 1]}},
-                        point.evaluations, {}};
+                        point.evaluations,
+                        {}};
   const bool rising = !refinement.lower_non_negative;
   const int reserve = bisection_steps(refinement.upper - refinement.lower, spec.xtol);
   if (reserve > 0 && spec.max_evaluations > reserve) {  // reserve 0: the scan's is at xtol
@@ -308,9 +317,9 @@ void locate_point(ThresholdPoint& point, std::span<const double> axis_values,
                     "brought it to xtol in " +
                     std::to_string(point.evaluations - cobyla_evaluations) + " evaluations";
   } else if (!after_cobyla && point.evaluations > 0) {
-    point.message = "bisection only: max_evaluations = " +
-                    std::to_string(spec.max_evaluations) + " leaves COBYLA nothing beyond the " +
-                    std::to_string(reserve) + " evaluations bisection may need";
+    point.message = "bisection only: max_evaluations = " + std::to_string(spec.max_evaluations) +
+                    " leaves COBYLA nothing beyond the " + std::to_string(reserve) +
+                    " evaluations bisection may need";
   }
   if (spec.criterion == ThresholdCriterion::growth_rate) {
     const double h = kSpeedStep * (spec.upper - spec.lower);
@@ -319,13 +328,13 @@ void locate_point(ThresholdPoint& point, std::span<const double> axis_values,
     point.frequency = at.mode.frequency;
     point.period = point.hopf ? 2 * std::numbers::pi / at.mode.frequency : kNaN;
     try {
-      point.crossing_speed = (criterion(axis_values, point.value + h).g -
-                              criterion(axis_values, point.value - h).g) /
-                             (2 * h);
+      point.crossing_speed =
+          (criterion(axis_values, point.value + h).g - criterion(axis_values, point.value - h).g) /
+          (2 * h);
     } catch (const Error& e) {  // p* +- h may leave the parameter's bounds: keep p*
       point.crossing_speed = kNaN;
-      point.message += (point.message.empty() ? "" : "; ") +
-                       std::string("no crossing speed: ") + e.what();
+      point.message +=
+          (point.message.empty() ? "" : "; ") + std::string("no crossing speed: ") + e.what();
     }
     if (point.hopf) {
       const HopfNormalForm form = criterion.hopf(axis_values, point.value);
@@ -431,8 +440,9 @@ ThresholdResult search_threshold(const Study& study, const ModelInfo& model, con
   const ThresholdSpec& spec = *study.threshold;
   if (!(spec.lower < spec.upper) || !std::isfinite(spec.lower) || !std::isfinite(spec.upper) ||
       !(spec.xtol > 0) || spec.scan_points < 2 || spec.max_evaluations < 1) {
-    throw SearchError("threshold: needs a finite bracket lower < upper, xtol > 0, "
-                      "scan_points >= 2 and max_evaluations >= 1");
+    throw SearchError(
+        "threshold: needs a finite bracket lower < upper, xtol > 0, "
+        "scan_points >= 2 and max_evaluations >= 1");
   }
   if (threads < 1) threads = default_threads();
 
@@ -509,8 +519,8 @@ std::string point_name(const ThresholdResult& result, const ThresholdPoint& poin
   for (std::size_t a = 0; a < point.axis_values.size(); ++a) {
     // the shortest text that reads back as the value: the study's own spelling
     std::array<char, 32> text{};
-    const auto written = std::to_chars(text.data(), text.data() + text.size(),
-                                       point.axis_values[a]);
+    const auto written =
+        std::to_chars(text.data(), text.data() + text.size(), point.axis_values[a]);
     name += (a > 0 ? ", " : "") +
             (a < result.point_axes.size() ? result.point_axes[a] : "axis " + std::to_string(a)) +
             " = " + std::string(text.data(), written.ptr);
@@ -534,8 +544,8 @@ std::string threshold_failure(const ThresholdResult& result) {
   if (missed == 0) return {};
   std::string failure = "threshold on " + result.spec.parameter + ": not found";
   if (count > 1) {
-    failure += " at " + std::to_string(missed) + " of the " + std::to_string(count) +
-               " curve points";
+    failure +=
+        " at " + std::to_string(missed) + " of the " + std::to_string(count) + " curve points";
   }
   failure += ": " + named;
   if (missed > kNamedFailures) {

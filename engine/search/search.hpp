@@ -28,10 +28,10 @@ namespace oddsweep {
 
 /// The leading deformation mode of a linearisation.
 struct LeadingMode {
-  double growth_rate = 0;    ///< Re(lambda), 1/s
-  double frequency = 0;      ///< |Im(lambda)|, rad/s (0 for a real eigenvalue)
-  bool complex_pair = false; ///< a conjugate pair (a crossing of it is a Hopf bifurcation)
-  int excluded = 0;          ///< eigenvalues excluded as zero or unobserved modes
+  double growth_rate = 0;           ///< Re(lambda), 1/s
+  double frequency = 0;             ///< |Im(lambda)|, rad/s (0 for a real eigenvalue)
+  bool complex_pair = false;        ///< a conjugate pair (a crossing of it is a Hopf bifurcation)
+  int excluded = 0;                 ///< eigenvalues excluded as zero or unobserved modes
   std::complex<double> eigenvalue;  ///< the leading eigenvalue itself
   Eigen::VectorXcd eigenvector;     ///< its eigenvector, unit norm
 };
@@ -53,13 +53,13 @@ struct ThresholdPoint {
   double criterion = kNotComputed;  ///< g(p*)
   /// The final bracket: g has one sign class at each end (NaN where the scan found none).
   double bracket_lower = kNotComputed, bracket_upper = kNotComputed;
-  int evaluations = 0;              ///< criterion evaluations made by the refinement
-  std::string nlopt_result;         ///< NLopt's result code name ("" where COBYLA did not run)
-  bool roundoff_limited = false;    ///< the bracket reached adjacent doubles before xtol
+  int evaluations = 0;            ///< criterion evaluations made by the refinement
+  std::string nlopt_result;       ///< NLopt's result code name ("" where COBYLA did not run)
+  bool roundoff_limited = false;  ///< the bracket reached adjacent doubles before xtol
   // growth_rate criterion only
-  bool hopf = false;                ///< the crossing mode is a complex pair
-  double frequency = kNotComputed;  ///< rad/s at p*
-  double period = kNotComputed;     ///< 2 pi / frequency, s
+  bool hopf = false;                     ///< the crossing mode is a complex pair
+  double frequency = kNotComputed;       ///< rad/s at p*
+  double period = kNotComputed;          ///< 2 pi / frequency, s
   double crossing_speed = kNotComputed;  ///< d Re(lambda) / dp at p*
   // Hopf points (hopf.hpp): the first Lyapunov coefficient and the predicted cycle
   // x = x* + 2 r Re(q e^{i omega t}), |q| = 1, r^2 = radius_squared_slope (p - p*) on the side
@@ -72,11 +72,11 @@ struct ThresholdPoint {
 
 struct ThresholdResult {
   ThresholdSpec spec;
-  std::string algorithm;                 ///< e.g. "NLOPT_LN_COBYLA"
-  std::vector<Axis> curve_axes;          ///< the axes the curve runs over (may be empty)
-  std::vector<std::string> point_axes;   ///< the names of every point's axis_values
-  std::vector<ThresholdPoint> points;    ///< row-major over curve_axes
-  std::string note;                      ///< caveats (observable criterion bias)
+  std::string algorithm;                ///< e.g. "NLOPT_LN_COBYLA"
+  std::vector<Axis> curve_axes;         ///< the axes the curve runs over (may be empty)
+  std::vector<std::string> point_axes;  ///< the names of every point's axis_values
+  std::vector<ThresholdPoint> points;   ///< row-major over curve_axes
+  std::string note;                     ///< caveats (observable criterion bias)
 };
 
 /// Locates the study's threshold at every curve point (study.threshold must be set), with

@@ -49,8 +49,8 @@ void ResultWriter::Impl::write_calibration(const CalibrationResult& c) {
     return same ? units.front() : "see " + where;
   };
   // One 1-D subgroup: an index scale and the datasets along it.
-  const auto indexed = [&](const std::string& name, const std::string& dimension,
-                           std::size_t count, const std::string& meaning) {
+  const auto indexed = [&](const std::string& name, const std::string& dimension, std::size_t count,
+                           const std::string& meaning) {
     Group subgroup = create_group(h5, g, name);
     std::vector<Dataset> scale;
     scale.push_back(create_index_scale(h5, subgroup.get(), dimension, count));
@@ -68,14 +68,15 @@ void ResultWriter::Impl::write_calibration(const CalibrationResult& c) {
   const std::string value_units = common_units(parameter_units, "units");
   const auto along_parameter = [&](const std::string& name, const std::string& units,
                                    const std::string& long_name, auto value_of) {
-    write_described(h5, parameters.get(), name, string_type.get(), parameter_dims,
-                    parameter_scale, units, long_name, values_of(c.parameters, value_of), false);
+    write_described(h5, parameters.get(), name, string_type.get(), parameter_dims, parameter_scale,
+                    units, long_name, values_of(c.parameters, value_of), false);
   };
   using Fitted = CalibratedValue;
   along_parameter("name", "1", "fitted symbol", [](const Fitted& p) { return p.name; });
   along_parameter("units", "1", "units of the symbol", [](const Fitted& p) { return p.units; });
   along_parameter("value", value_units, "fitted value", [](const Fitted& p) { return p.value; });
-  along_parameter("start", value_units, "start of the fit", [](const Fitted& p) { return p.start; });
+  along_parameter("start", value_units, "start of the fit",
+                  [](const Fitted& p) { return p.start; });
   along_parameter("lower", value_units, "lower bound of the fit",
                   [](const Fitted& p) { return p.lower; });
   along_parameter("upper", value_units, "upper bound of the fit",
@@ -124,8 +125,8 @@ void ResultWriter::Impl::write_calibration(const CalibrationResult& c) {
   auto [history, history_scales] = indexed("history", "evaluation", c.history_loss.size(),
                                            "index of the loss evaluation, in order");
   const std::array<hsize_t, 1> evaluations{c.history_loss.size()};
-  write_described(h5, history.get(), "loss", string_type.get(), evaluations, history_scales,
-                  "1", "loss", c.history_loss, false);
+  write_described(h5, history.get(), "loss", string_type.get(), evaluations, history_scales, "1",
+                  "loss", c.history_loss, false);
   history_scales.push_back(Dataset{h5.id(H5Dopen2(g, "parameters/parameter", H5P_DEFAULT),
                                          "open calibration/parameters/parameter")});
   const std::array<hsize_t, 2> trials{c.history_loss.size(), c.parameters.size()};
@@ -150,10 +151,10 @@ std::optional<StoredCalibration> read_stored_calibration(const std::string& path
   const OpenedResults results(path);
   const Hdf5Calls& h5 = results.h5;
   if (H5Lexists(results.file.get(), "calibration", H5P_DEFAULT) <= 0) return std::nullopt;
-  const Group group{h5.id(H5Gopen2(results.file.get(), "calibration", H5P_DEFAULT),
-                          "open /calibration")};
-  const Group parameters{h5.id(H5Gopen2(group.get(), "parameters", H5P_DEFAULT),
-                               "open /calibration/parameters")};
+  const Group group{
+      h5.id(H5Gopen2(results.file.get(), "calibration", H5P_DEFAULT), "open /calibration")};
+  const Group parameters{
+      h5.id(H5Gopen2(group.get(), "parameters", H5P_DEFAULT), "open /calibration/parameters")};
   StoredCalibration stored;
   for_each_block<char*>(h5, parameters.get(), "name", utf8_string_type(h5).get(),
                         [&](std::span<char* const> b) {

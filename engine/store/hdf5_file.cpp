@@ -58,8 +58,8 @@ double process_cpu_seconds() {
 
 struct Watchdog {
   std::mutex mutex;
-  std::string file;               ///< the latest watched file, for the message
-  int watches = 0;                ///< ReadWatch objects alive
+  std::string file;                 ///< the latest watched file, for the message
+  int watches = 0;                  ///< ReadWatch objects alive
   std::atomic<double> progress{0};  ///< process CPU time at the last HDF5 call that returned
 };
 
@@ -102,10 +102,12 @@ Watchdog& watchdog() {
 
 char g_fault_message[1024];
 std::size_t g_fault_message_size = 0;
-struct sigaction g_previous_segv {}, g_previous_bus {};
+struct sigaction g_previous_segv {
+}, g_previous_bus{};
 
 extern "C" void on_fault_in_read(int) {
-  [[maybe_unused]] const ssize_t written = ::write(STDERR_FILENO, g_fault_message, g_fault_message_size);
+  [[maybe_unused]] const ssize_t written =
+      ::write(STDERR_FILENO, g_fault_message, g_fault_message_size);
   std::_Exit(exit_io);
 }
 
@@ -128,7 +130,8 @@ void catch_faults([[maybe_unused]] const std::string& file) {
       "some damaged files (the file is damaged or not written by oddsweep: run the study, or "
       "the shard, again)\n",
       file.c_str());
-  g_fault_message_size = n < 0 ? 0 : std::min(static_cast<std::size_t>(n), sizeof g_fault_message - 1);
+  g_fault_message_size =
+      n < 0 ? 0 : std::min(static_cast<std::size_t>(n), sizeof g_fault_message - 1);
   use_fault_stack();
   struct sigaction fault {};
   fault.sa_handler = on_fault_in_read;

@@ -121,7 +121,7 @@ void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, const Study& st
                const std::function<std::vector<double>(hsize_t)>& point,
                const std::function<void(JobResult&&, hsize_t)>& on_row) {
   const Datatype string_type = utf8_string_type(h5);
-  std::vector<std::string> per_job = {"status", "solver_steps", "message", "row_checksum",
+  std::vector<std::string> per_job = {"status", "solver_steps", "message",  "row_checksum",
                                       "rtol",   "atol",         "max_steps"};
   for (const auto& name : study.observables) per_job.push_back(name);
   for (const auto& name : per_job) {
@@ -141,8 +141,8 @@ void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, const Study& st
   for (const auto& name : study.observables) observable_readers.emplace_back(h5, parent, name);
   const auto check_size = [&](const BlockReader& reader, const std::string& name) {
     if (reader.size() != count) {
-      damaged(h5, "dataset '" + name + "' holds " + std::to_string(reader.size()) +
-                      " values for " + std::to_string(count) + " jobs");
+      damaged(h5, "dataset '" + name + "' holds " + std::to_string(reader.size()) + " values for " +
+                      std::to_string(count) + " jobs");
     }
   };
   check_size(status_reader, "status");
@@ -209,8 +209,9 @@ void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, const Study& st
       for (const auto& values : observables) row.observables.push_back(values[i]);
       if (series_root != H5I_INVALID_HID) read_series(h5, series_root, model, row);
       if (row_checksum(row, point(first + i), recorded) != checksums[i]) {
-        damaged(h5, job + "'s row does not match its checksum (row_checksum, which covers its "
-                          "values, its settings and its point)");
+        damaged(h5, job +
+                        "'s row does not match its checksum (row_checksum, which covers its "
+                        "values, its settings and its point)");
       }
       on_row(std::move(row), first + i);
     }
@@ -238,9 +239,8 @@ void read_results(const std::string& path, const Study& study, const ModelInfo& 
       [&](JobResult&& row, hsize_t) { on_row(std::move(row)); });
 }
 
-void read_refined_results(
-    const std::string& path, const Study& study, const ModelInfo& model,
-    const std::function<void(JobResult&&, std::vector<double>&&)>& on_row) {
+void read_refined_results(const std::string& path, const Study& study, const ModelInfo& model,
+                          const std::function<void(JobResult&&, std::vector<double>&&)>& on_row) {
   QuietHdf5 quiet;
   const OpenedResults results(path);
   const Hdf5Calls& h5 = results.h5;
@@ -249,10 +249,9 @@ void read_refined_results(
   const std::uint64_t grid = Plan(study, model).grid_job_count();
   // The jobs' indices and coordinates first (a refined table is small: at most max_jobs).
   std::vector<std::int64_t> jobs;
-  for_each_block<std::int64_t>(h5, group.get(), "job", H5T_NATIVE_INT64,
-                               [&](std::span<const std::int64_t> b) {
-                                 jobs.insert(jobs.end(), b.begin(), b.end());
-                               });
+  for_each_block<std::int64_t>(
+      h5, group.get(), "job", H5T_NATIVE_INT64,
+      [&](std::span<const std::int64_t> b) { jobs.insert(jobs.end(), b.begin(), b.end()); });
   for (const std::int64_t job : jobs) {
     if (job < 0 || static_cast<std::uint64_t>(job) < grid) {
       damaged(h5, "/refined holds job " + std::to_string(job) + ", not one after the grid's " +
@@ -262,15 +261,13 @@ void read_refined_results(
   std::vector<std::vector<double>> coordinates;
   for (const Axis& axis : study.axes) {
     coordinates.emplace_back();
-    for_each_block<double>(h5, group.get(), axis.name, H5T_NATIVE_DOUBLE,
-                           [&](std::span<const double> b) {
-                             coordinates.back().insert(coordinates.back().end(), b.begin(),
-                                                       b.end());
-                           });
+    for_each_block<double>(
+        h5, group.get(), axis.name, H5T_NATIVE_DOUBLE, [&](std::span<const double> b) {
+          coordinates.back().insert(coordinates.back().end(), b.begin(), b.end());
+        });
     if (coordinates.back().size() != jobs.size()) {
-      damaged(h5, "/refined/" + axis.name + " holds " +
-                      std::to_string(coordinates.back().size()) + " values for " +
-                      std::to_string(jobs.size()) + " jobs");
+      damaged(h5, "/refined/" + axis.name + " holds " + std::to_string(coordinates.back().size()) +
+                      " values for " + std::to_string(jobs.size()) + " jobs");
     }
   }
   const auto refined_point = [&](hsize_t k) {
@@ -280,8 +277,8 @@ void read_refined_results(
   };
   read_rows(
       h5, group.get(), jobs.size(), study, model, H5I_INVALID_HID,
-      [&](hsize_t k) { return static_cast<std::uint64_t>(jobs[k]); },
-      refined_point, [&](JobResult&& row, hsize_t k) { on_row(std::move(row), refined_point(k)); });
+      [&](hsize_t k) { return static_cast<std::uint64_t>(jobs[k]); }, refined_point,
+      [&](JobResult&& row, hsize_t k) { on_row(std::move(row), refined_point(k)); });
 }
 
 }  // namespace oddsweep

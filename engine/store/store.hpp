@@ -73,7 +73,7 @@ struct RunProvenance {
   std::string started;   ///< ISO 8601 UTC
   std::string finished;  ///< ISO 8601 UTC
   int threads = 1;
-  int ranks = 1;          ///< MPI ranks
+  int ranks = 1;  ///< MPI ranks
   std::string command_line;
   std::string study_text_sha256;  ///< SHA-256 of the study file's text as read
   /// How the rows came to be, when not by one plain run: resumed runs, retried jobs and the
@@ -83,12 +83,12 @@ struct RunProvenance {
 
 /// The refined jobs of a study's `refine:` block (engine/study/refine.hpp), for /refined.
 struct RefinedTable {
-  std::vector<std::string> axes;             ///< the sweep's axes, file order
-  std::vector<std::vector<double>> points;   ///< per refined job: its axis values
-  std::vector<std::int32_t> levels;          ///< per refined job: its level, 1, 2, ...
-  std::vector<JobResult> rows;               ///< per refined job, in job order
-  std::int32_t level_count = 0;              ///< levels run
-  bool ran = true;          ///< false: refinement did not run (a shard, a merge of shards)
+  std::vector<std::string> axes;            ///< the sweep's axes, file order
+  std::vector<std::vector<double>> points;  ///< per refined job: its axis values
+  std::vector<std::int32_t> levels;         ///< per refined job: its level, 1, 2, ...
+  std::vector<JobResult> rows;              ///< per refined job, in job order
+  std::int32_t level_count = 0;             ///< levels run
+  bool ran = true;  ///< false: refinement did not run (a shard, a merge of shards)
   bool budget_reached = false;
   std::string stop_reason;  ///< why it ended, or why it did not run
 };
@@ -141,8 +141,8 @@ class ResultWriter {
   /// float64 dataset per axis (the job's coordinates, attrs units, long_name, named in the CF
   /// attribute `coordinates` of the others), level (int32), one float64 per study
   /// observable (NaN fill, _FillValue), status, message, solver_steps, rtol, atol,
-  /// max_steps and row_checksum as the grid's. Readable as xarray.open_dataset(path, group="refined", engine="h5netcdf").
-  /// Throws StoreError when written twice.
+  /// max_steps and row_checksum as the grid's. Readable as xarray.open_dataset(path,
+  /// group="refined", engine="h5netcdf"). Throws StoreError when written twice.
   void write_refined(const RefinedTable& table, const Study& study);
   /// Copies the /refined group of `source` as it is (a file whose rows this one is built
   /// from, searched again); nothing when it has none.
@@ -168,7 +168,7 @@ struct ResultsHeader {
   std::uint64_t job_count = 0;
   std::uint32_t shard_index = 0;  ///< 0 of 1 for a complete (unsharded) file
   std::uint32_t shard_count = 1;
-  std::string history;            ///< /provenance/history ("" when absent)
+  std::string history;  ///< /provenance/history ("" when absent)
 };
 /// Throws StoreError for a missing, non-HDF5 or non-oddsweep file, and for a shard index and
 /// count that are not 0 <= index < count.

@@ -64,8 +64,8 @@ std::string dataset_units(const Hdf5Calls& h5, hid_t parent, const std::string& 
 /// "calibration: Sigma = 0.3369 (NLOPT_XTOL_REACHED, 18 evaluations; applied)".
 void summarize_calibration(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
   const Group group{h5.id(H5Gopen2(file, "calibration", H5P_DEFAULT), "open /calibration")};
-  const Group parameters{h5.id(H5Gopen2(group.get(), "parameters", H5P_DEFAULT),
-                               "open /calibration/parameters")};
+  const Group parameters{
+      h5.id(H5Gopen2(group.get(), "parameters", H5P_DEFAULT), "open /calibration/parameters")};
   std::vector<std::string> names;
   for_each_block<char*>(h5, parameters.get(), "name", utf8_string_type(h5).get(),
                         [&](std::span<char* const> b) {
@@ -75,10 +75,9 @@ void summarize_calibration(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
                           }
                         });
   std::vector<double> values;
-  for_each_block<double>(h5, parameters.get(), "value", H5T_NATIVE_DOUBLE,
-                         [&](std::span<const double> b) {
-                           values.insert(values.end(), b.begin(), b.end());
-                         });
+  for_each_block<double>(
+      h5, parameters.get(), "value", H5T_NATIVE_DOUBLE,
+      [&](std::span<const double> b) { values.insert(values.end(), b.begin(), b.end()); });
   out << "calibration:";
   for (std::size_t k = 0; k < names.size() && k < values.size(); ++k) {
     out << (k ? ", " : " ") << names[k] << " = " << summary_number(values[k]);
@@ -87,8 +86,8 @@ void summarize_calibration(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
   const std::string message = read_text_attribute(h5, g, "message");
   out << " (" << read_text_attribute(h5, g, "nlopt_result") << ", "
       << read_number_attribute<std::int64_t>(h5, g, "evaluations") << " evaluations; "
-      << (read_number_attribute<std::int8_t>(h5, g, "applied") ? "applied" : "not applied")
-      << ")" << (message.empty() ? "" : "\n             " + message) << "\n";
+      << (read_number_attribute<std::int8_t>(h5, g, "applied") ? "applied" : "not applied") << ")"
+      << (message.empty() ? "" : "\n             " + message) << "\n";
 }
 
 /// "refined:     412 jobs in 4 level(s) on regime (class), 395 ok: depth 4 reached; the uniform
@@ -105,9 +104,8 @@ void summarize_refined(const Hdf5Calls& h5, hid_t file, std::uint64_t grid_jobs,
                                });
   const auto levels = read_number_attribute<std::int64_t>(h5, g, "levels");
   out << "refined:     " << jobs << " jobs in " << levels << " level(s) on "
-      << read_text_attribute(h5, g, "observable") << " ("
-      << read_text_attribute(h5, g, "criterion") << "), " << ok << " ok: "
-      << read_text_attribute(h5, g, "stop_reason");
+      << read_text_attribute(h5, g, "observable") << " (" << read_text_attribute(h5, g, "criterion")
+      << "), " << ok << " ok: " << read_text_attribute(h5, g, "stop_reason");
   if (read_number_attribute<std::int8_t>(h5, g, "ran") != 0) {
     // The cells of the last level are 2^levels times finer along each refined axis.
     const std::vector<std::string> refined = split_words(read_text_attribute(h5, g, "axes"));
@@ -119,9 +117,8 @@ void summarize_refined(const Hdf5Calls& h5, hid_t file, std::uint64_t grid_jobs,
                      : n;
     }
     const double run = static_cast<double>(jobs + grid_jobs);
-    out << "; the uniform grid of the final cell size has " << summary_number(uniform)
-        << " jobs (" << summary_number(uniform / run) << "x the " << jobs << " + " << grid_jobs
-        << " run)";
+    out << "; the uniform grid of the final cell size has " << summary_number(uniform) << " jobs ("
+        << summary_number(uniform / run) << "x the " << jobs << " + " << grid_jobs << " run)";
   }
   out << "\n";
 }
@@ -129,10 +126,9 @@ void summarize_refined(const Hdf5Calls& h5, hid_t file, std::uint64_t grid_jobs,
 /// A dataset of flags (int8) whole: one byte a threshold point.
 std::vector<std::int8_t> read_flags(const Hdf5Calls& h5, hid_t parent, const std::string& name) {
   std::vector<std::int8_t> flags;
-  for_each_block<std::int8_t>(h5, parent, name, H5T_NATIVE_INT8,
-                              [&](std::span<const std::int8_t> b) {
-                                flags.insert(flags.end(), b.begin(), b.end());
-                              });
+  for_each_block<std::int8_t>(
+      h5, parent, name, H5T_NATIVE_INT8,
+      [&](std::span<const std::int8_t> b) { flags.insert(flags.end(), b.begin(), b.end()); });
   return flags;
 }
 
@@ -184,8 +180,8 @@ void summarize_threshold(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
   const auto points = static_cast<std::uint64_t>(found.size());
   const auto found_count = static_cast<std::uint64_t>(std::count(found.begin(), found.end(), 1));
   const std::uint64_t missed = points - found_count;
-  out << "threshold:   " << parameter << " by " << read_text_attribute(h5, g, "criterion")
-      << " (" << read_text_attribute(h5, g, "algorithm") << "): ";
+  out << "threshold:   " << parameter << " by " << read_text_attribute(h5, g, "criterion") << " ("
+      << read_text_attribute(h5, g, "algorithm") << "): ";
   if (points == 1) {
     if (found_count == 1) {
       out << parameter << "* = " << summary_number(value.min) << " " << units << "\n";
@@ -296,8 +292,7 @@ std::string summarize_results(const std::string& path) {
                                  jobs += b.size();
                                  for (std::int32_t code : b) ++status_counts[code];
                                });
-  out << "jobs:        " << jobs << " (" << text("combine") << " of " << axes.size()
-      << " axes)\n";
+  out << "jobs:        " << jobs << " (" << text("combine") << " of " << axes.size() << " axes)\n";
   if (!axes.empty()) out << "axes:\n";
   for (const auto& axis : axes) {
     const Range range = value_range(h5, root, axis);
@@ -342,8 +337,7 @@ std::string summarize_results(const std::string& path) {
     const Group series{h5.id(H5Gopen2(root, "series", H5P_DEFAULT), "open /series")};
     const Attribute jobs_attribute{
         h5.id(H5Aopen(series.get(), "jobs", H5P_DEFAULT), "read attribute 'jobs'")};
-    const Dataspace jobs_space{
-        h5.id(H5Aget_space(jobs_attribute.get()), "read attribute 'jobs'")};
+    const Dataspace jobs_space{h5.id(H5Aget_space(jobs_attribute.get()), "read attribute 'jobs'")};
     out << "series:      " << read_text_attribute(h5, series.get(), "series") << " of "
         << H5Sget_simple_extent_npoints(jobs_space.get()) << " recorded job(s)\n";
   }
@@ -356,9 +350,8 @@ std::string summarize_results(const std::string& path) {
     const std::int64_t threads =
         has_attribute(g, "threads") ? read_number_attribute<std::int64_t>(h5, g, "threads") : 0;
     const std::string user = p("user");
-    out << "provenance:  " << (user.empty() ? "" : user + "@") << p("host") << ", "
-        << p("started") << " to "
-        << p("finished") << ", " << threads << " threads\n"
+    out << "provenance:  " << (user.empty() ? "" : user + "@") << p("host") << ", " << p("started")
+        << " to " << p("finished") << ", " << threads << " threads\n"
         << "command:     " << p("command_line") << "\n";
   }
   return out.str();

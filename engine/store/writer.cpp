@@ -192,14 +192,13 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   // Status codes are flags, not measurements: no _FillValue attribute, so that xarray keeps
   // them as integers (not_run is a flag value of its own).
   const std::int32_t not_run = static_cast<std::int32_t>(JobStatus::not_run);
-  status = create_per_job("status", H5T_STD_I32LE, {H5T_NATIVE_INT32, &not_run}, "1",
-                          "job status");
+  status = create_per_job("status", H5T_STD_I32LE, {H5T_NATIVE_INT32, &not_run}, "1", "job status");
   describe_status_flags(h5, status.get());
-  message = create_per_job("message", string_type.get(), {}, "1",
-                           "why the job failed (empty when ok)");
+  message =
+      create_per_job("message", string_type.get(), {}, "1", "why the job failed (empty when ok)");
   const std::int64_t no_steps = 0;
-  solver_steps = create_per_job("solver_steps", H5T_STD_I64LE, {H5T_NATIVE_INT64, &no_steps},
-                                "1", "internal integrator steps of the job");
+  solver_steps = create_per_job("solver_steps", H5T_STD_I64LE, {H5T_NATIVE_INT64, &no_steps}, "1",
+                                "internal integrator steps of the job");
 
   // The settings a job ran with: the study's (root attributes rtol, atol, max_steps), or
   // those of a `--retry-failed` that recomputed it (RowSettings).
@@ -322,8 +321,8 @@ void ResultWriter::Impl::write_run(std::span<const JobResult> results,
                                    std::span<const std::size_t> run) {
   const hsize_t first = results[run.front()].index;
   const hsize_t count = run.size();
-  const std::string jobs = "jobs " + std::to_string(first) + ".." +
-                           std::to_string(first + count - 1);
+  const std::string jobs =
+      "jobs " + std::to_string(first) + ".." + std::to_string(first + count - 1);
   const Dataspace file_space = select_row_major_range(h5, shape, first, count);
   const std::array<hsize_t, 1> memory_dims{count};
   const Dataspace memory_space = simple_space(h5, memory_dims);
@@ -372,8 +371,7 @@ void ResultWriter::Impl::write_series(const JobResult& r) {
     h5.ok(H5Ldelete(series_group.get(), name.c_str(), H5P_DEFAULT), "replace series/" + name);
   }
   const Group group = create_group(h5, series_group.get(), name);
-  const Dataset time =
-      create_scale(h5, group.get(), "time", r.series_times, /*compress=*/true);
+  const Dataset time = create_scale(h5, group.get(), "time", r.series_times, /*compress=*/true);
   describe(h5, time.get(), "s", "time");
 
   // The concatenated series as a samples x row_width array; each dataset takes its columns.
@@ -413,9 +411,8 @@ void ResultWriter::Impl::write_provenance(const RunProvenance& provenance) {
     group = create_group(h5, file.get(), "provenance");
   }
   const hid_t g = group.get();
-  for (const char* name :
-       {"host", "user", "started", "finished", "threads", "ranks", "command_line", "history",
-        "study_text_sha256"}) {
+  for (const char* name : {"host", "user", "started", "finished", "threads", "ranks",
+                           "command_line", "history", "study_text_sha256"}) {
     if (H5Aexists(g, name) > 0) h5.ok(H5Adelete(g, name), std::string("replace ") + name);
   }
   attribute_text(h5, g, "host", provenance.host);
@@ -441,10 +438,9 @@ void ResultWriter::Impl::copy_group(const OpenedResults& from, const std::string
   // HDF5 copies the references inside the dimension-scale attributes as they are (it does
   // not rewrite references held in variable-length attributes), so they point nowhere in
   // this file: drop them and attach the copied scales as the source attaches its own.
-  const Group source_group{h5.id(H5Gopen2(from.file.get(), group.c_str(), H5P_DEFAULT),
-                                 "open the source's /" + group)};
-  const Group copy_group{h5.id(H5Gopen2(file.get(), group.c_str(), H5P_DEFAULT),
-                               "open /" + group)};
+  const Group source_group{
+      h5.id(H5Gopen2(from.file.get(), group.c_str(), H5P_DEFAULT), "open the source's /" + group)};
+  const Group copy_group{h5.id(H5Gopen2(file.get(), group.c_str(), H5P_DEFAULT), "open /" + group)};
   std::vector<std::string> links;
   const auto collect = [](hid_t, const char* link, const H5L_info_t*, void* out) -> herr_t {
     static_cast<std::vector<std::string>*>(out)->emplace_back(link);
@@ -461,7 +457,8 @@ void ResultWriter::Impl::copy_group(const OpenedResults& from, const std::string
     if (dataset) datasets.push_back(link);
   }
   for (const auto& name : datasets) {
-    const Dataset copy{h5.id(H5Dopen2(copy_group.get(), name.c_str(), H5P_DEFAULT), "open " + name)};
+    const Dataset copy{
+        h5.id(H5Dopen2(copy_group.get(), name.c_str(), H5P_DEFAULT), "open " + name)};
     for (const char* attribute : {"DIMENSION_LIST", "REFERENCE_LIST"}) {
       if (H5Aexists(copy.get(), attribute) > 0) {
         h5.ok(H5Adelete(copy.get(), attribute), "drop the copied " + std::string(attribute));
@@ -490,12 +487,12 @@ void ResultWriter::Impl::copy_group(const OpenedResults& from, const std::string
         static_cast<std::size_t>(H5Sget_simple_extent_npoints(space.get())));
     h5.ok(H5Aread(list.get(), reference_type.get(), references.data()),
           "read the references of " + name);
-    const Dataset copied_scale{h5.id(H5Dopen2(copy_group.get(), name.c_str(), H5P_DEFAULT),
-                                     "open " + name)};
+    const Dataset copied_scale{
+        h5.id(H5Dopen2(copy_group.get(), name.c_str(), H5P_DEFAULT), "open " + name)};
     for (Reference& r : references) {
-      const Dataset original{h5.id(H5Rdereference2(scale.get(), H5P_DEFAULT, H5R_OBJECT,
-                                                   &r.dataset),
-                                   "follow a reference of " + name)};
+      const Dataset original{
+          h5.id(H5Rdereference2(scale.get(), H5P_DEFAULT, H5R_OBJECT, &r.dataset),
+                "follow a reference of " + name)};
       char dataset_path[1024];
       if (H5Iget_name(original.get(), dataset_path, sizeof dataset_path) <= 0) {
         h5.fail("name a dataset of " + name);
@@ -511,8 +508,7 @@ void ResultWriter::Impl::copy_group(const OpenedResults& from, const std::string
 namespace {
 
 /// Flushes a file or directory to the disk.
-void fsync_path(const Hdf5Calls& h5, const std::string& path, int flags,
-                const std::string& what) {
+void fsync_path(const Hdf5Calls& h5, const std::string& path, int flags, const std::string& what) {
   const int fd = ::open(path.c_str(), flags);
   if (fd < 0) h5.fail_errno("open " + what + " to sync it");
   const int synced = ::fsync(fd);

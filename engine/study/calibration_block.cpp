@@ -32,8 +32,7 @@ namespace {
 /// crawl along the curved valleys of a least-squares loss (on the two-parameter oscillator fit
 /// of tests/engine/test_calibrate.cpp it had not reached xtol_rel = 1e-9 after 2000
 /// evaluations, where BOBYQA needs 109, Nelder-Mead 146 and Subplex 333).
-const std::vector<std::string> kCalibrationAlgorithms = {"LN_BOBYQA", "LN_NELDERMEAD",
-                                                         "LN_SBPLX"};
+const std::vector<std::string> kCalibrationAlgorithms = {"LN_BOBYQA", "LN_NELDERMEAD", "LN_SBPLX"};
 
 }  // namespace
 
@@ -103,9 +102,8 @@ CalibrationParameter StudyReader::read_calibrated(const Entry& entry) const {
       const std::string origin = fixed_.count(name) + constants_.count(name) > 0
                                      ? declared_as(name)
                                      : std::string("the model's default");
-      entry.key.fail("starts at its value in the study, " + format_number(parameter.start) +
-                     " (" + origin + "), which is outside the bounds " + range +
-                     ": give a start");
+      entry.key.fail("starts at its value in the study, " + format_number(parameter.start) + " (" +
+                     origin + "), which is outside the bounds " + range + ": give a start");
     }
   }
   return parameter;
@@ -119,8 +117,7 @@ std::string StudyReader::condition_problem(const std::string& name) const {
   if (derived_.count(name) > 0) {
     return "is " + declared_as(name) + ": set a symbol it is derived from";
   }
-  if (model_->parameter_index(name) >= 0 || constants_.count(name) > 0 ||
-      axes_.count(name) > 0) {
+  if (model_->parameter_index(name) >= 0 || constants_.count(name) > 0 || axes_.count(name) > 0) {
     return {};
   }
   std::vector<std::string> symbols;
@@ -146,9 +143,8 @@ CalibrationTarget StudyReader::read_target(const Located& at) const {
   const Map target(at, &kTargetKeys);
   CalibrationTarget t;
   t.source = "study line " + std::to_string(at.line()) + ", column " + at.column();
-  t.observable =
-      member_of(target.require("observable", "the observable to match").value,
-                model_->observables, "observables", model_->name);
+  t.observable = member_of(target.require("observable", "the observable to match").value,
+                           model_->observables, "observables", model_->name);
   t.value = number(target.require("value", "the value the observable should take").value);
   if (const Entry* sigma = target.find("sigma")) t.sigma = positive(sigma->value);
   if (const Entry* conditions = target.find("at")) {
@@ -163,8 +159,8 @@ CalibrationTarget StudyReader::read_target(const Located& at) const {
     }
   }
   for (const Axis& axis : study_.axes) {
-    const bool given = std::any_of(t.at.begin(), t.at.end(),
-                                   [&](const auto& c) { return c.first == axis.name; });
+    const bool given =
+        std::any_of(t.at.begin(), t.at.end(), [&](const auto& c) { return c.first == axis.name; });
     if (!given) {
       at.fail("sets no value for the swept axis " + axis.name +
               " (add it under at: each target is one run of the model)");
@@ -214,8 +210,7 @@ void StudyReader::read_target_data(const Located& at, CalibrationSpec& spec) con
   const auto fail = [&](std::size_t line, std::size_t column, const std::string& key,
                         const std::string& what) {
     throw StudyError(excerpt(file + ":" + std::to_string(line) + ":" + std::to_string(column) +
-                                 ": calibrate.data" + (key.empty() ? "" : "." + key) + ": " +
-                                 what,
+                                 ": calibrate.data" + (key.empty() ? "" : "." + key) + ": " + what,
                              kMaxMessage));
   };
   std::istringstream lines(contents);
@@ -241,7 +236,8 @@ void StudyReader::read_target_data(const Located& at, CalibrationSpec& spec) con
         if (!contains(kDataColumns, field.text)) {
           const std::string problem = condition_problem(field.text);
           if (!problem.empty()) {
-            fail(number_of_line, field.column, "", "column '" + excerpt(field.text) + "' " + problem);
+            fail(number_of_line, field.column, "",
+                 "column '" + excerpt(field.text) + "' " + problem);
           }
         }
         columns.push_back(field.text);
@@ -249,16 +245,18 @@ void StudyReader::read_target_data(const Located& at, CalibrationSpec& spec) con
       for (const char* required : {"observable", "value"}) {
         if (!contains(columns, required)) {
           fail(number_of_line, 1, "",
-               std::string("the header has no column '") + required + "' (columns: " +
-                   excerpt(join(columns), 2 * kMaxExcerpt) + "; a data file has observable, value, optionally sigma, "
+               std::string("the header has no column '") + required +
+                   "' (columns: " + excerpt(join(columns), 2 * kMaxExcerpt) +
+                   "; a data file has observable, value, optionally sigma, "
                    "and one column per symbol set for the row's run)");
         }
       }
       for (const Axis& axis : study_.axes) {
         if (!contains(columns, axis.name)) {
           fail(number_of_line, 1, "",
-               "no column for the swept axis " + axis.name + " (each row is one run of the "
-               "model: add the column)");
+               "no column for the swept axis " + axis.name +
+                   " (each row is one run of the "
+                   "model: add the column)");
         }
       }
       continue;
@@ -303,7 +301,8 @@ void StudyReader::read_target_data(const Located& at, CalibrationSpec& spec) con
     ++rows;
   }
   if (rows == 0) {
-    at.fail("the data file " + file + " holds no target rows (a header line, then one line "
+    at.fail("the data file " + file +
+            " holds no target rows (a header line, then one line "
             "per target)");
   }
 }

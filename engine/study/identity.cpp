@@ -65,12 +65,11 @@ std::vector<std::pair<std::string, std::string>> canonical_sections(const Study&
     const Axis& axis = study.axes[a];
     // A long axis enters by the hash of its values' text, a text of tens of megabytes that
     // is never built.
-    out.emplace_back("sweep." + axis.name,
-                     "axis " + std::to_string(a) + ", " + std::to_string(axis.values.size()) +
-                         " values: " +
-                         (axis.values.size() <= kListedValues
-                              ? numbers_text(axis.values)
-                              : "sha256 " + numbers_sha256(axis.values)));
+    out.emplace_back(
+        "sweep." + axis.name,
+        "axis " + std::to_string(a) + ", " + std::to_string(axis.values.size()) + " values: " +
+            (axis.values.size() <= kListedValues ? numbers_text(axis.values)
+                                                 : "sha256 " + numbers_sha256(axis.values)));
   }
   out.emplace_back("combine", study.combine == Combine::zip ? "zip" : "product");
   for (std::size_t d = 0; d < study.derived.size(); ++d) {
@@ -102,8 +101,8 @@ std::vector<std::pair<std::string, std::string>> canonical_sections(const Study&
   }
   if (study.refine) {
     const RefineSpec& r = *study.refine;
-    std::string text = "observable " + r.observable + ", criterion " +
-                       refine_criterion_name(r.criterion);
+    std::string text =
+        "observable " + r.observable + ", criterion " + refine_criterion_name(r.criterion);
     if (r.criterion == RefineCriterion::jump) text += ", tolerance " + format_number(r.tolerance);
     text += ", axes";
     for (const auto& axis : r.axes) text += " " + axis;
@@ -118,8 +117,8 @@ std::vector<std::pair<std::string, std::string>> canonical_sections(const Study&
                        format_number(c.ftol_abs) + ", max_evaluations " +
                        std::to_string(c.max_evaluations) + ", data sha256 " + c.data_sha256;
     for (const auto& p : c.parameters) {
-      text += "; fit " + p.name + " in [" + format_number(p.lower) + ", " +
-              format_number(p.upper) + "] from " + format_number(p.start);
+      text += "; fit " + p.name + " in [" + format_number(p.lower) + ", " + format_number(p.upper) +
+              "] from " + format_number(p.start);
     }
     for (const auto& t : c.targets) {
       text += "; target " + t.observable + " = " + format_number(t.value) + " +- " +
@@ -156,8 +155,8 @@ std::string describe_study_change(const Study& was, const Study& now) {
         std::size_t k = 0;
         while (k < a.size() && k < b.size() && a[k] == b[k]) ++k;
         if (a.size() != b.size()) {
-          change = name + ": " + std::to_string(a.size()) + " values, was " +
-                   std::to_string(b.size());
+          change =
+              name + ": " + std::to_string(a.size()) + " values, was " + std::to_string(b.size());
         } else if (k < a.size()) {
           change = name + ": value " + std::to_string(k + 1) + " is " + format_number(a[k]) +
                    ", was " + format_number(b[k]);

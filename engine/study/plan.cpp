@@ -45,7 +45,9 @@ std::string parameter_value_problem(const ParameterSpec& spec, double value) {
 
 // The model is not needed to expand a study that parse_study validated against it.
 Plan::Plan(const Study& study, const ModelInfo& /*model*/)
-    : axes_(study.axes), combine_(study.combine), job_count_(1),
+    : axes_(study.axes),
+      combine_(study.combine),
+      job_count_(1),
       refined_capacity_(study.refine ? study.refine->max_jobs : 0) {
   if (axes_.empty()) return;
   if (combine_ == Combine::zip) {
@@ -91,7 +93,8 @@ void Plan::append_points(std::span<const std::vector<double>> points) {
 
 std::vector<double> Plan::axis_values(std::uint64_t job) const {
   if (job >= job_count_ && job < job_count()) {
-    const auto first = refined_.begin() + static_cast<std::ptrdiff_t>((job - job_count_) * axes_.size());
+    const auto first =
+        refined_.begin() + static_cast<std::ptrdiff_t>((job - job_count_) * axes_.size());
     return {first, first + static_cast<std::ptrdiff_t>(axes_.size())};
   }
   const std::vector<std::size_t> indices = axis_indices(job);
@@ -129,8 +132,10 @@ struct ParameterResolver::Impl {
         return slot;
       }
     }
-    throw ModelError("cannot override '" + name + "': it is not an axis, a constant or a "
-                     "non-derived parameter of model '" + model->name + "'");
+    throw ModelError("cannot override '" + name +
+                     "': it is not an axis, a constant or a "
+                     "non-derived parameter of model '" +
+                     model->name + "'");
   }
 };
 
@@ -170,8 +175,8 @@ ParameterResolver::ParameterResolver(const Study& study, const ModelInfo& model)
         const auto slot = slot_of.find(name);
         if (slot == slot_of.end()) {
           throw ModelError("derived parameter " + d.name + " = \"" +
-                           excerpt(d.expression, kMaxQuotedExpression) +
-                           "\": unknown symbol '" + name + "'");
+                           excerpt(d.expression, kMaxQuotedExpression) + "\": unknown symbol '" +
+                           name + "'");
         }
         parser->DefineVar(name, &r.symbols[slot->second]);
       }
@@ -201,8 +206,7 @@ std::vector<double> ParameterResolver::resolve(
   Impl& r = *impl_;
   if (axis_values.size() != r.axis_slots.size()) {
     throw ModelError("resolve: got " + std::to_string(axis_values.size()) +
-                     " axis values for a plan of " + std::to_string(r.axis_slots.size()) +
-                     " axes");
+                     " axis values for a plan of " + std::to_string(r.axis_slots.size()) + " axes");
   }
   std::copy(r.initial.begin(), r.initial.end(), r.symbols.begin());
   for (std::size_t k = 0; k < axis_values.size(); ++k) r.symbols[r.axis_slots[k]] = axis_values[k];
@@ -215,8 +219,8 @@ std::vector<double> ParameterResolver::resolve(
     const ParameterSpec& spec = r.model->parameters[i];
     const std::string problem = parameter_value_problem(spec, values[i]);
     if (problem.empty()) continue;
-    std::string message = "parameter " + spec.name + " = " + format_number(values[i]) + " " +
-                          problem;
+    std::string message =
+        "parameter " + spec.name + " = " + format_number(values[i]) + " " + problem;
     if (r.formula_of[i] != nullptr) {
       message += " (derived: " + spec.name + " = " +
                  excerpt(r.formula_of[i]->expression, kMaxQuotedExpression) + ")";

@@ -73,8 +73,7 @@ class ParameterResolver {
   /// resulting value is non-finite, outside the model's bounds or not an integer where one is
   /// required; the message names the parameter and the value.
   std::vector<double> resolve(std::span<const double> axis_values,
-                              const std::string& override_name = {},
-                              double override_value = 0.0);
+                              const std::string& override_name = {}, double override_value = 0.0);
   /// The same with any number of overrides (name, value), applied in order (used by
   /// calibrations: the fitted symbols and a target's conditions).
   std::vector<double> resolve(std::span<const double> axis_values,

@@ -48,8 +48,9 @@ Refinement::Refinement(const RefineSpec& spec, const std::vector<Axis>& axes)
     }
   }
   if (refined_axes_.size() != spec.axes.size()) {
-    throw Error("refine: an axis of refine.axes is not an axis of the sweep (a bug: "
-                "parse_study checks it)");
+    throw Error(
+        "refine: an axis of refine.axes is not an axis of the sweep (a bug: "
+        "parse_study checks it)");
   }
 }
 
@@ -62,8 +63,8 @@ int Refinement::level_of(std::uint64_t job) const {
   return static_cast<int>(it - level_ends_.begin()) + 1;
 }
 
-Refinement::Verdict Refinement::verdict(
-    const Cell& cell, const std::function<double(std::uint64_t)>& value) const {
+Refinement::Verdict Refinement::verdict(const Cell& cell,
+                                        const std::function<double(std::uint64_t)>& value) const {
   std::vector<double> values;
   values.reserve(cell.corners.size());
   for (std::uint64_t job : cell.corners) values.push_back(value(job));
@@ -116,8 +117,7 @@ std::vector<Refinement::Cell> Refinement::changing_grid_cells(
   return out;
 }
 
-std::vector<double> Refinement::lattice_point(const Cell& cell,
-                                              std::span<const int> digits) const {
+std::vector<double> Refinement::lattice_point(const Cell& cell, std::span<const int> digits) const {
   std::vector<double> point = cell.lower;
   for (std::size_t j = 0; j < refined_axes_.size(); ++j) {
     const std::size_t k = refined_axes_[j];
@@ -210,7 +210,8 @@ std::vector<std::vector<double>> Refinement::next_level(
         }
         if (is_corner()) {
           std::size_t parent = 0;
-          for (std::size_t j = 0; j < r; ++j) parent |= static_cast<std::size_t>(digits[j] / 2) << j;
+          for (std::size_t j = 0; j < r; ++j)
+            parent |= static_cast<std::size_t>(digits[j] / 2) << j;
           sub.corners[c] = cell.corners[parent];
         } else {
           sub.corners[c] = known_.at(lattice_point(cell, digits));

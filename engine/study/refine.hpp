@@ -62,8 +62,9 @@ class Refinement {
 
  private:
   struct Cell {
-    std::vector<double> lower, upper;   ///< per sweep axis (equal along an axis not refined)
-    std::vector<std::uint64_t> corners; ///< 2^r jobs; bit j of the position: refined axis j at upper
+    std::vector<double> lower, upper;  ///< per sweep axis (equal along an axis not refined)
+    std::vector<std::uint64_t>
+        corners;  ///< 2^r jobs; bit j of the position: refined axis j at upper
   };
   /// What a cell's corners call for: nothing, a split, or a split its bounds cannot take
   /// (the ends of a refined interval are adjacent doubles).

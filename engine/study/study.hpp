@@ -58,21 +58,21 @@ enum class Combine { product, zip };
 
 /// Which jobs record time series, and which series.
 struct RecordSpec {
-  std::vector<std::uint64_t> jobs;   ///< job indices whose series are stored
-  std::vector<std::string> series;   ///< names from the model's series table (empty: all)
+  std::vector<std::uint64_t> jobs;  ///< job indices whose series are stored
+  std::vector<std::string> series;  ///< names from the model's series table (empty: all)
 };
 
 enum class ThresholdCriterion { growth_rate, observable };
 
 /// `threshold:` block: where the criterion crosses zero along one parameter.
 struct ThresholdSpec {
-  std::string parameter;              ///< searched parameter (model parameter or axis name)
-  double lower = 0, upper = 0;        ///< bracket
+  std::string parameter;        ///< searched parameter (model parameter or axis name)
+  double lower = 0, upper = 0;  ///< bracket
   ThresholdCriterion criterion = ThresholdCriterion::growth_rate;
-  std::string observable;             ///< for the observable criterion
-  double level = 0;                   ///< for the observable criterion: crossing level
-  double xtol = 1e-10;                ///< absolute tolerance on the parameter
-  int scan_points = 21;               ///< coarse parallel scan before refinement
+  std::string observable;  ///< for the observable criterion
+  double level = 0;        ///< for the observable criterion: crossing level
+  double xtol = 1e-10;     ///< absolute tolerance on the parameter
+  int scan_points = 21;    ///< coarse parallel scan before refinement
   int max_evaluations = 200;
 };
 
@@ -90,12 +90,12 @@ inline const char* refine_criterion_name(RefineCriterion c) {
 /// `refine:` block: after the grid of a product sweep, levels of bisection of the cells
 /// whose corners differ in `observable` (engine/study/refine.hpp says how).
 struct RefineSpec {
-  std::string observable;                ///< a stored observable of the study
+  std::string observable;  ///< a stored observable of the study
   RefineCriterion criterion = RefineCriterion::class_change;
-  double tolerance = 0;                  ///< for jump: in the observable's units, > 0
-  std::vector<std::string> axes;         ///< the refined axes (default: every axis), file order
-  int depth = 1;                         ///< levels of bisection, 1 to 30
-  std::uint64_t max_jobs = 10000;        ///< refined jobs in all (the grid's not counted)
+  double tolerance = 0;            ///< for jump: in the observable's units, > 0
+  std::vector<std::string> axes;   ///< the refined axes (default: every axis), file order
+  int depth = 1;                   ///< levels of bisection, 1 to 30
+  std::uint64_t max_jobs = 10000;  ///< refined jobs in all (the grid's not counted)
 };
 
 /// A symbol fitted by a calibration: a model parameter that is neither swept, derived nor an
@@ -111,7 +111,7 @@ struct CalibrationParameter {
 struct CalibrationTarget {
   std::string observable;  ///< a model observable
   double value = 0;
-  double sigma = 1;        ///< scale of the residual (observable - value) / sigma, > 0
+  double sigma = 1;  ///< scale of the residual (observable - value) / sigma, > 0
   std::vector<std::pair<std::string, double>> at;  ///< symbol values of this target's run
   /// Where it was given, independent of where the study is read from (a merge reads it from
   /// a shard file): "study line 12, column 5", or the data file as written and its line,
@@ -129,14 +129,14 @@ enum class CalibrationLoss {
 struct CalibrationSpec {
   std::vector<CalibrationParameter> parameters;  ///< file order
   std::vector<CalibrationTarget> targets;        ///< inline targets, then the data file's rows
-  std::string data;          ///< the data file as written in the study ("" when none)
-  std::string data_sha256;   ///< of the data file's bytes (results provenance)
+  std::string data;         ///< the data file as written in the study ("" when none)
+  std::string data_sha256;  ///< of the data file's bytes (results provenance)
   CalibrationLoss loss = CalibrationLoss::least_squares;
   std::string algorithm = "LN_BOBYQA";  ///< NLopt algorithm name without NLOPT_
-  double xtol_rel = 1e-8;    ///< relative tolerance on every fitted value
-  double ftol_abs = 0;       ///< absolute tolerance on the loss (0: not used)
-  int max_evaluations = 200; ///< loss evaluations (each runs every target once)
-  bool apply = false;        ///< run the sweep at the fitted values
+  double xtol_rel = 1e-8;               ///< relative tolerance on every fitted value
+  double ftol_abs = 0;                  ///< absolute tolerance on the loss (0: not used)
+  int max_evaluations = 200;            ///< loss evaluations (each runs every target once)
+  bool apply = false;                   ///< run the sweep at the fitted values
 };
 
 /// A study as the engine runs it. Every name in it has been checked against the model.
@@ -152,17 +152,17 @@ struct Study {
   /// passed to the model (e.g. the drive ratio xi), from `constants:`.
   std::vector<std::pair<std::string, double>> constants;
   std::vector<std::pair<std::string, double>> parameters;  ///< fixed values, file order
-  std::vector<Axis> axes;                                   ///< file order
+  std::vector<Axis> axes;                                  ///< file order
   Combine combine = Combine::product;
-  std::vector<DerivedParameter> derived;                    ///< evaluation order
-  IntegratorSettings integrator;       ///< model defaults overridden by the study
-  std::vector<std::string> observables;  ///< stored observables (default: all of the model)
+  std::vector<DerivedParameter> derived;  ///< evaluation order
+  IntegratorSettings integrator;          ///< model defaults overridden by the study
+  std::vector<std::string> observables;   ///< stored observables (default: all of the model)
   std::optional<RecordSpec> record;
   std::optional<ThresholdSpec> threshold;
   std::optional<CalibrationSpec> calibration;  ///< `calibrate:`
   std::optional<RefineSpec> refine;            ///< `refine:`
-  std::string output;                  ///< default results path, relative to the cwd, never
-                                       ///< absolute nor leaving it
+  std::string output;                          ///< default results path, relative to the cwd, never
+                                               ///< absolute nor leaving it
 };
 
 /// Whether job `index` of `study` records its time series (`record.jobs`).

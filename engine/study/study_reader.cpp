@@ -78,8 +78,7 @@ Study StudyReader::read(const std::string& contents) && {
   }
   const Located root(document, "", document.Mark(), file_);
   if (!root.node().IsMap()) {
-    root.fail("expected a map with the keys " + join(kTopKeys) + ", got " +
-              describe(root.node()));
+    root.fail("expected a map with the keys " + join(kTopKeys) + ", got " + describe(root.node()));
   }
   const Map top(root, &kTopKeys);
 
@@ -119,12 +118,14 @@ void StudyReader::read_output(const Map& top) {
   // A study file may come from someone else: its own output stays under the working
   // directory (the command line's --output may name any path).
   if (path.is_absolute()) {
-    output->value.fail("'" + study_.output + "' is absolute: a study's output is relative to the "
+    output->value.fail("'" + study_.output +
+                       "' is absolute: a study's output is relative to the "
                        "working directory (give another path with --output)");
   }
   for (const auto& part : path) {
     if (part == "..") {
-      output->value.fail("'" + study_.output + "' leaves the working directory: a study's output "
+      output->value.fail("'" + study_.output +
+                         "' leaves the working directory: a study's output "
                          "stays under it (give another path with --output)");
     }
   }
@@ -217,19 +218,20 @@ void StudyReader::read_header(const Map& top) {
                     " characters, at most " + std::to_string(kMaxStudyName) +
                     " fit the file names made from it (results, journal, Slurm shards)");
   }
-  const bool valid_name =
-      !study_.name.empty() && study_.name[0] != '.' && study_.name[0] != '-' &&
-      std::all_of(study_.name.begin(), study_.name.end(),
-                  [](char c) { return is_identifier_char(c) || c == '-' || c == '.'; });
+  const bool valid_name = !study_.name.empty() && study_.name[0] != '.' && study_.name[0] != '-' &&
+                          std::all_of(study_.name.begin(), study_.name.end(), [](char c) {
+                            return is_identifier_char(c) || c == '-' || c == '.';
+                          });
   if (!valid_name) {
-    name.value.fail("'" + excerpt(study_.name) + "' is not a valid study name: use letters, digits, '_', "
+    name.value.fail("'" + excerpt(study_.name) +
+                    "' is not a valid study name: use letters, digits, '_', "
                     "'-' and '.', starting with a letter or digit (it names the results file)");
   }
   const Entry& model = top.require("model", "the registered name of the model");
   study_.model = text(model.value);
   if (!registry_.contains(study_.model)) {
-    model.value.fail("unknown model '" + excerpt(study_.model) + "' (registered models: " +
-                     join(registry_.names()) + ")");
+    model.value.fail("unknown model '" + excerpt(study_.model) +
+                     "' (registered models: " + join(registry_.names()) + ")");
   }
   model_ = &registry_.find(study_.model);
   if (const Entry* description = top.find("description")) {
@@ -248,7 +250,8 @@ void StudyReader::refuse_former_name(const Located& key, const std::string& name
 void StudyReader::check_new_symbol(const Located& key, const std::string& name) const {
   refuse_former_name(key, name);
   if (!is_identifier(name)) {
-    key.fail("'" + name + "' is not a valid name: use letters, digits and '_', starting with a "
+    key.fail("'" + name +
+             "' is not a valid name: use letters, digits and '_', starting with a "
              "letter");
   }
   if (model_->observable_index(name) >= 0) {
@@ -260,8 +263,8 @@ void StudyReader::check_new_symbol(const Located& key, const std::string& name) 
              ": the results file would hold two datasets of that name");
   }
   if (contains(kReservedNames, name)) {
-    key.fail("is reserved for the results file's own datasets (reserved: " +
-             join(kReservedNames) + ")");
+    key.fail("is reserved for the results file's own datasets (reserved: " + join(kReservedNames) +
+             ")");
   }
   if (expression_parser_.GetFunDef().count(name) > 0) {
     key.fail("is a built-in function of the expression language");
@@ -292,8 +295,8 @@ void StudyReader::read_parameters(const Map& top) {
     const int index = model_->parameter_index(parameter.name);
     if (index < 0) {
       refuse_former_name(parameter.key, parameter.name);
-      parameter.key.fail("not a parameter of " + model_phrase() + " (parameters: " +
-                         join(names_of(model_->parameters)) + ")");
+      parameter.key.fail("not a parameter of " + model_phrase() +
+                         " (parameters: " + join(names_of(model_->parameters)) + ")");
     }
     const double value = number(parameter.value);
     const std::string problem = parameter_value_problem(model_->parameters[index], value);
@@ -321,8 +324,8 @@ std::string StudyReader::declared_as(const std::string& name) const {
 std::vector<double> StudyReader::axis_values(const Located& spec) const {
   if (spec.node().IsSequence()) return listed_values(spec);
   if (!spec.node().IsMap()) {
-    spec.fail("expected a list of values or a map with one of " + join(kSpacingKeys) +
-              ", got " + describe(spec.node()));
+    spec.fail("expected a list of values or a map with one of " + join(kSpacingKeys) + ", got " +
+              describe(spec.node()));
   }
   const Map spacing(spec, &kSpacingKeys);
   if (spacing.entries().empty()) {
@@ -355,8 +358,7 @@ void StudyReader::read_sweep(const Map& top) {
   for (const Entry& axis : sweep.entries()) {
     const int index = model_->parameter_index(axis.name);
     if (fixed_.count(axis.name) > 0) {
-      axis.key.fail("is also " + declared_as(axis.name) +
-                    ": a parameter is either fixed or swept");
+      axis.key.fail("is also " + declared_as(axis.name) + ": a parameter is either fixed or swept");
     }
     if (constants_.count(axis.name) > 0) {
       axis.key.fail("is also " + declared_as(axis.name) +
@@ -381,12 +383,11 @@ void StudyReader::read_combine(const Map& top) {
       bool equal = true;
       for (const Axis& axis : study_.axes) {
         equal = equal && axis.values.size() == study_.axes.front().values.size();
-        lengths += (lengths.empty() ? "" : ", ") + axis.name + ": " +
-                   std::to_string(axis.values.size());
+        lengths +=
+            (lengths.empty() ? "" : ", ") + axis.name + ": " + std::to_string(axis.values.size());
       }
       if (!equal) {
-        combine->value.fail("zip walks the axes together and needs equal lengths, got " +
-                            lengths);
+        combine->value.fail("zip walks the axes together and needs equal lengths, got " + lengths);
       }
     }
   }
@@ -403,8 +404,11 @@ void StudyReader::read_combine(const Map& top) {
   }
   if (jobs > static_cast<double>(kMaxGridJobs)) {
     top.find("sweep")->value.fail(
-        "the axes give " + count_text(jobs) + " jobs (" + lengths + "), more than the limit "
-        "of " + std::to_string(kMaxGridJobs) + " per study (a run holds a flag per job, and "
+        "the axes give " + count_text(jobs) + " jobs (" + lengths +
+        "), more than the limit "
+        "of " +
+        std::to_string(kMaxGridJobs) +
+        " per study (a run holds a flag per job, and "
         "with refine the refined observable's value): split the study into several, or sweep "
         "coarsely and refine");
   }
@@ -428,8 +432,8 @@ std::vector<std::pair<std::string, std::size_t>> StudyReader::used_symbols(
     const bool inside = position >= 0 && static_cast<std::size_t>(position) < expression.size();
     const std::string where =
         inside ? "at character " + std::to_string(position + 1) : std::string("at its end");
-    at.fail(quoted_expression(expression, inside ? static_cast<std::size_t>(position)
-                                                 : expression.size()) +
+    at.fail(quoted_expression(expression,
+                              inside ? static_cast<std::size_t>(position) : expression.size()) +
             " does not parse " + where + ": " + reason);
   }
   std::sort(used.begin(), used.end(),
@@ -486,8 +490,8 @@ void StudyReader::read_derived(const Map& top) {
         }
         for (const auto& [name, value] : study_.constants) symbols.push_back(name);
         symbols.insert(symbols.end(), pseudo_axes_.begin(), pseudo_axes_.end());
-        formula.value.fail("unknown symbol '" + excerpt(symbol) + "'" + where + " (symbols: " +
-                           join(symbols) + ")");
+        formula.value.fail("unknown symbol '" + excerpt(symbol) + "'" + where +
+                           " (symbols: " + join(symbols) + ")");
       }
       used_by_derived_.insert(symbol);
     }
@@ -499,8 +503,9 @@ void StudyReader::read_derived(const Map& top) {
 void StudyReader::require_pseudo_parameters_used() const {
   for (const auto& [name, value] : study_.constants) {
     if (used_by_derived_.count(name) == 0) {
-      constants_.at(name).fail("is not used by any derived expression: a constant is not "
-                               "passed to the model, so it would change nothing");
+      constants_.at(name).fail(
+          "is not used by any derived expression: a constant is not "
+          "passed to the model, so it would change nothing");
     }
   }
   for (const std::string& name : pseudo_axes_) {
@@ -538,12 +543,14 @@ void StudyReader::read_integrator(const Map& top) {
   }
   if (settings.sample_dt > settings.t_end) {
     if (const Entry* sample_dt = integrator.find("sample_dt")) {
-      sample_dt->value.fail(format_number(settings.sample_dt) + " exceeds t_end = " +
-                            format_number(settings.t_end));
+      sample_dt->value.fail(format_number(settings.sample_dt) +
+                            " exceeds t_end = " + format_number(settings.t_end));
     }
     if (const Entry* t_end = integrator.find("t_end")) {
-      t_end->value.fail(format_number(settings.t_end) + " is shorter than the model's sample_dt "
-                        "= " + format_number(settings.sample_dt) + " (set a smaller sample_dt)");
+      t_end->value.fail(format_number(settings.t_end) +
+                        " is shorter than the model's sample_dt "
+                        "= " +
+                        format_number(settings.sample_dt) + " (set a smaller sample_dt)");
     }
   }
   const double samples = samples_per_job(settings.t_end, settings.sample_dt);
@@ -551,16 +558,14 @@ void StudyReader::read_integrator(const Map& top) {
     const Entry* given = integrator.find("sample_dt");
     if (given == nullptr) given = integrator.find("t_end");
     (given ? given->value : entry->key)
-        .fail("t_end = " + format_number(settings.t_end) + " with sample_dt = " +
-              format_number(settings.sample_dt) + " gives " + count_text(samples) +
-              " samples per job, more than the limit of " + count_text(kMaxSamplesPerJob) +
-              " (observers keep every sample): raise sample_dt");
+        .fail("t_end = " + format_number(settings.t_end) +
+              " with sample_dt = " + format_number(settings.sample_dt) + " gives " +
+              count_text(samples) + " samples per job, more than the limit of " +
+              count_text(kMaxSamplesPerJob) + " (observers keep every sample): raise sample_dt");
   }
 }
 
-double StudyReader::samples_per_job(double t_end, double dt) {
-  return std::ceil(t_end / dt) + 1;
-}
+double StudyReader::samples_per_job(double t_end, double dt) { return std::ceil(t_end / dt) + 1; }
 
 std::string StudyReader::count_text(double count) {
   if (!std::isfinite(count)) return "more than 1e308";
@@ -614,16 +619,19 @@ void StudyReader::check_recorded_size(const Map& top, const Entry& record) const
                  : std::nullopt;
   const Entry* record_dt = settings_map ? settings_map->find("record_dt") : nullptr;
   const Located& at = record_dt ? record_dt->value : record.key;
-  const std::string grid = "t_end = " + format_number(settings.t_end) + " with record_dt = " +
-                           format_number(settings.record_dt) + " gives " + count_text(rows) +
-                           " recorded rows per job";
+  const std::string grid = "t_end = " + format_number(settings.t_end) +
+                           " with record_dt = " + format_number(settings.record_dt) + " gives " +
+                           count_text(rows) + " recorded rows per job";
   if (rows > kMaxSamplesPerJob) {
     at.fail(grid + ", more than the limit of " + count_text(kMaxSamplesPerJob) +
             ": raise record_dt");
   }
-  at.fail(grid + " of " + std::to_string(columns) + " numbers (the series of " +
-          model_phrase() + " and the time), " + count_text(numbers) + " numbers, more "
-          "than the limit of " + count_text(kMaxRecordedNumbersPerJob) + " (800 MB) a "
+  at.fail(grid + " of " + std::to_string(columns) + " numbers (the series of " + model_phrase() +
+          " and the time), " + count_text(numbers) +
+          " numbers, more "
+          "than the limit of " +
+          count_text(kMaxRecordedNumbersPerJob) +
+          " (800 MB) a "
           "recorded job may hold: raise record_dt");
 }
 
@@ -648,11 +656,12 @@ void StudyReader::read_threshold(const Map& top) {
     }
     for (const auto& [name, value] : study_.constants) searchable.push_back(name);
     searchable.insert(searchable.end(), pseudo_axes_.begin(), pseudo_axes_.end());
-    parameter.value.fail("unknown symbol '" + excerpt(spec.parameter) + "' (searchable: " +
-                         join(searchable) + ")");
+    parameter.value.fail("unknown symbol '" + excerpt(spec.parameter) +
+                         "' (searchable: " + join(searchable) + ")");
   }
   if (index >= 0 && model_->parameters[index].integer) {
-    parameter.value.fail("'" + spec.parameter + "' is an integer parameter: a threshold "
+    parameter.value.fail("'" + spec.parameter +
+                         "' is an integer parameter: a threshold "
                          "search needs a continuous one");
   }
 
@@ -674,10 +683,11 @@ void StudyReader::read_threshold(const Map& top) {
   if (spec.criterion == ThresholdCriterion::observable) {
     const Entry& observable = threshold.require(
         "observable", "for criterion: observable, the observable that crosses level");
-    spec.observable =
-        member_of(observable.value, model_->observables, "observables", model_->name);
-    spec.level = number(threshold.require("level", "for criterion: observable, the crossing "
-                                                   "level")
+    spec.observable = member_of(observable.value, model_->observables, "observables", model_->name);
+    spec.level = number(threshold
+                            .require("level",
+                                     "for criterion: observable, the crossing "
+                                     "level")
                             .value);
   } else {
     for (const char* key : {"observable", "level"}) {
@@ -711,8 +721,8 @@ void StudyReader::read_refine(const Map& top) {
                                         : "refines the cells of a product sweep, not a zip");
   }
   RefineSpec spec;
-  const Entry& observable = refine.require(
-      "observable", "the stored observable whose change across a cell splits it");
+  const Entry& observable =
+      refine.require("observable", "the stored observable whose change across a cell splits it");
   spec.observable = text(observable.value);
   std::string problem =
       membership_problem(spec.observable, model_->observables, "observables", model_->name);
@@ -729,13 +739,16 @@ void StudyReader::read_refine(const Map& top) {
     spec.criterion = criteria[choice(criterion->value, names)];
   }
   if (spec.criterion == RefineCriterion::jump) {
-    spec.tolerance = positive(
-        refine.require("tolerance", "for criterion: jump, the change across a cell that splits "
-                                    "it, in the observable's units")
-            .value);
+    spec.tolerance =
+        positive(refine
+                     .require("tolerance",
+                              "for criterion: jump, the change across a cell that splits "
+                              "it, in the observable's units")
+                     .value);
   } else if (const Entry* tolerance = refine.find("tolerance")) {
-    tolerance->key.fail("only for criterion: jump (class and sign split a cell at any change "
-                        "of class or sign)");
+    tolerance->key.fail(
+        "only for criterion: jump (class and sign split a cell at any change "
+        "of class or sign)");
   }
   std::vector<std::string> axis_names;
   for (const auto& axis : study_.axes) axis_names.push_back(axis.name);
@@ -745,8 +758,8 @@ void StudyReader::read_refine(const Map& top) {
     for (const auto& element : elements) {
       const std::string name = text(element);
       if (!contains(axis_names, name)) {
-        element.fail("'" + excerpt(name) + "' is not an axis of the sweep (axes: " +
-                     join(axis_names) + ")");
+        element.fail("'" + excerpt(name) +
+                     "' is not an axis of the sweep (axes: " + join(axis_names) + ")");
       }
       if (contains(spec.axes, name)) element.fail("'" + name + "' is listed twice");
       spec.axes.push_back(name);
@@ -765,20 +778,21 @@ void StudyReader::read_refine(const Map& top) {
     // A cell lies between neighbouring values; a midpoint must never be a value of the grid.
     const auto& v = axis.values;
     const auto monotonic = [&](auto before) {
-      return v.size() >= 2 &&
-             std::adjacent_find(v.begin(), v.end(), [&](double a, double b) {
-               return !before(a, b);
-             }) == v.end();
+      return v.size() >= 2 && std::adjacent_find(v.begin(), v.end(), [&](double a, double b) {
+                                return !before(a, b);
+                              }) == v.end();
     };
     const bool ascending = monotonic(std::less<double>());
     const bool descending = monotonic(std::greater<double>());
     if (!ascending && !descending) {
-      axes_.at(axis.name).fail("a refined axis needs at least two values, strictly ascending or "
-                               "descending (refine.axes names the axes to refine)");
+      axes_.at(axis.name).fail(
+          "a refined axis needs at least two values, strictly ascending or "
+          "descending (refine.axes names the axes to refine)");
     }
     const int index = model_->parameter_index(axis.name);
     if (index >= 0 && model_->parameters[static_cast<std::size_t>(index)].integer) {
-      axes_.at(axis.name).fail("'" + axis.name + "' is an integer parameter: its cells cannot "
+      axes_.at(axis.name).fail("'" + axis.name +
+                               "' is an integer parameter: its cells cannot "
                                "be bisected (leave it out of refine.axes)");
     }
   }
@@ -818,14 +832,18 @@ std::string output_path_problem(const std::string& path) {
   constexpr std::size_t kNameMax = 255;
   constexpr std::size_t kPathMax = 4000;
   if (path.size() > kPathMax) {
-    return "the path has " + std::to_string(path.size()) + " characters, more than the file "
-           "system takes (" + std::to_string(kPathMax) + ")";
+    return "the path has " + std::to_string(path.size()) +
+           " characters, more than the file "
+           "system takes (" +
+           std::to_string(kPathMax) + ")";
   }
   for (const auto& part : std::filesystem::path(path)) {
     if (part.string().size() + kSuffix > kNameMax) {
       return "the name '" + part.string().substr(0, 40) + "...' has " +
-             std::to_string(part.string().size()) + " characters: with the journal's suffix it "
-             "exceeds the " + std::to_string(kNameMax) + " a file name may have (at most " +
+             std::to_string(part.string().size()) +
+             " characters: with the journal's suffix it "
+             "exceeds the " +
+             std::to_string(kNameMax) + " a file name may have (at most " +
              std::to_string(kNameMax - kSuffix) + ")";
     }
   }

@@ -22,50 +22,50 @@ inline std::map<std::string, std::string> dataset_values(const std::string& file
     ADD_FAILURE() << "dataset_values: cannot open " << file << " as an HDF5 file";
     return out;
   }
-  H5Ovisit(f, H5_INDEX_NAME, H5_ITER_NATIVE,
-           [](hid_t root, const char* name, const H5O_info_t* info, void* data) -> herr_t {
-             const std::string path = name;
-             if (info->type != H5O_TYPE_DATASET || path.rfind("provenance", 0) == 0) return 0;
-             auto& values = *static_cast<std::map<std::string, std::string>*>(data);
-             const hid_t d = H5Dopen2(root, name, H5P_DEFAULT);
-             const hid_t type = H5Dget_type(d);
-             const hid_t space = H5Dget_space(d);
-             const auto n = static_cast<std::size_t>(H5Sget_simple_extent_npoints(space));
-             const int rank = H5Sget_simple_extent_ndims(space);
-             std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
-             H5Sget_simple_extent_dims(space, dims.data(), nullptr);
-             std::string bytes = "size " + std::to_string(H5Tget_size(type)) + ", dims";
-             for (hsize_t extent : dims) bytes.append(1, ' ').append(std::to_string(extent));
-             bytes += '\0';
-             if (H5Tis_variable_str(type) > 0) {
-               std::vector<char*> text(n);
-               const hid_t memory = H5Tcopy(H5T_C_S1);
-               H5Tset_size(memory, H5T_VARIABLE);
-               H5Tset_cset(memory, H5Tget_cset(type));
-               EXPECT_GE(H5Dread(d, memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data()), 0) << path;
-               for (char* t : text) bytes += std::string(t ? t : "") + '\0';
-               H5Dvlen_reclaim(memory, space, H5P_DEFAULT, text.data());
-               H5Tclose(memory);
-             } else {
-               std::string raw(n * H5Tget_size(type), '\0');
-               EXPECT_GE(H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data()), 0) << path;
-               bytes += raw;
-             }
-             values[path] = bytes;
-             H5Sclose(space);
-             H5Tclose(type);
-             H5Dclose(d);
-             return 0;
-           },
-           &out);
+  H5Ovisit(
+      f, H5_INDEX_NAME, H5_ITER_NATIVE,
+      [](hid_t root, const char* name, const H5O_info_t* info, void* data) -> herr_t {
+        const std::string path = name;
+        if (info->type != H5O_TYPE_DATASET || path.rfind("provenance", 0) == 0) return 0;
+        auto& values = *static_cast<std::map<std::string, std::string>*>(data);
+        const hid_t d = H5Dopen2(root, name, H5P_DEFAULT);
+        const hid_t type = H5Dget_type(d);
+        const hid_t space = H5Dget_space(d);
+        const auto n = static_cast<std::size_t>(H5Sget_simple_extent_npoints(space));
+        const int rank = H5Sget_simple_extent_ndims(space);
+        std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+        H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+        std::string bytes = "size " + std::to_string(H5Tget_size(type)) + ", dims";
+        for (hsize_t extent : dims) bytes.append(1, ' ').append(std::to_string(extent));
+        bytes += '\0';
+        if (H5Tis_variable_str(type) > 0) {
+          std::vector<char*> text(n);
+          const hid_t memory = H5Tcopy(H5T_C_S1);
+          H5Tset_size(memory, H5T_VARIABLE);
+          H5Tset_cset(memory, H5Tget_cset(type));
+          EXPECT_GE(H5Dread(d, memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data()), 0) << path;
+          for (char* t : text) bytes += std::string(t ? t : "") + '\0';
+          H5Dvlen_reclaim(memory, space, H5P_DEFAULT, text.data());
+          H5Tclose(memory);
+        } else {
+          std::string raw(n * H5Tget_size(type), '\0');
+          EXPECT_GE(H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data()), 0) << path;
+          bytes += raw;
+        }
+        values[path] = bytes;
+        H5Sclose(space);
+        H5Tclose(type);
+        H5Dclose(d);
+        return 0;
+      },
+      &out);
   H5Fclose(f);
   return out;
 }
 
 /// Two files equal in every dataset outside /provenance, value by value; the first dataset
 /// that differs or is in one file only says where they differ.
-inline ::testing::AssertionResult same_dataset_values(const std::string& a,
-                                                      const std::string& b) {
+inline ::testing::AssertionResult same_dataset_values(const std::string& a, const std::string& b) {
   const std::map<std::string, std::string> in_a = dataset_values(a), in_b = dataset_values(b);
   if (in_a.empty()) return ::testing::AssertionFailure() << a << " has no dataset";
   for (const auto& [path, bytes] : in_a) {
@@ -74,8 +74,8 @@ inline ::testing::AssertionResult same_dataset_values(const std::string& a,
       return ::testing::AssertionFailure() << "/" << path << " is in " << a << ", not in " << b;
     }
     if (other->second != bytes) {
-      return ::testing::AssertionFailure() << "/" << path << " differs between " << a << " and "
-                                           << b;
+      return ::testing::AssertionFailure()
+             << "/" << path << " differs between " << a << " and " << b;
     }
   }
   for (const auto& [path, bytes] : in_b) {

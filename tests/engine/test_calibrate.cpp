@@ -155,19 +155,19 @@ TEST_F(CalibrateTest, OneFrequencyFromAQuarterPeriod) {
   EXPECT_EQ(result.history_values.size(), result.history_loss.size());
   EXPECT_EQ(result.history_values.front(), std::vector<double>{3.0});  // the start, as given
   EXPECT_EQ(result.history_values.front(), std::vector<double>{3.0});
-  EXPECT_EQ(*std::min_element(result.history_loss.begin(), result.history_loss.end()),
-            result.loss);
+  EXPECT_EQ(*std::min_element(result.history_loss.begin(), result.history_loss.end()), result.loss);
   EXPECT_LT(result.evaluations, 60);
 }
 
 TEST_F(CalibrateTest, FrequencyAndAmplitudeWithEveryAlgorithm) {
   for (const std::string& algorithm : calibration_algorithms()) {
-    const CalibrationResult result = fit(
-        parse("calibrate:\n  parameters:\n    omega: {bounds: [1, 20], start: 4}\n"
-              "    A: {bounds: [0.1, 2], start: 1}\n"
-              "  targets:\n    - {observable: quarter_period, value: 0.25}\n"
-              "    - {observable: speed, value: 3}\n"
-              "  algorithm: " + algorithm + "\n  xtol_rel: 1e-9\n  max_evaluations: 2000\n"));
+    const CalibrationResult result =
+        fit(parse("calibrate:\n  parameters:\n    omega: {bounds: [1, 20], start: 4}\n"
+                  "    A: {bounds: [0.1, 2], start: 1}\n"
+                  "  targets:\n    - {observable: quarter_period, value: 0.25}\n"
+                  "    - {observable: speed, value: 3}\n"
+                  "  algorithm: " +
+                  algorithm + "\n  xtol_rel: 1e-9\n  max_evaluations: 2000\n"));
     EXPECT_TRUE(result.converged) << algorithm << ": " << result.nlopt_result;
     EXPECT_EQ(result.algorithm, "NLOPT_" + algorithm);
     EXPECT_NEAR(result.parameters[0].value, kTwoPi, 1e-6 * kTwoPi) << algorithm;
@@ -189,9 +189,10 @@ TEST_F(CalibrateTest, ConstantBehindADerivedParameter) {
 
 TEST_F(CalibrateTest, LeastSquaresOverADataFile) {
   write_file("speeds.csv", rows_csv());
-  const Study study = parse("calibrate:\n  parameters: {omega: [1, 20]}\n  data: speeds.csv\n"
-                            "  xtol_rel: 1e-12\n",
-                            folder_ + "/fit.yaml");
+  const Study study = parse(
+      "calibrate:\n  parameters: {omega: [1, 20]}\n  data: speeds.csv\n"
+      "  xtol_rel: 1e-12\n",
+      folder_ + "/fit.yaml");
   double numerator = 0, denominator = 0;
   for (const Row& r : kRows) {
     numerator += r.amplitude * r.speed / (r.sigma * r.sigma);
@@ -238,12 +239,12 @@ TEST_F(CalibrateTest, AbsoluteLossGivesTheWeightedMedian) {
 
 TEST_F(CalibrateTest, TargetsSetTheSweptAxisAndTheFitIsApplied) {
   // A is swept, so every target sets it; omega is fitted to speed = A omega = 2 pi A.
-  const Study study =
-      parse("parameters:\n  omega: 3\nsweep:\n  A: [1, 2, 3]\n"
-            "calibrate:\n  parameters: {omega: [1, 20]}\n  targets:\n"
-            "    - {observable: speed, value: 6.283185307179586, at: {A: 1}}\n"
-            "    - {observable: speed, value: 12.566370614359172, at: {A: 2}}\n"
-            "  xtol_rel: 1e-12\n  apply: true\n");
+  const Study study = parse(
+      "parameters:\n  omega: 3\nsweep:\n  A: [1, 2, 3]\n"
+      "calibrate:\n  parameters: {omega: [1, 20]}\n  targets:\n"
+      "    - {observable: speed, value: 6.283185307179586, at: {A: 1}}\n"
+      "    - {observable: speed, value: 12.566370614359172, at: {A: 2}}\n"
+      "  xtol_rel: 1e-12\n  apply: true\n");
   CalibrationResult result = fit(study);
   EXPECT_NEAR(result.parameters[0].value, kTwoPi, 1e-9 * kTwoPi);
   EXPECT_EQ(result.parameters[0].start, 3.0);  // its fixed value
@@ -267,12 +268,12 @@ TEST_F(CalibrateTest, TargetsSetTheSweptAxisAndTheFitIsApplied) {
 
 TEST_F(CalibrateTest, ApplyAddsAFixedParameterAndSetsAConstant) {
   // quarter_period = 1/(4 f) = 0.25 s gives f = 1 Hz; speed = 2 pi f A = 3 m/s then A = 3/(2 pi).
-  const Study study =
-      parse("constants:\n  f: 0.5\nderived:\n  omega: \"2 * _pi * f\"\n"
-            "calibrate:\n  parameters: {f: [0.1, 3], A: [0.1, 5]}\n  targets:\n"
-            "    - {observable: quarter_period, value: 0.25}\n"
-            "    - {observable: speed, value: 3}\n"
-            "  xtol_rel: 1e-12\n  apply: true\n");
+  const Study study = parse(
+      "constants:\n  f: 0.5\nderived:\n  omega: \"2 * _pi * f\"\n"
+      "calibrate:\n  parameters: {f: [0.1, 3], A: [0.1, 5]}\n  targets:\n"
+      "    - {observable: quarter_period, value: 0.25}\n"
+      "    - {observable: speed, value: 3}\n"
+      "  xtol_rel: 1e-12\n  apply: true\n");
   CalibrationResult result = fit(study);
   ASSERT_TRUE(result.usable()) << result.message;
   const double f = result.parameters[0].value, amplitude = result.parameters[1].value;
@@ -281,8 +282,7 @@ TEST_F(CalibrateTest, ApplyAddsAFixedParameterAndSetsAConstant) {
   EXPECT_TRUE(result.condition_names.empty());
   const Study applied = apply_calibration(study, result);
   EXPECT_EQ(applied.constants, (std::vector<std::pair<std::string, double>>{{"f", f}}));
-  EXPECT_EQ(applied.parameters,
-            (std::vector<std::pair<std::string, double>>{{"A", amplitude}}));
+  EXPECT_EQ(applied.parameters, (std::vector<std::pair<std::string, double>>{{"A", amplitude}}));
   EXPECT_EQ(applied.text, study.text);  // the study as written stays the record
   EXPECT_EQ(applied.sha256, study.sha256);
 }
@@ -307,9 +307,10 @@ TEST_F(CalibrateTest, TheFitIsBitIdenticalOnRerunsAndThreadCounts) {
            "\n" + std::to_string(0.5 * k) + ", quarter_period, 0.3\n";
   }
   write_file("targets.csv", csv);
-  const Study study = parse("calibrate:\n  parameters: {omega: [1, 20]}\n"
-                            "  data: targets.csv\n",
-                            folder_ + "/fit.yaml");
+  const Study study = parse(
+      "calibrate:\n  parameters: {omega: [1, 20]}\n"
+      "  data: targets.csv\n",
+      folder_ + "/fit.yaml");
   ASSERT_EQ(study.calibration->targets.size(), 12u);
   const CalibrationResult reference = fit(study, 1);
   for (int threads : {1, 2, 3, 4}) {
@@ -330,9 +331,10 @@ TEST_F(CalibrateTest, TheFitIsBitIdenticalOnRerunsAndThreadCounts) {
 
 TEST_F(CalibrateTest, AFitOnItsBoundIsFlaggedAndNotApplied) {
   // omega = 2 pi lies above the bounds [1, 5]: the fit ends on the upper bound.
-  const Study study = parse("calibrate:\n  parameters: {omega: [1, 5]}\n"
-                            "  targets: [{observable: quarter_period, value: 0.25}]\n"
-                            "  apply: true\n");
+  const Study study = parse(
+      "calibrate:\n  parameters: {omega: [1, 5]}\n"
+      "  targets: [{observable: quarter_period, value: 0.25}]\n"
+      "  apply: true\n");
   CalibrationResult result = fit(study);
   EXPECT_EQ(result.parameters[0].value, 5.0);
   EXPECT_EQ(result.parameters[0].at_bound, 1);
@@ -346,9 +348,8 @@ TEST_F(CalibrateTest, AFitOnItsBoundIsFlaggedAndNotApplied) {
     apply_calibration(study, result);
     FAIL() << "expected a SearchError";
   } catch (const SearchError& e) {
-    EXPECT_EQ(std::string(e.what()),
-              "calibration of study 'fit' not applied (apply: true): " + result.message +
-                  "; the sweep was not run");
+    EXPECT_EQ(std::string(e.what()), "calibration of study 'fit' not applied (apply: true): " +
+                                         result.message + "; the sweep was not run");
   }
   EXPECT_FALSE(result.applied);
 }

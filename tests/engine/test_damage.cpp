@@ -30,7 +30,8 @@ namespace {
 namespace fs = std::filesystem;
 
 const std::string kBinary = ODDSWEEP_BINARY;
-const std::string kStudy = std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_small.yaml";
+const std::string kStudy =
+    std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_small.yaml";
 constexpr int kIoError = 3;  // cli.hpp: exit_io
 
 using test_support::read_text;
@@ -64,12 +65,23 @@ std::string dataset_bytes(const std::string& file, const std::string& name) {
 }
 
 /// Every per-job value and recorded series of block_small, as stored.
-const std::vector<std::string> kCompared = {
-    "status",         "message",        "solver_steps",       "amplitude",
-    "frequency",      "regime",         "rotation_sense",     "linear_growth_rate",
-    "row_checksum",   "rtol",           "atol",               "max_steps",
-    "series/job_5/time", "series/job_5/z", "series/job_5/dz_dt", "series/job_40/time",
-    "series/job_40/z"};
+const std::vector<std::string> kCompared = {"status",
+                                            "message",
+                                            "solver_steps",
+                                            "amplitude",
+                                            "frequency",
+                                            "regime",
+                                            "rotation_sense",
+                                            "linear_growth_rate",
+                                            "row_checksum",
+                                            "rtol",
+                                            "atol",
+                                            "max_steps",
+                                            "series/job_5/time",
+                                            "series/job_5/z",
+                                            "series/job_5/dz_dt",
+                                            "series/job_40/time",
+                                            "series/job_40/z"};
 
 /// A 1-D int64 per-job dataset's values.
 std::vector<std::int64_t> int64_values(const std::string& file, const std::string& name) {
@@ -157,8 +169,8 @@ void lengthen_time(const std::string& file, const std::string& group) {
   const std::vector<double> times(100000, 1.0);
   const hsize_t n = times.size();
   const hid_t space = H5Screate_simple(1, &n, nullptr);
-  const hid_t d = H5Dcreate2(f, path.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT,
-                             H5P_DEFAULT);
+  const hid_t d =
+      H5Dcreate2(f, path.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, times.data());
   H5Dclose(d);
   H5Sclose(space);
@@ -181,8 +193,8 @@ void rewrite_as_raw_chunk(const std::string& file, const std::string& name, bool
     H5Pset_shuffle(create);
     H5Pset_deflate(create, 4);
   }
-  const hid_t d = H5Dcreate2(f, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, create,
-                             H5P_DEFAULT);
+  const hid_t d =
+      H5Dcreate2(f, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, create, H5P_DEFAULT);
   const std::vector<char> chunk(bytes, 0);
   const hsize_t origin = 0;
   EXPECT_GE(H5Dwrite_chunk(d, H5P_DEFAULT, skipped, &origin, bytes, chunk.data()), 0);
@@ -236,8 +248,8 @@ class Damage : public ::testing::Test {
   }
   /// The exit code of `oddsweep run study args`, its messages in `log`.
   static int run_logged(const std::string& study, const std::string& args, std::string* log) {
-    const int code = shell(kBinary + " run " + study + " " + args + " --threads 2 2>" +
-                           path("run.log"));
+    const int code =
+        shell(kBinary + " run " + study + " " + args + " --threads 2 2>" + path("run.log"));
     *log = read_text(path("run.log"));
     return code;
   }
@@ -332,8 +344,8 @@ TEST_F(Damage, ChunksStoredOtherwiseThanWrittenAreRefusedBeforeReading) {
 TEST_F(Damage, AFileOnWhichHdf5LoopsEndsTheReadWithTheIoCode) {
   const std::string looping =
       std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/damaged/global_heap_loop.h5";
-  for (const std::string& command : {"info " + looping,
-                                    "merge " + looping + " -o " + path("loop_merged.h5")}) {
+  for (const std::string& command :
+       {"info " + looping, "merge " + looping + " -o " + path("loop_merged.h5")}) {
     const auto start = std::chrono::steady_clock::now();
     EXPECT_EQ(shell(kBinary + " " + command + " 2>" + path("loop.log")), kIoError) << command;
     EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(60)) << command;
@@ -422,12 +434,13 @@ TEST_F(Damage, RetryHistoryIsAppendedNeverReplaced) {
 TEST_F(Damage, FullDiskLeavesTheJournalWholeAndExitsWithTheIoCode) {
   const std::string out = path("full_disk.h5");
   const std::string log = path("full_disk.log");
-  EXPECT_EQ(shell("bash -c \"trap '' XFSZ; ulimit -f 120; " + kBinary + " run " + kStudy +
-                  " -o " + out + " --threads 2 --quiet\" 2>" + log),
+  EXPECT_EQ(shell("bash -c \"trap '' XFSZ; ulimit -f 120; " + kBinary + " run " + kStudy + " -o " +
+                  out + " --threads 2 --quiet\" 2>" + log),
             kIoError);
   const std::string message = read_text(log);
   EXPECT_NE(message.find("File too large"), std::string::npos) << message;
-  EXPECT_NE(message.find("the journal " + out + ".journal is intact and holds every finished "
+  EXPECT_NE(message.find("the journal " + out +
+                         ".journal is intact and holds every finished "
                          "job"),
             std::string::npos)
       << message;
@@ -533,13 +546,13 @@ TEST_F(Damage, AMergeKeepsTheRetryOfAShard) {
                   study),
               1);
   }
-  ASSERT_EQ(run("-o " + path("tight_s0.h5") + " --shard 0/2 --retry-failed --max-steps 1000000",
-                study),
-            0);
+  ASSERT_EQ(
+      run("-o " + path("tight_s0.h5") + " --shard 0/2 --retry-failed --max-steps 1000000", study),
+      0);
   const std::string merged = path("tight_merged.h5");
   fs::remove(merged);
-  ASSERT_EQ(shell(kBinary + " merge " + path("tight_s0.h5") + " " + path("tight_s1.h5") +
-                  " -o " + merged + " --quiet"),
+  ASSERT_EQ(shell(kBinary + " merge " + path("tight_s0.h5") + " " + path("tight_s1.h5") + " -o " +
+                  merged + " --quiet"),
             1);  // shard 1's failed jobs are still failed
   const std::string history = text_attribute(merged, "provenance", "history");
   EXPECT_NE(history.find("merged from 2 shards; shard 0: retried the failed jobs, max_steps "
@@ -603,7 +616,8 @@ TEST_F(Damage, ReuseRefusesAFileWhoseStudyTextOrRefinedPointsWereEdited) {
   EXPECT_NE(log.find("does not match its checksum"), std::string::npos) << log;
   EXPECT_FALSE(fs::exists(moved_out));
 
-  const std::string refine = std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_refine.yaml";
+  const std::string refine =
+      std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_refine.yaml";
   const std::string refined = path("refined.h5");
   ASSERT_EQ(run("-o " + refined, refine), 0);
   const std::string bytes = dataset_bytes(refined, "refined/xi");
@@ -614,8 +628,7 @@ TEST_F(Damage, ReuseRefusesAFileWhoseStudyTextOrRefinedPointsWereEdited) {
   set_element(refined, "refined/xi", 0, xi[1], H5T_NATIVE_DOUBLE);
   set_element(refined, "refined/xi", 1, xi[0], H5T_NATIVE_DOUBLE);
   const std::string refined_out = path("from_swapped.h5");
-  EXPECT_EQ(run_logged(refine, "--reuse " + refined + " -o " + refined_out, &log), kIoError)
-      << log;
+  EXPECT_EQ(run_logged(refine, "--reuse " + refined + " -o " + refined_out, &log), kIoError) << log;
   EXPECT_NE(log.find("does not match its checksum"), std::string::npos) << log;
   EXPECT_FALSE(fs::exists(refined_out));
 }

@@ -45,7 +45,8 @@ class Distribute : public ::testing::Test {
   static void run_shards(int count, const std::string& merged) {
     std::string shards;
     for (int i = 0; i < count; ++i) {
-      const std::string shard = path("shard" + std::to_string(i) + "of" + std::to_string(count) + ".h5");
+      const std::string shard =
+          path("shard" + std::to_string(i) + "of" + std::to_string(count) + ".h5");
       ASSERT_EQ(run("-o " + shard + " --threads 1 --shard " + std::to_string(i) + "/" +
                     std::to_string(count)),
                 0);
@@ -81,7 +82,8 @@ TEST_F(Distribute, FourShardsMergedAreTheSameFile) {
 }
 
 TEST_F(Distribute, MpiOneAndTwoRanksGiveTheSameFile) {
-  if (shell("command -v mpirun >/dev/null") != 0) GTEST_FAIL() << "mpirun not installed (scripts/setup installs openmpi-bin)";
+  if (shell("command -v mpirun >/dev/null") != 0)
+    GTEST_FAIL() << "mpirun not installed (scripts/setup installs openmpi-bin)";
   const std::string mpirun = "mpirun --oversubscribe --allow-run-as-root -n ";
   for (int ranks : {1, 2}) {
     const std::string out = path("mpi" + std::to_string(ranks) + ".h5");
@@ -129,10 +131,10 @@ TEST_F(Distribute, MergeReportsAMissingShardAndAShardGivenTwice) {
 TEST_F(Distribute, SlurmArrayScriptsRunAsSlurmWouldGiveTheSameFile) {
   const std::string scripts = path("slurm");
   const std::string merged = path("slurm_merged.h5");
-  ASSERT_EQ(shell(kBinary + " slurm " + kStudy + " --tasks 3 --cpus-per-task 1 --time 00:10:00 " +
-                  "--throttle 2 --partition short -o " + merged + " --dir " + scripts +
-                  " >/dev/null"),
-            0);
+  ASSERT_EQ(
+      shell(kBinary + " slurm " + kStudy + " --tasks 3 --cpus-per-task 1 --time 00:10:00 " +
+            "--throttle 2 --partition short -o " + merged + " --dir " + scripts + " >/dev/null"),
+      0);
   const std::string array = scripts + "/block_small.array.sbatch";
   const std::string text = read_text(array);
   EXPECT_NE(text.find("#SBATCH --array=0-2%2"), std::string::npos) << text;

@@ -117,17 +117,17 @@ HopfNormalForm form_of(const Model& model) {
 }
 
 // Two generic sets of coefficients, with a < 0 and a > 0 (asserted below).
-const Coefficients kSuper = {0.3, -0.7, 0.5, -1.1, 0.4, -0.6, 0.2,
-                             -0.2, 0.9, 0.1, 0.3, -0.8, 0.25, -0.9};
-const Coefficients kSub = {0.8, 1.3, -0.4, 0.7, -0.2, 0.9, 0.6,
-                           0.5, -1.2, 0.3, -0.1, 0.4, -0.3, 0.5};
+const Coefficients kSuper = {0.3,  -0.7, 0.5, -1.1, 0.4,  -0.6, 0.2,
+                             -0.2, 0.9,  0.1, 0.3,  -0.8, 0.25, -0.9};
+const Coefficients kSub = {0.8, 1.3,  -0.4, 0.7,  -0.2, 0.9,  0.6,
+                           0.5, -1.2, 0.3,  -0.1, 0.4,  -0.3, 0.5};
 
 TEST(Hopf, PureCubicNormalFormOfBothSigns) {
   // f = sigma x r^2, g = sigma y r^2: a = sigma, l1 = 2 sigma / w.
   for (const double sigma : {-1.5, 0.75}) {
     Coefficients c{};
-    c[3] = c[5] = sigma;       // sigma (x^3 + x y^2)
-    c[11] = c[13] = sigma;     // sigma (x^2 y + y^3)
+    c[3] = c[5] = sigma;    // sigma (x^3 + x y^2)
+    c[11] = c[13] = sigma;  // sigma (x^2 y + y^3)
     const HopfNormalForm form = form_of(NormalForm(0.0, 2.0, c, false, 0.0));
     EXPECT_NEAR(form.l1, sigma, 1e-6 * std::abs(sigma)) << form.message;
     EXPECT_NEAR(form.eigenvalue.imag(), 2.0, 1e-15);
@@ -198,10 +198,7 @@ TEST(Hopf, NoRestStateNoCoefficient) {
 class TurnedShape final : public Model {
  public:
   TurnedShape(double kappa, bool turned) : kappa_(kappa), turned_(turned) {
-    M_ << 0.0, -2.0, 0.6, 0.3,
-          1.5, 0.0, -0.4, 0.5,
-          0.2, 0.7, -1.0, -3.0,
-          -0.5, 0.1, 2.5, -0.8;
+    M_ << 0.0, -2.0, 0.6, 0.3, 1.5, 0.0, -0.4, 0.5, 0.2, 0.7, -1.0, -3.0, -0.5, 0.1, 2.5, -0.8;
     // The first pair is exactly critical: shift the block's growth rate to zero.
     const Eigen::EigenSolver<Eigen::Matrix4d> eigen(M_);
     double growth = -1e300;

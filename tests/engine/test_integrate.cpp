@@ -114,8 +114,8 @@ TEST_P(EveryMethod, OscillatorMatchesCosineOnTheSampleGrid) {
   // estimate sees: its global error is a few hundred times rtol (measured 3.1e-5 at 1e-10;
   // 7.8e-3 at 1e-6), the others' below 1e-7.
   EXPECT_LT(r.observables[0], GetParam() == Method::arkode_dirk ? 1e-4 : 1e-7);
-  EXPECT_EQ(r.observables[1], 101);    // t = 0, 0.1, ..., 10
-  EXPECT_EQ(r.observables[4], 10.0);   // the last sample is t_end exactly
+  EXPECT_EQ(r.observables[1], 101);   // t = 0, 0.1, ..., 10
+  EXPECT_EQ(r.observables[4], 10.0);  // the last sample is t_end exactly
   // falling zeros of cos(2 t) at t = pi/4 + k pi < 10: k = 0, 1, 2
   EXPECT_EQ(r.observables[3], 3);
   EXPECT_NEAR(r.observables[2], std::numbers::pi / 4, 1e-8);
@@ -407,7 +407,7 @@ TEST(Integrator, AutoTakesBdfWhenStiffOdeintWhenSmallAndArkodeWhenLarge) {
   info.stiff = true;
   same_run(oscillator, info, Method::cvode_bdf);
   const ModelInfo ring = spring_ring_info();
-  same_run(SpringRing(5), ring, Method::arkode_erk);  // 10 unknowns
+  same_run(SpringRing(5), ring, Method::arkode_erk);     // 10 unknowns
   same_run(SpringRing(4), ring, Method::odeint_dopri5);  // 8 unknowns
 }
 
@@ -489,22 +489,22 @@ TEST_P(EveryMethodAndLinearSolver, ReuseAcrossStateSizesEqualsAFreshIntegrator) 
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    MethodsAndSolvers, EveryMethodAndLinearSolver,
-    ::testing::Values(std::tuple{Method::cvode_bdf, LinearSolver::dense},
-                      std::tuple{Method::cvode_bdf, LinearSolver::sparse},
-                      std::tuple{Method::cvode_bdf, LinearSolver::automatic},
-                      std::tuple{Method::arkode_dirk, LinearSolver::dense},
-                      std::tuple{Method::arkode_dirk, LinearSolver::sparse},
-                      std::tuple{Method::arkode_dirk, LinearSolver::automatic},
-                      std::tuple{Method::cvode_adams, LinearSolver::automatic},
-                      std::tuple{Method::arkode_erk, LinearSolver::automatic},
-                      std::tuple{Method::odeint_dopri5, LinearSolver::automatic},
-                      std::tuple{Method::automatic, LinearSolver::automatic}),
-    [](const auto& p) {
-      return std::string(method_name(std::get<0>(p.param))) + "_" +
-             std::string(linear_solver_name(std::get<1>(p.param)));
-    });
+INSTANTIATE_TEST_SUITE_P(MethodsAndSolvers, EveryMethodAndLinearSolver,
+                         ::testing::Values(std::tuple{Method::cvode_bdf, LinearSolver::dense},
+                                           std::tuple{Method::cvode_bdf, LinearSolver::sparse},
+                                           std::tuple{Method::cvode_bdf, LinearSolver::automatic},
+                                           std::tuple{Method::arkode_dirk, LinearSolver::dense},
+                                           std::tuple{Method::arkode_dirk, LinearSolver::sparse},
+                                           std::tuple{Method::arkode_dirk, LinearSolver::automatic},
+                                           std::tuple{Method::cvode_adams, LinearSolver::automatic},
+                                           std::tuple{Method::arkode_erk, LinearSolver::automatic},
+                                           std::tuple{Method::odeint_dopri5,
+                                                      LinearSolver::automatic},
+                                           std::tuple{Method::automatic, LinearSolver::automatic}),
+                         [](const auto& p) {
+                           return std::string(method_name(std::get<0>(p.param))) + "_" +
+                                  std::string(linear_solver_name(std::get<1>(p.param)));
+                         });
 
 }  // namespace
 }  // namespace oddsweep

@@ -39,7 +39,8 @@ JobResult job(std::uint64_t index) {
 
 std::vector<JobResult> read_all(const std::string& path, JournalDamage* damage = nullptr) {
   std::vector<JobResult> out;
-  read_journal(path, [&](JobResult&& r) { out.push_back(std::move(r)); }, damage);
+  read_journal(
+      path, [&](JobResult&& r) { out.push_back(std::move(r)); }, damage);
   return out;
 }
 
@@ -150,10 +151,10 @@ TEST_F(Journal, DamagedRecordIsSkippedAndEveryLaterRecordKept) {
   EXPECT_FALSE(damage.only_torn_tail());
   {
     JournalWriter w(path_, many, true);
-    EXPECT_EQ(w.repair(), "journal " + path_ + ": dropped " +
-                              std::to_string(ends[100] - ends[99]) +
+    EXPECT_EQ(w.repair(), "journal " + path_ + ": dropped " + std::to_string(ends[100] - ends[99]) +
                               " damaged bytes in 1 stretch(es), the first at byte offset " +
-                              std::to_string(ends[99]) + "; kept 1499 intact record(s) (the jobs "
+                              std::to_string(ends[99]) +
+                              "; kept 1499 intact record(s) (the jobs "
                               "whose records were lost run again)");
     w.append(job(100));
   }
@@ -233,9 +234,10 @@ TEST_F(Journal, DamagedHeaderIsReportedAsDamage) {
       FAIL() << "resumed a journal with a damaged header";
     } catch (const StoreError& e) {
       EXPECT_EQ(std::string(e.what()),
-                "the header of the journal " + path_ + " is damaged (its checksum or counts are "
-                "wrong), so it cannot say which study it belongs to: remove it and run the "
-                "study afresh");
+                "the header of the journal " + path_ +
+                    " is damaged (its checksum or counts are "
+                    "wrong), so it cannot say which study it belongs to: remove it and run the "
+                    "study afresh");
     }
   }
   // A header with a valid CRC that claims more jobs than a study can have (2^61) is damage

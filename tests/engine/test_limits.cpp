@@ -49,8 +49,10 @@ class ScopedEnv {
     ::setenv(name, value, 1);
   }
   ~ScopedEnv() {
-    if (old_.empty()) ::unsetenv(name_);
-    else ::setenv(name_, old_.c_str(), 1);
+    if (old_.empty())
+      ::unsetenv(name_);
+    else
+      ::setenv(name_, old_.c_str(), 1);
   }
   ScopedEnv(const ScopedEnv&) = delete;
   ScopedEnv& operator=(const ScopedEnv&) = delete;
@@ -65,7 +67,8 @@ TEST(ThreadLimit, CountsAboveTheLimitAreRefusedNamingTheirSource) {
   EXPECT_EQ(checked_threads(max_threads(), "--threads"), max_threads());
   EXPECT_EQ(refusal([] { checked_threads(100000, "OMP_NUM_THREADS"); }),
             "OMP_NUM_THREADS asks for 100000 threads, more than the limit of " +
-                std::to_string(max_threads()) + " (1024, or the machine's hardware threads "
+                std::to_string(max_threads()) +
+                " (1024, or the machine's hardware threads "
                 "where it has more: beyond its cores threads only share them)");
   {
     const ScopedEnv slurm("SLURM_CPUS_PER_TASK", "3");
@@ -73,25 +76,28 @@ TEST(ThreadLimit, CountsAboveTheLimitAreRefusedNamingTheirSource) {
   }
   {
     const ScopedEnv slurm("SLURM_CPUS_PER_TASK", "100000");
-    EXPECT_EQ(refusal([] { default_threads(); }).rfind("SLURM_CPUS_PER_TASK asks for 100000 "
-                                                       "threads, more than the limit of ",
-                                                       0),
+    EXPECT_EQ(refusal([] { default_threads(); })
+                  .rfind("SLURM_CPUS_PER_TASK asks for 100000 "
+                         "threads, more than the limit of ",
+                         0),
               0u);
   }
   {
     // Beyond 64 bits: refused as such, not wrapped (atoi's overflow is undefined).
     const ScopedEnv slurm("SLURM_CPUS_PER_TASK", "99999999999999999999");
-    EXPECT_EQ(refusal([] { default_threads(); }).rfind("SLURM_CPUS_PER_TASK asks for "
-                                                       "99999999999999999999 threads",
-                                                       0),
+    EXPECT_EQ(refusal([] { default_threads(); })
+                  .rfind("SLURM_CPUS_PER_TASK asks for "
+                         "99999999999999999999 threads",
+                         0),
               0u);
   }
   {
     // libgomp keeps it in 64 bits and returns it as an int: 2^32 + 2 gave 2 threads.
     const ScopedEnv omp("OMP_NUM_THREADS", "4294967298,2");
-    EXPECT_EQ(refusal([] { default_threads(); }).rfind("OMP_NUM_THREADS asks for 4294967298 "
-                                                       "threads",
-                                                       0),
+    EXPECT_EQ(refusal([] { default_threads(); })
+                  .rfind("OMP_NUM_THREADS asks for 4294967298 "
+                         "threads",
+                         0),
               0u);
   }
   EXPECT_EQ(refusal([] { start_threads(4); }), "");
@@ -126,8 +132,7 @@ TEST_F(Limits, HugeThreadCountsAreRefusedWithExit2) {
   for (const char* variable : {"OMP_NUM_THREADS", "SLURM_CPUS_PER_TASK"}) {
     r = oddsweep("run " + kStudy + " -o " + out_, std::string(variable) + "=100000");
     EXPECT_EQ(r.code, 2) << r.output;
-    EXPECT_NE(r.output.find(std::string(variable) + " asks for 100000 threads"),
-              std::string::npos)
+    EXPECT_NE(r.output.find(std::string(variable) + " asks for 100000 threads"), std::string::npos)
         << r.output;
     expect_nothing_written();
   }
@@ -153,12 +158,15 @@ TEST_F(Limits, ATeamTheSystemCannotCreateIsRefusedBeforeAnyFile) {
 TEST_F(Limits, ShardCountsAreReadIn64BitsAndAtMostTheJobs) {
   const std::pair<std::string, std::string> cases[] = {
       // 4294967298 = 2^32 + 2 ran shard 1 of 2; 99999999999 was stored as 1215752191.
-      {"1/4294967298", "--shard 1/4294967298: 4294967298 shards for the 48 jobs of the study's "
-                       "grid; a shard runs at least one job, so n is at most 48"},
-      {"0/99999999999", "--shard 0/99999999999: 99999999999 shards for the 48 jobs of the "
-                        "study's grid; a shard runs at least one job, so n is at most 48"},
-      {"0/49", "--shard 0/49: 49 shards for the 48 jobs of the study's grid; a shard runs at "
-               "least one job, so n is at most 48"},
+      {"1/4294967298",
+       "--shard 1/4294967298: 4294967298 shards for the 48 jobs of the study's "
+       "grid; a shard runs at least one job, so n is at most 48"},
+      {"0/99999999999",
+       "--shard 0/99999999999: 99999999999 shards for the 48 jobs of the "
+       "study's grid; a shard runs at least one job, so n is at most 48"},
+      {"0/49",
+       "--shard 0/49: 49 shards for the 48 jobs of the study's grid; a shard runs at "
+       "least one job, so n is at most 48"},
       {"0/18446744073709551616", "--shard: 18446744073709551616 is beyond the 64-bit integers"},
       {"2/2", "--shard 2/2: need 0 <= i < n"},
       {"+1/2", "--shard: '+1' is not a non-negative integer"},
@@ -201,17 +209,17 @@ TEST_F(Limits, ReuseOfAFileThatIsNotRegularSaysSo) {
   for (const std::string& target : {std::string("/dev/zero"), fifo}) {
     const Ran r = oddsweep("run " + kStudy + " -o " + out_ + " --reuse " + target + " --quiet");
     EXPECT_EQ(r.code, 3) << r.output;
-    EXPECT_EQ(r.output, "oddsweep: results file '" + target + "': not a regular file (give the "
-                        ".h5 file written by `oddsweep run`)\n")
+    EXPECT_EQ(r.output, "oddsweep: results file '" + target +
+                            "': not a regular file (give the "
+                            ".h5 file written by `oddsweep run`)\n")
         << target;
     expect_nothing_written();
   }
   const Ran r = oddsweep("run " + kStudy + " -o " + out_ + " --reuse " + dir_.string());
   EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_NE(r.output.find("--reuse: File is actually a directory"), std::string::npos)
-      << r.output;
-  const Ran missing = oddsweep("run " + kStudy + " -o " + out_ + " --reuse " +
-                               (dir_ / "no.h5").string());
+  EXPECT_NE(r.output.find("--reuse: File is actually a directory"), std::string::npos) << r.output;
+  const Ran missing =
+      oddsweep("run " + kStudy + " -o " + out_ + " --reuse " + (dir_ / "no.h5").string());
   EXPECT_EQ(missing.code, 2) << missing.output;
   expect_nothing_written();
 }

@@ -47,16 +47,17 @@ TEST_F(PlanTest, ProductIsRowMajorWithTheLastAxisFastest) {
   for (std::uint64_t job = 0; job < 12; ++job) {
     const std::size_t i = job / 6, j = (job / 2) % 3, k = job % 2;
     EXPECT_EQ(plan.axis_indices(job), (std::vector<std::size_t>{i, j, k}));
-    EXPECT_EQ(plan.axis_values(job), (std::vector<double>{study.axes[0].values[i],
-                                                          study.axes[1].values[j],
-                                                          study.axes[2].values[k]}));
+    EXPECT_EQ(plan.axis_values(job),
+              (std::vector<double>{study.axes[0].values[i], study.axes[1].values[j],
+                                   study.axes[2].values[k]}));
   }
   EXPECT_EQ(plan.axis_values(7), (std::vector<double>{2.0, 0.1, 7.0}));
 }
 
 TEST_F(PlanTest, ZipWalksTheAxesTogether) {
-  const Study study = parse("sweep:\n  kappa: [3, 1, 2]\n  Gamma: {linspace: [0, 1, 3]}\n"
-                            "combine: zip\n");
+  const Study study = parse(
+      "sweep:\n  kappa: [3, 1, 2]\n  Gamma: {linspace: [0, 1, 3]}\n"
+      "combine: zip\n");
   const Plan plan(study, toy());
   EXPECT_EQ(plan.job_count(), 3u);
   EXPECT_EQ(plan.shape(), (std::vector<std::size_t>{3}));
@@ -86,11 +87,22 @@ TEST_F(PlanTest, JobOutsideThePlan) {
 
 // Expected values printed by numpy 1.24 (repr of numpy.linspace / numpy.arange elements).
 TEST_F(PlanTest, LinspaceMatchesNumpyBitForBitWithExactEnds) {
-  const Study study = parse("sweep:\n  kappa_a: {linspace: [-0.17, 0.31, 13]}\n"
-                            "  I: {linspace: [0.1, 0.7, 7]}\n");
-  const std::vector<double> numpy_kappa_a = {
-      -0.17, -0.13, -0.09000000000000001, -0.05000000000000002, -0.010000000000000009, 0.03,
-      0.06999999999999998, 0.11000000000000001, 0.15, 0.18999999999999997, 0.23, 0.27, 0.31};
+  const Study study = parse(
+      "sweep:\n  kappa_a: {linspace: [-0.17, 0.31, 13]}\n"
+      "  I: {linspace: [0.1, 0.7, 7]}\n");
+  const std::vector<double> numpy_kappa_a = {-0.17,
+                                             -0.13,
+                                             -0.09000000000000001,
+                                             -0.05000000000000002,
+                                             -0.010000000000000009,
+                                             0.03,
+                                             0.06999999999999998,
+                                             0.11000000000000001,
+                                             0.15,
+                                             0.18999999999999997,
+                                             0.23,
+                                             0.27,
+                                             0.31};
   const std::vector<double> numpy_i = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7};
   EXPECT_EQ(study.axes[0].values, numpy_kappa_a);
   EXPECT_EQ(study.axes[1].values, numpy_i);
@@ -99,10 +111,11 @@ TEST_F(PlanTest, LinspaceMatchesNumpyBitForBitWithExactEnds) {
 }
 
 TEST_F(PlanTest, RangeMatchesNumpyArange) {
-  const Study study = parse("sweep:\n  I: {range: [0.1, 0.75, 0.1]}\n"
-                            "  kappa: {range: [1.7, 6.5, 0.37]}\n");
-  EXPECT_EQ(study.axes[0].values, (std::vector<double>{0.1, 0.2, 0.30000000000000004, 0.4, 0.5,
-                                                       0.6, 0.7000000000000001}));
+  const Study study = parse(
+      "sweep:\n  I: {range: [0.1, 0.75, 0.1]}\n"
+      "  kappa: {range: [1.7, 6.5, 0.37]}\n");
+  EXPECT_EQ(study.axes[0].values, (std::vector<double>{0.1, 0.2, 0.30000000000000004, 0.4, 0.5, 0.6,
+                                                       0.7000000000000001}));
   EXPECT_EQ(study.axes[1].values,
             (std::vector<double>{1.7, 2.07, 2.4399999999999995, 2.8099999999999996,
                                  3.1799999999999997, 3.5499999999999994, 3.919999999999999,
@@ -111,8 +124,9 @@ TEST_F(PlanTest, RangeMatchesNumpyArange) {
 }
 
 TEST_F(PlanTest, LogspaceIsTenToTheLinspace) {
-  const Study study = parse("sweep:\n  kappa: {logspace: [-3, 1, 5]}\n"
-                            "  I: {logspace: [0, 1, 4]}\n");
+  const Study study = parse(
+      "sweep:\n  kappa: {logspace: [-3, 1, 5]}\n"
+      "  I: {logspace: [0, 1, 4]}\n");
   // Powers of ten at integer exponents are exact (the C library's pow is correctly rounded
   // there; numpy's own pow gives 0.09999999999999999 for 10^-1).
   EXPECT_EQ(study.axes[0].values, (std::vector<double>{1e-3, 1e-2, 1e-1, 1.0, 10.0}));
@@ -131,18 +145,19 @@ TEST_F(PlanTest, LayersDefaultsFixedAxesDerived) {
     const std::vector<double> axes = plan.axis_values(job);
     const double xi = axes[0], gamma = axes[1], kappa = 1.5, inertia = 2.0;
     // Table order: kappa, Gamma, I, kappa_a, N.
-    EXPECT_EQ(resolver.resolve(axes),
-              (std::vector<double>{kappa, gamma, inertia, xi * gamma * std::sqrt(kappa / inertia),
-                                   8.0}))
+    EXPECT_EQ(
+        resolver.resolve(axes),
+        (std::vector<double>{kappa, gamma, inertia, xi * gamma * std::sqrt(kappa / inertia), 8.0}))
         << "job " << job;
   }
 }
 
 TEST_F(PlanTest, DerivedSeeEarlierDerivedAndConstants) {
-  const Study study = parse("constants:\n  scale: 0.25\n"
-                            "sweep:\n  kappa: [1, 4]\n"
-                            "derived:\n  I: \"kappa / 2\"\n"
-                            "  kappa_a: \"scale * sqrt(kappa * I) + _pi / 100\"\n");
+  const Study study = parse(
+      "constants:\n  scale: 0.25\n"
+      "sweep:\n  kappa: [1, 4]\n"
+      "derived:\n  I: \"kappa / 2\"\n"
+      "  kappa_a: \"scale * sqrt(kappa * I) + _pi / 100\"\n");
   ParameterResolver resolver(study, toy());
   const std::vector<double> values = resolver.resolve(std::vector<double>{4.0});
   const double inertia = 4.0 / 2;
@@ -160,9 +175,10 @@ TEST_F(PlanTest, ExpressionConstantsAreTheNearestDoubles) {
 }
 
 TEST_F(PlanTest, OverrideTakesPrecedenceBeforeDerived) {
-  const Study study = parse("parameters:\n  Gamma: 0.2\n"
-                            "sweep:\n  xi: [0.5, 1.5]\n"
-                            "derived:\n  kappa_a: \"xi * Gamma * sqrt(kappa / I)\"\n");
+  const Study study = parse(
+      "parameters:\n  Gamma: 0.2\n"
+      "sweep:\n  xi: [0.5, 1.5]\n"
+      "derived:\n  kappa_a: \"xi * Gamma * sqrt(kappa / I)\"\n");
   ParameterResolver resolver(study, toy());
   const std::vector<double> axes = {0.5};
   const double root = std::sqrt(1.0 / 2.0);
@@ -180,9 +196,10 @@ TEST_F(PlanTest, OverrideTakesPrecedenceBeforeDerived) {
 }
 
 TEST_F(PlanTest, SeveralOverridesApplyInOrderBeforeDerived) {
-  const Study study = parse("constants:\n  scale: 0.5\nparameters:\n  Gamma: 0.2\n"
-                            "sweep:\n  xi: [0.5, 1.5]\n"
-                            "derived:\n  kappa_a: \"scale * xi * Gamma * sqrt(kappa / I)\"\n");
+  const Study study = parse(
+      "constants:\n  scale: 0.5\nparameters:\n  Gamma: 0.2\n"
+      "sweep:\n  xi: [0.5, 1.5]\n"
+      "derived:\n  kappa_a: \"scale * xi * Gamma * sqrt(kappa / I)\"\n");
   ParameterResolver resolver(study, toy());
   const std::vector<double> axes = {0.5};
   using Overrides = std::vector<std::pair<std::string, double>>;
@@ -201,8 +218,9 @@ TEST_F(PlanTest, SeveralOverridesApplyInOrderBeforeDerived) {
 TEST_F(PlanTest, ResolvedValuesAreCheckedAgainstTheTable) {
   // The resolver meets values outside the sweep too (a threshold search's trial values); the
   // sweep's own extremes are checked when the study is read.
-  const Study study = parse("sweep:\n  xi: [0.5, 1]\n"
-                            "derived:\n  kappa_a: \"xi / 2\"\n  N: \"2 * xi\"\n");
+  const Study study = parse(
+      "sweep:\n  xi: [0.5, 1]\n"
+      "derived:\n  kappa_a: \"xi / 2\"\n  N: \"2 * xi\"\n");
   ParameterResolver resolver(study, toy());
   EXPECT_EQ(resolver.resolve(std::vector<double>{0.5}),
             (std::vector<double>{1.0, 0.5, 2.0, 0.25, 1.0}));

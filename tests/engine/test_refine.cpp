@@ -44,7 +44,7 @@ struct Refined {
   Refinement refinement;
 
   Refined(const RefineSpec& spec, const std::vector<Axis>& axes,
-      const std::function<double(const std::vector<double>&)>& field)
+          const std::function<double(const std::vector<double>&)>& field)
       : refinement(spec, axes) {
     std::vector<std::size_t> at(axes.size(), 0);
     for (;;) {
@@ -146,8 +146,10 @@ TEST(Refine, ThreeDimensionalPlaneSplitsOnlyTheCellsItCrosses) {
   double below = 0, above = 1;
   for (const auto& p : run.points) {
     if (p[0] != p[1] || p[1] != p[2]) continue;
-    if (field(p) == 0) below = std::max(below, p[0]);
-    else above = std::min(above, p[0]);
+    if (field(p) == 0)
+      below = std::max(below, p[0]);
+    else
+      above = std::min(above, p[0]);
   }
   EXPECT_LE(above - below, 0.5 / 16);
   EXPECT_LT(below, 1.3 / 3);
@@ -173,7 +175,9 @@ TEST(Refine, TheSameValuesGiveTheSamePointsBitForBit) {
 TEST(Refine, AnAxisNotRefinedKeepsItsGridValues) {
   const std::vector<Axis> axes{{"Q", {1, 2, 4}}, {"x", linspace(0, 1, 5)}};
   // The step moves with Q: refinement runs along x on each Q separately.
-  const auto field = [](const std::vector<double>& p) { return p[1] > 0.1 * p[0] + 0.07 ? 1.0 : 0.0; };
+  const auto field = [](const std::vector<double>& p) {
+    return p[1] > 0.1 * p[0] + 0.07 ? 1.0 : 0.0;
+  };
   const Refined run(class_spec({"x"}, 4), axes, field);
   for (std::size_t j = run.grid(); j < run.points.size(); ++j) {
     EXPECT_TRUE(run.points[j][0] == 1 || run.points[j][0] == 2 || run.points[j][0] == 4);
@@ -220,12 +224,16 @@ TEST(Refine, JumpSplitsOnALargeChangeOrAFailureBesideAValue) {
 
 TEST(Refine, TheBudgetStopsBeforeALevelThatWouldExceedIt) {
   const std::vector<Axis> axes{{"x", linspace(0, 1, 5)}, {"y", linspace(0, 1, 5)}};
-  const auto field = [](const std::vector<double>& p) { return p[1] > 0.37 + 0.2 * p[0] ? 1.0 : 0.0; };
+  const auto field = [](const std::vector<double>& p) {
+    return p[1] > 0.37 + 0.2 * p[0] ? 1.0 : 0.0;
+  };
   const Refined full(class_spec({"x", "y"}, 3), axes, field);
   ASSERT_EQ(full.level_sizes.size(), 3u);
   const std::uint64_t two_levels = full.level_sizes[0] + full.level_sizes[1];
-  const Refined capped(class_spec({"x", "y"}, 3, two_levels + full.level_sizes[2] - 1), axes, field);
-  EXPECT_EQ(capped.level_sizes, (std::vector<std::size_t>{full.level_sizes[0], full.level_sizes[1]}));
+  const Refined capped(class_spec({"x", "y"}, 3, two_levels + full.level_sizes[2] - 1), axes,
+                       field);
+  EXPECT_EQ(capped.level_sizes,
+            (std::vector<std::size_t>{full.level_sizes[0], full.level_sizes[1]}));
   EXPECT_TRUE(capped.refinement.budget_reached());
   EXPECT_EQ(capped.refinement.refined_jobs(), two_levels);
   EXPECT_NE(capped.refinement.stop_reason().find("more than max_jobs"), std::string::npos);
@@ -234,7 +242,8 @@ TEST(Refine, TheBudgetStopsBeforeALevelThatWouldExceedIt) {
 }
 
 TEST(Refine, NoChangeOnTheGridRefinesNothing) {
-  const Refined run(class_spec({"x"}, 3), {{"x", {0, 1, 2}}}, [](const std::vector<double>&) { return 1.0; });
+  const Refined run(class_spec({"x"}, 3), {{"x", {0, 1, 2}}},
+                    [](const std::vector<double>&) { return 1.0; });
   EXPECT_TRUE(run.level_sizes.empty());
   EXPECT_EQ(run.refinement.stop_reason(), "no cell of the grid changes");
 }
@@ -307,8 +316,9 @@ TEST_F(RefineBlock, RefusesWhatCannotBeRefinedWithItsPlace) {
   EXPECT_EQ(error(sweep + "refine: {observable: amplitude}\n"),
             "r.yaml:6:9: refine.depth: required key is missing (the levels of bisection, from 1 "
             "to 30)");
-  EXPECT_NE(error(sweep + "refine: {observable: nope, depth: 2}\n").find("is not one of the "
-                                                                        "observables"),
+  EXPECT_NE(error(sweep + "refine: {observable: nope, depth: 2}\n")
+                .find("is not one of the "
+                      "observables"),
             std::string::npos);
   EXPECT_NE(error(sweep + "refine: {observable: amplitude, axes: [I], depth: 2}\n")
                 .find("'I' is not an axis of the sweep (axes: kappa, Gamma)"),

@@ -85,8 +85,9 @@ TEST_F(RefineRun, KilledInALevelResumesRecomputingOnlyWhatWasNotJournaled) {
   read_journal(path("killed.h5") + ".journal", [&](JobResult&&) { ++rows; });
   EXPECT_EQ(rows, journaled);
   ASSERT_EQ(shell(kBinary + " status " + path("killed.h5") + " >" + path("status.txt")), 0);
-  EXPECT_NE(read_text(path("status.txt")).find("jobs: 13 done (0 failed), of the grid's 10 and up "
-                                               "to 10000 refined ones"),
+  EXPECT_NE(read_text(path("status.txt"))
+                .find("jobs: 13 done (0 failed), of the grid's 10 and up "
+                      "to 10000 refined ones"),
             std::string::npos)
       << read_text(path("status.txt"));
   ASSERT_EQ(run("killed.h5", "--threads 1 --resume"), 0);
@@ -104,8 +105,7 @@ TEST_F(RefineRun, ShardsRunTheGridAndReuseOfTheMergeRunsTheRefinement) {
   for (const char* shard : {"0/2", "1/2"}) {
     const std::string name = std::string("shard") + shard[0] + ".h5";
     ASSERT_EQ(run(name, std::string("--threads 1 --shard ") + shard), 0);
-    EXPECT_NE(read_text(path(name) + ".log").find("a shard runs the grid only"),
-              std::string::npos);
+    EXPECT_NE(read_text(path(name) + ".log").find("a shard runs the grid only"), std::string::npos);
   }
   ASSERT_EQ(shell(kBinary + " merge " + path("shard0.h5") + " " + path("shard1.h5") + " -o " +
                   path("merged.h5") + " 2>" + path("merged.log")),
@@ -128,16 +128,18 @@ TEST_F(RefineRun, ShardsRunTheGridAndReuseOfTheMergeRunsTheRefinement) {
 
 TEST_F(RefineRun, TheSlurmMergeJobRunsTheRefinementOverTheMergedGrid) {
   const std::string scripts = path("slurm");
-  ASSERT_EQ(shell(kBinary + " slurm " + kStudy + " --tasks 2 --cpus-per-task 1 --time 00:10:00 -o " +
-                  path("slurm.h5") + " --dir " + scripts + " >/dev/null"),
-            0);
+  ASSERT_EQ(
+      shell(kBinary + " slurm " + kStudy + " --tasks 2 --cpus-per-task 1 --time 00:10:00 -o " +
+            path("slurm.h5") + " --dir " + scripts + " >/dev/null"),
+      0);
   for (int task = 0; task < 2; ++task) {
     ASSERT_EQ(shell("SLURM_ARRAY_TASK_ID=" + std::to_string(task) +
                     " SLURM_ARRAY_TASK_COUNT=2 SLURM_CPUS_PER_TASK=1 bash " + scripts +
                     "/block_refine.array.sbatch 2>/dev/null"),
               0);
   }
-  ASSERT_EQ(shell("SLURM_CPUS_PER_TASK=2 bash " + scripts + "/block_refine.merge.sbatch 2>/dev/null"), 0);
+  ASSERT_EQ(
+      shell("SLURM_CPUS_PER_TASK=2 bash " + scripts + "/block_refine.merge.sbatch 2>/dev/null"), 0);
   EXPECT_TRUE(identical(path("slurm.h5"), path("reference.h5")));
 }
 
@@ -172,9 +174,10 @@ TEST_F(RefineRun, ASearchAgainKeepsTheRefinedTable) {
 }
 
 TEST_F(RefineRun, TwoMpiRanksGiveTheSameFile) {
-  if (shell("command -v mpirun >/dev/null") != 0) GTEST_FAIL() << "mpirun not installed (scripts/setup installs openmpi-bin)";
-  ASSERT_EQ(shell("mpirun --oversubscribe --allow-run-as-root -n 2 " + kBinary + " run " +
-                  kStudy + " --quiet --threads 1 -o " + path("mpi.h5")),
+  if (shell("command -v mpirun >/dev/null") != 0)
+    GTEST_FAIL() << "mpirun not installed (scripts/setup installs openmpi-bin)";
+  ASSERT_EQ(shell("mpirun --oversubscribe --allow-run-as-root -n 2 " + kBinary + " run " + kStudy +
+                  " --quiet --threads 1 -o " + path("mpi.h5")),
             0);
   EXPECT_TRUE(identical(path("mpi.h5"), path("reference.h5")));
 }

@@ -28,7 +28,8 @@ namespace fs = std::filesystem;
 using test_support::shell;
 
 const std::string kBinary = ODDSWEEP_BINARY;
-const std::string kStudy = std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_small.yaml";
+const std::string kStudy =
+    std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_small.yaml";
 constexpr std::uint64_t kJobs = 48;
 
 std::uint64_t journal_rows(const std::string& journal) {
@@ -128,9 +129,9 @@ TEST_F(Resume, ASecondWriterOfTheSameOutputIsRefused) {
   EXPECT_EQ(shell(kBinary + " run " + kStudy + " -o " + out + " --quiet 2>" + log), 7);
   std::ifstream in(log);
   const std::string message((std::istreambuf_iterator<char>(in)), {});
-  EXPECT_NE(message.find(out + " is being written by a live run (pid " +
-                         std::to_string(::getpid())),
-            std::string::npos)
+  EXPECT_NE(
+      message.find(out + " is being written by a live run (pid " + std::to_string(::getpid())),
+      std::string::npos)
       << message;
   EXPECT_FALSE(fs::exists(out + ".journal"));
 }
@@ -146,7 +147,6 @@ TEST_F(Resume, FreshRunOverAnInterruptedOneIsRefusedWithTheWayOut) {
   EXPECT_NE(message.find("continue it with --resume"), std::string::npos) << message;
   EXPECT_EQ(journal_rows(out + ".journal"), 5u);
 }
-
 
 TEST_F(Resume, RetryFailedRerunsOnlyTheFailedJobsWithTheNewSettings) {
   // a step budget too small for half of the jobs (odeint_dopri5, the odd block's method:
@@ -184,14 +184,13 @@ TEST_F(Resume, RetryFailedRerunsOnlyTheFailedJobsWithTheNewSettings) {
             0);
 }
 
-
 // `run g.yaml --reuse o.h5 -o o.h5` (an extension in place) interrupted: the advised --resume
 // continues it from its journal, which holds the rows taken over, although o.h5 still holds
 // the earlier study's results, and replaces o.h5 with the extended study's file.
 TEST_F(Resume, AnInterruptedExtensionInPlaceResumesToTheExtendedStudysFile) {
   const fs::path configs = fs::path(ODDSWEEP_SOURCE_DIR) / "configs";
   const std::string coarse = (configs / "hopf_xi_coarse.yaml").string();  // 201 points
-  const std::string fine = (configs / "hopf_xi.yaml").string();            // 401, those among them
+  const std::string fine = (configs / "hopf_xi.yaml").string();           // 401, those among them
   const std::string fresh = (dir_ / "hopf_fresh.h5").string();
   ASSERT_EQ(shell(kBinary + " run " + fine + " -o " + fresh + " --threads 2 --quiet"), 0);
   const auto expected = test_support::dataset_values(fresh);
@@ -199,8 +198,8 @@ TEST_F(Resume, AnInterruptedExtensionInPlaceResumesToTheExtendedStudysFile) {
   const std::string out = (dir_ / "grown.h5").string();
   const std::string log = (dir_ / "grown.log").string();
   ASSERT_EQ(shell(kBinary + " run " + coarse + " -o " + out + " --threads 2 --quiet"), 0);
-  const std::string extend = kBinary + " run " + fine + " --reuse " + out + " -o " + out +
-                             " --threads 1";
+  const std::string extend =
+      kBinary + " run " + fine + " --reuse " + out + " -o " + out + " --threads 1";
   ASSERT_EQ(shell("ODDSWEEP_FAULT=after_records:20 " + extend + " --quiet"), 128 + SIGKILL);
   EXPECT_EQ(journal_rows(out + ".journal"), 201u + 20u);  // the rows taken over are in it
   // the extension again: an interrupted run is there; continue it with --resume
@@ -229,8 +228,10 @@ TEST_F(Resume, ASecondRunOnAStoppedLiveRunNamesItsProcess) {
     std::ofstream(slow) << text;
   }
   const std::string pid_file = (dir_ / "stopped.pid").string();
-  ASSERT_EQ(shell("(" + kBinary + " run " + slow + " -o " + out + " --threads 1 --quiet "
-                  "--grace 0 >/dev/null 2>&1 & echo $! > " + pid_file + ")"),
+  ASSERT_EQ(shell("(" + kBinary + " run " + slow + " -o " + out +
+                  " --threads 1 --quiet "
+                  "--grace 0 >/dev/null 2>&1 & echo $! > " +
+                  pid_file + ")"),
             0);
   const pid_t pid = std::stoi(test_support::read_text(pid_file));
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);

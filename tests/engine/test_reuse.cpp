@@ -41,10 +41,12 @@ class Reuse : public ::testing::Test {
   static void TearDownTestSuite() { fs::remove_all(dir_); }
 
   static std::string path(const std::string& name) { return (dir_ / name).string(); }
-  static void write(const std::string& file, const std::string& text) { std::ofstream(file) << text; }
+  static void write(const std::string& file, const std::string& text) {
+    std::ofstream(file) << text;
+  }
   static int run(const std::string& study, const std::string& args, std::string* log = nullptr) {
-    const int code = shell(kBinary + " run " + path(study) + " " + args + " --threads 2 2>" +
-                           path("run.log"));
+    const int code =
+        shell(kBinary + " run " + path(study) + " " + args + " --threads 2 2>" + path("run.log"));
     if (log) *log = read_text(path("run.log"));
     return code;
   }
@@ -63,9 +65,9 @@ TEST_F(Reuse, ExtendingFrom201To401PointsComputesThe200NewJobsAndEqualsAFreshRun
   EXPECT_NE(log.find("oddsweep: 200 jobs in"), std::string::npos) << log;
   EXPECT_NE(log.find("(201 already done)"), std::string::npos) << log;
   EXPECT_EQ(dataset_values(path("extended.h5")), fresh_);
-  EXPECT_EQ(shell("h5diff --exclude-path /provenance " + path("extended.h5") + " " +
-                  path("fresh.h5")),
-            0);
+  EXPECT_EQ(
+      shell("h5diff --exclude-path /provenance " + path("extended.h5") + " " + path("fresh.h5")),
+      0);
 }
 
 TEST_F(Reuse, TheEarlierFileItselfIsExtendedInPlace) {
@@ -79,7 +81,8 @@ TEST_F(Reuse, TheEarlierFileItselfIsExtendedInPlace) {
 TEST_F(Reuse, ShardsOfAnExtensionMergeToTheFreshRun) {
   for (const char* shard : {"0/2", "1/2"}) {
     const std::string out = path(std::string("part") + shard[0] + ".h5");
-    ASSERT_EQ(run("h401.yaml", "--reuse " + path("old.h5") + " --shard " + shard + " -o " + out), 0);
+    ASSERT_EQ(run("h401.yaml", "--reuse " + path("old.h5") + " --shard " + shard + " -o " + out),
+              0);
   }
   ASSERT_EQ(shell(kBinary + " merge " + path("part0.h5") + " " + path("part1.h5") + " -o " +
                   path("merged.h5") + " --quiet"),
@@ -89,12 +92,13 @@ TEST_F(Reuse, ShardsOfAnExtensionMergeToTheFreshRun) {
 
 TEST_F(Reuse, OtherIntegratorSettingsShareNoJobAndAreRefusedBeforeAnyWork) {
   const std::string config = read_text(path("h401.yaml"));
-  const std::string tighter = std::regex_replace(
-      config, std::regex("(description: >-)"), "integrator:\n  rtol: 1.0e-11\n$1");
+  const std::string tighter = std::regex_replace(config, std::regex("(description: >-)"),
+                                                 "integrator:\n  rtol: 1.0e-11\n$1");
   ASSERT_NE(tighter, config);
   write(path("tighter.yaml"), tighter);
   std::string log;
-  EXPECT_EQ(run("tighter.yaml", "--reuse " + path("old.h5") + " -o " + path("tighter.h5"), &log), 2);
+  EXPECT_EQ(run("tighter.yaml", "--reuse " + path("old.h5") + " -o " + path("tighter.h5"), &log),
+            2);
   EXPECT_NE(log.find("other integrator settings"), std::string::npos) << log;
   EXPECT_NE(log.find("integrator"), std::string::npos) << log;
   EXPECT_FALSE(fs::exists(path("tighter.h5")));

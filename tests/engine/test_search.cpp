@@ -1,4 +1,5 @@
-// Linear stability and threshold location (engine/search/search.cpp) on problems with known answers.
+// Linear stability and threshold location (engine/search/search.cpp) on problems with known
+// answers.
 //
 // leading_mode: matrices with known spectra (diagonal, rotation blocks, similarity transforms),
 // zero modes given by a defective eigenvalue 0 (a free coordinate: x' = v, v' = 0), modes
@@ -167,10 +168,11 @@ ModelInfo base_info(const std::string& name, std::vector<ParameterSpec> paramete
 
 ModelRegistry test_models() {
   ModelRegistry registry;
-  ModelInfo drift = base_info("drift_hopf", {{"mu", 0.0, "1/s", -10, 10, "drive"},
-                                             {"c", 1.0, "1/s", -10, 10, "threshold of mu"},
-                                             {"w", 2.0, "rad/s", 0, 100, "frequency"},
-                                             {"declare", 1.0, "1", 0, 1, "declare zero modes", true}});
+  ModelInfo drift =
+      base_info("drift_hopf", {{"mu", 0.0, "1/s", -10, 10, "drive"},
+                               {"c", 1.0, "1/s", -10, 10, "threshold of mu"},
+                               {"w", 2.0, "rad/s", 0, 100, "frequency"},
+                               {"declare", 1.0, "1", 0, 1, "declare zero modes", true}});
   drift.create = [](const ParameterValues& p) {
     Eigen::MatrixXd j = Eigen::MatrixXd::Zero(4, 4);
     j(0, 1) = 1.0;

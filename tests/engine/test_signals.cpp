@@ -94,9 +94,7 @@ std::uint64_t journal_rows(const std::string& journal) {
 
 class Signals : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    dir_ = test_support::fresh_test_folder("signals");
-  }
+  static void SetUpTestSuite() { dir_ = test_support::fresh_test_folder("signals"); }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
 
   static std::string path(const std::string& name) { return (dir_ / name).string(); }
@@ -130,8 +128,7 @@ class Signals : public ::testing::Test {
 
   /// Resumes `out` without a limit or a fault and checks the file against the reference.
   static void resume_and_compare(const std::string& out, const std::string& study) {
-    ASSERT_EQ(shell(kBinary + " run " + study + " -o " + out + " --threads 2 --quiet --resume"),
-              0);
+    ASSERT_EQ(shell(kBinary + " run " + study + " -o " + out + " --threads 2 --quiet --resume"), 0);
     EXPECT_FALSE(fs::exists(out + ".journal"));
     EXPECT_FALSE(fs::exists(out + ".lock"));
     expect_reference_values(out, study);
@@ -153,14 +150,14 @@ TEST_F(Signals, AFileSizeLimitIsAFullDiskForTheJournalAndForTheResultsFile) {
   const auto journal_bytes = fs::file_size(whole + ".journal");
   const auto results_bytes = fs::file_size(reference(kSmall));
   ASSERT_LT(journal_bytes, results_bytes);
-  const std::map<std::string, rlim_t> limits = {
-      {"journal", journal_bytes / 2}, {"results", (journal_bytes + results_bytes) / 2}};
+  const std::map<std::string, rlim_t> limits = {{"journal", journal_bytes / 2},
+                                                {"results", (journal_bytes + results_bytes) / 2}};
   for (const auto& [reached, limit] : limits) {
     const std::string out = path("limited_" + reached + ".h5");
     const std::string log = path("limited_" + reached + ".log");
-    EXPECT_EQ(run_logged({kBinary, "run", kSmall, "-o", out, "--threads", "2", "--quiet"}, log,
-                         limit),
-              kIoError)
+    EXPECT_EQ(
+        run_logged({kBinary, "run", kSmall, "-o", out, "--threads", "2", "--quiet"}, log, limit),
+        kIoError)
         << reached;
     const std::string message = read_text(log);
     EXPECT_NE(message.find("File too large"), std::string::npos) << message;
@@ -183,8 +180,8 @@ TEST_F(Signals, AClosedPipeOnStdoutAndStderrDoesNotEndARun) {
   ASSERT_EQ(::pipe(fds), 0);
   ::close(fds[0]);  // the reader is gone before the first line
   const std::string out = path("piped.h5");
-  const pid_t pid = start({kBinary, "run", kSmall, "-o", out, "--threads", "2", "--progress"},
-                          fds[1]);
+  const pid_t pid =
+      start({kBinary, "run", kSmall, "-o", out, "--threads", "2", "--progress"}, fds[1]);
   ::close(fds[1]);
   EXPECT_EQ(wait_for(pid), 0);
   EXPECT_FALSE(fs::exists(out + ".journal"));
@@ -205,14 +202,14 @@ TEST_F(Signals, ASignalInEveryStageEndsTheRunAsInterruptedAndResumeFinishesIt) {
       {kRefine, "before_rename", "TERM"},
   };
   for (const Stage& stage : stages) {
-    const std::string name = fs::path(stage.study).stem().string() + "_" +
-                             stage.fault.substr(0, stage.fault.find(':'));
+    const std::string name =
+        fs::path(stage.study).stem().string() + "_" + stage.fault.substr(0, stage.fault.find(':'));
     const std::string out = path(name + ".h5");
     const std::string log = path(name + ".log");
-    EXPECT_EQ(run_logged({kBinary, "run", stage.study, "-o", out, "--threads", "2", "--quiet"},
-                         log, 0, {{"ODDSWEEP_FAULT", stage.fault},
-                                  {"ODDSWEEP_FAULT_SIGNAL", stage.signal}}),
-              kInterrupted)
+    EXPECT_EQ(
+        run_logged({kBinary, "run", stage.study, "-o", out, "--threads", "2", "--quiet"}, log, 0,
+                   {{"ODDSWEEP_FAULT", stage.fault}, {"ODDSWEEP_FAULT_SIGNAL", stage.signal}}),
+        kInterrupted)
         << name;
     EXPECT_NE(read_text(log).find("oddsweep: interrupted; "), std::string::npos) << read_text(log);
     EXPECT_NE(read_text(log).find(" -o " + out + " --resume`"), std::string::npos) << name;
@@ -234,8 +231,8 @@ TEST_F(Signals, MergeAndSearchEndedByASignalLeaveTheirOutputsAsTheyWere) {
   }
   const std::string merged = path("merged.h5");
   const std::string log = path("merge.log");
-  EXPECT_EQ(shell("ODDSWEEP_FAULT=while_writing ODDSWEEP_FAULT_SIGNAL=TERM " + kBinary +
-                  " merge" + shards + " -o " + merged + " --quiet 2>" + log),
+  EXPECT_EQ(shell("ODDSWEEP_FAULT=while_writing ODDSWEEP_FAULT_SIGNAL=TERM " + kBinary + " merge" +
+                  shards + " -o " + merged + " --quiet 2>" + log),
             kInterrupted);
   EXPECT_NE(read_text(log).find("interrupted; " + merged + " was not written"), std::string::npos)
       << read_text(log);
@@ -255,8 +252,7 @@ TEST_F(Signals, MergeAndSearchEndedByASignalLeaveTheirOutputsAsTheyWere) {
   EXPECT_EQ(shell("ODDSWEEP_FAULT=while_searching ODDSWEEP_FAULT_SIGNAL=INT " + kBinary +
                   " search " + searched + " --quiet 2>" + log),
             kInterrupted);
-  EXPECT_NE(read_text(log).find("interrupted; " + searched + " was not written"),
-            std::string::npos)
+  EXPECT_NE(read_text(log).find("interrupted; " + searched + " was not written"), std::string::npos)
       << read_text(log);
   EXPECT_TRUE(read_text(searched) == before) << "the searched file changed";
   EXPECT_FALSE(fs::exists(searched + ".partial"));
@@ -318,11 +314,13 @@ TEST_F(Signals, UnderMpirunASignalStopsEveryRankAsInterrupted) {
     const std::string out = path(c.name + ".h5");
     const std::string log = path(c.name + ".log");
     const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    const pid_t mpirun = start({"/bin/sh", "-c",
-                                "exec mpirun --oversubscribe --allow-run-as-root -n 2 " +
-                                    kBinary + " run " + slow + " --quiet --threads 1 --grace "
-                                    "0.5 -o " + out},
-                               fd);
+    const pid_t mpirun =
+        start({"/bin/sh", "-c",
+               "exec mpirun --oversubscribe --allow-run-as-root -n 2 " + kBinary + " run " + slow +
+                   " --quiet --threads 1 --grace "
+                   "0.5 -o " +
+                   out},
+              fd);
     ::close(fd);
     // wait for the first rows, then signal
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);

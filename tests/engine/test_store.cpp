@@ -203,8 +203,7 @@ std::vector<T> read_values(hid_t parent, const std::string& name, hid_t type) {
   Hid dataset(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), H5Dclose);
   EXPECT_GE(dataset, 0) << name;
   const auto dims = dims_of(dataset);
-  std::vector<T> values(std::accumulate(dims.begin(), dims.end(), hsize_t{1},
-                                        std::multiplies<>()));
+  std::vector<T> values(std::accumulate(dims.begin(), dims.end(), hsize_t{1}, std::multiplies<>()));
   EXPECT_GE(H5Dread(dataset, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0) << name;
   return values;
 }
@@ -357,8 +356,8 @@ TEST_F(StoreTest, ProductSweepReadsBackWithShapesValuesAndFill) {
     for (int f = 0; f < H5Pget_nfilters(create); ++f) {
       unsigned flags = 0;
       std::size_t n = 0;
-      deflated |= H5Pget_filter2(create, static_cast<unsigned>(f), &flags, &n, nullptr, 0,
-                                 nullptr, nullptr) == H5Z_FILTER_DEFLATE;
+      deflated |= H5Pget_filter2(create, static_cast<unsigned>(f), &flags, &n, nullptr, 0, nullptr,
+                                 nullptr) == H5Z_FILTER_DEFLATE;
     }
     EXPECT_TRUE(deflated);
   }
@@ -431,7 +430,9 @@ TEST_F(StoreTest, RootAttributesDescribeTheStudy) {
 TEST_F(StoreTest, ZipSweepUsesOneJobDimensionWithAxesAlongIt) {
   const fs::path path =
       write_results(scratch_dir("zip") / "zip.h5", probe_study(Combine::zip, zip_axes()), model,
-                    [](ResultWriter& writer, const Plan&) { write_jobs(writer, {5, 0, 2, 1}); });
+                    [](ResultWriter& writer, const Plan&) {
+                      write_jobs(writer, {5, 0, 2, 1});
+                    });
   Hid file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   Hid job(H5Dopen2(file, "job", H5P_DEFAULT), H5Dclose);
   EXPECT_GT(H5DSis_scale(job), 0);
@@ -462,8 +463,7 @@ TEST_F(StoreTest, StudyWithoutAxesHasOneJob) {
       write_results(scratch_dir("single") / "single.h5", probe_study(Combine::product, {}), model,
                     [](ResultWriter& writer, const Plan&) { write_jobs(writer, {0}); });
   Hid file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  EXPECT_EQ(read_values<std::int64_t>(file, "job", H5T_NATIVE_INT64),
-            std::vector<std::int64_t>{0});
+  EXPECT_EQ(read_values<std::int64_t>(file, "job", H5T_NATIVE_INT64), std::vector<std::int64_t>{0});
   EXPECT_EQ(scale_name(file, "amplitude", 0), "/job");
   EXPECT_EQ(read_values<double>(file, "amplitude", H5T_NATIVE_DOUBLE),
             std::vector<double>{amplitude_of(0)});
@@ -478,8 +478,8 @@ TEST_F(StoreTest, StudyWithoutAxesHasOneJob) {
 int run_python(const fs::path& dir, const std::string& script) {
   const fs::path file = dir / "check.py";
   std::ofstream(file) << script;
-  const std::string command = "/usr/bin/python3 '" + file.string() + "' > '" +
-                              (dir / "check.log").string() + "' 2>&1";
+  const std::string command =
+      "/usr/bin/python3 '" + file.string() + "' > '" + (dir / "check.log").string() + "' 2>&1";
   const int status = std::system(command.c_str());
   std::ifstream log(dir / "check.log");
   std::cerr << log.rdbuf();
@@ -490,7 +490,9 @@ TEST_F(StoreTest, XarrayWithH5netcdfSeesNamedDimensionsAndCoordinates) {
   const fs::path dir = scratch_dir("xarray");
   write_product(dir / "product.h5", model, 3, "a");
   write_results(dir / "zip.h5", probe_study(Combine::zip, zip_axes()), model,
-                [](ResultWriter& writer, const Plan&) { write_jobs(writer, {3, 4}); });
+                [](ResultWriter& writer, const Plan&) {
+                  write_jobs(writer, {3, 4});
+                });
   const std::string script = R"(
 import math, sys
 import numpy as np, xarray as xr
@@ -615,8 +617,7 @@ TEST_F(StoreTest, TwoRunsHaveTheSameValuesExceptProvenance) {
                 });
   EXPECT_FALSE(test_support::same_dataset_values(dir / "a.h5", dir / "c.h5"));
   // A file that cannot be opened fails the test (two of them would otherwise be equal).
-  EXPECT_NONFATAL_FAILURE(test_support::dataset_values((dir / "none.h5").string()),
-                          "cannot open");
+  EXPECT_NONFATAL_FAILURE(test_support::dataset_values((dir / "none.h5").string()), "cannot open");
 }
 
 /// The process's peak resident memory so far.
@@ -722,13 +723,12 @@ ThresholdResult curve_threshold() {
 }
 
 TEST_F(StoreTest, ThresholdCurveIsAGroupOverTheCurveAxes) {
-  const fs::path path = write_results(scratch_dir("threshold") / "t.h5",
-                                      probe_study(Combine::product, product_axes()), model,
-                                      [](ResultWriter& writer, const Plan&) {
-                                        writer.write_threshold(curve_threshold());
-                                        EXPECT_THROW(writer.write_threshold(curve_threshold()),
-                                                     StoreError);
-                                      });
+  const fs::path path = write_results(
+      scratch_dir("threshold") / "t.h5", probe_study(Combine::product, product_axes()), model,
+      [](ResultWriter& writer, const Plan&) {
+        writer.write_threshold(curve_threshold());
+        EXPECT_THROW(writer.write_threshold(curve_threshold()), StoreError);
+      });
   Hid file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   Hid group(H5Gopen2(file, "threshold", H5P_DEFAULT), H5Gclose);
   EXPECT_EQ(text_attribute(group, "parameter"), "kappa_a");
@@ -741,10 +741,10 @@ TEST_F(StoreTest, ThresholdCurveIsAGroupOverTheCurveAxes) {
             (std::vector<double>{0.01, 0.02, 0.03}));
   Hid gamma(H5Dopen2(group, "Gamma", H5P_DEFAULT), H5Dclose);
   EXPECT_EQ(text_attribute(gamma, "units"), "N m s/rad");
-  for (const char* name : {"value", "criterion", "found", "bracket_lower", "bracket_upper",
-                           "evaluations", "hopf", "frequency", "period", "crossing_speed",
-                           "nlopt_result", "message", "roundoff_limited", "criticality",
-                           "lyapunov_coefficient", "lyapunov_error", "radius_squared_slope"}) {
+  for (const char* name :
+       {"value", "criterion", "found", "bracket_lower", "bracket_upper", "evaluations", "hopf",
+        "frequency", "period", "crossing_speed", "nlopt_result", "message", "roundoff_limited",
+        "criticality", "lyapunov_coefficient", "lyapunov_error", "radius_squared_slope"}) {
     Hid dataset(H5Dopen2(group, name, H5P_DEFAULT), H5Dclose);
     ASSERT_GE(dataset, 0) << name;
     EXPECT_EQ(dims_of(dataset), std::vector<hsize_t>{3}) << name;
@@ -802,9 +802,8 @@ TEST_F(StoreTest, ThresholdWithoutCurveAxesIsOnePoint) {
 TEST_F(StoreTest, RecordedSeriesAreStoredPerJob) {
   Study study = probe_study(Combine::product, product_axes());
   study.record = RecordSpec{{10, 3}, {}};
-  const fs::path path =
-      write_results(scratch_dir("series") / "s.h5", study, model, [](ResultWriter& writer,
-                                                                     const Plan&) {
+  const fs::path path = write_results(
+      scratch_dir("series") / "s.h5", study, model, [](ResultWriter& writer, const Plan&) {
         std::vector<JobResult> batch{result_of(3), result_of(10), result_of(4)};
         for (JobResult* r : {&batch[0], &batch[1]}) {
           const double j = static_cast<double>(r->index);
@@ -912,8 +911,8 @@ TEST_F(StoreTest, SummaryRefusesWhatIsNotAResultsFile) {
     }
     return "no error";
   };
-  EXPECT_NE(message_of_summary(dir / "absent.h5").find("'" + (dir / "absent.h5").string() +
-                                                       "': no such file"),
+  EXPECT_NE(message_of_summary(dir / "absent.h5")
+                .find("'" + (dir / "absent.h5").string() + "': no such file"),
             std::string::npos);
   std::ofstream(dir / "text.h5") << "not hdf5";
   EXPECT_NE(message_of_summary(dir / "text.h5").find("not an HDF5 file"), std::string::npos);
@@ -936,10 +935,13 @@ TEST(FailureReport, GroupsMessagesByKindInTheOrderOfTheirFirstJobs) {
   failed[2] = std::string(301, 'x');
   failed[9] = std::string("model threw\0 at step 12", 24);
   for (std::uint64_t k = 0; k < 10; ++k) failed[100 + k] = "kind " + std::string(k + 1, 'a');
-  std::string expected = "14 failed job(s), 13 kind(s) of failure:\n"
-                         "  1 x (first: job 2): " + std::string(300, 'x') + "...\n"
-                         "  2 x (first: job 4): max_steps reached at t = 1.5 s\n"
-                         "  1 x (first: job 9): model threw\n";
+  std::string expected =
+      "14 failed job(s), 13 kind(s) of failure:\n"
+      "  1 x (first: job 2): " +
+      std::string(300, 'x') +
+      "...\n"
+      "  2 x (first: job 4): max_steps reached at t = 1.5 s\n"
+      "  1 x (first: job 9): model threw\n";
   for (std::uint64_t k = 0; k < 7; ++k) {
     expected += "  1 x (first: job " + std::to_string(100 + k) + "): kind " +
                 std::string(k + 1, 'a') + "\n";

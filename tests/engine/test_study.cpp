@@ -49,7 +49,8 @@ struct Malformed {
 
 // One row per file in tests/data/malformed/: ":LINE:COLUMN: key.path: what is wrong".
 const Malformed kMalformed[] = {
-    {"calibrate_apply_not_boolean.yaml", ":7:10: calibrate.apply: expected true or false, got 'yes'"},
+    {"calibrate_apply_not_boolean.yaml",
+     ":7:10: calibrate.apply: expected true or false, got 'yes'"},
     {"calibrate_at_calibrated.yaml",
      ":8:48: calibrate.targets[0].at.kappa: is calibrated (line 6): its value comes from the fit"},
     {"calibrate_at_unknown.yaml",
@@ -158,8 +159,7 @@ const Malformed kMalformed[] = {
     {"range_empty.yaml",
      ":5:18: sweep.Gamma.range: empty range: the stop b = 0.5 is excluded, as in numpy.arange; "
      "use linspace to include it"},
-    {"range_negative_step.yaml",
-     ":5:29: sweep.Gamma.range[2]: step must be positive, got -0.1"},
+    {"range_negative_step.yaml", ":5:29: sweep.Gamma.range[2]: step must be positive, got -0.1"},
     {"range_reversed.yaml",
      ":5:18: sweep.Gamma.range: reversed range: a = 1 > b = 0.1; swap a and b (generated "
      "sweeps ascend; a list may take any order)"},
@@ -328,9 +328,10 @@ TEST(MalformedStudy, InlineTextsGiveTheirExactMessages) {
   const ModelRegistry registry = test_models::registry();
   const std::string head = "study: s\nmodel: toy\n";
   const std::pair<std::string, std::string> cases[] = {
-      {"", "inline.yaml:1:1: the file holds no study (expected a map with the keys study, model, "
-           "description, constants, parameters, sweep, combine, derived, integrator, "
-           "observables, record, threshold, calibrate, refine, output)"},
+      {"",
+       "inline.yaml:1:1: the file holds no study (expected a map with the keys study, model, "
+       "description, constants, parameters, sweep, combine, derived, integrator, "
+       "observables, record, threshold, calibrate, refine, output)"},
       {"model: toy\n", "inline.yaml:1:1: study: required key is missing (the name of the study)"},
       {"study: 'my study'\nmodel: toy\n",
        "inline.yaml:1:8: study: 'my study' is not a valid study name: use letters, digits, '_', "
@@ -439,18 +440,18 @@ TEST(StudyLimits, EachLimitHoldsAtItsValueAndRefusesBeyond) {
       "");
   EXPECT_EQ(
       error_of_text(head + "integrator: {t_end: 2000000, sample_dt: 1, record_dt: 1}\n", models),
-            "inline.yaml:4:55: integrator.record_dt: t_end = 2e+06 with record_dt = 1 gives "
-            "2000001 recorded rows per job of 50 numbers (the series of model 'wide' and the "
-            "time), 100000050 numbers, more than the limit of 100000000 (800 MB) a recorded job "
-            "may hold: raise record_dt");
+      "inline.yaml:4:55: integrator.record_dt: t_end = 2e+06 with record_dt = 1 gives "
+      "2000001 recorded rows per job of 50 numbers (the series of model 'wide' and the "
+      "time), 100000050 numbers, more than the limit of 100000000 (800 MB) a recorded job "
+      "may hold: raise record_dt");
   // Without record_dt in the file, the message points at the record block.
   EXPECT_EQ(error_of_text(head + "integrator: {t_end: 2000000, sample_dt: 1}\n", models),
             "inline.yaml:3:1: record: t_end = 2e+06 with record_dt = 0.1 gives 20000001 recorded "
             "rows per job, more than the limit of 10000000: raise record_dt");
   // Without a record block nothing is recorded, whatever record_dt says.
-  EXPECT_EQ(error_of_text("study: s\nmodel: wide\nintegrator: {t_end: 1, record_dt: 1e-12}\n",
-                          models),
-            "");
+  EXPECT_EQ(
+      error_of_text("study: s\nmodel: wide\nintegrator: {t_end: 1, record_dt: 1e-12}\n", models),
+      "");
   // Samples: 10^7 exactly (t_end / sample_dt = 9999999), then one more.
   const ModelRegistry registry = test_models::registry();
   const std::string toy = "study: s\nmodel: toy\n";
@@ -550,7 +551,8 @@ TEST(MalformedStudy, OnlyRegularFilesOfBoundedSizeAreRead) {
     EXPECT_EQ(error_of(path, registry), path + ": cannot open the study file (" + why + ")");
     const std::string study = (dir / "data.yaml").string();
     std::ofstream(study) << "study: s\nmodel: toy\ncalibrate:\n  parameters: {kappa: [0.5, 2]}\n"
-                            "  data: " << path << "\n";
+                            "  data: "
+                         << path << "\n";
     EXPECT_EQ(error_of(study, registry),
               study + ":5:9: calibrate.data: cannot open the data file " + path + " (" + why +
                   "; a relative path starts at the study file's folder)");
@@ -563,8 +565,10 @@ TEST(MalformedStudy, OnlyRegularFilesOfBoundedSizeAreRead) {
 TEST(MalformedStudy, DataFileErrorsQuoteOnlyAnExcerpt) {
   const ModelRegistry registry = test_models::registry();
   const auto dir = test_folder();
-  const std::string secret = "root:$y$j9T$abcdefghijklmnopqrstuvwxyz0123456789ABCDEFGHIJKLMN:19000:0:99999:7:::";
-  std::ofstream(dir / "shadow") << secret << "\n" << "daemon:*:19000:0:99999:7:::\n";
+  const std::string secret =
+      "root:$y$j9T$abcdefghijklmnopqrstuvwxyz0123456789ABCDEFGHIJKLMN:19000:0:99999:7:::";
+  std::ofstream(dir / "shadow") << secret << "\n"
+                                << "daemon:*:19000:0:99999:7:::\n";
   const std::string study = (dir / "s.yaml").string();
   std::ofstream(study) << "study: s\nmodel: toy\ncalibrate:\n  parameters: {kappa: [0.5, 2]}\n"
                           "  data: shadow\n";
@@ -686,8 +690,7 @@ TEST(GoodStudy, EveryFeatureIsReadInFileOrder) {
   EXPECT_EQ(fit.targets[2].source, "../calibration/every_feature_targets.csv:6");
   EXPECT_EQ(fit.data, "../calibration/every_feature_targets.csv");
   std::ifstream bytes(data, std::ios::binary);
-  EXPECT_EQ(fit.data_sha256,
-            sha256_hex(std::string(std::istreambuf_iterator<char>(bytes), {})));
+  EXPECT_EQ(fit.data_sha256, sha256_hex(std::string(std::istreambuf_iterator<char>(bytes), {})));
   EXPECT_EQ(fit.loss, CalibrationLoss::absolute);
   EXPECT_EQ(fit.algorithm, "LN_NELDERMEAD");
   EXPECT_EQ(fit.xtol_rel, 1e-6);

@@ -39,12 +39,11 @@ namespace {
 namespace fs = std::filesystem;
 
 const std::string kBinary = ODDSWEEP_BINARY;
-const std::string kStudy = std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_small.yaml";
+const std::string kStudy =
+    std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_small.yaml";
 
 using Ran = oddsweep::test_support::ShellOutput;
-Ran run(const std::string& command) {
-  return oddsweep::test_support::shell_output(command);
-}
+Ran run(const std::string& command) { return oddsweep::test_support::shell_output(command); }
 
 std::string read(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -76,8 +75,11 @@ class UserPaths : public ::testing::Test {
   /// Every dataset and series of the jobs equal (the root keeps the text of the study that
   /// wrote it, which may be another spelling of the same study).
   bool same_jobs(const std::string& a, const std::string& b) const {
-    return run("for d in $(h5ls " + b + " | awk '$2 == \"Dataset\" {print $1}') series; do "
-               "h5diff " + a + " " + b + " /$d || exit 1; done").code == 0;
+    return run("for d in $(h5ls " + b +
+               " | awk '$2 == \"Dataset\" {print $1}') series; do "
+               "h5diff " +
+               a + " " + b + " /$d || exit 1; done")
+               .code == 0;
   }
   fs::path dir_;
 };
@@ -134,8 +136,8 @@ TEST_F(UserPaths, AFolderAsOutputGetsTheStudysNameAndAFailedWriteKeepsTheEarlier
   }
   // a run killed while it writes the final file leaves the earlier file as it was
   const std::string before = read(path("new_dir/block_small.h5"));
-  r = run("ODDSWEEP_FAULT=while_writing " + kBinary + " run " + kStudy + " -o " +
-          path("new_dir") + "/ --quiet");
+  r = run("ODDSWEEP_FAULT=while_writing " + kBinary + " run " + kStudy + " -o " + path("new_dir") +
+          "/ --quiet");
   EXPECT_EQ(r.code, 128 + SIGKILL);
   EXPECT_EQ(read(path("new_dir/block_small.h5")), before);
 }
@@ -151,18 +153,19 @@ TEST_F(UserPaths, ARefusedRunPaysForNothing) {
 }
 
 TEST_F(UserPaths, SlurmScriptsNameTheShardAndResumeAndMergeAfterAny) {
-  const Ran r = oddsweep("slurm " + kStudy + " --tasks 3 --cpus-per-task 2 --time 1-00:30 --mem 2G "
+  const Ran r = oddsweep("slurm " + kStudy +
+                         " --tasks 3 --cpus-per-task 2 --time 1-00:30 --mem 2G "
                          "--qos normal --constraint 'skylake&ib' --sbatch-line=--exclusive "
-                         "--setup 'module load hdf5' --dir " + path("slurm") + " -o " +
-                         path("merged.h5"));
+                         "--setup 'module load hdf5' --dir " +
+                         path("slurm") + " -o " + path("merged.h5"));
   ASSERT_EQ(r.code, 0) << r.output;
   const std::string array = read(path("slurm/block_small.array.sbatch"));
   const std::string merge = read(path("slurm/block_small.merge.sbatch"));
   const std::string submit = read(path("slurm/block_small.submit.sh"));
   EXPECT_NE(array.find("--shard \"${shard}/3\""), std::string::npos) << array;
-  for (const char* line : {"#SBATCH --mem=2G\n", "#SBATCH --qos=normal\n",
-                           "#SBATCH --constraint=skylake&ib\n", "#SBATCH --exclusive\n",
-                           "#SBATCH --time=1-00:30\n", "\nmodule load hdf5\n"}) {
+  for (const char* line :
+       {"#SBATCH --mem=2G\n", "#SBATCH --qos=normal\n", "#SBATCH --constraint=skylake&ib\n",
+        "#SBATCH --exclusive\n", "#SBATCH --time=1-00:30\n", "\nmodule load hdf5\n"}) {
     EXPECT_NE(array.find(line), std::string::npos) << line;
     EXPECT_NE(merge.find(line), std::string::npos) << line;
   }
@@ -172,8 +175,10 @@ TEST_F(UserPaths, SlurmScriptsNameTheShardAndResumeAndMergeAfterAny) {
 
   // A task resubmitted alone (`sbatch --array=2`): Slurm gives it the array environment of
   // its own submission (COUNT 1, MIN 2), yet it computes shard 2 of 3.
-  const std::string task = "SLURM_ARRAY_TASK_ID=2 SLURM_ARRAY_TASK_COUNT=1 SLURM_ARRAY_TASK_MIN=2 "
-                           "PATH=/usr/bin:/bin bash " + path("slurm/block_small.array.sbatch");
+  const std::string task =
+      "SLURM_ARRAY_TASK_ID=2 SLURM_ARRAY_TASK_COUNT=1 SLURM_ARRAY_TASK_MIN=2 "
+      "PATH=/usr/bin:/bin bash " +
+      path("slurm/block_small.array.sbatch");
   Ran t = run("sed -i 's/^module load hdf5$/true/' " + path("slurm/*.sbatch") + " && " + task);
   ASSERT_EQ(t.code, 0) << t.output;
   const std::string shard = path("slurm/shards/block_small.shard-2.h5");
@@ -186,19 +191,20 @@ TEST_F(UserPaths, SlurmScriptsNameTheShardAndResumeAndMergeAfterAny) {
   // the merge with shards 0 and 1 missing prints the line that resubmits them
   t = run("PATH=/usr/bin:/bin bash " + path("slurm/block_small.merge.sbatch"));
   EXPECT_EQ(t.code, 1) << t.output;
-  EXPECT_NE(t.output.find("sbatch --parsable --array=0,1 '" + path("slurm/block_small.array.sbatch")),
-            std::string::npos)
+  EXPECT_NE(
+      t.output.find("sbatch --parsable --array=0,1 '" + path("slurm/block_small.array.sbatch")),
+      std::string::npos)
       << t.output;
   EXPECT_FALSE(fs::exists(path("merged.h5")));
 }
 
 TEST_F(UserPaths, SlurmValuesThatWouldInjectIntoTheScriptAreRefused) {
   for (const std::string& bad :
-       {std::string("--partition $'debug\\ntouch ") + path("pwned") + "'", std::string("--time '1:00; id'"),
-        std::string("--time 25:00:00:00"), std::string("--mem 4GB"), std::string("--account 'a b'"),
-        std::string("--qos '$(id)'"), std::string("--constraint 'a;b'"),
-        std::string("--sbatch-line $'--exclusive\\ntouch x'"), std::string("--setup $'a\\nb'"),
-        std::string("--dir '") + path("with space") + "'"}) {
+       {std::string("--partition $'debug\\ntouch ") + path("pwned") + "'",
+        std::string("--time '1:00; id'"), std::string("--time 25:00:00:00"),
+        std::string("--mem 4GB"), std::string("--account 'a b'"), std::string("--qos '$(id)'"),
+        std::string("--constraint 'a;b'"), std::string("--sbatch-line $'--exclusive\\ntouch x'"),
+        std::string("--setup $'a\\nb'"), std::string("--dir '") + path("with space") + "'"}) {
     const std::string time = bad.rfind("--time", 0) == 0 ? "" : " --time 10";
     const std::string dir = bad.rfind("--dir", 0) == 0 ? "" : " --dir " + path("s");
     const Ran r = run("bash -c \"" + kBinary + " slurm " + kStudy + " --tasks 2 --cpus-per-task 1" +
@@ -236,7 +242,8 @@ TEST_F(UserPaths, AThresholdNotFoundStillWritesEveryJobAndSearchRedoesOnlyTheSea
   EXPECT_NE(value.output.find("(0): 1.0000000"), std::string::npos) << value.output;
   EXPECT_TRUE(same_jobs(out, jobs_before));
   // a study that changes a job is refused, naming the change
-  write(wide, edited("t_end: 20.0", "t_end: 21.0") + "threshold: {parameter: xi, bracket: [0.5, 1.5]}\n");
+  write(wide,
+        edited("t_end: 20.0", "t_end: 21.0") + "threshold: {parameter: xi, bracket: [0.5, 1.5]}\n");
   r = oddsweep("search " + out + " --study " + wide);
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("integrator: "), std::string::npos) << r.output;
@@ -252,17 +259,20 @@ TEST_F(UserPaths, InfoShowsTheFailuresByKindThatRunPrinted) {
   const std::string out = path("tight.h5");
   const Ran ran = oddsweep("run " + study + " -o " + out + " --threads 2");
   EXPECT_EQ(ran.code, 1) << ran.output;
-  const std::string report = "27 failed job(s), 1 kind(s) of failure:\n"
-                             "  27 x (first: job 21): max_steps (2500) reached at t = 19.549197 "
-                             "s; raise integrator.max_steps\n";
+  const std::string report =
+      "27 failed job(s), 1 kind(s) of failure:\n"
+      "  27 x (first: job 21): max_steps (2500) reached at t = 19.549197 "
+      "s; raise integrator.max_steps\n";
   EXPECT_NE(ran.output.find("oddsweep: " + report), std::string::npos) << ran.output;
   Ran info = oddsweep("info " + out);
   EXPECT_EQ(info.code, 0) << info.output;
   EXPECT_NE(info.output.find("\nstatus: ok 21, too_many_steps 27\nfailures:    " + report),
             std::string::npos)
       << info.output;
-  ASSERT_EQ(oddsweep("run " + study + " -o " + out + " --retry-failed --max-steps 1000000 "
-                     "--quiet").code,
+  ASSERT_EQ(oddsweep("run " + study + " -o " + out +
+                     " --retry-failed --max-steps 1000000 "
+                     "--quiet")
+                .code,
             0);
   info = oddsweep("info " + out);
   EXPECT_NE(info.output.find("\nstatus: ok 48\n"), std::string::npos) << info.output;
@@ -273,31 +283,33 @@ TEST_F(UserPaths, InfoShowsTheFailuresByKindThatRunPrinted) {
   const std::string refine_text =
       read(std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_refine.yaml");
   const std::string refine = path("tight_refine.yaml");
-  write(refine, std::string(refine_text).replace(refine_text.find("t_end: 12.0"), 11,
-                                                 "t_end: 12.0\n  max_steps: 1500"));
+  write(refine,
+        std::string(refine_text)
+            .replace(refine_text.find("t_end: 12.0"), 11, "t_end: 12.0\n  max_steps: 1500"));
   const std::string refined = path("tight_refine.h5");
   const Ran refined_run = oddsweep("run " + refine + " -o " + refined + " --threads 2");
   EXPECT_EQ(refined_run.code, 1) << refined_run.output;
-  const std::string refined_report = "39 failed job(s), 1 kind(s) of failure:\n"
-                                     "  39 x (first: job 2): max_steps (1500) reached at t = "
-                                     "11.330306 s; raise integrator.max_steps\n";
+  const std::string refined_report =
+      "39 failed job(s), 1 kind(s) of failure:\n"
+      "  39 x (first: job 2): max_steps (1500) reached at t = "
+      "11.330306 s; raise integrator.max_steps\n";
   EXPECT_NE(refined_run.output.find("oddsweep: " + refined_report), std::string::npos)
       << refined_run.output;
   info = oddsweep("info " + refined);
   EXPECT_NE(info.output.find("\nstatus: ok 3, too_many_steps 7\n"), std::string::npos)
       << info.output;
   EXPECT_NE(info.output.find(" 31 ok: depth 3 reached"), std::string::npos) << info.output;
-  EXPECT_NE(info.output.find("\nfailures:    " + refined_report), std::string::npos)
-      << info.output;
+  EXPECT_NE(info.output.find("\nfailures:    " + refined_report), std::string::npos) << info.output;
 }
 
 TEST_F(UserPaths, PointsOfAThresholdCurveNotFoundAreNamedStoredAsNaNAndExit6) {
   // The odd block's Hopf point kappa_a* = Gamma sqrt(kappa / I) = 6.532 Gamma lies in the
   // bracket [0.01, 0.02] for Gamma = 0.002 (0.013064), not for 0.004 (0.026128).
   const std::string study = path("curve.yaml");
-  write(study, "study: curve\nmodel: odd_block\nsweep:\n  Gamma: [0.002, 0.004]\n"
-               "integrator: {t_end: 1.0}\n"
-               "threshold: {parameter: kappa_a, bracket: [0.01, 0.02], xtol: 1.0e-9}\n");
+  write(study,
+        "study: curve\nmodel: odd_block\nsweep:\n  Gamma: [0.002, 0.004]\n"
+        "integrator: {t_end: 1.0}\n"
+        "threshold: {parameter: kappa_a, bracket: [0.01, 0.02], xtol: 1.0e-9}\n");
   const std::string out = path("curve.h5");
   for (const std::string quiet : {"", " --quiet"}) {
     fs::remove(out);
@@ -324,8 +336,7 @@ TEST_F(UserPaths, PointsOfAThresholdCurveNotFoundAreNamedStoredAsNaNAndExit6) {
     const Ran dump = run("h5dump -d /threshold/" + std::string(name) + " " + out);
     EXPECT_NE(dump.output.find(", nan\n"), std::string::npos) << name << ": " << dump.output;
   }
-  EXPECT_NE(run("h5dump -d /threshold/evaluations " + out).output.find(", 0\n"),
-            std::string::npos);
+  EXPECT_NE(run("h5dump -d /threshold/evaluations " + out).output.find(", 0\n"), std::string::npos);
 }
 
 TEST_F(UserPaths, ResumeIsKeyedToMeaningAndIsANoOpOnAFinishedRun) {
@@ -333,14 +344,16 @@ TEST_F(UserPaths, ResumeIsKeyedToMeaningAndIsANoOpOnAFinishedRun) {
   ASSERT_EQ(oddsweep("run " + kStudy + " -o " + reference + " --quiet").code, 0);
   const std::string out = path("out.h5");
   ASSERT_EQ(run("ODDSWEEP_FAULT=after_records:10 " + kBinary + " run " + kStudy + " -o " + out +
-                " --threads 1 --quiet").code,
+                " --threads 1 --quiet")
+                .code,
             128 + SIGKILL);
   // re-commented, described anew, keys reordered, output moved: the same jobs
   const std::string study = path("recommented.yaml");
   std::string text = edited("description: fault-injection and distribution tests",
                             "description: a new description  # and a comment");
   text.replace(text.find("output: results/block_small.h5"), 30, "output: elsewhere/x.h5");
-  text = "# a new first line\nmodel: odd_block\n" + text.replace(text.find("model: odd_block\n"), 17, "");
+  text = "# a new first line\nmodel: odd_block\n" +
+         text.replace(text.find("model: odd_block\n"), 17, "");
   write(study, text);
   Ran r = oddsweep("run " + study + " -o " + out + " --resume --quiet");
   EXPECT_EQ(r.code, 0) << r.output;
@@ -353,11 +366,13 @@ TEST_F(UserPaths, ResumeIsKeyedToMeaningAndIsANoOpOnAFinishedRun) {
   EXPECT_NE(r.output.find("nothing to resume"), std::string::npos) << r.output;
   EXPECT_EQ(fs::last_write_time(out), written);
   // the raw text's hash is kept in the provenance
-  EXPECT_NE(run("h5dump -a /provenance/study_text_sha256 " + out).output.find("\"" ), std::string::npos);
+  EXPECT_NE(run("h5dump -a /provenance/study_text_sha256 " + out).output.find("\""),
+            std::string::npos);
 
   // one axis value changed: refused, naming it
   ASSERT_EQ(run("ODDSWEEP_FAULT=after_records:10 " + kBinary + " run " + kStudy + " -o " +
-                path("again.h5") + " --threads 1 --quiet").code,
+                path("again.h5") + " --threads 1 --quiet")
+                .code,
             128 + SIGKILL);
   write(study, edited("xi: {linspace: [0.2, 1.6, 48]}", "xi: {linspace: [0.2, 1.6, 41]}"));
   r = oddsweep("run " + study + " -o " + path("again.h5") + " --resume --quiet");
@@ -433,15 +448,17 @@ TEST_F(UserPaths, AStudysOwnOutputStaysUnderTheWorkingDirectoryAndNamesFit) {
 namespace {
 
 TEST_F(UserPaths, MergeCopiesTheShardsCalibrationAndRefusesShardsThatDisagree) {
-  const std::string study = std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/box_calibrate.yaml";
+  const std::string study =
+      std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/box_calibrate.yaml";
   ASSERT_EQ(oddsweep("run " + study + " -o " + path("single.h5") + " --quiet").code, 0);
   for (int i = 0; i < 2; ++i) {
     ASSERT_EQ(oddsweep("run " + study + " --shard " + std::to_string(i) + "/2 -o " +
-                       path("shard" + std::to_string(i) + ".h5") + " --quiet").code,
+                       path("shard" + std::to_string(i) + ".h5") + " --quiet")
+                  .code,
               0);
   }
-  const Ran merged = oddsweep("merge " + path("shard0.h5") + " " + path("shard1.h5") + " -o " +
-                              path("merged.h5"));
+  const Ran merged =
+      oddsweep("merge " + path("shard0.h5") + " " + path("shard1.h5") + " -o " + path("merged.h5"));
   EXPECT_EQ(merged.code, 0) << merged.output;
   EXPECT_EQ(merged.output.find("calibration"), std::string::npos) << "no fit: " << merged.output;
   EXPECT_TRUE(identical(path("merged.h5"), path("single.h5")));
@@ -453,8 +470,10 @@ TEST_F(UserPaths, MergeCopiesTheShardsCalibrationAndRefusesShardsThatDisagree) {
   write(path("a.yaml"), text);
   text.replace(text.find("start: 0.42"), 11, "start: 0.30");
   write(path("b.yaml"), text);
-  ASSERT_EQ(oddsweep("run " + path("a.yaml") + " --shard 0/2 -o " + path("a0.h5") + " --quiet").code, 0);
-  ASSERT_EQ(oddsweep("run " + path("b.yaml") + " --shard 1/2 -o " + path("b1.h5") + " --quiet").code, 0);
+  ASSERT_EQ(
+      oddsweep("run " + path("a.yaml") + " --shard 0/2 -o " + path("a0.h5") + " --quiet").code, 0);
+  ASSERT_EQ(
+      oddsweep("run " + path("b.yaml") + " --shard 1/2 -o " + path("b1.h5") + " --quiet").code, 0);
   const Ran refused = oddsweep("merge " + path("a0.h5") + " " + path("b1.h5") + " -o " +
                                path("ab.h5") + " --quiet");
   EXPECT_EQ(refused.code, 3) << refused.output;
@@ -502,18 +521,21 @@ TEST_F(UserPaths, NoWriterReplacesARunsOwnFilesTheStudyOrAnUnnamedFile) {
   write(study, read(kStudy) + "threshold: {parameter: xi, bracket: [0.5, 1.5]}\n");
   ASSERT_EQ(oddsweep("run " + study + " -o " + path("reference.h5") + " --quiet").code, 0);
   for (const char* i : {"0", "1"}) {
-    ASSERT_EQ(oddsweep("run " + study + " --shard " + i + "/2 -o " + path("s" + std::string(i) +
-                       ".h5") + " --quiet").code, 0);
+    ASSERT_EQ(oddsweep("run " + study + " --shard " + i + "/2 -o " +
+                       path("s" + std::string(i) + ".h5") + " --quiet")
+                  .code,
+              0);
   }
   // A run killed after 10 rows, whose lock this process then holds: to every other process
   // it is a live run (as one stopped by SIGSTOP is).
   const std::string out = path("out.h5");
   ASSERT_EQ(run("ODDSWEEP_FAULT=after_records:10 " + kBinary + " run " + study + " -o " + out +
-                " --threads 1 --quiet").code,
+                " --threads 1 --quiet")
+                .code,
             128 + SIGKILL);
   std::optional<oddsweep::OutputLock> live(std::in_place, out);
-  fs::copy_file(out + ".journal", path("unrelated.bin"));   // a journal by its content only
-  fs::copy_file(out + ".lock", path("held.txt"));           // "pid N on HOST"
+  fs::copy_file(out + ".journal", path("unrelated.bin"));  // a journal by its content only
+  fs::copy_file(out + ".lock", path("held.txt"));          // "pid N on HOST"
   write(path("notes.txt"), "my notes\n");
   fs::copy_file(study, path("copy.yaml"));
   const Writers writers{*this, study, path("s0.h5"), path("s1.h5"), path("reference.h5"), out};
@@ -571,11 +593,13 @@ TEST_F(UserPaths, ResumeOnAFirstRunRunsItAndTheStateRefusalsHaveTheirOwnExitCode
   EXPECT_EQ(dataset_values(out), plain);
   // an interrupted run at the output: 7, not the I/O failure's 3
   ASSERT_EQ(run("ODDSWEEP_FAULT=after_records:4 " + kBinary + " run " + kStudy + " -o " + out +
-                " --threads 1 --quiet").code,
+                " --threads 1 --quiet")
+                .code,
             128 + SIGKILL);
   r = oddsweep("run " + kStudy + " -o " + out + " --quiet");
   EXPECT_EQ(r.code, 7) << r.output;
-  EXPECT_NE(r.output.find("has an interrupted run (" + out + ".journal, no process holds its "
+  EXPECT_NE(r.output.find("has an interrupted run (" + out +
+                          ".journal, no process holds its "
                           "lock): continue it with --resume"),
             std::string::npos)
       << r.output;

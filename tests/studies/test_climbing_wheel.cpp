@@ -79,8 +79,8 @@ TEST(ClimbingWheel, ProfileGeometryIsTheNearestFeatureWithExactDerivatives) {
   // Above the convex corner, along the bisector of the two normals (outside both segments'
   // slabs): the distance to the corner, along the bisector.
   const Vec2 crest = profile[2];
-  const Vec2 bisector = (Vec2(-0.5, std::sqrt(0.75)) +
-                         Vec2(crest.y() - 0.5, 1.0).normalized()).normalized();
+  const Vec2 bisector =
+      (Vec2(-0.5, std::sqrt(0.75)) + Vec2(crest.y() - 0.5, 1.0).normalized()).normalized();
   const Vec2 r = crest + 0.03 * bisector;
   const ContactGeometry tip = profile_geometry(profile, r, rv);
   EXPECT_NEAR(tip.gap, 0.03 - rv, 1e-15);
@@ -167,9 +167,8 @@ TEST(ClimbingWheel, WithoutFrictionTheWheelSlidesDownAtGSinAlpha) {
   // speed over [0, T] is -g_eff sin alpha T / 2, whatever kappa_a.
   const double T = 3.0;
   for (const double kappa_a : {0.0, 0.06, -0.06}) {
-    const Climb run({{"friction", 0.0}, {"kappa_a", kappa_a}, {"Gamma", kLowDamping},
-                     {"window", T}},
-                    T);
+    const Climb run(
+        {{"friction", 0.0}, {"kappa_a", kappa_a}, {"Gamma", kLowDamping}, {"window", T}}, T);
     const double expected = -0.5 * std::sin(5 * kDegree) * T;
     EXPECT_NEAR(run["speed"], expected, 1e-5 * std::abs(expected)) << kappa_a;
     EXPECT_LT(std::abs(run["friction_work"]), 1e-15);  // rounding of force . t
@@ -180,8 +179,7 @@ TEST(ClimbingWheel, MirrorImageOfTheMotionIsTheMotionOfTheMirroredWheel) {
   // Reflection x -> -x maps the profile at alpha onto the one at -alpha and reverses the
   // sense of the motors' waves: (kappa_a, alpha) -> (-kappa_a, -alpha), the same start
   // (the hexagon is mirror symmetric), the mirrored path.
-  const Overrides base = {{"Gamma", kLowDamping}, {"profile_behind", 2.0},
-                          {"profile_ahead", 2.0}};
+  const Overrides base = {{"Gamma", kLowDamping}, {"profile_behind", 2.0}, {"profile_ahead", 2.0}};
   Overrides right = base, left = base;
   right.insert(right.end(), {{"kappa_a", 0.06}, {"profile_angle", 5.0}});
   left.insert(left.end(), {{"kappa_a", -0.06}, {"profile_angle", -5.0}});
@@ -202,10 +200,11 @@ TEST(ClimbingWheel, EnergyBalanceOverAClimb) {
   const double T = 6.0;
   const Climb run({{"kappa_a", 0.06}, {"Gamma", kLowDamping}, {"window", T}}, T);
   const double dissipated = run["damper_work"] + run["contact_work"] + run["friction_work"];
-  std::printf("[ measured ] climb over %g s: W_m %.6g J = dissipated %.6g + potential %.6g + "
-              "kinetic %.3g + elastic %.3g, residual %.3g J\n",
-              T, run["motor_work"], dissipated, run["potential_gain"], run["kinetic_change"],
-              run["elastic_change"], run["energy_residual"]);
+  std::printf(
+      "[ measured ] climb over %g s: W_m %.6g J = dissipated %.6g + potential %.6g + "
+      "kinetic %.3g + elastic %.3g, residual %.3g J\n",
+      T, run["motor_work"], dissipated, run["potential_gain"], run["kinetic_change"],
+      run["elastic_change"], run["energy_residual"]);
   EXPECT_GT(run["potential_gain"], 0.0);  // it climbs
   EXPECT_GT(run["damper_work"], 0.0);
   EXPECT_GT(run["contact_work"], 0.0);
@@ -257,10 +256,11 @@ TEST(ClimbingWheel, ConfigDirectionOfTravelFollowsTheCycleSense) {
   EXPECT_LT(observable(rests, "speed"), 0.0);
   EXPECT_GT(observable(rests, "speed"), -1e-3);
   EXPECT_LT(observable(falls, "speed"), -0.1);
-  std::printf("[ measured ] config: speed 0 deg %.4g / %.4g m/s, 5 deg %.4g m/s (climbs), "
-              "%.4g (passive), %.4g (kappa_a < 0)\n",
-              observable(right, "speed"), observable(left, "speed"), observable(climbs, "speed"),
-              observable(rests, "speed"), observable(falls, "speed"));
+  std::printf(
+      "[ measured ] config: speed 0 deg %.4g / %.4g m/s, 5 deg %.4g m/s (climbs), "
+      "%.4g (passive), %.4g (kappa_a < 0)\n",
+      observable(right, "speed"), observable(left, "speed"), observable(climbs, "speed"),
+      observable(rests, "speed"), observable(falls, "speed"));
   // Regression pins (this model's output at the config's settings, rtol 1e-7; the same to
   // 1e-5 at rtol 1e-9). They are not the hard-contact limit: the wheel's static compression
   // (~0.1 mm) is the contact's onset length eps, the climbing speed depends on the onset's

@@ -90,9 +90,9 @@ TEST(ChainDispersion, ModeMatrixEigenvaluesAreMinusIOmegaAndTheirConjugates) {
     for (const double q : {4 * kPi, -4 * kPi, 6 * kPi}) {
       const Branches w = dispersion(q, odd_stiffness_tilde(chain), damping_tilde(chain));
       const double omega_0 = frequency_scale(chain);
-      std::vector<std::complex<double>> expected = {
-          -kI * omega_0 * w.plus, -kI * omega_0 * w.minus, std::conj(-kI * omega_0 * w.plus),
-          std::conj(-kI * omega_0 * w.minus)};
+      std::vector<std::complex<double>> expected = {-kI * omega_0 * w.plus, -kI * omega_0 * w.minus,
+                                                    std::conj(-kI * omega_0 * w.plus),
+                                                    std::conj(-kI * omega_0 * w.minus)};
       const Eigen::Vector4cd lambda =
           Eigen::EigenSolver<Eigen::Matrix4d>(mode_jacobian(chain, q)).eigenvalues();
       const double scale = lambda.cwiseAbs().maxCoeff();
@@ -220,8 +220,8 @@ TEST(ChainDispersion, FluxSignFromTheHingeAnglesOfATravellingWave) {
 // ---- odd moduli ----------------------------------------------------------------------------
 
 TEST(OddModuli, RoundTrips) {
-  for (const Moduli m : {Moduli{1000, 10, 5}, Moduli{3, 2, -1.5}, Moduli{1, 1, 0},
-                         Moduli{50, 0.3, 2}}) {
+  for (const Moduli m :
+       {Moduli{1000, 10, 5}, Moduli{3, 2, -1.5}, Moduli{1, 1, 0}, Moduli{50, 0.3, 2}}) {
     const Moduli back = moduli(ratios(m));
     EXPECT_NEAR(back.B, m.B, 1e-12 * m.B);
     EXPECT_NEAR(back.mu, m.mu, 1e-12 * m.mu);
@@ -244,8 +244,8 @@ Eigen::Matrix3d stiffness(const Moduli& m) {
   const auto c = [&](int i, int j, int k, int l) {
     const double odd = 0.5 * (eps(i, l) * d(j, k) + eps(i, k) * d(j, l) + eps(j, l) * d(i, k) +
                               eps(j, k) * d(i, l));
-    return m.B * d(i, j) * d(k, l) + m.mu * (d(i, l) * d(j, k) + d(i, k) * d(j, l) -
-                                             d(i, j) * d(k, l)) + m.K_o * odd;
+    return m.B * d(i, j) * d(k, l) +
+           m.mu * (d(i, l) * d(j, k) + d(i, k) * d(j, l) - d(i, j) * d(k, l)) + m.K_o * odd;
   };
   const int pairs[3][2] = {{0, 0}, {1, 1}, {0, 1}};
   Eigen::Matrix3d map;
@@ -299,14 +299,13 @@ TEST(PointForce, EqUyAtNuOne) {
   // nu^o (sin 2 phi + 2 phi)].
   const PointForce load{12.0, 1.0, 0.2, 3.0};
   for (const auto& [r, phi] : {std::pair{0.1, 0.0}, std::pair{0.37, 0.9}, std::pair{2.0, -1.2}}) {
-    const double expected = load.F / (kPi * load.E) *
-                            (2 * std::log(r) + 1 - std::cos(2 * phi) +
-                             load.nu_o * (std::sin(2 * phi) + 2 * phi));
+    const double expected =
+        load.F / (kPi * load.E) *
+        (2 * std::log(r) + 1 - std::cos(2 * phi) + load.nu_o * (std::sin(2 * phi) + 2 * phi));
     EXPECT_NEAR(displacement(load, r, phi).y(), expected, 1e-15);
   }
   // Directly below the contact the odd term vanishes: u_y = (2F/(pi E)) log r.
-  EXPECT_NEAR(displacement(load, 0.5, 0.0).y(), 2 * load.F / (kPi * load.E) * std::log(0.5),
-              1e-15);
+  EXPECT_NEAR(displacement(load, 0.5, 0.0).y(), 2 * load.F / (kPi * load.E) * std::log(0.5), 1e-15);
 }
 
 TEST(PointForce, LogarithmicInDistance) {
@@ -323,8 +322,8 @@ TEST(PointForce, LogarithmicInDistance) {
 TEST(PointForce, StrainsAreTheComplianceOfTheFlamantStress) {
   // sigma = sigma_rr r^ r^, sigma_rr = -2 F cos phi / (pi r); strain from central differences
   // of (u_x, u_y) in Cartesian coordinates, x = r sin phi, y = -r cos phi.
-  for (const PointForce load : {PointForce{12, 1, 0.2, 3}, PointForce{5, 0.3, -0.4, 1},
-                                PointForce{8, -0.5, 0.7, -2}}) {
+  for (const PointForce load :
+       {PointForce{12, 1, 0.2, 3}, PointForce{5, 0.3, -0.4, 1}, PointForce{8, -0.5, 0.7, -2}}) {
     const Moduli m = moduli({load.E, load.nu, load.nu_o});
     const auto u = [&](double x, double y) {
       return displacement(load, std::hypot(x, y), std::atan2(x, -y));
@@ -455,8 +454,8 @@ TEST(RayleighWave, GrowthIsOddInTheOddRatio) {
 
 TEST(ContinuumModels, AreClosedFormAndRegisterCleanly) {
   ModelRegistry registry;
-  for (ModelInfo info : {chain_dispersion_info(), odd_moduli_info(), rayleigh_wave_info(),
-                         point_force_info()}) {
+  for (ModelInfo info :
+       {chain_dispersion_info(), odd_moduli_info(), rayleigh_wave_info(), point_force_info()}) {
     const std::vector<double> defaults = info.default_values();
     const ParameterValues values(info.parameters, defaults);
     EXPECT_EQ(info.create(values)->state_size(), 0u) << info.name;

@@ -103,8 +103,7 @@ TEST(OpenChain, AnglesAreTheSignedHingeAngles) {
   ASSERT_EQ(g.vertices.size(), 6u);
   ASSERT_EQ(g.hinges.size(), 4u);
   for (std::size_t h = 0; h < angles.size(); ++h) {
-    EXPECT_NEAR(std::remainder(os::hinge_angle(g, g.hinges[h]) - angles[h], 2 * pi), 0.0,
-                1e-14);
+    EXPECT_NEAR(std::remainder(os::hinge_angle(g, g.hinges[h]) - angles[h], 2 * pi), 0.0, 1e-14);
     EXPECT_EQ(g.hinges[h].j, static_cast<int>(h) + 1);
   }
   for (const auto& b : g.bonds) EXPECT_NEAR(bond_length(g, b), 0.1, 1e-15);
@@ -200,7 +199,8 @@ TEST(Honeycomb, MotorsAreVertexDisjointAndCoverEveryInteriorVertexOnce) {
     for (std::size_t b = a + 1; b < cells.vertices.size(); ++b) {
       int shared = 0;
       for (int v : cells.vertices[a]) {
-        shared += static_cast<int>(std::count(cells.vertices[b].begin(), cells.vertices[b].end(), v));
+        shared +=
+            static_cast<int>(std::count(cells.vertices[b].begin(), cells.vertices[b].end(), v));
       }
       if (shared > 0) {
         EXPECT_NE(cells.colour[a], cells.colour[b]);

@@ -1,6 +1,6 @@
 // The odd wheel against exact facts and its own linear theory (studies/hexagon_wheel.cpp,
-// configs/hexagon_cycle.yaml, configs/hexagon_cycle_arm.yaml; docs/physics/lattice.md#odd-wheel, paper
-// Fig. 2a-c):
+// configs/hexagon_cycle.yaml, configs/hexagon_cycle_arm.yaml; docs/physics/lattice.md#odd-wheel,
+// paper Fig. 2a-c):
 //   - the hinge damping: the calibrating linkages' mode inertias (closed forms and the
 //     lattice's own eigenvalues), the free block's slow mode has Q = 2.6 at the default
 //     Gamma, and the threshold scales as sqrt(I_cal) between the two readings;
@@ -124,8 +124,7 @@ std::vector<std::complex<double>> slow_modes(const Geometry& geometry, double ga
       modes.push_back(lambda);
     }
   }
-  std::sort(modes.begin(), modes.end(),
-            [](auto x, auto y) { return std::abs(x) < std::abs(y); });
+  std::sort(modes.begin(), modes.end(), [](auto x, auto y) { return std::abs(x) < std::abs(y); });
   return modes;
 }
 
@@ -157,7 +156,8 @@ TEST(HexagonWheel, DefaultsAreTheCalibratedHardware) {
 TEST(HexagonWheel, CalibrationLinkagesHaveTheirModeInertias) {
   const double ma2 = kMass * kArm * kArm;
   // Clamped arm: the free vertex swings on a circle of radius a about the hinge, I = m a^2.
-  const Geometry arm = calibration_linkage(CalibrationLinkage::clamped_arm, kMass, kArm, kRestAngle);
+  const Geometry arm =
+      calibration_linkage(CalibrationLinkage::clamped_arm, kMass, kArm, kRestAngle);
   ASSERT_EQ(rigid_mode_inertias(arm).size(), 1u);
   EXPECT_NEAR(rigid_mode_inertias(arm)[0], ma2, 1e-15);
   // Free block, symmetric mode: the end arms turn by -alpha' and +alpha' (alpha = pi - theta0
@@ -167,8 +167,8 @@ TEST(HexagonWheel, CalibrationLinkagesHaveTheirModeInertias) {
   // coordinate q = sqrt(2) alpha: I_s = m a^2 (sin^2 theta0 + cos^2 theta0 / 2), the larger
   // of the block's two inertias.
   for (const double theta0 : {std::numbers::pi / 2, kRestAngle, 5 * std::numbers::pi / 6}) {
-    const std::vector<double> block =
-        rigid_mode_inertias(calibration_linkage(CalibrationLinkage::free_block, kMass, kArm, theta0));
+    const std::vector<double> block = rigid_mode_inertias(
+        calibration_linkage(CalibrationLinkage::free_block, kMass, kArm, theta0));
     ASSERT_EQ(block.size(), 2u);
     const double s = std::sin(theta0), c = std::cos(theta0);
     EXPECT_NEAR(block[1], ma2 * (s * s + c * c / 2), 1e-15) << theta0;
@@ -178,7 +178,8 @@ TEST(HexagonWheel, CalibrationLinkagesHaveTheirModeInertias) {
               kBlockInertiaRatio * ma2, 1e-16);  // 7/8, the config's inertia_ratio
   // The same inertias from the lattice's own Jacobian (finite k = 1e5 N/m, no damping):
   // every hinge mode oscillates at sqrt(kappa / I), to the bonds' O(kappa / (k a^2)).
-  const Geometry block = calibration_linkage(CalibrationLinkage::free_block, kMass, kArm, kRestAngle);
+  const Geometry block =
+      calibration_linkage(CalibrationLinkage::free_block, kMass, kArm, kRestAngle);
   const Geometry hexagon = ring(6, kArm, kMass, false);
   for (const Geometry* g : {&arm, &block, &hexagon}) {
     const std::vector<double> inertias = rigid_mode_inertias(*g);
@@ -208,7 +209,8 @@ TEST(HexagonWheel, TheBlocksSlowModeHasTheMeasuredQualityFactor) {
   const double gamma = parameters({})("Gamma");
   EXPECT_EQ(gamma, calibrated_hinge_damping(CalibrationLinkage::free_block, kMass, kArm, kKappa,
                                             kQuality, kRestAngle));
-  const Geometry block = calibration_linkage(CalibrationLinkage::free_block, kMass, kArm, kRestAngle);
+  const Geometry block =
+      calibration_linkage(CalibrationLinkage::free_block, kMass, kArm, kRestAngle);
   const std::vector<std::complex<double>> modes = slow_modes(block, gamma);
   ASSERT_EQ(modes.size(), 2u);
   // To the bonds' compliance, kappa / (k a^2) = 8.5e-5 (measured: 2.60017 at k = 1e5 N/m).
@@ -220,9 +222,8 @@ TEST(HexagonWheel, TheBlocksSlowModeHasTheMeasuredQualityFactor) {
   const HexagonWheel wheel(parameters({{"kappa_a", 0.0}}));
   EXPECT_NEAR(quality(wheel.shear_eigenvalue()), kQuality * std::sqrt((5.0 / 24) / 0.875), 1e-3);
   // With the clamped arm's damping the arm has Q = 2.6 and the hexagon 1.19.
-  const std::vector<std::complex<double>> swing =
-      slow_modes(calibration_linkage(CalibrationLinkage::clamped_arm, kMass, kArm, kRestAngle),
-                 arm_damping());
+  const std::vector<std::complex<double>> swing = slow_modes(
+      calibration_linkage(CalibrationLinkage::clamped_arm, kMass, kArm, kRestAngle), arm_damping());
   ASSERT_EQ(swing.size(), 1u);
   EXPECT_NEAR(quality(swing[0]), kQuality, 5e-4);
   const HexagonWheel arm_wheel(parameters({{"kappa_a", 0.0}, {"Gamma", arm_damping()}}));
@@ -257,7 +258,8 @@ TEST(HexagonWheel, TheClampedArmReadingPutsTheThresholdAboveTheExperiments) {
   const int regime = info.observable_index("regime");
   const double expected[] = {0, 0, 1};
   for (std::uint64_t job = 0; job < 3; ++job) {
-    const HexagonWheel wheel(ParameterValues(info.parameters, resolver.resolve(plan.axis_values(job))));
+    const HexagonWheel wheel(
+        ParameterValues(info.parameters, resolver.resolve(plan.axis_values(job))));
     const RunResult run = integrator.run(wheel, info, false);
     ASSERT_EQ(run.status, JobStatus::ok) << run.message;
     EXPECT_EQ(run.observables[static_cast<std::size_t>(regime)], expected[job]) << "job " << job;
@@ -276,10 +278,14 @@ TEST(HexagonWheel, PokesAreExactShapesWithoutMomentum) {
   const double r2 = std::sqrt(2.0), r3 = std::sqrt(3.0), r6 = std::sqrt(6.0);
   const std::vector<Poke> pokes = {
       {{{"poke_shape", 0}, {"poke_amplitude", 0.3}, {"poke_angle", 0.7}},
-       {0.3 * std::cos(0.7), 0.3 * std::sin(0.7), 0.0}, 0.0, 0.7},
+       {0.3 * std::cos(0.7), 0.3 * std::sin(0.7), 0.0},
+       0.0,
+       0.7},
       {{{"poke_shape", 1}, {"poke_amplitude", 0.4}}, {0.4 / r2, 0.4 / r6, 0.4 / r3}, 0.0, 0.0},
       {{{"poke_shape", 2}, {"poke_amplitude", 0.2}, {"poke_rate", 1.5}, {"poke_angle", 2.0}},
-       {0.0, 0.0, 0.2}, 1.5, 2.0},
+       {0.0, 0.0, 0.2},
+       1.5,
+       2.0},
   };
   for (const Poke& poke : pokes) {
     const HexagonWheel wheel(parameters(poke.overrides));
@@ -338,17 +344,17 @@ TEST(HexagonWheel, AmplifiedShearWaveIsTheLeadingMode) {
   // (lattice.hpp, measured at the clamped arm's damping, which these runs use); the shear
   // wave's eigenvalue is the same, and it leads from 0.016 N m/rad.
   for (const double kappa_a : {0.0, 0.01, 0.015}) {
-    const HexagonWheel ringing(parameters(
-        {{"kappa_a", kappa_a}, {"bond_damping_ratio", 0.0}, {"Gamma", arm_damping()}}));
+    const HexagonWheel ringing(
+        parameters({{"kappa_a", kappa_a}, {"bond_damping_ratio", 0.0}, {"Gamma", arm_damping()}}));
     EXPECT_NEAR(leading_mode(*ringing.linearisation()).growth_rate, -1.88, 0.05) << kappa_a;
     const HexagonWheel damped(parameters({{"kappa_a", kappa_a}, {"Gamma", arm_damping()}}));
     EXPECT_NEAR(ringing.shear_eigenvalue().real(), damped.shear_eigenvalue().real(), 1e-4);
     EXPECT_LT(ringing.shear_eigenvalue().real(), -1.9);
   }
-  const HexagonWheel ringing(parameters(
-      {{"kappa_a", 0.017}, {"bond_damping_ratio", 0.0}, {"Gamma", arm_damping()}}));
-  EXPECT_NEAR(leading_mode(*ringing.linearisation()).growth_rate,
-              ringing.shear_eigenvalue().real(), 1e-9);
+  const HexagonWheel ringing(
+      parameters({{"kappa_a", 0.017}, {"bond_damping_ratio", 0.0}, {"Gamma", arm_damping()}}));
+  EXPECT_NEAR(leading_mode(*ringing.linearisation()).growth_rate, ringing.shear_eigenvalue().real(),
+              1e-9);
 }
 
 TEST(HexagonWheel, StudyThresholdIsWhereTheLeadingModeCrosses) {
@@ -377,10 +383,11 @@ TEST(HexagonWheel, StudyThresholdIsWhereTheLeadingModeCrosses) {
     EXPECT_LT(growth(point.value - xtol), 0.0) << "Q " << point.axis_values[0];
     EXPECT_GT(growth(point.value + xtol), 0.0) << "Q " << point.axis_values[0];
     EXPECT_EQ(growth(point.value), point.criterion);
-    std::printf("[ measured ] Q = %g: kappa_a,c = %.10g N m/rad, %.8g rad/s, dRe/dkappa_a = %.6g"
-                " 1/s per N m/rad, %d evaluations\n",
-                point.axis_values[0], point.value, point.frequency, point.crossing_speed,
-                point.evaluations);
+    std::printf(
+        "[ measured ] Q = %g: kappa_a,c = %.10g N m/rad, %.8g rad/s, dRe/dkappa_a = %.6g"
+        " 1/s per N m/rad, %d evaluations\n",
+        point.axis_values[0], point.value, point.frequency, point.crossing_speed,
+        point.evaluations);
   }
   const ThresholdPoint hardware = hardware_threshold(result);
   // sqrt(7/8) of the clamped arm's 0.0233512 (TheClampedArmReadingPuts...), k = 1e5
@@ -414,9 +421,10 @@ TEST(HexagonWheel, ThresholdConvergesAsBondsStiffen) {
                           "  bond_damping_ratio: " + std::to_string(ratio) + "\n  poke_shape: 0");
       thresholds[ratio].push_back(hardware_threshold(threshold_of(text, 2)).value);
     }
-    std::printf("[ measured ] kappa_a,c (bond damping ratio %g): k = 1e3: %.9g, 1e4: %.9g, "
-                "1e5: %.9g N m/rad\n",
-                ratio, thresholds[ratio][0], thresholds[ratio][1], thresholds[ratio][2]);
+    std::printf(
+        "[ measured ] kappa_a,c (bond damping ratio %g): k = 1e3: %.9g, 1e4: %.9g, "
+        "1e5: %.9g N m/rad\n",
+        ratio, thresholds[ratio][0], thresholds[ratio][1], thresholds[ratio][2]);
   }
   // Undamped bonds: the distance to the rigid limit falls like 1/k (bond compliance).
   const std::vector<double>& bare = thresholds[0.0];
@@ -439,8 +447,11 @@ TEST(HexagonWheel, FittedGrowthRateMatchesTheEigenvalue) {
   // of 2 fit spans there.
   const struct {
     double kappa_a, poke, fit_span, t_end;
-  } cases[] = {{0.01, 0.05, 1.0, 4}, {0.02, 0.05, 1.0, 14}, {0.03, 1e-4, 1.0, 6},
-               {0.04, 3e-5, 0.8, 4}, {-0.03, 1e-4, 1.0, 6}};
+  } cases[] = {{0.01, 0.05, 1.0, 4},
+               {0.02, 0.05, 1.0, 14},
+               {0.03, 1e-4, 1.0, 6},
+               {0.04, 3e-5, 0.8, 4},
+               {-0.03, 1e-4, 1.0, 6}};
   for (const auto& c : cases) {
     const Simulation run(
         {{"kappa_a", c.kappa_a}, {"poke_amplitude", c.poke}, {"fit_span", c.fit_span}}, c.t_end);
@@ -517,9 +528,10 @@ TEST(HexagonWheel, CycleAppearsExactlyBeyondTheThreshold) {
   const double per_radius = amplitude_per_radius(wheel, form, lin.rest_state);
   const double predicted = per_radius * per_radius * threshold.radius_squared_slope;
   const double simulated = (squared[1] - squared[0]) / (excess[1] - excess[0]);
-  std::printf("[ measured ] l1 = %.6g +- %.2g, A^2 slope predicted %.6g, simulated %.6g "
-              "rad^2/(N m/rad)\n",
-              threshold.lyapunov_coefficient, threshold.lyapunov_error, predicted, simulated);
+  std::printf(
+      "[ measured ] l1 = %.6g +- %.2g, A^2 slope predicted %.6g, simulated %.6g "
+      "rad^2/(N m/rad)\n",
+      threshold.lyapunov_coefficient, threshold.lyapunov_error, predicted, simulated);
   EXPECT_GT(predicted, 0.0);
   EXPECT_NEAR(predicted, simulated, 0.05 * simulated);
 }
@@ -565,17 +577,19 @@ TEST(HexagonWheel, CubicCoefficientMatchesTheDecayAtThreshold) {
   int checked = 0;
   for (std::size_t k = 1; k + 1 < t.size(); ++k) {
     if (amplitude[k] * amplitude[k] > 0.01) continue;
-    const double rate = (std::log(amplitude[k + 1]) - std::log(amplitude[k - 1])) / (t[k + 1] - t[k - 1]);
+    const double rate =
+        (std::log(amplitude[k + 1]) - std::log(amplitude[k - 1])) / (t[k + 1] - t[k - 1]);
     const double g = -rate / (amplitude[k] * amplitude[k]);
     EXPECT_NEAR(g, predicted, 0.01 * predicted) << "t = " << t[k] << " s, A = " << amplitude[k];
     ++checked;
   }
   EXPECT_GT(checked, 20);
-  std::printf("[ measured ] at kappa_a,c: g = -dlnA/dt / A^2 -> %.6g (A = %.4f rad), normal form "
-              "%.6g 1/(rad^2 s); Re(c1) = %.6g, A/r = %.6g\n",
-              -(std::log(amplitude[amplitude.size() - 1]) - std::log(amplitude[amplitude.size() - 3])) /
-                  (t[t.size() - 1] - t[t.size() - 3]) / std::pow(amplitude[amplitude.size() - 2], 2),
-              amplitude[amplitude.size() - 2], predicted, form.c1.real(), per_radius);
+  std::printf(
+      "[ measured ] at kappa_a,c: g = -dlnA/dt / A^2 -> %.6g (A = %.4f rad), normal form "
+      "%.6g 1/(rad^2 s); Re(c1) = %.6g, A/r = %.6g\n",
+      -(std::log(amplitude[amplitude.size() - 1]) - std::log(amplitude[amplitude.size() - 3])) /
+          (t[t.size() - 1] - t[t.size() - 3]) / std::pow(amplitude[amplitude.size() - 2], 2),
+      amplitude[amplitude.size() - 2], predicted, form.c1.real(), per_radius);
 }
 
 /// The wheel seen from the frame that turns with it: y = R(phi)^-1 x with phi' chosen to keep
@@ -593,7 +607,8 @@ class CoRotatingWheel final : public Model {
     lattice.rest_state(rest);
     const int vertices = static_cast<int>(lattice.geometry().vertices.size());
     for (int v = 0; v < vertices; ++v) {
-      for (int axis = 0; axis < 2; ++axis) centre_[axis] += rest[lattice.coordinate(v, axis)] / vertices;
+      for (int axis = 0; axis < 2; ++axis)
+        centre_[axis] += rest[lattice.coordinate(v, axis)] / vertices;
     }
   }
   std::size_t state_size() const override { return wheel_.state_size(); }
@@ -607,7 +622,8 @@ class CoRotatingWheel final : public Model {
       drive += rotation_[i] * dydt[static_cast<std::size_t>(i)];
       along += rotation_[i] * turn[i];
     }
-    for (Eigen::Index i = 0; i < turn.size(); ++i) dydt[static_cast<std::size_t>(i)] -= drive / along * turn[i];
+    for (Eigen::Index i = 0; i < turn.size(); ++i)
+      dydt[static_cast<std::size_t>(i)] -= drive / along * turn[i];
   }
   std::unique_ptr<Observer> observer() const override { return wheel_.observer(); }
   /// The co-rotating frame's Jacobian at rest: A - rot (rot^T A_positions) / |rot|^2, from the
@@ -615,8 +631,8 @@ class CoRotatingWheel final : public Model {
   Eigen::MatrixXd jacobian(const Eigen::MatrixXd& A) const {
     Eigen::VectorXd rot = Eigen::VectorXd::Zero(A.rows());
     rot.head(rotation_.size()) = rotation_;
-    const Eigen::RowVectorXd drive = rotation_.transpose() * A.topRows(rotation_.size()) /
-                                     rotation_.squaredNorm();
+    const Eigen::RowVectorXd drive =
+        rotation_.transpose() * A.topRows(rotation_.size()) / rotation_.squaredNorm();
     return A - rot * drive;
   }
 
@@ -648,7 +664,8 @@ TEST(HexagonWheel, TheCycleDriftTermEqualsTheCoRotatingFrame) {
   // and the amplitude law are frame-independent), to the differences' error (measured 1.6e-5
   // relative; without the drift term the inertial frame gives 18 % less).
   const ThresholdPoint threshold = hardware_threshold(threshold_of(config_text(), 2));
-  const HexagonWheel wheel(parameters({{"kappa_a", threshold.value}, {"Gamma", hardware_damping()}}));
+  const HexagonWheel wheel(
+      parameters({{"kappa_a", threshold.value}, {"Gamma", hardware_damping()}}));
   const Linearisation lin = *wheel.linearisation();
   const LeadingMode mode = leading_mode(lin);
   const HopfNormalForm inertial = hopf_normal_form(wheel, lin, mode.eigenvalue, mode.eigenvector);
@@ -660,7 +677,8 @@ TEST(HexagonWheel, TheCycleDriftTermEqualsTheCoRotatingFrame) {
       hopf_normal_form(turning, turning_lin, turning_mode.eigenvalue, turning_mode.eigenvector);
   ASSERT_EQ(inertial.criticality, Criticality::supercritical) << inertial.message;
   ASSERT_EQ(co_rotating.criticality, Criticality::supercritical) << co_rotating.message;
-  EXPECT_NEAR(turning_mode.eigenvalue.imag(), mode.eigenvalue.imag(), 1e-9 * mode.eigenvalue.imag());
+  EXPECT_NEAR(turning_mode.eigenvalue.imag(), mode.eigenvalue.imag(),
+              1e-9 * mode.eigenvalue.imag());
   EXPECT_NEAR(co_rotating.c1.real(), inertial.c1.real(), 1e-4 * std::abs(inertial.c1.real()));
   EXPECT_NEAR(co_rotating.l1, threshold.lyapunov_coefficient, 1e-4 * std::abs(co_rotating.l1));
   std::printf("[ measured ] Re(c1): inertial frame %.8g, co-rotating frame %.8g; l1 = %.6g\n",
@@ -669,8 +687,8 @@ TEST(HexagonWheel, TheCycleDriftTermEqualsTheCoRotatingFrame) {
 
 TEST(HexagonWheel, CycleAmplitudeDoesNotDependOnThePoke) {
   const Overrides pokes[] = {
-      {{"poke_shape", 0}, {"poke_amplitude", 0.05}},                           // small shear
-      {{"poke_shape", 1}, {"poke_amplitude", 0.3}},                            // one hinge
+      {{"poke_shape", 0}, {"poke_amplitude", 0.05}},  // small shear
+      {{"poke_shape", 1}, {"poke_amplitude", 0.3}},   // one hinge
       {{"poke_shape", 2}, {"poke_amplitude", 0.3}, {"poke_rate", 1.0}, {"poke_angle", 2.0}},
   };
   std::vector<double> amplitudes;
@@ -774,11 +792,12 @@ TEST(HexagonWheel, StudyResultsAreBitIdenticalOnOneAndTwoThreads) {
   for (const int threads : {1, 2}) {
     SweepOptions options;
     options.threads = threads;
-    run_sweep(study, info, plan,
-              [&](std::span<const JobResult> block) {
-                for (const JobResult& r : block) rows[threads][r.index] = r;
-              },
-              options);
+    run_sweep(
+        study, info, plan,
+        [&](std::span<const JobResult> block) {
+          for (const JobResult& r : block) rows[threads][r.index] = r;
+        },
+        options);
   }
   ASSERT_EQ(rows[1].size(), 3u);
   for (const auto& [index, serial] : rows[1]) {

@@ -80,8 +80,8 @@ TEST(HoneycombWall, PaperSizedWallCounts) {
   EXPECT_NEAR(os::hardware_damping(), std::sqrt(0.2 * 0.075 * 0.075 * 48e-3) / 2.6, 1e-18);
   const os::Lattice lattice(w.geometry, os::lattice_parameters(material, material.bond_damping));
   EXPECT_EQ(lattice.state_size(), 464u);  // 116 free vertices x 2 coordinates x 2
-  std::printf("[ measured ] paper wall: %zu states, Jacobian non-zeros %zu\n",
-              lattice.state_size(), lattice.sparsity().nonzeros());
+  std::printf("[ measured ] paper wall: %zu states, Jacobian non-zeros %zu\n", lattice.state_size(),
+              lattice.sparsity().nonzeros());
 }
 
 TEST(HexagonKinematics, AffineFieldsGiveTheirStrainInEveryHexagon) {
@@ -209,6 +209,6 @@ TEST(WallParameters, TableDefaultsAreTheHardware) {
   const os::WallMaterial m = wall.material;
   EXPECT_EQ(m.kappa, 48e-3);
   EXPECT_EQ(m.tau_max, 12e-3);
-  EXPECT_NEAR(m.Gamma, 2.8263343186e-3, 1e-13);  // sqrt(m a^2 kappa) / Q, Q = 2.6
+  EXPECT_NEAR(m.Gamma, 2.8263343186e-3, 1e-13);            // sqrt(m a^2 kappa) / Q, Q = 2.6
   EXPECT_GE(m.bond_stiffness * m.a * m.a / m.kappa, 1e3);  // docs/physics/odd-wall.md#bars
 }

@@ -52,8 +52,7 @@ std::vector<double> rest(const os::Lattice& lattice) {
 }
 
 /// Rest state with every free position moved by up to `dx` and velocities up to `dv`.
-std::vector<double> perturbed(const os::Lattice& lattice, std::mt19937& rng, double dx,
-                              double dv) {
+std::vector<double> perturbed(const os::Lattice& lattice, std::mt19937& rng, double dx, double dv) {
   std::vector<double> y = rest(lattice);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const std::size_t P = lattice.coordinates();
@@ -242,9 +241,8 @@ TEST(Lattice, AnchoredHoneycombConservesEnergyOnTheSparseSolver) {
   ASSERT_GE(lattice->state_size(), 64u);
   std::mt19937 rng(29);
   const std::vector<double> y0 = perturbed(*lattice, rng, 0.02 * kArm, 0.05);
-  const ObservedLattice model(lattice, y0, [](const os::Lattice& l) {
-    return std::make_unique<ConservationObserver>(l);
-  });
+  const ObservedLattice model(
+      lattice, y0, [](const os::Lattice& l) { return std::make_unique<ConservationObserver>(l); });
   oddsweep::IntegratorSettings s = tight(0.5);
   s.linear_solver = oddsweep::LinearSolver::sparse;
   const std::vector<double> drift = run(model, 3, s);
@@ -293,8 +291,7 @@ TEST(Lattice, ProjectileContactsConserveTotalMomentum) {
   const std::vector<double> drift = conservation_drift(lattice, y0, 1.0);
   EXPECT_LT(drift[0], 1e-9) << "linear momentum";
   EXPECT_LT(drift[1], 1e-9) << "angular momentum";
-  std::printf("[ measured ] disc on ring: |dP|/|P| = %.3g, |dL|/|L| = %.3g\n", drift[0],
-              drift[1]);
+  std::printf("[ measured ] disc on ring: |dP|/|P| = %.3g, |dL|/|L| = %.3g\n", drift[0], drift[1]);
 }
 
 // ---- Eq. (1) and the motors' work -----------------------------------------------------------
@@ -304,8 +301,8 @@ TEST(Lattice, TwoHingeChainHasTheOddBlocksHingeTorquesExactly) {
   os::LatticeParameters p = hardware(1e4, kappa_a);
   const os::Geometry g = os::open_chain({theta0, theta0}, kArm, kMass, true);
   const os::Lattice lattice(g, p);
-  for (const auto& [d1, d2] : {std::pair{1e-3, -2e-3}, std::pair{-3e-4, 5e-4},
-                               std::pair{0.2, 0.1}}) {
+  for (const auto& [d1, d2] :
+       {std::pair{1e-3, -2e-3}, std::pair{-3e-4, 5e-4}, std::pair{0.2, 0.1}}) {
     // Bonds at rest length, angles theta0 + d: the chain builder's positions.
     const os::Geometry bent = os::open_chain({theta0 + d1, theta0 + d2}, kArm, kMass, true);
     std::vector<double> y(lattice.state_size(), 0.0);
@@ -350,8 +347,8 @@ TEST(Lattice, TwoHingeChainHasTheOddBlocksHingeTorquesExactly) {
     y[saturated.coordinate(v, 0)] = bent.vertices[v].x;
     y[saturated.coordinate(v, 1)] = bent.vertices[v].y;
   }
-  EXPECT_EQ(saturated.hinge(0, y).motor_torque, 1e-3);   // -kappa_a (-0.2) > 0
-  EXPECT_EQ(saturated.hinge(1, y).motor_torque, 1e-3);   // kappa_a (0.1) > 0
+  EXPECT_EQ(saturated.hinge(0, y).motor_torque, 1e-3);  // -kappa_a (-0.2) > 0
+  EXPECT_EQ(saturated.hinge(1, y).motor_torque, 1e-3);  // kappa_a (0.1) > 0
 }
 
 TEST(Lattice, MotorWorkAroundAClosedCycleIsTwiceKappaATimesTheArea) {
@@ -388,8 +385,8 @@ TEST(Lattice, MotorWorkAroundAClosedCycleIsTwiceKappaATimesTheArea) {
   const double expected = 2 * pi * kappa_a * amplitude * amplitude;  // 2 kappa_a pi A^2
   EXPECT_NEAR(work, expected, 1e-6 * expected);
   EXPECT_NEAR(paper_w, -expected, 1e-6 * expected);  // W_motor = -W_paper under Eq. (1)
-  std::printf("[ measured ] motor work on a ccw cycle: %.9g J (2 pi kappa_a A^2 = %.9g J)\n",
-              work, expected);
+  std::printf("[ measured ] motor work on a ccw cycle: %.9g J (2 pi kappa_a A^2 = %.9g J)\n", work,
+              expected);
 }
 
 // ---- Jacobian --------------------------------------------------------------------------------
@@ -482,7 +479,8 @@ TEST(LatticeJacobian, MatchesCentralDifferencesWithContactsActive) {
         // Against the bottom edge the normal is the edge's, R(phi) (0, -1); else a corner.
         const Vector2d edge_normal(std::sin(body.angle), -std::cos(body.angle));
         if (contact.gap < 0 && shape == os::BodyShape::polygon) {
-          (std::abs(contact.normal.dot(edge_normal)) > 1 - 1e-9 ? edge_contacts : corner_contacts)++;
+          (std::abs(contact.normal.dot(edge_normal)) > 1 - 1e-9 ? edge_contacts
+                                                                : corner_contacts)++;
         }
       }
       worst = std::max(worst, jacobian_error(lattice, y));
@@ -493,8 +491,10 @@ TEST(LatticeJacobian, MatchesCentralDifferencesWithContactsActive) {
   EXPECT_GE(edge_contacts, 3);
   EXPECT_GE(corner_contacts, 3);
   EXPECT_LT(worst, 1e-6);
-  std::printf("[ measured ] Jacobian vs central differences (contacts, %d wall and %d body "
-              "contacts): %.3g\n", touching_walls, touching_bodies, worst);
+  std::printf(
+      "[ measured ] Jacobian vs central differences (contacts, %d wall and %d body "
+      "contacts): %.3g\n",
+      touching_walls, touching_bodies, worst);
 }
 
 // ---- mirror symmetry -------------------------------------------------------------------------
@@ -723,7 +723,8 @@ TEST(Contact, PolygonGapIsTheSignedDistance) {
   const struct {
     Vector2d body_point;
     double gap;
-  } cases[] = {{{0.3, 1.5}, 0.5 - 0.1}, {{2.0, 2.0}, std::sqrt(2.0) - 0.1}, {{0.2, 0.7}, -0.3 - 0.1}};
+  } cases[] = {
+      {{0.3, 1.5}, 0.5 - 0.1}, {{2.0, 2.0}, std::sqrt(2.0) - 0.1}, {{0.2, 0.7}, -0.3 - 0.1}};
   for (const auto& c : cases) {
     const os::ContactGeometry geo = os::body_geometry(square, X + R * c.body_point, 0.1, X, phi);
     EXPECT_NEAR(geo.gap, c.gap, 1e-14);
@@ -744,8 +745,7 @@ os::Lattice hexagon(double k, double kappa_a) {
 }
 
 /// kappa_a where the leading counted growth rate crosses zero, by bisection.
-double threshold(const std::function<os::Lattice(double)>& lattice_at, double lower,
-                 double upper) {
+double threshold(const std::function<os::Lattice(double)>& lattice_at, double lower, double upper) {
   for (int it = 0; it < 50; ++it) {
     const double mid = 0.5 * (lower + upper);
     (oddsweep::leading_mode(*lattice_at(mid).linearisation()).growth_rate < 0 ? lower : upper) =
@@ -830,7 +830,8 @@ TEST(LatticeStability, HingeFreeBondModesAreExcludedAndHaveZeroRealPart) {
     for (Eigen::Index m = 0; m < solver.eigenvalues().size(); ++m) {
       const std::complex<double> lambda = solver.eigenvalues()[m];
       if (std::abs(lambda) < 1e-3) continue;  // the rigid Jordan chains
-      const double projection = (basis.transpose() * solver.eigenvectors().col(m).normalized()).norm();
+      const double projection =
+          (basis.transpose() * solver.eigenvectors().col(m).normalized()).norm();
       if (projection <= lin.min_projection) {
         ++hinge_free;
         largest_free = std::max(largest_free, projection);
@@ -870,8 +871,8 @@ TEST(LatticeStability, GrowthRateMatchesASimulatedRun) {
   // Above threshold, unsaturated motors: small deformations grow at Re(lambda) of the leading
   // mode. Fit d ln A / dt, A^2 = sum_h dtheta_h^2, over t in [3, 6] s.
   const double k = 1e4, kappa_a = 0.03;
-  auto lattice = std::make_shared<const os::Lattice>(os::ring(6, kArm, kMass, true),
-                                                     hardware(k, kappa_a));
+  auto lattice =
+      std::make_shared<const os::Lattice>(os::ring(6, kArm, kMass, true), hardware(k, kappa_a));
   const double predicted = oddsweep::leading_mode(*lattice->linearisation()).growth_rate;
   class GrowthObserver : public oddsweep::Observer {
    public:
@@ -894,9 +895,8 @@ TEST(LatticeStability, GrowthRateMatchesASimulatedRun) {
   };
   std::mt19937 rng(23);
   const std::vector<double> y0 = perturbed(*lattice, rng, 1e-7, 0.0);
-  const ObservedLattice model(lattice, y0, [](const os::Lattice& l) {
-    return std::make_unique<GrowthObserver>(l);
-  });
+  const ObservedLattice model(
+      lattice, y0, [](const os::Lattice& l) { return std::make_unique<GrowthObserver>(l); });
   oddsweep::IntegratorSettings s = tight(6.0, 0.005);
   s.rtol = 1e-9;
   s.atol = 1e-14;
@@ -999,11 +999,12 @@ TEST(LatticeStability, TwoHingeChainSpectrumIsThatOfItsVertexInertiaNotTheBlocks
     reduced.topRightCorner<2, 2>() = Eigen::Matrix2d::Identity();
     reduced.bottomLeftCorner<2, 2>() = inverse * (odd - kKappa * Eigen::Matrix2d::Identity());
     reduced.bottomRightCorner<2, 2>() = -kGamma * inverse;
-    const Eigen::Vector4cd predicted = Eigen::EigenSolver<Eigen::Matrix4d>(reduced, false)
-                                           .eigenvalues();
+    const Eigen::Vector4cd predicted =
+        Eigen::EigenSolver<Eigen::Matrix4d>(reduced, false).eigenvalues();
     for (const std::complex<double> lambda : lattice_modes) {
       double nearest = 1e300;
-      for (Eigen::Index m = 0; m < 4; ++m) nearest = std::min(nearest, std::abs(predicted[m] - lambda));
+      for (Eigen::Index m = 0; m < 4; ++m)
+        nearest = std::min(nearest, std::abs(predicted[m] - lambda));
       EXPECT_LT(nearest, 1e-5 * std::abs(lambda)) << "kappa_a = " << kappa_a << ", " << lambda;
     }
     std::printf("[ measured ] chain kappa_a = %g: lattice modes", kappa_a);
@@ -1025,8 +1026,9 @@ TEST(LatticeStability, TwoHingeChainSpectrumIsThatOfItsVertexInertiaNotTheBlocks
   EXPECT_GT(std::abs(zigzag / block - 1.0), 0.5);
   EXPECT_GT(0.02 / kGamma * std::sqrt(block / kKappa), 1.0);
   EXPECT_LT(largest_growth, 0.0);
-  std::printf("[ measured ] chain inertias: bending %.5g, zig-zag %.5g kg m^2 (block m a^2 = "
-              "%.5g): omega = %.4g, %.4g rad/s against %.4g\n",
-              bending, zigzag, block, std::sqrt(kKappa / bending), std::sqrt(kKappa / zigzag),
-              std::sqrt(kKappa / block));
+  std::printf(
+      "[ measured ] chain inertias: bending %.5g, zig-zag %.5g kg m^2 (block m a^2 = "
+      "%.5g): omega = %.4g, %.4g rad/s against %.4g\n",
+      bending, zigzag, block, std::sqrt(kKappa / bending), std::sqrt(kKappa / zigzag),
+      std::sqrt(kKappa / block));
 }

@@ -103,9 +103,8 @@ class CheckedModel final : public Model {
       std::vector<double> row(values.size(), kUnwritten);
       inner->finish(row);
       for (std::size_t k = 0; k < row.size(); ++k) {
-        EXPECT_NE(row[k], kUnwritten)
-            << info.name << ": finish() left observable '" << info.observables[k].name
-            << "' unwritten";
+        EXPECT_NE(row[k], kUnwritten) << info.name << ": finish() left observable '"
+                                      << info.observables[k].name << "' unwritten";
       }
       std::copy(row.begin(), row.end(), values.begin());
     }
@@ -138,8 +137,8 @@ class Contract : public ::testing::TestWithParam<std::string> {};
 
 std::string name_of(const ::testing::TestParamInfo<std::string>& param) { return param.param; }
 
-INSTANTIATE_TEST_SUITE_P(EveryRegisteredModel, Contract,
-                         ::testing::ValuesIn(all_models().names()), name_of);
+INSTANTIATE_TEST_SUITE_P(EveryRegisteredModel, Contract, ::testing::ValuesIn(all_models().names()),
+                         name_of);
 
 // ---- parameters ------------------------------------------------------------------------------
 
@@ -163,8 +162,7 @@ TEST_P(Contract, OutOfBoundsParametersAreRefused) {
       std::vector<double> values = info.default_values();
       values[i] = value;
       EXPECT_THROW(info.create(ParameterValues(info.parameters, values)), ModelError)
-          << info.name << ": " << spec.name << " = " << value << " outside "
-          << bounds_text(spec);
+          << info.name << ": " << spec.name << " = " << value << " outside " << bounds_text(spec);
     }
   }
 }
@@ -174,15 +172,12 @@ TEST_P(Contract, ContactParametersAreTheContactLaws) {
   const ParameterTable<studies::ContactLaw> law_table =
       studies::contact_law_table(studies::ContactLaw{}, studies::ContactNotes{});
   const std::vector<ParameterSpec>& law = law_table.specs();
-  const auto first = std::find_if(info.parameters.begin(), info.parameters.end(),
-                                  [&](const ParameterSpec& p) {
-                                    return std::any_of(law.begin(), law.end(), [&](const auto& c) {
-                                      return c.name == p.name;
-                                    });
-                                  });
+  const auto first =
+      std::find_if(info.parameters.begin(), info.parameters.end(), [&](const ParameterSpec& p) {
+        return std::any_of(law.begin(), law.end(), [&](const auto& c) { return c.name == p.name; });
+      });
   if (first == info.parameters.end()) return;  // a model without contacts
-  ASSERT_GE(info.parameters.end() - first, static_cast<std::ptrdiff_t>(law.size()))
-      << info.name;
+  ASSERT_GE(info.parameters.end() - first, static_cast<std::ptrdiff_t>(law.size())) << info.name;
   for (std::size_t k = 0; k < law.size(); ++k) {
     const ParameterSpec& spec = first[static_cast<std::ptrdiff_t>(k)];
     const std::string where = info.name + ": " + law[k].name;
@@ -258,8 +253,7 @@ double column_relative_error(const Eigen::MatrixXd& jac, const Eigen::MatrixXd& 
   double worst = 0.0;
   for (Eigen::Index c = 0; c < fd.cols(); ++c) {
     const double scale = std::max(fd.col(c).head(rows).cwiseAbs().maxCoeff(), 1.0);
-    worst = std::max(worst,
-                     (jac.col(c) - fd.col(c)).head(rows).cwiseAbs().maxCoeff() / scale);
+    worst = std::max(worst, (jac.col(c) - fd.col(c)).head(rows).cwiseAbs().maxCoeff() / scale);
   }
   return worst;
 }
@@ -274,8 +268,8 @@ void expect_quadratures_feed_nothing(const Model& model, const Eigen::MatrixXd& 
                                      const std::string& name) {
   const Eigen::Index first = motion_rows(model);
   for (Eigen::Index c = first; c < fd.cols(); ++c) {
-    EXPECT_EQ(fd.col(c).cwiseAbs().maxCoeff(), 0.0) << name << ": column " << c
-                                                    << " of a quadrature is not zero";
+    EXPECT_EQ(fd.col(c).cwiseAbs().maxCoeff(), 0.0)
+        << name << ": column " << c << " of a quadrature is not zero";
   }
 }
 
@@ -315,8 +309,8 @@ TEST_P(Contract, SparseJacobianMatchesDifferencesAndItsPatternIsComplete) {
     for (auto k = pattern->col_start[c]; k < pattern->col_start[c + 1]; ++k) {
       ASSERT_LT(static_cast<std::size_t>(pattern->row_index[k]), n) << info.name;
       if (k > pattern->col_start[c]) {
-        EXPECT_LT(pattern->row_index[k - 1], pattern->row_index[k]) << info.name << ": column "
-                                                                    << c << " unsorted";
+        EXPECT_LT(pattern->row_index[k - 1], pattern->row_index[k])
+            << info.name << ": column " << c << " unsorted";
       }
       sparse(pattern->row_index[k], c) = values[k];
       in_pattern(pattern->row_index[k], c) = 1;

@@ -44,7 +44,8 @@ ParameterValues parameters(const Overrides& overrides) {
 }
 
 double default_value(const std::string& name) {
-  return block_info().parameters[static_cast<std::size_t>(block_info().parameter_index(name))]
+  return block_info()
+      .parameters[static_cast<std::size_t>(block_info().parameter_index(name))]
       .default_value;
 }
 
@@ -128,8 +129,8 @@ TEST(OddBlock, AnalyticJacobianEqualsFiniteDifferences) {
           const auto row = static_cast<std::size_t>(r);
           const double fd = (f_up[row] - f_down[row]) / (2 * h);
           EXPECT_NEAR(jac(r, c), fd, 1e-6 * (1 + std::abs(fd)))
-              << "kappa_a " << kappa_a << " state " << y[0] << "," << y[1] << " entry " << r
-              << "," << c;
+              << "kappa_a " << kappa_a << " state " << y[0] << "," << y[1] << " entry " << r << ","
+              << c;
         }
       }
     }
@@ -147,9 +148,9 @@ TEST(OddBlock, ClosedFormGrowthRateIsTheLeadingModeOfTheLinearisation) {
       const LeadingMode mode = leading_mode(*block.linearisation());
       const std::complex<double> s = block.leading_root();
       // s solves I s^2 + Gamma s + kappa - i kappa_a = 0 ...
-      const std::complex<double> residual =
-          default_value("I") * s * s + gamma * s + default_value("kappa") -
-          std::complex<double>(0, kappa_a);
+      const std::complex<double> residual = default_value("I") * s * s + gamma * s +
+                                            default_value("kappa") -
+                                            std::complex<double>(0, kappa_a);
       EXPECT_LT(std::abs(residual), 1e-15);
       // ... and leads the 4 x 4 Jacobian's spectrum.
       EXPECT_NEAR(mode.growth_rate, s.real(), 1e-12) << "xi " << xi << " Q " << q;
@@ -183,8 +184,7 @@ TEST(OddBlock, DecayBelowThresholdAtTheLinearRate) {
       EXPECT_TRUE(std::isnan(run["frequency"]));
       EXPECT_LT(run["amplitude"], 1e-6) << "xi " << xi;  // from |z(0)|, |z'(0)|/omega_0 ~ 0.1
       EXPECT_NEAR(run["fitted_growth_rate"], rate, 0.01 * std::abs(rate)) << "xi " << xi;
-      EXPECT_NEAR(run["fitted_frequency"], run["linear_frequency"],
-                  0.01 * run["linear_frequency"]);
+      EXPECT_NEAR(run["fitted_frequency"], run["linear_frequency"], 0.01 * run["linear_frequency"]);
     }
   }
 }
@@ -202,11 +202,11 @@ TEST(OddBlock, GrowthAboveThresholdAtTheLinearRateUntilTheMotorSaturates) {
 
 TEST(OddBlock, EveryPerturbationEndsOnTheSaturatedCycleAtTheNaturalFrequency) {
   const Overrides perturbations[] = {
-      {{"z0", 1e-3}},                                                  // tiny kick
-      {{"z0", 0.05}, {"z0_angle", 1.0}},                               // the study's kick
-      {{"z0", 0.3}, {"v0", 2.0}, {"v0_angle", -2.0}},                  // against the sense
-      {{"z0", 1.5}, {"z0_angle", 2.5}},                                // outside the cycle
-      {{"z0", 0.0}, {"v0", 0.5}, {"v0_angle", 0.4}},                   // a push from rest
+      {{"z0", 1e-3}},                                  // tiny kick
+      {{"z0", 0.05}, {"z0_angle", 1.0}},               // the study's kick
+      {{"z0", 0.3}, {"v0", 2.0}, {"v0_angle", -2.0}},  // against the sense
+      {{"z0", 1.5}, {"z0_angle", 2.5}},                // outside the cycle
+      {{"z0", 0.0}, {"v0", 0.5}, {"v0_angle", 0.4}},   // a push from rest
       {{"z0", 0.65}, {"v0", 0.65 * 6.531972647421808}, {"v0_angle", -std::numbers::pi / 2}},
   };
   for (const double xi : {1.1, 1.3, 2.0}) {
@@ -259,8 +259,7 @@ TEST(OddBlock, MirrorKappaAFlipsTheSenseAndKeepsTheAmplitude) {
     // The same perturbation for both signs: the same cycle, opposite senses.
     const Simulation unmirrored(
         {{"kappa_a", -kappa_a_of(xi)}, {"z0_angle", 0.3}, {"v0", 0.1}, {"v0_angle", 1.0}});
-    EXPECT_NEAR(unmirrored["amplitude"], forward["amplitude"],
-                xi > 1 ? 0.005 * z_lim() : 1e-6);
+    EXPECT_NEAR(unmirrored["amplitude"], forward["amplitude"], xi > 1 ? 0.005 * z_lim() : 1e-6);
     EXPECT_EQ(unmirrored["rotation_sense"], -forward["rotation_sense"]);
   }
 }

@@ -67,10 +67,11 @@ TEST(OddRatio, EveryQuasistaticStepEndsInForceBalance) {
       EXPECT_NEAR(states[k].imposed, expected, 1e-15);
       largest = std::max(largest, states[k].force_residual);
     }
-    std::printf("[ measured ] %s rows, kappa_a/kappa = 0.8: largest force at balance %.2e N "
-                "(tolerance %.0e N)\n",
-                rows == os::RowConstraint::sliding ? "sliding" : "clamped", largest,
-                settings.force_tolerance);
+    std::printf(
+        "[ measured ] %s rows, kappa_a/kappa = 0.8: largest force at balance %.2e N "
+        "(tolerance %.0e N)\n",
+        rows == os::RowConstraint::sliding ? "sliding" : "clamped", largest,
+        settings.force_tolerance);
   }
   // An impossible tolerance is reported, not silently accepted.
   os::CompressionSettings strict = settings;
@@ -97,10 +98,11 @@ TEST(OddRatio, FitsAgreeWithTheExactTangentAndTheMirror) {
   EXPECT_NEAR(minus.E, plus.E, 1e-6 * plus.E);
   EXPECT_GT(plus.nu_o, 0.0);  // kappa_a > 0 (Eq. (M1)): u_xy grows under compression
   EXPECT_GT(plus.K_o, 0.0);
-  std::printf("[ measured ] kappa_a/kappa = 0.5: nu^o = %.6f (tangent %.6f), nu = %.6f, "
-              "E = %.4f N/m, K^o = %.4f N/m, u_xy fit rms %.1e, max bond strain %.1e\n",
-              plus.nu_o, plus.nu_o_linear, plus.nu, plus.E, plus.K_o, plus.fit_residual,
-              plus.max_bond_strain);
+  std::printf(
+      "[ measured ] kappa_a/kappa = 0.5: nu^o = %.6f (tangent %.6f), nu = %.6f, "
+      "E = %.4f N/m, K^o = %.4f N/m, u_xy fit rms %.1e, max bond strain %.1e\n",
+      plus.nu_o, plus.nu_o_linear, plus.nu, plus.E, plus.K_o, plus.fit_residual,
+      plus.max_bond_strain);
 }
 
 TEST(OddRatio, PassiveWallHasNoOddResponseAndIsNearlyIncompressible) {
@@ -116,9 +118,10 @@ TEST(OddRatio, PassiveWallHasNoOddResponseAndIsNearlyIncompressible) {
   soft.bond_stiffness = 10 * soft.kappa / (soft.a * soft.a);
   const double soft_nu = os::calibrate({}, soft, {}).nu;
   EXPECT_LT(soft_nu, 0.9);
-  std::printf("[ measured ] Poisson ratio: %.6f (k a^2/kappa = 11719), %.4f (k a^2/kappa = 10); "
-              "E = %.3f N/m\n",
-              c.nu, soft_nu, c.E);
+  std::printf(
+      "[ measured ] Poisson ratio: %.6f (k a^2/kappa = 11719), %.4f (k a^2/kappa = 10); "
+      "E = %.3f N/m\n",
+      c.nu, soft_nu, c.E);
 }
 
 TEST(OddRatio, YoungsModulusGrowsWithTheOddRatioAsEqEPredicts) {
@@ -145,11 +148,12 @@ TEST(OddRatio, OddRatioIsLinearAtSmallKappaAAndFollowsTheCubicFit) {
   }
   const CubicFit fit = odd_cubic(r, nu_o);
   EXPECT_NEAR(fit.c1, slope_small, 1e-2 * slope_small);  // the fit's linear term: the slope
-  EXPECT_LT(fit.c3, 0.0);                                 // saturating, as the paper's -0.03
-  EXPECT_LT(fit.rms, 1e-3 * nu_o.back());                 // the cubic describes the map
-  std::printf("[ measured ] nu^o = %.4f r %+.4f r^3 (paper: 0.58 r - 0.03 r^3), rms residual "
-              "%.2e; small-r slope %.4f\n",
-              fit.c1, fit.c3, fit.rms, slope_small);
+  EXPECT_LT(fit.c3, 0.0);                                // saturating, as the paper's -0.03
+  EXPECT_LT(fit.rms, 1e-3 * nu_o.back());                // the cubic describes the map
+  std::printf(
+      "[ measured ] nu^o = %.4f r %+.4f r^3 (paper: 0.58 r - 0.03 r^3), rms residual "
+      "%.2e; small-r slope %.4f\n",
+      fit.c1, fit.c3, fit.rms, slope_small);
 }
 
 TEST(OddRatio, ThePapersFitDiffersByLessThanTheSpreadOfFiniteWalls) {
@@ -189,9 +193,10 @@ TEST(OddRatio, ThePapersFitDiffersByLessThanTheSpreadOfFiniteWalls) {
   EXPECT_LT(*lowest, kPaperSlope);
   EXPECT_GT(*highest, kPaperSlope);
   EXPECT_GT(*highest - *lowest, 2 * std::abs(fit.c1 - kPaperSlope));
-  std::printf("[ measured ] nu^o = %.4f r %+.4f r^3 against the paper's 0.58 r - 0.03 r^3 "
-              "(slope %+.1f %%); small-r slope with 9, 10, 11 columns: %.4f, %.4f, %.4f\n",
-              fit.c1, fit.c3, 100 * (fit.c1 / kPaperSlope - 1), slopes[0], slopes[1], slopes[2]);
+  std::printf(
+      "[ measured ] nu^o = %.4f r %+.4f r^3 against the paper's 0.58 r - 0.03 r^3 "
+      "(slope %+.1f %%); small-r slope with 9, 10, 11 columns: %.4f, %.4f, %.4f\n",
+      fit.c1, fit.c3, 100 * (fit.c1 / kPaperSlope - 1), slopes[0], slopes[1], slopes[2]);
 }
 
 TEST(OddRatio, OverdampedRelaxationOfThePaperConvergesOverTheCalibratedRange) {
@@ -276,8 +281,8 @@ TEST(OddRatioBulk, TheCellIsIsotropicAndItsOddResponseIsOddInKappaA) {
   // from B, mu, K^o (s0 = B e0, (s1, s2) = [[mu, K], [-K, mu]] (e1, e2)).
   const os::BulkResponse b = os::bulk_response(material(0.6));
   Eigen::Matrix2d lateral;  // unknowns u_xx, u_xy; rows sigma_xx = s0 + s1, sigma_xy = s2
-  lateral << b.bulk_modulus + b.shear_modulus, 2 * b.odd_shear_modulus,
-      -b.odd_shear_modulus, 2 * b.shear_modulus;
+  lateral << b.bulk_modulus + b.shear_modulus, 2 * b.odd_shear_modulus, -b.odd_shear_modulus,
+      2 * b.shear_modulus;
   const Eigen::Vector2d u = lateral.fullPivLu().solve(
       Eigen::Vector2d(-(b.bulk_modulus - b.shear_modulus), -b.odd_shear_modulus));
   EXPECT_NEAR(b.nu, -u[0], 1e-12);
@@ -291,7 +296,7 @@ TEST(OddRatioBulk, SlidingWallsOfGrowingSizeApproachTheBulk) {
   // bulk 0.5765 (the paper: 0.58).
   const os::WallMaterial m = material(0.01);
   const os::BulkResponse bulk = os::bulk_response(m);
-  EXPECT_NEAR(bulk.nu_o / 0.01, 0.57647, 1e-5);  // regression pin of the bulk
+  EXPECT_NEAR(bulk.nu_o / 0.01, 0.57647, 1e-5);       // regression pin of the bulk
   EXPECT_NEAR(bulk.nu_o / 0.01, 0.58, 0.007 * 0.58);  // the paper's slope: 0.61 % below
   double previous_gap = std::numeric_limits<double>::infinity();
   std::vector<double> slopes;

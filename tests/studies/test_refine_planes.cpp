@@ -62,8 +62,9 @@ Plane refine_and_check(const std::string& config) {
   Refinement refinement(*study.refine, plan.axes());
   const std::vector<bool> done(plan.job_capacity(), false);
   const MpiSession mpi;
-  refine_stage(refinement, plan, study, model, [&](std::uint64_t job) { return values[job]; },
-               done, {}, sink, options, mpi, true);
+  refine_stage(
+      refinement, plan, study, model, [&](std::uint64_t job) { return values[job]; }, done, {},
+      sink, options, mpi, true);
   EXPECT_EQ(refinement.levels(), study.refine->depth) << refinement.stop_reason();
 
   // Per line of constant Q: the largest value of the searched axis that decays, the
@@ -100,13 +101,14 @@ Plane refine_and_check(const std::string& config) {
   for (const Axis& axis : study.axes) {
     plane.uniform *= (axis.values.size() - 1) * (std::uint64_t{1} << study.refine->depth) + 1;
   }
-  std::printf("%s: %llu jobs (grid %llu + refined %llu), uniform grid of the final cell %llu "
-              "(%.1fx), %zu lines of constant Q checked\n",
-              config.c_str(), static_cast<unsigned long long>(plane.jobs),
-              static_cast<unsigned long long>(plan.grid_job_count()),
-              static_cast<unsigned long long>(refinement.refined_jobs()),
-              static_cast<unsigned long long>(plane.uniform),
-              static_cast<double>(plane.uniform) / static_cast<double>(plane.jobs), plane.lines);
+  std::printf(
+      "%s: %llu jobs (grid %llu + refined %llu), uniform grid of the final cell %llu "
+      "(%.1fx), %zu lines of constant Q checked\n",
+      config.c_str(), static_cast<unsigned long long>(plane.jobs),
+      static_cast<unsigned long long>(plan.grid_job_count()),
+      static_cast<unsigned long long>(refinement.refined_jobs()),
+      static_cast<unsigned long long>(plane.uniform),
+      static_cast<double>(plane.uniform) / static_cast<double>(plane.jobs), plane.lines);
   return plane;
 }
 

@@ -131,8 +131,8 @@ TEST(RingImpact, SecondHarmonicIsThePapersS1S2WithCompressionPositive) {
   const RingModes modes = ring_modes(ring, y);
   EXPECT_NEAR(modes.S1, S1, 1e-15);
   EXPECT_NEAR(modes.S2, S2, 1e-15);
-  EXPECT_GT(modes.S1, 1e-3);                         // compression along y: S1 > 0
-  EXPECT_LT(std::abs(modes.S2), 1e-12 * modes.S1);   // symmetric: no S2
+  EXPECT_GT(modes.S1, 1e-3);                        // compression along y: S1 > 0
+  EXPECT_LT(std::abs(modes.S2), 1e-12 * modes.S1);  // symmetric: no S2
 }
 
 // ---- symmetry ----------------------------------------------------------------------------------
@@ -245,10 +245,10 @@ TEST(RingImpact, PassiveFluxSurvivesATiltedLaunchAndALooseTolerance) {
   // at rtol 1e-7 gave it 0.73 rad/s at 0.26 m/s (with the former quadratic contact onset), a
   // launch tilted by 1e-3 rad gives -0.95 and 0.76 rad/s. The ratio of averages weights those
   // passages by A^2 = 0: the upright launch at rtol 1e-7 keeps Psi at rounding level; the
-  // tilted one leaves Psi = -2.2e-3 (0.18 m/s) and +3.3e-4 rad/s (0.26 m/s), the tilt's own travelling component (the tilted impact is not
-  // mirror symmetric): it is odd in the tilt, grows with it and is the same at rtol 1e-6 and
-  // 1e-9, so it is physics, not the estimator's noise. (The bound 1e-3 rad/s asked for holds at 0.26 m/s
-  // only; 3e-3 at both.)
+  // tilted one leaves Psi = -2.2e-3 (0.18 m/s) and +3.3e-4 rad/s (0.26 m/s), the tilt's own
+  // travelling component (the tilted impact is not mirror symmetric): it is odd in the tilt, grows
+  // with it and is the same at rtol 1e-6 and 1e-9, so it is physics, not the estimator's noise.
+  // (The bound 1e-3 rad/s asked for holds at 0.26 m/s only; 3e-3 at both.)
   for (double v0 : {0.18, 0.26}) {
     const auto tilted = [v0](double tilt, double rtol) {
       return test_support::ModelRun<RingImpact>(
@@ -268,16 +268,18 @@ TEST(RingImpact, PassiveFluxSurvivesATiltedLaunchAndALooseTolerance) {
     EXPECT_EQ(std::signbit(twice["flux"]), std::signbit(tight["flux"])) << v0;
     const auto mirrored = tilted(-1e-3, 1e-9);
     EXPECT_NEAR(mirrored["flux"], -tight["flux"], 1e-4 * std::abs(tight["flux"])) << v0;
-    std::printf("[ measured ] v0 = %g, tilt 1e-3 rad, rtol 1e-6, kappa_a = 0: Psi = %.3g rad/s "
-                "(unweighted <dphi/dt>: %.3g rad/s); rtol 1e-9: %.4g, tilt 2e-3: %.4g rad/s\n",
-                v0, loose["flux"], unweighted_flux(loose), tight["flux"], twice["flux"]);
+    std::printf(
+        "[ measured ] v0 = %g, tilt 1e-3 rad, rtol 1e-6, kappa_a = 0: Psi = %.3g rad/s "
+        "(unweighted <dphi/dt>: %.3g rad/s); rtol 1e-9: %.4g, tilt 2e-3: %.4g rad/s\n",
+        v0, loose["flux"], unweighted_flux(loose), tight["flux"], twice["flux"]);
     const test_support::ModelRun<RingImpact> rounded(impact_info(), {{"kappa_a", 0.0}, {"v0", v0}},
                                                      at_rtol(1e-7));
     ASSERT_EQ(rounded["outcome"], 0.0);
     EXPECT_LT(std::abs(rounded["flux"]), 1e-9) << v0;
-    std::printf("[ measured ] v0 = %g, upright, rtol 1e-7, kappa_a = 0: Psi = %.3g rad/s "
-                "(unweighted: %.3g rad/s)\n",
-                v0, rounded["flux"], unweighted_flux(rounded));
+    std::printf(
+        "[ measured ] v0 = %g, upright, rtol 1e-7, kappa_a = 0: Psi = %.3g rad/s "
+        "(unweighted: %.3g rad/s)\n",
+        v0, rounded["flux"], unweighted_flux(rounded));
   }
 }
 
@@ -310,13 +312,16 @@ TEST(RingImpact, TheRatioOfAveragesWeightsThePhaseRateByTheSquaredAmplitude) {
     times[half] += dt;
   }
   // The series starts at the first sample after release, the observer at the release itself.
-  EXPECT_NEAR(plain / span, impact["phase_change"] / impact["window"], 5e-3 * std::abs(plain / span));
+  EXPECT_NEAR(plain / span, impact["phase_change"] / impact["window"],
+              5e-3 * std::abs(plain / span));
   EXPECT_NEAR(weighted / weights, impact["phase_rate"], 5e-3 * std::abs(weighted / weights));
   EXPECT_GT(std::abs(turned[0] / times[0]), 1.05 * std::abs(turned[1] / times[1]));
   EXPECT_GT(squares[1] / times[1], 1.3 * squares[0] / times[0]);
-  std::printf("[ measured ] plain %.6g, weighted %.6g rad/s; halves: dphi/dt %.6g, %.6g rad/s, "
-              "<A^2> %.4g, %.4g\n", plain / span, weighted / weights, turned[0] / times[0],
-              turned[1] / times[1], squares[0] / times[0], squares[1] / times[1]);
+  std::printf(
+      "[ measured ] plain %.6g, weighted %.6g rad/s; halves: dphi/dt %.6g, %.6g rad/s, "
+      "<A^2> %.4g, %.4g\n",
+      plain / span, weighted / weights, turned[0] / times[0], turned[1] / times[1],
+      squares[0] / times[0], squares[1] / times[1]);
 }
 
 TEST(RingImpact, RatioOfAveragesKeepsTheFluxOfTheTravellingWave) {
@@ -331,9 +336,10 @@ TEST(RingImpact, RatioOfAveragesKeepsTheFluxOfTheTravellingWave) {
       EXPECT_NEAR(impact["flux"], before, bound * std::abs(before)) << kappa_a << ", " << v0;
       EXPECT_LT(std::abs(impact["flux"]), std::abs(before));  // the slower, larger late cycle
       EXPECT_EQ(std::signbit(impact["flux"]), kappa_a > 0);
-      std::printf("[ measured ] v0 = %g, kappa_a = %g: Psi = %.6g rad/s, unweighted %.6g rad/s "
-                  "(%+.3g%%)\n",
-                  v0, kappa_a, impact["flux"], before, 100 * (impact["flux"] / before - 1));
+      std::printf(
+          "[ measured ] v0 = %g, kappa_a = %g: Psi = %.6g rad/s, unweighted %.6g rad/s "
+          "(%+.3g%%)\n",
+          v0, kappa_a, impact["flux"], before, 100 * (impact["flux"] / before - 1));
     }
   }
 }
@@ -359,7 +365,7 @@ TEST(RingImpact, LeadingQ2ModeTurnsS1S2ClockwiseForPositiveKappaA) {
     const std::complex<double> c2 = lin.observed.row(1).cast<std::complex<double>>() * v;
     const double omega = solver.eigenvalues()(best).imag();
     const double turn = omega * (c1 * std::conj(c2)).imag();
-    EXPECT_EQ(turn < 0, kappa_a > 0) << kappa_a;
+    EXPECT_EQ(turn<0, kappa_a> 0) << kappa_a;
     // A q = 2 mode: (S1, S2) on a circle, the travelling wave's.
     EXPECT_NEAR(std::abs(c1), std::abs(c2), 1e-8 * std::abs(c1));
     EXPECT_NEAR(omega, lead.frequency, 1e-9);
@@ -431,14 +437,12 @@ TEST(RingImpact, EveryJobAcrossTheSweepRebounds) {
 TEST(RingImpact, FreeRingThresholdConvergesAsBondsStiffen) {
   std::vector<double> thresholds;
   for (double k : {1e4, 1e5, 1e6}) {
-    thresholds.push_back(q2_threshold({{"bond_stiffness", k}, {"bond_damping", 0.0}},
-                                      5e-3, 8e-3));
+    thresholds.push_back(q2_threshold({{"bond_stiffness", k}, {"bond_damping", 0.0}}, 5e-3, 8e-3));
   }
   // Measured: 6.693182e-3, 6.693807e-3, 6.693869e-3 N m/rad: differences fall tenfold. The
   // value is a regression pin, the tenfold fall the bond compliance's 1/k.
   EXPECT_NEAR(thresholds[2], 6.69387e-3, 2e-8);
-  EXPECT_LT(std::abs(thresholds[2] - thresholds[1]),
-            0.2 * std::abs(thresholds[1] - thresholds[0]));
+  EXPECT_LT(std::abs(thresholds[2] - thresholds[1]), 0.2 * std::abs(thresholds[1] - thresholds[0]));
   // Bond damping overdamps stretching only: it leaves the hinge threshold in place (measured
   // shift 1.4e-9 N m/rad at the default k = 1e5 N/m, c_b = 200 N s/m).
   EXPECT_NEAR(q2_threshold({}, 5e-3, 8e-3), thresholds[1], 1e-8);
@@ -477,8 +481,8 @@ TEST(RingImpact, StudyThresholdsLatticeBesideContinuum) {
   ASSERT_TRUE(theory.points[0].found);
   EXPECT_NEAR(theory.points[0].value, kContinuumThreshold, 1e-9);
   EXPECT_NEAR(kContinuumThreshold, 8.8307e-3, 1e-7);  // closed form 2 pi Gamma sqrt(kappa/m)/(N a)
-  EXPECT_NEAR(theory.points[0].frequency, 16 * pi * pi * std::sqrt(20e-3 / (0.2 * 0.075 * 0.075)) / 144,
-              1e-9);
+  EXPECT_NEAR(theory.points[0].frequency,
+              16 * pi * pi * std::sqrt(20e-3 / (0.2 * 0.075 * 0.075)) / 144, 1e-9);
   // The lattice ring goes unstable at 0.758 of the straight chain's threshold: between the
   // continuum ring's 3/(2 sqrt 5) = 0.671 and 1 (discreteness at N = 12).
   EXPECT_NEAR(lattice.points[0].value / theory.points[0].value, 0.7580, 1e-4);  // regression pin
@@ -498,11 +502,12 @@ TEST(RingImpact, ResultsDoNotDependOnTheThreadCount) {
   for (int threads : {1, 2}) {
     SweepOptions options;
     options.threads = threads;
-    run_sweep(study, info, plan,
-              [&](std::span<const JobResult> block) {
-                for (const JobResult& r : block) rows[threads][r.index] = r.observables;
-              },
-              options);
+    run_sweep(
+        study, info, plan,
+        [&](std::span<const JobResult> block) {
+          for (const JobResult& r : block) rows[threads][r.index] = r.observables;
+        },
+        options);
   }
   ASSERT_EQ(rows[1].size(), 8u);
   for (const auto& [job, values] : rows[1]) {

@@ -54,9 +54,7 @@ struct Contact : ModelRun<ShearBox> {
 };
 
 /// kappa_a for a given theta = -arctan(8 pi kappa_a / (N kappa)) at the default kappa and N.
-double kappa_a_of(double theta) {
-  return -std::tan(theta) * 12 * 20e-3 / (8 * kPi);
-}
+double kappa_a_of(double theta) { return -std::tan(theta) * 12 * 20e-3 / (8 * kPi); }
 
 const std::vector<double> kOddStiffnesses = {-1.0, -0.022, -0.01, -1e-3, 0.0,
                                              1e-4, 2e-3,   0.015, 0.022, 1.0};
@@ -121,8 +119,7 @@ TEST(ShearBox, IntegrationMatchesTheClosedForm) {
     const ShearBoxRebound exact = contact.box().exact_rebound();
     EXPECT_NEAR(contact["px_out_over_py_in"], exact.px_out_over_py_in, 1e-11) << kappa_a;
     EXPECT_NEAR(contact["py_out_over_py_in"], exact.py_out_over_py_in, 1e-11) << kappa_a;
-    EXPECT_NEAR(contact["contact_time"], exact.contact_time, 1e-11 * exact.contact_time)
-        << kappa_a;
+    EXPECT_NEAR(contact["contact_time"], exact.contact_time, 1e-11 * exact.contact_time) << kappa_a;
     // the same angle up to the rounding of the two divisions by p_y,in
     EXPECT_DOUBLE_EQ(contact["outgoing_angle"],
                      std::atan2(contact["px_out_over_py_in"], contact["py_out_over_py_in"]));
@@ -135,9 +132,10 @@ TEST(ShearBox, IntegrationMatchesTheClosedForm) {
 
 TEST(ShearBox, EveryIntegratorIgnoresTheRootAtTheContact) {
   // y(0) = 0 exactly: SUNDIALS switches g off at t0 and on again a small step later (odeint's
-  // stepper finds only a sign change from g < 0), and the event only fires for y rising. With each method the contact lasts its closed-form time.
-  for (Method method : {Method::cvode_bdf, Method::cvode_adams, Method::arkode_erk,
-                        Method::odeint_dopri5}) {
+  // stepper finds only a sign change from g < 0), and the event only fires for y rising. With each
+  // method the contact lasts its closed-form time.
+  for (Method method :
+       {Method::cvode_bdf, Method::cvode_adams, Method::arkode_erk, Method::odeint_dopri5}) {
     IntegratorSettings settings = box_info().integrator;
     settings.method = method;
     settings.rtol = 1e-10;
@@ -157,7 +155,10 @@ TEST(ShearBox, EveryIntegratorIgnoresTheRootAtTheContact) {
 TEST(ShearBox, RatiosDependOnThetaAndSigmaOnly) {
   for (double kappa_a : kOddStiffnesses) {
     const Contact reference({{"kappa_a", kappa_a}});
-    const Overrides changes[] = {{{"w", 0.5}}, {{"w", 40.0}}, {{"M", 0.7}}, {{"p_y_in", 3.0}},
+    const Overrides changes[] = {{{"w", 0.5}},
+                                 {{"w", 40.0}},
+                                 {{"M", 0.7}},
+                                 {{"p_y_in", 3.0}},
                                  {{"w", 11.0}, {"M", 5.0}, {"p_y_in", 0.01}}};
     for (Overrides overrides : changes) {
       overrides.emplace_back("kappa_a", kappa_a);
@@ -238,7 +239,8 @@ TEST(ShearBox, ARunEndingOnTheFloorSaysWhy) {
   EXPECT_TRUE(std::isnan(contact["py_out_over_py_in"]));
 }
 
-// ---- the study ------------------------------------------------------------------------------------
+// ---- the study
+// ------------------------------------------------------------------------------------
 
 TEST(ShearBox, TheReboundStudyHasItsKnownAnswers) {
   const ModelRegistry models = test_support::all_models();
@@ -262,8 +264,10 @@ TEST(ShearBox, TheReboundStudyHasItsKnownAnswers) {
     const RunResult run = integrator.run(box, info, false);
     ASSERT_EQ(run.status, JobStatus::ok) << "job " << job << ": " << run.message;
     const ShearBoxRebound exact = box.exact_rebound();
-    px.push_back(run.observables[static_cast<std::size_t>(info.observable_index("px_out_over_py_in"))]);
-    py.push_back(run.observables[static_cast<std::size_t>(info.observable_index("py_out_over_py_in"))]);
+    px.push_back(
+        run.observables[static_cast<std::size_t>(info.observable_index("px_out_over_py_in"))]);
+    py.push_back(
+        run.observables[static_cast<std::size_t>(info.observable_index("py_out_over_py_in"))]);
     ka.push_back(resolved(job)[static_cast<std::size_t>(kappa_a)]);
     EXPECT_NEAR(px.back(), exact.px_out_over_py_in, 1e-11) << "job " << job;
     EXPECT_NEAR(py.back(), exact.py_out_over_py_in, 1e-11) << "job " << job;
@@ -297,7 +301,8 @@ TEST(ShearBox, TheReboundStudyHasItsKnownAnswers) {
 double theta_for_ratio(double ratio) {
   double lo = -1.5, hi = 1.5;
   const auto ratio_at = [](double theta) {
-    const ShearBoxRebound r = ShearBox(parameters({{"kappa_a", kappa_a_of(theta)}})).exact_rebound();
+    const ShearBoxRebound r =
+        ShearBox(parameters({{"kappa_a", kappa_a_of(theta)}})).exact_rebound();
     return r.px_out_over_py_in / r.py_out_over_py_in;
   };
   for (int k = 0; k < 200; ++k) {

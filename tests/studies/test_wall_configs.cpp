@@ -24,9 +24,11 @@ class ConfigStudy {
  public:
   explicit ConfigStudy(const std::string& name)
       : registry_(oddsweep::studies::test_support::all_models()),
-        study_(oddsweep::parse_study(oddsweep::studies::test_support::config_path(name),
-                                     registry_)),
-        info_(registry_.find(study_.model)), plan_(study_, info_), resolver_(study_, info_),
+        study_(
+            oddsweep::parse_study(oddsweep::studies::test_support::config_path(name), registry_)),
+        info_(registry_.find(study_.model)),
+        plan_(study_, info_),
+        resolver_(study_, info_),
         integrator_(study_.integrator) {}
 
   const oddsweep::Study& study() const { return study_; }
@@ -34,8 +36,8 @@ class ConfigStudy {
   double axis(std::uint64_t job, std::size_t a = 0) const { return plan_.axis_values(job)[a]; }
 
   Observables run(std::uint64_t job) {
-    const auto model = info_.create(oddsweep::ParameterValues(
-        info_.parameters, resolver_.resolve(plan_.axis_values(job))));
+    const auto model = info_.create(
+        oddsweep::ParameterValues(info_.parameters, resolver_.resolve(plan_.axis_values(job))));
     const oddsweep::RunResult result = integrator_.run(*model, info_, false);
     EXPECT_EQ(result.status, oddsweep::JobStatus::ok) << result.message;
     Observables named;
@@ -90,9 +92,10 @@ TEST(OddRatioStudy, CalibratesTheCubicOfItsHeader) {
   // Regression pins; the paper's 0.58 r - 0.03 r^3 and the gap: tests/studies/test_odd_ratio.cpp.
   EXPECT_NEAR(c[0], 0.621, 2e-3);
   EXPECT_NEAR(c[1], -0.016, 2e-3);
-  std::printf("[ measured ] configs/odd_ratio.yaml, every fifth job: nu^o = %.4f r %+.4f r^3, "
-              "rms %.1e\n",
-              c[0], c[1], std::sqrt((V * c - b).squaredNorm() / static_cast<double>(r.size())));
+  std::printf(
+      "[ measured ] configs/odd_ratio.yaml, every fifth job: nu^o = %.4f r %+.4f r^3, "
+      "rms %.1e\n",
+      c[0], c[1], std::sqrt((V * c - b).squaredNorm() / static_cast<double>(r.size())));
 }
 
 TEST(SteeringStudy, TheExtremeJobsAreMirrorImagesWithTheHeadersAnswers) {

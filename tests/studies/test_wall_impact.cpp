@@ -82,12 +82,13 @@ TEST(WallImpact, KappaAToMinusKappaAIsTheMirrorImage) {
   for (const char* even : {"restitution", "max_indentation", "max_bond_strain"}) {
     EXPECT_NEAR(r.minus.at(even), r.plus.at(even), 1e-6 * r.plus.at(even)) << even;
   }
-  std::printf("[ measured ] kappa_a = +-22e-3: alpha = %+.6f / %+.6f rad, ell = %+.6f / %+.6f m, "
-              "spin = %+.5f rad/s, loop area = %+.3e, nu^o = %+.4f; %.2f s and %ld steps per "
-              "impact (rtol 1e-9)\n",
-              r.plus.at("alpha"), r.minus.at("alpha"), r.plus.at("ell"), r.minus.at("ell"),
-              r.plus.at("spin"), r.plus.at("shear_loop_area"), r.plus.at("nu_o"),
-              r.seconds_per_run, r.steps);
+  std::printf(
+      "[ measured ] kappa_a = +-22e-3: alpha = %+.6f / %+.6f rad, ell = %+.6f / %+.6f m, "
+      "spin = %+.5f rad/s, loop area = %+.3e, nu^o = %+.4f; %.2f s and %ld steps per "
+      "impact (rtol 1e-9)\n",
+      r.plus.at("alpha"), r.minus.at("alpha"), r.plus.at("ell"), r.minus.at("ell"),
+      r.plus.at("spin"), r.plus.at("shear_loop_area"), r.plus.at("nu_o"), r.seconds_per_run,
+      r.steps);
 }
 
 TEST(WallImpact, NoSteeringWithoutOddStiffness) {
@@ -108,10 +109,11 @@ TEST(WallImpact, TheDiscBouncesOffTheWall) {
   EXPECT_GT(p.at("max_indentation"), 0.0);
   EXPECT_LT(p.at("max_bond_strain"), 5e-3);  // the bars stay near-rigid
   EXPECT_GT(p.at("max_saturated_fraction"), 0.0);
-  std::printf("[ measured ] restitution %.4f, contact %.3f s, indentation %.4f m at %.3f s, "
-              "bond strain %.2e, saturated motors %.1f %%\n",
-              p.at("restitution"), p.at("contact_time"), p.at("max_indentation"),
-              p.at("deepest_time"), p.at("max_bond_strain"), 100 * p.at("max_saturated_fraction"));
+  std::printf(
+      "[ measured ] restitution %.4f, contact %.3f s, indentation %.4f m at %.3f s, "
+      "bond strain %.2e, saturated motors %.1f %%\n",
+      p.at("restitution"), p.at("contact_time"), p.at("max_indentation"), p.at("deepest_time"),
+      p.at("max_bond_strain"), 100 * p.at("max_saturated_fraction"));
 }
 
 TEST(WallImpact, ContinuumSignsAgreeWithTheLattice) {
@@ -128,9 +130,10 @@ TEST(WallImpact, ContinuumSignsAgreeWithTheLattice) {
   const double q_x = continuum::rayleigh_growth(nu_o);
   EXPECT_EQ(std::signbit(p.at("ell")), std::signbit(q_x));
   EXPECT_LT(p.at("ell"), 0.0);  // the paper's Fig. 4c: kappa_a > 0 vibrates the left edge
-  std::printf("[ measured ] nu^o = %.4f: alpha %+.4f rad (specular bounce: sign %+.0f), "
-              "ell %+.4f m, q~_x %+.4f\n",
-              nu_o, p.at("alpha"), std::copysign(1.0, alpha_specular), p.at("ell"), q_x);
+  std::printf(
+      "[ measured ] nu^o = %.4f: alpha %+.4f rad (specular bounce: sign %+.0f), "
+      "ell %+.4f m, q~_x %+.4f\n",
+      nu_o, p.at("alpha"), std::copysign(1.0, alpha_specular), p.at("ell"), q_x);
 }
 
 TEST(WallImpact, ReportsTheCalibratedOddRatio) {
@@ -185,9 +188,13 @@ TEST(WallImpact, SeriesWidthsAreThoseOfThePaperWall) {
 
 TEST(WallImpact, RegisteredFactoryMapsEveryParameter) {
   const oddsweep::ModelInfo info = os::wall_impact_info();
-  const auto model = info.create(os::test_support::with_overrides(
-      info, {{"kappa_a", 0.01}, {"projectile_radius", 0.12}, {"offset", 0.02},
-             {"friction", 0.3}, {"window", 1.5}, {"rows", 4}}));
+  const auto model =
+      info.create(os::test_support::with_overrides(info, {{"kappa_a", 0.01},
+                                                          {"projectile_radius", 0.12},
+                                                          {"offset", 0.02},
+                                                          {"friction", 0.3},
+                                                          {"window", 1.5},
+                                                          {"rows", 4}}));
   const auto& impact = dynamic_cast<const os::WallImpact&>(*model);
   const os::WallImpactSetup& s = impact.setup();
   EXPECT_EQ(s.material.kappa_a, 0.01);

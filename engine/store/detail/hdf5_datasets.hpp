@@ -33,7 +33,7 @@ struct Box {
 /// dims[d..], d = prefix.size(), at fixed leading indices `prefix`: a partial first row, the
 /// whole rows, a partial last row, the partial rows tiled recursively one dimension down.
 inline void tile_range(std::span<const hsize_t> dims, std::vector<hsize_t>& prefix, hsize_t lo,
-                hsize_t hi, std::vector<Box>& boxes) {
+                       hsize_t hi, std::vector<Box>& boxes) {
   const std::size_t d = prefix.size();
   const hsize_t row_size = element_count(dims.subspan(d + 1));
   hsize_t row_lo = lo / row_size;
@@ -63,7 +63,7 @@ inline void tile_range(std::span<const hsize_t> dims, std::vector<hsize_t>& pref
 
 /// A dataspace of shape `dims` with the row-major elements [first, first + count) selected.
 inline Dataspace select_row_major_range(const Hdf5Calls& h5, std::span<const hsize_t> dims,
-                                 hsize_t first, hsize_t count) {
+                                        hsize_t first, hsize_t count) {
   Dataspace space = simple_space(h5, dims);
   std::vector<Box> boxes;
   std::vector<hsize_t> prefix;
@@ -98,8 +98,7 @@ inline std::vector<hsize_t> job_order_chunk(std::span<const hsize_t> dims) {
 /// Bytes of one chunk of `chunk` elements of `file_type` in HDF5's chunk cache: a
 /// variable-length element takes 16 bytes there (length and global-heap address).
 inline std::size_t chunk_bytes(hid_t file_type, std::span<const hsize_t> chunk) {
-  const std::size_t element_bytes =
-      H5Tis_variable_str(file_type) > 0 ? 16 : H5Tget_size(file_type);
+  const std::size_t element_bytes = H5Tis_variable_str(file_type) > 0 ? 16 : H5Tget_size(file_type);
   return element_count(chunk) * element_bytes;
 }
 
@@ -111,8 +110,8 @@ struct Fill {
 /// A dataset, chunked along the job order, shuffled and deflated when `compress` (and not
 /// empty: a chunk cannot be larger than a fixed dimension), contiguous otherwise.
 inline Dataset create_dataset(const Hdf5Calls& h5, hid_t parent, const std::string& name,
-                       hid_t file_type, std::span<const hsize_t> dims, bool compress,
-                       Fill fill = {H5I_INVALID_HID, nullptr}) {
+                              hid_t file_type, std::span<const hsize_t> dims, bool compress,
+                              Fill fill = {H5I_INVALID_HID, nullptr}) {
   const std::string what = "create dataset '" + name + "'";
   const Dataspace space = simple_space(h5, dims);
   PropertyList create{h5.id(H5Pcreate(H5P_DATASET_CREATE), what)};
@@ -137,7 +136,7 @@ inline Dataset create_dataset(const Hdf5Calls& h5, hid_t parent, const std::stri
 
 /// Writes a whole dataset from memory.
 inline void write_all(const Hdf5Calls& h5, const Dataset& dataset, hid_t memory_type,
-               const void* data, const std::string& name) {
+                      const void* data, const std::string& name) {
   h5.ok(H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
         "write dataset '" + name + "'");
 }
@@ -146,13 +145,13 @@ inline Group create_group(const Hdf5Calls& h5, hid_t parent, const std::string& 
   const std::string what = "create group '" + name + "'";
   PropertyList create{h5.id(H5Pcreate(H5P_GROUP_CREATE), what)};
   h5.ok(H5Pset_obj_track_times(create.get(), false), what);
-  return Group{h5.id(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, create.get(), H5P_DEFAULT),
-                     what)};
+  return Group{
+      h5.id(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, create.get(), H5P_DEFAULT), what)};
 }
 
 /// A 1-D float64 coordinate, made a dimension scale named `name`.
 inline Dataset create_scale(const Hdf5Calls& h5, hid_t parent, const std::string& name,
-                     std::span<const double> values, bool compress) {
+                            std::span<const double> values, bool compress) {
   const std::array<hsize_t, 1> dims{values.size()};
   Dataset scale = create_dataset(h5, parent, name, H5T_IEEE_F64LE, dims, compress);
   write_all(h5, scale, H5T_NATIVE_DOUBLE, values.data(), name);
@@ -161,7 +160,7 @@ inline Dataset create_scale(const Hdf5Calls& h5, hid_t parent, const std::string
 }
 
 inline void attach(const Hdf5Calls& h5, const Dataset& dataset, const Dataset& scale, unsigned axis,
-            const std::string& dataset_name) {
+                   const std::string& dataset_name) {
   h5.ok(H5DSattach_scale(dataset.get(), scale.get(), axis),
         "attach dimension " + std::to_string(axis) + " of '" + dataset_name + "' to its scale");
 }
@@ -169,7 +168,7 @@ inline void attach(const Hdf5Calls& h5, const Dataset& dataset, const Dataset& s
 /// A dimension scale of indices 0..count-1 (the `job` dimension, series columns), written in
 /// chunk-sized blocks so that a 10^6-job sweep needs no 10^6-element buffer.
 inline Dataset create_index_scale(const Hdf5Calls& h5, hid_t parent, const std::string& name,
-                           hsize_t count) {
+                                  hsize_t count) {
   const std::array<hsize_t, 1> dims{count};
   Dataset scale = create_dataset(h5, parent, name, H5T_STD_I64LE, dims, true);
   std::vector<std::int64_t> block;
@@ -180,8 +179,8 @@ inline Dataset create_index_scale(const Hdf5Calls& h5, hid_t parent, const std::
     const Dataspace file_space = select_row_major_range(h5, dims, first, n);
     const std::array<hsize_t, 1> memory_dims{n};
     const Dataspace memory_space = simple_space(h5, memory_dims);
-    h5.ok(H5Dwrite(scale.get(), H5T_NATIVE_INT64, memory_space.get(), file_space.get(),
-                   H5P_DEFAULT, block.data()),
+    h5.ok(H5Dwrite(scale.get(), H5T_NATIVE_INT64, memory_space.get(), file_space.get(), H5P_DEFAULT,
+                   block.data()),
           "write dataset '" + name + "'");
   }
   h5.ok(H5DSset_scale(scale.get(), name.c_str()), "make '" + name + "' a dimension scale");
@@ -191,10 +190,10 @@ inline Dataset create_index_scale(const Hdf5Calls& h5, hid_t parent, const std::
 /// A dataset of `values` (row-major over `dims`), with units and long_name, its dimension d
 /// attached to scales[d]: float64, int8 for flags, int32/int64 for counts, strings for text.
 template <typename T>
-void write_described(const Hdf5Calls& h5, hid_t parent, const std::string& name,
-                     hid_t string_type, std::span<const hsize_t> dims,
-                     std::span<const Dataset> scales, const std::string& units,
-                     const std::string& long_name, const std::vector<T>& values, bool compress) {
+void write_described(const Hdf5Calls& h5, hid_t parent, const std::string& name, hid_t string_type,
+                     std::span<const hsize_t> dims, std::span<const Dataset> scales,
+                     const std::string& units, const std::string& long_name,
+                     const std::vector<T>& values, bool compress) {
   hid_t file_type = string_type, memory_type = string_type;
   std::vector<const char*> texts;
   const void* data = values.data();
@@ -268,8 +267,8 @@ inline void require_written_storage(const Hdf5Calls& h5, hid_t dataset, const st
       // with the filter's bit set, and then holds exactly its elements (shuffling keeps
       // the size).
       std::vector<hsize_t> chunk(static_cast<std::size_t>(H5Pget_chunk(create.get(), 0, nullptr)));
-      if (chunk.empty() || H5Pget_chunk(create.get(), static_cast<int>(chunk.size()),
-                                        chunk.data()) < 0) {
+      if (chunk.empty() ||
+          H5Pget_chunk(create.get(), static_cast<int>(chunk.size()), chunk.data()) < 0) {
         h5.fail(what);
       }
       const Datatype type{h5.id(H5Dget_type(dataset), what)};
@@ -282,8 +281,8 @@ inline void require_written_storage(const Hdf5Calls& h5, hid_t dataset, const st
         unsigned skipped_filters = 0;
         haddr_t address = 0;
         hsize_t bytes = 0;
-        h5.ok(H5Dget_chunk_info(dataset, space.get(), i, offset.data(), &skipped_filters,
-                                &address, &bytes),
+        h5.ok(H5Dget_chunk_info(dataset, space.get(), i, offset.data(), &skipped_filters, &address,
+                                &bytes),
               what);
         const bool deflated = (skipped_filters & 0x2u) == 0;
         if (skipped_filters > 0x3u || bytes == 0 || (!deflated && bytes != raw_bytes)) {

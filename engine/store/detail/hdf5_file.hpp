@@ -22,7 +22,6 @@
 
 namespace oddsweep::h5io {
 
-
 /// Consecutive jobs per chunk of a per-job dataset (32 KiB of doubles, deflate's window).
 /// Small and fixed, so that the chunk caches of the writer (two chunks per dataset) and the
 /// readers' blocks take the same memory at 10^4 jobs as at 10^6: a chunk as large as a big
@@ -55,7 +54,6 @@ class QuietHdf5 {
 /// "unable to open file: ... errno = 2, error message = 'No such file or directory'"), and
 /// clears the stack.
 std::string hdf5_error_detail();
-
 
 /// A read of a file that may be damaged. HDF5 1.10.8 is not safe on every damaged file; the
 /// results fuzzer found it
@@ -100,8 +98,8 @@ class Hdf5Calls {
   }
   [[noreturn]] void fail(const std::string& what) const {
     const std::string detail = hdf5_error_detail();
-    throw StoreError(prefix() + "cannot " + what + (detail.empty() ? "" : ": " + detail) +
-                     " (" + remedy_ + ")");
+    throw StoreError(prefix() + "cannot " + what + (detail.empty() ? "" : ": " + detail) + " (" +
+                     remedy_ + ")");
   }
   /// A failed POSIX call (errno set).
   [[noreturn]] void fail_errno(const std::string& what) const {
@@ -179,7 +177,7 @@ inline hsize_t element_count(std::span<const hsize_t> dims) {
 // ---- attributes --------------------------------------------------------------------------
 
 inline void write_attribute(const Hdf5Calls& h5, hid_t object, const std::string& name,
-                     hid_t file_type, hid_t memory_type, hid_t space, const void* data) {
+                            hid_t file_type, hid_t memory_type, hid_t space, const void* data) {
   const std::string what = "write attribute '" + name + "'";
   Attribute attribute{
       h5.id(H5Acreate2(object, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT), what)};
@@ -187,7 +185,7 @@ inline void write_attribute(const Hdf5Calls& h5, hid_t object, const std::string
 }
 
 inline void attribute_text(const Hdf5Calls& h5, hid_t object, const std::string& name,
-                    const std::string& value) {
+                           const std::string& value) {
   const Datatype type = utf8_string_type(h5);
   const Dataspace scalar{h5.id(H5Screate(H5S_SCALAR), "create a scalar dataspace")};
   const char* text = value.c_str();
@@ -228,7 +226,7 @@ void attribute_array(const Hdf5Calls& h5, hid_t object, const std::string& name,
 
 /// `units` and `long_name`, the CF attributes xarray and plotting tools show.
 inline void describe(const Hdf5Calls& h5, hid_t object, const std::string& units,
-              const std::string& long_name) {
+                     const std::string& long_name) {
   attribute_text(h5, object, "units", units);
   attribute_text(h5, object, "long_name", long_name);
 }
@@ -240,7 +238,6 @@ inline std::string join(const std::vector<std::string>& words) {
 }
 
 // ---- reading attributes ------------------------------------------------------------------
-
 
 inline bool has_attribute(hid_t object, const std::string& name) {
   return H5Aexists(object, name.c_str()) > 0;

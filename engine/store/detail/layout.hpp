@@ -42,7 +42,7 @@ inline Descriptions model_descriptions(const ModelInfo& model) {
 /// Units and meaning of a study symbol: a model parameter's, or a pseudo-parameter's (axes
 /// and constants not passed to the model are dimensionless ratios such as xi).
 inline std::pair<std::string, std::string> symbol_description(const Descriptions& descriptions,
-                                                       const std::string& name) {
+                                                              const std::string& name) {
   const auto found = descriptions.find(name);
   if (found != descriptions.end()) return found->second;
   return {"1", "pseudo-parameter " + name + " (used in derived expressions, not by the model)"};
@@ -66,7 +66,6 @@ inline std::string axis_names(const std::vector<Axis>& axes) {
   for (const auto& axis : axes) names.push_back(axis.name);
   return join(names);
 }
-
 
 /// A recorded series of the model: where its columns sit in RunResult::series.
 struct SeriesColumns {
@@ -165,7 +164,8 @@ struct OpenedResults {
     for (const char* required : kRequiredRootAttributes) {
       if (!has_attribute(file.get(), required)) {
         h5.reject(std::string("an HDF5 file but not an oddsweep results file (no root "
-                              "attribute '") + required + "')",
+                              "attribute '") +
+                      required + "')",
                   "give the .h5 file written by `oddsweep run`");
       }
     }

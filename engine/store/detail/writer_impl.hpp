@@ -96,8 +96,8 @@ struct ResultWriter::Impl {
   std::uint64_t job_count = 0;
   std::size_t observable_count = 0;
   std::vector<SeriesColumns> recorded_series;
-  std::size_t series_row_width = 0;           ///< all series of the model, concatenated
-  std::vector<std::uint64_t> recorded_jobs;   ///< sorted
+  std::size_t series_row_width = 0;          ///< all series of the model, concatenated
+  std::vector<std::uint64_t> recorded_jobs;  ///< sorted
   RecordedSeries series_layout;
 
   // Declared after `partial` and the file: destroyed (closed) before them.

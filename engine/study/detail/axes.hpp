@@ -53,8 +53,9 @@ inline std::vector<double> logspace(const Located& at) {
   std::vector<double> values = linspace(at, "logspace");
   for (double& x : values) x = std::pow(10.0, x);
   if (!std::isnormal(values.front()) || !std::isfinite(values.back())) {
-    at.fail("10^a to 10^b leaves the range of a double (normal doubles span about 1e-307 to "
-            "1e308)");
+    at.fail(
+        "10^a to 10^b leaves the range of a double (normal doubles span about 1e-307 to "
+        "1e308)");
   }
   return values;
 }

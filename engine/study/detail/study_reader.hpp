@@ -27,24 +27,23 @@
 namespace oddsweep::study_reading {
 
 inline const std::vector<std::string> kTopKeys = {
-    "study",   "model",      "description", "constants", "parameters", "sweep",  "combine",
-    "derived", "integrator", "observables", "record",    "threshold",  "calibrate", "refine",
-    "output"};
-inline const std::vector<std::string> kIntegratorKeys = {"method",    "linear_solver", "rtol",
-                                                  "atol",      "t_end",         "max_steps",
-                                                  "sample_dt", "record_dt"};
+    "study",  "model",     "description", "constants",  "parameters",
+    "sweep",  "combine",   "derived",     "integrator", "observables",
+    "record", "threshold", "calibrate",   "refine",     "output"};
+inline const std::vector<std::string> kIntegratorKeys = {
+    "method", "linear_solver", "rtol", "atol", "t_end", "max_steps", "sample_dt", "record_dt"};
 inline const std::vector<std::string> kSpacingKeys = {"linspace", "logspace", "range"};
 inline const std::vector<std::string> kCombineNames = {"product", "zip"};
 inline const std::vector<std::string> kRecordKeys = {"jobs", "series"};
-inline const std::vector<std::string> kThresholdKeys = {"parameter", "bracket",     "criterion",
-                                                 "observable", "level",      "xtol",
-                                                 "scan_points", "max_evaluations"};
+inline const std::vector<std::string> kThresholdKeys = {
+    "parameter", "bracket", "criterion",   "observable",
+    "level",     "xtol",    "scan_points", "max_evaluations"};
 inline const std::vector<std::string> kCriterionNames = {"growth_rate", "observable"};
 inline const std::vector<std::string> kRefineKeys = {"observable", "criterion", "tolerance",
                                                      "axes",       "depth",     "max_jobs"};
 inline const std::vector<std::string> kCalibrateKeys = {"parameters", "targets",         "data",
-                                                 "loss",       "algorithm",       "xtol_rel",
-                                                 "ftol_abs",   "max_evaluations", "apply"};
+                                                        "loss",       "algorithm",       "xtol_rel",
+                                                        "ftol_abs",   "max_evaluations", "apply"};
 inline const std::vector<std::string> kCalibratedKeys = {"bounds", "start"};
 inline const std::vector<std::string> kTargetKeys = {"observable", "value", "sigma", "at"};
 inline const std::vector<std::string> kLossNames = {"least_squares", "absolute"};
@@ -53,8 +52,8 @@ inline const std::vector<std::string> kDataColumns = {"observable", "value", "si
 /// Names the results file gives its own datasets and dimensions (store.hpp): a constant or a
 /// pseudo axis, which becomes a dataset of that file, may not take them.
 inline const std::vector<std::string> kReservedNames = {
-    "job",  "status",    "message",   "solver_steps", "row_checksum", "rtol",
-    "atol", "max_steps", "series",    "threshold",    "calibration",  "provenance"};
+    "job",  "status",    "message", "solver_steps", "row_checksum", "rtol",
+    "atol", "max_steps", "series",  "threshold",    "calibration",  "provenance"};
 
 /// Location of a parsed name in an expression, 0-based (the first standalone occurrence).
 inline std::size_t find_symbol(const std::string& expression, const std::string& name) {
@@ -69,7 +68,7 @@ inline std::size_t find_symbol(const std::string& expression, const std::string&
 
 // ---- the reader ---------------------------------------------------------------------------
 
-constexpr Method kMethods[] = {Method::automatic, Method::cvode_bdf, Method::cvode_adams,
+constexpr Method kMethods[] = {Method::automatic,  Method::cvode_bdf,   Method::cvode_adams,
                                Method::arkode_erk, Method::arkode_dirk, Method::odeint_dopri5};
 constexpr LinearSolver kLinearSolvers[] = {LinearSolver::automatic, LinearSolver::dense,
                                            LinearSolver::sparse};

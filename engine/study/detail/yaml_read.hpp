@@ -27,7 +27,6 @@
 
 namespace oddsweep::study_reading {
 
-
 /// One axis longer than this is a typo (a range step of 1e-9), not a study.
 constexpr std::size_t kMaxAxisValues = 10'000'000;
 /// Longest error message: values echoed in one are excerpts, and this bounds the rest.
@@ -69,12 +68,15 @@ inline bool is_identifier(const std::string& name) {
 /// What a node is, for "expected X, got Y".
 inline std::string describe(const YAML::Node& node) {
   switch (node.Type()) {
-    case YAML::NodeType::Map: return "a map";
-    case YAML::NodeType::Sequence: return "a list";
+    case YAML::NodeType::Map:
+      return "a map";
+    case YAML::NodeType::Sequence:
+      return "a list";
     case YAML::NodeType::Scalar:
       return node.Tag() == "!" ? "the quoted string \"" + excerpt(node.Scalar()) + "\""
                                : "'" + excerpt(node.Scalar()) + "'";
-    default: return "no value";
+    default:
+      return "no value";
   }
 }
 
@@ -234,9 +236,9 @@ enum class NumberSyntax { ok, non_finite, out_of_range, not_a_number };
 /// Reads a plain number, as written in a study or a data file.
 inline NumberSyntax parse_number(const std::string& written, double& value) {
   // YAML's spellings of infinity and NaN; from_chars' own ("inf", "nan") are caught below.
-  static const std::set<std::string> kYamlNonFinite = {
-      ".inf", ".Inf", ".INF", "+.inf", "+.Inf", "+.INF", "-.inf", "-.Inf", "-.INF",
-      ".nan", ".NaN", ".NAN"};
+  static const std::set<std::string> kYamlNonFinite = {".inf",  ".Inf",  ".INF",  "+.inf",
+                                                       "+.Inf", "+.INF", "-.inf", "-.Inf",
+                                                       "-.INF", ".nan",  ".NaN",  ".NAN"};
   std::string_view digits = written;
   if (digits.size() > 1 && digits[0] == '+' && digits[1] != '-') digits.remove_prefix(1);
   const auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
@@ -252,12 +254,14 @@ inline NumberSyntax parse_number(const std::string& written, double& value) {
 
 /// What is wrong with a number that did not parse (after "expected a number, got ...").
 inline std::string number_problem(NumberSyntax syntax, const std::string& written,
-                           const std::string& described) {
+                                  const std::string& described) {
   switch (syntax) {
     case NumberSyntax::non_finite:
       return excerpt(written) + " is not finite (every number in a study must be finite)";
-    case NumberSyntax::out_of_range: return excerpt(written) + " is outside the range of a double";
-    default: return "expected a number, got " + described;
+    case NumberSyntax::out_of_range:
+      return excerpt(written) + " is outside the range of a double";
+    default:
+      return "expected a number, got " + described;
   }
 }
 
@@ -293,8 +297,8 @@ inline std::optional<long> exact_integer(const Located& at) {
   long exact = 0;
   const auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), exact);
   if (end == digits.data() + digits.size() && error != std::errc::invalid_argument) {
-    const bool inside = error == std::errc() && exact >= -kMaxExactInteger &&
-                        exact <= kMaxExactInteger;
+    const bool inside =
+        error == std::errc() && exact >= -kMaxExactInteger && exact <= kMaxExactInteger;
     return inside ? std::optional<long>(exact) : std::nullopt;
   }
   if (value != std::trunc(value)) at.fail("expected an integer, got " + format_number(value));
@@ -379,8 +383,9 @@ inline std::vector<double> numbers(const Located& at, std::size_t count, const s
 }
 
 /// Why `name` is not in `table` (the observables or the series of a model); empty if it is.
-inline std::string membership_problem(const std::string& name, const std::vector<QuantitySpec>& table,
-                               const std::string& table_name, const std::string& model) {
+inline std::string membership_problem(const std::string& name,
+                                      const std::vector<QuantitySpec>& table,
+                                      const std::string& table_name, const std::string& model) {
   const std::vector<std::string> known = names_of(table);
   if (contains(known, name)) return {};
   return "'" + excerpt(name) + "' is not one of the " + table_name + " of model '" + model + "' (" +
@@ -389,7 +394,7 @@ inline std::string membership_problem(const std::string& name, const std::vector
 
 /// A name from `table`.
 inline std::string member_of(const Located& at, const std::vector<QuantitySpec>& table,
-                      const std::string& table_name, const std::string& model) {
+                             const std::string& table_name, const std::string& model) {
   const std::string name = text(at);
   const std::string problem = membership_problem(name, table, table_name, model);
   if (!problem.empty()) at.fail(problem);
@@ -397,8 +402,10 @@ inline std::string member_of(const Located& at, const std::vector<QuantitySpec>&
 }
 
 /// A non-empty list of distinct names from `table`.
-inline std::vector<std::string> members_of(const Located& at, const std::vector<QuantitySpec>& table,
-                                    const std::string& table_name, const std::string& model) {
+inline std::vector<std::string> members_of(const Located& at,
+                                           const std::vector<QuantitySpec>& table,
+                                           const std::string& table_name,
+                                           const std::string& model) {
   const std::vector<Located> elements = items(at);
   if (elements.empty()) at.fail("empty list (leave the key out to take all " + table_name + ")");
   std::vector<std::string> names;
