@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -356,7 +357,7 @@ TEST(Integrator, LinearSolverTimeIsMeasuredPerRunInsideTheRun) {
     s.linear_solver = solver;
     Integrator integrator(s);
     std::vector<double> seconds;
-    for (int repeat = 0; repeat < 3; ++repeat) {
+    for (int repeat = 0; repeat < 5; ++repeat) {
       const auto start = std::chrono::steady_clock::now();
       const RunResult r = integrator.run(model, info, false);
       const double wall =
@@ -366,9 +367,13 @@ TEST(Integrator, LinearSolverTimeIsMeasuredPerRunInsideTheRun) {
       EXPECT_LT(r.stats.linear_solver_seconds, wall);
       seconds.push_back(r.stats.linear_solver_seconds);
     }
-    // The same work three times: an accumulating total would make the third run's share three
-    // times the first's; timing noise on a shared machine stays well inside a factor 2.5.
-    EXPECT_LT(seconds[2], 2.5 * seconds[0]);
+    // The same work five times: an accumulating total would make the last three runs' values
+    // 3, 4 and 5 times one run's, the first two's 1 and 2 times. The fastest of the last three
+    // against the slower of the first two (1.5 times it, or more, when accumulating): a load
+    // that slows a run or two on a shared machine moves neither.
+    const double first_two = std::max(seconds[0], seconds[1]);
+    const double last_three = std::min({seconds[2], seconds[3], seconds[4]});
+    EXPECT_LT(last_three, 1.4 * first_two);
   }
   Integrator explicit_rk(settings(Method::arkode_erk, 0.1));
   const RunResult r = explicit_rk.run(model, info, false);
