@@ -38,7 +38,7 @@ __all__ = ["open_results", "open_refined", "open_partial", "read_threshold", "re
 
 _ENGINE = "h5netcdf"
 # Root attributes every oddsweep results file has; a file without them is something else. The
-# engine's openers check the same list (kRequiredRootAttributes, engine/store/layout.hpp);
+# engine's openers check the same list (kRequiredRootAttributes, engine/store/detail/layout.hpp);
 # tests/postprocess/test_results.py compares the two.
 _REQUIRED_ROOT_ATTRIBUTES = ("study_sha256", "study_text", "job_count", "engine_version", "axes",
                              "observables")

@@ -234,7 +234,7 @@ def test_decode_status_names_every_flag():
 
 def test_the_loader_requires_the_root_attributes_the_engine_requires(small_results, tmp_path):
     # The engine's one list, as layout.hpp declares it.
-    layout = (REPO / "engine" / "store" / "layout.hpp").read_text(encoding="utf-8")
+    layout = (REPO / "engine" / "store" / "detail" / "layout.hpp").read_text(encoding="utf-8")
     declared = re.search(r"kRequiredRootAttributes = \{([^}]*)\}", layout)
     assert declared, "layout.hpp no longer declares kRequiredRootAttributes = {...}"
     engine = tuple(re.findall(r'"([^"]*)"', declared.group(1)))
