@@ -95,6 +95,7 @@ class Attacker:
         self.findings: list[Finding] = []
         self.tried: dict[str, int] = {}
         self._counter = 0
+        self.reference_seconds = 1.5  # until reference() has timed the slow study
 
     # ---- running ------------------------------------------------------------------------
     def run(self, args: list[str], cwd: Path, timeout: float = HANG_SECONDS, **popen) -> Result:
@@ -247,6 +248,8 @@ class Attacker:
         return study
 
     def reference(self) -> Path:
+        """The slow study's uninterrupted results; its run time is kept in
+        self.reference_seconds (the kills fall within it)."""
         folder = self.work / "reference"
         out = folder / "out.h5"
         if not out.exists():
@@ -256,12 +259,14 @@ class Attacker:
                               timeout=600)
             if result.code != 0:
                 raise RuntimeError("the reference run failed: " + result.stderr)
+            self.reference_seconds = result.seconds
         return out
 
     def killed_run(self, folder: Path) -> float:
-        """Starts the slow study and kills it with SIGKILL at a random moment; seconds run."""
+        """Starts the slow study and kills it with SIGKILL at a random moment within the
+        reference run's time (so on a fast machine too the kill finds a run); seconds run."""
         self.slow_study(folder)
-        delay = self.random.uniform(0.05, 1.5)
+        delay = self.random.uniform(0.02, 0.9) * self.reference_seconds
         process = subprocess.Popen(
             [str(self.binary), "run", "slow.yaml", "--threads", "2", "--quiet"],
             cwd=folder, stderr=subprocess.DEVNULL, start_new_session=True)
