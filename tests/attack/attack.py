@@ -479,8 +479,14 @@ class Attacker:
                        for line in lines):
                     self.find("slurm", f"{option} {payload!r} put a command into {script.name}",
                               args, [script])
-            if list(Path("/tmp").glob("PWNED*")) or (folder / "PWNED").exists():
+            # A --dir payload names the folder asked for (../../../../tmp/PWNED is /tmp/PWNED):
+            # that one is the command's to make; a command run from a script makes a file.
+            asked = (folder / payload).resolve() if option == "--dir" else None
+            outside = [p for p in Path("/tmp").glob("PWNED*") if p.resolve() != asked]
+            if outside or (folder / "PWNED").exists():
                 self.find("slurm", f"{option} {payload!r} wrote outside --dir", args, [])
+            if asked and asked.name == "PWNED" and asked.is_dir():
+                shutil.rmtree(asked)
 
     # ---- every writer's -o aimed at a live or interrupted run's files --------------------
     def writers_fixture(self) -> Path:
