@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -63,11 +64,18 @@ inline std::map<std::string, std::string> dataset_values(const std::string& file
   return out;
 }
 
-/// Two files equal in every dataset outside /provenance, value by value; the first dataset
-/// that differs or is in one file only says where they differ.
-inline ::testing::AssertionResult same_dataset_values(const std::string& a, const std::string& b) {
-  const std::map<std::string, std::string> in_a = dataset_values(a), in_b = dataset_values(b);
-  if (in_a.empty()) return ::testing::AssertionFailure() << a << " has no dataset";
+/// Two files equal in every dataset outside /provenance (or those of them whose path `compared`
+/// accepts), value by value; the first dataset that differs or is in one file only says where
+/// they differ.
+inline ::testing::AssertionResult same_dataset_values(
+    const std::string& a, const std::string& b,
+    const std::function<bool(const std::string&)>& compared = {}) {
+  std::map<std::string, std::string> in_a = dataset_values(a), in_b = dataset_values(b);
+  if (compared) {
+    std::erase_if(in_a, [&](const auto& entry) { return !compared(entry.first); });
+    std::erase_if(in_b, [&](const auto& entry) { return !compared(entry.first); });
+  }
+  if (in_a.empty()) return ::testing::AssertionFailure() << a << " has no dataset compared";
   for (const auto& [path, bytes] : in_a) {
     const auto other = in_b.find(path);
     if (other == in_b.end()) {

@@ -167,9 +167,9 @@ TEST_F(RefineRun, ASearchAgainKeepsTheRefinedTable) {
   ASSERT_EQ(shell(kBinary + " search " + path("reference.h5") + " -o " + path("searched.h5") +
                   " --quiet"),
             0);
-  EXPECT_EQ(shell("h5diff " + path("reference.h5") + " " + path("searched.h5") +
-                  " /refined /refined >/dev/null 2>&1"),
-            0);
+  EXPECT_TRUE(test_support::same_dataset_values(
+      path("reference.h5"), path("searched.h5"),
+      [](const std::string& dataset) { return dataset.starts_with("refined/"); }));
   EXPECT_EQ(refined_jobs(path("searched.h5")), refined_);
 }
 

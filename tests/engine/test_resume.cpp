@@ -176,9 +176,9 @@ TEST_F(Resume, RetryFailedRerunsOnlyTheFailedJobsWithTheNewSettings) {
   EXPECT_GT(rerun, 0u);
   EXPECT_GT(carried, 0u);
   // every observable now equals the uninterrupted run with an ample budget
-  EXPECT_EQ(shell("for d in amplitude frequency regime status; do h5diff " + out + " " +
-                  reference_ + " /$d /$d >/dev/null || exit 1; done"),
-            0);
+  EXPECT_TRUE(test_support::same_dataset_values(out, reference_, [](const std::string& path) {
+    return path == "amplitude" || path == "frequency" || path == "regime" || path == "status";
+  }));
   EXPECT_EQ(shell("h5dump -a /provenance/history " + out +
                   " | grep -q 'retried the failed jobs, max_steps 1000000'"),
             0);

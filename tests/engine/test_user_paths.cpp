@@ -72,14 +72,13 @@ class UserPaths : public ::testing::Test {
   ::testing::AssertionResult identical(const std::string& a, const std::string& b) const {
     return oddsweep::test_support::same_dataset_values(a, b);
   }
-  /// Every dataset and series of the jobs equal (the root keeps the text of the study that
-  /// wrote it, which may be another spelling of the same study).
-  bool same_jobs(const std::string& a, const std::string& b) const {
-    return run("for d in $(h5ls " + b +
-               " | awk '$2 == \"Dataset\" {print $1}') series; do "
-               "h5diff " +
-               a + " " + b + " /$d || exit 1; done")
-               .code == 0;
+  /// Every per-job dataset and recorded series equal, value by value (the root keeps the text
+  /// of the study that wrote it, which may be another spelling of the same study; a search
+  /// rewrites /threshold).
+  static ::testing::AssertionResult same_jobs(const std::string& a, const std::string& b) {
+    return oddsweep::test_support::same_dataset_values(a, b, [](const std::string& path) {
+      return path.find('/') == std::string::npos || path.starts_with("series/");
+    });
   }
   fs::path dir_;
 };
