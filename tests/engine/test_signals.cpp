@@ -298,11 +298,13 @@ TEST_F(Signals, UnderMpirunASignalStopsEveryRankAsInterrupted) {
   if (shell("command -v mpirun >/dev/null") != 0) {
     GTEST_FAIL() << "mpirun not installed (scripts/setup installs openmpi-bin)";
   }
-  // a slower variant of the study, so that the signal lands while the workers compute
+  // a slower variant of the study (about 5 s for both ranks on a quiet 2-core machine), so that
+  // the signal lands while the workers compute even on a loaded machine, where mpirun may take
+  // a second or more to pass it on
   const std::string slow = path("slow.yaml");
   {
     std::string text = read_text(kSmall);
-    text.replace(text.find("t_end: 20.0"), 11, "t_end: 1000.0");
+    text.replace(text.find("t_end: 20.0"), 11, "t_end: 5000.0");
     std::ofstream(slow) << text;
   }
   struct Case {
