@@ -13,7 +13,8 @@
 #   oddsweep_search    engine/search/: threshold search, Hopf analysis, calibration, the
 #                     deterministic parallel map
 #   oddsweep_store     engine/store/: the HDF5 results file
-#   oddsweep_run       engine/run/: scheduler, MPI, journal, the run's stages, Slurm
+#   oddsweep_run       engine/run/: scheduler, MPI, journal, the run's stages, Slurm, the
+#                     process's thread count
 #   oddsweep_engine   all of the engine (an interface library: what tests, benches and fuzz
 #                     harnesses link). No physics: it cannot include studies/.
 #   oddsweep_studies  the models (studies/): link oddsweep_model_api (plus Eigen) only;

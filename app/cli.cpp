@@ -9,7 +9,7 @@
 #include "git_commit.hpp"  // generated at build time (cmake/git_commit.cmake)
 #include "integrate.hpp"
 #include "journal.hpp"
-#include "parallel.hpp"
+#include "threads.hpp"
 #include "plan.hpp"
 #include "schedule.hpp"
 #include "snapshot.hpp"

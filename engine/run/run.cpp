@@ -18,6 +18,7 @@
 #include "search.hpp"
 #include "store.hpp"
 #include "study.hpp"
+#include "threads.hpp"
 
 #include <unistd.h>
 

@@ -224,7 +224,7 @@ CalibrationResult fit_calibration(const Study& study, const ModelInfo& model, in
     throw SearchError("study '" + study.name + "' (" + study.path + ") has no calibrate block");
   }
   const CalibrationSpec& spec = *study.calibration;
-  if (threads < 1) threads = default_threads();
+  if (threads < 1) throw SearchError("the calibration needs at least one thread");
   threads = std::min<int>(threads, static_cast<int>(spec.targets.size()));
 
   CalibrationResult result;

@@ -66,8 +66,8 @@ struct CalibrationResult {
   bool usable() const { return converged && !bound_active; }
 };
 
-/// Runs the study's calibration (study.calibration must be set) on `threads` OpenMP threads:
-/// the targets of an evaluation run in parallel when the first evaluation shows that a run
+/// Runs the study's calibration (study.calibration must be set) on `threads` (>= 1) OpenMP
+/// threads: the targets of an evaluation run in parallel when the first evaluation shows that a run
 /// takes longer than `parallel_run_seconds` (shorter runs cost less than the threads' start),
 /// and the result does not depend on either. Throws SearchError when a run inside the fit
 /// fails (its status and message, the trial values and the target are named) or NLopt fails;

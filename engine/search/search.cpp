@@ -444,7 +444,7 @@ ThresholdResult search_threshold(const Study& study, const ModelInfo& model, con
         "threshold: needs a finite bracket lower < upper, xtol > 0, "
         "scan_points >= 2 and max_evaluations >= 1");
   }
-  if (threads < 1) threads = default_threads();
+  if (threads < 1) throw SearchError("the search needs at least one thread");
 
   ThresholdResult result;
   result.spec = spec;

@@ -80,7 +80,7 @@ struct ThresholdResult {
 };
 
 /// Locates the study's threshold at every curve point (study.threshold must be set), with
-/// `threads` OpenMP threads. A point where it is not found says why in its message; nothing
+/// `threads` (>= 1) OpenMP threads. A point where it is not found says why in its message; nothing
 /// is thrown for that, so the caller can still store the result.
 ThresholdResult search_threshold(const Study& study, const ModelInfo& model, const Plan& plan,
                                  int threads);

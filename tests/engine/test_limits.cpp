@@ -5,7 +5,7 @@
 // beyond 32 bits (kept modulo 2^32) or beyond the jobs, and --reuse of a file that is not
 // a regular one. The thread checks of parallel.hpp are tested directly too.
 #include "error.hpp"
-#include "parallel.hpp"
+#include "threads.hpp"
 #include "shell.hpp"
 
 #include <gtest/gtest.h>
