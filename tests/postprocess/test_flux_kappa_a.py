@@ -80,3 +80,71 @@ def test_the_figures_and_the_threshold_table(lattice, theory, tmp_path):
     assert "lattice (free ring, q = 2): 6.693808e-03" in lines[3]
     assert "continuum (Eq. (M14)): 8.830745e-03" in lines[3]
     assert "lattice/continuum = 0.7580" in lines[3]
+
+
+# The kappa_a columns of the estimator table in docs/physics/ring-and-flux.md#estimators.
+ESTIMATOR_COLUMNS = ("1.1e-3", "2.2e-3", "3.3e-3", "4.4e-3", "6.6e-3", "9.9e-3", "13.2e-3",
+                     "22e-3")
+
+
+def documented_estimator_table():
+    """The rows `| v0 | difference in % ... |` of the table under the anchor line
+    `<!-- flux estimator table: tests/postprocess/test_flux_kappa_a.py -->`."""
+    text = (REPO / "docs" / "physics" / "ring-and-flux.md").read_text(encoding="utf-8")
+    anchor = "<!-- flux estimator table: tests/postprocess/test_flux_kappa_a.py -->"
+    assert text.count(anchor) == 1
+    lines = text.split(anchor)[1].strip().splitlines()
+    header = [cell.strip() for cell in lines[0].strip("|").split("|")]
+    assert tuple(header[1:]) == ESTIMATOR_COLUMNS, header
+    rows = {}
+    for line in lines[2:]:
+        if not line.startswith("|"):
+            break
+        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+        rows[float(cells[0])] = [float(cell.rstrip(" %")) for cell in cells[1:]]
+    return rows
+
+
+def test_the_documented_estimator_differences_are_the_sweeps(lattice):
+    """Psi by the ratio of averages against the paper's unweighted estimator, Eq. (M17):
+    <phi'> = phase_change / window with the same growth factor. Every cell of the documented
+    table is this run's value to its printed digit; near kappa_a = 0 the ratio of averages is
+    tens of percent smaller (the counter-rotating partner still weighs in), far above the
+    threshold the two agree to about 1 %, and at 0.26 m/s the sign of the difference turns."""
+    with h5py.File(lattice, "r") as f:
+        kappa_a, v0 = f["kappa_a"][...], f["v0"][...]
+        flux, growth = f["flux"][...], f["growth_rate"][...]
+        unweighted = f["phase_change"][...] / f["window"][...] * np.exp(growth * 1.0)
+    difference = 100.0 * (flux / unweighted - 1.0)
+    rows = documented_estimator_table()
+    assert sorted(rows) == [0.18, 0.26]
+    for i, speed in enumerate(v0):
+        for column, documented in zip(ESTIMATOR_COLUMNS, rows[speed]):
+            j = int(np.argmin(np.abs(kappa_a - float(column))))
+            assert abs(kappa_a[j] - float(column)) < 1e-12
+            assert round(difference[i, j], 1) == documented, (speed, column, difference[i, j])
+            # odd estimators: the mirror image -kappa_a has the same relative difference
+            assert abs(difference[i, 40 - j] - difference[i, j]) < 1e-3
+    positive = difference[:, 21:]
+    assert (positive[0] < 0).all()              # 0.18 m/s: always the smaller |Psi|
+    assert (positive[1, :10] < 0).all() and positive[1].max() > 0  # 0.26 m/s: sign turns
+    assert (np.diff(positive[:, :6], axis=1) > 0).all()  # |difference| falls off kappa_a = 0
+
+
+def test_the_jump_at_zero_is_the_unweighted_estimators(lattice, theory):
+    """docs/physics/continuum.md#the-jump-at-zero: the continuum line's phase rate tends to
+    -+omega_0 Re omega~_+(4 pi) at kappa_a = 0 (a jump), and so does the lattice's unweighted
+    <phi'> (at the ring's own frequency); the lattice's ratio of averages goes to 0 linearly."""
+    with h5py.File(theory, "r") as f:
+        rate, omega = f["phase_rate"][...], f["omega_plus_re"][...]
+    assert rate[20] == 0
+    np.testing.assert_allclose([rate[19], rate[21]], [4.1107, -4.1107], atol=5e-5)
+    np.testing.assert_allclose(omega[20], 4.0998, atol=5e-5)  # the limit from either side
+    with h5py.File(lattice, "r") as f:
+        ratio = f["phase_rate"][...]
+        unweighted = f["phase_change"][...] / f["window"][...]
+    for i in range(2):
+        assert abs(unweighted[i, 21]) > 0.9 * abs(unweighted[i, 24])
+        assert abs(abs(unweighted[i, 21]) / 2.8985 - 1) < 0.1
+        assert abs(ratio[i, 21]) < 0.5 * abs(ratio[i, 24])
+        np.testing.assert_allclose(unweighted[i, 19], -unweighted[i, 21], rtol=1e-5)
