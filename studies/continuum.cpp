@@ -189,6 +189,49 @@
 // x^3 - 8 x^2 + 24 x - 16 = 0, x = 0.912622..., so k~ = 2 / sqrt(x) = 2.09355...
 // For nu^o > 0 the waves grow towards -x (q~_x < 0): the odd wall vibrates more on its left,
 // as observed for kappa_a > 0 (nu^o ~ 0.58 kappa_a / kappa).
+//
+// 5. The circular chain (Supplementary S1 "Geometry 2: circle")
+// ---------------------------------------------------------------
+// The closed ring of N vertices (mass m) and N bonds of length a, a hinge at every vertex,
+// linearised about the regular N-gon, where no bond is stretched and no hinge loaded (so there
+// is no geometric stiffness). In the limit of inextensible bonds each bond j (from vertex j to
+// j + 1) only turns, by alpha_j, and the hinge deviation at vertex j is dtheta_j = -(alpha_j -
+// alpha_{j-1}) (the interior angle closes as the turning angle grows). The rotation by 2 pi/N
+// that maps the ring onto itself makes every linear operator circulant: a Fourier index n of
+// the bonds' turns, alpha_j = Re(A e^{i n phi (j + 1/2)}), phi = 2 pi/N, is one of the hinges'.
+// For n != 0, +-1 (mod N) the turns close the ring by themselves (sum_j alpha_j d_j = 0).
+// Vertex displacements w_j (complex plane) follow from w_{j+1} - w_j = i alpha_j d_j,
+// d_j = a e^{i (phi (j + 1/2) + pi/2)}:
+//     w_j = P e^{i (n + 1) phi j} + Q e^{-i (n - 1) phi j},
+//     |P| = a |A| / (4 sin((n + 1) phi/2)),  |Q| = a |A| / (4 sin((n - 1) phi/2)),
+// so the kinetic energy is (m/2) N (a^2 |A'|^2 / 16) S_n, S_n = csc^2((n + 1) pi/N) +
+// csc^2((n - 1) pi/N), and the hinges' (kappa/2) sum_j dtheta_j^2 = (kappa/2) N |A|^2 2
+// sin^2(n pi/N). The passive frequency is
+//     Omega_n^2 = 32 kappa sin^2(n pi / N) / (m a^2 S_n),
+// exact at every N. Damping Gamma dtheta' has the hinges' quadratic form, so it adds
+// i (Gamma/kappa) Omega_n^2 omega. The motors, tau_a_j = kappa_a (dtheta_{j-1} - dtheta_{j+1}),
+// act on the hinge mode dtheta_j ~ e^{i n phi j} as -2 i kappa_a sin(n phi) dtheta_j: the
+// mode's stiffness kappa becomes kappa (1 + i rho_n), rho_n = 2 (kappa_a/kappa) sin(2 pi n/N),
+// whatever the geometry that turns displacements into hinge angles (the mode's hinge angles
+// see the same circulant motor matrix as the straight chain's). With e^{-i omega t}:
+//     omega^2 + i (Gamma/kappa) Omega_n^2 omega - Omega_n^2 (1 + i rho_n) = 0,
+// and -omega_+ omega_- = Omega_n^2 (1 + i rho_n) (Vieta) is the mode's omega^2 at any Gamma.
+// At N = 12, n = 2 with the projectile's fit, Omega_2 = 2.8985 rad/s and the mode stops
+// decaying at kappa_a = Gamma Omega_n / (2 sin(2 pi n/N)) = 6.694e-3 N m/rad (Im omega = 0:
+// omega = Omega_n and Gamma Omega_n^2 omega / kappa = Omega_n^2 rho_n): the free ring's
+// threshold of docs/physics/ring-and-flux.md#free-ring-threshold.
+// Continuum limit, N -> infinity at fixed n, R = N a / (2 pi): sin(n pi/N) -> n a / (2 R),
+// S_n -> 8 (n^2 + 1) R^2 / (a^2 (n^2 - 1)^2), so
+//     Omega_n^2 -> kappa a^2 n^2 (n^2 - 1)^2 / (m R^4 (n^2 + 1)),  rho_n -> 2 (kappa_a/kappa) n
+//     a/R,
+// which is the Supplementary's real part kappa (q^2 - 2 q^4 + q^6)/(1 + q^2) (lengths in R,
+// q = n; the chain's a^2 kappa q^4/m for n >> 1). Its printed imaginary part,
+// -a kappa_a (10 q^3 - 8 q^5 - 2 q^7)/(1 + q^2) = 2 a kappa_a q^3 (q^2 - 1)(q^2 + 5)/(1 + q^2),
+// has (q^2 + 5)/(q^2 - 1) in place of this (q^2 - 1)/(q^2 - 1) = 1: three times the motors'
+// share at n = 2. The lattice's own linearisation decides (tests/studies/test_circular_chain.cpp):
+// it follows rho_n, not the printed form. (Neither is "exactly that of the straight chain" at
+// q = 2, as the Supplementary says: the curvature and the tangential motion make the n = 2
+// frequency 3/(2 sqrt 5) of the chain's.)
 #include "continuum.hpp"
 
 #include "error.hpp"
@@ -268,6 +311,69 @@ FluxLine flux_line(const Chain& chain, double t_c) {
   line.growth_rate = omega_0 * w.imag();
   line.flux = line.phase_rate * std::exp(line.growth_rate * t_c);
   return line;
+}
+
+// ---- the circular chain ----------------------------------------------------------------------
+
+namespace {
+
+void require_ring_mode(const Chain& chain, int n) {
+  if (!(chain.N >= 4) || chain.N != std::floor(chain.N) || n < 2 || 2 * n > chain.N) {
+    throw ModelError("circular chain: needs a whole N >= 4 and 2 <= n <= N/2 (got N = " +
+                     std::to_string(chain.N) + ", n = " + std::to_string(n) + ")");
+  }
+}
+
+/// The roots of omega^2 + i (Gamma/kappa) Omega^2 omega - Omega^2 (1 + i rho) = 0.
+RingMode ring_mode_roots(const Chain& chain, double Omega2, double rho) {
+  RingMode mode;
+  mode.Omega2 = Omega2;
+  mode.rho = rho;
+  mode.omega2 = Omega2 * std::complex<double>(1.0, rho);
+  const std::complex<double> damping(0.0, chain.Gamma / chain.kappa * Omega2);
+  std::complex<double> root = std::sqrt(damping * damping + 4.0 * mode.omega2);
+  // an overdamped pair (root on the imaginary axis): the less damped one first, whatever the
+  // sign of a rounding-level real part
+  if (std::abs(root.real()) <= 1e-12 * std::abs(root)) root = {0.0, std::abs(root.imag())};
+  mode.omega = {(-damping + root) / 2.0, (-damping - root) / 2.0};
+  return mode;
+}
+
+double csc2(double x) { return 1.0 / (std::sin(x) * std::sin(x)); }
+
+}  // namespace
+
+RingMode ring_mode(const Chain& chain, int n) {
+  require_ring_mode(chain, n);
+  const double step = kPi / chain.N;
+  const double s = std::sin(n * step);
+  const double S = csc2((n + 1) * step) + csc2((n - 1) * step);
+  // the zig-zag n = N/2 is not driven: sin(pi) = 0 exactly
+  const double drive = 2 * n == static_cast<int>(chain.N) ? 0.0 : std::sin(2.0 * n * step);
+  return ring_mode_roots(chain, 32.0 * chain.kappa * s * s / (chain.m * chain.a * chain.a * S),
+                         2.0 * chain.kappa_a / chain.kappa * drive);
+}
+
+RingMode circle_mode(const Chain& chain, int n) {
+  require_ring_mode(chain, n);
+  const double R = chain.N * chain.a / (2.0 * kPi);
+  const double n2 = static_cast<double>(n) * n;
+  const double Omega2 = chain.kappa * chain.a * chain.a * n2 * (n2 - 1) * (n2 - 1) /
+                        (chain.m * std::pow(R, 4) * (n2 + 1));
+  return ring_mode_roots(chain, Omega2, 2.0 * chain.kappa_a / chain.kappa * n * chain.a / R);
+}
+
+double circle_omega2_im_printed(const Chain& chain, int n) {
+  require_ring_mode(chain, n);
+  const double R = chain.N * chain.a / (2.0 * kPi);
+  const double n2 = static_cast<double>(n) * n;
+  return 2.0 * std::pow(chain.a, 3) * chain.kappa_a * n2 * n * (n2 - 1) * (n2 + 5) /
+         (chain.m * std::pow(R, 5) * (n2 + 1));
+}
+
+double ring_threshold_kappa_a(const Chain& chain, int n) {
+  const RingMode mode = ring_mode(chain, n);
+  return chain.Gamma * std::sqrt(mode.Omega2) / (2.0 * std::sin(2.0 * kPi * n / chain.N));
 }
 
 // ---- odd moduli --------------------------------------------------------------------------

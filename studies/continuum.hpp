@@ -65,6 +65,34 @@ struct FluxLine {
 };
 FluxLine flux_line(const Chain& chain, double t_c);
 
+// ---- the circular chain (Supplementary S1 "Geometry 2: circle"; continuum.cpp, section 5) --
+
+/// Mode n of a closed ring of N inextensible bonds, hinge deviations dtheta_j ~
+/// e^{i (n 2 pi j / N - omega t)} (towards increasing j, counter-clockwise, for Re omega > 0):
+/// the roots of
+///     omega^2 + i (Gamma / kappa) Omega_n^2 omega - Omega_n^2 (1 + i rho_n) = 0,
+/// Omega_n the passive frequency, rho_n the motors' share of the mode's stiffness.
+struct RingMode {
+  double Omega2 = 0;            ///< Omega_n^2, rad^2/s^2
+  double rho = 0;               ///< rho_n, dimensionless
+  std::complex<double> omega2;  ///< -omega_+ omega_- = Omega_n^2 (1 + i rho_n), rad^2/s^2
+  Branches omega;               ///< the roots, rad/s (principal square root: Re plus >= 0)
+};
+/// The ring of N discrete cells, exact for every N and 2 <= n <= N/2:
+/// Omega_n^2 = 32 kappa sin^2(n pi/N) / (m a^2 [csc^2((n+1) pi/N) + csc^2((n-1) pi/N)]),
+/// rho_n = 2 (kappa_a / kappa) sin(2 pi n / N).
+RingMode ring_mode(const Chain& chain, int n);
+/// Its continuum limit at fixed n, R = N a / (2 pi):
+/// Omega_n^2 = kappa a^2 n^2 (n^2 - 1)^2 / (m R^4 (n^2 + 1)), rho_n = 2 (kappa_a/kappa) n a / R.
+RingMode circle_mode(const Chain& chain, int n);
+/// Im omega^2 of the Supplementary's printed circle spectrum,
+/// 2 a^3 kappa_a n^3 (n^2 - 1)(n^2 + 5) / (m R^5 (n^2 + 1)): (n^2 + 5)/(n^2 - 1) times
+/// circle_mode's (3 times at n = 2); its real part is circle_mode's.
+double circle_omega2_im_printed(const Chain& chain, int n);
+/// |kappa_a| at which mode n of the discrete ring stops decaying (Im omega_+ = 0):
+/// Gamma Omega_n / (2 sin(2 pi n / N)), a Hopf pair at omega = Omega_n.
+double ring_threshold_kappa_a(const Chain& chain, int n);
+
 // ---- odd elastic moduli (Eqs. (M26), (M31)-(M33), (M35)) ----------------------------------
 
 /// Coefficients of Eq. (M26), N/m. B = +infinity is the incompressible solid.
