@@ -1,5 +1,6 @@
 #include "register.hpp"
 
+#include "chain_wave.hpp"
 #include "circular_chain.hpp"
 #include "climbing_wheel.hpp"
 #include "continuum_models.hpp"
@@ -48,7 +49,7 @@ void register_models(ModelRegistry& registry) {
        {odd_block_info(), chain_dispersion_info(), odd_moduli_info(), rayleigh_wave_info(),
         point_force_info(), hexagon_wheel_info(), wall_geometry_info(), odd_ratio_info(),
         odd_ratio_bulk_info(), wall_impact_info(), shear_box_info(), ring_impact_info(),
-        climbing_wheel_info(), circular_chain_info()}) {
+        climbing_wheel_info(), circular_chain_info(), chain_wave_info()}) {
     registry.add(with_former_names(std::move(info)));
   }
 }
