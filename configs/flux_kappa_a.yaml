@@ -9,12 +9,12 @@
 #   Psi < 0 and p_x > 0 for kappa_a > 0: the amplified wave runs counter-clockwise (towards
 #   increasing hinge index) and turns (S1, S2) clockwise;
 #   every job rebounds (outcome 0, no self-intersection), and p_y,out/p_y,in grows with
-#   |kappa_a| (0.42 -> 0.68 at 0.18 m/s, 0.39 -> 0.55 at 0.26 m/s);
+#   |kappa_a| (0.420 -> 0.677 at 0.18 m/s, 0.388 -> 0.554 at 0.26 m/s);
 #   the free ring's own threshold (growth-rate criterion of its q = 2 modes) is
 #   kappa_a,c = 6.6938e-3 N m/rad, 0.758 of the continuum's 2 pi Gamma sqrt(kappa/m)/(N a) =
 #   8.8307e-3 (configs/flux_theory.yaml): the curvature of the ring (3/(2 sqrt 5) = 0.671 for
 #   N -> infinity) and its discreteness at N = 12.
-# Performance: 82 impacts in about 4 s of CPU time (rtol 1e-9, KLU on 48 unknowns);
+# Performance: 82 impacts in a few seconds of CPU time (rtol 1e-9, KLU on 48 unknowns);
 # figures: postprocess/figures/flux_kappa_a.py.
 study: flux_kappa_a
 model: ring_impact

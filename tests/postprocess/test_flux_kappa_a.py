@@ -51,6 +51,9 @@ def test_every_impact_rebounds_and_the_sweep_is_mirror_symmetric(lattice):
     # monotonically with |kappa_a| at both speeds (measured: 0.420 -> 0.677 at 0.18 m/s,
     # 0.388 -> 0.554 at 0.26 m/s from kappa_a = 0 to 22e-3 N m/rad).
     assert (np.diff(py[:, middle:], axis=1) > 0).all()
+    # the values of docs/physics/ring-and-flux.md#known-answers and the config's header
+    np.testing.assert_allclose(py[:, [middle, -1]], [[0.420, 0.677], [0.388, 0.554]], rtol=0,
+                               atol=5e-4)
 
 
 def test_thresholds_lattice_beside_continuum(lattice, theory):

@@ -20,6 +20,7 @@ from conftest import REPO, run_config
 
 FIGURES = REPO / "postprocess" / "figures"
 sys.path.insert(0, str(FIGURES))
+from odd_ratio import odd_cubic  # noqa: E402
 from odd_ratio_bulk import convergence, table_lines  # noqa: E402
 
 
@@ -68,3 +69,65 @@ def test_the_figure_draws_the_convergence(sizes, bulk, tmp_path):
     assert run.returncode == 0, run.stderr
     png = tmp_path / "odd_ratio_sizes_convergence.png"
     assert run.stdout.strip() == str(png) and png.stat().st_size > 30_000
+
+
+def documented_wall_table():
+    """The rows of the table of docs/physics/odd-wall.md#walls-of-growing-size: per wall
+    (rows, columns) or "bulk", the printed cells."""
+    text = (REPO / "docs" / "physics" / "odd-wall.md").read_text(encoding="utf-8")
+    header = "| wall | c1 (nu^o) | c3 (nu^o) | nu (r = 0) | E (N/m, r = 0) |"
+    assert text.count(header) == 1
+    rows = {}
+    for line in text.split(header)[1].splitlines()[2:]:
+        if not line.startswith("|"):
+            break
+        cells = [cell.replace("*", "").strip() for cell in line.strip().strip("|").split("|")]
+        name = cells[0].split(" (")[0]
+        if name == "paper":
+            continue
+        key = "bulk" if name == "bulk" else tuple(int(x) for x in name.split(" x "))
+        rows[key] = cells[1:]
+    return rows
+
+
+def test_the_documented_wall_table_is_the_sweeps(sizes, bulk):
+    """Every cell of the walls' table in the docs is this run's, to its printed digits."""
+    with h5py.File(sizes, "r") as s, h5py.File(bulk, "r") as b:
+        c = convergence(s, b)
+    rows = documented_wall_table()
+    assert sorted(k for k in rows if k != "bulk") == list(zip(c["rows"], c["columns"]))
+    for i, wall in enumerate(zip(c["rows"], c["columns"])):
+        printed = [f"{c['c1'][i]:.4f}", f"{c['c3'][i]:.4f}", f"{c['nu'][i]:.5f}",
+                   f"{c['E'][i]:.2f}", f"{c['K_o'][i]:.2f}"]
+        assert rows[tuple(int(x) for x in wall)] == printed, wall
+    bulk_row = c["bulk"]
+    assert rows["bulk"][:4] == [f"{bulk_row['c1']:.4f}", f"{bulk_row['c3']:.4f}",
+                                f"{bulk_row['nu']:.5f}", f"{bulk_row['E']:.2f}"]
+    assert rows["bulk"][4].startswith(f"{bulk_row['K_o']:.2f} (u_xx = 0) / "
+                                      f"{bulk_row['K_o_free']:.2f} (sigma_xx = 0)")
+
+
+def test_the_walls_nearest_the_papers_fit(tmp_path, oddsweep_run):
+    """docs/physics/odd-wall.md#the-papers-value: the cubic fits of walls of 1-7 rows and 6-13
+    columns (exact tangents) nearest the paper's 0.58 r - 0.03 r^3, and the walls named there."""
+    study = tmp_path / "scan.yaml"
+    study.write_text(
+        "study: scan\nmodel: odd_ratio\nparameters:\n  kappa: 48.0e-3\n  tau_max: 12.0e-3\n"
+        "  bond_stiffness: 1.0e5\n  tangent_only: 1\nsweep:\n  rows: [1, 2, 3, 4, 5, 6, 7]\n"
+        "  columns: [6, 7, 8, 9, 10, 11, 12, 13]\n  kappa_ratio: {linspace: [-1, 1, 11]}\n"
+        "derived:\n  kappa_a: \"kappa_ratio * kappa\"\noutput: scan.h5\n")
+    with h5py.File(oddsweep_run(study, tmp_path / "scan.h5", threads=2), "r") as f:
+        assert (f["status"][...] == 0).all()
+        r, nu_o = f["kappa_ratio"][...], f["nu_o_linear"][...]
+        walls = [(int(a), int(b)) for a in f["rows"][...] for b in f["columns"][...]]
+    fits = {wall: odd_cubic(r, nu_o.reshape(len(walls), -1)[k])[:2]
+            for k, wall in enumerate(walls)}
+    nearest = sorted(walls, key=lambda w: abs(fits[w][0] - 0.58) + abs(fits[w][1] + 0.03))
+    assert nearest[:6] == [(6, 13), (4, 13), (6, 10), (4, 11), (4, 10), (6, 7)]
+    documented = {(6, 13): (0.5913, -0.0253), (4, 13): (0.5871, -0.0412),
+                  (6, 10): (0.5965, -0.0270), (4, 11): (0.5639, -0.0377),
+                  (4, 10): (0.5908, -0.0441), (6, 7): (0.6068, -0.0300),
+                  (2, 9): (0.5285, -0.0934), (3, 6): (0.5257, -0.0103),
+                  (5, 10): (0.6208, -0.0156)}
+    for wall, (c1, c3) in documented.items():
+        assert (round(fits[wall][0], 4), round(fits[wall][1], 4)) == (c1, c3), wall

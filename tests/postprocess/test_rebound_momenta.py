@@ -113,3 +113,24 @@ def test_the_figure_draws_the_lattice_and_both_boxes(lattice, box, box_lattice, 
     assert run.returncode == 0, run.stderr
     png = tmp_path / "rebound_momenta_ratios.png"
     assert run.stdout.strip() == str(png) and png.stat().st_size > 20_000
+
+
+def test_the_wall_damping_is_a_weak_lever(tmp_path):
+    """The scan behind configs/rebound_momenta.yaml's header and
+    docs/physics/ring-and-flux.md#known-answers: the passive ring's rebound over the wall's
+    contact damping c_c = 1..120 N s/m moves by about 1e-3 only, not monotonically (largest
+    near 30 N s/m), and crosses the target 0.42 at 0.18 m/s twice, once in the fit's bounds."""
+    damping = [1, 3, 6.5, 10, 20, 30, 40, 60, 110, 120]
+    study = tmp_path / "lever.yaml"
+    study.write_text("study: lever\nmodel: ring_impact\nparameters:\n  kappa_a: 0.0\n"
+                     "observables: [outcome, py_out_over_py_in]\n"
+                     f"sweep:\n  v0: [0.18, 0.26]\n  contact_damping: {damping}\n"
+                     "output: lever.h5\n")
+    with h5py.File(run_oddsweep(study, tmp_path / "lever.h5", threads=2), "r") as f:
+        assert (f["outcome"][...] == 0).all()
+        py = f["py_out_over_py_in"][...]
+    np.testing.assert_allclose(py.min(axis=1), [0.4193, 0.3861], rtol=0, atol=5e-5)
+    np.testing.assert_allclose(py.max(axis=1), [0.4205, 0.3885], rtol=0, atol=5e-5)
+    assert (np.argmax(py, axis=1) == damping.index(30)).all()
+    crossings = np.flatnonzero(np.diff(np.sign(py[0] - 0.42)))
+    assert [(damping[i], damping[i + 1]) for i in crossings] == [(6.5, 10), (110, 120)]

@@ -268,6 +268,11 @@ TEST(RingImpact, PassiveFluxSurvivesATiltedLaunchAndALooseTolerance) {
     EXPECT_EQ(std::signbit(twice["flux"]), std::signbit(tight["flux"])) << v0;
     const auto mirrored = tilted(-1e-3, 1e-9);
     EXPECT_NEAR(mirrored["flux"], -tight["flux"], 1e-4 * std::abs(tight["flux"])) << v0;
+    // The values of docs/physics/ring-and-flux.md#measured, to their printed digits.
+    const bool slow = v0 == 0.18;
+    EXPECT_NEAR(tight["flux"], slow ? -2.194e-3 : 3.295e-4, 5e-7) << v0;
+    EXPECT_NEAR(twice["flux"], slow ? -4.31e-3 : 8.8e-4, slow ? 5e-6 : 5e-6) << v0;
+    EXPECT_NEAR(unweighted_flux(loose), slow ? -0.948 : 0.764, 5e-4) << v0;
     std::printf(
         "[ measured ] v0 = %g, tilt 1e-3 rad, rtol 1e-6, kappa_a = 0: Psi = %.3g rad/s "
         "(unweighted <dphi/dt>: %.3g rad/s); rtol 1e-9: %.4g, tilt 2e-3: %.4g rad/s\n",
@@ -317,6 +322,13 @@ TEST(RingImpact, TheRatioOfAveragesWeightsThePhaseRateByTheSquaredAmplitude) {
   EXPECT_NEAR(weighted / weights, impact["phase_rate"], 5e-3 * std::abs(weighted / weights));
   EXPECT_GT(std::abs(turned[0] / times[0]), 1.05 * std::abs(turned[1] / times[1]));
   EXPECT_GT(squares[1] / times[1], 1.3 * squares[0] / times[0]);
+  // the values of docs/physics/ring-and-flux.md#measured, to their printed digits
+  EXPECT_NEAR(turned[0] / times[0], -3.71, 5e-3);
+  EXPECT_NEAR(turned[1] / times[1], -3.33, 5e-3);
+  EXPECT_NEAR(squares[0] / times[0], 0.067, 5e-4);
+  EXPECT_NEAR(squares[1] / times[1], 0.104, 5e-4);
+  EXPECT_NEAR(plain / span, -3.520, 5e-4);
+  EXPECT_NEAR(weighted / weights, -3.453, 5e-4);
   std::printf(
       "[ measured ] plain %.6g, weighted %.6g rad/s; halves: dphi/dt %.6g, %.6g rad/s, "
       "<A^2> %.4g, %.4g\n",
@@ -336,6 +348,10 @@ TEST(RingImpact, RatioOfAveragesKeepsTheFluxOfTheTravellingWave) {
       EXPECT_NEAR(impact["flux"], before, bound * std::abs(before)) << kappa_a << ", " << v0;
       EXPECT_LT(std::abs(impact["flux"]), std::abs(before));  // the slower, larger late cycle
       EXPECT_EQ(std::signbit(impact["flux"]), kappa_a > 0);
+      // the table of docs/physics/ring-and-flux.md#measured, to its printed digits
+      const double sign = kappa_a > 0 ? 1.0 : -1.0;
+      EXPECT_NEAR(impact["flux"], sign * (v0 == 0.26 ? -4.8219 : -4.3994), 5e-5);
+      EXPECT_NEAR(before, sign * (v0 == 0.26 ? -4.8454 : -4.4851), 5e-5);
       std::printf(
           "[ measured ] v0 = %g, kappa_a = %g: Psi = %.6g rad/s, unweighted %.6g rad/s "
           "(%+.3g%%)\n",
