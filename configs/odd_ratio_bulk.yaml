@@ -6,7 +6,7 @@
 # by tests/studies/test_odd_ratio.cpp:
 #   B = k / (2 sqrt 3) = 28867.5 N/m for every kappa_a (a dilation bends no hinge: closed form);
 #   the response is isotropic to rounding (the cell's three-fold symmetry); K_o = K^o exactly;
-#   nu^o = 0.57647 r - 0.0004 r^3 (r = kappa_a / kappa, cubic fit over [-1, 1]): the paper's
+#   nu^o = 0.57647 r - 0.0003 r^3 (r = kappa_a / kappa, cubic fit over [-1, 1]): the paper's
 #     0.58 r - 0.03 r^3: the slope 0.61 % below; K^o = 17.049 r N/m exactly linear;
 #   the passive bulk: nu^o = K^o = 0, nu = 0.99796, E = 118.06 N/m, mu = 29.545 N/m;
 #   the self-similar walls of configs/odd_ratio_sizes.yaml approach these values.

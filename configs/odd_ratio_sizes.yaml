@@ -3,8 +3,8 @@
 # active pattern, rows x columns = (6 n - 1) x (12 n - 2) for n = 1..4: 5 x 10 (the steering
 # wall), 11 x 22, 17 x 34, 23 x 46 hexagons. The row count stays odd and the column count
 # stays 1 mod 3, so every wall has the same top row and the same mirror-invariant colour
-# class powered (the slope of a wall of hardware size moves between 0.50 and 0.63 with its
-# column count mod 3). Exact tangents at rest (tangent_only: the slopes at u_yy = 0 that the
+# class powered (the small-r slope of walls of 3 to 7 rows and 6 to 13 columns moves between
+# 0.50 and 0.66 with the rows and the column count mod 3). Exact tangents at rest (tangent_only: the slopes at u_yy = 0 that the
 # cubic fits of configs/odd_ratio.yaml reproduce to 1e-2). The bulk itself is
 # configs/odd_ratio_bulk.yaml. Known answers, asserted by tests/studies/test_odd_ratio.cpp:
 #   nu^o/r at r = kappa_a/kappa -> 0: 0.6222, 0.5930, 0.5864, 0.5835 (the bulk's 0.5765), a

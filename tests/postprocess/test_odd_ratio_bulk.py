@@ -131,3 +131,13 @@ def test_the_walls_nearest_the_papers_fit(tmp_path, oddsweep_run):
                   (5, 10): (0.6208, -0.0156)}
     for wall, (c1, c3) in documented.items():
         assert (round(fits[wall][0], 4), round(fits[wall][1], 4)) == (c1, c3), wall
+    # The small-r slopes nu^o / r at r = 0.01 of the same walls (docs/physics/odd-wall.md
+    # #odd-ratio and #bulk-limit, configs/odd_ratio_sizes.yaml's header).
+    slopes_study = tmp_path / "slopes.yaml"
+    slopes_study.write_text(study.read_text().replace("{linspace: [-1, 1, 11]}", "[0.01]")
+                            .replace("scan", "slopes"))
+    with h5py.File(oddsweep_run(slopes_study, tmp_path / "slopes.h5", threads=2), "r") as f:
+        slope = f["nu_o_linear"][...][:, :, 0] / 0.01  # rows 1..7 x columns 6..13
+    assert (round(slope[4].min(), 2), round(slope[4].max(), 2)) == (0.51, 0.64)  # 5 rows
+    assert [round(s, 2) for s in slope[4, 3:6]] == [0.53, 0.62, 0.53]  # 9, 10, 11 columns
+    assert (round(slope[2:].min(), 2), round(slope[2:].max(), 2)) == (0.50, 0.66)  # 3-7 rows

@@ -387,6 +387,13 @@ TEST(RayleighWave, ClassicalIncompressibleRootAtZeroOddRatio) {
   EXPECT_NEAR(rayleigh_wavenumber(0.0, Travel::left).real(), -2 / std::sqrt(x), 1e-9);
 }
 
+TEST(RayleighWave, GrowthAtTheSteeringWallsOddRatio) {
+  // docs/physics/continuum.md#known-answers and configs/rayleigh_growth.yaml: q~_x at the
+  // steering study's largest nu^o (0.283; regression pin): the waves grow towards -x.
+  EXPECT_NEAR(rayleigh_growth(0.283), -0.167, 5e-4);
+  EXPECT_NEAR(rayleigh_growth(-0.283), 0.167, 5e-4);
+}
+
 TEST(RayleighWave, KeptRootsSatisfyThePapersBoundaryFunctions) {
   // Right travel needs r_1 = -i (Im(r k~) < 0 for Re k~ > 0): the paper's g^{--}; left
   // travel r_1 = +i: g^{+-}. Both with the principal square root.

@@ -98,6 +98,7 @@ TEST(OddRatio, FitsAgreeWithTheExactTangentAndTheMirror) {
   EXPECT_NEAR(minus.E, plus.E, 1e-6 * plus.E);
   EXPECT_GT(plus.nu_o, 0.0);  // kappa_a > 0 (Eq. (M1)): u_xy grows under compression
   EXPECT_GT(plus.K_o, 0.0);
+  EXPECT_NEAR(plus.K_o, 12.77, 5e-3);  // configs/odd_ratio.yaml's header (regression pin)
   std::printf(
       "[ measured ] kappa_a/kappa = 0.5: nu^o = %.6f (tangent %.6f), nu = %.6f, "
       "E = %.4f N/m, K^o = %.4f N/m, u_xy fit rms %.1e, max bond strain %.1e\n",
@@ -193,6 +194,10 @@ TEST(OddRatio, ThePapersFitDiffersByLessThanTheSpreadOfFiniteWalls) {
   EXPECT_LT(*lowest, kPaperSlope);
   EXPECT_GT(*highest, kPaperSlope);
   EXPECT_GT(*highest - *lowest, 2 * std::abs(fit.c1 - kPaperSlope));
+  // docs/physics/odd-wall.md#odd-ratio's 0.53, 0.62, 0.53 (regression pins)
+  EXPECT_NEAR(slopes[0], 0.53, 5e-3);
+  EXPECT_NEAR(slopes[1], 0.62, 5e-3);
+  EXPECT_NEAR(slopes[2], 0.53, 5e-3);
   std::printf(
       "[ measured ] nu^o = %.4f r %+.4f r^3 against the paper's 0.58 r - 0.03 r^3 "
       "(slope %+.1f %%); small-r slope with 9, 10, 11 columns: %.4f, %.4f, %.4f\n",

@@ -158,6 +158,20 @@ TEST(RingImpact, MirrorImageFlipsFluxAndSidewaysMomentum) {
   }
 }
 
+TEST(RingImpact, SidewaysMomentumIsLinearInKappaA) {
+  // docs/physics/shear-box.md#small-theta: the lattice's p_x,out/p_y,in at 0.18 m/s, made by the
+  // wall's friction on the travelling wave, is first order in kappa_a (the box's is cubic):
+  // the values there to their printed digits, 34.14 to 34.15 per N m/rad.
+  const std::vector<std::pair<double, double>> documented{
+      {0.5e-3, 0.01707}, {1e-3, 0.03414}, {2e-3, 0.06827}, {4e-3, 0.13657}};
+  for (const auto& [kappa_a, px] : documented) {
+    const Impact impact({{"kappa_a", kappa_a}, {"v0", 0.18}});
+    ASSERT_EQ(impact["outcome"], 0.0);
+    EXPECT_NEAR(impact["px_out_over_py_in"], px, 5e-6) << kappa_a;
+    EXPECT_NEAR(impact["px_out_over_py_in"] / kappa_a, 34.145, 0.01) << kappa_a;
+  }
+}
+
 TEST(RingImpact, PassiveImpactIsAStandingWave) {
   for (double v0 : {0.18, 0.26}) {
     const Impact passive({{"kappa_a", 0.0}, {"v0", v0}});
