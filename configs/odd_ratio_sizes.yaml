@@ -4,15 +4,17 @@
 # wall), 11 x 22, 17 x 34, 23 x 46 hexagons. The row count stays odd and the column count
 # stays 1 mod 3, so every wall has the same top row and the same mirror-invariant colour
 # class powered (the small-r slope of walls of 3 to 7 rows and 6 to 13 columns moves between
-# 0.50 and 0.66 with the rows and the column count mod 3). Exact tangents at rest (tangent_only: the slopes at u_yy = 0 that the
-# cubic fits of configs/odd_ratio.yaml reproduce to 1e-2). The bulk itself is
-# configs/odd_ratio_bulk.yaml. Known answers, asserted by tests/studies/test_odd_ratio.cpp:
+# 0.50 and 0.66 with the rows and the column count mod 3). Exact tangents at rest
+# (tangent_only: the slopes at u_yy = 0 that the cubic fits of configs/odd_ratio.yaml
+# reproduce to 1e-2). The bulk itself is configs/odd_ratio_bulk.yaml. Known answers, asserted
+# by tests/studies/test_odd_ratio.cpp and tests/postprocess/test_odd_ratio_bulk.py:
 #   nu^o/r at r = kappa_a/kappa -> 0: 0.6222, 0.5930, 0.5864, 0.5835 (the bulk's 0.5765), a
 #     monotonic approach, odd in r; nu 0.99817 .. 0.99801 (bulk 0.99796) and E 108.0 .. 115.6
 #     N/m (bulk 118.06) approach the bulk monotonically;
 #   K^o of the clamped rows is not a bulk quantity (the rows forbid the lateral expansion near
-#     them, and that region scales with the wall): dK^o/dr at r -> 0 is 25.0 .. 28.5 N/m,
-#     between the bulk's 17.05 (no lateral strain) and 34.1 (no lateral stress).
+#     them, and that region scales with the wall): K^o/r of the tangents at r = 0.2 is
+#     25.1 .. 28.5 N/m, between the bulk's 17.05 (no lateral strain) and 34.1 (no lateral
+#     stress).
 # postprocess/figures/odd_ratio_bulk.py draws the convergence with the bulk.
 study: odd_ratio_sizes
 model: odd_ratio

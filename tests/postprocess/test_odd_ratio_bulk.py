@@ -105,6 +105,12 @@ def test_the_documented_wall_table_is_the_sweeps(sizes, bulk):
                                 f"{bulk_row['nu']:.5f}", f"{bulk_row['E']:.2f}"]
     assert rows["bulk"][4].startswith(f"{bulk_row['K_o']:.2f} (u_xx = 0) / "
                                       f"{bulk_row['K_o_free']:.2f} (sigma_xx = 0)")
+    # the clamped walls' tangents K^o / r at r = 0.2 (the text under the table, the header of
+    # configs/odd_ratio_sizes.yaml)
+    with h5py.File(sizes, "r") as s:
+        r = s["kappa_ratio"][...]
+        tangent = s["K_o_linear"][:, int(np.argmin(np.abs(r - 0.2)))] / 0.2
+    assert (round(tangent.min(), 1), round(tangent.max(), 1)) == (25.1, 28.5)
 
 
 def test_the_walls_nearest_the_papers_fit(tmp_path, oddsweep_run):
