@@ -23,8 +23,9 @@
 #   and p_x,out/p_y,in odd in kappa_a to 1e-6, p_x,out = 0 at kappa_a = 0; every job rebounds
 #   (outcome 0); the rebound is enhanced: p_y,out/p_y,in grows monotonically with |kappa_a|
 #   from 0.42 to 0.676 (0.18 m/s) and from 0.388 to 0.552 (0.26 m/s); p_x,out > 0 for
-#   kappa_a > 0, the sign of the paper's mechanism (the counter-clockwise wave pushes down on the left, so the centre of
-#   mass goes right) and the shear box's (configs/rebound_box.yaml, same handedness).
+#   kappa_a > 0, the sign of the paper's mechanism (the counter-clockwise wave pushes down on
+#   the left, so the centre of mass goes right) and the shear box's (configs/rebound_box.yaml,
+#   same handedness).
 # Figure: postprocess/figures/rebound_momenta.py (Fig. 3f); the whole pipeline: scripts/demo.
 study: rebound_momenta
 model: ring_impact
