@@ -116,6 +116,7 @@ TEST(SteeringStudy, TheExtremeJobsAreMirrorImagesWithTheHeadersAnswers) {
   EXPECT_NEAR(plus.at("ell"), -0.0567, 5e-4);
   EXPECT_NEAR(plus.at("spin"), 0.173, 1e-3);
   EXPECT_NEAR(plus.at("restitution"), 0.62, 0.01);
+  EXPECT_NEAR(plus.at("contact_time"), 1.24, 0.005);
   EXPECT_LT(plus.at("max_bond_strain"), 3.5e-3);
 }
 
