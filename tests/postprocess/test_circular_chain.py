@@ -39,7 +39,7 @@ def test_the_lattice_modes_are_the_closed_form(dispersion):
     drive = 2 * 9.9e-3 / 20e-3 * np.sin(2 * np.pi * n[None, :] / N[:, None])
     np.testing.assert_allclose(rho, drive, rtol=1e-5, atol=1e-12)
     # at N = 48, n = 2 the printed odd term is nearly three times the lattice's
-    assert 2.9 < printed[1, 2, 0] / lattice.imag[1, 2, 0] < 3.1
+    assert round(printed[1, 2, 0] / lattice.imag[1, 2, 0], 2) == 3.06
     # the ring of 48 is closer to the continuum circle than the ring of 12, at every n
     gap = np.abs(lattice.real[:, 1] / circle[:, 1] - 1)
     assert (gap[1] < gap[0]).all() and gap[1].max() < 0.1

@@ -366,6 +366,7 @@ TEST(RingImpact, RatioOfAveragesKeepsTheFluxOfTheTravellingWave) {
       const double sign = kappa_a > 0 ? 1.0 : -1.0;
       EXPECT_NEAR(impact["flux"], sign * (v0 == 0.26 ? -4.8219 : -4.3994), 5e-5);
       EXPECT_NEAR(before, sign * (v0 == 0.26 ? -4.8454 : -4.4851), 5e-5);
+      EXPECT_NEAR(100 * (impact["flux"] / before - 1), v0 == 0.26 ? -0.48 : -1.91, 5e-3);
       std::printf(
           "[ measured ] v0 = %g, kappa_a = %g: Psi = %.6g rad/s, unweighted %.6g rad/s "
           "(%+.3g%%)\n",
