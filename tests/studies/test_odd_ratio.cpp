@@ -316,6 +316,7 @@ TEST(OddRatioBulk, SlidingWallsOfGrowingSizeApproachTheBulk) {
     slopes.push_back(t.nu_o / 0.01);
   }
   EXPECT_NEAR(slopes[0], 0.62222, 1e-4);  // the steering wall, 5 x 10 (configs/odd_ratio.yaml)
+  EXPECT_NEAR(slopes[1], 0.5930, 1e-4);   // 11 x 22 (docs/physics/odd-wall.md)
   EXPECT_NEAR(slopes[2], 0.58640, 1e-4);
   EXPECT_LT(slopes[2] - bulk.nu_o / 0.01, 0.02 * bulk.nu_o / 0.01);
   std::printf("[ measured ] nu^o / r at r = 0.01: walls %.5f %.5f %.5f, bulk %.5f\n", slopes[0],
