@@ -7,6 +7,7 @@
 #include "odd_block.hpp"
 #include "odd_ratio.hpp"
 #include "ring_impact.hpp"
+#include "sensitivity_models.hpp"
 #include "shear_box.hpp"
 #include "wall_impact.hpp"
 
@@ -47,7 +48,7 @@ void register_models(ModelRegistry& registry) {
        {odd_block_info(), chain_dispersion_info(), odd_moduli_info(), rayleigh_wave_info(),
         point_force_info(), hexagon_wheel_info(), wall_geometry_info(), odd_ratio_info(),
         odd_ratio_bulk_info(), wall_impact_info(), shear_box_info(), ring_impact_info(),
-        climbing_wheel_info()}) {
+        climbing_wheel_info(), ishigami_info(), linear_form_info()}) {
     registry.add(with_former_names(std::move(info)));
   }
 }

@@ -604,7 +604,10 @@ int write_run_results(const RunOptions& o, const std::string& output,
     write_refined_table(writer, study, plan, refinement, written.refined,
                         "not run: a shard runs the grid only (`oddsweep run STUDY --reuse "
                         "MERGED.h5` runs the refinement after the merge)");
-    search_failure = search_stage(writer, study, model, plan, shard, threads, o.quiet);
+    ThresholdResult searched;
+    search_failure = search_stage(writer, study, model, plan, shard, threads, o.quiet, &searched);
+    sensitivity_stage(writer, study, model, plan, shard, written,
+                      study.threshold && shard.count == 1 ? &searched : nullptr, o.quiet);
     if (calibration) writer.write_calibration(*calibration);
     commit_results(writer, output, study, provenance, o.quiet);
   } catch (const StoreError& e) {  // a full disk: the jobs are safe, say where and what next
@@ -775,7 +778,10 @@ RowsWritten rebuild_results_file(const std::string& output, const Study& study,
                    output.c_str());
     }
   }
-  search_failure = search_stage(writer, study, model, plan, Shard{}, threads, quiet);
+  ThresholdResult searched;
+  search_failure = search_stage(writer, study, model, plan, Shard{}, threads, quiet, &searched);
+  sensitivity_stage(writer, study, model, plan, Shard{}, written,
+                    study.threshold ? &searched : nullptr, quiet);
   if (!calibration_source.empty()) writer.copy_calibration(calibration_source);
   commit_results(writer, output, study, provenance, quiet);
   return written;

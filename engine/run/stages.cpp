@@ -8,6 +8,8 @@
 #include "journal.hpp"
 #include "plan.hpp"
 #include "reuse.hpp"
+#include "sample.hpp"
+#include "sample_statistics.hpp"
 #include "search.hpp"
 #include "stop.hpp"
 #include "study.hpp"
@@ -49,6 +51,17 @@ std::string host_name() {
   char buf[256] = {0};
   if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
   return buf;
+}
+
+/// A sampling study's row into `sampled` (job-major, NaN where no ok row): the latest row of
+/// a job replaces an earlier one.
+void keep_sampled(std::vector<double>& sampled, const JobResult& r, std::uint64_t jobs) {
+  const std::size_t width = r.observables.size();
+  if (sampled.empty()) sampled.assign(jobs * width, std::numeric_limits<double>::quiet_NaN());
+  const bool ok = r.status == JobStatus::ok;
+  for (std::size_t o = 0; o < width; ++o) {
+    sampled[r.index * width + o] = ok ? r.observables[o] : std::numeric_limits<double>::quiet_NaN();
+  }
 }
 
 }  // namespace
@@ -102,6 +115,7 @@ RowsWritten write_rows(ResultWriter& writer, const Plan& plan, const RowSource& 
   };
   rows([&](JobResult&& r) {
     if (stop_requested()) throw Interrupted("stopped while the results file was written");
+    if (plan.sample()) keep_sampled(written.sampled, r, plan.job_count());
     failed[r.index] = r.status != JobStatus::ok && r.status != JobStatus::not_run;
     if (failed[r.index]) {
       failure_messages[r.index] = r.message;
@@ -314,7 +328,8 @@ void write_refined_table(ResultWriter& writer, const Study& study, const Plan& p
 /// point found it, or when there is nothing to search): the caller exits with
 /// exit_search_failed then, as a failed job exits with exit_jobs_failed.
 std::string search_stage(ResultWriter& writer, const Study& study, const ModelInfo& model,
-                         const Plan& plan, const Shard& shard, int threads, bool quiet) {
+                         const Plan& plan, const Shard& shard, int threads, bool quiet,
+                         ThresholdResult* searched) {
   if (!study.threshold || shard.count > 1) return {};
   const auto t0 = std::chrono::steady_clock::now();
   fault_point("while_searching");
@@ -322,10 +337,19 @@ std::string search_stage(ResultWriter& writer, const Study& study, const ModelIn
   // points a stop request left unsearched are not "not found": the search runs again on resume
   if (stop_requested()) throw Interrupted("stopped during the threshold search");
   writer.write_threshold(threshold);
+  if (searched != nullptr) *searched = threshold;
   if (!quiet) {
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (plan.sample()) {  // a search per draw: how many found, not every draw
+      const auto found = std::count_if(threshold.points.begin(), threshold.points.end(),
+                                       [](const ThresholdPoint& p) { return p.found; });
+      std::fprintf(stderr, "oddsweep: threshold %s found at %ld of %zu draws\n",
+                   threshold.spec.parameter.c_str(), static_cast<long>(found),
+                   threshold.points.size());
+    }
     for (const auto& p : threshold.points) {
+      if (plan.sample()) break;
       if (p.found) {
         std::fprintf(stderr, "oddsweep: threshold %s = %.12g (%s, %d evaluations%s)\n",
                      threshold.spec.parameter.c_str(), p.value, threshold.algorithm.c_str(),
@@ -338,6 +362,91 @@ std::string search_stage(ResultWriter& writer, const Study& study, const ModelIn
     std::fprintf(stderr, "oddsweep: threshold search %.3f s\n", secs);
   }
   return threshold_failure(threshold);
+}
+
+namespace {
+
+/// The statistics of one output whose values are `values[g * S + s]` over G points of `axes`
+/// and the S sample points: the moments over the draws (a saltelli design's A and B points),
+/// the indices of a saltelli design.
+SensitivityOutput output_statistics(const Study& study, const Plan& plan, std::string name,
+                                    std::string units, std::string long_name,
+                                    std::vector<Axis> axes, const std::vector<double>& values,
+                                    std::uint64_t tag) {
+  const SampleSpec& spec = *study.sample;
+  const SampleDesign& design = *plan.sample();
+  const std::uint64_t draws = design.size();
+  const std::uint64_t points = values.size() / draws;
+  const bool saltelli = spec.design == SampleDesignKind::saltelli;
+  SensitivityOutput out{
+      std::move(name), std::move(units), std::move(long_name), std::move(axes), {}, {}};
+  constexpr std::uint64_t kSummaryTag = 0x73756d6d61727900, kIndicesTag = 0x696e646963657300;
+  for (std::uint64_t g = 0; g < points; ++g) {
+    const std::span<const double> y(values.data() + g * draws, draws);
+    std::vector<double> moments;
+    for (std::uint64_t s = 0; s < draws; ++s) {
+      if (!saltelli || design.block(s) <= 1) moments.push_back(y[s]);
+    }
+    const std::uint64_t stream = splitmix64(spec.seed, tag * points + g);
+    out.summary.push_back(summarize(moments, spec.quantiles, spec.bootstrap, stream ^ kSummaryTag));
+    if (saltelli) {
+      out.indices.push_back(sobol_indices(y, spec.inputs.size(), spec.bootstrap, spec.confidence,
+                                          stream ^ kIndicesTag));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+void sensitivity_stage(ResultWriter& writer, const Study& study, const ModelInfo& model,
+                       const Plan& plan, const Shard& shard, const RowsWritten& written,
+                       const ThresholdResult* threshold, bool quiet) {
+  if (!study.sample || shard.count > 1) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<SensitivityOutput> outputs;
+  std::vector<Axis> grid_axes = plan.axes();
+  if (plan.combine() == Combine::zip && !grid_axes.empty()) {
+    Axis job{"job", {}};
+    for (std::uint64_t g = 0; g < plan.grid_point_count(); ++g) {
+      job.values.push_back(static_cast<double>(g));
+    }
+    grid_axes = {std::move(job)};
+  }
+  const std::size_t width = study.observables.size();
+  for (std::size_t o = 0; o < width; ++o) {
+    std::vector<double> values(plan.job_count(), std::numeric_limits<double>::quiet_NaN());
+    if (!written.sampled.empty()) {
+      for (std::uint64_t j = 0; j < plan.job_count(); ++j)
+        values[j] = written.sampled[j * width + o];
+    }
+    const QuantitySpec& spec =
+        model.observables[static_cast<std::size_t>(model.observable_index(study.observables[o]))];
+    outputs.push_back(output_statistics(study, plan, study.observables[o], spec.unit, spec.doc,
+                                        grid_axes, values, o));
+  }
+  if (threshold != nullptr) {
+    std::vector<double> values;
+    for (const ThresholdPoint& p : threshold->points) {
+      values.push_back(p.found ? p.value : std::numeric_limits<double>::quiet_NaN());
+    }
+    std::vector<Axis> axes = threshold->curve_axes;
+    axes.pop_back();  // the sample, over which the statistics run
+    const std::string& parameter = threshold->spec.parameter;
+    const int index = model.parameter_index(parameter);
+    const std::string units =
+        index >= 0 ? model.parameters[static_cast<std::size_t>(index)].unit : std::string("1");
+    outputs.push_back(output_statistics(study, plan, "threshold", units,
+                                        "threshold " + parameter + "* of each draw",
+                                        std::move(axes), values, width));
+  }
+  writer.write_sensitivity(outputs, study);
+  if (!quiet) {
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::fprintf(stderr, "oddsweep: sensitivity of %zu output(s) over %llu sample points %.3f s\n",
+                 outputs.size(), static_cast<unsigned long long>(plan.sample()->size()), secs);
+  }
 }
 
 /// The last step of a results file: its provenance, then the fsync and the rename into place.

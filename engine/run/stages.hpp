@@ -7,6 +7,7 @@
 #include "distribute.hpp"
 #include "job_result.hpp"
 #include "refine.hpp"
+#include "search.hpp"
 #include "store.hpp"
 
 #include <cstdint>
@@ -62,6 +63,9 @@ struct RowsWritten {
   std::uint64_t failed = 0;  ///< jobs whose final row is not ok
   /// The latest rows of refined jobs (after the grid's), for the /refined group.
   std::map<std::uint64_t, JobResult> refined;
+  /// Sampling studies: every job's observables, job-major (NaN where the job has no ok row),
+  /// for the /sensitivity group.
+  std::vector<double> sampled;
 };
 
 /// Stage "write": the rows into the results file being built (a later row of a job replaces an
@@ -151,7 +155,16 @@ void write_refined_table(ResultWriter& writer, const Study& study, const Plan& p
 /// merge of the shards searches, once. Returns why it was not found ("" when it was, or
 /// when there is nothing to search).
 std::string search_stage(ResultWriter& writer, const Study& study, const ModelInfo& model,
-                         const Plan& plan, const Shard& shard, int threads, bool quiet);
+                         const Plan& plan, const Shard& shard, int threads, bool quiet,
+                         ThresholdResult* searched = nullptr);
+
+/// Stage "sensitivity" of a sampling study (not in a shard, whose rows are a share of the
+/// sample: the merge computes it): per observable, and per threshold of a search run per draw
+/// (`threshold`, null without), the statistics over the design at each grid point
+/// (sample_statistics.hpp), as the /sensitivity group.
+void sensitivity_stage(ResultWriter& writer, const Study& study, const ModelInfo& model,
+                       const Plan& plan, const Shard& shard, const RowsWritten& written,
+                       const ThresholdResult* threshold, bool quiet);
 
 /// The last step of a results file: its provenance, then the fsync and the rename into place.
 void commit_results(ResultWriter& writer, const std::string& output, const Study& study,

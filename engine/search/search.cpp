@@ -490,6 +490,32 @@ ThresholdResult search_threshold(const Study& study, const ModelInfo& model, con
     }
   }
 
+  // A sampling study searches per draw: every curve point with each sample point's inputs,
+  // the sample its last curve axis (0, 1, ...), as in the per-job datasets.
+  if (const SampleDesign* sample = plan.sample()) {
+    const std::uint64_t draws = sample->size();
+    std::vector<std::vector<double>> drawn_values;
+    std::vector<ThresholdPoint> drawn_points;
+    for (std::size_t i = 0; i < count; ++i) {
+      for (std::uint64_t s = 0; s < draws; ++s) {
+        std::vector<double> values = axis_values[i];
+        const auto inputs = sample->point(s);
+        values.insert(values.end(), inputs.begin(), inputs.end());
+        drawn_values.push_back(std::move(values));
+        ThresholdPoint point = result.points[i];
+        point.axis_values.push_back(static_cast<double>(s));
+        drawn_points.push_back(std::move(point));
+      }
+    }
+    Axis index{"sample", {}};
+    for (std::uint64_t s = 0; s < draws; ++s) index.values.push_back(static_cast<double>(s));
+    result.curve_axes.push_back(std::move(index));
+    result.point_axes.push_back("sample");
+    axis_values = std::move(drawn_values);
+    result.points = std::move(drawn_points);
+    count *= draws;
+  }
+
   Criteria criteria;
   try {
     for (int t = 0; t < threads; ++t) criteria.push_back(std::make_unique<Criterion>(study, model));

@@ -49,6 +49,8 @@
 
 #include "job_result.hpp"
 #include "registry.hpp"
+#include "sample_statistics.hpp"
+#include "study.hpp"
 
 #include <cstdint>
 #include <functional>
@@ -91,6 +93,16 @@ struct RefinedTable {
   bool ran = true;  ///< false: refinement did not run (a shard, a merge of shards)
   bool budget_reached = false;
   std::string stop_reason;  ///< why it ended, or why it did not run
+};
+
+/// One output's statistics over a sampling study's design (sample_statistics.hpp), for
+/// /sensitivity: per point of `axes` (row-major), the statistics over the sample.
+struct SensitivityOutput {
+  std::string name;  ///< an observable of the study, or `threshold`
+  std::string units, long_name;
+  std::vector<Axis> axes;  ///< the grid's dimensions (empty: one point)
+  std::vector<SummaryStatistics> summary;
+  std::vector<SobolIndices> indices;  ///< saltelli designs only
 };
 
 class ResultWriter {
@@ -147,6 +159,15 @@ class ResultWriter {
   /// Copies the /refined group of `source` as it is (a file whose rows this one is built
   /// from, searched again); nothing when it has none.
   void copy_refined(const std::string& source);
+  /// The /sensitivity group of a sampling study (attrs method, design, size, seed, inputs,
+  /// distributions, quantiles, bootstrap, confidence, estimators; one subgroup per output,
+  /// readable as xarray.open_dataset(path, group="sensitivity/<output>", engine="h5netcdf"):
+  /// over the output's axes (dimension scales named as the axes, or `point` of length 1),
+  /// `input` (0..d-1, with the coordinate input_name) and `quantile` (the probabilities):
+  /// count (int64: the values used), mean, mean_se, std, std_se, quantile, quantile_se, and
+  /// for a saltelli design variance, S1, S1_low, S1_high, ST, ST_low, ST_high (over input).
+  /// Throws StoreError when written twice.
+  void write_sensitivity(const std::vector<SensitivityOutput>& outputs, const Study& study);
   /// The /provenance group (replaced when written again).
   void write_provenance(const RunProvenance& provenance);
   /// Marks the file as shard `index` of `count` (root attributes shard_index, shard_count):

@@ -99,6 +99,7 @@ void write_study_attributes(const Hdf5Calls& h5, hid_t root, const Study& study,
   };
   for (const auto& spec : model.parameters) {
     if (is_named(plan.axes(), spec.name) || is_named(study.derived, spec.name)) continue;
+    if (study.sample && is_named(study.sample->inputs, spec.name)) continue;
     double value = spec.default_value;
     for (const auto& [name, fixed] : study.parameters) {
       if (name == spec.name) value = fixed;
@@ -144,15 +145,15 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
 
   // Coordinates: the dimension scales every per-job dataset is attached to.
   std::vector<Dataset> scales;
-  std::string coordinates;  // zip sweeps: the axes along `job`
+  std::string coordinates;  // zip sweeps: the axes along `job`; a sample's drawn inputs
   if (plan.combine() == Combine::product && !plan.axes().empty()) {
     for (const auto& axis : plan.axes()) {
       scales.push_back(create_scale(h5, root, axis.name, axis.values, false));
       const auto [units, long_name] = symbol_description(descriptions, axis.name);
       describe(h5, scales.back().get(), units, long_name);
     }
-  } else {
-    scales.push_back(create_index_scale(h5, root, "job", job_count));
+  } else if (!(plan.axes().empty() && plan.sample())) {
+    scales.push_back(create_index_scale(h5, root, "job", plan.grid_point_count()));
     describe(h5, scales.back().get(), "1", "job index");
     for (const auto& axis : plan.axes()) {
       const std::array<hsize_t, 1> dims{axis.values.size()};
@@ -164,6 +165,7 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
     }
     coordinates = axis_names(plan.axes());
   }
+  if (plan.sample()) write_sample_coordinates(study, plan, scales, coordinates);
   const auto create_per_job = [&](const std::string& name, hid_t type, Fill fill,
                                   const std::string& units, const std::string& long_name) {
     Dataset dataset = create_dataset(h5, root, name, type, shape, true, fill);
@@ -552,6 +554,12 @@ void ResultWriter::write(std::span<const JobResult> results) {
 void ResultWriter::write_threshold(const ThresholdResult& threshold) {
   QuietHdf5 quiet;
   impl_->write_threshold(threshold);
+}
+
+void ResultWriter::write_sensitivity(const std::vector<SensitivityOutput>& outputs,
+                                     const Study& study) {
+  QuietHdf5 quiet;
+  impl_->write_sensitivity(outputs, study);
 }
 
 void ResultWriter::write_calibration(const CalibrationResult& calibration) {

@@ -2,6 +2,7 @@
 
 #include "error.hpp"
 #include "integrator_names.hpp"
+#include "sample.hpp"
 
 #include <algorithm>
 #include <map>
@@ -72,6 +73,19 @@ std::vector<std::pair<std::string, std::string>> canonical_sections(const Study&
                                                  : "sha256 " + numbers_sha256(axis.values)));
   }
   out.emplace_back("combine", study.combine == Combine::zip ? "zip" : "product");
+  if (study.sample) {
+    // What fixes the draws; quantiles, bootstrap and confidence shape only /sensitivity.
+    const SampleSpec& sample = *study.sample;
+    std::string text = std::string("method ") + sample_method_name(sample.method) + ", design " +
+                       (sample.design == SampleDesignKind::saltelli ? "saltelli" : "plain") +
+                       ", size " + std::to_string(sample.size) + ", seed " +
+                       std::to_string(sample.seed);
+    for (const UncertainInput& input : sample.inputs) {
+      text += "; " + input.name + " " + distribution_name(input.distribution.kind) + " " +
+              numbers_text(input.distribution.parameters);
+    }
+    out.emplace_back("sample", text);
+  }
   for (std::size_t d = 0; d < study.derived.size(); ++d) {
     out.emplace_back("derived." + study.derived[d].name,
                      "position " + std::to_string(d) + ": " + study.derived[d].expression);

@@ -48,19 +48,25 @@ Plan::Plan(const Study& study, const ModelInfo& /*model*/)
     : axes_(study.axes),
       combine_(study.combine),
       job_count_(1),
-      refined_capacity_(study.refine ? study.refine->max_jobs : 0) {
-  if (axes_.empty()) return;
-  if (combine_ == Combine::zip) {
-    job_count_ = axes_.front().values.size();
-    return;
+      refined_capacity_(study.refine ? study.refine->max_jobs : 0),
+      grid_points_(1) {
+  if (study.sample) sample_ = std::make_shared<const SampleDesign>(*study.sample);
+  if (!axes_.empty() && combine_ == Combine::zip) {
+    grid_points_ = axes_.front().values.size();
+  } else {
+    for (const Axis& axis : axes_) grid_points_ *= axis.values.size();
   }
-  for (const Axis& axis : axes_) job_count_ *= axis.values.size();
+  job_count_ = grid_points_ * (sample_ ? sample_->size() : 1);
 }
 
 std::vector<std::size_t> Plan::shape() const {
-  if (axes_.empty() || combine_ == Combine::zip) return {static_cast<std::size_t>(job_count_)};
   std::vector<std::size_t> lengths;
-  for (const Axis& axis : axes_) lengths.push_back(axis.values.size());
+  if (combine_ == Combine::zip || (axes_.empty() && !sample_)) {
+    lengths.push_back(static_cast<std::size_t>(grid_points_));
+  } else {
+    for (const Axis& axis : axes_) lengths.push_back(axis.values.size());
+  }
+  if (sample_) lengths.push_back(static_cast<std::size_t>(sample_->size()));
   return lengths;
 }
 
@@ -69,6 +75,7 @@ std::vector<std::size_t> Plan::axis_indices(std::uint64_t job) const {
     throw Error("plan: job " + std::to_string(job) + " does not exist (the plan has " +
                 std::to_string(job_count_) + " jobs)");
   }
+  if (sample_) job /= sample_->size();
   std::vector<std::size_t> indices(axes_.size(), static_cast<std::size_t>(job));
   if (combine_ == Combine::zip) return indices;
   for (std::size_t k = axes_.size(); k-- > 0;) {
@@ -100,6 +107,10 @@ std::vector<double> Plan::axis_values(std::uint64_t job) const {
   const std::vector<std::size_t> indices = axis_indices(job);
   std::vector<double> values(axes_.size());
   for (std::size_t k = 0; k < axes_.size(); ++k) values[k] = axes_[k].values[indices[k]];
+  if (sample_) {
+    const auto drawn = sample_->point(job % sample_->size());
+    values.insert(values.end(), drawn.begin(), drawn.end());
+  }
   return values;
 }
 
@@ -153,8 +164,16 @@ ParameterResolver::ParameterResolver(const Study& study, const ModelInfo& model)
   };
   for (const auto& [name, value] : study.constants) add_pseudo(name, value);
   for (const Axis& axis : study.axes) add_pseudo(axis.name, 0.0);
+  if (study.sample) {
+    for (const UncertainInput& input : study.sample->inputs) add_pseudo(input.name, 0.0);
+  }
   for (const auto& [name, value] : study.parameters) r.initial[slot_of.at(name)] = value;
   for (const Axis& axis : study.axes) r.axis_slots.push_back(slot_of.at(axis.name));
+  if (study.sample) {
+    for (const UncertainInput& input : study.sample->inputs) {
+      r.axis_slots.push_back(slot_of.at(input.name));
+    }
+  }
   r.symbols = r.initial;
 
   std::set<std::string> derived;

@@ -5,10 +5,16 @@
 // place in every output dataset, whatever thread, rank or shard computes it. The points of a
 // refinement (refine.hpp) follow the grid's jobs as they are made: job grid_job_count() + k is
 // the k-th refined point.
+//
+// A study with a `sample:` block crosses its grid with the design's S sample points
+// (sample.hpp): grid point g and sample point s are job g S + s (the sample fastest), every
+// per-job dataset gains a last dimension `sample`, and a job's point is its axis values
+// followed by the drawn inputs' values.
 #pragma once
 
 #include "model.hpp"
 #include "registry.hpp"
+#include "sample.hpp"
 #include "study.hpp"
 
 #include <cstdint>
@@ -40,13 +46,18 @@ class Plan {
   void append_points(std::span<const std::vector<double>> points);
   const std::vector<Axis>& axes() const { return axes_; }
   Combine combine() const { return combine_; }
-  /// Shape of every per-job dataset: the axis lengths (product) or {job_count} (zip); {1}
-  /// for a study without axes.
+  /// Shape of every per-job dataset: the axis lengths (product) or {grid points} (zip); {1}
+  /// for a study without axes; then the sample's points, when the study samples (a study
+  /// without axes: {sample points} alone).
   std::vector<std::size_t> shape() const;
   /// Position of a grid job along each axis.
   std::vector<std::size_t> axis_indices(std::uint64_t job) const;
-  /// Value of each axis for a job (of the grid or refined).
+  /// Value of each axis for a job (of the grid or refined), then its drawn inputs.
   std::vector<double> axis_values(std::uint64_t job) const;
+  /// The design of a sampling study (null without `sample:`).
+  const SampleDesign* sample() const { return sample_.get(); }
+  /// Points of the grid: jobs over the sample's points (every job without a sample).
+  std::uint64_t grid_point_count() const { return grid_points_; }
 
  private:
   std::vector<Axis> axes_;
@@ -55,6 +66,8 @@ class Plan {
   std::uint64_t refined_capacity_ = 0;
   std::uint64_t refined_count_ = 0;
   std::vector<double> refined_;  ///< the refined points, axes().size() values each
+  std::shared_ptr<const SampleDesign> sample_;
+  std::uint64_t grid_points_;
 };
 
 /// Turns a point of the sweep into the model's parameter values (table order): model

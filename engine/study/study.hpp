@@ -139,6 +139,41 @@ struct CalibrationSpec {
   bool apply = false;                   ///< run the sweep at the fitted values
 };
 
+enum class SampleMethod { random, lhs, sobol, halton };
+enum class DistributionKind { uniform, normal, truncated_normal, lognormal };
+enum class SampleDesignKind {
+  plain,     ///< `size` draws of the inputs
+  saltelli,  ///< `size` base points, each with its d + 2 runs A, B, AB_1..AB_d (Sobol' indices)
+};
+
+/// The law of one uncertain input (engine/study/sample.hpp draws it).
+struct Distribution {
+  DistributionKind kind = DistributionKind::uniform;
+  /// uniform: lower, upper; normal: mean, standard deviation; truncated_normal: mean,
+  /// standard deviation, lower, upper; lognormal: mu, sigma of ln x.
+  std::vector<double> parameters;
+};
+
+/// One input of a `sample:` block: a model parameter or a pseudo-parameter of the derived
+/// expressions, drawn per sample point.
+struct UncertainInput {
+  std::string name;
+  Distribution distribution;
+};
+
+/// `sample:` block: a design of draws of uncertain inputs, crossed with the sweep's grid
+/// (engine/study/sample.hpp).
+struct SampleSpec {
+  std::vector<UncertainInput> inputs;  ///< file order
+  SampleMethod method = SampleMethod::sobol;
+  SampleDesignKind design = SampleDesignKind::plain;
+  std::uint64_t size = 0;  ///< draws (plain) or base points (saltelli)
+  std::uint64_t seed = 0;
+  std::vector<double> quantiles = {0.05, 0.5, 0.95};  ///< probabilities, ascending, in (0, 1)
+  int bootstrap = 1000;                               ///< resamples of the intervals
+  double confidence = 0.95;                           ///< of the bootstrap intervals
+};
+
 /// A study as the engine runs it. Every name in it has been checked against the model.
 struct Study {
   std::string path;         ///< file it came from (for messages)
@@ -161,6 +196,7 @@ struct Study {
   std::optional<ThresholdSpec> threshold;
   std::optional<CalibrationSpec> calibration;  ///< `calibrate:`
   std::optional<RefineSpec> refine;            ///< `refine:`
+  std::optional<SampleSpec> sample;            ///< `sample:`
   std::string output;                          ///< default results path, relative to the cwd, never
                                                ///< absolute nor leaving it
 };

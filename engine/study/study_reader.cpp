@@ -87,6 +87,7 @@ Study StudyReader::read(const std::string& contents) && {
   read_parameters(top);
   read_sweep(top);
   read_combine(top);
+  read_sample(top);
   read_derived(top);
   require_pseudo_parameters_used();
   read_integrator(top);
@@ -173,6 +174,15 @@ void StudyReader::check_model_accepts(const Map& top) const {
         std::vector<double> point = first;
         point[a] = axes[a].values[at];
         points.push_back(std::move(point));
+      }
+    }
+  }
+  // A sampling study's inputs at their medians (a draw outside a parameter's bounds is refused
+  // by read_sample; other values a job meets fail that job).
+  if (study_.sample) {
+    for (auto& point : points) {
+      for (const UncertainInput& input : study_.sample->inputs) {
+        point.push_back(inverse_cdf(input.distribution, 0.5));
       }
     }
   }
@@ -308,6 +318,7 @@ void StudyReader::read_parameters(const Map& top) {
 
 std::string StudyReader::declared_as(const std::string& name) const {
   const std::pair<const std::map<std::string, Located>*, const char*> kinds[] = {
+      {&sampled_, "sampled"},
       {&fixed_, "fixed under parameters"},
       {&constants_, "a constant"},
       {&axes_, "swept"},
@@ -648,6 +659,11 @@ void StudyReader::read_threshold(const Map& top) {
   if (derived_.count(spec.parameter) > 0) {
     parameter.value.fail("'" + spec.parameter + "' is " + declared_as(spec.parameter) +
                          ": search a symbol it is derived from");
+  }
+  if (sampled_.count(spec.parameter) > 0) {
+    parameter.value.fail("'" + spec.parameter + "' is " + declared_as(spec.parameter) +
+                         ": every draw sets it, so the search could not (the search runs per "
+                         "draw over another symbol)");
   }
   if (index < 0 && constants_.count(spec.parameter) == 0 && axes_.count(spec.parameter) == 0) {
     std::vector<std::string> searchable;

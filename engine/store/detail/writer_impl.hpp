@@ -74,6 +74,11 @@ struct ResultWriter::Impl {
   void write_run(std::span<const JobResult> results, std::span<const std::size_t> run);
   void write_series(const JobResult& result);
   void write_threshold(const ThresholdResult& threshold);
+  /// The `sample` dimension scale and the drawn inputs along it (sensitivity_group.cpp),
+  /// appended to `scales` and `coordinates`.
+  void write_sample_coordinates(const Study& study, const Plan& plan, std::vector<Dataset>& scales,
+                                std::string& coordinates);
+  void write_sensitivity(const std::vector<SensitivityOutput>& outputs, const Study& study);
   void write_calibration(const CalibrationResult& calibration);
   void write_provenance(const RunProvenance& provenance);
   /// Copies the group `group` of `from` (the file `source`) as it is, its dimension scales

@@ -27,9 +27,9 @@
 namespace oddsweep::study_reading {
 
 inline const std::vector<std::string> kTopKeys = {
-    "study",  "model",     "description", "constants",  "parameters",
-    "sweep",  "combine",   "derived",     "integrator", "observables",
-    "record", "threshold", "calibrate",   "refine",     "output"};
+    "study",     "model",   "description", "constants",   "parameters", "sweep",
+    "combine",   "derived", "integrator",  "observables", "record",     "threshold",
+    "calibrate", "refine",  "output",      "sample"};
 inline const std::vector<std::string> kIntegratorKeys = {
     "method", "linear_solver", "rtol", "atol", "t_end", "max_steps", "sample_dt", "record_dt"};
 inline const std::vector<std::string> kSpacingKeys = {"linspace", "logspace", "range"};
@@ -44,6 +44,12 @@ inline const std::vector<std::string> kRefineKeys = {"observable", "criterion", 
 inline const std::vector<std::string> kCalibrateKeys = {"parameters", "targets",         "data",
                                                         "loss",       "algorithm",       "xtol_rel",
                                                         "ftol_abs",   "max_evaluations", "apply"};
+inline const std::vector<std::string> kSampleKeys = {
+    "inputs", "method", "design", "size", "seed", "quantiles", "bootstrap", "confidence"};
+inline const std::vector<std::string> kSampleMethodNames = {"random", "lhs", "sobol", "halton"};
+inline const std::vector<std::string> kSampleDesignNames = {"plain", "saltelli"};
+inline const std::vector<std::string> kDistributionNames = {"uniform", "normal", "truncated_normal",
+                                                            "lognormal"};
 inline const std::vector<std::string> kCalibratedKeys = {"bounds", "start"};
 inline const std::vector<std::string> kTargetKeys = {"observable", "value", "sigma", "at"};
 inline const std::vector<std::string> kLossNames = {"least_squares", "absolute"};
@@ -52,8 +58,9 @@ inline const std::vector<std::string> kDataColumns = {"observable", "value", "si
 /// Names the results file gives its own datasets and dimensions (store.hpp): a constant or a
 /// pseudo axis, which becomes a dataset of that file, may not take them.
 inline const std::vector<std::string> kReservedNames = {
-    "job",  "status",    "message", "solver_steps", "row_checksum", "rtol",
-    "atol", "max_steps", "series",  "threshold",    "calibration",  "provenance"};
+    "job",    "status",      "message",      "solver_steps", "row_checksum", "rtol",
+    "atol",   "max_steps",   "series",       "threshold",    "calibration",  "provenance",
+    "sample", "sensitivity", "sample_block", "sample_base"};
 
 /// Location of a parsed name in an expression, 0-based (the first standalone occurrence).
 inline std::size_t find_symbol(const std::string& expression, const std::string& name) {
@@ -113,6 +120,10 @@ class StudyReader {
   void read_calibrate(const Map& top);
   void read_refine(const Map& top);
   void read_output(const Map& top);
+  /// The sample block (sample_block.cpp), after the sweep and before the derived expressions,
+  /// which may use its pseudo-parameters.
+  void read_sample(const Map& top);
+  Distribution read_distribution(const Entry& input, const ParameterSpec* parameter) const;
   /// Builds the model at the fixed values and at the extremes of every axis, after the
   /// derived expressions, so that what a job would reject is refused before any job.
   void check_model_accepts(const Map& top) const;
@@ -144,6 +155,8 @@ class StudyReader {
   mu::Parser expression_parser_;
   // The key that declared each name, for "also ... (line L)" and the unused-name check.
   std::map<std::string, Located> fixed_, constants_, axes_, derived_, calibrated_;
+  /// The sample's inputs (also in axes_: a job sets them as it sets an axis).
+  std::map<std::string, Located> sampled_;
   std::vector<std::string> pseudo_axes_;
   std::set<std::string> used_by_derived_;
   std::uint64_t job_count_ = 1;
