@@ -149,8 +149,8 @@ void ResultWriter::Impl::write_sensitivity(const std::vector<SensitivityOutput>&
     // Over (axes..., quantile) and (axes..., input): the last dimension on its own scale.
     std::vector<hsize_t> quantile_dims = dims;
     quantile_dims.push_back(spec.quantiles.size());
-    Dataset quantile = create_scale(h5, o, "quantile", spec.quantiles, false);
-    describe(h5, quantile.get(), "1", "probability of the quantile");
+    Dataset probability = create_scale(h5, o, "probability", spec.quantiles, false);
+    describe(h5, probability.get(), "1", "probability of the quantile");
     std::vector<double> q, q_se;
     for (const auto& s : output.summary) {
       q.insert(q.end(), s.quantiles.begin(), s.quantiles.end());
@@ -171,10 +171,9 @@ void ResultWriter::Impl::write_sensitivity(const std::vector<SensitivityOutput>&
                       long_name, values, false);
       attach_all(name, last_scale, extent.size());
     };
-    put_extended("quantile_value", u, "quantile of " + output.name, q, quantile_dims,
-                 quantile.get());
+    put_extended("quantile", u, "quantile of " + output.name, q, quantile_dims, probability.get());
     put_extended("quantile_se", u, "bootstrap standard error of the quantile", q_se, quantile_dims,
-                 quantile.get());
+                 probability.get());
     if (!saltelli) continue;
 
     Dataset input = create_index_scale(h5, o, "input", spec.inputs.size());

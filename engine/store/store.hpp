@@ -163,7 +163,7 @@ class ResultWriter {
   /// distributions, quantiles, bootstrap, confidence, estimators; one subgroup per output,
   /// readable as xarray.open_dataset(path, group="sensitivity/<output>", engine="h5netcdf"):
   /// over the output's axes (dimension scales named as the axes, or `point` of length 1),
-  /// `input` (0..d-1, with the coordinate input_name) and `quantile` (the probabilities):
+  /// `input` (0..d-1, with the coordinate input_name) and `probability` (of the quantiles):
   /// count (int64: the values used), mean, mean_se, std, std_se, quantile, quantile_se, and
   /// for a saltelli design variance, S1, S1_low, S1_high, ST, ST_low, ST_high (over input).
   /// Throws StoreError when written twice.
