@@ -47,6 +47,9 @@ Indices estimate(const std::vector<std::vector<double>>& columns, std::size_t d,
     b.push_back(columns[1][n]);
   }
   const double v = sample_variance(a, b);
+  double centre = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) centre += a[k] + b[k];
+  centre /= static_cast<double>(2 * a.size());
   Indices out{std::vector<double>(d), std::vector<double>(d)};
   const double count = static_cast<double>(take.size());
   for (std::size_t i = 0; i < d; ++i) {
@@ -54,7 +57,7 @@ Indices estimate(const std::vector<std::vector<double>>& columns, std::size_t d,
     double first = 0, total = 0;
     for (std::size_t k = 0; k < take.size(); ++k) {
       const std::uint64_t n = take[k];
-      first += b[k] * (ab[n] - a[k]);
+      first += (b[k] - centre) * (ab[n] - a[k]);
       total += (a[k] - ab[n]) * (a[k] - ab[n]);
     }
     out.first[i] = v > 0 ? first / count / v : kNaN;

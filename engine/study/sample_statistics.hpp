@@ -15,10 +15,14 @@
 // Sobol' indices of a Saltelli design (sample.hpp) of N base points, f_A, f_B and f_AB^i the
 // outputs at A_n, B_n and AB^i_n, V the sample variance of the 2N values f_A, f_B:
 //
-//   first order  S_i  = (1/N) sum_n f_B (f_AB^i - f_A) / V      (Saltelli et al. 2010, eq. b)
+//   first order  S_i  = (1/N) sum_n (f_B - m) (f_AB^i - f_A) / V   (Saltelli et al. 2010, b)
 //   total        ST_i = (1/2N) sum_n (f_A - f_AB^i)^2 / V       (Jansen 1999; eq. f there)
 //
-// over the base points whose d + 2 outputs are all finite. Their intervals are bootstrap
+// over the base points whose d + 2 outputs are all finite, with f_B centred on the mean of the
+// f_A and f_B values: the index is the same for f + c, but without the centring the sum holds
+// c (1/N) sum (f_AB^i - f_A), whose noise grows with |E f| / sqrt(V) (a threshold of mean
+// 80 standard deviations made the bootstrap intervals 100 wide; Saltelli et al. 2010, sec. 4,
+// subtract the mean for the same reason). Their intervals are bootstrap
 // percentile intervals: base points drawn with replacement (Archer, Saltelli & Sobol' 1997),
 // each replicate's indices from its own V, the (1 - c)/2 and (1 + c)/2 quantiles (type 7) of
 // the replicates for confidence c. The bootstrap draws come from SplitMix64 seeded from the
