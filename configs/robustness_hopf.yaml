@@ -32,7 +32,7 @@ integrator:
 sample:
   method: sobol
   design: saltelli
-  size: 64
+  size: 128
   seed: 2
   bootstrap: 500
   inputs:

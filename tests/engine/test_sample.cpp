@@ -249,11 +249,14 @@ double ishigami_rms_error(const std::string& method, int m, int seeds) {
   return std::sqrt(squares / (6.0 * seeds));
 }
 
-/// Least-squares slope of log error against log N over N = 2^8 .. 2^14 (printed).
-double convergence_slope(const std::string& method) {
+/// Least-squares slope of log error against log N over N = 2^8 .. 2^14 (printed), each error
+/// the table's of docs/physics/sensitivity.md#ishigami to its two printed digits.
+double convergence_slope(const std::string& method, const std::vector<double>& table) {
   std::vector<double> x, y;
   for (int m = 8; m <= 14; ++m) {
     const double rms = ishigami_rms_error(method, m, 6);
+    const double printed = table[static_cast<std::size_t>(m - 8)];
+    EXPECT_NEAR(rms, printed, 0.051 * printed) << method << " at N = 2^" << m;
     std::printf("%s N = 2^%d: rms error of S1, ST %.3e\n", method.c_str(), m, rms);
     x.push_back(m * std::log(2.0));
     y.push_back(std::log(rms));
@@ -275,10 +278,12 @@ TEST(SampleIndices, IshigamiErrorShrinksAtTheEstimatorsRate) {
   // Saltelli's and Jansen's estimators are means over the base points: over independent
   // draws their error falls as N^-1/2 (the central limit theorem); over a scrambled Sobol'
   // net of a smooth integrand as N^-3/2 up to logarithms (Owen 1997). Six designs a size.
-  const double random = convergence_slope("random");
+  const double random =
+      convergence_slope("random", {5.7e-2, 5.0e-2, 3.8e-2, 2.7e-2, 2.1e-2, 1.2e-2, 8.0e-3});
   EXPECT_GT(random, -0.75);
   EXPECT_LT(random, -0.3);
-  const double sobol = convergence_slope("sobol");
+  const double sobol =
+      convergence_slope("sobol", {3.0e-2, 2.4e-2, 5.3e-3, 4.7e-3, 2.1e-3, 6.4e-4, 8.5e-5});
   EXPECT_GT(sobol, -1.7);
   EXPECT_LT(sobol, -0.9);
 }

@@ -1,10 +1,13 @@
 """The paper study's known answers (docs/physics/sensitivity.md#paper-study) on quick variants
-of its configs: the wheel's Hopf threshold per draw is c kappa / Q, so the motors' saturation,
+of its configs (configs/robustness_hopf_quick.yaml is configs/robustness_hopf.yaml at 32
+base points): the wheel's Hopf threshold per draw is c kappa / Q, so the motors' saturation,
 the mass and the arm have Sobol' indices 0 and those of kappa and Q are the closed forms of a
 product of two uniform laws; the projectile's flux is odd in kappa_a draw by draw, keeps its
 sign in every draw, and has the same indices at -kappa_a and +kappa_a."""
 
 import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -41,7 +44,9 @@ def product_indices(kappa, q):
 
 
 def test_the_wheels_threshold_is_c_kappa_over_q(tmp_path):
-    out = quick(tmp_path, "robustness_hopf.yaml", 16)
+    out = tmp_path / "hopf.h5"
+    oddsweep("run", REPO / "configs" / "robustness_hopf_quick.yaml", "-o", out, "--threads", "2",
+             "--quiet")
     ds = xr.open_dataset(out, engine="h5netcdf")
     t = xr.open_dataset(out, group="threshold", engine="h5netcdf")
     assert bool(t.found.all())
@@ -59,6 +64,17 @@ def test_the_wheels_threshold_is_c_kappa_over_q(tmp_path):
         assert s.ST_low.values[0, i] <= exact_total[i] <= s.ST_high.values[0, i], names[i]
         assert first[i] == pytest.approx(exact_first[i], abs=0.05)
         assert total[i] == pytest.approx(exact_total[i], abs=0.05)
+    # the figure and the table of docs/physics/sensitivity.md from it
+    figures = tmp_path / "figures"
+    run = subprocess.run([sys.executable, str(REPO / "postprocess/figures/robustness.py"),
+                          str(out), "-o", str(figures), "--outputs", "threshold"],
+                         capture_output=True, text=True,
+                         timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert (figures / "robustness_indices.png").stat().st_size > 10000
+    rows = (figures / "robustness_table.md").read_text().splitlines()
+    assert len(rows) == 2 + 5 and "| robustness_hopf_quick | threshold |" in rows[2]
+    assert "| tau_max | 0.000 [0.000, 0.000] | 0.000 [0.000, 0.000] |" in rows[4]
 
 
 def test_the_flux_is_odd_draw_by_draw_and_keeps_its_sign(tmp_path):

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from conftest import assert_same_values, oddsweep_binary
+from conftest import REPO, assert_same_values, oddsweep_binary
 
 PI = "3.141592653589793"
 
@@ -138,3 +138,20 @@ def test_validate_refuses_a_law_outside_the_bounds(study):
     assert run.returncode != 0
     assert "study.yaml:7:21: sample.inputs.kappa.normal: normal draws values in (-inf, inf), " \
         "outside the bounds (0, inf) of kappa" in run.stderr
+
+
+def test_the_ishigami_config_meets_its_known_indices(tmp_path):
+    """configs/ishigami_sobol.yaml (N = 2^12): every index within its bootstrap interval."""
+    out = tmp_path / "ishigami.h5"
+    oddsweep("run", REPO / "configs" / "ishigami_sobol.yaml", "-o", out, "--quiet")
+    s = xr.open_dataset(out, group="sensitivity/f", engine="h5netcdf").isel(point=0)
+    pi4, pi8 = np.pi ** 4, np.pi ** 8
+    v = 49 / 8 + 0.1 * pi4 / 5 + 0.01 * pi8 / 18 + 0.5
+    v1, v2, v13 = 0.5 * (1 + 0.1 * pi4 / 5) ** 2, 49 / 8, 8 * 0.01 * pi8 / 225
+    first, total = np.array([v1, v2, 0]) / v, np.array([v1 + v13, v2, v13]) / v
+    np.testing.assert_allclose(first, [0.3139, 0.4424, 0], atol=5e-5)
+    np.testing.assert_allclose(total, [0.5576, 0.4424, 0.2437], atol=5e-5)
+    assert np.all(s.S1_low.values <= first) and np.all(first <= s.S1_high.values)
+    assert np.all(s.ST_low.values <= total) and np.all(total <= s.ST_high.values)
+    assert s["mean"].item() == pytest.approx(3.5, abs=3 * s.mean_se.item())  # E f = a/2
+    assert s["std"].item() ** 2 == pytest.approx(v, rel=0.02)
