@@ -22,6 +22,7 @@ description: >-
   indices.
 parameters:
   bond_stiffness: 1.0e5     # N/m: rigid bars
+  poke_angle: 0.5           # rad: S2 != 0 at the start, where the crossing event would sit
 constants:
   inertia_ratio: 0.875      # I_cal / (m a^2) of the free block's symmetric mode (hexagon_cycle)
 derived:

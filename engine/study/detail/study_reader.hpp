@@ -29,7 +29,7 @@ namespace oddsweep::study_reading {
 inline const std::vector<std::string> kTopKeys = {
     "study",     "model",   "description", "constants",   "parameters", "sweep",
     "combine",   "derived", "integrator",  "observables", "record",     "threshold",
-    "calibrate", "refine",  "output",      "sample"};
+    "calibrate", "refine",  "sample",      "output"};
 inline const std::vector<std::string> kIntegratorKeys = {
     "method", "linear_solver", "rtol", "atol", "t_end", "max_steps", "sample_dt", "record_dt"};
 inline const std::vector<std::string> kSpacingKeys = {"linspace", "logspace", "range"};
