@@ -98,3 +98,14 @@ def test_the_flux_is_odd_draw_by_draw_and_keeps_its_sign(tmp_path):
 def test_the_steering_study_validates(tmp_path):
     run = oddsweep("validate", REPO / "configs" / "robustness_steering.yaml")
     assert "112 jobs" in run.stdout + run.stderr
+
+
+def test_the_quick_hopf_variant_is_the_full_study_at_fewer_points():
+    """configs/robustness_hopf_quick.yaml, whose known answers the test above asserts, is
+    configs/robustness_hopf.yaml but for its name, output and size (and its opening note)."""
+    def body(name):
+        lines = (REPO / "configs" / name).read_text().splitlines()
+        lines = [line for line in lines if not line.startswith("#")]
+        return [line for line in lines
+                if not line.startswith(("study:", "output:", "  size:"))]
+    assert body("robustness_hopf.yaml") == body("robustness_hopf_quick.yaml")
