@@ -3,6 +3,8 @@ xarray opens them, bit-identical whatever the threads, the shards merged or a gr
 taken over with --reuse, a grid axis crossing the sample, and a threshold searched per draw
 against its closed form (the odd block's Hopf threshold kappa_a = Gamma sqrt(kappa/I))."""
 
+import os
+import signal
 import subprocess
 
 import h5py
@@ -92,6 +94,19 @@ def test_bit_identical_for_threads_shards_and_a_grown_design(study, tmp_path):
     run = oddsweep("run", path, "-o", grown, "--reuse", small)
     assert "reused 320 of the 320 rows" in run.stderr and "(320 already done)" in run.stderr
     assert_same_values(one, grown)
+
+
+def test_a_killed_sampling_run_resumes_to_the_same_file(study, tmp_path):
+    path = study(ishigami(64))
+    whole, resumed = tmp_path / "whole.h5", tmp_path / "resumed.h5"
+    oddsweep("run", path, "-o", whole, "--quiet")
+    killed = subprocess.run([str(oddsweep_binary()), "run", str(path), "-o", str(resumed),
+                             "--quiet"], env={**os.environ, "ODDSWEEP_FAULT": "after_records:100"},
+                            capture_output=True, text=True, timeout=300)
+    assert killed.returncode == -signal.SIGKILL and not resumed.exists()
+    run = oddsweep("run", path, "-o", resumed, "--resume")
+    assert "(100 already done)" in run.stderr, run.stderr
+    assert_same_values(whole, resumed)
 
 
 def test_a_grid_axis_crosses_the_sample(study, tmp_path):
