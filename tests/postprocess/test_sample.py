@@ -1,6 +1,6 @@
 """Sampled studies end to end: the results file's `sample` dimension and /sensitivity group as
-xarray opens them, bit-identical whatever the threads, the shards merged or a grown design
-taken over with --reuse, a grid axis crossing the sample, and a threshold searched per draw
+xarray opens them, bit-identical whatever the threads, the MPI ranks, the shards merged or a
+grown design taken over with --reuse, a killed run resumed, a grid axis crossing the sample, and a threshold searched per draw
 against its closed form (the odd block's Hopf threshold kappa_a = Gamma sqrt(kappa/I))."""
 
 import os
@@ -71,12 +71,19 @@ def test_xarray_opens_the_sample_and_the_indices(study, tmp_path):
                                np.quantile(ab, s.probability.values), rtol=1e-13)
 
 
-def test_bit_identical_for_threads_shards_and_a_grown_design(study, tmp_path):
+def test_bit_identical_for_threads_ranks_shards_and_a_grown_design(study, tmp_path):
     path = study(ishigami(128))
     one, two = tmp_path / "one.h5", tmp_path / "two.h5"
     oddsweep("run", path, "-o", one, "--threads", "1", "--quiet")
     oddsweep("run", path, "-o", two, "--threads", "2", "--quiet")
     assert_same_values(one, two)
+
+    ranks = tmp_path / "ranks.h5"
+    mpirun = subprocess.run(["mpirun", "--oversubscribe", "--allow-run-as-root", "-n", "2",
+                             str(oddsweep_binary()), "run", str(path), "-o", str(ranks),
+                             "--quiet"], capture_output=True, text=True, timeout=300)
+    assert mpirun.returncode == 0, mpirun.stderr
+    assert_same_values(one, ranks)
 
     shards = [tmp_path / f"shard{i}.h5" for i in range(2)]
     for i, shard in enumerate(shards):
