@@ -1,7 +1,8 @@
 """Sampled studies end to end: the results file's `sample` dimension and /sensitivity group as
 xarray opens them, bit-identical whatever the threads, the MPI ranks, the shards merged or a
-grown design taken over with --reuse, a killed run resumed, a grid axis crossing the sample, and a threshold searched per draw
-against its closed form (the odd block's Hopf threshold kappa_a = Gamma sqrt(kappa/I))."""
+grown design taken over with --reuse, a killed run resumed, a grid axis crossing the sample,
+and a threshold searched per draw against its closed form (the odd block's Hopf threshold
+kappa_a = Gamma sqrt(kappa/I))."""
 
 import os
 import signal
