@@ -293,6 +293,17 @@ std::string summarize_results(const std::string& path) {
                                  for (std::int32_t code : b) ++status_counts[code];
                                });
   out << "jobs:        " << jobs << " (" << text("combine") << " of " << axes.size() << " axes)\n";
+  if (has_attribute(root, "sample_inputs")) {  // a sampling study: its design (sample.hpp)
+    out << "sample:      " << text("sample_method") << ", " << text("sample_design") << ", size "
+        << read_number_attribute<std::int64_t>(h5, root, "sample_size") << ", seed "
+        << read_number_attribute<std::int64_t>(h5, root, "sample_seed") << "; inputs";
+    for (const auto& input : split_words(text("sample_inputs"))) {
+      const Range range = value_range(h5, root, input);
+      out << " " << input << " in [" << summary_number(range.min) << ", "
+          << summary_number(range.max) << "]";
+    }
+    out << "\n";
+  }
   if (!axes.empty()) out << "axes:\n";
   for (const auto& axis : axes) {
     const Range range = value_range(h5, root, axis);

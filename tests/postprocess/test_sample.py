@@ -59,6 +59,8 @@ def test_xarray_opens_the_sample_and_the_indices(study, tmp_path):
         for other in {"x1", "x2", "x3"} - {name}:
             assert np.array_equal(ds[other].values[ab], ds[other].values[a])
     assert np.all(np.abs(ds.x1.values) < np.pi)
+    info = oddsweep("info", out).stdout
+    assert "sample:      sobol, saltelli, size 64, seed 5; inputs x1 in [" in info, info
     f = np.sin(ds.x1) + 7 * np.sin(ds.x2) ** 2 + 0.1 * ds.x3 ** 4 * np.sin(ds.x1)
     np.testing.assert_allclose(ds.f.values, f.values, rtol=0, atol=1e-13)
 
