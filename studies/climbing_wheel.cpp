@@ -23,15 +23,35 @@
 // 0.23 m at the defaults of the terrain study, is far above the vertex radius, so the nearest
 // feature changes smoothly). Each vertex is a disc of radius r_v = 0.025 m touching the
 // profile through the wall contact law of contact.hpp: a smoothed linear spring and dashpot
-// along the profile normal, and regularised Coulomb friction F_t = -mu k_c f(delta)
-// tanh(v_t / v_s) along it.
+// along the profile normal that only pushes, and regularised Coulomb friction
+// F_t = -mu N tanh(v_t / v_s) at the disc's rim, v_t = t.v - r_v omega the rim's slip.
+//
+// Vertex discs (docs/physics/climbing-wheel.md#vertex-discs). A vertex is a motor in a
+// cylindrical heat sink, 50 mm across; the arms join each motor's drive shaft to the heat sink
+// of the next unit (Methods), so the disc of vertex v turns with one of its two arms, the one
+// to vertex v + disc_arm (+1: the counter-clockwise neighbour); disc_arm = 0 puts it on a
+// bearing instead (turned by friction alone). Its angle psi_v and spin omega_v = psi_v' are
+// state, with the moment of inertia I_d = disc_inertia (m r_v^2 / 2 by default):
+//     I_d omega_v' = r_v F_t,v + T_v,
+// F_t,v the rim friction (contact.hpp) and T_v the lock to its arm d = r_end - r_v: like the
+// bars, a stiff torsional spring and critical dashpot stand for the rigid joint,
+//     beta_v = (polar angle of d - its value at t = 0) - psi_v,   T_v = k_r beta + c_r beta',
+//     k_r = k I_d / m,  c_r = 2 sqrt(k_r I_d)   (the bonds' frequency sqrt(k / m)),
+// T_v on the disc and -T_v on the arm, as the couple F_v = T_v g, F_end = -T_v g
+// (g = z x d / |d|^2, the gradient of the arm's angle): the lock conserves momentum and
+// angular momentum (disc spin included), stores k_r beta^2 / 2, dissipates c_r beta'^2.
+// disc_inertia = 0 gives point vertices (no disc state; friction acts through the centre).
+//
+// Launch. For t < launch_time the motors run at launch_kappa_a: the state at launch_time,
+// rolling where launch_kappa_a makes the wheel roll, is the start for kappa_a (the rolling
+// start of the study's downward scan; the window must lie after launch_time).
 //
 // The friction coefficient. The profile carries strips of vinylpolysiloxane (Elite Double 32,
 // a Shore A 32 silicone) "to provide additional friction" (Methods); the vertices are hard.
 // The paper gives no value. Soft silicone elastomers on hard smooth surfaces have mu ~ 1
-// (0.5 to above 1.5, rising as the rubber softens); the default is mu = 1, and the
-// study sweeps it (configs/climbing_wheel.yaml) so that the result's dependence on this
-// unmeasured number is shown rather than hidden. Any mu > tan alpha holds a passive wheel,
+// (0.5 to above 1.5, rising as the rubber softens); the default is mu = 1, and the band
+// study (configs/climbing_band.yaml) sweeps it with the contact damping c_c, so that the
+// result's dependence on these unmeasured numbers is shown rather than hidden. Any mu > tan alpha holds a passive wheel,
 // and the wheel climbs only through friction: without it the profile can push only along its
 // normal, so the centre of mass accelerates down the incline at exactly g_eff sin alpha
 // whatever the motors do (a test). The slip velocity v_s = 1 mm/s is small against the
@@ -47,32 +67,41 @@
 // (hexagon_wheel.hpp) off zero, so no poke is needed: above the Hopf threshold the amplified
 // shear wave grows out of the settling.
 //
-// Quadratures. y = [lattice state, W_m, W_d, W_c, W_f]:
+// Quadratures. y = [lattice state, psi (6), omega (6), W_m, W_d, W_c, W_f] (no psi, omega for
+// point vertices):
 //     W_m' = sum_h tau_a_h dtheta_h'                     (motor power)
-//     W_d' = sum_h Gamma dtheta_h'^2 + sum_b c_b stretch'^2   (hinge and bond dampers)
-//     W_c' = sum_v c_c f'(delta) delta'^2                (contact dashpots)
-//     W_f' = sum_v mu k_c f(delta) tanh(v_t/v_s) v_t >= 0 (friction)
-// and the energy E = kinetic + M g_eff y_cm + bond + hinge + contact elastic obeys
+//     W_d' = sum_h Gamma dtheta_h'^2 + sum_b c_b stretch'^2 + sum_v c_r beta_v'^2  (dampers)
+//     W_c' = sum_v (N - k_c f(delta)) delta' >= 0        (contact dashpots, clamped)
+//     W_f' = sum_v F_t v_t >= 0                          (friction at the rims)
+// and the energy E = kinetic (discs' spin included) + M g_eff y_cm + bond + hinge + lock +
+// contact elastic obeys
 // E' = W_m' - W_d' - W_c' - W_f' exactly (the contact's power splits this way because the
 // rate of the gap is n.v for every feature of the polyline). As in hexagon_wheel, the
 // quadratures' rows of the Jacobian are left zero (a simplified Newton matrix that is exact on
 // the lattice block).
 //
-// Jacobian. The lattice's analytic sparse Jacobian (lattice.hpp) plus, per vertex, the 2 x 4
-// block dF^profile / d(r_v, v_v) of the contact law (contact.hpp). Those entries are already
-// in the lattice's pattern (every vertex of the ring is a hinge apex, whose block couples its
+// Jacobian. The lattice's analytic Jacobian (lattice.hpp) plus, per vertex, the 3 x 5 block
+// d(F^profile, r_v F_t) / d(r_v, v_v, omega_v) of the contact law (contact.hpp) and the lock's
+// 5 x 10 block over (r_v, r_end, psi_v) and their rates: with B = d beta / d(r_v, r_end, psi)
+// = (-g, g, -1) and Hb its derivative (the arm angle's Hessian), the generalised force -T B
+// has d/dz = -B (k_r B + c_r Hb z')^T - T Hb and d/dz' = -c_r B B^T. With discs the Newton
+// matrix (40 states) is dense; for point vertices the contact's entries are already in the
+// lattice's sparse pattern (every vertex of the ring is a hinge apex, whose block couples its
 // own position and velocity), so the pattern is the lattice's with empty quadrature columns;
 // the constructor checks it.
 //
 // Observables, over "the window", the last `window` seconds of the run (its samples, every
 // sample_dt; rates are least-squares slopes over them (reductions.hpp: the wheel bounces, so
-// the difference of two end samples would carry a bounce's height), energy terms are
-// differences between the first and the last sample):
+// the difference of two end samples would carry a bounce's height), with standard errors by
+// batch means over `batches` equal batches of the window (reductions.hpp, slope_error: the
+// speed is intermittent, so one window's rate alone says nothing of its spread); energy
+// terms are differences between the first and the last sample):
 //   speed            progress of the centre of mass along u per second (m/s; > 0 uphill for
-//                    alpha > 0: to the right)
+//                    alpha > 0: to the right); speed_error its batch-means standard error
 //   height_rate      y_cm per second: the climb against g_eff in the table plane (m/s)
 //   altitude_rate    the true altitude per second, height_rate g_eff / g0 (g0 = 9.80665:
-//                    the table plane rises by sin 6 deg = g_eff / g0 per metre of y), m/s
+//                    the table plane rises by sin 6 deg = g_eff / g0 per metre of y), m/s;
+//                    altitude_rate_error its batch-means standard error
 //   roll_rate        the hexagon's orientation per second (rad/s; < 0: turning clockwise,
 //                    as a wheel rolling to the right)
 //   amplitude        window average of A = sqrt(S1^2 + S2^2) (rad)
@@ -93,6 +122,7 @@
 
 #include "error.hpp"
 #include "geometry.hpp"
+#include "hardware.hpp"
 #include "hexagon_wheel.hpp"
 #include "reductions.hpp"
 
@@ -120,7 +150,7 @@ constexpr double kStillPhaseRate = 0.1;
 
 /// The observables of one run (file comment); NaN until set.
 struct Observables {
-  double speed = kNaN, height_rate = kNaN, altitude_rate = kNaN, roll_rate = kNaN, amplitude = kNaN,
+  double speed = kNaN, speed_error = kNaN, height_rate = kNaN, altitude_rate_error = kNaN, altitude_rate = kNaN, roll_rate = kNaN, amplitude = kNaN,
          phase_velocity = kNaN, rotation_sense = kNaN, motor_work = kNaN, damper_work = kNaN,
          contact_work = kNaN, friction_work = kNaN, potential_gain = kNaN, kinetic_change = kNaN,
          elastic_change = kNaN, energy_residual = kNaN, contacts = kNaN, max_bond_strain = kNaN;
@@ -160,8 +190,21 @@ const ParameterTable<ClimbingWheelParameters>& parameter_table() {
                                "(docs/physics/climbing-wheel.md)",
                    .slip_velocity = "a passive wheel creeps down at v_s atanh(tan alpha / mu)"}),
               &P::contact)
+          .add(&P::disc_inertia, "disc_inertia", hardware::kVertexDiscInertia, "kg m^2",
+               non_negative,
+               "I_d: a vertex disc's moment of inertia about its axis (m r_v^2 / 2, a uniform "
+               "cylinder; 0: point vertices)")
+          .add(&P::disc_arm, "disc_arm", 1.0, "1", within(-1.0, 1.0),
+               "+1 / -1: each disc fixed to its arm to the next / previous vertex "
+               "(counter-clockwise / clockwise); 0: on a bearing (must be -1, 0 or 1)")
+          .add(&P::launch_kappa_a, "launch_kappa_a", 0.0, "N m/rad", any_value,
+               "the motors' kappa_a before launch_time (a rolling start for kappa_a)")
+          .add(&P::launch_time, "launch_time", 0.0, "s", non_negative,
+               "when the motors switch from launch_kappa_a to kappa_a (0: no launch)")
           .add(&P::window, "window", 5.0, "s", non_negative,
-               "late-time window of the speed, rates, cycle and energy terms");
+               "late-time window of the speed, rates, cycle and energy terms")
+          .add(&P::batches, "batches", 5.0, "1", within(2.0, 1000.0),
+               "batches of the window for the rates' standard errors (batch means)");
   return table;
 }
 
@@ -172,10 +215,14 @@ const QuantityTable<Observables>& observable_table() {
           .add(&O::speed, "speed", "m/s",
                "progress of the centre of mass along the incline per second (> 0: uphill for "
                "profile_angle > 0)")
+          .add(&O::speed_error, "speed_error", "m/s",
+               "standard error of speed by batch means over the window's batches")
           .add(&O::height_rate, "height_rate", "m/s",
                "rise of the centre of mass against g_eff per second (table plane)")
           .add(&O::altitude_rate, "altitude_rate", "m/s",
                "true altitude gained per second: height_rate g_eff / 9.80665")
+          .add(&O::altitude_rate_error, "altitude_rate_error", "m/s",
+               "standard error of altitude_rate by batch means over the window's batches")
           .add(&O::roll_rate, "roll_rate", "rad/s",
                "turning of the hexagon per second (< 0: clockwise)")
           .add(&O::amplitude, "amplitude", "rad", "window average of A = sqrt(S1^2 + S2^2)")
@@ -259,9 +306,12 @@ class ClimbObserver final : public Observer {
     out.max_bond_strain = largest_strain_;
     if (late_.size() < 2) return observable_table().write(out, values);
     const Late &first = late_.front(), &last = late_.back();
+    const double to_altitude = wheel_.effective_gravity() / kStandardGravity;
     out.speed = slope(late_, &Late::progress);
+    out.speed_error = slope_error(late_, &Late::progress, wheel_.rate_batches());
     out.height_rate = slope(late_, &Late::height);
-    out.altitude_rate = out.height_rate * wheel_.effective_gravity() / kStandardGravity;
+    out.altitude_rate = out.height_rate * to_altitude;
+    out.altitude_rate_error = slope_error(late_, &Late::height, wheel_.rate_batches()) * to_altitude;
     out.roll_rate = slope(late_, &Late::turned);
     out.amplitude = sample_mean(late_, &Late::amplitude);
     const double rate = sample_mean(late_, &Late::cross) / sample_mean(late_, &Late::squared);
@@ -327,20 +377,53 @@ std::vector<Vec2> climbing_profile(const ClimbingWheelParameters& p) {
 ClimbingWheel::ClimbingWheel(const ParameterValues& values)
     : ClimbingWheel(parameter_table().read(values)) {}
 
+namespace {
+
+/// The parameters with the motors' gain replaced by the launch's.
+ClimbingWheelParameters at_launch(ClimbingWheelParameters p) {
+  p.material.kappa_a = p.launch_kappa_a;
+  return p;
+}
+
+/// Hessian of the polar angle of d (its gradient is z x d / |d|^2), as in lattice.cpp.
+Eigen::Matrix2d polar_hessian(const Vec2& d) {
+  const double q = d.squaredNorm(), xy = 2.0 * d.x() * d.y(), yx = d.y() * d.y() - d.x() * d.x();
+  Eigen::Matrix2d h;
+  h << xy, yx, yx, -xy;
+  return h / (q * q);
+}
+
+}  // namespace
+
 ClimbingWheel::ClimbingWheel(const ClimbingWheelParameters& p)
     : LatticeModel(climbing_lattice(p)),
       profile_(climbing_profile(p)),
       law_(p.contact),
       uphill_(std::cos(p.profile_angle * kDegree), std::sin(p.profile_angle * kDegree)),
       g_eff_(p.g_eff),
-      window_(p.window) {
+      window_(p.window),
+      batches_(static_cast<std::size_t>(p.batches)),
+      launch_(p.launch_time > 0.0 ? climbing_lattice(at_launch(p)) : nullptr),
+      launch_time_(p.launch_time),
+      disc_inertia_(p.disc_inertia),
+      disc_arm_(p.disc_arm) {
+  if (p.disc_arm != std::round(p.disc_arm) || p.batches != std::round(p.batches)) {
+    throw ModelError("climbing_wheel: disc_arm must be -1, 0 or 1 and batches a whole number");
+  }
   const Lattice& l = lattice();
+  // The locks ring at the bonds' own frequency sqrt(k / m), critically damped (file comment).
+  const double mass = l.geometry().vertices.front().mass;
+  lock_stiffness_ = p.material.bond_stiffness * disc_inertia_ / mass;
+  lock_damping_ = 2.0 * std::sqrt(lock_stiffness_ * disc_inertia_);
   start_.resize(l.state_size());
   l.rest_state(start_);
   const Vec2 centre = centre_of_mass(start_);
   for (int v = 0; v < kSides; ++v) {
     const Vec2 r = l.position(v, start_) - centre;
     start_angle_.push_back(std::atan2(r.y(), r.x()));
+    const int end = disc_arm_end(v);
+    const Vec2 arm = end < 0 ? Vec2(1.0, 0.0) : Vec2(l.position(end, start_) - l.position(v, start_));
+    arm_start_.push_back(std::atan2(arm.y(), arm.x()));
   }
   // Pattern positions of each vertex's contact block (file comment: all in the lattice's).
   const SparsityPattern& pattern = l.sparsity();
@@ -369,6 +452,26 @@ void ClimbingWheel::initial_state(std::span<double> y) const {
   std::fill(y.begin() + static_cast<std::ptrdiff_t>(start_.size()), y.end(), 0.0);
 }
 
+int ClimbingWheel::disc_arm_end(int vertex) const {
+  if (disc_count() == 0 || disc_arm_ == 0.0) return -1;
+  return (vertex + (disc_arm_ > 0.0 ? 1 : kSides - 1)) % kSides;
+}
+
+DiscLock ClimbingWheel::lock(int vertex, std::span<const double> y) const {
+  DiscLock lock;
+  const int end = disc_arm_end(vertex);
+  if (end < 0) return lock;
+  const Lattice& l = lattice();
+  const Vec2 d = l.position(end, y) - l.position(vertex, y);
+  const double held = arm_start_[static_cast<std::size_t>(vertex)] + y[disc_angle(vertex)];
+  const Vec2 e(std::cos(held), std::sin(held));  // where the disc holds the arm
+  lock.twist = std::atan2(cross(e, d), e.dot(d));
+  const Vec2 grad = Vec2(-d.y(), d.x()) / d.squaredNorm();
+  lock.rate = grad.dot(l.velocity(end, y) - l.velocity(vertex, y)) - y[disc_spin(vertex)];
+  lock.torque = lock_stiffness_ * lock.twist + lock_damping_ * lock.rate;
+  return lock;
+}
+
 ProfileContact ClimbingWheel::contact(int vertex, std::span<const double> y,
                                       bool with_jacobian) const {
   const Lattice& l = lattice();
@@ -376,78 +479,168 @@ ProfileContact ClimbingWheel::contact(int vertex, std::span<const double> y,
   motion.r = l.position(vertex, y);
   motion.v = l.velocity(vertex, y);
   motion.X = motion.V = Vec2::Zero();
-  const ContactGeometry g =
-      profile_geometry(profile_, motion.r, l.geometry().vertices[vertex].radius);
+  const double radius = l.geometry().vertices[vertex].radius;
+  if (disc_count() > 0) {
+    motion.disc_radius = radius;
+    motion.disc_spin = y[disc_spin(vertex)];
+  }
+  const ContactGeometry g = profile_geometry(profile_, motion.r, radius);
   ContactResponse response;
   contact_response(law_, g, motion, with_jacobian, response);
   ProfileContact c;
   c.touching = response.touching;
   if (!c.touching) return c;
   c.force = response.force.head<2>();
+  c.torque = response.disc_torque;
   const Vec2 tangent(-g.normal.y(), g.normal.x());
   const double closing = -g.normal.dot(motion.v);  // delta'
   c.normal_loss = (c.force.dot(g.normal) - contact_load(law_, g.gap)) * closing;
-  c.friction_loss = -c.force.dot(tangent) * tangent.dot(motion.v);
+  // The rim's slip: -F.t v_t = -F.t (t.v) - torque omega (contact.hpp).
+  c.friction_loss = -c.force.dot(tangent) * tangent.dot(motion.v) - c.torque * motion.disc_spin;
   c.energy = contact_energy(law_, g.gap);
   if (with_jacobian) {
-    c.jacobian.leftCols<2>() = response.jacobian.block<2, 2>(0, 0);
-    c.jacobian.rightCols<2>() = response.jacobian.block<2, 2>(0, kContactCoordinates);
+    c.jacobian.block<2, 2>(0, 0) = response.jacobian.block<2, 2>(0, 0);
+    c.jacobian.block<2, 2>(0, 2) = response.jacobian.block<2, 2>(0, kContactCoordinates);
+    c.jacobian.block<2, 1>(0, 4) = response.force_by_spin.head<2>();
+    c.jacobian.block<1, 2>(2, 0) = response.disc_torque_jacobian.segment<2>(0);
+    c.jacobian.block<1, 2>(2, 2) = response.disc_torque_jacobian.segment<2>(kContactCoordinates);
+    c.jacobian(2, 4) = response.disc_torque_by_spin;
   }
   return c;
 }
 
-void ClimbingWheel::rhs(double, std::span<const double> y, std::span<double> dydt) const {
-  const Lattice& l = lattice();
+void ClimbingWheel::rhs(double t, std::span<const double> y, std::span<double> dydt) const {
+  const Lattice& l = driven(t);
   const std::size_t n = l.state_size(), P = l.coordinates();
   std::array<HingeState, kSides> hinges{};
   l.rhs(y.first(n), dydt.first(n), hinges);  // the motor and damper powers reuse the states
   std::array<double, kClimbQuadratures> rate{};
-  for (int v = 0; v < kSides; ++v) {
-    const ProfileContact c = contact(v, y, false);
-    if (!c.touching) continue;
+  const auto push = [&](int v, const Vec2& force) {
     const double inverse_mass = 1.0 / l.geometry().vertices[v].mass;
     for (int axis = 0; axis < 2; ++axis) {
-      dydt[P + static_cast<std::size_t>(l.coordinate(v, axis))] += inverse_mass * c.force[axis];
+      dydt[P + static_cast<std::size_t>(l.coordinate(v, axis))] += inverse_mass * force[axis];
     }
-    rate[climb_contact_work] += c.normal_loss;
-    rate[climb_friction_work] += c.friction_loss;
+  };
+  for (int v = 0; v < kSides; ++v) {
+    double disc_torque = 0.0;
+    const ProfileContact c = contact(v, y, false);
+    if (c.touching) {
+      push(v, c.force);
+      disc_torque += c.torque;
+      rate[climb_contact_work] += c.normal_loss;
+      rate[climb_friction_work] += c.friction_loss;
+    }
+    if (disc_count() == 0) continue;
+    const int end = disc_arm_end(v);
+    if (end >= 0) {  // T on the disc, -T on its arm: the couple -/+ T grad on its two ends
+      const DiscLock k = lock(v, y);
+      const Vec2 d = l.position(end, y) - l.position(v, y);
+      const Vec2 grad = Vec2(-d.y(), d.x()) / d.squaredNorm();
+      push(end, -k.torque * grad);
+      push(v, k.torque * grad);
+      disc_torque += k.torque;
+      rate[climb_damper_work] += lock_damping_ * k.rate * k.rate;
+    }
+    dydt[disc_angle(v)] = y[disc_spin(v)];
+    dydt[disc_spin(v)] = disc_torque / disc_inertia_;
   }
   const Lattice::Power power = l.power(y.first(n), hinges);
   rate[climb_motor_work] = power.motors;
-  rate[climb_damper_work] = power.dampers;
-  std::copy(rate.begin(), rate.end(), dydt.begin() + static_cast<std::ptrdiff_t>(n));
+  rate[climb_damper_work] += power.dampers;
+  std::copy(rate.begin(), rate.end(), dydt.begin() + static_cast<std::ptrdiff_t>(quadrature(climb_motor_work)));
 }
 
-void ClimbingWheel::dense_jacobian(double, std::span<const double> y,
-                                   Eigen::Ref<Eigen::MatrixXd> jac) const {
+void ClimbingWheel::add_lock_jacobian(int vertex, std::span<const double> y,
+                                      Eigen::Ref<Eigen::MatrixXd> jac) const {
+  // Q = -T B over z = (r_v, r_end, psi), B = d beta / d z = (-g, g, -1), with
+  // dQ/dz = -B (k_r B + c_r Hb z')^T - T Hb and dQ/dz' = -c_r B B^T (file comment).
+  const int end = disc_arm_end(vertex);
   const Lattice& l = lattice();
+  const auto P = static_cast<Eigen::Index>(l.coordinates());
+  const Vec2 d = l.position(end, y) - l.position(vertex, y);
+  const Vec2 grad = Vec2(-d.y(), d.x()) / d.squaredNorm();
+  const Eigen::Matrix2d h = polar_hessian(d);
+  using Vec5 = Eigen::Matrix<double, 5, 1>;
+  using Mat5 = Eigen::Matrix<double, 5, 5>;
+  Vec5 B;
+  B << -grad, grad, -1.0;
+  Mat5 Hb = Mat5::Zero();
+  Hb.block<2, 2>(0, 0) = h;
+  Hb.block<2, 2>(0, 2) = -h;
+  Hb.block<2, 2>(2, 0) = -h;
+  Hb.block<2, 2>(2, 2) = h;
+  Vec5 zdot;
+  zdot << l.velocity(vertex, y), l.velocity(end, y), y[disc_spin(vertex)];
+  const DiscLock k = lock(vertex, y);
+  const Vec5 dT = lock_stiffness_ * B + lock_damping_ * (Hb * zdot);
+  const Mat5 by_position = -B * dT.transpose() - k.torque * Hb;
+  const Mat5 by_velocity = -lock_damping_ * B * B.transpose();
+  std::array<Eigen::Index, 5> rows{}, positions{}, velocities{};
+  for (int axis = 0; axis < 2; ++axis) {
+    positions[axis] = l.coordinate(vertex, axis);
+    positions[2 + axis] = l.coordinate(end, axis);
+  }
+  positions[4] = static_cast<Eigen::Index>(disc_angle(vertex));
+  for (int e = 0; e < 4; ++e) {
+    velocities[e] = P + positions[e];
+    rows[e] = P + positions[e];
+  }
+  velocities[4] = static_cast<Eigen::Index>(disc_spin(vertex));
+  rows[4] = velocities[4];
+  for (int r = 0; r < 5; ++r) {
+    const double inverse = r < 4 ? 1.0 / l.geometry().vertices[r < 2 ? vertex : end].mass
+                                 : 1.0 / disc_inertia_;
+    for (int c = 0; c < 5; ++c) {
+      jac(rows[r], positions[c]) += inverse * by_position(r, c);
+      jac(rows[r], velocities[c]) += inverse * by_velocity(r, c);
+    }
+  }
+}
+
+void ClimbingWheel::dense_jacobian(double t, std::span<const double> y,
+                                   Eigen::Ref<Eigen::MatrixXd> jac) const {
+  const Lattice& l = driven(t);
   const auto n = static_cast<Eigen::Index>(l.state_size());
   const auto P = static_cast<Eigen::Index>(l.coordinates());
   jac.setZero();
   l.dense_jacobian(y.first(l.state_size()), jac.topLeftCorner(n, n));
   for (int v = 0; v < kSides; ++v) {
     const ProfileContact c = contact(v, y, true);
-    if (!c.touching) continue;
-    const double inverse_mass = 1.0 / l.geometry().vertices[v].mass;
-    for (int row = 0; row < 2; ++row) {
-      for (int col = 0; col < 4; ++col) {
-        jac(P + l.coordinate(v, row), (col < 2 ? 0 : P) + l.coordinate(v, col % 2)) +=
-            inverse_mass * c.jacobian(row, col);
+    const auto spin = static_cast<Eigen::Index>(disc_count() > 0 ? disc_spin(v) : 0);
+    if (c.touching) {
+      const double inverse_mass = 1.0 / l.geometry().vertices[v].mass;
+      for (int row = 0; row < 2; ++row) {
+        for (int col = 0; col < 4; ++col) {
+          jac(P + l.coordinate(v, row), (col < 2 ? 0 : P) + l.coordinate(v, col % 2)) +=
+              inverse_mass * c.jacobian(row, col);
+        }
+        if (disc_count() > 0) jac(P + l.coordinate(v, row), spin) += inverse_mass * c.jacobian(row, 4);
+      }
+      if (disc_count() > 0) {
+        for (int col = 0; col < 4; ++col) {
+          jac(spin, (col < 2 ? 0 : P) + l.coordinate(v, col % 2)) += c.jacobian(2, col) / disc_inertia_;
+        }
+        jac(spin, spin) += c.jacobian(2, 4) / disc_inertia_;
       }
     }
+    if (disc_count() == 0) continue;
+    jac(static_cast<Eigen::Index>(disc_angle(v)), spin) = 1.0;
+    if (disc_arm_end(v) >= 0) add_lock_jacobian(v, y, jac);
   }
 }
 
 std::optional<SparsityPattern> ClimbingWheel::sparsity() const {
+  if (disc_count() > 0) return std::nullopt;
   SparsityPattern pattern = lattice().sparsity();
   pattern.size += kClimbQuadratures;  // empty columns: nothing depends on the quadratures
   pattern.col_start.insert(pattern.col_start.end(), kClimbQuadratures, pattern.col_start.back());
   return pattern;
 }
 
-void ClimbingWheel::sparse_jacobian(double, std::span<const double> y,
+void ClimbingWheel::sparse_jacobian(double t, std::span<const double> y,
                                     std::span<double> values) const {
-  const Lattice& l = lattice();
+  if (disc_count() > 0) throw ModelError("climbing_wheel: no sparse Jacobian with vertex discs");
+  const Lattice& l = driven(t);
   l.sparse_jacobian(y.first(l.state_size()), values);
   for (int v = 0; v < kSides; ++v) {
     const ProfileContact c = contact(v, y, true);
@@ -464,15 +657,21 @@ ClimbEnergy ClimbingWheel::energy(std::span<const double> y) const {
   const Lattice& l = lattice();
   ClimbEnergy e;
   double mass = 0.0;
+  double lattice_kinetic = 0.0;
   for (int v = 0; v < kSides; ++v) {
     const double m = l.geometry().vertices[v].mass;
     mass += m;
-    e.kinetic += 0.5 * m * l.velocity(v, y).squaredNorm();
+    lattice_kinetic += 0.5 * m * l.velocity(v, y).squaredNorm();
     e.elastic += contact(v, y, false).energy;
+    if (disc_count() == 0) continue;
+    e.kinetic += 0.5 * disc_inertia_ * y[disc_spin(v)] * y[disc_spin(v)];
+    const double twist = lock(v, y).twist;
+    e.elastic += 0.5 * lock_stiffness_ * twist * twist;
   }
+  e.kinetic += lattice_kinetic;
   e.potential = mass * g_eff_ * centre_of_mass(y).y();
   // The lattice's energy holds kinetic, bond, hinge and gravitational terms.
-  e.elastic += l.energy(y.first(l.state_size())) - e.kinetic - e.potential;
+  e.elastic += l.energy(y.first(l.state_size())) - lattice_kinetic - e.potential;
   return e;
 }
 

@@ -33,7 +33,12 @@ struct ClimbingWheelParameters {
   double profile_angle, profile_behind, profile_ahead;       ///< deg, m, m
   double terrain_height, terrain_wavelength, terrain_start;  ///< m
   ContactLaw contact;  ///< the profile's contact with the vertices
-  double window;       ///< s
+  double disc_inertia;  ///< I_d of a vertex about its axis, kg m^2 (0: point vertices)
+  double disc_arm;      ///< +1 / -1: each disc fixed to its arm to the next / previous vertex
+                        ///< (counter-clockwise / clockwise); 0: each disc on a bearing
+  double launch_kappa_a, launch_time;  ///< N m/rad, s: the motors' gain before launch_time
+  double window;                       ///< s
+  double batches;                      ///< batches of the window for the rates' errors
 };
 
 /// The polyline of the profile the parameters describe (climbing_wheel.cpp): an incline of
@@ -42,10 +47,10 @@ struct ClimbingWheelParameters {
 /// right (the wheel is above it).
 std::vector<Eigen::Vector2d> climbing_profile(const ClimbingWheelParameters& parameters);
 
-/// The integrals carried in the state after the lattice's coordinates.
+/// The integrals carried at the end of the state (after the lattice's and the discs').
 enum ClimbQuadrature : std::size_t {
   climb_motor_work = 0,     ///< W_m = int sum_h tau_a_h dtheta_h' dt, J
-  climb_damper_work = 1,    ///< int (sum_h Gamma dtheta_h'^2 + sum_b c_b stretch'^2) dt, J
+  climb_damper_work = 1,    ///< int (hinge, bond and disc-lock dashpots' power) dt, J
   climb_contact_work = 2,   ///< int sum_v c_c f'(delta) delta'^2 dt (normal dashpots), J
   climb_friction_work = 3,  ///< int sum_v mu k_c f(delta) tanh(v_t/v_s) v_t dt (>= 0), J
   kClimbQuadratures = 4,
@@ -58,8 +63,17 @@ struct ProfileContact {
   double normal_loss = 0.0;                         ///< power dissipated by the normal dashpot, W
   double friction_loss = 0.0;                       ///< power dissipated by friction, W (>= 0)
   double energy = 0.0;                              ///< elastic energy of the contact, J
-  /// dF / d(x, y, vx, vy) of the vertex (with_jacobian only).
-  Eigen::Matrix<double, 2, 4> jacobian = Eigen::Matrix<double, 2, 4>::Zero();
+  double torque = 0.0;  ///< friction's torque r_v F_t on the vertex disc, N m (0: no discs)
+  /// d(F, torque) / d(x, y, vx, vy, omega) of the vertex and its disc (with_jacobian only).
+  Eigen::Matrix<double, 3, 5> jacobian = Eigen::Matrix<double, 3, 5>::Zero();
+};
+
+/// The lock of one vertex disc to its arm (climbing_wheel.cpp): the torsional spring and
+/// dashpot between the disc's angle and the arm's direction.
+struct DiscLock {
+  double twist = 0.0;   ///< beta: the arm's turn since t = 0 minus the disc's, rad
+  double rate = 0.0;    ///< beta', rad/s
+  double torque = 0.0;  ///< T = k_r beta + c_r beta' on the disc (-T on the arm), N m
 };
 
 /// The energy of a state split into the terms of the balance (J).
@@ -76,11 +90,15 @@ class ClimbingWheel final : public LatticeModel {
   explicit ClimbingWheel(const ParameterValues& values);
   explicit ClimbingWheel(const ClimbingWheelParameters& parameters);
 
-  std::size_t state_size() const override { return lattice().state_size() + kClimbQuadratures; }
+  std::size_t state_size() const override {
+    return lattice().state_size() + 2 * disc_count() + kClimbQuadratures;
+  }
   void initial_state(std::span<double> y) const override;
   void rhs(double t, std::span<const double> y, std::span<double> dydt) const override;
   void dense_jacobian(double t, std::span<const double> y,
                       Eigen::Ref<Eigen::MatrixXd> jac) const override;
+  /// The lattice's pattern with empty quadrature columns; none with discs (the dense Newton
+  /// matrix of 40 states is solved directly).
   std::optional<SparsityPattern> sparsity() const override;
   std::size_t quadratures() const override { return kClimbQuadratures; }
   void sparse_jacobian(double t, std::span<const double> y,
@@ -95,8 +113,21 @@ class ClimbingWheel final : public LatticeModel {
   const Eigen::Vector2d& uphill() const { return uphill_; }
   double effective_gravity() const { return g_eff_; }
   double observation_window() const { return window_; }
+  std::size_t rate_batches() const { return batches_; }
 
-  std::size_t quadrature(ClimbQuadrature q) const { return lattice().state_size() + q; }
+  std::size_t quadrature(ClimbQuadrature q) const {
+    return lattice().state_size() + 2 * disc_count() + q;
+  }
+  /// Vertex discs in the state: 6, or 0 for point vertices (disc_inertia = 0).
+  std::size_t disc_count() const { return disc_inertia_ > 0.0 ? 6 : 0; }
+  /// Index in y of vertex v's disc angle psi_v (its spin omega_v follows the six angles).
+  std::size_t disc_angle(int vertex) const {
+    return lattice().state_size() + static_cast<std::size_t>(vertex);
+  }
+  std::size_t disc_spin(int vertex) const { return disc_angle(vertex) + disc_count(); }
+  /// The vertex whose arm holds vertex v's disc, or -1 (point vertex or bearing).
+  int disc_arm_end(int vertex) const;
+  DiscLock lock(int vertex, std::span<const double> y) const;
   ProfileContact contact(int vertex, std::span<const double> y, bool with_jacobian) const;
   ClimbEnergy energy(std::span<const double> y) const;
   Eigen::Vector2d centre_of_mass(std::span<const double> y) const;
@@ -107,10 +138,21 @@ class ClimbingWheel final : public LatticeModel {
   double orientation(std::span<const double> y) const;
 
  private:
+  /// The lattice the equations use at time t: the launch gain's before launch_time.
+  const Lattice& driven(double t) const { return t < launch_time_ ? *launch_ : lattice(); }
+  void add_lock_jacobian(int vertex, std::span<const double> y,
+                         Eigen::Ref<Eigen::MatrixXd> jac) const;
+
   std::vector<Eigen::Vector2d> profile_;
   ContactLaw law_;
   Eigen::Vector2d uphill_;
   double g_eff_, window_;
+  std::size_t batches_;
+  std::shared_ptr<const Lattice> launch_;
+  double launch_time_;
+  double disc_inertia_, disc_arm_;
+  double lock_stiffness_, lock_damping_;  ///< k_r, c_r of the disc locks (file comment)
+  std::vector<double> arm_start_;         ///< per vertex: polar angle of its arm at t = 0
   std::vector<double> start_;                ///< the lattice part of y(0)
   std::vector<double> start_angle_;          ///< per vertex: polar angle about the centre at t = 0
   std::vector<std::int64_t> contact_slots_;  ///< per vertex: 2 x 4 pattern positions, row-major

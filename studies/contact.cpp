@@ -97,6 +97,27 @@ struct Ramp {
   }
 };
 
+/// The non-negative normal force N = E sigma(1 + D/E) of the elastic part E = k_c f(delta) > 0
+/// and the dashpot's D = c_c f'(delta) delta' (contact.hpp), with its two partial
+/// derivatives: sigma(u) = R(u + 1/2), R the onset ramp at unit length, is u for u >= 1/2 (the
+/// dashpot unchanged while it removes less than half the elastic force) and 0 for u <= -1/2.
+/// The branches compare D with E, so no ratio overflows as E -> 0 at lift-off.
+struct NormalForce {
+  double value = 0.0, d_elastic = 0.0, d_dashpot = 0.0;
+  NormalForce(double elastic, double dashpot) {
+    if (dashpot >= -0.5 * elastic) {
+      value = elastic + dashpot;
+      d_elastic = d_dashpot = 1.0;
+    } else if (dashpot > -1.5 * elastic) {
+      const double u = 1.0 + dashpot / elastic;
+      const Ramp sigma(u + 0.5, 1.0);
+      value = elastic * sigma.f;
+      d_elastic = sigma.f - sigma.df * (u - 1.0);
+      d_dashpot = sigma.df;
+    }
+  }
+};
+
 /// The law's meaning of a parameter, then the model's note on it.
 std::string with_note(std::string meaning, const std::string& note) {
   return note.empty() ? meaning : meaning + "; " + note;
@@ -245,9 +266,15 @@ void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
                       const ContactMotion& m, bool with_jacobian, ContactResponse& out) {
   const double delta = -geometry.gap;
   out.touching = delta > 0.0;
+  out.disc_torque = 0.0;
   if (!out.touching) {
     out.force.setZero();
-    if (with_jacobian) out.jacobian.setZero();
+    if (with_jacobian) {
+      out.jacobian.setZero();
+      out.disc_torque_jacobian.setZero();
+      out.force_by_spin.setZero();
+      out.disc_torque_by_spin = 0.0;
+    }
     return;
   }
   const Ramp ramp(delta, law.smoothing);
@@ -257,14 +284,16 @@ void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
   const Vec2& n = geometry.normal;
   const Vec2 t = J * n;
   const double rate = -n.dot(v_rel);
-  const double slip = t.dot(v_rel);
-  const double normal_force = law.stiffness * ramp.f + law.damping * ramp.df * rate;
-  const double load = law.stiffness * ramp.f;
+  const double slip = t.dot(v_rel) - m.disc_radius * m.disc_spin;
+  const double elastic = law.stiffness * ramp.f;
+  const NormalForce normal(elastic, law.damping * ramp.df * rate);
+  const double normal_force = normal.value;
   const double slide = law.friction > 0.0 ? std::tanh(slip / law.slip_velocity) : 0.0;
-  const double friction_force = law.friction * load * slide;
+  const double friction_force = law.friction * normal_force * slide;
   const Vec2 F = normal_force * n - friction_force * t;
   const double torque = -(lever.x() * F.y() - lever.y() * F.x());
   out.force << F, -F, torque;
+  out.disc_torque = m.disc_radius * friction_force;
   if (!with_jacobian) return;
 
   // Derivatives of the intermediate quantities with respect to (z, z').
@@ -281,13 +310,13 @@ void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
   const Mat2x10 dt = J * dn;
   const Row10 d_rate = -(v_rel.transpose() * dn + n.transpose() * dv_rel);
   const Row10 d_slip = v_rel.transpose() * dt + t.transpose() * dv_rel;
-  const Row10 d_normal = (law.stiffness * ramp.df + law.damping * ramp.ddf * rate) * d_delta +
-                         law.damping * ramp.df * d_rate;
-  const Row10 d_load = law.stiffness * ramp.df * d_delta;
+  const Row10 d_normal =
+      normal.d_elastic * law.stiffness * ramp.df * d_delta +
+      normal.d_dashpot * law.damping * (ramp.ddf * rate * d_delta + ramp.df * d_rate);
   Row10 d_friction = Row10::Zero();
   if (law.friction > 0.0) {
-    d_friction =
-        law.friction * (slide * d_load + load * (1.0 - slide * slide) / law.slip_velocity * d_slip);
+    d_friction = law.friction * (slide * d_normal + normal_force * (1.0 - slide * slide) /
+                                                        law.slip_velocity * d_slip);
   }
   const Mat2x10 dF = n * d_normal + normal_force * dn - t * d_friction - friction_force * dt;
   Mat2x10 d_lever = Mat2x10::Zero();
@@ -297,6 +326,15 @@ void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
   out.jacobian.middleRows<2>(2) = -dF;
   out.jacobian.row(4) = -(lever.x() * dF.row(1) - lever.y() * dF.row(0) + F.y() * d_lever.row(0) -
                           F.x() * d_lever.row(1));
+  // The disc's spin enters through the slip alone (d slip / d omega = -r_d).
+  out.disc_torque_jacobian = m.disc_radius * d_friction;
+  const double friction_by_spin =
+      law.friction > 0.0 ? -law.friction * normal_force * (1.0 - slide * slide) /
+                               law.slip_velocity * m.disc_radius
+                         : 0.0;
+  const Vec2 F_by_spin = -friction_by_spin * t;
+  out.force_by_spin << F_by_spin, -F_by_spin, -(lever.x() * F_by_spin.y() - lever.y() * F_by_spin.x());
+  out.disc_torque_by_spin = m.disc_radius * friction_by_spin;
 }
 
 double contact_load(const ContactLaw& law, double gap) {

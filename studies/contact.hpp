@@ -19,18 +19,30 @@
 //                                     u = 0 and u = 1)
 // a linear spring and dashpot whose onset is smoothed over the length eps: the elastic force
 // is C3 in the position, the dashpot's C2, so there is no force jump for a vertex arriving at
-// speed and the Jacobian is continuous too. The smoothness is for the integrator: with the
+// speed and the Jacobian is continuous too. The normal force only pushes: with the elastic part
+// E = k_c f(delta) and the dashpot's D = c_c f'(delta) delta',
+//   N = E sigma(1 + D/E),   sigma(u) = R(u + 1/2),  R(x) = F(x) on (0, 1), x - 1/2 beyond, 0 below,
+// so N = E + D wherever the dashpot removes less than half the elastic force (sigma(u) = u for
+// u >= 1/2), N = 0 where it would remove more than 3/2 of it, and N >= 0, C1 in (delta,
+// delta') in between; at lift-off (E -> 0 while opening) N vanishes with E instead of pulling.
+// N - E has the sign of delta', so the normal force still only dissipates. The smoothness is for the integrator: with the
 // former quadratic onset (f C1, f'' jumping at 0 and eps) BDF failed its error test at every
 // touch; this onset takes 7-25% fewer steps and is nearer the hard limit eps -> 0
 // (bench/README.md#contact-onset). For eps much smaller than the penetration, the
 // restitution is that of the linear
-// spring-dashpot, e = exp(-pi zeta / sqrt(1 - zeta^2)), zeta = c_c / (2 sqrt(k_c m)); like
-// it, the dashpot may pull briefly at the end of a contact.
-//   F_t = -mu k_c f(delta) tanh(v_t / v_s)              regularised Coulomb friction
-// along the tangent t = z x n, with v_t = t.v_rel the slip velocity. The friction load is the
-// elastic part k_c f(delta) >= 0 of the normal force, so the bound mu N never changes sign
-// (the dashpot part would make it negative while a contact opens). Friction always
-// dissipates: F_t v_t <= 0.
+// spring-dashpot, e = exp(-pi zeta / sqrt(1 - zeta^2)), zeta = c_c / (2 sqrt(k_c m)), while
+// the dashpot removes less than half the elastic force (at the end of a contact the clamp
+// above holds N >= 0, where the bare spring-dashpot would pull).
+//   F_t = -mu N tanh(v_t / v_s)                          regularised Coulomb friction
+// along the tangent t = z x n, with v_t the slip velocity of the contact point. Friction
+// always dissipates: F_t v_t <= 0.
+//
+// Vertex discs. A vertex that is a disc of radius r_d spinning at omega touches the obstacle
+// at its rim, c = r - r_d n, whose velocity is v + omega z x (c - r) = v - r_d omega t: the
+// slip is v_t = t.v_rel - r_d omega, and friction, acting at c, puts the torque
+// (c - r) x (-F_t t) = r_d F_t on the disc; the power F.v + r_d F_t omega = -F_t v_t <= 0. A
+// point vertex has r_d = 0. Discs are for fixed obstacles (walls, profiles: V = 0, Omega = 0);
+// against a moving body the reaction's lever would be c - X, not r - X.
 //
 // Relative velocity and the reaction on a body. The reaction -F on a body acts along a line
 // through the vertex centre r, so the torque about the body's centre of mass X is
@@ -142,8 +154,10 @@ ContactGeometry profile_geometry(const std::vector<Eigen::Vector2d>& points,
 /// The velocities of a contact's coordinates (a wall has X = V = 0, Omega = 0).
 struct ContactMotion {
   Eigen::Vector2d r, v;  ///< vertex centre and velocity
-  Eigen::Vector2d X, V;  ///< body centre of mass and velocity
-  double spin = 0.0;     ///< body angular velocity Omega
+  Eigen::Vector2d X, V;     ///< body centre of mass and velocity
+  double spin = 0.0;        ///< body angular velocity Omega
+  double disc_radius = 0.0;  ///< r_d, m: the vertex disc's rim (0: a point vertex)
+  double disc_spin = 0.0;    ///< omega, rad/s: the vertex disc's angular velocity
 };
 
 /// Generalised forces on z (vertex F_x, F_y; body F_X, F_Y, torque) and their derivatives:
@@ -152,13 +166,19 @@ struct ContactResponse {
   bool touching = false;
   Eigen::Matrix<double, kContactCoordinates, 1> force;
   Eigen::Matrix<double, kContactCoordinates, 2 * kContactCoordinates> jacobian;
+  /// The torque r_d F_t on the vertex disc, N m, its derivatives with respect to (z, z'), and
+  /// those of `force` and of the torque with respect to the disc's spin (file comment).
+  double disc_torque = 0.0;
+  Eigen::Matrix<double, 1, 2 * kContactCoordinates> disc_torque_jacobian;
+  Eigen::Matrix<double, kContactCoordinates, 1> force_by_spin;
+  double disc_torque_by_spin = 0.0;
 };
 
 /// Evaluates the contact law; the Jacobian only when `with_jacobian`.
 void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
                       const ContactMotion& motion, bool with_jacobian, ContactResponse& out);
 
-/// Elastic part k_c f(-gap) of the normal force of one contact (the friction load), N.
+/// Elastic part k_c f(-gap) of the normal force of one contact, N.
 double contact_load(const ContactLaw& law, double gap);
 
 /// Elastic energy k_c U(-gap) stored in one contact, J.

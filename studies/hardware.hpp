@@ -12,6 +12,9 @@ inline constexpr double kVertexMass = 0.2;
 inline constexpr double kArm = 0.075;
 /// Contact radius of a vertex (50 mm diameter), m.
 inline constexpr double kVertexRadius = 0.025;
+/// Moment of inertia of a vertex about its axis, kg m^2: a uniform cylinder of the vertex's
+/// mass and radius, m r_v^2 / 2 (docs/physics/climbing-wheel.md#vertex-discs).
+inline constexpr double kVertexDiscInertia = 0.5 * kVertexMass * kVertexRadius * kVertexRadius;
 /// Rest angle of a hinge of a hexagonal cell, rad.
 inline constexpr double kRestAngle = 2 * std::numbers::pi / 3;
 /// Moment of inertia of a hinge, m a^2, kg m^2.

@@ -16,12 +16,21 @@
 //                  fluctuations (a bouncing wheel's height) bias less than the difference of
 //                  its end samples, and the exact rate of a quantity linear in t (and, on
 //                  samples symmetric about the window's middle, the mean rate of a quadratic)
+//   slope_error    the standard error of that rate by batch means: the window cut into B
+//                  consecutive batches of equal sample count, the slope r_b of each, and
+//                  s_r / sqrt(B) with s_r the batches' sample standard deviation; batches
+//                  longer than the motion's correlation time (a wheel's roll over one face)
+//                  make the r_b nearly independent, and their mean is the window's rate up to
+//                  the batches' end effects
 //
 // and the regime codes and the rotation sense that both models report.
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
+#include <iterator>
+#include <limits>
 #include <utility>
 
 namespace oddsweep::studies {
@@ -60,20 +69,45 @@ std::pair<double, double> extremes(const Samples& samples, double Sample::*field
   return {(*low).*field, (*high).*field};
 }
 
-/// Least-squares slope of `field` against the sample time over a window of >= 2 samples.
-template <class Samples, class Sample>
-double slope(const Samples& samples, double Sample::*field) {
-  const double n = static_cast<double>(samples.size());
+/// Least-squares slope of `field` against the sample time over the >= 2 samples [begin, end).
+template <class Iterator, class Sample>
+double slope(Iterator begin, Iterator end, double Sample::*field) {
+  const double n = static_cast<double>(std::distance(begin, end));
   double mean_t = 0.0, mean_f = 0.0;
-  for (const Sample& s : samples) mean_t += s.t, mean_f += s.*field;
+  for (Iterator s = begin; s != end; ++s) mean_t += s->t, mean_f += (*s).*field;
   mean_t /= n;
   mean_f /= n;
   double covariance = 0.0, variance = 0.0;
-  for (const Sample& s : samples) {
-    covariance += (s.t - mean_t) * (s.*field - mean_f);
-    variance += (s.t - mean_t) * (s.t - mean_t);
+  for (Iterator s = begin; s != end; ++s) {
+    covariance += (s->t - mean_t) * ((*s).*field - mean_f);
+    variance += (s->t - mean_t) * (s->t - mean_t);
   }
   return covariance / variance;
+}
+
+/// Least-squares slope of `field` against the sample time over a window of >= 2 samples.
+template <class Samples, class Sample>
+double slope(const Samples& samples, double Sample::*field) {
+  return slope(samples.begin(), samples.end(), field);
+}
+
+/// Batch-means standard error of slope() with `batches` >= 2 batches (file comment); NaN when
+/// a batch would hold fewer than 2 samples. The remainder of the division is dropped from the
+/// window's start.
+template <class Samples, class Sample>
+double slope_error(const Samples& samples, double Sample::*field, std::size_t batches) {
+  const std::size_t per = samples.size() / batches;
+  if (batches < 2 || per < 2) return std::numeric_limits<double>::quiet_NaN();
+  auto begin = samples.begin() + static_cast<std::ptrdiff_t>(samples.size() - per * batches);
+  double sum = 0.0, squares = 0.0;
+  for (std::size_t b = 0; b < batches; ++b, begin += static_cast<std::ptrdiff_t>(per)) {
+    const double rate = slope(begin, begin + static_cast<std::ptrdiff_t>(per), field);
+    sum += rate;
+    squares += rate * rate;
+  }
+  const double count = static_cast<double>(batches), mean = sum / count;
+  const double variance = std::max(0.0, (squares - count * mean * mean) / (count - 1.0));
+  return std::sqrt(variance / count);
 }
 
 /// The rotation sense of an angular velocity: +1 counter-clockwise, -1 clockwise, 0 if zero.

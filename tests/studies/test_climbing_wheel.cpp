@@ -100,7 +100,9 @@ TEST(ClimbingWheel, ProfileGeometryIsTheNearestFeatureWithExactDerivatives) {
 }
 
 TEST(ClimbingWheel, AnalyticJacobianMatchesCentralDifferencesInContact) {
-  const ClimbingWheel wheel(test_support::with_overrides(climb_info(), {{"kappa_a", 0.03}}));
+  // Point vertices: the sparse pattern (the discs' Newton matrix is dense, below).
+  const ClimbingWheel wheel(test_support::with_overrides(
+      climb_info(), {{"kappa_a", 0.03}, {"disc_inertia", 0.0}}));
   const Lattice& l = wheel.lattice();
   const std::size_t P = l.coordinates();
   std::vector<double> y(wheel.state_size());
@@ -127,6 +129,178 @@ TEST(ClimbingWheel, AnalyticJacobianMatchesCentralDifferencesInContact) {
   std::printf("[ measured ] Jacobian vs central differences (two vertices in contact): %.3g\n",
               worst);
   EXPECT_LT(worst, 1e-5);
+}
+
+TEST(ClimbingWheel, AnalyticJacobianWithDiscsMatchesCentralDifferences) {
+  // The default wheel: discs locked to their arms, two vertices pressed on the profile, the
+  // locks twisted and the discs spinning (the dense Newton matrix; no sparse pattern).
+  const ClimbingWheel wheel(test_support::with_overrides(climb_info(), {{"kappa_a", 0.03}}));
+  ASSERT_EQ(wheel.disc_count(), 6u);
+  ASSERT_FALSE(wheel.sparsity().has_value());
+  const Lattice& l = wheel.lattice();
+  const std::size_t P = l.coordinates(), n = wheel.state_size();
+  std::vector<double> y(n);
+  wheel.initial_state(y);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> jitter(-1.0, 1.0);
+  for (std::size_t i = 0; i < P; ++i) {
+    y[i] += 2e-3 * jitter(rng);
+    y[P + i] = 0.05 * jitter(rng);
+  }
+  for (int v = 0; v < 6; ++v) {
+    y[wheel.disc_angle(v)] = 0.01 * jitter(rng);
+    y[wheel.disc_spin(v)] = 2.0 * jitter(rng);
+  }
+  const Vec2 normal(-std::sin(5 * kDegree), std::cos(5 * kDegree));
+  const double depth[2] = {3e-4, 5e-5};
+  for (int v = 0; v < 2; ++v) {
+    const double gap = profile_geometry(wheel.profile(), l.position(v, y), 0.025).gap;
+    for (int axis = 0; axis < 2; ++axis) {
+      y[static_cast<std::size_t>(l.coordinate(v, axis))] -= (gap + depth[v]) * normal[axis];
+    }
+  }
+  ASSERT_TRUE(wheel.contact(0, y, false).touching);
+  ASSERT_NE(wheel.contact(1, y, false).torque, 0.0);
+  Eigen::MatrixXd jac(n, n);
+  wheel.dense_jacobian(0.0, y, jac);
+  const std::size_t checked = n - kClimbQuadratures;  // the quadratures' rows are left zero
+  std::vector<double> yp = y, ym = y, fp(n), fm(n);
+  double worst = 0.0;
+  for (std::size_t c = 0; c < checked; ++c) {
+    const bool position = c < P || (c >= 2 * P && c < 2 * P + 6);
+    const double h = position ? 1e-8 : 1e-5;
+    yp[c] = y[c] + h;
+    ym[c] = y[c] - h;
+    wheel.rhs(0.0, yp, fp);
+    wheel.rhs(0.0, ym, fm);
+    yp[c] = ym[c] = y[c];
+    for (std::size_t r = 0; r < checked; ++r) {
+      const double fd = (fp[r] - fm[r]) / (2 * h);
+      worst = std::max(worst, std::abs(jac(r, c) - fd) / (1.0 + std::abs(fd)));
+    }
+  }
+  std::printf("[ measured ] Jacobian with discs vs central differences: %.3g\n", worst);
+  EXPECT_LT(worst, 1e-4);
+}
+
+// ---- a vertex disc on an incline: the rim's friction and torque (contact.hpp) ------------------
+
+/// A disc of mass m, moment of inertia I = m r^2 / 2 and radius r on the wall through the
+/// origin inclined by alpha, gravity g along -y; state (x, y, psi, vx, vy, omega, dissipated
+/// energy), classical Runge-Kutta at a fixed step (~1/30 of the friction's relaxation time).
+class DiscOnIncline {
+ public:
+  static constexpr double m = 0.2, r = 0.025, I = 0.5 * m * r * r, g = 1.0;
+  DiscOnIncline(double alpha_degrees, double mu) : alpha_(alpha_degrees * kDegree) {
+    law_.stiffness = 5e3;
+    law_.damping = 10.0;
+    law_.friction = mu;
+    law_.slip_velocity = 1e-3;
+    wall_.nx = -std::sin(alpha_);
+    wall_.ny = std::cos(alpha_);
+    state_ = {r * wall_.nx, r * wall_.ny, 0, 0, 0, 0, 0};  // touching, at rest
+  }
+  void run(double T) {
+    constexpr double dt = 2e-5;
+    for (double t = 0.0; t < T - 0.5 * dt; t += dt) {
+      State k1, k2, k3, k4, s;
+      rate(state_, k1);
+      for (std::size_t i = 0; i < 7; ++i) s[i] = state_[i] + 0.5 * dt * k1[i];
+      rate(s, k2);
+      for (std::size_t i = 0; i < 7; ++i) s[i] = state_[i] + 0.5 * dt * k2[i];
+      rate(s, k3);
+      for (std::size_t i = 0; i < 7; ++i) s[i] = state_[i] + dt * k3[i];
+      rate(s, k4);
+      for (std::size_t i = 0; i < 7; ++i) {
+        state_[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+      }
+    }
+  }
+  /// Velocity along the incline's rising direction u = (cos alpha, sin alpha).
+  double along() const { return state_[3] * std::cos(alpha_) + state_[4] * std::sin(alpha_); }
+  double spin() const { return state_[5]; }
+  double x() const { return state_[0]; }
+  double y() const { return state_[1]; }
+  /// Slip of the rim on the wall, t.v - r omega (t = z x n = -u).
+  double slip() const { return -along() - r * spin(); }
+  double energy() const {
+    const double gap = wall_geometry(wall_, Vec2(state_[0], state_[1]), r).gap;
+    return 0.5 * m * (state_[3] * state_[3] + state_[4] * state_[4]) +
+           0.5 * I * state_[5] * state_[5] + m * g * state_[1] + contact_energy(law_, gap);
+  }
+  double dissipated() const { return state_[6]; }
+
+ private:
+  using State = std::array<double, 7>;
+  void rate(const State& s, State& d) const {
+    ContactMotion motion;
+    motion.r = Vec2(s[0], s[1]);
+    motion.v = Vec2(s[3], s[4]);
+    motion.X = motion.V = Vec2::Zero();
+    motion.disc_radius = r;
+    motion.disc_spin = s[5];
+    const ContactGeometry geometry = wall_geometry(wall_, motion.r, r);
+    ContactResponse response;
+    contact_response(law_, geometry, motion, false, response);
+    const Vec2 F = response.force.head<2>();
+    d = {s[3], s[4], s[5], F.x() / m, F.y() / m - g, response.disc_torque / I, 0.0};
+    if (response.touching) {  // (N - k_c f) delta' + F_t v_t (contact.hpp)
+      const Vec2 n = geometry.normal, t(-n.y(), n.x());
+      d[6] = -(F.dot(n) - contact_load(law_, geometry.gap)) * n.dot(motion.v) -
+             F.dot(t) * t.dot(motion.v) - response.disc_torque * s[5];
+    }
+  }
+  double alpha_;
+  ContactLaw law_;
+  Wall wall_;
+  State state_{};
+};
+
+TEST(VertexDisc, RollsDownAnInclineWithoutSlipAtGSinAlphaOverOnePlusIOverMR2) {
+  // mu = 1 > tan alpha I / (I + m r^2): the disc rolls; the rim creeps at the steady slip
+  // v_s atanh(tan alpha I / ((I + m r^2) mu)) that carries the friction m g sin alpha
+  // I / (I + m r^2), so the centre accelerates at exactly g sin alpha / (1 + I / (m r^2)).
+  const double alpha = 10.0, mu = 1.0, m = DiscOnIncline::m, r = DiscOnIncline::r;
+  const double I = DiscOnIncline::I, g = DiscOnIncline::g;
+  DiscOnIncline disc(alpha, mu);
+  disc.run(1.0);  // the contact settles (its dashpot damps the start's bounce)
+  const double v1 = disc.along(), e0 = disc.energy() + disc.dissipated();
+  disc.run(1.0);
+  const double a = disc.along() - v1;
+  const double expected = -g * std::sin(alpha * kDegree) / (1.0 + I / (m * r * r));
+  const double creep = 1e-3 * std::atanh(std::tan(alpha * kDegree) * I / ((I + m * r * r) * mu));
+  std::printf("[ measured ] rolling disc: a = %.8g m/s^2 (closed form %.8g), slip %.6g m/s "
+              "(%.6g)\n", a, expected, disc.slip(), creep);
+  EXPECT_NEAR(a, expected, 1e-6 * std::abs(expected));
+  EXPECT_NEAR(disc.slip(), creep, 1e-6 * creep);
+  EXPECT_GT(disc.spin(), 0.0);  // rolling down to the left: counter-clockwise
+  // Energy: what the contact dissipates is what the disc loses (RK4's error far below).
+  EXPECT_NEAR(disc.energy() + disc.dissipated(), e0, 1e-10);
+}
+
+TEST(VertexDisc, SlipsAboveTheFrictionLimit) {
+  // mu = 0.1 < tan 30 deg I / (I + m r^2) = 0.192: the rim slips, friction is mu N, the centre
+  // accelerates at g (sin alpha - mu cos alpha) and the spin at r mu m g cos alpha / I.
+  const double alpha = 30.0 * kDegree, mu = 0.1, m = DiscOnIncline::m, r = DiscOnIncline::r;
+  const double I = DiscOnIncline::I, g = DiscOnIncline::g;
+  DiscOnIncline disc(30.0, mu);
+  disc.run(1.0);
+  const double v1 = disc.along(), w1 = disc.spin(), e0 = disc.energy() + disc.dissipated();
+  disc.run(1.0);
+  EXPECT_GT(disc.slip(), 0.1);  // tanh(slip / v_s) = 1 to rounding
+  EXPECT_NEAR(disc.along() - v1, -g * (std::sin(alpha) - mu * std::cos(alpha)), 1e-9);
+  EXPECT_NEAR(disc.spin() - w1, r * mu * m * g * std::cos(alpha) / I, 1e-7);
+  EXPECT_NEAR(disc.energy() + disc.dissipated(), e0, 1e-10);
+}
+
+TEST(VertexDisc, MirrorImageRollsTheMirroredWay) {
+  // x -> -x maps the incline at alpha onto the one at -alpha and reverses the spin.
+  DiscOnIncline right(10.0, 1.0), left(-10.0, 1.0);
+  right.run(1.0);
+  left.run(1.0);
+  EXPECT_NEAR(right.x(), -left.x(), 1e-15);
+  EXPECT_NEAR(right.y(), left.y(), 1e-15);
+  EXPECT_NEAR(right.spin(), -left.spin(), 1e-12);
 }
 
 // ---- known answers ----------------------------------------------------------------------------

@@ -682,6 +682,43 @@ TEST(Contact, OnsetIsASmoothstepWithTheEnergyAsItsPotential) {
   }
 }
 
+TEST(Contact, NormalForceNeverPullsAndIsSmoothWhereItsClampActs) {
+  // A vertex in a floor contact (n = y^), pressed by delta and opening at -delta' (contact.hpp):
+  // N = E + D while the dashpot D = c f'(delta) delta' removes less than half the elastic
+  // E = k f(delta), N >= 0 always, 0 once D <= -3/2 E, and dN/d delta' continuous at both ends
+  // of the clamp (the Jacobian's entry against central differences).
+  os::ContactLaw law{5e3, 10.0, 1e-4, 0.0, 1e-3};
+  const os::Wall floor{0.0, 0.0, 0.0, 1.0};
+  const auto response = [&](double delta, double rate, bool jacobian) {
+    os::ContactMotion motion;
+    motion.r = Vector2d(0.0, 0.025 - delta);
+    motion.v = Vector2d(0.0, -rate);
+    motion.X = motion.V = Vector2d::Zero();
+    os::ContactResponse out;
+    os::contact_response(law, os::wall_geometry(floor, motion.r, 0.025), motion, jacobian, out);
+    return out;
+  };
+  for (const double delta : {2e-6, 5e-5, 3e-4}) {
+    const double E = os::contact_load(law, -delta);
+    const os::ContactResponse probe = response(delta, 1.0, false);
+    const double D_per_rate = probe.force.y() - E;  // D at delta' = 1
+    for (const double ratio : {1.0, 0.0, -0.3, -0.5, -0.8, -1.0, -1.2, -1.5, -3.0, -1e6}) {
+      const double rate = ratio * E / D_per_rate;  // D = ratio E
+      const os::ContactResponse out = response(delta, rate, true);
+      const double N = out.force.y();
+      EXPECT_GE(N, 0.0) << delta << " " << ratio;
+      if (ratio >= -0.5) EXPECT_NEAR(N, E * (1.0 + ratio), 1e-12 * E);
+      if (ratio <= -1.5) EXPECT_EQ(N, 0.0);
+      const double h = 1e-7 * std::max(std::abs(rate), E / D_per_rate);
+      const double fd =
+          (response(delta, rate + h, false).force.y() - response(delta, rate - h, false).force.y()) /
+          (2 * h);
+      // The Jacobian's column for v_y = -delta'.
+      EXPECT_NEAR(-out.jacobian(1, 5 + 1), fd, 1e-5 * D_per_rate) << delta << " " << ratio;
+    }
+  }
+}
+
 TEST(Contact, RestitutionIsThatOfTheLinearSpringDashpot) {
   // e = exp(-pi zeta / sqrt(1 - zeta^2)), zeta = c / (2 sqrt(k m)); eps << penetration
   // (v sqrt(m/k) = 1.8 mm here), so the smoothing changes e by O(eps / penetration).
