@@ -42,6 +42,9 @@
 // angular momentum (disc spin included), stores k_r beta^2 / 2, dissipates c_r beta'^2.
 // disc_inertia = 0 gives point vertices (no disc state; friction acts through the centre).
 //
+// Rolling start. start_speed != 0 starts the hexagon in a rigid roll about the line under its
+// bottom face, at that speed of its centre along the incline (discs spinning with it).
+//
 // Launch. For t < launch_time the motors run at launch_kappa_a: the state at launch_time,
 // rolling where launch_kappa_a makes the wheel roll, is the start for kappa_a (the rolling
 // start of the study's downward scan; the window must lie after launch_time).
@@ -201,6 +204,9 @@ const ParameterTable<ClimbingWheelParameters>& parameter_table() {
                "the motors' kappa_a before launch_time (a rolling start for kappa_a)")
           .add(&P::launch_time, "launch_time", 0.0, "s", non_negative,
                "when the motors switch from launch_kappa_a to kappa_a (0: no launch)")
+          .add(&P::start_speed, "start_speed", 0.0, "m/s", any_value,
+               "the start's rigid roll along the incline about the bottom face's contact line "
+               "(> 0: uphill; 0: at rest)")
           .add(&P::window, "window", 5.0, "s", non_negative,
                "late-time window of the speed, rates, cycle and energy terms")
           .add(&P::batches, "batches", 5.0, "1", within(2.0, 1000.0),
@@ -418,6 +424,19 @@ ClimbingWheel::ClimbingWheel(const ClimbingWheelParameters& p)
   start_.resize(l.state_size());
   l.rest_state(start_);
   const Vec2 centre = centre_of_mass(start_);
+  if (p.start_speed != 0.0) {  // rigid rotation about the line under the bottom face
+    const Vec2 normal(-uphill_.y(), uphill_.x());
+    const double radius = l.geometry().vertices.front().radius;
+    const Vec2 pivot = 0.5 * (l.position(0, start_) + l.position(1, start_)) - radius * normal;
+    const double spin = -p.start_speed / (centre - pivot).norm();
+    const auto P = l.coordinates();
+    for (int v = 0; v < kSides; ++v) {
+      const Vec2 r = l.position(v, start_) - pivot;
+      start_[P + static_cast<std::size_t>(l.coordinate(v, 0))] = -spin * r.y();
+      start_[P + static_cast<std::size_t>(l.coordinate(v, 1))] = spin * r.x();
+    }
+    start_spin_ = spin;
+  }
   for (int v = 0; v < kSides; ++v) {
     const Vec2 r = l.position(v, start_) - centre;
     start_angle_.push_back(std::atan2(r.y(), r.x()));
@@ -450,6 +469,7 @@ ClimbingWheel::ClimbingWheel(const ClimbingWheelParameters& p)
 void ClimbingWheel::initial_state(std::span<double> y) const {
   std::copy(start_.begin(), start_.end(), y.begin());
   std::fill(y.begin() + static_cast<std::ptrdiff_t>(start_.size()), y.end(), 0.0);
+  for (int v = 0; v < static_cast<int>(disc_count()); ++v) y[disc_spin(v)] = start_spin_;
 }
 
 int ClimbingWheel::disc_arm_end(int vertex) const {

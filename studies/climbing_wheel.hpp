@@ -37,6 +37,7 @@ struct ClimbingWheelParameters {
   double disc_arm;      ///< +1 / -1: each disc fixed to its arm to the next / previous vertex
                         ///< (counter-clockwise / clockwise); 0: each disc on a bearing
   double launch_kappa_a, launch_time;  ///< N m/rad, s: the motors' gain before launch_time
+  double start_speed;  ///< m/s: the start's rigid roll along the incline (> 0: uphill)
   double window;                       ///< s
   double batches;                      ///< batches of the window for the rates' errors
 };
@@ -154,6 +155,7 @@ class ClimbingWheel final : public LatticeModel {
   double lock_stiffness_, lock_damping_;  ///< k_r, c_r of the disc locks (file comment)
   std::vector<double> arm_start_;         ///< per vertex: polar angle of its arm at t = 0
   std::vector<double> start_;                ///< the lattice part of y(0)
+  double start_spin_ = 0.0;                  ///< the discs' spin at t = 0, rad/s
   std::vector<double> start_angle_;          ///< per vertex: polar angle about the centre at t = 0
   std::vector<std::int64_t> contact_slots_;  ///< per vertex: 2 x 4 pattern positions, row-major
 };

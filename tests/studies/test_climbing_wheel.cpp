@@ -9,14 +9,16 @@
 //   - mirror symmetry: (kappa_a, alpha) -> (-kappa_a, -alpha) gives the mirrored path;
 //   - the energy balance over a climb: motor work = dissipation + potential gained + kinetic
 //     and elastic change;
-//   - the two configs' known answers: direction against cycle sense, the climb at 5 deg, the
-//     climbing threshold's bracket, the terrain crossed.
+//   - a vertex disc on an incline: rolling at g sin alpha / (1 + I / (m r^2)) with the
+//     regularised friction's steady slip, slipping at g (sin alpha - mu cos alpha) above the
+//     friction limit, the energy balance, the mirror image; the discs' analytic Jacobian;
+//   - the configs' known answers: direction against cycle sense, the 5 deg profile not
+//     climbed at calibrated values, the terrain at 5 deg not crossed.
 #include "climbing_wheel.hpp"
 #include "hexagon_wheel.hpp"
 #include "integrate.hpp"
 #include "model_run.hpp"
 #include "plan.hpp"
-#include "search.hpp"
 #include "study.hpp"
 
 #include <gtest/gtest.h>
@@ -35,8 +37,9 @@ using test_support::Overrides;
 using Vec2 = Eigen::Vector2d;
 
 constexpr double kDegree = std::numbers::pi / 180.0;
-/// The configs' hinge damping: Gamma = sqrt(m a^2 kappa) / Q at Q = 3.5 (hardware m, a, kappa).
-const double kLowDamping = std::sqrt(0.2 * 0.075 * 0.075 * 48e-3) / 3.5;
+/// The free odd wheel's Hopf threshold at the default (calibrated) damping, N m/rad
+/// (docs/physics/lattice.md#wheel-threshold).
+constexpr double kFreeWheelThreshold = 21.843e-3;
 
 const ModelInfo& climb_info() {
   static const ModelInfo info = climbing_wheel_info();
@@ -323,8 +326,8 @@ TEST(ClimbingWheel, PassiveWheelCreepsDownAtTheRegularisedFrictionSpeed) {
 TEST(ClimbingWheel, BelowTheHopfThresholdTheWheelDoesNotClimb) {
   // 0.8 x the free wheel's threshold (its amplified shear wave decays there): the loaded wheel
   // does not cycle either, and creeps down like the passive one.
-  const double kappa_a = 0.8 * 17.35e-3;
-  const Overrides drive = {{"kappa_a", kappa_a}, {"Gamma", kLowDamping}};
+  const double kappa_a = 0.8 * kFreeWheelThreshold;
+  const Overrides drive = {{"kappa_a", kappa_a}};
   const HexagonWheel free(test_support::with_overrides(hexagon_wheel_info(), drive));
   ASSERT_LT(free.shear_eigenvalue().real(), 0.0);
   Overrides climb = drive;
@@ -342,7 +345,7 @@ TEST(ClimbingWheel, WithoutFrictionTheWheelSlidesDownAtGSinAlpha) {
   const double T = 3.0;
   for (const double kappa_a : {0.0, 0.06, -0.06}) {
     const Climb run(
-        {{"friction", 0.0}, {"kappa_a", kappa_a}, {"Gamma", kLowDamping}, {"window", T}}, T);
+        {{"friction", 0.0}, {"kappa_a", kappa_a}, {"window", T}}, T);
     const double expected = -0.5 * std::sin(5 * kDegree) * T;
     EXPECT_NEAR(run["speed"], expected, 1e-5 * std::abs(expected)) << kappa_a;
     EXPECT_LT(std::abs(run["friction_work"]), 1e-15);  // rounding of force . t
@@ -351,12 +354,13 @@ TEST(ClimbingWheel, WithoutFrictionTheWheelSlidesDownAtGSinAlpha) {
 
 TEST(ClimbingWheel, MirrorImageOfTheMotionIsTheMotionOfTheMirroredWheel) {
   // Reflection x -> -x maps the profile at alpha onto the one at -alpha and reverses the
-  // sense of the motors' waves: (kappa_a, alpha) -> (-kappa_a, -alpha), the same start
-  // (the hexagon is mirror symmetric), the mirrored path.
-  const Overrides base = {{"Gamma", kLowDamping}, {"profile_behind", 2.0}, {"profile_ahead", 2.0}};
+  // sense of the motors' waves and the side on which each disc is fixed to an arm:
+  // (kappa_a, alpha, disc_arm) -> (-kappa_a, -alpha, -disc_arm), the same start (the hexagon
+  // is mirror symmetric), the mirrored path.
+  const Overrides base = {{"profile_behind", 2.0}, {"profile_ahead", 2.0}};
   Overrides right = base, left = base;
-  right.insert(right.end(), {{"kappa_a", 0.06}, {"profile_angle", 5.0}});
-  left.insert(left.end(), {{"kappa_a", -0.06}, {"profile_angle", -5.0}});
+  right.insert(right.end(), {{"kappa_a", 0.1}, {"profile_angle", 5.0}, {"disc_arm", 1.0}});
+  left.insert(left.end(), {{"kappa_a", -0.1}, {"profile_angle", -5.0}, {"disc_arm", -1.0}});
   const Climb a(right, 3.0, 1e-10, true), b(left, 3.0, 1e-10, true);
   ASSERT_EQ(a.result().series_times.size(), b.result().series_times.size());
   double worst = 0.0;
@@ -372,7 +376,7 @@ TEST(ClimbingWheel, MirrorImageOfTheMotionIsTheMotionOfTheMirroredWheel) {
 
 TEST(ClimbingWheel, EnergyBalanceOverAClimb) {
   const double T = 6.0;
-  const Climb run({{"kappa_a", 0.06}, {"Gamma", kLowDamping}, {"window", T}}, T);
+  const Climb run({{"kappa_a", 0.1}, {"profile_angle", 2.5}, {"window", T}}, T);
   const double dissipated = run["damper_work"] + run["contact_work"] + run["friction_work"];
   std::printf(
       "[ measured ] climb over %g s: W_m %.6g J = dissipated %.6g + potential %.6g + "
@@ -404,7 +408,7 @@ double observable(const RunResult& result, const std::string& name) {
   return result.observables[static_cast<std::size_t>(climb_info().observable_index(name))];
 }
 
-TEST(ClimbingWheel, ConfigDirectionOfTravelFollowsTheCycleSense) {
+TEST(ClimbingWheel, ConfigDirectionOfTravelFollowsTheCycleSenseAndFiveDegreesIsNotClimbed) {
   const ModelRegistry models = test_support::all_models();
   const Study study = parse_study(test_support::config_path("climbing_wheel.yaml"), models);
   const Plan plan(study, climb_info());
@@ -412,78 +416,53 @@ TEST(ClimbingWheel, ConfigDirectionOfTravelFollowsTheCycleSense) {
   const auto job = [](int angle, int kappa) {
     return static_cast<std::uint64_t>(7 * angle + kappa);
   };
-  // Level profile, kappa_a = +-0.06: mirror images, travelling right for kappa_a > 0, where
-  // (S1, S2) and the hexagon both turn clockwise.
-  const RunResult right = config_job(study, job(0, 6)), left = config_job(study, job(0, 0));
+  // Level profile, kappa_a = +-0.1: travelling right for kappa_a > 0, where (S1, S2) and the
+  // hexagon both turn clockwise, and left for kappa_a < 0 (not an exact mirror image: each
+  // disc is fixed to its arm on the same side).
+  const RunResult right = config_job(study, job(0, 5)), left = config_job(study, job(0, 0));
   EXPECT_GT(observable(right, "speed"), 0.05);
-  EXPECT_NEAR(observable(left, "speed"), -observable(right, "speed"),
-              1e-4 * observable(right, "speed"));
+  EXPECT_LT(observable(left, "speed"), -0.05);
   EXPECT_EQ(observable(right, "rotation_sense"), -1.0);
   EXPECT_EQ(observable(left, "rotation_sense"), 1.0);
   EXPECT_LT(observable(right, "roll_rate"), 0.0);
-  // 5 deg: kappa_a = 0.06 climbs, 0 creeps down, -0.06 rolls down.
-  const RunResult climbs = config_job(study, job(2, 6)), rests = config_job(study, job(2, 3));
-  const RunResult falls = config_job(study, job(2, 0));
-  EXPECT_GT(observable(climbs, "speed"), 0.005);
-  EXPECT_GT(observable(climbs, "altitude_rate"), 0.0);
-  // Creeping down: not yet at the steady creep speed after 10 s (the sag still relaxes).
-  EXPECT_LT(observable(rests, "speed"), 0.0);
-  EXPECT_GT(observable(rests, "speed"), -1e-3);
-  EXPECT_LT(observable(falls, "speed"), -0.1);
+  EXPECT_GT(observable(left, "roll_rate"), 0.0);
+  EXPECT_LT(observable(right, "speed_error"), 0.01 * observable(right, "speed"));
+  // 5 deg at the calibrated values: at rest for kappa_a = 0, and at 0.1, past the onset on
+  // the level and at 2.5 deg, the wheel cycles and goes down (docs/physics/
+  // climbing-wheel.md#results: the contact damping decides, configs/climbing_band.yaml).
+  const RunResult rests = config_job(study, job(2, 1)), strong = config_job(study, job(2, 5));
+  EXPECT_LT(std::abs(observable(rests, "speed")), 1e-3);
+  EXPECT_EQ(observable(rests, "rotation_sense"), 0.0);
+  EXPECT_EQ(observable(strong, "rotation_sense"), -1.0);
+  EXPECT_LT(observable(strong, "speed") + 3.0 * observable(strong, "speed_error"), 0.0);
+  EXPECT_LT(observable(strong, "altitude_rate"), 0.0);
   std::printf(
-      "[ measured ] config: speed 0 deg %.4g / %.4g m/s, 5 deg %.4g m/s (climbs), "
-      "%.4g (passive), %.4g (kappa_a < 0)\n",
-      observable(right, "speed"), observable(left, "speed"), observable(climbs, "speed"),
-      observable(rests, "speed"), observable(falls, "speed"));
-  // Regression pins (this model's output at the config's settings, rtol 1e-7; the same to
-  // 1e-5 at rtol 1e-9). They are not the hard-contact limit: the wheel's static compression
-  // (~0.1 mm) is the contact's onset length eps, the climbing speed depends on the onset's
-  // shape (0.04843 with the former quadratic one) and does not settle as eps -> 0
-  // (bench/README.md#contact-onset).
-  EXPECT_NEAR(observable(right, "speed"), 0.12957, 1e-4);
-  EXPECT_NEAR(observable(climbs, "speed"), 0.03695, 1e-4);
+      "[ measured ] config: speed 0 deg %.4g / %.4g m/s (kappa_a = +-0.1), 5 deg %.4g +- %.2g "
+      "m/s (0.1), %.3g (passive)\n",
+      observable(right, "speed"), observable(left, "speed"), observable(strong, "speed"),
+      observable(strong, "speed_error"), observable(rests, "speed"));
 }
 
-TEST(ClimbingWheel, ConfigClimbingThresholdAtFiveDegrees) {
-  std::string text = test_support::read_text(test_support::config_path("climbing_wheel.yaml"));
-  const std::string axis = "  profile_angle: [0, 2.5, 5, 7.5]";
-  const std::size_t at = text.find(axis);
-  ASSERT_NE(at, std::string::npos);
-  text.replace(at, axis.size(), "  profile_angle: [5]");
-  const std::string jobs = "  jobs: [14, 20]";
-  ASSERT_NE(text.find(jobs), std::string::npos);
-  text.replace(text.find(jobs), jobs.size(), "  jobs: [6]");
-  const ModelRegistry models = test_support::all_models();
-  const Study study = parse_study_text(text, "climbing_wheel.yaml", models);
-  const ThresholdResult result = test_support::threshold_of(study, 2);
-  ASSERT_EQ(result.points.size(), 1u);
-  const ThresholdPoint& point = result.points[0];
-  ASSERT_TRUE(point.found) << point.message;
-  std::printf("[ measured ] climbing threshold at 5 deg: kappa_a = %.4g in [%.4g, %.4g]\n",
-              point.value, point.bracket_lower, point.bracket_upper);
-  // The sweep's values bracket it: 0.04 creeps (speed < 1 mm/s), 0.05 climbs at > 5 mm/s.
-  EXPECT_GE(point.value, 0.04);
-  EXPECT_LE(point.value, 0.05);
-  // and it lies above the free wheel's Hopf threshold at this damping (17.35e-3).
-  EXPECT_GT(point.bracket_lower, 17.35e-3);
-}
-
-TEST(ClimbingWheel, ConfigTerrainIsCrossedUphill) {
+TEST(ClimbingWheel, ConfigTerrainAtFiveDegreesIsNotClimbed) {
   const ModelRegistry models = test_support::all_models();
   const Study study = parse_study(test_support::config_path("climbing_terrain.yaml"), models);
   const RunResult result = config_job(study, 0, true);
   const std::size_t samples = result.series_times.size();
   ASSERT_GT(samples, 1u);
+  const Vec2 uphill(std::cos(5 * kDegree), std::sin(5 * kDegree));
+  double furthest = 0.0;
+  for (std::size_t k = 0; k < samples; ++k) {
+    furthest = std::max(furthest, Vec2(result.series[6 * k], result.series[6 * k + 1]).dot(uphill));
+  }
   const Vec2 end(result.series[6 * (samples - 1)], result.series[6 * (samples - 1) + 1]);
-  const Vec2 uphill(std::cos(2.5 * kDegree), std::sin(2.5 * kDegree));
-  // Crests at terrain_start + lambda (k + 1/2) = 0.4, 0.7, 1.0 m along the incline.
-  EXPECT_GT(end.dot(uphill), 1.0);
+  // The first crest is at terrain_start + lambda / 2 = 0.40 m along the incline.
+  EXPECT_LT(furthest, 0.4);
+  EXPECT_LT(end.dot(uphill), 0.0);
   EXPECT_EQ(observable(result, "rotation_sense"), -1.0);
-  EXPECT_LT(observable(result, "roll_rate"), 0.0);
   EXPECT_LT(std::abs(observable(result, "energy_residual")),
             1e-6 * observable(result, "motor_work"));
-  std::printf("[ measured ] terrain: %.4g m along the incline in %g s\n", end.dot(uphill),
-              result.series_times.back());
+  std::printf("[ measured ] terrain at 5 deg: furthest %.4g m, end %.4g m along the incline\n",
+              furthest, end.dot(uphill));
 }
 
 }  // namespace
