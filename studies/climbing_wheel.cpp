@@ -54,10 +54,10 @@
 // The paper gives no value. Soft silicone elastomers on hard smooth surfaces have mu ~ 1
 // (0.5 to above 1.5, rising as the rubber softens); the default is mu = 1, and the band
 // study (configs/climbing_band.yaml) sweeps it with the contact damping c_c, so that the
-// result's dependence on these unmeasured numbers is shown rather than hidden. Any mu > tan alpha holds a passive wheel,
-// and the wheel climbs only through friction: without it the profile can push only along its
-// normal, so the centre of mass accelerates down the incline at exactly g_eff sin alpha
-// whatever the motors do (a test). The slip velocity v_s = 1 mm/s is small against the
+// result's dependence on these unmeasured numbers is shown rather than hidden. Any mu > tan alpha
+// holds a passive wheel, and the wheel climbs only through friction: without it the profile can
+// push only along its normal, so the centre of mass accelerates down the incline at exactly g_eff
+// sin alpha whatever the motors do (a test). The slip velocity v_s = 1 mm/s is small against the
 // vertices' speeds on the cycle (~0.1 m/s), so friction is Coulomb's except in a creep
 // regime: a passive wheel on the incline slides down at the steady speed
 // v_s atanh(tan alpha / mu) (mu tanh(v/v_s) M g_eff cos alpha = M g_eff sin alpha),
@@ -153,10 +153,11 @@ constexpr double kStillPhaseRate = 0.1;
 
 /// The observables of one run (file comment); NaN until set.
 struct Observables {
-  double speed = kNaN, speed_error = kNaN, height_rate = kNaN, altitude_rate_error = kNaN, altitude_rate = kNaN, roll_rate = kNaN, amplitude = kNaN,
-         phase_velocity = kNaN, rotation_sense = kNaN, motor_work = kNaN, damper_work = kNaN,
-         contact_work = kNaN, friction_work = kNaN, potential_gain = kNaN, kinetic_change = kNaN,
-         elastic_change = kNaN, energy_residual = kNaN, contacts = kNaN, max_bond_strain = kNaN;
+  double speed = kNaN, speed_error = kNaN, height_rate = kNaN, altitude_rate_error = kNaN,
+         altitude_rate = kNaN, roll_rate = kNaN, amplitude = kNaN, phase_velocity = kNaN,
+         rotation_sense = kNaN, motor_work = kNaN, damper_work = kNaN, contact_work = kNaN,
+         friction_work = kNaN, potential_gain = kNaN, kinetic_change = kNaN, elastic_change = kNaN,
+         energy_residual = kNaN, contacts = kNaN, max_bond_strain = kNaN;
 };
 
 const ParameterTable<ClimbingWheelParameters>& parameter_table() {
@@ -317,7 +318,8 @@ class ClimbObserver final : public Observer {
     out.speed_error = slope_error(late_, &Late::progress, wheel_.rate_batches());
     out.height_rate = slope(late_, &Late::height);
     out.altitude_rate = out.height_rate * to_altitude;
-    out.altitude_rate_error = slope_error(late_, &Late::height, wheel_.rate_batches()) * to_altitude;
+    out.altitude_rate_error =
+        slope_error(late_, &Late::height, wheel_.rate_batches()) * to_altitude;
     out.roll_rate = slope(late_, &Late::turned);
     out.amplitude = sample_mean(late_, &Late::amplitude);
     const double rate = sample_mean(late_, &Late::cross) / sample_mean(late_, &Late::squared);
@@ -441,7 +443,8 @@ ClimbingWheel::ClimbingWheel(const ClimbingWheelParameters& p)
     const Vec2 r = l.position(v, start_) - centre;
     start_angle_.push_back(std::atan2(r.y(), r.x()));
     const int end = disc_arm_end(v);
-    const Vec2 arm = end < 0 ? Vec2(1.0, 0.0) : Vec2(l.position(end, start_) - l.position(v, start_));
+    const Vec2 arm =
+        end < 0 ? Vec2(1.0, 0.0) : Vec2(l.position(end, start_) - l.position(v, start_));
     arm_start_.push_back(std::atan2(arm.y(), arm.x()));
   }
   // Pattern positions of each vertex's contact block (file comment: all in the lattice's).
@@ -567,7 +570,8 @@ void ClimbingWheel::rhs(double t, std::span<const double> y, std::span<double> d
   const Lattice::Power power = l.power(y.first(n), hinges);
   rate[climb_motor_work] = power.motors;
   rate[climb_damper_work] += power.dampers;
-  std::copy(rate.begin(), rate.end(), dydt.begin() + static_cast<std::ptrdiff_t>(quadrature(climb_motor_work)));
+  std::copy(rate.begin(), rate.end(),
+            dydt.begin() + static_cast<std::ptrdiff_t>(quadrature(climb_motor_work)));
 }
 
 void ClimbingWheel::add_lock_jacobian(int vertex, std::span<const double> y,
@@ -608,8 +612,8 @@ void ClimbingWheel::add_lock_jacobian(int vertex, std::span<const double> y,
   velocities[4] = static_cast<Eigen::Index>(disc_spin(vertex));
   rows[4] = velocities[4];
   for (int r = 0; r < 5; ++r) {
-    const double inverse = r < 4 ? 1.0 / l.geometry().vertices[r < 2 ? vertex : end].mass
-                                 : 1.0 / disc_inertia_;
+    const double inverse =
+        r < 4 ? 1.0 / l.geometry().vertices[r < 2 ? vertex : end].mass : 1.0 / disc_inertia_;
     for (int c = 0; c < 5; ++c) {
       jac(rows[r], positions[c]) += inverse * by_position(r, c);
       jac(rows[r], velocities[c]) += inverse * by_velocity(r, c);
@@ -634,11 +638,13 @@ void ClimbingWheel::dense_jacobian(double t, std::span<const double> y,
           jac(P + l.coordinate(v, row), (col < 2 ? 0 : P) + l.coordinate(v, col % 2)) +=
               inverse_mass * c.jacobian(row, col);
         }
-        if (disc_count() > 0) jac(P + l.coordinate(v, row), spin) += inverse_mass * c.jacobian(row, 4);
+        if (disc_count() > 0)
+          jac(P + l.coordinate(v, row), spin) += inverse_mass * c.jacobian(row, 4);
       }
       if (disc_count() > 0) {
         for (int col = 0; col < 4; ++col) {
-          jac(spin, (col < 2 ? 0 : P) + l.coordinate(v, col % 2)) += c.jacobian(2, col) / disc_inertia_;
+          jac(spin, (col < 2 ? 0 : P) + l.coordinate(v, col % 2)) +=
+              c.jacobian(2, col) / disc_inertia_;
         }
         jac(spin, spin) += c.jacobian(2, 4) / disc_inertia_;
       }

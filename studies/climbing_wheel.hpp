@@ -32,14 +32,14 @@ struct ClimbingWheelParameters {
   double g_eff;                                              ///< gravity in the table plane, m/s^2
   double profile_angle, profile_behind, profile_ahead;       ///< deg, m, m
   double terrain_height, terrain_wavelength, terrain_start;  ///< m
-  ContactLaw contact;  ///< the profile's contact with the vertices
+  ContactLaw contact;   ///< the profile's contact with the vertices
   double disc_inertia;  ///< I_d of a vertex about its axis, kg m^2 (0: point vertices)
   double disc_arm;      ///< +1 / -1: each disc fixed to its arm to the next / previous vertex
                         ///< (counter-clockwise / clockwise); 0: each disc on a bearing
   double launch_kappa_a, launch_time;  ///< N m/rad, s: the motors' gain before launch_time
   double start_speed;  ///< m/s: the start's rigid roll along the incline (> 0: uphill)
-  double window;                       ///< s
-  double batches;                      ///< batches of the window for the rates' errors
+  double window;       ///< s
+  double batches;      ///< batches of the window for the rates' errors
 };
 
 /// The polyline of the profile the parameters describe (climbing_wheel.cpp): an incline of
@@ -152,8 +152,8 @@ class ClimbingWheel final : public LatticeModel {
   std::shared_ptr<const Lattice> launch_;
   double launch_time_;
   double disc_inertia_, disc_arm_;
-  double lock_stiffness_, lock_damping_;  ///< k_r, c_r of the disc locks (file comment)
-  std::vector<double> arm_start_;         ///< per vertex: polar angle of its arm at t = 0
+  double lock_stiffness_, lock_damping_;     ///< k_r, c_r of the disc locks (file comment)
+  std::vector<double> arm_start_;            ///< per vertex: polar angle of its arm at t = 0
   std::vector<double> start_;                ///< the lattice part of y(0)
   double start_spin_ = 0.0;                  ///< the discs' spin at t = 0, rad/s
   std::vector<double> start_angle_;          ///< per vertex: polar angle about the centre at t = 0

@@ -315,8 +315,8 @@ void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
       normal.d_dashpot * law.damping * (ramp.ddf * rate * d_delta + ramp.df * d_rate);
   Row10 d_friction = Row10::Zero();
   if (law.friction > 0.0) {
-    d_friction = law.friction * (slide * d_normal + normal_force * (1.0 - slide * slide) /
-                                                        law.slip_velocity * d_slip);
+    d_friction = law.friction * (slide * d_normal +
+                                 normal_force * (1.0 - slide * slide) / law.slip_velocity * d_slip);
   }
   const Mat2x10 dF = n * d_normal + normal_force * dn - t * d_friction - friction_force * dt;
   Mat2x10 d_lever = Mat2x10::Zero();
@@ -329,11 +329,12 @@ void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
   // The disc's spin enters through the slip alone (d slip / d omega = -r_d).
   out.disc_torque_jacobian = m.disc_radius * d_friction;
   const double friction_by_spin =
-      law.friction > 0.0 ? -law.friction * normal_force * (1.0 - slide * slide) /
-                               law.slip_velocity * m.disc_radius
-                         : 0.0;
+      law.friction > 0.0
+          ? -law.friction * normal_force * (1.0 - slide * slide) / law.slip_velocity * m.disc_radius
+          : 0.0;
   const Vec2 F_by_spin = -friction_by_spin * t;
-  out.force_by_spin << F_by_spin, -F_by_spin, -(lever.x() * F_by_spin.y() - lever.y() * F_by_spin.x());
+  out.force_by_spin << F_by_spin, -F_by_spin,
+      -(lever.x() * F_by_spin.y() - lever.y() * F_by_spin.x());
   out.disc_torque_by_spin = m.disc_radius * friction_by_spin;
 }
 

@@ -25,14 +25,14 @@
 // so N = E + D wherever the dashpot removes less than half the elastic force (sigma(u) = u for
 // u >= 1/2), N = 0 where it would remove more than 3/2 of it, and N >= 0, C1 in (delta,
 // delta') in between; at lift-off (E -> 0 while opening) N vanishes with E instead of pulling.
-// N - E has the sign of delta', so the normal force still only dissipates. The smoothness is for the integrator: with the
-// former quadratic onset (f C1, f'' jumping at 0 and eps) BDF failed its error test at every
-// touch; this onset takes 7-25% fewer steps and is nearer the hard limit eps -> 0
-// (bench/README.md#contact-onset). For eps much smaller than the penetration, the
-// restitution is that of the linear
-// spring-dashpot, e = exp(-pi zeta / sqrt(1 - zeta^2)), zeta = c_c / (2 sqrt(k_c m)), while
-// the dashpot removes less than half the elastic force (at the end of a contact the clamp
-// above holds N >= 0, where the bare spring-dashpot would pull).
+// N - E has the sign of delta', so the normal force still only dissipates. The smoothness is
+// for the integrator: with the former quadratic onset (f C1, f'' jumping at 0 and eps) BDF
+// failed its error test at every touch; this onset takes 7-25% fewer steps and is nearer the
+// hard limit eps -> 0 (bench/README.md#contact-onset). For eps much smaller than the
+// penetration, the restitution is that of the linear spring-dashpot,
+// e = exp(-pi zeta / sqrt(1 - zeta^2)), zeta = c_c / (2 sqrt(k_c m)), while the dashpot
+// removes less than half the elastic force (at the end of a contact the clamp above holds
+// N >= 0, where the bare spring-dashpot would pull).
 //   F_t = -mu N tanh(v_t / v_s)                          regularised Coulomb friction
 // along the tangent t = z x n, with v_t the slip velocity of the contact point. Friction
 // always dissipates: F_t v_t <= 0.
@@ -49,8 +49,9 @@
 // -(r - X) x F, and v_rel = v - V - Omega z x (r - X) is the velocity of r relative to the
 // body point under it. With these two choices the contact conserves the total linear and
 // angular momentum of lattice + body exactly, its elastic part is the gradient of the energy
-// k_c U(delta) (U' = f), and its power is -c_c f' delta'^2 + F_t v_t <= 0. Vertices carry no
-// spin of their own (point vertices on hinges).
+// k_c U(delta) (U' = f), and its power is -(N - k_c f) delta' - F_t v_t <= 0. The lattice's
+// vertices carry no spin of their own (point vertices on hinges, r_d = 0); a model with vertex
+// discs (climbing_wheel) passes their radius and spin.
 //
 // Walls are fixed in space, so wall forces are external: they change the lattice momentum.
 // Bodies do not touch walls or each other.
@@ -153,9 +154,9 @@ ContactGeometry profile_geometry(const std::vector<Eigen::Vector2d>& points,
 
 /// The velocities of a contact's coordinates (a wall has X = V = 0, Omega = 0).
 struct ContactMotion {
-  Eigen::Vector2d r, v;  ///< vertex centre and velocity
-  Eigen::Vector2d X, V;     ///< body centre of mass and velocity
-  double spin = 0.0;        ///< body angular velocity Omega
+  Eigen::Vector2d r, v;      ///< vertex centre and velocity
+  Eigen::Vector2d X, V;      ///< body centre of mass and velocity
+  double spin = 0.0;         ///< body angular velocity Omega
   double disc_radius = 0.0;  ///< r_d, m: the vertex disc's rim (0: a point vertex)
   double disc_spin = 0.0;    ///< omega, rad/s: the vertex disc's angular velocity
 };

@@ -79,7 +79,9 @@ def test_the_lattice_rebound_is_symmetric_enhanced_and_steered_by_kappa_a(lattic
     # Enhancement: p_y grows monotonically with |kappa_a| over the whole range.
     assert (np.diff(py[:, middle:], axis=1) > 0).all()
     np.testing.assert_allclose(py[:, middle], [0.42, 0.3878], rtol=0, atol=5e-4)
-    np.testing.assert_allclose(py[:, -1], [0.676, 0.552], rtol=0, atol=1e-3)
+    # (configs/rebound_momenta.yaml's header: 0.676 and 0.553; 0.5531 since the normal force
+    # no longer pulls at lift-off, studies/contact.hpp)
+    np.testing.assert_allclose(py[:, -1], [0.676, 0.553], rtol=0, atol=1e-3)
     assert (px[:, middle + 1:] > 0).all()
 
 

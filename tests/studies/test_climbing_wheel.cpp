@@ -104,8 +104,8 @@ TEST(ClimbingWheel, ProfileGeometryIsTheNearestFeatureWithExactDerivatives) {
 
 TEST(ClimbingWheel, AnalyticJacobianMatchesCentralDifferencesInContact) {
   // Point vertices: the sparse pattern (the discs' Newton matrix is dense, below).
-  const ClimbingWheel wheel(test_support::with_overrides(
-      climb_info(), {{"kappa_a", 0.03}, {"disc_inertia", 0.0}}));
+  const ClimbingWheel wheel(
+      test_support::with_overrides(climb_info(), {{"kappa_a", 0.03}, {"disc_inertia", 0.0}}));
   const Lattice& l = wheel.lattice();
   const std::size_t P = l.coordinates();
   std::vector<double> y(wheel.state_size());
@@ -272,8 +272,10 @@ TEST(VertexDisc, RollsDownAnInclineWithoutSlipAtGSinAlphaOverOnePlusIOverMR2) {
   const double a = disc.along() - v1;
   const double expected = -g * std::sin(alpha * kDegree) / (1.0 + I / (m * r * r));
   const double creep = 1e-3 * std::atanh(std::tan(alpha * kDegree) * I / ((I + m * r * r) * mu));
-  std::printf("[ measured ] rolling disc: a = %.8g m/s^2 (closed form %.8g), slip %.6g m/s "
-              "(%.6g)\n", a, expected, disc.slip(), creep);
+  std::printf(
+      "[ measured ] rolling disc: a = %.8g m/s^2 (closed form %.8g), slip %.6g m/s "
+      "(%.6g)\n",
+      a, expected, disc.slip(), creep);
   EXPECT_NEAR(a, expected, 1e-6 * std::abs(expected));
   EXPECT_NEAR(disc.slip(), creep, 1e-6 * creep);
   EXPECT_GT(disc.spin(), 0.0);  // rolling down to the left: counter-clockwise
@@ -344,8 +346,7 @@ TEST(ClimbingWheel, WithoutFrictionTheWheelSlidesDownAtGSinAlpha) {
   // speed over [0, T] is -g_eff sin alpha T / 2, whatever kappa_a.
   const double T = 3.0;
   for (const double kappa_a : {0.0, 0.06, -0.06}) {
-    const Climb run(
-        {{"friction", 0.0}, {"kappa_a", kappa_a}, {"window", T}}, T);
+    const Climb run({{"friction", 0.0}, {"kappa_a", kappa_a}, {"window", T}}, T);
     const double expected = -0.5 * std::sin(5 * kDegree) * T;
     EXPECT_NEAR(run["speed"], expected, 1e-5 * std::abs(expected)) << kappa_a;
     EXPECT_LT(std::abs(run["friction_work"]), 1e-15);  // rounding of force . t

@@ -707,12 +707,16 @@ TEST(Contact, NormalForceNeverPullsAndIsSmoothWhereItsClampActs) {
       const os::ContactResponse out = response(delta, rate, true);
       const double N = out.force.y();
       EXPECT_GE(N, 0.0) << delta << " " << ratio;
-      if (ratio >= -0.5) EXPECT_NEAR(N, E * (1.0 + ratio), 1e-12 * E);
-      if (ratio <= -1.5) EXPECT_EQ(N, 0.0);
+      if (ratio >= -0.5) {
+        EXPECT_NEAR(N, E * (1.0 + ratio), 1e-12 * E);
+      }
+      if (ratio <= -1.5) {
+        EXPECT_EQ(N, 0.0);
+      }
       const double h = 1e-7 * std::max(std::abs(rate), E / D_per_rate);
-      const double fd =
-          (response(delta, rate + h, false).force.y() - response(delta, rate - h, false).force.y()) /
-          (2 * h);
+      const double fd = (response(delta, rate + h, false).force.y() -
+                         response(delta, rate - h, false).force.y()) /
+                        (2 * h);
       // The Jacobian's column for v_y = -delta'.
       EXPECT_NEAR(-out.jacobian(1, 5 + 1), fd, 1e-5 * D_per_rate) << delta << " " << ratio;
     }
