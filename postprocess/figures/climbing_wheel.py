@@ -275,11 +275,13 @@ def starts_figure(numbers: dict, out: str) -> None:
     rest, rolling = numbers["rest"], numbers["rolling"]
     fig, ax = plt.subplots(figsize=(6.8, 4.4), layout="constrained")
     kappa_a = np.array(rest["kappa_a"])
+    shown = kappa_a >= 0  # the mirror side (kappa_a < 0) rolls down fast: off the scale
     colours = plt.cm.viridis(np.linspace(0.0, 0.85, len(rest["profile_angle"])))
     for i, (angle, colour) in enumerate(zip(rest["profile_angle"], colours)):
         for study, style, start in ((rest, "o-", "from rest"), (rolling, "s--", "rolling")):
-            ax.errorbar(kappa_a, 1e3 * np.array(study["speed"][i]),
-                        yerr=1e3 * np.array(study["speed_error"][i]), fmt=style, ms=3.5, lw=0.9,
+            ax.errorbar(kappa_a[shown], 1e3 * np.array(study["speed"][i])[shown],
+                        yerr=1e3 * np.array(study["speed_error"][i])[shown], fmt=style, ms=3.5,
+                        lw=0.9,
                         capsize=2, color=colour, label=f"{angle:g} deg, {start}")
             value = study.get("threshold", {}).get("value", [None] * (i + 1))[i]
             if value is not None:

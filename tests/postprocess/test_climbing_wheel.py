@@ -158,9 +158,12 @@ def test_the_page_says_what_the_tables_show():
     for i in (level, shallow):
         assert onset[i] is not None and sustained[i] is not None
         assert sustained[i] < onset[i]
-    # At 5 deg and the default contact it climbs from neither start.
-    assert onset[paper] is None and sustained[paper] is None
-    assert max(rest["speed"][paper]) < 0.005 and max(rolling["speed"][paper]) < 0.005
+    # At 5 deg and the default contact it does not climb from rest, and started rolling only
+    # at the top of the range; at 7.5 deg from neither start.
+    steep = angles.index(7.5)
+    assert onset[paper] is None and max(rest["speed"][paper]) < 0.005
+    assert sustained[paper] is not None and sustained[paper] > 0.1
+    assert onset[steep] is None and sustained[steep] is None
     # Over the band the contact damping decides: dead contacts go down at every mu for
     # kappa_a >= 0.1, bouncy ones climb at most of those points.
     strong = [k for k, value in enumerate(band["kappa_a"]) if value >= 0.1]
