@@ -230,7 +230,7 @@ def _threshold(numbers: dict, i: int) -> str:
     t = numbers["threshold"]
     if t["value"][i] is None:
         return "none in the bracket"
-    return f"{t['value'][i]:.3f} ({t['bracket_lower'][i]:.4f}-{t['bracket_upper'][i]:.4f})"
+    return f"{t['value'][i]:.4f} ({t['bracket_lower'][i]:.4f}-{t['bracket_upper'][i]:.4f})"
 
 
 def render_tables(numbers: dict) -> str:
