@@ -313,8 +313,9 @@ TEST(VertexDisc, MirrorImageRollsTheMirroredWay) {
 TEST(ClimbingWheel, PassiveWheelCreepsDownAtTheRegularisedFrictionSpeed) {
   // Steady sliding of the rigidly held wheel: mu tanh(v / v_s) M g cos alpha = M g sin alpha.
   for (const double mu : {1.0, 0.5}) {
-    const Climb run({{"kappa_a", 0.0}, {"friction", mu}, {"window", 10.0}}, 30.0);
-    EXPECT_NEAR(run["speed"], creep_speed(5.0, mu), 2e-3 * std::abs(creep_speed(5.0, mu)));
+    // 50 s: the sag's and the locks' settling leaves 0.2% at 30 s, 5e-6 at 50 s.
+    const Climb run({{"kappa_a", 0.0}, {"friction", mu}, {"window", 10.0}}, 50.0);
+    EXPECT_NEAR(run["speed"], creep_speed(5.0, mu), 1e-4 * std::abs(creep_speed(5.0, mu)));
     // Along the incline, up to the contacts' last settling normal to it.
     EXPECT_NEAR(run["height_rate"], run["speed"] * std::sin(5 * kDegree),
                 1e-3 * std::abs(run["height_rate"]));
