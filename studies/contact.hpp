@@ -29,10 +29,10 @@
 // for the integrator: with the former quadratic onset (f C1, f'' jumping at 0 and eps) BDF
 // failed its error test at every touch; this onset takes 7-25% fewer steps and is nearer the
 // hard limit eps -> 0 (bench/README.md#contact-onset). For eps much smaller than the
-// penetration, the restitution is that of the linear spring-dashpot,
-// e = exp(-pi zeta / sqrt(1 - zeta^2)), zeta = c_c / (2 sqrt(k_c m)), while the dashpot
-// removes less than half the elastic force (at the end of a contact the clamp above holds
-// N >= 0, where the bare spring-dashpot would pull).
+// penetration, the restitution lies just above that of the spring-dashpot clamped at N = 0
+// (the contact ends where k_c delta + c_c delta' = 0; docs/physics/lattice.md#contacts), and
+// above the bare spring-dashpot's e = exp(-pi zeta / sqrt(1 - zeta^2)), zeta =
+// c_c / (2 sqrt(k_c m)), which counts the pull at the end of a contact.
 //   F_t = -mu N tanh(v_t / v_s)                          regularised Coulomb friction
 // along the tangent t = z x n, with v_t the slip velocity of the contact point. Friction
 // always dissipates: F_t v_t <= 0.

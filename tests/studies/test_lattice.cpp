@@ -707,11 +707,12 @@ TEST(Contact, NormalForceNeverPullsAndIsSmoothWhereItsClampActs) {
       const os::ContactResponse out = response(delta, rate, true);
       const double N = out.force.y();
       EXPECT_GE(N, 0.0) << delta << " " << ratio;
+      // (E as contact_load gives it; the response's delta carries the position's rounding)
       if (ratio >= -0.5) {
-        EXPECT_NEAR(N, E * (1.0 + ratio), 1e-12 * E);
+        EXPECT_NEAR(N, E * (1.0 + ratio), 1e-9 * E);
       }
       if (ratio <= -1.5) {
-        EXPECT_EQ(N, 0.0);
+        EXPECT_LE(N, 1e-9 * E);
       }
       const double h = 1e-7 * std::max(std::abs(rate), E / D_per_rate);
       const double fd = (response(delta, rate + h, false).force.y() -
@@ -723,9 +724,15 @@ TEST(Contact, NormalForceNeverPullsAndIsSmoothWhereItsClampActs) {
   }
 }
 
-TEST(Contact, RestitutionIsThatOfTheLinearSpringDashpot) {
-  // e = exp(-pi zeta / sqrt(1 - zeta^2)), zeta = c / (2 sqrt(k m)); eps << penetration
-  // (v sqrt(m/k) = 1.8 mm here), so the smoothing changes e by O(eps / penetration).
+TEST(Contact, RestitutionIsThatOfTheSpringDashpotThatNeverPulls) {
+  // The bare linear spring-dashpot's e = exp(-pi zeta / sqrt(1 - zeta^2)), zeta =
+  // c / (2 sqrt(k m)), counts the pull at the end of the contact. Clamped at N = 0 the contact
+  // ends when k delta + c delta' = 0, at omega t = pi - atan(2 beta omega / (omega^2 -
+  // beta^2)) (beta = zeta omega_0 < omega_0 / sqrt(2), omega = omega_0 sqrt(1 - zeta^2)), and
+  // e = exp(-beta t) (Schwager & Poeschel, Phys. Rev. E 2007). The law's clamp is smooth and
+  // N >= max(0, k delta + c delta') (contact.hpp), so e lies a little above that, and above
+  // the bare dashpot's; eps << penetration (v sqrt(m/k) = 1.8 mm here), so the onset changes
+  // e by O(eps / penetration).
   for (const double zeta : {0.05, 0.3}) {
     os::ContactLaw law;
     law.stiffness = 2e3;
@@ -734,8 +741,16 @@ TEST(Contact, RestitutionIsThatOfTheLinearSpringDashpot) {
     auto lattice = lone_vertex(law, 0.0, 0.03);
     std::vector<double> y0 = {0.0, 0.03, 0.0, -0.18};
     const Vector2d v = final_velocity(lattice, y0, 0.2);
-    const double e = std::exp(-pi * zeta / std::sqrt(1 - zeta * zeta));
-    EXPECT_NEAR(v.y() / 0.18, e, 1e-3 * e) << "zeta = " << zeta;
+    const double bare = std::exp(-pi * zeta / std::sqrt(1 - zeta * zeta));
+    const double root = std::sqrt(1 - zeta * zeta);  // omega / omega_0
+    const double end = pi - std::atan(2 * zeta * root / (root * root - zeta * zeta));
+    const double clamped = std::exp(-zeta / root * end);
+    const double e = v.y() / 0.18;
+    std::printf("[ measured ] zeta %.2f: e = %.6f (hard clamp %.6f, bare dashpot %.6f)\n", zeta, e,
+                clamped, bare);
+    EXPECT_GT(e, bare) << "zeta = " << zeta;
+    EXPECT_GE(e, clamped * (1 - 1e-4)) << "zeta = " << zeta;
+    EXPECT_LT(e, clamped * 1.01) << "zeta = " << zeta;
     EXPECT_EQ(v.x(), 0.0);
   }
 }
