@@ -39,11 +39,11 @@ def figure_module():
 
 
 def cut_study(config: str, replacements, tmp_path):
-    text = (REPO / "configs" / f"{config}.yaml").read_text()
+    text = (REPO / "configs" / config).read_text()
     for old, new in replacements:
         assert old in text, old
         text = text.replace(old, new)
-    study = tmp_path / f"{config}.yaml"
+    study = tmp_path / config
     study.write_text(text)
     return study
 
@@ -80,7 +80,7 @@ def test_a_threshold_not_found_is_not_drawn(tmp_path):
     # configs/climbing_wheel.yaml at 0 and 5 deg, shortened (12 s runs, 6 s window) and with a
     # coarse search: the level's onset from rest is found, 5 deg is not climbed at any
     # kappa_a of the bracket (docs/physics/climbing-wheel.md#results).
-    study = cut_study("climbing_wheel", (
+    study = cut_study("climbing_wheel.yaml", (
         ("  profile_angle: [0, 2.5, 5, 7.5]", "  profile_angle: [0, 5]"),
         ("  kappa_a: [-0.1, 0, 0.04, 0.06, 0.08, 0.1, 0.12]", "  kappa_a: [0.1]"),
         ("  window: 20 ", "  window: 6 "),
@@ -113,21 +113,22 @@ def test_the_page_shows_the_generated_tables():
         "docs/physics/climbing-wheel.md --table docs/physics/climbing-wheel.json`")
 
 
+ANGLES = "  profile_angle: [0, 2.5, 5, 7.5]"
+KAPPAS = "  kappa_a: [-0.1, 0, 0.04, 0.06, 0.08, 0.1, 0.12]"
+
+
 @pytest.mark.parametrize("config, key, replacements, index", [
     # from rest, 2.5 deg, kappa_a = 0.1
-    ("climbing_wheel", "rest", (("  profile_angle: [0, 2.5, 5, 7.5]", "  profile_angle: [2.5]"),
-                                ("  kappa_a: [-0.1, 0, 0.04, 0.06, 0.08, 0.1, 0.12]",
-                                 "  kappa_a: [0.1]")), (1, 5)),
+    ("climbing_wheel.yaml", "rest",
+     ((ANGLES, "  profile_angle: [2.5]"), (KAPPAS, "  kappa_a: [0.1]")), (1, 5)),
     # started rolling, 0 deg, kappa_a = 0.04 (below the onset from rest)
-    ("climbing_rolling", "rolling", (("  profile_angle: [0, 2.5, 5, 7.5]",
-                                      "  profile_angle: [0]"),
-                                     ("  kappa_a: [-0.1, 0, 0.04, 0.06, 0.08, 0.1, 0.12]",
-                                      "  kappa_a: [0.04]")), (0, 2)),
+    ("climbing_rolling.yaml", "rolling",
+     ((ANGLES, "  profile_angle: [0]"), (KAPPAS, "  kappa_a: [0.04]")), (0, 2)),
     # the band: c_c = 3 N s/m, mu = 1, kappa_a = 0.1
-    ("climbing_band", "band", (("  contact_damping: [1, 3, 10, 30]", "  contact_damping: [3]"),
-                               ("  friction: [0.5, 1, 1.5]", "  friction: [1]"),
-                               ("  kappa_a: [0.06, 0.1, 0.15]", "  kappa_a: [0.1]")),
-     (1, 1, 1)),
+    ("climbing_band.yaml", "band",
+     (("  contact_damping: [1, 3, 10, 30]", "  contact_damping: [3]"),
+      ("  friction: [0.5, 1, 1.5]", "  friction: [1]"),
+      ("  kappa_a: [0.06, 0.1, 0.15]", "  kappa_a: [0.1]")), (1, 1, 1)),
 ])
 def test_the_tables_are_what_the_model_computes(tmp_path, config, key, replacements, index):
     # One job of the study, without its threshold search and recorded series.
