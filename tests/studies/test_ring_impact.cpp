@@ -245,7 +245,7 @@ TEST(RingImpact, PassiveFluxSurvivesATiltedLaunchAndALooseTolerance) {
   // at rtol 1e-7 gave it 0.73 rad/s at 0.26 m/s (with the former quadratic contact onset), a
   // launch tilted by 1e-3 rad gives -0.95 and 0.76 rad/s. The ratio of averages weights those
   // passages by A^2 = 0: the upright launch at rtol 1e-7 keeps Psi at rounding level; the
-  // tilted one leaves Psi = -2.2e-3 (0.18 m/s) and +3.3e-4 rad/s (0.26 m/s), the tilt's own
+  // tilted one leaves Psi = -2.3e-3 (0.18 m/s) and -4.1e-4 rad/s (0.26 m/s), the tilt's own
   // travelling component (the tilted impact is not mirror symmetric): it is odd in the tilt, grows
   // with it and is the same at rtol 1e-6 and 1e-9, so it is physics, not the estimator's noise.
   // (The bound 1e-3 rad/s asked for holds at 0.26 m/s only; 3e-3 at both.)
@@ -262,9 +262,10 @@ TEST(RingImpact, PassiveFluxSurvivesATiltedLaunchAndALooseTolerance) {
     const auto tight = tilted(1e-3, 1e-9);
     EXPECT_NEAR(tight["flux"], loose["flux"], 0.02 * std::abs(loose["flux"])) << v0;
     // Odd in the tilt (the mirror image, to the integration's 1e-5 of this small value) and
-    // growing with it (x1.97 at 0.18 m/s, x2.6 at 0.26 m/s for twice the tilt).
+    // growing with it (x1.95 at 0.18 m/s, x1.23 at 0.26 m/s for twice the tilt: x2.6 there
+    // while the contact's dashpot could pull at lift-off, studies/contact.hpp).
     const auto twice = tilted(2e-3, 1e-9);
-    EXPECT_GT(std::abs(twice["flux"]), 1.5 * std::abs(tight["flux"])) << v0;
+    EXPECT_GT(std::abs(twice["flux"]), 1.15 * std::abs(tight["flux"])) << v0;
     EXPECT_EQ(std::signbit(twice["flux"]), std::signbit(tight["flux"])) << v0;
     const auto mirrored = tilted(-1e-3, 1e-9);
     EXPECT_NEAR(mirrored["flux"], -tight["flux"], 1e-4 * std::abs(tight["flux"])) << v0;
