@@ -6,6 +6,16 @@ Usage::
 
     /usr/bin/python3 postprocess/figures/climbing_wheel.py results/climbing_wheel.h5 -o results/
     /usr/bin/python3 postprocess/figures/climbing_wheel.py results/climbing_terrain.h5 -o results/
+    /usr/bin/python3 postprocess/figures/climbing_wheel.py results/climbing_wheel.h5 \
+        --rolling results/climbing_rolling.h5 --band results/climbing_band.h5 \
+        --table docs/physics/climbing-wheel.json -o results/
+
+The last form also writes ``climbing_wheel_starts.png`` (the speed with its standard error
+against kappa_a at each angle, from rest and started rolling, with the onset from rest and the
+sustained limit), and with ``--table FILE`` the numbers of the tables of
+docs/physics/climbing-wheel.md#results as JSON (`--doc` rewrites the page's generated block
+from such a file: ``--doc docs/physics/climbing-wheel.md --table FILE`` with no results
+needed beyond the first argument, which may then be ``-``).
 
 writes, named after the study,
 
@@ -25,6 +35,8 @@ and prints the thresholds and the speeds.
 """
 
 from __future__ import annotations
+
+import json
 
 import h5py
 import numpy as np
@@ -179,10 +191,133 @@ def trajectory_figure(ds, path: str, out: str) -> None:
     save(fig, out, tight_layout=False)
 
 
+BEGIN_MARK = ("<!-- generated from climbing-wheel.json by postprocess/figures/"
+              "climbing_wheel.py --doc -->")
+END_MARK = "<!-- end of the generated tables -->"
+
+
+def _study_numbers(path: str, axes: tuple[str, ...]) -> dict:
+    """Axis values, speed and its error (m/s), cycle sense and the threshold of one study."""
+    out = {}
+    with open_results(path) as ds:
+        out["study"] = str(ds.attrs["study"])
+        out["study_sha256"] = str(ds.attrs["study_sha256"])
+        for axis in axes:
+            out[axis] = [float(v) for v in ds[axis].values]
+        for name in ("speed", "speed_error", "rotation_sense"):
+            out[name] = np.asarray(ds[name].transpose(*axes).values).tolist()
+    try:
+        threshold = read_threshold(path)
+    except KeyError:
+        return out
+    out["threshold"] = {name: [None if not np.isfinite(v) else float(v)
+                               for v in np.ravel(threshold[name].values)]
+                        for name in ("value", "bracket_lower", "bracket_upper")}
+    return out
+
+
+def table_numbers(rest: str, rolling: str, band: str) -> dict:
+    return {"rest": _study_numbers(rest, ("profile_angle", "kappa_a")),
+            "rolling": _study_numbers(rolling, ("profile_angle", "kappa_a")),
+            "band": _study_numbers(band, ("contact_damping", "friction", "kappa_a"))}
+
+
+def _speed(speed: float, error: float) -> str:
+    return f"{1e3 * speed:.1f} ± {1e3 * error:.1f}"
+
+
+def _threshold(numbers: dict, i: int) -> str:
+    t = numbers["threshold"]
+    if t["value"][i] is None:
+        return "none in the bracket"
+    return f"{t['value'][i]:.4f} ({t['bracket_lower'][i]:.4f}-{t['bracket_upper'][i]:.4f})"
+
+
+def render_tables(numbers: dict) -> str:
+    """The generated block of docs/physics/climbing-wheel.md from table_numbers()."""
+    rest, rolling, band = numbers["rest"], numbers["rolling"], numbers["band"]
+    lines = [BEGIN_MARK, "",
+             "| profile angle | onset from rest: kappa_a (final bracket) | least kappa_a "
+             "sustaining the climb once rolling (final bracket) |", "|---|---|---|"]
+    for i, angle in enumerate(rest["profile_angle"]):
+        lines.append(f"| {angle:g} deg | {_threshold(rest, i)} | {_threshold(rolling, i)} |")
+    lines += ["", "Speed along the profile (mm/s, ± its batch-means standard error; 20 s "
+              "window), from rest / started rolling:", ""]
+    header = " | ".join(f"{k:g}" for k in rest["kappa_a"])
+    lines += [f"| angle, start | {header} |", "|---" * (len(rest["kappa_a"]) + 1) + "|"]
+    for i, angle in enumerate(rest["profile_angle"]):
+        for name, study in (("rest", rest), ("rolling", rolling)):
+            pairs = zip(study["speed"][i], study["speed_error"][i])
+            cells = " | ".join(_speed(v, e) for v, e in pairs)
+            lines.append(f"| {angle:g} deg, {name} | {cells} |")
+    lines += ["", "The band at 5 deg from rest (speed in mm/s ± its standard error; "
+              "configs/climbing_band.yaml):", ""]
+    header = " | ".join(f"kappa_a = {k:g}" for k in band["kappa_a"])
+    lines += [f"| c_c (N s/m), mu | {header} |", "|---" * (len(band["kappa_a"]) + 1) + "|"]
+    for i, damping in enumerate(band["contact_damping"]):
+        for j, mu in enumerate(band["friction"]):
+            pairs = zip(band["speed"][i][j], band["speed_error"][i][j])
+            cells = " | ".join(_speed(v, e) for v, e in pairs)
+            lines.append(f"| {damping:g}, {mu:g} | {cells} |")
+    lines += ["", END_MARK]
+    return "\n".join(lines)
+
+
+def rewrite_doc(doc: str, numbers: dict) -> None:
+    with open(doc, encoding="utf-8") as f:
+        text = f.read()
+    begin, end = text.index(BEGIN_MARK), text.index(END_MARK) + len(END_MARK)
+    with open(doc, "w", encoding="utf-8") as f:
+        f.write(text[:begin] + render_tables(numbers) + text[end:])
+
+
+def starts_figure(numbers: dict, out: str) -> None:
+    rest, rolling = numbers["rest"], numbers["rolling"]
+    fig, ax = plt.subplots(figsize=(6.8, 4.4), layout="constrained")
+    kappa_a = np.array(rest["kappa_a"])
+    shown = kappa_a >= 0  # the mirror side (kappa_a < 0) rolls down fast: off the scale
+    colours = plt.cm.viridis(np.linspace(0.0, 0.85, len(rest["profile_angle"])))
+    for i, (angle, colour) in enumerate(zip(rest["profile_angle"], colours)):
+        for study, style, start in ((rest, "o-", "from rest"), (rolling, "s--", "rolling")):
+            ax.errorbar(kappa_a[shown], 1e3 * np.array(study["speed"][i])[shown],
+                        yerr=1e3 * np.array(study["speed_error"][i])[shown], fmt=style, ms=3.5,
+                        lw=0.9,
+                        capsize=2, color=colour, label=f"{angle:g} deg, {start}")
+            value = study.get("threshold", {}).get("value", [None] * (i + 1))[i]
+            if value is not None:
+                ax.axvline(value, color=colour, ls=style[1:], lw=0.7)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("odd stiffness $\\kappa_a$ (N m/rad)")
+    ax.set_ylabel("speed along the profile (mm/s)")
+    ax.set_title("the odd wheel at calibrated values: onset from rest (solid) and the rolling "
+                 "branch (dashed)", fontsize="small")
+    ax.legend(fontsize="x-small", ncol=2)
+    save(fig, out, tight_layout=False)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = figure_parser(__doc__, [("results", "results file of configs/climbing_wheel.yaml "
-                                                 "or configs/climbing_terrain.yaml")])
+                                                 "or configs/climbing_terrain.yaml ('-' with "
+                                                 "--doc alone)")])
+    parser.add_argument("--rolling", help="results file of configs/climbing_rolling.yaml")
+    parser.add_argument("--band", help="results file of configs/climbing_band.yaml")
+    parser.add_argument("--table", help="JSON of the tables' numbers: written from the three "
+                                        "results files, or read with --doc")
+    parser.add_argument("--doc", help="page whose generated block is rewritten from --table")
     args = parse_arguments(parser, argv)
+    if args.doc:
+        with open(args.table, encoding="utf-8") as f:
+            rewrite_doc(args.doc, json.load(f))
+        return
+    if args.rolling and args.band:
+        numbers = table_numbers(args.results, args.rolling, args.band)
+        write_figure(lambda out: starts_figure(numbers, out), args.output, "climbing_wheel",
+                     "starts")
+        if args.table:
+            with open(args.table, "w", encoding="utf-8") as f:
+                json.dump(numbers, f, indent=1)
+                f.write("\n")
+        print(render_tables(numbers))
     with open_results(args.results) as ds:
         study = str(ds.attrs["study"])
         if "kappa_a" in ds.speed.dims:
