@@ -9,6 +9,7 @@
 #include "git_commit.hpp"  // generated at build time (cmake/git_commit.cmake)
 #include "integrate.hpp"
 #include "journal.hpp"
+#include "json.hpp"
 #include "parallel.hpp"
 #include "plan.hpp"
 #include "schedule.hpp"
@@ -17,12 +18,15 @@
 #include "search.hpp"
 #include "store.hpp"
 #include "study.hpp"
+#include "suggest.hpp"
+#include "warnings.hpp"
 
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
 #include <csignal>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -31,14 +35,33 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 namespace oddsweep {
 
 namespace {
 
-void print_models(const ModelRegistry& registry) {
-  for (const auto& name : registry.names()) {
+/// The models named (every model when none is), each known: an unknown name is refused with
+/// the nearest registered ones.
+std::vector<std::string> chosen_models(const ModelRegistry& registry,
+                                       const std::vector<std::string>& names) {
+  if (names.empty()) return registry.names();
+  for (const auto& name : names) {
+    if (!registry.contains(name)) {
+      std::string list;
+      for (const auto& known : registry.names()) list += (list.empty() ? "" : ", ") + known;
+      const std::string suggestion = did_you_mean(name, registry.names());
+      throw ModelError("unknown model '" + name + "'" +
+                       (suggestion.empty() ? " " : ": " + suggestion) +
+                       "(registered models: " + list + ")");
+    }
+  }
+  return names;
+}
+
+void print_models(const ModelRegistry& registry, const std::vector<std::string>& names) {
+  for (const auto& name : names) {
     const ModelInfo& m = registry.find(name);
     std::cout << m.name << ": " << m.summary << "\n  parameters:\n";
     for (const auto& p : m.parameters) {
@@ -65,6 +88,132 @@ void print_models(const ModelRegistry& registry) {
               << m.integrator.rtol << ", t_end " << m.integrator.t_end << " s\n\n";
   }
 }
+/// `oddsweep models --json`: every model's tables as docs/json.md describes.
+void print_models_json(const ModelRegistry& registry, const std::vector<std::string>& names) {
+  JsonWriter json;
+  json.begin_object().key("schema").value("oddsweep.models/1").key("models").begin_array();
+  for (const auto& name : names) {
+    const ModelInfo& m = registry.find(name);
+    json.begin_object().key("name").value(m.name).key("summary").value(m.summary);
+    json.key("parameters").begin_array();
+    for (const auto& p : m.parameters) {
+      json.begin_object().key("name").value(p.name).key("default").value(p.default_value);
+      json.key("unit").value(p.unit).key("lower").value(p.lower).key("upper").value(p.upper);
+      json.key("lower_open").value(p.lower_open).key("upper_open").value(p.upper_open);
+      json.key("bounds").value(bounds_text(p)).key("integer").value(p.integer);
+      json.key("doc").value(p.doc).end_object();
+    }
+    json.end_array().key("observables").begin_array();
+    for (const auto& q : m.observables) {
+      json.begin_object().key("name").value(q.name).key("unit").value(q.unit);
+      json.key("doc").value(q.doc).end_object();
+    }
+    json.end_array().key("series").begin_array();
+    for (const auto& q : m.series) {
+      json.begin_object().key("name").value(q.name).key("unit").value(q.unit);
+      json.key("columns").value(static_cast<std::uint64_t>(q.width)).key("doc").value(q.doc);
+      json.end_object();
+    }
+    json.end_array().key("events").begin_array();
+    for (const auto& e : m.events) {
+      json.begin_object().key("name").value(e.name);
+      json.key("direction")
+          .value(e.direction > 0   ? "rising"
+                 : e.direction < 0 ? "falling"
+                                   : "both");
+      json.key("terminal").value(e.terminal).key("doc").value(e.doc).end_object();
+    }
+    const IntegratorSettings& i = m.integrator;
+    json.end_array().key("integrator").begin_object();
+    json.key("method").value(method_name(i.method));
+    json.key("linear_solver").value(linear_solver_name(i.linear_solver));
+    json.key("rtol").value(i.rtol).key("atol").value(i.atol).key("t_end").value(i.t_end);
+    json.key("max_steps").value(static_cast<std::int64_t>(i.max_steps));
+    json.key("sample_dt").value(i.sample_dt).key("record_dt").value(i.record_dt);
+    json.end_object().key("stiff").value(m.stiff).end_object();
+  }
+  json.end_array().end_object();
+  std::cout << json.text();
+}
+
+/// `oddsweep validate --json`: the study's outline, or why it is refused.
+void print_validation_json(const std::string& path, const Study* study, const Plan* plan,
+                           const std::vector<std::string>& warnings, const std::string& error) {
+  JsonWriter json;
+  json.begin_object().key("schema").value("oddsweep.validate/1").key("study_file").value(path);
+  json.key("ok").value(study != nullptr);
+  if (study == nullptr) {
+    json.key("error").value(error).end_object();
+    std::cout << json.text();
+    return;
+  }
+  json.key("study").value(study->name).key("model").value(study->model);
+  json.key("study_sha256").value(study->sha256).key("output").value(study->output);
+  json.key("jobs").value(plan->job_count());
+  json.key("combine").value(study->combine == Combine::zip ? "zip" : "product");
+  json.key("axes").begin_array();
+  for (const auto& axis : plan->axes()) {
+    json.begin_object().key("name").value(axis.name);
+    json.key("values").value(static_cast<std::uint64_t>(axis.values.size()));
+    json.key("first").value(axis.values.front()).key("last").value(axis.values.back());
+    json.end_object();
+  }
+  json.end_array().key("observables").value(study->observables);
+  json.key("threshold").value(study->threshold.has_value());
+  json.key("refine").value(study->refine.has_value());
+  json.key("calibrate").value(study->calibration.has_value());
+  json.key("warnings").value(warnings).end_object();
+  std::cout << json.text();
+}
+
+/// `oddsweep completion bash|zsh`: a completion script generated from the command line's own
+/// definitions (every subcommand and its options), so it cannot drift from them. Options
+/// that take a value complete file names; study and results arguments complete file names.
+std::string completion_script(const CLI::App& app, const std::string& shell) {
+  std::string commands;
+  std::string cases;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+    commands += (commands.empty() ? "" : " ") + sub->get_name();
+    if (sub->get_name() == "help" || sub->get_name() == "completion") continue;
+    std::string words;
+    for (const CLI::Option* option : sub->get_options()) {
+      for (const auto& name : option->get_lnames()) words += " --" + name;
+      for (const auto& name : option->get_snames()) words += " -" + name;
+    }
+    cases +=
+        "    " + sub->get_name() + ") opts=\"" + words.substr(words.empty() ? 0 : 1) + "\" ;;\n";
+  }
+  const std::string install = shell == "bash"
+                                  ? "~/.local/share/bash-completion/completions/oddsweep"
+                                  : "a file that ~/.zshrc sources";
+  std::string script = "# oddsweep completion for " + shell +
+                       ", generated by `oddsweep completion " + shell +
+                       "` from the command line's definitions.\n# Install: oddsweep " +
+                       "completion " + shell + " > " + install + "\n";
+  if (shell == "zsh") script += "autoload -U +X bashcompinit && bashcompinit\n";
+  script += R"(_oddsweep() {
+  local cur="${COMP_WORDS[COMP_CWORD]}" command="${COMP_WORDS[1]}" opts=""
+  if [ "$COMP_CWORD" -eq 1 ]; then
+    COMPREPLY=($(compgen -W ")" +
+            commands + R"( --help --version" -- "$cur"))
+    return
+  fi
+  case "$command" in
+)" + cases + R"(    help) COMPREPLY=($(compgen -W ")" +
+            commands + R"(" -- "$cur")); return ;;
+    completion) COMPREPLY=($(compgen -W "bash zsh" -- "$cur")); return ;;
+  esac
+  if [ "${cur#-}" != "$cur" ]; then
+    COMPREPLY=($(compgen -W "$opts" -- "$cur"))
+  else
+    COMPREPLY=($(compgen -f -- "$cur"))
+  fi
+}
+complete -o filenames -F _oddsweep oddsweep
+)";
+  return script;
+}
+
 /// A table cell: the text with Markdown's column separator escaped.
 std::string cell(const std::string& text) {
   std::string out;
@@ -77,15 +226,15 @@ std::string cell(const std::string& text) {
 
 /// The reference of every model (docs/models.md is this output): generated from the models'
 /// own tables, so it cannot drift from the code (tests/postprocess/test_docs.py).
-void print_models_markdown(const ModelRegistry& registry) {
+void print_models_markdown(const ModelRegistry& registry, const std::vector<std::string>& names) {
   std::cout << "# Models\n\n"
                "Generated by `oddsweep models --markdown` from the parameter, observable, series "
                "and event tables of each model in `studies/` (do not edit: "
                "`build/oddsweep models --markdown > docs/models.md`). Units are SI; bounds "
                "are intervals: [ ] includes the end, ( ) excludes it. The physics of each "
                "model is in [physics/](physics/README.md), on the page its summary names.\n\n";
-  for (const auto& name : registry.names()) std::cout << "- [`" << name << "`](#" << name << ")\n";
-  for (const auto& name : registry.names()) {
+  for (const auto& name : names) std::cout << "- [`" << name << "`](#" << name << ")\n";
+  for (const auto& name : names) {
     const ModelInfo& m = registry.find(name);
     std::cout << "\n## " << m.name << "\n\n"
               << m.summary << "\n\n"
@@ -173,7 +322,14 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   run_cmd->add_option("--threads", run.threads, "threads (default: OMP_NUM_THREADS or all cores)")
       ->check(positive)
       ->check(thread_count);
-  run_cmd->add_flag("--dry-run", run.dry_run, "print the expanded plan and write nothing");
+  run_cmd->add_flag("--dry-run", run.dry_run,
+                    "print the expanded plan (the first 5 jobs and the total) and write nothing");
+  run_cmd->add_flag("--all", run.dry_run_all, "with --dry-run: list every job");
+  run_cmd
+      ->add_option("--estimate", run.estimate_jobs,
+                   "with --dry-run: run N pilot jobs spread over the plan (one thread, results "
+                   "discarded) and estimate the run's time from them")
+      ->check(positive);
   run_cmd->add_flag("--resume", run.resume, "continue an interrupted run from its journal");
   run_cmd
       ->add_option("--reuse", run.reuse,
@@ -197,21 +353,36 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
       ->add_option("--grace", run.grace_seconds,
                    "seconds running jobs may take to finish after SIGTERM/SIGINT (default 5)")
       ->check(non_negative);
-  run_cmd->add_flag("--progress", run.progress, "show progress even when stderr is not a terminal");
+  run_cmd->add_flag("--progress", run.progress,
+                    "show progress even when stderr is not a terminal (there: one line per "
+                    "interval)");
+  run_cmd
+      ->add_option("--progress-interval", run.progress_interval,
+                   "seconds between progress lines (default 0.5 on a terminal, 10 otherwise)")
+      ->check(positive);
   run_cmd->add_flag("--quiet", run.quiet, "print nothing but errors");
 
   std::string validate_path;
+  bool validate_json = false;
   auto* validate_cmd = app.add_subcommand("validate", "check a study file and report problems");
   validate_cmd->add_option("study", validate_path, "study file (YAML)")->required();
+  validate_cmd->add_flag("--json", validate_json,
+                         "print the outcome as JSON (docs/json.md), a refusal included");
 
   auto* models_cmd = app.add_subcommand("models", "list the models with their parameters");
-  bool models_markdown = false;
+  std::vector<std::string> models_names;
+  bool models_markdown = false, models_list = false, models_json = false;
+  models_cmd->add_option("names", models_names, "only these models (default: every one)");
+  models_cmd->add_flag("--list", models_list, "print the models' names only, one a line");
   models_cmd->add_flag("--markdown", models_markdown,
                        "print the reference as Markdown (docs/models.md)");
+  models_cmd->add_flag("--json", models_json, "print the tables as JSON (docs/json.md)");
 
   std::string info_path;
+  bool info_json = false;
   auto* info_cmd = app.add_subcommand("info", "summarise a results file");
   info_cmd->add_option("results", info_path, "results file (HDF5)")->required();
+  info_cmd->add_flag("--json", info_json, "print the summary as JSON (docs/json.md)");
 
   std::vector<std::string> merge_shards_paths;
   std::string merge_output;
@@ -248,8 +419,19 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   search_cmd->add_flag("--quiet", search_quiet, "print nothing but errors");
 
   std::string status_path;
+  bool status_json = false;
   auto* status_cmd = app.add_subcommand("status", "report a running, interrupted or finished run");
   status_cmd->add_option("output", status_path, "the run's results file (OUT.h5)")->required();
+  status_cmd->add_flag("--json", status_json, "print the report as JSON (docs/json.md)");
+
+  std::string clean_path;
+  bool clean_quiet = false;
+  auto* clean_cmd = app.add_subcommand(
+      "clean",
+      "remove the journal, lock and partial file that a run which is not running left beside "
+      "its output (the output itself stays; refused while the run is live)");
+  clean_cmd->add_option("output", clean_path, "the run's results file (OUT.h5)")->required();
+  clean_cmd->add_flag("--quiet", clean_quiet, "print nothing but errors");
 
   std::string snapshot_of, snapshot_output;
   bool snapshot_overwrite = false, snapshot_quiet = false;
@@ -303,6 +485,35 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   slurm_cmd->add_option("--dir", slurm_directory,
                         "folder for scripts, logs/ and shards/ (default: slurm)");
 
+  std::string help_command;
+  auto* help_cmd = app.add_subcommand("help", "describe the commands, or one command's options");
+  help_cmd->add_option("command", help_command, "the command to describe");
+
+  std::string completion_shell;
+  auto* completion_cmd = app.add_subcommand(
+      "completion", "print a shell completion script (bash or zsh) for oddsweep's commands");
+  completion_cmd->add_option("shell", completion_shell, "bash or zsh")
+      ->required()
+      ->check(CLI::IsMember({"bash", "zsh"}));
+
+  std::vector<std::string> command_names;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+    command_names.push_back(sub->get_name());
+  }
+  const auto unknown_command = [&](const std::string& name) {
+    std::string list;
+    for (const auto& known : command_names) list += (list.empty() ? "" : ", ") + known;
+    const std::string suggestion = did_you_mean(name, command_names);
+    std::cerr << "oddsweep: unknown command '" << name << "'"
+              << (suggestion.empty() ? " " : ": " + suggestion) << "(commands: " << list
+              << "; `oddsweep help COMMAND` describes one)\n";
+    return exit_invalid;
+  };
+  if (argc > 1 && argv[1][0] != '-' &&
+      std::find(command_names.begin(), command_names.end(), argv[1]) == command_names.end()) {
+    return unknown_command(argv[1]);
+  }
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -333,21 +544,58 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
         mpi.abort_all(exit_internal);
       }
     }
+    if (*help_cmd) {
+      if (help_command.empty()) {  // app.help() would describe `help`, the command parsed
+        std::cout << app.get_formatter()->make_help(&app, app.get_name(),
+                                                    CLI::AppFormatMode::Normal);
+        return exit_ok;
+      }
+      if (std::find(command_names.begin(), command_names.end(), help_command) ==
+          command_names.end()) {
+        return unknown_command(help_command);
+      }
+      std::cout << app.get_subcommand(help_command)->help();
+      return exit_ok;
+    }
+    if (*completion_cmd) {
+      std::cout << completion_script(app, completion_shell);
+      return exit_ok;
+    }
     if (*validate_cmd) {
-      const Study study = parse_study(validate_path, registry);
-      const Plan plan(study, registry.find(study.model));
-      std::cout << validate_path << ": ok: study " << study.name << ", model " << study.model
+      std::optional<Study> study;
+      try {
+        study.emplace(parse_study(validate_path, registry));
+      } catch (const Error& e) {
+        if (validate_json) print_validation_json(validate_path, nullptr, nullptr, {}, e.what());
+        throw;
+      }
+      const ModelInfo& model = registry.find(study->model);
+      const Plan plan(*study, model);
+      const std::vector<std::string> warnings = study_warnings(*study, model);
+      if (validate_json) {
+        print_validation_json(validate_path, &*study, &plan, warnings, {});
+        return exit_ok;
+      }
+      for (const auto& warning : warnings) std::cerr << "oddsweep: warning: " << warning << "\n";
+      std::cout << validate_path << ": ok: study " << study->name << ", model " << study->model
                 << ", " << plan.job_count() << " jobs\n";
       return exit_ok;
     }
     if (*models_cmd) {
-      if (models_markdown)
-        print_models_markdown(registry);
-      else
-        print_models(registry);
+      const std::vector<std::string> names = chosen_models(registry, models_names);
+      if (models_list) {
+        for (const auto& name : names) std::cout << name << "\n";
+      } else if (models_json) {
+        print_models_json(registry, names);
+      } else if (models_markdown) {
+        print_models_markdown(registry, names);
+      } else {
+        print_models(registry, names);
+      }
       return exit_ok;
     }
-    if (*status_cmd) return print_status(status_path, registry);
+    if (*status_cmd) return print_status(status_path, registry, status_json);
+    if (*clean_cmd) return clean_run(clean_path, clean_quiet);
     if (*snapshot_cmd) {
       return snapshot_results(snapshot_of, snapshot_output, snapshot_overwrite, registry,
                               snapshot_quiet, command);
@@ -376,6 +624,7 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
       }
       namespace fs = std::filesystem;
       slurm.study_path = fs::absolute(slurm_study).string();
+      if (study.calibration) slurm.calibration_data = study.calibration->data;
       slurm.study_name = study.name;
       slurm.oddsweep = fs::canonical("/proc/self/exe").string();
       slurm.output = fs::absolute(slurm_output.empty() ? study.output : slurm_output).string();
@@ -383,12 +632,13 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
       slurm.refine = study.refine.has_value();
       const SlurmScripts scripts = write_slurm_scripts(slurm);
       std::cout << "wrote " << scripts.array_script << "\n      " << scripts.merge_script
-                << "\n      " << scripts.submit_script << "\nsubmit with: " << scripts.submit_script
-                << "\n";
+                << "\n      " << scripts.submit_script << "\n      " << scripts.study_copy
+                << " (the study every task runs, checked by its SHA-256)\nsubmit with: "
+                << scripts.submit_script << "\n";
       return exit_ok;
     }
     if (*info_cmd) {
-      std::cout << summarize_results(info_path);
+      std::cout << (info_json ? summarize_results_json(info_path) : summarize_results(info_path));
       return exit_ok;
     }
   } catch (const StudyError& e) {

@@ -540,7 +540,8 @@ ModelInfo climbing_wheel_info() {
       {"phase", "rad", "phase of the cycle atan2(S2, S1)", 1},
       {"orientation", "rad", "orientation of the hexagon relative to its start, in (-pi, pi]", 1},
   };
-  info.stiff = true;  // stiff bars and contacts
+  info.stiff = true;               // stiff bars and contacts
+  info.late_windows = {"window"};  // the observables' late-time window
   info.integrator.method = Method::cvode_bdf;
   info.integrator.rtol = 1e-7;
   info.integrator.atol = 1e-10;

@@ -893,7 +893,8 @@ ModelInfo hexagon_wheel_info() {
   info.events = {
       {"shear_crossing", -1, false, "S2 falls through 0: once per turn of (S1, S2)"},
   };
-  info.stiff = true;  // stiff bars and contacts
+  info.stiff = true;               // stiff bars and contacts
+  info.late_windows = {"window"};  // the observables' late-time window
   info.integrator.method = Method::cvode_bdf;
   info.integrator.rtol = 1e-8;
   info.integrator.atol = 1e-10;

@@ -56,6 +56,12 @@ void ModelRegistry::add(ModelInfo info) {
       }
     }
   }
+  for (const auto& window : info.late_windows) {
+    if (info.parameter_index(window) < 0 ||
+        info.parameters[info.parameter_index(window)].unit != "s") {
+      throw ModelError(where + "late window '" + window + "' is not a parameter in s");
+    }
+  }
   // Every factory refuses values outside the table's bounds, however the model reads them.
   info.create = [create = std::move(info.create)](const ParameterValues& values) {
     require_within_bounds(values);

@@ -28,6 +28,10 @@ struct ModelInfo {
   /// Former parameter names and the current ones (one quantity has one name in every model):
   /// a study that still writes a former name is refused with the current one.
   std::vector<std::pair<std::string, std::string>> renamed_parameters;
+  /// Parameters (in s) that are observation windows ending at the end of the run: a study
+  /// whose t_end is shorter than one gets a warning (its observables then span the whole run,
+  /// the transient included).
+  std::vector<std::string> late_windows;
 
   /// Index of a parameter in the table, or -1.
   int parameter_index(const std::string& name) const;

@@ -79,8 +79,9 @@ void refuse_run_in_progress(const OutputRequest& r) {
   }
   throw StateError(r.output + " has an interrupted run (" + journal + ", no process holds its " +
                    "lock): continue it with --resume" +
-                   (r.writing == Writing::retried_run ? " before retrying failed jobs"
-                                                      : ", or delete the journal to start again"));
+                   (r.writing == Writing::retried_run
+                        ? " before retrying failed jobs"
+                        : ", or remove it to start again with `oddsweep clean " + r.output + "`"));
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include "search.hpp"
 #include "store.hpp"
 #include "study.hpp"
+#include "warnings.hpp"
 
 #include <unistd.h>
 
@@ -142,7 +143,7 @@ std::string format_value(double v) {
 }
 
 void print_plan(const Study& study, const ModelInfo& model, const Plan& plan,
-                const std::string& output) {
+                const std::string& output, bool all) {
   std::cout << "study " << study.name << " (model " << model.name << "), " << plan.job_count()
             << " jobs, " << (study.combine == Combine::zip ? "zip" : "product") << " of "
             << plan.axes().size() << " axes\n";
@@ -179,7 +180,7 @@ void print_plan(const Study& study, const ModelInfo& model, const Plan& plan,
   }
   std::cout << "  output " << output << "\n";
   ParameterResolver resolver(study, model);
-  const std::uint64_t shown = std::min<std::uint64_t>(plan.job_count(), 5);
+  const std::uint64_t shown = all ? plan.job_count() : std::min(plan.job_count(), kShownJobs);
   for (std::uint64_t job = 0; job < shown; ++job) {
     std::cout << "  job " << job << ":";
     try {
@@ -192,7 +193,10 @@ void print_plan(const Study& study, const ModelInfo& model, const Plan& plan,
     }
     std::cout << "\n";
   }
-  if (plan.job_count() > shown) std::cout << "  ...\n";
+  if (plan.job_count() > shown) {
+    std::cout << "  ... and " << plan.job_count() - shown << " more jobs (" << plan.job_count()
+              << " in all; --all lists every one)\n";
+  }
 }
 namespace {
 
@@ -304,28 +308,43 @@ class NewJournalCleanup {
   bool armed_;
 };
 
-/// Refuses to resume from a journal of another study, naming what changed.
-void check_resumed_study(const std::string& journal_path, const JournalHeader& found,
+/// Refuses to resume from a journal of another study, naming what changed and the way on:
+/// where the edited study's jobs can be the interrupted run's (same model, integrator and
+/// observables), a snapshot of the finished jobs and a run with --reuse of it; else a new start.
+void check_resumed_study(const std::string& study_path, const std::string& output,
+                         const std::string& journal_path, const JournalHeader& found,
                          const Study& study, const ModelRegistry& registry) {
   if (found.study_sha256 == study.sha256) return;
   std::string change;
+  std::string not_reusable = "the interrupted run's study cannot be read";
   std::string text;
   if (read_regular_file(journal_study_path(journal_path), kMaxInputFileBytes, text).empty()) {
     try {
-      change = describe_study_change(
-          parse_study_text(text, journal_study_path(journal_path), registry), study);
-    } catch (const Error&) {
+      const Study interrupted = parse_study_text(text, journal_study_path(journal_path), registry);
+      change = describe_study_change(interrupted, study);
+      not_reusable.clear();
+      require_shareable_jobs(output, interrupted, study);
+    } catch (const Error& e) {
       // a study text this build cannot read: say only that it differs
+      if (not_reusable.empty()) not_reusable = e.what();
     }
   }
+  const std::string snapshot = output + ".snapshot.h5";
+  const std::string way_on =
+      not_reusable.empty()
+          ? "Restore the study; or keep the finished jobs the edit leaves as they were: "
+            "`oddsweep snapshot " +
+                output + " -o " + snapshot + "`, `oddsweep clean " + output +
+                "`, then `oddsweep run " + study_path + " -o " + output + " --reuse " + snapshot +
+                "`"
+          : "Restore the study, or start again with `oddsweep clean " + output +
+                "` (no finished job can be reused: " + not_reusable + ")";
   throw StudyError("cannot resume from " + journal_path + ": the study changed in what its jobs " +
                    "compute since the interrupted run (" +
                    (change.empty() ? "identity " + found.study_sha256.substr(0, 12) + "..., now " +
                                          study.sha256.substr(0, 12) + "..."
                                    : change) +
-                   "); comments, description, key order and output do not count. Restore the "
-                   "study, or start again: delete " +
-                   journal_path);
+                   "); comments, description, key order and output do not count. " + way_on);
 }
 
 /// Refuses the combinations of options a run cannot honour.
@@ -345,6 +364,9 @@ void check_run_options(const RunOptions& o) {
         "--reuse starts a new run from an earlier file's rows: it cannot be "
         "combined with --resume or --retry-failed");
   }
+  if ((o.dry_run_all || o.estimate_jobs > 0) && !o.dry_run) {
+    throw StudyError("--all and --estimate show the plan of a dry run: use them with --dry-run");
+  }
   if (o.overwrite && (o.resume || o.retry_failed)) {
     throw StudyError(
         "--overwrite starts a new run: it cannot be combined with --resume or "
@@ -352,14 +374,59 @@ void check_run_options(const RunOptions& o) {
   }
 }
 
-/// --dry-run: the plan, and the share of a shard.
-int print_dry_run(const Study& study, const ModelInfo& model, const Plan& plan, const Shard& shard,
-                  const std::string& output) {
-  print_plan(study, model, plan, output);
+/// --estimate N of a dry run: N pilot jobs spread evenly over the job indices (the cost of a
+/// job varies along the axes), run one after the other on one thread and timed, their
+/// results discarded; the run's cost is their mean time a job times the jobs, shared by the
+/// threads. Prints the estimate after the plan.
+void print_estimate(const Study& study, const ModelInfo& model, const Plan& plan,
+                    std::uint64_t jobs, int pilots, int threads) {
+  const std::uint64_t total = plan.job_count();
+  const std::uint64_t count = std::min<std::uint64_t>(static_cast<std::uint64_t>(pilots), total);
+  std::vector<std::uint64_t> chosen;
+  for (std::uint64_t k = 0; k < count; ++k) {
+    chosen.push_back(count == 1 ? 0 : k * (total - 1) / (count - 1));
+  }
+  JobRunner runner(study, model, plan, 1, false, 0);
+  std::vector<double> seconds;
+  std::uint64_t failed = 0;
+  for (const std::uint64_t job : chosen) {
+    const auto t0 = std::chrono::steady_clock::now();
+    failed += runner.run(std::span<const std::uint64_t>(&job, 1), [](auto) {}).failed;
+    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  double sum = 0;
+  for (const double s : seconds) sum += s;
+  const double mean = sum / static_cast<double>(seconds.size());
+  const auto [fastest, slowest] = std::minmax_element(seconds.begin(), seconds.end());
+  const double core_seconds = mean * static_cast<double>(jobs);
+  std::cout << std::setprecision(3) << "  estimate from " << count << " pilot jobs (";
+  for (std::size_t k = 0; k < chosen.size() && k < kShownJobs; ++k) {
+    std::cout << (k ? ", " : "") << chosen[k];
+  }
+  std::cout << (chosen.size() > kShownJobs ? ", ..." : "") << "; " << mean << " s a job, "
+            << *fastest << " to " << *slowest << " s";
+  if (failed > 0) std::cout << "; " << failed << " failed";
+  std::cout << "): " << jobs << " jobs take about " << core_seconds << " s of one core, "
+            << core_seconds / threads << " s on " << threads << " threads";
+  if (study.refine) std::cout << ", before the refinement's jobs";
+  if (study.calibration)
+    std::cout << ", after the calibration (not timed; pilots at the study's values)";
+  if (study.threshold) std::cout << ", then the threshold search (not timed)";
+  std::cout << "\n";
+}
+
+/// --dry-run: the plan, the share of a shard, and with --estimate the pilots' estimate.
+int print_dry_run(const RunOptions& o, const Study& study, const ModelInfo& model, const Plan& plan,
+                  const Shard& shard, const std::string& output) {
+  print_plan(study, model, plan, output, o.dry_run_all);
   if (shard.count > 1) {
     std::cout << "  shard " << shard.index << "/" << shard.count << ": "
               << shard.size(plan.job_count()) << " jobs (job i runs in shard i mod " << shard.count
               << ")\n";
+  }
+  if (o.estimate_jobs > 0) {
+    const int threads = o.threads > 0 ? o.threads : default_threads();
+    print_estimate(study, model, plan, shard.size(plan.job_count()), o.estimate_jobs, threads);
   }
   return exit_ok;
 }
@@ -400,6 +467,9 @@ struct RunStart {
   bool resumes = false;         ///< --resume with a journal: an interrupted run goes on
   bool complete = false;        ///< --resume of a run that is complete: nothing to do
   std::string earlier_history;  ///< the history of the file retried
+  /// A new run over this study's own finished results (not --resume, --retry-failed or an
+  /// extension in place): they are replaced, which the run says before it starts.
+  bool replaces_finished = false;
 };
 
 /// Stage "checks": everything that could refuse the run, before any file is made (the folder,
@@ -434,10 +504,13 @@ RunStart check_run(const RunOptions& o, const Study& study, const ModelInfo& mod
   // A live run at the output is refused first: its journal may not have its header yet.
   const Existing existing = check_output(request, registry);
   if (start.resumes) {
-    check_resumed_study(journal_path, read_journal_header(journal_path), study, registry);
+    check_resumed_study(o.study_path, output, journal_path, read_journal_header(journal_path),
+                        study, registry);
   }
   start.complete = o.resume && !start.resumes && existing == Existing::same_run;
   if (start.complete) return start;
+  start.replaces_finished =
+      existing == Existing::same_run && !o.resume && !o.retry_failed && !extends_output;
   // --resume with no journal starts the run: a script may pass it always.
   if (!o.reuse.empty()) {
     const Study reused_study = study_of_results(read_results_header(o.reuse), o.reuse, registry);
@@ -646,7 +719,12 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   const std::string output = choose_output(o.output, study);
   const std::string journal_path = output + ".journal";
   check_run_options(o);
-  if (o.dry_run) return print_dry_run(study, model, plan, shard, output);
+  if (mpi.rank() == 0 && !o.quiet) {
+    for (const auto& warning : study_warnings(study, model)) {
+      std::fprintf(stderr, "oddsweep: warning: %s\n", warning.c_str());
+    }
+  }
+  if (o.dry_run) return print_dry_run(o, study, model, plan, shard, output);
   const int threads = o.threads > 0 ? o.threads : default_threads();
   if (mpi.rank() > 0) return run_worker(o, study, model, plan, shard, journal_path, threads, mpi);
 
@@ -657,6 +735,12 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
       std::fprintf(stderr, "oddsweep: %s is complete: nothing to resume\n", output.c_str());
     }
     return exit_ok;
+  }
+  if (start.replaces_finished && !o.quiet) {
+    std::fprintf(stderr,
+                 "oddsweep: %s holds this study's finished results: every job is computed again "
+                 "and the file replaced (`--resume` leaves a finished file as it is)\n",
+                 output.c_str());
   }
   make_parent_directory(output);
   RunProvenance provenance = start_provenance(threads, mpi.size(), o.command_line);
@@ -686,6 +770,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
   SweepOptions sweep_options;
   sweep_options.threads = threads;
   sweep_options.progress = !o.quiet && (o.progress || isatty(STDERR_FILENO));
+  sweep_options.progress_interval = o.progress_interval;
   const SweptJobs swept =
       sweep_stage(run, model, plan, shard, refinement ? &*refinement : nullptr, *journal, jobs,
                   reusable ? &*reusable : nullptr, sweep_options, mpi, o.quiet);

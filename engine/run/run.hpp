@@ -6,6 +6,7 @@
 #include "distribute.hpp"
 #include "registry.hpp"
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -19,9 +20,12 @@ struct RunOptions {
   int threads = 0;         ///< 0: SLURM_CPUS_PER_TASK, OMP_NUM_THREADS or all cores
   std::string shard;       ///< "i/n", 0-based i; default: a Slurm array task's share
   bool dry_run = false;
-  bool resume = false;        ///< continue from the journal of an interrupted run
-  bool retry_failed = false;  ///< rerun only the failed jobs of a finished run
-  std::string reuse;          ///< an earlier results file whose repeated jobs are taken over
+  bool dry_run_all = false;      ///< --all: --dry-run lists every job, not the first five
+  int estimate_jobs = 0;         ///< --estimate N: --dry-run times N pilot jobs (nothing written)
+  double progress_interval = 0;  ///< --progress-interval; 0: schedule.hpp's defaults
+  bool resume = false;           ///< continue from the journal of an interrupted run
+  bool retry_failed = false;     ///< rerun only the failed jobs of a finished run
+  std::string reuse;             ///< an earlier results file whose repeated jobs are taken over
   bool progress = false;
   bool quiet = false;
   double grace_seconds = 5.0;  ///< after SIGTERM/SIGINT, before running jobs are abandoned
@@ -58,11 +62,19 @@ int search_results(const std::string& results, const std::string& study_path,
 /// `oddsweep status OUT`: a running or interrupted run from its journal and lock, a finished
 /// one from its results file. The registry reads the study beside the journal (a refining
 /// run's journal spans its refined jobs' indices too).
-int print_status(const std::string& output, const ModelRegistry& registry);
+/// With `json`, one JSON object (docs/json.md).
+int print_status(const std::string& output, const ModelRegistry& registry, bool json = false);
 
-/// The expanded plan as `--dry-run` prints it.
+/// `oddsweep clean OUT`: removes the journal (with its study and repair copies), the partial
+/// file and the lock that a run which is not running left beside OUT; OUT itself stays.
+/// StateError while a process holds the lock (a live run). Returns 0.
+int clean_run(const std::string& output, bool quiet);
+
+/// The expanded plan as `--dry-run` prints it: its first kShownJobs jobs and how many follow,
+/// or every job with `all`.
 void print_plan(const Study& study, const ModelInfo& model, const Plan& plan,
-                const std::string& output);
+                const std::string& output, bool all = false);
+constexpr std::uint64_t kShownJobs = 5;
 
 /// Numbers in messages: up to 10 significant digits, no trailing zeros.
 std::string format_value(double v);

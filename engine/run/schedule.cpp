@@ -4,6 +4,7 @@
 #include "evaluate.hpp"
 
 #include <omp.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -18,29 +19,44 @@ namespace oddsweep {
 
 namespace {
 
-/// done/total, rate and ETA on one self-overwriting stderr line.
+/// done/total, rate and ETA on stderr: on a terminal one line that overwrites itself every
+/// half second; into a file or a pipe (a log, `2>&1 | tee`) one whole line per interval
+/// (kProgressFileSeconds unless the run gives another), which a log keeps readable.
 class ProgressLine {
  public:
-  ProgressLine(bool enabled, std::uint64_t total) : enabled_(enabled), total_(total) {}
+  ProgressLine(bool enabled, std::uint64_t total, double interval)
+      : enabled_(enabled),
+        terminal_(isatty(STDERR_FILENO) == 1),
+        total_(total),
+        interval_(std::chrono::duration<double>(
+            interval > 0 ? interval
+                         : (terminal_ ? kProgressTerminalSeconds : kProgressFileSeconds))) {}
   void update(std::uint64_t done, bool final = false) {
     if (!enabled_) return;
     const auto now = Clock::now();
-    if (!final && now - last_ < std::chrono::milliseconds(500)) return;
+    if (!final && now - last_ < interval_) return;
     last_ = now;
     const double elapsed = std::chrono::duration<double>(now - start_).count();
     const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
     const double eta = rate > 0 ? static_cast<double>(total_ - done) / rate : 0.0;
-    std::fprintf(stderr, "\r%llu/%llu jobs  %.1f jobs/s  ETA %.0f s   ",
-                 static_cast<unsigned long long>(done), static_cast<unsigned long long>(total_),
-                 rate, eta);
-    if (final) std::fprintf(stderr, "\n");
+    if (terminal_) {
+      std::fprintf(stderr, "\r%llu/%llu jobs  %.1f jobs/s  ETA %.0f s   %s",
+                   static_cast<unsigned long long>(done), static_cast<unsigned long long>(total_),
+                   rate, eta, final ? "\n" : "");
+    } else {
+      std::fprintf(stderr, "oddsweep: progress %llu/%llu jobs, %.1f jobs/s, ETA %.0f s\n",
+                   static_cast<unsigned long long>(done), static_cast<unsigned long long>(total_),
+                   rate, eta);
+    }
     std::fflush(stderr);
   }
 
  private:
   using Clock = std::chrono::steady_clock;
   bool enabled_;
+  bool terminal_;
   std::uint64_t total_;
+  std::chrono::duration<double> interval_;
   Clock::time_point start_ = Clock::now();
   Clock::time_point last_{};
 };
@@ -71,13 +87,13 @@ struct JobRunner::Impl {
   std::atomic<std::uint64_t> done{0};
 
   Impl(const Study& s, const ModelInfo& m, const Plan& p, int threads, bool show,
-       std::uint64_t total)
+       std::uint64_t total, double interval)
       : study(s),
         model(m),
         plan(p),
         stored(stored_observable_indices(s, m)),
         stats(static_cast<std::size_t>(threads)),
-        progress(show, total) {
+        progress(show, total, interval) {
     for (int t = 0; t < threads; ++t) {
       evaluators.push_back(std::make_unique<Evaluator>(study, model));
     }
@@ -85,9 +101,9 @@ struct JobRunner::Impl {
 };
 
 JobRunner::JobRunner(const Study& study, const ModelInfo& model, const Plan& plan, int threads,
-                     bool progress, std::uint64_t progress_total)
+                     bool progress, std::uint64_t progress_total, double progress_interval)
     : impl_(std::make_unique<Impl>(study, model, plan, std::max(1, threads), progress,
-                                   progress_total)) {}
+                                   progress_total, progress_interval)) {}
 JobRunner::~JobRunner() = default;
 int JobRunner::threads() const { return static_cast<int>(impl_->evaluators.size()); }
 void JobRunner::finish_progress() { impl_->progress.update(impl_->done, true); }
@@ -152,7 +168,8 @@ SweepSummary run_sweep(const Study& study, const ModelInfo& model, const Plan& p
                        const ResultSink& sink, const SweepOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const std::uint64_t to_run = options.selected ? options.selected_count : plan.job_count();
-  JobRunner runner(study, model, plan, options.threads, options.progress, to_run);
+  JobRunner runner(study, model, plan, options.threads, options.progress, to_run,
+                   options.progress_interval);
   JobBlocks blocks(plan.job_count(),
                    options.block_size ? options.block_size : default_block_size(options.threads),
                    options.selected);

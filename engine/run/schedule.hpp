@@ -31,9 +31,15 @@
 
 namespace oddsweep {
 
+/// The progress's default interval: on a terminal (one line overwritten in place), and into a
+/// file or a pipe (one line each time: a log of a day's run stays a few thousand lines).
+constexpr double kProgressTerminalSeconds = 0.5;
+constexpr double kProgressFileSeconds = 10.0;
+
 struct SweepOptions {
   int threads = 1;
   bool progress = false;         ///< print done/total, rate and ETA to stderr
+  double progress_interval = 0;  ///< seconds between progress lines; 0: kProgress*Seconds
   std::uint64_t block_size = 0;  ///< jobs per sink call (0: 256 per thread, at least 1024)
   /// Jobs to run; empty: every job. Jobs it rejects produce no result (done or other shards).
   std::function<bool(std::uint64_t)> selected;
@@ -61,7 +67,7 @@ using ResultSink = std::function<void(std::span<const JobResult>)>;
 class JobRunner {
  public:
   JobRunner(const Study& study, const ModelInfo& model, const Plan& plan, int threads,
-            bool progress, std::uint64_t progress_total);
+            bool progress, std::uint64_t progress_total, double progress_interval = 0);
   ~JobRunner();
   JobRunner(const JobRunner&) = delete;
   JobRunner& operator=(const JobRunner&) = delete;

@@ -1,6 +1,8 @@
 #include "slurm.hpp"
 
 #include "error.hpp"
+#include "safe_file.hpp"
+#include "study.hpp"
 
 #include <sys/stat.h>
 
@@ -136,6 +138,35 @@ std::string common_header(const SlurmOptions& o, const std::string& job_name,
   return s.str();
 }
 
+/// Copies `from` to `to` (never through a link), returning the copy's SHA-256.
+std::string copy_checked(const std::string& from, const std::string& to) {
+  std::string text;
+  if (const std::string why = read_regular_file(from, kMaxInputFileBytes, text); !why.empty()) {
+    throw StoreError("cannot read " + from + " (" + why + ")");
+  }
+  if (const std::string why = replace_file_contents(to, text); !why.empty()) {
+    throw StoreError("cannot write " + to + " (" + why + ")");
+  }
+  return sha256_hex(text);
+}
+
+/// The lines that stop a script when a copy is not as `oddsweep slurm` wrote it.
+std::string check_lines(const std::vector<std::pair<std::string, std::string>>& copies) {
+  std::string text =
+      "# Every task runs the copies `oddsweep slurm` made, checked first: an edit of the study\n"
+      "# after the scripts were written changes nothing that runs.\n";
+  for (const auto& [path, sha256] : copies) {
+    text += "if [[ \"$(sha256sum < " + shell_quoted(path) + ")\" != '" + sha256 +
+            "  -' ]]; then\n  echo " +
+            shell_quoted("oddsweep: " + path + " changed since `oddsweep slurm` copied it (its " +
+                         "SHA-256 is no longer " + sha256.substr(0, 12) +
+                         "...): these scripts run that copy, so write them again with `oddsweep "
+                         "slurm` from the study you mean") +
+            " >&2\n  exit 2\nfi\n";
+  }
+  return text;
+}
+
 /// The --setup lines, after `set -euo pipefail`.
 std::string setup_lines(const SlurmOptions& o) {
   std::string text;
@@ -161,6 +192,24 @@ SlurmScripts write_slurm_scripts(const SlurmOptions& o) {
   scripts.merge_script = (dir / (o.study_name + ".merge.sbatch")).string();
   scripts.submit_script = (dir / (o.study_name + ".submit.sh")).string();
   const std::string tasks = std::to_string(o.tasks);
+  scripts.study_copy = (dir / (o.study_name + ".study.yaml")).string();
+  std::vector<std::pair<std::string, std::string>> copies;
+  if (!o.calibration_data.empty() && fs::path(o.calibration_data).is_relative()) {
+    const fs::path data(o.calibration_data);
+    if (std::find(data.begin(), data.end(), fs::path("..")) != data.end()) {
+      throw StudyError("calibrate.data " + shown(o.calibration_data) +
+                       ": the study's copy beside the scripts cannot take along a data file "
+                       "outside the study's folder: give its absolute path, or move it there");
+    }
+    const fs::path copy = dir / data;
+    fs::create_directories(copy.parent_path(), ec);
+    if (ec) throw StoreError("cannot create " + copy.parent_path().string() + ": " + ec.message());
+    const std::string from = (fs::path(o.study_path).parent_path() / data).string();
+    copies.emplace_back(copy.string(), copy_checked(from, copy.string()));
+  }
+  copies.emplace(copies.begin(), scripts.study_copy,
+                 copy_checked(o.study_path, scripts.study_copy));
+  const std::string study = shell_quoted(scripts.study_copy);
 
   std::ostringstream array;
   array << common_header(o, name, o.time) << "#SBATCH --array=0-" << (o.tasks - 1)
@@ -172,13 +221,14 @@ SlurmScripts write_slurm_scripts(const SlurmOptions& o) {
         << "# the shard's journal, and the task resubmitted resumes from it; a finished shard\n"
         << "# is left as it is (--resume on it does nothing).\n"
         << "set -euo pipefail\n"
-        << setup_lines(o) << "export OMP_NUM_THREADS=\"${SLURM_CPUS_PER_TASK:-1}\"\n"
+        << check_lines(copies) << setup_lines(o)
+        << "export OMP_NUM_THREADS=\"${SLURM_CPUS_PER_TASK:-1}\"\n"
         << "shard=${SLURM_ARRAY_TASK_ID:?this script runs as a task of a job array}\n"
         << "out=" << shell_quoted(shard_prefix) << "\"${shard}.h5\"\n"
         << "resume=()\n"
         << "if [[ -e \"$out\" || -e \"$out.journal\" ]]; then resume=(--resume); fi\n"
-        << "exec " << shell_quoted(o.oddsweep) << " run " << shell_quoted(o.study_path)
-        << " --shard \"${shard}/" << tasks << "\" -o \"$out\" --quiet \"${resume[@]}\"\n";
+        << "exec " << shell_quoted(o.oddsweep) << " run " << study << " --shard \"${shard}/"
+        << tasks << "\" -o \"$out\" --quiet \"${resume[@]}\"\n";
   write_script(scripts.array_script, array.str());
 
   std::ostringstream merge;
@@ -187,7 +237,7 @@ SlurmScripts write_slurm_scripts(const SlurmOptions& o) {
         << "# Builds the one results file from the shards once every array task has ended; when\n"
         << "# a shard is missing it prints the lines that resubmit those tasks and this merge.\n"
         << "set -euo pipefail\n"
-        << setup_lines(o) << "shards=(";
+        << check_lines(copies) << setup_lines(o) << "shards=(";
   for (int i = 0; i < o.tasks; ++i) {
     merge << (i ? " " : "") << shell_quoted(shard_prefix + std::to_string(i) + ".h5");
   }
@@ -222,7 +272,7 @@ SlurmScripts write_slurm_scripts(const SlurmOptions& o) {
           << "fi\n"
           << "from=(--reuse \"$grid\")\n"
           << "if [[ -e \"$out.journal\" ]]; then from=(--resume); fi\n"
-          << "exec " << shell_quoted(o.oddsweep) << " run " << shell_quoted(o.study_path)
+          << "exec " << shell_quoted(o.oddsweep) << " run " << study
           << " \"${from[@]}\" -o \"$out\" " << threads << " --quiet\n";
   }
   write_script(scripts.merge_script, merge.str());

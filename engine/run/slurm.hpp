@@ -7,6 +7,12 @@
 // file once every task has ended (afterany), or prints the line that resubmits the missing
 // shards.
 //
+// The scripts never run the live study file: `oddsweep slurm` copies it beside them
+// (<dir>/<study>.study.yaml, and a calibration's data file at its relative path below <dir>),
+// and every task and the merge job check the copies' SHA-256 before they run, so that an edit
+// of the study after the scripts were written changes nothing that runs, and an edit of the
+// copy stops each task with exit 2 and what to do.
+//
 // Every value written into a script is checked first (StudyError naming the option): no
 // control characters anywhere, Slurm's documented formats for --time, --mem, names for
 // --partition, --account, --qos, --constraint; paths in #SBATCH lines without whitespace;
@@ -20,7 +26,10 @@
 namespace oddsweep {
 
 struct SlurmOptions {
-  std::string study_path;  ///< the study file (made absolute in the scripts)
+  std::string study_path;  ///< the study file (absolute): copied beside the scripts
+  /// A calibration's data file as the study names it (relative to the study's folder, or
+  /// absolute), copied beside the study's copy; empty when the study reads none.
+  std::string calibration_data;
   std::string study_name;  ///< used in job names and file names
   std::string oddsweep;    ///< absolute path of the oddsweep executable
   std::string output;      ///< final results file (absolute)
@@ -47,9 +56,11 @@ struct SlurmScripts {
   std::string array_script;   ///< path of <study>.array.sbatch
   std::string merge_script;   ///< path of <study>.merge.sbatch
   std::string submit_script;  ///< path of <study>.submit.sh: submits both with the dependency
+  std::string study_copy;     ///< path of <study>.study.yaml: the study every task runs
 };
 
-/// Writes the three scripts (and creates logs/ and shards/). Throws StoreError on I/O failure.
+/// Writes the three scripts and the study's copy (and creates logs/ and shards/). Throws
+/// StoreError on I/O failure, StudyError for a data file the copy cannot take along.
 SlurmScripts write_slurm_scripts(const SlurmOptions& options);
 
 }  // namespace oddsweep

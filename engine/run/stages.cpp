@@ -217,9 +217,14 @@ std::uint64_t take_over_stage(ReusableRows& reusable, const std::string& file, c
     }
   }
   if (!quiet) {
-    std::fprintf(stderr, "oddsweep: reused %llu of the %llu rows of %s\n",
-                 static_cast<unsigned long long>(reused),
-                 static_cast<unsigned long long>(reusable.size()), file.c_str());
+    std::uint64_t computed = 0;
+    for (std::uint64_t i = 0; i < plan.job_count(); ++i) {
+      computed += shard.selects(i) && !jobs.done()[i];
+    }
+    std::fprintf(stderr, "oddsweep: reused %llu rows of %s; computing %llu new jobs%s\n",
+                 static_cast<unsigned long long>(reused), file.c_str(),
+                 static_cast<unsigned long long>(computed),
+                 plan.job_count() < plan.job_capacity() ? " (then the refinement's)" : "");
     if (reusable.other_settings() > 0) {
       std::fprintf(stderr,
                    "oddsweep: %llu rows of %s ran with a retry's settings, not the "
@@ -326,13 +331,16 @@ std::string search_stage(ResultWriter& writer, const Study& study, const ModelIn
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     for (const auto& p : threshold.points) {
+      // "threshold Q = 2.6: kappa_a = 0.021843": the curve point, then the threshold
+      const std::string at = p.axis_values.empty() ? "" : point_name(threshold, p) + ": ";
       if (p.found) {
-        std::fprintf(stderr, "oddsweep: threshold %s = %.12g (%s, %d evaluations%s)\n",
+        std::fprintf(stderr, "oddsweep: threshold %s%s = %.6g (%s, %d evaluations%s)\n", at.c_str(),
                      threshold.spec.parameter.c_str(), p.value, threshold.algorithm.c_str(),
                      p.evaluations, p.hopf ? ", Hopf" : "");
       } else {
-        std::fprintf(stderr, "oddsweep: threshold not found at %s: %s\n",
-                     point_name(threshold, p).c_str(), p.message.c_str());
+        std::fprintf(stderr, "oddsweep: threshold %s%s not found in [%.6g, %.6g]: %s\n", at.c_str(),
+                     threshold.spec.parameter.c_str(), threshold.spec.lower, threshold.spec.upper,
+                     p.message.c_str());
       }
     }
     std::fprintf(stderr, "oddsweep: threshold search %.3f s\n", secs);

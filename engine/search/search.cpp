@@ -53,8 +53,8 @@
 
 #include <algorithm>
 #include <array>
-#include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <limits>
 #include <memory>
@@ -517,13 +517,12 @@ std::string point_name(const ThresholdResult& result, const ThresholdPoint& poin
   if (point.axis_values.empty()) return "the threshold point";
   std::string name;
   for (std::size_t a = 0; a < point.axis_values.size(); ++a) {
-    // the shortest text that reads back as the value: the study's own spelling
+    // 6 significant digits: a linspace's 0.059999999999999998 reads 0.06, as the study wrote it
     std::array<char, 32> text{};
-    const auto written =
-        std::to_chars(text.data(), text.data() + text.size(), point.axis_values[a]);
+    std::snprintf(text.data(), text.size(), "%.6g", point.axis_values[a]);
     name += (a > 0 ? ", " : "") +
             (a < result.point_axes.size() ? result.point_axes[a] : "axis " + std::to_string(a)) +
-            " = " + std::string(text.data(), written.ptr);
+            " = " + text.data();
   }
   return name;
 }

@@ -213,6 +213,8 @@ std::string failure_report(const std::unordered_map<std::uint64_t, std::string>&
 /// observables, status counts, the failures by kind (failure_report of the grid's and the
 /// refined jobs), threshold. Throws StoreError.
 std::string summarize_results(const std::string& path);
+/// The same as one JSON object (`oddsweep info --json`; its schema: docs/json.md).
+std::string summarize_results_json(const std::string& path);
 
 /// Version strings of the linked libraries, e.g. "1.10.8".
 std::string hdf5_version();

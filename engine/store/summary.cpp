@@ -1,4 +1,6 @@
-// `oddsweep info`: the human-readable summary of a results file.
+// `oddsweep info`: the human-readable summary of a results file, and the same as JSON
+// (`info --json`, docs/json.md).
+#include "json.hpp"
 #include "layout.hpp"
 #include "store.hpp"
 
@@ -263,7 +265,164 @@ void collect_failures(const Hdf5Calls& h5, hid_t parent, bool refined,
                         });
 }
 
+/// Status name -> count over the root's jobs, in code order (codes the table does not know:
+/// "code N"), and the job count.
+std::vector<std::pair<std::string, std::uint64_t>> status_counts(const Hdf5Calls& h5, hid_t root,
+                                                                 std::uint64_t& jobs) {
+  jobs = 0;
+  std::map<std::int32_t, std::uint64_t> counted;
+  for_each_block<std::int32_t>(h5, root, "status", H5T_NATIVE_INT32,
+                               [&](std::span<const std::int32_t> b) {
+                                 jobs += b.size();
+                                 for (std::int32_t code : b) ++counted[code];
+                               });
+  std::vector<std::pair<std::string, std::uint64_t>> counts;
+  for (const auto& [code, name] : status_table()) {
+    const auto found = counted.find(code);
+    if (found == counted.end()) continue;
+    counts.emplace_back(name, found->second);
+    counted.erase(found);
+  }
+  for (const auto& [code, n] : counted) counts.emplace_back("code " + std::to_string(code), n);
+  return counts;
+}
+
+/// A range's smallest and largest finite values, null where it has none.
+void json_range(JsonWriter& json, const Range& range) {
+  json.key("finite").value(range.finite);
+  json.key("min").value(range.finite > 0 ? range.min : std::nan(""));
+  json.key("max").value(range.finite > 0 ? range.max : std::nan(""));
+}
+
 }  // namespace
+
+std::string summarize_results_json(const std::string& path) {
+  QuietHdf5 quiet;
+  const OpenedResults results(path);
+  const Hdf5Calls& h5 = results.h5;
+  const hid_t root = results.file.get();
+  const auto text = [&](const std::string& name) { return read_text_attribute(h5, root, name); };
+  const auto number = [&](const char* name) {
+    return read_number_attribute<double>(h5, root, name);
+  };
+  JsonWriter json;
+  json.begin_object();
+  json.key("schema").value("oddsweep.info/1");
+  json.key("results").value(path);
+  json.key("study").value(text("study"));
+  json.key("study_sha256").value(text("study_sha256"));
+  json.key("model").value(text("model"));
+  json.key("description").value(text("description"));
+  json.key("engine").begin_object();
+  json.key("version").value(text("engine_version"));
+  json.key("git_commit").value(text("git_commit"));
+  json.key("hdf5").value(text("hdf5_version"));
+  json.key("sundials").value(text("sundials_version"));
+  json.end_object();
+  json.key("integrator").begin_object();
+  json.key("method").value(text("method"));
+  json.key("linear_solver").value(text("linear_solver"));
+  json.key("rtol").value(number("rtol"));
+  json.key("atol").value(number("atol"));
+  json.key("t_end").value(number("t_end"));
+  json.end_object();
+  std::uint64_t jobs = 0;
+  const auto counts = status_counts(h5, root, jobs);
+  json.key("jobs").value(jobs);
+  json.key("combine").value(text("combine"));
+  json.key("axes").begin_array();
+  for (const auto& axis : split_words(text("axes"))) {
+    const Range range = value_range(h5, root, axis);
+    json.begin_object().key("name").value(axis).key("values").value(range.count);
+    json.key("units").value(dataset_units(h5, root, axis));
+    json_range(json, range);
+    json.end_object();
+  }
+  json.end_array();
+  json.key("observables").begin_array();
+  for (const auto& name : split_words(text("observables"))) {
+    const Range range = value_range(h5, root, name);
+    json.begin_object().key("name").value(name).key("units").value(dataset_units(h5, root, name));
+    json_range(json, range);
+    json.end_object();
+  }
+  json.end_array();
+  json.key("status").begin_object();
+  for (const auto& [name, n] : counts) json.key(name).value(n);
+  json.end_object();
+  std::unordered_map<std::uint64_t, std::string> failed;
+  collect_failures(h5, root, false, failed);
+  if (H5Lexists(root, "refined", H5P_DEFAULT) > 0) {
+    const Group refined{h5.id(H5Gopen2(root, "refined", H5P_DEFAULT), "open /refined")};
+    const hid_t g = refined.get();
+    collect_failures(h5, g, true, failed);
+    std::uint64_t refined_jobs = 0, ok = 0;
+    for_each_block<std::int32_t>(h5, g, "status", H5T_NATIVE_INT32,
+                                 [&](std::span<const std::int32_t> b) {
+                                   refined_jobs += b.size();
+                                   for (std::int32_t code : b) ok += code == 0;
+                                 });
+    json.key("refined").begin_object();
+    json.key("jobs").value(refined_jobs).key("ok").value(ok);
+    json.key("levels").value(read_number_attribute<std::int64_t>(h5, g, "levels"));
+    json.key("observable").value(read_text_attribute(h5, g, "observable"));
+    json.key("criterion").value(read_text_attribute(h5, g, "criterion"));
+    json.key("ran").value(read_number_attribute<std::int8_t>(h5, g, "ran") != 0);
+    json.key("stop_reason").value(read_text_attribute(h5, g, "stop_reason"));
+    json.end_object();
+  }
+  std::vector<std::uint64_t> failed_jobs;
+  for (const auto& [job, message] : failed) failed_jobs.push_back(job);
+  std::sort(failed_jobs.begin(), failed_jobs.end());
+  json.key("failed_jobs").begin_array();
+  for (const std::uint64_t job : failed_jobs) {
+    json.begin_object().key("job").value(job).key("message").value(failed.at(job)).end_object();
+  }
+  json.end_array();
+  if (H5Lexists(root, "threshold", H5P_DEFAULT) > 0) {
+    const Group group{h5.id(H5Gopen2(root, "threshold", H5P_DEFAULT), "open /threshold")};
+    const hid_t g = group.get();
+    const std::vector<std::int8_t> found = read_flags(h5, g, "found");
+    std::vector<double> values;
+    for_each_block<double>(h5, g, "value", H5T_NATIVE_DOUBLE, [&](std::span<const double> b) {
+      values.insert(values.end(), b.begin(), b.end());
+    });
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      if (i >= found.size() || found[i] != 1) values[i] = std::nan("");
+    }
+    json.key("threshold").begin_object();
+    json.key("parameter").value(read_text_attribute(h5, g, "parameter"));
+    json.key("criterion").value(read_text_attribute(h5, g, "criterion"));
+    json.key("algorithm").value(read_text_attribute(h5, g, "algorithm"));
+    json.key("units").value(dataset_units(h5, g, "value"));
+    json.key("points").value(static_cast<std::uint64_t>(found.size()));
+    json.key("found").value(static_cast<std::uint64_t>(std::count(found.begin(), found.end(), 1)));
+    json.key("values").value(values);
+    json.end_object();
+  }
+  if (H5Lexists(root, "provenance", H5P_DEFAULT) > 0) {
+    const Group group{h5.id(H5Gopen2(root, "provenance", H5P_DEFAULT), "open /provenance")};
+    const hid_t g = group.get();
+    json.key("provenance").begin_object();
+    for (const char* name : {"user", "host", "started", "finished", "command_line"}) {
+      json.key(name);
+      if (has_attribute(g, name)) {
+        json.value(read_text_attribute(h5, g, name));
+      } else {
+        json.null();
+      }
+    }
+    json.key("threads");
+    if (has_attribute(g, "threads")) {
+      json.value(read_number_attribute<std::int64_t>(h5, g, "threads"));
+    } else {
+      json.null();
+    }
+    json.end_object();
+  }
+  json.end_object();
+  return json.text();
+}
 
 std::string summarize_results(const std::string& path) {
   QuietHdf5 quiet;
@@ -286,12 +445,7 @@ std::string summarize_results(const std::string& path) {
 
   const std::vector<std::string> axes = split_words(text("axes"));
   std::uint64_t jobs = 0;
-  std::map<std::int32_t, std::uint64_t> status_counts;
-  for_each_block<std::int32_t>(h5, root, "status", H5T_NATIVE_INT32,
-                               [&](std::span<const std::int32_t> b) {
-                                 jobs += b.size();
-                                 for (std::int32_t code : b) ++status_counts[code];
-                               });
+  const auto status = status_counts(h5, root, jobs);
   out << "jobs:        " << jobs << " (" << text("combine") << " of " << axes.size() << " axes)\n";
   if (!axes.empty()) out << "axes:\n";
   for (const auto& axis : axes) {
@@ -309,18 +463,10 @@ std::string summarize_results(const std::string& path) {
     }
     out << "\n";
   }
-  std::vector<std::string> counts;  // in code order; codes the table does not know last
-  for (const auto& [code, name] : status_table()) {
-    const auto found = status_counts.find(code);
-    if (found == status_counts.end()) continue;
-    counts.push_back(name + " " + std::to_string(found->second));
-    status_counts.erase(found);
-  }
-  for (const auto& [code, n] : status_counts) {
-    counts.push_back("code " + std::to_string(code) + " " + std::to_string(n));
-  }
   out << "status:";
-  for (std::size_t k = 0; k < counts.size(); ++k) out << (k ? ", " : " ") << counts[k];
+  for (std::size_t k = 0; k < status.size(); ++k) {
+    out << (k ? ", " : " ") << status[k].first << " " << status[k].second;
+  }
   out << "\n";
 
   std::unordered_map<std::uint64_t, std::string> failed;

@@ -62,7 +62,7 @@ CalibrationParameter StudyReader::read_calibrated(const Entry& entry) const {
       }
     }
     for (const auto& [constant, value] : study_.constants) calibratable.push_back(constant);
-    entry.key.fail("unknown symbol (calibratable: " + join(calibratable) + ")");
+    entry.key.fail(unknown_name("unknown symbol", name, "calibratable", calibratable));
   }
   if (index >= 0 && model_->parameters[static_cast<std::size_t>(index)].integer) {
     entry.key.fail("is an integer parameter: a calibration needs a continuous one");
@@ -128,7 +128,7 @@ std::string StudyReader::condition_problem(const std::string& name) const {
     if (calibrated_.count(constant) == 0) symbols.push_back(constant);
   }
   symbols.insert(symbols.end(), pseudo_axes_.begin(), pseudo_axes_.end());
-  return "is not a symbol of the study (symbols: " + join(symbols) + ")";
+  return unknown_name("is not a symbol of the study", name, "symbols", symbols);
 }
 
 std::string StudyReader::condition_value_problem(const std::string& name, double value) const {

@@ -43,6 +43,49 @@ std::string excerpt(const std::string& text, std::size_t limit = 120) {
   return text.size() <= limit ? text : text.substr(0, limit) + "...";
 }
 
+/// A section written "key value, key value, ..." (the integrator's, the refinement's) as its
+/// pairs in order; empty when the text is not of that form.
+std::vector<std::pair<std::string, std::string>> key_values(const std::string& text) {
+  std::vector<std::pair<std::string, std::string>> pairs;
+  std::size_t at = 0;
+  while (at < text.size()) {
+    const std::size_t end = std::min(text.find(", ", at), text.size());
+    const std::string item = text.substr(at, end - at);
+    const std::size_t space = item.find(' ');
+    if (space == std::string::npos || space == 0) return {};
+    pairs.emplace_back(item.substr(0, space), item.substr(space + 1));
+    at = end + 2;
+  }
+  return pairs;
+}
+
+/// The keys of a "key value, ..." section that differ, each as "section.key: new, was old"
+/// (an added or removed key likewise); empty when either text is not of that form.
+std::vector<std::string> changed_keys(const std::string& section, const std::string& now,
+                                      const std::string& was) {
+  const auto after = key_values(now);
+  const auto before = key_values(was);
+  if (after.empty() || before.empty()) return {};
+  const std::map<std::string, std::string> old_values(before.begin(), before.end());
+  const std::map<std::string, std::string> new_values(after.begin(), after.end());
+  std::vector<std::string> changes;
+  for (const auto& [key, value] : after) {
+    const auto it = old_values.find(key);
+    if (it == old_values.end()) {
+      changes.push_back(section + "." + key + ": " + excerpt(value) + ", was not set");
+    } else if (it->second != value) {
+      changes.push_back(section + "." + key + ": " + excerpt(value) + ", was " +
+                        excerpt(it->second));
+    }
+  }
+  for (const auto& [key, value] : before) {
+    if (new_values.count(key) == 0) {
+      changes.push_back(section + "." + key + ": not set, was " + excerpt(value));
+    }
+  }
+  return changes;
+}
+
 std::vector<double> split_numbers(const std::string& text) {
   std::vector<double> values;
   std::size_t at = 0;
@@ -147,6 +190,13 @@ std::string describe_study_change(const Study& was, const Study& now) {
     if (it == old_sections.end()) {
       changes.push_back(name + " was added (" + excerpt(text) + ")");
     } else if (it->second != text) {
+      const bool keyed = name == "integrator" || name == "refine";
+      if (const auto keys =
+              keyed ? changed_keys(name, text, it->second) : std::vector<std::string>{};
+          !keys.empty()) {
+        changes.insert(changes.end(), keys.begin(), keys.end());
+        continue;
+      }
       std::string change = name + ": " + excerpt(text) + ", was " + excerpt(it->second);
       if (name.rfind("sweep.", 0) == 0 && text.find("sha256") == std::string::npos &&
           it->second.find("sha256") == std::string::npos) {

@@ -30,7 +30,8 @@ std::vector<std::pair<std::string, std::string>> canonical_sections(const Study&
 std::string study_identity(const Study& study);
 
 /// What differs between the canonical forms of `was` and `now`, e.g. "sweep.xi: value 3 is
-/// 0.5, was 0.45"; several differences are joined with "; ". Empty when they agree.
+/// 0.5, was 0.45", and in the integrator and refine blocks key by key ("integrator.t_end: 16,
+/// was 15"); several differences are joined with "; ". Empty when they agree.
 std::string describe_study_change(const Study& was, const Study& now);
 
 }  // namespace oddsweep

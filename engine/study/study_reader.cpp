@@ -66,6 +66,27 @@ Study StudyReader::read(const std::string& contents) && {
     second = second_document(contents);
     document = YAML::Load(contents);
   } catch (const YAML::Exception& error) {
+    // A tab is no indentation in YAML, and yaml-cpp's words for it name something else
+    // ("end of map not found"): the first tab that indents a line, up to the line it stopped
+    // at, is named as one.
+    YAML::Mark tab;
+    bool indenting = true;
+    for (std::size_t at = 0; at < contents.size() && tab.line <= error.mark.line; ++at) {
+      if (contents[at] != ' ' && contents[at] != '\t') indenting = contents[at] == '\n';
+      if (contents[at] == '\t' && indenting) {
+        tab.pos = static_cast<int>(at);
+        Located(YAML::Node(), "", tab, file_)
+            .fail(
+                "invalid YAML: a tab character; YAML indents with spaces only (replace the "
+                "tab with spaces)");
+      }
+      if (contents[at] == '\n') {
+        ++tab.line;
+        tab.column = 0;
+      } else {
+        ++tab.column;
+      }
+    }
     Located(YAML::Node(), "", error.mark, file_).fail("invalid YAML: " + error.msg);
   }
   if (second) {
@@ -230,8 +251,8 @@ void StudyReader::read_header(const Map& top) {
   const Entry& model = top.require("model", "the registered name of the model");
   study_.model = text(model.value);
   if (!registry_.contains(study_.model)) {
-    model.value.fail("unknown model '" + excerpt(study_.model) +
-                     "' (registered models: " + join(registry_.names()) + ")");
+    model.value.fail(unknown_name("unknown model '" + excerpt(study_.model) + "'", study_.model,
+                                  "registered models", registry_.names()));
   }
   model_ = &registry_.find(study_.model);
   if (const Entry* description = top.find("description")) {
@@ -295,8 +316,8 @@ void StudyReader::read_parameters(const Map& top) {
     const int index = model_->parameter_index(parameter.name);
     if (index < 0) {
       refuse_former_name(parameter.key, parameter.name);
-      parameter.key.fail("not a parameter of " + model_phrase() +
-                         " (parameters: " + join(names_of(model_->parameters)) + ")");
+      parameter.key.fail(unknown_name("not a parameter of " + model_phrase(), parameter.name,
+                                      "parameters", names_of(model_->parameters)));
     }
     const double value = number(parameter.value);
     const std::string problem = parameter_value_problem(model_->parameters[index], value);
@@ -450,9 +471,9 @@ void StudyReader::read_derived(const Map& top) {
     const Entry& formula = entries[d];
     if (model_->parameter_index(formula.name) < 0) {
       refuse_former_name(formula.key, formula.name);
-      formula.key.fail("not a parameter of " + model_phrase() +
-                       ": only model parameters are derived (parameters: " +
-                       join(names_of(model_->parameters)) + ")");
+      formula.key.fail(unknown_name(
+          "not a parameter of " + model_phrase() + ": only model parameters are derived",
+          formula.name, "parameters", names_of(model_->parameters)));
     }
     if (fixed_.count(formula.name) > 0 || axes_.count(formula.name) > 0) {
       formula.key.fail("is also " + declared_as(formula.name) +
@@ -490,8 +511,8 @@ void StudyReader::read_derived(const Map& top) {
         }
         for (const auto& [name, value] : study_.constants) symbols.push_back(name);
         symbols.insert(symbols.end(), pseudo_axes_.begin(), pseudo_axes_.end());
-        formula.value.fail("unknown symbol '" + excerpt(symbol) + "'" + where +
-                           " (symbols: " + join(symbols) + ")");
+        formula.value.fail(unknown_name("unknown symbol '" + excerpt(symbol) + "'" + where, symbol,
+                                        "symbols", symbols));
       }
       used_by_derived_.insert(symbol);
     }
@@ -656,8 +677,8 @@ void StudyReader::read_threshold(const Map& top) {
     }
     for (const auto& [name, value] : study_.constants) searchable.push_back(name);
     searchable.insert(searchable.end(), pseudo_axes_.begin(), pseudo_axes_.end());
-    parameter.value.fail("unknown symbol '" + excerpt(spec.parameter) +
-                         "' (searchable: " + join(searchable) + ")");
+    parameter.value.fail(unknown_name("unknown symbol '" + excerpt(spec.parameter) + "'",
+                                      spec.parameter, "searchable", searchable));
   }
   if (index >= 0 && model_->parameters[index].integer) {
     parameter.value.fail("'" + spec.parameter +

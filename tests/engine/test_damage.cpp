@@ -530,7 +530,9 @@ TEST_F(Damage, RetriedRowsRecordTheirSettingsAndAreNotReusedAsTheStudys) {
   std::string log;
   const std::string reused = path("tight_reused.h5");
   EXPECT_EQ(run_logged(study, "--reuse " + retried + " -o " + reused, &log), 1) << log;
-  EXPECT_NE(log.find("reused 21 of the 21 rows of"), std::string::npos) << log;
+  EXPECT_NE(log.find("reused 21 rows of " + retried + "; computing 27 new jobs\n"),
+            std::string::npos)
+      << log;
   EXPECT_NE(log.find("27 rows of " + retried + " ran with a retry's settings"), std::string::npos)
       << log;
   EXPECT_TRUE(same_values(reused, fresh));

@@ -119,7 +119,10 @@ TEST_F(RefineRun, ShardsRunTheGridAndReuseOfTheMergeRunsTheRefinement) {
       << read_text(info);
   ASSERT_EQ(run("extended.h5", "--threads 1 --reuse " + path("merged.h5")), 0);
   const std::string log = read_text(path("extended.h5") + ".log");
-  EXPECT_NE(log.find("reused 10 of the 10 rows"), std::string::npos) << log;
+  EXPECT_NE(log.find("reused 10 rows of " + path("merged.h5") +
+                     "; computing 0 new jobs (then the refinement's)\n"),
+            std::string::npos)
+      << log;
   std::string computed = " ";
   computed += std::to_string(refined_) + " jobs in ";
   EXPECT_NE(log.find(computed), std::string::npos) << log;

@@ -218,7 +218,7 @@ TEST_F(Resume, AnInterruptedExtensionInPlaceResumesToTheExtendedStudysFile) {
 }
 
 // A run stopped by SIGSTOP still holds its lock: a second run on its output names it and
-// says it is live, never "interrupted ... delete the journal", and changes nothing.
+// says it is live, never "interrupted ... start again", and changes nothing.
 TEST_F(Resume, ASecondRunOnAStoppedLiveRunNamesItsProcess) {
   const std::string out = (dir_ / "stopped.h5").string();
   const std::string slow = (dir_ / "stopped.yaml").string();
@@ -246,7 +246,7 @@ TEST_F(Resume, ASecondRunOnAStoppedLiveRunNamesItsProcess) {
   EXPECT_NE(message.find("is being written by a live run (pid " + std::to_string(pid) + " on "),
             std::string::npos)
       << message;
-  EXPECT_EQ(message.find("delete the journal"), std::string::npos) << message;
+  EXPECT_EQ(message.find("start again"), std::string::npos) << message;
   EXPECT_EQ(shell(kBinary + " run " + slow + " -o " + out + " --resume --quiet 2>" + log), 7);
   EXPECT_EQ(test_support::read_text(out + ".journal"), journal_before);
   ::kill(pid, SIGCONT);

@@ -61,7 +61,9 @@ TEST_F(Reuse, ExtendingFrom201To401PointsComputesThe200NewJobsAndEqualsAFreshRun
   std::string log;
   ASSERT_EQ(run("h401.yaml", "--reuse " + path("old.h5") + " -o " + path("extended.h5"), &log), 0)
       << log;
-  EXPECT_NE(log.find("reused 201 of the 201 rows of"), std::string::npos) << log;
+  EXPECT_NE(log.find("reused 201 rows of " + path("old.h5") + "; computing 200 new jobs\n"),
+            std::string::npos)
+      << log;
   EXPECT_NE(log.find("oddsweep: 200 jobs in"), std::string::npos) << log;
   EXPECT_NE(log.find("(201 already done)"), std::string::npos) << log;
   EXPECT_EQ(dataset_values(path("extended.h5")), fresh_);

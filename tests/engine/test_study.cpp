@@ -91,13 +91,15 @@ const Malformed kMalformed[] = {
      ":5:3: calibrate: 2 symbols are fitted to 1 target(s): the fit would be underdetermined "
      "(give at least one target per fitted symbol)"},
     {"calibrate_unknown_algorithm.yaml",
-     ":7:14: calibrate.algorithm: unknown value 'LN_COBYLA' (allowed: LN_BOBYQA, LN_NELDERMEAD, "
+     ":7:14: calibrate.algorithm: unknown value 'LN_COBYLA': did you mean 'LN_BOBYQA'? (allowed: "
+     "LN_BOBYQA, LN_NELDERMEAD, "
      "LN_SBPLX)"},
     {"calibrate_unknown_key.yaml",
      ":7:3: calibrate.tolerance: unknown key (allowed: parameters, targets, data, loss, "
      "algorithm, xtol_rel, ftol_abs, max_evaluations, apply)"},
     {"calibrate_unknown_parameter.yaml",
-     ":10:5: calibrate.parameters.Qq: unknown symbol (calibratable: kappa, I, kappa_a, Q)"},
+     ":10:5: calibrate.parameters.Qq: unknown symbol: did you mean 'Q'? (calibratable: kappa, I, "
+     "kappa_a, Q)"},
     {"constant_shadows_parameter.yaml",
      ":5:3: constants.kappa: is a parameter of model 'toy': a constant may not shadow it (fix "
      "model parameters under parameters)"},
@@ -115,7 +117,7 @@ const Malformed kMalformed[] = {
      "Missing parenthesis"},
     {"derived_unknown_symbol.yaml",
      ":7:12: derived.kappa_a: unknown symbol 'Gama' at character 6 of \"xi * Gama * sqrt(kappa "
-     "/ I)\" (symbols: kappa, Gamma, I, N, xi)"},
+     "/ I)\": did you mean 'Gamma'? (symbols: kappa, Gamma, I, N, xi)"},
     {"derived_uses_later.yaml",
      ":7:12: derived.kappa_a: uses Gamma at character 6 of \"xi * Gamma\", which is derived "
      "later (line 8): derived parameters are evaluated in file order"},
@@ -193,15 +195,18 @@ const Malformed kMalformed[] = {
     {"unknown_method.yaml",
      ":5:11: integrator.method: unknown value 'rk45' (allowed: auto, cvode_bdf, cvode_adams, "
      "arkode_erk, arkode_dirk, odeint_dopri5)"},
-    {"unknown_model.yaml", ":3:8: model: unknown model 'toyy' (registered models: bare, toy)"},
+    {"unknown_model.yaml",
+     ":3:8: model: unknown model 'toyy': did you mean 'toy'? (registered models: bare, toy)"},
     {"unknown_observable.yaml",
      ":4:26: observables[1]: 'period' is not one of the observables of model 'toy' "
      "(observables: amplitude, frequency)"},
     {"unknown_parameter.yaml",
-     ":6:3: parameters.kapa: not a parameter of model 'toy' (parameters: kappa, Gamma, I, "
+     ":6:3: parameters.kapa: not a parameter of model 'toy': did you mean 'kappa'? (parameters: "
+     "kappa, Gamma, I, "
      "kappa_a, N)"},
     {"unknown_top_key.yaml",
-     ":4:1: integrater: unknown key (allowed: study, model, description, constants, "
+     ":4:1: integrater: unknown key: did you mean 'integrator'? (allowed: study, model, "
+     "description, constants, "
      "parameters, sweep, combine, derived, integrator, observables, record, threshold, "
      "calibrate, refine, output)"},
     {"refine_unknown_axis.yaml",
@@ -243,7 +248,8 @@ const Malformed kMalformed[] = {
     {"derived_long_unknown_symbol.yaml",
      ":5:12: derived.kappa_a: unknown symbol 'Gama' at character 6401 of "
      "\"...a + kappa + kappa + kappa + kappa + kappa + kappa + kappa + kappa + kappa + kappa + "
-     "kappa + kappa + Gama\" (an expression of 6404 characters) (symbols: kappa, Gamma, I, N)"},
+     "kappa + kappa + Gama\" (an expression of 6404 characters): did you mean 'Gamma'? "
+     "(symbols: kappa, Gamma, I, N)"},
     {"derived_long_parse_error.yaml",
      ":5:12: derived.kappa_a: \"...appa + kappa + kappa + kappa + kappa + kappa + "
      "kappa + kappa + kappa + kappa + kappa + kappa + kappa\" (an expression of 6398 "

@@ -7,6 +7,7 @@
 #include "model.hpp"
 #include "safe_file.hpp"
 #include "study.hpp"
+#include "suggest.hpp"
 
 #include <muParser.h>
 #include <yaml-cpp/eventhandler.h>
@@ -52,6 +53,15 @@ std::vector<std::string> names_of(const Table& table) {
 
 inline bool contains(const std::vector<std::string>& names, const std::string& name) {
   return std::find(names.begin(), names.end(), name) != names.end();
+}
+
+/// `what` about the unknown `name`, then the nearest valid names, then all of them:
+/// "unknown key: did you mean 'sweep'? (allowed: study, model, ...)" (suggest.hpp).
+inline std::string unknown_name(const std::string& what, const std::string& name,
+                                const std::string& label, const std::vector<std::string>& valid) {
+  const std::string suggestion = did_you_mean(name, valid);
+  return what + (suggestion.empty() ? " " : ": " + suggestion) + "(" + label + ": " + join(valid) +
+         ")";
 }
 
 inline bool is_identifier_char(char c) {
@@ -201,7 +211,7 @@ class Map {
       const std::string name = it->first.Scalar();
       const Located named_key = at.child(it->first, name, it->first.Mark());
       if (allowed != nullptr && !contains(*allowed, name)) {
-        named_key.fail("unknown key (allowed: " + join(*allowed) + ")");
+        named_key.fail(unknown_name("unknown key", name, "allowed", *allowed));
       }
       if (const Entry* first = find(name)) {
         named_key.fail("duplicate key (first given at line " + std::to_string(first->key.line()) +
@@ -359,7 +369,7 @@ inline std::size_t choice(const Located& at, const std::vector<std::string>& nam
   const std::string value = text(at);
   const auto it = std::find(names.begin(), names.end(), value);
   if (it == names.end()) {
-    at.fail("unknown value '" + excerpt(value) + "' (allowed: " + join(names) + ")");
+    at.fail(unknown_name("unknown value '" + excerpt(value) + "'", value, "allowed", names));
   }
   return static_cast<std::size_t>(it - names.begin());
 }
@@ -388,8 +398,9 @@ inline std::string membership_problem(const std::string& name,
                                       const std::string& table_name, const std::string& model) {
   const std::vector<std::string> known = names_of(table);
   if (contains(known, name)) return {};
-  return "'" + excerpt(name) + "' is not one of the " + table_name + " of model '" + model + "' (" +
-         table_name + ": " + join(known) + ")";
+  return unknown_name(
+      "'" + excerpt(name) + "' is not one of the " + table_name + " of model '" + model + "'", name,
+      table_name, known);
 }
 
 /// A name from `table`.
