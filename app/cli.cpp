@@ -376,7 +376,11 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   models_cmd->add_flag("--list", models_list, "print the models' names only, one a line");
   models_cmd->add_flag("--markdown", models_markdown,
                        "print the reference as Markdown (docs/models.md)");
-  models_cmd->add_flag("--json", models_json, "print the tables as JSON (docs/json.md)");
+  auto* models_as_json =
+      models_cmd->add_flag("--json", models_json, "print the tables as JSON (docs/json.md)");
+  models_as_json->excludes(models_cmd->get_option("--list"))
+      ->excludes(models_cmd->get_option("--markdown"));
+  models_cmd->get_option("--list")->excludes(models_cmd->get_option("--markdown"));
 
   std::string info_path;
   bool info_json = false;
@@ -518,6 +522,25 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
+    // An option the command does not know: the nearest of its own options.
+    const std::vector<CLI::App*> chosen = app.get_subcommands();
+    if (code != 0 && !chosen.empty()) {
+      std::vector<std::string> known;
+      for (const CLI::Option* option : chosen.front()->get_options()) {
+        for (const auto& name : option->get_lnames()) known.push_back("--" + name);
+      }
+      for (int i = 2; i < argc; ++i) {
+        const std::string word = std::string(argv[i]).substr(0, std::string(argv[i]).find('='));
+        if (word.rfind("--", 0) != 0 ||
+            std::find(known.begin(), known.end(), word) != known.end()) {
+          continue;
+        }
+        if (const std::string suggestion = did_you_mean(word, known); !suggestion.empty()) {
+          std::cerr << "oddsweep " << chosen.front()->get_name() << ": " << word << ": "
+                    << suggestion.substr(0, suggestion.size() - 1) << "\n";
+        }
+      }
+    }
     return code == 0 ? exit_ok : exit_invalid;
   }
 

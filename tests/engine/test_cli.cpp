@@ -124,6 +124,10 @@ TEST_F(Cli, ModelsNameListAndHelpCommand) {
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_TRUE(has(r, "oddsweep: unknown command 'hlep': did you mean 'help'? (commands: run, "))
       << r.output;
+  r = oddsweep("run " + kStudy + " --dryrun");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_TRUE(has(r, "oddsweep run: --dryrun: did you mean '--dry-run'?\n")) << r.output;
+  EXPECT_EQ(oddsweep("models --list --json").code, 2);
   r = oddsweep("help rnu");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_TRUE(has(r, "unknown command 'rnu': did you mean 'run'?")) << r.output;

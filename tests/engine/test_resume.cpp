@@ -117,7 +117,7 @@ TEST_F(Resume, SigtermGivesTheResumableExitCodeWithinTenSeconds) {
   }
   EXPECT_EQ(shell(kBinary + " run " + changed + " -o " + out +
                   " --resume 2>&1 | grep -q 'the study changed in what its jobs compute since "
-                  "the interrupted run (integrator: .*max_steps 123456'"),
+                  "the interrupted run (integrator.max_steps: 123456, was '"),
             0);
   EXPECT_EQ(journal_rows(out + ".journal"), rows);
 }

@@ -245,7 +245,7 @@ TEST_F(UserPaths, AThresholdNotFoundStillWritesEveryJobAndSearchRedoesOnlyTheSea
         edited("t_end: 20.0", "t_end: 21.0") + "threshold: {parameter: xi, bracket: [0.5, 1.5]}\n");
   r = oddsweep("search " + out + " --study " + wide);
   EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_NE(r.output.find("integrator: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("(integrator.t_end: 21, was 20)"), std::string::npos) << r.output;
 }
 
 // `info` of a file with failed jobs shows the failures by kind that `run` printed when it wrote
@@ -318,7 +318,17 @@ TEST_F(UserPaths, PointsOfAThresholdCurveNotFoundAreNamedStoredAsNaNAndExit6) {
                             "  Gamma = 0.004: no sign change of the criterion on [0.01, 0.02]"),
               std::string::npos)
         << r.output;
-    EXPECT_EQ(r.output.find("Gamma = 0.002:"), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("\n  Gamma = 0.002:"), std::string::npos) << r.output;  // found
+    // every point's line names it, at 6 significant digits, unless --quiet (issue 26)
+    const bool lines = quiet.empty();
+    EXPECT_EQ(r.output.find("oddsweep: threshold Gamma = 0.002: kappa_a = 0.0130639 (") !=
+                  std::string::npos,
+              lines)
+        << r.output;
+    EXPECT_EQ(r.output.find("oddsweep: threshold Gamma = 0.004: kappa_a not found in [0.01, "
+                            "0.02]: no sign change") != std::string::npos,
+              lines)
+        << r.output;
     ASSERT_TRUE(fs::exists(out)) << r.output;
   }
   const std::string summary = oddsweep("info " + out).output;
