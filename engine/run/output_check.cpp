@@ -75,7 +75,8 @@ void refuse_run_in_progress(const OutputRequest& r) {
   if (!is_run) {
     throw StateError(r.output + " has an interrupted run (" + journal + ", no process holds " +
                      "its lock): finish it first with `oddsweep run STUDY -o " + r.output +
-                     " --resume`, or write elsewhere");
+                     " --resume`, remove it with `oddsweep clean " + r.output +
+                     "`, or write elsewhere");
   }
   throw StateError(r.output + " has an interrupted run (" + journal + ", no process holds its " +
                    "lock): continue it with --resume" +

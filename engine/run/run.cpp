@@ -325,7 +325,8 @@ void check_resumed_study(const std::string& study_path, const std::string& outpu
       not_reusable.clear();
       require_shareable_jobs(output, interrupted, study);
     } catch (const Error& e) {
-      // a study text this build cannot read: say only that it differs
+      // A study text this build cannot read: say only that it differs. Jobs that cannot be
+      // shared: say why no row can be reused.
       if (not_reusable.empty()) not_reusable = e.what();
     }
   }
