@@ -540,8 +540,13 @@ ModelInfo climbing_wheel_info() {
       {"phase", "rad", "phase of the cycle atan2(S2, S1)", 1},
       {"orientation", "rad", "orientation of the hexagon relative to its start, in (-pi, pi]", 1},
   };
-  info.stiff = true;               // stiff bars and contacts
-  info.late_windows = {"window"};  // the observables' late-time window
+  info.stiff = true;  // stiff bars and contacts
+  // the observables reduced over the late-time window (file comment)
+  info.late_windows = {
+      {"window",
+       {"speed", "height_rate", "altitude_rate", "roll_rate", "amplitude", "phase_velocity",
+        "rotation_sense", "motor_work", "damper_work", "contact_work", "friction_work",
+        "potential_gain", "kinetic_change", "elastic_change", "energy_residual", "contacts"}}};
   info.integrator.method = Method::cvode_bdf;
   info.integrator.rtol = 1e-7;
   info.integrator.atol = 1e-10;

@@ -893,8 +893,12 @@ ModelInfo hexagon_wheel_info() {
   info.events = {
       {"shear_crossing", -1, false, "S2 falls through 0: once per turn of (S1, S2)"},
   };
-  info.stiff = true;               // stiff bars and contacts
-  info.late_windows = {"window"};  // the observables' late-time window
+  info.stiff = true;  // stiff bars and contacts
+  // the observables reduced over the late-time window (file comment)
+  info.late_windows = {{"window",
+                        {"amplitude", "amplitude_variation", "phase_velocity", "period",
+                         "rotation_sense", "breathing_mean", "breathing_amplitude", "motor_work",
+                         "dissipated_work", "energy_change", "saturated_fraction", "regime"}}};
   info.integrator.method = Method::cvode_bdf;
   info.integrator.rtol = 1e-8;
   info.integrator.atol = 1e-10;

@@ -57,9 +57,15 @@ void ModelRegistry::add(ModelInfo info) {
     }
   }
   for (const auto& window : info.late_windows) {
-    if (info.parameter_index(window) < 0 ||
-        info.parameters[info.parameter_index(window)].unit != "s") {
-      throw ModelError(where + "late window '" + window + "' is not a parameter in s");
+    const int index = info.parameter_index(window.parameter);
+    if (index < 0 || info.parameters[static_cast<std::size_t>(index)].unit != "s") {
+      throw ModelError(where + "late window '" + window.parameter + "' is not a parameter in s");
+    }
+    for (const auto& name : window.observables) {
+      if (info.observable_index(name) < 0) {
+        throw ModelError(where + "late window '" + window.parameter + "': no observable '" + name +
+                         "'");
+      }
     }
   }
   // Every factory refuses values outside the table's bounds, however the model reads them.

@@ -14,6 +14,12 @@
 namespace oddsweep {
 
 /// Everything the engine knows about a model before building one.
+/// An observation window ending at t_end (ModelInfo::late_windows).
+struct LateWindow {
+  std::string parameter;                 ///< its length, a parameter in s
+  std::vector<std::string> observables;  ///< the observables reduced over it
+};
+
 struct ModelInfo {
   std::string name;     ///< registered name, used as `model:` in study files
   std::string summary;  ///< one line for `oddsweep models`
@@ -28,10 +34,10 @@ struct ModelInfo {
   /// Former parameter names and the current ones (one quantity has one name in every model):
   /// a study that still writes a former name is refused with the current one.
   std::vector<std::pair<std::string, std::string>> renamed_parameters;
-  /// Parameters (in s) that are observation windows ending at the end of the run: a study
-  /// whose t_end is shorter than one gets a warning (its observables then span the whole run,
-  /// the transient included).
-  std::vector<std::string> late_windows;
+  /// Parameters (in s) that are observation windows ending at the end of the run, each with
+  /// the observables reduced over it: a study that stores one of them with a t_end shorter
+  /// than the window gets a warning (they then span the whole run, the transient included).
+  std::vector<LateWindow> late_windows;
 
   /// Index of a parameter in the table, or -1.
   int parameter_index(const std::string& name) const;

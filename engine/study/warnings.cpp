@@ -27,7 +27,15 @@ std::vector<std::string> study_warnings(const Study& study, const ModelInfo& mod
   const std::uint64_t checked = std::min(jobs, kWarnedJobs);
   const double t_end = study.integrator.t_end;
   for (const auto& window : model.late_windows) {
-    const auto slot = static_cast<std::size_t>(model.parameter_index(window));
+    std::string affected;  // the stored observables reduced over the window
+    for (const auto& name : window.observables) {
+      if (std::find(study.observables.begin(), study.observables.end(), name) !=
+          study.observables.end()) {
+        affected += (affected.empty() ? "" : ", ") + name;
+      }
+    }
+    if (affected.empty()) continue;
+    const auto slot = static_cast<std::size_t>(model.parameter_index(window.parameter));
     std::uint64_t shorter = 0, first = 0;
     double longest = 0;
     for (std::uint64_t k = 0; k < checked; ++k) {
@@ -44,12 +52,12 @@ std::vector<std::string> study_warnings(const Study& study, const ModelInfo& mod
     }
     if (shorter == 0) continue;
     warnings.push_back("integrator.t_end: " + six_digits(t_end) + " s is shorter than the " +
-                       "observation window '" + window + "' of model '" + model.name + "' (" +
-                       six_digits(longest) + " s at most, " + std::to_string(shorter) + " of " +
-                       std::to_string(checked) + " jobs checked, first job " +
-                       std::to_string(first) +
-                       "): the observables of that window then span the whole run, its "
-                       "transient included; lengthen t_end or shorten the window");
+                       "observation window '" + window.parameter + "' of model '" + model.name +
+                       "' (" + six_digits(longest) + " s at most, " + std::to_string(shorter) +
+                       " of " + std::to_string(checked) + " jobs checked, first job " +
+                       std::to_string(first) + "): the observables over it (" + affected +
+                       ") then span the whole run, its transient included; lengthen t_end or "
+                       "shorten the window");
   }
   return warnings;
 }

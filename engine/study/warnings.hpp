@@ -1,7 +1,7 @@
 // What `validate` and `run` warn of in a valid study: settings that run, but not as the
 // author likely meant. Today: a t_end shorter than an observation window that ends at t_end
-// (ModelInfo::late_windows), where every observable over that window spans the whole run,
-// its transient included.
+// (ModelInfo::late_windows) while the study stores an observable reduced over it, which then
+// spans the whole run, its transient included.
 #pragma once
 
 #include "registry.hpp"

@@ -377,10 +377,23 @@ TEST_F(Cli, WarnsWhenTEndIsShorterThanAnObservationWindow) {
   EXPECT_EQ(json_query(r.output, "len(d['warnings'])"), "1");
   r = oddsweep("run " + study + " --dry-run");
   EXPECT_TRUE(has(r, "oddsweep: warning: integrator.t_end: 2 s is shorter")) << r.output;
+  EXPECT_TRUE(has(r,
+                  "the observables over it (amplitude, amplitude_variation, phase_velocity, "
+                  "period, rotation_sense, breathing_mean, breathing_amplitude, motor_work, "
+                  "dissipated_work, energy_change, saturated_fraction, regime) then span "
+                  "the whole run"))
+      << r.output;
   write(study, "study: long\nmodel: hexagon_wheel\nintegrator: {t_end: 3.0}\n");
   r = oddsweep("validate " + study);
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_FALSE(has(r, "warning")) << r.output;  // a window of t_end is the whole run, as meant
+  // the growth rate fitted over the run's start (fit_span) is no window's: no warning
+  write(study,
+        "study: fit\nmodel: hexagon_wheel\nintegrator: {t_end: 1.5}\n"
+        "observables: [fitted_growth_rate, linear_growth_rate]\n");
+  r = oddsweep("validate " + study);
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_FALSE(has(r, "warning")) << r.output;
 }
 
 TEST_F(Cli, ProgressIntoAFileIsOneLinePerInterval) {
