@@ -56,6 +56,18 @@ void ModelRegistry::add(ModelInfo info) {
       }
     }
   }
+  for (const auto& window : info.late_windows) {
+    const int index = info.parameter_index(window.parameter);
+    if (index < 0 || info.parameters[static_cast<std::size_t>(index)].unit != "s") {
+      throw ModelError(where + "late window '" + window.parameter + "' is not a parameter in s");
+    }
+    for (const auto& name : window.observables) {
+      if (info.observable_index(name) < 0) {
+        throw ModelError(where + "late window '" + window.parameter + "': no observable '" + name +
+                         "'");
+      }
+    }
+  }
   // Every factory refuses values outside the table's bounds, however the model reads them.
   info.create = [create = std::move(info.create)](const ParameterValues& values) {
     require_within_bounds(values);

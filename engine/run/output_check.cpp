@@ -75,12 +75,14 @@ void refuse_run_in_progress(const OutputRequest& r) {
   if (!is_run) {
     throw StateError(r.output + " has an interrupted run (" + journal + ", no process holds " +
                      "its lock): finish it first with `oddsweep run STUDY -o " + r.output +
-                     " --resume`, or write elsewhere");
+                     " --resume`, remove it with `oddsweep clean " + r.output +
+                     "`, or write elsewhere");
   }
   throw StateError(r.output + " has an interrupted run (" + journal + ", no process holds its " +
                    "lock): continue it with --resume" +
-                   (r.writing == Writing::retried_run ? " before retrying failed jobs"
-                                                      : ", or delete the journal to start again"));
+                   (r.writing == Writing::retried_run
+                        ? " before retrying failed jobs"
+                        : ", or remove it to start again with `oddsweep clean " + r.output + "`"));
 }
 
 }  // namespace
