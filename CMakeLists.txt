@@ -111,7 +111,7 @@ target_link_libraries(oddsweep_study PUBLIC oddsweep_core oddsweep_model_api
 
 oddsweep_engine_layer(oddsweep_integrate integrate)
 target_link_libraries(oddsweep_integrate PUBLIC oddsweep_study
-  PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared
+  PRIVATE SUNDIALS::cvodes_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
           SUNDIALS::sunmatrixsparse_shared SUNDIALS::sunlinsolklu_shared
           SUNDIALS::sunnonlinsolfixedpoint_shared Boost::headers)
@@ -120,6 +120,14 @@ oddsweep_engine_layer(oddsweep_search search)
 target_link_libraries(oddsweep_search PUBLIC oddsweep_integrate
                       PRIVATE NLopt::nlopt OpenMP::OpenMP_CXX)
 
+# Periodic orbits (shooting, Floquet multipliers, branches). CVODES, whose forward sensitivities
+# give the monodromy matrix, is also the integrate layer's CVODE: both libraries define the same
+# CVode* symbols with different memory layouts, so one process links only CVODES, the superset.
+oddsweep_engine_layer(oddsweep_orbit orbit)
+target_link_libraries(oddsweep_orbit PUBLIC oddsweep_search
+  PRIVATE SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
+          SUNDIALS::sunlinsoldense_shared OpenMP::OpenMP_CXX)
+
 # The store names the search's results (the /threshold and /calibration groups) only in its
 # sources: its header declares them, so what links the store does not see the search.
 oddsweep_engine_layer(oddsweep_store store)
@@ -127,18 +135,20 @@ add_dependencies(oddsweep_store oddsweep_git_commit)
 target_include_directories(oddsweep_store PRIVATE ${ODDSWEEP_GENERATED_DIR})
 target_compile_definitions(oddsweep_store PRIVATE ODDSWEEP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(oddsweep_store PUBLIC oddsweep_study
-  PRIVATE oddsweep_search ${HDF5_HL_LIBRARY} PkgConfig::HDF5 SUNDIALS::cvode_shared)
+  PRIVATE oddsweep_search oddsweep_orbit ${HDF5_HL_LIBRARY} PkgConfig::HDF5
+          SUNDIALS::cvodes_shared)
 
 oddsweep_engine_layer(oddsweep_run run)
 if(ODDSWEEP_MPI)
   target_compile_definitions(oddsweep_run PRIVATE ODDSWEEP_WITH_MPI)
   target_link_libraries(oddsweep_run PRIVATE MPI::MPI_CXX)
 endif()
-target_link_libraries(oddsweep_run PUBLIC oddsweep_store oddsweep_search
+target_link_libraries(oddsweep_run PUBLIC oddsweep_store oddsweep_search oddsweep_orbit
                       PRIVATE OpenMP::OpenMP_CXX)
 
 add_library(oddsweep_engine INTERFACE)
-target_link_libraries(oddsweep_engine INTERFACE oddsweep_run oddsweep_store oddsweep_search
+target_link_libraries(oddsweep_engine INTERFACE oddsweep_run oddsweep_store oddsweep_orbit
+                      oddsweep_search
                       oddsweep_integrate oddsweep_study oddsweep_core)
 
 # ---- the models: see only the model API ---------------------------------------------------

@@ -43,7 +43,7 @@
 
 #include <arkode/arkode_arkstep.h>
 #include <arkode/arkode_erkstep.h>
-#include <cvode/cvode.h>
+#include <cvodes/cvodes.h>  // CVODES, the superset CVODE the orbit layer shares
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_dense.h>

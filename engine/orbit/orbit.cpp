@@ -1,0 +1,506 @@
+// Shooting, Floquet multipliers and the observables of a cycle (orbit.hpp has the system).
+//
+// Observables on the orbit. A model's observer reduces a run sampled at t = k sample_dt (with
+// its events) to scalars; it was written for transients, with windows at the end of the run.
+// On a converged orbit the run is known exactly: one period is integrated once, stopping at
+// every phase t mod T the samples need and locating the events, and the observer is fed the
+// continuation x(t) = g(c s) x(t - c T) for the c-th period (quadratures plus c times their
+// increase over a period). So every window the model takes lies on the exact periodic motion,
+// and whole-cycle reductions (between events one period apart) are exact to the integration
+// tolerance, with no transient left in them.
+#include "orbit.hpp"
+
+#include "eigen_decomposition.hpp"
+#include "error.hpp"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <utility>
+
+namespace oddsweep {
+
+const char* orbit_status_name(OrbitStatus status) {
+  switch (status) {
+    case OrbitStatus::converged:
+      return "converged";
+    case OrbitStatus::not_converged:
+      return "not_converged";
+    case OrbitStatus::integration_failed:
+      return "integration_failed";
+    case OrbitStatus::equilibrium:
+      return "equilibrium";
+    case OrbitStatus::no_seed:
+      return "no_seed";
+  }
+  return "";
+}
+
+const char* stability_name(Stability stability) {
+  switch (stability) {
+    case Stability::stable:
+      return "stable";
+    case Stability::unstable:
+      return "unstable";
+    case Stability::critical:
+      return "critical";
+    case Stability::not_computed:
+      return "";
+  }
+  return "";
+}
+
+namespace {
+
+/// Halvings of a Newton step that does not reduce the residual before the solve gives up.
+constexpr int kMaxHalvings = 8;
+/// Relative threshold of the least-squares solve: singular values below it times the largest
+/// are a family of cycles (a conserved quantity), not a direction to step along.
+constexpr double kRankThreshold = 1e-9;
+/// Relative step of the differences of a symmetry's action (exact for the linear actions of
+/// rotations and translations up to rounding).
+constexpr double kSymmetryStep = 1e-6;
+
+Eigen::VectorXd rhs_at(const Model& model, const Eigen::VectorXd& x) {
+  Eigen::VectorXd f(x.size());
+  model.rhs(0.0, {x.data(), static_cast<std::size_t>(x.size())},
+            {f.data(), static_cast<std::size_t>(f.size())});
+  return f;
+}
+
+/// g(-s) x for the product of the symmetries (the inverse shift of each, in order).
+Eigen::VectorXd pull_back(std::span<const OrbitSymmetry> symmetries, std::span<const double> s,
+                          const Eigen::VectorXd& x) {
+  Eigen::VectorXd out = x, tmp(x.size());
+  for (std::size_t j = 0; j < symmetries.size(); ++j) {
+    symmetries[j].apply(-s[j], {out.data(), static_cast<std::size_t>(out.size())},
+                        {tmp.data(), static_cast<std::size_t>(tmp.size())});
+    std::swap(out, tmp);
+  }
+  return out;
+}
+
+/// d/dv [g(-s) (x + v)] = Dg(-s): central differences along each unit vector.
+Eigen::MatrixXd pull_back_derivative(std::span<const OrbitSymmetry> symmetries,
+                                     std::span<const double> s, const Eigen::VectorXd& x) {
+  const Eigen::Index n = x.size();
+  if (symmetries.empty()) return Eigen::MatrixXd::Identity(n, n);
+  Eigen::MatrixXd d(n, n);
+  const double h = kSymmetryStep * std::max(1.0, x.lpNorm<Eigen::Infinity>());
+  for (Eigen::Index c = 0; c < n; ++c) {
+    Eigen::VectorXd plus = x, minus = x;
+    plus(c) += h;
+    minus(c) -= h;
+    d.col(c) = (pull_back(symmetries, s, plus) - pull_back(symmetries, s, minus)) / (2 * h);
+  }
+  return d;
+}
+
+/// d g_j(s) x / ds at s = 0, the symmetry's tangent at x.
+Eigen::VectorXd tangent(const OrbitSymmetry& symmetry, const Eigen::VectorXd& x) {
+  const double h = kSymmetryStep;
+  Eigen::VectorXd plus(x.size()), minus(x.size());
+  const std::span<const double> in{x.data(), static_cast<std::size_t>(x.size())};
+  symmetry.apply(h, in, {plus.data(), static_cast<std::size_t>(plus.size())});
+  symmetry.apply(-h, in, {minus.data(), static_cast<std::size_t>(minus.size())});
+  return (plus - minus) / (2 * h);
+}
+
+/// One evaluation of the shooting system at z: the residual and, when asked, its matrix.
+struct Shot {
+  Eigen::VectorXd residual;  ///< r, then the phase conditions
+  Eigen::MatrixXd matrix;
+  Eigen::MatrixXd monodromy;  ///< Dg(-s) Phi on the motion
+  double norm = kInfinity;    ///< max |r|
+};
+
+class Shooting {
+ public:
+  Shooting(const Model& model, const OrbitSettings& settings,
+           std::span<const OrbitSymmetry> symmetries, const Eigen::VectorXd& reference)
+      : model_(model),
+        settings_(settings),
+        symmetries_(symmetries),
+        n_(static_cast<Eigen::Index>(model.state_size())),
+        m_(n_ - static_cast<Eigen::Index>(model.quadratures())),
+        k_(static_cast<Eigen::Index>(symmetries.size())),
+        flow_(model, settings.flow,
+              settings.monodromy == MonodromyMethod::sensitivities ? static_cast<std::size_t>(m_)
+                                                                   : 0),
+        reference_(reference),
+        reference_rhs_(rhs_at(model, reference).head(m_)) {
+    for (const OrbitSymmetry& g : symmetries) tangents_.push_back(tangent(g, reference).head(m_));
+  }
+
+  Eigen::Index motion() const { return m_; }
+  Eigen::Index unknowns() const { return m_ + 1 + k_; }
+  Flow& flow() { return flow_; }
+
+  /// x0 with the motion of z and the reference's quadratures.
+  Eigen::VectorXd start(const Eigen::VectorXd& z) const {
+    Eigen::VectorXd x0 = reference_;
+    x0.head(m_) = z.head(m_);
+    return x0;
+  }
+
+  Shot evaluate(const Eigen::VectorXd& z, bool with_matrix) {
+    const Eigen::VectorXd x0 = start(z);
+    const double period = z(m_);
+    const std::vector<double> s(z.data() + m_ + 1, z.data() + m_ + 1 + k_);
+    Eigen::VectorXd end;
+    Eigen::MatrixXd phi;
+    const bool sens = with_matrix && settings_.monodromy == MonodromyMethod::sensitivities;
+    flow_.shoot({x0.data(), static_cast<std::size_t>(n_)}, period, end, sens ? &phi : nullptr);
+    if (with_matrix && !sens) {
+      phi = monodromy_by_differences(model_, settings_.flow, x0, period, kDifferenceStep);
+    }
+    Shot shot;
+    const Eigen::VectorXd back = pull_back(symmetries_, s, end);
+    shot.residual.resize(unknowns());
+    shot.residual.head(m_) = back.head(m_) - x0.head(m_);
+    shot.residual(m_) = reference_rhs_.dot(x0.head(m_) - reference_.head(m_));
+    for (Eigen::Index j = 0; j < k_; ++j) {
+      shot.residual(m_ + 1 + j) =
+          tangents_[static_cast<std::size_t>(j)].dot(x0.head(m_) - reference_.head(m_));
+    }
+    shot.norm = shot.residual.head(m_).lpNorm<Eigen::Infinity>();
+    if (!with_matrix) return shot;
+    const Eigen::MatrixXd dg = pull_back_derivative(symmetries_, s, end);
+    shot.monodromy = (dg * phi).topRows(m_);
+    shot.matrix = Eigen::MatrixXd::Zero(unknowns(), unknowns());
+    shot.matrix.topLeftCorner(m_, m_) = shot.monodromy - Eigen::MatrixXd::Identity(m_, m_);
+    shot.matrix.block(0, m_, m_, 1) = (dg * rhs_at(model_, end)).head(m_);
+    for (Eigen::Index j = 0; j < k_; ++j) {
+      std::vector<double> plus = s, minus = s;
+      plus[static_cast<std::size_t>(j)] += kSymmetryStep;
+      minus[static_cast<std::size_t>(j)] -= kSymmetryStep;
+      shot.matrix.block(0, m_ + 1 + j, m_, 1) =
+          ((pull_back(symmetries_, plus, end) - pull_back(symmetries_, minus, end)) /
+           (2 * kSymmetryStep))
+              .head(m_);
+      shot.matrix.block(m_ + 1 + j, 0, 1, m_) = tangents_[static_cast<std::size_t>(j)].transpose();
+    }
+    shot.matrix.block(m_, 0, 1, m_) = reference_rhs_.transpose();
+    return shot;
+  }
+
+  /// Relative step of the monodromy by differences of the flow: the central difference's
+  /// error balances truncation (h^2) and the integration's error (rtol / h).
+  static constexpr double kDifferenceStep = 1e-5;
+
+ private:
+  const Model& model_;
+  const OrbitSettings& settings_;
+  std::span<const OrbitSymmetry> symmetries_;
+  Eigen::Index n_, m_, k_;
+  Flow flow_;
+  Eigen::VectorXd reference_, reference_rhs_;
+  std::vector<Eigen::VectorXd> tangents_;
+};
+
+/// The multipliers, the trivial ones and the verdict of `orbit` from its monodromy matrix.
+void classify(Orbit& orbit, int trivial, double margin) {
+  const EigenDecomposition eig = eigen_decomposition(orbit.monodromy, false);
+  if (!eig.converged) {
+    orbit.stability = Stability::not_computed;
+    orbit.reason = "the eigenvalues of the monodromy matrix did not converge";
+    return;
+  }
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(eig.values.size()));
+  std::iota(order.begin(), order.end(), Eigen::Index{0});
+  // Descending modulus, ties (conjugate pairs) by descending imaginary part: an order that
+  // does not depend on Eigen's.
+  std::sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) {
+    const std::complex<double> x = eig.values(a), y = eig.values(b);
+    if (std::abs(x) != std::abs(y)) return std::abs(x) > std::abs(y);
+    return x.imag() > y.imag();
+  });
+  orbit.multipliers.resize(eig.values.size());
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    orbit.multipliers(static_cast<Eigen::Index>(i)) = eig.values(order[i]);
+  }
+  std::vector<std::size_t> by_distance(order.size());
+  std::iota(by_distance.begin(), by_distance.end(), std::size_t{0});
+  std::stable_sort(by_distance.begin(), by_distance.end(), [&](std::size_t a, std::size_t b) {
+    return std::abs(orbit.multipliers(static_cast<Eigen::Index>(a)) - 1.0) <
+           std::abs(orbit.multipliers(static_cast<Eigen::Index>(b)) - 1.0);
+  });
+  orbit.trivial.assign(order.size(), 0);
+  const std::size_t count = std::min<std::size_t>(static_cast<std::size_t>(trivial), order.size());
+  orbit.trivial_deviation = 0;
+  for (std::size_t i = 0; i < count; ++i) {
+    orbit.trivial[by_distance[i]] = 1;
+    orbit.trivial_deviation =
+        std::max(orbit.trivial_deviation,
+                 std::abs(orbit.multipliers(static_cast<Eigen::Index>(by_distance[i])) - 1.0));
+  }
+  orbit.largest_nontrivial = 0;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    if (!orbit.trivial[i]) {
+      orbit.largest_nontrivial = std::max(
+          orbit.largest_nontrivial, std::abs(orbit.multipliers(static_cast<Eigen::Index>(i))));
+    }
+  }
+  orbit.stability = orbit.largest_nontrivial < 1 - margin   ? Stability::stable
+                    : orbit.largest_nontrivial > 1 + margin ? Stability::unstable
+                                                            : Stability::critical;
+}
+
+}  // namespace
+
+Eigen::MatrixXd monodromy_by_differences(const Model& model, const FlowSettings& settings,
+                                         const Eigen::VectorXd& x0, double period, double step) {
+  const Eigen::Index n = x0.size();
+  const Eigen::Index m = n - static_cast<Eigen::Index>(model.quadratures());
+  Flow flow(model, settings, 0);
+  Eigen::MatrixXd phi(n, m);
+  Eigen::VectorXd plus, minus;
+  for (Eigen::Index c = 0; c < m; ++c) {
+    const double h = step * std::max(1.0, std::abs(x0(c)));
+    Eigen::VectorXd x = x0;
+    x(c) = x0(c) + h;
+    flow.shoot({x.data(), static_cast<std::size_t>(n)}, period, plus, nullptr);
+    x(c) = x0(c) - h;
+    flow.shoot({x.data(), static_cast<std::size_t>(n)}, period, minus, nullptr);
+    phi.col(c) = (plus - minus) / (2 * h);
+  }
+  return phi;
+}
+
+Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSettings& settings,
+                     std::span<const OrbitSymmetry> symmetries, int trivial) {
+  Orbit orbit;
+  orbit.source = seed.source;
+  const auto n = static_cast<Eigen::Index>(model.state_size());
+  if (seed.state.size() != n || !(seed.period > 0) || !std::isfinite(seed.period) ||
+      !seed.state.allFinite()) {
+    orbit.status = OrbitStatus::no_seed;
+    orbit.reason = "the seed is not a finite state of the model's size with a positive period";
+    return orbit;
+  }
+  try {
+    Shooting shooting(model, settings, symmetries, seed.state);
+    const Eigen::Index m = shooting.motion();
+    Eigen::VectorXd z(shooting.unknowns());
+    z.head(m) = seed.state.head(m);
+    z(m) = seed.period;
+    for (std::size_t j = 0; j < symmetries.size(); ++j) {
+      z(m + 1 + static_cast<Eigen::Index>(j)) = j < seed.shifts.size() ? seed.shifts[j] : 0.0;
+    }
+    Shot shot = shooting.evaluate(z, true);
+    double last_step = kInfinity;
+    for (;;) {
+      const double scale = 1 + z.head(m).lpNorm<Eigen::Infinity>();
+      orbit.residual = shot.norm;
+      if (shot.norm <= settings.tolerance * scale &&
+          last_step <= std::sqrt(settings.tolerance) * scale) {
+        break;
+      }
+      if (orbit.iterations >= settings.max_iterations) {
+        orbit.status = OrbitStatus::not_converged;
+        orbit.reason = "no convergence in " + std::to_string(settings.max_iterations) +
+                       " Newton iterations (max |x(T) - x(0)| = " + std::to_string(shot.norm) + ")";
+        orbit.steps = shooting.flow().steps();
+        return orbit;
+      }
+      ++orbit.iterations;
+      Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> solver;
+      solver.setThreshold(kRankThreshold);
+      solver.compute(shot.matrix);
+      const Eigen::VectorXd step = solver.solve(-shot.residual);
+      double fraction = 1;
+      Shot trial;
+      Eigen::VectorXd next;
+      for (int halving = 0;; ++halving) {
+        next = z + fraction * step;
+        bool ok = next(m) > 0;
+        if (ok) {
+          try {
+            trial = shooting.evaluate(next, true);
+          } catch (const IntegrationError&) {
+            ok = false;  // a step too far for the integrator: shorter
+          }
+        }
+        if (ok && (trial.norm < shot.norm || halving == kMaxHalvings)) break;
+        if (halving == kMaxHalvings) {
+          orbit.status = OrbitStatus::not_converged;
+          orbit.reason =
+              "the Newton step stalled (max |x(T) - x(0)| = " + std::to_string(shot.norm) + ")";
+          orbit.steps = shooting.flow().steps();
+          return orbit;
+        }
+        fraction /= 2;
+      }
+      last_step = (fraction * step).lpNorm<Eigen::Infinity>();
+      z = next;
+      shot = std::move(trial);
+    }
+    orbit.state = shooting.start(z);
+    orbit.period = z(m);
+    orbit.shifts.assign(z.data() + m + 1, z.data() + z.size());
+    orbit.monodromy = shot.monodromy.leftCols(m);
+    orbit.steps = shooting.flow().steps();
+    const double motion =
+        rhs_at(model, orbit.state).head(m).lpNorm<Eigen::Infinity>() * orbit.period;
+    bool shifted = false;
+    for (double s : orbit.shifts) shifted = shifted || std::abs(s) > settings.tolerance;
+    if (motion <=
+            std::sqrt(settings.tolerance) * (1 + orbit.state.head(m).lpNorm<Eigen::Infinity>()) &&
+        !shifted) {
+      orbit.status = OrbitStatus::equilibrium;
+      orbit.reason = "Newton converged on a rest state (|f(x0)| T = " + std::to_string(motion) +
+                     "): no cycle from this seed";
+      return orbit;
+    }
+    orbit.status = OrbitStatus::converged;
+    classify(orbit, trivial, settings.stability_margin);
+  } catch (const IntegrationError& e) {
+    orbit.status = OrbitStatus::integration_failed;
+    orbit.reason = e.what();
+  } catch (const ModelError& e) {
+    orbit.status = OrbitStatus::integration_failed;
+    orbit.reason = std::string("the model failed: ") + e.what();
+  }
+  return orbit;
+}
+
+OrbitSeed transient_seed(const Model& model, const FlowSettings& settings, double transient,
+                         double max_period, std::string& why) {
+  OrbitSeed seed;
+  seed.source = "transient";
+  const std::size_t n = model.state_size();
+  Eigen::VectorXd x(static_cast<Eigen::Index>(n));
+  model.initial_state({x.data(), n});
+  Flow flow(model, settings, 0);
+  Eigen::VectorXd start = x;
+  if (transient > 0) flow.shoot({x.data(), n}, transient, start, nullptr);
+  const auto m = static_cast<Eigen::Index>(n - model.quadratures());
+  const Eigen::VectorXd normal = rhs_at(model, start).head(m);
+  if (!(normal.norm() > 0)) {
+    why = "the transient ends at rest (f = 0): no cycle to seed";
+    return seed;
+  }
+  // g(t) = f(x_s) . (x(t) - x_s) starts rising through 0; its first rise through 0 again is
+  // the return to the section.
+  constexpr int kSections = 4000;
+  std::vector<double> times(kSections);
+  for (int k = 0; k < kSections; ++k)
+    times[static_cast<std::size_t>(k)] = max_period * (k + 1) / kSections;
+  double previous = 0, previous_t = 0, found = kNaN;
+  bool negative = false;
+  flow.sample(
+      {start.data(), n}, max_period, times, {},
+      [&](std::size_t, double t, std::span<const double> y) {
+        if (std::isfinite(found)) return;
+        Eigen::Map<const Eigen::VectorXd> state(y.data(), m);
+        const double g = normal.dot(state - start.head(m));
+        if (negative && previous < 0 && g >= 0) {
+          found = previous_t + (t - previous_t) * (-previous) / (g - previous);
+        }
+        negative = negative || g < 0;
+        previous = g;
+        previous_t = t;
+      },
+      [](std::size_t, double, std::span<const double>) {});
+  if (!std::isfinite(found)) {
+    why = "no return to the section within max_period = " + std::to_string(max_period) +
+          " s after the transient";
+    return seed;
+  }
+  seed.state = start;
+  seed.period = found;
+  return seed;
+}
+
+std::vector<double> orbit_observables(const Model& model, const ModelInfo& info, const Orbit& orbit,
+                                      const FlowSettings& settings,
+                                      const OrbitObservation& observation,
+                                      std::span<const OrbitSymmetry> symmetries) {
+  const std::size_t n = model.state_size();
+  const std::size_t m = n - model.quadratures();
+  const double period = orbit.period;
+  // The sample times, each as (period c, phase).
+  const auto samples =
+      static_cast<std::size_t>(std::floor(observation.t_end / observation.sample_dt + 1e-9)) + 1;
+  std::vector<double> times;
+  for (std::size_t k = 0; k < samples; ++k)
+    times.push_back(std::min(observation.t_end, static_cast<double>(k) * observation.sample_dt));
+  if (times.back() < observation.t_end) times.push_back(observation.t_end);
+  std::vector<double> phases(times.size());
+  std::vector<long> cycles(times.size());
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    cycles[k] = static_cast<long>(std::floor(times[k] / period));
+    phases[k] = times[k] - static_cast<double>(cycles[k]) * period;
+  }
+  std::vector<std::size_t> by_phase(times.size());
+  std::iota(by_phase.begin(), by_phase.end(), std::size_t{0});
+  std::stable_sort(by_phase.begin(), by_phase.end(),
+                   [&](std::size_t a, std::size_t b) { return phases[a] < phases[b]; });
+  std::vector<double> sorted(times.size());
+  for (std::size_t i = 0; i < by_phase.size(); ++i) sorted[i] = phases[by_phase[i]];
+  std::vector<Eigen::VectorXd> states(times.size());
+  struct Event {
+    std::size_t which;
+    double t;
+    Eigen::VectorXd state;
+  };
+  std::vector<Event> events;
+  std::vector<int> directions;
+  for (const EventSpec& e : info.events) directions.push_back(e.direction);
+  Flow flow(model, settings, 0);
+  Eigen::VectorXd end;
+  flow.shoot({orbit.state.data(), n}, period, end, nullptr);
+  const Eigen::VectorXd increase = end.tail(static_cast<Eigen::Index>(n - m)) -
+                                   orbit.state.tail(static_cast<Eigen::Index>(n - m));
+  flow.sample(
+      {orbit.state.data(), n}, period, sorted, directions,
+      [&](std::size_t i, double, std::span<const double> y) {
+        states[by_phase[i]] =
+            Eigen::Map<const Eigen::VectorXd>(y.data(), static_cast<Eigen::Index>(n));
+      },
+      [&](std::size_t which, double t, std::span<const double> y) {
+        if (t < period) {
+          events.push_back(
+              {which, t,
+               Eigen::Map<const Eigen::VectorXd>(y.data(), static_cast<Eigen::Index>(n))});
+        }
+      });
+  // The state of the c-th period at phase x: g(c s) x, quadratures plus c times their increase.
+  auto continued = [&](const Eigen::VectorXd& x, long c) {
+    Eigen::VectorXd y = x;
+    if (!symmetries.empty() && c != 0) {
+      std::vector<double> back(orbit.shifts.size());
+      for (std::size_t j = 0; j < back.size(); ++j)
+        back[j] = -static_cast<double>(c) * orbit.shifts[j];
+      y = pull_back(symmetries, back, x);
+    }
+    y.tail(static_cast<Eigen::Index>(n - m)) += static_cast<double>(c) * increase;
+    return y;
+  };
+  std::unique_ptr<Observer> observer = model.observer();
+  std::size_t next_event = 0;
+  long event_cycle = 0;
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    // events before this sample, in time order
+    while (!events.empty()) {
+      const Event& e = events[next_event];
+      const double t = static_cast<double>(event_cycle) * period + e.t;
+      if (t >= times[k]) break;
+      const Eigen::VectorXd y = continued(e.state, event_cycle);
+      observer->event(e.which, t, {y.data(), n});
+      if (++next_event == events.size()) {
+        next_event = 0;
+        ++event_cycle;
+      }
+    }
+    const Eigen::VectorXd y = continued(states[k], cycles[k]);
+    if (!observer->sample(times[k], {y.data(), n})) break;
+  }
+  std::vector<double> values(info.observables.size(), kNaN);
+  observer->finish(values);
+  return values;
+}
+
+}  // namespace oddsweep

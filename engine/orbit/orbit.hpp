@@ -1,0 +1,143 @@
+// Periodic orbits of a model by shooting, and their Floquet stability.
+//
+// A cycle of x' = f(x) is a state x0 and a period T with phi_T(x0) = x0; a relative periodic
+// orbit closes up to a symmetry g(s) of the equations (f(g x) = Dg f(x)): phi_T(x0) = g(s) x0,
+// its drift s / T exact (a wheel's speed). Newton solves, for z = (x0, T, s),
+//
+//     r(z) = g(-s) phi_T(x0) - x0 = 0                          (n - q equations)
+//     f(x_ref) . (x0 - x_ref) = 0                              (phase: no slide along the orbit)
+//     t_j(x_ref) . (x0 - x_ref) = 0,  t_j = d g_j(s) x / ds    (one per symmetry: no slide along
+//     it)
+//
+// with x_ref the seed, on the motion only: the last q unknowns, quadratures that nothing
+// depends on (Model::quadratures), are integrated but neither closed nor solved for (they
+// accumulate over a period: motor work, time integrals). Its matrix is
+//
+//     [ Dg(-s) Phi - I   Dg(-s) f(phi_T(x0))   d(g(-s) phi_T)/ds ]
+//     [ f(x_ref)^T       0                     0                ]
+//     [ t_j(x_ref)^T     0                     0                ]
+//
+// with Phi = d phi_T / d x0 from the variational equations (flow.hpp: CVODES sensitivities with
+// the model's Jacobian; finite differences of the flow only as a fallback, `monodromy`). A
+// quantity the flow conserves (a free body's angular momentum) makes the rows r dependent and
+// the cycles a family: the step is the least-squares one of least norm (complete orthogonal
+// decomposition), which stays on the seed's level. Steps that do not reduce |r| are halved.
+//
+// Floquet multipliers: the eigenvalues of the monodromy matrix M = Dg(-s) Phi(T) (motion block).
+// The time shift gives one multiplier 1 (eigenvector f(x0)), each continuous symmetry and each
+// conserved quantity one more: `trivial` of them, the closest to 1, are the trivial ones. The
+// cycle is stable when every other one lies inside the unit circle by `stability_margin`,
+// unstable when one lies outside by as much, critical (at a bifurcation) otherwise.
+#pragma once
+
+#include "flow.hpp"
+#include "model.hpp"
+#include "registry.hpp"
+
+#include <Eigen/Core>
+
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace oddsweep {
+
+/// A one-parameter group of symmetries of the model's equations: apply(s, x, out) writes
+/// g(s) x (g(0) = identity, g(s) g(r) = g(s + r)).
+struct OrbitSymmetry {
+  std::string name;
+  std::function<void(double s, std::span<const double> x, std::span<double> out)> apply;
+};
+
+enum class MonodromyMethod {
+  sensitivities,       ///< variational equations, CVODES forward sensitivities (default)
+  finite_differences,  ///< central differences of the flow, 2 (n - q) shots per matrix
+};
+
+struct OrbitSettings {
+  FlowSettings flow;
+  /// Newton stops when max |r| <= tolerance (1 + max |x0|) and the last step was as small.
+  double tolerance = 1e-9;
+  int max_iterations = 40;
+  MonodromyMethod monodromy = MonodromyMethod::sensitivities;
+  double stability_margin = 1e-6;  ///< distance from the unit circle of a critical multiplier
+};
+
+/// Where a Newton solve starts: a state on or near the orbit, its period, the symmetries'
+/// shifts over one period (empty: 0).
+struct OrbitSeed {
+  Eigen::VectorXd state;
+  double period = 0;
+  std::vector<double> shifts;
+  std::string source;  ///< "transient", "hopf", "branch", ... (stored with the result)
+};
+
+enum class OrbitStatus {
+  converged,           ///< Newton converged on a cycle
+  not_converged,       ///< max_iterations without meeting the tolerance, or a stalled step
+  integration_failed,  ///< a shot failed (the reason says where and why)
+  equilibrium,         ///< converged on a rest state (f(x0) T vanishes): no cycle here
+  no_seed,             ///< no seed (no return to the section in the transient)
+};
+/// "converged", "not_converged", "integration_failed", "equilibrium", "no_seed".
+const char* orbit_status_name(OrbitStatus status);
+
+enum class Stability { not_computed, stable, unstable, critical };
+/// "", "stable", "unstable", "critical".
+const char* stability_name(Stability stability);
+
+struct Orbit {
+  OrbitStatus status = OrbitStatus::not_converged;
+  std::string reason;  ///< why it is not converged; empty when it is
+  std::string source;  ///< the seed's
+  int iterations = 0;
+  double residual = kNaN;  ///< max |r| at the end
+  Eigen::VectorXd state;   ///< x0 on the orbit (quadratures at the seed's values)
+  double period = kNaN;
+  std::vector<double> shifts;        ///< the symmetries' shifts over one period
+  Eigen::MatrixXd monodromy;         ///< (n - q) x (n - q)
+  Eigen::VectorXcd multipliers;      ///< descending modulus
+  std::vector<char> trivial;         ///< per multiplier: one of the `trivial` closest to 1
+  double trivial_deviation = kNaN;   ///< max |mu - 1| over the trivial multipliers
+  double largest_nontrivial = kNaN;  ///< max |mu| over the others (0 when none)
+  Stability stability = Stability::not_computed;
+  long steps = 0;  ///< integration steps of every shot
+  bool converged() const { return status == OrbitStatus::converged; }
+};
+
+/// Converges the orbit from `seed` by Newton (the header's system). Never throws for a
+/// failure of the solve or of an integration: that is the result's status and reason.
+/// `trivial`: the multipliers taken as trivial, at least 1 (the time shift) plus one per
+/// symmetry and per conserved quantity.
+Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSettings& settings,
+                     std::span<const OrbitSymmetry> symmetries, int trivial);
+
+/// The monodromy matrix of the flow from x0 over T by central differences of the flow (the
+/// fallback, and the check of the sensitivities), with relative step `step`.
+Eigen::MatrixXd monodromy_by_differences(const Model& model, const FlowSettings& settings,
+                                         const Eigen::VectorXd& x0, double period, double step);
+
+/// The seed a transient gives: the model's initial state integrated for `transient` s, then
+/// the first return, within `max_period`, to the hyperplane through that state normal to
+/// f(x) (crossing it the same way). status no_seed (in `why`) when there is none.
+OrbitSeed transient_seed(const Model& model, const FlowSettings& settings, double transient,
+                         double max_period, std::string& why);
+
+/// How the model's observables are evaluated on an orbit: its own observer fed the orbit's
+/// exactly periodic continuation (header of orbit.cpp) at t = k sample_dt up to t_end.
+struct OrbitObservation {
+  double sample_dt = 0.01;
+  double t_end = 10;
+};
+
+/// The model's observables (its table's order) on a converged orbit: the observer sees the
+/// orbit's states, one period integrated once and continued periodically (quadratures adding
+/// their increase per period, symmetries applied per period), at every sample time and every
+/// event of the model's table. Throws IntegrationError when the period's integration fails.
+std::vector<double> orbit_observables(const Model& model, const ModelInfo& info, const Orbit& orbit,
+                                      const FlowSettings& settings,
+                                      const OrbitObservation& observation,
+                                      std::span<const OrbitSymmetry> symmetries);
+
+}  // namespace oddsweep

@@ -1,0 +1,109 @@
+// Planar normal forms with closed-form cycles, for the orbit tests (no physics of studies/):
+//
+//     z' = (mu + i w) z + a |z|^2 z + b |z|^4 z,   z = x + i y,   (u' = |z|^2 optionally)
+//
+// In polar form r' = mu r + a r^3 + b r^5, theta' = w: every cycle is a circle |z| = R with
+// mu + a R^2 + b R^4 = 0, of period 2 pi / w, and its nontrivial Floquet multiplier is
+// exp(T d/dr(r'/1)|_R) = exp(2 pi (mu + 3 a R^2 + 5 b R^4) / w).
+//   Hopf (a = -1, b = 0): R = sqrt(mu) for mu > 0, multiplier exp(-4 pi mu / w).
+//   Bautin (a = +1, b = -1): R^2 = (1 +- sqrt(1 + 4 mu)) / 2 for -1/4 < mu < 0, the outer
+//     cycle stable and the inner unstable, joined at the fold of cycles mu = -1/4, R^2 = 1/2
+//     (a multiplier 1 beyond the trivial one); for mu > 0 the outer one alone.
+// The drifting variant carries u' = |z|^2, which nothing depends on and which the flow
+// translates: a relative periodic orbit closing up to u -> u + s, with s = R^2 T, a drift
+// speed s / T = R^2 exactly.
+#pragma once
+
+#include "model.hpp"
+#include "registry.hpp"
+
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <span>
+
+namespace oddsweep::test_models {
+
+class PolarNormalForm final : public Model {
+ public:
+  PolarNormalForm(double mu, double w, double a, double b, double r0, bool drift)
+      : mu_(mu), w_(w), a_(a), b_(b), r0_(r0), drift_(drift) {}
+
+  std::size_t state_size() const override { return drift_ ? 3 : 2; }
+  void initial_state(std::span<double> y) const override {
+    y[0] = r0_;
+    y[1] = 0;
+    if (drift_) y[2] = 0;
+  }
+  void rhs(double, std::span<const double> y, std::span<double> f) const override {
+    const double r2 = y[0] * y[0] + y[1] * y[1];
+    const double g = mu_ + a_ * r2 + b_ * r2 * r2;
+    f[0] = g * y[0] - w_ * y[1];
+    f[1] = w_ * y[0] + g * y[1];
+    if (drift_) f[2] = r2;
+  }
+  bool has_dense_jacobian() const override { return true; }
+  void dense_jacobian(double, std::span<const double> y,
+                      Eigen::Ref<Eigen::MatrixXd> jac) const override {
+    const double r2 = y[0] * y[0] + y[1] * y[1];
+    const double g = mu_ + a_ * r2 + b_ * r2 * r2;
+    const double dg = a_ + 2 * b_ * r2;  // dg / d(r^2)
+    jac.setZero();
+    jac(0, 0) = g + 2 * dg * y[0] * y[0];
+    jac(0, 1) = -w_ + 2 * dg * y[0] * y[1];
+    jac(1, 0) = w_ + 2 * dg * y[0] * y[1];
+    jac(1, 1) = g + 2 * dg * y[1] * y[1];
+    if (drift_) {
+      jac(2, 0) = 2 * y[0];
+      jac(2, 1) = 2 * y[1];
+    }
+  }
+  void events(double, std::span<const double> y, std::span<double> g) const override {
+    g[0] = y[1];  // y rising through 0: once per turn
+  }
+  std::unique_ptr<Observer> observer() const override { return std::make_unique<Radius>(); }
+
+ private:
+  /// radius: mean |z| over the samples; turns: events seen.
+  struct Radius final : Observer {
+    double sum = 0;
+    int count = 0, turns = 0;
+    bool sample(double, std::span<const double> y) override {
+      sum += std::hypot(y[0], y[1]);
+      ++count;
+      return true;
+    }
+    void event(std::size_t, double, std::span<const double>) override { ++turns; }
+    void finish(std::span<double> values) override {
+      values[0] = sum / count;
+      values[1] = turns;
+    }
+  };
+  double mu_, w_, a_, b_, r0_;
+  bool drift_;
+};
+
+/// `hopf_normal_form` (a = -1, b = 0) or `bautin_normal_form` (a = 1, b = -1).
+inline ModelInfo polar_normal_form_info(const char* name, double a, double b) {
+  ModelInfo info;
+  info.name = name;
+  info.summary = "planar normal form with closed-form cycles";
+  info.parameters = {
+      {"mu", 0.25, "1/s", -kInfinity, kInfinity, "linear growth rate", false},
+      {"w", 2.0, "rad/s", 0.0, kInfinity, "frequency", false, true},
+      {"r0", 0.5, "1", 0.0, kInfinity, "initial radius", false},
+  };
+  info.observables = {{"radius", "1", "mean |z| over the samples", 1},
+                      {"turns", "1", "events y rising through 0", 1}};
+  info.events = {{"turn", +1, false, "y rising through 0"}};
+  info.integrator.rtol = 1e-10;
+  info.integrator.atol = 1e-12;
+  info.integrator.t_end = 10;
+  info.integrator.sample_dt = 0.01;
+  info.create = [a, b](const ParameterValues& p) {
+    return std::make_unique<PolarNormalForm>(p("mu"), p("w"), a, b, p("r0"), false);
+  };
+  return info;
+}
+
+}  // namespace oddsweep::test_models
