@@ -33,8 +33,8 @@ import h5py
 import numpy as np
 import xarray as xr
 
-__all__ = ["open_results", "open_refined", "open_partial", "read_threshold", "read_series",
-           "study_text", "decode_status", "axes_of"]
+__all__ = ["open_results", "open_refined", "open_partial", "read_threshold", "read_orbits",
+           "read_series", "study_text", "decode_status", "axes_of"]
 
 _ENGINE = "h5netcdf"
 # Root attributes every oddsweep results file has; a file without them is something else. The
@@ -146,6 +146,28 @@ def read_threshold(path: str | os.PathLike) -> xr.Dataset:
         ds = ds.load()
     for flag in ("found", "hopf", "roundoff_limited"):
         ds[flag] = ds[flag].astype(bool)
+    return ds
+
+
+def read_orbits(path: str | os.PathLike) -> xr.Dataset:
+    """The ``/orbit`` group: every grid job's periodic orbit, loaded.
+
+    Dimensions are the sweep's (its axes, or ``job``), and ``multiplier`` for the Floquet
+    multipliers (descending modulus); ``multiplier`` = ``multiplier_real + 1j *
+    multiplier_imag`` is added as a complex variable. ``converged`` and ``multiplier_trivial``
+    come back as booleans. ``status`` and ``reason`` say why an orbit did not converge; there
+    ``period``, the multipliers and every ``observable_<name>`` (the model's observables on the
+    orbit) are NaN. Attributes: the block's settings (transient, max_period, tolerance, ...).
+    """
+    path = _check_results_file(path)
+    with h5py.File(path, "r") as f:
+        if "orbit" not in f:
+            raise KeyError(f"{path}: no orbits in this file (the study has no `orbit:` block)")
+    with xr.open_dataset(path, engine=_ENGINE, group="orbit") as ds:
+        ds = ds.load()
+    for flag in ("converged", "multiplier_trivial"):
+        ds[flag] = ds[flag].astype(bool)
+    ds["multiplier"] = ds["multiplier_real"] + 1j * ds["multiplier_imag"]
     return ds
 
 

@@ -634,6 +634,32 @@ void HexagonWheel::dense_jacobian(double, std::span<const double> y,
   lattice().dense_jacobian(y.first(lattice().state_size()), jac.topLeftCorner(n, n));
 }
 
+// Symmetries. The free wheel's equations are those of bonds, hinges and motors, which see only
+// lengths and angles: a translation of every vertex (x or y) or a rotation of every position
+// and velocity about the origin maps a motion to a motion, and leaves the quadratures (work,
+// amplitude, breathing integrals) as they are. A cycle of the wheel turns it (a free body
+// turns against its deformation wave): it closes up to a rotation, a relative periodic orbit.
+void HexagonWheel::apply_symmetry(std::size_t which, double s, std::span<const double> y,
+                                  std::span<double> out) const {
+  if (which >= kSymmetries) throw ModelError("hexagon_wheel has 3 symmetries");
+  std::copy(y.begin(), y.end(), out.begin());
+  const Lattice& l = lattice();
+  const std::size_t P = l.coordinates();
+  const double c = std::cos(s), sn = std::sin(s);
+  for (int v = 0; v < static_cast<int>(l.geometry().vertices.size()); ++v) {
+    const auto sx = static_cast<std::size_t>(l.coordinate(v, 0));
+    const auto sy = static_cast<std::size_t>(l.coordinate(v, 1));
+    if (which < 2) {
+      out[which == 0 ? sx : sy] += s;
+      continue;
+    }
+    for (const std::size_t offset : {std::size_t{0}, P}) {
+      out[offset + sx] = c * y[offset + sx] - sn * y[offset + sy];
+      out[offset + sy] = sn * y[offset + sx] + c * y[offset + sy];
+    }
+  }
+}
+
 std::optional<SparsityPattern> HexagonWheel::sparsity() const {
   SparsityPattern pattern = lattice().sparsity();
   pattern.size += kQuadratures;  // empty columns: nothing depends on the quadratures
@@ -892,6 +918,11 @@ ModelInfo hexagon_wheel_info() {
   };
   info.events = {
       {"shear_crossing", -1, false, "S2 falls through 0: once per turn of (S1, S2)"},
+  };
+  info.symmetries = {
+      {"translation_x", "m", "every vertex moved by s along x"},
+      {"translation_y", "m", "every vertex moved by s along y"},
+      {"rotation", "rad", "every position and velocity turned by s about the origin"},
   };
   info.stiff = true;  // stiff bars and contacts
   info.integrator.method = Method::cvode_bdf;

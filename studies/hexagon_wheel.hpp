@@ -124,6 +124,10 @@ class HexagonWheel final : public LatticeModel {
   void series(double t, std::span<const double> y, std::span<double> values) const override;
   std::unique_ptr<Observer> observer() const override;
   std::optional<Linearisation> linearisation() const override;
+  /// translation_x, translation_y, rotation about the origin (hexagon_wheel.cpp, "Symmetries").
+  void apply_symmetry(std::size_t which, double s, std::span<const double> y,
+                      std::span<double> out) const override;
+  static constexpr std::size_t kSymmetries = 3;
 
   /// Index in y of quadrature q.
   std::size_t quadrature(Quadrature q) const { return lattice().state_size() + q; }

@@ -73,4 +73,9 @@ void Model::series(double, std::span<const double>, std::span<double> values) co
   if (!values.empty()) throw ModelError("this model declares series but does not compute them");
 }
 
+void Model::apply_symmetry(std::size_t which, double, std::span<const double>,
+                           std::span<double>) const {
+  throw ModelError("this model declares no symmetry " + std::to_string(which));
+}
+
 }  // namespace oddsweep

@@ -208,6 +208,13 @@ class Model {
   /// Linearisation at the rest state, for the growth-rate criterion; nullopt if the model
   /// has no rest state.
   virtual std::optional<Linearisation> linearisation() const { return std::nullopt; }
+
+  /// The continuous symmetry `which` of the model's symmetry table (ModelInfo::symmetries)
+  /// applied to y: out = g(s) y, a one-parameter group (g(0) = identity) that maps solutions
+  /// to solutions (rhs(g y) = Dg rhs(y)). A relative periodic orbit closes up to these
+  /// (engine/orbit/orbit.hpp). Throws ModelError for a model without symmetries.
+  virtual void apply_symmetry(std::size_t which, double s, std::span<const double> y,
+                              std::span<double> out) const;
 };
 
 }  // namespace oddsweep

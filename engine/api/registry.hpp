@@ -21,6 +21,9 @@ struct ModelInfo {
   std::vector<QuantitySpec> observables;  ///< scalar observables, one value per job
   std::vector<QuantitySpec> series;       ///< recordable time series
   std::vector<EventSpec> events;
+  /// Continuous symmetries (Model::apply_symmetry), each with the unit of its group
+  /// parameter (a translation's m, a rotation's rad).
+  std::vector<QuantitySpec> symmetries;
   IntegratorSettings integrator;  ///< the model's default integrator settings
   /// Whether the equations are stiff (stiff bonds, contacts): method `auto` then takes BDF.
   bool stiff = false;

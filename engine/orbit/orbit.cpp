@@ -9,6 +9,7 @@
 // and whole-cycle reductions (between events one period apart) are exact to the integration
 // tolerance, with no transient left in them.
 #include "orbit.hpp"
+#include "shooting.hpp"
 
 #include "eigen_decomposition.hpp"
 #include "error.hpp"
@@ -108,99 +109,78 @@ Eigen::VectorXd tangent(const OrbitSymmetry& symmetry, const Eigen::VectorXd& x)
   return (plus - minus) / (2 * h);
 }
 
-/// One evaluation of the shooting system at z: the residual and, when asked, its matrix.
-struct Shot {
-  Eigen::VectorXd residual;  ///< r, then the phase conditions
-  Eigen::MatrixXd matrix;
-  Eigen::MatrixXd monodromy;  ///< Dg(-s) Phi on the motion
-  double norm = kInfinity;    ///< max |r|
-};
+}  // namespace
 
-class Shooting {
- public:
-  Shooting(const Model& model, const OrbitSettings& settings,
-           std::span<const OrbitSymmetry> symmetries, const Eigen::VectorXd& reference)
-      : model_(model),
-        settings_(settings),
-        symmetries_(symmetries),
-        n_(static_cast<Eigen::Index>(model.state_size())),
-        m_(n_ - static_cast<Eigen::Index>(model.quadratures())),
-        k_(static_cast<Eigen::Index>(symmetries.size())),
-        flow_(model, settings.flow,
-              settings.monodromy == MonodromyMethod::sensitivities ? static_cast<std::size_t>(m_)
-                                                                   : 0),
-        reference_(reference),
-        reference_rhs_(rhs_at(model, reference).head(m_)) {
-    for (const OrbitSymmetry& g : symmetries) tangents_.push_back(tangent(g, reference).head(m_));
+Shooting::Shooting(const Model& model, const OrbitSettings& settings,
+                   std::span<const OrbitSymmetry> symmetries, const Eigen::VectorXd& reference)
+    : model_(model),
+      settings_(settings),
+      symmetries_(symmetries),
+      n_(static_cast<Eigen::Index>(model.state_size())),
+      m_(n_ - static_cast<Eigen::Index>(model.quadratures())),
+      k_(static_cast<Eigen::Index>(symmetries.size())),
+      flow_(
+          model, settings.flow,
+          settings.monodromy == MonodromyMethod::sensitivities ? static_cast<std::size_t>(m_) : 0),
+      reference_(reference),
+      reference_rhs_(rhs_at(model, reference).head(m_)) {
+  for (const OrbitSymmetry& g : symmetries) tangents_.push_back(tangent(g, reference).head(m_));
+}
+
+Eigen::VectorXd Shooting::start(const Eigen::VectorXd& z) const {
+  Eigen::VectorXd x0 = reference_;
+  x0.head(m_) = z.head(m_);
+  return x0;
+}
+
+Shot Shooting::evaluate(const Eigen::VectorXd& z, bool with_matrix) {
+  const Eigen::VectorXd x0 = start(z);
+  const double period = z(m_);
+  const std::vector<double> s(z.data() + m_ + 1, z.data() + m_ + 1 + k_);
+  Eigen::VectorXd end;
+  Eigen::MatrixXd phi;
+  const bool sens = with_matrix && settings_.monodromy == MonodromyMethod::sensitivities;
+  flow_.shoot({x0.data(), static_cast<std::size_t>(n_)}, period, end, sens ? &phi : nullptr);
+  if (with_matrix && !sens) {
+    phi = monodromy_by_differences(model_, settings_.flow, x0, period, kDifferenceStep);
   }
-
-  Eigen::Index motion() const { return m_; }
-  Eigen::Index unknowns() const { return m_ + 1 + k_; }
-  Flow& flow() { return flow_; }
-
-  /// x0 with the motion of z and the reference's quadratures.
-  Eigen::VectorXd start(const Eigen::VectorXd& z) const {
-    Eigen::VectorXd x0 = reference_;
-    x0.head(m_) = z.head(m_);
-    return x0;
+  Shot shot;
+  const Eigen::VectorXd back = pull_back(symmetries_, s, end);
+  shot.residual.resize(unknowns());
+  shot.residual.head(m_) = back.head(m_) - x0.head(m_);
+  shot.residual(m_) = reference_rhs_.dot(x0.head(m_) - reference_.head(m_));
+  for (Eigen::Index j = 0; j < k_; ++j) {
+    shot.residual(m_ + 1 + j) =
+        tangents_[static_cast<std::size_t>(j)].dot(x0.head(m_) - reference_.head(m_));
   }
-
-  Shot evaluate(const Eigen::VectorXd& z, bool with_matrix) {
-    const Eigen::VectorXd x0 = start(z);
-    const double period = z(m_);
-    const std::vector<double> s(z.data() + m_ + 1, z.data() + m_ + 1 + k_);
-    Eigen::VectorXd end;
-    Eigen::MatrixXd phi;
-    const bool sens = with_matrix && settings_.monodromy == MonodromyMethod::sensitivities;
-    flow_.shoot({x0.data(), static_cast<std::size_t>(n_)}, period, end, sens ? &phi : nullptr);
-    if (with_matrix && !sens) {
-      phi = monodromy_by_differences(model_, settings_.flow, x0, period, kDifferenceStep);
-    }
-    Shot shot;
-    const Eigen::VectorXd back = pull_back(symmetries_, s, end);
-    shot.residual.resize(unknowns());
-    shot.residual.head(m_) = back.head(m_) - x0.head(m_);
-    shot.residual(m_) = reference_rhs_.dot(x0.head(m_) - reference_.head(m_));
-    for (Eigen::Index j = 0; j < k_; ++j) {
-      shot.residual(m_ + 1 + j) =
-          tangents_[static_cast<std::size_t>(j)].dot(x0.head(m_) - reference_.head(m_));
-    }
-    shot.norm = shot.residual.head(m_).lpNorm<Eigen::Infinity>();
-    if (!with_matrix) return shot;
-    const Eigen::MatrixXd dg = pull_back_derivative(symmetries_, s, end);
-    shot.monodromy = (dg * phi).topRows(m_);
-    shot.matrix = Eigen::MatrixXd::Zero(unknowns(), unknowns());
-    shot.matrix.topLeftCorner(m_, m_) = shot.monodromy - Eigen::MatrixXd::Identity(m_, m_);
-    shot.matrix.block(0, m_, m_, 1) = (dg * rhs_at(model_, end)).head(m_);
-    for (Eigen::Index j = 0; j < k_; ++j) {
-      std::vector<double> plus = s, minus = s;
-      plus[static_cast<std::size_t>(j)] += kSymmetryStep;
-      minus[static_cast<std::size_t>(j)] -= kSymmetryStep;
-      shot.matrix.block(0, m_ + 1 + j, m_, 1) =
-          ((pull_back(symmetries_, plus, end) - pull_back(symmetries_, minus, end)) /
-           (2 * kSymmetryStep))
-              .head(m_);
-      shot.matrix.block(m_ + 1 + j, 0, 1, m_) = tangents_[static_cast<std::size_t>(j)].transpose();
-    }
-    shot.matrix.block(m_, 0, 1, m_) = reference_rhs_.transpose();
-    return shot;
+  shot.norm = shot.residual.head(m_).lpNorm<Eigen::Infinity>();
+  if (!with_matrix) return shot;
+  const Eigen::MatrixXd dg = pull_back_derivative(symmetries_, s, end);
+  shot.monodromy = (dg * phi).topRows(m_);
+  shot.matrix = Eigen::MatrixXd::Zero(unknowns(), unknowns());
+  shot.matrix.topLeftCorner(m_, m_) = shot.monodromy - Eigen::MatrixXd::Identity(m_, m_);
+  shot.matrix.block(0, m_, m_, 1) = (dg * rhs_at(model_, end)).head(m_);
+  for (Eigen::Index j = 0; j < k_; ++j) {
+    std::vector<double> plus = s, minus = s;
+    plus[static_cast<std::size_t>(j)] += kSymmetryStep;
+    minus[static_cast<std::size_t>(j)] -= kSymmetryStep;
+    shot.matrix.block(0, m_ + 1 + j, m_, 1) =
+        ((pull_back(symmetries_, plus, end) - pull_back(symmetries_, minus, end)) /
+         (2 * kSymmetryStep))
+            .head(m_);
+    shot.matrix.block(m_ + 1 + j, 0, 1, m_) = tangents_[static_cast<std::size_t>(j)].transpose();
   }
+  shot.matrix.block(m_, 0, 1, m_) = reference_rhs_.transpose();
+  return shot;
+}
 
-  /// Relative step of the monodromy by differences of the flow: the central difference's
-  /// error balances truncation (h^2) and the integration's error (rtol / h).
-  static constexpr double kDifferenceStep = 1e-5;
+Eigen::VectorXd newton_step(const Eigen::MatrixXd& matrix, const Eigen::VectorXd& residual) {
+  Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> solver;
+  solver.setThreshold(kRankThreshold);
+  solver.compute(matrix);
+  return solver.solve(-residual);
+}
 
- private:
-  const Model& model_;
-  const OrbitSettings& settings_;
-  std::span<const OrbitSymmetry> symmetries_;
-  Eigen::Index n_, m_, k_;
-  Flow flow_;
-  Eigen::VectorXd reference_, reference_rhs_;
-  std::vector<Eigen::VectorXd> tangents_;
-};
-
-/// The multipliers, the trivial ones and the verdict of `orbit` from its monodromy matrix.
 void classify(Orbit& orbit, int trivial, double margin) {
   const EigenDecomposition eig = eigen_decomposition(orbit.monodromy, false);
   if (!eig.converged) {
@@ -247,8 +227,6 @@ void classify(Orbit& orbit, int trivial, double margin) {
                     : orbit.largest_nontrivial > 1 + margin ? Stability::unstable
                                                             : Stability::critical;
 }
-
-}  // namespace
 
 Eigen::MatrixXd monodromy_by_differences(const Model& model, const FlowSettings& settings,
                                          const Eigen::VectorXd& x0, double period, double step) {
@@ -302,14 +280,11 @@ Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSetti
         orbit.status = OrbitStatus::not_converged;
         orbit.reason = "no convergence in " + std::to_string(settings.max_iterations) +
                        " Newton iterations (max |x(T) - x(0)| = " + std::to_string(shot.norm) + ")";
-        orbit.steps = shooting.flow().steps();
+        orbit.steps = shooting.steps();
         return orbit;
       }
       ++orbit.iterations;
-      Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> solver;
-      solver.setThreshold(kRankThreshold);
-      solver.compute(shot.matrix);
-      const Eigen::VectorXd step = solver.solve(-shot.residual);
+      const Eigen::VectorXd step = newton_step(shot.matrix, shot.residual);
       double fraction = 1;
       Shot trial;
       Eigen::VectorXd next;
@@ -328,7 +303,7 @@ Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSetti
           orbit.status = OrbitStatus::not_converged;
           orbit.reason =
               "the Newton step stalled (max |x(T) - x(0)| = " + std::to_string(shot.norm) + ")";
-          orbit.steps = shooting.flow().steps();
+          orbit.steps = shooting.steps();
           return orbit;
         }
         fraction /= 2;
@@ -341,7 +316,7 @@ Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSetti
     orbit.period = z(m);
     orbit.shifts.assign(z.data() + m + 1, z.data() + z.size());
     orbit.monodromy = shot.monodromy.leftCols(m);
-    orbit.steps = shooting.flow().steps();
+    orbit.steps = shooting.steps();
     const double motion =
         rhs_at(model, orbit.state).head(m).lpNorm<Eigen::Infinity>() * orbit.period;
     bool shifted = false;

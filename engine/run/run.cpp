@@ -605,6 +605,7 @@ int write_run_results(const RunOptions& o, const std::string& output,
                         "not run: a shard runs the grid only (`oddsweep run STUDY --reuse "
                         "MERGED.h5` runs the refinement after the merge)");
     search_failure = search_stage(writer, study, model, plan, shard, threads, o.quiet);
+    orbit_stage(writer, study, model, plan, shard, threads, o.quiet);
     if (calibration) writer.write_calibration(*calibration);
     commit_results(writer, output, study, provenance, o.quiet);
   } catch (const StoreError& e) {  // a full disk: the jobs are safe, say where and what next
@@ -776,6 +777,7 @@ RowsWritten rebuild_results_file(const std::string& output, const Study& study,
     }
   }
   search_failure = search_stage(writer, study, model, plan, Shard{}, threads, quiet);
+  orbit_stage(writer, study, model, plan, Shard{}, threads, quiet);
   if (!calibration_source.empty()) writer.copy_calibration(calibration_source);
   commit_results(writer, output, study, provenance, quiet);
   return written;

@@ -5,6 +5,7 @@
 #include "calibrate.hpp"
 #include "error.hpp"
 #include "evaluate.hpp"
+#include "job_orbits.hpp"
 #include "journal.hpp"
 #include "plan.hpp"
 #include "reuse.hpp"
@@ -338,6 +339,23 @@ std::string search_stage(ResultWriter& writer, const Study& study, const ModelIn
     std::fprintf(stderr, "oddsweep: threshold search %.3f s\n", secs);
   }
   return threshold_failure(threshold);
+}
+
+/// Stage "orbit": every grid job's periodic orbit (engine/orbit/job_orbits.hpp) as the /orbit
+/// group. An orbit that does not converge is a row with its reason: nothing is thrown for it.
+/// A shard has none: the merge of the shards computes them, once, as it searches.
+void orbit_stage(ResultWriter& writer, const Study& study, const ModelInfo& model, const Plan& plan,
+                 const Shard& shard, int threads, bool quiet) {
+  if (!study.orbit || shard.count > 1) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  const OrbitTable table = job_orbits(study, model, plan, threads);
+  if (stop_requested()) throw Interrupted("stopped during the orbits");
+  writer.write_orbits(table);
+  if (!quiet) {
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::fprintf(stderr, "oddsweep: %s, %.3f s\n", orbit_summary(table).c_str(), secs);
+  }
 }
 
 /// The last step of a results file: its provenance, then the fsync and the rename into place.

@@ -153,6 +153,11 @@ void write_refined_table(ResultWriter& writer, const Study& study, const Plan& p
 std::string search_stage(ResultWriter& writer, const Study& study, const ModelInfo& model,
                          const Plan& plan, const Shard& shard, int threads, bool quiet);
 
+/// Stage "orbit": the study's `orbit:` block over the grid's jobs, as the /orbit group (a
+/// shard has none; its merge computes them).
+void orbit_stage(ResultWriter& writer, const Study& study, const ModelInfo& model, const Plan& plan,
+                 const Shard& shard, int threads, bool quiet);
+
 /// The last step of a results file: its provenance, then the fsync and the rename into place.
 void commit_results(ResultWriter& writer, const std::string& output, const Study& study,
                     RunProvenance provenance, bool quiet);

@@ -27,6 +27,7 @@
 //                         when not run), checked by every reader of rows (merge, --reuse,
 //                         --retry-failed)
 //   /threshold            group when requested (see write_threshold)
+//   /orbit                group of a study with an `orbit:` block (see write_orbits)
 //   /calibration          group when the study calibrates (see write_calibration)
 //   /series               attrs jobs, series; /series/job_<index>/: `time` (s, a dimension
 //                         scale) and one dataset per recorded series, (samples) or
@@ -64,6 +65,7 @@ namespace oddsweep {
 struct Study;
 class Plan;
 struct ThresholdResult;
+struct OrbitTable;
 struct CalibrationResult;
 
 /// Things that change every run, kept apart from the results.
@@ -117,6 +119,23 @@ class ResultWriter {
   /// curve axes. value and criterion are NaN where not found; frequency, period and
   /// crossing_speed NaN for the observable criterion. Throws StoreError when written twice.
   void write_threshold(const ThresholdResult& threshold);
+  /// The /orbit group (orbit_group.cpp): attrs transient, max_period, tolerance,
+  /// max_iterations, rtol, atol, monodromy, stability_margin, trivial, symmetries; over the
+  /// sweep's dimensions (the axes of a product sweep, else `job`): status, converged (int8),
+  /// reason, source, iterations, residual, solver_steps, period, frequency, stability,
+  /// largest_nontrivial, trivial_deviation, shift_<symmetry> and drift_<symmetry> per
+  /// symmetry, observable_<name> per stored observable (on the orbit); over those and
+  /// `multiplier`: multiplier_real, multiplier_imag, multiplier_trivial (int8). NaN where the
+  /// job's orbit did not converge (none of these with `jobs: false`). With `continuation`,
+  /// the subgroup /orbit/branch: attrs parameter, bounds, step, start_amplitude, max_points;
+  /// over `branch` (one per threshold curve point): the curve's axes, hopf_<parameter>, end
+  /// (why it ends), points; over (branch, branch_point): <parameter>, period, stability,
+  /// largest_nontrivial, trivial_deviation, shift_<symmetry>, observable_<name>; over
+  /// (branch, branch_point, multiplier): multiplier_real, multiplier_imag,
+  /// multiplier_trivial; over `bifurcation`: bifurcation_branch, bifurcation_kind (fold,
+  /// period_doubling, torus), bifurcation_<parameter>, bifurcation_period,
+  /// bifurcation_located, bifurcation_after. Throws StoreError when written twice.
+  void write_orbits(const OrbitTable& table);
   /// The /calibration group. attrs algorithm, loss (least_squares or absolute), loss_at_fit,
   /// evaluations, nlopt_result, converged, bound_active, roundoff_limited, applied (int8: the
   /// sweep ran at the fitted values, which are then also the root attributes of those

@@ -11,7 +11,8 @@
 //   (only with apply: true, where the fit becomes the jobs' values; its data file enters by
 //   its SHA-256).
 // Left out: comments, `description`, `study` (the name), `output`, `threshold` (a search
-// over the finished jobs, redone by `oddsweep search`) and a calibration with apply: false
+// over the finished jobs, redone by `oddsweep search`), `orbit` (computed after the jobs,
+// from the study, into its own group; it changes no job's row) and a calibration with apply: false
 // (refitted by every run, it changes no job).
 #pragma once
 

@@ -139,6 +139,32 @@ struct CalibrationSpec {
   bool apply = false;                   ///< run the sweep at the fitted values
 };
 
+/// `orbit.continuation`: a branch of cycles followed in one parameter by pseudo-arclength
+/// continuation from the Hopf point the threshold search locates (engine/orbit/branch.hpp).
+struct BranchSpec {
+  std::string parameter;        ///< the threshold's parameter (a model parameter or axis)
+  double lower = 0, upper = 0;  ///< the branch ends where the parameter leaves [lower, upper]
+  double step = 0;              ///< arclength step, in the units of the parameter, > 0
+  double start_amplitude = 0;   ///< first point's radius |z| of the Hopf cycle, > 0
+  int max_points = 200;         ///< points of the branch, the Hopf point's seed included
+};
+
+/// `orbit:` block: at every job, the periodic (or relative periodic) orbit by shooting from a
+/// transient's seed, its Floquet multipliers and the observables on it (engine/orbit).
+struct OrbitSpec {
+  double transient = 0;   ///< s from the model's initial state to the seed, >= 0
+  double max_period = 0;  ///< s: the seed's return to its section is looked for within it, > 0
+  std::vector<std::string> symmetries;  ///< names from the model's symmetry table, file order
+  int trivial = 0;                      ///< trivial multipliers (0: 1 + the model's zero modes)
+  double tolerance = 1e-9;              ///< Newton: max |x(T) - g x(0)| relative to 1 + |x|
+  int max_iterations = 40;
+  double rtol = 1e-10, atol = 1e-12;  ///< the shooting's integrations
+  bool finite_differences = false;    ///< `monodromy: differences` (default: sensitivities)
+  double stability_margin = 1e-6;     ///< from the unit circle, of a critical multiplier
+  bool jobs = true;  ///< an orbit at every grid job (`jobs: false`: the branch only)
+  std::optional<BranchSpec> continuation;
+};
+
 /// A study as the engine runs it. Every name in it has been checked against the model.
 struct Study {
   std::string path;         ///< file it came from (for messages)
@@ -161,6 +187,7 @@ struct Study {
   std::optional<ThresholdSpec> threshold;
   std::optional<CalibrationSpec> calibration;  ///< `calibrate:`
   std::optional<RefineSpec> refine;            ///< `refine:`
+  std::optional<OrbitSpec> orbit;              ///< `orbit:`
   std::string output;                          ///< default results path, relative to the cwd, never
                                                ///< absolute nor leaving it
 };

@@ -62,6 +62,15 @@ class PolarNormalForm final : public Model {
     g[0] = y[1];  // y rising through 0: once per turn
   }
   std::unique_ptr<Observer> observer() const override { return std::make_unique<Radius>(); }
+  /// The rest state z = 0 (the planar form only): the Hopf point's linearisation.
+  std::optional<Linearisation> linearisation() const override {
+    if (drift_) return std::nullopt;
+    Linearisation lin;
+    lin.jacobian.resize(2, 2);
+    lin.jacobian << mu_, -w_, w_, mu_;
+    lin.rest_state = Eigen::VectorXd::Zero(2);
+    return lin;
+  }
 
  private:
   /// radius: mean |z| over the samples; turns: events seen.

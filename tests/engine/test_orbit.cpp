@@ -3,7 +3,10 @@
 // Bautin cycles), the monodromy by sensitivities against differences of the flow, a relative
 // periodic orbit (the drifting variant: speed R^2), the observables over the orbit's periodic
 // continuation, and failures as results (a seed at rest, a stable focus without a cycle).
+#include "branch.hpp"
+#include "hopf.hpp"
 #include "orbit.hpp"
+#include "search.hpp"
 #include "orbit_test_models.hpp"
 
 #include <gtest/gtest.h>
@@ -144,6 +147,73 @@ TEST(Orbit, NoCycleIsAResultWithItsReason) {
   EXPECT_NE(why.find("no return"), std::string::npos) << why;
   const Orbit bad = converge_orbit(node, none, OrbitSettings{}, {}, 1);
   EXPECT_EQ(bad.status, OrbitStatus::no_seed);
+}
+
+/// The branch of the polar normal form with cubic a and quintic b from its Hopf point at
+/// mu = 0, as the engine sees it: the leading mode and l1 of the linearisation there.
+Branch normal_form_branch(double a, double b, double w, double lower, double upper,
+                          HopfStart& start) {
+  const PolarNormalForm at_hopf(0.0, w, a, b, 0.0, false);
+  const Linearisation lin = *at_hopf.linearisation();
+  const LeadingMode mode = leading_mode(lin);
+  const HopfNormalForm form = hopf_normal_form(at_hopf, lin, mode.eigenvalue, mode.eigenvector);
+  start.parameter = 0;
+  start.frequency = mode.frequency;
+  start.radius_squared_slope = -1.0 / form.c1.real();  // d Re(lambda)/d mu = 1
+  start.rest = lin.rest_state;
+  start.eigenvector = mode.eigenvector;
+  const BranchModelAt model_at = [=](double mu) {
+    return BranchModel{std::make_unique<PolarNormalForm>(mu, w, a, b, 0.0, false), {}};
+  };
+  BranchSettings settings;
+  settings.lower = lower;
+  settings.upper = upper;
+  settings.step = 0.05;
+  settings.max_points = 80;
+  return continue_branch(model_at, start, 0.1, OrbitSettings{}, settings);
+}
+
+TEST(Branch, BautinFoldOfCyclesLocatedAtMuMinusAQuarter) {
+  const double w = 3.0;
+  HopfStart start;
+  const Branch branch = normal_form_branch(1, -1, w, -0.5, 0.3, start);
+  ASSERT_TRUE(branch.started) << branch.end;
+  EXPECT_NEAR(start.radius_squared_slope, -0.5, 1e-6);  // subcritical: cycles for mu < 0
+  ASSERT_GT(branch.points.size(), 10u) << branch.end;
+  EXPECT_NE(branch.end.find("left"), std::string::npos) << branch.end;
+  int folds = 0;
+  for (const BranchBifurcation& b : branch.bifurcations) {
+    ASSERT_EQ(b.kind, "fold");
+    ++folds;
+    EXPECT_TRUE(b.located);
+    EXPECT_NEAR(b.parameter, -0.25, 1e-6);
+    EXPECT_NEAR(b.period, 2 * kPi / w, 1e-8);
+  }
+  EXPECT_EQ(folds, 1);
+  for (const BranchPoint& point : branch.points) {
+    const double r2 = point.orbit.state.head(2).squaredNorm(), mu = point.parameter;
+    EXPECT_NEAR(mu + r2 - r2 * r2, 0, 1e-8) << "mu " << mu;  // on the closed-form branch
+    EXPECT_LT(point.orbit.trivial_deviation, 1e-8);
+    // the inner cycles (r^2 < 1/2) are unstable, the outer stable
+    if (std::abs(r2 - 0.5) > 0.02) {
+      EXPECT_EQ(point.orbit.stability, r2 < 0.5 ? Stability::unstable : Stability::stable)
+          << "mu " << mu << " r^2 " << r2;
+    }
+  }
+}
+
+TEST(Branch, HopfBranchAmplitudeSquaredGrowsAtTheL1Slope) {
+  HopfStart start;
+  const Branch branch = normal_form_branch(-1, 0, 2.0, -0.1, 0.5, start);
+  ASSERT_TRUE(branch.started) << branch.end;
+  ASSERT_GT(branch.points.size(), 5u) << branch.end;
+  EXPECT_TRUE(branch.bifurcations.empty());
+  // |x|^2 = 2 r^2 (|q| = 1, x = 2 r Re q) = 2 slope mu: slope 1/2 from l1, |x|^2 = mu exactly
+  EXPECT_NEAR(2 * start.radius_squared_slope, 1.0, 1e-6);
+  for (const BranchPoint& point : branch.points) {
+    EXPECT_NEAR(point.orbit.state.head(2).squaredNorm(), point.parameter, 1e-8);
+    EXPECT_EQ(point.orbit.stability, Stability::stable);
+  }
 }
 
 }  // namespace

@@ -74,6 +74,8 @@ struct ResultWriter::Impl {
   void write_run(std::span<const JobResult> results, std::span<const std::size_t> run);
   void write_series(const JobResult& result);
   void write_threshold(const ThresholdResult& threshold);
+  void write_orbits(const OrbitTable& table);  ///< orbit_group.cpp
+  void write_branches(const OrbitTable& table, hid_t orbit);
   void write_calibration(const CalibrationResult& calibration);
   void write_provenance(const RunProvenance& provenance);
   /// Copies the group `group` of `from` (the file `source`) as it is, its dimension scales

@@ -1,5 +1,5 @@
 // The study reader's state and its schema's key lists, shared by study_reader.cpp (the
-// study) and calibration_block.cpp (the calibrate block and its data file).
+// study), calibration_block.cpp (the calibrate block and its data file) and orbit_block.cpp.
 #pragma once
 
 #include "axes.hpp"
@@ -27,9 +27,9 @@
 namespace oddsweep::study_reading {
 
 inline const std::vector<std::string> kTopKeys = {
-    "study",  "model",     "description", "constants",  "parameters",
-    "sweep",  "combine",   "derived",     "integrator", "observables",
-    "record", "threshold", "calibrate",   "refine",     "output"};
+    "study",     "model",   "description", "constants",   "parameters", "sweep",
+    "combine",   "derived", "integrator",  "observables", "record",     "threshold",
+    "calibrate", "refine",  "output",      "orbit"};
 inline const std::vector<std::string> kIntegratorKeys = {
     "method", "linear_solver", "rtol", "atol", "t_end", "max_steps", "sample_dt", "record_dt"};
 inline const std::vector<std::string> kSpacingKeys = {"linspace", "logspace", "range"};
@@ -52,8 +52,8 @@ inline const std::vector<std::string> kDataColumns = {"observable", "value", "si
 /// Names the results file gives its own datasets and dimensions (store.hpp): a constant or a
 /// pseudo axis, which becomes a dataset of that file, may not take them.
 inline const std::vector<std::string> kReservedNames = {
-    "job",  "status",    "message", "solver_steps", "row_checksum", "rtol",
-    "atol", "max_steps", "series",  "threshold",    "calibration",  "provenance"};
+    "job",       "status", "message",   "solver_steps", "row_checksum", "rtol", "atol",
+    "max_steps", "series", "threshold", "calibration",  "provenance",   "orbit"};
 
 /// Location of a parsed name in an expression, 0-based (the first standalone occurrence).
 inline std::size_t find_symbol(const std::string& expression, const std::string& name) {
@@ -112,6 +112,8 @@ class StudyReader {
   void read_threshold(const Map& top);
   void read_calibrate(const Map& top);
   void read_refine(const Map& top);
+  /// The `orbit:` block (orbit_block.cpp).
+  void read_orbit(const Map& top);
   void read_output(const Map& top);
   /// Builds the model at the fixed values and at the extremes of every axis, after the
   /// derived expressions, so that what a job would reject is refused before any job.

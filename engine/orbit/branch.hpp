@@ -1,0 +1,94 @@
+// Branches of cycles: pseudo-arclength continuation in one parameter p, from a Hopf point.
+//
+// A branch point is Z = (x0, T, s, p) with the shooting system F(Z) = 0 of orbit.hpp (its
+// phase conditions referred to the previous point). From the two last points Z_{k-1}, Z_k the
+// secant tau = (Z_k - Z_{k-1}) / |Z_k - Z_{k-1}| predicts Z_k + h tau, and Newton corrects on
+//
+//     F(Z) = 0,   <tau, Z - Z_k> = h          (the arclength condition),
+//
+// in the norm |dZ|^2 = dp^2 + w^2 |dx|^2, w = |p_2 - p_1| / |x_2 - x_1| from the first two
+// points, so that state and parameter weigh alike at the start whatever their units (T and the
+// shifts follow the state and are left out). dF/dp is a central difference of the residual
+// (two shots of the model rebuilt at p +- h). Because the parameter is an unknown, the
+// corrector goes round a fold of cycles, where p turns back and a nontrivial multiplier
+// passes +1; a step that does not converge is halved (down to step / 64).
+//
+// Start: at the Hopf point p* with critical eigenvalue i omega and eigenvector q (|q| = 1),
+// the first Lyapunov coefficient's amplitude law r^2 = radius_squared_slope (p - p*) gives
+// the first two cycles x = x* + 2 r Re(q), T = 2 pi / omega at r = start_amplitude and 2 r,
+// each converged at its fixed p, before the secant steps.
+//
+// Bifurcations along the branch, between consecutive points, by the sign changes of test
+// functions of the nontrivial multipliers:
+//   fold            p turns back (d p/d s changes sign); located by parabolic refinement of
+//                   p over the arclength (each new point corrected on the branch) until
+//                   successive estimates agree to `fold_tolerance`;
+//   period_doubling a real multiplier passes -1: prod (mu + 1) over the real ones changes sign;
+//   torus           a complex pair passes the unit circle: prod (|mu|^2 - 1) over the pairs;
+// the last two located by linear interpolation of their test function in p (to the spacing
+// of the points, which the issue of the result states).
+#pragma once
+
+#include "orbit.hpp"
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace oddsweep {
+
+struct BranchSettings {
+  double lower = 0, upper = 0;  ///< the branch ends where p leaves [lower, upper]
+  double step = 0;              ///< arclength step, units of p
+  int max_points = 200;
+  double fold_tolerance = 1e-9;  ///< of a fold's p, units of p
+  int trivial = 1;               ///< trivial multipliers per cycle
+};
+
+/// The model at a value of the parameter, and its symmetries (acting through that instance).
+struct BranchModel {
+  std::unique_ptr<Model> model;
+  std::vector<OrbitSymmetry> symmetries;
+};
+using BranchModelAt = std::function<BranchModel(double p)>;
+
+struct BranchPoint {
+  double parameter = kNaN;
+  Orbit orbit;  ///< converged, with its multipliers and stability
+};
+
+struct BranchBifurcation {
+  std::string kind;  ///< "fold", "period_doubling", "torus"
+  /// Located to fold_tolerance (a fold whose refinement converged); else the estimate of the
+  /// points around it (interpolated, or the turning point itself).
+  bool located = false;
+  double parameter = kNaN;
+  double period = kNaN;
+  std::size_t after = 0;  ///< index of the branch point before it
+};
+
+struct Branch {
+  bool started = false;          ///< the Hopf point's first cycles converged
+  std::string end;               ///< why the branch ends ("left [lower, upper]", ...)
+  double hopf_parameter = kNaN;  ///< p*
+  std::vector<BranchPoint> points;
+  std::vector<BranchBifurcation> bifurcations;
+};
+
+/// What the continuation needs of the Hopf point (search.hpp's ThresholdPoint and the leading
+/// mode of the linearisation at p*).
+struct HopfStart {
+  double parameter = kNaN;             ///< p*
+  double frequency = kNaN;             ///< omega, rad/s
+  double radius_squared_slope = kNaN;  ///< d r^2 / dp (its sign: the side of the cycles)
+  Eigen::VectorXd rest;                ///< x* (the model's full state)
+  Eigen::VectorXcd eigenvector;        ///< q, unit norm
+};
+
+/// Follows the branch from the Hopf point. Never throws for a failed point: the branch ends
+/// there and `end` says why.
+Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, double start_amplitude,
+                       const OrbitSettings& settings, const BranchSettings& branch);
+
+}  // namespace oddsweep

@@ -1,0 +1,243 @@
+// The orbit block over the jobs of a study (job_orbits.hpp).
+#include "job_orbits.hpp"
+
+#include "error.hpp"
+#include "evaluate.hpp"
+#include "parallel.hpp"
+#include "search.hpp"
+#include "stop.hpp"
+
+#include <algorithm>
+#include <map>
+#include <memory>
+#include <optional>
+
+namespace oddsweep {
+
+OrbitSettings orbit_settings(const OrbitSpec& spec) {
+  OrbitSettings settings;
+  settings.flow.rtol = spec.rtol;
+  settings.flow.atol = spec.atol;
+  settings.tolerance = spec.tolerance;
+  settings.max_iterations = spec.max_iterations;
+  settings.monodromy = spec.finite_differences ? MonodromyMethod::finite_differences
+                                               : MonodromyMethod::sensitivities;
+  settings.stability_margin = spec.stability_margin;
+  return settings;
+}
+
+std::vector<OrbitSymmetry> orbit_symmetries(const OrbitSpec& spec, const ModelInfo& info,
+                                            const Model& model) {
+  std::vector<OrbitSymmetry> out;
+  for (const std::string& name : spec.symmetries) {
+    std::size_t index = 0;
+    while (index < info.symmetries.size() && info.symmetries[index].name != name) ++index;
+    if (index == info.symmetries.size()) {
+      throw StudyError("orbit: model '" + info.name + "' has no symmetry '" + name + "'");
+    }
+    out.push_back({name, [&model, index](double s, std::span<const double> x, std::span<double> y) {
+                     model.apply_symmetry(index, s, x, y);
+                   }});
+  }
+  return out;
+}
+
+int trivial_multipliers(const OrbitSpec& spec, const Model& model) {
+  if (spec.trivial > 0) return spec.trivial;
+  const std::optional<Linearisation> lin = model.linearisation();
+  if (lin && lin->zero_modes.cols() > 0) {
+    const auto motion = static_cast<Eigen::Index>(model.state_size() - model.quadratures());
+    int modes = 0;
+    for (Eigen::Index c = 0; c < lin->zero_modes.cols(); ++c) {
+      if (lin->zero_modes.col(c).head(motion).norm() > 0) ++modes;
+    }
+    return 1 + modes;
+  }
+  return 1 + static_cast<int>(spec.symmetries.size());
+}
+
+JobOrbit job_orbit(const Study& study, const ModelInfo& info, const Model& model) {
+  const OrbitSpec& spec = *study.orbit;
+  JobOrbit row;
+  const OrbitSettings settings = orbit_settings(spec);
+  const std::vector<OrbitSymmetry> symmetries = orbit_symmetries(spec, info, model);
+  std::string why;
+  OrbitSeed seed;
+  try {
+    seed = transient_seed(model, settings.flow, spec.transient, spec.max_period, why);
+  } catch (const Error& e) {
+    why = std::string("the transient failed: ") + e.what();
+  }
+  if (!why.empty()) {
+    row.orbit.status = OrbitStatus::no_seed;
+    row.orbit.reason = why;
+    row.orbit.source = "transient";
+  } else {
+    seed.shifts.assign(symmetries.size(), 0.0);
+    row.orbit = converge_orbit(model, seed, settings, symmetries, trivial_multipliers(spec, model));
+  }
+  row.observables.assign(study.observables.size(), kNaN);
+  if (row.orbit.converged()) {
+    try {
+      const std::vector<double> all =
+          orbit_observables(model, info, row.orbit, settings.flow,
+                            {study.integrator.sample_dt, study.integrator.t_end}, symmetries);
+      for (std::size_t k = 0; k < study.observables.size(); ++k) {
+        row.observables[k] =
+            all[static_cast<std::size_t>(info.observable_index(study.observables[k]))];
+      }
+    } catch (const Error& e) {
+      row.orbit.reason = std::string("the observables on the orbit failed: ") + e.what();
+    }
+  }
+  return row;
+}
+
+namespace {
+
+/// The branches of the study's continuation, one per threshold curve point.
+void study_branches(const Study& study, const ModelInfo& info, const Plan& plan, int threads,
+                    OrbitTable& table) {
+  const BranchSpec& spec = *study.orbit->continuation;
+  const ThresholdResult threshold = search_threshold(study, info, plan, threads);
+  table.branch_axes = threshold.point_axes;
+  const std::size_t count = threshold.points.size();
+  table.branches.resize(count);
+  std::vector<std::unique_ptr<Evaluator>> evaluators;
+  for (int t = 0; t < std::max(threads, 1); ++t) {
+    evaluators.push_back(std::make_unique<Evaluator>(study, info));
+  }
+  const OrbitSettings settings = orbit_settings(*study.orbit);
+  parallel_for_index(static_cast<int>(count), count > 1, threads, 0, [&](int k, int thread) {
+    const auto i = static_cast<std::size_t>(k);
+    const ThresholdPoint& point = threshold.points[i];
+    table.branches[i].axis_values = point.axis_values;
+    Branch& branch = table.branches[i].branch;
+    if (!point.found || !point.hopf) {
+      branch.end =
+          "no Hopf point here: " + (point.found ? "the crossing mode is real" : point.message);
+      return;
+    }
+    // The full point of the plan's axes: the curve's values, the searched axis overridden.
+    std::vector<double> values;
+    for (const Axis& axis : plan.axes()) {
+      const auto at =
+          std::find(threshold.point_axes.begin(), threshold.point_axes.end(), axis.name);
+      values.push_back(
+          at == threshold.point_axes.end()
+              ? axis.values.front()
+              : point.axis_values[static_cast<std::size_t>(at - threshold.point_axes.begin())]);
+    }
+    Evaluator& evaluator = *evaluators[static_cast<std::size_t>(thread)];
+    const auto build = [&](double p) {
+      const Override searched{spec.parameter, p};
+      return evaluator.build(values, {&searched, 1});
+    };
+    try {
+      const std::unique_ptr<Model> at_hopf = build(point.value);
+      const std::optional<Linearisation> lin = at_hopf->linearisation();
+      if (!lin || lin->rest_state.size() == 0) {
+        branch.end = "the model gives no rest state at the Hopf point";
+        return;
+      }
+      const LeadingMode mode = leading_mode(*lin);
+      HopfStart start;
+      start.parameter = point.value;
+      start.frequency = mode.frequency;
+      start.radius_squared_slope = point.radius_squared_slope;
+      start.rest = lin->rest_state;
+      start.eigenvector = mode.eigenvector;
+      BranchSettings b;
+      b.lower = spec.lower;
+      b.upper = spec.upper;
+      b.step = spec.step;
+      b.max_points = spec.max_points;
+      b.trivial = trivial_multipliers(*study.orbit, *at_hopf);
+      const BranchModelAt model_at = [&](double p) {
+        BranchModel bm;
+        bm.model = build(p);
+        bm.symmetries = orbit_symmetries(*study.orbit, info, *bm.model);
+        return bm;
+      };
+      branch = continue_branch(model_at, start, spec.start_amplitude, settings, b);
+      for (const BranchPoint& on : branch.points) {
+        const BranchModel bm = model_at(on.parameter);
+        const std::vector<double> all =
+            orbit_observables(*bm.model, info, on.orbit, settings.flow,
+                              {study.integrator.sample_dt, study.integrator.t_end}, bm.symmetries);
+        std::vector<double> picked;
+        for (const std::string& name : study.observables) {
+          picked.push_back(all[static_cast<std::size_t>(info.observable_index(name))]);
+        }
+        table.branches[i].observables.push_back(std::move(picked));
+      }
+    } catch (const Interrupted&) {
+      throw;
+    } catch (const Error& e) {
+      branch.end = e.what();
+    }
+  });
+}
+
+}  // namespace
+
+OrbitTable job_orbits(const Study& study, const ModelInfo& info, const Plan& plan, int threads) {
+  OrbitTable table;
+  table.spec = *study.orbit;
+  table.symmetries = study.orbit->symmetries;
+  table.observables = study.observables;
+  if (study.orbit->continuation) study_branches(study, info, plan, threads, table);
+  if (!study.orbit->jobs) return table;
+  const auto count = static_cast<int>(plan.grid_job_count());
+  table.jobs.resize(static_cast<std::size_t>(count));
+  std::vector<std::unique_ptr<Evaluator>> evaluators;
+  for (int t = 0; t < std::max(threads, 1); ++t) {
+    evaluators.push_back(std::make_unique<Evaluator>(study, info));
+  }
+  std::vector<int> trivial(static_cast<std::size_t>(count), 1);
+  std::vector<std::size_t> sizes(static_cast<std::size_t>(count), 0);
+  parallel_for_index(count, count > 1, threads, 0, [&](int k, int thread) {
+    const auto job = static_cast<std::uint64_t>(k);
+    JobOrbit& row = table.jobs[static_cast<std::size_t>(k)];
+    if (stop_requested()) throw Interrupted("stopped during the orbits");
+    try {
+      const std::vector<double> values = plan.axis_values(job);
+      const std::unique_ptr<Model> model =
+          evaluators[static_cast<std::size_t>(thread)]->build(values);
+      row = job_orbit(study, info, *model);
+      trivial[static_cast<std::size_t>(k)] = trivial_multipliers(*study.orbit, *model);
+      sizes[static_cast<std::size_t>(k)] = model->state_size() - model->quadratures();
+    } catch (const Interrupted&) {
+      throw;
+    } catch (const Error& e) {
+      row.orbit.status = OrbitStatus::integration_failed;
+      row.orbit.reason = std::string("the model at this point failed: ") + e.what();
+      row.observables.assign(study.observables.size(), kNaN);
+    }
+    row.job = job;
+  });
+  table.multipliers = count > 0 ? *std::max_element(sizes.begin(), sizes.end()) : 0;
+  table.trivial = count > 0 ? trivial.front() : 1;
+  return table;
+}
+
+std::string orbit_summary(const OrbitTable& table) {
+  std::map<std::string, int> by_status, by_stability;
+  for (const JobOrbit& row : table.jobs) {
+    ++by_status[orbit_status_name(row.orbit.status)];
+    if (row.orbit.converged()) ++by_stability[stability_name(row.orbit.stability)];
+  }
+  std::string out = "orbit: " + std::to_string(by_status["converged"]) + " of " +
+                    std::to_string(table.jobs.size()) + " jobs converged";
+  std::string stability;
+  for (const auto& [name, n] : by_stability) {
+    stability += (stability.empty() ? "" : ", ") + std::to_string(n) + " " + name;
+  }
+  if (!stability.empty()) out += " (" + stability + ")";
+  for (const auto& [name, n] : by_status) {
+    if (name != "converged") out += ", " + std::to_string(n) + " " + name;
+  }
+  return out;
+}
+
+}  // namespace oddsweep

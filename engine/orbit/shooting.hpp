@@ -1,0 +1,60 @@
+// The shooting system of orbit.hpp at one model instance: what converge_orbit's Newton and the
+// branch's corrector (branch.cpp) both evaluate. z = (x0 on the motion, T, the symmetries'
+// shifts); the phase conditions refer to `reference`, whose quadratures every shot starts from.
+#pragma once
+
+#include "flow.hpp"
+#include "orbit.hpp"
+
+#include <Eigen/Core>
+
+#include <span>
+#include <vector>
+
+namespace oddsweep {
+
+/// One evaluation of the shooting system at z: the residual and, when asked, its matrix.
+struct Shot {
+  Eigen::VectorXd residual;   ///< r, then the phase conditions
+  Eigen::MatrixXd matrix;     ///< d(residual)/dz
+  Eigen::MatrixXd monodromy;  ///< Dg(-s) Phi on the motion
+  double norm = kInfinity;    ///< max |r|
+};
+
+class Shooting {
+ public:
+  Shooting(const Model& model, const OrbitSettings& settings,
+           std::span<const OrbitSymmetry> symmetries, const Eigen::VectorXd& reference);
+
+  Eigen::Index motion() const { return m_; }
+  Eigen::Index unknowns() const { return m_ + 1 + k_; }
+  long steps() const { return flow_.steps(); }
+
+  /// x0 with the motion of z and the reference's quadratures.
+  Eigen::VectorXd start(const Eigen::VectorXd& z) const;
+  /// The system at z; throws IntegrationError when a shot fails.
+  Shot evaluate(const Eigen::VectorXd& z, bool with_matrix);
+
+  /// Relative step of the monodromy by differences of the flow: the central difference's
+  /// error balances truncation (h^2) and the integration's error (rtol / h).
+  static constexpr double kDifferenceStep = 1e-5;
+
+ private:
+  const Model& model_;
+  const OrbitSettings& settings_;
+  std::span<const OrbitSymmetry> symmetries_;
+  Eigen::Index n_, m_, k_;
+  Flow flow_;
+  Eigen::VectorXd reference_, reference_rhs_;
+  std::vector<Eigen::VectorXd> tangents_;
+};
+
+/// The multipliers (descending modulus), the `trivial` ones closest to 1 and the verdict of
+/// `orbit` from its monodromy matrix.
+void classify(Orbit& orbit, int trivial, double margin);
+
+/// The least-squares step of least norm of matrix * step = -residual (orbit.hpp: a conserved
+/// quantity makes the rows dependent).
+Eigen::VectorXd newton_step(const Eigen::MatrixXd& matrix, const Eigen::VectorXd& residual);
+
+}  // namespace oddsweep

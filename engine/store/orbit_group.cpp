@@ -1,0 +1,335 @@
+// The /orbit group (layout: ResultWriter::write_orbits in store.hpp): every grid job's
+// periodic orbit (engine/orbit/job_orbits.hpp), over the sweep's own dimensions.
+#include "writer_impl.hpp"
+
+#include "job_orbits.hpp"
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <complex>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace oddsweep {
+
+void ResultWriter::write_orbits(const OrbitTable& table) {
+  QuietHdf5 quiet;
+  impl_->write_orbits(table);
+}
+
+void ResultWriter::Impl::write_branches(const OrbitTable& table, hid_t orbit) {
+  const BranchSpec& spec = *table.spec.continuation;
+  const Group group = create_group(h5, orbit, "branch");
+  const hid_t g = group.get();
+  attribute_text(h5, g, "parameter", spec.parameter);
+  const std::array<double, 2> bounds{spec.lower, spec.upper};
+  attribute_array<double>(h5, g, "bounds", bounds);
+  attribute_number(h5, g, "step", spec.step);
+  attribute_number(h5, g, "start_amplitude", spec.start_amplitude);
+  attribute_number<std::int64_t>(h5, g, "max_points", spec.max_points);
+  const std::string parameter_unit = symbol_description(descriptions, spec.parameter).first;
+
+  const hsize_t branches = table.branches.size();
+  hsize_t longest = 0, most = 0;
+  for (const StudyBranch& b : table.branches) {
+    longest = std::max<hsize_t>(longest, b.branch.points.size());
+    for (const BranchPoint& p : b.branch.points) {
+      most = std::max<hsize_t>(most, static_cast<hsize_t>(p.orbit.multipliers.size()));
+    }
+  }
+  std::vector<Dataset> scales;
+  scales.push_back(create_index_scale(h5, g, "branch", branches));
+  describe(h5, scales.back().get(), "1", "branch: one per point of the threshold's curve");
+  scales.push_back(create_index_scale(h5, g, "branch_point", longest));
+  describe(h5, scales.back().get(), "1", "point along the branch, from its Hopf point");
+  scales.push_back(create_index_scale(h5, g, "multiplier", most));
+  describe(h5, scales.back().get(), "1", "Floquet multiplier, descending modulus");
+  const std::span<const Dataset> all(scales);
+
+  // Per branch: the curve's axis values, the Hopf point, why it ends.
+  const std::array<hsize_t, 1> per_branch{branches};
+  const auto branch_column = [&](const std::string& name, const std::string& units,
+                                 const std::string& long_name, auto value_of) {
+    write_described(h5, g, name, string_type.get(), per_branch, all.first(1), units, long_name,
+                    values_of(table.branches, value_of), true);
+  };
+  for (std::size_t a = 0; a < table.branch_axes.size(); ++a) {
+    const auto [units, long_name] = symbol_description(descriptions, table.branch_axes[a]);
+    branch_column(table.branch_axes[a], units, long_name,
+                  [&](const StudyBranch& b) { return b.axis_values[a]; });
+  }
+  branch_column("hopf_" + spec.parameter, parameter_unit, "the Hopf point the branch starts at",
+                [](const StudyBranch& b) { return b.branch.hopf_parameter; });
+  branch_column("end", "1", "why the branch ends",
+                [](const StudyBranch& b) { return b.branch.end; });
+  branch_column("points", "1", "points of the branch", [](const StudyBranch& b) {
+    return static_cast<std::int32_t>(b.branch.points.size());
+  });
+
+  // Per branch point, NaN (or "") beyond a branch's length.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::array<hsize_t, 2> dims{branches, longest};
+  const auto point_column = [&](const std::string& name, const std::string& units,
+                                const std::string& long_name, auto value_of, auto missing) {
+    std::vector<decltype(missing)> values;
+    for (const StudyBranch& b : table.branches) {
+      for (hsize_t k = 0; k < longest; ++k) {
+        values.push_back(k < b.branch.points.size() ? value_of(b, static_cast<std::size_t>(k))
+                                                    : missing);
+      }
+    }
+    write_described(h5, g, name, string_type.get(), dims, all.first(2), units, long_name, values,
+                    true);
+  };
+  using B = StudyBranch;
+  const auto orbit_of = [](const B& b, std::size_t k) -> const Orbit& {
+    return b.branch.points[k].orbit;
+  };
+  point_column(
+      spec.parameter, parameter_unit, spec.parameter + " of the branch point",
+      [](const B& b, std::size_t k) { return b.branch.points[k].parameter; }, nan);
+  point_column(
+      "period", "s", "period T of the cycle",
+      [&](const B& b, std::size_t k) { return orbit_of(b, k).period; }, nan);
+  point_column(
+      "stability", "1", "stable, unstable or critical",
+      [&](const B& b, std::size_t k) {
+        return std::string(stability_name(orbit_of(b, k).stability));
+      },
+      std::string());
+  point_column(
+      "largest_nontrivial", "1", "largest modulus of the nontrivial multipliers",
+      [&](const B& b, std::size_t k) { return orbit_of(b, k).largest_nontrivial; }, nan);
+  point_column(
+      "trivial_deviation", "1", "max |mu - 1| over the trivial multipliers",
+      [&](const B& b, std::size_t k) { return orbit_of(b, k).trivial_deviation; }, nan);
+  for (std::size_t j = 0; j < table.symmetries.size(); ++j) {
+    point_column(
+        "shift_" + table.symmetries[j], "[" + table.symmetries[j] + "]",
+        "the cycle closes up to " + table.symmetries[j] + " by this shift per period",
+        [&](const B& b, std::size_t k) {
+          const Orbit& o = orbit_of(b, k);
+          return j < o.shifts.size() ? o.shifts[j] : nan;
+        },
+        nan);
+  }
+  for (std::size_t o = 0; o < table.observables.size(); ++o) {
+    const auto [units, long_name] = symbol_description(descriptions, table.observables[o]);
+    point_column(
+        "observable_" + table.observables[o], units, long_name + " (on the cycle)",
+        [&](const B& b, std::size_t k) {
+          return k < b.observables.size() ? b.observables[k][o] : nan;
+        },
+        nan);
+  }
+  // Multipliers over (branch, branch_point, multiplier).
+  const std::array<hsize_t, 3> mdims{branches, longest, most};
+  const auto multiplier_column = [&](const std::string& name, const std::string& long_name,
+                                     auto value_of, auto missing) {
+    std::vector<decltype(missing)> values;
+    for (const StudyBranch& b : table.branches) {
+      for (hsize_t k = 0; k < longest; ++k) {
+        for (hsize_t i = 0; i < most; ++i) {
+          const bool has =
+              k < b.branch.points.size() &&
+              static_cast<Eigen::Index>(i) < b.branch.points[k].orbit.multipliers.size();
+          values.push_back(has ? value_of(b.branch.points[k].orbit, static_cast<Eigen::Index>(i))
+                               : missing);
+        }
+      }
+    }
+    write_described(h5, g, name, string_type.get(), mdims, all, "1", long_name, values, true);
+  };
+  multiplier_column(
+      "multiplier_real", "Re of the Floquet multiplier",
+      [](const Orbit& o, Eigen::Index i) { return o.multipliers(i).real(); }, nan);
+  multiplier_column(
+      "multiplier_imag", "Im of the Floquet multiplier",
+      [](const Orbit& o, Eigen::Index i) { return o.multipliers(i).imag(); }, nan);
+  multiplier_column(
+      "multiplier_trivial", "1: one of the trivial multipliers",
+      [](const Orbit& o, Eigen::Index i) {
+        return flag(o.trivial[static_cast<std::size_t>(i)] != 0);
+      },
+      flag(false));
+
+  // The bifurcations of every branch, one table along `bifurcation`.
+  struct Found {
+    std::int32_t branch;
+    BranchBifurcation b;
+  };
+  std::vector<Found> found;
+  for (std::size_t i = 0; i < table.branches.size(); ++i) {
+    for (const BranchBifurcation& b : table.branches[i].branch.bifurcations) {
+      found.push_back({static_cast<std::int32_t>(i), b});
+    }
+  }
+  const Dataset bifurcation_scale = create_index_scale(h5, g, "bifurcation", found.size());
+  describe(h5, bifurcation_scale.get(), "1", "bifurcation of cycles found along a branch");
+  const std::array<hsize_t, 1> per_found{found.size()};
+  const auto found_column = [&](const std::string& name, const std::string& units,
+                                const std::string& long_name, auto value_of) {
+    write_described(h5, g, name, string_type.get(), per_found,
+                    std::span<const Dataset>(&bifurcation_scale, 1), units, long_name,
+                    values_of(found, value_of), true);
+  };
+  found_column("bifurcation_branch", "1", "the branch it lies on",
+               [](const Found& f) { return f.branch; });
+  found_column("bifurcation_kind", "1",
+               "fold (a multiplier passes +1), period_doubling (-1) or torus (a complex pair)",
+               [](const Found& f) { return f.b.kind; });
+  found_column("bifurcation_" + spec.parameter, parameter_unit, "where it lies",
+               [](const Found& f) { return f.b.parameter; });
+  found_column("bifurcation_period", "s", "the cycle's period there",
+               [](const Found& f) { return f.b.period; });
+  found_column("bifurcation_located", "1",
+               "1: located to its tolerance (a refined fold); 0: between the branch points",
+               [](const Found& f) { return flag(f.b.located); });
+  found_column("bifurcation_after", "1", "the branch point before it",
+               [](const Found& f) { return static_cast<std::int32_t>(f.b.after); });
+}
+
+void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
+  check_first_write("orbit");
+  if (table.spec.jobs && table.jobs.size() != job_points.grid_job_count()) {
+    h5.reject("the orbit table has " + std::to_string(table.jobs.size()) + " jobs for a grid of " +
+                  std::to_string(job_points.grid_job_count()),
+              "this is a bug in the orbit stage");
+  }
+  const Group group = create_group(h5, file.get(), "orbit");
+  const hid_t g = group.get();
+  const OrbitSpec& spec = table.spec;
+  attribute_number(h5, g, "transient", spec.transient);
+  attribute_number(h5, g, "max_period", spec.max_period);
+  attribute_number(h5, g, "tolerance", spec.tolerance);
+  attribute_number<std::int64_t>(h5, g, "max_iterations", spec.max_iterations);
+  attribute_number(h5, g, "rtol", spec.rtol);
+  attribute_number(h5, g, "atol", spec.atol);
+  attribute_text(h5, g, "monodromy", spec.finite_differences ? "differences" : "sensitivities");
+  attribute_number(h5, g, "stability_margin", spec.stability_margin);
+  attribute_number<std::int64_t>(h5, g, "trivial", table.trivial);
+  std::string symmetries;
+  for (const std::string& s : table.symmetries) symmetries += (symmetries.empty() ? "" : ",") + s;
+  attribute_text(h5, g, "symmetries", symmetries);
+
+  if (table.spec.continuation) write_branches(table, g);
+  if (!table.spec.jobs) return;
+
+  // The sweep's dimensions, as at the root: the axes of a product sweep, else `job`.
+  std::vector<Dataset> scales;
+  std::vector<hsize_t> dims;
+  const Plan& plan = job_points;
+  if (plan.combine() == Combine::product && !plan.axes().empty()) {
+    for (const auto& axis : plan.axes()) {
+      scales.push_back(create_scale(h5, g, axis.name, axis.values, false));
+      const auto [units, long_name] = symbol_description(descriptions, axis.name);
+      describe(h5, scales.back().get(), units, long_name);
+      dims.push_back(axis.values.size());
+    }
+  } else {
+    scales.push_back(create_index_scale(h5, g, "job", table.jobs.size()));
+    describe(h5, scales.back().get(), "1", "job index");
+    dims.push_back(table.jobs.size());
+  }
+  // The multipliers' own dimension, after the sweep's (descending modulus).
+  const hsize_t count = table.multipliers;
+  scales.push_back(create_index_scale(h5, g, "multiplier", count));
+  describe(h5, scales.back().get(), "1", "Floquet multiplier, descending modulus");
+  const std::span<const Dataset> job_scales = std::span<const Dataset>(scales).first(dims.size());
+  const auto column = [&](const std::string& name, const std::string& units,
+                          const std::string& long_name, auto value_of) {
+    write_described(h5, g, name, string_type.get(), dims, job_scales, units, long_name,
+                    values_of(table.jobs, value_of), true);
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  using Row = JobOrbit;
+  const auto on_orbit = [&](const Row& r, double v) { return r.orbit.converged() ? v : nan; };
+  column("status", "1",
+         "converged, not_converged, integration_failed, equilibrium (Newton found a rest "
+         "state) or no_seed",
+         [](const Row& r) { return std::string(orbit_status_name(r.orbit.status)); });
+  column("converged", "1", "the orbit converged (period, multipliers and observables valid)",
+         [](const Row& r) { return flag(r.orbit.converged()); });
+  column("reason", "1", "why the orbit did not converge (empty when it did)",
+         [](const Row& r) { return r.orbit.reason; });
+  column("source", "1", "where the Newton solve started",
+         [](const Row& r) { return r.orbit.source; });
+  column("iterations", "1", "Newton iterations",
+         [](const Row& r) { return static_cast<std::int32_t>(r.orbit.iterations); });
+  column("residual", "[state]", "max |g(-s) x(T) - x(0)| at the end of the solve",
+         [](const Row& r) { return r.orbit.residual; });
+  column("solver_steps", "1", "integration steps of every shot",
+         [](const Row& r) { return static_cast<std::int64_t>(r.orbit.steps); });
+  column("period", "s", "period T of the orbit",
+         [&](const Row& r) { return on_orbit(r, r.orbit.period); });
+  column("frequency", "rad/s", "2 pi / T",
+         [&](const Row& r) { return on_orbit(r, 2 * std::acos(-1.0) / r.orbit.period); });
+  column("stability", "1",
+         "stable (every nontrivial multiplier inside the unit circle by stability_margin), "
+         "unstable (one outside), critical; empty where not converged",
+         [](const Row& r) {
+           return std::string(r.orbit.converged() ? stability_name(r.orbit.stability) : "");
+         });
+  column("largest_nontrivial", "1", "largest modulus of the nontrivial Floquet multipliers",
+         [&](const Row& r) { return on_orbit(r, r.orbit.largest_nontrivial); });
+  column("trivial_deviation", "1", "max |mu - 1| over the trivial multipliers",
+         [&](const Row& r) { return on_orbit(r, r.orbit.trivial_deviation); });
+  for (std::size_t j = 0; j < table.symmetries.size(); ++j) {
+    const std::string& name = table.symmetries[j];
+    column("shift_" + name, "[" + name + "]",
+           "the orbit closes up to " + name + " by this shift per period", [&](const Row& r) {
+             return on_orbit(r, j < r.orbit.shifts.size() ? r.orbit.shifts[j] : nan);
+           });
+    column("drift_" + name, "[" + name + "]/s", "shift_" + name + " / T: the exact drift rate",
+           [&](const Row& r) {
+             return on_orbit(r,
+                             j < r.orbit.shifts.size() ? r.orbit.shifts[j] / r.orbit.period : nan);
+           });
+  }
+
+  // Multipliers along their own dimension, NaN beyond a job's count.
+  std::vector<hsize_t> mdims = dims;
+  mdims.push_back(count);
+  const auto per_multiplier = [&](const std::string& name, const std::string& long_name,
+                                  auto value_of) {
+    std::vector<decltype(value_of(table.jobs.front(), 0))> values;
+    for (const Row& r : table.jobs) {
+      for (hsize_t i = 0; i < count; ++i)
+        values.push_back(value_of(r, static_cast<Eigen::Index>(i)));
+    }
+    write_described(h5, g, name, string_type.get(), mdims, scales, "1", long_name, values, true);
+  };
+  const auto has = [](const Row& r, Eigen::Index i) {
+    return r.orbit.converged() && i < r.orbit.multipliers.size();
+  };
+  per_multiplier("multiplier_real", "Re of the Floquet multiplier",
+                 [&](const Row& r, Eigen::Index i) {
+                   return has(r, i) ? r.orbit.multipliers(i).real() : nan;
+                 });
+  per_multiplier("multiplier_imag", "Im of the Floquet multiplier",
+                 [&](const Row& r, Eigen::Index i) {
+                   return has(r, i) ? r.orbit.multipliers(i).imag() : nan;
+                 });
+  per_multiplier("multiplier_trivial",
+                 "1: one of the `trivial` multipliers closest to 1 (time shift, symmetries, "
+                 "conserved quantities)",
+                 [&](const Row& r, Eigen::Index i) {
+                   return flag(has(r, i) && r.orbit.trivial[static_cast<std::size_t>(i)] != 0);
+                 });
+
+  // The model's observables on the orbit (job_orbits.hpp), prefixed so that their names
+  // never meet the group's own (a model's `period` beside the orbit's).
+  for (std::size_t k = 0; k < table.observables.size(); ++k) {
+    const auto [units, long_name] = symbol_description(descriptions, table.observables[k]);
+    column("observable_" + table.observables[k], units, long_name + " (on the orbit)",
+           [&](const Row& r) { return r.observables[k]; });
+  }
+}
+
+}  // namespace oddsweep

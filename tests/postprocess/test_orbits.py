@@ -1,0 +1,56 @@
+"""The /orbit group of configs/odd_block_orbit.yaml as xarray opens it (read_orbits), against
+the odd block's closed form (docs/physics/odd-block.md#limit-cycle): for xi >= 1 a stable cycle
+of period 2 pi sqrt(I/kappa) and radius tau_max/Gamma sqrt(I/kappa) (the observable
+`amplitude` on the orbit), one trivial multiplier within 1e-8 of 1; xi = 0.5 not converged,
+with its reason, and NaN where nothing exists; the same values on one thread and on two.
+"""
+
+import numpy as np
+import pytest
+
+from conftest import REPO, assert_same_values, run_oddsweep
+from postprocess.oddsweep_results import read_orbits
+
+KAPPA, TAU_MAX, INERTIA, GAMMA = 48.0e-3, 12.0e-3, 1.125e-3, 2.8263343185959745e-3
+PERIOD = 2 * np.pi * np.sqrt(INERTIA / KAPPA)
+Z_LIM = TAU_MAX / GAMMA * np.sqrt(INERTIA / KAPPA)
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("odd_block_orbit")
+    study = REPO / "configs" / "odd_block_orbit.yaml"
+    one = run_oddsweep(study, folder / "one.h5", threads=1)
+    two = run_oddsweep(study, folder / "two.h5", threads=2)
+    return one, two
+
+
+def test_orbits_open_over_the_sweep_and_their_multipliers(results):
+    ds = read_orbits(results[0])
+    assert ds["period"].dims == ("xi",)
+    assert ds["multiplier"].dims == ("xi", "multiplier")
+    assert ds.sizes["multiplier"] == 4  # the block's four unknowns
+    np.testing.assert_array_equal(ds["xi"].values, [0.5, 1.05, 1.5, 2.0])
+    assert ds.attrs["monodromy"] == "sensitivities"
+    cycles = ds.sel(xi=[1.05, 1.5, 2.0])
+    assert cycles["converged"].all()
+    np.testing.assert_allclose(cycles["period"], PERIOD, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(cycles["observable_amplitude"], Z_LIM, rtol=0, atol=1e-8)
+    assert (cycles["stability"] == "stable").all()
+    assert (cycles["trivial_deviation"] < 1e-8).all()
+    assert (cycles["multiplier_trivial"].sum("multiplier") == 1).all()
+    trivial = cycles["multiplier"].where(cycles["multiplier_trivial"])
+    np.testing.assert_allclose(np.nanmax(np.abs(trivial.values - 1), axis=1), 0, atol=1e-8)
+
+
+def test_no_cycle_is_a_row_with_its_reason(results):
+    rest = read_orbits(results[0]).sel(xi=0.5)
+    assert not rest["converged"]
+    assert str(rest["status"].values) != "converged"
+    assert str(rest["reason"].values)
+    assert np.isnan(rest["period"]) and np.isnan(rest["observable_amplitude"])
+    assert np.isnan(rest["multiplier_real"]).all()
+
+
+def test_the_same_whatever_the_threads(results):
+    assert_same_values(*results)

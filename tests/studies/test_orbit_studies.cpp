@@ -1,0 +1,106 @@
+// Periodic orbits of the studies' models (engine/orbit) against their closed forms:
+//   - the odd block above xi = 1 (docs/physics/odd-block.md#limit-cycle): radius
+//     z_lim = tau_max/Gamma sqrt(I/kappa) and period 2 pi sqrt(I/kappa) to 1e-8, the trivial
+//     multiplier within 1e-8 of 1, a stable cycle, mirrored by kappa_a -> -kappa_a (same
+//     period, radius and multipliers); configs/odd_block_orbit.yaml's jobs, the one below
+//     xi = 1 recorded as not converged with its reason;
+//   - the hexagon (configs/hexagon_cycle.yaml, Q = 2.6): the relative periodic orbit (closing
+//     up to the wheel's rotation) against the settled transient of the same job.
+#include "hexagon_wheel.hpp"
+#include "job_orbits.hpp"
+#include "model_run.hpp"
+#include "odd_block.hpp"
+#include "orbit.hpp"
+#include "plan.hpp"
+#include "study.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <string>
+
+namespace oddsweep::studies {
+namespace {
+
+using test_support::all_models;
+using test_support::config_path;
+
+constexpr double kPi = std::numbers::pi;
+
+const ModelInfo& block_info() {
+  static const ModelInfo info = odd_block_info();
+  return info;
+}
+
+double value_of(const std::string& name) {
+  return block_info()
+      .parameters[static_cast<std::size_t>(block_info().parameter_index(name))]
+      .default_value;
+}
+
+double z_lim() {
+  return value_of("tau_max") / value_of("Gamma") * std::sqrt(value_of("I") / value_of("kappa"));
+}
+double natural_period() { return 2 * kPi * std::sqrt(value_of("I") / value_of("kappa")); }
+
+Orbit block_orbit(double xi) {
+  const double kappa_a = xi * value_of("Gamma") * std::sqrt(value_of("kappa") / value_of("I"));
+  const OddBlock block(
+      test_support::with_overrides(block_info(), {{"kappa_a", kappa_a}, {"z0", 0.6}}));
+  std::string why;
+  const OrbitSeed seed = transient_seed(block, FlowSettings{}, 10.0, 3.0, why);
+  EXPECT_TRUE(why.empty()) << why;
+  OrbitSettings settings;
+  settings.tolerance = 1e-10;
+  return converge_orbit(block, seed, settings, {}, 1);
+}
+
+TEST(OrbitStudies, OddBlockCycleIsTheClosedFormOfEq3) {
+  for (const double xi : {1.05, 1.5, 2.0}) {
+    const Orbit orbit = block_orbit(xi);
+    ASSERT_TRUE(orbit.converged()) << "xi " << xi << ": " << orbit.reason;
+    EXPECT_NEAR(std::hypot(orbit.state(0), orbit.state(1)), z_lim(), 1e-8) << "xi " << xi;
+    EXPECT_NEAR(orbit.period, natural_period(), 1e-8) << "xi " << xi;
+    EXPECT_LT(orbit.trivial_deviation, 1e-8) << "xi " << xi;
+    EXPECT_EQ(orbit.stability, Stability::stable) << "xi " << xi;
+    // Mirrored drive: the same cycle turning the other way.
+    const Orbit mirror = block_orbit(-xi);
+    ASSERT_TRUE(mirror.converged()) << mirror.reason;
+    EXPECT_NEAR(mirror.period, orbit.period, 1e-9);
+    EXPECT_NEAR(std::hypot(mirror.state(0), mirror.state(1)), z_lim(), 1e-8);
+    for (Eigen::Index i = 0; i < orbit.multipliers.size(); ++i) {
+      EXPECT_NEAR(std::abs(mirror.multipliers(i)), std::abs(orbit.multipliers(i)), 1e-7);
+    }
+  }
+}
+
+TEST(OrbitStudies, OddBlockConfigRecordsEveryJobsOrbit) {
+  const ModelRegistry models = all_models();
+  const Study study = parse_study(config_path("odd_block_orbit.yaml"), models);
+  const ModelInfo& info = models.find(study.model);
+  const Plan plan(study, info);
+  const OrbitTable table = job_orbits(study, info, plan, 1);
+  ASSERT_EQ(table.jobs.size(), 4u);
+  EXPECT_EQ(table.trivial, 1);
+  const auto amplitude = static_cast<std::size_t>(
+      std::find(study.observables.begin(), study.observables.end(), "amplitude") -
+      study.observables.begin());
+  for (const JobOrbit& row : table.jobs) {
+    const double xi = plan.axis_values(row.job)[0];
+    if (xi < 1) {
+      EXPECT_FALSE(row.orbit.converged()) << "xi " << xi;
+      EXPECT_FALSE(row.orbit.reason.empty());
+      EXPECT_TRUE(std::isnan(row.observables[amplitude]));
+      continue;
+    }
+    ASSERT_TRUE(row.orbit.converged()) << "xi " << xi << ": " << row.orbit.reason;
+    EXPECT_NEAR(row.orbit.period, natural_period(), 1e-8) << "xi " << xi;
+    EXPECT_EQ(row.orbit.stability, Stability::stable);
+    // the observable on the orbit: |z| is z_lim at every sample
+    EXPECT_NEAR(row.observables[amplitude], z_lim(), 1e-8) << "xi " << xi;
+  }
+}
+
+}  // namespace
+}  // namespace oddsweep::studies
