@@ -17,7 +17,7 @@ parameters:
   tau_max: 12.0e-3               # N m, motor saturation torque
   I: 1.125e-3                    # kg m^2 = m a^2, m = 0.2 kg, a = 0.075 m
   Gamma: 2.8263343185959745e-3   # N m s/rad = sqrt(I kappa)/Q with Q = 2.6
-  z0: 0.6                        # rad: started near the cycle, which it reaches within ~10 s
+  z0: 0.6                        # rad: started near the cycle (from rest, unsaturated)
 sweep:
   xi: [0.5, 1.05, 1.5, 2.0]
 derived:
@@ -25,7 +25,8 @@ derived:
 integrator:
   t_end: 20                      # s: the sweep's transients, and the orbit's observation
 orbit:
-  transient: 10                  # s before the seed: the radius relaxes at Gamma/(2I) = 1.26/s
+  transient: 30                  # s before the seed: at xi = 1.05 the unsaturated motion grows
+                                 # at Re s_+ = 0.06/s for ~11 s, then relaxes at Gamma/(2I) = 1.26/s
   max_period: 3                  # s: the seed's first return, about one natural period 0.96 s
   tolerance: 1.0e-10
 output: results/odd_block_orbit.h5

@@ -153,7 +153,7 @@ def read_orbits(path: str | os.PathLike) -> xr.Dataset:
     """The ``/orbit`` group: every grid job's periodic orbit, loaded.
 
     Dimensions are the sweep's (its axes, or ``job``), and ``multiplier`` for the Floquet
-    multipliers (descending modulus); ``multiplier`` = ``multiplier_real + 1j *
+    multipliers (descending modulus); ``multipliers`` = ``multiplier_real + 1j *
     multiplier_imag`` is added as a complex variable. ``converged`` and ``multiplier_trivial``
     come back as booleans. ``status`` and ``reason`` say why an orbit did not converge; there
     ``period``, the multipliers and every ``observable_<name>`` (the model's observables on the
@@ -167,7 +167,7 @@ def read_orbits(path: str | os.PathLike) -> xr.Dataset:
         ds = ds.load()
     for flag in ("converged", "multiplier_trivial"):
         ds[flag] = ds[flag].astype(bool)
-    ds["multiplier"] = ds["multiplier_real"] + 1j * ds["multiplier_imag"]
+    ds["multipliers"] = ds["multiplier_real"] + 1j * ds["multiplier_imag"]
     return ds
 
 

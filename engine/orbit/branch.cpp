@@ -19,6 +19,8 @@ namespace {
 constexpr double kParameterStep = 1e-5;
 /// The corrector's step halvings before the branch ends there.
 constexpr int kMaxStepHalvings = 6;
+/// Corrector iterations at most for the next step to double.
+constexpr int kQuickCorrector = 4;
 /// Parabolic refinements of a fold.
 constexpr int kMaxFoldRefinements = 30;
 
@@ -52,7 +54,8 @@ class Continuation {
     seed.period = period;
     seed.shifts.assign(bm.symmetries.size(), 0.0);
     seed.source = "hopf";
-    Orbit orbit = converge_orbit(*bm.model, seed, settings_, bm.symmetries, branch_.trivial);
+    Orbit orbit =
+        converge_orbit(*bm.model, seed, settings_, bm.symmetries, branch_.trivial, bm.invariants);
     if (!orbit.converged()) {
       why = orbit.reason.empty() ? orbit_status_name(orbit.status) : orbit.reason;
       return std::nullopt;
@@ -83,15 +86,15 @@ class Continuation {
         return std::nullopt;
       }
       BranchModel bm = model_at_(guess.p);
-      Shooting shooting(*bm.model, settings_, bm.symmetries, anchor.full);
+      Shooting shooting(*bm.model, settings_, bm.symmetries, anchor.full, bm.invariants);
       Shot shot;
       Eigen::VectorXd dfdp;
       try {
         shot = shooting.evaluate(guess.z, true);
         const double h = kParameterStep * std::max(std::abs(guess.p), branch_.step);
         BranchModel plus = model_at_(guess.p + h), minus = model_at_(guess.p - h);
-        Shooting sp(*plus.model, settings_, plus.symmetries, anchor.full);
-        Shooting sm(*minus.model, settings_, minus.symmetries, anchor.full);
+        Shooting sp(*plus.model, settings_, plus.symmetries, anchor.full, plus.invariants);
+        Shooting sm(*minus.model, settings_, minus.symmetries, anchor.full, minus.invariants);
         dfdp =
             (sp.evaluate(guess.z, false).residual - sm.evaluate(guess.z, false).residual) / (2 * h);
       } catch (const Error& e) {
@@ -120,15 +123,15 @@ class Continuation {
         classify(guess.orbit, branch_.trivial, settings_.stability_margin);
         return guess;
       }
-      Eigen::MatrixXd matrix(n + 1, n + 1);
-      matrix.topLeftCorner(n, n) = shot.matrix;
-      matrix.topRightCorner(n, 1) = dfdp;
-      matrix.bottomRows(1).setZero();
-      matrix.block(n, 0, 1, m) = weight * weight * tau.z.head(m).transpose();
-      matrix(n, n) = tau.p;
-      Eigen::VectorXd residual(n + 1);
-      residual.head(n) = shot.residual;
-      residual(n) = arc;
+      const Eigen::Index e = shot.residual.size();  // the shooting's equations
+      Eigen::MatrixXd matrix = Eigen::MatrixXd::Zero(e + 1, n + 1);
+      matrix.topLeftCorner(e, n) = shot.matrix;
+      matrix.topRightCorner(e, 1) = dfdp;
+      matrix.block(e, 0, 1, m) = weight * weight * tau.z.head(m).transpose();
+      matrix(e, n) = tau.p;
+      Eigen::VectorXd residual(e + 1);
+      residual.head(e) = shot.residual;
+      residual(e) = arc;
       const Eigen::VectorXd step = newton_step(matrix, residual);
       guess.z += step.head(n);
       guess.p += step(n);
@@ -157,6 +160,14 @@ class Continuation {
   const OrbitSettings& settings_;
   const BranchSettings& branch_;
 };
+
+/// |b - a|_w over (motion, p).
+double chord_length(const Continuation& c, const State& a, const State& b) {
+  State d = b;
+  d.z -= a.z;
+  d.p -= a.p;
+  return std::sqrt(c.dot(d, d, c.motion_));
+}
 
 /// prod (mu + 1) over the real nontrivial multipliers, prod (|mu|^2 - 1) over the complex.
 std::pair<double, double> test_functions(const Orbit& orbit) {
@@ -204,6 +215,8 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
   branch.started = true;
   const double dx = (states[1].z.head(c.motion_) - states[0].z.head(c.motion_)).norm();
   c.weight = dx > 0 ? std::abs(states[1].p - states[0].p) / dx : 1;
+  // The first step is the start's own chord; it adapts from there (branch.hpp).
+  double h = std::min(settings_branch.step, chord_length(c, states[0], states[1]));
   const auto inside = [&](double p) {
     return p >= settings_branch.lower && p <= settings_branch.upper;
   };
@@ -219,19 +232,21 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
       break;
     }
     const State tau = c.secant(states[states.size() - 2], last);
-    double h = settings_branch.step;
     std::optional<State> next;
     std::string why;
-    for (int halving = 0; halving <= kMaxStepHalvings && !next; ++halving, h /= 2) {
+    for (int halving = 0; halving <= kMaxStepHalvings && !next; ++halving) {
       State guess = last;
       guess.z += h * tau.z;
       guess.p += h * tau.p;
       next = c.correct(guess, tau, last, h, why);
+      if (!next) h /= 2;
     }
     if (!next) {
       branch.end = "the corrector failed at p = " + std::to_string(last.p) + ": " + why;
       break;
     }
+    // A quick corrector: the next step twice as long, up to `step`.
+    if (next->orbit.iterations <= kQuickCorrector) h = std::min(2 * h, settings_branch.step);
     states.push_back(std::move(*next));
   }
   for (const State& s : states) branch.points.push_back({s.p, s.orbit});

@@ -11,7 +11,9 @@
 // shifts follow the state and are left out). dF/dp is a central difference of the residual
 // (two shots of the model rebuilt at p +- h). Because the parameter is an unknown, the
 // corrector goes round a fold of cycles, where p turns back and a nontrivial multiplier
-// passes +1; a step that does not converge is halved (down to step / 64).
+// passes +1. The first step is the chord between the two start cycles; a corrector that
+// converges within 4 iterations doubles the next step, up to `step`; one that fails halves
+// it (6 times at most, then the branch ends there).
 //
 // Start: at the Hopf point p* with critical eigenvalue i omega and eigenvector q (|q| = 1),
 // the first Lyapunov coefficient's amplitude law r^2 = radius_squared_slope (p - p*) gives
@@ -40,7 +42,7 @@ namespace oddsweep {
 
 struct BranchSettings {
   double lower = 0, upper = 0;  ///< the branch ends where p leaves [lower, upper]
-  double step = 0;              ///< arclength step, units of p
+  double step = 0;              ///< the largest arclength step, units of p
   int max_points = 200;
   double fold_tolerance = 1e-9;  ///< of a fold's p, units of p
   int trivial = 1;               ///< trivial multipliers per cycle
@@ -50,6 +52,7 @@ struct BranchSettings {
 struct BranchModel {
   std::unique_ptr<Model> model;
   std::vector<OrbitSymmetry> symmetries;
+  std::vector<OrbitInvariant> invariants;
 };
 using BranchModelAt = std::function<BranchModel(double p)>;
 

@@ -74,7 +74,9 @@ JobOrbit job_orbit(const Study& study, const ModelInfo& info, const Model& model
     row.orbit.source = "transient";
   } else {
     seed.shifts.assign(symmetries.size(), 0.0);
-    row.orbit = converge_orbit(model, seed, settings, symmetries, trivial_multipliers(spec, model));
+    const std::vector<OrbitInvariant> invariants = conserved_invariants(model);
+    row.orbit = converge_orbit(model, seed, settings, symmetries, trivial_multipliers(spec, model),
+                               invariants);
   }
   row.observables.assign(study.observables.size(), kNaN);
   if (row.orbit.converged()) {
@@ -157,6 +159,7 @@ void study_branches(const Study& study, const ModelInfo& info, const Plan& plan,
         BranchModel bm;
         bm.model = build(p);
         bm.symmetries = orbit_symmetries(*study.orbit, info, *bm.model);
+        bm.invariants = conserved_invariants(*bm.model);
         return bm;
       };
       branch = continue_branch(model_at, start, spec.start_amplitude, settings, b);

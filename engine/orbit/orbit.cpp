@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <utility>
 
 namespace oddsweep {
@@ -112,7 +113,8 @@ Eigen::VectorXd tangent(const OrbitSymmetry& symmetry, const Eigen::VectorXd& x)
 }  // namespace
 
 Shooting::Shooting(const Model& model, const OrbitSettings& settings,
-                   std::span<const OrbitSymmetry> symmetries, const Eigen::VectorXd& reference)
+                   std::span<const OrbitSymmetry> symmetries, const Eigen::VectorXd& reference,
+                   std::span<const OrbitInvariant> invariants)
     : model_(model),
       settings_(settings),
       symmetries_(symmetries),
@@ -125,6 +127,8 @@ Shooting::Shooting(const Model& model, const OrbitSettings& settings,
       reference_(reference),
       reference_rhs_(rhs_at(model, reference).head(m_)) {
   for (const OrbitSymmetry& g : symmetries) tangents_.push_back(tangent(g, reference).head(m_));
+  invariants_ = invariants;
+  for (const OrbitInvariant& h : invariants) levels_.push_back(h.value(reference));
 }
 
 Eigen::VectorXd Shooting::start(const Eigen::VectorXd& z) const {
@@ -146,18 +150,27 @@ Shot Shooting::evaluate(const Eigen::VectorXd& z, bool with_matrix) {
   }
   Shot shot;
   const Eigen::VectorXd back = pull_back(symmetries_, s, end);
-  shot.residual.resize(unknowns());
+  shot.residual.resize(equations());
   shot.residual.head(m_) = back.head(m_) - x0.head(m_);
   shot.residual(m_) = reference_rhs_.dot(x0.head(m_) - reference_.head(m_));
   for (Eigen::Index j = 0; j < k_; ++j) {
     shot.residual(m_ + 1 + j) =
         tangents_[static_cast<std::size_t>(j)].dot(x0.head(m_) - reference_.head(m_));
   }
+  const Eigen::Index invariants = static_cast<Eigen::Index>(invariants_.size());
+  for (Eigen::Index c = 0; c < invariants; ++c) {
+    shot.residual(unknowns() + c) =
+        invariants_[static_cast<std::size_t>(c)].value(x0) - levels_[static_cast<std::size_t>(c)];
+  }
   shot.norm = shot.residual.head(m_).lpNorm<Eigen::Infinity>();
   if (!with_matrix) return shot;
   const Eigen::MatrixXd dg = pull_back_derivative(symmetries_, s, end);
   shot.monodromy = (dg * phi).topRows(m_);
-  shot.matrix = Eigen::MatrixXd::Zero(unknowns(), unknowns());
+  shot.matrix = Eigen::MatrixXd::Zero(equations(), unknowns());
+  for (Eigen::Index c = 0; c < invariants; ++c) {
+    shot.matrix.block(unknowns() + c, 0, 1, m_) =
+        invariants_[static_cast<std::size_t>(c)].gradient(x0).head(m_).transpose();
+  }
   shot.matrix.topLeftCorner(m_, m_) = shot.monodromy - Eigen::MatrixXd::Identity(m_, m_);
   shot.matrix.block(0, m_, m_, 1) = (dg * rhs_at(model_, end)).head(m_);
   for (Eigen::Index j = 0; j < k_; ++j) {
@@ -203,22 +216,23 @@ void classify(Orbit& orbit, int trivial, double margin) {
   }
   std::vector<std::size_t> by_distance(order.size());
   std::iota(by_distance.begin(), by_distance.end(), std::size_t{0});
-  std::stable_sort(by_distance.begin(), by_distance.end(), [&](std::size_t a, std::size_t b) {
-    return std::abs(orbit.multipliers(static_cast<Eigen::Index>(a)) - 1.0) <
-           std::abs(orbit.multipliers(static_cast<Eigen::Index>(b)) - 1.0);
-  });
+  // Closest to the unit circle: a relative periodic orbit's trivial multipliers lie on it but
+  // not all at 1 (a translation turned by the orbit's rotation s: e^{+-i s}).
+  const auto off_circle = [&](std::size_t i) {
+    return std::abs(std::abs(orbit.multipliers(static_cast<Eigen::Index>(i))) - 1.0);
+  };
+  std::stable_sort(by_distance.begin(), by_distance.end(),
+                   [&](std::size_t a, std::size_t b) { return off_circle(a) < off_circle(b); });
   orbit.trivial.assign(order.size(), 0);
   const std::size_t count = std::min<std::size_t>(static_cast<std::size_t>(trivial), order.size());
   orbit.trivial_deviation = 0;
   for (std::size_t i = 0; i < count; ++i) {
     orbit.trivial[by_distance[i]] = 1;
-    orbit.trivial_deviation =
-        std::max(orbit.trivial_deviation,
-                 std::abs(orbit.multipliers(static_cast<Eigen::Index>(by_distance[i])) - 1.0));
+    orbit.trivial_deviation = std::max(orbit.trivial_deviation, off_circle(by_distance[i]));
   }
   orbit.largest_nontrivial = 0;
   for (std::size_t i = 0; i < order.size(); ++i) {
-    if (!orbit.trivial[i]) {
+    if (orbit.trivial[i] == 0) {
       orbit.largest_nontrivial = std::max(
           orbit.largest_nontrivial, std::abs(orbit.multipliers(static_cast<Eigen::Index>(i))));
     }
@@ -247,8 +261,29 @@ Eigen::MatrixXd monodromy_by_differences(const Model& model, const FlowSettings&
   return phi;
 }
 
+std::vector<OrbitInvariant> conserved_invariants(const Model& model) {
+  std::vector<OrbitInvariant> out;
+  const std::optional<Linearisation> lin = model.linearisation();
+  if (!lin || lin->rest_state.size() != static_cast<Eigen::Index>(model.state_size())) return out;
+  for (Eigen::Index c = 0; c < lin->conserved_gradients.rows(); ++c) {
+    const Eigen::VectorXd g = lin->conserved_gradients.row(c).transpose();
+    const Eigen::MatrixXd h = static_cast<std::size_t>(c) < lin->conserved_hessians.size()
+                                  ? lin->conserved_hessians[static_cast<std::size_t>(c)]
+                                  : Eigen::MatrixXd::Zero(g.size(), g.size());
+    const Eigen::VectorXd rest = lin->rest_state;
+    out.push_back(
+        {[=](const Eigen::VectorXd& x) {
+           const Eigen::VectorXd d = x - rest;
+           return g.dot(d) + 0.5 * d.dot(h * d);
+         },
+         [=](const Eigen::VectorXd& x) -> Eigen::VectorXd { return g + h * (x - rest); }});
+  }
+  return out;
+}
+
 Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSettings& settings,
-                     std::span<const OrbitSymmetry> symmetries, int trivial) {
+                     std::span<const OrbitSymmetry> symmetries, int trivial,
+                     std::span<const OrbitInvariant> invariants) {
   Orbit orbit;
   orbit.source = seed.source;
   const auto n = static_cast<Eigen::Index>(model.state_size());
@@ -259,7 +294,7 @@ Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSetti
     return orbit;
   }
   try {
-    Shooting shooting(model, settings, symmetries, seed.state);
+    Shooting shooting(model, settings, symmetries, seed.state, invariants);
     const Eigen::Index m = shooting.motion();
     Eigen::VectorXd z(shooting.unknowns());
     z.head(m) = seed.state.head(m);

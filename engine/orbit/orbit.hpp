@@ -9,6 +9,8 @@
 //     t_j(x_ref) . (x0 - x_ref) = 0,  t_j = d g_j(s) x / ds    (one per symmetry: no slide along
 //     it)
 //
+//     H_c(x0) = H_c(x_ref)                                     (one per conserved quantity)
+//
 // with x_ref the seed, on the motion only: the last q unknowns, quadratures that nothing
 // depends on (Model::quadratures), are integrated but neither closed nor solved for (they
 // accumulate over a period: motor work, time integrals). Its matrix is
@@ -20,12 +22,17 @@
 // with Phi = d phi_T / d x0 from the variational equations (flow.hpp: CVODES sensitivities with
 // the model's Jacobian; finite differences of the flow only as a fallback, `monodromy`). A
 // quantity the flow conserves (a free body's angular momentum) makes the rows r dependent and
-// the cycles a family: the step is the least-squares one of least norm (complete orthogonal
-// decomposition), which stays on the seed's level. Steps that do not reduce |r| are halved.
+// the cycles a family along it: its row H_c fixes the member (without it Newton's steps drift
+// along the family: the wheel found would spin). The system is then solved in least squares
+// (complete orthogonal decomposition, least norm where still rank deficient). Steps that do
+// not reduce |r| are halved.
 //
 // Floquet multipliers: the eigenvalues of the monodromy matrix M = Dg(-s) Phi(T) (motion block).
 // The time shift gives one multiplier 1 (eigenvector f(x0)), each continuous symmetry and each
-// conserved quantity one more: `trivial` of them, the closest to 1, are the trivial ones. The
+// conserved quantity one more: `trivial` of them, the closest to the unit circle, are the
+// trivial ones (on a relative periodic orbit they lie on it but not all at 1: a translation
+// turned by the orbit's rotation s has e^{+-i s}; a Jordan block of a symmetry and its
+// momentum splits by the square root of the integration's error). The
 // cycle is stable when every other one lies inside the unit circle by `stability_margin`,
 // unstable when one lies outside by as much, critical (at a bifurcation) otherwise.
 #pragma once
@@ -49,6 +56,19 @@ struct OrbitSymmetry {
   std::string name;
   std::function<void(double s, std::span<const double> x, std::span<double> out)> apply;
 };
+
+/// A quantity the flow conserves, H(x), with its gradient: a cycle of a family along H (a
+/// free wheel's angular momentum) is the one at the seed's value, H(x0) = H(x_seed).
+struct OrbitInvariant {
+  std::function<double(const Eigen::VectorXd& x)> value;
+  std::function<Eigen::VectorXd(const Eigen::VectorXd& x)> gradient;  ///< full state size
+};
+
+/// The conserved quantities a model declares in its linearisation (Linearisation::
+/// conserved_gradients and conserved_hessians at rest_state), as the quadratic forms
+/// H(x) = g . d + d^T H d / 2, d = x - x*: exact for momenta and angular momenta (linear and
+/// bilinear in the state). None when the model has no linearisation or declares none.
+std::vector<OrbitInvariant> conserved_invariants(const Model& model);
 
 enum class MonodromyMethod {
   sensitivities,       ///< variational equations, CVODES forward sensitivities (default)
@@ -98,8 +118,8 @@ struct Orbit {
   std::vector<double> shifts;        ///< the symmetries' shifts over one period
   Eigen::MatrixXd monodromy;         ///< (n - q) x (n - q)
   Eigen::VectorXcd multipliers;      ///< descending modulus
-  std::vector<char> trivial;         ///< per multiplier: one of the `trivial` closest to 1
-  double trivial_deviation = kNaN;   ///< max |mu - 1| over the trivial multipliers
+  std::vector<char> trivial;         ///< per multiplier: one of the `trivial` closest to |mu| = 1
+  double trivial_deviation = kNaN;   ///< max ||mu| - 1| over the trivial multipliers
   double largest_nontrivial = kNaN;  ///< max |mu| over the others (0 when none)
   Stability stability = Stability::not_computed;
   long steps = 0;  ///< integration steps of every shot
@@ -111,7 +131,8 @@ struct Orbit {
 /// `trivial`: the multipliers taken as trivial, at least 1 (the time shift) plus one per
 /// symmetry and per conserved quantity.
 Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSettings& settings,
-                     std::span<const OrbitSymmetry> symmetries, int trivial);
+                     std::span<const OrbitSymmetry> symmetries, int trivial,
+                     std::span<const OrbitInvariant> invariants = {});
 
 /// The monodromy matrix of the flow from x0 over T by central differences of the flow (the
 /// fallback, and the check of the sensitivities), with relative step `step`.

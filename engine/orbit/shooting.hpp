@@ -15,8 +15,8 @@ namespace oddsweep {
 
 /// One evaluation of the shooting system at z: the residual and, when asked, its matrix.
 struct Shot {
-  Eigen::VectorXd residual;   ///< r, then the phase conditions
-  Eigen::MatrixXd matrix;     ///< d(residual)/dz
+  Eigen::VectorXd residual;   ///< r, the phase conditions, the invariants' levels
+  Eigen::MatrixXd matrix;     ///< d(residual)/dz, equations() x unknowns()
   Eigen::MatrixXd monodromy;  ///< Dg(-s) Phi on the motion
   double norm = kInfinity;    ///< max |r|
 };
@@ -24,10 +24,15 @@ struct Shot {
 class Shooting {
  public:
   Shooting(const Model& model, const OrbitSettings& settings,
-           std::span<const OrbitSymmetry> symmetries, const Eigen::VectorXd& reference);
+           std::span<const OrbitSymmetry> symmetries, const Eigen::VectorXd& reference,
+           std::span<const OrbitInvariant> invariants = {});
 
   Eigen::Index motion() const { return m_; }
   Eigen::Index unknowns() const { return m_ + 1 + k_; }
+  /// The residual's rows: r, the phase conditions, one per invariant.
+  Eigen::Index equations() const {
+    return unknowns() + static_cast<Eigen::Index>(invariants_.size());
+  }
   long steps() const { return flow_.steps(); }
 
   /// x0 with the motion of z and the reference's quadratures.
@@ -47,6 +52,8 @@ class Shooting {
   Flow flow_;
   Eigen::VectorXd reference_, reference_rhs_;
   std::vector<Eigen::VectorXd> tangents_;
+  std::span<const OrbitInvariant> invariants_;
+  std::vector<double> levels_;  ///< H_c(reference)
 };
 
 /// The multipliers (descending modulus), the `trivial` ones closest to 1 and the verdict of

@@ -107,7 +107,8 @@ void ResultWriter::Impl::write_branches(const OrbitTable& table, hid_t orbit) {
       "largest_nontrivial", "1", "largest modulus of the nontrivial multipliers",
       [&](const B& b, std::size_t k) { return orbit_of(b, k).largest_nontrivial; }, nan);
   point_column(
-      "trivial_deviation", "1", "max |mu - 1| over the trivial multipliers",
+      "trivial_deviation", "1",
+      "max ||mu| - 1| over the trivial multipliers (their distance from the unit circle)",
       [&](const B& b, std::size_t k) { return orbit_of(b, k).trivial_deviation; }, nan);
   for (std::size_t j = 0; j < table.symmetries.size(); ++j) {
     point_column(
@@ -278,7 +279,8 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
          });
   column("largest_nontrivial", "1", "largest modulus of the nontrivial Floquet multipliers",
          [&](const Row& r) { return on_orbit(r, r.orbit.largest_nontrivial); });
-  column("trivial_deviation", "1", "max |mu - 1| over the trivial multipliers",
+  column("trivial_deviation", "1",
+         "max ||mu| - 1| over the trivial multipliers (their distance from the unit circle)",
          [&](const Row& r) { return on_orbit(r, r.orbit.trivial_deviation); });
   for (std::size_t j = 0; j < table.symmetries.size(); ++j) {
     const std::string& name = table.symmetries[j];

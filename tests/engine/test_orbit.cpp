@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 namespace oddsweep {
@@ -47,7 +48,17 @@ TEST(Orbit, HopfNormalFormCycleRadiusPeriodAndMultiplier) {
   EXPECT_NEAR(orbit.period, 2 * kPi / w, 1e-8);
   ASSERT_EQ(orbit.multipliers.size(), 2);
   EXPECT_LT(orbit.trivial_deviation, 1e-8);
+  for (Eigen::Index i = 0; i < 2; ++i) {
+    if (orbit.trivial[static_cast<std::size_t>(i)]) {
+      EXPECT_LT(std::abs(orbit.multipliers(i) - 1.0), 1e-8);  // the time shift's, at 1
+    }
+  }
   const std::complex<double> mult = nontrivial(orbit);
+  std::printf(
+      "Hopf normal form: radius error %.2e, period error %.2e, multiplier error %.2e, "
+      "trivial |mu - 1| %.2e\n",
+      orbit.state.head(2).norm() - std::sqrt(mu), orbit.period - 2 * kPi / w,
+      std::abs(mult - std::exp(-4 * kPi * mu / w)), orbit.trivial_deviation);
   EXPECT_NEAR(mult.real(), std::exp(-4 * kPi * mu / w), 1e-8);
   EXPECT_NEAR(mult.imag(), 0, 1e-8);
   EXPECT_EQ(orbit.stability, Stability::stable);
@@ -163,7 +174,7 @@ Branch normal_form_branch(double a, double b, double w, double lower, double upp
   start.rest = lin.rest_state;
   start.eigenvector = mode.eigenvector;
   const BranchModelAt model_at = [=](double mu) {
-    return BranchModel{std::make_unique<PolarNormalForm>(mu, w, a, b, 0.0, false), {}};
+    return BranchModel{std::make_unique<PolarNormalForm>(mu, w, a, b, 0.0, false), {}, {}};
   };
   BranchSettings settings;
   settings.lower = lower;
@@ -185,6 +196,8 @@ TEST(Branch, BautinFoldOfCyclesLocatedAtMuMinusAQuarter) {
   for (const BranchBifurcation& b : branch.bifurcations) {
     ASSERT_EQ(b.kind, "fold");
     ++folds;
+    std::printf("Bautin fold: mu %.12f (error %.2e), period error %.2e\n", b.parameter,
+                b.parameter + 0.25, b.period - 2 * kPi / w);
     EXPECT_TRUE(b.located);
     EXPECT_NEAR(b.parameter, -0.25, 1e-6);
     EXPECT_NEAR(b.period, 2 * kPi / w, 1e-8);

@@ -28,7 +28,7 @@ def results(tmp_path_factory):
 def test_orbits_open_over_the_sweep_and_their_multipliers(results):
     ds = read_orbits(results[0])
     assert ds["period"].dims == ("xi",)
-    assert ds["multiplier"].dims == ("xi", "multiplier")
+    assert ds["multipliers"].dims == ("xi", "multiplier")
     assert ds.sizes["multiplier"] == 4  # the block's four unknowns
     np.testing.assert_array_equal(ds["xi"].values, [0.5, 1.05, 1.5, 2.0])
     assert ds.attrs["monodromy"] == "sensitivities"
@@ -39,7 +39,7 @@ def test_orbits_open_over_the_sweep_and_their_multipliers(results):
     assert (cycles["stability"] == "stable").all()
     assert (cycles["trivial_deviation"] < 1e-8).all()
     assert (cycles["multiplier_trivial"].sum("multiplier") == 1).all()
-    trivial = cycles["multiplier"].where(cycles["multiplier_trivial"])
+    trivial = cycles["multipliers"].where(cycles["multiplier_trivial"])
     np.testing.assert_allclose(np.nanmax(np.abs(trivial.values - 1), axis=1), 0, atol=1e-8)
 
 

@@ -6,6 +6,7 @@
 //     xi = 1 recorded as not converged with its reason;
 //   - the hexagon (configs/hexagon_cycle.yaml, Q = 2.6): the relative periodic orbit (closing
 //     up to the wheel's rotation) against the settled transient of the same job.
+#include "evaluate.hpp"
 #include "hexagon_wheel.hpp"
 #include "job_orbits.hpp"
 #include "model_run.hpp"
@@ -17,6 +18,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <string>
 
@@ -49,7 +51,7 @@ Orbit block_orbit(double xi) {
   const OddBlock block(
       test_support::with_overrides(block_info(), {{"kappa_a", kappa_a}, {"z0", 0.6}}));
   std::string why;
-  const OrbitSeed seed = transient_seed(block, FlowSettings{}, 10.0, 3.0, why);
+  const OrbitSeed seed = transient_seed(block, FlowSettings{}, 30.0, 3.0, why);
   EXPECT_TRUE(why.empty()) << why;
   OrbitSettings settings;
   settings.tolerance = 1e-10;
@@ -60,6 +62,9 @@ TEST(OrbitStudies, OddBlockCycleIsTheClosedFormOfEq3) {
   for (const double xi : {1.05, 1.5, 2.0}) {
     const Orbit orbit = block_orbit(xi);
     ASSERT_TRUE(orbit.converged()) << "xi " << xi << ": " << orbit.reason;
+    std::printf("odd block xi %.2f: radius error %.2e, period error %.2e, trivial |mu - 1| %.2e\n",
+                xi, std::hypot(orbit.state(0), orbit.state(1)) - z_lim(),
+                orbit.period - natural_period(), orbit.trivial_deviation);
     EXPECT_NEAR(std::hypot(orbit.state(0), orbit.state(1)), z_lim(), 1e-8) << "xi " << xi;
     EXPECT_NEAR(orbit.period, natural_period(), 1e-8) << "xi " << xi;
     EXPECT_LT(orbit.trivial_deviation, 1e-8) << "xi " << xi;
@@ -99,6 +104,57 @@ TEST(OrbitStudies, OddBlockConfigRecordsEveryJobsOrbit) {
     EXPECT_EQ(row.orbit.stability, Stability::stable);
     // the observable on the orbit: |z| is z_lim at every sample
     EXPECT_NEAR(row.observables[amplitude], z_lim(), 1e-8) << "xi " << xi;
+  }
+}
+
+/// The hexagon's observable `name` of a run of job `job` of `study`, until t_end.
+double transient_value(const Study& study, const ModelInfo& info, const Plan& plan,
+                       std::uint64_t job, double t_end, const std::string& name) {
+  Study until = study;
+  until.integrator.t_end = t_end;
+  Evaluator evaluator(until, info);
+  const RunResult run = evaluator.run(plan.axis_values(job), {}, false);
+  EXPECT_EQ(run.status, JobStatus::ok) << run.message;
+  return run.observables[static_cast<std::size_t>(info.observable_index(name))];
+}
+
+TEST(OrbitStudies, HexagonOrbitIsTheSettledTransientOfHexagonCycle) {
+  const ModelRegistry models = all_models();
+  Study orbits = parse_study(config_path("hexagon_orbit.yaml"), models);
+  orbits.orbit->continuation.reset();
+  const Study cycle = parse_study(config_path("hexagon_cycle.yaml"), models);
+  const ModelInfo& info = models.find(cycle.model);
+  const Plan orbit_plan(orbits, info), cycle_plan(cycle, info);
+  // hexagon_cycle's jobs 65 and 71: Q = 2.6 at kappa_a = 24e-3 and 30e-3, orbit jobs 0 and 1
+  const std::pair<std::uint64_t, std::uint64_t> jobs[] = {{0, 65}, {1, 71}};
+  for (const auto& [orbit_job, cycle_job] : jobs) {
+    const double kappa_a = orbit_plan.axis_values(orbit_job)[0];
+    ASSERT_EQ(cycle_plan.axis_values(cycle_job), (std::vector<double>{2.6, kappa_a}));
+    Evaluator evaluator(orbits, info);
+    const std::unique_ptr<Model> model = evaluator.build(orbit_plan.axis_values(orbit_job));
+    const JobOrbit row = job_orbit(orbits, info, *model);
+    ASSERT_TRUE(row.orbit.converged()) << row.orbit.reason;
+    EXPECT_EQ(row.orbit.stability, Stability::stable);
+    EXPECT_EQ(trivial_multipliers(*orbits.orbit, *model), 7);  // time, 3 rigid motions, momenta
+    EXPECT_LT(row.orbit.trivial_deviation, 1e-4);  // Jordan blocks split by sqrt(rtol 1e-9)
+    const auto on_orbit = [&](const std::string& name) {
+      return row.observables[static_cast<std::size_t>(
+          std::find(orbits.observables.begin(), orbits.observables.end(), name) -
+          orbits.observables.begin())];
+    };
+    // The transient's own convergence: how much its settled value moves between windows
+    // ending 5 s apart (the drift along the conserved quantities that rtol 1e-8 allows).
+    const double settled = transient_value(cycle, info, cycle_plan, cycle_job, 15, "amplitude");
+    const double earlier = transient_value(cycle, info, cycle_plan, cycle_job, 10, "amplitude");
+    const double convergence = std::abs(settled - earlier);
+    std::printf(
+        "hexagon kappa_a %.3f: orbit A %.9f, transient A %.9f (t_end 15), %.9f (10): "
+        "|orbit - transient| %.2e, transient's change %.2e; T %.9f vs %.9f\n",
+        kappa_a, on_orbit("amplitude"), settled, earlier, std::abs(on_orbit("amplitude") - settled),
+        convergence, row.orbit.period,
+        transient_value(cycle, info, cycle_plan, cycle_job, 15, "period"));
+    EXPECT_LE(std::abs(on_orbit("amplitude") - settled), 2 * convergence + 1e-9);
+    EXPECT_NEAR(on_orbit("period"), row.orbit.period, 1e-9);  // crossings one period apart
   }
 }
 
