@@ -19,8 +19,8 @@ namespace {
 constexpr double kParameterStep = 1e-5;
 /// The corrector's step halvings before the branch ends there.
 constexpr int kMaxStepHalvings = 6;
-/// Corrector iterations at most for the next step to double.
-constexpr int kQuickCorrector = 4;
+/// Corrector iterations (chord steps) at most for the next step to double.
+constexpr int kQuickCorrector = 6;
 /// Parabolic refinements of a fold.
 constexpr int kMaxFoldRefinements = 30;
 
@@ -74,12 +74,17 @@ class Continuation {
     return s;
   }
 
-  /// Newton on F(Z) = 0 and <tau, Z - anchor>_w = sigma from `guess`.
+  /// Newton on F(Z) = 0 and <tau, Z - anchor>_w = sigma from `guess`: a chord method, whose
+  /// matrix (a shot with the monodromy and two for dF/dp) is formed at the first iteration and
+  /// again only after a step that did not halve the residual; the converged point's monodromy
+  /// is its own.
   std::optional<State> correct(State guess, const State& tau, const State& anchor, double sigma,
                                std::string& why) {
     const Eigen::Index n = guess.z.size();
     const Eigen::Index m = motion_;
-    double last = kInfinity;
+    double last = kInfinity, previous_norm = kInfinity;
+    bool fresh = true;  // form the matrix at this iteration
+    Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> chord;
     for (int iteration = 0; iteration <= settings_.max_iterations; ++iteration) {
       if (!(guess.z(m) > 0)) {
         why = "the period became negative";
@@ -89,50 +94,58 @@ class Continuation {
       Shooting shooting(*bm.model, settings_, bm.symmetries, anchor.full, bm.invariants);
       Shot shot;
       Eigen::VectorXd dfdp;
-      try {
-        shot = shooting.evaluate(guess.z, true);
-        const double h = kParameterStep * std::max(std::abs(guess.p), branch_.step);
-        BranchModel plus = model_at_(guess.p + h), minus = model_at_(guess.p - h);
-        Shooting sp(*plus.model, settings_, plus.symmetries, anchor.full, plus.invariants);
-        Shooting sm(*minus.model, settings_, minus.symmetries, anchor.full, minus.invariants);
-        dfdp =
-            (sp.evaluate(guess.z, false).residual - sm.evaluate(guess.z, false).residual) / (2 * h);
-      } catch (const Error& e) {
-        why = e.what();
-        return std::nullopt;
-      }
       State diff = guess;
       diff.z -= anchor.z;
       diff.p -= anchor.p;
       const double arc = dot(tau, diff, m) - sigma;
-      const double scale = 1 + guess.z.head(m).lpNorm<Eigen::Infinity>();
-      if (shot.norm <= settings_.tolerance * scale &&
-          last <= std::sqrt(settings_.tolerance) * scale &&
-          std::abs(arc) <= settings_.tolerance * branch_.step) {
-        guess.full = shooting.start(guess.z);
-        guess.orbit = Orbit{};
-        guess.orbit.status = OrbitStatus::converged;
-        guess.orbit.source = "branch";
-        guess.orbit.iterations = iteration;
-        guess.orbit.residual = shot.norm;
-        guess.orbit.state = guess.full;
-        guess.orbit.period = guess.z(m);
-        guess.orbit.shifts.assign(guess.z.data() + m + 1, guess.z.data() + n);
-        guess.orbit.monodromy = shot.monodromy.leftCols(m);
-        guess.orbit.steps = shooting.steps();
-        classify(guess.orbit, branch_.trivial, settings_.stability_margin);
-        return guess;
+      try {
+        shot = shooting.evaluate(guess.z, fresh);
+        const double scale = 1 + guess.z.head(m).lpNorm<Eigen::Infinity>();
+        // A chord step shrinks the error linearly: the last one as small as the tolerance.
+        if (shot.norm <= settings_.tolerance * scale && last <= settings_.tolerance * scale &&
+            std::abs(arc) <= settings_.tolerance * branch_.step) {
+          if (!fresh) shot = shooting.evaluate(guess.z, true);  // the monodromy of this point
+          guess.full = shooting.start(guess.z);
+          guess.orbit = Orbit{};
+          guess.orbit.status = OrbitStatus::converged;
+          guess.orbit.source = "branch";
+          guess.orbit.iterations = iteration;
+          guess.orbit.residual = shot.norm;
+          guess.orbit.state = guess.full;
+          guess.orbit.period = guess.z(m);
+          guess.orbit.shifts.assign(guess.z.data() + m + 1, guess.z.data() + n);
+          guess.orbit.monodromy = shot.monodromy.leftCols(m);
+          guess.orbit.steps = shooting.steps();
+          classify(guess.orbit, branch_.trivial, settings_.stability_margin);
+          return guess;
+        }
+        if (fresh) {
+          const double h = kParameterStep * std::max(std::abs(guess.p), branch_.step);
+          BranchModel plus = model_at_(guess.p + h), minus = model_at_(guess.p - h);
+          Shooting sp(*plus.model, settings_, plus.symmetries, anchor.full, plus.invariants);
+          Shooting sm(*minus.model, settings_, minus.symmetries, anchor.full, minus.invariants);
+          dfdp = (sp.evaluate(guess.z, false).residual - sm.evaluate(guess.z, false).residual) /
+                 (2 * h);
+        }
+      } catch (const Error& e) {
+        why = e.what();
+        return std::nullopt;
       }
       const Eigen::Index e = shot.residual.size();  // the shooting's equations
-      Eigen::MatrixXd matrix = Eigen::MatrixXd::Zero(e + 1, n + 1);
-      matrix.topLeftCorner(e, n) = shot.matrix;
-      matrix.topRightCorner(e, 1) = dfdp;
-      matrix.block(e, 0, 1, m) = weight * weight * tau.z.head(m).transpose();
-      matrix(e, n) = tau.p;
+      if (fresh) {
+        Eigen::MatrixXd matrix = Eigen::MatrixXd::Zero(e + 1, n + 1);
+        matrix.topLeftCorner(e, n) = shot.matrix;
+        matrix.topRightCorner(e, 1) = dfdp;
+        matrix.block(e, 0, 1, m) = weight * weight * tau.z.head(m).transpose();
+        matrix(e, n) = tau.p;
+        chord = least_squares(matrix);
+      }
       Eigen::VectorXd residual(e + 1);
       residual.head(e) = shot.residual;
       residual(e) = arc;
-      const Eigen::VectorXd step = newton_step(matrix, residual);
+      const Eigen::VectorXd step = chord.solve(-residual);
+      fresh = shot.norm > 0.5 * previous_norm;
+      previous_norm = shot.norm;
       guess.z += step.head(n);
       guess.p += step(n);
       last = step.head(m).lpNorm<Eigen::Infinity>();
@@ -195,7 +208,13 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
     branch.end = "no amplitude law at the Hopf point (degenerate or not computed): no start";
     return branch;
   }
-  Continuation c(model_at, settings, settings_branch);
+  // The conserved quantities at the rest state's levels (branch.hpp).
+  const BranchModelAt at_rest_levels = [&](double p) {
+    BranchModel bm = model_at(p);
+    for (OrbitInvariant& h : bm.invariants) h.level = h.value(hopf.rest);
+    return bm;
+  };
+  Continuation c(at_rest_levels, settings, settings_branch);
   c.motion_ =
       hopf.rest.size() - static_cast<Eigen::Index>(model_at(hopf.parameter).model->quadratures());
   const Eigen::VectorXd direction = 2 * hopf.eigenvector.real();

@@ -12,13 +12,15 @@
 // (two shots of the model rebuilt at p +- h). Because the parameter is an unknown, the
 // corrector goes round a fold of cycles, where p turns back and a nontrivial multiplier
 // passes +1. The first step is the chord between the two start cycles; a corrector that
-// converges within 4 iterations doubles the next step, up to `step`; one that fails halves
+// converges within 6 (chord) iterations doubles the next step, up to `step`; one that fails halves
 // it (6 times at most, then the branch ends there).
 //
 // Start: at the Hopf point p* with critical eigenvalue i omega and eigenvector q (|q| = 1),
 // the first Lyapunov coefficient's amplitude law r^2 = radius_squared_slope (p - p*) gives
 // the first two cycles x = x* + 2 r Re(q), T = 2 pi / omega at r = start_amplitude and 2 r,
-// each converged at its fixed p, before the secant steps.
+// each converged at its fixed p, before the secant steps. Every cycle of the branch keeps the
+// rest state's level of each conserved quantity (BranchModel::invariants), as a cycle born at
+// the Hopf point does (a seed x* + 2 r Re(q) may carry some: the wheel would spin).
 //
 // Bifurcations along the branch, between consecutive points, by the sign changes of test
 // functions of the nontrivial multipliers:

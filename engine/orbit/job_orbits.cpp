@@ -208,6 +208,10 @@ OrbitTable job_orbits(const Study& study, const ModelInfo& info, const Plan& pla
       const std::unique_ptr<Model> model =
           evaluators[static_cast<std::size_t>(thread)]->build(values);
       row = job_orbit(study, info, *model);
+      if (records_series(study, job) && row.orbit.converged()) {
+        row.series = orbit_series(*model, info, row.orbit, orbit_settings(*study.orbit).flow,
+                                  row.series_times);
+      }
       trivial[static_cast<std::size_t>(k)] = trivial_multipliers(*study.orbit, *model);
       sizes[static_cast<std::size_t>(k)] = model->state_size() - model->quadratures();
     } catch (const Interrupted&) {

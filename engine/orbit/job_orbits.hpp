@@ -22,6 +22,9 @@ struct JobOrbit {
   std::uint64_t job = 0;
   Orbit orbit;
   std::vector<double> observables;
+  /// A recorded job's (record.jobs) series over one period of its orbit: times and rows
+  /// (orbit_series); empty otherwise or where not converged.
+  std::vector<double> series_times, series;
 };
 
 /// One branch of the study's continuation, at one point of the threshold's curve, with the

@@ -128,7 +128,9 @@ Shooting::Shooting(const Model& model, const OrbitSettings& settings,
       reference_rhs_(rhs_at(model, reference).head(m_)) {
   for (const OrbitSymmetry& g : symmetries) tangents_.push_back(tangent(g, reference).head(m_));
   invariants_ = invariants;
-  for (const OrbitInvariant& h : invariants) levels_.push_back(h.value(reference));
+  for (const OrbitInvariant& h : invariants) {
+    levels_.push_back(std::isnan(h.level) ? h.value(reference) : h.level);
+  }
 }
 
 Eigen::VectorXd Shooting::start(const Eigen::VectorXd& z) const {
@@ -187,11 +189,16 @@ Shot Shooting::evaluate(const Eigen::VectorXd& z, bool with_matrix) {
   return shot;
 }
 
-Eigen::VectorXd newton_step(const Eigen::MatrixXd& matrix, const Eigen::VectorXd& residual) {
+Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> least_squares(
+    const Eigen::MatrixXd& matrix) {
   Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> solver;
   solver.setThreshold(kRankThreshold);
   solver.compute(matrix);
-  return solver.solve(-residual);
+  return solver;
+}
+
+Eigen::VectorXd newton_step(const Eigen::MatrixXd& matrix, const Eigen::VectorXd& residual) {
+  return least_squares(matrix).solve(-residual);
 }
 
 void classify(Orbit& orbit, int trivial, double margin) {
@@ -511,6 +518,25 @@ std::vector<double> orbit_observables(const Model& model, const ModelInfo& info,
   std::vector<double> values(info.observables.size(), kNaN);
   observer->finish(values);
   return values;
+}
+
+std::vector<double> orbit_series(const Model& model, const ModelInfo& info, const Orbit& orbit,
+                                 const FlowSettings& settings, std::vector<double>& times) {
+  std::size_t width = 0;
+  for (const QuantitySpec& q : info.series) width += q.width;
+  times.clear();
+  for (int k = 0; k <= kOrbitSeriesSamples; ++k) {
+    times.push_back(orbit.period * k / kOrbitSeriesSamples);
+  }
+  std::vector<double> rows(times.size() * width);
+  Flow flow(model, settings, 0);
+  flow.sample(
+      {orbit.state.data(), model.state_size()}, orbit.period, times, {},
+      [&](std::size_t k, double t, std::span<const double> y) {
+        model.series(t, y, std::span<double>(rows).subspan(k * width, width));
+      },
+      [](std::size_t, double, std::span<const double>) {});
+  return rows;
 }
 
 }  // namespace oddsweep

@@ -9,7 +9,7 @@
 //     t_j(x_ref) . (x0 - x_ref) = 0,  t_j = d g_j(s) x / ds    (one per symmetry: no slide along
 //     it)
 //
-//     H_c(x0) = H_c(x_ref)                                     (one per conserved quantity)
+//     H_c(x0) = h_c (the seed's level, or a given one)         (one per conserved quantity)
 //
 // with x_ref the seed, on the motion only: the last q unknowns, quadratures that nothing
 // depends on (Model::quadratures), are integrated but neither closed nor solved for (they
@@ -58,10 +58,13 @@ struct OrbitSymmetry {
 };
 
 /// A quantity the flow conserves, H(x), with its gradient: a cycle of a family along H (a
-/// free wheel's angular momentum) is the one at the seed's value, H(x0) = H(x_seed).
+/// free wheel's angular momentum) is the one at a given level, by default the seed's.
 struct OrbitInvariant {
   std::function<double(const Eigen::VectorXd& x)> value;
   std::function<Eigen::VectorXd(const Eigen::VectorXd& x)> gradient;  ///< full state size
+  /// The level the cycle keeps; NaN: the seed's (a branch keeps its Hopf point's rest value,
+  /// as a cycle born there does).
+  double level = kNaN;
 };
 
 /// The conserved quantities a model declares in its linearisation (Linearisation::
@@ -160,5 +163,14 @@ std::vector<double> orbit_observables(const Model& model, const ModelInfo& info,
                                       const FlowSettings& settings,
                                       const OrbitObservation& observation,
                                       std::span<const OrbitSymmetry> symmetries);
+
+/// Samples per period of orbit_series.
+inline constexpr int kOrbitSeriesSamples = 200;
+
+/// The model's series (its table's columns, concatenated) on a converged orbit at
+/// t = k T / kOrbitSeriesSamples, k = 0 .. kOrbitSeriesSamples (one period, both ends), row by
+/// row; `times` gets those t. Throws IntegrationError when the integration fails.
+std::vector<double> orbit_series(const Model& model, const ModelInfo& info, const Orbit& orbit,
+                                 const FlowSettings& settings, std::vector<double>& times);
 
 }  // namespace oddsweep

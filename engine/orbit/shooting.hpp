@@ -7,6 +7,7 @@
 #include "orbit.hpp"
 
 #include <Eigen/Core>
+#include <Eigen/QR>
 
 #include <span>
 #include <vector>
@@ -59,6 +60,11 @@ class Shooting {
 /// The multipliers (descending modulus), the `trivial` ones closest to 1 and the verdict of
 /// `orbit` from its monodromy matrix.
 void classify(Orbit& orbit, int trivial, double margin);
+
+/// The complete orthogonal decomposition the Newton steps solve with (its rank threshold
+/// orbit.cpp's: the rows of conserved quantities are dependent).
+Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> least_squares(
+    const Eigen::MatrixXd& matrix);
 
 /// The least-squares step of least norm of matrix * step = -residual (orbit.hpp: a conserved
 /// quantity makes the rows dependent).

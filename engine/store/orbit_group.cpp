@@ -325,6 +325,40 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
                    return flag(has(r, i) && r.orbit.trivial[static_cast<std::size_t>(i)] != 0);
                  });
 
+  // The recorded jobs' series over one period: /orbit/series/job_<i>, `time` and the model's
+  // series (samples, width), as /series holds the transients'.
+  bool any = false;
+  for (const Row& r : table.jobs) any = any || !r.series.empty();
+  if (any) {
+    const Group series = create_group(h5, g, "series");
+    for (const Row& r : table.jobs) {
+      if (r.series.empty()) continue;
+      const Group job = create_group(h5, series.get(), "job_" + std::to_string(r.job));
+      const hsize_t samples = r.series_times.size();
+      std::vector<Dataset> axes;  // time, then the series' column scale while it is written
+      axes.push_back(create_scale(h5, job.get(), "time", r.series_times, true));
+      describe(h5, axes.back().get(), "s", "time on the orbit from its state x0, one period");
+      for (const SeriesColumns& c : recorded_series) {
+        const QuantitySpec& q = c.spec;
+        std::vector<double> values;
+        for (hsize_t k = 0; k < samples; ++k) {
+          for (std::size_t col = 0; col < q.width; ++col) {
+            values.push_back(r.series[k * series_row_width + c.offset + col]);
+          }
+        }
+        std::vector<hsize_t> dims2{samples};
+        if (q.width > 1) {
+          axes.push_back(create_index_scale(h5, job.get(), q.name + "_column", q.width));
+          describe(h5, axes.back().get(), "1", "column of " + q.name);
+          dims2.push_back(q.width);
+        }
+        write_described(h5, job.get(), q.name, string_type.get(), dims2, axes, q.unit,
+                        q.doc + " (on the orbit)", values, true);
+        axes.resize(1);
+      }
+    }
+  }
+
   // The model's observables on the orbit (job_orbits.hpp), prefixed so that their names
   // never meet the group's own (a model's `period` beside the orbit's).
   for (std::size_t k = 0; k < table.observables.size(); ++k) {

@@ -158,5 +158,33 @@ TEST(OrbitStudies, HexagonOrbitIsTheSettledTransientOfHexagonCycle) {
   }
 }
 
+TEST(OrbitStudies, HexagonBranchNearThresholdGrowsAtTheL1Slope) {
+  // The first points of configs/hexagon_orbit.yaml's branch: A^2 / (kappa_a - kappa_a,c) of
+  // the converged cycles against l1's prediction, 336.7 rad^2/(N m/rad) for the observable
+  // `amplitude` (configs/README.md, "Hopf criticality"; tests/studies/test_hexagon_wheel.cpp).
+  const ModelRegistry models = all_models();
+  Study study = parse_study(config_path("hexagon_orbit.yaml"), models);
+  study.orbit->jobs = false;
+  study.orbit->continuation->max_points = 4;
+  const ModelInfo& info = models.find(study.model);
+  const Plan plan(study, info);
+  const OrbitTable table = job_orbits(study, info, plan, 1);
+  ASSERT_EQ(table.branches.size(), 1u);
+  const StudyBranch& b = table.branches[0];
+  ASSERT_EQ(b.branch.points.size(), 4u) << b.branch.end;
+  EXPECT_NEAR(b.branch.hopf_parameter, 21.843e-3, 1e-6);
+  const auto amplitude = static_cast<std::size_t>(
+      std::find(study.observables.begin(), study.observables.end(), "amplitude") -
+      study.observables.begin());
+  for (std::size_t k = 0; k < b.branch.points.size(); ++k) {
+    const double excess = b.branch.points[k].parameter - b.branch.hopf_parameter;
+    const double a = b.observables[k][amplitude];
+    std::printf("hexagon branch: kappa_a,c + %.3g: A = %.6f, A^2/excess = %.4f\n", excess, a,
+                a * a / excess);
+    EXPECT_NEAR(a * a / excess, 336.7, 0.005 * 336.7);  // the O(A^4) term: 0.1 % at A = 0.08
+    EXPECT_EQ(b.branch.points[k].orbit.stability, Stability::stable);
+  }
+}
+
 }  // namespace
 }  // namespace oddsweep::studies
