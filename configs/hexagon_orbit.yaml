@@ -31,6 +31,9 @@ sweep:
   kappa_a: [0.024, 0.030, 0.040]
 derived:
   Gamma: "sqrt(inertia_ratio * vertex_mass * a^2 * kappa) / Q"
+record:
+  jobs: [1]               # kappa_a = 30e-3: (S1, S2) over one period of its orbit
+  series: [shear]
 integrator:
   t_end: 15               # s: the observation of the observables on the orbit, as hexagon_cycle's
 threshold:

@@ -22,6 +22,9 @@ sweep:
   xi: [0.5, 1.05, 1.5, 2.0]
 derived:
   kappa_a: "xi * Gamma * sqrt(kappa / I)"
+record:
+  jobs: [2]                      # xi = 1.5: its transient (/series) and its orbit (/orbit/series)
+  series: [z]
 integrator:
   t_end: 20                      # s: the sweep's transients, and the orbit's observation
 orbit:

@@ -5,6 +5,9 @@ of period 2 pi sqrt(I/kappa) and radius tau_max/Gamma sqrt(I/kappa) (the observa
 with its reason, and NaN where nothing exists; the same values on one thread and on two.
 """
 
+import subprocess
+
+import h5py
 import numpy as np
 import pytest
 
@@ -54,3 +57,21 @@ def test_no_cycle_is_a_row_with_its_reason(results):
 
 def test_the_same_whatever_the_threads(results):
     assert_same_values(*results)
+
+
+def test_the_recorded_orbit_is_the_circle_of_radius_z_lim(results):
+    with h5py.File(results[0], "r") as f:
+        z = f["orbit/series/job_2/z"][()]
+        time = f["orbit/series/job_2/time"][()]
+    np.testing.assert_allclose(np.hypot(z[:, 0], z[:, 1]), Z_LIM, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(time[-1], PERIOD, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(z[-1], z[0], rtol=0, atol=1e-8)  # one period: closed
+
+
+def test_figures_of_the_orbits(results, tmp_path):
+    run = subprocess.run(["/usr/bin/python3", str(REPO / "postprocess" / "figures" / "orbit.py"),
+                          str(results[0]), "-o", str(tmp_path)],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    for suffix in ("multipliers", "orbit"):
+        assert (tmp_path / f"odd_block_orbit_{suffix}.png").stat().st_size > 0
