@@ -6,7 +6,10 @@
 #include "branch.hpp"
 #include "hopf.hpp"
 #include "orbit.hpp"
+#include "error.hpp"
 #include "search.hpp"
+#include "study.hpp"
+#include "study_test_models.hpp"
 #include "orbit_test_models.hpp"
 
 #include <gtest/gtest.h>
@@ -229,6 +232,45 @@ TEST(Branch, HopfBranchAmplitudeSquaredGrowsAtTheL1Slope) {
     EXPECT_NEAR(point.orbit.state.head(2).squaredNorm(), point.parameter, 1e-8);
     EXPECT_EQ(point.orbit.stability, Stability::stable);
   }
+}
+
+/// The StudyError of parsing `orbit_block` as the orbit block of a toy study.
+std::string orbit_block_error(const std::string& orbit_block) {
+  const std::string text = "study: t\nmodel: toy\n" + orbit_block;
+  try {
+    parse_study_text(text, "s.yaml", test_models::registry());
+  } catch (const StudyError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(OrbitBlock, MistakesAreRefusedWithTheirPlace) {
+  EXPECT_EQ(orbit_block_error("orbit:\n  max_period: 3\n"),
+            "s.yaml:4:3: orbit.transient: required key is missing (s from the model's initial "
+            "state to the seed of the orbit)");
+  EXPECT_EQ(orbit_block_error("orbit:\n  transient: -1\n  max_period: 3\n"),
+            "s.yaml:4:14: orbit.transient: needs a duration >= 0 s");
+  const std::string symmetry =
+      orbit_block_error("orbit:\n  transient: 1\n  max_period: 3\n  symmetries: [rotation]\n");
+  EXPECT_EQ(symmetry.rfind("s.yaml:6:16: orbit.symmetries[0]: 'rotation' is not one of the "
+                           "symmetries of model 'toy'",
+                           0),
+            0u)
+      << symmetry;
+  const std::string branch = orbit_block_error(
+      "orbit:\n  transient: 1\n  max_period: 3\n  continuation: {bounds: [0, 1]}\n");
+  EXPECT_NE(branch.find("s.yaml:6:3: orbit.continuation: a branch starts at the Hopf point of "
+                        "a `threshold` block"),
+            std::string::npos)
+      << branch;
+  EXPECT_NE(orbit_block_error("orbit:\n  transient: 1\n  max_period: 3\n  shots: 2\n")
+                .find("orbit.shots: unknown key"),
+            std::string::npos);
+  EXPECT_NE(orbit_block_error("orbit:\n  transient: 1\n  max_period: 3\n  jobs: false\n")
+                .find("orbit.continuation: required key is missing"),
+            std::string::npos);
+  EXPECT_EQ(orbit_block_error("orbit:\n  transient: 1\n  max_period: 3\n"), "");
 }
 
 }  // namespace
