@@ -6,8 +6,9 @@
 # Known answers, each asserted by tests/studies/test_orbit_studies.cpp:
 #   at kappa_a = 24e-3 and 30e-3 the orbit's amplitude equals the settled amplitude of
 #     hexagon_cycle's transients within the transients' own convergence (their change between
-#     two windows), the cycle is stable, 7 trivial multipliers (time shift, 3 rigid motions
-#     and their momenta) within 1e-6 of 1;
+#     two windows, ~3e-7), the cycle is stable, 7 trivial multipliers (time shift, 3 rigid
+#     motions and their momenta) within 1e-4 of the unit circle (the Jordan blocks of a
+#     symmetry and its momentum split by the square root of the integration's error: ~5e-5);
 #   the branch starts at kappa_a,c = 21.843e-3 and near it A^2 grows at the slope l1 predicts
 #     (336.7 rad^2/(N m/rad), configs/README.md "Hopf criticality").
 study: hexagon_orbit
