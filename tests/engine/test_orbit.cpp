@@ -59,7 +59,7 @@ TEST(Orbit, HopfNormalFormCycleRadiusPeriodAndMultiplier) {
   const std::complex<double> mult = nontrivial(orbit);
   std::printf(
       "Hopf normal form: radius error %.2e, period error %.2e, multiplier error %.2e, "
-      "trivial |mu - 1| %.2e\n",
+      "trivial ||mu| - 1| %.2e\n",
       orbit.state.head(2).norm() - std::sqrt(mu), orbit.period - 2 * kPi / w,
       std::abs(mult - std::exp(-4 * kPi * mu / w)), orbit.trivial_deviation);
   EXPECT_NEAR(mult.real(), std::exp(-4 * kPi * mu / w), 1e-8);
