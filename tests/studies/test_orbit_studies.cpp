@@ -62,9 +62,10 @@ TEST(OrbitStudies, OddBlockCycleIsTheClosedFormOfEq3) {
   for (const double xi : {1.05, 1.5, 2.0}) {
     const Orbit orbit = block_orbit(xi);
     ASSERT_TRUE(orbit.converged()) << "xi " << xi << ": " << orbit.reason;
-    std::printf("odd block xi %.2f: radius error %.2e, period error %.2e, trivial ||mu| - 1| %.2e\n",
-                xi, std::hypot(orbit.state(0), orbit.state(1)) - z_lim(),
-                orbit.period - natural_period(), orbit.trivial_deviation);
+    std::printf(
+        "odd block xi %.2f: radius error %.2e, period error %.2e, trivial off circle %.2e\n", xi,
+        std::hypot(orbit.state(0), orbit.state(1)) - z_lim(), orbit.period - natural_period(),
+        orbit.trivial_deviation);
     EXPECT_NEAR(std::hypot(orbit.state(0), orbit.state(1)), z_lim(), 1e-8) << "xi " << xi;
     EXPECT_NEAR(orbit.period, natural_period(), 1e-8) << "xi " << xi;
     EXPECT_LT(orbit.trivial_deviation, 1e-8) << "xi " << xi;
