@@ -79,6 +79,8 @@ struct ResultWriter::Impl {
   void write_sample_coordinates(const Study& study, const Plan& plan, std::vector<Dataset>& scales,
                                 std::string& coordinates);
   void write_sensitivity(const std::vector<SensitivityOutput>& outputs, const Study& study);
+  void write_orbits(const OrbitTable& table);  ///< orbit_group.cpp
+  void write_branches(const OrbitTable& table, hid_t orbit);
   void write_calibration(const CalibrationResult& calibration);
   void write_provenance(const RunProvenance& provenance);
   /// Copies the group `group` of `from` (the file `source`) as it is, its dimension scales

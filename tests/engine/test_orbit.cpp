@@ -1,0 +1,277 @@
+// Periodic orbits (engine/orbit) against closed forms: the Hopf and Bautin normal forms of
+// tests/engine/orbit_test_models.hpp (radius, period, nontrivial multiplier, stability of both
+// Bautin cycles), the monodromy by sensitivities against differences of the flow, a relative
+// periodic orbit (the drifting variant: speed R^2), the observables over the orbit's periodic
+// continuation, and failures as results (a seed at rest, a stable focus without a cycle).
+#include "branch.hpp"
+#include "hopf.hpp"
+#include "orbit.hpp"
+#include "error.hpp"
+#include "search.hpp"
+#include "study.hpp"
+#include "study_test_models.hpp"
+#include "orbit_test_models.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+namespace oddsweep {
+namespace {
+
+using test_models::PolarNormalForm;
+constexpr double kPi = std::numbers::pi;
+
+OrbitSeed seed_at(double r, double period, std::size_t n = 2) {
+  OrbitSeed seed;
+  seed.state = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
+  seed.state(0) = r;
+  seed.state(1) = 0.05 * r;  // off the phase the orbit converges to
+  seed.period = period;
+  seed.source = "test";
+  return seed;
+}
+
+/// The nontrivial multiplier: the one not flagged trivial (a planar cycle has two).
+std::complex<double> nontrivial(const Orbit& orbit) {
+  for (Eigen::Index i = 0; i < orbit.multipliers.size(); ++i) {
+    if (!orbit.trivial[static_cast<std::size_t>(i)]) return orbit.multipliers(i);
+  }
+  return {kNaN, kNaN};
+}
+
+TEST(Orbit, HopfNormalFormCycleRadiusPeriodAndMultiplier) {
+  const double mu = 0.3, w = 2.0;
+  const PolarNormalForm model(mu, w, -1, 0, 0.5, false);
+  const Orbit orbit = converge_orbit(model, seed_at(0.45, 3.0), OrbitSettings{}, {}, 1);
+  ASSERT_TRUE(orbit.converged()) << orbit.reason;
+  EXPECT_NEAR(orbit.state.head(2).norm(), std::sqrt(mu), 1e-8);
+  EXPECT_NEAR(orbit.period, 2 * kPi / w, 1e-8);
+  ASSERT_EQ(orbit.multipliers.size(), 2);
+  EXPECT_LT(orbit.trivial_deviation, 1e-8);
+  for (Eigen::Index i = 0; i < 2; ++i) {
+    if (orbit.trivial[static_cast<std::size_t>(i)]) {
+      EXPECT_LT(std::abs(orbit.multipliers(i) - 1.0), 1e-8);  // the time shift's, at 1
+    }
+  }
+  const std::complex<double> mult = nontrivial(orbit);
+  std::printf(
+      "Hopf normal form: radius error %.2e, period error %.2e, multiplier error %.2e, "
+      "trivial ||mu| - 1| %.2e\n",
+      orbit.state.head(2).norm() - std::sqrt(mu), orbit.period - 2 * kPi / w,
+      std::abs(mult - std::exp(-4 * kPi * mu / w)), orbit.trivial_deviation);
+  EXPECT_NEAR(mult.real(), std::exp(-4 * kPi * mu / w), 1e-8);
+  EXPECT_NEAR(mult.imag(), 0, 1e-8);
+  EXPECT_EQ(orbit.stability, Stability::stable);
+}
+
+TEST(Orbit, BautinBothCyclesAndTheirStability) {
+  const double mu = -0.2, w = 3.0;
+  const PolarNormalForm model(mu, w, 1, -1, 0.5, false);
+  for (const double sign : {+1.0, -1.0}) {
+    const double r2 = (1 + sign * std::sqrt(1 + 4 * mu)) / 2;
+    const Orbit orbit =
+        converge_orbit(model, seed_at(std::sqrt(r2) * 1.02, 2 * kPi / w * 1.01), {}, {}, 1);
+    ASSERT_TRUE(orbit.converged()) << orbit.reason;
+    EXPECT_NEAR(orbit.state.head(2).squaredNorm(), r2, 1e-8);
+    EXPECT_NEAR(orbit.period, 2 * kPi / w, 1e-8);
+    EXPECT_LT(orbit.trivial_deviation, 1e-8);
+    const double expected = std::exp(2 * kPi * (mu + 3 * r2 - 5 * r2 * r2) / w);
+    EXPECT_NEAR(nontrivial(orbit).real(), expected, 1e-8 * std::max(1.0, expected));
+    EXPECT_EQ(orbit.stability, sign > 0 ? Stability::stable : Stability::unstable);
+  }
+}
+
+TEST(Orbit, SensitivitiesAgreeWithDifferencesOfTheFlow) {
+  const PolarNormalForm model(0.3, 2.0, -1, 0, 0.5, true);
+  Eigen::VectorXd x0(3);
+  x0 << 0.6, -0.2, 0.1;
+  // Tight tolerances, so that the differences' error (rtol / h + h^2) is ~1e-8.
+  const FlowSettings tight{1e-12, 1e-14, 1000000};
+  Flow flow(model, tight, 3);
+  Eigen::VectorXd end;
+  Eigen::MatrixXd phi;
+  flow.shoot({x0.data(), 3}, 2.5, end, &phi);
+  const Eigen::MatrixXd fd = monodromy_by_differences(model, tight, x0, 2.5, 1e-4);
+  EXPECT_LT((phi - fd).lpNorm<Eigen::Infinity>(), 1e-7 * phi.lpNorm<Eigen::Infinity>());
+  // and the converged orbit is the same whichever gives the Newton matrix
+  OrbitSettings by_differences;
+  by_differences.monodromy = MonodromyMethod::finite_differences;
+  const PolarNormalForm planar(0.3, 2.0, -1, 0, 0.5, false);
+  const Orbit a = converge_orbit(planar, seed_at(0.5, 3.0), OrbitSettings{}, {}, 1);
+  const Orbit b = converge_orbit(planar, seed_at(0.5, 3.0), by_differences, {}, 1);
+  ASSERT_TRUE(a.converged() && b.converged());
+  EXPECT_NEAR(a.period, b.period, 1e-9);
+  EXPECT_NEAR(nontrivial(a).real(), nontrivial(b).real(), 1e-7);
+}
+
+TEST(Orbit, RelativePeriodicOrbitClosesUpToTheDriftAndGivesItsSpeed) {
+  const double mu = 0.4, w = 2.0;
+  const PolarNormalForm model(mu, w, -1, 0, 0.5, true);
+  const OrbitSymmetry shift{"u", [](double s, std::span<const double> x, std::span<double> out) {
+                              out[0] = x[0];
+                              out[1] = x[1];
+                              out[2] = x[2] + s;
+                            }};
+  OrbitSeed seed = seed_at(0.5, 3.0, 3);
+  seed.shifts = {1.0};
+  const Orbit orbit = converge_orbit(model, seed, OrbitSettings{}, {&shift, 1}, 2);
+  ASSERT_TRUE(orbit.converged()) << orbit.reason;
+  EXPECT_NEAR(orbit.period, 2 * kPi / w, 1e-8);
+  ASSERT_EQ(orbit.shifts.size(), 1u);
+  EXPECT_NEAR(orbit.shifts[0] / orbit.period, mu, 1e-8);  // the speed, exactly R^2
+  EXPECT_LT(orbit.trivial_deviation, 1e-8);               // time shift and translation
+  EXPECT_EQ(orbit.stability, Stability::stable);
+}
+
+TEST(Orbit, TransientSeedAndObservablesOverThePeriodicContinuation) {
+  const double mu = 0.25, w = 2.0;
+  const PolarNormalForm model(mu, w, -1, 0, 0.1, false);
+  std::string why;
+  const OrbitSeed seed = transient_seed(model, FlowSettings{}, 5.0, 10.0, why);
+  ASSERT_TRUE(why.empty()) << why;
+  EXPECT_NEAR(seed.period, 2 * kPi / w, 0.05);
+  const Orbit orbit = converge_orbit(model, seed, OrbitSettings{}, {}, 1);
+  ASSERT_TRUE(orbit.converged()) << orbit.reason;
+  const ModelInfo info = test_models::polar_normal_form_info("hopf", -1, 0);
+  const std::vector<double> values =
+      orbit_observables(model, info, orbit, FlowSettings{}, {0.01, 10.0}, {});
+  EXPECT_NEAR(values[0], std::sqrt(mu), 1e-8);  // |z| is constant on the cycle
+  // turns: y rises through 0 once per period, over 10 s
+  EXPECT_NEAR(values[1], std::floor(10.0 / orbit.period), 1.0);
+}
+
+TEST(Orbit, NoCycleIsAResultWithItsReason) {
+  // A stable focus: its spiral crosses the section once a turn, so a transient seeds, but
+  // Newton finds no cycle from that seed.
+  const PolarNormalForm focus(-0.5, 2.0, -1, 0, 0.5, false);
+  std::string why;
+  const OrbitSeed spiral = transient_seed(focus, FlowSettings{}, 2.0, 10.0, why);
+  ASSERT_TRUE(why.empty()) << why;
+  OrbitSettings few;
+  few.max_iterations = 10;
+  const Orbit orbit = converge_orbit(focus, spiral, few, {}, 1);
+  EXPECT_FALSE(orbit.converged()) << orbit_status_name(orbit.status);
+  EXPECT_FALSE(orbit.reason.empty());
+  // A node (w = 0) never comes back to the section: no seed, and why.
+  const PolarNormalForm node(-0.5, 0.0, -1, 0, 0.5, false);
+  const OrbitSeed none = transient_seed(node, FlowSettings{}, 1.0, 10.0, why);
+  EXPECT_NE(why.find("no return"), std::string::npos) << why;
+  const Orbit bad = converge_orbit(node, none, OrbitSettings{}, {}, 1);
+  EXPECT_EQ(bad.status, OrbitStatus::no_seed);
+}
+
+/// The branch of the polar normal form with cubic a and quintic b from its Hopf point at
+/// mu = 0, as the engine sees it: the leading mode and l1 of the linearisation there.
+Branch normal_form_branch(double a, double b, double w, double lower, double upper,
+                          HopfStart& start) {
+  const PolarNormalForm at_hopf(0.0, w, a, b, 0.0, false);
+  const Linearisation lin = *at_hopf.linearisation();
+  const LeadingMode mode = leading_mode(lin);
+  const HopfNormalForm form = hopf_normal_form(at_hopf, lin, mode.eigenvalue, mode.eigenvector);
+  start.parameter = 0;
+  start.frequency = mode.frequency;
+  start.radius_squared_slope = -1.0 / form.c1.real();  // d Re(lambda)/d mu = 1
+  start.rest = lin.rest_state;
+  start.eigenvector = mode.eigenvector;
+  const BranchModelAt model_at = [=](double mu) {
+    return BranchModel{std::make_unique<PolarNormalForm>(mu, w, a, b, 0.0, false), {}, {}};
+  };
+  BranchSettings settings;
+  settings.lower = lower;
+  settings.upper = upper;
+  settings.step = 0.05;
+  settings.max_points = 80;
+  return continue_branch(model_at, start, 0.1, OrbitSettings{}, settings);
+}
+
+TEST(Branch, BautinFoldOfCyclesLocatedAtMuMinusAQuarter) {
+  const double w = 3.0;
+  HopfStart start;
+  const Branch branch = normal_form_branch(1, -1, w, -0.5, 0.3, start);
+  ASSERT_TRUE(branch.started) << branch.end;
+  EXPECT_NEAR(start.radius_squared_slope, -0.5, 1e-6);  // subcritical: cycles for mu < 0
+  ASSERT_GT(branch.points.size(), 10u) << branch.end;
+  EXPECT_NE(branch.end.find("left"), std::string::npos) << branch.end;
+  int folds = 0;
+  for (const BranchBifurcation& b : branch.bifurcations) {
+    ASSERT_EQ(b.kind, "fold");
+    ++folds;
+    std::printf("Bautin fold: mu %.12f (error %.2e), period error %.2e\n", b.parameter,
+                b.parameter + 0.25, b.period - 2 * kPi / w);
+    EXPECT_TRUE(b.located);
+    EXPECT_NEAR(b.parameter, -0.25, 1e-6);
+    EXPECT_NEAR(b.period, 2 * kPi / w, 1e-8);
+  }
+  EXPECT_EQ(folds, 1);
+  for (const BranchPoint& point : branch.points) {
+    const double r2 = point.orbit.state.head(2).squaredNorm(), mu = point.parameter;
+    EXPECT_NEAR(mu + r2 - r2 * r2, 0, 1e-8) << "mu " << mu;  // on the closed-form branch
+    // away from the fold, where a second multiplier passes 1: the inner cycles (r^2 < 1/2)
+    // unstable, the outer stable, the trivial multiplier at 1 (to 1e-7 here: the unstable
+    // inner cycles amplify the monodromy's integration error; 1e-8 at fixed mu above)
+    if (std::abs(r2 - 0.5) > 0.02) {
+      EXPECT_LT(point.orbit.trivial_deviation, 1e-7) << "mu " << mu;
+      EXPECT_EQ(point.orbit.stability, r2 < 0.5 ? Stability::unstable : Stability::stable)
+          << "mu " << mu << " r^2 " << r2;
+    }
+  }
+}
+
+TEST(Branch, HopfBranchAmplitudeSquaredGrowsAtTheL1Slope) {
+  HopfStart start;
+  const Branch branch = normal_form_branch(-1, 0, 2.0, -0.1, 0.5, start);
+  ASSERT_TRUE(branch.started) << branch.end;
+  ASSERT_GT(branch.points.size(), 5u) << branch.end;
+  EXPECT_TRUE(branch.bifurcations.empty());
+  // |x|^2 = 2 r^2 (|q| = 1, x = 2 r Re q) = 2 slope mu: slope 1/2 from l1, |x|^2 = mu exactly
+  EXPECT_NEAR(2 * start.radius_squared_slope, 1.0, 1e-6);
+  for (const BranchPoint& point : branch.points) {
+    EXPECT_NEAR(point.orbit.state.head(2).squaredNorm(), point.parameter, 1e-8);
+    EXPECT_EQ(point.orbit.stability, Stability::stable);
+  }
+}
+
+/// The StudyError of parsing `orbit_block` as the orbit block of a toy study.
+std::string orbit_block_error(const std::string& orbit_block) {
+  const std::string text = "study: t\nmodel: toy\n" + orbit_block;
+  try {
+    parse_study_text(text, "s.yaml", test_models::registry());
+  } catch (const StudyError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(OrbitBlock, MistakesAreRefusedWithTheirPlace) {
+  EXPECT_EQ(orbit_block_error("orbit:\n  max_period: 3\n"),
+            "s.yaml:4:3: orbit.transient: required key is missing (s from the model's initial "
+            "state to the seed of the orbit)");
+  EXPECT_EQ(orbit_block_error("orbit:\n  transient: -1\n  max_period: 3\n"),
+            "s.yaml:4:14: orbit.transient: needs a duration >= 0 s");
+  const std::string symmetry =
+      orbit_block_error("orbit:\n  transient: 1\n  max_period: 3\n  symmetries: [rotation]\n");
+  EXPECT_EQ(symmetry.rfind("s.yaml:6:16: orbit.symmetries[0]: 'rotation' is not one of the "
+                           "symmetries of model 'toy'",
+                           0),
+            0u)
+      << symmetry;
+  const std::string branch = orbit_block_error(
+      "orbit:\n  transient: 1\n  max_period: 3\n  continuation: {bounds: [0, 1]}\n");
+  EXPECT_NE(branch.find("s.yaml:6:3: orbit.continuation: a branch starts at the Hopf point of "
+                        "a `threshold` block"),
+            std::string::npos)
+      << branch;
+  EXPECT_NE(orbit_block_error("orbit:\n  transient: 1\n  max_period: 3\n  shots: 2\n")
+                .find("orbit.shots: unknown key"),
+            std::string::npos);
+  EXPECT_NE(orbit_block_error("orbit:\n  transient: 1\n  max_period: 3\n  jobs: false\n")
+                .find("orbit.continuation: required key is missing"),
+            std::string::npos);
+  EXPECT_EQ(orbit_block_error("orbit:\n  transient: 1\n  max_period: 3\n"), "");
+}
+
+}  // namespace
+}  // namespace oddsweep
