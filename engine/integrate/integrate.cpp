@@ -913,11 +913,17 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
   w.callback_error.clear();
   w.solver_message.clear();
   const double linear_solver_seconds_before = linear_solver_seconds;
+  bool integrating = false;  // the backend holds this run's statistics
 
+  // A failed run keeps the work it did (steps, evaluations), which says how it failed.
   auto fail = [&](JobStatus status, std::string message, double t) {
     result.status = status;
     result.message = std::move(message);
     result.t_final = t;
+    if (integrating) {
+      result.stats = d.backend->statistics();
+      result.stats.linear_solver_seconds = linear_solver_seconds - linear_solver_seconds_before;
+    }
     std::fill(result.observables.begin(), result.observables.end(),
               std::numeric_limits<double>::quiet_NaN());
     return result;
@@ -942,6 +948,7 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
   }
 
   Backend& backend = *d.backend;
+  integrating = true;
   const std::span<const double> y = w.y();
   std::size_t series_width = 0;
   for (const auto& q : info.series) series_width += q.width;

@@ -111,10 +111,10 @@ int snapshot_results(const std::string& output, const std::string& snapshot, boo
   // This journal's share of the jobs: job i belongs to shard i mod count.
   const std::uint64_t share = plan.job_count() / header.shard_count +
                               (header.shard_index < plan.job_count() % header.shard_count ? 1 : 0);
-  RunProvenance provenance;
+  // The host and user are the snapshot's (who made this file, where); started is the run's.
+  RunProvenance provenance = start_provenance(1, 1, command_line);
   provenance.started = iso_utc(static_cast<std::time_t>(header.started));
   provenance.finished = iso_utc(std::time(nullptr));
-  provenance.command_line = command_line;
   provenance.study_text_sha256 = study.text_sha256;
   provenance.history = "snapshot of the journal " + journal_path + ": " +
                        std::to_string(latest.size() - refined) + " of " + std::to_string(share) +

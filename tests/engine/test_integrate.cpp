@@ -182,6 +182,10 @@ TEST_P(EveryMethod, StepBudgetBecomesTooManySteps) {
   EXPECT_NE(r.message.find("max_steps (50)"), std::string::npos) << r.message;
   EXPECT_TRUE(std::isnan(r.observables[0]));
   EXPECT_LT(r.t_final, 100.0);
+  // The failed run keeps its statistics: at least the whole budget spent (the count is
+  // checked at output times, so a method may pass it within one output interval).
+  EXPECT_GE(r.stats.steps, 50);
+  EXPECT_GE(r.stats.rhs_evaluations, r.stats.steps);
 }
 
 // ---- problem 3 -------------------------------------------------------------------------------

@@ -10,9 +10,11 @@ nobody read (every dataset's values, provenance excluded).
 
 import os
 import signal
+import socket
 import subprocess
 import time
 
+import h5py
 import numpy as np
 import pytest
 
@@ -124,6 +126,9 @@ def test_an_interrupted_run_reads_as_far_as_it_got(slow_study, tmp_path):
     done = assert_agrees_with_final(read, final)
     assert 0 < done < final.status.size
     assert_agrees_with_final(open_results(snapshot).load(), final)
+    with h5py.File(snapshot, "r") as f:  # the snapshot names where it was made
+        assert f["provenance"].attrs["host"] == socket.gethostname()
+        assert f["provenance"].attrs["user"] == os.environ.get("USER", "")
     for job in (0, 7):  # the recorded series a snapshot holds are the final file's
         with open_results(snapshot) as s:
             recorded = s.status_name.values.reshape(-1)[job] != "not_run"
