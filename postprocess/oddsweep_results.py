@@ -24,6 +24,7 @@ Only numpy, h5py and xarray (with the h5netcdf engine) are used: the Debian pack
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import subprocess
@@ -34,7 +35,9 @@ import numpy as np
 import xarray as xr
 
 __all__ = ["open_results", "open_refined", "open_partial", "read_threshold", "read_series",
-           "study_text", "decode_status", "axes_of"]
+           "study_text", "decode_status", "axes_of", "recorded_jobs", "job_parameters",
+           "fixed_parameter", "require_observables", "parameter_values", "wall_tables",
+           "open_file", "MissingData"]
 
 _ENGINE = "h5netcdf"
 # Root attributes every oddsweep results file has; a file without them is something else. The
@@ -58,6 +61,31 @@ def _check_results_file(path: str | os.PathLike) -> str:
         raise ValueError(f"{path}: an HDF5 file but not an oddsweep results file "
                          f"(no root attribute {missing[0]!r})")
     return path
+
+
+class MissingData(LookupError):
+    """A results file lacks what a reader needs (an observable, a fixed parameter, recorded
+    series, a group); the message names the file, what is missing and how a study gets it."""
+
+    def __str__(self) -> str:  # LookupError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+def _path_of(source: str | os.PathLike | h5py.File) -> str:
+    return source.filename if isinstance(source, h5py.File) else os.fspath(source)
+
+
+def open_file(path: str | os.PathLike) -> h5py.File:
+    """A results file opened read-only with h5py, after the check that it is one (the way
+    every figure script opens a file it reads as HDF5)."""
+    return h5py.File(_check_results_file(path), "r")
+
+
+def _opened(source: str | os.PathLike | h5py.File):
+    """An open h5py.File: `source` itself, or the results file it names (closed on exit)."""
+    if isinstance(source, h5py.File):
+        return contextlib.nullcontext(source)
+    return open_file(source)
 
 
 def axes_of(f: h5py.File) -> list[str]:
@@ -164,6 +192,108 @@ def read_series(path: str | os.PathLike, job: int) -> xr.Dataset:
         return ds.load()
 
 
+def recorded_jobs(source: str | os.PathLike | h5py.File) -> list[int]:
+    """The jobs whose recorded series the file holds, ascending (empty when none)."""
+    with _opened(source) as f:
+        if "series" not in f:
+            return []
+        return sorted(int(name.split("_", 1)[1]) for name in f["series"]
+                      if name.startswith("job_"))
+
+
+def fixed_parameter(source: str | os.PathLike | h5py.File, name: str) -> float:
+    """A model parameter that takes one value in the whole study (fixed or left at its
+    default: a root attribute with ``<name>_units`` beside it). Raises MissingData when the
+    study sweeps or derives it."""
+    with _opened(source) as f:
+        if name in f.attrs and f"{name}_units" in f.attrs:
+            return float(f.attrs[name])
+        how = ("swept" if name in axes_of(f) else
+               "derived" if f"derived:{name}" in f.attrs else "not a parameter of its model")
+        raise MissingData(f"{_path_of(source)}: parameter {name!r} has no single value in "
+                          f"study {f.attrs.get('study', '?')!s} (it is {how}); fix it under "
+                          f"`parameters:`")
+
+
+def require_observables(source: str | os.PathLike | h5py.File, names, purpose: str) -> None:
+    """Raises MissingData naming every observable of `names` the file does not store, for
+    `purpose` (what needs them: a figure)."""
+    with _opened(source) as f:
+        stored = str(f.attrs["observables"]).split()
+        missing = [n for n in names if n not in stored]
+        if missing:
+            raise MissingData(f"{_path_of(source)}: {purpose} needs the observable"
+                              f"{'s' if len(missing) > 1 else ''} {', '.join(missing)}, which "
+                              f"study {f.attrs.get('study', '?')!s} does not store (add "
+                              f"{'them' if len(missing) > 1 else 'it'} to `observables:`)")
+
+
+def parameter_values(source: str | os.PathLike | h5py.File, name: str) -> np.ndarray:
+    """A parameter's value at every job of the grid, in the shape of the per-job datasets: a
+    swept axis (broadcast over the others), a derived coordinate, or a value fixed for the
+    study (repeated). Raises MissingData for a name the study does not know."""
+    with _opened(source) as f:
+        names = axes_of(f)
+        zip_sweep = str(f.attrs["combine"]) == "zip" or not names
+        shape = (int(f.attrs["job_count"]),) if zip_sweep else tuple(len(f[n]) for n in names)
+        if name in names and not zip_sweep:
+            axis = names.index(name)
+            along = [1] * len(shape)
+            along[axis] = shape[axis]
+            return np.broadcast_to(f[name][...].reshape(along), shape).copy()
+        if name in names or f"derived:{name}" in f.attrs and name in f:
+            return f[name][...].reshape(shape)
+        if name in f.attrs and (f"{name}_units" in f.attrs):
+            return np.full(shape, float(f.attrs[name]))
+        if f"constant:{name}" in f.attrs:
+            return np.full(shape, float(f.attrs[f"constant:{name}"]))
+        raise MissingData(f"{_path_of(source)}: study {f.attrs.get('study', '?')!s} has no "
+                          f"parameter {name!r} (neither swept, derived, fixed nor a constant)")
+
+
+def wall_tables(source: str | os.PathLike | h5py.File) -> dict[str, dict[str, np.ndarray]]:
+    """The tables of a results file of the wall_geometry model (configs/wall_geometry.yaml):
+    table name (vertices, bonds, hinges, motors, hexagons) -> column -> values."""
+    names = ("vertices", "bonds", "hinges", "motors", "hexagons")
+    with _opened(source) as f:
+        if str(f.attrs.get("model", "")) != "wall_geometry":
+            raise MissingData(f"{_path_of(source)}: not a results file of the wall_geometry "
+                              f"model (its model is {f.attrs.get('model', '?')!s})")
+        table, count = f["table"][...].astype(int), f["count"][...]
+        columns = [c for c in f if c not in ("table", "row", "status", "series", "provenance")
+                   and isinstance(f[c], h5py.Dataset) and f[c].shape == count.shape]
+        return {names[t]: {c: f[c][k, :int(count[k, 0])] for c in columns}
+                for k, t in enumerate(table)}
+
+
+def job_parameters(source: str | os.PathLike | h5py.File, job: int) -> dict[str, float]:
+    """Every parameter value one job of the grid ran with, by name: the model's parameters
+    (fixed, swept and derived) and the study's pseudo axes. A recorded job carries them on
+    its series group; any other job's come from the file's fixed values, its axes and its
+    derived coordinates."""
+    with _opened(source) as f:
+        group = f"series/job_{job}"
+        if group in f and "job" in f[group].attrs:
+            return {k: float(v) for k, v in f[group].attrs.items() if k != "job"}
+        count = int(f.attrs["job_count"])
+        if not 0 <= job < count:
+            raise MissingData(f"{_path_of(f)}: no job {job} on the grid of {count} jobs")
+        values = {k: float(f.attrs[k]) for k in f.attrs
+                  if f"{k}_units" in f.attrs and not k.startswith("constant:")}
+        names = axes_of(f)
+        if str(f.attrs["combine"]) == "zip" or not names:
+            position = (job,)
+            values.update({n: float(f[n][job]) for n in names})
+        else:
+            position = np.unravel_index(job, tuple(len(f[n]) for n in names))
+            values.update({n: float(f[n][i]) for n, i in zip(names, position)})
+        for key in f.attrs:
+            if key.startswith("derived:") and key[len("derived:"):] in f:
+                name = key[len("derived:"):]
+                values[name] = float(f[name][tuple(int(i) for i in position)])
+        return values
+
+
 def study_text(path: str | os.PathLike) -> str:
     """The study file the results came from, verbatim (its SHA-256 is ``study_sha256``)."""
     path = _check_results_file(path)
@@ -173,11 +303,16 @@ def study_text(path: str | os.PathLike) -> str:
 
 
 def _oddsweep_binary(binary: str | os.PathLike | None) -> str:
-    """The oddsweep executable: `binary`, else $ODDSWEEP_BINARY, else `oddsweep` on the PATH."""
-    found = binary or os.environ.get("ODDSWEEP_BINARY") or shutil.which("oddsweep")
+    """The oddsweep executable: `binary`, else $ODDSWEEP_BINARY, else build/oddsweep of the
+    checkout this module lies in, else `oddsweep` on the PATH."""
+    checkout_build = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                                  "build", "oddsweep")
+    found = (binary or os.environ.get("ODDSWEEP_BINARY")
+             or (checkout_build if os.access(checkout_build, os.X_OK) else None)
+             or shutil.which("oddsweep"))
     if not found:
-        raise FileNotFoundError("no oddsweep executable: pass binary=, set ODDSWEEP_BINARY or "
-                                "put oddsweep on the PATH")
+        raise FileNotFoundError("no oddsweep executable: pass binary=, set ODDSWEEP_BINARY, "
+                                f"build {checkout_build} or put oddsweep on the PATH")
     return os.fspath(found)
 
 
@@ -186,23 +321,25 @@ def open_partial(output: str | os.PathLike,
     """The finished jobs of a running or interrupted run as the Dataset ``open_results`` gives
     for its final file, loaded: NaN (status ``not_run``) where a job has no result yet.
 
-    ``output`` is the run's results file (``oddsweep run STUDY -o OUTPUT``). While its journal
-    ``OUTPUT.journal`` exists, ``oddsweep snapshot OUTPUT -o <temporary file>`` builds a results
-    file from the journal as it stands, read-only: it takes no lock and writes nothing beside
-    the run, which goes on undisturbed; every value it holds is the one the final file will
-    hold. Once the run has finished (no journal), the final file itself is read. A snapshot
-    has no ``/threshold`` or ``/calibration`` (``read_threshold`` needs the final file), and a
+    ``output`` is the run's results file (``oddsweep run STUDY -o OUTPUT``). Once the run has
+    finished (no journal), the final file is read directly, without the executable. While its
+    journal ``OUTPUT.journal`` exists, ``oddsweep snapshot OUTPUT -o <temporary file>`` builds
+    a results file from the journal as it stands, read-only: it takes no lock and writes
+    nothing beside the run, which goes on undisturbed; every value it holds is the one the
+    final file will hold. The executable is `binary`, else $ODDSWEEP_BINARY, else
+    build/oddsweep of this checkout, else ``oddsweep`` on the PATH. A snapshot has no
+    ``/threshold`` or ``/calibration`` (``read_threshold`` needs the final file), and a
     study whose calibration is applied cannot be read before it ends.
     """
     output = os.fspath(output)
-    executable = _oddsweep_binary(binary)
 
     def finished() -> xr.Dataset:
         with open_results(output) as ds:
             return ds.load()
 
     if not os.path.exists(output + ".journal") and os.path.exists(output):
-        return finished()
+        return finished()  # read directly: no binary needed
+    executable = _oddsweep_binary(binary)
     with tempfile.TemporaryDirectory(prefix="oddsweep-snapshot-") as folder:
         snapshot = os.path.join(folder, "snapshot.h5")
         made = subprocess.run([executable, "snapshot", output, "-o", snapshot, "--quiet"],

@@ -132,20 +132,26 @@ const ParameterTable<ClimbingWheelParameters>& parameter_table() {
       ParameterTable<P>()
           .include(wheel_material_table(), &P::material)
           .add(&P::g_eff, "g_eff", 1.0, "m/s^2", non_negative,
-               "gravity in the table plane, along -y (table tilted 6 deg: 9.81 sin 6 deg ~ 1)")
+               "gravity in the table plane, along -y (table tilted 6 deg: 9.81 sin 6 deg ~ 1)",
+               "gravity in the table plane")
           .add(&P::profile_angle, "profile_angle", 5.0, "deg", within(-45.0, 45.0),
-               "angle alpha of the profile to the x axis (> 0: it rises to the right)")
+               "angle alpha of the profile to the x axis (> 0: it rises to the right)",
+               "incline angle alpha of the profile")
           .add(&P::profile_behind, "profile_behind", 0.5, "m", non_negative,
-               "length of the profile behind the wheel's start, along the incline")
+               "length of the profile behind the wheel's start, along the incline",
+               "profile length behind the start")
           .add(&P::profile_ahead, "profile_ahead", 2.0, "m", non_negative,
-               "length of the profile ahead of the wheel's start, along the incline")
+               "length of the profile ahead of the wheel's start, along the incline",
+               "profile length ahead of the start")
           .add(&P::terrain_height, "terrain_height", 0.0, "m", within(0.0, 0.2),
                "height H of the terrain's sin^2 bumps, normal to the incline (0: a straight "
-               "profile)")
+               "profile)",
+               "bump height H of the terrain")
           .add(&P::terrain_wavelength, "terrain_wavelength", 0.3, "m", non_negative,
                "distance lambda between bumps")
           .add(&P::terrain_start, "terrain_start", 0.25, "m", any_value,
-               "where the bumps begin along the incline (the wheel starts at 0)")
+               "where the bumps begin along the incline (the wheel starts at 0)",
+               "start of the bumps along the incline")
           .include(
               contact_law_table(
                   {.stiffness = 5e3,
@@ -161,7 +167,7 @@ const ParameterTable<ClimbingWheelParameters>& parameter_table() {
                    .slip_velocity = "a passive wheel creeps down at v_s atanh(tan alpha / mu)"}),
               &P::contact)
           .add(&P::window, "window", 5.0, "s", non_negative,
-               "late-time window of the speed, rates, cycle and energy terms");
+               "late-time window of the speed, rates, cycle and energy terms", "late-time window");
   return table;
 }
 
@@ -171,36 +177,47 @@ const QuantityTable<Observables>& observable_table() {
       QuantityTable<O>()
           .add(&O::speed, "speed", "m/s",
                "progress of the centre of mass along the incline per second (> 0: uphill for "
-               "profile_angle > 0)")
+               "profile_angle > 0)",
+               "speed along the incline")
           .add(&O::height_rate, "height_rate", "m/s",
-               "rise of the centre of mass against g_eff per second (table plane)")
+               "rise of the centre of mass against g_eff per second (table plane)",
+               "rise rate against g_eff")
           .add(&O::altitude_rate, "altitude_rate", "m/s",
-               "true altitude gained per second: height_rate g_eff / 9.80665")
+               "true altitude gained per second: height_rate g_eff / 9.80665",
+               "true altitude gain rate")
           .add(&O::roll_rate, "roll_rate", "rad/s",
-               "turning of the hexagon per second (< 0: clockwise)")
+               "turning of the hexagon per second (< 0: clockwise)", "rolling rate of the hexagon")
           .add(&O::amplitude, "amplitude", "rad", "window average of A = sqrt(S1^2 + S2^2)")
           .add(&O::phase_velocity, "phase_velocity", "rad/s",
                "<S1 S2' - S2 S1'> / <S1^2 + S2^2> over the window (< 0: (S1, S2) turns "
-               "clockwise)")
+               "clockwise)",
+               "phase velocity of (S1, S2)")
           .add(&O::rotation_sense, "rotation_sense", "1",
-               "+1 counter-clockwise, -1 clockwise, 0 not cycling (< 0.1 rad/s)")
+               "+1 counter-clockwise, -1 clockwise, 0 not cycling (< 0.1 rad/s)",
+               "rotation sense of (S1, S2)")
           .add(&O::motor_work, "motor_work", "J", "work of the motors over the window")
           .add(&O::damper_work, "damper_work", "J",
-               "energy dissipated by the hinge and bond dampers over the window")
+               "energy dissipated by the hinge and bond dampers over the window",
+               "work dissipated by the dampers")
           .add(&O::contact_work, "contact_work", "J",
-               "energy dissipated by the contact dashpots over the window")
+               "energy dissipated by the contact dashpots over the window",
+               "work dissipated by the contacts")
           .add(&O::friction_work, "friction_work", "J",
-               "energy dissipated by friction over the window")
+               "energy dissipated by friction over the window", "work dissipated by friction")
           .add(&O::potential_gain, "potential_gain", "J",
-               "M g_eff times the rise of the centre of mass over the window")
+               "M g_eff times the rise of the centre of mass over the window",
+               "potential energy gained")
           .add(&O::kinetic_change, "kinetic_change", "J",
-               "change of the kinetic energy over the window")
+               "change of the kinetic energy over the window", "change of kinetic energy")
           .add(&O::elastic_change, "elastic_change", "J",
-               "change of the bond, hinge and contact energy over the window")
+               "change of the bond, hinge and contact energy over the window",
+               "change of elastic energy")
           .add(&O::energy_residual, "energy_residual", "J",
-               "motor work - dissipations - potential gain - kinetic and elastic changes (0)")
+               "motor work - dissipations - potential gain - kinetic and elastic changes (0)",
+               "energy balance residual")
           .add(&O::contacts, "contacts", "1",
-               "window average of the number of vertices touching the profile")
+               "window average of the number of vertices touching the profile",
+               "mean vertices in contact")
           .add(&O::max_bond_strain, "max_bond_strain", "1",
                "largest |l/a - 1| of a bond over the run");
   return table;
@@ -535,10 +552,15 @@ ModelInfo climbing_wheel_info() {
   info.parameters = parameter_table().specs();
   info.observables = observable_table().specs();
   info.series = {
-      {"centre", "m", "centre of mass (x, y)", 2},
-      {"shear", "rad", "shear modes (S1, S2)", 2},
+      {"centre", "m", "centre of mass (x, y)", 2, {"x", "y"}},
+      {"shear", "rad", "shear modes (S1, S2)", 2, {"S1", "S2"}},
       {"phase", "rad", "phase of the cycle atan2(S2, S1)", 1},
-      {"orientation", "rad", "orientation of the hexagon relative to its start, in (-pi, pi]", 1},
+      {"orientation",
+       "rad",
+       "orientation of the hexagon relative to its start, in (-pi, pi]",
+       1,
+       {},
+       "orientation of the hexagon"},
   };
   info.stiff = true;  // stiff bars and contacts
   info.integrator.method = Method::cvode_bdf;

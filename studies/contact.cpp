@@ -109,16 +109,20 @@ ParameterTable<ContactLaw> contact_law_table(const ContactLaw& defaults,
   using P = ContactLaw;
   return ParameterTable<P>()
       .add(&P::stiffness, "contact_stiffness", defaults.stiffness, "N/m", non_negative,
-           with_note("k_c: normal contact stiffness per vertex", notes.stiffness))
+           with_note("k_c: normal contact stiffness per vertex", notes.stiffness),
+           "contact stiffness k_c")
       .add(&P::damping, "contact_damping", defaults.damping, "N s/m", non_negative,
-           with_note("c_c: normal contact damping per vertex", notes.damping))
+           with_note("c_c: normal contact damping per vertex", notes.damping),
+           "contact damping c_c")
       .add(&P::smoothing, "contact_smoothing", defaults.smoothing, "m", positive,
-           with_note("eps: penetration over which the contact force switches on", notes.smoothing))
+           with_note("eps: penetration over which the contact force switches on", notes.smoothing),
+           "contact smoothing eps")
       .add(&P::friction, "friction", defaults.friction, "1", non_negative,
-           with_note("mu: Coulomb friction coefficient", notes.friction))
+           with_note("mu: Coulomb friction coefficient", notes.friction), "friction coefficient mu")
       .add(&P::slip_velocity, "slip_velocity", defaults.slip_velocity, "m/s", positive,
            with_note("v_s: slip speed of the tanh-regularised friction (tanh(1) mu N at v_s)",
-                     notes.slip_velocity));
+                     notes.slip_velocity),
+           "friction slip speed v_s");
 }
 
 void validate(const Environment& env) {

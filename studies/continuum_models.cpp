@@ -116,20 +116,24 @@ const ParameterTable<ChainParameters>& chain_parameters() {
   static const ParameterTable<P> table =
       ParameterTable<P>()
           .add(&P::N, "N", 12, "1", at_least(1),
-               "number of unit cells, N = L/a (default: the ring projectile's)")
+               "number of unit cells, N = L/a (default: the ring projectile's)",
+               "number of unit cells N")
           .add(&P::a, "a", hardware::kArm, "m", positive, "cell (arm) length")
           .add(&P::m, "vertex_mass", hardware::kVertexMass, "kg", positive, "vertex mass")
           .add(&P::kappa, "kappa", projectile_fit::kHingeStiffness, "N m/rad", positive,
-               "hinge bending stiffness (the paper's projectile fit)")
+               "hinge bending stiffness (the paper's projectile fit)",
+               "hinge bending stiffness kappa")
           .add(&P::Gamma, "Gamma", projectile_fit::kHingeDamping, "N m s/rad", non_negative,
-               "hinge damping (the paper's projectile fit)")
+               "hinge damping (the paper's projectile fit)", "hinge damping Gamma")
           .add(&P::kappa_a, "kappa_a", 9.9e-3, "N m/rad", any_value,
                "odd stiffness of Eq. (M1) (+: the amplified wave travels towards increasing "
-               "hinge index, counter-clockwise on a ring)")
+               "hinge index, counter-clockwise on a ring)",
+               "odd stiffness kappa^a")
           .add(&P::q_tilde, "q_tilde", 4 * kPi, "1", any_value,
-               "dimensionless wavenumber q L of the omega_* observables (4 pi: second harmonic)")
+               "dimensionless wavenumber q L of the omega_* observables (4 pi: second harmonic)",
+               "dimensionless wavenumber q L")
           .add(&P::t_c, "t_c", 1.0, "s", non_negative,
-               "time scale of the flux exponent (default: Eq. (M17)'s)");
+               "time scale of the flux exponent (default: Eq. (M17)'s)", "flux time scale t_c");
   return table;
 }
 
@@ -139,7 +143,7 @@ const QuantityTable<ChainObservables>& chain_observables() {
       QuantityTable<O>()
           .add(&O::omega_plus_re, "omega_plus_re", "rad/s", "Re omega_+ at q_tilde")
           .add(&O::omega_plus_im, "omega_plus_im", "1/s",
-               "Im omega_+ at q_tilde (growth rate of that branch)")
+               "Im omega_+ at q_tilde (growth rate of that branch)", "Im omega_+ at q_tilde")
           .add(&O::omega_minus_re, "omega_minus_re", "rad/s", "Re omega_- at q_tilde")
           .add(&O::omega_minus_im, "omega_minus_im", "1/s", "Im omega_- at q_tilde")
           .add(&O::omega_tilde_plus_re, "omega_tilde_plus_re", "1",
@@ -148,16 +152,18 @@ const QuantityTable<ChainObservables>& chain_observables() {
           .add(&O::omega_tilde_minus_re, "omega_tilde_minus_re", "1", "Re omega~_-")
           .add(&O::omega_tilde_minus_im, "omega_tilde_minus_im", "1", "Im omega~_-")
           .add(&O::growth_rate, "growth_rate", "1/s",
-               "max Im omega at q~ = sgn(kappa~_a) 4 pi (Eq. (M14))")
+               "max Im omega at q~ = sgn(kappa~_a) 4 pi (Eq. (M14))", "growth rate max Im omega")
           .add(&O::phase_rate, "phase_rate", "rad/s",
-               "d phi/dt, phi = atan2(S2, S1), of the dominant second-harmonic mode")
+               "d phi/dt, phi = atan2(S2, S1), of the dominant second-harmonic mode",
+               "phase rate d phi/dt")
           .add(&O::flux, "flux", "rad/s",
-               "Psi = phase_rate exp(growth_rate t_c) (Eq. (M17) theory line)")
+               "Psi = phase_rate exp(growth_rate t_c) (Eq. (M17) theory line)", "flux Psi (theory)")
           .add(&O::kappa_a_tilde, "kappa_a_tilde", "1", "kappa_a / (N kappa)")
           .add(&O::Gamma_tilde, "Gamma_tilde", "1", "Gamma / (N^2 a sqrt(kappa m))")
           .add(&O::omega_0, "omega_0", "rad/s", "sqrt(kappa / (m a^2)) / N^2")
           .add(&O::kappa_a_threshold, "kappa_a_threshold", "N m/rad",
-               "|kappa_a| where growth_rate = 0: 2 pi Gamma sqrt(kappa/m) / (N a)");
+               "|kappa_a| where growth_rate = 0: 2 pi Gamma sqrt(kappa/m) / (N a)",
+               "threshold |kappa^a|");
   return table;
 }
 
@@ -232,9 +238,9 @@ const QuantityTable<ModuliObservables>& moduli_observables() {
           .add(&O::nu, "nu", "1", "Poisson ratio, Eq. (M32)")
           .add(&O::nu_o, "nu_o", "1", "odd ratio, Eq. (M33)")
           .add(&O::E_incompressible, "E_incompressible", "N/m",
-               "B -> infinity limit of E: 4 mu (1 + (K_o/mu)^2)")
+               "B -> infinity limit of E: 4 mu (1 + (K_o/mu)^2)", "incompressible limit of E")
           .add(&O::nu_o_incompressible, "nu_o_incompressible", "1",
-               "B -> infinity limit of nu_o: K_o / mu (nu -> 1)");
+               "B -> infinity limit of nu_o: K_o / mu (nu -> 1)", "incompressible limit of nu_o");
   return table;
 }
 
@@ -264,7 +270,8 @@ const ParameterTable<RayleighParameters>& rayleigh_parameters() {
   using P = RayleighParameters;
   static const ParameterTable<P> table = ParameterTable<P>().add(
       &P::nu_o, "nu_o", 0.2, "1", within(-1, 1),
-      "odd ratio (nu = 1 fixed: the paper's incompressible limit, where Eq. (M62)/2 hold)");
+      "odd ratio (nu = 1 fixed: the paper's incompressible limit, where Eq. (M62)/2 hold)",
+      "odd ratio nu_o");
   return table;
 }
 
@@ -273,12 +280,13 @@ const QuantityTable<RayleighObservables>& rayleigh_observables() {
   static const QuantityTable<O> table =
       QuantityTable<O>()
           .add(&O::k_right_re, "k_right_re", "1",
-               "Re k~_x of the right-travelling wave (Eq. (M63))")
+               "Re k~_x of the right-travelling wave (Eq. (M63))", "Re k_x, right-travelling wave")
           .add(&O::k_right_im, "k_right_im", "1", "Im k~_x of the right-travelling wave")
-          .add(&O::k_left_re, "k_left_re", "1", "Re k~_x of the left-travelling wave (Eq. (M62))")
+          .add(&O::k_left_re, "k_left_re", "1", "Re k~_x of the left-travelling wave (Eq. (M62))",
+               "Re k_x, left-travelling wave")
           .add(&O::k_left_im, "k_left_im", "1", "Im k~_x of the left-travelling wave")
-          .add(&O::q_x, "q_x", "1",
-               "q~_x = -Im k~_x = q_x sqrt(E/(rho omega^2)): |u| ~ exp(q_x x)");
+          .add(&O::q_x, "q_x", "1", "q~_x = -Im k~_x = q_x sqrt(E/(rho omega^2)): |u| ~ exp(q_x x)",
+               "decay rate q_x into the bulk");
   return table;
 }
 
@@ -309,11 +317,12 @@ const ParameterTable<continuum::PointForce>& load_parameters() {
   static const ParameterTable<P> table =
       ParameterTable<P>()
           .add(&P::E, "E", 10, "N/m", positive,
-               "2D Young's modulus (illustrative; u scales as F/E)")
+               "2D Young's modulus (illustrative; u scales as F/E)", "2D Young's modulus E")
           .add(&P::nu, "nu", 1, "1", within(-1, 1),
-               "Poisson ratio (1: incompressible, the paper's case)")
+               "Poisson ratio (1: incompressible, the paper's case)", "Poisson ratio nu")
           .add(&P::nu_o, "nu_o", 0.2, "1", any_value, "odd ratio (default: the paper's Fig. 3f)")
-          .add(&P::F, "F", 1, "N", any_value, "force, > 0 pushing into the half plane y < 0");
+          .add(&P::F, "F", 1, "N", any_value, "force, > 0 pushing into the half plane y < 0",
+               "point force F");
   return table;
 }
 
@@ -323,9 +332,11 @@ const ParameterTable<PointForceParameters>& point_force_parameters() {
       ParameterTable<P>()
           .include(load_parameters(), &P::load)
           .add(&P::r, "r", 0.1, "m", positive,
-               "distance from the point of contact (and the contact half-width of contact_tilt)")
+               "distance from the point of contact (and the contact half-width of contact_tilt)",
+               "distance r from the contact")
           .add(&P::phi, "phi", 0, "rad", within(-kPi / 2, kPi / 2),
-               "angle from the force direction -y towards +x: x = r sin phi, y = -r cos phi");
+               "angle from the force direction -y towards +x: x = r sin phi, y = -r cos phi",
+               "angle phi from the force");
   return table;
 }
 
@@ -335,13 +346,15 @@ const QuantityTable<PointForceObservables>& point_force_observables() {
       QuantityTable<O>()
           .add(&O::u_x, "u_x", "m", "horizontal displacement at (r, phi)")
           .add(&O::u_y, "u_y", "m",
-               "vertical displacement at (r, phi), Eq. (5) (log r as log(r / 1 m))")
+               "vertical displacement at (r, phi), Eq. (5) (log r as log(r / 1 m))",
+               "vertical displacement u_y")
           .add(&O::slope, "slope", "1", "d u_y / d x at (r, phi)")
           .add(&O::contact_tilt, "contact_tilt", "1",
-               "(u_y(r, pi/2) - u_y(r, -pi/2)) / (2 r) = nu_o F / (E r)")
+               "(u_y(r, pi/2) - u_y(r, -pi/2)) / (2 r) = nu_o F / (E r)", "tilt of the contact")
           .add(&O::alpha_specular, "alpha_specular", "rad",
                "-2 atan(contact_tilt): specular bounce angle from the vertical, + towards +x "
-               "(its sign is the steering prediction)");
+               "(its sign is the steering prediction)",
+               "specular bounce angle");
   return table;
 }
 

@@ -220,36 +220,44 @@ const QuantityTable<Observables>& observable_table() {
   static const QuantityTable<O> table =
       QuantityTable<O>()
           .add(&O::amplitude, "amplitude", "rad",
-               "average of A = sqrt(S1^2 + S2^2) over the late whole cycles")
+               "average of A = sqrt(S1^2 + S2^2) over the late whole cycles", "shear amplitude A")
           .add(&O::amplitude_variation, "amplitude_variation", "1",
                "(max - min)/average of A over the window")
           .add(&O::phase_velocity, "phase_velocity", "rad/s",
                "average dphi/dt of (S1, S2) over the late whole cycles, signed (< 0: "
-               "clockwise); NaN at rest")
+               "clockwise); NaN at rest",
+               "phase velocity of (S1, S2)")
           .add(&O::period, "period", "s",
-               "mean time between S2 crossings (one per turn); NaN at rest")
+               "mean time between S2 crossings (one per turn); NaN at rest", "cycle period")
           .add(&O::rotation_sense, "rotation_sense", "1",
-               "+1 counter-clockwise, -1 clockwise in (S1, S2), 0 at rest")
+               "+1 counter-clockwise, -1 clockwise in (S1, S2), 0 at rest",
+               "rotation sense of (S1, S2)")
           .add(&O::breathing_mean, "breathing_mean", "rad",
-               "average of the breathing mode B over the late whole cycles")
+               "average of the breathing mode B over the late whole cycles",
+               "mean breathing mode B")
           .add(&O::breathing_amplitude, "breathing_amplitude", "rad",
                "(max - min)/2 of B over the window")
-          .add(&O::motor_work, "motor_work", "J", "work of the motors per cycle; NaN at rest")
+          .add(&O::motor_work, "motor_work", "J", "work of the motors per cycle; NaN at rest",
+               "motor work per cycle")
           .add(&O::dissipated_work, "dissipated_work", "J",
-               "energy dissipated by the dampers per cycle; NaN at rest")
+               "energy dissipated by the dampers per cycle; NaN at rest",
+               "dissipated work per cycle")
           .add(&O::energy_change, "energy_change", "J",
-               "change of the energy per cycle (= motor_work - dissipated_work); NaN at rest")
+               "change of the energy per cycle (= motor_work - dissipated_work); NaN at rest",
+               "energy change per cycle")
           .add(&O::saturated_fraction, "saturated_fraction", "1",
-               "late-time average fraction of the motors at their saturation torque")
+               "late-time average fraction of the motors at their saturation torque",
+               "fraction of saturated motors")
           .add(&O::max_bond_strain, "max_bond_strain", "1",
                "largest |l/a - 1| of a bond over the run")
           .add(&O::regime, "regime", "1",
-               "0 rest, 1 limit cycle, 2 transient (not settled by t_end)")
+               "0 rest, 1 limit cycle, 2 transient (not settled by t_end)",
+               "regime (0 rest, 1 cycle, 2 transient)")
           .add(&O::linear_growth_rate, "linear_growth_rate", "1/s",
-               "Re lambda of the amplified shear wave at rest")
+               "Re lambda of the amplified shear wave at rest", "linear growth rate at rest")
           .add(&O::linear_frequency, "linear_frequency", "rad/s", "Im lambda of that wave")
           .add(&O::fitted_growth_rate, "fitted_growth_rate", "1/s",
-               "growth rate of A fitted to the simulated linear motion")
+               "growth rate of A fitted to the simulated linear motion", "fitted growth rate of A")
           .add(&O::fitted_frequency, "fitted_frequency", "rad/s",
                "|dphi/dt| averaged over the same fit");
   return table;
@@ -262,22 +270,29 @@ const ParameterTable<HexagonWheelParameters>& parameter_table() {
           .include(wheel_material_table(), &P::material)
           .add(&P::poke_shape, "poke_shape", 0.0, "1", within(0.0, 2.0),
                "initial displacement: 0 shear (S1, S2) = A (cos, sin) of poke_angle, 1 "
-               "dtheta_1 = A, 2 breathing B = A")
+               "dtheta_1 = A, 2 breathing B = A",
+               "initial displacement shape")
           .add(&P::poke_amplitude, "poke_amplitude", 0.05, "rad", within(0.0, 1.0),
                "amplitude A of the initial displacement")
           .add(&P::poke_angle, "poke_angle", 0.0, "rad", any_value,
-               "direction alpha of the shear displacement and of the shear rate in (S1, S2)")
+               "direction alpha of the shear displacement and of the shear rate in (S1, S2)",
+               "direction of the initial shear")
           .add(&P::poke_rate, "poke_rate", 0.0, "rad/s", any_value,
-               "initial shear rate (S1', S2') = poke_rate (cos, sin) of poke_angle")
+               "initial shear rate (S1', S2') = poke_rate (cos, sin) of poke_angle",
+               "initial shear rate")
           .add(&P::window, "window", 3.0, "s", non_negative,
-               "late-time window of the amplitude, phase velocity, breathing, work and regime")
+               "late-time window of the amplitude, phase velocity, breathing, work and regime",
+               "late-time window")
           .add(&P::fit_span, "fit_span", 1.0, "s", non_negative,
-               "span of the growth-rate fit (the linear stretch must last twice as long)")
+               "span of the growth-rate fit (the linear stretch must last twice as long)",
+               "span of the growth-rate fit")
           .add(&P::fit_floor, "fit_floor", 1e-5, "rad", non_negative,
                "smallest shear amplitude A used by the fit (keep it >> rtol: positions are "
-               "absolute)")
+               "absolute)",
+               "smallest amplitude of the fit")
           .add(&P::fit_ceiling, "fit_ceiling", 1e-2, "rad", non_negative,
-               "largest shear amplitude A used by the fit (the hexagon's geometry is nonlinear)");
+               "largest shear amplitude A used by the fit (the hexagon's geometry is nonlinear)",
+               "largest amplitude of the fit");
   return table;
 }
 
@@ -581,19 +596,23 @@ const ParameterTable<WheelMaterial>& wheel_material_table() {
                "hinge bending stiffness (calibrated)")
           .add(&P::kappa_a, "kappa_a", 30e-3, "N m/rad", any_value,
                "odd stiffness of the motors, Eq. (M1) (+: waves run counter-clockwise around "
-               "the ring, (S1, S2) turns clockwise)")
+               "the ring, (S1, S2) turns clockwise)",
+               "odd stiffness kappa^a")
           .add(&P::tau_max, "tau_max", kMotorSaturation, "N m", non_negative,
                "motor saturation torque (calibrated)")
           .add(&P::Gamma, "Gamma", damping, "N m s/rad", non_negative,
                "hinge damping sqrt(I kappa)/Q: the hardware's Q of the free block's symmetric "
-               "mode, I = 7/8 m a^2 (the clamped arm's I = m a^2 gives a larger Gamma)")
+               "mode, I = 7/8 m a^2 (the clamped arm's I = m a^2 gives a larger Gamma)",
+               "hinge damping Gamma")
           .add(&P::m, "vertex_mass", kVertexMass, "kg", positive, "vertex mass (hardware)")
           .add(&P::a, "a", kArm, "m", positive, "bond length (hardware)")
           .add(&P::bond_stiffness, "bond_stiffness", 1e5, "N/m", positive,
-               "bond stiffness: the paper's rigid bars as a large k (k a^2/kappa >> 1)")
+               "bond stiffness: the paper's rigid bars as a large k (k a^2/kappa >> 1)",
+               "bond stiffness k")
           .add(&P::bond_damping_ratio, "bond_damping_ratio", 1.0, "1", non_negative,
                "damping of the bonds, c_b = ratio sqrt(2 k m): 1 damps a bond between two "
-               "vertices critically (rigid bars do not ring)");
+               "vertices critically (rigid bars do not ring)",
+               "bond damping ratio");
   return table;
 }
 
@@ -886,9 +905,13 @@ ModelInfo hexagon_wheel_info() {
   info.parameters = parameter_table().specs();
   info.observables = observable_table().specs();
   info.series = {
-      {"shear", "rad", "shear modes (S1, S2)", 2},
+      {"shear", "rad", "shear modes (S1, S2)", 2, {"S1", "S2"}},
       {"breathing", "rad", "breathing mode B", 1},
-      {"dtheta", "rad", "hinge deviations dtheta_1..dtheta_6", 6},
+      {"dtheta",
+       "rad",
+       "hinge deviations dtheta_1..dtheta_6",
+       6,
+       {"dtheta_1", "dtheta_2", "dtheta_3", "dtheta_4", "dtheta_5", "dtheta_6"}},
   };
   info.events = {
       {"shear_crossing", -1, false, "S2 falls through 0: once per turn of (S1, S2)"},

@@ -209,10 +209,12 @@ const ParameterTable<WallShape>& wall_shape_table() {
       ParameterTable<P>()
           .add(&P::rows, "rows", s.rows, "1", within(1, 200), "rows of hexagons, bottom row first")
           .add(&P::columns, "columns", s.columns, "1", within(2, 200),
-               "hexagons in the even rows (odd rows: columns - 1); width sqrt(3) a columns")
+               "hexagons in the even rows (odd rows: columns - 1); width sqrt(3) a columns",
+               "hexagons per even row")
           .add(&P::motors, "motors", s.motors,
                "1: odd motors on the mirror-invariant colour class of hexagons; 0: a passive "
-               "wall");
+               "wall",
+               "odd motors on (1) or passive (0)");
   return table;
 }
 
@@ -225,17 +227,18 @@ const ParameterTable<WallMaterial>& wall_material_table() {
           .add(&P::vertex_mass, "vertex_mass", m.vertex_mass, "kg", positive,
                "mass of a vertex (hardware)")
           .add(&P::kappa, "kappa", m.kappa, "N m/rad", non_negative,
-               "passive hinge stiffness of every hinge (calibrated)")
+               "passive hinge stiffness of every hinge (calibrated)", "hinge stiffness kappa")
           .add(&P::Gamma, "Gamma", m.Gamma, "N m s/rad", non_negative,
-               "hinge damping: sqrt(m a^2 kappa)/Q with the hardware's Q")
+               "hinge damping: sqrt(m a^2 kappa)/Q with the hardware's Q", "hinge damping Gamma")
           .add(&P::tau_max, "tau_max", m.tau_max, "N m", non_negative,
                "motor saturation torque (calibrated)")
           .add(&P::kappa_a, "kappa_a", m.kappa_a, "N m/rad", any_value,
-               "odd stiffness of the powered hinges, Eq. (M1) (experiments: -22e-3 .. 22e-3)")
+               "odd stiffness of the powered hinges, Eq. (M1) (experiments: -22e-3 .. 22e-3)",
+               "odd stiffness kappa^a")
           .add(&P::bond_stiffness, "bond_stiffness", m.bond_stiffness, "N/m", non_negative,
-               "bar stiffness k standing in for rigid bars (k a^2/kappa >> 1)")
+               "bar stiffness k standing in for rigid bars (k a^2/kappa >> 1)", "bar stiffness k")
           .add(&P::bond_damping, "bond_damping", m.bond_damping, "N s/m", non_negative,
-               "dashpot along each bar: damps the bar-stretching modes only");
+               "dashpot along each bar: damps the bar-stretching modes only", "bar damping");
   return table;
 }
 
@@ -274,11 +277,12 @@ const ParameterTable<GeometryParameters>& geometry_parameters() {
           .include(wall_shape_table(), &P::shape)
           .add(&P::a, "a", hardware::kArm, "m", non_negative, "bond (bar) length")
           .add(&P::anchor_bottom, "anchor_bottom", true,
-               "1: the lowest vertices are anchored (both coordinates)")
+               "1: the lowest vertices are anchored (both coordinates)", "lowest vertices anchored")
           .add(&P::table, "table", 0, "1", within(0, 4),
-               "0 vertices, 1 bonds, 2 hinges, 3 motors, 4 hexagons")
+               "0 vertices, 1 bonds, 2 hinges, 3 motors, 4 hexagons",
+               "table (vertices .. hexagons)")
           .add(&P::row, "row", 0, "1", non_negative,
-               "row of the table (past its end: NaN, see count)");
+               "row of the table (past its end: NaN, see count)", "row of the table");
   return table;
 }
 
@@ -287,25 +291,33 @@ const QuantityTable<TableRow>& geometry_observables() {
   static const QuantityTable<O> table =
       QuantityTable<O>()
           .add(&O::count, "count", "1", "number of rows of the chosen table")
-          .add(&O::x, "x", "m", "vertex rest x (table 0) or hexagon centre x (table 4)")
-          .add(&O::y, "y", "m", "vertex rest y (table 0) or hexagon centre y (table 4)")
-          .add(&O::fixed_x, "fixed_x", "1", "1 if the vertex's x is anchored (table 0)")
-          .add(&O::fixed_y, "fixed_y", "1", "1 if the vertex's y is anchored (table 0)")
+          .add(&O::x, "x", "m", "vertex rest x (table 0) or hexagon centre x (table 4)", "rest x")
+          .add(&O::y, "y", "m", "vertex rest y (table 0) or hexagon centre y (table 4)", "rest y")
+          .add(&O::fixed_x, "fixed_x", "1", "1 if the vertex's x is anchored (table 0)",
+               "x anchored")
+          .add(&O::fixed_y, "fixed_y", "1", "1 if the vertex's y is anchored (table 0)",
+               "y anchored")
           .add(&O::mass, "mass", "kg", "vertex mass (table 0)")
           .add(&O::radius, "radius", "m", "vertex contact radius (table 0)")
-          .add(&O::i, "i", "1", "first vertex of a bond, previous arm end of a hinge (tables 1, 2)")
+          .add(&O::i, "i", "1", "first vertex of a bond, previous arm end of a hinge (tables 1, 2)",
+               "first vertex")
           .add(&O::j, "j", "1",
-               "second vertex of a bond, apex of a hinge or the powered vertex (tables 1-3)")
+               "second vertex of a bond, apex of a hinge or the powered vertex (tables 1-3)",
+               "second vertex")
           .add(&O::l, "l", "1", "next arm end of a hinge (table 2)")
           .add(&O::rest, "rest", "m or rad",
-               "bond rest length (table 1, m) or hinge rest angle (table 2, rad)")
+               "bond rest length (table 1, m) or hinge rest angle (table 2, rad)",
+               "rest length or rest angle")
           .add(&O::ring, "ring", "1",
-               "motor ring of a hinge, motor or hexagon, -1 if passive (tables 2-4)")
+               "motor ring of a hinge, motor or hexagon, -1 if passive (tables 2-4)",
+               "motor ring (-1: passive)")
           .add(&O::position, "position", "1",
-               "place of the hinge in its ring's order of Eq. (M1), from 0 (tables 2, 3)")
+               "place of the hinge in its ring's order of Eq. (M1), from 0 (tables 2, 3)",
+               "place in the motor ring")
           .add(&O::hinge, "hinge", "1", "hinge index of a motor (table 3)")
           .add(&O::colour, "colour", "1",
-               "colour class of the hexagon in the 3-colouring (table 4)");
+               "colour class of the hexagon in the 3-colouring (table 4)",
+               "colour class of the hexagon");
   return table;
 }
 

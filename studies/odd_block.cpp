@@ -130,28 +130,33 @@ const ParameterTable<OddBlockParameters>& parameter_table() {
           .add(&P::tau_max, "tau_max", hardware::kMotorSaturation, "N m", positive,
                "motor saturation torque (calibrated)")
           .add(&P::inertia, "I", hardware::kHingeInertia, "kg m^2", positive,
-               "moment of inertia of a hinge: m a^2 of the hardware")
+               "moment of inertia of a hinge: m a^2 of the hardware", "hinge moment of inertia I")
           .add(&P::gamma, "Gamma",
                std::sqrt(hardware::kHingeInertia * hardware::kHingeStiffness) / hardware::kQuality,
                "N m s/rad", non_negative,
-               "angular damping: sqrt(I kappa)/Q with the hardware's quality factor Q")
+               "angular damping: sqrt(I kappa)/Q with the hardware's quality factor Q",
+               "angular damping Gamma")
           .add(&P::kappa_a, "kappa_a", 20e-3, "N m/rad", any_value,
                "odd stiffness of the motor feedback (+: counter-clockwise, Eq. (1)); "
-               "xi = kappa_a/Gamma*sqrt(I/kappa)")
+               "xi = kappa_a/Gamma*sqrt(I/kappa)",
+               "odd stiffness kappa^a")
           .add(&P::z0, "z0", 0.05, "rad", non_negative, "initial displacement |z(0)|")
           .add(&P::z0_angle, "z0_angle", 0.0, "rad", any_value,
-               "direction of z(0) in the (dtheta1, dtheta2) plane")
+               "direction of z(0) in the (dtheta1, dtheta2) plane", "direction of z(0)")
           .add(&P::v0, "v0", 0.0, "rad/s", non_negative, "initial angular speed |z'(0)|")
           .add(&P::v0_angle, "v0_angle", 0.0, "rad", any_value,
-               "direction of z'(0) in the (dtheta1', dtheta2') plane")
+               "direction of z'(0) in the (dtheta1', dtheta2') plane", "direction of z'(0)")
           .add(&P::window_periods, "window_periods", 5.0, "1", at_least(1.0),
                "late-time window of amplitude, frequency, sense, regime, in natural periods "
-               "2 pi sqrt(I/kappa)")
+               "2 pi sqrt(I/kappa)",
+               "late-time window (natural periods)")
           .add(&P::fit_periods, "fit_periods", 10.0, "1", at_least(1.0),
-               "span of the fitted-growth-rate window of linear motion, in natural periods")
+               "span of the fitted-growth-rate window of linear motion, in natural periods",
+               "fit span (natural periods)")
           .add(&P::fit_floor, "fit_floor", 1e-6, "rad", non_negative,
                "smallest energy amplitude sqrt(|z|^2 + |z'|^2 I/kappa) used by the fit (keep it "
-               ">> atol)");
+               ">> atol)",
+               "smallest amplitude of the fit");
   return table;
 }
 
@@ -160,22 +165,26 @@ const QuantityTable<Observables>& observable_table() {
   static const QuantityTable<O> table =
       QuantityTable<O>()
           .add(&O::amplitude, "amplitude", "rad",
-               "late-time average of |z| over the last window_periods")
+               "late-time average of |z| over the last window_periods", "amplitude |z|")
           .add(&O::amplitude_variation, "amplitude_variation", "1",
-               "(max - min)/average of |z| over the late window")
+               "(max - min)/average of |z| over the late window", "relative variation of |z|")
           .add(&O::frequency, "frequency", "rad/s",
-               "late-time average angular velocity of z, magnitude; NaN at rest")
+               "late-time average angular velocity of z, magnitude; NaN at rest",
+               "angular frequency")
           .add(&O::rotation_sense, "rotation_sense", "1",
-               "+1 counter-clockwise, -1 clockwise, 0 at rest")
+               "+1 counter-clockwise, -1 clockwise, 0 at rest", "rotation sense")
           .add(&O::regime, "regime", "1",
-               "0 rest, 1 limit cycle, 2 transient (not settled by t_end)")
+               "0 rest, 1 limit cycle, 2 transient (not settled by t_end)",
+               "regime (0 rest, 1 cycle, 2 transient)")
           .add(&O::linear_growth_rate, "linear_growth_rate", "1/s",
-               "Re of the leading root of I s^2 + Gamma s + kappa - i kappa_a")
+               "Re of the leading root of I s^2 + Gamma s + kappa - i kappa_a",
+               "linear growth rate")
           .add(&O::linear_frequency, "linear_frequency", "rad/s", "|Im| of that root")
           .add(&O::fitted_growth_rate, "fitted_growth_rate", "1/s",
-               "growth rate fitted to the simulated linear motion (one-step map least squares)")
+               "growth rate fitted to the simulated linear motion (one-step map least squares)",
+               "fitted growth rate")
           .add(&O::fitted_frequency, "fitted_frequency", "rad/s",
-               "angular frequency of the same fitted mode");
+               "angular frequency of the same fitted mode", "fitted angular frequency");
   return table;
 }
 
@@ -419,8 +428,13 @@ ModelInfo odd_block_info() {
   info.parameters = parameter_table().specs();
   info.observables = observable_table().specs();
   info.series = {
-      {"z", "rad", "hinge angles (dtheta1, dtheta2)", 2},
-      {"dz_dt", "rad/s", "hinge angular velocities (dtheta1', dtheta2')", 2},
+      {"z", "rad", "hinge angles (dtheta1, dtheta2)", 2, {"dtheta1", "dtheta2"}},
+      {"dz_dt",
+       "rad/s",
+       "hinge angular velocities (dtheta1', dtheta2')",
+       2,
+       {"dtheta1'", "dtheta2'"},
+       "hinge angular velocities"},
   };
   info.integrator.method = Method::automatic;  // non-stiff, 4 unknowns: odeint_dopri5
   info.integrator.rtol = 1e-9;

@@ -639,13 +639,16 @@ const ParameterTable<CompressionSettings>& compression_parameters() {
   static const ParameterTable<P> table =
       ParameterTable<P>()
           .add(&P::max_strain, "max_strain", d.max_strain, "1", within(0, 0.5),
-               "largest |imposed strain| dy_top/H of the compression (and of the tension)")
+               "largest |imposed strain| dy_top/H of the compression (and of the tension)",
+               "largest imposed strain")
           .add(&P::steps, "steps", d.steps, "1", within(1, 1000),
-               "quasistatic steps on each side of u_yy = 0")
+               "quasistatic steps on each side of u_yy = 0", "quasistatic steps per side")
           .add(&P::fit_degree, "fit_degree", d.fit_degree, "1", within(1, 10),
-               "degree of the polynomial fits whose slope at u_yy = 0 is reported")
+               "degree of the polynomial fits whose slope at u_yy = 0 is reported",
+               "degree of the polynomial fit")
           .add(&P::force_tolerance, "force_tolerance", d.force_tolerance, "N", non_negative,
-               "force balance: largest |force| on a free coordinate at the end of each step")
+               "force balance: largest |force| on a free coordinate at the end of each step",
+               "force balance tolerance")
           .add(&P::max_iterations, "max_iterations", d.max_iterations, "1", within(1, 1000),
                "Newton iterations allowed per step");
   return table;
@@ -660,7 +663,8 @@ const ParameterTable<OddRatioParameters>& odd_ratio_parameters() {
           .add(&P::tangent_only, "tangent_only", false,
                "1: only the exact tangents at rest (the *_linear observables, one linear solve "
                "per row constraint; the rest NaN): large walls, whose dense relaxation spectrum "
-               "costs O(n^3)");
+               "costs O(n^3)",
+               "exact tangents only");
   return table;
 }
 
@@ -669,28 +673,33 @@ const QuantityTable<OddRatioObservables>& odd_ratio_observables() {
   static const QuantityTable<O> table =
       QuantityTable<O>()
           .add(&O::nu_o, "nu_o", "1",
-               "odd ratio -d u_xy/d u_yy at u_yy = 0 (polynomial fit, sliding rows)")
+               "odd ratio -d u_xy/d u_yy at u_yy = 0 (polynomial fit, sliding rows)",
+               "odd ratio nu_o")
           .add(&O::nu, "nu", "1",
-               "Poisson ratio -d u_xx/d u_yy at u_yy = 0 (polynomial fit, sliding rows)")
+               "Poisson ratio -d u_xx/d u_yy at u_yy = 0 (polynomial fit, sliding rows)",
+               "Poisson ratio nu")
           .add(&O::E, "E", "N/m",
-               "Young's modulus d sigma_yy/d u_yy at u_yy = 0 (fit, sliding rows)")
+               "Young's modulus d sigma_yy/d u_yy at u_yy = 0 (fit, sliding rows)",
+               "Young's modulus E")
           .add(&O::K_o, "K_o", "N/m",
-               "odd modulus d sigma_xy/d u_yy at u_yy = 0 (fit, clamped rows)")
+               "odd modulus d sigma_xy/d u_yy at u_yy = 0 (fit, clamped rows)", "odd modulus K_o")
           .add(&O::nu_o_linear, "nu_o_linear", "1", "nu_o from the exact tangent at rest")
           .add(&O::nu_linear, "nu_linear", "1", "nu from the exact tangent at rest")
           .add(&O::E_linear, "E_linear", "N/m", "E from the exact tangent at rest")
           .add(&O::K_o_linear, "K_o_linear", "N/m",
-               "K_o from the exact tangent at rest (clamped rows)")
+               "K_o from the exact tangent at rest (clamped rows)",
+               "odd modulus K_o (exact tangent)")
           .add(&O::fit_residual, "fit_residual", "1",
-               "rms residual of the polynomial fit of u_xy against u_yy")
+               "rms residual of the polynomial fit of u_xy against u_yy", "rms residual of the fit")
           .add(&O::max_force_residual, "max_force_residual", "N",
-               "largest |force| on a free coordinate over every step")
+               "largest |force| on a free coordinate over every step", "largest force residual")
           .add(&O::max_newton_iterations, "max_newton_iterations", "1",
                "most Newton iterations one step took")
           .add(&O::max_bond_strain, "max_bond_strain", "1", "largest |l/a - 1| over every step")
           .add(&O::relaxation_eigenvalue, "relaxation_eigenvalue", "N/m",
                "largest Re eigenvalue of dQ/dq at rest (sliding, translation excluded): < 0, "
-               "the overdamped relaxation converges");
+               "the overdamped relaxation converges",
+               "largest relaxation eigenvalue");
   return table;
 }
 
@@ -708,7 +717,8 @@ const ParameterTable<WallMaterial>& bulk_parameters() {
           .add(&P::kappa, "kappa", m.kappa, "N m/rad", non_negative,
                "passive hinge stiffness of every hinge")
           .add(&P::kappa_a, "kappa_a", 0.0, "N m/rad", any_value,
-               "odd stiffness of the powered hinges (one hexagon of three, Eq. (M1))")
+               "odd stiffness of the powered hinges (one hexagon of three, Eq. (M1))",
+               "odd stiffness kappa^a")
           .add(&P::bond_stiffness, "bond_stiffness", m.bond_stiffness, "N/m", non_negative,
                "k of the bars");
   return table;
@@ -719,20 +729,26 @@ const QuantityTable<BulkObservables>& bulk_observables() {
   static const QuantityTable<O> table =
       QuantityTable<O>()
           .add(&O::nu_o, "nu_o", "1",
-               "odd ratio -u_xy/u_yy under uniaxial stress along y (the sliding wall's)")
-          .add(&O::nu, "nu", "1", "Poisson ratio -u_xx/u_yy under uniaxial stress along y")
-          .add(&O::E, "E", "N/m", "Young's modulus sigma_yy/u_yy under uniaxial stress along y")
-          .add(&O::K_o, "K_o", "N/m", "sigma_xy/u_yy at u_xx = u_xy = 0 (the clamped wall's K^o)")
+               "odd ratio -u_xy/u_yy under uniaxial stress along y (the sliding wall's)",
+               "odd ratio nu_o")
+          .add(&O::nu, "nu", "1", "Poisson ratio -u_xx/u_yy under uniaxial stress along y",
+               "Poisson ratio nu")
+          .add(&O::E, "E", "N/m", "Young's modulus sigma_yy/u_yy under uniaxial stress along y",
+               "Young's modulus E")
+          .add(&O::K_o, "K_o", "N/m", "sigma_xy/u_yy at u_xx = u_xy = 0 (the clamped wall's K^o)",
+               "odd modulus K^o")
           .add(&O::bulk_modulus, "bulk_modulus", "N/m",
-               "B: (sigma_xx + sigma_yy)/2 = B (u_xx + u_yy)")
+               "B: (sigma_xx + sigma_yy)/2 = B (u_xx + u_yy)", "bulk modulus B")
           .add(&O::shear_modulus, "shear_modulus", "N/m",
-               "mu of the shear block [[mu, K^o], [-K^o, mu]]")
+               "mu of the shear block [[mu, K^o], [-K^o, mu]]", "shear modulus mu")
           .add(&O::odd_shear_modulus, "odd_shear_modulus", "N/m",
-               "K^o of the shear block (= K_o for an isotropic response)")
+               "K^o of the shear block (= K_o for an isotropic response)", "odd shear modulus K^o")
           .add(&O::anisotropy, "anisotropy", "1",
-               "largest deviation of C from the isotropic form, relative")
+               "largest deviation of C from the isotropic form, relative",
+               "relative anisotropy of C")
           .add(&O::force_residual, "force_residual", "N",
-               "largest force left on a cell vertex per unit strain");
+               "largest force left on a cell vertex per unit strain",
+               "force residual per unit strain");
   return table;
 }
 

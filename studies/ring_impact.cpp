@@ -152,30 +152,36 @@ const ParameterTable<RingImpactParameters>& parameter_table() {
   static const ParameterTable<P> table =
       ParameterTable<P>()
           .add(&P::N, "N", 12, "1", at_least(4),
-               "vertices (= hinges) of the ring, a multiple of 4 (default: the paper's projectile)")
+               "vertices (= hinges) of the ring, a multiple of 4 (default: the paper's projectile)",
+               "vertices of the ring N")
           .add(&P::a, "a", hardware::kArm, "m", positive, "bond rest length (arm)")
           .add(&P::m, "vertex_mass", hardware::kVertexMass, "kg", positive, "vertex mass")
           .add(&P::kappa, "kappa", projectile_fit::kHingeStiffness, "N m/rad", non_negative,
-               "hinge bending stiffness (the paper's projectile fit)")
+               "hinge bending stiffness (the paper's projectile fit)",
+               "hinge bending stiffness kappa")
           .add(&P::Gamma, "Gamma", projectile_fit::kHingeDamping, "N m s/rad", non_negative,
-               "hinge damping (the paper's projectile fit)")
+               "hinge damping (the paper's projectile fit)", "hinge damping Gamma")
           .add(&P::kappa_a, "kappa_a", 0.0, "N m/rad", any_value,
                "odd stiffness of Eq. (M1) (+: the amplified wave runs counter-clockwise, towards "
-               "increasing hinge index)")
+               "increasing hinge index)",
+               "odd stiffness kappa^a")
           .add(&P::tau_max, "tau_max", hardware::kMotorSaturation, "N m", non_negative,
                "motor saturation torque")
           .add(&P::v0, "v0", 0.18, "m/s", positive,
-               "launch speed towards the wall (paper: 0.18, 0.26)")
+               "launch speed towards the wall (paper: 0.18, 0.26)", "launch speed v0")
           .add(&P::launch_gap, "launch_gap", 1e-3, "m", positive,
-               "gap between the lowest vertex disc and the wall at t = 0")
+               "gap between the lowest vertex disc and the wall at t = 0", "launch gap to the wall")
           .add(&P::launch_tilt, "launch_tilt", 0.0, "rad", within(-kPi / 4, kPi / 4),
                "rotation of the launched ring about its centre (+: counter-clockwise); 0 is the "
-               "mirror-symmetric launch")
+               "mirror-symmetric launch",
+               "launch tilt of the ring")
           .add(&P::bond_stiffness, "bond_stiffness", 1e5, "N/m", positive,
                "k: the paper's inextensible bars approximated by stiff springs (see "
-               "max_bond_strain)")
+               "max_bond_strain)",
+               "bond stiffness k")
           .add(&P::bond_damping, "bond_damping", 200, "N s/m", non_negative,
-               "c_b along each bond: overdamps bond stretching, which rigid bars do not have")
+               "c_b along each bond: overdamps bond stretching, which rigid bars do not have",
+               "bond damping c_b")
           .include(contact_law_table(
                        {.stiffness = 5e3,
                         .damping = 10.0,
@@ -186,7 +192,7 @@ const ParameterTable<RingImpactParameters>& parameter_table() {
                         .friction = "without it a flat wall gives no p_x at all"}),
                    &P::contact)
           .add(&P::t_c, "t_c", 1.0, "s", non_negative,
-               "time scale of the flux exponent (default: Eq. (M17)'s)");
+               "time scale of the flux exponent (default: Eq. (M17)'s)", "flux time scale t_c");
   return table;
 }
 
@@ -196,28 +202,32 @@ const QuantityTable<Observables>& observable_table() {
       QuantityTable<O>()
           .add(&O::outcome, "outcome", "1",
                "0 rebound, 1 self-intersection while touching the wall, 2 touching the wall at "
-               "t_end (sticks), 3 never reached the wall")
+               "t_end (sticks), 3 never reached the wall",
+               "outcome (0 rebound .. 3 no contact)")
           .add(&O::contacts, "contacts", "1",
-               "separate contact intervals with the wall (touch events)")
+               "separate contact intervals with the wall (touch events)", "contact intervals")
           .add(&O::first_contact_time, "first_contact_time", "s", "first touch of the wall")
           .add(&O::release_time, "release_time", "s",
-               "last release from the wall (start of the analysis window)")
+               "last release from the wall (start of the analysis window)", "release time")
           .add(&O::contact_time, "contact_time", "s", "last release - first touch")
           .add(&O::self_intersected, "self_intersected", "1",
-               "1 if the ring polygon self-intersected (the run ends there)")
+               "1 if the ring polygon self-intersected (the run ends there)",
+               "self-intersected (1) or not (0)")
           .add(&O::self_intersection_time, "self_intersection_time", "s",
-               "sample at which self-intersection was first seen")
-          .add(&O::window, "window", "s", "length of the analysis window, from release to its end")
+               "sample at which self-intersection was first seen", "self-intersection time")
+          .add(&O::window, "window", "s", "length of the analysis window, from release to its end",
+               "analysis window")
           .add(&O::px_out, "px_out", "kg m/s", "outgoing momentum along the wall (+x)")
           .add(&O::py_out, "py_out", "kg m/s",
-               "outgoing momentum along the wall normal (+y, rebound > 0)")
+               "outgoing momentum along the wall normal (+y, rebound > 0)",
+               "outgoing normal momentum p_y")
           .add(&O::px_out_over_py_in, "px_out_over_py_in", "1",
                "p_x,out / p_y,in with p_y,in = N m v0")
           .add(&O::py_out_over_py_in, "py_out_over_py_in", "1", "p_y,out / p_y,in (rebound > 0)")
           .add(&O::outgoing_angle, "outgoing_angle", "rad",
-               "atan2(p_x,out, p_y,out): from the wall normal, + towards +x")
+               "atan2(p_x,out, p_y,out): from the wall normal, + towards +x", "outgoing angle")
           .add(&O::spin_out, "spin_out", "rad/s",
-               "angular velocity L_cm / I_cm after release (+ counter-clockwise)")
+               "angular velocity L_cm / I_cm after release (+ counter-clockwise)", "outgoing spin")
           .add(&O::S1_release, "S1_release", "rad", "S1 at release")
           .add(&O::S2_release, "S2_release", "rad", "S2 at release")
           .add(&O::A_release, "A_release", "rad", "A = sqrt(S1^2 + S2^2) at release")
@@ -228,16 +238,19 @@ const QuantityTable<Observables>& observable_table() {
           .add(&O::S1_rms, "S1_rms", "rad", "root mean square of S1 over the window")
           .add(&O::S2_rms, "S2_rms", "rad", "root mean square of S2 over the window")
           .add(&O::phase_rate, "phase_rate", "rad/s",
-               "Omega = <S1 S2' - S2 S1'>/<S1^2 + S2^2> over the window: dphi/dt weighted by A^2")
+               "Omega = <S1 S2' - S2 S1'>/<S1^2 + S2^2> over the window: dphi/dt weighted by A^2",
+               "phase rate Omega")
           .add(&O::growth_rate, "growth_rate", "1/s", "<dA/dt / A> over the window")
           .add(&O::phase_change, "phase_change", "rad",
-               "integral of dphi/dt over the window (unweighted; ill-conditioned near A = 0)")
+               "integral of dphi/dt over the window (unweighted; ill-conditioned near A = 0)",
+               "phase change over the window")
           .add(&O::flux, "flux", "rad/s",
-               "Psi = Omega exp(<dA/dt / A> t_c) (the paper's flux, Eq. (M17))")
+               "Psi = Omega exp(<dA/dt / A> t_c) (the paper's flux, Eq. (M17))", "flux Psi")
           .add(&O::max_bond_strain, "max_bond_strain", "1",
-               "largest |l/a - 1| over the bonds and the samples")
+               "largest |l/a - 1| over the bonds and the samples", "largest bond strain")
           .add(&O::max_penetration, "max_penetration", "m",
-               "deepest overlap of a vertex disc with the wall at the samples");
+               "deepest overlap of a vertex disc with the wall at the samples",
+               "deepest penetration");
   return table;
 }
 
@@ -671,10 +684,19 @@ ModelInfo ring_impact_info() {
   info.parameters = parameter_table().specs();
   info.observables = observable_table().specs();
   info.series = {
-      {"dtheta", "rad", "hinge deviations dtheta_0..dtheta_11 (the heat map; N = 12 only)",
-       kRecordedHinges},
-      {"modes", "rad", "second harmonic (S1, S2)", 2},
-      {"centre_of_mass", "m, m/s", "centre of mass (X, Y) and its velocity (VX, VY)", 4},
+      {"dtheta",
+       "rad",
+       "hinge deviations dtheta_0..dtheta_11 (the heat map; N = 12 only)",
+       kRecordedHinges,
+       {},
+       "hinge deviations dtheta_i"},
+      {"modes", "rad", "second harmonic (S1, S2)", 2, {"S1", "S2"}},
+      {"centre_of_mass",
+       "m, m/s",
+       "centre of mass (X, Y) and its velocity (VX, VY)",
+       4,
+       {"X", "Y", "VX", "VY"},
+       "centre of mass and its velocity"},
   };
   info.events = {
       {"touch", -1, false, "the first vertex disc touches the wall (smallest gap falls to 0)"},

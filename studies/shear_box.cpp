@@ -131,21 +131,24 @@ const ParameterTable<ShearBoxParameters>& parameter_table() {
   static const ParameterTable<P> table =
       ParameterTable<P>()
           .add(&P::kappa_a, "kappa_a", 0.0, "N m/rad", any_value,
-               "odd stiffness of the ring's motors (Eq. (M1)); sets theta")
+               "odd stiffness of the ring's motors (Eq. (M1)); sets theta", "odd stiffness kappa^a")
           .add(&P::kappa, "kappa", projectile_fit::kHingeStiffness, "N m/rad", positive,
-               "hinge stiffness of the ring (Methods' ring fit)")
+               "hinge stiffness of the ring (Methods' ring fit)", "hinge stiffness kappa")
           .add(&P::N, "N", kRingSize, "1", at_least(3.0), "number of vertices of the ring")
           .add(&P::Sigma, "Sigma", 0.42, "1", positive,
-               "incoming speed factor: p_y,out/p_y,in at kappa_a = 0 (Methods)")
+               "incoming speed factor: p_y,out/p_y,in at kappa_a = 0 (Methods)",
+               "incoming speed factor Sigma")
           .add(&P::w, "w", 4.0, "rad/s", positive,
                "contact frequency sqrt(2 alpha_1 alpha_2/(L M)) of Eq. (M20); sets only the "
-               "contact time, not the momentum ratios")
+               "contact time, not the momentum ratios",
+               "contact frequency w")
           .add(&P::M, "M", kRingSize * hardware::kVertexMass, "kg", positive,
-               "mass of the box (the hardware ring's); does not change the ratios")
+               "mass of the box (the hardware ring's); does not change the ratios", "box mass M")
           .add(&P::p_y_in, "p_y_in", kRingSize * hardware::kVertexMass * kSlowLaunch, "kg m/s",
                positive,
                "magnitude of the incoming normal momentum (M times the slower launch speed of the "
-               "paper); does not change the ratios");
+               "paper); does not change the ratios",
+               "incoming normal momentum");
   return table;
 }
 
@@ -154,16 +157,20 @@ const QuantityTable<Observables>& observable_table() {
   static const QuantityTable<O> table =
       QuantityTable<O>()
           .add(&O::px_out_over_py_in, "px_out_over_py_in", "1",
-               "outgoing tangential momentum over incoming normal momentum, M x'(T)/p_y,in")
+               "outgoing tangential momentum over incoming normal momentum, M x'(T)/p_y,in",
+               "p_x,out / p_y,in")
           .add(&O::py_out_over_py_in, "py_out_over_py_in", "1",
                "outgoing normal momentum over incoming normal momentum, M y'(T)/p_y,in (> 0: "
-               "rebound)")
+               "rebound)",
+               "p_y,out / p_y,in")
           .add(&O::contact_time, "contact_time", "s",
-               "time T from contact until the box leaves the floor")
+               "time T from contact until the box leaves the floor", "contact time T")
           .add(&O::outgoing_angle, "outgoing_angle", "rad",
-               "angle of the outgoing momentum from the floor's normal, positive towards +x")
+               "angle of the outgoing momentum from the floor's normal, positive towards +x",
+               "outgoing angle")
           .add(&O::theta, "theta", "rad",
-               "odd shear angle -arctan(8 pi kappa_a/(N kappa)), the ring's handedness");
+               "odd shear angle -arctan(8 pi kappa_a/(N kappa)), the ring's handedness",
+               "odd shear angle theta");
   return table;
 }
 
@@ -294,8 +301,13 @@ ModelInfo shear_box_info() {
   info.parameters = parameter_table().specs();
   info.observables = observable_table().specs();
   info.series = {
-      {"position", "m", "centre of mass (x, y); y < 0 while pressed into the floor", 2},
-      {"velocity", "m/s", "centre-of-mass velocity (x', y')", 2},
+      {"position",
+       "m",
+       "centre of mass (x, y); y < 0 while pressed into the floor",
+       2,
+       {"x", "y"},
+       "centre of mass (x, y)"},
+      {"velocity", "m/s", "centre-of-mass velocity (x', y')", 2, {"x'", "y'"}},
   };
   info.events = {
       {"leaves_floor", +1, true, "y rises through 0: the box leaves the floor (contact ends)"},

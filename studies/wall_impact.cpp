@@ -128,9 +128,10 @@ const ParameterTable<Projectile>& projectile_table() {
           .add(&P::speed, "projectile_speed", d.speed, "m/s", non_negative,
                "launch speed, straight down (Methods)")
           .add(&P::offset, "offset", d.offset, "m", any_value,
-               "x of the launch line from the wall's mirror axis (0: the centre)")
+               "x of the launch line from the wall's mirror axis (0: the centre)",
+               "offset of the launch line")
           .add(&P::start_gap, "start_gap", d.start_gap, "m", non_negative,
-               "smallest gap between the disc and a vertex at t = 0");
+               "smallest gap between the disc and a vertex at t = 0", "initial gap");
   return table;
 }
 
@@ -147,7 +148,8 @@ const ParameterTable<WallImpactSetup>& parameter_table() {
                         .friction = "turns the disc"}),
                    &P::contact)
           .add(&P::window, "window", WallImpactSetup{}.window, "s", non_negative,
-               "observation window of ell and the S1-S2 loop, from the first contact");
+               "observation window of ell and the S1-S2 loop, from the first contact",
+               "observation window");
   return table;
 }
 
@@ -156,26 +158,33 @@ const QuantityTable<Observables>& observable_table() {
   static const QuantityTable<O> table =
       QuantityTable<O>()
           .add(&O::alpha, "alpha", "rad",
-               "outgoing angle from the vertical, + towards +x; NaN if not released")
-          .add(&O::spin, "spin", "rad/s", "final angular velocity of the disc, counter-clockwise +")
+               "outgoing angle from the vertical, + towards +x; NaN if not released",
+               "outgoing angle alpha")
+          .add(&O::spin, "spin", "rad/s", "final angular velocity of the disc, counter-clockwise +",
+               "final spin of the disc")
           .add(&O::restitution, "restitution", "1", "|V_out| / launch speed")
           .add(&O::px_out_over_py_in, "px_out_over_py_in", "1",
-               "transverse momentum transfer M V_x,out / (M speed)")
+               "transverse momentum transfer M V_x,out / (M speed)", "transverse momentum transfer")
           .add(&O::ell, "ell", "m",
-               "centre of vibration (Eq. (M64)) from the mirror axis, over the window")
+               "centre of vibration (Eq. (M64)) from the mirror axis, over the window",
+               "centre of vibration ell")
           .add(&O::shear_loop_area, "shear_loop_area", "1",
-               "(1/2) int (S1 dS2 - S2 dS1) over the window about rest, > 0 counter-clockwise")
+               "(1/2) int (S1 dS2 - S2 dS1) over the window about rest, > 0 counter-clockwise",
+               "area of the (S1, S2) loop")
           .add(&O::contact_time, "contact_time", "s",
-               "first to last sample with the disc touching the wall")
+               "first to last sample with the disc touching the wall", "contact time")
           .add(&O::max_indentation, "max_indentation", "m",
-               "depth of the disc's centre below its position at first touch")
+               "depth of the disc's centre below its position at first touch",
+               "largest indentation")
           .add(&O::deepest_time, "deepest_time", "s",
-               "time of the deepest point (the snapshot of Fig. 4b)")
+               "time of the deepest point (the snapshot of Fig. 4b)", "time of the deepest point")
           .add(&O::max_bond_strain, "max_bond_strain", "1", "largest |l/a - 1| over the samples")
           .add(&O::max_saturated_fraction, "max_saturated_fraction", "1",
-               "largest fraction of powered hinges at tau_max at once")
+               "largest fraction of powered hinges at tau_max at once",
+               "largest fraction of saturated motors")
           .add(&O::nu_o, "nu_o", "1",
-               "odd ratio of this wall at this kappa_a (S2 calibration, exact tangent)");
+               "odd ratio of this wall at this kappa_a (S2 calibration, exact tangent)",
+               "odd ratio nu_o of the wall");
   return table;
 }
 
@@ -358,14 +367,30 @@ ModelInfo wall_impact_info() {
   const HoneycombOptions registered = honeycomb_options(kRegisteredShape, s.material, true);
   const HexagonKinematics kinematics(honeycomb(registered), honeycomb_cells(registered));
   info.series = {
-      {"hexagon_u_y", "m", "u_y of each hexagon, bottom row first, left to right (Fig. 4b)",
-       kinematics.hexagons()},
-      {"column_u_y", "m",
+      {"hexagon_u_y",
+       "m",
+       "u_y of each hexagon, bottom row first, left to right (Fig. 4b)",
+       kinematics.hexagons(),
+       {},
+       "u_y of each hexagon"},
+      {"column_u_y",
+       "m",
        "u_y averaged over each column of hexagon centres, left to right "
        "(Fig. 4c)",
-       kinematics.column_x().size()},
-      {"shear", "1", "mean shear strains (S1, S2) = (u_xy, (u_yy - u_xx)/2) (Fig. 4d)", 2},
-      {"projectile", "m, rad, m/s, rad/s", "disc (X, Y, phi, V_x, V_y, Omega)", 6},
+       kinematics.column_x().size(),
+       {},
+       "u_y of each column of hexagons"},
+      {"shear",
+       "1",
+       "mean shear strains (S1, S2) = (u_xy, (u_yy - u_xx)/2) (Fig. 4d)",
+       2,
+       {"S1", "S2"},
+       "mean shear strains (S1, S2)"},
+      {"projectile",
+       "m, rad, m/s, rad/s",
+       "disc (X, Y, phi, V_x, V_y, Omega)",
+       6,
+       {"X", "Y", "phi", "V_x", "V_y", "Omega"}},
   };
   info.stiff = true;  // stiff bars and contacts
   info.integrator.method = Method::cvode_bdf;

@@ -1,12 +1,14 @@
 // A model's tables, each entry declared once together with the member it fills.
 //
 // A model keeps its parameters in a plain struct P and its observables in a plain struct O.
-// One call per entry binds the name, default, unit, bounds and doc to the member:
+// One call per entry binds the name, default, unit, bounds, doc and, where the doc is longer
+// than kMaxLabelLength, a short label (a plot's axis label) to the member:
 //
 //     struct Parameters { double kappa; int rows; };
 //     const ParameterTable<Parameters> table = ParameterTable<Parameters>()
 //         .add(&Parameters::kappa, "kappa", 48e-3, "N m/rad", positive, "hinge stiffness")
-//         .add(&Parameters::rows, "rows", 4, "1", at_least(1), "rows of hexagons");
+//         .add(&Parameters::rows, "rows", 4, "1", at_least(1), "rows of hexagons, bottom row "
+//              "first (the wall's height in cells)", "rows of hexagons");
 //     Parameters p = table.read(values);   // filled by position, bounds checked
 //
 // and likewise `QuantityTable<O>` for the observables: the observer fills an O by member and
@@ -58,20 +60,23 @@ class ParameterTable {
  public:
   /// A real parameter.
   ParameterTable&& add(double P::*member, std::string name, double default_value, std::string unit,
-                       Bounds bounds, std::string doc) && {
-    push(member, std::move(name), default_value, std::move(unit), bounds, std::move(doc), false);
+                       Bounds bounds, std::string doc, std::string label = {}) && {
+    push(member, std::move(name), default_value, std::move(unit), bounds, std::move(doc),
+         std::move(label), false);
     return std::move(*this);
   }
   /// A count, size or index: the study must give an integer.
   ParameterTable&& add(int P::*member, std::string name, double default_value, std::string unit,
-                       Bounds bounds, std::string doc) && {
-    push(member, std::move(name), default_value, std::move(unit), bounds, std::move(doc), true);
+                       Bounds bounds, std::string doc, std::string label = {}) && {
+    push(member, std::move(name), default_value, std::move(unit), bounds, std::move(doc),
+         std::move(label), true);
     return std::move(*this);
   }
   /// A switch: 0 or 1.
-  ParameterTable&& add(bool P::*member, std::string name, bool default_value, std::string doc) && {
+  ParameterTable&& add(bool P::*member, std::string name, bool default_value, std::string doc,
+                       std::string label = {}) && {
     push(member, std::move(name), default_value ? 1.0 : 0.0, "1", within(0, 1), std::move(doc),
-         true);
+         std::move(label), true);
     return std::move(*this);
   }
 
@@ -126,7 +131,7 @@ class ParameterTable {
 
   template <class Field>
   void push(Field P::*member, std::string name, double default_value, std::string unit,
-            Bounds bounds, std::string doc, bool integer) {
+            Bounds bounds, std::string doc, std::string label, bool integer) {
     ParameterSpec spec;
     spec.name = std::move(name);
     spec.default_value = default_value;
@@ -136,6 +141,7 @@ class ParameterTable {
     spec.lower_open = bounds.lower_open;
     spec.upper_open = bounds.upper_open;
     spec.doc = std::move(doc);
+    spec.label = std::move(label);
     spec.integer = integer;
     specs_.push_back(std::move(spec));
     setters_.push_back([member](P& p, double value) {
@@ -155,8 +161,9 @@ class ParameterTable {
 template <class O>
 class QuantityTable {
  public:
-  QuantityTable&& add(double O::*member, std::string name, std::string unit, std::string doc) && {
-    specs_.push_back({std::move(name), std::move(unit), std::move(doc), 1});
+  QuantityTable&& add(double O::*member, std::string name, std::string unit, std::string doc,
+                      std::string label = {}) && {
+    specs_.push_back({std::move(name), std::move(unit), std::move(doc), 1, {}, std::move(label)});
     members_.push_back(member);
     return std::move(*this);
   }

@@ -23,6 +23,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace oddsweep {
@@ -43,7 +44,20 @@ struct ParameterSpec {
   bool integer = false;        ///< value must be an integer (counts, sizes, indices)
   bool lower_open = false;     ///< the lower bound itself is excluded (e.g. a positive mass)
   bool upper_open = false;     ///< the upper bound itself is excluded
+  /// Short label of plots and tables (a results file's long_name), at most kMaxLabelLength
+  /// characters; empty: the doc is short enough to be its own label.
+  std::string label;
 };
+
+/// The longest label (a results file's long_name) a plot axis shows whole.
+inline constexpr std::size_t kMaxLabelLength = 40;
+
+/// The short label of a parameter, observable or series: its label, or its doc when the
+/// table gives none.
+template <class Spec>
+const std::string& label_of(const Spec& spec) {
+  return spec.label.empty() ? spec.doc : spec.label;
+}
 
 /// The bounds as an interval, each end as it is: "(0, inf)", "[1, 64]", "[0, 1)". An
 /// infinite end is always open.
@@ -55,10 +69,25 @@ bool within_bounds(const ParameterSpec& spec, double value);
 /// A scalar observable (one value per job) or a recorded time series (`width` columns per
 /// sample).
 struct QuantitySpec {
+  QuantitySpec() = default;
+  /// A model lists its series as {name, unit, doc, width, columns, label}, the last ones
+  /// left out where they do not apply.
+  QuantitySpec(std::string name_, std::string unit_, std::string doc_, std::size_t width_ = 1,
+               std::vector<std::string> columns_ = {}, std::string label_ = {})
+      : name(std::move(name_)),
+        unit(std::move(unit_)),
+        doc(std::move(doc_)),
+        width(width_),
+        columns(std::move(columns_)),
+        label(std::move(label_)) {}
+
   std::string name;
   std::string unit;
   std::string doc;
   std::size_t width = 1;  ///< columns per sample; only meaningful for series
+  /// Names of a series' columns (e.g. S1, S2), `width` of them, or none: numbered 0..width-1.
+  std::vector<std::string> columns;
+  std::string label;  ///< as ParameterSpec::label
 };
 
 /// A root function g(t, y) = 0 the integrator locates to its own tolerance.

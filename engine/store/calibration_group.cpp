@@ -90,7 +90,7 @@ void ResultWriter::Impl::write_calibration(const CalibrationResult& c) {
   const std::array<hsize_t, 1> target_dims{c.targets.size()};
   std::vector<std::string> observable_units;
   for (const auto& t : c.targets) {
-    observable_units.push_back(symbol_description(descriptions, t.target.observable).first);
+    observable_units.push_back(symbol_description(descriptions, t.target.observable).units);
   }
   const std::string target_units = common_units(observable_units, "each observable's units");
   const auto along_target = [&](hid_t parent, const std::string& name, const std::string& units,
@@ -117,8 +117,8 @@ void ResultWriter::Impl::write_calibration(const CalibrationResult& c) {
   const Group conditions = create_group(h5, tg, "conditions");
   for (std::size_t s = 0; s < c.condition_names.size(); ++s) {
     const std::string& symbol = c.condition_names[s];
-    const auto [units, long_name] = symbol_description(descriptions, symbol);
-    along_target(conditions.get(), symbol, units, "value in each target's run: " + long_name,
+    const Description d = symbol_description(descriptions, symbol);
+    along_target(conditions.get(), symbol, d.units, "value in each target's run: " + d.long_name,
                  [&](std::size_t k) { return c.conditions[k][s]; });
   }
 

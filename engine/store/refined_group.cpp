@@ -47,12 +47,12 @@ void ResultWriter::write_refined(const RefinedTable& table, const Study& study) 
   const std::array<hsize_t, 1> dims{n};
   const Dataset scale = create_index_scale(h5, g, "refined_job", n);
   describe(h5, scale.get(), "1", "row of the refined table");
-  const std::string coordinates = join(table.axes);
+  std::string coordinates = join(table.axes);
+  for (std::size_t k : d.derived) coordinates += " " + d.parameter_names[k];
   const auto put = [&](const std::string& name, hid_t file_type, hid_t memory_type,
-                       const void* data, const std::string& units, const std::string& long_name,
-                       bool coordinate) {
+                       const void* data, const Description& description, bool coordinate) {
     Dataset dataset = create_dataset(h5, g, name, file_type, dims, true);
-    describe(h5, dataset.get(), units, long_name);
+    describe(h5, dataset.get(), description);
     if (!coordinate) attribute_text(h5, dataset.get(), "coordinates", coordinates);
     attach(h5, dataset, scale, 0, name);
     if (n > 0) write_all(h5, dataset, memory_type, data, name);
@@ -61,22 +61,30 @@ void ResultWriter::write_refined(const RefinedTable& table, const Study& study) 
 
   std::vector<std::int64_t> jobs;
   for (const auto& r : table.rows) jobs.push_back(static_cast<std::int64_t>(r.index));
-  put("job", H5T_STD_I64LE, H5T_NATIVE_INT64, jobs.data(), "1", "job index in the run", false);
+  put("job", H5T_STD_I64LE, H5T_NATIVE_INT64, jobs.data(), {"1", "job index in the run"}, false);
   for (std::size_t k = 0; k < table.axes.size(); ++k) {
     std::vector<double> values;
     for (const auto& point : table.points) values.push_back(point[k]);
-    const auto [units, long_name] = symbol_description(d.descriptions, table.axes[k]);
-    put(table.axes[k], H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.data(), units, long_name, true);
+    put(table.axes[k], H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.data(),
+        symbol_description(d.descriptions, table.axes[k]), true);
   }
-  put("level", H5T_STD_I32LE, H5T_NATIVE_INT32, table.levels.data(), "1",
-      "refinement level (1: the first bisection of the grid's cells)", false);
+  // The derived parameters of each refined job, coordinates as on the grid.
+  for (std::size_t k = 0; k < d.derived.size(); ++k) {
+    std::vector<double> values;
+    for (const auto& point : table.points) values.push_back(d.parameters_at(point)[d.derived[k]]);
+    const std::string& name = d.parameter_names[d.derived[k]];
+    put(name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.data(),
+        symbol_description(d.descriptions, name), true);
+  }
+  put("level", H5T_STD_I32LE, H5T_NATIVE_INT32, table.levels.data(),
+      {"1", "refinement level (1: the first bisection of the grid's cells)"}, false);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (std::size_t k = 0; k < study.observables.size(); ++k) {
     std::vector<double> values;
     for (const auto& r : table.rows) values.push_back(r.observables.at(k));
-    const auto [units, long_name] = symbol_description(d.descriptions, study.observables[k]);
-    const Dataset dataset = put(study.observables[k], H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
-                                values.data(), units, long_name, false);
+    const Dataset dataset =
+        put(study.observables[k], H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.data(),
+            symbol_description(d.descriptions, study.observables[k]), false);
     attribute_number(h5, dataset.get(), "_FillValue", nan);
   }
   std::vector<std::int32_t> codes;
@@ -97,20 +105,20 @@ void ResultWriter::write_refined(const RefinedTable& table, const Study& study) 
     texts.push_back(r.message.empty() ? nullptr : r.message.c_str());
   }
   const Dataset status =
-      put("status", H5T_STD_I32LE, H5T_NATIVE_INT32, codes.data(), "1", "job status", false);
+      put("status", H5T_STD_I32LE, H5T_NATIVE_INT32, codes.data(), {"1", "job status"}, false);
   describe_status_flags(h5, status.get());
-  put("message", d.string_type.get(), d.string_type.get(), texts.data(), "1",
-      "why the job failed (empty when ok)", false);
-  put("solver_steps", H5T_STD_I64LE, H5T_NATIVE_INT64, steps.data(), "1",
-      "internal integrator steps of the job", false);
-  put("rtol", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, rtols.data(), "1",
-      "relative tolerance the job ran with", false);
-  put("atol", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, atols.data(), "1",
-      "absolute tolerance the job ran with", false);
-  put("max_steps", H5T_STD_I64LE, H5T_NATIVE_INT64, budgets.data(), "1",
-      "step budget the job ran with", false);
-  put("row_checksum", H5T_STD_U32LE, H5T_NATIVE_UINT32, checksums.data(), "1",
-      "CRC-32 of the job's row, its point included", false);
+  put("message", d.string_type.get(), d.string_type.get(), texts.data(),
+      {"1", "why the job failed (empty when ok)"}, false);
+  put("solver_steps", H5T_STD_I64LE, H5T_NATIVE_INT64, steps.data(),
+      {"1", "internal integrator steps of the job"}, false);
+  put("rtol", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, rtols.data(),
+      {"1", "relative tolerance the job ran with"}, false);
+  put("atol", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, atols.data(),
+      {"1", "absolute tolerance the job ran with"}, false);
+  put("max_steps", H5T_STD_I64LE, H5T_NATIVE_INT64, budgets.data(),
+      {"1", "step budget the job ran with"}, false);
+  put("row_checksum", H5T_STD_U32LE, H5T_NATIVE_UINT32, checksums.data(),
+      {"1", "CRC-32 of the job's row, its point included"}, false);
 }
 
 void ResultWriter::copy_refined(const std::string& source) {

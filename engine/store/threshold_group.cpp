@@ -49,14 +49,13 @@ void ResultWriter::Impl::write_threshold(const ThresholdResult& threshold) {
   } else {
     for (const auto& axis : threshold.curve_axes) {
       scales.push_back(create_scale(h5, g, axis.name, axis.values, false));
-      const auto [units, long_name] = symbol_description(descriptions, axis.name);
-      describe(h5, scales.back().get(), units, long_name);
+      describe(h5, scales.back().get(), symbol_description(descriptions, axis.name));
     }
   }
 
-  const std::string parameter_unit = symbol_description(descriptions, spec.parameter).first;
+  const std::string parameter_unit = symbol_description(descriptions, spec.parameter).units;
   const std::string criterion_unit =
-      growth_rate ? "1/s" : symbol_description(descriptions, spec.observable).first;
+      growth_rate ? "1/s" : symbol_description(descriptions, spec.observable).units;
   // One dataset over the curve of value_of(point): float64, int8 for flags, int32 for
   // counts, strings for text.
   const auto column = [&](const std::string& name, const std::string& units,

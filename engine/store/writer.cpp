@@ -106,8 +106,11 @@ void write_study_attributes(const Hdf5Calls& h5, hid_t root, const Study& study,
     attribute_number(h5, root, spec.name, value);
     attribute_text(h5, root, spec.name + "_units", spec.unit);
   }
+  const Descriptions descriptions = study_descriptions(study, model);
   for (const auto& [name, value] : study.constants) {
     attribute_number(h5, root, "constant:" + name, value);
+    attribute_text(h5, root, "constant:" + name + "_units",
+                   symbol_description(descriptions, name).units);
   }
   for (const auto& derived : study.derived) {
     attribute_text(h5, root, "derived:" + derived.name, derived.expression);
@@ -123,10 +126,16 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
       partial(out + ".partial"),
       h5(partial.path(),
          "check that the directory exists and is writable and that the disk has room"),
-      descriptions(model_descriptions(model)),
+      descriptions(study_descriptions(study, model)),
+      resolver(study, model),
+      axes(plan.axes()),
       job_count(plan.grid_job_count()),
       observable_count(study.observables.size()) {
   for (std::size_t n : plan.shape()) shape.push_back(n);
+  for (const auto& spec : model.parameters) parameter_names.push_back(spec.name);
+  for (const auto& d : study.derived) {
+    derived.push_back(static_cast<std::size_t>(model.parameter_index(d.name)));
+  }
   if (element_count(shape) != job_count) {
     h5.reject("the plan's shape does not hold its " + std::to_string(job_count) + " jobs",
               "this is a bug in the plan");
@@ -148,8 +157,7 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   if (plan.combine() == Combine::product && !plan.axes().empty()) {
     for (const auto& axis : plan.axes()) {
       scales.push_back(create_scale(h5, root, axis.name, axis.values, false));
-      const auto [units, long_name] = symbol_description(descriptions, axis.name);
-      describe(h5, scales.back().get(), units, long_name);
+      describe(h5, scales.back().get(), symbol_description(descriptions, axis.name));
     }
   } else {
     scales.push_back(create_index_scale(h5, root, "job", job_count));
@@ -158,16 +166,17 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
       const std::array<hsize_t, 1> dims{axis.values.size()};
       Dataset values = create_dataset(h5, root, axis.name, H5T_IEEE_F64LE, dims, true);
       write_all(h5, values, H5T_NATIVE_DOUBLE, axis.values.data(), axis.name);
-      const auto [units, long_name] = symbol_description(descriptions, axis.name);
-      describe(h5, values.get(), units, long_name);
+      describe(h5, values.get(), symbol_description(descriptions, axis.name));
       attach(h5, values, scales.front(), 0, axis.name);
     }
     coordinates = axis_names(plan.axes());
   }
+  // Derived parameters vary by job: coordinates over the same dimensions (CF `coordinates`).
+  for (const auto& d : study.derived) coordinates += (coordinates.empty() ? "" : " ") + d.name;
   const auto create_per_job = [&](const std::string& name, hid_t type, Fill fill,
-                                  const std::string& units, const std::string& long_name) {
+                                  const Description& description) {
     Dataset dataset = create_dataset(h5, root, name, type, shape, true, fill);
-    describe(h5, dataset.get(), units, long_name);
+    describe(h5, dataset.get(), description);
     if (!coordinates.empty()) attribute_text(h5, dataset.get(), "coordinates", coordinates);
     for (std::size_t d = 0; d < scales.size(); ++d) {
       attach(h5, dataset, scales[d], static_cast<unsigned>(d), name);
@@ -176,6 +185,20 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   };
 
   const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<Dataset> derived_values;
+  for (const auto& d : study.derived) {
+    Dataset dataset =
+        create_dataset(h5, root, d.name, H5T_IEEE_F64LE, shape, true, {H5T_NATIVE_DOUBLE, &nan});
+    Description description = symbol_description(descriptions, d.name);
+    description.description += " (derived: " + d.name + " = " + d.expression + ")";
+    describe(h5, dataset.get(), description);
+    attribute_number(h5, dataset.get(), "_FillValue", nan);
+    for (std::size_t k = 0; k < scales.size(); ++k) {
+      attach(h5, dataset, scales[k], static_cast<unsigned>(k), d.name);
+    }
+    derived_values.push_back(std::move(dataset));
+  }
+  write_derived(derived_values);
   for (const auto& name : study.observables) {
     const int index = model.observable_index(name);
     if (index < 0) {
@@ -183,8 +206,8 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
                 "see `oddsweep models`");
     }
     const QuantitySpec& spec = model.observables[static_cast<std::size_t>(index)];
-    observables.push_back(
-        create_per_job(name, H5T_IEEE_F64LE, {H5T_NATIVE_DOUBLE, &nan}, spec.unit, spec.doc));
+    observables.push_back(create_per_job(name, H5T_IEEE_F64LE, {H5T_NATIVE_DOUBLE, &nan},
+                                         {spec.unit, label_of(spec), spec.doc}));
     // netCDF readers learn the fill value from this attribute (xarray masks it).
     attribute_number(h5, observables.back().get(), "_FillValue", nan);
   }
@@ -192,27 +215,28 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   // Status codes are flags, not measurements: no _FillValue attribute, so that xarray keeps
   // them as integers (not_run is a flag value of its own).
   const std::int32_t not_run = static_cast<std::int32_t>(JobStatus::not_run);
-  status = create_per_job("status", H5T_STD_I32LE, {H5T_NATIVE_INT32, &not_run}, "1", "job status");
+  status =
+      create_per_job("status", H5T_STD_I32LE, {H5T_NATIVE_INT32, &not_run}, {"1", "job status"});
   describe_status_flags(h5, status.get());
   message =
-      create_per_job("message", string_type.get(), {}, "1", "why the job failed (empty when ok)");
+      create_per_job("message", string_type.get(), {}, {"1", "why the job failed (empty when ok)"});
   const std::int64_t no_steps = 0;
-  solver_steps = create_per_job("solver_steps", H5T_STD_I64LE, {H5T_NATIVE_INT64, &no_steps}, "1",
-                                "internal integrator steps of the job");
+  solver_steps = create_per_job("solver_steps", H5T_STD_I64LE, {H5T_NATIVE_INT64, &no_steps},
+                                {"1", "internal integrator steps of the job"});
 
   // The settings a job ran with: the study's (root attributes rtol, atol, max_steps), or
   // those of a `--retry-failed` that recomputed it (RowSettings).
   const double no_tolerance = 0.0;
-  rtol = create_per_job("rtol", H5T_IEEE_F64LE, {H5T_NATIVE_DOUBLE, &no_tolerance}, "1",
-                        "relative tolerance the job ran with (0 when not run)");
-  atol = create_per_job("atol", H5T_IEEE_F64LE, {H5T_NATIVE_DOUBLE, &no_tolerance}, "1",
-                        "absolute tolerance the job ran with (0 when not run)");
-  max_steps = create_per_job("max_steps", H5T_STD_I64LE, {H5T_NATIVE_INT64, &no_steps}, "1",
-                             "step budget the job ran with (0 when not run)");
+  rtol = create_per_job("rtol", H5T_IEEE_F64LE, {H5T_NATIVE_DOUBLE, &no_tolerance},
+                        {"1", "relative tolerance the job ran with (0 when not run)"});
+  atol = create_per_job("atol", H5T_IEEE_F64LE, {H5T_NATIVE_DOUBLE, &no_tolerance},
+                        {"1", "absolute tolerance the job ran with (0 when not run)"});
+  max_steps = create_per_job("max_steps", H5T_STD_I64LE, {H5T_NATIVE_INT64, &no_steps},
+                             {"1", "step budget the job ran with (0 when not run)"});
 
   const std::uint32_t no_checksum = 0;
   row_checksums = create_per_job("row_checksum", H5T_STD_U32LE, {H5T_NATIVE_UINT32, &no_checksum},
-                                 "1", "CRC-32 of the job's row (checked by merge and retry)");
+                                 {"1", "CRC-32 of the job's row (checked by merge and retry)"});
 
   series_layout = recorded_series_of(study, model);
   recorded_series = series_layout.columns;
@@ -235,6 +259,35 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
     std::vector<std::string> names;
     for (const auto& s : recorded_series) names.push_back(s.spec.name);
     attribute_text(h5, series_group.get(), "series", join(names));
+  }
+}
+
+std::vector<double> ResultWriter::Impl::parameters_at(std::span<const double> point) {
+  try {
+    return resolver.resolve(point);
+  } catch (const Error&) {
+    return std::vector<double>(parameter_names.size(), std::numeric_limits<double>::quiet_NaN());
+  }
+}
+
+void ResultWriter::Impl::write_derived(std::span<const Dataset> datasets) {
+  if (datasets.empty()) return;
+  std::vector<std::vector<double>> block(datasets.size());
+  for (std::uint64_t first = 0; first < job_count; first += kChunkElements) {
+    const std::uint64_t n = std::min<std::uint64_t>(kChunkElements, job_count - first);
+    for (auto& values : block) values.clear();
+    for (std::uint64_t j = first; j < first + n; ++j) {
+      const std::vector<double> values = parameters_at(job_points.axis_values(j));
+      for (std::size_t k = 0; k < derived.size(); ++k) block[k].push_back(values[derived[k]]);
+    }
+    const Dataspace file_space = select_row_major_range(h5, shape, first, n);
+    const std::array<hsize_t, 1> memory_dims{n};
+    const Dataspace memory_space = simple_space(h5, memory_dims);
+    for (std::size_t k = 0; k < datasets.size(); ++k) {
+      h5.ok(H5Dwrite(datasets[k].get(), H5T_NATIVE_DOUBLE, memory_space.get(), file_space.get(),
+                     H5P_DEFAULT, block[k].data()),
+            "write the derived " + parameter_names[derived[k]]);
+    }
   }
 }
 
@@ -371,6 +424,19 @@ void ResultWriter::Impl::write_series(const JobResult& r) {
     h5.ok(H5Ldelete(series_group.get(), name.c_str(), H5P_DEFAULT), "replace series/" + name);
   }
   const Group group = create_group(h5, series_group.get(), name);
+  // The job's parameters, so that a series read alone says what it is a series of.
+  const std::vector<double> point = job_points.axis_values(r.index);
+  const std::vector<double> values = parameters_at(point);
+  for (std::size_t k = 0; k < parameter_names.size(); ++k) {
+    attribute_number(h5, group.get(), parameter_names[k], values[k]);
+  }
+  for (std::size_t k = 0; k < axes.size(); ++k) {
+    const auto& axis = axes[k].name;
+    if (std::find(parameter_names.begin(), parameter_names.end(), axis) == parameter_names.end()) {
+      attribute_number(h5, group.get(), axis, point[k]);  // a pseudo axis
+    }
+  }
+  attribute_number<std::int64_t>(h5, group.get(), "job", static_cast<std::int64_t>(r.index));
   const Dataset time = create_scale(h5, group.get(), "time", r.series_times, /*compress=*/true);
   describe(h5, time.get(), "s", "time");
 
@@ -381,11 +447,13 @@ void ResultWriter::Impl::write_series(const JobResult& r) {
     std::vector<hsize_t> dims{samples};
     if (spec.width > 1) dims.push_back(spec.width);
     const Dataset dataset = create_dataset(h5, group.get(), spec.name, H5T_IEEE_F64LE, dims, true);
-    describe(h5, dataset.get(), spec.unit, spec.doc);
+    describe(h5, dataset.get(), {spec.unit, label_of(spec), spec.doc});
     attach(h5, dataset, time, 0, spec.name);
     if (spec.width > 1) {
       const std::string column_name = spec.name + "_column";
-      const Dataset column = create_index_scale(h5, group.get(), column_name, spec.width);
+      const Dataset column = spec.columns.empty()
+                                 ? create_index_scale(h5, group.get(), column_name, spec.width)
+                                 : create_name_scale(h5, group.get(), column_name, spec.columns);
       describe(h5, column.get(), "1", "column of " + spec.name);
       attach(h5, dataset, column, 1, spec.name);
     }

@@ -151,6 +151,9 @@ struct Study {
   /// Pseudo-parameters: named values usable in derived expressions and as axes but not
   /// passed to the model (e.g. the drive ratio xi), from `constants:`.
   std::vector<std::pair<std::string, double>> constants;
+  /// `units:` of constants and pseudo axes (a model parameter's unit is the model's), file
+  /// order; one not named is dimensionless ("1").
+  std::vector<std::pair<std::string, std::string>> units;
   std::vector<std::pair<std::string, double>> parameters;  ///< fixed values, file order
   std::vector<Axis> axes;                                  ///< file order
   Combine combine = Combine::product;

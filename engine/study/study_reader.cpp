@@ -19,6 +19,8 @@
 //   pseudo axes       swept names that are not model parameters, pseudo-parameters too;
 //   derived           model parameters computed from all of the above by muparser expressions,
 //                     in file order, each seeing only the derived parameters before it.
+// A model parameter's unit is the model's; `units:` gives those of constants and pseudo axes
+// (metadata of the results file, not of the study's identity: it changes no value).
 // A pseudo-parameter that no derived expression uses would change nothing a model sees; it is
 // an error, which is also how a misspelt parameter name under `sweep` is caught.
 //
@@ -89,6 +91,7 @@ Study StudyReader::read(const std::string& contents) && {
   read_combine(top);
   read_derived(top);
   require_pseudo_parameters_used();
+  read_units(top);
   read_integrator(top);
   if (const Entry* observables = top.find("observables")) {
     study_.observables =
@@ -284,6 +287,32 @@ void StudyReader::read_constants(const Map& top) {
     check_new_symbol(constant.key, constant.name);
     study_.constants.emplace_back(constant.name, number(constant.value));
     constants_.emplace(constant.name, constant.key);
+  }
+}
+
+void StudyReader::read_units(const Map& top) {
+  const Entry* entry = top.find("units");
+  if (entry == nullptr) return;
+  const Map units(entry->value, nullptr);
+  for (const Entry& unit : units.entries()) {
+    const bool pseudo_axis =
+        std::find(pseudo_axes_.begin(), pseudo_axes_.end(), unit.name) != pseudo_axes_.end();
+    if (model_->parameter_index(unit.name) >= 0) {
+      const auto& spec =
+          model_->parameters[static_cast<std::size_t>(model_->parameter_index(unit.name))];
+      unit.key.fail("is a parameter of " + model_phrase() + ", whose unit is the model's (\"" +
+                    spec.unit + "\"): units names constants and pseudo axes");
+    }
+    if (constants_.count(unit.name) == 0 && !pseudo_axis) {
+      std::vector<std::string> symbols;
+      for (const auto& [name, value] : study_.constants) symbols.push_back(name);
+      symbols.insert(symbols.end(), pseudo_axes_.begin(), pseudo_axes_.end());
+      unit.key.fail("is neither a constant nor a pseudo axis of this study (" +
+                    (symbols.empty() ? std::string("it has none") : join(symbols)) + ")");
+    }
+    const std::string value = text(unit.value);
+    if (value.empty()) unit.value.fail("an empty unit (write \"1\" for a dimensionless one)");
+    study_.units.emplace_back(unit.name, value);
   }
 }
 

@@ -26,39 +26,20 @@ and prints the thresholds and the speeds.
 
 from __future__ import annotations
 
-import h5py
 import numpy as np
 
-from figure_common import figure_parser, parse_arguments, save, write_figure
+from figure_common import figure_parser, missing, parse_arguments, run, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 from matplotlib.collections import LineCollection
 
 # (figure_common put the repository on sys.path)
-from postprocess.oddsweep_results import open_results, read_series, read_threshold
+from postprocess.oddsweep_results import (job_parameters, open_refined, open_results,
+                                          read_series, read_threshold, recorded_jobs,
+                                          require_observables)
 
 SENSE_MARKERS = {-1: "v", 1: "^", 0: "o"}
 POINTS_PER_BUMP = 48  # as studies/climbing_wheel.cpp
-
-
-def recorded_jobs(path: str) -> list[int]:
-    with h5py.File(path, "r") as f:
-        return sorted(int(j) for j in f["series"].attrs["jobs"]) if "series" in f else []
-
-
-def job_parameters(ds, path: str, job: int) -> dict:
-    """The model parameters of one job: the file's fixed values, then the job's axis values."""
-    with h5py.File(path, "r") as f:
-        values = {k: float(f.attrs[k]) for k in ("profile_angle", "profile_behind",
-                                                 "profile_ahead", "terrain_height",
-                                                 "terrain_wavelength", "terrain_start",
-                                                 "kappa_a", "a")
-                  if k in f.attrs}
-    dims = ds.speed.dims
-    if dims and dims != ("job",):
-        index = np.unravel_index(job, ds.speed.shape)
-        for dim, i in zip(dims, index):
-            values[dim] = float(ds[dim].values[i])
-    return values
+OBSERVABLES = ("speed", "altitude_rate", "rotation_sense")
 
 
 def profile_points(p: dict) -> np.ndarray:
@@ -89,6 +70,11 @@ def speed_figure(ds, path: str, out: str) -> None:
         located = threshold.value.where(threshold.found)
     except KeyError:
         located = None
+    try:
+        refined = open_refined(path)[1]
+    except KeyError:  # no refine: block
+        refined = None
+    any_threshold = False
     for angle, colour in zip(angles, colours):
         pick = {} if angle is None else {"profile_angle": angle}
         speed = ds.speed.sel(pick).values
@@ -101,28 +87,36 @@ def speed_figure(ds, path: str, out: str) -> None:
             chosen = sense == code
             top.plot(kappa_a[chosen], 1e3 * speed[chosen], marker, color=colour, ms=4)
             middle.plot(kappa_a[chosen], 1e3 * altitude[chosen], marker, color=colour, ms=4)
+        if refined is not None:  # the refinement's points between the grid's
+            rows = refined if angle is None else refined.where(
+                refined.profile_angle == angle, drop=True)
+            top.plot(rows.kappa_a.values, 1e3 * rows.speed.values, "x", color=colour, ms=3.5)
         if located is not None:
             at = float(located.sel(pick).values) if pick else float(located.values.ravel()[0])
             if np.isfinite(at):
+                any_threshold = True
                 top.axvline(at, color=colour, ls="--", lw=0.8)
                 print(f"climbing threshold at {label}: kappa_a = {at:.4g} N m/rad")
     for code, marker in SENSE_MARKERS.items():
         top.plot([], [], marker, color="k", ms=4,
                  label={-1: "(S1, S2) clockwise", 1: "counter-clockwise", 0: "not cycling"}[code])
+    if refined is not None:
+        top.plot([], [], "x", color="k", ms=3.5, label="refined points")
     top.axhline(0, color="k", lw=0.5)
     top.set_ylabel("speed along the profile (mm/s)")
-    top.set_xlabel("odd stiffness $\\kappa_a$ (N m/rad)")
-    top.set_title(f"{ds.attrs['study']}: the odd wheel on the inclined profile "
-                  "(dashed: climbing threshold)", fontsize="small")
+    top.set_xlabel("odd stiffness $\\kappa^a$ (N m/rad)")
+    top.set_title(f"{ds.attrs['study']}: the odd wheel on the inclined profile"
+                  + (" (dashed: climbing threshold)" if any_threshold else ""), fontsize="small")
     top.legend(fontsize="x-small", ncol=2)
     middle.axhline(0, color="k", lw=0.5)
     middle.set_ylabel("altitude gained (mm/s)")
-    middle.set_xlabel("odd stiffness $\\kappa_a$ (N m/rad)")
+    middle.set_xlabel("odd stiffness $\\kappa^a$ (N m/rad)")
     if angles[0] is not None:
-        shades = plt.cm.coolwarm(np.linspace(0.0, 1.0, len(kappa_a)))
+        # A sequential map: every curve, the middle one too, stands out from the white.
+        shades = plt.cm.plasma(np.linspace(0.0, 0.85, len(kappa_a)))
         for i, (k, colour) in enumerate(zip(kappa_a, shades)):
             bottom.plot(angles, 1e3 * ds.speed.isel(kappa_a=i).values, "o-", ms=3, lw=0.8,
-                        color=colour, label=f"$\\kappa_a$ = {k:g}")
+                        color=colour, label=f"$\\kappa^a$ = {k:g}")
         bottom.axhline(0, color="k", lw=0.5)
         bottom.set_xlabel("profile angle (deg)")
         bottom.set_ylabel("speed along the profile (mm/s)")
@@ -138,8 +132,11 @@ def trajectory_figure(ds, path: str, out: str) -> None:
                                squeeze=False, layout="constrained")
     lines = None
     for ax, job in zip(panels[:, 0], jobs):
-        p = job_parameters(ds, path, job)
+        p = job_parameters(path, job)
         series = read_series(path, job)
+        if "centre" not in series or "phase" not in series:
+            raise missing(path, f"job {job} lacks the recorded series centre and phase (list "
+                                f"them under `record: series:`)")
         centre, phase = series.centre.values, series.phase.values
         profile = profile_points(p)
         ax.fill_between(profile[:, 0], profile[:, 1], profile[:, 1].min() - 0.05,
@@ -165,7 +162,7 @@ def trajectory_figure(ds, path: str, out: str) -> None:
         ax.set_ylim(y_low, max(centre[:, 1].max(), seen[:, 1].max() if len(seen) else 0) + 0.12)
         ax.set_aspect("equal")
         row = ds.isel(dict(zip(ds.speed.dims, np.unravel_index(job, ds.speed.shape))))
-        ax.set_title(f"$\\kappa_a$ = {p['kappa_a']:g} N m/rad, profile {p['profile_angle']:g} deg"
+        ax.set_title(f"$\\kappa^a$ = {p['kappa_a']:g} N m/rad, profile {p['profile_angle']:g} deg"
                      f", bumps {1e3 * p['terrain_height']:g} mm: speed "
                      f"{1e3 * float(row.speed):.3g} mm/s, altitude "
                      f"{1e3 * float(row.altitude_rate):.3g} mm/s", fontsize="small")
@@ -183,6 +180,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = figure_parser(__doc__, [("results", "results file of configs/climbing_wheel.yaml "
                                                  "or configs/climbing_terrain.yaml")])
     args = parse_arguments(parser, argv)
+    require_observables(args.results, OBSERVABLES, "climbing_wheel.py")
     with open_results(args.results) as ds:
         study = str(ds.attrs["study"])
         if "kappa_a" in ds.speed.dims:
@@ -194,4 +192,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

@@ -5,7 +5,11 @@ a figure is written (150 dpi, then closed).
 The scripts are run as files (``/usr/bin/python3 postprocess/figures/x.py ...``), so their
 folder is on sys.path and ``import figure_common`` finds this module, from any working
 directory; it finds the ``postprocess`` package installed or, failing that, in the checkout. A
-script imports it before ``matplotlib.pyplot``: importing it chooses the backend.
+script imports it before ``matplotlib.pyplot``: importing it chooses the backend. Scripts read
+files only through ``postprocess.oddsweep_results`` and import no other script: what two of
+them share is here. A script's ``main`` runs under :func:`run`, so that a user's study without
+an observable, a fixed parameter or recorded series a figure needs ends with a message that
+names it (exit code 2), not a traceback.
 """
 
 from __future__ import annotations
@@ -17,17 +21,83 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend is chosen first)
 
 try:  # installed (`pip install -e .` in a virtual environment), or already on sys.path
-    from postprocess.oddsweep_results import axes_of  # noqa: E402,F401  (re-exported)
+    import postprocess.oddsweep_results  # noqa: E402,F401
 except ModuleNotFoundError:  # run from a checkout: the package is two folders up
     sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-    from postprocess.oddsweep_results import axes_of  # noqa: E402,F401  (re-exported)
+from postprocess.oddsweep_results import (  # noqa: E402  (the scripts' one reader of files)
+    MissingData, open_file, parameter_values)
 
 DPI = 150
+
+# The odd ratio of the honeycomb wall against kappa^a/kappa, nu^o = c1 r + c3 r^3: the paper's
+# calibration (Fig. 4, Extended Data), which odd_ratio and odd_ratio_bulk draw beside the fit.
+PAPER_C1, PAPER_C3 = 0.58, -0.03
+
+HANDEDNESS_CAPTION = (
+    r"Box: $\theta = -\arctan(8\pi\kappa^a/N\kappa)$, the ring's handedness: $p_x$ has the "
+    r"sign of $\kappa^a$. Near $\kappa^a = 0$ the box's $p_x/p_{y,in} = \Sigma\pi^2|\theta|^3/8$"
+    " is cubic:\nits floor is frictionless and the first-order push of its odd stiffness "
+    "averages out over the contact;\nthe lattice's $p_x$ is linear, carried by the wall's "
+    "friction on the travelling wave.")
+
+
+def run(main: Callable[[], Any]) -> None:
+    """Runs a script's main(); a results file that lacks what the figures need (MissingData)
+    ends it with that message, naming the file and what to add to the study, and exit code 2."""
+    try:
+        main()
+    except MissingData as missing:
+        print(f"{Path(sys.argv[0]).name}: {missing}", file=sys.stderr)
+        sys.exit(2)
+
+
+def missing(path: Any, what: str) -> MissingData:
+    """The error of a figure whose input lacks `what` (a sentence naming it and the fix)."""
+    return MissingData(f"{path}: {what}")
+
+
+def odd_cubic(ratio: np.ndarray, nu_o: np.ndarray) -> tuple[float, float, float]:
+    """Least-squares c1, c3 of nu^o = c1 r + c3 r^3 and the rms residual."""
+    ratio, nu_o = np.asarray(ratio, float).ravel(), np.asarray(nu_o, float).ravel()
+    keep = np.isfinite(ratio) & np.isfinite(nu_o)
+    basis = np.column_stack([ratio[keep], ratio[keep] ** 3])
+    (c1, c3), *_ = np.linalg.lstsq(basis, nu_o[keep], rcond=None)
+    rms = float(np.sqrt(np.mean((basis @ np.array([c1, c3]) - nu_o[keep]) ** 2)))
+    return float(c1), float(c3), rms
+
+
+def kappa_ratio(f: Any) -> np.ndarray:
+    """kappa_a / kappa at every job of a sweep over one axis (kappa_a swept or derived, kappa
+    fixed or swept): the abscissa of the wall's and the box's figures."""
+    axes = str(f.attrs["axes"]).split()
+    if len(axes) != 1:
+        raise missing(f.filename, f"expected a sweep over one axis, got {axes or 'none'}")
+    return (parameter_values(f, "kappa_a") / parameter_values(f, "kappa")).ravel()
+
+
+def calibration_fit(path: str) -> tuple[float, float, float]:
+    """c1, c3 and the rms residual of the cubic fit to a results file of the odd_ratio model."""
+    with open_file(path) as f:
+        if str(f.attrs.get("model", "")) != "odd_ratio":
+            raise missing(path, "not a results file of the odd_ratio model")
+        if "nu_o" not in f:
+            raise missing(path, "the calibration needs the observable nu_o (add it to "
+                                "`observables:`)")
+        return odd_cubic(kappa_ratio(f), f["nu_o"][...])
+
+
+def caption(fig: matplotlib.figure.Figure, text: str) -> None:
+    """Lays `fig` out above a band for `text` and writes it there (then save the figure with
+    tight_layout=False, which would undo the band)."""
+    band = 0.03 * (text.count("\n") + 1) + 0.01
+    fig.tight_layout(rect=(0, band, 1, 1))
+    fig.text(0.5, 0.01, text, ha="center", va="bottom", fontsize="x-small")
 
 
 def figure_parser(doc: str, inputs: Sequence[tuple[str, str]],

@@ -28,13 +28,16 @@ and prints both thresholds side by side.
 
 from __future__ import annotations
 
-import sys
-
 import h5py
 import numpy as np
 
-from figure_common import axes_of, figure_parser, parse_arguments, save, write_figure
+from figure_common import figure_parser, missing, parse_arguments, run, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
+from matplotlib.ticker import MaxNLocator
+
+# (figure_common put the repository on sys.path)
+from postprocess.oddsweep_results import (axes_of, fixed_parameter, job_parameters, open_file,
+                                          recorded_jobs, require_observables)
 
 SPEED_MARKERS = ("o", "s", "^", "D")
 PANELS_PER_ROW = 3
@@ -52,52 +55,42 @@ def panel_grid(count: int, width: float, height: float, **options):
     return fig, panels[:count]
 
 
-def fixed_parameter(f: h5py.File, name: str) -> float:
-    """A model parameter the study held fixed (a root attribute of the results file)."""
-    if name not in f.attrs:
-        sys.exit(f"{f.filename}: '{name}' is not fixed in this study; the figures need it")
-    return float(f.attrs[name])
-
-
 def thresholds(f: h5py.File) -> np.ndarray:
     """The located thresholds of a results file (one per point of its other axes)."""
     if "threshold" not in f:
-        sys.exit(f"{f.filename}: no threshold group (the study needs a `threshold:` block)")
+        raise missing(f.filename, "no threshold group (the study needs a `threshold:` block)")
     found = f["threshold/found"][...].astype(bool).ravel()
     if not found.any():
-        sys.exit(f"{f.filename}: the threshold search found no crossing: "
-                 f"{f['threshold/message'][...].ravel()[0]!r}")
+        raise missing(f.filename, f"the threshold search found no crossing: "
+                                  f"{f['threshold/message'][...].ravel()[0]!r}")
     return f["threshold/value"][...].ravel()[found]
 
 
-def recorded_jobs(f: h5py.File) -> list[tuple[int, dict[str, float]]]:
-    """Recorded job indices with their axis values, in index order."""
-    if "series" not in f or not len(f["series"]):
-        sys.exit(f"{f.filename}: no recorded series (add `record: jobs: [...]` to the study)")
-    names = axes_of(f)
-    shape = tuple(f[name].shape[0] for name in names)
-    jobs = []
-    for group in sorted(f["series"], key=lambda g: int(g.split("_")[1])):
-        job = int(group.split("_")[1])
-        position = np.unravel_index(job, shape)
-        jobs.append((job, {n: float(f[n][i]) for n, i in zip(names, position)}))
-    return jobs
+def recorded_runs(f: h5py.File, series: str) -> list[tuple[int, dict[str, float]]]:
+    """The recorded jobs with their parameters, in index order; each must hold `series`."""
+    jobs = recorded_jobs(f)
+    if not jobs:
+        raise missing(f.filename, "no recorded series (add `record: jobs: [...]` to the study)")
+    for job in jobs:
+        if series not in f[f"series/job_{job}"]:
+            raise missing(f.filename, f"job {job} has no recorded series {series!r} (list it "
+                                      f"under `record: series:`)")
+    return [(job, job_parameters(f, job)) for job in jobs]
 
 
-def observable(f: h5py.File, name: str, values: dict[str, float]) -> float:
-    """A per-job observable at given axis values (exact axis values of a recorded job)."""
-    index = tuple(int(np.flatnonzero(f[n][...] == v)[0]) for n, v in values.items())
-    return float(f[name][index])
+def observable(f: h5py.File, name: str, job: int) -> float:
+    """A per-job observable of one job of the grid."""
+    return float(f[name][...].reshape(-1)[job])
 
 
 def run_title(values: dict[str, float], kappa: float) -> str:
-    return (f"$\\kappa_a/\\kappa$ = {values['kappa_a'] / kappa:+.3f}, "
+    return (f"$\\kappa^a/\\kappa$ = {values['kappa_a'] / kappa:+.3f}, "
             f"$v_0$ = {values['v0']:g} m/s")
 
 
 def heat_map_figure(f: h5py.File, path: str) -> None:
     kappa = fixed_parameter(f, "kappa")
-    jobs = recorded_jobs(f)
+    jobs = recorded_runs(f, "dtheta")
     fig, panels = panel_grid(len(jobs), 3.4, 3.6, sharey=True)
     extreme = max(np.abs(f[f"series/job_{job}/dtheta"][...]).max() for job, _ in jobs)
     image = None
@@ -107,10 +100,11 @@ def heat_map_figure(f: h5py.File, path: str) -> None:
         image = ax.pcolormesh(np.arange(dtheta.shape[1]), time, dtheta, cmap="RdBu_r",
                               vmin=-extreme, vmax=extreme, shading="nearest")
         for name, style in (("first_contact_time", ":"), ("release_time", "--")):
-            t = observable(f, name, values)
+            t = observable(f, name, job)
             if np.isfinite(t):
                 ax.axhline(t, color="k", ls=style, lw=0.8)
         ax.set_xlabel("hinge j")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_ylabel("t (s)")
         ax.set_title(run_title(values, kappa), fontsize="small")
     fig.colorbar(image, ax=panels, label=r"$\delta\theta_j$ (rad)")
@@ -121,12 +115,12 @@ def heat_map_figure(f: h5py.File, path: str) -> None:
 
 def spiral_figure(f: h5py.File, path: str) -> None:
     kappa = fixed_parameter(f, "kappa")
-    jobs = recorded_jobs(f)
+    jobs = recorded_runs(f, "modes")
     fig, panels = panel_grid(len(jobs), 3.6, 3.6)
     for ax, (job, values) in zip(panels, jobs):
         series = f[f"series/job_{job}"]
         time, modes = series["time"][...], series["modes"][...]
-        release = observable(f, "release_time", values)
+        release = observable(f, "release_time", job)
         after = time >= release if np.isfinite(release) else np.zeros(time.shape, bool)
         ax.plot(modes[~after, 0], modes[~after, 1], color="0.6", lw=0.8, label="in contact")
         points = ax.scatter(modes[after, 0], modes[after, 1], c=time[after], s=2,
@@ -142,7 +136,7 @@ def spiral_figure(f: h5py.File, path: str) -> None:
         ax.axvline(0, color="k", lw=0.3)
         ax.set_xlabel("$S_1$ (rad)")
         ax.set_ylabel("$S_2$ (rad)")
-        psi = observable(f, "flux", values)
+        psi = observable(f, "flux", job)
         ax.set_title(f"{run_title(values, kappa)}\n$\\Psi$ = {psi:+.3g} rad/s",
                      fontsize="small")
     panels[0].legend(fontsize="x-small", loc="upper left")
@@ -152,8 +146,8 @@ def spiral_figure(f: h5py.File, path: str) -> None:
 def flux_figure(lattice: h5py.File, theory: h5py.File, path: str) -> tuple[float, float]:
     kappa = fixed_parameter(lattice, "kappa")
     if axes_of(lattice) != ["v0", "kappa_a"]:
-        sys.exit(f"{lattice.filename}: expected the axes (v0, kappa_a) of "
-                 f"configs/flux_kappa_a.yaml, got {axes_of(lattice)}")
+        raise missing(lattice.filename, f"expected the axes (v0, kappa_a) of "
+                                        f"configs/flux_kappa_a.yaml, got {axes_of(lattice)}")
     lattice_threshold = float(np.unique(thresholds(lattice))[0])
     continuum_threshold = float(thresholds(theory)[0])
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
@@ -187,10 +181,10 @@ def flux_figure(lattice: h5py.File, theory: h5py.File, path: str) -> tuple[float
                        label=label if sign == 1 else None)
     ax.axhline(0, color="k", lw=0.3)
     ax.set_yscale("symlog", linthresh=1.0)
-    ax.set_xlabel(r"$\kappa_a / \kappa$")
+    ax.set_xlabel(r"$\kappa^a / \kappa$")
     ax.set_ylabel(r"$\Psi$ (rad/s), $t_c$ = %g s" % fixed_parameter(lattice, "t_c"))
     ax.set_title(f"{lattice.attrs['study']}: flux of the odd projectile "
-                 f"(red $\\kappa_a > 0$, blue $\\kappa_a < 0$)", fontsize="medium")
+                 f"(red $\\kappa^a > 0$, blue $\\kappa^a < 0$)", fontsize="medium")
     ax.legend(fontsize="x-small", loc="upper right")
     save(fig, path)
     return lattice_threshold, continuum_threshold
@@ -200,7 +194,10 @@ def main(argv: list[str] | None = None) -> None:
     parser = figure_parser(__doc__, [("lattice", "results file of configs/flux_kappa_a.yaml"),
                                      ("theory", "results file of configs/flux_theory.yaml")])
     args = parse_arguments(parser, argv)
-    with h5py.File(args.lattice, "r") as lattice, h5py.File(args.theory, "r") as theory:
+    require_observables(args.lattice, ("flux", "outcome", "first_contact_time", "release_time"),
+                        "flux_kappa_a.py")
+    require_observables(args.theory, ("flux",), "flux_kappa_a.py (the theory line)")
+    with open_file(args.lattice) as lattice, open_file(args.theory) as theory:
         study = str(lattice.attrs["study"])
         for suffix, draw in (("heat_map", heat_map_figure), ("spiral", spiral_figure)):
             write_figure(draw, args.output, study, suffix, lattice)
@@ -214,4 +211,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

@@ -24,32 +24,33 @@ and prints the thresholds. The file must sweep kappa_a, and at most one other ax
 
 from __future__ import annotations
 
-import sys
-
-import h5py
 import numpy as np
 
-from figure_common import figure_parser, parse_arguments, save, write_figure
+from figure_common import figure_parser, missing, parse_arguments, run, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 from matplotlib.collections import LineCollection
 
 # (figure_common put the repository on sys.path)
-from postprocess.oddsweep_results import open_results, read_series, read_threshold
+from postprocess.oddsweep_results import (open_results, read_series, read_threshold,
+                                          recorded_jobs, require_observables)
 
 REGIMES = {0: ("rest", "tab:blue", "o"), 1: ("limit cycle", "tab:red", "o"),
            2: ("transient", "tab:gray", "x")}
 SENSES = {1: ", counter-clockwise", -1: ", clockwise", 0: ""}
 SWEPT = "kappa_a"
+AMPLITUDE_OBSERVABLES = ("amplitude", "regime", "motor_work", "linear_growth_rate",
+                         "fitted_growth_rate")
+CYCLE_OBSERVABLES = ("amplitude", "regime", "rotation_sense")
 
 
 def curves(ds):
     """(name of the other axis or None, its values or [None]) of a sweep over kappa_a."""
     if SWEPT not in ds.amplitude.dims:
-        sys.exit(f"{ds.attrs.get('study', '?')}: this figure needs a sweep over {SWEPT}, "
-                 f"got axes {list(ds.amplitude.dims)}")
+        raise missing(ds.attrs.get("study", "?"), f"this figure needs a sweep over {SWEPT}, "
+                      f"got axes {list(ds.amplitude.dims)}")
     others = [d for d in ds.amplitude.dims if d != SWEPT]
     if len(others) > 1:
-        sys.exit(f"{ds.attrs['study']}: at most one axis besides {SWEPT}, got {others}")
+        raise missing(ds.attrs["study"], f"at most one axis besides {SWEPT}, got {others}")
     if not others:
         return None, [None]
     return others[0], list(ds[others[0]].values)
@@ -105,9 +106,10 @@ def amplitude_figure(ds, critical: dict, out: str) -> None:
         if np.isfinite(at):
             for ax in (top, middle, bottom):
                 ax.axvline(at, color=colour, ls="--", lw=0.9)
-            top.annotate(f"$\\kappa_{{a,c}}$ = {1e3 * at:.4f}e-3", (at, 0.02), rotation=90,
-                         xytext=(-9, 2), textcoords="offset points", fontsize="x-small",
-                         color=colour, va="bottom")
+            top.annotate(f"$\\kappa^a_c$ = {1e3 * at:.4f}e-3", (at, 1.0), rotation=90,
+                         xycoords=("data", "axes fraction"), xytext=(3, -4),
+                         textcoords="offset points", fontsize="x-small", color=colour,
+                         va="top", ha="left")
     for code, (regime_name, regime_colour, marker) in REGIMES.items():
         top.plot([], [], marker, color=regime_colour, mfc="none" if code == 0 else regime_colour,
                  label=regime_name)
@@ -119,7 +121,7 @@ def amplitude_figure(ds, critical: dict, out: str) -> None:
     bottom.plot([], [], "k-", label="Re $\\lambda$ of the amplified shear wave")
     bottom.plot([], [], "ko", mfc="none", label="fitted to the simulated linear motion")
     bottom.set_ylabel("growth rate at rest (1/s)")
-    bottom.set_xlabel(f"odd stiffness $\\kappa_a$ ({ds[SWEPT].attrs.get('units', '')})")
+    bottom.set_xlabel(f"odd stiffness $\\kappa^a$ ({ds[SWEPT].attrs.get('units', '')})")
     bottom.legend(fontsize="small", loc="upper left")
     save(fig, out, tight_layout=False)
 
@@ -127,14 +129,18 @@ def amplitude_figure(ds, critical: dict, out: str) -> None:
 def cycle_figure(ds, path: str, out: str) -> None:
     jobs = recorded_jobs(path)
     if not jobs:
-        sys.exit(f"{path}: no recorded series (add `record: jobs: [...]` to the study)")
+        raise missing(path, "no recorded series (add `record: jobs: [...]` to the study)")
     fig, panels = plt.subplots(1, len(jobs), figsize=(4.3 * len(jobs), 4.6), squeeze=False,
                                layout="constrained")
     dims = ds.amplitude.dims
     for ax, job in zip(panels[0], jobs):
         index = dict(zip(dims, np.unravel_index(job, ds.amplitude.shape)))
         row = ds.isel(index)
-        shear = read_series(path, job).shear.values
+        series = read_series(path, job)
+        if "shear" not in series:
+            raise missing(path, f"job {job} has no recorded series 'shear' (list it under "
+                                f"`record: series:`)")
+        shear = series.shear.values
         s1, s2 = shear[:, 0], shear[:, 1]
         phase = np.arctan2(s2, s1)
         points = np.column_stack([s1, s2]).reshape(-1, 1, 2)
@@ -163,15 +169,11 @@ def cycle_figure(ds, path: str, out: str) -> None:
     save(fig, out, tight_layout=False)
 
 
-def recorded_jobs(path: str) -> list[int]:
-    """The jobs whose series the file holds."""
-    with h5py.File(path, "r") as f:
-        return sorted(int(j) for j in f["series"].attrs["jobs"]) if "series" in f else []
-
-
 def main(argv: list[str] | None = None) -> None:
     parser = figure_parser(__doc__, [("results", "results file of configs/hexagon_cycle.yaml")])
     args = parse_arguments(parser, argv)
+    require_observables(args.results, sorted(set(AMPLITUDE_OBSERVABLES + CYCLE_OBSERVABLES)),
+                        "hexagon_cycle.py")
     with open_results(args.results) as ds:
         axis, values = curves(ds)
         critical = thresholds(args.results, axis, values)
@@ -186,4 +188,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

@@ -21,24 +21,18 @@ the study must fix those (configs/hopf_xi.yaml does) and sweep one axis.
 
 from __future__ import annotations
 
-import sys
-
 import h5py
 import numpy as np
 
-from figure_common import axes_of, figure_parser, parse_arguments, save, write_figure
+from figure_common import figure_parser, missing, parse_arguments, run, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
+
+# (figure_common put the repository on sys.path)
+from postprocess.oddsweep_results import (axes_of, fixed_parameter, open_file, recorded_jobs,
+                                          require_observables)
 
 REGIMES = {0: ("rest", "tab:blue"), 1: ("limit cycle", "tab:red"), 2: ("transient", "tab:gray")}
 SENSES = {1: ", counter-clockwise", -1: ", clockwise", 0: ""}
-
-
-def fixed_parameter(f: h5py.File, name: str) -> float:
-    """A model parameter the study held fixed (a root attribute of the results file)."""
-    if name not in f.attrs:
-        sys.exit(f"{f.filename}: '{name}' is not fixed in this study (it is swept or derived); "
-                 f"the theory lines need kappa, tau_max, I and Gamma fixed")
-    return float(f.attrs[name])
 
 
 def limit_cycle_radius(f: h5py.File) -> float:
@@ -50,7 +44,7 @@ def limit_cycle_radius(f: h5py.File) -> float:
 def the_axis(f: h5py.File) -> tuple[str, np.ndarray]:
     axes = axes_of(f)
     if len(axes) != 1:
-        sys.exit(f"{f.filename}: expected a sweep over one axis (xi), got {axes or 'none'}")
+        raise missing(f.filename, f"expected a sweep over one axis (xi), got {axes or 'none'}")
     return axes[0], f[axes[0]][...]
 
 
@@ -85,7 +79,7 @@ def bifurcation_figure(f: h5py.File, path: str) -> None:
     bottom.plot(xi, f["linear_growth_rate"][...], "k-", lw=1, label="Re $s_+$ (linear theory)")
     bottom.plot(xi[::4], f["fitted_growth_rate"][...][::4], "o", ms=2.5, color="tab:purple",
                 label="fitted to the simulation")
-    bottom.set_xlabel(f"drive ratio {name} = $\\kappa_a/\\Gamma\\,\\sqrt{{I/\\kappa}}$")
+    bottom.set_xlabel(f"drive ratio {name} = $\\kappa^a/\\Gamma\\,\\sqrt{{I/\\kappa}}$")
     bottom.set_ylabel("growth rate of z = 0 (1/s)")
     bottom.legend(fontsize="small")
     save(fig, path)
@@ -94,14 +88,16 @@ def bifurcation_figure(f: h5py.File, path: str) -> None:
 def phase_portrait_figure(f: h5py.File, path: str) -> None:
     name, xi = the_axis(f)
     z_lim = limit_cycle_radius(f)
-    if "series" not in f or not len(f["series"]):
-        sys.exit(f"{f.filename}: no recorded series (add `record: jobs: [...]` to the study)")
-    jobs = sorted(f["series"], key=lambda g: int(g.split("_")[1]))
+    jobs = recorded_jobs(f)
+    if not jobs:
+        raise missing(f.filename, "no recorded series (add `record: jobs: [...]` to the study)")
     fig, panels = plt.subplots(1, len(jobs), figsize=(4.2 * len(jobs), 4.4), squeeze=False)
     circle = np.linspace(0, 2 * np.pi, 400)
-    for ax, group in zip(panels[0], jobs):
-        job = int(group.split("_")[1])
-        z = f[f"series/{group}/z"][...]
+    for ax, job in zip(panels[0], jobs):
+        if "z" not in f[f"series/job_{job}"]:
+            raise missing(f.filename, f"job {job} has no recorded series 'z' (list it under "
+                                      f"`record: series:`)")
+        z = f[f"series/job_{job}/z"][...]
         code = int(f["regime"][job])
         label, colour = REGIMES.get(code, ("?", "k"))
         sense = SENSES.get(int(f["rotation_sense"][job]), "")
@@ -126,7 +122,9 @@ def phase_portrait_figure(f: h5py.File, path: str) -> None:
 def main(argv: list[str] | None = None) -> None:
     parser = figure_parser(__doc__, [("results", "results file of configs/hopf_xi.yaml")])
     args = parse_arguments(parser, argv)
-    with h5py.File(args.results, "r") as f:
+    require_observables(args.results, ("amplitude", "regime", "rotation_sense",
+                                       "linear_growth_rate", "fitted_growth_rate"), "hopf_xi.py")
+    with open_file(args.results) as f:
         study = str(f.attrs["study"])
         for suffix, draw in (("bifurcation", bifurcation_figure),
                              ("phase_portrait", phase_portrait_figure)):
@@ -134,4 +132,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

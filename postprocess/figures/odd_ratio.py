@@ -18,51 +18,24 @@ writes, named after the study,
     hexagons shaded, anchored vertices marked.
 
 Slopes are the polynomial fits at u_yy = 0 (points) and the exact tangents (line). The cubic
-fit's coefficients and rms residual are printed and written on the figure; calibration_fit()
-is imported by steering_nu_o.py, so both figures use the same map kappa_a/kappa -> nu^o.
+fit's coefficients and rms residual are printed and written on the figure;
+figure_common.calibration_fit() makes the same fit for steering_nu_o.py, so both figures use
+the same map kappa_a/kappa -> nu^o.
 """
 
 from __future__ import annotations
 
-import sys
-
 import h5py
 import numpy as np
 
-from figure_common import axes_of, figure_parser, parse_arguments, save, write_figure
+from figure_common import (PAPER_C1, PAPER_C3, figure_parser, kappa_ratio, odd_cubic,
+                           parse_arguments, run, save, write_figure)
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 
-PAPER_C1, PAPER_C3 = 0.58, -0.03
+# (figure_common put the repository on sys.path)
+from postprocess.oddsweep_results import open_file, require_observables, wall_tables
 
-
-def odd_cubic(ratio: np.ndarray, nu_o: np.ndarray) -> tuple[float, float, float]:
-    """Least-squares c1, c3 of nu^o = c1 r + c3 r^3 and the rms residual."""
-    ratio, nu_o = np.asarray(ratio, float).ravel(), np.asarray(nu_o, float).ravel()
-    keep = np.isfinite(ratio) & np.isfinite(nu_o)
-    basis = np.column_stack([ratio[keep], ratio[keep] ** 3])
-    (c1, c3), *_ = np.linalg.lstsq(basis, nu_o[keep], rcond=None)
-    rms = float(np.sqrt(np.mean((basis @ np.array([c1, c3]) - nu_o[keep]) ** 2)))
-    return float(c1), float(c3), rms
-
-
-def kappa_ratio(f: h5py.File) -> np.ndarray:
-    """kappa_a / kappa of each job: the swept axis kappa_ratio, or kappa_a over a fixed kappa."""
-    axes = axes_of(f)
-    if len(axes) != 1:
-        sys.exit(f"{f.filename}: expected a sweep over one axis, got {axes or 'none'}")
-    if axes[0] == "kappa_ratio":
-        return f["kappa_ratio"][...]
-    if axes[0] == "kappa_a" and "kappa" in f.attrs:
-        return f["kappa_a"][...] / float(f.attrs["kappa"])
-    sys.exit(f"{f.filename}: sweep kappa_ratio (or kappa_a with kappa fixed), got {axes[0]}")
-
-
-def calibration_fit(path: str) -> tuple[float, float, float]:
-    """c1, c3 and the rms residual of the cubic fit to a results file of odd_ratio."""
-    with h5py.File(path, "r") as f:
-        if str(f.attrs.get("model", "")) != "odd_ratio":
-            sys.exit(f"{path}: not a results file of the odd_ratio model")
-        return odd_cubic(kappa_ratio(f), f["nu_o"][...])
+OBSERVABLES = ("nu_o", "nu", "K_o", "E", "nu_o_linear", "nu_linear", "K_o_linear", "E_linear")
 
 
 def slopes_figure(f: h5py.File, path: str, title: str, panels, decorate=None) -> None:
@@ -110,20 +83,6 @@ def moduli_figure(f: h5py.File, path: str) -> None:
                     r"Young's modulus $E = d\sigma_{yy}/du_{yy}$ (N/m)")])
 
 
-def geometry_tables(path: str) -> dict[str, dict[str, np.ndarray]]:
-    """The tables of a wall_geometry results file: table name -> column -> values."""
-    names = ("vertices", "bonds", "hinges", "motors", "hexagons")
-    with h5py.File(path, "r") as f:
-        table, count = f["table"][...].astype(int), f["count"][...]
-        columns = [c for c in f if c not in ("table", "row", "status", "series", "provenance")
-                   and isinstance(f[c], h5py.Dataset) and f[c].shape == count.shape]
-        tables = {}
-        for k, name in enumerate(table):
-            n = int(count[k, 0])
-            tables[names[name]] = {c: f[c][k, :n] for c in columns}
-    return tables
-
-
 def draw_wall(ax, tables: dict[str, dict[str, np.ndarray]], a: float = 0.075) -> None:
     """Bars, powered hexagons (shaded) and anchored vertices of the wall at rest."""
     from matplotlib.patches import RegularPolygon
@@ -142,7 +101,7 @@ def draw_wall(ax, tables: dict[str, dict[str, np.ndarray]], a: float = 0.075) ->
 
 
 def wall_figure(geometry: str, path: str) -> None:
-    tables = geometry_tables(geometry)
+    tables = wall_tables(geometry)
     fig, ax = plt.subplots(figsize=(8, 4.2))
     draw_wall(ax, tables)
     n_motor = len(tables["motors"]["j"])
@@ -158,7 +117,8 @@ def main(argv: list[str] | None = None) -> None:
     parser = figure_parser(__doc__, [("results", "results file of configs/odd_ratio.yaml")])
     parser.add_argument("--geometry", help="results file of configs/wall_geometry.yaml")
     args = parse_arguments(parser, argv)
-    with h5py.File(args.results, "r") as f:
+    require_observables(args.results, OBSERVABLES, "odd_ratio.py")
+    with open_file(args.results) as f:
         study = str(f.attrs["study"])
         for suffix, draw in (("ratios", ratios_figure), ("moduli", moduli_figure)):
             write_figure(draw, args.output, study, suffix, f)
@@ -167,4 +127,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

@@ -12,34 +12,29 @@ cubic fit nu^o = c1 r + c3 r^3 over the swept r = kappa_a/kappa (c1 and c3, with
 0.58 and -0.03 dashed), the Poisson ratio nu and Young's modulus E of the passive wall, and the
 slope of K^o in r (the clamped rows, with the bulk's two limits: no lateral strain and no
 lateral stress), and a table of the same numbers. The walls' rows and columns are the sizes
-file's derived expressions evaluated at its ``size`` axis.
+file's derived parameters (stored per job).
 """
 
 from __future__ import annotations
 
-import sys
-
 import h5py
 import numpy as np
 
-from figure_common import axes_of, figure_parser, parse_arguments, save, write_figure
+from figure_common import (PAPER_C1, PAPER_C3, figure_parser, kappa_ratio, missing, odd_cubic,
+                           parse_arguments, run, save, write_figure)
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
-from odd_ratio import PAPER_C1, PAPER_C3, kappa_ratio, odd_cubic
+
+# (figure_common put the repository on sys.path)
+from postprocess.oddsweep_results import (axes_of, open_file, parameter_values,
+                                          require_observables)
 
 
 def wall_sizes(f: h5py.File) -> tuple[np.ndarray, np.ndarray]:
-    """Rows and columns of each wall of the sizes file, from its derived expressions."""
+    """Rows and columns of each wall of the sizes file (derived from its ``size`` axis, stored
+    per job)."""
     if axes_of(f) != ["size", "kappa_ratio"]:
-        sys.exit(f"{f.filename}: expected the axes size kappa_ratio, got {axes_of(f)}")
-    sizes = f["size"][...]
-    values = {}
-    for name in ("rows", "columns"):
-        expression = str(f.attrs[f"derived:{name}"])
-        if not set(expression) <= set("size0123456789+-* "):
-            sys.exit(f"{f.filename}: derived {name} = {expression!r} is not affine in size")
-        values[name] = np.array([eval(expression, {"__builtins__": {}}, {"size": s})
-                                 for s in sizes])
-    return values["rows"], values["columns"]
+        raise missing(f.filename, f"expected the axes size kappa_ratio, got {axes_of(f)}")
+    return parameter_values(f, "rows")[:, 0], parameter_values(f, "columns")[:, 0]
 
 
 def slope(r: np.ndarray, y: np.ndarray) -> float:
@@ -53,7 +48,7 @@ def convergence(sizes: h5py.File, bulk: h5py.File) -> dict:
     r = sizes["kappa_ratio"][...]
     passive = int(np.argmin(np.abs(r)))
     if r[passive] != 0:
-        sys.exit(f"{sizes.filename}: no passive job (kappa_ratio = 0) to read nu and E from")
+        raise missing(sizes.filename, "no passive job (kappa_ratio = 0) to read nu and E from")
     fits = [odd_cubic(r, sizes["nu_o_linear"][i]) for i in range(len(rows))]
     rb = kappa_ratio(bulk)
     bulk_fit = odd_cubic(rb, bulk["nu_o"][...])
@@ -86,7 +81,7 @@ def table_lines(c: dict) -> list[str]:
 def convergence_figure(sizes: h5py.File, bulk: h5py.File, path: str) -> None:
     c = convergence(sizes, bulk)
     x = 1.0 / c["columns"]
-    fig, axes = plt.subplots(2, 3, figsize=(12.0, 6.8))
+    fig, axes = plt.subplots(2, 3, figsize=(13.0, 6.8))
     panels = [("c1", r"$c_1$ of $\nu^o = c_1 r + c_3 r^3$", PAPER_C1),
               ("c3", r"$c_3$", PAPER_C3), ("nu", r"$\nu$ (passive)", None),
               ("E", r"$E$ (passive), N/m", None), ("K_o", r"$dK^o/dr$, N/m (clamped rows)", None)]
@@ -105,7 +100,10 @@ def convergence_figure(sizes: h5py.File, bulk: h5py.File, path: str) -> None:
         ax.legend(fontsize="x-small")
     text = axes.flat[5]
     text.axis("off")
-    text.text(0.0, 1.0, "\n".join(table_lines(c)), family="monospace", fontsize=7, va="top")
+    # The table fills its panel from the left edge of the figure's third column: at 6.5 pt
+    # its widest line (about 70 characters) fits the panel's width.
+    text.text(-0.12, 1.0, "\n".join(table_lines(c)), family="monospace", fontsize=6.5,
+              va="top", transform=text.transAxes)
     fig.suptitle(f"{sizes.attrs['study']}: self-similar walls (rows x columns) and the bulk")
     save(fig, path)
 
@@ -115,10 +113,14 @@ def main(argv: list[str] | None = None) -> None:
                                      ("bulk", "results file of configs/odd_ratio_bulk.yaml")],
                            "directory for the PNG")
     args = parse_arguments(parser, argv)
-    with h5py.File(args.sizes, "r") as sizes, h5py.File(args.bulk, "r") as bulk:
+    require_observables(args.sizes, ("nu_o_linear", "nu_linear", "E_linear", "K_o_linear"),
+                        "odd_ratio_bulk.py")
+    require_observables(args.bulk, ("nu_o", "nu", "E", "K_o", "shear_modulus", "bulk_modulus"),
+                        "odd_ratio_bulk.py")
+    with open_file(args.sizes) as sizes, open_file(args.bulk) as bulk:
         write_figure(convergence_figure, args.output, sizes.attrs["study"], "convergence",
                      sizes, bulk)
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

@@ -9,7 +9,8 @@ writes ``<study>_ratios.png``: p_y,out/p_y,in and p_x,out/p_y,in (signed in the 
 y along the floor's outward normal, x along the floor) against kappa_a/kappa, with the passive
 rebound Sigma and zero as thin guides. When the study calibrated Sigma (a ``/calibration``
 group), the fitted value and whether the sweep ran at it are in the title. The caption under
-the axes (``HANDEDNESS_CAPTION``) states the box's handedness and why its p_x is cubic.
+the axes (``HANDEDNESS_CAPTION`` of figure_common) states the box's handedness and why its
+p_x is cubic.
 
 The file must sweep one axis: ``kappa_a_over_kappa`` (a pseudo-axis, as in the config), or
 ``kappa_a`` itself with ``kappa`` fixed.
@@ -17,45 +18,22 @@ The file must sweep one axis: ``kappa_a_over_kappa`` (a pseudo-axis, as in the c
 
 from __future__ import annotations
 
-import sys
-
 import h5py
 import numpy as np
 
-from figure_common import axes_of, figure_parser, parse_arguments, save, write_figure
+from figure_common import (HANDEDNESS_CAPTION, caption, figure_parser, kappa_ratio,
+                           parse_arguments, run, save, write_figure)
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 
+# (figure_common put the repository on sys.path)
+from postprocess.oddsweep_results import open_file, require_observables
 
-HANDEDNESS_CAPTION = (
-    r"Box: $\theta = -\arctan(8\pi\kappa^a/N\kappa)$, the ring's handedness: $p_x$ has the sign "
-    r"of $\kappa^a$. Near $\kappa^a = 0$ the box's $p_x/p_{y,in} = \Sigma\pi^2|\theta|^3/8$ is "
-    "cubic:\nits floor is frictionless and the first-order push of its odd stiffness averages "
-    "out over the contact;\nthe lattice's $p_x$ is linear, carried by the wall's friction on "
-    "the travelling wave.")
-
-
-def caption(fig, text: str) -> None:
-    """Lays `fig` out above a band for `text` and writes it there (then save the figure with
-    tight_layout=False, which would undo the band)."""
-    band = 0.03 * (text.count("\n") + 1) + 0.01
-    fig.tight_layout(rect=(0, band, 1, 1))
-    fig.text(0.5, 0.01, text, ha="center", va="bottom", fontsize="x-small")
+OBSERVABLES = ("px_out_over_py_in", "py_out_over_py_in")
 
 
 def ratio_curves(f: h5py.File) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """kappa_a/kappa and the two momentum ratios of every job, in sweep order."""
-    axes = axes_of(f)
-    if len(axes) != 1:
-        sys.exit(f"{f.filename}: expected a sweep over one axis, got {axes or 'none'}")
-    axis = axes[0]
-    if axis == "kappa_a_over_kappa":
-        x = f[axis][...]
-    elif axis == "kappa_a" and "kappa" in f.attrs:
-        x = f[axis][...] / float(f.attrs["kappa"])
-    else:
-        sys.exit(f"{f.filename}: sweep kappa_a_over_kappa, or kappa_a with kappa fixed "
-                 f"(got the axis {axis!r})")
-    return x, f["px_out_over_py_in"][...], f["py_out_over_py_in"][...]
+    return kappa_ratio(f), f["px_out_over_py_in"][...], f["py_out_over_py_in"][...]
 
 
 def sigma_of(f: h5py.File) -> float | None:
@@ -90,9 +68,10 @@ def main(argv: list[str] | None = None) -> None:
     parser = figure_parser(__doc__, [("results", "results file of configs/rebound_box.yaml")],
                            "directory for the PNG")
     args = parse_arguments(parser, argv)
-    with h5py.File(args.results, "r") as f:
+    require_observables(args.results, OBSERVABLES, "rebound_box.py")
+    with open_file(args.results) as f:
         write_figure(ratios_figure, args.output, f.attrs["study"], "ratios", f)
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

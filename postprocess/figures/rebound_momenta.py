@@ -22,9 +22,15 @@ from __future__ import annotations
 import h5py
 import numpy as np
 
-from figure_common import axes_of, figure_parser, parse_arguments, save, write_figure
+from figure_common import (HANDEDNESS_CAPTION, caption, figure_parser, kappa_ratio, missing,
+                           parse_arguments, run, save, write_figure)
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
-from rebound_box import HANDEDNESS_CAPTION, caption, ratio_curves, sigma_of
+
+# (figure_common put the repository on sys.path)
+from postprocess.oddsweep_results import (axes_of, fixed_parameter, open_file,
+                                          require_observables)
+
+RATIOS = ("px_out_over_py_in", "py_out_over_py_in")
 
 
 def lattice_curves(f: h5py.File) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -32,7 +38,7 @@ def lattice_curves(f: h5py.File) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
     NaN where a job did not rebound (outcome != 0)."""
     axes = axes_of(f)
     if axes != ["v0", "kappa_a_over_kappa"]:
-        raise SystemExit(f"{f.filename}: expected the axes v0 kappa_a_over_kappa, got {axes}")
+        raise missing(f.filename, f"expected the axes v0 kappa_a_over_kappa, got {axes}")
     rebounded = f["outcome"][...] == 0
     px = np.where(rebounded, f["px_out_over_py_in"][...], np.nan)
     py = np.where(rebounded, f["py_out_over_py_in"][...], np.nan)
@@ -50,8 +56,8 @@ def rebound_figure(lattice: h5py.File, box: h5py.File, box_lattice: h5py.File | 
         ax_x.plot(x, px[i], color="tab:red", label=f"lattice, $v_0$ = {v0:g} m/s", **style)
     boxes = [(box, "-")] + ([(box_lattice, "--")] if box_lattice is not None else [])
     for f, ls in boxes:
-        bx, bpx, bpy = ratio_curves(f)
-        label = f"box, $\\Sigma$ = {sigma_of(f):.3f}"
+        bx, bpx, bpy = kappa_ratio(f), f["px_out_over_py_in"][...], f["py_out_over_py_in"][...]
+        label = f"box, $\\Sigma$ = {fixed_parameter(f, 'Sigma'):.3f}"
         if "calibration" in f:
             label += " (fitted to the lattice)"
         ax_y.plot(bx, bpy, ls, color="k", lw=1.2, label=label)
@@ -78,9 +84,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--box", required=True, help="results of configs/rebound_box.yaml")
     parser.add_argument("--box-lattice", help="results of configs/rebound_box_lattice.yaml")
     args = parse_arguments(parser, argv)
-    with h5py.File(args.results, "r") as lattice, h5py.File(args.box, "r") as box:
+    require_observables(args.results, RATIOS + ("outcome",), "rebound_momenta.py")
+    for box_file in (args.box, args.box_lattice):
+        if box_file:
+            require_observables(box_file, RATIOS, "rebound_momenta.py (the box lines)")
+    with open_file(args.results) as lattice, open_file(args.box) as box:
         if args.box_lattice:
-            with h5py.File(args.box_lattice, "r") as box_lattice:
+            with open_file(args.box_lattice) as box_lattice:
                 write_figure(rebound_figure, args.output, lattice.attrs["study"], "ratios",
                              lattice, box, box_lattice)
         else:
@@ -89,4 +99,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

@@ -20,7 +20,7 @@ writes, named after the study,
 
 The nu^o axis is the calibration of the wall this study simulates (configs/odd_ratio.yaml:
 the same 5 x 10 wall): the cubic nu^o = c1 r + c3 r^3, r = kappa_a/kappa, fitted to
-``--calibration`` by odd_ratio.calibration_fit (the paper's procedure). The calibration file
+``--calibration`` by figure_common.calibration_fit (the paper's procedure). The calibration file
 must describe the same wall (rows, columns, bar length, stiffnesses), or the script stops:
 nu^o depends on the wall's size (configs/odd_ratio_sizes.yaml; the bulk's slope is 0.5765,
 the 5 x 10 wall's 0.6208), and the axis label names the wall. Without it the figures use the
@@ -32,14 +32,20 @@ kappa_a, as in the paper.
 from __future__ import annotations
 
 import os
-import sys
 
 import h5py
 import numpy as np
 
-from figure_common import axes_of, figure_parser, parse_arguments, png_path, save
+from figure_common import (calibration_fit, figure_parser, missing, parse_arguments, png_path,
+                           run, save)
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
-from odd_ratio import calibration_fit, geometry_tables  # the same folder
+
+# (figure_common put the repository on sys.path)
+from postprocess.oddsweep_results import (axes_of, open_file, recorded_jobs,
+                                          require_observables, wall_tables)
+
+OBSERVABLES = ("nu_o", "deepest_time", "ell", "shear_loop_area", "alpha")
+SERIES = ("hexagon_u_y", "column_u_y", "shear")
 
 SIGN_COLOURS = {1: "tab:red", -1: "tab:blue", 0: "0.4"}
 
@@ -47,7 +53,7 @@ SIGN_COLOURS = {1: "tab:red", -1: "tab:blue", 0: "0.4"}
 def sweep_values(f: h5py.File) -> np.ndarray:
     axes = axes_of(f)
     if axes != ["kappa_a"]:
-        sys.exit(f"{f.filename}: expected a sweep over kappa_a alone, got {axes or 'none'}")
+        raise missing(f.filename, f"expected a sweep over kappa_a alone, got {axes or 'none'}")
     return f["kappa_a"][...]
 
 
@@ -57,12 +63,13 @@ def odd_ratio_axis(f: h5py.File, calibration: str | None) -> tuple[np.ndarray, s
     direct = f["nu_o"][...]
     if not calibration:
         return direct, r"$\nu^o$ (exact tangent of the S2 calibration)"
-    with h5py.File(calibration, "r") as g:
+    with open_file(calibration) as g:
         for name in ("rows", "columns", "a", "kappa", "bond_stiffness"):
             if name in f.attrs and float(g.attrs[name]) != float(f.attrs[name]):
-                sys.exit(f"{calibration}: calibrates a wall with {name} = {g.attrs[name]}, but "
-                         f"{f.filename} simulates {name} = {f.attrs[name]}: calibrate the "
-                         "wall the study simulates")
+                raise missing(calibration, f"calibrates a wall with {name} = {g.attrs[name]}, "
+                                           f"but {f.filename} simulates {name} = "
+                                           f"{f.attrs[name]}: calibrate the wall the study "
+                                           f"simulates")
     wall = f"{int(f.attrs['rows'])} x {int(f.attrs['columns'])} wall"
     c1, c3, rms = calibration_fit(calibration)
     r = kappa_a / float(f.attrs["kappa"])
@@ -73,17 +80,20 @@ def odd_ratio_axis(f: h5py.File, calibration: str | None) -> tuple[np.ndarray, s
                     rf"(S2 fit of this {wall})")
 
 
-def recorded_jobs(f: h5py.File) -> list[int]:
-    if "series" not in f or not len(f["series"]):
-        sys.exit(f"{f.filename}: no recorded series (add `record: jobs: [...]` to the study)")
-    return sorted(int(g.split("_")[1]) for g in f["series"])
-
-
 def odd_jobs(f: h5py.File) -> list[int]:
-    """Recorded jobs with kappa_a != 0, kappa_a > 0 first (the main-text figure)."""
+    """Recorded jobs with kappa_a != 0, kappa_a > 0 first (the main-text figure); each holds
+    the series the figures draw."""
     kappa_a = sweep_values(f)
-    jobs = [j for j in recorded_jobs(f) if kappa_a[j] != 0]
-    return sorted(jobs, key=lambda j: -kappa_a[j]) or recorded_jobs(f)
+    recorded = recorded_jobs(f)
+    if not recorded:
+        raise missing(f.filename, "no recorded series (add `record: jobs: [...]` to the study)")
+    for job in recorded:
+        lacking = [s for s in SERIES if s not in f[f"series/job_{job}"]]
+        if lacking:
+            raise missing(f.filename, f"job {job} has no recorded series {', '.join(lacking)} "
+                                      f"(list them under `record: series:`)")
+    jobs = [j for j in recorded if kappa_a[j] != 0]
+    return sorted(jobs, key=lambda j: -kappa_a[j]) or recorded
 
 
 def title(f: h5py.File, job: int) -> str:
@@ -96,7 +106,7 @@ def fig4b(f: h5py.File, geometry: str | None, path: str) -> None:
     if not geometry:
         print(f"{path}: skipped (needs --geometry for the hexagon centres)")
         return
-    hexagons = geometry_tables(geometry)["hexagons"]
+    hexagons = wall_tables(geometry)["hexagons"]
     jobs = odd_jobs(f)
     fig, panels = plt.subplots(1, len(jobs), figsize=(6.2 * len(jobs), 3.4), squeeze=False)
     for ax, job in zip(panels[0], jobs):
@@ -110,6 +120,8 @@ def fig4b(f: h5py.File, geometry: str | None, path: str) -> None:
                                         facecolor=cmap(0.5 + 0.5 * u / scale)))
         ax.autoscale_view()
         ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
         ax.set_title(f"{title(f, job)}, t = {time[k]:.3f} s (deepest)")
         mappable = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(-scale, scale))
         fig.colorbar(mappable, ax=ax, label="u_y per hexagon (m)", shrink=0.8)
@@ -123,7 +135,7 @@ def fig4c(f: h5py.File, geometry: str | None, path: str) -> None:
         group = f[f"series/job_{job}"]
         time, column = group["time"][...], group["column_u_y"][...]
         if geometry:
-            centres = np.unique(np.round(geometry_tables(geometry)["hexagons"]["x"], 9))
+            centres = np.unique(np.round(wall_tables(geometry)["hexagons"]["x"], 9))
             x = centres - 0.5 * (centres[0] + centres[-1])
             xlabel = "x from the wall's centre (m)"
         else:
@@ -176,7 +188,8 @@ def fig4e(f: h5py.File, nu_o: np.ndarray, label: str, rayleigh: str | None, path
     ax.set_title(f"{f.attrs['study']}: steering of the vibrations (Fig. 4e)")
     ax.legend(fontsize="small", loc="lower left")
     if rayleigh:
-        with h5py.File(rayleigh, "r") as g:
+        require_observables(rayleigh, ("nu_o", "q_x"), "steering_nu_o.py (the inset)")
+        with open_file(rayleigh) as g:
             inset = ax.inset_axes([0.62, 0.62, 0.35, 0.33])
             inset.plot(g["nu_o"][...], g["q_x"][...], "k-", lw=1)
             inset.axhline(0, color="k", lw=0.4)
@@ -190,7 +203,8 @@ def fig4f(point_force: str | None, path: str) -> None:
     if not point_force:
         print(f"{path}: skipped (needs --point-force)")
         return
-    with h5py.File(point_force, "r") as g:
+    require_observables(point_force, ("u_y", "contact_tilt"), "steering_nu_o.py (Fig. 4f)")
+    with open_file(point_force) as g:
         r, phi, u_y = g["r"][...], g["phi"][...], g["u_y"][...]
         tilt = g["contact_tilt"][...]
         nu_o = float(g.attrs["nu_o"])
@@ -232,7 +246,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--rayleigh", help="results file of configs/rayleigh_growth.yaml")
     parser.add_argument("--point-force", help="results file of configs/point_force_field.yaml")
     args = parse_arguments(parser, argv)
-    with h5py.File(args.results, "r") as f:
+    require_observables(args.results, OBSERVABLES, "steering_nu_o.py")
+    with open_file(args.results) as f:
         study = str(f.attrs["study"])
         nu_o, label = odd_ratio_axis(f, args.calibration)
         out = {name: png_path(args.output, study, name)
@@ -249,4 +264,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

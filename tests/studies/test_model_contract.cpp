@@ -375,9 +375,32 @@ TEST_P(Contract, TablesAreComplete) {
   for (const EventSpec& e : info.events) {
     EXPECT_TRUE(e.direction == -1 || e.direction == 0 || e.direction == 1) << e.name;
   }
+  for (const QuantitySpec& s : info.series) {  // named columns: one name each, all different
+    if (s.columns.empty()) continue;
+    EXPECT_EQ(s.columns.size(), s.width) << info.name << ": " << s.name;
+    std::vector<std::string> names = s.columns;
+    std::sort(names.begin(), names.end());
+    EXPECT_EQ(std::adjacent_find(names.begin(), names.end()), names.end()) << s.name;
+  }
   const auto model = at_defaults(info);
   if (model->state_size() == 0) {
     EXPECT_TRUE(info.events.empty()) << info.name << ": a closed form has no events";
+  }
+}
+
+// A results file's long_name is the label (xarray puts it on every plot axis): short, and
+// not the doc again, which is kept whole as the description.
+TEST_P(Contract, LabelsAreShort) {
+  const ModelInfo& info = info_of(GetParam());
+  const auto check = [&](const auto& spec) {
+    const std::string& label = label_of(spec);
+    EXPECT_FALSE(label.empty()) << info.name << ": " << spec.name;
+    EXPECT_LE(label.size(), kMaxLabelLength) << info.name << ": " << spec.name << ": " << label;
+    EXPECT_NE(spec.label, spec.doc) << info.name << ": " << spec.name << ": a label the doc is";
+  };
+  for (const ParameterSpec& p : info.parameters) check(p);
+  for (const auto* table : {&info.observables, &info.series}) {
+    for (const QuantitySpec& q : *table) check(q);
   }
 }
 

@@ -159,6 +159,19 @@ inline Dataset create_scale(const Hdf5Calls& h5, hid_t parent, const std::string
   return scale;
 }
 
+/// A dimension scale of names (a series' columns: S1, S2), UTF-8 strings.
+inline Dataset create_name_scale(const Hdf5Calls& h5, hid_t parent, const std::string& name,
+                                 const std::vector<std::string>& names) {
+  const Datatype type = utf8_string_type(h5);
+  const std::array<hsize_t, 1> dims{names.size()};
+  Dataset scale = create_dataset(h5, parent, name, type.get(), dims, false);
+  std::vector<const char*> texts;
+  for (const auto& n : names) texts.push_back(n.c_str());
+  write_all(h5, scale, type.get(), texts.data(), name);
+  h5.ok(H5DSset_scale(scale.get(), name.c_str()), "make '" + name + "' a dimension scale");
+  return scale;
+}
+
 inline void attach(const Hdf5Calls& h5, const Dataset& dataset, const Dataset& scale, unsigned axis,
                    const std::string& dataset_name) {
   h5.ok(H5DSattach_scale(dataset.get(), scale.get(), axis),

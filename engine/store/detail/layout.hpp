@@ -29,23 +29,61 @@ namespace oddsweep::h5io {
 
 // ---- the study's description -------------------------------------------------------------
 
-/// Units and meaning (CF units, long_name) of the model's parameters and observables.
-using Descriptions = std::map<std::string, std::pair<std::string, std::string>>;
+/// What a dataset says of itself: its CF `units`, its `long_name` (a short label that plots
+/// use whole, at most kMaxLabelLength characters) and its `description` (the table's whole
+/// sentence; not written when empty).
+struct Description {
+  Description(std::string units_, std::string long_name_, std::string description_ = {})
+      : units(std::move(units_)),
+        long_name(std::move(long_name_)),
+        description(std::move(description_)) {}
 
-inline Descriptions model_descriptions(const ModelInfo& model) {
+  std::string units;
+  std::string long_name;
+  std::string description;
+};
+
+inline void describe(const Hdf5Calls& h5, hid_t object, const Description& d) {
+  describe(h5, object, d.units, d.long_name);
+  if (!d.description.empty()) attribute_text(h5, object, "description", d.description);
+}
+
+/// The descriptions of a study's symbols: the model's parameters and observables (label and
+/// doc), and its constants and pseudo axes (units from the study's `units:`, "1" otherwise).
+using Descriptions = std::map<std::string, Description>;
+
+inline Descriptions study_descriptions(const Study& study, const ModelInfo& model) {
   Descriptions descriptions;
-  for (const auto& p : model.parameters) descriptions[p.name] = {p.unit, p.doc};
-  for (const auto& q : model.observables) descriptions[q.name] = {q.unit, q.doc};
+  for (const auto& p : model.parameters) {
+    descriptions.insert_or_assign(p.name, Description(p.unit, label_of(p), p.doc));
+  }
+  for (const auto& q : model.observables) {
+    descriptions.insert_or_assign(q.name, Description(q.unit, label_of(q), q.doc));
+  }
+  const auto unit_of = [&](const std::string& name) {
+    for (const auto& [symbol, unit] : study.units) {
+      if (symbol == name) return unit;
+    }
+    return std::string("1");
+  };
+  const auto pseudo = [&](const std::string& name) {
+    descriptions.insert_or_assign(
+        name, Description(unit_of(name), "pseudo-parameter " + name,
+                          "used in derived expressions, not passed to the model"));
+  };
+  for (const auto& [name, value] : study.constants) pseudo(name);
+  for (const auto& axis : study.axes) {
+    if (model.parameter_index(axis.name) < 0) pseudo(axis.name);
+  }
   return descriptions;
 }
 
-/// Units and meaning of a study symbol: a model parameter's, or a pseudo-parameter's (axes
-/// and constants not passed to the model are dimensionless ratios such as xi).
-inline std::pair<std::string, std::string> symbol_description(const Descriptions& descriptions,
-                                                              const std::string& name) {
+/// The description of a study symbol (study_descriptions); a name it does not know reads as
+/// a dimensionless pseudo-parameter.
+inline Description symbol_description(const Descriptions& descriptions, const std::string& name) {
   const auto found = descriptions.find(name);
   if (found != descriptions.end()) return found->second;
-  return {"1", "pseudo-parameter " + name + " (used in derived expressions, not by the model)"};
+  return {"1", "pseudo-parameter " + name, "used in derived expressions, not passed to the model"};
 }
 
 /// A status dataset's CF flags, flag_values and flag_meanings (status_table()), which xarray

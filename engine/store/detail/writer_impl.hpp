@@ -3,6 +3,7 @@
 #pragma once
 
 #include "layout.hpp"
+#include "plan.hpp"
 #include "store.hpp"
 
 #include <hdf5.h>
@@ -86,13 +87,22 @@ struct ResultWriter::Impl {
   /// check_open, and rejects a second write of the top-level group `name` (a bug in the
   /// caller: /threshold and /calibration are written once).
   void check_first_write(const std::string& name) const;
+  /// Every model parameter's value at a job's point (axis values), in the model's order; NaN
+  /// throughout where the point does not resolve (the job is then invalid_parameters).
+  std::vector<double> parameters_at(std::span<const double> point);
+  /// The derived parameters of every grid job, as coordinates over the sweep's dimensions.
+  void write_derived(std::span<const Dataset> datasets);
 
   std::string path;
   const Plan& job_points;  ///< the plan, whose points each row's checksum covers
   PartialFile partial;
   Hdf5Calls h5;
   Descriptions descriptions;
-  std::vector<hsize_t> shape;  ///< of every per-job dataset
+  ParameterResolver resolver;                ///< each job's parameters from its point
+  std::vector<std::string> parameter_names;  ///< the model's, in order
+  std::vector<Axis> axes;                    ///< the study's (names; values for zip sweeps)
+  std::vector<std::size_t> derived;  ///< indices in parameter_names of the derived, study order
+  std::vector<hsize_t> shape;        ///< of every per-job dataset
   std::uint64_t job_count = 0;
   std::size_t observable_count = 0;
   std::vector<SeriesColumns> recorded_series;

@@ -27,9 +27,9 @@
 namespace oddsweep::study_reading {
 
 inline const std::vector<std::string> kTopKeys = {
-    "study",  "model",     "description", "constants",  "parameters",
-    "sweep",  "combine",   "derived",     "integrator", "observables",
-    "record", "threshold", "calibrate",   "refine",     "output"};
+    "study",     "model",     "description", "constants",  "parameters",  "sweep",
+    "combine",   "derived",   "units",       "integrator", "observables", "record",
+    "threshold", "calibrate", "refine",      "output"};
 inline const std::vector<std::string> kIntegratorKeys = {
     "method", "linear_solver", "rtol", "atol", "t_end", "max_steps", "sample_dt", "record_dt"};
 inline const std::vector<std::string> kSpacingKeys = {"linspace", "logspace", "range"};
@@ -100,6 +100,7 @@ class StudyReader {
   void read_combine(const Map& top);
   void read_derived(const Map& top);
   void require_pseudo_parameters_used() const;
+  void read_units(const Map& top);
   void read_integrator(const Map& top);
   void read_record(const Map& top);
   /// Refuses a recorded job's series beyond kMaxSamplesPerJob rows or
