@@ -46,7 +46,7 @@ struct ParameterSpec {
   bool upper_open = false;     ///< the upper bound itself is excluded
   /// Short label of plots and tables (a results file's long_name), at most kMaxLabelLength
   /// characters; empty: the doc is short enough to be its own label.
-  std::string label;
+  std::string label = {};
 };
 
 /// The longest label (a results file's long_name) a plot axis shows whole.

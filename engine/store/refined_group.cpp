@@ -77,7 +77,8 @@ void ResultWriter::write_refined(const RefinedTable& table, const Study& study) 
         symbol_description(d.descriptions, name), true);
   }
   put("level", H5T_STD_I32LE, H5T_NATIVE_INT32, table.levels.data(),
-      {"1", "refinement level (1: the first bisection of the grid's cells)"}, false);
+      {"1", "refinement level", "refinement level (1: the first bisection of the grid's cells)"},
+      false);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (std::size_t k = 0; k < study.observables.size(); ++k) {
     std::vector<double> values;
@@ -108,7 +109,7 @@ void ResultWriter::write_refined(const RefinedTable& table, const Study& study) 
       put("status", H5T_STD_I32LE, H5T_NATIVE_INT32, codes.data(), {"1", "job status"}, false);
   describe_status_flags(h5, status.get());
   put("message", d.string_type.get(), d.string_type.get(), texts.data(),
-      {"1", "why the job failed (empty when ok)"}, false);
+      {"1", "failure message", "why the job failed (empty when ok)"}, false);
   put("solver_steps", H5T_STD_I64LE, H5T_NATIVE_INT64, steps.data(),
       {"1", "internal integrator steps of the job"}, false);
   put("rtol", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, rtols.data(),
@@ -118,7 +119,7 @@ void ResultWriter::write_refined(const RefinedTable& table, const Study& study) 
   put("max_steps", H5T_STD_I64LE, H5T_NATIVE_INT64, budgets.data(),
       {"1", "step budget the job ran with"}, false);
   put("row_checksum", H5T_STD_U32LE, H5T_NATIVE_UINT32, checksums.data(),
-      {"1", "CRC-32 of the job's row, its point included"}, false);
+      {"1", "checksum of the job's row", "CRC-32 of the job's row, its point included"}, false);
 }
 
 void ResultWriter::copy_refined(const std::string& source) {

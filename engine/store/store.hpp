@@ -8,18 +8,26 @@
 //                                record_dt); one attribute per model parameter that is
 //                                neither swept nor derived (its fixed or default value, units
 //                                in <name>_units); derived:<name> = expression;
-//                                constant:<name> = value
+//                                constant:<name> = value, constant:<name>_units (the
+//                                study's `units:`, "1" otherwise)
 //   /<axis>               product sweeps: float64 coordinate per axis, an HDF5 dimension
-//                         scale named exactly as the axis (attrs units, long_name)
+//                         scale named exactly as the axis (attrs units, long_name: a short
+//                         label of at most 40 characters, description: the model table's
+//                         whole doc; a pseudo axis's units from the study's `units:`)
 //   /job                  zip sweeps and studies without axes: int64 0..N-1, the one
 //                         dimension scale; each axis is then a 1-D float64 dataset along it,
 //                         named in the CF attribute `coordinates` of every per-job dataset
+//   /<derived>            float64 per derived parameter, shaped by Plan::shape(): its value at
+//                         each job's point (NaN where the point does not resolve), named in
+//                         the CF attribute `coordinates` of every per-job dataset
 //   /<observable>         float64 per study observable (study order), shaped by
-//                         Plan::shape(), NaN fill; attrs units, long_name, _FillValue
+//                         Plan::shape(), NaN fill; attrs units, long_name, description,
+//                         _FillValue
 //   /status               int32 per job, fill -1 (not_run); CF attrs flag_values,
 //                         flag_meanings (status_table()); no _FillValue: not_run is a flag
 //   /message              variable-length UTF-8 string per job ("" when ok)
-//   /solver_steps         int64 per job (SUNDIALS steps, 0 when not run), for cost maps
+//   /solver_steps         int64 per job (integrator steps, a failed job's too; 0 when not
+//                         run), for cost maps
 //   /rtol, /atol          float64 per job, /max_steps int64 per job: the settings the job
 //                         ran with (the root's, or a --retry-failed's; 0 when not run)
 //   /row_checksum         uint32 per job: CRC-32 of the job's row as stored (index, point,
@@ -28,9 +36,11 @@
 //                         --retry-failed)
 //   /threshold            group when requested (see write_threshold)
 //   /calibration          group when the study calibrates (see write_calibration)
-//   /series               attrs jobs, series; /series/job_<index>/: `time` (s, a dimension
-//                         scale) and one dataset per recorded series, (samples) or
-//                         (samples, width) with a scale <series>_column for the columns
+//   /series               attrs jobs, series; /series/job_<index>/: attrs job and every
+//                         parameter the job ran with (model parameters, pseudo axes), `time`
+//                         (s, a dimension scale) and one dataset per recorded series,
+//                         (samples) or (samples, width) with a scale <series>_column: the
+//                         columns' names (S1, S2) where the model names them, else 0..w-1
 //   /refined              group of a study with a `refine:` block (write_refined): the refined
 //                         jobs as one unstructured table along `refined_job`
 //   /provenance           attrs host, user, started, finished, threads, command_line,

@@ -218,8 +218,8 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   status =
       create_per_job("status", H5T_STD_I32LE, {H5T_NATIVE_INT32, &not_run}, {"1", "job status"});
   describe_status_flags(h5, status.get());
-  message =
-      create_per_job("message", string_type.get(), {}, {"1", "why the job failed (empty when ok)"});
+  message = create_per_job("message", string_type.get(), {},
+                           {"1", "failure message", "why the job failed (empty when ok)"});
   const std::int64_t no_steps = 0;
   solver_steps = create_per_job("solver_steps", H5T_STD_I64LE, {H5T_NATIVE_INT64, &no_steps},
                                 {"1", "internal integrator steps of the job"});
@@ -228,15 +228,19 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   // those of a `--retry-failed` that recomputed it (RowSettings).
   const double no_tolerance = 0.0;
   rtol = create_per_job("rtol", H5T_IEEE_F64LE, {H5T_NATIVE_DOUBLE, &no_tolerance},
-                        {"1", "relative tolerance the job ran with (0 when not run)"});
+                        {"1", "relative tolerance of the job",
+                         "relative tolerance the job ran with (0 when not run)"});
   atol = create_per_job("atol", H5T_IEEE_F64LE, {H5T_NATIVE_DOUBLE, &no_tolerance},
-                        {"1", "absolute tolerance the job ran with (0 when not run)"});
-  max_steps = create_per_job("max_steps", H5T_STD_I64LE, {H5T_NATIVE_INT64, &no_steps},
-                             {"1", "step budget the job ran with (0 when not run)"});
+                        {"1", "absolute tolerance of the job",
+                         "absolute tolerance the job ran with (0 when not run)"});
+  max_steps = create_per_job(
+      "max_steps", H5T_STD_I64LE, {H5T_NATIVE_INT64, &no_steps},
+      {"1", "step budget of the job", "step budget the job ran with (0 when not run)"});
 
   const std::uint32_t no_checksum = 0;
-  row_checksums = create_per_job("row_checksum", H5T_STD_U32LE, {H5T_NATIVE_UINT32, &no_checksum},
-                                 {"1", "CRC-32 of the job's row (checked by merge and retry)"});
+  row_checksums = create_per_job(
+      "row_checksum", H5T_STD_U32LE, {H5T_NATIVE_UINT32, &no_checksum},
+      {"1", "checksum of the job's row", "CRC-32 of the job's row (checked by merge and retry)"});
 
   series_layout = recorded_series_of(study, model);
   recorded_series = series_layout.columns;

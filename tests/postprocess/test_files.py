@@ -23,7 +23,7 @@ from postprocess.oddsweep_results import (MissingData, fixed_parameter, job_para
 
 XI = [0.5, 1.5, 2.0]
 GAMMA = [0.002, 0.004]
-KAPPA_REF = 0.02  # the odd block's default kappa
+KAPPA_REF = 0.048  # the odd block's default kappa
 DERIVED_STUDY = f"""\
 study: derived_files
 model: odd_block
@@ -66,10 +66,10 @@ def test_long_names_are_short_labels_and_descriptions_the_whole_doc(small_result
         assert f["amplitude"].attrs["long_name"] == "amplitude |z|"
         assert f["amplitude"].attrs["description"] == (
             "late-time average of |z| over the last window_periods")
-        # A doc short enough is its own label, and then no description repeats it.
-        assert f["linear_frequency"].attrs["long_name"] == f["linear_frequency"].attrs.get(
-            "description", f["linear_frequency"].attrs["long_name"])
-        for name in f:
+        # A doc short enough is its own label; the description is there all the same.
+        assert f["linear_frequency"].attrs["long_name"] == "|Im| of that root"
+        assert f["linear_frequency"].attrs["description"] == "|Im| of that root"
+        for name in f:  # the grid's datasets (/threshold's columns describe themselves)
             if isinstance(f[name], h5py.Dataset) and "long_name" in f[name].attrs:
                 assert len(f[name].attrs["long_name"]) <= 40, name
 
@@ -85,12 +85,14 @@ def test_derived_parameters_are_coordinates_of_every_job(derived):
         assert ds.kappa_a.attrs["long_name"] == KAPPA_A_LABEL
         assert "derived: kappa_a = xi * Gamma * sqrt(kappa_ref / I)" in (
             ds.kappa_a.attrs["description"])
-        # The amplitude over (xi, Gamma) takes kappa_a along: rest below xi = 1, a cycle above.
-        assert (ds.regime.sel(xi=0.5) == 0).all() and (ds.regime.sel(xi=2.0) == 1).all()
+        # kappa_a comes along with the observables: rest below xi = 1, growth above.
+        assert (ds.regime.sel(xi=0.5) == 0).all() and (ds.regime.sel(xi=2.0) != 0).all()
+        assert (ds.linear_growth_rate.sel(xi=0.5) < 0).all()
+        assert (ds.linear_growth_rate.sel(xi=2.0) > 0).all()
     np.testing.assert_array_equal(parameter_values(path, "kappa_a"), want)
     np.testing.assert_array_equal(parameter_values(path, "xi"),
                                   np.broadcast_to(np.array(XI)[:, None], (3, 2)))
-    np.testing.assert_array_equal(parameter_values(path, "kappa"), np.full((3, 2), 0.02))
+    np.testing.assert_array_equal(parameter_values(path, "kappa"), np.full((3, 2), 0.048))
 
 
 def test_a_study_gives_its_constants_and_pseudo_axes_units(derived):
@@ -127,7 +129,7 @@ def test_recorded_series_name_their_columns_and_carry_the_job_parameters(derived
             p = job_parameters(path, job)
             assert p["xi"] == XI[i] and p["Gamma"] == GAMMA[j]
             assert p["kappa_a"] == float(ds.kappa_a.values[i, j])
-            assert p["kappa"] == 0.02 and series.attrs["job"] == job
+            assert p["kappa"] == 0.048 and series.attrs["job"] == job
     # A job without series gets the same from the grid.
     with h5py.File(path, "r") as f:
         recorded = {k: float(v) for k, v in f["series/job_4"].attrs.items() if k != "job"}
@@ -149,7 +151,10 @@ def test_failed_jobs_keep_their_solver_steps(tmp_path):
     study = tmp_path / "budget.yaml"
     study.write_text(DERIVED_STUDY.replace("  t_end: 20.0\n", "  t_end: 20.0\n  max_steps: 40\n")
                      .replace("record:\n  jobs: [1, 4]\n", ""))
-    path = run_oddsweep(study, tmp_path / "budget.h5", threads=1)
+    path = tmp_path / "budget.h5"
+    run = subprocess.run([str(oddsweep_binary()), "run", str(study), "-o", str(path), "--quiet"],
+                         capture_output=True, text=True)
+    assert run.returncode == 1, run.stderr  # some jobs failed; the file is written
     with open_results(path) as ds:
         assert (ds.status_name == "too_many_steps").all()
         assert (ds.solver_steps >= 40).all(), ds.solver_steps.values
@@ -157,7 +162,7 @@ def test_failed_jobs_keep_their_solver_steps(tmp_path):
 
 def test_fixed_parameter_and_missing_observables_name_what_is_missing(derived):
     _, path = derived
-    assert fixed_parameter(path, "kappa") == 0.02
+    assert fixed_parameter(path, "kappa") == 0.048
     with pytest.raises(MissingData, match="parameter 'kappa_a' has no single value in study "
                                           "derived_files \\(it is derived\\)"):
         fixed_parameter(path, "kappa_a")

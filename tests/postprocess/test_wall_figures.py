@@ -1,7 +1,7 @@
 """The odd-wall figures end to end through `oddsweep run`: the tables of
 configs/wall_geometry.yaml (every bond a bar of length a, the counts of the 5 x 10 wall), the
-cubic calibration map of postprocess/figures/odd_ratio.py (exact on an exact cubic, odd, and
-the same map the steering figure uses), and both figure scripts on small sweeps of the
+cubic calibration map of postprocess/figures/figure_common.py (exact on an exact cubic, odd,
+and the same map both figures use), and both figure scripts on small sweeps of the
 odd_ratio and wall_impact models with the theory studies of configs/."""
 
 import shutil
@@ -17,7 +17,8 @@ from conftest import REPO, run_config, run_oddsweep
 FIGURES = REPO / "postprocess" / "figures"
 sys.path.insert(0, str(FIGURES))
 
-from odd_ratio import calibration_fit, geometry_tables, odd_cubic  # noqa: E402
+from figure_common import calibration_fit, odd_cubic  # noqa: E402
+from postprocess.oddsweep_results import wall_tables  # noqa: E402
 
 SMALL_CALIBRATION = """\
 study: odd_ratio_small
@@ -71,7 +72,7 @@ def theory(tmp_path_factory):
 
 
 def test_the_tables_draw_a_honeycomb_of_bars(geometry):
-    tables = geometry_tables(geometry)
+    tables = wall_tables(geometry)
     counts = {name: len(next(iter(t.values()))) for name, t in tables.items()}
     assert counts == {"vertices": 126, "bonds": 173, "hinges": 314, "motors": 108,
                       "hexagons": 48}
