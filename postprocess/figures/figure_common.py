@@ -47,6 +47,16 @@ HANDEDNESS_CAPTION = (
     "friction on the travelling wave.")
 
 
+# How the figures write a parameter's name: one notation for the odd stiffness everywhere.
+SYMBOLS = {"kappa_a": r"$\kappa^a$", "kappa": r"$\kappa$", "Gamma": r"$\Gamma$",
+           "xi": r"$\xi$"}
+
+
+def symbol(name: str) -> str:
+    """A parameter's name as the figures write it (its TeX symbol where it has one)."""
+    return SYMBOLS.get(name, name)
+
+
 def run(main: Callable[[], Any]) -> None:
     """Runs a script's main(); a results file that lacks what the figures need (MissingData)
     ends it with that message, naming the file and what to add to the study, and exit code 2."""

@@ -26,7 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from figure_common import figure_parser, missing, parse_arguments, run, save, write_figure
+from figure_common import (figure_parser, missing, parse_arguments, run, save, symbol,
+                           write_figure)
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 from matplotlib.collections import LineCollection
 
@@ -62,7 +63,7 @@ def select(array, axis, value):
 
 
 def label_of(axis, value) -> str:
-    return "" if axis is None else f"{axis} = {value:g}"
+    return "" if axis is None else f"{symbol(axis)} = {value:g}"
 
 
 def thresholds(path: str, axis, values) -> dict:
@@ -106,10 +107,11 @@ def amplitude_figure(ds, critical: dict, out: str) -> None:
         if np.isfinite(at):
             for ax in (top, middle, bottom):
                 ax.axvline(at, color=colour, ls="--", lw=0.9)
-            top.annotate(f"$\\kappa^a_c$ = {1e3 * at:.4f}e-3", (at, 1.0), rotation=90,
-                         xycoords=("data", "axes fraction"), xytext=(3, -4),
+            # Left of its line, low: where the curves below the threshold lie at rest.
+            top.annotate(f"$\\kappa^a_c$ = {at:.6g}", (at, 0.14), rotation=90,
+                         xycoords=("data", "axes fraction"), xytext=(-2, 0),
                          textcoords="offset points", fontsize="x-small", color=colour,
-                         va="top", ha="left")
+                         va="bottom", ha="right")
     for code, (regime_name, regime_colour, marker) in REGIMES.items():
         top.plot([], [], marker, color=regime_colour, mfc="none" if code == 0 else regime_colour,
                  label=regime_name)
@@ -159,7 +161,7 @@ def cycle_figure(ds, path: str, out: str) -> None:
         ax.set_ylabel("$S_2$ (rad)")
         regime = REGIMES.get(int(row.regime), ("?",))[0]
         sense = SENSES.get(int(row.rotation_sense), "")
-        where = ", ".join(f"{d} = {float(row[d]):g}" for d in dims)
+        where = ", ".join(f"{symbol(d)} = {float(row[d]):g}" for d in dims)
         ax.set_title(f"{where}\n{regime}{sense}, A = {float(row.amplitude):.3g} rad",
                      fontsize="small")
         ax.legend(fontsize="small", loc="upper right")

@@ -24,7 +24,8 @@ from __future__ import annotations
 import h5py
 import numpy as np
 
-from figure_common import figure_parser, missing, parse_arguments, run, save, write_figure
+from figure_common import (figure_parser, missing, parse_arguments, run, save, symbol,
+                           write_figure)
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 
 # (figure_common put the repository on sys.path)
@@ -79,7 +80,7 @@ def bifurcation_figure(f: h5py.File, path: str) -> None:
     bottom.plot(xi, f["linear_growth_rate"][...], "k-", lw=1, label="Re $s_+$ (linear theory)")
     bottom.plot(xi[::4], f["fitted_growth_rate"][...][::4], "o", ms=2.5, color="tab:purple",
                 label="fitted to the simulation")
-    bottom.set_xlabel(f"drive ratio {name} = $\\kappa^a/\\Gamma\\,\\sqrt{{I/\\kappa}}$")
+    bottom.set_xlabel(f"drive ratio {symbol(name)} = $\\kappa^a/\\Gamma\\,\\sqrt{{I/\\kappa}}$")
     bottom.set_ylabel("growth rate of z = 0 (1/s)")
     bottom.legend(fontsize="small")
     save(fig, path)
@@ -114,7 +115,7 @@ def phase_portrait_figure(f: h5py.File, path: str) -> None:
         ax.set_aspect("equal")
         ax.set_xlabel(r"$\delta\theta_1$ (rad)")
         ax.set_ylabel(r"$\delta\theta_2$ (rad)")
-        ax.set_title(f"{name} = {xi[job]:g}: {label}{sense}")
+        ax.set_title(f"{symbol(name)} = {xi[job]:g}: {label}{sense}")
         ax.legend(fontsize="small", loc="upper right")
     save(fig, path)
 

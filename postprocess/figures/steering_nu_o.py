@@ -188,7 +188,7 @@ def fig4e(f: h5py.File, nu_o: np.ndarray, label: str, rayleigh: str | None, path
     ax.set_title(f"{f.attrs['study']}: steering of the vibrations (Fig. 4e)")
     ax.legend(fontsize="small", loc="lower left")
     if rayleigh:
-        require_observables(rayleigh, ("nu_o", "q_x"), "steering_nu_o.py (the inset)")
+        require_observables(rayleigh, ("q_x",), "steering_nu_o.py (the inset)")
         with open_file(rayleigh) as g:
             inset = ax.inset_axes([0.62, 0.62, 0.35, 0.33])
             inset.plot(g["nu_o"][...], g["q_x"][...], "k-", lw=1)
