@@ -74,6 +74,8 @@ def speed_figure(ds, path: str, out: str) -> None:
         refined = open_refined(path)[1]
     except KeyError:  # no refine: block
         refined = None
+    if refined is not None and refined.sizes.get("refined_job", 0) == 0:
+        refined = None  # the refinement added no point
     any_threshold = False
     for angle, colour in zip(angles, colours):
         pick = {} if angle is None else {"profile_angle": angle}

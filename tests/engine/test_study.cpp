@@ -148,8 +148,8 @@ const Malformed kMalformed[] = {
     {"nonpositive_tolerance.yaml", ":5:9: integrator.rtol: must be positive, got 0"},
     {"not_a_map.yaml",
      ":2:1: expected a map with the keys study, model, description, constants, parameters, "
-     "sweep, combine, derived, integrator, observables, record, threshold, calibrate, refine, "
-     "output, got a list"},
+     "sweep, combine, derived, units, integrator, observables, record, threshold, calibrate, "
+     "refine, output, got a list"},
     {"parameter_not_integer.yaml", ":5:6: parameters.N: 2.5 is not an integer"},
     {"parameter_out_of_bounds.yaml",
      ":5:12: parameters.kappa_a: 1.5 is outside the bounds [-1, 1]"},
@@ -202,7 +202,7 @@ const Malformed kMalformed[] = {
      "kappa_a, N)"},
     {"unknown_top_key.yaml",
      ":4:1: integrater: unknown key (allowed: study, model, description, constants, "
-     "parameters, sweep, combine, derived, integrator, observables, record, threshold, "
+     "parameters, sweep, combine, derived, units, integrator, observables, record, threshold, "
      "calibrate, refine, output)"},
     {"refine_unknown_axis.yaml",
      ":9:10: refine.axes[0]: 'I' is not an axis of the sweep (axes: kappa, Gamma)"},
@@ -330,7 +330,7 @@ TEST(MalformedStudy, InlineTextsGiveTheirExactMessages) {
   const std::pair<std::string, std::string> cases[] = {
       {"",
        "inline.yaml:1:1: the file holds no study (expected a map with the keys study, model, "
-       "description, constants, parameters, sweep, combine, derived, integrator, "
+       "description, constants, parameters, sweep, combine, derived, units, integrator, "
        "observables, record, threshold, calibrate, refine, output)"},
       {"model: toy\n", "inline.yaml:1:1: study: required key is missing (the name of the study)"},
       {"study: 'my study'\nmodel: toy\n",

@@ -69,9 +69,14 @@ def test_long_names_are_short_labels_and_descriptions_the_whole_doc(small_result
         # A doc short enough is its own label; the description is there all the same.
         assert f["linear_frequency"].attrs["long_name"] == "|Im| of that root"
         assert f["linear_frequency"].attrs["description"] == "|Im| of that root"
-        for name in f:  # the grid's datasets (/threshold's columns describe themselves)
-            if isinstance(f[name], h5py.Dataset) and "long_name" in f[name].attrs:
-                assert len(f[name].attrs["long_name"]) <= 40, name
+        labelled = []
+        f.visititems(lambda name, obj: labelled.append(name) if isinstance(obj, h5py.Dataset)
+                     and "long_name" in obj.attrs else None)
+        assert "threshold/hopf" in labelled and "series/job_0/z" in labelled
+        for name in labelled:  # the grid's, the threshold's and the series' datasets
+            assert len(f[name].attrs["long_name"]) <= 40, (name, f[name].attrs["long_name"])
+        assert f["threshold/hopf"].attrs["description"] == (
+            "the crossing mode is a complex pair (Hopf bifurcation)")
 
 
 def test_derived_parameters_are_coordinates_of_every_job(derived):
@@ -192,3 +197,14 @@ def test_the_binary_is_looked_for_in_the_checkouts_build_folder(monkeypatch):
     monkeypatch.setenv("ODDSWEEP_BINARY", "/somewhere/oddsweep")
     assert results._oddsweep_binary(None) == "/somewhere/oddsweep"
     assert results._oddsweep_binary("/given") == "/given"
+
+
+def test_units_are_not_part_of_the_studys_identity(derived, tmp_path):
+    _, path = derived
+    study = tmp_path / "other_units.yaml"
+    study.write_text(DERIVED_STUDY.replace("kappa_ref: N m/rad", "kappa_ref: mN m/rad"))
+    other = run_oddsweep(study, tmp_path / "other.h5", threads=2)
+    with h5py.File(path, "r") as a, h5py.File(other, "r") as b:
+        assert a.attrs["study_sha256"] == b.attrs["study_sha256"]
+        assert b.attrs["constant:kappa_ref_units"] == "mN m/rad"
+        np.testing.assert_array_equal(a["amplitude"][...], b["amplitude"][...])
