@@ -18,8 +18,9 @@
 //                         dimension scale; each axis is then a 1-D float64 dataset along it,
 //                         named in the CF attribute `coordinates` of every per-job dataset
 //   /<derived>            float64 per derived parameter, shaped by Plan::shape(): its value at
-//                         each job's point (NaN where the point does not resolve), named in
-//                         the CF attribute `coordinates` of every per-job dataset
+//                         each written job's point (NaN until the job runs, or where its point
+//                         does not resolve), named in the CF attribute `coordinates` of
+//                         every per-job dataset
 //   /<observable>         float64 per study observable (study order), shaped by
 //                         Plan::shape(), NaN fill; attrs units, long_name, description,
 //                         _FillValue

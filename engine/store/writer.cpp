@@ -185,7 +185,8 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   };
 
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  std::vector<Dataset> derived_values;
+  // A derived parameter is written with its job's row, as the observables are: an unwritten
+  // job costs no space (NaN, the fill value, until it runs).
   for (const auto& d : study.derived) {
     Dataset dataset =
         create_dataset(h5, root, d.name, H5T_IEEE_F64LE, shape, true, {H5T_NATIVE_DOUBLE, &nan});
@@ -198,7 +199,6 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
     }
     derived_values.push_back(std::move(dataset));
   }
-  write_derived(derived_values);
   for (const auto& name : study.observables) {
     const int index = model.observable_index(name);
     if (index < 0) {
@@ -274,30 +274,10 @@ std::vector<double> ResultWriter::Impl::parameters_at(std::span<const double> po
   }
 }
 
-void ResultWriter::Impl::write_derived(std::span<const Dataset> datasets) {
-  if (datasets.empty()) return;
-  std::vector<std::vector<double>> block(datasets.size());
-  for (std::uint64_t first = 0; first < job_count; first += kChunkElements) {
-    const std::uint64_t n = std::min<std::uint64_t>(kChunkElements, job_count - first);
-    for (auto& values : block) values.clear();
-    for (std::uint64_t j = first; j < first + n; ++j) {
-      const std::vector<double> values = parameters_at(job_points.axis_values(j));
-      for (std::size_t k = 0; k < derived.size(); ++k) block[k].push_back(values[derived[k]]);
-    }
-    const Dataspace file_space = select_row_major_range(h5, shape, first, n);
-    const std::array<hsize_t, 1> memory_dims{n};
-    const Dataspace memory_space = simple_space(h5, memory_dims);
-    for (std::size_t k = 0; k < datasets.size(); ++k) {
-      h5.ok(H5Dwrite(datasets[k].get(), H5T_NATIVE_DOUBLE, memory_space.get(), file_space.get(),
-                     H5P_DEFAULT, block[k].data()),
-            "write the derived " + parameter_names[derived[k]]);
-    }
-  }
-}
-
 herr_t ResultWriter::Impl::close_all() {
   series_group.close();
   observables.clear();
+  derived_values.clear();
   status.close();
   message.close();
   solver_steps.close();
@@ -392,6 +372,16 @@ void ResultWriter::Impl::write_run(std::span<const JobResult> results,
   for (std::size_t k = 0; k < observable_count; ++k) {
     for (std::size_t i = 0; i < count; ++i) values[i] = results[run[i]].observables[k];
     put(observables[k], H5T_NATIVE_DOUBLE, values.data(), "an observable");
+  }
+  if (!derived.empty()) {
+    std::vector<std::vector<double>> parameters;
+    for (std::size_t i = 0; i < count; ++i) {
+      parameters.push_back(parameters_at(job_points.axis_values(results[run[i]].index)));
+    }
+    for (std::size_t k = 0; k < derived.size(); ++k) {
+      for (std::size_t i = 0; i < count; ++i) values[i] = parameters[i][derived[k]];
+      put(derived_values[k], H5T_NATIVE_DOUBLE, values.data(), "a derived parameter");
+    }
   }
   std::vector<std::int32_t> codes(count);
   std::vector<std::int64_t> steps(count);

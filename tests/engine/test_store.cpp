@@ -446,7 +446,8 @@ TEST_F(StoreTest, ZipSweepUsesOneJobDimensionWithAxesAlongIt) {
     Hid dataset(H5Dopen2(file, name, H5P_DEFAULT), H5Dclose);
     EXPECT_EQ(dims_of(dataset), std::vector<hsize_t>{6}) << name;
     EXPECT_EQ(scale_name(file, name, 0), "/job") << name;
-    EXPECT_EQ(text_attribute(dataset, "coordinates"), "kappa I") << name;
+    // The axes along `job`, then the derived parameter: coordinates of every job.
+    EXPECT_EQ(text_attribute(dataset, "coordinates"), "kappa I kappa_a") << name;
   }
   const auto amplitude = read_values<double>(file, "amplitude", H5T_NATIVE_DOUBLE);
   EXPECT_EQ(amplitude[0], amplitude_of(0));
@@ -468,7 +469,7 @@ TEST_F(StoreTest, StudyWithoutAxesHasOneJob) {
   EXPECT_EQ(read_values<double>(file, "amplitude", H5T_NATIVE_DOUBLE),
             std::vector<double>{amplitude_of(0)});
   Hid amp(H5Dopen2(file, "amplitude", H5P_DEFAULT), H5Dclose);
-  EXPECT_FALSE(has_attribute(amp, "coordinates"));
+  EXPECT_EQ(text_attribute(amp, "coordinates"), "kappa_a");  // the derived parameter only
 }
 
 // ---- what xarray sees --------------------------------------------------------------------
@@ -499,7 +500,8 @@ import numpy as np, xarray as xr
 p = xr.open_dataset(sys.argv[0].replace('check.py', 'product.h5'), engine='h5netcdf')
 assert p['amplitude'].dims == ('kappa', 'I', 'Gamma'), p['amplitude'].dims
 assert dict(p.sizes) == {'kappa': 3, 'I': 4, 'Gamma': 5}, dict(p.sizes)
-assert set(p.coords) == {'kappa', 'I', 'Gamma'}, set(p.coords)
+assert set(p.coords) == {'kappa', 'I', 'Gamma', 'kappa_a'}, set(p.coords)
+assert p['kappa_a'].dims == ('kappa', 'I', 'Gamma'), p['kappa_a'].dims
 assert not any(d.startswith('phony_dim') for d in p.dims)
 np.testing.assert_array_equal(p['kappa'].values, [0.02, 0.03, 0.04])
 assert p['amplitude'].attrs['units'] == 'rad'
@@ -515,7 +517,7 @@ assert p.attrs['study'] == 'probe_product' and p.attrs['cells'] == 3.0
 assert p.attrs['derived:kappa_a'] == 'xi * Gamma * sqrt(kappa / I)'
 z = xr.open_dataset(sys.argv[0].replace('check.py', 'zip.h5'), engine='h5netcdf')
 assert z['amplitude'].dims == ('job',), z['amplitude'].dims
-assert set(z.coords) == {'job', 'kappa', 'I'}, set(z.coords)
+assert set(z.coords) == {'job', 'kappa', 'I', 'kappa_a'}, set(z.coords)
 assert z['kappa'].dims == ('job',)
 np.testing.assert_array_equal(z['job'].values, np.arange(6))
 np.testing.assert_array_equal(z['I'].values, [1e-3, 2e-3, 3e-3, 4e-3, 5e-3, 6e-3])
@@ -670,8 +672,10 @@ TEST_F(StoreTest, MillionJobFileIsSmallAndMemoryStaysBounded) {
   std::cerr << "10^6-job file: " << size << " bytes; peak memory grew by " << growth
             << " KiB while writing\n";
   // Under 1 MB of results, plus the row checksums: 4 bytes a job (uint32 CRCs), random by
-  // nature, so deflate cannot shrink them (measured: 2.6 MB in all at 10^6 jobs).
-  EXPECT_LT(size, 1'000'000u + 4u * 1'000'000u);
+  // nature, so deflate cannot shrink them, and the derived kappa_a: 8 bytes a job, products
+  // of the axes whose low bits deflate cannot shrink either (measured: 10.2 MB in all at 10^6
+  // jobs).
+  EXPECT_LT(size, 1'000'000u + (4u + 8u) * 1'000'000u);
   EXPECT_LT(growth, 24 * 1024);
   // Chunks of 65 x 1000 jobs, batches of 4096: every run crosses rows and chunks.
   Hid file(H5Fopen((dir / "full.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);

@@ -90,8 +90,6 @@ struct ResultWriter::Impl {
   /// Every model parameter's value at a job's point (axis values), in the model's order; NaN
   /// throughout where the point does not resolve (the job is then invalid_parameters).
   std::vector<double> parameters_at(std::span<const double> point);
-  /// The derived parameters of every grid job, as coordinates over the sweep's dimensions.
-  void write_derived(std::span<const Dataset> datasets);
 
   std::string path;
   const Plan& job_points;  ///< the plan, whose points each row's checksum covers
@@ -113,7 +111,8 @@ struct ResultWriter::Impl {
   // Declared after `partial` and the file: destroyed (closed) before them.
   File file;
   Datatype string_type;
-  std::vector<Dataset> observables;  ///< study order
+  std::vector<Dataset> observables;     ///< study order
+  std::vector<Dataset> derived_values;  ///< per derived parameter, study order
   Dataset status, message, solver_steps, row_checksums;
   Dataset rtol, atol, max_steps;  ///< the settings each row ran with (RowSettings)
   Group series_group;
