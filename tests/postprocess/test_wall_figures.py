@@ -139,5 +139,5 @@ def test_the_steering_figures_refuse_the_calibration_of_another_wall(steering, c
     run = subprocess.run(["/usr/bin/python3", str(FIGURES / "steering_nu_o.py"), str(steering),
                           "-o", str(tmp_path), "--calibration", str(other)],
                          capture_output=True, text=True, timeout=300)
-    assert run.returncode == 1
+    assert run.returncode == 2  # figure_common.run: the input does not fit the figure
     assert "calibrate the wall the study simulates" in run.stderr
