@@ -751,17 +751,18 @@ std::string stored_calibration(const std::vector<std::string>& files, Study& stu
 }
 
 /// A complete results file built from the rows of other files (shards, a results file searched
-/// again): write, search, the calibration copied from `calibration_source` (never refitted),
+/// again): write (`write` puts the rows in), search, the calibration copied from `calibration_source` (never refitted),
 /// commit. The /refined group is copied from `refined_source`; without one (a merge of shards,
 /// which ran the grid only) a refining study's says it did not run. Returns why the threshold
 /// was not found in `search_failure`.
 RowsWritten rebuild_results_file(const std::string& output, const Study& study,
-                                 const ModelInfo& model, const Plan& plan, const RowSource& rows,
+                                 const ModelInfo& model, const Plan& plan,
+                                 const std::function<RowsWritten(ResultWriter&)>& write,
                                  const std::string& calibration_source,
                                  const std::string& refined_source, int threads, bool quiet,
                                  const RunProvenance& provenance, std::string& search_failure) {
   ResultWriter writer(output, study, model, plan);
-  const RowsWritten written = write_rows(writer, plan, rows, quiet);
+  const RowsWritten written = write(writer);
   if (!refined_source.empty()) {
     writer.copy_refined(refined_source);
   } else if (study.refine) {
@@ -791,20 +792,101 @@ int rebuild_interrupted(const std::string& output, const std::string& command_li
   return exit_resumable;
 }
 
-/// "0, 1, 2, ... (N jobs)": at most ten indices of a list.
-std::string index_list(const std::vector<std::uint64_t>& jobs) {
-  std::string text;
-  for (std::size_t k = 0; k < std::min<std::size_t>(jobs.size(), 10); ++k) {
-    text += (k ? ", " : "") + std::to_string(jobs[k]);
+/// Bytes one row takes in a merge's block: the JobResult, its observables' allocation (with
+/// the allocator's 16 bytes), its `seen` bit, and the writer's columns and selection while the
+/// block is written (ResultWriter::write: ten 8-byte values a row at most). Messages of failed
+/// jobs and series of recorded jobs come on top.
+std::size_t merge_row_bytes(std::size_t observables) {
+  return sizeof(JobResult) + 8 * observables + 16 + 1 + 10 * 8;
+}
+
+/// Jobs listed in a message: the first ten of them and how many.
+struct JobList {
+  std::vector<std::uint64_t> first;
+  std::uint64_t count = 0;
+  void add(std::uint64_t job) {
+    if (first.size() < 10) first.push_back(job);
+    ++count;
   }
-  return text + (jobs.size() > 10 ? ", ... (" + std::to_string(jobs.size()) + " jobs)" : "");
+  std::string text() const {
+    std::string out;
+    for (std::size_t k = 0; k < first.size(); ++k) out += (k ? ", " : "") + std::to_string(first[k]);
+    return out + (count > first.size() ? ", ... (" + std::to_string(count) + " jobs)" : "");
+  }
+};
+
+/// Stage "write" of a merge, by blocks: the merged file's jobs in blocks of whole chunks
+/// (chunk_end), as many as `memory_budget` bytes of rows hold; for each block, the rows of
+/// every shard (`shards`, in shard order) in the block's range, each checked by the reader
+/// (checksum, status, shape) and placed at its job; then the block written once, in one
+/// write per dataset, so each chunk of the merged file is compressed once whatever the number
+/// of shards. Memory: one block of rows and one shard's reader, whatever the rows and shards.
+/// Every job must come from exactly one shard: the others are reported by index once every
+/// block is read, and nothing is written.
+RowsWritten merge_blocks(ResultWriter& writer, const std::vector<std::string>& shards,
+                         const Study& study, const ModelInfo& model, const Plan& plan,
+                         std::size_t memory_budget, bool quiet) {
+  const std::uint64_t jobs = plan.grid_job_count();
+  const std::size_t row_bytes = merge_row_bytes(study.observables.size());
+  const std::uint64_t budget_rows = std::max<std::uint64_t>(1, memory_budget / row_bytes);
+  RowsWritten written;
+  std::unordered_map<std::uint64_t, std::string> failure_messages;
+  JobList duplicated, absent;
+  std::vector<JobResult> block;
+  std::vector<bool> seen;
+  bool faulted = false;
+  for (std::uint64_t first = 0; first < jobs;) {
+    std::uint64_t end = chunk_end(plan, first);  // one chunk at least, more while they fit
+    while (end < jobs && chunk_end(plan, end) - first <= budget_rows) end = chunk_end(plan, end);
+    block.assign(end - first, JobResult{});
+    seen.assign(end - first, false);
+    for (const auto& shard : shards) {
+      read_results(shard, study, model, first, end, [&](JobResult&& r) {
+        if (stop_requested()) throw Interrupted("stopped while the results file was written");
+        const std::size_t slot = r.index - first;
+        if (seen[slot]) {
+          duplicated.add(r.index);
+          return;
+        }
+        seen[slot] = true;
+        block[slot] = std::move(r);
+      });
+    }
+    for (std::size_t k = 0; k < seen.size(); ++k) {
+      if (!seen[k]) absent.add(first + k);
+    }
+    if (duplicated.count == 0 && absent.count == 0) {  // after a problem, only the checks go on
+      writer.write(block);
+      for (const JobResult& r : block) {
+        if (r.status != JobStatus::ok) failure_messages[r.index] = r.message;
+      }
+      written.rows += block.size();
+    }
+    first = end;
+    if (!faulted && written.rows >= jobs / 2) {
+      faulted = true;
+      fault_point("while_writing");
+    }
+  }
+  if (duplicated.count > 0) {
+    throw StoreError("merge: job(s) " + duplicated.text() +
+                     " appear in more than one shard; nothing was written");
+  }
+  if (absent.count > 0) {
+    throw StoreError("merge: job(s) " + absent.text() + " are in no shard; nothing was written");
+  }
+  written.failed = failure_messages.size();
+  if (!quiet && !failure_messages.empty()) {
+    std::fprintf(stderr, "oddsweep: %s", failure_report(failure_messages).c_str());
+  }
+  return written;
 }
 
 }  // namespace
 
 int merge_shards(const std::vector<std::string>& shards, const std::string& output, bool overwrite,
                  const ModelRegistry& registry, int threads, bool quiet,
-                 const std::string& command_line) {
+                 const std::string& command_line, std::size_t memory_budget) {
   if (shards.empty()) throw StudyError("merge: give the shard files to merge");
   std::vector<ResultsHeader> headers;
   for (const auto& path : shards) headers.push_back(read_results_header(path));
@@ -850,9 +932,6 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
   const Plan plan(study, model);
   const std::string calibration_source = stored_calibration(shards, study, "merge");
 
-  // Every job must come from exactly one shard; report the others by index.
-  std::vector<bool> seen(plan.job_count(), false);
-  std::vector<std::uint64_t> duplicated;
   make_parent_directory(output);
   const StopSignals signals(RunOptions{}.grace_seconds);
   const OutputLock lock(output);
@@ -863,35 +942,14 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
     provenance.history += "; shard " + std::to_string(h.shard_index) + ": " + h.history;
   }
   // The study's own threshold is located after the rows are in, exactly as in one process.
-  const auto check_and_write = [&](const std::function<void(JobResult &&)>& consume) {
-    for (const auto& path : shards) {
-      read_results(path, study, model, [&](JobResult&& r) {
-        if (seen[r.index]) {
-          duplicated.push_back(r.index);
-          return;
-        }
-        seen[r.index] = true;
-        consume(std::move(r));
-      });
-    }
-    std::vector<std::uint64_t> absent;
-    for (std::uint64_t i = 0; i < plan.job_count(); ++i) {
-      if (!seen[i]) absent.push_back(i);
-    }
-    if (!duplicated.empty()) {
-      throw StoreError("merge: job(s) " + index_list(duplicated) +
-                       " appear in more than one shard; nothing was written");
-    }
-    if (!absent.empty()) {
-      throw StoreError("merge: job(s) " + index_list(absent) +
-                       " are in no shard; nothing was written");
-    }
+  const auto write = [&](ResultWriter& writer) {
+    return merge_blocks(writer, holder, study, model, plan, memory_budget, quiet);
   };
   std::string search_failure;
   RowsWritten written;
   try {
-    written = rebuild_results_file(output, study, model, plan, check_and_write, calibration_source,
-                                   {}, threads, quiet, provenance, search_failure);
+    written = rebuild_results_file(output, study, model, plan, write, calibration_source, {},
+                                   threads, quiet, provenance, search_failure);
   } catch (const Error&) {
     if (stop_requested()) return rebuild_interrupted(output, command_line);
     throw;
@@ -943,8 +1001,13 @@ int search_results(const std::string& results, const std::string& study_path,
   try {
     rebuild_results_file(
         output, study, model, plan,
-        [&](const std::function<void(JobResult &&)>& consume) {
-          read_results(results, study, model, consume);
+        [&](ResultWriter& writer) {
+          return write_rows(
+              writer, plan,
+              [&](const std::function<void(JobResult &&)>& consume) {
+                read_results(results, study, model, consume);
+              },
+              quiet);
         },
         calibration_source, results, threads, quiet, provenance, search_failure);
   } catch (const Error&) {

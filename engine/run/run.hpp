@@ -6,6 +6,7 @@
 #include "distribute.hpp"
 #include "registry.hpp"
 
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <vector>
@@ -35,14 +36,22 @@ struct RunOptions {
 /// Throws oddsweep errors for the CLI to report.
 int run_study(const RunOptions& options, const ModelRegistry& registry, const MpiSession& mpi);
 
-/// Builds one results file from the shard files of a sharded run: identical to a
-/// single-process run (h5diff --exclude-path /provenance). Refuses shards of different studies
-/// or shard counts and reports missing or duplicated shards and jobs by index. Its output is
-/// checked as every command's (output_check.hpp): another study's results or any other file
-/// only with `overwrite`, a run's own files and the shards never.
+/// The memory a merge's block of rows may take (merge_shards): 64 MiB, about 300,000 rows of
+/// a study of five observables, a few blocks for 10^6 rows.
+inline constexpr std::size_t kMergeMemoryBudget = std::size_t{64} << 20;
+
+/// Builds one results file from the shard files of a sharded run: the same values in every
+/// dataset as a single-process run. Refuses shards of different studies or shard counts and
+/// reports missing or duplicated shards and jobs by index. Its output is checked as every
+/// command's (output_check.hpp): another study's results or any other file only with
+/// `overwrite`, a run's own files and the shards never. Merges by blocks of whole chunks of
+/// the merged file, each block's rows read from every shard, checked and written once:
+/// memory is one block of at most `memory_budget` bytes of rows (and the failed jobs'
+/// messages) plus one open shard, whatever the number of rows and shards.
 int merge_shards(const std::vector<std::string>& shards, const std::string& output, bool overwrite,
                  const ModelRegistry& registry, int threads, bool quiet,
-                 const std::string& command_line);
+                 const std::string& command_line,
+                 std::size_t memory_budget = kMergeMemoryBudget);
 
 /// `oddsweep search RESULTS [--study S] [-o OUT]`: locates the threshold again over the jobs of
 /// a finished results file, with the threshold block of S (default: the file's own study),

@@ -111,12 +111,13 @@ ResultsHeader read_results_header(const std::string& path) {
 
 namespace {
 
-/// The rows of the `count` jobs whose per-job datasets are under `parent` (the root, or
-/// /refined): job `index(k)` at `point(k)` is row k; `series_root` reads each row's recorded
-/// series (the root), or none (H5I_INVALID_HID). Trusts nothing: every dataset holds `count`
-/// values, every status is a known code and every row its checksum, which covers its point.
-void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, const Study& study,
-               const ModelInfo& model, hid_t series_root,
+/// The rows [begin, end) of the `count` jobs whose per-job datasets are under `parent` (the
+/// root, or /refined): job `index(k)` at `point(k)` is row k; `series_root` reads each row's
+/// recorded series (the root), or none (H5I_INVALID_HID). Trusts nothing: every dataset holds
+/// `count` values, every status is a known code and every row its checksum, which covers its
+/// point.
+void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, hsize_t begin, hsize_t end,
+               const Study& study, const ModelInfo& model, hid_t series_root,
                const std::function<std::uint64_t(hsize_t)>& index,
                const std::function<std::vector<double>(hsize_t)>& point,
                const std::function<void(JobResult&&, hsize_t)>& on_row) {
@@ -166,8 +167,8 @@ void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, const Study& st
   std::vector<std::int64_t> budgets;
   std::vector<char*> messages;
   std::vector<std::vector<double>> observables(study.observables.size());
-  for (hsize_t first = 0; first < count; first += kChunkElements) {
-    const hsize_t n = std::min(kChunkElements, count - first);
+  for (hsize_t first = begin; first < end; first += kChunkElements) {
+    const hsize_t n = std::min(kChunkElements, end - first);
     status.resize(n);
     steps.resize(n);
     checksums.resize(n);
@@ -222,6 +223,12 @@ void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, const Study& st
 
 void read_results(const std::string& path, const Study& study, const ModelInfo& model,
                   const std::function<void(JobResult&&)>& on_row) {
+  read_results(path, study, model, 0, Plan(study, model).grid_job_count(), on_row);
+}
+
+void read_results(const std::string& path, const Study& study, const ModelInfo& model,
+                  std::uint64_t begin, std::uint64_t end,
+                  const std::function<void(JobResult&&)>& on_row) {
   QuietHdf5 quiet;
   const OpenedResults results(path);
   const Hdf5Calls& h5 = results.h5;
@@ -233,8 +240,13 @@ void read_results(const std::string& path, const Study& study, const ModelInfo& 
       static_cast<std::int64_t>(job_count)) {
     damaged(h5, "job_count differs from the " + std::to_string(job_count) + " jobs of its study");
   }
+  if (begin > end || end > job_count) {
+    h5.reject("jobs " + std::to_string(begin) + ".." + std::to_string(end) +
+                  " are not a range of the sweep's " + std::to_string(job_count),
+              "this is a bug in the caller");
+  }
   read_rows(
-      h5, root, job_count, study, model, root, [](hsize_t k) { return std::uint64_t{k}; },
+      h5, root, job_count, begin, end, study, model, root, [](hsize_t k) { return std::uint64_t{k}; },
       [&](hsize_t k) { return plan.axis_values(k); },
       [&](JobResult&& row, hsize_t) { on_row(std::move(row)); });
 }
@@ -276,7 +288,7 @@ void read_refined_results(const std::string& path, const Study& study, const Mod
     return point;
   };
   read_rows(
-      h5, group.get(), jobs.size(), study, model, H5I_INVALID_HID,
+      h5, group.get(), jobs.size(), 0, jobs.size(), study, model, H5I_INVALID_HID,
       [&](hsize_t k) { return static_cast<std::uint64_t>(jobs[k]); }, refined_point,
       [&](JobResult&& row, hsize_t k) { on_row(std::move(row), refined_point(k)); });
 }

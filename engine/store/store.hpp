@@ -104,8 +104,8 @@ class ResultWriter {
   ResultWriter& operator=(const ResultWriter&) = delete;
 
   /// Writes a batch of results (any indices, any order; a job written again is replaced):
-  /// one hyperslab write per dataset per run of consecutive indices, so memory is bounded by
-  /// the batch. A journal of JobResults replayed through write() rebuilds the same file.
+  /// one write per dataset per batch, so memory is bounded by the batch; a batch of whole
+  /// chunks of consecutive jobs (what `merge` writes) writes each of them once. A journal of JobResults replayed through write() rebuilds the same file.
   /// Throws StoreError for an index outside the plan, a wrong observable count, an index
   /// twice in one batch, or a series for a job not in record.jobs.
   void write(std::span<const JobResult> results);
@@ -184,11 +184,21 @@ ResultsHeader read_results_header(const std::string& path);
 /// series dataset not shaped as its series, or a row that does not match its row_checksum.
 void read_results(const std::string& path, const Study& study, const ModelInfo& model,
                   const std::function<void(JobResult&&)>& on_row);
+/// The same for the jobs begin..end-1 only, checked alike: what `merge` reads of each shard
+/// for one block of the merged file. Throws StoreError also for a range outside the sweep.
+void read_results(const std::string& path, const Study& study, const ModelInfo& model,
+                  std::uint64_t begin, std::uint64_t end,
+                  const std::function<void(JobResult&&)>& on_row);
 
 /// The same for the rows of the file's /refined group (nothing when it has none), each with
 /// its job's axis values, checked alike (indices after the grid's, one point per row).
 void read_refined_results(const std::string& path, const Study& study, const ModelInfo& model,
                           const std::function<void(JobResult&&, std::vector<double>&&)>& on_row);
+
+/// Where the chunk of the per-job datasets that holds `job` ends, in job order (one past its
+/// last job): a block of jobs from one chunk's start to another's end is written as whole
+/// chunks, each once, and no other block touches them.
+std::uint64_t chunk_end(const Plan& plan, std::uint64_t job);
 
 /// The fit stored in a file's /calibration group: what `merge` and `search` compare between
 /// files before copying the group.

@@ -9,9 +9,12 @@
 // so a run of consecutive job indices [a, b) is a contiguous range of that row-major order.
 // Such a range is not one rectangle in k dimensions, but it is a union of at most 2k - 1
 // rectangles (a partial leading row, whole rows, a partial trailing row, recursively), and
-// HDF5 visits the elements of a union of hyperslabs in row-major order. A batch therefore
-// costs one H5Dwrite per dataset per run of consecutive indices, with a memory buffer the
-// size of the run: memory never grows with the number of jobs.
+// HDF5 visits the elements of a union of hyperslabs in row-major order. A batch of any other
+// indices (a shard's, every n-th job) is selected by its elements' coordinates, in increasing
+// order. A batch therefore costs one H5Dwrite per dataset, with a memory buffer the size of
+// the batch: memory never grows with the number of jobs, and HDF5's cost per call (the
+// selection, a 1 MiB type-conversion buffer it zeroes for every write of strings) is paid
+// once a batch, not once a job.
 //
 // Storage: every per-job dataset is chunked along the job order (a chunk holds up to
 // kChunkElements consecutive jobs: the trailing axes whole, the leading ones cut), shuffled
@@ -306,24 +309,21 @@ void ResultWriter::Impl::write(std::span<const JobResult> results) {
                 "this is a bug in the scheduler");
     }
   }
-  for (std::size_t b = 0; b < order.size();) {
-    std::size_t e = b + 1;
-    while (e < order.size() && results[order[e]].index == results[order[e - 1]].index + 1) ++e;
-    write_run(results, std::span<const std::size_t>(order).subspan(b, e - b));
-    b = e;
-  }
+  if (!order.empty()) write_rows(results, order);
   for (const auto& r : results) {
     if (recorded(r.index)) write_series(r);
   }
 }
 
-void ResultWriter::Impl::write_run(std::span<const JobResult> results,
-                                   std::span<const std::size_t> run) {
-  const hsize_t first = results[run.front()].index;
-  const hsize_t count = run.size();
-  const std::string jobs =
-      "jobs " + std::to_string(first) + ".." + std::to_string(first + count - 1);
-  const Dataspace file_space = select_row_major_range(h5, shape, first, count);
+void ResultWriter::Impl::write_rows(std::span<const JobResult> results,
+                                    std::span<const std::size_t> rows) {
+  const hsize_t count = rows.size();
+  std::vector<hsize_t> indices(count);
+  for (std::size_t i = 0; i < count; ++i) indices[i] = results[rows[i]].index;
+  const std::string jobs = std::to_string(count) + " jobs from job " +
+                           std::to_string(indices.front()) + " to " +
+                           std::to_string(indices.back());
+  const Dataspace file_space = select_row_major_elements(h5, shape, indices);
   const std::array<hsize_t, 1> memory_dims{count};
   const Dataspace memory_space = simple_space(h5, memory_dims);
   const auto put = [&](const Dataset& dataset, hid_t type, const void* data, const char* name) {
@@ -333,7 +333,7 @@ void ResultWriter::Impl::write_run(std::span<const JobResult> results,
 
   std::vector<double> values(count);
   for (std::size_t k = 0; k < observable_count; ++k) {
-    for (std::size_t i = 0; i < count; ++i) values[i] = results[run[i]].observables[k];
+    for (std::size_t i = 0; i < count; ++i) values[i] = results[rows[i]].observables[k];
     put(observables[k], H5T_NATIVE_DOUBLE, values.data(), "an observable");
   }
   std::vector<std::int32_t> codes(count);
@@ -346,7 +346,7 @@ void ResultWriter::Impl::write_run(std::span<const JobResult> results,
   // (18 bytes a job, measured), a null string as nothing.
   std::vector<const char*> texts(count);
   for (std::size_t i = 0; i < count; ++i) {
-    const JobResult& r = results[run[i]];
+    const JobResult& r = results[rows[i]];
     codes[i] = static_cast<std::int32_t>(r.status);
     steps[i] = r.solver_steps;
     rtols[i] = r.settings.rtol;

@@ -76,6 +76,29 @@ inline Dataspace select_row_major_range(const Hdf5Calls& h5, std::span<const hsi
   return space;
 }
 
+/// A dataspace of shape `dims` with the row-major elements `sorted` (increasing) selected, in
+/// that order: one range of hyperslabs when they are consecutive, their coordinates otherwise
+/// (a shard's jobs, every n-th: one write or read of a whole batch, not one a job).
+inline Dataspace select_row_major_elements(const Hdf5Calls& h5, std::span<const hsize_t> dims,
+                                           std::span<const hsize_t> sorted) {
+  if (sorted.back() - sorted.front() + 1 == sorted.size()) {
+    return select_row_major_range(h5, dims, sorted.front(), sorted.size());
+  }
+  Dataspace space = simple_space(h5, dims);
+  std::vector<hsize_t> coordinates(sorted.size() * dims.size());
+  for (std::size_t k = 0; k < sorted.size(); ++k) {
+    hsize_t rest = sorted[k];
+    for (std::size_t d = dims.size(); d-- > 0;) {
+      coordinates[k * dims.size() + d] = rest % dims[d];
+      rest /= dims[d];
+    }
+  }
+  h5.ok(H5Sselect_elements(space.get(), H5S_SELECT_SET, sorted.size(), coordinates.data()),
+        "select " + std::to_string(sorted.size()) + " jobs from job " +
+            std::to_string(sorted.front()));
+  return space;
+}
+
 // ---- datasets ----------------------------------------------------------------------------
 
 /// Chunk shape holding up to kChunkElements consecutive elements in row-major order: the

@@ -70,8 +70,10 @@ struct ResultWriter::Impl {
   /// Throws StoreError when a result does not fit the plan or the record spec.
   void check(const JobResult& result) const;
   bool recorded(std::uint64_t job) const;
-  /// Writes results[run[0..n)], whose indices are consecutive, as one hyperslab per dataset.
-  void write_run(std::span<const JobResult> results, std::span<const std::size_t> run);
+  /// Writes results[rows[0..n)], in increasing index order, as one write per dataset: the
+  /// HDF5 call's own cost (selections, a type-conversion buffer HDF5 zeroes for every write
+  /// of strings) then comes once a batch, not once a job.
+  void write_rows(std::span<const JobResult> results, std::span<const std::size_t> rows);
   void write_series(const JobResult& result);
   void write_threshold(const ThresholdResult& threshold);
   void write_calibration(const CalibrationResult& calibration);
