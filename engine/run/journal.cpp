@@ -169,20 +169,19 @@ class JournalFile {
   JournalFile& operator=(const JournalFile&) = delete;
 
   std::uint64_t size() const { return size_; }
-  /// Reads n bytes at `offset`; false when the file ends first.
+  /// Reads n bytes at `offset`; false when the file ends first. Served from a window of
+  /// kWindow bytes read ahead: the readers go through the records in order, two small reads
+  /// each (frame header, payload), which one system call each made the journal's reading
+  /// most of a results file's build (10^6 rows: 2 x 10^6 calls).
   bool read(std::uint64_t offset, void* out, std::size_t n) const {
-    auto* p = static_cast<char*>(out);
-    while (n > 0) {
-      const ssize_t got = ::pread(fd_, p, n, static_cast<off_t>(offset));
-      if (got < 0 && errno == EINTR) continue;
-      if (got < 0) {
-        throw StoreError("cannot read the journal " + path_ + ": " + std::strerror(errno));
-      }
-      if (got == 0) return false;
-      p += got;
-      offset += static_cast<std::uint64_t>(got);
-      n -= static_cast<std::size_t>(got);
+    if (n > kWindow) return read_through(offset, out, n);
+    if (offset < window_start_ || offset + n > window_start_ + window_.size()) {
+      window_.resize(kWindow);
+      window_start_ = offset;
+      window_.resize(read_some(offset, window_.data(), kWindow));
     }
+    if (offset + n > window_start_ + window_.size()) return false;
+    std::memcpy(out, window_.data() + (offset - window_start_), n);
     return true;
   }
   /// The offset of the first frame magic at or after `from`, or size().
@@ -203,9 +202,31 @@ class JournalFile {
   }
 
  private:
+  static constexpr std::size_t kWindow = std::size_t{1} << 20;
+
+  /// Reads up to n bytes at `offset`, fewer only where the file ends; how many.
+  std::size_t read_some(std::uint64_t offset, char* p, std::size_t n) const {
+    std::size_t done = 0;
+    while (done < n) {
+      const ssize_t got = ::pread(fd_, p + done, n - done, static_cast<off_t>(offset + done));
+      if (got < 0 && errno == EINTR) continue;
+      if (got < 0) {
+        throw StoreError("cannot read the journal " + path_ + ": " + std::strerror(errno));
+      }
+      if (got == 0) break;
+      done += static_cast<std::size_t>(got);
+    }
+    return done;
+  }
+  bool read_through(std::uint64_t offset, void* out, std::size_t n) const {
+    return read_some(offset, static_cast<char*>(out), n) == n;
+  }
+
   std::string path_;
   int fd_ = -1;
   std::uint64_t size_ = 0;
+  mutable std::vector<char> window_;  ///< bytes window_start_.. of the file
+  mutable std::uint64_t window_start_ = 0;
 };
 
 }  // namespace

@@ -751,10 +751,10 @@ std::string stored_calibration(const std::vector<std::string>& files, Study& stu
 }
 
 /// A complete results file built from the rows of other files (shards, a results file searched
-/// again): write (`write` puts the rows in), search, the calibration copied from `calibration_source` (never refitted),
-/// commit. The /refined group is copied from `refined_source`; without one (a merge of shards,
-/// which ran the grid only) a refining study's says it did not run. Returns why the threshold
-/// was not found in `search_failure`.
+/// again): write (`write` puts the rows in), search, the calibration copied from
+/// `calibration_source` (never refitted), commit. The /refined group is copied from
+/// `refined_source`; without one (a merge of shards, which ran the grid only) a refining study's
+/// says it did not run. Returns why the threshold was not found in `search_failure`.
 RowsWritten rebuild_results_file(const std::string& output, const Study& study,
                                  const ModelInfo& model, const Plan& plan,
                                  const std::function<RowsWritten(ResultWriter&)>& write,
@@ -810,7 +810,8 @@ struct JobList {
   }
   std::string text() const {
     std::string out;
-    for (std::size_t k = 0; k < first.size(); ++k) out += (k ? ", " : "") + std::to_string(first[k]);
+    for (std::size_t k = 0; k < first.size(); ++k)
+      out += (k ? ", " : "") + std::to_string(first[k]);
     return out + (count > first.size() ? ", ... (" + std::to_string(count) + " jobs)" : "");
   }
 };

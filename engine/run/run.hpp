@@ -50,8 +50,7 @@ inline constexpr std::size_t kMergeMemoryBudget = std::size_t{64} << 20;
 /// messages) plus one open shard, whatever the number of rows and shards.
 int merge_shards(const std::vector<std::string>& shards, const std::string& output, bool overwrite,
                  const ModelRegistry& registry, int threads, bool quiet,
-                 const std::string& command_line,
-                 std::size_t memory_budget = kMergeMemoryBudget);
+                 const std::string& command_line, std::size_t memory_budget = kMergeMemoryBudget);
 
 /// `oddsweep search RESULTS [--study S] [-o OUT]`: locates the threshold again over the jobs of
 /// a finished results file, with the threshold block of S (default: the file's own study),

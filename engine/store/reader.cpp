@@ -159,6 +159,14 @@ void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, hsize_t begin, 
   std::set<std::int32_t> known_codes;
   for (const auto& [code, name] : status_table()) known_codes.insert(code);
   const RecordedSeries recorded = recorded_series_of(study, model);
+  // Only the jobs of record.jobs have series (the writer refuses any other's): a look-up of
+  // series/job_<index> for every row was a sixth of a merge's time.
+  std::vector<std::uint64_t> recorded_jobs;
+  if (study.record) recorded_jobs = study.record->jobs;
+  std::sort(recorded_jobs.begin(), recorded_jobs.end());
+  const auto recorded_job = [&](std::uint64_t job) {
+    return std::binary_search(recorded_jobs.begin(), recorded_jobs.end(), job);
+  };
   std::vector<std::uint32_t> checksums;
   std::vector<std::int32_t> status;
   std::vector<std::int64_t> steps;
@@ -208,7 +216,9 @@ void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, hsize_t begin, 
       row.settings = RowSettings{rtols[i], atols[i], budgets[i]};
       if (messages[i]) row.message = messages[i];
       for (const auto& values : observables) row.observables.push_back(values[i]);
-      if (series_root != H5I_INVALID_HID) read_series(h5, series_root, model, row);
+      if (series_root != H5I_INVALID_HID && recorded_job(row.index)) {
+        read_series(h5, series_root, model, row);
+      }
       if (row_checksum(row, point(first + i), recorded) != checksums[i]) {
         damaged(h5, job +
                         "'s row does not match its checksum (row_checksum, which covers its "
@@ -246,8 +256,8 @@ void read_results(const std::string& path, const Study& study, const ModelInfo& 
               "this is a bug in the caller");
   }
   read_rows(
-      h5, root, job_count, begin, end, study, model, root, [](hsize_t k) { return std::uint64_t{k}; },
-      [&](hsize_t k) { return plan.axis_values(k); },
+      h5, root, job_count, begin, end, study, model, root,
+      [](hsize_t k) { return std::uint64_t{k}; }, [&](hsize_t k) { return plan.axis_values(k); },
       [&](JobResult&& row, hsize_t) { on_row(std::move(row)); });
 }
 

@@ -105,9 +105,10 @@ class ResultWriter {
 
   /// Writes a batch of results (any indices, any order; a job written again is replaced):
   /// one write per dataset per batch, so memory is bounded by the batch; a batch of whole
-  /// chunks of consecutive jobs (what `merge` writes) writes each of them once. A journal of JobResults replayed through write() rebuilds the same file.
-  /// Throws StoreError for an index outside the plan, a wrong observable count, an index
-  /// twice in one batch, or a series for a job not in record.jobs.
+  /// chunks of consecutive jobs (what `merge` writes) writes each of them once. A journal of
+  /// JobResults replayed through write() rebuilds the same file. Throws StoreError for an index
+  /// outside the plan, a wrong observable count, an index twice in one batch, or a series for a job
+  /// not in record.jobs.
   void write(std::span<const JobResult> results);
   /// The /threshold group: attrs parameter, criterion (observable, level), algorithm, note,
   /// bracket, xtol, scan_points, max_evaluations; datasets value, criterion, found (int8),
