@@ -67,7 +67,9 @@ class Merge : public ::testing::Test {
       o.shard = std::to_string(i) + "/" + std::to_string(count);
       o.threads = 1;
       o.quiet = true;
-      if (!fs::exists(o.output)) EXPECT_EQ(oddsweep::run_study(o, registry_, mpi), 0) << o.shard;
+      if (!fs::exists(o.output)) {
+        EXPECT_EQ(oddsweep::run_study(o, registry_, mpi), 0) << o.shard;
+      }
       files.push_back(o.output);
     }
     return files;
