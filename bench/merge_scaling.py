@@ -1,0 +1,189 @@
+"""Rows per second of building a results file and of merging shards, against the disk.
+
+For each number of rows (a closed-form model, point_force, on an r x phi grid: 10^4, 10^5,
+10^6 jobs, so that the sweep itself costs next to nothing) it times, in one run of this
+script on one machine:
+
+  build   `oddsweep run` in one process, 1 thread: the command's wall time less the sweep's
+          own seconds as it prints them (which include the journal), i.e. what the run spends
+          building the HDF5 file from its journal (and starting up);
+  merge   `oddsweep merge` of the same study's 2 .. 256 shards (made by `run --shard i/n`,
+          not timed), wall time, and its peak resident memory.
+
+Beside them it measures the disk's sequential write speed (a file of 256 MiB written in
+1 MiB blocks and fsynced, as the merge fsyncs its output), so each row shows the merged
+file's bytes per second over the disk's. Every merged file is compared with the single run's,
+dataset by dataset, by value (NaN equal to NaN): a merge that differs is reported, not timed.
+The targets of issue 27 are printed below the table: 10^6 rows from 2 shards within 1.5x the
+build, 256 shards within 2x of 2 shards.
+
+    /usr/bin/python3 bench/merge_scaling.py --build-dir build [--quick] [--keep DIR]
+
+A few minutes on 2 idle cores (making 256 shards of 10^6 jobs is most of it); --quick: 10^4
+and 10^5 rows, 2 and 16 shards.
+"""
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+import h5py
+import numpy as np
+
+GRIDS = {10**4: (100, 100), 10**5: (250, 400), 10**6: (1000, 1000)}
+STUDY = """study: merge_bench_{rows}
+model: point_force
+description: closed-form rows for the build and merge benchmark
+parameters: {{E: 1.0, nu: 1.0, nu_o: 0.2, F: 1.0}}
+sweep:
+  r: {{linspace: [0.02, 1.0, {nr}]}}
+  phi: {{linspace: [-1.5, 1.5, {nphi}]}}
+output: merge_bench.h5
+"""
+
+
+def disk_write_speed(folder, size=256 << 20, block=1 << 20):
+    """Bytes per second of a sequential write of `size` bytes, fsynced."""
+    path = os.path.join(folder, "disk_speed.bin")
+    data = os.urandom(block)
+    start = time.perf_counter()
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+    try:
+        for _ in range(size // block):
+            os.write(fd, data)
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+    seconds = time.perf_counter() - start
+    os.remove(path)
+    return size / seconds
+
+
+def run_child(command):
+    """Runs a command, recording its peak resident memory by wait4."""
+    start = time.perf_counter()
+    child = subprocess.Popen(command, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.PIPE)
+    err = child.stderr.read().decode()
+    _, status, usage = os.wait4(child.pid, 0)
+    child.returncode = os.waitstatus_to_exitcode(status)
+    seconds = time.perf_counter() - start
+    if child.returncode != 0:
+        sys.exit("merge_scaling: %s failed (%d):\n%s"
+                 % (" ".join(command), child.returncode, err))
+    return seconds, usage.ru_maxrss / 1024.0, err
+
+
+def same_values(a, b):
+    """'' when every dataset outside /provenance holds the same values, else the first."""
+    with h5py.File(a, "r") as fa, h5py.File(b, "r") as fb:
+        names = []
+        fa.visititems(lambda n, o: names.append(n)
+                      if isinstance(o, h5py.Dataset)
+                      and not n.startswith("provenance") else None)
+        for name in names:
+            if name not in fb:
+                return name
+            x, y = fa[name][...], fb[name][...]
+            if x.shape != y.shape or x.dtype != y.dtype:
+                return name
+            nan = x.dtype.kind == "f"
+            if not np.array_equal(x, y, equal_nan=nan):
+                return name
+    return ""
+
+
+def make_shards(binary, study, folder, count):
+    os.makedirs(folder, exist_ok=True)
+    files = [os.path.join(folder, "shard%d.h5" % i) for i in range(count)]
+    pending = [(i, f) for i, f in enumerate(files) if not os.path.exists(f)]
+    running = []
+    while pending or running:
+        while pending and len(running) < 2:
+            i, f = pending.pop(0)
+            running.append(subprocess.Popen(
+                [binary, "run", study, "-o", f, "--threads", "1", "--quiet",
+                 "--shard", "%d/%d" % (i, count)]))
+        running[0].wait()
+        if running[0].returncode != 0:
+            sys.exit("merge_scaling: a shard run failed")
+        running.pop(0)
+    return files
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--build-dir", default="build")
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--keep", help="folder for the files (kept)")
+    args = parser.parse_args()
+    binary = os.path.abspath(os.path.join(args.build_dir, "oddsweep"))
+    row_counts = [10**4, 10**5] if args.quick else [10**4, 10**5, 10**6]
+    shard_counts = [2, 16] if args.quick else [2, 16, 64, 256]
+    folder = args.keep or tempfile.mkdtemp(prefix="oddsweep_merge_bench_")
+    os.makedirs(folder, exist_ok=True)
+    disk = disk_write_speed(folder)
+    print("merge_scaling: disk sequential write %.0f MB/s (256 MiB, fsynced), load %s"
+          % (disk / 1e6, " ".join("%.1f" % x for x in os.getloadavg())))
+    header = ("| rows | shards | step | s | rows/s | MB/s out | of disk | peak MiB "
+              "| / build | / 2 shards |")
+    print(header)
+    print("|" + "---|" * (header.count("|") - 1))
+    targets = []
+    for rows in row_counts:
+        nr, nphi = GRIDS[rows]
+        study = os.path.join(folder, "study%d.yaml" % rows)
+        with open(study, "w") as out:
+            out.write(STUDY.format(rows=rows, nr=nr, nphi=nphi))
+        single = os.path.join(folder, "single%d.h5" % rows)
+        if os.path.exists(single):
+            os.remove(single)
+        wall, peak, err = run_child([binary, "run", study, "-o", single,
+                                     "--threads", "1"])
+        sweep = float(re.search(r"jobs in ([0-9.]+) s", err).group(1))
+        build = wall - sweep
+        size = os.path.getsize(single)
+        print("| %d | 1 | build | %.2f | %.0f | %.0f | %.1f%% | %.0f | 1 | |"
+              % (rows, build, rows / build, size / build / 1e6,
+                 100 * size / build / disk, peak))
+        two = None
+        for count in shard_counts:
+            files = make_shards(binary, study,
+                                os.path.join(folder, "shards%d_%d" % (rows, count)),
+                                count)
+            merged = os.path.join(folder, "merged%d_%d.h5" % (rows, count))
+            if os.path.exists(merged):
+                os.remove(merged)
+            wall, peak, _ = run_child([binary, "merge", *files, "-o", merged,
+                                       "--quiet"])
+            differs = same_values(merged, single)
+            if differs:
+                print("| %d | %d | merge | DIFFERS from the single run in /%s |"
+                      % (rows, count, differs))
+                continue
+            two = wall if count == 2 else two
+            print("| %d | %d | merge | %.2f | %.0f | %.0f | %.1f%% | %.0f | %.2f | %s |"
+                  % (rows, count, wall, rows / wall, size / wall / 1e6,
+                     100 * size / wall / disk, peak, wall / build,
+                     "%.2f" % (wall / two) if two else ""))
+            if rows == max(row_counts) and count == 2:
+                targets.append("%d rows, 2 shards: merge / build = %.2f (target <= 1.5)"
+                               % (rows, wall / build))
+            if rows == max(row_counts) and count == max(shard_counts) and two:
+                targets.append("%d rows, %d shards: merge / 2 shards' = %.2f (target <= 2)"
+                               % (rows, count, wall / two))
+            if not args.keep:
+                shutil.rmtree(os.path.dirname(files[0]))
+                os.remove(merged)
+    print("\n".join(targets))
+    if not args.keep:
+        shutil.rmtree(folder)
+
+
+if __name__ == "__main__":
+    main()
