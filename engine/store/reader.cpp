@@ -175,8 +175,8 @@ void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, hsize_t begin, 
   std::vector<std::int64_t> budgets;
   std::vector<char*> messages;
   std::vector<std::vector<double>> observables(study.observables.size());
-  for (hsize_t first = begin; first < end; first += kChunkElements) {
-    const hsize_t n = std::min(kChunkElements, end - first);
+  for (hsize_t first = begin, n = 0; first < end; first += n) {
+    n = status_reader.block_end(first, end) - first;
     status.resize(n);
     steps.resize(n);
     checksums.resize(n);
@@ -199,7 +199,9 @@ void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, hsize_t begin, 
     struct FreeStrings {
       std::vector<char*>& texts;
       ~FreeStrings() {
-        for (char* m : texts) H5free_memory(m);
+        for (char* m : texts) {
+          if (m) H5free_memory(m);  // most are null (ok jobs): no library call for them
+        }
       }
     } free_strings{messages};
     for (hsize_t i = 0; i < n; ++i) {

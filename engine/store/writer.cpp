@@ -323,11 +323,10 @@ void ResultWriter::Impl::write_rows(std::span<const JobResult> results,
   const std::string jobs = std::to_string(count) + " jobs from job " +
                            std::to_string(indices.front()) + " to " +
                            std::to_string(indices.back());
-  const Dataspace file_space = select_row_major_elements(h5, shape, indices);
-  const std::array<hsize_t, 1> memory_dims{count};
-  const Dataspace memory_space = simple_space(h5, memory_dims);
+  const Selection selection = select_row_major_elements(h5, shape, indices);
   const auto put = [&](const Dataset& dataset, hid_t type, const void* data, const char* name) {
-    h5.ok(H5Dwrite(dataset.get(), type, memory_space.get(), file_space.get(), H5P_DEFAULT, data),
+    h5.ok(H5Dwrite(dataset.get(), type, selection.memory.get(), selection.file.get(), H5P_DEFAULT,
+                   data),
           std::string("write ") + name + " of " + jobs);
   };
 

@@ -61,8 +61,17 @@ inline void tile_range(std::span<const hsize_t> dims, std::vector<hsize_t>& pref
   if (hi % row_size != 0) partial_row(row_hi, 0, hi % row_size);
 }
 
-/// A dataspace of shape `dims` with the row-major elements [first, first + count) selected.
-inline Dataspace select_row_major_range(const Hdf5Calls& h5, std::span<const hsize_t> dims,
+/// The two dataspaces of one read or write of row-major elements of a dataset of shape
+/// `dims`: the file's with the elements selected, and the memory's, `count` elements in a row.
+struct Selection {
+  Dataspace file, memory;
+};
+
+/// The elements [first, first + count). The memory space has the selection's own shape where
+/// it is one rectangle (a chunk, whole rows), 1-D otherwise: HDF5 1.10 maps a file selection to
+/// its chunks as a whole only when the memory space has the same shape, element by element
+/// otherwise (most of a merge's time, measured).
+inline Selection select_row_major_range(const Hdf5Calls& h5, std::span<const hsize_t> dims,
                                         hsize_t first, hsize_t count) {
   Dataspace space = simple_space(h5, dims);
   std::vector<Box> boxes;
@@ -73,13 +82,16 @@ inline Dataspace select_row_major_range(const Hdf5Calls& h5, std::span<const hsi
                               boxes[b].start.data(), nullptr, boxes[b].count.data(), nullptr),
           "select jobs " + std::to_string(first) + ".." + std::to_string(first + count - 1));
   }
-  return space;
+  const std::array<hsize_t, 1> row{count};
+  Dataspace memory = boxes.size() == 1 ? simple_space(h5, boxes.front().count)
+                                       : simple_space(h5, std::span<const hsize_t>(row));
+  return {std::move(space), std::move(memory)};
 }
 
-/// A dataspace of shape `dims` with the row-major elements `sorted` (increasing) selected, in
-/// that order: one range of hyperslabs when they are consecutive, their coordinates otherwise
-/// (a shard's jobs, every n-th: one write or read of a whole batch, not one a job).
-inline Dataspace select_row_major_elements(const Hdf5Calls& h5, std::span<const hsize_t> dims,
+/// The row-major elements `sorted` (increasing), in that order: one range when they are
+/// consecutive, their coordinates otherwise (a shard's jobs, every n-th: one write or read of
+/// a whole batch, not one a job).
+inline Selection select_row_major_elements(const Hdf5Calls& h5, std::span<const hsize_t> dims,
                                            std::span<const hsize_t> sorted) {
   if (sorted.back() - sorted.front() + 1 == sorted.size()) {
     return select_row_major_range(h5, dims, sorted.front(), sorted.size());
@@ -96,7 +108,8 @@ inline Dataspace select_row_major_elements(const Hdf5Calls& h5, std::span<const 
   h5.ok(H5Sselect_elements(space.get(), H5S_SELECT_SET, sorted.size(), coordinates.data()),
         "select " + std::to_string(sorted.size()) + " jobs from job " +
             std::to_string(sorted.front()));
-  return space;
+  const std::array<hsize_t, 1> row{sorted.size()};
+  return {std::move(space), simple_space(h5, std::span<const hsize_t>(row))};
 }
 
 // ---- datasets ----------------------------------------------------------------------------
@@ -116,6 +129,30 @@ inline std::vector<hsize_t> job_order_chunk(std::span<const hsize_t> dims) {
     }
   }
   return chunk;
+}
+
+/// One past the last row-major element of the chunk that holds element `first` of a dataset
+/// of shape `dims` chunked as job_order_chunk writes it (1 along the leading dimensions, a
+/// cut of dimension d, the trailing ones whole): the slabs of one leading index are cut every
+/// chunk[d] x (trailing) elements, the last cut of each slab possibly shorter. A range from
+/// one chunk's start to another's end is whole chunks, and one rectangle when it is one chunk.
+/// For a chunk of any other shape, first + the chunk's element count (a range, not aligned).
+inline hsize_t chunk_end(std::span<const hsize_t> dims, std::span<const hsize_t> chunk,
+                         hsize_t first) {
+  const hsize_t total = element_count(dims);
+  std::size_t d = dims.size();
+  while (d > 0 && chunk[d - 1] == dims[d - 1]) --d;
+  if (d == 0) return total;  // one chunk holds them all
+  --d;
+  const bool job_order =
+      chunk[d] >= 1 && chunk[d] < dims[d] &&
+      std::all_of(chunk.begin(), chunk.begin() + d, [](hsize_t c) { return c == 1; });
+  if (!job_order) return std::min(total, first + element_count(chunk));
+  const hsize_t inner = element_count(dims.subspan(d + 1));
+  const hsize_t slab = dims[d] * inner;
+  const hsize_t cut = chunk[d] * inner;
+  const hsize_t in_slab = first % slab;
+  return std::min(total, first - in_slab + std::min(slab, (in_slab / cut + 1) * cut));
 }
 
 /// Bytes of one chunk of `chunk` elements of `file_type` in HDF5's chunk cache: a
@@ -199,11 +236,9 @@ inline Dataset create_index_scale(const Hdf5Calls& h5, hid_t parent, const std::
     const hsize_t n = std::min(kChunkElements, count - first);
     block.resize(n);
     std::iota(block.begin(), block.end(), static_cast<std::int64_t>(first));
-    const Dataspace file_space = select_row_major_range(h5, dims, first, n);
-    const std::array<hsize_t, 1> memory_dims{n};
-    const Dataspace memory_space = simple_space(h5, memory_dims);
-    h5.ok(H5Dwrite(scale.get(), H5T_NATIVE_INT64, memory_space.get(), file_space.get(), H5P_DEFAULT,
-                   block.data()),
+    const Selection selection = select_row_major_range(h5, dims, first, n);
+    h5.ok(H5Dwrite(scale.get(), H5T_NATIVE_INT64, selection.memory.get(), selection.file.get(),
+                   H5P_DEFAULT, block.data()),
           "write dataset '" + name + "'");
   }
   h5.ok(H5DSset_scale(scale.get(), name.c_str()), "make '" + name + "' a dimension scale");
@@ -334,7 +369,7 @@ struct BlockReader {
       if (H5Pget_layout(create.get()) == H5D_CHUNKED) {
         const int chunk_rank = H5Pget_chunk(create.get(), 0, nullptr);
         if (chunk_rank < 0) h5.fail(what);
-        std::vector<hsize_t> chunk(static_cast<std::size_t>(chunk_rank));
+        chunk.resize(static_cast<std::size_t>(chunk_rank));
         h5.ok(H5Pget_chunk(create.get(), chunk_rank, chunk.data()), what);
         const Datatype file_type{h5.id(H5Dget_type(probe.get()), what)};
         h5.ok(H5Pset_chunk_cache(access.get(), 521, 2 * chunk_bytes(file_type.get(), chunk), 1.0),
@@ -351,12 +386,20 @@ struct BlockReader {
   }
 
   hsize_t size() const { return element_count(dims); }
+  /// The end of a block of at most kChunkElements elements from `first`, at most `end`: the
+  /// end of first's chunk where the dataset is chunked in job order (a block that is one
+  /// rectangle, which HDF5 maps to its chunk as a whole; a range across rows of a chunk, a
+  /// union of rectangles, is mapped element by element).
+  hsize_t block_end(hsize_t first, hsize_t end) const {
+    hsize_t stop = first + kChunkElements;
+    if (chunk.size() == dims.size()) stop = std::min(stop, chunk_end(dims, chunk, first));
+    return std::min(end, stop);
+  }
   /// Reads the row-major elements [first, first + n) into `out`, converted to `type`.
   void read(hid_t type, hsize_t first, hsize_t n, void* out) const {
-    const Dataspace file_space = select_row_major_range(h5, dims, first, n);
-    const std::array<hsize_t, 1> memory_dims{n};
-    const Dataspace memory_space = simple_space(h5, memory_dims);
-    h5.ok(H5Dread(dataset.get(), type, memory_space.get(), file_space.get(), H5P_DEFAULT, out),
+    const Selection selection = select_row_major_range(h5, dims, first, n);
+    h5.ok(H5Dread(dataset.get(), type, selection.memory.get(), selection.file.get(), H5P_DEFAULT,
+                  out),
           what);
   }
 
@@ -364,6 +407,7 @@ struct BlockReader {
   std::string what;
   Dataset dataset;
   std::vector<hsize_t> dims;
+  std::vector<hsize_t> chunk;  ///< empty when not chunked
 };
 
 /// Calls visit(block) for consecutive row-major blocks of a dataset of any shape, converted
