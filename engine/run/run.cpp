@@ -955,6 +955,7 @@ RowsWritten merge_blocks(ResultWriter& writer, const std::vector<std::string>& s
       writer.write(block);
       for (const JobResult& r : block) {
         if (r.status != JobStatus::ok) failure_messages[r.index] = r.message;
+        if (plan.sample()) keep_sampled(written.sampled, r, plan.job_count());
       }
       written.rows += block.size();
     }

@@ -54,8 +54,8 @@ std::string host_name() {
   return buf;
 }
 
-/// A sampling study's row into `sampled` (job-major, NaN where no ok row): the latest row of
-/// a job replaces an earlier one.
+}  // namespace
+
 void keep_sampled(std::vector<double>& sampled, const JobResult& r, std::uint64_t jobs) {
   const std::size_t width = r.observables.size();
   if (sampled.empty()) sampled.assign(jobs * width, std::numeric_limits<double>::quiet_NaN());
@@ -64,8 +64,6 @@ void keep_sampled(std::vector<double>& sampled, const JobResult& r, std::uint64_
     sampled[r.index * width + o] = ok ? r.observables[o] : std::numeric_limits<double>::quiet_NaN();
   }
 }
-
-}  // namespace
 
 void fault_point(const char* point, std::uint64_t count) {
   static const char* fault = std::getenv("ODDSWEEP_FAULT");

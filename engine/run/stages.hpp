@@ -68,6 +68,11 @@ struct RowsWritten {
   std::vector<double> sampled;
 };
 
+/// A sampling study's row into `sampled` (job-major over `jobs`, NaN where no ok row): the
+/// latest row of a job replaces an earlier one. Every writer of a sampling study's rows (the
+/// write stage, the merge) keeps them so, for the /sensitivity group.
+void keep_sampled(std::vector<double>& sampled, const JobResult& r, std::uint64_t jobs);
+
 /// Stage "write": the rows into the results file being built (a later row of a job replaces an
 /// earlier one, as a retried job's does); the file stays partial until commit_results. Rows
 /// of refined jobs are kept for write_refined_table.

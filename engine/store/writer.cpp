@@ -377,7 +377,7 @@ void ResultWriter::Impl::write_rows(std::span<const JobResult> results,
   if (!derived.empty()) {
     std::vector<std::vector<double>> parameters;
     for (std::size_t i = 0; i < count; ++i) {
-      parameters.push_back(parameters_at(job_points.axis_values(results[run[i]].index)));
+      parameters.push_back(parameters_at(job_points.axis_values(results[rows[i]].index)));
     }
     for (std::size_t k = 0; k < derived.size(); ++k) {
       for (std::size_t i = 0; i < count; ++i) values[i] = parameters[i][derived[k]];
