@@ -33,7 +33,7 @@ void ResultWriter::Impl::write_branches(const OrbitTable& table, hid_t orbit) {
   attribute_number(h5, g, "step", spec.step);
   attribute_number(h5, g, "start_amplitude", spec.start_amplitude);
   attribute_number<std::int64_t>(h5, g, "max_points", spec.max_points);
-  const std::string parameter_unit = symbol_description(descriptions, spec.parameter).first;
+  const std::string parameter_unit = symbol_description(descriptions, spec.parameter).units;
 
   const hsize_t branches = table.branches.size();
   hsize_t longest = 0, most = 0;
@@ -60,7 +60,7 @@ void ResultWriter::Impl::write_branches(const OrbitTable& table, hid_t orbit) {
                     values_of(table.branches, value_of), true);
   };
   for (std::size_t a = 0; a < table.branch_axes.size(); ++a) {
-    const auto [units, long_name] = symbol_description(descriptions, table.branch_axes[a]);
+    const auto [units, long_name, doc] = symbol_description(descriptions, table.branch_axes[a]);
     branch_column(table.branch_axes[a], units, long_name,
                   [&](const StudyBranch& b) { return b.axis_values[a]; });
   }
@@ -121,7 +121,7 @@ void ResultWriter::Impl::write_branches(const OrbitTable& table, hid_t orbit) {
         nan);
   }
   for (std::size_t o = 0; o < table.observables.size(); ++o) {
-    const auto [units, long_name] = symbol_description(descriptions, table.observables[o]);
+    const auto [units, long_name, doc] = symbol_description(descriptions, table.observables[o]);
     point_column(
         "observable_" + table.observables[o], units, long_name + " (on the cycle)",
         [&](const B& b, std::size_t k) {
@@ -229,7 +229,7 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
   if (plan.combine() == Combine::product && !plan.axes().empty()) {
     for (const auto& axis : plan.axes()) {
       scales.push_back(create_scale(h5, g, axis.name, axis.values, false));
-      const auto [units, long_name] = symbol_description(descriptions, axis.name);
+      const auto [units, long_name, doc] = symbol_description(descriptions, axis.name);
       describe(h5, scales.back().get(), units, long_name);
       dims.push_back(axis.values.size());
     }
@@ -335,9 +335,11 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
       if (r.series.empty()) continue;
       const Group job = create_group(h5, series.get(), "job_" + std::to_string(r.job));
       const hsize_t samples = r.series_times.size();
-      std::vector<Dataset> axes;  // time, then the series' column scale while it is written
-      axes.push_back(create_scale(h5, job.get(), "time", r.series_times, true));
-      describe(h5, axes.back().get(), "s", "time on the orbit from its state x0, one period");
+      std::vector<Dataset>
+          series_scales;  // time, then the series' column scale while it is written
+      series_scales.push_back(create_scale(h5, job.get(), "time", r.series_times, true));
+      describe(h5, series_scales.back().get(), "s",
+               "time on the orbit from its state x0, one period");
       for (const SeriesColumns& c : recorded_series) {
         const QuantitySpec& q = c.spec;
         std::vector<double> values;
@@ -348,13 +350,13 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
         }
         std::vector<hsize_t> dims2{samples};
         if (q.width > 1) {
-          axes.push_back(create_index_scale(h5, job.get(), q.name + "_column", q.width));
-          describe(h5, axes.back().get(), "1", "column of " + q.name);
+          series_scales.push_back(create_index_scale(h5, job.get(), q.name + "_column", q.width));
+          describe(h5, series_scales.back().get(), "1", "column of " + q.name);
           dims2.push_back(q.width);
         }
-        write_described(h5, job.get(), q.name, string_type.get(), dims2, axes, q.unit,
+        write_described(h5, job.get(), q.name, string_type.get(), dims2, series_scales, q.unit,
                         q.doc + " (on the orbit)", values, true);
-        axes.resize(1);
+        series_scales.resize(1);
       }
     }
   }
@@ -362,7 +364,7 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
   // The model's observables on the orbit (job_orbits.hpp), prefixed so that their names
   // never meet the group's own (a model's `period` beside the orbit's).
   for (std::size_t k = 0; k < table.observables.size(); ++k) {
-    const auto [units, long_name] = symbol_description(descriptions, table.observables[k]);
+    const auto [units, long_name, doc] = symbol_description(descriptions, table.observables[k]);
     column("observable_" + table.observables[k], units, long_name + " (on the orbit)",
            [&](const Row& r) { return r.observables[k]; });
   }

@@ -48,7 +48,7 @@ void ResultWriter::Impl::write_sample_coordinates(const Study& study, const Plan
     const std::array<hsize_t, 1> dims{values.size()};
     Dataset drawn = create_dataset(h5, root, input.name, H5T_IEEE_F64LE, dims, true);
     write_all(h5, drawn, H5T_NATIVE_DOUBLE, values.data(), input.name);
-    const auto [units, long_name] = symbol_description(descriptions, input.name);
+    const auto [units, long_name, doc] = symbol_description(descriptions, input.name);
     describe(h5, drawn.get(), units, long_name.empty() ? "drawn " + input.name : long_name);
     attribute_text(h5, drawn.get(), "distribution", law_text(input.distribution));
     attach(h5, drawn, scales.back(), 0, input.name);
@@ -117,7 +117,7 @@ void ResultWriter::Impl::write_sensitivity(const std::vector<SensitivityOutput>&
     }
     for (const Axis& axis : output.axes) {
       scales.push_back(create_scale(h5, o, axis.name, axis.values, false));
-      const auto [units, long_name] = symbol_description(descriptions, axis.name);
+      const auto [units, long_name, doc] = symbol_description(descriptions, axis.name);
       describe(h5, scales.back().get(), units, long_name);
       dims.push_back(axis.values.size());
     }
