@@ -86,24 +86,29 @@ const ParameterTable<ChainWaveParameters>& chain_wave_parameters() {
   static const ParameterTable<P> table =
       ParameterTable<P>()
           .add(&P::N, "N", 12, "1", at_least(1),
-               "number of unit cells, N = L/a (default: the ring projectile's)")
+               "number of unit cells, N = L/a (default: the ring projectile's)",
+               "unit cells N = L/a")
           .add(&P::a, "a", hardware::kArm, "m", positive, "cell (arm) length")
           .add(&P::m, "vertex_mass", hardware::kVertexMass, "kg", positive, "vertex mass")
           .add(&P::kappa, "kappa", projectile_fit::kHingeStiffness, "N m/rad", positive,
-               "hinge bending stiffness (the paper's projectile fit)")
+               "hinge bending stiffness (the paper's projectile fit)", "hinge bending stiffness")
           .add(&P::Gamma, "Gamma", projectile_fit::kHingeDamping, "N m s/rad", non_negative,
-               "hinge damping (the paper's projectile fit)")
+               "hinge damping (the paper's projectile fit)", "hinge damping")
           .add(&P::kappa_a, "kappa_a", 9.9e-3, "N m/rad", any_value,
-               "odd stiffness of Eq. (M1) (+: waves towards increasing lambda grow)")
+               "odd stiffness of Eq. (M1) (+: waves towards increasing lambda grow)",
+               "odd stiffness kappa_a")
           .add(&P::points, "points", 32, "1", within(8, 256),
-               "grid points M of the method of lines (Fourier modes |n| < M/2)")
+               "grid points M of the method of lines (Fourier modes |n| < M/2)", "grid points M")
           .add(&P::travelling, "travelling", false,
                "initial wave: 0 the paper's second harmonic (both branches at q~ = 4 pi), 1 "
-               "the dominant travelling branch alone")
+               "the dominant travelling branch alone",
+               "start: dominant branch alone")
           .add(&P::amplitude, "amplitude", 0.05, "rad", positive,
-               "initial amplitude of the second harmonic of dtheta = a h_xx")
+               "initial amplitude of the second harmonic of dtheta = a h_xx",
+               "initial second-harmonic amplitude")
           .add(&P::t_c, "t_c", 1.0, "s", non_negative,
-               "time scale of the flux exponent (default: Eq. (M17)'s)");
+               "time scale of the flux exponent (default: Eq. (M17)'s)",
+               "flux exponent time scale");
   return table;
 }
 
@@ -113,18 +118,23 @@ const QuantityTable<ChainWaveObservables>& chain_wave_observables() {
       QuantityTable<O>()
           .add(&O::growth_rate, "growth_rate", "1/s", "ln(A(t_end) / A(0)) / t_end")
           .add(&O::phase_rate, "phase_rate", "rad/s",
-               "<S1 S2' - S2 S1'> / <S1^2 + S2^2> over the run (ratio of averages)")
+               "<S1 S2' - S2 S1'> / <S1^2 + S2^2> over the run (ratio of averages)",
+               "phase rate (ratio of averages)")
           .add(&O::unweighted_phase_rate, "unweighted_phase_rate", "rad/s",
-               "unwrapped phase change of (S1, S2) / t_end (the paper's <phi'>)")
+               "unwrapped phase change of (S1, S2) / t_end (the paper's <phi'>)",
+               "phase rate (unweighted)")
           .add(&O::flux, "flux", "rad/s", "Psi = phase_rate exp(growth_rate t_c)")
           .add(&O::phase_velocity, "phase_velocity", "m/s",
-               "-phase_rate L / (4 pi): speed of the second harmonic along +x")
+               "-phase_rate L / (4 pi): speed of the second harmonic along +x",
+               "phase velocity along +x")
           .add(&O::dominant_growth_rate, "dominant_growth_rate", "1/s",
-               "closed form: omega_0 Im omega~_+ at q~ = sgn(kappa~_a) 4 pi")
+               "closed form: omega_0 Im omega~_+ at q~ = sgn(kappa~_a) 4 pi",
+               "growth rate, closed form")
           .add(&O::dominant_phase_rate, "dominant_phase_rate", "rad/s",
-               "closed form: -sgn(kappa~_a) omega_0 Re omega~_+ (0 at kappa_a = 0)")
+               "closed form: -sgn(kappa~_a) omega_0 Re omega~_+ (0 at kappa_a = 0)",
+               "phase rate, closed form")
           .add(&O::dominant_phase_velocity, "dominant_phase_velocity", "m/s",
-               "closed form: -dominant_phase_rate L / (4 pi)");
+               "closed form: -dominant_phase_rate L / (4 pi)", "phase velocity, closed form");
   return table;
 }
 
@@ -304,8 +314,18 @@ ModelInfo chain_wave_info() {
   info.parameters = chain_wave_parameters().specs();
   info.observables = chain_wave_observables().specs();
   info.series = {
-      {"modes", "rad", "second harmonic (S1, S2) of the hinge-angle field", 2},
-      {"dtheta", "rad", "hinge-angle field a h_xx at lambda = k/48, k = 0..47", kFieldPoints},
+      {"modes",
+       "rad",
+       "second harmonic (S1, S2) of the hinge-angle field",
+       2,
+       {"S1", "S2"},
+       "second harmonic (S1, S2)"},
+      {"dtheta",
+       "rad",
+       "hinge-angle field a h_xx at lambda = k/48, k = 0..47",
+       kFieldPoints,
+       {},
+       "hinge-angle field"},
   };
   info.integrator.method = Method::cvode_bdf;
   info.integrator.rtol = 1e-9;

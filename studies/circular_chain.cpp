@@ -120,19 +120,21 @@ const ParameterTable<CircularChainParameters>& circular_chain_parameters() {
   using P = CircularChainParameters;
   static const ParameterTable<P> table =
       ParameterTable<P>()
-          .add(&P::N, "N", 12, "1", at_least(4), "vertices of the ring (default: the projectile's)")
+          .add(&P::N, "N", 12, "1", at_least(4), "vertices of the ring (default: the projectile's)",
+               "vertices of the ring")
           .add(&P::n, "n", 2, "1", at_least(2),
-               "mode: hinge deviations ~ e^{i n 2 pi j / N}, 2 <= n <= N/2")
+               "mode: hinge deviations ~ e^{i n 2 pi j / N}, 2 <= n <= N/2", "mode number n")
           .add(&P::a, "a", hardware::kArm, "m", positive, "bond rest length (arm)")
           .add(&P::m, "vertex_mass", hardware::kVertexMass, "kg", positive, "vertex mass")
           .add(&P::kappa, "kappa", projectile_fit::kHingeStiffness, "N m/rad", positive,
-               "hinge bending stiffness (the paper's projectile fit)")
+               "hinge bending stiffness (the paper's projectile fit)", "hinge bending stiffness")
           .add(&P::Gamma, "Gamma", projectile_fit::kHingeDamping, "N m s/rad", non_negative,
-               "hinge damping (the paper's projectile fit)")
+               "hinge damping (the paper's projectile fit)", "hinge damping")
           .add(&P::kappa_a, "kappa_a", 0.0, "N m/rad", any_value,
-               "odd stiffness of Eq. (M1) (+: waves towards increasing j grow)")
+               "odd stiffness of Eq. (M1) (+: waves towards increasing j grow)",
+               "odd stiffness kappa_a")
           .add(&P::bond_stiffness, "bond_stiffness", 1e7, "N/m", positive,
-               "bond stiffness k (the closed forms are its k -> infinity limit)");
+               "bond stiffness k (the closed forms are its k -> infinity limit)", "bond stiffness");
   return table;
 }
 
@@ -155,16 +157,20 @@ const QuantityTable<CircularChainObservables>& circular_chain_observables() {
           .add(&O::ring_minus_re, "ring_minus_re", "rad/s", "inextensible ring of N: Re omega_-")
           .add(&O::ring_minus_im, "ring_minus_im", "1/s", "inextensible ring of N: Im omega_-")
           .add(&O::circle_omega2_re, "circle_omega2_re", "rad^2/s^2",
-               "continuum circle (N -> infinity at fixed n): Re omega^2")
+               "continuum circle (N -> infinity at fixed n): Re omega^2",
+               "Re omega^2, continuum circle")
           .add(&O::circle_omega2_im, "circle_omega2_im", "rad^2/s^2",
                "continuum circle: Im omega^2")
           .add(&O::printed_omega2_im, "printed_omega2_im", "rad^2/s^2",
-               "Im omega^2 as the Supplementary prints it (S1, circle)")
+               "Im omega^2 as the Supplementary prints it (S1, circle)",
+               "Im omega^2 as printed (Supp.)")
           .add(&O::growth_rate, "growth_rate", "1/s", "lattice: max Im omega of mode n")
           .add(&O::ring_kappa_a_threshold, "ring_kappa_a_threshold", "N m/rad",
-               "Gamma Omega_n / (2 sin(2 pi n/N)): mode n of the ring of N stops decaying")
+               "Gamma Omega_n / (2 sin(2 pi n/N)): mode n of the ring of N stops decaying",
+               "threshold kappa_a of the ring")
           .add(&O::symmetry_residual, "symmetry_residual", "1",
-               "|J B - B J_n| / |J B| of the Fourier reduction (rounding)");
+               "|J B - B J_n| / |J B| of the Fourier reduction (rounding)",
+               "rotation-symmetry residual");
   return table;
 }
 

@@ -203,17 +203,22 @@ const ParameterTable<ClimbingWheelParameters>& parameter_table() {
           .add(&P::disc_inertia, "disc_inertia", hardware::kVertexDiscInertia, "kg m^2",
                non_negative,
                "I_d: a vertex disc's moment of inertia about its axis (m r_v^2 / 2, a uniform "
-               "cylinder; 0: point vertices)")
+               "cylinder; 0: point vertices)",
+               "disc moment of inertia")
           .add(&P::disc_arm, "disc_arm", 1.0, "1", within(-1.0, 1.0),
                "+1 / -1: each disc fixed to its arm to the next / previous vertex "
-               "(counter-clockwise / clockwise); 0: on a bearing (must be -1, 0 or 1)")
+               "(counter-clockwise / clockwise); 0: on a bearing (must be -1, 0 or 1)",
+               "arm the disc is fixed to")
           .add(&P::launch_kappa_a, "launch_kappa_a", 0.0, "N m/rad", any_value,
-               "the motors' kappa_a before launch_time (a rolling start for kappa_a)")
+               "the motors' kappa_a before launch_time (a rolling start for kappa_a)",
+               "odd stiffness of the launch")
           .add(&P::launch_time, "launch_time", 0.0, "s", non_negative,
-               "when the motors switch from launch_kappa_a to kappa_a (0: no launch)")
+               "when the motors switch from launch_kappa_a to kappa_a (0: no launch)",
+               "duration of the launch")
           .add(&P::start_speed, "start_speed", 0.0, "m/s", any_value,
                "the start's rigid roll along the incline about the bottom face's contact line "
-               "(> 0: uphill; 0: at rest)")
+               "(> 0: uphill; 0: at rest)",
+               "initial rolling speed")
           .add(&P::window, "window", 5.0, "s", non_negative,
                "late-time window of the speed, rates, cycle and energy terms", "late-time window")
           .add(&P::batches, "batches", 5.0, "1", within(2.0, 1000.0),

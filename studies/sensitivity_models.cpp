@@ -47,7 +47,8 @@ const ParameterTable<IshigamiParameters>& ishigami_parameters() {
 const QuantityTable<IshigamiObservables>& ishigami_observables() {
   using O = IshigamiObservables;
   static const QuantityTable<O> table = QuantityTable<O>().add(
-      &O::f, "f", "1", "Ishigami function sin x1 + a sin^2 x2 + b x3^4 sin x1");
+      &O::f, "f", "1", "Ishigami function sin x1 + a sin^2 x2 + b x3^4 sin x1",
+      "Ishigami function f");
   return table;
 }
 
