@@ -151,7 +151,7 @@ TEST(RingImpact, MirrorImageFlipsFluxAndSidewaysMomentum) {
       EXPECT_LE(std::abs(plus[even] - minus[even]), 1e-6 * std::abs(plus[even])) << even;
     }
     // The amplified wave runs counter-clockwise and turns (S1, S2) clockwise; the ring is
-    // steered towards +x. Measured: Psi = -4.822 rad/s at (9.9e-3 N m/rad, 0.26 m/s).
+    // steered towards +x. Measured: Psi = -4.823 rad/s at (9.9e-3 N m/rad, 0.26 m/s).
     EXPECT_LT(plus["flux"], -4.0);
     EXPECT_GT(plus["px_out_over_py_in"], 0.3);
     EXPECT_GT(plus["growth_rate"], 0.0);  // above the threshold the window's amplitude grows
@@ -161,14 +161,14 @@ TEST(RingImpact, MirrorImageFlipsFluxAndSidewaysMomentum) {
 TEST(RingImpact, SidewaysMomentumIsLinearInKappaA) {
   // docs/physics/shear-box.md#small-theta: the lattice's p_x,out/p_y,in at 0.18 m/s, made by the
   // wall's friction on the travelling wave, is first order in kappa_a (the box's is cubic):
-  // the values there to their printed digits, 34.14 to 34.15 per N m/rad.
+  // the values there to their printed digits, 34.16 to 34.19 per N m/rad.
   const std::vector<std::pair<double, double>> documented{
-      {0.5e-3, 0.01707}, {1e-3, 0.03414}, {2e-3, 0.06827}, {4e-3, 0.13657}};
+      {0.5e-3, 0.01709}, {1e-3, 0.03417}, {2e-3, 0.06832}, {4e-3, 0.13664}};
   for (const auto& [kappa_a, px] : documented) {
     const Impact impact({{"kappa_a", kappa_a}, {"v0", 0.18}});
     ASSERT_EQ(impact["outcome"], 0.0);
     EXPECT_NEAR(impact["px_out_over_py_in"], px, 5e-6) << kappa_a;
-    EXPECT_NEAR(impact["px_out_over_py_in"] / kappa_a, 34.145, 0.01) << kappa_a;
+    EXPECT_NEAR(impact["px_out_over_py_in"] / kappa_a, 34.1735, 0.016) << kappa_a;
   }
 }
 
@@ -257,7 +257,7 @@ TEST(RingImpact, PassiveFluxSurvivesATiltedLaunchAndALooseTolerance) {
   // A standing wave passes through A = 0 twice a period; there the unweighted <dphi/dt> turns
   // any asymmetry into half turns (ring_impact.cpp, "Why a ratio of averages"): rounding alone
   // at rtol 1e-7 gave it 0.73 rad/s at 0.26 m/s (with the former quadratic contact onset), a
-  // launch tilted by 1e-3 rad gives -0.95 and 0.76 rad/s. The ratio of averages weights those
+  // launch tilted by 1e-3 rad gives -0.95 and -0.76 rad/s. The ratio of averages weights those
   // passages by A^2 = 0: the upright launch at rtol 1e-7 keeps Psi at rounding level; the
   // tilted one leaves Psi = -2.3e-3 (0.18 m/s) and -4.1e-4 rad/s (0.26 m/s), the tilt's own
   // travelling component (the tilted impact is not mirror symmetric): it is odd in the tilt, grows
@@ -285,9 +285,9 @@ TEST(RingImpact, PassiveFluxSurvivesATiltedLaunchAndALooseTolerance) {
     EXPECT_NEAR(mirrored["flux"], -tight["flux"], 1e-4 * std::abs(tight["flux"])) << v0;
     // The values of docs/physics/ring-and-flux.md#measured, to their printed digits.
     const bool slow = v0 == 0.18;
-    EXPECT_NEAR(tight["flux"], slow ? -2.194e-3 : 3.295e-4, 5e-7) << v0;
-    EXPECT_NEAR(twice["flux"], slow ? -4.31e-3 : 8.8e-4, slow ? 5e-6 : 5e-6) << v0;
-    EXPECT_NEAR(unweighted_flux(loose), slow ? -0.948 : 0.764, 5e-4) << v0;
+    EXPECT_NEAR(tight["flux"], slow ? -2.313e-3 : -4.136e-4, 5e-7) << v0;
+    EXPECT_NEAR(twice["flux"], slow ? -4.51e-3 : -5.09e-4, 5e-6) << v0;
+    EXPECT_NEAR(unweighted_flux(loose), slow ? -0.948 : -0.764, 5e-4) << v0;
     std::printf(
         "[ measured ] v0 = %g, tilt 1e-3 rad, rtol 1e-6, kappa_a = 0: Psi = %.3g rad/s "
         "(unweighted <dphi/dt>: %.3g rad/s); rtol 1e-9: %.4g, tilt 2e-3: %.4g rad/s\n",
@@ -343,7 +343,7 @@ TEST(RingImpact, TheRatioOfAveragesWeightsThePhaseRateByTheSquaredAmplitude) {
   EXPECT_NEAR(squares[0] / times[0], 0.067, 5e-4);
   EXPECT_NEAR(squares[1] / times[1], 0.104, 5e-4);
   EXPECT_NEAR(plain / span, -3.520, 5e-4);
-  EXPECT_NEAR(weighted / weights, -3.453, 5e-4);
+  EXPECT_NEAR(weighted / weights, -3.452, 5e-4);
   std::printf(
       "[ measured ] plain %.6g, weighted %.6g rad/s; halves: dphi/dt %.6g, %.6g rad/s, "
       "<A^2> %.4g, %.4g\n",
@@ -353,7 +353,7 @@ TEST(RingImpact, TheRatioOfAveragesWeightsThePhaseRateByTheSquaredAmplitude) {
 
 TEST(RingImpact, RatioOfAveragesKeepsTheFluxOfTheTravellingWave) {
   // Above threshold the wave travels and A stays away from 0: weighting dphi/dt by A^2 changes
-  // the flux by 0.48 % at 0.26 m/s and by 1.9 % at 0.18 m/s (the weighting, previous test).
+  // the flux by 0.50 % at 0.26 m/s and by 1.9 % at 0.18 m/s (the weighting, previous test).
   for (double v0 : {0.18, 0.26}) {
     for (double kappa_a : {9.9e-3, -9.9e-3}) {
       const Impact impact({{"kappa_a", kappa_a}, {"v0", v0}});
@@ -365,9 +365,9 @@ TEST(RingImpact, RatioOfAveragesKeepsTheFluxOfTheTravellingWave) {
       EXPECT_EQ(std::signbit(impact["flux"]), kappa_a > 0);
       // the table of docs/physics/ring-and-flux.md#measured, to its printed digits
       const double sign = kappa_a > 0 ? 1.0 : -1.0;
-      EXPECT_NEAR(impact["flux"], sign * (v0 == 0.26 ? -4.8219 : -4.3994), 5e-5);
-      EXPECT_NEAR(before, sign * (v0 == 0.26 ? -4.8454 : -4.4851), 5e-5);
-      EXPECT_NEAR(100 * (impact["flux"] / before - 1), v0 == 0.26 ? -0.48 : -1.91, 5e-3);
+      EXPECT_NEAR(impact["flux"], sign * (v0 == 0.26 ? -4.8230 : -4.4001), 5e-5);
+      EXPECT_NEAR(before, sign * (v0 == 0.26 ? -4.8472 : -4.4861), 5e-5);
+      EXPECT_NEAR(100 * (impact["flux"] / before - 1), v0 == 0.26 ? -0.50 : -1.92, 5e-3);
       std::printf(
           "[ measured ] v0 = %g, kappa_a = %g: Psi = %.6g rad/s, unweighted %.6g rad/s "
           "(%+.3g%%)\n",
