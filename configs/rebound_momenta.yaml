@@ -10,11 +10,11 @@
 # c_c = 1, 3, 6.5, 10, 20, 30, 40, 60, 110, 120 N s/m; tests/postprocess/test_rebound_momenta.py,
 # test_the_wall_damping_is_a_weak_lever): the passive rebound moves only between 0.4193 and
 # 0.4205 at 0.18 m/s and between 0.3861 and 0.3885 at 0.26 m/s, and not monotonically (largest
-# at 30 N s/m): the ring's own hinge and bond damping, not the wall, set its restitution. So the
-# fit has one target, met exactly, and bounds [1, 20] N s/m that bracket the lower of the two
-# roots at 0.18 m/s (one between 6.5 and 10, the other between 110 and 120 N s/m); a
-# least-squares fit of both speeds would sit on that flat
-# maximum near 30 N s/m, decided by the 0.18 m/s run alone. The 0.26 m/s passive rebound (0.388,
+# at 40 N s/m): the ring's own hinge and bond damping, not the wall, set its restitution. So the
+# fit has one target, met exactly, and bounds [1, 20] N s/m that bracket the scan's one root at
+# 0.18 m/s (between 6.5 and 10 N s/m; above it the rebound stays above 0.42 up to 120 N s/m);
+# a least-squares fit of both speeds would sit on that flat
+# maximum near 40 N s/m, decided by the 0.18 m/s run alone. The 0.26 m/s passive rebound (0.388,
 # asserted to 5e-4) is then a prediction of the lattice, not a fit.
 #
 # Known answers, asserted by tests/postprocess/test_rebound_momenta.py on this whole study:
@@ -22,7 +22,7 @@
 #   1e-8 (the same job as the fit's target); the fit is deterministic; p_y,out/p_y,in is even
 #   and p_x,out/p_y,in odd in kappa_a to 1e-6, p_x,out = 0 at kappa_a = 0; every job rebounds
 #   (outcome 0); the rebound is enhanced: p_y,out/p_y,in grows monotonically with |kappa_a|
-#   from 0.42 to 0.676 (0.18 m/s) and from 0.388 to 0.552 (0.26 m/s); p_x,out > 0 for
+#   from 0.42 to 0.676 (0.18 m/s) and from 0.388 to 0.553 (0.26 m/s); p_x,out > 0 for
 #   kappa_a > 0, the sign of the paper's mechanism (the counter-clockwise wave pushes down on
 #   the left, so the centre of mass goes right) and the shear box's (configs/rebound_box.yaml,
 #   same handedness).

@@ -35,9 +35,9 @@ import numpy as np
 import xarray as xr
 
 __all__ = ["open_results", "open_refined", "open_partial", "read_threshold", "read_orbits",
-           "read_series", "study_text", "decode_status", "axes_of", "recorded_jobs",
-           "job_parameters", "fixed_parameter", "require_observables", "parameter_values",
-           "wall_tables", "open_file", "MissingData"]
+           "read_branches", "read_sensitivity", "read_series", "study_text", "decode_status",
+           "axes_of", "recorded_jobs", "job_parameters", "fixed_parameter",
+           "require_observables", "parameter_values", "wall_tables", "open_file", "MissingData"]
 
 _ENGINE = "h5netcdf"
 # Root attributes every oddsweep results file has; a file without them is something else. The
@@ -197,6 +197,28 @@ def read_orbits(path: str | os.PathLike) -> xr.Dataset:
         ds[flag] = ds[flag].astype(bool)
     ds["multipliers"] = ds["multiplier_real"] + 1j * ds["multiplier_imag"]
     return ds
+
+
+def read_branches(path: str | os.PathLike) -> xr.Dataset:
+    """The ``/orbit/branch`` group: the branches of cycles from the threshold's Hopf points
+    (dimensions ``branch``, ``branch_point`` and ``multiplier``), loaded."""
+    path = _check_results_file(path)
+    with h5py.File(path, "r") as f:
+        if "orbit/branch" not in f:
+            raise KeyError(f"{path}: no branches in this file (no `orbit.continuation` block)")
+    with xr.open_dataset(path, engine=_ENGINE, group="orbit/branch") as ds:
+        return ds.load()
+
+
+def read_sensitivity(path: str | os.PathLike, output: str) -> xr.Dataset:
+    """The ``/sensitivity/<output>`` group of a sampling study (moments, quantiles and, for a
+    saltelli design, the Sobol' indices with their intervals), loaded."""
+    path = _check_results_file(path)
+    with h5py.File(path, "r") as f:
+        if f"sensitivity/{output}" not in f:
+            raise KeyError(f"{path}: no /sensitivity/{output} (not a sampling study's output)")
+    with xr.open_dataset(path, engine=_ENGINE, group=f"sensitivity/{output}") as ds:
+        return ds.load()
 
 
 def read_series(path: str | os.PathLike, job: int) -> xr.Dataset:

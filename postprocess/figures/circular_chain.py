@@ -18,17 +18,19 @@ from __future__ import annotations
 
 import sys
 
-import h5py
 import numpy as np
 
-from figure_common import axes_of, figure_parser, parse_arguments, save, write_figure
+from figure_common import figure_parser, parse_arguments, run, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
+
+# (figure_common put the repository on sys.path)
+from postprocess.oddsweep_results import axes_of, open_file
 
 AXES = ["N", "kappa_a", "n"]
 
 
 def read(path: str) -> dict:
-    with h5py.File(path, "r") as f:
+    with open_file(path) as f:
         if axes_of(f) != AXES:
             sys.exit(f"{path}: expected the axes {' '.join(AXES)}, got {axes_of(f)}")
         data = {name: f[name][...] for name in (
@@ -101,4 +103,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

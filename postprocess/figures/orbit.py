@@ -22,17 +22,13 @@ writes, named after the study,
 
 from __future__ import annotations
 
-import h5py
 import numpy as np
-import xarray as xr
 
-from figure_common import figure_parser, parse_arguments, save, write_figure
+from figure_common import figure_parser, parse_arguments, run, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 
 # (figure_common put the repository on sys.path)
-from postprocess.oddsweep_results import read_orbits
-
-ENGINE = "h5netcdf"
+from postprocess.oddsweep_results import open_file, read_branches, read_orbits
 
 
 def stability_runs(stability):
@@ -46,8 +42,7 @@ def stability_runs(stability):
 
 
 def branch_figure(path, observable, orbits, out):
-    with xr.open_dataset(path, engine=ENGINE, group="orbit/branch") as b:
-        b = b.load()
+    b = read_branches(path)
     parameter = str(b.attrs["parameter"])
     name = f"observable_{observable}"
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -87,12 +82,12 @@ def multiplier_figure(orbits, path, out):
     ax.plot(mu[trivial].real, mu[trivial].imag, "o", mfc="none", color="C0", label="trivial")
     ax.plot(mu[~trivial & np.isfinite(mu)].real, mu[~trivial & np.isfinite(mu)].imag, "o",
             color="C1", label="nontrivial (jobs)")
-    with h5py.File(path, "r") as f:
+    with open_file(path) as f:
         has_branch = "orbit/branch" in f
     if has_branch:
-        with xr.open_dataset(path, engine=ENGINE, group="orbit/branch") as b:
-            z = (b["multiplier_real"] + 1j * b["multiplier_imag"]).values.ravel()
-            flags = b["multiplier_trivial"].values.ravel().astype(bool)
+        b = read_branches(path)
+        z = (b["multiplier_real"] + 1j * b["multiplier_imag"]).values.ravel()
+        flags = b["multiplier_trivial"].values.ravel().astype(bool)
         keep = np.isfinite(z) & ~flags
         ax.plot(z[keep].real, z[keep].imag, ".", color="C2", ms=3, label="nontrivial (branch)")
     ax.set_aspect("equal")
@@ -105,7 +100,7 @@ def multiplier_figure(orbits, path, out):
 def recorded_orbits(path):
     """{job: (time, the first two-column series, its name)} of the recorded jobs' orbits."""
     found = {}
-    with h5py.File(path, "r") as f:
+    with open_file(path) as f:
         if "orbit/series" not in f:
             return found
         for name, group in f["orbit/series"].items():
@@ -137,7 +132,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--observable", default="amplitude",
                         help="the observable of the branch diagram (default amplitude)")
     args = parse_arguments(parser, argv)
-    with h5py.File(args.results, "r") as f:
+    with open_file(args.results) as f:
         study = str(f.attrs["study"])
         has_jobs = "orbit/period" in f
         has_branch = "orbit/branch" in f
@@ -155,4 +150,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

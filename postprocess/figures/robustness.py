@@ -13,14 +13,16 @@ import sys
 import figure_common
 from figure_common import plt, save
 
-import h5py
 import numpy as np
 import xarray as xr
+
+# (figure_common put the repository on sys.path)
+from postprocess.oddsweep_results import open_file, read_sensitivity
 
 
 def sensitivity_outputs(path: str) -> list[str]:
     """The outputs a results file's /sensitivity group holds, in its order."""
-    with h5py.File(path, "r") as f:
+    with open_file(path) as f:
         if "sensitivity" not in f:
             raise SystemExit(f"{path} has no /sensitivity group: run a study with a sample: "
                              "block and design: saltelli")
@@ -31,13 +33,13 @@ def panels(paths: list[str], wanted: set[str] | None) -> list[tuple[str, str, st
     """(study, output, grid point label, the point's statistics) of every panel to draw."""
     out = []
     for path in paths:
-        with h5py.File(path, "r") as f:
+        with open_file(path) as f:
             study = f.attrs["study"]
             study = study.decode() if isinstance(study, bytes) else str(study)
         for output in sensitivity_outputs(path):
             if wanted and output not in wanted:
                 continue
-            s = xr.open_dataset(path, group=f"sensitivity/{output}", engine="h5netcdf")
+            s = read_sensitivity(path, output)
             if "S1" not in s:
                 continue
             grid = [d for d in s["mean"].dims if d != "point"]

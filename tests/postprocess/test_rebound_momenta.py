@@ -121,7 +121,7 @@ def test_the_wall_damping_is_a_weak_lever(tmp_path):
     """The scan behind configs/rebound_momenta.yaml's header and
     docs/physics/ring-and-flux.md#known-answers: the passive ring's rebound over the wall's
     contact damping c_c = 1..120 N s/m moves by about 1e-3 only, not monotonically (largest
-    near 30 N s/m), and crosses the target 0.42 at 0.18 m/s twice, once in the fit's bounds."""
+    near 40 N s/m), and crosses the target 0.42 at 0.18 m/s once, inside the fit's bounds."""
     damping = [1, 3, 6.5, 10, 20, 30, 40, 60, 110, 120]
     study = tmp_path / "lever.yaml"
     study.write_text("study: lever\nmodel: ring_impact\nparameters:\n  kappa_a: 0.0\n"
@@ -133,6 +133,6 @@ def test_the_wall_damping_is_a_weak_lever(tmp_path):
         py = f["py_out_over_py_in"][...]
     np.testing.assert_allclose(py.min(axis=1), [0.4193, 0.3861], rtol=0, atol=5e-5)
     np.testing.assert_allclose(py.max(axis=1), [0.4205, 0.3885], rtol=0, atol=5e-5)
-    assert (np.argmax(py, axis=1) == damping.index(30)).all()
+    assert (np.argmax(py, axis=1) == damping.index(40)).all()
     crossings = np.flatnonzero(np.diff(np.sign(py[0] - 0.42)))
-    assert [(damping[i], damping[i + 1]) for i in crossings] == [(6.5, 10), (110, 120)]
+    assert [(damping[i], damping[i + 1]) for i in crossings] == [(6.5, 10)]

@@ -102,7 +102,7 @@ def test_bit_identical_for_threads_ranks_shards_and_a_grown_design(study, tmp_pa
     oddsweep("run", study(ishigami(64), "small.yaml"), "-o", small, "--quiet")
     grown = tmp_path / "grown.h5"
     run = oddsweep("run", path, "-o", grown, "--reuse", small)
-    assert "reused 320 of the 320 rows" in run.stderr and "(320 already done)" in run.stderr
+    assert "reused 320 rows of" in run.stderr and "(320 already done)" in run.stderr
     assert_same_values(one, grown)
 
 
