@@ -193,7 +193,11 @@ def test_open_partial_reads_a_finished_file_without_the_binary(derived, monkeypa
 def test_the_binary_is_looked_for_in_the_checkouts_build_folder(monkeypatch):
     monkeypatch.delenv("ODDSWEEP_BINARY", raising=False)
     monkeypatch.setattr(results.shutil, "which", lambda name: None)
-    assert results._oddsweep_binary(None) == str(REPO / "build" / "oddsweep")
+    # the checkout's build/oddsweep, whether or not this checkout was built there (CI builds
+    # in build-ci/): only that path is taken to be an executable
+    checkout_build = str(REPO / "build" / "oddsweep")
+    monkeypatch.setattr(results.os, "access", lambda path, mode: str(path) == checkout_build)
+    assert results._oddsweep_binary(None) == checkout_build
     monkeypatch.setenv("ODDSWEEP_BINARY", "/somewhere/oddsweep")
     assert results._oddsweep_binary(None) == "/somewhere/oddsweep"
     assert results._oddsweep_binary("/given") == "/given"
