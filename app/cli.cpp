@@ -42,6 +42,18 @@ namespace oddsweep {
 
 namespace {
 
+/// The exit code of an error (README.md's table), as the single-process path below returns it:
+/// under MPI the ranks end together by MPI_Abort, which passes the code on to mpirun.
+int exit_code_of(const std::exception& e) {
+  if (dynamic_cast<const StudyError*>(&e) || dynamic_cast<const ModelError*>(&e)) {
+    return exit_invalid;
+  }
+  if (dynamic_cast<const StateError*>(&e)) return exit_state;
+  if (dynamic_cast<const StoreError*>(&e)) return exit_io;
+  if (dynamic_cast<const SearchError*>(&e)) return exit_search_failed;
+  return exit_internal;
+}
+
 /// The models named (every model when none is), each known: an unknown name is refused with
 /// the nearest registered ones.
 std::vector<std::string> chosen_models(const ModelRegistry& registry,
@@ -564,7 +576,7 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
         return start_and_run();
       } catch (const std::exception& e) {
         std::cerr << "oddsweep: rank " << mpi.rank() << ": " << e.what() << "\n";
-        mpi.abort_all(exit_internal);
+        mpi.abort_all(exit_code_of(e));
       }
     }
     if (*help_cmd) {

@@ -94,6 +94,22 @@ TEST_F(Distribute, MpiOneAndTwoRanksGiveTheSameFile) {
   }
 }
 
+// Under mpirun every error ended with MPI_Abort's code 4 (internal), a study error included:
+// the ranks now abort with the error's own code, as one process returns it.
+TEST_F(Distribute, UnderMpirunAStudyErrorExitsWithTheInvalidInputCode) {
+  if (shell("command -v mpirun >/dev/null") != 0)
+    GTEST_FAIL() << "mpirun not installed (scripts/setup installs openmpi-bin)";
+  const std::string empty = path("empty.yaml");
+  std::ofstream(empty) << "";
+  const std::string log = path("mpi_invalid.log");
+  EXPECT_EQ(shell("mpirun --oversubscribe --allow-run-as-root -n 2 " + kBinary + " run " + empty +
+                  " --quiet --threads 1 -o " + path("never_mpi.h5") + " 2>" + log),
+            2)
+      << read_text(log);
+  EXPECT_NE(read_text(log).find("the file holds no study"), std::string::npos) << read_text(log);
+  EXPECT_FALSE(fs::exists(path("never_mpi.h5")));
+}
+
 TEST_F(Distribute, MergeRefusesAShardOfAnotherStudy) {
   const std::string other_study = path("other.yaml");
   // another study: other jobs (a comment alone would be the same study, engine/study/identity.hpp)
