@@ -8,10 +8,11 @@
 #   tau_max      "approximately 12 mN m": the load cell's resolution     [11, 13] mN m
 #   vertex_mass  0.2 kg, one printed digit                               [0.15, 0.25] kg
 #   a            7.5 cm                                                  [7.45, 7.55] cm
-# A run of 16 base points (112 impacts, about 2 s each) takes about 2 minutes on two cores:
-# not a demo step. Known answer, asserted by tests/postprocess/test_robustness.py on the
-# design alone (its jobs are too slow for the tests): the study validates and every draw lies
-# inside its interval; the run's indices are in docs/physics/sensitivity.md.
+# A run of 16 base points (112 impacts) takes about a minute on two cores (its time, indices
+# and every draw are docs/physics/sensitivity.json): not a demo step. Known answers, asserted
+# by tests/postprocess/test_robustness.py on two draws run at +22e-3 and -22e-3: the wall is
+# mirror symmetric with its motors reversed, so each draw's alpha at -kappa_a is minus its
+# alpha at +kappa_a; and the draws at +22e-3 are those of the JSON, value for value.
 study: robustness_steering
 model: wall_impact
 description: >-
