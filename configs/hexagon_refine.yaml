@@ -33,7 +33,9 @@ derived:
   Gamma: "sqrt(inertia_ratio * vertex_mass * a^2 * kappa) / Q"
 integrator:
   t_end: 1.5              # s: the fit's stretch of twice fit_span, and the poke's settling
-observables: [fitted_growth_rate, linear_growth_rate, regime]
+# Growth rates only: the late-time observables (regime, amplitude: the model's 3 s window)
+# would span these 1.5 s of linear motion, poke included, and say nothing of the cycle.
+observables: [fitted_growth_rate, linear_growth_rate]
 refine:
   observable: fitted_growth_rate
   criterion: sign         # a zero crossing of the growth rate is the threshold

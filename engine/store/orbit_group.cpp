@@ -18,6 +18,35 @@
 
 namespace oddsweep {
 
+namespace {
+
+// What the per-job orbits and the branches' points both store: a short label, the sentence.
+const Description kLargestNontrivial("1", "largest nontrivial |mu|",
+                                     "largest modulus of the nontrivial Floquet multipliers");
+const Description kTrivialDeviation(
+    "1", "deviation of the trivial |mu| from 1",
+    "max ||mu| - 1| over the trivial multipliers (their distance from the unit circle)");
+const Description kTrivialMultiplier(
+    "1", "1: one of the trivial multipliers",
+    "1: one of the `trivial` multipliers closest to 1 (time shift, symmetries, conserved "
+    "quantities)");
+
+/// The shift per period of a relative periodic `kind` ("orbit", "cycle") along `symmetry`.
+Description shift_description(const std::string& symmetry, const std::string& kind) {
+  return {"[" + symmetry + "]", "shift of " + symmetry + " per period",
+          "the " + kind + " closes up to " + symmetry + " by this shift per period"};
+}
+
+/// A model observable evaluated on the periodic `kind` ("orbit", "cycle").
+Description on_orbit_description(const Descriptions& descriptions, const std::string& observable,
+                                 const std::string& kind) {
+  const Description d = symbol_description(descriptions, observable);
+  return {d.units, observable + " on the " + kind,
+          (d.description.empty() ? d.long_name : d.description) + " (on the " + kind + ")"};
+}
+
+}  // namespace
+
 void ResultWriter::write_orbits(const OrbitTable& table) {
   QuietHdf5 quiet;
   impl_->write_orbits(table);
@@ -45,9 +74,11 @@ void ResultWriter::Impl::write_branches(const OrbitTable& table, hid_t orbit) {
   }
   std::vector<Dataset> scales;
   scales.push_back(create_index_scale(h5, g, "branch", branches));
-  describe(h5, scales.back().get(), "1", "branch: one per point of the threshold's curve");
+  describe(h5, scales.back().get(),
+           Description("1", "branch of cycles", "branch: one per point of the threshold's curve"));
   scales.push_back(create_index_scale(h5, g, "branch_point", longest));
-  describe(h5, scales.back().get(), "1", "point along the branch, from its Hopf point");
+  describe(h5, scales.back().get(),
+           Description("1", "point of the branch", "point along the branch, from its Hopf point"));
   scales.push_back(create_index_scale(h5, g, "multiplier", most));
   describe(h5, scales.back().get(), "1", "Floquet multiplier, descending modulus");
   const std::span<const Dataset> all(scales);
@@ -76,7 +107,8 @@ void ResultWriter::Impl::write_branches(const OrbitTable& table, hid_t orbit) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const std::array<hsize_t, 2> dims{branches, longest};
   const auto point_column = [&](const std::string& name, const std::string& units,
-                                const std::string& long_name, auto value_of, auto missing) {
+                                const std::string& long_name, auto value_of, auto missing,
+                                const std::string& description = {}) {
     std::vector<decltype(missing)> values;
     for (const StudyBranch& b : table.branches) {
       for (hsize_t k = 0; k < longest; ++k) {
@@ -85,7 +117,7 @@ void ResultWriter::Impl::write_branches(const OrbitTable& table, hid_t orbit) {
       }
     }
     write_described(h5, g, name, string_type.get(), dims, all.first(2), units, long_name, values,
-                    true);
+                    true, description);
   };
   using B = StudyBranch;
   const auto orbit_of = [](const B& b, std::size_t k) -> const Orbit& {
@@ -104,30 +136,31 @@ void ResultWriter::Impl::write_branches(const OrbitTable& table, hid_t orbit) {
       },
       std::string());
   point_column(
-      "largest_nontrivial", "1", "largest modulus of the nontrivial multipliers",
-      [&](const B& b, std::size_t k) { return orbit_of(b, k).largest_nontrivial; }, nan);
+      "largest_nontrivial", "1", kLargestNontrivial.long_name,
+      [&](const B& b, std::size_t k) { return orbit_of(b, k).largest_nontrivial; }, nan,
+      kLargestNontrivial.description);
   point_column(
-      "trivial_deviation", "1",
-      "max ||mu| - 1| over the trivial multipliers (their distance from the unit circle)",
-      [&](const B& b, std::size_t k) { return orbit_of(b, k).trivial_deviation; }, nan);
+      "trivial_deviation", "1", kTrivialDeviation.long_name,
+      [&](const B& b, std::size_t k) { return orbit_of(b, k).trivial_deviation; }, nan,
+      kTrivialDeviation.description);
   for (std::size_t j = 0; j < table.symmetries.size(); ++j) {
+    const Description shift = shift_description(table.symmetries[j], "cycle");
     point_column(
-        "shift_" + table.symmetries[j], "[" + table.symmetries[j] + "]",
-        "the cycle closes up to " + table.symmetries[j] + " by this shift per period",
+        "shift_" + table.symmetries[j], shift.units, shift.long_name,
         [&](const B& b, std::size_t k) {
           const Orbit& o = orbit_of(b, k);
           return j < o.shifts.size() ? o.shifts[j] : nan;
         },
-        nan);
+        nan, shift.description);
   }
   for (std::size_t o = 0; o < table.observables.size(); ++o) {
-    const auto [units, long_name, doc] = symbol_description(descriptions, table.observables[o]);
+    const Description d = on_orbit_description(descriptions, table.observables[o], "cycle");
     point_column(
-        "observable_" + table.observables[o], units, long_name + " (on the cycle)",
+        "observable_" + table.observables[o], d.units, d.long_name,
         [&](const B& b, std::size_t k) {
           return k < b.observables.size() ? b.observables[k][o] : nan;
         },
-        nan);
+        nan, d.description);
   }
   // Multipliers over (branch, branch_point, multiplier).
   const std::array<hsize_t, 3> mdims{branches, longest, most};
@@ -154,7 +187,7 @@ void ResultWriter::Impl::write_branches(const OrbitTable& table, hid_t orbit) {
       "multiplier_imag", "Im of the Floquet multiplier",
       [](const Orbit& o, Eigen::Index i) { return o.multipliers(i).imag(); }, nan);
   multiplier_column(
-      "multiplier_trivial", "1: one of the trivial multipliers",
+      "multiplier_trivial", kTrivialMultiplier.long_name,
       [](const Orbit& o, Eigen::Index i) {
         return flag(o.trivial[static_cast<std::size_t>(i)] != 0);
       },
@@ -172,26 +205,29 @@ void ResultWriter::Impl::write_branches(const OrbitTable& table, hid_t orbit) {
     }
   }
   const Dataset bifurcation_scale = create_index_scale(h5, g, "bifurcation", found.size());
-  describe(h5, bifurcation_scale.get(), "1", "bifurcation of cycles found along a branch");
+  describe(h5, bifurcation_scale.get(),
+           Description("1", "bifurcation of cycles", "bifurcation of cycles found along a branch"));
   const std::array<hsize_t, 1> per_found{found.size()};
   const auto found_column = [&](const std::string& name, const std::string& units,
-                                const std::string& long_name, auto value_of) {
+                                const std::string& long_name, auto value_of,
+                                const std::string& description = {}) {
     write_described(h5, g, name, string_type.get(), per_found,
                     std::span<const Dataset>(&bifurcation_scale, 1), units, long_name,
-                    values_of(found, value_of), true);
+                    values_of(found, value_of), true, description);
   };
   found_column("bifurcation_branch", "1", "the branch it lies on",
                [](const Found& f) { return f.branch; });
-  found_column("bifurcation_kind", "1",
-               "fold (a multiplier passes +1), period_doubling (-1) or torus (a complex pair)",
-               [](const Found& f) { return f.b.kind; });
+  found_column(
+      "bifurcation_kind", "1", "kind of bifurcation", [](const Found& f) { return f.b.kind; },
+      "fold (a multiplier passes +1), period_doubling (-1) or torus (a complex pair)");
   found_column("bifurcation_" + spec.parameter, parameter_unit, "where it lies",
                [](const Found& f) { return f.b.parameter; });
   found_column("bifurcation_period", "s", "the cycle's period there",
                [](const Found& f) { return f.b.period; });
-  found_column("bifurcation_located", "1",
-               "1: located to its tolerance (a refined fold); 0: between the branch points",
-               [](const Found& f) { return flag(f.b.located); });
+  found_column(
+      "bifurcation_located", "1", "located to its tolerance",
+      [](const Found& f) { return flag(f.b.located); },
+      "1: located to its tolerance (a refined fold); 0: between the branch points");
   found_column("bifurcation_after", "1", "the branch point before it",
                [](const Found& f) { return static_cast<std::int32_t>(f.b.after); });
 }
@@ -244,68 +280,82 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
   describe(h5, scales.back().get(), "1", "Floquet multiplier, descending modulus");
   const std::span<const Dataset> job_scales = std::span<const Dataset>(scales).first(dims.size());
   const auto column = [&](const std::string& name, const std::string& units,
-                          const std::string& long_name, auto value_of) {
+                          const std::string& long_name, auto value_of,
+                          const std::string& description = {}) {
     write_described(h5, g, name, string_type.get(), dims, job_scales, units, long_name,
-                    values_of(table.jobs, value_of), true);
+                    values_of(table.jobs, value_of), true, description);
   };
   const double nan = std::numeric_limits<double>::quiet_NaN();
   using Row = JobOrbit;
   const auto on_orbit = [&](const Row& r, double v) { return r.orbit.converged() ? v : nan; };
-  column("status", "1",
-         "converged, not_converged, integration_failed, equilibrium (Newton found a rest "
-         "state) or no_seed",
-         [](const Row& r) { return std::string(orbit_status_name(r.orbit.status)); });
-  column("converged", "1", "the orbit converged (period, multipliers and observables valid)",
-         [](const Row& r) { return flag(r.orbit.converged()); });
-  column("reason", "1", "why the orbit did not converge (empty when it did)",
-         [](const Row& r) { return r.orbit.reason; });
+  column(
+      "status", "1", "orbit status",
+      [](const Row& r) { return std::string(orbit_status_name(r.orbit.status)); },
+      "converged, not_converged, integration_failed, equilibrium (Newton found a rest state) "
+      "or no_seed");
+  column(
+      "converged", "1", "orbit converged", [](const Row& r) { return flag(r.orbit.converged()); },
+      "the orbit converged (period, multipliers and observables valid)");
+  column(
+      "reason", "1", "why not converged", [](const Row& r) { return r.orbit.reason; },
+      "why the orbit did not converge (empty when it did)");
   column("source", "1", "where the Newton solve started",
          [](const Row& r) { return r.orbit.source; });
   column("iterations", "1", "Newton iterations",
          [](const Row& r) { return static_cast<std::int32_t>(r.orbit.iterations); });
-  column("residual", "[state]", "max |g(-s) x(T) - x(0)| at the end of the solve",
-         [](const Row& r) { return r.orbit.residual; });
+  column(
+      "residual", "[state]", "shooting residual", [](const Row& r) { return r.orbit.residual; },
+      "max |g(-s) x(T) - x(0)| at the end of the solve");
   column("solver_steps", "1", "integration steps of every shot",
          [](const Row& r) { return static_cast<std::int64_t>(r.orbit.steps); });
   column("period", "s", "period T of the orbit",
          [&](const Row& r) { return on_orbit(r, r.orbit.period); });
   column("frequency", "rad/s", "2 pi / T",
          [&](const Row& r) { return on_orbit(r, 2 * std::acos(-1.0) / r.orbit.period); });
-  column("stability", "1",
-         "stable (every nontrivial multiplier inside the unit circle by stability_margin), "
-         "unstable (one outside), critical; empty where not converged",
-         [](const Row& r) {
-           return std::string(r.orbit.converged() ? stability_name(r.orbit.stability) : "");
-         });
-  column("largest_nontrivial", "1", "largest modulus of the nontrivial Floquet multipliers",
-         [&](const Row& r) { return on_orbit(r, r.orbit.largest_nontrivial); });
-  column("trivial_deviation", "1",
-         "max ||mu| - 1| over the trivial multipliers (their distance from the unit circle)",
-         [&](const Row& r) { return on_orbit(r, r.orbit.trivial_deviation); });
+  column(
+      "stability", "1", "stability of the orbit",
+      [](const Row& r) {
+        return std::string(r.orbit.converged() ? stability_name(r.orbit.stability) : "");
+      },
+      "stable (every nontrivial multiplier inside the unit circle by stability_margin), "
+      "unstable (one outside), critical; empty where not converged");
+  column(
+      "largest_nontrivial", "1", kLargestNontrivial.long_name,
+      [&](const Row& r) { return on_orbit(r, r.orbit.largest_nontrivial); },
+      kLargestNontrivial.description);
+  column(
+      "trivial_deviation", "1", kTrivialDeviation.long_name,
+      [&](const Row& r) { return on_orbit(r, r.orbit.trivial_deviation); },
+      kTrivialDeviation.description);
   for (std::size_t j = 0; j < table.symmetries.size(); ++j) {
     const std::string& name = table.symmetries[j];
-    column("shift_" + name, "[" + name + "]",
-           "the orbit closes up to " + name + " by this shift per period", [&](const Row& r) {
-             return on_orbit(r, j < r.orbit.shifts.size() ? r.orbit.shifts[j] : nan);
-           });
-    column("drift_" + name, "[" + name + "]/s", "shift_" + name + " / T: the exact drift rate",
-           [&](const Row& r) {
-             return on_orbit(r,
-                             j < r.orbit.shifts.size() ? r.orbit.shifts[j] / r.orbit.period : nan);
-           });
+    const Description shift = shift_description(name, "orbit");
+    column(
+        "shift_" + name, shift.units, shift.long_name,
+        [&](const Row& r) {
+          return on_orbit(r, j < r.orbit.shifts.size() ? r.orbit.shifts[j] : nan);
+        },
+        shift.description);
+    column(
+        "drift_" + name, "[" + name + "]/s", "drift rate of " + name,
+        [&](const Row& r) {
+          return on_orbit(r, j < r.orbit.shifts.size() ? r.orbit.shifts[j] / r.orbit.period : nan);
+        },
+        "shift_" + name + " / T: the exact drift rate");
   }
 
   // Multipliers along their own dimension, NaN beyond a job's count.
   std::vector<hsize_t> mdims = dims;
   mdims.push_back(count);
   const auto per_multiplier = [&](const std::string& name, const std::string& long_name,
-                                  auto value_of) {
+                                  auto value_of, const std::string& description = {}) {
     std::vector<decltype(value_of(table.jobs.front(), 0))> values;
     for (const Row& r : table.jobs) {
       for (hsize_t i = 0; i < count; ++i)
         values.push_back(value_of(r, static_cast<Eigen::Index>(i)));
     }
-    write_described(h5, g, name, string_type.get(), mdims, scales, "1", long_name, values, true);
+    write_described(h5, g, name, string_type.get(), mdims, scales, "1", long_name, values, true,
+                    description);
   };
   const auto has = [](const Row& r, Eigen::Index i) {
     return r.orbit.converged() && i < r.orbit.multipliers.size();
@@ -318,12 +368,12 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
                  [&](const Row& r, Eigen::Index i) {
                    return has(r, i) ? r.orbit.multipliers(i).imag() : nan;
                  });
-  per_multiplier("multiplier_trivial",
-                 "1: one of the `trivial` multipliers closest to 1 (time shift, symmetries, "
-                 "conserved quantities)",
-                 [&](const Row& r, Eigen::Index i) {
-                   return flag(has(r, i) && r.orbit.trivial[static_cast<std::size_t>(i)] != 0);
-                 });
+  per_multiplier(
+      "multiplier_trivial", kTrivialMultiplier.long_name,
+      [&](const Row& r, Eigen::Index i) {
+        return flag(has(r, i) && r.orbit.trivial[static_cast<std::size_t>(i)] != 0);
+      },
+      kTrivialMultiplier.description);
 
   // The recorded jobs' series over one period: /orbit/series/job_<i>, `time` and the model's
   // series (samples, width), as /series holds the transients'.
@@ -338,8 +388,10 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
       std::vector<Dataset>
           series_scales;  // time, then the series' column scale while it is written
       series_scales.push_back(create_scale(h5, job.get(), "time", r.series_times, true));
-      describe(h5, series_scales.back().get(), "s",
-               "time on the orbit from its state x0, one period");
+      describe(h5, series_scales.back().get(),
+               Description("s", "time on the orbit",
+                           "time on the orbit from its state x0, one "
+                           "period"));
       for (const SeriesColumns& c : recorded_series) {
         const QuantitySpec& q = c.spec;
         std::vector<double> values;
@@ -355,7 +407,7 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
           dims2.push_back(q.width);
         }
         write_described(h5, job.get(), q.name, string_type.get(), dims2, series_scales, q.unit,
-                        q.doc + " (on the orbit)", values, true);
+                        label_of(q), values, true, q.doc + " (on the orbit)");
         series_scales.resize(1);
       }
     }
@@ -364,9 +416,10 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
   // The model's observables on the orbit (job_orbits.hpp), prefixed so that their names
   // never meet the group's own (a model's `period` beside the orbit's).
   for (std::size_t k = 0; k < table.observables.size(); ++k) {
-    const auto [units, long_name, doc] = symbol_description(descriptions, table.observables[k]);
-    column("observable_" + table.observables[k], units, long_name + " (on the orbit)",
-           [&](const Row& r) { return r.observables[k]; });
+    const Description d = on_orbit_description(descriptions, table.observables[k], "orbit");
+    column(
+        "observable_" + table.observables[k], d.units, d.long_name,
+        [&](const Row& r) { return r.observables[k]; }, d.description);
   }
 }
 

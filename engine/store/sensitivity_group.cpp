@@ -65,7 +65,8 @@ void ResultWriter::Impl::write_sample_coordinates(const Study& study, const Plan
     const std::array<hsize_t, 1> dims{design.size()};
     const std::span<const Dataset> along(&scales.back(), 1);
     write_described(h5, root, "sample_block", string_type.get(), dims, along, "1",
-                    "0 = A, 1 = B, 1 + i = AB^i (A with input i from B)", blocks, true);
+                    "matrix of the Saltelli design", blocks, true,
+                    "0 = A, 1 = B, 1 + i = AB^i (A with input i from B)");
     write_described(h5, root, "sample_base", string_type.get(), dims, along, "1",
                     "base point n of the Saltelli design", bases, true);
     names.push_back("sample_block");
@@ -127,22 +128,24 @@ void ResultWriter::Impl::write_sensitivity(const std::vector<SensitivityOutput>&
                     " points for axes of " + std::to_string(element_count(dims)),
                 "this is a bug in the sensitivity stage");
     }
+    // Labels name the statistic (the group names the output); descriptions name both.
     const auto put = [&](const std::string& name, const std::string& units,
                          const std::string& long_name, auto values, std::span<const Dataset> on,
-                         std::span<const hsize_t> extent) {
-      write_described(h5, o, name, string_type.get(), extent, on, units, long_name, values, false);
+                         std::span<const hsize_t> extent, const std::string& description = {}) {
+      write_described(h5, o, name, string_type.get(), extent, on, units, long_name, values, false,
+                      description);
     };
     const auto per_point = [&](auto value_of) { return values_of(output.summary, value_of); };
     const std::string& u = output.units;
-    put("count", "1", "finite values of " + output.name + " used",
+    put("count", "1", "finite values used",
         per_point([](const SummaryStatistics& s) { return static_cast<std::int64_t>(s.count); }),
-        scales, dims);
-    put("mean", u, "mean of " + output.name, per_point([](const auto& s) { return s.mean; }),
-        scales, dims);
+        scales, dims, "finite values of " + output.name + " the moments and quantiles use");
+    put("mean", u, "mean", per_point([](const auto& s) { return s.mean; }), scales, dims,
+        "mean of " + output.name + " over its finite values");
     put("mean_se", u, "standard error of the mean",
         per_point([](const auto& s) { return s.mean_se; }), scales, dims);
-    put("std", u, "standard deviation of " + output.name,
-        per_point([](const auto& s) { return s.std; }), scales, dims);
+    put("std", u, "standard deviation", per_point([](const auto& s) { return s.std; }), scales,
+        dims, "standard deviation of " + output.name + " over its finite values");
     put("std_se", u, "bootstrap standard error of std",
         per_point([](const auto& s) { return s.std_se; }), scales, dims);
 
@@ -166,12 +169,14 @@ void ResultWriter::Impl::write_sensitivity(const std::vector<SensitivityOutput>&
     };
     const auto put_extended = [&](const std::string& name, const std::string& units,
                                   const std::string& long_name, const std::vector<double>& values,
-                                  std::span<const hsize_t> extent, hid_t last_scale) {
+                                  std::span<const hsize_t> extent, hid_t last_scale,
+                                  const std::string& description = {}) {
       write_described(h5, o, name, string_type.get(), extent, std::span<const Dataset>{}, units,
-                      long_name, values, false);
+                      long_name, values, false, description);
       attach_all(name, last_scale, extent.size());
     };
-    put_extended("quantile", u, "quantile of " + output.name, q, quantile_dims, probability.get());
+    put_extended("quantile", u, "quantile", q, quantile_dims, probability.get(),
+                 "quantile of " + output.name + " (type 7) at each probability");
     put_extended("quantile_se", u, "bootstrap standard error of the quantile", q_se, quantile_dims,
                  probability.get());
     if (!saltelli) continue;
@@ -183,9 +188,9 @@ void ResultWriter::Impl::write_sensitivity(const std::vector<SensitivityOutput>&
                     std::span<const Dataset>(&input, 1), "1", "the input's symbol", names, false);
     std::vector<hsize_t> index_dims = dims;
     index_dims.push_back(spec.inputs.size());
-    put("variance", u.empty() || u == "1" ? "1" : "(" + u + ")^2",
-        "variance of " + output.name + " over the A and B points",
-        values_of(output.indices, [](const SobolIndices& s) { return s.variance; }), scales, dims);
+    put("variance", u.empty() || u == "1" ? "1" : "(" + u + ")^2", "variance V of the indices",
+        values_of(output.indices, [](const SobolIndices& s) { return s.variance; }), scales, dims,
+        "variance of " + output.name + " over the A and B points of the base points used");
     const auto indices = [&](std::vector<double> SobolIndices::*member) {
       std::vector<double> values;
       for (const SobolIndices& s : output.indices) {

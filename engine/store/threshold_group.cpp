@@ -63,10 +63,7 @@ void ResultWriter::Impl::write_threshold(const ThresholdResult& threshold) {
                           const std::string& long_name, auto value_of,
                           const std::string& description = {}) {
     write_described(h5, g, name, string_type.get(), dims, scales, units, long_name,
-                    values_of(threshold.points, value_of), true);
-    if (description.empty()) return;
-    const Dataset written{h5.id(H5Dopen2(g, name.c_str(), H5P_DEFAULT), "open " + name)};
-    attribute_text(h5, written.get(), "description", description);
+                    values_of(threshold.points, value_of), true, description);
   };
   // Undefined values are NaN, as in the per-job datasets: p*, g(p*) and the crossing mode of
   // a point whose crossing was not found, the mode when the criterion is not the growth

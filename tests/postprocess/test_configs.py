@@ -1,10 +1,10 @@
-"""Every study in configs/ is valid and has a known-answer test.
+"""Every study in configs/ is valid, warns of nothing and has a known-answer test.
 
-`oddsweep validate` accepts each file (schema, parameter tables, plan), and some test file under
-tests/ names it (as configs/<name>.yaml or by its file name): the brief's rule that every config
-has a known-answer test, kept true as configs are added. A config whose calibration reads a
-data file written by another study (configs/rebound_box_lattice.yaml) is validated with a data
-file of the right columns in place."""
+`oddsweep validate` accepts each file (schema, parameter tables, plan) without a warning, and
+some test file under tests/ names it (as configs/<name>.yaml or by its file name): the brief's
+rule that every config has a known-answer test, kept true as configs are added. A config whose
+calibration reads a data file written by another study (configs/rebound_box_lattice.yaml) is
+validated with a data file of the right columns in place."""
 
 import re
 import shutil
@@ -39,6 +39,8 @@ def test_the_config_validates(config, tmp_path):
     run = subprocess.run([str(oddsweep_binary()), "validate", str(study)], capture_output=True,
                          text=True, timeout=60)
     assert run.returncode == 0, run.stderr
+    # A config warns of nothing (engine/study/warnings.hpp: a t_end shorter than a window).
+    assert "warning" not in run.stderr, run.stderr
 
 
 def code_of(path: Path) -> str:

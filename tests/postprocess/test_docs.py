@@ -18,3 +18,9 @@ def test_the_model_reference_is_generated_from_the_model_tables():
     for model in ("odd_block", "ring_impact", "shear_box", "wall_impact"):
         assert f"\n## {model}\n" in committed
     assert "| `kappa_a` |" in committed
+    # Each quantity's short label (a results file's long_name) beside its whole meaning: the
+    # odd block's table (studies/odd_block.cpp).
+    assert ("| `kappa_a` | 0.02 | N m/rad | (-inf, inf) | odd stiffness kappa^a | odd stiffness of "
+            "the motor feedback (+: counter-clockwise, Eq. (1)); xi = kappa_a/Gamma*sqrt(I/kappa) "
+            "|") in committed
+    assert "| `amplitude` | rad | amplitude \\|z\\| | late-time average of \\|z\\|" in committed

@@ -79,6 +79,72 @@ def test_long_names_are_short_labels_and_descriptions_the_whole_doc(small_result
             "the crossing mode is a complex pair (Hopf bifurcation)")
 
 
+# A study whose file holds /orbit/branch: the odd block's cycles continued from its Hopf point
+# (kappa_a,c = Gamma sqrt(kappa/I) = 0.0185 N m/rad), a few points.
+BRANCH_STUDY = """\
+study: block_branch
+model: odd_block
+parameters:
+  kappa_a: 0.02
+integrator:
+  t_end: 5
+threshold:
+  parameter: kappa_a
+  bracket: [0.01, 0.03]
+  criterion: growth_rate
+orbit:
+  transient: 30
+  max_period: 3
+  jobs: false
+  continuation:
+    bounds: [0.0, 0.03]
+    step: 2.0e-3
+    start_amplitude: 0.05
+    max_points: 6
+output: block_branch.h5
+"""
+# A results file of each group beside the grid's, each run in a fraction of a second (the grid,
+# /series and /threshold are small_results').
+GROUP_STUDIES = {"calibration": REPO / "tests/data/studies/box_calibrate.yaml",
+                 "orbit": REPO / "configs/odd_block_orbit.yaml",
+                 "orbit/branch": None,
+                 "sensitivity": REPO / "configs/ishigami_sobol.yaml",
+                 "refined": REPO / "configs/hopf_xi_refine.yaml"}
+
+
+@pytest.fixture(scope="module")
+def every_group(tmp_path_factory, small_results):
+    folder = tmp_path_factory.mktemp("groups")
+    files = {"series": small_results, "threshold": small_results}
+    for group, study in GROUP_STUDIES.items():
+        if study is None:
+            study = folder / "block_branch.yaml"
+            study.write_text(BRANCH_STUDY)
+        files[group] = run_oddsweep(study, folder / f"{study.stem}.h5", threads=1)
+    return files
+
+
+def test_every_group_labels_its_datasets_with_short_labels(every_group):
+    # long_name is what xarray puts on a plot's axis: a label of at most 40 characters, the
+    # sentence in `description`, in every group (engine/store/detail/layout.hpp).
+    for group, path in every_group.items():
+        with h5py.File(path, "r") as f:
+            assert group in f, (path, group)
+            datasets = []
+            f.visititems(lambda name, obj: datasets.append(name)
+                         if isinstance(obj, h5py.Dataset) and not name.startswith("provenance")
+                         else None)
+            inside = [name for name in datasets if name.startswith(group + "/")]
+            assert inside, (path, group)
+            for name in datasets:
+                label = f[name].attrs.get("long_name")
+                assert label is not None and 0 < len(label) <= 40, (path, name, label)
+    with h5py.File(every_group["calibration"], "r") as f:
+        at_bound = f["calibration/parameters/at_bound"].attrs
+        assert at_bound["long_name"] == "fit at a bound"
+        assert at_bound["description"] == "-1 on the lower bound, +1 on the upper, 0 inside"
+
+
 def test_derived_parameters_are_coordinates_of_every_job(derived):
     _, path = derived
     with open_results(path) as ds:

@@ -258,13 +258,15 @@ inline Dataset create_index_scale(const Hdf5Calls& h5, hid_t parent, const std::
   return scale;
 }
 
-/// A dataset of `values` (row-major over `dims`), with units and long_name, its dimension d
-/// attached to scales[d]: float64, int8 for flags, int32/int64 for counts, strings for text.
+/// A dataset of `values` (row-major over `dims`), with units, long_name (a short label) and,
+/// when not empty, the sentence `description`, its dimension d attached to scales[d]: float64,
+/// int8 for flags, int32/int64 for counts, strings for text.
 template <typename T>
 void write_described(const Hdf5Calls& h5, hid_t parent, const std::string& name, hid_t string_type,
                      std::span<const hsize_t> dims, std::span<const Dataset> scales,
                      const std::string& units, const std::string& long_name,
-                     const std::vector<T>& values, bool compress) {
+                     const std::vector<T>& values, bool compress,
+                     const std::string& description = {}) {
   hid_t file_type = string_type, memory_type = string_type;
   std::vector<const char*> texts;
   const void* data = values.data();
@@ -276,6 +278,7 @@ void write_described(const Hdf5Calls& h5, hid_t parent, const std::string& name,
   }
   Dataset dataset = create_dataset(h5, parent, name, file_type, dims, compress);
   describe(h5, dataset.get(), units, long_name);
+  if (!description.empty()) attribute_text(h5, dataset.get(), "description", description);
   for (std::size_t d = 0; d < scales.size(); ++d) {
     attach(h5, dataset, scales[d], static_cast<unsigned>(d), name);
   }
