@@ -74,7 +74,7 @@ def branch_figure(path, observable, orbits, out):
 
 
 def multiplier_figure(orbits, path, out):
-    fig, ax = plt.subplots(figsize=(5, 5))
+    fig, ax = plt.subplots(figsize=(5, 5.6))
     angle = np.linspace(0, 2 * np.pi, 400)
     ax.plot(np.cos(angle), np.sin(angle), color="gray", lw=0.8, label="unit circle")
     mu = orbits["multipliers"].values.reshape(-1, orbits.sizes["multiplier"])
@@ -93,7 +93,8 @@ def multiplier_figure(orbits, path, out):
     ax.set_aspect("equal")
     ax.set_xlabel("Re $\\mu$")
     ax.set_ylabel("Im $\\mu$")
-    ax.legend(fontsize="small")
+    # Below the axes: inside, wherever it sat it would cover multipliers of some study.
+    ax.legend(fontsize="small", loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
     save(fig, out)
 
 
