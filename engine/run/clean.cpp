@@ -37,7 +37,8 @@ bool exists(const std::string& path) {
 }  // namespace
 
 int clean_run(const std::string& output, bool quiet) {
-  for (const char* ending : {".journal", ".lock", ".partial", ".journal.study"}) {
+  for (const char* ending :
+       {".journal", ".lock", ".partial", ".journal.study", ".journal.history"}) {
     const std::string end(ending);
     if (output.size() > end.size() &&
         output.compare(output.size() - end.size(), end.size(), end) == 0) {
@@ -48,7 +49,8 @@ int clean_run(const std::string& output, bool quiet) {
   }
   const std::string journal = output + ".journal";
   const std::string lock_path = output + ".lock";
-  const std::vector<std::string> beside = {journal_study_path(journal), journal + ".repair",
+  const std::vector<std::string> beside = {journal_study_path(journal),
+                                           journal_history_path(journal), journal + ".repair",
                                            output + ".partial"};
   const bool stale_lock = exists(lock_path);
   bool anything = stale_lock || exists(journal);

@@ -17,11 +17,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// The endings of a run's own files beside its output OUT (journal_study_path, the journal's
-/// repair copy, OutputLock, ResultWriter's partial file), with what each is.
+/// The endings of a run's own files beside its output OUT (journal_study_path,
+/// journal_history_path, the journal's repair copy, OutputLock, ResultWriter's partial file),
+/// with what each is.
 constexpr std::pair<const char*, const char*> kRunFileEndings[] = {
     {".journal", "a run's journal"},
     {".journal.study", "the study copy beside a run's journal"},
+    {".journal.history", "the history beside a run's journal"},
     {".journal.repair", "the repair copy of a run's journal"},
     {".lock", "a run's output lock"},
     {".partial", "the results file a run is building"},

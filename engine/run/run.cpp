@@ -274,10 +274,29 @@ void write_journal_study(const std::string& journal_path, const Study& study) {
   if (!why.empty()) throw StoreError("cannot write " + path + " (" + why + ")");
 }
 
+/// The rows a run took over (`taken_over`, its history's first line) beside its journal, for
+/// a resume of the run to say.
+void write_journal_history(const std::string& journal_path, const std::string& taken_over) {
+  const std::string path = journal_history_path(journal_path);
+  const std::string why = replace_file_contents(path, taken_over);
+  if (!why.empty()) throw StoreError("cannot write " + path + " (" + why + ")");
+}
+
+/// What write_journal_history kept beside the journal; "" when the run took over nothing (or
+/// the file is gone: the history then lacks that line, the rows are in the journal).
+std::string read_journal_history(const std::string& journal_path) {
+  std::string text;
+  if (!read_regular_file(journal_history_path(journal_path), kMaxInputFileBytes, text).empty()) {
+    return {};
+  }
+  return text;
+}
+
 void remove_journal(const std::string& journal_path) {
   std::filesystem::remove(journal_path);
   std::error_code ignored;
   std::filesystem::remove(journal_study_path(journal_path), ignored);
+  std::filesystem::remove(journal_history_path(journal_path), ignored);
 }
 
 /// Removes the journal a run created (and the study copy beside it, never a link put there)
@@ -293,9 +312,10 @@ class NewJournalCleanup {
     journal_.reset();
     std::error_code ignored;
     std::filesystem::remove(path_, ignored);
-    const std::string copy = journal_study_path(path_);
-    if (std::filesystem::is_regular_file(std::filesystem::symlink_status(copy, ignored))) {
-      std::filesystem::remove(copy, ignored);
+    for (const std::string& beside : {journal_study_path(path_), journal_history_path(path_)}) {
+      if (std::filesystem::is_regular_file(std::filesystem::symlink_status(beside, ignored))) {
+        std::filesystem::remove(beside, ignored);
+      }
     }
   }
   NewJournalCleanup(const NewJournalCleanup&) = delete;
@@ -570,7 +590,9 @@ std::string open_journal(std::optional<JournalWriter>& journal, JournalHeader& h
     if (!journal->repair().empty())
       std::fprintf(stderr, "oddsweep: %s\n", journal->repair().c_str());
     write_journal_study(journal_path, study);
-    return "resumed from the journal of an interrupted run";
+    const std::string taken_over = read_journal_history(journal_path);
+    return (taken_over.empty() ? "" : taken_over + "; ") +
+           "resumed from the journal of an interrupted run";
   }
   journal.emplace(journal_path, header, false);
   write_journal_study(journal_path, study);
@@ -767,6 +789,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
     const std::uint64_t reused =
         take_over_stage(*reusable, o.reuse, plan, shard, *journal, jobs, o.quiet);
     history = "reused " + std::to_string(reused) + " rows of " + o.reuse;
+    write_journal_history(journal_path, history);
   }
   const std::optional<Study> retried =
       retried_study(study, header.retry, o.resume, start.earlier_history, history);
@@ -782,6 +805,7 @@ int run_study(const RunOptions& o, const ModelRegistry& registry, const MpiSessi
                   reusable ? &*reusable : nullptr, sweep_options, mpi, o.quiet);
   if (swept.reused_refined) {
     history += " and " + std::to_string(*swept.reused_refined) + " of its refined jobs' rows";
+    write_journal_history(journal_path, history);
     if (!o.quiet) {
       std::fprintf(stderr, "oddsweep: reused %llu refined jobs' rows of %s\n",
                    static_cast<unsigned long long>(*swept.reused_refined), o.reuse.c_str());

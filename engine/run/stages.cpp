@@ -79,6 +79,10 @@ void fault_point(const char* point, std::uint64_t count) {
 
 std::string journal_study_path(const std::string& journal_path) { return journal_path + ".study"; }
 
+std::string journal_history_path(const std::string& journal_path) {
+  return journal_path + ".history";
+}
+
 std::uint64_t journal_job_count(const Plan& plan, const Shard& shard) {
   return shard.count > 1 ? plan.grid_job_count() : plan.job_capacity();
 }

@@ -122,6 +122,10 @@ class JournaledJobs {
   std::vector<double> values_;
 };
 
+/// What a run took over from a --reuse file ("reused N rows of OLD.h5"), next to its journal:
+/// a resumed run's results file still says which of its rows it reused.
+std::string journal_history_path(const std::string& journal_path);
+
 /// Stage "take over" (--reuse): the rows of the earlier file (`reusable`, read from `file`)
 /// for the grid's jobs of `shard` not done, into the journal and marked done. Says how many
 /// of its rows were taken over (and how many ran with a retry's settings). Returns how many.

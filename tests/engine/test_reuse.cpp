@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -70,6 +71,24 @@ TEST_F(Reuse, ExtendingFrom201To401PointsComputesThe200NewJobsAndEqualsAFreshRun
   EXPECT_EQ(
       shell("h5diff --exclude-path /provenance " + path("extended.h5") + " " + path("fresh.h5")),
       0);
+}
+
+// `run --reuse OLD -o NEW` killed mid-sweep, then `--resume` (which takes no --reuse): NEW's
+// history still says which rows were taken over, from the .history beside the journal, and
+// NEW holds the values of a run that computed every job.
+TEST_F(Reuse, AResumedExtensionStillSaysWhichRowsItReused) {
+  const std::string out = path("resumed.h5");
+  const std::string extend =
+      kBinary + " run " + path("h401.yaml") + " -o " + out + " --threads 1 --quiet";
+  ASSERT_EQ(shell("ODDSWEEP_FAULT=after_records:20 " + extend + " --reuse " + path("old.h5")),
+            128 + SIGKILL);
+  EXPECT_EQ(read_text(out + ".journal.history"), "reused 201 rows of " + path("old.h5"));
+  ASSERT_EQ(shell(extend + " --resume"), 0);
+  EXPECT_FALSE(fs::exists(out + ".journal.history"));
+  EXPECT_EQ(dataset_values(out), fresh_);
+  EXPECT_EQ(shell("h5dump -a /provenance/history " + out + " | grep -qF 'reused 201 rows of " +
+                  path("old.h5") + "; resumed from the journal of an interrupted run'"),
+            0);
 }
 
 TEST_F(Reuse, TheEarlierFileItselfIsExtendedInPlace) {
