@@ -169,7 +169,9 @@ def draw(rows, path: str) -> None:
                    label=index)
         ax.set_xticks(x, names, rotation=45, ha="right")
         ax.axhline(0, color="k", lw=0.5)
-        ax.set_ylim(-0.2, 1.3)
+        # every bar and interval shown whole (a small design's intervals pass 1 and 0)
+        ends = [v for k in INDICES for v in p[k] if v is not None]
+        ax.set_ylim(min(-0.2, min(ends) - 0.05), max(1.3, max(ends) + 0.05))
         ax.set_title(f"{study}: {output}" + (f"\n{label}" if label else ""), fontsize=8)
     axes[0][0].set_ylabel("Sobol' index (95% bootstrap interval)")
     axes[0][0].legend(fontsize=7)
