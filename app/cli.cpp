@@ -261,8 +261,8 @@ void print_models_markdown(const ModelRegistry& registry, const std::vector<std:
     }
     std::cout << "\n| observable | unit | label | meaning |\n|---|---|---|---|\n";
     for (const auto& q : m.observables) {
-      std::cout << "| `" << q.name << "` | " << cell(q.unit) << " | " << cell(label_of(q))
-                << " | " << cell(q.doc) << " |\n";
+      std::cout << "| `" << q.name << "` | " << cell(q.unit) << " | " << cell(label_of(q)) << " | "
+                << cell(q.doc) << " |\n";
     }
     if (!m.series.empty()) {
       std::cout << "\n| series | unit | columns | label | meaning |\n|---|---|---|---|---|\n";
