@@ -11,7 +11,8 @@
 # Known answers, asserted by tests/postprocess/test_robustness.py: the ring and its launch are
 # mirror symmetric, so every draw's flux at -kappa_a is minus its flux at +kappa_a: the means
 # are opposite, the standard deviations and every index equal at the two kappa_a; the flux
-# keeps its sign (Psi < 0 at +9.9e-3) in every draw.
+# keeps its sign (Psi < 0 at +9.9e-3) in every draw that gives a value (the full run's draws,
+# failed ones named, are docs/physics/sensitivity.json).
 study: robustness_flux
 model: ring_impact
 description: >-
