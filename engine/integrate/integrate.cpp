@@ -39,6 +39,7 @@
 #include "integrate.hpp"
 
 #include "error.hpp"
+#include "evaluate.hpp"
 #include "odeint_stepper.hpp"
 
 #include <arkode/arkode_arkstep.h>
@@ -540,6 +541,9 @@ class Backend {
   virtual long steps() const = 0;
   /// After Reached::event: +1 / -1 for each event function that rose / fell through zero.
   virtual void roots_found(std::span<int> found) const = 0;
+  /// Starts the run again from time t at the workspace's state, with its counters at zero;
+  /// false where the method needs no restart.
+  virtual bool restart(double t, std::span<const int> directions) = 0;
   virtual SolverStats statistics() const = 0;
 };
 
@@ -577,6 +581,13 @@ class Cvode final : public Backend {
 
   void roots_found(std::span<int> found) const override {
     CVodeGetRootInfo(mem_.get(), found.data());
+  }
+
+  bool restart(double t, std::span<const int> directions) override {
+    w_.check(CVodeReInit(mem_.get(), t, w_.state.get()), "CVodeReInit");
+    w_.check(CVodeSetNoInactiveRootWarn(mem_.get()), "CVodeSetNoInactiveRootWarn");
+    w_.arm<CVodeSetStopTime, CVodeRootInit, CVodeSetRootDirection>(mem_.get(), directions, "CVode");
+    return true;
   }
 
   SolverStats statistics() const override {
@@ -660,6 +671,14 @@ class Erk final : public Backend {
     ERKStepGetRootInfo(mem_.get(), found.data());
   }
 
+  bool restart(double t, std::span<const int> directions) override {
+    w_.check(ERKStepReInit(mem_.get(), Workspace::rhs, t, w_.state.get()), "ERKStepReInit");
+    w_.check(ERKStepSetNoInactiveRootWarn(mem_.get()), "ERKStepSetNoInactiveRootWarn");
+    w_.arm<ERKStepSetStopTime, ERKStepRootInit, ERKStepSetRootDirection>(mem_.get(), directions,
+                                                                         "ERKStep");
+    return true;
+  }
+
   SolverStats statistics() const override {
     SolverStats s;
     void* mem = mem_.get();
@@ -727,6 +746,15 @@ class Dirk final : public Backend {
 
   void roots_found(std::span<int> found) const override {
     ARKStepGetRootInfo(mem_.get(), found.data());
+  }
+
+  bool restart(double t, std::span<const int> directions) override {
+    w_.check(ARKStepReInit(mem_.get(), nullptr, Workspace::rhs, t, w_.state.get()),
+             "ARKStepReInit");
+    w_.check(ARKStepSetNoInactiveRootWarn(mem_.get()), "ARKStepSetNoInactiveRootWarn");
+    w_.arm<ARKStepSetStopTime, ARKStepRootInit, ARKStepSetRootDirection>(mem_.get(), directions,
+                                                                         "ARKStep");
+    return true;
   }
 
   SolverStats statistics() const override {
@@ -804,6 +832,8 @@ class Odeint final : public Backend {
 
   long steps() const override { return stepper_->steps(); }
   void roots_found(std::span<int> found) const override { stepper_->events_found(found); }
+  /// Odeint's own event location steps on from an exact zero of an event function.
+  bool restart(double, std::span<const int>) override { return false; }
 
   SolverStats statistics() const override {
     SolverStats s;
@@ -845,6 +875,8 @@ struct Integrator::Impl {
   Method method = Method::automatic;  ///< the backend's; automatic: none chosen yet
   std::unique_ptr<Backend> backend;   ///< declared after the workspace: destroyed before it
   Integrator::AbandonCheck abandon = nullptr;
+  std::vector<int> directions;  ///< the run's event directions
+  SolverStats restarted;        ///< the run's counters before the backend's last restart
 
   /// The backend of a run's method: the one there while the method stays, else a new one
   /// (the old one destroyed first: it owns the workspace's Newton system pointer).
@@ -865,10 +897,31 @@ struct Integrator::Impl {
     work.roots = info.events.size();
     model.initial_state(work.y());
     if (!all_finite(work.y())) return false;
-    std::vector<int> directions;
+    directions.clear();
     for (const auto& e : info.events) directions.push_back(e.direction);
+    restarted = {};
     backend_for(resolve_method(work.settings.method, n, info.stiff)).start(directions);
     return true;
+  }
+
+  /// Restarts the backend at time t where an event function stays exactly zero after its
+  /// event, as at a grazing contact: CVODE and ARKODE refuse to step on from there ("Root
+  /// found at and very near t": the function is zero again within their root tolerance),
+  /// but set such a function aside for their first step from a (re)start. False where the
+  /// backend does not restart.
+  bool restart_at_event(double t) {
+    const SolverStats before = backend->statistics();
+    if (!backend->restart(t, directions)) return false;
+    add_solver_stats(restarted, before);
+    work.solver_message.clear();
+    return true;
+  }
+
+  /// The run's counters, over its restarts.
+  SolverStats statistics() const {
+    SolverStats s = backend->statistics();
+    add_solver_stats(s, restarted);
+    return s;
   }
 
   /// Why the run ends after an advance to t, if it does: a model or solver failure, the step
@@ -889,7 +942,7 @@ struct Integrator::Impl {
     if (!all_finite(work.y())) {
       return Stop{JobStatus::non_finite, "state became non-finite at " + at()};
     }
-    if (backend->steps() > work.settings.max_steps) return budget();
+    if (restarted.steps + backend->steps() > work.settings.max_steps) return budget();
     if (abandon && abandon()) {
       return Stop{JobStatus::interrupted, "abandoned at " + at() + " on a stop request"};
     }
@@ -921,7 +974,7 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
     result.message = std::move(message);
     result.t_final = t;
     if (integrating) {
-      result.stats = d.backend->statistics();
+      result.stats = d.statistics();
       result.stats.linear_solver_seconds = linear_solver_seconds - linear_solver_seconds_before;
     }
     std::fill(result.observables.begin(), result.observables.end(),
@@ -958,6 +1011,7 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
   long record_k = 0;
   const bool recording = record_series && series_width > 0;
   double t = 0.0;
+  bool at_event = false;  // t is the time of the last advance's event
   bool window_open = true;
   try {
     // Visits time t: hands the state to the observer and recorder if t is on their grids.
@@ -977,7 +1031,12 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
       const double next_record =
           recording ? std::min(static_cast<double>(record_k) * s.record_dt, s.t_end) : kInfinity;
       const double tout = std::min(next_sample, next_record);
-      const Reached reached = backend.advance(tout, t);
+      Reached reached = backend.advance(tout, t);
+      if (reached == Reached::failure && at_event && w.callback_error.empty() &&
+          d.restart_at_event(t)) {
+        reached = backend.advance(tout, t);
+      }
+      at_event = reached == Reached::event;
       if (std::optional<Stop> stop = d.stop(reached, t)) {
         return fail(stop->status, std::move(stop->message), t);
       }
@@ -999,7 +1058,7 @@ RunResult Integrator::run(const Model& model, const ModelInfo& info, bool record
       if (on_record) ++record_k;
     }
     result.t_final = t;
-    result.stats = backend.statistics();
+    result.stats = d.statistics();
     result.stats.linear_solver_seconds = linear_solver_seconds - linear_solver_seconds_before;
     observer->finish(result.observables);
   } catch (const std::exception& e) {

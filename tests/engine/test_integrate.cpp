@@ -151,6 +151,33 @@ TEST_P(EveryMethod, ReusedMemoryGivesBitIdenticalRuns) {
   EXPECT_EQ(first.stats.steps, again.stats.steps);
 }
 
+// An event function exactly zero over an interval after its root, as the smallest gap of a
+// disc grazing the wall is over more than the solvers' root tolerance: CVODE and ARKODE then
+// refuse to step on ("Root found at and very near t"); restarted at the event they go on.
+// Here x rounded to 1e-3 is zero while |cos 2t| < 5e-4, for 2.5e-4 s about each root.
+class GrazingOscillator : public Oscillator {
+ public:
+  using Oscillator::Oscillator;
+  void events(double, std::span<const double> y, std::span<double> g) const override {
+    g[0] = std::round(y[0] * 1e3) / 1e3;
+  }
+};
+
+TEST_P(EveryMethod, AnEventFunctionStayingZeroAfterItsRootIsSteppedOver) {
+  const ModelInfo info = oscillator_info(false);
+  GrazingOscillator model(2.0);
+  Integrator integrator(settings(GetParam()));
+  const RunResult r = integrator.run(model, info, false);
+  ASSERT_EQ(r.status, JobStatus::ok) << r.message;
+  EXPECT_EQ(r.t_final, 10.0);
+  EXPECT_EQ(r.observables[3], 3);  // each falling zero once, as the exact function's
+  EXPECT_NEAR(r.observables[2], std::numbers::pi / 4, 2.5e-4);
+  EXPECT_LT(r.observables[0], GetParam() == Method::arkode_dirk ? 1e-4 : 1e-7);
+  // the counters run on over the restarts: at least the unrestarted run's steps
+  const RunResult exact = Integrator(settings(GetParam())).run(Oscillator(2.0), info, false);
+  EXPECT_GE(r.stats.steps, exact.stats.steps / 2);
+}
+
 INSTANTIATE_TEST_SUITE_P(Methods, EveryMethod,
                          ::testing::Values(Method::cvode_bdf, Method::cvode_adams,
                                            Method::arkode_erk, Method::arkode_dirk,
