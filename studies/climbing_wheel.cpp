@@ -26,21 +26,15 @@
 // along the profile normal that only pushes, and regularised Coulomb friction
 // F_t = -mu N tanh(v_t / v_s) at the disc's rim, v_t = t.v - r_v omega the rim's slip.
 //
-// Vertex discs (docs/physics/climbing-wheel.md#vertex-discs). A vertex is a motor in a
-// cylindrical heat sink, 50 mm across; the arms join each motor's drive shaft to the heat sink
-// of the next unit (Methods), so the disc of vertex v turns with one of its two arms, the one
-// to vertex v + disc_arm (+1: the counter-clockwise neighbour); disc_arm = 0 puts it on a
-// bearing instead (turned by friction alone). Its angle psi_v and spin omega_v = psi_v' are
-// state, with the moment of inertia I_d = disc_inertia (m r_v^2 / 2 by default):
-//     I_d omega_v' = r_v F_t,v + T_v,
-// F_t,v the rim friction (contact.hpp) and T_v the lock to its arm d = r_end - r_v: like the
-// bars, a stiff torsional spring and critical dashpot stand for the rigid joint,
-//     beta_v = (polar angle of d - its value at t = 0) - psi_v,   T_v = k_r beta + c_r beta',
-//     k_r = k I_d / m,  c_r = 2 sqrt(k_r I_d)   (the bonds' frequency sqrt(k / m)),
-// T_v on the disc and -T_v on the arm, as the couple F_v = T_v g, F_end = -T_v g
-// (g = z x d / |d|^2, the gradient of the arm's angle): the lock conserves momentum and
-// angular momentum (disc spin included), stores k_r beta^2 / 2, dissipates c_r beta'^2.
-// disc_inertia = 0 gives point vertices (no disc state; friction acts through the centre).
+// Vertex discs (docs/physics/climbing-wheel.md#vertex-discs; their equations in disc.hpp). A
+// vertex is a motor in a cylindrical heat sink, 50 mm across; the arms join each motor's drive
+// shaft to the heat sink of the next unit (Methods), so the disc of vertex v turns with one of
+// its two arms, the one to vertex v + disc_arm (+1: the counter-clockwise neighbour);
+// disc_arm = 0 puts it on a bearing instead (turned by friction alone). Its angle psi_v and
+// spin omega_v are state, with the moment of inertia I_d = disc_inertia (m r_v^2 / 2 by
+// default), I_d omega_v' = r_v F_t,v + T_v: the rim friction (contact.hpp) and the lock T_v to
+// its arm. disc_inertia = 0 gives point vertices (no disc state; friction acts through the
+// centre).
 //
 // Rolling start. start_speed != 0 starts the hexagon in a rigid roll about the line under its
 // bottom face, at that speed of its centre along the incline (discs spinning with it).
@@ -84,14 +78,10 @@
 // the lattice block).
 //
 // Jacobian. The lattice's analytic Jacobian (lattice.hpp) plus, per vertex, the 3 x 5 block
-// d(F^profile, r_v F_t) / d(r_v, v_v, omega_v) of the contact law (contact.hpp) and the lock's
-// 5 x 10 block over (r_v, r_end, psi_v) and their rates: with B = d beta / d(r_v, r_end, psi)
-// = (-g, g, -1) and Hb its derivative (the arm angle's Hessian), the generalised force -T B
-// has d/dz = -B (k_r B + c_r Hb z')^T - T Hb and d/dz' = -c_r B B^T. With discs the Newton
-// matrix (40 states) is dense; for point vertices the contact's entries are already in the
-// lattice's sparse pattern (every vertex of the ring is a hinge apex, whose block couples its
-// own position and velocity), so the pattern is the lattice's with empty quadrature columns;
-// the constructor checks it.
+// d(F^profile, r_v F_t) / d(r_v, v_v, omega_v) of the contact law (contact.hpp) and the
+// discs' lock blocks (disc.hpp), in one pattern: the lattice's extended by the discs' entries
+// (a vertex, its disc and its arm's bonded neighbour), with empty quadrature columns. One
+// routine (add_jacobian) fills the dense matrix or the pattern's values.
 //
 // Observables, over "the window", the last `window` seconds of the run (its samples, every
 // sample_dt; rates are least-squares slopes over them (reductions.hpp: the wheel bounces, so
@@ -418,14 +408,6 @@ ClimbingWheelParameters at_launch(ClimbingWheelParameters p) {
   return p;
 }
 
-/// Hessian of the polar angle of d (its gradient is z x d / |d|^2), as in lattice.cpp.
-Eigen::Matrix2d polar_hessian(const Vec2& d) {
-  const double q = d.squaredNorm(), xy = 2.0 * d.x() * d.y(), yx = d.y() * d.y() - d.x() * d.x();
-  Eigen::Matrix2d h;
-  h << xy, yx, yx, -xy;
-  return h / (q * q);
-}
-
 }  // namespace
 
 ClimbingWheel::ClimbingWheel(const ClimbingWheelParameters& p)
@@ -437,17 +419,11 @@ ClimbingWheel::ClimbingWheel(const ClimbingWheelParameters& p)
       window_(p.window),
       batches_(static_cast<std::size_t>(p.batches)),
       launch_(p.launch_time > 0.0 ? climbing_lattice(at_launch(p)) : nullptr),
-      launch_time_(p.launch_time),
-      disc_inertia_(p.disc_inertia),
-      disc_arm_(p.disc_arm) {
+      launch_time_(p.launch_time) {
   if (p.disc_arm != std::round(p.disc_arm) || p.batches != std::round(p.batches)) {
     throw ModelError("climbing_wheel: disc_arm must be -1, 0 or 1 and batches a whole number");
   }
   const Lattice& l = lattice();
-  // The locks ring at the bonds' own frequency sqrt(k / m), critically damped (file comment).
-  const double mass = l.geometry().vertices.front().mass;
-  lock_stiffness_ = p.material.bond_stiffness * disc_inertia_ / mass;
-  lock_damping_ = 2.0 * std::sqrt(lock_stiffness_ * disc_inertia_);
   start_.resize(l.state_size());
   l.rest_state(start_);
   const Vec2 centre = centre_of_mass(start_);
@@ -467,57 +443,16 @@ ClimbingWheel::ClimbingWheel(const ClimbingWheelParameters& p)
   for (int v = 0; v < kSides; ++v) {
     const Vec2 r = l.position(v, start_) - centre;
     start_angle_.push_back(std::atan2(r.y(), r.x()));
-    const int end = disc_arm_end(v);
-    const Vec2 arm =
-        end < 0 ? Vec2(1.0, 0.0) : Vec2(l.position(end, start_) - l.position(v, start_));
-    arm_start_.push_back(std::atan2(arm.y(), arm.x()));
   }
-  // Pattern positions of each vertex's contact block (file comment: all in the lattice's).
-  const SparsityPattern& pattern = l.sparsity();
-  const auto P = static_cast<int>(l.coordinates());
-  for (int v = 0; v < kSides; ++v) {
-    for (int row = 0; row < 2; ++row) {
-      for (int col = 0; col < 4; ++col) {
-        const std::int64_t r = P + l.coordinate(v, row);
-        const std::int64_t c = (col < 2 ? 0 : P) + l.coordinate(v, col % 2);
-        const auto begin = pattern.row_index.begin() + pattern.col_start[c];
-        const auto end = pattern.row_index.begin() + pattern.col_start[c + 1];
-        const auto at = std::lower_bound(begin, end, r);
-        if (at == end || *at != r) {
-          throw ModelError(
-              "climbing_wheel: a contact entry is missing from the lattice's "
-              "Jacobian pattern");
-        }
-        contact_slots_.push_back(at - pattern.row_index.begin());
-      }
-    }
-  }
+  discs_ = VertexDiscs(l, start_, l.state_size(), p.disc_inertia, static_cast<int>(p.disc_arm));
+  // The quadratures' columns stay empty: nothing depends on them.
+  pattern_ = extend_pattern(l.sparsity(), state_size(), discs_.pattern_entries(l));
 }
 
 void ClimbingWheel::initial_state(std::span<double> y) const {
   std::copy(start_.begin(), start_.end(), y.begin());
   std::fill(y.begin() + static_cast<std::ptrdiff_t>(start_.size()), y.end(), 0.0);
-  for (int v = 0; v < static_cast<int>(disc_count()); ++v) y[disc_spin(v)] = start_spin_;
-}
-
-int ClimbingWheel::disc_arm_end(int vertex) const {
-  if (disc_count() == 0 || disc_arm_ == 0.0) return -1;
-  return (vertex + (disc_arm_ > 0.0 ? 1 : kSides - 1)) % kSides;
-}
-
-DiscLock ClimbingWheel::lock(int vertex, std::span<const double> y) const {
-  DiscLock lock;
-  const int end = disc_arm_end(vertex);
-  if (end < 0) return lock;
-  const Lattice& l = lattice();
-  const Vec2 d = l.position(end, y) - l.position(vertex, y);
-  const double held = arm_start_[static_cast<std::size_t>(vertex)] + y[disc_angle(vertex)];
-  const Vec2 e(std::cos(held), std::sin(held));  // where the disc holds the arm
-  lock.twist = std::atan2(cross(e, d), e.dot(d));
-  const Vec2 grad = Vec2(-d.y(), d.x()) / d.squaredNorm();
-  lock.rate = grad.dot(l.velocity(end, y) - l.velocity(vertex, y)) - y[disc_spin(vertex)];
-  lock.torque = lock_stiffness_ * lock.twist + lock_damping_ * lock.rate;
-  return lock;
+  discs_.start(y, start_spin_);
 }
 
 ProfileContact ClimbingWheel::contact(int vertex, std::span<const double> y,
@@ -563,35 +498,19 @@ void ClimbingWheel::rhs(double t, std::span<const double> y, std::span<double> d
   std::array<HingeState, kSides> hinges{};
   l.rhs(y.first(n), dydt.first(n), hinges);  // the motor and damper powers reuse the states
   std::array<double, kClimbQuadratures> rate{};
-  const auto push = [&](int v, const Vec2& force) {
+  std::array<double, kSides> rim_torque{};
+  for (int v = 0; v < kSides; ++v) {
+    const ProfileContact c = contact(v, y, false);
+    if (!c.touching) continue;
     const double inverse_mass = 1.0 / l.geometry().vertices[v].mass;
     for (int axis = 0; axis < 2; ++axis) {
-      dydt[P + static_cast<std::size_t>(l.coordinate(v, axis))] += inverse_mass * force[axis];
+      dydt[P + static_cast<std::size_t>(l.coordinate(v, axis))] += inverse_mass * c.force[axis];
     }
-  };
-  for (int v = 0; v < kSides; ++v) {
-    double disc_torque = 0.0;
-    const ProfileContact c = contact(v, y, false);
-    if (c.touching) {
-      push(v, c.force);
-      disc_torque += c.torque;
-      rate[climb_contact_work] += c.normal_loss;
-      rate[climb_friction_work] += c.friction_loss;
-    }
-    if (disc_count() == 0) continue;
-    const int end = disc_arm_end(v);
-    if (end >= 0) {  // T on the disc, -T on its arm: the couple -/+ T grad on its two ends
-      const DiscLock k = lock(v, y);
-      const Vec2 d = l.position(end, y) - l.position(v, y);
-      const Vec2 grad = Vec2(-d.y(), d.x()) / d.squaredNorm();
-      push(end, -k.torque * grad);
-      push(v, k.torque * grad);
-      disc_torque += k.torque;
-      rate[climb_damper_work] += lock_damping_ * k.rate * k.rate;
-    }
-    dydt[disc_angle(v)] = y[disc_spin(v)];
-    dydt[disc_spin(v)] = disc_torque / disc_inertia_;
+    rim_torque[static_cast<std::size_t>(v)] = c.torque;
+    rate[climb_contact_work] += c.normal_loss;
+    rate[climb_friction_work] += c.friction_loss;
   }
+  rate[climb_damper_work] = discs_.add_rhs(l, y, dydt, rim_torque);
   const Lattice::Power power = l.power(y.first(n), hinges);
   rate[climb_motor_work] = power.motors;
   rate[climb_damper_work] += power.dampers;
@@ -599,109 +518,32 @@ void ClimbingWheel::rhs(double t, std::span<const double> y, std::span<double> d
             dydt.begin() + static_cast<std::ptrdiff_t>(quadrature(climb_motor_work)));
 }
 
-void ClimbingWheel::add_lock_jacobian(int vertex, std::span<const double> y,
-                                      Eigen::Ref<Eigen::MatrixXd> jac) const {
-  // Q = -T B over z = (r_v, r_end, psi), B = d beta / d z = (-g, g, -1), with
-  // dQ/dz = -B (k_r B + c_r Hb z')^T - T Hb and dQ/dz' = -c_r B B^T (file comment).
-  const int end = disc_arm_end(vertex);
+void ClimbingWheel::add_jacobian(std::span<const double> y, JacobianSink& sink) const {
   const Lattice& l = lattice();
-  const auto P = static_cast<Eigen::Index>(l.coordinates());
-  const Vec2 d = l.position(end, y) - l.position(vertex, y);
-  const Vec2 grad = Vec2(-d.y(), d.x()) / d.squaredNorm();
-  const Eigen::Matrix2d h = polar_hessian(d);
-  using Vec5 = Eigen::Matrix<double, 5, 1>;
-  using Mat5 = Eigen::Matrix<double, 5, 5>;
-  Vec5 B;
-  B << -grad, grad, -1.0;
-  Mat5 Hb = Mat5::Zero();
-  Hb.block<2, 2>(0, 0) = h;
-  Hb.block<2, 2>(0, 2) = -h;
-  Hb.block<2, 2>(2, 0) = -h;
-  Hb.block<2, 2>(2, 2) = h;
-  Vec5 zdot;
-  zdot << l.velocity(vertex, y), l.velocity(end, y), y[disc_spin(vertex)];
-  const DiscLock k = lock(vertex, y);
-  const Vec5 dT = lock_stiffness_ * B + lock_damping_ * (Hb * zdot);
-  const Mat5 by_position = -B * dT.transpose() - k.torque * Hb;
-  const Mat5 by_velocity = -lock_damping_ * B * B.transpose();
-  std::array<Eigen::Index, 5> rows{}, positions{}, velocities{};
-  for (int axis = 0; axis < 2; ++axis) {
-    positions[axis] = l.coordinate(vertex, axis);
-    positions[2 + axis] = l.coordinate(end, axis);
+  for (int v = 0; v < kSides; ++v) {
+    const ProfileContact c = contact(v, y, true);
+    if (c.touching) discs_.add_rim_jacobian(l, v, c.jacobian, sink);
   }
-  positions[4] = static_cast<Eigen::Index>(disc_angle(vertex));
-  for (int e = 0; e < 4; ++e) {
-    velocities[e] = P + positions[e];
-    rows[e] = P + positions[e];
-  }
-  velocities[4] = static_cast<Eigen::Index>(disc_spin(vertex));
-  rows[4] = velocities[4];
-  for (int r = 0; r < 5; ++r) {
-    const double inverse =
-        r < 4 ? 1.0 / l.geometry().vertices[r < 2 ? vertex : end].mass : 1.0 / disc_inertia_;
-    for (int c = 0; c < 5; ++c) {
-      jac(rows[r], positions[c]) += inverse * by_position(r, c);
-      jac(rows[r], velocities[c]) += inverse * by_velocity(r, c);
-    }
-  }
+  discs_.add_jacobian(l, y, sink);
 }
 
 void ClimbingWheel::dense_jacobian(double t, std::span<const double> y,
                                    Eigen::Ref<Eigen::MatrixXd> jac) const {
   const Lattice& l = driven(t);
   const auto n = static_cast<Eigen::Index>(l.state_size());
-  const auto P = static_cast<Eigen::Index>(l.coordinates());
   jac.setZero();
   l.dense_jacobian(y.first(l.state_size()), jac.topLeftCorner(n, n));
-  for (int v = 0; v < kSides; ++v) {
-    const ProfileContact c = contact(v, y, true);
-    const auto spin = static_cast<Eigen::Index>(disc_count() > 0 ? disc_spin(v) : 0);
-    if (c.touching) {
-      const double inverse_mass = 1.0 / l.geometry().vertices[v].mass;
-      for (int row = 0; row < 2; ++row) {
-        for (int col = 0; col < 4; ++col) {
-          jac(P + l.coordinate(v, row), (col < 2 ? 0 : P) + l.coordinate(v, col % 2)) +=
-              inverse_mass * c.jacobian(row, col);
-        }
-        if (disc_count() > 0)
-          jac(P + l.coordinate(v, row), spin) += inverse_mass * c.jacobian(row, 4);
-      }
-      if (disc_count() > 0) {
-        for (int col = 0; col < 4; ++col) {
-          jac(spin, (col < 2 ? 0 : P) + l.coordinate(v, col % 2)) +=
-              c.jacobian(2, col) / disc_inertia_;
-        }
-        jac(spin, spin) += c.jacobian(2, 4) / disc_inertia_;
-      }
-    }
-    if (disc_count() == 0) continue;
-    jac(static_cast<Eigen::Index>(disc_angle(v)), spin) = 1.0;
-    if (disc_arm_end(v) >= 0) add_lock_jacobian(v, y, jac);
-  }
-}
-
-std::optional<SparsityPattern> ClimbingWheel::sparsity() const {
-  if (disc_count() > 0) return std::nullopt;
-  SparsityPattern pattern = lattice().sparsity();
-  pattern.size += kClimbQuadratures;  // empty columns: nothing depends on the quadratures
-  pattern.col_start.insert(pattern.col_start.end(), kClimbQuadratures, pattern.col_start.back());
-  return pattern;
+  DenseSink sink(jac);
+  add_jacobian(y, sink);
 }
 
 void ClimbingWheel::sparse_jacobian(double t, std::span<const double> y,
                                     std::span<double> values) const {
-  if (disc_count() > 0) throw ModelError("climbing_wheel: no sparse Jacobian with vertex discs");
   const Lattice& l = driven(t);
-  l.sparse_jacobian(y.first(l.state_size()), values);
-  for (int v = 0; v < kSides; ++v) {
-    const ProfileContact c = contact(v, y, true);
-    if (!c.touching) continue;
-    const double inverse_mass = 1.0 / l.geometry().vertices[v].mass;
-    for (int entry = 0; entry < 8; ++entry) {
-      values[static_cast<std::size_t>(contact_slots_[8 * v + entry])] +=
-          inverse_mass * c.jacobian(entry / 4, entry % 4);
-    }
-  }
+  l.sparse_jacobian(y.first(l.state_size()), values.first(l.sparsity().nonzeros()));
+  pattern_.spread_base(values);
+  PatternSink sink(pattern_.pattern, values);
+  add_jacobian(y, sink);
 }
 
 ClimbEnergy ClimbingWheel::energy(std::span<const double> y) const {
@@ -714,12 +556,9 @@ ClimbEnergy ClimbingWheel::energy(std::span<const double> y) const {
     mass += m;
     lattice_kinetic += 0.5 * m * l.velocity(v, y).squaredNorm();
     e.elastic += contact(v, y, false).energy;
-    if (disc_count() == 0) continue;
-    e.kinetic += 0.5 * disc_inertia_ * y[disc_spin(v)] * y[disc_spin(v)];
-    const double twist = lock(v, y).twist;
-    e.elastic += 0.5 * lock_stiffness_ * twist * twist;
   }
-  e.kinetic += lattice_kinetic;
+  e.kinetic = lattice_kinetic + discs_.kinetic(y);
+  e.elastic += discs_.lock_energy(l, y);
   e.potential = mass * g_eff_ * centre_of_mass(y).y();
   // The lattice's energy holds kinetic, bond, hinge and gravitational terms.
   e.elastic += l.energy(y.first(l.state_size())) - lattice_kinetic - e.potential;

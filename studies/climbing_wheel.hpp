@@ -6,6 +6,7 @@
 #pragma once
 
 #include "contact.hpp"
+#include "disc.hpp"
 #include "hexagon_wheel.hpp"
 #include "lattice.hpp"
 #include "model.hpp"
@@ -66,15 +67,7 @@ struct ProfileContact {
   double energy = 0.0;                              ///< elastic energy of the contact, J
   double torque = 0.0;  ///< friction's torque r_v F_t on the vertex disc, N m (0: no discs)
   /// d(F, torque) / d(x, y, vx, vy, omega) of the vertex and its disc (with_jacobian only).
-  Eigen::Matrix<double, 3, 5> jacobian = Eigen::Matrix<double, 3, 5>::Zero();
-};
-
-/// The lock of one vertex disc to its arm (climbing_wheel.cpp): the torsional spring and
-/// dashpot between the disc's angle and the arm's direction.
-struct DiscLock {
-  double twist = 0.0;   ///< beta: the arm's turn since t = 0 minus the disc's, rad
-  double rate = 0.0;    ///< beta', rad/s
-  double torque = 0.0;  ///< T = k_r beta + c_r beta' on the disc (-T on the arm), N m
+  RimJacobian jacobian = RimJacobian::Zero();
 };
 
 /// The energy of a state split into the terms of the balance (J).
@@ -92,15 +85,14 @@ class ClimbingWheel final : public LatticeModel {
   explicit ClimbingWheel(const ClimbingWheelParameters& parameters);
 
   std::size_t state_size() const override {
-    return lattice().state_size() + 2 * disc_count() + kClimbQuadratures;
+    return lattice().state_size() + discs_.state_size() + kClimbQuadratures;
   }
   void initial_state(std::span<double> y) const override;
   void rhs(double t, std::span<const double> y, std::span<double> dydt) const override;
   void dense_jacobian(double t, std::span<const double> y,
                       Eigen::Ref<Eigen::MatrixXd> jac) const override;
-  /// The lattice's pattern with empty quadrature columns; none with discs (the dense Newton
-  /// matrix of 40 states is solved directly).
-  std::optional<SparsityPattern> sparsity() const override;
+  /// The lattice's pattern with the discs' entries (disc.hpp) and empty quadrature columns.
+  std::optional<SparsityPattern> sparsity() const override { return pattern_.pattern; }
   std::size_t quadratures() const override { return kClimbQuadratures; }
   void sparse_jacobian(double t, std::span<const double> y,
                        std::span<double> values) const override;
@@ -117,18 +109,20 @@ class ClimbingWheel final : public LatticeModel {
   std::size_t rate_batches() const { return batches_; }
 
   std::size_t quadrature(ClimbQuadrature q) const {
-    return lattice().state_size() + 2 * disc_count() + q;
+    return lattice().state_size() + discs_.state_size() + q;
   }
+  /// The vertex discs (disc.hpp; their state follows the lattice's).
+  const VertexDiscs& discs() const { return discs_; }
   /// Vertex discs in the state: 6, or 0 for point vertices (disc_inertia = 0).
-  std::size_t disc_count() const { return disc_inertia_ > 0.0 ? 6 : 0; }
+  std::size_t disc_count() const { return discs_.count(); }
   /// Index in y of vertex v's disc angle psi_v (its spin omega_v follows the six angles).
-  std::size_t disc_angle(int vertex) const {
-    return lattice().state_size() + static_cast<std::size_t>(vertex);
-  }
-  std::size_t disc_spin(int vertex) const { return disc_angle(vertex) + disc_count(); }
+  std::size_t disc_angle(int vertex) const { return discs_.angle(vertex); }
+  std::size_t disc_spin(int vertex) const { return discs_.spin(vertex); }
   /// The vertex whose arm holds vertex v's disc, or -1 (point vertex or bearing).
-  int disc_arm_end(int vertex) const;
-  DiscLock lock(int vertex, std::span<const double> y) const;
+  int disc_arm_end(int vertex) const { return discs_.arm_end(vertex); }
+  DiscLock lock(int vertex, std::span<const double> y) const {
+    return discs_.lock(lattice(), vertex, y);
+  }
   ProfileContact contact(int vertex, std::span<const double> y, bool with_jacobian) const;
   ClimbEnergy energy(std::span<const double> y) const;
   Eigen::Vector2d centre_of_mass(std::span<const double> y) const;
@@ -141,8 +135,8 @@ class ClimbingWheel final : public LatticeModel {
  private:
   /// The lattice the equations use at time t: the launch gain's before launch_time.
   const Lattice& driven(double t) const { return t < launch_time_ ? *launch_ : lattice(); }
-  void add_lock_jacobian(int vertex, std::span<const double> y,
-                         Eigen::Ref<Eigen::MatrixXd> jac) const;
+  /// The Jacobian's entries beyond the lattice's: the profile's contacts and the discs.
+  void add_jacobian(std::span<const double> y, JacobianSink& sink) const;
 
   std::vector<Eigen::Vector2d> profile_;
   ContactLaw law_;
@@ -151,13 +145,11 @@ class ClimbingWheel final : public LatticeModel {
   std::size_t batches_;
   std::shared_ptr<const Lattice> launch_;
   double launch_time_;
-  double disc_inertia_, disc_arm_;
-  double lock_stiffness_, lock_damping_;     ///< k_r, c_r of the disc locks (file comment)
-  std::vector<double> arm_start_;            ///< per vertex: polar angle of its arm at t = 0
-  std::vector<double> start_;                ///< the lattice part of y(0)
-  double start_spin_ = 0.0;                  ///< the discs' spin at t = 0, rad/s
-  std::vector<double> start_angle_;          ///< per vertex: polar angle about the centre at t = 0
-  std::vector<std::int64_t> contact_slots_;  ///< per vertex: 2 x 4 pattern positions, row-major
+  VertexDiscs discs_;
+  ExtendedPattern pattern_;          ///< the lattice's, the discs' and the quadratures' columns
+  std::vector<double> start_;        ///< the lattice part of y(0)
+  double start_spin_ = 0.0;          ///< the discs' spin at t = 0, rad/s
+  std::vector<double> start_angle_;  ///< per vertex: polar angle about the centre at t = 0
 };
 
 }  // namespace oddsweep::studies

@@ -103,7 +103,7 @@ TEST(ClimbingWheel, ProfileGeometryIsTheNearestFeatureWithExactDerivatives) {
 }
 
 TEST(ClimbingWheel, AnalyticJacobianMatchesCentralDifferencesInContact) {
-  // Point vertices: the sparse pattern (the discs' Newton matrix is dense, below).
+  // Point vertices: the lattice's pattern (the discs' entries: below).
   const ClimbingWheel wheel(
       test_support::with_overrides(climb_info(), {{"kappa_a", 0.03}, {"disc_inertia", 0.0}}));
   const Lattice& l = wheel.lattice();
@@ -136,10 +136,10 @@ TEST(ClimbingWheel, AnalyticJacobianMatchesCentralDifferencesInContact) {
 
 TEST(ClimbingWheel, AnalyticJacobianWithDiscsMatchesCentralDifferences) {
   // The default wheel: discs locked to their arms, two vertices pressed on the profile, the
-  // locks twisted and the discs spinning (the dense Newton matrix; no sparse pattern).
+  // locks twisted and the discs spinning. The sparse Jacobian equals the dense one, and no
+  // central difference lies outside its pattern (disc.hpp), which stays sparse.
   const ClimbingWheel wheel(test_support::with_overrides(climb_info(), {{"kappa_a", 0.03}}));
   ASSERT_EQ(wheel.disc_count(), 6u);
-  ASSERT_FALSE(wheel.sparsity().has_value());
   const Lattice& l = wheel.lattice();
   const std::size_t P = l.coordinates(), n = wheel.state_size();
   std::vector<double> y(n);
@@ -184,6 +184,12 @@ TEST(ClimbingWheel, AnalyticJacobianWithDiscsMatchesCentralDifferences) {
   }
   std::printf("[ measured ] Jacobian with discs vs central differences: %.3g\n", worst);
   EXPECT_LT(worst, 1e-4);
+  const double sparse_worst = test_support::jacobian_error(wheel, y, P, checked);
+  const SparsityPattern pattern = *wheel.sparsity();
+  std::printf("[ measured ] sparse Jacobian with discs: %.3g; %zu of %zu entries\n", sparse_worst,
+              pattern.nonzeros(), n * n);
+  EXPECT_LT(sparse_worst, 1e-4);
+  EXPECT_LT(pattern.nonzeros(), n * n / 3);
 }
 
 // ---- a vertex disc on an incline: the rim's friction and torque (contact.hpp) ------------------

@@ -1,0 +1,150 @@
+// Vertex discs of a ring of lattice vertices (docs/physics/climbing-wheel.md#vertex-discs):
+// their spin, their lock to an arm, and the Jacobian's entries and pattern they add.
+//
+// A vertex is a disc of radius r_v and moment of inertia I_d about its axis; its angle psi_v
+// and spin omega_v = psi_v' are state, after the lattice's. The disc turns with one of its two
+// arms, the one to the ring's vertex v + arm (arm = +1: the next vertex, -1: the previous one),
+// or with neither (arm = 0: on a bearing, turned by the rim's friction alone):
+//     I_d omega_v' = tau_v + T_v,
+// tau_v the torque of whatever touches the rim (contact.hpp: r_v F_t against a fixed
+// obstacle) and T_v the lock to the arm d = r_end - r_v. Like the bars, a stiff torsional
+// spring and critical dashpot stand for the rigid joint:
+//     beta_v = (polar angle of d - its value at t = 0) - psi_v,   T_v = k_r beta + c_r beta',
+//     k_r = k I_d / m,  c_r = 2 sqrt(k_r I_d)   (the bonds' frequency sqrt(k / m)),
+// T_v on the disc and -T_v on the arm, as the couple F_v = T_v g, F_end = -T_v g
+// (g = z x d / |d|^2, the gradient of the arm's angle): the lock conserves momentum and
+// angular momentum (disc spin included), stores k_r beta^2 / 2, dissipates c_r beta'^2.
+// Inertia 0 gives point vertices: no disc state, and the rim's friction acts through the
+// centre.
+//
+// Jacobian. Per disc, the identity d psi' / d omega = 1; the rim's 3 x 5 block
+// d(F, tau) / d(r_v, v_v, omega_v) of its contact; and the lock's 5 x 10 block over
+// (r_v, r_end, psi_v) and their rates: with B = d beta / d(r_v, r_end, psi) = (-g, g, -1) and
+// Hb its derivative (the arm angle's Hessian), the generalised force -T B has
+// d/dz = -B (k_r B + c_r Hb z')^T - T Hb and d/dz' = -c_r B B^T. Each block couples a vertex
+// with its own disc and with a bonded neighbour, so the Newton matrix stays sparse: the
+// model's pattern is the lattice's with these entries (extend_pattern), and one routine
+// fills either a dense matrix or the pattern's values (JacobianSink).
+#pragma once
+
+#include "lattice.hpp"
+#include "model.hpp"
+
+#include <Eigen/Dense>
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <utility>
+#include <vector>
+
+namespace oddsweep::studies {
+
+/// Additions to a Jacobian entry by entry: a dense matrix or a sparse pattern's values.
+class JacobianSink {
+ public:
+  virtual ~JacobianSink() = default;
+  virtual void add(std::size_t row, std::size_t col, double value) = 0;
+};
+
+/// Into a dense matrix.
+class DenseSink final : public JacobianSink {
+ public:
+  explicit DenseSink(Eigen::Ref<Eigen::MatrixXd> jac) : jac_(jac) {}
+  void add(std::size_t row, std::size_t col, double value) override {
+    jac_(static_cast<Eigen::Index>(row), static_cast<Eigen::Index>(col)) += value;
+  }
+
+ private:
+  Eigen::Ref<Eigen::MatrixXd> jac_;
+};
+
+/// Into the values of a pattern (an entry outside it is a ModelError: the pattern is the
+/// model's promise of where its Jacobian can be non-zero).
+class PatternSink final : public JacobianSink {
+ public:
+  PatternSink(const SparsityPattern& pattern, std::span<double> values)
+      : pattern_(pattern), values_(values) {}
+  void add(std::size_t row, std::size_t col, double value) override;
+
+ private:
+  const SparsityPattern& pattern_;
+  std::span<double> values_;
+};
+
+/// A pattern extended by further entries, and where each of the base pattern's entries went.
+struct ExtendedPattern {
+  SparsityPattern pattern;
+  std::vector<std::int64_t> base_slots;  ///< per entry of the base: its position in `pattern`
+
+  /// `values` holds the base pattern's values in its first base_slots.size() entries: moves
+  /// each to its place in `pattern`, the added entries set to zero (in place, no allocation).
+  void spread_base(std::span<double> values) const;
+};
+
+/// The union of `base` (its size at most `size`) with `entries` (row, column), as a pattern
+/// of `size` columns (the columns beyond base's, and duplicated entries, allowed).
+ExtendedPattern extend_pattern(const SparsityPattern& base, std::size_t size,
+                               std::vector<std::pair<std::size_t, std::size_t>> entries);
+
+/// The lock of one vertex disc to its arm at one instant (file comment).
+struct DiscLock {
+  double twist = 0.0;   ///< beta: the arm's turn since t = 0 minus the disc's, rad
+  double rate = 0.0;    ///< beta', rad/s
+  double torque = 0.0;  ///< T = k_r beta + c_r beta' on the disc (-T on the arm), N m
+};
+
+/// d(F, tau) / d(x, y, vx, vy, omega) of the rim contact of one vertex and its disc.
+using RimJacobian = Eigen::Matrix<double, 3, 5>;
+
+/// The discs of the vertices of a lattice listed as one ring (vertex v's neighbours are
+/// v -+ 1 modulo their count), of one moment of inertia, each fixed to the same side's arm.
+/// Every method takes the lattice the discs belong to (the same geometry as at construction).
+class VertexDiscs {
+ public:
+  VertexDiscs() = default;
+  /// Discs of moment of inertia `inertia` (0: point vertices, no state) whose state begins
+  /// at index `first` of y, `arm` -1, 0 or +1 (file comment), locked to their arms at the
+  /// lattice state `start`; the locks from the bonds' stiffness k and the vertices' mass.
+  VertexDiscs(const Lattice& lattice, std::span<const double> start, std::size_t first,
+              double inertia, int arm);
+
+  /// Discs in the state: every vertex, or 0 for point vertices.
+  std::size_t count() const { return count_; }
+  std::size_t state_size() const { return 2 * count_; }
+  double inertia() const { return inertia_; }
+  /// Index in y of vertex v's disc angle psi_v, and of its spin omega_v.
+  std::size_t angle(int vertex) const { return first_ + static_cast<std::size_t>(vertex); }
+  std::size_t spin(int vertex) const { return angle(vertex) + count_; }
+  /// The vertex whose arm holds vertex v's disc, or -1 (point vertex or bearing).
+  int arm_end(int vertex) const;
+
+  /// The discs at rest relative to their arms, spinning at `spin` (a rigid roll's rate).
+  void start(std::span<double> y, double spin) const;
+  DiscLock lock(const Lattice& lattice, int vertex, std::span<const double> y) const;
+  /// Adds the locks' couples to the lattice's accelerations in dydt and sets the discs' rows:
+  /// psi' = omega, omega' = (rim_torque_v + T_v) / I_d. Returns the locks' dissipated power.
+  double add_rhs(const Lattice& lattice, std::span<const double> y, std::span<double> dydt,
+                 std::span<const double> rim_torque) const;
+  /// The discs' spin energy sum I_d omega^2 / 2 and the locks' sum k_r beta^2 / 2, J.
+  double kinetic(std::span<const double> y) const;
+  double lock_energy(const Lattice& lattice, std::span<const double> y) const;
+
+  /// The identity rows psi' = omega and the locks' blocks (file comment).
+  void add_jacobian(const Lattice& lattice, std::span<const double> y, JacobianSink& sink) const;
+  /// Vertex v's rim block: F / m_v into its velocity rows, tau / I_d into its spin's row (only
+  /// the 2 x 4 block of F over (r_v, v_v) for point vertices).
+  void add_rim_jacobian(const Lattice& lattice, int vertex, const RimJacobian& block,
+                        JacobianSink& sink) const;
+  /// Every (row, column) the two routines above can fill, for every vertex.
+  std::vector<std::pair<std::size_t, std::size_t>> pattern_entries(const Lattice& lattice) const;
+
+ private:
+  std::size_t first_ = 0, count_ = 0;
+  double inertia_ = 0.0;
+  int arm_ = 0;
+  double lock_stiffness_ = 0.0, lock_damping_ = 0.0;  ///< k_r, c_r (file comment)
+  std::vector<double> arm_start_;                     ///< per vertex: its arm's angle at t = 0
+};
+
+}  // namespace oddsweep::studies
