@@ -82,6 +82,11 @@
 // to (S1, S2) at the next, exact while (S1, S2) turns by less than pi between samples; where
 // consecutive points are antiparallel to rounding, the motion passed through a node of a
 // standing wave (kappa_a = 0): that is no turn, not the +-pi atan2 would add.
+// phase_rate_error is Omega's standard error by batch means (reductions.hpp,
+// batch_means_error): the window's points cut into `batches` batches of equal count, Omega
+// on each (the same ratio of trapezoidal sums), s / sqrt(batches) of the batches' values: the
+// phase rate drifts while A grows, so one window's Omega alone says nothing of its spread.
+// flux_error is phase_rate_error times the growth factor, which is exact (its two ends).
 //
 // Outcome (observable `outcome`; the job status stays ok, the observable says why there is
 // no rebound):
@@ -107,6 +112,7 @@
 #include "declare.hpp"
 #include "error.hpp"
 #include "hardware.hpp"
+#include "reductions.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -143,8 +149,9 @@ struct Observables {
          px_out = kNaN, py_out = kNaN, px_out_over_py_in = kNaN, py_out_over_py_in = kNaN,
          outgoing_angle = kNaN, spin_out = kNaN, S1_release = kNaN, S2_release = kNaN,
          A_release = kNaN, A_end = kNaN, A_max = kNaN, S1_mean = kNaN, S2_mean = kNaN,
-         S1_rms = kNaN, S2_rms = kNaN, phase_rate = kNaN, growth_rate = kNaN, phase_change = kNaN,
-         flux = kNaN, max_bond_strain = kNaN, max_penetration = kNaN;
+         S1_rms = kNaN, S2_rms = kNaN, phase_rate = kNaN, phase_rate_error = kNaN,
+         growth_rate = kNaN, phase_change = kNaN, flux = kNaN, flux_error = kNaN,
+         max_bond_strain = kNaN, max_penetration = kNaN;
 };
 
 const ParameterTable<RingImpactParameters>& parameter_table() {
@@ -192,7 +199,11 @@ const ParameterTable<RingImpactParameters>& parameter_table() {
                         .friction = "without it a flat wall gives no p_x at all"}),
                    &P::contact)
           .add(&P::t_c, "t_c", 1.0, "s", non_negative,
-               "time scale of the flux exponent (default: Eq. (M17)'s)", "flux time scale t_c");
+               "time scale of the flux exponent (default: Eq. (M17)'s)", "flux time scale t_c")
+          .add(&P::batches, "batches", 5.0, "1", within(2.0, 1000.0),
+               "batches of the window for the phase rate's standard error (batch means; a whole "
+               "number)",
+               "batches of the window");
   return table;
 }
 
@@ -240,12 +251,18 @@ const QuantityTable<Observables>& observable_table() {
           .add(&O::phase_rate, "phase_rate", "rad/s",
                "Omega = <S1 S2' - S2 S1'>/<S1^2 + S2^2> over the window: dphi/dt weighted by A^2",
                "phase rate Omega")
+          .add(&O::phase_rate_error, "phase_rate_error", "rad/s",
+               "standard error of phase_rate by batch means over the window's batches",
+               "standard error of the phase rate")
           .add(&O::growth_rate, "growth_rate", "1/s", "<dA/dt / A> over the window")
           .add(&O::phase_change, "phase_change", "rad",
                "integral of dphi/dt over the window (unweighted; ill-conditioned near A = 0)",
                "phase change over the window")
           .add(&O::flux, "flux", "rad/s",
                "Psi = Omega exp(<dA/dt / A> t_c) (the paper's flux, Eq. (M17))", "flux Psi")
+          .add(&O::flux_error, "flux_error", "rad/s",
+               "phase_rate_error exp(<dA/dt / A> t_c): the flux's standard error",
+               "standard error of the flux")
           .add(&O::max_bond_strain, "max_bond_strain", "1",
                "largest |l/a - 1| over the bonds and the samples", "largest bond strain")
           .add(&O::max_penetration, "max_penetration", "m",
@@ -424,8 +441,13 @@ class SelfContact {
 /// Reduces one impact to the observables of ring_impact_info() (file comment).
 class ImpactObserver final : public Observer {
  public:
-  ImpactObserver(const Lattice& ring, double incoming_momentum, double flux_time)
-      : ring_(ring), incoming_(incoming_momentum), flux_time_(flux_time), self_contact_(ring) {
+  ImpactObserver(const Lattice& ring, double incoming_momentum, double flux_time,
+                 std::size_t batches)
+      : ring_(ring),
+        incoming_(incoming_momentum),
+        flux_time_(flux_time),
+        batches_(batches),
+        self_contact_(ring) {
     for (const Vertex& v : ring.geometry().vertices) mass_ += v.mass;
   }
 
@@ -507,13 +529,26 @@ class ImpactObserver final : public Observer {
     out.S1_rms = std::sqrt(w.S1_squared / span);
     out.S2_rms = std::sqrt(w.S2_squared / span);
     out.phase_rate = mean_phase_rate;
+    // Omega of each batch of the window's samples, its spans cancelling as above.
+    out.phase_rate_error = batch_means_error(w.samples, batches_, [](auto begin, auto end) {
+      const double batch_squares = time_average(begin, end, &WindowSample::squared);
+      return batch_squares > 0.0
+                 ? time_average(begin, end, &WindowSample::circulation) / batch_squares
+                 : 0.0;
+    });
     out.growth_rate = mean_growth_rate;
     out.phase_change = w.phase;
-    out.flux = mean_phase_rate * std::exp(mean_growth_rate * flux_time_);
+    const double growth = std::exp(mean_growth_rate * flux_time_);
+    out.flux = mean_phase_rate * growth;
+    out.flux_error = out.phase_rate_error * growth;
   }
 
  private:
-  /// Running integrals over the analysis window.
+  /// One point of the analysis window, for the batch means.
+  struct WindowSample {
+    double t, circulation, squared;  ///< S1 S2' - S2 S1' and S1^2 + S2^2
+  };
+  /// Running integrals over the analysis window, and its points.
   struct Window {
     bool open = false;
     double t_first = 0.0, t_last = 0.0;
@@ -522,6 +557,7 @@ class ImpactObserver final : public Observer {
     double circulation = 0;  ///< trapezoidal time integral of S1 S2' - S2 S1'
     double phase = 0;        ///< integral of dphi/dt: the sum of turning_angle() over the intervals
     double largest_amplitude = 0.0;
+    std::vector<WindowSample> samples;
   };
 
   void add_to_window(double t, std::span<const double> y) {
@@ -542,6 +578,7 @@ class ImpactObserver final : public Observer {
     }
     w.t_last = t;
     w.last = s;
+    w.samples.push_back({t, circulation(s), s.S1 * s.S1 + s.S2 * s.S2});
     w.largest_amplitude = std::max(w.largest_amplitude, s.amplitude());
   }
 
@@ -571,6 +608,7 @@ class ImpactObserver final : public Observer {
 
   const Lattice& ring_;
   const double incoming_, flux_time_;
+  const std::size_t batches_;
   double mass_ = 0.0;
   SelfContact self_contact_;
   bool touching_ = false, released_ = false;
@@ -617,7 +655,12 @@ RingImpact::RingImpact(const RingImpactParameters& p, std::shared_ptr<const Latt
     : LatticeModel(lattice, launch_state(*lattice, p.v0)),
       launch_speed_(p.v0),
       total_mass_(static_cast<double>(lattice->geometry().vertices.size()) * p.m),
-      flux_time_(p.t_c) {}
+      flux_time_(p.t_c),
+      batches_(static_cast<std::size_t>(p.batches)) {
+  if (p.batches != std::round(p.batches)) {
+    throw ModelError("ring_impact: batches must be a whole number");
+  }
+}
 
 void RingImpact::events(double, std::span<const double> y, std::span<double> g) const {
   g[touch] = g[release] = smallest_gap(lattice(), y);
@@ -648,7 +691,7 @@ void RingImpact::series(double, std::span<const double> y, std::span<double> val
 }
 
 std::unique_ptr<Observer> RingImpact::observer() const {
-  return std::make_unique<ImpactObserver>(lattice(), incoming_momentum(), flux_time_);
+  return std::make_unique<ImpactObserver>(lattice(), incoming_momentum(), flux_time_, batches_);
 }
 
 std::optional<Linearisation> RingImpact::linearisation() const {

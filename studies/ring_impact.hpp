@@ -29,6 +29,7 @@ struct RingImpactParameters {
   double bond_stiffness, bond_damping;  ///< N/m, N s/m
   ContactLaw contact;                   ///< the wall's contact with the vertices
   double t_c;                           ///< time scale of the flux exponent, s
+  double batches;                       ///< batches of the window for the phase rate's error
 };
 
 /// The ring's second harmonic (Methods): S1 = -(2/N) sum_j cos(4 pi j / N) dtheta_j,
@@ -64,6 +65,7 @@ class RingImpact final : public LatticeModel {
   RingImpact(const RingImpactParameters& parameters, std::shared_ptr<const Lattice> lattice);
 
   double launch_speed_, total_mass_, flux_time_;
+  std::size_t batches_;
 };
 
 }  // namespace oddsweep::studies

@@ -189,7 +189,7 @@ TEST(ClimbingWheel, AnalyticJacobianWithDiscsMatchesCentralDifferences) {
   std::printf("[ measured ] sparse Jacobian with discs: %.3g; %zu of %zu entries\n", sparse_worst,
               pattern.nonzeros(), n * n);
   EXPECT_LT(sparse_worst, 1e-4);
-  EXPECT_LT(pattern.nonzeros(), n * n / 3);
+  EXPECT_EQ(pattern.nonzeros(), 390u);  // of 1600: sparse (docs/physics/climbing-wheel.md)
 }
 
 // ---- a vertex disc on an incline: the rim's friction and torque (contact.hpp) ------------------

@@ -147,7 +147,8 @@ TEST(RingImpact, MirrorImageFlipsFluxAndSidewaysMomentum) {
                             "outgoing_angle", "S2_mean"}) {
       EXPECT_LE(std::abs(plus[odd] + minus[odd]), 1e-6 * std::abs(plus[odd])) << odd;
     }
-    for (const char* even : {"py_out", "growth_rate", "A_end", "S1_mean", "contact_time"}) {
+    for (const char* even : {"py_out", "growth_rate", "A_end", "S1_mean", "contact_time",
+                             "phase_rate_error", "flux_error"}) {
       EXPECT_LE(std::abs(plus[even] - minus[even]), 1e-6 * std::abs(plus[even])) << even;
     }
     // The amplified wave runs counter-clockwise and turns (S1, S2) clockwise; the ring is
@@ -155,6 +156,15 @@ TEST(RingImpact, MirrorImageFlipsFluxAndSidewaysMomentum) {
     EXPECT_LT(plus["flux"], -4.0);
     EXPECT_GT(plus["px_out_over_py_in"], 0.3);
     EXPECT_GT(plus["growth_rate"], 0.0);  // above the threshold the window's amplitude grows
+    // The phase rate's batch-means error (reductions.hpp): the wave's phase rate drifts over
+    // the window, by a few per cent of Omega.
+    std::printf(
+        "[ measured ] kappa_a %.4g, v0 %.2f: phase_rate %.5g +- %.3g rad/s, window %.3g s\n",
+        kappa_a, v0, plus["phase_rate"], plus["phase_rate_error"], plus["window"]);
+    EXPECT_GT(plus["phase_rate_error"], 0.0);
+    EXPECT_LT(plus["phase_rate_error"], 0.1 * std::abs(plus["phase_rate"]));
+    EXPECT_DOUBLE_EQ(plus["flux_error"] / plus["phase_rate_error"],
+                     plus["flux"] / plus["phase_rate"]);
   }
 }
 
@@ -178,6 +188,7 @@ TEST(RingImpact, PassiveImpactIsAStandingWave) {
     ASSERT_EQ(passive["outcome"], 0.0);
     EXPECT_LT(std::abs(passive["flux"]), 1e-9);
     EXPECT_LT(std::abs(passive["phase_rate"]), 1e-9);
+    EXPECT_LT(passive["phase_rate_error"], 1e-9);  // no batch turns either
     // Zero up to rounding: the floating-point sums are not mirror-symmetric, and the stiff
     // contact amplifies their asymmetry to a few 1e-12 (measured 1.1e-12 and S2_rms 4.2e-12 S1_rms
     // at 0.18 m/s; 3.6e-12 and 1.0e-11 S1_rms with a smoother onset tried, bench/README.md).
