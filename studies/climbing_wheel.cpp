@@ -458,38 +458,11 @@ void ClimbingWheel::initial_state(std::span<double> y) const {
 ProfileContact ClimbingWheel::contact(int vertex, std::span<const double> y,
                                       bool with_jacobian) const {
   const Lattice& l = lattice();
-  ContactMotion motion;
-  motion.r = l.position(vertex, y);
-  motion.v = l.velocity(vertex, y);
-  motion.X = motion.V = Vec2::Zero();
+  const Vec2 r = l.position(vertex, y);
   const double radius = l.geometry().vertices[vertex].radius;
-  if (disc_count() > 0) {
-    motion.disc_radius = radius;
-    motion.disc_spin = y[disc_spin(vertex)];
-  }
-  const ContactGeometry g = profile_geometry(profile_, motion.r, radius);
-  ContactResponse response;
-  contact_response(law_, g, motion, with_jacobian, response);
-  ProfileContact c;
-  c.touching = response.touching;
-  if (!c.touching) return c;
-  c.force = response.force.head<2>();
-  c.torque = response.disc_torque;
-  const Vec2 tangent(-g.normal.y(), g.normal.x());
-  const double closing = -g.normal.dot(motion.v);  // delta'
-  c.normal_loss = (c.force.dot(g.normal) - contact_load(law_, g.gap)) * closing;
-  // The rim's slip: -F.t v_t = -F.t (t.v) - torque omega (contact.hpp).
-  c.friction_loss = -c.force.dot(tangent) * tangent.dot(motion.v) - c.torque * motion.disc_spin;
-  c.energy = contact_energy(law_, g.gap);
-  if (with_jacobian) {
-    c.jacobian.block<2, 2>(0, 0) = response.jacobian.block<2, 2>(0, 0);
-    c.jacobian.block<2, 2>(0, 2) = response.jacobian.block<2, 2>(0, kContactCoordinates);
-    c.jacobian.block<2, 1>(0, 4) = response.force_by_spin.head<2>();
-    c.jacobian.block<1, 2>(2, 0) = response.disc_torque_jacobian.segment<2>(0);
-    c.jacobian.block<1, 2>(2, 2) = response.disc_torque_jacobian.segment<2>(kContactCoordinates);
-    c.jacobian(2, 4) = response.disc_torque_by_spin;
-  }
-  return c;
+  const bool disc = disc_count() > 0;
+  return rim_contact(law_, profile_geometry(profile_, r, radius), r, l.velocity(vertex, y), radius,
+                     disc, disc ? y[disc_spin(vertex)] : 0.0, with_jacobian);
 }
 
 void ClimbingWheel::rhs(double t, std::span<const double> y, std::span<double> dydt) const {

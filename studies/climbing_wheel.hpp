@@ -15,7 +15,6 @@
 #include <Eigen/Dense>
 
 #include <array>
-#include <cstdint>
 #include <memory>
 #include <span>
 #include <vector>
@@ -58,17 +57,8 @@ enum ClimbQuadrature : std::size_t {
   kClimbQuadratures = 4,
 };
 
-/// One vertex's contact with the profile at one instant.
-struct ProfileContact {
-  bool touching = false;
-  Eigen::Vector2d force = Eigen::Vector2d::Zero();  ///< on the vertex, N
-  double normal_loss = 0.0;                         ///< power dissipated by the normal dashpot, W
-  double friction_loss = 0.0;                       ///< power dissipated by friction, W (>= 0)
-  double energy = 0.0;                              ///< elastic energy of the contact, J
-  double torque = 0.0;  ///< friction's torque r_v F_t on the vertex disc, N m (0: no discs)
-  /// d(F, torque) / d(x, y, vx, vy, omega) of the vertex and its disc (with_jacobian only).
-  RimJacobian jacobian = RimJacobian::Zero();
-};
+/// One vertex's contact with the profile at one instant (disc.hpp).
+using ProfileContact = RimContact;
 
 /// The energy of a state split into the terms of the balance (J).
 struct ClimbEnergy {

@@ -51,7 +51,7 @@
 // angular momentum of lattice + body exactly, its elastic part is the gradient of the energy
 // k_c U(delta) (U' = f), and its power is -(N - k_c f) delta' - F_t v_t <= 0. The lattice's
 // vertices carry no spin of their own (point vertices on hinges, r_d = 0); a model with vertex
-// discs (climbing_wheel) passes their radius and spin.
+// discs (disc.hpp: climbing_wheel, ring_impact) passes their radius and spin.
 //
 // Walls are fixed in space, so wall forces are external: they change the lattice momentum.
 // Bodies do not touch walls or each other.

@@ -89,6 +89,40 @@ ExtendedPattern extend_pattern(const SparsityPattern& base, std::size_t size,
   return out;
 }
 
+RimContact rim_contact(const ContactLaw& law, const ContactGeometry& g, const Vec2& r,
+                       const Vec2& v, double radius, bool disc, double spin, bool with_jacobian) {
+  ContactMotion motion;
+  motion.r = r;
+  motion.v = v;
+  motion.X = motion.V = Vec2::Zero();
+  if (disc) {
+    motion.disc_radius = radius;
+    motion.disc_spin = spin;
+  }
+  ContactResponse response;
+  contact_response(law, g, motion, with_jacobian, response);
+  RimContact c;
+  c.touching = response.touching;
+  if (!c.touching) return c;
+  c.force = response.force.head<2>();
+  c.torque = response.disc_torque;
+  const Vec2 tangent(-g.normal.y(), g.normal.x());
+  const double closing = -g.normal.dot(v);  // delta'
+  c.normal_loss = (c.force.dot(g.normal) - contact_load(law, g.gap)) * closing;
+  // The rim's slip: -F.t v_t = -F.t (t.v) - torque omega (contact.hpp).
+  c.friction_loss = -c.force.dot(tangent) * tangent.dot(v) - c.torque * motion.disc_spin;
+  c.energy = contact_energy(law, g.gap);
+  if (with_jacobian) {
+    c.jacobian.block<2, 2>(0, 0) = response.jacobian.block<2, 2>(0, 0);
+    c.jacobian.block<2, 2>(0, 2) = response.jacobian.block<2, 2>(0, kContactCoordinates);
+    c.jacobian.block<2, 1>(0, 4) = response.force_by_spin.head<2>();
+    c.jacobian.block<1, 2>(2, 0) = response.disc_torque_jacobian.segment<2>(0);
+    c.jacobian.block<1, 2>(2, 2) = response.disc_torque_jacobian.segment<2>(kContactCoordinates);
+    c.jacobian(2, 4) = response.disc_torque_by_spin;
+  }
+  return c;
+}
+
 VertexDiscs::VertexDiscs(const Lattice& lattice, std::span<const double> start, std::size_t first,
                          double inertia, int arm)
     : first_(first), inertia_(inertia), arm_(arm) {

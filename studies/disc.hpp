@@ -27,6 +27,7 @@
 // fills either a dense matrix or the pattern's values (JacobianSink).
 #pragma once
 
+#include "contact.hpp"
 #include "lattice.hpp"
 #include "model.hpp"
 
@@ -96,6 +97,25 @@ struct DiscLock {
 
 /// d(F, tau) / d(x, y, vx, vy, omega) of the rim contact of one vertex and its disc.
 using RimJacobian = Eigen::Matrix<double, 3, 5>;
+
+/// One vertex's contact with a fixed obstacle (a wall, a profile) at one instant.
+struct RimContact {
+  bool touching = false;
+  Eigen::Vector2d force = Eigen::Vector2d::Zero();  ///< on the vertex, N
+  double normal_loss = 0.0;                         ///< power dissipated by the normal dashpot, W
+  double friction_loss = 0.0;                       ///< power dissipated by friction, W (>= 0)
+  double energy = 0.0;                              ///< elastic energy of the contact, J
+  double torque = 0.0;  ///< friction's torque r_v F_t on the vertex disc, N m (0: no disc)
+  RimJacobian jacobian = RimJacobian::Zero();  ///< (with_jacobian only)
+};
+
+/// The contact law (contact.hpp) of a vertex at r moving at v, of radius `radius`, with the
+/// fixed obstacle's geometry `g` at r: a disc spinning at `spin` when `disc`, else a point
+/// vertex (friction through its centre, no torque). The powers split as contact.hpp says:
+/// (N - k_c f) delta' into the dashpot, -F_t v_t (the rim's slip) into friction.
+RimContact rim_contact(const ContactLaw& law, const ContactGeometry& g, const Eigen::Vector2d& r,
+                       const Eigen::Vector2d& v, double radius, bool disc, double spin,
+                       bool with_jacobian);
 
 /// The discs of the vertices of a lattice listed as one ring (vertex v's neighbours are
 /// v -+ 1 modulo their count), of one moment of inertia, each fixed to the same side's arm.

@@ -32,6 +32,19 @@
 // every kappa_a): the steering of Fig. 3f is carried by the tangential traction, so mu > 0 is
 // the default. k_c, c_c are per vertex; the rebound study calibrates c_c.
 //
+// Vertex discs (disc.hpp; docs/physics/ring-and-flux.md#vertex-discs). disc_inertia > 0 gives
+// every vertex a disc of that moment of inertia (the hardware's m r_v^2 / 2 = 6.25e-5 kg m^2),
+// fixed to its arm to vertex j + disc_arm as on the climbing wheel (0: a bearing): its angle
+// and spin follow the lattice's state, the wall's friction acts at the rim (slip
+// v_x - r_v omega) and puts its torque on the disc. The lattice then carries no wall; the model
+// adds the wall's contact per vertex (contact.hpp's law, the same as the lattice's) and the
+// discs' Jacobian entries in the lattice's pattern. The default is 0, point vertices: every
+// documented number of the ring's studies is of point vertices. The mirror image of a motion
+// with discs is the motion at (-kappa_a, -disc_arm): a disc fixed to its counter-clockwise
+// arm mirrors into one fixed to its clockwise arm, so with discs on one side kappa_a = 0 is
+// no longer its own mirror image. The free ring's linearisation (below) stays that of point
+// vertices.
+//
 // Second harmonic and flux (Eqs. (M15)-(M17) generalised from N = 12 to N;
 // docs/physics/ring-and-flux.md#second-harmonic and #flux):
 //     S1 = -(2/N) sum_j cos(4 pi j/N) dtheta_j,   S2 = (2/N) sum_j sin(4 pi j/N) dtheta_j,
@@ -200,6 +213,14 @@ const ParameterTable<RingImpactParameters>& parameter_table() {
                    &P::contact)
           .add(&P::t_c, "t_c", 1.0, "s", non_negative,
                "time scale of the flux exponent (default: Eq. (M17)'s)", "flux time scale t_c")
+          .add(&P::disc_inertia, "disc_inertia", 0.0, "kg m^2", non_negative,
+               "I_d: a vertex disc's moment of inertia about its axis (0: point vertices; the "
+               "hardware's uniform cylinder m r_v^2 / 2 = 6.25e-5)",
+               "disc moment of inertia")
+          .add(&P::disc_arm, "disc_arm", 1.0, "1", within(-1.0, 1.0),
+               "+1 / -1: each disc fixed to its arm to the next / previous vertex "
+               "(counter-clockwise / clockwise); 0: on a bearing (must be -1, 0 or 1)",
+               "arm the disc is fixed to")
           .add(&P::batches, "batches", 5.0, "1", within(2.0, 1000.0),
                "batches of the window for the phase rate's standard error (batch means; a whole "
                "number)",
@@ -315,9 +336,13 @@ Geometry launch_geometry(const RingImpactParameters& p) {
   return g;
 }
 
+/// The wall y = 0, normal +y.
+const Wall kWall{0.0, 0.0, 0.0, 1.0};
+
+/// The lattice's environment: the wall, unless the model adds it at the discs' rims.
 Environment wall(const RingImpactParameters& p) {
   Environment env;
-  env.walls.push_back(Wall{0.0, 0.0, 0.0, 1.0});
+  if (p.disc_inertia == 0.0) env.walls.push_back(kWall);
   env.contact = p.contact;
   return env;
 }
@@ -656,10 +681,88 @@ RingImpact::RingImpact(const RingImpactParameters& p, std::shared_ptr<const Latt
       launch_speed_(p.v0),
       total_mass_(static_cast<double>(lattice->geometry().vertices.size()) * p.m),
       flux_time_(p.t_c),
-      batches_(static_cast<std::size_t>(p.batches)) {
-  if (p.batches != std::round(p.batches)) {
-    throw ModelError("ring_impact: batches must be a whole number");
+      batches_(static_cast<std::size_t>(p.batches)),
+      law_(p.contact) {
+  if (p.batches != std::round(p.batches) || p.disc_arm != std::round(p.disc_arm)) {
+    throw ModelError("ring_impact: batches must be a whole number and disc_arm -1, 0 or 1");
   }
+  std::vector<double> start(lattice->state_size());
+  LatticeModel::initial_state(start);
+  discs_ = VertexDiscs(*lattice, start, lattice->state_size(), p.disc_inertia,
+                       static_cast<int>(p.disc_arm));
+  if (discs_.count() > 0) {
+    pattern_ = extend_pattern(lattice->sparsity(), state_size(), discs_.pattern_entries(*lattice));
+  }
+}
+
+void RingImpact::initial_state(std::span<double> y) const {
+  LatticeModel::initial_state(y.first(lattice().state_size()));
+  discs_.start(y, 0.0);
+}
+
+RimContact RingImpact::wall_contact(int vertex, std::span<const double> y,
+                                    bool with_jacobian) const {
+  const Lattice& l = lattice();
+  const Vec2 r = l.position(vertex, y);
+  const double radius = l.geometry().vertices[vertex].radius;
+  const bool disc = discs_.count() > 0;
+  return rim_contact(law_, wall_geometry(kWall, r, radius), r, l.velocity(vertex, y), radius, disc,
+                     disc ? y[discs_.spin(vertex)] : 0.0, with_jacobian);
+}
+
+void RingImpact::rhs(double t, std::span<const double> y, std::span<double> dydt) const {
+  if (discs_.count() == 0) return LatticeModel::rhs(t, y, dydt);
+  const Lattice& l = lattice();
+  const std::size_t n = l.state_size(), P = l.coordinates();
+  l.rhs(y.first(n), dydt.first(n));
+  const auto vertices = static_cast<int>(l.geometry().vertices.size());
+  thread_local std::vector<double> rim_torque;  // the calling thread's, reused
+  rim_torque.assign(static_cast<std::size_t>(vertices), 0.0);
+  for (int v = 0; v < vertices; ++v) {
+    const RimContact c = wall_contact(v, y, false);
+    if (!c.touching) continue;
+    const double inverse_mass = 1.0 / l.geometry().vertices[v].mass;
+    for (int axis = 0; axis < 2; ++axis) {
+      dydt[P + static_cast<std::size_t>(l.coordinate(v, axis))] += inverse_mass * c.force[axis];
+    }
+    rim_torque[static_cast<std::size_t>(v)] = c.torque;
+  }
+  discs_.add_rhs(l, y, dydt, rim_torque);
+}
+
+void RingImpact::add_jacobian(std::span<const double> y, JacobianSink& sink) const {
+  const Lattice& l = lattice();
+  for (int v = 0; v < static_cast<int>(l.geometry().vertices.size()); ++v) {
+    const RimContact c = wall_contact(v, y, true);
+    if (c.touching) discs_.add_rim_jacobian(l, v, c.jacobian, sink);
+  }
+  discs_.add_jacobian(l, y, sink);
+}
+
+void RingImpact::dense_jacobian(double t, std::span<const double> y,
+                                Eigen::Ref<Eigen::MatrixXd> jac) const {
+  if (discs_.count() == 0) return LatticeModel::dense_jacobian(t, y, jac);
+  const Lattice& l = lattice();
+  const auto n = static_cast<Eigen::Index>(l.state_size());
+  jac.setZero();
+  l.dense_jacobian(y.first(l.state_size()), jac.topLeftCorner(n, n));
+  DenseSink sink(jac);
+  add_jacobian(y, sink);
+}
+
+std::optional<SparsityPattern> RingImpact::sparsity() const {
+  if (discs_.count() == 0) return LatticeModel::sparsity();
+  return pattern_.pattern;
+}
+
+void RingImpact::sparse_jacobian(double t, std::span<const double> y,
+                                 std::span<double> values) const {
+  if (discs_.count() == 0) return LatticeModel::sparse_jacobian(t, y, values);
+  const Lattice& l = lattice();
+  l.sparse_jacobian(y.first(l.state_size()), values.first(l.sparsity().nonzeros()));
+  pattern_.spread_base(values);
+  PatternSink sink(pattern_.pattern, values);
+  add_jacobian(y, sink);
 }
 
 void RingImpact::events(double, std::span<const double> y, std::span<double> g) const {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "contact.hpp"
+#include "disc.hpp"
 #include "lattice.hpp"
 #include "model.hpp"
 #include "registry.hpp"
@@ -30,6 +31,9 @@ struct RingImpactParameters {
   ContactLaw contact;                   ///< the wall's contact with the vertices
   double t_c;                           ///< time scale of the flux exponent, s
   double batches;                       ///< batches of the window for the phase rate's error
+  double disc_inertia;                  ///< I_d of a vertex disc, kg m^2 (0: point vertices)
+  double
+      disc_arm;  ///< +1 / -1: each disc fixed to its arm to the next / previous vertex; 0: bearing
 };
 
 /// The ring's second harmonic (Methods): S1 = -(2/N) sum_j cos(4 pi j / N) dtheta_j,
@@ -52,6 +56,19 @@ class RingImpact final : public LatticeModel {
   /// g_0 = g_1 = the smallest gap between a vertex disc and the wall (touch: falling through 0,
   /// release: rising through 0).
   void events(double t, std::span<const double> y, std::span<double> g) const override;
+  /// With vertex discs (disc_inertia > 0) the lattice carries no wall: the model adds the
+  /// wall's contact at each disc's rim and the discs' state, Jacobian and pattern (disc.hpp).
+  std::size_t state_size() const override { return lattice().state_size() + discs_.state_size(); }
+  void initial_state(std::span<double> y) const override;
+  void rhs(double t, std::span<const double> y, std::span<double> dydt) const override;
+  void dense_jacobian(double t, std::span<const double> y,
+                      Eigen::Ref<Eigen::MatrixXd> jac) const override;
+  std::optional<SparsityPattern> sparsity() const override;
+  void sparse_jacobian(double t, std::span<const double> y,
+                       std::span<double> values) const override;
+  const VertexDiscs& discs() const { return discs_; }
+  /// Vertex v's contact with the wall (with discs: at its rim).
+  RimContact wall_contact(int vertex, std::span<const double> y, bool with_jacobian) const;
   void series(double t, std::span<const double> y, std::span<double> values) const override;
   std::unique_ptr<Observer> observer() const override;
   /// The free ring's (no wall) linearisation at rest, observing only its second harmonic:
@@ -64,8 +81,13 @@ class RingImpact final : public LatticeModel {
  private:
   RingImpact(const RingImpactParameters& parameters, std::shared_ptr<const Lattice> lattice);
 
+  void add_jacobian(std::span<const double> y, JacobianSink& sink) const;
+
   double launch_speed_, total_mass_, flux_time_;
   std::size_t batches_;
+  ContactLaw law_;
+  VertexDiscs discs_;
+  ExtendedPattern pattern_;  ///< with discs: the lattice's and the discs' entries
 };
 
 }  // namespace oddsweep::studies

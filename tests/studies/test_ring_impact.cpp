@@ -30,6 +30,7 @@
 #include <limits>
 #include <map>
 #include <numbers>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
@@ -197,6 +198,65 @@ TEST(RingImpact, PassiveImpactIsAStandingWave) {
     EXPECT_LT(std::abs(passive["S2_rms"]), 1e-10 * passive["S1_rms"]);
     EXPECT_GT(passive["py_out_over_py_in"], 0.3);  // a rebound, inelastic
     EXPECT_LT(passive["py_out_over_py_in"], 0.5);
+  }
+}
+
+// ---- vertex discs (disc.hpp) ------------------------------------------------------------------
+
+TEST(RingImpact, DiscsJacobianMatchesCentralDifferencesInItsSparsePattern) {
+  // The three lowest vertices pressed into the wall, spinning discs, twisted locks.
+  const RingImpact impact(parameters({{"kappa_a", 9.9e-3}, {"disc_inertia", 6.25e-5}}));
+  const Lattice& l = impact.lattice();
+  const std::size_t P = l.coordinates(), n = impact.state_size();
+  ASSERT_EQ(n, 2 * P + 24);
+  std::vector<double> y(n);
+  impact.initial_state(y);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> jitter(-1.0, 1.0);
+  for (std::size_t i = 0; i < P; ++i) {
+    y[i] += 1e-3 * jitter(rng);
+    y[P + i] = 0.05 * jitter(rng);
+  }
+  for (int v : {8, 9, 10}) {  // two beyond the onset's eps = 1e-4, one within it
+    y[l.coordinate(v, 1)] += 0.025 - l.position(v, y).y() - (v == 8 ? 5e-5 : 1e-4 * (v - 7));
+  }
+  for (int v = 0; v < 12; ++v) {
+    y[impact.discs().angle(v)] = 0.01 * jitter(rng);
+    y[impact.discs().spin(v)] = 2.0 * jitter(rng);
+  }
+  ASSERT_TRUE(impact.wall_contact(9, y, false).touching);
+  ASSERT_NE(impact.wall_contact(8, y, false).torque, 0.0);
+  const double worst = test_support::jacobian_error(impact, y, P, n);
+  std::printf("[ measured ] ring with discs: Jacobian vs central differences %.3g, %zu entries\n",
+              worst, impact.sparsity()->nonzeros());
+  EXPECT_LT(worst, 1e-4);
+}
+
+TEST(RingImpact, DiscsMirrorImageFlipsFluxAndSidewaysMomentumWithTheArm) {
+  // A disc fixed to its counter-clockwise arm mirrors into one fixed to its clockwise arm:
+  // (kappa_a, disc_arm) -> (-kappa_a, -disc_arm); at kappa_a = 0 the arm alone steers the ring.
+  for (double kappa_a : {0.0, 9.9e-3}) {
+    const Impact plus({{"kappa_a", kappa_a}, {"disc_inertia", 6.25e-5}, {"disc_arm", 1.0}});
+    const Impact minus({{"kappa_a", -kappa_a}, {"disc_inertia", 6.25e-5}, {"disc_arm", -1.0}});
+    ASSERT_EQ(plus["outcome"], 0.0);
+    ASSERT_EQ(minus["outcome"], 0.0);
+    for (const char* odd : {"flux", "phase_rate", "px_out_over_py_in", "spin_out"}) {
+      EXPECT_LE(std::abs(plus[odd] + minus[odd]), 1e-6 * std::abs(plus[odd])) << odd;
+    }
+    for (const char* even : {"py_out_over_py_in", "growth_rate", "phase_rate_error"}) {
+      EXPECT_LE(std::abs(plus[even] - minus[even]), 1e-6 * std::abs(plus[even])) << even;
+    }
+    std::printf("[ measured ] discs, kappa_a %.4g: p_x/p_y,in %.5f, p_y/p_y,in %.5f, flux %.4f\n",
+                kappa_a, plus["px_out_over_py_in"], plus["py_out_over_py_in"], plus["flux"]);
+    // docs/physics/ring-and-flux.md#vertex-discs: the point vertices' values, then the discs'.
+    const Impact point({{"kappa_a", kappa_a}});
+    const bool passive = kappa_a == 0.0;
+    EXPECT_NEAR(point["px_out_over_py_in"], passive ? 0.0 : 0.32627, 5e-5);
+    EXPECT_NEAR(point["py_out_over_py_in"], passive ? 0.42011 : 0.54687, 5e-5);
+    EXPECT_NEAR(point["flux"], passive ? 0.0 : -4.4001, 5e-4);
+    EXPECT_NEAR(plus["px_out_over_py_in"], passive ? -0.03365 : 0.27290, 5e-5);
+    EXPECT_NEAR(plus["py_out_over_py_in"], passive ? 0.40782 : 0.53633, 5e-5);
+    EXPECT_NEAR(plus["flux"], passive ? -0.0874 : -4.4885, 5e-4);
   }
 }
 
