@@ -15,6 +15,7 @@
 #include "lattice.hpp"
 #include "model_run.hpp"
 #include "plan.hpp"
+#include "reductions.hpp"
 #include "ring_impact.hpp"
 #include "schedule.hpp"
 #include "search.hpp"
@@ -199,6 +200,27 @@ TEST(RingImpact, PassiveImpactIsAStandingWave) {
     EXPECT_GT(passive["py_out_over_py_in"], 0.3);  // a rebound, inelastic
     EXPECT_LT(passive["py_out_over_py_in"], 0.5);
   }
+}
+
+TEST(RingImpact, BatchMeansErrorIsTheBatchesStandardErrorOfTheMean) {
+  // reductions.hpp: 2 samples before 4 batches of 25 (the remainder, dropped), the quantity
+  // rising at 1, 2, 3, 4 per second in the four batches: the batches' rates have mean 5/2 and
+  // sample variance 5/3, so the error is sqrt(5/3 / 4); a constant rate has error 0.
+  struct Sample {
+    double t, value, uniform_rate;
+  };
+  std::vector<Sample> samples;
+  for (int k = 0; k < 102; ++k) {
+    const double t = 0.1 * k, batch = k < 2 ? -1.0 : static_cast<double>((k - 2) / 25);
+    // each batch on its own line (offset 1000 per batch), the dropped samples anywhere
+    samples.push_back({t, k < 2 ? 100.0 * k : 1000.0 * batch + (batch + 1.0) * t, 2.0 * t});
+  }
+  EXPECT_NEAR(slope_error(samples, &Sample::value, 4), std::sqrt(5.0 / 12.0), 1e-12);
+  EXPECT_NEAR(slope_error(samples, &Sample::uniform_rate, 4), 0.0, 1e-12);
+  EXPECT_TRUE(std::isnan(slope_error(samples, &Sample::value, 60)));  // < 2 samples a batch
+  // The time average of a range is exact for a quantity linear in t.
+  EXPECT_NEAR(time_average(samples.begin() + 10, samples.begin() + 20, &Sample::uniform_rate),
+              2.0 * 1.45, 1e-12);
 }
 
 // ---- vertex discs (disc.hpp) ------------------------------------------------------------------
