@@ -15,6 +15,7 @@
 #include "lattice.hpp"
 #include "model_run.hpp"
 #include "plan.hpp"
+#include "reductions.hpp"
 #include "ring_impact.hpp"
 #include "schedule.hpp"
 #include "search.hpp"
@@ -30,6 +31,7 @@
 #include <limits>
 #include <map>
 #include <numbers>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
@@ -147,7 +149,8 @@ TEST(RingImpact, MirrorImageFlipsFluxAndSidewaysMomentum) {
                             "outgoing_angle", "S2_mean"}) {
       EXPECT_LE(std::abs(plus[odd] + minus[odd]), 1e-6 * std::abs(plus[odd])) << odd;
     }
-    for (const char* even : {"py_out", "growth_rate", "A_end", "S1_mean", "contact_time"}) {
+    for (const char* even : {"py_out", "growth_rate", "A_end", "S1_mean", "contact_time",
+                             "phase_rate_error", "flux_error"}) {
       EXPECT_LE(std::abs(plus[even] - minus[even]), 1e-6 * std::abs(plus[even])) << even;
     }
     // The amplified wave runs counter-clockwise and turns (S1, S2) clockwise; the ring is
@@ -155,6 +158,15 @@ TEST(RingImpact, MirrorImageFlipsFluxAndSidewaysMomentum) {
     EXPECT_LT(plus["flux"], -4.0);
     EXPECT_GT(plus["px_out_over_py_in"], 0.3);
     EXPECT_GT(plus["growth_rate"], 0.0);  // above the threshold the window's amplitude grows
+    // The phase rate's batch-means error (reductions.hpp): the wave's phase rate drifts over
+    // the window, by a few per cent of Omega.
+    std::printf(
+        "[ measured ] kappa_a %.4g, v0 %.2f: phase_rate %.5g +- %.3g rad/s, window %.3g s\n",
+        kappa_a, v0, plus["phase_rate"], plus["phase_rate_error"], plus["window"]);
+    EXPECT_GT(plus["phase_rate_error"], 0.0);
+    EXPECT_LT(plus["phase_rate_error"], 0.1 * std::abs(plus["phase_rate"]));
+    EXPECT_DOUBLE_EQ(plus["flux_error"] / plus["phase_rate_error"],
+                     plus["flux"] / plus["phase_rate"]);
   }
 }
 
@@ -178,6 +190,7 @@ TEST(RingImpact, PassiveImpactIsAStandingWave) {
     ASSERT_EQ(passive["outcome"], 0.0);
     EXPECT_LT(std::abs(passive["flux"]), 1e-9);
     EXPECT_LT(std::abs(passive["phase_rate"]), 1e-9);
+    EXPECT_LT(passive["phase_rate_error"], 1e-9);  // no batch turns either
     // Zero up to rounding: the floating-point sums are not mirror-symmetric, and the stiff
     // contact amplifies their asymmetry to a few 1e-12 (measured 1.1e-12 and S2_rms 4.2e-12 S1_rms
     // at 0.18 m/s; 3.6e-12 and 1.0e-11 S1_rms with a smoother onset tried, bench/README.md).
@@ -186,6 +199,86 @@ TEST(RingImpact, PassiveImpactIsAStandingWave) {
     EXPECT_LT(std::abs(passive["S2_rms"]), 1e-10 * passive["S1_rms"]);
     EXPECT_GT(passive["py_out_over_py_in"], 0.3);  // a rebound, inelastic
     EXPECT_LT(passive["py_out_over_py_in"], 0.5);
+  }
+}
+
+TEST(RingImpact, BatchMeansErrorIsTheBatchesStandardErrorOfTheMean) {
+  // reductions.hpp: 2 samples before 4 batches of 25 (the remainder, dropped), the quantity
+  // rising at 1, 2, 3, 4 per second in the four batches: the batches' rates have mean 5/2 and
+  // sample variance 5/3, so the error is sqrt(5/3 / 4); a constant rate has error 0.
+  struct Sample {
+    double t, value, uniform_rate;
+  };
+  std::vector<Sample> samples;
+  for (int k = 0; k < 102; ++k) {
+    const double t = 0.1 * k, batch = k < 2 ? -1.0 : static_cast<double>((k - 2) / 25);
+    // each batch on its own line (offset 1000 per batch), the dropped samples anywhere
+    samples.push_back({t, k < 2 ? 100.0 * k : 1000.0 * batch + (batch + 1.0) * t, 2.0 * t});
+  }
+  EXPECT_NEAR(slope_error(samples, &Sample::value, 4), std::sqrt(5.0 / 12.0), 1e-12);
+  EXPECT_NEAR(slope_error(samples, &Sample::uniform_rate, 4), 0.0, 1e-12);
+  EXPECT_TRUE(std::isnan(slope_error(samples, &Sample::value, 60)));  // < 2 samples a batch
+  // The time average of a range is exact for a quantity linear in t.
+  EXPECT_NEAR(time_average(samples.begin() + 10, samples.begin() + 20, &Sample::uniform_rate),
+              2.0 * 1.45, 1e-12);
+}
+
+// ---- vertex discs (disc.hpp) ------------------------------------------------------------------
+
+TEST(RingImpact, DiscsJacobianMatchesCentralDifferencesInItsSparsePattern) {
+  // The three lowest vertices pressed into the wall, spinning discs, twisted locks.
+  const RingImpact impact(parameters({{"kappa_a", 9.9e-3}, {"disc_inertia", 6.25e-5}}));
+  const Lattice& l = impact.lattice();
+  const std::size_t P = l.coordinates(), n = impact.state_size();
+  ASSERT_EQ(n, 2 * P + 24);
+  std::vector<double> y(n);
+  impact.initial_state(y);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> jitter(-1.0, 1.0);
+  for (std::size_t i = 0; i < P; ++i) {
+    y[i] += 1e-3 * jitter(rng);
+    y[P + i] = 0.05 * jitter(rng);
+  }
+  for (int v : {8, 9, 10}) {  // two beyond the onset's eps = 1e-4, one within it
+    y[l.coordinate(v, 1)] += 0.025 - l.position(v, y).y() - (v == 8 ? 5e-5 : 1e-4 * (v - 7));
+  }
+  for (int v = 0; v < 12; ++v) {
+    y[impact.discs().angle(v)] = 0.01 * jitter(rng);
+    y[impact.discs().spin(v)] = 2.0 * jitter(rng);
+  }
+  ASSERT_TRUE(impact.wall_contact(9, y, false).touching);
+  ASSERT_NE(impact.wall_contact(8, y, false).torque, 0.0);
+  const double worst = test_support::jacobian_error(impact, y, P, n);
+  std::printf("[ measured ] ring with discs: Jacobian vs central differences %.3g, %zu entries\n",
+              worst, impact.sparsity()->nonzeros());
+  EXPECT_LT(worst, 1e-4);
+}
+
+TEST(RingImpact, DiscsMirrorImageFlipsFluxAndSidewaysMomentumWithTheArm) {
+  // A disc fixed to its counter-clockwise arm mirrors into one fixed to its clockwise arm:
+  // (kappa_a, disc_arm) -> (-kappa_a, -disc_arm); at kappa_a = 0 the arm alone steers the ring.
+  for (double kappa_a : {0.0, 9.9e-3}) {
+    const Impact plus({{"kappa_a", kappa_a}, {"disc_inertia", 6.25e-5}, {"disc_arm", 1.0}});
+    const Impact minus({{"kappa_a", -kappa_a}, {"disc_inertia", 6.25e-5}, {"disc_arm", -1.0}});
+    ASSERT_EQ(plus["outcome"], 0.0);
+    ASSERT_EQ(minus["outcome"], 0.0);
+    for (const char* odd : {"flux", "phase_rate", "px_out_over_py_in", "spin_out"}) {
+      EXPECT_LE(std::abs(plus[odd] + minus[odd]), 1e-6 * std::abs(plus[odd])) << odd;
+    }
+    for (const char* even : {"py_out_over_py_in", "growth_rate", "phase_rate_error"}) {
+      EXPECT_LE(std::abs(plus[even] - minus[even]), 1e-6 * std::abs(plus[even])) << even;
+    }
+    std::printf("[ measured ] discs, kappa_a %.4g: p_x/p_y,in %.5f, p_y/p_y,in %.5f, flux %.4f\n",
+                kappa_a, plus["px_out_over_py_in"], plus["py_out_over_py_in"], plus["flux"]);
+    // docs/physics/ring-and-flux.md#vertex-discs: the point vertices' values, then the discs'.
+    const Impact point({{"kappa_a", kappa_a}});
+    const bool passive = kappa_a == 0.0;
+    EXPECT_NEAR(point["px_out_over_py_in"], passive ? 0.0 : 0.32627, 5e-5);
+    EXPECT_NEAR(point["py_out_over_py_in"], passive ? 0.42011 : 0.54687, 5e-5);
+    EXPECT_NEAR(point["flux"], passive ? 0.0 : -4.4001, 5e-4);
+    EXPECT_NEAR(plus["px_out_over_py_in"], passive ? -0.03365 : 0.27290, 5e-5);
+    EXPECT_NEAR(plus["py_out_over_py_in"], passive ? 0.40782 : 0.53633, 5e-5);
+    EXPECT_NEAR(plus["flux"], passive ? -0.0874 : -4.4885, 5e-4);
   }
 }
 
