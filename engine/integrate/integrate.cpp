@@ -40,6 +40,7 @@
 
 #include "error.hpp"
 #include "odeint_stepper.hpp"
+#include "sundials_handles.hpp"
 
 #include <arkode/arkode_arkstep.h>
 #include <arkode/arkode_erkstep.h>
@@ -147,35 +148,16 @@ void use_norm(N_Vector state, bool four_sums) {
   state->ops->nvwsqrsumlocal = four_sums ? weighted_square_sum : N_VWSqrSumLocal_Serial;
 }
 
-// ---- RAII owners of SUNDIALS handles -------------------------------------------------------
-struct ContextDeleter {
-  void operator()(SUNContext ctx) const { SUNContext_Free(&ctx); }
-};
-struct VectorDeleter {
-  void operator()(N_Vector v) const { N_VDestroy(v); }
-};
-struct MatrixDeleter {
-  void operator()(SUNMatrix m) const { SUNMatDestroy(m); }
-};
-struct LinearSolverDeleter {
-  void operator()(SUNLinearSolver s) const { SUNLinSolFree(s); }
-};
-struct NonlinearSolverDeleter {
-  void operator()(SUNNonlinearSolver s) const { SUNNonlinSolFree(s); }
-};
-struct CvodeDeleter {
-  void operator()(void* mem) const { CVodeFree(&mem); }
-};
+// ---- RAII owners of SUNDIALS handles (sundials_handles.hpp; ARKODE's here) ----------------
+using sundials::Context;
+using sundials::CvodeMemory;
+using sundials::LinSolver;
+using sundials::Matrix;
+using sundials::NonlinSolver;
+using sundials::Vector;
 struct ErkDeleter {
   void operator()(void* mem) const { ERKStepFree(&mem); }
 };
-using Context = std::unique_ptr<std::remove_pointer_t<SUNContext>, ContextDeleter>;
-using Vector = std::unique_ptr<std::remove_pointer_t<N_Vector>, VectorDeleter>;
-using Matrix = std::unique_ptr<std::remove_pointer_t<SUNMatrix>, MatrixDeleter>;
-using LinSolver = std::unique_ptr<std::remove_pointer_t<SUNLinearSolver>, LinearSolverDeleter>;
-using NonlinSolver =
-    std::unique_ptr<std::remove_pointer_t<SUNNonlinearSolver>, NonlinearSolverDeleter>;
-using CvodeMemory = std::unique_ptr<void, CvodeDeleter>;
 using ErkMemory = std::unique_ptr<void, ErkDeleter>;
 struct ArkDeleter {
   void operator()(void* mem) const { ARKStepFree(&mem); }

@@ -3,6 +3,7 @@
 
 #include "error.hpp"
 #include "shooting.hpp"
+#include "stop.hpp"
 
 #include <Eigen/Dense>
 
@@ -15,12 +16,16 @@ namespace oddsweep {
 
 namespace {
 
-/// Relative step of dF/dp's central difference.
+/// Relative step of dF/dp's forward difference.
 constexpr double kParameterStep = 1e-5;
 /// The corrector's step halvings before the branch ends there.
 constexpr int kMaxStepHalvings = 6;
 /// Corrector iterations (chord steps) at most for the next step to double.
 constexpr int kQuickCorrector = 6;
+/// A Broyden step that leaves more than this fraction of the residual forms the matrix again
+/// at the iterate: a plain shot costs about 1/50 of one with the monodromy (the hexagon's 24
+/// sensitivities), so slow linear convergence is still the cheaper way.
+constexpr double kStalled = 0.9;
 /// Parabolic refinements of a fold.
 constexpr int kMaxFoldRefinements = 30;
 
@@ -28,7 +33,8 @@ constexpr int kMaxFoldRefinements = 30;
 struct State {
   Eigen::VectorXd z;
   double p = kNaN;
-  Eigen::VectorXd full;  ///< x0 with its quadratures (the next point's phase reference)
+  Eigen::VectorXd full;      ///< x0 with its quadratures (the next point's phase reference)
+  Eigen::MatrixXd jacobian;  ///< [dF/dz dF/dp] here (empty: not formed), the next corrector's
   Orbit orbit;
 };
 
@@ -74,37 +80,38 @@ class Continuation {
     return s;
   }
 
-  /// Newton on F(Z) = 0 and <tau, Z - anchor>_w = sigma from `guess`: a chord method, whose
-  /// matrix (a shot with the monodromy and two for dF/dp) is formed at the first iteration and
-  /// again only after a step that did not halve the residual; the converged point's monodromy
-  /// is its own.
+  /// Newton on F(Z) = 0 and <tau, Z - anchor>_w = sigma from `guess` by Broyden's method from
+  /// the anchor's matrix (formed at `guess` when it has none; branch.hpp). Polls the stop.
   std::optional<State> correct(State guess, const State& tau, const State& anchor, double sigma,
                                std::string& why) {
     const Eigen::Index n = guess.z.size();
     const Eigen::Index m = motion_;
     double last = kInfinity, previous_norm = kInfinity;
-    bool fresh = true;  // form the matrix at this iteration
-    Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> chord;
+    Eigen::MatrixXd jacobian = anchor.jacobian;  // e x (n + 1); empty: formed at the guess
+    Eigen::VectorXd previous_residual, previous_step;
+    bool stalled = false;
     for (int iteration = 0; iteration <= settings_.max_iterations; ++iteration) {
+      if (stop_requested()) throw Interrupted("stopped during a branch of cycles");
       if (!(guess.z(m) > 0)) {
         why = "the period became negative";
         return std::nullopt;
       }
       BranchModel bm = model_at_(guess.p);
       Shooting shooting(*bm.model, settings_, bm.symmetries, anchor.full, bm.invariants);
-      Shot shot;
-      Eigen::VectorXd dfdp;
       State diff = guess;
       diff.z -= anchor.z;
       diff.p -= anchor.p;
       const double arc = dot(tau, diff, m) - sigma;
+      Shot shot;
       try {
-        shot = shooting.evaluate(guess.z, fresh);
+        const bool fresh = jacobian.size() == 0 || stalled;
+        shot = shooting.evaluate(guess.z, false);
         const double scale = 1 + guess.z.head(m).lpNorm<Eigen::Infinity>();
-        // A chord step shrinks the error linearly: the last one as small as the tolerance.
-        if (shot.norm <= settings_.tolerance * scale && last <= settings_.tolerance * scale &&
-            std::abs(arc) <= settings_.tolerance * branch_.step) {
-          if (!fresh) shot = shooting.evaluate(guess.z, true);  // the monodromy of this point
+        if (shot.norm <= settings_.tolerance * scale &&
+            last <= std::sqrt(settings_.tolerance) * scale &&
+            std::abs(arc) <= std::sqrt(settings_.tolerance) * branch_.step) {
+          shot = shooting.evaluate(guess.z, true);  // the monodromy of this point
+          guess.jacobian = full_jacobian(shot, guess, anchor.full);
           guess.full = shooting.start(guess.z);
           guess.orbit = Orbit{};
           guess.orbit.status = OrbitStatus::converged;
@@ -119,33 +126,37 @@ class Continuation {
           classify(guess.orbit, branch_.trivial, settings_.stability_margin);
           return guess;
         }
+        const Eigen::Index e = shot.residual.size();
         if (fresh) {
-          const double h = kParameterStep * std::max(std::abs(guess.p), branch_.step);
-          BranchModel plus = model_at_(guess.p + h), minus = model_at_(guess.p - h);
-          Shooting sp(*plus.model, settings_, plus.symmetries, anchor.full, plus.invariants);
-          Shooting sm(*minus.model, settings_, minus.symmetries, anchor.full, minus.invariants);
-          dfdp = (sp.evaluate(guess.z, false).residual - sm.evaluate(guess.z, false).residual) /
-                 (2 * h);
+          jacobian = full_jacobian(shooting.evaluate(guess.z, true), guess, anchor.full);
+        } else {
+          jacobian.bottomRows(e - m).leftCols(n) = shooting.conditions(guess.z);
+          if (previous_step.size() > 0 && previous_norm > settings_.tolerance * scale) {
+            // Broyden's update of the closing rows along the last step.
+            const Eigen::VectorXd change = (shot.residual - previous_residual).head(m);
+            jacobian.topRows(m) += (change - jacobian.topRows(m) * previous_step) *
+                                   previous_step.transpose() / previous_step.squaredNorm();
+          }
         }
       } catch (const Error& e) {
         why = e.what();
         return std::nullopt;
       }
       const Eigen::Index e = shot.residual.size();  // the shooting's equations
-      if (fresh) {
-        Eigen::MatrixXd matrix = Eigen::MatrixXd::Zero(e + 1, n + 1);
-        matrix.topLeftCorner(e, n) = shot.matrix;
-        matrix.topRightCorner(e, 1) = dfdp;
-        matrix.block(e, 0, 1, m) = weight * weight * tau.z.head(m).transpose();
-        matrix(e, n) = tau.p;
-        chord = least_squares(matrix);
-      }
+      Eigen::MatrixXd matrix(e + 1, n + 1);
+      matrix.topRows(e) = jacobian;
+      matrix.bottomRows(1).setZero();
+      matrix.block(e, 0, 1, m) = weight * weight * tau.z.head(m).transpose();
+      matrix(e, n) = tau.p;
       Eigen::VectorXd residual(e + 1);
       residual.head(e) = shot.residual;
       residual(e) = arc;
-      const Eigen::VectorXd step = chord.solve(-residual);
-      fresh = shot.norm > 0.5 * previous_norm;
+      const Eigen::VectorXd step = least_squares(matrix).solve(-residual);
+      const double scale = 1 + guess.z.head(m).lpNorm<Eigen::Infinity>();
+      stalled = shot.norm > kStalled * previous_norm && shot.norm > settings_.tolerance * scale;
       previous_norm = shot.norm;
+      previous_residual = shot.residual;
+      previous_step = step;
       guess.z += step.head(n);
       guess.p += step(n);
       last = step.head(m).lpNorm<Eigen::Infinity>();
@@ -153,6 +164,20 @@ class Continuation {
     why = "the corrector did not converge in " + std::to_string(settings_.max_iterations) +
           " iterations";
     return std::nullopt;
+  }
+
+  /// [dF/dz dF/dp] at `at` from its shot with the matrix: dF/dp a forward difference of the
+  /// residual (one shot of the model rebuilt at p + h; the matrix only steers Newton).
+  Eigen::MatrixXd full_jacobian(const Shot& shot, const State& at,
+                                const Eigen::VectorXd& reference) const {
+    const Eigen::Index n = at.z.size();
+    Eigen::MatrixXd out(shot.matrix.rows(), n + 1);
+    out.leftCols(n) = shot.matrix;
+    const double h = kParameterStep * std::max(std::abs(at.p), branch_.step);
+    BranchModel plus = model_at_(at.p + h);
+    Shooting sp(*plus.model, settings_, plus.symmetries, reference, plus.invariants);
+    out.col(n) = (sp.evaluate(at.z, false).residual - shot.residual) / h;
+    return out;
   }
 
   /// The unit secant from a to b in the w-norm.
@@ -221,6 +246,7 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
   const double period = 2 * std::numbers::pi / hopf.frequency;
   std::vector<State> states;
   for (const double r : {start_amplitude, 2 * start_amplitude}) {
+    if (stop_requested()) throw Interrupted("stopped during a branch of cycles");
     const double p = hopf.parameter + r * r / hopf.radius_squared_slope;
     std::string why;
     std::optional<State> s = c.at_fixed(hopf.rest + r * direction, period, p, why);
@@ -240,6 +266,7 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
     return p >= settings_branch.lower && p <= settings_branch.upper;
   };
   for (;;) {
+    if (stop_requested()) throw Interrupted("stopped during a branch of cycles");
     const State& last = states.back();
     if (!inside(last.p)) {
       branch.end = "left [" + std::to_string(settings_branch.lower) + ", " +

@@ -8,12 +8,25 @@
 //
 // in the norm |dZ|^2 = dp^2 + w^2 |dx|^2, w = |p_2 - p_1| / |x_2 - x_1| from the first two
 // points, so that state and parameter weigh alike at the start whatever their units (T and the
-// shifts follow the state and are left out). dF/dp is a central difference of the residual
-// (two shots of the model rebuilt at p +- h). Because the parameter is an unknown, the
+// shifts follow the state and are left out). Because the parameter is an unknown, the
 // corrector goes round a fold of cycles, where p turns back and a nontrivial multiplier
-// passes +1. The first step is the chord between the two start cycles; a corrector that
-// converges within 6 (chord) iterations doubles the next step, up to `step`; one that fails halves
-// it (6 times at most, then the branch ends there).
+// passes +1.
+//
+// The corrector's cost. A shot with the monodromy integrates the n - q sensitivities with the
+// state, in the error test: for the hexagon (24 of them) about 50 times a plain shot's CPU
+// (bench/orbit_cost.py). So the corrector is Broyden's method on the matrix
+// [dF/dz dF/dp] of the previous point: its closing rows (Dg Phi - I, ...) start from that
+// point's, each plain shot updates them along its step (rank one, while the residual is above
+// the tolerance: below it the differences are the integration's noise), and the condition
+// rows (phase, invariants) are formed exactly at each iterate. Only a step that leaves more
+// than 0.9 of the residual forms the matrix again at the iterate. The converged point then
+// gets one shot with the monodromy (its Floquet multipliers, and the next corrector's matrix)
+// and one for dF/dp, a forward difference of the residual (the model rebuilt at p + h). It
+// has converged when max |r| <= tolerance (1 + max |x0|), its last step was within
+// sqrt(tolerance) of that and the arclength condition holds to sqrt(tolerance) h (the point
+// may sit anywhere along the branch; on it, F is what counts). The first step is the chord
+// between the two start cycles; a corrector that converges within 6 iterations doubles the
+// next step, up to `step`; one that fails halves it (6 times at most, then the branch ends).
 //
 // Start: at the Hopf point p* with critical eigenvalue i omega and eigenvector q (|q| = 1),
 // the first Lyapunov coefficient's amplitude law r^2 = radius_squared_slope (p - p*) gives
@@ -92,7 +105,8 @@ struct HopfStart {
 };
 
 /// Follows the branch from the Hopf point. Never throws for a failed point: the branch ends
-/// there and `end` says why.
+/// there and `end` says why. A stop request (stop.hpp: SIGTERM, SIGINT) is polled at every
+/// corrector iteration and throws Interrupted.
 Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, double start_amplitude,
                        const OrbitSettings& settings, const BranchSettings& branch);
 

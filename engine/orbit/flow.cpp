@@ -2,6 +2,7 @@
 #include "flow.hpp"
 
 #include "error.hpp"
+#include "sundials_handles.hpp"
 
 #include <cvodes/cvodes.h>
 #include <nvector/nvector_serial.h>
@@ -13,28 +14,12 @@
 #include <cmath>
 #include <limits>
 #include <string>
-#include <type_traits>
 #include <vector>
 
 namespace oddsweep {
 
 namespace {
 
-struct ContextDeleter {
-  void operator()(SUNContext ctx) const { SUNContext_Free(&ctx); }
-};
-struct VectorDeleter {
-  void operator()(N_Vector v) const { N_VDestroy(v); }
-};
-struct MatrixDeleter {
-  void operator()(SUNMatrix m) const { SUNMatDestroy(m); }
-};
-struct LinearSolverDeleter {
-  void operator()(SUNLinearSolver s) const { SUNLinSolFree(s); }
-};
-struct CvodeDeleter {
-  void operator()(void* mem) const { CVodeFree(&mem); }
-};
 /// The sensitivity vectors, an array of `count` clones.
 struct VectorArray {
   N_Vector* vectors = nullptr;
@@ -60,11 +45,11 @@ struct Flow::Impl {
   const Model& model;
   FlowSettings settings;
   std::size_t n, columns;
-  std::unique_ptr<std::remove_pointer_t<SUNContext>, ContextDeleter> context;
-  std::unique_ptr<std::remove_pointer_t<N_Vector>, VectorDeleter> state;
-  std::unique_ptr<std::remove_pointer_t<SUNMatrix>, MatrixDeleter> matrix;
-  std::unique_ptr<std::remove_pointer_t<SUNLinearSolver>, LinearSolverDeleter> solver;
-  std::unique_ptr<void, CvodeDeleter> mem;
+  sundials::Context context;
+  sundials::Vector state;
+  sundials::Matrix matrix;
+  sundials::LinSolver solver;
+  sundials::CvodeMemory mem;
   VectorArray sens;
   std::vector<double> abstol_sens;
   Eigen::MatrixXd jac;                 ///< the sensitivities' J, formed once per call

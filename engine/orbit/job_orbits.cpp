@@ -113,6 +113,7 @@ void study_branches(const Study& study, const ModelInfo& info, const Plan& plan,
   parallel_for_index(static_cast<int>(count), count > 1, threads, 0, [&](int k, int thread) {
     const auto i = static_cast<std::size_t>(k);
     const ThresholdPoint& point = threshold.points[i];
+    if (stop_requested()) throw Interrupted("stopped during the branches of cycles");
     table.branches[i].axis_values = point.axis_values;
     Branch& branch = table.branches[i].branch;
     if (!point.found || !point.hopf) {
@@ -164,6 +165,7 @@ void study_branches(const Study& study, const ModelInfo& info, const Plan& plan,
       };
       branch = continue_branch(model_at, start, spec.start_amplitude, settings, b);
       for (const BranchPoint& on : branch.points) {
+        if (stop_requested()) throw Interrupted("stopped during a branch of cycles");
         const BranchModel bm = model_at(on.parameter);
         const std::vector<double> all =
             orbit_observables(*bm.model, info, on.orbit, settings.flow,

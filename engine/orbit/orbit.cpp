@@ -168,11 +168,9 @@ Shot Shooting::evaluate(const Eigen::VectorXd& z, bool with_matrix) {
   if (!with_matrix) return shot;
   const Eigen::MatrixXd dg = pull_back_derivative(symmetries_, s, end);
   shot.monodromy = (dg * phi).topRows(m_);
-  shot.matrix = Eigen::MatrixXd::Zero(equations(), unknowns());
-  for (Eigen::Index c = 0; c < invariants; ++c) {
-    shot.matrix.block(unknowns() + c, 0, 1, m_) =
-        invariants_[static_cast<std::size_t>(c)].gradient(x0).head(m_).transpose();
-  }
+  shot.matrix.resize(equations(), unknowns());
+  shot.matrix.bottomRows(equations() - m_) = conditions(z);
+  shot.matrix.topRightCorner(m_, k_ + 1).setZero();
   shot.matrix.topLeftCorner(m_, m_) = shot.monodromy - Eigen::MatrixXd::Identity(m_, m_);
   shot.matrix.block(0, m_, m_, 1) = (dg * rhs_at(model_, end)).head(m_);
   for (Eigen::Index j = 0; j < k_; ++j) {
@@ -183,10 +181,22 @@ Shot Shooting::evaluate(const Eigen::VectorXd& z, bool with_matrix) {
         ((pull_back(symmetries_, plus, end) - pull_back(symmetries_, minus, end)) /
          (2 * kSymmetryStep))
             .head(m_);
-    shot.matrix.block(m_ + 1 + j, 0, 1, m_) = tangents_[static_cast<std::size_t>(j)].transpose();
   }
-  shot.matrix.block(m_, 0, 1, m_) = reference_rhs_.transpose();
   return shot;
+}
+
+Eigen::MatrixXd Shooting::conditions(const Eigen::VectorXd& z) const {
+  Eigen::MatrixXd rows = Eigen::MatrixXd::Zero(equations() - m_, unknowns());
+  rows.block(0, 0, 1, m_) = reference_rhs_.transpose();
+  for (Eigen::Index j = 0; j < k_; ++j) {
+    rows.block(1 + j, 0, 1, m_) = tangents_[static_cast<std::size_t>(j)].transpose();
+  }
+  const Eigen::VectorXd x0 = start(z);
+  for (Eigen::Index c = 0; c < static_cast<Eigen::Index>(invariants_.size()); ++c) {
+    rows.block(1 + k_ + c, 0, 1, m_) =
+        invariants_[static_cast<std::size_t>(c)].gradient(x0).head(m_).transpose();
+  }
+  return rows;
 }
 
 Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> least_squares(

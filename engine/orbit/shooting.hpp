@@ -40,6 +40,9 @@ class Shooting {
   Eigen::VectorXd start(const Eigen::VectorXd& z) const;
   /// The system at z; throws IntegrationError when a shot fails.
   Shot evaluate(const Eigen::VectorXd& z, bool with_matrix);
+  /// The matrix's rows below the closing block (phase conditions, invariants) at z: exact and
+  /// without a shot, for a corrector that updates the closing block's rows by secants.
+  Eigen::MatrixXd conditions(const Eigen::VectorXd& z) const;
 
   /// Relative step of the monodromy by differences of the flow: the central difference's
   /// error balances truncation (h^2) and the integration's error (rtol / h).

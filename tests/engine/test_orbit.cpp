@@ -2,18 +2,21 @@
 // tests/engine/orbit_test_models.hpp (radius, period, nontrivial multiplier, stability of both
 // Bautin cycles), the monodromy by sensitivities against differences of the flow, a relative
 // periodic orbit (the drifting variant: speed R^2), the observables over the orbit's periodic
-// continuation, and failures as results (a seed at rest, a stable focus without a cycle).
+// continuation, failures as results (a seed at rest, a stable focus without a cycle), and a
+// stop request ending a branch.
 #include "branch.hpp"
 #include "hopf.hpp"
 #include "orbit.hpp"
 #include "error.hpp"
 #include "search.hpp"
+#include "stop.hpp"
 #include "study.hpp"
 #include "study_test_models.hpp"
 #include "orbit_test_models.hpp"
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -232,6 +235,40 @@ TEST(Branch, HopfBranchAmplitudeSquaredGrowsAtTheL1Slope) {
     EXPECT_NEAR(point.orbit.state.head(2).squaredNorm(), point.parameter, 1e-8);
     EXPECT_EQ(point.orbit.stability, Stability::stable);
   }
+}
+
+// A stop request (SIGTERM, SIGINT: stop.hpp) while a branch is followed ends it as
+// Interrupted within the corrector iteration it arrives in, not after the branch: the
+// request is made from inside the model's construction at the 12th point's corrector, and
+// at most the two models that iteration builds (its shot's and dF/dp's) follow it.
+TEST(Branch, AStopRequestEndsTheBranchAsInterruptedWithinOneIteration) {
+  const double w = 2.0;
+  const PolarNormalForm at_hopf(0.0, w, -1, 0, 0.0, false);
+  const Linearisation lin = *at_hopf.linearisation();
+  const LeadingMode mode = leading_mode(lin);
+  const HopfNormalForm form = hopf_normal_form(at_hopf, lin, mode.eigenvalue, mode.eigenvector);
+  const HopfStart start{0, mode.frequency, -1.0 / form.c1.real(), lin.rest_state, mode.eigenvector};
+  int built = 0, after_stop = 0;
+  const BranchModelAt model_at = [&](double mu) {
+    if (stop_requested()) ++after_stop;
+    if (++built == 60) request_stop(std::chrono::milliseconds(0));
+    return BranchModel{std::make_unique<PolarNormalForm>(mu, w, -1, 0, 0.0, false), {}, {}};
+  };
+  BranchSettings settings;
+  settings.lower = -0.1;
+  settings.upper = 0.5;
+  settings.step = 0.05;
+  settings.max_points = 80;
+  EXPECT_THROW(continue_branch(model_at, start, 0.1, OrbitSettings{}, settings), Interrupted);
+  const bool stopped = stop_requested();
+  clear_stop_request();
+  EXPECT_TRUE(stopped);
+  EXPECT_LE(after_stop, 2);
+  // without the request the same branch runs to its end, far beyond the 60th model
+  built = -1000000;
+  const Branch whole = continue_branch(model_at, start, 0.1, OrbitSettings{}, settings);
+  EXPECT_NE(whole.end.find("left"), std::string::npos) << whole.end;
+  EXPECT_GT(built + 1000000, 60);
 }
 
 /// The StudyError of parsing `orbit_block` as the orbit block of a toy study.

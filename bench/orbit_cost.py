@@ -1,0 +1,141 @@
+"""The hexagon's amplitude against kappa_a at Q = 2.6 two ways, side by side in one run of this
+script (issue 23, section 5: the continuation in at most a tenth of the transients' CPU):
+
+    transients    configs/hexagon_cycle.yaml at Q = 2.6 on its grid inside the branch's bounds
+                  (kappa_a = 20e-3 .. 40e-3, step 1e-3: 21 jobs of 15 s each), the amplitude
+                  read after the transient settles; no threshold, no records
+    continuation  configs/hexagon_orbit.yaml's branch alone (orbit.jobs false, no records): the
+                  threshold search, the branch from its Hopf point to kappa_a = 40e-3 with
+                  Floquet multipliers at every point, and the observables on every cycle; the
+                  study's sweep is one job (kappa_a = 30e-3), counted in its CPU
+
+Both are whole `oddsweep run` commands on one thread (CPU = user + system of the child). The
+accuracy of both is taken against a reference run (not timed): the orbit converged by shooting
+at each grid value (hexagon_orbit's orbit stage at every job), whose amplitude is exact to its
+shooting tolerance. The transients' error is their settled amplitude against it; the
+branch's is its amplitude interpolated to the grid value (cubic through the four nearest branch
+points in kappa_a; the branch has no fold here) against it. Grid values below the Hopf point
+(no cycle) are left out of both.
+
+    /usr/bin/python3 bench/orbit_cost.py [--build-dir build] [--json]
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+GRID = [round(0.020 + 0.001 * k, 3) for k in range(21)]
+
+
+def run(binary: Path, study: dict, folder: Path, name: str) -> tuple[float, float, Path]:
+    config, out = folder / f"{name}.yaml", folder / f"{name}.h5"
+    config.write_text(yaml.safe_dump(study, sort_keys=False))
+    start, before = time.perf_counter(), os.times()
+    done = subprocess.run([str(binary), "run", str(config), "-o", str(out), "--threads", "1"],
+                          capture_output=True, text=True)
+    wall, after = time.perf_counter() - start, os.times()
+    if done.returncode != 0:
+        sys.exit(f"{name}: oddsweep run failed ({done.returncode}):\n{done.stderr}")
+    cpu = (after.children_user - before.children_user +
+           after.children_system - before.children_system)
+    return cpu, wall, out
+
+
+def studies() -> tuple[dict, dict, dict]:
+    cycle = yaml.safe_load((ROOT / "configs/hexagon_cycle.yaml").read_text())
+    cycle["sweep"] = {"Q": [2.6], "kappa_a": GRID}
+    for key in ("record", "threshold"):
+        cycle.pop(key, None)
+    orbit = yaml.safe_load((ROOT / "configs/hexagon_orbit.yaml").read_text())
+    orbit.pop("record", None)
+    branch = json.loads(json.dumps(orbit))
+    branch["sweep"] = {"kappa_a": [0.030]}
+    branch["orbit"]["jobs"] = False
+    reference = json.loads(json.dumps(orbit))
+    reference["sweep"] = {"kappa_a": GRID}
+    del reference["orbit"]["continuation"]
+    del reference["threshold"]
+    return cycle, branch, reference
+
+
+def cubic(x: np.ndarray, y: np.ndarray, at: float) -> float:
+    """Lagrange's cubic through the four points of x (ascending) nearest to `at`."""
+    k = int(np.clip(np.searchsorted(x, at) - 2, 0, len(x) - 4))
+    xs, ys = x[k:k + 4], y[k:k + 4]
+    total = 0.0
+    for i in range(4):
+        weight = np.prod([(at - xs[j]) / (xs[i] - xs[j]) for j in range(4) if j != i])
+        total += weight * ys[i]
+    return float(total)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--build-dir", default="build")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    args = parser.parse_args()
+    binary = ROOT / args.build_dir / "oddsweep"
+    cycle, branch, reference = studies()
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        t_cpu, t_wall, t_out = run(binary, cycle, folder, "transients")
+        c_cpu, c_wall, c_out = run(binary, branch, folder, "continuation")
+        _, _, r_out = run(binary, reference, folder, "reference")
+        with h5py.File(t_out) as f:
+            transient = np.asarray(f["observables/amplitude"][...]).reshape(-1)
+        with h5py.File(r_out) as f:
+            converged = np.asarray(f["orbit/converged"][...]).reshape(-1).astype(bool)
+            exact = np.asarray(f["orbit/observable_amplitude"][...]).reshape(-1)
+        with h5py.File(c_out) as f:
+            p = np.asarray(f["orbit/branch/kappa_a"][0])
+            amplitude = np.asarray(f["orbit/branch/observable_amplitude"][0])
+            hopf = float(f["orbit/branch/hopf_kappa_a"][0])
+            points = int(np.isfinite(p).sum())
+    p, amplitude = p[:points], amplitude[:points]
+    if np.any(np.diff(p) <= 0):
+        sys.exit("the branch turns back in kappa_a: the interpolation in kappa_a does not apply")
+    rows = []
+    for k, kappa_a in enumerate(GRID):
+        if kappa_a <= hopf or not converged[k] or kappa_a > p[-1]:
+            continue
+        interpolated = cubic(p, amplitude, kappa_a)
+        rows.append({"kappa_a": kappa_a, "orbit": float(exact[k]),
+                     "transient_error": float(transient[k] - exact[k]),
+                     "branch_error": float(interpolated - exact[k])})
+    report = {
+        "transients": {"jobs": len(GRID), "cpu_s": t_cpu, "wall_s": t_wall},
+        "continuation": {"branch_points": points, "cpu_s": c_cpu, "wall_s": c_wall},
+        "cpu_ratio": c_cpu / t_cpu, "target_ratio": 0.1,
+        "max_abs_transient_error": max(abs(r["transient_error"]) for r in rows),
+        "max_abs_branch_error": max(abs(r["branch_error"]) for r in rows),
+        "grid": rows,
+    }
+    if args.json:
+        print(json.dumps(report, indent=1))
+        return
+    print(f"transients:   {len(GRID)} jobs, CPU {t_cpu:.2f} s (wall {t_wall:.2f} s)")
+    print(f"continuation: {points} branch points, CPU {c_cpu:.2f} s (wall {c_wall:.2f} s)")
+    verdict = "met" if report["cpu_ratio"] <= 0.1 else "missed"
+    print(f"CPU ratio continuation / transients: {report['cpu_ratio']:.2f} (target <= 0.1: "
+          f"{verdict})")
+    print("amplitude (rad) against the orbit converged at each grid value:")
+    print(f"{'kappa_a':>8} {'orbit':>12} {'transient - orbit':>18} {'branch - orbit':>15}")
+    for r in rows:
+        print(f"{r['kappa_a']:8.3f} {r['orbit']:12.8f} {r['transient_error']:18.2e} "
+              f"{r['branch_error']:15.2e}")
+    print(f"max |error|: transients {report['max_abs_transient_error']:.2e}, branch "
+          f"(interpolated) {report['max_abs_branch_error']:.2e}")
+
+
+if __name__ == "__main__":
+    main()
