@@ -90,9 +90,12 @@ def main() -> None:
         folder = Path(tmp)
         t_cpu, t_wall, t_out = run(binary, cycle, folder, "transients")
         c_cpu, c_wall, c_out = run(binary, branch, folder, "continuation")
+        if not args.json:
+            print(f"CPU: transients {t_cpu:.2f} s, continuation {c_cpu:.2f} s "
+                  f"(ratio {c_cpu / t_cpu:.2f}); now the reference orbits", flush=True)
         _, _, r_out = run(binary, reference, folder, "reference")
         with h5py.File(t_out) as f:
-            transient = np.asarray(f["observables/amplitude"][...]).reshape(-1)
+            transient = np.asarray(f["amplitude"][...]).reshape(-1)
         with h5py.File(r_out) as f:
             converged = np.asarray(f["orbit/converged"][...]).reshape(-1).astype(bool)
             exact = np.asarray(f["orbit/observable_amplitude"][...]).reshape(-1)

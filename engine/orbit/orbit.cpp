@@ -58,6 +58,14 @@ namespace {
 
 /// Halvings of a Newton step that does not reduce the residual before the solve gives up.
 constexpr int kMaxHalvings = 8;
+/// A step that leaves more than this fraction of the residual has the matrix formed again at
+/// its end: a shot with the monodromy costs tens of plain shots (branch.hpp), so slow linear
+/// convergence of Broyden's updates is still the cheaper way.
+constexpr double kStalled = 0.9;
+/// Secant updates at most before the matrix is formed again: near a bifurcation (a multiplier
+/// near 1) the updates contract slowly along its direction, and the integration's noise
+/// enters them.
+constexpr int kMaxUpdates = 8;
 /// Relative threshold of the least-squares solve: singular values below it times the largest
 /// are a family of cycles (a conserved quantity), not a direction to step along.
 constexpr double kRankThreshold = 1e-9;
@@ -319,13 +327,28 @@ Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSetti
     for (std::size_t j = 0; j < symmetries.size(); ++j) {
       z(m + 1 + static_cast<Eigen::Index>(j)) = j < seed.shifts.size() ? seed.shifts[j] : 0.0;
     }
+    // Broyden's method (orbit.hpp): the matrix formed at the seed, its closing rows updated
+    // along every step, formed again where a step stalls.
     Shot shot = shooting.evaluate(z, true);
+    Eigen::MatrixXd matrix = shot.matrix;
+    bool exact = true;   // the matrix is the one formed at z
+    int updates = 0;     // secant updates since it was formed
+    bool secant = true;  // plain shots and secant updates; false: every shot with the matrix
     double last_step = kInfinity;
     for (;;) {
       const double scale = 1 + z.head(m).lpNorm<Eigen::Infinity>();
       orbit.residual = shot.norm;
       if (shot.norm <= settings.tolerance * scale &&
           last_step <= std::sqrt(settings.tolerance) * scale) {
+        if (!exact) {
+          // One Newton step with the matrix formed here: quadratic, it takes the secant
+          // iterate's error (about the tolerance) to its square; the multipliers are then
+          // those of the orbit it lands on.
+          shot = shooting.evaluate(z, true);
+          z += newton_step(shot.matrix, shot.residual);
+          shot = shooting.evaluate(z, true);
+          orbit.residual = shot.norm;
+        }
         break;
       }
       if (orbit.iterations >= settings.max_iterations) {
@@ -336,31 +359,60 @@ Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSetti
         return orbit;
       }
       ++orbit.iterations;
-      const Eigen::VectorXd step = newton_step(shot.matrix, shot.residual);
+      const Eigen::VectorXd step = newton_step(matrix, shot.residual);
       double fraction = 1;
       Shot trial;
       Eigen::VectorXd next;
-      for (int halving = 0;; ++halving) {
+      bool reduced = false;
+      for (int halving = 0; halving <= kMaxHalvings; ++halving, fraction /= 2) {
         next = z + fraction * step;
-        bool ok = next(m) > 0;
-        if (ok) {
-          try {
-            trial = shooting.evaluate(next, true);
-          } catch (const IntegrationError&) {
-            ok = false;  // a step too far for the integrator: shorter
-          }
+        if (!(next(m) > 0)) continue;
+        try {
+          trial = shooting.evaluate(next, !secant);
+        } catch (const IntegrationError&) {
+          continue;  // a step too far for the integrator: shorter
         }
-        if (ok && (trial.norm < shot.norm || halving == kMaxHalvings)) break;
-        if (halving == kMaxHalvings) {
-          orbit.status = OrbitStatus::not_converged;
-          orbit.reason =
-              "the Newton step stalled (max |x(T) - x(0)| = " + std::to_string(shot.norm) + ")";
-          orbit.steps = shooting.steps();
-          return orbit;
+        // Newton takes its shortest step even without a decrease: at the integration's noise
+        // floor the residual no longer decreases, and the step then says converged
+        if (trial.norm < shot.norm || (!secant && halving == kMaxHalvings)) {
+          reduced = true;
+          break;
         }
-        fraction /= 2;
       }
-      last_step = (fraction * step).lpNorm<Eigen::Infinity>();
+      if (!reduced) {
+        if (secant) {
+          // no decrease along the secant direction, or the plain shots' noise floor (their
+          // steps are not those the sensitivities' error test sets): Newton from here on
+          secant = false;
+          if (!exact) shot = shooting.evaluate(z, true);
+          matrix = shot.matrix;
+          exact = true;
+          continue;
+        }
+        orbit.status = OrbitStatus::not_converged;
+        orbit.reason =
+            "the Newton step stalled (max |x(T) - x(0)| = " + std::to_string(shot.norm) + ")";
+        orbit.steps = shooting.steps();
+        return orbit;
+      }
+      const Eigen::VectorXd taken = fraction * step;
+      last_step = taken.lpNorm<Eigen::Infinity>();
+      if (!secant) {
+        matrix = trial.matrix;
+      } else if (trial.norm > kStalled * shot.norm || ++updates >= kMaxUpdates) {
+        updates = 0;
+        trial = shooting.evaluate(next, true);
+        matrix = trial.matrix;
+        exact = true;
+      } else {
+        if (shot.norm > settings.tolerance * scale) {
+          const Eigen::VectorXd change = (trial.residual - shot.residual).head(m);
+          matrix.topRows(m) +=
+              (change - matrix.topRows(m) * taken) * taken.transpose() / taken.squaredNorm();
+        }
+        matrix.bottomRows(matrix.rows() - m) = shooting.conditions(next);
+        exact = false;
+      }
       z = next;
       shot = std::move(trial);
     }

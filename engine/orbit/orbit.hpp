@@ -25,7 +25,11 @@
 // the cycles a family along it: its row H_c fixes the member (without it Newton's steps drift
 // along the family: the wheel found would spin). The system is then solved in least squares
 // (complete orthogonal decomposition, least norm where still rank deficient). Steps that do
-// not reduce |r| are halved.
+// not reduce |r| are halved. The matrix is formed (a shot with the sensitivities, tens of
+// plain shots' CPU) at the seed, again where a step leaves more than 0.9 of |r| or where the
+// halvings fail or after 8 updates, and at the converged iterate for one last Newton step
+// (quadratic) and at its end for the multipliers; in between, each plain shot updates the closing
+// rows by Broyden's rank-one secant (the rows below them are exact).
 //
 // Floquet multipliers: the eigenvalues of the monodromy matrix M = Dg(-s) Phi(T) (motion block).
 // The time shift gives one multiplier 1 (eigenvector f(x0)), each continuous symmetry and each
