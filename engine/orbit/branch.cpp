@@ -138,6 +138,8 @@ class Continuation {
                                    previous_step.transpose() / previous_step.squaredNorm();
           }
         }
+      } catch (const Interrupted&) {
+        throw;  // a stop request met while the model was built for dF/dp
       } catch (const Error& e) {
         why = e.what();
         return std::nullopt;
