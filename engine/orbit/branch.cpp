@@ -20,7 +20,7 @@ namespace {
 constexpr double kParameterStep = 1e-5;
 /// The corrector's step halvings before the branch ends there.
 constexpr int kMaxStepHalvings = 6;
-/// Corrector iterations (chord steps) at most for the next step to double.
+/// Corrector iterations (plain shots) at most for the next step to double.
 constexpr int kQuickCorrector = 6;
 /// A Broyden step that leaves more than this fraction of the residual forms the matrix again
 /// at the iterate: a plain shot costs about 1/50 of one with the monodromy (the hexagon's 24
