@@ -668,8 +668,7 @@ int write_run_results(const RunOptions& o, const std::string& output,
   RowsWritten written;
   std::string search_failure;
   try {
-    ResultWriter writer(output, study, model, plan);
-    if (shard.count > 1) writer.write_shard(shard.index, shard.count);
+    ResultWriter writer(output, study, model, plan, shard);
     written = write_rows(
         writer, plan,
         [&](const std::function<void(JobResult &&)>& consume) {
@@ -841,42 +840,6 @@ std::string stored_calibration(const std::vector<std::string>& files, Study& stu
   return files.front();
 }
 
-/// A complete results file built from the rows of other files (shards, a results file searched
-/// again): write (`write` puts the rows in), search, the calibration copied from
-/// `calibration_source` (never refitted), commit. The /refined group is copied from
-/// `refined_source`; without one (a merge of shards, which ran the grid only) a refining study's
-/// says it did not run. Returns why the threshold was not found in `search_failure`.
-RowsWritten rebuild_results_file(const std::string& output, const Study& study,
-                                 const ModelInfo& model, const Plan& plan,
-                                 const std::function<RowsWritten(ResultWriter&)>& write,
-                                 const std::string& calibration_source,
-                                 const std::string& refined_source, int threads, bool quiet,
-                                 const RunProvenance& provenance, std::string& search_failure) {
-  ResultWriter writer(output, study, model, plan);
-  const RowsWritten written = write(writer);
-  if (!refined_source.empty()) {
-    writer.copy_refined(refined_source);
-  } else if (study.refine) {
-    write_refined_table(writer, study, plan, nullptr, {},
-                        "not run: merged from shards, which run the grid only (`oddsweep run "
-                        "STUDY --reuse THIS.h5` runs the refinement)");
-    if (!quiet) {
-      std::fprintf(stderr,
-                   "oddsweep: refine: the shards ran the grid only; `oddsweep run "
-                   "STUDY --reuse %s` runs the refinement\n",
-                   output.c_str());
-    }
-  }
-  ThresholdResult searched;
-  search_failure = search_stage(writer, study, model, plan, Shard{}, threads, quiet, &searched);
-  sensitivity_stage(writer, study, model, plan, Shard{}, written,
-                    study.threshold ? &searched : nullptr, quiet);
-  orbit_stage(writer, study, model, plan, Shard{}, threads, quiet);
-  if (!calibration_source.empty()) writer.copy_calibration(calibration_source);
-  commit_results(writer, output, study, provenance, quiet);
-  return written;
-}
-
 /// A rebuild (merge, search) that a stop request ended: its output is as it was, the partial
 /// file gone with the writer; nothing is kept, so the way on is the same command again.
 int rebuild_interrupted(const std::string& output, const std::string& command_line) {
@@ -885,6 +848,55 @@ int rebuild_interrupted(const std::string& output, const std::string& command_li
                "it was): run `%s` again\n",
                output.c_str(), command_line.c_str());
   return exit_resumable;
+}
+
+/// A complete results file built from the rows of other files (shards, a results file searched
+/// again): write (`write` puts the rows in), search, the calibration copied from
+/// `calibration_source` (never refitted), commit. The /refined group is copied from
+/// `refined_source`; without one (a merge of shards, which ran the grid only) a refining study's
+/// says it did not run. Returns the command's exit code: exit_resumable where a stop request
+/// ended it (nothing written), exit_search_failed where the threshold was not found (said
+/// why), else exit_ok, or exit_jobs_failed where `failed_rows_fail` (a merge: the rows are
+/// new to this file) and some rows are of failed jobs.
+int rebuild_results_file(const std::string& output, const Study& study, const ModelInfo& model,
+                         const Plan& plan, const std::function<RowsWritten(ResultWriter&)>& write,
+                         const std::string& calibration_source, const std::string& refined_source,
+                         int threads, bool quiet, const RunProvenance& provenance,
+                         const std::string& command_line, bool failed_rows_fail) {
+  RowsWritten written;
+  std::string search_failure;
+  try {
+    ResultWriter writer(output, study, model, plan);
+    written = write(writer);
+    if (!refined_source.empty()) {
+      writer.copy_refined(refined_source);
+    } else if (study.refine) {
+      write_refined_table(writer, study, plan, nullptr, {},
+                          "not run: merged from shards, which run the grid only (`oddsweep run "
+                          "STUDY --reuse THIS.h5` runs the refinement)");
+      if (!quiet) {
+        std::fprintf(stderr,
+                     "oddsweep: refine: the shards ran the grid only; `oddsweep run "
+                     "STUDY --reuse %s` runs the refinement\n",
+                     output.c_str());
+      }
+    }
+    ThresholdResult searched;
+    search_failure = search_stage(writer, study, model, plan, Shard{}, threads, quiet, &searched);
+    sensitivity_stage(writer, study, model, plan, Shard{}, written,
+                      study.threshold ? &searched : nullptr, quiet);
+    orbit_stage(writer, study, model, plan, Shard{}, threads, quiet);
+    if (!calibration_source.empty()) writer.copy_calibration(calibration_source);
+    commit_results(writer, output, study, provenance, quiet);
+  } catch (const Error&) {
+    if (stop_requested()) return rebuild_interrupted(output, command_line);
+    throw;
+  }
+  if (!search_failure.empty()) {
+    std::fprintf(stderr, "oddsweep: %s\n", search_failure.c_str());
+    return exit_search_failed;
+  }
+  return failed_rows_fail && written.failed > 0 ? exit_jobs_failed : exit_ok;
 }
 
 /// Bytes one row takes in a merge's block: the JobResult, its observables' allocation (with
@@ -1042,20 +1054,8 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
   const auto write = [&](ResultWriter& writer) {
     return merge_blocks(writer, holder, study, model, plan, memory_budget, quiet);
   };
-  std::string search_failure;
-  RowsWritten written;
-  try {
-    written = rebuild_results_file(output, study, model, plan, write, calibration_source, {},
-                                   threads, quiet, provenance, search_failure);
-  } catch (const Error&) {
-    if (stop_requested()) return rebuild_interrupted(output, command_line);
-    throw;
-  }
-  if (!search_failure.empty()) {
-    std::fprintf(stderr, "oddsweep: %s\n", search_failure.c_str());
-    return exit_search_failed;
-  }
-  return written.failed == 0 ? exit_ok : exit_jobs_failed;
+  return rebuild_results_file(output, study, model, plan, write, calibration_source, {}, threads,
+                              quiet, provenance, command_line, true);
 }
 
 int search_results(const std::string& results, const std::string& study_path,
@@ -1094,28 +1094,16 @@ int search_results(const std::string& results, const std::string& study_path,
   const OutputLock lock(output);
   RunProvenance provenance = start_provenance(threads, 1, command_line);
   provenance.history = "threshold searched again over the jobs of " + results;
-  std::string search_failure;
-  try {
-    rebuild_results_file(
-        output, study, model, plan,
-        [&](ResultWriter& writer) {
-          return write_rows(
-              writer, plan,
-              [&](const std::function<void(JobResult &&)>& consume) {
-                read_results(results, study, model, consume);
-              },
-              quiet);
+  const auto write = [&](ResultWriter& writer) {
+    return write_rows(
+        writer, plan,
+        [&](const std::function<void(JobResult &&)>& consume) {
+          read_results(results, study, model, consume);
         },
-        calibration_source, results, threads, quiet, provenance, search_failure);
-  } catch (const Error&) {
-    if (stop_requested()) return rebuild_interrupted(output, command_line);
-    throw;
-  }
-  if (!search_failure.empty()) {
-    std::fprintf(stderr, "oddsweep: %s\n", search_failure.c_str());
-    return exit_search_failed;
-  }
-  return exit_ok;
+        quiet);
+  };
+  return rebuild_results_file(output, study, model, plan, write, calibration_source, results,
+                              threads, quiet, provenance, command_line, false);
 }
 
 }  // namespace oddsweep

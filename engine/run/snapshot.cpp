@@ -87,8 +87,8 @@ int snapshot_results(const std::string& output, const std::string& snapshot, boo
                      "observables)");
   }
 
-  ResultWriter writer(snapshot, study, model, plan);
-  if (header.shard_count > 1) writer.write_shard(header.shard_index, header.shard_count);
+  const Shard shard{header.shard_index, header.shard_count};
+  ResultWriter writer(snapshot, study, model, plan, shard);
   constexpr std::size_t kBatchRows = 1024;
   std::vector<JobResult> batch;
   batch.reserve(std::min(kBatchRows, latest.size()));
@@ -108,9 +108,7 @@ int snapshot_results(const std::string& output, const std::string& snapshot, boo
   }
   writer.write(batch);
 
-  // This journal's share of the jobs: job i belongs to shard i mod count.
-  const std::uint64_t share = plan.job_count() / header.shard_count +
-                              (header.shard_index < plan.job_count() % header.shard_count ? 1 : 0);
+  const std::uint64_t share = shard.size(plan.job_count());  // this journal's share of the jobs
   // The host and user are the snapshot's (who made this file, where); started is the run's.
   RunProvenance provenance = start_provenance(1, 1, command_line);
   provenance.started = iso_utc(static_cast<std::time_t>(header.started));

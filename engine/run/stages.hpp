@@ -33,16 +33,6 @@ struct Study;
 /// search starts), before_rename, after_rename.
 void fault_point(const char* point, std::uint64_t count = 0);
 
-/// Which share of the jobs this process runs: job i belongs to shard i mod count.
-struct Shard {
-  std::uint32_t index = 0;
-  std::uint32_t count = 1;
-  bool selects(std::uint64_t job) const { return job % count == index; }
-  std::uint64_t size(std::uint64_t jobs) const {
-    return jobs / count + (index < jobs % count ? 1 : 0);
-  }
-};
-
 /// The study text the journal's run started from, next to the journal: a resume with a
 /// changed study then says what changed, and `status` what the jobs are.
 std::string journal_study_path(const std::string& journal_path);

@@ -74,6 +74,32 @@ void read_series(const Hdf5Calls& h5, hid_t root, const ModelInfo& model, JobRes
   }
 }
 
+/// Refuses a shard whose `job` scale does not name the jobs of its rows first..end-1
+/// (shard_index + row * shard_count): what a reader of the shard with h5py or xarray sees.
+void check_shard_jobs(const Hdf5Calls& h5, hid_t root, const Shard& shard, hsize_t rows,
+                      hsize_t first, hsize_t end) {
+  const BlockReader reader(h5, root, "job");
+  if (reader.size() != rows) {
+    damaged(h5, "dataset 'job' holds " + std::to_string(reader.size()) + " values for the " +
+                    std::to_string(rows) + " rows of shard " + std::to_string(shard.index) + "/" +
+                    std::to_string(shard.count));
+  }
+  std::vector<std::int64_t> jobs;
+  for (hsize_t block = first, n = 0; block < end; block += n) {
+    n = reader.block_end(block, end) - block;
+    jobs.resize(n);
+    reader.read(H5T_NATIVE_INT64, block, n, jobs.data());
+    for (hsize_t k = 0; k < n; ++k) {
+      if (jobs[k] != static_cast<std::int64_t>(shard.job(block + k))) {
+        damaged(h5, "row " + std::to_string(block + k) + " of shard " +
+                        std::to_string(shard.index) + "/" + std::to_string(shard.count) +
+                        " says job " + std::to_string(jobs[k]) + ", not job " +
+                        std::to_string(shard.job(block + k)));
+      }
+    }
+  }
+}
+
 }  // namespace
 
 ResultsHeader read_results_header(const std::string& path) {
@@ -87,18 +113,9 @@ ResultsHeader read_results_header(const std::string& path) {
   const auto job_count = read_number_attribute<std::int64_t>(results.h5, root, "job_count");
   if (job_count < 0) damaged(results.h5, "job_count is " + std::to_string(job_count));
   header.job_count = static_cast<std::uint64_t>(job_count);
-  if (has_attribute(root, "shard_index") || has_attribute(root, "shard_count")) {
-    const auto index = read_number_attribute<std::int64_t>(results.h5, root, "shard_index");
-    const auto count = read_number_attribute<std::int64_t>(results.h5, root, "shard_count");
-    // A shard i of n has 0 <= i < n (`run --shard` refuses anything else).
-    if (count < 1 || count > std::numeric_limits<std::int32_t>::max() || index < 0 ||
-        index >= count) {
-      damaged(results.h5, "shard_index " + std::to_string(index) + " of shard_count " +
-                              std::to_string(count) + " is not a shard (0 <= index < count)");
-    }
-    header.shard_index = static_cast<std::uint32_t>(index);
-    header.shard_count = static_cast<std::uint32_t>(count);
-  }
+  const Shard shard = stored_shard(results.h5, root);
+  header.shard_index = shard.index;
+  header.shard_count = shard.count;
   if (H5Lexists(root, "provenance", H5P_DEFAULT) > 0) {
     const Group provenance{
         results.h5.id(H5Gopen2(root, "provenance", H5P_DEFAULT), "open /provenance")};
@@ -257,9 +274,14 @@ void read_results(const std::string& path, const Study& study, const ModelInfo& 
                   " are not a range of the sweep's " + std::to_string(job_count),
               "this is a bug in the caller");
   }
+  // A shard's rows are its own jobs (store.hpp): those of [begin, end) are consecutive rows.
+  const Shard shard = stored_shard(h5, root);
+  const hsize_t rows = shard.size(job_count);
+  const hsize_t first = shard.row_from(begin), last = shard.row_from(end);
+  if (shard.count > 1) check_shard_jobs(h5, root, shard, rows, first, last);
   read_rows(
-      h5, root, job_count, begin, end, study, model, root,
-      [](hsize_t k) { return std::uint64_t{k}; }, [&](hsize_t k) { return plan.axis_values(k); },
+      h5, root, rows, first, last, study, model, root, [&](hsize_t k) { return shard.job(k); },
+      [&](hsize_t k) { return plan.axis_values(shard.job(k)); },
       [&](JobResult&& row, hsize_t) { on_row(std::move(row)); });
 }
 

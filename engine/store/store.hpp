@@ -49,6 +49,21 @@
 //                         study_text_sha256 (of the study file's text; study_sha256 at the
 //                         root is the study's identity, engine/study/identity.hpp)
 //
+// A shard i of n (`run --shard i/n`) has the same root attributes, plus shard_index and
+// shard_count, and holds only its own rows, the study's jobs i, i + n, i + 2n, ... (Shard):
+//   /job                  int64, one per row, the job it holds (i + row n), the one dimension
+//                         scale; checked by every reader of the shard's rows
+//   /<axis>               float64 along `job`: each axis's value at the row's job, named in the
+//                         CF attribute `coordinates` of every per-job dataset
+//   /<derived>, /<observable>, /status, /message, /solver_steps, /rtol, /atol, /max_steps,
+//   /row_checksum         as above, one value per row, along `job`
+//   /series/job_<index>   the recorded jobs among its own, by their index in the study
+//   /refined, /calibration, /provenance  as above (no /threshold, /orbit, /sensitivity, and no
+//                         `sample` dimension: the merge computes those over every job)
+// Its per-job datasets are chunked by shard_chunk_elements (detail/hdf5_file.hpp): a chunk
+// holds its rows of 2^15 of the study's jobs, at most 4096 rows, so that `merge`, which reads
+// each shard's rows of one block of jobs at a time, decompresses every chunk about once.
+//
 // Every per-job dataset has the dimension scales attached, is chunked along the job order
 // (up to 4096 jobs a chunk), shuffled and deflated: unwritten jobs cost no space. Things that
 // change every run live only in /provenance, and no object records a modification time, so
@@ -80,6 +95,26 @@ class Plan;
 struct ThresholdResult;
 struct OrbitTable;
 struct CalibrationResult;
+
+/// Which share of a study's grid a process runs and a file holds: job i belongs to shard
+/// i mod count, so shard `index` holds the jobs index, index + count, index + 2 count, ...
+/// (its rows 0, 1, 2, ...). 0 of 1: the whole grid.
+struct Shard {
+  std::uint32_t index = 0;
+  std::uint32_t count = 1;
+  bool selects(std::uint64_t job) const { return job % count == index; }
+  /// The shard's share of `jobs` jobs: its row count.
+  std::uint64_t size(std::uint64_t jobs) const {
+    return jobs / count + (index < jobs % count ? 1 : 0);
+  }
+  /// The job of the shard's row `row`.
+  std::uint64_t job(std::uint64_t row) const { return index + row * count; }
+  /// The shard's first row whose job is `job` or later: its rows of the jobs [a, b) are
+  /// row_from(a) .. row_from(b) - 1.
+  std::uint64_t row_from(std::uint64_t job) const {
+    return job <= index ? 0 : (job - index + count - 1) / count;
+  }
+};
 
 /// Things that change every run, kept apart from the results.
 struct RunProvenance {
@@ -120,15 +155,18 @@ struct SensitivityOutput {
 
 class ResultWriter {
  public:
-  /// Creates `path`.partial with the full layout (every observable NaN, status not_run).
-  /// Throws StoreError naming the file when it cannot be created.
+  /// Creates `path`.partial with the full layout (every observable NaN, status not_run), or
+  /// for a shard of several (`shard`.count > 1) the shard's layout: its own rows only, along
+  /// `job` (see the layout above). Throws StoreError naming the file when it cannot be
+  /// created.
   ResultWriter(const std::string& path, const Study& study, const ModelInfo& model,
-               const Plan& plan);
+               const Plan& plan, const Shard& shard = {});
   ~ResultWriter();  ///< removes the partial file if commit() was not reached
   ResultWriter(const ResultWriter&) = delete;
   ResultWriter& operator=(const ResultWriter&) = delete;
 
-  /// Writes a batch of results (any indices, any order; a job written again is replaced):
+  /// Writes a batch of results (any indices, any order, a shard's own jobs only; a job
+  /// written again is replaced):
   /// one write per dataset per batch, so memory is bounded by the batch; a batch of whole
   /// chunks of consecutive jobs (what `merge` writes) writes each of them once. A journal of
   /// JobResults replayed through write() rebuilds the same file. Throws StoreError for an index
@@ -201,9 +239,6 @@ class ResultWriter {
   void write_sensitivity(const std::vector<SensitivityOutput>& outputs, const Study& study);
   /// The /provenance group (replaced when written again).
   void write_provenance(const RunProvenance& provenance);
-  /// Marks the file as shard `index` of `count` (root attributes shard_index, shard_count):
-  /// `oddsweep merge` checks them. Complete files have no such attributes.
-  void write_shard(std::uint32_t index, std::uint32_t count);
   /// Closes, fsyncs and renames the partial file to `path`.
   void commit();
 

@@ -221,9 +221,10 @@ void summarize_threshold(const Hdf5Calls& h5, hid_t file, std::ostream& out) {
 }
 
 /// Adds the message of each failed job (status neither ok nor not_run, as `run` counts them)
-/// of a table of jobs to `failed`: the grid's at the root (row i is job i), or /refined's (its
+/// of a table of jobs to `failed`: the grid's at the root (row i is job i), or a shard's or
+/// /refined's (its
 /// `job` dataset names each row's job). Reads one chunk at a time, keeping the failed rows only.
-void collect_failures(const Hdf5Calls& h5, hid_t parent, bool refined,
+void collect_failures(const Hdf5Calls& h5, hid_t parent, bool rows_named,
                       std::unordered_map<std::uint64_t, std::string>& failed) {
   std::vector<std::uint64_t> rows;
   std::uint64_t row = 0;
@@ -238,7 +239,7 @@ void collect_failures(const Hdf5Calls& h5, hid_t parent, bool refined,
                                  }
                                });
   std::vector<std::uint64_t> jobs = rows;
-  if (refined) {
+  if (rows_named) {
     row = 0;
     std::size_t next = 0;
     for_each_block<std::int64_t>(h5, parent, "job", H5T_NATIVE_INT64,
@@ -329,6 +330,11 @@ std::string summarize_results_json(const std::string& path) {
   std::uint64_t jobs = 0;
   const auto counts = status_counts(h5, root, jobs);
   json.key("jobs").value(jobs);
+  const Shard shard = stored_shard(h5, root);
+  if (shard.count > 1) {
+    json.key("shard").begin_object().key("index").value(std::uint64_t{shard.index});
+    json.key("count").value(std::uint64_t{shard.count}).end_object();
+  }
   json.key("combine").value(text("combine"));
   json.key("axes").begin_array();
   for (const auto& axis : split_words(text("axes"))) {
@@ -351,7 +357,7 @@ std::string summarize_results_json(const std::string& path) {
   for (const auto& [name, n] : counts) json.key(name).value(n);
   json.end_object();
   std::unordered_map<std::uint64_t, std::string> failed;
-  collect_failures(h5, root, false, failed);
+  collect_failures(h5, root, shard.count > 1, failed);
   if (H5Lexists(root, "refined", H5P_DEFAULT) > 0) {
     const Group refined{h5.id(H5Gopen2(root, "refined", H5P_DEFAULT), "open /refined")};
     const hid_t g = refined.get();
@@ -447,6 +453,12 @@ std::string summarize_results(const std::string& path) {
   std::uint64_t jobs = 0;
   const auto status = status_counts(h5, root, jobs);
   out << "jobs:        " << jobs << " (" << text("combine") << " of " << axes.size() << " axes)\n";
+  const Shard shard = stored_shard(h5, root);
+  if (shard.count > 1) {
+    out << "shard:       " << shard.index << "/" << shard.count << ": the study's jobs "
+        << shard.index << " + k x " << shard.count << ", " << jobs << " of "
+        << read_number_attribute<std::int64_t>(h5, root, "job_count") << "\n";
+  }
   if (has_attribute(root, "sample_inputs")) {  // a sampling study: its design (sample.hpp)
     out << "sample:      " << text("sample_method") << ", " << text("sample_design") << ", size "
         << read_number_attribute<std::int64_t>(h5, root, "sample_size") << ", seed "
@@ -461,8 +473,9 @@ std::string summarize_results(const std::string& path) {
   if (!axes.empty()) out << "axes:\n";
   for (const auto& axis : axes) {
     const Range range = value_range(h5, root, axis);
-    out << "  " << axis << ": " << range.count << " values in [" << summary_number(range.min)
-        << ", " << summary_number(range.max) << "] " << dataset_units(h5, root, axis) << "\n";
+    out << "  " << axis << ": " << range.count << (shard.count > 1 ? " rows" : " values") << " in ["
+        << summary_number(range.min) << ", " << summary_number(range.max) << "] "
+        << dataset_units(h5, root, axis) << "\n";
   }
   out << "observables:\n";
   for (const auto& name : split_words(text("observables"))) {
@@ -481,7 +494,7 @@ std::string summarize_results(const std::string& path) {
   out << "\n";
 
   std::unordered_map<std::uint64_t, std::string> failed;
-  collect_failures(h5, root, false, failed);
+  collect_failures(h5, root, shard.count > 1, failed);
   if (H5Lexists(root, "refined", H5P_DEFAULT) > 0) {
     summarize_refined(h5, root, jobs, out);
     const Group refined{h5.id(H5Gopen2(root, "refined", H5P_DEFAULT), "open /refined")};

@@ -124,7 +124,7 @@ void write_study_attributes(const Hdf5Calls& h5, hid_t root, const Study& study,
 }  // namespace
 
 ResultWriter::Impl::Impl(const std::string& out, const Study& study, const ModelInfo& model,
-                         const Plan& plan)
+                         const Plan& plan, const Shard& shard_of)
     : path(out),
       job_points(plan),
       partial(out + ".partial"),
@@ -134,13 +134,19 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
       resolver(study, model),
       axes(plan.axes()),
       job_count(plan.grid_job_count()),
+      shard(shard_of),
       observable_count(study.observables.size()) {
-  for (std::size_t n : plan.shape()) shape.push_back(n);
+  if (shard.count > 1) {
+    shape.push_back(shard.size(job_count));
+    chunk_elements = shard_chunk_elements(shard.count);
+  } else {
+    for (std::size_t n : plan.shape()) shape.push_back(n);
+  }
   for (const auto& spec : model.parameters) parameter_names.push_back(spec.name);
   for (const auto& d : study.derived) {
     derived.push_back(static_cast<std::size_t>(model.parameter_index(d.name)));
   }
-  if (element_count(shape) != job_count) {
+  if (shard.count == 1 && element_count(shape) != job_count) {
     h5.reject("the plan's shape does not hold its " + std::to_string(job_count) + " jobs",
               "this is a bug in the plan");
   }
@@ -157,8 +163,10 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
 
   // Coordinates: the dimension scales every per-job dataset is attached to.
   std::vector<Dataset> scales;
-  std::string coordinates;  // zip sweeps: the axes along `job`; a sample's drawn inputs
-  if (plan.combine() == Combine::product && !plan.axes().empty()) {
+  std::string coordinates;  // zip sweeps, shards: the axes along `job`; a sample's inputs
+  if (shard.count > 1) {
+    write_shard_coordinates(plan, scales, coordinates);
+  } else if (plan.combine() == Combine::product && !plan.axes().empty()) {
     for (const auto& axis : plan.axes()) {
       scales.push_back(create_scale(h5, root, axis.name, axis.values, false));
       describe(h5, scales.back().get(), symbol_description(descriptions, axis.name));
@@ -175,12 +183,12 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
     }
     coordinates = axis_names(plan.axes());
   }
-  if (plan.sample()) write_sample_coordinates(study, plan, scales, coordinates);
+  if (plan.sample() && shard.count == 1) write_sample_coordinates(study, plan, scales, coordinates);
   // Derived parameters vary by job: coordinates over the same dimensions (CF `coordinates`).
   for (const auto& d : study.derived) coordinates += (coordinates.empty() ? "" : " ") + d.name;
   const auto create_per_job = [&](const std::string& name, hid_t type, Fill fill,
                                   const Description& description) {
-    Dataset dataset = create_dataset(h5, root, name, type, shape, true, fill);
+    Dataset dataset = create_dataset(h5, root, name, type, shape, true, fill, chunk_elements);
     describe(h5, dataset.get(), description);
     if (!coordinates.empty()) attribute_text(h5, dataset.get(), "coordinates", coordinates);
     for (std::size_t d = 0; d < scales.size(); ++d) {
@@ -193,8 +201,8 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   // A derived parameter is written with its job's row, as the observables are: an unwritten
   // job costs no space (NaN, the fill value, until it runs).
   for (const auto& d : study.derived) {
-    Dataset dataset =
-        create_dataset(h5, root, d.name, H5T_IEEE_F64LE, shape, true, {H5T_NATIVE_DOUBLE, &nan});
+    Dataset dataset = create_dataset(h5, root, d.name, H5T_IEEE_F64LE, shape, true,
+                                     {H5T_NATIVE_DOUBLE, &nan}, chunk_elements);
     Description description = symbol_description(descriptions, d.name);
     description.description += " (derived: " + d.name + " = " + d.expression + ")";
     describe(h5, dataset.get(), description);
@@ -271,6 +279,42 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   }
 }
 
+void ResultWriter::Impl::write_shard_coordinates(const Plan& plan, std::vector<Dataset>& scales,
+                                                 std::string& coordinates) {
+  const hid_t root = file.get();
+  attribute_number<std::int64_t>(h5, root, "shard_index", shard.index);
+  attribute_number<std::int64_t>(h5, root, "shard_count", shard.count);
+  const hsize_t rows = shape.front();
+  scales.push_back(
+      create_index_scale(h5, root, "job", rows, shard.index, shard.count, chunk_elements));
+  describe(h5, scales.front().get(),
+           {"1", "job index in the study",
+            "the study's job in this row of the shard: shard_index + row * shard_count"});
+  std::vector<Dataset> values;
+  for (const auto& axis : plan.axes()) {
+    values.push_back(
+        create_dataset(h5, root, axis.name, H5T_IEEE_F64LE, shape, true, {}, chunk_elements));
+    describe(h5, values.back().get(), symbol_description(descriptions, axis.name));
+    attach(h5, values.back(), scales.front(), 0, axis.name);
+  }
+  std::vector<std::vector<double>> block(values.size());
+  for (hsize_t first = 0; first < rows; first += kChunkElements) {
+    const hsize_t n = std::min(kChunkElements, rows - first);
+    for (auto& b : block) b.resize(n);
+    for (hsize_t k = 0; k < n; ++k) {
+      const std::vector<double> point = plan.axis_values(shard.job(first + k));
+      for (std::size_t a = 0; a < block.size(); ++a) block[a][k] = point[a];
+    }
+    const Selection selection = select_row_major_range(h5, shape, first, n);
+    for (std::size_t a = 0; a < values.size(); ++a) {
+      h5.ok(H5Dwrite(values[a].get(), H5T_NATIVE_DOUBLE, selection.memory.get(),
+                     selection.file.get(), H5P_DEFAULT, block[a].data()),
+            "write dataset '" + plan.axes()[a].name + "'");
+    }
+  }
+  coordinates = axis_names(plan.axes());
+}
+
 std::vector<double> ResultWriter::Impl::parameters_at(std::span<const double> point) {
   try {
     return resolver.resolve(point);
@@ -317,6 +361,11 @@ void ResultWriter::Impl::check(const JobResult& r) const {
     h5.reject(job + " is outside the sweep of " + std::to_string(job_count) + " jobs",
               "this is a bug in the scheduler");
   }
+  if (!shard.selects(r.index)) {
+    h5.reject(job + " is not one of shard " + std::to_string(shard.index) + "/" +
+                  std::to_string(shard.count) + "'s",
+              "this is a bug in the scheduler");
+  }
   if (r.observables.size() != observable_count) {
     h5.reject(job + " has " + std::to_string(r.observables.size()) +
                   " observables, the study stores " + std::to_string(observable_count),
@@ -358,10 +407,10 @@ void ResultWriter::Impl::write_rows(std::span<const JobResult> results,
                                     std::span<const std::size_t> rows) {
   const hsize_t count = rows.size();
   std::vector<hsize_t> indices(count);
-  for (std::size_t i = 0; i < count; ++i) indices[i] = results[rows[i]].index;
+  for (std::size_t i = 0; i < count; ++i) indices[i] = position(results[rows[i]].index);
   const std::string jobs = std::to_string(count) + " jobs from job " +
-                           std::to_string(indices.front()) + " to " +
-                           std::to_string(indices.back());
+                           std::to_string(results[rows.front()].index) + " to " +
+                           std::to_string(results[rows.back()].index);
   const Selection selection = select_row_major_elements(h5, shape, indices);
   const auto put = [&](const Dataset& dataset, hid_t type, const void* data, const char* name) {
     h5.ok(H5Dwrite(dataset.get(), type, selection.memory.get(), selection.file.get(), H5P_DEFAULT,
@@ -597,9 +646,9 @@ void ResultWriter::Impl::commit() {
 }
 
 ResultWriter::ResultWriter(const std::string& path, const Study& study, const ModelInfo& model,
-                           const Plan& plan) {
+                           const Plan& plan, const Shard& shard) {
   QuietHdf5 quiet;
-  impl_ = std::make_unique<Impl>(path, study, model, plan);
+  impl_ = std::make_unique<Impl>(path, study, model, plan, shard);
 }
 
 ResultWriter::~ResultWriter() {
@@ -636,13 +685,6 @@ void ResultWriter::write_provenance(const RunProvenance& provenance) {
 void ResultWriter::commit() {
   QuietHdf5 quiet;
   impl_->commit();
-}
-
-void ResultWriter::write_shard(std::uint32_t index, std::uint32_t count) {
-  QuietHdf5 quiet;
-  impl_->check_open("mark a shard");
-  attribute_number<std::int64_t>(impl_->h5, impl_->file.get(), "shard_index", index);
-  attribute_number<std::int64_t>(impl_->h5, impl_->file.get(), "shard_count", count);
 }
 
 }  // namespace oddsweep

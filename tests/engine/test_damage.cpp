@@ -177,15 +177,21 @@ void lengthen_time(const std::string& file, const std::string& group) {
   H5Fclose(f);
 }
 
-/// Replaces `name` (48 doubles, one per job) by a chunked dataset of one chunk written raw
-/// (H5Dwrite_chunk), `bytes` long, with `filters` in its pipeline and `skipped` as the chunk's
-/// filter mask: the storage HDF5 1.10.8 reads past its own buffer when it trusts it.
+/// Replaces `name` (a 1-D per-job dataset of doubles) by a chunked dataset of as many in one
+/// chunk written raw (H5Dwrite_chunk), `bytes` long, with `filters` in its pipeline and
+/// `skipped` as the chunk's filter mask: the storage HDF5 1.10.8 reads past its own buffer
+/// when it trusts it.
 void rewrite_as_raw_chunk(const std::string& file, const std::string& name, bool filters,
                           unsigned skipped, std::size_t bytes) {
   const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   ASSERT_GE(f, 0);
+  const hid_t old = H5Dopen2(f, name.c_str(), H5P_DEFAULT);
+  const hid_t old_space = H5Dget_space(old);
+  hsize_t n = 0;
+  H5Sget_simple_extent_dims(old_space, &n, nullptr);
+  H5Sclose(old_space);
+  H5Dclose(old);
   H5Ldelete(f, name.c_str(), H5P_DEFAULT);
-  const hsize_t n = 48;
   const hid_t space = H5Screate_simple(1, &n, nullptr);
   const hid_t create = H5Pcreate(H5P_DATASET_CREATE);
   H5Pset_chunk(create, 1, &n);
@@ -307,13 +313,13 @@ TEST_F(Damage, SeriesNotShapedAsTheirSeriesAreRefused) {
             std::string::npos);
 }
 
-// A status of -7 was copied into the merged file.
+// A status of -7 was copied into the merged file. (Row 2 of shard 0/2 is job 4.)
 TEST_F(Damage, UnknownStatusCodesAreRefused) {
   const std::string bad = copy_of("shard0.h5", "status.h5");
   set_element<std::int32_t>(bad, "status", 2, -7, H5T_NATIVE_INT32);
   std::string log;
   EXPECT_EQ(merge(bad, path("shard1.h5"), &log), kIoError) << log;
-  EXPECT_NE(log.find("job 2 has the status code -7, which no oddsweep writes"), std::string::npos)
+  EXPECT_NE(log.find("job 4 has the status code -7, which no oddsweep writes"), std::string::npos)
       << log;
 }
 
@@ -322,18 +328,18 @@ TEST_F(Damage, UnknownStatusCodesAreRefused) {
 // a chunk stored uncompressed (deflate skipped) in fewer bytes than its elements, is refused
 // before anything is read.
 TEST_F(Damage, ChunksStoredOtherwiseThanWrittenAreRefusedBeforeReading) {
-  const std::string unfiltered = copy_of("shard0.h5", "unfiltered.h5");
-  rewrite_as_raw_chunk(unfiltered, "amplitude", false, 0, 40 * sizeof(double));
+  const std::string unfiltered = copy_of("shard0.h5", "unfiltered.h5");  // 24 rows
+  rewrite_as_raw_chunk(unfiltered, "amplitude", false, 0, 20 * sizeof(double));
   std::string log;
   EXPECT_EQ(merge(unfiltered, path("shard1.h5"), &log), kIoError) << log;
   EXPECT_NE(log.find("dataset 'amplitude' is chunked without the shuffle and deflate filters"),
             std::string::npos)
       << log;
   const std::string skipped = copy_of("shard0.h5", "skipped.h5");
-  rewrite_as_raw_chunk(skipped, "amplitude", true, 0x3, 40 * sizeof(double));
+  rewrite_as_raw_chunk(skipped, "amplitude", true, 0x3, 20 * sizeof(double));
   EXPECT_EQ(merge(skipped, path("shard1.h5"), &log), kIoError) << log;
-  EXPECT_NE(log.find("dataset 'amplitude' has chunk 0 stored in 320 bytes, which its filters "
-                     "cannot expand to its 384"),
+  EXPECT_NE(log.find("dataset 'amplitude' has chunk 0 stored in 160 bytes, which its filters "
+                     "cannot expand to its 192"),
             std::string::npos)
       << log;
 }
@@ -370,13 +376,18 @@ TEST_F(Damage, AFaultInsideHdf5EndsTheReadWithTheIoCode) {
 }
 
 // One changed value in a shard (a flipped bit in a chunk that still decompresses) is caught
-// by the row's checksum.
+// by the row's checksum (row 4 of shard 0/2 is job 8); so is a row whose `job` names another
+// job than the shard's layout puts there.
 TEST_F(Damage, AChangedValueFailsItsRowChecksum) {
   const std::string bad = copy_of("shard0.h5", "value.h5");
   set_element<double>(bad, "amplitude", 4, 0.125, H5T_NATIVE_DOUBLE);
   std::string log;
   EXPECT_EQ(merge(bad, path("shard1.h5"), &log), kIoError) << log;
-  EXPECT_NE(log.find("job 4's row does not match its checksum"), std::string::npos) << log;
+  EXPECT_NE(log.find("job 8's row does not match its checksum"), std::string::npos) << log;
+  const std::string moved = copy_of("shard0.h5", "job.h5");
+  set_element<std::int64_t>(moved, "job", 4, 9, H5T_NATIVE_INT64);
+  EXPECT_EQ(merge(moved, path("shard1.h5"), &log), kIoError) << log;
+  EXPECT_NE(log.find("row 4 of shard 0/2 says job 9, not job 8"), std::string::npos) << log;
 }
 
 // 32 flipped bits anywhere in a shard: merge either refuses (exit 3) or gives exactly the

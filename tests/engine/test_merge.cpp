@@ -1,5 +1,6 @@
 // `merge` by blocks (engine/run/run.cpp, merge_blocks): the merged file's jobs in blocks of
-// whole chunks, each block's rows read from every shard, checked and written once. One study
+// whole chunks, each block's rows read from every shard (a shard holds its own rows only,
+// engine/store/store.hpp), checked and written once. One study
 // of a closed-form model (point_force, 7 x 1500 = 10,500 jobs: per-job datasets chunked
 // (2, 1500), so three whole chunks of 3000 jobs and a last one of 1500) merged from 2, 3 and
 // 256 shards, with blocks of one chunk, of two, and of the whole file, gives the single run's
@@ -20,6 +21,7 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -107,6 +109,58 @@ TEST_F(Merge, BlocksEndWhereTheFilesChunksEnd) {
   EXPECT_EQ(ends, (std::vector<std::uint64_t>{3000, 6000, 9000, 10500}));
   EXPECT_EQ(oddsweep::chunk_end(plan, 2999), 3000u);
   EXPECT_EQ(oddsweep::chunk_end(plan, 10499), 10500u);
+}
+
+/// A dataset's values as doubles (integers converted), row-major.
+std::vector<double> doubles(const std::string& file, const char* name) {
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  const hid_t d = H5Dopen2(f, name, H5P_DEFAULT);
+  const hid_t space = H5Dget_space(d);
+  std::vector<double> values(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
+  EXPECT_GE(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0);
+  H5Sclose(space);
+  H5Dclose(d);
+  H5Fclose(f);
+  return values;
+}
+
+// Shard 1 of 3 holds the jobs 1, 4, 7, ... (3500 of the 10,500) as its rows, each row's job in
+// `job` and its point in r and phi, with the single run's values of those jobs; the rows a
+// merge's block [3000, 6000) reads are exactly its jobs in that range.
+TEST_F(Merge, AShardHoldsItsOwnRowsOnly) {
+  const std::string shard = shards(3)[1];
+  const std::vector<double> job = doubles(shard, "job"), r = doubles(shard, "r"),
+                            phi = doubles(shard, "phi"), u_y = doubles(shard, "u_y");
+  const std::vector<double> grid_r = doubles(single(), "r"), grid_phi = doubles(single(), "phi"),
+                            grid_u_y = doubles(single(), "u_y");
+  ASSERT_EQ(job.size(), 3500u);
+  ASSERT_EQ(grid_u_y.size(), 10500u);
+  for (const auto* values : {&r, &phi, &u_y, &job}) ASSERT_EQ(values->size(), 3500u);
+  EXPECT_EQ(doubles(shard, "status").size(), 3500u);
+  for (std::size_t k = 0; k < job.size(); ++k) {
+    const std::size_t j = 1 + 3 * k;
+    ASSERT_EQ(job[k], static_cast<double>(j)) << k;
+    ASSERT_EQ(r[k], grid_r[j / 1500]) << k;
+    ASSERT_EQ(phi[k], grid_phi[j % 1500]) << k;
+    ASSERT_EQ(u_y[k], grid_u_y[j]) << k;
+  }
+  const oddsweep::ResultsHeader header = oddsweep::read_results_header(shard);
+  EXPECT_EQ(header.shard_index, 1u);
+  EXPECT_EQ(header.shard_count, 3u);
+  const oddsweep::Study study = oddsweep::parse_study(study_, registry_);
+  std::vector<std::uint64_t> read;
+  const auto u_y_index = static_cast<std::size_t>(
+      std::find(study.observables.begin(), study.observables.end(), "u_y") -
+      study.observables.begin());
+  ASSERT_LT(u_y_index, study.observables.size());
+  oddsweep::read_results(shard, study, registry_.find(study.model), 3000, 6000,
+                         [&](oddsweep::JobResult&& row) {
+                           EXPECT_EQ(row.observables[u_y_index], grid_u_y[row.index]);
+                           read.push_back(row.index);
+                         });
+  std::vector<std::uint64_t> expected;
+  for (std::uint64_t j = 3001; j < 6000; j += 3) expected.push_back(j);
+  EXPECT_EQ(read, expected);
 }
 
 TEST_F(Merge, TwoHundredFiftySixShardsGiveTheSingleRunsValues) {

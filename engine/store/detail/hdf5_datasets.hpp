@@ -114,17 +114,18 @@ inline Selection select_row_major_elements(const Hdf5Calls& h5, std::span<const 
 
 // ---- datasets ----------------------------------------------------------------------------
 
-/// Chunk shape holding up to kChunkElements consecutive elements in row-major order: the
-/// trailing dimensions whole while they fit, then a cut of the next one, then 1.
-inline std::vector<hsize_t> job_order_chunk(std::span<const hsize_t> dims) {
+/// Chunk shape holding up to `limit` consecutive elements in row-major order: the trailing
+/// dimensions whole while they fit, then a cut of the next one, then 1.
+inline std::vector<hsize_t> job_order_chunk(std::span<const hsize_t> dims,
+                                            hsize_t limit = kChunkElements) {
   std::vector<hsize_t> chunk(dims.size(), 1);
   hsize_t inner = 1;
   for (std::size_t d = dims.size(); d-- > 0;) {
-    if (inner * dims[d] <= kChunkElements) {
+    if (inner * dims[d] <= limit) {
       chunk[d] = dims[d];
       inner *= dims[d];
     } else {
-      chunk[d] = std::max<hsize_t>(1, kChunkElements / inner);
+      chunk[d] = std::max<hsize_t>(1, limit / inner);
       break;
     }
   }
@@ -167,18 +168,20 @@ struct Fill {
   const void* value;  ///< nullptr: HDF5's default (0, or a null string)
 };
 
-/// A dataset, chunked along the job order, shuffled and deflated when `compress` (and not
-/// empty: a chunk cannot be larger than a fixed dimension), contiguous otherwise.
+/// A dataset, chunked along the job order (up to `chunk_elements` a chunk), shuffled and
+/// deflated when `compress` (and not empty: a chunk cannot be larger than a fixed
+/// dimension), contiguous otherwise.
 inline Dataset create_dataset(const Hdf5Calls& h5, hid_t parent, const std::string& name,
                               hid_t file_type, std::span<const hsize_t> dims, bool compress,
-                              Fill fill = {H5I_INVALID_HID, nullptr}) {
+                              Fill fill = {H5I_INVALID_HID, nullptr},
+                              hsize_t chunk_elements = kChunkElements) {
   const std::string what = "create dataset '" + name + "'";
   const Dataspace space = simple_space(h5, dims);
   PropertyList create{h5.id(H5Pcreate(H5P_DATASET_CREATE), what)};
   h5.ok(H5Pset_obj_track_times(create.get(), false), what);
   PropertyList access{h5.id(H5Pcreate(H5P_DATASET_ACCESS), what)};
   if (compress && element_count(dims) > 0) {
-    const std::vector<hsize_t> chunk = job_order_chunk(dims);
+    const std::vector<hsize_t> chunk = job_order_chunk(dims, chunk_elements);
     h5.ok(H5Pset_chunk(create.get(), static_cast<int>(chunk.size()), chunk.data()), what);
     h5.ok(H5Pset_shuffle(create.get()), what);
     h5.ok(H5Pset_deflate(create.get(), kDeflateLevel), what);
@@ -238,17 +241,20 @@ inline void attach(const Hdf5Calls& h5, const Dataset& dataset, const Dataset& s
         "attach dimension " + std::to_string(axis) + " of '" + dataset_name + "' to its scale");
 }
 
-/// A dimension scale of indices 0..count-1 (the `job` dimension, series columns), written in
+/// A dimension scale of `count` indices start, start + stride, ... (0..count-1: the `job`
+/// dimension, series columns; a shard's jobs), chunked by `chunk_elements`, written in
 /// chunk-sized blocks so that a 10^6-job sweep needs no 10^6-element buffer.
 inline Dataset create_index_scale(const Hdf5Calls& h5, hid_t parent, const std::string& name,
-                                  hsize_t count) {
+                                  hsize_t count, hsize_t start = 0, hsize_t stride = 1,
+                                  hsize_t chunk_elements = kChunkElements) {
   const std::array<hsize_t, 1> dims{count};
-  Dataset scale = create_dataset(h5, parent, name, H5T_STD_I64LE, dims, true);
+  Dataset scale = create_dataset(h5, parent, name, H5T_STD_I64LE, dims, true, {}, chunk_elements);
   std::vector<std::int64_t> block;
   for (hsize_t first = 0; first < count; first += kChunkElements) {
     const hsize_t n = std::min(kChunkElements, count - first);
     block.resize(n);
-    std::iota(block.begin(), block.end(), static_cast<std::int64_t>(first));
+    for (hsize_t k = 0; k < n; ++k)
+      block[k] = static_cast<std::int64_t>(start + (first + k) * stride);
     const Selection selection = select_row_major_range(h5, dims, first, n);
     h5.ok(H5Dwrite(scale.get(), H5T_NATIVE_INT64, selection.memory.get(), selection.file.get(),
                    H5P_DEFAULT, block.data()),

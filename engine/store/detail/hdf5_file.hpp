@@ -8,6 +8,7 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstdint>
@@ -28,6 +29,18 @@ namespace oddsweep::h5io {
 /// sweep allows would make the cache grow with the job count. The chunk index grows instead,
 /// by one B-tree entry per chunk (10^6 jobs: 245 entries a dataset).
 constexpr hsize_t kChunkElements = 4096;
+/// The study's jobs whose rows in a shard of n share a chunk: kShardChunkJobs / n rows a
+/// chunk (kChunkElements at most, kMinShardChunk at least). A merge reads each shard once per
+/// block of the merged file (merge_blocks in engine/run/run.cpp: about 2^18 jobs at the
+/// default budget), and a shard's chunk that a block's end cuts is decompressed once per
+/// block it reaches into: chunks of 2^15 of the study's jobs keep that to one in eight at
+/// most, whatever the shard count, where chunks of kChunkElements rows (the jobs of 4096 n)
+/// would be decompressed n / 64 times each.
+constexpr hsize_t kShardChunkJobs = hsize_t{1} << 15;
+constexpr hsize_t kMinShardChunk = 64;
+inline hsize_t shard_chunk_elements(std::uint32_t shard_count) {
+  return std::clamp<hsize_t>(kShardChunkJobs / shard_count, kMinShardChunk, kChunkElements);
+}
 /// Deflate level (zlib's 1..9): a middle setting, as writing must keep up with the sweep.
 constexpr unsigned kDeflateLevel = 4;
 

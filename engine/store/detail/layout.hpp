@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <span>
 #include <string>
@@ -212,6 +213,20 @@ struct OpenedResults {
 
 [[noreturn]] inline void damaged(const Hdf5Calls& h5, const std::string& what) {
   h5.reject(what, "the file is damaged: run the study (or the shard) again");
+}
+
+/// The shard a file holds (root attributes shard_index, shard_count; 0 of 1 without them).
+inline Shard stored_shard(const Hdf5Calls& h5, hid_t root) {
+  if (!has_attribute(root, "shard_index") && !has_attribute(root, "shard_count")) return {};
+  const auto index = read_number_attribute<std::int64_t>(h5, root, "shard_index");
+  const auto count = read_number_attribute<std::int64_t>(h5, root, "shard_count");
+  // A shard i of n has 0 <= i < n (`run --shard` refuses anything else).
+  if (count < 1 || count > std::numeric_limits<std::int32_t>::max() || index < 0 ||
+      index >= count) {
+    damaged(h5, "shard_index " + std::to_string(index) + " of shard_count " +
+                    std::to_string(count) + " is not a shard (0 <= index < count)");
+  }
+  return {static_cast<std::uint32_t>(index), static_cast<std::uint32_t>(count)};
 }
 
 }  // namespace oddsweep::h5io

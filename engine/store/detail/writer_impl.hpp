@@ -65,11 +65,19 @@ class PartialFile {
 using namespace h5io;
 
 struct ResultWriter::Impl {
-  Impl(const std::string& path, const Study& study, const ModelInfo& model, const Plan& plan);
+  Impl(const std::string& path, const Study& study, const ModelInfo& model, const Plan& plan,
+       const Shard& shard);
 
   void write(std::span<const JobResult> results);
-  /// Throws StoreError when a result does not fit the plan or the record spec.
+  /// Throws StoreError when a result does not fit the plan, the shard or the record spec.
   void check(const JobResult& result) const;
+  /// A shard's rows along `job` and the coordinates of each (store.hpp): the job indices
+  /// as the dimension scale, each axis's values at the shard's jobs.
+  void write_shard_coordinates(const Plan& plan, std::vector<Dataset>& scales,
+                               std::string& coordinates);
+  /// Where job `job` sits in the per-job datasets (row-major): the job itself in a complete
+  /// file, its row in a shard.
+  hsize_t position(std::uint64_t job) const { return (job - shard.index) / shard.count; }
   bool recorded(std::uint64_t job) const;
   /// Writes results[rows[0..n)], in increasing index order, as one write per dataset: the
   /// HDF5 call's own cost (selections, a type-conversion buffer HDF5 zeroes for every write
@@ -110,7 +118,9 @@ struct ResultWriter::Impl {
   std::vector<Axis> axes;                    ///< the study's (names; values for zip sweeps)
   std::vector<std::size_t> derived;  ///< indices in parameter_names of the derived, study order
   std::vector<hsize_t> shape;        ///< of every per-job dataset
-  std::uint64_t job_count = 0;
+  std::uint64_t job_count = 0;       ///< the grid's
+  Shard shard;                       ///< the jobs the file holds
+  hsize_t chunk_elements = kChunkElements;  ///< of every per-job dataset
   std::size_t observable_count = 0;
   std::vector<SeriesColumns> recorded_series;
   std::size_t series_row_width = 0;          ///< all series of the model, concatenated
