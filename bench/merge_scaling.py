@@ -10,6 +10,10 @@ script on one machine:
   merge   `oddsweep merge` of the same study's 2 .. 256 shards (made by `run --shard i/n`,
           not timed), wall time, and its peak resident memory.
 
+Each row also gives the command's CPU time (user + system; for the build, that of the whole
+run, sweep included): on a machine whose disk others share, the wall time of a step that
+fsyncs its output waits on them, and the CPU time says how much of it was the step's own.
+
 Beside them it measures the disk's sequential write speed (a file of 256 MiB written in
 1 MiB blocks and fsynced, as the merge fsyncs its output), so each row shows the merged
 file's bytes per second over the disk's. Every merged file is compared with the single run's,
@@ -65,7 +69,7 @@ def disk_write_speed(folder, size=256 << 20, block=1 << 20):
 
 
 def run_child(command):
-    """Runs a command, recording its peak resident memory by wait4."""
+    """Runs a command: its wall time, peak resident memory and CPU time (by wait4)."""
     start = time.perf_counter()
     child = subprocess.Popen(command, stdout=subprocess.DEVNULL,
                              stderr=subprocess.PIPE)
@@ -76,7 +80,7 @@ def run_child(command):
     if child.returncode != 0:
         sys.exit("merge_scaling: %s failed (%d):\n%s"
                  % (" ".join(command), child.returncode, err))
-    return seconds, usage.ru_maxrss / 1024.0, err
+    return seconds, usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime, err
 
 
 def same_values(a, b):
@@ -130,7 +134,7 @@ def main():
     disk = disk_write_speed(folder)
     print("merge_scaling: disk sequential write %.0f MB/s (256 MiB, fsynced), load %s"
           % (disk / 1e6, " ".join("%.1f" % x for x in os.getloadavg())))
-    header = ("| rows | shards | step | s | rows/s | MB/s out | of disk | peak MiB "
+    header = ("| rows | shards | step | s | cpu s | rows/s | MB/s out | of disk | peak MiB "
               "| / build | / 2 shards |")
     print(header)
     print("|" + "---|" * (header.count("|") - 1))
@@ -143,13 +147,13 @@ def main():
         single = os.path.join(folder, "single%d.h5" % rows)
         if os.path.exists(single):
             os.remove(single)
-        wall, peak, err = run_child([binary, "run", study, "-o", single,
-                                     "--threads", "1"])
+        wall, peak, cpu, err = run_child([binary, "run", study, "-o", single,
+                                          "--threads", "1"])
         sweep = float(re.search(r"jobs in ([0-9.]+) s", err).group(1))
         build = wall - sweep
         size = os.path.getsize(single)
-        print("| %d | 1 | build | %.2f | %.0f | %.0f | %.1f%% | %.0f | 1 | |"
-              % (rows, build, rows / build, size / build / 1e6,
+        print("| %d | 1 | build | %.2f | (run: %.2f) | %.0f | %.0f | %.1f%% | %.0f | 1 | |"
+              % (rows, build, cpu, rows / build, size / build / 1e6,
                  100 * size / build / disk, peak))
         two = None
         for count in shard_counts:
@@ -159,16 +163,16 @@ def main():
             merged = os.path.join(folder, "merged%d_%d.h5" % (rows, count))
             if os.path.exists(merged):
                 os.remove(merged)
-            wall, peak, _ = run_child([binary, "merge", *files, "-o", merged,
-                                       "--quiet"])
+            wall, peak, cpu, _ = run_child([binary, "merge", *files, "-o", merged,
+                                            "--quiet"])
             differs = same_values(merged, single)
             if differs:
                 print("| %d | %d | merge | DIFFERS from the single run in /%s |"
                       % (rows, count, differs))
                 continue
             two = wall if count == 2 else two
-            print("| %d | %d | merge | %.2f | %.0f | %.0f | %.1f%% | %.0f | %.2f | %s |"
-                  % (rows, count, wall, rows / wall, size / wall / 1e6,
+            print("| %d | %d | merge | %.2f | %.2f | %.0f | %.0f | %.1f%% | %.0f | %.2f | %s |"
+                  % (rows, count, wall, cpu, rows / wall, size / wall / 1e6,
                      100 * size / wall / disk, peak, wall / build,
                      "%.2f" % (wall / two) if two else ""))
             if rows == max(row_counts) and count == 2:

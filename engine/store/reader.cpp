@@ -234,6 +234,7 @@ void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, hsize_t begin, 
       row.solver_steps = steps[i];
       row.settings = RowSettings{rtols[i], atols[i], budgets[i]};
       if (messages[i]) row.message = messages[i];
+      row.observables.reserve(observables.size());
       for (const auto& values : observables) row.observables.push_back(values[i]);
       if (series_root != H5I_INVALID_HID && recorded_job(row.index)) {
         read_series(h5, series_root, model, row);

@@ -389,8 +389,13 @@ void ResultWriter::Impl::write(std::span<const JobResult> results) {
   for (const auto& r : results) check(r);  // before writing anything: a bad batch writes none
   std::vector<std::size_t> order(results.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
-  std::sort(order.begin(), order.end(),
-            [&](std::size_t a, std::size_t b) { return results[a].index < results[b].index; });
+  const auto by_index = [&](std::size_t a, std::size_t b) {
+    return results[a].index < results[b].index;
+  };
+  // A merge's block comes in job order: no sort (2% of a merge's time, measured).
+  if (!std::is_sorted(order.begin(), order.end(), by_index)) {
+    std::sort(order.begin(), order.end(), by_index);
+  }
   for (std::size_t k = 1; k < order.size(); ++k) {
     if (results[order[k]].index == results[order[k - 1]].index) {
       h5.reject("job " + std::to_string(results[order[k]].index) + " appears twice in a batch",

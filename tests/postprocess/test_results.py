@@ -264,3 +264,25 @@ def test_other_files_are_refused_with_a_reason(tmp_path):
         f["x"] = [1.0]
     with pytest.raises(ValueError, match="not an oddsweep results file"):
         read_threshold(tmp_path / "other.h5")
+
+
+def test_a_shard_opens_as_its_own_rows_with_their_points(small_study, small_results, tmp_path):
+    # Shard 1 of 2 holds jobs 1, 3, 5 of the 3 x 2 grid (row-major over kappa_a, Gamma): its
+    # rows along `job`, each with the grid's point and the grid's values of that job.
+    shard = tmp_path / "shard1.h5"
+    run = subprocess.run([str(oddsweep_binary()), "run", str(small_study), "-o", str(shard),
+                          "--shard", "1/2", "--threads", "1", "--quiet"],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    with open_results(shard) as rows, open_results(small_results) as grid:
+        assert rows.amplitude.dims == ("job",)
+        assert rows.job.values.tolist() == [1, 3, 5]
+        assert rows.attrs["shard_index"] == 1 and rows.attrs["shard_count"] == 2
+        flat = grid.stack(job=("kappa_a", "Gamma"))
+        for row, job in enumerate(rows.job.values):
+            assert float(rows.kappa_a[row]) == float(flat.kappa_a[job])
+            assert float(rows.Gamma[row]) == float(flat.Gamma[job])
+            for name in OBSERVABLES:
+                assert np.array_equal(rows[name].values[row], flat[name].values[job],
+                                      equal_nan=True), name
+        assert rows.status_name.values.tolist() == ["ok"] * 3
