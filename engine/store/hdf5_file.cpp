@@ -10,6 +10,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <mutex>
@@ -58,9 +59,12 @@ double process_cpu_seconds() {
 
 struct Watchdog {
   std::mutex mutex;
-  std::string file;                 ///< the latest watched file, for the message
-  int watches = 0;                  ///< ReadWatch objects alive
-  std::atomic<double> progress{0};  ///< process CPU time at the last HDF5 call that returned
+  std::string file;  ///< the latest watched file, for the message
+  int watches = 0;   ///< ReadWatch objects alive
+  /// HDF5 calls that returned in a watched read (and watches begun): a count, not a time,
+  /// since reading the process's CPU clock is a system call (a third of a merge of 256
+  /// shards' time when every call read it, measured); the watchdog reads the clock itself.
+  std::atomic<std::uint64_t> progress{0};
 };
 
 Watchdog& watchdog() {
@@ -68,15 +72,25 @@ Watchdog& watchdog() {
   static std::once_flag started;
   std::call_once(started, [] {
     std::thread([] {
+      // The CPU time at which the watchdog last saw the count of returned calls change: a
+      // stall is measured from there, so it is detected within one poll of its 10 s.
+      std::uint64_t seen = dog.progress.load();
+      double since = process_cpu_seconds();
       for (;;) {
         std::this_thread::sleep_for(std::chrono::milliseconds(500));
         std::string file;
+        const double now = process_cpu_seconds();
+        const std::uint64_t calls = dog.progress.load();
         {
           const std::lock_guard lock(dog.mutex);
-          if (dog.watches == 0) continue;
+          if (dog.watches == 0 || calls != seen) {
+            seen = calls;
+            since = now;
+            continue;
+          }
           file = dog.file;
         }
-        if (process_cpu_seconds() - dog.progress.load() < ReadWatch::kStallCpuSeconds) continue;
+        if (now - since < ReadWatch::kStallCpuSeconds) continue;
         std::fprintf(stderr,
                      "oddsweep: results file '%s': HDF5 spent %.0f s of CPU time in one call "
                      "without returning, as it does on some damaged files (the file is damaged "
@@ -156,7 +170,7 @@ static std::atomic<int> g_watches{0};
 
 void note_hdf5_progress() {
   if (g_watches.load(std::memory_order_relaxed) == 0) return;
-  watchdog().progress.store(process_cpu_seconds());
+  watchdog().progress.fetch_add(1, std::memory_order_relaxed);
 }
 
 ReadWatch::ReadWatch(const std::string& file) {
@@ -164,7 +178,7 @@ ReadWatch::ReadWatch(const std::string& file) {
   const std::lock_guard lock(dog.mutex);
   dog.file = file;
   if (dog.watches++ == 0) catch_faults(file);
-  dog.progress.store(process_cpu_seconds());
+  dog.progress.fetch_add(1, std::memory_order_relaxed);
   ++g_watches;
 }
 
