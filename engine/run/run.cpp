@@ -907,6 +907,12 @@ std::size_t merge_row_bytes(std::size_t observables) {
   return sizeof(JobResult) + 8 * observables + 16 + 1 + 10 * 8;
 }
 
+/// Bytes one open shard's reader (RowReader) takes: HDF5's state of the open file (its
+/// metadata cache alone is about 1 MiB) and datasets, and their chunk caches, measured: a
+/// merge of 256 shards of 10^6 jobs each kept open peaked at 366 MB, 276 MB above the same
+/// merge opening each shard for each block (1.08 MiB a shard).
+constexpr std::size_t kOpenShardBytes = std::size_t{9} << 17;  // 1.125 MiB
+
 /// Jobs listed in a message: the first ten of them and how many.
 struct JobList {
   std::vector<std::uint64_t> first;
@@ -928,7 +934,10 @@ struct JobList {
 /// every shard (`shards`, in shard order) in the block's range, each checked by the reader
 /// (checksum, status, shape) and placed at its job; then the block written once, in one
 /// write per dataset, so each chunk of the merged file is compressed once whatever the number
-/// of shards. Memory: one block of rows and one shard's reader, whatever the rows and shards.
+/// of shards. Each shard is opened once and read block after block where the open shards take
+/// at most half the budget (kOpenShardBytes each: up to 28 shards at the default 64 MiB),
+/// else opened again for each block. Memory: at most `memory_budget`, the open shards and
+/// one block of rows, whatever the rows and shards.
 /// Every job must come from exactly one shard: the others are reported by index once every
 /// block is read, and nothing is written.
 RowsWritten merge_blocks(ResultWriter& writer, const std::vector<std::string>& shards,
@@ -936,7 +945,15 @@ RowsWritten merge_blocks(ResultWriter& writer, const std::vector<std::string>& s
                          std::size_t memory_budget, bool quiet) {
   const std::uint64_t jobs = plan.grid_job_count();
   const std::size_t row_bytes = merge_row_bytes(study.observables.size());
-  const std::uint64_t budget_rows = std::max<std::uint64_t>(1, memory_budget / row_bytes);
+  // Every shard stays open between blocks where their readers take at most half the budget.
+  const std::size_t open_bytes = shards.size() * kOpenShardBytes;
+  std::vector<std::unique_ptr<RowReader>> open;
+  if (open_bytes <= memory_budget / 2) {
+    for (const auto& shard : shards)
+      open.push_back(std::make_unique<RowReader>(shard, study, model));
+  }
+  const std::size_t rows_budget = memory_budget - (open.empty() ? 0 : open_bytes);
+  const std::uint64_t budget_rows = std::max<std::uint64_t>(1, rows_budget / row_bytes);
   RowsWritten written;
   std::unordered_map<std::uint64_t, std::string> failure_messages;
   JobList duplicated, absent;
@@ -948,8 +965,8 @@ RowsWritten merge_blocks(ResultWriter& writer, const std::vector<std::string>& s
     while (end < jobs && chunk_end(plan, end) - first <= budget_rows) end = chunk_end(plan, end);
     block.assign(end - first, JobResult{});
     seen.assign(end - first, false);
-    for (const auto& shard : shards) {
-      read_results(shard, study, model, first, end, [&](JobResult&& r) {
+    for (std::size_t k = 0; k < shards.size(); ++k) {
+      const auto place = [&](JobResult&& r) {
         if (stop_requested()) throw Interrupted("stopped while the results file was written");
         const std::size_t slot = r.index - first;
         if (seen[slot]) {
@@ -958,7 +975,12 @@ RowsWritten merge_blocks(ResultWriter& writer, const std::vector<std::string>& s
         }
         seen[slot] = true;
         block[slot] = std::move(r);
-      });
+      };
+      if (open.empty()) {
+        RowReader(shards[k], study, model).read(first, end, place);
+      } else {
+        open[k]->read(first, end, place);
+      }
     }
     for (std::size_t k = 0; k < seen.size(); ++k) {
       if (!seen[k]) absent.add(first + k);

@@ -10,6 +10,8 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <memory>
+#include <optional>
 #include <set>
 #include <span>
 #include <string>
@@ -74,21 +76,15 @@ void read_series(const Hdf5Calls& h5, hid_t root, const ModelInfo& model, JobRes
   }
 }
 
-/// Refuses a shard whose `job` scale does not name the jobs of its rows first..end-1
-/// (shard_index + row * shard_count): what a reader of the shard with h5py or xarray sees.
-void check_shard_jobs(const Hdf5Calls& h5, hid_t root, const Shard& shard, hsize_t rows,
+/// Refuses a shard whose `job` scale (`jobs`, of `rows` values) does not name the jobs of its
+/// rows first..end-1 (shard_index + row * shard_count): what h5py and xarray show of it.
+void check_shard_jobs(const Hdf5Calls& h5, const BlockReader& jobs_reader, const Shard& shard,
                       hsize_t first, hsize_t end) {
-  const BlockReader reader(h5, root, "job");
-  if (reader.size() != rows) {
-    damaged(h5, "dataset 'job' holds " + std::to_string(reader.size()) + " values for the " +
-                    std::to_string(rows) + " rows of shard " + std::to_string(shard.index) + "/" +
-                    std::to_string(shard.count));
-  }
   std::vector<std::int64_t> jobs;
   for (hsize_t block = first, n = 0; block < end; block += n) {
-    n = reader.block_end(block, end) - block;
+    n = jobs_reader.block_end(block, end) - block;
     jobs.resize(n);
-    reader.read(H5T_NATIVE_INT64, block, n, jobs.data());
+    jobs_reader.read(H5T_NATIVE_INT64, block, n, jobs.data());
     for (hsize_t k = 0; k < n; ++k) {
       if (jobs[k] != static_cast<std::int64_t>(shard.job(block + k))) {
         damaged(h5, "row " + std::to_string(block + k) + " of shard " +
@@ -128,59 +124,66 @@ ResultsHeader read_results_header(const std::string& path) {
 
 namespace {
 
-/// The rows [begin, end) of the `count` jobs whose per-job datasets are under `parent` (the
-/// root, or /refined): job `index(k)` at `point(k)` is row k; `series_root` reads each row's
-/// recorded series (the root), or none (H5I_INVALID_HID). Trusts nothing: every dataset holds
-/// `count` values, every status is a known code and every row its checksum, which covers its
-/// point.
-void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, hsize_t begin, hsize_t end,
-               const Study& study, const ModelInfo& model, hid_t series_root,
-               const std::function<std::uint64_t(hsize_t)>& index,
-               const std::function<std::vector<double>(hsize_t)>& point,
-               const std::function<void(JobResult&&, hsize_t)>& on_row) {
-  const Datatype string_type = utf8_string_type(h5);
-  std::vector<std::string> per_job = {"status", "solver_steps", "message",  "row_checksum",
-                                      "rtol",   "atol",         "max_steps"};
-  for (const auto& name : study.observables) per_job.push_back(name);
-  for (const auto& name : per_job) {
-    if (H5Lexists(parent, name.c_str(), H5P_DEFAULT) <= 0) {
-      damaged(h5, "it has no dataset '" + name + "' (or was written by an older oddsweep)");
+/// The per-job datasets of the `count` jobs under `parent` (the root, or /refined), open for
+/// reading rows by ranges. Trusts nothing: every dataset holds `count` values (checked when
+/// opened), every status is a known code and every row its checksum, which covers its point
+/// (checked as read).
+struct RowTable {
+  RowTable(const Hdf5Calls& calls, hid_t parent, hsize_t count, const Study& study,
+           const ModelInfo& of_model)
+      : h5(calls), model(of_model), recorded(recorded_series_of(study, of_model)) {
+    std::vector<std::string> per_job = {"status", "solver_steps", "message",  "row_checksum",
+                                        "rtol",   "atol",         "max_steps"};
+    for (const auto& name : study.observables) per_job.push_back(name);
+    for (const auto& name : per_job) {
+      if (H5Lexists(parent, name.c_str(), H5P_DEFAULT) <= 0) {
+        damaged(h5, "it has no dataset '" + name + "' (or was written by an older oddsweep)");
+      }
     }
-  }
-  const BlockReader status_reader(h5, parent, "status");
-  const BlockReader steps_reader(h5, parent, "solver_steps");
-  const BlockReader message_reader(h5, parent, "message");
-  const BlockReader checksum_reader(h5, parent, "row_checksum");
-  const BlockReader rtol_reader(h5, parent, "rtol");
-  const BlockReader atol_reader(h5, parent, "atol");
-  const BlockReader max_steps_reader(h5, parent, "max_steps");
-  std::vector<BlockReader> observable_readers;
-  observable_readers.reserve(study.observables.size());
-  for (const auto& name : study.observables) observable_readers.emplace_back(h5, parent, name);
-  const auto check_size = [&](const BlockReader& reader, const std::string& name) {
-    if (reader.size() != count) {
-      damaged(h5, "dataset '" + name + "' holds " + std::to_string(reader.size()) + " values for " +
-                      std::to_string(count) + " jobs");
+    readers.reserve(per_job.size());
+    for (const auto& name : per_job) {
+      readers.emplace_back(h5, parent, name);
+      if (readers.back().size() != count) {
+        damaged(h5, "dataset '" + name + "' holds " + std::to_string(readers.back().size()) +
+                        " values for " + std::to_string(count) + " jobs");
+      }
     }
-  };
-  check_size(status_reader, "status");
-  check_size(steps_reader, "solver_steps");
-  check_size(message_reader, "message");
-  check_size(checksum_reader, "row_checksum");
-  check_size(rtol_reader, "rtol");
-  check_size(atol_reader, "atol");
-  check_size(max_steps_reader, "max_steps");
-  for (std::size_t k = 0; k < observable_readers.size(); ++k) {
-    check_size(observable_readers[k], study.observables[k]);
+    for (const auto& [code, name] : status_table()) known_codes.insert(code);
+    // Only the jobs of record.jobs have series (the writer refuses any other's): a look-up of
+    // series/job_<index> for every row was a sixth of a merge's time.
+    if (study.record) recorded_jobs = study.record->jobs;
+    std::sort(recorded_jobs.begin(), recorded_jobs.end());
   }
+
+  /// The rows [begin, end): job `index(k)` at `point(k)` is row k; `series_root` reads each
+  /// row's recorded series (the root), or none (H5I_INVALID_HID).
+  void read(hsize_t begin, hsize_t end, hid_t series_root,
+            const std::function<std::uint64_t(hsize_t)>& index,
+            const std::function<std::vector<double>(hsize_t)>& point,
+            const std::function<void(JobResult&&, hsize_t)>& on_row) const;
+
+  const Hdf5Calls& h5;
+  const ModelInfo& model;
+  RecordedSeries recorded;
+  /// status, solver_steps, message, row_checksum, rtol, atol, max_steps, the observables
+  std::vector<BlockReader> readers;
   std::set<std::int32_t> known_codes;
-  for (const auto& [code, name] : status_table()) known_codes.insert(code);
-  const RecordedSeries recorded = recorded_series_of(study, model);
-  // Only the jobs of record.jobs have series (the writer refuses any other's): a look-up of
-  // series/job_<index> for every row was a sixth of a merge's time.
-  std::vector<std::uint64_t> recorded_jobs;
-  if (study.record) recorded_jobs = study.record->jobs;
-  std::sort(recorded_jobs.begin(), recorded_jobs.end());
+  std::vector<std::uint64_t> recorded_jobs;  ///< sorted
+};
+
+void RowTable::read(hsize_t begin, hsize_t end, hid_t series_root,
+                    const std::function<std::uint64_t(hsize_t)>& index,
+                    const std::function<std::vector<double>(hsize_t)>& point,
+                    const std::function<void(JobResult&&, hsize_t)>& on_row) const {
+  const Datatype string_type = utf8_string_type(h5);
+  const BlockReader& status_reader = readers[0];
+  const BlockReader& steps_reader = readers[1];
+  const BlockReader& message_reader = readers[2];
+  const BlockReader& checksum_reader = readers[3];
+  const BlockReader& rtol_reader = readers[4];
+  const BlockReader& atol_reader = readers[5];
+  const BlockReader& max_steps_reader = readers[6];
+  const std::span<const BlockReader> observable_readers(readers.begin() + 7, readers.end());
   const auto recorded_job = [&](std::uint64_t job) {
     return std::binary_search(recorded_jobs.begin(), recorded_jobs.end(), job);
   };
@@ -191,7 +194,7 @@ void read_rows(const Hdf5Calls& h5, hid_t parent, hsize_t count, hsize_t begin, 
   std::vector<double> atols;
   std::vector<std::int64_t> budgets;
   std::vector<char*> messages;
-  std::vector<std::vector<double>> observables(study.observables.size());
+  std::vector<std::vector<double>> observables(observable_readers.size());
   for (hsize_t first = begin, n = 0; first < end; first += n) {
     n = status_reader.block_end(first, end) - first;
     status.resize(n);
@@ -256,34 +259,76 @@ void read_results(const std::string& path, const Study& study, const ModelInfo& 
   read_results(path, study, model, 0, Plan(study, model).grid_job_count(), on_row);
 }
 
+struct RowReader::Impl {
+  Impl(const std::string& path, const Study& study, const ModelInfo& model)
+      : results(path), plan(study, model), job_count(plan.grid_job_count()) {
+    const Hdf5Calls& h5 = results.h5;
+    const hid_t root = results.file.get();
+    // Nothing the file says is trusted: its job count is the study's grid's.
+    if (read_number_attribute<std::int64_t>(h5, root, "job_count") !=
+        static_cast<std::int64_t>(job_count)) {
+      damaged(h5, "job_count differs from the " + std::to_string(job_count) + " jobs of its study");
+    }
+    // A shard's rows are its own jobs (store.hpp): those of a range are consecutive rows.
+    shard = stored_shard(h5, root);
+    const hsize_t rows = shard.size(job_count);
+    if (shard.count > 1) {
+      if (H5Lexists(root, "job", H5P_DEFAULT) <= 0) {
+        damaged(h5,
+                "it is a shard without the dataset 'job' (or was written by an older "
+                "oddsweep)");
+      }
+      jobs.emplace(h5, root, "job");
+      if (jobs->size() != rows) {
+        damaged(h5, "dataset 'job' holds " + std::to_string(jobs->size()) + " values for the " +
+                        std::to_string(rows) + " rows of shard " + std::to_string(shard.index) +
+                        "/" + std::to_string(shard.count));
+      }
+    }
+    table.emplace(h5, root, rows, study, model);
+  }
+
+  OpenedResults results;
+  Plan plan;
+  hsize_t job_count;
+  Shard shard;
+  std::optional<BlockReader> jobs;  ///< a shard's `job` scale
+  std::optional<RowTable> table;
+};
+
+RowReader::RowReader(const std::string& path, const Study& study, const ModelInfo& model) {
+  QuietHdf5 quiet;
+  impl_ = std::make_unique<Impl>(path, study, model);
+}
+
+RowReader::~RowReader() {
+  QuietHdf5 quiet;
+  impl_.reset();
+}
+
+void RowReader::read(std::uint64_t begin, std::uint64_t end,
+                     const std::function<void(JobResult&&)>& on_row) const {
+  QuietHdf5 quiet;
+  const Impl& r = *impl_;
+  const Hdf5Calls& h5 = r.results.h5;
+  if (begin > end || end > r.job_count) {
+    h5.reject("jobs " + std::to_string(begin) + ".." + std::to_string(end) +
+                  " are not a range of the sweep's " + std::to_string(r.job_count),
+              "this is a bug in the caller");
+  }
+  const Shard& shard = r.shard;
+  const hsize_t first = shard.row_from(begin), last = shard.row_from(end);
+  if (r.jobs) check_shard_jobs(h5, *r.jobs, shard, first, last);
+  r.table->read(
+      first, last, r.results.file.get(), [&](hsize_t k) { return shard.job(k); },
+      [&](hsize_t k) { return r.plan.axis_values(shard.job(k)); },
+      [&](JobResult&& row, hsize_t) { on_row(std::move(row)); });
+}
+
 void read_results(const std::string& path, const Study& study, const ModelInfo& model,
                   std::uint64_t begin, std::uint64_t end,
                   const std::function<void(JobResult&&)>& on_row) {
-  QuietHdf5 quiet;
-  const OpenedResults results(path);
-  const Hdf5Calls& h5 = results.h5;
-  const hid_t root = results.file.get();
-  // Nothing the file says is trusted: its job count is the study's grid's.
-  const Plan plan(study, model);
-  const auto job_count = static_cast<hsize_t>(plan.grid_job_count());
-  if (read_number_attribute<std::int64_t>(h5, root, "job_count") !=
-      static_cast<std::int64_t>(job_count)) {
-    damaged(h5, "job_count differs from the " + std::to_string(job_count) + " jobs of its study");
-  }
-  if (begin > end || end > job_count) {
-    h5.reject("jobs " + std::to_string(begin) + ".." + std::to_string(end) +
-                  " are not a range of the sweep's " + std::to_string(job_count),
-              "this is a bug in the caller");
-  }
-  // A shard's rows are its own jobs (store.hpp): those of [begin, end) are consecutive rows.
-  const Shard shard = stored_shard(h5, root);
-  const hsize_t rows = shard.size(job_count);
-  const hsize_t first = shard.row_from(begin), last = shard.row_from(end);
-  if (shard.count > 1) check_shard_jobs(h5, root, shard, rows, first, last);
-  read_rows(
-      h5, root, rows, first, last, study, model, root, [&](hsize_t k) { return shard.job(k); },
-      [&](hsize_t k) { return plan.axis_values(shard.job(k)); },
-      [&](JobResult&& row, hsize_t) { on_row(std::move(row)); });
+  RowReader(path, study, model).read(begin, end, on_row);
 }
 
 void read_refined_results(const std::string& path, const Study& study, const ModelInfo& model,
@@ -322,10 +367,11 @@ void read_refined_results(const std::string& path, const Study& study, const Mod
     for (const auto& axis : coordinates) point.push_back(axis[k]);
     return point;
   };
-  read_rows(
-      h5, group.get(), jobs.size(), 0, jobs.size(), study, model, H5I_INVALID_HID,
-      [&](hsize_t k) { return static_cast<std::uint64_t>(jobs[k]); }, refined_point,
-      [&](JobResult&& row, hsize_t k) { on_row(std::move(row), refined_point(k)); });
+  RowTable(h5, group.get(), jobs.size(), study, model)
+      .read(
+          0, jobs.size(), H5I_INVALID_HID,
+          [&](hsize_t k) { return static_cast<std::uint64_t>(jobs[k]); }, refined_point,
+          [&](JobResult&& row, hsize_t k) { on_row(std::move(row), refined_point(k)); });
 }
 
 }  // namespace oddsweep

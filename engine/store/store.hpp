@@ -277,6 +277,26 @@ void read_results(const std::string& path, const Study& study, const ModelInfo& 
                   std::uint64_t begin, std::uint64_t end,
                   const std::function<void(JobResult&&)>& on_row);
 
+/// One results file or shard open for reading its rows by ranges of jobs, checked as
+/// read_results checks them: what `merge` keeps of each shard between its blocks, so that a
+/// shard is opened and its datasets' storage checked once, not once a block (two thirds of a
+/// merge of 256 shards' time, measured). While it lives, it is a watched read (ReadWatch).
+/// Throws StoreError as read_results does.
+class RowReader {
+ public:
+  RowReader(const std::string& path, const Study& study, const ModelInfo& model);
+  ~RowReader();
+  RowReader(const RowReader&) = delete;
+  RowReader& operator=(const RowReader&) = delete;
+  /// Calls `on_row` for every run job of begin..end-1, in index order.
+  void read(std::uint64_t begin, std::uint64_t end,
+            const std::function<void(JobResult&&)>& on_row) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 /// The same for the rows of the file's /refined group (nothing when it has none), each with
 /// its job's axis values, checked alike (indices after the grid's, one point per row).
 void read_refined_results(const std::string& path, const Study& study, const ModelInfo& model,

@@ -375,27 +375,26 @@ inline void require_written_storage(const Hdf5Calls& h5, hid_t dataset, const st
 }
 
 /// A dataset of a results file opened for reading in blocks of kChunkElements jobs, with a
-/// chunk cache of two of its own chunks (a block may straddle a chunk boundary): each chunk
-/// is decompressed once, whatever chunk size the file was written with, and no more than two
-/// stay in memory (HDF5's default cache, 1 MiB a dataset, would fill with finished chunks).
+/// chunk cache of two of the largest chunks a writer makes (kChunkElements strings; a block
+/// may straddle a chunk boundary): each chunk is decompressed once, and no more than that
+/// stays in memory (HDF5's default cache, 1 MiB a dataset, would fill with finished chunks).
+/// A fixed size, not the dataset's own chunk's, so that the dataset is opened once (opening
+/// it twice, to learn its chunk first, was a sixth of a merge of 256 shards).
 struct BlockReader {
   BlockReader(const Hdf5Calls& calls, hid_t parent, const std::string& name)
       : h5(calls), what("read dataset '" + name + "'") {
     PropertyList access{h5.id(H5Pcreate(H5P_DATASET_ACCESS), what)};
+    h5.ok(H5Pset_chunk_cache(access.get(), 521, 2 * kChunkElements * 16, 1.0), what);
+    dataset = Dataset{h5.id(H5Dopen2(parent, name.c_str(), access.get()), what)};
     {
-      const Dataset probe{h5.id(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), what)};
-      const PropertyList create{h5.id(H5Dget_create_plist(probe.get()), what)};
+      const PropertyList create{h5.id(H5Dget_create_plist(dataset.get()), what)};
       if (H5Pget_layout(create.get()) == H5D_CHUNKED) {
         const int chunk_rank = H5Pget_chunk(create.get(), 0, nullptr);
         if (chunk_rank < 0) h5.fail(what);
         chunk.resize(static_cast<std::size_t>(chunk_rank));
         h5.ok(H5Pget_chunk(create.get(), chunk_rank, chunk.data()), what);
-        const Datatype file_type{h5.id(H5Dget_type(probe.get()), what)};
-        h5.ok(H5Pset_chunk_cache(access.get(), 521, 2 * chunk_bytes(file_type.get(), chunk), 1.0),
-              what);
       }
     }
-    dataset = Dataset{h5.id(H5Dopen2(parent, name.c_str(), access.get()), what)};
     require_written_storage(h5, dataset.get(), name);
     const Dataspace space{h5.id(H5Dget_space(dataset.get()), what)};
     const int rank = H5Sget_simple_extent_ndims(space.get());
@@ -409,9 +408,14 @@ struct BlockReader {
   /// end of first's chunk where the dataset is chunked in job order (a block that is one
   /// rectangle, which HDF5 maps to its chunk as a whole; a range across rows of a chunk, a
   /// union of rectangles, is mapped element by element).
+  /// A 1-D dataset's range is one rectangle whatever chunks it crosses: a shard's small
+  /// chunks are read kChunkElements rows a call, not one chunk a call (a merge of 256 shards
+  /// made 128k calls of 128 rows).
   hsize_t block_end(hsize_t first, hsize_t end) const {
     hsize_t stop = first + kChunkElements;
-    if (chunk.size() == dims.size()) stop = std::min(stop, chunk_end(dims, chunk, first));
+    if (dims.size() > 1 && chunk.size() == dims.size()) {
+      stop = std::min(stop, chunk_end(dims, chunk, first));
+    }
     return std::min(end, stop);
   }
   /// Reads the row-major elements [first, first + n) into `out`, converted to `type`.
