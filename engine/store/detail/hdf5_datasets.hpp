@@ -351,16 +351,34 @@ inline void require_written_storage(const Hdf5Calls& h5, hid_t dataset, const st
       const Datatype type{h5.id(H5Dget_type(dataset), what)};
       const hsize_t raw_bytes = chunk_bytes(type.get(), chunk);
       const Dataspace space{h5.id(H5Dget_space(dataset), what)};
-      std::vector<hsize_t> offset(chunk.size());
-      hsize_t chunks = 0;
-      h5.ok(H5Dget_num_chunks(dataset, space.get(), &chunks), what);
+      std::vector<hsize_t> dims(chunk.size());
+      if (H5Sget_simple_extent_ndims(space.get()) != static_cast<int>(chunk.size()) ||
+          H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr) < 0) {
+        damaged("has chunks of another rank than its own");
+      }
+      // Every chunk of the grid by its coordinates, in row-major order: H5Dget_chunk_info by
+      // index walks the chunk index from its start at every call (quadratic: a tenth of a
+      // merge of 256 shards, measured). A chunk never written has no address.
+      std::vector<hsize_t> grid(chunk.size()), at(chunk.size(), 0), offset(chunk.size());
+      hsize_t chunks = 1;
+      for (std::size_t d = 0; d < chunk.size(); ++d) {
+        if (chunk[d] == 0) damaged("has an empty chunk");
+        grid[d] = (dims[d] + chunk[d] - 1) / chunk[d];
+        chunks *= grid[d];
+      }
       for (hsize_t i = 0; i < chunks; ++i) {
+        for (std::size_t d = 0; d < chunk.size(); ++d) offset[d] = at[d] * chunk[d];
+        for (std::size_t d = chunk.size(); d-- > 0;) {
+          if (++at[d] < grid[d]) break;
+          at[d] = 0;
+        }
         unsigned skipped_filters = 0;
         haddr_t address = 0;
         hsize_t bytes = 0;
-        h5.ok(H5Dget_chunk_info(dataset, space.get(), i, offset.data(), &skipped_filters, &address,
-                                &bytes),
-              what);
+        h5.ok(
+            H5Dget_chunk_info_by_coord(dataset, offset.data(), &skipped_filters, &address, &bytes),
+            what);
+        if (address == HADDR_UNDEF) continue;
         const bool deflated = (skipped_filters & 0x2u) == 0;
         if (skipped_filters > 0x3u || bytes == 0 || (!deflated && bytes != raw_bytes)) {
           damaged("has chunk " + std::to_string(i) + " stored in " + std::to_string(bytes) +
