@@ -155,7 +155,7 @@ def main():
         print("| %d | 1 | build | %.2f | (run: %.2f) | %.0f | %.0f | %.1f%% | %.0f | 1 | |"
               % (rows, build, cpu, rows / build, size / build / 1e6,
                  100 * size / build / disk, peak))
-        two = None
+        two = two_cpu = None
         for count in shard_counts:
             files = make_shards(binary, study,
                                 os.path.join(folder, "shards%d_%d" % (rows, count)),
@@ -171,6 +171,7 @@ def main():
                       % (rows, count, differs))
                 continue
             two = wall if count == 2 else two
+            two_cpu = cpu if count == 2 else two_cpu
             print("| %d | %d | merge | %.2f | %.2f | %.0f | %.0f | %.1f%% | %.0f | %.2f | %s |"
                   % (rows, count, wall, cpu, rows / wall, size / wall / 1e6,
                      100 * size / wall / disk, peak, wall / build,
@@ -179,8 +180,8 @@ def main():
                 targets.append("%d rows, 2 shards: merge / build = %.2f (target <= 1.5)"
                                % (rows, wall / build))
             if rows == max(row_counts) and count == max(shard_counts) and two:
-                targets.append("%d rows, %d shards: merge / 2 shards' = %.2f (target <= 2)"
-                               % (rows, count, wall / two))
+                targets.append("%d rows, %d shards: merge / 2 shards' = %.2f (target <= 2);"
+                               " in CPU time %.2f" % (rows, count, wall / two, cpu / two_cpu))
             if not args.keep:
                 shutil.rmtree(os.path.dirname(files[0]))
                 os.remove(merged)
