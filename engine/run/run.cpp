@@ -690,8 +690,7 @@ int write_run_results(const RunOptions& o, const std::string& output,
   RowsWritten written;
   std::string search_failure;
   try {
-    ResultWriter writer(output, study, model, plan);
-    if (shard.count > 1) writer.write_shard(shard.index, shard.count);
+    ResultWriter writer(output, study, model, plan, shard);
     written = write_rows(
         writer, plan,
         [&](const std::function<void(JobResult &&)>& consume) {
@@ -865,42 +864,6 @@ std::string stored_calibration(const std::vector<std::string>& files, Study& stu
   return files.front();
 }
 
-/// A complete results file built from the rows of other files (shards, a results file searched
-/// again): write (`write` puts the rows in), search, the calibration copied from
-/// `calibration_source` (never refitted), commit. The /refined group is copied from
-/// `refined_source`; without one (a merge of shards, which ran the grid only) a refining study's
-/// says it did not run. Returns why the threshold was not found in `search_failure`.
-RowsWritten rebuild_results_file(const std::string& output, const Study& study,
-                                 const ModelInfo& model, const Plan& plan,
-                                 const std::function<RowsWritten(ResultWriter&)>& write,
-                                 const std::string& calibration_source,
-                                 const std::string& refined_source, int threads, bool quiet,
-                                 const RunProvenance& provenance, std::string& search_failure) {
-  ResultWriter writer(output, study, model, plan);
-  const RowsWritten written = write(writer);
-  if (!refined_source.empty()) {
-    writer.copy_refined(refined_source);
-  } else if (study.refine) {
-    write_refined_table(writer, study, plan, nullptr, {},
-                        "not run: merged from shards, which run the grid only (`oddsweep run "
-                        "STUDY --reuse THIS.h5` runs the refinement)");
-    if (!quiet) {
-      std::fprintf(stderr,
-                   "oddsweep: refine: the shards ran the grid only; `oddsweep run "
-                   "STUDY --reuse %s` runs the refinement\n",
-                   output.c_str());
-    }
-  }
-  ThresholdResult searched;
-  search_failure = search_stage(writer, study, model, plan, Shard{}, threads, quiet, &searched);
-  sensitivity_stage(writer, study, model, plan, Shard{}, written,
-                    study.threshold ? &searched : nullptr, quiet);
-  orbit_stage(writer, study, model, plan, Shard{}, threads, quiet);
-  if (!calibration_source.empty()) writer.copy_calibration(calibration_source);
-  commit_results(writer, output, study, provenance, quiet);
-  return written;
-}
-
 /// A rebuild (merge, search) that a stop request ended: its output is as it was, the partial
 /// file gone with the writer; nothing is kept, so the way on is the same command again.
 int rebuild_interrupted(const std::string& output, const std::string& command_line) {
@@ -911,6 +874,55 @@ int rebuild_interrupted(const std::string& output, const std::string& command_li
   return exit_resumable;
 }
 
+/// A complete results file built from the rows of other files (shards, a results file searched
+/// again): write (`write` puts the rows in), search, the calibration copied from
+/// `calibration_source` (never refitted), commit. The /refined group is copied from
+/// `refined_source`; without one (a merge of shards, which ran the grid only) a refining study's
+/// says it did not run. Returns the command's exit code: exit_resumable where a stop request
+/// ended it (nothing written), exit_search_failed where the threshold was not found (said
+/// why), else exit_ok, or exit_jobs_failed where `failed_rows_fail` (a merge: the rows are
+/// new to this file) and some rows are of failed jobs.
+int rebuild_results_file(const std::string& output, const Study& study, const ModelInfo& model,
+                         const Plan& plan, const std::function<RowsWritten(ResultWriter&)>& write,
+                         const std::string& calibration_source, const std::string& refined_source,
+                         int threads, bool quiet, const RunProvenance& provenance,
+                         const std::string& command_line, bool failed_rows_fail) {
+  RowsWritten written;
+  std::string search_failure;
+  try {
+    ResultWriter writer(output, study, model, plan);
+    written = write(writer);
+    if (!refined_source.empty()) {
+      writer.copy_refined(refined_source);
+    } else if (study.refine) {
+      write_refined_table(writer, study, plan, nullptr, {},
+                          "not run: merged from shards, which run the grid only (`oddsweep run "
+                          "STUDY --reuse THIS.h5` runs the refinement)");
+      if (!quiet) {
+        std::fprintf(stderr,
+                     "oddsweep: refine: the shards ran the grid only; `oddsweep run "
+                     "STUDY --reuse %s` runs the refinement\n",
+                     output.c_str());
+      }
+    }
+    ThresholdResult searched;
+    search_failure = search_stage(writer, study, model, plan, Shard{}, threads, quiet, &searched);
+    sensitivity_stage(writer, study, model, plan, Shard{}, written,
+                      study.threshold ? &searched : nullptr, quiet);
+    orbit_stage(writer, study, model, plan, Shard{}, threads, quiet);
+    if (!calibration_source.empty()) writer.copy_calibration(calibration_source);
+    commit_results(writer, output, study, provenance, quiet);
+  } catch (const Error&) {
+    if (stop_requested()) return rebuild_interrupted(output, command_line);
+    throw;
+  }
+  if (!search_failure.empty()) {
+    std::fprintf(stderr, "oddsweep: %s\n", search_failure.c_str());
+    return exit_search_failed;
+  }
+  return failed_rows_fail && written.failed > 0 ? exit_jobs_failed : exit_ok;
+}
+
 /// Bytes one row takes in a merge's block: the JobResult, its observables' allocation (with
 /// the allocator's 16 bytes), its `seen` bit, and the writer's columns and selection while the
 /// block is written (ResultWriter::write: ten 8-byte values a row at most). Messages of failed
@@ -918,6 +930,12 @@ int rebuild_interrupted(const std::string& output, const std::string& command_li
 std::size_t merge_row_bytes(std::size_t observables) {
   return sizeof(JobResult) + 8 * observables + 16 + 1 + 10 * 8;
 }
+
+/// Bytes one open shard's reader (RowReader) takes: HDF5's state of the open file (its
+/// metadata cache alone is about 1 MiB) and datasets, and their chunk caches, measured: a
+/// merge of 256 shards of 10^6 jobs each kept open peaked at 366 MB, 276 MB above the same
+/// merge opening each shard for each block (1.08 MiB a shard).
+constexpr std::size_t kOpenShardBytes = std::size_t{9} << 17;  // 1.125 MiB
 
 /// Jobs listed in a message: the first ten of them and how many.
 struct JobList {
@@ -940,7 +958,10 @@ struct JobList {
 /// every shard (`shards`, in shard order) in the block's range, each checked by the reader
 /// (checksum, status, shape) and placed at its job; then the block written once, in one
 /// write per dataset, so each chunk of the merged file is compressed once whatever the number
-/// of shards. Memory: one block of rows and one shard's reader, whatever the rows and shards.
+/// of shards. Each shard is opened once and read block after block where the open shards take
+/// at most half the budget (kOpenShardBytes each: up to 28 shards at the default 64 MiB),
+/// else opened again for each block. Memory: at most `memory_budget`, the open shards and
+/// one block of rows, whatever the rows and shards.
 /// Every job must come from exactly one shard: the others are reported by index once every
 /// block is read, and nothing is written.
 RowsWritten merge_blocks(ResultWriter& writer, const std::vector<std::string>& shards,
@@ -948,7 +969,15 @@ RowsWritten merge_blocks(ResultWriter& writer, const std::vector<std::string>& s
                          std::size_t memory_budget, bool quiet) {
   const std::uint64_t jobs = plan.grid_job_count();
   const std::size_t row_bytes = merge_row_bytes(study.observables.size());
-  const std::uint64_t budget_rows = std::max<std::uint64_t>(1, memory_budget / row_bytes);
+  // Every shard stays open between blocks where their readers take at most half the budget.
+  const std::size_t open_bytes = shards.size() * kOpenShardBytes;
+  std::vector<std::unique_ptr<RowReader>> open;
+  if (open_bytes <= memory_budget / 2) {
+    for (const auto& shard : shards)
+      open.push_back(std::make_unique<RowReader>(shard, study, model));
+  }
+  const std::size_t rows_budget = memory_budget - (open.empty() ? 0 : open_bytes);
+  const std::uint64_t budget_rows = std::max<std::uint64_t>(1, rows_budget / row_bytes);
   RowsWritten written;
   std::unordered_map<std::uint64_t, std::string> failure_messages;
   JobList duplicated, absent;
@@ -960,8 +989,8 @@ RowsWritten merge_blocks(ResultWriter& writer, const std::vector<std::string>& s
     while (end < jobs && chunk_end(plan, end) - first <= budget_rows) end = chunk_end(plan, end);
     block.assign(end - first, JobResult{});
     seen.assign(end - first, false);
-    for (const auto& shard : shards) {
-      read_results(shard, study, model, first, end, [&](JobResult&& r) {
+    for (std::size_t k = 0; k < shards.size(); ++k) {
+      const auto place = [&](JobResult&& r) {
         if (stop_requested()) throw Interrupted("stopped while the results file was written");
         const std::size_t slot = r.index - first;
         if (seen[slot]) {
@@ -970,7 +999,12 @@ RowsWritten merge_blocks(ResultWriter& writer, const std::vector<std::string>& s
         }
         seen[slot] = true;
         block[slot] = std::move(r);
-      });
+      };
+      if (open.empty()) {
+        RowReader(shards[k], study, model).read(first, end, place);
+      } else {
+        open[k]->read(first, end, place);
+      }
     }
     for (std::size_t k = 0; k < seen.size(); ++k) {
       if (!seen[k]) absent.add(first + k);
@@ -1066,20 +1100,8 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
   const auto write = [&](ResultWriter& writer) {
     return merge_blocks(writer, holder, study, model, plan, memory_budget, quiet);
   };
-  std::string search_failure;
-  RowsWritten written;
-  try {
-    written = rebuild_results_file(output, study, model, plan, write, calibration_source, {},
-                                   threads, quiet, provenance, search_failure);
-  } catch (const Error&) {
-    if (stop_requested()) return rebuild_interrupted(output, command_line);
-    throw;
-  }
-  if (!search_failure.empty()) {
-    std::fprintf(stderr, "oddsweep: %s\n", search_failure.c_str());
-    return exit_search_failed;
-  }
-  return written.failed == 0 ? exit_ok : exit_jobs_failed;
+  return rebuild_results_file(output, study, model, plan, write, calibration_source, {}, threads,
+                              quiet, provenance, command_line, true);
 }
 
 int search_results(const std::string& results, const std::string& study_path,
@@ -1118,28 +1140,16 @@ int search_results(const std::string& results, const std::string& study_path,
   const OutputLock lock(output);
   RunProvenance provenance = start_provenance(threads, 1, command_line);
   provenance.history = "threshold searched again over the jobs of " + results;
-  std::string search_failure;
-  try {
-    rebuild_results_file(
-        output, study, model, plan,
-        [&](ResultWriter& writer) {
-          return write_rows(
-              writer, plan,
-              [&](const std::function<void(JobResult &&)>& consume) {
-                read_results(results, study, model, consume);
-              },
-              quiet);
+  const auto write = [&](ResultWriter& writer) {
+    return write_rows(
+        writer, plan,
+        [&](const std::function<void(JobResult &&)>& consume) {
+          read_results(results, study, model, consume);
         },
-        calibration_source, results, threads, quiet, provenance, search_failure);
-  } catch (const Error&) {
-    if (stop_requested()) return rebuild_interrupted(output, command_line);
-    throw;
-  }
-  if (!search_failure.empty()) {
-    std::fprintf(stderr, "oddsweep: %s\n", search_failure.c_str());
-    return exit_search_failed;
-  }
-  return exit_ok;
+        quiet);
+  };
+  return rebuild_results_file(output, study, model, plan, write, calibration_source, results,
+                              threads, quiet, provenance, command_line, false);
 }
 
 }  // namespace oddsweep

@@ -114,17 +114,18 @@ inline Selection select_row_major_elements(const Hdf5Calls& h5, std::span<const 
 
 // ---- datasets ----------------------------------------------------------------------------
 
-/// Chunk shape holding up to kChunkElements consecutive elements in row-major order: the
-/// trailing dimensions whole while they fit, then a cut of the next one, then 1.
-inline std::vector<hsize_t> job_order_chunk(std::span<const hsize_t> dims) {
+/// Chunk shape holding up to `limit` consecutive elements in row-major order: the trailing
+/// dimensions whole while they fit, then a cut of the next one, then 1.
+inline std::vector<hsize_t> job_order_chunk(std::span<const hsize_t> dims,
+                                            hsize_t limit = kChunkElements) {
   std::vector<hsize_t> chunk(dims.size(), 1);
   hsize_t inner = 1;
   for (std::size_t d = dims.size(); d-- > 0;) {
-    if (inner * dims[d] <= kChunkElements) {
+    if (inner * dims[d] <= limit) {
       chunk[d] = dims[d];
       inner *= dims[d];
     } else {
-      chunk[d] = std::max<hsize_t>(1, kChunkElements / inner);
+      chunk[d] = std::max<hsize_t>(1, limit / inner);
       break;
     }
   }
@@ -167,18 +168,20 @@ struct Fill {
   const void* value;  ///< nullptr: HDF5's default (0, or a null string)
 };
 
-/// A dataset, chunked along the job order, shuffled and deflated when `compress` (and not
-/// empty: a chunk cannot be larger than a fixed dimension), contiguous otherwise.
+/// A dataset, chunked along the job order (up to `chunk_elements` a chunk), shuffled and
+/// deflated when `compress` (and not empty: a chunk cannot be larger than a fixed
+/// dimension), contiguous otherwise.
 inline Dataset create_dataset(const Hdf5Calls& h5, hid_t parent, const std::string& name,
                               hid_t file_type, std::span<const hsize_t> dims, bool compress,
-                              Fill fill = {H5I_INVALID_HID, nullptr}) {
+                              Fill fill = {H5I_INVALID_HID, nullptr},
+                              hsize_t chunk_elements = kChunkElements) {
   const std::string what = "create dataset '" + name + "'";
   const Dataspace space = simple_space(h5, dims);
   PropertyList create{h5.id(H5Pcreate(H5P_DATASET_CREATE), what)};
   h5.ok(H5Pset_obj_track_times(create.get(), false), what);
   PropertyList access{h5.id(H5Pcreate(H5P_DATASET_ACCESS), what)};
   if (compress && element_count(dims) > 0) {
-    const std::vector<hsize_t> chunk = job_order_chunk(dims);
+    const std::vector<hsize_t> chunk = job_order_chunk(dims, chunk_elements);
     h5.ok(H5Pset_chunk(create.get(), static_cast<int>(chunk.size()), chunk.data()), what);
     h5.ok(H5Pset_shuffle(create.get()), what);
     h5.ok(H5Pset_deflate(create.get(), kDeflateLevel), what);
@@ -238,17 +241,20 @@ inline void attach(const Hdf5Calls& h5, const Dataset& dataset, const Dataset& s
         "attach dimension " + std::to_string(axis) + " of '" + dataset_name + "' to its scale");
 }
 
-/// A dimension scale of indices 0..count-1 (the `job` dimension, series columns), written in
+/// A dimension scale of `count` indices start, start + stride, ... (0..count-1: the `job`
+/// dimension, series columns; a shard's jobs), chunked by `chunk_elements`, written in
 /// chunk-sized blocks so that a 10^6-job sweep needs no 10^6-element buffer.
 inline Dataset create_index_scale(const Hdf5Calls& h5, hid_t parent, const std::string& name,
-                                  hsize_t count) {
+                                  hsize_t count, hsize_t start = 0, hsize_t stride = 1,
+                                  hsize_t chunk_elements = kChunkElements) {
   const std::array<hsize_t, 1> dims{count};
-  Dataset scale = create_dataset(h5, parent, name, H5T_STD_I64LE, dims, true);
+  Dataset scale = create_dataset(h5, parent, name, H5T_STD_I64LE, dims, true, {}, chunk_elements);
   std::vector<std::int64_t> block;
   for (hsize_t first = 0; first < count; first += kChunkElements) {
     const hsize_t n = std::min(kChunkElements, count - first);
     block.resize(n);
-    std::iota(block.begin(), block.end(), static_cast<std::int64_t>(first));
+    for (hsize_t k = 0; k < n; ++k)
+      block[k] = static_cast<std::int64_t>(start + (first + k) * stride);
     const Selection selection = select_row_major_range(h5, dims, first, n);
     h5.ok(H5Dwrite(scale.get(), H5T_NATIVE_INT64, selection.memory.get(), selection.file.get(),
                    H5P_DEFAULT, block.data()),
@@ -348,16 +354,34 @@ inline void require_written_storage(const Hdf5Calls& h5, hid_t dataset, const st
       const Datatype type{h5.id(H5Dget_type(dataset), what)};
       const hsize_t raw_bytes = chunk_bytes(type.get(), chunk);
       const Dataspace space{h5.id(H5Dget_space(dataset), what)};
-      std::vector<hsize_t> offset(chunk.size());
-      hsize_t chunks = 0;
-      h5.ok(H5Dget_num_chunks(dataset, space.get(), &chunks), what);
+      std::vector<hsize_t> dims(chunk.size());
+      if (H5Sget_simple_extent_ndims(space.get()) != static_cast<int>(chunk.size()) ||
+          H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr) < 0) {
+        damaged("has chunks of another rank than its own");
+      }
+      // Every chunk of the grid by its coordinates, in row-major order: H5Dget_chunk_info by
+      // index walks the chunk index from its start at every call (quadratic: a tenth of a
+      // merge of 256 shards, measured). A chunk never written has no address.
+      std::vector<hsize_t> grid(chunk.size()), at(chunk.size(), 0), offset(chunk.size());
+      hsize_t chunks = 1;
+      for (std::size_t d = 0; d < chunk.size(); ++d) {
+        if (chunk[d] == 0) damaged("has an empty chunk");
+        grid[d] = (dims[d] + chunk[d] - 1) / chunk[d];
+        chunks *= grid[d];
+      }
       for (hsize_t i = 0; i < chunks; ++i) {
+        for (std::size_t d = 0; d < chunk.size(); ++d) offset[d] = at[d] * chunk[d];
+        for (std::size_t d = chunk.size(); d-- > 0;) {
+          if (++at[d] < grid[d]) break;
+          at[d] = 0;
+        }
         unsigned skipped_filters = 0;
         haddr_t address = 0;
         hsize_t bytes = 0;
-        h5.ok(H5Dget_chunk_info(dataset, space.get(), i, offset.data(), &skipped_filters, &address,
-                                &bytes),
-              what);
+        h5.ok(
+            H5Dget_chunk_info_by_coord(dataset, offset.data(), &skipped_filters, &address, &bytes),
+            what);
+        if (address == HADDR_UNDEF) continue;
         const bool deflated = (skipped_filters & 0x2u) == 0;
         if (skipped_filters > 0x3u || bytes == 0 || (!deflated && bytes != raw_bytes)) {
           damaged("has chunk " + std::to_string(i) + " stored in " + std::to_string(bytes) +
@@ -372,27 +396,26 @@ inline void require_written_storage(const Hdf5Calls& h5, hid_t dataset, const st
 }
 
 /// A dataset of a results file opened for reading in blocks of kChunkElements jobs, with a
-/// chunk cache of two of its own chunks (a block may straddle a chunk boundary): each chunk
-/// is decompressed once, whatever chunk size the file was written with, and no more than two
-/// stay in memory (HDF5's default cache, 1 MiB a dataset, would fill with finished chunks).
+/// chunk cache of two of the largest chunks a writer makes (kChunkElements strings; a block
+/// may straddle a chunk boundary): each chunk is decompressed once, and no more than that
+/// stays in memory (HDF5's default cache, 1 MiB a dataset, would fill with finished chunks).
+/// A fixed size, not the dataset's own chunk's, so that the dataset is opened once (opening
+/// it twice, to learn its chunk first, was a sixth of a merge of 256 shards).
 struct BlockReader {
   BlockReader(const Hdf5Calls& calls, hid_t parent, const std::string& name)
       : h5(calls), what("read dataset '" + name + "'") {
     PropertyList access{h5.id(H5Pcreate(H5P_DATASET_ACCESS), what)};
+    h5.ok(H5Pset_chunk_cache(access.get(), 521, 2 * kChunkElements * 16, 1.0), what);
+    dataset = Dataset{h5.id(H5Dopen2(parent, name.c_str(), access.get()), what)};
     {
-      const Dataset probe{h5.id(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), what)};
-      const PropertyList create{h5.id(H5Dget_create_plist(probe.get()), what)};
+      const PropertyList create{h5.id(H5Dget_create_plist(dataset.get()), what)};
       if (H5Pget_layout(create.get()) == H5D_CHUNKED) {
         const int chunk_rank = H5Pget_chunk(create.get(), 0, nullptr);
         if (chunk_rank < 0) h5.fail(what);
         chunk.resize(static_cast<std::size_t>(chunk_rank));
         h5.ok(H5Pget_chunk(create.get(), chunk_rank, chunk.data()), what);
-        const Datatype file_type{h5.id(H5Dget_type(probe.get()), what)};
-        h5.ok(H5Pset_chunk_cache(access.get(), 521, 2 * chunk_bytes(file_type.get(), chunk), 1.0),
-              what);
       }
     }
-    dataset = Dataset{h5.id(H5Dopen2(parent, name.c_str(), access.get()), what)};
     require_written_storage(h5, dataset.get(), name);
     const Dataspace space{h5.id(H5Dget_space(dataset.get()), what)};
     const int rank = H5Sget_simple_extent_ndims(space.get());
@@ -406,9 +429,14 @@ struct BlockReader {
   /// end of first's chunk where the dataset is chunked in job order (a block that is one
   /// rectangle, which HDF5 maps to its chunk as a whole; a range across rows of a chunk, a
   /// union of rectangles, is mapped element by element).
+  /// A 1-D dataset's range is one rectangle whatever chunks it crosses: a shard's small
+  /// chunks are read kChunkElements rows a call, not one chunk a call (a merge of 256 shards
+  /// made 128k calls of 128 rows).
   hsize_t block_end(hsize_t first, hsize_t end) const {
     hsize_t stop = first + kChunkElements;
-    if (chunk.size() == dims.size()) stop = std::min(stop, chunk_end(dims, chunk, first));
+    if (dims.size() > 1 && chunk.size() == dims.size()) {
+      stop = std::min(stop, chunk_end(dims, chunk, first));
+    }
     return std::min(end, stop);
   }
   /// Reads the row-major elements [first, first + n) into `out`, converted to `type`.
