@@ -288,14 +288,16 @@ void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
   const Vec2& n = geometry.normal;
   const Vec2 t = J * n;
   const double rate = -n.dot(v_rel);
-  const double slip = t.dot(v_rel) - m.disc_radius * m.disc_spin;
+  // the rim point c = r - r_d n slips at t.v_rel - r_d (omega - Omega) (contact.hpp)
+  const double slip = t.dot(v_rel) - m.disc_radius * (m.disc_spin - m.spin);
   const double elastic = law.stiffness * ramp.f;
   const NormalForce normal(elastic, law.damping * ramp.df * rate);
   const double normal_force = normal.value;
   const double slide = law.friction > 0.0 ? std::tanh(slip / law.slip_velocity) : 0.0;
   const double friction_force = law.friction * normal_force * slide;
   const Vec2 F = normal_force * n - friction_force * t;
-  const double torque = -(lever.x() * F.y() - lever.y() * F.x());
+  // -(c - X) x F, c - X = lever - r_d n, n x F = -F_t
+  const double torque = -(lever.x() * F.y() - lever.y() * F.x()) - m.disc_radius * friction_force;
   out.force << F, -F, torque;
   out.disc_torque = m.disc_radius * friction_force;
   if (!with_jacobian) return;
@@ -313,7 +315,8 @@ void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
   dn.leftCols<kContactCoordinates>() = geometry.dnormal;
   const Mat2x10 dt = J * dn;
   const Row10 d_rate = -(v_rel.transpose() * dn + n.transpose() * dv_rel);
-  const Row10 d_slip = v_rel.transpose() * dt + t.transpose() * dv_rel;
+  Row10 d_slip = v_rel.transpose() * dt + t.transpose() * dv_rel;
+  d_slip(9) += m.disc_radius;
   const Row10 d_normal =
       normal.d_elastic * law.stiffness * ramp.df * d_delta +
       normal.d_dashpot * law.damping * (ramp.ddf * rate * d_delta + ramp.df * d_rate);
@@ -329,8 +332,10 @@ void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
   out.jacobian.topRows<2>() = dF;
   out.jacobian.middleRows<2>(2) = -dF;
   out.jacobian.row(4) = -(lever.x() * dF.row(1) - lever.y() * dF.row(0) + F.y() * d_lever.row(0) -
-                          F.x() * d_lever.row(1));
-  // The disc's spin enters through the slip alone (d slip / d omega = -r_d).
+                          F.x() * d_lever.row(1)) -
+                        m.disc_radius * d_friction;
+  // The disc's spin enters through the slip alone (d slip / d omega = -r_d), the body's
+  // spin through the slip too (+r_d) and through v_rel.
   out.disc_torque_jacobian = m.disc_radius * d_friction;
   const double friction_by_spin =
       law.friction > 0.0
@@ -338,7 +343,7 @@ void contact_response(const ContactLaw& law, const ContactGeometry& geometry,
           : 0.0;
   const Vec2 F_by_spin = -friction_by_spin * t;
   out.force_by_spin << F_by_spin, -F_by_spin,
-      -(lever.x() * F_by_spin.y() - lever.y() * F_by_spin.x());
+      -(lever.x() * F_by_spin.y() - lever.y() * F_by_spin.x()) - m.disc_radius * friction_by_spin;
   out.disc_torque_by_spin = m.disc_radius * friction_by_spin;
 }
 

@@ -38,11 +38,15 @@
 // always dissipates: F_t v_t <= 0.
 //
 // Vertex discs. A vertex that is a disc of radius r_d spinning at omega touches the obstacle
-// at its rim, c = r - r_d n, whose velocity is v + omega z x (c - r) = v - r_d omega t: the
-// slip is v_t = t.v_rel - r_d omega, and friction, acting at c, puts the torque
-// (c - r) x (-F_t t) = r_d F_t on the disc; the power F.v + r_d F_t omega = -F_t v_t <= 0. A
-// point vertex has r_d = 0. Discs are for fixed obstacles (walls, profiles: V = 0, Omega = 0);
-// against a moving body the reaction's lever would be c - X, not r - X.
+// at its rim, c = r - r_d n, whose velocity is v + omega z x (c - r) = v - r_d omega t, over
+// the body point under it, moving at V + Omega z x (c - X) = V + Omega z x (r - X) - r_d
+// Omega t: the slip is v_t = t.v_rel - r_d (omega - Omega) (v_rel below, taken at r; the
+// normal rate n.v_rel is the same at c and at r), and friction, acting at c, puts the torque
+// (c - r) x F = r_d F_t on the disc and the reaction's torque -(c - X) x F = -(r - X) x F -
+// r_d F_t on the body. The contact's power, F.v + r_d F_t omega - F.V - torque Omega =
+// -(N - k_c f) delta' - F_t v_t <= 0, and the total angular momentum, the discs' spin
+// included, is conserved. A point vertex has r_d = 0; a fixed obstacle (wall, profile) has
+// V = 0, Omega = 0.
 //
 // Relative velocity and the reaction on a body. The reaction -F on a body acts along a line
 // through the vertex centre r, so the torque about the body's centre of mass X is
@@ -51,7 +55,8 @@
 // angular momentum of lattice + body exactly, its elastic part is the gradient of the energy
 // k_c U(delta) (U' = f), and its power is -(N - k_c f) delta' - F_t v_t <= 0. The lattice's
 // vertices carry no spin of their own (point vertices on hinges, r_d = 0); a model with vertex
-// discs (disc.hpp: climbing_wheel, ring_impact) passes their radius and spin.
+// discs (disc.hpp: climbing_wheel, ring_impact, wall_impact) passes their radius and spin, and
+// the reaction's lever and the slip are then taken at the rim point c (above).
 //
 // Walls are fixed in space, so wall forces are external: they change the lattice momentum.
 // Bodies do not touch walls or each other.

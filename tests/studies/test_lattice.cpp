@@ -792,6 +792,94 @@ TEST(Contact, PolygonGapIsTheSignedDistance) {
   EXPECT_THROW(os::validate(env), oddsweep::ModelError);
 }
 
+TEST(Contact, DiscRimOnAMovingBodyConservesMomentumAndDissipatesItsSlip) {
+  // A vertex disc (radius r_d, spin omega) pressed into a moving, spinning disc body and a
+  // polygon body (contact.hpp#vertex-discs): the reaction acts at the rim point c = r - r_d n.
+  // Exact: the linear momentum (F on the vertex, -F on the body) and the angular momentum
+  // about the origin (r x F + disc torque + X x (-F) + body torque = 0); the power F.v +
+  // tau_d omega - F.V + tau_b Omega = -N delta' - F_t v_t, the rim's slip v_t = t.v_rel -
+  // r_d (omega - Omega); and the Jacobian, the spin columns included, against central
+  // differences.
+  const os::ContactLaw law{1e4, 5.0, 1e-4, 0.5, 1e-2};
+  const double r_d = 0.025;
+  os::Body disc;
+  disc.radius = 0.15;
+  disc.mass = 8.2;
+  disc.inertia = 0.1;
+  os::Body square = disc;
+  square.shape = os::BodyShape::polygon;
+  square.corners = {-0.1, -0.1, 0.1, -0.1, 0.1, 0.1, -0.1, 0.1};
+  const Vector2d X(0.02, -0.01);
+  const double phi = 0.2;
+  struct Case {
+    const os::Body* body;
+    Vector2d r;
+  };
+  // the disc body's rim and the polygon's edge and corner, each pressed by about 3e-4 m
+  const Case cases[] = {
+      {&disc, X + (0.15 + r_d - 3e-4) * Vector2d(0.6, 0.8)},
+      {&square, X + Eigen::Rotation2Dd(phi) * Vector2d(0.03, 0.1 + r_d - 3e-4)},
+      {&square, X + Eigen::Rotation2Dd(phi) * Vector2d(0.1 + 0.017, 0.1 + 0.017)}};
+  // z = (r, X, phi), z' = (v, V, Omega), then omega
+  using Vec11 = Eigen::Matrix<double, 11, 1>;
+  const auto evaluate = [&](const os::Body& body, const Vec11& s, bool jacobian,
+                            os::ContactGeometry& g, os::ContactResponse& out) {
+    os::ContactMotion m;
+    m.r = s.segment<2>(0);
+    m.X = s.segment<2>(2);
+    m.v = s.segment<2>(5);
+    m.V = s.segment<2>(7);
+    m.spin = s(9);
+    m.disc_radius = r_d;
+    m.disc_spin = s(10);
+    g = os::body_geometry(body, m.r, r_d, m.X, s(4));
+    os::contact_response(law, g, m, jacobian, out);
+  };
+  for (const Case& c : cases) {
+    Vec11 s;
+    s << c.r, X, phi, 0.05, -0.3, -0.02, 0.04, 1.5, -3.0;
+    os::ContactGeometry g;
+    os::ContactResponse out;
+    evaluate(*c.body, s, true, g, out);
+    ASSERT_TRUE(out.touching);
+    const Vector2d F = out.force.head<2>();
+    EXPECT_GT(F.dot(g.normal), 0.0);
+    EXPECT_NEAR((out.force.segment<2>(2) + F).norm(), 0.0, 1e-15 * F.norm());
+    const auto cross2 = [](const Vector2d& a, const Vector2d& b) {
+      return a.x() * b.y() - a.y() * b.x();
+    };
+    const double angular = cross2(c.r, F) + out.disc_torque - cross2(X, F) + out.force(4);
+    EXPECT_NEAR(angular, 0.0, 1e-14 * F.norm());
+    const Vector2d n = g.normal, t(-n.y(), n.x());
+    const Vector2d v = s.segment<2>(5), V = s.segment<2>(7), lever = c.r - X;
+    const Vector2d v_rel = v - V - s(9) * Vector2d(-lever.y(), lever.x());
+    const double slip = t.dot(v_rel) - r_d * (s(10) - s(9));
+    const double power = F.dot(v) + out.disc_torque * s(10) - F.dot(V) + out.force(4) * s(9);
+    // -N delta' - F_t v_t: the elastic power, the dashpot's and friction's losses
+    EXPECT_NEAR(power, F.dot(n) * n.dot(v_rel) + F.dot(t) * slip, 1e-12 * F.norm());
+    EXPECT_LT(F.dot(t) * slip, 0.0);  // friction opposes the rim's slip
+    for (int k = 0; k < 11; ++k) {
+      const double h = 1e-7 * (k == 4 || k >= 9 ? 1.0 : 1e-2);
+      Vec11 up = s, down = s;
+      up(k) += h;
+      down(k) -= h;
+      os::ContactGeometry gu, gd;
+      os::ContactResponse ru, rd;
+      evaluate(*c.body, up, false, gu, ru);
+      evaluate(*c.body, down, false, gd, rd);
+      const Eigen::Matrix<double, 5, 1> dforce = (ru.force - rd.force) / (2 * h);
+      const double dtorque = (ru.disc_torque - rd.disc_torque) / (2 * h);
+      const Eigen::Matrix<double, 5, 1> analytic =
+          k < 10 ? Eigen::Matrix<double, 5, 1>(out.jacobian.col(k)) : out.force_by_spin;
+      const double analytic_torque = k < 10 ? out.disc_torque_jacobian(k) : out.disc_torque_by_spin;
+      const double scale = std::max(1.0, analytic.norm());
+      EXPECT_LT((dforce - analytic).norm(), 1e-5 * scale) << "column " << k;
+      EXPECT_NEAR(dtorque, analytic_torque, 1e-5 * std::max(1.0, std::abs(analytic_torque)))
+          << "column " << k;
+    }
+  }
+}
+
 // ---- linear stability ------------------------------------------------------------------------
 
 namespace {
