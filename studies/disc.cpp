@@ -7,6 +7,8 @@
 #include <array>
 #include <cmath>
 #include <iterator>
+#include <string>
+#include <utility>
 
 namespace oddsweep::studies {
 
@@ -123,13 +125,68 @@ RimContact rim_contact(const ContactLaw& law, const ContactGeometry& g, const Ve
   return c;
 }
 
+std::vector<int> ring_arms(int vertices, int arm) {
+  if (arm < -1 || arm > 1) throw ModelError("vertex discs: the arm must be -1, 0 or 1");
+  std::vector<int> ends(static_cast<std::size_t>(vertices), -1);
+  if (arm == 0) return ends;
+  for (int v = 0; v < vertices; ++v) ends[v] = (v + (arm > 0 ? 1 : vertices - 1)) % vertices;
+  return ends;
+}
+
+std::vector<int> lattice_arms(const Geometry& geometry, int arm) {
+  if (arm < -1 || arm > 1) throw ModelError("vertex discs: the arm must be -1, 0 or 1");
+  const auto& vertices = geometry.vertices;
+  std::vector<int> ends(vertices.size(), -1);
+  if (arm == 0) return ends;
+  std::vector<double> best(vertices.size(), 0.0);
+  const auto consider = [&](int v, int end) {
+    const Vec2 d(vertices[end].x - vertices[v].x, vertices[end].y - vertices[v].y);
+    // a vertical arm (to rounding of the rest positions) is its own mirror image
+    if (std::abs(d.x()) <= 1e-9 * d.norm()) return;
+    const double phi = arm * std::atan2(-d.x(), d.y());  // +1: largest phi, -1: smallest
+    if (ends[v] < 0 || phi > best[v]) {
+      ends[v] = end;
+      best[v] = phi;
+    }
+  };
+  for (const Bond& b : geometry.bonds) {
+    consider(b.i, b.j);
+    consider(b.j, b.i);
+  }
+  for (const MotorRing& ring : geometry.motor_rings) {  // a motor's own hinge decides
+    for (const int h : ring.hinges) {
+      const Hinge& hinge = geometry.hinges[static_cast<std::size_t>(h)];
+      ends[static_cast<std::size_t>(hinge.j)] = arm > 0 ? hinge.l : hinge.i;
+    }
+  }
+  return ends;
+}
+
 VertexDiscs::VertexDiscs(const Lattice& lattice, std::span<const double> start, std::size_t first,
                          double inertia, int arm)
-    : first_(first), inertia_(inertia), arm_(arm) {
-  if (!(inertia >= 0.0) || arm < -1 || arm > 1) {
-    throw ModelError("vertex discs: the moment of inertia must be >= 0 and the arm -1, 0 or 1");
+    : VertexDiscs(lattice, start, first, inertia,
+                  ring_arms(static_cast<int>(lattice.geometry().vertices.size()), arm)) {}
+
+VertexDiscs::VertexDiscs(const Lattice& lattice, std::span<const double> start, std::size_t first,
+                         double inertia, std::vector<int> arm_ends)
+    : first_(first), inertia_(inertia), arm_end_(std::move(arm_ends)) {
+  const auto& geometry = lattice.geometry();
+  const auto& vertices = geometry.vertices;
+  if (!(inertia >= 0.0)) throw ModelError("vertex discs: the moment of inertia must be >= 0");
+  if (arm_end_.size() != vertices.size()) {
+    throw ModelError("vertex discs: one arm end per vertex");
   }
-  const auto& vertices = lattice.geometry().vertices;
+  for (std::size_t v = 0; v < vertices.size(); ++v) {
+    const int end = arm_end_[v];
+    const bool bonded = std::any_of(geometry.bonds.begin(), geometry.bonds.end(), [&](auto& b) {
+      return (b.i == static_cast<int>(v) && b.j == end) ||
+             (b.j == static_cast<int>(v) && b.i == end);
+    });
+    if (end != -1 && !bonded) {
+      throw ModelError("vertex discs: vertex " + std::to_string(v) +
+                       "'s disc is fixed to a vertex it has no bond to");
+    }
+  }
   if (inertia == 0.0) return;
   count_ = vertices.size();
   // The locks ring at the bonds' own frequency sqrt(k / m), critically damped (file comment).
@@ -144,9 +201,7 @@ VertexDiscs::VertexDiscs(const Lattice& lattice, std::span<const double> start, 
 }
 
 int VertexDiscs::arm_end(int vertex) const {
-  if (count_ == 0 || arm_ == 0) return -1;
-  const auto n = static_cast<int>(count_);
-  return (vertex + (arm_ > 0 ? 1 : n - 1)) % n;
+  return count_ == 0 ? -1 : arm_end_[static_cast<std::size_t>(vertex)];
 }
 
 void VertexDiscs::start(std::span<double> y, double spin) const {
@@ -278,6 +333,34 @@ void VertexDiscs::add_rim_jacobian(const Lattice& l, int vertex, const RimJacobi
   }
 }
 
+void VertexDiscs::add_body_jacobian(const Lattice& l, int vertex, int body,
+                                    const ContactResponse& c, JacobianSink& sink) const {
+  const std::size_t P = l.coordinates();
+  const Body& b = l.environment().bodies[static_cast<std::size_t>(body)];
+  const int X = l.body_coordinate(body);
+  const std::array<int, kContactCoordinates> slot{l.coordinate(vertex, 0), l.coordinate(vertex, 1),
+                                                  X, X + 1, X + 2};
+  const double inverse_mass = 1.0 / l.geometry().vertices[vertex].mass;
+  const std::array<double, kContactCoordinates> inverse{inverse_mass, inverse_mass, 1.0 / b.mass,
+                                                        1.0 / b.mass, 1.0 / b.inertia};
+  const bool disc = count_ > 0;
+  for (int row = 0; row < kContactCoordinates + (disc ? 1 : 0); ++row) {
+    const bool spin_row = row == kContactCoordinates;
+    if (!spin_row && slot[row] < 0) continue;
+    const std::size_t r = spin_row ? spin(vertex) : P + static_cast<std::size_t>(slot[row]);
+    const double scale = spin_row ? 1.0 / inertia_ : inverse[row];
+    for (int col = 0; col < 2 * kContactCoordinates; ++col) {
+      const int q = slot[col % kContactCoordinates];
+      if (q < 0) continue;
+      const double value = spin_row ? c.disc_torque_jacobian(col) : c.jacobian(row, col);
+      sink.add(r, (col < kContactCoordinates ? 0 : P) + static_cast<std::size_t>(q), scale * value);
+    }
+    if (disc) {
+      sink.add(r, spin(vertex), scale * (spin_row ? c.disc_torque_by_spin : c.force_by_spin(row)));
+    }
+  }
+}
+
 std::vector<std::pair<std::size_t, std::size_t>> VertexDiscs::pattern_entries(
     const Lattice& l) const {
   const std::size_t P = l.coordinates();
@@ -311,6 +394,24 @@ std::vector<std::pair<std::size_t, std::size_t>> VertexDiscs::pattern_entries(
     }
     for (const std::size_t r : rows) {
       for (const std::size_t c : cols) entries.emplace_back(r, c);
+    }
+    if (count_ == 0) continue;
+    // the bodies: the vertex's and the body's rows and columns with the disc's spin
+    for (int b = 0; b < static_cast<int>(l.environment().bodies.size()); ++b) {
+      std::vector<std::size_t> body_rows{spin(v)}, body_cols{spin(v)};
+      for (int axis = 0; axis < 2; ++axis) {
+        const int c = l.coordinate(v, axis);
+        if (c < 0) continue;
+        body_rows.push_back(P + static_cast<std::size_t>(c));
+      }
+      for (int k = 0; k < 3; ++k) {
+        const auto q = static_cast<std::size_t>(l.body_coordinate(b) + k);
+        body_rows.push_back(P + q);
+        body_cols.push_back(q);
+        body_cols.push_back(P + q);
+      }
+      for (const std::size_t r : body_rows) entries.emplace_back(r, spin(v));
+      for (const std::size_t c : body_cols) entries.emplace_back(spin(v), c);
     }
   }
   return entries;

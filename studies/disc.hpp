@@ -1,14 +1,27 @@
-// Vertex discs of a ring of lattice vertices (docs/physics/climbing-wheel.md#vertex-discs):
+// Vertex discs of a lattice's vertices (docs/physics/climbing-wheel.md#vertex-discs):
 // their spin, their lock to an arm, and the Jacobian's entries and pattern they add.
 //
 // A vertex is a disc of radius r_v and moment of inertia I_d about its axis; its angle psi_v
-// and spin omega_v = psi_v' are state, after the lattice's. The disc turns with one of its two
-// arms, the one to the ring's vertex v + arm (arm = +1: the next vertex, -1: the previous one),
-// or with neither (arm = 0: on a bearing, turned by the rim's friction alone):
+// and spin omega_v = psi_v' are state, after the lattice's. The disc turns with one of its
+// arms, the bond to the vertex a table names (its arm end), or with none (on a bearing, turned
+// by the rim's friction alone). Each vertex is a motor in a heat sink, and "rigid arms
+// connect each motor's drive shaft to the heat sink of the adjacent unit" (paper, Methods):
+// the disc (the heat sink) turns with one arm of its motor's hinge (i, j, l) and the shaft
+// turns the other. arm = +1 fixes it to the arm to l (the next arm end), -1 to the arm to i,
+// 0 puts it on a bearing; the paper does not say which. On a ring (ring_arms) hinge v is
+// (v - 1, v, v + 1), so the arm end is v + arm. On any lattice (lattice_arms) a vertex with a
+// motor takes its motor hinge's arm; a vertex without one (the wall's boundary) takes, of its
+// arms at rest at the angles phi = atan2(-d_x, d_y) from the upward vertical (counter-
+// clockwise positive), the one of largest phi for +1 and of smallest for -1, among the arms
+// that are not vertical (a vertical arm is its own mirror image; a vertex with only vertical
+// arms is on a bearing). A mirror x -> x0 - x (geometry.hpp: mirror()) swaps a hinge's i and
+// l and maps phi to -phi, so the disc fixed by +1 maps to the one fixed by -1 at the mirrored
+// vertex: the motion at (kappa_a, arm) mirrors into the motion at (-kappa_a, -arm).
+// The equation of motion is
 //     I_d omega_v' = tau_v + T_v,
-// tau_v the torque of whatever touches the rim (contact.hpp: r_v F_t against a fixed
-// obstacle) and T_v the lock to the arm d = r_end - r_v. Like the bars, a stiff torsional
-// spring and critical dashpot stand for the rigid joint:
+// tau_v the torque of whatever touches the rim (contact.hpp: r_v F_t against an
+// obstacle, fixed or moving) and T_v the lock to the arm d = r_end - r_v. Like the bars, a stiff
+// torsional spring and critical dashpot stand for the rigid joint:
 //     beta_v = (polar angle of d - its value at t = 0) - psi_v,   T_v = k_r beta + c_r beta',
 //     k_r = k I_d / m,  c_r = 2 sqrt(k_r I_d)   (the bonds' frequency sqrt(k / m)),
 // T_v on the disc and -T_v on the arm, as the couple F_v = T_v g, F_end = -T_v g
@@ -28,6 +41,7 @@
 #pragma once
 
 #include "contact.hpp"
+#include "geometry.hpp"
 #include "lattice.hpp"
 #include "model.hpp"
 
@@ -117,15 +131,27 @@ RimContact rim_contact(const ContactLaw& law, const ContactGeometry& g, const Ei
                        const Eigen::Vector2d& v, double radius, bool disc, double spin,
                        bool with_jacobian);
 
-/// The discs of the vertices of a lattice listed as one ring (vertex v's neighbours are
-/// v -+ 1 modulo their count), of one moment of inertia, each fixed to the same side's arm.
-/// Every method takes the lattice the discs belong to (the same geometry as at construction).
+/// Per vertex of a lattice listed as one ring (vertex v's neighbours v -+ 1 modulo n), the
+/// end of the arm its disc is fixed to: v + arm, or -1 for arm = 0 (file comment).
+std::vector<int> ring_arms(int vertices, int arm);
+/// Per vertex of any lattice, the end of the arm its disc is fixed to by the mirror-covariant
+/// rule of the file comment (arm -1, 0 or +1: its motor hinge's arm, else from the rest
+/// positions); -1: a bearing.
+std::vector<int> lattice_arms(const Geometry& geometry, int arm);
+
+/// The discs of the vertices of a lattice, of one moment of inertia, each fixed to the arm a
+/// table names. Every method takes the lattice the discs belong to (the same geometry as at
+/// construction).
 class VertexDiscs {
  public:
   VertexDiscs() = default;
   /// Discs of moment of inertia `inertia` (0: point vertices, no state) whose state begins
-  /// at index `first` of y, `arm` -1, 0 or +1 (file comment), locked to their arms at the
-  /// lattice state `start`; the locks from the bonds' stiffness k and the vertices' mass.
+  /// at index `first` of y, vertex v's fixed to its bond to arm_ends[v] (-1: a bearing; one
+  /// entry per vertex, each a bonded neighbour or -1), locked to their arms at the lattice
+  /// state `start`; the locks from the bonds' stiffness k and the vertices' mass.
+  VertexDiscs(const Lattice& lattice, std::span<const double> start, std::size_t first,
+              double inertia, std::vector<int> arm_ends);
+  /// The same on a lattice listed as one ring, `arm` -1, 0 or +1 (ring_arms).
   VertexDiscs(const Lattice& lattice, std::span<const double> start, std::size_t first,
               double inertia, int arm);
 
@@ -156,13 +182,20 @@ class VertexDiscs {
   /// the 2 x 4 block of F over (r_v, v_v) for point vertices).
   void add_rim_jacobian(const Lattice& lattice, int vertex, const RimJacobian& block,
                         JacobianSink& sink) const;
-  /// Every (row, column) the two routines above can fill, for every vertex.
+  /// Vertex v's contact with body b, contact.hpp's response at the disc's rim: the vertex's
+  /// force / m_v into its velocity rows, the body's force and torque / (M, I) into the body's,
+  /// the disc's torque / I_d into its spin's row, over the contact's (z, z') and the spin
+  /// (only the vertex's and the body's rows and columns for point vertices).
+  void add_body_jacobian(const Lattice& lattice, int vertex, int body,
+                         const ContactResponse& response, JacobianSink& sink) const;
+  /// Every (row, column) the three routines above can fill, for every vertex (with every
+  /// body of the lattice's environment).
   std::vector<std::pair<std::size_t, std::size_t>> pattern_entries(const Lattice& lattice) const;
 
  private:
   std::size_t first_ = 0, count_ = 0;
   double inertia_ = 0.0;
-  int arm_ = 0;
+  std::vector<int> arm_end_;                          ///< per vertex: its arm's other end, or -1
   double lock_stiffness_ = 0.0, lock_damping_ = 0.0;  ///< k_r, c_r (file comment)
   std::vector<double> arm_start_;                     ///< per vertex: its arm's angle at t = 0
 };

@@ -11,6 +11,17 @@
 // regularised Coulomb friction (mu, v_s), which lets the wall turn the disc. No gravity (a
 // horizontal air table).
 //
+// Vertex discs (disc.hpp; docs/physics/odd-wall.md#impact). disc_inertia > 0 gives every
+// vertex a disc of that moment of inertia, fixed to the arm lattice_arms picks for disc_arm
+// (+1 / -1: the motor hinge's next / previous arm, 0: a bearing). The floor's and the
+// projectile's friction then act at the rims (the slip and the reaction's lever at the rim
+// point, contact.hpp) and put their torques on the discs. The lattice keeps the projectile's
+// state and its pattern but not the contacts: its law is zero, and the model evaluates both
+// contacts per vertex (the law's parameters, the same as the point vertices') and adds the
+// discs' Jacobian entries to the lattice's pattern. The default, 0, is point vertices: every
+// documented number of the wall is of point vertices, bit for bit. The mirror image of a
+// motion with discs is the motion at (-kappa_a, -disc_arm).
+//
 // Mirror symmetry. The wall is mirror symmetric about x0 with its motor rings reversed
 // (geometry.hpp), so the motion at -kappa_a is the mirror image x - x0 -> x0 - x of the motion
 // at kappa_a for offset = 0: alpha, spin, ell, the S1-S2 loop area and the px transfer are odd
@@ -84,6 +95,12 @@ double launch_height(const Geometry& g, const Projectile& p, double x) {
   return height;
 }
 
+/// The floor: a half-plane through the anchored lowest vertices' lower edges.
+Wall impact_floor(const Geometry& g) {
+  const Vertex& anchor = g.vertices[boundary_rows(g).bottom.front()];
+  return {0.0, anchor.y - anchor.radius, 0.0, 1.0};
+}
+
 std::shared_ptr<const Lattice> impact_lattice(const WallImpactSetup& s) {
   if (!(s.projectile.mass > 0.0) || !(s.projectile.radius > 0.0) || !(s.projectile.speed > 0.0) ||
       !(s.projectile.start_gap >= 0.0) || !(s.window > 0.0)) {
@@ -92,11 +109,17 @@ std::shared_ptr<const Lattice> impact_lattice(const WallImpactSetup& s) {
         "positive, start_gap >= 0");
   }
   Geometry g = honeycomb(honeycomb_options(s.shape, s.material, true));
+  if (!(s.disc_inertia >= 0.0) || std::abs(s.disc_arm) > 1.0 ||
+      s.disc_arm != std::round(s.disc_arm)) {
+    throw ModelError("wall_impact: disc_inertia must be >= 0 and disc_arm -1, 0 or 1");
+  }
   Environment env;
   env.contact = s.contact;
-  const BoundaryRows rows = boundary_rows(g);
-  const Vertex& anchor = g.vertices[rows.bottom.front()];
-  env.walls.push_back({0.0, anchor.y - anchor.radius, 0.0, 1.0});
+  if (s.disc_inertia == 0.0) {
+    env.walls.push_back(impact_floor(g));
+  } else {  // the model evaluates the contacts at the discs' rims (file comment)
+    env.contact.stiffness = env.contact.damping = env.contact.friction = 0.0;
+  }
   Body disc;
   disc.radius = s.projectile.radius;
   disc.mass = s.projectile.mass;
@@ -149,7 +172,15 @@ const ParameterTable<WallImpactSetup>& parameter_table() {
                    &P::contact)
           .add(&P::window, "window", WallImpactSetup{}.window, "s", non_negative,
                "observation window of ell and the S1-S2 loop, from the first contact",
-               "observation window");
+               "observation window")
+          .add(&P::disc_inertia, "disc_inertia", 0.0, "kg m^2", non_negative,
+               "I_d: a vertex disc's moment of inertia about its axis (0: point vertices; the "
+               "hardware's m r_v^2 / 2 = 6.25e-5)",
+               "disc moment of inertia")
+          .add(&P::disc_arm, "disc_arm", 1.0, "1", within(-1.0, 1.0),
+               "+1 / -1: each disc fixed to its motor hinge's next / previous arm (0: on a "
+               "bearing)",
+               "arm the disc is fixed to");
   return table;
 }
 
@@ -320,10 +351,114 @@ WallImpact::WallImpact(const WallImpactSetup& setup)
       setup_(setup),
       kinematics_(lattice().geometry(),
                   honeycomb_cells(honeycomb_options(setup.shape, setup.material, true))),
-      axis_(mirror_axis(setup.shape, setup.material)) {
+      axis_(mirror_axis(setup.shape, setup.material)),
+      floor_(impact_floor(lattice().geometry())) {
   for (const MotorRing& ring : lattice().geometry().motor_rings) {
     motor_hinges_.insert(motor_hinges_.end(), ring.hinges.begin(), ring.hinges.end());
   }
+  const Lattice& l = lattice();
+  std::vector<double> start(l.state_size());
+  LatticeModel::initial_state(start);
+  discs_ = VertexDiscs(l, start, l.state_size(), setup.disc_inertia,
+                       lattice_arms(l.geometry(), static_cast<int>(setup.disc_arm)));
+  if (discs_.count() > 0) {
+    pattern_ = extend_pattern(l.sparsity(), state_size(), discs_.pattern_entries(l));
+  }
+}
+
+void WallImpact::initial_state(std::span<double> y) const {
+  LatticeModel::initial_state(y.first(lattice().state_size()));
+  discs_.start(y, 0.0);
+}
+
+void WallImpact::add_contacts(std::span<const double> y, std::span<double> dydt,
+                              JacobianSink* sink) const {
+  const Lattice& l = lattice();
+  const std::size_t P = l.coordinates();
+  const auto vertices = static_cast<int>(l.geometry().vertices.size());
+  const Body& body = l.environment().bodies[0];
+  const DiscState d = disc_state(l, y);
+  const Eigen::Vector2d X(d.X, d.Y);
+  const auto B = static_cast<std::size_t>(l.body_coordinate(0));
+  thread_local std::vector<double> rim_torque;  // the calling thread's, reused
+  rim_torque.assign(static_cast<std::size_t>(vertices), 0.0);
+  ContactResponse response;
+  for (int v = 0; v < vertices; ++v) {
+    const Eigen::Vector2d r = l.position(v, y);
+    const double radius = l.geometry().vertices[v].radius, spin = y[discs_.spin(v)];
+    const RimContact floor = rim_contact(setup_.contact, wall_geometry(floor_, r, radius), r,
+                                         l.velocity(v, y), radius, true, spin, sink != nullptr);
+    if (floor.touching && sink) discs_.add_rim_jacobian(l, v, floor.jacobian, *sink);
+    if (floor.touching && !sink) {
+      const double inverse_mass = 1.0 / l.geometry().vertices[v].mass;
+      for (int axis = 0; axis < 2; ++axis) {
+        const int c = l.coordinate(v, axis);
+        if (c >= 0) dydt[P + static_cast<std::size_t>(c)] += inverse_mass * floor.force[axis];
+      }
+      rim_torque[static_cast<std::size_t>(v)] += floor.torque;
+    }
+    if ((r - X).norm() > body.radius + radius) continue;  // the disc projectile's reach
+    ContactMotion motion;
+    motion.r = r;
+    motion.v = l.velocity(v, y);
+    motion.X = X;
+    motion.V = Eigen::Vector2d(d.VX, d.VY);
+    motion.spin = d.spin;
+    motion.disc_radius = radius;
+    motion.disc_spin = spin;
+    contact_response(setup_.contact, body_geometry(body, r, radius, X, d.phi), motion,
+                     sink != nullptr, response);
+    if (!response.touching) continue;
+    if (sink) {
+      discs_.add_body_jacobian(l, v, 0, response, *sink);
+      continue;
+    }
+    const double inverse_mass = 1.0 / l.geometry().vertices[v].mass;
+    for (int axis = 0; axis < 2; ++axis) {
+      const int c = l.coordinate(v, axis);
+      if (c >= 0) dydt[P + static_cast<std::size_t>(c)] += inverse_mass * response.force[axis];
+      dydt[P + B + static_cast<std::size_t>(axis)] += response.force[2 + axis] / body.mass;
+    }
+    dydt[P + B + 2] += response.force[4] / body.inertia;
+    rim_torque[static_cast<std::size_t>(v)] += response.disc_torque;
+  }
+  if (sink) {
+    discs_.add_jacobian(l, y, *sink);
+  } else {
+    discs_.add_rhs(l, y, dydt, rim_torque);
+  }
+}
+
+void WallImpact::rhs(double t, std::span<const double> y, std::span<double> dydt) const {
+  if (discs_.count() == 0) return LatticeModel::rhs(t, y, dydt);
+  const std::size_t n = lattice().state_size();
+  lattice().rhs(y.first(n), dydt.first(n));
+  add_contacts(y, dydt, nullptr);
+}
+
+void WallImpact::dense_jacobian(double t, std::span<const double> y,
+                                Eigen::Ref<Eigen::MatrixXd> jac) const {
+  if (discs_.count() == 0) return LatticeModel::dense_jacobian(t, y, jac);
+  const auto n = static_cast<Eigen::Index>(lattice().state_size());
+  jac.setZero();
+  lattice().dense_jacobian(y.first(lattice().state_size()), jac.topLeftCorner(n, n));
+  DenseSink sink(jac);
+  add_contacts(y, {}, &sink);
+}
+
+std::optional<SparsityPattern> WallImpact::sparsity() const {
+  if (discs_.count() == 0) return LatticeModel::sparsity();
+  return pattern_.pattern;
+}
+
+void WallImpact::sparse_jacobian(double t, std::span<const double> y,
+                                 std::span<double> values) const {
+  if (discs_.count() == 0) return LatticeModel::sparse_jacobian(t, y, values);
+  const Lattice& l = lattice();
+  l.sparse_jacobian(y.first(l.state_size()), values.first(l.sparsity().nonzeros()));
+  pattern_.spread_base(values);
+  PatternSink sink(pattern_.pattern, values);
+  add_contacts(y, {}, &sink);
 }
 
 double WallImpact::start_height() const { return lattice().environment().bodies[0].y; }

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "contact.hpp"
+#include "disc.hpp"
 #include "honeycomb_wall.hpp"
 #include "lattice.hpp"
 #include "registry.hpp"
@@ -30,7 +31,9 @@ struct WallImpactSetup {
   WallMaterial material = hardware_wall();
   Projectile projectile;
   ContactLaw contact{1e4, 5.0, 1e-4, 0.5, 1e-2};  ///< vertex-projectile and vertex-floor
-  double window = 2.0;  ///< s: length of the observation window from the first contact
+  double window = 2.0;        ///< s: length of the observation window from the first contact
+  double disc_inertia = 0.0;  ///< I_d, kg m^2: vertex discs (disc.hpp); 0: point vertices
+  double disc_arm = 1.0;      ///< -1, 0 or +1: the arm each disc is fixed to (lattice_arms)
 };
 
 /// One configured impact. Public so that tests can run walls of other sizes through it.
@@ -38,8 +41,17 @@ class WallImpact final : public LatticeModel {
  public:
   explicit WallImpact(const WallImpactSetup& setup);
 
+  std::size_t state_size() const override { return lattice().state_size() + discs_.state_size(); }
+  void initial_state(std::span<double> y) const override;
+  void rhs(double t, std::span<const double> y, std::span<double> dydt) const override;
+  void dense_jacobian(double t, std::span<const double> y,
+                      Eigen::Ref<Eigen::MatrixXd> jac) const override;
+  std::optional<SparsityPattern> sparsity() const override;
+  void sparse_jacobian(double t, std::span<const double> y,
+                       std::span<double> values) const override;
   void series(double t, std::span<const double> y, std::span<double> values) const override;
   std::unique_ptr<Observer> observer() const override;
+  const VertexDiscs& discs() const { return discs_; }
 
   const WallImpactSetup& setup() const { return setup_; }
   const HexagonKinematics& kinematics() const { return kinematics_; }
@@ -52,6 +64,11 @@ class WallImpact final : public LatticeModel {
   HexagonKinematics kinematics_;
   double axis_;
   std::vector<int> motor_hinges_;
+  Wall floor_;
+  VertexDiscs discs_;
+  ExtendedPattern pattern_;  ///< with discs: the lattice's and the discs' entries
+  /// With discs: the rhs's and the Jacobian's contact terms at the rims (file comment).
+  void add_contacts(std::span<const double> y, std::span<double> dydt, JacobianSink* sink) const;
 };
 
 /// `wall_impact`: the registered study. Its recorded series have the widths of the default

@@ -1,7 +1,10 @@
 // The odd wall (studies/honeycomb_wall.hpp): the paper-sized geometry's counts, the hexagon
 // strain estimator against exact affine fields, column averages, the mirror symmetry of the
-// kinematics, and the `wall_geometry` tables against the builder.
+// kinematics, the `wall_geometry` tables against the builder, and the wall's vertex discs
+// (studies/disc.hpp): their mirror-covariant arms, Jacobian and sparsity pattern.
 #include "honeycomb_wall.hpp"
+
+#include "disc.hpp"
 
 #include "error.hpp"
 #include "model_run.hpp"
@@ -142,6 +145,100 @@ TEST(HexagonKinematics, ColumnsOfThePaperWallAreMirrorSymmetric) {
     }
   }
   EXPECT_NEAR(x[9], x0, 1e-12);
+}
+
+TEST(WallDiscs, ArmsMirrorIntoTheOppositeArmAtTheMirroredVertex) {
+  // lattice_arms (disc.hpp): disc_arm = +1 at vertex v is the mirror image of disc_arm = -1 at
+  // the vertex mirrored about the wall's axis; every vertex of the honeycomb has a disc arm
+  // (no vertex has only vertical arms), and a vertex of three arms has two different ones.
+  const Wall w = paper_wall();
+  const double x0 = os::mirror_axis({}, os::hardware_wall());
+  const auto& vertices = w.geometry.vertices;
+  const auto mirrored = [&](int v) {
+    for (int u = 0; u < static_cast<int>(vertices.size()); ++u) {
+      if (std::abs(vertices[u].x - (2 * x0 - vertices[v].x)) < 1e-9 &&
+          std::abs(vertices[u].y - vertices[v].y) < 1e-9) {
+        return u;
+      }
+    }
+    return -2;
+  };
+  const std::vector<int> plus = os::lattice_arms(w.geometry, 1);
+  const std::vector<int> minus = os::lattice_arms(w.geometry, -1);
+  std::vector<int> arms(vertices.size(), 0);
+  for (const os::Bond& b : w.geometry.bonds) {
+    ++arms[b.i];
+    ++arms[b.j];
+  }
+  for (int v = 0; v < static_cast<int>(vertices.size()); ++v) {
+    ASSERT_GE(plus[v], 0) << v;
+    EXPECT_EQ(mirrored(plus[v]), minus[mirrored(v)]) << v;
+    if (arms[v] == 3) {
+      EXPECT_NE(plus[v], minus[v]) << v;
+    }
+  }
+  EXPECT_EQ(os::lattice_arms(w.geometry, 0), std::vector<int>(vertices.size(), -1));
+}
+
+TEST(WallDiscs, AnalyticJacobianMatchesCentralDifferencesAndFitsThePattern) {
+  // Discs on a small anchored honeycomb, each fixed to its lattice_arms arm, at a perturbed
+  // state (the locks twisted and turning): the discs' Jacobian blocks against central
+  // differences of their rhs, and every non-zero entry inside the extended pattern.
+  const os::WallShape shape{2, 3, true};
+  os::WallMaterial material = os::hardware_wall();
+  material.kappa_a = 10e-3;
+  const os::Lattice lattice(os::honeycomb(os::honeycomb_options(shape, material, true)),
+                            os::lattice_parameters(material, material.bond_damping));
+  const std::size_t n = lattice.state_size();
+  std::vector<double> start(n);
+  lattice.rest_state(start);
+  const double inertia = 6.25e-5;
+  for (const int arm : {1, -1}) {
+    const os::VertexDiscs discs(lattice, start, n, inertia,
+                                os::lattice_arms(lattice.geometry(), arm));
+    const std::size_t size = n + discs.state_size();
+    std::vector<double> y(size);
+    std::mt19937 random(7);
+    std::uniform_real_distribution<double> noise(-1.0, 1.0);
+    for (std::size_t i = 0; i < size; ++i) {
+      const double scale = i < n / 2 ? 1e-3 : (i < n ? 0.05 : (i < n + discs.count() ? 0.02 : 2));
+      y[i] = (i < n ? start[i] : 0.0) + scale * noise(random);
+    }
+    const std::vector<double> no_torque(lattice.geometry().vertices.size(), 0.0);
+    const auto rhs = [&](const std::vector<double>& state) {
+      std::vector<double> dydt(size, 0.0);
+      discs.add_rhs(lattice, state, dydt, no_torque);
+      return dydt;
+    };
+    Eigen::MatrixXd jac =
+        Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(size), static_cast<Eigen::Index>(size));
+    os::DenseSink sink(jac);
+    discs.add_jacobian(lattice, y, sink);
+    const os::ExtendedPattern pattern =
+        os::extend_pattern(lattice.sparsity(), size, discs.pattern_entries(lattice));
+    std::set<std::pair<std::size_t, std::size_t>> entries;
+    for (std::size_t c = 0; c < size; ++c) {
+      for (auto k = pattern.pattern.col_start[c]; k < pattern.pattern.col_start[c + 1]; ++k) {
+        entries.emplace(static_cast<std::size_t>(pattern.pattern.row_index[k]), c);
+      }
+    }
+    for (std::size_t c = 0; c < size; ++c) {
+      const double h = c < n / 2 ? 1e-7 : 1e-5;
+      std::vector<double> up = y, down = y;
+      up[c] += h;
+      down[c] -= h;
+      const std::vector<double> fu = rhs(up), fd = rhs(down);
+      for (std::size_t r = 0; r < size; ++r) {
+        const double fd_entry = (fu[r] - fd[r]) / (2 * h);
+        const double entry = jac(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c));
+        EXPECT_NEAR(entry, fd_entry, 1e-5 * std::max(1.0, std::abs(entry)))
+            << "arm " << arm << " row " << r << " column " << c;
+        if (entry != 0.0) {
+          EXPECT_TRUE(entries.count({r, c})) << r << " " << c;
+        }
+      }
+    }
+  }
 }
 
 TEST(WallGeometry, TablesReproduceTheBuilder) {

@@ -2,7 +2,9 @@
 // mirror symmetry kappa_a -> -kappa_a of alpha, spin, ell and the S1-S2 loop, their zero at
 // kappa_a = 0, the disc turned only by friction, the continuum predictions of the signs (the
 // point-force slope for alpha, the Rayleigh-wave growth for ell) against the lattice, the
-// odd ratio reported with the calibration's, and the series widths of the registered table.
+// odd ratio reported with the calibration's, the series widths of the registered table, and
+// the vertex discs (their Jacobian and pattern, the mirror (kappa_a, disc_arm) ->
+// (-kappa_a, -disc_arm), what they change).
 #include "wall_impact.hpp"
 
 #include "continuum.hpp"
@@ -19,7 +21,11 @@
 #include <cstdio>
 #include <algorithm>
 #include <map>
+#include <random>
+#include <set>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace os = oddsweep::studies;
 namespace continuum = oddsweep::studies::continuum;
@@ -214,4 +220,140 @@ TEST(WallImpact, RegisteredFactoryMapsEveryParameter) {
     gap = std::min(gap, std::hypot(v.x - disc.x, v.y - disc.y) - disc.radius - v.radius);
   }
   EXPECT_NEAR(gap, 1e-3, 1e-12);
+}
+
+// ---- vertex discs ------------------------------------------------------------------------------
+
+namespace {
+
+constexpr double kDiscInertia = 6.25e-5;  // kg m^2, m r_v^2 / 2 (the hardware's)
+
+os::WallImpactSetup with_discs(double kappa_a, double arm) {
+  os::WallImpactSetup s = at(kappa_a);
+  s.disc_inertia = kDiscInertia;
+  s.disc_arm = arm;
+  return s;
+}
+
+}  // namespace
+
+TEST(WallImpactDiscs, AnalyticJacobianMatchesCentralDifferencesInContact) {
+  // A small wall with discs, the projectile pressed into it and everything moving (the discs
+  // spinning, the projectile turning): the dense Jacobian against central differences of the
+  // rhs, and the sparse one equal to it inside a pattern that holds every non-zero entry.
+  os::WallImpactSetup s = with_discs(10e-3, 1.0);
+  s.shape = {2, 3, true};
+  const os::WallImpact model(s);
+  const std::size_t size = model.state_size(), n = model.lattice().state_size();
+  const std::size_t P = model.lattice().coordinates();
+  const auto B = static_cast<std::size_t>(model.lattice().body_coordinate(0));
+  std::vector<double> y(size);
+  model.initial_state(y);
+  y[B + 1] -= s.projectile.start_gap + 4e-4;  // 0.4 mm into the nearest vertex
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> noise(-1.0, 1.0);
+  for (std::size_t i = P; i < size; ++i) {
+    if (i < n) y[i] += 0.05 * noise(random);
+    if (i >= n + model.discs().count()) y[i] = 3.0 * noise(random);
+  }
+  y[P + B + 2] = 1.5;
+  const auto rhs = [&](const std::vector<double>& state) {
+    std::vector<double> dydt(size);
+    model.rhs(0.0, state, dydt);
+    return dydt;
+  };
+  Eigen::MatrixXd jac(static_cast<Eigen::Index>(size), static_cast<Eigen::Index>(size));
+  model.dense_jacobian(0.0, y, jac);
+  const oddsweep::SparsityPattern pattern = *model.sparsity();
+  std::vector<double> values(pattern.nonzeros());
+  model.sparse_jacobian(0.0, y, values);
+  Eigen::MatrixXd sparse = Eigen::MatrixXd::Zero(jac.rows(), jac.cols());
+  for (std::size_t c = 0; c < size; ++c) {
+    for (auto k = pattern.col_start[c]; k < pattern.col_start[c + 1]; ++k) {
+      sparse(pattern.row_index[k], static_cast<Eigen::Index>(c)) = values[k];
+    }
+  }
+  EXPECT_LE((sparse - jac).cwiseAbs().maxCoeff(), 1e-9 * jac.cwiseAbs().maxCoeff());
+  double largest_error = 0.0;
+  for (std::size_t c = 0; c < size; ++c) {
+    const double h = c < P ? 1e-8 : 1e-6;
+    std::vector<double> up = y, down = y;
+    up[c] += h;
+    down[c] -= h;
+    const std::vector<double> fu = rhs(up), fd = rhs(down);
+    for (std::size_t r = 0; r < size; ++r) {
+      const double entry = jac(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c));
+      const double error = std::abs(entry - (fu[r] - fd[r]) / (2 * h));
+      largest_error = std::max(largest_error, error / std::max(1.0, std::abs(entry)));
+      EXPECT_LT(error, 1e-4 * std::max(1.0, std::abs(entry))) << r << " " << c;
+    }
+  }
+  std::printf("[ measured ] largest relative error of the Jacobian with discs: %.2e\n",
+              largest_error);
+}
+
+namespace {
+
+/// At kappa_a = +22e-3: point vertices, discs on each arm and on a bearing; and discs at
+/// -22e-3 on the -1 arm (the mirror image of +22e-3 on +1).
+struct DiscRuns {
+  Observables point, arm_plus, arm_minus, bearing, mirrored;
+  double point_seconds = 0, disc_seconds = 0;
+  long point_steps = 0, disc_steps = 0;
+};
+const DiscRuns& disc_runs() {
+  static const DiscRuns r = [] {
+    DiscRuns out;
+    const auto seconds_since = [](auto start) {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    };
+    auto start = std::chrono::steady_clock::now();
+    out.point = run(at(kExperimentalKappaA), &out.point_steps);
+    out.point_seconds = seconds_since(start);
+    start = std::chrono::steady_clock::now();
+    out.arm_plus = run(with_discs(kExperimentalKappaA, 1.0), &out.disc_steps);
+    out.disc_seconds = seconds_since(start);
+    out.arm_minus = run(with_discs(kExperimentalKappaA, -1.0));
+    out.bearing = run(with_discs(kExperimentalKappaA, 0.0));
+    out.mirrored = run(with_discs(-kExperimentalKappaA, -1.0));
+    return out;
+  }();
+  return r;
+}
+
+}  // namespace
+
+TEST(WallImpactDiscs, MirrorWithTheArmAndWhatTheDiscsChangeIsTheDocumentedTable) {
+  // The mirror image of the motion at (kappa_a, disc_arm) is the motion at (-kappa_a,
+  // -disc_arm); docs/physics/odd-wall.md#vertex-discs: the observables at kappa_a = +22e-3
+  // with point vertices, discs (I_d = 6.25e-5 kg m^2) on either arm and on a bearing.
+  const DiscRuns& r = disc_runs();
+  for (const char* odd : {"alpha", "spin", "ell", "shear_loop_area", "px_out_over_py_in"}) {
+    EXPECT_NEAR(r.mirrored.at(odd), -r.arm_plus.at(odd), 1e-6 * std::abs(r.arm_plus.at(odd)))
+        << odd;
+  }
+  for (const char* even : {"restitution", "max_indentation", "contact_time"}) {
+    EXPECT_NEAR(r.mirrored.at(even), r.arm_plus.at(even), 1e-6 * r.arm_plus.at(even)) << even;
+  }
+  const struct {
+    const char* name;
+    double point, plus, minus, bearing;
+  } table[] = {
+      {"alpha", -0.04068, -0.04961, -0.03177, -0.09913},
+      {"spin", 0.1730, -0.07107, 0.3122, 0.01550},
+      {"restitution", 0.6229, 0.6188, 0.6243, 0.6373},
+      {"ell", -0.05670, -0.06184, -0.05437, -0.05528},
+      {"shear_loop_area", 8.352e-4, 8.680e-4, 7.367e-4, 1.0017e-3},
+  };
+  std::printf("[ measured ] kappa_a = +22e-3 | point | disc_arm +1 | -1 | 0:\n");
+  for (const auto& row : table) {
+    std::printf("[ measured ]   %-16s %+.6e %+.6e %+.6e %+.6e\n", row.name, r.point.at(row.name),
+                r.arm_plus.at(row.name), r.arm_minus.at(row.name), r.bearing.at(row.name));
+    EXPECT_NEAR(r.point.at(row.name), row.point, 1e-3 * std::abs(row.point)) << row.name;
+    EXPECT_NEAR(r.arm_plus.at(row.name), row.plus, 1e-3 * std::abs(row.plus)) << row.name;
+    EXPECT_NEAR(r.arm_minus.at(row.name), row.minus, 1e-3 * std::abs(row.minus)) << row.name;
+    EXPECT_NEAR(r.bearing.at(row.name), row.bearing, 1e-3 * std::abs(row.bearing)) << row.name;
+  }
+  std::printf("[ measured ]   seconds per impact %.3f (point) %.3f (discs); steps %ld / %ld\n",
+              r.point_seconds, r.disc_seconds, r.point_steps, r.disc_steps);
 }
