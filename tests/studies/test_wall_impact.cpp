@@ -285,6 +285,8 @@ TEST(WallImpactDiscs, AnalyticJacobianMatchesCentralDifferencesInContact) {
       const double entry = jac(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c));
       const double error = std::abs(entry - (fu[r] - fd[r]) / (2 * h));
       largest_error = std::max(largest_error, error / std::max(1.0, std::abs(entry)));
+      // (a disc's spin row is ~1e4 rad/s^2, I_d = 6.25e-5: over h = 1e-8 m its rounding
+      // alone is ~1e-4)
       EXPECT_LT(error, 1e-4 * std::max(1.0, std::abs(entry))) << r << " " << c;
     }
   }
