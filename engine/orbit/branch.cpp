@@ -26,8 +26,8 @@ constexpr int kQuickCorrector = 6;
 /// at the iterate: a plain shot costs about 1/50 of one with the monodromy (the hexagon's 24
 /// sensitivities), so slow linear convergence is still the cheaper way.
 constexpr double kStalled = 0.9;
-/// Parabolic refinements of a fold.
-constexpr int kMaxFoldRefinements = 30;
+/// Refinements of a fold (parabolic) or of a test function's zero (Illinois).
+constexpr int kMaxRefinements = 30;
 
 /// A branch point's unknowns: z (motion, T, shifts) and p.
 struct State {
@@ -210,10 +210,28 @@ double chord_length(const Continuation& c, const State& a, const State& b) {
 }
 
 /// prod (mu + 1) over the real nontrivial multipliers, prod (|mu|^2 - 1) over the complex.
-std::pair<double, double> test_functions(const Orbit& orbit) {
+/// The trivial ones are those nearest `trivial` (one each): a point's own flags (orbit.hpp:
+/// the closest to the unit circle), or, for a point refined onto a bifurcation, those of a
+/// point beside it, since there the critical multiplier lies on the circle within the
+/// integration's error and may be closer to it than the time shift's.
+std::pair<double, double> test_functions(const Orbit& orbit,
+                                         const std::vector<std::complex<double>>& trivial) {
+  const Eigen::Index n = orbit.multipliers.size();
+  std::vector<char> skip(static_cast<std::size_t>(n), 0);
+  for (const std::complex<double> t : trivial) {
+    Eigen::Index nearest = -1;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (skip[static_cast<std::size_t>(i)]) continue;
+      if (nearest < 0 ||
+          std::abs(orbit.multipliers(i) - t) < std::abs(orbit.multipliers(nearest) - t)) {
+        nearest = i;
+      }
+    }
+    if (nearest >= 0) skip[static_cast<std::size_t>(nearest)] = 1;
+  }
   double flip = 1, torus = 1;
-  for (Eigen::Index i = 0; i < orbit.multipliers.size(); ++i) {
-    if (orbit.trivial[static_cast<std::size_t>(i)]) continue;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (skip[static_cast<std::size_t>(i)]) continue;
     const std::complex<double> mu = orbit.multipliers(i);
     if (std::abs(mu.imag()) <= 1e-12 * std::max(1.0, std::abs(mu))) {
       flip *= mu.real() + 1;
@@ -222,6 +240,15 @@ std::pair<double, double> test_functions(const Orbit& orbit) {
     }
   }
   return {flip, torus};
+}
+
+/// The multipliers the orbit's classification flagged trivial.
+std::vector<std::complex<double>> trivial_multipliers(const Orbit& orbit) {
+  std::vector<std::complex<double>> out;
+  for (Eigen::Index i = 0; i < orbit.multipliers.size(); ++i) {
+    if (orbit.trivial[static_cast<std::size_t>(i)]) out.push_back(orbit.multipliers(i));
+  }
+  return out;
 }
 
 }  // namespace
@@ -299,23 +326,66 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
   }
   for (const State& s : states) branch.points.push_back({s.p, s.orbit});
 
+  // A test function's zero between points k - 1 and k (branch.hpp): the Illinois method on
+  // the arclength along their chord, each iterate corrected on the branch; the estimate
+  // interpolated linearly in p where a corrector fails.
+  const auto locate = [&](const char* kind, std::size_t k, bool torus, double g0, double g1) {
+    const State& from = states[k - 1];
+    const std::vector<std::complex<double>> trivial = trivial_multipliers(from.orbit);
+    const auto value = [&](const Orbit& orbit) {
+      const auto [flip, pair] = test_functions(orbit, trivial);
+      return torus ? pair : flip;
+    };
+    const double t = g0 / (g0 - g1);
+    BranchBifurcation out{kind, false, from.p + t * (states[k].p - from.p),
+                          from.orbit.period + t * (states[k].orbit.period - from.orbit.period),
+                          k - 1};
+    const State chord = c.secant(from, states[k]);
+    double s0 = 0, s1 = chord_length(c, from, states[k]), previous = kNaN;
+    int kept = 0;  // the end kept by the last step: -1 the first, +1 the second
+    for (int it = 0; it < kMaxRefinements; ++it) {
+      const double sigma = (s0 * g1 - s1 * g0) / (g1 - g0);
+      State guess = from;
+      guess.z += sigma * chord.z;
+      guess.p += sigma * chord.p;
+      std::string why;
+      std::optional<State> at = c.correct(guess, chord, from, sigma, why);
+      if (!at) break;
+      const double g = value(at->orbit);
+      const bool done = std::abs(at->p - previous) <= settings_branch.fold_tolerance || g == 0;
+      previous = at->p;
+      if (done) {
+        out.located = true;
+        out.parameter = at->p;
+        out.period = at->orbit.period;
+        break;
+      }
+      // Illinois: an end kept twice in a row has its value halved.
+      if ((g < 0) == (g0 < 0)) {
+        s0 = sigma;
+        g0 = g;
+        if (kept == +1) g1 /= 2;
+        kept = +1;
+      } else {
+        s1 = sigma;
+        g1 = g;
+        if (kept == -1) g0 /= 2;
+        kept = -1;
+      }
+    }
+    return out;
+  };
+
   // Bifurcations between consecutive points.
   for (std::size_t k = 1; k < states.size(); ++k) {
-    const auto [flip0, torus0] = test_functions(states[k - 1].orbit);
-    const auto [flip1, torus1] = test_functions(states[k].orbit);
-    const auto interpolated = [&](double a, double b) {
-      const double t = a / (a - b);
-      return std::pair{
-          states[k - 1].p + t * (states[k].p - states[k - 1].p),
-          states[k - 1].orbit.period + t * (states[k].orbit.period - states[k - 1].orbit.period)};
-    };
+    const Orbit &left = states[k - 1].orbit, &right = states[k].orbit;
+    const auto [flip0, torus0] = test_functions(left, trivial_multipliers(left));
+    const auto [flip1, torus1] = test_functions(right, trivial_multipliers(right));
     if ((flip0 < 0) != (flip1 < 0)) {
-      const auto [p, T] = interpolated(flip0, flip1);
-      branch.bifurcations.push_back({"period_doubling", false, p, T, k - 1});
+      branch.bifurcations.push_back(locate("period_doubling", k, false, flip0, flip1));
     }
     if ((torus0 < 0) != (torus1 < 0)) {
-      const auto [p, T] = interpolated(torus0, torus1);
-      branch.bifurcations.push_back({"torus", false, p, T, k - 1});
+      branch.bifurcations.push_back(locate("torus", k, true, torus0, torus1));
     }
     if (k + 1 < states.size()) {
       const double before = states[k].p - states[k - 1].p, after = states[k + 1].p - states[k].p;
@@ -331,7 +401,7 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
         }
         double estimate = states[k].p, fold_period = states[k].orbit.period;
         bool located = false;
-        for (int it = 0; it < kMaxFoldRefinements; ++it) {
+        for (int it = 0; it < kMaxRefinements; ++it) {
           std::sort(pts.begin(), pts.end(),
                     [](const auto& a, const auto& b) { return a.first < b.first; });
           const double s0 = pts[0].first, s1 = pts[1].first, s2 = pts[2].first;

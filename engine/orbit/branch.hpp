@@ -42,8 +42,11 @@
 //                   successive estimates agree to `fold_tolerance`;
 //   period_doubling a real multiplier passes -1: prod (mu + 1) over the real ones changes sign;
 //   torus           a complex pair passes the unit circle: prod (|mu|^2 - 1) over the pairs;
-// the last two located by linear interpolation of their test function in p (to the spacing
-// of the points, which the issue of the result states).
+// the last two located by the Illinois method (regula falsi, an end kept twice halving its
+// value) on the arclength along the chord of the two points around the sign change, each
+// iterate corrected on the branch with its multipliers, until successive estimates of p agree
+// to `fold_tolerance`; where a corrector fails, the estimate interpolated linearly in p
+// between the two points (located false).
 #pragma once
 
 #include "orbit.hpp"
@@ -59,7 +62,7 @@ struct BranchSettings {
   double lower = 0, upper = 0;  ///< the branch ends where p leaves [lower, upper]
   double step = 0;              ///< the largest arclength step, units of p
   int max_points = 200;
-  double fold_tolerance = 1e-9;  ///< of a fold's p, units of p
+  double fold_tolerance = 1e-9;  ///< of a fold's, period doubling's or torus' p, units of p
   int trivial = 1;               ///< trivial multipliers per cycle
 };
 
@@ -78,8 +81,8 @@ struct BranchPoint {
 
 struct BranchBifurcation {
   std::string kind;  ///< "fold", "period_doubling", "torus"
-  /// Located to fold_tolerance (a fold whose refinement converged); else the estimate of the
-  /// points around it (interpolated, or the turning point itself).
+  /// Located to fold_tolerance (its refinement converged); else the estimate of the points
+  /// around it (interpolated, or the turning point itself).
   bool located = false;
   double parameter = kNaN;
   double period = kNaN;

@@ -227,7 +227,7 @@ void ResultWriter::Impl::write_branches(const OrbitTable& table, hid_t orbit) {
   found_column(
       "bifurcation_located", "1", "located to its tolerance",
       [](const Found& f) { return flag(f.b.located); },
-      "1: located to its tolerance (a refined fold); 0: between the branch points");
+      "1: located to its tolerance (refined on the branch); 0: between the branch points");
   found_column("bifurcation_after", "1", "the branch point before it",
                [](const Found& f) { return static_cast<std::int32_t>(f.b.after); });
 }

@@ -12,17 +12,53 @@
 // The drifting variant carries u' = |z|^2, which nothing depends on and which the flow
 // translates: a relative periodic orbit closing up to u -> u + s, with s = R^2 T, a drift
 // speed s / T = R^2 exactly.
+//
+// The Hopf circle with a transverse pair (u, v), for the bifurcations of cycles that a
+// multiplier of the transverse directions makes (theta = arg z, mu_t = mu - mu_c):
+//
+//     z' = (mu + i w) z - |z|^2 z,
+//     (u, v)' = [beta J + A I + B S(theta)] (u, v),   J = [0 -1; 1 0],
+//     S(theta) = [cos theta  sin theta; sin theta  -cos theta]   (the reflection across the
+//                                                                 line at angle theta / 2).
+// The cycle is |z|^2 = mu, u = v = 0, of period T = 2 pi / w; (u, v) enters nothing else and
+// its equations are linear in it, so the monodromy is block diagonal: the Hopf block's
+// multipliers 1 and exp(-4 pi mu / w), and the transverse block's.
+//   Moebius (beta = w / 2, A = (mu_t - lambda) / 2, B = (mu_t + lambda) / 2): in the frame
+//     eta = R(-theta / 2) (u, v), which turns by half a turn per period,
+//     eta' = diag(mu_t, -lambda) eta (R(-phi) S(2 phi) R(phi) = S(0)), and R(theta / 2) comes
+//     back as R(pi) = -I: the multipliers -exp(mu_t T) and -exp(-lambda T). The first passes
+//     -1 at mu = mu_c: a period doubling there, stable below, unstable above.
+//   Focus (A = mu_t, B = 0): (u, v) turns at the rate beta whatever z does: the pair
+//     exp((mu_t +- i beta) T), on the unit circle at mu = mu_c with the angle beta T (a torus
+//     bifurcation there; beta / w irrational, no strong resonance).
 #pragma once
 
 #include "model.hpp"
 #include "registry.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numbers>
 #include <span>
 
 namespace oddsweep::test_models {
+
+/// radius: mean |z| = |(y0, y1)| over the samples; turns: events seen.
+struct RadiusObserver final : Observer {
+  double sum = 0;
+  int count = 0, turns = 0;
+  bool sample(double, std::span<const double> y) override {
+    sum += std::hypot(y[0], y[1]);
+    ++count;
+    return true;
+  }
+  void event(std::size_t, double, std::span<const double>) override { ++turns; }
+  void finish(std::span<double> values) override {
+    values[0] = sum / count;
+    values[1] = turns;
+  }
+};
 
 class PolarNormalForm final : public Model {
  public:
@@ -61,7 +97,7 @@ class PolarNormalForm final : public Model {
   void events(double, std::span<const double> y, std::span<double> g) const override {
     g[0] = y[1];  // y rising through 0: once per turn
   }
-  std::unique_ptr<Observer> observer() const override { return std::make_unique<Radius>(); }
+  std::unique_ptr<Observer> observer() const override { return std::make_unique<RadiusObserver>(); }
   /// The rest state z = 0 (the planar form only): the Hopf point's linearisation.
   std::optional<Linearisation> linearisation() const override {
     if (drift_) return std::nullopt;
@@ -73,23 +109,69 @@ class PolarNormalForm final : public Model {
   }
 
  private:
-  /// radius: mean |z| over the samples; turns: events seen.
-  struct Radius final : Observer {
-    double sum = 0;
-    int count = 0, turns = 0;
-    bool sample(double, std::span<const double> y) override {
-      sum += std::hypot(y[0], y[1]);
-      ++count;
-      return true;
-    }
-    void event(std::size_t, double, std::span<const double>) override { ++turns; }
-    void finish(std::span<double> values) override {
-      values[0] = sum / count;
-      values[1] = turns;
-    }
-  };
   double mu_, w_, a_, b_, r0_;
   bool drift_;
+};
+
+/// The Hopf circle with its transverse pair (the header's Moebius or focus form).
+class TransverseHopfForm final : public Model {
+ public:
+  enum class Transverse { moebius, focus };
+  /// Moebius: rates mu - mu_c and -lambda (beta = w / 2); focus: rate mu - mu_c, turning at
+  /// beta (lambda unused).
+  TransverseHopfForm(Transverse kind, double mu, double w, double mu_c, double beta, double lambda)
+      : mu_(mu), w_(w) {
+    const double mu_t = mu - mu_c;
+    if (kind == Transverse::moebius) {
+      beta_ = w / 2;
+      a_ = (mu_t - lambda) / 2;
+      b_ = (mu_t + lambda) / 2;
+    } else {
+      beta_ = beta;
+      a_ = mu_t;
+      b_ = 0;
+    }
+  }
+
+  std::size_t state_size() const override { return 4; }
+  void initial_state(std::span<double> y) const override {
+    y[0] = std::sqrt(std::max(mu_, 0.0));
+    y[1] = y[2] = y[3] = 0;
+  }
+  void rhs(double, std::span<const double> y, std::span<double> f) const override {
+    const double r2 = y[0] * y[0] + y[1] * y[1], r = std::sqrt(r2);
+    const double g = mu_ - r2, c = y[0] / r, s = y[1] / r;
+    f[0] = g * y[0] - w_ * y[1];
+    f[1] = w_ * y[0] + g * y[1];
+    f[2] = (a_ + b_ * c) * y[2] + (-beta_ + b_ * s) * y[3];
+    f[3] = (beta_ + b_ * s) * y[2] + (a_ - b_ * c) * y[3];
+  }
+  bool has_dense_jacobian() const override { return true; }
+  void dense_jacobian(double, std::span<const double> y,
+                      Eigen::Ref<Eigen::MatrixXd> jac) const override {
+    const double r2 = y[0] * y[0] + y[1] * y[1], r = std::sqrt(r2), r3 = r2 * r;
+    const double g = mu_ - r2, c = y[0] / r, s = y[1] / r;
+    // d(cos theta, sin theta) / d(x, y)
+    const double cx = y[1] * y[1] / r3, cy = -y[0] * y[1] / r3;
+    const double sx = cy, sy = y[0] * y[0] / r3;
+    jac.setZero();
+    jac(0, 0) = g - 2 * y[0] * y[0];
+    jac(0, 1) = -w_ - 2 * y[0] * y[1];
+    jac(1, 0) = w_ - 2 * y[0] * y[1];
+    jac(1, 1) = g - 2 * y[1] * y[1];
+    jac(2, 0) = b_ * (cx * y[2] + sx * y[3]);
+    jac(2, 1) = b_ * (cy * y[2] + sy * y[3]);
+    jac(2, 2) = a_ + b_ * c;
+    jac(2, 3) = -beta_ + b_ * s;
+    jac(3, 0) = b_ * (sx * y[2] - cx * y[3]);
+    jac(3, 1) = b_ * (sy * y[2] - cy * y[3]);
+    jac(3, 2) = beta_ + b_ * s;
+    jac(3, 3) = a_ - b_ * c;
+  }
+  std::unique_ptr<Observer> observer() const override { return std::make_unique<RadiusObserver>(); }
+
+ private:
+  double mu_, w_, beta_ = 0, a_ = 0, b_ = 0;
 };
 
 /// `hopf_normal_form` (a = -1, b = 0) or `bautin_normal_form` (a = 1, b = -1).
