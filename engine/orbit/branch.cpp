@@ -209,13 +209,18 @@ double chord_length(const Continuation& c, const State& a, const State& b) {
   return std::sqrt(c.dot(d, d, c.motion_));
 }
 
-/// prod (mu + 1) over the real nontrivial multipliers, prod (|mu|^2 - 1) over the complex.
+/// The test functions of a point's nontrivial multipliers (branch.hpp).
+struct TestFunctions {
+  double flip = 1;          ///< prod (mu + 1) over the real ones
+  double torus = 1;         ///< prod (|mu|^2 - 1) over the complex pairs
+  int complex_outside = 0;  ///< complex ones with |mu| > 1
+};
+
 /// The trivial ones are those nearest `trivial` (one each): a point's own flags (orbit.hpp:
 /// the closest to the unit circle), or, for a point refined onto a bifurcation, those of a
 /// point beside it, since there the critical multiplier lies on the circle within the
 /// integration's error and may be closer to it than the time shift's.
-std::pair<double, double> test_functions(const Orbit& orbit,
-                                         const std::vector<std::complex<double>>& trivial) {
+TestFunctions test_functions(const Orbit& orbit, const std::vector<std::complex<double>>& trivial) {
   const Eigen::Index n = orbit.multipliers.size();
   std::vector<char> skip(static_cast<std::size_t>(n), 0);
   for (const std::complex<double> t : trivial) {
@@ -229,17 +234,18 @@ std::pair<double, double> test_functions(const Orbit& orbit,
     }
     if (nearest >= 0) skip[static_cast<std::size_t>(nearest)] = 1;
   }
-  double flip = 1, torus = 1;
+  TestFunctions out;
   for (Eigen::Index i = 0; i < n; ++i) {
     if (skip[static_cast<std::size_t>(i)]) continue;
     const std::complex<double> mu = orbit.multipliers(i);
     if (std::abs(mu.imag()) <= 1e-12 * std::max(1.0, std::abs(mu))) {
-      flip *= mu.real() + 1;
-    } else if (mu.imag() > 0) {
-      torus *= std::norm(mu) - 1;
+      out.flip *= mu.real() + 1;
+    } else {
+      if (mu.imag() > 0) out.torus *= std::norm(mu) - 1;
+      if (std::abs(mu) > 1) ++out.complex_outside;
     }
   }
-  return {flip, torus};
+  return out;
 }
 
 /// The multipliers the orbit's classification flagged trivial.
@@ -333,8 +339,8 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
     const State& from = states[k - 1];
     const std::vector<std::complex<double>> trivial = trivial_multipliers(from.orbit);
     const auto value = [&](const Orbit& orbit) {
-      const auto [flip, pair] = test_functions(orbit, trivial);
-      return torus ? pair : flip;
+      const TestFunctions f = test_functions(orbit, trivial);
+      return torus ? f.torus : f.flip;
     };
     const double t = g0 / (g0 - g1);
     BranchBifurcation out{kind, false, from.p + t * (states[k].p - from.p),
@@ -379,13 +385,15 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
   // Bifurcations between consecutive points.
   for (std::size_t k = 1; k < states.size(); ++k) {
     const Orbit &left = states[k - 1].orbit, &right = states[k].orbit;
-    const auto [flip0, torus0] = test_functions(left, trivial_multipliers(left));
-    const auto [flip1, torus1] = test_functions(right, trivial_multipliers(right));
-    if ((flip0 < 0) != (flip1 < 0)) {
-      branch.bifurcations.push_back(locate("period_doubling", k, false, flip0, flip1));
+    const TestFunctions f0 = test_functions(left, trivial_multipliers(left));
+    const TestFunctions f1 = test_functions(right, trivial_multipliers(right));
+    if ((f0.flip < 0) != (f1.flip < 0)) {
+      branch.bifurcations.push_back(locate("period_doubling", k, false, f0.flip, f1.flip));
     }
-    if ((torus0 < 0) != (torus1 < 0)) {
-      branch.bifurcations.push_back(locate("torus", k, true, torus0, torus1));
+    // Two real multipliers meeting inside the circle and leaving as a pair change the sign
+    // too; only a pair through the circle changes the count outside it.
+    if ((f0.torus < 0) != (f1.torus < 0) && f0.complex_outside != f1.complex_outside) {
+      branch.bifurcations.push_back(locate("torus", k, true, f0.torus, f1.torus));
     }
     if (k + 1 < states.size()) {
       const double before = states[k].p - states[k - 1].p, after = states[k + 1].p - states[k].p;

@@ -41,7 +41,10 @@
 //                   p over the arclength (each new point corrected on the branch) until
 //                   successive estimates agree to `fold_tolerance`;
 //   period_doubling a real multiplier passes -1: prod (mu + 1) over the real ones changes sign;
-//   torus           a complex pair passes the unit circle: prod (|mu|^2 - 1) over the pairs;
+//   torus           a complex pair passes the unit circle: prod (|mu|^2 - 1) over the pairs
+//                   changes sign and so does the number of complex multipliers outside the
+//                   circle (two real multipliers that meet inside it and leave as a pair
+//                   change the sign alone: no bifurcation);
 // the last two located by the Illinois method (regula falsi, an end kept twice halving its
 // value) on the arclength along the chord of the two points around the sign change, each
 // iterate corrected on the branch with its multipliers, until successive estimates of p agree

@@ -17,20 +17,26 @@
 // multiplier of the transverse directions makes (theta = arg z, mu_t = mu - mu_c):
 //
 //     z' = (mu + i w) z - |z|^2 z,
-//     (u, v)' = [beta J + A I + B S(theta)] (u, v),   J = [0 -1; 1 0],
+//     (u, v)' = [C + B S(theta)] (u, v),
 //     S(theta) = [cos theta  sin theta; sin theta  -cos theta]   (the reflection across the
 //                                                                 line at angle theta / 2).
 // The cycle is |z|^2 = mu, u = v = 0, of period T = 2 pi / w; (u, v) enters nothing else and
 // its equations are linear in it, so the monodromy is block diagonal: the Hopf block's
 // multipliers 1 and exp(-4 pi mu / w), and the transverse block's.
-//   Moebius (beta = w / 2, A = (mu_t - lambda) / 2, B = (mu_t + lambda) / 2): in the frame
-//     eta = R(-theta / 2) (u, v), which turns by half a turn per period,
-//     eta' = diag(mu_t, -lambda) eta (R(-phi) S(2 phi) R(phi) = S(0)), and R(theta / 2) comes
-//     back as R(pi) = -I: the multipliers -exp(mu_t T) and -exp(-lambda T). The first passes
-//     -1 at mu = mu_c: a period doubling there, stable below, unstable above.
-//   Focus (A = mu_t, B = 0): (u, v) turns at the rate beta whatever z does: the pair
-//     exp((mu_t +- i beta) T), on the unit circle at mu = mu_c with the angle beta T (a torus
-//     bifurcation there; beta / w irrational, no strong resonance).
+//   Moebius (C = A I + (w / 2) J, J = [0 -1; 1 0], A = (mu_t - lambda) / 2,
+//     B = (mu_t + lambda) / 2): in the frame eta = R(-theta / 2) (u, v), which turns by half
+//     a turn per period, eta' = diag(mu_t, -lambda) eta (R(-phi) S(2 phi) R(phi) = S(0), and
+//     theta' = w), and R(theta / 2) comes back as R(pi) = -I: the multipliers -exp(mu_t T)
+//     and -exp(-lambda T). The first passes -1 at mu = mu_c: a period doubling there, stable
+//     below, unstable above.
+//   Focus (C = mu_t I + beta J, B = 0): (u, v) turns at the rate beta whatever z does: the
+//     pair exp((mu_t +- i beta) T), on the unit circle at mu = mu_c with the angle beta T (a
+//     torus bifurcation there; beta / w irrational, no strong resonance).
+//   Node-focus (C = [-lambda 1; mu_t -lambda], B = 0, lambda > 0): the eigenvalues
+//     -lambda +- sqrt(mu_t): two real multipliers exp((-lambda +- sqrt(mu_t)) T) above mu_c,
+//     meeting at exp(-lambda T) inside the unit circle at mu_c, and the complex pair
+//     exp((-lambda +- i sqrt(-mu_t)) T) below: no bifurcation (stable throughout while
+//     sqrt(mu_t) < lambda), though a complex pair appears there.
 #pragma once
 
 #include "model.hpp"
@@ -113,23 +119,23 @@ class PolarNormalForm final : public Model {
   bool drift_;
 };
 
-/// The Hopf circle with its transverse pair (the header's Moebius or focus form).
+/// The Hopf circle with its transverse pair (the header's Moebius, focus or node-focus form).
 class TransverseHopfForm final : public Model {
  public:
-  enum class Transverse { moebius, focus };
+  enum class Transverse { moebius, focus, node_focus };
   /// Moebius: rates mu - mu_c and -lambda (beta = w / 2); focus: rate mu - mu_c, turning at
-  /// beta (lambda unused).
+  /// beta; node-focus: C = [-lambda 1; mu - mu_c -lambda] (beta unused).
   TransverseHopfForm(Transverse kind, double mu, double w, double mu_c, double beta, double lambda)
       : mu_(mu), w_(w) {
     const double mu_t = mu - mu_c;
     if (kind == Transverse::moebius) {
-      beta_ = w / 2;
-      a_ = (mu_t - lambda) / 2;
+      const double a = (mu_t - lambda) / 2;
+      c_ << a, -w / 2, w / 2, a;
       b_ = (mu_t + lambda) / 2;
+    } else if (kind == Transverse::focus) {
+      c_ << mu_t, -beta, beta, mu_t;
     } else {
-      beta_ = beta;
-      a_ = mu_t;
-      b_ = 0;
+      c_ << -lambda, 1, mu_t, -lambda;
     }
   }
 
@@ -143,8 +149,8 @@ class TransverseHopfForm final : public Model {
     const double g = mu_ - r2, c = y[0] / r, s = y[1] / r;
     f[0] = g * y[0] - w_ * y[1];
     f[1] = w_ * y[0] + g * y[1];
-    f[2] = (a_ + b_ * c) * y[2] + (-beta_ + b_ * s) * y[3];
-    f[3] = (beta_ + b_ * s) * y[2] + (a_ - b_ * c) * y[3];
+    f[2] = (c_(0, 0) + b_ * c) * y[2] + (c_(0, 1) + b_ * s) * y[3];
+    f[3] = (c_(1, 0) + b_ * s) * y[2] + (c_(1, 1) - b_ * c) * y[3];
   }
   bool has_dense_jacobian() const override { return true; }
   void dense_jacobian(double, std::span<const double> y,
@@ -161,17 +167,19 @@ class TransverseHopfForm final : public Model {
     jac(1, 1) = g - 2 * y[1] * y[1];
     jac(2, 0) = b_ * (cx * y[2] + sx * y[3]);
     jac(2, 1) = b_ * (cy * y[2] + sy * y[3]);
-    jac(2, 2) = a_ + b_ * c;
-    jac(2, 3) = -beta_ + b_ * s;
+    jac(2, 2) = c_(0, 0) + b_ * c;
+    jac(2, 3) = c_(0, 1) + b_ * s;
     jac(3, 0) = b_ * (sx * y[2] - cx * y[3]);
     jac(3, 1) = b_ * (sy * y[2] - cy * y[3]);
-    jac(3, 2) = beta_ + b_ * s;
-    jac(3, 3) = a_ - b_ * c;
+    jac(3, 2) = c_(1, 0) + b_ * s;
+    jac(3, 3) = c_(1, 1) - b_ * c;
   }
   std::unique_ptr<Observer> observer() const override { return std::make_unique<RadiusObserver>(); }
 
  private:
-  double mu_, w_, beta_ = 0, a_ = 0, b_ = 0;
+  double mu_, w_;
+  Eigen::Matrix2d c_;  ///< C
+  double b_ = 0;       ///< B
 };
 
 /// `hopf_normal_form` (a = -1, b = 0) or `bautin_normal_form` (a = 1, b = -1).

@@ -55,18 +55,17 @@ std::vector<std::complex<double>> expected_multipliers(Transverse kind, double m
   std::vector<std::complex<double>> out{std::exp(-4 * kPi * mu / kW)};
   if (kind == Transverse::moebius) {
     out.insert(out.end(), {-grow, -std::exp(-kLambda * T)});
+  } else if (kind == Transverse::node_focus) {
+    const std::complex<double> root = std::sqrt(std::complex<double>(mu - kCritical));
+    out.insert(out.end(), {std::exp((-kLambda + root) * T), std::exp((-kLambda - root) * T)});
   } else {
     out.insert(out.end(), {grow * std::polar(1.0, kBeta * T), grow * std::polar(1.0, -kBeta * T)});
   }
   return out;
 }
 
-/// Asserts the branch's bifurcation list, multipliers and stabilities against the closed form.
-void check_branch(Transverse kind, const Branch& branch, const char* expected_kind) {
-  ASSERT_TRUE(branch.started) << branch.end;
-  EXPECT_NE(branch.end.find("left"), std::string::npos) << branch.end;
-  ASSERT_GT(branch.points.size(), 8u);
-  ASSERT_EQ(branch.bifurcations.size(), 1u);  // no fold, nor the other kind
+/// Asserts the branch's one bifurcation: its kind, at mu_c between the points around it.
+void check_bifurcation(const Branch& branch, const char* expected_kind) {
   const BranchBifurcation& b = branch.bifurcations[0];
   EXPECT_EQ(b.kind, expected_kind);
   std::printf("%s: mu %.12f (error %.2e), located %d, period error %.2e, bracket [%.6f, %.6f]\n",
@@ -78,11 +77,26 @@ void check_branch(Transverse kind, const Branch& branch, const char* expected_ki
   EXPECT_NEAR(b.period, 2 * kPi / kW, 1e-8);
   EXPECT_LT(branch.points[b.after].parameter, kCritical);
   EXPECT_GT(branch.points[b.after + 1].parameter, kCritical);
+}
+
+/// Asserts the branch's bifurcation list (one of `expected_kind`, or none where it is null),
+/// multipliers and stabilities (stable below mu_c, unstable above where a bifurcation is
+/// expected, stable throughout where none is) against the closed form.
+void check_branch(Transverse kind, const Branch& branch, const char* expected_kind) {
+  ASSERT_TRUE(branch.started) << branch.end;
+  EXPECT_NE(branch.end.find("left"), std::string::npos) << branch.end;
+  ASSERT_GT(branch.points.size(), 8u);
+  if (expected_kind == nullptr) {
+    EXPECT_TRUE(branch.bifurcations.empty()) << branch.bifurcations[0].kind;
+  } else {
+    ASSERT_EQ(branch.bifurcations.size(), 1u);  // no fold, nor the other kind
+    check_bifurcation(branch, expected_kind);
+  }
   // Every point's multipliers to 1e-8 but the first cycle's, at mu = 0.02 next to the Hopf
-  // point (the radial multiplier 0.88): 2.3e-8 off on the Moebius branch, by the
-  // integration's error (the same with the Newton tolerance at 1e-11).
+  // point (the radial multiplier 0.88): up to 2.5e-8 off there, by the integration's error
+  // (the same with the Newton tolerance at 1e-11).
   double worst = 0;
-  int stable = 0, unstable = 0;
+  int stable = 0, unstable = 0, above = 0;
   for (const BranchPoint& point : branch.points) {
     const double mu = point.parameter;
     const Orbit& orbit = point.orbit;
@@ -102,14 +116,19 @@ void check_branch(Transverse kind, const Branch& branch, const char* expected_ki
       EXPECT_LT(nearest, &point == &branch.points.front() ? 5e-8 : 1e-8)
           << "mu " << mu << " expected " << e;
     }
-    EXPECT_EQ(orbit.stability, mu < kCritical ? Stability::stable : Stability::unstable)
-        << "mu " << mu;
-    (mu < kCritical ? stable : unstable) += 1;
+    const bool below = mu < kCritical || expected_kind == nullptr;
+    EXPECT_EQ(orbit.stability, below ? Stability::stable : Stability::unstable) << "mu " << mu;
+    (below ? stable : unstable) += 1;
+    above += mu > kCritical ? 1 : 0;
   }
   EXPECT_GT(stable, 3);
-  EXPECT_GT(unstable, 1);
-  std::printf("%s: %zu points, multipliers' largest error %.2e\n", expected_kind,
-              branch.points.size(), worst);
+  EXPECT_GT(above, 1);
+  if (expected_kind != nullptr) {
+    EXPECT_GT(unstable, 1);
+  }
+  std::printf("%s: %zu points, multipliers' largest error %.2e\n",
+              expected_kind != nullptr ? expected_kind : "no bifurcation", branch.points.size(),
+              worst);
 }
 
 TEST(BranchBifurcations, PeriodDoublingWhereTheMoebiusMultiplierPassesMinusOne) {
@@ -118,6 +137,12 @@ TEST(BranchBifurcations, PeriodDoublingWhereTheMoebiusMultiplierPassesMinusOne) 
 
 TEST(BranchBifurcations, TorusWhereTheTransversePairPassesTheUnitCircle) {
   check_branch(Transverse::focus, transverse_branch(Transverse::focus), "torus");
+}
+
+// Two real multipliers meet inside the unit circle and leave as a complex pair: the test
+// function of the complex pairs changes sign there, though nothing crosses the circle.
+TEST(BranchBifurcations, NoTorusWhereTwoRealMultipliersMeetInsideTheCircle) {
+  check_branch(Transverse::node_focus, transverse_branch(Transverse::node_focus), nullptr);
 }
 
 }  // namespace
