@@ -5,7 +5,8 @@
 // exp((mu - mu_c +- i beta) T) (focus: torus at mu_c, angle beta T). Each branch is followed
 // from the Hopf point mu = 0 across mu_c: the bifurcation reported once, of its kind, at mu_c;
 // every point's multipliers the closed form's; the cycles stable below mu_c and unstable
-// above; nothing else reported.
+// above; nothing else reported. A third transverse block (node-focus) has two real multipliers
+// meet inside the unit circle at mu_c and leave as a complex pair: no bifurcation reported.
 #include "branch.hpp"
 #include "orbit_test_models.hpp"
 
