@@ -42,6 +42,18 @@
 // angular momentum (disc spin included), stores k_r beta^2 / 2, dissipates c_r beta'^2.
 // disc_inertia = 0 gives point vertices (no disc state; friction acts through the centre).
 //
+// Rolling as a symmetry. On a straight profile (no bumps; its ends far away) the equations
+// keep their form when every vertex moves by s along the incline u (symmetry `along`), and
+// when the labels turn by one, vertex v becoming vertex v + 1 (G): the vertices are equal, the
+// ring of bonds, hinges and motors is cyclic, and vertex v + 1's rest geometry is vertex v's
+// turned by 60 degrees, so its disc angle (measured from its own arm's start direction, which
+// is v's turned by 60 degrees) is v's less pi/3. A wheel that rolls one face clockwise
+// (kappa_a > 0: to the right) returns as G x(0) shifted along u: vertex v + 1 where v was,
+// one face on; x(T) = g_along(s) G^k x(0) is then a relative periodic orbit of k faces
+// (engine/orbit/orbit.hpp) whose speed is exactly s / T; k < 0 rolls to the left. Neither is
+// a symmetry with bumps (the model refuses them then) nor during a launch (the equations
+// depend on time).
+//
 // Rolling start. start_speed != 0 starts the hexagon in a rigid roll about the line under its
 // bottom face, at that speed of its centre along the incline (discs spinning with it).
 //
@@ -500,6 +512,54 @@ void ClimbingWheel::initial_state(std::span<double> y) const {
   for (int v = 0; v < static_cast<int>(disc_count()); ++v) y[disc_spin(v)] = start_spin_;
 }
 
+void ClimbingWheel::apply_symmetry(std::size_t which, double s, std::span<const double> y,
+                                   std::span<double> out) const {
+  if (which != 0) throw ModelError("climbing_wheel has 1 symmetry");
+  check_rolling_symmetry();
+  std::copy(y.begin(), y.end(), out.begin());
+  const Lattice& l = lattice();
+  for (int v = 0; v < kSides; ++v) {
+    for (int axis = 0; axis < 2; ++axis) {
+      out[static_cast<std::size_t>(l.coordinate(v, axis))] += s * uphill_(axis);
+    }
+  }
+}
+
+void ClimbingWheel::apply_discrete_symmetry(int power, std::span<const double> y,
+                                            std::span<double> out) const {
+  check_rolling_symmetry();
+  std::copy(y.begin(), y.end(), out.begin());
+  const Lattice& l = lattice();
+  const std::size_t P = l.coordinates();
+  const int shift = ((power % kSides) + kSides) % kSides;
+  for (int v = 0; v < kSides; ++v) {
+    const int to = (v + shift) % kSides;
+    for (int axis = 0; axis < 2; ++axis) {
+      const auto from = static_cast<std::size_t>(l.coordinate(v, axis));
+      const auto into = static_cast<std::size_t>(l.coordinate(to, axis));
+      out[into] = y[from];
+      out[P + into] = y[P + from];
+    }
+    if (disc_count() > 0) {
+      out[disc_angle(to)] = y[disc_angle(v)] - power * std::numbers::pi / 3.0;
+      out[disc_spin(to)] = y[disc_spin(v)];
+    }
+  }
+}
+
+void ClimbingWheel::check_rolling_symmetry() const {
+  if (profile_.size() != 2) {
+    throw ModelError("climbing_wheel: the terrain's bumps break the symmetries of rolling");
+  }
+  if (launch_time_ > 0.0) {
+    throw ModelError("climbing_wheel: a launch makes the equations depend on time");
+  }
+  if (disc_count() > 0 && disc_arm_ == 0.0) {
+    throw ModelError(
+        "climbing_wheel: discs on bearings turn freely, so their angles close on no roll");
+  }
+}
+
 int ClimbingWheel::disc_arm_end(int vertex) const {
   if (disc_count() == 0 || disc_arm_ == 0.0) return -1;
   return (vertex + (disc_arm_ > 0.0 ? 1 : kSides - 1)) % kSides;
@@ -795,6 +855,10 @@ ModelInfo climbing_wheel_info() {
        {},
        "orientation of the hexagon"},
   };
+  info.symmetries = {
+      {"along", "m", "every vertex moved by s along the incline (a straight profile)"}};
+  info.discrete_symmetry =
+      "the roll by one face: vertex v becomes vertex v + 1, its disc angle less pi/3";
   info.stiff = true;  // stiff bars and contacts
   // the observables reduced over the late-time window (file comment)
   info.late_windows = {

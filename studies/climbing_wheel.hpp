@@ -108,6 +108,13 @@ class ClimbingWheel final : public LatticeModel {
   std::unique_ptr<Observer> observer() const override;
   /// Gravity presses the wheel on the profile: no force-free rest state to linearise.
   std::optional<Linearisation> linearisation() const override { return std::nullopt; }
+  /// Symmetry 0, `along`: every vertex moved by s along the incline (a straight profile).
+  void apply_symmetry(std::size_t which, double s, std::span<const double> y,
+                      std::span<double> out) const override;
+  /// The roll by one face, power times: vertex v's state (position, velocity, disc) becomes
+  /// vertex v + power's, its disc angle less power pi/3 (file comment, "Rolling as a symmetry").
+  void apply_discrete_symmetry(int power, std::span<const double> y,
+                               std::span<double> out) const override;
 
   const std::vector<Eigen::Vector2d>& profile() const { return profile_; }
   /// Unit vector along the incline (cos, sin of profile_angle): the direction of progress.
@@ -141,6 +148,8 @@ class ClimbingWheel final : public LatticeModel {
  private:
   /// The lattice the equations use at time t: the launch gain's before launch_time.
   const Lattice& driven(double t) const { return t < launch_time_ ? *launch_ : lattice(); }
+  /// Throws ModelError where rolling is no symmetry (bumps, a launch, discs on bearings).
+  void check_rolling_symmetry() const;
   void add_lock_jacobian(int vertex, std::span<const double> y,
                          Eigen::Ref<Eigen::MatrixXd> jac) const;
 

@@ -78,4 +78,8 @@ void Model::apply_symmetry(std::size_t which, double, std::span<const double>,
   throw ModelError("this model declares no symmetry " + std::to_string(which));
 }
 
+void Model::apply_discrete_symmetry(int, std::span<const double>, std::span<double>) const {
+  throw ModelError("this model declares no discrete symmetry");
+}
+
 }  // namespace oddsweep

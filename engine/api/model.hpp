@@ -244,6 +244,15 @@ class Model {
   /// (engine/orbit/orbit.hpp). Throws ModelError for a model without symmetries.
   virtual void apply_symmetry(std::size_t which, double s, std::span<const double> y,
                               std::span<double> out) const;
+
+  /// The model's discrete symmetry g (ModelInfo::discrete_symmetry) applied `power` times to
+  /// y: out = g^power y, any integer power (g^0 = identity, g^-1 its inverse). It maps solutions
+  /// to solutions and commutes with the continuous symmetries: a wheel rolled by one face on a
+  /// straight profile is itself relabelled by one vertex (and translated, which is the
+  /// continuous part). A relative periodic orbit of k rolls closes on g^k (engine/orbit/
+  /// orbit.hpp). Throws ModelError for a model without one.
+  virtual void apply_discrete_symmetry(int power, std::span<const double> y,
+                                       std::span<double> out) const;
 };
 
 }  // namespace oddsweep

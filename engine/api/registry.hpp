@@ -30,6 +30,9 @@ struct ModelInfo {
   /// Continuous symmetries (Model::apply_symmetry), each with the unit of its group
   /// parameter (a translation's m, a rotation's rad).
   std::vector<QuantitySpec> symmetries;
+  /// The discrete symmetry g (Model::apply_discrete_symmetry): what it does, in one line;
+  /// empty when the model declares none.
+  std::string discrete_symmetry;
   IntegratorSettings integrator;  ///< the model's default integrator settings
   /// Whether the equations are stiff (stiff bonds, contacts): method `auto` then takes BDF.
   bool stiff = false;

@@ -46,16 +46,10 @@ class Continuation {
   }
 
   /// Newton at fixed p from `guess` (the Hopf point's first cycles).
-  std::optional<State> at_fixed(const Eigen::VectorXd& x0, double period, double p,
-                                std::string& why) {
+  std::optional<State> at_fixed(const OrbitSeed& seed, double p, std::string& why) {
     BranchModel bm = model_at_(p);
-    OrbitSeed seed;
-    seed.state = x0;
-    seed.period = period;
-    seed.shifts.assign(bm.symmetries.size(), 0.0);
-    seed.source = "hopf";
-    Orbit orbit =
-        converge_orbit(*bm.model, seed, settings_, bm.symmetries, branch_.trivial, bm.invariants);
+    Orbit orbit = converge_orbit(*bm.model, seed, settings_, bm.symmetries, branch_.trivial,
+                                 bm.invariants, bm.discrete);
     if (!orbit.converged()) {
       why = orbit.reason.empty() ? orbit_status_name(orbit.status) : orbit.reason;
       return std::nullopt;
@@ -91,7 +85,8 @@ class Continuation {
         return std::nullopt;
       }
       BranchModel bm = model_at_(guess.p);
-      Shooting shooting(*bm.model, settings_, bm.symmetries, anchor.full, bm.invariants);
+      Shooting shooting(*bm.model, settings_, bm.symmetries, anchor.full, bm.invariants,
+                        bm.discrete);
       Shot shot;
       Eigen::VectorXd dfdp;
       State diff = guess;
@@ -114,6 +109,7 @@ class Continuation {
           guess.orbit.state = guess.full;
           guess.orbit.period = guess.z(m);
           guess.orbit.shifts.assign(guess.z.data() + m + 1, guess.z.data() + n);
+          guess.orbit.rolls = bm.discrete.power;
           guess.orbit.monodromy = shot.monodromy.leftCols(m);
           guess.orbit.steps = shooting.steps();
           classify(guess.orbit, branch_.trivial, settings_.stability_margin);
@@ -122,8 +118,10 @@ class Continuation {
         if (fresh) {
           const double h = kParameterStep * std::max(std::abs(guess.p), branch_.step);
           BranchModel plus = model_at_(guess.p + h), minus = model_at_(guess.p - h);
-          Shooting sp(*plus.model, settings_, plus.symmetries, anchor.full, plus.invariants);
-          Shooting sm(*minus.model, settings_, minus.symmetries, anchor.full, minus.invariants);
+          Shooting sp(*plus.model, settings_, plus.symmetries, anchor.full, plus.invariants,
+                      plus.discrete);
+          Shooting sm(*minus.model, settings_, minus.symmetries, anchor.full, minus.invariants,
+                      minus.discrete);
           dfdp = (sp.evaluate(guess.z, false).residual - sm.evaluate(guess.z, false).residual) /
                  (2 * h);
         }
@@ -197,6 +195,11 @@ std::pair<double, double> test_functions(const Orbit& orbit) {
   return {flip, torus};
 }
 
+/// The secant steps from the two start points `states`, then the bifurcations between the
+/// points, into `branch`.
+void follow(Continuation& c, std::vector<State> states, const BranchSettings& settings_branch,
+            Branch& branch);
+
 }  // namespace
 
 Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, double start_amplitude,
@@ -223,7 +226,12 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
   for (const double r : {start_amplitude, 2 * start_amplitude}) {
     const double p = hopf.parameter + r * r / hopf.radius_squared_slope;
     std::string why;
-    std::optional<State> s = c.at_fixed(hopf.rest + r * direction, period, p, why);
+    OrbitSeed seed;
+    seed.state = hopf.rest + r * direction;
+    seed.period = period;
+    seed.shifts.assign(model_at(p).symmetries.size(), 0.0);
+    seed.source = "hopf";
+    std::optional<State> s = c.at_fixed(seed, p, why);
     if (!s) {
       branch.end =
           "the Hopf point's cycle at r = " + std::to_string(r) + " did not converge: " + why;
@@ -231,6 +239,39 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
     }
     states.push_back(std::move(*s));
   }
+  follow(c, std::move(states), settings_branch, branch);
+  return branch;
+}
+
+Branch continue_branch_from(const BranchModelAt& model_at, const OrbitSeed& seed, double start,
+                            double start_step, const OrbitSettings& settings,
+                            const BranchSettings& settings_branch) {
+  Branch branch;
+  Continuation c(model_at, settings, settings_branch);
+  c.motion_ = seed.state.size() - static_cast<Eigen::Index>(model_at(start).model->quadratures());
+  std::vector<State> states;
+  OrbitSeed next = seed;
+  for (const double p : {start, start + start_step}) {
+    std::string why;
+    std::optional<State> s = c.at_fixed(next, p, why);
+    if (!s) {
+      branch.end = "the start's cycle at " + std::to_string(p) + " did not converge: " + why;
+      return branch;
+    }
+    next.state = s->orbit.state;
+    next.period = s->orbit.period;
+    next.shifts = s->orbit.shifts;
+    next.source = "branch";
+    states.push_back(std::move(*s));
+  }
+  follow(c, std::move(states), settings_branch, branch);
+  return branch;
+}
+
+namespace {
+
+void follow(Continuation& c, std::vector<State> states, const BranchSettings& settings_branch,
+            Branch& branch) {
   branch.started = true;
   const double dx = (states[1].z.head(c.motion_) - states[0].z.head(c.motion_)).norm();
   c.weight = dx > 0 ? std::abs(states[1].p - states[0].p) / dx : 1;
@@ -339,7 +380,8 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
       }
     }
   }
-  return branch;
 }
+
+}  // namespace
 
 }  // namespace oddsweep

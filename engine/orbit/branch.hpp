@@ -15,7 +15,8 @@
 // converges within 6 (chord) iterations doubles the next step, up to `step`; one that fails halves
 // it (6 times at most, then the branch ends there).
 //
-// Start: at the Hopf point p* with critical eigenvalue i omega and eigenvector q (|q| = 1),
+// Start: from a converged orbit at p0 (continue_branch_from), then the one at p0 + dp from
+// it; or at the Hopf point p* with critical eigenvalue i omega and eigenvector q (|q| = 1),
 // the first Lyapunov coefficient's amplitude law r^2 = radius_squared_slope (p - p*) gives
 // the first two cycles x = x* + 2 r Re(q), T = 2 pi / omega at r = start_amplitude and 2 r,
 // each converged at its fixed p, before the secant steps. Every cycle of the branch keeps the
@@ -55,6 +56,7 @@ struct BranchModel {
   std::unique_ptr<Model> model;
   std::vector<OrbitSymmetry> symmetries;
   std::vector<OrbitInvariant> invariants;
+  DiscreteSymmetry discrete;  ///< the discrete part of the closing (power 0: none)
 };
 using BranchModelAt = std::function<BranchModel(double p)>;
 
@@ -95,5 +97,13 @@ struct HopfStart {
 /// there and `end` says why.
 Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, double start_amplitude,
                        const OrbitSettings& settings, const BranchSettings& branch);
+
+/// Follows the branch through a converged orbit instead (a relative periodic orbit of a model
+/// with no rest state to bifurcate from: a rolling wheel): the cycle from `seed` at p = start,
+/// then from it the cycle at start + start_step, then the secant steps as above (hopf_parameter
+/// NaN). Never throws for a failed point.
+Branch continue_branch_from(const BranchModelAt& model_at, const OrbitSeed& seed, double start,
+                            double start_step, const OrbitSettings& settings,
+                            const BranchSettings& branch);
 
 }  // namespace oddsweep

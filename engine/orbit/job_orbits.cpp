@@ -42,6 +42,19 @@ std::vector<OrbitSymmetry> orbit_symmetries(const OrbitSpec& spec, const ModelIn
   return out;
 }
 
+DiscreteSymmetry orbit_discrete(const OrbitSpec& spec, const ModelInfo& info, const Model& model) {
+  DiscreteSymmetry out;
+  if (spec.rolls == 0) return out;
+  if (info.discrete_symmetry.empty()) {
+    throw StudyError("orbit: model '" + info.name + "' declares no discrete symmetry to roll by");
+  }
+  out.power = spec.rolls;
+  out.apply = [&model](int power, std::span<const double> x, std::span<double> y) {
+    model.apply_discrete_symmetry(power, x, y);
+  };
+  return out;
+}
+
 int trivial_multipliers(const OrbitSpec& spec, const Model& model) {
   if (spec.trivial > 0) return spec.trivial;
   const std::optional<Linearisation> lin = model.linearisation();
@@ -61,10 +74,12 @@ JobOrbit job_orbit(const Study& study, const ModelInfo& info, const Model& model
   JobOrbit row;
   const OrbitSettings settings = orbit_settings(spec);
   const std::vector<OrbitSymmetry> symmetries = orbit_symmetries(spec, info, model);
+  const DiscreteSymmetry discrete = orbit_discrete(spec, info, model);
   std::string why;
   OrbitSeed seed;
   try {
-    seed = transient_seed(model, settings.flow, spec.transient, spec.max_period, why);
+    seed = transient_seed(model, settings.flow, spec.transient, spec.max_period, why, symmetries,
+                          discrete);
   } catch (const Error& e) {
     why = std::string("the transient failed: ") + e.what();
   }
@@ -73,17 +88,17 @@ JobOrbit job_orbit(const Study& study, const ModelInfo& info, const Model& model
     row.orbit.reason = why;
     row.orbit.source = "transient";
   } else {
-    seed.shifts.assign(symmetries.size(), 0.0);
+    seed.shifts.resize(symmetries.size(), 0.0);
     const std::vector<OrbitInvariant> invariants = conserved_invariants(model);
     row.orbit = converge_orbit(model, seed, settings, symmetries, trivial_multipliers(spec, model),
-                               invariants);
+                               invariants, discrete);
   }
   row.observables.assign(study.observables.size(), kNaN);
   if (row.orbit.converged()) {
     try {
-      const std::vector<double> all =
-          orbit_observables(model, info, row.orbit, settings.flow,
-                            {study.integrator.sample_dt, study.integrator.t_end}, symmetries);
+      const std::vector<double> all = orbit_observables(
+          model, info, row.orbit, settings.flow,
+          {study.integrator.sample_dt, study.integrator.t_end}, symmetries, discrete);
       for (std::size_t k = 0; k < study.observables.size(); ++k) {
         row.observables[k] =
             all[static_cast<std::size_t>(info.observable_index(study.observables[k]))];
@@ -96,6 +111,101 @@ JobOrbit job_orbit(const Study& study, const ModelInfo& info, const Model& model
 }
 
 namespace {
+
+/// The study's observables on each cycle of `branch`.
+std::vector<std::vector<double>> branch_observables(const Study& study, const ModelInfo& info,
+                                                    const BranchModelAt& model_at,
+                                                    const Branch& branch) {
+  const OrbitSettings settings = orbit_settings(*study.orbit);
+  std::vector<std::vector<double>> out;
+  for (const BranchPoint& on : branch.points) {
+    const BranchModel bm = model_at(on.parameter);
+    const std::vector<double> all = orbit_observables(
+        *bm.model, info, on.orbit, settings.flow,
+        {study.integrator.sample_dt, study.integrator.t_end}, bm.symmetries, bm.discrete);
+    std::vector<double> picked;
+    for (const std::string& name : study.observables) {
+      picked.push_back(all[static_cast<std::size_t>(info.observable_index(name))]);
+    }
+    out.push_back(std::move(picked));
+  }
+  return out;
+}
+
+/// The value of `name` (an axis, a fixed parameter or the model's default) at a job.
+double parameter_value(const Study& study, const ModelInfo& info, const Plan& plan,
+                       std::span<const double> values, const std::string& name) {
+  for (std::size_t a = 0; a < plan.axes().size(); ++a) {
+    if (plan.axes()[a].name == name) return values[a];
+  }
+  for (const auto& [fixed, value] : study.parameters) {
+    if (fixed == name) return value;
+  }
+  const int index = info.parameter_index(name);
+  if (index < 0) throw StudyError("orbit.continuation: no parameter '" + name + "'");
+  return info.parameters[static_cast<std::size_t>(index)].default_value;
+}
+
+/// The branches of a continuation with a start_step: one from each grid job's converged orbit
+/// (table.jobs), in the job's own values of the plan's axes, the continued parameter from
+/// the job's value.
+void job_branches(const Study& study, const ModelInfo& info, const Plan& plan, int threads,
+                  OrbitTable& table) {
+  const BranchSpec& spec = *study.orbit->continuation;
+  for (const Axis& axis : plan.axes()) {
+    if (axis.name != spec.parameter) table.branch_axes.push_back(axis.name);
+  }
+  table.branches.resize(table.jobs.size());
+  std::vector<std::unique_ptr<Evaluator>> evaluators;
+  for (int t = 0; t < std::max(threads, 1); ++t) {
+    evaluators.push_back(std::make_unique<Evaluator>(study, info));
+  }
+  const OrbitSettings settings = orbit_settings(*study.orbit);
+  const auto count = static_cast<int>(table.jobs.size());
+  parallel_for_index(count, count > 1, threads, 0, [&](int k, int thread) {
+    const auto i = static_cast<std::size_t>(k);
+    const std::vector<double> values = plan.axis_values(table.jobs[i].job);
+    for (std::size_t a = 0; a < values.size(); ++a) {
+      if (plan.axes()[a].name != spec.parameter) table.branches[i].axis_values.push_back(values[a]);
+    }
+    Branch& branch = table.branches[i].branch;
+    const Orbit& orbit = table.jobs[i].orbit;
+    if (!orbit.converged()) {
+      branch.end = "no orbit at this job to start from: " + orbit.reason;
+      return;
+    }
+    Evaluator& evaluator = *evaluators[static_cast<std::size_t>(thread)];
+    const auto build = [&](double p) {
+      const Override searched{spec.parameter, p};
+      return evaluator.build(values, {&searched, 1});
+    };
+    try {
+      const std::unique_ptr<Model> at_start = evaluator.build(values);
+      const double start = parameter_value(study, info, plan, values, spec.parameter);
+      BranchSettings b;
+      b.lower = spec.lower;
+      b.upper = spec.upper;
+      b.step = spec.step;
+      b.max_points = spec.max_points;
+      b.trivial = trivial_multipliers(*study.orbit, *at_start);
+      const BranchModelAt model_at = [&](double p) {
+        BranchModel bm;
+        bm.model = build(p);
+        bm.symmetries = orbit_symmetries(*study.orbit, info, *bm.model);
+        bm.invariants = conserved_invariants(*bm.model);
+        bm.discrete = orbit_discrete(*study.orbit, info, *bm.model);
+        return bm;
+      };
+      OrbitSeed seed{orbit.state, orbit.period, orbit.shifts, "orbit"};
+      branch = continue_branch_from(model_at, seed, start, spec.start_step, settings, b);
+      table.branches[i].observables = branch_observables(study, info, model_at, branch);
+    } catch (const Interrupted&) {
+      throw;
+    } catch (const Error& e) {
+      branch.end = e.what();
+    }
+  });
+}
 
 /// The branches of the study's continuation, one per threshold curve point.
 void study_branches(const Study& study, const ModelInfo& info, const Plan& plan, int threads,
@@ -160,20 +270,11 @@ void study_branches(const Study& study, const ModelInfo& info, const Plan& plan,
         bm.model = build(p);
         bm.symmetries = orbit_symmetries(*study.orbit, info, *bm.model);
         bm.invariants = conserved_invariants(*bm.model);
+        bm.discrete = orbit_discrete(*study.orbit, info, *bm.model);
         return bm;
       };
       branch = continue_branch(model_at, start, spec.start_amplitude, settings, b);
-      for (const BranchPoint& on : branch.points) {
-        const BranchModel bm = model_at(on.parameter);
-        const std::vector<double> all =
-            orbit_observables(*bm.model, info, on.orbit, settings.flow,
-                              {study.integrator.sample_dt, study.integrator.t_end}, bm.symmetries);
-        std::vector<double> picked;
-        for (const std::string& name : study.observables) {
-          picked.push_back(all[static_cast<std::size_t>(info.observable_index(name))]);
-        }
-        table.branches[i].observables.push_back(std::move(picked));
-      }
+      table.branches[i].observables = branch_observables(study, info, model_at, branch);
     } catch (const Interrupted&) {
       throw;
     } catch (const Error& e) {
@@ -189,7 +290,8 @@ OrbitTable job_orbits(const Study& study, const ModelInfo& info, const Plan& pla
   table.spec = *study.orbit;
   table.symmetries = study.orbit->symmetries;
   table.observables = study.observables;
-  if (study.orbit->continuation) study_branches(study, info, plan, threads, table);
+  const bool from_jobs = study.orbit->continuation && study.orbit->continuation->start_step != 0;
+  if (study.orbit->continuation && !from_jobs) study_branches(study, info, plan, threads, table);
   if (!study.orbit->jobs) return table;
   const auto count = static_cast<int>(plan.grid_job_count());
   table.jobs.resize(static_cast<std::size_t>(count));
@@ -225,6 +327,7 @@ OrbitTable job_orbits(const Study& study, const ModelInfo& info, const Plan& pla
   });
   table.multipliers = count > 0 ? *std::max_element(sizes.begin(), sizes.end()) : 0;
   table.trivial = count > 0 ? trivial.front() : 1;
+  if (from_jobs) job_branches(study, info, plan, threads, table);
   return table;
 }
 

@@ -72,30 +72,38 @@ Eigen::VectorXd rhs_at(const Model& model, const Eigen::VectorXd& x) {
   return f;
 }
 
-/// g(-s) x for the product of the symmetries (the inverse shift of each, in order).
+/// G^power g(-s) x for the product of the symmetries (the inverse shift of each, in order) and
+/// the discrete one (power 0: none; it commutes with the others).
 Eigen::VectorXd pull_back(std::span<const OrbitSymmetry> symmetries, std::span<const double> s,
-                          const Eigen::VectorXd& x) {
+                          const Eigen::VectorXd& x, const DiscreteSymmetry& discrete, int power) {
   Eigen::VectorXd out = x, tmp(x.size());
+  const auto size = static_cast<std::size_t>(x.size());
   for (std::size_t j = 0; j < symmetries.size(); ++j) {
-    symmetries[j].apply(-s[j], {out.data(), static_cast<std::size_t>(out.size())},
-                        {tmp.data(), static_cast<std::size_t>(tmp.size())});
+    symmetries[j].apply(-s[j], {out.data(), size}, {tmp.data(), size});
+    std::swap(out, tmp);
+  }
+  if (power != 0) {
+    discrete.apply(power, {out.data(), size}, {tmp.data(), size});
     std::swap(out, tmp);
   }
   return out;
 }
 
-/// d/dv [g(-s) (x + v)] = Dg(-s): central differences along each unit vector.
+/// d/dv [G^power g(-s) (x + v)]: central differences along each unit vector.
 Eigen::MatrixXd pull_back_derivative(std::span<const OrbitSymmetry> symmetries,
-                                     std::span<const double> s, const Eigen::VectorXd& x) {
+                                     std::span<const double> s, const Eigen::VectorXd& x,
+                                     const DiscreteSymmetry& discrete, int power) {
   const Eigen::Index n = x.size();
-  if (symmetries.empty()) return Eigen::MatrixXd::Identity(n, n);
+  if (symmetries.empty() && power == 0) return Eigen::MatrixXd::Identity(n, n);
   Eigen::MatrixXd d(n, n);
   const double h = kSymmetryStep * std::max(1.0, x.lpNorm<Eigen::Infinity>());
   for (Eigen::Index c = 0; c < n; ++c) {
     Eigen::VectorXd plus = x, minus = x;
     plus(c) += h;
     minus(c) -= h;
-    d.col(c) = (pull_back(symmetries, s, plus) - pull_back(symmetries, s, minus)) / (2 * h);
+    d.col(c) = (pull_back(symmetries, s, plus, discrete, power) -
+                pull_back(symmetries, s, minus, discrete, power)) /
+               (2 * h);
   }
   return d;
 }
@@ -114,10 +122,11 @@ Eigen::VectorXd tangent(const OrbitSymmetry& symmetry, const Eigen::VectorXd& x)
 
 Shooting::Shooting(const Model& model, const OrbitSettings& settings,
                    std::span<const OrbitSymmetry> symmetries, const Eigen::VectorXd& reference,
-                   std::span<const OrbitInvariant> invariants)
+                   std::span<const OrbitInvariant> invariants, const DiscreteSymmetry& discrete)
     : model_(model),
       settings_(settings),
       symmetries_(symmetries),
+      discrete_(discrete),
       n_(static_cast<Eigen::Index>(model.state_size())),
       m_(n_ - static_cast<Eigen::Index>(model.quadratures())),
       k_(static_cast<Eigen::Index>(symmetries.size())),
@@ -151,7 +160,7 @@ Shot Shooting::evaluate(const Eigen::VectorXd& z, bool with_matrix) {
     phi = monodromy_by_differences(model_, settings_.flow, x0, period, kDifferenceStep);
   }
   Shot shot;
-  const Eigen::VectorXd back = pull_back(symmetries_, s, end);
+  const Eigen::VectorXd back = pull_back(symmetries_, s, end, discrete_, -discrete_.power);
   shot.residual.resize(equations());
   shot.residual.head(m_) = back.head(m_) - x0.head(m_);
   shot.residual(m_) = reference_rhs_.dot(x0.head(m_) - reference_.head(m_));
@@ -166,7 +175,7 @@ Shot Shooting::evaluate(const Eigen::VectorXd& z, bool with_matrix) {
   }
   shot.norm = shot.residual.head(m_).lpNorm<Eigen::Infinity>();
   if (!with_matrix) return shot;
-  const Eigen::MatrixXd dg = pull_back_derivative(symmetries_, s, end);
+  const Eigen::MatrixXd dg = pull_back_derivative(symmetries_, s, end, discrete_, -discrete_.power);
   shot.monodromy = (dg * phi).topRows(m_);
   shot.matrix = Eigen::MatrixXd::Zero(equations(), unknowns());
   for (Eigen::Index c = 0; c < invariants; ++c) {
@@ -180,7 +189,8 @@ Shot Shooting::evaluate(const Eigen::VectorXd& z, bool with_matrix) {
     plus[static_cast<std::size_t>(j)] += kSymmetryStep;
     minus[static_cast<std::size_t>(j)] -= kSymmetryStep;
     shot.matrix.block(0, m_ + 1 + j, m_, 1) =
-        ((pull_back(symmetries_, plus, end) - pull_back(symmetries_, minus, end)) /
+        ((pull_back(symmetries_, plus, end, discrete_, -discrete_.power) -
+          pull_back(symmetries_, minus, end, discrete_, -discrete_.power)) /
          (2 * kSymmetryStep))
             .head(m_);
     shot.matrix.block(m_ + 1 + j, 0, 1, m_) = tangents_[static_cast<std::size_t>(j)].transpose();
@@ -290,9 +300,10 @@ std::vector<OrbitInvariant> conserved_invariants(const Model& model) {
 
 Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSettings& settings,
                      std::span<const OrbitSymmetry> symmetries, int trivial,
-                     std::span<const OrbitInvariant> invariants) {
+                     std::span<const OrbitInvariant> invariants, const DiscreteSymmetry& discrete) {
   Orbit orbit;
   orbit.source = seed.source;
+  orbit.rolls = discrete.power;
   const auto n = static_cast<Eigen::Index>(model.state_size());
   if (seed.state.size() != n || !(seed.period > 0) || !std::isfinite(seed.period) ||
       !seed.state.allFinite()) {
@@ -301,7 +312,7 @@ Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSetti
     return orbit;
   }
   try {
-    Shooting shooting(model, settings, symmetries, seed.state, invariants);
+    Shooting shooting(model, settings, symmetries, seed.state, invariants, discrete);
     const Eigen::Index m = shooting.motion();
     Eigen::VectorXd z(shooting.unknowns());
     z.head(m) = seed.state.head(m);
@@ -365,7 +376,7 @@ Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSetti
     for (double s : orbit.shifts) shifted = shifted || std::abs(s) > settings.tolerance;
     if (motion <=
             std::sqrt(settings.tolerance) * (1 + orbit.state.head(m).lpNorm<Eigen::Infinity>()) &&
-        !shifted) {
+        !shifted && discrete.power == 0) {
       orbit.status = OrbitStatus::equilibrium;
       orbit.reason = "Newton converged on a rest state (|f(x0)| T = " + std::to_string(motion) +
                      "): no cycle from this seed";
@@ -384,7 +395,9 @@ Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSetti
 }
 
 OrbitSeed transient_seed(const Model& model, const FlowSettings& settings, double transient,
-                         double max_period, std::string& why) {
+                         double max_period, std::string& why,
+                         std::span<const OrbitSymmetry> symmetries,
+                         const DiscreteSymmetry& discrete) {
   OrbitSeed seed;
   seed.source = "transient";
   const std::size_t n = model.state_size();
@@ -399,12 +412,57 @@ OrbitSeed transient_seed(const Model& model, const FlowSettings& settings, doubl
     why = "the transient ends at rest (f = 0): no cycle to seed";
     return seed;
   }
-  // g(t) = f(x_s) . (x(t) - x_s) starts rising through 0; its first rise through 0 again is
-  // the return to the section.
   constexpr int kSections = 4000;
   std::vector<double> times(kSections);
   for (int k = 0; k < kSections; ++k)
     times[static_cast<std::size_t>(k)] = max_period * (k + 1) / kSections;
+  if (discrete.power != 0) {
+    // The closest relative return: at each sample the shifts s minimising |r(s)|,
+    // r = G^-k g(-s) x(t) - x_s, by Gauss-Newton from the previous sample's.
+    const auto k = static_cast<Eigen::Index>(symmetries.size());
+    std::vector<double> s(symmetries.size(), 0.0), best_s;
+    double best = kInfinity, best_t = kNaN;
+    const auto residual = [&](const Eigen::VectorXd& y, const std::vector<double>& at) {
+      return Eigen::VectorXd(
+          (pull_back(symmetries, at, y, discrete, -discrete.power) - start).head(m));
+    };
+    flow.sample(
+        {start.data(), n}, max_period, times, {},
+        [&](std::size_t, double t, std::span<const double> y) {
+          const Eigen::VectorXd state =
+              Eigen::Map<const Eigen::VectorXd>(y.data(), static_cast<Eigen::Index>(n));
+          for (int iteration = 0; iteration < 2 && k > 0; ++iteration) {
+            const Eigen::VectorXd r = residual(state, s);
+            Eigen::MatrixXd jac(m, k);
+            for (Eigen::Index j = 0; j < k; ++j) {
+              std::vector<double> plus = s, minus = s;
+              plus[static_cast<std::size_t>(j)] += kSymmetryStep;
+              minus[static_cast<std::size_t>(j)] -= kSymmetryStep;
+              jac.col(j) = (residual(state, plus) - residual(state, minus)) / (2 * kSymmetryStep);
+            }
+            const Eigen::VectorXd step = least_squares(jac).solve(-r);
+            for (Eigen::Index j = 0; j < k; ++j) s[static_cast<std::size_t>(j)] += step(j);
+          }
+          const double distance = residual(state, s).norm();
+          if (distance < best) {
+            best = distance;
+            best_t = t;
+            best_s = s;
+          }
+        },
+        [](std::size_t, double, std::span<const double>) {});
+    if (!(best_t < times.back())) {
+      why = "no relative return (G^" + std::to_string(discrete.power) +
+            ") within max_period = " + std::to_string(max_period) + " s after the transient";
+      return seed;
+    }
+    seed.state = start;
+    seed.period = best_t;
+    seed.shifts = best_s;
+    return seed;
+  }
+  // g(t) = f(x_s) . (x(t) - x_s) starts rising through 0; its first rise through 0 again is
+  // the return to the section.
   double previous = 0, previous_t = 0, found = kNaN;
   bool negative = false;
   flow.sample(
@@ -434,7 +492,8 @@ OrbitSeed transient_seed(const Model& model, const FlowSettings& settings, doubl
 std::vector<double> orbit_observables(const Model& model, const ModelInfo& info, const Orbit& orbit,
                                       const FlowSettings& settings,
                                       const OrbitObservation& observation,
-                                      std::span<const OrbitSymmetry> symmetries) {
+                                      std::span<const OrbitSymmetry> symmetries,
+                                      const DiscreteSymmetry& discrete) {
   const std::size_t n = model.state_size();
   const std::size_t m = n - model.quadratures();
   const double period = orbit.period;
@@ -484,14 +543,15 @@ std::vector<double> orbit_observables(const Model& model, const ModelInfo& info,
                Eigen::Map<const Eigen::VectorXd>(y.data(), static_cast<Eigen::Index>(n))});
         }
       });
-  // The state of the c-th period at phase x: g(c s) x, quadratures plus c times their increase.
+  // The state of the c-th period at phase x: g(c s) G^(c k) x, quadratures plus c times their
+  // increase.
   auto continued = [&](const Eigen::VectorXd& x, long c) {
     Eigen::VectorXd y = x;
-    if (!symmetries.empty() && c != 0) {
+    if ((!symmetries.empty() || discrete.power != 0) && c != 0) {
       std::vector<double> back(orbit.shifts.size());
       for (std::size_t j = 0; j < back.size(); ++j)
         back[j] = -static_cast<double>(c) * orbit.shifts[j];
-      y = pull_back(symmetries, back, x);
+      y = pull_back(symmetries, back, x, discrete, static_cast<int>(c) * discrete.power);
     }
     y.tail(static_cast<Eigen::Index>(n - m)) += static_cast<double>(c) * increase;
     return y;

@@ -2,9 +2,13 @@
 //
 // A cycle of x' = f(x) is a state x0 and a period T with phi_T(x0) = x0; a relative periodic
 // orbit closes up to a symmetry g(s) of the equations (f(g x) = Dg f(x)): phi_T(x0) = g(s) x0,
-// its drift s / T exact (a wheel's speed). Newton solves, for z = (x0, T, s),
+// its drift s / T exact (a wheel's speed). The symmetry may have a discrete part too, a map G
+// of the equations that no continuous group reaches (a wheel rolled by one face on a straight
+// profile is itself with its vertices relabelled by one: G, commuting with the translation
+// along the profile), taken k times per period: phi_T(x0) = g(s) G^k x0, k fixed (a wheel
+// whose one face does not close may close after k faces). Newton solves, for z = (x0, T, s),
 //
-//     r(z) = g(-s) phi_T(x0) - x0 = 0                          (n - q equations)
+//     r(z) = G^-k g(-s) phi_T(x0) - x0 = 0                     (n - q equations)
 //     f(x_ref) . (x0 - x_ref) = 0                              (phase: no slide along the orbit)
 //     t_j(x_ref) . (x0 - x_ref) = 0,  t_j = d g_j(s) x / ds    (one per symmetry: no slide along
 //     it)
@@ -27,14 +31,20 @@
 // (complete orthogonal decomposition, least norm where still rank deficient). Steps that do
 // not reduce |r| are halved.
 //
-// Floquet multipliers: the eigenvalues of the monodromy matrix M = Dg(-s) Phi(T) (motion block).
-// The time shift gives one multiplier 1 (eigenvector f(x0)), each continuous symmetry and each
-// conserved quantity one more: `trivial` of them, the closest to the unit circle, are the
-// trivial ones (on a relative periodic orbit they lie on it but not all at 1: a translation
-// turned by the orbit's rotation s has e^{+-i s}; a Jordan block of a symmetry and its
-// momentum splits by the square root of the integration's error). The
-// cycle is stable when every other one lies inside the unit circle by `stability_margin`,
-// unstable when one lies outside by as much, critical (at a bifurcation) otherwise.
+// with Dg(-s) the derivative of the whole pull-back G^-k g(-s) (differences: exact for the
+// linear and affine maps of translations, rotations and relabellings up to rounding).
+//
+// Floquet multipliers: the eigenvalues of the monodromy matrix M = D(G^-k g(-s)) Phi(T) (motion
+// block), the linearised map of one period followed by the pull-back, whose powers are the
+// growth of a perturbation over periods. The time shift gives one multiplier 1 (eigenvector
+// f(x0)), each continuous symmetry and each conserved quantity one more (a translation that G
+// leaves alone, as the wheel's along its profile, has exactly 1): `trivial` of them, the
+// closest to the unit circle, are the trivial ones (on a relative periodic orbit they lie on
+// it but not all at 1: a translation turned by the orbit's rotation s has e^{+-i s}; a Jordan
+// block of a symmetry and its momentum splits by the square root of the integration's
+// error). The cycle is stable when every other one lies inside the unit circle by
+// `stability_margin`, unstable when one lies outside by as much, critical (at a bifurcation)
+// otherwise.
 #pragma once
 
 #include "flow.hpp"
@@ -55,6 +65,13 @@ namespace oddsweep {
 struct OrbitSymmetry {
   std::string name;
   std::function<void(double s, std::span<const double> x, std::span<double> out)> apply;
+};
+
+/// The discrete part of the closing, G^power (the model's Model::apply_discrete_symmetry):
+/// apply(k, x, out) writes G^k x for any integer k. power 0: none.
+struct DiscreteSymmetry {
+  std::function<void(int power, std::span<const double> x, std::span<double> out)> apply;
+  int power = 0;
 };
 
 /// A quantity the flow conserves, H(x), with its gradient: a cycle of a family along H (a
@@ -119,6 +136,7 @@ struct Orbit {
   Eigen::VectorXd state;   ///< x0 on the orbit (quadratures at the seed's values)
   double period = kNaN;
   std::vector<double> shifts;        ///< the symmetries' shifts over one period
+  int rolls = 0;                     ///< k of the discrete symmetry G^k it closes on
   Eigen::MatrixXd monodromy;         ///< (n - q) x (n - q)
   Eigen::VectorXcd multipliers;      ///< descending modulus
   std::vector<char> trivial;         ///< per multiplier: one of the `trivial` closest to |mu| = 1
@@ -135,7 +153,8 @@ struct Orbit {
 /// symmetry and per conserved quantity.
 Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSettings& settings,
                      std::span<const OrbitSymmetry> symmetries, int trivial,
-                     std::span<const OrbitInvariant> invariants = {});
+                     std::span<const OrbitInvariant> invariants = {},
+                     const DiscreteSymmetry& discrete = {});
 
 /// The monodromy matrix of the flow from x0 over T by central differences of the flow (the
 /// fallback, and the check of the sensitivities), with relative step `step`.
@@ -145,8 +164,14 @@ Eigen::MatrixXd monodromy_by_differences(const Model& model, const FlowSettings&
 /// The seed a transient gives: the model's initial state integrated for `transient` s, then
 /// the first return, within `max_period`, to the hyperplane through that state normal to
 /// f(x) (crossing it the same way). status no_seed (in `why`) when there is none.
+/// With a discrete symmetry (power != 0) the state returns shifted and relabelled, never to
+/// its section: the seed is then the closest relative return within max_period, the t and
+/// shifts s that minimise |G^-k g(-s) x(t) - x(0)| (s by Gauss-Newton at each of the samples,
+/// from the previous sample's), no_seed when it is the window's end.
 OrbitSeed transient_seed(const Model& model, const FlowSettings& settings, double transient,
-                         double max_period, std::string& why);
+                         double max_period, std::string& why,
+                         std::span<const OrbitSymmetry> symmetries = {},
+                         const DiscreteSymmetry& discrete = {});
 
 /// How the model's observables are evaluated on an orbit: its own observer fed the orbit's
 /// exactly periodic continuation (header of orbit.cpp) at t = k sample_dt up to t_end.
@@ -162,7 +187,8 @@ struct OrbitObservation {
 std::vector<double> orbit_observables(const Model& model, const ModelInfo& info, const Orbit& orbit,
                                       const FlowSettings& settings,
                                       const OrbitObservation& observation,
-                                      std::span<const OrbitSymmetry> symmetries);
+                                      std::span<const OrbitSymmetry> symmetries,
+                                      const DiscreteSymmetry& discrete = {});
 
 /// Samples per period of orbit_series.
 inline constexpr int kOrbitSeriesSamples = 200;

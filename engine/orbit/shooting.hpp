@@ -26,7 +26,7 @@ class Shooting {
  public:
   Shooting(const Model& model, const OrbitSettings& settings,
            std::span<const OrbitSymmetry> symmetries, const Eigen::VectorXd& reference,
-           std::span<const OrbitInvariant> invariants = {});
+           std::span<const OrbitInvariant> invariants = {}, const DiscreteSymmetry& discrete = {});
 
   Eigen::Index motion() const { return m_; }
   Eigen::Index unknowns() const { return m_ + 1 + k_; }
@@ -49,6 +49,7 @@ class Shooting {
   const Model& model_;
   const OrbitSettings& settings_;
   std::span<const OrbitSymmetry> symmetries_;
+  DiscreteSymmetry discrete_;
   Eigen::Index n_, m_, k_;
   Flow flow_;
   Eigen::VectorXd reference_, reference_rhs_;

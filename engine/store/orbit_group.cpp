@@ -218,6 +218,7 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
   std::string symmetries;
   for (const std::string& s : table.symmetries) symmetries += (symmetries.empty() ? "" : ",") + s;
   attribute_text(h5, g, "symmetries", symmetries);
+  attribute_number<std::int64_t>(h5, g, "rolls", spec.rolls);
 
   if (table.spec.continuation) write_branches(table, g);
   if (!table.spec.jobs) return;

@@ -1,6 +1,7 @@
 // The `orbit:` block (configs/README.md, "orbit"): the schema of what engine/orbit computes at
 // every job (a periodic or relative periodic orbit from a transient's seed) and, with
-// `continuation`, along a branch from the threshold's Hopf point. Read with the rest of the
+// `continuation`, along a branch from the threshold's Hopf point, or (`start_step`) from each
+// job's orbit. Read with the rest of the
 // study, so that a mistake in it is refused with its file:line:col before any job runs.
 #include "study_reader.hpp"
 
@@ -9,11 +10,12 @@ namespace oddsweep::study_reading {
 namespace {
 
 const std::vector<std::string> kOrbitKeys = {
-    "transient", "max_period", "symmetries", "trivial",          "tolerance", "max_iterations",
-    "rtol",      "atol",       "monodromy",  "stability_margin", "jobs",      "continuation"};
+    "transient",      "max_period",   "symmetries", "trivial",   "tolerance",
+    "max_iterations", "rtol",         "atol",       "monodromy", "stability_margin",
+    "jobs",           "continuation", "rolls"};
 const std::vector<std::string> kMonodromyNames = {"sensitivities", "differences"};
-const std::vector<std::string> kContinuationKeys = {"bounds", "step", "start_amplitude",
-                                                    "max_points"};
+const std::vector<std::string> kContinuationKeys = {"bounds",     "step",      "start_amplitude",
+                                                    "max_points", "parameter", "start_step"};
 
 }  // namespace
 
@@ -35,6 +37,12 @@ void StudyReader::read_orbit(const Map& top) {
       spec.symmetries.push_back(symmetry);
     }
   }
+  if (const Entry* rolls = orbit.find("rolls")) {
+    spec.rolls = static_cast<int>(integer(rolls->value, -1000, 1000, " rolls"));
+    if (model_->discrete_symmetry.empty() && spec.rolls != 0) {
+      rolls->key.fail("model '" + model_->name + "' declares no discrete symmetry to roll by");
+    }
+  }
   if (const Entry* trivial = orbit.find("trivial")) {
     spec.trivial = static_cast<int>(integer(trivial->value, 1, 1'000'000, " multipliers"));
   }
@@ -54,14 +62,34 @@ void StudyReader::read_orbit(const Map& top) {
   }
   if (const Entry* jobs = orbit.find("jobs")) spec.jobs = boolean(jobs->value);
   if (const Entry* continuation = orbit.find("continuation")) {
-    if (!study_.threshold || study_.threshold->criterion != ThresholdCriterion::growth_rate) {
-      continuation->key.fail(
-          "a branch starts at the Hopf point of a `threshold` block with criterion: "
-          "growth_rate: add one");
-    }
     const Map branch(continuation->value, &kContinuationKeys);
     BranchSpec b;
-    b.parameter = study_.threshold->parameter;
+    const Entry* start_step = branch.find("start_step");
+    if (start_step != nullptr) {
+      // From each job's orbit: the parameter named, a model parameter the study does not derive.
+      b.start_step = number(start_step->value);
+      if (b.start_step == 0) start_step->value.fail("needs a nonzero step");
+      if (!spec.jobs) start_step->key.fail("a branch from the jobs' orbits needs jobs: true");
+      const Entry& parameter =
+          branch.require("parameter", "the model parameter the branch follows");
+      b.parameter = text(parameter.value);
+      if (model_->parameter_index(b.parameter) < 0) {
+        parameter.value.fail("model '" + model_->name + "' has no parameter '" + b.parameter + "'");
+      }
+      for (const DerivedParameter& d : study_.derived) {
+        if (d.name == b.parameter) parameter.value.fail("'" + b.parameter + "' is derived");
+      }
+    } else {
+      if (!study_.threshold || study_.threshold->criterion != ThresholdCriterion::growth_rate) {
+        continuation->key.fail(
+            "a branch starts at the Hopf point of a `threshold` block with criterion: "
+            "growth_rate (add one), or at each job's orbit (give start_step and parameter)");
+      }
+      if (const Entry* parameter = branch.find("parameter")) {
+        parameter->key.fail("the branch from a Hopf point follows the threshold's parameter");
+      }
+      b.parameter = study_.threshold->parameter;
+    }
     const Entry& bounds =
         branch.require("bounds", "[lower, upper] of " + b.parameter + " along the branch");
     const std::vector<double> ends = numbers(bounds.value, 2, "[lower, upper]");
@@ -74,11 +102,15 @@ void StudyReader::read_orbit(const Map& top) {
                           .require("step", "the arclength step, in units of " + b.parameter +
                                                " (the state's steps are scaled alike)")
                           .value);
-    b.start_amplitude =
-        positive(branch
-                     .require("start_amplitude",
-                              "the radius of the first cycle from the Hopf point's l1 law")
-                     .value);
+    if (start_step == nullptr) {
+      b.start_amplitude =
+          positive(branch
+                       .require("start_amplitude",
+                                "the radius of the first cycle from the Hopf point's l1 law")
+                       .value);
+    } else if (const Entry* amplitude = branch.find("start_amplitude")) {
+      amplitude->key.fail("a branch from the jobs' orbits starts at start_step, not a radius");
+    }
     if (const Entry* points = branch.find("max_points")) {
       b.max_points = static_cast<int>(integer(points->value, 2, 100'000, " points"));
     }

@@ -182,6 +182,9 @@ struct BranchSpec {
   double step = 0;              ///< arclength step, in the units of the parameter, > 0
   double start_amplitude = 0;   ///< first point's radius |z| of the Hopf cycle, > 0
   int max_points = 200;         ///< points of the branch, the Hopf point's seed included
+  /// The branch's start: 0, the threshold's Hopf point; otherwise it starts from each grid
+  /// job's converged orbit and takes its second cycle at the job's value + start_step
+  double start_step = 0;
 };
 
 /// `orbit:` block: at every job, the periodic (or relative periodic) orbit by shooting from a
@@ -198,6 +201,9 @@ struct OrbitSpec {
   double stability_margin = 1e-6;     ///< from the unit circle, of a critical multiplier
   bool jobs = true;  ///< an orbit at every grid job (`jobs: false`: the branch only)
   std::optional<BranchSpec> continuation;
+  /// k: the orbit closes on the model's discrete symmetry G^k as well (0: not at all; a
+  /// wheel's k faces rolled per period, < 0 the other way)
+  int rolls = 0;
 };
 
 /// A study as the engine runs it. Every name in it has been checked against the model.

@@ -11,12 +11,18 @@
 //     (a multiplier 1 beyond the trivial one); for mu > 0 the outer one alone.
 // The drifting variant carries u' = |z|^2, which nothing depends on and which the flow
 // translates: a relative periodic orbit closing up to u -> u + s, with s = R^2 T, a drift
-// speed s / T = R^2 exactly.
+// speed s / T = R^2 exactly (apply_symmetry).
+// The quarter turn G z = i z (a signed permutation of x, y: apply_discrete_symmetry) maps
+// solutions to solutions and commutes with the drift; the cycle closes on it after a quarter
+// period, z(T/4) = G z(0): a relative periodic orbit of a discrete symmetry, with k quarter
+// turns per period T_k = k T / 4 (k = 1, 2, 3), shift R^2 T_k, speed R^2, and nontrivial
+// multiplier of D(G^-k) Phi(T_k), exp(T_k d/dr(r')|_R): exp(-k pi mu / w) for Hopf.
 #pragma once
 
 #include "model.hpp"
 #include "registry.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -62,6 +68,33 @@ class PolarNormalForm final : public Model {
     g[0] = y[1];  // y rising through 0: once per turn
   }
   std::unique_ptr<Observer> observer() const override { return std::make_unique<Radius>(); }
+  /// u -> u + s (the drifting variant's one symmetry).
+  void apply_symmetry(std::size_t, double s, std::span<const double> y,
+                      std::span<double> out) const override {
+    std::copy(y.begin(), y.end(), out.begin());
+    out[2] += s;
+  }
+  /// z -> i^power z, exactly.
+  void apply_discrete_symmetry(int power, std::span<const double> y,
+                               std::span<double> out) const override {
+    std::copy(y.begin(), y.end(), out.begin());
+    switch (((power % 4) + 4) % 4) {
+      case 1:
+        out[0] = -y[1];
+        out[1] = y[0];
+        break;
+      case 2:
+        out[0] = -y[0];
+        out[1] = -y[1];
+        break;
+      case 3:
+        out[0] = y[1];
+        out[1] = -y[0];
+        break;
+      default:
+        break;
+    }
+  }
   /// The rest state z = 0 (the planar form only): the Hopf point's linearisation.
   std::optional<Linearisation> linearisation() const override {
     if (drift_) return std::nullopt;

@@ -126,6 +126,51 @@ TEST(Orbit, RelativePeriodicOrbitClosesUpToTheDriftAndGivesItsSpeed) {
   EXPECT_EQ(orbit.stability, Stability::stable);
 }
 
+TEST(Orbit, DiscreteSymmetryClosesAQuarterTurnWithTheExactSpeedAndMultiplier) {
+  // The drifting Hopf form closes on the quarter turn G (orbit_test_models.hpp) and the drift:
+  // k quarter turns per period T_k = k pi / (2 w), speed R^2 = mu, multiplier exp(-k pi mu / w).
+  const double mu = 0.4, w = 2.0;
+  const PolarNormalForm model(mu, w, -1, 0, 0.5, true);
+  const OrbitSymmetry drift{"u", [&](double s, std::span<const double> x, std::span<double> out) {
+                              model.apply_symmetry(0, s, x, out);
+                            }};
+  const auto turn = [&](int power, std::span<const double> x, std::span<double> out) {
+    model.apply_discrete_symmetry(power, x, out);
+  };
+  for (const int k : {1, 2, 3, -1}) {
+    const double quarters = k > 0 ? k : 4 + k;  // G^-1 closes after three quarters
+    OrbitSeed seed = seed_at(0.6, 1.05 * quarters * kPi / (2 * w), 3);
+    seed.shifts = {0.5};
+    const Orbit orbit = converge_orbit(model, seed, OrbitSettings{}, {&drift, 1}, 2, {}, {turn, k});
+    ASSERT_TRUE(orbit.converged()) << k << ": " << orbit.reason;
+    EXPECT_EQ(orbit.rolls, k);
+    EXPECT_NEAR(orbit.period, quarters * kPi / (2 * w), 1e-8) << k;
+    EXPECT_NEAR(std::hypot(orbit.state(0), orbit.state(1)), std::sqrt(mu), 1e-8) << k;
+    EXPECT_NEAR(orbit.shifts[0] / orbit.period, mu, 1e-8) << k;  // the speed, exactly R^2
+    EXPECT_LT(orbit.trivial_deviation, 1e-8) << k;               // time shift and drift
+    EXPECT_NEAR(nontrivial(orbit).real(), std::exp(-quarters * kPi * mu / w), 1e-8) << k;
+    EXPECT_EQ(orbit.stability, Stability::stable);
+  }
+  // Without the quarter turn a quarter period closes nothing: from the same seed Newton goes
+  // to the whole period (or fails), never to T/4.
+  OrbitSeed quarter = seed_at(0.6, 1.05 * kPi / (2 * w), 3);
+  quarter.shifts = {0.5};
+  const Orbit whole = converge_orbit(model, quarter, OrbitSettings{}, {&drift, 1}, 2);
+  EXPECT_FALSE(whole.converged() && std::abs(whole.period - kPi / (2 * w)) < 1e-3);
+  // The transient's closest relative return seeds the quarter-turn orbit.
+  const PolarNormalForm start(mu, w, -1, 0, 0.1, true);
+  std::string why;
+  const OrbitSeed from_transient =
+      transient_seed(start, FlowSettings{}, 10.0, 0.75 * kPi / w, why, {&drift, 1}, {turn, 1});
+  ASSERT_TRUE(why.empty()) << why;
+  EXPECT_NEAR(from_transient.period, kPi / (2 * w), 1e-3);
+  EXPECT_NEAR(from_transient.shifts[0], mu * kPi / (2 * w), 1e-3);
+  const Orbit orbit =
+      converge_orbit(start, from_transient, OrbitSettings{}, {&drift, 1}, 2, {}, {turn, 1});
+  ASSERT_TRUE(orbit.converged()) << orbit.reason;
+  EXPECT_NEAR(orbit.shifts[0] / orbit.period, mu, 1e-8);
+}
+
 TEST(Orbit, TransientSeedAndObservablesOverThePeriodicContinuation) {
   const double mu = 0.25, w = 2.0;
   const PolarNormalForm model(mu, w, -1, 0, 0.1, false);
@@ -177,7 +222,7 @@ Branch normal_form_branch(double a, double b, double w, double lower, double upp
   start.rest = lin.rest_state;
   start.eigenvector = mode.eigenvector;
   const BranchModelAt model_at = [=](double mu) {
-    return BranchModel{std::make_unique<PolarNormalForm>(mu, w, a, b, 0.0, false), {}, {}};
+    return BranchModel{std::make_unique<PolarNormalForm>(mu, w, a, b, 0.0, false), {}, {}, {}};
   };
   BranchSettings settings;
   settings.lower = lower;

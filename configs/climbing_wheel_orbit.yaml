@@ -1,0 +1,43 @@
+# The climbing odd wheel's rolling gait as a relative periodic orbit
+# (docs/physics/climbing-wheel.md#the-rolling-orbit): on the straight incline a wheel that
+# rolls one face returns to itself relabelled by one vertex (the model's discrete symmetry,
+# `rolls`) and moved along the profile (the symmetry `along`), so the solver closes
+# x(T) = g_along(s) G x(0) and the speed on the orbit is exactly s / T. Calibrated values
+# (Q = 2.6, the model's defaults, discs on their arms) with the start of
+# configs/climbing_rolling.yaml (a rigid roll uphill at 0.12 m/s), kappa_a = 0.06 at each
+# angle: the transient's closest relative return seeds the orbit, and the rolling branch is
+# followed in kappa_a down through its fold (the least kappa_a that sustains the roll) and back
+# along its unstable side.
+# Known answers (tests/studies/test_climbing_orbit.cpp): at 0 deg the orbit's speed s / T lies
+# within the standard error of a long transient's speed, the mirror image
+# (kappa_a, disc_arm) -> (-kappa_a, -disc_arm) rolls the other way (rolls: -1) at the same
+# speed; the per-angle table (postprocess/figures/climbing_orbit.py --table) is rerun at one
+# point by tests/postprocess/test_climbing_orbit.py.
+study: climbing_wheel_orbit
+model: climbing_wheel
+description: >-
+  The odd wheel rolling on a straight incline at calibrated values: its rolling gait as a
+  relative periodic orbit (one face per period), the exact speed s / T, Floquet stability, and
+  the rolling branch against kappa_a with its fold, at four profile angles.
+parameters:
+  start_speed: 0.12       # m/s uphill: the rolling start of climbing_rolling.yaml
+  kappa_a: 0.06           # N m/rad: where each branch starts
+sweep:
+  profile_angle: [0, 2.5, 5, 7.5]                          # deg
+integrator:
+  t_end: 10               # s: the observables on the orbit over its periodic continuation
+orbit:
+  transient: 10           # s: the rolling start settles onto the gait
+  max_period: 2           # s: one face at >= 40 mm/s
+  symmetries: [along]
+  rolls: 1                # one face per period (the wheel rolls right for kappa_a > 0)
+  rtol: 1.0e-8
+  atol: 1.0e-11
+  tolerance: 1.0e-8
+  continuation:
+    parameter: kappa_a
+    start_step: -2.0e-3   # from the job's orbit downwards: the fold is below
+    bounds: [0.005, 0.12]
+    step: 4.0e-3
+    max_points: 60
+output: results/climbing_wheel_orbit.h5
