@@ -20,6 +20,8 @@ description: >-
   relative periodic orbit (one face per period), the exact speed s / T, Floquet stability, and
   the rolling branch against kappa_a with its fold, at four profile angles.
 parameters:
+  profile_behind: 6.0     # m: room for the transients (20 s at <= 0.2 m/s), as climbing_rolling
+  profile_ahead: 6.0      # m
   start_speed: 0.12       # m/s uphill: the rolling start of climbing_rolling.yaml
   kappa_a: 0.06           # N m/rad: where each branch starts
 sweep:
@@ -34,10 +36,11 @@ orbit:
   rtol: 1.0e-8
   atol: 1.0e-11
   tolerance: 1.0e-8
+  max_iterations: 15      # a good seed converges in 4; a gait that is no such orbit stops here
   continuation:
     parameter: kappa_a
     start_step: -2.0e-3   # from the job's orbit downwards: the fold is below
     bounds: [0.005, 0.12]
-    step: 4.0e-3
-    max_points: 60
+    step: 5.0e-3
+    max_points: 20
 output: results/climbing_wheel_orbit.h5

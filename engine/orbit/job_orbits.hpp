@@ -55,6 +55,10 @@ OrbitSettings orbit_settings(const OrbitSpec& spec);
 std::vector<OrbitSymmetry> orbit_symmetries(const OrbitSpec& spec, const ModelInfo& info,
                                             const Model& model);
 
+/// The discrete part of the closing the block asks for (`rolls`), acting through `model`'s
+/// apply_discrete_symmetry; power 0 without rolls. Throws StudyError for a model without one.
+DiscreteSymmetry orbit_discrete(const OrbitSpec& spec, const ModelInfo& info, const Model& model);
+
 /// The trivial multipliers: the block's `trivial`, else 1 (the time shift) plus the zero
 /// modes of the model's linearisation on its motion (rigid motions and their momenta), else
 /// 1 plus the symmetries named.

@@ -15,9 +15,9 @@ build/oddsweep):
 - configs/climbing_wheel_orbit.yaml: at each profile angle the orbit of one face per period
   (rolls 1) at kappa_a = 0.06 from a 10 s transient of the rolling start, and the rolling
   branch from it in kappa_a, down through its fold;
-- the same orbits sought from other seeds and roll counts (rolls 1, 2 and 3 after transients
-  of 10 and 20 s, no branch): where none converges, that is the evidence that the gait is no
-  relative periodic orbit of up to three faces;
+- the same orbits sought from other seeds and roll counts (2 and 3 faces per period after the
+  10 s transient, one face after a 20 s one; no branch): where none converges, that is the
+  evidence that the gait is no relative periodic orbit of up to three faces;
 - a long run (configs/climbing_rolling.yaml cut to kappa_a = 0.06: 130 s, the last 120 s in
   12 batches): the mean speed with its 95% interval (Student's t with 11 degrees of freedom
   over the batches' slopes), the answer where no orbit exists;
@@ -55,7 +55,7 @@ BEGIN_MARK = ("<!-- generated from climbing-orbit.json by postprocess/figures/"
               "climbing_orbit.py --doc -->")
 END_MARK = "<!-- end of the generated orbit table -->"
 KAPPA_A = 0.06
-SEEDS = [(rolls, transient) for transient in (10, 20) for rolls in (1, 2, 3)]
+SEEDS = [(2, 10), (3, 10), (1, 20)]
 LONG_BATCHES = 12
 # Student's t at 97.5 % with LONG_BATCHES - 1 = 11 degrees of freedom.
 T_975 = 2.201
@@ -199,7 +199,8 @@ def _orbit(numbers: dict, i: int) -> str:
     tried = [s for s in numbers["seeds"] if s["status"][i] == "converged"]
     if tried:
         s = tried[0]
-        return (f"{o['status'][i]} for one face; {s['rolls']} faces from a {s['transient']} s "
+        return (f"{o['status'][i]} for one face from 10 s; {s['rolls']} faces from a "
+                f"{s['transient']} s "
                 f"transient: {1e3 * s['speed'][i]:.2f} mm/s, {s['stability'][i]}")
     long = numbers["long"]
     return (f"no orbit of 1, 2 or 3 faces from 10 or 20 s transients ({o['status'][i]}); "

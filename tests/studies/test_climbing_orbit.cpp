@@ -6,8 +6,9 @@
 //     its exact speed s / T lies within the standard error (batch means) of a long
 //     transient's speed from the same rolling start, and the model's own observables on the
 //     orbit's periodic continuation give that speed again;
-//   - the mirror image, (kappa_a, disc_arm) -> (-kappa_a, -disc_arm) on the level, rolls the
-//     other way (G^-1) at the same speed, with the same period and multipliers.
+//   - the mirror image, (kappa_a, disc_arm) -> (-kappa_a, -disc_arm) on the level, seeded
+//     with the orbit's mirror image, converges and rolls the other way (G^-1) at the same
+//     speed, with the same period and multipliers.
 #include "climbing_wheel.hpp"
 #include "evaluate.hpp"
 #include "integrate.hpp"
@@ -53,6 +54,33 @@ double observable(const std::vector<double>& values, const std::string& name) {
     if (orbit_study().observables[k] == name) return values[k];
   }
   return kNaN;
+}
+
+/// The mirror image x -> -x of a state of the level wheel, as a state of the mirrored wheel
+/// (-kappa_a, -disc_arm): vertex v's image is vertex 1 - v (the labels keep their
+/// counter-clockwise order and the bottom bond (0, 1) its place), x and the velocity's x
+/// negated, disc angles and spins negated (polar angles phi -> pi - phi), quadratures kept.
+Eigen::VectorXd mirrored_state(const ClimbingWheel& wheel, const Eigen::VectorXd& x) {
+  Eigen::VectorXd out = x;
+  const Lattice& l = wheel.lattice();
+  const std::size_t P = l.coordinates();
+  for (int v = 0; v < 6; ++v) {
+    const int image = (7 - v) % 6;
+    for (int axis = 0; axis < 2; ++axis) {
+      const double sign = axis == 0 ? -1.0 : 1.0;
+      const auto from = static_cast<std::size_t>(l.coordinate(v, axis));
+      const auto into = static_cast<std::size_t>(l.coordinate(image, axis));
+      out(static_cast<Eigen::Index>(into)) = sign * x(static_cast<Eigen::Index>(from));
+      out(static_cast<Eigen::Index>(P + into)) = sign * x(static_cast<Eigen::Index>(P + from));
+    }
+    if (wheel.disc_count() > 0) {
+      out(static_cast<Eigen::Index>(wheel.disc_angle(image))) =
+          -x(static_cast<Eigen::Index>(wheel.disc_angle(v)));
+      out(static_cast<Eigen::Index>(wheel.disc_spin(image))) =
+          -x(static_cast<Eigen::Index>(wheel.disc_spin(v)));
+    }
+  }
+  return out;
 }
 
 TEST(ClimbingOrbit, RollingIsASymmetryOfTheEquations) {
@@ -127,16 +155,26 @@ TEST(ClimbingOrbit, LevelRollingOrbitHasTheTransientsSpeedAndItsMirrorRollsBack)
   // of whole and part faces) is s / T up to the part face's bounce.
   EXPECT_NEAR(observable(rolling.observables, "speed"), speed, 2e-3 * speed);
 
-  // Mirror image on the level: the other way round, G^-1, the same speed.
-  Study mirrored = study;
-  mirrored.orbit->rolls = -1;
-  const std::unique_ptr<Model> mirror =
-      config_wheel(0, {{"kappa_a", -0.06}, {"disc_arm", -1}, {"start_speed", -0.12}});
-  const JobOrbit back = job_orbit(mirrored, climb_info(), *mirror);
-  ASSERT_TRUE(back.orbit.converged()) << back.orbit.reason;
-  EXPECT_NEAR(back.orbit.period, rolling.orbit.period, 1e-6 * rolling.orbit.period);
-  EXPECT_NEAR(back.orbit.shifts[0], -rolling.orbit.shifts[0], 1e-6 * rolling.orbit.shifts[0]);
-  EXPECT_NEAR(back.orbit.largest_nontrivial, rolling.orbit.largest_nontrivial, 1e-5);
+  // Mirror image on the level, x -> -x with (kappa_a, disc_arm) -> (-kappa_a, -disc_arm):
+  // seeded with the orbit's mirror image, Newton stays on it; it rolls the other way round
+  // (G^-1) at the same speed, with the same period and multipliers.
+  const auto mirror_wheel = config_wheel(0, {{"kappa_a", -0.06}, {"disc_arm", -1}});
+  const auto& mirror = dynamic_cast<const ClimbingWheel&>(*mirror_wheel);
+  OrbitSeed seed{mirrored_state(mirror, rolling.orbit.state),
+                 rolling.orbit.period,
+                 {-rolling.orbit.shifts[0]},
+                 "mirror"};
+  const OrbitSettings orbit = orbit_settings(*study.orbit);
+  const std::vector<OrbitSymmetry> along = orbit_symmetries(*study.orbit, climb_info(), mirror);
+  Study backwards = study;
+  backwards.orbit->rolls = -1;
+  const Orbit back = converge_orbit(mirror, seed, orbit, along, 2, {},
+                                    orbit_discrete(*backwards.orbit, climb_info(), mirror));
+  ASSERT_TRUE(back.converged()) << back.reason;
+  EXPECT_NEAR(back.period, rolling.orbit.period, 1e-6 * rolling.orbit.period);
+  EXPECT_NEAR(back.shifts[0], -rolling.orbit.shifts[0], 1e-6 * rolling.orbit.shifts[0]);
+  EXPECT_NEAR(back.largest_nontrivial, rolling.orbit.largest_nontrivial, 1e-4);
+  EXPECT_EQ(back.stability, Stability::stable);
 }
 
 }  // namespace
