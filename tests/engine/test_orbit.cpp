@@ -315,6 +315,23 @@ TEST(OrbitBlock, MistakesAreRefusedWithTheirPlace) {
   EXPECT_NE(orbit_block_error("orbit:\n  transient: 1\n  max_period: 3\n  jobs: false\n")
                 .find("orbit.continuation: required key is missing"),
             std::string::npos);
+  const std::string rolls =
+      orbit_block_error("orbit:\n  transient: 1\n  max_period: 3\n  rolls: 1\n");
+  EXPECT_EQ(rolls.rfind("s.yaml:6:3: orbit.rolls: model 'toy' declares no discrete symmetry", 0),
+            0u)
+      << rolls;
+  // A branch from the jobs' orbits: a parameter of the model, a nonzero start_step, no radius.
+  const std::string from_jobs = orbit_block_error(
+      "orbit:\n  transient: 1\n  max_period: 3\n  continuation:\n    parameter: nope\n"
+      "    start_step: 0.1\n    bounds: [0, 1]\n    step: 0.1\n");
+  EXPECT_NE(from_jobs.find("s.yaml:7:16: orbit.continuation.parameter: model 'toy' has no "
+                           "parameter 'nope'"),
+            std::string::npos)
+      << from_jobs;
+  EXPECT_NE(orbit_block_error("orbit:\n  transient: 1\n  max_period: 3\n  continuation:\n"
+                              "    parameter: kappa\n    start_step: 0\n    bounds: [0, 1]\n")
+                .find("needs a nonzero step"),
+            std::string::npos);
   EXPECT_EQ(orbit_block_error("orbit:\n  transient: 1\n  max_period: 3\n"), "");
 }
 
