@@ -22,6 +22,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <random>
 #include <string>
 #include <vector>
@@ -148,6 +149,13 @@ TEST(ClimbingOrbit, LevelRollingOrbitHasTheTransientsSpeedAndItsMirrorRollsBack)
       rolling.orbit.largest_nontrivial, rolling.orbit.iterations, mean, error,
       observable(rolling.observables, "speed"));
   EXPECT_GT(speed, 0.05);  // rolls right, uphill of nothing: the level
+  // One face per period: more than the side a, less than a rounded hexagon rolling without
+  // slip (a + r_v pi/3); the values of docs/physics/climbing-wheel.md#the-rolling-orbit.
+  EXPECT_GT(rolling.orbit.shifts[0], 0.075);
+  EXPECT_LT(rolling.orbit.shifts[0], 0.075 + 0.025 * std::numbers::pi / 3);
+  EXPECT_NEAR(rolling.orbit.period, 0.7643, 5e-5);
+  EXPECT_NEAR(rolling.orbit.shifts[0], 0.09123, 5e-6);
+  EXPECT_NEAR(rolling.orbit.largest_nontrivial, 0.603, 5e-4);
   EXPECT_NEAR(speed, mean, error);
   EXPECT_EQ(rolling.orbit.stability, Stability::stable);
   EXPECT_LT(rolling.orbit.trivial_deviation, 1e-4);  // time shift and translation along
