@@ -42,8 +42,6 @@ import numpy as np
 from figure_common import figure_parser, parse_arguments, run, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 
-from orbit import stability_runs
-
 # (figure_common put the repository on sys.path)
 from postprocess.oddsweep_results import open_results, read_branches, read_orbits
 
@@ -251,10 +249,13 @@ def branch_figure(numbers: dict, out: str) -> None:
         points = numbers["branch"]["points"][i]
         p = np.array(points["kappa_a"], dtype=float)
         v = 1e3 * np.array(points["speed"], dtype=float)
-        for start, stop, stable in stability_runs(points["stability"]):
-            end = min(stop + 1, len(p))
-            ax.plot(p[start:end], v[start:end], "-" if stable else "--", color=colour,
-                    label=f"{angle:g} deg" if start == 0 else None)
+        stable = np.array([s == "stable" for s in points["stability"]], dtype=bool)
+        # each kind drawn over its points and the segments that touch one, so the line is whole
+        touches = stable | np.r_[False, stable[:-1]] if len(stable) else stable
+        ax.plot(p, np.where(touches, v, np.nan), "-", color=colour, label=f"{angle:g} deg")
+        unstable = ~stable
+        touches = unstable | np.r_[False, unstable[:-1]] if len(unstable) else unstable
+        ax.plot(p, np.where(touches, v, np.nan), "--", color=colour)
         for fold in numbers["branch"]["folds"][i]:
             k = int(np.argmin(np.abs(p - fold["kappa_a"])))
             ax.plot([fold["kappa_a"]], [v[k]], "x", color=colour, ms=8)
