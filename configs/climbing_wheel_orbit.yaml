@@ -11,8 +11,8 @@
 # Known answers (tests/studies/test_climbing_orbit.cpp): at 0 deg the orbit's speed s / T lies
 # within the standard error of a long transient's speed, the mirror image
 # (kappa_a, disc_arm) -> (-kappa_a, -disc_arm) rolls the other way (rolls: -1) at the same
-# speed; the per-angle table (postprocess/figures/climbing_orbit.py --table) is rerun at one
-# point by tests/postprocess/test_climbing_orbit.py.
+# speed, the same period and multipliers; the per-angle table is written by
+# postprocess/figures/climbing_orbit.py --run.
 study: climbing_wheel_orbit
 model: climbing_wheel
 description: >-
