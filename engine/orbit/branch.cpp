@@ -52,16 +52,10 @@ class Continuation {
   }
 
   /// Newton at fixed p from `guess` (the Hopf point's first cycles).
-  std::optional<State> at_fixed(const Eigen::VectorXd& x0, double period, double p,
-                                std::string& why) {
+  std::optional<State> at_fixed(const OrbitSeed& seed, double p, std::string& why) {
     BranchModel bm = model_at_(p);
-    OrbitSeed seed;
-    seed.state = x0;
-    seed.period = period;
-    seed.shifts.assign(bm.symmetries.size(), 0.0);
-    seed.source = "hopf";
-    Orbit orbit =
-        converge_orbit(*bm.model, seed, settings_, bm.symmetries, branch_.trivial, bm.invariants);
+    Orbit orbit = converge_orbit(*bm.model, seed, settings_, bm.symmetries, branch_.trivial,
+                                 bm.invariants, bm.discrete);
     if (!orbit.converged()) {
       why = orbit.reason.empty() ? orbit_status_name(orbit.status) : orbit.reason;
       return std::nullopt;
@@ -97,7 +91,8 @@ class Continuation {
         return std::nullopt;
       }
       BranchModel bm = model_at_(guess.p);
-      Shooting shooting(*bm.model, settings_, bm.symmetries, anchor.full, bm.invariants);
+      Shooting shooting(*bm.model, settings_, bm.symmetries, anchor.full, bm.invariants,
+                        bm.discrete);
       State diff = guess;
       diff.z -= anchor.z;
       diff.p -= anchor.p;
@@ -121,6 +116,7 @@ class Continuation {
           guess.orbit.state = guess.full;
           guess.orbit.period = guess.z(m);
           guess.orbit.shifts.assign(guess.z.data() + m + 1, guess.z.data() + n);
+          guess.orbit.rolls = bm.discrete.power;
           guess.orbit.monodromy = shot.monodromy.leftCols(m);
           guess.orbit.steps = shooting.steps();
           classify(guess.orbit, branch_.trivial, settings_.stability_margin);
@@ -177,7 +173,7 @@ class Continuation {
     out.leftCols(n) = shot.matrix;
     const double h = kParameterStep * std::max(std::abs(at.p), branch_.step);
     BranchModel plus = model_at_(at.p + h);
-    Shooting sp(*plus.model, settings_, plus.symmetries, reference, plus.invariants);
+    Shooting sp(*plus.model, settings_, plus.symmetries, reference, plus.invariants, plus.discrete);
     out.col(n) = (sp.evaluate(at.z, false).residual - shot.residual) / h;
     return out;
   }
@@ -257,6 +253,11 @@ std::vector<std::complex<double>> trivial_multipliers(const Orbit& orbit) {
   return out;
 }
 
+/// The secant steps from the two start points `states`, then the bifurcations between the
+/// points, into `branch`.
+void follow(Continuation& c, std::vector<State> states, const BranchSettings& settings_branch,
+            Branch& branch);
+
 }  // namespace
 
 Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, double start_amplitude,
@@ -284,7 +285,12 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
     if (stop_requested()) throw Interrupted("stopped during a branch of cycles");
     const double p = hopf.parameter + r * r / hopf.radius_squared_slope;
     std::string why;
-    std::optional<State> s = c.at_fixed(hopf.rest + r * direction, period, p, why);
+    OrbitSeed seed;
+    seed.state = hopf.rest + r * direction;
+    seed.period = period;
+    seed.shifts.assign(model_at(p).symmetries.size(), 0.0);
+    seed.source = "hopf";
+    std::optional<State> s = c.at_fixed(seed, p, why);
     if (!s) {
       branch.end =
           "the Hopf point's cycle at r = " + std::to_string(r) + " did not converge: " + why;
@@ -292,6 +298,39 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
     }
     states.push_back(std::move(*s));
   }
+  follow(c, std::move(states), settings_branch, branch);
+  return branch;
+}
+
+Branch continue_branch_from(const BranchModelAt& model_at, const OrbitSeed& seed, double start,
+                            double start_step, const OrbitSettings& settings,
+                            const BranchSettings& settings_branch) {
+  Branch branch;
+  Continuation c(model_at, settings, settings_branch);
+  c.motion_ = seed.state.size() - static_cast<Eigen::Index>(model_at(start).model->quadratures());
+  std::vector<State> states;
+  OrbitSeed next = seed;
+  for (const double p : {start, start + start_step}) {
+    std::string why;
+    std::optional<State> s = c.at_fixed(next, p, why);
+    if (!s) {
+      branch.end = "the start's cycle at " + std::to_string(p) + " did not converge: " + why;
+      return branch;
+    }
+    next.state = s->orbit.state;
+    next.period = s->orbit.period;
+    next.shifts = s->orbit.shifts;
+    next.source = "branch";
+    states.push_back(std::move(*s));
+  }
+  follow(c, std::move(states), settings_branch, branch);
+  return branch;
+}
+
+namespace {
+
+void follow(Continuation& c, std::vector<State> states, const BranchSettings& settings_branch,
+            Branch& branch) {
   branch.started = true;
   const double dx = (states[1].z.head(c.motion_) - states[0].z.head(c.motion_)).norm();
   c.weight = dx > 0 ? std::abs(states[1].p - states[0].p) / dx : 1;
@@ -446,7 +485,8 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
       }
     }
   }
-  return branch;
 }
+
+}  // namespace
 
 }  // namespace oddsweep

@@ -40,7 +40,7 @@ Branch transverse_branch(Transverse kind) {
   start.eigenvector(1) = std::complex<double>(0, -1 / std::sqrt(2.0));
   const BranchModelAt model_at = [kind](double mu) {
     return BranchModel{
-        std::make_unique<TransverseHopfForm>(kind, mu, kW, kCritical, kBeta, kLambda), {}, {}};
+        std::make_unique<TransverseHopfForm>(kind, mu, kW, kCritical, kBeta, kLambda), {}, {}, {}};
   };
   BranchSettings settings;
   settings.lower = -0.1;
