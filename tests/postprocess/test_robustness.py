@@ -134,7 +134,9 @@ def test_the_flux_is_odd_draw_by_draw_and_keeps_its_sign(tmp_path):
 
 
 # The steering study with kappa_a swept over both signs, two draws (sample points 0 and 7, the A
-# points of base points 0 and 1: shard 0 of 7 of 28 jobs, the sample fastest).
+# points of base points 0 and 1: shard 0 of 7 of 28 jobs, the sample fastest). A shard holds
+# its own rows along `job` (jobs 0, 7, 14, 21: both draws at -22e-3, then at +22e-3), with the
+# grid's point of each row; the drawn inputs are the design's, which the merge writes.
 STEERING_BOTH_SIGNS = (
     ("  kappa_a: 22.0e-3          # N m/rad\n", ""),
     ("observables: [alpha, spin, ell]\n",
@@ -148,17 +150,27 @@ def steering(tmp_path_factory):
                  *STEERING_BOTH_SIGNS, options=("--shard", "0/7"))
 
 
-def test_the_steering_angle_is_odd_in_kappa_a_draw_by_draw(steering):
+def steering_rows(path):
+    """The shard's rows at kappa_a = +22e-3 and -22e-3, each the two draws in order."""
+    ds = xr.open_dataset(path, engine="h5netcdf")
+    np.testing.assert_array_equal(ds.job.values, [0, 7, 14, 21])
+    plus, minus = ds.where(ds.kappa_a > 0, drop=True), ds.where(ds.kappa_a < 0, drop=True)
+    assert plus.sizes["job"] == minus.sizes["job"] == len(STEERING_DRAWS)
+    return ds, plus, minus
+
+
+def test_the_steering_angle_is_odd_in_kappa_a_draw_by_draw(numbers, steering):
     # The wall is mirror symmetric with its motors reversed (docs/physics/odd-wall.md#impact):
     # the impact at -kappa_a is the mirror image of the impact at +kappa_a, draw by draw.
-    ds = xr.open_dataset(steering, engine="h5netcdf").isel(sample=STEERING_DRAWS)
+    ds, plus, minus = steering_rows(steering)
     assert bool((ds.status == 0).all())
-    plus, minus = ds.sel(kappa_a=22e-3), ds.sel(kappa_a=-22e-3)
     assert np.all(plus.alpha.values < 0)
     for odd in ("alpha", "spin", "ell"):
         np.testing.assert_allclose(minus[odd].values, -plus[odd].values, rtol=1e-6)
     # the two draws differ in every input: the symmetry is not that of one draw repeated
-    assert all(ds[name].values[0] != ds[name].values[1]
+    inputs = numbers["robustness_steering"]["inputs"]
+    first, second = STEERING_DRAWS
+    assert all(as_array(inputs[name])[first] != as_array(inputs[name])[second]
                for name in ("kappa", "Q", "tau_max", "vertex_mass", "a"))
 
 
@@ -222,12 +234,9 @@ def test_the_fluxs_draws_are_what_the_binary_computes(numbers, tmp_path):
 
 def test_the_steering_draws_are_what_the_binary_computes(numbers, steering):
     entry = numbers["robustness_steering"]
-    ds = xr.open_dataset(steering, engine="h5netcdf").isel(sample=STEERING_DRAWS)
-    np.testing.assert_array_equal(ds.alpha.sel(kappa_a=22e-3).values,
+    _, plus, _ = steering_rows(steering)
+    np.testing.assert_array_equal(plus.alpha.values,
                                   as_array(entry["outputs"]["alpha"]["draws"])[STEERING_DRAWS])
-    for name, values in entry["inputs"].items():
-        np.testing.assert_array_equal(ds[name].values, as_array(values)[STEERING_DRAWS],
-                                      err_msg=name)
 
 
 def saltelli(draws: np.ndarray, inputs: int) -> dict:
