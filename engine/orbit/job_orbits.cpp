@@ -147,6 +147,32 @@ double parameter_value(const Study& study, const ModelInfo& info, const Plan& pl
   return info.parameters[static_cast<std::size_t>(index)].default_value;
 }
 
+/// The continuation block's limits and steps, with the trivial multipliers of `at_start`.
+BranchSettings branch_settings(const OrbitSpec& orbit, const Model& at_start) {
+  const BranchSpec& spec = *orbit.continuation;
+  BranchSettings b;
+  b.lower = spec.lower;
+  b.upper = spec.upper;
+  b.step = spec.step;
+  b.max_points = spec.max_points;
+  b.trivial = trivial_multipliers(orbit, at_start);
+  return b;
+}
+
+/// The model of each parameter value `build` makes, with its symmetries, invariants and
+/// discrete symmetry as the study's orbit block declares them.
+template <typename Build>
+BranchModelAt branch_models(const Study& study, const ModelInfo& info, const Build& build) {
+  return [&study, &info, &build](double p) {
+    BranchModel bm;
+    bm.model = build(p);
+    bm.symmetries = orbit_symmetries(*study.orbit, info, *bm.model);
+    bm.invariants = conserved_invariants(*bm.model);
+    bm.discrete = orbit_discrete(*study.orbit, info, *bm.model);
+    return bm;
+  };
+}
+
 /// The branches of a continuation with a start_step: one from each grid job's converged orbit
 /// (table.jobs), in the job's own values of the plan's axes, the continued parameter from
 /// the job's value.
@@ -183,20 +209,8 @@ void job_branches(const Study& study, const ModelInfo& info, const Plan& plan, i
     try {
       const std::unique_ptr<Model> at_start = evaluator.build(values);
       const double start = parameter_value(study, info, plan, values, spec.parameter);
-      BranchSettings b;
-      b.lower = spec.lower;
-      b.upper = spec.upper;
-      b.step = spec.step;
-      b.max_points = spec.max_points;
-      b.trivial = trivial_multipliers(*study.orbit, *at_start);
-      const BranchModelAt model_at = [&](double p) {
-        BranchModel bm;
-        bm.model = build(p);
-        bm.symmetries = orbit_symmetries(*study.orbit, info, *bm.model);
-        bm.invariants = conserved_invariants(*bm.model);
-        bm.discrete = orbit_discrete(*study.orbit, info, *bm.model);
-        return bm;
-      };
+      const BranchSettings b = branch_settings(*study.orbit, *at_start);
+      const BranchModelAt model_at = branch_models(study, info, build);
       OrbitSeed seed{orbit.state, orbit.period, orbit.shifts, "orbit"};
       branch = continue_branch_from(model_at, seed, start, spec.start_step, settings, b);
       table.branches[i].observables = branch_observables(study, info, model_at, branch);
@@ -261,20 +275,8 @@ void study_branches(const Study& study, const ModelInfo& info, const Plan& plan,
       start.radius_squared_slope = point.radius_squared_slope;
       start.rest = lin->rest_state;
       start.eigenvector = mode.eigenvector;
-      BranchSettings b;
-      b.lower = spec.lower;
-      b.upper = spec.upper;
-      b.step = spec.step;
-      b.max_points = spec.max_points;
-      b.trivial = trivial_multipliers(*study.orbit, *at_hopf);
-      const BranchModelAt model_at = [&](double p) {
-        BranchModel bm;
-        bm.model = build(p);
-        bm.symmetries = orbit_symmetries(*study.orbit, info, *bm.model);
-        bm.invariants = conserved_invariants(*bm.model);
-        bm.discrete = orbit_discrete(*study.orbit, info, *bm.model);
-        return bm;
-      };
+      const BranchSettings b = branch_settings(*study.orbit, *at_hopf);
+      const BranchModelAt model_at = branch_models(study, info, build);
       branch = continue_branch(model_at, start, spec.start_amplitude, settings, b);
       table.branches[i].observables = branch_observables(study, info, model_at, branch);
     } catch (const Interrupted&) {
