@@ -173,7 +173,7 @@ def draw(rows, path: str) -> None:
         ends = [v for k in INDICES for v in p[k] if v is not None]
         ax.set_ylim(min(-0.2, min(ends) - 0.05), max(1.3, max(ends) + 0.05))
         ax.set_title(f"{study}: {output}" + (f"\n{label}" if label else ""), fontsize=8)
-    axes[0][0].set_ylabel("Sobol' index (95% bootstrap interval)")
+    axes[0][0].set_ylabel("Sobol' index\n(95% bootstrap interval)")
     axes[0][0].legend(fontsize=7)
     save(fig, path)
 
