@@ -572,11 +572,7 @@ void ClimbingWheel::dense_jacobian(double t, std::span<const double> y,
 
 void ClimbingWheel::sparse_jacobian(double t, std::span<const double> y,
                                     std::span<double> values) const {
-  const Lattice& l = driven(t);
-  l.sparse_jacobian(y.first(l.state_size()), values.first(l.sparsity().nonzeros()));
-  pattern_.spread_base(values);
-  PatternSink sink(pattern_.pattern, values);
-  add_jacobian(y, sink);
+  pattern_.fill(driven(t), y, values, [&](JacobianSink& sink) { add_jacobian(y, sink); });
 }
 
 ClimbEnergy ClimbingWheel::energy(std::span<const double> y) const {

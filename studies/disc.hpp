@@ -95,6 +95,18 @@ struct ExtendedPattern {
   /// `values` holds the base pattern's values in its first base_slots.size() entries: moves
   /// each to its place in `pattern`, the added entries set to zero (in place, no allocation).
   void spread_base(std::span<double> values) const;
+
+  /// The Jacobian's values in `pattern` at y: the lattice's (its state y's first unknowns),
+  /// spread to their places, then the further entries `add_entries(sink)` adds.
+  template <typename AddEntries>
+  void fill(const Lattice& lattice, std::span<const double> y, std::span<double> values,
+            const AddEntries& add_entries) const {
+    lattice.sparse_jacobian(y.first(lattice.state_size()),
+                            values.first(lattice.sparsity().nonzeros()));
+    spread_base(values);
+    PatternSink sink(pattern, values);
+    add_entries(sink);
+  }
 };
 
 /// The union of `base` (its size at most `size`) with `entries` (row, column), as a pattern

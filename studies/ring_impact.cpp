@@ -758,11 +758,7 @@ std::optional<SparsityPattern> RingImpact::sparsity() const {
 void RingImpact::sparse_jacobian(double t, std::span<const double> y,
                                  std::span<double> values) const {
   if (discs_.count() == 0) return LatticeModel::sparse_jacobian(t, y, values);
-  const Lattice& l = lattice();
-  l.sparse_jacobian(y.first(l.state_size()), values.first(l.sparsity().nonzeros()));
-  pattern_.spread_base(values);
-  PatternSink sink(pattern_.pattern, values);
-  add_jacobian(y, sink);
+  pattern_.fill(lattice(), y, values, [&](JacobianSink& sink) { add_jacobian(y, sink); });
 }
 
 void RingImpact::events(double, std::span<const double> y, std::span<double> g) const {

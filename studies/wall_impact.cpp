@@ -454,11 +454,7 @@ std::optional<SparsityPattern> WallImpact::sparsity() const {
 void WallImpact::sparse_jacobian(double t, std::span<const double> y,
                                  std::span<double> values) const {
   if (discs_.count() == 0) return LatticeModel::sparse_jacobian(t, y, values);
-  const Lattice& l = lattice();
-  l.sparse_jacobian(y.first(l.state_size()), values.first(l.sparsity().nonzeros()));
-  pattern_.spread_base(values);
-  PatternSink sink(pattern_.pattern, values);
-  add_contacts(y, {}, &sink);
+  pattern_.fill(lattice(), y, values, [&](JacobianSink& sink) { add_contacts(y, {}, &sink); });
 }
 
 double WallImpact::start_height() const { return lattice().environment().bodies[0].y; }
