@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from figure_common import figure_parser, parse_arguments, run, save, write_figure
+from figure_common import figure_parser, parse_arguments, rewrite_block, run, save, write_figure
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 
 # (figure_common put the repository on sys.path)
@@ -234,14 +234,6 @@ def render_table(numbers: dict) -> str:
     return "\n".join(lines)
 
 
-def rewrite_doc(doc: str, numbers: dict) -> None:
-    with open(doc, encoding="utf-8") as f:
-        text = f.read()
-    begin, end = text.index(BEGIN_MARK), text.index(END_MARK) + len(END_MARK)
-    with open(doc, "w", encoding="utf-8") as f:
-        f.write(text[:begin] + render_table(numbers) + text[end:])
-
-
 def branch_figure(numbers: dict, out: str) -> None:
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     colours = plt.cm.viridis(np.linspace(0.0, 0.85, len(numbers["profile_angle"])))
@@ -287,7 +279,7 @@ def main(argv: list[str] | None = None) -> None:
         print(render_table(numbers))
     if args.doc:
         with open(args.table, encoding="utf-8") as f:
-            rewrite_doc(args.doc, json.load(f))
+            rewrite_block(args.doc, BEGIN_MARK, END_MARK, render_table(json.load(f)))
 
 
 if __name__ == "__main__":

@@ -40,7 +40,8 @@ import json
 
 import numpy as np
 
-from figure_common import figure_parser, missing, parse_arguments, run, save, write_figure
+from figure_common import (figure_parser, missing, parse_arguments, rewrite_block, run, save,
+                           write_figure)
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 from matplotlib.collections import LineCollection
 
@@ -262,14 +263,6 @@ def render_tables(numbers: dict) -> str:
     return "\n".join(lines)
 
 
-def rewrite_doc(doc: str, numbers: dict) -> None:
-    with open(doc, encoding="utf-8") as f:
-        text = f.read()
-    begin, end = text.index(BEGIN_MARK), text.index(END_MARK) + len(END_MARK)
-    with open(doc, "w", encoding="utf-8") as f:
-        f.write(text[:begin] + render_tables(numbers) + text[end:])
-
-
 def starts_figure(numbers: dict, out: str) -> None:
     rest, rolling = numbers["rest"], numbers["rolling"]
     fig, ax = plt.subplots(figsize=(6.8, 4.4), layout="constrained")
@@ -306,7 +299,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parse_arguments(parser, argv)
     if args.doc:
         with open(args.table, encoding="utf-8") as f:
-            rewrite_doc(args.doc, json.load(f))
+            rewrite_block(args.doc, BEGIN_MARK, END_MARK, render_tables(json.load(f)))
         return
     require_observables(args.results, OBSERVABLES, "climbing_wheel.py")
     if args.rolling and args.band:

@@ -102,6 +102,16 @@ def calibration_fit(path: str) -> tuple[float, float, float]:
         return odd_cubic(kappa_ratio(f), f["nu_o"][...])
 
 
+def rewrite_block(doc: str, begin_mark: str, end_mark: str, block: str) -> None:
+    """Replaces the generated block of the page `doc` (from its line `begin_mark` through
+    `end_mark`) by `block`, which opens and closes with the same marks."""
+    with open(doc, encoding="utf-8") as f:
+        text = f.read()
+    begin, end = text.index(begin_mark), text.index(end_mark) + len(end_mark)
+    with open(doc, "w", encoding="utf-8") as f:
+        f.write(text[:begin] + block + text[end:])
+
+
 def caption(fig: matplotlib.figure.Figure, text: str) -> None:
     """Lays `fig` out above a band for `text` and writes it there (then save the figure with
     tight_layout=False, which would undo the band)."""

@@ -300,14 +300,6 @@ def render_results(numbers: dict) -> str:
         meaning(numbers), "", END_MARK])
 
 
-def rewrite_doc(doc: str, numbers: dict) -> None:
-    with open(doc, encoding="utf-8") as f:
-        text = f.read()
-    begin, end = text.index(BEGIN_MARK), text.index(END_MARK) + len(END_MARK)
-    with open(doc, "w", encoding="utf-8") as f:
-        f.write(text[:begin] + render_results(numbers) + text[end:])
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = figure_common.figure_parser(__doc__, [])
     parser.add_argument("results", nargs="*", help="results files of sampling studies")
@@ -321,7 +313,8 @@ def main(argv: list[str] | None = None) -> int:
         if not args.table:
             raise SystemExit("--doc needs --table, the JSON to render")
         with open(args.table, encoding="utf-8") as f:
-            rewrite_doc(args.doc, json.load(f))
+            figure_common.rewrite_block(args.doc, BEGIN_MARK, END_MARK,
+                                        render_results(json.load(f)))
         return 0
     if not args.results:
         raise SystemExit("give the results files of sampling studies")
