@@ -562,12 +562,7 @@ void ClimbingWheel::add_jacobian(std::span<const double> y, JacobianSink& sink) 
 
 void ClimbingWheel::dense_jacobian(double t, std::span<const double> y,
                                    Eigen::Ref<Eigen::MatrixXd> jac) const {
-  const Lattice& l = driven(t);
-  const auto n = static_cast<Eigen::Index>(l.state_size());
-  jac.setZero();
-  l.dense_jacobian(y.first(l.state_size()), jac.topLeftCorner(n, n));
-  DenseSink sink(jac);
-  add_jacobian(y, sink);
+  fill_dense(driven(t), y, jac, [&](JacobianSink& sink) { add_jacobian(y, sink); });
 }
 
 void ClimbingWheel::sparse_jacobian(double t, std::span<const double> y,

@@ -74,6 +74,19 @@ class DenseSink final : public JacobianSink {
   Eigen::Ref<Eigen::MatrixXd> jac_;
 };
 
+/// The dense Jacobian at y: the lattice's block (its state y's first unknowns), zero beyond
+/// it, then the further entries `add_entries(sink)` adds (the dense form of
+/// ExtendedPattern::fill).
+template <typename AddEntries>
+void fill_dense(const Lattice& lattice, std::span<const double> y, Eigen::Ref<Eigen::MatrixXd> jac,
+                const AddEntries& add_entries) {
+  const auto n = static_cast<Eigen::Index>(lattice.state_size());
+  jac.setZero();
+  lattice.dense_jacobian(y.first(lattice.state_size()), jac.topLeftCorner(n, n));
+  DenseSink sink(jac);
+  add_entries(sink);
+}
+
 /// Into the values of a pattern (an entry outside it is a ModelError: the pattern is the
 /// model's promise of where its Jacobian can be non-zero).
 class PatternSink final : public JacobianSink {

@@ -742,12 +742,7 @@ void RingImpact::add_jacobian(std::span<const double> y, JacobianSink& sink) con
 void RingImpact::dense_jacobian(double t, std::span<const double> y,
                                 Eigen::Ref<Eigen::MatrixXd> jac) const {
   if (discs_.count() == 0) return LatticeModel::dense_jacobian(t, y, jac);
-  const Lattice& l = lattice();
-  const auto n = static_cast<Eigen::Index>(l.state_size());
-  jac.setZero();
-  l.dense_jacobian(y.first(l.state_size()), jac.topLeftCorner(n, n));
-  DenseSink sink(jac);
-  add_jacobian(y, sink);
+  fill_dense(lattice(), y, jac, [&](JacobianSink& sink) { add_jacobian(y, sink); });
 }
 
 std::optional<SparsityPattern> RingImpact::sparsity() const {

@@ -439,11 +439,7 @@ void WallImpact::rhs(double t, std::span<const double> y, std::span<double> dydt
 void WallImpact::dense_jacobian(double t, std::span<const double> y,
                                 Eigen::Ref<Eigen::MatrixXd> jac) const {
   if (discs_.count() == 0) return LatticeModel::dense_jacobian(t, y, jac);
-  const auto n = static_cast<Eigen::Index>(lattice().state_size());
-  jac.setZero();
-  lattice().dense_jacobian(y.first(lattice().state_size()), jac.topLeftCorner(n, n));
-  DenseSink sink(jac);
-  add_contacts(y, {}, &sink);
+  fill_dense(lattice(), y, jac, [&](JacobianSink& sink) { add_contacts(y, {}, &sink); });
 }
 
 std::optional<SparsityPattern> WallImpact::sparsity() const {
