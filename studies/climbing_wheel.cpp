@@ -202,15 +202,10 @@ const ParameterTable<ClimbingWheelParameters>& parameter_table() {
                                "(docs/physics/climbing-wheel.md)",
                    .slip_velocity = "a passive wheel creeps down at v_s atanh(tan alpha / mu)"}),
               &P::contact)
-          .add(&P::disc_inertia, "disc_inertia", hardware::kVertexDiscInertia, "kg m^2",
-               non_negative,
-               "I_d: a vertex disc's moment of inertia about its axis (m r_v^2 / 2, a uniform "
-               "cylinder; 0: point vertices)",
-               "disc moment of inertia")
-          .add(&P::disc_arm, "disc_arm", 1.0, "1", within(-1.0, 1.0),
-               "+1 / -1: each disc fixed to its arm to the next / previous vertex "
-               "(counter-clockwise / clockwise); 0: on a bearing (must be -1, 0 or 1)",
-               "arm the disc is fixed to")
+          .include(vertex_disc_table(hardware::kVertexDiscInertia,
+                                     "+1 / -1: each disc fixed to its arm to the next / previous "
+                                     "vertex (counter-clockwise / clockwise)"),
+                   &P::discs)
           .add(&P::launch_kappa_a, "launch_kappa_a", 0.0, "N m/rad", any_value,
                "the motors' kappa_a before launch_time (a rolling start for kappa_a)",
                "odd stiffness of the launch")
@@ -432,8 +427,8 @@ ClimbingWheel::ClimbingWheel(const ClimbingWheelParameters& p)
       batches_(static_cast<std::size_t>(p.batches)),
       launch_(p.launch_time > 0.0 ? climbing_lattice(at_launch(p)) : nullptr),
       launch_time_(p.launch_time) {
-  if (p.disc_arm != std::round(p.disc_arm) || p.batches != std::round(p.batches)) {
-    throw ModelError("climbing_wheel: disc_arm must be -1, 0 or 1 and batches a whole number");
+  if (p.batches != std::round(p.batches)) {
+    throw ModelError("climbing_wheel: batches must be a whole number");
   }
   const Lattice& l = lattice();
   start_.resize(l.state_size());
@@ -456,7 +451,8 @@ ClimbingWheel::ClimbingWheel(const ClimbingWheelParameters& p)
     const Vec2 r = l.position(v, start_) - centre;
     start_angle_.push_back(std::atan2(r.y(), r.x()));
   }
-  discs_ = VertexDiscs(l, start_, l.state_size(), p.disc_inertia, static_cast<int>(p.disc_arm));
+  discs_ = VertexDiscs(l, start_, l.state_size(), p.discs.inertia,
+                       p.discs.checked_arm("climbing_wheel"));
   // The quadratures' columns stay empty: nothing depends on them.
   pattern_ = extend_pattern(l.sparsity(), state_size(), discs_.pattern_entries(l));
 }

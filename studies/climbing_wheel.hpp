@@ -32,10 +32,8 @@ struct ClimbingWheelParameters {
   double g_eff;                                              ///< gravity in the table plane, m/s^2
   double profile_angle, profile_behind, profile_ahead;       ///< deg, m, m
   double terrain_height, terrain_wavelength, terrain_start;  ///< m
-  ContactLaw contact;   ///< the profile's contact with the vertices
-  double disc_inertia;  ///< I_d of a vertex about its axis, kg m^2 (0: point vertices)
-  double disc_arm;      ///< +1 / -1: each disc fixed to its arm to the next / previous vertex
-                        ///< (counter-clockwise / clockwise); 0: each disc on a bearing
+  ContactLaw contact;                  ///< the profile's contact with the vertices
+  VertexDiscChoice discs;              ///< the vertices' discs (0 inertia: point vertices)
   double launch_kappa_a, launch_time;  ///< N m/rad, s: the motors' gain before launch_time
   double start_speed;  ///< m/s: the start's rigid roll along the incline (> 0: uphill)
   double window;       ///< s

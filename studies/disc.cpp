@@ -162,6 +162,25 @@ std::vector<int> lattice_arms(const Geometry& geometry, int arm) {
   return ends;
 }
 
+int VertexDiscChoice::checked_arm(const std::string& model) const {
+  if (!(inertia >= 0.0) || (arm != -1.0 && arm != 0.0 && arm != 1.0)) {
+    throw ModelError(model + ": disc_inertia must be >= 0 and disc_arm -1, 0 or 1");
+  }
+  return static_cast<int>(arm);
+}
+
+ParameterTable<VertexDiscChoice> vertex_disc_table(double default_inertia,
+                                                   const std::string& arm_doc) {
+  using P = VertexDiscChoice;
+  return ParameterTable<P>()
+      .add(&P::inertia, "disc_inertia", default_inertia, "kg m^2", non_negative,
+           "I_d: a vertex disc's moment of inertia about its axis (0: point vertices; the "
+           "hardware's uniform cylinder m r_v^2 / 2 = 6.25e-5)",
+           "disc moment of inertia")
+      .add(&P::arm, "disc_arm", 1.0, "1", within(-1.0, 1.0),
+           arm_doc + "; 0: on a bearing (must be -1, 0 or 1)", "arm the disc is fixed to");
+}
+
 VertexDiscs::VertexDiscs(const Lattice& lattice, std::span<const double> start, std::size_t first,
                          double inertia, int arm)
     : VertexDiscs(lattice, start, first, inertia,

@@ -50,6 +50,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -163,6 +164,21 @@ std::vector<int> ring_arms(int vertices, int arm);
 /// rule of the file comment (arm -1, 0 or +1: its motor hinge's arm, else from the rest
 /// positions); -1: a bearing.
 std::vector<int> lattice_arms(const Geometry& geometry, int arm);
+
+/// A model's vertex discs as its parameters choose them (vertex_disc_table).
+struct VertexDiscChoice {
+  double inertia = 0.0;  ///< I_d, kg m^2 (0: point vertices)
+  double arm = 1.0;      ///< +1 / -1: the arm each disc is fixed to; 0: each on a bearing
+  /// `arm` as the integer it must be; throws ModelError naming `model` unless inertia >= 0
+  /// and arm is -1, 0 or 1 (a model built directly, without its table's bounds).
+  int checked_arm(const std::string& model) const;
+};
+
+/// The parameters `disc_inertia` (default `default_inertia`) and `disc_arm` (default +1),
+/// `arm_doc` saying which arms +1 and -1 name on the model's lattice. A model includes it:
+/// `.include(vertex_disc_table(I_d, doc), &P::discs)`.
+ParameterTable<VertexDiscChoice> vertex_disc_table(double default_inertia,
+                                                   const std::string& arm_doc);
 
 /// The discs of the vertices of a lattice, of one moment of inertia, each fixed to the arm a
 /// table names. Every method takes the lattice the discs belong to (the same geometry as at

@@ -213,14 +213,10 @@ const ParameterTable<RingImpactParameters>& parameter_table() {
                    &P::contact)
           .add(&P::t_c, "t_c", 1.0, "s", non_negative,
                "time scale of the flux exponent (default: Eq. (M17)'s)", "flux time scale t_c")
-          .add(&P::disc_inertia, "disc_inertia", 0.0, "kg m^2", non_negative,
-               "I_d: a vertex disc's moment of inertia about its axis (0: point vertices; the "
-               "hardware's uniform cylinder m r_v^2 / 2 = 6.25e-5)",
-               "disc moment of inertia")
-          .add(&P::disc_arm, "disc_arm", 1.0, "1", within(-1.0, 1.0),
-               "+1 / -1: each disc fixed to its arm to the next / previous vertex "
-               "(counter-clockwise / clockwise); 0: on a bearing (must be -1, 0 or 1)",
-               "arm the disc is fixed to")
+          .include(vertex_disc_table(0.0,
+                                     "+1 / -1: each disc fixed to its arm to the next / "
+                                     "previous vertex (counter-clockwise / clockwise)"),
+                   &P::discs)
           .add(&P::batches, "batches", 5.0, "1", within(2.0, 1000.0),
                "batches of the window for the phase rate's standard error (batch means; a whole "
                "number)",
@@ -342,7 +338,7 @@ const Wall kWall{0.0, 0.0, 0.0, 1.0};
 /// The lattice's environment: the wall, unless the model adds it at the discs' rims.
 Environment wall(const RingImpactParameters& p) {
   Environment env;
-  if (p.disc_inertia == 0.0) env.walls.push_back(kWall);
+  if (p.discs.inertia == 0.0) env.walls.push_back(kWall);
   env.contact = p.contact;
   return env;
 }
@@ -683,13 +679,13 @@ RingImpact::RingImpact(const RingImpactParameters& p, std::shared_ptr<const Latt
       flux_time_(p.t_c),
       batches_(static_cast<std::size_t>(p.batches)),
       law_(p.contact) {
-  if (p.batches != std::round(p.batches) || p.disc_arm != std::round(p.disc_arm)) {
-    throw ModelError("ring_impact: batches must be a whole number and disc_arm -1, 0 or 1");
+  if (p.batches != std::round(p.batches)) {
+    throw ModelError("ring_impact: batches must be a whole number");
   }
   std::vector<double> start(lattice->state_size());
   LatticeModel::initial_state(start);
-  discs_ = VertexDiscs(*lattice, start, lattice->state_size(), p.disc_inertia,
-                       static_cast<int>(p.disc_arm));
+  discs_ = VertexDiscs(*lattice, start, lattice->state_size(), p.discs.inertia,
+                       p.discs.checked_arm("ring_impact"));
   if (discs_.count() > 0) {
     pattern_ = extend_pattern(lattice->sparsity(), state_size(), discs_.pattern_entries(*lattice));
   }

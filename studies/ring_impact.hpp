@@ -31,9 +31,7 @@ struct RingImpactParameters {
   ContactLaw contact;                   ///< the wall's contact with the vertices
   double t_c;                           ///< time scale of the flux exponent, s
   double batches;                       ///< batches of the window for the phase rate's error
-  double disc_inertia;                  ///< I_d of a vertex disc, kg m^2 (0: point vertices)
-  double
-      disc_arm;  ///< +1 / -1: each disc fixed to its arm to the next / previous vertex; 0: bearing
+  VertexDiscChoice discs;               ///< the vertices' discs (0 inertia: point vertices)
 };
 
 /// The ring's second harmonic (Methods): S1 = -(2/N) sum_j cos(4 pi j / N) dtheta_j,

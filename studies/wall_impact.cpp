@@ -109,13 +109,10 @@ std::shared_ptr<const Lattice> impact_lattice(const WallImpactSetup& s) {
         "positive, start_gap >= 0");
   }
   Geometry g = honeycomb(honeycomb_options(s.shape, s.material, true));
-  if (!(s.disc_inertia >= 0.0) || std::abs(s.disc_arm) > 1.0 ||
-      s.disc_arm != std::round(s.disc_arm)) {
-    throw ModelError("wall_impact: disc_inertia must be >= 0 and disc_arm -1, 0 or 1");
-  }
+  s.discs.checked_arm("wall_impact");
   Environment env;
   env.contact = s.contact;
-  if (s.disc_inertia == 0.0) {
+  if (s.discs.inertia == 0.0) {
     env.walls.push_back(impact_floor(g));
   } else {  // the model evaluates the contacts at the discs' rims (file comment)
     env.contact.stiffness = env.contact.damping = env.contact.friction = 0.0;
@@ -173,14 +170,10 @@ const ParameterTable<WallImpactSetup>& parameter_table() {
           .add(&P::window, "window", WallImpactSetup{}.window, "s", non_negative,
                "observation window of ell and the S1-S2 loop, from the first contact",
                "observation window")
-          .add(&P::disc_inertia, "disc_inertia", 0.0, "kg m^2", non_negative,
-               "I_d: a vertex disc's moment of inertia about its axis (0: point vertices; the "
-               "hardware's m r_v^2 / 2 = 6.25e-5)",
-               "disc moment of inertia")
-          .add(&P::disc_arm, "disc_arm", 1.0, "1", within(-1.0, 1.0),
-               "+1 / -1: each disc fixed to its motor hinge's next / previous arm (0: on a "
-               "bearing)",
-               "arm the disc is fixed to");
+          .include(vertex_disc_table(0.0,
+                                     "+1 / -1: each disc fixed to its motor hinge's next / "
+                                     "previous arm"),
+                   &P::discs);
   return table;
 }
 
@@ -359,8 +352,8 @@ WallImpact::WallImpact(const WallImpactSetup& setup)
   const Lattice& l = lattice();
   std::vector<double> start(l.state_size());
   LatticeModel::initial_state(start);
-  discs_ = VertexDiscs(l, start, l.state_size(), setup.disc_inertia,
-                       lattice_arms(l.geometry(), static_cast<int>(setup.disc_arm)));
+  discs_ = VertexDiscs(l, start, l.state_size(), setup.discs.inertia,
+                       lattice_arms(l.geometry(), setup.discs.checked_arm("wall_impact")));
   if (discs_.count() > 0) {
     pattern_ = extend_pattern(l.sparsity(), state_size(), discs_.pattern_entries(l));
   }

@@ -31,9 +31,8 @@ struct WallImpactSetup {
   WallMaterial material = hardware_wall();
   Projectile projectile;
   ContactLaw contact{1e4, 5.0, 1e-4, 0.5, 1e-2};  ///< vertex-projectile and vertex-floor
-  double window = 2.0;        ///< s: length of the observation window from the first contact
-  double disc_inertia = 0.0;  ///< I_d, kg m^2: vertex discs (disc.hpp); 0: point vertices
-  double disc_arm = 1.0;      ///< -1, 0 or +1: the arm each disc is fixed to (lattice_arms)
+  double window = 2.0;     ///< s: length of the observation window from the first contact
+  VertexDiscChoice discs;  ///< the vertices' discs (disc.hpp: lattice_arms picks the arm)
 };
 
 /// One configured impact. Public so that tests can run walls of other sizes through it.

@@ -230,8 +230,8 @@ constexpr double kDiscInertia = 6.25e-5;  // kg m^2, m r_v^2 / 2 (the hardware's
 
 os::WallImpactSetup with_discs(double kappa_a, double arm) {
   os::WallImpactSetup s = at(kappa_a);
-  s.disc_inertia = kDiscInertia;
-  s.disc_arm = arm;
+  s.discs.inertia = kDiscInertia;
+  s.discs.arm = arm;
   return s;
 }
 
