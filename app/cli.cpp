@@ -418,6 +418,10 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
       ->check(positive)
       ->check(thread_count);
   merge_cmd->add_flag("--quiet", merge_quiet, "print nothing but errors");
+  bool merge_virtual = false;
+  merge_cmd->add_flag("--virtual", merge_virtual,
+                      "copy no row: HDF5 virtual datasets over the shards, which must stay in "
+                      "place (README.md)");
 
   std::string search_path, search_study, search_output;
   int search_threads = 0;
@@ -648,7 +652,8 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
       const int threads = merge_threads > 0 ? merge_threads : default_threads();
       start_threads(threads);
       return merge_shards(merge_shards_paths, merge_output, merge_overwrite, registry, threads,
-                          merge_quiet, command);
+                          merge_quiet, command, kMergeMemoryBudget,
+                          merge_virtual ? MergeKind::virtual_datasets : MergeKind::copy);
     }
     if (*slurm_cmd) {
       const Study study = parse_study(slurm_study, registry);

@@ -498,6 +498,17 @@ struct RunStart {
 /// the lock, the journal) and before the calibration and the first job: the output, a live or
 /// interrupted run at it, the journal resumed, the --reuse file (read whole into `reusable`:
 /// every row's checksum), the results retried.
+/// Refuses a virtual merge (`merge --virtual`) as the file a command reads rows from (search,
+/// --reuse, --retry-failed), before any work: its rows stay in its shards.
+void refuse_virtual_merge(const ResultsHeader& header, const std::string& path,
+                          const std::string& command) {
+  if (header.virtual_shards == 0) return;
+  throw StudyError(command + ": " + path + " is a virtual merge of " +
+                   std::to_string(header.virtual_shards) +
+                   " shards (`merge --virtual`), whose rows stay in the shards: merge them "
+                   "without --virtual for a file that holds its rows");
+}
+
 RunStart check_run(const RunOptions& o, const Study& study, const ModelInfo& model,
                    const Shard& shard, const std::string& output, const std::string& journal_path,
                    const ModelRegistry& registry, std::optional<ReusableRows>& reusable) {
@@ -535,11 +546,14 @@ RunStart check_run(const RunOptions& o, const Study& study, const ModelInfo& mod
       existing == Existing::same_run && !o.resume && !o.retry_failed && !extends_output;
   // --resume with no journal starts the run: a script may pass it always.
   if (!o.reuse.empty()) {
-    const Study reused_study = study_of_results(read_results_header(o.reuse), o.reuse, registry);
+    const ResultsHeader reused = read_results_header(o.reuse);
+    refuse_virtual_merge(reused, o.reuse, "--reuse");
+    const Study reused_study = study_of_results(reused, o.reuse, registry);
     reusable.emplace(o.reuse, reused_study, study, model);
   }
   if (o.retry_failed) {
     const ResultsHeader previous = read_results_header(output);
+    refuse_virtual_merge(previous, output, "--retry-failed");
     if (previous.study_sha256 != study.sha256) {
       throw StudyError(output + " was written by another version of the study (" +
                        change_from(previous, study, registry) +
@@ -886,11 +900,18 @@ int rebuild_results_file(const std::string& output, const Study& study, const Mo
                          const Plan& plan, const std::function<RowsWritten(ResultWriter&)>& write,
                          const std::string& calibration_source, const std::string& refined_source,
                          int threads, bool quiet, const RunProvenance& provenance,
-                         const std::string& command_line, bool failed_rows_fail) {
+                         const std::string& command_line, bool failed_rows_fail,
+                         const VirtualShards* virtual_shards = nullptr) {
   RowsWritten written;
   std::string search_failure;
   try {
-    ResultWriter writer(output, study, model, plan);
+    std::optional<ResultWriter> made;  // a virtual merge's (`virtual_shards`) or a whole file
+    if (virtual_shards) {
+      made.emplace(output, study, model, plan, *virtual_shards);
+    } else {
+      made.emplace(output, study, model, plan);
+    }
+    ResultWriter& writer = *made;
     written = write(writer);
     if (!refined_source.empty()) {
       writer.copy_refined(refined_source);
@@ -1037,11 +1058,63 @@ RowsWritten merge_blocks(ResultWriter& writer, const std::vector<std::string>& s
   return written;
 }
 
+/// Stage "write" of a virtual merge: no value is copied (the file's virtual datasets map the
+/// shards' rows), but every row of every shard (`shards`, in shard order) is read once, shard
+/// after shard, and checked by the reader as the copying merge's (checksum, status, shape, the
+/// job its row says); each block goes to the writer, which checks it and writes the recorded
+/// series. Failures, sampled values and counts are the copying merge's. Every job must have
+/// run: the others are reported by index once every shard is read, and nothing is written.
+/// Memory: one block of at most `memory_budget` bytes of rows and one open shard.
+RowsWritten check_virtual_rows(ResultWriter& writer, const std::vector<std::string>& shards,
+                               const Study& study, const ModelInfo& model, const Plan& plan,
+                               std::size_t memory_budget, bool quiet) {
+  const std::uint64_t jobs = plan.grid_job_count();
+  const auto count = static_cast<std::uint32_t>(shards.size());
+  const std::uint64_t budget_rows =
+      std::max<std::uint64_t>(1, memory_budget / merge_row_bytes(study.observables.size()));
+  RowsWritten written;
+  std::unordered_map<std::uint64_t, std::string> failure_messages;
+  JobList absent;
+  std::vector<JobResult> block;
+  for (std::uint32_t i = 0; i < count; ++i) {
+    const RowReader reader(shards[i], study, model);
+    std::uint64_t expected = i;  // the shard's next job
+    for (std::uint64_t first = 0; first < jobs;) {
+      const std::uint64_t end = std::min(jobs, first + budget_rows * count);
+      block.clear();
+      reader.read(first, end, [&](JobResult&& r) {
+        if (stop_requested()) throw Interrupted("stopped while the shards' rows were checked");
+        for (; expected < r.index; expected += count) absent.add(expected);
+        expected = r.index + count;
+        block.push_back(std::move(r));
+      });
+      if (absent.count == 0) {  // after a problem, only the checks go on
+        writer.write(block);
+        for (const JobResult& r : block) {
+          if (r.status != JobStatus::ok) failure_messages[r.index] = r.message;
+          if (plan.sample()) keep_sampled(written.sampled, r, plan.job_count());
+        }
+        written.rows += block.size();
+      }
+      first = end;
+    }
+    for (; expected < jobs; expected += count) absent.add(expected);
+  }
+  if (absent.count > 0) {
+    throw StoreError("merge: job(s) " + absent.text() + " are in no shard; nothing was written");
+  }
+  written.failed = failure_messages.size();
+  if (!quiet && !failure_messages.empty()) {
+    std::fprintf(stderr, "oddsweep: %s", failure_report(failure_messages).c_str());
+  }
+  return written;
+}
+
 }  // namespace
 
 int merge_shards(const std::vector<std::string>& shards, const std::string& output, bool overwrite,
                  const ModelRegistry& registry, int threads, bool quiet,
-                 const std::string& command_line, std::size_t memory_budget) {
+                 const std::string& command_line, std::size_t memory_budget, MergeKind kind) {
   if (shards.empty()) throw StudyError("merge: give the shard files to merge");
   std::vector<ResultsHeader> headers;
   for (const auto& path : shards) headers.push_back(read_results_header(path));
@@ -1091,17 +1164,24 @@ int merge_shards(const std::vector<std::string>& shards, const std::string& outp
   const StopSignals signals(RunOptions{}.grace_seconds);
   const OutputLock lock(output);
   RunProvenance provenance = start_provenance(threads, 1, command_line);
-  provenance.history = "merged from " + std::to_string(shards.size()) + " shards";
+  provenance.history = kind == MergeKind::copy
+                           ? "merged from " + std::to_string(shards.size()) + " shards"
+                           : "merged virtually from " + std::to_string(shards.size()) +
+                                 " shards, whose rows it maps in place";
   for (const ResultsHeader& h : headers) {  // how each shard's rows came to be is kept
     if (h.history.empty()) continue;
     provenance.history += "; shard " + std::to_string(h.shard_index) + ": " + h.history;
   }
   // The study's own threshold is located after the rows are in, exactly as in one process.
   const auto write = [&](ResultWriter& writer) {
-    return merge_blocks(writer, holder, study, model, plan, memory_budget, quiet);
+    return kind == MergeKind::copy
+               ? merge_blocks(writer, holder, study, model, plan, memory_budget, quiet)
+               : check_virtual_rows(writer, holder, study, model, plan, memory_budget, quiet);
   };
+  const VirtualShards virtual_shards{holder};
   return rebuild_results_file(output, study, model, plan, write, calibration_source, {}, threads,
-                              quiet, provenance, command_line, true);
+                              quiet, provenance, command_line, true,
+                              kind == MergeKind::copy ? nullptr : &virtual_shards);
 }
 
 int search_results(const std::string& results, const std::string& study_path,
@@ -1112,6 +1192,7 @@ int search_results(const std::string& results, const std::string& study_path,
     throw StudyError("search: " + results + " is shard " + std::to_string(header.shard_index) +
                      "/" + std::to_string(header.shard_count) + ": merge the shards first");
   }
+  refuse_virtual_merge(header, results, "search");
   Study study = study_path.empty() ? study_of_results(header, results, registry)
                                    : parse_study(study_path, registry);
   if (study.sha256 != header.study_sha256) {

@@ -52,9 +52,17 @@ inline constexpr std::size_t kMergeMemoryBudget = std::size_t{64} << 20;
 /// the merged file, each block's rows read from every shard, checked and written once:
 /// memory is one block of at most `memory_budget` bytes of rows (and the failed jobs'
 /// messages) plus one open shard, whatever the number of rows and shards.
+///
+/// With MergeKind::virtual_datasets (`merge --virtual`) nothing is copied: the merged file's
+/// per-job datasets are HDF5 virtual datasets over the shards' rows (store.hpp), which must
+/// stay in place; every shard's rows are still read once and checked as the copying merge
+/// checks them, and the groups computed after the sweep (threshold, orbit, sensitivity, the
+/// refinement's "not run") are written into the file as real datasets.
+enum class MergeKind { copy, virtual_datasets };
 int merge_shards(const std::vector<std::string>& shards, const std::string& output, bool overwrite,
                  const ModelRegistry& registry, int threads, bool quiet,
-                 const std::string& command_line, std::size_t memory_budget = kMergeMemoryBudget);
+                 const std::string& command_line, std::size_t memory_budget = kMergeMemoryBudget,
+                 MergeKind kind = MergeKind::copy);
 
 /// `oddsweep search RESULTS [--study S] [-o OUT]`: locates the threshold again over the jobs of
 /// a finished results file, with the threshold block of S (default: the file's own study),

@@ -112,6 +112,7 @@ ResultsHeader read_results_header(const std::string& path) {
   const Shard shard = stored_shard(results.h5, root);
   header.shard_index = shard.index;
   header.shard_count = shard.count;
+  header.virtual_shards = stored_virtual_shards(results.h5, root);
   if (H5Lexists(root, "provenance", H5P_DEFAULT) > 0) {
     const Group provenance{
         results.h5.id(H5Gopen2(root, "provenance", H5P_DEFAULT), "open /provenance")};
@@ -268,6 +269,12 @@ struct RowReader::Impl {
     if (read_number_attribute<std::int64_t>(h5, root, "job_count") !=
         static_cast<std::int64_t>(job_count)) {
       damaged(h5, "job_count differs from the " + std::to_string(job_count) + " jobs of its study");
+    }
+    if (const std::uint32_t shards = stored_virtual_shards(h5, root); shards > 0) {
+      h5.reject("it is a virtual merge of " + std::to_string(shards) +
+                    " shards (`merge --virtual`), whose rows stay in the shards: oddsweep reads "
+                    "rows only from a file that holds them",
+                "merge the shards without --virtual for a file to search, reuse or retry");
     }
     // A shard's rows are its own jobs (store.hpp): those of a range are consecutive rows.
     shard = stored_shard(h5, root);

@@ -153,6 +153,11 @@ struct SensitivityOutput {
   std::vector<SobolIndices> indices;  ///< saltelli designs only
 };
 
+/// The shard files of a virtual merge, in shard order (shard i of n at position i).
+struct VirtualShards {
+  std::vector<std::string> files;
+};
+
 class ResultWriter {
  public:
   /// Creates `path`.partial with the full layout (every observable NaN, status not_run), or
@@ -161,6 +166,15 @@ class ResultWriter {
   /// created.
   ResultWriter(const std::string& path, const Study& study, const ModelInfo& model,
                const Plan& plan, const Shard& shard = {});
+  /// Creates `path`.partial as a virtual merge of `shards` (`merge --virtual`;
+  /// virtual_merge.cpp): the complete file's layout, its per-job datasets HDF5 virtual
+  /// datasets over the same-named datasets of the shards, which stay where they are (named
+  /// relative to `path`'s folder), and the root attribute virtual_shards (their count).
+  /// write() then checks each batch as ever and writes only the recorded series: the values
+  /// are the shards'. The groups (threshold, orbit, sensitivity, refined, calibration) are
+  /// written as in any file.
+  ResultWriter(const std::string& path, const Study& study, const ModelInfo& model,
+               const Plan& plan, const VirtualShards& shards);
   ~ResultWriter();  ///< removes the partial file if commit() was not reached
   ResultWriter(const ResultWriter&) = delete;
   ResultWriter& operator=(const ResultWriter&) = delete;
@@ -256,6 +270,9 @@ struct ResultsHeader {
   std::uint32_t shard_index = 0;  ///< 0 of 1 for a complete (unsharded) file
   std::uint32_t shard_count = 1;
   std::string history;  ///< /provenance/history ("" when absent)
+  /// A virtual merge's shard count (root attribute virtual_shards): its rows are in its
+  /// shards, which no reader of rows reads through it. 0: the file holds its rows.
+  std::uint32_t virtual_shards = 0;
 };
 /// Throws StoreError for a missing, non-HDF5 or non-oddsweep file, and for a shard index and
 /// count that are not 0 <= index < count.

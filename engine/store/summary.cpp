@@ -335,6 +335,9 @@ std::string summarize_results_json(const std::string& path) {
     json.key("shard").begin_object().key("index").value(std::uint64_t{shard.index});
     json.key("count").value(std::uint64_t{shard.count}).end_object();
   }
+  if (const std::uint32_t shards = stored_virtual_shards(h5, root); shards > 0) {
+    json.key("virtual_shards").value(std::uint64_t{shards});
+  }
   json.key("combine").value(text("combine"));
   json.key("axes").begin_array();
   for (const auto& axis : split_words(text("axes"))) {
@@ -458,6 +461,11 @@ std::string summarize_results(const std::string& path) {
     out << "shard:       " << shard.index << "/" << shard.count << ": the study's jobs "
         << shard.index << " + k x " << shard.count << ", " << jobs << " of "
         << read_number_attribute<std::int64_t>(h5, root, "job_count") << "\n";
+  }
+  if (const std::uint32_t shards = stored_virtual_shards(h5, root); shards > 0) {
+    out << "virtual:     a virtual merge of " << shards
+        << " shards (`merge --virtual`): its per-job datasets map the shards' rows, read in "
+           "place (each checked: present, of this study, the same shard)\n";
   }
   if (has_attribute(root, "sample_inputs")) {  // a sampling study: its design (sample.hpp)
     out << "sample:      " << text("sample_method") << ", " << text("sample_design") << ", size "

@@ -124,7 +124,8 @@ void write_study_attributes(const Hdf5Calls& h5, hid_t root, const Study& study,
 }  // namespace
 
 ResultWriter::Impl::Impl(const std::string& out, const Study& study, const ModelInfo& model,
-                         const Plan& plan, const Shard& shard_of)
+                         const Plan& plan, const Shard& shard_of,
+                         std::vector<std::string> virtual_shard_files)
     : path(out),
       job_points(plan),
       partial(out + ".partial"),
@@ -135,7 +136,8 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
       axes(plan.axes()),
       job_count(plan.grid_job_count()),
       shard(shard_of),
-      observable_count(study.observables.size()) {
+      observable_count(study.observables.size()),
+      virtual_shards(std::move(virtual_shard_files)) {
   if (shard.count > 1) {
     shape.push_back(shard.size(job_count));
     chunk_elements = shard_chunk_elements(shard.count);
@@ -160,6 +162,10 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   string_type = utf8_string_type(h5);
   const hid_t root = file.get();
   write_study_attributes(h5, root, study, model, plan);
+  if (!virtual_shards.empty()) {
+    attribute_number<std::int64_t>(h5, root, "virtual_shards",
+                                   static_cast<std::int64_t>(virtual_shards.size()));
+  }
 
   // Coordinates: the dimension scales every per-job dataset is attached to.
   std::vector<Dataset> scales;
@@ -188,7 +194,7 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   for (const auto& d : study.derived) coordinates += (coordinates.empty() ? "" : " ") + d.name;
   const auto create_per_job = [&](const std::string& name, hid_t type, Fill fill,
                                   const Description& description) {
-    Dataset dataset = create_dataset(h5, root, name, type, shape, true, fill, chunk_elements);
+    Dataset dataset = create_rows(name, type, fill);
     describe(h5, dataset.get(), description);
     if (!coordinates.empty()) attribute_text(h5, dataset.get(), "coordinates", coordinates);
     for (std::size_t d = 0; d < scales.size(); ++d) {
@@ -201,8 +207,7 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
   // A derived parameter is written with its job's row, as the observables are: an unwritten
   // job costs no space (NaN, the fill value, until it runs).
   for (const auto& d : study.derived) {
-    Dataset dataset = create_dataset(h5, root, d.name, H5T_IEEE_F64LE, shape, true,
-                                     {H5T_NATIVE_DOUBLE, &nan}, chunk_elements);
+    Dataset dataset = create_rows(d.name, H5T_IEEE_F64LE, {H5T_NATIVE_DOUBLE, &nan});
     Description description = symbol_description(descriptions, d.name);
     description.description += " (derived: " + d.name + " = " + d.expression + ")";
     describe(h5, dataset.get(), description);
@@ -315,6 +320,13 @@ void ResultWriter::Impl::write_shard_coordinates(const Plan& plan, std::vector<D
   coordinates = axis_names(plan.axes());
 }
 
+Dataset ResultWriter::Impl::create_rows(const std::string& name, hid_t type, Fill fill) {
+  if (!virtual_shards.empty()) {
+    return create_virtual_dataset(h5, file.get(), name, type, shape, fill, virtual_shards);
+  }
+  return create_dataset(h5, file.get(), name, type, shape, true, fill, chunk_elements);
+}
+
 std::vector<double> ResultWriter::Impl::parameters_at(std::span<const double> point) {
   try {
     return resolver.resolve(point);
@@ -402,7 +414,7 @@ void ResultWriter::Impl::write(std::span<const JobResult> results) {
                 "this is a bug in the scheduler");
     }
   }
-  if (!order.empty()) write_rows(results, order);
+  if (!order.empty() && virtual_shards.empty()) write_rows(results, order);
   for (const auto& r : results) {
     if (recorded(r.index)) write_series(r);
   }

@@ -302,6 +302,14 @@ auto values_of(const Items& items, ValueOf value_of) {
 /// A flag as the int8 datasets and attributes store it: 1 true, 0 false.
 inline std::int8_t flag(bool b) { return static_cast<std::int8_t>(b ? 1 : 0); }
 
+/// Refuses a virtual dataset (a virtual merge's, virtual_merge.cpp) before anything reads
+/// it unless every source it maps is there and is what the merge mapped: the shard file (by
+/// its name relative to the file's folder) present, of the file's study, the same shard, its
+/// dataset of the mapped shape and stored as require_written_storage accepts; or, for a
+/// dataset over several axes, its job order in the same file, mapped so. HDF5 itself reads
+/// a missing source as fill values.
+void require_virtual_sources(const Hdf5Calls& h5, hid_t dataset, const std::string& name);
+
 /// Refuses a dataset whose storage is not what create_dataset writes, before anything reads
 /// it: HDF5 1.10.8 trusts a chunk's stored size, so a chunk stored shorter than its elements
 /// with no filter to expand it (a damaged file the results fuzzer found) is read past the end
@@ -390,6 +398,9 @@ inline void require_written_storage(const Hdf5Calls& h5, hid_t dataset, const st
       }
       return;
     }
+    case H5D_VIRTUAL:
+      require_virtual_sources(h5, dataset, name);
+      return;
     default:
       damaged("has a storage layout oddsweep does not write");
   }

@@ -229,4 +229,15 @@ inline Shard stored_shard(const Hdf5Calls& h5, hid_t root) {
   return {static_cast<std::uint32_t>(index), static_cast<std::uint32_t>(count)};
 }
 
+/// A virtual merge's shard count (root attribute virtual_shards, `merge --virtual`); 0 for a
+/// file that holds its rows.
+inline std::uint32_t stored_virtual_shards(const Hdf5Calls& h5, hid_t root) {
+  if (!has_attribute(root, "virtual_shards")) return 0;
+  const auto count = read_number_attribute<std::int64_t>(h5, root, "virtual_shards");
+  if (count < 1 || count > std::numeric_limits<std::int32_t>::max()) {
+    damaged(h5, "virtual_shards " + std::to_string(count) + " is not a count of shards");
+  }
+  return static_cast<std::uint32_t>(count);
+}
+
 }  // namespace oddsweep::h5io

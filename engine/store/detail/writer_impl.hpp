@@ -60,13 +60,21 @@ class PartialFile {
   bool renamed_ = false;
 };
 
+/// A virtual dataset `name` of `shape` over the same-named datasets of `shards` (shard i's
+/// rows are the jobs i, i + n, ...; names as HDF5 stores them), with the fill value `fill`:
+/// virtual_merge.cpp.
+Dataset create_virtual_dataset(const Hdf5Calls& h5, hid_t root, const std::string& name,
+                               hid_t file_type, std::span<const hsize_t> shape, Fill fill,
+                               const std::vector<std::string>& shards);
+
 }  // namespace h5io
 
 using namespace h5io;
 
 struct ResultWriter::Impl {
+  /// `virtual_shards` not empty: a virtual merge of those shard files (virtual_merge.cpp).
   Impl(const std::string& path, const Study& study, const ModelInfo& model, const Plan& plan,
-       const Shard& shard);
+       const Shard& shard, std::vector<std::string> virtual_shards = {});
 
   void write(std::span<const JobResult> results);
   /// Throws StoreError when a result does not fit the plan, the shard or the record spec.
@@ -79,6 +87,9 @@ struct ResultWriter::Impl {
   /// file, its row in a shard.
   hsize_t position(std::uint64_t job) const { return (job - shard.index) / shard.count; }
   bool recorded(std::uint64_t job) const;
+  /// A per-job dataset of `shape`: chunked along the job order, or in a virtual merge a
+  /// virtual dataset over the shards' rows of the same name.
+  Dataset create_rows(const std::string& name, hid_t type, Fill fill);
   /// Writes results[rows[0..n)], in increasing index order, as one write per dataset: the
   /// HDF5 call's own cost (selections, a type-conversion buffer HDF5 zeroes for every write
   /// of strings) then comes once a batch, not once a job.
@@ -126,6 +137,9 @@ struct ResultWriter::Impl {
   std::size_t series_row_width = 0;          ///< all series of the model, concatenated
   std::vector<std::uint64_t> recorded_jobs;  ///< sorted
   RecordedSeries series_layout;
+  /// A virtual merge's shard files, in shard order, relative to the file's folder (empty: the
+  /// file holds its rows); its write() checks rows and writes only their series.
+  std::vector<std::string> virtual_shards;
 
   // Declared after `partial` and the file: destroyed (closed) before them.
   File file;
