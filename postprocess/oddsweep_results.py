@@ -57,10 +57,26 @@ def _check_results_file(path: str | os.PathLike) -> str:
         raise ValueError(f"{path}: not an HDF5 file")
     with h5py.File(path, "r") as f:
         missing = [name for name in _REQUIRED_ROOT_ATTRIBUTES if name not in f.attrs]
+        absent = _missing_shards(f, path) if "virtual_shards" in f.attrs else []
     if missing:
         raise ValueError(f"{path}: an HDF5 file but not an oddsweep results file "
                          f"(no root attribute {missing[0]!r})")
+    if absent:
+        raise FileNotFoundError(f"{path}: a virtual merge (`oddsweep merge --virtual`) whose "
+                                f"shard(s) {', '.join(absent)} (relative to its folder) are "
+                                f"missing, where h5py reads their jobs as not run: put them "
+                                f"back, or merge the shards again")
     return path
+
+
+def _missing_shards(f: h5py.File, path: str) -> list[str]:
+    """The shard files a virtual merge maps that are not where it names them (relative to its
+    own folder, where HDF5 looks first): a virtual dataset reads a missing source as its fill
+    values, with no error. A dataset over several axes maps its job order, virtual/<name>."""
+    status = f["virtual/status"] if "virtual" in f else f["status"]
+    folder = os.path.dirname(os.path.abspath(path))
+    return sorted({source.file_name for source in status.virtual_sources()
+                   if not os.path.isfile(os.path.join(folder, source.file_name))})
 
 
 class MissingData(LookupError):
