@@ -21,7 +21,13 @@ dataset by dataset, by value (NaN equal to NaN): a merge that differs is reporte
 The targets of issue 27 are printed below the table: 10^6 rows from 2 shards within 1.5x the
 build, 256 shards within 2x of 2 shards.
 
+With --virtual each merge row is followed by one of `oddsweep merge --virtual` of the same
+shards (HDF5 virtual datasets over the shards' rows, which it reads and checks but does not
+copy), compared with the single run alike, its time also over the copying merge's ("/ copy").
+--rows and --shards choose the row and shard counts (default: all of them, or --quick's).
+
     /usr/bin/python3 bench/merge_scaling.py --build-dir build [--quick] [--keep DIR]
+        [--virtual] [--rows 1000000] [--shards 2,256]
 
 A few minutes on 2 idle cores (making 256 shards of 10^6 jobs is most of it); --quick: 10^4
 and 10^5 rows, 2 and 16 shards.
@@ -125,10 +131,21 @@ def main():
     parser.add_argument("--build-dir", default="build")
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--keep", help="folder for the files (kept)")
+    parser.add_argument("--virtual", action="store_true",
+                        help="also time `merge --virtual` of the same shards")
+    parser.add_argument("--rows", help="row counts, comma-separated (of %s)"
+                        % ", ".join(map(str, GRIDS)))
+    parser.add_argument("--shards", help="shard counts, comma-separated")
     args = parser.parse_args()
     binary = os.path.abspath(os.path.join(args.build_dir, "oddsweep"))
     row_counts = [10**4, 10**5] if args.quick else [10**4, 10**5, 10**6]
     shard_counts = [2, 16] if args.quick else [2, 16, 64, 256]
+    if args.rows:
+        row_counts = [int(n) for n in args.rows.split(",")]
+        if not set(row_counts) <= set(GRIDS):
+            sys.exit("merge_scaling: --rows takes %s" % ", ".join(map(str, GRIDS)))
+    if args.shards:
+        shard_counts = [int(n) for n in args.shards.split(",")]
     folder = args.keep or tempfile.mkdtemp(prefix="oddsweep_merge_bench_")
     os.makedirs(folder, exist_ok=True)
     disk = disk_write_speed(folder)
@@ -176,6 +193,18 @@ def main():
                   % (rows, count, wall, cpu, rows / wall, size / wall / 1e6,
                      100 * size / wall / disk, peak, wall / build,
                      "%.2f" % (wall / two) if two else ""))
+            if args.virtual:
+                virtual = merged + ".virtual.h5"
+                v_wall, v_peak, v_cpu, _ = run_child([binary, "merge", *files, "-o", virtual,
+                                                      "--quiet", "--virtual"])
+                differs = same_values(single, virtual)
+                print("| %d | %d | merge --virtual | %.2f | %.2f | %.0f | %s | %s | %.0f | %.2f "
+                      "| / copy %.2f |"
+                      % (rows, count, v_wall, v_cpu, rows / v_wall,
+                         "%.2f MB file" % (os.path.getsize(virtual) / 1e6),
+                         "DIFFERS in /" + differs if differs else "same values", v_peak,
+                         v_wall / build, v_wall / wall))
+                os.remove(virtual)
             if rows == max(row_counts) and count == 2:
                 targets.append("%d rows, 2 shards: merge / build = %.2f (target <= 1.5)"
                                % (rows, wall / build))

@@ -7,19 +7,24 @@
 //
 //     j = i + r n,   r = 0 .. rows_i - 1,   rows_i = N div n + (i < N mod n),
 //
-// one regular hyperslab of the job order (start i, stride n, count rows_i), whose source is the
-// shard's whole 1-D dataset. A per-job dataset along one dimension (`job`, or `sample` alone)
-// is the job order itself: one mapping per shard.
+// one regular hyperslab of the job order (start i, stride n), whose source is the shard's whole
+// 1-D dataset: /virtual/<name>, a 1-D virtual dataset of N elements, maps the shards so.
 //
-// A dataset over axes (n_1, ..., n_k), k > 1, is not. There, j = i (mod n) is a hyperslab with
-// per-dimension strides only where n divides n_k (then i_k = i mod n); otherwise the residue of
-// a row's first job, p n_k mod n, cycles with the row index p, and for k = 2 each shard is a
-// union of n / gcd(n_k, n) hyperslabs (8192 mappings a dataset for 256 shards of a 1000 x 1000
-// grid), for k > 2 not even that. Such a dataset is instead one mapping of its whole extent
-// onto the whole extent of a 1-D virtual dataset in the same file, /virtual/<name>, which maps
-// the shards as above: HDF5 maps a virtual selection to its source selection element by
-// element in the row-major order of each, so equal counts suffice, and the k-D dataset is the
-// job order reshaped. Every shape and shard count then takes n + 1 mappings a dataset.
+// A per-job dataset over axes (n_1, ..., n_k) is not the job order. There, j = i (mod n) is a
+// hyperslab with per-dimension strides only where n divides n_k (then i_k = i mod n); otherwise
+// the residue of a row's first job, p n_k mod n, cycles with the row index p, and for k = 2
+// each shard is a union of n / gcd(n_k, n) hyperslabs (8192 mappings a dataset for 256 shards
+// of a 1000 x 1000 grid), for k > 2 not even that. So every per-job dataset, of any shape, is
+// one mapping of its whole extent onto the whole of /virtual/<name>: HDF5 maps a virtual
+// selection to its source selection element by element in the row-major order of each, so
+// equal counts suffice, and the dataset is the job order reshaped. n + 1 mappings a dataset,
+// whatever the shape and the shard count.
+//
+// HDF5 1.10 stores a bounded hyperslab block by block (4 bytes per block and dimension: a
+// strided one costs 8 bytes a job and dataset, 96 MB for the 12 per-job datasets of 10^6
+// jobs, measured), an unlimited one as its start, stride, count and block. Each shard's
+// mapping is therefore unlimited (count H5S_UNLIMITED, the job order's maximum extent
+// unlimited), and the job order's extent is the one its shards give: N when all are there.
 //
 // Fill values are the merged file's (NaN, status -1 = not_run, 0), so an element whose shard
 // HDF5 cannot open reads as a job that did not run: HDF5 does not fail there. oddsweep's own
@@ -47,21 +52,26 @@ namespace {
 
 const std::string kJobOrderGroup = "virtual";
 
-/// The property list of a virtual dataset of `jobs` elements, the job order, that maps shard i
-/// of `shards` (file names as stored) to the elements i, i + n, ...
+/// The property list of /virtual/`name`, the job order of `jobs` elements, mapping shard i of
+/// `shards` (file names as stored) to the elements i, i + n, ... as unlimited hyperslabs.
 void map_job_order(const Hdf5Calls& h5, hid_t create, const std::string& name,
                    const std::vector<std::string>& shards, std::uint64_t jobs) {
-  const std::array<hsize_t, 1> order{jobs};
-  const Dataspace job_order = simple_space(h5, order);
+  const std::array<hsize_t, 1> order{jobs}, unlimited{H5S_UNLIMITED};
+  const Dataspace job_order{
+      h5.id(H5Screate_simple(1, order.data(), unlimited.data()), "create a dataspace")};
   const auto count = static_cast<std::uint32_t>(shards.size());
   for (std::uint32_t i = 0; i < count; ++i) {
     const std::array<hsize_t, 1> rows{Shard{i, count}.size(jobs)};
     if (rows[0] == 0) continue;  // more shards than jobs: this one holds none
-    const std::array<hsize_t, 1> start{i}, stride{count}, block{1};
+    const std::array<hsize_t, 1> start{i}, stride{count}, first{0}, one{1};
     h5.ok(H5Sselect_hyperslab(job_order.get(), H5S_SELECT_SET, start.data(), stride.data(),
-                              rows.data(), block.data()),
+                              unlimited.data(), one.data()),
           "select shard " + std::to_string(i) + "'s jobs of '" + name + "'");
-    const Dataspace source = simple_space(h5, rows);
+    const Dataspace source{
+        h5.id(H5Screate_simple(1, rows.data(), unlimited.data()), "create a dataspace")};
+    h5.ok(H5Sselect_hyperslab(source.get(), H5S_SELECT_SET, first.data(), one.data(),
+                              unlimited.data(), one.data()),
+          "select shard " + std::to_string(i) + "'s rows of '" + name + "'");
     h5.ok(H5Pset_virtual(create, job_order.get(), shards[i].c_str(), ("/" + name).c_str(),
                          source.get()),
           "map '" + name + "' to shard " + shards[i]);
@@ -85,32 +95,28 @@ Dataset create_virtual_dataset(const Hdf5Calls& h5, hid_t root, const std::strin
                                const std::vector<std::string>& shards) {
   const std::string what = "create virtual dataset '" + name + "'";
   const hsize_t jobs = element_count(shape);
-  const Dataspace space = simple_space(h5, shape);
-  const PropertyList create = virtual_properties(h5, name, fill);
-  if (shape.size() == 1) {
-    map_job_order(h5, create.get(), name, shards, jobs);
-  } else {
-    if (H5Lexists(root, kJobOrderGroup.c_str(), H5P_DEFAULT) <= 0) {
-      const Group group = create_group(h5, root, kJobOrderGroup);
-      describe(h5, group.get(), "1", "the per-job datasets in job order");
-      attribute_text(h5, group.get(), "description",
-                     "each per-job dataset of the root as one dimension, the jobs in order, "
-                     "mapped to the shards' rows; the root's datasets are these reshaped");
-    }
-    const std::string order_name = kJobOrderGroup + "/" + name;
-    const PropertyList order_create = virtual_properties(h5, order_name, fill);
-    map_job_order(h5, order_create.get(), name, shards, jobs);
-    const std::array<hsize_t, 1> order{jobs};
-    const Dataspace order_space = simple_space(h5, order);
-    const Dataset job_order{h5.id(H5Dcreate2(root, order_name.c_str(), file_type, order_space.get(),
-                                             H5P_DEFAULT, order_create.get(), H5P_DEFAULT),
-                                  "create virtual dataset '" + order_name + "'")};
-    h5.ok(H5Sselect_all(space.get()), what);
-    h5.ok(H5Sselect_all(order_space.get()), what);
-    h5.ok(H5Pset_virtual(create.get(), space.get(), ".", ("/" + order_name).c_str(),
-                         order_space.get()),
-          "map '" + name + "' to /" + order_name);
+  if (H5Lexists(root, kJobOrderGroup.c_str(), H5P_DEFAULT) <= 0) {
+    const Group group = create_group(h5, root, kJobOrderGroup);
+    describe(h5, group.get(), "1", "the per-job datasets in job order");
+    attribute_text(h5, group.get(), "description",
+                   "each per-job dataset of the root as one dimension, the jobs in order, "
+                   "mapped to the shards' rows; the root's datasets are these reshaped");
   }
+  const std::string order_name = kJobOrderGroup + "/" + name;
+  const PropertyList order_create = virtual_properties(h5, order_name, fill);
+  map_job_order(h5, order_create.get(), name, shards, jobs);
+  const std::array<hsize_t, 1> order{jobs}, unlimited{H5S_UNLIMITED};
+  const Dataspace order_space{
+      h5.id(H5Screate_simple(1, order.data(), unlimited.data()), "create a dataspace")};
+  const Dataset job_order{h5.id(H5Dcreate2(root, order_name.c_str(), file_type, order_space.get(),
+                                           H5P_DEFAULT, order_create.get(), H5P_DEFAULT),
+                                "create virtual dataset '" + order_name + "'")};
+  const Dataspace space = simple_space(h5, shape);
+  const Dataspace whole_order = simple_space(h5, order);
+  const PropertyList create = virtual_properties(h5, name, fill);
+  h5.ok(
+      H5Pset_virtual(create.get(), space.get(), ".", ("/" + order_name).c_str(), whole_order.get()),
+      "map '" + name + "' to /" + order_name);
   return Dataset{h5.id(H5Dcreate2(root, name.c_str(), file_type, space.get(), H5P_DEFAULT,
                                   create.get(), H5P_DEFAULT),
                        what)};
@@ -139,85 +145,87 @@ std::vector<hsize_t> extent(const Hdf5Calls& h5, hid_t space) {
   return dims;
 }
 
-void check_mappings(const Hdf5Calls& h5, hid_t dataset, const std::string& name, bool nested) {
-  const std::string what = "read the mappings of virtual dataset '" + name + "'";
-  const std::string job_order = "/" + kJobOrderGroup + "/" + name;
-  const auto damaged = [&](const std::string& why) {
-    h5.reject("virtual dataset '" + name + "' " + why,
-              "the file is damaged or not written by oddsweep: merge the shards again");
-  };
-  const PropertyList create{h5.id(H5Dget_create_plist(dataset), what)};
-  const File file{h5.id(H5Iget_file_id(dataset), what)};
-  const Group root{h5.id(H5Gopen2(file.get(), "/", H5P_DEFAULT), what)};
-  if (!has_attribute(root.get(), "virtual_shards")) {
-    damaged("is in a file that `oddsweep merge --virtual` did not make (no virtual_shards)");
+/// The file holding `object` and its folder; its root's virtual_shards (0: not a virtual
+/// merge) and study identity.
+struct VirtualFile {
+  VirtualFile(const Hdf5Calls& h5, hid_t object) : file(h5.id(H5Iget_file_id(object), what)) {
+    const Group root{h5.id(H5Gopen2(file.get(), "/", H5P_DEFAULT), what)};
+    shards = stored_virtual_shards(h5, root.get());
+    study_sha256 = read_text_attribute(h5, root.get(), "study_sha256");
+    const ssize_t length = H5Fget_name(file.get(), nullptr, 0);
+    if (length < 0) h5.fail(what);
+    name.assign(static_cast<std::size_t>(length) + 1, '\0');
+    if (H5Fget_name(file.get(), name.data(), name.size()) < 0) h5.fail(what);
+    name.resize(static_cast<std::size_t>(length));
+    folder = std::filesystem::path(name).parent_path();
   }
-  const auto shard_count = read_number_attribute<std::int64_t>(h5, root.get(), "virtual_shards");
-  const std::string study_sha256 = read_text_attribute(h5, root.get(), "study_sha256");
+  static constexpr const char* what = "read the file of a virtual dataset";
+  File file;
+  std::uint32_t shards = 0;
+  std::string study_sha256, name;
+  std::filesystem::path folder;
+};
+
+/// Each mapping of the job order `order` (/virtual/<name>, of `jobs` elements): shard i's
+/// rows as the unlimited hyperslab i, i + n, ..., from the shard file present, of this study,
+/// shard i of n, its dataset of its Shard::size(jobs) rows and stored as a writer stores it.
+void check_shard_mappings(const Hdf5Calls& h5, const VirtualFile& merge, hid_t order,
+                          const std::string& name, hsize_t jobs) {
+  const std::string what = "read the mappings of virtual dataset '" + name + "'";
+  const PropertyList create{h5.id(H5Dget_create_plist(order), what)};
+  if (H5Pget_layout(create.get()) != H5D_VIRTUAL) {
+    h5.reject("dataset '" + name + "' is not virtual in a virtual merge",
+              "the file is damaged or not written by oddsweep: merge the shards again");
+  }
   std::size_t mappings = 0;
   h5.ok(H5Pget_virtual_count(create.get(), &mappings), what);
-  const ssize_t name_length = H5Fget_name(file.get(), nullptr, 0);
-  if (name_length < 0) h5.fail(what);
-  std::string file_name(static_cast<std::size_t>(name_length) + 1, '\0');
-  if (H5Fget_name(file.get(), file_name.data(), file_name.size()) < 0) h5.fail(what);
-  file_name.resize(static_cast<std::size_t>(name_length));
-  const std::filesystem::path folder = std::filesystem::path(file_name).parent_path();
   for (std::size_t m = 0; m < mappings; ++m) {
     const std::string source = virtual_text(h5, create.get(), m, H5Pget_virtual_filename);
     const std::string source_dataset = virtual_text(h5, create.get(), m, H5Pget_virtual_dsetname);
     const Dataspace virtual_space{h5.id(H5Pget_virtual_vspace(create.get(), m), what)};
-    if (source == ".") {  // the job order of a dataset over several axes, in this file
-      if (nested || source_dataset != job_order) {
-        damaged("maps " + source_dataset + " of its own file, which oddsweep does not write");
-      }
-      const Dataset order{h5.id(H5Dopen2(file.get(), source_dataset.c_str(), H5P_DEFAULT), what)};
-      const PropertyList order_create{h5.id(H5Dget_create_plist(order.get()), what)};
-      if (H5Pget_layout(order_create.get()) != H5D_VIRTUAL) damaged("maps a stored dataset");
-      check_mappings(h5, order.get(), source_dataset, true);
-      continue;
-    }
-    // A shard's rows: the hyperslab i, i + n, ... of the job order, from its whole dataset.
     std::array<hsize_t, 1> start{}, stride{}, count{}, block{};
-    if (H5Sget_simple_extent_ndims(virtual_space.get()) != 1 ||
+    if (source == "." || H5Sget_simple_extent_ndims(virtual_space.get()) != 1 ||
         H5Sis_regular_hyperslab(virtual_space.get()) <= 0 ||
         H5Sget_regular_hyperslab(virtual_space.get(), start.data(), stride.data(), count.data(),
                                  block.data()) < 0 ||
-        start[0] >= static_cast<hsize_t>(shard_count) ||
-        stride[0] != static_cast<hsize_t>(shard_count) || block[0] != 1 ||
-        count[0] !=
-            Shard{static_cast<std::uint32_t>(start[0]), static_cast<std::uint32_t>(shard_count)}
-                .size(extent(h5, virtual_space.get()).front())) {
-      damaged("maps " + source + " to elements that are not one shard's jobs");
+        start[0] >= merge.shards || stride[0] != merge.shards || block[0] != 1 ||
+        count[0] != H5S_UNLIMITED) {
+      h5.reject("virtual dataset '" + name + "' maps " + source +
+                    " to elements that are not "
+                    "one shard's jobs",
+                "the file is damaged or not written by oddsweep: merge the shards again");
     }
+    const Shard shard{static_cast<std::uint32_t>(start[0]), merge.shards};
     const std::filesystem::path path = std::filesystem::path(source).is_absolute()
                                            ? std::filesystem::path(source)
-                                           : folder / source;
+                                           : merge.folder / source;
     std::error_code ec;
     if (!std::filesystem::is_regular_file(path, ec)) {
-      h5.reject("its shard " + std::to_string(start[0]) + " of " + std::to_string(shard_count) +
+      h5.reject("its shard " + std::to_string(shard.index) + " of " + std::to_string(shard.count) +
                     ", " + path.string() + ", is missing",
                 "a virtual merge (`merge --virtual`) reads its rows from its shards where it "
                 "found them, by paths relative to its own folder: put the shard back, or merge "
                 "the shards again");
     }
-    const OpenedResults shard(path.string());
-    const hid_t shard_root = shard.file.get();
-    const Shard stored = stored_shard(shard.h5, shard_root);
-    if (read_text_attribute(shard.h5, shard_root, "study_sha256") != study_sha256 ||
-        stored.index != start[0] || stored.count != static_cast<std::uint32_t>(shard_count)) {
-      shard.h5.reject("it is not shard " + std::to_string(start[0]) + "/" +
-                          std::to_string(shard_count) + " of this study, which the virtual merge " +
-                          file_name + " reads its rows from (replaced since the merge?)",
-                      "put the shard back, or merge the shards again");
+    const OpenedResults rows_file(path.string());
+    const Hdf5Calls& s5 = rows_file.h5;
+    const hid_t shard_root = rows_file.file.get();
+    const Shard stored = stored_shard(s5, shard_root);
+    if (read_text_attribute(s5, shard_root, "study_sha256") != merge.study_sha256 ||
+        stored.index != shard.index || stored.count != shard.count) {
+      s5.reject("it is not shard " + std::to_string(shard.index) + "/" +
+                    std::to_string(shard.count) + " of this study, which the virtual merge " +
+                    merge.name + " reads its rows from (replaced since the merge?)",
+                "put the shard back, or merge the shards again");
     }
-    const Dataset rows{shard.h5.id(H5Dopen2(shard_root, source_dataset.c_str(), H5P_DEFAULT),
-                                   "open dataset '" + source_dataset + "'")};
-    require_written_storage(shard.h5, rows.get(), source_dataset);
-    const Dataspace rows_space{shard.h5.id(H5Dget_space(rows.get()), what)};
-    if (extent(h5, rows_space.get()) != std::vector<hsize_t>{count[0]}) {
-      shard.h5.reject("dataset '" + source_dataset + "' is not of the shape the virtual merge " +
-                          file_name + " maps (replaced since the merge?)",
-                      "put the shard back, or merge the shards again");
+    const Dataset rows{s5.id(H5Dopen2(shard_root, source_dataset.c_str(), H5P_DEFAULT),
+                             "open dataset '" + source_dataset + "'")};
+    require_written_storage(s5, rows.get(), source_dataset);
+    const Dataspace rows_space{s5.id(H5Dget_space(rows.get()), what)};
+    if (extent(s5, rows_space.get()) != std::vector<hsize_t>{shard.size(jobs)}) {
+      s5.reject("dataset '" + source_dataset + "' is not of the shape the virtual merge " +
+                    merge.name + " maps (replaced since the merge?)",
+                "put the shard back, or merge the shards again");
     }
   }
 }
@@ -225,7 +233,28 @@ void check_mappings(const Hdf5Calls& h5, hid_t dataset, const std::string& name,
 }  // namespace
 
 void require_virtual_sources(const Hdf5Calls& h5, hid_t dataset, const std::string& name) {
-  check_mappings(h5, dataset, name, false);
+  const auto damaged = [&](const std::string& why) {
+    h5.reject("virtual dataset '" + name + "' " + why,
+              "the file is damaged or not written by oddsweep: merge the shards again");
+  };
+  const VirtualFile merge(h5, dataset);
+  if (merge.shards == 0) {
+    damaged("is in a file that `oddsweep merge --virtual` did not make (no virtual_shards)");
+  }
+  // One mapping: the whole dataset from the whole of its job order in this file.
+  const std::string what = "read the mappings of virtual dataset '" + name + "'";
+  const PropertyList create{h5.id(H5Dget_create_plist(dataset), what)};
+  std::size_t mappings = 0;
+  h5.ok(H5Pget_virtual_count(create.get(), &mappings), what);
+  const std::string job_order = "/" + kJobOrderGroup + "/" + name;
+  if (mappings != 1 || virtual_text(h5, create.get(), 0, H5Pget_virtual_filename) != "." ||
+      virtual_text(h5, create.get(), 0, H5Pget_virtual_dsetname) != job_order) {
+    damaged("does not map its job order " + job_order + " as oddsweep writes it");
+  }
+  const Dataspace space{h5.id(H5Dget_space(dataset), what)};
+  const hsize_t jobs = element_count(extent(h5, space.get()));
+  const Dataset order{h5.id(H5Dopen2(merge.file.get(), job_order.c_str(), H5P_DEFAULT), what)};
+  check_shard_mappings(h5, merge, order.get(), job_order, jobs);
 }
 
 }  // namespace h5io
