@@ -64,6 +64,13 @@
 // holds its rows of 2^15 of the study's jobs, at most 4096 rows, so that `merge`, which reads
 // each shard's rows of one block of jobs at a time, decompresses every chunk about once.
 //
+// A virtual merge (`merge --virtual`, virtual_merge.cpp) has the complete file's layout, plus
+// the root attribute virtual_shards (the shard count), its per-job datasets HDF5 virtual
+// datasets that hold nothing: each maps the whole of /virtual/<name>, the dataset in job order
+// (1-D, N jobs), which maps shard i's dataset <name> to the jobs i, i + n, ... The groups
+// (threshold, orbit, sensitivity, refined, calibration, provenance) and the coordinates are
+// real datasets, as in any file; its rows are refused by the readers of rows (RowReader).
+//
 // Every per-job dataset has the dimension scales attached, is chunked along the job order
 // (up to 4096 jobs a chunk), shuffled and deflated: unwritten jobs cost no space. Things that
 // change every run live only in /provenance, and no object records a modification time, so

@@ -41,6 +41,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -145,6 +146,22 @@ std::vector<hsize_t> extent(const Hdf5Calls& h5, hid_t space) {
   return dims;
 }
 
+/// What a shard's run was: its /provenance's started, finished and history (how its rows came
+/// to be: a --retry-failed with other settings says so). Another run of the same shard (a
+/// resubmitted array task, a retry) differs from the one a virtual merge checked.
+std::string shard_run(const Hdf5Calls& h5, hid_t shard_root) {
+  if (H5Lexists(shard_root, "provenance", H5P_DEFAULT) <= 0) return "no provenance";
+  const Group provenance{
+      h5.id(H5Gopen2(shard_root, "provenance", H5P_DEFAULT), "open /provenance")};
+  std::string run;
+  for (const char* name : {"started", "finished", "history"}) {
+    run += std::string(run.empty() ? "" : ", ") + name + " " +
+           (has_attribute(provenance.get(), name) ? read_text_attribute(h5, provenance.get(), name)
+                                                  : std::string("?"));
+  }
+  return run;
+}
+
 /// The file holding `object` and its folder; its root's virtual_shards (0: not a virtual
 /// merge) and study identity.
 struct VirtualFile {
@@ -158,12 +175,25 @@ struct VirtualFile {
     if (H5Fget_name(file.get(), name.data(), name.size()) < 0) h5.fail(what);
     name.resize(static_cast<std::size_t>(length));
     folder = std::filesystem::path(name).parent_path();
+    if (shards > 0) {
+      const std::string what_runs = "read the shards' runs of a virtual merge";
+      const Group order{
+          h5.id(H5Gopen2(file.get(), kJobOrderGroup.c_str(), H5P_DEFAULT), what_runs)};
+      std::istringstream lines(read_text_attribute(h5, order.get(), "shard_runs"));
+      for (std::string line; std::getline(lines, line);) shard_runs.push_back(line);
+      if (shard_runs.size() != shards) {
+        h5.reject("/virtual/shard_runs names " + std::to_string(shard_runs.size()) +
+                      " runs of its " + std::to_string(shards) + " shards",
+                  "the file is damaged or not written by oddsweep: merge the shards again");
+      }
+    }
   }
   static constexpr const char* what = "read the file of a virtual dataset";
   File file;
   std::uint32_t shards = 0;
   std::string study_sha256, name;
   std::filesystem::path folder;
+  std::vector<std::string> shard_runs;  ///< per shard, the run the merge checked (shard_run)
 };
 
 /// Each mapping of the job order `order` (/virtual/<name>, of `jobs` elements): shard i's
@@ -218,6 +248,13 @@ void check_shard_mappings(const Hdf5Calls& h5, const VirtualFile& merge, hid_t o
                     merge.name + " reads its rows from (replaced since the merge?)",
                 "put the shard back, or merge the shards again");
     }
+    if (shard_run(s5, shard_root) != merge.shard_runs.at(shard.index)) {
+      s5.reject("it is another run of shard " + std::to_string(shard.index) + "/" +
+                    std::to_string(shard.count) + " than the one the virtual merge " + merge.name +
+                    " checked (" + merge.shard_runs.at(shard.index) +
+                    "; this one: " + shard_run(s5, shard_root) + ")",
+                "merge the shards again: its rows are checked once, when it is made");
+    }
     const Dataset rows{s5.id(H5Dopen2(shard_root, source_dataset.c_str(), H5P_DEFAULT),
                              "open dataset '" + source_dataset + "'")};
     require_written_storage(s5, rows.get(), source_dataset);
@@ -271,6 +308,15 @@ ResultWriter::ResultWriter(const std::string& path, const Study& study, const Mo
         std::filesystem::absolute(shard).lexically_normal().lexically_relative(folder).string());
   }
   impl_ = std::make_unique<Impl>(path, study, model, plan, Shard{}, sources);
+  // Which run of each shard the merge checks: a reader refuses another (check_shard_mappings).
+  std::string runs;
+  for (const auto& shard : shards.files) {
+    const OpenedResults rows(shard);
+    runs += shard_run(rows.h5, rows.file.get()) + "\n";
+  }
+  const Group order{impl_->h5.id(H5Gopen2(impl_->file.get(), kJobOrderGroup.c_str(), H5P_DEFAULT),
+                                 "open /" + kJobOrderGroup)};
+  attribute_text(impl_->h5, order.get(), "shard_runs", runs);
 }
 
 }  // namespace oddsweep

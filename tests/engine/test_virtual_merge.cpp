@@ -17,10 +17,12 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace {
@@ -179,9 +181,9 @@ TEST_F(VirtualMerge, ReadersOfRowsRefuseIt) {
   EXPECT_FALSE(fs::exists(path("copied.h5")));
 }
 
-// A shard moved away, or replaced by another shard's file, is an error naming it on every read
-// by oddsweep; back in place, the file reads again. Its output is checked as a merge's: a
-// shard, or a file that is not this study's, is never replaced.
+// A shard moved away, replaced by another shard's file or by another run of itself, is an error
+// naming it on every read by oddsweep; back in place, the file reads again. Its output is checked
+// as a merge's: a shard, or a file that is not this study's, is never replaced.
 TEST_F(VirtualMerge, AMovedOrReplacedShardIsAnErrorOnRead) {
   const std::vector<std::string> files = shards("strip", 3);
   const std::string merged = path("strip_moved.h5");
@@ -207,6 +209,23 @@ TEST_F(VirtualMerge, AMovedOrReplacedShardIsAnErrorOnRead) {
   fs::remove(files[1]);
   fs::rename(away, files[1]);
   EXPECT_NE(oddsweep::summarize_results(merged).find("status: ok 1057\n"), std::string::npos);
+  // Another run of the same shard (a resubmitted task; a retry would change its rows) is not
+  // the one whose rows the merge checked. Runs are told apart by their start to the second.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  const std::string rerun = path("rerun.h5");
+  ASSERT_EQ(run("strip", rerun, "1/3"), 0);
+  fs::rename(files[1], away);
+  fs::rename(rerun, files[1]);
+  try {
+    oddsweep::summarize_results(merged);
+    ADD_FAILURE() << "another run of a shard was read";
+  } catch (const oddsweep::StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("it is another run of shard 1/3 than the one"),
+              std::string::npos)
+        << e.what();
+  }
+  fs::remove(files[1]);
+  fs::rename(away, files[1]);
 
   EXPECT_THROW(merge(files, files[0]), oddsweep::Error);
   EXPECT_EQ(oddsweep::read_results_header(files[0]).shard_index, 0u);
