@@ -23,7 +23,8 @@ build, 256 shards within 2x of 2 shards.
 
 With --virtual each merge row is followed by one of `oddsweep merge --virtual` of the same
 shards (HDF5 virtual datasets over the shards' rows, which it reads and checks but does not
-copy), compared with the single run alike, its time also over the copying merge's ("/ copy").
+copy), compared with the single run alike, its time also over the copying merge's ("/ copy"),
+and below the table what reading each file costs: `oddsweep info`, and h5py reading u_y whole.
 --rows and --shards choose the row and shard counts (default: all of them, or --quick's).
 
     /usr/bin/python3 bench/merge_scaling.py --build-dir build [--quick] [--keep DIR]
@@ -108,6 +109,14 @@ def same_values(a, b):
     return ""
 
 
+def h5py_read_seconds(path, name):
+    """Seconds h5py takes to read one dataset whole (a virtual one through its shards)."""
+    start = time.perf_counter()
+    with h5py.File(path, "r") as f:
+        f[name][()]
+    return time.perf_counter() - start
+
+
 def make_shards(binary, study, folder, count):
     os.makedirs(folder, exist_ok=True)
     files = [os.path.join(folder, "shard%d.h5" % i) for i in range(count)]
@@ -155,7 +164,7 @@ def main():
               "| / build | / 2 shards |")
     print(header)
     print("|" + "---|" * (header.count("|") - 1))
-    targets = []
+    targets, reads = [], []
     for rows in row_counts:
         nr, nphi = GRIDS[rows]
         study = os.path.join(folder, "study%d.yaml" % rows)
@@ -204,6 +213,10 @@ def main():
                          "%.2f MB file" % (os.path.getsize(virtual) / 1e6),
                          "DIFFERS in /" + differs if differs else "same values", v_peak,
                          v_wall / build, v_wall / wall))
+                info = [run_child([binary, "info", f])[0] for f in (merged, virtual)]
+                read = [h5py_read_seconds(f, "u_y") for f in (merged, virtual)]
+                reads.append("%d rows, %d shards, copy / virtual: info %.2f / %.2f s, "
+                             "h5py u_y %.2f / %.2f s" % (rows, count, *info, *read))
                 os.remove(virtual)
             if rows == max(row_counts) and count == 2:
                 targets.append("%d rows, 2 shards: merge / build = %.2f (target <= 1.5)"
@@ -214,7 +227,7 @@ def main():
             if not args.keep:
                 shutil.rmtree(os.path.dirname(files[0]))
                 os.remove(merged)
-    print("\n".join(targets))
+    print("\n".join(reads + targets))
     if not args.keep:
         shutil.rmtree(folder)
 

@@ -420,6 +420,7 @@ struct BlockReader {
     dataset = Dataset{h5.id(H5Dopen2(parent, name.c_str(), access.get()), what)};
     {
       const PropertyList create{h5.id(H5Dget_create_plist(dataset.get()), what)};
+      virtual_layout = H5Pget_layout(create.get()) == H5D_VIRTUAL;
       if (H5Pget_layout(create.get()) == H5D_CHUNKED) {
         const int chunk_rank = H5Pget_chunk(create.get(), 0, nullptr);
         if (chunk_rank < 0) h5.fail(what);
@@ -462,8 +463,15 @@ struct BlockReader {
   std::string what;
   Dataset dataset;
   std::vector<hsize_t> dims;
-  std::vector<hsize_t> chunk;  ///< empty when not chunked
+  std::vector<hsize_t> chunk;   ///< empty when not chunked
+  bool virtual_layout = false;  ///< a virtual merge's (virtual_merge.cpp)
 };
+
+/// Elements a block of for_each_block reads of a virtual dataset: HDF5 intersects each read
+/// with every mapping of the job order (one a shard), a cost per read and shard that blocks
+/// of kChunkElements made most of `info`'s time on 256 shards (measured); 2^16 elements, a
+/// few MiB at most.
+inline constexpr hsize_t kVirtualBlockElements = hsize_t{1} << 16;
 
 /// Calls visit(block) for consecutive row-major blocks of a dataset of any shape, converted
 /// to T, so that summaries of 10^6-job files read at most one chunk's worth at a time.
@@ -472,9 +480,10 @@ void for_each_block(const Hdf5Calls& h5, hid_t parent, const std::string& name, 
                     Visit visit) {
   const BlockReader reader(h5, parent, name);
   const hsize_t total = reader.size();
+  const hsize_t step = reader.virtual_layout ? kVirtualBlockElements : kChunkElements;
   std::vector<T> block;
-  for (hsize_t first = 0; first < total; first += kChunkElements) {
-    const hsize_t n = std::min(kChunkElements, total - first);
+  for (hsize_t first = 0; first < total; first += step) {
+    const hsize_t n = std::min(step, total - first);
     block.resize(n);
     reader.read(type, first, n, block.data());
     visit(std::span<const T>(block));
