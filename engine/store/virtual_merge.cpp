@@ -20,9 +20,10 @@
 // equal counts suffice, and the dataset is the job order reshaped. n + 1 mappings a dataset,
 // whatever the shape and the shard count.
 //
-// HDF5 1.10 stores a bounded hyperslab block by block (4 bytes per block and dimension: a
-// strided one costs 8 bytes a job and dataset, 96 MB for the 12 per-job datasets of 10^6
-// jobs, measured), an unlimited one as its start, stride, count and block. Each shard's
+// HDF5 1.10 stores a bounded hyperslab block by block (each block's start and end, 4 bytes
+// each: a stride-n selection costs 8 bytes a job and dataset, 0.96 MB for the 12 per-job
+// datasets of 10^4 jobs, measured, so 96 MB at 10^6), an unlimited one as its start, stride,
+// count and block. Each shard's
 // mapping is therefore unlimited (count H5S_UNLIMITED, the job order's maximum extent
 // unlimited), and the job order's extent is the one its shards give: N when all are there.
 //
@@ -33,6 +34,11 @@
 // as a writer writes it. A shard's name is stored relative to the virtual file's folder, which
 // HDF5 searches first for a relative name (after HDF5_VDS_PREFIX): the file and its shards
 // move together, from any working directory.
+//
+// What it costs: nothing is copied, but every read through the file scatters each shard's rows
+// to every n-th element, which HDF5 does element by element (and intersects each read with
+// every shard's mapping): reading is several times slower than from a copying merge's chunks
+// (bench/merge_scaling.py --virtual times `info` and an h5py read of both).
 #include "writer_impl.hpp"
 
 #include <hdf5.h>
@@ -125,6 +131,8 @@ Dataset create_virtual_dataset(const Hdf5Calls& h5, hid_t root, const std::strin
 
 namespace {
 
+/// A text of mapping `mapping` of a virtual dataset's creation properties (`get`: its source
+/// file's or source dataset's name).
 std::string virtual_text(const Hdf5Calls& h5, hid_t create, std::size_t mapping,
                          ssize_t (*get)(hid_t, std::size_t, char*, std::size_t)) {
   const ssize_t length = get(create, mapping, nullptr, 0);
