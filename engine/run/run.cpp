@@ -916,14 +916,19 @@ int rebuild_results_file(const std::string& output, const Study& study, const Mo
     if (!refined_source.empty()) {
       writer.copy_refined(refined_source);
     } else if (study.refine) {
+      // A virtual merge cannot be reused (its rows stay in the shards): a copying one can.
+      const std::string reused =
+          virtual_shards ? "M.h5`, M.h5 a merge of the shards without --virtual," : "THIS.h5`";
       write_refined_table(writer, study, plan, nullptr, {},
                           "not run: merged from shards, which run the grid only (`oddsweep run "
-                          "STUDY --reuse THIS.h5` runs the refinement)");
+                          "STUDY --reuse " +
+                              reused + " runs the refinement)");
       if (!quiet) {
         std::fprintf(stderr,
                      "oddsweep: refine: the shards ran the grid only; `oddsweep run "
-                     "STUDY --reuse %s` runs the refinement\n",
-                     output.c_str());
+                     "STUDY --reuse %s` runs the refinement%s\n",
+                     virtual_shards ? "M.h5" : output.c_str(),
+                     virtual_shards ? " (M.h5: a merge of the shards without --virtual)" : "");
       }
     }
     ThresholdResult searched;

@@ -128,9 +128,10 @@ TEST_F(VirtualMerge, EveryShardCountGivesTheSingleRunsValues) {
   }
 }
 
-// A threshold located after the merge (chain_dispersion's growth rate over kappa_a, along
-// `kappa_a` only: the 1-D layout, one mapping a shard) and a sampling study's /sensitivity
-// (computed from the rows the virtual merge checks) are the single run's.
+// A threshold located after the merge (chain_dispersion's growth rate over kappa_a, a 1-D
+// grid; the odd block's Hopf threshold over kappa_a at each Gamma), a sampling study's
+// /sensitivity (computed from the rows the virtual merge checks), the recorded series (which it
+// writes from the rows) and a zip sweep's layout along `job` are the single run's.
 TEST_F(VirtualMerge, TheGroupsComputedAfterTheSweepAreTheSingleRuns) {
   write("threshold.yaml",
         "study: virtual_threshold\nmodel: chain_dispersion\n"
@@ -145,9 +146,17 @@ TEST_F(VirtualMerge, TheGroupsComputedAfterTheSweepAreTheSingleRuns) {
         "  design: saltelli\n  size: 64\n  seed: 2026\n  bootstrap: 50\n"
         "  inputs:\n    x1: " +
             law + "\n    x2: " + law + "\n    x3: " + law + "\n");
-  for (const std::string name : {"threshold", "sampled"}) {
+  // The odd block over kappa_a x Gamma: a Hopf threshold at each Gamma, two recorded series.
+  fs::copy_file(fs::path(ODDSWEEP_SOURCE_DIR) / "tests/data/results_small.yaml",
+                path("recorded.yaml"), fs::copy_options::overwrite_existing);
+  // A zip sweep: its per-job datasets along `job`, with the axes as coordinates along it.
+  write("zipped.yaml",
+        "study: virtual_zipped\nmodel: point_force\n"
+        "parameters: {E: 1.0, nu: 1.0, nu_o: 0.2, F: 1.0}\ncombine: zip\n"
+        "sweep:\n  r: {linspace: [0.02, 1.0, 50]}\n  phi: {linspace: [-1.5, 1.5, 50]}\n");
+  for (const std::string name : {"threshold", "sampled", "recorded", "zipped"}) {
     const std::string merged = path(name + "_virtual.h5");
-    ASSERT_EQ(merge(shards(name, 3), merged), 0) << name;
+    ASSERT_EQ(merge(shards(name, name == "recorded" ? 4 : 3), merged), 0) << name;
     EXPECT_TRUE(same_dataset_values(merged, single(name), merged_dataset)) << name;
   }
   const auto in_group = [](const char* group) {
