@@ -465,7 +465,7 @@ std::string summarize_results(const std::string& path) {
   if (const std::uint32_t shards = stored_virtual_shards(h5, root); shards > 0) {
     out << "virtual:     a virtual merge of " << shards
         << " shards (`merge --virtual`): its per-job datasets map the shards' rows, read in "
-           "place (each checked: present, of this study, the same shard)\n";
+           "place (each checked: present, this study's, the same run of the same shard)\n";
   }
   if (has_attribute(root, "sample_inputs")) {  // a sampling study: its design (sample.hpp)
     out << "sample:      " << text("sample_method") << ", " << text("sample_design") << ", size "

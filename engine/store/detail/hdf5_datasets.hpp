@@ -304,10 +304,10 @@ inline std::int8_t flag(bool b) { return static_cast<std::int8_t>(b ? 1 : 0); }
 
 /// Refuses a virtual dataset (a virtual merge's, virtual_merge.cpp) before anything reads
 /// it unless every source it maps is there and is what the merge mapped: the shard file (by
-/// its name relative to the file's folder) present, of the file's study, the same shard, its
-/// dataset of the mapped shape and stored as require_written_storage accepts; or, for a
-/// dataset over several axes, its job order in the same file, mapped so. HDF5 itself reads
-/// a missing source as fill values.
+/// its name relative to the file's folder) present, of the file's study, the same run of the
+/// same shard, its dataset of the mapped shape and stored as require_written_storage accepts,
+/// each mapped through the dataset's job order in the same file. HDF5 itself reads a missing
+/// source as fill values.
 void require_virtual_sources(const Hdf5Calls& h5, hid_t dataset, const std::string& name);
 
 /// Refuses a dataset whose storage is not what create_dataset writes, before anything reads
