@@ -125,6 +125,7 @@ TEST_F(VirtualMerge, EveryShardCountGivesTheSingleRunsValues) {
     EXPECT_NE(summary.find("virtual:     a virtual merge of " + std::to_string(count) + " shards"),
               std::string::npos);
     EXPECT_NE(summary.find("status: ok 1057\n"), std::string::npos) << summary;
+    EXPECT_EQ(oddsweep::open_hdf5_objects(), 0);  // the shards HDF5 and the checks opened too
   }
 }
 
@@ -235,6 +236,7 @@ TEST_F(VirtualMerge, AMovedOrReplacedShardIsAnErrorOnRead) {
   }
   fs::remove(files[1]);
   fs::rename(away, files[1]);
+  EXPECT_EQ(oddsweep::open_hdf5_objects(), 0);  // also after the refusals
 
   EXPECT_THROW(merge(files, files[0]), oddsweep::Error);
   EXPECT_EQ(oddsweep::read_results_header(files[0]).shard_index, 0u);
