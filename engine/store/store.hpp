@@ -64,6 +64,13 @@
 // holds its rows of 2^15 of the study's jobs, at most 4096 rows, so that `merge`, which reads
 // each shard's rows of one block of jobs at a time, decompresses every chunk about once.
 //
+// A virtual merge (`merge --virtual`, virtual_merge.cpp) has the complete file's layout, plus
+// the root attribute virtual_shards (the shard count), its per-job datasets HDF5 virtual
+// datasets that hold nothing: each maps the whole of /virtual/<name>, the dataset in job order
+// (1-D, N jobs), which maps shard i's dataset <name> to the jobs i, i + n, ... The groups
+// (threshold, orbit, sensitivity, refined, calibration, provenance) and the coordinates are
+// real datasets, as in any file; its rows are refused by the readers of rows (RowReader).
+//
 // Every per-job dataset has the dimension scales attached, is chunked along the job order
 // (up to 4096 jobs a chunk), shuffled and deflated: unwritten jobs cost no space. Things that
 // change every run live only in /provenance, and no object records a modification time, so
@@ -153,6 +160,11 @@ struct SensitivityOutput {
   std::vector<SobolIndices> indices;  ///< saltelli designs only
 };
 
+/// The shard files of a virtual merge, in shard order (shard i of n at position i).
+struct VirtualShards {
+  std::vector<std::string> files;
+};
+
 class ResultWriter {
  public:
   /// Creates `path`.partial with the full layout (every observable NaN, status not_run), or
@@ -161,6 +173,15 @@ class ResultWriter {
   /// created.
   ResultWriter(const std::string& path, const Study& study, const ModelInfo& model,
                const Plan& plan, const Shard& shard = {});
+  /// Creates `path`.partial as a virtual merge of `shards` (`merge --virtual`;
+  /// virtual_merge.cpp): the complete file's layout, its per-job datasets HDF5 virtual
+  /// datasets over the same-named datasets of the shards, which stay where they are (named
+  /// relative to `path`'s folder), and the root attribute virtual_shards (their count).
+  /// write() then checks each batch as ever and writes only the recorded series: the values
+  /// are the shards'. The groups (threshold, orbit, sensitivity, refined, calibration) are
+  /// written as in any file.
+  ResultWriter(const std::string& path, const Study& study, const ModelInfo& model,
+               const Plan& plan, const VirtualShards& shards);
   ~ResultWriter();  ///< removes the partial file if commit() was not reached
   ResultWriter(const ResultWriter&) = delete;
   ResultWriter& operator=(const ResultWriter&) = delete;
@@ -256,6 +277,9 @@ struct ResultsHeader {
   std::uint32_t shard_index = 0;  ///< 0 of 1 for a complete (unsharded) file
   std::uint32_t shard_count = 1;
   std::string history;  ///< /provenance/history ("" when absent)
+  /// A virtual merge's shard count (root attribute virtual_shards): its rows are in its
+  /// shards, which no reader of rows reads through it. 0: the file holds its rows.
+  std::uint32_t virtual_shards = 0;
 };
 /// Throws StoreError for a missing, non-HDF5 or non-oddsweep file, and for a shard index and
 /// count that are not 0 <= index < count.

@@ -302,6 +302,14 @@ auto values_of(const Items& items, ValueOf value_of) {
 /// A flag as the int8 datasets and attributes store it: 1 true, 0 false.
 inline std::int8_t flag(bool b) { return static_cast<std::int8_t>(b ? 1 : 0); }
 
+/// Refuses a virtual dataset (a virtual merge's, virtual_merge.cpp) before anything reads
+/// it unless every source it maps is there and is what the merge mapped: the shard file (by
+/// its name relative to the file's folder) present, of the file's study, the same run of the
+/// same shard, its dataset of the mapped shape and stored as require_written_storage accepts,
+/// each mapped through the dataset's job order in the same file. HDF5 itself reads a missing
+/// source as fill values.
+void require_virtual_sources(const Hdf5Calls& h5, hid_t dataset, const std::string& name);
+
 /// Refuses a dataset whose storage is not what create_dataset writes, before anything reads
 /// it: HDF5 1.10.8 trusts a chunk's stored size, so a chunk stored shorter than its elements
 /// with no filter to expand it (a damaged file the results fuzzer found) is read past the end
@@ -390,6 +398,9 @@ inline void require_written_storage(const Hdf5Calls& h5, hid_t dataset, const st
       }
       return;
     }
+    case H5D_VIRTUAL:
+      require_virtual_sources(h5, dataset, name);
+      return;
     default:
       damaged("has a storage layout oddsweep does not write");
   }
@@ -409,6 +420,7 @@ struct BlockReader {
     dataset = Dataset{h5.id(H5Dopen2(parent, name.c_str(), access.get()), what)};
     {
       const PropertyList create{h5.id(H5Dget_create_plist(dataset.get()), what)};
+      virtual_layout = H5Pget_layout(create.get()) == H5D_VIRTUAL;
       if (H5Pget_layout(create.get()) == H5D_CHUNKED) {
         const int chunk_rank = H5Pget_chunk(create.get(), 0, nullptr);
         if (chunk_rank < 0) h5.fail(what);
@@ -451,8 +463,15 @@ struct BlockReader {
   std::string what;
   Dataset dataset;
   std::vector<hsize_t> dims;
-  std::vector<hsize_t> chunk;  ///< empty when not chunked
+  std::vector<hsize_t> chunk;   ///< empty when not chunked
+  bool virtual_layout = false;  ///< a virtual merge's (virtual_merge.cpp)
 };
+
+/// Elements a block of for_each_block reads of a virtual dataset: HDF5 intersects each read
+/// with every mapping of the job order (one a shard), a cost per read and shard that blocks
+/// of kChunkElements made most of `info`'s time on 256 shards (measured); 2^16 elements, a
+/// few MiB at most.
+inline constexpr hsize_t kVirtualBlockElements = hsize_t{1} << 16;
 
 /// Calls visit(block) for consecutive row-major blocks of a dataset of any shape, converted
 /// to T, so that summaries of 10^6-job files read at most one chunk's worth at a time.
@@ -461,9 +480,10 @@ void for_each_block(const Hdf5Calls& h5, hid_t parent, const std::string& name, 
                     Visit visit) {
   const BlockReader reader(h5, parent, name);
   const hsize_t total = reader.size();
+  const hsize_t step = reader.virtual_layout ? kVirtualBlockElements : kChunkElements;
   std::vector<T> block;
-  for (hsize_t first = 0; first < total; first += kChunkElements) {
-    const hsize_t n = std::min(kChunkElements, total - first);
+  for (hsize_t first = 0; first < total; first += step) {
+    const hsize_t n = std::min(step, total - first);
     block.resize(n);
     reader.read(type, first, n, block.data());
     visit(std::span<const T>(block));
