@@ -197,8 +197,10 @@ struct Flow::Impl {
     }
   }
 
-  /// Restarts the solver at x0 for a run over [0, T], with sensitivities when `with_sens`.
-  void restart(std::span<const double> x0, double period, bool with_sens, std::size_t events) {
+  /// Restarts the solver at x0 for a run over [t0, t0 + T], with sensitivities when
+  /// `with_sens`, started from the identity's columns or from `start`'s.
+  void restart(std::span<const double> x0, double period, bool with_sens, std::size_t events,
+               const Eigen::MatrixXd* start = nullptr, double t0 = 0) {
     if (!(period > 0) || !std::isfinite(period)) {
       throw IntegrationError("period " + std::to_string(period) + " is not positive");
     }
@@ -208,13 +210,18 @@ struct Flow::Impl {
     std::copy(x0.begin(), x0.end(), span(state.get()).begin());
     callback_error.clear();
     solver_message.clear();
-    check(CVodeReInit(mem.get(), 0.0, state.get()), "CVodeReInit");
-    check(CVodeSetStopTime(mem.get(), period), "CVodeSetStopTime");
+    check(CVodeReInit(mem.get(), t0, state.get()), "CVodeReInit");
+    check(CVodeSetStopTime(mem.get(), t0 + period), "CVodeSetStopTime");
     if (columns > 0) {
       if (with_sens) {
         for (int k = 0; k < sens.count; ++k) {
           N_VConst(0.0, sens.vectors[k]);
-          N_VGetArrayPointer(sens.vectors[k])[k] = 1.0;
+          if (start == nullptr) {
+            N_VGetArrayPointer(sens.vectors[k])[k] = 1.0;
+          } else if (k < start->cols()) {
+            Eigen::Map<Eigen::VectorXd>(N_VGetArrayPointer(sens.vectors[k]),
+                                        static_cast<Eigen::Index>(n)) = start->col(k);
+          }
         }
         check(CVodeSensReInit(mem.get(), CV_STAGGERED, sens.vectors), "CVodeSensReInit");
       } else {
@@ -291,6 +298,35 @@ void Flow::sample(
       continue;
     }
     visit(k++, t, view(w.state.get()));
+  }
+}
+
+void Flow::carry(std::span<const double> x0, double t0, double period, const Eigen::MatrixXd& start,
+                 std::span<const double> times,
+                 const std::function<void(std::size_t, double, std::span<const double>)>& visit,
+                 Eigen::VectorXd& end, Eigen::MatrixXd& tangents) {
+  Impl& w = *impl_;
+  w.restart(x0, period, w.columns > 0, 0, &start, t0);
+  const double t_end = t0 + period;
+  double t = t0;
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    if (times[k] <= t0) {
+      visit(k, t0, x0);
+      continue;
+    }
+    w.advance(std::min(times[k], t_end), t);
+    visit(k, t, view(w.state.get()));
+  }
+  while (t < t_end) w.advance(t_end, t);
+  end = Eigen::Map<const Eigen::VectorXd>(N_VGetArrayPointer(w.state.get()),
+                                          static_cast<Eigen::Index>(w.n));
+  tangents.resize(static_cast<Eigen::Index>(w.n), static_cast<Eigen::Index>(w.columns));
+  if (w.columns == 0) return;
+  double at = 0;
+  w.check(CVodeGetSens(w.mem.get(), &at, w.sens.vectors), "CVodeGetSens");
+  for (int k = 0; k < w.sens.count; ++k) {
+    tangents.col(k) = Eigen::Map<const Eigen::VectorXd>(N_VGetArrayPointer(w.sens.vectors[k]),
+                                                        static_cast<Eigen::Index>(w.n));
   }
 }
 

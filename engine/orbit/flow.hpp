@@ -58,6 +58,15 @@ class Flow {
               const std::function<void(std::size_t k, double t, std::span<const double>)>& visit,
               const std::function<void(std::size_t, double, std::span<const double>)>& on_event);
 
+  /// Integrates x0 from t0 over [t0, t0 + T] with the sensitivities started from `start`
+  /// (n x columns, at most the flow's columns): the tangent vectors Phi(t0 + T, t0) start,
+  /// written to `tangents`, x(t0 + T) to `end`, and the state at each of `times` (ascending,
+  /// in [t0, t0 + T]) handed to visit(k, t, y) on the way. Throws IntegrationError as shoot().
+  void carry(std::span<const double> x0, double t0, double period, const Eigen::MatrixXd& start,
+             std::span<const double> times,
+             const std::function<void(std::size_t k, double t, std::span<const double>)>& visit,
+             Eigen::VectorXd& end, Eigen::MatrixXd& tangents);
+
   /// d rhs / d x at (t, x): the model's Jacobian, or forward differences where it has none.
   void jacobian(double t, std::span<const double> x, Eigen::Ref<Eigen::MatrixXd> jac) const;
 

@@ -128,6 +128,10 @@ Eigen::VectorXd tangent(const OrbitSymmetry& symmetry, const Eigen::VectorXd& x)
 
 }  // namespace
 
+Eigen::VectorXd symmetry_tangent(const OrbitSymmetry& symmetry, const Eigen::VectorXd& x) {
+  return tangent(symmetry, x);
+}
+
 Shooting::Shooting(const Model& model, const OrbitSettings& settings,
                    std::span<const OrbitSymmetry> symmetries, const Eigen::VectorXd& reference,
                    std::span<const OrbitInvariant> invariants, const DiscreteSymmetry& discrete)

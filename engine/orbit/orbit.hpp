@@ -71,6 +71,10 @@ struct OrbitSymmetry {
   std::function<void(double s, std::span<const double> x, std::span<double> out)> apply;
 };
 
+/// d g(s) x / ds at s = 0, the symmetry's generator at x (central differences: exact for the
+/// affine maps of translations, rotations and relabellings up to rounding).
+Eigen::VectorXd symmetry_tangent(const OrbitSymmetry& symmetry, const Eigen::VectorXd& x);
+
 /// The discrete part of the closing, G^power (the model's Model::apply_discrete_symmetry):
 /// apply(k, x, out) writes G^k x for any integer k. power 0: none.
 struct DiscreteSymmetry {

@@ -705,6 +705,7 @@ int write_run_results(const RunOptions& o, const std::string& output,
     sensitivity_stage(writer, study, model, plan, shard, written,
                       study.threshold && shard.count == 1 ? &searched : nullptr, o.quiet);
     orbit_stage(writer, study, model, plan, shard, threads, o.quiet);
+    lyapunov_stage(writer, study, model, plan, shard, threads, o.quiet);
     if (calibration) writer.write_calibration(*calibration);
     commit_results(writer, output, study, provenance, o.quiet);
   } catch (const StoreError& e) {  // a full disk: the jobs are safe, say where and what next
@@ -910,6 +911,7 @@ int rebuild_results_file(const std::string& output, const Study& study, const Mo
     sensitivity_stage(writer, study, model, plan, Shard{}, written,
                       study.threshold ? &searched : nullptr, quiet);
     orbit_stage(writer, study, model, plan, Shard{}, threads, quiet);
+    lyapunov_stage(writer, study, model, plan, Shard{}, threads, quiet);
     if (!calibration_source.empty()) writer.copy_calibration(calibration_source);
     commit_results(writer, output, study, provenance, quiet);
   } catch (const Error&) {

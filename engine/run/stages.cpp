@@ -5,6 +5,7 @@
 #include "calibrate.hpp"
 #include "error.hpp"
 #include "evaluate.hpp"
+#include "job_lyapunov.hpp"
 #include "job_orbits.hpp"
 #include "journal.hpp"
 #include "plan.hpp"
@@ -474,6 +475,23 @@ void orbit_stage(ResultWriter& writer, const Study& study, const ModelInfo& mode
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::fprintf(stderr, "oddsweep: %s, %.3f s\n", orbit_summary(table).c_str(), secs);
+  }
+}
+
+/// Stage "lyapunov": every grid job's largest Lyapunov exponent, drift rate and return map
+/// (engine/orbit/job_lyapunov.hpp) as the /lyapunov group; a failed integration is a row with
+/// its reason. A shard has none: the merge of the shards computes them, once.
+void lyapunov_stage(ResultWriter& writer, const Study& study, const ModelInfo& model,
+                    const Plan& plan, const Shard& shard, int threads, bool quiet) {
+  if (!study.lyapunov || shard.count > 1) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  const LyapunovTable table = job_lyapunovs(study, model, plan, threads);
+  if (stop_requested()) throw Interrupted("stopped during the Lyapunov exponents");
+  writer.write_lyapunov(table);
+  if (!quiet) {
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::fprintf(stderr, "oddsweep: %s, %.3f s\n", lyapunov_summary(table).c_str(), secs);
   }
 }
 

@@ -170,6 +170,11 @@ void sensitivity_stage(ResultWriter& writer, const Study& study, const ModelInfo
 void orbit_stage(ResultWriter& writer, const Study& study, const ModelInfo& model, const Plan& plan,
                  const Shard& shard, int threads, bool quiet);
 
+/// Stage "lyapunov": the study's `lyapunov:` block over the grid's jobs, as the /lyapunov
+/// group (a shard has none; its merge computes them).
+void lyapunov_stage(ResultWriter& writer, const Study& study, const ModelInfo& model,
+                    const Plan& plan, const Shard& shard, int threads, bool quiet);
+
 /// The last step of a results file: its provenance, then the fsync and the rename into place.
 void commit_results(ResultWriter& writer, const std::string& output, const Study& study,
                     RunProvenance provenance, bool quiet);

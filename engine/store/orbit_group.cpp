@@ -47,6 +47,23 @@ Description on_orbit_description(const Descriptions& descriptions, const std::st
 
 }  // namespace
 
+void ResultWriter::Impl::write_sweep_scales(hid_t group, std::vector<Dataset>& scales,
+                                            std::vector<hsize_t>& dims) {
+  const Plan& plan = job_points;
+  if (plan.combine() == Combine::product && !plan.axes().empty()) {
+    for (const auto& axis : plan.axes()) {
+      scales.push_back(create_scale(h5, group, axis.name, axis.values, false));
+      const auto [units, long_name, doc] = symbol_description(descriptions, axis.name);
+      describe(h5, scales.back().get(), units, long_name);
+      dims.push_back(axis.values.size());
+    }
+  } else {
+    scales.push_back(create_index_scale(h5, group, "job", plan.grid_job_count()));
+    describe(h5, scales.back().get(), "1", "job index");
+    dims.push_back(plan.grid_job_count());
+  }
+}
+
 void ResultWriter::write_orbits(const OrbitTable& table) {
   QuietHdf5 quiet;
   impl_->write_orbits(table);
@@ -259,22 +276,9 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
   if (table.spec.continuation) write_branches(table, g);
   if (!table.spec.jobs) return;
 
-  // The sweep's dimensions, as at the root: the axes of a product sweep, else `job`.
   std::vector<Dataset> scales;
   std::vector<hsize_t> dims;
-  const Plan& plan = job_points;
-  if (plan.combine() == Combine::product && !plan.axes().empty()) {
-    for (const auto& axis : plan.axes()) {
-      scales.push_back(create_scale(h5, g, axis.name, axis.values, false));
-      const auto [units, long_name, doc] = symbol_description(descriptions, axis.name);
-      describe(h5, scales.back().get(), units, long_name);
-      dims.push_back(axis.values.size());
-    }
-  } else {
-    scales.push_back(create_index_scale(h5, g, "job", table.jobs.size()));
-    describe(h5, scales.back().get(), "1", "job index");
-    dims.push_back(table.jobs.size());
-  }
+  write_sweep_scales(g, scales, dims);
   // The multipliers' own dimension, after the sweep's (descending modulus).
   const hsize_t count = table.multipliers;
   scales.push_back(create_index_scale(h5, g, "multiplier", count));

@@ -37,6 +37,7 @@
 //                         --retry-failed)
 //   /threshold            group when requested (see write_threshold)
 //   /orbit                group of a study with an `orbit:` block (see write_orbits)
+//   /lyapunov             group of a study with a `lyapunov:` block (see write_lyapunov)
 //   /calibration          group when the study calibrates (see write_calibration)
 //   /series               attrs jobs, series; /series/job_<index>/: attrs job and every
 //                         parameter the job ran with (model parameters, pseudo axes), `time`
@@ -94,6 +95,7 @@ struct Study;
 class Plan;
 struct ThresholdResult;
 struct OrbitTable;
+struct LyapunovTable;
 struct CalibrationResult;
 
 /// Which share of a study's grid a process runs and a file holds: job i belongs to shard
@@ -198,6 +200,15 @@ class ResultWriter {
   /// period_doubling, torus), bifurcation_<parameter>, bifurcation_period,
   /// bifurcation_located, bifurcation_after. Throws StoreError when written twice.
   void write_orbits(const OrbitTable& table);
+  /// The /lyapunov group (lyapunov_group.cpp): attrs transient, duration, renormalise,
+  /// batches, confidence, project, rate, section, section_level, section_direction, rtol,
+  /// atol; over the sweep's dimensions: ok (int8), reason, exponent (1/s), exponent_error,
+  /// exponent_lower, exponent_upper, intervals, solver_steps, crossings, and with a rate
+  /// rate_<symmetry>, rate_<symmetry>_error, _lower, _upper, rate_reason; over those and
+  /// `batch`: batch_exponent (and batch_rate_<symmetry>); the return map of each job in
+  /// /lyapunov/section/job_<i>: `time` of each crossing (its dimension), state (crossing,
+  /// state_component) and with a rate drift_<symmetry>. Throws StoreError when written twice.
+  void write_lyapunov(const LyapunovTable& table);
   /// The /calibration group. attrs algorithm, loss (least_squares or absolute), loss_at_fit,
   /// evaluations, nlopt_result, converged, bound_active, roundoff_limited, applied (int8: the
   /// sweep ran at the fitted values, which are then also the root attributes of those

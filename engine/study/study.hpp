@@ -206,6 +206,34 @@ struct OrbitSpec {
   int rolls = 0;
 };
 
+/// Where `lyapunov.section` cuts the flow for the return map: the hyperplane through the
+/// state after the transient normal to the flow there (`series` empty), or a level of one
+/// column of the model's series (`series`, `column`: its offset in the concatenated row).
+struct SectionSpec {
+  std::string series;      ///< the model's series, or empty: the hyperplane
+  std::size_t column = 0;  ///< offset of the column in the model's series row
+  std::string column_name;
+  double level = 0;
+  int direction = +1;  ///< +1: crossings where the value rises, -1: where it falls
+};
+
+/// `lyapunov:` block: at every job, the largest Lyapunov exponent of the model's flow by
+/// Benettin's method with batch-means errors, the return map of a section and the drift rate
+/// along a symmetry (engine/orbit/lyapunov.hpp).
+struct LyapunovSpec {
+  double transient = 0;    ///< s before the average, >= 0
+  double duration = 0;     ///< s averaged over, a whole number of batches of intervals
+  double renormalise = 0;  ///< s between renormalisations of the tangent vector, > 0
+  int batches = 10;        ///< of the batch means, >= 2
+  double confidence = 0.95;
+  /// Directions projected out of the tangent at each renormalisation: "time" (the flow's own
+  /// direction) and names from the model's symmetry table, file order.
+  std::vector<std::string> project;
+  std::string rate;  ///< a translation of the symmetry table whose drift rate is measured
+  SectionSpec section;
+  double rtol = 0, atol = 0;  ///< the integration's (default: the study's integrator)
+};
+
 /// A study as the engine runs it. Every name in it has been checked against the model.
 struct Study {
   std::string path;         ///< file it came from (for messages)
@@ -233,6 +261,7 @@ struct Study {
   std::optional<RefineSpec> refine;            ///< `refine:`
   std::optional<SampleSpec> sample;            ///< `sample:`
   std::optional<OrbitSpec> orbit;              ///< `orbit:`
+  std::optional<LyapunovSpec> lyapunov;        ///< `lyapunov:`
   std::string output;                          ///< default results path, relative to the cwd, never
                                                ///< absolute nor leaving it
 };

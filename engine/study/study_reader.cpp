@@ -126,6 +126,7 @@ Study StudyReader::read(const std::string& contents) && {
   read_calibrate(top);
   read_refine(top);
   read_orbit(top);
+  read_lyapunov(top);
   read_output(top);
   check_model_accepts(top);
   study_.sha256 = study_identity(study_);

@@ -237,4 +237,73 @@ inline ModelInfo polar_normal_form_info(const char* name, double a, double b) {
   return info;
 }
 
+/// The Lorenz system x' = sigma (y - x), y' = x (rho - z) - y, z' = x y - beta z, for the
+/// Lyapunov exponents (engine/orbit/lyapunov.hpp): at sigma = 10, rho = 28, beta = 8/3 its
+/// largest exponent is 0.9056 1/s (Viswanath 1998, to four digits); for rho < 1 the origin
+/// attracts everything and the largest exponent is the origin's leading eigenvalue
+/// (-(sigma + 1) + sqrt((sigma - 1)^2 + 4 sigma rho)) / 2 (the x-y block's; -beta is below it
+/// for the rho of the tests). Its series is the state; its observable the mean z.
+class Lorenz final : public Model {
+ public:
+  Lorenz(double sigma, double rho, double beta) : sigma_(sigma), rho_(rho), beta_(beta) {}
+
+  std::size_t state_size() const override { return 3; }
+  void initial_state(std::span<double> y) const override {
+    y[0] = 1;
+    y[1] = 1;
+    y[2] = 1;
+  }
+  void rhs(double, std::span<const double> y, std::span<double> f) const override {
+    f[0] = sigma_ * (y[1] - y[0]);
+    f[1] = y[0] * (rho_ - y[2]) - y[1];
+    f[2] = y[0] * y[1] - beta_ * y[2];
+  }
+  bool has_dense_jacobian() const override { return true; }
+  void dense_jacobian(double, std::span<const double> y,
+                      Eigen::Ref<Eigen::MatrixXd> jac) const override {
+    jac << -sigma_, sigma_, 0, rho_ - y[2], -1, -y[0], y[1], y[0], -beta_;
+  }
+  void series(double, std::span<const double> y, std::span<double> values) const override {
+    std::copy(y.begin(), y.end(), values.begin());
+  }
+  std::unique_ptr<Observer> observer() const override {
+    struct MeanZ final : Observer {
+      double sum = 0;
+      int count = 0;
+      bool sample(double, std::span<const double> y) override {
+        sum += y[2];
+        ++count;
+        return true;
+      }
+      void finish(std::span<double> values) override { values[0] = sum / count; }
+    };
+    return std::make_unique<MeanZ>();
+  }
+
+ private:
+  double sigma_, rho_, beta_;
+};
+
+/// `lorenz`: the Lorenz system, its state as the series `state` (x, y, z).
+inline ModelInfo lorenz_info() {
+  ModelInfo info;
+  info.name = "lorenz";
+  info.summary = "the Lorenz system";
+  info.parameters = {
+      {"sigma", 10.0, "1", 0.0, kInfinity, "Prandtl number", false, true},
+      {"rho", 28.0, "1", 0.0, kInfinity, "Rayleigh number ratio", false},
+      {"beta", 8.0 / 3.0, "1", 0.0, kInfinity, "aspect factor", false, true},
+  };
+  info.observables = {{"mean_z", "1", "mean z over the samples", 1}};
+  info.series = {{"state", "1", "the state (x, y, z)", 3, {"x", "y", "z"}}};
+  info.integrator.rtol = 1e-9;
+  info.integrator.atol = 1e-12;
+  info.integrator.t_end = 1;
+  info.integrator.sample_dt = 0.01;
+  info.create = [](const ParameterValues& p) {
+    return std::make_unique<Lorenz>(p("sigma"), p("rho"), p("beta"));
+  };
+  return info;
+}
+
 }  // namespace oddsweep::test_models

@@ -92,6 +92,10 @@ struct ResultWriter::Impl {
   void write_sensitivity(const std::vector<SensitivityOutput>& outputs, const Study& study);
   void write_orbits(const OrbitTable& table);  ///< orbit_group.cpp
   void write_branches(const OrbitTable& table, hid_t orbit);
+  /// The sweep's dimensions in `group`, as at the root: the axes of a product sweep (their
+  /// scales), else `job` (orbit_group.cpp).
+  void write_sweep_scales(hid_t group, std::vector<Dataset>& scales, std::vector<hsize_t>& dims);
+  void write_lyapunov(const LyapunovTable& table);  ///< lyapunov_group.cpp
   void write_calibration(const CalibrationResult& calibration);
   void write_provenance(const RunProvenance& provenance);
   /// Copies the group `group` of `from` (the file `source`) as it is, its dimension scales

@@ -27,9 +27,9 @@
 namespace oddsweep::study_reading {
 
 inline const std::vector<std::string> kTopKeys = {
-    "study",     "model",     "description", "constants",  "parameters",  "sweep",
-    "combine",   "derived",   "units",       "integrator", "observables", "record",
-    "threshold", "calibrate", "refine",      "sample",     "output",      "orbit"};
+    "study",   "model",  "description", "constants",   "parameters", "sweep",     "combine",
+    "derived", "units",  "integrator",  "observables", "record",     "threshold", "calibrate",
+    "refine",  "sample", "output",      "orbit",       "lyapunov"};
 inline const std::vector<std::string> kIntegratorKeys = {
     "method", "linear_solver", "rtol", "atol", "t_end", "max_steps", "sample_dt", "record_dt"};
 inline const std::vector<std::string> kSpacingKeys = {"linspace", "logspace", "range"};
@@ -60,7 +60,7 @@ inline const std::vector<std::string> kDataColumns = {"observable", "value", "si
 inline const std::vector<std::string> kReservedNames = {
     "job",    "status",      "message",      "solver_steps", "row_checksum", "rtol",
     "atol",   "max_steps",   "series",       "threshold",    "calibration",  "provenance",
-    "sample", "sensitivity", "sample_block", "sample_base",  "orbit"};
+    "sample", "sensitivity", "sample_block", "sample_base",  "orbit",        "lyapunov"};
 
 /// Location of a parsed name in an expression, 0-based (the first standalone occurrence).
 inline std::size_t find_symbol(const std::string& expression, const std::string& name) {
@@ -122,6 +122,7 @@ class StudyReader {
   void read_refine(const Map& top);
   /// The `orbit:` block (orbit_block.cpp).
   void read_orbit(const Map& top);
+  void read_lyapunov(const Map& top);
   void read_output(const Map& top);
   /// The sample block (sample_block.cpp), after the sweep and before the derived expressions,
   /// which may use its pseudo-parameters.
