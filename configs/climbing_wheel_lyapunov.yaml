@@ -19,10 +19,10 @@ model: climbing_wheel
 description: >-
   The odd wheel rolling on a straight incline at calibrated values, kappa_a = 0.06: the
   largest nontrivial Lyapunov exponent, the return map of the shear cycle's section and the
-  mean speed with its 95% interval from a 400 s run at each of four profile angles.
+  mean speed with its 95% interval from a 300 s run at each of four profile angles.
 parameters:
-  profile_behind: 60.0    # m: room for 420 s at <= 0.14 m/s either way
-  profile_ahead: 60.0     # m
+  profile_behind: 50.0    # m: room for 320 s at <= 0.15 m/s either way
+  profile_ahead: 50.0     # m
   start_speed: 0.12       # m/s uphill: the rolling start of climbing_rolling.yaml
   kappa_a: 0.06           # N m/rad
   window: 5               # s: the sweep's own short runs (t_end below) only
@@ -32,9 +32,9 @@ integrator:
   t_end: 5                # s: the sweep's jobs are not the result here
 lyapunov:
   transient: 20           # s: the rolling start settles onto the gait
-  duration: 400           # s: 20 batches of 20 s (about 26 faces each)
+  duration: 300           # s: 15 batches of 20 s (about 26 faces each)
   renormalise: 0.5        # s
-  batches: 20
+  batches: 15
   project: [time, along]  # the zero exponents of the time shift and the translation
   rate: along             # the speed along the incline
   section: {series: shear, column: S2, level: 0, direction: -1}

@@ -35,7 +35,8 @@ import numpy as np
 import xarray as xr
 
 __all__ = ["open_results", "open_refined", "open_partial", "read_threshold", "read_orbits",
-           "read_branches", "read_sensitivity", "read_series", "study_text", "decode_status",
+           "read_branches", "read_lyapunov", "read_return_map", "read_sensitivity",
+           "read_series", "study_text", "decode_status",
            "axes_of", "recorded_jobs", "job_parameters", "fixed_parameter",
            "require_observables", "parameter_values", "wall_tables", "open_file", "MissingData"]
 
@@ -208,6 +209,46 @@ def read_branches(path: str | os.PathLike) -> xr.Dataset:
             raise KeyError(f"{path}: no branches in this file (no `orbit.continuation` block)")
     with xr.open_dataset(path, engine=_ENGINE, group="orbit/branch") as ds:
         return ds.load()
+
+
+def read_lyapunov(path: str | os.PathLike) -> xr.Dataset:
+    """The ``/lyapunov`` group: every grid job's largest Lyapunov exponent, loaded.
+
+    Dimensions are the sweep's (its axes, or ``job``), and ``batch`` for the batch estimates
+    (``batch_exponent``, ``batch_rate_<symmetry>``). ``exponent`` (1/s) with
+    ``exponent_error`` (batch means) and its interval ``exponent_lower`` .. ``exponent_upper``
+    at the ``confidence`` attribute; with a ``rate`` attribute the drift ``rate_<symmetry>``
+    likewise. ``ok`` comes back as booleans; where it is false, ``reason`` says why and the
+    values are NaN. Attributes: the block's settings (transient, duration, renormalise,
+    batches, project, section, ...). The return maps: read_return_map.
+    """
+    path = _check_results_file(path)
+    with h5py.File(path, "r") as f:
+        if "lyapunov" not in f:
+            raise KeyError(f"{path}: no Lyapunov exponents in this file (the study has no "
+                           f"`lyapunov:` block)")
+    with xr.open_dataset(path, engine=_ENGINE, group="lyapunov") as ds:
+        ds = ds.load()
+    ds["ok"] = ds["ok"].astype(bool)
+    return ds
+
+
+def read_return_map(path: str | os.PathLike, job: int) -> xr.Dataset:
+    """The return map of one job of the ``/lyapunov`` group: over ``time`` (s, of each crossing
+    of the section), ``state`` (time, state_component) and with a rate ``drift_<symmetry>``
+    (the coordinate along the symmetry), plus ``return_time``, the time since the crossing
+    before (NaN at the first): draw x[n + 1] against x[n] of any of them."""
+    path = _check_results_file(path)
+    group = f"lyapunov/section/job_{int(job)}"
+    with h5py.File(path, "r") as f:
+        if group not in f:
+            raise KeyError(f"{path}: no /{group} (no `lyapunov:` block, or no such job)")
+    with xr.open_dataset(path, engine=_ENGINE, group=group) as ds:
+        ds = ds.load()
+    times = ds["time"].values
+    ds["return_time"] = ("time", np.concatenate([[np.nan], np.diff(times)]))
+    ds["return_time"].attrs.update(units="s", long_name="time since the crossing before")
+    return ds
 
 
 def read_sensitivity(path: str | os.PathLike, output: str) -> xr.Dataset:
