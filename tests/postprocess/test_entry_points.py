@@ -19,7 +19,7 @@ ENTRY_POINTS = sorted([REPO / "postprocess" / "calibration_targets.py"] +
 
 
 def test_every_figure_script_is_listed():
-    assert len(ENTRY_POINTS) == 15, [p.name for p in ENTRY_POINTS]
+    assert len(ENTRY_POINTS) == 16, [p.name for p in ENTRY_POINTS]
 
 
 @pytest.mark.parametrize("script", ENTRY_POINTS, ids=lambda p: p.name)
