@@ -152,7 +152,7 @@ const Malformed kMalformed[] = {
      ":2:1: expected a map with the keys study, model, description, constants, parameters, "
      "sweep, combine, derived, units, integrator, observables, record, threshold, calibrate, "
      "refine, "
-     "sample, output, orbit, got a list"},
+     "sample, output, orbit, lyapunov, got a list"},
     {"parameter_not_integer.yaml", ":5:6: parameters.N: 2.5 is not an integer"},
     {"parameter_out_of_bounds.yaml",
      ":5:12: parameters.kappa_a: 1.5 is outside the bounds [-1, 1]"},
@@ -209,7 +209,7 @@ const Malformed kMalformed[] = {
      ":4:1: integrater: unknown key: did you mean 'integrator'? (allowed: study, model, "
      "description, constants, "
      "parameters, sweep, combine, derived, units, integrator, observables, record, threshold, "
-     "calibrate, refine, sample, output, orbit)"},
+     "calibrate, refine, sample, output, orbit, lyapunov)"},
     {"refine_unknown_axis.yaml",
      ":9:10: refine.axes[0]: 'I' is not an axis of the sweep (axes: kappa, Gamma)"},
     {"unused_constant.yaml",
@@ -338,7 +338,7 @@ TEST(MalformedStudy, InlineTextsGiveTheirExactMessages) {
       {"",
        "inline.yaml:1:1: the file holds no study (expected a map with the keys study, model, "
        "description, constants, parameters, sweep, combine, derived, units, integrator, "
-       "observables, record, threshold, calibrate, refine, sample, output, orbit)"},
+       "observables, record, threshold, calibrate, refine, sample, output, orbit, lyapunov)"},
       {"model: toy\n", "inline.yaml:1:1: study: required key is missing (the name of the study)"},
       {"study: 'my study'\nmodel: toy\n",
        "inline.yaml:1:8: study: 'my study' is not a valid study name: use letters, digits, '_', "
@@ -372,7 +372,7 @@ TEST(MalformedStudy, InlineTextsGiveTheirExactMessages) {
        "inline.yaml:4:3: sweep.status: is reserved for the results file's own datasets "
        "(reserved: job, status, message, solver_steps, row_checksum, rtol, atol, max_steps, "
        "series, threshold, calibration, provenance, sample, sensitivity, sample_block, "
-       "sample_base, orbit)"},
+       "sample_base, orbit, lyapunov)"},
       {head + "sweep:\n  amplitude: [1]\n",
        "inline.yaml:4:3: sweep.amplitude: is an observable of model 'toy': the results file "
        "would hold two datasets of that name"},

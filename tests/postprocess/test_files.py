@@ -107,6 +107,7 @@ output: block_branch.h5
 # /series and /threshold are small_results').
 GROUP_STUDIES = {"calibration": REPO / "tests/data/studies/box_calibrate.yaml",
                  "orbit": REPO / "configs/odd_block_orbit.yaml",
+                 "lyapunov": REPO / "configs/odd_block_lyapunov.yaml",
                  "orbit/branch": None,
                  "sensitivity": REPO / "configs/ishigami_sobol.yaml",
                  "refined": REPO / "configs/hopf_xi_refine.yaml"}
