@@ -12,8 +12,9 @@
 # the stable rolling orbit, the exponent equals ln |mu| / T of the orbit's largest nontrivial
 # Floquet multiplier (0.603 per T = 0.7643 s: -0.662 1/s) within its error, the speed the
 # orbit's s / T = 119.36 mm/s within its interval, and the return map a finite set (4
-# crossings per 3 faces). The per-angle table is in the report of this block's run
-# (postprocess/figures/climbing_lyapunov.py draws the return maps).
+# crossings per 3 faces). postprocess/figures/return_map.py draws the return maps of a run
+# (T[n + 1] against T[n], the advance per return d[n + 1] against d[n]); a run costs about
+# 100 s of CPU per angle (CVODES with one sensitivity column at rtol 1e-8).
 study: climbing_wheel_lyapunov
 model: climbing_wheel
 description: >-
