@@ -237,7 +237,8 @@ def read_return_map(path: str | os.PathLike, job: int) -> xr.Dataset:
     """The return map of one job of the ``/lyapunov`` group: over ``time`` (s, of each crossing
     of the section), ``state`` (time, state_component) and with a rate ``drift_<symmetry>``
     (the coordinate along the symmetry), plus ``return_time``, the time since the crossing
-    before (NaN at the first): draw x[n + 1] against x[n] of any of them."""
+    before (NaN at the first; no crossings: all of them empty): draw x[n + 1] against x[n] of
+    any of them."""
     path = _check_results_file(path)
     group = f"lyapunov/section/job_{int(job)}"
     with h5py.File(path, "r") as f:
@@ -246,7 +247,7 @@ def read_return_map(path: str | os.PathLike, job: int) -> xr.Dataset:
     with xr.open_dataset(path, engine=_ENGINE, group=group) as ds:
         ds = ds.load()
     times = ds["time"].values
-    ds["return_time"] = ("time", np.concatenate([[np.nan], np.diff(times)]))
+    ds["return_time"] = ("time", np.concatenate([[np.nan], np.diff(times)])[:times.size])
     ds["return_time"].attrs.update(units="s", long_name="time since the crossing before")
     return ds
 
