@@ -2,6 +2,7 @@
 #include "branch.hpp"
 
 #include "error.hpp"
+#include "hopf_seed.hpp"
 #include "shooting.hpp"
 #include "stop.hpp"
 
@@ -9,7 +10,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <optional>
 
 namespace oddsweep {
@@ -278,18 +278,13 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
   Continuation c(at_rest_levels, settings, settings_branch);
   c.motion_ =
       hopf.rest.size() - static_cast<Eigen::Index>(model_at(hopf.parameter).model->quadratures());
-  const Eigen::VectorXd direction = 2 * hopf.eigenvector.real();
-  const double period = 2 * std::numbers::pi / hopf.frequency;
   std::vector<State> states;
   for (const double r : {start_amplitude, 2 * start_amplitude}) {
     if (stop_requested()) throw Interrupted("stopped during a branch of cycles");
     const double p = hopf.parameter + r * r / hopf.radius_squared_slope;
     std::string why;
-    OrbitSeed seed;
-    seed.state = hopf.rest + r * direction;
-    seed.period = period;
-    seed.shifts.assign(model_at(p).symmetries.size(), 0.0);
-    seed.source = "hopf";
+    const OrbitSeed seed = hopf_cycle_seed(hopf.rest, hopf.eigenvector, hopf.frequency, r,
+                                           model_at(p).symmetries.size());
     std::optional<State> s = c.at_fixed(seed, p, why);
     if (!s) {
       branch.end =

@@ -3,6 +3,7 @@
 
 #include "error.hpp"
 #include "evaluate.hpp"
+#include "hopf_seed.hpp"
 #include "parallel.hpp"
 #include "search.hpp"
 #include "stop.hpp"
@@ -23,6 +24,7 @@ OrbitSettings orbit_settings(const OrbitSpec& spec) {
   settings.monodromy = spec.finite_differences ? MonodromyMethod::finite_differences
                                                : MonodromyMethod::sensitivities;
   settings.stability_margin = spec.stability_margin;
+  settings.segments = spec.segments;
   return settings;
 }
 
@@ -78,15 +80,17 @@ JobOrbit job_orbit(const Study& study, const ModelInfo& info, const Model& model
   std::string why;
   OrbitSeed seed;
   try {
-    seed = transient_seed(model, settings.flow, spec.transient, spec.max_period, why, symmetries,
-                          discrete);
+    seed = spec.hopf_seed ? job_hopf_seed(model, settings.flow, symmetries.size(), why)
+                          : transient_seed(model, settings.flow, spec.transient, spec.max_period,
+                                           why, symmetries, discrete);
   } catch (const Error& e) {
-    why = std::string("the transient failed: ") + e.what();
+    why = std::string(spec.hopf_seed ? "the Hopf seed failed: " : "the transient failed: ") +
+          e.what();
   }
   if (!why.empty()) {
     row.orbit.status = OrbitStatus::no_seed;
     row.orbit.reason = why;
-    row.orbit.source = "transient";
+    row.orbit.source = spec.hopf_seed ? "hopf" : "transient";
   } else {
     seed.shifts.resize(symmetries.size(), 0.0);
     const std::vector<OrbitInvariant> invariants = conserved_invariants(model);

@@ -9,6 +9,7 @@
 // and whole-cycle reductions (between events one period apart) are exact to the integration
 // tolerance, with no transient left in them.
 #include "orbit.hpp"
+#include "multiple_shooting.hpp"
 #include "shooting.hpp"
 
 #include "eigen_decomposition.hpp"
@@ -72,6 +73,9 @@ constexpr double kRankThreshold = 1e-9;
 /// Relative step of the differences of a symmetry's action (exact for the linear actions of
 /// rotations and translations up to rounding).
 constexpr double kSymmetryStep = 1e-6;
+/// A multiplier with |Im| at most this times max(1, |mu|) is real (the eigenvalues of a product
+/// of segments are powers of complex roots: a real one keeps an imaginary part of rounding).
+constexpr double kRealTolerance = 1e-12;
 
 Eigen::VectorXd rhs_at(const Model& model, const Eigen::VectorXd& x) {
   Eigen::VectorXd f(x.size());
@@ -236,41 +240,76 @@ void classify(Orbit& orbit, int trivial, double margin) {
     orbit.reason = "the eigenvalues of the monodromy matrix did not converge";
     return;
   }
-  std::vector<Eigen::Index> order(static_cast<std::size_t>(eig.values.size()));
+  classify(orbit, eig.values, trivial, margin);
+}
+
+void classify(Orbit& orbit, const Eigen::VectorXcd& eigenvalues, int trivial, double margin) {
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(eigenvalues.size()));
   std::iota(order.begin(), order.end(), Eigen::Index{0});
   // Descending modulus, ties (conjugate pairs) by descending imaginary part: an order that
   // does not depend on Eigen's.
   std::sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) {
-    const std::complex<double> x = eig.values(a), y = eig.values(b);
+    const std::complex<double> x = eigenvalues(a), y = eigenvalues(b);
     if (std::abs(x) != std::abs(y)) return std::abs(x) > std::abs(y);
     return x.imag() > y.imag();
   });
-  orbit.multipliers.resize(eig.values.size());
+  orbit.multipliers.resize(eigenvalues.size());
   for (std::size_t i = 0; i < order.size(); ++i) {
-    orbit.multipliers(static_cast<Eigen::Index>(i)) = eig.values(order[i]);
+    orbit.multipliers(static_cast<Eigen::Index>(i)) = eigenvalues(order[i]);
   }
-  std::vector<std::size_t> by_distance(order.size());
-  std::iota(by_distance.begin(), by_distance.end(), std::size_t{0});
-  // Closest to the unit circle: a relative periodic orbit's trivial multipliers lie on it but
-  // not all at 1 (a translation turned by the orbit's rotation s: e^{+-i s}).
-  const auto off_circle = [&](std::size_t i) {
-    return std::abs(std::abs(orbit.multipliers(static_cast<Eigen::Index>(i))) - 1.0);
-  };
-  std::stable_sort(by_distance.begin(), by_distance.end(),
+  const auto mu = [&](std::size_t i) { return orbit.multipliers(static_cast<Eigen::Index>(i)); };
+  const auto off_circle = [&](std::size_t i) { return std::abs(std::abs(mu(i)) - 1.0); };
+  // The candidates, in the order they are taken: first the multiplier nearest 1, the time
+  // shift's (exactly 1 on every orbit: M f(x0) = f(x0)), then by distance from the unit
+  // circle, where a symmetry's lie (a translation turned by the orbit's rotation s has
+  // e^{+-i s}) and a conserved quantity's. Distance from the circle alone would let a
+  // nontrivial multiplier on it (a pair at a torus bifurcation, -1 at a period doubling) that
+  // the integration puts closer to it than the time shift's take the time shift's place.
+  std::vector<std::size_t> candidates(order.size());
+  std::iota(candidates.begin(), candidates.end(), std::size_t{0});
+  std::stable_sort(candidates.begin(), candidates.end(),
                    [&](std::size_t a, std::size_t b) { return off_circle(a) < off_circle(b); });
+  if (!candidates.empty()) {
+    const auto nearest_one =
+        std::min_element(candidates.begin(), candidates.end(), [&](std::size_t a, std::size_t b) {
+          return std::abs(mu(a) - 1.0) < std::abs(mu(b) - 1.0);
+        });
+    std::rotate(candidates.begin(), nearest_one, nearest_one + 1);
+  }
   orbit.trivial.assign(order.size(), 0);
-  const std::size_t count = std::min<std::size_t>(static_cast<std::size_t>(trivial), order.size());
+  // A complex multiplier is taken with its conjugate or not at all: the monodromy is real.
+  const auto partner = [&](std::size_t i) {
+    std::size_t best = order.size();
+    for (std::size_t j = 0; j < order.size(); ++j) {
+      if (j == i || orbit.trivial[j]) continue;
+      if (best == order.size() ||
+          std::abs(mu(j) - std::conj(mu(i))) < std::abs(mu(best) - std::conj(mu(i)))) {
+        best = j;
+      }
+    }
+    return best;
+  };
+  auto left = std::min<std::size_t>(static_cast<std::size_t>(std::max(trivial, 0)), order.size());
   orbit.trivial_deviation = 0;
-  for (std::size_t i = 0; i < count; ++i) {
-    orbit.trivial[by_distance[i]] = 1;
-    orbit.trivial_deviation = std::max(orbit.trivial_deviation, off_circle(by_distance[i]));
+  for (const std::size_t i : candidates) {
+    if (left == 0) break;
+    if (orbit.trivial[i]) continue;
+    std::vector<std::size_t> taken{i};
+    if (std::abs(mu(i).imag()) > kRealTolerance * std::max(1.0, std::abs(mu(i)))) {
+      const std::size_t j = partner(i);
+      if (j == order.size() || left < 2) continue;
+      taken.push_back(j);
+    }
+    for (const std::size_t t : taken) {
+      orbit.trivial[t] = 1;
+      orbit.trivial_deviation = std::max(orbit.trivial_deviation, off_circle(t));
+    }
+    left -= taken.size();
   }
   orbit.largest_nontrivial = 0;
   for (std::size_t i = 0; i < order.size(); ++i) {
-    if (orbit.trivial[i] == 0) {
-      orbit.largest_nontrivial = std::max(
-          orbit.largest_nontrivial, std::abs(orbit.multipliers(static_cast<Eigen::Index>(i))));
-    }
+    if (orbit.trivial[i] == 0)
+      orbit.largest_nontrivial = std::max(orbit.largest_nontrivial, std::abs(mu(i)));
   }
   orbit.stability = orbit.largest_nontrivial < 1 - margin   ? Stability::stable
                     : orbit.largest_nontrivial > 1 + margin ? Stability::unstable
@@ -316,6 +355,29 @@ std::vector<OrbitInvariant> conserved_invariants(const Model& model) {
   return out;
 }
 
+void conclude_orbit(const Model& model, const OrbitSettings& settings, int trivial,
+                    const DiscreteSymmetry& discrete, const Eigen::VectorXcd& eigenvalues,
+                    Orbit& orbit) {
+  const auto m = static_cast<Eigen::Index>(model.state_size() - model.quadratures());
+  const double motion = rhs_at(model, orbit.state).head(m).lpNorm<Eigen::Infinity>() * orbit.period;
+  bool shifted = false;
+  for (double s : orbit.shifts) shifted = shifted || std::abs(s) > settings.tolerance;
+  if (motion <=
+          std::sqrt(settings.tolerance) * (1 + orbit.state.head(m).lpNorm<Eigen::Infinity>()) &&
+      !shifted && discrete.power == 0) {
+    orbit.status = OrbitStatus::equilibrium;
+    orbit.reason = "Newton converged on a rest state (|f(x0)| T = " + std::to_string(motion) +
+                   "): no cycle from this seed";
+    return;
+  }
+  orbit.status = OrbitStatus::converged;
+  if (eigenvalues.size() == 0) {
+    classify(orbit, trivial, settings.stability_margin);
+  } else {
+    classify(orbit, eigenvalues, trivial, settings.stability_margin);
+  }
+}
+
 Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSettings& settings,
                      std::span<const OrbitSymmetry> symmetries, int trivial,
                      std::span<const OrbitInvariant> invariants, const DiscreteSymmetry& discrete) {
@@ -328,6 +390,10 @@ Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSetti
     orbit.status = OrbitStatus::no_seed;
     orbit.reason = "the seed is not a finite state of the model's size with a positive period";
     return orbit;
+  }
+  if (settings.segments > 1) {
+    return converge_orbit_segments(model, seed, settings, symmetries, trivial, invariants,
+                                   discrete);
   }
   try {
     Shooting shooting(model, settings, symmetries, seed.state, invariants, discrete);
@@ -432,20 +498,7 @@ Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSetti
     orbit.shifts.assign(z.data() + m + 1, z.data() + z.size());
     orbit.monodromy = shot.monodromy.leftCols(m);
     orbit.steps = shooting.steps();
-    const double motion =
-        rhs_at(model, orbit.state).head(m).lpNorm<Eigen::Infinity>() * orbit.period;
-    bool shifted = false;
-    for (double s : orbit.shifts) shifted = shifted || std::abs(s) > settings.tolerance;
-    if (motion <=
-            std::sqrt(settings.tolerance) * (1 + orbit.state.head(m).lpNorm<Eigen::Infinity>()) &&
-        !shifted && discrete.power == 0) {
-      orbit.status = OrbitStatus::equilibrium;
-      orbit.reason = "Newton converged on a rest state (|f(x0)| T = " + std::to_string(motion) +
-                     "): no cycle from this seed";
-      return orbit;
-    }
-    orbit.status = OrbitStatus::converged;
-    classify(orbit, trivial, settings.stability_margin);
+    conclude_orbit(model, settings, trivial, discrete, {}, orbit);
   } catch (const IntegrationError& e) {
     orbit.status = OrbitStatus::integration_failed;
     orbit.reason = e.what();

@@ -106,6 +106,9 @@ struct OrbitSettings {
   int max_iterations = 40;
   MonodromyMethod monodromy = MonodromyMethod::sensitivities;
   double stability_margin = 1e-6;  ///< distance from the unit circle of a critical multiplier
+  /// Shooting segments per period: 1 one shot (this header's system), m > 1 multiple shooting
+  /// (multiple_shooting.hpp).
+  int segments = 1;
 };
 
 /// Where a Newton solve starts: a state on or near the orbit, its period, the symmetries'
@@ -115,6 +118,10 @@ struct OrbitSeed {
   double period = 0;
   std::vector<double> shifts;
   std::string source;  ///< "transient", "hopf", "branch", ... (stored with the result)
+  /// The seed's guess of the whole orbit, x(t) for t in [0, period): where multiple shooting
+  /// starts its segments (empty: the flow from `state`, which a strongly unstable orbit
+  /// leaves within a period).
+  std::function<Eigen::VectorXd(double t)> curve = {};
 };
 
 enum class OrbitStatus {

@@ -64,6 +64,16 @@ class Shooting {
 /// The multipliers (descending modulus), the `trivial` ones closest to 1 and the verdict of
 /// `orbit` from its monodromy matrix.
 void classify(Orbit& orbit, int trivial, double margin);
+/// The same with the monodromy's eigenvalues given (a product of segments' blocks:
+/// multiple_shooting.hpp).
+void classify(Orbit& orbit, const Eigen::VectorXcd& eigenvalues, int trivial, double margin);
+
+/// The end of a converged Newton solve, with orbit.state, period, shifts and monodromy set: an
+/// equilibrium where |f(x0)| T vanishes (no shift, no roll), else converged and classified by
+/// `eigenvalues` (empty: the monodromy's).
+void conclude_orbit(const Model& model, const OrbitSettings& settings, int trivial,
+                    const DiscreteSymmetry& discrete, const Eigen::VectorXcd& eigenvalues,
+                    Orbit& orbit);
 
 /// The complete orthogonal decomposition the Newton steps solve with (its rank threshold
 /// orbit.cpp's: the rows of conserved quantities are dependent).

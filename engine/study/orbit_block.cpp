@@ -12,8 +12,9 @@ namespace {
 const std::vector<std::string> kOrbitKeys = {
     "transient",      "max_period",   "symmetries", "trivial",   "tolerance",
     "max_iterations", "rtol",         "atol",       "monodromy", "stability_margin",
-    "jobs",           "continuation", "rolls"};
+    "jobs",           "continuation", "rolls",      "segments",  "seed"};
 const std::vector<std::string> kMonodromyNames = {"sensitivities", "differences"};
+const std::vector<std::string> kSeedNames = {"transient", "hopf"};
 const std::vector<std::string> kContinuationKeys = {"bounds",     "step",      "start_amplitude",
                                                     "max_points", "parameter", "start_step"};
 
@@ -24,12 +25,25 @@ void StudyReader::read_orbit(const Map& top) {
   if (entry == nullptr) return;
   const Map orbit(entry->value, &kOrbitKeys);
   OrbitSpec spec;
-  const Entry& transient =
-      orbit.require("transient", "s from the model's initial state to the seed of the orbit");
-  spec.transient = number(transient.value);
-  if (!(spec.transient >= 0)) transient.value.fail("needs a duration >= 0 s");
-  spec.max_period =
-      positive(orbit.require("max_period", "s within which the seed's return is looked for").value);
+  if (const Entry* seed = orbit.find("seed")) spec.hopf_seed = choice(seed->value, kSeedNames) == 1;
+  if (spec.hopf_seed) {
+    // the seed is the rest state's mode: no transient, no return to look for
+    for (const char* key : {"transient", "max_period"}) {
+      if (const Entry* given = orbit.find(key)) {
+        given->key.fail("seed: hopf starts from the rest state's Hopf mode, not a transient");
+      }
+    }
+  } else {
+    const Entry& transient =
+        orbit.require("transient", "s from the model's initial state to the seed of the orbit");
+    spec.transient = number(transient.value);
+    if (!(spec.transient >= 0)) transient.value.fail("needs a duration >= 0 s");
+    spec.max_period = positive(
+        orbit.require("max_period", "s within which the seed's return is looked for").value);
+  }
+  if (const Entry* segments = orbit.find("segments")) {
+    spec.segments = static_cast<int>(integer(segments->value, 1, 1000, " segments"));
+  }
   if (const Entry* symmetries = orbit.find("symmetries")) {
     for (const Located& name : items(symmetries->value)) {
       const std::string symmetry = member_of(name, model_->symmetries, "symmetries", model_->name);
@@ -41,6 +55,9 @@ void StudyReader::read_orbit(const Map& top) {
     spec.rolls = static_cast<int>(integer(rolls->value, -1000, 1000, " rolls"));
     if (model_->discrete_symmetry.empty() && spec.rolls != 0) {
       rolls->key.fail("model '" + model_->name + "' declares no discrete symmetry to roll by");
+    }
+    if (spec.hopf_seed && spec.rolls != 0) {
+      rolls->key.fail("a cycle born at a Hopf point closes without rolling: use seed: transient");
     }
   }
   if (const Entry* trivial = orbit.find("trivial")) {

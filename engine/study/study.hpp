@@ -204,6 +204,8 @@ struct OrbitSpec {
   /// k: the orbit closes on the model's discrete symmetry G^k as well (0: not at all; a
   /// wheel's k faces rolled per period, < 0 the other way)
   int rolls = 0;
+  int segments = 1;        ///< shooting segments per period (1: single shooting)
+  bool hopf_seed = false;  ///< `seed: hopf`: from the rest state's Hopf mode (default transient)
 };
 
 /// A study as the engine runs it. Every name in it has been checked against the model.

@@ -1,0 +1,224 @@
+// Multiple shooting, the eigenvalues of a product of segments, the Hopf seed and the trivial
+// multipliers' identification (engine/orbit/multiple_shooting.hpp, hopf_seed.hpp, orbit.cpp's
+// classify) against closed forms of tests/engine/orbit_test_models.hpp.
+#include "hopf_seed.hpp"
+#include "multiple_shooting.hpp"
+#include "orbit.hpp"
+#include "orbit_test_models.hpp"
+#include "shooting.hpp"
+#include "eigen_decomposition.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <cstdio>
+#include <numbers>
+#include <vector>
+
+namespace oddsweep {
+namespace {
+
+using test_models::PolarNormalForm;
+constexpr double kPi = std::numbers::pi;
+
+/// The circle of radius `radius` turning at 2 pi / period, started at angle 0.05: a seed off
+/// the cycle by the factors the callers give, with its curve.
+OrbitSeed circle_seed(double radius, double period, std::size_t n = 2) {
+  OrbitSeed seed;
+  const auto at = [radius, period, n](double t) {
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
+    x(0) = radius * std::cos(0.05 + 2 * kPi * t / period);
+    x(1) = radius * std::sin(0.05 + 2 * kPi * t / period);
+    return x;
+  };
+  seed.state = at(0);
+  seed.period = period;
+  seed.curve = at;
+  seed.source = "test";
+  return seed;
+}
+
+std::complex<double> nontrivial(const Orbit& orbit) {
+  for (Eigen::Index i = 0; i < orbit.multipliers.size(); ++i) {
+    if (!orbit.trivial[static_cast<std::size_t>(i)]) return orbit.multipliers(i);
+  }
+  return {kNaN, kNaN};
+}
+
+OrbitSettings with_segments(int m) {
+  OrbitSettings settings;
+  settings.segments = m;
+  return settings;
+}
+
+/// The Bautin form's inner cycle at mu = -0.2 (orbit_test_models.hpp): r^2 = (1 - sqrt(1 +
+/// 4 mu)) / 2, period 2 pi / w, nontrivial multiplier exp(2 pi (mu + 3 r^2 - 5 r^4) / w), unstable.
+struct InnerCycle {
+  double mu = -0.2, w;
+  double r2 = (1 - std::sqrt(1 + 4 * mu)) / 2;
+  double period() const { return 2 * kPi / w; }
+  double multiplier() const { return std::exp((mu + 3 * r2 - 5 * r2 * r2) * period()); }
+  PolarNormalForm model() const { return {mu, w, 1, -1, 0.5, false}; }
+  /// 1 % outside the cycle in radius and 0.5 % off in period.
+  OrbitSeed seed() const { return circle_seed(1.01 * std::sqrt(r2), 1.005 * period()); }
+};
+
+TEST(MultipleShooting, StronglyUnstableCycleThatOneShotCannotHold) {
+  // w = 0.05: T = 125.7 s and the multiplier 3.1e13. One shot of the seed, 1 % off the
+  // cycle, leaves it within the period (it spirals out to the stable outer cycle, on which
+  // single shooting then converges); 16 and 32 segments grow the seed's error by
+  // 3.1e13^(1/16) = 6.9 and 2.6 each and converge on the unstable cycle.
+  const InnerCycle inner{.w = 0.05};
+  const PolarNormalForm model = inner.model();
+  EXPECT_NEAR(inner.multiplier(), 3.1e13, 0.01e13);
+  const Orbit single = converge_orbit(model, inner.seed(), OrbitSettings{}, {}, 1);
+  EXPECT_FALSE(single.converged() && std::abs(single.state.head(2).squaredNorm() - inner.r2) < 0.1)
+      << "single shooting held the unstable cycle";
+  for (const int m : {16, 32}) {
+    const Orbit orbit = converge_orbit(model, inner.seed(), with_segments(m), {}, 1);
+    ASSERT_TRUE(orbit.converged()) << m << ": " << orbit.reason;
+    const double mult = nontrivial(orbit).real();
+    std::printf(
+        "Bautin inner cycle, w 0.05, %d segments: radius error %.2e, period error %.2e, "
+        "multiplier relative error %.2e, trivial ||mu| - 1| %.2e\n",
+        m, orbit.state.head(2).norm() - std::sqrt(inner.r2), orbit.period - inner.period(),
+        mult / inner.multiplier() - 1, orbit.trivial_deviation);
+    EXPECT_NEAR(orbit.state.head(2).norm(), std::sqrt(inner.r2), 1e-10) << m;
+    EXPECT_NEAR(orbit.period, inner.period(), 1e-9) << m;
+    EXPECT_NEAR(mult / inner.multiplier(), 1, 5e-8) << m;
+    EXPECT_NEAR(nontrivial(orbit).imag(), 0, 1e-8 * inner.multiplier()) << m;
+    EXPECT_LT(orbit.trivial_deviation, 1e-9) << m;
+    EXPECT_EQ(orbit.stability, Stability::unstable) << m;
+    // the stored monodromy is the product of the segments': its largest eigenvalue is the
+    // multiplier (the small one drowns in its rounding, hence the cyclic matrix)
+    EXPECT_NEAR(orbit.monodromy.trace() / inner.multiplier(), 1, 1e-7) << m;
+  }
+}
+
+TEST(MultipleShooting, SameOrbitAsSingleShootingWhereBothConverge) {
+  // Planar cycles: Bautin's inner one at w = 0.3 (multiplier 177) and both at w = 3, Hopf's.
+  struct Case {
+    PolarNormalForm model;
+    double r2, period;
+  };
+  const InnerCycle inner{.w = 0.3};
+  const double outer = (1 + std::sqrt(1 + 4 * -0.2)) / 2;
+  const std::vector<Case> cases = {
+      {inner.model(), inner.r2, inner.period()},
+      {PolarNormalForm(-0.2, 3.0, 1, -1, 0.5, false), outer, 2 * kPi / 3},
+      {PolarNormalForm(0.3, 2.0, -1, 0, 0.5, false), 0.3, kPi},
+  };
+  for (const Case& c : cases) {
+    const OrbitSeed seed = circle_seed(1.01 * std::sqrt(c.r2), 1.005 * c.period);
+    const Orbit one = converge_orbit(c.model, seed, OrbitSettings{}, {}, 1);
+    ASSERT_TRUE(one.converged()) << one.reason;
+    EXPECT_NEAR(one.state.head(2).squaredNorm(), c.r2, 1e-8);
+    for (const int m : {2, 5, 16}) {
+      const Orbit many = converge_orbit(c.model, seed, with_segments(m), {}, 1);
+      ASSERT_TRUE(many.converged()) << m << ": " << many.reason;
+      EXPECT_LT((many.state - one.state).lpNorm<Eigen::Infinity>(), 1e-8) << m;
+      EXPECT_NEAR(many.period, one.period, 1e-8) << m;
+      EXPECT_NEAR(nontrivial(many).real(), nontrivial(one).real(),
+                  1e-8 * std::max(1.0, nontrivial(one).real()))
+          << m;
+      EXPECT_EQ(many.stability, one.stability) << m;
+    }
+  }
+}
+
+TEST(MultipleShooting, RelativeOrbitsCloseOnTheFirstSegmentsPullBack) {
+  // The drifting Hopf form (orbit_test_models.hpp): closing up to the drift u -> u + s, speed
+  // R^2 = mu, and on the quarter turn G as well (a quarter period); multiplier exp(-2 mu T).
+  const double mu = 0.4, w = 2.0;
+  const PolarNormalForm model(mu, w, -1, 0, 0.5, true);
+  const OrbitSymmetry drift{"u", [&](double s, std::span<const double> x, std::span<double> out) {
+                              model.apply_symmetry(0, s, x, out);
+                            }};
+  const auto turn = [&](int power, std::span<const double> x, std::span<double> out) {
+    model.apply_discrete_symmetry(power, x, out);
+  };
+  for (const int k : {0, 1}) {
+    const double period = k == 0 ? kPi : kPi / 4;
+    OrbitSeed seed = circle_seed(0.6, 1.05 * period, 3);
+    seed.shifts = {0.5};
+    const DiscreteSymmetry discrete = k == 0 ? DiscreteSymmetry{} : DiscreteSymmetry{turn, k};
+    const Orbit one = converge_orbit(model, seed, OrbitSettings{}, {&drift, 1}, 2, {}, discrete);
+    ASSERT_TRUE(one.converged()) << one.reason;
+    for (const int m : {3, 8}) {
+      const Orbit many =
+          converge_orbit(model, seed, with_segments(m), {&drift, 1}, 2, {}, discrete);
+      ASSERT_TRUE(many.converged()) << k << ", " << m << ": " << many.reason;
+      EXPECT_NEAR(many.period, period, 1e-8) << k << ", " << m;
+      EXPECT_NEAR(std::hypot(many.state(0), many.state(1)), std::sqrt(mu), 1e-8);
+      EXPECT_NEAR(many.shifts[0] / many.period, mu, 1e-8) << k << ", " << m;
+      EXPECT_NEAR(many.shifts[0], one.shifts[0], 1e-8) << k << ", " << m;
+      EXPECT_LT(many.trivial_deviation, 1e-8) << k << ", " << m;
+      EXPECT_NEAR(nontrivial(many).real(), std::exp(-2 * mu * period), 1e-8) << k << ", " << m;
+    }
+  }
+}
+
+/// A matrix with entries of order one, invertible (diagonally dominant).
+Eigen::MatrixXd basis(Eigen::Index n, int salt) {
+  Eigen::MatrixXd s(n, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < n; ++j)
+      s(i, j) = std::sin(1.0 + static_cast<double>(3 * i + 7 * j + salt));
+  }
+  return s + 3.0 * Eigen::MatrixXd::Identity(n, n);
+}
+
+TEST(MultipleShooting, ProductEigenvaluesFromTheCyclicMatrix) {
+  // B_i = S_{i+1} D S_i^-1 (S_m = S_0): the product is S_0 D^m S_0^-1, its eigenvalues those of
+  // D^m: a pair rho^m e^{+-i m phi} near the negative real axis (m phi = 0.98 pi), a negative
+  // one (-a)^m (m odd), a growing one and a decaying one.
+  const int m = 7;
+  const double rho = 1.1, phi = 0.98 * kPi / m;
+  Eigen::MatrixXd d = Eigen::MatrixXd::Zero(5, 5);
+  d.block(0, 0, 2, 2) << rho * std::cos(phi), -rho * std::sin(phi), rho * std::sin(phi),
+      rho * std::cos(phi);
+  d(2, 2) = -0.9;
+  d(3, 3) = 2.5;
+  d(4, 4) = 0.3;
+  std::vector<Eigen::MatrixXd> blocks;
+  for (int i = 0; i < m; ++i) {
+    blocks.push_back(basis(5, (i + 1) % m) * d * basis(5, i).inverse());
+  }
+  const Eigen::VectorXcd values = product_eigenvalues(blocks);
+  ASSERT_EQ(values.size(), 5);
+  const std::vector<std::complex<double>> expected = {
+      std::polar(std::pow(rho, m), m * phi), std::polar(std::pow(rho, m), -m * phi),
+      std::pow(-0.9, m), std::pow(2.5, m), std::pow(0.3, m)};
+  for (const std::complex<double> e : expected) {
+    double nearest = kInfinity;
+    for (Eigen::Index i = 0; i < 5; ++i) nearest = std::min(nearest, std::abs(values(i) - e));
+    EXPECT_LT(nearest, 1e-12 * std::max(1.0, std::abs(e))) << e;
+  }
+  // Strongly unstable: D = diag(e^2, 1, 0.5) over 16 segments, product eigenvalues 7.9e13, 1,
+  // 1.5e-5. The product formed loses its small eigenvalues to rounding (eps 7.9e13 times the
+  // basis' condition); the cyclic matrix keeps them.
+  const Eigen::Vector3d growth(std::exp(2.0), 1.0, 0.5);
+  std::vector<Eigen::MatrixXd> unstable;
+  for (int i = 0; i < 16; ++i) {
+    unstable.push_back(basis(3, (i + 1) % 16) * growth.asDiagonal() * basis(3, i).inverse());
+  }
+  const Eigen::VectorXcd lifted = product_eigenvalues(unstable);
+  Eigen::MatrixXd product = unstable.front();
+  for (int i = 1; i < 16; ++i) product = unstable[static_cast<std::size_t>(i)] * product;
+  const auto nearest_to = [](const Eigen::VectorXcd& v, double x) {
+    double best = kInfinity;
+    for (Eigen::Index i = 0; i < v.size(); ++i) best = std::min(best, std::abs(v(i) - x));
+    return best;
+  };
+  const Eigen::VectorXcd formed = eigen_decomposition(product, false).values;
+  std::printf("product of 16 segments: |mu - 1| cyclic %.2e, formed %.2e\n",
+              nearest_to(lifted, 1.0), nearest_to(formed, 1.0));
+  EXPECT_LT(nearest_to(lifted, 1.0), 1e-12);
+  EXPECT_LT(nearest_to(lifted, std::pow(0.5, 16)), 1e-12);
+  EXPECT_LT(nearest_to(lifted, std::exp(32.0)), 1e-12 * std::exp(32.0));
+  EXPECT_GT(nearest_to(formed, 1.0), 1e3 * nearest_to(lifted, 1.0));
+}
+
+}  // namespace
+}  // namespace oddsweep
