@@ -14,6 +14,8 @@
 #include <complex>
 #include <cstdio>
 #include <numbers>
+#include <string>
+#include <utility>
 #include <vector>
 
 namespace oddsweep {
@@ -218,6 +220,100 @@ TEST(MultipleShooting, ProductEigenvaluesFromTheCyclicMatrix) {
   EXPECT_LT(nearest_to(lifted, std::pow(0.5, 16)), 1e-12);
   EXPECT_LT(nearest_to(lifted, std::exp(32.0)), 1e-12 * std::exp(32.0));
   EXPECT_GT(nearest_to(formed, 1.0), 1e3 * nearest_to(lifted, 1.0));
+}
+
+/// An orbit whose monodromy S D S^-1 has the eigenvalues of `reals` and the pairs
+/// rho e^{+-i phi} of `pairs`, classified with `trivial` trivial multipliers.
+Orbit classified(const std::vector<double>& reals,
+                 const std::vector<std::pair<double, double>>& pairs, int trivial) {
+  const auto n = static_cast<Eigen::Index>(reals.size() + 2 * pairs.size());
+  Eigen::MatrixXd d = Eigen::MatrixXd::Zero(n, n);
+  Eigen::Index at = 0;
+  for (const double mu : reals) d(at, at) = mu, ++at;
+  for (const auto& [rho, phi] : pairs) {
+    d.block(at, at, 2, 2) << rho * std::cos(phi), -rho * std::sin(phi), rho * std::sin(phi),
+        rho * std::cos(phi);
+    at += 2;
+  }
+  Orbit orbit;
+  orbit.monodromy = basis(n, 5) * d * basis(n, 5).inverse();
+  classify(orbit, trivial, 1e-6);
+  return orbit;
+}
+
+/// The multipliers flagged trivial.
+std::vector<std::complex<double>> flagged(const Orbit& orbit) {
+  std::vector<std::complex<double>> out;
+  for (Eigen::Index i = 0; i < orbit.multipliers.size(); ++i) {
+    if (orbit.trivial[static_cast<std::size_t>(i)]) out.push_back(orbit.multipliers(i));
+  }
+  return out;
+}
+
+TEST(Classify, TheTimeShiftsMultiplierIsTheOneNearestOneNotTheNearestToTheCircle) {
+  // At a torus bifurcation a nontrivial pair lies on the unit circle, at a period doubling -1
+  // does; the integration may put them closer to it than the time shift's 1 (1e-10 off here).
+  // The trivial one is still the one near 1, its deviation 1e-10, and the verdict critical.
+  for (const Orbit& orbit : {classified({1 + 1e-10, 0.4}, {{1 - 1e-12, 1.0}}, 1),
+                             classified({1 - 1e-10, -1 + 1e-12, 0.5}, {}, 1)}) {
+    const std::vector<std::complex<double>> trivial = flagged(orbit);
+    ASSERT_EQ(trivial.size(), 1u);
+    EXPECT_LT(std::abs(trivial[0] - 1.0), 2e-10) << trivial[0];
+    EXPECT_NEAR(orbit.trivial_deviation, 1e-10, 1e-13);
+    EXPECT_NEAR(orbit.largest_nontrivial, 1, 1e-11);
+    EXPECT_EQ(orbit.stability, Stability::critical);
+  }
+  // Two trivial ones (the time shift's and a translation's, split 3e-10 by the integration)
+  // beside a nontrivial pair nearer the circle: a pair is taken whole or not at all, so the
+  // two real ones.
+  const Orbit two = classified({1 + 1e-10, 1 - 2e-10, 0.2}, {{1 + 1e-13, 0.7}}, 2);
+  for (const std::complex<double> mu : flagged(two)) EXPECT_LT(std::abs(mu - 1.0), 3e-10) << mu;
+  EXPECT_EQ(flagged(two).size(), 2u);
+  EXPECT_NEAR(two.trivial_deviation, 2e-10, 1e-13);
+  // A relative periodic orbit turning by s = 0.3 per period: the time shift's 1 and a turned
+  // translation's e^{+-0.3 i}, taken as the trivial ones; the cycle stable (0.5).
+  const Orbit turned = classified({1, 0.5}, {{1, 0.3}}, 3);
+  EXPECT_EQ(flagged(turned).size(), 3u);
+  EXPECT_LT(turned.trivial_deviation, 1e-12);
+  EXPECT_NEAR(turned.largest_nontrivial, 0.5, 1e-12);
+  EXPECT_EQ(turned.stability, Stability::stable);
+}
+
+TEST(HopfSeed, TheL1LawSeedsTheNormalFormsCycles) {
+  // Hopf (supercritical, mu = 0.3): the law r^2 = -sigma / Re(c1) is exact for the normal form,
+  // |x| = 2 r |Re q| = sqrt(mu), T = 2 pi / w; Newton keeps it, with one segment or four.
+  const PolarNormalForm hopf(0.3, 2.0, -1, 0, 0.5, false);
+  std::string why;
+  const OrbitSeed seed = job_hopf_seed(hopf, FlowSettings{}, 0, why);
+  ASSERT_TRUE(why.empty()) << why;
+  EXPECT_EQ(seed.source, "hopf");
+  EXPECT_NEAR(seed.state.norm(), std::sqrt(0.3), 1e-9);
+  EXPECT_NEAR(seed.period, kPi, 1e-12);
+  EXPECT_NEAR(seed.curve(seed.period / 4).norm(), std::sqrt(0.3), 1e-9);
+  for (const int m : {1, 4}) {
+    const Orbit orbit = converge_orbit(hopf, seed, with_segments(m), {}, 1);
+    ASSERT_TRUE(orbit.converged()) << orbit.reason;
+    EXPECT_EQ(orbit.source, "hopf");
+    EXPECT_NEAR(orbit.state.norm(), std::sqrt(0.3), 1e-8) << m;
+    EXPECT_NEAR(orbit.period, kPi, 1e-8) << m;
+    EXPECT_EQ(orbit.stability, Stability::stable);
+  }
+  // Bautin (subcritical, mu = -0.2): the law gives |x|^2 = 2 r^2 = 0.2, the cubic order of
+  // the inner cycle's r^2 = 0.276; Newton converges on that unstable cycle.
+  const InnerCycle inner{.w = 3.0};
+  const OrbitSeed subcritical = job_hopf_seed(inner.model(), FlowSettings{}, 0, why);
+  ASSERT_TRUE(why.empty()) << why;
+  EXPECT_NEAR(subcritical.state.squaredNorm(), 0.2, 1e-8);
+  const Orbit orbit = converge_orbit(inner.model(), subcritical, OrbitSettings{}, {}, 1);
+  ASSERT_TRUE(orbit.converged()) << orbit.reason;
+  EXPECT_NEAR(orbit.state.squaredNorm(), inner.r2, 1e-8);
+  EXPECT_NEAR(orbit.period, inner.period(), 1e-8);
+  EXPECT_EQ(orbit.stability, Stability::unstable);
+  // Below a supercritical Hopf point (mu = -0.3) the law has the wrong sign: no seed, and why.
+  const OrbitSeed none =
+      job_hopf_seed(PolarNormalForm(-0.3, 2.0, -1, 0, 0.5, false), FlowSettings{}, 0, why);
+  EXPECT_EQ(none.state.size(), 0);
+  EXPECT_NE(why.find("no cycle from the amplitude law"), std::string::npos) << why;
 }
 
 }  // namespace

@@ -3,11 +3,13 @@
 //     z_lim = tau_max/Gamma sqrt(I/kappa) and period 2 pi sqrt(I/kappa) to 1e-8, the trivial
 //     multiplier within 1e-8 of 1, a stable cycle, mirrored by kappa_a -> -kappa_a (same
 //     period, radius and multipliers); configs/odd_block_orbit.yaml's jobs, the one below
-//     xi = 1 recorded as not converged with its reason;
+//     xi = 1 recorded as not converged with its reason; the same cycle from the Hopf mode
+//     (seed: hopf), with one shot or four segments;
 //   - the hexagon (configs/hexagon_cycle.yaml, Q = 2.6): the relative periodic orbit (closing
 //     up to the wheel's rotation) against the settled transient of the same job.
 #include "evaluate.hpp"
 #include "hexagon_wheel.hpp"
+#include "hopf_seed.hpp"
 #include "job_orbits.hpp"
 #include "model_run.hpp"
 #include "odd_block.hpp"
@@ -105,6 +107,54 @@ TEST(OrbitStudies, OddBlockConfigRecordsEveryJobsOrbit) {
     EXPECT_EQ(row.orbit.stability, Stability::stable);
     // the observable on the orbit: |z| is z_lim at every sample
     EXPECT_NEAR(row.observables[amplitude], z_lim(), 1e-8) << "xi " << xi;
+  }
+}
+
+TEST(OrbitStudies, OddBlockCycleFromItsHopfModeWithOneAndFourSegments) {
+  // seed: hopf. The motor law is linear up to saturation, so l1 = 0 (degenerate): the radius
+  // is where the mode's growth over a period changes sign (hopf_seed.hpp), then Newton. The
+  // config's jobs with the Hopf seed and 4 segments: the same cycle; below xi = 1 the mode
+  // decays at every amplitude, no seed, and why.
+  for (const double xi : {1.05, 1.5, 2.0}) {
+    const double kappa_a = xi * value_of("Gamma") * std::sqrt(value_of("kappa") / value_of("I"));
+    const OddBlock block(test_support::with_overrides(block_info(), {{"kappa_a", kappa_a}}));
+    std::string why;
+    const OrbitSeed seed = job_hopf_seed(block, FlowSettings{}, 0, why);
+    ASSERT_TRUE(why.empty()) << "xi " << xi << ": " << why;
+    OrbitSettings settings;
+    settings.tolerance = 1e-10;
+    for (const int m : {1, 4}) {
+      settings.segments = m;
+      const Orbit orbit = converge_orbit(block, seed, settings, {}, 1);
+      ASSERT_TRUE(orbit.converged()) << "xi " << xi << ", " << m << ": " << orbit.reason;
+      std::printf(
+          "odd block from the Hopf mode, xi %.2f, %d segments: radius error %.2e, period "
+          "error %.2e (seed radius %.4f)\n",
+          xi, m, std::hypot(orbit.state(0), orbit.state(1)) - z_lim(),
+          orbit.period - natural_period(), std::hypot(seed.state(0), seed.state(1)));
+      EXPECT_NEAR(std::hypot(orbit.state(0), orbit.state(1)), z_lim(), 1e-8) << xi << ", " << m;
+      EXPECT_NEAR(orbit.period, natural_period(), 1e-8) << xi << ", " << m;
+      EXPECT_LT(orbit.trivial_deviation, 1e-8) << xi << ", " << m;
+      EXPECT_EQ(orbit.stability, Stability::stable) << xi << ", " << m;
+    }
+  }
+  const ModelRegistry models = all_models();
+  Study study = parse_study(config_path("odd_block_orbit.yaml"), models);
+  study.orbit->hopf_seed = true;
+  study.orbit->segments = 4;
+  const ModelInfo& info = models.find(study.model);
+  const Plan plan(study, info);
+  const OrbitTable table = job_orbits(study, info, plan, 1);
+  for (const JobOrbit& row : table.jobs) {
+    const double xi = plan.axis_values(row.job)[0];
+    EXPECT_EQ(row.orbit.source, "hopf");
+    if (xi < 1) {
+      EXPECT_EQ(row.orbit.status, OrbitStatus::no_seed) << orbit_status_name(row.orbit.status);
+      EXPECT_NE(row.orbit.reason.find("decaying"), std::string::npos) << row.orbit.reason;
+      continue;
+    }
+    ASSERT_TRUE(row.orbit.converged()) << "xi " << xi << ": " << row.orbit.reason;
+    EXPECT_NEAR(row.orbit.period, natural_period(), 1e-8) << "xi " << xi;
   }
 }
 
