@@ -255,6 +255,8 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
   for (const std::string& s : table.symmetries) symmetries += (symmetries.empty() ? "" : ",") + s;
   attribute_text(h5, g, "symmetries", symmetries);
   attribute_number<std::int64_t>(h5, g, "rolls", spec.rolls);
+  attribute_number<std::int64_t>(h5, g, "segments", spec.segments);
+  attribute_text(h5, g, "seed", spec.hopf_seed ? "hopf" : "transient");
 
   if (table.spec.continuation) write_branches(table, g);
   if (!table.spec.jobs) return;

@@ -372,5 +372,28 @@ TEST(OrbitBlock, MistakesAreRefusedWithTheirPlace) {
   EXPECT_EQ(orbit_block_error("orbit:\n  transient: 1\n  max_period: 3\n"), "");
 }
 
+TEST(OrbitBlock, SegmentsAndSeedAreValidatedWithTheirPlace) {
+  const std::string base = "orbit:\n  transient: 1\n  max_period: 3\n";
+  EXPECT_EQ(orbit_block_error(base + "  segments: 8\n"), "");
+  EXPECT_EQ(orbit_block_error(base + "  segments: 0\n"),
+            "s.yaml:6:13: orbit.segments: must be from 1 to 1000 segments, got 0");
+  EXPECT_EQ(orbit_block_error(base + "  segments: 2.5\n"),
+            "s.yaml:6:13: orbit.segments: expected an integer, got 2.5");
+  EXPECT_EQ(orbit_block_error("orbit:\n  seed: hopf\n  segments: 4\n"), "");
+  // a Hopf seed integrates no transient and looks for no return
+  EXPECT_EQ(orbit_block_error("orbit:\n  seed: hopf\n  transient: 1\n"),
+            "s.yaml:5:3: orbit.transient: seed: hopf starts from the rest state's Hopf mode, not "
+            "a transient");
+  EXPECT_EQ(orbit_block_error("orbit:\n  seed: hopf\n  max_period: 1\n"),
+            "s.yaml:5:3: orbit.max_period: seed: hopf starts from the rest state's Hopf mode, not "
+            "a transient");
+  EXPECT_EQ(orbit_block_error("orbit:\n  seed: sideways\n"),
+            "s.yaml:4:9: orbit.seed: unknown value 'sideways' (allowed: transient, hopf)");
+  EXPECT_EQ(
+      orbit_block_error("orbit:\n  seed: transient\n"),
+      "s.yaml:4:3: orbit.transient: required key is missing (s from the model's initial state "
+      "to the seed of the orbit)");
+}
+
 }  // namespace
 }  // namespace oddsweep
