@@ -30,9 +30,10 @@
 // iterate (the segments' shots with sensitivities integrate one period, as one single shot
 // does) and solves it in least squares as single shooting does (complete orthogonal
 // decomposition: a conserved quantity makes the rows dependent); a step that does not reduce
-// max |r| is halved. The dense solve costs (m (n - q))^3, against the sensitivities'
-// (n - q)^2 per step of the period: small beside them for the m a strongly unstable orbit
-// needs (8 to 32) at the sizes of the studies' models.
+// max |r| is halved. The solve is dense, O((m (n - q))^3) per iteration, and so is the
+// eigenvalue problem of the cyclic matrix below: the block structure is not exploited (a
+// structured QR of the bidiagonal blocks would be O(m (n - q)^3)), which matters only when
+// m (n - q) reaches the hundreds.
 //
 // The segments start from the seed's curve, x_i = x(i T / m), where it has one and the
 // closing has no pull-back (a Hopf seed's ellipse); else from the flow: x_1 = P phi_{T/m}(x_0)

@@ -42,13 +42,18 @@
 // block), the linearised map of one period followed by the pull-back, whose powers are the
 // growth of a perturbation over periods. The time shift gives one multiplier 1 (eigenvector
 // f(x0)), each continuous symmetry and each conserved quantity one more (a translation that G
-// leaves alone, as the wheel's along its profile, has exactly 1): `trivial` of them, the
-// closest to the unit circle, are the trivial ones (on a relative periodic orbit they lie on
-// it but not all at 1: a translation turned by the orbit's rotation s has e^{+-i s}; a Jordan
-// block of a symmetry and its momentum splits by the square root of the integration's
-// error). The cycle is stable when every other one lies inside the unit circle by
-// `stability_margin`, unstable when one lies outside by as much, critical (at a bifurcation)
-// otherwise.
+// leaves alone, as the wheel's along its profile, has exactly 1): `trivial` of them are the
+// trivial ones, first the one nearest 1 (the time shift's, exactly 1 on every orbit), then
+// those closest to the unit circle (on a relative periodic orbit they lie on it but not all at
+// 1: a translation turned by the orbit's rotation s has e^{+-i s}; a Jordan block of a
+// symmetry and its momentum splits by the square root of the integration's error), a complex
+// one with its conjugate or not at all. (By the circle alone, a nontrivial multiplier on it, a
+// pair at a torus bifurcation or -1 at a period doubling, could take the time shift's place
+// wherever the integration puts it closer.) The cycle is stable when every other one lies
+// inside the unit circle by `stability_margin`, unstable when one lies outside by as much,
+// critical (at a bifurcation) otherwise. With `segments` > 1 the orbit is converged by
+// multiple shooting instead (multiple_shooting.hpp), its multipliers those of the product of
+// the segments' matrices.
 #pragma once
 
 #include "flow.hpp"

@@ -75,8 +75,10 @@ TEST(MultipleShooting, StronglyUnstableCycleThatOneShotCannotHold) {
   const PolarNormalForm model = inner.model();
   EXPECT_NEAR(inner.multiplier(), 3.1e13, 0.01e13);
   const Orbit single = converge_orbit(model, inner.seed(), OrbitSettings{}, {}, 1);
-  EXPECT_FALSE(single.converged() && std::abs(single.state.head(2).squaredNorm() - inner.r2) < 0.1)
-      << "single shooting held the unstable cycle";
+  ASSERT_TRUE(single.converged()) << single.reason;
+  EXPECT_NEAR(single.state.head(2).squaredNorm(), (1 + std::sqrt(1 + 4 * inner.mu)) / 2, 1e-8)
+      << "single shooting did not go to the outer cycle";
+  EXPECT_EQ(single.stability, Stability::stable);
   for (const int m : {16, 32}) {
     const Orbit orbit = converge_orbit(model, inner.seed(), with_segments(m), {}, 1);
     ASSERT_TRUE(orbit.converged()) << m << ": " << orbit.reason;
