@@ -35,6 +35,7 @@ def test_orbits_open_over_the_sweep_and_their_multipliers(results):
     assert ds.sizes["multiplier"] == 4  # the block's four unknowns
     np.testing.assert_array_equal(ds["xi"].values, [0.5, 1.05, 1.5, 2.0])
     assert ds.attrs["monodromy"] == "sensitivities"
+    assert ds.attrs["seed"] == "transient" and ds.attrs["segments"] == 1  # the defaults
     cycles = ds.sel(xi=[1.05, 1.5, 2.0])
     assert cycles["converged"].all()
     np.testing.assert_allclose(cycles["period"], PERIOD, rtol=0, atol=1e-8)
