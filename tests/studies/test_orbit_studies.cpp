@@ -6,7 +6,8 @@
 //     xi = 1 recorded as not converged with its reason; the same cycle from the Hopf mode
 //     (seed: hopf), with one shot or four segments;
 //   - the hexagon (configs/hexagon_cycle.yaml, Q = 2.6): the relative periodic orbit (closing
-//     up to the wheel's rotation) against the settled transient of the same job.
+//     up to the wheel's rotation) against the settled transient of the same job, and by four
+//     segments against one shot.
 #include "evaluate.hpp"
 #include "hexagon_wheel.hpp"
 #include "hopf_seed.hpp"
@@ -207,6 +208,41 @@ TEST(OrbitStudies, HexagonOrbitIsTheSettledTransientOfHexagonCycle) {
     EXPECT_LE(std::abs(on_orbit("amplitude") - settled), 2 * convergence + 1e-9);
     EXPECT_NEAR(on_orbit("period"), row.orbit.period, 1e-9);  // crossings one period apart
   }
+}
+
+TEST(OrbitStudies, HexagonOrbitByFourSegmentsIsTheSingleShotsOrbit) {
+  // The hexagon's relative periodic orbit (closing up to its rotation, its three momenta held)
+  // by multiple shooting: the same period, turn and amplitude as one shot, its trivial
+  // multipliers as near the circle (the Jordan blocks' split, sqrt(rtol 1e-9)).
+  const ModelRegistry models = all_models();
+  Study study = parse_study(config_path("hexagon_orbit.yaml"), models);
+  study.orbit->continuation.reset();
+  const ModelInfo& info = models.find(study.model);
+  const Plan plan(study, info);
+  Evaluator evaluator(study, info);
+  const std::unique_ptr<Model> model = evaluator.build(plan.axis_values(0));
+  const JobOrbit one = job_orbit(study, info, *model);
+  study.orbit->segments = 4;
+  const JobOrbit four = job_orbit(study, info, *model);
+  ASSERT_TRUE(one.orbit.converged()) << one.orbit.reason;
+  ASSERT_TRUE(four.orbit.converged()) << four.orbit.reason;
+  std::printf(
+      "hexagon, 4 segments against one shot: period %.2e, shift %.2e, amplitude %.2e; "
+      "trivial off circle %.2e (one shot %.2e), largest nontrivial %.6f (%.6f)\n",
+      four.orbit.period - one.orbit.period, four.orbit.shifts[0] - one.orbit.shifts[0],
+      four.observables[0] - one.observables[0], four.orbit.trivial_deviation,
+      one.orbit.trivial_deviation, four.orbit.largest_nontrivial, one.orbit.largest_nontrivial);
+  EXPECT_NEAR(four.orbit.period, one.orbit.period, 1e-8);
+  EXPECT_NEAR(four.orbit.shifts[0], one.orbit.shifts[0], 1e-8);
+  for (std::size_t k = 0; k < one.observables.size(); ++k) {
+    // (a transient's fitted growth rate and frequency are NaN on an orbit, either way)
+    if (std::isnan(one.observables[k]) && std::isnan(four.observables[k])) continue;
+    EXPECT_NEAR(four.observables[k], one.observables[k], 1e-7 * std::max(1.0, one.observables[k]))
+        << study.observables[k];
+  }
+  EXPECT_LT(four.orbit.trivial_deviation, 1e-4);
+  EXPECT_NEAR(four.orbit.largest_nontrivial, one.orbit.largest_nontrivial, 1e-6);
+  EXPECT_EQ(four.orbit.stability, Stability::stable);
 }
 
 TEST(OrbitStudies, HexagonBranchNearThresholdGrowsAtTheL1Slope) {
