@@ -308,8 +308,9 @@ void classify(Orbit& orbit, const Eigen::VectorXcd& eigenvalues, int trivial, do
   }
   orbit.largest_nontrivial = 0;
   for (std::size_t i = 0; i < order.size(); ++i) {
-    if (orbit.trivial[i] == 0)
+    if (orbit.trivial[i] == 0) {
       orbit.largest_nontrivial = std::max(orbit.largest_nontrivial, std::abs(mu(i)));
+    }
   }
   orbit.stability = orbit.largest_nontrivial < 1 - margin   ? Stability::stable
                     : orbit.largest_nontrivial > 1 + margin ? Stability::unstable

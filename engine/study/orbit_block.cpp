@@ -1,5 +1,6 @@
 // The `orbit:` block (configs/README.md, "orbit"): the schema of what engine/orbit computes at
-// every job (a periodic or relative periodic orbit from a transient's seed) and, with
+// every job (a periodic or relative periodic orbit from a transient's seed or the rest state's
+// Hopf mode, by one shot or `segments` of a period) and, with
 // `continuation`, along a branch from the threshold's Hopf point, or (`start_step`) from each
 // job's orbit. Read with the rest of the
 // study, so that a mistake in it is refused with its file:line:col before any job runs.
