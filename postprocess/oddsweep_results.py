@@ -185,7 +185,8 @@ def read_orbits(path: str | os.PathLike) -> xr.Dataset:
     multiplier_imag`` is added as a complex variable. ``converged`` and ``multiplier_trivial``
     come back as booleans. ``status`` and ``reason`` say why an orbit did not converge; there
     ``period``, the multipliers and every ``observable_<name>`` (the model's observables on the
-    orbit) are NaN. Attributes: the block's settings (transient, max_period, tolerance, ...).
+    orbit) are NaN. Attributes: the block's settings (transient, max_period, tolerance, ...,
+    segments, seed).
     """
     path = _check_results_file(path)
     with h5py.File(path, "r") as f:

@@ -182,11 +182,12 @@ class ResultWriter {
   /// crossing_speed NaN for the observable criterion. Throws StoreError when written twice.
   void write_threshold(const ThresholdResult& threshold);
   /// The /orbit group (orbit_group.cpp): attrs transient, max_period, tolerance,
-  /// max_iterations, rtol, atol, monodromy, stability_margin, trivial, symmetries; over the
-  /// sweep's dimensions (the axes of a product sweep, else `job`): status, converged (int8),
-  /// reason, source, iterations, residual, solver_steps, period, frequency, stability,
-  /// largest_nontrivial, trivial_deviation, shift_<symmetry> and drift_<symmetry> per
-  /// symmetry, observable_<name> per stored observable (on the orbit); over those and
+  /// max_iterations, rtol, atol, monodromy, stability_margin, trivial, symmetries, rolls,
+  /// segments, seed; over the sweep's dimensions (the axes of a product sweep, else `job`):
+  /// status, converged (int8), reason, source, iterations, residual, solver_steps, period,
+  /// frequency, stability, largest_nontrivial, trivial_deviation, shift_<symmetry> and
+  /// drift_<symmetry> per symmetry, observable_<name> per stored observable (on the orbit);
+  /// over those and
   /// `multiplier`: multiplier_real, multiplier_imag, multiplier_trivial (int8). NaN where the
   /// job's orbit did not converge (none of these with `jobs: false`). With `continuation`,
   /// the subgroup /orbit/branch: attrs parameter, bounds, step, start_amplitude, max_points;
