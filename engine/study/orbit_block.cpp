@@ -10,12 +10,12 @@ namespace oddsweep::study_reading {
 
 namespace {
 
+const std::vector<std::string> kSeedNames = {"transient", "hopf"};
 const std::vector<std::string> kOrbitKeys = {
     "transient",      "max_period",   "symmetries", "trivial",   "tolerance",
     "max_iterations", "rtol",         "atol",       "monodromy", "stability_margin",
     "jobs",           "continuation", "rolls",      "segments",  "seed"};
 const std::vector<std::string> kMonodromyNames = {"sensitivities", "differences"};
-const std::vector<std::string> kSeedNames = {"transient", "hopf"};
 const std::vector<std::string> kContinuationKeys = {"bounds",     "step",      "start_amplitude",
                                                     "max_points", "parameter", "start_step"};
 
