@@ -4,18 +4,26 @@ script (issue 23, section 5: the continuation in at most a tenth of the transien
     transients    configs/hexagon_cycle.yaml at Q = 2.6 on its grid inside the branch's bounds
                   (kappa_a = 20e-3 .. 40e-3, step 1e-3: 21 jobs of 15 s each), the amplitude
                   read after the transient settles; no threshold, no records
-    continuation  configs/hexagon_orbit.yaml's branch alone (orbit.jobs false, no records): the
-                  threshold search, the branch from its Hopf point to kappa_a = 40e-3 with
-                  Floquet multipliers at every point, and the observables on every cycle; the
-                  study's sweep is one job (kappa_a = 30e-3), counted in its CPU
+    continuation  configs/hexagon_orbit.yaml's branch alone (orbit.jobs false, no records) with
+                  `multipliers: none`: the threshold search, the branch from its Hopf point to
+                  kappa_a = 40e-3 with a point landed on every grid value (its `grid: 1.0e-3`),
+                  and the study's observables on every cycle (amplitude, motor work, regime, ...:
+                  what hexagon_cycle's figure shows; its Floquet multipliers are not part of
+                  that figure and are not formed); the study's sweep is one job
+                  (kappa_a = 30e-3), counted in its CPU
+    with multipliers  the same with the config's own `multipliers: every` (stability at every
+                  point), for reference
+    fixed part    the continuation's study without its orbit block: start-up, the threshold
+                  search and the one grid job, the share of the continuation's CPU that is
+                  not the branch's
 
-Both are whole `oddsweep run` commands on one thread (CPU = user + system of the child). The
+All are whole `oddsweep run` commands on one thread (CPU = user + system of the child). The
 accuracy of both is taken against a reference run (not timed): the orbit converged by shooting
 at each grid value (hexagon_orbit's orbit stage at every job), whose amplitude is exact to its
-shooting tolerance. The transients' error is their settled amplitude against it; the
-branch's is its amplitude interpolated to the grid value (cubic through the four nearest branch
-points in kappa_a; the branch has no fold here) against it. Grid values below the Hopf point
-(no cycle) are left out of both.
+shooting tolerance. The transients' error is their settled amplitude against it; the branch's
+is its amplitude at the branch point landed on the grid value (a cubic through the four
+nearest points, flagged, where none landed) against it. Grid values below the Hopf point (no
+cycle) are left out of both.
 
     /usr/bin/python3 bench/orbit_cost.py [--build-dir build] [--json]
 """
@@ -51,21 +59,25 @@ def run(binary: Path, study: dict, folder: Path, name: str) -> tuple[float, floa
     return cpu, wall, out
 
 
-def studies() -> tuple[dict, dict, dict]:
+def studies() -> tuple[dict, dict, dict, dict, dict]:
     cycle = yaml.safe_load((ROOT / "configs/hexagon_cycle.yaml").read_text())
     cycle["sweep"] = {"Q": [2.6], "kappa_a": GRID}
     for key in ("record", "threshold"):
         cycle.pop(key, None)
     orbit = yaml.safe_load((ROOT / "configs/hexagon_orbit.yaml").read_text())
     orbit.pop("record", None)
-    branch = json.loads(json.dumps(orbit))
-    branch["sweep"] = {"kappa_a": [0.030]}
-    branch["orbit"]["jobs"] = False
+    every = json.loads(json.dumps(orbit))
+    every["sweep"] = {"kappa_a": [0.030]}
+    every["orbit"]["jobs"] = False
+    branch = json.loads(json.dumps(every))
+    branch["orbit"]["continuation"]["multipliers"] = "none"
+    fixed = json.loads(json.dumps(every))
+    del fixed["orbit"]
     reference = json.loads(json.dumps(orbit))
     reference["sweep"] = {"kappa_a": GRID}
     del reference["orbit"]["continuation"]
     del reference["threshold"]
-    return cycle, branch, reference
+    return cycle, branch, every, fixed, reference
 
 
 def cubic(x: np.ndarray, y: np.ndarray, at: float) -> float:
@@ -79,17 +91,40 @@ def cubic(x: np.ndarray, y: np.ndarray, at: float) -> float:
     return float(total)
 
 
+def read_branch(path: Path) -> tuple[np.ndarray, np.ndarray, float]:
+    """The branch's kappa_a and amplitude at its points, and its Hopf point."""
+    with h5py.File(path) as f:
+        p = np.asarray(f["orbit/branch/kappa_a"][0])
+        amplitude = np.asarray(f["orbit/branch/observable_amplitude"][0])
+        hopf = float(f["orbit/branch/hopf_kappa_a"][0])
+    points = int(np.isfinite(p).sum())
+    p, amplitude = p[:points], amplitude[:points]
+    if np.any(np.diff(p) <= 0):
+        sys.exit("the branch turns back in kappa_a: the grid values are not single-valued")
+    return p, amplitude, hopf
+
+
+def at_grid_value(p: np.ndarray, amplitude: np.ndarray, kappa_a: float) -> tuple[float, bool]:
+    """The amplitude at the point landed on kappa_a (to rounding), else the cubic (False)."""
+    landed = np.flatnonzero(np.abs(p - kappa_a) <= 1e-12 * max(abs(kappa_a), 1e-300))
+    if landed.size:
+        return float(amplitude[landed[0]]), True
+    return cubic(p, amplitude, kappa_a), False
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--build-dir", default="build")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args()
     binary = ROOT / args.build_dir / "oddsweep"
-    cycle, branch, reference = studies()
+    cycle, branch, every, fixed, reference = studies()
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         t_cpu, t_wall, t_out = run(binary, cycle, folder, "transients")
         c_cpu, c_wall, c_out = run(binary, branch, folder, "continuation")
+        f_cpu, _, _ = run(binary, fixed, folder, "fixed")
+        e_cpu, _, e_out = run(binary, every, folder, "every")
         if not args.json:
             print(f"CPU: transients {t_cpu:.2f} s, continuation {c_cpu:.2f} s "
                   f"(ratio {c_cpu / t_cpu:.2f}); now the reference orbits", flush=True)
@@ -99,45 +134,51 @@ def main() -> None:
         with h5py.File(r_out) as f:
             converged = np.asarray(f["orbit/converged"][...]).reshape(-1).astype(bool)
             exact = np.asarray(f["orbit/observable_amplitude"][...]).reshape(-1)
-        with h5py.File(c_out) as f:
-            p = np.asarray(f["orbit/branch/kappa_a"][0])
-            amplitude = np.asarray(f["orbit/branch/observable_amplitude"][0])
-            hopf = float(f["orbit/branch/hopf_kappa_a"][0])
-            points = int(np.isfinite(p).sum())
-    p, amplitude = p[:points], amplitude[:points]
-    if np.any(np.diff(p) <= 0):
-        sys.exit("the branch turns back in kappa_a: the interpolation in kappa_a does not apply")
+        p, amplitude, hopf = read_branch(c_out)
+        p_every, amplitude_every, _ = read_branch(e_out)
     rows = []
     for k, kappa_a in enumerate(GRID):
-        if kappa_a <= hopf or not converged[k] or kappa_a > p[-1]:
+        if kappa_a <= hopf or not converged[k] or kappa_a > p[-1] + 1e-12:
             continue
-        interpolated = cubic(p, amplitude, kappa_a)
+        value, landed = at_grid_value(p, amplitude, kappa_a)
+        value_every, _ = at_grid_value(p_every, amplitude_every, kappa_a)
         rows.append({"kappa_a": kappa_a, "orbit": float(exact[k]),
                      "transient_error": float(transient[k] - exact[k]),
-                     "branch_error": float(interpolated - exact[k])})
+                     "branch_error": float(value - exact[k]), "landed": landed,
+                     "every_error": float(value_every - exact[k])})
     report = {
         "transients": {"jobs": len(GRID), "cpu_s": t_cpu, "wall_s": t_wall},
-        "continuation": {"branch_points": points, "cpu_s": c_cpu, "wall_s": c_wall},
-        "cpu_ratio": c_cpu / t_cpu, "target_ratio": 0.1,
+        "continuation": {"branch_points": len(p), "cpu_s": c_cpu, "wall_s": c_wall},
+        "with_multipliers": {"branch_points": len(p_every), "cpu_s": e_cpu},
+        "fixed_part_cpu_s": f_cpu,
+        "cpu_ratio": c_cpu / t_cpu, "cpu_ratio_with_multipliers": e_cpu / t_cpu,
+        "fixed_part_ratio": f_cpu / t_cpu, "target_ratio": 0.1,
         "max_abs_transient_error": max(abs(r["transient_error"]) for r in rows),
         "max_abs_branch_error": max(abs(r["branch_error"]) for r in rows),
+        "max_abs_branch_error_with_multipliers": max(abs(r["every_error"]) for r in rows),
+        "grid_values_landed": sum(r["landed"] for r in rows), "grid_values": len(rows),
         "grid": rows,
     }
     if args.json:
         print(json.dumps(report, indent=1))
         return
     print(f"transients:   {len(GRID)} jobs, CPU {t_cpu:.2f} s (wall {t_wall:.2f} s)")
-    print(f"continuation: {points} branch points, CPU {c_cpu:.2f} s (wall {c_wall:.2f} s)")
+    print(f"continuation: {len(p)} branch points, CPU {c_cpu:.2f} s (wall {c_wall:.2f} s), of "
+          f"which start-up, threshold and the grid job {f_cpu:.2f} s")
+    print(f"with multipliers: {len(p_every)} branch points, CPU {e_cpu:.2f} s")
     verdict = "met" if report["cpu_ratio"] <= 0.1 else "missed"
-    print(f"CPU ratio continuation / transients: {report['cpu_ratio']:.2f} (target <= 0.1: "
-          f"{verdict})")
-    print("amplitude (rad) against the orbit converged at each grid value:")
+    print(f"CPU ratio continuation / transients: {report['cpu_ratio']:.3f} (target <= 0.1: "
+          f"{verdict}); with multipliers {report['cpu_ratio_with_multipliers']:.3f}; the fixed "
+          f"part alone {report['fixed_part_ratio']:.3f}")
+    print("amplitude (rad) against the orbit converged at each grid value (* interpolated):")
     print(f"{'kappa_a':>8} {'orbit':>12} {'transient - orbit':>18} {'branch - orbit':>15}")
     for r in rows:
         print(f"{r['kappa_a']:8.3f} {r['orbit']:12.8f} {r['transient_error']:18.2e} "
-              f"{r['branch_error']:15.2e}")
+              f"{r['branch_error']:15.2e}{'' if r['landed'] else ' *'}")
     print(f"max |error|: transients {report['max_abs_transient_error']:.2e}, branch "
-          f"(interpolated) {report['max_abs_branch_error']:.2e}")
+          f"{report['max_abs_branch_error']:.2e} (with multipliers "
+          f"{report['max_abs_branch_error_with_multipliers']:.2e}); "
+          f"{report['grid_values_landed']} of {report['grid_values']} grid values landed")
 
 
 if __name__ == "__main__":

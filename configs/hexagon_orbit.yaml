@@ -52,6 +52,7 @@ orbit:
   continuation:
     bounds: [0.02, 0.04]
     step: 1.0e-3
+    grid: 1.0e-3          # a point at every 1e-3 from 0.02 on: hexagon_cycle's grid values
     start_amplitude: 0.01
     max_points: 60
 output: results/hexagon_orbit.h5

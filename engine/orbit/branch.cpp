@@ -35,6 +35,7 @@ struct State {
   double p = kNaN;
   Eigen::VectorXd full;      ///< x0 with its quadratures (the next point's phase reference)
   Eigen::MatrixXd jacobian;  ///< [dF/dz dF/dp] here (empty: not formed), the next corrector's
+  Eigen::VectorXd residual;  ///< F here (empty: not known), the predictor's secant from here
   Orbit orbit;
 };
 
@@ -74,15 +75,58 @@ class Continuation {
     return s;
   }
 
+  /// The cycle at p from a seed of the Hopf point's amplitude law by the corrector with p
+  /// held (branch.hpp): Broyden from the matrix formed at the seed, or from that of the start
+  /// cycle before it (`previous`, also its phase reference). Fails on the rest state.
+  std::optional<State> from_hopf(const OrbitSeed& seed, double p, const State* previous,
+                                 std::string& why) {
+    const Eigen::Index m = motion_;
+    State guess, row;
+    guess.p = p;
+    guess.full = seed.state;
+    guess.z.resize(m + 1 + static_cast<Eigen::Index>(seed.shifts.size()));
+    guess.z.head(m) = seed.state.head(m);
+    guess.z(m) = seed.period;
+    for (std::size_t j = 0; j < seed.shifts.size(); ++j)
+      guess.z(m + 1 + static_cast<Eigen::Index>(j)) = seed.shifts[j];
+    row.z = Eigen::VectorXd::Zero(guess.z.size());
+    row.p = 1;
+    const State& anchor = previous != nullptr ? *previous : guess;
+    std::optional<State> s = correct(guess, row, anchor, p - anchor.p, why, true);
+    if (!s) return s;
+    s->orbit.source = seed.source;
+    // converge_orbit's test (orbit.hpp): |f(x0)| T vanishing is the rest state, no cycle
+    const BranchModel bm = model_at_(p);
+    Eigen::VectorXd f(s->full.size());
+    bm.model->rhs(0.0, {s->full.data(), static_cast<std::size_t>(f.size())},
+                  {f.data(), static_cast<std::size_t>(f.size())});
+    const double scale = 1 + s->full.head(m).lpNorm<Eigen::Infinity>();
+    if (f.head(m).lpNorm<Eigen::Infinity>() * s->z(m) <= std::sqrt(settings_.tolerance) * scale) {
+      why = "the corrector converged on the rest state";
+      return std::nullopt;
+    }
+    return s;
+  }
+
   /// Newton on F(Z) = 0 and <tau, Z - anchor>_w = sigma from `guess` by Broyden's method from
-  /// the anchor's matrix (formed at `guess` when it has none; branch.hpp). Polls the stop.
+  /// the anchor's matrix (formed at `guess` when it has none; branch.hpp), its first update
+  /// along the predictor's step from the anchor. `fixed_parameter`: tau is (0, 1), p stays at
+  /// guess.p (a landing). Polls the stop.
   std::optional<State> correct(State guess, const State& tau, const State& anchor, double sigma,
-                               std::string& why) {
+                               std::string& why, bool fixed_parameter = false) {
     const Eigen::Index n = guess.z.size();
     const Eigen::Index m = motion_;
     double last = kInfinity, previous_norm = kInfinity;
     Eigen::MatrixXd jacobian = anchor.jacobian;  // e x (n + 1); empty: formed at the guess
     Eigen::VectorXd previous_residual, previous_step;
+    double base_norm = kInfinity;  // max |r| where previous_step starts
+    if (jacobian.size() > 0 && anchor.residual.size() > 0) {
+      previous_residual = anchor.residual;
+      previous_step.resize(n + 1);
+      previous_step.head(n) = guess.z - anchor.z;
+      previous_step(n) = guess.p - anchor.p;
+      base_norm = anchor.residual.head(m).lpNorm<Eigen::Infinity>();
+    }
     bool stalled = false;
     for (int iteration = 0; iteration <= settings_.max_iterations; ++iteration) {
       if (stop_requested()) throw Interrupted("stopped during a branch of cycles");
@@ -102,11 +146,24 @@ class Continuation {
         const bool fresh = jacobian.size() == 0 || stalled;
         shot = shooting.evaluate(guess.z, false);
         const double scale = 1 + guess.z.head(m).lpNorm<Eigen::Infinity>();
+        if (!fresh && previous_step.squaredNorm() > 0 &&
+            std::max(base_norm, shot.norm) > settings_.tolerance * scale) {
+          // Broyden's update of the closing rows along the last step (below the tolerance at
+          // both ends the differences are the integration's noise).
+          const Eigen::VectorXd change = (shot.residual - previous_residual).head(m);
+          jacobian.topRows(m) += (change - jacobian.topRows(m) * previous_step) *
+                                 previous_step.transpose() / previous_step.squaredNorm();
+        }
         if (shot.norm <= settings_.tolerance * scale &&
             last <= std::sqrt(settings_.tolerance) * scale &&
             std::abs(arc) <= std::sqrt(settings_.tolerance) * branch_.step) {
-          shot = shooting.evaluate(guess.z, true);  // the monodromy of this point
-          guess.jacobian = full_jacobian(shot, guess, anchor.full);
+          if (branch_.multipliers) {
+            shot = shooting.evaluate(guess.z, true);  // the monodromy of this point
+            guess.jacobian = full_jacobian(shot, guess, anchor.full);
+          } else {
+            guess.jacobian = std::move(jacobian);  // the secant matrix goes on to the next
+          }
+          guess.residual = shot.residual;
           guess.full = shooting.start(guess.z);
           guess.orbit = Orbit{};
           guess.orbit.status = OrbitStatus::converged;
@@ -117,9 +174,11 @@ class Continuation {
           guess.orbit.period = guess.z(m);
           guess.orbit.shifts.assign(guess.z.data() + m + 1, guess.z.data() + n);
           guess.orbit.rolls = bm.discrete.power;
-          guess.orbit.monodromy = shot.monodromy.leftCols(m);
           guess.orbit.steps = shooting.steps();
-          classify(guess.orbit, branch_.trivial, settings_.stability_margin);
+          if (branch_.multipliers) {
+            guess.orbit.monodromy = shot.monodromy.leftCols(m);
+            classify(guess.orbit, branch_.trivial, settings_.stability_margin);
+          }
           return guess;
         }
         const Eigen::Index e = shot.residual.size();
@@ -127,12 +186,6 @@ class Continuation {
           jacobian = full_jacobian(shooting.evaluate(guess.z, true), guess, anchor.full);
         } else {
           jacobian.bottomRows(e - m).leftCols(n) = shooting.conditions(guess.z);
-          if (previous_step.size() > 0 && previous_norm > settings_.tolerance * scale) {
-            // Broyden's update of the closing rows along the last step.
-            const Eigen::VectorXd change = (shot.residual - previous_residual).head(m);
-            jacobian.topRows(m) += (change - jacobian.topRows(m) * previous_step) *
-                                   previous_step.transpose() / previous_step.squaredNorm();
-          }
         }
       } catch (const Interrupted&) {
         throw;  // a stop request met while the model was built for dF/dp
@@ -149,10 +202,12 @@ class Continuation {
       Eigen::VectorXd residual(e + 1);
       residual.head(e) = shot.residual;
       residual(e) = arc;
-      const Eigen::VectorXd step = least_squares(matrix).solve(-residual);
+      Eigen::VectorXd step = least_squares(matrix).solve(-residual);
+      if (fixed_parameter) step(n) = 0;  // its row says so up to rounding
       const double scale = 1 + guess.z.head(m).lpNorm<Eigen::Infinity>();
       stalled = shot.norm > kStalled * previous_norm && shot.norm > settings_.tolerance * scale;
       previous_norm = shot.norm;
+      base_norm = shot.norm;
       previous_residual = shot.residual;
       previous_step = step;
       guess.z += step.head(n);
@@ -253,6 +308,14 @@ std::vector<std::complex<double>> trivial_multipliers(const Orbit& orbit) {
   return out;
 }
 
+/// The value lower + k grid nearest beyond p (above it when `up`), at least grid/1e9 away: a
+/// point landed on one moves on to the next.
+double next_grid_value(double p, bool up, const BranchSettings& b) {
+  const double margin = 1e-9 * b.grid, at = (p - b.lower) / b.grid;
+  const double k = up ? std::floor(at + margin / b.grid) + 1 : std::ceil(at - margin / b.grid) - 1;
+  return b.lower + k * b.grid;
+}
+
 /// The secant steps from the two start points `states`, then the bifurcations between the
 /// points, into `branch`.
 void follow(Continuation& c, std::vector<State> states, const BranchSettings& settings_branch,
@@ -290,7 +353,11 @@ Branch continue_branch(const BranchModelAt& model_at, const HopfStart& hopf, dou
     seed.period = period;
     seed.shifts.assign(model_at(p).symmetries.size(), 0.0);
     seed.source = "hopf";
-    std::optional<State> s = c.at_fixed(seed, p, why);
+    // with multipliers, converge_orbit's last Newton step (quadratic) for theirs (branch.hpp)
+    std::optional<State> s =
+        settings_branch.multipliers
+            ? c.at_fixed(seed, p, why)
+            : c.from_hopf(seed, p, states.empty() ? nullptr : &states.back(), why);
     if (!s) {
       branch.end =
           "the Hopf point's cycle at r = " + std::to_string(r) + " did not converge: " + why;
@@ -347,6 +414,14 @@ void follow(Continuation& c, std::vector<State> states, const BranchSettings& se
                    std::to_string(settings_branch.upper) + "]";
       break;
     }
+    const double margin = 1e-9 * settings_branch.grid;  // next_grid_value's
+    if (settings_branch.grid > 0 && states.size() > 2 &&
+        (std::abs(last.p - settings_branch.lower) <= margin ||
+         std::abs(last.p - settings_branch.upper) <= margin)) {
+      branch.end = "landed on a bound of [" + std::to_string(settings_branch.lower) + ", " +
+                   std::to_string(settings_branch.upper) + "]";
+      break;
+    }
     if (static_cast<int>(states.size()) >= settings_branch.max_points) {
       branch.end = "max_points reached";
       break;
@@ -354,6 +429,20 @@ void follow(Continuation& c, std::vector<State> states, const BranchSettings& se
     const State tau = c.secant(states[states.size() - 2], last);
     std::optional<State> next;
     std::string why;
+    if (settings_branch.grid > 0 && tau.p != 0) {
+      // A landing on the grid value next along tau where it is at most two steps away
+      // (branch.hpp), p held there.
+      const double target = next_grid_value(last.p, tau.p > 0, settings_branch);
+      const double to = (target - last.p) / tau.p;
+      if (to <= 2 * h) {
+        State guess = last, row;
+        guess.z += to * tau.z;
+        guess.p = target;
+        row.z = Eigen::VectorXd::Zero(tau.z.size());
+        row.p = 1;
+        next = c.correct(guess, row, last, target - last.p, why, true);
+      }
+    }
     for (int halving = 0; halving <= kMaxStepHalvings && !next; ++halving) {
       State guess = last;
       guess.z += h * tau.z;

@@ -16,8 +16,9 @@
 // state, in the error test: for the hexagon (24 of them) about 50 times a plain shot's CPU
 // (bench/orbit_cost.py). So the corrector is Broyden's method on the matrix
 // [dF/dz dF/dp] of the previous point: its closing rows (Dg Phi - I, ...) start from that
-// point's, each plain shot updates them along its step (rank one, while the residual is above
-// the tolerance: below it the differences are the integration's noise), and the condition
+// point's, each plain shot updates them along its step, the first along the predictor's step
+// from that point (rank one, while the residual at either end is above the tolerance: below
+// it the differences are the integration's noise), and the condition
 // rows (phase, invariants) are formed exactly at each iterate. Only a step that leaves more
 // than 0.9 of the residual forms the matrix again at the iterate. The converged point then
 // gets one shot with the monodromy (its Floquet multipliers, and the next corrector's matrix)
@@ -28,13 +29,31 @@
 // between the two start cycles; a corrector that converges within 6 iterations doubles the
 // next step, up to `step`; one that fails halves it (6 times at most, then the branch ends).
 //
+// Landing on a grid (`grid` > 0, as AUTO-07p's user-defined points): where the next value
+// p_g = lower + k grid along the secant is at most two steps h away (the step the control
+// doubles to after a quick corrector), the step goes to it and the corrector holds p = p_g
+// (the arclength row replaced by dp = 0), so that the branch has a point at every grid value
+// it passes and its values there need no interpolation; a point landed on a bound ends the
+// branch. Where that corrector fails (at a fold dF/dz is singular) the arclength step is taken
+// instead.
+//
+// Multipliers at none (`multipliers` false): no shot with the monodromy at converged points.
+// Broyden's matrix goes on from point to point (formed again only where a step stalls), the
+// multipliers stay empty (stored NaN), the stability not computed, and neither period
+// doubling nor torus is looked for; folds still are (p turning back needs no multipliers).
+// For a branch whose content is its observables (an amplitude curve) this leaves the plain
+// shots alone: on the hexagon one with the monodromy costs about 30 plain ones.
+//
 // Start: from a converged orbit at p0 (continue_branch_from), then the one at p0 + dp from
 // it; or at the Hopf point p* with critical eigenvalue i omega and eigenvector q (|q| = 1),
 // the first Lyapunov coefficient's amplitude law r^2 = radius_squared_slope (p - p*) gives
 // the first two cycles x = x* + 2 r Re(q), T = 2 pi / omega at r = start_amplitude and 2 r,
-// each converged at its fixed p, before the secant steps. Every cycle of the branch keeps the
-// rest state's level of each conserved quantity (BranchModel::invariants), as a cycle born at
-// the Hopf point does (a seed x* + 2 r Re(q) may carry some: the wheel would spin).
+// each converged at its fixed p (converge_orbit, whose last Newton step with the matrix gives
+// the start's multipliers to 1e-8; with `multipliers` false by the corrector with p held, the
+// matrix formed once, at the first seed, the second from the first's by Broyden's updates and
+// referred to it, a start on the rest state failing), before the secant steps. Every cycle of the
+// branch keeps the rest state's level of each conserved quantity (BranchModel::invariants), as a
+// cycle born at the Hopf point does (a seed x* + 2 r Re(q) may carry some: the wheel would spin).
 //
 // Bifurcations along the branch, between consecutive points, by the sign changes of test
 // functions of the nontrivial multipliers:
@@ -68,6 +87,10 @@ struct BranchSettings {
   int max_points = 200;
   double fold_tolerance = 1e-9;  ///< of a fold's, period doubling's or torus' p, units of p
   int trivial = 1;               ///< trivial multipliers per cycle
+  /// > 0: a point at every p = lower + k grid the branch passes (the header's landing)
+  double grid = 0;
+  /// false: no monodromy at the branch points (the header's "Multipliers at none")
+  bool multipliers = true;
 };
 
 /// The model at a value of the parameter, and its symmetries (acting through that instance).

@@ -155,6 +155,8 @@ BranchSettings branch_settings(const OrbitSpec& orbit, const Model& at_start) {
   b.upper = spec.upper;
   b.step = spec.step;
   b.max_points = spec.max_points;
+  b.grid = spec.grid;
+  b.multipliers = spec.multipliers;
   b.trivial = trivial_multipliers(orbit, at_start);
   return b;
 }

@@ -576,8 +576,10 @@ std::vector<double> orbit_observables(const Model& model, const ModelInfo& info,
   std::iota(by_phase.begin(), by_phase.end(), std::size_t{0});
   std::stable_sort(by_phase.begin(), by_phase.end(),
                    [&](std::size_t a, std::size_t b) { return phases[a] < phases[b]; });
-  std::vector<double> sorted(times.size());
+  // the phases in order, then the period itself: its state gives the quadratures' increase
+  std::vector<double> sorted(times.size() + 1);
   for (std::size_t i = 0; i < by_phase.size(); ++i) sorted[i] = phases[by_phase[i]];
+  sorted.back() = period;
   std::vector<Eigen::VectorXd> states(times.size());
   struct Event {
     std::size_t which;
@@ -589,13 +591,10 @@ std::vector<double> orbit_observables(const Model& model, const ModelInfo& info,
   for (const EventSpec& e : info.events) directions.push_back(e.direction);
   Flow flow(model, settings, 0);
   Eigen::VectorXd end;
-  flow.shoot({orbit.state.data(), n}, period, end, nullptr);
-  const Eigen::VectorXd increase = end.tail(static_cast<Eigen::Index>(n - m)) -
-                                   orbit.state.tail(static_cast<Eigen::Index>(n - m));
   flow.sample(
       {orbit.state.data(), n}, period, sorted, directions,
       [&](std::size_t i, double, std::span<const double> y) {
-        states[by_phase[i]] =
+        (i < by_phase.size() ? states[by_phase[i]] : end) =
             Eigen::Map<const Eigen::VectorXd>(y.data(), static_cast<Eigen::Index>(n));
       },
       [&](std::size_t which, double t, std::span<const double> y) {
@@ -605,6 +604,8 @@ std::vector<double> orbit_observables(const Model& model, const ModelInfo& info,
                Eigen::Map<const Eigen::VectorXd>(y.data(), static_cast<Eigen::Index>(n))});
         }
       });
+  const Eigen::VectorXd increase = end.tail(static_cast<Eigen::Index>(n - m)) -
+                                   orbit.state.tail(static_cast<Eigen::Index>(n - m));
   // The state of the c-th period at phase x: g(c s) G^(c k) x, quadratures plus c times their
   // increase.
   auto continued = [&](const Eigen::VectorXd& x, long c) {

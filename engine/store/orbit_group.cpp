@@ -62,6 +62,8 @@ void ResultWriter::Impl::write_branches(const OrbitTable& table, hid_t orbit) {
   attribute_number(h5, g, "step", spec.step);
   attribute_number(h5, g, "start_amplitude", spec.start_amplitude);
   attribute_number<std::int64_t>(h5, g, "max_points", spec.max_points);
+  attribute_number(h5, g, "grid", spec.grid);
+  attribute_text(h5, g, "multipliers", spec.multipliers ? "every" : "none");
   const std::string parameter_unit = symbol_description(descriptions, spec.parameter).units;
 
   const hsize_t branches = table.branches.size();

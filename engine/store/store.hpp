@@ -189,14 +189,15 @@ class ResultWriter {
   /// symmetry, observable_<name> per stored observable (on the orbit); over those and
   /// `multiplier`: multiplier_real, multiplier_imag, multiplier_trivial (int8). NaN where the
   /// job's orbit did not converge (none of these with `jobs: false`). With `continuation`,
-  /// the subgroup /orbit/branch: attrs parameter, bounds, step, start_amplitude, max_points;
-  /// over `branch` (one per threshold curve point): the curve's axes, hopf_<parameter>, end
-  /// (why it ends), points; over (branch, branch_point): <parameter>, period, stability,
-  /// largest_nontrivial, trivial_deviation, shift_<symmetry>, observable_<name>; over
-  /// (branch, branch_point, multiplier): multiplier_real, multiplier_imag,
-  /// multiplier_trivial; over `bifurcation`: bifurcation_branch, bifurcation_kind (fold,
-  /// period_doubling, torus), bifurcation_<parameter>, bifurcation_period,
-  /// bifurcation_located, bifurcation_after. Throws StoreError when written twice.
+  /// the subgroup /orbit/branch: attrs parameter, bounds, step, start_amplitude, max_points,
+  /// grid, multipliers (every, none: then the multipliers NaN and stability ""); over `branch` (one
+  /// per threshold curve point): the curve's axes, hopf_<parameter>, end (why it ends), points;
+  /// over (branch, branch_point): <parameter>, period, stability, largest_nontrivial,
+  /// trivial_deviation, shift_<symmetry>, observable_<name>; over (branch, branch_point,
+  /// multiplier): multiplier_real, multiplier_imag, multiplier_trivial; over `bifurcation`:
+  /// bifurcation_branch, bifurcation_kind (fold, period_doubling, torus), bifurcation_<parameter>,
+  /// bifurcation_period, bifurcation_located, bifurcation_after. Throws StoreError when written
+  /// twice.
   void write_orbits(const OrbitTable& table);
   /// The /calibration group. attrs algorithm, loss (least_squares or absolute), loss_at_fit,
   /// evaluations, nlopt_result, converged, bound_active, roundoff_limited, applied (int8: the

@@ -14,8 +14,10 @@ const std::vector<std::string> kOrbitKeys = {
     "max_iterations", "rtol",         "atol",       "monodromy", "stability_margin",
     "jobs",           "continuation", "rolls"};
 const std::vector<std::string> kMonodromyNames = {"sensitivities", "differences"};
-const std::vector<std::string> kContinuationKeys = {"bounds",     "step",      "start_amplitude",
-                                                    "max_points", "parameter", "start_step"};
+const std::vector<std::string> kContinuationKeys = {"bounds",     "step",       "start_amplitude",
+                                                    "max_points", "parameter",  "start_step",
+                                                    "grid",       "multipliers"};
+const std::vector<std::string> kMultiplierChoices = {"every", "none"};
 
 }  // namespace
 
@@ -113,6 +115,10 @@ void StudyReader::read_orbit(const Map& top) {
     }
     if (const Entry* points = branch.find("max_points")) {
       b.max_points = static_cast<int>(integer(points->value, 2, 100'000, " points"));
+    }
+    if (const Entry* grid = branch.find("grid")) b.grid = positive(grid->value);
+    if (const Entry* multipliers = branch.find("multipliers")) {
+      b.multipliers = choice(multipliers->value, kMultiplierChoices) == 0;
     }
     spec.continuation = b;
   } else if (!spec.jobs) {

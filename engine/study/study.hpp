@@ -185,6 +185,13 @@ struct BranchSpec {
   /// The branch's start: 0, the threshold's Hopf point; otherwise it starts from each grid
   /// job's converged orbit and takes its second cycle at the job's value + start_step
   double start_step = 0;
+  /// > 0: the branch also has a point at every lower + k grid it passes (k integer), corrected
+  /// at that parameter, so that its values there need no interpolation; 0: none
+  double grid = 0;
+  /// The Floquet multipliers at every branch point (`multipliers: every`, the default), or at
+  /// none (`none`: no monodromy formed, stability not computed, neither period doubling nor
+  /// torus detected; folds are, by the parameter turning back)
+  bool multipliers = true;
 };
 
 /// `orbit:` block: at every job, the periodic (or relative periodic) orbit by shooting from a

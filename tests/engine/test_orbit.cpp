@@ -16,6 +16,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -214,7 +215,7 @@ TEST(Orbit, NoCycleIsAResultWithItsReason) {
 /// The branch of the polar normal form with cubic a and quintic b from its Hopf point at
 /// mu = 0, as the engine sees it: the leading mode and l1 of the linearisation there.
 Branch normal_form_branch(double a, double b, double w, double lower, double upper,
-                          HopfStart& start) {
+                          HopfStart& start, double grid = 0, bool multipliers = true) {
   const PolarNormalForm at_hopf(0.0, w, a, b, 0.0, false);
   const Linearisation lin = *at_hopf.linearisation();
   const LeadingMode mode = leading_mode(lin);
@@ -232,6 +233,8 @@ Branch normal_form_branch(double a, double b, double w, double lower, double upp
   settings.upper = upper;
   settings.step = 0.05;
   settings.max_points = 80;
+  settings.grid = grid;
+  settings.multipliers = multipliers;
   return continue_branch(model_at, start, 0.1, OrbitSettings{}, settings);
 }
 
@@ -280,6 +283,42 @@ TEST(Branch, HopfBranchAmplitudeSquaredGrowsAtTheL1Slope) {
     EXPECT_NEAR(point.orbit.state.head(2).squaredNorm(), point.parameter, 1e-8);
     EXPECT_EQ(point.orbit.stability, Stability::stable);
   }
+}
+
+// With a grid (branch.hpp, "Landing on a grid") the branch has a point at exactly every
+// lower + k grid it passes, on the closed-form branch |x|^2 = mu; with multipliers none the
+// same points, no multipliers and no stability, and the Bautin fold still located.
+TEST(Branch, AGridLandsAPointOnEveryValueItPassesWithOrWithoutMultipliers) {
+  const double lower = -0.11, upper = 0.5, grid = 0.03;  // not a divisor of the step 0.05
+  for (const bool multipliers : {true, false}) {
+    HopfStart start;
+    const Branch branch = normal_form_branch(-1, 0, 2.0, lower, upper, start, grid, multipliers);
+    ASSERT_TRUE(branch.started) << branch.end;
+    EXPECT_NE(branch.end.find("left"), std::string::npos) << branch.end;
+    // after the two start cycles (at mu = 0.02 and 0.08, from the amplitude law)
+    ASSERT_GT(branch.points.size(), 2u);
+    const double second = branch.points[1].parameter;
+    int landed = 0;
+    for (double k = std::ceil((second - lower) / grid); lower + k * grid <= upper; ++k) {
+      const double value = lower + k * grid;
+      const auto at = std::find_if(branch.points.begin(), branch.points.end(),
+                                   [&](const BranchPoint& p) { return p.parameter == value; });
+      EXPECT_NE(at, branch.points.end()) << "no point at mu = " << value;
+      landed += at != branch.points.end();
+    }
+    EXPECT_EQ(landed, 14);  // mu = 0.10, 0.13, ..., 0.49
+    for (const BranchPoint& point : branch.points) {
+      EXPECT_NEAR(point.orbit.state.head(2).squaredNorm(), point.parameter, 1e-8);
+      EXPECT_EQ(point.orbit.stability, multipliers ? Stability::stable : Stability::not_computed);
+      EXPECT_EQ(point.orbit.multipliers.size(), multipliers ? 2 : 0);
+    }
+  }
+  HopfStart start;
+  const Branch bautin = normal_form_branch(1, -1, 3.0, -0.5, 0.3, start, 0.1, false);
+  ASSERT_EQ(bautin.bifurcations.size(), 1u) << bautin.end;
+  EXPECT_EQ(bautin.bifurcations[0].kind, "fold");
+  EXPECT_TRUE(bautin.bifurcations[0].located);
+  EXPECT_NEAR(bautin.bifurcations[0].parameter, -0.25, 1e-6);
 }
 
 // A stop request (SIGTERM, SIGINT: stop.hpp) while a branch is followed ends it as
@@ -369,6 +408,16 @@ TEST(OrbitBlock, MistakesAreRefusedWithTheirPlace) {
                               "    parameter: kappa\n    start_step: 0\n    bounds: [0, 1]\n")
                 .find("needs a nonzero step"),
             std::string::npos);
+  const std::string jobs_branch =
+      "orbit:\n  transient: 1\n  max_period: 3\n  continuation:\n    parameter: kappa\n"
+      "    start_step: 0.1\n    bounds: [0, 1]\n    step: 0.1\n";
+  EXPECT_NE(orbit_block_error(jobs_branch + "    grid: -1\n")
+                .find("s.yaml:11:11: orbit.continuation.grid"),
+            std::string::npos);
+  EXPECT_NE(orbit_block_error(jobs_branch + "    multipliers: ends\n")
+                .find("s.yaml:11:18: orbit.continuation.multipliers"),
+            std::string::npos);
+  EXPECT_EQ(orbit_block_error(jobs_branch + "    grid: 0.05\n    multipliers: none\n"), "");
   EXPECT_EQ(orbit_block_error("orbit:\n  transient: 1\n  max_period: 3\n"), "");
 }
 
