@@ -42,7 +42,9 @@
 // multipliers stay empty (stored NaN), the stability not computed, and neither period
 // doubling nor torus is looked for; folds still are (p turning back needs no multipliers).
 // For a branch whose content is its observables (an amplitude curve) this leaves the plain
-// shots alone: on the hexagon one with the monodromy costs about 30 plain ones.
+// shots alone, where one with the monodromy costs tens of them (bench/orbit_cost.py). Near a
+// Hopf point, where a multiplier is close to 1, the secant matrix is poor along its mode and
+// steps stall: there the matrix is formed again (with the monodromy) as with multipliers.
 //
 // Start: from a converged orbit at p0 (continue_branch_from), then the one at p0 + dp from
 // it; or at the Hopf point p* with critical eigenvalue i omega and eigenvector q (|q| = 1),
