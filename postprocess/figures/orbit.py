@@ -10,7 +10,8 @@ writes, named after the study,
 ``<study>_branch.png``
     (with ``continuation``) the branch diagram: the observable (``--observable``, default
     ``amplitude``) on each branch's cycles against the continued parameter, stable parts
-    solid, unstable dashed, folds marked x, the Hopf point where the branch starts o; the
+    solid, unstable dashed, dotted where the multipliers were not formed (``multipliers:
+    none``), folds marked x, the Hopf point where the branch starts o; the
     per-job orbits as dots.
 ``<study>_multipliers.png``
     the Floquet multipliers of every converged job's orbit (and every branch point's) in the
@@ -31,12 +32,18 @@ import matplotlib.pyplot as plt  # after figure_common, which chooses the backen
 from postprocess.oddsweep_results import open_file, read_branches, read_orbits
 
 
+# A run's line and label by its stability: "unstable" counts critical in, "" is not computed.
+RUN_STYLES = {"stable": ("-", "stable"), "unstable": ("--", "unstable"),
+              "": (":", "stability not computed")}
+
+
 def stability_runs(stability):
-    """(start, stop, stable) of the runs of equal stability along a branch."""
+    """(start, stop, kind) of the runs of equal kind (RUN_STYLES) along a branch."""
+    kinds = [s if s in ("stable", "") else "unstable" for s in stability]
     runs, start = [], 0
-    for k in range(1, len(stability) + 1):
-        if k == len(stability) or (stability[k] == "stable") != (stability[start] == "stable"):
-            runs.append((start, k, stability[start] == "stable"))
+    for k in range(1, len(kinds) + 1):
+        if k == len(kinds) or kinds[k] != kinds[start]:
+            runs.append((start, k, kinds[start]))
             start = k
     return runs
 
@@ -51,11 +58,14 @@ def branch_figure(path, observable, orbits, out):
         p = b[parameter].values[i, :count]
         y = b[name].values[i, :count]
         stability = [str(s) for s in b["stability"].values[i, :count]]
-        for start, stop, stable in stability_runs(stability):
+        labelled = set()
+        for start, stop, kind in stability_runs(stability):
             # each run drawn to the next point, so that the line has no gap
             end = min(stop + 1, count)
-            ax.plot(p[start:end], y[start:end], "-" if stable else "--", color=f"C{i}",
-                    label=("stable" if stable else "unstable") if i == 0 else None)
+            style, label = RUN_STYLES[kind]
+            ax.plot(p[start:end], y[start:end], style, color=f"C{i}",
+                    label=label if i == 0 and kind not in labelled else None)
+            labelled.add(kind)
         hopf = float(b[f"hopf_{parameter}"][i])
         ax.plot([hopf], [0.0], "o", color=f"C{i}", mfc="none",
                 label="Hopf point" if i == 0 else None)
