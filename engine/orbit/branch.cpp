@@ -182,8 +182,18 @@ class Continuation {
           return guess;
         }
         const Eigen::Index e = shot.residual.size();
-        if (fresh) {
+        if (fresh && branch_.multipliers) {
           jacobian = full_jacobian(shooting.evaluate(guess.z, true), guess, anchor.full);
+        } else if (fresh) {
+          // only to steer Newton (branch.hpp): the sensitivities out of the error test, dF/dp
+          // against this plain shot's residual (the same steps as the one at p + h)
+          OrbitSettings steering = settings_;
+          steering.flow.sensitivities_in_error_test = false;
+          Shooting coarse(*bm.model, steering, bm.symmetries, anchor.full, bm.invariants,
+                          bm.discrete);
+          Shot matrix_shot = coarse.evaluate(guess.z, true);
+          matrix_shot.residual = shot.residual;
+          jacobian = full_jacobian(matrix_shot, guess, anchor.full);
         } else {
           jacobian.bottomRows(e - m).leftCols(n) = shooting.conditions(guess.z);
         }

@@ -44,7 +44,9 @@
 // For a branch whose content is its observables (an amplitude curve) this leaves the plain
 // shots alone, where one with the monodromy costs tens of them (bench/orbit_cost.py). Near a
 // Hopf point, where a multiplier is close to 1, the secant matrix is poor along its mode and
-// steps stall: there the matrix is formed again (with the monodromy) as with multipliers.
+// steps stall: there the matrix is formed again, as with multipliers, but with the
+// sensitivities out of the error test (flow.hpp): it only steers Newton, whose converged point
+// is set by the plain shots' residual alone.
 //
 // Start: from a converged orbit at p0 (continue_branch_from), then the one at p0 + dp from
 // it; or at the Hopf point p* with critical eigenvalue i omega and eigenvector q (|q| = 1),

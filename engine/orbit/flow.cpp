@@ -89,7 +89,8 @@ struct Flow::Impl {
             "CVodeSensInit");
       abstol_sens.assign(columns, s.atol);
       check(CVodeSensSStolerances(mem.get(), s.rtol, abstol_sens.data()), "CVodeSensSStolerances");
-      check(CVodeSetSensErrCon(mem.get(), SUNTRUE), "CVodeSetSensErrCon");
+      check(CVodeSetSensErrCon(mem.get(), s.sensitivities_in_error_test ? SUNTRUE : SUNFALSE),
+            "CVodeSetSensErrCon");
     }
   }
 

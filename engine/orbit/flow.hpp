@@ -5,10 +5,11 @@
 // integrated by CVODES (BDF, dense Newton) with forward sensitivities: the columns of Phi are
 // the sensitivities of x with respect to the initial values, their right-hand sides J Phi
 // formed from the model's own Jacobian (dense, or its sparse pattern scattered), and they take
-// part in the error test, so Phi(T) is as accurate as x(T). A model without a Jacobian gets
-// forward difference quotients of its rhs (the same as CVODE's own, documented here because
-// the sensitivities then inherit their error, ~sqrt(eps)). Phi(T) at the period of a cycle is
-// its monodromy matrix (orbit.hpp).
+// part in the error test, so Phi(T) is as accurate as x(T) (unless the settings leave them out
+// of it: then only the state's error sets the steps, and Phi is a Newton matrix's accuracy). A
+// model without a Jacobian gets forward difference quotients of its rhs (the same as CVODE's own,
+// documented here because the sensitivities then inherit their error, ~sqrt(eps)). Phi(T) at the
+// period of a cycle is its monodromy matrix (orbit.hpp).
 //
 // Every SUNDIALS handle has an owner; the memory is built once per Flow and reinitialised for
 // each shot (CVodeReInit, CVodeSensReInit, the stop time set again after each, as CVODE 6.4.1
@@ -32,6 +33,9 @@ struct FlowSettings {
   double rtol = 1e-10;
   double atol = 1e-12;
   long max_steps = 1000000;  ///< steps of one shot
+  /// The sensitivities in the error test (Phi(T) as accurate as x(T): the multipliers'); false:
+  /// they follow the state's steps, fewer and cheaper (a matrix that only steers Newton)
+  bool sensitivities_in_error_test = true;
 };
 
 class Flow {
