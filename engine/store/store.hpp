@@ -213,14 +213,15 @@ class ResultWriter {
   /// over those and
   /// `multiplier`: multiplier_real, multiplier_imag, multiplier_trivial (int8). NaN where the
   /// job's orbit did not converge (none of these with `jobs: false`). With `continuation`,
-  /// the subgroup /orbit/branch: attrs parameter, bounds, step, start_amplitude, max_points;
-  /// over `branch` (one per threshold curve point): the curve's axes, hopf_<parameter>, end
-  /// (why it ends), points; over (branch, branch_point): <parameter>, period, stability,
-  /// largest_nontrivial, trivial_deviation, shift_<symmetry>, observable_<name>; over
-  /// (branch, branch_point, multiplier): multiplier_real, multiplier_imag,
-  /// multiplier_trivial; over `bifurcation`: bifurcation_branch, bifurcation_kind (fold,
-  /// period_doubling, torus), bifurcation_<parameter>, bifurcation_period,
-  /// bifurcation_located, bifurcation_after. Throws StoreError when written twice.
+  /// the subgroup /orbit/branch: attrs parameter, bounds, step, start_amplitude, max_points,
+  /// grid, multipliers (every, none: then the multipliers NaN and stability ""); over `branch` (one
+  /// per threshold curve point): the curve's axes, hopf_<parameter>, end (why it ends), points;
+  /// over (branch, branch_point): <parameter>, period, stability, largest_nontrivial,
+  /// trivial_deviation, shift_<symmetry>, observable_<name>; over (branch, branch_point,
+  /// multiplier): multiplier_real, multiplier_imag, multiplier_trivial; over `bifurcation`:
+  /// bifurcation_branch, bifurcation_kind (fold, period_doubling, torus), bifurcation_<parameter>,
+  /// bifurcation_period, bifurcation_located, bifurcation_after. Throws StoreError when written
+  /// twice.
   void write_orbits(const OrbitTable& table);
   /// The /lyapunov group (lyapunov_group.cpp): attrs transient, duration, renormalise,
   /// batches, confidence, project, rate, section, section_level, section_direction, rtol,
