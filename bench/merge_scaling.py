@@ -13,6 +13,10 @@ script on one machine:
 Each row also gives the command's CPU time (user + system; for the build, that of the whole
 run, sweep included): on a machine whose disk others share, the wall time of a step that
 fsyncs its output waits on them, and the CPU time says how much of it was the step's own.
+Each build and merge runs --repeat times (default 3), the merges of one row count taking turns, so
+that a burst of load on a shared machine falls on all of them alike: the table gives the
+median wall and CPU times and the wall time's spread (least to most); the ratios are of
+medians.
 
 Beside them it measures the disk's sequential write speed (a file of 256 MiB written in
 1 MiB blocks and fsynced, as the merge fsyncs its output), so each row shows the merged
@@ -22,6 +26,7 @@ The targets of issue 27 are printed below the table: 10^6 rows from 2 shards wit
 build, 256 shards within 2x of 2 shards.
 
     /usr/bin/python3 bench/merge_scaling.py --build-dir build [--quick] [--keep DIR]
+                                            [--repeat N]
 
 A few minutes on 2 idle cores (making 256 shards of 10^6 jobs is most of it); --quick: 10^4
 and 10^5 rows, 2 and 16 shards.
@@ -31,6 +36,7 @@ import argparse
 import os
 import re
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -125,6 +131,7 @@ def main():
     parser.add_argument("--build-dir", default="build")
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--keep", help="folder for the files (kept)")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each merge")
     args = parser.parse_args()
     binary = os.path.abspath(os.path.join(args.build_dir, "oddsweep"))
     row_counts = [10**4, 10**5] if args.quick else [10**4, 10**5, 10**6]
@@ -134,8 +141,8 @@ def main():
     disk = disk_write_speed(folder)
     print("merge_scaling: disk sequential write %.0f MB/s (256 MiB, fsynced), load %s"
           % (disk / 1e6, " ".join("%.1f" % x for x in os.getloadavg())))
-    header = ("| rows | shards | step | s | cpu s | rows/s | MB/s out | of disk | peak MiB "
-              "| / build | / 2 shards |")
+    header = ("| rows | shards | step | s (spread) | cpu s | rows/s | MB/s out | of disk "
+              "| peak MiB | / build | / 2 shards |")
     print(header)
     print("|" + "---|" * (header.count("|") - 1))
     targets = []
@@ -145,46 +152,64 @@ def main():
         with open(study, "w") as out:
             out.write(STUDY.format(rows=rows, nr=nr, nphi=nphi))
         single = os.path.join(folder, "single%d.h5" % rows)
-        if os.path.exists(single):
-            os.remove(single)
-        wall, peak, cpu, err = run_child([binary, "run", study, "-o", single,
-                                          "--threads", "1"])
-        sweep = float(re.search(r"jobs in ([0-9.]+) s", err).group(1))
-        build = wall - sweep
+        builds, run_cpus, peak = [], [], 0.0
+        for _ in range(args.repeat):
+            if os.path.exists(single):
+                os.remove(single)
+            wall, run_peak, cpu, err = run_child([binary, "run", study, "-o", single,
+                                                  "--threads", "1"])
+            builds.append(wall - float(re.search(r"jobs in ([0-9.]+) s", err).group(1)))
+            run_cpus.append(cpu)
+            peak = max(peak, run_peak)
+        build = statistics.median(builds)
         size = os.path.getsize(single)
-        print("| %d | 1 | build | %.2f | (run: %.2f) | %.0f | %.0f | %.1f%% | %.0f | 1 | |"
-              % (rows, build, cpu, rows / build, size / build / 1e6,
-                 100 * size / build / disk, peak))
+        print("| %d | 1 | build | %.2f (%.2f-%.2f) | (run: %.2f) | %.0f | %.0f | %.1f%% | %.0f "
+              "| 1 | |" % (rows, build, min(builds), max(builds), statistics.median(run_cpus),
+                           rows / build, size / build / 1e6, 100 * size / build / disk, peak))
+        folders = {count: os.path.join(folder, "shards%d_%d" % (rows, count))
+                   for count in shard_counts}
+        files = {count: make_shards(binary, study, folders[count], count)
+                 for count in shard_counts}
+        merged = {count: os.path.join(folder, "merged%d_%d.h5" % (rows, count))
+                  for count in shard_counts}
+        walls = {count: [] for count in shard_counts}
+        cpus = {count: [] for count in shard_counts}
+        peaks = {count: 0.0 for count in shard_counts}
+        for _ in range(args.repeat):  # the shard counts take turns
+            for count in shard_counts:
+                if os.path.exists(merged[count]):
+                    os.remove(merged[count])
+                wall, peak, cpu, _ = run_child([binary, "merge", *files[count], "-o",
+                                                merged[count], "--quiet"])
+                walls[count].append(wall)
+                cpus[count].append(cpu)
+                peaks[count] = max(peaks[count], peak)
         two = two_cpu = None
         for count in shard_counts:
-            files = make_shards(binary, study,
-                                os.path.join(folder, "shards%d_%d" % (rows, count)),
-                                count)
-            merged = os.path.join(folder, "merged%d_%d.h5" % (rows, count))
-            if os.path.exists(merged):
-                os.remove(merged)
-            wall, peak, cpu, _ = run_child([binary, "merge", *files, "-o", merged,
-                                            "--quiet"])
-            differs = same_values(merged, single)
+            differs = same_values(merged[count], single)
             if differs:
                 print("| %d | %d | merge | DIFFERS from the single run in /%s |"
                       % (rows, count, differs))
                 continue
+            wall = statistics.median(walls[count])
+            cpu = statistics.median(cpus[count])
             two = wall if count == 2 else two
             two_cpu = cpu if count == 2 else two_cpu
-            print("| %d | %d | merge | %.2f | %.2f | %.0f | %.0f | %.1f%% | %.0f | %.2f | %s |"
-                  % (rows, count, wall, cpu, rows / wall, size / wall / 1e6,
-                     100 * size / wall / disk, peak, wall / build,
-                     "%.2f" % (wall / two) if two else ""))
+            print("| %d | %d | merge | %.2f (%.2f-%.2f) | %.2f | %.0f | %.0f | %.1f%% | %.0f "
+                  "| %.2f | %s |"
+                  % (rows, count, wall, min(walls[count]), max(walls[count]), cpu,
+                     rows / wall, size / wall / 1e6, 100 * size / wall / disk, peaks[count],
+                     wall / build, "%.2f" % (wall / two) if two else ""))
             if rows == max(row_counts) and count == 2:
                 targets.append("%d rows, 2 shards: merge / build = %.2f (target <= 1.5)"
                                % (rows, wall / build))
             if rows == max(row_counts) and count == max(shard_counts) and two:
                 targets.append("%d rows, %d shards: merge / 2 shards' = %.2f (target <= 2);"
                                " in CPU time %.2f" % (rows, count, wall / two, cpu / two_cpu))
-            if not args.keep:
-                shutil.rmtree(os.path.dirname(files[0]))
-                os.remove(merged)
+        if not args.keep:
+            for count in shard_counts:
+                shutil.rmtree(folders[count])
+                os.remove(merged[count])
     print("\n".join(targets))
     if not args.keep:
         shutil.rmtree(folder)

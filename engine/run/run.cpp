@@ -923,14 +923,6 @@ int rebuild_results_file(const std::string& output, const Study& study, const Mo
   return failed_rows_fail && written.failed > 0 ? exit_jobs_failed : exit_ok;
 }
 
-/// Bytes one row takes in a merge's block: the JobResult, its observables' allocation (with
-/// the allocator's 16 bytes), its `seen` bit, and the writer's columns and selection while the
-/// block is written (ResultWriter::write: ten 8-byte values a row at most). Messages of failed
-/// jobs and series of recorded jobs come on top.
-std::size_t merge_row_bytes(std::size_t observables) {
-  return sizeof(JobResult) + 8 * observables + 16 + 1 + 10 * 8;
-}
-
 /// Bytes one open shard's reader (RowReader) takes: HDF5's state of the open file (its
 /// metadata cache alone is about 1 MiB) and datasets, and their chunk caches, measured: a
 /// merge of 256 shards of 10^6 jobs each kept open peaked at 366 MB, 276 MB above the same
@@ -954,21 +946,25 @@ struct JobList {
 };
 
 /// Stage "write" of a merge, by blocks: the merged file's jobs in blocks of whole chunks
-/// (chunk_end), as many as `memory_budget` bytes of rows hold; for each block, the rows of
-/// every shard (`shards`, in shard order) in the block's range, each checked by the reader
-/// (checksum, status, shape) and placed at its job; then the block written once, in one
-/// write per dataset, so each chunk of the merged file is compressed once whatever the number
-/// of shards. Each shard is opened once and read block after block where the open shards take
-/// at most half the budget (kOpenShardBytes each: up to 28 shards at the default 64 MiB),
-/// else opened again for each block. Memory: at most `memory_budget`, the open shards and
-/// one block of rows, whatever the rows and shards.
+/// (chunk_end), as many as `memory_budget` bytes of rows hold (RowBlock::slot_bytes, by
+/// columns); for each block, the rows of every shard (`shards`, in shard order) in the
+/// block's range, each checked by the reader (checksum, status, shape) and placed at its
+/// job's slot; then the block written once, in one write per dataset, so each chunk of the
+/// merged file is compressed once whatever the number of shards. Each shard is opened once
+/// and read block after block where the open shards take at most half the budget
+/// (kOpenShardBytes each: up to 28 shards at the default 64 MiB), else opened again for each
+/// block: a shard's open costs about a millisecond (HDF5's metadata cache, each dataset's
+/// object header), so the fewer the blocks, the less a merge of many shards pays for it.
+/// Memory: at most `memory_budget`, the open shards and one block of rows, whatever the rows
+/// and shards; the messages of failed jobs and the series of recorded ones come on top.
 /// Every job must come from exactly one shard: the others are reported by index once every
 /// block is read, and nothing is written.
 RowsWritten merge_blocks(ResultWriter& writer, const std::vector<std::string>& shards,
                          const Study& study, const ModelInfo& model, const Plan& plan,
                          std::size_t memory_budget, bool quiet) {
   const std::uint64_t jobs = plan.grid_job_count();
-  const std::size_t row_bytes = merge_row_bytes(study.observables.size());
+  const std::size_t slot_bytes =
+      RowBlock::slot_bytes(study.observables.size(), study.derived.size());
   // Every shard stays open between blocks where their readers take at most half the budget.
   const std::size_t open_bytes = shards.size() * kOpenShardBytes;
   std::vector<std::unique_ptr<RowReader>> open;
@@ -977,45 +973,36 @@ RowsWritten merge_blocks(ResultWriter& writer, const std::vector<std::string>& s
       open.push_back(std::make_unique<RowReader>(shard, study, model));
   }
   const std::size_t rows_budget = memory_budget - (open.empty() ? 0 : open_bytes);
-  const std::uint64_t budget_rows = std::max<std::uint64_t>(1, rows_budget / row_bytes);
+  const std::uint64_t budget_rows = std::max<std::uint64_t>(1, rows_budget / slot_bytes);
   RowsWritten written;
   std::unordered_map<std::uint64_t, std::string> failure_messages;
   JobList duplicated, absent;
-  std::vector<JobResult> block;
-  std::vector<bool> seen;
+  RowBlock block;
   bool faulted = false;
+  const auto place = [&](JobResult&& r) {
+    if (stop_requested()) throw Interrupted("stopped while the results file was written");
+    if (r.status != JobStatus::ok) failure_messages[r.index] = r.message;
+    if (plan.sample()) keep_sampled(written.sampled, r, plan.job_count());
+    const std::uint64_t job = r.index;
+    if (!block.place(std::move(r))) duplicated.add(job);
+  };
   for (std::uint64_t first = 0; first < jobs;) {
     std::uint64_t end = chunk_end(plan, first);  // one chunk at least, more while they fit
     while (end < jobs && chunk_end(plan, end) - first <= budget_rows) end = chunk_end(plan, end);
-    block.assign(end - first, JobResult{});
-    seen.assign(end - first, false);
+    block.reset(first, end - first, study.observables.size());
     for (std::size_t k = 0; k < shards.size(); ++k) {
-      const auto place = [&](JobResult&& r) {
-        if (stop_requested()) throw Interrupted("stopped while the results file was written");
-        const std::size_t slot = r.index - first;
-        if (seen[slot]) {
-          duplicated.add(r.index);
-          return;
-        }
-        seen[slot] = true;
-        block[slot] = std::move(r);
-      };
       if (open.empty()) {
         RowReader(shards[k], study, model).read(first, end, place);
       } else {
         open[k]->read(first, end, place);
       }
     }
-    for (std::size_t k = 0; k < seen.size(); ++k) {
-      if (!seen[k]) absent.add(first + k);
+    for (std::size_t k = 0; k < block.size; ++k) {
+      if (!block.filled(k)) absent.add(first + k);
     }
     if (duplicated.count == 0 && absent.count == 0) {  // after a problem, only the checks go on
       writer.write(block);
-      for (const JobResult& r : block) {
-        if (r.status != JobStatus::ok) failure_messages[r.index] = r.message;
-        if (plan.sample()) keep_sampled(written.sampled, r, plan.job_count());
-      }
-      written.rows += block.size();
+      written.rows += block.size;
     }
     first = end;
     if (!faulted && written.rows >= jobs / 2) {

@@ -40,8 +40,9 @@ struct RunOptions {
 /// Throws oddsweep errors for the CLI to report.
 int run_study(const RunOptions& options, const ModelRegistry& registry, const MpiSession& mpi);
 
-/// The memory a merge's block of rows may take (merge_shards): 64 MiB, a few hundred thousand
-/// rows (merge_row_bytes in run.cpp), a few blocks for 10^6 rows.
+/// The memory a merge's block of rows may take (merge_shards): 64 MiB, held by columns
+/// (RowBlock::slot_bytes: 56 bytes a row and 8 an observable), 700,000 rows of a study of 5
+/// observables, so that 10^6 rows are merged in two blocks.
 inline constexpr std::size_t kMergeMemoryBudget = std::size_t{64} << 20;
 
 /// Builds one results file from the shard files of a sharded run: the same values in every

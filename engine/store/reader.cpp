@@ -228,9 +228,10 @@ void RowTable::read(hsize_t begin, hsize_t end, hid_t series_root,
       if (status[i] == static_cast<std::int32_t>(JobStatus::not_run)) continue;
       JobResult row;
       row.index = index(first + i);
-      const std::string job = "job " + std::to_string(row.index);
+      // Named only in a refusal: composed for every row, it was a twentieth of a merge.
+      const auto job = [&] { return "job " + std::to_string(row.index); };
       if (known_codes.count(status[i]) == 0) {
-        damaged(h5, job + " has the status code " + std::to_string(status[i]) +
+        damaged(h5, job() + " has the status code " + std::to_string(status[i]) +
                         ", which no oddsweep writes");
       }
       row.status = static_cast<JobStatus>(status[i]);
@@ -243,7 +244,7 @@ void RowTable::read(hsize_t begin, hsize_t end, hid_t series_root,
         read_series(h5, series_root, model, row);
       }
       if (row_checksum(row, point(first + i), recorded) != checksums[i]) {
-        damaged(h5, job +
+        damaged(h5, job() +
                         "'s row does not match its checksum (row_checksum, which covers its "
                         "values, its settings and its point)");
       }

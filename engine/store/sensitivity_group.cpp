@@ -8,6 +8,7 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -33,44 +34,82 @@ void ResultWriter::Impl::write_sample_coordinates(const Study& study, const Plan
   const hid_t root = file.get();
   const SampleSpec& spec = *study.sample;
   const SampleDesign& design = *plan.sample();
-  scales.push_back(create_index_scale(h5, root, "sample", design.size()));
-  describe(h5, scales.back().get(), "1", "sample point of the design");
+  const bool saltelli = spec.design == SampleDesignKind::saltelli;
   attribute_text(h5, root, "sample_method", sample_method_name(spec.method));
-  attribute_text(h5, root, "sample_design",
-                 spec.design == SampleDesignKind::saltelli ? "saltelli" : "plain");
+  attribute_text(h5, root, "sample_design", saltelli ? "saltelli" : "plain");
   attribute_number<std::int64_t>(h5, root, "sample_size", static_cast<std::int64_t>(spec.size));
   attribute_number<std::int64_t>(h5, root, "sample_seed", static_cast<std::int64_t>(spec.seed));
   std::vector<std::string> names;
-  for (std::size_t i = 0; i < spec.inputs.size(); ++i) {
-    const UncertainInput& input = spec.inputs[i];
-    names.push_back(input.name);
-    const std::vector<double> values = design.input_values(i);
-    const std::array<hsize_t, 1> dims{values.size()};
-    Dataset drawn = create_dataset(h5, root, input.name, H5T_IEEE_F64LE, dims, true);
-    write_all(h5, drawn, H5T_NATIVE_DOUBLE, values.data(), input.name);
-    const auto [units, long_name, doc] = symbol_description(descriptions, input.name);
-    describe(h5, drawn.get(), units, long_name.empty() ? "drawn " + input.name : long_name);
-    attribute_text(h5, drawn.get(), "distribution", law_text(input.distribution));
-    attach(h5, drawn, scales.back(), 0, input.name);
-  }
+  for (const UncertainInput& input : spec.inputs) names.push_back(input.name);
   attribute_text(h5, root, "sample_inputs", join(names));
-  if (spec.design == SampleDesignKind::saltelli) {
-    // Which matrix of the design each point belongs to, and its base point (sample.hpp).
-    std::vector<std::int32_t> blocks(design.size());
-    std::vector<std::int64_t> bases(design.size());
-    for (std::uint64_t s = 0; s < design.size(); ++s) {
-      blocks[s] = design.block(s);
-      bases[s] = static_cast<std::int64_t>(design.base(s));
-    }
-    const std::array<hsize_t, 1> dims{design.size()};
-    const std::span<const Dataset> along(&scales.back(), 1);
-    write_described(h5, root, "sample_block", string_type.get(), dims, along, "1",
-                    "matrix of the Saltelli design", blocks, true,
-                    "0 = A, 1 = B, 1 + i = AB^i (A with input i from B)");
-    write_described(h5, root, "sample_base", string_type.get(), dims, along, "1",
-                    "base point n of the Saltelli design", bases, true);
+  const auto drawn_description = [&](const UncertainInput& input) {
+    auto [units, long_name, doc] = symbol_description(descriptions, input.name);
+    return Description{units, long_name.empty() ? "drawn " + input.name : long_name};
+  };
+  const Description block_description{"1", "matrix of the Saltelli design",
+                                      "0 = A, 1 = B, 1 + i = AB^i (A with input i from B)"};
+  const Description base_description{"1", "base point n of the Saltelli design"};
+  if (saltelli) {
     names.push_back("sample_block");
     names.push_back("sample_base");
+  }
+  if (shard.count > 1) {
+    // A shard's rows along `job`: each row's sample point (job mod S, the sample fastest) and
+    // its drawn inputs, so that the shard read alone shows what each row ran with.
+    std::vector<RowCoordinate> columns{
+        {"sample", H5T_STD_I64LE, {"1", "sample point of the design"}}};
+    for (const UncertainInput& input : spec.inputs) {
+      columns.push_back({input.name, H5T_IEEE_F64LE, drawn_description(input)});
+    }
+    if (saltelli) {
+      columns.push_back({"sample_block", H5T_STD_I32LE, block_description});
+      columns.push_back({"sample_base", H5T_STD_I64LE, base_description});
+    }
+    const std::vector<Dataset> written = write_row_coordinates(
+        columns, scales.front(), [&](std::uint64_t job, std::span<double> values) {
+          const std::uint64_t s = job % design.size();
+          values[0] = static_cast<double>(s);
+          const std::span<const double> point = design.point(s);
+          std::copy(point.begin(), point.end(), values.begin() + 1);
+          if (saltelli) {
+            values[1 + point.size()] = design.block(s);
+            values[2 + point.size()] = static_cast<double>(design.base(s));
+          }
+        });
+    for (std::size_t i = 0; i < spec.inputs.size(); ++i) {
+      attribute_text(h5, written[1 + i].get(), "distribution",
+                     law_text(spec.inputs[i].distribution));
+    }
+    names.insert(names.begin(), "sample");
+  } else {
+    scales.push_back(create_index_scale(h5, root, "sample", design.size()));
+    describe(h5, scales.back().get(), "1", "sample point of the design");
+    for (std::size_t i = 0; i < spec.inputs.size(); ++i) {
+      const UncertainInput& input = spec.inputs[i];
+      const std::vector<double> values = design.input_values(i);
+      const std::array<hsize_t, 1> dims{values.size()};
+      Dataset drawn = create_dataset(h5, root, input.name, H5T_IEEE_F64LE, dims, true);
+      write_all(h5, drawn, H5T_NATIVE_DOUBLE, values.data(), input.name);
+      describe(h5, drawn.get(), drawn_description(input));
+      attribute_text(h5, drawn.get(), "distribution", law_text(input.distribution));
+      attach(h5, drawn, scales.back(), 0, input.name);
+    }
+    if (saltelli) {
+      // Which matrix of the design each point belongs to, and its base point (sample.hpp).
+      std::vector<std::int32_t> blocks(design.size());
+      std::vector<std::int64_t> bases(design.size());
+      for (std::uint64_t s = 0; s < design.size(); ++s) {
+        blocks[s] = design.block(s);
+        bases[s] = static_cast<std::int64_t>(design.base(s));
+      }
+      const std::array<hsize_t, 1> dims{design.size()};
+      const std::span<const Dataset> along(&scales.back(), 1);
+      write_described(h5, root, "sample_block", string_type.get(), dims, along,
+                      block_description.units, block_description.long_name, blocks, true,
+                      block_description.description);
+      write_described(h5, root, "sample_base", string_type.get(), dims, along,
+                      base_description.units, base_description.long_name, bases, true);
+    }
   }
   for (const std::string& name : names) {
     coordinates += (coordinates.empty() ? "" : " ") + name;

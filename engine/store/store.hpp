@@ -55,13 +55,18 @@
 //                         scale; checked by every reader of the shard's rows
 //   /<axis>               float64 along `job`: each axis's value at the row's job, named in the
 //                         CF attribute `coordinates` of every per-job dataset
+//   /sample, /<input>, /sample_block, /sample_base  a sampling study's: int64 each row's
+//                         sample point (its job mod the design's size), float64 its drawn
+//                         inputs, and for a saltelli design int32 / int64 its matrix and
+//                         base point, along `job`, named in the CF attribute `coordinates`
+//                         (and the root's sample_* attributes, as a complete file's)
 //   /<derived>, /<observable>, /status, /message, /solver_steps, /rtol, /atol, /max_steps,
 //   /row_checksum         as above, one value per row, along `job`
 //   /series/job_<index>   the recorded jobs among its own, by their index in the study
 //   /refined, /calibration, /provenance  as above (no /threshold, /orbit, /sensitivity, and no
 //                         `sample` dimension: the merge computes those over every job)
 // Its per-job datasets are chunked by shard_chunk_elements (detail/hdf5_file.hpp): a chunk
-// holds its rows of 2^15 of the study's jobs, at most 4096 rows, so that `merge`, which reads
+// holds its rows of 2^17 of the study's jobs, at most 4096 rows, so that `merge`, which reads
 // each shard's rows of one block of jobs at a time, decompresses every chunk about once.
 //
 // Every per-job dataset has the dimension scales attached, is chunked along the job order
@@ -86,6 +91,7 @@
 #include <span>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace oddsweep {
@@ -153,6 +159,37 @@ struct SensitivityOutput {
   std::vector<SobolIndices> indices;  ///< saltelli designs only
 };
 
+/// The rows of the consecutive jobs first .. first + size - 1, held by columns: a merge's
+/// block of the merged file. A slot holds 37 bytes of status, steps and settings and 8 bytes
+/// an observable (a JobResult takes about 250 with its observables' allocation), so that a
+/// memory budget holds about four times as many rows, and each shard is opened a quarter as
+/// often. Messages and recorded series are kept only for the rows that have them.
+struct RowBlock {
+  std::uint64_t first = 0;
+  std::size_t size = 0;
+  std::size_t observable_count = 0;
+  std::vector<std::int32_t> status;  ///< per slot; JobStatus::not_run where no row is placed
+  std::vector<std::int64_t> solver_steps;
+  std::vector<double> rtol, atol;
+  std::vector<std::int64_t> max_steps;
+  std::vector<double> observables;  ///< observable o of slot s at o * size + s
+  std::vector<std::pair<std::size_t, std::string>> messages;  ///< (slot, message), not empty
+  std::vector<JobResult> recorded;  ///< the whole rows of recorded jobs, with their series
+
+  /// Bytes a slot takes here (status, steps, settings, observables) and in
+  /// ResultWriter::write's columns while the block is written (its checksum, message pointer,
+  /// job index and `derived` derived parameters).
+  static std::size_t slot_bytes(std::size_t observables, std::size_t derived) {
+    return 4 + 4 * 8 + 8 * observables + 4 + 8 + 8 + 8 * derived;
+  }
+  /// Empties the block for the jobs first .. first + size - 1.
+  void reset(std::uint64_t first_job, std::size_t slots, std::size_t observables);
+  /// Places `row` at its job's slot (a job of the block, with observable_count values);
+  /// false, and nothing changed, where the slot holds a row already.
+  bool place(JobResult&& row);
+  bool filled(std::size_t slot) const;
+};
+
 class ResultWriter {
  public:
   /// Creates `path`.partial with the full layout (every observable NaN, status not_run), or
@@ -173,6 +210,10 @@ class ResultWriter {
   /// outside the plan, a wrong observable count, an index twice in one batch, or a series for a job
   /// not in record.jobs.
   void write(std::span<const JobResult> results);
+  /// Writes a block of consecutive jobs of a complete file (not a shard), every slot holding
+  /// a row, in one write per dataset: the same values as write() of the block's JobResults.
+  /// Throws StoreError for a shard's writer, an empty slot, or a block outside the plan.
+  void write(const RowBlock& block);
   /// The /threshold group: attrs parameter, criterion (observable, level), algorithm, note,
   /// bracket, xtol, scan_points, max_evaluations; datasets value, criterion, found (int8),
   /// bracket_lower, bracket_upper, evaluations, hopf (int8), frequency, period,

@@ -57,6 +57,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <numeric>
@@ -183,7 +184,7 @@ ResultWriter::Impl::Impl(const std::string& out, const Study& study, const Model
     }
     coordinates = axis_names(plan.axes());
   }
-  if (plan.sample() && shard.count == 1) write_sample_coordinates(study, plan, scales, coordinates);
+  if (plan.sample()) write_sample_coordinates(study, plan, scales, coordinates);
   // Derived parameters vary by job: coordinates over the same dimensions (CF `coordinates`).
   for (const auto& d : study.derived) coordinates += (coordinates.empty() ? "" : " ") + d.name;
   const auto create_per_job = [&](const std::string& name, hid_t type, Fill fill,
@@ -284,35 +285,53 @@ void ResultWriter::Impl::write_shard_coordinates(const Plan& plan, std::vector<D
   const hid_t root = file.get();
   attribute_number<std::int64_t>(h5, root, "shard_index", shard.index);
   attribute_number<std::int64_t>(h5, root, "shard_count", shard.count);
-  const hsize_t rows = shape.front();
   scales.push_back(
-      create_index_scale(h5, root, "job", rows, shard.index, shard.count, chunk_elements));
+      create_index_scale(h5, root, "job", shape.front(), shard.index, shard.count, chunk_elements));
   describe(h5, scales.front().get(),
            {"1", "job index in the study",
             "the study's job in this row of the shard: shard_index + row * shard_count"});
-  std::vector<Dataset> values;
+  std::vector<RowCoordinate> axes_along;
   for (const auto& axis : plan.axes()) {
-    values.push_back(
-        create_dataset(h5, root, axis.name, H5T_IEEE_F64LE, shape, true, {}, chunk_elements));
-    describe(h5, values.back().get(), symbol_description(descriptions, axis.name));
-    attach(h5, values.back(), scales.front(), 0, axis.name);
+    axes_along.push_back({axis.name, H5T_IEEE_F64LE, symbol_description(descriptions, axis.name)});
   }
-  std::vector<std::vector<double>> block(values.size());
+  write_row_coordinates(axes_along, scales.front(),
+                        [&](std::uint64_t job, std::span<double> values) {
+                          // A sampling study's point goes on with the draw's inputs.
+                          const std::vector<double> point = plan.axis_values(job);
+                          std::copy_n(point.begin(), values.size(), values.begin());
+                        });
+  coordinates = axis_names(plan.axes());
+}
+
+std::vector<Dataset> ResultWriter::Impl::write_row_coordinates(
+    const std::vector<RowCoordinate>& columns, const Dataset& job_scale,
+    const std::function<void(std::uint64_t, std::span<double>)>& values_at) {
+  const hid_t root = file.get();
+  const hsize_t rows = shape.front();
+  std::vector<Dataset> datasets;
+  for (const RowCoordinate& column : columns) {
+    datasets.push_back(
+        create_dataset(h5, root, column.name, column.file_type, shape, true, {}, chunk_elements));
+    describe(h5, datasets.back().get(), column.description);
+    attach(h5, datasets.back(), job_scale, 0, column.name);
+  }
+  std::vector<double> row(columns.size());
+  std::vector<std::vector<double>> block(columns.size());
   for (hsize_t first = 0; first < rows; first += kChunkElements) {
     const hsize_t n = std::min(kChunkElements, rows - first);
     for (auto& b : block) b.resize(n);
     for (hsize_t k = 0; k < n; ++k) {
-      const std::vector<double> point = plan.axis_values(shard.job(first + k));
-      for (std::size_t a = 0; a < block.size(); ++a) block[a][k] = point[a];
+      values_at(shard.job(first + k), row);
+      for (std::size_t c = 0; c < columns.size(); ++c) block[c][k] = row[c];
     }
     const Selection selection = select_row_major_range(h5, shape, first, n);
-    for (std::size_t a = 0; a < values.size(); ++a) {
-      h5.ok(H5Dwrite(values[a].get(), H5T_NATIVE_DOUBLE, selection.memory.get(),
-                     selection.file.get(), H5P_DEFAULT, block[a].data()),
-            "write dataset '" + plan.axes()[a].name + "'");
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      h5.ok(H5Dwrite(datasets[c].get(), H5T_NATIVE_DOUBLE, selection.memory.get(),
+                     selection.file.get(), H5P_DEFAULT, block[c].data()),
+            "write dataset '" + columns[c].name + "'");
     }
   }
-  coordinates = axis_names(plan.axes());
+  return datasets;
 }
 
 std::vector<double> ResultWriter::Impl::parameters_at(std::span<const double> point) {
@@ -410,34 +429,14 @@ void ResultWriter::Impl::write(std::span<const JobResult> results) {
 
 void ResultWriter::Impl::write_rows(std::span<const JobResult> results,
                                     std::span<const std::size_t> rows) {
-  const hsize_t count = rows.size();
+  const std::size_t count = rows.size();
   std::vector<hsize_t> indices(count);
-  for (std::size_t i = 0; i < count; ++i) indices[i] = position(results[rows[i]].index);
-  const std::string jobs = std::to_string(count) + " jobs from job " +
-                           std::to_string(results[rows.front()].index) + " to " +
-                           std::to_string(results[rows.back()].index);
-  const Selection selection = select_row_major_elements(h5, shape, indices);
-  const auto put = [&](const Dataset& dataset, hid_t type, const void* data, const char* name) {
-    h5.ok(H5Dwrite(dataset.get(), type, selection.memory.get(), selection.file.get(), H5P_DEFAULT,
-                   data),
-          std::string("write ") + name + " of " + jobs);
-  };
-
-  std::vector<double> values(count);
-  for (std::size_t k = 0; k < observable_count; ++k) {
-    for (std::size_t i = 0; i < count; ++i) values[i] = results[rows[i]].observables[k];
-    put(observables[k], H5T_NATIVE_DOUBLE, values.data(), "an observable");
+  std::vector<std::uint64_t> jobs(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    jobs[i] = results[rows[i]].index;
+    indices[i] = position(jobs[i]);
   }
-  if (!derived.empty()) {
-    std::vector<std::vector<double>> parameters;
-    for (std::size_t i = 0; i < count; ++i) {
-      parameters.push_back(parameters_at(job_points.axis_values(results[rows[i]].index)));
-    }
-    for (std::size_t k = 0; k < derived.size(); ++k) {
-      for (std::size_t i = 0; i < count; ++i) values[i] = parameters[i][derived[k]];
-      put(derived_values[k], H5T_NATIVE_DOUBLE, values.data(), "a derived parameter");
-    }
-  }
+  std::vector<double> values(count * observable_count);
   std::vector<std::int32_t> codes(count);
   std::vector<std::int64_t> steps(count);
   std::vector<std::uint32_t> checksums(count);
@@ -449,6 +448,7 @@ void ResultWriter::Impl::write_rows(std::span<const JobResult> results,
   std::vector<const char*> texts(count);
   for (std::size_t i = 0; i < count; ++i) {
     const JobResult& r = results[rows[i]];
+    for (std::size_t k = 0; k < observable_count; ++k) values[k * count + i] = r.observables[k];
     codes[i] = static_cast<std::int32_t>(r.status);
     steps[i] = r.solver_steps;
     rtols[i] = r.settings.rtol;
@@ -457,13 +457,104 @@ void ResultWriter::Impl::write_rows(std::span<const JobResult> results,
     checksums[i] = row_checksum(r, job_points.axis_values(r.index), series_layout);
     texts[i] = r.message.empty() ? nullptr : r.message.c_str();
   }
-  put(status, H5T_NATIVE_INT32, codes.data(), "status");
-  put(solver_steps, H5T_NATIVE_INT64, steps.data(), "solver_steps");
-  put(row_checksums, H5T_NATIVE_UINT32, checksums.data(), "row_checksum");
-  put(rtol, H5T_NATIVE_DOUBLE, rtols.data(), "rtol");
-  put(atol, H5T_NATIVE_DOUBLE, atols.data(), "atol");
-  put(max_steps, H5T_NATIVE_INT64, budgets.data(), "max_steps");
-  put(message, string_type.get(), texts.data(), "message");
+  const RowColumns columns{values.data(), codes.data(),   steps.data(),     rtols.data(),
+                           atols.data(),  budgets.data(), checksums.data(), texts.data()};
+  put_columns(select_row_major_elements(h5, shape, indices), jobs, columns);
+}
+
+void ResultWriter::Impl::put_columns(const Selection& selection,
+                                     std::span<const std::uint64_t> jobs,
+                                     const RowColumns& columns) {
+  const std::size_t count = jobs.size();
+  const std::string what = std::to_string(count) + " jobs from job " +
+                           std::to_string(jobs.front()) + " to " + std::to_string(jobs.back());
+  const auto put = [&](const Dataset& dataset, hid_t type, const void* data, const char* name) {
+    h5.ok(H5Dwrite(dataset.get(), type, selection.memory.get(), selection.file.get(), H5P_DEFAULT,
+                   data),
+          std::string("write ") + name + " of " + what);
+  };
+  for (std::size_t k = 0; k < observable_count; ++k) {
+    put(observables[k], H5T_NATIVE_DOUBLE, columns.observables + k * count, "an observable");
+  }
+  if (!derived.empty()) {
+    std::vector<double> values(count * derived.size());
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::vector<double> parameters = parameters_at(job_points.axis_values(jobs[i]));
+      for (std::size_t k = 0; k < derived.size(); ++k) {
+        values[k * count + i] = parameters[derived[k]];
+      }
+    }
+    for (std::size_t k = 0; k < derived.size(); ++k) {
+      put(derived_values[k], H5T_NATIVE_DOUBLE, values.data() + k * count, "a derived parameter");
+    }
+  }
+  put(status, H5T_NATIVE_INT32, columns.status, "status");
+  put(solver_steps, H5T_NATIVE_INT64, columns.solver_steps, "solver_steps");
+  put(row_checksums, H5T_NATIVE_UINT32, columns.checksums, "row_checksum");
+  put(rtol, H5T_NATIVE_DOUBLE, columns.rtol, "rtol");
+  put(atol, H5T_NATIVE_DOUBLE, columns.atol, "atol");
+  put(max_steps, H5T_NATIVE_INT64, columns.max_steps, "max_steps");
+  put(message, string_type.get(), columns.messages, "message");
+}
+
+void ResultWriter::Impl::write(const RowBlock& block) {
+  check_open("write results");
+  const std::string jobs_text =
+      "jobs " + std::to_string(block.first) + ".." + std::to_string(block.first + block.size);
+  if (shard.count > 1 || block.size == 0 || block.first + block.size > job_count ||
+      block.observable_count != observable_count ||
+      block.observables.size() != block.size * observable_count) {
+    h5.reject("a block of " + jobs_text + " does not fit this file", "this is a bug in the merge");
+  }
+  for (std::size_t slot = 0; slot < block.size; ++slot) {
+    if (!block.filled(slot)) {
+      h5.reject("job " + std::to_string(block.first + slot) + " of a block has no row",
+                "this is a bug in the merge");
+    }
+  }
+  for (const JobResult& r : block.recorded) check(r);
+  // The recorded jobs of the block, each with its series where the block holds one.
+  std::vector<JobResult> series_rows;
+  const auto from = std::lower_bound(recorded_jobs.begin(), recorded_jobs.end(), block.first);
+  for (auto job = from; job != recorded_jobs.end() && *job < block.first + block.size; ++job) {
+    const auto kept = std::find_if(block.recorded.begin(), block.recorded.end(),
+                                   [&](const JobResult& r) { return r.index == *job; });
+    JobResult row = kept != block.recorded.end() ? *kept : JobResult{};
+    row.index = *job;
+    series_rows.push_back(std::move(row));
+  }
+  std::vector<const char*> texts(block.size, nullptr);
+  for (const auto& [slot, text] : block.messages) texts[slot] = text.c_str();
+  std::vector<std::uint32_t> checksums(block.size);
+  std::vector<double> observed(observable_count);
+  auto series_row = series_rows.begin();
+  for (std::size_t slot = 0; slot < block.size; ++slot) {
+    const std::uint64_t job = block.first + slot;
+    for (std::size_t k = 0; k < observable_count; ++k) {
+      observed[k] = block.observables[k * block.size + slot];
+    }
+    RowFields row{job,
+                  block.status[slot],
+                  block.solver_steps[slot],
+                  {block.rtol[slot], block.atol[slot], block.max_steps[slot]},
+                  texts[slot] ? texts[slot] : "",
+                  observed,
+                  {},
+                  {}};
+    if (series_row != series_rows.end() && series_row->index == job) {
+      row.series_times = series_row->series_times;
+      row.series = series_row->series;
+      ++series_row;
+    }
+    checksums[slot] = row_checksum(row, job_points.axis_values(job), series_layout);
+  }
+  std::vector<std::uint64_t> jobs(block.size);
+  std::iota(jobs.begin(), jobs.end(), block.first);
+  const RowColumns columns{block.observables.data(), block.status.data(), block.solver_steps.data(),
+                           block.rtol.data(),        block.atol.data(),   block.max_steps.data(),
+                           checksums.data(),         texts.data()};
+  put_columns(select_row_major_range(h5, shape, block.first, block.size), jobs, columns);
+  for (const JobResult& r : series_rows) write_series(r);
 }
 
 void ResultWriter::Impl::write_series(const JobResult& r) {
@@ -664,6 +755,11 @@ ResultWriter::~ResultWriter() {
 void ResultWriter::write(std::span<const JobResult> results) {
   QuietHdf5 quiet;
   impl_->write(results);
+}
+
+void ResultWriter::write(const RowBlock& block) {
+  QuietHdf5 quiet;
+  impl_->write(block);
 }
 
 void ResultWriter::write_threshold(const ThresholdResult& threshold) {

@@ -136,7 +136,7 @@ def test_the_flux_is_odd_draw_by_draw_and_keeps_its_sign(tmp_path):
 # The steering study with kappa_a swept over both signs, two draws (sample points 0 and 7, the A
 # points of base points 0 and 1: shard 0 of 7 of 28 jobs, the sample fastest). A shard holds
 # its own rows along `job` (jobs 0, 7, 14, 21: both draws at -22e-3, then at +22e-3), with the
-# grid's point of each row; the drawn inputs are the design's, which the merge writes.
+# grid's point, the sample point and the drawn inputs of each row.
 STEERING_BOTH_SIGNS = (
     ("  kappa_a: 22.0e-3          # N m/rad\n", ""),
     ("observables: [alpha, spin, ell]\n",

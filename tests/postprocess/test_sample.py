@@ -14,6 +14,7 @@ import pytest
 import xarray as xr
 
 from conftest import REPO, assert_same_values, oddsweep_binary
+from postprocess.oddsweep_results import open_results
 
 PI = "3.141592653589793"
 
@@ -104,6 +105,49 @@ def test_bit_identical_for_threads_ranks_shards_and_a_grown_design(study, tmp_pa
     run = oddsweep("run", path, "-o", grown, "--reuse", small)
     assert "reused 320 rows of" in run.stderr and "(320 already done)" in run.stderr
     assert_same_values(one, grown)
+
+
+def test_a_shard_shows_each_rows_sample_point_and_drawn_inputs(study, tmp_path):
+    # Shard 1 of 3 of 16 base points (80 jobs, no grid axis: job = sample point) holds the jobs
+    # 1, 4, 7, ...: each row names its sample point and carries that point's drawn inputs and
+    # Saltelli matrix and base, the single run's values, and f is the Ishigami function of
+    # those inputs.
+    path = study(ishigami(16))
+    single, shard = tmp_path / "single.h5", tmp_path / "shard1.h5"
+    oddsweep("run", path, "-o", single, "--quiet")
+    oddsweep("run", path, "-o", shard, "--shard", "1/3", "--quiet")
+    with open_results(shard) as rows, open_results(single) as whole:
+        assert rows.f.dims == ("job",)
+        assert rows.job.values.tolist() == list(range(1, 80, 3))
+        for name in ("sample", "x1", "x2", "x3", "sample_block", "sample_base"):
+            assert name in rows.coords and rows[name].dims == ("job",), name
+        assert rows.sample.values.tolist() == rows.job.values.tolist()
+        for name in ("x1", "x2", "x3", "sample_block", "sample_base", "f"):
+            assert np.array_equal(rows[name].values, whole[name].values[rows.sample.values]), name
+            assert rows[name].dtype == whole[name].dtype, name
+        assert rows.x1.attrs["distribution"] == whole.x1.attrs["distribution"]
+        f = np.sin(rows.x1) + 7 * np.sin(rows.x2) ** 2 + 0.1 * rows.x3 ** 4 * np.sin(rows.x1)
+        np.testing.assert_allclose(rows.f.values, f.values, rtol=0, atol=1e-13)
+    info = oddsweep("info", shard).stdout
+    assert "sample:      sobol, saltelli, size 16, seed 5; inputs x1 in [" in info, info
+
+
+def test_a_shard_of_a_grid_crossing_the_sample_names_both(study, tmp_path):
+    # 2 grid points x 5 draws (the sample fastest: job = 5 g + s): shard 1 of 3 holds jobs 1, 4,
+    # 7, each row with its grid point c0 and its draw, and y = c0 + 2 x1 - x2 at each.
+    shard = tmp_path / "shard.h5"
+    oddsweep("run", study(
+        "study: linear\nmodel: linear_form\nparameters: {c1: 2, c2: -1}\n"
+        "sweep:\n  c0: [0, 10]\nsample:\n  method: lhs\n  size: 5\n  seed: 3\n"
+        "  bootstrap: 20\n  inputs:\n    x1: {normal: [1, 0.5]}\n    x2: {lognormal: [0, 0.2]}\n"),
+        "-o", shard, "--shard", "1/3", "--quiet")
+    with open_results(shard) as rows:
+        assert rows.job.values.tolist() == [1, 4, 7]
+        assert rows.sample.values.tolist() == [1, 4, 2]
+        assert rows.c0.values.tolist() == [0.0, 0.0, 10.0]
+        assert "sample_block" not in rows  # a plain design
+        np.testing.assert_allclose(rows.y.values, rows.c0 + 2 * rows.x1 - rows.x2, rtol=0,
+                                   atol=1e-14)
 
 
 def test_a_killed_sampling_run_resumes_to_the_same_file(study, tmp_path):

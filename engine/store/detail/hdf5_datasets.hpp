@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <iterator>
 #include <numeric>
+#include <optional>
 #include <span>
 #include <string>
 #include <tuple>
@@ -307,92 +308,125 @@ inline std::int8_t flag(bool b) { return static_cast<std::int8_t>(b ? 1 : 0); }
 /// with no filter to expand it (a damaged file the results fuzzer found) is read past the end
 /// of HDF5's own buffer. Written datasets are contiguous (unfiltered, every byte of every
 /// fixed-size element stored, or nothing yet) or chunked with shuffle and deflate applied to
-/// every chunk.
-inline void require_written_storage(const Hdf5Calls& h5, hid_t dataset, const std::string& name) {
-  const std::string what = "check the storage of dataset '" + name + "'";
-  const auto damaged = [&](const std::string& why) {
-    h5.reject("dataset '" + name + "' " + why,
+/// every chunk. The layout and filters are checked when constructed; the chunks of a 1-D
+/// dataset as the reads reach them (before_read), those of any other at once: a merge that
+/// opens a shard once per block then checks each of its chunks about once, not once a block
+/// (a tenth of a merge of 256 shards, measured).
+class StoredChunks {
+ public:
+  StoredChunks(const Hdf5Calls& calls, hid_t dataset, const std::string& name)
+      : h5(calls), dataset_(dataset), name_(name) {
+    const std::string what = this->what();
+    const PropertyList create{h5.id(H5Dget_create_plist(dataset), what)};
+    const int filters = H5Pget_nfilters(create.get());
+    if (filters < 0) h5.fail(what);
+    switch (H5Pget_layout(create.get())) {
+      case H5D_CONTIGUOUS: {
+        if (filters != 0) damaged("is contiguous but filtered");
+        const Datatype type{h5.id(H5Dget_type(dataset), what)};
+        if (H5Tis_variable_str(type.get()) > 0) return;  // its elements are heap references
+        const Dataspace space{h5.id(H5Dget_space(dataset), what)};
+        const hssize_t elements = H5Sget_simple_extent_npoints(space.get());
+        if (elements < 0) h5.fail(what);
+        const hsize_t stored = H5Dget_storage_size(dataset);
+        const hsize_t expected = static_cast<hsize_t>(elements) * H5Tget_size(type.get());
+        if (stored != 0 && stored != expected) {
+          damaged("stores " + std::to_string(stored) + " bytes for " + std::to_string(expected));
+        }
+        return;
+      }
+      case H5D_CHUNKED: {
+        const auto filter = [&](unsigned index) {
+          unsigned flags = 0;
+          std::size_t values = 0;
+          unsigned config = 0;
+          return H5Pget_filter2(create.get(), index, &flags, &values, nullptr, 0, nullptr, &config);
+        };
+        if (filters != 2 || filter(0) != H5Z_FILTER_SHUFFLE || filter(1) != H5Z_FILTER_DEFLATE) {
+          damaged("is chunked without the shuffle and deflate filters it is written with");
+        }
+        chunk_.resize(static_cast<std::size_t>(H5Pget_chunk(create.get(), 0, nullptr)));
+        if (chunk_.empty() ||
+            H5Pget_chunk(create.get(), static_cast<int>(chunk_.size()), chunk_.data()) < 0) {
+          h5.fail(what);
+        }
+        const Datatype type{h5.id(H5Dget_type(dataset), what)};
+        raw_bytes_ = chunk_bytes(type.get(), chunk_);
+        const Dataspace space{h5.id(H5Dget_space(dataset), what)};
+        std::vector<hsize_t> dims(chunk_.size());
+        if (H5Sget_simple_extent_ndims(space.get()) != static_cast<int>(chunk_.size()) ||
+            H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr) < 0) {
+          damaged("has chunks of another rank than its own");
+        }
+        grid_.resize(chunk_.size());
+        chunks_ = 1;
+        for (std::size_t d = 0; d < chunk_.size(); ++d) {
+          if (chunk_[d] == 0) damaged("has an empty chunk");
+          grid_[d] = (dims[d] + chunk_[d] - 1) / chunk_[d];
+          chunks_ *= grid_[d];
+        }
+        if (chunk_.size() > 1) check_chunks(chunks_);
+        return;
+      }
+      default:
+        damaged("has a storage layout oddsweep does not write");
+    }
+  }
+
+  /// Checks the chunks the row-major elements [first, first + count) lie in, where not yet.
+  void before_read(hsize_t first, hsize_t count) {
+    if (chunk_.size() == 1 && count > 0) check_chunks((first + count - 1) / chunk_[0] + 1);
+  }
+  void check_all() { check_chunks(chunks_); }
+  /// The chunk's shape; empty when not chunked.
+  const std::vector<hsize_t>& chunk() const { return chunk_; }
+
+ private:
+  std::string what() const { return "check the storage of dataset '" + name_ + "'"; }
+  [[noreturn]] void damaged(const std::string& why) const {
+    h5.reject("dataset '" + name_ + "' " + why,
               "the file is damaged or not written by oddsweep: run the study (or the shard) "
               "again");
-  };
-  const PropertyList create{h5.id(H5Dget_create_plist(dataset), what)};
-  const int filters = H5Pget_nfilters(create.get());
-  if (filters < 0) h5.fail(what);
-  switch (H5Pget_layout(create.get())) {
-    case H5D_CONTIGUOUS: {
-      if (filters != 0) damaged("is contiguous but filtered");
-      const Datatype type{h5.id(H5Dget_type(dataset), what)};
-      if (H5Tis_variable_str(type.get()) > 0) return;  // its elements are heap references
-      const Dataspace space{h5.id(H5Dget_space(dataset), what)};
-      const hssize_t elements = H5Sget_simple_extent_npoints(space.get());
-      if (elements < 0) h5.fail(what);
-      const hsize_t stored = H5Dget_storage_size(dataset);
-      const hsize_t expected = static_cast<hsize_t>(elements) * H5Tget_size(type.get());
-      if (stored != 0 && stored != expected) {
-        damaged("stores " + std::to_string(stored) + " bytes for " + std::to_string(expected));
-      }
-      return;
-    }
-    case H5D_CHUNKED: {
-      const auto filter = [&](unsigned index) {
-        unsigned flags = 0;
-        std::size_t values = 0;
-        unsigned config = 0;
-        return H5Pget_filter2(create.get(), index, &flags, &values, nullptr, 0, nullptr, &config);
-      };
-      if (filters != 2 || filter(0) != H5Z_FILTER_SHUFFLE || filter(1) != H5Z_FILTER_DEFLATE) {
-        damaged("is chunked without the shuffle and deflate filters it is written with");
-      }
-      // Deflate is optional in HDF5: a chunk it would not shrink is stored uncompressed,
-      // with the filter's bit set, and then holds exactly its elements (shuffling keeps
-      // the size).
-      std::vector<hsize_t> chunk(static_cast<std::size_t>(H5Pget_chunk(create.get(), 0, nullptr)));
-      if (chunk.empty() ||
-          H5Pget_chunk(create.get(), static_cast<int>(chunk.size()), chunk.data()) < 0) {
-        h5.fail(what);
-      }
-      const Datatype type{h5.id(H5Dget_type(dataset), what)};
-      const hsize_t raw_bytes = chunk_bytes(type.get(), chunk);
-      const Dataspace space{h5.id(H5Dget_space(dataset), what)};
-      std::vector<hsize_t> dims(chunk.size());
-      if (H5Sget_simple_extent_ndims(space.get()) != static_cast<int>(chunk.size()) ||
-          H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr) < 0) {
-        damaged("has chunks of another rank than its own");
-      }
-      // Every chunk of the grid by its coordinates, in row-major order: H5Dget_chunk_info by
-      // index walks the chunk index from its start at every call (quadratic: a tenth of a
-      // merge of 256 shards, measured). A chunk never written has no address.
-      std::vector<hsize_t> grid(chunk.size()), at(chunk.size(), 0), offset(chunk.size());
-      hsize_t chunks = 1;
-      for (std::size_t d = 0; d < chunk.size(); ++d) {
-        if (chunk[d] == 0) damaged("has an empty chunk");
-        grid[d] = (dims[d] + chunk[d] - 1) / chunk[d];
-        chunks *= grid[d];
-      }
-      for (hsize_t i = 0; i < chunks; ++i) {
-        for (std::size_t d = 0; d < chunk.size(); ++d) offset[d] = at[d] * chunk[d];
-        for (std::size_t d = chunk.size(); d-- > 0;) {
-          if (++at[d] < grid[d]) break;
-          at[d] = 0;
-        }
-        unsigned skipped_filters = 0;
-        haddr_t address = 0;
-        hsize_t bytes = 0;
-        h5.ok(
-            H5Dget_chunk_info_by_coord(dataset, offset.data(), &skipped_filters, &address, &bytes),
-            what);
-        if (address == HADDR_UNDEF) continue;
-        const bool deflated = (skipped_filters & 0x2u) == 0;
-        if (skipped_filters > 0x3u || bytes == 0 || (!deflated && bytes != raw_bytes)) {
-          damaged("has chunk " + std::to_string(i) + " stored in " + std::to_string(bytes) +
-                  " bytes, which its filters cannot expand to its " + std::to_string(raw_bytes));
-        }
-      }
-      return;
-    }
-    default:
-      damaged("has a storage layout oddsweep does not write");
   }
+  /// Checks the chunks checked_ .. end - 1 of the grid, in row-major order, by their
+  /// coordinates: H5Dget_chunk_info by index walks the chunk index from its start at every
+  /// call (quadratic: a tenth of a merge of 256 shards, measured). A chunk never written has
+  /// no address.
+  void check_chunks(hsize_t end) {
+    const std::string what = this->what();
+    std::vector<hsize_t> offset(chunk_.size());
+    for (hsize_t i = checked_; i < std::min(end, chunks_); ++i) {
+      hsize_t rest = i;
+      for (std::size_t d = chunk_.size(); d-- > 0; rest /= grid_[d]) {
+        offset[d] = rest % grid_[d] * chunk_[d];
+      }
+      unsigned skipped_filters = 0;
+      haddr_t address = 0;
+      hsize_t bytes = 0;
+      h5.ok(H5Dget_chunk_info_by_coord(dataset_, offset.data(), &skipped_filters, &address, &bytes),
+            what);
+      if (address == HADDR_UNDEF) continue;
+      const bool deflated = (skipped_filters & 0x2u) == 0;
+      if (skipped_filters > 0x3u || bytes == 0 || (!deflated && bytes != raw_bytes_)) {
+        damaged("has chunk " + std::to_string(i) + " stored in " + std::to_string(bytes) +
+                " bytes, which its filters cannot expand to its " + std::to_string(raw_bytes_));
+      }
+    }
+    checked_ = std::max(checked_, std::min(end, chunks_));
+  }
+
+  const Hdf5Calls& h5;
+  hid_t dataset_;
+  std::string name_;
+  std::vector<hsize_t> chunk_, grid_;  ///< empty when not chunked
+  hsize_t chunks_ = 0;
+  hsize_t raw_bytes_ = 0;
+  hsize_t checked_ = 0;  ///< the chunks before it are checked
+};
+
+/// The whole check of StoredChunks at once: for a dataset read whole.
+inline void require_written_storage(const Hdf5Calls& h5, hid_t dataset, const std::string& name) {
+  StoredChunks(h5, dataset, name).check_all();
 }
 
 /// A dataset of a results file opened for reading in blocks of kChunkElements jobs, with a
@@ -407,16 +441,8 @@ struct BlockReader {
     PropertyList access{h5.id(H5Pcreate(H5P_DATASET_ACCESS), what)};
     h5.ok(H5Pset_chunk_cache(access.get(), 521, 2 * kChunkElements * 16, 1.0), what);
     dataset = Dataset{h5.id(H5Dopen2(parent, name.c_str(), access.get()), what)};
-    {
-      const PropertyList create{h5.id(H5Dget_create_plist(dataset.get()), what)};
-      if (H5Pget_layout(create.get()) == H5D_CHUNKED) {
-        const int chunk_rank = H5Pget_chunk(create.get(), 0, nullptr);
-        if (chunk_rank < 0) h5.fail(what);
-        chunk.resize(static_cast<std::size_t>(chunk_rank));
-        h5.ok(H5Pget_chunk(create.get(), chunk_rank, chunk.data()), what);
-      }
-    }
-    require_written_storage(h5, dataset.get(), name);
+    storage.emplace(h5, dataset.get(), name);
+    chunk = storage->chunk();
     const Dataspace space{h5.id(H5Dget_space(dataset.get()), what)};
     const int rank = H5Sget_simple_extent_ndims(space.get());
     if (rank < 0) h5.fail(what);
@@ -441,6 +467,7 @@ struct BlockReader {
   }
   /// Reads the row-major elements [first, first + n) into `out`, converted to `type`.
   void read(hid_t type, hsize_t first, hsize_t n, void* out) const {
+    storage->before_read(first, n);
     const Selection selection = select_row_major_range(h5, dims, first, n);
     h5.ok(H5Dread(dataset.get(), type, selection.memory.get(), selection.file.get(), H5P_DEFAULT,
                   out),
@@ -450,6 +477,7 @@ struct BlockReader {
   const Hdf5Calls& h5;
   std::string what;
   Dataset dataset;
+  mutable std::optional<StoredChunks> storage;  ///< checks each chunk before its first read
   std::vector<hsize_t> dims;
   std::vector<hsize_t> chunk;  ///< empty when not chunked
 };

@@ -31,12 +31,13 @@ namespace oddsweep::h5io {
 constexpr hsize_t kChunkElements = 4096;
 /// The study's jobs whose rows in a shard of n share a chunk: kShardChunkJobs / n rows a
 /// chunk (kChunkElements at most, kMinShardChunk at least). A merge reads each shard once per
-/// block of the merged file (merge_blocks in engine/run/run.cpp: about 2^18 jobs at the
-/// default budget), and a shard's chunk that a block's end cuts is decompressed once per
-/// block it reaches into: chunks of 2^15 of the study's jobs keep that to one in eight at
-/// most, whatever the shard count, where chunks of kChunkElements rows (the jobs of 4096 n)
-/// would be decompressed n / 64 times each.
-constexpr hsize_t kShardChunkJobs = hsize_t{1} << 15;
+/// block of the merged file (merge_blocks in engine/run/run.cpp: about 700,000 jobs of a
+/// study of 5 observables at the default budget), and a shard's chunk that a block's end
+/// cuts is decompressed once per block it reaches into: chunks of 2^17 of the study's jobs
+/// keep that to about one in five, whatever the shard count, and are few enough that a merge
+/// of 256 shards does not pay for many small reads (chunks of 2^15 jobs, 128 rows, made its
+/// CPU time 1.2 times longer, measured).
+constexpr hsize_t kShardChunkJobs = hsize_t{1} << 17;
 constexpr hsize_t kMinShardChunk = 64;
 inline hsize_t shard_chunk_elements(std::uint32_t shard_count) {
   return std::clamp<hsize_t>(kShardChunkJobs / shard_count, kMinShardChunk, kChunkElements);

@@ -140,24 +140,39 @@ inline RecordedSeries recorded_series_of(const Study& study, const ModelInfo& mo
 /// times and the recorded columns of the series. Written by every file (/row_checksum) and
 /// checked by every reader of rows, so a damaged or edited shard or results file is refused
 /// instead of merged or reused: a row moved to another point no longer matches.
-inline std::uint32_t row_checksum(const JobResult& r, std::span<const double> point,
+/// A job's row, field by field, wherever it is held (a JobResult, a merge's RowBlock).
+struct RowFields {
+  std::uint64_t index = 0;
+  std::int32_t status = 0;
+  std::int64_t solver_steps = 0;
+  RowSettings settings;
+  const char* message = "";  ///< to its first NUL
+  std::span<const double> observables, series_times, series;
+};
+
+inline RowFields fields_of(const JobResult& r) {
+  return {r.index,           static_cast<std::int32_t>(r.status),
+          r.solver_steps,    r.settings,
+          r.message.c_str(), r.observables,
+          r.series_times,    r.series};
+}
+
+inline std::uint32_t row_checksum(const RowFields& r, std::span<const double> point,
                                   const RecordedSeries& recorded) {
   std::uint32_t crc = 0;
   const auto add = [&](const void* data, std::size_t n) { crc = crc32(data, n, crc); };
-  const auto status = static_cast<std::int32_t>(r.status);
-  const auto steps = static_cast<std::int64_t>(r.solver_steps);
   const std::uint64_t dimensions = point.size();
   add(&r.index, sizeof r.index);
   add(&dimensions, sizeof dimensions);
   add(point.data(), point.size() * sizeof(double));
-  add(&status, sizeof status);
-  add(&steps, sizeof steps);
+  add(&r.status, sizeof r.status);
+  add(&r.solver_steps, sizeof r.solver_steps);
   add(&r.settings.rtol, sizeof r.settings.rtol);
   add(&r.settings.atol, sizeof r.settings.atol);
   add(&r.settings.max_steps, sizeof r.settings.max_steps);
-  const std::uint64_t message_length = std::strlen(r.message.c_str());
+  const std::uint64_t message_length = std::strlen(r.message);
   add(&message_length, sizeof message_length);
-  add(r.message.data(), message_length);
+  add(r.message, message_length);
   const std::uint64_t counts[2] = {r.observables.size(), r.series_times.size()};
   add(counts, sizeof counts);
   add(r.observables.data(), r.observables.size() * sizeof(double));
@@ -172,6 +187,11 @@ inline std::uint32_t row_checksum(const JobResult& r, std::span<const double> po
     }
   }
   return crc;
+}
+
+inline std::uint32_t row_checksum(const JobResult& r, std::span<const double> point,
+                                  const RecordedSeries& recorded) {
+  return row_checksum(fields_of(r), point, recorded);
 }
 
 /// The root attributes every results file and shard has (ResultWriter writes them all when

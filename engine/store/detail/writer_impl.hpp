@@ -14,6 +14,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <span>
 #include <string>
 #include <utility>
@@ -75,6 +76,18 @@ struct ResultWriter::Impl {
   /// as the dimension scale, each axis's values at the shard's jobs.
   void write_shard_coordinates(const Plan& plan, std::vector<Dataset>& scales,
                                std::string& coordinates);
+  /// A coordinate along a shard's rows: its name, file type and description.
+  struct RowCoordinate {
+    std::string name;
+    hid_t file_type;
+    Description description;
+  };
+  /// One dataset per column along a shard's rows, attached to `job_scale`, column c of row k
+  /// holding values_at(shard.job(k))[c] (converted to its file type: integers are exact);
+  /// written kChunkElements rows at a time, so that no buffer grows with the rows.
+  std::vector<Dataset> write_row_coordinates(
+      const std::vector<RowCoordinate>& columns, const Dataset& job_scale,
+      const std::function<void(std::uint64_t, std::span<double>)>& values_at);
   /// Where job `job` sits in the per-job datasets (row-major): the job itself in a complete
   /// file, its row in a shard.
   hsize_t position(std::uint64_t job) const { return (job - shard.index) / shard.count; }
@@ -83,10 +96,27 @@ struct ResultWriter::Impl {
   /// HDF5 call's own cost (selections, a type-conversion buffer HDF5 zeroes for every write
   /// of strings) then comes once a batch, not once a job.
   void write_rows(std::span<const JobResult> results, std::span<const std::size_t> rows);
+  void write(const RowBlock& block);
+  /// The per-job values of `jobs`' rows, column by column (observable k's values at
+  /// observables + k * count): one H5Dwrite per dataset of `selection`, the derived
+  /// parameters computed at each job's point.
+  struct RowColumns {
+    const double* observables;
+    const std::int32_t* status;
+    const std::int64_t* solver_steps;
+    const double* rtol;
+    const double* atol;
+    const std::int64_t* max_steps;
+    const std::uint32_t* checksums;
+    const char* const* messages;  ///< null for none
+  };
+  void put_columns(const Selection& selection, std::span<const std::uint64_t> jobs,
+                   const RowColumns& columns);
   void write_series(const JobResult& result);
   void write_threshold(const ThresholdResult& threshold);
   /// The `sample` dimension scale and the drawn inputs along it (sensitivity_group.cpp),
-  /// appended to `scales` and `coordinates`.
+  /// appended to `scales` and `coordinates`; in a shard, each row's sample point and drawn
+  /// inputs along `job` (scales.front()), appended to `coordinates`.
   void write_sample_coordinates(const Study& study, const Plan& plan, std::vector<Dataset>& scales,
                                 std::string& coordinates);
   void write_sensitivity(const std::vector<SensitivityOutput>& outputs, const Study& study);
