@@ -106,15 +106,27 @@ RowsWritten write_rows(ResultWriter& writer, const Plan& plan, const RowSource& 
   // the message of each failed one.
   std::vector<bool> failed(plan.job_count(), false);
   std::unordered_map<std::uint64_t, std::string> failure_messages;
-  // A batch holds each job at most once: a job's second row starts a new batch.
+  // A batch holds each job at most once: a job's second row starts a new batch. Once it
+  // holds kBatchRows rows it ends where the chunk of its latest row ends (chunk_end), so that
+  // a journal in job order (one thread) is written a whole chunk a batch: one rectangle,
+  // which HDF5 maps to its chunk as a whole, where a batch across rows of the grid is a union
+  // of rectangles mapped element by element (a fifth of the build, measured). At most
+  // kMaxBatchRows, whatever the order.
   constexpr std::size_t kBatchRows = 1024;
+  constexpr std::size_t kMaxBatchRows = 4 * 4096;
   std::unordered_set<std::uint64_t> in_batch;
-  in_batch.reserve(kBatchRows);
+  in_batch.reserve(kMaxBatchRows);
   std::vector<JobResult> batch;
+  std::uint64_t batch_end = 0;  ///< where the batch ends, once it holds kBatchRows rows
   const auto flush = [&] {
     writer.write(batch);
     batch.clear();
     in_batch.clear();
+  };
+  const auto full = [&](std::uint64_t next) {
+    if (batch.size() < kBatchRows) return false;
+    if (batch.size() == kBatchRows) batch_end = chunk_end(plan, batch.back().index);
+    return batch.size() >= kMaxBatchRows || next >= batch_end || next < batch.front().index;
   };
   rows([&](JobResult&& r) {
     if (stop_requested()) throw Interrupted("stopped while the results file was written");
@@ -130,7 +142,7 @@ RowsWritten write_rows(ResultWriter& writer, const Plan& plan, const RowSource& 
       ++written.rows;
       return;
     }
-    if (in_batch.contains(r.index) || batch.size() >= kBatchRows) flush();
+    if (in_batch.contains(r.index) || full(r.index)) flush();
     in_batch.insert(r.index);
     batch.push_back(std::move(r));
     if (++written.rows == plan.job_count() / 2) {
