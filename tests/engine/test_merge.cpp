@@ -169,13 +169,14 @@ TEST_F(Merge, TwoHundredFiftySixShardsGiveTheSingleRunsValues) {
   EXPECT_TRUE(same_dataset_values(merged, single()));
 }
 
-// Blocks of one chunk (a budget below one row), of two chunks, and of the whole file; shard
-// counts that divide the 1500 values of phi (2) and that do not (3).
+// Blocks of one chunk (a budget below one row), of two chunks (6000 rows by columns), and of
+// the whole file; shard counts that divide the 1500 values of phi (2) and that do not (3).
 TEST_F(Merge, EveryBlockSizeAndShardCountGivesTheSingleRunsValues) {
+  const std::size_t two_chunks =
+      6000 * oddsweep::RowBlock::slot_bytes(registry_.find("point_force").observables.size(), 0);
   for (const std::uint32_t count : {2u, 3u}) {
     const std::vector<std::string> files = shards(count);
-    for (const std::size_t budget :
-         {std::size_t{1}, std::size_t{6000} * 300, oddsweep::kMergeMemoryBudget}) {
+    for (const std::size_t budget : {std::size_t{1}, two_chunks, oddsweep::kMergeMemoryBudget}) {
       const std::string merged = path("merged" + std::to_string(count) + ".h5");
       ASSERT_EQ(merge(files, merged, budget), 0) << count << " shards, budget " << budget;
       EXPECT_TRUE(same_dataset_values(merged, single())) << count << " shards, budget " << budget;
