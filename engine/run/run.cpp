@@ -924,10 +924,12 @@ int rebuild_results_file(const std::string& output, const Study& study, const Mo
 }
 
 /// Bytes one open shard's reader (RowReader) takes: HDF5's state of the open file (its
-/// metadata cache alone is about 1 MiB) and datasets, and their chunk caches, measured: a
-/// merge of 256 shards of 10^6 jobs each kept open peaked at 366 MB, 276 MB above the same
-/// merge opening each shard for each block (1.08 MiB a shard).
-constexpr std::size_t kOpenShardBytes = std::size_t{9} << 17;  // 1.125 MiB
+/// metadata cache alone is about 1 MiB) and the chunk caches of its datasets (up to 128 KiB
+/// each, filled as a shard of 4096-row chunks is read), measured: merges of 10^6 jobs from 16
+/// and from 2 shards kept open peaked at 122 and 95 MB with blocks of 48 and 62 MiB, 2.9 MiB
+/// an open shard (at 256 shards, whose chunks are smaller, a shard's whole datasets fit in
+/// 1.1 MiB).
+constexpr std::size_t kOpenShardBytes = std::size_t{3} << 20;
 
 /// Jobs listed in a message: the first ten of them and how many.
 struct JobList {
@@ -952,7 +954,7 @@ struct JobList {
 /// job's slot; then the block written once, in one write per dataset, so each chunk of the
 /// merged file is compressed once whatever the number of shards. Each shard is opened once
 /// and read block after block where the open shards take at most half the budget
-/// (kOpenShardBytes each: up to 28 shards at the default 64 MiB), else opened again for each
+/// (kOpenShardBytes each: up to 10 shards at the default 64 MiB), else opened again for each
 /// block: a shard's open costs about a millisecond (HDF5's metadata cache, each dataset's
 /// object header), so the fewer the blocks, the less a merge of many shards pays for it.
 /// Memory: at most `memory_budget`, the open shards and one block of rows, whatever the rows
