@@ -1,11 +1,13 @@
 // The chunks of a results file's per-job datasets as ranges of jobs, what `merge` aligns its
 // blocks to so that each chunk of the merged file is written whole, once; and the block of
 // rows by columns that a merge fills from its shards (RowBlock).
+#include "error.hpp"
 #include "hdf5_datasets.hpp"
 #include "plan.hpp"
 #include "store.hpp"
 
 #include <cstdint>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -36,6 +38,14 @@ bool RowBlock::filled(std::size_t slot) const {
 }
 
 bool RowBlock::place(JobResult&& row) {
+  if (row.index < first || row.index - first >= size ||
+      row.observables.size() != observable_count) {
+    throw StoreError("job " + std::to_string(row.index) + " with " +
+                     std::to_string(row.observables.size()) +
+                     " observables does not fit a block of " + std::to_string(size) +
+                     " jobs from job " + std::to_string(first) + " with " +
+                     std::to_string(observable_count) + " (this is a bug in the merge)");
+  }
   const std::size_t slot = row.index - first;
   if (filled(slot)) return false;
   status[slot] = static_cast<std::int32_t>(row.status);

@@ -184,8 +184,8 @@ struct RowBlock {
   }
   /// Empties the block for the jobs first .. first + size - 1.
   void reset(std::uint64_t first_job, std::size_t slots, std::size_t observables);
-  /// Places `row` at its job's slot (a job of the block, with observable_count values);
-  /// false, and nothing changed, where the slot holds a row already.
+  /// Places `row` at its job's slot; false, and nothing changed, where the slot holds a row
+  /// already. Throws StoreError for a job outside the block or another observable count.
   bool place(JobResult&& row);
   bool filled(std::size_t slot) const;
 };
