@@ -13,6 +13,16 @@ script on one machine:
 Each row also gives the command's CPU time (user + system; for the build, that of the whole
 run, sweep included): on a machine whose disk others share, the wall time of a step that
 fsyncs its output waits on them, and the CPU time says how much of it was the step's own.
+Each build and merge runs --repeat times (default 3), the merges of one row count taking turns, so
+that a burst of load on a shared machine falls on all of them alike: the table gives the
+median wall and CPU times and the wall time's spread (least to most); the ratios are of
+medians.
+
+With --virtual each merge row is followed by one of `oddsweep merge --virtual` of the same
+shards (HDF5 virtual datasets over the shards' rows, which it reads and checks but does not
+copy), compared with the single run alike, its time also over the copying merge's ("/ copy"),
+and below the table what reading each file costs: `oddsweep info`, and h5py reading u_y whole.
+--rows and --shards choose the row and shard counts (default: all of them, or --quick's).
 
 Beside them it measures the disk's sequential write speed (a file of 256 MiB written in
 1 MiB blocks and fsynced, as the merge fsyncs its output), so each row shows the merged
@@ -21,14 +31,9 @@ dataset by dataset, by value (NaN equal to NaN): a merge that differs is reporte
 The targets of issue 27 are printed below the table: 10^6 rows from 2 shards within 1.5x the
 build, 256 shards within 2x of 2 shards.
 
-With --virtual each merge row is followed by one of `oddsweep merge --virtual` of the same
-shards (HDF5 virtual datasets over the shards' rows, which it reads and checks but does not
-copy), compared with the single run alike, its time also over the copying merge's ("/ copy"),
-and below the table what reading each file costs: `oddsweep info`, and h5py reading u_y whole.
---rows and --shards choose the row and shard counts (default: all of them, or --quick's).
-
     /usr/bin/python3 bench/merge_scaling.py --build-dir build [--quick] [--keep DIR]
-        [--virtual] [--rows 1000000] [--shards 2,256]
+                                            [--repeat N] [--virtual] [--rows 1000000]
+                                            [--shards 2,256]
 
 A few minutes on 2 idle cores (making 256 shards of 10^6 jobs is most of it); --quick: 10^4
 and 10^5 rows, 2 and 16 shards.
@@ -38,6 +43,7 @@ import argparse
 import os
 import re
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -140,6 +146,7 @@ def main():
     parser.add_argument("--build-dir", default="build")
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--keep", help="folder for the files (kept)")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each merge")
     parser.add_argument("--virtual", action="store_true",
                         help="also time `merge --virtual` of the same shards")
     parser.add_argument("--rows", help="row counts, comma-separated (of %s)"
@@ -160,8 +167,8 @@ def main():
     disk = disk_write_speed(folder)
     print("merge_scaling: disk sequential write %.0f MB/s (256 MiB, fsynced), load %s"
           % (disk / 1e6, " ".join("%.1f" % x for x in os.getloadavg())))
-    header = ("| rows | shards | step | s | cpu s | rows/s | MB/s out | of disk | peak MiB "
-              "| / build | / 2 shards |")
+    header = ("| rows | shards | step | s (spread) | cpu s | rows/s | MB/s out | of disk "
+              "| peak MiB | / build | / 2 shards |")
     print(header)
     print("|" + "---|" * (header.count("|") - 1))
     targets, reads = [], []
@@ -171,41 +178,58 @@ def main():
         with open(study, "w") as out:
             out.write(STUDY.format(rows=rows, nr=nr, nphi=nphi))
         single = os.path.join(folder, "single%d.h5" % rows)
-        if os.path.exists(single):
-            os.remove(single)
-        wall, peak, cpu, err = run_child([binary, "run", study, "-o", single,
-                                          "--threads", "1"])
-        sweep = float(re.search(r"jobs in ([0-9.]+) s", err).group(1))
-        build = wall - sweep
+        builds, run_cpus, peak = [], [], 0.0
+        for _ in range(args.repeat):
+            if os.path.exists(single):
+                os.remove(single)
+            wall, run_peak, cpu, err = run_child([binary, "run", study, "-o", single,
+                                                  "--threads", "1"])
+            builds.append(wall - float(re.search(r"jobs in ([0-9.]+) s", err).group(1)))
+            run_cpus.append(cpu)
+            peak = max(peak, run_peak)
+        build = statistics.median(builds)
         size = os.path.getsize(single)
-        print("| %d | 1 | build | %.2f | (run: %.2f) | %.0f | %.0f | %.1f%% | %.0f | 1 | |"
-              % (rows, build, cpu, rows / build, size / build / 1e6,
-                 100 * size / build / disk, peak))
+        print("| %d | 1 | build | %.2f (%.2f-%.2f) | (run: %.2f) | %.0f | %.0f | %.1f%% | %.0f "
+              "| 1 | |" % (rows, build, min(builds), max(builds), statistics.median(run_cpus),
+                           rows / build, size / build / 1e6, 100 * size / build / disk, peak))
+        folders = {count: os.path.join(folder, "shards%d_%d" % (rows, count))
+                   for count in shard_counts}
+        files = {count: make_shards(binary, study, folders[count], count)
+                 for count in shard_counts}
+        merged = {count: os.path.join(folder, "merged%d_%d.h5" % (rows, count))
+                  for count in shard_counts}
+        walls = {count: [] for count in shard_counts}
+        cpus = {count: [] for count in shard_counts}
+        peaks = {count: 0.0 for count in shard_counts}
+        for _ in range(args.repeat):  # the shard counts take turns
+            for count in shard_counts:
+                if os.path.exists(merged[count]):
+                    os.remove(merged[count])
+                wall, peak, cpu, _ = run_child([binary, "merge", *files[count], "-o",
+                                                merged[count], "--quiet"])
+                walls[count].append(wall)
+                cpus[count].append(cpu)
+                peaks[count] = max(peaks[count], peak)
         two = two_cpu = None
         for count in shard_counts:
-            files = make_shards(binary, study,
-                                os.path.join(folder, "shards%d_%d" % (rows, count)),
-                                count)
-            merged = os.path.join(folder, "merged%d_%d.h5" % (rows, count))
-            if os.path.exists(merged):
-                os.remove(merged)
-            wall, peak, cpu, _ = run_child([binary, "merge", *files, "-o", merged,
-                                            "--quiet"])
-            differs = same_values(merged, single)
+            differs = same_values(merged[count], single)
             if differs:
                 print("| %d | %d | merge | DIFFERS from the single run in /%s |"
                       % (rows, count, differs))
                 continue
+            wall = statistics.median(walls[count])
+            cpu = statistics.median(cpus[count])
             two = wall if count == 2 else two
             two_cpu = cpu if count == 2 else two_cpu
-            print("| %d | %d | merge | %.2f | %.2f | %.0f | %.0f | %.1f%% | %.0f | %.2f | %s |"
-                  % (rows, count, wall, cpu, rows / wall, size / wall / 1e6,
-                     100 * size / wall / disk, peak, wall / build,
-                     "%.2f" % (wall / two) if two else ""))
+            print("| %d | %d | merge | %.2f (%.2f-%.2f) | %.2f | %.0f | %.0f | %.1f%% | %.0f "
+                  "| %.2f | %s |"
+                  % (rows, count, wall, min(walls[count]), max(walls[count]), cpu,
+                     rows / wall, size / wall / 1e6, 100 * size / wall / disk, peaks[count],
+                     wall / build, "%.2f" % (wall / two) if two else ""))
             if args.virtual:
-                virtual = merged + ".virtual.h5"
-                v_wall, v_peak, v_cpu, _ = run_child([binary, "merge", *files, "-o", virtual,
-                                                      "--quiet", "--virtual"])
+                virtual = merged[count] + ".virtual.h5"
+                v_wall, v_peak, v_cpu, _ = run_child([binary, "merge", *files[count], "-o",
+                                                      virtual, "--quiet", "--virtual"])
                 differs = same_values(single, virtual)
                 print("| %d | %d | merge --virtual | %.2f | %.2f | %.0f | %s | %s | %.0f | %.2f "
                       "| / copy %.2f |"
@@ -213,8 +237,8 @@ def main():
                          "%.2f MB file" % (os.path.getsize(virtual) / 1e6),
                          "DIFFERS in /" + differs if differs else "same values", v_peak,
                          v_wall / build, v_wall / wall))
-                info = [run_child([binary, "info", f])[0] for f in (merged, virtual)]
-                read = [h5py_read_seconds(f, "u_y") for f in (merged, virtual)]
+                info = [run_child([binary, "info", f])[0] for f in (merged[count], virtual)]
+                read = [h5py_read_seconds(f, "u_y") for f in (merged[count], virtual)]
                 reads.append("%d rows, %d shards, copy / virtual: info %.2f / %.2f s, "
                              "h5py u_y %.2f / %.2f s" % (rows, count, *info, *read))
                 os.remove(virtual)
@@ -224,9 +248,10 @@ def main():
             if rows == max(row_counts) and count == max(shard_counts) and two:
                 targets.append("%d rows, %d shards: merge / 2 shards' = %.2f (target <= 2);"
                                " in CPU time %.2f" % (rows, count, wall / two, cpu / two_cpu))
-            if not args.keep:
-                shutil.rmtree(os.path.dirname(files[0]))
-                os.remove(merged)
+        if not args.keep:
+            for count in shard_counts:
+                shutil.rmtree(folders[count])
+                os.remove(merged[count])
     print("\n".join(reads + targets))
     if not args.keep:
         shutil.rmtree(folder)
