@@ -11,8 +11,10 @@
 # Known answers (tests/studies/test_climbing_orbit.cpp): at 0 deg the orbit's speed s / T lies
 # within the standard error of a long transient's speed, the mirror image
 # (kappa_a, disc_arm) -> (-kappa_a, -disc_arm) rolls the other way (rolls: -1) at the same
-# speed, the same period and multipliers; the per-angle table is written by
-# postprocess/figures/climbing_orbit.py --run.
+# speed, the same period and multipliers; the per-angle table (this study cut per angle, other
+# seeds and roll counts where one face does not close, k = 0 for a gait that does not roll,
+# the level's branch from kappa_a = 0.025) is written by postprocess/figures/climbing_orbit.py
+# --run and checked by tests/postprocess/test_climbing_orbit.py.
 study: climbing_wheel_orbit
 model: climbing_wheel
 description: >-
@@ -41,6 +43,6 @@ orbit:
     parameter: kappa_a
     start_step: -2.0e-3   # from the job's orbit downwards: the fold is below
     bounds: [0.005, 0.12]
-    step: 5.0e-3
-    max_points: 20
+    step: 1.0e-2          # the largest step: the orbit's state changes fast against kappa_a
+    max_points: 80        # from 0.06 the fold lies many points down
 output: results/climbing_wheel_orbit.h5

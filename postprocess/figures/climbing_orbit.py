@@ -1,4 +1,4 @@
-"""The climbing odd wheel's rolling gait as relative periodic orbits: the per-angle table of
+"""The climbing odd wheel's gaits as relative periodic orbits: the per-angle table of
 docs/physics/climbing-wheel.md#the-rolling-orbit and the rolling branch's figure
 (configs/climbing_wheel_orbit.yaml).
 
@@ -8,26 +8,33 @@ Usage::
         --table docs/physics/climbing-orbit.json -o results/
     /usr/bin/python3 postprocess/figures/climbing_orbit.py \
         --doc docs/physics/climbing-wheel.md --table docs/physics/climbing-orbit.json
+    /usr/bin/python3 postprocess/figures/climbing_orbit.py \
+        --table docs/physics/climbing-orbit.json -o results/
 
 ``--run FOLDER`` runs, into FOLDER, with ``oddsweep`` (``ODDSWEEP_BINARY``, else
-build/oddsweep):
+build/oddsweep), one study at a time (a study whose results are already in FOLDER, from the
+same study text, is not run again: the studies can be run beforehand, side by side):
 
-- configs/climbing_wheel_orbit.yaml: at each profile angle the orbit of one face per period
-  (rolls 1) at kappa_a = 0.06 from a 10 s transient of the rolling start, and the rolling
-  branch from it in kappa_a, down through its fold;
-- the same orbits sought from other seeds and roll counts (2 and 3 faces per period after the
-  10 s transient, one face after a 20 s one; no branch): where none converges, that is the
-  evidence that the gait is no relative periodic orbit of up to three faces;
+- configs/climbing_wheel_orbit.yaml, one study per profile angle, its branch left out: the
+  orbit of one face per period (rolls 1) at kappa_a = 0.06 from a 10 s transient of the
+  rolling start;
+- where it does not converge, the orbit sought from other seeds and roll counts (SEEDS:
+  faces per period, transient, max_period), no branch;
+- the rolling branch in kappa_a (the config's continuation block) of each angle with a
+  rolling orbit (k >= 1 faces: the config's, else the first seed's that converged), from
+  kappa_a = 0.06, on the level from the orbit at LOW_KAPPA_A instead, down through its fold;
 - a long run (configs/climbing_rolling.yaml cut to kappa_a = 0.06: 130 s, the last 120 s in
   12 batches): the mean speed with its 95% interval (Student's t with 11 degrees of freedom
   over the batches' slopes), the answer where no orbit exists;
 
-then writes the numbers as JSON (``--table``), the figure ``climbing_wheel_orbit_branch.png``
-(the speed s/T on each angle's branch against kappa_a: stable solid, unstable dashed, folds
-marked x, the orbits at kappa_a = 0.06 as dots) and prints the table. The onset from rest
-beside it is the threshold of configs/climbing_wheel.yaml, read from
-docs/physics/climbing-wheel.json (postprocess/figures/climbing_wheel.py --table).
-``--doc PAGE`` rewrites the page's generated block from ``--table`` alone.
+then writes the numbers as JSON (``--table``) and prints the table. The onset from rest and
+the transients' sustained limit beside it are the thresholds of configs/climbing_wheel.yaml
+and configs/climbing_rolling.yaml, read from docs/physics/climbing-wheel.json
+(postprocess/figures/climbing_wheel.py --table). ``--doc PAGE`` rewrites the page's generated
+block from ``--table`` alone. Otherwise (and after ``--run``) the branch diagram
+``climbing_wheel_orbit_branch.png`` is drawn from ``--table`` into ``-o``: the speed s/T on
+each angle's rolling branch against kappa_a and the largest nontrivial Floquet multiplier's
+modulus below it (stable solid, unstable dashed, folds x, the orbits at kappa_a = 0.06 as dots).
 """
 
 from __future__ import annotations
@@ -52,8 +59,22 @@ ONSETS = REPO / "docs" / "physics" / "climbing-wheel.json"
 BEGIN_MARK = ("<!-- generated from climbing-orbit.json by postprocess/figures/"
               "climbing_orbit.py --doc -->")
 END_MARK = "<!-- end of the generated orbit table -->"
+ANGLES = [0.0, 2.5, 5.0, 7.5]  # the config's sweep
+CONFIG_ANGLES = "profile_angle: [0, 2.5, 5, 7.5]"
 KAPPA_A = 0.06
-SEEDS = [(2, 10), (3, 10), (1, 20)]
+# Where the config's orbit (one face from a 10 s transient) does not converge, the orbit is
+# sought again from other seeds: (faces per period k, transient in s, max_period in s, the
+# angles). k = 0 is a gait that cycles in place while it drifts along the incline (sliding
+# back, creeping up: the long run's roll rate is nil at 5 and 7.5 deg), k = 1, 2, 3 roll one,
+# two, three faces per period; max_period leaves room for k faces at the slowest rolling
+# transient's 0.7 rad/s (2.5 deg), 3 s for k = 0 (the shear's cycle: 2.5 s at 7.5 deg).
+ROLLING_ANGLES, STILL_ANGLES = [2.5], [5.0, 7.5]
+SEEDS = [(0, 10, 3.0, STILL_ANGLES), (2, 10, 5.0, ROLLING_ANGLES + STILL_ANGLES),
+         (3, 10, 7.0, ROLLING_ANGLES), (1, 20, 3.0, ROLLING_ANGLES)]
+# The level's branch starts from the orbit at LOW_KAPPA_A (a 10 s transient from the rolling
+# start seeds it there), just above the transients' sustained limit 0.0199: from 0.06 the
+# branch's state changes fast against kappa_a and 20 points reach only 0.0337.
+LOW_KAPPA_A, LOW_START_STEP = 0.025, -1.0e-3
 LONG_BATCHES = 12
 # Student's t at 97.5 % with LONG_BATCHES - 1 = 11 degrees of freedom.
 T_975 = 2.201
@@ -66,24 +87,61 @@ def cut(text: str, replacements) -> str:
     return text
 
 
-def seed_study(rolls: int, transient: int) -> str:
-    """configs/climbing_wheel_orbit.yaml with another roll count and transient, no branch."""
-    text = CONFIG.read_text()
-    start = text.index("  continuation:")
-    end = text.index("output:")
-    text = text[:start] + text[end:]
-    name = f"climbing_orbit_k{rolls}_t{transient}"
-    return cut(text, [("study: climbing_wheel_orbit", f"study: {name}"),
-                      ("  rolls: 1 ", f"  rolls: {rolls} "),
-                      ("  transient: 10 ", f"  transient: {transient} ")])
+def without_branch(text: str) -> str:
+    return text[:text.index("  continuation:")] + text[text.index("output:"):]
 
 
-def long_study() -> str:
+def angles_line(angles) -> str:
+    return "profile_angle: [" + ", ".join(f"{a:g}" for a in angles) + "]"
+
+
+def angle_study(angle: float) -> str:
+    """configs/climbing_wheel_orbit.yaml at one profile angle, no branch: its orbit at
+    kappa_a = 0.06."""
+    return cut(without_branch(CONFIG.read_text()),
+               [("study: climbing_wheel_orbit", f"study: climbing_wheel_orbit_{angle:g}deg"),
+                (CONFIG_ANGLES, angles_line([angle]))])
+
+
+def branch_study(rolls: int, transient: int, max_period: float, angle: float) -> str:
+    """configs/climbing_wheel_orbit.yaml at one angle with its branch, from the orbit of
+    `rolls` faces from a `transient` s transient; on the level from kappa_a = LOW_KAPPA_A."""
+    name = f"climbing_wheel_orbit_{angle:g}deg_" + ("low" if angle == 0 else "branch")
+    if (rolls, transient) != (1, 10):
+        name += f"_k{rolls}_t{transient}"
+    replacements = [("study: climbing_wheel_orbit", f"study: {name}"),
+                    (CONFIG_ANGLES, angles_line([angle])),
+                    ("  rolls: 1 ", f"  rolls: {rolls} "),
+                    ("  max_period: 2 ", f"  max_period: {max_period:g} "),
+                    ("  transient: 10 ", f"  transient: {transient} ")]
+    if angle == 0:
+        replacements += [("  kappa_a: 0.06 ", f"  kappa_a: {LOW_KAPPA_A:g} "),
+                         ("    start_step: -2.0e-3 ", f"    start_step: {LOW_START_STEP:g} ")]
+    return cut(CONFIG.read_text(), replacements)
+
+
+def seed_name(rolls: int, transient: int) -> str:
+    return f"climbing_orbit_k{rolls}_t{transient}"
+
+
+def seed_study(rolls: int, transient: int, max_period: float, angles) -> str:
+    """configs/climbing_wheel_orbit.yaml at `angles` with another roll count, transient and
+    max_period, no branch."""
+    return cut(without_branch(CONFIG.read_text()),
+               [("study: climbing_wheel_orbit", f"study: {seed_name(rolls, transient)}"),
+                (CONFIG_ANGLES, angles_line(angles)),
+                ("  rolls: 1 ", f"  rolls: {rolls} "),
+                ("  max_period: 2 ", f"  max_period: {max_period:g} "),
+                ("  transient: 10 ", f"  transient: {transient} ")])
+
+
+def long_study(angles=ANGLES) -> str:
     """configs/climbing_rolling.yaml at kappa_a = 0.06 over 130 s, the last 120 s observed."""
     text = ROLLING.read_text()
     start, end = text.index("record:"), text.index("output:")
     text = text[:start] + text[end:]
     return cut(text, [("study: climbing_rolling", "study: climbing_rolling_long"),
+                      (CONFIG_ANGLES, angles_line(angles)),
                       ("kappa_a: [-0.1, 0, 0.04, 0.06, 0.08, 0.1, 0.12]", f"kappa_a: [{KAPPA_A}]"),
                       ("window: 20 ", "window: 120 "), ("t_end: 30 ", "t_end: 130 "),
                       ("profile_behind: 6.0 ", "profile_behind: 30.0 "),
@@ -91,175 +149,268 @@ def long_study() -> str:
                       ("start_speed: 0.12 ", f"batches: {LONG_BATCHES}\n  start_speed: 0.12 ")])
 
 
-def oddsweep(study: Path, results: Path) -> None:
+def _without_comments(text: str) -> list:
+    """A study's lines without their comments and blank lines (what it means)."""
+    lines = (line.split("#", 1)[0].rstrip() for line in text.splitlines())
+    return [line for line in lines if line]
+
+
+def oddsweep(folder: Path, text: str) -> Path:
+    """Runs the study `text` into FOLDER/<its name>.h5, unless that file is there already from
+    the same study up to comments (FOLDER/<name>.yaml); returns the results file."""
+    name = text.split("\nstudy: ", 1)[1].split("\n", 1)[0].strip()
+    study, results = folder / f"{name}.yaml", folder / f"{name}.h5"
+    if results.exists() and study.exists() and \
+            _without_comments(study.read_text()) == _without_comments(text):
+        return results
+    study.write_text(text)
     binary = os.environ.get("ODDSWEEP_BINARY", str(REPO / "build" / "oddsweep"))
-    subprocess.run([binary, "run", str(study), "-o", str(results), "--quiet", "--overwrite"],
-                   check=True)
+    subprocess.run([binary, "run", str(study), "-o", str(results), "--quiet", "--overwrite",
+                    "--threads", "1"], check=True)
+    return results
 
 
 def _finite(values) -> list:
     return [None if not np.isfinite(v) else float(v) for v in np.ravel(values)]
 
 
+def _nontrivial(real, imag, trivial) -> list:
+    """The nontrivial multipliers as [re, im], descending modulus."""
+    keep = ~np.asarray(trivial, dtype=bool) & np.isfinite(real)
+    mu = np.asarray(real)[keep] + 1j * np.asarray(imag)[keep]
+    mu = mu[np.argsort(-np.abs(mu), kind="stable")]
+    return [[float(m.real), float(m.imag)] for m in mu]
+
+
 def orbit_numbers(path: Path) -> dict:
-    """Per angle: the status, speed s/T, period, stability and largest nontrivial |mu|."""
+    """Per job (one per angle): status, reason, iterations, residual, speed s/T, period,
+    stability, largest nontrivial |mu| and the four largest nontrivial multipliers."""
     o = read_orbits(path)
     period = o["period"].values
-    return {"status": [str(s) for s in o["status"].values],
+    return {"angle": [float(a) for a in o["profile_angle"].values],
+            "rolls": int(o.attrs["rolls"]),
+            "status": [str(s) for s in o["status"].values],
             "reason": [str(s) for s in o["reason"].values],
+            "iterations": [int(i) for i in o["iterations"].values],
+            "residual": _finite(o["residual"].values),
             "speed": _finite(o["shift_along"].values / period),
             "period": _finite(period),
             "stability": [str(s) for s in o["stability"].values],
-            "largest_nontrivial": _finite(o["largest_nontrivial"].values)}
+            "largest_nontrivial": _finite(o["largest_nontrivial"].values),
+            "multipliers": [_nontrivial(o["multiplier_real"].values[i],
+                                        o["multiplier_imag"].values[i],
+                                        o["multiplier_trivial"].values[i])[:4]
+                            for i in range(o.sizes["profile_angle"])]}
 
 
 def branch_numbers(path: Path) -> dict:
-    """Per angle: the branch's points (kappa_a, speed, stability), its folds and its end."""
+    """The file's one branch: its parameter, points (parameter, speed s/T, period, stability,
+    largest nontrivial |mu|), bifurcations (kind, where, the nontrivial multipliers of the
+    points on either side) and why it ends."""
     b = read_branches(path)
-    out = {"points": [], "folds": [], "end": [str(e) for e in b["end"].values]}
-    for i in range(b.sizes["branch"]):
-        count = int(b["points"].values[i])
-        out["points"].append({
-            "kappa_a": _finite(b["kappa_a"].values[i, :count]),
-            "speed": _finite(b["shift_along"].values[i, :count] / b["period"].values[i, :count]),
-            "stability": [str(s) for s in b["stability"].values[i, :count]]})
-        folds = []
-        if b.sizes.get("bifurcation", 0):
-            for k in range(b.sizes["bifurcation"]):
-                if int(b["bifurcation_branch"].values[k]) == i and \
-                        str(b["bifurcation_kind"].values[k]) == "fold":
-                    folds.append({"kappa_a": float(b["bifurcation_kappa_a"].values[k]),
-                                  "located": bool(b["bifurcation_located"].values[k])})
-        out["folds"].append(folds)
+    assert b.sizes["branch"] == 1, path
+    parameter = str(b.attrs["parameter"])
+    count = int(b["points"].values[0])
+    period = b["period"].values[0, :count]
+    out = {"parameter": parameter, "end": str(b["end"].values[0]),
+           "points": {"parameter": _finite(b[parameter].values[0, :count]),
+                      "speed": _finite(b["shift_along"].values[0, :count] / period),
+                      "period": _finite(period),
+                      "stability": [str(s) for s in b["stability"].values[0, :count]],
+                      "largest_nontrivial": _finite(b["largest_nontrivial"].values[0, :count])},
+           "bifurcations": []}
+    multipliers = [_nontrivial(b["multiplier_real"].values[0, k], b["multiplier_imag"].values[0, k],
+                               b["multiplier_trivial"].values[0, k])[:3] for k in range(count)]
+    for k in range(b.sizes.get("bifurcation", 0)):
+        after = int(b["bifurcation_after"].values[k])
+        out["bifurcations"].append({
+            "kind": str(b["bifurcation_kind"].values[k]),
+            "parameter": float(b[f"bifurcation_{parameter}"].values[k]),
+            "period": float(b["bifurcation_period"].values[k]),
+            "located": bool(b["bifurcation_located"].values[k]),
+            "after": after,
+            "multipliers_before": multipliers[after],
+            "multipliers_after": multipliers[min(after + 1, count - 1)]})
     return out
 
 
 def long_numbers(path: Path) -> dict:
+    """Per angle of the long run: mean speed, its batch-means standard error, the 95%
+    interval's half width, and the roll rate (nil: the wheel does not roll)."""
     with open_results(path) as ds:
-        speed = ds["speed"].transpose("profile_angle", "kappa_a").values[:, 0]
-        error = ds["speed_error"].transpose("profile_angle", "kappa_a").values[:, 0]
-    return {"speed": _finite(speed), "speed_error": _finite(error), "batches": LONG_BATCHES,
-            "interval": _finite(T_975 * error)}
+        def column(name):
+            return _finite(ds[name].transpose("profile_angle", "kappa_a").values[:, 0])
+        out = {"angle": [float(a) for a in ds["profile_angle"].values],
+               "speed": column("speed"), "speed_error": column("speed_error"),
+               "roll_rate": column("roll_rate"), "phase_velocity": column("phase_velocity"),
+               "batches": LONG_BATCHES}
+    out["interval"] = [T_975 * e for e in out["speed_error"]]
+    return out
 
 
 def generate(folder: Path) -> dict:
     folder.mkdir(parents=True, exist_ok=True)
-    main_results = folder / "climbing_wheel_orbit.h5"
-    oddsweep(CONFIG, main_results)
-    with open_results(main_results) as ds:
-        numbers = {"study": str(ds.attrs["study"]), "study_sha256": str(ds.attrs["study_sha256"]),
-                   "profile_angle": [float(v) for v in ds["profile_angle"].values],
-                   "kappa_a": KAPPA_A}
-    numbers["orbit"] = orbit_numbers(main_results)
-    numbers["branch"] = branch_numbers(main_results)
-    numbers["seeds"] = []
-    for rolls, transient in SEEDS:
-        study = folder / f"climbing_orbit_k{rolls}_t{transient}.yaml"
-        study.write_text(seed_study(rolls, transient))
-        results = study.with_suffix(".h5")
-        oddsweep(study, results)
-        found = orbit_numbers(results)
-        numbers["seeds"].append({"rolls": rolls, "transient": transient,
-                                 "status": found["status"], "speed": found["speed"],
-                                 "stability": found["stability"]})
-    study = folder / "climbing_rolling_long.yaml"
-    study.write_text(long_study())
-    oddsweep(study, study.with_suffix(".h5"))
-    numbers["long"] = long_numbers(study.with_suffix(".h5"))
-    onsets = json.loads(ONSETS.read_text())["rest"]["threshold"]
-    numbers["onset_from_rest"] = {k: onsets[k] for k in ("value", "bracket_lower", "bracket_upper")}
+    numbers = {"angles": ANGLES, "kappa_a": KAPPA_A,
+               "orbit": [orbit_numbers(oddsweep(folder, angle_study(a))) for a in ANGLES],
+               "seeds": []}
+    for rolls, transient, max_period, angles in SEEDS:
+        found = orbit_numbers(oddsweep(folder, seed_study(rolls, transient, max_period, angles)))
+        numbers["seeds"].append({"transient": transient, "max_period": max_period, **found})
+    numbers["branch"] = []
+    for i, angle in enumerate(ANGLES):
+        tried = [(1, 10, 2.0, numbers["orbit"][i])] + \
+            [(s["rolls"], s["transient"], s["max_period"], s) for s in numbers["seeds"]]
+        rolling = [(rolls, transient, max_period) for rolls, transient, max_period, o in tried
+                   if rolls >= 1 and angle in o["angle"] and
+                   o["status"][o["angle"].index(angle)] == "converged"]
+        branch = None
+        if rolling:
+            rolls, transient, max_period = rolling[0]
+            results = oddsweep(folder, branch_study(rolls, transient, max_period, angle))
+            branch = {"rolls": rolls, "transient": transient, **branch_numbers(results),
+                      "start": orbit_numbers(results)}
+        numbers["branch"].append(branch)
+    numbers["long"] = long_numbers(oddsweep(folder, long_study()))
+    thresholds = json.loads(ONSETS.read_text())
+    numbers["onset_from_rest"] = thresholds["rest"]["threshold"]
+    numbers["sustained_by_transients"] = thresholds["rolling"]["threshold"]
     return numbers
 
 
-def _onset(numbers: dict, i: int) -> str:
-    t = numbers["onset_from_rest"]
+def _threshold(t: dict, i: int) -> str:
     if t["value"][i] is None:
-        return "none in [0.04, 0.12]"
+        return "none in the bracket"
     return f"{t['value'][i]:.4f} ({t['bracket_lower'][i]:.4f}-{t['bracket_upper'][i]:.4f})"
 
 
+def _mu(pairs) -> str:
+    """The largest nontrivial multipliers, written a + bi."""
+    return ", ".join(f"{re:.3f}" if abs(im) < 5e-4 else f"{re:.3f}{im:+.3f}i" for re, im in pairs)
+
+
 def _fold(numbers: dict, i: int) -> str:
-    folds = numbers["branch"]["folds"][i]
-    if not numbers["branch"]["points"][i]["kappa_a"]:
-        return "no branch (no orbit to start from)"
+    branch = numbers["branch"][i]
+    if branch is None:
+        return "no rolling orbit to start the branch from"
+    p = branch["points"]["parameter"]
+    start = (f"from {p[0]:g}" if branch["rolls"] == 1 else
+             f"{branch['rolls']} faces, from {p[0]:g}") if p else "no point"
+    folds = [b for b in branch["bifurcations"] if b["kind"] == "fold"]
     if not folds:
-        return f"none on the branch ({numbers['branch']['end'][i]})"
-    return ", ".join(f"{f['kappa_a']:.5f}" + ("" if f["located"] else " (not refined)")
-                     for f in folds)
+        return f"none down to {min(p):.4f} ({start}; {branch['end']})"
+    return "; ".join(f"{f['parameter']:.5f}" + ("" if f["located"] else " (not refined)") +
+                     f" ({start}; {_mu(f['multipliers_before'][:1])} / "
+                     f"{_mu(f['multipliers_after'][:1])})" for f in folds)
+
+
+def _tried(numbers: dict):
+    """The config's orbit (k = 1, 10 s) and then each seed, as rows over their angles."""
+    config = {"rolls": 1, "transient": 10, "max_period": None, "angle": numbers["angles"],
+              **{key: [o[key][0] for o in numbers["orbit"]]
+                 for key in ("status", "reason", "speed", "period", "stability",
+                             "largest_nontrivial")}}
+    return [config] + numbers["seeds"]
 
 
 def _orbit(numbers: dict, i: int) -> str:
-    o = numbers["orbit"]
-    if o["status"][i] == "converged":
-        return (f"{1e3 * o['speed'][i]:.2f} mm/s, {o['stability'][i]} "
-                f"(T = {o['period'][i]:.4f} s, max nontrivial abs(mu) = "
-                f"{o['largest_nontrivial'][i]:.3f})")
-    tried = [s for s in numbers["seeds"] if s["status"][i] == "converged"]
-    if tried:
-        s = tried[0]
-        return (f"{o['status'][i]} for one face from 10 s; {s['rolls']} faces from a "
-                f"{s['transient']} s "
-                f"transient: {1e3 * s['speed'][i]:.2f} mm/s, {s['stability'][i]}")
+    angle = numbers["angles"][i]
     long = numbers["long"]
-    return (f"no orbit of 1, 2 or 3 faces from 10 or 20 s transients ({o['status'][i]}); "
-            f"mean speed {1e3 * long['speed'][i]:.1f} ± {1e3 * long['interval'][i]:.1f} mm/s "
+    k = long["angle"].index(angle)
+    mean = (f"long run {1e3 * long['speed'][k]:.3f} ± {1e3 * long['interval'][k]:.3f} mm/s "
             f"(95%, 120 s)")
+    for row in _tried(numbers):
+        if angle in row["angle"] and row["status"][row["angle"].index(angle)] == "converged":
+            j = row["angle"].index(angle)
+            faces = ("no roll (k = 0)" if row["rolls"] == 0 else
+                     "one face" if row["rolls"] == 1 else f"{row['rolls']} faces")
+            return (f"{1e3 * row['speed'][j]:.3f} mm/s, {faces} per T = "
+                    f"{row['period'][j]:.4f} s, {row['stability'][j]} (largest nontrivial "
+                    f"abs(mu) {row['largest_nontrivial'][j]:.3f}); {mean}")
+    return f"no orbit from the seeds tried (below); {mean}"
 
 
 def render_table(numbers: dict) -> str:
     """The generated block of docs/physics/climbing-wheel.md from the numbers."""
+    kappa = f"{numbers['kappa_a']:g}"
     lines = [BEGIN_MARK, "",
-             "| profile angle | onset from rest: kappa_a | fold of the rolling branch: kappa_a "
-             f"| on the rolling branch at kappa_a = {numbers['kappa_a']:g} |",
-             "|---|---|---|---|"]
-    for i, angle in enumerate(numbers["profile_angle"]):
-        lines.append(f"| {angle:g} deg | {_onset(numbers, i)} | {_fold(numbers, i)} | "
-                     f"{_orbit(numbers, i)} |")
-    lines += ["", "Seeds and roll counts tried at kappa_a = "
-              f"{numbers['kappa_a']:g} (status of the orbit; speed s/T in mm/s where converged):",
-              "", "| faces, transient | " +
-              " | ".join(f"{a:g} deg" for a in numbers["profile_angle"]) + " |",
-              "|---" * (len(numbers["profile_angle"]) + 1) + "|"]
-    for s in numbers["seeds"]:
+             "| profile angle | onset from rest: kappa_a | sustained by the transients: kappa_a "
+             "| fold of the rolling branch: kappa_a (start; largest nontrivial mu before / after) "
+             f"| orbit at kappa_a = {kappa}: speed s/T |",
+             "|---|---|---|---|---|"]
+    for i, angle in enumerate(numbers["angles"]):
+        lines.append(f"| {angle:g} deg | {_threshold(numbers['onset_from_rest'], i)} | "
+                     f"{_threshold(numbers['sustained_by_transients'], i)} | "
+                     f"{_fold(numbers, i)} | {_orbit(numbers, i)} |")
+    lines += ["", f"Seeds tried at kappa_a = {kappa} (faces per period k, transient, max_period; "
+              "the orbit's speed s/T, period and stability, or why it did not converge):", "",
+              "| k, transient, max_period | " +
+              " | ".join(f"{a:g} deg" for a in numbers["angles"]) + " |",
+              "|---" * (len(numbers["angles"]) + 1) + "|"]
+    for row in _tried(numbers):
         cells = []
-        for status, speed, stability in zip(s["status"], s["speed"], s["stability"]):
-            cells.append(f"{1e3 * speed:.2f}, {stability}" if status == "converged" else status)
-        lines.append(f"| {s['rolls']}, {s['transient']} s | " + " | ".join(cells) + " |")
+        for angle in numbers["angles"]:
+            if angle not in row["angle"]:
+                cells.append("")
+                continue
+            j = row["angle"].index(angle)
+            if row["status"][j] == "converged":
+                cells.append(f"{1e3 * row['speed'][j]:.3f} mm/s, T = {row['period'][j]:.4f} s, "
+                             f"{row['stability'][j]}")
+            else:
+                cells.append(f"{row['status'][j]}: {row['reason'][j]}")
+        period = "2 s (the config)" if row["max_period"] is None else f"{row['max_period']:g} s"
+        lines.append(f"| {row['rolls']}, {row['transient']} s, {period} | " + " | ".join(cells) +
+                     " |")
     long = numbers["long"]
-    lines += ["", f"Long run from the rolling start at kappa_a = {numbers['kappa_a']:g} "
-              f"(120 s window, {long['batches']} batches): mean speed (mm/s) ± its 95% interval: " +
-              ", ".join(f"{a:g} deg {1e3 * v:.1f} ± {1e3 * e:.1f}"
-                        for a, v, e in zip(numbers["profile_angle"], long["speed"],
-                                           long["interval"])) + ".", "", END_MARK]
+    lines += ["", f"Long run from the rolling start at kappa_a = {kappa} (120 s window, "
+              f"{long['batches']} batches): mean speed (mm/s) ± its 95% interval, roll rate: " +
+              ", ".join(f"{a:g} deg {1e3 * v:.3f} ± {1e3 * e:.3f}, {r:.3g} rad/s"
+                        for a, v, e, r in zip(long["angle"], long["speed"], long["interval"],
+                                              long["roll_rate"])) + ".", "", END_MARK]
     return "\n".join(lines)
 
 
+def _segments(ax, x, y, stable, colour, label=None) -> None:
+    """x, y drawn solid where stable and dashed where not, each kind over its points and the
+    segments that touch one, so the line is whole."""
+    stable = np.asarray(stable, dtype=bool)
+    for kind, style in ((stable, "-"), (~stable, "--")):
+        touches = kind | np.r_[False, kind[:-1]] if len(kind) else kind
+        ax.plot(x, np.where(touches, y, np.nan), style, color=colour,
+                label=label if style == "-" else None)
+
+
 def branch_figure(numbers: dict, out: str) -> None:
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    colours = plt.cm.viridis(np.linspace(0.0, 0.85, len(numbers["profile_angle"])))
-    for i, (angle, colour) in enumerate(zip(numbers["profile_angle"], colours)):
-        points = numbers["branch"]["points"][i]
-        p = np.array(points["kappa_a"], dtype=float)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.4, 6.4), sharex=True,
+                                      gridspec_kw={"height_ratios": [2, 1]})
+    colours = plt.cm.viridis(np.linspace(0.0, 0.85, len(numbers["angles"])))
+    for i, (angle, colour) in enumerate(zip(numbers["angles"], colours)):
+        branch = numbers["branch"][i]
+        if branch is None or not branch["points"]["parameter"]:
+            continue
+        points = branch["points"]
+        p = np.array(points["parameter"], dtype=float)
         v = 1e3 * np.array(points["speed"], dtype=float)
-        stable = np.array([s == "stable" for s in points["stability"]], dtype=bool)
-        # each kind drawn over its points and the segments that touch one, so the line is whole
-        touches = stable | np.r_[False, stable[:-1]] if len(stable) else stable
-        ax.plot(p, np.where(touches, v, np.nan), "-", color=colour, label=f"{angle:g} deg")
-        unstable = ~stable
-        touches = unstable | np.r_[False, unstable[:-1]] if len(unstable) else unstable
-        ax.plot(p, np.where(touches, v, np.nan), "--", color=colour)
-        for fold in numbers["branch"]["folds"][i]:
-            k = int(np.argmin(np.abs(p - fold["kappa_a"])))
-            ax.plot([fold["kappa_a"]], [v[k]], "x", color=colour, ms=8)
-        if numbers["orbit"]["status"][i] == "converged":
-            ax.plot([numbers["kappa_a"]], [1e3 * numbers["orbit"]["speed"][i]], "o",
-                    color=colour, ms=4)
-    ax.axhline(0, color="k", lw=0.5)
-    ax.set_xlabel("odd stiffness $\\kappa_a$ (N m/rad)")
-    ax.set_ylabel("speed on the orbit s/T (mm/s)")
-    ax.set_title("rolling branch of the odd wheel (stable solid, unstable dashed, folds x)",
-                 fontsize="small")
-    ax.legend(fontsize="small")
+        mu = np.array(points["largest_nontrivial"], dtype=float)
+        stable = [s == "stable" for s in points["stability"]]
+        _segments(top, p, v, stable, colour, f"{angle:g} deg")
+        _segments(bottom, p, mu, stable, colour)
+        for fold in branch["bifurcations"]:
+            if fold["kind"] != "fold":
+                continue
+            k = int(np.argmin(np.abs(p - fold["parameter"])))
+            top.plot([fold["parameter"]], [v[k]], "x", color=colour, ms=9, mew=2)
+            bottom.plot([fold["parameter"]], [1.0], "x", color=colour, ms=9, mew=2)
+        orbit = numbers["orbit"][i]
+        if orbit["status"][0] == "converged":
+            top.plot([numbers["kappa_a"]], [1e3 * orbit["speed"][0]], "o", color=colour, ms=4)
+    top.set_ylabel("speed on the orbit s/T (mm/s)")
+    top.set_title("rolling branch of the odd wheel (stable solid, unstable dashed, folds x)",
+                  fontsize="small")
+    top.legend(fontsize="small")
+    bottom.axhline(1.0, color="k", lw=0.5)
+    bottom.set_ylabel("largest nontrivial |mu|")
+    bottom.set_xlabel("odd stiffness $\\kappa_a$ (N m/rad)")
     save(fig, out)
 
 
@@ -274,12 +425,14 @@ def main(argv: list[str] | None = None) -> None:
         with open(args.table, "w", encoding="utf-8") as f:
             json.dump(numbers, f, indent=1)
             f.write("\n")
-        write_figure(lambda out: branch_figure(numbers, out), args.output,
-                     numbers["study"], "branch")
         print(render_table(numbers))
+    with open(args.table, encoding="utf-8") as f:
+        numbers = json.load(f)
     if args.doc:
-        with open(args.table, encoding="utf-8") as f:
-            rewrite_block(args.doc, BEGIN_MARK, END_MARK, render_table(json.load(f)))
+        rewrite_block(args.doc, BEGIN_MARK, END_MARK, render_table(numbers))
+    if args.run or not args.doc:
+        write_figure(lambda out: branch_figure(numbers, out), args.output,
+                     "climbing_wheel_orbit", "branch")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,102 @@
+"""The climbing wheel's gaits as relative periodic orbits (configs/climbing_wheel_orbit.yaml,
+docs/physics/climbing-wheel.md#the-rolling-orbit, postprocess/figures/climbing_orbit.py):
+
+- the page's generated block is the script's rendering of docs/physics/climbing-orbit.json;
+- one entry of that file is what the binary computes now: the long run at 7.5 deg rerun
+  through `oddsweep run` (the script's study cut to that angle), its mean speed, standard
+  error and roll rate equal to the file's (one job's values do not depend on the others');
+- the statements the page makes of the table hold on the file's numbers: a stable orbit's
+  exact speed s/T is the long run's mean speed within its 95% interval wherever both exist (the
+  long run settles onto it); the level's rolling branch has a fold, located, with a multiplier
+  through +1, below the onset from rest (rest and rolling coexist between them); the gaits at
+  5 and 7.5 deg are orbits that do not roll (k = 0), as the long run's nil roll rate says."""
+
+import importlib.util
+import json
+import sys
+
+import h5py
+
+from conftest import REPO, run_oddsweep
+
+NUMBERS = REPO / "docs/physics/climbing-orbit.json"
+DOC = REPO / "docs/physics/climbing-wheel.md"
+
+
+def figure_module():
+    """postprocess/figures/climbing_orbit.py as a module (its folder on sys.path, as when it
+    is run as a file)."""
+    sys.path.insert(0, str(REPO / "postprocess/figures"))
+    spec = importlib.util.spec_from_file_location(
+        "climbing_orbit_figure", REPO / "postprocess/figures/climbing_orbit.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def numbers() -> dict:
+    return json.loads(NUMBERS.read_text())
+
+
+def test_the_page_block_is_the_rendering_of_the_numbers():
+    assert figure_module().render_table(numbers()) in DOC.read_text()
+
+
+def test_the_long_run_at_7_5_deg_is_what_the_binary_computes_now(tmp_path):
+    module, table = figure_module(), numbers()
+    long = table["long"]
+    k = long["angle"].index(7.5)
+    study = tmp_path / "climbing_rolling_long.yaml"
+    study.write_text(module.long_study([7.5]))
+    results = run_oddsweep(study, tmp_path / "long.h5", threads=1)
+    with h5py.File(results, "r") as f:
+        assert f["status"][...].ravel()[0] == 0  # ok
+        values = {name: float(f[name][...].ravel()[0])
+                  for name in ("speed", "speed_error", "roll_rate")}
+    for name in ("speed", "speed_error", "roll_rate"):
+        assert abs(values[name] - long[name][k]) <= 1e-9 * abs(long[name][k]), name
+
+
+def _orbits(table: dict):
+    """Every converged orbit in the file: (angle, rolls, speed, stability)."""
+    for seed in table["orbit"] + table["seeds"]:
+        for j, angle in enumerate(seed["angle"]):
+            if seed["status"][j] == "converged":
+                yield angle, seed["rolls"], seed["speed"][j], seed["stability"][j]
+
+
+def test_a_stable_orbit_has_the_long_runs_mean_speed():
+    table = numbers()
+    long = table["long"]
+    checked = set()
+    for angle, _, speed, stability in _orbits(table):
+        k = long["angle"].index(angle)
+        if stability == "stable":
+            assert abs(speed - long["speed"][k]) <= long["interval"][k], angle
+            checked.add(angle)
+    assert checked == set(table["angles"]), checked
+
+
+def test_the_level_branch_folds_below_the_onset_from_rest():
+    table = numbers()
+    i = table["angles"].index(0.0)
+    branch = table["branch"][i]
+    folds = [b for b in branch["bifurcations"] if b["kind"] == "fold" and b["located"]]
+    assert folds, branch["end"]
+    fold = folds[0]
+    assert fold["parameter"] < table["onset_from_rest"]["value"][i]
+    # a nontrivial real multiplier passes +1 between the two points around it
+    before, after = fold["multipliers_before"][0], fold["multipliers_after"][0]
+    assert abs(before[1]) < 1e-9 and abs(after[1]) < 1e-9
+    assert (before[0] - 1) * (after[0] - 1) < 0
+    assert min(branch["points"]["parameter"]) <= fold["parameter"] + 1e-12
+
+
+def test_the_gaits_at_5_and_7_5_deg_do_not_roll():
+    table = numbers()
+    long = table["long"]
+    for angle in (5.0, 7.5):
+        gaits = [(rolls, stability) for a, rolls, _, stability in _orbits(table) if a == angle]
+        assert (0, "stable") in gaits, angle
+        k = long["angle"].index(angle)
+        assert abs(long["roll_rate"][k]) < 1e-3, angle  # rad/s: no face in 120 s
