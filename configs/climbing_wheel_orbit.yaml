@@ -13,7 +13,7 @@
 # (kappa_a, disc_arm) -> (-kappa_a, -disc_arm) rolls the other way (rolls: -1) at the same
 # speed, the same period and multipliers; the per-angle table (this study cut per angle, other
 # seeds and roll counts where one face does not close, k = 0 for a gait that does not roll,
-# the level's branch from kappa_a = 0.025) is written by postprocess/figures/climbing_orbit.py
+# the level's branch from kappa_a = 0.0205) is written by postprocess/figures/climbing_orbit.py
 # --run and checked by tests/postprocess/test_climbing_orbit.py.
 study: climbing_wheel_orbit
 model: climbing_wheel

@@ -22,7 +22,8 @@ same study text, is not run again: the studies can be run beforehand, side by si
   faces per period, transient, max_period), no branch;
 - the rolling branch in kappa_a (the config's continuation block) of each angle with a
   rolling orbit (k >= 1 faces: the config's, else the first seed's that converged), from
-  kappa_a = 0.06, on the level from the orbit at LOW_KAPPA_A instead, down through its fold;
+  kappa_a = 0.06, on the level from each of the orbits of LEVEL_STARTS instead (near the
+  fold: the first that locates it is the table's), down through its fold;
 - a long run (configs/climbing_rolling.yaml cut to kappa_a = 0.06: 130 s, the last 120 s in
   12 batches): the mean speed with its 95% interval (Student's t with 11 degrees of freedom
   over the batches' slopes), the answer where no orbit exists;
@@ -34,7 +35,9 @@ and configs/climbing_rolling.yaml, read from docs/physics/climbing-wheel.json
 block from ``--table`` alone. Otherwise (and after ``--run``) the branch diagram
 ``climbing_wheel_orbit_branch.png`` is drawn from ``--table`` into ``-o``: the speed s/T on
 each angle's rolling branch against kappa_a and the largest nontrivial Floquet multiplier's
-modulus below it (stable solid, unstable dashed, folds x, the orbits at kappa_a = 0.06 as dots).
+modulus below it (stable solid, unstable dashed, folds x, the orbits at kappa_a = 0.06 as
+dots, the gaits that do not roll there as squares, the level's orbits near its fold as
+triangles).
 """
 
 from __future__ import annotations
@@ -71,10 +74,18 @@ KAPPA_A = 0.06
 ROLLING_ANGLES, STILL_ANGLES = [2.5], [5.0, 7.5]
 SEEDS = [(0, 10, 3.0, STILL_ANGLES), (2, 10, 5.0, ROLLING_ANGLES + STILL_ANGLES),
          (3, 10, 7.0, ROLLING_ANGLES), (1, 20, 3.0, ROLLING_ANGLES)]
-# The level's branch starts from the orbit at LOW_KAPPA_A (a 10 s transient from the rolling
-# start seeds it there), just above the transients' sustained limit 0.0199: from 0.06 the
-# branch's state changes fast against kappa_a and 20 points reach only 0.0337.
-LOW_KAPPA_A, LOW_START_STEP = 0.025, -1.0e-3
+# The level's branch starts from orbits near its fold instead (a 10 s transient from the
+# rolling start seeds each), just above the transients' sustained limit 0.0199: from 0.06 the
+# branch's state changes fast against kappa_a and its steps shrink (20 points reach 0.034).
+# (kappa_a, first step); the branch then takes steps of at most LEVEL_STEP, LEVEL_POINTS of
+# them: through the fold and some way back along its unstable side.
+LEVEL_STARTS = [(0.0205, -5.0e-4)]
+LEVEL_STEP, LEVEL_POINTS = 2.0e-3, 14
+# The level's orbit alone at kappa_a values from the transients' sustained limit up (each
+# seeded by its own 10 s transient, max_period LEVEL_SCAN_PERIOD s: a face may take long as
+# the wheel stalls on it): how its speed, period and multipliers change down to where it ends.
+LEVEL_SCAN = [0.0188, 0.0191, 0.0194, 0.0197, 0.02, 0.0203, 0.0225, 0.025, 0.0275, 0.03]
+LEVEL_SCAN_PERIOD = 6.0
 LONG_BATCHES = 12
 # Student's t at 97.5 % with LONG_BATCHES - 1 = 11 degrees of freedom.
 T_975 = 2.201
@@ -103,10 +114,12 @@ def angle_study(angle: float) -> str:
                 (CONFIG_ANGLES, angles_line([angle]))])
 
 
-def branch_study(rolls: int, transient: int, max_period: float, angle: float) -> str:
+def branch_study(rolls: int, transient: int, max_period: float, angle: float,
+                 start=None) -> str:
     """configs/climbing_wheel_orbit.yaml at one angle with its branch, from the orbit of
-    `rolls` faces from a `transient` s transient; on the level from kappa_a = LOW_KAPPA_A."""
-    name = f"climbing_wheel_orbit_{angle:g}deg_" + ("low" if angle == 0 else "branch")
+    `rolls` faces from a `transient` s transient; `start` (kappa_a, first step, largest step,
+    points) replaces the config's kappa_a and branch settings."""
+    name = f"climbing_wheel_orbit_{angle:g}deg_branch"
     if (rolls, transient) != (1, 10):
         name += f"_k{rolls}_t{transient}"
     replacements = [("study: climbing_wheel_orbit", f"study: {name}"),
@@ -114,10 +127,23 @@ def branch_study(rolls: int, transient: int, max_period: float, angle: float) ->
                     ("  rolls: 1 ", f"  rolls: {rolls} "),
                     ("  max_period: 2 ", f"  max_period: {max_period:g} "),
                     ("  transient: 10 ", f"  transient: {transient} ")]
-    if angle == 0:
-        replacements += [("  kappa_a: 0.06 ", f"  kappa_a: {LOW_KAPPA_A:g} "),
-                         ("    start_step: -2.0e-3 ", f"    start_step: {LOW_START_STEP:g} ")]
+    if start is not None:
+        kappa, first, step, points = start
+        replacements[0] = ("study: climbing_wheel_orbit", f"study: {name}_from_{kappa:g}")
+        replacements += [("  kappa_a: 0.06 ", f"  kappa_a: {kappa:g} "),
+                         ("    start_step: -2.0e-3 ", f"    start_step: {first:g} "),
+                         ("    step: 1.0e-2 ", f"    step: {step:g} "),
+                         ("    max_points: 80 ", f"    max_points: {points} ")]
     return cut(CONFIG.read_text(), replacements)
+
+
+def scan_study(kappa: float) -> str:
+    """configs/climbing_wheel_orbit.yaml on the level at kappa_a = `kappa`, max_period
+    LEVEL_SCAN_PERIOD, no branch."""
+    return cut(angle_study(0.0), [("study: climbing_wheel_orbit_0deg",
+                                   f"study: climbing_wheel_orbit_0deg_at_{kappa:g}"),
+                                  ("  kappa_a: 0.06 ", f"  kappa_a: {kappa:g} "),
+                                  ("  max_period: 2 ", f"  max_period: {LEVEL_SCAN_PERIOD:g} ")])
 
 
 def seed_name(rolls: int, transient: int) -> str:
@@ -155,14 +181,21 @@ def _without_comments(text: str) -> list:
     return [line for line in lines if line]
 
 
-def oddsweep(folder: Path, text: str) -> Path:
+def study_name(text: str) -> str:
+    return text.split("\nstudy: ", 1)[1].split("\n", 1)[0].strip()
+
+
+def oddsweep(folder: Path, text: str, collect: bool = False) -> Path | None:
     """Runs the study `text` into FOLDER/<its name>.h5, unless that file is there already from
-    the same study up to comments (FOLDER/<name>.yaml); returns the results file."""
-    name = text.split("\nstudy: ", 1)[1].split("\n", 1)[0].strip()
+    the same study up to comments (FOLDER/<name>.yaml); returns the results file. With
+    `collect`, runs nothing: None where the results are not there."""
+    name = study_name(text)
     study, results = folder / f"{name}.yaml", folder / f"{name}.h5"
     if results.exists() and study.exists() and \
             _without_comments(study.read_text()) == _without_comments(text):
         return results
+    if collect:
+        return None
     study.write_text(text)
     binary = os.environ.get("ODDSWEEP_BINARY", str(REPO / "build" / "oddsweep"))
     subprocess.run([binary, "run", str(study), "-o", str(results), "--quiet", "--overwrite",
@@ -182,9 +215,13 @@ def _nontrivial(real, imag, trivial) -> list:
     return [[float(m.real), float(m.imag)] for m in mu]
 
 
-def orbit_numbers(path: Path) -> dict:
+def orbit_numbers(path: Path | None, angles=None) -> dict:
     """Per job (one per angle): status, reason, iterations, residual, speed s/T, period,
-    stability, largest nontrivial |mu| and the four largest nontrivial multipliers."""
+    stability, largest nontrivial |mu| and the four largest nontrivial multipliers; status
+    "not run" at each of `angles` where there are no results (path None)."""
+    if path is None:
+        return {"angle": list(angles), "status": ["not run"] * len(angles),
+                "reason": [""] * len(angles)}
     o = read_orbits(path)
     period = o["period"].values
     return {"angle": [float(a) for a in o["profile_angle"].values],
@@ -248,14 +285,21 @@ def long_numbers(path: Path) -> dict:
     return out
 
 
-def generate(folder: Path) -> dict:
+def generate(folder: Path, collect: bool = False) -> dict:
+    """Every study's numbers (run into `folder` where missing; with `collect` only those
+    already there, the others recorded as not run)."""
     folder.mkdir(parents=True, exist_ok=True)
+
+    def orbits(text, angles):
+        return orbit_numbers(oddsweep(folder, text, collect), angles)
+
     numbers = {"angles": ANGLES, "kappa_a": KAPPA_A,
-               "orbit": [orbit_numbers(oddsweep(folder, angle_study(a))) for a in ANGLES],
+               "orbit": [{"rolls": 1, **orbits(angle_study(a), [a])} for a in ANGLES],
                "seeds": []}
     for rolls, transient, max_period, angles in SEEDS:
-        found = orbit_numbers(oddsweep(folder, seed_study(rolls, transient, max_period, angles)))
-        numbers["seeds"].append({"transient": transient, "max_period": max_period, **found})
+        found = orbits(seed_study(rolls, transient, max_period, angles), angles)
+        numbers["seeds"].append({"rolls": rolls, "transient": transient,
+                                 "max_period": max_period, **found})
     numbers["branch"] = []
     for i, angle in enumerate(ANGLES):
         tried = [(1, 10, 2.0, numbers["orbit"][i])] + \
@@ -266,10 +310,22 @@ def generate(folder: Path) -> dict:
         branch = None
         if rolling:
             rolls, transient, max_period = rolling[0]
-            results = oddsweep(folder, branch_study(rolls, transient, max_period, angle))
-            branch = {"rolls": rolls, "transient": transient, **branch_numbers(results),
-                      "start": orbit_numbers(results)}
+            starts = [None] if angle != 0 else \
+                [(kappa, first, LEVEL_STEP, LEVEL_POINTS) for kappa, first in LEVEL_STARTS]
+            for start in starts:
+                text = branch_study(rolls, transient, max_period, angle, start)
+                results = oddsweep(folder, text, collect)
+                found = {"rolls": rolls, "transient": transient, "study": study_name(text)}
+                if results is not None:
+                    found.update(branch_numbers(results), start=orbit_numbers(results))
+                if branch is None or not any(b["kind"] == "fold" and b["located"]
+                                             for b in branch.get("bifurcations", [])):
+                    branch = found
+                if angle == 0:
+                    numbers.setdefault("level_branches", []).append(found)
         numbers["branch"].append(branch)
+    numbers["level_scan"] = {"kappa_a": LEVEL_SCAN,
+                             "orbit": [orbits(scan_study(kappa), [0.0]) for kappa in LEVEL_SCAN]}
     numbers["long"] = long_numbers(oddsweep(folder, long_study()))
     thresholds = json.loads(ONSETS.read_text())
     numbers["onset_from_rest"] = thresholds["rest"]["threshold"]
@@ -283,6 +339,11 @@ def _threshold(t: dict, i: int) -> str:
     return f"{t['value'][i]:.4f} ({t['bracket_lower'][i]:.4f}-{t['bracket_upper'][i]:.4f})"
 
 
+def _cell(text: str) -> str:
+    """A reason as a table cell: its bars escaped (|x(T) - x(0)| would end the cell)."""
+    return text.replace("|", "\\|")
+
+
 def _mu(pairs) -> str:
     """The largest nontrivial multipliers, written a + bi."""
     return ", ".join(f"{re:.3f}" if abs(im) < 5e-4 else f"{re:.3f}{im:+.3f}i" for re, im in pairs)
@@ -292,6 +353,8 @@ def _fold(numbers: dict, i: int) -> str:
     branch = numbers["branch"][i]
     if branch is None:
         return "no rolling orbit to start the branch from"
+    if "points" not in branch:
+        return f"not followed in this regeneration (study {branch['study']} not run)"
     p = branch["points"]["parameter"]
     start = (f"from {p[0]:g}" if branch["rolls"] == 1 else
              f"{branch['rolls']} faces, from {p[0]:g}") if p else "no point"
@@ -306,7 +369,7 @@ def _fold(numbers: dict, i: int) -> str:
 def _tried(numbers: dict):
     """The config's orbit (k = 1, 10 s) and then each seed, as rows over their angles."""
     config = {"rolls": 1, "transient": 10, "max_period": None, "angle": numbers["angles"],
-              **{key: [o[key][0] for o in numbers["orbit"]]
+              **{key: [o.get(key, [None])[0] for o in numbers["orbit"]]
                  for key in ("status", "reason", "speed", "period", "stability",
                              "largest_nontrivial")}}
     return [config] + numbers["seeds"]
@@ -341,6 +404,18 @@ def render_table(numbers: dict) -> str:
         lines.append(f"| {angle:g} deg | {_threshold(numbers['onset_from_rest'], i)} | "
                      f"{_threshold(numbers['sustained_by_transients'], i)} | "
                      f"{_fold(numbers, i)} | {_orbit(numbers, i)} |")
+    scan = numbers["level_scan"]
+    cells = []
+    for value, o in zip(scan["kappa_a"], scan["orbit"]):
+        if o["status"][0] == "converged":
+            cells.append(f"{value:g}: {1e3 * o['speed'][0]:.3f} mm/s, T = {o['period'][0]:.4f} s, "
+                         f"{o['stability'][0]}, largest nontrivial mu "
+                         f"{_mu(o['multipliers'][0][:1])}")
+        else:
+            cells.append(f"{value:g}: {o['status'][0]} ({_cell(o['reason'][0])})")
+    lines += ["", "The level's one-face orbit alone from the transients' sustained limit up (each "
+              f"from its own 10 s transient, max_period {LEVEL_SCAN_PERIOD:g} s), kappa_a: " +
+              "; ".join(cells) + "."]
     lines += ["", f"Seeds tried at kappa_a = {kappa} (faces per period k, transient, max_period; "
               "the orbit's speed s/T, period and stability, or why it did not converge):", "",
               "| k, transient, max_period | " +
@@ -357,7 +432,7 @@ def render_table(numbers: dict) -> str:
                 cells.append(f"{1e3 * row['speed'][j]:.3f} mm/s, T = {row['period'][j]:.4f} s, "
                              f"{row['stability'][j]}")
             else:
-                cells.append(f"{row['status'][j]}: {row['reason'][j]}")
+                cells.append(f"{row['status'][j]}: {_cell(row['reason'][j])}")
         period = "2 s (the config)" if row["max_period"] is None else f"{row['max_period']:g} s"
         lines.append(f"| {row['rolls']}, {row['transient']} s, {period} | " + " | ".join(cells) +
                      " |")
@@ -385,25 +460,41 @@ def branch_figure(numbers: dict, out: str) -> None:
                                       gridspec_kw={"height_ratios": [2, 1]})
     colours = plt.cm.viridis(np.linspace(0.0, 0.85, len(numbers["angles"])))
     for i, (angle, colour) in enumerate(zip(numbers["angles"], colours)):
-        branch = numbers["branch"][i]
-        if branch is None or not branch["points"]["parameter"]:
-            continue
-        points = branch["points"]
-        p = np.array(points["parameter"], dtype=float)
-        v = 1e3 * np.array(points["speed"], dtype=float)
-        mu = np.array(points["largest_nontrivial"], dtype=float)
-        stable = [s == "stable" for s in points["stability"]]
-        _segments(top, p, v, stable, colour, f"{angle:g} deg")
-        _segments(bottom, p, mu, stable, colour)
-        for fold in branch["bifurcations"]:
-            if fold["kind"] != "fold":
-                continue
-            k = int(np.argmin(np.abs(p - fold["parameter"])))
-            top.plot([fold["parameter"]], [v[k]], "x", color=colour, ms=9, mew=2)
-            bottom.plot([fold["parameter"]], [1.0], "x", color=colour, ms=9, mew=2)
+        branches = numbers.get("level_branches", []) if angle == 0 else [numbers["branch"][i]]
+        drawn = [b for b in branches if b and b.get("points", {}).get("parameter")]
+        for n, branch in enumerate(drawn):
+            points = branch["points"]
+            p = np.array(points["parameter"], dtype=float)
+            v = 1e3 * np.array(points["speed"], dtype=float)
+            mu = np.array(points["largest_nontrivial"], dtype=float)
+            stable = [s == "stable" for s in points["stability"]]
+            _segments(top, p, v, stable, colour, None if n else f"{angle:g} deg")
+            _segments(bottom, p, mu, stable, colour)
+            for fold in branch["bifurcations"]:
+                if fold["kind"] != "fold":
+                    continue
+                k = int(np.argmin(np.abs(p - fold["parameter"])))
+                top.plot([fold["parameter"]], [v[k]], "x", color=colour, ms=9, mew=2)
+                bottom.plot([fold["parameter"]], [1.0], "x", color=colour, ms=9, mew=2)
         orbit = numbers["orbit"][i]
         if orbit["status"][0] == "converged":
-            top.plot([numbers["kappa_a"]], [1e3 * orbit["speed"][0]], "o", color=colour, ms=4)
+            top.plot([numbers["kappa_a"]], [1e3 * orbit["speed"][0]], "o", color=colour, ms=4,
+                     label=None if drawn else f"{angle:g} deg")
+            bottom.plot([numbers["kappa_a"]], [orbit["largest_nontrivial"][0]], "o",
+                        color=colour, ms=4)
+        for seed in numbers["seeds"]:
+            if seed["rolls"] == 0 and angle in seed["angle"]:
+                j = seed["angle"].index(angle)
+                if seed["status"][j] == "converged":
+                    top.plot([numbers["kappa_a"]], [1e3 * seed["speed"][j]], "s", color=colour,
+                             ms=5, label=f"{angle:g} deg: no roll (k = 0)")
+                    break
+    scan = numbers["level_scan"]
+    for value, o in zip(scan["kappa_a"], scan["orbit"]):
+        if o["status"][0] == "converged":
+            marker = "^" if o["stability"][0] == "stable" else "v"
+            top.plot([value], [1e3 * o["speed"][0]], marker, color=colours[0], ms=4)
+            bottom.plot([value], [o["largest_nontrivial"][0]], marker, color=colours[0], ms=4)
     top.set_ylabel("speed on the orbit s/T (mm/s)")
     top.set_title("rolling branch of the odd wheel (stable solid, unstable dashed, folds x)",
                   fontsize="small")
@@ -419,9 +510,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--run", help="folder to run the studies into, then --table is written")
     parser.add_argument("--table", required=True, help="JSON of the table's numbers")
     parser.add_argument("--doc", help="page whose generated block is rewritten from --table")
+    parser.add_argument("--collect", action="store_true",
+                        help="with --run: run nothing, take the studies already in its folder "
+                             "(the others recorded as not run)")
     args = parse_arguments(parser, argv)
     if args.run:
-        numbers = generate(Path(args.run))
+        numbers = generate(Path(args.run), args.collect)
         with open(args.table, "w", encoding="utf-8") as f:
             json.dump(numbers, f, indent=1)
             f.write("\n")

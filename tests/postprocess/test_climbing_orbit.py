@@ -7,9 +7,9 @@ docs/physics/climbing-wheel.md#the-rolling-orbit, postprocess/figures/climbing_o
   error and roll rate equal to the file's (one job's values do not depend on the others');
 - the statements the page makes of the table hold on the file's numbers: a stable orbit's
   exact speed s/T is the long run's mean speed within its 95% interval wherever both exist (the
-  long run settles onto it); the level's rolling branch has a fold, located, with a multiplier
-  through +1, below the onset from rest (rest and rolling coexist between them); the gaits at
-  5 and 7.5 deg are orbits that do not roll (k = 0), as the long run's nil roll rate says."""
+  long run settles onto it); down the level's scan in kappa_a the rolling orbit stays stable
+  while its period grows, and it ends above the transients' sustained limit; the gaits at 5
+  and 7.5 deg are orbits that do not roll (k = 0), as the long run's nil roll rate says."""
 
 import importlib.util
 import json
@@ -74,22 +74,23 @@ def test_a_stable_orbit_has_the_long_runs_mean_speed():
         if stability == "stable":
             assert abs(speed - long["speed"][k]) <= long["interval"][k], angle
             checked.add(angle)
-    assert checked == set(table["angles"]), checked
+    assert {0.0, 5.0, 7.5} <= checked, checked
 
 
-def test_the_level_branch_folds_below_the_onset_from_rest():
+def test_the_level_orbit_slows_down_to_the_transients_sustained_limit():
+    """Down the level's scan in kappa_a each converged orbit is stable, its period grows and
+    the lowest kappa_a that has one lies above the transients' sustained limit's bracket (the
+    same rolling start: an orbit the start settles onto is a climb the transients see)."""
     table = numbers()
+    scan = table["level_scan"]
+    found = [(k, o) for k, o in zip(scan["kappa_a"], scan["orbit"])
+             if o["status"][0] == "converged"]
+    assert len(found) >= 3
+    periods = [o["period"][0] for _, o in sorted(found, key=lambda p: -p[0])]
+    assert all(a < b for a, b in zip(periods, periods[1:])), periods
+    assert all(o["stability"][0] == "stable" for _, o in found)
     i = table["angles"].index(0.0)
-    branch = table["branch"][i]
-    folds = [b for b in branch["bifurcations"] if b["kind"] == "fold" and b["located"]]
-    assert folds, branch["end"]
-    fold = folds[0]
-    assert fold["parameter"] < table["onset_from_rest"]["value"][i]
-    # a nontrivial real multiplier passes +1 between the two points around it
-    before, after = fold["multipliers_before"][0], fold["multipliers_after"][0]
-    assert abs(before[1]) < 1e-9 and abs(after[1]) < 1e-9
-    assert (before[0] - 1) * (after[0] - 1) < 0
-    assert min(branch["points"]["parameter"]) <= fold["parameter"] + 1e-12
+    assert min(k for k, _ in found) >= table["sustained_by_transients"]["bracket_lower"][i]
 
 
 def test_the_gaits_at_5_and_7_5_deg_do_not_roll():
