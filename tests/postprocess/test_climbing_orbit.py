@@ -16,6 +16,7 @@ import json
 import sys
 
 import h5py
+import pytest
 
 from conftest import REPO, run_oddsweep
 
@@ -91,6 +92,26 @@ def test_the_level_orbit_slows_down_to_the_transients_sustained_limit():
     assert all(o["stability"][0] == "stable" for _, o in found)
     i = table["angles"].index(0.0)
     assert min(k for k, _ in found) >= table["sustained_by_transients"]["bracket_lower"][i]
+
+
+def test_the_level_branch_folds_where_the_transients_stop_climbing():
+    """The level's rolling branch turns at a located fold where its largest nontrivial
+    multiplier passes +1 (stable before, unstable after), inside the transients' sustained
+    limit's bracket and below the onset from rest (rest and rolling coexist between them)."""
+    table = numbers()
+    i = table["angles"].index(0.0)
+    branch = table["branch"][i]
+    folds = [b for b in branch["bifurcations"] if b["kind"] == "fold" and b["located"]]
+    assert folds, branch["end"]
+    fold = folds[0]["parameter"]
+    sustained = table["sustained_by_transients"]
+    assert sustained["bracket_lower"][i] <= fold <= sustained["bracket_upper"][i]
+    assert fold < table["onset_from_rest"]["value"][i]
+    points = branch["points"]
+    k = folds[0]["after"]
+    assert points["stability"][k - 1] == "stable" and points["largest_nontrivial"][k - 1] < 1
+    assert points["stability"][k + 1] == "unstable" and points["largest_nontrivial"][k + 1] > 1
+    assert min(points["parameter"]) == pytest.approx(fold, abs=1e-4)
 
 
 def test_the_gaits_at_5_and_7_5_deg_do_not_roll():
