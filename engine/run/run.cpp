@@ -1054,6 +1054,14 @@ RowsWritten merge_blocks(ResultWriter& writer, const std::vector<std::string>& s
   return written;
 }
 
+/// Bytes one row takes in a virtual merge's block of whole rows: the JobResult, its
+/// observables' allocation (with the allocator's 16 bytes), and the writer's columns and
+/// selection while the block is checked (ten 8-byte values a row at most). Messages of failed
+/// jobs and series of recorded jobs come on top.
+std::size_t whole_row_bytes(std::size_t observables) {
+  return sizeof(JobResult) + 8 * observables + 16 + 10 * 8;
+}
+
 /// Stage "write" of a virtual merge: no value is copied (the file's virtual datasets map the
 /// shards' rows), but every row of every shard (`shards`, in shard order) is read once, shard
 /// after shard, and checked by the reader as the copying merge's (checksum, status, shape, the
@@ -1067,7 +1075,7 @@ RowsWritten check_virtual_rows(ResultWriter& writer, const std::vector<std::stri
   const std::uint64_t jobs = plan.grid_job_count();
   const auto count = static_cast<std::uint32_t>(shards.size());
   const std::uint64_t budget_rows =
-      std::max<std::uint64_t>(1, memory_budget / merge_row_bytes(study.observables.size()));
+      std::max<std::uint64_t>(1, memory_budget / whole_row_bytes(study.observables.size()));
   RowsWritten written;
   std::unordered_map<std::uint64_t, std::string> failure_messages;
   JobList absent;
