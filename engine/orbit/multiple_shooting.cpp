@@ -151,7 +151,7 @@ Orbit converge_orbit_segments(const Model& model, const OrbitSeed& seed,
   orbit.source = seed.source;
   orbit.rolls = discrete.power;
   const int count = settings.segments;
-  try {
+  solve_recording_failure(orbit, [&] {
     Segments system(model, settings, symmetries, seed.state, invariants, discrete);
     const Eigen::Index mo = system.motion(), time = count * mo;
     Eigen::VectorXd z(system.unknowns());
@@ -197,7 +197,7 @@ Orbit converge_orbit_segments(const Model& model, const OrbitSeed& seed,
                        " Newton iterations of " + std::to_string(count) +
                        " segments (max |r| = " + std::to_string(at.norm) + ")";
         orbit.steps = system.steps();
-        return orbit;
+        return;
       }
       ++orbit.iterations;
       const Eigen::VectorXd direction = newton_step(at.matrix, at.residual);
@@ -222,7 +222,7 @@ Orbit converge_orbit_segments(const Model& model, const OrbitSeed& seed,
         orbit.reason = "the Newton step of " + std::to_string(count) +
                        " segments stalled (max |r| = " + std::to_string(at.norm) + ")";
         orbit.steps = system.steps();
-        return orbit;
+        return;
       }
       last_step = (next - z).lpNorm<Eigen::Infinity>();
       z = std::move(next);
@@ -238,13 +238,7 @@ Orbit converge_orbit_segments(const Model& model, const OrbitSeed& seed,
     orbit.steps = system.steps();
     // empty where the cyclic matrix's eigenvalues did not converge: then the product's
     conclude_orbit(model, settings, trivial, discrete, product_eigenvalues(at.blocks), orbit);
-  } catch (const IntegrationError& e) {
-    orbit.status = OrbitStatus::integration_failed;
-    orbit.reason = e.what();
-  } catch (const ModelError& e) {
-    orbit.status = OrbitStatus::integration_failed;
-    orbit.reason = std::string("the model failed: ") + e.what();
-  }
+  });
   return orbit;
 }
 

@@ -400,7 +400,7 @@ Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSetti
     return converge_orbit_segments(model, seed, settings, symmetries, trivial, invariants,
                                    discrete);
   }
-  try {
+  solve_recording_failure(orbit, [&] {
     Shooting shooting(model, settings, symmetries, seed.state, invariants, discrete);
     const Eigen::Index m = shooting.motion();
     Eigen::VectorXd z(shooting.unknowns());
@@ -438,7 +438,7 @@ Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSetti
         orbit.reason = "no convergence in " + std::to_string(settings.max_iterations) +
                        " Newton iterations (max |x(T) - x(0)| = " + std::to_string(shot.norm) + ")";
         orbit.steps = shooting.steps();
-        return orbit;
+        return;
       }
       ++orbit.iterations;
       const Eigen::VectorXd step = newton_step(matrix, shot.residual);
@@ -475,7 +475,7 @@ Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSetti
         orbit.reason =
             "the Newton step stalled (max |x(T) - x(0)| = " + std::to_string(shot.norm) + ")";
         orbit.steps = shooting.steps();
-        return orbit;
+        return;
       }
       const Eigen::VectorXd taken = fraction * step;
       last_step = taken.lpNorm<Eigen::Infinity>();
@@ -504,13 +504,7 @@ Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSetti
     orbit.monodromy = shot.monodromy.leftCols(m);
     orbit.steps = shooting.steps();
     conclude_orbit(model, settings, trivial, discrete, {}, orbit);
-  } catch (const IntegrationError& e) {
-    orbit.status = OrbitStatus::integration_failed;
-    orbit.reason = e.what();
-  } catch (const ModelError& e) {
-    orbit.status = OrbitStatus::integration_failed;
-    orbit.reason = std::string("the model failed: ") + e.what();
-  }
+  });
   return orbit;
 }
 

@@ -3,6 +3,7 @@
 // shifts); the phase conditions refer to `reference`, whose quadratures every shot starts from.
 #pragma once
 
+#include "error.hpp"
 #include "flow.hpp"
 #include "orbit.hpp"
 
@@ -10,6 +11,7 @@
 #include <Eigen/QR>
 
 #include <span>
+#include <string>
 #include <vector>
 
 namespace oddsweep {
@@ -74,6 +76,21 @@ void classify(Orbit& orbit, const Eigen::VectorXcd& eigenvalues, int trivial, do
 void conclude_orbit(const Model& model, const OrbitSettings& settings, int trivial,
                     const DiscreteSymmetry& discrete, const Eigen::VectorXcd& eigenvalues,
                     Orbit& orbit);
+
+/// Runs `solve` (a Newton solve filling `orbit`), recording a failure of the integrator or
+/// of the model in orbit.status and reason: a job without a cycle is a result.
+template <typename Solve>
+void solve_recording_failure(Orbit& orbit, Solve&& solve) {
+  try {
+    solve();
+  } catch (const IntegrationError& e) {
+    orbit.status = OrbitStatus::integration_failed;
+    orbit.reason = e.what();
+  } catch (const ModelError& e) {
+    orbit.status = OrbitStatus::integration_failed;
+    orbit.reason = std::string("the model failed: ") + e.what();
+  }
+}
 
 /// The complete orthogonal decomposition the Newton steps solve with (its rank threshold
 /// orbit.cpp's: the rows of conserved quantities are dependent).

@@ -975,6 +975,21 @@ struct JobList {
   }
 };
 
+/// A merge's last step once every shard is read: jobs that no shard held refuse it (nothing
+/// was written); else its failed jobs are counted and reported.
+RowsWritten merged_rows(RowsWritten written, const JobList& absent,
+                        const std::unordered_map<std::uint64_t, std::string>& failure_messages,
+                        bool quiet) {
+  if (absent.count > 0) {
+    throw StoreError("merge: job(s) " + absent.text() + " are in no shard; nothing was written");
+  }
+  written.failed = failure_messages.size();
+  if (!quiet && !failure_messages.empty()) {
+    std::fprintf(stderr, "oddsweep: %s", failure_report(failure_messages).c_str());
+  }
+  return written;
+}
+
 /// Stage "write" of a merge, by blocks: the merged file's jobs in blocks of whole chunks
 /// (chunk_end), as many as `memory_budget` bytes of rows hold (RowBlock::slot_bytes, by
 /// columns); for each block, the rows of every shard (`shards`, in shard order) in the
@@ -1044,14 +1059,7 @@ RowsWritten merge_blocks(ResultWriter& writer, const std::vector<std::string>& s
     throw StoreError("merge: job(s) " + duplicated.text() +
                      " appear in more than one shard; nothing was written");
   }
-  if (absent.count > 0) {
-    throw StoreError("merge: job(s) " + absent.text() + " are in no shard; nothing was written");
-  }
-  written.failed = failure_messages.size();
-  if (!quiet && !failure_messages.empty()) {
-    std::fprintf(stderr, "oddsweep: %s", failure_report(failure_messages).c_str());
-  }
-  return written;
+  return merged_rows(written, absent, failure_messages, quiet);
 }
 
 /// Bytes one row takes in a virtual merge's block of whole rows: the JobResult, its
@@ -1104,14 +1112,7 @@ RowsWritten check_virtual_rows(ResultWriter& writer, const std::vector<std::stri
     }
     for (; expected < jobs; expected += count) absent.add(expected);
   }
-  if (absent.count > 0) {
-    throw StoreError("merge: job(s) " + absent.text() + " are in no shard; nothing was written");
-  }
-  written.failed = failure_messages.size();
-  if (!quiet && !failure_messages.empty()) {
-    std::fprintf(stderr, "oddsweep: %s", failure_report(failure_messages).c_str());
-  }
-  return written;
+  return merged_rows(written, absent, failure_messages, quiet);
 }
 
 }  // namespace
