@@ -3,6 +3,8 @@
 #include "error.hpp"
 
 #include <cmath>
+#include <limits>
+#include <string>
 
 namespace oddsweep {
 
@@ -50,9 +52,10 @@ void require_within_bounds(const ParameterValues& values) {
       throw ModelError("parameter '" + specs[i].name + "' = " + format_number(v) +
                        " is outside its bounds " + bounds_text(specs[i]));
     }
-    if (specs[i].integer && v != std::round(v)) {
+    if (specs[i].integer && (v != std::round(v) || std::abs(v) > std::numeric_limits<int>::max())) {
       throw ModelError("parameter '" + specs[i].name + "' = " + format_number(v) +
-                       " must be an integer");
+                       " must be an integer of at most " +
+                       std::to_string(std::numeric_limits<int>::max()));
     }
   }
 }

@@ -28,6 +28,7 @@
 #include <muParser.h>
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <set>
@@ -38,6 +39,10 @@ std::string parameter_value_problem(const ParameterSpec& spec, double value) {
   if (!std::isfinite(value)) return "is not finite";
   if (!within_bounds(spec, value)) return "is outside the bounds " + bounds_text(spec);
   if (spec.integer && value != std::trunc(value)) return "is not an integer";
+  if (spec.integer && std::abs(value) > std::numeric_limits<int>::max()) {
+    return "is beyond the largest integer a model takes (" +
+           std::to_string(std::numeric_limits<int>::max()) + ")";
+  }
   return {};
 }
 

@@ -248,6 +248,11 @@ TEST(ParameterValueProblem, NamesWhatIsWrong) {
   EXPECT_EQ(parameter_value_problem(count, 65.0), "is outside the bounds [1, 64]");
   EXPECT_EQ(parameter_value_problem(count, 2.5), "is not an integer");
   EXPECT_EQ(parameter_value_problem(count, kInfinity), "is not finite");
+  // an unbounded integer parameter still fills an int (a study the fuzzer wrote: n = 6.9e62)
+  const ParameterSpec mode{"n", 2, "1", 0, kInfinity, "mode", true};
+  EXPECT_EQ(parameter_value_problem(mode, 2147483647.0), "");
+  EXPECT_EQ(parameter_value_problem(mode, 6.9e62),
+            "is beyond the largest integer a model takes (2147483647)");
   ParameterSpec mass{"m", 1, "kg", 0, kInfinity, "mass"};
   EXPECT_EQ(parameter_value_problem(mass, 0.0), "");
   mass.lower_open = true;  // a positive mass: 0 itself is excluded, and the bounds say so
