@@ -4,6 +4,7 @@
 
 #include "eigen_decomposition.hpp"
 #include "error.hpp"
+#include "stop.hpp"
 #include "shooting.hpp"
 
 #include <algorithm>
@@ -199,6 +200,8 @@ Orbit converge_orbit_segments(const Model& model, const OrbitSeed& seed,
         orbit.steps = system.steps();
         return;
       }
+      // a shot of a stiff model may take seconds: a stop waits for one, not for the solve
+      if (stop_requested()) throw Interrupted("stopped during an orbit's Newton iterations");
       ++orbit.iterations;
       const Eigen::VectorXd direction = newton_step(at.matrix, at.residual);
       double fraction = 1;

@@ -14,6 +14,7 @@
 
 #include "eigen_decomposition.hpp"
 #include "error.hpp"
+#include "stop.hpp"
 
 #include <Eigen/Dense>
 
@@ -440,6 +441,8 @@ Orbit converge_orbit(const Model& model, const OrbitSeed& seed, const OrbitSetti
         orbit.steps = shooting.steps();
         return;
       }
+      // a shot of a stiff model may take seconds: a stop waits for one, not for the solve
+      if (stop_requested()) throw Interrupted("stopped during an orbit's Newton iterations");
       ++orbit.iterations;
       const Eigen::VectorXd step = newton_step(matrix, shot.residual);
       double fraction = 1;

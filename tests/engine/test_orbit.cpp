@@ -355,6 +355,22 @@ TEST(Branch, AStopRequestEndsTheBranchAsInterruptedWithinOneIteration) {
   EXPECT_GT(built + 1000000, 60);
 }
 
+TEST(Orbit, AStopRequestEndsTheNewtonSolveAsInterrupted) {
+  const PolarNormalForm form(0.25, 2.0, -1, 0, 0.0, false);
+  OrbitSeed seed;
+  seed.state = Eigen::Vector2d(0.8, 0.0);  // off the cycle of radius 0.5: Newton iterates
+  seed.period = 3.0;
+  OrbitSettings settings;
+  for (const int segments : {1, 4}) {
+    settings.segments = segments;
+    request_stop(std::chrono::milliseconds(0));
+    EXPECT_THROW(converge_orbit(form, seed, settings, {}, 1, {}, {}), Interrupted) << segments;
+    clear_stop_request();
+    EXPECT_EQ(converge_orbit(form, seed, settings, {}, 1, {}, {}).status, OrbitStatus::converged)
+        << segments;
+  }
+}
+
 /// The StudyError of parsing `orbit_block` as the orbit block of a toy study.
 std::string orbit_block_error(const std::string& orbit_block) {
   const std::string text = "study: t\nmodel: toy\n" + orbit_block;
