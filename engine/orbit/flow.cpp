@@ -2,6 +2,7 @@
 #include "flow.hpp"
 
 #include "error.hpp"
+#include "stop.hpp"
 #include "sundials_handles.hpp"
 
 #include <cvodes/cvodes.h>
@@ -58,6 +59,7 @@ struct Flow::Impl {
   std::string callback_error, solver_message;
   std::size_t roots = 0;
   long steps_before = 0;
+  bool abandoned = false;  ///< the right-hand side met a stop request whose grace is over
 
   Impl(const Model& m, const FlowSettings& s, std::size_t c)
       : model(m), settings(s), n(m.state_size()), columns(c) {
@@ -107,6 +109,12 @@ struct Flow::Impl {
 
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* data) {
     auto* self = static_cast<Impl*>(data);
+    // A shot of a slow model takes seconds or minutes: a stop request is met inside it, as the
+    // sweep's integrator meets it (stop.hpp), not only between the solvers' iterations.
+    if (abandon_due()) {
+      self->abandoned = true;
+      return -1;
+    }
     try {
       self->model.rhs(t, view(y), span(ydot));
     } catch (const std::exception& e) {
@@ -211,6 +219,7 @@ struct Flow::Impl {
     std::copy(x0.begin(), x0.end(), span(state.get()).begin());
     callback_error.clear();
     solver_message.clear();
+    abandoned = false;
     check(CVodeReInit(mem.get(), t0, state.get()), "CVodeReInit");
     check(CVodeSetStopTime(mem.get(), t0 + period), "CVodeSetStopTime");
     if (columns > 0) {
@@ -237,6 +246,10 @@ struct Flow::Impl {
   /// Advances to `tout`; returns the flag (CV_SUCCESS, CV_TSTOP_RETURN, CV_ROOT_RETURN).
   int advance(double tout, double& reached) {
     const int flag = CVode(mem.get(), tout, state.get(), &reached, CV_NORMAL);
+    if (flag < 0 && abandoned) {
+      throw Interrupted("integration abandoned at t = " + std::to_string(reached) +
+                        " on a stop request");
+    }
     if (flag < 0) {
       std::string why = !callback_error.empty() ? "the model failed: " + callback_error
                         : flag == CV_TOO_MUCH_WORK

@@ -14,6 +14,10 @@
 // Every SUNDIALS handle has an owner; the memory is built once per Flow and reinitialised for
 // each shot (CVodeReInit, CVodeSensReInit, the stop time set again after each, as CVODE 6.4.1
 // keeps it across ReInit).
+//
+// A stop request whose grace is over (stop.hpp's abandon_due) ends every integration of a Flow
+// at its next right-hand side evaluation with Interrupted: one shot of a slow model (the
+// climbing wheel's, with its sensitivities) takes seconds to minutes.
 #pragma once
 
 #include "model.hpp"

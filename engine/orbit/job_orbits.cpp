@@ -83,6 +83,8 @@ JobOrbit job_orbit(const Study& study, const ModelInfo& info, const Model& model
     seed = spec.hopf_seed ? job_hopf_seed(model, settings.flow, symmetries.size(), why)
                           : transient_seed(model, settings.flow, spec.transient, spec.max_period,
                                            why, symmetries, discrete);
+  } catch (const Interrupted&) {
+    throw;  // the job is not done: it reruns on resume
   } catch (const Error& e) {
     why = std::string(spec.hopf_seed ? "the Hopf seed failed: " : "the transient failed: ") +
           e.what();
@@ -107,6 +109,8 @@ JobOrbit job_orbit(const Study& study, const ModelInfo& info, const Model& model
         row.observables[k] =
             all[static_cast<std::size_t>(info.observable_index(study.observables[k]))];
       }
+    } catch (const Interrupted&) {
+      throw;
     } catch (const Error& e) {
       row.orbit.reason = std::string("the observables on the orbit failed: ") + e.what();
     }

@@ -8,6 +8,7 @@
 #include "hopf.hpp"
 #include "orbit.hpp"
 #include "error.hpp"
+#include "flow.hpp"
 #include "search.hpp"
 #include "stop.hpp"
 #include "study.hpp"
@@ -369,6 +370,28 @@ TEST(Orbit, AStopRequestEndsTheNewtonSolveAsInterrupted) {
     EXPECT_EQ(converge_orbit(form, seed, settings, {}, 1, {}, {}).status, OrbitStatus::converged)
         << segments;
   }
+}
+
+TEST(Orbit, AStopRequestPastItsGraceAbandonsAShotInsideItsIntegration) {
+  const PolarNormalForm form(0.25, 2.0, -1, 0, 0.0, false);
+  Flow flow(form, FlowSettings{}, 0);
+  Eigen::VectorXd end, unstopped;
+  const Eigen::Vector2d x0(0.8, 0.0);
+  flow.shoot({x0.data(), 2}, 3.0, unstopped, nullptr);
+  request_stop(std::chrono::hours(1));  // within its grace: the shot runs to its end
+  flow.shoot({x0.data(), 2}, 3.0, end, nullptr);
+  EXPECT_EQ(end, unstopped);
+  clear_stop_request();
+  request_stop(std::chrono::milliseconds(0));
+  try {
+    flow.shoot({x0.data(), 2}, 3.0, end, nullptr);
+    ADD_FAILURE() << "the shot ran on past the stop request";
+  } catch (const Interrupted& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("integration abandoned at t = 0.0", 0), 0u) << e.what();
+  }
+  clear_stop_request();
+  flow.shoot({x0.data(), 2}, 3.0, end, nullptr);  // the same Flow runs again after the stop
+  EXPECT_EQ(end, unstopped);
 }
 
 /// The StudyError of parsing `orbit_block` as the orbit block of a toy study.
