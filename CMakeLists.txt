@@ -127,7 +127,8 @@ target_link_libraries(oddsweep_search PUBLIC oddsweep_integrate
 oddsweep_engine_layer(oddsweep_orbit orbit)
 target_link_libraries(oddsweep_orbit PUBLIC oddsweep_search
   PRIVATE SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
-          SUNDIALS::sunlinsoldense_shared OpenMP::OpenMP_CXX)
+          SUNDIALS::sunlinsoldense_shared SUNDIALS::sunmatrixsparse_shared
+          SUNDIALS::sunlinsolklu_shared OpenMP::OpenMP_CXX)
 
 # The store names the search's results (the /threshold and /calibration groups) only in its
 # sources: its header declares them, so what links the store does not see the search.

@@ -16,6 +16,14 @@ script (issue 23, section 5: the continuation in at most a tenth of the transien
     fixed part    the continuation's study without its orbit block: start-up, the threshold
                   search and the one grid job, the share of the continuation's CPU that is
                   not the branch's
+    at the transients' tolerances  the continuation with the shooting's integrations at the
+                  transients' own rtol and atol (1e-8, 1e-10: the integrator's defaults) and a
+                  shooting tolerance of 1e-7, its accuracy taken as the others'
+    whole figure  hexagon_cycle.yaml's own sweep (Q = 2.0, 2.6, 3.5, kappa_a = 0 .. 40e-3: 123
+                  transients, with its threshold search) against one continuation run of its
+                  three branches (a sweep over Q, bounds 0 .. 40e-3, a point on every 1e-3, the
+                  three grid jobs at kappa_a = 30e-3): below a branch's Hopf point the rest
+                  state is the figure's content (amplitude 0), as the threshold says; CPU only
 
 All are whole `oddsweep run` commands on one thread (CPU = user + system of the child). The
 accuracy of both is taken against a reference run (not timed): the orbit converged by shooting
@@ -80,6 +88,24 @@ def studies() -> tuple[dict, dict, dict, dict, dict]:
     return cycle, branch, every, fixed, reference
 
 
+def at_transient_tolerances(branch: dict) -> dict:
+    """The continuation with the shooting at the transients' integrator tolerances."""
+    loose = json.loads(json.dumps(branch))
+    loose["orbit"].update(rtol=1.0e-8, atol=1.0e-10, tolerance=1.0e-7)
+    return loose
+
+
+def whole_figure(branch: dict) -> tuple[dict, dict]:
+    """hexagon_cycle's whole sweep and the continuation of its three branches."""
+    cycle = yaml.safe_load((ROOT / "configs/hexagon_cycle.yaml").read_text())
+    cycle.pop("record", None)
+    three = json.loads(json.dumps(branch))
+    three["constants"].pop("Q")
+    three["sweep"] = {"Q": cycle["sweep"]["Q"], "kappa_a": [0.030]}
+    three["orbit"]["continuation"]["bounds"] = [0.0, 0.04]
+    return cycle, three
+
+
 def cubic(x: np.ndarray, y: np.ndarray, at: float) -> float:
     """Lagrange's cubic through the four points of x (ascending) nearest to `at`."""
     k = int(np.clip(np.searchsorted(x, at) - 2, 0, len(x) - 4))
@@ -125,6 +151,12 @@ def main() -> None:
         c_cpu, c_wall, c_out = run(binary, branch, folder, "continuation")
         f_cpu, _, _ = run(binary, fixed, folder, "fixed")
         e_cpu, _, e_out = run(binary, every, folder, "every")
+        l_cpu, _, l_out = run(binary, at_transient_tolerances(branch), folder, "loose")
+        figure_cycle, figure_branches = whole_figure(branch)
+        ft_cpu, _, _ = run(binary, figure_cycle, folder, "figure_transients")
+        fc_cpu, _, fc_out = run(binary, figure_branches, folder, "figure_continuation")
+        with h5py.File(fc_out) as f:
+            figure_points = int(np.isfinite(f["orbit/branch/kappa_a"][...]).sum())
         if not args.json:
             print(f"CPU: transients {t_cpu:.2f} s, continuation {c_cpu:.2f} s "
                   f"(ratio {c_cpu / t_cpu:.2f}); now the reference orbits", flush=True)
@@ -136,26 +168,35 @@ def main() -> None:
             exact = np.asarray(f["orbit/observable_amplitude"][...]).reshape(-1)
         p, amplitude, hopf = read_branch(c_out)
         p_every, amplitude_every, _ = read_branch(e_out)
+        p_loose, amplitude_loose, _ = read_branch(l_out)
     rows = []
     for k, kappa_a in enumerate(GRID):
         if kappa_a <= hopf or not converged[k] or kappa_a > p[-1] + 1e-12:
             continue
         value, landed = at_grid_value(p, amplitude, kappa_a)
         value_every, _ = at_grid_value(p_every, amplitude_every, kappa_a)
+        value_loose, _ = at_grid_value(p_loose, amplitude_loose, kappa_a)
         rows.append({"kappa_a": kappa_a, "orbit": float(exact[k]),
                      "transient_error": float(transient[k] - exact[k]),
                      "branch_error": float(value - exact[k]), "landed": landed,
-                     "every_error": float(value_every - exact[k])})
+                     "every_error": float(value_every - exact[k]),
+                     "loose_error": float(value_loose - exact[k])})
     report = {
         "transients": {"jobs": len(GRID), "cpu_s": t_cpu, "wall_s": t_wall},
         "continuation": {"branch_points": len(p), "cpu_s": c_cpu, "wall_s": c_wall},
         "with_multipliers": {"branch_points": len(p_every), "cpu_s": e_cpu},
+        "at_transient_tolerances": {"branch_points": len(p_loose), "cpu_s": l_cpu},
+        "whole_figure": {"transients": 3 * 41, "transients_cpu_s": ft_cpu,
+                         "branch_points": figure_points, "continuation_cpu_s": fc_cpu,
+                         "cpu_ratio": fc_cpu / ft_cpu},
         "fixed_part_cpu_s": f_cpu,
         "cpu_ratio": c_cpu / t_cpu, "cpu_ratio_with_multipliers": e_cpu / t_cpu,
         "fixed_part_ratio": f_cpu / t_cpu, "target_ratio": 0.1,
         "max_abs_transient_error": max(abs(r["transient_error"]) for r in rows),
         "max_abs_branch_error": max(abs(r["branch_error"]) for r in rows),
         "max_abs_branch_error_with_multipliers": max(abs(r["every_error"]) for r in rows),
+        "cpu_ratio_at_transient_tolerances": l_cpu / t_cpu,
+        "max_abs_branch_error_at_transient_tolerances": max(abs(r["loose_error"]) for r in rows),
         "grid_values_landed": sum(r["landed"] for r in rows), "grid_values": len(rows),
         "grid": rows,
     }
@@ -170,6 +211,11 @@ def main() -> None:
     print(f"CPU ratio continuation / transients: {report['cpu_ratio']:.3f} (target <= 0.1: "
           f"{verdict}); with multipliers {report['cpu_ratio_with_multipliers']:.3f}; the fixed "
           f"part alone {report['fixed_part_ratio']:.3f}")
+    print(f"at the transients' tolerances: CPU {l_cpu:.2f} s (ratio "
+          f"{report['cpu_ratio_at_transient_tolerances']:.3f}), max |error| "
+          f"{report['max_abs_branch_error_at_transient_tolerances']:.2e}")
+    print(f"whole figure: 123 transients CPU {ft_cpu:.2f} s, three branches ({figure_points} "
+          f"points) CPU {fc_cpu:.2f} s: ratio {report['whole_figure']['cpu_ratio']:.3f}")
     print("amplitude (rad) against the orbit converged at each grid value (* interpolated):")
     print(f"{'kappa_a':>8} {'orbit':>12} {'transient - orbit':>18} {'branch - orbit':>15}")
     for r in rows:

@@ -12,8 +12,7 @@
 // bench/README.md), and ARKODE beyond, where they are a small part of the step.
 //
 // With KLU the integrator forms the Newton matrix M = I - gamma J itself (CVODE's and
-// ARKStep's), in a pattern fixed per job (the model's with its diagonal; with_diagonal,
-// linear_system).
+// ARKStep's), in a pattern fixed per job (sparse_newton.hpp, linear_system).
 //
 // Each method is one backend object with the same operations (class Backend: start a run,
 // advance, steps, roots found, statistics): Cvode (BDF, Adams), Erk, Dirk and Odeint. They
@@ -41,6 +40,7 @@
 #include "error.hpp"
 #include "evaluate.hpp"
 #include "odeint_stepper.hpp"
+#include "sparse_newton.hpp"
 #include "sundials_handles.hpp"
 
 #include <arkode/arkode_arkstep.h>
@@ -64,22 +64,6 @@
 namespace oddsweep {
 
 namespace {
-
-/// From this size on, a model with a sparse Jacobian gets KLU: SUNDIALS' dense LU is unblocked
-/// and factors all n^2 entries where the lattices have ~10 per column (the ring of 12 and the
-/// hexagon run faster with KLU; below 16 unknowns no study has been measured, so dense stays;
-/// the timings: bench/README.md#measurements-behind-engine-constants).
-constexpr std::size_t kSparseFromSize = 16;
-
-/// KLU's fill-reducing ordering: 0 = AMD on the pattern of M + M^T (KLU's own default).
-/// SUNDIALS' default is COLAMD (1), which orders for the pattern of M^T M: for M = I - gamma J
-/// of a lattice, J = [[0, I], [A, B]] with A and B coupling neighbouring vertices both ways,
-/// M^T M couples neighbours of neighbours, and COLAMD's factors come out larger: on the
-/// lattices AMD's factors are smaller and need about 3 times fewer flops, which outweighs its
-/// costlier analysis (once per job; the table is in
-/// bench/README.md#measurements-behind-engine-constants). The ordering changes the factors and
-/// so the results by rounding only.
-constexpr int kKluOrdering = 0;
 
 // ---- time inside the linear solver ---------------------------------------------------------
 // SolverStats::linear_solver_seconds: the wall time of the linear solver's setup (dense LU or
@@ -166,49 +150,6 @@ struct ArkDeleter {
 using ArkMemory = std::unique_ptr<void, ArkDeleter>;
 
 enum class JacobianKind { none, dense_analytic, dense_from_sparse, sparse };
-
-/// The pattern KLU factors: the model's with every diagonal entry added. CVODE forms
-/// M = I - gamma J in place (SUNMatScaleAddI_Sparse), and where J's pattern lacks a diagonal
-/// entry SUNDIALS 6.4 inserts it by shifting the arrays, or, when the matrix has no room,
-/// allocates a new one: at every linear setup, O(nnz) and more than KLU's refactorisation of
-/// the hexagon (28 unknowns, whose 4 quadrature columns are empty: 7% of the study's time).
-/// `slot[k]` is where the model's entry k lies in `pattern`; empty when the model's pattern
-/// has its diagonal already (then both are the same). `diagonal[c]`: the entry (c, c).
-struct SolverPattern {
-  SparsityPattern pattern;
-  std::vector<std::int64_t> slot;
-  std::vector<std::int64_t> diagonal;
-};
-
-SolverPattern with_diagonal(const SparsityPattern& model) {
-  SolverPattern s;
-  SparsityPattern& p = s.pattern;
-  p.size = model.size;
-  p.col_start.assign(model.size + 1, 0);
-  bool complete = true;
-  for (std::size_t c = 0; c < model.size; ++c) {
-    const auto begin = model.row_index.begin() + model.col_start[c];
-    const auto end = model.row_index.begin() + model.col_start[c + 1];
-    const auto diagonal = std::lower_bound(begin, end, static_cast<std::int64_t>(c));
-    const bool present = diagonal != end && *diagonal == static_cast<std::int64_t>(c);
-    complete = complete && present;
-    for (auto it = begin; it != end; ++it) {
-      if (it == diagonal && !present) p.row_index.push_back(static_cast<std::int64_t>(c));
-      s.slot.push_back(static_cast<std::int64_t>(p.row_index.size()));
-      p.row_index.push_back(*it);
-    }
-    if (diagonal == end && !present) p.row_index.push_back(static_cast<std::int64_t>(c));
-    p.col_start[c + 1] = static_cast<std::int64_t>(p.row_index.size());
-  }
-  if (complete) s.slot.clear();
-  for (std::size_t c = 0; c < p.size; ++c) {
-    const auto begin = p.row_index.begin() + p.col_start[c];
-    const auto end = p.row_index.begin() + p.col_start[c + 1];
-    s.diagonal.push_back(std::lower_bound(begin, end, static_cast<std::int64_t>(c)) -
-                         p.row_index.begin());
-  }
-  return s;
-}
 
 /// The method a run of a model of `size` unknowns takes (see the top of this file).
 Method resolve_method(Method method, std::size_t size, bool stiff) {
@@ -440,12 +381,9 @@ struct NewtonSystem {
     }
   }
 
-  /// KLU's Newton matrix M = I - gamma J, written into the matrix's fixed pattern (set by
-  /// write_pattern()), J evaluated when CVODE does not let the last one be reused (jok
-  /// false). It replaces CVODE's own linear system function, which zeroes the whole matrix
-  /// (values, row indices and column starts), has the Jacobian written, copies it into a
-  /// saved matrix (or back from it), then scales and adds I: five passes over the entries
-  /// where this makes one (the hexagon: 7% of the study's time; the same values to the bit).
+  /// KLU's Newton matrix M = I - gamma J (sparse_newton.hpp), written into the matrix's fixed
+  /// pattern (set by write_pattern()), J evaluated when CVODE does not let the last one be
+  /// reused (jok false).
   static int linear_system(double t, N_Vector y, N_Vector, SUNMatrix matrix, sunbooleantype jok,
                            sunbooleantype* jcur, double gamma, void* user, N_Vector, N_Vector,
                            N_Vector) {
@@ -457,16 +395,7 @@ struct NewtonSystem {
         ++self.jacobian_evaluations;
       }
       *jcur = jok ? SUNFALSE : SUNTRUE;
-      const SolverPattern& s = self.solver_pattern;
-      const std::vector<double>& J = self.sparse_values;
-      double* m = SM_DATA_S(matrix);
-      if (s.slot.empty()) {
-        for (std::size_t k = 0; k < J.size(); ++k) m[k] = -gamma * J[k];
-      } else {
-        std::fill(m, m + s.pattern.nonzeros(), 0.0);
-        for (std::size_t k = 0; k < J.size(); ++k) m[s.slot[k]] = -gamma * J[k];
-      }
-      for (const std::int64_t d : s.diagonal) m[d] += 1.0;
+      self.solver_pattern.newton_matrix(self.sparse_values, gamma, SM_DATA_S(matrix));
       return 0;
     } catch (const std::exception& e) {
       w->callback_error = e.what();

@@ -2,6 +2,7 @@
 #include "flow.hpp"
 
 #include "error.hpp"
+#include "sparse_newton.hpp"
 #include "stop.hpp"
 #include "sundials_handles.hpp"
 
@@ -9,11 +10,14 @@
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_dense.h>
+#include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_dense.h>
+#include <sunmatrix/sunmatrix_sparse.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -53,8 +57,10 @@ struct Flow::Impl {
   sundials::CvodeMemory mem;
   VectorArray sens;
   std::vector<double> abstol_sens;
-  Eigen::MatrixXd jac;                 ///< the sensitivities' J, formed once per call
-  mutable std::vector<double> values;  ///< a sparse Jacobian's values
+  Eigen::MatrixXd jac;                  ///< the sensitivities' J, formed once per call
+  mutable std::vector<double> values;   ///< a sparse Jacobian's values
+  std::optional<SolverPattern> sparse;  ///< KLU's pattern (the integrator's rule); none: dense
+  std::vector<double> newton_values;    ///< the model's J in its pattern, for KLU's matrix
   mutable std::vector<double> shifted, base;
   std::string callback_error, solver_message;
   std::size_t roots = 0;
@@ -69,8 +75,26 @@ struct Flow::Impl {
     context.reset(ctx);
     const auto size = static_cast<sunindextype>(n);
     state.reset(N_VNew_Serial(size, context.get()));
-    matrix.reset(SUNDenseMatrix(size, size, context.get()));
-    solver.reset(SUNLinSol_Dense(state.get(), matrix.get(), context.get()));
+    // The sweep integrator's choice of linear solver (sparse_newton.hpp): KLU for a model with
+    // a sparse Jacobian from kSparseFromSize unknowns on, SUNDIALS' dense LU below.
+    if (const std::optional<SparsityPattern> pattern = m.sparsity();
+        pattern && n >= kSparseFromSize) {
+      sparse = with_diagonal(*pattern);
+      newton_values.resize(pattern->nonzeros());
+      const SparsityPattern& p = sparse->pattern;
+      matrix.reset(SUNSparseMatrix(size, size, static_cast<sunindextype>(p.nonzeros()), CSC_MAT,
+                                   context.get()));
+      if (!matrix) throw IntegrationError("CVODES: out of memory");
+      std::copy(p.col_start.begin(), p.col_start.end(), SM_INDEXPTRS_S(matrix.get()));
+      std::copy(p.row_index.begin(), p.row_index.end(), SM_INDEXVALS_S(matrix.get()));
+      solver.reset(SUNLinSol_KLU(state.get(), matrix.get(), context.get()));
+      if (solver) {
+        check(SUNLinSol_KLUSetOrdering(solver.get(), kKluOrdering), "SUNLinSol_KLUSetOrdering");
+      }
+    } else {
+      matrix.reset(SUNDenseMatrix(size, size, context.get()));
+      solver.reset(SUNLinSol_Dense(state.get(), matrix.get(), context.get()));
+    }
     mem.reset(CVodeCreate(CV_BDF, context.get()));
     if (!state || !matrix || !solver || !mem) throw IntegrationError("CVODES: out of memory");
     N_VConst(0.0, state.get());
@@ -80,7 +104,11 @@ struct Flow::Impl {
     check(CVodeSStolerances(mem.get(), s.rtol, s.atol), "CVodeSStolerances");
     check(CVodeSetMaxNumSteps(mem.get(), s.max_steps), "CVodeSetMaxNumSteps");
     check(CVodeSetLinearSolver(mem.get(), solver.get(), matrix.get()), "CVodeSetLinearSolver");
-    check(CVodeSetJacFn(mem.get(), dense_jac), "CVodeSetJacFn");
+    if (sparse) {
+      check(CVodeSetLinSysFn(mem.get(), linear_system), "CVodeSetLinSysFn");
+    } else {
+      check(CVodeSetJacFn(mem.get(), dense_jac), "CVodeSetJacFn");
+    }
     jac.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
     if (columns > 0) {
       sens.count = static_cast<int>(columns);
@@ -134,6 +162,23 @@ struct Flow::Impl {
       const auto size = static_cast<Eigen::Index>(self->n);
       Eigen::Map<Eigen::MatrixXd> target(SUNDenseMatrix_Data(jac), size, size);
       self->jacobian(t, view(y), target);
+    } catch (const std::exception& e) {
+      self->callback_error = e.what();
+      return -1;
+    }
+    return 0;
+  }
+
+  /// KLU's Newton matrix M = I - gamma J in its fixed pattern, J evaluated where CVODES does not
+  /// let the last one be reused (jok false).
+  static int linear_system(sunrealtype t, N_Vector y, N_Vector, SUNMatrix matrix,
+                           sunbooleantype jok, sunbooleantype* jcur, sunrealtype gamma, void* data,
+                           N_Vector, N_Vector, N_Vector) {
+    auto* self = static_cast<Impl*>(data);
+    try {
+      if (!jok) self->model.sparse_jacobian(t, view(y), self->newton_values);
+      *jcur = jok ? SUNFALSE : SUNTRUE;
+      self->sparse->newton_matrix(self->newton_values, gamma, SM_DATA_S(matrix));
     } catch (const std::exception& e) {
       self->callback_error = e.what();
       return -1;

@@ -2,14 +2,15 @@
 //
 //     x(T) = phi_T(x0),   Phi(t) = d x(t) / d x0:   Phi' = J(t, x(t)) Phi,   Phi(0) = I,
 //
-// integrated by CVODES (BDF, dense Newton) with forward sensitivities: the columns of Phi are
-// the sensitivities of x with respect to the initial values, their right-hand sides J Phi
-// formed from the model's own Jacobian (dense, or its sparse pattern scattered), and they take
-// part in the error test, so Phi(T) is as accurate as x(T) (unless the settings leave them out
-// of it: then only the state's error sets the steps, and Phi is a Newton matrix's accuracy). A
-// model without a Jacobian gets forward difference quotients of its rhs (the same as CVODE's own,
-// documented here because the sensitivities then inherit their error, ~sqrt(eps)). Phi(T) at the
-// period of a cycle is its monodromy matrix (orbit.hpp).
+// integrated by CVODES (BDF, Newton with the sweep integrator's linear solver: KLU for a sparse
+// model from 16 unknowns on, sparse_newton.hpp, dense LU below) with forward sensitivities: the
+// columns of Phi are the sensitivities of x with respect to the initial values, their right-hand
+// sides J Phi formed from the model's own Jacobian (dense, or its sparse pattern scattered), and
+// they take part in the error test, so Phi(T) is as accurate as x(T) (unless the settings leave
+// them out of it: then only the state's error sets the steps, and Phi is a Newton matrix's
+// accuracy). A model without a Jacobian gets forward difference quotients of its rhs (the same as
+// CVODE's own, documented here because the sensitivities then inherit their error, ~sqrt(eps)).
+// Phi(T) at the period of a cycle is its monodromy matrix (orbit.hpp).
 //
 // Every SUNDIALS handle has an owner; the memory is built once per Flow and reinitialised for
 // each shot (CVodeReInit, CVodeSensReInit, the stop time set again after each, as CVODE 6.4.1

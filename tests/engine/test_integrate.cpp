@@ -8,8 +8,11 @@
 #include "error.hpp"
 #include "integrate.hpp"
 #include "registry.hpp"
+#include "sparse_newton.hpp"
 
 #include <gtest/gtest.h>
+
+#include <Eigen/Core>
 
 #include <algorithm>
 #include <chrono>
@@ -374,6 +377,34 @@ TEST(Integrator, SparseKluAndDenseAgreeOnALargeRing) {
   EXPECT_NEAR(rs.observables[1], std::sin(2 * std::numbers::pi / 100) * std::cos(w1 * 5), 1e-7);
   EXPECT_NEAR(rs.observables[1], rd.observables[1], 1e-8);
   EXPECT_LT(rs.observables[0], 1e-6);
+}
+
+TEST(SparseNewton, TheMatrixIsIMinusGammaJWhereThePatternLacksDiagonalEntries) {
+  // J = [[0, 2, 0], [3, 0, 0], [0, 5, 7]] by columns: (1,0)=3; (0,1)=2, (2,1)=5; (2,2)=7
+  SparsityPattern j;
+  j.size = 3;
+  j.col_start = {0, 1, 3, 4};
+  j.row_index = {1, 0, 2, 2};
+  const std::vector<double> values = {3, 2, 5, 7};
+  const SolverPattern s = with_diagonal(j);
+  EXPECT_EQ(s.pattern.col_start, (std::vector<std::int64_t>{0, 2, 5, 6}));
+  EXPECT_EQ(s.pattern.row_index, (std::vector<std::int64_t>{0, 1, 0, 1, 2, 2}));
+  const double gamma = 0.25;
+  std::vector<double> m(s.pattern.nonzeros(), -1.0);
+  s.newton_matrix(values, gamma, m.data());
+  Eigen::Matrix3d dense = Eigen::Matrix3d::Zero(), expected;
+  for (std::size_t c = 0; c < 3; ++c) {
+    for (auto k = s.pattern.col_start[c]; k < s.pattern.col_start[c + 1]; ++k) {
+      dense(s.pattern.row_index[static_cast<std::size_t>(k)], static_cast<Eigen::Index>(c)) =
+          m[static_cast<std::size_t>(k)];
+    }
+  }
+  expected << 1, -0.5, 0, -0.75, 1, 0, 0, -1.25, 1 - 1.75;
+  EXPECT_EQ(dense, expected);
+  // with every diagonal entry present the pattern is the model's own
+  const SolverPattern full = with_diagonal(s.pattern);
+  EXPECT_TRUE(full.slot.empty());
+  EXPECT_EQ(full.pattern.row_index, s.pattern.row_index);
 }
 
 TEST(Integrator, LinearSolverTimeIsMeasuredPerRunInsideTheRun) {
