@@ -9,7 +9,8 @@
 # followed in kappa_a downwards from it (at most 80 points: from 0.06 that takes hours of CPU
 # and was not run to its end; the fold in the docs' table, the least kappa_a that sustains the
 # roll, is that of the slow gait's branch from kappa_a = 0.0205, which climbing_orbit.py
-# follows through it and back along its unstable side).
+# follows through it and back along its unstable side; the fast gait's own fold, at 0.02295,
+# is that of its branch from 0.025).
 # Known answers (tests/studies/test_climbing_orbit.cpp): at 0 deg the orbit's speed s / T lies
 # within the standard error of a long transient's speed, the mirror image
 # (kappa_a, disc_arm) -> (-kappa_a, -disc_arm) rolls the other way (rolls: -1) at the same

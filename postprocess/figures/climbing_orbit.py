@@ -22,8 +22,9 @@ same study text, is not run again: the studies can be run beforehand, side by si
   faces per period, transient, max_period), no branch;
 - the rolling branch in kappa_a (the config's continuation block) of each angle with a
   rolling orbit (k >= 1 faces: the config's, else the first seed's that converged), from
-  kappa_a = 0.06, on the level from each of the orbits of LEVEL_STARTS instead (near the
-  fold: the first that locates it is the table's), down through its fold;
+  kappa_a = 0.06, on the level from each of the orbits of LEVEL_STARTS instead (the slow
+  gait near its fold, the fast gait's lowest orbit: the first that locates a fold is the
+  table's, each is in the line of the level's branches), down through its fold;
 - a long run (configs/climbing_rolling.yaml cut to kappa_a = 0.06: 130 s, the last 120 s in
   12 batches): the mean speed with its 95% interval (Student's t with 11 degrees of freedom
   over the batches' slopes), the answer where no orbit exists;
@@ -77,10 +78,11 @@ SEEDS = [(0, 10, 3.0, STILL_ANGLES), (2, 10, 5.0, ROLLING_ANGLES + STILL_ANGLES)
 # The level's branch starts from orbits near its fold instead (a 10 s transient from the
 # rolling start seeds each), just above the transients' sustained limit 0.0199: from 0.06 the
 # branch's state changes fast against kappa_a and its steps shrink (20 points reach 0.034).
-# (kappa_a, first step); the branch then takes steps of at most LEVEL_STEP, LEVEL_POINTS of
-# them: through the fold and some way back along its unstable side.
-LEVEL_STARTS = [(0.0205, -5.0e-4)]
-LEVEL_STEP, LEVEL_POINTS = 2.0e-3, 14
+# (kappa_a, first step, points); the branch then takes steps of at most LEVEL_STEP: from
+# 0.0205 through the slow gait's fold and some way back along its unstable side; from 0.025,
+# the fast gait's lowest converged orbit of the scan below, down to where that branch ends.
+LEVEL_STARTS = [(0.0205, -5.0e-4, 14), (0.025, -5.0e-4, 20)]
+LEVEL_STEP = 2.0e-3
 # The level's orbit alone at kappa_a values from the transients' sustained limit up (each
 # seeded by its own 10 s transient, max_period LEVEL_SCAN_PERIOD s: a face may take long as
 # the wheel stalls on it): how its speed, period and multipliers change down to where it ends.
@@ -311,7 +313,7 @@ def generate(folder: Path, collect: bool = False) -> dict:
         if rolling:
             rolls, transient, max_period = rolling[0]
             starts = [None] if angle != 0 else \
-                [(kappa, first, LEVEL_STEP, LEVEL_POINTS) for kappa, first in LEVEL_STARTS]
+                [(kappa, first, LEVEL_STEP, points) for kappa, first, points in LEVEL_STARTS]
             for start in starts:
                 text = branch_study(rolls, transient, max_period, angle, start)
                 results = oddsweep(folder, text, collect)
@@ -366,6 +368,27 @@ def _fold(numbers: dict, i: int) -> str:
                      f"{_mu(f['multipliers_after'][:1])})" for f in folds)
 
 
+def _level_branch(branch: dict) -> str:
+    """One of the level's branches: its start, each fold with the largest nontrivial
+    multipliers on either side, and where and why it ends."""
+    if "points" not in branch:
+        return f"study {branch['study']} not run"
+    p, points = branch["points"]["parameter"], branch["points"]
+    if not p:
+        return f"{branch['study']}: no point ({branch['end']})"
+    out = (f"from {p[0]:g} ({1e3 * points['speed'][0]:.3f} mm/s, T = "
+           f"{points['period'][0]:.4f} s, {points['stability'][0]})")
+    for b in branch["bifurcations"]:
+        k = min(b["after"] + 1, len(p) - 1)
+        out += (f", {b['kind']} at {b['parameter']:.5f}" +
+                ("" if b["located"] else " (not refined)") +
+                f" ({1e3 * points['speed'][b['after']]:.3f} mm/s, T = {b['period']:.4f} s; "
+                f"mu {_mu(b['multipliers_before'][:1])} / {_mu(b['multipliers_after'][:1])}, "
+                f"then {points['stability'][k]})")
+    return (out + f", last point {p[-1]:.5f} ({1e3 * points['speed'][-1]:.3f} mm/s, T = "
+            f"{points['period'][-1]:.4f} s, {points['stability'][-1]}; {branch['end']})")
+
+
 def _tried(numbers: dict):
     """The config's orbit (k = 1, 10 s) and then each seed, as rows over their angles."""
     config = {"rolls": 1, "transient": 10, "max_period": None, "angle": numbers["angles"],
@@ -416,6 +439,11 @@ def render_table(numbers: dict) -> str:
     lines += ["", "The level's one-face orbit alone from the transients' sustained limit up (each "
               f"from its own 10 s transient, max_period {LEVEL_SCAN_PERIOD:g} s), kappa_a: " +
               "; ".join(cells) + "."]
+    branches = [_level_branch(b) for b in numbers.get("level_branches", [])]
+    if branches:
+        lines += ["", "The level's one-face branches (steps of at most "
+                  f"{LEVEL_STEP:g} in the weighted arclength), from each start: " +
+                  "; ".join(branches) + "."]
     lines += ["", f"Seeds tried at kappa_a = {kappa} (faces per period k, transient, max_period; "
               "the orbit's speed s/T, period and stability, or why it did not converge):", "",
               "| k, transient, max_period | " +

@@ -9,7 +9,8 @@ docs/physics/climbing-wheel.md#the-rolling-orbit, postprocess/figures/climbing_o
   exact speed s/T is the long run's mean speed within its 95% interval wherever both exist (the
   long run settles onto it); down the level's scan in kappa_a the rolling orbit stays stable
   while its period grows, and it ends above the transients' sustained limit; the gaits at 5
-  and 7.5 deg are orbits that do not roll (k = 0), as the long run's nil roll rate says."""
+  and 7.5 deg are orbits that do not roll (k = 0), as the long run's nil roll rate says; the
+  level's fast gait ends at a fold of its own, in the scan's gap above the slow gait's."""
 
 import importlib.util
 import json
@@ -112,6 +113,37 @@ def test_the_level_branch_folds_where_the_transients_stop_climbing():
     assert points["stability"][k - 1] == "stable" and points["largest_nontrivial"][k - 1] < 1
     assert points["stability"][k + 1] == "unstable" and points["largest_nontrivial"][k + 1] > 1
     assert min(points["parameter"]) == pytest.approx(fold, abs=1e-4)
+
+
+def test_the_level_fast_gait_folds_in_the_gap_of_the_scan():
+    """The level's fast gait, continued down from the scan's lowest fast orbit, turns at a
+    located fold where a real multiplier passes +1 (stable before, unstable after), between
+    the scan's highest kappa_a with no orbit and that start, above the slow gait's fold; the
+    gait is faster there than the slow gait anywhere on its branch."""
+    table = numbers()
+    scan = table["level_scan"]
+    fast = [b for b in table["level_branches"] if b["points"]["parameter"][0] == 0.025]
+    assert len(fast) == 1
+    branch, points = fast[0], fast[0]["points"]
+    start = scan["orbit"][scan["kappa_a"].index(0.025)]
+    assert start["status"][0] == "converged"
+    assert points["speed"][0] == pytest.approx(start["speed"][0], rel=1e-8)
+    folds = [b for b in branch["bifurcations"] if b["kind"] == "fold"]
+    assert len(folds) == 1 and folds[0]["located"]
+    fold, k = folds[0], folds[0]["after"]
+    gap = max(kappa for kappa, o in zip(scan["kappa_a"], scan["orbit"])
+              if o["status"][0] != "converged" and kappa < 0.025)
+    assert gap < fold["parameter"] < 0.025
+    assert min(points["parameter"]) == pytest.approx(fold["parameter"], abs=1e-4)
+    (before, im_before), (after, im_after) = (fold["multipliers_before"][0],
+                                              fold["multipliers_after"][0])
+    assert im_before == 0 and im_after == 0 and before < 1 < after
+    assert all(s == "stable" for s in points["stability"][:k + 1])
+    assert all(s == "unstable" for s in points["stability"][k + 1:])
+    slow = table["branch"][table["angles"].index(0.0)]
+    slow_fold = min(b["parameter"] for b in slow["bifurcations"] if b["kind"] == "fold")
+    assert slow_fold < fold["parameter"]
+    assert points["speed"][k] > max(slow["points"]["speed"])
 
 
 def test_the_gaits_at_5_and_7_5_deg_do_not_roll():
