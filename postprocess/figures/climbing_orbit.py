@@ -37,8 +37,8 @@ block from ``--table`` alone. Otherwise (and after ``--run``) the branch diagram
 ``climbing_wheel_orbit_branch.png`` is drawn from ``--table`` into ``-o``: the speed s/T on
 each angle's rolling branch against kappa_a and the largest nontrivial Floquet multiplier's
 modulus below it (stable solid, unstable dashed, folds x, the orbits at kappa_a = 0.06 as
-dots, the gaits that do not roll there as squares, the level's orbits near its fold as
-triangles).
+dots, the gaits that do not roll there as squares, the level's scan orbits as triangles),
+and beside them the level's slow gait through its fold magnified (its box on the left).
 """
 
 from __future__ import annotations
@@ -483,10 +483,9 @@ def _segments(ax, x, y, stable, colour, label=None) -> None:
                 label=label if style == "-" else None)
 
 
-def branch_figure(numbers: dict, out: str) -> None:
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.4, 6.4), sharex=True,
-                                      gridspec_kw={"height_ratios": [2, 1]})
-    colours = plt.cm.viridis(np.linspace(0.0, 0.85, len(numbers["angles"])))
+def _draw_branches(numbers: dict, top, bottom, colours) -> None:
+    """Every angle's branches, its orbit at kappa_a = 0.06, its gait that does not roll and the
+    level's scan onto the speed (`top`) and multiplier (`bottom`) axes."""
     for i, (angle, colour) in enumerate(zip(numbers["angles"], colours)):
         branches = numbers.get("level_branches", []) if angle == 0 else [numbers["branch"][i]]
         drawn = [b for b in branches if b and b.get("points", {}).get("parameter")]
@@ -523,10 +522,67 @@ def branch_figure(numbers: dict, out: str) -> None:
             marker = "^" if o["stability"][0] == "stable" else "v"
             top.plot([value], [1e3 * o["speed"][0]], marker, color=colours[0], ms=4)
             bottom.plot([value], [o["largest_nontrivial"][0]], marker, color=colours[0], ms=4)
+
+
+def _fold_window(numbers: dict):
+    """The level's branch through its fold, its extent with a margin: ((kappa_a lower, upper),
+    (speed lower, upper) in mm/s, (|mu| lower, upper)); None without a level branch."""
+    branch = numbers["branch"][numbers["angles"].index(0.0)]
+    if not branch or not branch.get("points", {}).get("parameter"):
+        return None
+    points = branch["points"]
+
+    def extent(values, also=()):
+        values = np.r_[np.array(values, dtype=float), also]
+        low, high = np.nanmin(values), np.nanmax(values)
+        margin = 0.08 * (high - low)
+        return low - margin, high + margin
+    return (extent(points["parameter"]), extent(1e3 * np.array(points["speed"], dtype=float)),
+            extent(points["largest_nontrivial"], [1.0]))
+
+
+def branch_figure(numbers: dict, out: str) -> None:
+    """The branches over the whole kappa_a range (left) and the level's fold loop magnified
+    (right: its stretch of the left panel is boxed there)."""
+    fig, ((top, zoom_top), (bottom, zoom_bottom)) = plt.subplots(
+        2, 2, figsize=(10.0, 6.4), sharex="col",
+        gridspec_kw={"height_ratios": [2, 1], "width_ratios": [2, 1]})
+    colours = plt.cm.viridis(np.linspace(0.0, 0.85, len(numbers["angles"])))
+    _draw_branches(numbers, top, bottom, colours)
+    window = _fold_window(numbers)
+    if window is None:
+        zoom_top.set_axis_off()
+        zoom_bottom.set_axis_off()
+    else:
+        _draw_branches(numbers, zoom_top, zoom_bottom, colours)
+        (k0, k1), (v0, v1), (m0, m1) = window
+        zoom_top.set_xlim(k0, k1)
+        zoom_top.set_ylim(v0, v1)
+        zoom_bottom.set_ylim(m0, m1)
+        zoom_top.set_title("the level's slow gait through its fold (boxed left)",
+                           fontsize="small")
+        zoom_bottom.axhline(1.0, color="k", lw=0.5)
+        zoom_bottom.set_xlabel("$\\kappa_a$ (N m/rad)")
+        zoom_bottom.tick_params(axis="x", labelsize="small", labelrotation=30)
+        top.add_patch(plt.Rectangle((k0, v0), k1 - k0, v1 - v0, fill=False, color="grey",
+                                    lw=0.8))
     top.set_ylabel("speed on the orbit s/T (mm/s)")
     top.set_title("rolling branch of the odd wheel (stable solid, unstable dashed, folds x)",
                   fontsize="small")
-    top.legend(fontsize="small")
+    grey = "0.45"
+    meanings = [plt.Line2D([], [], ls="", marker="o", ms=4, color=grey,
+                           label=f"orbit at $\\kappa_a$ = {numbers['kappa_a']:g} "
+                                 "(10 s transient)"),
+                plt.Line2D([], [], ls="", marker="^", ms=4, color=grey,
+                           label="level: orbit from its own 10 s transient (stable)"),
+                plt.Line2D([], [], ls="", marker="x", ms=7, mew=2, color=grey, label="fold")]
+    if any(o["status"][0] == "converged" and o["stability"][0] != "stable"
+           for o in numbers["level_scan"]["orbit"]):
+        meanings.insert(2, plt.Line2D([], [], ls="", marker="v", ms=4, color=grey,
+                                      label="level: orbit from its own 10 s transient "
+                                            "(unstable)"))
+    handles, _ = top.get_legend_handles_labels()
+    top.legend(handles=handles + meanings, fontsize="x-small", loc="center right")
     bottom.axhline(1.0, color="k", lw=0.5)
     bottom.set_ylabel("largest nontrivial |mu|")
     bottom.set_xlabel("odd stiffness $\\kappa_a$ (N m/rad)")

@@ -10,7 +10,9 @@ docs/physics/climbing-wheel.md#the-rolling-orbit, postprocess/figures/climbing_o
   long run settles onto it); down the level's scan in kappa_a the rolling orbit stays stable
   while its period grows, and it ends above the transients' sustained limit; the gaits at 5
   and 7.5 deg are orbits that do not roll (k = 0), as the long run's nil roll rate says; the
-  level's fast gait ends at a fold of its own, in the scan's gap above the slow gait's."""
+  level's fast gait ends at a fold of its own, in the scan's gap above the slow gait's;
+- the branch figure's legend names its markers and its right-hand panels magnify the slow
+  gait's fold loop."""
 
 import importlib.util
 import json
@@ -154,3 +156,24 @@ def test_the_gaits_at_5_and_7_5_deg_do_not_roll():
         assert (0, "stable") in gaits, angle
         k = long["angle"].index(angle)
         assert abs(long["roll_rate"][k]) < 1e-3, angle  # rad/s: no face in 120 s
+
+
+def test_the_branch_figure_names_its_markers_and_magnifies_the_slow_fold():
+    """The legend names every marker the figure draws (the orbits at 0.06, the scan's orbits,
+    the folds), and its right-hand panels span the slow gait's fold loop, both folds inside
+    them, on a kappa_a range a tenth of the left panel's or less."""
+    module, table = figure_module(), numbers()
+    figures = []
+    module.save = lambda fig, out: figures.append(fig)
+    module.branch_figure(table, "unused.png")
+    (fig,) = figures
+    top, zoom = fig.axes[0], fig.axes[1]
+    labels = [t.get_text() for t in top.get_legend().get_texts()]
+    for wanted in ("orbit at $\\kappa_a$ = 0.06 (10 s transient)",
+                   "level: orbit from its own 10 s transient (stable)", "fold"):
+        assert wanted in labels, labels
+    slow = table["branch"][table["angles"].index(0.0)]
+    low, high = zoom.get_xlim()
+    assert all(low < b["parameter"] < high for b in slow["bifurcations"])
+    assert high - low < 0.1 * (top.get_xlim()[1] - top.get_xlim()[0])
+    module.plt.close(fig)
