@@ -62,6 +62,9 @@ LyapunovTable job_lyapunovs(const Study& study, const ModelInfo& info, const Pla
                             int threads) {
   LyapunovTable table;
   table.spec = *study.lyapunov;
+  for (const QuantitySpec& s : info.symmetries) {
+    if (s.name == table.spec.rate) table.rate_unit = s.unit;
+  }
   const auto count = static_cast<int>(plan.grid_job_count());
   table.jobs.resize(static_cast<std::size_t>(count));
   std::vector<std::unique_ptr<Evaluator>> evaluators;

@@ -22,6 +22,7 @@ struct JobLyapunov {
 
 struct LyapunovTable {
   LyapunovSpec spec;
+  std::string rate_unit;          ///< of the rate's symmetry (ModelInfo::symmetries); "" if none
   std::size_t state_size = 0;     ///< of the crossings' states (the largest of the jobs')
   std::vector<JobLyapunov> jobs;  ///< the grid's, in job order
 };

@@ -98,7 +98,7 @@ void ResultWriter::Impl::write_lyapunov(const LyapunovTable& table) {
   per_batch("batch_exponent", "1/s", "the exponent over one batch",
             [](const Row& r) -> const std::vector<double>& { return r.result.exponent.batches; });
   if (!spec.rate.empty()) {
-    const std::string rate = "rate_" + spec.rate, units = "[" + spec.rate + "]/s";
+    const std::string rate = "rate_" + spec.rate, units = table.rate_unit + "/s";
     column(
         rate, units, "drift rate along " + spec.rate,
         [](const Row& r) { return r.result.rate.mean; },
@@ -136,7 +136,7 @@ void ResultWriter::Impl::write_lyapunov(const LyapunovTable& table) {
     if (!spec.rate.empty()) {
       const std::vector<hsize_t> ddims{r.result.crossing_times.size()};
       write_described(h5, job.get(), "drift_" + spec.rate, string_type.get(), ddims,
-                      std::span<const Dataset>(crossing).first(1), "[" + spec.rate + "]",
+                      std::span<const Dataset>(crossing).first(1), table.rate_unit,
                       "coordinate along " + spec.rate + " at the crossing", r.result.crossing_drift,
                       true);
     }

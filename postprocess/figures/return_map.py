@@ -11,7 +11,8 @@ writes, named after the study,
 ``<study>_return_map.png``
     one row per job: the return time T[n + 1] against T[n] of the successive crossings of the
     section, and with a ``rate`` the drift per return d[n + 1] against d[n] (without one, the
-    first state component at the crossing), each titled with the job's point and its largest
+    first state component at the crossing), the drift in its symmetry's unit (the model's
+    table: m for a translation in space), each titled with the job's point and its largest
     Lyapunov exponent with its standard error. A fixed point or a finite set of points is a
     (relative) periodic orbit, a closed curve a torus (quasi-periodic), a cloud chaos.
 """
@@ -49,8 +50,9 @@ def return_map_figure(path, ds, out):
         crossings = read_return_map(path, job)
         returns = crossings["return_time"].values[1:]
         if rate:
-            second = np.diff(crossings[f"drift_{rate}"].values)
-            label = f"drift of {rate} per return"
+            drift = crossings[f"drift_{rate}"]
+            second = np.diff(drift.values)
+            label = f"drift of {rate} per return ({drift.attrs['units']})"
         else:
             second = crossings["state"].values[:, 0]
             label = "state[0] at the crossing"

@@ -2,10 +2,13 @@
 read_return_map), against the same file's /orbit group: on the odd block's stable limit cycle
 the largest nontrivial Lyapunov exponent (the time shift projected out) is ln |mu| / T of the
 largest nontrivial Floquet multiplier, and the return map of the hyperplane section is a fixed
-point returning every period; the same values on one thread and on two.
+point returning every period; the same values on one thread and on two. A rate's drift is in
+its symmetry's unit (the free hexagon's translation_x: m), as the return map figure labels it.
 """
 
+import importlib.util
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -63,3 +66,46 @@ def test_the_return_map_figure(results, tmp_path):
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert (tmp_path / "odd_block_lyapunov_return_map.png").stat().st_size > 0
+
+
+HEXAGON_DRIFT = """study: hexagon_lyapunov_drift
+model: hexagon_wheel
+sweep:
+  kappa_a: [0.03]
+integrator:
+  t_end: 1
+lyapunov:
+  transient: 1
+  duration: 2
+  renormalise: 0.5
+  batches: 2
+  rate: translation_x
+"""
+
+
+def test_the_drift_is_in_its_symmetrys_unit_and_the_figure_says_so(tmp_path):
+    """The free hexagon cycling above its threshold with its rate along x: the drift and its
+    rate carry the model's unit of translation_x (m, m/s), the centre stays where it started
+    (no external force, started at rest: the momentum stays nil), and the return map figure
+    labels its drift axes with that unit."""
+    study = tmp_path / "drift.yaml"
+    study.write_text(HEXAGON_DRIFT)
+    path = run_oddsweep(study, tmp_path / "drift.h5", threads=1)
+    ds, crossings = read_lyapunov(path), read_return_map(path, 0)
+    drift = crossings["drift_translation_x"]
+    assert drift.attrs["units"] == "m" and ds["rate_translation_x"].attrs["units"] == "m/s"
+    assert crossings.sizes["time"] >= 3
+    np.testing.assert_allclose(drift, 0, rtol=0, atol=1e-12)
+    sys.path.insert(0, str(REPO / "postprocess" / "figures"))
+    spec = importlib.util.spec_from_file_location(
+        "return_map_figure", REPO / "postprocess" / "figures" / "return_map.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    figures = []
+    module.save = lambda fig, out: figures.append(fig)
+    module.return_map_figure(path, ds, "unused.png")
+    (fig,) = figures
+    drift_axes = fig.axes[1]
+    assert drift_axes.get_xlabel() == "drift of translation_x per return (m), n"
+    assert drift_axes.get_ylabel() == "drift of translation_x per return (m), n + 1"
+    module.plt.close(fig)
