@@ -6,17 +6,18 @@
 # (Q = 2.6, the model's defaults, discs on their arms) with the start of
 # configs/climbing_rolling.yaml (a rigid roll uphill at 0.12 m/s), kappa_a = 0.06 at each
 # angle: the transient's closest relative return seeds the orbit, and the rolling branch is
-# followed in kappa_a downwards from it (at most 80 points: from 0.06 that takes hours of CPU
-# and was not run to its end; the fold in the docs' table, the least kappa_a that sustains the
-# roll, is that of the slow gait's branch from kappa_a = 0.0205, which climbing_orbit.py
-# follows through it and back along its unstable side; the fast gait's own fold, at 0.02295,
-# is that of its branch from 0.025).
+# followed in kappa_a downwards from it (at most 80 points). Only the level has a rolling orbit
+# at 0.06; its branch (292 s of CPU) stays stable down to the fast gait's fold, located at
+# kappa_a = 0.02295 (its 57th point), and its points run out on the unstable side at 0.0236.
+# The fold in the docs' table, the least kappa_a that sustains the roll (0.01955), is on no
+# branch from 0.06 but on the slow gait's, which climbing_orbit.py follows from 0.0205
+# through it and back along its unstable side.
 # Known answers (tests/studies/test_climbing_orbit.cpp): at 0 deg the orbit's speed s / T lies
 # within the standard error of a long transient's speed, the mirror image
 # (kappa_a, disc_arm) -> (-kappa_a, -disc_arm) rolls the other way (rolls: -1) at the same
 # speed, the same period and multipliers; the per-angle table (this study cut per angle, other
 # seeds and roll counts where one face does not close, k = 0 for a gait that does not roll,
-# the level's branch from kappa_a = 0.0205) is written by postprocess/figures/climbing_orbit.py
+# the level's branches from 0.0205, 0.025 and 0.06) is written by postprocess/figures/climbing_orbit.py
 # --run and checked by tests/postprocess/test_climbing_orbit.py.
 study: climbing_wheel_orbit
 model: climbing_wheel

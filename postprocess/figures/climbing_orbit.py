@@ -22,9 +22,10 @@ same study text, is not run again: the studies can be run beforehand, side by si
   faces per period, transient, max_period), no branch;
 - the rolling branch in kappa_a (the config's continuation block) of each angle with a
   rolling orbit (k >= 1 faces: the config's, else the first seed's that converged), from
-  kappa_a = 0.06, on the level from each of the orbits of LEVEL_STARTS instead (the slow
-  gait near its fold, the fast gait's lowest orbit: the first that locates a fold is the
-  table's, each is in the line of the level's branches), down through its fold;
+  kappa_a = 0.06, on the level also from each of the orbits of LEVEL_STARTS (the slow gait
+  near its fold, the fast gait's lowest orbit; the first of them that locates a fold is the
+  table's, the config's own from 0.06 comes last, and each is in the line of the level's
+  branches), down through its fold;
 - a long run (configs/climbing_rolling.yaml cut to kappa_a = 0.06: 130 s, the last 120 s in
   12 batches): the mean speed with its 95% interval (Student's t with 11 degrees of freedom
   over the batches' slopes), the answer where no orbit exists;
@@ -75,9 +76,10 @@ KAPPA_A = 0.06
 ROLLING_ANGLES, STILL_ANGLES = [2.5], [5.0, 7.5]
 SEEDS = [(0, 10, 3.0, STILL_ANGLES), (2, 10, 5.0, ROLLING_ANGLES + STILL_ANGLES),
          (3, 10, 7.0, ROLLING_ANGLES), (1, 20, 3.0, ROLLING_ANGLES)]
-# The level's branch starts from orbits near its fold instead (a 10 s transient from the
-# rolling start seeds each), just above the transients' sustained limit 0.0199: from 0.06 the
-# branch's state changes fast against kappa_a and its steps shrink (20 points reach 0.034).
+# The level's branches start from orbits near their folds as well (a 10 s transient from the
+# rolling start seeds each): from 0.06 the config's branch reaches only the fast gait's fold
+# (its 57th point of 80), the slow gait's, just above the transients' sustained limit 0.0199,
+# is not on it.
 # (kappa_a, first step, points); the branch then takes steps of at most LEVEL_STEP: from
 # 0.0205 through the slow gait's fold and some way back along its unstable side; from 0.025,
 # the fast gait's lowest converged orbit of the scan below, down to where that branch ends.
@@ -243,15 +245,16 @@ def orbit_numbers(path: Path | None, angles=None) -> dict:
 
 
 def branch_numbers(path: Path) -> dict:
-    """The file's one branch: its parameter, points (parameter, speed s/T, period, stability,
-    largest nontrivial |mu|), bifurcations (kind, where, the nontrivial multipliers of the
-    points on either side) and why it ends."""
+    """The file's one branch: its parameter, largest step, points (parameter, speed s/T,
+    period, stability, largest nontrivial |mu|), bifurcations (kind, where, the nontrivial
+    multipliers of the points on either side) and why it ends."""
     b = read_branches(path)
     assert b.sizes["branch"] == 1, path
     parameter = str(b.attrs["parameter"])
     count = int(b["points"].values[0])
     period = b["period"].values[0, :count]
-    out = {"parameter": parameter, "end": str(b["end"].values[0]),
+    out = {"parameter": parameter, "step": float(b.attrs["step"]),
+           "end": str(b["end"].values[0]),
            "points": {"parameter": _finite(b[parameter].values[0, :count]),
                       "speed": _finite(b["shift_along"].values[0, :count] / period),
                       "period": _finite(period),
@@ -313,7 +316,8 @@ def generate(folder: Path, collect: bool = False) -> dict:
         if rolling:
             rolls, transient, max_period = rolling[0]
             starts = [None] if angle != 0 else \
-                [(kappa, first, LEVEL_STEP, points) for kappa, first, points in LEVEL_STARTS]
+                [(kappa, first, LEVEL_STEP, points)
+                 for kappa, first, points in LEVEL_STARTS] + [None]
             for start in starts:
                 text = branch_study(rolls, transient, max_period, angle, start)
                 results = oddsweep(folder, text, collect)
@@ -376,7 +380,8 @@ def _level_branch(branch: dict) -> str:
     p, points = branch["points"]["parameter"], branch["points"]
     if not p:
         return f"{branch['study']}: no point ({branch['end']})"
-    out = (f"from {p[0]:g} ({1e3 * points['speed'][0]:.3f} mm/s, T = "
+    out = (f"from {p[0]:g} in steps of at most {branch['step']:g} "
+           f"({1e3 * points['speed'][0]:.3f} mm/s, T = "
            f"{points['period'][0]:.4f} s, {points['stability'][0]})")
     for b in branch["bifurcations"]:
         k = min(b["after"] + 1, len(p) - 1)
@@ -441,9 +446,8 @@ def render_table(numbers: dict) -> str:
               "; ".join(cells) + "."]
     branches = [_level_branch(b) for b in numbers.get("level_branches", [])]
     if branches:
-        lines += ["", "The level's one-face branches (steps of at most "
-                  f"{LEVEL_STEP:g} in the weighted arclength), from each start: " +
-                  "; ".join(branches) + "."]
+        lines += ["", "The level's one-face branches (steps in the weighted arclength), from "
+                  "each start: " + "; ".join(branches) + "."]
     lines += ["", f"Seeds tried at kappa_a = {kappa} (faces per period k, transient, max_period; "
               "the orbit's speed s/T, period and stability, or why it did not converge):", "",
               "| k, transient, max_period | " +

@@ -148,6 +148,25 @@ def test_the_level_fast_gait_folds_in_the_gap_of_the_scan():
     assert points["speed"][k] > max(slow["points"]["speed"])
 
 
+def test_the_configs_branch_from_0_06_reaches_the_fast_gaits_fold():
+    """The config's own branch, from the orbit at kappa_a = 0.06, stays stable down to one
+    located fold, the fast gait's: the same kappa_a and period as the branch from 0.025 (two
+    continuations of one fold, to 1e-8), and its points run out on the unstable side."""
+    table = numbers()
+    (config,) = [b for b in table["level_branches"] if b["points"]["parameter"][0] == 0.06]
+    (fast,) = [b for b in table["level_branches"] if b["points"]["parameter"][0] == 0.025]
+    (fold,) = [b for b in config["bifurcations"] if b["kind"] == "fold"]
+    (other,) = [b for b in fast["bifurcations"] if b["kind"] == "fold"]
+    assert fold["located"]
+    assert fold["parameter"] == pytest.approx(other["parameter"], abs=1e-8)
+    assert fold["period"] == pytest.approx(other["period"], rel=1e-4)
+    points = config["points"]
+    k = int(min(range(len(points["parameter"])), key=lambda i: points["parameter"][i]))
+    assert all(s == "stable" for s in points["stability"][:k])
+    assert all(s == "unstable" for s in points["stability"][k + 1:])
+    assert config["end"] == "max_points reached"
+
+
 def test_the_gaits_at_5_and_7_5_deg_do_not_roll():
     table = numbers()
     long = table["long"]
