@@ -22,8 +22,10 @@ same study text, is not run again: the studies can be run beforehand, side by si
   faces per period, transient, max_period), no branch;
 - the rolling branch in kappa_a (the config's continuation block) of each angle with a
   rolling orbit (k >= 1 faces: the config's, else the first seed's that converged), from
-  kappa_a = 0.06, on the level from each of the orbits of LEVEL_STARTS instead (near the
-  fold: the first that locates it is the table's), down through its fold;
+  kappa_a = 0.06, on the level also from each of the orbits of LEVEL_STARTS (the slow gait
+  near its fold, the fast gait's lowest orbit; the first of them that locates a fold is the
+  table's, the config's own from 0.06 comes last, and each is in the line of the level's
+  branches), down through its fold;
 - a long run (configs/climbing_rolling.yaml cut to kappa_a = 0.06: 130 s, the last 120 s in
   12 batches): the mean speed with its 95% interval (Student's t with 11 degrees of freedom
   over the batches' slopes), the answer where no orbit exists;
@@ -36,8 +38,8 @@ block from ``--table`` alone. Otherwise (and after ``--run``) the branch diagram
 ``climbing_wheel_orbit_branch.png`` is drawn from ``--table`` into ``-o``: the speed s/T on
 each angle's rolling branch against kappa_a and the largest nontrivial Floquet multiplier's
 modulus below it (stable solid, unstable dashed, folds x, the orbits at kappa_a = 0.06 as
-dots, the gaits that do not roll there as squares, the level's orbits near its fold as
-triangles).
+dots, the gaits that do not roll there as squares, the level's scan orbits as triangles),
+and beside them the level's slow gait through its fold magnified (its box on the left).
 """
 
 from __future__ import annotations
@@ -74,13 +76,15 @@ KAPPA_A = 0.06
 ROLLING_ANGLES, STILL_ANGLES = [2.5], [5.0, 7.5]
 SEEDS = [(0, 10, 3.0, STILL_ANGLES), (2, 10, 5.0, ROLLING_ANGLES + STILL_ANGLES),
          (3, 10, 7.0, ROLLING_ANGLES), (1, 20, 3.0, ROLLING_ANGLES)]
-# The level's branch starts from orbits near its fold instead (a 10 s transient from the
-# rolling start seeds each), just above the transients' sustained limit 0.0199: from 0.06 the
-# branch's state changes fast against kappa_a and its steps shrink (20 points reach 0.034).
-# (kappa_a, first step); the branch then takes steps of at most LEVEL_STEP, LEVEL_POINTS of
-# them: through the fold and some way back along its unstable side.
-LEVEL_STARTS = [(0.0205, -5.0e-4)]
-LEVEL_STEP, LEVEL_POINTS = 2.0e-3, 14
+# The level's branches start from orbits near their folds as well (a 10 s transient from the
+# rolling start seeds each): from 0.06 the config's branch reaches only the fast gait's fold
+# (its 57th point of 80), the slow gait's, just above the transients' sustained limit 0.0199,
+# is not on it.
+# (kappa_a, first step, points); the branch then takes steps of at most LEVEL_STEP: from
+# 0.0205 through the slow gait's fold and some way back along its unstable side; from 0.025,
+# the fast gait's lowest converged orbit of the scan below, down to where that branch ends.
+LEVEL_STARTS = [(0.0205, -5.0e-4, 14), (0.025, -5.0e-4, 20)]
+LEVEL_STEP = 2.0e-3
 # The level's orbit alone at kappa_a values from the transients' sustained limit up (each
 # seeded by its own 10 s transient, max_period LEVEL_SCAN_PERIOD s: a face may take long as
 # the wheel stalls on it): how its speed, period and multipliers change down to where it ends.
@@ -241,15 +245,16 @@ def orbit_numbers(path: Path | None, angles=None) -> dict:
 
 
 def branch_numbers(path: Path) -> dict:
-    """The file's one branch: its parameter, points (parameter, speed s/T, period, stability,
-    largest nontrivial |mu|), bifurcations (kind, where, the nontrivial multipliers of the
-    points on either side) and why it ends."""
+    """The file's one branch: its parameter, largest step, points (parameter, speed s/T,
+    period, stability, largest nontrivial |mu|), bifurcations (kind, where, the nontrivial
+    multipliers of the points on either side) and why it ends."""
     b = read_branches(path)
     assert b.sizes["branch"] == 1, path
     parameter = str(b.attrs["parameter"])
     count = int(b["points"].values[0])
     period = b["period"].values[0, :count]
-    out = {"parameter": parameter, "end": str(b["end"].values[0]),
+    out = {"parameter": parameter, "step": float(b.attrs["step"]),
+           "end": str(b["end"].values[0]),
            "points": {"parameter": _finite(b[parameter].values[0, :count]),
                       "speed": _finite(b["shift_along"].values[0, :count] / period),
                       "period": _finite(period),
@@ -311,7 +316,8 @@ def generate(folder: Path, collect: bool = False) -> dict:
         if rolling:
             rolls, transient, max_period = rolling[0]
             starts = [None] if angle != 0 else \
-                [(kappa, first, LEVEL_STEP, LEVEL_POINTS) for kappa, first in LEVEL_STARTS]
+                [(kappa, first, LEVEL_STEP, points)
+                 for kappa, first, points in LEVEL_STARTS] + [None]
             for start in starts:
                 text = branch_study(rolls, transient, max_period, angle, start)
                 results = oddsweep(folder, text, collect)
@@ -366,6 +372,28 @@ def _fold(numbers: dict, i: int) -> str:
                      f"{_mu(f['multipliers_after'][:1])})" for f in folds)
 
 
+def _level_branch(branch: dict) -> str:
+    """One of the level's branches: its start, each fold with the largest nontrivial
+    multipliers on either side, and where and why it ends."""
+    if "points" not in branch:
+        return f"study {branch['study']} not run"
+    p, points = branch["points"]["parameter"], branch["points"]
+    if not p:
+        return f"{branch['study']}: no point ({branch['end']})"
+    out = (f"from {p[0]:g} in steps of at most {branch['step']:g} "
+           f"({1e3 * points['speed'][0]:.3f} mm/s, T = "
+           f"{points['period'][0]:.4f} s, {points['stability'][0]})")
+    for b in branch["bifurcations"]:
+        k = min(b["after"] + 1, len(p) - 1)
+        out += (f", {b['kind']} at {b['parameter']:.5f}" +
+                ("" if b["located"] else " (not refined)") +
+                f" ({1e3 * points['speed'][b['after']]:.3f} mm/s, T = {b['period']:.4f} s; "
+                f"mu {_mu(b['multipliers_before'][:1])} / {_mu(b['multipliers_after'][:1])}, "
+                f"then {points['stability'][k]})")
+    return (out + f", last point {p[-1]:.5f} ({1e3 * points['speed'][-1]:.3f} mm/s, T = "
+            f"{points['period'][-1]:.4f} s, {points['stability'][-1]}; {branch['end']})")
+
+
 def _tried(numbers: dict):
     """The config's orbit (k = 1, 10 s) and then each seed, as rows over their angles."""
     config = {"rolls": 1, "transient": 10, "max_period": None, "angle": numbers["angles"],
@@ -416,6 +444,10 @@ def render_table(numbers: dict) -> str:
     lines += ["", "The level's one-face orbit alone from the transients' sustained limit up (each "
               f"from its own 10 s transient, max_period {LEVEL_SCAN_PERIOD:g} s), kappa_a: " +
               "; ".join(cells) + "."]
+    branches = [_level_branch(b) for b in numbers.get("level_branches", [])]
+    if branches:
+        lines += ["", "The level's one-face branches (steps in the weighted arclength), from "
+                  "each start: " + "; ".join(branches) + "."]
     lines += ["", f"Seeds tried at kappa_a = {kappa} (faces per period k, transient, max_period; "
               "the orbit's speed s/T, period and stability, or why it did not converge):", "",
               "| k, transient, max_period | " +
@@ -455,10 +487,9 @@ def _segments(ax, x, y, stable, colour, label=None) -> None:
                 label=label if style == "-" else None)
 
 
-def branch_figure(numbers: dict, out: str) -> None:
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.4, 6.4), sharex=True,
-                                      gridspec_kw={"height_ratios": [2, 1]})
-    colours = plt.cm.viridis(np.linspace(0.0, 0.85, len(numbers["angles"])))
+def _draw_branches(numbers: dict, top, bottom, colours) -> None:
+    """Every angle's branches, its orbit at kappa_a = 0.06, its gait that does not roll and the
+    level's scan onto the speed (`top`) and multiplier (`bottom`) axes."""
     for i, (angle, colour) in enumerate(zip(numbers["angles"], colours)):
         branches = numbers.get("level_branches", []) if angle == 0 else [numbers["branch"][i]]
         drawn = [b for b in branches if b and b.get("points", {}).get("parameter")]
@@ -495,10 +526,67 @@ def branch_figure(numbers: dict, out: str) -> None:
             marker = "^" if o["stability"][0] == "stable" else "v"
             top.plot([value], [1e3 * o["speed"][0]], marker, color=colours[0], ms=4)
             bottom.plot([value], [o["largest_nontrivial"][0]], marker, color=colours[0], ms=4)
+
+
+def _fold_window(numbers: dict):
+    """The level's branch through its fold, its extent with a margin: ((kappa_a lower, upper),
+    (speed lower, upper) in mm/s, (|mu| lower, upper)); None without a level branch."""
+    branch = numbers["branch"][numbers["angles"].index(0.0)]
+    if not branch or not branch.get("points", {}).get("parameter"):
+        return None
+    points = branch["points"]
+
+    def extent(values, also=()):
+        values = np.r_[np.array(values, dtype=float), also]
+        low, high = np.nanmin(values), np.nanmax(values)
+        margin = 0.08 * (high - low)
+        return low - margin, high + margin
+    return (extent(points["parameter"]), extent(1e3 * np.array(points["speed"], dtype=float)),
+            extent(points["largest_nontrivial"], [1.0]))
+
+
+def branch_figure(numbers: dict, out: str) -> None:
+    """The branches over the whole kappa_a range (left) and the level's fold loop magnified
+    (right: its stretch of the left panel is boxed there)."""
+    fig, ((top, zoom_top), (bottom, zoom_bottom)) = plt.subplots(
+        2, 2, figsize=(10.0, 6.4), sharex="col",
+        gridspec_kw={"height_ratios": [2, 1], "width_ratios": [2, 1]})
+    colours = plt.cm.viridis(np.linspace(0.0, 0.85, len(numbers["angles"])))
+    _draw_branches(numbers, top, bottom, colours)
+    window = _fold_window(numbers)
+    if window is None:
+        zoom_top.set_axis_off()
+        zoom_bottom.set_axis_off()
+    else:
+        _draw_branches(numbers, zoom_top, zoom_bottom, colours)
+        (k0, k1), (v0, v1), (m0, m1) = window
+        zoom_top.set_xlim(k0, k1)
+        zoom_top.set_ylim(v0, v1)
+        zoom_bottom.set_ylim(m0, m1)
+        zoom_top.set_title("the level's slow gait through its fold (boxed left)",
+                           fontsize="small")
+        zoom_bottom.axhline(1.0, color="k", lw=0.5)
+        zoom_bottom.set_xlabel("$\\kappa_a$ (N m/rad)")
+        zoom_bottom.tick_params(axis="x", labelsize="small", labelrotation=30)
+        top.add_patch(plt.Rectangle((k0, v0), k1 - k0, v1 - v0, fill=False, color="grey",
+                                    lw=0.8))
     top.set_ylabel("speed on the orbit s/T (mm/s)")
     top.set_title("rolling branch of the odd wheel (stable solid, unstable dashed, folds x)",
                   fontsize="small")
-    top.legend(fontsize="small")
+    grey = "0.45"
+    meanings = [plt.Line2D([], [], ls="", marker="o", ms=4, color=grey,
+                           label=f"orbit at $\\kappa_a$ = {numbers['kappa_a']:g} "
+                                 "(10 s transient)"),
+                plt.Line2D([], [], ls="", marker="^", ms=4, color=grey,
+                           label="level: orbit from its own 10 s transient (stable)"),
+                plt.Line2D([], [], ls="", marker="x", ms=7, mew=2, color=grey, label="fold")]
+    if any(o["status"][0] == "converged" and o["stability"][0] != "stable"
+           for o in numbers["level_scan"]["orbit"]):
+        meanings.insert(2, plt.Line2D([], [], ls="", marker="v", ms=4, color=grey,
+                                      label="level: orbit from its own 10 s transient "
+                                            "(unstable)"))
+    handles, _ = top.get_legend_handles_labels()
+    top.legend(handles=handles + meanings, fontsize="x-small", loc="center right")
     bottom.axhline(1.0, color="k", lw=0.5)
     bottom.set_ylabel("largest nontrivial |mu|")
     bottom.set_xlabel("odd stiffness $\\kappa_a$ (N m/rad)")

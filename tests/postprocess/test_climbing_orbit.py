@@ -9,7 +9,10 @@ docs/physics/climbing-wheel.md#the-rolling-orbit, postprocess/figures/climbing_o
   exact speed s/T is the long run's mean speed within its 95% interval wherever both exist (the
   long run settles onto it); down the level's scan in kappa_a the rolling orbit stays stable
   while its period grows, and it ends above the transients' sustained limit; the gaits at 5
-  and 7.5 deg are orbits that do not roll (k = 0), as the long run's nil roll rate says."""
+  and 7.5 deg are orbits that do not roll (k = 0), as the long run's nil roll rate says; the
+  level's fast gait ends at a fold of its own, in the scan's gap above the slow gait's;
+- the branch figure's legend names its markers and its right-hand panels magnify the slow
+  gait's fold loop."""
 
 import importlib.util
 import json
@@ -114,6 +117,56 @@ def test_the_level_branch_folds_where_the_transients_stop_climbing():
     assert min(points["parameter"]) == pytest.approx(fold, abs=1e-4)
 
 
+def test_the_level_fast_gait_folds_in_the_gap_of_the_scan():
+    """The level's fast gait, continued down from the scan's lowest fast orbit, turns at a
+    located fold where a real multiplier passes +1 (stable before, unstable after), between
+    the scan's highest kappa_a with no orbit and that start, above the slow gait's fold; the
+    gait is faster there than the slow gait anywhere on its branch."""
+    table = numbers()
+    scan = table["level_scan"]
+    fast = [b for b in table["level_branches"] if b["points"]["parameter"][0] == 0.025]
+    assert len(fast) == 1
+    branch, points = fast[0], fast[0]["points"]
+    start = scan["orbit"][scan["kappa_a"].index(0.025)]
+    assert start["status"][0] == "converged"
+    assert points["speed"][0] == pytest.approx(start["speed"][0], rel=1e-8)
+    folds = [b for b in branch["bifurcations"] if b["kind"] == "fold"]
+    assert len(folds) == 1 and folds[0]["located"]
+    fold, k = folds[0], folds[0]["after"]
+    gap = max(kappa for kappa, o in zip(scan["kappa_a"], scan["orbit"])
+              if o["status"][0] != "converged" and kappa < 0.025)
+    assert gap < fold["parameter"] < 0.025
+    assert min(points["parameter"]) == pytest.approx(fold["parameter"], abs=1e-4)
+    (before, im_before), (after, im_after) = (fold["multipliers_before"][0],
+                                              fold["multipliers_after"][0])
+    assert im_before == 0 and im_after == 0 and before < 1 < after
+    assert all(s == "stable" for s in points["stability"][:k + 1])
+    assert all(s == "unstable" for s in points["stability"][k + 1:])
+    slow = table["branch"][table["angles"].index(0.0)]
+    slow_fold = min(b["parameter"] for b in slow["bifurcations"] if b["kind"] == "fold")
+    assert slow_fold < fold["parameter"]
+    assert points["speed"][k] > max(slow["points"]["speed"])
+
+
+def test_the_configs_branch_from_0_06_reaches_the_fast_gaits_fold():
+    """The config's own branch, from the orbit at kappa_a = 0.06, stays stable down to one
+    located fold, the fast gait's: the same kappa_a and period as the branch from 0.025 (two
+    continuations of one fold, to 1e-8), and its points run out on the unstable side."""
+    table = numbers()
+    (config,) = [b for b in table["level_branches"] if b["points"]["parameter"][0] == 0.06]
+    (fast,) = [b for b in table["level_branches"] if b["points"]["parameter"][0] == 0.025]
+    (fold,) = [b for b in config["bifurcations"] if b["kind"] == "fold"]
+    (other,) = [b for b in fast["bifurcations"] if b["kind"] == "fold"]
+    assert fold["located"]
+    assert fold["parameter"] == pytest.approx(other["parameter"], abs=1e-8)
+    assert fold["period"] == pytest.approx(other["period"], rel=1e-4)
+    points = config["points"]
+    k = int(min(range(len(points["parameter"])), key=lambda i: points["parameter"][i]))
+    assert all(s == "stable" for s in points["stability"][:k])
+    assert all(s == "unstable" for s in points["stability"][k + 1:])
+    assert config["end"] == "max_points reached"
+
+
 def test_the_gaits_at_5_and_7_5_deg_do_not_roll():
     table = numbers()
     long = table["long"]
@@ -122,3 +175,24 @@ def test_the_gaits_at_5_and_7_5_deg_do_not_roll():
         assert (0, "stable") in gaits, angle
         k = long["angle"].index(angle)
         assert abs(long["roll_rate"][k]) < 1e-3, angle  # rad/s: no face in 120 s
+
+
+def test_the_branch_figure_names_its_markers_and_magnifies_the_slow_fold():
+    """The legend names every marker the figure draws (the orbits at 0.06, the scan's orbits,
+    the folds), and its right-hand panels span the slow gait's fold loop, both folds inside
+    them, on a kappa_a range a tenth of the left panel's or less."""
+    module, table = figure_module(), numbers()
+    figures = []
+    module.save = lambda fig, out: figures.append(fig)
+    module.branch_figure(table, "unused.png")
+    (fig,) = figures
+    top, zoom = fig.axes[0], fig.axes[1]
+    labels = [t.get_text() for t in top.get_legend().get_texts()]
+    for wanted in ("orbit at $\\kappa_a$ = 0.06 (10 s transient)",
+                   "level: orbit from its own 10 s transient (stable)", "fold"):
+        assert wanted in labels, labels
+    slow = table["branch"][table["angles"].index(0.0)]
+    low, high = zoom.get_xlim()
+    assert all(low < b["parameter"] < high for b in slow["bifurcations"])
+    assert high - low < 0.1 * (top.get_xlim()[1] - top.get_xlim()[0])
+    module.plt.close(fig)
