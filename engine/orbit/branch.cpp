@@ -3,6 +3,7 @@
 
 #include "error.hpp"
 #include "hopf_seed.hpp"
+#include "multiple_shooting.hpp"
 #include "shooting.hpp"
 #include "stop.hpp"
 
@@ -29,7 +30,7 @@ constexpr double kStalled = 0.9;
 /// Refinements of a fold (parabolic) or of a test function's zero (Illinois).
 constexpr int kMaxRefinements = 30;
 
-/// A branch point's unknowns: z (motion, T, shifts) and p.
+/// A branch point's unknowns: z (the segments' starts on the motion, T, shifts) and p.
 struct State {
   Eigen::VectorXd z;
   double p = kNaN;
@@ -47,30 +48,36 @@ class Continuation {
 
   double weight = 1;  ///< w of the norm (branch.hpp)
 
-  /// <a, b>_w over (motion, p): T and the shifts are left out.
+  /// <a, b>_w over (x_0's motion, p): the other segments' starts, T and the shifts are left
+  /// out (branch.hpp).
   double dot(const State& a, const State& b, Eigen::Index m) const {
     return a.p * b.p + weight * weight * a.z.head(m).dot(b.z.head(m));
   }
 
-  /// Newton at fixed p from `guess` (the Hopf point's first cycles).
+  /// Newton at fixed p from `guess` (the branch's first cycles), over the segments.
   std::optional<State> at_fixed(const OrbitSeed& seed, double p, std::string& why) {
     BranchModel bm = model_at_(p);
-    Orbit orbit = converge_orbit(*bm.model, seed, settings_, bm.symmetries, branch_.trivial,
-                                 bm.invariants, bm.discrete);
+    State s;
+    Orbit orbit = settings_.segments > 1
+                      ? converge_orbit_segments(*bm.model, seed, settings_, bm.symmetries,
+                                                branch_.trivial, bm.invariants, bm.discrete, &s.z)
+                      : converge_orbit(*bm.model, seed, settings_, bm.symmetries, branch_.trivial,
+                                       bm.invariants, bm.discrete);
     if (!orbit.converged()) {
       why = orbit.reason.empty() ? orbit_status_name(orbit.status) : orbit.reason;
       return std::nullopt;
     }
-    State s;
     s.p = p;
     s.full = orbit.state;
-    const Eigen::Index m =
-        static_cast<Eigen::Index>(bm.model->state_size() - bm.model->quadratures());
-    s.z.resize(m + 1 + static_cast<Eigen::Index>(orbit.shifts.size()));
-    s.z.head(m) = orbit.state.head(m);
-    s.z(m) = orbit.period;
-    for (std::size_t j = 0; j < orbit.shifts.size(); ++j)
-      s.z(m + 1 + static_cast<Eigen::Index>(j)) = orbit.shifts[j];
+    if (settings_.segments == 1) {
+      const Eigen::Index m =
+          static_cast<Eigen::Index>(bm.model->state_size() - bm.model->quadratures());
+      s.z.resize(m + 1 + static_cast<Eigen::Index>(orbit.shifts.size()));
+      s.z.head(m) = orbit.state.head(m);
+      s.z(m) = orbit.period;
+      for (std::size_t j = 0; j < orbit.shifts.size(); ++j)
+        s.z(m + 1 + static_cast<Eigen::Index>(j)) = orbit.shifts[j];
+    }
     s.orbit = std::move(orbit);
     return s;
   }
@@ -81,14 +88,18 @@ class Continuation {
   std::optional<State> from_hopf(const OrbitSeed& seed, double p, const State* previous,
                                  std::string& why) {
     const Eigen::Index m = motion_;
+    const BranchModel bm = model_at_(p);
     State guess, row;
     guess.p = p;
     guess.full = seed.state;
-    guess.z.resize(m + 1 + static_cast<Eigen::Index>(seed.shifts.size()));
-    guess.z.head(m) = seed.state.head(m);
-    guess.z(m) = seed.period;
-    for (std::size_t j = 0; j < seed.shifts.size(); ++j)
-      guess.z(m + 1 + static_cast<Eigen::Index>(j)) = seed.shifts[j];
+    try {
+      guess.z =
+          Segments(*bm.model, settings_, bm.symmetries, seed.state, bm.invariants, bm.discrete)
+              .unknowns_from(seed);
+    } catch (const IntegrationError& e) {
+      why = std::string("the seed's segments failed: ") + e.what();
+      return std::nullopt;
+    }
     row.z = Eigen::VectorXd::Zero(guess.z.size());
     row.p = 1;
     const State& anchor = previous != nullptr ? *previous : guess;
@@ -96,12 +107,12 @@ class Continuation {
     if (!s) return s;
     s->orbit.source = seed.source;
     // converge_orbit's test (orbit.hpp): |f(x0)| T vanishing is the rest state, no cycle
-    const BranchModel bm = model_at_(p);
     Eigen::VectorXd f(s->full.size());
     bm.model->rhs(0.0, {s->full.data(), static_cast<std::size_t>(f.size())},
                   {f.data(), static_cast<std::size_t>(f.size())});
     const double scale = 1 + s->full.head(m).lpNorm<Eigen::Infinity>();
-    if (f.head(m).lpNorm<Eigen::Infinity>() * s->z(m) <= std::sqrt(settings_.tolerance) * scale) {
+    if (f.head(m).lpNorm<Eigen::Infinity>() * s->z(period_index()) <=
+        std::sqrt(settings_.tolerance) * scale) {
       why = "the corrector converged on the rest state";
       return std::nullopt;
     }
@@ -115,7 +126,8 @@ class Continuation {
   std::optional<State> correct(State guess, const State& tau, const State& anchor, double sigma,
                                std::string& why, bool fixed_parameter = false) {
     const Eigen::Index n = guess.z.size();
-    const Eigen::Index m = motion_;
+    // x_0's motion (the arclength's), and the closing rows r_0 .. r_{m-1} (T's index)
+    const Eigen::Index m = motion_, time = period_index();
     double last = kInfinity, previous_norm = kInfinity;
     Eigen::MatrixXd jacobian = anchor.jacobian;  // e x (n + 1); empty: formed at the guess
     Eigen::VectorXd previous_residual, previous_step;
@@ -125,77 +137,76 @@ class Continuation {
       previous_step.resize(n + 1);
       previous_step.head(n) = guess.z - anchor.z;
       previous_step(n) = guess.p - anchor.p;
-      base_norm = anchor.residual.head(m).lpNorm<Eigen::Infinity>();
+      base_norm = anchor.residual.head(time).lpNorm<Eigen::Infinity>();
     }
     bool stalled = false;
     for (int iteration = 0; iteration <= settings_.max_iterations; ++iteration) {
       if (stop_requested()) throw Interrupted("stopped during a branch of cycles");
-      if (!(guess.z(m) > 0)) {
+      if (!(guess.z(time) > 0)) {
         why = "the period became negative";
         return std::nullopt;
       }
       BranchModel bm = model_at_(guess.p);
-      Shooting shooting(*bm.model, settings_, bm.symmetries, anchor.full, bm.invariants,
-                        bm.discrete);
+      Segments system(*bm.model, settings_, bm.symmetries, anchor.full, bm.invariants, bm.discrete);
       State diff = guess;
       diff.z -= anchor.z;
       diff.p -= anchor.p;
       const double arc = dot(tau, diff, m) - sigma;
-      Shot shot;
+      Segments::Result shot;
       try {
         const bool fresh = jacobian.size() == 0 || stalled;
-        shot = shooting.evaluate(guess.z, false);
-        const double scale = 1 + guess.z.head(m).lpNorm<Eigen::Infinity>();
+        shot = system.evaluate(guess.z, false);
+        const double scale = 1 + guess.z.head(time).lpNorm<Eigen::Infinity>();
         if (!fresh && previous_step.squaredNorm() > 0 &&
             std::max(base_norm, shot.norm) > settings_.tolerance * scale) {
           // Broyden's update of the closing rows along the last step (below the tolerance at
           // both ends the differences are the integration's noise).
-          const Eigen::VectorXd change = (shot.residual - previous_residual).head(m);
-          jacobian.topRows(m) += (change - jacobian.topRows(m) * previous_step) *
-                                 previous_step.transpose() / previous_step.squaredNorm();
+          const Eigen::VectorXd change = (shot.residual - previous_residual).head(time);
+          jacobian.topRows(time) += (change - jacobian.topRows(time) * previous_step) *
+                                    previous_step.transpose() / previous_step.squaredNorm();
         }
         if (shot.norm <= settings_.tolerance * scale &&
             last <= std::sqrt(settings_.tolerance) * scale &&
             std::abs(arc) <= std::sqrt(settings_.tolerance) * branch_.step) {
           if (branch_.multipliers) {
-            shot = shooting.evaluate(guess.z, true);  // the monodromy of this point
+            shot = system.evaluate(guess.z, true);  // the monodromy of this point
             guess.jacobian = full_jacobian(shot, guess, anchor.full);
           } else {
             guess.jacobian = std::move(jacobian);  // the secant matrix goes on to the next
           }
           guess.residual = shot.residual;
-          guess.full = shooting.start(guess.z);
+          guess.full = system.start(guess.z);
           guess.orbit = Orbit{};
           guess.orbit.status = OrbitStatus::converged;
           guess.orbit.source = "branch";
           guess.orbit.iterations = iteration;
           guess.orbit.residual = shot.norm;
           guess.orbit.state = guess.full;
-          guess.orbit.period = guess.z(m);
-          guess.orbit.shifts.assign(guess.z.data() + m + 1, guess.z.data() + n);
+          guess.orbit.period = guess.z(time);
+          guess.orbit.shifts.assign(guess.z.data() + time + 1, guess.z.data() + n);
           guess.orbit.rolls = bm.discrete.power;
-          guess.orbit.steps = shooting.steps();
+          guess.orbit.steps = system.steps();
           if (branch_.multipliers) {
-            guess.orbit.monodromy = shot.monodromy.leftCols(m);
-            classify(guess.orbit, branch_.trivial, settings_.stability_margin);
+            classify_segments(guess.orbit, shot.blocks, branch_.trivial,
+                              settings_.stability_margin);
           }
           return guess;
         }
         const Eigen::Index e = shot.residual.size();
         if (fresh && branch_.multipliers) {
-          jacobian = full_jacobian(shooting.evaluate(guess.z, true), guess, anchor.full);
+          jacobian = full_jacobian(system.evaluate(guess.z, true), guess, anchor.full);
         } else if (fresh) {
           // only to steer Newton (branch.hpp): the sensitivities out of the error test, dF/dp
           // against this plain shot's residual (the same steps as the one at p + h)
           OrbitSettings steering = settings_;
           steering.flow.sensitivities_in_error_test = false;
-          Shooting coarse(*bm.model, steering, bm.symmetries, anchor.full, bm.invariants,
+          Segments coarse(*bm.model, steering, bm.symmetries, anchor.full, bm.invariants,
                           bm.discrete);
-          Shot matrix_shot = coarse.evaluate(guess.z, true);
+          Segments::Result matrix_shot = coarse.evaluate(guess.z, true);
           matrix_shot.residual = shot.residual;
           jacobian = full_jacobian(matrix_shot, guess, anchor.full);
         } else {
-          jacobian.bottomRows(e - m).leftCols(n) = shooting.conditions(guess.z);
+          jacobian.bottomRows(e - time).leftCols(n) = system.conditions(guess.z);
         }
       } catch (const Interrupted&) {
         throw;  // a stop request met while the model was built for dF/dp
@@ -214,7 +225,7 @@ class Continuation {
       residual(e) = arc;
       Eigen::VectorXd step = least_squares(matrix).solve(-residual);
       if (fixed_parameter) step(n) = 0;  // its row says so up to rounding
-      const double scale = 1 + guess.z.head(m).lpNorm<Eigen::Infinity>();
+      const double scale = 1 + guess.z.head(time).lpNorm<Eigen::Infinity>();
       stalled = shot.norm > kStalled * previous_norm && shot.norm > settings_.tolerance * scale;
       previous_norm = shot.norm;
       base_norm = shot.norm;
@@ -222,7 +233,7 @@ class Continuation {
       previous_step = step;
       guess.z += step.head(n);
       guess.p += step(n);
-      last = step.head(m).lpNorm<Eigen::Infinity>();
+      last = step.head(time).lpNorm<Eigen::Infinity>();
     }
     why = "the corrector did not converge in " + std::to_string(settings_.max_iterations) +
           " iterations";
@@ -231,14 +242,14 @@ class Continuation {
 
   /// [dF/dz dF/dp] at `at` from its shot with the matrix: dF/dp a forward difference of the
   /// residual (one shot of the model rebuilt at p + h; the matrix only steers Newton).
-  Eigen::MatrixXd full_jacobian(const Shot& shot, const State& at,
+  Eigen::MatrixXd full_jacobian(const Segments::Result& shot, const State& at,
                                 const Eigen::VectorXd& reference) const {
     const Eigen::Index n = at.z.size();
     Eigen::MatrixXd out(shot.matrix.rows(), n + 1);
     out.leftCols(n) = shot.matrix;
     const double h = kParameterStep * std::max(std::abs(at.p), branch_.step);
     BranchModel plus = model_at_(at.p + h);
-    Shooting sp(*plus.model, settings_, plus.symmetries, reference, plus.invariants, plus.discrete);
+    Segments sp(*plus.model, settings_, plus.symmetries, reference, plus.invariants, plus.discrete);
     out.col(n) = (sp.evaluate(at.z, false).residual - shot.residual) / h;
     return out;
   }
@@ -255,6 +266,8 @@ class Continuation {
   }
 
   Eigen::Index motion_ = 0;
+  /// T's index in z: after the segments' starts on the motion.
+  Eigen::Index period_index() const { return settings_.segments * motion_; }
 
  private:
   const BranchModelAt& model_at_;

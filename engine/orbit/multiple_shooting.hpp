@@ -48,20 +48,84 @@
 #pragma once
 
 #include "orbit.hpp"
+#include "shooting.hpp"
 
 #include <Eigen/Core>
 
+#include <optional>
 #include <span>
+#include <vector>
 
 namespace oddsweep {
 
+/// The system above at one model instance over settings.segments segments: what
+/// converge_orbit_segments' Newton and the branch's corrector (branch.cpp) evaluate. With one
+/// segment it is single shooting's Shooting as it is, to the bit (no segments to add up).
+class Segments {
+ public:
+  Segments(const Model& model, const OrbitSettings& settings,
+           std::span<const OrbitSymmetry> symmetries, const Eigen::VectorXd& reference,
+           std::span<const OrbitInvariant> invariants = {}, const DiscreteSymmetry& discrete = {});
+
+  int count() const { return count_; }
+  Eigen::Index motion() const { return mo_; }
+  /// The rows r_0 .. r_{m-1}, m (n - q) of them: also T's index in z.
+  Eigen::Index closing() const { return count_ * mo_; }
+  Eigen::Index unknowns() const { return closing() + 1 + k_; }
+  Eigen::Index equations() const { return closing() + conditions_; }
+  long steps() const { return first_.steps() + (rest_ ? rest_->steps() : 0); }
+  /// x_0 with the reference's quadratures.
+  Eigen::VectorXd start(const Eigen::VectorXd& z) const { return first_.start(z.head(mo_)); }
+  double period(const Eigen::VectorXd& z) const { return z(closing()); }
+
+  /// z from a seed: the segments' starts from its curve or its flow (this header). Throws
+  /// IntegrationError when the flow fails.
+  Eigen::VectorXd unknowns_from(const OrbitSeed& seed);
+
+  struct Result {
+    Eigen::VectorXd residual;
+    Eigen::MatrixXd matrix;
+    std::vector<Eigen::MatrixXd> blocks;  ///< D Phi_0, Phi_1, ..., Phi_{m-1}
+    double norm = kInfinity;              ///< max |r_i| over the segments
+  };
+  /// The system at z; throws IntegrationError when a shot fails.
+  Result evaluate(const Eigen::VectorXd& z, bool with_matrix);
+  /// The matrix's rows below the closing ones (on x_0: phase conditions, invariants) at z,
+  /// exact and without a shot (Shooting::conditions).
+  Eigen::MatrixXd conditions(const Eigen::VectorXd& z) const;
+
+ private:
+  /// The first segment's unknowns (x_0, T/m, s).
+  Eigen::VectorXd first(const Eigen::VectorXd& z) const;
+
+  const Model& model_;
+  const OrbitSettings& settings_;
+  bool pulled_back_;  ///< the closing has a pull-back (symmetries or a discrete power)
+  int count_;
+  Shooting first_;
+  std::optional<Shooting> rest_;  ///< the segments after the first (none with one)
+  Eigen::Index mo_, k_, conditions_;
+};
+
 /// converge_orbit's result by multiple shooting over settings.segments (>= 1) segments.
 /// Never throws for a failure of the solve or of an integration (the status and reason).
+/// `unknowns`, where given, receives the converged z (x_0, ..., x_{m-1}, T, s): a branch's
+/// start (branch.cpp).
 Orbit converge_orbit_segments(const Model& model, const OrbitSeed& seed,
                               const OrbitSettings& settings,
                               std::span<const OrbitSymmetry> symmetries, int trivial,
                               std::span<const OrbitInvariant> invariants,
-                              const DiscreteSymmetry& discrete);
+                              const DiscreteSymmetry& discrete,
+                              Eigen::VectorXd* unknowns = nullptr);
+
+/// The monodromy B_{m-1} ... B_1 B_0 of the segments' blocks (one block: itself).
+Eigen::MatrixXd segments_monodromy(std::span<const Eigen::MatrixXd> blocks);
+
+/// orbit.monodromy set to the blocks' product and the orbit classified (classify, shooting.hpp)
+/// by product_eigenvalues, or by the product's own where those do not converge or there is
+/// one block.
+void classify_segments(Orbit& orbit, std::span<const Eigen::MatrixXd> blocks, int trivial,
+                       double margin);
 
 /// The eigenvalues of the product B_{m-1} ... B_1 B_0 of square blocks of one size, from those
 /// of the cyclic block matrix

@@ -1,6 +1,7 @@
 // Multiple shooting, the eigenvalues of a product of segments, the Hopf seed and the trivial
 // multipliers' identification (engine/orbit/multiple_shooting.hpp, hopf_seed.hpp, orbit.cpp's
 // classify) against closed forms of tests/engine/orbit_test_models.hpp.
+#include "branch.hpp"
 #include "hopf_seed.hpp"
 #include "multiple_shooting.hpp"
 #include "orbit.hpp"
@@ -10,9 +11,12 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <complex>
 #include <cstdio>
+#include <ctime>
+#include <memory>
 #include <numbers>
 #include <string>
 #include <utility>
@@ -98,6 +102,99 @@ TEST(MultipleShooting, StronglyUnstableCycleThatOneShotCannotHold) {
     // multiplier (the small one drowns in its rounding, hence the cyclic matrix)
     EXPECT_NEAR(orbit.monodromy.trace() / inner.multiplier(), 1, 1e-7) << m;
   }
+}
+
+/// The Bautin form's branch at w (orbit_test_models.hpp) from its outer cycle at mu = -0.1
+/// towards the fold of cycles at mu = -1/4 and through it onto the inner cycles, until mu
+/// leaves [-0.3, -0.04], with `segments` per period. The residual fixes the period only to
+/// m max |r| / |f| (the segments' rows change by f / m per unit of T), and |f| = w r is small
+/// at w = 0.05: the defaults (tolerance 1e-9, rtol 1e-10) give the inner cycles' periods to
+/// 2e-7 (radius 4e-9, multiplier 1.3e-6), so a test of the period to 1e-8 asks Newton for
+/// 1e-11 and the plain shots for rtol 1e-12.
+Branch bautin_branch(double w, int segments) {
+  const double mu = -0.1, outer = (1 + std::sqrt(1 + 4 * mu)) / 2;
+  const BranchModelAt model_at = [w](double p) {
+    return BranchModel{std::make_unique<PolarNormalForm>(p, w, 1, -1, 0.5, false), {}, {}, {}};
+  };
+  OrbitSettings orbit = with_segments(segments);
+  orbit.tolerance = 1e-11;
+  orbit.flow.rtol = 1e-12;
+  orbit.flow.atol = 1e-14;
+  BranchSettings settings;
+  settings.lower = -0.3;
+  settings.upper = -0.04;
+  settings.step = 0.05;
+  settings.max_points = 60;
+  return continue_branch_from(model_at, circle_seed(std::sqrt(outer), 2 * kPi / w), mu, -0.01,
+                              orbit, settings);
+}
+
+/// The closed-form nontrivial multiplier of the Bautin form's cycle of radius^2 r2 at w:
+/// exp(T (mu + 3 r^2 - 5 r^4)) with mu = r^4 - r^2.
+double bautin_multiplier(double r2, double w) {
+  return std::exp(2 * r2 * (1 - 2 * r2) * 2 * kPi / w);
+}
+
+TEST(MultipleShooting, BranchThroughTheFoldOntoTheStronglyUnstableInnerCycles) {
+  // w = 0.05: T = 125.7 s, and on the inner cycles (r^2 < 1/2) the nontrivial multiplier
+  // exp(2 r^2 (1 - 2 r^2) T), up to 4.4e13 at r^2 = 1/4. With 16 segments the corrector goes
+  // on with the segments past the first two cycles: round the fold, located to its closed
+  // form mu = -1/4, T = 2 pi / w, and along the inner cycles on their closed forms, unstable,
+  // until mu leaves the bounds. One shot per period amplifies its integration's error by the
+  // multiplier: that branch turns the fold but its steps shrink to nothing on the inner side
+  // (its corrector fails there) before the multipliers reach 1e6.
+  const double w = 0.05, period = 2 * kPi / w;
+  const std::clock_t cpu = std::clock();
+  const Branch branch = bautin_branch(w, 16);
+  ASSERT_TRUE(branch.started) << branch.end;
+  EXPECT_NE(branch.end.find("left"), std::string::npos) << branch.end;
+  ASSERT_EQ(branch.bifurcations.size(), 1u) << branch.end;
+  const BranchBifurcation& fold = branch.bifurcations[0];
+  EXPECT_EQ(fold.kind, "fold");
+  EXPECT_TRUE(fold.located);
+  EXPECT_NEAR(fold.parameter, -0.25, 1e-6);
+  EXPECT_NEAR(fold.period, period, 1e-8);
+  double worst_radius = 0, worst_period = 0, worst_multiplier = 0, largest = 0;
+  int inner = 0;
+  for (const BranchPoint& point : branch.points) {
+    const double mu = point.parameter, r2 = point.orbit.state.head(2).squaredNorm();
+    EXPECT_NEAR(mu + r2 - r2 * r2, 0, 1e-8) << "mu " << mu;  // on the closed-form branch
+    if (r2 > 0.48) continue;  // the outer cycles, and the fold where a multiplier nears 1
+    ++inner;
+    const double radius = std::sqrt((1 - std::sqrt(1 + 4 * mu)) / 2);
+    const double multiplier = bautin_multiplier(radius * radius, w);
+    const double mult = nontrivial(point.orbit).real();
+    worst_radius = std::max(worst_radius, std::abs(std::sqrt(r2) - radius));
+    worst_period = std::max(worst_period, std::abs(point.orbit.period - period));
+    worst_multiplier = std::max(worst_multiplier, std::abs(mult / multiplier - 1));
+    largest = std::max(largest, multiplier);
+    EXPECT_NEAR(std::sqrt(r2), radius, 1e-8) << "mu " << mu;
+    EXPECT_NEAR(point.orbit.period, period, 1e-8) << "mu " << mu;
+    EXPECT_NEAR(mult / multiplier, 1, 1e-6) << "mu " << mu;
+    EXPECT_LT(point.orbit.trivial_deviation, 1e-8) << "mu " << mu;
+    EXPECT_EQ(point.orbit.stability, Stability::unstable) << "mu " << mu;
+  }
+  std::printf(
+      "Bautin branch, w 0.05, 16 segments: %zu points (%d inner, multipliers up to %.1e), fold "
+      "mu error %.2e, T error %.2e; inner cycles: radius error %.2e, period error %.2e, "
+      "multiplier relative error %.2e; CPU %.2f s\n",
+      branch.points.size(), inner, largest, fold.parameter + 0.25, fold.period - period,
+      worst_radius, worst_period, worst_multiplier,
+      static_cast<double>(std::clock() - cpu) / CLOCKS_PER_SEC);
+  EXPECT_GE(inner, 10);
+  EXPECT_GT(largest, 1e13);
+
+  const Branch one = bautin_branch(w, 1);
+  ASSERT_TRUE(one.started) << one.end;
+  EXPECT_EQ(one.end.find("left"), std::string::npos) << one.end;
+  double reached = 0;
+  for (const BranchPoint& point : one.points) {
+    const double r2 = point.orbit.state.head(2).squaredNorm();
+    if (r2 < 0.5) reached = std::max(reached, bautin_multiplier(r2, w));
+  }
+  std::printf("one shot per period: %zu points, inner multipliers up to %.1e, end: %s\n",
+              one.points.size(), reached, one.end.c_str());
+  EXPECT_LT(reached, 1e6);
 }
 
 TEST(MultipleShooting, SameOrbitAsSingleShootingWhereBothConverge) {
