@@ -1,29 +1,39 @@
 // Branches of cycles: pseudo-arclength continuation in one parameter p, from a Hopf point.
 //
 // A branch point is Z = (x0, T, s, p) with the shooting system F(Z) = 0 of orbit.hpp (its
-// phase conditions referred to the previous point). From the two last points Z_{k-1}, Z_k the
-// secant tau = (Z_k - Z_{k-1}) / |Z_k - Z_{k-1}| predicts Z_k + h tau, and Newton corrects on
+// phase conditions referred to the previous point); with `segments` m > 1 (OrbitSettings) it is
+// Z = (x_0, ..., x_{m-1}, T, s, p) with multiple_shooting.hpp's system, for cycles one shot
+// cannot hold (a long period, a multiplier of 1e13: that header). From the two last points
+// Z_{k-1}, Z_k the secant tau = (Z_k - Z_{k-1}) / |Z_k - Z_{k-1}| predicts Z_k + h tau (every
+// segment's start moved along it), and Newton corrects on
 //
 //     F(Z) = 0,   <tau, Z - Z_k> = h          (the arclength condition),
 //
-// in the norm |dZ|^2 = dp^2 + w^2 |dx|^2, w = |p_2 - p_1| / |x_2 - x_1| from the first two
-// points, so that state and parameter weigh alike at the start whatever their units (T and the
-// shifts follow the state and are left out). Because the parameter is an unknown, the
-// corrector goes round a fold of cycles, where p turns back and a nontrivial multiplier
+// in the norm |dZ|^2 = dp^2 + w^2 |dx_0|^2, w = |p_2 - p_1| / |x_0,2 - x_0,1| from the first
+// two points, so that state and parameter weigh alike at the start whatever their units. T,
+// the shifts and the other segments' starts are left out: they follow from x_0 and p (T and s
+// by the closing, x_i = phi_{i T/m}(x_0) by continuity), so they add no direction of their own
+// to the branch, and counting the x_i would weigh the state m times over and make w, the
+// steps and the located bifurcations depend on the number of segments. The condition is then
+// the same whatever m, and with m = 1 single shooting's. Because the parameter is an unknown,
+// the corrector goes round a fold of cycles, where p turns back and a nontrivial multiplier
 // passes +1.
 //
 // The corrector's cost. A shot with the monodromy integrates the n - q sensitivities with the
 // state, in the error test: for the hexagon (24 of them) about 50 times a plain shot's CPU
 // (bench/orbit_cost.py). So the corrector is Broyden's method on the matrix
-// [dF/dz dF/dp] of the previous point: its closing rows (Dg Phi - I, ...) start from that
-// point's, each plain shot updates them along its step, the first along the predictor's step
-// from that point (rank one, while the residual at either end is above the tolerance: below
-// it the differences are the integration's noise), and the condition
-// rows (phase, invariants) are formed exactly at each iterate. Only a step that leaves more
+// [dF/dz dF/dp] of the previous point: its closing rows (Dg Phi - I, ...; with segments all
+// the segments' continuity and closure rows, updated as dense rows) start from that point's,
+// each plain shot updates them along its step, the first along the predictor's step from that
+// point (rank one, while the residual at either end is above the tolerance: below it the
+// differences are the integration's noise), and the condition rows (phase, invariants) are
+// formed exactly at each iterate. Only a step that leaves more
 // than 0.9 of the residual forms the matrix again at the iterate. The converged point then
-// gets one shot with the monodromy (its Floquet multipliers, and the next corrector's matrix)
-// and one for dF/dp, a forward difference of the residual (the model rebuilt at p + h). It
-// has converged when max |r| <= tolerance (1 + max |x0|), its last step was within
+// gets one shot with the monodromy (its Floquet multipliers, and the next corrector's matrix;
+// with segments, each segment's matrix: the monodromy is their product and the multipliers
+// the eigenvalues of their cyclic block matrix, multiple_shooting.hpp) and one for dF/dp, a
+// forward difference of the residual (the model rebuilt at p + h). It has converged when
+// max |r| <= tolerance (1 + max |x_i|), over every segment's rows, its last step was within
 // sqrt(tolerance) of that and the arclength condition holds to sqrt(tolerance) h (the point
 // may sit anywhere along the branch; on it, F is what counts). The first step is the chord
 // between the two start cycles; a corrector that converges within 6 iterations doubles the
@@ -53,9 +63,11 @@
 // the first Lyapunov coefficient's amplitude law r^2 = radius_squared_slope (p - p*) gives
 // the first two cycles x = x* + 2 r Re(q), T = 2 pi / omega at r = start_amplitude and 2 r,
 // each converged at its fixed p (converge_orbit, whose last Newton step with the matrix gives
-// the start's multipliers to 1e-8; with `multipliers` false by the corrector with p held, the
-// matrix formed once, at the first seed, the second from the first's by Broyden's updates and
-// referred to it, a start on the rest state failing), before the secant steps. Every cycle of the
+// the start's multipliers to 1e-8; with segments converge_orbit_segments, whose converged
+// segments' starts the corrector goes on from; with `multipliers` false by the corrector with
+// p held, the segments started on the seed's ellipse, the matrix formed once, at the first
+// seed, the second from the first's by Broyden's updates and referred to it, a start on the
+// rest state failing), before the secant steps. Every cycle of the
 // branch keeps the rest state's level of each conserved quantity (BranchModel::invariants), as a
 // cycle born at the Hopf point does (a seed x* + 2 r Re(q) may carry some: the wheel would spin).
 //

@@ -26,14 +26,15 @@
 // the derivative of P. The first segment is single shooting's Shooting (shooting.hpp) over
 // T/m with the symmetries, conditions and invariants: its residual P phi(x_0) - x_0 and
 // matrix give r_0 and the condition rows as they are; the others are a Shooting without
-// symmetries. With m = 1 the system is single shooting's. Newton forms the matrix at every
-// iterate (the segments' shots with sensitivities integrate one period, as one single shot
-// does) and solves it in least squares as single shooting does (complete orthogonal
-// decomposition: a conserved quantity makes the rows dependent); a step that does not reduce
-// max |r| is halved. The solve is dense, O((m (n - q))^3) per iteration, and so is the
-// eigenvalue problem of the cyclic matrix below: the block structure is not exploited (a
-// structured QR of the bidiagonal blocks would be O(m (n - q)^3)), which matters only when
-// m (n - q) reaches the hundreds.
+// symmetries. With m = 1 the system is single shooting's. A branch of cycles (branch.hpp)
+// corrects its points on the same system (Segments), the parameter one more unknown. Newton
+// forms the matrix at every iterate (the segments' shots with sensitivities integrate one
+// period, as one single shot does) and solves it in least squares as single shooting does
+// (complete orthogonal decomposition: a conserved quantity makes the rows dependent); a step
+// that does not reduce max |r| is halved. The solve is dense, O((m (n - q))^3) per iteration,
+// and so is the eigenvalue problem of the cyclic matrix below: the block structure is not
+// exploited (a structured QR of the bidiagonal blocks would be O(m (n - q)^3)), which matters
+// only when m (n - q) reaches the hundreds.
 //
 // The segments start from the seed's curve, x_i = x(i T / m), where it has one and the
 // closing has no pull-back (a Hopf seed's ellipse); else from the flow: x_1 = P phi_{T/m}(x_0)

@@ -108,9 +108,9 @@ TEST(MultipleShooting, StronglyUnstableCycleThatOneShotCannotHold) {
 /// towards the fold of cycles at mu = -1/4 and through it onto the inner cycles, until mu
 /// leaves [-0.3, -0.04], with `segments` per period. The residual fixes the period only to
 /// m max |r| / |f| (the segments' rows change by f / m per unit of T), and |f| = w r is small
-/// at w = 0.05: the defaults (tolerance 1e-9, rtol 1e-10) give the inner cycles' periods to
-/// 2e-7 (radius 4e-9, multiplier 1.3e-6), so a test of the period to 1e-8 asks Newton for
-/// 1e-11 and the plain shots for rtol 1e-12.
+/// at w = 0.05: at the default tolerance 1e-9 that allows 16 1e-9 1.5 / 0.02 = 1e-6 on the
+/// inner cycles, so a test of the period to 1e-8 asks Newton for 1e-11, and the plain shots,
+/// whose integration error the corrector's residual carries, for rtol 1e-12.
 Branch bautin_branch(double w, int segments) {
   const double mu = -0.1, outer = (1 + std::sqrt(1 + 4 * mu)) / 2;
   const BranchModelAt model_at = [w](double p) {
@@ -154,7 +154,8 @@ TEST(MultipleShooting, BranchThroughTheFoldOntoTheStronglyUnstableInnerCycles) {
   EXPECT_TRUE(fold.located);
   EXPECT_NEAR(fold.parameter, -0.25, 1e-6);
   EXPECT_NEAR(fold.period, period, 1e-8);
-  double worst_radius = 0, worst_period = 0, worst_multiplier = 0, largest = 0;
+  double worst_radius = 0, worst_period = 0, worst_multiplier = 0, worst_trivial = 0;
+  double largest = 0;
   int inner = 0;
   for (const BranchPoint& point : branch.points) {
     const double mu = point.parameter, r2 = point.orbit.state.head(2).squaredNorm();
@@ -167,19 +168,20 @@ TEST(MultipleShooting, BranchThroughTheFoldOntoTheStronglyUnstableInnerCycles) {
     worst_radius = std::max(worst_radius, std::abs(std::sqrt(r2) - radius));
     worst_period = std::max(worst_period, std::abs(point.orbit.period - period));
     worst_multiplier = std::max(worst_multiplier, std::abs(mult / multiplier - 1));
+    worst_trivial = std::max(worst_trivial, point.orbit.trivial_deviation);
     largest = std::max(largest, multiplier);
-    EXPECT_NEAR(std::sqrt(r2), radius, 1e-8) << "mu " << mu;
+    EXPECT_NEAR(std::sqrt(r2), radius, 1e-10) << "mu " << mu;
     EXPECT_NEAR(point.orbit.period, period, 1e-8) << "mu " << mu;
-    EXPECT_NEAR(mult / multiplier, 1, 1e-6) << "mu " << mu;
+    EXPECT_NEAR(mult / multiplier, 1, 1e-7) << "mu " << mu;
     EXPECT_LT(point.orbit.trivial_deviation, 1e-8) << "mu " << mu;
     EXPECT_EQ(point.orbit.stability, Stability::unstable) << "mu " << mu;
   }
   std::printf(
       "Bautin branch, w 0.05, 16 segments: %zu points (%d inner, multipliers up to %.1e), fold "
       "mu error %.2e, T error %.2e; inner cycles: radius error %.2e, period error %.2e, "
-      "multiplier relative error %.2e; CPU %.2f s\n",
+      "multiplier relative error %.2e, trivial ||mu| - 1| %.2e; CPU %.2f s\n",
       branch.points.size(), inner, largest, fold.parameter + 0.25, fold.period - period,
-      worst_radius, worst_period, worst_multiplier,
+      worst_radius, worst_period, worst_multiplier, worst_trivial,
       static_cast<double>(std::clock() - cpu) / CLOCKS_PER_SEC);
   EXPECT_GE(inner, 10);
   EXPECT_GT(largest, 1e13);
@@ -256,6 +258,56 @@ TEST(MultipleShooting, RelativeOrbitsCloseOnTheFirstSegmentsPullBack) {
       EXPECT_NEAR(many.shifts[0], one.shifts[0], 1e-8) << k << ", " << m;
       EXPECT_LT(many.trivial_deviation, 1e-8) << k << ", " << m;
       EXPECT_NEAR(nontrivial(many).real(), std::exp(-2 * mu * period), 1e-8) << k << ", " << m;
+    }
+  }
+}
+
+TEST(MultipleShooting, BranchOfRelativeOrbitsOverSegments) {
+  // The drifting Hopf form's branch in mu from its cycle at mu = 0.4 over 3 segments, closed
+  // up to the drift (and on the quarter turn: a quarter period): the shift on the first
+  // segment's pull-back is an unknown of the corrector, and every point has R^2 = mu, speed
+  // s / T = mu and the multiplier exp(-2 mu T) beside the two trivial ones.
+  const double w = 2.0;
+  for (const int k : {0, 1}) {
+    const BranchModelAt model_at = [k, w](double mu) {
+      auto model = std::make_unique<PolarNormalForm>(mu, w, -1, 0, 0.5, true);
+      const PolarNormalForm* at = model.get();
+      BranchModel bm{std::move(model), {}, {}, {}};
+      bm.symmetries.push_back(
+          {"u", [at](double s, std::span<const double> x, std::span<double> out) {
+             at->apply_symmetry(0, s, x, out);
+           }});
+      if (k > 0) {
+        bm.discrete = {[at](int power, std::span<const double> x, std::span<double> out) {
+                         at->apply_discrete_symmetry(power, x, out);
+                       },
+                       k};
+      }
+      return bm;
+    };
+    const double period = k == 0 ? 2 * kPi / w : kPi / (2 * w);
+    OrbitSeed seed = circle_seed(std::sqrt(0.4), period, 3);
+    seed.shifts = {0.4 * period};
+    BranchSettings settings;
+    settings.lower = 0.1;
+    settings.upper = 0.6;
+    settings.step = 0.05;
+    settings.trivial = 2;
+    const Branch branch =
+        continue_branch_from(model_at, seed, 0.4, -0.02, with_segments(3), settings);
+    ASSERT_TRUE(branch.started) << k << ": " << branch.end;
+    EXPECT_NE(branch.end.find("left"), std::string::npos) << k << ": " << branch.end;
+    EXPECT_TRUE(branch.bifurcations.empty()) << k;
+    ASSERT_GT(branch.points.size(), 5u) << k << ": " << branch.end;
+    for (const BranchPoint& point : branch.points) {
+      const double mu = point.parameter;
+      const Orbit& orbit = point.orbit;
+      EXPECT_NEAR(orbit.state.head(2).squaredNorm(), mu, 1e-8) << k << ", mu " << mu;
+      EXPECT_NEAR(orbit.period, period, 1e-8) << k << ", mu " << mu;
+      EXPECT_NEAR(orbit.shifts[0] / orbit.period, mu, 1e-8) << k << ", mu " << mu;
+      EXPECT_NEAR(nontrivial(orbit).real(), std::exp(-2 * mu * period), 1e-7) << k;
+      EXPECT_LT(orbit.trivial_deviation, 1e-7) << k << ", mu " << mu;
+      EXPECT_EQ(orbit.stability, Stability::stable) << k << ", mu " << mu;
     }
   }
 }

@@ -215,7 +215,8 @@ TEST(Orbit, NoCycleIsAResultWithItsReason) {
 /// The branch of the polar normal form with cubic a and quintic b from its Hopf point at
 /// mu = 0, as the engine sees it: the leading mode and l1 of the linearisation there.
 Branch normal_form_branch(double a, double b, double w, double lower, double upper,
-                          HopfStart& start, double grid = 0, bool multipliers = true) {
+                          HopfStart& start, double grid = 0, bool multipliers = true,
+                          int segments = 1) {
   const PolarNormalForm at_hopf(0.0, w, a, b, 0.0, false);
   const Linearisation lin = *at_hopf.linearisation();
   const LeadingMode mode = leading_mode(lin);
@@ -235,7 +236,9 @@ Branch normal_form_branch(double a, double b, double w, double lower, double upp
   settings.max_points = 80;
   settings.grid = grid;
   settings.multipliers = multipliers;
-  return continue_branch(model_at, start, 0.1, OrbitSettings{}, settings);
+  OrbitSettings orbit;
+  orbit.segments = segments;
+  return continue_branch(model_at, start, 0.1, orbit, settings);
 }
 
 TEST(Branch, BautinFoldOfCyclesLocatedAtMuMinusAQuarter) {
@@ -282,6 +285,45 @@ TEST(Branch, HopfBranchAmplitudeSquaredGrowsAtTheL1Slope) {
   for (const BranchPoint& point : branch.points) {
     EXPECT_NEAR(point.orbit.state.head(2).squaredNorm(), point.parameter, 1e-8);
     EXPECT_EQ(point.orbit.stability, Stability::stable);
+  }
+}
+
+// Over 4 segments (branch.hpp) the Hopf branch from the amplitude law is the same: its start
+// cycles by multiple shooting (with multipliers) or by the corrector with p held from the
+// seed's ellipse (without), every point on |x|^2 = mu with T = 2 pi / w and the nontrivial
+// multiplier exp(-4 pi mu / w) from the segments' cyclic matrix; and, the arclength being
+// measured on the first segment's start alone, at the parameters of the one-shot branch.
+TEST(Branch, SegmentsFollowTheHopfBranchWithOrWithoutMultipliers) {
+  const double w = 2.0;
+  HopfStart start;
+  const Branch one = normal_form_branch(-1, 0, w, -0.1, 0.5, start);
+  ASSERT_TRUE(one.started) << one.end;
+  for (const bool multipliers : {true, false}) {
+    const Branch branch = normal_form_branch(-1, 0, w, -0.1, 0.5, start, 0, multipliers, 4);
+    ASSERT_TRUE(branch.started) << branch.end;
+    EXPECT_NE(branch.end.find("left"), std::string::npos) << branch.end;
+    EXPECT_TRUE(branch.bifurcations.empty());
+    ASSERT_GT(branch.points.size(), 5u) << branch.end;
+    for (const BranchPoint& point : branch.points) {
+      const double mu = point.parameter;
+      EXPECT_NEAR(point.orbit.state.head(2).squaredNorm(), mu, 1e-8) << multipliers;
+      EXPECT_NEAR(point.orbit.period, 2 * kPi / w, 1e-8) << multipliers;
+      if (multipliers) {
+        // to 1e-7, as the one-shot branch's: the corrector's points meet the tolerance 1e-9
+        // by Broyden's steps (the multipliers at fixed mu come to 1e-8, Orbit above)
+        EXPECT_NEAR(nontrivial(point.orbit).real(), std::exp(-4 * kPi * mu / w), 1e-7);
+        EXPECT_LT(point.orbit.trivial_deviation, 1e-7);
+        EXPECT_EQ(point.orbit.stability, Stability::stable);
+      } else {
+        EXPECT_EQ(point.orbit.stability, Stability::not_computed);
+      }
+    }
+    if (multipliers) {
+      ASSERT_EQ(branch.points.size(), one.points.size());
+      for (std::size_t k = 0; k < one.points.size(); ++k) {
+        EXPECT_NEAR(branch.points[k].parameter, one.points[k].parameter, 1e-8) << k;
+      }
+    }
   }
 }
 
