@@ -126,7 +126,7 @@ class Continuation {
   std::optional<State> correct(State guess, const State& tau, const State& anchor, double sigma,
                                std::string& why, bool fixed_parameter = false) {
     const Eigen::Index n = guess.z.size();
-    // x_0's motion (the arclength's), and the closing rows r_0 .. r_{m-1} (T's index)
+    // x_0's motion (the arclength's), and the segments' closing rows (as many as T's index)
     const Eigen::Index m = motion_, time = period_index();
     double last = kInfinity, previous_norm = kInfinity;
     Eigen::MatrixXd jacobian = anchor.jacobian;  // e x (n + 1); empty: formed at the guess

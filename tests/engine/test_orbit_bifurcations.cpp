@@ -3,7 +3,8 @@
 // Hopf circle |z|^2 = mu of period T = 2 pi / w with a transverse pair whose multipliers are
 // -exp((mu - mu_c) T) and -exp(-lambda T) (Moebius frame: period doubling at mu_c) or
 // exp((mu - mu_c +- i beta) T) (focus: torus at mu_c, angle beta T). Each branch is followed
-// from the Hopf point mu = 0 across mu_c: the bifurcation reported once, of its kind, at mu_c;
+// from the Hopf point mu = 0 across mu_c (one shot per period; and over 3 segments, the
+// multipliers from their cyclic matrix): the bifurcation reported once, of its kind, at mu_c;
 // every point's multipliers the closed form's; the cycles stable below mu_c and unstable
 // above; nothing else reported. A third transverse block (node-focus) has two real multipliers
 // meet inside the unit circle at mu_c and leave as a complex pair: no bifurcation reported.
@@ -28,8 +29,9 @@ constexpr double kW = 2.0, kCritical = 0.31, kLambda = 1.0;
 const double kBeta = std::sqrt(2.0);  // beta / w = 1 / sqrt 2: no resonance
 
 /// The branch from the Hopf point mu = 0, started from its closed form: frequency w, rest 0,
-/// q = (1, -i, 0, 0) / sqrt 2 (x = 2 r Re q: |x|^2 = 2 r^2), |x|^2 = mu: d r^2 / d mu = 1/2.
-Branch transverse_branch(Transverse kind) {
+/// q = (1, -i, 0, 0) / sqrt 2 (x = 2 r Re q: |x|^2 = 2 r^2), |x|^2 = mu: d r^2 / d mu = 1/2;
+/// `segments` shots per period (branch.hpp).
+Branch transverse_branch(Transverse kind, int segments = 1) {
   HopfStart start;
   start.parameter = 0;
   start.frequency = kW;
@@ -47,7 +49,9 @@ Branch transverse_branch(Transverse kind) {
   settings.upper = 0.5;
   settings.step = 0.05;
   settings.max_points = 80;
-  return continue_branch(model_at, start, 0.1, OrbitSettings{}, settings);
+  OrbitSettings orbit;
+  orbit.segments = segments;
+  return continue_branch(model_at, start, 0.1, orbit, settings);
 }
 
 /// The closed-form nontrivial multipliers at mu (the header of orbit_test_models.hpp).
@@ -138,6 +142,14 @@ TEST(BranchBifurcations, PeriodDoublingWhereTheMoebiusMultiplierPassesMinusOne) 
 
 TEST(BranchBifurcations, TorusWhereTheTransversePairPassesTheUnitCircle) {
   check_branch(Transverse::focus, transverse_branch(Transverse::focus), "torus");
+}
+
+// Over 3 segments the multipliers come from the segments' cyclic matrix (multiple_shooting.hpp):
+// -1 and the pair on the circle are each the cube of one of its eigenvalues, and the same
+// bifurcations are found where they pass.
+TEST(BranchBifurcations, TheSameOverSegments) {
+  check_branch(Transverse::moebius, transverse_branch(Transverse::moebius, 3), "period_doubling");
+  check_branch(Transverse::focus, transverse_branch(Transverse::focus, 3), "torus");
 }
 
 // Two real multipliers meet inside the unit circle and leave as a complex pair: the test
