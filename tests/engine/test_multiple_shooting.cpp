@@ -1,6 +1,8 @@
-// Multiple shooting, the eigenvalues of a product of segments, the Hopf seed and the trivial
-// multipliers' identification (engine/orbit/multiple_shooting.hpp, hopf_seed.hpp, orbit.cpp's
-// classify) against closed forms of tests/engine/orbit_test_models.hpp.
+// Multiple shooting, branches of cycles over segments (the Bautin form's through its fold onto
+// its strongly unstable inner cycles, relative orbits), the eigenvalues of a product of
+// segments, the Hopf seed and the trivial multipliers' identification
+// (engine/orbit/multiple_shooting.hpp, branch.hpp, hopf_seed.hpp, orbit.cpp's classify) against
+// closed forms of tests/engine/orbit_test_models.hpp.
 #include "branch.hpp"
 #include "hopf_seed.hpp"
 #include "multiple_shooting.hpp"

@@ -2,8 +2,9 @@
 // tests/engine/orbit_test_models.hpp (radius, period, nontrivial multiplier, stability of both
 // Bautin cycles), the monodromy by sensitivities against differences of the flow, a relative
 // periodic orbit (the drifting variant: speed R^2), the observables over the orbit's periodic
-// continuation, failures as results (a seed at rest, a stable focus without a cycle), and a
-// stop request ending a branch.
+// continuation, failures as results (a seed at rest, a stable focus without a cycle), the
+// branches from a Hopf point (one shot or four segments per period), and a stop request
+// ending a branch.
 #include "branch.hpp"
 #include "hopf.hpp"
 #include "orbit.hpp"
