@@ -5,6 +5,7 @@
 #include "multiple_shooting.hpp"
 #include "orbit.hpp"
 #include "orbit_test_models.hpp"
+#include "orbit_test_seeds.hpp"
 #include "shooting.hpp"
 #include "eigen_decomposition.hpp"
 
@@ -21,32 +22,10 @@
 namespace oddsweep {
 namespace {
 
+using test_models::circle_seed;
+using test_models::nontrivial;
 using test_models::PolarNormalForm;
 constexpr double kPi = std::numbers::pi;
-
-/// The circle of radius `radius` turning at 2 pi / period, started at angle 0.05: a seed off
-/// the cycle by the factors the callers give, with its curve.
-OrbitSeed circle_seed(double radius, double period, std::size_t n = 2) {
-  OrbitSeed seed;
-  const auto at = [radius, period, n](double t) {
-    Eigen::VectorXd x = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
-    x(0) = radius * std::cos(0.05 + 2 * kPi * t / period);
-    x(1) = radius * std::sin(0.05 + 2 * kPi * t / period);
-    return x;
-  };
-  seed.state = at(0);
-  seed.period = period;
-  seed.curve = at;
-  seed.source = "test";
-  return seed;
-}
-
-std::complex<double> nontrivial(const Orbit& orbit) {
-  for (Eigen::Index i = 0; i < orbit.multipliers.size(); ++i) {
-    if (!orbit.trivial[static_cast<std::size_t>(i)]) return orbit.multipliers(i);
-  }
-  return {kNaN, kNaN};
-}
 
 OrbitSettings with_segments(int m) {
   OrbitSettings settings;

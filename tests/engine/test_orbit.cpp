@@ -13,6 +13,7 @@
 #include "study.hpp"
 #include "study_test_models.hpp"
 #include "orbit_test_models.hpp"
+#include "orbit_test_seeds.hpp"
 
 #include <gtest/gtest.h>
 
@@ -25,31 +26,15 @@
 namespace oddsweep {
 namespace {
 
+using test_models::circle_seed;
+using test_models::nontrivial;
 using test_models::PolarNormalForm;
 constexpr double kPi = std::numbers::pi;
-
-OrbitSeed seed_at(double r, double period, std::size_t n = 2) {
-  OrbitSeed seed;
-  seed.state = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
-  seed.state(0) = r;
-  seed.state(1) = 0.05 * r;  // off the phase the orbit converges to
-  seed.period = period;
-  seed.source = "test";
-  return seed;
-}
-
-/// The nontrivial multiplier: the one not flagged trivial (a planar cycle has two).
-std::complex<double> nontrivial(const Orbit& orbit) {
-  for (Eigen::Index i = 0; i < orbit.multipliers.size(); ++i) {
-    if (!orbit.trivial[static_cast<std::size_t>(i)]) return orbit.multipliers(i);
-  }
-  return {kNaN, kNaN};
-}
 
 TEST(Orbit, HopfNormalFormCycleRadiusPeriodAndMultiplier) {
   const double mu = 0.3, w = 2.0;
   const PolarNormalForm model(mu, w, -1, 0, 0.5, false);
-  const Orbit orbit = converge_orbit(model, seed_at(0.45, 3.0), OrbitSettings{}, {}, 1);
+  const Orbit orbit = converge_orbit(model, circle_seed(0.45, 3.0), OrbitSettings{}, {}, 1);
   ASSERT_TRUE(orbit.converged()) << orbit.reason;
   EXPECT_NEAR(orbit.state.head(2).norm(), std::sqrt(mu), 1e-8);
   EXPECT_NEAR(orbit.period, 2 * kPi / w, 1e-8);
@@ -77,7 +62,7 @@ TEST(Orbit, BautinBothCyclesAndTheirStability) {
   for (const double sign : {+1.0, -1.0}) {
     const double r2 = (1 + sign * std::sqrt(1 + 4 * mu)) / 2;
     const Orbit orbit =
-        converge_orbit(model, seed_at(std::sqrt(r2) * 1.02, 2 * kPi / w * 1.01), {}, {}, 1);
+        converge_orbit(model, circle_seed(std::sqrt(r2) * 1.02, 2 * kPi / w * 1.01), {}, {}, 1);
     ASSERT_TRUE(orbit.converged()) << orbit.reason;
     EXPECT_NEAR(orbit.state.head(2).squaredNorm(), r2, 1e-8);
     EXPECT_NEAR(orbit.period, 2 * kPi / w, 1e-8);
@@ -104,8 +89,8 @@ TEST(Orbit, SensitivitiesAgreeWithDifferencesOfTheFlow) {
   OrbitSettings by_differences;
   by_differences.monodromy = MonodromyMethod::finite_differences;
   const PolarNormalForm planar(0.3, 2.0, -1, 0, 0.5, false);
-  const Orbit a = converge_orbit(planar, seed_at(0.5, 3.0), OrbitSettings{}, {}, 1);
-  const Orbit b = converge_orbit(planar, seed_at(0.5, 3.0), by_differences, {}, 1);
+  const Orbit a = converge_orbit(planar, circle_seed(0.5, 3.0), OrbitSettings{}, {}, 1);
+  const Orbit b = converge_orbit(planar, circle_seed(0.5, 3.0), by_differences, {}, 1);
   ASSERT_TRUE(a.converged() && b.converged());
   EXPECT_NEAR(a.period, b.period, 1e-9);
   EXPECT_NEAR(nontrivial(a).real(), nontrivial(b).real(), 1e-7);
@@ -119,7 +104,7 @@ TEST(Orbit, RelativePeriodicOrbitClosesUpToTheDriftAndGivesItsSpeed) {
                               out[1] = x[1];
                               out[2] = x[2] + s;
                             }};
-  OrbitSeed seed = seed_at(0.5, 3.0, 3);
+  OrbitSeed seed = circle_seed(0.5, 3.0, 3);
   seed.shifts = {1.0};
   const Orbit orbit = converge_orbit(model, seed, OrbitSettings{}, {&shift, 1}, 2);
   ASSERT_TRUE(orbit.converged()) << orbit.reason;
@@ -143,7 +128,7 @@ TEST(Orbit, DiscreteSymmetryClosesAQuarterTurnWithTheExactSpeedAndMultiplier) {
   };
   for (const int k : {1, 2, 3, -1}) {
     const double quarters = k > 0 ? k : 4 + k;  // G^-1 closes after three quarters
-    OrbitSeed seed = seed_at(0.6, 1.05 * quarters * kPi / (2 * w), 3);
+    OrbitSeed seed = circle_seed(0.6, 1.05 * quarters * kPi / (2 * w), 3);
     seed.shifts = {0.5};
     const Orbit orbit = converge_orbit(model, seed, OrbitSettings{}, {&drift, 1}, 2, {}, {turn, k});
     ASSERT_TRUE(orbit.converged()) << k << ": " << orbit.reason;
@@ -157,7 +142,7 @@ TEST(Orbit, DiscreteSymmetryClosesAQuarterTurnWithTheExactSpeedAndMultiplier) {
   }
   // Without the quarter turn a quarter period closes nothing: from the same seed Newton goes
   // to the whole period (or fails), never to T/4.
-  OrbitSeed quarter = seed_at(0.6, 1.05 * kPi / (2 * w), 3);
+  OrbitSeed quarter = circle_seed(0.6, 1.05 * kPi / (2 * w), 3);
   quarter.shifts = {0.5};
   const Orbit whole = converge_orbit(model, quarter, OrbitSettings{}, {&drift, 1}, 2);
   EXPECT_FALSE(whole.converged() && std::abs(whole.period - kPi / (2 * w)) < 1e-3);
