@@ -5,7 +5,7 @@
 #include "multiple_shooting.hpp"
 #include "orbit.hpp"
 #include "orbit_test_models.hpp"
-#include "orbit_test_seeds.hpp"
+#include "orbit_test_shooting.hpp"
 #include "shooting.hpp"
 #include "eigen_decomposition.hpp"
 
@@ -22,9 +22,7 @@
 namespace oddsweep {
 namespace {
 
-using test_models::circle_seed;
-using test_models::nontrivial;
-using test_models::PolarNormalForm;
+using namespace test_models;  // the normal forms and orbit_test_shooting.hpp
 constexpr double kPi = std::numbers::pi;
 
 OrbitSettings with_segments(int m) {
@@ -115,17 +113,12 @@ TEST(MultipleShooting, RelativeOrbitsCloseOnTheFirstSegmentsPullBack) {
   // R^2 = mu, and on the quarter turn G as well (a quarter period); multiplier exp(-2 mu T).
   const double mu = 0.4, w = 2.0;
   const PolarNormalForm model(mu, w, -1, 0, 0.5, true);
-  const OrbitSymmetry drift{"u", [&](double s, std::span<const double> x, std::span<double> out) {
-                              model.apply_symmetry(0, s, x, out);
-                            }};
-  const auto turn = [&](int power, std::span<const double> x, std::span<double> out) {
-    model.apply_discrete_symmetry(power, x, out);
-  };
+  const OrbitSymmetry drift = model_symmetry(model, 0, "u");
   for (const int k : {0, 1}) {
     const double period = k == 0 ? kPi : kPi / 4;
     OrbitSeed seed = circle_seed(0.6, 1.05 * period, 3);
     seed.shifts = {0.5};
-    const DiscreteSymmetry discrete = k == 0 ? DiscreteSymmetry{} : DiscreteSymmetry{turn, k};
+    const DiscreteSymmetry discrete = model_discrete_symmetry(model, k);
     const Orbit one = converge_orbit(model, seed, OrbitSettings{}, {&drift, 1}, 2, {}, discrete);
     ASSERT_TRUE(one.converged()) << one.reason;
     for (const int m : {3, 8}) {

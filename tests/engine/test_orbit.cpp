@@ -13,7 +13,7 @@
 #include "study.hpp"
 #include "study_test_models.hpp"
 #include "orbit_test_models.hpp"
-#include "orbit_test_seeds.hpp"
+#include "orbit_test_shooting.hpp"
 
 #include <gtest/gtest.h>
 
@@ -26,9 +26,7 @@
 namespace oddsweep {
 namespace {
 
-using test_models::circle_seed;
-using test_models::nontrivial;
-using test_models::PolarNormalForm;
+using namespace test_models;  // the normal forms and orbit_test_shooting.hpp
 constexpr double kPi = std::numbers::pi;
 
 TEST(Orbit, HopfNormalFormCycleRadiusPeriodAndMultiplier) {
@@ -120,17 +118,13 @@ TEST(Orbit, DiscreteSymmetryClosesAQuarterTurnWithTheExactSpeedAndMultiplier) {
   // k quarter turns per period T_k = k pi / (2 w), speed R^2 = mu, multiplier exp(-k pi mu / w).
   const double mu = 0.4, w = 2.0;
   const PolarNormalForm model(mu, w, -1, 0, 0.5, true);
-  const OrbitSymmetry drift{"u", [&](double s, std::span<const double> x, std::span<double> out) {
-                              model.apply_symmetry(0, s, x, out);
-                            }};
-  const auto turn = [&](int power, std::span<const double> x, std::span<double> out) {
-    model.apply_discrete_symmetry(power, x, out);
-  };
+  const OrbitSymmetry drift = model_symmetry(model, 0, "u");
   for (const int k : {1, 2, 3, -1}) {
     const double quarters = k > 0 ? k : 4 + k;  // G^-1 closes after three quarters
     OrbitSeed seed = circle_seed(0.6, 1.05 * quarters * kPi / (2 * w), 3);
     seed.shifts = {0.5};
-    const Orbit orbit = converge_orbit(model, seed, OrbitSettings{}, {&drift, 1}, 2, {}, {turn, k});
+    const Orbit orbit = converge_orbit(model, seed, OrbitSettings{}, {&drift, 1}, 2, {},
+                                       model_discrete_symmetry(model, k));
     ASSERT_TRUE(orbit.converged()) << k << ": " << orbit.reason;
     EXPECT_EQ(orbit.rolls, k);
     EXPECT_NEAR(orbit.period, quarters * kPi / (2 * w), 1e-8) << k;
@@ -149,13 +143,13 @@ TEST(Orbit, DiscreteSymmetryClosesAQuarterTurnWithTheExactSpeedAndMultiplier) {
   // The transient's closest relative return seeds the quarter-turn orbit.
   const PolarNormalForm start(mu, w, -1, 0, 0.1, true);
   std::string why;
-  const OrbitSeed from_transient =
-      transient_seed(start, FlowSettings{}, 10.0, 0.75 * kPi / w, why, {&drift, 1}, {turn, 1});
+  const OrbitSeed from_transient = transient_seed(start, FlowSettings{}, 10.0, 0.75 * kPi / w, why,
+                                                  {&drift, 1}, model_discrete_symmetry(model, 1));
   ASSERT_TRUE(why.empty()) << why;
   EXPECT_NEAR(from_transient.period, kPi / (2 * w), 1e-3);
   EXPECT_NEAR(from_transient.shifts[0], mu * kPi / (2 * w), 1e-2);  // not yet settled
-  const Orbit orbit =
-      converge_orbit(start, from_transient, OrbitSettings{}, {&drift, 1}, 2, {}, {turn, 1});
+  const Orbit orbit = converge_orbit(start, from_transient, OrbitSettings{}, {&drift, 1}, 2, {},
+                                     model_discrete_symmetry(model, 1));
   ASSERT_TRUE(orbit.converged()) << orbit.reason;
   EXPECT_NEAR(orbit.shifts[0] / orbit.period, mu, 1e-8);
 }

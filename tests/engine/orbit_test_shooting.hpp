@@ -1,6 +1,6 @@
-// What the orbit tests (test_orbit.cpp, test_multiple_shooting.cpp) share about the orbits of
-// the normal forms of orbit_test_models.hpp: a seed on a circle the cycle is near, and the
-// multiplier the closed forms give.
+// What the shooting tests (test_orbit.cpp, test_multiple_shooting.cpp) share about the orbits
+// of the normal forms of orbit_test_models.hpp: a seed on a circle the cycle is near, a model's
+// symmetries as the shooting takes them, and the multiplier the closed forms give.
 #pragma once
 
 #include "model.hpp"
@@ -12,6 +12,9 @@
 #include <complex>
 #include <cstddef>
 #include <numbers>
+#include <span>
+#include <string>
+#include <utility>
 
 namespace oddsweep::test_models {
 
@@ -32,6 +35,22 @@ inline OrbitSeed circle_seed(double radius, double period, std::size_t n = 2) {
   seed.curve = at;
   seed.source = "test";
   return seed;
+}
+
+/// The model's continuous symmetry `which` (Model::apply_symmetry), named `name`.
+inline OrbitSymmetry model_symmetry(const Model& model, std::size_t which, std::string name) {
+  return {std::move(name),
+          [&model, which](double s, std::span<const double> x, std::span<double> out) {
+            model.apply_symmetry(which, s, x, out);
+          }};
+}
+
+/// G^power of the model's discrete symmetry (Model::apply_discrete_symmetry).
+inline DiscreteSymmetry model_discrete_symmetry(const Model& model, int power) {
+  return {[&model](int k, std::span<const double> x, std::span<double> out) {
+            model.apply_discrete_symmetry(k, x, out);
+          },
+          power};
 }
 
 /// The nontrivial multiplier: the one not flagged trivial (a planar cycle has two).
