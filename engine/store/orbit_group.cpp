@@ -64,6 +64,14 @@ void ResultWriter::Impl::write_sweep_scales(hid_t group, std::vector<Dataset>& s
   }
 }
 
+void ResultWriter::Impl::check_grid_rows(const std::string& stage, std::size_t rows) const {
+  if (rows != job_points.grid_job_count()) {
+    h5.reject("the " + stage + " table has " + std::to_string(rows) + " jobs for a grid of " +
+                  std::to_string(job_points.grid_job_count()),
+              "this is a bug in the " + stage + " stage");
+  }
+}
+
 void ResultWriter::write_orbits(const OrbitTable& table) {
   QuietHdf5 quiet;
   impl_->write_orbits(table);
@@ -253,11 +261,7 @@ void ResultWriter::Impl::write_branches(const OrbitTable& table, hid_t orbit) {
 
 void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
   check_first_write("orbit");
-  if (table.spec.jobs && table.jobs.size() != job_points.grid_job_count()) {
-    h5.reject("the orbit table has " + std::to_string(table.jobs.size()) + " jobs for a grid of " +
-                  std::to_string(job_points.grid_job_count()),
-              "this is a bug in the orbit stage");
-  }
+  if (table.spec.jobs) check_grid_rows("orbit", table.jobs.size());
   const Group group = create_group(h5, file.get(), "orbit");
   const hid_t g = group.get();
   const OrbitSpec& spec = table.spec;
@@ -270,9 +274,7 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
   attribute_text(h5, g, "monodromy", spec.finite_differences ? "differences" : "sensitivities");
   attribute_number(h5, g, "stability_margin", spec.stability_margin);
   attribute_number<std::int64_t>(h5, g, "trivial", table.trivial);
-  std::string symmetries;
-  for (const std::string& s : table.symmetries) symmetries += (symmetries.empty() ? "" : ",") + s;
-  attribute_text(h5, g, "symmetries", symmetries);
+  attribute_text(h5, g, "symmetries", join(table.symmetries, ","));
   attribute_number<std::int64_t>(h5, g, "rolls", spec.rolls);
   attribute_number<std::int64_t>(h5, g, "segments", spec.segments);
   attribute_text(h5, g, "seed", spec.hopf_seed ? "hopf" : "transient");
@@ -280,72 +282,61 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
   if (table.spec.continuation) write_branches(table, g);
   if (!table.spec.jobs) return;
 
-  std::vector<Dataset> scales;
-  std::vector<hsize_t> dims;
-  write_sweep_scales(g, scales, dims);
-  // The multipliers' own dimension, after the sweep's (descending modulus).
-  const hsize_t count = table.multipliers;
-  scales.push_back(create_index_scale(h5, g, "multiplier", count));
-  describe(h5, scales.back().get(), "1", "Floquet multiplier, descending modulus");
-  const std::span<const Dataset> job_scales = std::span<const Dataset>(scales).first(dims.size());
-  const auto column = [&](const std::string& name, const std::string& units,
-                          const std::string& long_name, auto value_of,
-                          const std::string& description = {}) {
-    write_described(h5, g, name, string_type.get(), dims, job_scales, units, long_name,
-                    values_of(table.jobs, value_of), true, description);
-  };
-  const double nan = std::numeric_limits<double>::quiet_NaN();
+  // The multipliers' own dimension after the sweep's (descending modulus).
   using Row = JobOrbit;
+  const JobDatasets<Row> jobs(*this, g, table.jobs, "multiplier", table.multipliers,
+                              "Floquet multiplier, descending modulus");
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   const auto on_orbit = [&](const Row& r, double v) { return r.orbit.converged() ? v : nan; };
-  column(
+  jobs.column(
       "status", "1", "orbit status",
       [](const Row& r) { return std::string(orbit_status_name(r.orbit.status)); },
       "converged, not_converged, integration_failed, equilibrium (Newton found a rest state) "
       "or no_seed");
-  column(
+  jobs.column(
       "converged", "1", "orbit converged", [](const Row& r) { return flag(r.orbit.converged()); },
       "the orbit converged (period, multipliers and observables valid)");
-  column(
+  jobs.column(
       "reason", "1", "why not converged", [](const Row& r) { return r.orbit.reason; },
       "why the orbit did not converge (empty when it did)");
-  column("source", "1", "where the Newton solve started",
-         [](const Row& r) { return r.orbit.source; });
-  column("iterations", "1", "Newton iterations",
-         [](const Row& r) { return static_cast<std::int32_t>(r.orbit.iterations); });
-  column(
+  jobs.column("source", "1", "where the Newton solve started",
+              [](const Row& r) { return r.orbit.source; });
+  jobs.column("iterations", "1", "Newton iterations",
+              [](const Row& r) { return static_cast<std::int32_t>(r.orbit.iterations); });
+  jobs.column(
       "residual", "[state]", "shooting residual", [](const Row& r) { return r.orbit.residual; },
       "max |g(-s) x(T) - x(0)| at the end of the solve");
-  column("solver_steps", "1", "integration steps of every shot",
-         [](const Row& r) { return static_cast<std::int64_t>(r.orbit.steps); });
-  column("period", "s", "period T of the orbit",
-         [&](const Row& r) { return on_orbit(r, r.orbit.period); });
-  column("frequency", "rad/s", "2 pi / T",
-         [&](const Row& r) { return on_orbit(r, 2 * std::acos(-1.0) / r.orbit.period); });
-  column(
+  jobs.column("solver_steps", "1", "integration steps of every shot",
+              [](const Row& r) { return static_cast<std::int64_t>(r.orbit.steps); });
+  jobs.column("period", "s", "period T of the orbit",
+              [&](const Row& r) { return on_orbit(r, r.orbit.period); });
+  jobs.column("frequency", "rad/s", "2 pi / T",
+              [&](const Row& r) { return on_orbit(r, 2 * std::acos(-1.0) / r.orbit.period); });
+  jobs.column(
       "stability", "1", "stability of the orbit",
       [](const Row& r) {
         return std::string(r.orbit.converged() ? stability_name(r.orbit.stability) : "");
       },
       "stable (every nontrivial multiplier inside the unit circle by stability_margin), "
       "unstable (one outside), critical; empty where not converged");
-  column(
+  jobs.column(
       "largest_nontrivial", "1", kLargestNontrivial.long_name,
       [&](const Row& r) { return on_orbit(r, r.orbit.largest_nontrivial); },
       kLargestNontrivial.description);
-  column(
+  jobs.column(
       "trivial_deviation", "1", kTrivialDeviation.long_name,
       [&](const Row& r) { return on_orbit(r, r.orbit.trivial_deviation); },
       kTrivialDeviation.description);
   for (std::size_t j = 0; j < table.symmetries.size(); ++j) {
     const std::string& name = table.symmetries[j];
     const Description shift = shift_description(name, "orbit");
-    column(
+    jobs.column(
         "shift_" + name, shift.units, shift.long_name,
         [&](const Row& r) {
           return on_orbit(r, j < r.orbit.shifts.size() ? r.orbit.shifts[j] : nan);
         },
         shift.description);
-    column(
+    jobs.column(
         "drift_" + name, "[" + name + "]/s", "drift rate of " + name,
         [&](const Row& r) {
           return on_orbit(r, j < r.orbit.shifts.size() ? r.orbit.shifts[j] / r.orbit.period : nan);
@@ -354,31 +345,19 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
   }
 
   // Multipliers along their own dimension, NaN beyond a job's count.
-  std::vector<hsize_t> mdims = dims;
-  mdims.push_back(count);
-  const auto per_multiplier = [&](const std::string& name, const std::string& long_name,
-                                  auto value_of, const std::string& description = {}) {
-    std::vector<decltype(value_of(table.jobs.front(), 0))> values;
-    for (const Row& r : table.jobs) {
-      for (hsize_t i = 0; i < count; ++i)
-        values.push_back(value_of(r, static_cast<Eigen::Index>(i)));
-    }
-    write_described(h5, g, name, string_type.get(), mdims, scales, "1", long_name, values, true,
-                    description);
-  };
   const auto has = [](const Row& r, Eigen::Index i) {
     return r.orbit.converged() && i < r.orbit.multipliers.size();
   };
-  per_multiplier("multiplier_real", "Re of the Floquet multiplier",
+  jobs.per_entry("multiplier_real", "1", "Re of the Floquet multiplier",
                  [&](const Row& r, Eigen::Index i) {
                    return has(r, i) ? r.orbit.multipliers(i).real() : nan;
                  });
-  per_multiplier("multiplier_imag", "Im of the Floquet multiplier",
+  jobs.per_entry("multiplier_imag", "1", "Im of the Floquet multiplier",
                  [&](const Row& r, Eigen::Index i) {
                    return has(r, i) ? r.orbit.multipliers(i).imag() : nan;
                  });
-  per_multiplier(
-      "multiplier_trivial", kTrivialMultiplier.long_name,
+  jobs.per_entry(
+      "multiplier_trivial", "1", kTrivialMultiplier.long_name,
       [&](const Row& r, Eigen::Index i) {
         return flag(has(r, i) && r.orbit.trivial[static_cast<std::size_t>(i)] != 0);
       },
@@ -392,15 +371,10 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
     const Group series = create_group(h5, g, "series");
     for (const Row& r : table.jobs) {
       if (r.series.empty()) continue;
-      const Group job = create_group(h5, series.get(), "job_" + std::to_string(r.job));
+      JobSeries job(
+          *this, series.get(), r.job, r.series_times,
+          Description("s", "time on the orbit", "time on the orbit from its state x0, one period"));
       const hsize_t samples = r.series_times.size();
-      std::vector<Dataset>
-          series_scales;  // time, then the series' column scale while it is written
-      series_scales.push_back(create_scale(h5, job.get(), "time", r.series_times, true));
-      describe(h5, series_scales.back().get(),
-               Description("s", "time on the orbit",
-                           "time on the orbit from its state x0, one "
-                           "period"));
       for (const SeriesColumns& c : recorded_series) {
         const QuantitySpec& q = c.spec;
         std::vector<double> values;
@@ -409,15 +383,12 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
             values.push_back(r.series[k * series_row_width + c.offset + col]);
           }
         }
-        std::vector<hsize_t> dims2{samples};
+        const Description d(q.unit, label_of(q), q.doc + " (on the orbit)");
         if (q.width > 1) {
-          series_scales.push_back(create_index_scale(h5, job.get(), q.name + "_column", q.width));
-          describe(h5, series_scales.back().get(), "1", "column of " + q.name);
-          dims2.push_back(q.width);
+          job.columns(q.name, d, values, q.name + "_column", q.width, "column of " + q.name);
+        } else {
+          job.column(q.name, d, values);
         }
-        write_described(h5, job.get(), q.name, string_type.get(), dims2, series_scales, q.unit,
-                        label_of(q), values, true, q.doc + " (on the orbit)");
-        series_scales.resize(1);
       }
     }
   }
@@ -426,7 +397,7 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
   // never meet the group's own (a model's `period` beside the orbit's).
   for (std::size_t k = 0; k < table.observables.size(); ++k) {
     const Description d = on_orbit_description(descriptions, table.observables[k], "orbit");
-    column(
+    jobs.column(
         "observable_" + table.observables[k], d.units, d.long_name,
         [&](const Row& r) { return r.observables[k]; }, d.description);
   }

@@ -245,9 +245,10 @@ inline void describe(const Hdf5Calls& h5, hid_t object, const std::string& units
   attribute_text(h5, object, "long_name", long_name);
 }
 
-inline std::string join(const std::vector<std::string>& words) {
+/// The words one after another, `separator` between them (attributes that list names).
+inline std::string join(const std::vector<std::string>& words, const std::string& separator = " ") {
   std::string out;
-  for (const auto& w : words) out += (out.empty() ? "" : " ") + w;
+  for (const auto& w : words) out += (out.empty() ? "" : separator) + w;
   return out;
 }
 

@@ -1,5 +1,6 @@
 // The writer's state, shared by the files that write a results file's parts (writer.cpp:
-// rows, series, provenance, commit; threshold_group.cpp; calibration_group.cpp).
+// rows, series, provenance, commit; the *_group.cpp files), and the per-job datasets that the
+// /orbit and /lyapunov groups write alike.
 #pragma once
 
 #include "layout.hpp"
@@ -17,6 +18,7 @@
 #include <functional>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -136,7 +138,15 @@ struct ResultWriter::Impl {
   /// The sweep's dimensions in `group`, as at the root: the axes of a product sweep (their
   /// scales), else `job` (orbit_group.cpp).
   void write_sweep_scales(hid_t group, std::vector<Dataset>& scales, std::vector<hsize_t>& dims);
+  /// Refuses a `stage`'s table of `rows` rows that is not one row per grid job (a bug in the
+  /// stage: orbit_group.cpp).
+  void check_grid_rows(const std::string& stage, std::size_t rows) const;
   void write_lyapunov(const LyapunovTable& table);  ///< lyapunov_group.cpp
+  /// What the /orbit and /lyapunov groups write alike (below): their datasets of a value per
+  /// grid job, and a job's own series along time.
+  template <typename Row>
+  class JobDatasets;
+  class JobSeries;
   void write_calibration(const CalibrationResult& calibration);
   void write_provenance(const RunProvenance& provenance);
   /// Copies the group `group` of `from` (the file `source`) as it is, its dimension scales
@@ -184,6 +194,95 @@ struct ResultWriter::Impl {
   Dataset rtol, atol, max_steps;  ///< the settings each row ran with (RowSettings)
   Group series_group;
   bool committed = false;
+};
+
+/// The datasets of a group that hold a value per grid job (/orbit, /lyapunov), from its table's
+/// rows (`Row`, one per grid job, in job order): over the sweep's dimensions (`column`), or
+/// over them and one dimension of the group's own after them (`per_entry`: a value per entry
+/// of a list each job has, the orbit's multipliers, the Lyapunov batches).
+template <typename Row>
+class ResultWriter::Impl::JobDatasets {
+ public:
+  /// Writes the sweep's dimension scales in `group` (Impl::write_sweep_scales), then the
+  /// index scale `entry` of `entries` entries, labelled `entry_long_name` (units "1").
+  JobDatasets(Impl& writer, hid_t group, const std::vector<Row>& rows, const std::string& entry,
+              hsize_t entries, const std::string& entry_long_name)
+      : writer_(writer), group_(group), rows_(rows), entries_(entries) {
+    writer.write_sweep_scales(group, scales_, dims_);
+    entry_dims_ = dims_;
+    entry_dims_.push_back(entries);
+    scales_.push_back(create_index_scale(writer.h5, group, entry, entries));
+    describe(writer.h5, scales_.back().get(), "1", entry_long_name);
+  }
+
+  /// value_of(row) of every job.
+  template <typename ValueOf>
+  void column(const std::string& name, const std::string& units, const std::string& long_name,
+              ValueOf value_of, const std::string& description = {}) const {
+    write_described(writer_.h5, group_, name, writer_.string_type.get(), dims_,
+                    std::span<const Dataset>(scales_).first(dims_.size()), units, long_name,
+                    values_of(rows_, value_of), true, description);
+  }
+
+  /// value_of(row, i) of every job and entry i (row-major: a job's entries together), each
+  /// value_of giving what a job without entry i holds there.
+  template <typename ValueOf>
+  void per_entry(const std::string& name, const std::string& units, const std::string& long_name,
+                 ValueOf value_of, const std::string& description = {}) const {
+    std::vector<std::decay_t<decltype(value_of(rows_.front(), hsize_t{0}))>> values;
+    for (const Row& r : rows_) {
+      for (hsize_t i = 0; i < entries_; ++i) values.push_back(value_of(r, i));
+    }
+    write_described(writer_.h5, group_, name, writer_.string_type.get(), entry_dims_, scales_,
+                    units, long_name, values, true, description);
+  }
+
+ private:
+  Impl& writer_;
+  hid_t group_;
+  const std::vector<Row>& rows_;
+  hsize_t entries_;
+  std::vector<hsize_t> dims_, entry_dims_;  ///< the sweep's; and the entries' after them
+  std::vector<Dataset> scales_;             ///< the sweep's, then the entries'
+};
+
+/// A job's own group of series along time (/orbit/series/job_<i>, /lyapunov/section/job_<i>):
+/// `job_<job>` in `parent`, its dimension scale `time`, and datasets along it.
+class ResultWriter::Impl::JobSeries {
+ public:
+  JobSeries(Impl& writer, hid_t parent, std::uint64_t job, std::span<const double> times,
+            const Description& time)
+      : writer_(writer),
+        group_(create_group(writer.h5, parent, "job_" + std::to_string(job))),
+        samples_(times.size()) {
+    scales_.push_back(create_scale(writer.h5, group_.get(), "time", times, true));
+    describe(writer.h5, scales_.back().get(), time);
+  }
+
+  /// One value per time.
+  void column(const std::string& name, const Description& d, const std::vector<double>& values) {
+    write_described(writer_.h5, group_.get(), name, writer_.string_type.get(),
+                    std::vector<hsize_t>{samples_}, std::span<const Dataset>(scales_).first(1),
+                    d.units, d.long_name, values, true, d.description);
+  }
+
+  /// `width` values per time (row-major), along the index scale `columns` (labelled
+  /// `columns_long_name`), which it writes before the dataset.
+  void columns(const std::string& name, const Description& d, const std::vector<double>& values,
+               const std::string& columns, hsize_t width, const std::string& columns_long_name) {
+    scales_.push_back(create_index_scale(writer_.h5, group_.get(), columns, width));
+    describe(writer_.h5, scales_.back().get(), "1", columns_long_name);
+    write_described(writer_.h5, group_.get(), name, writer_.string_type.get(),
+                    std::vector<hsize_t>{samples_, width}, scales_, d.units, d.long_name, values,
+                    true, d.description);
+    scales_.resize(1);
+  }
+
+ private:
+  Impl& writer_;
+  Group group_;
+  hsize_t samples_;
+  std::vector<Dataset> scales_;  ///< time, then a dataset's columns while it is written
 };
 
 }  // namespace oddsweep
