@@ -567,6 +567,7 @@ int run_cli(int argc, char** argv, const ModelRegistry& registry) {
   for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
 
   try {
+    hdf5_stall_cpu_seconds();  // the environment's limit checked before any command's work
     if (*run_cmd) {
       run.command_line = command;
       const MpiSession mpi;

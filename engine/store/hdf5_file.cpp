@@ -1,6 +1,7 @@
 #include "hdf5_file.hpp"
 
 #include "exit_codes.hpp"
+#include "store.hpp"
 
 #include <hdf5.h>
 #include <signal.h>
@@ -8,11 +9,14 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <chrono>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -59,8 +63,9 @@ double process_cpu_seconds() {
 
 struct Watchdog {
   std::mutex mutex;
-  std::string file;  ///< the latest watched file, for the message
-  int watches = 0;   ///< ReadWatch objects alive
+  std::string file;                            ///< the latest watched file, for the message
+  int watches = 0;                             ///< ReadWatch objects alive
+  double limit = kDefaultHdf5StallCpuSeconds;  ///< hdf5_stall_cpu_seconds(), set by ReadWatch
   /// HDF5 calls that returned in a watched read (and watches begun): a count, not a time,
   /// since reading the process's CPU clock is a system call (a third of a merge of 256
   /// shards' time when every call read it, measured); the watchdog reads the clock itself.
@@ -73,12 +78,13 @@ Watchdog& watchdog() {
   std::call_once(started, [] {
     std::thread([] {
       // The CPU time at which the watchdog last saw the count of returned calls change: a
-      // stall is measured from there, so it is detected within one poll of its 10 s.
+      // stall is measured from there, so it is detected within one poll of its limit.
       std::uint64_t seen = dog.progress.load();
       double since = process_cpu_seconds();
       for (;;) {
         std::this_thread::sleep_for(std::chrono::milliseconds(500));
         std::string file;
+        double limit = 0;
         const double now = process_cpu_seconds();
         const std::uint64_t calls = dog.progress.load();
         {
@@ -89,13 +95,14 @@ Watchdog& watchdog() {
             continue;
           }
           file = dog.file;
+          limit = dog.limit;
         }
-        if (now - since < ReadWatch::kStallCpuSeconds) continue;
+        if (now - since < limit) continue;
         std::fprintf(stderr,
-                     "oddsweep: results file '%s': HDF5 spent %.0f s of CPU time in one call "
+                     "oddsweep: results file '%s': HDF5 spent %g s of CPU time in one call "
                      "without returning, as it does on some damaged files (the file is damaged "
                      "or not written by oddsweep: run the study, or the shard, again)\n",
-                     file.c_str(), ReadWatch::kStallCpuSeconds);
+                     file.c_str(), limit);
         std::_Exit(exit_io);
       }
     }).detach();
@@ -174,9 +181,11 @@ void note_hdf5_progress() {
 }
 
 ReadWatch::ReadWatch(const std::string& file) {
+  const double limit = hdf5_stall_cpu_seconds();  // a bad value throws before the watch
   Watchdog& dog = watchdog();
   const std::lock_guard lock(dog.mutex);
   dog.file = file;
+  dog.limit = limit;
   if (dog.watches++ == 0) catch_faults(file);
   dog.progress.fetch_add(1, std::memory_order_relaxed);
   ++g_watches;
@@ -190,6 +199,27 @@ ReadWatch::~ReadWatch() {
 }
 
 }  // namespace h5io
+
+double hdf5_stall_cpu_seconds() {
+  static const double seconds = [] {
+    const char* name = "ODDSWEEP_HDF5_STALL_SECONDS";
+    const char* text = std::getenv(name);
+    if (!text) return kDefaultHdf5StallCpuSeconds;
+    const char* end = text + std::strlen(text);
+    double value = 0;
+    const auto [at, error] = std::from_chars(text, end, value);
+    if (error != std::errc() || at != end || !std::isfinite(value) || value <= 0) {
+      char fallback[32];
+      std::snprintf(fallback, sizeof fallback, "%g", kDefaultHdf5StallCpuSeconds);
+      throw StudyError(std::string(name) + " is '" + text +
+                       "': it is the CPU time in seconds HDF5 may spend in one call of a read "
+                       "before the read ends with exit code 3, a positive number (unset: " +
+                       fallback + ")");
+    }
+    return value;
+  }();
+  return seconds;
+}
 
 std::string hdf5_version() {
   unsigned major = 0, minor = 0, release = 0;

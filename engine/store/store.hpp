@@ -414,6 +414,14 @@ std::string summarize_results_json(const std::string& path);
 /// Version strings of the linked libraries, e.g. "1.10.8".
 std::string hdf5_version();
 
+/// The CPU time HDF5 may spend in one call of a read before the read ends the process with
+/// the I/O exit code (HDF5 1.10.8 loops for ever on some damaged files: ReadWatch in
+/// detail/hdf5_file.hpp): `ODDSWEEP_HDF5_STALL_SECONDS` (README.md), read once, else
+/// kDefaultHdf5StallCpuSeconds. Throws StudyError, naming the variable, for a value that is
+/// not a positive number of seconds.
+inline constexpr double kDefaultHdf5StallCpuSeconds = 10.0;
+double hdf5_stall_cpu_seconds();
+
 /// HDF5 objects (files, groups, datasets, types, attributes) this process holds open: 0
 /// whenever no reader or writer is alive, whatever a read failed on. The fuzz harnesses and
 /// their regression test check it after every input, since a leaked handle is never a leak

@@ -6,6 +6,7 @@
 // whole and exits with the I/O code, and no symbolic link is written through.
 #include "journal.hpp"
 #include "shell.hpp"
+#include "store.hpp"
 #include "study.hpp"
 
 #include <gtest/gtest.h>
@@ -32,7 +33,12 @@ namespace fs = std::filesystem;
 const std::string kBinary = ODDSWEEP_BINARY;
 const std::string kStudy =
     std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/studies/block_small.yaml";
+constexpr int kInvalid = 2;  // cli.hpp: exit_invalid
 constexpr int kIoError = 3;  // cli.hpp: exit_io
+/// The commands that read damaged files end a read HDF5 loops in after 1 s of CPU time, not
+/// the default 10 s (README.md): one of RandomBitFlipsAreRefusedOrHarmless's files loops too.
+/// No sound read of these small files spends a second in one call.
+const std::string kShortStall = "ODDSWEEP_HDF5_STALL_SECONDS=1 ";
 
 using test_support::read_text;
 using test_support::shell;
@@ -237,7 +243,7 @@ class Damage : public ::testing::Test {
   static int merge(const std::string& first, const std::string& second, std::string* log) {
     const std::string out = path("merged.h5");
     fs::remove(out);
-    const int code = shell(kBinary + " merge " + first + " " + second + " -o " + out +
+    const int code = shell(kShortStall + kBinary + " merge " + first + " " + second + " -o " + out +
                            " --quiet 2>" + path("merge.log"));
     *log = read_text(path("merge.log"));
     return code;
@@ -345,19 +351,41 @@ TEST_F(Damage, ChunksStoredOtherwiseThanWrittenAreRefusedBeforeReading) {
 }
 
 // A shard whose global heap makes HDF5 1.10.8 loop for ever inside H5Aread (found by the
-// results fuzzer): `info`, `status` and `merge` end with the I/O code and say why, after
-// ReadWatch's 10 s of CPU time, instead of hanging.
+// results fuzzer): `info` and `merge` end with the I/O code and say why once HDF5 has spent
+// ReadWatch's limit of CPU time in one call, instead of hanging. The limit is 10 s unless
+// ODDSWEEP_HDF5_STALL_SECONDS (README.md) says otherwise: 1 s here (kShortStall), so that the
+// test does not spend 10 s of CPU twice.
 TEST_F(Damage, AFileOnWhichHdf5LoopsEndsTheReadWithTheIoCode) {
+  EXPECT_EQ(kDefaultHdf5StallCpuSeconds, 10.0);  // README.md's default
   const std::string looping =
       std::string(ODDSWEEP_SOURCE_DIR) + "/tests/data/damaged/global_heap_loop.h5";
   for (const std::string& command :
        {"info " + looping, "merge " + looping + " -o " + path("loop_merged.h5")}) {
     const auto start = std::chrono::steady_clock::now();
-    EXPECT_EQ(shell(kBinary + " " + command + " 2>" + path("loop.log")), kIoError) << command;
+    EXPECT_EQ(shell(kShortStall + kBinary + " " + command + " 2>" + path("loop.log")), kIoError)
+        << command;
     EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(60)) << command;
-    EXPECT_NE(read_text(path("loop.log")).find("HDF5 spent 10 s of CPU time in one call"),
+    EXPECT_NE(read_text(path("loop.log")).find("HDF5 spent 1 s of CPU time in one call"),
               std::string::npos)
         << read_text(path("loop.log"));
+  }
+  EXPECT_FALSE(fs::exists(path("loop_merged.h5")));
+}
+
+// A limit that is no positive number of seconds is refused before any work (exit 2, naming
+// the variable and the value), whatever the command.
+TEST_F(Damage, AStallLimitThatIsNoPositiveNumberIsRefused) {
+  for (const std::string value : {"0", "-1", "ten", "1s", " 1", "inf", "nan", ""}) {
+    const test_support::ShellOutput merged = test_support::shell_output(
+        "ODDSWEEP_HDF5_STALL_SECONDS='" + value + "' " + kBinary + " merge " + path("shard0.h5") +
+        " " + path("shard1.h5") + " -o " + path("refused.h5"));
+    EXPECT_EQ(merged.code, kInvalid) << value;
+    EXPECT_NE(merged.output.find("ODDSWEEP_HDF5_STALL_SECONDS is '" + value +
+                                 "': it is the CPU time in seconds HDF5 may spend in one call "
+                                 "of a read"),
+              std::string::npos)
+        << merged.output;
+    EXPECT_FALSE(fs::exists(path("refused.h5"))) << value;
   }
 }
 

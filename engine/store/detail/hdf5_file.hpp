@@ -74,9 +74,10 @@ std::string hdf5_error_detail();
 /// - looping for ever inside one library call (a global heap:
 ///   tests/data/damaged/global_heap_loop.h5). While a ReadWatch lives, a watchdog thread
 ///   ends the process with the I/O exit code and a message naming the file when the process
-///   spent kStallCpuSeconds of CPU time without an HDF5 call returning through Hdf5Calls. CPU
-///   time, not wall time, so that a loaded, stopped or suspended machine never trips it; no
-///   sound read spends seconds in one call;
+///   spent hdf5_stall_cpu_seconds() (store.hpp: 10 s unless the environment says otherwise)
+///   of CPU time without an HDF5 call returning through Hdf5Calls. CPU time, not wall time,
+///   so that a loaded, stopped or suspended machine never trips it; no sound read spends
+///   seconds in one call;
 /// - copying hundreds of MB past a global heap object (H5HG_read trusts a damaged size:
 ///   tests/data/damaged/global_heap_overrun.h5), which faults. While a ReadWatch lives, a
 ///   SIGSEGV or SIGBUS ends the process the same way (handled on a stack of its own) instead
@@ -88,7 +89,6 @@ class ReadWatch {
   ~ReadWatch();
   ReadWatch(const ReadWatch&) = delete;
   ReadWatch& operator=(const ReadWatch&) = delete;
-  static constexpr double kStallCpuSeconds = 10.0;
 };
 
 /// An HDF5 call returned: the watched read goes on.
