@@ -15,6 +15,7 @@
 #include "study.hpp"
 #include "study_test_models.hpp"
 #include "orbit_test_models.hpp"
+#include "orbit_test_shooting.hpp"
 
 #include <gtest/gtest.h>
 
@@ -27,31 +28,13 @@
 namespace oddsweep {
 namespace {
 
-using test_models::PolarNormalForm;
+using namespace test_models;  // the normal forms and orbit_test_shooting.hpp
 constexpr double kPi = std::numbers::pi;
-
-OrbitSeed seed_at(double r, double period, std::size_t n = 2) {
-  OrbitSeed seed;
-  seed.state = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
-  seed.state(0) = r;
-  seed.state(1) = 0.05 * r;  // off the phase the orbit converges to
-  seed.period = period;
-  seed.source = "test";
-  return seed;
-}
-
-/// The nontrivial multiplier: the one not flagged trivial (a planar cycle has two).
-std::complex<double> nontrivial(const Orbit& orbit) {
-  for (Eigen::Index i = 0; i < orbit.multipliers.size(); ++i) {
-    if (!orbit.trivial[static_cast<std::size_t>(i)]) return orbit.multipliers(i);
-  }
-  return {kNaN, kNaN};
-}
 
 TEST(Orbit, HopfNormalFormCycleRadiusPeriodAndMultiplier) {
   const double mu = 0.3, w = 2.0;
   const PolarNormalForm model(mu, w, -1, 0, 0.5, false);
-  const Orbit orbit = converge_orbit(model, seed_at(0.45, 3.0), OrbitSettings{}, {}, 1);
+  const Orbit orbit = converge_orbit(model, circle_seed(0.45, 3.0), OrbitSettings{}, {}, 1);
   ASSERT_TRUE(orbit.converged()) << orbit.reason;
   EXPECT_NEAR(orbit.state.head(2).norm(), std::sqrt(mu), 1e-8);
   EXPECT_NEAR(orbit.period, 2 * kPi / w, 1e-8);
@@ -79,7 +62,7 @@ TEST(Orbit, BautinBothCyclesAndTheirStability) {
   for (const double sign : {+1.0, -1.0}) {
     const double r2 = (1 + sign * std::sqrt(1 + 4 * mu)) / 2;
     const Orbit orbit =
-        converge_orbit(model, seed_at(std::sqrt(r2) * 1.02, 2 * kPi / w * 1.01), {}, {}, 1);
+        converge_orbit(model, circle_seed(std::sqrt(r2) * 1.02, 2 * kPi / w * 1.01), {}, {}, 1);
     ASSERT_TRUE(orbit.converged()) << orbit.reason;
     EXPECT_NEAR(orbit.state.head(2).squaredNorm(), r2, 1e-8);
     EXPECT_NEAR(orbit.period, 2 * kPi / w, 1e-8);
@@ -106,8 +89,8 @@ TEST(Orbit, SensitivitiesAgreeWithDifferencesOfTheFlow) {
   OrbitSettings by_differences;
   by_differences.monodromy = MonodromyMethod::finite_differences;
   const PolarNormalForm planar(0.3, 2.0, -1, 0, 0.5, false);
-  const Orbit a = converge_orbit(planar, seed_at(0.5, 3.0), OrbitSettings{}, {}, 1);
-  const Orbit b = converge_orbit(planar, seed_at(0.5, 3.0), by_differences, {}, 1);
+  const Orbit a = converge_orbit(planar, circle_seed(0.5, 3.0), OrbitSettings{}, {}, 1);
+  const Orbit b = converge_orbit(planar, circle_seed(0.5, 3.0), by_differences, {}, 1);
   ASSERT_TRUE(a.converged() && b.converged());
   EXPECT_NEAR(a.period, b.period, 1e-9);
   EXPECT_NEAR(nontrivial(a).real(), nontrivial(b).real(), 1e-7);
@@ -121,7 +104,7 @@ TEST(Orbit, RelativePeriodicOrbitClosesUpToTheDriftAndGivesItsSpeed) {
                               out[1] = x[1];
                               out[2] = x[2] + s;
                             }};
-  OrbitSeed seed = seed_at(0.5, 3.0, 3);
+  OrbitSeed seed = circle_seed(0.5, 3.0, 3);
   seed.shifts = {1.0};
   const Orbit orbit = converge_orbit(model, seed, OrbitSettings{}, {&shift, 1}, 2);
   ASSERT_TRUE(orbit.converged()) << orbit.reason;
@@ -137,17 +120,13 @@ TEST(Orbit, DiscreteSymmetryClosesAQuarterTurnWithTheExactSpeedAndMultiplier) {
   // k quarter turns per period T_k = k pi / (2 w), speed R^2 = mu, multiplier exp(-k pi mu / w).
   const double mu = 0.4, w = 2.0;
   const PolarNormalForm model(mu, w, -1, 0, 0.5, true);
-  const OrbitSymmetry drift{"u", [&](double s, std::span<const double> x, std::span<double> out) {
-                              model.apply_symmetry(0, s, x, out);
-                            }};
-  const auto turn = [&](int power, std::span<const double> x, std::span<double> out) {
-    model.apply_discrete_symmetry(power, x, out);
-  };
+  const OrbitSymmetry drift = model_symmetry(model, 0, "u");
   for (const int k : {1, 2, 3, -1}) {
     const double quarters = k > 0 ? k : 4 + k;  // G^-1 closes after three quarters
-    OrbitSeed seed = seed_at(0.6, 1.05 * quarters * kPi / (2 * w), 3);
+    OrbitSeed seed = circle_seed(0.6, 1.05 * quarters * kPi / (2 * w), 3);
     seed.shifts = {0.5};
-    const Orbit orbit = converge_orbit(model, seed, OrbitSettings{}, {&drift, 1}, 2, {}, {turn, k});
+    const Orbit orbit = converge_orbit(model, seed, OrbitSettings{}, {&drift, 1}, 2, {},
+                                       model_discrete_symmetry(model, k));
     ASSERT_TRUE(orbit.converged()) << k << ": " << orbit.reason;
     EXPECT_EQ(orbit.rolls, k);
     EXPECT_NEAR(orbit.period, quarters * kPi / (2 * w), 1e-8) << k;
@@ -159,20 +138,20 @@ TEST(Orbit, DiscreteSymmetryClosesAQuarterTurnWithTheExactSpeedAndMultiplier) {
   }
   // Without the quarter turn a quarter period closes nothing: from the same seed Newton goes
   // to the whole period (or fails), never to T/4.
-  OrbitSeed quarter = seed_at(0.6, 1.05 * kPi / (2 * w), 3);
+  OrbitSeed quarter = circle_seed(0.6, 1.05 * kPi / (2 * w), 3);
   quarter.shifts = {0.5};
   const Orbit whole = converge_orbit(model, quarter, OrbitSettings{}, {&drift, 1}, 2);
   EXPECT_FALSE(whole.converged() && std::abs(whole.period - kPi / (2 * w)) < 1e-3);
   // The transient's closest relative return seeds the quarter-turn orbit.
   const PolarNormalForm start(mu, w, -1, 0, 0.1, true);
   std::string why;
-  const OrbitSeed from_transient =
-      transient_seed(start, FlowSettings{}, 10.0, 0.75 * kPi / w, why, {&drift, 1}, {turn, 1});
+  const OrbitSeed from_transient = transient_seed(start, FlowSettings{}, 10.0, 0.75 * kPi / w, why,
+                                                  {&drift, 1}, model_discrete_symmetry(model, 1));
   ASSERT_TRUE(why.empty()) << why;
   EXPECT_NEAR(from_transient.period, kPi / (2 * w), 1e-3);
   EXPECT_NEAR(from_transient.shifts[0], mu * kPi / (2 * w), 1e-2);  // not yet settled
-  const Orbit orbit =
-      converge_orbit(start, from_transient, OrbitSettings{}, {&drift, 1}, 2, {}, {turn, 1});
+  const Orbit orbit = converge_orbit(start, from_transient, OrbitSettings{}, {&drift, 1}, 2, {},
+                                     model_discrete_symmetry(model, 1));
   ASSERT_TRUE(orbit.converged()) << orbit.reason;
   EXPECT_NEAR(orbit.shifts[0] / orbit.period, mu, 1e-8);
 }
