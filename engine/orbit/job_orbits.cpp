@@ -303,6 +303,13 @@ OrbitTable job_orbits(const Study& study, const ModelInfo& info, const Plan& pla
   OrbitTable table;
   table.spec = *study.orbit;
   table.symmetries = study.orbit->symmetries;
+  for (const std::string& name : table.symmetries) {
+    std::string unit;
+    for (const QuantitySpec& q : info.symmetries) {
+      if (q.name == name) unit = q.unit;
+    }
+    table.symmetry_units.push_back(unit);
+  }
   table.observables = study.observables;
   const bool from_jobs = study.orbit->continuation && study.orbit->continuation->start_step != 0;
   if (study.orbit->continuation && !from_jobs) study_branches(study, info, plan, threads, table);

@@ -37,11 +37,12 @@ struct StudyBranch {
 
 struct OrbitTable {
   OrbitSpec spec;
-  std::vector<std::string> symmetries;   ///< as the study names them
-  std::vector<std::string> observables;  ///< the study's stored observables
-  std::size_t multipliers = 0;           ///< per job: the motion's size
-  int trivial = 1;                       ///< the trivial multipliers per orbit
-  std::vector<JobOrbit> jobs;            ///< the grid's, in job order (empty with jobs: false)
+  std::vector<std::string> symmetries;      ///< as the study names them
+  std::vector<std::string> symmetry_units;  ///< of each (ModelInfo::symmetries: m, rad)
+  std::vector<std::string> observables;     ///< the study's stored observables
+  std::size_t multipliers = 0;              ///< per job: the motion's size
+  int trivial = 1;                          ///< the trivial multipliers per orbit
+  std::vector<JobOrbit> jobs;               ///< the grid's, in job order (empty with jobs: false)
   /// With `continuation`: one branch per point of the threshold's curve (search.hpp), each
   /// started at that point's Hopf point; the curve's axes and each branch's values of them.
   std::vector<std::string> branch_axes;

@@ -31,9 +31,11 @@ const Description kTrivialMultiplier(
     "1: one of the `trivial` multipliers closest to 1 (time shift, symmetries, conserved "
     "quantities)");
 
-/// The shift per period of a relative periodic `kind` ("orbit", "cycle") along `symmetry`.
-Description shift_description(const std::string& symmetry, const std::string& kind) {
-  return {"[" + symmetry + "]", "shift of " + symmetry + " per period",
+/// The shift per period (in `unit`) of a relative periodic `kind` ("orbit", "cycle") along
+/// `symmetry`.
+Description shift_description(const std::string& symmetry, const std::string& unit,
+                              const std::string& kind) {
+  return {unit, "shift of " + symmetry + " per period",
           "the " + kind + " closes up to " + symmetry + " by this shift per period"};
 }
 
@@ -171,7 +173,8 @@ void ResultWriter::Impl::write_branches(const OrbitTable& table, hid_t orbit) {
       [&](const B& b, std::size_t k) { return orbit_of(b, k).trivial_deviation; }, nan,
       kTrivialDeviation.description);
   for (std::size_t j = 0; j < table.symmetries.size(); ++j) {
-    const Description shift = shift_description(table.symmetries[j], "cycle");
+    const Description shift =
+        shift_description(table.symmetries[j], table.symmetry_units[j], "cycle");
     point_column(
         "shift_" + table.symmetries[j], shift.units, shift.long_name,
         [&](const B& b, std::size_t k) {
@@ -329,7 +332,7 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
       kTrivialDeviation.description);
   for (std::size_t j = 0; j < table.symmetries.size(); ++j) {
     const std::string& name = table.symmetries[j];
-    const Description shift = shift_description(name, "orbit");
+    const Description shift = shift_description(name, table.symmetry_units[j], "orbit");
     jobs.column(
         "shift_" + name, shift.units, shift.long_name,
         [&](const Row& r) {
@@ -337,7 +340,7 @@ void ResultWriter::Impl::write_orbits(const OrbitTable& table) {
         },
         shift.description);
     jobs.column(
-        "drift_" + name, "[" + name + "]/s", "drift rate of " + name,
+        "drift_" + name, table.symmetry_units[j] + "/s", "drift rate of " + name,
         [&](const Row& r) {
           return on_orbit(r, j < r.orbit.shifts.size() ? r.orbit.shifts[j] / r.orbit.period : nan);
         },

@@ -76,3 +76,41 @@ def test_figures_of_the_orbits(results, tmp_path):
     assert run.returncode == 0, run.stderr
     for suffix in ("multipliers", "orbit"):
         assert (tmp_path / f"odd_block_orbit_{suffix}.png").stat().st_size > 0
+
+
+HEXAGON_ORBIT = """study: hexagon_orbit_units
+model: hexagon_wheel
+parameters: {kappa: 48.0e-3, tau_max: 12.0e-3, vertex_mass: 0.2, a: 0.075,
+             bond_stiffness: 1.0e5, poke_shape: 0, poke_amplitude: 0.2, poke_angle: 0.5}
+constants: {Q: 2.6, inertia_ratio: 0.875}
+sweep: {kappa_a: [0.030]}
+derived:
+  Gamma: "sqrt(inertia_ratio * vertex_mass * a^2 * kappa) / Q"
+integrator: {t_end: 1}
+orbit:
+  transient: 5
+  max_period: 2
+  symmetries: [translation_x, translation_y, rotation]
+  rtol: 1.0e-8
+  atol: 1.0e-10
+  tolerance: 1.0e-6
+"""
+
+
+def test_a_relative_orbits_shifts_carry_their_symmetrys_unit(tmp_path):
+    """configs/hexagon_orbit.yaml's orbit at kappa_a = 30e-3 alone (no branch, looser
+    shooting): the shifts per period and the drift rates carry the model's units of their
+    symmetries (m and rad, per s for the rates), and the free wheel, started at rest with no
+    external force, closes without translating (its momentum stays nil)."""
+    path = tmp_path / "hexagon_orbit.yaml"
+    path.write_text(HEXAGON_ORBIT)
+    out = run_oddsweep(path, tmp_path / "hexagon_orbit.h5", threads=1)
+    with h5py.File(out) as f:
+        orbit = f["orbit"]
+        assert bool(orbit["converged"][0])
+        for axis in ("x", "y"):
+            assert orbit[f"shift_translation_{axis}"].attrs["units"] == "m"
+            assert orbit[f"drift_translation_{axis}"].attrs["units"] == "m/s"
+            assert abs(orbit[f"shift_translation_{axis}"][0]) < 1e-9
+        assert orbit["shift_rotation"].attrs["units"] == "rad"
+        assert orbit["drift_rotation"].attrs["units"] == "rad/s"
