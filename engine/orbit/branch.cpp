@@ -554,6 +554,7 @@ void follow(Continuation& c, std::vector<State> states, const BranchSettings& se
           pts.emplace_back(c.dot(chord, d, c.motion_), states[i]);
         }
         double estimate = states[k].p, fold_period = states[k].orbit.period;
+        double fold_sigma = 0;  // the estimate's sigma: below 0 it lies before point k
         bool located = false;
         for (int it = 0; it < kMaxRefinements; ++it) {
           std::sort(pts.begin(), pts.end(),
@@ -576,6 +577,7 @@ void follow(Continuation& c, std::vector<State> states, const BranchSettings& se
           const double change = std::abs(at->p - estimate);
           estimate = at->p;
           fold_period = at->orbit.period;
+          fold_sigma = vertex;
           // replace the point farthest from the vertex
           std::size_t far = 0;
           for (std::size_t i = 1; i < 3; ++i) {
@@ -588,7 +590,8 @@ void follow(Continuation& c, std::vector<State> states, const BranchSettings& se
           }
         }
         branch.bifurcations.push_back({"fold", located, located ? estimate : states[k].p,
-                                       located ? fold_period : states[k].orbit.period, k});
+                                       located ? fold_period : states[k].orbit.period,
+                                       located && fold_sigma < 0 ? k - 1 : k});
       }
     }
   }

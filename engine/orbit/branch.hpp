@@ -130,7 +130,8 @@ struct BranchBifurcation {
   bool located = false;
   double parameter = kNaN;
   double period = kNaN;
-  std::size_t after = 0;  ///< index of the branch point before it
+  std::size_t after = 0;  ///< index of the branch point before it (a fold not located: the
+                          ///< turning point's)
 };
 
 struct Branch {

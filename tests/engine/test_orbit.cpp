@@ -239,6 +239,11 @@ TEST(Branch, BautinFoldOfCyclesLocatedAtMuMinusAQuarter) {
     EXPECT_TRUE(b.located);
     EXPECT_NEAR(b.parameter, -0.25, 1e-6);
     EXPECT_NEAR(b.period, 2 * kPi / w, 1e-8);
+    // the fold (r^2 = 1/2) lies between the point it comes after and the next
+    ASSERT_LT(b.after + 1, branch.points.size());
+    const double r2_before = branch.points[b.after].orbit.state.head(2).squaredNorm();
+    const double r2_next = branch.points[b.after + 1].orbit.state.head(2).squaredNorm();
+    EXPECT_LT((r2_before - 0.5) * (r2_next - 0.5), 0) << "after point " << b.after;
   }
   EXPECT_EQ(folds, 1);
   for (const BranchPoint& point : branch.points) {
