@@ -7,8 +7,8 @@
 # configs/climbing_rolling.yaml (a rigid roll uphill at 0.12 m/s), kappa_a = 0.06 at each
 # angle: the transient's closest relative return seeds the orbit, and the rolling branch is
 # followed in kappa_a downwards from it (at most 80 points). Only the level has a rolling orbit
-# at 0.06; its branch (292 s of CPU) stays stable down to the fast gait's fold, located at
-# kappa_a = 0.02295 (its 57th point), and its points run out on the unstable side at 0.0236.
+# at 0.06; its branch (at most 255 s of CPU) stays stable down to the fast gait's fold, located
+# at kappa_a = 0.02295, and its points run out on the unstable side.
 # The fold in the docs' table, the least kappa_a that sustains the roll (0.01955), is on no
 # branch from 0.06 but on the slow gait's, which climbing_orbit.py follows from 0.0205
 # through it and back along its unstable side.

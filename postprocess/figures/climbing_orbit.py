@@ -29,17 +29,21 @@ same study text, is not run again: the studies can be run beforehand, side by si
 - a long run (configs/climbing_rolling.yaml cut to kappa_a = 0.06: 130 s, the last 120 s in
   12 batches): the mean speed with its 95% interval (Student's t with 11 degrees of freedom
   over the batches' slopes), the answer where no orbit exists;
+- configs/climbing_wheel_lyapunov.yaml, one study per profile angle: the largest nontrivial
+  Lyapunov exponent, the return map's recurrence and the mean speed with their intervals over
+  300 s, the evidence that the gait is or is not a periodic orbit (verdict);
 
 then writes the numbers as JSON (``--table``) and prints the table. The onset from rest and
 the transients' sustained limit beside it are the thresholds of configs/climbing_wheel.yaml
 and configs/climbing_rolling.yaml, read from docs/physics/climbing-wheel.json
 (postprocess/figures/climbing_wheel.py --table). ``--doc PAGE`` rewrites the page's generated
-block from ``--table`` alone. Otherwise (and after ``--run``) the branch diagram
-``climbing_wheel_orbit_branch.png`` is drawn from ``--table`` into ``-o``: the speed s/T on
-each angle's rolling branch against kappa_a and the largest nontrivial Floquet multiplier's
-modulus below it (stable solid, unstable dashed, folds x, the orbits at kappa_a = 0.06 as
-dots, the gaits that do not roll there as squares, the level's scan orbits as triangles),
-and beside them the level's slow gait through its fold magnified (its box on the left).
+blocks (the orbit table, the Lyapunov table) from ``--table`` alone. Otherwise (and after
+``--run``) the branch diagram ``climbing_wheel_orbit_branch.png`` is drawn from ``--table``
+into ``-o``: the speed s/T on each angle's rolling branch against kappa_a and the largest
+nontrivial Floquet multiplier's modulus below it (stable solid, unstable dashed, folds x, the
+orbits at kappa_a = 0.06 as dots, the gaits that do not roll there as squares, the level's
+scan orbits as triangles), and beside them the level's slow gait through its fold magnified
+(its box on the left).
 """
 
 from __future__ import annotations
@@ -55,15 +59,20 @@ from figure_common import figure_parser, parse_arguments, rewrite_block, run, sa
 import matplotlib.pyplot as plt  # after figure_common, which chooses the backend
 
 # (figure_common put the repository on sys.path)
-from postprocess.oddsweep_results import open_results, read_branches, read_orbits
+from postprocess.oddsweep_results import (open_results, read_branches, read_lyapunov, read_orbits,
+                                          read_return_map)
 
 REPO = Path(__file__).resolve().parents[2]
 CONFIG = REPO / "configs" / "climbing_wheel_orbit.yaml"
 ROLLING = REPO / "configs" / "climbing_rolling.yaml"
+LYAPUNOV = REPO / "configs" / "climbing_wheel_lyapunov.yaml"
 ONSETS = REPO / "docs" / "physics" / "climbing-wheel.json"
 BEGIN_MARK = ("<!-- generated from climbing-orbit.json by postprocess/figures/"
               "climbing_orbit.py --doc -->")
 END_MARK = "<!-- end of the generated orbit table -->"
+LYAPUNOV_BEGIN_MARK = ("<!-- the Lyapunov table, generated from climbing-orbit.json by "
+                       "climbing_orbit.py --doc -->")
+LYAPUNOV_END_MARK = "<!-- end of the generated Lyapunov table -->"
 ANGLES = [0.0, 2.5, 5.0, 7.5]  # the config's sweep
 CONFIG_ANGLES = "profile_angle: [0, 2.5, 5, 7.5]"
 KAPPA_A = 0.06
@@ -91,6 +100,11 @@ LEVEL_STEP = 2.0e-3
 LEVEL_SCAN = [0.0188, 0.0191, 0.0194, 0.0197, 0.02, 0.0203, 0.0225, 0.025, 0.0275, 0.03]
 LEVEL_SCAN_PERIOD = 6.0
 LONG_BATCHES = 12
+# The return map's recurrence: the least p at most RETURN_PERIODS such that the return times
+# repeat every p crossings to RETURN_TOLERANCE s (a finite set of p points: a periodic gait);
+# the crossings are located far more finely (cubic Hermite between 1 ms samples) and a stable
+# orbit's deviations have decayed by e^(lambda 20 s) < 1e-5 after the transient.
+RETURN_PERIODS, RETURN_TOLERANCE = 24, 1.0e-3
 # Student's t at 97.5 % with LONG_BATCHES - 1 = 11 degrees of freedom.
 T_975 = 2.201
 
@@ -177,6 +191,14 @@ def long_study(angles=ANGLES) -> str:
                       ("profile_behind: 6.0 ", "profile_behind: 30.0 "),
                       ("profile_ahead: 6.0 ", "profile_ahead: 30.0 "),
                       ("start_speed: 0.12 ", f"batches: {LONG_BATCHES}\n  start_speed: 0.12 ")])
+
+
+def lyapunov_study(angle: float) -> str:
+    """configs/climbing_wheel_lyapunov.yaml at one profile angle (a job's exponent and drift
+    depend on its own point alone)."""
+    return cut(LYAPUNOV.read_text(),
+               [("study: climbing_wheel_lyapunov", f"study: climbing_wheel_lyapunov_{angle:g}deg"),
+                (CONFIG_ANGLES, angles_line([angle]))])
 
 
 def _without_comments(text: str) -> list:
@@ -290,6 +312,56 @@ def long_numbers(path: Path) -> dict:
     return out
 
 
+def return_recurrence(returns) -> int | None:
+    """The least p <= RETURN_PERIODS with |T[n + p] - T[n]| <= RETURN_TOLERANCE for every n
+    (the return times a finite set of p points), None where there is none."""
+    returns = np.asarray(returns, dtype=float)
+    for p in range(1, min(RETURN_PERIODS, returns.size - 1) + 1):
+        if np.max(np.abs(returns[p:] - returns[:-p])) <= RETURN_TOLERANCE:
+            return p
+    return None
+
+
+def lyapunov_numbers(paths) -> dict:
+    """Per angle of configs/climbing_wheel_lyapunov.yaml (`paths`: one results file per angle,
+    None where not run): the largest nontrivial Lyapunov exponent with its standard error and
+    interval, the drift rate along the incline (the mean speed) likewise, the run's transient,
+    duration, batches and confidence, and the return map of S2 falling through 0: crossings,
+    the return times' range, their recurrence p (return_recurrence) and the time of one cycle
+    of the map, the sum of p successive return times (None without a recurrence)."""
+    keys = ("exponent", "exponent_error", "exponent_lower", "exponent_upper", "speed",
+            "speed_error", "speed_lower", "speed_upper", "crossings", "return_time_min",
+            "return_time_max", "return_recurrence", "return_cycle")
+    out = {"angle": [], "status": [], "reason": [], **{key: [] for key in keys}}
+    for angle, path in paths:
+        out["angle"].append(float(angle))
+        if path is None:
+            out["status"].append("not run")
+            out["reason"].append("")
+            for key in keys:
+                out[key].append(None)
+            continue
+        ds = read_lyapunov(path)
+        out.update(transient=float(ds.attrs["transient"]), duration=float(ds.attrs["duration"]),
+                   batches=int(ds.attrs["batches"]), confidence=float(ds.attrs["confidence"]))
+        ok = bool(ds["ok"].values.ravel()[0])
+        out["status"].append("ok" if ok else "failed")
+        out["reason"].append(str(ds["reason"].values.ravel()[0]))
+        for key in keys[:4]:
+            out[key] += _finite(ds[key].values)
+        for key, name in zip(keys[4:8], ("rate_along", "rate_along_error", "rate_along_lower",
+                                         "rate_along_upper")):
+            out[key] += _finite(ds[name].values)
+        returns = read_return_map(path, 0)["return_time"].values[1:]
+        out["crossings"].append(int(ds["crossings"].values.ravel()[0]))
+        out["return_time_min"] += _finite(np.min(returns) if returns.size else np.nan)
+        out["return_time_max"] += _finite(np.max(returns) if returns.size else np.nan)
+        p = return_recurrence(returns)
+        out["return_recurrence"].append(p)
+        out["return_cycle"].append(None if p is None else float(np.sum(returns[:p])))
+    return out
+
+
 def generate(folder: Path, collect: bool = False) -> dict:
     """Every study's numbers (run into `folder` where missing; with `collect` only those
     already there, the others recorded as not run)."""
@@ -333,6 +405,8 @@ def generate(folder: Path, collect: bool = False) -> dict:
     numbers["level_scan"] = {"kappa_a": LEVEL_SCAN,
                              "orbit": [orbits(scan_study(kappa), [0.0]) for kappa in LEVEL_SCAN]}
     numbers["long"] = long_numbers(oddsweep(folder, long_study()))
+    numbers["lyapunov"] = lyapunov_numbers(
+        [(a, oddsweep(folder, lyapunov_study(a), collect)) for a in ANGLES])
     thresholds = json.loads(ONSETS.read_text())
     numbers["onset_from_rest"] = thresholds["rest"]["threshold"]
     numbers["sustained_by_transients"] = thresholds["rolling"]["threshold"]
@@ -403,21 +477,48 @@ def _tried(numbers: dict):
     return [config] + numbers["seeds"]
 
 
-def _orbit(numbers: dict, i: int) -> str:
-    angle = numbers["angles"][i]
-    long = numbers["long"]
-    k = long["angle"].index(angle)
-    mean = (f"long run {1e3 * long['speed'][k]:.3f} ± {1e3 * long['interval'][k]:.3f} mm/s "
-            f"(95%, 120 s)")
+def converged_orbit(numbers: dict, angle: float) -> dict | None:
+    """The first orbit at kappa_a = 0.06 that converged at `angle` (the config's, then the
+    seeds' in their order): rolls, speed s/T, period, stability, largest nontrivial |mu|."""
     for row in _tried(numbers):
         if angle in row["angle"] and row["status"][row["angle"].index(angle)] == "converged":
             j = row["angle"].index(angle)
-            faces = ("no roll (k = 0)" if row["rolls"] == 0 else
-                     "one face" if row["rolls"] == 1 else f"{row['rolls']} faces")
-            return (f"{1e3 * row['speed'][j]:.3f} mm/s, {faces} per T = "
-                    f"{row['period'][j]:.4f} s, {row['stability'][j]} (largest nontrivial "
-                    f"abs(mu) {row['largest_nontrivial'][j]:.3f}); {mean}")
-    return f"no orbit from the seeds tried (below); {mean}"
+            return {"rolls": row["rolls"], **{key: row[key][j] for key in (
+                "speed", "period", "stability", "largest_nontrivial")}}
+    return None
+
+
+def _orbit(numbers: dict, i: int) -> str:
+    long = numbers["long"]
+    k = long["angle"].index(numbers["angles"][i])
+    mean = (f"long run {1e3 * long['speed'][k]:.3f} ± {1e3 * long['interval'][k]:.3f} mm/s "
+            f"(95%, 120 s)")
+    orbit = converged_orbit(numbers, numbers["angles"][i])
+    if orbit is None:
+        return f"no orbit from the seeds tried (below); {mean}"
+    faces = ("no roll (k = 0)" if orbit["rolls"] == 0 else
+             "one face" if orbit["rolls"] == 1 else f"{orbit['rolls']} faces")
+    return (f"{1e3 * orbit['speed']:.3f} mm/s, {faces} per T = {orbit['period']:.4f} s, "
+            f"{orbit['stability']} (largest nontrivial abs(mu) "
+            f"{orbit['largest_nontrivial']:.3f}); {mean}")
+
+
+def verdict(numbers: dict, i: int) -> str:
+    """What the Lyapunov run says of the gait at angle i: "chaotic" where the exponent's
+    interval lies above 0 (no orbit: nearby gaits separate), "periodic" where it lies below 0
+    and the angle's stable orbit rolls (k >= 1 faces per period), "stalled" where it lies below
+    0 and that orbit does not roll (k = 0: the wheel cycles in place on its face, drifting),
+    "undecided" otherwise (the interval holds 0, or no orbit to name the stable gait)."""
+    lyapunov = numbers["lyapunov"]
+    k = lyapunov["angle"].index(numbers["angles"][i])
+    if lyapunov["status"][k] != "ok":
+        return lyapunov["status"][k]
+    if lyapunov["exponent_lower"][k] > 0:
+        return "chaotic"
+    orbit = converged_orbit(numbers, numbers["angles"][i])
+    if lyapunov["exponent_upper"][k] < 0 and orbit and orbit["stability"] == "stable":
+        return "periodic" if orbit["rolls"] >= 1 else "stalled"
+    return "undecided"
 
 
 def render_table(numbers: dict) -> str:
@@ -475,6 +576,56 @@ def render_table(numbers: dict) -> str:
                         for a, v, e, r in zip(long["angle"], long["speed"], long["interval"],
                                               long["roll_rate"])) + ".", "", END_MARK]
     return "\n".join(lines)
+
+
+def _return_map(lyapunov: dict, k: int) -> str:
+    """The return map of run k: its crossings, the return times' range and recurrence."""
+    crossings = lyapunov["crossings"][k]
+    if crossings == 0:
+        return "0: S2 stays on one side of 0"
+    if crossings < 3:
+        return f"{crossings}: too few for a map"
+    p = lyapunov["return_recurrence"][k]
+    recurrence = (f"no repeat within {RETURN_PERIODS} crossings" if p is None else
+                  f"a fixed point, {lyapunov['return_cycle'][k]:.4f} s" if p == 1 else
+                  f"repeat every {p} crossings, in {lyapunov['return_cycle'][k]:.4f} s")
+    return (f"{crossings}, {lyapunov['return_time_min'][k]:.3f}-"
+            f"{lyapunov['return_time_max'][k]:.3f}, {recurrence} (to "
+            f"{RETURN_TOLERANCE * 1e3:g} ms)")
+
+
+def render_lyapunov(numbers: dict) -> str:
+    """The generated Lyapunov block of docs/physics/climbing-wheel.md from the numbers."""
+    lyapunov = numbers["lyapunov"]
+    percent = f"{100 * lyapunov.get('confidence', 0.95):g}%"
+    lines = [LYAPUNOV_BEGIN_MARK, "",
+             f"| profile angle | largest nontrivial Lyapunov exponent (1/s) ± its standard "
+             f"error ({percent} interval) | ln abs(mu) / T of the orbit (1/s) | gait | mean "
+             f"speed (mm/s; {percent} interval) | return map: crossings, return times (s), "
+             f"recurrence |",
+             "|---|---|---|---|---|---|"]
+    for i, angle in enumerate(numbers["angles"]):
+        k = lyapunov["angle"].index(angle)
+        if lyapunov["status"][k] != "ok":
+            lines.append(f"| {angle:g} deg | {lyapunov['status'][k]} "
+                         f"{_cell(lyapunov['reason'][k])} | | | | |")
+            continue
+        orbit = converged_orbit(numbers, angle)
+        floquet = ("no orbit" if orbit is None else
+                   f"{np.log(orbit['largest_nontrivial']) / orbit['period']:.3f} "
+                   f"({orbit['stability']}, k = {orbit['rolls']})")
+        lines.append(
+            f"| {angle:g} deg | {lyapunov['exponent'][k]:.3f} ± "
+            f"{lyapunov['exponent_error'][k]:.3f} ({lyapunov['exponent_lower'][k]:.3f} .. "
+            f"{lyapunov['exponent_upper'][k]:.3f}) | {floquet} | {verdict(numbers, i)} | "
+            f"{1e3 * lyapunov['speed'][k]:.3f} ({1e3 * lyapunov['speed_lower'][k]:.3f} .. "
+            f"{1e3 * lyapunov['speed_upper'][k]:.3f}) | {_return_map(lyapunov, k)} |")
+    if "duration" in lyapunov:
+        lines += ["", f"Each angle one run of configs/climbing_wheel_lyapunov.yaml from the "
+                  f"rolling start at kappa_a = {numbers['kappa_a']:g}: {lyapunov['duration']:g} s "
+                  f"after a {lyapunov['transient']:g} s transient, {lyapunov['batches']} batches "
+                  f"(Student's t)."]
+    return "\n".join(lines + ["", LYAPUNOV_END_MARK])
 
 
 def _segments(ax, x, y, stable, colour, label=None) -> None:
@@ -608,10 +759,12 @@ def main(argv: list[str] | None = None) -> None:
             json.dump(numbers, f, indent=1)
             f.write("\n")
         print(render_table(numbers))
+        print(render_lyapunov(numbers))
     with open(args.table, encoding="utf-8") as f:
         numbers = json.load(f)
     if args.doc:
         rewrite_block(args.doc, BEGIN_MARK, END_MARK, render_table(numbers))
+        rewrite_block(args.doc, LYAPUNOV_BEGIN_MARK, LYAPUNOV_END_MARK, render_lyapunov(numbers))
     if args.run or not args.doc:
         write_figure(lambda out: branch_figure(numbers, out), args.output,
                      "climbing_wheel_orbit", "branch")

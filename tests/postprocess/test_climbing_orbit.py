@@ -12,10 +12,19 @@ docs/physics/climbing-wheel.md#the-rolling-orbit, postprocess/figures/climbing_o
   and 7.5 deg are orbits that do not roll (k = 0), as the long run's nil roll rate says; the
   level's fast gait ends at a fold of its own, in the scan's gap above the slow gait's;
 - the branch figure's legend names its markers and its right-hand panels magnify the slow
-  gait's fold loop."""
+  gait's fold loop;
+- the Lyapunov block (configs/climbing_wheel_lyapunov.yaml, 300 s per angle) is the script's
+  rendering of the file's `lyapunov` numbers, and those hold what the page says of them: where
+  a stable orbit exists (0, 5, 7.5 deg) the largest nontrivial exponent is negative and equals
+  ln |mu| / T of the orbit's largest nontrivial Floquet multiplier within its interval, the
+  return map repeats after a whole number of the orbit's periods and the run's mean speed holds
+  the orbit's s/T in its interval; at 2.5 deg, where no orbit converged from any seed, the
+  exponent is positive beyond its interval and the return map does not repeat (chaos); the
+  mean speeds of the 300 s runs and of the 120 s long runs agree within their intervals."""
 
 import importlib.util
 import json
+import math
 import sys
 
 import h5py
@@ -43,7 +52,9 @@ def numbers() -> dict:
 
 
 def test_the_page_block_is_the_rendering_of_the_numbers():
-    assert figure_module().render_table(numbers()) in DOC.read_text()
+    module, page = figure_module(), DOC.read_text()
+    assert module.render_table(numbers()) in page
+    assert module.render_lyapunov(numbers()) in page
 
 
 def test_the_long_run_at_7_5_deg_is_what_the_binary_computes_now(tmp_path):
@@ -151,18 +162,22 @@ def test_the_level_fast_gait_folds_in_the_gap_of_the_scan():
 def test_the_configs_branch_from_0_06_reaches_the_fast_gaits_fold():
     """The config's own branch, from the orbit at kappa_a = 0.06, stays stable down to one
     located fold, the fast gait's: the same kappa_a and period as the branch from 0.025 (two
-    continuations of one fold, to 1e-8), and its points run out on the unstable side."""
+    continuations of one fold, to 1e-9 and 1e-5 s); the fold recorded after the point that
+    precedes it, a real multiplier passes +1 between that point (stable) and the next
+    (unstable), and the branch's points run out on the unstable side."""
     table = numbers()
     (config,) = [b for b in table["level_branches"] if b["points"]["parameter"][0] == 0.06]
     (fast,) = [b for b in table["level_branches"] if b["points"]["parameter"][0] == 0.025]
     (fold,) = [b for b in config["bifurcations"] if b["kind"] == "fold"]
     (other,) = [b for b in fast["bifurcations"] if b["kind"] == "fold"]
     assert fold["located"]
-    assert fold["parameter"] == pytest.approx(other["parameter"], abs=1e-8)
-    assert fold["period"] == pytest.approx(other["period"], rel=1e-4)
-    points = config["points"]
-    k = int(min(range(len(points["parameter"])), key=lambda i: points["parameter"][i]))
-    assert all(s == "stable" for s in points["stability"][:k])
+    assert fold["parameter"] == pytest.approx(other["parameter"], abs=1e-9)
+    assert fold["period"] == pytest.approx(other["period"], abs=1e-5)
+    points, k = config["points"], fold["after"]
+    (before, im_before), (after, im_after) = (fold["multipliers_before"][0],
+                                              fold["multipliers_after"][0])
+    assert im_before == 0 and im_after == 0 and before < 1 < after
+    assert all(s == "stable" for s in points["stability"][:k + 1])
     assert all(s == "unstable" for s in points["stability"][k + 1:])
     assert config["end"] == "max_points reached"
 
@@ -196,3 +211,62 @@ def test_the_branch_figure_names_its_markers_and_magnifies_the_slow_fold():
     assert all(low < b["parameter"] < high for b in slow["bifurcations"])
     assert high - low < 0.1 * (top.get_xlim()[1] - top.get_xlim()[0])
     module.plt.close(fig)
+
+
+def _lyapunov(table: dict, angle: float) -> dict:
+    """The Lyapunov run's numbers at `angle`, one value a key."""
+    lyapunov = table["lyapunov"]
+    k = lyapunov["angle"].index(angle)
+    assert lyapunov["status"][k] == "ok", (angle, lyapunov["reason"][k])
+    return {key: value[k] for key, value in lyapunov.items() if isinstance(value, list)}
+
+
+def test_a_stable_orbits_lyapunov_exponent_is_its_floquet_exponent():
+    """On the stable orbits (the level's roll, the gaits in place at 5 and 7.5 deg) the run
+    settles onto the orbit: the exponent is negative at 95%, ln |mu| / T lies in its interval,
+    the return map, where the section is crossed, is a finite set whose cycle takes a whole
+    number of periods (on the level 4 crossings per 3 faces: the section is not invariant under
+    the roll), and the mean speed's interval holds the orbit's s/T."""
+    module, table = figure_module(), numbers()
+    stable, cycles = set(), {}
+    for i, angle in enumerate(table["angles"]):
+        orbit = module.converged_orbit(table, angle)
+        if orbit is None or orbit["stability"] != "stable":
+            continue
+        run = _lyapunov(table, angle)
+        floquet = math.log(orbit["largest_nontrivial"]) / orbit["period"]
+        assert run["exponent_upper"] < 0, angle
+        assert run["exponent_lower"] <= floquet <= run["exponent_upper"], (angle, floquet)
+        assert run["speed_lower"] <= orbit["speed"] <= run["speed_upper"], angle
+        assert module.verdict(table, i) == ("periodic" if orbit["rolls"] else "stalled")
+        stable.add(angle)
+        if run["crossings"]:
+            assert run["return_recurrence"] is not None, angle
+            periods = run["return_cycle"] / orbit["period"]
+            assert abs(periods - round(periods)) < 1e-3, (angle, periods)
+            cycles[angle] = (run["return_recurrence"], round(periods))
+    assert stable == {0.0, 5.0, 7.5}, stable
+    assert cycles[0.0] == (4, 3), cycles
+
+
+def test_at_2_5_deg_the_gait_is_chaotic():
+    """No orbit converged at 2.5 deg from any seed; the exponent is positive beyond its
+    interval (nearby gaits separate) and the return times do not repeat."""
+    module, table = figure_module(), numbers()
+    assert module.converged_orbit(table, 2.5) is None
+    run = _lyapunov(table, 2.5)
+    assert run["exponent_lower"] > 0
+    assert run["return_recurrence"] is None
+    assert module.verdict(table, table["angles"].index(2.5)) == "chaotic"
+
+
+def test_the_mean_speeds_of_the_two_long_runs_agree():
+    """The 300 s run after a 20 s transient and the 120 s long run after 10 s, from the same
+    rolling start: their mean speeds differ by less than the sum of their 95% intervals, at
+    every angle (the chaotic one included)."""
+    table = numbers()
+    long = table["long"]
+    for angle in table["angles"]:
+        run, k = _lyapunov(table, angle), long["angle"].index(angle)
+        half = (run["speed_upper"] - run["speed_lower"]) / 2
+        assert abs(run["speed"] - long["speed"][k]) <= half + long["interval"][k], angle
