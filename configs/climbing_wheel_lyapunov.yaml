@@ -13,8 +13,8 @@
 # Floquet multiplier (0.603 per T = 0.7643 s: -0.662 1/s) within its error, the speed the
 # orbit's s / T = 119.36 mm/s within its interval, and the return map a finite set (4
 # crossings per 3 faces). postprocess/figures/return_map.py draws the return maps of a run
-# (T[n + 1] against T[n], the advance per return d[n + 1] against d[n]); a run costs about
-# 100 s of CPU per angle (CVODES with one sensitivity column at rtol 1e-8).
+# (T[n + 1] against T[n], the advance per return d[n + 1] against d[n]); a run costs at most
+# 112 s of CPU per angle, 19 s at 7.5 deg (CVODES with one sensitivity column at rtol 1e-8).
 study: climbing_wheel_lyapunov
 model: climbing_wheel
 description: >-
