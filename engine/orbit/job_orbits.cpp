@@ -9,6 +9,7 @@
 #include "stop.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <optional>
@@ -358,6 +359,7 @@ std::string orbit_summary(const OrbitTable& table) {
     ++by_status[orbit_status_name(row.orbit.status)];
     if (row.orbit.converged()) ++by_stability[stability_name(row.orbit.stability)];
   }
+  if (!table.spec.jobs) return "orbit: the branches only (orbit.jobs false)";
   std::string out = "orbit: " + std::to_string(by_status["converged"]) + " of " +
                     std::to_string(table.jobs.size()) + " jobs converged";
   std::string stability;
@@ -367,6 +369,50 @@ std::string orbit_summary(const OrbitTable& table) {
   if (!stability.empty()) out += " (" + stability + ")";
   for (const auto& [name, n] : by_status) {
     if (name != "converged") out += ", " + std::to_string(n) + " " + name;
+  }
+  return out;
+}
+
+std::vector<std::string> branch_summaries(const OrbitTable& table) {
+  std::vector<std::string> out;
+  if (!table.spec.continuation) return out;
+  const std::string& parameter = table.spec.continuation->parameter;
+  const auto number = [](double v) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.6g", v);
+    return std::string(text);
+  };
+  for (std::size_t i = 0; i < table.branches.size(); ++i) {
+    const StudyBranch& b = table.branches[i];
+    std::string line =
+        "branch " + std::to_string(i + 1) + " of " + std::to_string(table.branches.size());
+    std::string at;
+    for (std::size_t a = 0; a < b.axis_values.size() && a < table.branch_axes.size(); ++a) {
+      at += (at.empty() ? "" : ", ") + table.branch_axes[a] + " = " + number(b.axis_values[a]);
+    }
+    if (!at.empty()) line += " (" + at + ")";
+    const std::vector<BranchPoint>& points = b.branch.points;
+    if (points.empty()) {
+      out.push_back(line + ": no start: " + b.branch.end);
+      continue;
+    }
+    const auto [low, high] = std::minmax_element(
+        points.begin(), points.end(),
+        [](const BranchPoint& x, const BranchPoint& y) { return x.parameter < y.parameter; });
+    line += ": " + std::to_string(points.size()) + " points, " + parameter + " " +
+            number(low->parameter) + " .. " + number(high->parameter);
+    std::map<std::string, int> by_stability;
+    for (const BranchPoint& point : points) ++by_stability[stability_name(point.orbit.stability)];
+    std::string stability;
+    for (const auto& [name, n] : by_stability) {
+      if (name.empty()) continue;  // not computed (multipliers: none)
+      stability += (stability.empty() ? "" : ", ") + std::to_string(n) + " " + name;
+    }
+    line += " (" + (stability.empty() ? std::string("stability not computed") : stability) + ")";
+    for (const BranchBifurcation& f : b.branch.bifurcations) {
+      line += ", " + f.kind + (f.located ? " at " : " near ") + number(f.parameter);
+    }
+    out.push_back(line + "; ends: " + b.branch.end);
   }
   return out;
 }

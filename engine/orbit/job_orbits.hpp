@@ -78,4 +78,8 @@ OrbitTable job_orbits(const Study& study, const ModelInfo& info, const Plan& pla
 /// "orbit: 118 of 123 jobs converged (41 stable, 77 unstable); ..." for the run's messages.
 std::string orbit_summary(const OrbitTable& table);
 
+/// One line per branch for the run's messages: "branch 1 of 3 (Q = 2.6): 29 points, kappa_a
+/// 0.0218 .. 0.04 (29 stable), fold at 0.02295; ends: left [0, 0.04]", or why it did not start.
+std::vector<std::string> branch_summaries(const OrbitTable& table);
+
 }  // namespace oddsweep

@@ -487,6 +487,9 @@ void orbit_stage(ResultWriter& writer, const Study& study, const ModelInfo& mode
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::fprintf(stderr, "oddsweep: %s, %.3f s\n", orbit_summary(table).c_str(), secs);
+    for (const std::string& line : branch_summaries(table)) {
+      std::fprintf(stderr, "oddsweep:   %s\n", line.c_str());
+    }
   }
 }
 

@@ -7,6 +7,7 @@
 // ending a branch.
 #include "branch.hpp"
 #include "hopf.hpp"
+#include "job_orbits.hpp"
 #include "orbit.hpp"
 #include "error.hpp"
 #include "flow.hpp"
@@ -419,6 +420,40 @@ TEST(Orbit, AStopRequestPastItsGraceAbandonsAShotInsideItsIntegration) {
   clear_stop_request();
   flow.shoot({x0.data(), 2}, 3.0, end, nullptr);  // the same Flow runs again after the stop
   EXPECT_EQ(end, unstopped);
+}
+
+TEST(Orbit, TheRunSaysWhereEachBranchWentAndWhyItEnded) {
+  OrbitTable table;
+  table.spec.continuation = BranchSpec{};
+  table.spec.continuation->parameter = "mu";
+  table.branch_axes = {"w"};
+  StudyBranch followed;
+  followed.axis_values = {3};
+  for (const auto& [mu, stability] : {std::pair{-0.1, Stability::stable},
+                                      {-0.25, Stability::stable},
+                                      {-0.2, Stability::unstable}}) {
+    BranchPoint point;
+    point.parameter = mu;
+    point.orbit.stability = stability;
+    followed.branch.points.push_back(point);
+  }
+  followed.branch.bifurcations.push_back({"fold", true, -0.25, 2.0, 1});
+  followed.branch.end = "left [-0.5, 0.3]";
+  StudyBranch none;
+  none.axis_values = {4};
+  none.branch.end = "no Hopf point here: the crossing mode is real";
+  table.branches = {followed, none};
+  EXPECT_EQ(branch_summaries(table),
+            (std::vector<std::string>{
+                "branch 1 of 2 (w = 3): 3 points, mu -0.25 .. -0.1 (2 stable, 1 unstable), fold "
+                "at -0.25; ends: left [-0.5, 0.3]",
+                "branch 2 of 2 (w = 4): no start: no Hopf point here: the crossing mode is real"}));
+  table.branches[0].branch.points[2].orbit.stability = Stability::not_computed;
+  table.branches[0].branch.points[1].orbit.stability = Stability::not_computed;
+  table.branches[0].branch.points[0].orbit.stability = Stability::not_computed;
+  EXPECT_NE(branch_summaries(table)[0].find("(stability not computed)"), std::string::npos);
+  table.spec.jobs = false;
+  EXPECT_EQ(orbit_summary(table), "orbit: the branches only (orbit.jobs false)");
 }
 
 /// The StudyError of parsing `orbit_block` as the orbit block of a toy study.
