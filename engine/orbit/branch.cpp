@@ -475,6 +475,7 @@ void follow(Continuation& c, std::vector<State> states, const BranchSettings& se
     // A quick corrector: the next step twice as long, up to `step`.
     if (next->orbit.iterations <= kQuickCorrector) h = std::min(2 * h, settings_branch.step);
     states.push_back(std::move(*next));
+    if (settings_branch.on_point) settings_branch.on_point(states.size(), states.back().p);
   }
   for (const State& s : states) branch.points.push_back({s.p, s.orbit});
 

@@ -107,6 +107,9 @@ struct BranchSettings {
   double grid = 0;
   /// false: no monodromy at the branch points (the header's "Multipliers at none")
   bool multipliers = true;
+  /// Called after each point the secant steps take (the branch's points so far, the last p),
+  /// on the thread that follows the branch; none: nothing is told.
+  std::function<void(std::size_t points, double p)> on_point;
 };
 
 /// The model at a value of the parameter, and its symmetries (acting through that instance).

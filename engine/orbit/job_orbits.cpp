@@ -188,7 +188,7 @@ BranchModelAt branch_models(const Study& study, const ModelInfo& info, const Bui
 /// (table.jobs), in the job's own values of the plan's axes, the continued parameter from
 /// the job's value.
 void job_branches(const Study& study, const ModelInfo& info, const Plan& plan, int threads,
-                  OrbitTable& table) {
+                  const BranchProgress& progress, OrbitTable& table) {
   const BranchSpec& spec = *study.orbit->continuation;
   for (const Axis& axis : plan.axes()) {
     if (axis.name != spec.parameter) table.branch_axes.push_back(axis.name);
@@ -220,7 +220,8 @@ void job_branches(const Study& study, const ModelInfo& info, const Plan& plan, i
     try {
       const std::unique_ptr<Model> at_start = evaluator.build(values);
       const double start = parameter_value(study, info, plan, values, spec.parameter);
-      const BranchSettings b = branch_settings(*study.orbit, *at_start);
+      BranchSettings b = branch_settings(*study.orbit, *at_start);
+      if (progress) b.on_point = [&progress, i](std::size_t n, double p) { progress(i, n, p); };
       const BranchModelAt model_at = branch_models(study, info, build);
       OrbitSeed seed{orbit.state, orbit.period, orbit.shifts, "orbit"};
       branch = continue_branch_from(model_at, seed, start, spec.start_step, settings, b);
@@ -235,7 +236,7 @@ void job_branches(const Study& study, const ModelInfo& info, const Plan& plan, i
 
 /// The branches of the study's continuation, one per threshold curve point.
 void study_branches(const Study& study, const ModelInfo& info, const Plan& plan, int threads,
-                    OrbitTable& table) {
+                    const BranchProgress& progress, OrbitTable& table) {
   const BranchSpec& spec = *study.orbit->continuation;
   const ThresholdResult threshold = search_threshold(study, info, plan, threads);
   table.branch_axes = threshold.point_axes;
@@ -286,7 +287,8 @@ void study_branches(const Study& study, const ModelInfo& info, const Plan& plan,
       start.radius_squared_slope = point.radius_squared_slope;
       start.rest = lin->rest_state;
       start.eigenvector = mode.eigenvector;
-      const BranchSettings b = branch_settings(*study.orbit, *at_hopf);
+      BranchSettings b = branch_settings(*study.orbit, *at_hopf);
+      if (progress) b.on_point = [&progress, i](std::size_t n, double p) { progress(i, n, p); };
       const BranchModelAt model_at = branch_models(study, info, build);
       branch = continue_branch(model_at, start, spec.start_amplitude, settings, b);
       table.branches[i].observables = branch_observables(study, info, model_at, branch);
@@ -300,7 +302,8 @@ void study_branches(const Study& study, const ModelInfo& info, const Plan& plan,
 
 }  // namespace
 
-OrbitTable job_orbits(const Study& study, const ModelInfo& info, const Plan& plan, int threads) {
+OrbitTable job_orbits(const Study& study, const ModelInfo& info, const Plan& plan, int threads,
+                      const BranchProgress& progress) {
   OrbitTable table;
   table.spec = *study.orbit;
   table.symmetries = study.orbit->symmetries;
@@ -313,7 +316,8 @@ OrbitTable job_orbits(const Study& study, const ModelInfo& info, const Plan& pla
   }
   table.observables = study.observables;
   const bool from_jobs = study.orbit->continuation && study.orbit->continuation->start_step != 0;
-  if (study.orbit->continuation && !from_jobs) study_branches(study, info, plan, threads, table);
+  if (study.orbit->continuation && !from_jobs)
+    study_branches(study, info, plan, threads, progress, table);
   if (!study.orbit->jobs) return table;
   const auto count = static_cast<int>(plan.grid_job_count());
   table.jobs.resize(static_cast<std::size_t>(count));
@@ -349,7 +353,7 @@ OrbitTable job_orbits(const Study& study, const ModelInfo& info, const Plan& pla
   });
   table.multipliers = count > 0 ? *std::max_element(sizes.begin(), sizes.end()) : 0;
   table.trivial = count > 0 ? trivial.front() : 1;
-  if (from_jobs) job_branches(study, info, plan, threads, table);
+  if (from_jobs) job_branches(study, info, plan, threads, progress, table);
   return table;
 }
 

@@ -11,6 +11,7 @@
 #include "study.hpp"
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -73,7 +74,12 @@ JobOrbit job_orbit(const Study& study, const ModelInfo& info, const Model& model
 /// the search stage does; it reads no row) and one branch per curve point, each a task of
 /// its own. A job whose model cannot be built is a row with that reason; a branch that cannot
 /// start says why in its `end`.
-OrbitTable job_orbits(const Study& study, const ModelInfo& info, const Plan& plan, int threads);
+/// A branch's progress (BranchSettings::on_point): its index in OrbitTable::branches, its points
+/// so far and the last one's parameter; called from the branches' threads.
+using BranchProgress = std::function<void(std::size_t branch, std::size_t points, double p)>;
+
+OrbitTable job_orbits(const Study& study, const ModelInfo& info, const Plan& plan, int threads,
+                      const BranchProgress& progress = {});
 
 /// "orbit: 118 of 123 jobs converged (41 stable, 77 unstable); ..." for the run's messages.
 std::string orbit_summary(const OrbitTable& table);

@@ -12,6 +12,7 @@
 #include "reuse.hpp"
 #include "sample.hpp"
 #include "sample_statistics.hpp"
+#include "schedule.hpp"
 #include "search.hpp"
 #include "stop.hpp"
 #include "study.hpp"
@@ -31,6 +32,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <sstream>
 #include <unordered_map>
@@ -480,7 +482,20 @@ void orbit_stage(ResultWriter& writer, const Study& study, const ModelInfo& mode
                  const Shard& shard, int threads, bool quiet) {
   if (!study.orbit || shard.count > 1) return;
   const auto t0 = std::chrono::steady_clock::now();
-  const OrbitTable table = job_orbits(study, model, plan, threads);
+  // A long branch (a climbing wheel's: minutes) tells its progress every kProgressFileSeconds.
+  std::mutex told;
+  auto last_told = t0;
+  const BranchProgress progress = [&](std::size_t branch, std::size_t points, double p) {
+    const std::lock_guard lock(told);
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_told < std::chrono::duration<double>(kProgressFileSeconds)) return;
+    last_told = now;
+    std::fprintf(stderr, "oddsweep: branch %zu: %zu points, %s = %.6g\n", branch + 1, points,
+                 study.orbit->continuation->parameter.c_str(), p);
+  };
+  const OrbitTable table =
+      job_orbits(study, model, plan, threads,
+                 quiet || !study.orbit->continuation ? BranchProgress{} : progress);
   if (stop_requested()) throw Interrupted("stopped during the orbits");
   writer.write_orbits(table);
   if (!quiet) {

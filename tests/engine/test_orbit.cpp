@@ -24,6 +24,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <numbers>
 
 namespace oddsweep {
@@ -198,7 +199,8 @@ TEST(Orbit, NoCycleIsAResultWithItsReason) {
 /// mu = 0, as the engine sees it: the leading mode and l1 of the linearisation there.
 Branch normal_form_branch(double a, double b, double w, double lower, double upper,
                           HopfStart& start, double grid = 0, bool multipliers = true,
-                          int segments = 1) {
+                          int segments = 1,
+                          const std::function<void(std::size_t, double)>& on_point = {}) {
   const PolarNormalForm at_hopf(0.0, w, a, b, 0.0, false);
   const Linearisation lin = *at_hopf.linearisation();
   const LeadingMode mode = leading_mode(lin);
@@ -218,6 +220,7 @@ Branch normal_form_branch(double a, double b, double w, double lower, double upp
   settings.max_points = 80;
   settings.grid = grid;
   settings.multipliers = multipliers;
+  settings.on_point = on_point;
   OrbitSettings orbit;
   orbit.segments = segments;
   return continue_branch(model_at, start, 0.1, orbit, settings);
@@ -226,7 +229,15 @@ Branch normal_form_branch(double a, double b, double w, double lower, double upp
 TEST(Branch, BautinFoldOfCyclesLocatedAtMuMinusAQuarter) {
   const double w = 3.0;
   HopfStart start;
-  const Branch branch = normal_form_branch(1, -1, w, -0.5, 0.3, start);
+  std::vector<std::pair<std::size_t, double>> told;  // the progress the branch tells
+  const Branch branch =
+      normal_form_branch(1, -1, w, -0.5, 0.3, start, 0, true, 1,
+                         [&](std::size_t n, double mu) { told.emplace_back(n, mu); });
+  ASSERT_EQ(told.size() + 2, branch.points.size());  // every point after the two start cycles
+  for (std::size_t k = 0; k < told.size(); ++k) {
+    EXPECT_EQ(told[k].first, k + 3);
+    EXPECT_EQ(told[k].second, branch.points[k + 2].parameter);
+  }
   ASSERT_TRUE(branch.started) << branch.end;
   EXPECT_NEAR(start.radius_squared_slope, -0.5, 1e-6);  // subcritical: cycles for mu < 0
   ASSERT_GT(branch.points.size(), 10u) << branch.end;
