@@ -322,15 +322,6 @@ TestFunctions test_functions(const Orbit& orbit, const std::vector<std::complex<
   return out;
 }
 
-/// The multipliers the orbit's classification flagged trivial.
-std::vector<std::complex<double>> trivial_multipliers(const Orbit& orbit) {
-  std::vector<std::complex<double>> out;
-  for (Eigen::Index i = 0; i < orbit.multipliers.size(); ++i) {
-    if (orbit.trivial[static_cast<std::size_t>(i)]) out.push_back(orbit.multipliers(i));
-  }
-  return out;
-}
-
 /// The value lower + k grid nearest beyond p (above it when `up`), at least grid/1e9 away: a
 /// point landed on one moves on to the next.
 double next_grid_value(double p, bool up, const BranchSettings& b) {
@@ -484,7 +475,7 @@ void follow(Continuation& c, std::vector<State> states, const BranchSettings& se
   // interpolated linearly in p where a corrector fails.
   const auto locate = [&](const char* kind, std::size_t k, bool torus, double g0, double g1) {
     const State& from = states[k - 1];
-    const std::vector<std::complex<double>> trivial = trivial_multipliers(from.orbit);
+    const std::vector<std::complex<double>> trivial = flagged_trivial(from.orbit);
     const auto value = [&](const Orbit& orbit) {
       const TestFunctions f = test_functions(orbit, trivial);
       return torus ? f.torus : f.flip;
@@ -532,8 +523,8 @@ void follow(Continuation& c, std::vector<State> states, const BranchSettings& se
   // Bifurcations between consecutive points.
   for (std::size_t k = 1; k < states.size(); ++k) {
     const Orbit &left = states[k - 1].orbit, &right = states[k].orbit;
-    const TestFunctions f0 = test_functions(left, trivial_multipliers(left));
-    const TestFunctions f1 = test_functions(right, trivial_multipliers(right));
+    const TestFunctions f0 = test_functions(left, flagged_trivial(left));
+    const TestFunctions f1 = test_functions(right, flagged_trivial(right));
     if ((f0.flip < 0) != (f1.flip < 0)) {
       branch.bifurcations.push_back(locate("period_doubling", k, false, f0.flip, f1.flip));
     }

@@ -248,6 +248,14 @@ void classify(Orbit& orbit, int trivial, double margin) {
   classify(orbit, eig.values, trivial, margin);
 }
 
+std::vector<std::complex<double>> flagged_trivial(const Orbit& orbit) {
+  std::vector<std::complex<double>> out;
+  for (Eigen::Index i = 0; i < orbit.multipliers.size(); ++i) {
+    if (orbit.trivial[static_cast<std::size_t>(i)]) out.push_back(orbit.multipliers(i));
+  }
+  return out;
+}
+
 void classify(Orbit& orbit, const Eigen::VectorXcd& eigenvalues, int trivial, double margin) {
   std::vector<Eigen::Index> order(static_cast<std::size_t>(eigenvalues.size()));
   std::iota(order.begin(), order.end(), Eigen::Index{0});

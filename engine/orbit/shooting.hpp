@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 #include <Eigen/QR>
 
+#include <complex>
 #include <span>
 #include <string>
 #include <vector>
@@ -69,6 +70,8 @@ void classify(Orbit& orbit, int trivial, double margin);
 /// The same with the monodromy's eigenvalues given (a product of segments' blocks:
 /// multiple_shooting.hpp).
 void classify(Orbit& orbit, const Eigen::VectorXcd& eigenvalues, int trivial, double margin);
+/// The multipliers classify flagged trivial, in their order.
+std::vector<std::complex<double>> flagged_trivial(const Orbit& orbit);
 
 /// The end of a converged Newton solve, with orbit.state, period, shifts and monodromy set: an
 /// equilibrium where |f(x0)| T vanishes (no shift, no roll), else converged and classified by

@@ -366,22 +366,13 @@ Orbit classified(const std::vector<double>& reals,
   return orbit;
 }
 
-/// The multipliers flagged trivial.
-std::vector<std::complex<double>> flagged(const Orbit& orbit) {
-  std::vector<std::complex<double>> out;
-  for (Eigen::Index i = 0; i < orbit.multipliers.size(); ++i) {
-    if (orbit.trivial[static_cast<std::size_t>(i)]) out.push_back(orbit.multipliers(i));
-  }
-  return out;
-}
-
 TEST(Classify, TheTimeShiftsMultiplierIsTheOneNearestOneNotTheNearestToTheCircle) {
   // At a torus bifurcation a nontrivial pair lies on the unit circle, at a period doubling -1
   // does; the integration may put them closer to it than the time shift's 1 (1e-10 off here).
   // The trivial one is still the one near 1, its deviation 1e-10, and the verdict critical.
   for (const Orbit& orbit : {classified({1 + 1e-10, 0.4}, {{1 - 1e-12, 1.0}}, 1),
                              classified({1 - 1e-10, -1 + 1e-12, 0.5}, {}, 1)}) {
-    const std::vector<std::complex<double>> trivial = flagged(orbit);
+    const std::vector<std::complex<double>> trivial = flagged_trivial(orbit);
     ASSERT_EQ(trivial.size(), 1u);
     EXPECT_LT(std::abs(trivial[0] - 1.0), 2e-10) << trivial[0];
     EXPECT_NEAR(orbit.trivial_deviation, 1e-10, 1e-13);
@@ -392,13 +383,14 @@ TEST(Classify, TheTimeShiftsMultiplierIsTheOneNearestOneNotTheNearestToTheCircle
   // beside a nontrivial pair nearer the circle: a pair is taken whole or not at all, so the
   // two real ones.
   const Orbit two = classified({1 + 1e-10, 1 - 2e-10, 0.2}, {{1 + 1e-13, 0.7}}, 2);
-  for (const std::complex<double> mu : flagged(two)) EXPECT_LT(std::abs(mu - 1.0), 3e-10) << mu;
-  EXPECT_EQ(flagged(two).size(), 2u);
+  for (const std::complex<double> mu : flagged_trivial(two))
+    EXPECT_LT(std::abs(mu - 1.0), 3e-10) << mu;
+  EXPECT_EQ(flagged_trivial(two).size(), 2u);
   EXPECT_NEAR(two.trivial_deviation, 2e-10, 1e-13);
   // A relative periodic orbit turning by s = 0.3 per period: the time shift's 1 and a turned
   // translation's e^{+-0.3 i}, taken as the trivial ones; the cycle stable (0.5).
   const Orbit turned = classified({1, 0.5}, {{1, 0.3}}, 3);
-  EXPECT_EQ(flagged(turned).size(), 3u);
+  EXPECT_EQ(flagged_trivial(turned).size(), 3u);
   EXPECT_LT(turned.trivial_deviation, 1e-12);
   EXPECT_NEAR(turned.largest_nontrivial, 0.5, 1e-12);
   EXPECT_EQ(turned.stability, Stability::stable);

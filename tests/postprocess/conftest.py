@@ -4,6 +4,7 @@ The binary is $ODDSWEEP_BINARY, or build/oddsweep of this checkout. Without it t
 fail (they do not skip): build it first with `cmake --build build --target oddsweep`.
 """
 
+import importlib.util
 import os
 import subprocess
 import sys
@@ -18,6 +19,17 @@ sys.path.insert(0, str(REPO))  # `import postprocess.oddsweep_results` from any 
 
 
 BINARY = Path(os.environ.get("ODDSWEEP_BINARY", REPO / "build" / "oddsweep"))
+
+
+def figure_script(name: str):
+    """postprocess/figures/<name>.py as a module (its folder on sys.path, as when it is run as
+    a file)."""
+    sys.path.insert(0, str(REPO / "postprocess/figures"))
+    spec = importlib.util.spec_from_file_location(f"{name}_figure",
+                                                  REPO / "postprocess/figures" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def oddsweep_binary() -> Path:

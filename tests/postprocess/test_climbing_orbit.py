@@ -22,29 +22,16 @@ docs/physics/climbing-wheel.md#the-rolling-orbit, postprocess/figures/climbing_o
   exponent is positive beyond its interval and the return map does not repeat (chaos); the
   mean speeds of the 300 s runs and of the 120 s long runs agree within their intervals."""
 
-import importlib.util
 import json
 import math
-import sys
 
 import h5py
 import pytest
 
-from conftest import REPO, run_oddsweep
+from conftest import REPO, figure_script, run_oddsweep
 
 NUMBERS = REPO / "docs/physics/climbing-orbit.json"
 DOC = REPO / "docs/physics/climbing-wheel.md"
-
-
-def figure_module():
-    """postprocess/figures/climbing_orbit.py as a module (its folder on sys.path, as when it
-    is run as a file)."""
-    sys.path.insert(0, str(REPO / "postprocess/figures"))
-    spec = importlib.util.spec_from_file_location(
-        "climbing_orbit_figure", REPO / "postprocess/figures/climbing_orbit.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def numbers() -> dict:
@@ -52,13 +39,13 @@ def numbers() -> dict:
 
 
 def test_the_page_block_is_the_rendering_of_the_numbers():
-    module, page = figure_module(), DOC.read_text()
+    module, page = figure_script("climbing_orbit"), DOC.read_text()
     assert module.render_table(numbers()) in page
     assert module.render_lyapunov(numbers()) in page
 
 
 def test_the_long_run_at_7_5_deg_is_what_the_binary_computes_now(tmp_path):
-    module, table = figure_module(), numbers()
+    module, table = figure_script("climbing_orbit"), numbers()
     long = table["long"]
     k = long["angle"].index(7.5)
     study = tmp_path / "climbing_rolling_long.yaml"
@@ -196,7 +183,7 @@ def test_the_branch_figure_names_its_markers_and_magnifies_the_slow_fold():
     """The legend names every marker the figure draws (the orbits at 0.06, the scan's orbits,
     the folds), and its right-hand panels span the slow gait's fold loop, both folds inside
     them, on a kappa_a range a tenth of the left panel's or less."""
-    module, table = figure_module(), numbers()
+    module, table = figure_script("climbing_orbit"), numbers()
     figures = []
     module.save = lambda fig, out: figures.append(fig)
     module.branch_figure(table, "unused.png")
@@ -227,7 +214,7 @@ def test_a_stable_orbits_lyapunov_exponent_is_its_floquet_exponent():
     the return map, where the section is crossed, is a finite set whose cycle takes a whole
     number of periods (on the level 4 crossings per 3 faces: the section is not invariant under
     the roll), and the mean speed's interval holds the orbit's s/T."""
-    module, table = figure_module(), numbers()
+    module, table = figure_script("climbing_orbit"), numbers()
     stable, cycles = set(), {}
     for i, angle in enumerate(table["angles"]):
         orbit = module.converged_orbit(table, angle)
@@ -252,7 +239,7 @@ def test_a_stable_orbits_lyapunov_exponent_is_its_floquet_exponent():
 def test_at_2_5_deg_the_gait_is_chaotic():
     """No orbit converged at 2.5 deg from any seed; the exponent is positive beyond its
     interval (nearby gaits separate) and the return times do not repeat."""
-    module, table = figure_module(), numbers()
+    module, table = figure_script("climbing_orbit"), numbers()
     assert module.converged_orbit(table, 2.5) is None
     run = _lyapunov(table, 2.5)
     assert run["exponent_lower"] > 0

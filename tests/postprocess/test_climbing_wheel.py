@@ -11,31 +11,18 @@
   computes now (one job of each study rerun: values equal), and the statements the page makes
   of the tables hold on them."""
 
-import importlib.util
 import json
 import re
 import subprocess
-import sys
 
 import h5py
 import numpy as np
 import pytest
 
-from conftest import REPO, oddsweep_binary, run_config
+from conftest import REPO, figure_script, oddsweep_binary, run_config
 
 NUMBERS = REPO / "docs/physics/climbing-wheel.json"
 DOC = REPO / "docs/physics/climbing-wheel.md"
-
-
-def figure_module():
-    """postprocess/figures/climbing_wheel.py as a module (its folder on sys.path, as when it
-    is run as a file)."""
-    sys.path.insert(0, str(REPO / "postprocess/figures"))
-    spec = importlib.util.spec_from_file_location(
-        "climbing_wheel_figure", REPO / "postprocess/figures/climbing_wheel.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def cut_study(config: str, replacements, tmp_path):
@@ -106,7 +93,7 @@ def test_a_threshold_not_found_is_not_drawn(tmp_path):
 
 def test_the_page_shows_the_generated_tables():
     numbers = json.loads(NUMBERS.read_text())
-    block = figure_module().render_tables(numbers)
+    block = figure_script("climbing_wheel").render_tables(numbers)
     assert block in DOC.read_text(), (
         "docs/physics/climbing-wheel.md's tables are not those of climbing-wheel.json: "
         "regenerate them with `postprocess/figures/climbing_wheel.py - --doc "

@@ -6,14 +6,12 @@ point returning every period; the same values on one thread and on two. A rate's
 its symmetry's unit (the free hexagon's translation_x: m), as the return map figure labels it.
 """
 
-import importlib.util
 import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from conftest import REPO, assert_same_values, run_oddsweep
+from conftest import REPO, assert_same_values, figure_script, run_oddsweep
 from postprocess.oddsweep_results import read_lyapunov, read_orbits, read_return_map
 
 
@@ -96,11 +94,7 @@ def test_the_drift_is_in_its_symmetrys_unit_and_the_figure_says_so(tmp_path):
     assert drift.attrs["units"] == "m" and ds["rate_translation_x"].attrs["units"] == "m/s"
     assert crossings.sizes["time"] >= 3
     np.testing.assert_allclose(drift, 0, rtol=0, atol=1e-12)
-    sys.path.insert(0, str(REPO / "postprocess" / "figures"))
-    spec = importlib.util.spec_from_file_location(
-        "return_map_figure", REPO / "postprocess" / "figures" / "return_map.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = figure_script("return_map")
     figures = []
     module.save = lambda fig, out: figures.append(fig)
     module.return_map_figure(path, ds, "unused.png")

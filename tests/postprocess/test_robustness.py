@@ -13,7 +13,6 @@ being the prefix of a larger one; every value equal), its statistics are those o
 and what the page says of them holds on them."""
 
 import json
-import importlib.util
 import re
 import subprocess
 import sys
@@ -22,7 +21,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from conftest import REPO
+from conftest import REPO, figure_script
 from test_sample import oddsweep
 
 NUMBERS = REPO / "docs/physics/sensitivity.json"
@@ -46,17 +45,6 @@ def quick(tmp_path, config: str, size: int, *replacements, options=()):
     out = tmp_path / (study.stem + ".h5")
     oddsweep("run", study, "-o", out, "--threads", "2", "--quiet", *options)
     return out
-
-
-def figure_module():
-    """postprocess/figures/robustness.py as a module (its folder on sys.path, as when it is
-    run as a file)."""
-    sys.path.insert(0, str(REPO / "postprocess/figures"))
-    spec = importlib.util.spec_from_file_location("robustness_figure",
-                                                  REPO / "postprocess/figures/robustness.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope="module")
@@ -188,7 +176,7 @@ def test_the_quick_hopf_variant_is_the_full_study_at_fewer_points():
 # ---- the full runs' numbers (docs/physics/sensitivity.json) ---------------------------------
 
 def test_the_page_shows_the_generated_results():
-    block = figure_module().render_results(json.loads(NUMBERS.read_text()))
+    block = figure_script("robustness").render_results(json.loads(NUMBERS.read_text()))
     assert block in DOC.read_text(), (
         "docs/physics/sensitivity.md's results are not those of sensitivity.json: regenerate "
         "them with `postprocess/figures/robustness.py --table docs/physics/sensitivity.json "
@@ -281,7 +269,7 @@ def test_the_full_wheel_run_says_what_the_page_says(numbers):
     value = as_array(entry["outputs"]["threshold"]["draws"])
     assert not entry["outputs"]["threshold"]["failed"]
     np.testing.assert_allclose(value, THRESHOLD_RATIO * kappa / q, rtol=1e-5)
-    ratio = figure_module().threshold_ratio(entry)
+    ratio = figure_script("robustness").threshold_ratio(entry)
     assert (ratio.max() - ratio.min()) / ratio.mean() < 5e-6
     s = entry["outputs"]["threshold"]["statistics"][0]
     names = s["input_name"]
