@@ -174,6 +174,8 @@ class JournalFile {
   /// each (frame header, payload), which one system call each made the journal's reading
   /// most of a results file's build (10^6 rows: 2 x 10^6 calls).
   bool read(std::uint64_t offset, void* out, std::size_t n) const {
+    // a frame of no payload (a damaged size): `out` may be an empty vector's null data
+    if (n == 0) return offset <= size_;
     if (n > kWindow) return read_through(offset, out, n);
     if (offset < window_start_ || offset + n > window_start_ + window_.size()) {
       window_.resize(kWindow);
